@@ -1,0 +1,63 @@
+"""dualmm — cooperative control of a dual-arm mobile manipulator by numerical methods.
+
+Implements "Numerical Methods for Cooperative Control of Double Mobile Manipulators": a KUKA
+youBot platform with two 4-DOF arms (11 DOF) carrying an object, whose point of interest (the
+midpoint of the tools) and shape (distance and two angles) track a trajectory under the
+discrete-time law v = J⁺ (hd(k+1) − W (hd(k) − h(k)) − h(k)) / T0.
+
+Layers (DESIGN.md §5): robot → formation (and the analytic reference) → controller → simulation
+→ plots, viewer, CLI, sweeps.
+"""
+
+from __future__ import annotations
+
+from .analytic import AnalyticModel
+from .angles import TASK_LABELS, task_difference, wrap_angle
+from .bounds import VelocityBounds
+from .errors import (
+    DualmmError,
+    InfeasibleProblemError,
+    InvalidArrayError,
+    InvalidParameterError,
+    SimulationError,
+    SingularFormationError,
+    SingularTaskError,
+    TrajectoryFileError,
+    UnknownFrameError,
+    URDFError,
+)
+from .example_robots import load_example_robot
+from .formation import Formation, formation_coordinates, formation_gradients
+from .mecanum import YOUBOT_BASE, MecanumBase, wheel_speeds
+from .robot import DEFAULT_URDF, Robot, load_robot
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "DEFAULT_URDF",
+    "TASK_LABELS",
+    "YOUBOT_BASE",
+    "AnalyticModel",
+    "DualmmError",
+    "Formation",
+    "InfeasibleProblemError",
+    "InvalidArrayError",
+    "InvalidParameterError",
+    "MecanumBase",
+    "Robot",
+    "SimulationError",
+    "SingularFormationError",
+    "SingularTaskError",
+    "TrajectoryFileError",
+    "URDFError",
+    "UnknownFrameError",
+    "VelocityBounds",
+    "__version__",
+    "formation_coordinates",
+    "formation_gradients",
+    "load_example_robot",
+    "load_robot",
+    "task_difference",
+    "wheel_speeds",
+    "wrap_angle",
+]

@@ -1,0 +1,189 @@
+"""The paper's closed-form model, Eq. (1)–(3), differentiated by hand: an independent reference
+for the Pinocchio path, and a batched evaluator for many configurations at once.
+
+For arm i (i = 1, 2; s_1 = +1 front, s_2 = −1 rear), with α_i = q1i + ψ (Eq. (1)):
+
+    r_i  = l2 cos q2i + l3 cos(q2i+q3i) + l4 cos(q2i+q3i+q4i)
+    p_i  = [x + s_i a cos ψ + r_i cos α_i,
+            y + s_i a sin ψ + r_i sin α_i,
+            h_alt + l1 + l2 sin q2i + l3 sin(q2i+q3i) + l4 sin(q2i+q3i+q4i)]
+
+and its derivatives with respect to [ẋ, ẏ, ψ̇, q̇]; the platform columns are then multiplied by
+the rotation of Eq. (5), [ẋ, ẏ, ψ̇] = R(ψ) [u_l, u_m, ω], to give J with respect to v. The
+parameters (a, h_alt, l1…l4, per arm) are read from the URDF with yourdfpy, so the URDF stays the
+single source of truth. Configurations use Pinocchio's layout,
+q = [x, y, cos ψ, sin ψ, q11..q41, q12..q42] (12,).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from ._checks import as_array
+from .errors import URDFError
+from .formation import AngleConvention, check_angles, formation_coordinates, formation_gradients
+from .robot import DEFAULT_URDF
+
+__all__ = ["AnalyticModel"]
+
+_STRUCTURE_TOLERANCE = 1e-12
+
+
+@dataclass(frozen=True)
+class AnalyticModel:
+    """Eq. (1)–(3) of the paper for the dual-arm youBot structure.
+
+    Attributes:
+        mount_x: (2,) signed x of each arm's yaw axis in the platform frame [m]: (+a, −a).
+        h_alt: (2,) height of each arm's base above the floor [m].
+        lengths: (2, 4) link lengths l1..l4 of each arm [m] (l4 to the tool tip).
+    """
+
+    mount_x: npt.NDArray[np.float64]
+    h_alt: npt.NDArray[np.float64]
+    lengths: npt.NDArray[np.float64]
+
+    nq = 12
+    nv = 11
+
+    @classmethod
+    def from_urdf(
+        cls, path: str | Path | None = None, arms: tuple[str, str] = ("arm1", "arm2")
+    ) -> AnalyticModel:
+        """Read a, h_alt and l1..l4 of each arm from a URDF of the dual-arm youBot structure.
+
+        The URDF must have, for each arm prefix P, revolute joints ``P_joint1`` (axis z, origin
+        (±a, 0, h_alt), no rotation), ``P_joint2`` (axis −y, origin (0, 0, l1)), ``P_joint3`` and
+        ``P_joint4`` (axis −y, origins (l2, 0, 0), (l3, 0, 0)) and a fixed ``P_tool_joint``
+        at (l4, 0, 0).
+
+        Raises:
+            URDFError: the file is missing or unreadable, or does not have that structure.
+        """
+        import yourdfpy
+
+        path = DEFAULT_URDF if path is None else Path(path)
+        if not path.is_file():
+            raise URDFError(f"URDF file not found: {path}")
+        try:
+            urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False)
+        except Exception as exc:  # yourdfpy raises lxml and its own errors alike
+            raise URDFError(f"yourdfpy cannot read {path}: {exc}") from exc
+        joints = {joint.name: joint for joint in urdf.robot.joints}
+        mount_x, h_alt, lengths = [], [], []
+        for arm in arms:
+            yaw = _origin(joints, f"{arm}_joint1", (0, 0, 1), path)
+            l1 = _origin(joints, f"{arm}_joint2", (0, -1, 0), path)
+            l2 = _origin(joints, f"{arm}_joint3", (0, -1, 0), path)
+            l3 = _origin(joints, f"{arm}_joint4", (0, -1, 0), path)
+            l4 = _origin(joints, f"{arm}_tool_joint", None, path)
+            _expect_axis_offset(f"{arm}_joint1", yaw, (1,), path)
+            _expect_axis_offset(f"{arm}_joint2", l1, (0, 1), path)
+            for name, offset in ((f"{arm}_joint3", l2), (f"{arm}_joint4", l3), (f"{arm}_tool_joint", l4)):
+                _expect_axis_offset(name, offset, (1, 2), path)
+            mount_x.append(yaw[0])
+            h_alt.append(yaw[2])
+            lengths.append([l1[2], l2[0], l3[0], l4[0]])
+        return cls(np.array(mount_x), np.array(h_alt), np.array(lengths))
+
+    def tool_positions_batch(self, Q: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """Tool positions (N, 2, 3) [m] of N configurations Q (N, 12), Eq. (1)."""
+        return self._tools(as_array("Q", Q, (None, self.nq)), jacobian=False)[0]
+
+    def task_batch(
+        self, Q: npt.ArrayLike, angles: AngleConvention = "spherical"
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """(h (N, 6), J (N, 6, 11)) for N configurations Q (N, 12), vectorised over N.
+
+        Raises:
+            InvalidArrayError: Q not (N, 12) or non-finite. SingularFormationError: see
+                :func:`dualmm.formation.shape_gradient`.
+        """
+        angles = check_angles(angles)
+        p, J_tools = self._tools(as_array("Q", Q, (None, self.nq)), jacobian=True)
+        dh_dp1, dh_dp2 = formation_gradients(p[:, 0], p[:, 1], angles)
+        J = dh_dp1 @ J_tools[:, 0] + dh_dp2 @ J_tools[:, 1]
+        return formation_coordinates(p[:, 0], p[:, 1], angles), J
+
+    def task(
+        self, q: npt.ArrayLike, angles: AngleConvention = "spherical"
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """(h (6,), J (6, 11)) at one configuration q (12,), J with respect to v."""
+        h, J = self.task_batch(as_array("q", q, (self.nq,))[None], angles)
+        return h[0], J[0]
+
+    def _tools(
+        self, Q: npt.NDArray[np.float64], jacobian: bool
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64] | None]:
+        """Tool positions (N, 2, 3) and, if asked, their Jacobians (N, 2, 3, 11) w.r.t. v."""
+        n = Q.shape[0]
+        x, y, cos_psi, sin_psi = Q[:, 0], Q[:, 1], Q[:, 2], Q[:, 3]
+        psi = np.arctan2(sin_psi, cos_psi)[:, None]  # (N, 1)
+        joints = Q[:, 4:].reshape(n, 2, 4)  # (N, arm, joint)
+        l1, l2, l3, l4 = (self.lengths[:, j] for j in range(4))  # (2,) each
+        q2 = joints[..., 1]
+        q23 = q2 + joints[..., 2]
+        q234 = q23 + joints[..., 3]
+        alpha = joints[..., 0] + psi  # (N, 2)
+        cos_a, sin_a = np.cos(alpha), np.sin(alpha)
+        reach = l2 * np.cos(q2) + l3 * np.cos(q23) + l4 * np.cos(q234)  # r_i (N, 2)
+        rise = l2 * np.sin(q2) + l3 * np.sin(q23) + l4 * np.sin(q234)
+        mount_x, mount_y = (
+            self.mount_x * cos_psi[:, None],
+            self.mount_x * sin_psi[:, None],
+        )  # ±a (cos ψ, sin ψ)
+        p = np.empty((n, 2, 3))
+        p[..., 0] = x[:, None] + mount_x + reach * cos_a
+        p[..., 1] = y[:, None] + mount_y + reach * sin_a
+        p[..., 2] = self.h_alt + l1 + rise
+        if not jacobian:
+            return p, None
+        J = np.zeros((n, 2, 3, 11))  # w.r.t. [ẋ, ẏ, ψ̇, q̇]
+        J[:, :, 0, 0] = 1.0
+        J[:, :, 1, 1] = 1.0
+        J[..., 0, 2] = -mount_y - reach * sin_a
+        J[..., 1, 2] = mount_x + reach * cos_a
+        d_reach = -np.stack([rise, l3 * np.sin(q23) + l4 * np.sin(q234), l4 * np.sin(q234)], axis=-1)
+        d_rise = np.stack([reach, l3 * np.cos(q23) + l4 * np.cos(q234), l4 * np.cos(q234)], axis=-1)
+        for arm in range(2):
+            cols = slice(3 + 4 * arm, 7 + 4 * arm)
+            J[:, arm, 0, cols] = np.concatenate(
+                [-(reach * sin_a)[:, arm, None], d_reach[:, arm] * cos_a[:, arm, None]], axis=-1
+            )
+            J[:, arm, 1, cols] = np.concatenate(
+                [(reach * cos_a)[:, arm, None], d_reach[:, arm] * sin_a[:, arm, None]], axis=-1
+            )
+            J[:, arm, 2, cols] = np.concatenate([np.zeros((n, 1)), d_rise[:, arm]], axis=-1)
+        # [ẋ, ẏ] = R(ψ)[u_l, u_m] (Eq. (5)): the platform columns w.r.t. v are J[:, :2] R(ψ).
+        J_xy = J[..., :2].copy()
+        J[..., 0] = J_xy[..., 0] * cos_psi[:, None, None] + J_xy[..., 1] * sin_psi[:, None, None]
+        J[..., 1] = -J_xy[..., 0] * sin_psi[:, None, None] + J_xy[..., 1] * cos_psi[:, None, None]
+        return p, J
+
+
+def _origin(
+    joints: dict, name: str, axis: tuple[int, int, int] | None, path: Path
+) -> npt.NDArray[np.float64]:
+    """Translation of joint ``name``'s origin, after checking its axis and that it has no rotation."""
+    if name not in joints:
+        raise URDFError(f"{path}: no joint {name!r}; the analytic model needs the dual-arm youBot structure")
+    joint = joints[name]
+    origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin)
+    if np.max(np.abs(origin[:3, :3] - np.eye(3))) > _STRUCTURE_TOLERANCE:
+        raise URDFError(f"{path}: joint {name!r} has a rotated origin; the analytic model needs none")
+    if axis is not None and np.max(np.abs(np.asarray(joint.axis, dtype=float) - axis)) > _STRUCTURE_TOLERANCE:
+        raise URDFError(
+            f"{path}: joint {name!r} has axis {list(joint.axis)}; the analytic model needs {list(axis)}"
+        )
+    return origin[:3, 3].copy()
+
+
+def _expect_axis_offset(
+    name: str, offset: npt.NDArray[np.float64], zero: tuple[int, ...], path: Path
+) -> None:
+    if np.max(np.abs(offset[list(zero)])) > _STRUCTURE_TOLERANCE:
+        raise URDFError(f"{path}: joint {name!r} has origin {offset.tolist()}, off the structure of Eq. (1)")

@@ -1,0 +1,67 @@
+"""The exceptions of dualmm: one root, :class:`DualmmError`, and a child per kind of failure.
+
+Every message says what was received, what was expected and, where it helps, what to do.
+Children that signal a bad argument also derive from :class:`ValueError` (or :class:`LookupError`
+for names), so ``except ValueError`` keeps working for callers who do not know dualmm.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "DualmmError",
+    "InfeasibleProblemError",
+    "InvalidArrayError",
+    "InvalidParameterError",
+    "SimulationError",
+    "SingularFormationError",
+    "SingularTaskError",
+    "TrajectoryFileError",
+    "URDFError",
+    "UnknownFrameError",
+]
+
+
+class DualmmError(Exception):
+    """Root of every error raised by dualmm."""
+
+
+class InvalidParameterError(DualmmError, ValueError):
+    """A scalar or option (period, gain, solver name, ...) outside its valid range."""
+
+
+class InvalidArrayError(DualmmError, ValueError):
+    """An array argument (configuration q, velocity v, task h, Jacobian J, ...) of the wrong
+    shape, or holding NaN or infinite values."""
+
+
+class URDFError(DualmmError):
+    """A URDF file that is missing, malformed, or not of the structure expected."""
+
+
+class UnknownFrameError(DualmmError, LookupError):
+    """A frame or joint name the model does not have; the message lists the names it has."""
+
+    def __str__(self) -> str:  # LookupError would quote the message like a dict key
+        return str(self.args[0]) if self.args else ""
+
+
+class SingularFormationError(DualmmError):
+    """The formation coordinates h are not differentiable here: the tools coincide (d → 0) or
+    the object points along the singular direction of the angle convention."""
+
+
+class SingularTaskError(DualmmError):
+    """The task Jacobian J is rank-deficient, so the minimum-norm inverse of Eq. (11) does not
+    exist. Use the ``damped`` solver to pass through singular configurations."""
+
+
+class InfeasibleProblemError(DualmmError):
+    """The constrained (QP) velocity problem has no solution the solver could find."""
+
+
+class TrajectoryFileError(DualmmError, ValueError):
+    """A trajectory CSV file that cannot be read; the message names the file, line and problem."""
+
+
+class SimulationError(DualmmError):
+    """A closed-loop run that cannot start or go on; what it computed is kept on the result."""

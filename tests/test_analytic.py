@@ -1,0 +1,43 @@
+"""The analytic model reads its parameters from the URDF and refuses URDFs of another structure."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dualmm.analytic import AnalyticModel
+from dualmm.errors import InvalidArrayError, URDFError
+from dualmm.robot import DEFAULT_URDF
+
+
+def test_parameters_are_the_design_figures():
+    model = AnalyticModel.from_urdf()
+    np.testing.assert_allclose(model.mount_x, [0.147, -0.147], atol=1e-15)
+    np.testing.assert_allclose(model.h_alt, [0.1275, 0.1275], atol=1e-15)
+    np.testing.assert_allclose(model.lengths, [[0.115, 0.155, 0.135, 0.2175]] * 2, atol=1e-15)
+
+
+def test_a_urdf_of_another_structure_is_refused(tmp_path):
+    text = DEFAULT_URDF.read_text().replace(
+        '<origin xyz="0 0 0.115" rpy="0 0 0"/>', '<origin xyz="0.01 0 0.115" rpy="0 0 0"/>', 1
+    )
+    changed = tmp_path / "offset.urdf"
+    changed.write_text(text)
+    with pytest.raises(URDFError, match="arm1_joint2"):
+        AnalyticModel.from_urdf(changed)
+    with pytest.raises(URDFError, match="not found"):
+        AnalyticModel.from_urdf(tmp_path / "missing.urdf")
+
+
+def test_changed_link_length_in_the_urdf_reaches_the_analytic_model(tmp_path):
+    text = DEFAULT_URDF.read_text().replace('<origin xyz="0.155 0 0"', '<origin xyz="0.2 0 0"', 1)
+    changed = tmp_path / "long.urdf"
+    changed.write_text(text)
+    model = AnalyticModel.from_urdf(changed)
+    assert model.lengths[0, 1] == pytest.approx(0.2) and model.lengths[1, 1] == pytest.approx(0.155)
+
+
+def test_bad_batches_are_refused():
+    model = AnalyticModel.from_urdf()
+    with pytest.raises(InvalidArrayError, match=r"\(N, 12\)"):
+        model.task_batch(np.zeros((3, 11)))
