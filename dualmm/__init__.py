@@ -14,6 +14,7 @@ from __future__ import annotations
 from .analytic import AnalyticModel
 from .angles import TASK_LABELS, task_difference, wrap_angle
 from .bounds import VelocityBounds
+from .controller import NumericalMethodsController
 from .errors import (
     DualmmError,
     InfeasibleProblemError,
@@ -30,33 +31,56 @@ from .example_robots import load_example_robot
 from .formation import Formation, formation_coordinates, formation_gradients
 from .mecanum import YOUBOT_BASE, MecanumBase, wheel_speeds
 from .robot import DEFAULT_URDF, Robot, load_robot
+from .solvers import (
+    SOLVERS,
+    STATUSES,
+    DampedSolver,
+    MinNormSolver,
+    QPSolver,
+    Solver,
+    VelocityProblem,
+    VelocitySolution,
+    WeightedSolver,
+    make_solver,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
     "DEFAULT_URDF",
+    "SOLVERS",
+    "STATUSES",
     "TASK_LABELS",
     "YOUBOT_BASE",
     "AnalyticModel",
+    "DampedSolver",
     "DualmmError",
     "Formation",
     "InfeasibleProblemError",
     "InvalidArrayError",
     "InvalidParameterError",
     "MecanumBase",
+    "MinNormSolver",
+    "NumericalMethodsController",
+    "QPSolver",
     "Robot",
     "SimulationError",
     "SingularFormationError",
     "SingularTaskError",
+    "Solver",
     "TrajectoryFileError",
     "URDFError",
     "UnknownFrameError",
     "VelocityBounds",
+    "VelocityProblem",
+    "VelocitySolution",
+    "WeightedSolver",
     "__version__",
     "formation_coordinates",
     "formation_gradients",
     "load_example_robot",
     "load_robot",
+    "make_solver",
     "task_difference",
     "wheel_speeds",
     "wrap_angle",

@@ -1,0 +1,129 @@
+"""The solver interface, and the right-inverse core shared by the min_norm, damped, weighted and qp solvers.
+
+Every solver here computes, or starts from, the minimum-(M-)norm solution of J v = b,
+
+    v = v0 + M⁻¹Jᵀ (J M⁻¹Jᵀ + λ²I)⁻¹ (b − J v0),
+
+with M = I for Eq. (11), λ = 0 away from singularities, and v0 = 0 without a secondary velocity.
+The 6 × 6 Gram matrix G = J M⁻¹Jᵀ gives both the singularity test (σ_min(J M^(-1/2))² is its smallest
+eigenvalue, an eigvalsh of 6 × 6 costs less than the SVD of the 6 × nv J) and the linear solve.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from typing import ClassVar
+
+import numpy as np
+import numpy.typing as npt
+
+from .._checks import as_array, positive_finite
+from ..errors import InvalidArrayError, SingularTaskError
+from .problem import VelocityProblem, VelocitySolution
+
+__all__ = ["DEFAULT_SINGULAR_THRESHOLD", "Solver"]
+
+DEFAULT_SINGULAR_THRESHOLD = 1e-6
+"""σ_min below which J is treated as rank-deficient. The Gram solve loses about
+log10(σ_max²/σ_min²) digits, so at 1e-6 (σ_max ~ 1) about 4 significant digits remain; below, the
+eigenvalue itself is no longer resolved (its absolute error is ~1e-16 σ_max²)."""
+
+
+class Solver(ABC):
+    """Turns a :class:`VelocityProblem` into a :class:`VelocitySolution`."""
+
+    name: ClassVar[str]
+    """Name the controller knows the solver by."""
+    enforces_bounds: ClassVar[bool] = False
+    """Whether ``problem.bounds`` are constraints (qp) or only measured (the others)."""
+
+    @abstractmethod
+    def solve(self, problem: VelocityProblem) -> VelocitySolution:
+        """Solve ``problem``.
+
+        Raises:
+            SingularTaskError: J rank-deficient and the solver cannot pass singularities.
+            InvalidArrayError: the problem does not fit the solver's options (e.g. weights of another nv).
+        """
+
+    def __repr__(self) -> str:
+        options = ", ".join(
+            f"{key}={value!r}" for key, value in vars(self).items() if not key.startswith("_")
+        )
+        return f"{type(self).__name__}({options})"
+
+
+def check_singular_threshold(value: float) -> float:
+    """Checked ``singular_threshold`` option (finite, > 0)."""
+    return positive_finite("singular_threshold", value)
+
+
+def check_weights(weights: npt.ArrayLike | None) -> npt.NDArray[np.float64] | None:
+    """The diagonal of M as a finite vector with every entry > 0 (None for M = I).
+
+    Raises:
+        InvalidArrayError: weights not a finite vector with every entry > 0.
+    """
+    if weights is None:
+        return None
+    weights = as_array("weights", weights, (None,))
+    if np.any(weights <= 0.0):
+        i = int(np.argmax(weights <= 0.0))
+        raise InvalidArrayError(
+            f"weights must all be > 0 (M positive definite); got weights[{i}]={weights[i]}"
+        )
+    return weights
+
+
+def check_weights_fit(inverse: npt.NDArray[np.float64] | None, nv: int) -> None:
+    """Raise :class:`InvalidArrayError` unless the weights have one entry per column of J."""
+    if inverse is not None and inverse.shape[0] != nv:
+        raise InvalidArrayError(f"weights has {inverse.shape[0]} entries but J has nv={nv} columns")
+
+
+def gram(J: npt.NDArray[np.float64], inverse: npt.NDArray[np.float64] | None) -> npt.NDArray[np.float64]:
+    """G = J M⁻¹ Jᵀ, (m, m), a fresh array."""
+    return J @ J.T if inverse is None else (J * inverse) @ J.T
+
+
+def smallest_singular_value(G: npt.NDArray[np.float64]) -> float:
+    """σ_min of the matrix whose Gram matrix is G: √(smallest eigenvalue of G), clamped at 0."""
+    return math.sqrt(max(float(np.linalg.eigvalsh(G)[0]), 0.0))
+
+
+def raise_if_singular(sigma_min: float, threshold: float, solver: str) -> None:
+    """Raise :class:`SingularTaskError` when σ_min < threshold."""
+    if sigma_min < threshold:
+        raise SingularTaskError(
+            f"the task Jacobian is singular for the {solver} solver: smallest singular value "
+            f"{sigma_min:.3e} < threshold {threshold:.3e}; use solver='damped' (or 'qp') to pass "
+            "through singular configurations"
+        )
+
+
+def right_inverse(
+    problem: VelocityProblem,
+    G: npt.NDArray[np.float64],
+    inverse: npt.NDArray[np.float64] | None = None,
+) -> npt.NDArray[np.float64]:
+    """v = v0 + M⁻¹Jᵀ G⁻¹ (b − J v0) for a positive definite G (J M⁻¹Jᵀ, possibly damped).
+
+    Without v0 this is Eq. (11) (M = I) or its weighted form; with v0 it is the minimiser of
+    ‖v − v0‖²_M subject to J v = b, i.e. v0 projected with the M-weighted null-space projector
+    I − M⁻¹Jᵀ G⁻¹ J, so J v does not depend on v0.
+    """
+    J, b, v0 = problem.J, problem.b, problem.secondary
+    if v0 is not None:
+        b = b - J @ v0
+    v = J.T @ np.linalg.solve(G, b)  # an LU solve of the (m, m) G, no explicit inverse
+    if inverse is not None:
+        v *= inverse
+    if v0 is not None:
+        v += v0
+    return v
+
+
+def bounds_violation(problem: VelocityProblem, v: npt.NDArray[np.float64]) -> float:
+    """How far v breaks ``problem.bounds`` (0 without bounds)."""
+    return 0.0 if problem.bounds is None else problem.bounds.violation(v)

@@ -1,0 +1,51 @@
+"""The paper's solver: the minimum-norm velocity of Eq. (11), v = Jᵀ(JJᵀ)⁻¹b."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+from .base import (
+    DEFAULT_SINGULAR_THRESHOLD,
+    Solver,
+    bounds_violation,
+    check_singular_threshold,
+    gram,
+    raise_if_singular,
+    right_inverse,
+    smallest_singular_value,
+)
+from .problem import VelocityProblem, VelocitySolution
+
+__all__ = ["MinNormSolver"]
+
+
+class MinNormSolver(Solver):
+    """v = Jᵀ(JJᵀ)⁻¹b (Eq. (11)); with a secondary v0, v = v0 + Jᵀ(JJᵀ)⁻¹(b − J v0).
+
+    Exact, and undefined at singular J: below ``singular_threshold`` it raises rather than return
+    a velocity dominated by round-off. Bounds are not enforced, only measured.
+
+    Args:
+        singular_threshold: σ_min(J) below which J counts as singular (default
+            :data:`~dualmm.solvers.base.DEFAULT_SINGULAR_THRESHOLD` = 1e-6).
+
+    Raises:
+        InvalidParameterError: threshold not finite and > 0.
+    """
+
+    name: ClassVar[str] = "min_norm"
+
+    def __init__(self, singular_threshold: float = DEFAULT_SINGULAR_THRESHOLD) -> None:
+        self.singular_threshold = check_singular_threshold(singular_threshold)
+
+    def solve(self, problem: VelocityProblem) -> VelocitySolution:
+        """Eq. (11).
+
+        Raises:
+            SingularTaskError: σ_min(J) < singular_threshold; the message suggests the damped solver.
+        """
+        G = gram(problem.J, None)  # (m, m) J Jᵀ
+        sigma_min = smallest_singular_value(G)
+        raise_if_singular(sigma_min, self.singular_threshold, self.name)
+        v = right_inverse(problem, G)
+        return VelocitySolution(v, "ok", sigma_min, bounds_violation(problem, v))

@@ -1,0 +1,93 @@
+"""The velocity problem a solver consumes and the record it returns (build separate from solve).
+
+The controller builds a :class:`VelocityProblem` — J v = b of Eq. (10), optional bounds on v and an
+optional secondary velocity — and a solver turns it into a :class:`VelocitySolution`. Keeping the
+two apart lets a benchmark time the build and the solve on their own, as pink's ``build_ik`` /
+``solve_ik`` do.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from .._checks import as_array
+from ..bounds import VelocityBounds
+from ..errors import InvalidArrayError, InvalidParameterError
+
+__all__ = ["STATUSES", "VelocityProblem", "VelocitySolution"]
+
+STATUSES = {
+    "ok": "J v = b solved exactly (Eq. (11) or its weighted form); every bound given holds",
+    "damped": "damped least squares near a singularity: J v ≈ b, ‖v‖ bounded",
+    "constrained": "optimum of the bounded QP: bounds active or J singular, J v ≈ b (least squares)",
+    "regularized": "qp without bounds on a singular J: the regularised least-squares velocity",
+    "recovered": "bounds contradict each other: the box holds, the linear rows relaxed by the least amount",
+    "clipped": "the QP solver failed: the regularised least-squares velocity clipped to the box",
+}
+"""Every status a solver may report, with its meaning."""
+
+
+@dataclass(frozen=True)
+class VelocityProblem:
+    """Find v with J v = b (Eq. (10)), optionally within bounds and near a secondary velocity.
+
+    Attributes:
+        J: (m, nv) task Jacobian (m = 6 for the formation task), with respect to v.
+        b: (m,) required task velocity, b of Eq. (10).
+        bounds: constraints on v, or None.
+        secondary: (nv,) velocity v0 to follow in the null space of J, or None.
+
+    Raises:
+        InvalidArrayError: J or b not finite or of inconsistent shapes; bounds or secondary of
+            another nv than J.
+        InvalidParameterError: bounds not a :class:`VelocityBounds`.
+    """
+
+    J: npt.NDArray[np.float64]
+    b: npt.NDArray[np.float64]
+    bounds: VelocityBounds | None = None
+    secondary: npt.NDArray[np.float64] | None = None
+
+    def __post_init__(self) -> None:
+        J = as_array("J", self.J, (None, None))
+        m, nv = J.shape
+        object.__setattr__(self, "J", J)
+        object.__setattr__(self, "b", as_array("b", self.b, (m,)))
+        if self.bounds is not None:
+            if not isinstance(self.bounds, VelocityBounds):
+                raise InvalidParameterError(f"bounds must be a VelocityBounds or None; got {self.bounds!r}")
+            if self.bounds.nv != nv:
+                raise InvalidArrayError(
+                    f"bounds are for nv={self.bounds.nv} velocities but J has nv={nv} columns"
+                )
+        if self.secondary is not None:
+            object.__setattr__(self, "secondary", as_array("secondary", self.secondary, (nv,)))
+
+    @property
+    def nv(self) -> int:
+        """Number of velocity components (columns of J)."""
+        return int(self.J.shape[1])
+
+
+@dataclass(frozen=True)
+class VelocitySolution:
+    """What a solver returns.
+
+    Attributes:
+        v: (nv,) velocity command [m/s, rad/s], always finite.
+        status: one of :data:`STATUSES`.
+        sigma_min: smallest singular value of J M^(-1/2) (of J itself when M = I).
+        bounds_violation: largest amount by which v breaks the problem's bounds (0 without bounds;
+            min_norm, damped and weighted do not enforce bounds, they only measure this).
+        info: solver details (damping, QP exit flag, iterations, ...).
+    """
+
+    v: npt.NDArray[np.float64]
+    status: str
+    sigma_min: float
+    bounds_violation: float = 0.0
+    info: dict[str, Any] = field(default_factory=dict)

@@ -1,0 +1,67 @@
+"""Weighted minimum norm: the cheapest v (in ½vᵀMv) that achieves J v = b, plus a null-space objective."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy.typing as npt
+
+from .base import (
+    DEFAULT_SINGULAR_THRESHOLD,
+    Solver,
+    bounds_violation,
+    check_singular_threshold,
+    check_weights,
+    check_weights_fit,
+    gram,
+    raise_if_singular,
+    right_inverse,
+    smallest_singular_value,
+)
+from .problem import VelocityProblem, VelocitySolution
+
+__all__ = ["WeightedSolver"]
+
+
+class WeightedSolver(Solver):
+    """min ½(v − v0)ᵀM(v − v0) s.t. J v = b, M = diag(weights):
+
+        v = v0 + M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹(b − J v0).
+
+    Without a secondary velocity v0 this is min ½vᵀMv; a large weight makes a joint (e.g. the
+    platform columns) costlier, so the arms do more of the work. v0 (``problem.secondary``, e.g. a
+    pull of the arms towards a posture) enters through the M-weighted null-space projector
+    I − M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹J, so it never changes J v. With ``weights=None`` (M = I) and no v0 this
+    is Eq. (11). Bounds are only measured.
+
+    Args:
+        weights: (nv,) diagonal of M, every entry > 0; None for M = I.
+        singular_threshold: σ_min(J M^(-1/2)) below which the task counts as singular.
+
+    Raises:
+        InvalidArrayError: weights not a finite positive vector.
+        InvalidParameterError: threshold not finite and > 0.
+    """
+
+    name: ClassVar[str] = "weighted"
+
+    def __init__(
+        self, weights: npt.ArrayLike | None = None, singular_threshold: float = DEFAULT_SINGULAR_THRESHOLD
+    ) -> None:
+        self.weights = check_weights(weights)
+        self._inverse = None if self.weights is None else 1.0 / self.weights  # diagonal of M⁻¹
+        self.singular_threshold = check_singular_threshold(singular_threshold)
+
+    def solve(self, problem: VelocityProblem) -> VelocitySolution:
+        """The weighted minimum-norm velocity.
+
+        Raises:
+            InvalidArrayError: weights not of length nv.
+            SingularTaskError: σ_min(J M^(-1/2)) < singular_threshold.
+        """
+        check_weights_fit(self._inverse, problem.nv)
+        G = gram(problem.J, self._inverse)  # (m, m) J M⁻¹ Jᵀ
+        sigma_min = smallest_singular_value(G)
+        raise_if_singular(sigma_min, self.singular_threshold, self.name)
+        v = right_inverse(problem, G, self._inverse)
+        return VelocitySolution(v, "ok", sigma_min, bounds_violation(problem, v))
