@@ -30,7 +30,9 @@ from .errors import (
 from .example_robots import load_example_robot
 from .formation import Formation, formation_coordinates, formation_gradients
 from .mecanum import YOUBOT_BASE, MecanumBase, wheel_speeds
+from .result import Result
 from .robot import DEFAULT_URDF, Robot, load_robot
+from .simulation import simulate
 from .solvers import (
     SOLVERS,
     STATUSES,
@@ -42,6 +44,18 @@ from .solvers import (
     VelocitySolution,
     WeightedSolver,
     make_solver,
+)
+from .trajectories import (
+    FunctionTrajectory,
+    SampledTrajectory,
+    Trajectory,
+    circle,
+    from_csv,
+    lemniscate,
+    line,
+    load_trajectory,
+    paper,
+    to_csv,
 )
 
 __version__ = "0.1.0"
@@ -56,6 +70,7 @@ __all__ = [
     "DampedSolver",
     "DualmmError",
     "Formation",
+    "FunctionTrajectory",
     "InfeasibleProblemError",
     "InvalidArrayError",
     "InvalidParameterError",
@@ -63,11 +78,14 @@ __all__ = [
     "MinNormSolver",
     "NumericalMethodsController",
     "QPSolver",
+    "Result",
     "Robot",
+    "SampledTrajectory",
     "SimulationError",
     "SingularFormationError",
     "SingularTaskError",
     "Solver",
+    "Trajectory",
     "TrajectoryFileError",
     "URDFError",
     "UnknownFrameError",
@@ -76,12 +94,20 @@ __all__ = [
     "VelocitySolution",
     "WeightedSolver",
     "__version__",
+    "circle",
     "formation_coordinates",
     "formation_gradients",
+    "from_csv",
+    "lemniscate",
+    "line",
     "load_example_robot",
     "load_robot",
+    "load_trajectory",
     "make_solver",
+    "paper",
+    "simulate",
     "task_difference",
+    "to_csv",
     "wheel_speeds",
     "wrap_angle",
 ]

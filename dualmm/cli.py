@@ -1,0 +1,470 @@
+"""The ``dualmm`` command: ``dualmm simulate`` runs an experiment and writes what it shows.
+
+    dualmm simulate                        # the paper's Section 4 scenario, into out/
+    dualmm simulate --trajectory circle --solver qp --out out/circle
+    dualmm simulate --trajectory my_path.csv --period 0.01 --gains 0.8
+    dualmm view out/result.npz             # replay a saved run in Meshcat
+    dualmm sweep --gains 0.5,0.7,0.9       # a grid of runs on Dask (dualmm/sweep/)
+
+Exit status: 0 success; 1 the run stopped early (a failed solve; its results are still
+written); 2 bad arguments or input, reported as one ``dualmm: error: ...`` line on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, NoReturn
+
+import numpy as np
+
+from .angles import TASK_DIM
+from .controller import NumericalMethodsController
+from .errors import DualmmError, InvalidParameterError
+from .formation import ANGLE_CONVENTIONS, Formation
+from .result import Result
+from .robot import Robot, load_robot
+from .simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
+from .solvers import SOLVERS
+from .trajectories import LIBRARY, Trajectory, load_trajectory
+
+__all__ = ["add_scenario_arguments", "build_parser", "format_summary", "main", "scenario_from_args"]
+
+PROG = "dualmm"
+EXAMPLE_ROBOT_NAMES = ("pr2", "baxter")
+
+
+class UsageError(Exception):
+    """A command-line mistake: reported as one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser that raises :class:`UsageError` instead of printing usage and exiting."""
+
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
+# --- the scenario options, shared by simulate (and sweep) ------------------------------------
+
+
+def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options that describe an experiment: robot, trajectory, controller, integrator."""
+    group = parser.add_argument_group("experiment")
+    group.add_argument(
+        "--trajectory",
+        default="paper",
+        metavar="NAME|FILE.csv",
+        help=f"desired formation hd(t): a library trajectory ({', '.join(LIBRARY)}) starting from the "
+        "home formation, or a CSV file with header t,x,y,z,d,theta,phi [s, m, m, m, m, rad, rad], "
+        "interpolated by a cubic spline (default: paper, the Section 4 scenario)",
+    )
+    group.add_argument(
+        "--duration",
+        type=_positive,
+        metavar="S",
+        help="simulated time [s] (default: the trajectory's own length, 30 s for paper)",
+    )
+    group.add_argument(
+        "--period",
+        type=_positive,
+        default=DEFAULT_PERIOD,
+        metavar="T0",
+        help=f"control period T0 [s] (default: {DEFAULT_PERIOD})",
+    )
+    group.add_argument(
+        "--gains",
+        type=_gains,
+        default=DEFAULT_GAINS,
+        metavar="W",
+        help="diagonal of W in Eq. (10), each strictly in (0, 1): one value for all six task rows, or "
+        f"six comma-separated values for x,y,z,d,theta,phi (default: {DEFAULT_GAINS}); the error "
+        "shrinks by the factor w every period",
+    )
+    group.add_argument(
+        "--solver",
+        choices=tuple(SOLVERS),
+        default="min_norm",
+        help="velocity solver: min_norm (Eq. (11)), damped (least squares near singularities), weighted "
+        "(weighted norm), qp (joint position, joint speed and wheel speed limits as constraints) "
+        "(default: min_norm)",
+    )
+    group.add_argument(
+        "--angles",
+        choices=ANGLE_CONVENTIONS,
+        default="spherical",
+        help="formation angles: spherical (azimuth/elevation of the object, singular only when vertical) "
+        "or paper (theta=atan2(rz,rx), phi=atan2(ry,rx)) (default: spherical)",
+    )
+    group.add_argument(
+        "--integrator",
+        choices=("lie", "euler"),
+        default="lie",
+        help="state update: lie (pinocchio.integrate, exact on SE(2)) or euler (the paper's forward Euler "
+        "on Eq. (5)) (default: lie)",
+    )
+    group.add_argument(
+        "--robot",
+        default="youbot",
+        metavar="youbot|pr2|baxter|FILE.urdf",
+        help="the robot: the bundled dual-arm KUKA youBot, PR2 or Baxter from example-robot-data on a "
+        "planar base, or a URDF whose tool frames are arm1_tool and arm2_tool (default: youbot)",
+    )
+    perturbations = parser.add_argument_group("perturbations (robustness studies)")
+    perturbations.add_argument(
+        "--noise",
+        type=_non_negative,
+        default=0.0,
+        metavar="STD",
+        help="standard deviation of Gaussian noise on the measured h [m for x,y,z,d; rad for theta,phi] "
+        "(default: 0)",
+    )
+    perturbations.add_argument(
+        "--delay-steps",
+        type=_non_negative_int,
+        default=0,
+        metavar="N",
+        help="the controller sees the state of N periods ago (default: 0)",
+    )
+    perturbations.add_argument(
+        "--stuck-joint",
+        metavar="JOINT",
+        help="a joint (e.g. arm1_joint2) whose velocity is forced to 0 (default: none)",
+    )
+    perturbations.add_argument("--seed", type=int, default=0, help="seed of the noise (default: 0)")
+
+
+def scenario_from_args(args: argparse.Namespace) -> tuple[Robot, NumericalMethodsController, Trajectory]:
+    """The robot, controller and trajectory the scenario options describe.
+
+    Raises:
+        DualmmError: a robot, trajectory file or parameter that cannot be used.
+    """
+    robot = _robot(args.robot)
+    controller = NumericalMethodsController(args.period, args.gains, solver=args.solver)
+    h0 = Formation(robot, args.angles).coordinates(robot.home)
+    return robot, controller, load_trajectory(args.trajectory, h0)
+
+
+def _robot(spec: str) -> Robot:
+    if spec == "youbot":
+        return load_robot()
+    if spec in EXAMPLE_ROBOT_NAMES:
+        from .example_robots import load_example_robot
+
+        return load_example_robot(spec)
+    if not spec.lower().endswith(".urdf"):
+        raise InvalidParameterError(
+            f"--robot must be youbot, {', '.join(EXAMPLE_ROBOT_NAMES)} or a .urdf file; got {spec!r}"
+        )
+    return load_robot(spec)
+
+
+# --- simulate --------------------------------------------------------------------------------
+
+
+def _add_simulate(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "simulate",
+        help="run the closed loop and write results, figures and a replay",
+        description="Run the closed loop of Fig. 2 on a trajectory and write, into --out: result.npz (the "
+        "time series), summary.json (final and largest errors, speeds, limit margins), the figures "
+        "fig3_stroboscope.png ... fig8_arm_speeds.png and wheel_speeds.png, and replay.html (an "
+        "interactive Meshcat replay). Exit status 1 if the run stopped early.",
+    )
+    add_scenario_arguments(parser)
+    output = parser.add_argument_group("output")
+    output.add_argument(
+        "--out", type=Path, default=Path("out"), metavar="DIR", help="output folder (default: out)"
+    )
+    output.add_argument("--no-plots", action="store_true", help="do not write the figures")
+    output.add_argument("--no-html", action="store_true", help="do not write replay.html")
+    output.add_argument(
+        "--meshcat",
+        action="store_true",
+        help="show the run live in a Meshcat viewer (a local server; its URL is printed), then replay it "
+        "there until Ctrl-C",
+    )
+    parser.set_defaults(run=_run_simulate)
+
+
+def _run_simulate(args: argparse.Namespace) -> int:
+    args.out.mkdir(parents=True, exist_ok=True)  # fail on an unusable folder before the run
+    robot, controller, trajectory = scenario_from_args(args)
+    live = _live_view(robot, trajectory, args.period) if args.meshcat else None
+    try:
+        result = simulate(
+            robot,
+            controller,
+            trajectory,
+            duration=args.duration,
+            integrator=args.integrator,
+            angles=args.angles,
+            noise=args.noise,
+            delay_steps=args.delay_steps,
+            stuck_joint=args.stuck_joint,
+            seed=args.seed,
+            callback=live,
+        )
+    finally:
+        if live is not None:
+            live.close()
+    out = args.out
+    written = [result.save(out / "result.npz"), result.save_summary(out / "summary.json")]
+    if not args.no_plots:
+        from .plots import save_figures
+
+        written += save_figures(result, robot, out)
+    if not args.no_html:
+        html = _save_replay(result, robot, out / "replay.html")
+        if html is not None:
+            written.append(html)
+    print(format_summary(result, written), flush=True)
+    status = 0
+    if not result.completed:
+        print(f"{PROG}: warning: the run stopped at {result.reason}", file=sys.stderr)
+        status = 1
+    if args.meshcat:  # replay the run in the browser until Ctrl-C
+        status = max(status, _viewer().view(result, robot))
+    return status
+
+
+def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
+    """A short text report of a run: settings, status, final and largest errors, speeds, files."""
+    summary = result.summary()
+    p = result.parameters
+    gains = np.asarray(p.get("gains") or [np.nan])
+    gains_text = f"{gains[0]:g}" if np.all(gains == gains[0]) else ",".join(f"{g:g}" for g in gains)
+    lines = [
+        f"{p['trajectory']['name']} trajectory, {summary['duration']:g} s, T0 = {p['period']:g} s, "
+        f"W = {gains_text}, solver {p['solver']}, angles {p['angles']}, integrator {p['integrator']}",
+        f"status: {result.status}"
+        + (f" ({result.reason})" if result.reason else "")
+        + f"; {result.steps} steps in {result.wall_time:.2f} s"
+        + (f" ({summary['steps_per_second']:.0f} steps/s)" if summary["steps_per_second"] else ""),
+    ]
+    if summary["final_error"] is not None:
+        lines.append("final |e|: " + _errors(summary["final_error"]))
+        lines.append("max   |e|: " + _errors(summary["max_error"]))
+        speed, margin = summary["max_speed"], summary["margin"]
+        names = result.limits.get("joint_names", [])
+        arm = max((speed[name] for name in names), default=0.0)
+        wheel_limit = result.limits.get("max_wheel_speed")
+        lines.append(
+            f"max speeds: u_l {speed['u_l']:.3g} m/s, u_m {speed['u_m']:.3g} m/s, omega {speed['omega']:.3g} "
+            f"rad/s, joints {arm:.3g} rad/s, wheels {speed['wheel']:.3g} rad/s"
+            + (f" (limit {wheel_limit:g})" if wheel_limit is not None else "")
+        )
+        position = margin.get("joint_position") or {}
+        values = [m for m in position.values() if m is not None]
+        if values:
+            lines.append(f"smallest joint-limit margin: {min(values):.3g} rad")
+    if written:
+        folder = Path(written[0]).parent
+        lines.append(f"wrote {len(written)} files to {folder}/: " + ", ".join(Path(w).name for w in written))
+    return "\n".join(lines)
+
+
+def _errors(errors: dict[str, float]) -> str:
+    units = {"x": "m", "y": "m", "z": "m", "d": "m", "theta": "rad", "phi": "rad"}
+    return ", ".join(f"{name} {value:.2e} {units[name]}" for name, value in errors.items())
+
+
+# --- view ------------------------------------------------------------------------------------
+
+
+def _add_view(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "view",
+        help="replay a saved run in Meshcat, or write its replay HTML",
+        description="Replay a result.npz written by 'dualmm simulate' in a Meshcat viewer (or, with "
+        "--html, write a self-contained replay page). The robot is rebuilt from the URDF recorded in "
+        "the result.",
+    )
+    parser.add_argument(
+        "result",
+        type=Path,
+        nargs="?",
+        default=Path("out/result.npz"),
+        metavar="RESULT",
+        help="a result.npz, or a folder holding one (default: out/result.npz)",
+    )
+    parser.add_argument(
+        "--html", type=Path, metavar="FILE", help="write the replay to this HTML file and exit"
+    )
+    parser.set_defaults(run=_run_view)
+
+
+def _run_view(args: argparse.Namespace) -> int:
+    path = args.result / "result.npz" if args.result.is_dir() else args.result
+    result = Result.load(path)
+    robot = _robot_of(result)
+    if args.html is not None:
+        written = _save_replay(result, robot, args.html)
+        if written is None:
+            raise UsageError("writing a replay needs the Meshcat viewer (dualmm.viewer), not available here")
+        print(f"wrote {written}")
+        return 0
+    return int(_viewer().view(result, robot, speed=args.speed))
+
+
+def _robot_of(result: Result) -> Robot:
+    """The robot a result was computed with, rebuilt from its recorded URDF and tools."""
+    recorded = result.parameters.get("robot", {})
+    urdf, tools = recorded.get("urdf"), recorded.get("tools")
+    if not urdf:
+        return load_robot()
+    return load_robot(urdf, tools=tuple(tools)) if tools else load_robot(urdf)
+
+
+# --- hooks to the viewer (dualmm/viewer.py, optional) ---------------------------------------
+
+
+def _viewer_module() -> Any:
+    """``dualmm.viewer`` if it is installed (it provides ``Visualizer``), else None."""
+    if importlib.util.find_spec("dualmm.viewer") is None:
+        return None
+    from . import viewer
+
+    return viewer if hasattr(viewer, "Visualizer") else None
+
+
+def _viewer() -> Any:
+    viewer = _viewer_module()
+    if viewer is None:
+        raise UsageError("the Meshcat viewer (dualmm.viewer) is not available in this installation")
+    return viewer
+
+
+def _save_replay(result: Result, robot: Robot, path: Path) -> Path | None:
+    """Write the self-contained Meshcat replay HTML; None when the viewer is not available."""
+    viewer = _viewer_module()
+    if viewer is None:
+        return None
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with viewer.Visualizer(robot) as visualizer:
+        return visualizer.save_html(result, path)
+
+
+LIVE_FRAME_PERIOD = 0.04
+"""Simulated time [s] between two frames of the live view (25 frames per simulated second)."""
+
+
+def _live_view(robot: Robot, trajectory: Trajectory, period: float) -> Any:
+    """The live Meshcat callback of ``--meshcat`` (it prints the viewer's URL)."""
+    every = max(1, round(LIVE_FRAME_PERIOD / period))
+    return _viewer().live_callback(robot, trajectory=trajectory, every=every)
+
+
+# --- sweep (dualmm/sweep/: its options and its run) ------------------------------------------
+
+
+def _add_sweep(subparsers: Any) -> None:
+    from . import sweep
+
+    parser = subparsers.add_parser(
+        "sweep",
+        help=sweep.HELP,
+        description=sweep.DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sweep.add_arguments(parser)
+    parser.set_defaults(run=sweep.run)
+
+
+# --- argument types --------------------------------------------------------------------------
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0; got {text!r}") from None
+    if not np.isfinite(value) or value <= 0.0:
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0; got {text!r}")
+    return value
+
+
+def _non_negative(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number ≥ 0; got {text!r}") from None
+    if not np.isfinite(value) or value < 0.0:
+        raise argparse.ArgumentTypeError(f"expected a finite number ≥ 0; got {text!r}")
+    return value
+
+
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer ≥ 0; got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer ≥ 0; got {text!r}")
+    return value
+
+
+def _gains(text: str) -> float | tuple[float, ...]:
+    parts = [part.strip() for part in text.split(",")]
+    expected = f"one number or {TASK_DIM} comma-separated numbers, each strictly between 0 and 1"
+    try:
+        values = tuple(float(part) for part in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {expected}; got {text!r}") from None
+    if len(values) not in (1, TASK_DIM) or not all(0.0 < value < 1.0 for value in values):
+        raise argparse.ArgumentTypeError(f"expected {expected}; got {text!r}")
+    return values[0] if len(values) == 1 else values
+
+
+# --- entry point -----------------------------------------------------------------------------
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``dualmm`` parser and its subcommands."""
+    parser = _Parser(
+        prog=PROG,
+        description="Cooperative control of a dual-arm mobile manipulator by numerical methods "
+        "(the paper's Eq. (10)-(11) on a KUKA youBot with two arms).",
+        epilog="Exit status: 0 success, 1 the run stopped early, 2 bad arguments or input. "
+        f"See '{PROG} COMMAND --help' for each command's options.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    _add_simulate(subparsers)
+    _add_view(subparsers)
+    _add_sweep(subparsers)
+    return parser
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("dualmm")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``dualmm`` command with ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
+    try:
+        args = build_parser().parse_args(argv)
+        return args.run(args)
+    except (UsageError, DualmmError) as exc:
+        return _fail(str(exc))
+    except OSError as exc:
+        return _fail(f"{exc.filename or ''}: {exc.strerror or exc}".lstrip(": "))
+    except SystemExit as exc:  # --help and --version
+        return exc.code if isinstance(exc.code, int) else 0
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+
+
+def _fail(message: str) -> int:
+    print(f"{PROG}: error: {' '.join(message.split())}", file=sys.stderr)
+    return 2

@@ -1,0 +1,322 @@
+"""The paper's figures (Figs. 3–8) and the wheel speeds, from a simulation result.
+
+Every function takes a result record (duck-typed: arrays ``t`` (K,), ``q`` (K, nq), ``v`` (K, nv),
+``h``, ``hd``, ``e`` (K, 6) and ``wheels`` (K, 4), as :class:`dualmm.result.Result` has) and
+returns a :class:`matplotlib.figure.Figure` built without pyplot, so nothing stays open in a
+global figure manager; :func:`save_figures` writes them all as PNG files.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+from matplotlib.figure import Figure
+
+from .angles import TASK_LABELS
+
+__all__ = [
+    "FIGURES",
+    "plot_arm_speeds",
+    "plot_paths",
+    "plot_platform_speeds",
+    "plot_position_errors",
+    "plot_shape_errors",
+    "plot_stroboscope",
+    "plot_wheel_speeds",
+    "save_figures",
+]
+
+_DPI = 120
+_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
+_OBJECT_COLOR = "saddlebrown"
+
+
+# --- kinematics of the drawing ---------------------------------------------------------------
+
+
+def _skeleton(robot: Any, q: npt.NDArray[np.float64]) -> dict[str, Any]:
+    """Points to draw the robot at q: link segments, platform outline, tool positions (world, [m])."""
+    model, data = robot.model, robot.data
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    platform = _platform_outline(robot, data)
+    top = platform[0, 2] if platform is not None else None
+    segments = []
+    for joint in range(2, model.njoints):
+        parent = model.parents[joint]
+        end = data.oMi[joint].translation
+        if parent >= 2:
+            segments.append(np.stack([data.oMi[parent].translation, end]))
+        elif top is not None:  # an arm mounted on the platform: a post from its top
+            segments.append(np.stack([[end[0], end[1], top], end]))
+    tools = []
+    for frame_id in robot.tool_frame_ids:
+        tool = data.oMf[frame_id].translation.copy()
+        segments.append(np.stack([data.oMi[model.frames[frame_id].parentJoint].translation, tool]))
+        tools.append(tool)
+    return {"segments": segments, "platform": platform, "tools": tools}
+
+
+def _platform_outline(robot: Any, data: pin.Data) -> npt.NDArray[np.float64] | None:
+    """(5, 3) closed top edge of the platform's largest box in the world, or None if it has none."""
+    boxes = [
+        g
+        for g in robot.visual_model.geometryObjects
+        if g.parentJoint == 1 and hasattr(g.geometry, "halfSide")
+    ]
+    if not boxes:
+        return None
+    box = max(boxes, key=lambda g: float(np.prod(g.geometry.halfSide)))
+    hx, hy, hz = box.geometry.halfSide
+    corners = np.array([[hx, hy, hz], [-hx, hy, hz], [-hx, -hy, hz], [hx, -hy, hz], [hx, hy, hz]])
+    placement = data.oMi[1] * box.placement
+    return corners @ placement.rotation.T + placement.translation
+
+
+def _tool_paths(robot: Any, q: npt.NDArray[np.float64]) -> tuple[npt.NDArray[np.float64], ...]:
+    """(K, 3) world paths [m] of the two tools over the configurations q (K, nq)."""
+    model, data = robot.model, robot.data
+    paths = np.empty((2, q.shape[0], 3))
+    for k, q_k in enumerate(q):
+        pin.forwardKinematics(model, data, q_k)
+        for i, frame_id in enumerate(robot.tool_frame_ids):
+            paths[i, k] = pin.updateFramePlacement(model, data, frame_id).translation
+    return paths[0], paths[1]
+
+
+def _set_limits_3d(ax: Any, points: npt.NDArray[np.float64], to_scale: bool) -> None:
+    """Fit the axes of a 3D plot to ``points`` (N, 3): to scale (one metre is as long on every
+    axis), or each axis stretched to its own range."""
+    low, high = points.min(axis=0), points.max(axis=0)
+    pad = 0.05 * max(float(np.max(high - low)), 1e-3)
+    low, high = low - pad, high + pad
+    if not to_scale:  # widen flat ranges so that a constant coordinate does not fill the box
+        centre, half = 0.5 * (low + high), np.maximum(0.5 * (high - low), 0.1 * pad / 0.05)
+        low, high = centre - half, centre + half
+    ax.set_xlim(low[0], high[0])
+    ax.set_ylim(low[1], high[1])
+    ax.set_zlim(low[2], high[2])
+    ax.set_box_aspect(tuple(high - low) if to_scale else (1.0, 1.0, 0.7))
+
+
+def _label_3d(ax: Any) -> None:
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+
+
+def _frame_indices(count: int, frames: int) -> npt.NDArray[np.intp]:
+    return np.unique(np.linspace(0, count - 1, max(2, min(frames, count))).round().astype(int))
+
+
+# --- the figures -----------------------------------------------------------------------------
+
+
+def plot_stroboscope(result: Any, robot: Any, frames: int = 10) -> Figure:
+    """Fig. 3: stroboscopic 3D view of the robot carrying the object.
+
+    Draws the robot (links as lines from the Pinocchio joint placements, the platform's top
+    outline) and the object (the bar between the tools) at ``frames`` evenly spaced instants,
+    later instants darker, over the desired and actual paths of the point of interest.
+
+    Args:
+        result: the result record (uses ``t``, ``q``, ``h``, ``hd``).
+        robot: the :class:`dualmm.robot.Robot` that was simulated.
+        frames: number of instants drawn.
+    """
+    figure = Figure(figsize=(8.0, 6.5), dpi=_DPI)
+    ax = figure.add_subplot(projection="3d")
+    points = [np.asarray(result.h)[:, :3], np.asarray(result.hd)[:, :3]]
+    indices = _frame_indices(len(result.t), frames)
+    for n, k in enumerate(indices):
+        shade = 0.25 + 0.75 * n / max(1, len(indices) - 1)
+        drawing = _skeleton(robot, np.asarray(result.q[k]))
+        for segment in drawing["segments"]:
+            ax.plot(*segment.T, color=(0.1, 0.1, 0.5), alpha=shade, lw=1.5)
+            points.append(segment)
+        if drawing["platform"] is not None:
+            ax.plot(*drawing["platform"].T, color="0.3", alpha=shade, lw=1.2)
+            points.append(drawing["platform"])
+        bar = np.stack(drawing["tools"])
+        ax.plot(
+            *bar.T, color=_OBJECT_COLOR, alpha=shade, lw=4, label="object" if n == len(indices) - 1 else None
+        )
+    ax.plot(*np.asarray(result.hd)[:, :3].T, "k--", lw=1, label="desired point of interest")
+    ax.plot(*np.asarray(result.h)[:, :3].T, color="tab:red", lw=1.2, label="point of interest")
+    _set_limits_3d(ax, np.concatenate(points), to_scale=True)
+    _label_3d(ax)
+    ax.set_title(f"Stroboscopic movement ({len(indices)} instants over {result.t[-1]:.1f} s)")
+    ax.legend(loc="upper left", fontsize="small")
+    return figure
+
+
+def plot_paths(result: Any, robot: Any) -> Figure:
+    """Fig. 4: paths of the two tools and of the point of interest against the desired path [m]."""
+    figure = Figure(figsize=(8.0, 6.5), dpi=_DPI)
+    ax = figure.add_subplot(projection="3d")
+    tool1, tool2 = _tool_paths(robot, np.asarray(result.q))
+    h, hd = np.asarray(result.h), np.asarray(result.hd)
+    ax.plot(*hd[:, :3].T, "k--", lw=1.2, label="desired point of interest")
+    ax.plot(*h[:, :3].T, color="tab:red", lw=1.5, label="point of interest")
+    ax.plot(*tool1.T, color=_COLORS[0], lw=1.2, label=f"tool 1 ({robot.tools[0]})")
+    ax.plot(*tool2.T, color=_COLORS[1], lw=1.2, label=f"tool 2 ({robot.tools[1]})")
+    for path, marker in ((h[:, :3], "o"), (tool1, "o"), (tool2, "o")):
+        ax.scatter(*path[0], marker=marker, s=15, color="k")
+    _set_limits_3d(ax, np.concatenate([hd[:, :3], h[:, :3], tool1, tool2]), to_scale=False)
+    _label_3d(ax)
+    ax.set_title("Paths of the tools and of the point of interest\n(dots: start; axes not to scale)")
+    ax.legend(loc="upper left", fontsize="small")
+    return figure
+
+
+def _time_axes(figure: Figure, rows: int) -> list[Any]:
+    axes = figure.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
+    for ax in axes:
+        ax.grid(True, alpha=0.4)
+    axes[-1].set_xlabel("t [s]")
+    return list(axes)
+
+
+def plot_position_errors(result: Any) -> Figure:
+    """Fig. 5: position errors of the point of interest e_x, e_y, e_z [m] over time."""
+    figure = Figure(figsize=(8.0, 4.5), dpi=_DPI, layout="constrained")
+    (ax,) = _time_axes(figure, 1)
+    t, e = np.asarray(result.t), np.asarray(result.e)
+    for row in range(3):
+        ax.plot(t, e[:, row], color=_COLORS[row], label=f"$e_{TASK_LABELS[row]}$")
+    ax.set_ylabel("position error [m]")
+    ax.set_title("Errors of position of the point of interest (hd − h)")
+    ax.legend()
+    return figure
+
+
+def plot_shape_errors(result: Any) -> Figure:
+    """Fig. 6: shape errors of the object: e_d [m] and e_θ, e_φ [rad] over time."""
+    figure = Figure(figsize=(8.0, 5.5), dpi=_DPI, layout="constrained")
+    ax_d, ax_angles = _time_axes(figure, 2)
+    t, e = np.asarray(result.t), np.asarray(result.e)
+    ax_d.plot(t, e[:, 3], color=_COLORS[0], label="$e_d$")
+    ax_d.set_ylabel("distance error [m]")
+    ax_d.legend()
+    ax_angles.plot(t, e[:, 4], color=_COLORS[1], label=r"$e_\theta$")
+    ax_angles.plot(t, e[:, 5], color=_COLORS[2], label=r"$e_\phi$")
+    ax_angles.set_ylabel("angle error [rad]")
+    ax_angles.legend()
+    ax_d.set_title("Errors of shape of the object (hd − h, angles wrapped)")
+    return figure
+
+
+def _limit_lines(ax: Any, limit: float | None, label: str) -> None:
+    if limit is not None and np.isfinite(limit):
+        ax.axhline(limit, color="k", ls=":", lw=1, label=label)
+        ax.axhline(-limit, color="k", ls=":", lw=1)
+
+
+def plot_platform_speeds(result: Any, robot: Any | None = None) -> Figure:
+    """Fig. 7: platform speeds u_l, u_m [m/s] and ω [rad/s] (Eq. (5) inputs) over time.
+
+    With ``robot``, its platform speed limits are drawn as dotted lines when a speed comes within
+    half of them.
+    """
+    figure = Figure(figsize=(8.0, 5.5), dpi=_DPI, layout="constrained")
+    ax_linear, ax_angular = _time_axes(figure, 2)
+    t, v = np.asarray(result.t), np.asarray(result.v)
+    limits = None if robot is None else np.asarray(robot.platform_speed_limits)
+    ax_linear.plot(t, v[:, 0], color=_COLORS[0], label="$u_l$ (forward)")
+    ax_linear.plot(t, v[:, 1], color=_COLORS[1], label="$u_m$ (left)")
+    ax_linear.set_ylabel("linear speed [m/s]")
+    ax_angular.plot(t, v[:, 2], color=_COLORS[2], label=r"$\omega$")
+    ax_angular.set_ylabel("angular speed [rad/s]")
+    if limits is not None and np.max(np.abs(v[:, :3]) / limits, initial=0.0) > 0.5:
+        _limit_lines(ax_linear, float(limits[0]), "limit")
+        _limit_lines(ax_angular, float(limits[2]), "limit")
+    ax_linear.legend()
+    ax_angular.legend()
+    ax_linear.set_title("Omnidirectional platform speeds")
+    return figure
+
+
+def plot_arm_speeds(result: Any, robot: Any | None = None) -> Figure:
+    """Fig. 8: joint speeds of each arm [rad/s] over time, one panel per arm.
+
+    With ``robot``, the arms' joints are found from ``robot.arm_velocity_indices`` and the joint
+    speed limit is drawn (or noted, when the speeds stay below half of it); without it,
+    v[:, 3:7] and v[:, 7:11] are taken as the two arms.
+    """
+    figure = Figure(figsize=(8.0, 6.0), dpi=_DPI, layout="constrained")
+    axes = _time_axes(figure, 2)
+    t, v = np.asarray(result.t), np.asarray(result.v)
+    if robot is not None:
+        arms = [np.asarray(i) for i in robot.arm_velocity_indices]
+        max_speed = robot.joint_limits()[2]
+    else:
+        arms, max_speed = [np.arange(3, 7), np.arange(7, 11)], None
+    for arm, (ax, indices) in enumerate(zip(axes, arms), start=1):
+        for n, index in enumerate(indices):
+            ax.plot(t, v[:, index], label=rf"$\dot q_{{{n + 1}{arm}}}$")
+        if max_speed is not None:
+            limit = float(np.min(max_speed[indices - 3]))
+            if np.max(np.abs(v[:, indices]), initial=0.0) > 0.5 * limit:
+                _limit_lines(ax, limit, "limit")
+            else:
+                ax.text(
+                    0.01,
+                    0.03,
+                    f"limit ±{limit:.3g} rad/s, off scale",
+                    transform=ax.transAxes,
+                    fontsize="small",
+                )
+        ax.set_ylabel(f"arm {arm} joint speed [rad/s]")
+        ax.legend(ncol=5, fontsize="small", loc="upper right")
+    axes[0].set_title("Robotic arm joint speeds")
+    return figure
+
+
+def plot_wheel_speeds(result: Any, robot: Any | None = None) -> Figure:
+    """The four mecanum wheel speeds [rad/s] over time, with the wheel-speed limit.
+
+    Wheels in the order front-left, front-right, rear-left, rear-right (:mod:`dualmm.mecanum`).
+    """
+    figure = Figure(figsize=(8.0, 4.5), dpi=_DPI, layout="constrained")
+    (ax,) = _time_axes(figure, 1)
+    t, wheels = np.asarray(result.t), np.asarray(result.wheels)
+    for n, name in enumerate(("front left", "front right", "rear left", "rear right")):
+        ax.plot(t, wheels[:, n], color=_COLORS[n], label=name)
+    base = None if robot is None else robot.base
+    if base is not None:
+        _limit_lines(ax, float(base.max_wheel_speed), f"limit ±{base.max_wheel_speed:g} rad/s")
+    ax.set_ylabel("wheel speed [rad/s]")
+    ax.set_title("Mecanum wheel speeds" + ("" if base is not None or robot is None else " (no mecanum base)"))
+    ax.legend(ncol=5, fontsize="small", loc="upper right")
+    return figure
+
+
+FIGURES = {
+    "fig3_stroboscope": lambda result, robot: plot_stroboscope(result, robot),
+    "fig4_paths": lambda result, robot: plot_paths(result, robot),
+    "fig5_position_errors": lambda result, robot: plot_position_errors(result),
+    "fig6_shape_errors": lambda result, robot: plot_shape_errors(result),
+    "fig7_platform_speeds": lambda result, robot: plot_platform_speeds(result, robot),
+    "fig8_arm_speeds": lambda result, robot: plot_arm_speeds(result, robot),
+    "wheel_speeds": lambda result, robot: plot_wheel_speeds(result, robot),
+}
+"""File stem → function building the figure from (result, robot)."""
+
+
+def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
+    """Write every figure of :data:`FIGURES` as ``out_dir/<name>.png``; returns the paths.
+
+    The folder is created if needed.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, build in FIGURES.items():
+        path = out_dir / f"{name}.png"
+        build(result, robot).savefig(path, bbox_inches="tight")
+        paths.append(path)
+    return paths

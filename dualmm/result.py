@@ -1,0 +1,216 @@
+"""The record of a closed-loop run: its time series, its parameters, and a summary of them.
+
+Row k of every array is the instant t_k = k·T0: the configuration q(k), the formation h(k) it
+has, the desired hd(k), the error e(k) = wrap(hd(k) − h(k)), and the velocity v(k) applied from
+t_k to t_k+1 (the last row's v is the command computed at the last state, not applied).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from .angles import TASK_LABELS
+from .errors import SimulationError
+
+__all__ = ["ARRAYS", "Result"]
+
+ARRAYS = ("t", "q", "v", "h", "hd", "e", "wheels", "joints", "solver_status")
+"""Names of the time series of a :class:`Result`, all with K rows."""
+
+_FORMAT = "dualmm.result/1"
+
+
+@dataclass
+class Result:
+    """Time series and parameters of a simulation run (K rows, K − 1 integration steps).
+
+    Attributes:
+        t: (K,) times [s].
+        q: (K, nq) configurations.
+        v: (K, nv) velocities [u_l, u_m, ω, q̇...] applied, in the platform frame (Eq. (5)).
+        h: (K, 6) formation coordinates [m, m, m, m, rad, rad] (true, without measurement noise).
+        hd: (K, 6) desired formation.
+        e: (K, 6) tracking error wrap(hd − h).
+        wheels: (K, 4) mecanum wheel speeds [rad/s] (FL, FR, RL, RR); zeros for a robot
+            without a mecanum base.
+        joints: (K, nv − 3) joint angles [rad] of every one-DOF joint, in the order of v[3:].
+        solver_status: (K,) the solver's status at each step (``dualmm.solvers.STATUSES``;
+            ``"halted"`` where a stopped run stopped).
+        parameters: the run's settings: period, gains, solver, angles, integrator, trajectory,
+            robot, perturbations, q0 (JSON-serialisable).
+        limits: joint names, lower/upper limits [rad], speed limits [rad/s], wheel-speed limit
+            [rad/s] (None without a mecanum base), platform speed limits: what
+            :meth:`summary` measures margins against.
+        status: ``"completed"`` or ``"stopped"`` (a solve failed or the state left the finite).
+        reason: why a stopped run stopped ("" when completed).
+        wall_time: seconds the run took.
+    """
+
+    t: npt.NDArray[np.float64]
+    q: npt.NDArray[np.float64]
+    v: npt.NDArray[np.float64]
+    h: npt.NDArray[np.float64]
+    hd: npt.NDArray[np.float64]
+    e: npt.NDArray[np.float64]
+    wheels: npt.NDArray[np.float64]
+    joints: npt.NDArray[np.float64]
+    solver_status: npt.NDArray[np.str_]
+    parameters: dict[str, Any] = field(default_factory=dict)
+    limits: dict[str, Any] = field(default_factory=dict)
+    status: str = "completed"
+    reason: str = ""
+    wall_time: float = 0.0
+
+    @property
+    def steps(self) -> int:
+        """Number of integration steps, K − 1 (0 for an empty run)."""
+        return max(0, len(self.t) - 1)
+
+    @property
+    def completed(self) -> bool:
+        """True if the run went to the end of its duration."""
+        return self.status == "completed"
+
+    # -- files ----------------------------------------------------------------------------------
+
+    def save(self, path: str | Path) -> Path:
+        """Write the record to an ``.npz`` file (arrays + JSON metadata, no pickle); returns it."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        metadata = {
+            "format": _FORMAT,
+            "parameters": self.parameters,
+            "limits": self.limits,
+            "status": self.status,
+            "reason": self.reason,
+            "wall_time": self.wall_time,
+        }
+        arrays = {name: np.asarray(getattr(self, name)) for name in ARRAYS}
+        with path.open("wb") as stream:
+            np.savez_compressed(stream, metadata=np.array(json.dumps(_jsonable(metadata))), **arrays)
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> Result:
+        """Read a record written by :meth:`save`.
+
+        Raises:
+            SimulationError: the file is missing or is not a dualmm result.
+        """
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as archive:
+                metadata = json.loads(str(archive["metadata"]))
+                arrays = {name: archive[name] for name in ARRAYS}
+        except FileNotFoundError as exc:
+            raise SimulationError(f"no result file {path}") from exc
+        except (OSError, KeyError, ValueError) as exc:
+            raise SimulationError(
+                f"{path} is not a dualmm result file (.npz from Result.save): {exc}"
+            ) from exc
+        if metadata.get("format") != _FORMAT:
+            raise SimulationError(
+                f"{path}: unknown result format {metadata.get('format')!r}; expected {_FORMAT!r}"
+            )
+        names = {f.name for f in fields(cls)}
+        return cls(**arrays, **{k: v for k, v in metadata.items() if k in names})
+
+    # -- summary --------------------------------------------------------------------------------
+
+    def summary(self) -> dict[str, Any]:
+        """Final and largest errors, largest speeds and limit margins of the run (JSON-ready).
+
+        Keys: ``status``, ``reason``, ``steps``, ``duration`` [s], ``wall_time`` [s],
+        ``steps_per_second``; ``solver_status`` (steps per solver status); ``final_error``
+        and ``max_error`` (|e| per coordinate x, y, z, d [m], theta, phi [rad]);
+        ``max_speed`` (|u_l|, |u_m| [m/s], |ω| [rad/s], each joint [rad/s], ``wheel``
+        [rad/s]); ``margin`` — the smallest distance to each limit over the run, negative when
+        it was broken: ``joint_position`` [rad] and ``joint_speed`` [rad/s] per joint,
+        ``wheel_speed`` [rad/s] (None without wheels), ``platform_speed`` (u_l, u_m, ω);
+        ``parameters``. Errors and speeds are None for an empty run.
+        """
+        summary: dict[str, Any] = {
+            "status": self.status,
+            "reason": self.reason,
+            "steps": self.steps,
+            "duration": float(self.t[-1]) if len(self.t) else 0.0,
+            "wall_time": self.wall_time,
+            "steps_per_second": self.steps / self.wall_time if self.wall_time > 0 else None,
+        }
+        if len(self.t) == 0:
+            summary.update(solver_status={}, final_error=None, max_error=None, max_speed=None, margin=None)
+            summary["parameters"] = self.parameters
+            return _jsonable(summary)
+        abs_e = np.abs(self.e)
+        names_found, counts = np.unique(self.solver_status, return_counts=True)
+        summary["solver_status"] = dict(zip(names_found.tolist(), counts.tolist()))
+        summary["final_error"] = dict(zip(TASK_LABELS, abs_e[-1]))
+        summary["max_error"] = dict(zip(TASK_LABELS, abs_e.max(axis=0)))
+        abs_v = np.abs(self.v).max(axis=0)
+        names = self.limits.get("joint_names", [f"joint{i}" for i in range(self.v.shape[1] - 3)])
+        summary["max_speed"] = {
+            "u_l": abs_v[0],
+            "u_m": abs_v[1],
+            "omega": abs_v[2],
+            **dict(zip(names, abs_v[3:])),
+            "wheel": float(np.abs(self.wheels).max()),
+        }
+        margin: dict[str, Any] = {}
+        if self.limits:
+            lower = _floats(self.limits["lower"], -np.inf)  # None (from JSON): unbounded
+            upper = _floats(self.limits["upper"], np.inf)
+            position = np.minimum(self.joints - lower, upper - self.joints).min(axis=0)
+            margin["joint_position"] = dict(zip(names, position))
+            margin["joint_speed"] = dict(zip(names, _floats(self.limits["max_speed"], np.inf) - abs_v[3:]))
+            wheel_limit = self.limits.get("max_wheel_speed")
+            margin["wheel_speed"] = (
+                None if wheel_limit is None else wheel_limit - summary["max_speed"]["wheel"]
+            )
+            platform = _floats(self.limits["platform_speed"], np.inf) - abs_v[:3]
+            margin["platform_speed"] = dict(zip(("u_l", "u_m", "omega"), platform))
+        summary["margin"] = margin
+        summary["parameters"] = self.parameters
+        return _jsonable(summary)
+
+    def save_summary(self, path: str | Path) -> Path:
+        """Write :meth:`summary` as indented JSON (``summary.json``); returns the path."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(self.summary(), indent=2) + "\n", encoding="utf-8")
+        return path
+
+    def __repr__(self) -> str:
+        duration = float(self.t[-1]) if len(self.t) else 0.0
+        return (
+            f"Result({self.steps} steps, {duration:g} s, status={self.status!r}"
+            + (f", reason={self.reason!r}" if self.reason else "")
+            + ")"
+        )
+
+
+def _floats(values: Any, fill: float) -> npt.NDArray[np.float64]:
+    """A float array of ``values`` with None (an infinite limit after JSON) replaced by ``fill``."""
+    return np.array([fill if x is None else x for x in values], dtype=np.float64)
+
+
+def _jsonable(value: Any) -> Any:
+    """``value`` with numpy scalars/arrays turned into Python floats/lists, inf/NaN into None."""
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        return float(value) if np.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value

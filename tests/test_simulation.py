@@ -1,0 +1,312 @@
+"""The closed loop: convergence, O(T0²) tracking, integrators, limits under qp, perturbations, records."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from dualmm.angles import task_difference
+from dualmm.controller import NumericalMethodsController
+from dualmm.errors import InvalidArrayError, InvalidParameterError, SimulationError, SingularTaskError
+from dualmm.formation import Formation
+from dualmm.result import ARRAYS, Result
+from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, HALTED, simulate
+from dualmm.trajectories import SampledTrajectory, circle, line, paper
+
+LIMIT_TOLERANCE = 1e-9
+
+
+@pytest.fixture(scope="module")
+def h0(robot):
+    return Formation(robot).coordinates(robot.home)
+
+
+@pytest.fixture(scope="module")
+def paper_run(robot, h0):
+    """The default scenario: paper trajectory, T0 = 0.05 s, W = 0.9, min_norm."""
+    return simulate(robot, NumericalMethodsController(DEFAULT_PERIOD, DEFAULT_GAINS), paper(h0))
+
+
+def steady_state_error(robot, h0, period):
+    """Largest |e| over the second half of a smooth circle started without error."""
+    result = simulate(robot, NumericalMethodsController(period, 0.9), circle(h0, radius=0.2, period=20.0))
+    return np.abs(result.e[len(result.t) // 2 :]).max()
+
+
+def test_home_configuration_is_inside_the_limits_with_the_tools_about_30_cm_apart(robot, h0):
+    lower, upper, _ = robot.joint_limits()
+    joints = robot.joint_positions(robot.home)
+    assert np.all(joints > lower) and np.all(joints < upper)
+    assert 0.25 < h0[3] < 0.35
+
+
+def test_default_scenario_converges_without_nan(paper_run):
+    result = paper_run
+    assert result.status == "completed" and result.reason == ""
+    assert len(result.t) == 601 and result.t[-1] == pytest.approx(30.0)
+    for name in ARRAYS[:-1]:
+        assert np.all(np.isfinite(getattr(result, name))), name
+    final = np.abs(result.e[-1])
+    assert np.all(final[:4] < 1e-3)  # x, y, z, d [m]
+    assert np.all(final[4:] < 1e-3)  # θ, φ [rad]
+    assert np.abs(result.e[0]).max() > 0.01  # it started with an error to remove
+
+
+def test_error_first_contracts_by_w_each_period(paper_run):
+    # e(k+1) = W e(k) on the linearised plant (Eq. (12)-(14)); the real one follows closely
+    # while the error is large compared to the O(T0²) residual.
+    e = paper_run.e
+    for row in (0, 1, 2, 4, 5):
+        np.testing.assert_allclose(e[1:6, row] / e[:5, row], DEFAULT_GAINS, rtol=2e-2)
+
+
+def test_recorded_series_are_consistent(robot, paper_run):
+    result = paper_run
+    formation = Formation(robot)
+    for k in (0, 123, 600):
+        np.testing.assert_allclose(result.h[k], formation.coordinates(result.q[k]), atol=1e-14)
+        np.testing.assert_allclose(result.e[k], task_difference(result.hd[k], result.h[k]), atol=1e-15)
+    np.testing.assert_allclose(
+        result.q[1], robot.integrate(result.q[0], result.v[0], DEFAULT_PERIOD), atol=1e-15
+    )
+    # wheels from the mecanum formula of the youBot, written out independently
+    R, k = 0.0475, 0.228 + 0.158
+    u_l, u_m, omega = result.v[:, 0], result.v[:, 1], result.v[:, 2]
+    expected = np.stack(
+        [u_l - u_m - k * omega, u_l + u_m + k * omega, u_l + u_m - k * omega, u_l - u_m + k * omega]
+    )
+    np.testing.assert_allclose(result.wheels, expected.T / R, atol=1e-12)
+    assert set(result.solver_status) == {"ok"}
+
+
+def test_steady_state_tracking_error_is_second_order_in_the_period(robot, h0):
+    errors = [steady_state_error(robot, h0, period) for period in (0.04, 0.02, 0.01)]
+    ratios = np.array(errors[:-1]) / np.array(errors[1:])
+    assert np.all((ratios > 3.0) & (ratios < 5.0)), (errors, ratios)
+
+
+def test_lie_and_euler_integrators_differ_by_first_order_in_the_period(robot, h0):
+    differences = []
+    for period in (0.04, 0.02, 0.01):
+        controller = NumericalMethodsController(period, 0.9)
+        trajectory = circle(h0, radius=0.2, period=20.0)
+        lie = simulate(robot, controller, trajectory, integrator="lie")
+        euler = simulate(robot, controller, trajectory, integrator="euler")
+        assert lie.parameters["integrator"] == "lie" and euler.parameters["integrator"] == "euler"
+        differences.append(np.abs(lie.q - euler.q).max())
+    ratios = np.array(differences[:-1]) / np.array(differences[1:])
+    assert differences[0] > 1e-7  # they do differ: the platform turns (ω ≠ 0)
+    assert np.all((ratios > 1.6) & (ratios < 2.4)), (differences, ratios)
+
+
+def test_lie_and_euler_agree_exactly_when_the_platform_does_not_turn(robot, h0):
+    controller = NumericalMethodsController(0.04, 0.9)
+    trajectory = circle(h0, radius=0.2, period=20.0)
+    runs = [simulate(robot, controller, trajectory, integrator=m, stuck_joint=2) for m in ("lie", "euler")]
+    assert np.all(runs[0].v[:, 2] == 0.0)  # ω held at 0
+    np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0, atol=1e-13)
+    rng = np.random.default_rng(7)
+    for _ in range(20):  # and the integrator itself, on random states
+        q = robot.random_configuration(rng)
+        v = rng.normal(size=robot.nv)
+        v[2] = 0.0
+        np.testing.assert_allclose(
+            robot.integrate(q, v, 0.05, "lie"), robot.integrate(q, v, 0.05, "euler"), rtol=0, atol=1e-15
+        )
+
+
+def assert_within_limits(robot, result):
+    """Every step keeps joints inside their limits and every speed within its limit."""
+    lower, upper, max_speed = robot.joint_limits()
+    assert np.all(result.joints >= lower - LIMIT_TOLERANCE)
+    assert np.all(result.joints <= upper + LIMIT_TOLERANCE)
+    assert np.all(np.abs(result.v[:, 3:]) <= max_speed + LIMIT_TOLERANCE)
+    assert np.all(np.abs(result.v[:, :3]) <= robot.platform_speed_limits + LIMIT_TOLERANCE)
+    assert np.all(np.abs(result.wheels) <= 10.0 + LIMIT_TOLERANCE)
+
+
+def test_qp_keeps_every_limit_on_a_trajectory_faster_than_the_platform(robot, h0):
+    fast = line(h0, displacement=(1.5, 0.5, 0.0), speed=1.0)  # 1 m/s; the wheels allow 0.475 m/s
+    result = simulate(robot, NumericalMethodsController(0.05, 0.9, solver="qp"), fast, duration=8.0)
+    assert result.status == "completed"
+    assert np.all(np.isfinite(result.e))
+    assert_within_limits(robot, result)
+    assert np.abs(result.wheels).max() > 10.0 - 1e-6  # the wheel limit was reached, and held
+    assert "constrained" in set(result.solver_status)
+    assert np.abs(result.e[-1]).max() < 1e-3  # and it catches up once the line ends
+    unconstrained = simulate(robot, NumericalMethodsController(0.05, 0.9), fast)
+    assert np.abs(unconstrained.wheels).max() > 15.0  # min_norm alone would break the limit
+
+
+def test_qp_keeps_the_joint_limits_when_the_target_is_out_of_reach(robot, h0):
+    upward = line(h0, displacement=(0.0, 0.0, 0.6), speed=0.3)  # above what the arms reach
+    result = simulate(robot, NumericalMethodsController(0.05, 0.9, solver="qp"), upward)
+    assert np.all(np.isfinite(result.e)) and result.status == "completed"
+    assert_within_limits(robot, result)
+    assert result.e[-1, 2] > 0.05  # the height cannot be reached
+
+
+def test_solve_failure_stops_the_run_and_keeps_the_steps_before(robot, h0):
+    class FailsAtStep:
+        def __init__(self, step):
+            self.inner = NumericalMethodsController(0.05, 0.9)
+            self.period, self.gains, self.solver = self.inner.period, self.inner.gains, self.inner.solver
+            self.calls, self.step = 0, step
+
+        def build(self, *args, **kwargs):
+            return self.inner.build(*args, **kwargs)
+
+        def solve(self, problem):
+            self.calls += 1
+            if self.calls > self.step:
+                raise SingularTaskError("J is singular (test)")
+            return self.inner.solve(problem)
+
+    result = simulate(robot, FailsAtStep(10), paper(h0), duration=2.0)
+    assert result.status == "stopped"
+    assert "step 10" in result.reason and "SingularTaskError" in result.reason
+    assert len(result.t) == 11  # rows 0..9 complete, row 10: the state where it halted
+    assert result.solver_status[-1] == HALTED and np.all(result.v[-1] == 0.0)
+    assert np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.e))
+    reference = simulate(robot, NumericalMethodsController(0.05, 0.9), paper(h0), duration=2.0)
+    np.testing.assert_array_equal(result.q, reference.q[:11])
+
+
+def test_singular_formation_stops_the_run_without_nan(robot, h0):
+    closing = h0.copy()
+    closing[3] = 1e-8  # ask the tools to meet: the angles become undefined
+    trajectory = SampledTrajectory([0.0, 5.0], [h0, closing])
+    result = simulate(robot, NumericalMethodsController(0.05, 0.9), trajectory, duration=8.0)
+    assert result.status == "stopped" and "SingularFormationError" in result.reason
+    assert 0 < len(result.t) < 161
+    for name in ARRAYS[:-1]:
+        assert np.all(np.isfinite(getattr(result, name))), name
+
+
+def test_measurement_noise_is_seeded_and_leaves_the_recorded_h_true(robot, h0):
+    controller = NumericalMethodsController(0.05, 0.9)
+    runs = [simulate(robot, controller, paper(h0), duration=3.0, noise=1e-3, seed=s) for s in (1, 1, 2)]
+    np.testing.assert_array_equal(runs[0].q, runs[1].q)
+    assert np.abs(runs[0].q - runs[2].q).max() > 1e-6
+    formation = Formation(robot)
+    np.testing.assert_allclose(runs[0].h[-1], formation.coordinates(runs[0].q[-1]), atol=1e-14)
+    clean = simulate(robot, controller, paper(h0), duration=3.0)
+    noisy_error = np.abs(runs[0].e[-20:, :3]).max()
+    assert 1e-5 < noisy_error < 1e-2  # perturbed, still bounded
+    assert np.abs(clean.e[-20:, :3]).max() < noisy_error
+    assert runs[0].parameters["perturbations"]["noise"] == [1e-3] * 6
+
+
+def test_delay_feeds_the_controller_the_state_of_n_periods_ago(robot, h0):
+    class Recorder(NumericalMethodsController):
+        def build(self, h, J, hd_now, hd_next, bounds=None, secondary=None):
+            self.seen.append(np.array(h))
+            return super().build(h, J, hd_now, hd_next, bounds, secondary)
+
+    controller = Recorder(0.05, 0.9)
+    controller.seen = []
+    result = simulate(robot, controller, paper(h0), duration=2.0, delay_steps=3)
+    seen = np.array(controller.seen)
+    np.testing.assert_array_equal(seen[3:], result.h[:-3])
+    np.testing.assert_array_equal(seen[:3], np.tile(result.h[0], (3, 1)))
+
+
+def test_stuck_joint_keeps_its_angle(robot, h0):
+    result = simulate(
+        robot, NumericalMethodsController(0.05, 0.9), paper(h0), duration=4.0, stuck_joint="arm1_joint2"
+    )
+    index = 3 + 1  # v = [u_l, u_m, ω, arm1 q1, arm1 q2, ...]
+    assert np.all(result.v[:, index] == 0.0)
+    np.testing.assert_allclose(result.joints[:, 1], result.joints[0, 1], atol=1e-15)
+    assert np.abs(result.v[:, 3]).max() > 0.0
+    assert np.abs(result.e[-1]).max() < 5e-3  # the other ten DOF still do the six-row task
+
+
+def test_callback_sees_every_step(robot, h0):
+    calls = []
+    result = simulate(
+        robot,
+        NumericalMethodsController(0.05, 0.9),
+        paper(h0),
+        duration=1.0,
+        callback=lambda *a: calls.append(a),
+    )
+    assert [c[0] for c in calls] == list(range(len(result.t)))
+    np.testing.assert_array_equal(calls[5][2], result.q[5])
+    assert calls[5][1] == pytest.approx(0.25)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error"),
+    [
+        ({"integrator": "rk4"}, InvalidParameterError),
+        ({"angles": "euler"}, InvalidParameterError),
+        ({"duration": 0.0}, InvalidParameterError),
+        ({"noise": -1.0}, InvalidParameterError),
+        ({"noise": [0.1, 0.1]}, InvalidParameterError),
+        ({"delay_steps": -1}, InvalidParameterError),
+        ({"delay_steps": 1.5}, InvalidParameterError),
+        ({"stuck_joint": "elbow"}, LookupError),
+        ({"stuck_joint": 11}, InvalidParameterError),
+        ({"q0": np.zeros(11)}, InvalidArrayError),
+    ],
+)
+def test_simulate_rejects_bad_arguments(robot, h0, kwargs, error):
+    with pytest.raises(error):
+        simulate(robot, NumericalMethodsController(0.05, 0.9), paper(h0), **kwargs)
+
+
+def test_result_round_trips_through_npz_and_summary_json(tmp_path, paper_run):
+    path = paper_run.save(tmp_path / "run" / "result.npz")
+    loaded = Result.load(path)
+    for name in ARRAYS:
+        np.testing.assert_array_equal(getattr(loaded, name), getattr(paper_run, name))
+    assert loaded.parameters == json.loads(json.dumps(paper_run.summary()["parameters"]))
+    assert loaded.status == paper_run.status and loaded.wall_time == paper_run.wall_time
+    assert loaded.summary() == paper_run.summary()
+    summary = json.loads(paper_run.save_summary(tmp_path / "summary.json").read_text())
+    assert summary["steps"] == 600 and summary["status"] == "completed"
+    assert summary["parameters"]["solver"] == "min_norm" and summary["parameters"]["gains"] == [0.9] * 6
+    assert summary["parameters"]["trajectory"]["name"] == "paper"
+    np.testing.assert_allclose(summary["final_error"]["x"], abs(paper_run.e[-1, 0]))
+    np.testing.assert_allclose(summary["max_error"]["phi"], np.abs(paper_run.e[:, 5]).max())
+    np.testing.assert_allclose(summary["max_speed"]["wheel"], np.abs(paper_run.wheels).max())
+    np.testing.assert_allclose(summary["margin"]["wheel_speed"], 10.0 - np.abs(paper_run.wheels).max())
+    lower, upper, max_speed = (
+        np.array(a)
+        for a in (paper_run.limits["lower"], paper_run.limits["upper"], paper_run.limits["max_speed"])
+    )
+    j = paper_run.joints[:, 1]
+    np.testing.assert_allclose(
+        summary["margin"]["joint_position"]["arm1_joint2"], min((j - lower[1]).min(), (upper[1] - j).min())
+    )
+    np.testing.assert_allclose(
+        summary["margin"]["joint_speed"]["arm2_joint4"], max_speed[7] - np.abs(paper_run.v[:, 10]).max()
+    )
+    assert summary["solver_status"] == {"ok": 601}
+
+
+def test_result_load_refuses_other_files(tmp_path):
+    with pytest.raises(SimulationError, match="no result file"):
+        Result.load(tmp_path / "none.npz")
+    other = tmp_path / "other.npz"
+    np.savez(other, a=np.zeros(3))
+    with pytest.raises(SimulationError, match="not a dualmm result"):
+        Result.load(other)
+
+
+def test_robot_without_mecanum_base_reports_zero_wheel_speeds():
+    from dualmm.example_robots import load_example_robot
+
+    pr2 = load_example_robot("pr2")  # a planar base without wheels
+    assert pr2.base is None
+    h0 = Formation(pr2).coordinates(pr2.home)
+    result = simulate(pr2, NumericalMethodsController(0.05, 0.9), paper(h0), duration=1.0)
+    assert result.status == "completed"
+    assert result.wheels.shape == (21, 4) and np.all(result.wheels == 0.0)
+    assert result.q.shape == (21, pr2.nq) and result.v.shape == (21, pr2.nv)
+    summary = result.summary()
+    assert summary["margin"]["wheel_speed"] is None and math.isfinite(summary["max_speed"]["u_l"])
