@@ -16,6 +16,7 @@ from .angles import TASK_LABELS, task_difference, wrap_angle
 from .bounds import VelocityBounds
 from .controller import NumericalMethodsController
 from .errors import (
+    ClusterError,
     DualmmError,
     InfeasibleProblemError,
     InvalidArrayError,
@@ -67,6 +68,7 @@ __all__ = [
     "TASK_LABELS",
     "YOUBOT_BASE",
     "AnalyticModel",
+    "ClusterError",
     "DampedSolver",
     "DualmmError",
     "Formation",

@@ -8,6 +8,7 @@ for names), so ``except ValueError`` keeps working for callers who do not know d
 from __future__ import annotations
 
 __all__ = [
+    "ClusterError",
     "DualmmError",
     "InfeasibleProblemError",
     "InvalidArrayError",
@@ -65,3 +66,7 @@ class TrajectoryFileError(DualmmError, ValueError):
 
 class SimulationError(DualmmError):
     """A closed-loop run that cannot start or go on; what it computed is kept on the result."""
+
+
+class ClusterError(DualmmError):
+    """The Dask cluster of a sweep cannot be reached, has no workers, or cannot run dualmm."""

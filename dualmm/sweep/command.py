@@ -1,0 +1,244 @@
+"""``dualmm sweep``: a grid of closed-loop runs with Monte Carlo draws, on Dask.
+
+    dualmm sweep --gains 0.5,0.7,0.9 --periods 0.01,0.02 --solvers min_norm,qp --out out/sweep
+    dualmm sweep --trajectories paper,circle --samples 20 --seed 1 --q0-noise 0.05 --noise 1e-4
+    dualmm sweep --scheduler tcp://10.0.0.5:8786 --samples 500 --duration 10
+
+Writes DIR/sweep.csv (and sweep.parquet with pyarrow), DIR/heatmap.png, DIR/summary.json.
+Exit status: 0 every run has its row (stopped runs included); 1 the cluster could not be used,
+or some task failed on it (its row says why); 2 bad arguments, reported as one line on stderr
+before any cluster is started; 130 interrupted (Ctrl-C cancels the runs and closes the cluster).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import sys
+from pathlib import Path
+from typing import Any
+
+from ..errors import ClusterError, InvalidParameterError
+from .grid import SweepGrid, check_scheduler_address, parse_list
+from .output import REDUCTIONS, plot_heat_map, sweep_summary, write_csv, write_parquet, write_summary
+from .task import METRICS
+
+__all__ = ["DESCRIPTION", "HELP", "add_arguments", "grid_from_args", "run"]
+
+HELP = "run a grid of closed-loop simulations (gains × periods × solvers × trajectories × draws) on Dask"
+
+DESCRIPTION = __doc__
+"""The command's description for ``--help`` (examples and exit status)."""
+
+PROG = "dualmm"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the ``sweep`` options to ``parser``. Values are read as text and checked by :func:`run`."""
+    grid = parser.add_argument_group("grid (comma-separated values; every combination is run)")
+    grid.add_argument(
+        "--gains",
+        default="0.5,0.7,0.9",
+        metavar="W,...",
+        help="gains W, each in (0, 1), the same on all six task rows (default: 0.5,0.7,0.9)",
+    )
+    grid.add_argument(
+        "--periods", default="0.01,0.02", metavar="T0,...", help="control periods T0 [s] (default: 0.01,0.02)"
+    )
+    grid.add_argument(
+        "--solvers",
+        default="min_norm",
+        metavar="NAME,...",
+        help="velocity solvers: min_norm, damped, weighted, qp (default: min_norm)",
+    )
+    grid.add_argument(
+        "--trajectories",
+        default="paper",
+        metavar="NAME,...",
+        help="library trajectories (paper, circle, lemniscate, line) or CSV files readable by "
+        "every worker (default: paper)",
+    )
+    grid.add_argument(
+        "--noise",
+        default="0",
+        metavar="STD,...",
+        help="measurement-noise standard deviations on h [m, rad] (default: 0)",
+    )
+    grid.add_argument(
+        "--delay", default="0", metavar="STEPS,...", help="measurement delays [periods] (default: 0)"
+    )
+    draws = parser.add_argument_group("Monte Carlo draws (the same draws in every grid cell)")
+    draws.add_argument("--samples", default="1", metavar="N", help="draws per grid cell (default: 1)")
+    draws.add_argument("--seed", default="0", metavar="S", help="seed of the draws (default: 0)")
+    draws.add_argument(
+        "--q0-noise",
+        default="0",
+        metavar="RAD",
+        help="std of the start offsets of every arm joint [rad] (default: 0)",
+    )
+    draws.add_argument(
+        "--platform-noise",
+        default="0",
+        metavar="STD",
+        help="std of the start offsets of the platform x, y [m] and heading [rad] (default: 0)",
+    )
+    runs = parser.add_argument_group("runs")
+    runs.add_argument(
+        "--duration",
+        metavar="S",
+        help="simulated time of each run [s] (default: the trajectory's own, 30 s for paper)",
+    )
+    runs.add_argument(
+        "--tol-position",
+        default="1e-3",
+        metavar="M",
+        help="convergence threshold on x, y, z, d [m] (default: 1e-3)",
+    )
+    runs.add_argument(
+        "--tol-angle",
+        default="1e-3",
+        metavar="RAD",
+        help="convergence threshold on theta, phi [rad] (default: 1e-3)",
+    )
+    runs.add_argument(
+        "--angles",
+        default="spherical",
+        metavar="NAME",
+        help="formation angles: spherical or paper (default: spherical)",
+    )
+    runs.add_argument(
+        "--integrator",
+        default="lie",
+        metavar="NAME",
+        help="state update: lie (exact on SE(2)) or euler (the paper's Eq. (5)) (default: lie)",
+    )
+    output = parser.add_argument_group("output")
+    output.add_argument("--out", default="sweep", metavar="DIR", help="output folder (default: sweep)")
+    output.add_argument(
+        "--metric",
+        default="convergence_time",
+        metavar="COLUMN",
+        help=f"column shown by the heat map: {', '.join(METRICS)} (default: convergence_time, "
+        "the first time after which every |e| stays below its threshold)",
+    )
+    output.add_argument(
+        "--reduce",
+        default="median",
+        metavar="HOW",
+        help=f"reduction of each heat-map cell over trajectories, noises, delays and draws: "
+        f"{', '.join(REDUCTIONS)} (default: median)",
+    )
+    output.add_argument("--no-progress", action="store_true", help="no progress bar (default: on a terminal)")
+    cluster = parser.add_argument_group("cluster")
+    cluster.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help="run on this Dask scheduler's cluster (default: a local cluster, closed after the sweep)",
+    )
+    cluster.add_argument(
+        "--workers",
+        metavar="N",
+        help="local cluster: worker processes (default: one per "
+        "core); --scheduler: wait for at least N workers",
+    )
+
+
+def grid_from_args(args: argparse.Namespace) -> SweepGrid:
+    """The checked :class:`SweepGrid` of the parsed options.
+
+    Raises:
+        InvalidParameterError: a malformed or out-of-range option (also TrajectoryFileError for a
+            bad CSV trajectory); the message names the option.
+    """
+    return SweepGrid(
+        gains=parse_list("--gains", args.gains),
+        periods=parse_list("--periods", args.periods),
+        solvers=parse_list("--solvers", args.solvers, str),
+        trajectories=parse_list("--trajectories", args.trajectories, str),
+        noises=parse_list("--noise", args.noise),
+        delays=parse_list("--delay", args.delay, int),
+        samples=_one("--samples", args.samples, int),
+        seed=_one("--seed", args.seed, int),
+        q0_noise=_one("--q0-noise", args.q0_noise, float),
+        platform_noise=_one("--platform-noise", args.platform_noise, float),
+        duration=None if args.duration is None else _one("--duration", args.duration, float),
+        tol_position=_one("--tol-position", args.tol_position, float),
+        tol_angle=_one("--tol-angle", args.tol_angle, float),
+        angles=args.angles,
+        integrator=args.integrator,
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the sweep of the parsed options; returns the exit status (see the module docstring).
+
+    Every option is checked before a cluster is started; a bad one is one ``dualmm: error:``
+    line on stderr and status 2.
+    """
+    try:
+        grid = grid_from_args(args)
+        metric = _member("--metric", args.metric, METRICS)
+        reduction = _member("--reduce", args.reduce, REDUCTIONS)
+        scheduler = None if args.scheduler is None else check_scheduler_address(args.scheduler)
+        workers = None if args.workers is None else _one("--workers", args.workers, int)
+        if workers is not None and workers < 1:
+            raise InvalidParameterError(f"--workers must be an integer ≥ 1; got {args.workers!r}")
+        if importlib.util.find_spec("distributed") is None:
+            raise InvalidParameterError("dualmm sweep needs dask.distributed: pip install 'dualmm[sweep]'")
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+    except (ValueError, OSError) as exc:  # InvalidParameterError, TrajectoryFileError, mkdir
+        return _fail(str(exc), 2)
+
+    from .execute import dask_client, execute
+
+    specs = grid.runs()
+    progress = False if args.no_progress else None
+    try:
+        with dask_client(scheduler, workers) as client:
+            outcome = execute(client, specs, progress=progress, cluster=scheduler or "local")
+    except ClusterError as exc:
+        return _fail(str(exc), 1)
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted: the runs were cancelled and the cluster closed", file=sys.stderr)
+        return 130
+
+    files = [write_csv(outcome.rows, out / "sweep.csv")]
+    parquet = write_parquet(outcome.rows, out / "sweep.parquet")
+    if parquet is not None:
+        files.append(parquet)
+    figure = plot_heat_map(outcome.rows, grid, metric, reduction)
+    figure.savefig(out / "heatmap.png")
+    files.append(out / "heatmap.png")
+    summary = sweep_summary(grid, outcome, metric, reduction, files)
+    files.append(write_summary(summary, out / "summary.json"))
+
+    statuses = ", ".join(f"{count} {status}" for status, count in summary["status"].items())
+    print(
+        f"{len(outcome.rows)} runs on {len(outcome.workers)} worker(s) ({outcome.cluster}) in "
+        f"{outcome.wall_time:.3g} s, {summary['runs_per_second'] or 0:.3g} runs/s: {statuses}"
+    )
+    print("wrote " + ", ".join(str(path) for path in files))
+    if outcome.task_failures:
+        return _fail(
+            f"{len(outcome.task_failures)} task(s) failed on the cluster: runs {outcome.task_failures}", 1
+        )
+    return 0
+
+
+def _one(name: str, text: str, kind: type) -> Any:
+    values = parse_list(name, text, kind)
+    if len(values) != 1:
+        raise InvalidParameterError(f"{name} takes one value; got {text!r}")
+    return values[0]
+
+
+def _member(name: str, value: str, options: Any) -> str:
+    if value not in options:
+        raise InvalidParameterError(f"{name} must be one of {', '.join(options)}; got {value!r}")
+    return value
+
+
+def _fail(message: str, status: int) -> int:
+    print(f"{PROG}: error: {' '.join(message.split())}", file=sys.stderr)
+    return status
