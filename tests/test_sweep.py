@@ -8,11 +8,13 @@ time) so the file stays well under a minute and a half on two cores.
 from __future__ import annotations
 
 import argparse
+import csv
 import dataclasses
 import json
 import math
 import os
 import pickle
+import re
 import signal
 import socket
 import subprocess
@@ -531,7 +533,7 @@ def test_ctrl_c_cancels_the_sweep_and_closes_the_local_cluster(tmp_path):
             workers = {pid for pid in _children(process.pid) if _ignores_sigint(pid)}
             time.sleep(0.1)
         assert len(workers) == 2, "the local cluster's workers did not start"
-        time.sleep(1.0)  # the 200 runs (1000 steps each, ~20 s in all) are submitted and running
+        time.sleep(3.0)  # the 200 runs (1000 steps each, ~20 s in all) are submitted, some finished
         os.killpg(process.pid, signal.SIGINT)  # Ctrl-C: the whole group gets SIGINT
         stdout, stderr = process.communicate(timeout=60)
     finally:
@@ -539,11 +541,21 @@ def test_ctrl_c_cancels_the_sweep_and_closes_the_local_cluster(tmp_path):
             process.kill()
             process.wait()
     assert process.returncode == 130, stderr
-    assert stderr.strip().splitlines() == [
-        "dualmm: interrupted: the runs were cancelled and the cluster closed"
-    ]
+    (line,) = stderr.strip().splitlines()
+    assert re.fullmatch(
+        r"dualmm: interrupted: the (\d+) of 200 runs finished were written to .*sweep\.csv; "
+        r"the rest were cancelled and the cluster closed",
+        line,
+    ), line
     assert stdout == ""
-    assert not (out / "sweep.csv").exists()
+    finished = int(re.search(r"the (\d+) of", line).group(1))
+    assert 0 < finished < 200  # what was computed is kept, and the sweep did stop
+    with open(out / "sweep.csv", newline="") as table:
+        rows = list(csv.DictReader(table))
+    assert len(rows) == finished and len({row["index"] for row in rows}) == finished
+    assert all(row["status"] == "completed" for row in rows)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["interrupted"] is True and summary["runs"] == finished and summary["runs_planned"] == 200
     deadline = time.monotonic() + 10
     while any(map(_alive, workers)) and time.monotonic() < deadline:
         time.sleep(0.1)

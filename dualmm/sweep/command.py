@@ -2,12 +2,13 @@
 
     dualmm sweep --gains 0.5,0.7,0.9 --periods 0.01,0.02 --solvers min_norm,qp --out out/sweep
     dualmm sweep --trajectories paper,circle --samples 20 --seed 1 --q0-noise 0.05 --noise 1e-4
-    dualmm sweep --scheduler tcp://10.0.0.5:8786 --samples 500 --duration 10
+    dualmm sweep --scheduler tcp://scheduler-host:8786 --samples 500 --duration 10
 
 Writes DIR/sweep.csv (and sweep.parquet with pyarrow), DIR/heatmap.png, DIR/summary.json.
 Exit status: 0 every run has its row (stopped runs included); 1 the cluster could not be used,
 or some task failed on it (its row says why); 2 bad arguments, reported as one line on stderr
-before any cluster is started; 130 interrupted (Ctrl-C cancels the runs and closes the cluster).
+before any cluster is started; 130 interrupted (Ctrl-C cancels the pending runs, writes the
+finished ones and closes the cluster).
 """
 
 from __future__ import annotations
@@ -199,7 +200,7 @@ def run(args: argparse.Namespace) -> int:
             outcome = execute(client, specs, progress=progress, cluster=scheduler or "local")
     except ClusterError as exc:
         return _fail(str(exc), 1)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:  # before any run was submitted, or while the cluster closed
         print(f"{PROG}: interrupted: the runs were cancelled and the cluster closed", file=sys.stderr)
         return 130
 
@@ -213,6 +214,13 @@ def run(args: argparse.Namespace) -> int:
     summary = sweep_summary(grid, outcome, metric, reduction, files)
     files.append(write_summary(summary, out / "summary.json"))
 
+    if outcome.interrupted:
+        print(
+            f"{PROG}: interrupted: the {len(outcome.rows)} of {len(specs)} runs finished were written to "
+            f"{out / 'sweep.csv'}; the rest were cancelled and the cluster closed",
+            file=sys.stderr,
+        )
+        return 130
     statuses = ", ".join(f"{count} {status}" for status, count in summary["status"].items())
     print(
         f"{len(outcome.rows)} runs on {len(outcome.workers)} worker(s) ({outcome.cluster}) in "

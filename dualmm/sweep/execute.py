@@ -54,6 +54,8 @@ class SweepOutcome:
         workers: worker addresses known to the scheduler when the sweep started.
         task_failures: indices of the runs whose task itself failed (a bug, or a run that
             killed workers too often); their rows have status ``"error"``.
+        interrupted: Ctrl-C stopped the sweep: ``rows`` holds the runs finished before it, the
+            rest were cancelled.
     """
 
     rows: list[dict[str, Any]]
@@ -62,6 +64,7 @@ class SweepOutcome:
     scheduler: str = ""
     workers: list[str] = field(default_factory=list)
     task_failures: list[int] = field(default_factory=list)
+    interrupted: bool = False
 
     @property
     def rows_per_worker(self) -> dict[str, int]:
@@ -134,11 +137,11 @@ def execute(
         cluster: how to name the cluster in the outcome (``"local"`` or the address).
 
     Returns:
-        The rows sorted by run index, the wall time, the workers and the failed tasks.
+        The rows sorted by run index, the wall time, the workers and the failed tasks. On Ctrl-C
+        the pending tasks are cancelled and the rows finished so far come back, ``interrupted``.
 
     Raises:
         ClusterError: the cluster has no worker, or a worker cannot import dualmm.
-        KeyboardInterrupt: after cancelling the pending tasks.
     """
     from distributed import as_completed
     from tqdm import tqdm
@@ -164,12 +167,13 @@ def execute(
                 rows.setdefault(index, result)  # a run index is kept once, whatever happens
                 del pending[future.key]  # release the result held by the worker
                 bar.update()
-    except KeyboardInterrupt:
+        interrupted = False
+    except KeyboardInterrupt:  # keep what was computed; cancel the rest
         client.cancel(list(pending.values()), force=True)
-        raise
+        interrupted = True
     wall_time = time.perf_counter() - start
     missing = sorted(set(by_index) - set(rows))
-    if missing:  # as_completed yields every future once; this guards the invariant
+    if missing and not interrupted:  # as_completed yields every future once; this guards the invariant
         raise ClusterError(f"the cluster returned no result for run(s) {missing}")
     return SweepOutcome(
         rows=[rows[index] for index in sorted(rows)],
@@ -178,6 +182,7 @@ def execute(
         scheduler=str(client.scheduler.address),
         workers=workers,
         task_failures=sorted(failures),
+        interrupted=interrupted,
     )
 
 

@@ -203,6 +203,8 @@ def sweep_summary(
             "format": "dualmm.sweep/1",
             "grid": grid.as_dict(),
             "runs": len(rows),
+            "runs_planned": len(grid.runs()),
+            "interrupted": bool(getattr(outcome, "interrupted", False)),
             "status": dict(sorted(statuses.items())),
             "converged": sum(row.get("converged") is True for row in rows),
             "task_failures": list(outcome.task_failures),
