@@ -27,6 +27,7 @@ from .errors import (
     TrajectoryFileError,
     UnknownFrameError,
     URDFError,
+    ViewerServerError,
 )
 from .example_robots import load_example_robot
 from .formation import Formation, formation_coordinates, formation_gradients
@@ -61,6 +62,16 @@ from .trajectories import (
 
 __version__ = "0.1.0"
 
+
+def __getattr__(name: str) -> object:
+    """``dualmm.Visualizer``, imported on first use (meshcat is not loaded by ``import dualmm``)."""
+    if name == "Visualizer":
+        from .viewer import Visualizer
+
+        return Visualizer
+    raise AttributeError(f"module 'dualmm' has no attribute {name!r}")
+
+
 __all__ = [
     "DEFAULT_URDF",
     "SOLVERS",
@@ -94,6 +105,8 @@ __all__ = [
     "VelocityBounds",
     "VelocityProblem",
     "VelocitySolution",
+    "ViewerServerError",
+    "Visualizer",
     "WeightedSolver",
     "__version__",
     "circle",

@@ -13,7 +13,6 @@ written); 2 bad arguments or input, reported as one ``dualmm: error: ...`` line 
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -219,16 +218,16 @@ def _run_simulate(args: argparse.Namespace) -> int:
 
         written += save_figures(result, robot, out)
     if not args.no_html:
-        html = _save_replay(result, robot, out / "replay.html")
-        if html is not None:
-            written.append(html)
+        written.append(_save_replay(result, robot, out / "replay.html"))
     print(format_summary(result, written), flush=True)
     status = 0
     if not result.completed:
         print(f"{PROG}: warning: the run stopped at {result.reason}", file=sys.stderr)
         status = 1
     if args.meshcat:  # replay the run in the browser until Ctrl-C
-        status = max(status, _viewer().view(result, robot))
+        from .viewer import view
+
+        status = max(status, view(result, robot))
     return status
 
 
@@ -295,6 +294,13 @@ def _add_view(subparsers: Any) -> None:
     parser.add_argument(
         "--html", type=Path, metavar="FILE", help="write the replay to this HTML file and exit"
     )
+    parser.add_argument(
+        "--speed",
+        type=_positive,
+        default=1.0,
+        metavar="X",
+        help="playback speed of the live replay, a multiple of real time (default: 1.0)",
+    )
     parser.set_defaults(run=_run_view)
 
 
@@ -303,12 +309,11 @@ def _run_view(args: argparse.Namespace) -> int:
     result = Result.load(path)
     robot = _robot_of(result)
     if args.html is not None:
-        written = _save_replay(result, robot, args.html)
-        if written is None:
-            raise UsageError("writing a replay needs the Meshcat viewer (dualmm.viewer), not available here")
-        print(f"wrote {written}")
+        print(f"wrote {_save_replay(result, robot, args.html)}")
         return 0
-    return int(_viewer().view(result, robot, speed=args.speed))
+    from .viewer import view
+
+    return int(view(result, robot, speed=args.speed))
 
 
 def _robot_of(result: Result) -> Robot:
@@ -323,29 +328,12 @@ def _robot_of(result: Result) -> Robot:
 # --- hooks to the viewer (dualmm/viewer.py, optional) ---------------------------------------
 
 
-def _viewer_module() -> Any:
-    """``dualmm.viewer`` if it is installed (it provides ``Visualizer``), else None."""
-    if importlib.util.find_spec("dualmm.viewer") is None:
-        return None
-    from . import viewer
+def _save_replay(result: Result, robot: Robot, path: Path) -> Path:
+    """Write the self-contained Meshcat replay HTML (the viewer is imported only when needed)."""
+    from .viewer import Visualizer
 
-    return viewer if hasattr(viewer, "Visualizer") else None
-
-
-def _viewer() -> Any:
-    viewer = _viewer_module()
-    if viewer is None:
-        raise UsageError("the Meshcat viewer (dualmm.viewer) is not available in this installation")
-    return viewer
-
-
-def _save_replay(result: Result, robot: Robot, path: Path) -> Path | None:
-    """Write the self-contained Meshcat replay HTML; None when the viewer is not available."""
-    viewer = _viewer_module()
-    if viewer is None:
-        return None
     path.parent.mkdir(parents=True, exist_ok=True)
-    with viewer.Visualizer(robot) as visualizer:
+    with Visualizer(robot) as visualizer:
         return visualizer.save_html(result, path)
 
 
@@ -356,7 +344,9 @@ LIVE_FRAME_PERIOD = 0.04
 def _live_view(robot: Robot, trajectory: Trajectory, period: float) -> Any:
     """The live Meshcat callback of ``--meshcat`` (it prints the viewer's URL)."""
     every = max(1, round(LIVE_FRAME_PERIOD / period))
-    return _viewer().live_callback(robot, trajectory=trajectory, every=every)
+    from .viewer import live_callback
+
+    return live_callback(robot, trajectory=trajectory, every=every)
 
 
 # --- sweep (dualmm/sweep/: its options and its run) ------------------------------------------

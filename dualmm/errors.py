@@ -19,6 +19,7 @@ __all__ = [
     "TrajectoryFileError",
     "URDFError",
     "UnknownFrameError",
+    "ViewerServerError",
 ]
 
 
@@ -70,3 +71,7 @@ class SimulationError(DualmmError):
 
 class ClusterError(DualmmError):
     """The Dask cluster of a sweep cannot be reached, has no workers, or cannot run dualmm."""
+
+
+class ViewerServerError(DualmmError):
+    """The Meshcat server process could not be started (its stderr is in the message)."""

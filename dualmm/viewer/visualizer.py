@@ -1,0 +1,448 @@
+"""The Meshcat scene of a dual-arm mobile manipulator carrying an object along a path.
+
+What is drawn, under the Meshcat node ``/meshcat/dualmm``:
+
+- ``robot``: the robot from its URDF visuals (through Pinocchio's ``MeshcatVisualizer``);
+- ``carried``: the carried object, a bar from tool 1 to tool 2 (its length is d = ‖p2 − p1‖,
+  it turns with the segment r = p2 − p1), with the formation segment p1–p2 drawn inside it;
+- ``midpoint``: the point of interest c = (p1 + p2)/2; ``target``: the desired point hd[:3];
+- ``paths/desired``: the desired path of the point of interest (a line, drawn whole);
+- ``paths/actual``, ``paths/tool1``, ``paths/tool2``: the paths of c and of the two tools,
+  traced as the robot moves.
+
+The scene (and Meshcat's grid, the floor) is offset so that the run is centred on the origin,
+the point the camera orbits.
+
+A *result* is any object with ``t`` (K,) [s], ``q`` (K, nq), ``hd`` (K, 6) and ``h`` (K, 6)
+(``hd[:, :3]`` and ``h[:, :3]`` are the desired and actual point of interest [m]), such as
+:class:`dualmm.result.Result`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+import time
+from pathlib import Path
+from types import TracebackType
+from typing import Any, Protocol
+
+import meshcat
+import meshcat.geometry as mg
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+from meshcat.animation import Animation
+from pinocchio.visualize import MeshcatVisualizer
+
+from .._checks import as_array, positive_finite
+from ..errors import InvalidArrayError, InvalidParameterError
+from ..robot import Robot
+from .server import LoopbackServer
+from .trace import TracedPath
+
+__all__ = ["COLORS", "ResultLike", "Visualizer"]
+
+COLORS = {
+    "desired": 0x00B050,  # green: desired path of the point of interest, and its target point
+    "actual": 0xE00000,  # red: the path the point of interest took, and the point itself
+    "tool1": 0x00A0E0,  # cyan
+    "tool2": 0xA040FF,  # violet
+    "carried": 0x1050FF,  # blue bar
+    "segment": 0xFFD000,  # yellow formation segment p1–p2
+}
+"""Colours (0xRRGGBB) of the overlays; the youBot itself is orange, grey and black."""
+
+BACKGROUND = ([0.96, 0.96, 0.97], [0.78, 0.79, 0.82])
+"""Top and bottom colours (RGB in [0, 1]) of the background gradient: neutral greys."""
+
+ROOT = "dualmm"
+ROBOT = f"{ROOT}/robot"
+TRACED = ("actual", "tool1", "tool2")
+
+_FIELD_OF_VIEW = math.radians(75.0)  # Meshcat's default camera, vertical
+_VIEW_DIRECTION = np.array([0.75, -1.0, 0.65]) / np.linalg.norm([0.75, -1.0, 0.65])  # front right, above
+
+
+class ResultLike(Protocol):
+    """What the visualiser reads of a run."""
+
+    t: npt.NDArray[np.float64]  # (K,) [s]
+    q: npt.NDArray[np.float64]  # (K, nq)
+    hd: npt.NDArray[np.float64]  # (K, 6)
+    h: npt.NDArray[np.float64]  # (K, 6)
+
+
+class Visualizer:
+    """Meshcat view of a :class:`~dualmm.robot.Robot`: live, animated, or exported as HTML.
+
+    Starts its own :class:`~dualmm.viewer.server.LoopbackServer` (127.0.0.1, free ports) unless
+    one is given; :meth:`close` (or leaving a ``with`` block, or the interpreter's exit) ends it.
+
+    Args:
+        robot: the robot to draw.
+        server: a running server to draw into (not closed by :meth:`close`); None starts one.
+        object_width: side of the carried bar's square cross-section [m].
+        max_path_points: at most this many points per path of a result (evenly subsampled).
+
+    Raises:
+        InvalidParameterError: ``object_width`` or ``max_path_points`` not > 0.
+        ViewerServerError: the server process could not start.
+
+    Example::
+
+        with Visualizer(robot) as viz:
+            print(viz.url)
+            viz.play(result)            # the browser plays the run; seek with its time slider
+            viz.save_html(result, "replay.html")
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        server: LoopbackServer | None = None,
+        object_width: float = 0.03,
+        max_path_points: int = 2000,
+    ) -> None:
+        self.robot = robot
+        self.max_path_points = int(positive_finite("max_path_points", max_path_points))
+        width = positive_finite("object_width", object_width)
+        self._own_server = server is None
+        self.server = LoopbackServer() if server is None else server
+        try:
+            self._build_scene(width)
+        except BaseException:
+            if self._own_server:
+                self.server.close()
+            raise
+
+    def _build_scene(self, width: float) -> None:
+        robot = self.robot
+        with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; we say it ourselves
+            self.viewer = meshcat.Visualizer(zmq_url=self.server.zmq_url)
+        self._robot = MeshcatVisualizer(robot.model, None, robot.visual_model)
+        self._robot.initViewer(viewer=self.viewer)
+        self._robot.loadViewerModel(rootNodeName=ROBOT)
+        self._robot_nodes = [
+            self._robot.getViewerNodeName(geometry, pin.GeometryType.VISUAL)
+            for geometry in robot.visual_model.geometryObjects
+        ]
+        for node, geometry in zip(self._robot_nodes, robot.visual_model.geometryObjects):
+            # Rigid placement on the node, mesh scale on the object below it: animation tracks
+            # hold position and rotation only.
+            self.viewer[node]["<object>"].set_transform(np.diag([*geometry.meshScale, 1.0]))
+        # Meshcat's axes would mark the run's centre (see frame_camera), not the world's origin.
+        self.viewer["/Axes"].set_property("visible", False)
+        self.viewer["/Background"].set_property("top_color", BACKGROUND[0])
+        self.viewer["/Background"].set_property("bottom_color", BACKGROUND[1])
+        self._draw_overlays(width)
+        self.paths = {
+            name: TracedPath(self.viewer[f"{ROOT}/paths/{name}"], COLORS[name])
+            for name in ("desired", *TRACED)
+        }
+        self._result: dict[str, Any] | None = None
+        self._animation_loaded = False
+        self._live = False
+        q_home = robot.home
+        self.show(q_home)
+        self.frame_camera(np.vstack(robot.tool_positions(q_home)), margin=1.0)
+
+    # -- lifetime -------------------------------------------------------------------------------
+
+    @property
+    def url(self) -> str:
+        """The page to open in a browser (``http://127.0.0.1:PORT/static/``)."""
+        return self.server.web_url
+
+    def close(self) -> None:
+        """Disconnect and end the server process (if this visualiser started it). Idempotent."""
+        self.viewer.window.zmq_socket.close(linger=0)
+        if self._own_server:
+            self.server.close()
+
+    def __enter__(self) -> Visualizer:
+        return self
+
+    def __exit__(
+        self, kind: type[BaseException] | None, error: BaseException | None, trace: TracebackType | None
+    ) -> None:
+        self.close()
+
+    # -- one configuration ----------------------------------------------------------------------
+
+    def show(self, q: npt.ArrayLike, hd_point: npt.ArrayLike | None = None) -> None:
+        """Place the robot, the carried object, the midpoint (and the target point) at ``q``.
+
+        Args:
+            q: (nq,) configuration.
+            hd_point: (3,) desired point of interest [m], world frame; None leaves it.
+
+        Raises:
+            InvalidArrayError: ``q`` or ``hd_point`` malformed.
+        """
+        self._stop_animation()
+        q = self.robot.check_configuration(q)
+        self._place(self.viewer, q, None if hd_point is None else as_array("hd_point", hd_point, (3,)))
+
+    def set_robot_visible(self, visible: bool) -> None:
+        """Show or hide the robot (the overlays stay)."""
+        self.viewer[ROBOT].set_property("visible", bool(visible))
+
+    def update(self, q: npt.ArrayLike, hd_point: npt.ArrayLike | None = None) -> None:
+        """Live hook, one call per simulation step: show ``q`` and extend the traced paths.
+
+        Costs a few dozen small messages, whatever the length of the run (the paths are re-sent
+        in chunks). The first call after :meth:`load` clears the paths of that result.
+
+        Args:
+            q: (nq,) configuration.
+            hd_point: (3,) desired point of interest [m]; extends the desired path when given.
+
+        Raises:
+            InvalidArrayError: ``q`` or ``hd_point`` malformed.
+        """
+        q = self.robot.check_configuration(q)
+        if not self._live:
+            for path in self.paths.values():
+                path.set_points(np.empty((0, 3)))
+            self._result = None
+            self._live = True
+        self.show(q, hd_point)
+        p1, p2 = self.robot.tool_positions(q)
+        for name, point in zip(TRACED, (0.5 * (p1 + p2), p1, p2)):
+            self.paths[name].append(point)
+        if hd_point is not None:
+            self.paths["desired"].append(hd_point)
+
+    # -- a result -------------------------------------------------------------------------------
+
+    def load(self, result: ResultLike) -> None:
+        """Draw the desired path of ``result``, prepare its traced paths, aim the camera, show
+        its first frame.
+
+        Raises:
+            InvalidArrayError: ``result.t``, ``q``, ``hd`` or ``h`` of the wrong shape, or not finite.
+        """
+        self._stop_animation()
+        t = as_array("result.t", result.t, (None,))
+        steps = len(t)
+        if steps == 0:
+            raise InvalidArrayError("result.t must hold at least one time; got an empty run")
+        q = as_array("result.q", result.q, (steps, self.robot.nq))
+        hd = as_array("result.hd", result.hd, (steps, 6))
+        h = as_array("result.h", result.h, (steps, 6))
+        path_rows = _even_indices(steps, self.max_path_points)
+        tools = np.array([np.vstack(self.robot.tool_positions(q[k])) for k in path_rows])  # (n, 2, 3)
+        points = {
+            "desired": hd[path_rows, :3],
+            "actual": h[path_rows, :3],
+            "tool1": tools[:, 0],
+            "tool2": tools[:, 1],
+        }
+        for name, path in self.paths.items():
+            path.set_points(points[name])
+        self.paths["desired"].show(len(path_rows))
+        self._result = {"t": t, "q": q, "hd": hd, "path_rows": path_rows}
+        self._live = False
+        self.frame_camera(np.vstack([*points.values(), _platform_corners(q[path_rows])]))
+        self.show_frame(0)
+
+    def show_frame(self, k: int) -> None:
+        """Show row ``k`` of the loaded result (negative counts from the end), paths traced up
+        to it.
+
+        Raises:
+            InvalidParameterError: no result loaded, or ``k`` out of range.
+        """
+        run = self._loaded()
+        steps = len(run["t"])
+        if not -steps <= k < steps:
+            raise InvalidParameterError(f"frame k must be in [{-steps}, {steps}); got {k}")
+        k %= steps
+        self.show(run["q"][k], run["hd"][k, :3])
+        count = int(np.searchsorted(run["path_rows"], k, side="right"))
+        for name in TRACED:
+            self.paths[name].show(count)
+
+    def seek(self, t: float) -> int:
+        """Show the loaded result at time ``t`` [s] (the last row at or before it); returns the row."""
+        times = self._loaded()["t"]
+        k = int(np.clip(np.searchsorted(times, float(t), side="right") - 1, 0, len(times) - 1))
+        self.show_frame(k)
+        return k
+
+    def animate(self, result: ResultLike | None = None, speed: float = 1.0, fps: float = 30.0) -> None:
+        """Play a result from Python, in real time × ``speed``, at most ``fps`` updates per
+        second; blocks until the end. ``result`` None replays the loaded one."""
+        speed, fps = positive_finite("speed", speed), positive_finite("fps", fps)
+        if result is not None:
+            self.load(result)
+        times = self._loaded()["t"]
+        start, last = time.monotonic(), -1
+        while last < len(times) - 1:
+            now = times[0] + (time.monotonic() - start) * speed
+            k = int(np.clip(np.searchsorted(times, now, side="right") - 1, 0, len(times) - 1))
+            if k != last:
+                self.show_frame(k)
+                last = k
+            time.sleep(1.0 / fps)
+
+    def record(self, result: ResultLike, max_frames: int = 300, speed: float = 1.0) -> Animation:
+        """The Meshcat animation of ``result``: robot, object, points and traced paths.
+
+        Keyframes are at the run's own times (÷ ``speed``) [s], on at most ``max_frames`` rows
+        evenly spread over the run; each chunk of a traced path appears when the robot reaches
+        it. Also loads the result into the scene (every path drawn; the animation hides what is
+        not reached yet).
+
+        Raises:
+            InvalidArrayError: malformed result.
+            InvalidParameterError: ``max_frames`` or ``speed`` not > 0.
+        """
+        speed = positive_finite("speed", speed)
+        frames = _even_indices(len(result.t), int(positive_finite("max_frames", max_frames)))
+        self.load(result)
+        run = self._loaded()
+        seconds = (run["t"] - run["t"][0]) / speed
+        animation = Animation(default_framerate=1)  # 1 frame per second: keyframe "frames" are times [s]
+        for k in frames:
+            self._place(animation.at_frame(self.viewer, seconds[k]), run["q"][k], run["hd"][k, :3])
+        for name in TRACED:
+            path = self.paths[name]
+            path.show(len(path.points))
+            for j in range(path.chunk_count(len(path.points))):
+                node = path.node[path.chunk_name(j)]
+                reached = seconds[run["path_rows"][path.chunk_start(j) + 1]]
+                animation.at_frame(node, 0.0).set_property("visible", "boolean", bool(reached <= 0.0))
+                animation.at_frame(node, reached).set_property("visible", "boolean", True)
+        return animation
+
+    def play(self, result: ResultLike, speed: float = 1.0, max_frames: int = 300) -> Animation:
+        """Send the animation of ``result`` (:meth:`record`) to the browser, which plays it (once,
+        then holds the last frame); its controls pause, replay and seek. Returns at once."""
+        animation = self.record(result, max_frames=max_frames, speed=speed)
+        self.viewer.set_animation(animation, play=True, repetitions=1)
+        self._animation_loaded = True
+        return animation
+
+    # -- export ---------------------------------------------------------------------------------
+
+    def static_html(self) -> str:
+        """The current scene (with its animation, if any) as one self-contained HTML page:
+        meshcat's three.js bundle and every command are inlined, so it opens with no network."""
+        return self.viewer.static_html()
+
+    def save_html(self, result: ResultLike, path: str | Path, max_frames: int = 300) -> Path:
+        """Write the replay of ``result`` (:meth:`play`, at most ``max_frames`` keyframes) as a
+        self-contained HTML file; returns its path. A few MB at most for the defaults."""
+        self.play(result, max_frames=max_frames)
+        path = Path(path)
+        path.write_text(self.static_html(), encoding="utf-8")
+        return path
+
+    def jupyter_cell(self, height: int = 400) -> Any:
+        """An IPython ``HTML`` object embedding the live viewer (last expression of a cell); the
+        notebook's browser must run on this machine (the server is on loopback)."""
+        return self.viewer.jupyter_cell(height=height)
+
+    def render_static(self, height: int = 400) -> Any:
+        """An IPython ``HTML`` object embedding a snapshot of the scene (with its animation) as a
+        self-contained page: works in a saved notebook and on a remote kernel."""
+        return self.viewer.render_static(height=height)
+
+    # -- camera ---------------------------------------------------------------------------------
+
+    def frame_camera(self, points: npt.ArrayLike, margin: float = 0.15) -> None:
+        """Centre the scene on ``points`` (n, 3) [m] and place the camera to see all of them.
+
+        The scene node is shifted so that the centre of the points' bounding box (floor
+        included) is the origin, the point Meshcat's camera orbits, and the grid (the floor) by
+        as much; the camera looks at it from the front right, above, at a distance at which their
+        bounding sphere (+ ``margin`` [m]) fills the 75° field of view.
+        """
+        points = as_array("points", points, (None, 3))
+        low, high = points.min(axis=0), points.max(axis=0)
+        centre = 0.5 * (np.minimum(low, [np.inf, np.inf, 0.0]) + high)  # the floor (z = 0) included
+        self.viewer[ROOT].set_transform(pin.SE3(np.eye(3), -centre).homogeneous)
+        self.viewer["/Grid"].set_transform(pin.SE3(np.eye(3), np.array([0.0, 0.0, -centre[2]])).homogeneous)
+        radius = np.max(np.linalg.norm(points - centre, axis=1)) + margin
+        x, y, z = _VIEW_DIRECTION * radius / math.tan(0.5 * _FIELD_OF_VIEW)
+        # The camera node is in three.js's y-up frame: world (x, y, z) is (x, z, −y) there.
+        self.viewer["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])
+
+    # -- internals ------------------------------------------------------------------------------
+
+    def _draw_overlays(self, width: float) -> None:
+        root = self.viewer[ROOT]
+        bar = mg.MeshLambertMaterial(color=COLORS["carried"], opacity=0.75, transparent=True)
+        root["carried/scaled/bar"].set_object(mg.Box([1.0, width, width]), bar)  # stretched to d
+        segment = np.array([[-0.5, 0.0, 0.0], [0.5, 0.0, 0.0]]).T.astype(np.float32)
+        root["carried/scaled/segment"].set_object(
+            mg.Line(mg.PointsGeometry(segment), mg.LineBasicMaterial(color=COLORS["segment"]))
+        )
+        root["midpoint"].set_object(mg.Sphere(0.6 * width), mg.MeshLambertMaterial(color=COLORS["actual"]))
+        root["target"].set_object(mg.Sphere(0.4 * width), mg.MeshLambertMaterial(color=COLORS["desired"]))
+
+    def _place(
+        self, scene: Any, q: npt.NDArray[np.float64], hd_point: npt.NDArray[np.float64] | None
+    ) -> None:
+        """Set the transforms of ``q`` on ``scene``: the live viewer or one frame of an animation
+        (``AnimationFrameVisualizer``, which keeps position and rotation, not scale)."""
+        model, data = self.robot.model, self._robot.data
+        pin.forwardKinematics(model, data, q)
+        pin.updateGeometryPlacements(model, data, self.robot.visual_model, self._robot.visual_data)
+        for node, placement in zip(self._robot_nodes, self._robot.visual_data.oMg):
+            scene[node].set_transform(placement.homogeneous)
+        p1, p2 = self.robot.tool_positions(q)
+        rotation, length = _segment_frame(p1, p2)
+        midpoint = 0.5 * (p1 + p2)
+        scene[f"{ROOT}/carried"].set_transform(pin.SE3(rotation, midpoint).homogeneous)
+        scale = [max(length, 1e-6), 1.0, 1.0]
+        if isinstance(scene, meshcat.Visualizer):
+            scene[f"{ROOT}/carried/scaled"].set_transform(np.diag([*scale, 1.0]))
+        else:
+            scene[f"{ROOT}/carried/scaled"].set_property("scale", "vector3", scale)
+        scene[f"{ROOT}/midpoint"].set_transform(pin.SE3(np.eye(3), midpoint).homogeneous)
+        if hd_point is not None:
+            scene[f"{ROOT}/target"].set_transform(pin.SE3(np.eye(3), hd_point).homogeneous)
+
+    def _loaded(self) -> dict[str, Any]:
+        if self._result is None:
+            raise InvalidParameterError("no result loaded; call load(result) (or play/record) first")
+        return self._result
+
+    def _stop_animation(self) -> None:
+        """Unload the browser's animation (it would hold its last frame over new poses)."""
+        if self._animation_loaded:
+            self.viewer.set_animation(Animation(), play=False)
+            self._animation_loaded = False
+
+
+def _segment_frame(
+    p1: npt.NDArray[np.float64], p2: npt.NDArray[np.float64]
+) -> tuple[npt.NDArray[np.float64], float]:
+    """Rotation (3, 3) whose x axis is along r = p2 − p1 and whose z axis is as close to the
+    vertical as it can be, and the length ‖r‖ [m]. Any frame for r = 0."""
+    r = p2 - p1
+    length = float(np.linalg.norm(r))
+    x = r / length if length > 1e-12 else np.array([1.0, 0.0, 0.0])
+    up = np.array([0.0, 0.0, 1.0]) if abs(x[2]) < 0.99 else np.array([0.0, 1.0, 0.0])
+    y = np.cross(up, x)
+    y /= np.linalg.norm(y)
+    return np.column_stack([x, y, np.cross(x, y)]), length
+
+
+def _platform_corners(q: npt.NDArray[np.float64], half_diagonal: float = 0.35) -> npt.NDArray[np.float64]:
+    """(4n, 3) points around each platform position (q[:, :2]) at floor level [m]."""
+    offsets = half_diagonal * np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]], dtype=float)
+    xy = (q[:, None, :2] + offsets[None]).reshape(-1, 2)
+    return np.column_stack([xy, np.zeros(len(xy))])
+
+
+def _even_indices(count: int, most: int) -> npt.NDArray[np.int64]:
+    """At most ``most`` (≥ 2) indices spread evenly over range(count), first and last included."""
+    if count <= most:
+        return np.arange(count)
+    return np.unique(np.round(np.linspace(0, count - 1, max(most, 2))).astype(np.int64))
