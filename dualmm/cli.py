@@ -368,24 +368,23 @@ def _add_sweep(subparsers: Any) -> None:
 # --- argument types --------------------------------------------------------------------------
 
 
-def _positive(text: str) -> float:
+def _finite_float(text: str, zero_allowed: bool) -> float:
+    bound = "≥ 0" if zero_allowed else "> 0"
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number > 0; got {text!r}") from None
-    if not np.isfinite(value) or value <= 0.0:
-        raise argparse.ArgumentTypeError(f"expected a finite number > 0; got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected a number {bound}; got {text!r}") from None
+    if not np.isfinite(value) or value < 0.0 or (value == 0.0 and not zero_allowed):
+        raise argparse.ArgumentTypeError(f"expected a finite number {bound}; got {text!r}")
     return value
+
+
+def _positive(text: str) -> float:
+    return _finite_float(text, zero_allowed=False)
 
 
 def _non_negative(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number ≥ 0; got {text!r}") from None
-    if not np.isfinite(value) or value < 0.0:
-        raise argparse.ArgumentTypeError(f"expected a finite number ≥ 0; got {text!r}")
-    return value
+    return _finite_float(text, zero_allowed=True)
 
 
 def _non_negative_int(text: str) -> int:
