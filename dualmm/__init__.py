@@ -30,7 +30,7 @@ from .errors import (
     ViewerServerError,
 )
 from .example_robots import load_example_robot
-from .formation import Formation, formation_coordinates, formation_gradients
+from .formation import Formation, formation_coordinates, formation_gradients, formation_task
 from .mecanum import YOUBOT_BASE, MecanumBase, wheel_speeds
 from .result import Result
 from .robot import DEFAULT_URDF, Robot, load_robot
@@ -112,6 +112,7 @@ __all__ = [
     "circle",
     "formation_coordinates",
     "formation_gradients",
+    "formation_task",
     "from_csv",
     "lemniscate",
     "line",

@@ -11,8 +11,11 @@ segment r (DESIGN.md §3), in one of two conventions:
 
 - ``"spherical"`` (default): φ = atan2(r_y, r_x) (azimuth), θ = atan2(r_z, √(r_x² + r_y²))
   (elevation). Singular only when the object is vertical.
-- ``"paper"``: θ = atan2(r_z, r_x), φ = atan2(r_y, r_x). Singular when r_x = r_z = 0 (the object
-  along the world Y axis) and when r_x = r_y = 0 (vertical).
+- ``"paper"``: θ = atan2(r_z, r_x), φ = atan2(r_y, r_x). Singular on the whole plane r_x = 0
+  (the object perpendicular to the world X axis: along world Y, vertical, or any direction between):
+  there ∂θ/∂r = [−1/r_z, 0, 0] and ∂φ/∂r = [−1/r_y, 0, 0] are parallel, det ∂(d, θ, φ)/∂r =
+  −r_x d / ((r_x² + r_z²)(r_x² + r_y²)) = 0. (DESIGN.md §3 names the world Y axis, one line of
+  that plane.)
 
 The task Jacobian is the chain rule J = ∂h/∂p1·J1 + ∂h/∂p2·J2 (Eq. (6)), with ∂c/∂p_i = I/2 and
 ∂(d, θ, φ)/∂p2 = −∂(d, θ, φ)/∂p1 = ∂(d, θ, φ)/∂r. Every function here broadcasts over leading
@@ -21,7 +24,8 @@ dimensions, so the analytic model evaluates N configurations in one call.
 
 from __future__ import annotations
 
-from typing import Literal
+import math
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -38,6 +42,7 @@ __all__ = [
     "check_angles",
     "formation_coordinates",
     "formation_gradients",
+    "formation_task",
     "shape_gradient",
 ]
 
@@ -62,17 +67,7 @@ def formation_coordinates(
     """
     p1 = np.asarray(p1, dtype=np.float64)
     p2 = np.asarray(p2, dtype=np.float64)
-    r = p2 - p1
-    h = np.empty(np.broadcast_shapes(p1.shape, p2.shape)[:-1] + (6,))
-    h[..., :3] = 0.5 * (p1 + p2)
-    h[..., 3] = np.linalg.norm(r, axis=-1)
-    rx, ry, rz = r[..., 0], r[..., 1], r[..., 2]
-    if angles == "spherical":
-        h[..., 4] = np.arctan2(rz, np.hypot(rx, ry))
-    else:
-        h[..., 4] = np.arctan2(rz, rx)
-    h[..., 5] = np.arctan2(ry, rx)
-    return h
+    return _coordinates(p1, p2, *_shape(p2 - p1, angles, gradient=False)[:3])
 
 
 def shape_gradient(r: npt.ArrayLike, angles: AngleConvention = "spherical") -> npt.NDArray[np.float64]:
@@ -83,28 +78,9 @@ def shape_gradient(r: npt.ArrayLike, angles: AngleConvention = "spherical") -> n
 
     Raises:
         SingularFormationError: d < SINGULAR_DISTANCE, or r within SINGULAR_SINE of the
-            convention's singular axis (spherical: vertical; paper: world Y or vertical).
+            convention's singular set (spherical: the vertical; paper: the plane r_x = 0).
     """
-    r = np.asarray(r, dtype=np.float64)
-    rx, ry, rz = r[..., 0], r[..., 1], r[..., 2]
-    d2 = rx**2 + ry**2 + rz**2
-    d = np.sqrt(d2)
-    rho2 = rx**2 + ry**2  # distance² of r from the vertical
-    xz2 = rx**2 + rz**2  # distance² of r from the world Y axis (paper θ)
-    _check_regular(d, rho2, xz2 if angles == "paper" else None, angles)
-    grad = np.zeros(r.shape[:-1] + (3, 3))
-    grad[..., 0, :] = r / d[..., None]
-    if angles == "spherical":
-        rho = np.sqrt(rho2)
-        grad[..., 1, 0] = -rz * rx / (rho * d2)
-        grad[..., 1, 1] = -rz * ry / (rho * d2)
-        grad[..., 1, 2] = rho / d2
-    else:
-        grad[..., 1, 0] = -rz / xz2
-        grad[..., 1, 2] = rx / xz2
-    grad[..., 2, 0] = -ry / rho2
-    grad[..., 2, 1] = rx / rho2
-    return grad
+    return _shape(np.asarray(r, dtype=np.float64), angles, gradient=True)[3]
 
 
 def formation_gradients(
@@ -126,30 +102,121 @@ def formation_gradients(
     return dh_dp1, dh_dp2
 
 
-def _check_regular(
-    d: npt.NDArray[np.float64],
-    rho2: npt.NDArray[np.float64],
-    xz2: npt.NDArray[np.float64] | None,
-    angles: str,
-) -> None:
-    if np.any(d < SINGULAR_DISTANCE):
+def formation_task(
+    p1: npt.ArrayLike,
+    p2: npt.ArrayLike,
+    J1: npt.ArrayLike,
+    J2: npt.ArrayLike,
+    angles: AngleConvention = "spherical",
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """(h (..., 6), J (..., 6, nv)) from the tool positions p1, p2 (..., 3) [m] and their
+    translational Jacobians J1, J2 (..., 3, nv): Eq. (4) and the chain rule of Eq. (6).
+
+    J = ∂h/∂p1·J1 + ∂h/∂p2·J2 evaluated by blocks (the factors of :func:`formation_gradients`):
+    the centre rows are (J1 + J2)/2, the shape rows ∂(d, θ, φ)/∂r · (J2 − J1).
+
+    Raises:
+        SingularFormationError: see :func:`shape_gradient`.
+    """
+    p1 = np.asarray(p1, dtype=np.float64)
+    p2 = np.asarray(p2, dtype=np.float64)
+    J1 = np.asarray(J1, dtype=np.float64)
+    J2 = np.asarray(J2, dtype=np.float64)
+    d, theta, phi, grad_shape = _shape(p2 - p1, angles, gradient=True)
+    J_relative = J2 - J1  # (..., 3, nv) Jacobian of r = p2 − p1
+    J = np.empty(J_relative.shape[:-2] + (6, J_relative.shape[-1]))  # (..., 6, nv)
+    np.add(J1, J2, out=J[..., :3, :])
+    J[..., :3, :] *= 0.5
+    np.matmul(grad_shape, J_relative, out=J[..., 3:, :])
+    return _coordinates(p1, p2, d, theta, phi), J
+
+
+def _shape(r: npt.NDArray[np.float64], angles: str, gradient: bool) -> tuple[Any, Any, Any, Any]:
+    """(d, θ, φ) of the segment r (..., 3) and, if ``gradient``, ∂(d, θ, φ)/∂r (..., 3, 3), else None.
+
+    One body for one segment and for many: a single finite r (3,) is computed on Python floats
+    with :mod:`math` (an order of magnitude cheaper than numpy on 0-d values, which matters in the
+    control loop), anything else on arrays with numpy (which turns 0/0 into NaN where float
+    division raises); the arithmetic is the same.
+    """
+    components = r.tolist() if r.ndim == 1 else None
+    if components is not None and math.isfinite(math.fsum(components)):
+        rx, ry, rz = components
+        sqrt, atan2 = math.sqrt, math.atan2
+    else:
+        rx, ry, rz = r[..., 0], r[..., 1], r[..., 2]
+        sqrt, atan2 = np.sqrt, np.arctan2
+    rho2 = rx * rx + ry * ry  # distance² of r from the vertical
+    d2 = rho2 + rz * rz
+    d = sqrt(d2)
+    rho = sqrt(rho2)
+    theta = atan2(rz, rho) if angles == "spherical" else atan2(rz, rx)
+    phi = atan2(ry, rx)
+    if not gradient:
+        return d, theta, phi, None
+    xz2 = rx * rx + rz * rz  # denominator of the paper θ gradient
+    _check_regular(d, d2, rho2, rx * rx if angles == "paper" else None, angles)
+    grad = np.empty(r.shape[:-1] + (3, 3))
+    grad[..., 0, 0] = rx / d
+    grad[..., 0, 1] = ry / d
+    grad[..., 0, 2] = rz / d
+    if angles == "spherical":
+        grad[..., 1, 0] = -rz * rx / (rho * d2)
+        grad[..., 1, 1] = -rz * ry / (rho * d2)
+        grad[..., 1, 2] = rho / d2
+    else:
+        grad[..., 1, 0] = -rz / xz2
+        grad[..., 1, 1] = 0.0
+        grad[..., 1, 2] = rx / xz2
+    grad[..., 2, 0] = -ry / rho2
+    grad[..., 2, 1] = rx / rho2
+    grad[..., 2, 2] = 0.0
+    return d, theta, phi, grad
+
+
+def _coordinates(
+    p1: npt.NDArray[np.float64], p2: npt.NDArray[np.float64], d: Any, theta: Any, phi: Any
+) -> npt.NDArray[np.float64]:
+    """h (..., 6) = [(p1 + p2)/2, d, θ, φ]."""
+    centre = p1 + p2
+    centre *= 0.5
+    h = np.empty(centre.shape[:-1] + (6,))
+    h[..., :3] = centre
+    h[..., 3] = d
+    h[..., 4] = theta
+    h[..., 5] = phi
+    return h
+
+
+def _any(mask: Any) -> bool:
+    """Whether a boolean (one formation) or any entry of a boolean array (a batch) is true."""
+    return mask if isinstance(mask, bool) else bool(mask.any())
+
+
+def _check_regular(d: Any, d2: Any, rho2: Any, rx2: Any | None, angles: str) -> None:
+    """Raise SingularFormationError where d, or the sine of r to the singular set, is too small.
+
+    ``rho2`` = r_x² + r_y² (distance² to the vertical), ``rx2`` = r_x² (distance² to the plane
+    r_x = 0, the paper convention's singular set) or None for the spherical convention.
+    """
+    if _any(d < SINGULAR_DISTANCE):
         raise SingularFormationError(
             f"the tools are {np.min(d):.3g} m apart (< {SINGULAR_DISTANCE} m): "
             "the object's angles are undefined"
         )
-    sine_vertical = np.sqrt(rho2) / d
-    if np.any(sine_vertical < SINGULAR_SINE):
+    floor = SINGULAR_SINE * SINGULAR_SINE * d2  # sine < SINGULAR_SINE ⇔ distance² < SINGULAR_SINE² d²
+    if _any(rho2 < floor):
         raise SingularFormationError(
-            f"the object is vertical (sine to the z axis {np.min(sine_vertical):.3g} < {SINGULAR_SINE}): "
-            f"φ is undefined in the {angles!r} convention"
+            f"the object is vertical (sine to the z axis {np.min(np.sqrt(rho2 / d2)):.3g} "
+            f"< {SINGULAR_SINE}): φ is undefined in the {angles!r} convention"
         )
-    if xz2 is not None:
-        sine_y = np.sqrt(xz2) / d
-        if np.any(sine_y < SINGULAR_SINE):
-            raise SingularFormationError(
-                f"the object lies along the world Y axis (sine {np.min(sine_y):.3g} < {SINGULAR_SINE}): "
-                "θ = atan2(r_z, r_x) is undefined in the 'paper' convention; use angles='spherical'"
-            )
+    if rx2 is not None and _any(rx2 < floor):
+        raise SingularFormationError(
+            f"the object is perpendicular to the world X axis, e.g. along world Y (r_x/d = "
+            f"{np.min(np.sqrt(rx2 / d2)):.3g} < {SINGULAR_SINE}): in the 'paper' convention "
+            "θ = atan2(r_z, r_x) and φ = atan2(r_y, r_x) then vary alike and J loses rank; "
+            "use angles='spherical'"
+        )
 
 
 class Formation:
@@ -178,9 +245,7 @@ class Formation:
         Raises:
             InvalidArrayError: bad q. SingularFormationError: d → 0 or a singular direction.
         """
-        p1, p2, J1, J2 = self.robot.tool_kinematics(q)
-        dh_dp1, dh_dp2 = formation_gradients(p1, p2, self.angles)
-        return formation_coordinates(p1, p2, self.angles), dh_dp1 @ J1 + dh_dp2 @ J2  # (6,), (6, nv)
+        return formation_task(*self.robot.tool_kinematics(q), self.angles)
 
     def __repr__(self) -> str:
         return f"Formation(robot={self.robot.name!r}, angles={self.angles!r})"

@@ -117,6 +117,23 @@ class Robot:
         self._max_speed = np.array([joint.max_speed for joint in self._joints])
         self._bounded = ~np.array([joint.continuous for joint in self._joints])
         self._bounded_idx_q = np.array([j.idx_q for j in self._joints if not j.continuous], dtype=int)
+        self._joint_idx_q = np.array([joint.idx_q for joint in self._joints], dtype=int)
+        self._continuous_idx_q = np.array([j.idx_q for j in self._joints if j.continuous], dtype=int)
+        # q indices of the [cos, sin] pairs: ψ and each continuous joint
+        self._unit_pairs = (2, *(j.idx_q for j in self._joints if j.continuous))
+        self._bounded_idx_v = self._idx_v[self._bounded]
+        self._bounded_lower = self._lower[self._bounded]
+        self._bounded_upper = self._upper[self._bounded]
+        self._bounded_max_speed = self._max_speed[self._bounded]
+        self._speed_box = np.empty(self.nv)  # ±(platform speed limits, joint speed limits)
+        self._speed_box[:3] = self.platform_speed_limits
+        self._speed_box[self._idx_v] = self._max_speed
+        if base is not None:
+            self._wheel_rows = np.zeros((4, model.nv))  # wheel speeds = M [u_l, u_m, ω]
+            self._wheel_rows[:, :3] = base.matrix
+            self._wheel_limit = np.full(4, base.max_wheel_speed)
+            for shared in (self._wheel_rows, self._wheel_limit):  # by every VelocityBounds returned
+                shared.setflags(write=False)
         self.home = self._default_home() if home is None else self.configuration(**home)
 
     # -- configuration --------------------------------------------------------------------------
@@ -182,11 +199,20 @@ class Robot:
         return float(q[0]), float(q[1]), math.atan2(q[3], q[2]), arm1, arm2
 
     def joint_positions(self, q: npt.ArrayLike) -> npt.NDArray[np.float64]:
-        """Angles [rad] (or positions [m]) of every one-DOF joint, in the order of v[3:]."""
+        """Angles [rad] (or positions [m]) of every one-DOF joint, in the order of v[3:].
+
+        Args:
+            q: (nq,) a configuration, or (..., nq) many (e.g. a simulation's K rows at once).
+
+        Returns:
+            (nv − 3,) or (..., nv − 3); a continuous joint's angle is atan2(sin, cos) of its pair.
+        """
         q = np.asarray(q, dtype=np.float64)
-        return np.array(
-            [math.atan2(q[j.idx_q + 1], q[j.idx_q]) if j.continuous else q[j.idx_q] for j in self._joints]
-        )
+        positions = q[..., self._joint_idx_q]  # a fresh array (fancy indexing)
+        if self._continuous_idx_q.size:
+            cos, sin = q[..., self._continuous_idx_q], q[..., self._continuous_idx_q + 1]
+            positions[..., ~self._bounded] = np.arctan2(sin, cos)
+        return positions
 
     def check_configuration(self, q: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """Return q as a (nq,) float array after checking it.
@@ -195,16 +221,13 @@ class Robot:
             InvalidArrayError: wrong shape, NaN/inf, or a [cos, sin] pair off the unit circle.
         """
         q = as_array("q", q, (self.nq,))
-        pairs = [2] + [
-            j.idx_q for j in self._joints if j.continuous
-        ]  # [cos, sin] of ψ and of continuous joints
-        norms = q[pairs] ** 2 + q[[i + 1 for i in pairs]] ** 2
-        if np.any(np.abs(norms - 1.0) > UNIT_COMPLEX_TOLERANCE):
-            i = pairs[int(np.argmax(np.abs(norms - 1.0)))]
-            raise InvalidArrayError(
-                f"q[{i}:{i + 2}] must be a unit [cos, sin] pair; got {q[i : i + 2]} "
-                f"(norm² {q[i] ** 2 + q[i + 1] ** 2:.6g}); build q with Robot.configuration()"
-            )
+        for i in self._unit_pairs:
+            norm2 = q[i] * q[i] + q[i + 1] * q[i + 1]
+            if abs(norm2 - 1.0) > UNIT_COMPLEX_TOLERANCE:
+                raise InvalidArrayError(
+                    f"q[{i}:{i + 2}] must be a unit [cos, sin] pair; got {q[i : i + 2]} "
+                    f"(norm² {norm2:.6g}); build q with Robot.configuration()"
+                )
         return q
 
     def random_configuration(
@@ -283,14 +306,14 @@ class Robot:
     ]:
         """(p1, p2, J1, J2) in one pass: the tool positions (3,) [m] and Jacobians (3, nv)."""
         q = self.check_configuration(q)
-        pin.computeJointJacobians(self.model, self.data, q)
-        pin.updateFramePlacements(self.model, self.data)
-        p1, p2 = (self.data.oMf[fid].translation.copy() for fid in self.tool_frame_ids)
-        J1, J2 = (
-            pin.getFrameJacobian(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
-            for fid in self.tool_frame_ids
-        )
-        return p1, p2, J1, J2
+        model, data = self.model, self.data
+        frame1, frame2 = self.tool_frame_ids
+        pin.computeJointJacobians(model, data, q)  # also the joint placements
+        # getFrameJacobian places its frame (data.oMf[frame]) on the way: no updateFramePlacements
+        J1 = pin.getFrameJacobian(model, data, frame1, pin.LOCAL_WORLD_ALIGNED)[:3]
+        J2 = pin.getFrameJacobian(model, data, frame2, pin.LOCAL_WORLD_ALIGNED)[:3]
+        placements = data.oMf
+        return placements[frame1].translation.copy(), placements[frame2].translation.copy(), J1, J2
 
     # -- limits ---------------------------------------------------------------------------------
 
@@ -307,26 +330,19 @@ class Robot:
         """
         q = self.check_configuration(q)
         period = positive_finite("period", period)
-        lower = np.empty(self.nv)
-        upper = np.empty(self.nv)
-        lower[:3], upper[:3] = -self.platform_speed_limits, self.platform_speed_limits
-        joint_lower = -self._max_speed.copy()
-        joint_upper = self._max_speed.copy()
+        upper = self._speed_box.copy()
+        lower = -upper
         positions = q[self._bounded_idx_q]
-        max_speed = self._max_speed[self._bounded]
-        joint_lower[self._bounded] = np.clip(
-            (self._lower[self._bounded] - positions) / period, -max_speed, max_speed
-        )
-        joint_upper[self._bounded] = np.clip(
-            (self._upper[self._bounded] - positions) / period, -max_speed, max_speed
-        )
-        lower[self._idx_v], upper[self._idx_v] = joint_lower, joint_upper
+        max_speed = self._bounded_max_speed
+        rate_to_lower = (self._bounded_lower - positions) / period
+        rate_to_upper = (self._bounded_upper - positions) / period
+        np.minimum(np.maximum(rate_to_lower, -max_speed, out=rate_to_lower), max_speed, out=rate_to_lower)
+        np.minimum(np.maximum(rate_to_upper, -max_speed, out=rate_to_upper), max_speed, out=rate_to_upper)
+        lower[self._bounded_idx_v] = rate_to_lower
+        upper[self._bounded_idx_v] = rate_to_upper
         if self.base is None:
             return VelocityBounds.box(lower, upper)
-        A = np.zeros((4, self.nv))
-        A[:, :3] = self.base.matrix
-        limit = np.full(4, self.base.max_wheel_speed)
-        return VelocityBounds(lower, upper, A, -limit, limit)
+        return VelocityBounds(lower, upper, self._wheel_rows, -self._wheel_limit, self._wheel_limit)
 
     def joint_limits(
         self,
@@ -338,7 +354,7 @@ class Robot:
     def _default_home(self) -> npt.NDArray[np.float64]:
         """Neutral configuration with every bounded joint moved inside its limits."""
         q = pin.neutral(self.model)
-        lower, upper = self._lower[self._bounded], self._upper[self._bounded]
+        lower, upper = self._bounded_lower, self._bounded_upper
         inside = np.clip(q[self._bounded_idx_q], lower, upper)
         at_limit = (inside <= lower) | (inside >= upper)
         inside[at_limit] = 0.5 * (lower + upper)[at_limit]

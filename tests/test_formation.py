@@ -122,6 +122,19 @@ def test_paper_convention_is_singular_along_world_y_and_spherical_is_not(robot):
     assert h[5] == pytest.approx(math.pi / 2, abs=1e-12)
 
 
+def test_paper_convention_is_singular_on_the_whole_plane_rx_zero_and_spherical_is_not():
+    """At r_x = 0, ∂θ/∂r and ∂φ/∂r of the paper convention are parallel: rank 2, not only on world Y."""
+    r = np.array([0.0, 0.3, 0.2])
+    with pytest.raises(SingularFormationError, match="perpendicular to the world X axis"):
+        formation_gradients(np.zeros(3), r, "paper")
+    near = np.array([1e-4, 0.3, 0.2])  # just off the plane: regular, but the shape rows nearly parallel
+    grad = formation_gradients(np.zeros(3), near, "paper")[1][3:]
+    singular_values = np.linalg.svd(grad, compute_uv=False)
+    assert singular_values[-1] < 1e-3 * singular_values[0]
+    spherical = formation_gradients(np.zeros(3), r, "spherical")[1][3:]
+    assert np.linalg.svd(spherical, compute_uv=False)[-1] > 0.5  # the d row: σ = 1
+
+
 def test_coincident_tools_are_a_singular_formation():
     for angles in CONVENTIONS:
         with pytest.raises(SingularFormationError, match="apart"):
