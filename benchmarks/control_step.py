@@ -1,0 +1,181 @@
+"""One control period, for each solver, against the Pinocchio calls it cannot avoid.
+
+A step is what the closed loop of Fig. 2 does every T0 (``dualmm.simulation.simulate`` without its
+logging): ``Formation.task(q)`` → (h, J), ``robot.velocity_bounds(q, T0)`` (qp only),
+``controller.command(h, J, hd(k), hd(k+1), bounds)`` → v, ``robot.integrate(q, v, T0)``. The steps
+run the real closed loop from ``robot.home`` along the paper scenario, ``steps`` periods per timed
+call, per-step times. Along it the min-norm velocity satisfies every bound, so the qp step is the
+min-norm one plus building and checking the bounds (``peer_pink``'s fast scenario makes them active).
+
+``bare_pinocchio``: ``computeJointJacobians``, ``updateFramePlacements`` and two
+``getFrameJacobian`` at the same configurations. Goal: min_norm step ≤ 6× bare. ``parts`` splits
+the min_norm step into its calls (each timed alone on the recorded states). ``numpy_floor`` is the
+same min_norm loop written flat without any check (:func:`numpy_floor`): what numpy allows at best.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from jacobians import bare_pinocchio_calls
+from scipy.linalg import lapack
+from timing import compare, loop
+
+from dualmm.controller import NumericalMethodsController
+from dualmm.formation import Formation
+from dualmm.robot import Robot
+from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD
+from dualmm.trajectories import paper
+
+SOLVER_OPTIONS: dict[str, dict[str, Any]] = {
+    "min_norm": {},
+    "damped": {},
+    "weighted": {"weights": np.r_[4.0, 4.0, 4.0, np.ones(8)]},  # the platform 4× dearer than the arms
+    "qp": {},
+}
+"""The solvers timed, with their options."""
+
+
+def desired_formation(
+    robot: Robot, steps: int, period: float = DEFAULT_PERIOD, **scenario: Any
+) -> np.ndarray:
+    """hd(k) (steps + 1, 6) of the paper scenario (``scenario``: options of
+    :func:`dualmm.trajectories.paper`) started from the home formation."""
+    h0 = Formation(robot).coordinates(robot.home)
+    return paper(h0, **scenario).sample(np.arange(steps + 1) * period)
+
+
+def qp_statuses(robot: Robot, hd: np.ndarray, period: float = DEFAULT_PERIOD) -> dict[str, int]:
+    """How many steps of the qp closed loop along hd end in each solver status (untimed)."""
+    formation = Formation(robot)
+    controller = NumericalMethodsController(period, DEFAULT_GAINS, solver="qp")
+    counts: dict[str, int] = {}
+    q = robot.home
+    for k in range(hd.shape[0] - 1):
+        h, J = formation.task(q)
+        solution = controller.solve(
+            controller.build(h, J, hd[k], hd[k + 1], robot.velocity_bounds(q, period))
+        )
+        counts[solution.status] = counts.get(solution.status, 0) + 1
+        q = robot.integrate(q, solution.v, period)
+    return counts
+
+
+def closed_loop(
+    robot: Robot, solver: str, hd: np.ndarray, period: float = DEFAULT_PERIOD
+) -> Callable[[], np.ndarray]:
+    """f(): run len(hd) − 1 control steps from home with ``solver``; returns the visited q (K, nq)."""
+    formation = Formation(robot)
+    controller = NumericalMethodsController(period, DEFAULT_GAINS, solver=solver, **SOLVER_OPTIONS[solver])
+    bounded = solver == "qp"
+    steps = hd.shape[0] - 1
+    visited = np.empty((steps, robot.nq))
+
+    def run() -> np.ndarray:
+        q = robot.home
+        for k in range(steps):
+            visited[k] = q
+            h, J = formation.task(q)
+            bounds = robot.velocity_bounds(q, period) if bounded else None
+            v = controller.command(h, J, hd[k], hd[k + 1], bounds)
+            q = robot.integrate(q, v, period)
+        return visited
+
+    return run
+
+
+def numpy_floor(robot: Robot, hd: np.ndarray, period: float = DEFAULT_PERIOD) -> Callable[[], np.ndarray]:
+    """f(): the min_norm closed loop written flat — the same maths (Eq. (4), (6), (10), (11), spherical
+    angles, ``pinocchio.integrate``) with no argument check, no intermediate object and LAPACK called
+    directly: a lower bound for any numpy implementation of the step, not a proposal. Returns the
+    visited q (K, nq), to be compared with :func:`closed_loop`'s."""
+    model, data = robot.model, robot.data
+    frame1, frame2 = robot.tool_frame_ids
+    world = pin.LOCAL_WORLD_ALIGNED
+    gains_over_period = DEFAULT_GAINS / period
+    steps = hd.shape[0] - 1
+    visited = np.empty((steps, robot.nq))
+
+    def wrap_angles(e: np.ndarray) -> np.ndarray:
+        e[4:] = math.pi - np.mod(math.pi - e[4:], 2.0 * math.pi)
+        return e
+
+    def run() -> np.ndarray:
+        q = robot.home
+        for k in range(steps):
+            visited[k] = q
+            pin.computeJointJacobians(model, data, q)
+            J1 = pin.getFrameJacobian(model, data, frame1, world)[:3]
+            J2 = pin.getFrameJacobian(model, data, frame2, world)[:3]
+            p1, p2 = data.oMf[frame1].translation, data.oMf[frame2].translation
+            rx, ry, rz = (p2 - p1).tolist()
+            rho2 = rx * rx + ry * ry
+            d2 = rho2 + rz * rz
+            d, rho = math.sqrt(d2), math.sqrt(rho2)
+            shape_gradient = np.array(
+                [
+                    [rx / d, ry / d, rz / d],
+                    [-rz * rx / (rho * d2), -rz * ry / (rho * d2), rho / d2],
+                    [-ry / rho2, rx / rho2, 0.0],
+                ]
+            )
+            J = np.empty((6, J1.shape[1]))
+            np.add(J1, J2, out=J[:3])
+            J[:3] *= 0.5
+            np.dot(shape_gradient, J2 - J1, out=J[3:])
+            h = np.empty(6)
+            h[:3] = 0.5 * (p1 + p2)
+            h[3:] = d, math.atan2(rz, rho), math.atan2(ry, rx)
+            b = wrap_angles(hd[k + 1] - h) / period - gains_over_period * wrap_angles(hd[k] - h)
+            G = J.dot(J.T)
+            lapack.dsyev(G, compute_v=0)  # σ_min, as the solver reports it
+            v = J.T.dot(lapack.dposv(G, b)[1])
+            q = pin.integrate(model, q, v * period)
+        return visited
+
+    return run
+
+
+def run(robot: Robot, steps: int, repeat: int, period: float = DEFAULT_PERIOD) -> dict[str, Any]:
+    """Per-step times [µs] of each solver's step and of the bare calls; ratios to the bare calls."""
+    hd = desired_formation(robot, steps, period)
+    loops = {solver: closed_loop(robot, solver, hd, period) for solver in SOLVER_OPTIONS}
+    visited = loops["min_norm"]()  # (K, nq) the states the min_norm loop goes through
+    bare = bare_pinocchio_calls(robot)
+    contenders = {f"step_{solver}": function for solver, function in loops.items()}
+    contenders["bare_pinocchio"] = loop(lambda i: bare(visited[i]), steps)
+    floor = numpy_floor(robot, hd, period)
+    floor_deviation = float(np.max(np.abs(floor() - visited)))  # the same loop: equal to round-off
+    contenders["numpy_floor"] = floor
+    timings = compare(contenders, calls=steps, repeat=repeat)
+
+    formation = Formation(robot)
+    controller = NumericalMethodsController(period, DEFAULT_GAINS)
+    tasks = [formation.task(q) for q in visited]
+    velocities = [controller.command(h, J, hd[k], hd[k + 1]) for k, (h, J) in enumerate(tasks)]
+    parts = compare(
+        {
+            "formation_task": loop(lambda i: formation.task(visited[i]), steps),
+            "controller_command": loop(
+                lambda i: controller.command(tasks[i][0], tasks[i][1], hd[i], hd[i + 1]), steps
+            ),
+            "robot_integrate": loop(lambda i: robot.integrate(visited[i], velocities[i], period), steps),
+            "velocity_bounds": loop(lambda i: robot.velocity_bounds(visited[i], period), steps),
+            "check_configuration": loop(lambda i: robot.check_configuration(visited[i]), steps),
+        },
+        calls=steps,
+        repeat=repeat,
+    )
+    bare_us = timings["bare_pinocchio"].min_us
+    return {
+        "steps": steps,
+        "period": period,
+        "per_step": {name: t.as_dict() for name, t in timings.items()},
+        "over_bare_pinocchio": {name: t.min_us / bare_us for name, t in timings.items()},
+        "parts_of_min_norm_step": {name: t.as_dict() for name, t in parts.items()},
+        "numpy_floor_max_deviation": floor_deviation,
+    }

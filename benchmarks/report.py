@@ -1,0 +1,185 @@
+"""The goals of issue 7 checked against a run's results, the printed table and the plot."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+ACCURACY_GOAL = 1e-12
+BATCH_THROUGHPUT_GOAL = 10.0  # analytic batched ≥ 10× the looped Pinocchio path
+STEP_OVER_BARE_GOAL = 6.0  # min_norm step ≤ 6× the bare Pinocchio calls
+MIN_NORM_OVER_PINK_GOAL = 0.1
+QP_OVER_PINK_GOAL = 0.33
+SIMULATION_GROWTH_GOAL = 1.5  # per-step time, longest run over shortest: flat within the machine's noise
+
+
+def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
+    """Every goal as {name, value, goal, met}."""
+    rows = []
+
+    def add(name: str, value: float, goal: float, at_least: bool = False) -> None:
+        met = value >= goal if at_least else value <= goal
+        rows.append(
+            {"name": name, "value": value, "goal": f"{'≥' if at_least else '≤'} {goal:g}", "met": met}
+        )
+
+    for angles in ("spherical", "paper"):
+        figures = results["accuracy"][angles]
+        # J entry by entry over max(1, |J|): 1e-12 absolute on entries up to 1, relative above (the
+        # angle rows reach ~100 near a singular direction, where 1e-12 absolute is a few ulp)
+        for key in ("J_rel", "h_abs"):
+            add(f"accuracy {angles} {key}", figures[key], ACCURACY_GOAL)
+    add(
+        "analytic batch throughput / Pinocchio path",
+        results["jacobians"]["throughput_over_pinocchio_path"]["analytic_batch"],
+        BATCH_THROUGHPUT_GOAL,
+        at_least=True,
+    )
+    add(
+        "min_norm step / bare Pinocchio calls",
+        results["control_step"]["over_bare_pinocchio"]["step_min_norm"],
+        STEP_OVER_BARE_GOAL,
+    )
+    add(
+        "min_norm step / pink step",
+        results["peer_pink"]["over_pink"]["dualmm_min_norm"],
+        MIN_NORM_OVER_PINK_GOAL,
+    )
+    add("qp step / pink step", results["peer_pink"]["over_pink"]["dualmm_qp"], QP_OVER_PINK_GOAL)
+    add(
+        "qp step / pink step, bounds active (fast scenario)",
+        results["peer_pink"]["over_pink"]["dualmm_qp_fast"],
+        QP_OVER_PINK_GOAL,
+    )
+    add(
+        "simulate per-step time, longest / shortest run",
+        results["simulation"]["growth"],
+        SIMULATION_GROWTH_GOAL,
+    )
+    return rows
+
+
+def _us(timing: dict[str, Any]) -> str:
+    return f"{timing['min_us']:.2f} µs (median {timing['median_us']:.2f})"
+
+
+def table(results: dict[str, Any]) -> str:
+    """A Markdown table of every figure, then the goals."""
+    env = results["environment"]
+    lines = [
+        f"dualmm benchmarks ({results['mode']} run), {env['date_utc']}, commit {env['git_commit']}",
+        f"{env['machine']}; Python {env['python']}, numpy {env['numpy']}, Pinocchio {env['pinocchio']}, "
+        f"pink {env['pink']}, daqp {env['daqp']}, qpsolvers {env['qpsolvers']}",
+        "",
+        "| section | figure | value |",
+        "|---|---|---|",
+    ]
+    acc = results["accuracy"]
+    for angles in ("spherical", "paper"):
+        a = acc[angles]
+        lines += [
+            f"| accuracy ({acc['configurations']} q, {angles}) | max abs ΔJ / rel ΔJ / abs Δh | "
+            f"{a['J_abs']:.1e} / {a['J_rel']:.1e} / {a['h_abs']:.1e} "
+            f"(largest entry {a['J_largest_entry']:.1f}) |",
+            f"| accuracy ({angles}) | rel. error vs central FD (ε = {acc['fd_step']:g}): "
+            "Pinocchio / analytic | "
+            f"{a['fd_pinocchio_rel']:.1e} / {a['fd_analytic_rel']:.1e} |",
+        ]
+    jac = results["jacobians"]
+    for name, timing in jac["per_configuration"].items():
+        ratio = jac["throughput_over_pinocchio_path"][name]
+        lines.append(f"| Jacobian per configuration | {name} | {_us(timing)}; throughput ×{ratio:.2f} |")
+    step = results["control_step"]
+    for name, timing in step["per_step"].items():
+        lines.append(
+            f"| control step ({step['steps']} steps) | {name} | {_us(timing)}; "
+            f"×{step['over_bare_pinocchio'][name]:.1f} bare |"
+        )
+    for name, timing in step["parts_of_min_norm_step"].items():
+        lines.append(f"| parts of the min_norm step | {name} | {_us(timing)} |")
+    peer = results["peer_pink"]
+    for name, timing in peer["per_step"].items():
+        lines.append(
+            f"| peer (pink {peer['pink_version']}) | {name} | {_us(timing)}; "
+            f"×{peer['over_pink'][name]:.2f} pink |"
+        )
+    for scenario, key in (("paper", "qp_statuses"), ("fast", "qp_statuses_fast")):
+        counts = ", ".join(f"{status} {n}" for status, n in sorted(peer[key].items()))
+        lines.append(f"| peer | qp statuses, {scenario} scenario | {counts} |")
+    sim = results["simulation"]
+    for name, timing in sim["per_step"].items():
+        lines.append(
+            f"| simulate ({sim['solver']}, logging) | {name} steps | {_us(timing)} per step; "
+            f"{sim['steps_per_second'][name]:.0f} steps/s |"
+        )
+    lines += ["", "| goal | value | target | met |", "|---|---|---|---|"]
+    for goal in results["goals"]:
+        lines.append(
+            f"| {goal['name']} | {goal['value']:.3g} | {goal['goal']} | {'yes' if goal['met'] else 'NO'} |"
+        )
+    return "\n".join(lines)
+
+
+def plot(results: dict[str, Any], path: Path) -> None:
+    """Four panels: accuracy, Jacobian speed, control step vs pink, simulate per step vs length."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(2, 2, figsize=(12, 8), constrained_layout=True)
+    env = results["environment"]
+    figure.suptitle(f"dualmm benchmarks ({results['mode']}), {env['date_utc']}, {env['machine']}", fontsize=9)
+
+    ax = axes[0, 0]
+    keys = ("J_abs", "J_rel", "h_abs", "fd_pinocchio_rel", "fd_analytic_rel")
+    for offset, angles in ((-0.2, "spherical"), (0.2, "paper")):
+        values = [max(results["accuracy"][angles][key], 1e-17) for key in keys]
+        ax.bar([i + offset for i in range(len(keys))], values, width=0.4, label=angles)
+    ax.axhline(ACCURACY_GOAL, color="k", ls="--", lw=0.8, label="goal 1e-12")
+    ax.set_yscale("log")
+    ax.set_xticks(
+        range(len(keys)), ["|ΔJ|", "|ΔJ|/max(1,|J|)", "|Δh|", "FD Pinocchio", "FD analytic"], fontsize=8
+    )
+    ax.set_title("accuracy: Pinocchio vs analytic, both vs finite differences", fontsize=9)
+    ax.legend(fontsize=8)
+
+    ax = axes[0, 1]
+    timings = results["jacobians"]["per_configuration"]
+    ax.bar(list(timings), [t["min_us"] for t in timings.values()], color="tab:green")
+    ax.set_yscale("log")
+    ax.set_ylabel("µs per configuration")
+    ax.set_title("formation Jacobian (h, J)", fontsize=9)
+    ax.tick_params(axis="x", labelsize=8)
+
+    ax = axes[1, 0]
+    steps = dict(results["control_step"]["per_step"])
+    steps["pink_daqp"] = results["peer_pink"]["per_step"]["pink_daqp"]
+    names = list(steps)
+    colours = {"bare_pinocchio": "grey", "numpy_floor": "tab:olive", "pink_daqp": "tab:red"}
+    ax.bar(names, [steps[n]["min_us"] for n in names], color=[colours.get(n, "tab:blue") for n in names])
+    pink_us, bare_us = steps["pink_daqp"]["min_us"], steps["bare_pinocchio"]["min_us"]
+    for level, label in (
+        (STEP_OVER_BARE_GOAL * bare_us, f"goal min_norm: {STEP_OVER_BARE_GOAL:g}× bare"),
+        (MIN_NORM_OVER_PINK_GOAL * pink_us, f"goal min_norm: {MIN_NORM_OVER_PINK_GOAL:g}× pink"),
+        (QP_OVER_PINK_GOAL * pink_us, f"goal qp: {QP_OVER_PINK_GOAL:g}× pink"),
+    ):
+        ax.axhline(level, ls="--", lw=0.8, color="k")
+        ax.text(len(names) - 0.5, level, label, fontsize=7, ha="right", va="bottom")
+    ax.set_ylabel("µs per control step")
+    ax.set_title("control step (task + command + integrate) vs bare Pinocchio calls and pink", fontsize=9)
+    ax.tick_params(axis="x", labelsize=8, rotation=20)
+
+    ax = axes[1, 1]
+    sim = results["simulation"]
+    lengths = [int(n) for n in sim["per_step"]]
+    ax.plot(lengths, [t["min_us"] for t in sim["per_step"].values()], "o-", label="min")
+    ax.plot(lengths, [t["median_us"] for t in sim["per_step"].values()], "s--", label="median")
+    ax.set_xscale("log")
+    ax.set_ylim(bottom=0)
+    ax.set_xlabel("steps per run")
+    ax.set_ylabel("µs per step")
+    ax.set_title("simulate (paper scenario, logging): cost per step vs length", fontsize=9)
+    ax.legend(fontsize=8)
+    figure.savefig(path, dpi=110)
+    plt.close(figure)

@@ -1,0 +1,139 @@
+"""Run every dualmm benchmark in one process: print a table, write JSON and a plot.
+
+    python benchmarks/run.py              # the full run (a few minutes), results in benchmarks/results/
+    python benchmarks/run.py --quick      # the smoke run CI executes (seconds)
+    python benchmarks/run.py --out DIR    # write DIR/latest.json and DIR/latest.png instead
+
+Sections (see each module's docstring): ``accuracy`` (Pinocchio vs analytic vs finite differences),
+``jacobians`` (per-configuration speed), ``control_step`` (one period per solver vs the bare
+Pinocchio calls), ``peer_pink`` (the same robot and tool frames through pink + daqp) and
+``simulation`` (``simulate`` throughput and cost vs length). Speeds are per call, the minimum over
+repeats (the median is in the JSON), and compared as ratios measured side by side.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+BENCHMARKS = Path(__file__).resolve().parent
+REPOSITORY = BENCHMARKS.parent
+sys.path.insert(0, str(REPOSITORY))  # benchmark the working tree, not an installed dualmm
+
+import accuracy  # noqa: E402
+import control_step  # noqa: E402
+import jacobians  # noqa: E402
+import peer_pink  # noqa: E402
+import report  # noqa: E402
+import simulation_throughput  # noqa: E402
+
+from dualmm.robot import load_robot  # noqa: E402
+
+SIZES = {
+    "full": {
+        "accuracy": 10_000,
+        "jacobians": 10_000,
+        "control_steps": 600,  # the paper scenario: 30 s at T0 = 0.05 s
+        "simulation_lengths": (500, 1000, 2000, 4000),
+        "repeat": 15,
+        "simulation_repeat": 5,
+    },
+    "quick": {
+        "accuracy": 200,
+        "jacobians": 500,
+        "control_steps": 100,
+        "simulation_lengths": (100, 200, 400),
+        "repeat": 3,
+        "simulation_repeat": 2,
+    },
+}
+"""How much work each section does, for the full and the quick run."""
+
+
+def environment() -> dict[str, Any]:
+    """The machine, the versions and the date of a run."""
+    from importlib.metadata import version
+
+    import daqp  # noqa: F401  (version through importlib.metadata)
+    import numpy
+    import pink
+    import pinocchio
+
+    cpu = platform.processor() or platform.machine()
+    cpuinfo = Path("/proc/cpuinfo")
+    if cpuinfo.is_file():
+        names = [
+            line.split(":", 1)[1].strip() for line in cpuinfo.read_text().splitlines() if "model name" in line
+        ]
+        cpu = names[0] if names else cpu
+    try:
+        commit = subprocess.run(
+            ["git", "describe", "--always", "--dirty"],
+            cwd=REPOSITORY,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        commit = "unknown"
+    return {
+        "date_utc": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "machine": f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}",
+        "python": platform.python_version(),
+        "numpy": numpy.__version__,
+        "pinocchio": pinocchio.__version__,
+        "pink": pink.__version__,
+        "daqp": version("daqp"),
+        "qpsolvers": version("qpsolvers"),
+        "git_commit": commit,
+    }
+
+
+def run(quick: bool) -> dict[str, Any]:
+    """Every section, in one process."""
+    sizes = SIZES["quick" if quick else "full"]
+    robot = load_robot()
+    repeat = sizes["repeat"]
+    results: dict[str, Any] = {"mode": "quick" if quick else "full", "environment": environment()}
+    stages = (
+        ("accuracy", lambda: accuracy.run(robot, sizes["accuracy"])),
+        ("jacobians", lambda: jacobians.run(robot, sizes["jacobians"], repeat)),
+        ("control_step", lambda: control_step.run(robot, sizes["control_steps"], repeat)),
+        ("peer_pink", lambda: peer_pink.run(robot, sizes["control_steps"], repeat)),
+        (
+            "simulation",
+            lambda: simulation_throughput.run(robot, sizes["simulation_lengths"], sizes["simulation_repeat"]),
+        ),
+    )
+    for name, stage in stages:
+        print(f"… {name}", file=sys.stderr, flush=True)
+        results[name] = stage()
+    results["goals"] = report.goals(results)
+    return results
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="a short smoke run (what CI executes)")
+    parser.add_argument(
+        "--out", type=Path, default=BENCHMARKS / "results", help="folder for latest.json and latest.png"
+    )
+    args = parser.parse_args(argv)
+    results = run(args.quick)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "latest.json").write_text(json.dumps(results, indent=2) + "\n")
+    report.plot(results, args.out / "latest.png")
+    print(report.table(results))
+    print(f"\nwrote {args.out / 'latest.json'} and {args.out / 'latest.png'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
