@@ -306,6 +306,47 @@ def test_live_page_draws_the_robot_the_carried_object_and_the_paths(robot, run, 
 
 
 @pytest.mark.browser
+def test_live_page_turns_every_primitive_as_the_urdf_does(robot, run, viz, chromium):
+    """The three.js mesh of each URDF box and cylinder has the world orientation Pinocchio gives it.
+
+    meshcat draws a cylinder along its y axis, a URDF cylinder runs along z: the object's own
+    matrix must carry that turn (a bug once overwrote it, laying every link on its side).
+    """
+    viz.load(run)
+    viz.show_frame(len(run.t) - 1)
+    page = chromium.new_page(viewport={"width": 640, "height": 480})
+    page.goto(viz.url)
+    wait_for_scene(page, robot)
+    geometries = robot.visual_model.geometryObjects
+    visuals = ["meshcat", *ROBOT.split("/"), "visuals"]
+    rotations = page.evaluate(
+        """([visuals, names]) => {
+            const frame = viewer.scene_tree.find(visuals).object;
+            frame.updateMatrixWorld(true);
+            const inverse = frame.matrixWorld.clone().invert();
+            return names.map(name => {
+                const mesh = viewer.scene_tree.find([...visuals, name, "<object>"]).object;
+                const e = inverse.clone().multiply(mesh.matrixWorld).elements;  // column-major
+                return [[e[0], e[4], e[8]], [e[1], e[5], e[9]], [e[2], e[6], e[10]]];
+            });
+        }""",
+        [visuals, [geometry.name for geometry in geometries]],
+    )
+    checked = 0
+    for geometry, placement, rotation in zip(geometries, placements(robot, run.q[-1]), rotations):
+        rotation, kind = np.array(rotation), type(geometry.geometry).__name__
+        if kind == "Cylinder":  # three.js axis ±y ↔ URDF axis z (a cylinder is symmetric)
+            alignment = abs(rotation[:, 1] @ placement.rotation[:, 2])
+            np.testing.assert_allclose(alignment, 1.0, atol=1e-6, err_msg=geometry.name)
+            checked += 1
+        elif kind == "Box":
+            np.testing.assert_allclose(rotation, placement.rotation, atol=1e-5, err_msg=geometry.name)
+            checked += 1
+    assert checked >= 15  # platform, wheels, plates, links, gripper parts
+    page.close()
+
+
+@pytest.mark.browser
 def test_static_replay_from_disk_seeks_the_animation_to_two_poses(robot, run, viz, chromium, tmp_path):
     path = viz.save_html(run, tmp_path / "replay.html")
     context = chromium.new_context(viewport={"width": 960, "height": 720}, offline=True)

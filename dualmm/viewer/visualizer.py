@@ -28,6 +28,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any, Protocol
 
+import coal
 import meshcat
 import meshcat.geometry as mg
 import numpy as np
@@ -131,8 +132,10 @@ class Visualizer:
         ]
         for node, geometry in zip(self._robot_nodes, robot.visual_model.geometryObjects):
             # Rigid placement on the node, mesh scale on the object below it: animation tracks
-            # hold position and rotation only.
-            self.viewer[node]["<object>"].set_transform(np.diag([*geometry.meshScale, 1.0]))
+            # hold position and rotation only. Primitives keep the object matrix Pinocchio gave
+            # them (a cylinder's turns meshcat's y axis onto the URDF's z axis).
+            if not isinstance(geometry.geometry, coal.ShapeBase):
+                self.viewer[node]["<object>"].set_transform(np.diag([*geometry.meshScale, 1.0]))
         # Meshcat's axes would mark the run's centre (see frame_camera), not the world's origin.
         self.viewer["/Axes"].set_property("visible", False)
         self.viewer["/Background"].set_property("top_color", BACKGROUND[0])
