@@ -1,15 +1,24 @@
 """The four solvers against independent references: pseudo-inverse, KKT systems, an NNLS check of the QP's
-optimality conditions, and the geometry of the wheel-speed limits."""
+optimality conditions, the geometry of the wheel-speed limits, and the qp solver in closed loop on the
+youBot (no chatter while saturated, exact while the task is feasible)."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
 from scipy.optimize import nnls
 
+from dualmm.angles import task_difference
 from dualmm.bounds import VelocityBounds
-from dualmm.errors import InvalidArrayError, SingularTaskError
+from dualmm.controller import NumericalMethodsController
+from dualmm.errors import InvalidArrayError, InvalidParameterError, SingularTaskError
+from dualmm.formation import Formation
 from dualmm.mecanum import YOUBOT_BASE
+from dualmm.result import Result
+from dualmm.robot import Robot
+from dualmm.simulation import simulate
 from dualmm.solvers import (
     SOLVERS,
     STATUSES,
@@ -20,6 +29,8 @@ from dualmm.solvers import (
     WeightedSolver,
     make_solver,
 )
+from dualmm.solvers.qp import DEFAULT_RESIDUAL_DAMPING
+from dualmm.trajectories import Trajectory, line
 
 NV = 11
 PLATFORM = slice(0, 3)
@@ -219,12 +230,12 @@ def _random_bounded_problem(rng: np.random.Generator) -> VelocityProblem:
     return VelocityProblem(J, b, VelocityBounds(lower, upper, A, linear_lower, linear_upper))
 
 
-def _kkt_residual(solver: QPSolver, problem: VelocityProblem, v: np.ndarray, tol: float = 1e-9) -> float:
+def _kkt_residual(regularization: float, problem: VelocityProblem, v: np.ndarray, tol: float = 1e-9) -> float:
     """Distance of −∇cost(v) from the cone of the active constraints' normals (0 at the optimum), by NNLS.
 
     Cost ½‖Jv − b‖² + ½ε‖v‖²; every bound as a row c v ≤ u (upper) or −c v ≤ −l (lower)."""
     bounds = problem.bounds
-    gradient = problem.J.T @ (problem.J @ v - problem.b) + solver.regularization * v
+    gradient = problem.J.T @ (problem.J @ v - problem.b) + regularization * v
     rows = np.vstack((np.eye(NV), bounds.A))
     values = rows @ v
     lower = np.concatenate((bounds.lower, bounds.linear_lower))
@@ -250,7 +261,9 @@ def test_qp_never_breaks_bounds_and_is_optimal_over_random_problems() -> None:
         assert solution.bounds_violation <= 1e-8
         assert solution.status in ("ok", "constrained")
         gradient_scale = np.linalg.norm(problem.J.T @ problem.b) + 1.0
-        assert _kkt_residual(solver, problem, solution.v) <= 1e-7 * gradient_scale
+        # optimal for the ε it reports: 1e-8, or κ r* when the bounds leave a residual r* (step 3)
+        regularization = solution.info.get("regularization", solver.regularization)
+        assert _kkt_residual(regularization, problem, solution.v) <= 1e-7 * gradient_scale
     assert statuses == {"ok", "constrained"}  # both paths were exercised
 
 
@@ -379,6 +392,140 @@ def test_qp_takes_read_only_and_fortran_ordered_constraint_matrices() -> None:
     frozen = VelocityBounds(bounds.lower, bounds.upper, A, bounds.linear_lower, bounds.linear_upper)
     v = QPSolver().solve(VelocityProblem(problem.J, problem.b, frozen)).v
     np.testing.assert_allclose(v, QPSolver().solve(problem).v, rtol=0, atol=1e-14)
+
+
+def test_qp_damps_only_infeasible_steps_by_kappa_times_the_residual() -> None:
+    """Step 3: a box the task cannot be met in gets ε₂ = κ r*, r* the least residual under the box
+    (an independent daqp solve at ε = 1e-8), and v is that QP's optimum; a feasible one keeps ε."""
+    rng = np.random.default_rng(22)
+    solver = QPSolver()
+    shortened = 0
+    for _ in range(50):
+        J = rng.normal(size=(6, NV))
+        box = VelocityBounds.box(-0.3 * np.ones(NV), 0.3 * np.ones(NV))
+        infeasible = VelocityProblem(J, 10.0 * rng.normal(size=6), box)  # ‖J v‖ ≲ 4 inside the box
+        solution = solver.solve(infeasible)
+        least = QPSolver(residual_damping=0.0).solve(infeasible)
+        assert solution.status == least.status == "constrained"
+        residual = np.linalg.norm(J @ least.v - infeasible.b)
+        assert residual > 1.0
+        assert solution.info["residual"] == pytest.approx(residual, rel=1e-9)
+        assert solution.info["regularization"] == pytest.approx(solver.residual_damping * residual, rel=1e-9)
+        scale = np.linalg.norm(J.T @ infeasible.b) + 1.0
+        assert _kkt_residual(solution.info["regularization"], infeasible, solution.v) <= 1e-7 * scale
+        assert box.violation(solution.v) <= 1e-10
+        # the damping trades only a little residual for the smaller velocity
+        assert residual - 1e-9 <= np.linalg.norm(J @ solution.v - infeasible.b) <= 1.01 * residual
+        assert np.linalg.norm(solution.v) <= np.linalg.norm(least.v) + 1e-12
+        shortened += np.linalg.norm(solution.v) < np.linalg.norm(least.v) - 1e-3
+        # feasible: a bound active, the task met exactly through redundancy, ε unchanged
+        v_min_norm = np.linalg.pinv(J) @ (b := rng.normal(size=6) * 0.05)
+        i = int(np.argmax(np.abs(v_min_norm)))
+        upper = np.full(NV, 1.0)
+        upper[i] = 0.5 * abs(v_min_norm[i])
+        feasible = VelocityProblem(J, b, VelocityBounds.box(-upper, upper))  # v_min_norm breaks it
+        solution = solver.solve(feasible)
+        assert solution.status == "constrained" and solution.info["regularization"] == solver.regularization
+        np.testing.assert_allclose(J @ solution.v, feasible.b, rtol=0, atol=1e-6)
+    assert shortened >= 5  # the damping did change v (7 of 50), not only vertices the box pins
+
+
+def test_qp_residual_damping_option_checked() -> None:
+    assert QPSolver(residual_damping=0).residual_damping == 0.0
+    for bad in (-0.01, math.nan, "x"):
+        with pytest.raises(InvalidParameterError, match="residual_damping"):
+            QPSolver(residual_damping=bad)
+
+
+def test_qp_error_contracts_by_W_on_linear_plant_with_a_joint_held_at_its_limit() -> None:
+    """Linear plant h(k+1) = h(k) + T0 J v, one joint's speed forced to 0 (at its limit): 10 DOF are
+    left for 6 rows, so J v = b still holds and e(k+1) = W e(k) to round-off, on every step."""
+    rng = np.random.default_rng(23)
+    period, gains = 0.05, rng.uniform(0.5, 0.95, 6)
+    controller = NumericalMethodsController(period, gains, solver="qp")
+    J = rng.normal(size=(6, NV))
+    lower, upper = -10.0 * np.ones(NV), 10.0 * np.ones(NV)
+    lower[5] = upper[5] = 0.0  # joint at a limit it may not leave this period
+    bounds = VelocityBounds.box(lower, upper)
+    t = np.arange(61) * period
+    hd = np.column_stack([0.2 * t, -0.1 * t, 0.5 + 0.05 * t, np.full_like(t, 0.4), 0.1 * t, 0.2 * np.sin(t)])
+    h = hd[0] + rng.normal(scale=0.05, size=6)
+    undamped = 0
+    for k in range(60):
+        solution = controller.solve(controller.build(h, J, hd[k], hd[k + 1], bounds))
+        assert solution.status == "constrained" and bounds.violation(solution.v) <= 1e-12
+        undamped += solution.info["regularization"] == controller.solver.regularization
+        error_now = task_difference(hd[k], h)
+        h = h + period * J @ solution.v
+        np.testing.assert_allclose(task_difference(hd[k + 1], h), gains * error_now, rtol=0, atol=1e-9)
+    assert undamped == 60  # step 3 never ran: the task was feasible throughout
+
+
+# --- qp in closed loop on the youBot ---------------------------------------------------------------
+
+LOOP_PERIOD = 0.05  # [s], the default control period
+
+
+def _run(
+    robot: Robot,
+    solver: QPSolver,
+    trajectory: Trajectory,
+    q0: np.ndarray | None = None,
+    duration: float = 8.0,
+) -> tuple[Result, np.ndarray, np.ndarray]:
+    """simulate() plus every step's problem (rebuilt from the recorded state) and bound violation."""
+    controller = NumericalMethodsController(LOOP_PERIOD, 0.9, solver=solver)
+    result = simulate(robot, controller, trajectory, q0=q0, duration=duration)
+    assert result.status == "completed"
+    formation = Formation(robot)
+    hd_next = trajectory.sample((np.arange(len(result.t)) + 1) * LOOP_PERIOD)
+    residuals, violations = [], []
+    for k in range(len(result.t) - 1):
+        h, J = formation.task(result.q[k])
+        problem = controller.build(h, J, result.hd[k], hd_next[k])
+        residuals.append(np.linalg.norm(J @ result.v[k] - problem.b))
+        violations.append(robot.velocity_bounds(result.q[k], LOOP_PERIOD).violation(result.v[k]))
+    return result, np.array(residuals), np.array(violations)
+
+
+def test_qp_does_not_chatter_while_saturated_and_still_converges(robot: Robot) -> None:
+    """The line at 1 m/s, twice what the wheels allow: until t ≈ 5.1 s the task is infeasible. Without
+    step 3 the arm joints flip between ±π/2 rad/s every period (step-to-step change 3.14 rad/s); with it
+    the change is small (measured max 0.32, median 0.0025 rad/s for t ≥ 1 s), every bound holds at every
+    step and the error is below 1 mm again by t = 8 s (4.4e-4 m; 7.65 s with or without step 3)."""
+    h0 = Formation(robot).coordinates(robot.home)
+    fast = line(h0, displacement=(3.0, 0.0, 0.0), speed=1.0)
+    speed_changes = {}
+    for kappa in (0.0, DEFAULT_RESIDUAL_DAMPING):
+        result, residuals, violations = _run(robot, QPSolver(residual_damping=kappa), fast)
+        assert violations.max() <= 1e-9
+        assert residuals[(result.t[:-1] >= 1.0) & (result.t[:-1] <= 4.0)].min() > 0.5  # infeasible then
+        assert np.linalg.norm(result.e[-1]) < 1e-3
+        dv = np.abs(np.diff(result.v[:, 3:], axis=0)).max(axis=1)  # (K − 1,) [rad/s]
+        speed_changes[kappa] = dv[result.t[1:] >= 1.0]
+    assert np.median(speed_changes[0.0]) > 3.0  # the defect: ±π/2 flips
+    assert np.median(speed_changes[DEFAULT_RESIDUAL_DAMPING]) < 0.05
+    assert speed_changes[DEFAULT_RESIDUAL_DAMPING].max() < 0.5
+
+
+def test_qp_stays_exact_when_a_joint_limit_binds_and_redundancy_does_the_task(robot: Robot) -> None:
+    """Arm 1's joint 2 at its upper limit, the formation lowered 0.1 m at 0.05 m/s (min_norm would push
+    the joint past the limit): the joint holds at the limit, the other 10 DOF meet J v = b at every
+    step to 1e-6 (measured 3.7e-8), and 4 s after the line ends the error is below 1e-6 (5.5e-8 m).
+    A fixed ε = 1e-2, the other way to stop the chatter, misses J v = b by 2.3e-2."""
+    formation = Formation(robot)
+    _, upper, _ = robot.joint_limits()
+    q0 = robot.home.copy()
+    q0[5] = upper[1]  # q index 5 = arm 1 joint 2
+    down = line(formation.coordinates(q0), displacement=(0.0, 0.0, -0.1), speed=0.05, duration=6.0)
+    result, residuals, violations = _run(robot, QPSolver(), down, q0=q0, duration=6.0)
+    assert violations.max() <= 1e-9
+    assert np.all(result.joints[:, 1] <= upper[1] + 1e-9)
+    assert np.sum(result.solver_status == "constrained") >= 20  # the limit did bind
+    assert residuals.max() < 1e-6
+    assert np.abs(result.e[-1]).max() < 1e-6
+    _, biased, _ = _run(robot, QPSolver(regularization=1e-2), down, q0=q0, duration=6.0)
+    assert biased.max() > 1e-3
 
 
 def test_qp_weights_of_another_nv_refused() -> None:

@@ -16,12 +16,14 @@ daqp, a dual active-set method, is 7–10× faster at this size, holds the activ
 equality, and is exact where proxsuite's augmented Lagrangian converges slowly on the nearly
 singular Hessian JᵀJ + εM (rank 6 plus ε): it is the solver here. The whole
 :meth:`QPSolver.solve` (shortcut test, cost, daqp, violation check) took 54 µs median, 113 µs max
-on the same problems.
+on the same problems before the residual damping (step 3 of :class:`QPSolver`) was added; with it,
+on 100 such problems of which 61 are infeasible under their bounds (so step 3 runs), 85 µs median,
+138 µs max, against 56 / 89 µs without.
 """
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import daqp
 import numpy as np
@@ -29,7 +31,7 @@ import numpy.typing as npt
 
 from .._checks import positive_finite
 from ..bounds import VelocityBounds
-from ..errors import InfeasibleProblemError
+from ..errors import InfeasibleProblemError, InvalidParameterError
 from .base import (
     DEFAULT_SINGULAR_THRESHOLD,
     Solver,
@@ -42,13 +44,18 @@ from .base import (
 )
 from .problem import VelocityProblem, VelocitySolution
 
-__all__ = ["QPSolver"]
+__all__ = ["DEFAULT_RESIDUAL_DAMPING", "QPSolver"]
 
 _DAQP_OPTIMAL = (1, 2)  # optimal, soft-optimal
 _DAQP_INFEASIBLE = -1
 _RETRY_REGULARIZATION_FACTOR = 1e3  # after a daqp failure other than infeasibility, retry with 1000 ε
 _PHASE1_VELOCITY_WEIGHT = 1e-6  # δ of the recovery's phase 1: min ½‖s‖² + ½δ‖v‖²
 _RELAXATION_MARGIN = 1e-7  # relative widening of the relaxed rows in the recovery's phase 2
+
+DEFAULT_RESIDUAL_DAMPING = 0.005
+"""κ = T0 L [s · m/rad²] of :class:`QPSolver`'s residual damping: L ≈ 0.5 m/rad², the curvature of
+the youBot's formation along an infeasible run, times T0 = 0.01 s, the shortest period in use (see the
+class docstring)."""
 
 
 class QPSolver(Solver):
@@ -66,19 +73,57 @@ class QPSolver(Solver):
        round-off. No QP is solved.
     2. Otherwise the QP, solved by daqp: status "constrained" (or "regularized" without bounds,
        when J is singular).
-    3. Bounds that contradict each other (the box and the linear rows have no common point), or
+    3. Residual damping, when the bounds leave the task infeasible: the step-2 optimum keeps the
+       least residual the bounds allow, r* = ‖J v − b‖ (``info["residual"]``); if κ r* > ε the QP
+       is solved again with ε₂ = κ r* (``info["regularization"]``, the ε of the returned v).
+    4. Bounds that contradict each other (the box and the linear rows have no common point), or
        that daqp reports so: phase 1 finds the box point v1 nearest the linear rows (min ½‖s‖² +
        ½δ‖v‖², δ = 1e-6, ll ≤ A v + s ≤ lu), so the box holds and the rows are relaxed by the
        least amount (to O(δ)); phase 2 optimises the task within the rows relaxed to A v1.
        Status "recovered", ``info["linear_violation"]``; "constrained" with ``info["recovered"]``
        when the rows turn out to hold (daqp misreports very thin feasible sets as infeasible).
-    4. daqp failing otherwise (cycling, iteration limit): one retry with 1000 ε (status
-       "constrained", ``info["retry_exitflag"]``), then the regularised least-squares velocity
-       clipped to the box. Status "clipped" (the linear rows may then be broken).
+    5. daqp failing otherwise (cycling, iteration limit): one retry with 1000 ε (status
+       "constrained", ``info["retry_exitflag"]``, then step 3), then the regularised least-squares
+       velocity clipped to the box. Status "clipped" (the linear rows may then be broken).
 
     ε = 1e-8 (default): on 1000 random problems (J 6 × 11, one in five rank-deficient, random box
     and wheel rows) daqp failed (cycled) 7 times at ε = 1e-9 and never at 1e-8 to 1e-5, while the
     bias it puts on J v grows as ε/σ² (1e-7 at ε = 1e-8 for σ ≈ 0.3, 1e-5 at ε = 1e-6).
+
+    Why step 3. The QP is one Gauss–Newton step on the period's true cost
+    ‖h(q ⊕ T0 v) − h(k) − T0 b‖²/T0² = ‖J v − b + ½T0 Q(v)‖² + O(T0²), Q(v)_i = vᵀ∇²h_i v. It
+    drops the cross term T0 (J v − b)ᵀQ(v), as large as T0 L r ‖v‖² with L the curvature of h:
+    nothing while the task is feasible (r = 0), but when it is not, that term is what says an arm
+    stretched to its reach gains nothing by swinging past it. Without it the optimum sits on a
+    vertex of the box that flips every period. Step 3 puts it back as Levenberg–Marquardt damping
+    proportional to the residual (Fan & Yuan 2005), ε₂ = κ r* with κ = T0 L: along the run below
+    the largest eigenvalue of Σ r̂_i ∇²h_i over the arm joints (r̂ the residual's direction) is
+    0.38–0.46 m/rad², so T0 L ≈ 0.025 s·m/rad² at T0 = 0.05 s. The solver does not know T0: the default
+    κ = 0.005 is T0 L at the shortest period in use (0.01 s), never over-damped; at T0 = 0.01 s,
+    κ = 0.025 slows the youBot joint-recovery run of the tests (formation error 4.2e-3 after 60
+    periods against 7.3e-4). ε₂ is continuous in r*, and steps with r* = O(ε) keep ε: the command
+    stays continuous, and exact whenever the task is feasible.
+
+    Measured: formation line at 1 m/s (the wheels allow 0.475 m/s), T0 = 0.05 s, W = 0.9, 8 s;
+    dv = max over the arm joints of the step-to-step change of speed [rad/s]; bounds held to 1e-13:
+
+        κ                 dv, t ≥ 1 s:     dv, t < 1 s   largest wheel   error < 1 mm
+                          max / median     (one switch)  step [rad/s]    from
+        0 (no step 3)     3.14 / 3.14      2.40          9.47            7.65 s
+        0.005 (default)   0.32 / 0.0025    0.83          8.52            7.65 s
+        0.025 (T0 L)      0.27 / 0.0039    0.50          5.20            7.60 s
+        fixed ε = 1e-2    0.38 / 0.0032    0.096         2.13            7.60 s
+
+    At T0 = 0.01 s the default brings dv (1 s ≤ t < 5 s) from 3.14 to 0.27. A fixed ε = 1e-2 also
+    smooths, but biases every constrained step: arm 1's joint 2 at its upper limit and the
+    formation lowered 0.1 m at 0.05 m/s (the task feasible with the other 10 DOF), ‖J v − b‖
+    reaches 2.3e-2 with it against 3.7e-8 with step 3 (error 4 s after the end 1.1e-5 against
+    5.5e-8). Also tried on the 1 m/s line: a lexicographic stage (least ‖v‖ with J v fixed to the
+    step-2 value — unique, so no change: 3.14 rad/s), SNS task scaling (largest s ≤ 1 with J v =
+    s b feasible: still 3.14 at s*, 0.50 only with an ad hoc 5 % margin), ε_s‖v − v_prev‖²
+    (0.84 at ε_s = 1e-2, and it needs the previous command). Cost: one more daqp call (4
+    iterations median) on infeasible steps only, 78–82 µs median there against 62 µs (the 93
+    infeasible steps of that run, best of 3 × 20 calls); feasible steps unchanged (54–58 µs).
 
     Args:
         weights: (nv,) diagonal of M, every entry > 0; None for M = I.
@@ -86,9 +131,10 @@ class QPSolver(Solver):
         singular_threshold: σ_min(J M^(-1/2)) below which step 1 is skipped.
         primal_tol: daqp's primal feasibility tolerance: bounds hold to this.
         iter_limit: daqp's iteration limit.
+        residual_damping: κ = T0 L ≥ 0 of step 3 [s · m/rad² on the youBot]; 0 turns step 3 off.
 
     Raises:
-        InvalidParameterError: an option not finite and > 0.
+        InvalidParameterError: an option not finite and > 0 (residual_damping: ≥ 0).
         InvalidArrayError: weights not a finite positive vector.
     """
 
@@ -102,10 +148,12 @@ class QPSolver(Solver):
         singular_threshold: float = DEFAULT_SINGULAR_THRESHOLD,
         primal_tol: float = 1e-10,
         iter_limit: int = 1000,
+        residual_damping: float = DEFAULT_RESIDUAL_DAMPING,
     ) -> None:
         self.weights = check_weights(weights)
         self._inverse = None if self.weights is None else 1.0 / self.weights  # diagonal of M⁻¹
         self.regularization = positive_finite("regularization", regularization)
+        self.residual_damping = _non_negative_finite("residual_damping", residual_damping)
         self.singular_threshold = check_singular_threshold(singular_threshold)
         self.primal_tol = positive_finite("primal_tol", primal_tol)
         self.iter_limit = int(positive_finite("iter_limit", iter_limit))
@@ -131,12 +179,14 @@ class QPSolver(Solver):
             v = np.linalg.solve(H, -f)
             return _finite(VelocitySolution(v, "regularized", sigma_min, 0.0, {"qp": False}))
         v, flag, iterations = self._daqp(H, f, bounds.A, bounds)
-        info = {"qp": True, "exitflag": flag, "iterations": iterations}
+        info = {"qp": True, "exitflag": flag, "iterations": iterations, "regularization": self.regularization}
         if flag not in _DAQP_OPTIMAL and flag != _DAQP_INFEASIBLE:  # cycling, iteration limit, ...
             H, f = self._cost(problem, _RETRY_REGULARIZATION_FACTOR)
             v, flag, iterations = self._daqp(H, f, bounds.A, bounds)
             info.update(retry_exitflag=flag, retry_iterations=iterations)
+            info["regularization"] = _RETRY_REGULARIZATION_FACTOR * self.regularization
         if flag in _DAQP_OPTIMAL:
+            v = self._damp_residual(problem, v, info)
             return _finite(VelocitySolution(v, "constrained", sigma_min, bounds.violation(v), info))
         if flag == _DAQP_INFEASIBLE:
             recovered = self._recover(problem, bounds)
@@ -147,6 +197,27 @@ class QPSolver(Solver):
                 return _finite(VelocitySolution(v, status, sigma_min, bounds.violation(v), info))
         v = np.clip(np.linalg.solve(H, -f), bounds.lower, bounds.upper)
         return _finite(VelocitySolution(v, "clipped", sigma_min, bounds.violation(v), info))
+
+    def _damp_residual(
+        self, problem: VelocityProblem, v: npt.NDArray[np.float64], info: dict[str, Any]
+    ) -> npt.NDArray[np.float64]:
+        """Step 3: v again with ε₂ = κ r* when that exceeds the ε v was solved with; v itself otherwise.
+
+        r* = ‖J v − b‖ (v the step-2 optimum: the least residual the bounds allow, to O(ε)) goes to
+        ``info["residual"]``; the ε of the returned v to ``info["regularization"]``.
+        """
+        residual = float(np.linalg.norm(problem.J @ v - problem.b))
+        info["residual"] = residual
+        damping = self.residual_damping * residual
+        if damping <= info["regularization"]:  # task feasible (r* = O(ε)) or κ = 0: v is the answer
+            return v
+        H, f = self._cost(problem, damping / self.regularization)
+        damped, flag, iterations = self._daqp(H, f, problem.bounds.A, problem.bounds)
+        info.update(damped_exitflag=flag, damped_iterations=iterations)
+        if flag not in _DAQP_OPTIMAL:
+            return v
+        info["regularization"] = damping
+        return damped
 
     def _cost(
         self, problem: VelocityProblem, factor: float = 1.0
@@ -186,7 +257,7 @@ class QPSolver(Solver):
     def _recover(
         self, problem: VelocityProblem, bounds: VelocityBounds
     ) -> tuple[npt.NDArray[np.float64], float] | None:
-        """Step 3: the box point nearest the linear rows, then the task within the rows relaxed to it.
+        """Step 4: the box point nearest the linear rows, then the task within the rows relaxed to it.
 
         Phase 1 (variables [v, s], (nv + m)): min ½‖s‖² + ½δ‖v‖² s.t. box, ll ≤ A v + s ≤ lu — always
         feasible and well conditioned. Phase 2: the task QP (with the retry ε) on the rows relaxed
@@ -214,6 +285,18 @@ class QPSolver(Solver):
             np.max(bounds.linear_lower - Av, initial=0.0), np.max(Av - bounds.linear_upper, initial=0.0)
         )
         return v, float(violation)
+
+
+def _non_negative_finite(name: str, value: Any) -> float:
+    """``value`` as a finite float ≥ 0.
+
+    Raises:
+        InvalidParameterError: not a number, not finite, or < 0.
+    """
+    try:
+        return 0.0 if float(value) == 0.0 else positive_finite(name, value)
+    except (TypeError, ValueError) as exc:  # InvalidParameterError is a ValueError
+        raise InvalidParameterError(f"{name} must be a finite number ≥ 0; got {value!r}") from exc
 
 
 def _satisfies(bounds: VelocityBounds, v: npt.NDArray[np.float64]) -> bool:
