@@ -134,7 +134,9 @@ class Robot:
             self._wheel_limit = np.full(4, base.max_wheel_speed)
             for shared in (self._wheel_rows, self._wheel_limit):  # by every VelocityBounds returned
                 shared.setflags(write=False)
-        self.home = self._default_home() if home is None else self.configuration(**home)
+        self.home = self._default_home()
+        if home is not None:
+            self.home = self.configuration(**home)  # built on the default home
 
     # -- configuration --------------------------------------------------------------------------
 
@@ -163,14 +165,14 @@ class Robot:
             x, y: platform position in the world [m].
             psi: platform heading ψ [rad].
             arm1, arm2: joint angles of each arm [rad], in the order of ``arm_joints``; None
-                keeps the home (or, while building the home, neutral) values.
+                keeps the home values.
             joints: other joint values by name (e.g. a torso joint shared by both arms).
 
         Raises:
             InvalidArrayError: an arm vector of the wrong length or with non-finite values.
             UnknownFrameError: a name in ``joints`` that the model does not have.
         """
-        q = self.home.copy() if hasattr(self, "home") else pin.neutral(self.model)
+        q = self.home.copy()
         q[:4] = [
             as_array("x", x, ()),
             as_array("y", y, ()),
