@@ -8,11 +8,16 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from ._kernels import all_finite
 from .errors import InvalidArrayError, InvalidParameterError
 
 
 def as_array(name: str, value: npt.ArrayLike, shape: tuple[int | None, ...]) -> npt.NDArray[np.float64]:
     """Return ``value`` as a finite float64 array of ``shape`` (``None`` matches any length).
+
+    Cheap on the control loop's small arrays (about 0.5 µs): an array already of the exact shape
+    skips the generic shape test, and finiteness is one compiled pass
+    (:func:`dualmm._kernels.all_finite`); the offending index is looked up only for the message.
 
     Raises:
         InvalidArrayError: wrong shape, not numeric, or NaN/inf entries.
@@ -23,9 +28,9 @@ def as_array(name: str, value: npt.ArrayLike, shape: tuple[int | None, ...]) -> 
         raise InvalidArrayError(
             f"{name} must be a numeric array of shape {_shape(shape)}; got {value!r}"
         ) from exc
-    if array.ndim != len(shape) or any(s is not None and s != n for s, n in zip(shape, array.shape)):
+    if array.shape != shape and not _fits(array.shape, shape):
         raise InvalidArrayError(f"{name} must have shape {_shape(shape)}; got shape {array.shape}")
-    if not np.all(np.isfinite(array)):
+    if not all_finite(array.ravel()):  # ravel: a view unless the array is not contiguous
         bad = np.argwhere(~np.isfinite(array))[0]
         raise InvalidArrayError(
             f"{name} must be finite; got {array[tuple(bad)]} at index {tuple(int(i) for i in bad)}"
@@ -58,6 +63,16 @@ def choice(name: str, value: Any, options: Iterable[str]) -> str:
     if value not in options:
         raise InvalidParameterError(f"{name} must be one of {', '.join(map(repr, options))}; got {value!r}")
     return value
+
+
+def _fits(actual: tuple[int, ...], shape: tuple[int | None, ...]) -> bool:
+    """Whether an array shape matches ``shape`` (``None`` matches any length)."""
+    if len(actual) != len(shape):
+        return False
+    for expected, n in zip(shape, actual):
+        if expected is not None and expected != n:
+            return False
+    return True
 
 
 def _shape(shape: tuple[int | None, ...]) -> str:

@@ -23,9 +23,10 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from . import _kernels
 from ._checks import as_array
 from .errors import URDFError
-from .formation import AngleConvention, check_angles, formation_coordinates, formation_gradients
+from .formation import AngleConvention, check_angles, formation_task
 from .robot import DEFAULT_URDF
 
 __all__ = ["AnalyticModel"]
@@ -92,7 +93,7 @@ class AnalyticModel:
 
     def tool_positions_batch(self, Q: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """Tool positions (N, 2, 3) [m] of N configurations Q (N, 12), Eq. (1)."""
-        return self._tools(as_array("Q", Q, (None, self.nq)), jacobian=False)[0]
+        return self._tools(as_array("Q", Q, (None, self.nq)), jacobian=False)[0].transpose(1, 0, 2)
 
     def task_batch(
         self, Q: npt.ArrayLike, angles: AngleConvention = "spherical"
@@ -105,9 +106,8 @@ class AnalyticModel:
         """
         angles = check_angles(angles)
         p, J_tools = self._tools(as_array("Q", Q, (None, self.nq)), jacobian=True)
-        dh_dp1, dh_dp2 = formation_gradients(p[:, 0], p[:, 1], angles)
-        J = dh_dp1 @ J_tools[:, 0] + dh_dp2 @ J_tools[:, 1]
-        return formation_coordinates(p[:, 0], p[:, 1], angles), J
+        # Eq. (4) and the chain rule of Eq. (6): the formation layer's kernel, as Formation.task
+        return formation_task(p[0], p[1], J_tools[0], J_tools[1], angles)
 
     def task(
         self, q: npt.ArrayLike, angles: AngleConvention = "spherical"
@@ -119,50 +119,17 @@ class AnalyticModel:
     def _tools(
         self, Q: npt.NDArray[np.float64], jacobian: bool
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64] | None]:
-        """Tool positions (N, 2, 3) and, if asked, their Jacobians (N, 2, 3, 11) w.r.t. v."""
+        """Tool positions (2, N, 3) and, if asked, their Jacobians (2, N, 3, 11) w.r.t. v, arm-major: Eq. (1)
+        and its derivatives, one compiled loop over N (:func:`dualmm._kernels.analytic_tools`)."""
         n = Q.shape[0]
-        x, y, cos_psi, sin_psi = Q[:, 0], Q[:, 1], Q[:, 2], Q[:, 3]
-        psi = np.arctan2(sin_psi, cos_psi)[:, None]  # (N, 1)
-        joints = Q[:, 4:].reshape(n, 2, 4)  # (N, arm, joint)
-        l1, l2, l3, l4 = (self.lengths[:, j] for j in range(4))  # (2,) each
-        q2 = joints[..., 1]
-        q23 = q2 + joints[..., 2]
-        q234 = q23 + joints[..., 3]
-        alpha = joints[..., 0] + psi  # (N, 2)
-        cos_a, sin_a = np.cos(alpha), np.sin(alpha)
-        reach = l2 * np.cos(q2) + l3 * np.cos(q23) + l4 * np.cos(q234)  # r_i (N, 2)
-        rise = l2 * np.sin(q2) + l3 * np.sin(q23) + l4 * np.sin(q234)
-        mount_x, mount_y = (
-            self.mount_x * cos_psi[:, None],
-            self.mount_x * sin_psi[:, None],
-        )  # ±a (cos ψ, sin ψ)
-        p = np.empty((n, 2, 3))
-        p[..., 0] = x[:, None] + mount_x + reach * cos_a
-        p[..., 1] = y[:, None] + mount_y + reach * sin_a
-        p[..., 2] = self.h_alt + l1 + rise
-        if not jacobian:
-            return p, None
-        J = np.zeros((n, 2, 3, 11))  # w.r.t. [ẋ, ẏ, ψ̇, q̇]
-        J[:, :, 0, 0] = 1.0
-        J[:, :, 1, 1] = 1.0
-        J[..., 0, 2] = -mount_y - reach * sin_a
-        J[..., 1, 2] = mount_x + reach * cos_a
-        d_reach = -np.stack([rise, l3 * np.sin(q23) + l4 * np.sin(q234), l4 * np.sin(q234)], axis=-1)
-        d_rise = np.stack([reach, l3 * np.cos(q23) + l4 * np.cos(q234), l4 * np.cos(q234)], axis=-1)
-        for arm in range(2):
-            cols = slice(3 + 4 * arm, 7 + 4 * arm)
-            J[:, arm, 0, cols] = np.concatenate(
-                [-(reach * sin_a)[:, arm, None], d_reach[:, arm] * cos_a[:, arm, None]], axis=-1
-            )
-            J[:, arm, 1, cols] = np.concatenate(
-                [(reach * cos_a)[:, arm, None], d_reach[:, arm] * sin_a[:, arm, None]], axis=-1
-            )
-            J[:, arm, 2, cols] = np.concatenate([np.zeros((n, 1)), d_rise[:, arm]], axis=-1)
-        # [ẋ, ẏ] = R(ψ)[u_l, u_m] (Eq. (5)): the platform columns w.r.t. v are J[:, :2] R(ψ).
-        J_xy = J[..., :2].copy()
-        J[..., 0] = J_xy[..., 0] * cos_psi[:, None, None] + J_xy[..., 1] * sin_psi[:, None, None]
-        J[..., 1] = -J_xy[..., 0] * sin_psi[:, None, None] + J_xy[..., 1] * cos_psi[:, None, None]
-        return p, J
+        p = np.empty((2, n, 3))
+        J = np.empty((2, n, 3, 11)) if jacobian else np.empty((2, 0, 3, 11))
+        mount_x, h_alt, lengths = (
+            np.ascontiguousarray(value, dtype=np.float64)
+            for value in (self.mount_x, self.h_alt, self.lengths)
+        )
+        _kernels.analytic_tools(np.ascontiguousarray(Q), mount_x, h_alt, lengths, jacobian, p, J)
+        return p, (J if jacobian else None)
 
 
 def _origin(

@@ -9,6 +9,9 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from . import _kernels
+from .errors import InvalidArrayError
+
 __all__ = ["ANGLE_ROWS", "TASK_DIM", "TASK_LABELS", "task_difference", "wrap_angle"]
 
 TASK_DIM = 6
@@ -22,9 +25,12 @@ ANGLE_ROWS = (4, 5)
 
 
 def wrap_angle(angle: npt.ArrayLike) -> npt.NDArray[np.float64]:
-    """Wrap angles [rad] to (−π, π], elementwise."""
+    """Wrap angles [rad] to (−π, π], elementwise: π − ((π − angle) mod 2π) (compiled,
+    :func:`dualmm._kernels.wrap`)."""
     angle = np.asarray(angle, dtype=np.float64)
-    return np.pi - np.mod(np.pi - angle, 2.0 * np.pi)
+    wrapped = np.empty(angle.shape)
+    _kernels.wrap_all(np.ascontiguousarray(angle).reshape(-1), wrapped.reshape(-1))
+    return wrapped if wrapped.ndim else wrapped[()]  # a numpy scalar for a scalar, as numpy's ufuncs
 
 
 def task_difference(h_a: npt.ArrayLike, h_b: npt.ArrayLike) -> npt.NDArray[np.float64]:
@@ -36,7 +42,15 @@ def task_difference(h_a: npt.ArrayLike, h_b: npt.ArrayLike) -> npt.NDArray[np.fl
 
     Returns:
         (..., 6) difference; e.g. the tracking error e = task_difference(hd, h).
+
+    Raises:
+        InvalidArrayError: the difference is not (..., 6).
     """
-    difference = np.subtract(h_a, h_b, dtype=np.float64)
-    difference[..., ANGLE_ROWS] = wrap_angle(difference[..., ANGLE_ROWS])
+    difference = np.subtract(np.asarray(h_a, dtype=np.float64), np.asarray(h_b, dtype=np.float64))
+    if difference.ndim == 0 or difference.shape[-1] != TASK_DIM:
+        raise InvalidArrayError(
+            f"task vectors must have shape (..., {TASK_DIM}); got h_a − h_b of shape {difference.shape}"
+        )
+    # rows 4, 5 (ANGLE_ROWS) wrapped in place, one compiled pass (difference is fresh, C-ordered)
+    _kernels.wrap_columns(difference.reshape(-1, TASK_DIM), ANGLE_ROWS[0], ANGLE_ROWS[-1] + 1)
     return difference

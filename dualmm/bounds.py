@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from . import _kernels
 from ._checks import as_array
 from .errors import InvalidArrayError
 
@@ -37,10 +38,11 @@ class VelocityBounds:
     linear_upper: npt.NDArray[np.float64]
 
     def __post_init__(self) -> None:
-        nv = np.shape(self.lower)[0] if np.ndim(self.lower) == 1 else -1
-        if nv < 0:
-            raise InvalidArrayError(f"lower must be a vector; got shape {np.shape(self.lower)}")
-        lower = as_array("lower", self.lower, (nv,))
+        lower = np.asarray(self.lower, dtype=np.float64)
+        if lower.ndim != 1:
+            raise InvalidArrayError(f"lower must be a vector; got shape {lower.shape}")
+        nv = lower.shape[0]
+        lower = as_array("lower", lower, (nv,))
         upper = as_array("upper", self.upper, (nv,))
         A = np.asarray(self.A, dtype=np.float64)
         A = as_array("A", A.reshape(0, nv) if A.size == 0 else A, (None, nv))
@@ -48,23 +50,36 @@ class VelocityBounds:
         linear_lower = np.asarray(self.linear_lower, dtype=np.float64)
         linear_upper = np.asarray(self.linear_upper, dtype=np.float64)
         for name, value in (("linear_lower", linear_lower), ("linear_upper", linear_upper)):
-            if value.shape != (m,) or np.any(np.isnan(value)):
+            if value.shape != (m,) or np.isnan(value).any():  # ±inf allowed: a one-sided row
                 raise InvalidArrayError(f"{name} must have shape ({m},) without NaN; got {value!r}")
-        if np.any(upper < lower):
+        if (upper < lower).any():
             i = int(np.argmax(upper < lower))
             raise InvalidArrayError(
                 f"upper must be ≥ lower; got upper[{i}]={upper[i]} < lower[{i}]={lower[i]}"
             )
-        if np.any(linear_upper < linear_lower):
+        if (linear_upper < linear_lower).any():
             raise InvalidArrayError("linear_upper must be ≥ linear_lower")
-        for field, value in (
-            ("lower", lower),
-            ("upper", upper),
-            ("A", A),
-            ("linear_lower", linear_lower),
-            ("linear_upper", linear_upper),
-        ):
-            object.__setattr__(self, field, value)
+        self.__dict__.update(
+            lower=lower, upper=upper, A=A, linear_lower=linear_lower, linear_upper=linear_upper
+        )
+
+    @classmethod
+    def _of_checked(
+        cls,
+        lower: npt.NDArray[np.float64],
+        upper: npt.NDArray[np.float64],
+        A: npt.NDArray[np.float64],
+        linear_lower: npt.NDArray[np.float64],
+        linear_upper: npt.NDArray[np.float64],
+    ) -> VelocityBounds:
+        """Bounds from arrays their caller guarantees to pass :meth:`__post_init__`'s checks
+        (float64, consistent shapes, finite box, no NaN, upper ≥ lower), e.g. those the robot
+        builds every period from its checked limits: the checks are not repeated."""
+        bounds = object.__new__(cls)
+        bounds.__dict__.update(
+            lower=lower, upper=upper, A=A, linear_lower=linear_lower, linear_upper=linear_upper
+        )
+        return bounds
 
     @property
     def nv(self) -> int:
@@ -77,16 +92,18 @@ class VelocityBounds:
         lower = np.asarray(lower, dtype=np.float64)
         return cls(lower, upper, np.zeros((0, lower.shape[0])), np.zeros(0), np.zeros(0))
 
-    def violation(self, v: npt.ArrayLike) -> float:
-        """Largest amount by which ``v`` (nv,) breaks a bound (0 when it satisfies all)."""
-        v = as_array("v", v, (self.nv,))
-        Av = self.A @ v
-        return float(
-            max(
-                0.0,
-                np.max(self.lower - v, initial=0.0),
-                np.max(v - self.upper, initial=0.0),
-                np.max(self.linear_lower - Av, initial=0.0),
-                np.max(Av - self.linear_upper, initial=0.0),
-            )
+    def _violation_of_checked(self, v: npt.NDArray[np.float64]) -> float:
+        """:meth:`violation` of a v the caller guarantees to be a float64 (nv,) array (e.g. a
+        solver's own result): the check is not repeated; NaN in v gives NaN."""
+        return _kernels.bounds_violation(
+            v, self.lower, self.upper, self.A, self.linear_lower, self.linear_upper
         )
+
+    def violation(self, v: npt.ArrayLike) -> float:
+        """Largest amount by which ``v`` (nv,) breaks a bound (0 when it satisfies all, exactly:
+        no tolerance), max(0, lower − v, v − upper, linear_lower − A v, A v − linear_upper).
+
+        Raises:
+            InvalidArrayError: v not finite or not (nv,).
+        """
+        return self._violation_of_checked(as_array("v", v, (self.nv,)))

@@ -12,7 +12,8 @@ import numpy as np
 import numpy.typing as npt
 
 from ._checks import as_array, positive_finite
-from .angles import TASK_DIM, task_difference
+from ._kernels import task_velocity
+from .angles import ANGLE_ROWS, TASK_DIM
 from .bounds import VelocityBounds
 from .errors import InvalidArrayError, InvalidParameterError
 from .solvers import Solver, VelocityProblem, VelocitySolution, make_solver
@@ -87,12 +88,27 @@ class NumericalMethodsController:
                 of another nv than J.
             InvalidParameterError: bounds not a VelocityBounds.
         """
-        tasks = _task_vectors(h, hd_now, hd_next)  # (3, 6): h, hd(k), hd(k+1)
-        J = as_array("J", J, (TASK_DIM, None))
-        differences = task_difference(tasks[1:], tasks[0])  # (2, 6): e(k), wrap(hd(k+1) − h(k))
-        b = differences[1] / self.period
-        b -= self._gains_over_period * differences[0]
-        return VelocityProblem(J, b, bounds, secondary)
+        jacobian = _task_jacobian(J)
+        vectors = (_task_vector(h), _task_vector(hd_now), _task_vector(hd_next))
+        b = np.empty(TASK_DIM)
+        # b = (wrap(hd(k+1) − h(k)) − W e(k)) / T0, e(k) = wrap(hd(k) − h(k)), and the finiteness
+        # of J, h, hd(k), hd(k+1), in one compiled pass
+        first, stop = ANGLE_ROWS[0], ANGLE_ROWS[-1] + 1
+        if (
+            jacobian is None
+            or vectors[0] is None
+            or vectors[1] is None
+            or vectors[2] is None
+            or not task_velocity(jacobian, *vectors, first, stop, self.period, self._gains_over_period, b)
+        ):
+            as_array("J", J, (TASK_DIM, None))  # raises, naming the bad array
+            for name, value in (("h", h), ("hd_now", hd_now), ("hd_next", hd_next)):
+                as_array(name, value, (TASK_DIM,))
+            raise InvalidArrayError(
+                f"J, h, hd_now and hd_next must be finite (6, nv), ({TASK_DIM},) arrays"
+            )  # not reached
+        J = jacobian
+        return VelocityProblem._of_checked(J, b, bounds, secondary)  # J, b checked here
 
     def solve(self, problem: VelocityProblem) -> VelocitySolution:
         """v, status, σ_min and details for a problem from :meth:`build`.
@@ -140,15 +156,19 @@ def _gains(gains: Any) -> npt.NDArray[np.float64]:
     return values
 
 
-def _task_vectors(h: Any, hd_now: Any, hd_next: Any) -> npt.NDArray[np.float64]:
-    """h, hd(k), hd(k+1) stacked (3, 6) after one finiteness check; each checked alone (for a
-    message that names it) only when the stack is bad."""
+def _task_jacobian(value: Any) -> npt.NDArray[np.float64] | None:
+    """``value`` as a float64 (6, nv) array, or None if it is not one (the caller then names it)."""
     try:
-        tasks = np.array((h, hd_now, hd_next), dtype=np.float64)
+        array = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
-        tasks = None
-    if tasks is None or tasks.shape != (3, TASK_DIM) or not np.isfinite(tasks).all():
-        for name, value in (("h", h), ("hd_now", hd_now), ("hd_next", hd_next)):
-            as_array(name, value, (TASK_DIM,))
-        raise InvalidArrayError(f"h, hd_now and hd_next must each have shape ({TASK_DIM},)")  # not reached
-    return tasks
+        return None
+    return array if array.ndim == 2 and array.shape[0] == TASK_DIM else None
+
+
+def _task_vector(value: Any) -> npt.NDArray[np.float64] | None:
+    """``value`` as a float64 (6,) array, or None if it is not one (the caller then names it)."""
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        return None
+    return array if array.shape == (TASK_DIM,) else None

@@ -19,19 +19,20 @@ segment r (DESIGN.md §3), in one of two conventions:
 
 The task Jacobian is the chain rule J = ∂h/∂p1·J1 + ∂h/∂p2·J2 (Eq. (6)), with ∂c/∂p_i = I/2 and
 ∂(d, θ, φ)/∂p2 = −∂(d, θ, φ)/∂p1 = ∂(d, θ, φ)/∂r. Every function here broadcasts over leading
-dimensions, so the analytic model evaluates N configurations in one call.
+dimensions, so the analytic model evaluates N configurations in one call; the arithmetic is
+that of :mod:`dualmm._kernels`, one compiled loop for one formation and for many.
 """
 
 from __future__ import annotations
 
-import math
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
 
+from . import _kernels
 from ._checks import choice
-from .errors import SingularFormationError
+from .errors import InvalidArrayError, SingularFormationError
 from .robot import Robot
 
 __all__ = [
@@ -62,25 +63,40 @@ def formation_coordinates(
 ) -> npt.NDArray[np.float64]:
     """Formation coordinates h (..., 6) of tool positions p1, p2 (..., 3) [m] (Eq. (2)–(4)).
 
-    Angles in (−π, π] [rad]. Raises nothing: at a singular formation the angles are those of
-    ``atan2`` (its value at 0/0 is 0); :func:`formation_gradients` refuses such points.
+    Angles in (−π, π] [rad]. Raises no singularity error: at a singular formation the angles are
+    those of ``atan2`` (its value at 0/0 is 0); :func:`formation_gradients` refuses such points.
+
+    Raises:
+        InvalidArrayError: p1 or p2 not (..., 3) or not broadcastable against each other.
+        InvalidParameterError: an unknown angle convention.
     """
-    p1 = np.asarray(p1, dtype=np.float64)
-    p2 = np.asarray(p2, dtype=np.float64)
-    return _coordinates(p1, p2, *_shape(p2 - p1, angles, gradient=False)[:3])
+    convention = _CONVENTION_CODES[check_angles(angles)]
+    (P1, P2), lead = _batches((_points("p1", p1), _points("p2", p2)), (1, 1))
+    H = np.empty((P1.shape[0], 6))
+    _kernels.formation_coordinates(P1, P2, convention, H)
+    return H.reshape(lead + (6,))
 
 
 def shape_gradient(r: npt.ArrayLike, angles: AngleConvention = "spherical") -> npt.NDArray[np.float64]:
     """∂(d, θ, φ)/∂r (..., 3, 3) for the segment r = p2 − p1 (..., 3) [m].
 
     Rows: ∂d/∂r = rᵀ/d; spherical ∂θ/∂r = [−r_z r_x/ρ, −r_z r_y/ρ, ρ]/d² with ρ = √(r_x² + r_y²),
-    ∂φ/∂r = [−r_y, r_x, 0]/ρ²; paper ∂θ/∂r = [−r_z, 0, r_x]/(r_x² + r_z²), ∂φ/∂r as above.
+    ∂φ/∂r = [−r_y, r_x, 0]/ρ²; paper ∂θ/∂r = [−r_z, 0, r_x]/(r_x² + r_z²), ∂φ/∂r as above
+    (computed by :func:`dualmm._kernels.shape_gradient`).
 
     Raises:
         SingularFormationError: d < SINGULAR_DISTANCE, or r within SINGULAR_SINE of the
             convention's singular set (spherical: the vertical; paper: the plane r_x = 0).
+        InvalidArrayError: r not (..., 3). InvalidParameterError: an unknown angle convention.
     """
-    return _shape(np.asarray(r, dtype=np.float64), angles, gradient=True)[3]
+    angles = check_angles(angles)
+    (R,), lead = _batches((_points("r", r),), (1,))
+    grad = np.empty((R.shape[0], 3, 3))
+    code, value = _kernels.shape_gradient(
+        R, _CONVENTION_CODES[angles], SINGULAR_DISTANCE, SINGULAR_SINE, grad
+    )
+    _raise_if_singular(code, value, angles)
+    return grad.reshape(lead + (3, 3))
 
 
 def formation_gradients(
@@ -90,10 +106,9 @@ def formation_gradients(
 
     Raises:
         SingularFormationError: see :func:`shape_gradient`.
+        InvalidArrayError: p1 or p2 not (..., 3) or not broadcastable against each other.
     """
-    p1 = np.asarray(p1, dtype=np.float64)
-    p2 = np.asarray(p2, dtype=np.float64)
-    grad_shape = shape_gradient(p2 - p1, angles)
+    grad_shape = shape_gradient(_points("p2", p2) - _points("p1", p1), angles)
     dh_dp2 = np.zeros(grad_shape.shape[:-2] + (6, 3))
     dh_dp2[..., 0, 0] = dh_dp2[..., 1, 1] = dh_dp2[..., 2, 2] = 0.5
     dh_dp1 = dh_dp2.copy()
@@ -113,107 +128,103 @@ def formation_task(
     translational Jacobians J1, J2 (..., 3, nv): Eq. (4) and the chain rule of Eq. (6).
 
     J = ∂h/∂p1·J1 + ∂h/∂p2·J2 evaluated by blocks (the factors of :func:`formation_gradients`):
-    the centre rows are (J1 + J2)/2, the shape rows ∂(d, θ, φ)/∂r · (J2 − J1).
+    the centre rows are (J1 + J2)/2, the shape rows ∂(d, θ, φ)/∂r · (J2 − J1), in one compiled
+    pass over the batch (:func:`dualmm._kernels.formation_task`).
 
     Raises:
         SingularFormationError: see :func:`shape_gradient`.
+        InvalidArrayError: p1, p2 not (..., 3), J1, J2 not (..., 3, nv) of one nv, or leading
+            dimensions that do not broadcast.
+        InvalidParameterError: an unknown angle convention.
     """
-    p1 = np.asarray(p1, dtype=np.float64)
-    p2 = np.asarray(p2, dtype=np.float64)
-    J1 = np.asarray(J1, dtype=np.float64)
-    J2 = np.asarray(J2, dtype=np.float64)
-    d, theta, phi, grad_shape = _shape(p2 - p1, angles, gradient=True)
-    J_relative = J2 - J1  # (..., 3, nv) Jacobian of r = p2 − p1
-    J = np.empty(J_relative.shape[:-2] + (6, J_relative.shape[-1]))  # (..., 6, nv)
-    np.add(J1, J2, out=J[..., :3, :])
-    J[..., :3, :] *= 0.5
-    np.matmul(grad_shape, J_relative, out=J[..., 3:, :])
-    return _coordinates(p1, p2, d, theta, phi), J
+    angles = check_angles(angles)
+    return _task(_points("p1", p1), _points("p2", p2), _jacobian("J1", J1), _jacobian("J2", J2), angles)
 
 
-def _shape(r: npt.NDArray[np.float64], angles: str, gradient: bool) -> tuple[Any, Any, Any, Any]:
-    """(d, θ, φ) of the segment r (..., 3) and, if ``gradient``, ∂(d, θ, φ)/∂r (..., 3, 3), else None.
-
-    One body for one segment and for many: a single finite r (3,) is computed on Python floats
-    with :mod:`math` (an order of magnitude cheaper than numpy on 0-d values, which matters in the
-    control loop), anything else on arrays with numpy (which turns 0/0 into NaN where float
-    division raises); the arithmetic is the same.
-    """
-    components = r.tolist() if r.ndim == 1 else None
-    if components is not None and math.isfinite(math.fsum(components)):
-        rx, ry, rz = components
-        sqrt, atan2 = math.sqrt, math.atan2
-    else:
-        rx, ry, rz = r[..., 0], r[..., 1], r[..., 2]
-        sqrt, atan2 = np.sqrt, np.arctan2
-    rho2 = rx * rx + ry * ry  # distance² of r from the vertical
-    d2 = rho2 + rz * rz
-    d = sqrt(d2)
-    rho = sqrt(rho2)
-    theta = atan2(rz, rho) if angles == "spherical" else atan2(rz, rx)
-    phi = atan2(ry, rx)
-    if not gradient:
-        return d, theta, phi, None
-    xz2 = rx * rx + rz * rz  # denominator of the paper θ gradient
-    _check_regular(d, d2, rho2, rx * rx if angles == "paper" else None, angles)
-    grad = np.empty(r.shape[:-1] + (3, 3))
-    grad[..., 0, 0] = rx / d
-    grad[..., 0, 1] = ry / d
-    grad[..., 0, 2] = rz / d
-    if angles == "spherical":
-        grad[..., 1, 0] = -rz * rx / (rho * d2)
-        grad[..., 1, 1] = -rz * ry / (rho * d2)
-        grad[..., 1, 2] = rho / d2
-    else:
-        grad[..., 1, 0] = -rz / xz2
-        grad[..., 1, 1] = 0.0
-        grad[..., 1, 2] = rx / xz2
-    grad[..., 2, 0] = -ry / rho2
-    grad[..., 2, 1] = rx / rho2
-    grad[..., 2, 2] = 0.0
-    return d, theta, phi, grad
-
-
-def _coordinates(
-    p1: npt.NDArray[np.float64], p2: npt.NDArray[np.float64], d: Any, theta: Any, phi: Any
-) -> npt.NDArray[np.float64]:
-    """h (..., 6) = [(p1 + p2)/2, d, θ, φ]."""
-    centre = p1 + p2
-    centre *= 0.5
-    h = np.empty(centre.shape[:-1] + (6,))
-    h[..., :3] = centre
-    h[..., 3] = d
-    h[..., 4] = theta
-    h[..., 5] = phi
-    return h
-
-
-def _any(mask: Any) -> bool:
-    """Whether a boolean (one formation) or any entry of a boolean array (a batch) is true."""
-    return mask if isinstance(mask, bool) else bool(mask.any())
-
-
-def _check_regular(d: Any, d2: Any, rho2: Any, rx2: Any | None, angles: str) -> None:
-    """Raise SingularFormationError where d, or the sine of r to the singular set, is too small.
-
-    ``rho2`` = r_x² + r_y² (distance² to the vertical), ``rx2`` = r_x² (distance² to the plane
-    r_x = 0, the paper convention's singular set) or None for the spherical convention.
-    """
-    if _any(d < SINGULAR_DISTANCE):
-        raise SingularFormationError(
-            f"the tools are {np.min(d):.3g} m apart (< {SINGULAR_DISTANCE} m): "
-            "the object's angles are undefined"
+def _task(
+    p1: npt.NDArray[np.float64],
+    p2: npt.NDArray[np.float64],
+    J1: npt.NDArray[np.float64],
+    J2: npt.NDArray[np.float64],
+    angles: str,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """:func:`formation_task` on float64 arrays of checked trailing shapes and a checked convention."""
+    nv = J1.shape[-1]
+    if J2.shape[-1] != nv:
+        raise InvalidArrayError(f"J1 and J2 must have as many columns; got shapes {J1.shape} and {J2.shape}")
+    convention = _CONVENTION_CODES[angles]
+    if p1.ndim == 1 and p2.ndim == 1 and J1.ndim == 2 and J2.ndim == 2:  # one formation: no batch axes
+        h, J = np.empty(6), np.empty((6, nv))
+        code, value = _kernels.formation_task_one(
+            p1, p2, J1, J2, convention, SINGULAR_DISTANCE, SINGULAR_SINE, h, J
         )
-    floor = SINGULAR_SINE * SINGULAR_SINE * d2  # sine < SINGULAR_SINE ⇔ distance² < SINGULAR_SINE² d²
-    if _any(rho2 < floor):
+        _raise_if_singular(code, value, angles)
+        return h, J
+    (P1, P2, J1s, J2s), lead = _batches((p1, p2, J1, J2), (1, 1, 2, 2))
+    H = np.empty((P1.shape[0], 6))
+    J = np.empty((P1.shape[0], 6, nv))
+    code, value = _kernels.formation_task(
+        P1, P2, J1s, J2s, convention, SINGULAR_DISTANCE, SINGULAR_SINE, H, J
+    )
+    _raise_if_singular(code, value, angles)
+    return H.reshape(lead + (6,)), J.reshape(lead + (6, nv))
+
+
+_CONVENTION_CODES = {"spherical": _kernels.SPHERICAL, "paper": _kernels.PAPER}
+
+
+def _points(name: str, value: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """``value`` as a float64 array (..., 3)."""
+    array = np.asarray(value, dtype=np.float64)
+    if array.ndim == 0 or array.shape[-1] != 3:
+        raise InvalidArrayError(f"{name} must have shape (..., 3); got shape {array.shape}")
+    return array
+
+
+def _jacobian(name: str, value: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """``value`` as a float64 array (..., 3, nv)."""
+    array = np.asarray(value, dtype=np.float64)
+    if array.ndim < 2 or array.shape[-2] != 3:
+        raise InvalidArrayError(f"{name} must have shape (..., 3, nv); got shape {array.shape}")
+    return array
+
+
+def _batches(
+    arrays: tuple[npt.NDArray[np.float64], ...], core_dims: tuple[int, ...]
+) -> tuple[tuple[npt.NDArray[np.float64], ...], tuple[int, ...]]:
+    """The arrays broadcast over their leading dimensions (all but the last ``core_dims``) and
+    flattened to C-contiguous batches (N, *core), with the common leading shape."""
+    leads = [array.shape[: array.ndim - core] for array, core in zip(arrays, core_dims)]
+    try:
+        lead = leads[0] if all(other == leads[0] for other in leads) else np.broadcast_shapes(*leads)
+    except ValueError as exc:
+        shapes = ", ".join(str(array.shape) for array in arrays)
+        raise InvalidArrayError(f"the leading dimensions of shapes {shapes} do not broadcast") from exc
+    batches = []
+    for array, core in zip(arrays, core_dims):
+        core_shape = array.shape[array.ndim - core :]
+        if array.shape[: array.ndim - core] != lead:
+            array = np.broadcast_to(array, tuple(lead) + core_shape)
+        batches.append(np.ascontiguousarray(array).reshape((-1,) + core_shape))
+    return tuple(batches), tuple(lead)
+
+
+def _raise_if_singular(code: int, value: float, angles: str) -> None:
+    """Raise SingularFormationError for a kernel's singularity code (:data:`dualmm._kernels.REGULAR`
+    passes); ``value`` is the smallest d, or sine to the singular set, over the batch."""
+    if code == _kernels.TOO_CLOSE:
         raise SingularFormationError(
-            f"the object is vertical (sine to the z axis {np.min(np.sqrt(rho2 / d2)):.3g} "
+            f"the tools are {value:.3g} m apart (< {SINGULAR_DISTANCE} m): the object's angles are undefined"
+        )
+    if code == _kernels.VERTICAL:
+        raise SingularFormationError(
+            f"the object is vertical (sine to the z axis {value:.3g} "
             f"< {SINGULAR_SINE}): φ is undefined in the {angles!r} convention"
         )
-    if rx2 is not None and _any(rx2 < floor):
+    if code == _kernels.OFF_PLANE:
         raise SingularFormationError(
             f"the object is perpendicular to the world X axis, e.g. along world Y (r_x/d = "
-            f"{np.min(np.sqrt(rx2 / d2)):.3g} < {SINGULAR_SINE}): in the 'paper' convention "
+            f"{value:.3g} < {SINGULAR_SINE}): in the 'paper' convention "
             "θ = atan2(r_z, r_x) and φ = atan2(r_y, r_x) then vary alike and J loses rank; "
             "use angles='spherical'"
         )
@@ -245,7 +256,7 @@ class Formation:
         Raises:
             InvalidArrayError: bad q. SingularFormationError: d → 0 or a singular direction.
         """
-        return formation_task(*self.robot.tool_kinematics(q), self.angles)
+        return _task(*self.robot.tool_kinematics(q), self.angles)
 
     def __repr__(self) -> str:
         return f"Formation(robot={self.robot.name!r}, angles={self.angles!r})"

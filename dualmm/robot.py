@@ -24,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
+from . import _kernels
 from ._checks import as_array, choice, positive_finite
 from .bounds import VelocityBounds
 from .errors import InvalidArrayError, UnknownFrameError, URDFError
@@ -120,7 +121,7 @@ class Robot:
         self._joint_idx_q = np.array([joint.idx_q for joint in self._joints], dtype=int)
         self._continuous_idx_q = np.array([j.idx_q for j in self._joints if j.continuous], dtype=int)
         # q indices of the [cos, sin] pairs: ψ and each continuous joint
-        self._unit_pairs = (2, *(j.idx_q for j in self._joints if j.continuous))
+        self._unit_pairs = np.array([2, *(j.idx_q for j in self._joints if j.continuous)], dtype=np.int64)
         self._bounded_idx_v = self._idx_v[self._bounded]
         self._bounded_lower = self._lower[self._bounded]
         self._bounded_upper = self._upper[self._bounded]
@@ -132,8 +133,12 @@ class Robot:
             self._wheel_rows = np.zeros((4, model.nv))  # wheel speeds = M [u_l, u_m, ω]
             self._wheel_rows[:, :3] = base.matrix
             self._wheel_limit = np.full(4, base.max_wheel_speed)
-            for shared in (self._wheel_rows, self._wheel_limit):  # by every VelocityBounds returned
-                shared.setflags(write=False)
+            self._negative_wheel_limit = -self._wheel_limit
+            for shared in (self._wheel_rows, self._wheel_limit, self._negative_wheel_limit):
+                shared.setflags(write=False)  # shared by every VelocityBounds returned
+        self._no_rows, self._no_limits = np.zeros((0, model.nv)), np.zeros(0)  # a box has no linear rows
+        for shared in (self._no_rows, self._no_limits):
+            shared.setflags(write=False)
         self.home = self._default_home()
         if home is not None:
             self.home = self.configuration(**home)  # built on the default home
@@ -222,15 +227,21 @@ class Robot:
         Raises:
             InvalidArrayError: wrong shape, NaN/inf, or a [cos, sin] pair off the unit circle.
         """
-        q = as_array("q", q, (self.nq,))
-        for i in self._unit_pairs:
-            norm2 = q[i] * q[i] + q[i + 1] * q[i + 1]
-            if abs(norm2 - 1.0) > UNIT_COMPLEX_TOLERANCE:
-                raise InvalidArrayError(
-                    f"q[{i}:{i + 2}] must be a unit [cos, sin] pair; got {q[i : i + 2]} "
-                    f"(norm² {norm2:.6g}); build q with Robot.configuration()"
-                )
-        return q
+        array = np.asarray(q, dtype=np.float64) if isinstance(q, np.ndarray) else None
+        if array is None or array.shape != (self.nq,):
+            array = as_array("q", q, (self.nq,))
+        # one compiled pass: finiteness, then the unit pairs (the control loop calls this twice a step)
+        error = _kernels.configuration_error(array, self._unit_pairs, UNIT_COMPLEX_TOLERANCE)
+        if error == -2:
+            as_array("q", array, (self.nq,))  # raises, naming the non-finite entry
+        if error >= 0:
+            i = int(self._unit_pairs[error])
+            norm2 = float(array[i] ** 2 + array[i + 1] ** 2)
+            raise InvalidArrayError(
+                f"q[{i}:{i + 2}] must be a unit [cos, sin] pair; got {array[i : i + 2]} "
+                f"(norm² {norm2:.6g}); build q with Robot.configuration()"
+            )
+        return array
 
     def random_configuration(
         self, rng: np.random.Generator, position_range: float = 1.0
@@ -265,9 +276,9 @@ class Robot:
         q = self.check_configuration(q)
         v = as_array("v", v, (self.nv,))
         dt = positive_finite("dt", dt)
-        choice("method", method, ("lie", "euler"))
         if method == "lie":
             return pin.integrate(self.model, q, v * dt)
+        choice("method", method, ("lie", "euler"))
         v_joints = v.copy()
         v_joints[:3] = 0.0
         q_next = pin.integrate(self.model, q, v_joints * dt)
@@ -332,19 +343,25 @@ class Robot:
         """
         q = self.check_configuration(q)
         period = positive_finite("period", period)
-        upper = self._speed_box.copy()
-        lower = -upper
-        positions = q[self._bounded_idx_q]
-        max_speed = self._bounded_max_speed
-        rate_to_lower = (self._bounded_lower - positions) / period
-        rate_to_upper = (self._bounded_upper - positions) / period
-        np.minimum(np.maximum(rate_to_lower, -max_speed, out=rate_to_lower), max_speed, out=rate_to_lower)
-        np.minimum(np.maximum(rate_to_upper, -max_speed, out=rate_to_upper), max_speed, out=rate_to_upper)
-        lower[self._bounded_idx_v] = rate_to_lower
-        upper[self._bounded_idx_v] = rate_to_upper
+        lower, upper = np.empty(self.nv), np.empty(self.nv)
+        _kernels.joint_rate_bounds(
+            q,
+            self._bounded_idx_q,
+            self._bounded_idx_v,
+            self._bounded_lower,
+            self._bounded_upper,
+            self._bounded_max_speed,
+            period,
+            self._speed_box,
+            lower,
+            upper,
+        )
         if self.base is None:
-            return VelocityBounds.box(lower, upper)
-        return VelocityBounds(lower, upper, self._wheel_rows, -self._wheel_limit, self._wheel_limit)
+            return VelocityBounds._of_checked(lower, upper, self._no_rows, self._no_limits, self._no_limits)
+        # built from the robot's checked limits and a checked q: upper ≥ lower, all finite
+        return VelocityBounds._of_checked(
+            lower, upper, self._wheel_rows, self._negative_wheel_limit, self._wheel_limit
+        )
 
     def joint_limits(
         self,

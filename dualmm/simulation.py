@@ -24,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ._checks import as_array, choice, positive_finite
+from ._kernels import all_finite
 from .angles import TASK_DIM, task_difference
 from .errors import DualmmError, InvalidParameterError, UnknownFrameError
 from .formation import Formation
@@ -138,7 +139,7 @@ def simulate(
             if stuck_index is not None:
                 v_k = np.array(v_k, dtype=np.float64)
                 v_k[stuck_index] = 0.0
-            if not np.all(np.isfinite(v_k)):
+            if not all_finite(np.asarray(v_k, dtype=np.float64).ravel()):
                 raise _NonFinite(f"the command v is not finite: {np.asarray(v_k)!r}")
             V[k], statuses[k] = v_k, solution.status
             if k + 1 < n_rows:
@@ -194,7 +195,7 @@ def _record(
     """Assemble the Result from the recorded rows (K, ·) and the run's settings."""
     rows = Q.shape[0]
     wheels = np.zeros((rows, 4)) if robot.base is None else robot.base.wheel_speeds(V[:, :3])
-    joints = np.array([robot.joint_positions(q) for q in Q]).reshape(rows, robot.nv - 3)
+    joints = robot.joint_positions(Q).reshape(rows, robot.nv - 3)  # all rows in one call
     lower, upper, max_speed = robot.joint_limits()
     limits = {
         "joint_names": _joint_names(robot),

@@ -271,7 +271,7 @@ def test_controller_knows_nothing_of_urdfs() -> None:
         "dataclasses",
         "__future__",
     }
-    allowed_dualmm = {"_checks", "angles", "bounds", "errors", "solvers"}
+    allowed_dualmm = {"_checks", "_kernels", "angles", "bounds", "errors", "solvers"}  # numpy only below
     package = Path(__file__).resolve().parents[1] / "dualmm"
     for path in [package / "controller.py", *sorted((package / "solvers").glob("*.py"))]:
         for node in ast.walk(ast.parse(path.read_text())):
@@ -279,11 +279,13 @@ def test_controller_knows_nothing_of_urdfs() -> None:
                 names = [alias.name for alias in node.names]
             elif isinstance(node, ast.ImportFrom):
                 if node.level > 0:
-                    module = (node.module or "").split(".")[0]
                     is_in_solvers = path.parent.name == "solvers"
                     if node.level == 1 and is_in_solvers:
                         continue  # sibling solver modules
-                    assert module in allowed_dualmm, f"{path.name} imports dualmm.{node.module}"
+                    # `from ..x import y` imports x; `from .. import y` imports y
+                    modules = [node.module] if node.module else [alias.name for alias in node.names]
+                    for module in modules:
+                        assert module.split(".")[0] in allowed_dualmm, f"{path.name} imports dualmm.{module}"
                     continue
                 names = [node.module]
             else:

@@ -6,18 +6,19 @@ Every solver here computes, or starts from, the minimum-(M-)norm solution of J v
 
 with M = I for Eq. (11), λ = 0 away from singularities, and v0 = 0 without a secondary velocity.
 The 6 × 6 Gram matrix G = J M⁻¹Jᵀ gives both the singularity test (σ_min(J M^(-1/2))² is its smallest
-eigenvalue, an eigvalsh of 6 × 6 costs less than the SVD of the 6 × nv J) and the linear solve.
+eigenvalue, a symmetric eigensolver on the 6 × 6 costs less than the SVD of the 6 × nv J) and the linear
+solve (a Cholesky solve, :func:`dualmm._kernels.right_inverse`, with an LU fallback).
 """
 
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 from typing import ClassVar
 
 import numpy as np
 import numpy.typing as npt
 
+from .. import _kernels
 from .._checks import as_array, positive_finite
 from ..errors import InvalidArrayError, SingularTaskError
 from .problem import VelocityProblem, VelocitySolution
@@ -83,13 +84,51 @@ def check_weights_fit(inverse: npt.NDArray[np.float64] | None, nv: int) -> None:
 
 
 def gram(J: npt.NDArray[np.float64], inverse: npt.NDArray[np.float64] | None) -> npt.NDArray[np.float64]:
-    """G = J M⁻¹ Jᵀ, (m, m), a fresh array."""
-    return J @ J.T if inverse is None else (J * inverse) @ J.T
+    """G = J M⁻¹ Jᵀ, (m, m), a fresh array (:func:`dualmm._kernels.gram`)."""
+    G = np.empty((J.shape[0], J.shape[0]))
+    _kernels.gram(J, _UNWEIGHTED if inverse is None else inverse, inverse is not None, G)
+    return G
+
+
+_UNWEIGHTED = np.ones(0)  # the kernels' placeholder for M⁻¹ = I
 
 
 def smallest_singular_value(G: npt.NDArray[np.float64]) -> float:
-    """σ_min of the matrix whose Gram matrix is G: √(smallest eigenvalue of G), clamped at 0."""
-    return math.sqrt(max(float(np.linalg.eigvalsh(G)[0]), 0.0))
+    """σ_min of the matrix whose Gram matrix is G: √(smallest eigenvalue of G), clamped at 0.
+
+    The eigenvalue comes from LAPACK called from compiled code
+    (:func:`dualmm._kernels.smallest_singular_value`; numpy's ``eigvalsh`` costs 2.5× more on a 6 × 6).
+    """
+    return _kernels.smallest_singular_value(G)
+
+
+def minimum_norm(
+    problem: VelocityProblem, inverse: npt.NDArray[np.float64] | None, threshold: float
+) -> tuple[npt.NDArray[np.float64] | None, float]:
+    """(v, σ_min): v = v0 + M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹(b − J v0) (Eq. (11) when M = I and v0 = 0) and σ_min of
+    J M^(-1/2); v is None when σ_min < threshold. One compiled call (:func:`dualmm._kernels.minimum_norm`:
+    Gram matrix, σ_min, Cholesky solve), then the LU solve of :func:`right_inverse` if the Cholesky
+    factorisation fails."""
+    J, v0 = problem.J, problem.secondary
+    m, nv = J.shape
+    G = np.empty((m, m))
+    v = np.empty(nv)
+    sigma_min, code = _kernels.minimum_norm(
+        J,
+        problem.b,
+        _UNWEIGHTED if inverse is None else inverse,
+        inverse is not None,
+        _UNWEIGHTED if v0 is None else v0,
+        v0 is not None,
+        threshold,
+        G,
+        v,
+    )
+    if code == _kernels.SINGULAR:
+        return None, sigma_min
+    if code == _kernels.NOT_DEFINITE:
+        v = right_inverse(problem, G, inverse)
+    return v, sigma_min
 
 
 def raise_if_singular(sigma_min: float, threshold: float, solver: str) -> None:
@@ -114,9 +153,14 @@ def right_inverse(
     I − M⁻¹Jᵀ G⁻¹ J, so J v does not depend on v0.
     """
     J, b, v0 = problem.J, problem.b, problem.secondary
-    if v0 is not None:
+    v = np.empty(J.shape[1])
+    weights = _UNWEIGHTED if inverse is None else inverse
+    secondary = _UNWEIGHTED if v0 is None else v0
+    if _kernels.right_inverse(J, G, b, weights, inverse is not None, secondary, v0 is not None, v):
+        return v
+    if v0 is not None:  # Cholesky failed: an LU solve of the (m, m) G, no explicit inverse
         b = b - J @ v0
-    v = J.T @ np.linalg.solve(G, b)  # an LU solve of the (m, m) G, no explicit inverse
+    v = J.T @ np.linalg.solve(G, b)
     if inverse is not None:
         v *= inverse
     if v0 is not None:
@@ -126,4 +170,4 @@ def right_inverse(
 
 def bounds_violation(problem: VelocityProblem, v: npt.NDArray[np.float64]) -> float:
     """How far v breaks ``problem.bounds`` (0 without bounds)."""
-    return 0.0 if problem.bounds is None else problem.bounds.violation(v)
+    return 0.0 if problem.bounds is None else problem.bounds._violation_of_checked(v)

@@ -9,10 +9,8 @@ from .base import (
     Solver,
     bounds_violation,
     check_singular_threshold,
-    gram,
+    minimum_norm,
     raise_if_singular,
-    right_inverse,
-    smallest_singular_value,
 )
 from .problem import VelocityProblem, VelocitySolution
 
@@ -44,8 +42,7 @@ class MinNormSolver(Solver):
         Raises:
             SingularTaskError: σ_min(J) < singular_threshold; the message suggests the damped solver.
         """
-        G = gram(problem.J, None)  # (m, m) J Jᵀ
-        sigma_min = smallest_singular_value(G)
-        raise_if_singular(sigma_min, self.singular_threshold, self.name)
-        v = right_inverse(problem, G)
-        return VelocitySolution(v, "ok", sigma_min, bounds_violation(problem, v))
+        v, sigma_min = minimum_norm(problem, None, self.singular_threshold)
+        if v is None:
+            raise_if_singular(sigma_min, self.singular_threshold, self.name)
+        return VelocitySolution._of(v, "ok", sigma_min, bounds_violation(problem, v))

@@ -54,9 +54,30 @@ class VelocityProblem:
 
     def __post_init__(self) -> None:
         J = as_array("J", self.J, (None, None))
-        m, nv = J.shape
         object.__setattr__(self, "J", J)
-        object.__setattr__(self, "b", as_array("b", self.b, (m,)))
+        object.__setattr__(self, "b", as_array("b", self.b, (J.shape[0],)))
+        self._check_options()
+
+    @classmethod
+    def _of_checked(
+        cls,
+        J: npt.NDArray[np.float64],
+        b: npt.NDArray[np.float64],
+        bounds: VelocityBounds | None,
+        secondary: npt.ArrayLike | None,
+    ) -> VelocityProblem:
+        """The problem of a J (m, nv) and b (m,) already checked by the caller (finite float64
+        arrays of these shapes, e.g. from the controller's :meth:`build`); bounds and secondary
+        are checked as by the public constructor."""
+        problem = object.__new__(cls)
+        problem.__dict__.update(J=J, b=b, bounds=bounds, secondary=secondary)
+        if bounds is not None or secondary is not None:
+            problem._check_options()
+        return problem
+
+    def _check_options(self) -> None:
+        """Check bounds (type, nv) and secondary ((nv,), finite) against J."""
+        nv = self.J.shape[1]
         if self.bounds is not None:
             if not isinstance(self.bounds, VelocityBounds):
                 raise InvalidParameterError(f"bounds must be a VelocityBounds or None; got {self.bounds!r}")
@@ -91,3 +112,24 @@ class VelocitySolution:
     sigma_min: float
     bounds_violation: float = 0.0
     info: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def _of(
+        cls,
+        v: npt.NDArray[np.float64],
+        status: str,
+        sigma_min: float,
+        bounds_violation: float = 0.0,
+        info: dict[str, Any] | None = None,
+    ) -> VelocitySolution:
+        """The solution of these fields, as the constructor makes it but without the frozen
+        dataclass's per-field ``object.__setattr__`` (the solvers' call, once per control period)."""
+        solution = object.__new__(cls)
+        solution.__dict__.update(
+            v=v,
+            status=status,
+            sigma_min=sigma_min,
+            bounds_violation=bounds_violation,
+            info={} if info is None else info,
+        )
+        return solution

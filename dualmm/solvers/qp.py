@@ -18,7 +18,10 @@ singular Hessian JᵀJ + εM (rank 6 plus ε): it is the solver here. The whole
 :meth:`QPSolver.solve` (shortcut test, cost, daqp, violation check) took 54 µs median, 113 µs max
 on the same problems before the residual damping (step 3 of :class:`QPSolver`) was added; with it,
 on 100 such problems of which 61 are infeasible under their bounds (so step 3 runs), 85 µs median,
-138 µs max, against 56 / 89 µs without.
+138 µs max, against 56 / 89 µs without. With the set-up compiled (:mod:`dualmm._kernels`: step 1,
+the bound tests, H and f, the stacked bounds, the residual), along the benchmark's fast scenario
+(600 periods, daqp in 453, step 3 in 409: 862 daqp calls) the solve takes 24 µs per period on
+average, of which daqp's own calls 11 µs (best of 7 passes, one process).
 """
 
 from __future__ import annotations
@@ -29,18 +32,18 @@ import daqp
 import numpy as np
 import numpy.typing as npt
 
+from .. import _kernels
 from .._checks import positive_finite
 from ..bounds import VelocityBounds
 from ..errors import InfeasibleProblemError, InvalidParameterError
 from .base import (
+    _UNWEIGHTED,
     DEFAULT_SINGULAR_THRESHOLD,
     Solver,
     check_singular_threshold,
     check_weights,
     check_weights_fit,
-    gram,
-    right_inverse,
-    smallest_singular_value,
+    minimum_norm,
 )
 from .problem import VelocityProblem, VelocitySolution
 
@@ -157,6 +160,7 @@ class QPSolver(Solver):
         self.singular_threshold = check_singular_threshold(singular_threshold)
         self.primal_tol = positive_finite("primal_tol", primal_tol)
         self.iter_limit = int(positive_finite("iter_limit", iter_limit))
+        self._read_only_rows: tuple[Any, Any] = (None, None)  # (read-only A, its writable copy)
 
     def solve(self, problem: VelocityProblem) -> VelocitySolution:
         """The bounded least-squares velocity; never NaN.
@@ -168,16 +172,14 @@ class QPSolver(Solver):
         """
         check_weights_fit(self._inverse, problem.nv)
         bounds = problem.bounds
-        G = gram(problem.J, self._inverse)  # (m, m) J M⁻¹ Jᵀ
-        sigma_min = smallest_singular_value(G)
-        if sigma_min >= self.singular_threshold:
-            v = right_inverse(problem, G, self._inverse)
-            if bounds is None or _satisfies(bounds, v):
-                return VelocitySolution(v, "ok", sigma_min, 0.0, {"qp": False})
+        v, sigma_min = minimum_norm(problem, self._inverse, self.singular_threshold)  # step 1
+        if v is not None:
+            if bounds is None or bounds._violation_of_checked(v) == 0.0:  # exact: no tolerance
+                return VelocitySolution._of(v, "ok", sigma_min, 0.0, {"qp": False})
         H, f = self._cost(problem)
         if bounds is None:
             v = np.linalg.solve(H, -f)
-            return _finite(VelocitySolution(v, "regularized", sigma_min, 0.0, {"qp": False}))
+            return _finite(VelocitySolution._of(v, "regularized", sigma_min, 0.0, {"qp": False}))
         v, flag, iterations = self._daqp(H, f, bounds.A, bounds)
         info = {"qp": True, "exitflag": flag, "iterations": iterations, "regularization": self.regularization}
         if flag not in _DAQP_OPTIMAL and flag != _DAQP_INFEASIBLE:  # cycling, iteration limit, ...
@@ -187,16 +189,19 @@ class QPSolver(Solver):
             info["regularization"] = _RETRY_REGULARIZATION_FACTOR * self.regularization
         if flag in _DAQP_OPTIMAL:
             v = self._damp_residual(problem, v, info)
-            return _finite(VelocitySolution(v, "constrained", sigma_min, bounds.violation(v), info))
+            violation = bounds._violation_of_checked(v)
+            return _finite(VelocitySolution._of(v, "constrained", sigma_min, violation, info))
         if flag == _DAQP_INFEASIBLE:
             recovered = self._recover(problem, bounds)
             if recovered is not None:
                 v, info["linear_violation"] = recovered
                 info["recovered"] = True
                 status = "recovered" if info["linear_violation"] > self.primal_tol else "constrained"
-                return _finite(VelocitySolution(v, status, sigma_min, bounds.violation(v), info))
+                return _finite(
+                    VelocitySolution._of(v, status, sigma_min, bounds._violation_of_checked(v), info)
+                )
         v = np.clip(np.linalg.solve(H, -f), bounds.lower, bounds.upper)
-        return _finite(VelocitySolution(v, "clipped", sigma_min, bounds.violation(v), info))
+        return _finite(VelocitySolution._of(v, "clipped", sigma_min, bounds._violation_of_checked(v), info))
 
     def _damp_residual(
         self, problem: VelocityProblem, v: npt.NDArray[np.float64], info: dict[str, Any]
@@ -206,7 +211,7 @@ class QPSolver(Solver):
         r* = ‖J v − b‖ (v the step-2 optimum: the least residual the bounds allow, to O(ε)) goes to
         ``info["residual"]``; the ε of the returned v to ``info["regularization"]``.
         """
-        residual = float(np.linalg.norm(problem.J @ v - problem.b))
+        residual = _kernels.residual_norm(problem.J, v, problem.b)
         info["residual"] = residual
         damping = self.residual_damping * residual
         if damping <= info["regularization"]:  # task feasible (r* = O(ε)) or κ = 0: v is the answer
@@ -223,13 +228,21 @@ class QPSolver(Solver):
         self, problem: VelocityProblem, factor: float = 1.0
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """H (nv, nv), f (nv,) of ½vᵀHv + fᵀv = ½(‖Jv − b‖² + ε‖v − v0‖²_M) + const, ε scaled by factor."""
-        J, nv = problem.J, problem.nv
-        epsilon_weights = factor * self.regularization * (1.0 if self._inverse is None else self.weights)
-        H = J.T @ J
-        H.flat[:: nv + 1] += epsilon_weights
-        f = -(problem.b @ J)
-        if problem.secondary is not None:
-            f -= epsilon_weights * problem.secondary
+        nv, v0 = problem.nv, problem.secondary
+        H, f = np.empty((nv, nv)), np.empty(nv)
+        weights = _UNWEIGHTED if self.weights is None else self.weights
+        secondary = _UNWEIGHTED if v0 is None else v0
+        _kernels.least_squares_cost(
+            problem.J,
+            problem.b,
+            factor * self.regularization,
+            weights,
+            self.weights is not None,
+            secondary,
+            v0 is not None,
+            H,
+            f,
+        )
         return H, f
 
     def _daqp(
@@ -245,14 +258,32 @@ class QPSolver(Solver):
         linear_lower ≤ A x ≤ linear_upper (the bounds' linear rows by default)."""
         linear_lower = bounds.linear_lower if linear_lower is None else linear_lower
         linear_upper = bounds.linear_upper if linear_upper is None else linear_upper
-        upper = np.concatenate((bounds.upper, linear_upper))
-        lower = np.concatenate((bounds.lower, linear_lower))
-        sense = np.zeros(upper.shape[0], dtype=np.int32)
-        A = np.require(A, np.float64, ("C", "W"))  # daqp takes writable C-ordered buffers only
+        size = bounds.nv + linear_lower.shape[0]
+        lower, upper = np.empty(size), np.empty(size)
+        _kernels.stack_bounds(bounds.lower, bounds.upper, linear_lower, linear_upper, lower, upper)
+        sense = np.zeros(size, dtype=np.int32)  # daqp writes its working set here: fresh each call
+        A = self._writable(A)
         x, _, flag, info = daqp.solve(
             H, f, A, upper, lower, sense, primal_tol=self.primal_tol, iter_limit=self.iter_limit
         )
         return x, int(flag), int(info["iterations"])
+
+    def _writable(self, A: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """A (float64) as the writable C-ordered buffer daqp takes (daqp does not write to it).
+
+        A read-only A that owns its data (the robot's wheel rows, one array shared by every
+        period's bounds) cannot change: its copy is made once and kept for as long as the same
+        array comes back.
+        """
+        if A.flags.c_contiguous and A.flags.writeable:
+            return A
+        if A.flags.writeable or not A.flags.owndata:  # a read-only view may change through its base
+            return np.require(A, np.float64, ("C", "W"))
+        source, copy = self._read_only_rows
+        if A is not source:
+            copy = np.require(A, np.float64, ("C", "W", "O"))
+            self._read_only_rows = (A, copy)
+        return copy
 
     def _recover(
         self, problem: VelocityProblem, bounds: VelocityBounds
@@ -299,16 +330,8 @@ def _non_negative_finite(name: str, value: Any) -> float:
         raise InvalidParameterError(f"{name} must be a finite number ≥ 0; got {value!r}") from exc
 
 
-def _satisfies(bounds: VelocityBounds, v: npt.NDArray[np.float64]) -> bool:
-    """Whether v satisfies every bound exactly (no tolerance)."""
-    if np.any(v < bounds.lower) or np.any(v > bounds.upper):
-        return False
-    Av = bounds.A @ v
-    return not (np.any(Av < bounds.linear_lower) or np.any(Av > bounds.linear_upper))
-
-
 def _finite(solution: VelocitySolution) -> VelocitySolution:
-    if not np.all(np.isfinite(solution.v)):
+    if not _kernels.all_finite(solution.v):
         raise InfeasibleProblemError(
             f"the qp solver found no finite velocity (status {solution.status!r}); check the bounds and J"
         )

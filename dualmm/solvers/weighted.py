@@ -13,10 +13,8 @@ from .base import (
     check_singular_threshold,
     check_weights,
     check_weights_fit,
-    gram,
+    minimum_norm,
     raise_if_singular,
-    right_inverse,
-    smallest_singular_value,
 )
 from .problem import VelocityProblem, VelocitySolution
 
@@ -60,8 +58,7 @@ class WeightedSolver(Solver):
             SingularTaskError: σ_min(J M^(-1/2)) < singular_threshold.
         """
         check_weights_fit(self._inverse, problem.nv)
-        G = gram(problem.J, self._inverse)  # (m, m) J M⁻¹ Jᵀ
-        sigma_min = smallest_singular_value(G)
-        raise_if_singular(sigma_min, self.singular_threshold, self.name)
-        v = right_inverse(problem, G, self._inverse)
-        return VelocitySolution(v, "ok", sigma_min, bounds_violation(problem, v))
+        v, sigma_min = minimum_norm(problem, self._inverse, self.singular_threshold)
+        if v is None:
+            raise_if_singular(sigma_min, self.singular_threshold, self.name)
+        return VelocitySolution._of(v, "ok", sigma_min, bounds_violation(problem, v))
