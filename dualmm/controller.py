@@ -18,6 +18,9 @@ from .bounds import VelocityBounds
 from .errors import InvalidArrayError, InvalidParameterError
 from .solvers import Solver, VelocityProblem, VelocitySolution, make_solver
 
+QP_RESIDUAL_DAMPING_PER_SECOND = 0.5
+"""κ / T0 [1/s] for the qp solver's residual damping when the caller gives none."""
+
 __all__ = ["NumericalMethodsController"]
 
 
@@ -37,7 +40,9 @@ class NumericalMethodsController:
         gains: W, a scalar or 6 values (diagonal of W), each strictly in (0, 1).
         solver: "min_norm", "damped", "weighted" or "qp", or a :class:`~dualmm.solvers.Solver`.
         **solver_options: passed to the solver (e.g. ``weights=...`` for weighted / qp,
-            ``threshold=``, ``max_damping=`` for damped).
+            ``threshold=``, ``max_damping=`` for damped). For ``"qp"``, ``residual_damping``
+            defaults to κ = 0.5 s⁻¹ · T0 (κ = T0·L with L ≈ 0.4–0.5 m/rad², the curvature of h
+            measured on the youBot while saturated).
 
     Raises:
         InvalidParameterError: period or gains out of range, unknown solver or solver option.
@@ -56,6 +61,8 @@ class NumericalMethodsController:
     ) -> None:
         self.period = positive_finite("period", period)
         self.gains = _gains(gains)
+        if solver == "qp":  # the saturation damping κ = T0·L of the qp solver (see its docstring)
+            solver_options.setdefault("residual_damping", QP_RESIDUAL_DAMPING_PER_SECOND * self.period)
         self.solver = make_solver(solver, **solver_options)
         self._gains_over_period = self.gains / self.period  # (6,) W / T0 [1/s]
         self._gains_over_period.setflags(write=False)
