@@ -372,7 +372,7 @@ def shape_conditioning_map(
 
 
 def plot_shape_conditioning_maps(
-    conventions: Sequence[str] = ANGLE_CONVENTIONS, n_azimuth: int = 144, n_elevation: int = 72
+    conventions: Sequence[AngleConvention] = ANGLE_CONVENTIONS, n_azimuth: int = 144, n_elevation: int = 72
 ) -> Figure:
     """Maps of :func:`shape_conditioning` over the directions of r, one panel per convention,
     with the exact singular sets drawn over them (dashed).
@@ -382,12 +382,15 @@ def plot_shape_conditioning_maps(
     """
     figure = Figure(figsize=(5.0 * len(conventions), 3.4), dpi=_DPI, layout="constrained")
     axes = figure.subplots(1, len(conventions), squeeze=False, sharey=True)[0]
-    norm = LogNorm(vmin=1e-3, vmax=1.0)
-    image = None
+    floor = 1e-3
+    norm = LogNorm(vmin=floor, vmax=1.0)
+    images = []
     for ax, convention in zip(axes, conventions):
         azimuth, elevation, values = shape_conditioning_map(convention, n_azimuth, n_elevation)
-        image = ax.pcolormesh(
-            azimuth, elevation, np.maximum(values, norm.vmin), norm=norm, cmap="viridis", shading="nearest"
+        images.append(
+            ax.pcolormesh(
+                azimuth, elevation, np.maximum(values, floor), norm=norm, cmap="viridis", shading="nearest"
+            )
         )
         for level in (-90.0, 90.0):
             ax.axhline(level, color="w", ls="--", lw=2)
@@ -400,7 +403,9 @@ def plot_shape_conditioning_maps(
         ax.set_yticks(np.arange(-90, 91, 45))
         ax.set_title(f"angles = {convention!r}")
     axes[0].set_ylabel("elevation of $r$ [deg]")
-    figure.colorbar(image, ax=list(axes), label=r"$\sigma_{min}/\sigma_{max}$ of diag(1,d,d) ∂(d,θ,φ)/∂r")
+    figure.colorbar(
+        images[-1], ax=list(axes), label=r"$\sigma_{min}/\sigma_{max}$ of diag(1,d,d) ∂(d,θ,φ)/∂r"
+    )
     return figure
 
 
@@ -479,7 +484,7 @@ def linear_plant_errors(
     q = robot.check_configuration(robot.home if q0 is None else q0)
     duration = positive_finite("duration", trajectory.duration if duration is None else duration)
     rows = max(1, round(duration / period)) + 1
-    t = np.arange(rows) * period
+    t = np.arange(rows, dtype=np.float64) * period
     hd = trajectory.sample(np.arange(rows + 1) * period)  # (K + 1, 6)
     h = formation.coordinates(q)  # the linear plant's state
     e = np.empty((rows, TASK_DIM))

@@ -118,9 +118,10 @@ class AnalyticModel:
 
     def _tools(
         self, Q: npt.NDArray[np.float64], jacobian: bool
-    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64] | None]:
-        """Tool positions (2, N, 3) and, if asked, their Jacobians (2, N, 3, 11) w.r.t. v, arm-major: Eq. (1)
-        and its derivatives, one compiled loop over N (:func:`dualmm._kernels.analytic_tools`)."""
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """Tool positions (2, N, 3) and, if asked, their Jacobians (2, N, 3, 11) w.r.t. v (else an empty
+        (2, 0, 3, 11) array), arm-major: Eq. (1) and its derivatives, one compiled loop over N
+        (:func:`dualmm._kernels.analytic_tools`)."""
         n = Q.shape[0]
         p = np.empty((2, n, 3))
         J = np.empty((2, n, 3, 11)) if jacobian else np.empty((2, 0, 3, 11))
@@ -129,7 +130,7 @@ class AnalyticModel:
             for value in (self.mount_x, self.h_alt, self.lengths)
         )
         _kernels.analytic_tools(np.ascontiguousarray(Q), mount_x, h_alt, lengths, jacobian, p, J)
-        return p, (J if jacobian else None)
+        return p, J
 
 
 def _origin(

@@ -7,6 +7,7 @@ mecanum wheel-speed limit); the controller consumes them without knowing where t
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 import numpy.typing as npt
@@ -90,6 +91,7 @@ class VelocityBounds:
     def box(cls, lower: npt.ArrayLike, upper: npt.ArrayLike) -> VelocityBounds:
         """Bounds with a box only, no linear constraint."""
         lower = np.asarray(lower, dtype=np.float64)
+        upper = cast("npt.NDArray[np.float64]", upper)  # converted and checked by __post_init__
         return cls(lower, upper, np.zeros((0, lower.shape[0])), np.zeros(0), np.zeros(0))
 
     def _violation_of_checked(self, v: npt.NDArray[np.float64]) -> float:

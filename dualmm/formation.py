@@ -48,7 +48,7 @@ __all__ = [
 ]
 
 AngleConvention = Literal["spherical", "paper"]
-ANGLE_CONVENTIONS = ("spherical", "paper")
+ANGLE_CONVENTIONS: tuple[AngleConvention, ...] = ("spherical", "paper")
 
 SINGULAR_DISTANCE = 1e-6
 """Smallest tool separation d [m] for which the angles θ, φ are defined."""

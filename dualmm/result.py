@@ -93,7 +93,9 @@ class Result:
         }
         arrays = {name: np.asarray(getattr(self, name)) for name in ARRAYS}
         with path.open("wb") as stream:
-            np.savez_compressed(stream, metadata=np.array(json.dumps(_jsonable(metadata))), **arrays)
+            metadata_array = np.array(json.dumps(_jsonable(metadata)))
+            # allow_pickle: numpy's default, named so that **arrays is not matched to it
+            np.savez_compressed(stream, allow_pickle=True, metadata=metadata_array, **arrays)
         return path
 
     @classmethod

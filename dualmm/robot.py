@@ -19,6 +19,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -90,7 +91,7 @@ class Robot:
         tools: tuple[str, str],
         base: MecanumBase | None,
         platform_speed_limits: npt.ArrayLike,
-        home: Mapping[str, Sequence[float]] | None = None,
+        home: Mapping[str, Any] | None = None,  # keyword arguments of configuration()
     ) -> None:
         self.model = model
         self.data = model.createData()
@@ -179,8 +180,8 @@ class Robot:
         """
         q = self.home.copy()
         q[:4] = [
-            as_array("x", x, ()),
-            as_array("y", y, ()),
+            float(as_array("x", x, ())),
+            float(as_array("y", y, ())),
             math.cos(as_array("psi", psi, ())),
             math.sin(psi),
         ]
@@ -476,9 +477,11 @@ def _root_joint_is_planar(path: Path) -> bool:
     """True if the URDF's first joint from its root link is a planar joint."""
     root = ET.parse(path).getroot()
     joints = root.findall("joint")
-    children = {j.find("child").get("link") for j in joints if j.find("child") is not None}
+    children = {child.get("link") for j in joints if (child := j.find("child")) is not None}
     roots = [link.get("name") for link in root.findall("link") if link.get("name") not in children]
-    from_root = [j for j in joints if j.find("parent") is not None and j.find("parent").get("link") in roots]
+    from_root = [
+        j for j in joints if (parent := j.find("parent")) is not None and parent.get("link") in roots
+    ]
     return len(from_root) == 1 and from_root[0].get("type") == "planar"
 
 

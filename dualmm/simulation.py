@@ -27,7 +27,7 @@ from ._checks import as_array, choice, positive_finite
 from ._kernels import all_finite
 from .angles import TASK_DIM, task_difference
 from .errors import DualmmError, InvalidParameterError, UnknownFrameError
-from .formation import Formation
+from .formation import Formation, check_angles
 from .result import Result
 from .robot import Robot
 from .solvers import STATUSES
@@ -103,7 +103,7 @@ def simulate(
     q0 = robot.check_configuration(robot.home if q0 is None else q0)
     duration = positive_finite("duration", trajectory.duration if duration is None else duration)
     choice("integrator", integrator, ("lie", "euler"))
-    formation = Formation(robot, angles)
+    formation = Formation(robot, check_angles(angles))
     noise_std = _noise(noise)
     delay_steps = _delay(delay_steps)
     stuck_index = None if stuck_joint is None else _velocity_index(robot, stuck_joint)

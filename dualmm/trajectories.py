@@ -471,7 +471,7 @@ def from_csv(path: str | Path) -> SampledTrajectory:
             )
     order = [header.index(name) for name in CSV_COLUMNS]
     rows = np.empty((len(lines) - 1, len(CSV_COLUMNS)))
-    numbers = []
+    numbers: list[int] = []
     for r, (number, row) in enumerate(lines[1:]):
         if len(row) != len(header):
             raise TrajectoryFileError(f"{path}, line {number}: {len(row)} values; expected {len(header)}")

@@ -131,14 +131,13 @@ def minimum_norm(
     return v, sigma_min
 
 
-def raise_if_singular(sigma_min: float, threshold: float, solver: str) -> None:
-    """Raise :class:`SingularTaskError` when σ_min < threshold."""
-    if sigma_min < threshold:
-        raise SingularTaskError(
-            f"the task Jacobian is singular for the {solver} solver: smallest singular value "
-            f"{sigma_min:.3e} < threshold {threshold:.3e}; use solver='damped' (or 'qp') to pass "
-            "through singular configurations"
-        )
+def singular_task_error(sigma_min: float, threshold: float, solver: str) -> SingularTaskError:
+    """The :class:`SingularTaskError` to raise when σ_min < threshold (:func:`minimum_norm` gave no v)."""
+    return SingularTaskError(
+        f"the task Jacobian is singular for the {solver} solver: smallest singular value "
+        f"{sigma_min:.3e} < threshold {threshold:.3e}; use solver='damped' (or 'qp') to pass "
+        "through singular configurations"
+    )
 
 
 def right_inverse(

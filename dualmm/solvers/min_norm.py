@@ -10,7 +10,7 @@ from .base import (
     bounds_violation,
     check_singular_threshold,
     minimum_norm,
-    raise_if_singular,
+    singular_task_error,
 )
 from .problem import VelocityProblem, VelocitySolution
 
@@ -44,5 +44,5 @@ class MinNormSolver(Solver):
         """
         v, sigma_min = minimum_norm(problem, None, self.singular_threshold)
         if v is None:
-            raise_if_singular(sigma_min, self.singular_threshold, self.name)
+            raise singular_task_error(sigma_min, self.singular_threshold, self.name)
         return VelocitySolution._of(v, "ok", sigma_min, bounds_violation(problem, v))

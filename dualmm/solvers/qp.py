@@ -178,7 +178,7 @@ class QPSolver(Solver):
                 return VelocitySolution._of(v, "ok", sigma_min, 0.0, {"qp": False})
         H, f = self._cost(problem)
         if bounds is None:
-            v = np.linalg.solve(H, -f)
+            v = np.asarray(np.linalg.solve(H, -f), dtype=np.float64)  # float64 already: no copy
             return _finite(VelocitySolution._of(v, "regularized", sigma_min, 0.0, {"qp": False}))
         v, flag, iterations = self._daqp(H, f, bounds.A, bounds)
         info = {"qp": True, "exitflag": flag, "iterations": iterations, "regularization": self.regularization}
@@ -188,7 +188,7 @@ class QPSolver(Solver):
             info.update(retry_exitflag=flag, retry_iterations=iterations)
             info["regularization"] = _RETRY_REGULARIZATION_FACTOR * self.regularization
         if flag in _DAQP_OPTIMAL:
-            v = self._damp_residual(problem, v, info)
+            v = self._damp_residual(problem, bounds, v, info)
             violation = bounds._violation_of_checked(v)
             return _finite(VelocitySolution._of(v, "constrained", sigma_min, violation, info))
         if flag == _DAQP_INFEASIBLE:
@@ -204,7 +204,11 @@ class QPSolver(Solver):
         return _finite(VelocitySolution._of(v, "clipped", sigma_min, bounds._violation_of_checked(v), info))
 
     def _damp_residual(
-        self, problem: VelocityProblem, v: npt.NDArray[np.float64], info: dict[str, Any]
+        self,
+        problem: VelocityProblem,
+        bounds: VelocityBounds,
+        v: npt.NDArray[np.float64],
+        info: dict[str, Any],
     ) -> npt.NDArray[np.float64]:
         """Step 3: v again with ε₂ = κ r* when that exceeds the ε v was solved with; v itself otherwise.
 
@@ -217,7 +221,7 @@ class QPSolver(Solver):
         if damping <= info["regularization"]:  # task feasible (r* = O(ε)) or κ = 0: v is the answer
             return v
         H, f = self._cost(problem, damping / self.regularization)
-        damped, flag, iterations = self._daqp(H, f, problem.bounds.A, problem.bounds)
+        damped, flag, iterations = self._daqp(H, f, bounds.A, bounds)
         info.update(damped_exitflag=flag, damped_iterations=iterations)
         if flag not in _DAQP_OPTIMAL:
             return v

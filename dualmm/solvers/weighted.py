@@ -14,7 +14,7 @@ from .base import (
     check_weights,
     check_weights_fit,
     minimum_norm,
-    raise_if_singular,
+    singular_task_error,
 )
 from .problem import VelocityProblem, VelocitySolution
 
@@ -60,5 +60,5 @@ class WeightedSolver(Solver):
         check_weights_fit(self._inverse, problem.nv)
         v, sigma_min = minimum_norm(problem, self._inverse, self.singular_threshold)
         if v is None:
-            raise_if_singular(sigma_min, self.singular_threshold, self.name)
+            raise singular_task_error(sigma_min, self.singular_threshold, self.name)
         return VelocitySolution._of(v, "ok", sigma_min, bounds_violation(problem, v))

@@ -13,7 +13,7 @@ import csv
 import json
 import math
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -37,7 +37,12 @@ __all__ = [
     "write_summary",
 ]
 
-REDUCTIONS = {"median": np.median, "mean": np.mean, "min": np.min, "max": np.max}
+REDUCTIONS: dict[str, Callable[[Sequence[float]], Any]] = {
+    "median": np.median,
+    "mean": np.mean,
+    "min": np.min,
+    "max": np.max,
+}
 """How a heat-map cell reduces the metric over its runs."""
 
 _LAST_COLUMNS = ("wall_time", "worker")

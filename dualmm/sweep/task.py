@@ -19,7 +19,7 @@ import numpy.typing as npt
 from ..angles import ANGLE_ROWS, TASK_DIM, TASK_LABELS
 from ..controller import NumericalMethodsController
 from ..errors import DualmmError
-from ..formation import Formation
+from ..formation import Formation, check_angles
 from ..robot import Robot, load_robot
 from ..simulation import simulate
 from ..trajectories import load_trajectory
@@ -78,7 +78,8 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     row: dict[str, Any] = spec.as_dict()
     try:
         robot = worker_robot()
-        h0 = Formation(robot, spec.angles).coordinates(robot.home)  # library trajectories start here
+        # library trajectories start here
+        h0 = Formation(robot, check_angles(spec.angles)).coordinates(robot.home)
         trajectory = load_trajectory(spec.trajectory, h0)
         controller = NumericalMethodsController(spec.period, spec.gain, solver=spec.solver)
         result = simulate(

@@ -16,6 +16,7 @@ from __future__ import annotations
 import signal
 import sys
 import threading
+from typing import TYPE_CHECKING
 
 import tornado.httpserver
 import tornado.ioloop
@@ -23,6 +24,10 @@ import tornado.netutil
 import zmq
 from meshcat.servers.tree import SceneTree
 from meshcat.servers.zmqserver import ZMQWebSocketBridge
+
+if TYPE_CHECKING:
+    import tornado.websocket
+    from zmq.eventloop.zmqstream import ZMQStream
 
 LOOPBACK = "127.0.0.1"
 
@@ -37,7 +42,7 @@ class LoopbackBridge(ZMQWebSocketBridge):
 
     def __init__(self) -> None:
         self.host = LOOPBACK
-        self.websocket_pool = set()
+        self.websocket_pool: set[tornado.websocket.WebSocketHandler] = set()
         self.app = self.make_app()
         self.ioloop = tornado.ioloop.IOLoop.current()
         self.zmq_socket, self.zmq_stream, self.zmq_url = self.setup_zmq(f"tcp://{LOOPBACK}:*")
@@ -48,7 +53,7 @@ class LoopbackBridge(ZMQWebSocketBridge):
         self.web_url = f"http://{LOOPBACK}:{self.fileserver_port}/static/"
         self.tree = SceneTree()
 
-    def setup_zmq(self, url: str) -> tuple[zmq.Socket, object, str]:
+    def setup_zmq(self, url: str) -> tuple[zmq.Socket, ZMQStream, str]:
         """Bind the REP socket; the URL returned is the endpoint really bound (the free port)."""
         zmq_socket, zmq_stream, _ = super().setup_zmq(url)
         return zmq_socket, zmq_stream, zmq_socket.getsockopt_string(zmq.LAST_ENDPOINT)
