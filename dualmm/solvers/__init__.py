@@ -11,6 +11,7 @@ from __future__ import annotations
 import inspect
 from typing import Any
 
+from .._checks import choice
 from ..errors import InvalidParameterError
 from .base import DEFAULT_SINGULAR_THRESHOLD, Solver
 from .damped import DampedSolver
@@ -53,9 +54,7 @@ def make_solver(solver: str | Solver, **options: Any) -> Solver:
                 "set them on the instance instead"
             )
         return solver
-    if not isinstance(solver, str) or solver not in SOLVERS:
-        raise InvalidParameterError(f"solver must be one of {', '.join(map(repr, SOLVERS))}; got {solver!r}")
-    cls = SOLVERS[solver]
+    cls = SOLVERS[choice("solver", solver, SOLVERS)]
     accepted = tuple(inspect.signature(cls).parameters)
     unknown = sorted(set(options) - set(accepted))
     if unknown:

@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from .._checks import choice
 from ..errors import ClusterError, InvalidParameterError
 from .grid import SweepGrid, check_scheduler_address, parse_list
 from .output import REDUCTIONS, plot_heat_map, sweep_summary, write_csv, write_parquet, write_summary
@@ -178,8 +179,8 @@ def run(args: argparse.Namespace) -> int:
     """
     try:
         grid = grid_from_args(args)
-        metric = _member("--metric", args.metric, METRICS)
-        reduction = _member("--reduce", args.reduce, REDUCTIONS)
+        metric = choice("--metric", args.metric, METRICS)
+        reduction = choice("--reduce", args.reduce, REDUCTIONS)
         scheduler = None if args.scheduler is None else check_scheduler_address(args.scheduler)
         workers = None if args.workers is None else _one("--workers", args.workers, int)
         if workers is not None and workers < 1:
@@ -239,12 +240,6 @@ def _one(name: str, text: str, kind: type) -> Any:
     if len(values) != 1:
         raise InvalidParameterError(f"{name} takes one value; got {text!r}")
     return values[0]
-
-
-def _member(name: str, value: str, options: Any) -> str:
-    if value not in options:
-        raise InvalidParameterError(f"{name} must be one of {', '.join(options)}; got {value!r}")
-    return value
 
 
 def _fail(message: str, status: int) -> int:
