@@ -25,7 +25,7 @@ from .controller import NumericalMethodsController
 from .errors import DualmmError, InvalidParameterError
 from .formation import ANGLE_CONVENTIONS, Formation
 from .result import Result
-from .robot import Robot, load_robot
+from .robot import BUNDLED_ROBOTS, Robot, load_robot
 from .simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
 from .solvers import SOLVERS
 from .trajectories import LIBRARY, Trajectory, load_trajectory
@@ -108,9 +108,10 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument(
         "--robot",
         default="youbot",
-        metavar="youbot|pr2|baxter|FILE.urdf",
-        help="the robot: the bundled dual-arm KUKA youBot, PR2 or Baxter from example-robot-data on a "
-        "planar base, or a URDF whose tool frames are arm1_tool and arm2_tool (default: youbot)",
+        metavar="youbot|youbot5|pr2|baxter|FILE.urdf",
+        help="the robot: the bundled dual-arm KUKA youBot (4-DOF arms, the paper's), youbot5 (the real "
+        "5-DOF arms with the wrist roll, 13 DOF), PR2 or Baxter from example-robot-data on a planar base, "
+        "or a URDF whose tool frames are arm1_tool and arm2_tool (default: youbot)",
     )
     perturbations = parser.add_argument_group("perturbations (robustness studies)")
     perturbations.add_argument(
@@ -149,15 +150,16 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[Robot, NumericalMethod
 
 
 def _robot(spec: str) -> Robot:
-    if spec == "youbot":
-        return load_robot()
+    if spec in BUNDLED_ROBOTS:
+        return load_robot(BUNDLED_ROBOTS[spec][0])
     if spec in EXAMPLE_ROBOT_NAMES:
         from .example_robots import load_example_robot
 
         return load_example_robot(spec)
     if not spec.lower().endswith(".urdf"):
         raise InvalidParameterError(
-            f"--robot must be youbot, {', '.join(EXAMPLE_ROBOT_NAMES)} or a .urdf file; got {spec!r}"
+            f"--robot must be {', '.join([*BUNDLED_ROBOTS, *EXAMPLE_ROBOT_NAMES])} or a .urdf file; "
+            f"got {spec!r}"
         )
     return load_robot(spec)
 

@@ -31,7 +31,15 @@ from .bounds import VelocityBounds
 from .errors import InvalidArrayError, UnknownFrameError, URDFError
 from .mecanum import YOUBOT_BASE, MecanumBase
 
-__all__ = ["DEFAULT_URDF", "YOUBOT_HOME", "Robot", "load_robot"]
+__all__ = [
+    "BUNDLED_ROBOTS",
+    "DEFAULT_URDF",
+    "YOUBOT5_HOME",
+    "YOUBOT5_URDF",
+    "YOUBOT_HOME",
+    "Robot",
+    "load_robot",
+]
 
 DEFAULT_URDF: Path = Path(str(resources.files("dualmm") / "robots" / "youbot_dual.urdf"))
 """The bundled dual-arm youBot, ``robots/youbot_dual.urdf`` (shipped inside the package)."""
@@ -41,6 +49,25 @@ YOUBOT_HOME = {"arm1": (math.pi / 2, 1.3, -1.4, -0.4), "arm2": (math.pi / 2, 1.3
 (q1 = 90°), elbows bent, grippers pitched 29° down. Every joint is ≥ 1.1 rad inside its limits;
 the tools are 0.294 m apart (= 2a), 0.367 m left of the platform axis and 0.274 m above the floor,
 so the carried object is horizontal and parallel to the platform's x axis."""
+
+YOUBOT5_URDF: Path = Path(str(resources.files("dualmm") / "robots" / "youbot_dual_5dof.urdf"))
+"""The bundled dual-arm youBot with the real 5-DOF arms (wrist roll), 13 DOF (DESIGN.md §1b)."""
+
+YOUBOT5_HOME = {
+    "arm1": (math.pi / 2, 1.3, -1.4, -0.4, 0.0),
+    "arm2": (-math.pi / 2, 1.3, -1.4, -0.4, 0.0),
+}
+"""Home joint angles [rad] of the 5-DOF youBot: the pitches of :data:`YOUBOT_HOME`, both arms turned
+to the platform's left (arm 2 is mounted yawed 180°, so its q1 is −90°), wrists unrolled. The tools
+are 0.294 m apart, 0.400 m left of the platform axis, at the same height: the object is horizontal
+and parallel to the platform's x axis."""
+
+BUNDLED_ROBOTS: dict[str, tuple[Path, Mapping[str, Any]]] = {
+    "youbot": (DEFAULT_URDF, YOUBOT_HOME),
+    "youbot5": (YOUBOT5_URDF, YOUBOT5_HOME),
+}
+"""The URDFs shipped with dualmm by name (``--robot``), with their home configurations; both get the
+youBot's mecanum base."""
 
 UNIT_COMPLEX_TOLERANCE = 1e-6
 """Largest accepted |cos² + sin² − 1| of the [cos, sin] pairs of q (planar and continuous joints)."""
@@ -394,7 +421,8 @@ def load_robot(
     """Load a dual-arm mobile manipulator from a URDF.
 
     Args:
-        path: the URDF; None loads the bundled dual-arm youBot (``robots/youbot_dual.urdf``).
+        path: the URDF; None loads the bundled dual-arm youBot (``robots/youbot_dual.urdf``). The
+            bundled URDFs (:data:`BUNDLED_ROBOTS`) get their home and the youBot's mecanum base.
         tools: the two tool frames (arm 1, arm 2); their midpoint is the point of interest.
         locked_joints: joints that take no part in the task, locked at the given values (a
             mapping) or at their home value (a sequence of names).
@@ -416,7 +444,8 @@ def load_robot(
             the names it has).
     """
     urdf_path = DEFAULT_URDF if path is None else Path(path)
-    bundled = urdf_path.resolve() == DEFAULT_URDF.resolve()
+    bundled_home = {p.resolve(): home for p, home in BUNDLED_ROBOTS.values()}.get(urdf_path.resolve())
+    bundled = bundled_home is not None
     _check_urdf_file(urdf_path)
     if len(tools) != 2:
         raise UnknownFrameError(f"tools must name exactly two frames; got {tools!r}")
@@ -456,7 +485,7 @@ def load_robot(
         (tools[0], tools[1]),
         base,
         platform_speed_limits,
-        home=YOUBOT_HOME
+        home=bundled_home
         if bundled and tuple(tools) == ("arm1_tool", "arm2_tool") and not locked_joints
         else None,
     )

@@ -13,6 +13,14 @@
     * the real youBot's 0.033 m offset between the joint-1 and joint-2 axes is dropped, as in
       the paper's model: it would move the tool 3.3 cm along the arm's heading.
   Figures from the public youbot_description URDF and the youBot DH tables.
+  Inertias and efforts from youbot_description (a2s-institute/youbot_description on GitHub;
+  urdf/youbot_arm/limits.urdf.xacro, arm.urdf.xacro, urdf/youbot_base/base.urdf.xacro,
+  urdf/youbot_gripper/gripper.urdf.xacro): link 1..3 = 1.390, 1.318, 0.821 kg; link 4 carries the
+  real links 4 and 5 and the gripper, 0.769 + 0.687 + 0.1 + 2 x 0.01 = 1.576 kg; platform box
+  22.0 kg, wheels 4 x 1.4 kg, each arm's fixed link 0 (0.961 kg) on the mounting plates. Each
+  link's inertia is that of its collision primitives filled with uniform density (the base: each
+  primitive with the mass above) about the composite centre of mass (tests/test_inertias.py
+  recomputes it). Effort limits 9.5, 9.5, 6, 2 N m (joints 1..4).
   This file is the single source of truth: dualmm.AnalyticModel reads a, h_alt, l1..l4 from it.
 -->
 <robot name="youbot_dual">
@@ -35,9 +43,9 @@
        radius 0.0475 m at (+-0.228, +-0.158) m; the two arm mounting plates. -->
   <link name="base_link">
     <inertial>
-      <origin xyz="0 0 0.0815" rpy="0 0 0"/>
-      <mass value="20.0"/>
-      <inertia ixx="0.5" ixy="0" ixz="0" iyy="0.5" iyz="0" izz="0.5"/>
+      <origin xyz="0 0 0.0786312919" rpy="0 0 0"/>
+      <mass value="29.522"/>
+      <inertia ixx="0.414424266" ixy="0" ixz="0" iyy="0.967310847" iyz="0" izz="1.31462951"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0815" rpy="0 0 0"/>
@@ -110,13 +118,13 @@
     <child link="arm1_link1"/>
     <origin xyz="0.147 0 0.1275" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-2.949606436" upper="2.949606436" velocity="1.570796327" effort="10.0"/>
+    <limit lower="-2.949606436" upper="2.949606436" velocity="1.570796327" effort="9.5"/>
   </joint>
   <link name="arm1_link1">
     <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="1.0"/>
-      <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.002"/>
+      <origin xyz="0 0 0.0575" rpy="0 0 0"/>
+      <mass value="1.39"/>
+      <inertia ixx="0.00223558333" ixy="0" ixz="0" iyy="0.00223558333" iyz="0" izz="0.001407375"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0575" rpy="0 0 0"/>
@@ -134,13 +142,13 @@
     <child link="arm1_link2"/>
     <origin xyz="0 0 0.115" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="2.705260341" velocity="1.570796327" effort="10.0"/>
+    <limit lower="0" upper="2.705260341" velocity="1.570796327" effort="9.5"/>
   </joint>
   <link name="arm1_link2">
     <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="1.0"/>
-      <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.002"/>
+      <origin xyz="0.0472591329 0 0" rpy="0 0 0"/>
+      <mass value="1.318"/>
+      <inertia ixx="0.000908847244" ixy="0" ixz="0" iyy="0.00415543485" iyz="0" izz="0.00415543485"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -167,13 +175,13 @@
     <child link="arm1_link3"/>
     <origin xyz="0.155 0 0" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-2.548180708" upper="2.635447171" velocity="1.570796327" effort="10.0"/>
+    <limit lower="-2.548180708" upper="2.635447171" velocity="1.570796327" effort="6"/>
   </joint>
   <link name="arm1_link3">
     <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="1.0"/>
-      <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.002"/>
+      <origin xyz="0.0421305746 0 0" rpy="0 0 0"/>
+      <mass value="0.821"/>
+      <inertia ixx="0.000408823198" ixy="0" ixz="0" iyy="0.00194929107" iyz="0" izz="0.00194929107"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -200,13 +208,13 @@
     <child link="arm1_link4"/>
     <origin xyz="0.135 0 0" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-1.788962483" upper="1.788962483" velocity="1.570796327" effort="10.0"/>
+    <limit lower="-1.788962483" upper="1.788962483" velocity="1.570796327" effort="2"/>
   </joint>
   <link name="arm1_link4">
     <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="1.0"/>
-      <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.002"/>
+      <origin xyz="0.0618340911 0 0" rpy="0 0 0"/>
+      <mass value="1.576"/>
+      <inertia ixx="0.000689288058" ixy="0" ixz="0" iyy="0.00553329042" iyz="0" izz="0.00563352226"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -268,13 +276,13 @@
     <child link="arm2_link1"/>
     <origin xyz="-0.147 0 0.1275" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-2.949606436" upper="2.949606436" velocity="1.570796327" effort="10.0"/>
+    <limit lower="-2.949606436" upper="2.949606436" velocity="1.570796327" effort="9.5"/>
   </joint>
   <link name="arm2_link1">
     <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="1.0"/>
-      <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.002"/>
+      <origin xyz="0 0 0.0575" rpy="0 0 0"/>
+      <mass value="1.39"/>
+      <inertia ixx="0.00223558333" ixy="0" ixz="0" iyy="0.00223558333" iyz="0" izz="0.001407375"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0575" rpy="0 0 0"/>
@@ -292,13 +300,13 @@
     <child link="arm2_link2"/>
     <origin xyz="0 0 0.115" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="2.705260341" velocity="1.570796327" effort="10.0"/>
+    <limit lower="0" upper="2.705260341" velocity="1.570796327" effort="9.5"/>
   </joint>
   <link name="arm2_link2">
     <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="1.0"/>
-      <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.002"/>
+      <origin xyz="0.0472591329 0 0" rpy="0 0 0"/>
+      <mass value="1.318"/>
+      <inertia ixx="0.000908847244" ixy="0" ixz="0" iyy="0.00415543485" iyz="0" izz="0.00415543485"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -325,13 +333,13 @@
     <child link="arm2_link3"/>
     <origin xyz="0.155 0 0" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-2.548180708" upper="2.635447171" velocity="1.570796327" effort="10.0"/>
+    <limit lower="-2.548180708" upper="2.635447171" velocity="1.570796327" effort="6"/>
   </joint>
   <link name="arm2_link3">
     <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="1.0"/>
-      <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.002"/>
+      <origin xyz="0.0421305746 0 0" rpy="0 0 0"/>
+      <mass value="0.821"/>
+      <inertia ixx="0.000408823198" ixy="0" ixz="0" iyy="0.00194929107" iyz="0" izz="0.00194929107"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -358,13 +366,13 @@
     <child link="arm2_link4"/>
     <origin xyz="0.135 0 0" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-1.788962483" upper="1.788962483" velocity="1.570796327" effort="10.0"/>
+    <limit lower="-1.788962483" upper="1.788962483" velocity="1.570796327" effort="2"/>
   </joint>
   <link name="arm2_link4">
     <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="1.0"/>
-      <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.002"/>
+      <origin xyz="0.0618340911 0 0" rpy="0 0 0"/>
+      <mass value="1.576"/>
+      <inertia ixx="0.000689288058" ixy="0" ixz="0" iyy="0.00553329042" iyz="0" izz="0.00563352226"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>

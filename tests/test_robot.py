@@ -12,7 +12,7 @@ import pytest
 
 from dualmm.errors import InvalidArrayError, InvalidParameterError, UnknownFrameError, URDFError
 from dualmm.mecanum import YOUBOT_BASE, MecanumBase, wheel_speeds
-from dualmm.robot import DEFAULT_URDF, load_robot
+from dualmm.robot import DEFAULT_URDF, YOUBOT5_URDF, load_robot
 
 # DESIGN.md §1, typed in here rather than read from the URDF: an independent reference.
 A, H_ALT, L1, L2, L3, L4 = 0.147, 0.1275, 0.115, 0.155, 0.135, 0.2175
@@ -186,8 +186,8 @@ def test_bundled_urdf_ships_inside_the_wheel(tmp_path):
     )
     (wheel,) = tmp_path.glob("dualmm-*.whl")
     with zipfile.ZipFile(wheel) as archive:
-        shipped = archive.read("dualmm/robots/youbot_dual.urdf")
-    assert shipped == DEFAULT_URDF.read_bytes()
+        for bundled in (DEFAULT_URDF, YOUBOT5_URDF):
+            assert archive.read(f"dualmm/robots/{bundled.name}") == bundled.read_bytes()
 
 
 def test_missing_urdf_is_refused():

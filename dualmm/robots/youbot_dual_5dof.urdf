@@ -1,0 +1,1 @@
+../../robots/youbot_dual_5dof.urdf
