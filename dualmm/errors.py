@@ -13,6 +13,7 @@ __all__ = [
     "InfeasibleProblemError",
     "InvalidArrayError",
     "InvalidParameterError",
+    "MissingDependencyError",
     "SimulationError",
     "SingularFormationError",
     "SingularTaskError",
@@ -34,6 +35,11 @@ class InvalidParameterError(DualmmError, ValueError):
 class InvalidArrayError(DualmmError, ValueError):
     """An array argument (configuration q, velocity v, task h, Jacobian J, ...) of the wrong
     shape, or holding NaN or infinite values."""
+
+
+class MissingDependencyError(DualmmError, ImportError):
+    """An optional dependency that a feature needs is not installed; the message says what to
+    ``pip install``."""
 
 
 class URDFError(DualmmError):
