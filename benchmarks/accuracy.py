@@ -22,9 +22,8 @@ import numpy as np
 import pinocchio as pin
 
 from dualmm.analytic import AnalyticModel
-from dualmm.angles import task_difference
 from dualmm.errors import SingularFormationError
-from dualmm.formation import ANGLE_CONVENTIONS, Formation, formation_coordinates
+from dualmm.formation import ANGLE_CONVENTIONS, Formation, formation_coordinates, task_difference
 from dualmm.robot import Robot
 
 FD_STEP = 1e-6

@@ -1,7 +1,7 @@
 """One control period, for each solver, against the Pinocchio calls it cannot avoid.
 
 A step is what the closed loop of Fig. 2 does every T0 (``dualmm.simulation.simulate`` without its
-logging): ``Formation.task(q)`` → (h, J), ``robot.velocity_bounds(q, T0)`` (qp only),
+logging): ``Formation.task(q)`` → (h, J), the default limits combined (qp only),
 ``controller.command(h, J, hd(k), hd(k+1), bounds)`` → v, ``robot.integrate(q, v, T0)``. The steps
 run the real closed loop from ``robot.home`` along the paper scenario, ``steps`` periods per timed
 call, per-step times. Along it the min-norm velocity satisfies every bound, so the qp step is the
@@ -25,8 +25,10 @@ from jacobians import bare_pinocchio_calls
 from scipy.linalg import lapack
 from timing import compare, loop
 
+from dualmm.configuration import Configuration
 from dualmm.controller import NumericalMethodsController
 from dualmm.formation import Formation
+from dualmm.limits import Limit, VelocityBounds, default_limits
 from dualmm.robot import Robot
 from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD
 from dualmm.trajectories import paper
@@ -49,16 +51,23 @@ def desired_formation(
     return paper(h0, **scenario).sample(np.arange(steps + 1) * period)
 
 
+def limits_at(robot: Robot, limits: list[Limit], q: np.ndarray, period: float) -> VelocityBounds:
+    """The intersection of ``limits`` at q for one period (what ``simulate`` gives the qp solver)."""
+    configuration = Configuration(robot, q)
+    return VelocityBounds.combine([limit.compute(configuration, period) for limit in limits])
+
+
 def qp_statuses(robot: Robot, hd: np.ndarray, period: float = DEFAULT_PERIOD) -> dict[str, int]:
     """How many steps of the qp closed loop along hd end in each solver status (untimed)."""
     formation = Formation(robot)
     controller = NumericalMethodsController(period, DEFAULT_GAINS, solver="qp")
     counts: dict[str, int] = {}
+    limits = default_limits(robot)
     q = robot.home
     for k in range(hd.shape[0] - 1):
         h, J = formation.task(q)
         solution = controller.solve(
-            controller.build(h, J, hd[k], hd[k + 1], robot.velocity_bounds(q, period))
+            controller.build(h, J, hd[k], hd[k + 1], limits_at(robot, limits, q, period))
         )
         counts[solution.status] = counts.get(solution.status, 0) + 1
         q = robot.integrate(q, solution.v, period)
@@ -72,6 +81,7 @@ def closed_loop(
     formation = Formation(robot)
     controller = NumericalMethodsController(period, DEFAULT_GAINS, solver=solver, **SOLVER_OPTIONS[solver])
     bounded = solver == "qp"
+    limits = default_limits(robot)
     steps = hd.shape[0] - 1
     visited = np.empty((steps, robot.nq))
 
@@ -80,7 +90,7 @@ def closed_loop(
         for k in range(steps):
             visited[k] = q
             h, J = formation.task(q)
-            bounds = robot.velocity_bounds(q, period) if bounded else None
+            bounds = limits_at(robot, limits, q, period) if bounded else None
             v = controller.command(h, J, hd[k], hd[k + 1], bounds)
             q = robot.integrate(q, v, period)
         return visited
@@ -155,6 +165,7 @@ def run(robot: Robot, steps: int, repeat: int, period: float = DEFAULT_PERIOD) -
 
     formation = Formation(robot)
     controller = NumericalMethodsController(period, DEFAULT_GAINS)
+    limits = default_limits(robot)
     tasks = [formation.task(q) for q in visited]
     velocities = [controller.command(h, J, hd[k], hd[k + 1]) for k, (h, J) in enumerate(tasks)]
     parts = compare(
@@ -164,7 +175,7 @@ def run(robot: Robot, steps: int, repeat: int, period: float = DEFAULT_PERIOD) -
                 lambda i: controller.command(tasks[i][0], tasks[i][1], hd[i], hd[i + 1]), steps
             ),
             "robot_integrate": loop(lambda i: robot.integrate(visited[i], velocities[i], period), steps),
-            "velocity_bounds": loop(lambda i: robot.velocity_bounds(visited[i], period), steps),
+            "velocity_bounds": loop(lambda i: limits_at(robot, limits, visited[i], period), steps),
             "check_configuration": loop(lambda i: robot.check_configuration(visited[i]), steps),
         },
         calls=steps,

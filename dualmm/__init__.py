@@ -5,16 +5,16 @@ youBot platform with two 4-DOF arms (11 DOF) carrying an object, whose point of 
 midpoint of the tools) and shape (distance and two angles) track a trajectory under the
 discrete-time law v = J⁺ (hd(k+1) − W (hd(k) − h(k)) − h(k)) / T0.
 
-Layers (DESIGN.md §5): robot → formation (and the analytic reference) → controller → simulation
-→ plots, viewer, CLI, sweeps.
+Layers (DESIGN.md §5): robot → configuration → tasks (the formation), limits → controller and
+solvers → plants → simulation → results, plots, viewer, CLI, sweeps.
 """
 
 from __future__ import annotations
 
 from .analytic import AnalyticModel
-from .angles import TASK_LABELS, task_difference, wrap_angle
-from .bounds import VelocityBounds
-from .controller import NumericalMethodsController
+from .angles import wrap_angle
+from .configuration import Configuration
+from .controller import Controller, NumericalMethodsController
 from .errors import (
     ClusterError,
     DualmmError,
@@ -30,8 +30,18 @@ from .errors import (
     ViewerServerError,
 )
 from .example_robots import load_example_robot
-from .formation import Formation, formation_coordinates, formation_gradients, formation_task
+from .formation import Formation, formation_coordinates, formation_gradients, formation_task, task_difference
+from .limits import (
+    JointPositionLimit,
+    JointVelocityLimit,
+    Limit,
+    PlatformVelocityLimit,
+    VelocityBounds,
+    WheelSpeedLimit,
+    default_limits,
+)
 from .mecanum import YOUBOT_BASE, MecanumBase, wheel_speeds
+from .plants import IdealPlant, Plant
 from .result import Result
 from .robot import DEFAULT_URDF, Robot, load_robot
 from .simulation import simulate
@@ -47,6 +57,7 @@ from .solvers import (
     WeightedSolver,
     make_solver,
 )
+from .tasks import FORMATION_LABELS, FormationTask, Task, TaskStack
 from .trajectories import (
     FunctionTrajectory,
     SampledTrajectory,
@@ -62,6 +73,9 @@ from .trajectories import (
 
 __version__ = "0.1.0"
 
+TASK_LABELS = FORMATION_LABELS
+"""The formation task's row names (kept for compatibility: ``FormationTask(robot).labels``)."""
+
 
 def __getattr__(name: str) -> object:
     """``dualmm.Visualizer``, imported on first use (meshcat is not loaded by ``import dualmm``)."""
@@ -74,22 +88,32 @@ def __getattr__(name: str) -> object:
 
 __all__ = [
     "DEFAULT_URDF",
+    "FORMATION_LABELS",
     "SOLVERS",
     "STATUSES",
     "TASK_LABELS",
     "YOUBOT_BASE",
     "AnalyticModel",
     "ClusterError",
+    "Configuration",
+    "Controller",
     "DampedSolver",
     "DualmmError",
     "Formation",
+    "FormationTask",
     "FunctionTrajectory",
+    "IdealPlant",
     "InfeasibleProblemError",
     "InvalidArrayError",
     "InvalidParameterError",
+    "JointPositionLimit",
+    "JointVelocityLimit",
+    "Limit",
     "MecanumBase",
     "MinNormSolver",
     "NumericalMethodsController",
+    "Plant",
+    "PlatformVelocityLimit",
     "QPSolver",
     "Result",
     "Robot",
@@ -98,6 +122,8 @@ __all__ = [
     "SingularFormationError",
     "SingularTaskError",
     "Solver",
+    "Task",
+    "TaskStack",
     "Trajectory",
     "TrajectoryFileError",
     "URDFError",
@@ -108,8 +134,10 @@ __all__ = [
     "ViewerServerError",
     "Visualizer",
     "WeightedSolver",
+    "WheelSpeedLimit",
     "__version__",
     "circle",
+    "default_limits",
     "formation_coordinates",
     "formation_gradients",
     "formation_task",

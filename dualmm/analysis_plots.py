@@ -23,7 +23,7 @@ from matplotlib.figure import Figure
 
 from ._checks import as_array, positive_finite
 from .analytic import AnalyticModel
-from .angles import TASK_DIM, task_difference
+from .configuration import Configuration
 from .errors import InvalidArrayError, InvalidParameterError, SingularFormationError
 from .formation import (
     ANGLE_CONVENTIONS,
@@ -32,6 +32,7 @@ from .formation import (
     check_angles,
     formation_coordinates,
     shape_gradient,
+    task_difference,
 )
 from .robot import Robot
 
@@ -68,6 +69,8 @@ _TEX = ("x", "y", "z", "d", r"\theta", r"\phi")
 _COLORS = {"spherical": "tab:blue", "paper": "tab:orange", LITERAL: "tab:red"}
 
 FloatArray = npt.NDArray[np.float64]
+
+TASK_DIM = 6  # the formation task's rows, h = [c, d, θ, φ]
 
 
 # --- the task Jacobian three ways --------------------------------------------------------------
@@ -231,7 +234,8 @@ def literal_centroid_task(robot: Robot, q: npt.ArrayLike) -> tuple[FloatArray, F
     Raises:
         InvalidArrayError: bad q. SingularFormationError: c on the world Y or Z axis.
     """
-    p1, p2, J1, J2 = robot.tool_kinematics(q)
+    configuration = Configuration(robot, q)
+    (p1, p2), (J1, J2) = configuration.p_tools, configuration.J_tools[:, :3]
     centroid = 0.5 * (p1 + p2)
     J_centroid = 0.5 * (J1 + J2)  # (3, nv)
     h = formation_coordinates(p1, p2, "spherical")

@@ -17,14 +17,15 @@ q = [x, y, cos ψ, sin ψ, q11..q41, q12..q42] (12,).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
 
-from . import _kernels
 from ._checks import as_array
+from ._compile import compiled
 from .errors import URDFError
 from .formation import AngleConvention, check_angles, formation_task
 from .robot import DEFAULT_URDF
@@ -121,7 +122,7 @@ class AnalyticModel:
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """Tool positions (2, N, 3) and, if asked, their Jacobians (2, N, 3, 11) w.r.t. v (else an empty
         (2, 0, 3, 11) array), arm-major: Eq. (1) and its derivatives, one compiled loop over N
-        (:func:`dualmm._kernels.analytic_tools`)."""
+        (:func:`_analytic_tools`)."""
         n = Q.shape[0]
         p = np.empty((2, n, 3))
         J = np.empty((2, n, 3, 11)) if jacobian else np.empty((2, 0, 3, 11))
@@ -129,7 +130,7 @@ class AnalyticModel:
             np.ascontiguousarray(value, dtype=np.float64)
             for value in (self.mount_x, self.h_alt, self.lengths)
         )
-        _kernels.analytic_tools(np.ascontiguousarray(Q), mount_x, h_alt, lengths, jacobian, p, J)
+        _analytic_tools(np.ascontiguousarray(Q), mount_x, h_alt, lengths, jacobian, p, J)
         return p, J
 
 
@@ -155,3 +156,61 @@ def _expect_axis_offset(
 ) -> None:
     if np.max(np.abs(offset[list(zero)])) > _STRUCTURE_TOLERANCE:
         raise URDFError(f"{path}: joint {name!r} has origin {offset.tolist()}, off the structure of Eq. (1)")
+
+
+@compiled
+def _analytic_tools(
+    Q: npt.NDArray[np.float64],
+    mount_x: npt.NDArray[np.float64],
+    h_alt: npt.NDArray[np.float64],
+    lengths: npt.NDArray[np.float64],
+    jacobian: bool,
+    P: npt.NDArray[np.float64],
+    JT: npt.NDArray[np.float64],
+) -> None:
+    """Tool positions (2, N, 3) into ``P`` and, if ``jacobian``, their Jacobians w.r.t. v (2, N, 3, 11)
+    into ``JT`` for N youBot configurations Q (N, 12), arm-major (each arm's block contiguous),
+    Eq. (1) differentiated by hand.
+
+    Arm i (mount ±a = mount_x[i], links l1..l4 = lengths[i]), α = q1 + ψ, q23 = q2 + q3, q234 = q23 + q4:
+    reach r = l2 cos q2 + l3 cos q23 + l4 cos q234, rise = l2 sin q2 + l3 sin q23 + l4 sin q234,
+    p = [x + a cos ψ + r cos α, y + a sin ψ + r sin α, h_alt + l1 + rise]. Columns w.r.t.
+    [ẋ, ẏ, ψ̇, q̇]: ∂p/∂ψ = [−a sin ψ − r sin α, a cos ψ + r cos α, 0], ∂p/∂q1 = [−r sin α, r cos α, 0],
+    ∂p/∂q_j (j = 2..4) = [∂r/∂q_j cos α, ∂r/∂q_j sin α, ∂rise/∂q_j]; then the platform columns times
+    R(ψ) of Eq. (5), [ẋ, ẏ] = R(ψ)[u_l, u_m]: ∂p/∂u_l = [cos ψ, sin ψ, 0], ∂p/∂u_m = [−sin ψ, cos ψ, 0].
+    """
+    for n in range(Q.shape[0]):
+        x, y, cos_psi, sin_psi = Q[n, 0], Q[n, 1], Q[n, 2], Q[n, 3]
+        psi = math.atan2(sin_psi, cos_psi)
+        for arm in range(2):
+            l1, l2, l3, l4 = lengths[arm, 0], lengths[arm, 1], lengths[arm, 2], lengths[arm, 3]
+            base = 4 + 4 * arm
+            q2 = Q[n, base + 1]
+            q23 = q2 + Q[n, base + 2]
+            q234 = q23 + Q[n, base + 3]
+            alpha = Q[n, base] + psi
+            cos_a, sin_a = math.cos(alpha), math.sin(alpha)
+            tip_cos, tip_sin = l4 * math.cos(q234), l4 * math.sin(q234)
+            forearm_cos, forearm_sin = l3 * math.cos(q23) + tip_cos, l3 * math.sin(q23) + tip_sin
+            reach = l2 * math.cos(q2) + forearm_cos
+            rise = l2 * math.sin(q2) + forearm_sin
+            mount_cos, mount_sin = mount_x[arm] * cos_psi, mount_x[arm] * sin_psi
+            P[arm, n, 0] = x + mount_cos + reach * cos_a
+            P[arm, n, 1] = y + mount_sin + reach * sin_a
+            P[arm, n, 2] = h_alt[arm] + l1 + rise
+            if not jacobian:
+                continue
+            J = JT[arm, n]
+            J[:, :] = 0.0
+            J[0, 0], J[1, 0] = cos_psi, sin_psi  # ∂p/∂u_l
+            J[0, 1], J[1, 1] = -sin_psi, cos_psi  # ∂p/∂u_m
+            J[0, 2] = -mount_sin - reach * sin_a  # ∂p/∂ω = ∂p/∂ψ
+            J[1, 2] = mount_cos + reach * cos_a
+            col = 3 + 4 * arm
+            J[0, col], J[1, col] = -reach * sin_a, reach * cos_a  # ∂p/∂q1
+            d_reach = (-rise, -forearm_sin, -tip_sin)  # ∂r/∂q2, ∂r/∂q3, ∂r/∂q4
+            d_rise = (reach, forearm_cos, tip_cos)
+            for j in range(3):
+                J[0, col + 1 + j] = d_reach[j] * cos_a
+                J[1, col + 1 + j] = d_reach[j] * sin_a
+                J[2, col + 1 + j] = d_rise[j]

@@ -1,56 +1,78 @@
-"""Angle wrapping and the task-space difference that wraps the two formation angles.
+"""Angle wrapping, and the difference of two task values whose angle rows are wrapped.
 
-The formation coordinates are h = [c_x, c_y, c_z, d, θ, φ] (Eq. (4)); rows 4 and 5 are angles,
-and every difference of two h vectors wraps them to (−π, π] (DESIGN.md §3–4).
+A task declares which of its rows are angles (:attr:`dualmm.tasks.Task.angle_rows`); every
+difference of two task values wraps those rows to (−π, π] (DESIGN.md §3–4), so an error across
+±π is the short way round.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
+
 import numpy as np
 import numpy.typing as npt
 
-from . import _kernels
+from ._compile import compiled
 from .errors import InvalidArrayError
 
-__all__ = ["ANGLE_ROWS", "TASK_DIM", "TASK_LABELS", "task_difference", "wrap_angle"]
+__all__ = ["angle_rows_array", "wrap_angle", "wrapped_difference"]
 
-TASK_DIM = 6
-"""Number of formation coordinates: h = [c_x, c_y, c_z, d, θ, φ]."""
 
-TASK_LABELS = ("x", "y", "z", "d", "theta", "phi")
-"""Names of the formation coordinates, in the order of h."""
+@compiled
+def wrap(angle: float) -> float:
+    """An angle [rad] wrapped to (−π, π]: π − ((π − angle) mod 2π), the modulo of numpy (sign of 2π)."""
+    return math.pi - (math.pi - angle) % (2.0 * math.pi)
 
-ANGLE_ROWS = (4, 5)
-"""Rows of h that are angles (θ, φ) [rad]."""
+
+@compiled
+def _wrap_all(angles: npt.NDArray[np.float64], wrapped: npt.NDArray[np.float64]) -> None:
+    for k in range(angles.shape[0]):
+        wrapped[k] = wrap(angles[k])
+
+
+@compiled
+def wrap_rows(values: npt.NDArray[np.float64], rows: npt.NDArray[np.int64]) -> None:
+    """Wrap the entries ``rows`` of every row of ``values`` (N, m) to (−π, π], in place."""
+    for k in range(values.shape[0]):
+        for i in rows:
+            values[k, i] = wrap(values[k, i])
 
 
 def wrap_angle(angle: npt.ArrayLike) -> npt.NDArray[np.float64]:
-    """Wrap angles [rad] to (−π, π], elementwise: π − ((π − angle) mod 2π) (compiled,
-    :func:`dualmm._kernels.wrap`)."""
+    """Wrap angles [rad] to (−π, π], elementwise: π − ((π − angle) mod 2π) (compiled)."""
     angle = np.asarray(angle, dtype=np.float64)
     wrapped = np.empty(angle.shape)
-    _kernels.wrap_all(np.ascontiguousarray(angle).reshape(-1), wrapped.reshape(-1))
+    _wrap_all(np.ascontiguousarray(angle).reshape(-1), wrapped.reshape(-1))
     return wrapped if wrapped.ndim else wrapped[()]  # a numpy scalar for a scalar, as numpy's ufuncs
 
 
-def task_difference(h_a: npt.ArrayLike, h_b: npt.ArrayLike) -> npt.NDArray[np.float64]:
-    """h_a − h_b with the angle rows wrapped to (−π, π].
+def angle_rows_array(rows: Sequence[int]) -> npt.NDArray[np.int64]:
+    """``rows`` as the read-only int64 array the wrapping kernels take."""
+    array = np.array(rows, dtype=np.int64).reshape(-1)
+    array.setflags(write=False)
+    return array
+
+
+def wrapped_difference(
+    a: npt.ArrayLike, b: npt.ArrayLike, angle_rows: npt.NDArray[np.int64]
+) -> npt.NDArray[np.float64]:
+    """a − b (..., m) with the entries ``angle_rows`` of the last axis wrapped to (−π, π].
 
     Args:
-        h_a: (..., 6) formation coordinates.
-        h_b: (..., 6) formation coordinates, broadcastable against ``h_a``.
-
-    Returns:
-        (..., 6) difference; e.g. the tracking error e = task_difference(hd, h).
+        a: (..., m) task values.
+        b: (..., m), broadcastable against ``a``.
+        angle_rows: int64 indices into the last axis (:func:`angle_rows_array`), each < m.
 
     Raises:
-        InvalidArrayError: the difference is not (..., 6).
+        InvalidArrayError: the difference is a scalar, or has fewer than max(angle_rows) + 1 entries.
     """
-    difference = np.subtract(np.asarray(h_a, dtype=np.float64), np.asarray(h_b, dtype=np.float64))
-    if difference.ndim == 0 or difference.shape[-1] != TASK_DIM:
+    difference = np.subtract(np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64))
+    if difference.ndim == 0 or (angle_rows.size and difference.shape[-1] <= int(angle_rows.max())):
         raise InvalidArrayError(
-            f"task vectors must have shape (..., {TASK_DIM}); got h_a − h_b of shape {difference.shape}"
+            f"task vectors must have shape (..., m) with rows {angle_rows.tolist()} as angles; "
+            f"got a − b of shape {difference.shape}"
         )
-    # rows 4, 5 (ANGLE_ROWS) wrapped in place, one compiled pass (difference is fresh, C-ordered)
-    _kernels.wrap_columns(difference.reshape(-1, TASK_DIM), ANGLE_ROWS[0], ANGLE_ROWS[-1] + 1)
+    # difference is fresh and C-ordered: the angle rows are wrapped in place, one compiled pass
+    wrap_rows(difference.reshape(-1, difference.shape[-1]), angle_rows)
     return difference

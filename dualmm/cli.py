@@ -20,10 +20,9 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from .angles import TASK_DIM
 from .controller import NumericalMethodsController
 from .errors import DualmmError, InvalidParameterError
-from .formation import ANGLE_CONVENTIONS, Formation
+from .formation import ANGLE_CONVENTIONS, FORMATION_LABELS, Formation
 from .result import Result
 from .robot import Robot, load_robot
 from .simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
@@ -399,12 +398,12 @@ def _non_negative_int(text: str) -> int:
 
 def _gains(text: str) -> float | tuple[float, ...]:
     parts = [part.strip() for part in text.split(",")]
-    expected = f"one number or {TASK_DIM} comma-separated numbers, each strictly between 0 and 1"
+    expected = f"one number or {len(FORMATION_LABELS)} comma-separated numbers, each strictly between 0 and 1"
     try:
         values = tuple(float(part) for part in parts)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected {expected}; got {text!r}") from None
-    if len(values) not in (1, TASK_DIM) or not all(0.0 < value < 1.0 for value in values):
+    if len(values) not in (1, len(FORMATION_LABELS)) or not all(0.0 < value < 1.0 for value in values):
         raise argparse.ArgumentTypeError(f"expected {expected}; got {text!r}")
     return values[0] if len(values) == 1 else values
 

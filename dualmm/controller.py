@@ -1,27 +1,76 @@
 """The numerical-methods controller of the paper (Eq. (7)–(11)): task-space error → platform and joint speeds.
 
-A pure function of task-space quantities — h(k), J(q(k)), hd(k), hd(k+1) — that knows nothing of
-URDFs, so it runs on any robot with a task Jacobian, and on a linear plant in the tests.
+A function of task-space quantities — h(k), J(q(k)), hd(k), hd(k+1) — that knows nothing of
+URDFs, so it runs on any robot and any task with a Jacobian, and on a linear plant in the tests.
+:class:`Controller` is the contract :func:`dualmm.simulation.simulate` calls.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any, Protocol, cast, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
 
 from ._checks import as_array, positive_finite
-from ._kernels import task_velocity
-from .angles import ANGLE_ROWS, TASK_DIM
-from .bounds import VelocityBounds
+from ._compile import compiled
+from .angles import angle_rows_array, wrap
 from .errors import InvalidArrayError, InvalidParameterError
+from .limits.velocity_bounds import VelocityBounds
 from .solvers import Solver, VelocityProblem, VelocitySolution, make_solver
+from .tasks.formation_task import FORMATION_ANGLE_ROWS
+
+if TYPE_CHECKING:
+    from .configuration import Configuration
+    from .tasks import Task
 
 QP_RESIDUAL_DAMPING_PER_SECOND = 0.5
 """κ / T0 [1/s] for the qp solver's residual damping when the caller gives none."""
 
-__all__ = ["NumericalMethodsController"]
+__all__ = ["Controller", "NumericalMethodsController"]
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """What the closed loop of :func:`dualmm.simulation.simulate` calls once per period.
+
+    Attributes:
+        period: T0 [s], the control period.
+        uses_limits: whether :meth:`step` uses ``bounds`` (the loop computes them only then).
+    """
+
+    period: float
+
+    @property
+    def uses_limits(self) -> bool: ...
+
+    def step(
+        self,
+        configuration: Configuration,
+        task: Task,
+        value: npt.NDArray[np.float64],
+        jacobian: npt.NDArray[np.float64],
+        hd_now: npt.NDArray[np.float64],
+        hd_next: npt.NDArray[np.float64],
+        bounds: VelocityBounds | None,
+    ) -> VelocitySolution:
+        """v(k) for one period from the task's (possibly measured: noisy, delayed) value (dim,) and
+        Jacobian (dim, nv), the desired hd(k), hd(k+1) (dim,) and the bounds (when used). Inputs come
+        checked from the loop; ``configuration`` and ``task`` are given so a controller can predict.
+
+        Raises:
+            DualmmError: no velocity for this step (e.g. SingularTaskError); the loop stops there.
+        """
+        ...
+
+
+@runtime_checkable
+class DescribedController(Protocol):
+    """A controller that reports its settings for the result's parameters."""
+
+    def settings(self, task: Task) -> dict[str, Any]:
+        """JSON-ready settings of the controller for a run on ``task``."""
+        ...
 
 
 class NumericalMethodsController:
@@ -31,18 +80,18 @@ class NumericalMethodsController:
 
         b = (wrap(hd(k+1) − h(k)) − W e(k)) / T0,    e(k) = wrap(hd(k) − h(k)),
 
-    angle rows (θ, φ) wrapped to (−π, π] (DESIGN.md §4), solved for v by the chosen solver —
+    the task's angle rows wrapped to (−π, π] (DESIGN.md §4), solved for v by the chosen solver —
     ``min_norm`` is Eq. (11), v = Jᵀ(JJᵀ)⁻¹b. On the linear plant the error then contracts
     exactly: e(k+1) = W e(k).
 
     Args:
         period: T0 [s], finite and > 0.
-        gains: W, a scalar or 6 values (diagonal of W), each strictly in (0, 1).
+        gains: W, a scalar (W = w I on any task) or one value per task row (the diagonal of W),
+            each strictly in (0, 1).
         solver: "min_norm", "damped", "weighted" or "qp", or a :class:`~dualmm.solvers.Solver`.
         **solver_options: passed to the solver (e.g. ``weights=...`` for weighted / qp,
             ``threshold=``, ``max_damping=`` for damped). For ``"qp"``, ``residual_damping``
-            defaults to κ = 0.5 s⁻¹ · T0 (κ = T0·L with L ≈ 0.4–0.5 m/rad², the curvature of h
-            measured on the youBot while saturated).
+            defaults to κ = 0.5 s⁻¹ · T0 (κ = T0·L, L the curvature of h, see the qp solver).
 
     Raises:
         InvalidParameterError: period or gains out of range, unknown solver or solver option.
@@ -64,8 +113,25 @@ class NumericalMethodsController:
         if solver == "qp":  # the saturation damping κ = T0·L of the qp solver (see its docstring)
             solver_options.setdefault("residual_damping", QP_RESIDUAL_DAMPING_PER_SECOND * self.period)
         self.solver = make_solver(solver, **solver_options)
-        self._gains_over_period = self.gains / self.period  # (6,) W / T0 [1/s]
-        self._gains_over_period.setflags(write=False)
+        self._gains_over_period: dict[int, npt.NDArray[np.float64]] = {}  # W / T0 [1/s] by task dim
+
+    @property
+    def uses_limits(self) -> bool:
+        """Whether the solver enforces velocity bounds (``Solver.enforces_bounds``, e.g. qp)."""
+        return self.solver.enforces_bounds
+
+    def gains_for(self, dim: int) -> npt.NDArray[np.float64]:
+        """W's diagonal (dim,) for a task of ``dim`` rows, read-only.
+
+        Raises:
+            InvalidParameterError: the gains are a vector of another length.
+        """
+        self._rates(dim)  # checks the length
+        return np.broadcast_to(self.gains, (dim,))
+
+    def settings(self, task: Task) -> dict[str, Any]:
+        """The gains (one per task row) and the solver's name, for a run's parameters."""
+        return {"gains": self.gains_for(task.dim).tolist(), "solver": self.solver.name}
 
     def __repr__(self) -> str:
         gains = self.gains.tolist()
@@ -79,43 +145,34 @@ class NumericalMethodsController:
         hd_next: npt.ArrayLike,
         bounds: VelocityBounds | None = None,
         secondary: npt.ArrayLike | None = None,
+        angle_rows: npt.ArrayLike = FORMATION_ANGLE_ROWS,
     ) -> VelocityProblem:
         """The problem J v = b of Eq. (10), without solving it.
 
         Args:
-            h: (6,) formation coordinates h(k) = [c_x, c_y, c_z, d, θ, φ] [m, rad].
-            J: (6, nv) task Jacobian ∂h/∂q · (dq/dv), with respect to v.
-            hd_now: (6,) desired coordinates hd(k).
-            hd_next: (6,) desired coordinates hd(k+1).
+            h: (m,) task value h(k), e.g. the formation [c_x, c_y, c_z, d, θ, φ] [m, rad].
+            J: (m, nv) task Jacobian ∂h/∂q · (dq/dv), with respect to v.
+            hd_now: (m,) desired value hd(k).
+            hd_next: (m,) desired value hd(k+1).
             bounds: constraints on v (enforced by qp, measured by the others), or None.
             secondary: (nv,) velocity to follow in the null space of J, or None.
+            angle_rows: the rows of h that are angles (wrapped); default the formation task's
+                θ, φ (rows 4, 5); ``()`` for a task without angles.
 
         Raises:
             InvalidArrayError: an array of the wrong shape or not finite; bounds or secondary
-                of another nv than J.
-            InvalidParameterError: bounds not a VelocityBounds.
+                of another nv than J; angle rows outside [0, m).
+            InvalidParameterError: bounds not a VelocityBounds, gains of another length than m.
         """
-        jacobian = _task_jacobian(J)
-        vectors = (_task_vector(h), _task_vector(hd_now), _task_vector(hd_next))
-        b = np.empty(TASK_DIM)
-        # b = (wrap(hd(k+1) − h(k)) − W e(k)) / T0, e(k) = wrap(hd(k) − h(k)), and the finiteness
-        # of J, h, hd(k), hd(k+1), in one compiled pass
-        first, stop = ANGLE_ROWS[0], ANGLE_ROWS[-1] + 1
-        if (
-            jacobian is None
-            or vectors[0] is None
-            or vectors[1] is None
-            or vectors[2] is None
-            or not task_velocity(jacobian, *vectors, first, stop, self.period, self._gains_over_period, b)
-        ):
-            as_array("J", J, (TASK_DIM, None))  # raises, naming the bad array
-            for name, value in (("h", h), ("hd_now", hd_now), ("hd_next", hd_next)):
-                as_array(name, value, (TASK_DIM,))
-            raise InvalidArrayError(
-                f"J, h, hd_now and hd_next must be finite (6, nv), ({TASK_DIM},) arrays"
-            )  # not reached
-        J = jacobian
-        return VelocityProblem._of_checked(J, b, bounds, secondary)  # J, b checked here
+        h = as_array("h", h, (None,))
+        m = h.shape[0]
+        hd_now = as_array("hd_now", hd_now, (m,))
+        hd_next = as_array("hd_next", hd_next, (m,))
+        jacobian = _rows(J, m)
+        rows = _angle_rows(angle_rows, m)
+        b = _task_velocity(h, hd_now, hd_next, rows, self.period, self._rates(m))
+        # secondary: converted and checked ((nv,), finite) by the problem's constructor
+        return VelocityProblem(jacobian, b, bounds, cast("npt.NDArray[np.float64] | None", secondary))
 
     def solve(self, problem: VelocityProblem) -> VelocitySolution:
         """v, status, σ_min and details for a problem from :meth:`build`.
@@ -135,47 +192,131 @@ class NumericalMethodsController:
         hd_next: npt.ArrayLike,
         bounds: VelocityBounds | None = None,
         secondary: npt.ArrayLike | None = None,
+        angle_rows: npt.ArrayLike = FORMATION_ANGLE_ROWS,
     ) -> npt.NDArray[np.float64]:
         """v(k) (nv,) = [u_l, u_m, ω, q̇...] for one control period: :meth:`build` then :meth:`solve`.
 
         Raises:
             As :meth:`build` and :meth:`solve`.
         """
-        return self.solver.solve(self.build(h, J, hd_now, hd_next, bounds, secondary)).v
+        return self.solver.solve(self.build(h, J, hd_now, hd_next, bounds, secondary, angle_rows)).v
+
+    def step(
+        self,
+        configuration: Configuration,
+        task: Task,
+        value: npt.NDArray[np.float64],
+        jacobian: npt.NDArray[np.float64],
+        hd_now: npt.NDArray[np.float64],
+        hd_next: npt.NDArray[np.float64],
+        bounds: VelocityBounds | None,
+    ) -> VelocitySolution:
+        """The :class:`Controller` step: b of Eq. (10) on the task's angle rows, then the solver.
+        The problem's constructor checks that J and b are finite (the run-time check of a step).
+
+        Raises:
+            InvalidArrayError: a non-finite J or b. As :meth:`solve` otherwise.
+        """
+        b = _task_velocity(value, hd_now, hd_next, task.angle_row_indices, self.period, self._rates(task.dim))
+        return self.solver.solve(VelocityProblem(jacobian, b, bounds))
+
+    def _rates(self, dim: int) -> npt.NDArray[np.float64]:
+        """W / T0 (dim,) [1/s], read-only, computed once per task dimension."""
+        rates = self._gains_over_period.get(dim)
+        if rates is None:
+            if self.gains.ndim == 1 and self.gains.shape[0] != dim:
+                raise InvalidParameterError(
+                    f"gains has {self.gains.shape[0]} values but the task has {dim} rows; give one "
+                    "value per row or a scalar"
+                )
+            rates = np.broadcast_to(self.gains, (dim,)) / self.period
+            rates.setflags(write=False)
+            self._gains_over_period[dim] = rates
+        return rates
+
+
+@compiled
+def _task_velocity_kernel(
+    h: npt.NDArray[np.float64],
+    hd_now: npt.NDArray[np.float64],
+    hd_next: npt.NDArray[np.float64],
+    angle_rows: npt.NDArray[np.int64],
+    period: float,
+    gains_over_period: npt.NDArray[np.float64],
+    b: npt.NDArray[np.float64],
+) -> None:
+    """b = wrap(hd(k+1) − h)/T0 − (W/T0) wrap(hd(k) − h) (m,) into ``b``, rows ``angle_rows`` wrapped."""
+    m = h.shape[0]
+    error = np.empty(m)  # e(k), then hd(k+1) − h(k) in b
+    for i in range(m):
+        error[i] = hd_now[i] - h[i]
+        b[i] = hd_next[i] - h[i]
+    for i in angle_rows:
+        error[i] = wrap(error[i])
+        b[i] = wrap(b[i])
+    for i in range(m):
+        b[i] = b[i] / period - gains_over_period[i] * error[i]
+
+
+def _task_velocity(
+    h: npt.NDArray[np.float64],
+    hd_now: npt.NDArray[np.float64],
+    hd_next: npt.NDArray[np.float64],
+    angle_rows: npt.NDArray[np.int64],
+    period: float,
+    gains_over_period: npt.NDArray[np.float64],
+) -> npt.NDArray[np.float64]:
+    """b (m,) of Eq. (10) from float64 h, hd(k), hd(k+1) (m,) (non-finite inputs give a non-finite b)."""
+    b = np.empty(h.shape[0])
+    _task_velocity_kernel(h, hd_now, hd_next, angle_rows, period, gains_over_period, b)
+    return b
 
 
 def _gains(gains: Any) -> npt.NDArray[np.float64]:
-    """W's diagonal (6,), read-only, from a scalar or 6 values each strictly in (0, 1)."""
-    expected = f"a number or {TASK_DIM} numbers, each strictly between 0 and 1"
+    """W as a read-only array: shape () for a scalar, (m,) for a diagonal, each strictly in (0, 1)."""
+    expected = "a number or one number per task row, each strictly between 0 and 1"
     try:
-        values = np.asarray(gains, dtype=np.float64)
+        values = np.array(gains, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise InvalidParameterError(f"gains must be {expected}; got {gains!r}") from exc
-    if values.ndim == 0:
-        values = np.full(TASK_DIM, float(values))
-    if values.shape != (TASK_DIM,):
+    if values.ndim > 1 or values.size == 0:
         raise InvalidParameterError(f"gains must be {expected}; got shape {values.shape}: {gains!r}")
     outside = ~((values > 0.0) & (values < 1.0))  # also catches NaN
     if np.any(outside):
-        i = int(np.argmax(outside))
-        raise InvalidParameterError(f"gains must be {expected}; got gains[{i}]={values[i]!r} in {gains!r}")
+        i = int(np.argmax(outside.reshape(-1)))
+        raise InvalidParameterError(
+            f"gains must be {expected}; got gains[{i}]={values.reshape(-1)[i]!r} in {gains!r}"
+        )
     values.setflags(write=False)
     return values
 
 
-def _task_jacobian(value: Any) -> npt.NDArray[np.float64] | None:
-    """``value`` as a float64 (6, nv) array, or None if it is not one (the caller then names it)."""
+def _rows(value: Any, m: int) -> npt.NDArray[np.float64]:
+    """``value`` as a float64 (m, nv) array; the problem's constructor checks that it is finite."""
     try:
         array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        return None
-    return array if array.ndim == 2 and array.shape[0] == TASK_DIM else None
+    except (TypeError, ValueError) as exc:
+        raise InvalidArrayError(f"J must be a numeric array of shape ({m}, nv); got {value!r}") from exc
+    if array.ndim != 2 or array.shape[0] != m:
+        raise InvalidArrayError(
+            f"J must have shape ({m}, nv) (one row per entry of h); got shape {array.shape}"
+        )
+    return array
 
 
-def _task_vector(value: Any) -> npt.NDArray[np.float64] | None:
-    """``value`` as a float64 (6,) array, or None if it is not one (the caller then names it)."""
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        return None
-    return array if array.shape == (TASK_DIM,) else None
+_FORMATION_ROWS = angle_rows_array(FORMATION_ANGLE_ROWS)
+
+
+def _angle_rows(angle_rows: npt.ArrayLike, m: int) -> npt.NDArray[np.int64]:
+    """The angle rows of :meth:`NumericalMethodsController.build` as an int64 array, each in [0, m)."""
+    rows = (
+        _FORMATION_ROWS
+        if angle_rows is FORMATION_ANGLE_ROWS
+        else angle_rows_array(np.asarray(angle_rows, dtype=np.int64).tolist())
+    )
+    if np.any((rows < 0) | (rows >= m)):
+        raise InvalidArrayError(
+            f"angle_rows must be in [0, {m}) (the rows of h); got {rows.tolist()}; pass angle_rows=() "
+            "for a task without angles"
+        )
+    return rows

@@ -47,14 +47,15 @@ class UnknownFrameError(DualmmError, LookupError):
         return str(self.args[0]) if self.args else ""
 
 
-class SingularFormationError(DualmmError):
-    """The formation coordinates h are not differentiable here: the tools coincide (d → 0) or
-    the object points along the singular direction of the angle convention."""
-
-
 class SingularTaskError(DualmmError):
-    """The task Jacobian J is rank-deficient, so the minimum-norm inverse of Eq. (11) does not
-    exist. Use the ``damped`` solver to pass through singular configurations."""
+    """The task is singular here: its value is not differentiable (a task raises it, or a child),
+    or its Jacobian J is rank-deficient, so the minimum-norm inverse of Eq. (11) does not exist.
+    Use the ``damped`` solver to pass through singular configurations of J."""
+
+
+class SingularFormationError(SingularTaskError):
+    """The formation coordinates h are not differentiable here: the tools coincide (d → 0) or
+    the object points along the singular direction of the angle convention (a singular task)."""
 
 
 class InfeasibleProblemError(DualmmError):

@@ -1,42 +1,38 @@
-"""The formation layer: the point of interest and the object's shape, h, and the task Jacobian J.
+"""The formation layer's per-call API: h and J of the carried object from tool positions or a q.
 
-With p1, p2 the tool positions, c = (p1 + p2)/2 their midpoint (Eq. (2)) and r = p2 − p1 the
-segment from arm 1 to arm 2, the formation coordinates of Eq. (3)–(4) are
-
-    h = [c_x, c_y, c_z, d, θ, φ],   d = ‖r‖.
-
-The paper's literal θ = arctan(h_z/h_x), φ = arctan(h_y/h_x) on the centroid make rows 5–6 of J
-combinations of rows 1–3 (J Jᵀ singular, Eq. (11) undefined), so the angles are read on the
-segment r (DESIGN.md §3), in one of two conventions:
-
-- ``"spherical"`` (default): φ = atan2(r_y, r_x) (azimuth), θ = atan2(r_z, √(r_x² + r_y²))
-  (elevation). Singular only when the object is vertical.
-- ``"paper"``: θ = atan2(r_z, r_x), φ = atan2(r_y, r_x). Singular on the whole plane r_x = 0
-  (the object perpendicular to the world X axis: along world Y, vertical, or any direction between):
-  there ∂θ/∂r = [−1/r_z, 0, 0] and ∂φ/∂r = [−1/r_y, 0, 0] are parallel, det ∂(d, θ, φ)/∂r =
-  −r_x d / ((r_x² + r_z²)(r_x² + r_y²)) = 0. (DESIGN.md §3 names the world Y axis, one line of
-  that plane.)
-
-The task Jacobian is the chain rule J = ∂h/∂p1·J1 + ∂h/∂p2·J2 (Eq. (6)), with ∂c/∂p_i = I/2 and
-∂(d, θ, φ)/∂p2 = −∂(d, θ, φ)/∂p1 = ∂(d, θ, φ)/∂r. Every function here broadcasts over leading
-dimensions, so the analytic model evaluates N configurations in one call; the arithmetic is
-that of :mod:`dualmm._kernels`, one compiled loop for one formation and for many.
+The formation task itself (Eq. (2)–(4), (6), both angle conventions) is
+:class:`dualmm.tasks.FormationTask`; this module keeps the functions a user calls directly, on
+checked arguments: :func:`formation_coordinates`, :func:`formation_task` and the gradients on
+tool positions (broadcasting over leading dimensions, so the analytic model evaluates N
+configurations in one call), :class:`Formation` on a configuration q, and
+:func:`task_difference`, the difference of two formations with θ, φ wrapped. All run the
+compiled arithmetic of :mod:`dualmm.tasks._formation_kernels`, one loop for one formation and
+for many.
 """
 
 from __future__ import annotations
 
-from typing import Literal
-
 import numpy as np
 import numpy.typing as npt
 
-from . import _kernels
-from ._checks import choice
-from .errors import InvalidArrayError, SingularFormationError
+from .angles import angle_rows_array, wrapped_difference
+from .configuration import Configuration
+from .errors import InvalidArrayError
 from .robot import Robot
+from .tasks import _formation_kernels as kernels
+from .tasks._formation_kernels import SINGULAR_DISTANCE, SINGULAR_SINE
+from .tasks.formation_task import (
+    ANGLE_CONVENTIONS,
+    FORMATION_ANGLE_ROWS,
+    FORMATION_LABELS,
+    AngleConvention,
+    FormationTask,
+    check_angles,
+)
 
 __all__ = [
     "ANGLE_CONVENTIONS",
+    "FORMATION_LABELS",
     "SINGULAR_DISTANCE",
     "SINGULAR_SINE",
     "Formation",
@@ -45,17 +41,27 @@ __all__ = [
     "formation_gradients",
     "formation_task",
     "shape_gradient",
+    "task_difference",
 ]
 
-AngleConvention = Literal["spherical", "paper"]
-ANGLE_CONVENTIONS: tuple[AngleConvention, ...] = ("spherical", "paper")
+_FORMATION_DIM = len(FORMATION_LABELS)
+_ANGLE_ROWS = angle_rows_array(FORMATION_ANGLE_ROWS)
 
-SINGULAR_DISTANCE = 1e-6
-"""Smallest tool separation d [m] for which the angles θ, φ are defined."""
 
-SINGULAR_SINE = 1e-6
-"""Smallest sine of the angle between r and the convention's singular axis; below it, the angle
-gradients (which grow like 1/(d·sine)) are refused."""
+def task_difference(h_a: npt.ArrayLike, h_b: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """h_a − h_b (..., 6) of two formations, θ and φ (rows 4, 5) wrapped to (−π, π]: the
+    :meth:`~dualmm.tasks.Task.difference` of :class:`~dualmm.tasks.FormationTask`; e.g. the
+    tracking error e = task_difference(hd, h).
+
+    Raises:
+        InvalidArrayError: the difference is not (..., 6).
+    """
+    difference = np.subtract(np.asarray(h_a, dtype=np.float64), np.asarray(h_b, dtype=np.float64))
+    if difference.ndim == 0 or difference.shape[-1] != _FORMATION_DIM:
+        raise InvalidArrayError(
+            f"task vectors must have shape (..., {_FORMATION_DIM}); got h_a − h_b of shape {difference.shape}"
+        )
+    return wrapped_difference(difference, 0.0, _ANGLE_ROWS)
 
 
 def formation_coordinates(
@@ -70,19 +76,16 @@ def formation_coordinates(
         InvalidArrayError: p1 or p2 not (..., 3) or not broadcastable against each other.
         InvalidParameterError: an unknown angle convention.
     """
-    convention = _CONVENTION_CODES[check_angles(angles)]
+    angles = check_angles(angles)
     (P1, P2), lead = _batches((_points("p1", p1), _points("p2", p2)), (1, 1))
-    H = np.empty((P1.shape[0], 6))
-    _kernels.formation_coordinates(P1, P2, convention, H)
-    return H.reshape(lead + (6,))
+    return kernels.formation_values(P1=P1, P2=P2, angles=angles).reshape(lead + (6,))
 
 
 def shape_gradient(r: npt.ArrayLike, angles: AngleConvention = "spherical") -> npt.NDArray[np.float64]:
     """∂(d, θ, φ)/∂r (..., 3, 3) for the segment r = p2 − p1 (..., 3) [m].
 
     Rows: ∂d/∂r = rᵀ/d; spherical ∂θ/∂r = [−r_z r_x/ρ, −r_z r_y/ρ, ρ]/d² with ρ = √(r_x² + r_y²),
-    ∂φ/∂r = [−r_y, r_x, 0]/ρ²; paper ∂θ/∂r = [−r_z, 0, r_x]/(r_x² + r_z²), ∂φ/∂r as above
-    (computed by :func:`dualmm._kernels.shape_gradient`).
+    ∂φ/∂r = [−r_y, r_x, 0]/ρ²; paper ∂θ/∂r = [−r_z, 0, r_x]/(r_x² + r_z²), ∂φ/∂r as above.
 
     Raises:
         SingularFormationError: d < SINGULAR_DISTANCE, or r within SINGULAR_SINE of the
@@ -91,12 +94,7 @@ def shape_gradient(r: npt.ArrayLike, angles: AngleConvention = "spherical") -> n
     """
     angles = check_angles(angles)
     (R,), lead = _batches((_points("r", r),), (1,))
-    grad = np.empty((R.shape[0], 3, 3))
-    code, value = _kernels.shape_gradient(
-        R, _CONVENTION_CODES[angles], SINGULAR_DISTANCE, SINGULAR_SINE, grad
-    )
-    _raise_if_singular(code, value, angles)
-    return grad.reshape(lead + (3, 3))
+    return kernels.shape_gradients(R=R, angles=angles).reshape(lead + (3, 3))
 
 
 def formation_gradients(
@@ -129,7 +127,7 @@ def formation_task(
 
     J = ∂h/∂p1·J1 + ∂h/∂p2·J2 evaluated by blocks (the factors of :func:`formation_gradients`):
     the centre rows are (J1 + J2)/2, the shape rows ∂(d, θ, φ)/∂r · (J2 − J1), in one compiled
-    pass over the batch (:func:`dualmm._kernels.formation_task`).
+    pass over the batch.
 
     Raises:
         SingularFormationError: see :func:`shape_gradient`.
@@ -138,39 +136,16 @@ def formation_task(
         InvalidParameterError: an unknown angle convention.
     """
     angles = check_angles(angles)
-    return _task(_points("p1", p1), _points("p2", p2), _jacobian("J1", J1), _jacobian("J2", J2), angles)
-
-
-def _task(
-    p1: npt.NDArray[np.float64],
-    p2: npt.NDArray[np.float64],
-    J1: npt.NDArray[np.float64],
-    J2: npt.NDArray[np.float64],
-    angles: str,
-) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    """:func:`formation_task` on float64 arrays of checked trailing shapes and a checked convention."""
+    p1, p2 = _points("p1", p1), _points("p2", p2)
+    J1, J2 = _jacobian("J1", J1), _jacobian("J2", J2)
     nv = J1.shape[-1]
     if J2.shape[-1] != nv:
         raise InvalidArrayError(f"J1 and J2 must have as many columns; got shapes {J1.shape} and {J2.shape}")
-    convention = _CONVENTION_CODES[angles]
     if p1.ndim == 1 and p2.ndim == 1 and J1.ndim == 2 and J2.ndim == 2:  # one formation: no batch axes
-        h, J = np.empty(6), np.empty((6, nv))
-        code, value = _kernels.formation_task_one(
-            p1, p2, J1, J2, convention, SINGULAR_DISTANCE, SINGULAR_SINE, h, J
-        )
-        _raise_if_singular(code, value, angles)
-        return h, J
+        return kernels.formation_task_one(p1=p1, p2=p2, J1=J1, J2=J2, angles=angles)
     (P1, P2, J1s, J2s), lead = _batches((p1, p2, J1, J2), (1, 1, 2, 2))
-    H = np.empty((P1.shape[0], 6))
-    J = np.empty((P1.shape[0], 6, nv))
-    code, value = _kernels.formation_task(
-        P1, P2, J1s, J2s, convention, SINGULAR_DISTANCE, SINGULAR_SINE, H, J
-    )
-    _raise_if_singular(code, value, angles)
+    H, J = kernels.formation_task_batch(P1=P1, P2=P2, J1=J1s, J2=J2s, angles=angles)
     return H.reshape(lead + (6,)), J.reshape(lead + (6, nv))
-
-
-_CONVENTION_CODES = {"spherical": _kernels.SPHERICAL, "paper": _kernels.PAPER}
 
 
 def _points(name: str, value: npt.ArrayLike) -> npt.NDArray[np.float64]:
@@ -209,33 +184,13 @@ def _batches(
     return tuple(batches), tuple(lead)
 
 
-def _raise_if_singular(code: int, value: float, angles: str) -> None:
-    """Raise SingularFormationError for a kernel's singularity code (:data:`dualmm._kernels.REGULAR`
-    passes); ``value`` is the smallest d, or sine to the singular set, over the batch."""
-    if code == _kernels.TOO_CLOSE:
-        raise SingularFormationError(
-            f"the tools are {value:.3g} m apart (< {SINGULAR_DISTANCE} m): the object's angles are undefined"
-        )
-    if code == _kernels.VERTICAL:
-        raise SingularFormationError(
-            f"the object is vertical (sine to the z axis {value:.3g} "
-            f"< {SINGULAR_SINE}): φ is undefined in the {angles!r} convention"
-        )
-    if code == _kernels.OFF_PLANE:
-        raise SingularFormationError(
-            f"the object is perpendicular to the world X axis, e.g. along world Y (r_x/d = "
-            f"{value:.3g} < {SINGULAR_SINE}): in the 'paper' convention "
-            "θ = atan2(r_z, r_x) and φ = atan2(r_y, r_x) then vary alike and J loses rank; "
-            "use angles='spherical'"
-        )
-
-
 class Formation:
-    """Formation coordinates h(q) and the task Jacobian J(q) of a :class:`~dualmm.robot.Robot`.
+    """Formation coordinates h(q) and the task Jacobian J(q) of a :class:`~dualmm.robot.Robot`:
+    :class:`~dualmm.tasks.FormationTask` on a checked :class:`~dualmm.configuration.Configuration`.
 
     Args:
         robot: the robot; its two tool frames are the ends of the carried object.
-        angles: ``"spherical"`` (default) or ``"paper"``, see the module docstring.
+        angles: ``"spherical"`` (default) or ``"paper"``, see :mod:`dualmm.tasks.formation_task`.
 
     Raises:
         InvalidParameterError: an unknown angle convention.
@@ -243,7 +198,8 @@ class Formation:
 
     def __init__(self, robot: Robot, angles: AngleConvention = "spherical") -> None:
         self.robot = robot
-        self.angles = check_angles(angles)
+        self.task_model = FormationTask(robot, angles)
+        self.angles = self.task_model.angles
 
     def coordinates(self, q: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """h (6,) = [c_x, c_y, c_z [m], d [m], θ, φ [rad]] at configuration q (nq,)."""
@@ -256,12 +212,7 @@ class Formation:
         Raises:
             InvalidArrayError: bad q. SingularFormationError: d → 0 or a singular direction.
         """
-        return _task(*self.robot.tool_kinematics(q), self.angles)
+        return self.task_model.compute(Configuration(self.robot, q))
 
     def __repr__(self) -> str:
         return f"Formation(robot={self.robot.name!r}, angles={self.angles!r})"
-
-
-def check_angles(angles: str) -> AngleConvention:
-    """Return ``angles`` if it is a known convention, else raise InvalidParameterError."""
-    return choice("angles", angles, ANGLE_CONVENTIONS)  # type: ignore[return-value]

@@ -16,16 +16,18 @@ import numpy.typing as npt
 import pinocchio as pin
 from matplotlib.figure import Figure
 
-from .angles import TASK_LABELS
+from .tasks.formation_task import FORMATION_LABELS
 
 __all__ = [
     "FIGURES",
+    "GENERIC_FIGURES",
     "plot_arm_speeds",
     "plot_paths",
     "plot_platform_speeds",
     "plot_position_errors",
     "plot_shape_errors",
     "plot_stroboscope",
+    "plot_task_errors",
     "plot_wheel_speeds",
     "save_figures",
 ]
@@ -173,6 +175,17 @@ def plot_paths(result: Any, robot: Any) -> Figure:
     return figure
 
 
+def _labels(result: Any) -> tuple[str, ...]:
+    """The names of the rows of ``result.e``: the task's (:attr:`dualmm.result.Result.labels`),
+    the formation's for a record without them."""
+    return tuple(getattr(result, "labels", FORMATION_LABELS))
+
+
+def _tex(label: str) -> str:
+    """A row label as math text: ``theta`` → ``\\theta``."""
+    return "\\" + label if label in ("theta", "phi", "psi", "omega") else label
+
+
 def _time_axes(figure: Figure, rows: int) -> list[Any]:
     axes = figure.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
     for ax in axes:
@@ -185,9 +198,9 @@ def plot_position_errors(result: Any) -> Figure:
     """Fig. 5: position errors of the point of interest e_x, e_y, e_z [m] over time."""
     figure = Figure(figsize=(8.0, 4.5), dpi=_DPI, layout="constrained")
     (ax,) = _time_axes(figure, 1)
-    t, e = np.asarray(result.t), np.asarray(result.e)
+    t, e, labels = np.asarray(result.t), np.asarray(result.e), _labels(result)
     for row in range(3):
-        ax.plot(t, e[:, row], color=_COLORS[row], label=f"$e_{TASK_LABELS[row]}$")
+        ax.plot(t, e[:, row], color=_COLORS[row], label=f"$e_{{{_tex(labels[row])}}}$")
     ax.set_ylabel("position error [m]")
     ax.set_title("Errors of position of the point of interest (hd − h)")
     ax.legend()
@@ -198,15 +211,32 @@ def plot_shape_errors(result: Any) -> Figure:
     """Fig. 6: shape errors of the object: e_d [m] and e_θ, e_φ [rad] over time."""
     figure = Figure(figsize=(8.0, 5.5), dpi=_DPI, layout="constrained")
     ax_d, ax_angles = _time_axes(figure, 2)
-    t, e = np.asarray(result.t), np.asarray(result.e)
-    ax_d.plot(t, e[:, 3], color=_COLORS[0], label="$e_d$")
+    t, e, labels = np.asarray(result.t), np.asarray(result.e), _labels(result)
+    ax_d.plot(t, e[:, 3], color=_COLORS[0], label=f"$e_{{{_tex(labels[3])}}}$")
     ax_d.set_ylabel("distance error [m]")
     ax_d.legend()
-    ax_angles.plot(t, e[:, 4], color=_COLORS[1], label=r"$e_\theta$")
-    ax_angles.plot(t, e[:, 5], color=_COLORS[2], label=r"$e_\phi$")
+    ax_angles.plot(t, e[:, 4], color=_COLORS[1], label=f"$e_{{{_tex(labels[4])}}}$")
+    ax_angles.plot(t, e[:, 5], color=_COLORS[2], label=f"$e_{{{_tex(labels[5])}}}$")
     ax_angles.set_ylabel("angle error [rad]")
     ax_angles.legend()
     ax_d.set_title("Errors of shape of the object (hd − h, angles wrapped)")
+    return figure
+
+
+def plot_task_errors(result: Any) -> Figure:
+    """The tracking error e = wrap(hd − h) of every task row over time, one panel per unit
+    (rows named by the task's labels, units from ``result.task["units"]``)."""
+    t, e, labels = np.asarray(result.t), np.asarray(result.e), _labels(result)
+    units = tuple(getattr(result, "task", {}).get("units", ("",) * len(labels)))
+    groups = list(dict.fromkeys(units))
+    figure = Figure(figsize=(8.0, 2.5 + 2.0 * len(groups)), dpi=_DPI, layout="constrained")
+    axes = _time_axes(figure, len(groups))
+    for row, (label, unit) in enumerate(zip(labels, units)):
+        axes[groups.index(unit)].plot(t, e[:, row], label=f"$e_{{{_tex(label)}}}$")
+    for ax, unit in zip(axes, groups):
+        ax.set_ylabel(f"error [{unit}]" if unit else "error")
+        ax.legend(ncol=4, fontsize="small")
+    axes[0].set_title("Task errors (hd − h, angles wrapped)")
     return figure
 
 
@@ -304,18 +334,28 @@ FIGURES = {
     "fig8_arm_speeds": lambda result, robot: plot_arm_speeds(result, robot),
     "wheel_speeds": lambda result, robot: plot_wheel_speeds(result, robot),
 }
-"""File stem → function building the figure from (result, robot)."""
+"""File stem → function building the figure from (result, robot), for a formation task's result."""
+
+GENERIC_FIGURES = {
+    "task_errors": lambda result, robot: plot_task_errors(result),
+    "platform_speeds": FIGURES["fig7_platform_speeds"],
+    "arm_speeds": FIGURES["fig8_arm_speeds"],
+    "wheel_speeds": FIGURES["wheel_speeds"],
+}
+"""The figures of a result of any other task (the paper's Figs. 3–6 draw the formation)."""
 
 
 def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
-    """Write every figure of :data:`FIGURES` as ``out_dir/<name>.png``; returns the paths.
+    """Write every figure of :data:`FIGURES` (of :data:`GENERIC_FIGURES` for a task other than the
+    formation) as ``out_dir/<name>.png``; returns the paths.
 
     The folder is created if needed.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name, build in FIGURES.items():
+    figures = FIGURES if _labels(result) == FORMATION_LABELS else GENERIC_FIGURES
+    for name, build in figures.items():
         path = out_dir / f"{name}.png"
         build(result, robot).savefig(path, bbox_inches="tight")
         paths.append(path)

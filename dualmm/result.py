@@ -1,8 +1,13 @@
 """The record of a closed-loop run: its time series, its parameters, and a summary of them.
 
-Row k of every array is the instant t_k = k·T0: the configuration q(k), the formation h(k) it
-has, the desired hd(k), the error e(k) = wrap(hd(k) − h(k)), and the velocity v(k) applied from
-t_k to t_k+1 (the last row's v is the command computed at the last state, not applied).
+Row k of every array is the instant t_k = k·T0: the configuration q(k), the task value h(k) it
+has (the formation by default), the desired hd(k), the error e(k) = wrap(hd(k) − h(k)), and the
+velocity v(k) applied from t_k to t_k+1 (the last row's v is the command computed at the last
+state, not applied). Plants and tasks may add series of their own (``extras``).
+
+File format (``result.npz``, no pickle): the arrays of :data:`ARRAYS` and of ``extras`` under
+their own names, and a JSON ``metadata`` entry. Version 2 (:data:`FORMAT`) added ``extras`` and
+the task's rows in ``parameters["task"]``; version 1 files (formation runs) load unchanged.
 """
 
 from __future__ import annotations
@@ -15,15 +20,32 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .angles import TASK_LABELS
-from .errors import SimulationError
+from .errors import InvalidParameterError, SimulationError
+from .tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS, FORMATION_UNITS
 
-__all__ = ["ARRAYS", "Result"]
+__all__ = ["ARRAYS", "FORMAT", "STATUSES", "Result"]
 
 ARRAYS = ("t", "q", "v", "h", "hd", "e", "wheels", "joints", "solver_status")
 """Names of the time series of a :class:`Result`, all with K rows."""
 
-_FORMAT = "dualmm.result/1"
+FORMAT = "dualmm.result/2"
+"""The format written by :meth:`Result.save`."""
+
+_READABLE_FORMATS = ("dualmm.result/1", FORMAT)
+
+STATUSES = {
+    "completed": "the run went to the end of its duration",
+    "stopped": "a step failed (singular task, infeasible problem, non-finite state); see reason",
+    "interrupted": "stopped by the user (Ctrl-C, KeyboardInterrupt) after the recorded steps",
+}
+"""Every run status, with its meaning."""
+
+_FORMATION_TASK = {
+    "name": "FormationTask",
+    "labels": list(FORMATION_LABELS),
+    "units": list(FORMATION_UNITS),
+    "angle_rows": list(FORMATION_ANGLE_ROWS),
+}
 
 
 @dataclass
@@ -34,22 +56,27 @@ class Result:
         t: (K,) times [s].
         q: (K, nq) configurations.
         v: (K, nv) velocities [u_l, u_m, ω, q̇...] applied, in the platform frame (Eq. (5)).
-        h: (K, 6) formation coordinates [m, m, m, m, rad, rad] (true, without measurement noise).
-        hd: (K, 6) desired formation.
-        e: (K, 6) tracking error wrap(hd − h).
+        h: (K, dim) task values (true, without measurement noise), e.g. the formation
+            [m, m, m, m, rad, rad]; the rows are named in ``parameters["task"]``.
+        hd: (K, dim) desired task values.
+        e: (K, dim) tracking error wrap(hd − h).
         wheels: (K, 4) mecanum wheel speeds [rad/s] (FL, FR, RL, RR); zeros for a robot
             without a mecanum base.
         joints: (K, nv − 3) joint angles [rad] of every one-DOF joint, in the order of v[3:].
         solver_status: (K,) the solver's status at each step (``dualmm.solvers.STATUSES``;
             ``"halted"`` where a stopped run stopped).
         parameters: the run's settings: period, gains, solver, angles, integrator, trajectory,
-            robot, perturbations, q0 (JSON-serialisable).
+            robot, perturbations, q0, and ``task`` (its name, ``labels``, ``units``,
+            ``angle_rows``), JSON-serialisable.
         limits: joint names, lower/upper limits [rad], speed limits [rad/s], wheel-speed limit
             [rad/s] (None without a mecanum base), platform speed limits: what
             :meth:`summary` measures margins against.
-        status: ``"completed"`` or ``"stopped"`` (a solve failed or the state left the finite).
-        reason: why a stopped run stopped ("" when completed).
+        status: one of :data:`STATUSES`: ``"completed"``, ``"stopped"`` (a solve failed or the
+            state left the finite) or ``"interrupted"`` (Ctrl-C).
+        reason: why a stopped or interrupted run ended ("" when completed).
         wall_time: seconds the run took.
+        extras: further (K, ·) time series by name, from the plant or the task (e.g. an internal
+            force); empty by default.
     """
 
     t: npt.NDArray[np.float64]
@@ -66,6 +93,18 @@ class Result:
     status: str = "completed"
     reason: str = ""
     wall_time: float = 0.0
+    extras: dict[str, npt.NDArray[Any]] = field(default_factory=dict)
+
+    @property
+    def task(self) -> dict[str, Any]:
+        """The task's name, ``labels``, ``units`` and ``angle_rows`` (the formation's for a
+        version-1 file)."""
+        return dict(self.parameters.get("task") or _FORMATION_TASK)
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        """The names of the rows of h, hd and e."""
+        return tuple(self.task["labels"])
 
     @property
     def steps(self) -> int:
@@ -80,11 +119,19 @@ class Result:
     # -- files ----------------------------------------------------------------------------------
 
     def save(self, path: str | Path) -> Path:
-        """Write the record to an ``.npz`` file (arrays + JSON metadata, no pickle); returns it."""
+        """Write the record to an ``.npz`` file (arrays + JSON metadata, no pickle); returns it.
+
+        Raises:
+            InvalidParameterError: an extra series named like a standard one or ``metadata``.
+        """
         path = Path(path)
+        clashes = sorted(set(self.extras) & {*ARRAYS, "metadata", "allow_pickle"})
+        if clashes:
+            raise InvalidParameterError(f"extras may not be named {clashes}: those names are taken")
         path.parent.mkdir(parents=True, exist_ok=True)
         metadata = {
-            "format": _FORMAT,
+            "format": FORMAT,
+            "extras": sorted(self.extras),
             "parameters": self.parameters,
             "limits": self.limits,
             "status": self.status,
@@ -92,6 +139,7 @@ class Result:
             "wall_time": self.wall_time,
         }
         arrays = {name: np.asarray(getattr(self, name)) for name in ARRAYS}
+        arrays.update({name: np.asarray(value) for name, value in self.extras.items()})
         with path.open("wb") as stream:
             metadata_array = np.array(json.dumps(_jsonable(metadata)))
             # allow_pickle: numpy's default, named so that **arrays is not matched to it
@@ -110,18 +158,20 @@ class Result:
             with np.load(path, allow_pickle=False) as archive:
                 metadata = json.loads(str(archive["metadata"]))
                 arrays = {name: archive[name] for name in ARRAYS}
+                extras = {name: archive[name] for name in metadata.get("extras", [])}
         except FileNotFoundError as exc:
             raise SimulationError(f"no result file {path}") from exc
         except (OSError, KeyError, ValueError) as exc:
             raise SimulationError(
                 f"{path} is not a dualmm result file (.npz from Result.save): {exc}"
             ) from exc
-        if metadata.get("format") != _FORMAT:
+        if metadata.get("format") not in _READABLE_FORMATS:
             raise SimulationError(
-                f"{path}: unknown result format {metadata.get('format')!r}; expected {_FORMAT!r}"
+                f"{path}: unknown result format {metadata.get('format')!r}; "
+                f"expected one of {_READABLE_FORMATS}"
             )
-        names = {f.name for f in fields(cls)}
-        return cls(**arrays, **{k: v for k, v in metadata.items() if k in names})
+        names = {f.name for f in fields(cls)} - {"extras"}
+        return cls(**arrays, **{k: v for k, v in metadata.items() if k in names}, extras=extras)
 
     # -- summary --------------------------------------------------------------------------------
 
@@ -130,7 +180,8 @@ class Result:
 
         Keys: ``status``, ``reason``, ``steps``, ``duration`` [s], ``wall_time`` [s],
         ``steps_per_second``; ``solver_status`` (steps per solver status); ``final_error``
-        and ``max_error`` (|e| per coordinate x, y, z, d [m], theta, phi [rad]);
+        and ``max_error`` (|e| per task row, by the task's labels: x, y, z, d [m], theta, phi
+        [rad] for the formation);
         ``max_speed`` (|u_l|, |u_m| [m/s], |ω| [rad/s], each joint [rad/s], ``wheel``
         [rad/s]); ``margin`` — the smallest distance to each limit over the run, negative when
         it was broken: ``joint_position`` [rad] and ``joint_speed`` [rad/s] per joint,
@@ -152,8 +203,8 @@ class Result:
         abs_e = np.abs(self.e)
         names_found, counts = np.unique(self.solver_status, return_counts=True)
         summary["solver_status"] = dict(zip(names_found.tolist(), counts.tolist()))
-        summary["final_error"] = dict(zip(TASK_LABELS, abs_e[-1]))
-        summary["max_error"] = dict(zip(TASK_LABELS, abs_e.max(axis=0)))
+        summary["final_error"] = dict(zip(self.labels, abs_e[-1]))
+        summary["max_error"] = dict(zip(self.labels, abs_e.max(axis=0)))
         abs_v = np.abs(self.v).max(axis=0)
         names = self.limits.get("joint_names", [f"joint{i}" for i in range(self.v.shape[1] - 3)])
         summary["max_speed"] = {

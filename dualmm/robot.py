@@ -14,6 +14,7 @@ added, and joints that take no part in the task (head, grippers) can be locked.
 from __future__ import annotations
 
 import math
+import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -25,11 +26,13 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from . import _kernels
-from ._checks import as_array, choice, positive_finite
-from .bounds import VelocityBounds
+from ._checks import as_array, positive_finite
+from ._compile import compiled
+from .configuration import Configuration
 from .errors import InvalidArrayError, UnknownFrameError, URDFError
+from .limits import VelocityBounds, default_limits
 from .mecanum import YOUBOT_BASE, MecanumBase
+from .plants.ideal import check_integrator, integrate
 
 __all__ = ["DEFAULT_URDF", "YOUBOT_HOME", "Robot", "load_robot"]
 
@@ -119,27 +122,12 @@ class Robot:
         self._max_speed = np.array([joint.max_speed for joint in self._joints])
         self._bounded = ~np.array([joint.continuous for joint in self._joints])
         self._bounded_idx_q = np.array([j.idx_q for j in self._joints if not j.continuous], dtype=int)
-        self._joint_idx_q = np.array([joint.idx_q for joint in self._joints], dtype=int)
+        self._joint_idx_q = np.array([joint.idx_q for joint in self._joints], dtype=np.int64)
         self._continuous_idx_q = np.array([j.idx_q for j in self._joints if j.continuous], dtype=int)
         # q indices of the [cos, sin] pairs: ψ and each continuous joint
         self._unit_pairs = np.array([2, *(j.idx_q for j in self._joints if j.continuous)], dtype=np.int64)
-        self._bounded_idx_v = self._idx_v[self._bounded]
         self._bounded_lower = self._lower[self._bounded]
         self._bounded_upper = self._upper[self._bounded]
-        self._bounded_max_speed = self._max_speed[self._bounded]
-        self._speed_box = np.empty(self.nv)  # ±(platform speed limits, joint speed limits)
-        self._speed_box[:3] = self.platform_speed_limits
-        self._speed_box[self._idx_v] = self._max_speed
-        if base is not None:
-            self._wheel_rows = np.zeros((4, model.nv))  # wheel speeds = M [u_l, u_m, ω]
-            self._wheel_rows[:, :3] = base.matrix
-            self._wheel_limit = np.full(4, base.max_wheel_speed)
-            self._negative_wheel_limit = -self._wheel_limit
-            for shared in (self._wheel_rows, self._wheel_limit, self._negative_wheel_limit):
-                shared.setflags(write=False)  # shared by every VelocityBounds returned
-        self._no_rows, self._no_limits = np.zeros((0, model.nv)), np.zeros(0)  # a box has no linear rows
-        for shared in (self._no_rows, self._no_limits):
-            shared.setflags(write=False)
         self.home = self._default_home()
         if home is not None:
             self.home = self.configuration(**home)  # built on the default home
@@ -155,6 +143,24 @@ class Robot:
     def nv(self) -> int:
         """Dimension of the velocity v (the number of DOF)."""
         return int(self.model.nv)
+
+    @property
+    def joint_q_indices(self) -> npt.NDArray[np.int64]:
+        """(nv − 3,) index into q of every one-DOF joint, in the order of v[3:] (the first of the
+        [cos, sin] pair for a continuous joint)."""
+        return self._joint_idx_q.copy()
+
+    def frame_id(self, frame: int | str) -> int:
+        """The Pinocchio id of a frame given by name (or its id, returned as it is).
+
+        Raises:
+            UnknownFrameError: a name the model does not have, or an id out of range.
+        """
+        if isinstance(frame, str):
+            return _frame_id(self.model, frame)
+        if isinstance(frame, bool) or not 0 <= int(frame) < self.model.nframes:
+            raise UnknownFrameError(f"frame id {frame!r} out of range [0, {self.model.nframes})")
+        return int(frame)
 
     def configuration(
         self,
@@ -231,12 +237,11 @@ class Robot:
         array = np.asarray(q, dtype=np.float64) if isinstance(q, np.ndarray) else None
         if array is None or array.shape != (self.nq,):
             array = as_array("q", q, (self.nq,))
-        # one compiled pass: finiteness, then the unit pairs (the control loop calls this twice a step)
-        error = _kernels.configuration_error(array, self._unit_pairs, UNIT_COMPLEX_TOLERANCE)
-        if error == -2:
-            as_array("q", array, (self.nq,))  # raises, naming the non-finite entry
-        if error >= 0:
-            i = int(self._unit_pairs[error])
+        # one compiled pass: finiteness, then the unit pairs
+        code, i = _configuration_error(array, self._unit_pairs, UNIT_COMPLEX_TOLERANCE)
+        if code == _NOT_FINITE:
+            raise InvalidArrayError(f"q must be finite; got {array[i]} at index ({i},)")
+        if code == _OFF_CIRCLE:
             norm2 = float(array[i] ** 2 + array[i + 1] ** 2)
             raise InvalidArrayError(
                 f"q[{i}:{i + 2}] must be a unit [cos, sin] pair; got {array[i : i + 2]} "
@@ -263,7 +268,7 @@ class Robot:
     def integrate(
         self, q: npt.ArrayLike, v: npt.ArrayLike, dt: float, method: str = "lie"
     ) -> npt.NDArray[np.float64]:
-        """The configuration after applying v (nv,) for dt [s].
+        """The configuration after applying v (nv,) for dt [s] (:func:`dualmm.plants.integrate`).
 
         ``"lie"``: ``pinocchio.integrate(model, q, v·dt)``, exact on SE(2) for constant v.
         ``"euler"``: the paper's forward Euler on Eq. (5) for the platform,
@@ -277,91 +282,50 @@ class Robot:
         q = self.check_configuration(q)
         v = as_array("v", v, (self.nv,))
         dt = positive_finite("dt", dt)
-        if method == "lie":
-            return pin.integrate(self.model, q, v * dt)
-        choice("method", method, ("lie", "euler"))
-        v_joints = v.copy()
-        v_joints[:3] = 0.0
-        q_next = pin.integrate(self.model, q, v_joints * dt)
-        c, s = q[2], q[3]
-        psi = math.atan2(s, c) + dt * v[2]
-        q_next[:4] = [
-            q[0] + dt * (c * v[0] - s * v[1]),
-            q[1] + dt * (s * v[0] + c * v[1]),
-            math.cos(psi),
-            math.sin(psi),
-        ]
-        return q_next
+        return integrate(self.model, q, v, dt, check_integrator("method", method))
 
     # -- kinematics -----------------------------------------------------------------------------
 
     def tool_positions(self, q: npt.ArrayLike) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-        """World positions p1, p2 (3,) [m] of the two tool frames (Eq. (1))."""
-        q = self.check_configuration(q)
-        pin.forwardKinematics(self.model, self.data, q)
-        p1, p2 = (
-            pin.updateFramePlacement(self.model, self.data, fid).translation.copy()
-            for fid in self.tool_frame_ids
-        )
-        return p1, p2
+        """World positions p1, p2 (3,) [m] of the two tool frames (Eq. (1)).
+
+        Raises:
+            InvalidArrayError: bad q.
+        """
+        p = Configuration(self, q).p_tools
+        return p[0].copy(), p[1].copy()
 
     def tool_jacobians(self, q: npt.ArrayLike) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """Translational Jacobians J1, J2 (3, nv) of the tool frames, world-aligned, w.r.t. v.
 
         ``ṗ_i = J_i v`` with ``p_i`` in the world frame and v = [u_l, u_m, ω, q̇...]: the
-        ``LOCAL_WORLD_ALIGNED`` frame Jacobian of Pinocchio, translational rows.
-        """
-        return self.tool_kinematics(q)[2:]
+        translational rows of :attr:`dualmm.configuration.Configuration.J_tools`.
 
-    def tool_kinematics(
-        self, q: npt.ArrayLike
-    ) -> tuple[
-        npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]
-    ]:
-        """(p1, p2, J1, J2) in one pass: the tool positions (3,) [m] and Jacobians (3, nv)."""
-        q = self.check_configuration(q)
-        model, data = self.model, self.data
-        frame1, frame2 = self.tool_frame_ids
-        pin.computeJointJacobians(model, data, q)  # also the joint placements
-        # getFrameJacobian places its frame (data.oMf[frame]) on the way: no updateFramePlacements
-        J1 = pin.getFrameJacobian(model, data, frame1, pin.LOCAL_WORLD_ALIGNED)[:3]
-        J2 = pin.getFrameJacobian(model, data, frame2, pin.LOCAL_WORLD_ALIGNED)[:3]
-        placements = data.oMf
-        return placements[frame1].translation.copy(), placements[frame2].translation.copy(), J1, J2
+        Raises:
+            InvalidArrayError: bad q.
+        """
+        J = Configuration(self, q).J_tools
+        return J[0, :3].copy(), J[1, :3].copy()
 
     # -- limits ---------------------------------------------------------------------------------
 
     def velocity_bounds(self, q: npt.ArrayLike, period: float) -> VelocityBounds:
-        """Bounds on v for one control period T0 (the constraints of the QP solver).
-
-        Joint i: ``clip((q_min − q)/T0, −q̇_max, q̇_max) ≤ q̇_i ≤ clip((q_max − q)/T0, −q̇_max, q̇_max)``
-        so that q stays within its limits after the step; a joint already outside its limits may
-        only move back (at up to q̇_max). Platform: ``|[u_l, u_m, ω]| ≤ platform_speed_limits``,
-        and, with a mecanum base, the wheel speeds ``|M [u_l, u_m, ω]| ≤ ω_w,max`` as linear rows.
+        """Deprecated: the intersection of :func:`dualmm.limits.default_limits` at q for one period
+        T0, ``VelocityBounds.combine([limit.compute(Configuration(robot, q), T0) for limit in
+        default_limits(robot)])``.
 
         Raises:
             InvalidArrayError: bad q. InvalidParameterError: period not finite and > 0.
         """
-        q = self.check_configuration(q)
-        period = positive_finite("period", period)
-        lower, upper = np.empty(self.nv), np.empty(self.nv)
-        _kernels.joint_rate_bounds(
-            q,
-            self._bounded_idx_q,
-            self._bounded_idx_v,
-            self._bounded_lower,
-            self._bounded_upper,
-            self._bounded_max_speed,
-            period,
-            self._speed_box,
-            lower,
-            upper,
+        warnings.warn(
+            "Robot.velocity_bounds is deprecated; combine dualmm.limits.default_limits(robot) instead",
+            DeprecationWarning,
+            stacklevel=2,
         )
-        if self.base is None:
-            return VelocityBounds._of_checked(lower, upper, self._no_rows, self._no_limits, self._no_limits)
-        # built from the robot's checked limits and a checked q: upper ≥ lower, all finite
-        return VelocityBounds._of_checked(
-            lower, upper, self._wheel_rows, self._negative_wheel_limit, self._wheel_limit
+        configuration = Configuration(self, q)
+        period = positive_finite("period", period)
+        return VelocityBounds.combine(
+            [limit.compute(configuration, period) for limit in default_limits(self)]
         )
 
     def joint_limits(
@@ -460,6 +424,24 @@ def load_robot(
         if bundled and tuple(tools) == ("arm1_tool", "arm2_tool") and not locked_joints
         else None,
     )
+
+
+_NOT_FINITE, _OFF_CIRCLE = 1, 2  # codes of _configuration_error
+
+
+@compiled
+def _configuration_error(
+    q: npt.NDArray[np.float64], pair_starts: npt.NDArray[np.int64], tolerance: float
+) -> tuple[int, int]:
+    """(_NOT_FINITE, i) if q[i] is NaN/inf, else (_OFF_CIRCLE, i) for the first [cos, sin] pair
+    q[i:i+2] (i in pair_starts) with |cos² + sin² − 1| > tolerance, else (0, 0)."""
+    for i in range(q.shape[0]):
+        if not math.isfinite(q[i]):
+            return _NOT_FINITE, i
+    for i in pair_starts:
+        if abs(q[i] * q[i] + q[i + 1] * q[i + 1] - 1.0) > tolerance:
+            return _OFF_CIRCLE, i
+    return 0, 0
 
 
 def _check_urdf_file(path: Path) -> None:

@@ -1,6 +1,7 @@
-"""Desired formation trajectories hd(t) = [x, y, z, d, θ, φ](t): a library and CSV files.
+"""Desired trajectories hd(t) of a task's value: the formation library [x, y, z, d, θ, φ](t) and CSV files.
 
-A :class:`Trajectory` gives the desired formation at any time, so the controller gets the exact
+A :class:`Trajectory` gives the desired task value (``dim`` rows, its ``angle_rows`` wrapped) at
+any time, so the controller gets the exact
 hd(k) and hd(k+1) of Eq. (10). The library trajectories start from a formation ``h0`` (typically
 the home configuration's, ``Formation(robot).coordinates(robot.home)``) and move the point of
 interest while the shape (d, θ, φ) holds; a CSV file describes any other experiment.
@@ -14,7 +15,7 @@ from __future__ import annotations
 import csv
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -22,8 +23,9 @@ import numpy as np
 import numpy.typing as npt
 
 from ._checks import as_array, positive_finite
-from .angles import ANGLE_ROWS, TASK_DIM, TASK_LABELS, wrap_angle
+from .angles import wrap_angle
 from .errors import InvalidArrayError, InvalidParameterError, TrajectoryFileError
+from .tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS
 
 __all__ = [
     "CSV_COLUMNS",
@@ -41,22 +43,29 @@ __all__ = [
     "to_csv",
 ]
 
-CSV_COLUMNS = ("t", *TASK_LABELS)
+_FORMATION_DIM = len(FORMATION_LABELS)  # the library trajectories are of the formation task
+
+CSV_COLUMNS = ("t", *FORMATION_LABELS)
 """Header of a trajectory CSV file: ``t,x,y,z,d,theta,phi``."""
 
 
 class Trajectory(ABC):
-    """A desired formation hd(t) (6,) defined for every t ≥ 0.
+    """A desired task value hd(t) (dim,) defined for every t ≥ 0.
 
     Attributes:
         name: short name, recorded with a simulation's results.
         duration: natural length of the trajectory [s]; the default length of a simulation.
         parameters: the values that define it (JSON-serialisable), recorded with the results.
+        dim: number of rows (6 for the formation task, the default).
+        angle_rows: rows that are angles, wrapped to (−π, π] in every sample (the formation's
+            θ, φ by default).
     """
 
     name: str
     duration: float
     parameters: dict[str, Any]
+    dim: int = _FORMATION_DIM
+    angle_rows: tuple[int, ...] = FORMATION_ANGLE_ROWS
 
     def sample(self, t: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """The desired formation at time ``t`` [s].
@@ -65,7 +74,7 @@ class Trajectory(ABC):
             t: a scalar time, or (K,) times.
 
         Returns:
-            hd (6,) for a scalar ``t``, (K, 6) for (K,) times; angles wrapped to (−π, π].
+            hd (dim,) for a scalar ``t``, (K, dim) for (K,) times; angle rows wrapped to (−π, π].
 
         Raises:
             InvalidArrayError: ``t`` is not a finite scalar or vector.
@@ -73,13 +82,14 @@ class Trajectory(ABC):
         times = np.asarray(t, dtype=np.float64)
         if times.ndim > 1:
             raise InvalidArrayError(f"t must be a scalar or a vector of times; got shape {times.shape}")
-        samples = self._evaluate(as_array("t", np.atleast_1d(times), (None,)))  # (K, 6)
-        samples[:, ANGLE_ROWS] = wrap_angle(samples[:, ANGLE_ROWS])
+        samples = self._evaluate(as_array("t", np.atleast_1d(times), (None,)))  # (K, dim)
+        rows = list(self.angle_rows)
+        samples[:, rows] = wrap_angle(samples[:, rows])
         return samples[0] if times.ndim == 0 else samples
 
     @abstractmethod
     def _evaluate(self, times: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
-        """hd at (K,) finite times, (K, 6), angles not necessarily wrapped (a fresh array)."""
+        """hd at (K,) finite times, (K, dim), angles not necessarily wrapped (a fresh array)."""
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r}, duration={self.duration:g})"
@@ -90,12 +100,14 @@ class FunctionTrajectory(Trajectory):
 
     Args:
         name: short name.
-        function: maps (K,) times [s] to (K, 6) formations.
+        function: maps (K,) times [s] to (K, dim) task values.
         duration: natural length [s].
         parameters: values that define it, recorded with the results.
+        dim: number of rows (default 6, a formation).
+        angle_rows: rows that are angles (default the formation's θ, φ).
 
     Raises:
-        InvalidParameterError: ``duration`` not finite and > 0.
+        InvalidParameterError: ``duration`` not finite and > 0, or angle rows outside [0, dim).
     """
 
     def __init__(
@@ -104,7 +116,11 @@ class FunctionTrajectory(Trajectory):
         function: Callable[[npt.NDArray[np.float64]], npt.ArrayLike],
         duration: float,
         parameters: Mapping[str, Any] | None = None,
+        *,
+        dim: int = _FORMATION_DIM,
+        angle_rows: Sequence[int] = FORMATION_ANGLE_ROWS,
     ) -> None:
+        self.dim, self.angle_rows = _rows(dim, angle_rows)
         self.name = str(name)
         self.duration = positive_finite("duration", duration)
         self.parameters = dict(parameters or {})
@@ -112,7 +128,7 @@ class FunctionTrajectory(Trajectory):
 
     def _evaluate(self, times: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         samples = self._function(times)
-        return as_array(f"trajectory {self.name!r} samples", samples, (times.shape[0], TASK_DIM)).copy()
+        return as_array(f"trajectory {self.name!r} samples", samples, (times.shape[0], self.dim)).copy()
 
 
 class SampledTrajectory(Trajectory):
@@ -125,17 +141,28 @@ class SampledTrajectory(Trajectory):
 
     Args:
         times: (N,) strictly increasing times [s], N ≥ 2.
-        samples: (N, 6) formations [x, y, z, d, θ, φ].
+        samples: (N, dim) task values, e.g. formations [x, y, z, d, θ, φ].
         name: short name.
+        angle_rows: rows that are angles (default the formation's θ, φ).
 
     Raises:
         InvalidArrayError: wrong shapes, non-finite values, fewer than 2 samples, or times not
             strictly increasing.
+        InvalidParameterError: angle rows outside [0, dim).
     """
 
-    def __init__(self, times: npt.ArrayLike, samples: npt.ArrayLike, name: str = "sampled") -> None:
+    def __init__(
+        self,
+        times: npt.ArrayLike,
+        samples: npt.ArrayLike,
+        name: str = "sampled",
+        *,
+        angle_rows: Sequence[int] = FORMATION_ANGLE_ROWS,
+    ) -> None:
         times = as_array("times", times, (None,))
-        samples = as_array("samples", samples, (times.shape[0], TASK_DIM))
+        samples = as_array("samples", samples, (times.shape[0], None))
+        self.dim, self.angle_rows = _rows(samples.shape[1], angle_rows)
+        rows = list(self.angle_rows)
         if times.shape[0] < 2:
             raise InvalidArrayError(f"a sampled trajectory needs at least 2 samples; got {times.shape[0]}")
         steps = np.diff(times)
@@ -148,15 +175,15 @@ class SampledTrajectory(Trajectory):
         self.name = str(name)
         self.times = times
         self.samples = samples.copy()
-        self.samples[:, ANGLE_ROWS] = wrap_angle(self.samples[:, ANGLE_ROWS])
+        self.samples[:, rows] = wrap_angle(self.samples[:, rows])
         if times[-1] <= 0.0:
             raise InvalidArrayError(f"the last sample time must be > 0 [s]; got {times[-1]}")
         self.duration = float(times[-1])
         self.parameters = {"samples": len(times), "t_first": float(times[0]), "t_last": float(times[-1])}
         knots = self.samples.copy()
-        knots[:, ANGLE_ROWS] = np.unwrap(knots[:, ANGLE_ROWS], axis=0)
-        self._knots = knots  # (N, 6), angles continuous
-        self._second = _natural_spline_second_derivatives(times, knots)  # (N, 6)
+        knots[:, rows] = np.unwrap(knots[:, rows], axis=0)
+        self._knots = knots  # (N, dim), angles continuous
+        self._second = _natural_spline_second_derivatives(times, knots)  # (N, dim)
 
     def _evaluate(self, times: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         t = np.clip(times, self.times[0], self.times[-1])
@@ -167,6 +194,16 @@ class SampledTrajectory(Trajectory):
         y0, y1 = self._knots[i], self._knots[i + 1]
         m0, m1 = self._second[i], self._second[i + 1]
         return a * y0 + b * y1 + ((a**3 - a) * m0 + (b**3 - b) * m1) * h**2 / 6.0
+
+
+def _rows(dim: int, angle_rows: Sequence[int]) -> tuple[int, tuple[int, ...]]:
+    """(dim, angle_rows) checked: dim ≥ 1, distinct angle rows in [0, dim)."""
+    if isinstance(dim, bool) or not isinstance(dim, (int, np.integer)) or dim < 1:
+        raise InvalidParameterError(f"dim must be an integer ≥ 1 (rows of the task); got {dim!r}")
+    rows = tuple(int(row) for row in angle_rows)
+    if any(not 0 <= row < dim for row in rows) or len(set(rows)) != len(rows):
+        raise InvalidParameterError(f"angle_rows must be distinct rows in [0, {dim}); got {rows}")
+    return int(dim), rows
 
 
 def _natural_spline_second_derivatives(
@@ -206,7 +243,7 @@ def _natural_spline_second_derivatives(
 
 
 def _start(h0: npt.ArrayLike) -> npt.NDArray[np.float64]:
-    h0 = as_array("h0", h0, (TASK_DIM,))
+    h0 = as_array("h0", h0, (_FORMATION_DIM,))
     if h0[3] <= 0.0:
         raise InvalidParameterError(f"h0[3] = d must be > 0 (the tools' distance [m]); got {h0[3]}")
     return h0
@@ -371,7 +408,7 @@ def paper(
     length = positive_finite("length", length)
     lateral = float(as_array("lateral", lateral, ()))
     lift = float(as_array("lift", lift, ()))
-    start = h0 + as_array("start_offset", start_offset, (TASK_DIM,))
+    start = h0 + as_array("start_offset", start_offset, (_FORMATION_DIM,))
     if start[3] <= 0.0:
         raise InvalidParameterError(f"h0[3] + start_offset[3] = d must be > 0; got {start[3]}")
 

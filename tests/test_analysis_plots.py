@@ -14,10 +14,9 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 import dualmm.analysis_plots as analysis
 from dualmm.analytic import AnalyticModel
-from dualmm.angles import task_difference
 from dualmm.controller import NumericalMethodsController
 from dualmm.errors import InvalidArrayError, InvalidParameterError
-from dualmm.formation import Formation
+from dualmm.formation import Formation, task_difference
 from dualmm.simulation import simulate
 from dualmm.trajectories import circle, paper
 

@@ -9,10 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dualmm.angles import task_difference
-from dualmm.bounds import VelocityBounds
+from dualmm.configuration import Configuration
 from dualmm.controller import NumericalMethodsController
 from dualmm.errors import DualmmError, InvalidArrayError, InvalidParameterError
+from dualmm.formation import task_difference
+from dualmm.limits import VelocityBounds, default_limits
 from dualmm.solvers import DampedSolver, MinNormSolver, VelocityProblem
 
 NV = 11
@@ -80,11 +81,28 @@ def test_b_is_eq_10() -> None:
     assert problem.bounds is None and problem.secondary is None
 
 
-def test_scalar_gain_is_the_same_on_every_row() -> None:
+def test_scalar_gain_is_the_same_on_every_row_of_any_task() -> None:
     controller = NumericalMethodsController(0.01, 0.7)
-    np.testing.assert_array_equal(controller.gains, np.full(6, 0.7))
+    np.testing.assert_array_equal(controller.gains, 0.7)
+    np.testing.assert_array_equal(controller.gains_for(6), np.full(6, 0.7))
+    np.testing.assert_array_equal(controller.gains_for(3), np.full(3, 0.7))
     with pytest.raises(ValueError):
-        controller.gains[0] = 0.5  # read-only
+        controller.gains[...] = 0.5  # read-only
+    with pytest.raises(ValueError):
+        controller.gains_for(6)[0] = 0.5
+    h, hd_next = np.zeros(3), np.full(3, 0.01)
+    problem = controller.build(h, np.eye(3, NV), np.full(3, 0.02), hd_next, angle_rows=())
+    np.testing.assert_allclose(problem.b, (0.01 - 0.7 * 0.02) / 0.01, rtol=1e-14)
+
+
+@pytest.mark.parametrize("gains", [[0.5] * 5, [0.5] * 7])
+def test_gains_of_another_length_than_the_task_rows_refused(gains: object) -> None:
+    controller = NumericalMethodsController(0.01, gains)
+    with pytest.raises(InvalidParameterError, match="gains has") as info:
+        controller.command(**_good_inputs())
+    assert "6 rows" in str(info.value)
+    with pytest.raises(InvalidParameterError, match="gains has"):
+        controller.gains_for(6)
 
 
 @pytest.mark.parametrize("row", [4, 5])
@@ -132,7 +150,7 @@ def test_bad_period_refused(period: object) -> None:
     assert repr(period) in str(info.value) and "> 0" in str(info.value)
 
 
-BAD_GAINS = [0, 1, 1.5, -0.2, 0.0, 1.0, math.nan, math.inf, [0.5] * 5, [0.5] * 7, [[0.5] * 6], "x", None]
+BAD_GAINS = [0, 1, 1.5, -0.2, 0.0, 1.0, math.nan, math.inf, [[0.5] * 6], [], "x", None]
 BAD_GAINS += [
     [0.5, 0.5, 0.5, 0.5, 0.5, 1.0],
     [0.5, 0.5, math.nan, 0.5, 0.5, 0.5],
@@ -259,7 +277,9 @@ def test_every_error_is_a_dualmm_error_and_a_value_error() -> None:
 
 
 def test_controller_knows_nothing_of_urdfs() -> None:
-    """The controller and its solvers import only numpy, daqp and dualmm's task-space modules."""
+    """The controller and its solvers import only numpy, daqp and dualmm's task-space modules (the
+    task and limit seams, for their types and the formation's default angle rows); imports for type
+    checking only (``if TYPE_CHECKING:``) are not dependencies."""
     allowed = {
         "numpy",
         "numpy.typing",
@@ -271,10 +291,19 @@ def test_controller_knows_nothing_of_urdfs() -> None:
         "dataclasses",
         "__future__",
     }
-    allowed_dualmm = {"_checks", "_kernels", "angles", "bounds", "errors", "solvers"}  # numpy only below
+    allowed_dualmm = {"_checks", "_compile", "angles", "errors", "limits", "solvers", "tasks"}
     package = Path(__file__).resolve().parents[1] / "dualmm"
     for path in [package / "controller.py", *sorted((package / "solvers").glob("*.py"))]:
-        for node in ast.walk(ast.parse(path.read_text())):
+        tree = ast.parse(path.read_text())
+        typing_only = {
+            id(child)
+            for node in ast.walk(tree)
+            if isinstance(node, ast.If) and getattr(node.test, "id", None) == "TYPE_CHECKING"
+            for child in ast.walk(node)
+        }
+        for node in ast.walk(tree):
+            if id(node) in typing_only:
+                continue
             if isinstance(node, ast.Import):
                 names = [alias.name for alias in node.names]
             elif isinstance(node, ast.ImportFrom):
@@ -302,6 +331,7 @@ def test_qp_brings_a_youbot_joint_back_from_outside_its_limits() -> None:
 
     robot = load_robot()
     formation = Formation(robot)
+    limits = default_limits(robot)
     controller = NumericalMethodsController(PERIOD, 0.5, solver="qp")
     lower, _, max_speed = robot.joint_limits()
     joint = 1  # arm 1, q2 (lower limit 0): v index 4, q index 5
@@ -311,7 +341,8 @@ def test_qp_brings_a_youbot_joint_back_from_outside_its_limits() -> None:
     statuses, positions = [], []
     for _ in range(60):
         h, J = formation.task(q)
-        bounds = robot.velocity_bounds(q, PERIOD)
+        configuration = Configuration(robot, q)
+        bounds = VelocityBounds.combine([limit.compute(configuration, PERIOD) for limit in limits])
         solution = controller.solve(controller.build(h, J, hd, hd, bounds))
         assert np.all(np.isfinite(solution.v))
         assert bounds.violation(solution.v) <= 1e-8

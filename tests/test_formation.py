@@ -9,10 +9,9 @@ import pinocchio as pin
 import pytest
 
 from dualmm.analytic import AnalyticModel
-from dualmm.angles import task_difference
 from dualmm.errors import InvalidParameterError, SingularFormationError
 from dualmm.example_robots import load_example_robot
-from dualmm.formation import Formation, formation_coordinates, formation_gradients
+from dualmm.formation import Formation, formation_coordinates, formation_gradients, task_difference
 
 CONVENTIONS = ("spherical", "paper")
 

@@ -1,4 +1,4 @@
-"""The compiled kernels of dualmm._kernels against independent numpy references."""
+"""The compiled kernels, through their typed wrappers, against independent numpy references."""
 
 from __future__ import annotations
 
@@ -7,11 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from dualmm import _kernels
+from dualmm.angles import angle_rows_array, wrap, wrap_angle, wrapped_difference
+from dualmm.controller import NumericalMethodsController
+from dualmm.errors import InvalidArrayError, SingularFormationError, SingularTaskError
+from dualmm.limits.velocity_bounds import VelocityBounds, bounds_violation
+from dualmm.robot import _configuration_error
+from dualmm.solvers import _kernels as kernels
 from dualmm.solvers.base import right_inverse
 from dualmm.solvers.problem import VelocityProblem
-
-NONE = np.ones(0)  # the kernels' placeholder for "no weights" / "no secondary"
+from dualmm.tasks import _formation_kernels as formation
 
 
 def _random_task(rng: np.random.Generator, m: int = 6, nv: int = 11) -> tuple[np.ndarray, np.ndarray]:
@@ -22,10 +26,8 @@ def test_gram_equals_weighted_product():
     rng = np.random.default_rng(0)
     J, _ = _random_task(rng)
     inverse = rng.uniform(0.2, 3.0, 11)
-    G = np.empty((6, 6))
-    _kernels.gram(J, NONE, False, G)
-    np.testing.assert_allclose(G, J @ J.T, rtol=1e-13, atol=1e-13)
-    _kernels.gram(J, inverse, True, G)
+    np.testing.assert_allclose(kernels.gram(J=J), J @ J.T, rtol=1e-13, atol=1e-13)
+    G = kernels.gram(J=J, weights_inverse=inverse)
     np.testing.assert_allclose(G, J @ np.diag(inverse) @ J.T, rtol=1e-13, atol=1e-13)
 
 
@@ -38,27 +40,24 @@ def test_right_inverse_cholesky_matches_the_weighted_minimum_norm_closed_form():
         M_inv = np.diag(inverse)
         G = J @ M_inv @ J.T
         expected = v0 + M_inv @ J.T @ np.linalg.solve(G, b - J @ v0)
-        v = np.empty(11)
-        assert _kernels.right_inverse(J, G, b, inverse, True, v0, True, v)
+        v = kernels.right_inverse(J=J, G=G, b=b, weights_inverse=inverse, secondary=v0)
         np.testing.assert_allclose(v, expected, rtol=1e-10, atol=1e-12)
-        assert _kernels.right_inverse(J, J @ J.T, b, NONE, False, NONE, False, v)
+        v = kernels.right_inverse(J=J, G=J @ J.T, b=b)
         np.testing.assert_allclose(v, np.linalg.pinv(J) @ b, rtol=1e-10, atol=1e-12)
 
 
-def test_right_inverse_reports_an_indefinite_gram_and_the_solver_falls_back_to_lu():
+def test_right_inverse_of_an_indefinite_gram_is_refused_as_singular():
+    """One right-inverse path: a Gram matrix that is not numerically positive definite has no
+    Cholesky factor, and the solvers call the task singular instead of solving it another way."""
     rng = np.random.default_rng(2)
     J, b = _random_task(rng)
     Q, _ = np.linalg.qr(rng.standard_normal((6, 6)))
     # eigenvalues 1 … 1e-3 and one of −1e-15: round-off made the Gram matrix indefinite
     G = Q @ np.diag([1.0, 0.5, 0.1, 0.01, 1e-3, -1e-15]) @ Q.T
     G = 0.5 * (G + G.T)
-    v = np.full(11, 7.0)
-    assert not _kernels.right_inverse(J, G, b, NONE, False, NONE, False, v)
-    np.testing.assert_array_equal(v, np.full(11, 7.0))  # untouched
-    v0 = rng.standard_normal(11)
-    problem = VelocityProblem(J, b, secondary=v0)
-    expected = v0 + J.T @ np.linalg.solve(G, b - J @ v0)  # numpy's LU solve
-    np.testing.assert_allclose(right_inverse(problem, G), expected, rtol=1e-9, atol=1e-9)
+    assert kernels.right_inverse(J=J, G=G, b=b) is None
+    with pytest.raises(SingularTaskError, match="positive definite"):
+        right_inverse(VelocityProblem(J, b, secondary=rng.standard_normal(11)), G)
 
 
 def test_smallest_singular_value_matches_the_svd_and_clamps_at_zero():
@@ -68,35 +67,27 @@ def test_smallest_singular_value_matches_the_svd_and_clamps_at_zero():
         J[5] = J[4] + 1e-4 * rng.standard_normal(11)  # ill-conditioned
         sigma = np.linalg.svd(J, compute_uv=False)
         # through the Gram matrix σ_min² is resolved to round-off of σ_max² (DEFAULT_SINGULAR_THRESHOLD)
-        got = _kernels.smallest_singular_value(J @ J.T)
+        got = kernels.smallest_singular_value(G=J @ J.T)
         assert got**2 == pytest.approx(sigma[-1] ** 2, abs=1e-14 * sigma[0] ** 2)
-    negative = -1e-14 * np.eye(6)
-    assert _kernels.smallest_singular_value(negative) == 0.0
+    assert kernels.smallest_singular_value(G=-1e-14 * np.eye(6)) == 0.0
 
 
 def test_minimum_norm_solves_when_regular_and_reports_singular_below_threshold():
     rng = np.random.default_rng(4)
     J, b = _random_task(rng)
-    G, v = np.empty((6, 6)), np.empty(11)
-    sigma, code = _kernels.minimum_norm(J, b, NONE, False, NONE, False, 1e-6, G, v)
-    assert code == _kernels.SOLVED
+    v, sigma = kernels.minimum_norm(J=J, b=b, threshold=1e-6)
     assert sigma == pytest.approx(np.linalg.svd(J, compute_uv=False)[-1], rel=1e-10)
     np.testing.assert_allclose(v, np.linalg.pinv(J) @ b, rtol=1e-10, atol=1e-12)
-    np.testing.assert_allclose(G, J @ J.T, rtol=1e-13, atol=1e-13)
     J[5] = J[4]  # rank 5
-    v[:] = 7.0
-    sigma, code = _kernels.minimum_norm(J, b, NONE, False, NONE, False, 1e-6, G, v)
-    assert code == _kernels.SINGULAR
-    assert sigma < 1e-6
-    np.testing.assert_array_equal(v, np.full(11, 7.0))
+    v, sigma = kernels.minimum_norm(J=J, b=b, threshold=1e-6)
+    assert v is None and sigma < 1e-6
 
 
 def test_least_squares_cost_matches_the_expanded_quadratic():
     rng = np.random.default_rng(5)
     J, b = _random_task(rng)
     weights, v0, epsilon = rng.uniform(0.5, 2.0, 11), rng.standard_normal(11), 1e-3
-    H, f = np.empty((11, 11)), np.empty(11)
-    _kernels.least_squares_cost(J, b, epsilon, weights, True, v0, True, H, f)
+    H, f = kernels.least_squares_cost(J=J, b=b, epsilon=epsilon, weights=weights, secondary=v0)
     np.testing.assert_allclose(H, J.T @ J + epsilon * np.diag(weights), rtol=1e-13, atol=1e-13)
     np.testing.assert_allclose(f, -J.T @ b - epsilon * weights * v0, rtol=1e-13, atol=1e-13)
     # ½vᵀHv + fᵀv and ½(‖Jv − b‖² + ε‖v − v0‖²_M) differ by a constant
@@ -109,7 +100,7 @@ def test_least_squares_cost_matches_the_expanded_quadratic():
         return 0.5 * (np.sum((J @ v - b) ** 2) + epsilon * np.sum(weights * (v - v0) ** 2))
 
     assert quadratic(v1) - quadratic(v2) == pytest.approx(cost(v1) - cost(v2), rel=1e-12)
-    _kernels.least_squares_cost(J, b, epsilon, NONE, False, NONE, False, H, f)
+    H, f = kernels.least_squares_cost(J=J, b=b, epsilon=epsilon)
     np.testing.assert_allclose(H, J.T @ J + epsilon * np.eye(11), rtol=1e-13, atol=1e-13)
     np.testing.assert_allclose(f, -J.T @ b, rtol=1e-13, atol=1e-13)
 
@@ -118,10 +109,11 @@ def test_residual_norm_and_stack_bounds_match_numpy():
     rng = np.random.default_rng(6)
     J, b = _random_task(rng)
     v = rng.standard_normal(11)
-    assert _kernels.residual_norm(J, v, b) == pytest.approx(np.linalg.norm(J @ v - b), rel=1e-13)
+    assert kernels.residual_norm(J=J, v=v, b=b) == pytest.approx(np.linalg.norm(J @ v - b), rel=1e-13)
     lower, upper, linear_lower, linear_upper = (rng.standard_normal(n) for n in (11, 11, 4, 4))
-    stacked_lower, stacked_upper = np.empty(15), np.empty(15)
-    _kernels.stack_bounds(lower, upper, linear_lower, linear_upper, stacked_lower, stacked_upper)
+    stacked_lower, stacked_upper = kernels.stack_bounds(
+        lower=lower, upper=upper, linear_lower=linear_lower, linear_upper=linear_upper
+    )
     np.testing.assert_array_equal(stacked_lower, np.concatenate((lower, linear_lower)))
     np.testing.assert_array_equal(stacked_upper, np.concatenate((upper, linear_upper)))
 
@@ -135,6 +127,7 @@ def test_bounds_violation_matches_the_numpy_formula():
         linear_lower, linear_upper = -rng.uniform(0.1, 2.0, 4), rng.uniform(0.1, 2.0, 4)
         if trial % 3 == 0:  # one-sided rows
             linear_lower[0], linear_upper[1] = -np.inf, np.inf
+        bounds = VelocityBounds(lower, upper, A, linear_lower, linear_upper)
         v = rng.uniform(-1.2, 1.2, 11) * (0.5 if trial % 2 else 1.0)
         Av = A @ v
         expected = max(
@@ -144,19 +137,18 @@ def test_bounds_violation_matches_the_numpy_formula():
             np.max(linear_lower - Av),
             np.max(Av - linear_upper),
         )
-        got = _kernels.bounds_violation(v, lower, upper, A, linear_lower, linear_upper)
-        assert got == pytest.approx(expected, rel=1e-12, abs=1e-14)
+        assert bounds_violation(bounds, v) == pytest.approx(expected, rel=1e-12, abs=1e-14)
     v[3] = np.nan
-    assert math.isnan(_kernels.bounds_violation(v, lower, upper, A, linear_lower, linear_upper))
+    assert math.isnan(bounds_violation(bounds, v))
 
 
 def test_bounds_violation_is_zero_exactly_on_the_boundary():
-    lower, upper = -np.ones(3), np.ones(3)
-    A, linear = np.eye(3), np.ones(3)
+    linear = np.ones(3)
+    bounds = VelocityBounds(-np.ones(3), np.ones(3), np.eye(3), -linear, linear)
     v = np.array([1.0, -1.0, 0.5])
-    assert _kernels.bounds_violation(v, lower, upper, A, -linear, linear) == 0.0
+    assert bounds_violation(bounds, v) == 0.0
     v[0] = np.nextafter(1.0, 2.0)
-    assert _kernels.bounds_violation(v, lower, upper, A, -linear, linear) > 0.0
+    assert bounds_violation(bounds, v) > 0.0
 
 
 def test_configuration_error_finds_non_finite_entries_and_broken_unit_pairs():
@@ -164,32 +156,32 @@ def test_configuration_error_finds_non_finite_entries_and_broken_unit_pairs():
     q = np.zeros(10)
     q[2], q[3] = math.cos(0.3), math.sin(0.3)
     q[7], q[8] = math.cos(-2.0), math.sin(-2.0)
-    assert _kernels.configuration_error(q, pairs, 1e-6) == -1
+    assert _configuration_error(q, pairs, 1e-6) == (0, 0)
     bad = q.copy()
     bad[7:9] *= 1.0 + 1e-5  # |cos² + sin² − 1| ≈ 2e-5 > 1e-6
-    assert _kernels.configuration_error(bad, pairs, 1e-6) == 1
-    assert _kernels.configuration_error(bad, pairs, 1e-4) == -1
+    assert _configuration_error(bad, pairs, 1e-6) == (2, 7)
+    assert _configuration_error(bad, pairs, 1e-4) == (0, 0)
     for value in (np.nan, np.inf, -np.inf):
         bad = q.copy()
         bad[5] = value
-        assert _kernels.configuration_error(bad, pairs, 1e-6) == -2
+        assert _configuration_error(bad, pairs, 1e-6) == (1, 5)
 
 
 def test_wrap_matches_the_closed_form_and_the_interval():
     rng = np.random.default_rng(8)
     angles = np.concatenate((rng.uniform(-50.0, 50.0, 1000), [math.pi, -math.pi, 0.0, 3 * math.pi]))
-    wrapped = np.empty_like(angles)
-    _kernels.wrap_all(angles, wrapped)
+    wrapped = wrap_angle(angles)
     np.testing.assert_array_equal(wrapped, np.pi - np.mod(np.pi - angles, 2.0 * np.pi))
     assert np.all(wrapped > -math.pi) and np.all(wrapped <= math.pi)
     turns = (angles - wrapped) / (2.0 * math.pi)
     np.testing.assert_allclose(turns, np.round(turns), atol=1e-12)
-    assert _kernels.wrap(-math.pi) == math.pi
-    rows = rng.uniform(-10.0, 10.0, (5, 6))
-    expected = rows.copy()
-    expected[:, 4:6] = np.pi - np.mod(np.pi - rows[:, 4:6], 2.0 * np.pi)
-    _kernels.wrap_columns(rows, 4, 6)
-    np.testing.assert_array_equal(rows, expected)
+    assert wrap(-math.pi) == math.pi
+    a, b = rng.uniform(-10.0, 10.0, (5, 7)), rng.uniform(-10.0, 10.0, (5, 7))
+    expected = a - b
+    expected[:, [1, 4]] = np.pi - np.mod(np.pi - expected[:, [1, 4]], 2.0 * np.pi)
+    np.testing.assert_array_equal(wrapped_difference(a, b, angle_rows_array((1, 4))), expected)
+    with pytest.raises(InvalidArrayError, match="rows"):
+        wrapped_difference(a[:, :4], b[:, :4], angle_rows_array((1, 4)))
 
 
 def test_task_velocity_matches_eq_10_in_numpy():
@@ -203,51 +195,40 @@ def test_task_velocity_matches_eq_10_in_numpy():
         return e
 
     expected = difference(hd_next, h) / period - gains / period * difference(hd_now, h)
-    b, J = np.empty(6), rng.standard_normal((6, 11))
-    assert _kernels.task_velocity(J, h, hd_now, hd_next, 4, 6, period, gains / period, b)
-    np.testing.assert_allclose(b, expected, rtol=1e-13, atol=1e-12)
-    J[3, 7] = np.inf
-    assert not _kernels.task_velocity(J, h, hd_now, hd_next, 4, 6, period, gains / period, b)
-    J[3, 7] = 0.0
-    h[2] = np.nan
-    assert not _kernels.task_velocity(J, h, hd_now, hd_next, 4, 6, period, gains / period, b)
+    problem = NumericalMethodsController(period, gains).build(
+        h, rng.standard_normal((6, 11)), hd_now, hd_next
+    )
+    np.testing.assert_allclose(problem.b, expected, rtol=1e-13, atol=1e-12)
 
 
-@pytest.mark.parametrize("convention", [_kernels.SPHERICAL, _kernels.PAPER])
-def test_formation_kernels_batched_equal_one_at_a_time_and_numpy(convention):
-    rng = np.random.default_rng(10 + convention)
+@pytest.mark.parametrize("angles", ["spherical", "paper"])
+def test_formation_kernels_batched_equal_one_at_a_time_and_numpy(angles):
+    rng = np.random.default_rng(10 + (angles == "paper"))
     n, nv = 50, 11
     P1 = rng.uniform(-1.0, 1.0, (n, 3))
     P2 = P1 + rng.uniform(0.2, 1.0, (n, 3)) * rng.choice([-1.0, 1.0], (n, 3))
     J1, J2 = rng.standard_normal((n, 3, nv)), rng.standard_normal((n, 3, nv))
-    H, J = np.empty((n, 6)), np.empty((n, 6, nv))
-    code, _ = _kernels.formation_task(P1, P2, J1, J2, convention, 1e-3, 1e-3, H, J)
-    assert code == _kernels.REGULAR
-    coordinates = np.empty((n, 6))
-    _kernels.formation_coordinates(P1, P2, convention, coordinates)
-    np.testing.assert_array_equal(coordinates, H)
+    H, J = formation.formation_task_batch(P1=P1, P2=P2, J1=J1, J2=J2, angles=angles)
+    np.testing.assert_array_equal(formation.formation_values(P1=P1, P2=P2, angles=angles), H)
     R = P2 - P1
-    grad = np.empty((n, 3, 3))
-    _kernels.shape_gradient(R, convention, 1e-3, 1e-3, grad)
-    h, Jk = np.empty(6), np.empty((6, nv))
+    grad = formation.shape_gradients(R=R, angles=angles)
     for k in range(n):
-        _kernels.formation_task_one(P1[k], P2[k], J1[k], J2[k], convention, 1e-3, 1e-3, h, Jk)
+        h, Jk = formation.formation_task_one(p1=P1[k], p2=P2[k], J1=J1[k], J2=J2[k], angles=angles)
         np.testing.assert_array_equal(h, H[k])
         np.testing.assert_array_equal(Jk, J[k])
         rx, ry, rz = R[k]
-        theta = math.atan2(rz, math.hypot(rx, ry)) if convention == _kernels.SPHERICAL else math.atan2(rz, rx)
+        theta = math.atan2(rz, math.hypot(rx, ry)) if angles == "spherical" else math.atan2(rz, rx)
         expected = [*(0.5 * (P1[k] + P2[k])), np.linalg.norm(R[k]), theta, math.atan2(ry, rx)]
         np.testing.assert_allclose(H[k], expected, rtol=1e-13, atol=1e-14)
         np.testing.assert_allclose(J[k, :3], 0.5 * (J1[k] + J2[k]), rtol=1e-13, atol=1e-14)
         np.testing.assert_allclose(J[k, 3:], grad[k] @ (J2[k] - J1[k]), rtol=1e-12, atol=1e-12)
 
 
-@pytest.mark.parametrize("convention", [_kernels.SPHERICAL, _kernels.PAPER])
-def test_shape_gradient_matches_central_differences(convention):
-    rng = np.random.default_rng(20 + convention)
+@pytest.mark.parametrize("angles", ["spherical", "paper"])
+def test_shape_gradient_matches_central_differences(angles):
+    rng = np.random.default_rng(20 + (angles == "paper"))
     R = rng.uniform(0.2, 1.0, (20, 3)) * rng.choice([-1.0, 1.0], (20, 3))
-    grad = np.empty((20, 3, 3))
-    _kernels.shape_gradient(R, convention, 1e-3, 1e-3, grad)
+    grad = formation.shape_gradients(R=R, angles=angles)
     step = 1e-6
     for k in range(20):
         numeric = np.empty((3, 3))
@@ -255,22 +236,19 @@ def test_shape_gradient_matches_central_differences(convention):
             plus, minus = R[k : k + 1].copy(), R[k : k + 1].copy()
             plus[0, j] += step
             minus[0, j] -= step
-            h_plus, h_minus = np.empty((1, 6)), np.empty((1, 6))
-            _kernels.formation_coordinates(np.zeros((1, 3)), plus, convention, h_plus)
-            _kernels.formation_coordinates(np.zeros((1, 3)), minus, convention, h_minus)
+            h_plus = formation.formation_values(P1=np.zeros((1, 3)), P2=plus, angles=angles)
+            h_minus = formation.formation_values(P1=np.zeros((1, 3)), P2=minus, angles=angles)
             numeric[:, j] = (h_plus[0, 3:] - h_minus[0, 3:]) / (2 * step)
         np.testing.assert_allclose(grad[k], numeric, rtol=1e-6, atol=1e-7)
 
 
-def test_formation_task_reports_the_first_singularity_code():
+def test_formation_task_reports_the_first_singularity_of_the_batch():
     P1 = np.zeros((2, 3))
     P2 = np.array([[0.5, 0.0, 0.0], [0.0, 0.0, 0.5]])  # the second segment vertical
     J1 = J2 = np.zeros((2, 3, 11))
-    H, J = np.empty((2, 6)), np.empty((2, 6, 11))
-    code, value = _kernels.formation_task(P1, P2, J1, J2, _kernels.SPHERICAL, 1e-3, 1e-3, H, J)
-    assert code == _kernels.VERTICAL
-    assert value == 0.0
-    P2[1] = [1e-4, 0.0, 0.0]  # too close (checked before vertical)
-    code, value = _kernels.formation_task(P1, P2, J1, J2, _kernels.SPHERICAL, 1e-3, 1e-3, H, J)
-    assert code == _kernels.TOO_CLOSE
-    assert value == pytest.approx(1e-4)
+    with pytest.raises(SingularFormationError, match="vertical") as info:
+        formation.formation_task_batch(P1=P1, P2=P2, J1=J1, J2=J2, angles="spherical")
+    assert "sine to the z axis 0 " in str(info.value)
+    P2[1] = [1e-8, 0.0, 0.0]  # too close (checked before vertical)
+    with pytest.raises(SingularFormationError, match="1e-08 m apart"):
+        formation.formation_task_batch(P1=P1, P2=P2, J1=J1, J2=J2, angles="spherical")

@@ -11,7 +11,7 @@ import pinocchio as pin
 import pytest
 
 from dualmm.errors import InvalidArrayError, InvalidParameterError, UnknownFrameError, URDFError
-from dualmm.mecanum import YOUBOT_BASE, MecanumBase, wheel_speeds
+from dualmm.mecanum import MecanumBase, wheel_speeds
 from dualmm.robot import DEFAULT_URDF, load_robot
 
 # DESIGN.md §1, typed in here rather than read from the URDF: an independent reference.
@@ -107,32 +107,6 @@ def test_lie_and_euler_integration_differ_at_second_order_with_rotation(robot):
     assert 3.5 < gaps[0] / gaps[1] < 4.5  # one step: O(dt²)
 
 
-def test_velocity_bounds_keep_joints_inside_limits_after_one_period(robot):
-    rng = np.random.default_rng(6)
-    lower, upper, speed = robot.joint_limits()
-    for _ in range(200):
-        q = robot.random_configuration(rng)
-        bounds = robot.velocity_bounds(q, 0.05)
-        for v in (bounds.lower, bounds.upper):
-            angles = robot.joint_positions(robot.integrate(q, v, 0.05))
-            assert np.all(angles >= lower - 1e-12) and np.all(angles <= upper + 1e-12)
-        assert np.all(bounds.upper[3:] <= speed + 1e-15) and np.all(bounds.lower[3:] >= -speed - 1e-15)
-
-
-def test_velocity_bounds_let_a_joint_outside_its_limit_move_back_only(robot):
-    q = robot.configuration(arm1=(0.0, -0.2, 0.0, 0.0))  # q2 = -0.2 rad < 0 rad limit
-    bounds = robot.velocity_bounds(q, 0.01)
-    assert bounds.lower[4] == pytest.approx(math.pi / 2) and bounds.upper[4] == pytest.approx(math.pi / 2)
-
-
-def test_velocity_bounds_carry_the_wheel_limit_as_linear_rows(robot):
-    bounds = robot.velocity_bounds(robot.home, 0.01)
-    np.testing.assert_array_equal(bounds.A[:, :3], YOUBOT_BASE.matrix)
-    np.testing.assert_array_equal(bounds.A[:, 3:], 0.0)
-    np.testing.assert_array_equal(bounds.linear_upper, 10.0)
-    np.testing.assert_array_equal(bounds.linear_lower, -10.0)
-
-
 def test_wheel_speeds_of_pure_motions():
     r, k = 0.0475, 0.228 + 0.158
     np.testing.assert_allclose(wheel_speeds([0.1, 0, 0]), [0.1 / r] * 4, rtol=1e-14)
@@ -226,8 +200,6 @@ def test_bad_configurations_are_refused(robot):
         robot.tool_positions(q)
     with pytest.raises(InvalidArrayError, match="arm1"):
         robot.configuration(arm1=[0.0, 1.0])
-    with pytest.raises(InvalidParameterError, match="period"):
-        robot.velocity_bounds(robot.home, 0.0)
     with pytest.raises(InvalidParameterError, match="method"):
         robot.integrate(robot.home, np.zeros(11), 0.01, method="rk4")
 

@@ -8,10 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from dualmm.angles import task_difference
 from dualmm.controller import NumericalMethodsController
 from dualmm.errors import InvalidArrayError, InvalidParameterError, SimulationError, SingularTaskError
-from dualmm.formation import Formation
+from dualmm.formation import Formation, task_difference
 from dualmm.result import ARRAYS, Result
 from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, HALTED, simulate
 from dualmm.trajectories import SampledTrajectory, circle, line, paper
@@ -151,19 +150,18 @@ def test_qp_keeps_the_joint_limits_when_the_target_is_out_of_reach(robot, h0):
 
 def test_solve_failure_stops_the_run_and_keeps_the_steps_before(robot, h0):
     class FailsAtStep:
+        """A Controller (the protocol: period, uses_limits, step) failing after ``step`` calls."""
+
         def __init__(self, step):
             self.inner = NumericalMethodsController(0.05, 0.9)
-            self.period, self.gains, self.solver = self.inner.period, self.inner.gains, self.inner.solver
-            self.calls, self.step = 0, step
+            self.period, self.uses_limits = self.inner.period, False
+            self.calls, self.fail_after = 0, step
 
-        def build(self, *args, **kwargs):
-            return self.inner.build(*args, **kwargs)
-
-        def solve(self, problem):
+        def step(self, *args):
             self.calls += 1
-            if self.calls > self.step:
+            if self.calls > self.fail_after:
                 raise SingularTaskError("J is singular (test)")
-            return self.inner.solve(problem)
+            return self.inner.step(*args)
 
     result = simulate(robot, FailsAtStep(10), paper(h0), duration=2.0)
     assert result.status == "stopped"
@@ -202,9 +200,9 @@ def test_measurement_noise_is_seeded_and_leaves_the_recorded_h_true(robot, h0):
 
 def test_delay_feeds_the_controller_the_state_of_n_periods_ago(robot, h0):
     class Recorder(NumericalMethodsController):
-        def build(self, h, J, hd_now, hd_next, bounds=None, secondary=None):
-            self.seen.append(np.array(h))
-            return super().build(h, J, hd_now, hd_next, bounds, secondary)
+        def step(self, configuration, task, value, jacobian, hd_now, hd_next, bounds):
+            self.seen.append(np.array(value))
+            return super().step(configuration, task, value, jacobian, hd_now, hd_next, bounds)
 
     controller = Recorder(0.05, 0.9)
     controller.seen = []
@@ -310,3 +308,166 @@ def test_robot_without_mecanum_base_reports_zero_wheel_speeds():
     assert result.q.shape == (21, pr2.nq) and result.v.shape == (21, pr2.nv)
     summary = result.summary()
     assert summary["margin"]["wheel_speed"] is None and math.isfinite(summary["max_speed"]["u_l"])
+
+
+# --- the seams: tasks of any dimension, limits under delay, plants, Ctrl-C, the file format ---------
+
+
+@pytest.mark.parametrize("delay", [3, 10])
+def test_qp_under_delay_keeps_the_joint_limits_at_the_predicted_configuration(robot, h0, delay):
+    """A fast downward line drives an arm joint onto its limit; the delayed controller gets the
+    limits at the configuration predicted by the commands sent since, so the joints hold."""
+    downward = line(h0, displacement=(0.0, 0.0, -0.4), speed=0.3)
+    controller = NumericalMethodsController(0.05, 0.9, solver="qp")
+    result = simulate(robot, controller, downward, duration=6.0, delay_steps=delay)
+    assert result.status == "completed"
+    lower, upper, _ = robot.joint_limits()
+    margin = np.minimum(result.joints - lower, upper - result.joints)
+    assert margin.min() >= -LIMIT_TOLERANCE
+    assert margin.min() < 1e-6  # the run does push a joint onto its limit
+
+
+def test_a_three_row_task_flows_through_controller_simulate_result_and_plots(robot, tmp_path):
+    from example_tasks import ToolPositionTask
+
+    from dualmm.plots import save_figures
+    from dualmm.trajectories import FunctionTrajectory
+
+    task = ToolPositionTask()
+    p0 = robot.tool_positions(robot.home)[0]
+    target = FunctionTrajectory(
+        "tool line",
+        lambda t: p0 + np.outer(np.minimum(t, 2.0), [0.05, 0.02, -0.03]),
+        4.0,
+        dim=3,
+        angle_rows=(),
+    )
+    for solver in ("min_norm", "qp"):
+        result = simulate(robot, NumericalMethodsController(0.05, 0.9, solver=solver), target, task=task)
+        assert result.status == "completed", result.reason
+        assert result.h.shape == result.hd.shape == result.e.shape == (len(result.t), 3)
+        np.testing.assert_allclose(result.h[-1], robot.tool_positions(result.q[-1])[0], atol=1e-15)
+        assert np.abs(result.e[-1]).max() < 1e-4
+        assert result.labels == ("px", "py", "pz")
+        assert set(result.summary()["final_error"]) == {"px", "py", "pz"}
+    loaded = Result.load(result.save(tmp_path / "result.npz"))
+    assert loaded.labels == ("px", "py", "pz") and loaded.task["units"] == ["m", "m", "m"]
+    np.testing.assert_array_equal(loaded.e, result.e)
+    names = sorted(path.name for path in save_figures(loaded, robot, tmp_path / "figures"))
+    assert names == ["arm_speeds.png", "platform_speeds.png", "task_errors.png", "wheel_speeds.png"]
+
+
+def test_a_stack_of_tasks_tracks_its_trajectory_with_its_angle_rows_wrapped(robot, h0):
+    from example_tasks import HeadingTask
+
+    from dualmm.tasks import FormationTask, TaskStack
+    from dualmm.trajectories import FunctionTrajectory
+
+    stack = TaskStack([FormationTask(robot), HeadingTask(robot.nv)])
+    formation_path = circle(h0, radius=0.1, period=20.0)
+
+    def desired(t):  # the formation on its circle, the platform turning across ±π
+        return np.column_stack([formation_path.sample(t), 3.0 + 0.2 * t])
+
+    target = FunctionTrajectory("stacked", desired, 6.0, dim=7, angle_rows=(4, 5, 6))
+    q0 = robot.configuration(psi=3.0)
+    result = simulate(robot, NumericalMethodsController(0.05, 0.9), target, q0=q0, task=stack)
+    assert result.status == "completed", result.reason
+    assert result.e.shape[1] == 7 and np.all(result.hd[:, 6] <= np.pi)
+    assert np.abs(result.e[-1]).max() < 1e-3  # across the ±π cut: the heading's row is wrapped
+    assert np.abs(np.diff(result.v[:, 2])).max() < 0.1  # no 2π/T0 kick where hd crosses π
+
+
+def test_a_trajectory_of_another_dim_than_the_task_is_refused(robot, h0):
+    from example_tasks import ToolPositionTask
+
+    with pytest.raises(InvalidParameterError, match="6 rows but the task") as info:
+        simulate(robot, NumericalMethodsController(0.05, 0.9), paper(h0), task=ToolPositionTask())
+    assert "3" in str(info.value)
+    with pytest.raises(InvalidParameterError, match="gains has 6 values"):
+        simulate(
+            robot,
+            NumericalMethodsController(0.05, [0.9] * 6),
+            SampledTrajectory([0.0, 1.0], np.zeros((2, 3)), angle_rows=()),
+            task=ToolPositionTask(),
+        )
+
+
+def test_ctrl_c_returns_the_run_so_far_marked_interrupted(robot, h0):
+    class InterruptedAt(NumericalMethodsController):
+        def step(self, *args):
+            if len(self.calls) == 5:
+                raise KeyboardInterrupt
+            self.calls.append(1)
+            return super().step(*args)
+
+    controller = InterruptedAt(0.05, 0.9)
+    controller.calls = []
+    result = simulate(robot, controller, paper(h0), duration=2.0)
+    assert result.status == "interrupted" and not result.completed
+    assert "step 5" in result.reason and "KeyboardInterrupt" in result.reason
+    assert len(result.t) == 6 and result.solver_status[-1] == HALTED
+    reference = simulate(robot, NumericalMethodsController(0.05, 0.9), paper(h0), duration=2.0)
+    np.testing.assert_array_equal(result.q, reference.q[:6])
+
+
+def test_a_plant_of_its_own_records_series_that_the_result_file_keeps(robot, h0, tmp_path):
+    from dualmm.plants import IdealPlant
+
+    class HalfSpeedPlant(IdealPlant):
+        """Applies half the command, and records what was asked."""
+
+        def reset(self, robot, q0, period):
+            super().reset(robot, q0, period)
+            self.asked = []
+
+        def step(self, q, v_command, period):
+            self.asked.append(v_command.copy())
+            return super().step(q, 0.5 * v_command, period)
+
+        def records(self):
+            asked = np.array(self.asked + [np.zeros(self.robot.nv)])  # one row per recorded instant
+            return {"v_command": asked}
+
+    result = simulate(
+        robot, NumericalMethodsController(0.05, 0.9), paper(h0), duration=2.0, plant=HalfSpeedPlant()
+    )
+    assert result.status == "completed"
+    np.testing.assert_allclose(result.v[:-1], 0.5 * result.extras["v_command"][:-1], rtol=0, atol=0)
+    loaded = Result.load(result.save(tmp_path / "result.npz"))
+    np.testing.assert_array_equal(loaded.extras["v_command"], result.extras["v_command"])
+    with np.load(tmp_path / "result.npz") as archive:
+        assert "v_command" in archive.files  # under its own key
+    result.extras["q"] = result.q
+    with pytest.raises(InvalidParameterError, match="taken"):
+        result.save(tmp_path / "clash.npz")
+
+
+def test_version_1_result_files_still_load(tmp_path, paper_run):
+    path = tmp_path / "old.npz"
+    metadata = {
+        "format": "dualmm.result/1",
+        "parameters": {"period": 0.05},
+        "limits": {},
+        "status": "completed",
+    }
+    arrays = {name: np.asarray(getattr(paper_run, name)) for name in ARRAYS}
+    np.savez_compressed(path, metadata=np.array(json.dumps(metadata)), **arrays)
+    loaded = Result.load(path)
+    assert loaded.labels == ("x", "y", "z", "d", "theta", "phi") and loaded.extras == {}
+    np.testing.assert_array_equal(loaded.q, paper_run.q)
+    assert set(loaded.summary()["final_error"]) == set(loaded.labels)
+
+
+def test_simulate_refuses_components_of_the_wrong_kind(robot, h0):
+    controller = NumericalMethodsController(0.05, 0.9)
+    with pytest.raises(InvalidParameterError, match="Controller"):
+        simulate(robot, object(), paper(h0))  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameterError, match="Task"):
+        simulate(robot, controller, paper(h0), task="formation")  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameterError, match="Plant"):
+        simulate(robot, controller, paper(h0), plant="ideal")  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameterError, match="Limit"):
+        simulate(robot, controller, paper(h0), limits=[None])  # type: ignore[list-item]
+    with pytest.raises(InvalidParameterError, match="Trajectory"):
+        simulate(robot, controller, h0)  # type: ignore[arg-type]

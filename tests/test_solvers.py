@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 from scipy.optimize import nnls
 
-from dualmm.angles import task_difference
-from dualmm.bounds import VelocityBounds
+from dualmm.configuration import Configuration
 from dualmm.controller import NumericalMethodsController
 from dualmm.errors import InvalidArrayError, InvalidParameterError, SingularTaskError
-from dualmm.formation import Formation
+from dualmm.formation import Formation, task_difference
+from dualmm.limits import VelocityBounds, default_limits
 from dualmm.mecanum import YOUBOT_BASE
 from dualmm.result import Result
 from dualmm.robot import Robot
@@ -480,11 +480,14 @@ def _run(
     formation = Formation(robot)
     hd_next = trajectory.sample((np.arange(len(result.t)) + 1) * LOOP_PERIOD)
     residuals, violations = [], []
+    limits = default_limits(robot)
     for k in range(len(result.t) - 1):
         h, J = formation.task(result.q[k])
         problem = controller.build(h, J, result.hd[k], hd_next[k])
         residuals.append(np.linalg.norm(J @ result.v[k] - problem.b))
-        violations.append(robot.velocity_bounds(result.q[k], LOOP_PERIOD).violation(result.v[k]))
+        configuration = Configuration(robot, result.q[k])
+        bounds = VelocityBounds.combine([limit.compute(configuration, LOOP_PERIOD) for limit in limits])
+        violations.append(bounds.violation(result.v[k]))
     return result, np.array(residuals), np.array(violations)
 
 

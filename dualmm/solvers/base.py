@@ -7,7 +7,7 @@ Every solver here computes, or starts from, the minimum-(M-)norm solution of J v
 with M = I for Eq. (11), λ = 0 away from singularities, and v0 = 0 without a secondary velocity.
 The 6 × 6 Gram matrix G = J M⁻¹Jᵀ gives both the singularity test (σ_min(J M^(-1/2))² is its smallest
 eigenvalue, a symmetric eigensolver on the 6 × 6 costs less than the SVD of the 6 × nv J) and the linear
-solve (a Cholesky solve, :func:`dualmm._kernels.right_inverse`, with an LU fallback).
+solve (one Cholesky solve, :mod:`dualmm.solvers._kernels`: the one right-inverse path).
 """
 
 from __future__ import annotations
@@ -18,9 +18,10 @@ from typing import ClassVar
 import numpy as np
 import numpy.typing as npt
 
-from .. import _kernels
 from .._checks import as_array, positive_finite
 from ..errors import InvalidArrayError, SingularTaskError
+from ..limits.velocity_bounds import bounds_violation as violation_of
+from . import _kernels as kernels
 from .problem import VelocityProblem, VelocitySolution
 
 __all__ = ["DEFAULT_SINGULAR_THRESHOLD", "Solver"]
@@ -84,55 +85,34 @@ def check_weights_fit(inverse: npt.NDArray[np.float64] | None, nv: int) -> None:
 
 
 def gram(J: npt.NDArray[np.float64], inverse: npt.NDArray[np.float64] | None) -> npt.NDArray[np.float64]:
-    """G = J M⁻¹ Jᵀ, (m, m), a fresh array (:func:`dualmm._kernels.gram`)."""
-    G = np.empty((J.shape[0], J.shape[0]))
-    _kernels.gram(J, _UNWEIGHTED if inverse is None else inverse, inverse is not None, G)
-    return G
-
-
-_UNWEIGHTED = np.ones(0)  # the kernels' placeholder for M⁻¹ = I
+    """G = J M⁻¹ Jᵀ, (m, m), a fresh array."""
+    return kernels.gram(J=J, weights_inverse=inverse)
 
 
 def smallest_singular_value(G: npt.NDArray[np.float64]) -> float:
-    """σ_min of the matrix whose Gram matrix is G: √(smallest eigenvalue of G), clamped at 0.
-
-    The eigenvalue comes from LAPACK called from compiled code
-    (:func:`dualmm._kernels.smallest_singular_value`; numpy's ``eigvalsh`` costs 2.5× more on a 6 × 6).
-    """
-    return _kernels.smallest_singular_value(G)
+    """σ_min of the matrix whose Gram matrix is G: √(smallest eigenvalue of G), clamped at 0
+    (LAPACK from compiled code)."""
+    return kernels.smallest_singular_value(G=G)
 
 
 def minimum_norm(
     problem: VelocityProblem, inverse: npt.NDArray[np.float64] | None, threshold: float
 ) -> tuple[npt.NDArray[np.float64] | None, float]:
     """(v, σ_min): v = v0 + M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹(b − J v0) (Eq. (11) when M = I and v0 = 0) and σ_min of
-    J M^(-1/2); v is None when σ_min < threshold. One compiled call (:func:`dualmm._kernels.minimum_norm`:
-    Gram matrix, σ_min, Cholesky solve), then the LU solve of :func:`right_inverse` if the Cholesky
-    factorisation fails."""
-    J, v0 = problem.J, problem.secondary
-    m, nv = J.shape
-    G = np.empty((m, m))
-    v = np.empty(nv)
-    sigma_min, code = _kernels.minimum_norm(
-        J,
-        problem.b,
-        _UNWEIGHTED if inverse is None else inverse,
-        inverse is not None,
-        _UNWEIGHTED if v0 is None else v0,
-        v0 is not None,
-        threshold,
-        G,
-        v,
+    J M^(-1/2); v is None when σ_min < threshold (or the Gram matrix is not numerically positive
+    definite). One compiled call: Gram matrix, σ_min, Cholesky solve."""
+    return kernels.minimum_norm(
+        J=problem.J, b=problem.b, threshold=threshold, weights_inverse=inverse, secondary=problem.secondary
     )
-    if code == _kernels.SINGULAR:
-        return None, sigma_min
-    if code == _kernels.NOT_DEFINITE:
-        v = right_inverse(problem, G, inverse)
-    return v, sigma_min
 
 
 def singular_task_error(sigma_min: float, threshold: float, solver: str) -> SingularTaskError:
-    """The :class:`SingularTaskError` to raise when σ_min < threshold (:func:`minimum_norm` gave no v)."""
+    """The :class:`SingularTaskError` to raise when :func:`minimum_norm` gave no v."""
+    if sigma_min >= threshold:  # σ_min passed, the Cholesky factorisation did not
+        return SingularTaskError(
+            f"the Gram matrix J Jᵀ of the {solver} solver is not numerically positive definite "
+            f"(smallest singular value {sigma_min:.3e}, threshold {threshold:.3e}); use solver='damped'"
+        )
     return SingularTaskError(
         f"the task Jacobian is singular for the {solver} solver: smallest singular value "
         f"{sigma_min:.3e} < threshold {threshold:.3e}; use solver='damped' (or 'qp') to pass "
@@ -150,23 +130,21 @@ def right_inverse(
     Without v0 this is Eq. (11) (M = I) or its weighted form; with v0 it is the minimiser of
     ‖v − v0‖²_M subject to J v = b, i.e. v0 projected with the M-weighted null-space projector
     I − M⁻¹Jᵀ G⁻¹ J, so J v does not depend on v0.
+
+    Raises:
+        SingularTaskError: G is not numerically positive definite (its Cholesky factorisation fails).
     """
-    J, b, v0 = problem.J, problem.b, problem.secondary
-    v = np.empty(J.shape[1])
-    weights = _UNWEIGHTED if inverse is None else inverse
-    secondary = _UNWEIGHTED if v0 is None else v0
-    if _kernels.right_inverse(J, G, b, weights, inverse is not None, secondary, v0 is not None, v):
-        return v
-    if v0 is not None:  # Cholesky failed: an LU solve of the (m, m) G, no explicit inverse
-        b = b - J @ v0
-    v = J.T @ np.linalg.solve(G, b)
-    if inverse is not None:
-        v *= inverse
-    if v0 is not None:
-        v += v0
+    v = kernels.right_inverse(
+        J=problem.J, G=G, b=problem.b, weights_inverse=inverse, secondary=problem.secondary
+    )
+    if v is None:
+        raise SingularTaskError(
+            "the (damped) Gram matrix of the task Jacobian is not numerically positive definite; "
+            "increase the damping"
+        )
     return v
 
 
 def bounds_violation(problem: VelocityProblem, v: npt.NDArray[np.float64]) -> float:
     """How far v breaks ``problem.bounds`` (0 without bounds)."""
-    return 0.0 if problem.bounds is None else problem.bounds._violation_of_checked(v)
+    return 0.0 if problem.bounds is None else violation_of(problem.bounds, v)

@@ -55,4 +55,4 @@ class DampedSolver(Solver):
             G.flat[:: G.shape[0] + 1] += damping * damping
         v = right_inverse(problem, G)
         status = "damped" if damping > 0.0 else "ok"
-        return VelocitySolution._of(v, status, sigma_min, bounds_violation(problem, v), {"damping": damping})
+        return VelocitySolution(v, status, sigma_min, bounds_violation(problem, v), {"damping": damping})

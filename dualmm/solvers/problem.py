@@ -15,8 +15,8 @@ import numpy as np
 import numpy.typing as npt
 
 from .._checks import as_array
-from ..bounds import VelocityBounds
 from ..errors import InvalidArrayError, InvalidParameterError
+from ..limits.velocity_bounds import VelocityBounds
 
 __all__ = ["STATUSES", "VelocityProblem", "VelocitySolution"]
 
@@ -36,7 +36,7 @@ class VelocityProblem:
     """Find v with J v = b (Eq. (10)), optionally within bounds and near a secondary velocity.
 
     Attributes:
-        J: (m, nv) task Jacobian (m = 6 for the formation task), with respect to v.
+        J: (m, nv) task Jacobian (m = the task's dim), with respect to v.
         b: (m,) required task velocity, b of Eq. (10).
         bounds: constraints on v, or None.
         secondary: (nv,) velocity v0 to follow in the null space of J, or None.
@@ -58,23 +58,6 @@ class VelocityProblem:
         object.__setattr__(self, "b", as_array("b", self.b, (J.shape[0],)))
         self._check_options()
 
-    @classmethod
-    def _of_checked(
-        cls,
-        J: npt.NDArray[np.float64],
-        b: npt.NDArray[np.float64],
-        bounds: VelocityBounds | None,
-        secondary: npt.ArrayLike | None,
-    ) -> VelocityProblem:
-        """The problem of a J (m, nv) and b (m,) already checked by the caller (finite float64
-        arrays of these shapes, e.g. from the controller's :meth:`build`); bounds and secondary
-        are checked as by the public constructor."""
-        problem = object.__new__(cls)
-        problem.__dict__.update(J=J, b=b, bounds=bounds, secondary=secondary)
-        if bounds is not None or secondary is not None:
-            problem._check_options()
-        return problem
-
     def _check_options(self) -> None:
         """Check bounds (type, nv) and secondary ((nv,), finite) against J."""
         nv = self.J.shape[1]
@@ -94,9 +77,9 @@ class VelocityProblem:
         return int(self.J.shape[1])
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class VelocitySolution:
-    """What a solver returns.
+    """What a solver returns: a plain record, built by the solvers from their own results (no checks).
 
     Attributes:
         v: (nv,) velocity command [m/s, rad/s], always finite.
@@ -112,24 +95,3 @@ class VelocitySolution:
     sigma_min: float
     bounds_violation: float = 0.0
     info: dict[str, Any] = field(default_factory=dict)
-
-    @classmethod
-    def _of(
-        cls,
-        v: npt.NDArray[np.float64],
-        status: str,
-        sigma_min: float,
-        bounds_violation: float = 0.0,
-        info: dict[str, Any] | None = None,
-    ) -> VelocitySolution:
-        """The solution of these fields, as the constructor makes it but without the frozen
-        dataclass's per-field ``object.__setattr__`` (the solvers' call, once per control period)."""
-        solution = object.__new__(cls)
-        solution.__dict__.update(
-            v=v,
-            status=status,
-            sigma_min=sigma_min,
-            bounds_violation=bounds_violation,
-            info={} if info is None else info,
-        )
-        return solution

@@ -18,7 +18,7 @@ singular Hessian JᵀJ + εM (rank 6 plus ε): it is the solver here. The whole
 :meth:`QPSolver.solve` (shortcut test, cost, daqp, violation check) took 54 µs median, 113 µs max
 on the same problems before the residual damping (step 3 of :class:`QPSolver`) was added; with it,
 on 100 such problems of which 61 are infeasible under their bounds (so step 3 runs), 85 µs median,
-138 µs max, against 56 / 89 µs without. With the set-up compiled (:mod:`dualmm._kernels`: step 1,
+138 µs max, against 56 / 89 µs without. With the set-up compiled (:mod:`dualmm.solvers._kernels`: step 1,
 the bound tests, H and f, the stacked bounds, the residual), along the benchmark's fast scenario
 (600 periods, daqp in 453, step 3 in 409: 862 daqp calls) the solve takes 24 µs per period on
 average, of which daqp's own calls 11 µs (best of 7 passes, one process).
@@ -32,12 +32,12 @@ import daqp
 import numpy as np
 import numpy.typing as npt
 
-from .. import _kernels
 from .._checks import positive_finite
-from ..bounds import VelocityBounds
+from .._compile import all_finite
 from ..errors import InfeasibleProblemError, InvalidParameterError
+from ..limits.velocity_bounds import VelocityBounds, bounds_violation
+from . import _kernels as kernels
 from .base import (
-    _UNWEIGHTED,
     DEFAULT_SINGULAR_THRESHOLD,
     Solver,
     check_singular_threshold,
@@ -174,12 +174,12 @@ class QPSolver(Solver):
         bounds = problem.bounds
         v, sigma_min = minimum_norm(problem, self._inverse, self.singular_threshold)  # step 1
         if v is not None:
-            if bounds is None or bounds._violation_of_checked(v) == 0.0:  # exact: no tolerance
-                return VelocitySolution._of(v, "ok", sigma_min, 0.0, {"qp": False})
+            if bounds is None or bounds_violation(bounds, v) == 0.0:  # exact: no tolerance
+                return VelocitySolution(v, "ok", sigma_min, 0.0, {"qp": False})
         H, f = self._cost(problem)
         if bounds is None:
             v = np.asarray(np.linalg.solve(H, -f), dtype=np.float64)  # float64 already: no copy
-            return _finite(VelocitySolution._of(v, "regularized", sigma_min, 0.0, {"qp": False}))
+            return _finite(VelocitySolution(v, "regularized", sigma_min, 0.0, {"qp": False}))
         v, flag, iterations = self._daqp(H, f, bounds.A, bounds)
         info = {"qp": True, "exitflag": flag, "iterations": iterations, "regularization": self.regularization}
         if flag not in _DAQP_OPTIMAL and flag != _DAQP_INFEASIBLE:  # cycling, iteration limit, ...
@@ -189,19 +189,17 @@ class QPSolver(Solver):
             info["regularization"] = _RETRY_REGULARIZATION_FACTOR * self.regularization
         if flag in _DAQP_OPTIMAL:
             v = self._damp_residual(problem, bounds, v, info)
-            violation = bounds._violation_of_checked(v)
-            return _finite(VelocitySolution._of(v, "constrained", sigma_min, violation, info))
+            violation = bounds_violation(bounds, v)
+            return _finite(VelocitySolution(v, "constrained", sigma_min, violation, info))
         if flag == _DAQP_INFEASIBLE:
             recovered = self._recover(problem, bounds)
             if recovered is not None:
                 v, info["linear_violation"] = recovered
                 info["recovered"] = True
                 status = "recovered" if info["linear_violation"] > self.primal_tol else "constrained"
-                return _finite(
-                    VelocitySolution._of(v, status, sigma_min, bounds._violation_of_checked(v), info)
-                )
+                return _finite(VelocitySolution(v, status, sigma_min, bounds_violation(bounds, v), info))
         v = np.clip(np.linalg.solve(H, -f), bounds.lower, bounds.upper)
-        return _finite(VelocitySolution._of(v, "clipped", sigma_min, bounds._violation_of_checked(v), info))
+        return _finite(VelocitySolution(v, "clipped", sigma_min, bounds_violation(bounds, v), info))
 
     def _damp_residual(
         self,
@@ -215,7 +213,7 @@ class QPSolver(Solver):
         r* = ‖J v − b‖ (v the step-2 optimum: the least residual the bounds allow, to O(ε)) goes to
         ``info["residual"]``; the ε of the returned v to ``info["regularization"]``.
         """
-        residual = _kernels.residual_norm(problem.J, v, problem.b)
+        residual = kernels.residual_norm(J=problem.J, v=v, b=problem.b)
         info["residual"] = residual
         damping = self.residual_damping * residual
         if damping <= info["regularization"]:  # task feasible (r* = O(ε)) or κ = 0: v is the answer
@@ -232,22 +230,13 @@ class QPSolver(Solver):
         self, problem: VelocityProblem, factor: float = 1.0
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """H (nv, nv), f (nv,) of ½vᵀHv + fᵀv = ½(‖Jv − b‖² + ε‖v − v0‖²_M) + const, ε scaled by factor."""
-        nv, v0 = problem.nv, problem.secondary
-        H, f = np.empty((nv, nv)), np.empty(nv)
-        weights = _UNWEIGHTED if self.weights is None else self.weights
-        secondary = _UNWEIGHTED if v0 is None else v0
-        _kernels.least_squares_cost(
-            problem.J,
-            problem.b,
-            factor * self.regularization,
-            weights,
-            self.weights is not None,
-            secondary,
-            v0 is not None,
-            H,
-            f,
+        return kernels.least_squares_cost(
+            J=problem.J,
+            b=problem.b,
+            epsilon=factor * self.regularization,
+            weights=self.weights,
+            secondary=problem.secondary,
         )
-        return H, f
 
     def _daqp(
         self,
@@ -262,10 +251,10 @@ class QPSolver(Solver):
         linear_lower ≤ A x ≤ linear_upper (the bounds' linear rows by default)."""
         linear_lower = bounds.linear_lower if linear_lower is None else linear_lower
         linear_upper = bounds.linear_upper if linear_upper is None else linear_upper
-        size = bounds.nv + linear_lower.shape[0]
-        lower, upper = np.empty(size), np.empty(size)
-        _kernels.stack_bounds(bounds.lower, bounds.upper, linear_lower, linear_upper, lower, upper)
-        sense = np.zeros(size, dtype=np.int32)  # daqp writes its working set here: fresh each call
+        lower, upper = kernels.stack_bounds(
+            lower=bounds.lower, upper=bounds.upper, linear_lower=linear_lower, linear_upper=linear_upper
+        )
+        sense = np.zeros(lower.shape[0], dtype=np.int32)  # daqp writes its working set here: fresh each call
         A = self._writable(A)
         x, _, flag, info = daqp.solve(
             H, f, A, upper, lower, sense, primal_tol=self.primal_tol, iter_limit=self.iter_limit
@@ -335,7 +324,7 @@ def _non_negative_finite(name: str, value: Any) -> float:
 
 
 def _finite(solution: VelocitySolution) -> VelocitySolution:
-    if not _kernels.all_finite(solution.v):
+    if not all_finite(solution.v):
         raise InfeasibleProblemError(
             f"the qp solver found no finite velocity (status {solution.status!r}); check the bounds and J"
         )

@@ -61,4 +61,4 @@ class WeightedSolver(Solver):
         v, sigma_min = minimum_norm(problem, self._inverse, self.singular_threshold)
         if v is None:
             raise singular_task_error(sigma_min, self.singular_threshold, self.name)
-        return VelocitySolution._of(v, "ok", sigma_min, bounds_violation(problem, v))
+        return VelocitySolution(v, "ok", sigma_min, bounds_violation(problem, v))

@@ -16,12 +16,12 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ..angles import ANGLE_ROWS, TASK_DIM, TASK_LABELS
 from ..controller import NumericalMethodsController
 from ..errors import DualmmError
 from ..formation import Formation, check_angles
 from ..robot import Robot, load_robot
 from ..simulation import simulate
+from ..tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS
 from ..trajectories import load_trajectory
 from .grid import RunSpec
 
@@ -31,7 +31,7 @@ STATUSES = ("completed", "stopped", "error")
 """A row's status: the run went to its end, the simulation stopped it (see ``reason``), or it
 could not start (a :class:`~dualmm.errors.DualmmError` before the loop, see ``reason``)."""
 
-_ERROR_UNITS = dict(zip(TASK_LABELS, ("m", "m", "m", "m", "rad", "rad")))
+_ERROR_UNITS = dict(zip(FORMATION_LABELS, ("m", "m", "m", "m", "rad", "rad")))
 
 METRICS: dict[str, str] = {
     "convergence_time": "s",
@@ -149,8 +149,8 @@ def convergence_time(
     """
     if not completed or len(t) == 0:
         return math.nan
-    tolerance = np.full(TASK_DIM, tol_position)
-    tolerance[list(ANGLE_ROWS)] = tol_angle
+    tolerance = np.full(len(FORMATION_LABELS), tol_position)
+    tolerance[list(FORMATION_ANGLE_ROWS)] = tol_angle
     inside = np.all(np.abs(e) < tolerance, axis=1)  # (K,)
     if not inside[-1]:
         return math.nan

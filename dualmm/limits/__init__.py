@@ -1,0 +1,41 @@
+"""Limits: bounds on v over one control period, one class a file; the qp solver takes their union.
+
+- :class:`VelocityBounds` (``velocity_bounds.py``): a box and linear rows on v.
+- :class:`Limit` (``limit.py``): the interface, ``compute(configuration, dt) -> VelocityBounds``.
+- :class:`JointPositionLimit`, :class:`JointVelocityLimit`, :class:`PlatformVelocityLimit`,
+  :class:`WheelSpeedLimit`: the robot's joint, platform and mecanum wheel limits.
+- :func:`default_limits`: all of them that apply to a robot.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from .joint_position import JointPositionLimit
+from .joint_velocity import JointVelocityLimit
+from .limit import Limit
+from .platform_velocity import PlatformVelocityLimit
+from .velocity_bounds import VelocityBounds
+from .wheel_speed import WheelSpeedLimit
+
+if TYPE_CHECKING:
+    from ..robot import Robot
+
+__all__ = [
+    "JointPositionLimit",
+    "JointVelocityLimit",
+    "Limit",
+    "PlatformVelocityLimit",
+    "VelocityBounds",
+    "WheelSpeedLimit",
+    "default_limits",
+]
+
+
+def default_limits(robot: Robot) -> list[Limit]:
+    """The robot's joint position and speed limits, its platform speed limits and, with a
+    mecanum base, the wheel-speed limit."""
+    limits: list[Limit] = [JointPositionLimit(robot), JointVelocityLimit(robot), PlatformVelocityLimit(robot)]
+    if robot.base is not None:
+        limits.append(WheelSpeedLimit(robot))
+    return limits

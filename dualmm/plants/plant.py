@@ -1,0 +1,42 @@
+"""The plant interface: what happens to the robot over one control period, given the command."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+
+if TYPE_CHECKING:
+    from ..robot import Robot
+
+__all__ = ["Plant"]
+
+
+class Plant(ABC):
+    """The robot the controller commands: the state one period later, and the velocity applied.
+
+    The closed loop calls :meth:`reset` once, then :meth:`step` every period with a finite command
+    on a checked state; a plant may record time series of its own (e.g. an internal force),
+    returned by :meth:`records` with one row per recorded instant (the rows of
+    :attr:`dualmm.result.Result.t`) and stored in :attr:`dualmm.result.Result.extras`.
+    """
+
+    def reset(self, robot: Robot, q0: npt.NDArray[np.float64], period: float) -> None:
+        """Start of a run at q0 (nq,) with the control period T0 [s]. Default: keep the robot."""
+        self.robot = robot
+
+    @abstractmethod
+    def step(
+        self, q: npt.NDArray[np.float64], v_command: npt.NDArray[np.float64], period: float
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """(q_next (nq,), v_applied (nv,)): the state after ``period`` [s] under the command
+        ``v_command`` (nv,) from q (nq,), and the velocity actually applied."""
+
+    def records(self) -> dict[str, npt.NDArray[np.float64]]:
+        """Extra time series (K, ·) to store with the result, by name. Default: none."""
+        return {}
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}()"

@@ -1,0 +1,294 @@
+"""The solvers' compiled arithmetic: the Gram matrix, σ_min, the Cholesky right inverse, the QP set-up.
+
+The minimum-(M-)norm solution of J v = b is v = v0 + M⁻¹Jᵀ G⁻¹ (b − J v0), G = J M⁻¹Jᵀ (+ λ²I when
+damped), solved by one Cholesky factorisation of the (m, m) G: the one right-inverse path of every
+solver. The keyword-only wrappers at the end allocate the outputs and hide the kernels' placeholder
+arrays and flags (no weights, no secondary velocity).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+from .._compile import compiled
+
+__all__ = [
+    "gram",
+    "least_squares_cost",
+    "minimum_norm",
+    "residual_norm",
+    "right_inverse",
+    "smallest_singular_value",
+    "stack_bounds",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+_NONE = np.ones(0)  # the kernels' placeholder for "no weights" / "no secondary velocity"
+_NONE.setflags(write=False)
+
+
+@compiled
+def _gram(J: FloatArray, inverse: FloatArray, weighted: bool, G: FloatArray) -> None:
+    """G = J M⁻¹ Jᵀ (m, m) into ``G`` for J (m, nv), M⁻¹ = diag(inverse) if ``weighted`` else I."""
+    m, nv = J.shape
+    for i in range(m):
+        for j in range(i + 1):
+            total = 0.0
+            if weighted:
+                for k in range(nv):
+                    total += J[i, k] * inverse[k] * J[j, k]
+            else:
+                for k in range(nv):
+                    total += J[i, k] * J[j, k]
+            G[i, j] = total
+            G[j, i] = total
+
+
+@compiled
+def _right_inverse(
+    J: FloatArray,
+    G: FloatArray,
+    b: FloatArray,
+    inverse: FloatArray,
+    weighted: bool,
+    secondary: FloatArray,
+    has_secondary: bool,
+    v: FloatArray,
+) -> bool:
+    """v = v0 + M⁻¹Jᵀ G⁻¹ (b − J v0) into ``v`` (nv,) by a Cholesky solve of the symmetric (m, m) G;
+    False (v untouched) when G is not numerically positive definite (a pivot ≤ 0)."""
+    m, nv = J.shape
+    y = np.empty(m)  # b − J v0, then G⁻¹(b − J v0)
+    for i in range(m):
+        total = b[i]
+        if has_secondary:
+            for k in range(nv):
+                total -= J[i, k] * secondary[k]
+        y[i] = total
+    L = np.zeros((m, m))  # G = L Lᵀ
+    for j in range(m):
+        pivot = G[j, j]
+        for k in range(j):
+            pivot -= L[j, k] * L[j, k]
+        if not pivot > 0.0:
+            return False
+        L[j, j] = math.sqrt(pivot)
+        for i in range(j + 1, m):
+            total = G[i, j]
+            for k in range(j):
+                total -= L[i, k] * L[j, k]
+            L[i, j] = total / L[j, j]
+    for i in range(m):  # L y = y, then Lᵀ y = y, in place
+        total = y[i]
+        for k in range(i):
+            total -= L[i, k] * y[k]
+        y[i] = total / L[i, i]
+    for i in range(m - 1, -1, -1):
+        total = y[i]
+        for k in range(i + 1, m):
+            total -= L[k, i] * y[k]
+        y[i] = total / L[i, i]
+    for k in range(nv):
+        total = 0.0
+        for i in range(m):
+            total += J[i, k] * y[i]
+        if weighted:
+            total *= inverse[k]
+        v[k] = total + secondary[k] if has_secondary else total
+    return True
+
+
+@compiled
+def _smallest_singular_value(G: FloatArray) -> float:
+    """√(smallest eigenvalue of the symmetric G), clamped at 0 (LAPACK ``syevd``)."""
+    return math.sqrt(max(np.linalg.eigvalsh(G)[0], 0.0))
+
+
+@compiled
+def _minimum_norm(
+    J: FloatArray,
+    b: FloatArray,
+    inverse: FloatArray,
+    weighted: bool,
+    secondary: FloatArray,
+    has_secondary: bool,
+    threshold: float,
+    v: FloatArray,
+) -> tuple[float, bool]:
+    """G, σ_min, then (σ_min ≥ threshold) the Cholesky solve into ``v``: (σ_min, v computed?)."""
+    m = J.shape[0]
+    G = np.empty((m, m))
+    _gram(J, inverse, weighted, G)
+    sigma_min = _smallest_singular_value(G)
+    if sigma_min < threshold:
+        return sigma_min, False
+    return sigma_min, _right_inverse(J, G, b, inverse, weighted, secondary, has_secondary, v)
+
+
+@compiled
+def _least_squares_cost(
+    J: FloatArray,
+    b: FloatArray,
+    epsilon: float,
+    weights: FloatArray,
+    weighted: bool,
+    secondary: FloatArray,
+    has_secondary: bool,
+    H: FloatArray,
+    f: FloatArray,
+) -> None:
+    """H = JᵀJ + εM (nv, nv), f = −Jᵀb − εM v0 (nv,) into ``H``, ``f``."""
+    m, nv = J.shape
+    for i in range(nv):
+        for j in range(i + 1):
+            total = 0.0
+            for k in range(m):
+                total += J[k, i] * J[k, j]
+            H[i, j] = total
+            H[j, i] = total
+        epsilon_weight = epsilon * weights[i] if weighted else epsilon
+        H[i, i] += epsilon_weight
+        total = 0.0
+        for k in range(m):
+            total -= J[k, i] * b[k]
+        f[i] = total - epsilon_weight * secondary[i] if has_secondary else total
+
+
+@compiled
+def _residual_norm(J: FloatArray, v: FloatArray, b: FloatArray) -> float:
+    """‖J v − b‖ (Euclidean)."""
+    total = 0.0
+    for i in range(J.shape[0]):
+        row = -b[i]
+        for k in range(J.shape[1]):
+            row += J[i, k] * v[k]
+        total += row * row
+    return math.sqrt(total)
+
+
+@compiled
+def _stack_bounds(
+    lower: FloatArray,
+    upper: FloatArray,
+    linear_lower: FloatArray,
+    linear_upper: FloatArray,
+    stacked_lower: FloatArray,
+    stacked_upper: FloatArray,
+) -> None:
+    """[lower, linear_lower] into ``stacked_lower``, [upper, linear_upper] into ``stacked_upper``."""
+    nv = lower.shape[0]
+    for i in range(nv):
+        stacked_lower[i] = lower[i]
+        stacked_upper[i] = upper[i]
+    for i in range(linear_lower.shape[0]):
+        stacked_lower[nv + i] = linear_lower[i]
+        stacked_upper[nv + i] = linear_upper[i]
+
+
+# --- the typed wrappers ------------------------------------------------------------------------
+
+
+def gram(*, J: FloatArray, weights_inverse: FloatArray | None = None) -> FloatArray:
+    """G = J M⁻¹ Jᵀ (m, m) for J (m, nv); M⁻¹ = diag(weights_inverse), I when None."""
+    G = np.empty((J.shape[0], J.shape[0]))
+    _gram(J, _NONE if weights_inverse is None else weights_inverse, weights_inverse is not None, G)
+    return G
+
+
+def smallest_singular_value(*, G: FloatArray) -> float:
+    """σ_min of a matrix whose Gram matrix is the symmetric G: √(smallest eigenvalue), clamped at 0."""
+    return _smallest_singular_value(G)
+
+
+def right_inverse(
+    *,
+    J: FloatArray,
+    G: FloatArray,
+    b: FloatArray,
+    weights_inverse: FloatArray | None = None,
+    secondary: FloatArray | None = None,
+) -> FloatArray | None:
+    """v = v0 + M⁻¹Jᵀ G⁻¹ (b − J v0) (nv,) for the symmetric G (m, m) = J M⁻¹Jᵀ (possibly damped);
+    None when G is not numerically positive definite."""
+    v = np.empty(J.shape[1])
+    solved = _right_inverse(
+        J,
+        G,
+        b,
+        _NONE if weights_inverse is None else weights_inverse,
+        weights_inverse is not None,
+        _NONE if secondary is None else secondary,
+        secondary is not None,
+        v,
+    )
+    return v if solved else None
+
+
+def minimum_norm(
+    *,
+    J: FloatArray,
+    b: FloatArray,
+    threshold: float,
+    weights_inverse: FloatArray | None = None,
+    secondary: FloatArray | None = None,
+) -> tuple[FloatArray | None, float]:
+    """(v, σ_min): v = v0 + M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹(b − J v0) (Eq. (11) when M = I and v0 = 0) and σ_min of
+    J M^(-1/2), in one compiled call; v is None when σ_min < threshold or the Gram matrix is not
+    numerically positive definite."""
+    v = np.empty(J.shape[1])
+    sigma_min, solved = _minimum_norm(
+        J,
+        b,
+        _NONE if weights_inverse is None else weights_inverse,
+        weights_inverse is not None,
+        _NONE if secondary is None else secondary,
+        secondary is not None,
+        threshold,
+        v,
+    )
+    return (v if solved else None), sigma_min
+
+
+def least_squares_cost(
+    *,
+    J: FloatArray,
+    b: FloatArray,
+    epsilon: float,
+    weights: FloatArray | None = None,
+    secondary: FloatArray | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """(H (nv, nv), f (nv,)) of ½vᵀHv + fᵀv = ½(‖J v − b‖² + ε‖v − v0‖²_M) + const:
+    H = JᵀJ + εM, f = −Jᵀb − εM v0, M = diag(weights) (I when None), v0 = secondary (0 when None)."""
+    nv = J.shape[1]
+    H, f = np.empty((nv, nv)), np.empty(nv)
+    _least_squares_cost(
+        J,
+        b,
+        epsilon,
+        _NONE if weights is None else weights,
+        weights is not None,
+        _NONE if secondary is None else secondary,
+        secondary is not None,
+        H,
+        f,
+    )
+    return H, f
+
+
+def residual_norm(*, J: FloatArray, v: FloatArray, b: FloatArray) -> float:
+    """‖J v − b‖ for J (m, nv), v (nv,), b (m,)."""
+    return _residual_norm(J, v, b)
+
+
+def stack_bounds(
+    *, lower: FloatArray, upper: FloatArray, linear_lower: FloatArray, linear_upper: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """([lower, linear_lower], [upper, linear_upper]) (nv + m,): a box and linear rows as daqp takes them."""
+    size = lower.shape[0] + linear_lower.shape[0]
+    stacked_lower, stacked_upper = np.empty(size), np.empty(size)
+    _stack_bounds(lower, upper, linear_lower, linear_upper, stacked_lower, stacked_upper)
+    return stacked_lower, stacked_upper

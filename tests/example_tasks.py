@@ -1,0 +1,34 @@
+"""Two small tasks for the tests: the tool-1 position (3 rows, no angle) and the platform heading
+(1 row, an angle), each one class as a user would write one."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dualmm.configuration import Configuration
+from dualmm.tasks import Task
+
+
+class ToolPositionTask(Task):
+    """h = p_tool1 (3,) [m] in the world, J = its translational frame Jacobian (3, nv)."""
+
+    def __init__(self) -> None:
+        super().__init__(("px", "py", "pz"), ("m", "m", "m"), ())
+
+    def compute(self, configuration: Configuration) -> tuple[np.ndarray, np.ndarray]:
+        return configuration.p_tools[0].copy(), configuration.J_tools[0, :3].copy()
+
+
+class HeadingTask(Task):
+    """h = ψ (1,) [rad], the platform heading; ψ̇ = ω, so J = e_ω (1, nv)."""
+
+    def __init__(self, nv: int) -> None:
+        super().__init__(("psi",), ("rad",), (0,))
+        self._jacobian = np.zeros((1, nv))
+        self._jacobian[0, 2] = 1.0
+
+    def compute(self, configuration: Configuration) -> tuple[np.ndarray, np.ndarray]:
+        q = configuration.q
+        return np.array([math.atan2(q[3], q[2])]), self._jacobian.copy()

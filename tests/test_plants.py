@@ -1,0 +1,27 @@
+"""Plants: the ideal plant is the robot's integrator."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dualmm.errors import InvalidParameterError
+from dualmm.plants import IdealPlant
+
+
+@pytest.mark.parametrize("integrator", ["lie", "euler"])
+def test_ideal_plant_applies_the_command_with_the_robots_integrator(robot, integrator):
+    rng = np.random.default_rng(0)
+    plant = IdealPlant(integrator)
+    plant.reset(robot, robot.home, 0.05)
+    for _ in range(10):
+        q, v = robot.random_configuration(rng), rng.normal(size=robot.nv)
+        q_next, v_applied = plant.step(q, v, 0.05)
+        np.testing.assert_array_equal(q_next, robot.integrate(q, v, 0.05, method=integrator))
+        assert v_applied is v
+    assert plant.records() == {}
+
+
+def test_unknown_integrator_refused():
+    with pytest.raises(InvalidParameterError, match="integrator"):
+        IdealPlant("rk4")
