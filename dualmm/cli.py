@@ -6,8 +6,11 @@
     dualmm view out/result.npz             # replay a saved run in Meshcat
     dualmm sweep --gains 0.5,0.7,0.9       # a grid of runs on Dask (dualmm/sweep/)
 
-Exit status: 0 success; 1 the run stopped early (a failed solve; its results are still
-written); 2 bad arguments or input, reported as one ``dualmm: error: ...`` line on stderr.
+Exit status: 0 success (the run completed, tracked and respected the robot's position and speed
+limits); 1 the run stopped early (a failed solve; its results are still written); 2 bad arguments
+or input, reported as one ``dualmm: error: ...`` line on stderr; 3 the run completed but did not
+track (a final error above 1 mm or 0.01 rad) or broke a position or speed limit
+(:mod:`dualmm.verdict`).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from .robot import BUNDLED_ROBOTS, Robot, load_robot
 from .simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
 from .solvers import SOLVERS
 from .trajectories import LIBRARY, Trajectory, load_trajectory
+from .verdict import format_verdict, limit_warnings
 
 __all__ = ["add_scenario_arguments", "build_parser", "format_summary", "main", "scenario_from_args"]
 
@@ -112,6 +116,21 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
         "5-DOF arms with the wrist roll, 13 DOF), PR2 or Baxter from example-robot-data on a planar base, "
         "or a URDF whose tool frames are arm1_tool and arm2_tool (default: youbot)",
     )
+    group.add_argument(
+        "--plant",
+        choices=("actuated", "ideal"),
+        default="actuated",
+        help="what the robot does with the command: actuated (the joint and wheel speeds saturate at their "
+        "limits, the twist scaled keeping its direction; the joints stop at their position limits; the "
+        "robot's acceleration limits and speed-loop lags) or ideal (v applied exactly as commanded, the "
+        "paper's v_ref = v) (default: actuated)",
+    )
+    group.add_argument(
+        "--no-acceleration-limits",
+        action="store_true",
+        help="drop the robot's acceleration limits (the bundled youBot's: 3 rad/s² per arm joint, 20 rad/s² "
+        "per wheel, assumed figures) from the qp's constraints, the actuated plant and the report",
+    )
     perturbations = parser.add_argument_group("perturbations (robustness studies)")
     perturbations.add_argument(
         "--noise",
@@ -143,6 +162,8 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[Robot, NumericalMethod
         DualmmError: a robot, trajectory file or parameter that cannot be used.
     """
     robot = _robot(args.robot)
+    if getattr(args, "no_acceleration_limits", False):
+        robot.actuators = robot.actuators.without_acceleration_limits()
     controller = NumericalMethodsController(args.period, args.gains, solver=args.solver)
     h0 = Formation(robot, args.angles).coordinates(robot.home)
     return robot, controller, load_trajectory(args.trajectory, h0)
@@ -170,10 +191,15 @@ def _add_simulate(subparsers: Any) -> None:
     parser = subparsers.add_parser(
         "simulate",
         help="run the closed loop and write results, figures and a replay",
+        epilog="Exit status: 0 the run completed, tracked (final |e| ≤ 1 mm, 0.01 rad) and respected the "
+        "robot's position and speed limits; 1 it stopped early; 2 bad arguments or input; 3 it completed "
+        "but did not track or broke a position or speed limit (one 'warning:' line per kind of limit on "
+        "stderr, then the verdict). Acceleration saturation is warned about but does not change the status.",
         description="Run the closed loop of Fig. 2 on a trajectory and write, into --out: result.npz (the "
         "time series), summary.json (final and largest errors, speeds, limit margins), the figures "
         "fig3_stroboscope.png ... fig8_arm_speeds.png and wheel_speeds.png, and replay.html (an "
-        "interactive Meshcat replay). Exit status 1 if the run stopped early.",
+        "interactive Meshcat replay). summary.json's 'limits' section says, per kind of limit, the worst "
+        "commanded and applied value against it; its 'verdict' gives the exit status.",
     )
     add_scenario_arguments(parser)
     output = parser.add_argument_group("output")
@@ -208,6 +234,7 @@ def _run_simulate(args: argparse.Namespace) -> int:
             stuck_joint=args.stuck_joint,
             seed=args.seed,
             callback=live,
+            plant=_plant(args.plant, args.integrator),
         )
     finally:
         if live is not None:
@@ -221,15 +248,24 @@ def _run_simulate(args: argparse.Namespace) -> int:
     if not args.no_html:
         written.append(_save_replay(result, robot, out / "replay.html"))
     print(format_summary(result, written), flush=True)
-    status = 0
+    summary = result.summary()
+    for line in limit_warnings(summary):
+        print(f"{PROG}: warning: {line}", file=sys.stderr)
     if not result.completed:
         print(f"{PROG}: warning: the run stopped at {result.reason}", file=sys.stderr)
-        status = 1
+    print(format_verdict(summary["verdict"]), flush=True)
+    status = int(summary["verdict"]["exit_status"])
     if args.meshcat:  # replay the run in the browser until Ctrl-C
         from .viewer import view
 
         status = max(status, view(result, robot))
     return status
+
+
+def _plant(name: str, integrator: str) -> Any:
+    from .plants import ActuatedPlant, IdealPlant
+
+    return ActuatedPlant(integrator) if name == "actuated" else IdealPlant(integrator)
 
 
 def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
@@ -419,7 +455,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog=PROG,
         description="Cooperative control of a dual-arm mobile manipulator by numerical methods "
         "(the paper's Eq. (10)-(11) on a KUKA youBot with two arms).",
-        epilog="Exit status: 0 success, 1 the run stopped early, 2 bad arguments or input. "
+        epilog="Exit status: 0 success, 1 the run stopped early, 2 bad arguments or input, 3 the run completed "
+        "but did not track its trajectory or broke a position or speed limit. "
         f"See '{PROG} COMMAND --help' for each command's options.",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")

@@ -21,7 +21,9 @@ import numpy as np
 import numpy.typing as npt
 
 from .errors import InvalidParameterError, SimulationError
+from .limits_report import limits_report
 from .tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS, FORMATION_UNITS
+from .verdict import verdict
 
 __all__ = ["ARRAYS", "FORMAT", "STATUSES", "Result"]
 
@@ -100,6 +102,12 @@ class Result:
         """The task's name, ``labels``, ``units`` and ``angle_rows`` (the formation's for a
         version-1 file)."""
         return dict(self.parameters.get("task") or _FORMATION_TASK)
+
+    @property
+    def v_command(self) -> npt.NDArray[np.float64]:
+        """(K, nv) the commanded velocities: ``extras["v_command"]`` when the plant recorded them
+        (:class:`~dualmm.plants.ActuatedPlant`), else ``v`` (a plant that applies its command)."""
+        return np.asarray(self.extras.get("v_command", self.v))
 
     @property
     def labels(self) -> tuple[str, ...]:
@@ -186,6 +194,10 @@ class Result:
         [rad/s]); ``margin`` — the smallest distance to each limit over the run, negative when
         it was broken: ``joint_position`` [rad] and ``joint_speed`` [rad/s] per joint,
         ``wheel_speed`` [rad/s] (None without wheels), ``platform_speed`` (u_l, u_m, ω);
+        ``limits`` — per kind of limit the worst commanded and applied value against it, when
+        it was first exceeded and for how many periods, and ``respected``
+        (:func:`dualmm.limits_report.limits_report`); ``verdict`` — ``completed``, ``tracked``,
+        ``respected``, ``exit_status`` (:func:`dualmm.verdict.verdict`);
         ``parameters``. Errors and speeds are None for an empty run.
         """
         summary: dict[str, Any] = {
@@ -198,7 +210,9 @@ class Result:
         }
         if len(self.t) == 0:
             summary.update(solver_status={}, final_error=None, max_error=None, max_speed=None, margin=None)
+            summary["limits"] = None
             summary["parameters"] = self.parameters
+            summary["verdict"] = verdict(_jsonable(summary))
             return _jsonable(summary)
         abs_e = np.abs(self.e)
         names_found, counts = np.unique(self.solver_status, return_counts=True)
@@ -228,7 +242,9 @@ class Result:
             platform = _floats(self.limits["platform_speed"], np.inf) - abs_v[:3]
             margin["platform_speed"] = dict(zip(("u_l", "u_m", "omega"), platform))
         summary["margin"] = margin
+        summary["limits"] = limits_report(self)
         summary["parameters"] = self.parameters
+        summary["verdict"] = verdict(_jsonable(summary))
         return _jsonable(summary)
 
     def save_summary(self, path: str | Path) -> Path:

@@ -27,9 +27,10 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from ._checks import as_array, positive_finite
+from .actuators import NO_ACTUATOR_LIMITS, YOUBOT_ACTUATORS, Actuators
 from ._compile import compiled
 from .configuration import Configuration
-from .errors import InvalidArrayError, UnknownFrameError, URDFError
+from .errors import InvalidArrayError, InvalidParameterError, UnknownFrameError, URDFError
 from .limits import VelocityBounds, default_limits
 from .mecanum import YOUBOT_BASE, MecanumBase
 from .plants.ideal import check_integrator, integrate
@@ -108,9 +109,12 @@ class Robot:
         arm_joints: names of the joints of each arm (the chain to each tool, less shared joints).
         arm_velocity_indices: two integer arrays, the indices of each arm's joints in v.
         home: (nq,) the home configuration.
+        actuators: acceleration limits and speed-loop lags of the joints and wheels
+            (:class:`~dualmm.actuators.Actuators`; none unless :func:`load_robot` sets them).
     """
 
     platform_velocity_indices = np.arange(3)
+    actuators: Actuators = NO_ACTUATOR_LIMITS
 
     def __init__(
         self,
@@ -170,6 +174,11 @@ class Robot:
     def nv(self) -> int:
         """Dimension of the velocity v (the number of DOF)."""
         return int(self.model.nv)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Names of the one-DOF joints, in the order of v[3:]."""
+        return tuple(joint.name for joint in self._joints)
 
     @property
     def joint_q_indices(self) -> npt.NDArray[np.int64]:
@@ -381,6 +390,7 @@ def load_robot(
     platform_speed_limits: npt.ArrayLike | None = None,
     default_speed_limit: float = math.pi,
     package_dirs: Sequence[str | Path] = (),
+    actuators: Actuators | None = None,
 ) -> Robot:
     """Load a dual-arm mobile manipulator from a URDF.
 
@@ -397,6 +407,10 @@ def load_robot(
         default_speed_limit: joint speed limit [rad/s or m/s] where the URDF gives none.
         package_dirs: where ``package://`` mesh paths are looked up (example-robot-data's share
             folder is added).
+        actuators: acceleration limits and speed-loop lags (:class:`~dualmm.actuators.Actuators`);
+            None gives the bundled URDFs :data:`~dualmm.actuators.YOUBOT_ACTUATORS` (3 rad/s² arm
+            joints, 20 rad/s² wheels: assumed, not published) and any other URDF none;
+            ``Actuators()`` turns them off.
 
     A URDF whose root joint is not planar gets one added
     (``buildModelFromUrdf(path, JointModelPlanar())``).
@@ -441,7 +455,7 @@ def load_robot(
         base = YOUBOT_BASE
     if platform_speed_limits is None:
         platform_speed_limits = base.max_platform_speed if base is not None else (0.5, 0.5, 1.0)
-    return Robot(
+    robot = Robot(
         model,
         visual,
         collision,
@@ -453,6 +467,14 @@ def load_robot(
         if bundled and tuple(tools) == ("arm1_tool", "arm2_tool") and not locked_joints
         else None,
     )
+    if actuators is None:
+        actuators = YOUBOT_ACTUATORS if bundled else NO_ACTUATOR_LIMITS
+    if not isinstance(actuators, Actuators):
+        raise InvalidParameterError(f"actuators must be a dualmm.actuators.Actuators; got {actuators!r}")
+    actuators.joint_accelerations(robot.joint_names)  # joint names checked once, here
+    actuators.joint_time_constants(robot.joint_names)
+    robot.actuators = actuators
+    return robot
 
 
 _NOT_FINITE, _OFF_CIRCLE = 1, 2  # codes of _configuration_error

@@ -35,7 +35,7 @@ from .configuration import Configuration
 from .controller import Controller, DescribedController
 from .errors import DualmmError, InvalidParameterError, UnknownFrameError
 from .limits import Limit, VelocityBounds, default_limits
-from .plants import IdealPlant, Integrator, Plant, check_integrator, integrate
+from .plants import ActuatedPlant, Integrator, Plant, check_integrator, integrate
 from .result import Result
 from .robot import Robot
 from .solvers import STATUSES
@@ -92,7 +92,9 @@ def simulate(
         task: what the controller tracks; default ``FormationTask(robot, angles)``.
         limits: the limits a controller that uses limits (``uses_limits``, the qp solver) gets
             at every step, intersected; default :func:`dualmm.limits.default_limits`.
-        plant: what the robot does with the command; default ``IdealPlant(integrator)``.
+        plant: what the robot does with the command; default ``ActuatedPlant(integrator)``
+            (the robot's speed, acceleration and position limits applied to the command);
+            ``IdealPlant(integrator)`` moves the robot exactly as commanded (the paper's).
         integrator: ``"lie"`` (``pinocchio.integrate``, exact on SE(2)) or ``"euler"`` (the
             paper's forward Euler on Eq. (5)): the default plant's, and the model the limits'
             prediction under a delay integrates with.
@@ -146,7 +148,7 @@ def simulate(
     limits = list(default_limits(robot) if limits is None else limits)
     for limit in limits:
         _expect("limits[i]", limit, Limit)
-    plant = IdealPlant(model_integrator) if plant is None else _expect("plant", plant, Plant)
+    plant = ActuatedPlant(model_integrator) if plant is None else _expect("plant", plant, Plant)
     noise_std = _noise(noise, task.dim)
     delay_steps = _delay(delay_steps)
     stuck_index = None if stuck_joint is None else _velocity_index(robot, stuck_joint)
@@ -249,7 +251,11 @@ def simulate(
         "q0": q0.tolist(),
     }
     series = (Q[:rows], V[:rows], H[:rows], hd[:rows], statuses[:rows])
-    return _record(robot, task, *series, parameters, status, reason, wall_time, plant.records())
+    extras = plant.records()
+    commands = extras.get("v_command")
+    if commands is not None and rows and commands.shape == (rows, robot.nv):
+        commands[rows - 1] = V[rows - 1]  # the last state's command: computed, never applied
+    return _record(robot, task, *series, parameters, status, reason, wall_time, extras)
 
 
 class _NonFinite(Exception):
@@ -295,7 +301,10 @@ def _record(
         "upper": upper.tolist(),
         "max_speed": max_speed.tolist(),
         "max_wheel_speed": None if robot.base is None else float(robot.base.max_wheel_speed),
+        "wheel_matrix": None if robot.base is None else robot.base.matrix.tolist(),
         "platform_speed": np.asarray(robot.platform_speed_limits).tolist(),
+        "joint_acceleration": robot.actuators.joint_accelerations(robot.joint_names).tolist(),
+        "wheel_acceleration": None if robot.base is None else robot.actuators.wheel_acceleration,
     }
     return Result(
         t=np.arange(rows) * parameters["period"],

@@ -11,11 +11,13 @@ from dualmm.configuration import Configuration
 from dualmm.errors import InvalidArrayError, InvalidParameterError
 from dualmm.example_robots import load_example_robot
 from dualmm.limits import (
+    JointAccelerationLimit,
     JointPositionLimit,
     JointVelocityLimit,
     Limit,
     PlatformVelocityLimit,
     VelocityBounds,
+    WheelAccelerationLimit,
     WheelSpeedLimit,
     default_limits,
 )
@@ -74,10 +76,18 @@ def test_wheel_speed_limit_is_the_mecanum_matrix_as_linear_rows(robot):
     np.testing.assert_array_equal(bounds.linear_lower, -10.0)
     np.testing.assert_array_equal(bounds.lower, -np.inf)
     limits = default_limits(robot)
+    assert [type(limit) for limit in limits] == [
+        JointPositionLimit,
+        JointVelocityLimit,
+        PlatformVelocityLimit,
+        WheelSpeedLimit,
+        JointAccelerationLimit,  # the bundled youBot has acceleration limits
+        WheelAccelerationLimit,
+    ]
+    speed_limits = limits[:4]
     configuration = Configuration(robot, robot.home)
-    combined_bounds = VelocityBounds.combine([limit.compute(configuration, 0.01) for limit in limits])
-    assert isinstance(limits[-1], WheelSpeedLimit)
-    assert combined_bounds.A is limits[-1].compute(configuration, 0.01).A  # shared, not copied
+    combined_bounds = VelocityBounds.combine([limit.compute(configuration, 0.01) for limit in speed_limits])
+    assert combined_bounds.A is speed_limits[-1].compute(configuration, 0.01).A  # shared, not copied
 
 
 def test_constant_limits_are_the_same_object_every_period(robot):

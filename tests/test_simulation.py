@@ -11,6 +11,7 @@ import pytest
 from dualmm.controller import NumericalMethodsController
 from dualmm.errors import InvalidArrayError, InvalidParameterError, SimulationError, SingularTaskError
 from dualmm.formation import Formation, task_difference
+from dualmm.plants import IdealPlant
 from dualmm.result import ARRAYS, Result
 from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, HALTED, simulate
 from dualmm.trajectories import SampledTrajectory, circle, line, paper
@@ -25,8 +26,11 @@ def h0(robot):
 
 @pytest.fixture(scope="module")
 def paper_run(robot, h0):
-    """The default scenario: paper trajectory, T0 = 0.05 s, W = 0.9, min_norm."""
-    return simulate(robot, NumericalMethodsController(DEFAULT_PERIOD, DEFAULT_GAINS), paper(h0))
+    """The paper's scenario: paper trajectory, T0 = 0.05 s, W = 0.9, min_norm, the ideal plant
+    (v_ref = v: the paper's law e(k+1) = W e(k) holds from the first period)."""
+    return simulate(
+        robot, NumericalMethodsController(DEFAULT_PERIOD, DEFAULT_GAINS), paper(h0), plant=IdealPlant()
+    )
 
 
 def steady_state_error(robot, h0, period):
@@ -136,7 +140,7 @@ def test_qp_keeps_every_limit_on_a_trajectory_faster_than_the_platform(robot, h0
     assert np.abs(result.wheels).max() > 10.0 - 1e-6  # the wheel limit was reached, and held
     assert "constrained" in set(result.solver_status)
     assert np.abs(result.e[-1]).max() < 1e-3  # and it catches up once the line ends
-    unconstrained = simulate(robot, NumericalMethodsController(0.05, 0.9), fast)
+    unconstrained = simulate(robot, NumericalMethodsController(0.05, 0.9), fast, plant=IdealPlant())
     assert np.abs(unconstrained.wheels).max() > 15.0  # min_norm alone would break the limit
 
 
@@ -371,7 +375,10 @@ def test_a_stack_of_tasks_tracks_its_trajectory_with_its_angle_rows_wrapped(robo
 
     target = FunctionTrajectory("stacked", desired, 6.0, dim=7, angle_rows=(4, 5, 6))
     q0 = robot.configuration(psi=3.0)
-    result = simulate(robot, NumericalMethodsController(0.05, 0.9), target, q0=q0, task=stack)
+    # the ideal plant: what is tested is the wrapping, not how the actuators cope with the 3 rad start
+    result = simulate(
+        robot, NumericalMethodsController(0.05, 0.9), target, q0=q0, task=stack, plant=IdealPlant()
+    )
     assert result.status == "completed", result.reason
     assert result.e.shape[1] == 7 and np.all(result.hd[:, 6] <= np.pi)
     assert np.abs(result.e[-1]).max() < 1e-3  # across the ±π cut: the heading's row is wrapped

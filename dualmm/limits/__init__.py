@@ -4,6 +4,8 @@
 - :class:`Limit` (``limit.py``): the interface, ``compute(configuration, dt) -> VelocityBounds``.
 - :class:`JointPositionLimit`, :class:`JointVelocityLimit`, :class:`PlatformVelocityLimit`,
   :class:`WheelSpeedLimit`: the robot's joint, platform and mecanum wheel limits.
+- :class:`JointAccelerationLimit`, :class:`WheelAccelerationLimit`: |v(k) − v(k−1)| ≤ a·T0 (stateful,
+  with the braking distance to the joint position limits), from ``robot.actuators``.
 - :func:`default_limits`: all of them that apply to a robot.
 """
 
@@ -11,22 +13,26 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from .joint_acceleration import JointAccelerationLimit
 from .joint_position import JointPositionLimit
 from .joint_velocity import JointVelocityLimit
 from .limit import Limit
 from .platform_velocity import PlatformVelocityLimit
 from .velocity_bounds import VelocityBounds
+from .wheel_acceleration import WheelAccelerationLimit
 from .wheel_speed import WheelSpeedLimit
 
 if TYPE_CHECKING:
     from ..robot import Robot
 
 __all__ = [
+    "JointAccelerationLimit",
     "JointPositionLimit",
     "JointVelocityLimit",
     "Limit",
     "PlatformVelocityLimit",
     "VelocityBounds",
+    "WheelAccelerationLimit",
     "WheelSpeedLimit",
     "default_limits",
 ]
@@ -34,8 +40,13 @@ __all__ = [
 
 def default_limits(robot: Robot) -> list[Limit]:
     """The robot's joint position and speed limits, its platform speed limits and, with a
-    mecanum base, the wheel-speed limit."""
+    mecanum base, the wheel-speed limit; and the acceleration limits ``robot.actuators`` has
+    (joints, and wheels of a mecanum base)."""
     limits: list[Limit] = [JointPositionLimit(robot), JointVelocityLimit(robot), PlatformVelocityLimit(robot)]
     if robot.base is not None:
         limits.append(WheelSpeedLimit(robot))
+    if robot.actuators.joint_acceleration is not None:
+        limits.append(JointAccelerationLimit(robot))
+    if robot.base is not None and robot.actuators.wheel_acceleration is not None:
+        limits.append(WheelAccelerationLimit(robot))
     return limits

@@ -1,19 +1,23 @@
 """Plants: what the robot does with a command over one period, one class a file.
 
 - :class:`Plant` (``plant.py``): the interface, ``step(q, v_command, period) -> (q_next, v_applied)``.
-- :class:`IdealPlant` (``ideal.py``): the robot moves exactly as commanded.
+- :class:`IdealPlant` (``ideal.py``): the robot moves exactly as commanded (the paper's v_ref = v).
+- :class:`ActuatedPlant` (``actuated.py``): the command through the robot's actuators (speed and
+  acceleration saturation, speed-loop lags, position stops); the default of ``simulate``.
 - :class:`~dualmm.plants.mujoco.MujocoPlant` (``mujoco.py``, the optional extra ``dualmm[mujoco]``):
   a physics plant, imported on first use so that ``import dualmm`` works without MuJoCo.
 """
 
 from __future__ import annotations
 
+from .actuated import ActuatedPlant
 from .ideal import INTEGRATORS, IdealPlant, Integrator, check_integrator, integrate
 from .internal_wrench import InternalWrench, internal_wrench
 from .plant import Plant
 
 __all__ = [
     "INTEGRATORS",
+    "ActuatedPlant",
     "IdealPlant",
     "Integrator",
     "InternalWrench",

@@ -1,0 +1,67 @@
+"""The mecanum wheel acceleration limit: |ω_w(k) − ω_w(k−1)| ≤ a_w T0, linear rows on [u_l, u_m, ω]."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+
+from ..configuration import Configuration
+from ..errors import InvalidParameterError
+from .limit import Limit
+from .velocity_bounds import VelocityBounds
+
+if TYPE_CHECKING:
+    from ..robot import Robot
+
+__all__ = ["WheelAccelerationLimit"]
+
+
+class WheelAccelerationLimit(Limit):
+    """M v_p(k−1) − a_w T0 ≤ M v_p ≤ M v_p(k−1) + a_w T0: four linear rows, M the mecanum matrix
+    of :class:`~dualmm.mecanum.MecanumBase` (wheels FL, FR, RL, RR), v_p = [u_l, u_m, ω].
+
+    v_p(k−1) is the platform velocity applied over the previous period (:meth:`update`; 0
+    before the run). v_p = v_p(k−1) always satisfies the rows, so with the wheel-speed rows of
+    :class:`~dualmm.limits.WheelSpeedLimit` the set is never empty.
+
+    Args:
+        robot: a robot with a mecanum base and ``robot.actuators.wheel_acceleration`` a_w [rad/s²].
+
+    Raises:
+        InvalidParameterError: the robot has no mecanum base or no wheel acceleration limit.
+    """
+
+    def __init__(self, robot: Robot) -> None:
+        if robot.base is None:
+            raise InvalidParameterError(f"robot {robot.name!r} has no mecanum base: no wheel acceleration limit")
+        acceleration = robot.actuators.wheel_acceleration
+        if acceleration is None:
+            raise InvalidParameterError(
+                f"robot {robot.name!r} has no wheel acceleration limit (robot.actuators.wheel_acceleration)"
+            )
+        self.acceleration = float(acceleration)
+        """a_w [rad/s²]."""
+        self._rows = np.zeros((4, robot.nv))  # wheel speeds = M [u_l, u_m, ω]
+        self._rows[:, :3] = robot.base.matrix
+        self._rows.setflags(write=False)
+        self._matrix = robot.base.matrix
+        self._box = np.full(robot.nv, np.inf)
+        self._wheels = np.zeros(4)  # ω_w(k−1)
+
+    def reset(self, v0: npt.NDArray[np.float64]) -> None:
+        """ω_w(−1) = M v0[:3]."""
+        self._wheels = self._matrix @ v0[:3]
+
+    def update(self, v_applied: npt.NDArray[np.float64]) -> None:
+        """ω_w(k−1) for the next period: the wheel speeds of the velocity applied over this one."""
+        self._wheels = self._matrix @ v_applied[:3]
+
+    def compute(self, configuration: Configuration, dt: float) -> VelocityBounds:
+        """The rows above for the period ``dt`` [s]."""
+        step = self.acceleration * dt
+        return VelocityBounds(-self._box, self._box, self._rows, self._wheels - step, self._wheels + step)
+
+    def __repr__(self) -> str:
+        return f"WheelAccelerationLimit(a_w={self.acceleration:g} rad/s²)"

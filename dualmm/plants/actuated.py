@@ -1,0 +1,198 @@
+"""The actuated plant: the command goes through what the robot's motors do before the robot moves."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+
+from .._compile import compiled
+from .ideal import check_integrator, integrate
+from .plant import Plant
+
+if TYPE_CHECKING:
+    from ..robot import Robot
+
+__all__ = ["ActuatedPlant"]
+
+
+class ActuatedPlant(Plant):
+    """The robot's actuators between the controller and the motion: speed and acceleration
+    saturation, first-order speed lags and the joints' position stops.
+
+    Each period, from the command v_c(k) and the velocity v(k−1) applied over the previous period
+    (0 before the run):
+
+    1. Speed saturation of the reference. Each joint: clip(q̇_c, −q̇_max, q̇_max) (the URDF's
+       limits). The platform twist v_p = [u_l, u_m, ω] is scaled by the largest s ∈ (0, 1] with
+       every mecanum wheel speed |M s v_p| ≤ ω_w,max and |s v_p| ≤ the platform speed limits,
+       so that its direction is kept, as a wheel controller does.
+    2. First-order lag (``robot.actuators``' time constants τ, where τ > 0): τ v̇ + v = v_ref
+       sampled at T0, v ← v(k−1) + (1 − e^(−T0/τ)) (v_ref − v(k−1)), the speed reached at the
+       end of the period held over it; one τ for the four wheels, applied to the twist.
+    3. Acceleration saturation (``robot.actuators``' limits): each joint's change clipped to
+       |q̇ − q̇(k−1)| ≤ a T0; the twist's change Δv_p scaled (direction kept) so that every
+       wheel's change |M Δv_p| ≤ a_w T0.
+    4. Position stops: a bounded joint that would pass q_max (q_min) within the period moves
+       only to it, q̇ = max(0, (q_max − q)/T0), and ends exactly there; at or beyond its stop,
+       its velocity into the stop is zero. A stop is a hard stop: it may break step 3.
+
+    Steps 2–3 keep the speeds within their limits (each is a convex combination of speeds that
+    are). The robot then moves by v(k) over the period (:func:`~dualmm.plants.ideal.integrate`).
+    Where nothing saturates v(k) = v_c(k) exactly, so on a run that reaches no limit this plant
+    and :class:`~dualmm.plants.IdealPlant` give the same result bit for bit.
+
+    :meth:`records` gives ``v_command`` (K, nv), the commands received (row k the command of
+    period k; the loop fills the last row, a state without a period, with the command computed
+    there), while the result's ``v`` holds the applied velocities.
+
+    Args:
+        integrator: ``"lie"`` (``pinocchio.integrate``, exact on SE(2)) or ``"euler"``.
+
+    Raises:
+        InvalidParameterError: an unknown integrator.
+    """
+
+    def __init__(self, integrator: str = "lie") -> None:
+        self.integrator = check_integrator("integrator", integrator)
+        self._commands: list[npt.NDArray[np.float64]] = []
+
+    def reset(self, robot: Robot, q0: npt.NDArray[np.float64], period: float) -> None:
+        """Read the robot's limits and actuators; v(−1) = 0."""
+        super().reset(robot, q0, period)
+        nv = robot.nv
+        lower, upper, max_speed = robot.joint_limits()
+        names = robot.joint_names
+        self._max_speed = np.concatenate([np.full(3, np.inf), max_speed])
+        self._idx_q = robot.joint_q_indices.astype(np.int64)
+        self._lower, self._upper = lower, upper  # ∓inf for continuous joints: never stopped
+        self._wheel_matrix = np.zeros((0, 3)) if robot.base is None else np.array(robot.base.matrix)
+        self._max_wheel_speed = math.inf if robot.base is None else float(robot.base.max_wheel_speed)
+        self._platform_speed = np.array(robot.platform_speed_limits, dtype=np.float64)
+        actuators = robot.actuators
+        self._acceleration = np.concatenate([np.full(3, np.inf), actuators.joint_accelerations(names)])
+        wheel_acceleration = actuators.wheel_acceleration
+        self._wheel_acceleration = (
+            math.inf if wheel_acceleration is None or robot.base is None else float(wheel_acceleration)
+        )
+        self._time_constant = np.concatenate(
+            [np.full(3, actuators.wheel_time_constant), actuators.joint_time_constants(names)]
+        )
+        self._previous = np.zeros(nv)
+        self._commands = []
+
+    def step(
+        self, q: npt.NDArray[np.float64], v_command: npt.NDArray[np.float64], period: float
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """(q ⊕ T0 v, v) with v the command after steps 1–4 of the class docstring."""
+        v = np.array(v_command, dtype=np.float64)
+        stopped = np.zeros(self._idx_q.shape[0], dtype=np.bool_)
+        _actuate(
+            q,
+            v,
+            self._previous,
+            self._max_speed,
+            self._wheel_matrix,
+            self._max_wheel_speed,
+            self._platform_speed,
+            self._time_constant,
+            self._acceleration,
+            self._wheel_acceleration,
+            self._idx_q,
+            self._lower,
+            self._upper,
+            period,
+            stopped,
+        )
+        q_next = integrate(self.robot.model, q, v, period, self.integrator)
+        # a joint stopped at its limit ends exactly there (no round-off past it)
+        at = self._idx_q[stopped]
+        q_next[at] = np.where(v[3:][stopped] > 0.0, self._upper[stopped], self._lower[stopped])
+        self._previous = v
+        self._commands.append(np.array(v_command, dtype=np.float64))
+        return q_next, v.copy()
+
+    def records(self) -> dict[str, npt.NDArray[np.float64]]:
+        """``v_command`` (K, nv): the commands received, and a last row of zeros for the loop to fill."""
+        nv = self._previous.shape[0]
+        return {"v_command": np.array([*self._commands, np.zeros(nv)]).reshape(-1, nv)}
+
+    def __repr__(self) -> str:
+        return f"ActuatedPlant(integrator={self.integrator!r})"
+
+
+@compiled
+def _actuate(
+    q: npt.NDArray[np.float64],
+    v: npt.NDArray[np.float64],
+    previous: npt.NDArray[np.float64],
+    max_speed: npt.NDArray[np.float64],
+    wheel_matrix: npt.NDArray[np.float64],
+    max_wheel_speed: float,
+    platform_speed: npt.NDArray[np.float64],
+    time_constant: npt.NDArray[np.float64],
+    acceleration: npt.NDArray[np.float64],
+    wheel_acceleration: float,
+    idx_q: npt.NDArray[np.int64],
+    lower: npt.NDArray[np.float64],
+    upper: npt.NDArray[np.float64],
+    period: float,
+    stopped: npt.NDArray[np.bool_],
+) -> None:
+    """Steps 1–4 of :class:`ActuatedPlant` on v (nv,) in place; ``stopped`` (nv − 3,) marks the
+    joints whose step was clipped to a position limit. Components untouched where nothing
+    saturates (no arithmetic on them)."""
+    nv = v.shape[0]
+    # 1. speed saturation: joints clipped, the twist scaled
+    for i in range(3, nv):
+        if v[i] > max_speed[i]:
+            v[i] = max_speed[i]
+        elif v[i] < -max_speed[i]:
+            v[i] = -max_speed[i]
+    scale = 1.0
+    for i in range(3):
+        if abs(v[i]) > platform_speed[i]:
+            scale = min(scale, platform_speed[i] / abs(v[i]))
+    for w in range(wheel_matrix.shape[0]):
+        speed = abs(wheel_matrix[w, 0] * v[0] + wheel_matrix[w, 1] * v[1] + wheel_matrix[w, 2] * v[2])
+        if speed > max_wheel_speed:
+            scale = min(scale, max_wheel_speed / speed)
+    if scale < 1.0:
+        for i in range(3):
+            v[i] *= scale
+    # 2. first-order lag, where τ > 0
+    for i in range(nv):
+        if time_constant[i] > 0.0:
+            v[i] = previous[i] + (1.0 - math.exp(-period / time_constant[i])) * (v[i] - previous[i])
+    # 3. acceleration saturation: joints clipped, the twist's change scaled
+    for i in range(3, nv):
+        step = acceleration[i] * period
+        if v[i] > previous[i] + step:
+            v[i] = previous[i] + step
+        elif v[i] < previous[i] - step:
+            v[i] = previous[i] - step
+    scale = 1.0
+    wheel_step = wheel_acceleration * period
+    for w in range(wheel_matrix.shape[0]):
+        change = abs(
+            wheel_matrix[w, 0] * (v[0] - previous[0])
+            + wheel_matrix[w, 1] * (v[1] - previous[1])
+            + wheel_matrix[w, 2] * (v[2] - previous[2])
+        )
+        if change > wheel_step:
+            scale = min(scale, wheel_step / change)
+    if scale < 1.0:
+        for i in range(3):
+            v[i] = previous[i] + scale * (v[i] - previous[i])
+    # 4. position stops
+    for j in range(idx_q.shape[0]):
+        i = 3 + j
+        position = q[idx_q[j]]
+        if v[i] > 0.0 and position + v[i] * period > upper[j]:
+            v[i] = max(0.0, (upper[j] - position) / period)
+            stopped[j] = v[i] > 0.0
+        elif v[i] < 0.0 and position + v[i] * period < lower[j]:
+            v[i] = min(0.0, (lower[j] - position) / period)
+            stopped[j] = v[i] < 0.0
