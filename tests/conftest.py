@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from dualmm.actuators import NO_ACTUATOR_LIMITS
 from dualmm.robot import Robot, load_robot
 
 
@@ -11,3 +12,9 @@ from dualmm.robot import Robot, load_robot
 def robot() -> Robot:
     """The bundled dual-arm youBot."""
     return load_robot()
+
+
+@pytest.fixture(scope="session")
+def speed_limited_robot() -> Robot:
+    """The bundled youBot with its position and speed limits only: no acceleration limit."""
+    return load_robot(actuators=NO_ACTUATOR_LIMITS)

@@ -17,6 +17,7 @@ from dualmm.analytic import AnalyticModel
 from dualmm.controller import NumericalMethodsController
 from dualmm.errors import InvalidArrayError, InvalidParameterError
 from dualmm.formation import Formation, task_difference
+from dualmm.plants import IdealPlant
 from dualmm.simulation import simulate
 from dualmm.trajectories import circle, paper
 
@@ -40,7 +41,7 @@ def configurations(robot):
 def paper_run(robot):
     h0 = Formation(robot).coordinates(robot.home)
     controller = NumericalMethodsController(0.05, 0.9)
-    return simulate(robot, controller, paper(h0), duration=3.0)
+    return simulate(robot, controller, paper(h0), duration=3.0, plant=IdealPlant())  # the paper's v_ref = v
 
 
 # --- Jacobians -------------------------------------------------------------------------------------

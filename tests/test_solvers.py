@@ -481,6 +481,8 @@ def _run(
     hd_next = trajectory.sample((np.arange(len(result.t)) + 1) * LOOP_PERIOD)
     residuals, violations = [], []
     limits = default_limits(robot)
+    for limit in limits:
+        limit.reset(np.zeros(robot.nv))
     for k in range(len(result.t) - 1):
         h, J = formation.task(result.q[k])
         problem = controller.build(h, J, result.hd[k], hd_next[k])
@@ -488,14 +490,18 @@ def _run(
         configuration = Configuration(robot, result.q[k])
         bounds = VelocityBounds.combine([limit.compute(configuration, LOOP_PERIOD) for limit in limits])
         violations.append(bounds.violation(result.v[k]))
+        for limit in limits:
+            limit.update(result.v[k])
     return result, np.array(residuals), np.array(violations)
 
 
-def test_qp_does_not_chatter_while_saturated_and_still_converges(robot: Robot) -> None:
+def test_qp_does_not_chatter_while_saturated_and_still_converges(speed_limited_robot: Robot) -> None:
     """The line at 1 m/s, twice what the wheels allow: until t ≈ 5.1 s the task is infeasible. Without
     step 3 the arm joints flip between ±π/2 rad/s every period (step-to-step change 3.14 rad/s); with it
     the change is small (measured max 0.32, median 0.0025 rad/s for t ≥ 1 s), every bound holds at every
-    step and the error is below 1 mm again by t = 8 s (4.4e-4 m; 7.65 s with or without step 3)."""
+    step and the error is below 1 mm again by t = 8 s (4.4e-4 m; 7.65 s with or without step 3).
+    Without acceleration limits (they would hide the flips: test_acceleration_limits.py)."""
+    robot = speed_limited_robot
     h0 = Formation(robot).coordinates(robot.home)
     fast = line(h0, displacement=(3.0, 0.0, 0.0), speed=1.0)
     speed_changes = {}
@@ -511,11 +517,15 @@ def test_qp_does_not_chatter_while_saturated_and_still_converges(robot: Robot) -
     assert speed_changes[DEFAULT_RESIDUAL_DAMPING].max() < 0.5
 
 
-def test_qp_stays_exact_when_a_joint_limit_binds_and_redundancy_does_the_task(robot: Robot) -> None:
+def test_qp_stays_exact_when_a_joint_limit_binds_and_redundancy_does_the_task(
+    speed_limited_robot: Robot,
+) -> None:
     """Arm 1's joint 2 at its upper limit, the formation lowered 0.1 m at 0.05 m/s (min_norm would push
     the joint past the limit): the joint holds at the limit, the other 10 DOF meet J v = b at every
     step to 1e-6 (measured 3.7e-8), and 4 s after the line ends the error is below 1e-6 (5.5e-8 m).
-    A fixed ε = 1e-2, the other way to stop the chatter, misses J v = b by 2.3e-2."""
+    A fixed ε = 1e-2, the other way to stop the chatter, misses J v = b by 2.3e-2. (Without
+    acceleration limits: the joint starts at rest on its limit, and the step is about J v = b.)"""
+    robot = speed_limited_robot
     formation = Formation(robot)
     _, upper, _ = robot.joint_limits()
     q0 = robot.home.copy()

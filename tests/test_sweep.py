@@ -340,13 +340,14 @@ def row_seed(spec):
 
 def test_failing_runs_are_rows_with_their_reason(tmp_path):
     robot = worker_robot()
-    h_vertical = Formation(robot).coordinates(robot.home)
-    h_vertical[4] = math.pi / 2  # the object upright: φ undefined in the spherical convention
-    vertical = to_csv(SampledTrajectory([0.0, 5.0], [h_vertical, h_vertical]), tmp_path / "vertical.csv")
-    spec = SweepGrid(gains=(0.5,), periods=(0.02,), trajectories=(str(vertical),), duration=2.0).runs()[0]
+    h_closed = Formation(robot).coordinates(robot.home)
+    h_closed[3] = 1e-8  # the tools brought together: the object's angles undefined
+    h_start = Formation(robot).coordinates(robot.home)
+    closing = to_csv(SampledTrajectory([0.0, 5.0], [h_start, h_closed]), tmp_path / "closing.csv")
+    spec = SweepGrid(gains=(0.5,), periods=(0.02,), trajectories=(str(closing),), duration=8.0).runs()[0]
     stopped = run_one(spec)
     assert stopped["status"] == "stopped" and "SingularFormationError" in stopped["reason"]
-    assert 0 < stopped["steps"] < 100 and not stopped["converged"]
+    assert 0 < stopped["steps"] < 400 and not stopped["converged"]
     error = run_one(dataclasses.replace(spec, trajectory="spiral"))  # past the grid's checks
     assert error["status"] == "error" and "unknown trajectory 'spiral'" in error["reason"]
     assert error["steps"] == 0 and math.isnan(error["convergence_time"])
@@ -359,7 +360,8 @@ def _same(a, b) -> bool:
 
 
 def test_table_round_trips_through_csv_and_parquet(tmp_path):
-    specs = SweepGrid(gains=(0.5, 0.9), periods=(0.02,), q0_noise=0.05, duration=0.5, samples=2).runs()
+    # 1 s: long enough for some runs to converge under the youBot's acceleration limits
+    specs = SweepGrid(gains=(0.5, 0.9), periods=(0.02,), q0_noise=0.05, duration=1.0, samples=2).runs()
     rows = [run_one(spec) for spec in specs[:3]]
     rows.append(run_one(dataclasses.replace(specs[3], trajectory="spiral")))  # an error row: no errors
     names = columns(rows)
