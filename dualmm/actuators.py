@@ -56,12 +56,18 @@ class Actuators:
     wheel_time_constant: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "joint_acceleration", _per_joint("joint_acceleration", self.joint_acceleration))
         object.__setattr__(
-            self, "joint_time_constant", _per_joint("joint_time_constant", self.joint_time_constant, zero=True)
+            self, "joint_acceleration", _per_joint("joint_acceleration", self.joint_acceleration)
+        )
+        object.__setattr__(
+            self,
+            "joint_time_constant",
+            _per_joint("joint_time_constant", self.joint_time_constant, zero=True),
         )
         if self.wheel_acceleration is not None:
-            object.__setattr__(self, "wheel_acceleration", _number("wheel_acceleration", self.wheel_acceleration))
+            object.__setattr__(
+                self, "wheel_acceleration", _number("wheel_acceleration", self.wheel_acceleration)
+            )
         object.__setattr__(
             self, "wheel_time_constant", _number("wheel_time_constant", self.wheel_time_constant, zero=True)
         )
@@ -103,7 +109,9 @@ class Actuators:
         known = ("joint_acceleration", "wheel_acceleration", "joint_time_constant", "wheel_time_constant")
         unknown = sorted(set(record) - set(known))
         if unknown:
-            raise InvalidParameterError(f"unknown actuators keys {unknown}; expected some of {', '.join(known)}")
+            raise InvalidParameterError(
+                f"unknown actuators keys {unknown}; expected some of {', '.join(known)}"
+            )
         return cls(**dict(record))
 
     def to_json(self) -> dict[str, Any]:
@@ -141,7 +149,9 @@ def _values(name: str, value: PerJoint, joint_names: Sequence[str], fill: float)
         return np.full(len(joint_names), float(value))
     unknown = sorted(set(value) - set(joint_names))
     if unknown:
-        raise UnknownFrameError(f"{name} names unknown joints {unknown}; the robot has: {', '.join(joint_names)}")
+        raise UnknownFrameError(
+            f"{name} names unknown joints {unknown}; the robot has: {', '.join(joint_names)}"
+        )
     return np.array([value.get(joint, fill) for joint in joint_names], dtype=np.float64)
 
 

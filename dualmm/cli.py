@@ -455,8 +455,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog=PROG,
         description="Cooperative control of a dual-arm mobile manipulator by numerical methods "
         "(the paper's Eq. (10)-(11) on a KUKA youBot with two arms).",
-        epilog="Exit status: 0 success, 1 the run stopped early, 2 bad arguments or input, 3 the run completed "
-        "but did not track its trajectory or broke a position or speed limit. "
+        epilog="Exit status: 0 success, 1 the run stopped early, 2 bad arguments or input, 3 the run "
+        "completed but did not track its trajectory or broke a position or speed limit. "
         f"See '{PROG} COMMAND --help' for each command's options.",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")

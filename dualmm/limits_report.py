@@ -209,6 +209,6 @@ def _floats(values: Any, fill: float, size: int) -> npt.NDArray[np.float64]:
     """A float array of ``values`` (None entries, an infinite limit after JSON, become ``fill``)."""
     if values is None:
         return np.full(size, fill)
-    if np.isscalar(values):
+    if isinstance(values, (int, float)):
         return np.full(size, float(values))
     return np.array([fill if x is None else x for x in values], dtype=np.float64)

@@ -27,8 +27,8 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from ._checks import as_array, positive_finite
-from .actuators import NO_ACTUATOR_LIMITS, YOUBOT_ACTUATORS, Actuators
 from ._compile import compiled
+from .actuators import NO_ACTUATOR_LIMITS, YOUBOT_ACTUATORS, Actuators
 from .configuration import Configuration
 from .errors import InvalidArrayError, InvalidParameterError, UnknownFrameError, URDFError
 from .limits import VelocityBounds, default_limits

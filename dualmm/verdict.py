@@ -32,6 +32,7 @@ __all__ = [
     "format_verdict",
     "limit_warnings",
     "verdict",
+    "verdict_columns",
 ]
 
 TRACKING_TOLERANCE = {"m": 1e-3, "rad": 1e-2}
@@ -52,10 +53,10 @@ def verdict(summary: dict[str, Any]) -> dict[str, Any]:
     units = list((summary.get("parameters") or {}).get("task", {}).get("units") or [])
     unit_of = dict(zip(labels, units))
     final = summary.get("final_error") or {}
-    tolerance = {label: TRACKING_TOLERANCE.get(unit_of.get(label, ""), DEFAULT_TRACKING_TOLERANCE) for label in final}
-    untracked = {
-        label: value for label, value in final.items() if value is None or value > tolerance[label]
+    tolerance = {
+        label: TRACKING_TOLERANCE.get(unit_of.get(label, ""), DEFAULT_TRACKING_TOLERANCE) for label in final
     }
+    untracked = {label: value for label, value in final.items() if value is None or value > tolerance[label]}
     tracked = completed and bool(final) and not untracked
     limits = summary.get("limits") or {}
     broken = [kind for kind in HARD_KINDS if not (limits.get(kind) or {}).get("respected", True)]
@@ -79,6 +80,22 @@ def verdict(summary: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def verdict_columns(summary: dict[str, Any] | None) -> dict[str, Any]:
+    """The verdict as flat table columns (``sweep.csv``): ``tracked``, ``respected``,
+    ``exit_status`` and ``respected_KIND`` for each kind of :data:`~dualmm.limits_report.KINDS`.
+    None (a run that could not start): tracked and respected False, exit status 2."""
+    if summary is None:
+        return {"tracked": False, "respected": False, "exit_status": 2} | {
+            f"respected_{k}": False for k in KINDS
+        }
+    outcome = summary.get("verdict") or verdict(summary)
+    limits = summary.get("limits") or {}
+    columns = {key: outcome[key] for key in ("tracked", "respected", "exit_status")}
+    for kind in KINDS:
+        columns[f"respected_{kind}"] = bool((limits.get(kind) or {}).get("respected", True))
+    return columns
+
+
 def limit_warnings(summary: dict[str, Any]) -> list[str]:
     """One line per kind of limit exceeded or saturated, e.g. ``wheel speed: commanded 66.7
     rad/s > limit 10 (front_left, t = 0.05 s; 120 periods from t = 0 s); applied within``."""
@@ -100,7 +117,10 @@ def limit_warnings(summary: dict[str, Any]) -> list[str]:
                 parts.append(f"{side} within")
                 continue
             if kind == "joint_position":
-                what = f"{worst['value']:.3g} {unit}, {worst['excess']:.3g} {unit} past the limit {worst['limit']:.3g}"
+                what = (
+                    f"{worst['value']:.3g} {unit}, {worst['excess']:.3g} {unit} past the limit "
+                    f"{worst['limit']:.3g}"
+                )
             else:
                 what = f"{worst['value']:.3g} {unit} > limit {worst['limit']:.3g}"
             parts.append(
@@ -119,12 +139,16 @@ def format_verdict(outcome: dict[str, Any]) -> str:
     problems = []
     if not outcome["tracked"]:
         rows = ", ".join(
-            f"{label} {value:.3g} > {outcome['tolerance'][label]:g}" if value is not None else f"{label} undefined"
+            f"{label} {value:.3g} > {outcome['tolerance'][label]:g}"
+            if value is not None
+            else f"{label} undefined"
             for label, value in outcome["untracked"].items()
         )
         problems.append(f"did not track (final |e|: {rows})")
     if not outcome["respected"]:
-        problems.append("broke its limits (" + ", ".join(k.replace("_", " ") for k in outcome["broken"]) + ")")
+        problems.append(
+            "broke its limits (" + ", ".join(k.replace("_", " ") for k in outcome["broken"]) + ")"
+        )
     if not problems:
         return "verdict: ok (completed, tracked, position and speed limits respected; exit status 0)"
     return f"verdict: completed but {' and '.join(problems)} (exit status {outcome['exit_status']})"

@@ -94,7 +94,8 @@ class JointAccelerationLimit(Limit):
         return VelocityBounds(lower, upper, self._no_rows, self._no_limits, self._no_limits)
 
     def __repr__(self) -> str:
-        return f"JointAccelerationLimit({self._idx_v.size} joints, a ≤ {np.max(self._acceleration, initial=0):g})"
+        largest = np.max(self._acceleration, initial=0.0)
+        return f"JointAccelerationLimit({self._idx_v.size} joints, a ≤ {largest:g})"
 
 
 def braking_speed(room: float, acceleration: float, period: float) -> float:

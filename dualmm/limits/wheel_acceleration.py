@@ -35,7 +35,9 @@ class WheelAccelerationLimit(Limit):
 
     def __init__(self, robot: Robot) -> None:
         if robot.base is None:
-            raise InvalidParameterError(f"robot {robot.name!r} has no mecanum base: no wheel acceleration limit")
+            raise InvalidParameterError(
+                f"robot {robot.name!r} has no mecanum base: no wheel acceleration limit"
+            )
         acceleration = robot.actuators.wheel_acceleration
         if acceleration is None:
             raise InvalidParameterError(

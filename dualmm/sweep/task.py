@@ -23,6 +23,7 @@ from ..robot import Robot, load_robot
 from ..simulation import simulate
 from ..tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS
 from ..trajectories import load_trajectory
+from ..verdict import verdict_columns
 from .grid import RunSpec
 
 __all__ = ["METRICS", "STATUSES", "convergence_time", "run_one", "start_configuration", "worker_robot"]
@@ -71,7 +72,9 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         diverges completes with ``converged`` False and its large errors); ``final_error_*``
         and ``max_error_*`` per coordinate; ``max_speed_*`` (platform, each joint, ``wheel``)
         and ``max_joint_speed``;
-        ``margin_*`` (each limit, and the smallest per kind); ``wall_time`` [s] and the
+        ``margin_*`` (each limit, and the smallest per kind); the verdict of the run's
+        summary (:func:`dualmm.verdict.verdict_columns`: ``tracked``, ``respected``,
+        ``exit_status``, ``respected_<kind>``); ``wall_time`` [s] and the
         ``worker`` address (``""`` outside a Dask worker). Missing values are NaN.
     """
     start = time.perf_counter()
@@ -97,6 +100,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     except DualmmError as exc:
         row.update(status="error", reason=f"{type(exc).__name__}: {exc}", steps=0)
         row.update(converged=False, convergence_time=math.nan)
+        row.update(verdict_columns(None))
     else:
         summary = result.summary()
         row.update(status=summary["status"], reason=summary["reason"], steps=summary["steps"])
@@ -105,6 +109,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         )
         row.update(converged=not math.isnan(converged_at), convergence_time=converged_at)
         row.update(_flatten(summary))
+        row.update(verdict_columns(summary))
     row["wall_time"] = time.perf_counter() - start
     row["worker"] = _worker_address()
     return row
