@@ -176,6 +176,7 @@ def _add_simulate(subparsers: Any) -> None:
         "interactive Meshcat replay). Exit status 1 if the run stopped early.",
     )
     add_scenario_arguments(parser)
+    _add_plant_arguments(parser)
     output = parser.add_argument_group("output")
     output.add_argument(
         "--out", type=Path, default=Path("out"), metavar="DIR", help="output folder (default: out)"
@@ -192,6 +193,7 @@ def _add_simulate(subparsers: Any) -> None:
 
 
 def _run_simulate(args: argparse.Namespace) -> int:
+    plant = plant_from_args(args)  # a missing optional extra fails before anything is written
     args.out.mkdir(parents=True, exist_ok=True)  # fail on an unusable folder before the run
     robot, controller, trajectory = scenario_from_args(args)
     live = _live_view(robot, trajectory, args.period) if args.meshcat else None
@@ -208,6 +210,7 @@ def _run_simulate(args: argparse.Namespace) -> int:
             stuck_joint=args.stuck_joint,
             seed=args.seed,
             callback=live,
+            plant=plant,
         )
     finally:
         if live is not None:
@@ -230,6 +233,59 @@ def _run_simulate(args: argparse.Namespace) -> int:
 
         status = max(status, view(result, robot))
     return status
+
+
+# --- the plant: what the command does to the robot --------------------------------------------
+
+PLANTS = ("ideal", "mujoco")
+"""``--plant`` choices: ``ideal`` (v applied exactly, the paper's assumption), ``mujoco`` (physics)."""
+
+GRASPS = ("weld", "connect")
+"""``--grasp`` choices (``dualmm.plants.mujoco_model.GRASPS``, named here so that ``--help`` works
+without MuJoCo)."""
+
+
+def _add_plant_arguments(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("plant")
+    group.add_argument(
+        "--plant",
+        choices=PLANTS,
+        default="ideal",
+        help="what the command does: ideal (the robot moves exactly at the commanded v) or mujoco (MuJoCo "
+        "physics: masses, gravity, PI velocity servos with the URDF torque limits, the object held at both "
+        "tools; records the internal force and moment; needs pip install 'dualmm[mujoco]') (default: ideal)",
+    )
+    group.add_argument(
+        "--grasp",
+        choices=GRASPS,
+        help="--plant mujoco: weld (rigid grasp, the tools' relative pose held) or connect (point grasp, "
+        "positions only) (default: weld)",
+    )
+    group.add_argument(
+        "--object-mass",
+        type=_positive,
+        metavar="KG",
+        help="--plant mujoco: mass of the carried bar [kg] (default: 0.5)",
+    )
+
+
+def plant_from_args(args: argparse.Namespace) -> Any:
+    """The plant ``--plant`` names (None: the default ideal plant of ``simulate``).
+
+    Raises:
+        UsageError: ``--grasp`` or ``--object-mass`` without ``--plant mujoco``.
+        MissingDependencyError: ``--plant mujoco`` without the ``mujoco`` package.
+    """
+    physics = {"grasp": args.grasp, "object_mass": args.object_mass}
+    given = {name: value for name, value in physics.items() if value is not None}
+    if args.plant != "mujoco":
+        if given:
+            options = ", ".join("--" + name.replace("_", "-") for name in given)
+            raise UsageError(f"{options}: only for --plant mujoco; got --plant {args.plant}")
+        return None
+    from .plants.mujoco import MujocoPlant
+
+    return MujocoPlant(**given)
 
 
 def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
@@ -262,6 +318,14 @@ def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
         values = [m for m in position.values() if m is not None]
         if values:
             lines.append(f"smallest joint-limit margin: {min(values):.3g} rad")
+    internal = summary.get("internal")
+    if internal is not None:
+        lines.append(
+            f"internal wrench: peak force {internal['peak_force']:.3g} N"
+            f" at t = {internal['peak_force_time']:g} s"
+            f" (squeeze {internal['peak_squeeze']:.3g} N), peak moment {internal['peak_moment']:.3g} N·m"
+            f" at t = {internal['peak_moment_time']:g} s (twist {internal['peak_twist']:.3g} N·m)"
+        )
     if written:
         folder = Path(written[0]).parent
         lines.append(f"wrote {len(written)} files to {folder}/: " + ", ".join(Path(w).name for w in written))

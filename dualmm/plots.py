@@ -21,7 +21,10 @@ from .tasks.formation_task import FORMATION_LABELS
 __all__ = [
     "FIGURES",
     "GENERIC_FIGURES",
+    "PLANT_FIGURES",
+    "plot_actuator_torques",
     "plot_arm_speeds",
+    "plot_internal_wrench",
     "plot_paths",
     "plot_platform_speeds",
     "plot_position_errors",
@@ -325,6 +328,63 @@ def plot_wheel_speeds(result: Any, robot: Any | None = None) -> Figure:
     return figure
 
 
+def plot_internal_wrench(result: Any) -> Figure:
+    """The internal force f_I [N] and moment m_I [N·m] in the carried object over time, world frame.
+
+    Needs ``result.extras["internal_force"]`` and ``["internal_moment"]`` (K, 3) (a physics plant's
+    records, :mod:`dualmm.plants.internal_wrench`); draws their x, y, z components, their norms,
+    and, when recorded, the squeeze (f_I along the object, > 0 compression) and the twist (m_I about
+    it).
+    """
+    extras = result.extras
+    figure = Figure(figsize=(8.0, 6.0), dpi=_DPI, layout="constrained")
+    ax_force, ax_moment = _time_axes(figure, 2)
+    t = np.asarray(result.t)
+    panels = (
+        (ax_force, "internal_force", "internal_squeeze", "f", "squeeze", "internal force [N]"),
+        (ax_moment, "internal_moment", "internal_twist", "m", "twist", "internal moment [N·m]"),
+    )
+    for ax, name, along, symbol, along_label, ylabel in panels:
+        series = np.asarray(extras[name])
+        for row, axis in enumerate("xyz"):
+            ax.plot(t, series[:, row], color=_COLORS[row], lw=1, label=f"${symbol}_{{I,{axis}}}$")
+        ax.plot(t, np.linalg.norm(series, axis=1), color="k", lw=1.5, label=f"$\\|{symbol}_I\\|$")
+        if along in extras:
+            ax.plot(t, np.asarray(extras[along]), color=_COLORS[3], ls="--", lw=1, label=along_label)
+        ax.set_ylabel(ylabel)
+        ax.legend(ncol=5, fontsize="small", loc="upper right")
+    ax_force.set_title("Internal wrench of the carried object (world frame)")
+    return figure
+
+
+def plot_actuator_torques(result: Any, robot: Any | None = None) -> Figure:
+    """The arm joints' servo torques [N·m] over time, one panel per arm, with the torque limits.
+
+    Needs ``result.extras["actuator_torque"]`` (K, nv) in the order of v (a physics plant's
+    record). With ``robot``, the arms are ``robot.arm_velocity_indices`` and each joint's limit
+    ``robot.model.effortLimit`` is drawn dotted in its colour; without it, v[:, 3:7] and v[:, 7:11].
+    """
+    torque = np.asarray(result.extras["actuator_torque"])
+    figure = Figure(figsize=(8.0, 6.0), dpi=_DPI, layout="constrained")
+    axes = _time_axes(figure, 2)
+    t = np.asarray(result.t)
+    if robot is not None:
+        arms = [np.asarray(i) for i in robot.arm_velocity_indices]
+        effort = np.asarray(robot.model.effortLimit)
+    else:
+        arms, effort = [np.arange(3, 7), np.arange(7, 11)], None
+    for arm, (ax, indices) in enumerate(zip(axes, arms), start=1):
+        for n, index in enumerate(indices):
+            (line,) = ax.plot(t, torque[:, index], lw=1, label=rf"$\tau_{{{n + 1}{arm}}}$")
+            if effort is not None and np.isfinite(effort[index]) and effort[index] > 0:
+                for sign in (1.0, -1.0):
+                    ax.axhline(sign * effort[index], color=line.get_color(), ls=":", lw=1)
+        ax.set_ylabel(f"arm {arm} joint torque [N·m]")
+        ax.legend(ncol=5, fontsize="small", loc="upper right")
+    axes[0].set_title("Arm servo torques (dotted: each joint's torque limit)")
+    return figure
+
+
 FIGURES = {
     "fig3_stroboscope": lambda result, robot: plot_stroboscope(result, robot),
     "fig4_paths": lambda result, robot: plot_paths(result, robot),
@@ -344,10 +404,21 @@ GENERIC_FIGURES = {
 }
 """The figures of a result of any other task (the paper's Figs. 3–6 draw the formation)."""
 
+PLANT_FIGURES = {
+    "internal_wrench": (
+        ("internal_force", "internal_moment"),
+        lambda result, robot: plot_internal_wrench(result),
+    ),
+    "actuator_torques": (("actuator_torque",), lambda result, robot: plot_actuator_torques(result, robot)),
+}
+"""File stem → (the ``result.extras`` it needs, its builder): drawn only for runs whose plant
+recorded them (the MuJoCo plant)."""
+
 
 def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
     """Write every figure of :data:`FIGURES` (of :data:`GENERIC_FIGURES` for a task other than the
-    formation) as ``out_dir/<name>.png``; returns the paths.
+    formation), and those of :data:`PLANT_FIGURES` whose records the run has, as
+    ``out_dir/<name>.png``; returns the paths.
 
     The folder is created if needed.
     """
@@ -355,7 +426,11 @@ def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     figures = FIGURES if _labels(result) == FORMATION_LABELS else GENERIC_FIGURES
-    for name, build in figures.items():
+    extras = getattr(result, "extras", {})
+    plant_figures = {
+        name: build for name, (needs, build) in PLANT_FIGURES.items() if set(needs) <= set(extras)
+    }
+    for name, build in {**figures, **plant_figures}.items():
         path = out_dir / f"{name}.png"
         build(result, robot).savefig(path, bbox_inches="tight")
         paths.append(path)

@@ -21,6 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .errors import InvalidParameterError, SimulationError
+from .plants.internal_peaks import internal_peaks
 from .tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS, FORMATION_UNITS
 
 __all__ = ["ARRAYS", "FORMAT", "STATUSES", "Result"]
@@ -186,7 +187,10 @@ class Result:
         [rad/s]); ``margin`` — the smallest distance to each limit over the run, negative when
         it was broken: ``joint_position`` [rad] and ``joint_speed`` [rad/s] per joint,
         ``wheel_speed`` [rad/s] (None without wheels), ``platform_speed`` (u_l, u_m, ω);
-        ``parameters``. Errors and speeds are None for an empty run.
+        ``parameters``; ``internal`` (only for a run with an internal wrench, e.g. on the MuJoCo
+        plant): ``peak_force`` [N], ``peak_moment`` [N·m], ``peak_squeeze``, ``peak_twist`` …
+        (:func:`dualmm.plants.internal_peaks.internal_peaks`). Errors and speeds are None for an
+        empty run.
         """
         summary: dict[str, Any] = {
             "status": self.status,
@@ -228,6 +232,9 @@ class Result:
             platform = _floats(self.limits["platform_speed"], np.inf) - abs_v[:3]
             margin["platform_speed"] = dict(zip(("u_l", "u_m", "omega"), platform))
         summary["margin"] = margin
+        internal = internal_peaks(self.extras, self.t)
+        if internal is not None:
+            summary["internal"] = internal
         summary["parameters"] = self.parameters
         return _jsonable(summary)
 

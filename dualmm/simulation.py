@@ -92,7 +92,10 @@ def simulate(
         task: what the controller tracks; default ``FormationTask(robot, angles)``.
         limits: the limits a controller that uses limits (``uses_limits``, the qp solver) gets
             at every step, intersected; default :func:`dualmm.limits.default_limits`.
-        plant: what the robot does with the command; default ``IdealPlant(integrator)``.
+        plant: what the robot does with the command; default ``IdealPlant(integrator)``. The
+            plant owns the state: each step starts from the q its previous step returned. Its
+            ``records()`` (one row per recorded state, row 0 at reset) go into ``Result.extras``,
+            cut to the result's rows.
         integrator: ``"lie"`` (``pinocchio.integrate``, exact on SE(2)) or ``"euler"`` (the
             paper's forward Euler on Eq. (5)): the default plant's, and the model the limits'
             prediction under a delay integrates with.
@@ -249,7 +252,9 @@ def simulate(
         "q0": q0.tolist(),
     }
     series = (Q[:rows], V[:rows], H[:rows], hd[:rows], statuses[:rows])
-    return _record(robot, task, *series, parameters, status, reason, wall_time, plant.records())
+    # a step that fails after the plant moved leaves the plant one row ahead of the result
+    extras = {name: series_of[:rows] for name, series_of in plant.records().items()}
+    return _record(robot, task, *series, parameters, status, reason, wall_time, extras)
 
 
 class _NonFinite(Exception):

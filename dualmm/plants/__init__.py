@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 from .ideal import INTEGRATORS, IdealPlant, Integrator, check_integrator, integrate
+from .internal_peaks import internal_peaks
 from .internal_wrench import InternalWrench, internal_wrench
 from .plant import Plant
 
@@ -21,6 +22,7 @@ __all__ = [
     "Plant",
     "check_integrator",
     "integrate",
+    "internal_peaks",
     "internal_wrench",
 ]
 

@@ -4,7 +4,10 @@ What is drawn, under the Meshcat node ``/meshcat/dualmm``:
 
 - ``robot``: the robot from its URDF visuals (through Pinocchio's ``MeshcatVisualizer``);
 - ``carried``: the carried object, a bar from tool 1 to tool 2 (its length is d = ‖p2 − p1‖,
-  it turns with the segment r = p2 − p1), with the formation segment p1–p2 drawn inside it;
+  it turns with the segment r = p2 − p1), with the formation segment p1–p2 drawn inside it; in
+  the replay of a run whose plant recorded the object's pose (``result.extras["object_position"]``
+  (K, 3) and ``["object_quaternion"]`` (K, 4) [w, x, y, z], the MuJoCo plant), the bar is drawn
+  at that pose, so that its twist about the segment shows;
 - ``midpoint``: the point of interest c = (p1 + p2)/2; ``target``: the desired point hd[:3];
 - ``paths/desired``: the desired path of the point of interest (a line, drawn whole);
 - ``paths/actual``, ``paths/tool1``, ``paths/tool2``: the paths of c and of the two tools,
@@ -247,7 +250,8 @@ class Visualizer:
         for name, path in self.paths.items():
             path.set_points(points[name])
         self.paths["desired"].show(len(path_rows))
-        self._result = {"t": t, "q": q, "hd": hd, "path_rows": path_rows}
+        poses = _object_poses(result, steps)
+        self._result = {"t": t, "q": q, "hd": hd, "path_rows": path_rows, "object": poses}
         self._live = False
         self.frame_camera(np.vstack([*points.values(), _platform_corners(q[path_rows])]))
         self.show_frame(0)
@@ -264,7 +268,9 @@ class Visualizer:
         if not -steps <= k < steps:
             raise InvalidParameterError(f"frame k must be in [{-steps}, {steps}); got {k}")
         k %= steps
-        self.show(run["q"][k], run["hd"][k, :3])
+        self._stop_animation()
+        q = self.robot.check_configuration(run["q"][k])
+        self._place(self.viewer, q, run["hd"][k, :3], _row(run["object"], k))
         count = int(np.searchsorted(run["path_rows"], k, side="right"))
         for name in TRACED:
             self.paths[name].show(count)
@@ -311,7 +317,8 @@ class Visualizer:
         seconds = (run["t"] - run["t"][0]) / speed
         animation = Animation(default_framerate=1)  # 1 frame per second: keyframe "frames" are times [s]
         for k in frames:
-            self._place(animation.at_frame(self.viewer, seconds[k]), run["q"][k], run["hd"][k, :3])
+            frame = animation.at_frame(self.viewer, seconds[k])
+            self._place(frame, run["q"][k], run["hd"][k, :3], _row(run["object"], k))
         for name in TRACED:
             path = self.paths[name]
             path.show(len(path.points))
@@ -389,10 +396,15 @@ class Visualizer:
         root["target"].set_object(mg.Sphere(0.4 * width), mg.MeshLambertMaterial(color=COLORS["desired"]))
 
     def _place(
-        self, scene: Any, q: npt.NDArray[np.float64], hd_point: npt.NDArray[np.float64] | None
+        self,
+        scene: Any,
+        q: npt.NDArray[np.float64],
+        hd_point: npt.NDArray[np.float64] | None,
+        object_pose: npt.NDArray[np.float64] | None = None,
     ) -> None:
         """Set the transforms of ``q`` on ``scene``: the live viewer or one frame of an animation
-        (``AnimationFrameVisualizer``, which keeps position and rotation, not scale)."""
+        (``AnimationFrameVisualizer``, which keeps position and rotation, not scale). The bar is
+        at ``object_pose`` (4, 4) when given, else along the segment p1–p2."""
         model, data = self.robot.model, self._robot.data
         pin.forwardKinematics(model, data, q)
         pin.updateGeometryPlacements(model, data, self.robot.visual_model, self._robot.visual_data)
@@ -401,7 +413,8 @@ class Visualizer:
         p1, p2 = self.robot.tool_positions(q)
         rotation, length = _segment_frame(p1, p2)
         midpoint = 0.5 * (p1 + p2)
-        scene[f"{ROOT}/carried"].set_transform(pin.SE3(rotation, midpoint).homogeneous)
+        carried = pin.SE3(rotation, midpoint).homogeneous if object_pose is None else object_pose
+        scene[f"{ROOT}/carried"].set_transform(carried)
         scale = [max(length, 1e-6), 1.0, 1.0]
         if isinstance(scene, meshcat.Visualizer):
             scene[f"{ROOT}/carried/scaled"].set_transform(np.diag([*scale, 1.0]))
@@ -435,6 +448,29 @@ def _segment_frame(
     y = np.cross(up, x)
     y /= np.linalg.norm(y)
     return np.column_stack([x, y, np.cross(x, y)]), length
+
+
+def _object_poses(result: ResultLike, steps: int) -> npt.NDArray[np.float64] | None:
+    """(K, 4, 4) world placements of the carried object recorded by a physics plant, or None.
+
+    Raises:
+        InvalidArrayError: recorded poses of the wrong shape or not finite.
+    """
+    extras = getattr(result, "extras", None) or {}
+    if "object_position" not in extras or "object_quaternion" not in extras:
+        return None
+    position = as_array("result.extras['object_position']", extras["object_position"], (steps, 3))
+    wxyz = as_array("result.extras['object_quaternion']", extras["object_quaternion"], (steps, 4))
+    poses = np.tile(np.eye(4), (steps, 1, 1))
+    for k in range(steps):
+        w, x, y, z = wxyz[k] / np.linalg.norm(wxyz[k])
+        poses[k, :3, :3] = pin.Quaternion(w, x, y, z).toRotationMatrix()
+    poses[:, :3, 3] = position
+    return poses
+
+
+def _row(poses: npt.NDArray[np.float64] | None, k: int) -> npt.NDArray[np.float64] | None:
+    return None if poses is None else poses[k]
 
 
 def _platform_corners(q: npt.NDArray[np.float64], half_diagonal: float = 0.35) -> npt.NDArray[np.float64]:
