@@ -18,6 +18,7 @@ from dualmm.cli import main
 from dualmm.controller import NumericalMethodsController
 from dualmm.errors import SingularTaskError
 from dualmm.formation import Formation
+from dualmm.plant_comparison import plant_comparison, plot_plant_comparison
 from dualmm.plants import IdealPlant, internal_peaks
 from dualmm.plots import plot_actuator_torques, plot_internal_wrench
 from dualmm.result import Result
@@ -294,3 +295,24 @@ def test_replay_draws_the_bar_at_the_pose_the_plant_recorded(robot):
         np.testing.assert_allclose(
             pin.Quaternion(w, x, y, z).toRotationMatrix(), pin.utils.rotate("x", angles[k]), atol=1e-9
         )
+
+
+def test_plant_comparison_measures_each_run_and_skips_the_wrench_of_a_kinematic_one():
+    t = np.array([0.0, 1.0, 2.0])
+    e = np.zeros((3, 6))
+    e[:, 0], e[:, 3] = [0.03, 0.004, 0.001], [0.0, -0.002, 0.0]
+    physics = SimpleNamespace(
+        t=t, e=e, extras={"internal_force": np.eye(3) * 2.0, "internal_moment": np.eye(3)}
+    )
+    kinematic = SimpleNamespace(t=t, e=e * 0.5, extras={})
+    table = plant_comparison({"mujoco": physics, "ideal": kinematic}, settled_after=1.0)
+    assert table["mujoco"] == {
+        "max_position_error": 0.03,
+        "settled_position_error": 0.004,
+        "max_distance_error": 0.002,
+        "peak_force": 2.0,
+        "peak_moment": 1.0,
+    }
+    assert table["ideal"]["settled_position_error"] == 0.002 and table["ideal"]["peak_force"] is None
+    axes = plot_plant_comparison({"mujoco": physics, "ideal": kinematic}).axes
+    assert [len(ax.get_lines()) for ax in axes] == [2, 1, 1]
