@@ -11,6 +11,7 @@ Layers (DESIGN.md §5): robot → formation (and the analytic reference) → con
 
 from __future__ import annotations
 
+from . import _numba_cache  # noqa: F401  first: sets numba's cache folder before any kernel loads
 from .analytic import AnalyticModel
 from .angles import TASK_LABELS, task_difference, wrap_angle
 from .bounds import VelocityBounds

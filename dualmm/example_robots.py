@@ -7,12 +7,14 @@ that take no part in carrying the object (head, laser, gripper fingers) are lock
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ._checks import choice
 from .errors import URDFError
 from .robot import Robot, example_robot_data_share_dirs, load_robot
+from .urdf import read_urdf
 
 __all__ = ["EXAMPLE_ROBOTS", "example_robot_urdf", "load_example_robot"]
 
@@ -24,6 +26,7 @@ class ExampleRobot:
     urdf: str  # relative to example-robot-data/robots
     tools: tuple[str, str]
     locked: str  # regular expression of the joints to lock
+    home: Mapping[str, float] = field(default_factory=dict)  # [rad]; joints not named: 0
 
 
 EXAMPLE_ROBOTS = {
@@ -31,6 +34,12 @@ EXAMPLE_ROBOTS = {
         "pr2_description/urdf/pr2.urdf",
         ("l_gripper_tool_frame", "r_gripper_tool_frame"),
         r"head_.*|laser_.*|torso_lift_joint|._gripper_.*",
+        # arms in front, elbows and wrists at mid-range (elbow −2.3213…0, wrist −2.094…0 rad)
+        {
+            f"{side}_{joint}": value
+            for side in "lr"
+            for joint, value in (("elbow_flex_joint", -1.16065), ("wrist_flex_joint", -1.047))
+        },
     ),
     "baxter": ExampleRobot(
         "baxter_description/urdf/baxter.urdf",
@@ -58,11 +67,15 @@ def example_robot_urdf(name: str) -> Path:
 
 
 def load_example_robot(name: str) -> Robot:
-    """Load PR2 or Baxter with a planar root, its two gripper tool frames and the rest locked."""
-    import pinocchio as pin
-
+    """Load PR2 or Baxter with a planar root, its two gripper tool frames, the rest locked at 0,
+    and its home: arms in front (every arm joint 0, PR2's elbows and wrists at mid-range)."""
     path = example_robot_urdf(name)
     entry = EXAMPLE_ROBOTS[name]
-    names = pin.buildModelFromUrdf(str(path)).names
-    locked = [joint for joint in names[1:] if re.fullmatch(entry.locked, joint)]
-    return load_robot(path, tools=entry.tools, locked_joints=locked)
+    movable = [
+        str(joint.get("name"))
+        for joint in read_urdf(path).root.findall("joint")
+        if joint.get("type") in ("revolute", "continuous", "prismatic")
+    ]
+    locked = [joint for joint in movable if re.fullmatch(entry.locked, joint)]
+    home = {joint: entry.home.get(joint, 0.0) for joint in movable if joint not in locked}
+    return load_robot(path, tools=entry.tools, locked_joints=locked, home=home)

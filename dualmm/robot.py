@@ -13,13 +13,16 @@ added, and joints that take no part in the task (head, grippers) can be locked.
 
 from __future__ import annotations
 
+import fnmatch
+import functools
+import hashlib
 import math
-import xml.etree.ElementTree as ET
+import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -27,11 +30,14 @@ import pinocchio as pin
 
 from . import _kernels
 from ._checks import as_array, choice, positive_finite
+from ._numba_cache import user_cache_dir
 from .bounds import VelocityBounds
-from .errors import InvalidArrayError, UnknownFrameError, URDFError
+from .errors import InvalidArrayError, InvalidParameterError, UnknownFrameError, URDFError
 from .mecanum import YOUBOT_BASE, MecanumBase
+from .robot_spec import BASE_KINDS, RobotSpec, ToolFrame
+from .urdf import Mimic, MissingMeshError, build_models, check_meshes, read_urdf
 
-__all__ = ["DEFAULT_URDF", "YOUBOT_HOME", "Robot", "load_robot"]
+__all__ = ["DEFAULT_URDF", "YOUBOT_HOME", "Robot", "ToolFrame", "load_robot", "load_robot_from_spec"]
 
 DEFAULT_URDF: Path = Path(str(resources.files("dualmm") / "robots" / "youbot_dual.urdf"))
 """The bundled dual-arm youBot, ``robots/youbot_dual.urdf`` (shipped inside the package)."""
@@ -78,6 +84,8 @@ class Robot:
         arm_joints: names of the joints of each arm (the chain to each tool, less shared joints).
         arm_velocity_indices: two integer arrays, the indices of each arm's joints in v.
         home: (nq,) the home configuration.
+        spec: what :func:`load_robot` built it from (None for a robot built directly), enough to
+            rebuild it (:meth:`from_spec`).
     """
 
     platform_velocity_indices = np.arange(3)
@@ -92,7 +100,9 @@ class Robot:
         base: MecanumBase | None,
         platform_speed_limits: npt.ArrayLike,
         home: Mapping[str, Any] | None = None,  # keyword arguments of configuration()
+        spec: RobotSpec | None = None,
     ) -> None:
+        self.spec = spec
         self.model = model
         self.data = model.createData()
         self.visual_model = visual_model
@@ -143,6 +153,18 @@ class Robot:
         self.home = self._default_home()
         if home is not None:
             self.home = self.configuration(**home)  # built on the default home
+
+    @classmethod
+    def from_spec(cls, spec: RobotSpec | Mapping[str, Any], *, visuals: bool | None = None) -> Robot:
+        """The robot a recorded spec describes: :func:`load_robot_from_spec`."""
+        return load_robot_from_spec(spec, visuals=visuals)
+
+    def record(self) -> dict[str, Any]:
+        """The JSON-ready record of this robot for a result file (``Result.parameters["robot"]``):
+        ``spec.to_json()``, or name, URDF path and tools for a robot built without :func:`load_robot`."""
+        if self.spec is not None:
+            return self.spec.to_json()
+        return {"name": self.name, "urdf": str(self.urdf_path), "tools": list(self.tools)}
 
     # -- configuration --------------------------------------------------------------------------
 
@@ -382,107 +404,421 @@ class Robot:
         return q
 
 
+ToolArgument = str | ToolFrame | tuple[str, str, npt.ArrayLike]
+"""A tool: the name of a frame of the URDF, or (name, parent link, offset [m] in the link's frame)."""
+
+BaseArgument = MecanumBase | Literal["mecanum", "omni", "none"] | None
+
+
 def load_robot(
     path: str | Path | None = None,
-    tools: tuple[str, str] = ("arm1_tool", "arm2_tool"),
+    tools: Sequence[ToolArgument] = ("arm1_tool", "arm2_tool"),
     locked_joints: Sequence[str] | Mapping[str, float] | None = None,
-    base: MecanumBase | None = None,
+    base: BaseArgument = None,
     platform_speed_limits: npt.ArrayLike | None = None,
     default_speed_limit: float = math.pi,
     package_dirs: Sequence[str | Path] = (),
+    *,
+    home: Mapping[str, float] | None = None,
+    visuals: bool = True,
 ) -> Robot:
     """Load a dual-arm mobile manipulator from a URDF.
 
     Args:
-        path: the URDF; None loads the bundled dual-arm youBot (``robots/youbot_dual.urdf``).
-        tools: the two tool frames (arm 1, arm 2); their midpoint is the point of interest.
-        locked_joints: joints that take no part in the task, locked at the given values (a
-            mapping) or at their home value (a sequence of names).
-        base: the mecanum geometry; None uses the youBot's for the bundled URDF and no wheels
-            otherwise.
-        platform_speed_limits: limits on |u_l| [m/s], |u_m| [m/s], |ω| [rad/s]; None takes the
-            largest speeds the wheels allow alone, or (0.5, 0.5, 1.0) without wheels.
+        path: the URDF (ROS conventions: meters, radians, ``package://`` meshes, a xacro expanded
+            to URDF); None loads the bundled dual-arm youBot (``robots/youbot_dual.urdf``). A
+            file with the bundled robot's content is the bundled robot wherever it lies.
+        tools: the two tool frames (arm 1, arm 2), whose midpoint is the point of interest: each
+            the name of a frame of the URDF, or ``(name, parent, offset)`` (or a
+            :class:`~dualmm.robot_spec.ToolFrame`) to add a frame at ``offset`` [m] in the frame of
+            the link ``parent``.
+        locked_joints: joints that take no part in the task, fixed in the model. A mapping gives
+            each its value [rad or m]; a sequence locks each at its value in ``home``, else (the
+            bundled youBot) its home value, else Pinocchio's neutral value clipped into its
+            limits. Names may be glob patterns (``"wheel_joint_*"``). A ``mimic`` joint must be
+            locked with the joint it follows; listed without a value it takes
+            ``multiplier · leader + offset``.
+        base: the platform: a :class:`MecanumBase` (wheel speeds and their limit), ``"omni"``
+            (holonomic, platform speed limits only), ``"none"`` (a fixed base: platform speed
+            limits 0, which the ``qp`` solver enforces) or None (the youBot's wheels for the
+            bundled robot, ``"omni"`` otherwise).
+        platform_speed_limits: limits (> 0) on |u_l| [m/s], |u_m| [m/s], |ω| [rad/s]; None takes
+            the largest speeds the wheels allow alone, or (0.5, 0.5, 1.0) without wheels.
         default_speed_limit: joint speed limit [rad/s or m/s] where the URDF gives none.
-        package_dirs: where ``package://`` mesh paths are looked up (example-robot-data's share
-            folder is added).
+        package_dirs: where ``package://PKG/...`` meshes are looked up: folders holding PKG, or
+            PKG's own folder (example-robot-data's share folder is added).
+        home: start values [rad or m] of some joints by name; the other joints of the bundled
+            youBot take :data:`YOUBOT_HOME`, those of any other robot the well-conditioned home
+            of :func:`dualmm.home.well_conditioned_home` (within limits, largest σ_min of J).
+        visuals: False loads the kinematics only (no mesh is read; empty geometry models).
 
     A URDF whose root joint is not planar gets one added
-    (``buildModelFromUrdf(path, JointModelPlanar())``).
+    (``buildModelFromUrdf(path, JointModelPlanar())``). ``robot.spec`` records all of the above
+    (:class:`~dualmm.robot_spec.RobotSpec`), so that a saved run can rebuild its robot.
 
     Raises:
-        URDFError: the file is missing, not valid URDF XML, or has joints other than one-DOF ones
-            below the root.
-        UnknownFrameError: a tool frame or locked joint the URDF does not have (the message lists
-            the names it has).
+        URDFError: the file is missing, too large (:data:`~dualmm.urdf.MAX_URDF_BYTES`,
+            :data:`~dualmm.urdf.MAX_URDF_LINKS`), not valid URDF, has no movable joint, a zero
+            axis, lower > upper limits, an unlocked mimic joint, a missing mesh (naming where it
+            looked), joints other than one-DOF ones below the root, or a lock of the planar root.
+        UnknownFrameError: a tool parent, tool frame, locked or home joint the model does not have
+            (the message lists the names it has).
+        InvalidParameterError: two identical tools, a lock or home value outside the joint's
+            limits, platform speed limits ≤ 0, an unknown base kind.
     """
-    urdf_path = DEFAULT_URDF if path is None else Path(path)
-    bundled = urdf_path.resolve() == DEFAULT_URDF.resolve()
-    _check_urdf_file(urdf_path)
-    if len(tools) != 2:
-        raise UnknownFrameError(f"tools must name exactly two frames; got {tools!r}")
-    planar_root = _root_joint_is_planar(urdf_path)
-    dirs = [str(d) for d in package_dirs] + [str(d) for d in example_robot_data_share_dirs()]
-    try:
-        if planar_root:
-            model = pin.buildModelFromUrdf(str(urdf_path))
-        else:
-            model = pin.buildModelFromUrdf(str(urdf_path), pin.JointModelPlanar())
-        visual = pin.buildGeomFromUrdf(model, str(urdf_path), pin.GeometryType.VISUAL, package_dirs=dirs)
-        collision = pin.buildGeomFromUrdf(
-            model, str(urdf_path), pin.GeometryType.COLLISION, package_dirs=dirs
-        )
-    except (RuntimeError, ValueError) as exc:
-        raise URDFError(f"Pinocchio cannot build a model from {urdf_path}: {exc}") from exc
+    document = read_urdf(DEFAULT_URDF if path is None else path)
+    source = _bundled_source(document.sha256)
+    youbot = source == "youbot"
+    tool_args = _tool_arguments(tools)
+    dirs = [Path(d).expanduser().resolve() for d in package_dirs]
+    search = dirs + example_robot_data_share_dirs()
+    if visuals:
+        check_meshes(document, search)
+    model, visual, collision = build_models(document, search, visuals)
     if model.joints[1].shortname() != "JointModelPlanar":
-        raise URDFError(f"{urdf_path}: the root joint must be planar; got {model.joints[1].shortname()}")
+        raise URDFError(f"{document.path}: the root joint must be planar; got {model.joints[1].shortname()}")
     model.velocityLimit[3:] = np.where(
         np.isfinite(model.velocityLimit[3:]) & (model.velocityLimit[3:] > 0),
         model.velocityLimit[3:],
         positive_finite("default_speed_limit", default_speed_limit),
     )
-    for name in tools:
-        _frame_id(model, name)
-    if locked_joints:
-        model, visual, collision = _lock_joints(model, visual, collision, locked_joints)
-    if base is None and bundled:
-        base = YOUBOT_BASE
-    if platform_speed_limits is None:
-        platform_speed_limits = base.max_platform_speed if base is not None else (0.5, 0.5, 1.0)
-    return Robot(
-        model,
-        visual,
-        collision,
-        urdf_path,
-        (tools[0], tools[1]),
-        base,
-        platform_speed_limits,
-        home=YOUBOT_HOME
-        if bundled and tuple(tools) == ("arm1_tool", "arm2_tool") and not locked_joints
-        else None,
+    given_home = {str(k): float(as_array(f"home[{k!r}]", v, ())) for k, v in (home or {}).items()}
+    preferred = {**(_youbot_home_by_name() if youbot else {}), **given_home}
+    locks = _lock_values(model, document.mimics, locked_joints, preferred)
+    if locks:
+        ids = [model.getJointId(name) for name in locks]
+        q_reference = _clipped_neutral(model)
+        _set_joint_values(q_reference, _one_dof_joints(model), locks)
+        model, (visual, collision) = pin.buildReducedModel(model, [visual, collision], ids, q_reference)
+    if model.nv <= 3:
+        raise URDFError(
+            f"{document.path}: no joint left to move below the planar root (locked: {list(locks)})"
+        )
+    tool_names = _add_tool_frames(model, tool_args)
+    base_model, base_record = _base(base, youbot)
+    limits = _platform_speed_limits(platform_speed_limits, base_model, base_record["kind"])
+    robot = Robot(model, visual, collision, document.path, tool_names, base_model, limits)
+    free = {joint.name for joint in robot._joints}
+    start = {name: value for name, value in preferred.items() if name in free}
+    unknown = set(given_home) - free - set(locks)
+    if unknown:
+        raise UnknownFrameError(
+            f"unknown home joint(s) {', '.join(map(repr, sorted(unknown)))}; the model's joints are: "
+            f"{', '.join(sorted(free))}"
+        )
+    _check_within_limits(robot._joints, start, "home")
+    from .home import task_sigma_min, well_conditioned_home
+
+    if free <= set(start):
+        robot.home = robot.configuration(joints=start)
+        method = "given" if free <= set(given_home) else "youbot"
+    else:
+        robot.home = well_conditioned_home(robot, fixed=start)
+        method = "well-conditioned"
+    robot.spec = RobotSpec(
+        name=robot.name,
+        source=source,
+        urdf=str(document.path.resolve()),
+        urdf_sha256=document.sha256,
+        urdf_text=None if source != "urdf" else document.text,
+        tools=tool_names,
+        tool_frames=tuple(t for t in tool_args if isinstance(t, ToolFrame)),
+        locks=locks,
+        base=base_record,
+        platform_speed_limits=(float(limits[0]), float(limits[1]), float(limits[2])),
+        default_speed_limit=float(default_speed_limit),
+        package_dirs=tuple(str(d) for d in dirs),
+        visuals=bool(visuals),
+        home={
+            "method": method,
+            "sigma_min": task_sigma_min(robot, robot.home),
+            "given": sorted(set(given_home) & free),
+            "joints": dict(zip((j.name for j in robot._joints), robot.joint_positions(robot.home).tolist())),
+        },
     )
+    return robot
 
 
-def _check_urdf_file(path: Path) -> None:
-    if not path.is_file():
-        raise URDFError(f"URDF file not found: {path}")
+def load_robot_from_spec(spec: RobotSpec | Mapping[str, Any], *, visuals: bool | None = None) -> Robot:
+    """Rebuild the robot a :class:`~dualmm.robot_spec.RobotSpec` (or its JSON form, as stored in
+    ``Result.parameters["robot"]``) describes: the same model, tools, locks, base and home.
+
+    A bundled robot is loaded from this install; any other from its recorded file if it still has
+    the recorded content, else from the URDF text the spec carries (written once to the user cache
+    folder). With ``visuals`` None the recorded choice is tried first and, if meshes are no longer
+    found, the kinematics are loaded alone (a warning says so).
+
+    Raises:
+        URDFError: a record that is not a robot spec (the message names the key), or a URDF that
+            no longer loads.
+    """
+    if isinstance(spec, Mapping) and "source" not in spec:
+        return _load_legacy(spec)
+    spec = spec if isinstance(spec, RobotSpec) else RobotSpec.from_json(spec)
+    path = _spec_urdf(spec)
+    frames = {tool.name: tool for tool in spec.tool_frames}
+    kind = spec.base.get("kind")
+    base: BaseArgument
+    if kind == "mecanum":
+        base = MecanumBase(
+            spec.base["wheel_radius"],
+            spec.base["half_length"],
+            spec.base["half_width"],
+            spec.base["wheel_speed_limit"],
+        )
+    else:
+        base = "omni" if kind == "omni" else "none"
+    options: dict[str, Any] = {
+        "tools": [frames.get(name, name) for name in spec.tools],
+        "locked_joints": dict(spec.locks),
+        "base": base,
+        "platform_speed_limits": None if kind == "none" else spec.platform_speed_limits,
+        "default_speed_limit": spec.default_speed_limit,
+        "package_dirs": [d for d in spec.package_dirs if Path(d).is_dir()],
+        "home": spec.home.get("joints", {}),
+    }
     try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        raise URDFError(f"{path} is not well-formed XML: {exc}") from exc
-    if root.tag != "robot":
-        raise URDFError(f"{path} is not a URDF: the root element is <{root.tag}>, expected <robot>")
+        robot = load_robot(path, visuals=spec.visuals if visuals is None else visuals, **options)
+    except MissingMeshError as exc:
+        if visuals is not None:
+            raise
+        warnings.warn(f"{exc}; loading the kinematics only", stacklevel=2)
+        robot = load_robot(path, visuals=False, **options)
+    if robot.spec is not None:
+        robot.spec = replace(robot.spec, home=dict(spec.home), urdf=spec.urdf)
+    return robot
 
 
-def _root_joint_is_planar(path: Path) -> bool:
-    """True if the URDF's first joint from its root link is a planar joint."""
-    root = ET.parse(path).getroot()
-    joints = root.findall("joint")
-    children = {child.get("link") for j in joints if (child := j.find("child")) is not None}
-    roots = [link.get("name") for link in root.findall("link") if link.get("name") not in children]
-    from_root = [
-        j for j in joints if (parent := j.find("parent")) is not None and parent.get("link") in roots
-    ]
-    return len(from_root) == 1 and from_root[0].get("type") == "planar"
+def _spec_urdf(spec: RobotSpec) -> Path:
+    """Where the URDF of ``spec`` is on this machine (see :func:`load_robot_from_spec`)."""
+    if spec.source == "youbot":
+        return DEFAULT_URDF
+    if spec.source in ("pr2", "baxter"):
+        from .example_robots import example_robot_urdf
+
+        return example_robot_urdf(spec.source)
+    recorded = Path(spec.urdf)
+    if recorded.is_file() and hashlib.sha256(recorded.read_bytes()).hexdigest() == spec.urdf_sha256:
+        return recorded
+    text = spec.urdf_text or ""
+    copy = user_cache_dir() / "urdf" / f"{hashlib.sha256(text.encode()).hexdigest()}.urdf"
+    if not copy.is_file():
+        copy.parent.mkdir(parents=True, exist_ok=True)
+        copy.write_text(text, encoding="utf-8")
+    return copy
+
+
+def _load_legacy(record: Mapping[str, Any]) -> Robot:
+    """A robot recorded by dualmm ≤ 0.1 (``{"name", "urdf", "tools"}``): by path, the bundled youBot
+    when that install is gone."""
+    urdf, tools = record.get("urdf"), record.get("tools")
+    if not isinstance(urdf, str) or not urdf or Path(urdf).name == DEFAULT_URDF.name:
+        urdf = None if not isinstance(urdf, str) or not Path(urdf).is_file() else urdf
+    if isinstance(tools, list) and len(tools) == 2 and all(isinstance(t, str) for t in tools):
+        return load_robot(urdf, tools=tools)
+    return load_robot(urdf)
+
+
+@functools.lru_cache(maxsize=1)
+def _bundled_hashes() -> dict[str, str]:
+    """sha256 of each bundled URDF → its name (example robots only if example-robot-data is there)."""
+    from .example_robots import EXAMPLE_ROBOTS, example_robot_urdf
+
+    hashes = {hashlib.sha256(DEFAULT_URDF.read_bytes()).hexdigest(): "youbot"}
+    for name in EXAMPLE_ROBOTS:
+        try:
+            hashes[hashlib.sha256(example_robot_urdf(name).read_bytes()).hexdigest()] = name
+        except URDFError:
+            continue  # example-robot-data not installed: that robot is never bundled
+    return hashes
+
+
+def _bundled_source(sha256: str) -> str:
+    return _bundled_hashes().get(sha256, "urdf")
+
+
+def _youbot_home_by_name() -> dict[str, float]:
+    return {
+        f"{arm}_joint{i + 1}": value for arm, values in YOUBOT_HOME.items() for i, value in enumerate(values)
+    }
+
+
+def _tool_arguments(tools: Sequence[ToolArgument]) -> list[str | ToolFrame]:
+    if isinstance(tools, (str, bytes)) or not isinstance(tools, Sequence) or len(tools) != 2:
+        raise UnknownFrameError(f"tools must give exactly two tool frames (arm 1, arm 2); got {tools!r}")
+    parsed: list[str | ToolFrame] = []
+    for tool in tools:
+        if isinstance(tool, (str, ToolFrame)):
+            parsed.append(tool)
+        elif isinstance(tool, Sequence) and len(tool) == 3 and all(isinstance(x, str) for x in tool[:2]):
+            offset = as_array(f"offset of tool {tool[0]!r}", tool[2], (3,))
+            parsed.append(ToolFrame(tool[0], tool[1], (float(offset[0]), float(offset[1]), float(offset[2]))))
+        else:
+            raise UnknownFrameError(
+                f"a tool must be a frame name or (name, parent link, offset [x, y, z] m); got {tool!r}"
+            )
+    names = [t if isinstance(t, str) else t.name for t in parsed]
+    if names[0] == names[1]:
+        raise InvalidParameterError(f"the two tools must be different frames; got {names[0]!r} twice")
+    return parsed
+
+
+def _add_tool_frames(model: pin.Model, tools: Sequence[str | ToolFrame]) -> tuple[str, str]:
+    """Add the tool frames given by parent and offset to ``model`` (in place); the two tool names."""
+    for tool in tools:
+        if isinstance(tool, str):
+            if not model.existFrame(tool):
+                raise UnknownFrameError(
+                    f"unknown tool frame {tool!r}; give it as (name, parent link, offset) to add it, or "
+                    f"name one of the model's frames: {', '.join(frame.name for frame in model.frames)}"
+                )
+            continue
+        if model.existFrame(tool.name):
+            raise URDFError(
+                f"tool {tool.name!r}: the URDF already has a frame of that name; give the tool by name "
+                "alone to use it, or choose another name"
+            )
+        if not model.existFrame(tool.parent):
+            links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
+            raise UnknownFrameError(
+                f"tool {tool.name!r}: unknown parent link {tool.parent!r}; the model's links are: "
+                + ", ".join(links)
+            )
+        parent_id = int(model.getFrameId(tool.parent))
+        parent = model.frames[parent_id]
+        placement = parent.placement * pin.SE3(np.eye(3), np.array(tool.offset))
+        model.addFrame(
+            pin.Frame(tool.name, parent.parentJoint, parent_id, placement, pin.FrameType.OP_FRAME), False
+        )
+    names = [t if isinstance(t, str) else t.name for t in tools]
+    return names[0], names[1]
+
+
+def _base(base: BaseArgument, youbot: bool) -> tuple[MecanumBase | None, dict[str, Any]]:
+    """The wheel model and the JSON record of the platform kind."""
+    if base is None:
+        base = YOUBOT_BASE if youbot else "omni"
+    if base == "mecanum":
+        if not youbot:
+            raise InvalidParameterError(
+                "base 'mecanum' needs the wheel geometry: give a MecanumBase(wheel_radius, half_length, "
+                "half_width, max_wheel_speed)"
+            )
+        base = YOUBOT_BASE
+    if isinstance(base, MecanumBase):
+        record = {
+            "kind": "mecanum",
+            "wheel_radius": base.wheel_radius,
+            "half_length": base.half_length,
+            "half_width": base.half_width,
+            "wheel_speed_limit": base.max_wheel_speed,
+        }
+        return base, record
+    return None, {"kind": choice("base", base, BASE_KINDS)}
+
+
+def _platform_speed_limits(
+    limits: npt.ArrayLike | None, base: MecanumBase | None, kind: str
+) -> npt.NDArray[np.float64]:
+    if kind == "none":
+        if limits is not None:
+            raise InvalidParameterError("a fixed base (base 'none') takes no platform_speed_limits")
+        return np.zeros(3)
+    if limits is None:
+        return base.max_platform_speed if base is not None else np.array([0.5, 0.5, 1.0])
+    array = as_array("platform_speed_limits", limits, (3,))
+    if np.any(array <= 0):
+        raise InvalidParameterError(
+            f"platform_speed_limits must be three numbers > 0 ([m/s, m/s, rad/s]); got {array.tolist()}"
+        )
+    return array
+
+
+def _clipped_neutral(model: pin.Model) -> npt.NDArray[np.float64]:
+    """Pinocchio's neutral configuration with every bounded joint clipped into its limits."""
+    q = pin.neutral(model)
+    for joint in _one_dof_joints(model):
+        if not joint.continuous:
+            q[joint.idx_q] = min(max(q[joint.idx_q], joint.lower), joint.upper)
+    return q
+
+
+def _lock_values(
+    model: pin.Model,
+    mimics: Sequence[Mimic],
+    locked: Sequence[str] | Mapping[str, float] | None,
+    preferred: Mapping[str, float],
+) -> dict[str, float]:
+    """The value [rad or m] of every joint to lock, checked (see :func:`load_robot`)."""
+    joints = _one_dof_joints(model)
+    by_name = {joint.name: joint for joint in joints}
+    root = model.names[1]
+    requested: dict[str, float | None] = {}
+    if locked:
+        items = locked.items() if isinstance(locked, Mapping) else ((name, None) for name in locked)
+        for key, value in items:
+            if not isinstance(key, str):
+                raise UnknownFrameError(f"locked joint names must be strings; got {key!r}")
+            if key == root:
+                raise URDFError(
+                    f"cannot lock {root!r}, the planar base joint: dualmm controls the platform; give the "
+                    "robot a fixed base with base 'none' instead"
+                )
+            matches = (
+                [n for n in by_name if fnmatch.fnmatchcase(n, key)] if any(c in key for c in "*?[") else []
+            )
+            if not matches and key not in by_name:
+                raise UnknownFrameError(
+                    f"unknown joint {key!r} to lock; the model's joints are: {', '.join(by_name)}"
+                )
+            for name in matches or [key]:
+                requested[name] = None if value is None else float(as_array(f"lock[{key!r}]", value, ()))
+    neutral = _clipped_neutral(model)
+    mimic_of = {m.joint: m for m in mimics}
+    values: dict[str, float] = {}
+    for name, value in requested.items():
+        if value is None and name in mimic_of:
+            continue  # from its leader, below
+        if value is None:
+            joint = by_name[name]
+            value = preferred.get(name, float(neutral[joint.idx_q]) if not joint.continuous else 0.0)
+        values[name] = value
+    for mimic in mimics:
+        if mimic.joint not in requested or mimic.leader not in requested:
+            raise URDFError(
+                f"joint {mimic.joint!r} mimics {mimic.leader!r} (q = {mimic.multiplier:g}·q_leader + "
+                f"{mimic.offset:g}); dualmm does not model coupled joints: lock both "
+                f"(locked_joints / [lock]), e.g. {mimic.leader} = 0.0"
+            )
+    pending = [m for m in mimics if m.joint not in values]
+    while pending:  # a leader may itself follow another joint
+        ready = [m for m in pending if m.leader in values]
+        if not ready:
+            raise URDFError(f"mimic joints follow each other in a cycle: {[m.joint for m in pending]}")
+        for mimic in ready:
+            values[mimic.joint] = mimic.multiplier * values[mimic.leader] + mimic.offset
+            pending.remove(mimic)
+    for mimic in mimics:
+        expected = mimic.multiplier * values[mimic.leader] + mimic.offset
+        if abs(values[mimic.joint] - expected) > 1e-9:
+            raise InvalidParameterError(
+                f"joint {mimic.joint!r} mimics {mimic.leader!r}: its lock value must be "
+                f"{mimic.multiplier:g}·{values[mimic.leader]:g} + {mimic.offset:g} = {expected:g}; "
+                f"got {values[mimic.joint]:g}"
+            )
+    _check_within_limits(joints, values, "lock")
+    return {name: values[name] for name in requested}
+
+
+def _check_within_limits(joints: Sequence[_Joint], values: Mapping[str, float], what: str) -> None:
+    by_name = {joint.name: joint for joint in joints}
+    for name, value in values.items():
+        joint = by_name[name]
+        if not joint.continuous and not joint.lower - 1e-12 <= value <= joint.upper + 1e-12:
+            raise InvalidParameterError(
+                f"{what} value of joint {name!r} must be within its limits [{joint.lower:g}, "
+                f"{joint.upper:g}]; got {value:g}"
+            )
 
 
 def _frame_id(model: pin.Model, name: str) -> int:
@@ -525,27 +861,6 @@ def _one_dof_joints(model: pin.Model) -> list[_Joint]:
             )
         )
     return joints
-
-
-def _lock_joints(
-    model: pin.Model,
-    visual: pin.GeometryModel,
-    collision: pin.GeometryModel,
-    locked: Sequence[str] | Mapping[str, float],
-) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
-    """Reduce the model, fixing the named joints (at their home or given values)."""
-    values = dict(locked) if isinstance(locked, Mapping) else dict.fromkeys(locked)
-    names = [model.names[j] for j in range(model.njoints)]
-    unknown = [name for name in values if name not in names]
-    if unknown:
-        raise UnknownFrameError(
-            f"unknown joint(s) {', '.join(map(repr, unknown))}; the model has: {', '.join(names[1:])}"
-        )
-    q_reference = pin.neutral(model)
-    _set_joint_values(q_reference, _one_dof_joints(model), {k: v for k, v in values.items() if v is not None})
-    ids = [model.getJointId(name) for name in values]
-    reduced, (visual, collision) = pin.buildReducedModel(model, [visual, collision], ids, q_reference)
-    return reduced, visual, collision
 
 
 def _set_joint_values(

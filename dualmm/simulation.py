@@ -163,7 +163,7 @@ def simulate(
         "angles": formation.angles,
         "integrator": integrator,
         "trajectory": {"name": trajectory.name, **trajectory.parameters},
-        "robot": {"name": robot.name, "urdf": str(robot.urdf_path), "tools": list(robot.tools)},
+        "robot": robot.record(),  # enough to rebuild it: load_robot_from_spec
         "perturbations": {
             "noise": None if noise_std is None else noise_std.tolist(),
             "delay_steps": delay_steps,
