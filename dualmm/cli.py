@@ -4,6 +4,7 @@
     dualmm simulate --trajectory circle --solver qp --out out/circle
     dualmm simulate --trajectory my_path.csv --period 0.01 --gains 0.8
     dualmm view out/result.npz             # replay a saved run in Meshcat
+    dualmm formation --robot my_robot.toml # h0 where the robot starts; --csv-template FILE
     dualmm sweep --gains 0.5,0.7,0.9       # a grid of runs on Dask (dualmm/sweep/)
 
 Exit status: 0 success; 1 the run stopped early (a failed solve; its results are still
@@ -14,18 +15,21 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
+import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
 import numpy as np
+import numpy.typing as npt
 
-from .angles import TASK_DIM
+from .angles import TASK_DIM, TASK_LABELS
 from .controller import NumericalMethodsController
-from .errors import DualmmError, InvalidParameterError
+from .errors import DualmmError, InvalidParameterError, SimulationError
 from .formation import ANGLE_CONVENTIONS, Formation
 from .result import Result
-from .robot import Robot, load_robot
+from .robot import Robot, load_robot, load_robot_from_spec
 from .simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
 from .solvers import SOLVERS
 from .trajectories import LIBRARY, Trajectory, load_trajectory
@@ -33,6 +37,7 @@ from .trajectories import LIBRARY, Trajectory, load_trajectory
 __all__ = ["add_scenario_arguments", "build_parser", "format_summary", "main", "scenario_from_args"]
 
 PROG = "dualmm"
+TASK_UNITS = ("m", "m", "m", "m", "rad", "rad")
 EXAMPLE_ROBOT_NAMES = ("pr2", "baxter")
 
 
@@ -105,13 +110,7 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
         help="state update: lie (pinocchio.integrate, exact on SE(2)) or euler (the paper's forward Euler "
         "on Eq. (5)) (default: lie)",
     )
-    group.add_argument(
-        "--robot",
-        default="youbot",
-        metavar="youbot|pr2|baxter|FILE.urdf",
-        help="the robot: the bundled dual-arm KUKA youBot, PR2 or Baxter from example-robot-data on a "
-        "planar base, or a URDF whose tool frames are arm1_tool and arm2_tool (default: youbot)",
-    )
+    add_robot_arguments(group)
     perturbations = parser.add_argument_group("perturbations (robustness studies)")
     perturbations.add_argument(
         "--noise",
@@ -136,30 +135,124 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     perturbations.add_argument("--seed", type=int, default=0, help="seed of the noise (default: 0)")
 
 
+def add_robot_arguments(group: Any) -> None:
+    """The options that choose the robot and where it starts: --robot, --package-dir,
+    --no-visuals, --q0."""
+    group.add_argument(
+        "--robot",
+        default="youbot",
+        metavar="youbot|pr2|baxter|FILE.toml|FILE.urdf",
+        help="the robot: the bundled dual-arm KUKA youBot, PR2 or Baxter from example-robot-data on a "
+        "planar base, a robot description file (TOML: the URDF with its tools, locked joints, home and "
+        "base; see the README), or a URDF whose tool frames are arm1_tool and arm2_tool (default: youbot)",
+    )
+    group.add_argument(
+        "--package-dir",
+        action="append",
+        type=Path,
+        default=[],
+        metavar="DIR",
+        help="with --robot FILE.urdf: a folder where package:// meshes are looked up (repeatable)",
+    )
+    group.add_argument(
+        "--no-visuals",
+        action="store_true",
+        help="with --robot FILE.urdf: load the kinematics only (no mesh is read)",
+    )
+    group.add_argument(
+        "--q0",
+        metavar="NAME=VALUE,...|V1,...,Vnq",
+        help="start configuration: joint values by name (and x, y [m], psi [rad] of the platform), the "
+        "rest from the robot's home; or all nq numbers of q (default: the robot's home)",
+    )
+
+
 def scenario_from_args(args: argparse.Namespace) -> tuple[Robot, NumericalMethodsController, Trajectory]:
     """The robot, controller and trajectory the scenario options describe.
 
     Raises:
         DualmmError: a robot, trajectory file or parameter that cannot be used.
     """
-    robot = _robot(args.robot)
+    robot = robot_from_args(args)
     controller = NumericalMethodsController(args.period, args.gains, solver=args.solver)
-    h0 = Formation(robot, args.angles).coordinates(robot.home)
-    return robot, controller, load_trajectory(args.trajectory, h0)
+    if Path(args.trajectory).is_dir():
+        raise InvalidParameterError(
+            f"--trajectory {args.trajectory!r} is a folder; expected a library trajectory "
+            f"({', '.join(LIBRARY)}) or a CSV file"
+        )
+    h0 = Formation(robot, args.angles).coordinates(start_from_args(args, robot))
+    trajectory = load_trajectory(args.trajectory, h0)
+    duration = trajectory.duration if args.duration is None else args.duration
+    if args.period > duration:
+        raise InvalidParameterError(
+            f"--period {args.period:g} s is longer than the run ({duration:g} s); give a shorter period "
+            "or a longer --duration"
+        )
+    if robot.spec is not None and robot.spec.base.get("kind") == "none" and args.solver != "qp":
+        raise InvalidParameterError(
+            f"{robot.name} has a fixed base (base kind 'none'): only --solver qp holds the platform still; "
+            f"got --solver {args.solver}"
+        )
+    return robot, controller, trajectory
 
 
-def _robot(spec: str) -> Robot:
+def robot_from_args(args: argparse.Namespace) -> Robot:
+    """The robot of --robot (with --package-dir and --no-visuals for a URDF).
+
+    Raises:
+        DualmmError: an unknown name or a file that cannot be loaded.
+    """
+    spec = args.robot
     if spec == "youbot":
         return load_robot()
     if spec in EXAMPLE_ROBOT_NAMES:
         from .example_robots import load_example_robot
 
         return load_example_robot(spec)
+    if spec.lower().endswith(".toml"):
+        from .robot_file import load_robot_file
+
+        return load_robot_file(spec)
     if not spec.lower().endswith(".urdf"):
         raise InvalidParameterError(
-            f"--robot must be youbot, {', '.join(EXAMPLE_ROBOT_NAMES)} or a .urdf file; got {spec!r}"
+            f"--robot must be youbot, {', '.join(EXAMPLE_ROBOT_NAMES)}, a .toml robot file or a .urdf file; "
+            f"got {spec!r}"
         )
-    return load_robot(spec)
+    return load_robot(spec, package_dirs=args.package_dir, visuals=not args.no_visuals)
+
+
+def start_from_args(args: argparse.Namespace, robot: Robot) -> npt.NDArray[np.float64]:
+    """The start configuration q0 (nq,) of --q0, or the robot's home.
+
+    Raises:
+        InvalidParameterError: text that is neither NAME=VALUE pairs nor nq numbers.
+        UnknownFrameError: a joint name the robot does not have.
+    """
+    text = getattr(args, "q0", None)
+    if not text:
+        return robot.home
+    parts = [part.strip() for part in text.split(",") if part.strip()]
+    if all("=" not in part for part in parts):
+        try:
+            values = [float(part) for part in parts]
+        except ValueError:
+            raise InvalidParameterError(
+                f"--q0 must be NAME=VALUE pairs or {robot.nq} numbers; got {text!r}"
+            ) from None
+        if len(values) != robot.nq:
+            raise InvalidParameterError(f"--q0 must give all {robot.nq} numbers of q; got {len(values)}")
+        return robot.check_configuration(values)
+    pairs: dict[str, float] = {}
+    for part in parts:
+        name, _, value = part.partition("=")
+        try:
+            pairs[name.strip()] = float(value)
+        except ValueError:
+            raise InvalidParameterError(f"--q0: {part!r} is not NAME=VALUE with a number") from None
+    home_x, home_y, home_psi, _, _ = robot.split(robot.home)
+    return robot.configuration(
+        x=pairs.pop("x", home_x), y=pairs.pop("y", home_y), psi=pairs.pop("psi", home_psi), joints=pairs
+    )
 
 
 # --- simulate --------------------------------------------------------------------------------
@@ -199,6 +292,7 @@ def _run_simulate(args: argparse.Namespace) -> int:
             robot,
             controller,
             trajectory,
+            q0=start_from_args(args, robot),
             duration=args.duration,
             integrator=args.integrator,
             angles=args.angles,
@@ -280,8 +374,9 @@ def _add_view(subparsers: Any) -> None:
         "view",
         help="replay a saved run in Meshcat, or write its replay HTML",
         description="Replay a result.npz written by 'dualmm simulate' in a Meshcat viewer (or, with "
-        "--html, write a self-contained replay page). The robot is rebuilt from the URDF recorded in "
-        "the result.",
+        "--html, write a self-contained replay page). The robot is rebuilt from the robot spec the result "
+        "records (a bundled robot by name, any other by its URDF text; tools, locked joints, base), so a "
+        "run replays after the install moved.",
     )
     parser.add_argument(
         "result",
@@ -306,6 +401,8 @@ def _add_view(subparsers: Any) -> None:
 
 def _run_view(args: argparse.Namespace) -> int:
     path = args.result / "result.npz" if args.result.is_dir() else args.result
+    if path.is_file() and not zipfile.is_zipfile(path):
+        raise SimulationError(f"{path} is not a dualmm result (the result.npz that 'dualmm simulate' writes)")
     result = Result.load(path)
     robot = _robot_of(result)
     if args.html is not None:
@@ -317,12 +414,64 @@ def _run_view(args: argparse.Namespace) -> int:
 
 
 def _robot_of(result: Result) -> Robot:
-    """The robot a result was computed with, rebuilt from its recorded URDF and tools."""
-    recorded = result.parameters.get("robot", {})
-    urdf, tools = recorded.get("urdf"), recorded.get("tools")
-    if not urdf:
-        return load_robot()
-    return load_robot(urdf, tools=tuple(tools)) if tools else load_robot(urdf)
+    """The robot a result was computed with, rebuilt from the spec it records (a bundled robot by
+    name, any other from the URDF text it carries), whatever install wrote it."""
+    recorded = result.parameters.get("robot") or {}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        robot = load_robot_from_spec(recorded)
+    for warning in caught:
+        print(f"{PROG}: warning: {' '.join(str(warning.message).split())}", file=sys.stderr)
+    return robot
+
+
+# --- formation ---------------------------------------------------------------------------------
+
+
+def _add_formation(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "formation",
+        help="print the formation h0 where the robot starts; write a CSV trajectory template from there",
+        description="Print the task value at the start configuration (the robot's home, or --q0): "
+        "h0 = [c_x, c_y, c_z, d, theta, phi] with units, and sigma_min of the task Jacobian. With "
+        "--csv-template, write a CSV trajectory (header t,x,y,z,d,theta,phi) that starts at h0 and "
+        "moves the point of interest 0.2 m along x, to edit and give to 'dualmm simulate --trajectory'.",
+    )
+    group = parser.add_argument_group("robot")
+    add_robot_arguments(group)
+    parser.add_argument(
+        "--angles",
+        choices=ANGLE_CONVENTIONS,
+        default="spherical",
+        help="formation angles (default: spherical)",
+    )
+    parser.add_argument("--csv-template", type=Path, metavar="FILE", help="write a CSV trajectory from h0")
+    parser.set_defaults(run=_run_formation)
+
+
+TEMPLATE_DISPLACEMENT = (0.2, 0.0, 0.0)
+"""Motion [m] of the point of interest in the CSV template (then held 2 s)."""
+
+
+def _run_formation(args: argparse.Namespace) -> int:
+    from .home import task_sigma_min
+    from .trajectories import line, to_csv
+
+    robot = robot_from_args(args)
+    q0 = start_from_args(args, robot)
+    h0 = Formation(robot, args.angles).coordinates(q0)
+    origin = "--q0" if args.q0 else f"home ({robot.spec.home['method'] if robot.spec else 'given'})"
+    sigma = task_sigma_min(robot, q0)
+    lines = [f"{robot.name}: nq = {robot.nq}, nv = {robot.nv}, start: {origin}, angles {args.angles}"]
+    lines += [f"  {label:<6} {value: .6f} {unit}" for label, value, unit in zip(TASK_LABELS, h0, TASK_UNITS)]
+    lines.append("  sigma_min(J) " + ("singular" if sigma is None else f"{sigma:.4g}"))
+    lines.append("h0 = " + ",".join(f"{value:.9g}" for value in h0))
+    if args.csv_template is not None:
+        trajectory = line(h0, TEMPLATE_DISPLACEMENT, speed=0.05)
+        path = to_csv(trajectory, args.csv_template, np.arange(0.0, trajectory.duration + 0.25, 0.5))
+        lines.append(f"wrote {path}: {trajectory.duration:g} s from h0 (edit it, then --trajectory {path})")
+    print("\n".join(lines))
+    return 0
 
 
 # --- hooks to the viewer (dualmm/viewer.py, optional) ---------------------------------------
@@ -425,6 +574,7 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     _add_simulate(subparsers)
     _add_view(subparsers)
+    _add_formation(subparsers)
     _add_sweep(subparsers)
     return parser
 

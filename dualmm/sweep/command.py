@@ -1,4 +1,4 @@
-"""``dualmm sweep``: a grid of closed-loop runs with Monte Carlo draws, on Dask.
+"""dualmm sweep: a grid of closed-loop runs with Monte Carlo draws, on Dask.
 
     dualmm sweep --gains 0.5,0.7,0.9 --periods 0.01,0.02 --solvers min_norm,qp --out out/sweep
     dualmm sweep --trajectories paper,circle --samples 20 --seed 1 --q0-noise 0.05 --noise 1e-4

@@ -60,7 +60,10 @@ def _link(name: str, mesh: str | None) -> str:
             f'\n    <collision><origin xyz="0 0 0" rpy="0 0 0"/><geometry>'
             f'<mesh filename="package://youbot_description/meshes/{mesh}_convex.dae"/></geometry></collision>'
         )
-    return f'  <link name="{name}">\n    <inertial><mass value="0.5"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>{geometry}\n  </link>\n'
+    inertial = (
+        '<inertial><mass value="0.5"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>'
+    )
+    return f'  <link name="{name}">\n    {inertial}</inertial>{geometry}\n  </link>\n'
 
 
 def _joint(name, kind, parent, child, xyz=(0, 0, 0), rpy=(0, 0, 0), axis=None, limits=None, speed=None):
@@ -69,7 +72,10 @@ def _joint(name, kind, parent, child, xyz=(0, 0, 0), rpy=(0, 0, 0), axis=None, l
     if axis is not None:
         text += f'    <axis xyz="{_v(axis)}"/>\n'
     if limits is not None:
-        text += f'    <limit effort="9.5" velocity="{speed:.10g}" lower="{limits[0]:.10g}" upper="{limits[1]:.10g}"/>\n'
+        lower, upper = limits
+        text += (
+            f'    <limit effort="9.5" velocity="{speed:.10g}" lower="{lower:.10g}" upper="{upper:.10g}"/>\n'
+        )
     elif speed is not None:
         text += f'    <limit effort="30" velocity="{speed:.10g}"/>\n'
     return text + "  </joint>\n"
@@ -80,8 +86,15 @@ def _arm(name: str, xyz: tuple[float, ...], rpy: tuple[float, ...]) -> str:
     text += _link(f"{name}_link_0", "youbot_arm/arm0")
     for i, (joint, origin, orientation, axis, lower, upper) in enumerate(ARM, start=1):
         text += _joint(
-            f"{name}_{joint}", "revolute", f"{name}_link_{i - 1}", f"{name}_link_{i}",
-            origin, orientation, axis, (lower, upper), math.pi / 2,
+            f"{name}_{joint}",
+            "revolute",
+            f"{name}_link_{i - 1}",
+            f"{name}_link_{i}",
+            origin,
+            orientation,
+            axis,
+            (lower, upper),
+            math.pi / 2,
         )
         text += _link(f"{name}_link_{i}", f"youbot_arm/arm{i}")
     return text
@@ -92,28 +105,45 @@ def _gripper(name: str, parent: str) -> str:
     text += _link(f"{name}_palm_link", "youbot_gripper/palm")
     for side, y, yaw in (("l", 0.008, math.pi), ("r", -0.008, 0.0)):
         text += _joint(
-            f"{name}_finger_joint_{side}", "prismatic", f"{name}_palm_link", f"{name}_finger_link_{side}",
-            (0.004, y, 0.046), (0, 0, yaw), (0, -1, 0), (0.0, FINGER_LIMIT), 0.1,
+            f"{name}_finger_joint_{side}",
+            "prismatic",
+            f"{name}_palm_link",
+            f"{name}_finger_link_{side}",
+            (0.004, y, 0.046),
+            (0, 0, yaw),
+            (0, -1, 0),
+            (0.0, FINGER_LIMIT),
+            0.1,
         )
         text += _link(f"{name}_finger_link_{side}", "youbot_gripper/finger")
     return text
 
 
 def urdf() -> str:
-    text = '<?xml version="1.0" ?>\n<!-- expanded from robots/youbot_dual_arm.urdf.xacro (youbot_description) -->\n'
+    text = '<?xml version="1.0" ?>\n'
+    text += "<!-- expanded from robots/youbot_dual_arm.urdf.xacro (youbot_description) -->\n"
     text += '<robot name="youbot">\n'
     text += _link("base_footprint", None)
     text += _joint("base_footprint_joint", "fixed", "base_footprint", "base_link")
     text += _link("base_link", "youbot_base/base")
     for corner, x, y in (("fl", 1, 1), ("fr", 1, -1), ("bl", -1, 1), ("br", -1, -1)):
         text += _joint(
-            f"caster_joint_{corner}", "continuous", "base_link", f"caster_link_{corner}",
-            (0.228 * x, 0.158 * y, -0.034), axis=(0, 0, 1), speed=10.0,
+            f"caster_joint_{corner}",
+            "continuous",
+            "base_link",
+            f"caster_link_{corner}",
+            (0.228 * x, 0.158 * y, -0.034),
+            axis=(0, 0, 1),
+            speed=10.0,
         )
         text += _link(f"caster_link_{corner}", None)
         text += _joint(
-            f"wheel_joint_{corner}", "continuous", f"caster_link_{corner}", f"wheel_link_{corner}",
-            axis=(0, 1, 0), speed=10.0,
+            f"wheel_joint_{corner}",
+            "continuous",
+            f"caster_link_{corner}",
+            f"wheel_link_{corner}",
+            axis=(0, 1, 0),
+            speed=10.0,
         )
         text += _link(f"wheel_link_{corner}", None)
     text += _joint("plate_joint", "fixed", "base_link", "plate_link", (-0.159, 0, 0.046))
@@ -131,7 +161,9 @@ def main() -> None:
     (ROOT / "robots").mkdir(parents=True, exist_ok=True)
     text = urdf()
     (ROOT / "robots" / "youbot_dual_arm.urdf").write_text(text)
-    for mesh in sorted({line.split("meshes/")[1].split('"')[0] for line in text.splitlines() if "meshes/" in line}):
+    for mesh in sorted(
+        {line.split("meshes/")[1].split('"')[0] for line in text.splitlines() if "meshes/" in line}
+    ):
         path = ROOT / "meshes" / mesh
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(MESH)
