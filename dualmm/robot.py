@@ -669,8 +669,9 @@ def _add_tool_frames(model: pin.Model, tools: Sequence[str | ToolFrame]) -> tupl
         if isinstance(tool, str):
             if not model.existFrame(tool):
                 raise UnknownFrameError(
-                    f"unknown tool frame {tool!r}; give it as (name, parent link, offset) to add it, or "
-                    f"name one of the model's frames: {', '.join(frame.name for frame in model.frames)}"
+                    f"unknown frame {tool!r} for a tool; the model has: "
+                    + ", ".join(frame.name for frame in model.frames)
+                    + "; or add it as (name, parent link, offset)"
                 )
             continue
         if model.existFrame(tool.name):
