@@ -3,14 +3,12 @@
 from __future__ import annotations
 
 import json
-import os
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_process import run_dualmm
 
 from dualmm import Formation, NumericalMethodsController, line, simulate
 from dualmm.home import task_sigma_min
@@ -19,14 +17,6 @@ from dualmm.robot_file import RobotFileError, load_robot_file
 PACKAGE = Path(__file__).parent / "data" / "youbot_description"
 ROBOT_FILE = PACKAGE / "robots" / "youbot_dual_arm.toml"
 REPO = Path(__file__).parent.parent
-
-
-def _dualmm(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    """``dualmm ARGS`` in a subprocess, from ``cwd``, on this checkout."""
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
-    return subprocess.run(
-        [sys.executable, "-m", "dualmm", *args], capture_output=True, text=True, timeout=600, cwd=cwd, env=env
-    )
 
 
 def test_real_youbot_from_its_robot_file_tracks_under_qp_within_limits():
@@ -109,7 +99,7 @@ def test_each_mistake_in_a_robot_file_is_one_error_naming_the_key(tmp_path, old,
     with pytest.raises(RobotFileError) as error:
         load_robot_file(path)
     assert message in str(error.value) and str(path) in str(error.value)
-    run = _dualmm("formation", "--robot", str(path), cwd=tmp_path)  # the same line from the CLI
+    run = run_dualmm("formation", "--robot", str(path), cwd=tmp_path)  # the same line from the CLI
     assert run.returncode == 2 and run.stdout == ""
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("dualmm: error:") and message in lines[0], run.stderr
@@ -121,29 +111,15 @@ def test_robot_file_home_is_kept_and_reported_in_summary(tmp_path):
     path = folder / "robots" / "mine.toml"
     path.write_text(GOOD)
     out = tmp_path / "out"
-    run = _dualmm(
-        "simulate",
-        "--robot",
-        str(path),
-        "--solver",
-        "qp",
-        "--trajectory",
-        "line",
-        "--duration",
-        "1",
-        "--no-plots",
-        "--no-html",
-        "--out",
-        str(out),
-        cwd=tmp_path,
-    )
+    options = "--solver qp --trajectory line --duration 1 --no-plots --no-html".split()
+    run = run_dualmm("simulate", "--robot", str(path), *options, "--out", str(out), cwd=tmp_path)
     assert run.returncode == 0, run.stderr
     home = json.loads((out / "summary.json").read_text())["parameters"]["robot"]["home"]
     assert home["method"] == "well-conditioned" and home["given"] == ["arm_joint_1"]
     assert home["joints"]["arm_joint_1"] == 2.95 and home["sigma_min"] > 0.2
     # the run replays after the robot's folder is gone (the URDF text is in the result)
     shutil.rmtree(folder)
-    view = _dualmm("view", str(out), "--html", str(tmp_path / "replay.html"), cwd=tmp_path)
+    view = run_dualmm("view", str(out), "--html", str(tmp_path / "replay.html"), cwd=tmp_path)
     assert view.returncode == 0, view.stderr
     assert (tmp_path / "replay.html").stat().st_size > 10_000
 
