@@ -29,7 +29,7 @@ from .controller import NumericalMethodsController
 from .errors import DualmmError, InvalidParameterError, SimulationError
 from .formation import ANGLE_CONVENTIONS, Formation
 from .result import Result
-from .robot import Robot, load_robot, load_robot_from_spec
+from .robot import BUNDLED_ROBOTS, Robot, load_robot, load_robot_from_spec
 from .simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
 from .solvers import SOLVERS
 from .trajectories import LIBRARY, Trajectory, load_trajectory
@@ -141,10 +141,11 @@ def add_robot_arguments(group: Any) -> None:
     group.add_argument(
         "--robot",
         default="youbot",
-        metavar="youbot|pr2|baxter|FILE.toml|FILE.urdf",
-        help="the robot: the bundled dual-arm KUKA youBot, PR2 or Baxter from example-robot-data on a "
-        "planar base, a robot description file (TOML: the URDF with its tools, locked joints, home and "
-        "base; see the README), or a URDF whose tool frames are arm1_tool and arm2_tool (default: youbot)",
+        metavar="youbot|youbot5|pr2|baxter|FILE.toml|FILE.urdf",
+        help="the robot: the bundled dual-arm KUKA youBot (4-DOF arms, the paper's), youbot5 (the real "
+        "5-DOF arms with the wrist roll, 13 DOF), PR2 or Baxter from example-robot-data on a planar base, a "
+        "robot description file (TOML: the URDF with its tools, locked joints, home and base; see the "
+        "README), or a URDF whose tool frames are arm1_tool and arm2_tool (default: youbot)",
     )
     group.add_argument(
         "--package-dir",
@@ -203,8 +204,8 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
         DualmmError: an unknown name or a file that cannot be loaded.
     """
     spec = args.robot
-    if spec == "youbot":
-        return load_robot()
+    if spec in BUNDLED_ROBOTS:
+        return load_robot(BUNDLED_ROBOTS[spec][0])
     if spec in EXAMPLE_ROBOT_NAMES:
         from .example_robots import load_example_robot
 
@@ -215,7 +216,8 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
         return load_robot_file(spec)
     if not spec.lower().endswith(".urdf"):
         raise InvalidParameterError(
-            f"--robot must be youbot, {', '.join(EXAMPLE_ROBOT_NAMES)}, a .toml robot file or a .urdf file; "
+            f"--robot must be {', '.join([*BUNDLED_ROBOTS, *EXAMPLE_ROBOT_NAMES])}, a .toml robot file or a "
+            ".urdf file; "
             f"got {spec!r}"
         )
     return load_robot(spec, package_dirs=args.package_dir, visuals=not args.no_visuals)

@@ -37,7 +37,17 @@ from .mecanum import YOUBOT_BASE, MecanumBase
 from .robot_spec import BASE_KINDS, RobotSpec, ToolFrame
 from .urdf import Mimic, MissingMeshError, build_models, check_meshes, read_urdf
 
-__all__ = ["DEFAULT_URDF", "YOUBOT_HOME", "Robot", "ToolFrame", "load_robot", "load_robot_from_spec"]
+__all__ = [
+    "BUNDLED_ROBOTS",
+    "DEFAULT_URDF",
+    "YOUBOT5_HOME",
+    "YOUBOT5_URDF",
+    "YOUBOT_HOME",
+    "Robot",
+    "ToolFrame",
+    "load_robot",
+    "load_robot_from_spec",
+]
 
 DEFAULT_URDF: Path = Path(str(resources.files("dualmm") / "robots" / "youbot_dual.urdf"))
 """The bundled dual-arm youBot, ``robots/youbot_dual.urdf`` (shipped inside the package)."""
@@ -47,6 +57,25 @@ YOUBOT_HOME = {"arm1": (math.pi / 2, 1.3, -1.4, -0.4), "arm2": (math.pi / 2, 1.3
 (q1 = 90°), elbows bent, grippers pitched 29° down. Every joint is ≥ 1.1 rad inside its limits;
 the tools are 0.294 m apart (= 2a), 0.367 m left of the platform axis and 0.274 m above the floor,
 so the carried object is horizontal and parallel to the platform's x axis."""
+
+YOUBOT5_URDF: Path = Path(str(resources.files("dualmm") / "robots" / "youbot_dual_5dof.urdf"))
+"""The bundled dual-arm youBot with the real 5-DOF arms (wrist roll), 13 DOF (DESIGN.md §1b)."""
+
+YOUBOT5_HOME = {
+    "arm1": (math.pi / 2, 1.3, -1.4, -0.4, 0.0),
+    "arm2": (-math.pi / 2, 1.3, -1.4, -0.4, 0.0),
+}
+"""Home joint angles [rad] of the 5-DOF youBot: the pitches of :data:`YOUBOT_HOME`, both arms turned
+to the platform's left (arm 2 is mounted yawed 180°, so its q1 is −90°), wrists unrolled. The tools
+are 0.294 m apart, 0.400 m left of the platform axis, at the same height: the object is horizontal
+and parallel to the platform's x axis."""
+
+BUNDLED_ROBOTS: dict[str, tuple[Path, Mapping[str, Any]]] = {
+    "youbot": (DEFAULT_URDF, YOUBOT_HOME),
+    "youbot5": (YOUBOT5_URDF, YOUBOT5_HOME),
+}
+"""The URDFs shipped with dualmm by name (``--robot``), with their home configurations; both get the
+youBot's mecanum base."""
 
 UNIT_COMPLEX_TOLERANCE = 1e-6
 """Largest accepted |cos² + sin² − 1| of the [cos, sin] pairs of q (planar and continuous joints)."""
@@ -426,8 +455,9 @@ def load_robot(
 
     Args:
         path: the URDF (ROS conventions: meters, radians, ``package://`` meshes, a xacro expanded
-            to URDF); None loads the bundled dual-arm youBot (``robots/youbot_dual.urdf``). A
-            file with the bundled robot's content is the bundled robot wherever it lies.
+            to URDF); None loads the bundled dual-arm youBot (``robots/youbot_dual.urdf``). The
+            bundled URDFs (:data:`BUNDLED_ROBOTS`) get their home and the youBot's mecanum base; a
+            file with a bundled robot's content is that robot wherever it lies.
         tools: the two tool frames (arm 1, arm 2), whose midpoint is the point of interest: each
             the name of a frame of the URDF, or ``(name, parent, offset)`` (or a
             :class:`~dualmm.robot_spec.ToolFrame`) to add a frame at ``offset`` [m] in the frame of
@@ -468,7 +498,7 @@ def load_robot(
     """
     document = read_urdf(DEFAULT_URDF if path is None else path)
     source = _bundled_source(document.sha256)
-    youbot = source == "youbot"
+    youbot = source in BUNDLED_ROBOTS  # a bundled youBot: its home and mecanum base
     tool_args = _tool_arguments(tools)
     dirs = [Path(d).expanduser().resolve() for d in package_dirs]
     search = dirs + example_robot_data_share_dirs()
@@ -483,7 +513,7 @@ def load_robot(
         positive_finite("default_speed_limit", default_speed_limit),
     )
     given_home = {str(k): float(as_array(f"home[{k!r}]", v, ())) for k, v in (home or {}).items()}
-    preferred = {**(_youbot_home_by_name() if youbot else {}), **given_home}
+    preferred = {**(_home_by_name(BUNDLED_ROBOTS[source][1]) if youbot else {}), **given_home}
     locks = _lock_values(model, document.mimics, locked_joints, preferred)
     if locks:
         ids = [model.getJointId(name) for name in locks]
@@ -511,7 +541,7 @@ def load_robot(
 
     if free <= set(start):
         robot.home = robot.configuration(joints=start)
-        method = "given" if free <= set(given_home) else "youbot"
+        method = "given" if free <= set(given_home) else source
     else:
         robot.home = well_conditioned_home(robot, fixed=start)
         method = "well-conditioned"
@@ -591,8 +621,8 @@ def load_robot_from_spec(spec: RobotSpec | Mapping[str, Any], *, visuals: bool |
 
 def _spec_urdf(spec: RobotSpec) -> Path:
     """Where the URDF of ``spec`` is on this machine (see :func:`load_robot_from_spec`)."""
-    if spec.source == "youbot":
-        return DEFAULT_URDF
+    if spec.source in BUNDLED_ROBOTS:
+        return BUNDLED_ROBOTS[spec.source][0]
     if spec.source in ("pr2", "baxter"):
         from .example_robots import example_robot_urdf
 
@@ -624,7 +654,9 @@ def _bundled_hashes() -> dict[str, str]:
     """sha256 of each bundled URDF → its name (example robots only if example-robot-data is there)."""
     from .example_robots import EXAMPLE_ROBOTS, example_robot_urdf
 
-    hashes = {hashlib.sha256(DEFAULT_URDF.read_bytes()).hexdigest(): "youbot"}
+    hashes = {
+        hashlib.sha256(path.read_bytes()).hexdigest(): name for name, (path, _) in BUNDLED_ROBOTS.items()
+    }
     for name in EXAMPLE_ROBOTS:
         try:
             hashes[hashlib.sha256(example_robot_urdf(name).read_bytes()).hexdigest()] = name
@@ -637,10 +669,9 @@ def _bundled_source(sha256: str) -> str:
     return _bundled_hashes().get(sha256, "urdf")
 
 
-def _youbot_home_by_name() -> dict[str, float]:
-    return {
-        f"{arm}_joint{i + 1}": value for arm, values in YOUBOT_HOME.items() for i, value in enumerate(values)
-    }
+def _home_by_name(home: Mapping[str, Sequence[float]]) -> dict[str, float]:
+    """A bundled home ({"arm1": angles, "arm2": angles}) by joint name (arm1_joint1, ...)."""
+    return {f"{arm}_joint{i + 1}": value for arm, values in home.items() for i, value in enumerate(values)}
 
 
 def _tool_arguments(tools: Sequence[ToolArgument]) -> list[str | ToolFrame]:

@@ -6,7 +6,7 @@ it after the install moved: a bundled robot by name, any other by the URDF text 
 
 JSON form (every key always present)::
 
-    {"name": "youbot_dual", "source": "youbot" | "pr2" | "baxter" | "urdf",
+    {"name": "youbot_dual", "source": "youbot" | "youbot5" | "pr2" | "baxter" | "urdf",
      "urdf": "/path/it/was/loaded/from.urdf", "urdf_sha256": "…", "urdf_text": "…" | null,
      "tools": ["arm1_tool", "arm2_tool"],
      "tool_frames": [{"name": "arm1_tool", "parent": "arm_link_5", "offset": [0, 0, 0.0875]}, …],
@@ -15,7 +15,7 @@ JSON form (every key always present)::
               "wheel_speed_limit": …} | {"kind": "omni"} | {"kind": "none"},
      "platform_speed_limits": [0.8, 0.8, 1.2], "default_speed_limit": 3.14…,
      "package_dirs": ["/abs/dir", …], "visuals": true,
-     "home": {"method": "youbot" | "given" | "well-conditioned", "sigma_min": 0.37,
+     "home": {"method": "youbot" | "youbot5" | "given" | "well-conditioned", "sigma_min": 0.37,
               "given": ["arm_joint_1"], "joints": {"arm_joint_1": 2.95, …}}}
 """
 
@@ -36,7 +36,7 @@ BASE_KINDS = ("mecanum", "omni", "none")
 """Platform kinds: four mecanum wheels (wheel speeds and their limit), an omnidirectional platform
 without a wheel model (platform speed limits only), none (a fixed base: platform speed limits 0)."""
 
-SOURCES = ("youbot", "pr2", "baxter", "urdf")
+SOURCES = ("youbot", "youbot5", "pr2", "baxter", "urdf")
 """Where a robot's URDF comes from: a bundled robot (recognised by content) or a user's file."""
 
 BaseKind = Literal["mecanum", "omni", "none"]
