@@ -230,7 +230,7 @@ def simulate(
         "angles": task.angles if isinstance(task, FormationTask) else None,
         "integrator": integrator,
         "trajectory": {"name": trajectory.name, **trajectory.parameters},
-        "robot": {"name": robot.name, "urdf": str(robot.urdf_path), "tools": list(robot.tools)},
+        "robot": robot.record(),  # enough to rebuild it: load_robot_from_spec
         "task": {
             "name": type(task).__name__,
             "labels": list(task.labels),
