@@ -11,6 +11,7 @@ solvers → plants → simulation → results, plots, viewer, CLI, sweeps.
 
 from __future__ import annotations
 
+from . import _numba_cache  # noqa: F401  first: sets numba's cache folder before any kernel loads
 from .analytic import AnalyticModel
 from .angles import wrap_angle
 from .configuration import Configuration
