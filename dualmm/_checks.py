@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ._kernels import all_finite
+from ._compile import all_finite
 from .errors import InvalidArrayError, InvalidParameterError
 
 
@@ -17,7 +17,7 @@ def as_array(name: str, value: npt.ArrayLike, shape: tuple[int | None, ...]) -> 
 
     Cheap on the control loop's small arrays (about 0.5 µs): an array already of the exact shape
     skips the generic shape test, and finiteness is one compiled pass
-    (:func:`dualmm._kernels.all_finite`); the offending index is looked up only for the message.
+    (:func:`dualmm._compile.all_finite`); the offending index is looked up only for the message.
 
     Raises:
         InvalidArrayError: wrong shape, not numeric, or NaN/inf entries.
