@@ -150,6 +150,11 @@ class Robot:
         [cos, sin] pair for a continuous joint)."""
         return self._joint_idx_q.copy()
 
+    @property
+    def unit_pairs(self) -> npt.NDArray[np.int64]:
+        """Indices into q of the first entry of every [cos, sin] pair (the heading ψ, continuous joints)."""
+        return self._unit_pairs.copy()
+
     def frame_id(self, frame: int | str) -> int:
         """The Pinocchio id of a frame given by name (or its id, returned as it is).
 
@@ -238,7 +243,7 @@ class Robot:
         if array is None or array.shape != (self.nq,):
             array = as_array("q", q, (self.nq,))
         # one compiled pass: finiteness, then the unit pairs
-        code, i = _configuration_error(array, self._unit_pairs, UNIT_COMPLEX_TOLERANCE)
+        code, i = configuration_error(array, self._unit_pairs, UNIT_COMPLEX_TOLERANCE)
         if code == _NOT_FINITE:
             raise InvalidArrayError(f"q must be finite; got {array[i]} at index ({i},)")
         if code == _OFF_CIRCLE:
@@ -426,11 +431,11 @@ def load_robot(
     )
 
 
-_NOT_FINITE, _OFF_CIRCLE = 1, 2  # codes of _configuration_error
+_NOT_FINITE, _OFF_CIRCLE = 1, 2  # codes of configuration_error
 
 
 @compiled
-def _configuration_error(
+def configuration_error(
     q: npt.NDArray[np.float64], pair_starts: npt.NDArray[np.int64], tolerance: float
 ) -> tuple[int, int]:
     """(_NOT_FINITE, i) if q[i] is NaN/inf, else (_OFF_CIRCLE, i) for the first [cos, sin] pair

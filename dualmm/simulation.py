@@ -24,22 +24,26 @@ import sys
 import time
 from collections import deque
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, Protocol, cast
 
 import numpy as np
 import numpy.typing as npt
 
+from . import _fused_step as fused
 from ._checks import as_array, positive_finite
 from ._compile import all_finite
+from ._fused_step import FusedStep
 from .configuration import Configuration
-from .controller import Controller, DescribedController
+from .controller import Controller, DescribedController, NumericalMethodsController
 from .errors import DualmmError, InvalidParameterError, UnknownFrameError
 from .limits import Limit, VelocityBounds, default_limits
 from .plants import IdealPlant, Integrator, Plant, check_integrator, integrate
 from .result import Result
 from .robot import Robot
 from .solvers import STATUSES
+from .solvers.base import singular_task_error
 from .tasks import FormationTask, Task, check_angles
+from .tasks._formation_kernels import raise_if_singular
 from .trajectories import Trajectory
 
 __all__ = ["DEFAULT_GAINS", "DEFAULT_PERIOD", "HALTED", "PROGRESS_MIN_STEPS", "simulate"]
@@ -152,75 +156,30 @@ def simulate(
     stuck_index = None if stuck_joint is None else _velocity_index(robot, stuck_joint)
     rng = np.random.default_rng(seed)
 
+    fused_options = _fused_options(task, controller, plant) if not uses_limits else None
     n_rows = max(1, round(duration / period)) + 1  # K states, K − 1 steps
     hd = trajectory.sample(np.arange(n_rows + 1) * period)  # (K + 1, dim): hd(k) and hd(k+1)
     Q = np.empty((n_rows, robot.nq))
     V = np.zeros((n_rows, robot.nv))
     H = np.empty((n_rows, task.dim))
     statuses = np.full(n_rows, HALTED, dtype=f"<U{max(map(len, [*STATUSES, HALTED]))}")
-    measured: deque[tuple[Configuration, npt.NDArray[np.float64], npt.NDArray[np.float64]]] = deque(
-        maxlen=delay_steps + 1
-    )
-    sent: deque[npt.NDArray[np.float64]] = deque(maxlen=delay_steps)  # commands since measured[0]
     bar = _progress_bar(n_rows, progress)
-    bar_stride = max(1, n_rows // 200)
-
     plant.reset(robot, q0, period)
     for limit in limits:
         limit.reset(np.zeros(robot.nv))
-    rows, status, reason = 0, "completed", ""
-    q_k = q0
+    Q[0] = q0
+    if fused_options is not None and noise_std is None and not delay_steps and stuck_index is None:
+        step: _Steps = _FusedSteps(
+            robot, task, controller, plant, fused_options, Q, V, H, hd, statuses, period
+        )
+    else:
+        step = _SeamSteps(
+            robot, task, controller, limits, plant, Q, V, H, hd, statuses, period, model_integrator,
+            noise_std, rng, delay_steps, stuck_index,
+        )  # fmt: skip
     start = time.perf_counter()
-    k = 0
-    try:
-        for k in range(n_rows):
-            t_k = k * period
-            try:
-                configuration = Configuration(robot, q_k)  # the finite-state check of the step
-                h_k, J_k = task.compute(configuration)
-                Q[k], H[k] = q_k, h_k
-                rows = k + 1  # the state is recorded; v(k) = 0 unless the command succeeds
-                measured.append((configuration, h_k, J_k))
-                configuration_seen, h_seen, J_seen = measured[0]
-                if noise_std is not None:
-                    h_seen = h_seen + noise_std * rng.standard_normal(task.dim)
-                bounds = None
-                if uses_limits:
-                    at = (
-                        configuration
-                        if not sent
-                        else _predicted(robot, configuration_seen, sent, period, model_integrator)
-                    )
-                    bounds = VelocityBounds.combine([limit.compute(at, period) for limit in limits])
-                solution = controller.step(configuration_seen, task, h_seen, J_seen, hd[k], hd[k + 1], bounds)
-                v_k = solution.v
-                if delay_steps:
-                    sent.append(v_k)
-                if stuck_index is not None:
-                    v_k = np.array(v_k, dtype=np.float64)
-                    v_k[stuck_index] = 0.0
-                if not all_finite(np.asarray(v_k, dtype=np.float64).ravel()):
-                    raise _NonFinite(f"the command v is not finite: {np.asarray(v_k)!r}")
-                V[k], statuses[k] = v_k, solution.status
-                if k + 1 < n_rows:
-                    q_k, v_applied = plant.step(q_k, V[k].copy(), period)
-                    V[k] = v_applied
-                    for limit in limits:
-                        limit.update(v_applied)
-            except (DualmmError, _NonFinite) as exc:
-                status = "stopped"
-                reason = f"t = {t_k:.6g} s (step {k}): {type(exc).__name__}: {exc}"
-                break
-            if callback is not None:
-                callback(k, t_k, Q[k], V[k])
-            if bar is not None and k % bar_stride == 0:
-                bar.update(min(bar_stride, n_rows - bar.n))
-    except KeyboardInterrupt:  # Ctrl-C: keep what was done, say where it ended
-        status = "interrupted"
-        reason = f"t = {k * period:.6g} s (step {k}): interrupted by the user (KeyboardInterrupt)"
-    finally:
-        if bar is not None:
-            bar.close()
+    status, reason = _run(step, n_rows, period, callback, Q, V, bar)
+    step.close()
     wall_time = time.perf_counter() - start
     parameters = {
         "period": period,
@@ -248,12 +207,217 @@ def simulate(
         },
         "q0": q0.tolist(),
     }
+    rows = step.rows
     series = (Q[:rows], V[:rows], H[:rows], hd[:rows], statuses[:rows])
     return _record(robot, task, *series, parameters, status, reason, wall_time, plant.records())
 
 
 class _NonFinite(Exception):
     """Internal: the loop produced a non-finite value."""
+
+
+class _Steps(Protocol):
+    """One period of a run: records row k of Q, V, H, statuses and the next state Q[k + 1].
+
+    ``rows`` is the number of recorded rows (k + 1 once the state of step k is recorded).
+    """
+
+    rows: int
+
+    def __call__(self, k: int) -> None:
+        """Step k. Raises DualmmError or _NonFinite when the step fails."""
+
+    def close(self) -> None:
+        """After the last step: complete the records."""
+
+
+def _run(
+    step: _Steps,
+    n_rows: int,
+    period: float,
+    callback: Callback | None,
+    Q: npt.NDArray[np.float64],
+    V: npt.NDArray[np.float64],
+    bar: Any,
+) -> tuple[str, str]:
+    """Every step, the callback and the progress bar; (status, reason) at the end."""
+    bar_stride = max(1, n_rows // 200)
+    k = 0
+    try:
+        for k in range(n_rows):
+            try:
+                step(k)
+            except (DualmmError, _NonFinite) as exc:
+                return "stopped", f"t = {k * period:.6g} s (step {k}): {type(exc).__name__}: {exc}"
+            if callback is not None:
+                callback(k, k * period, Q[k], V[k])
+            if bar is not None and k % bar_stride == 0:
+                bar.update(min(bar_stride, n_rows - bar.n))
+    except KeyboardInterrupt:  # Ctrl-C: keep what was done, say where it ended
+        return (
+            "interrupted",
+            f"t = {k * period:.6g} s (step {k}): interrupted by the user (KeyboardInterrupt)",
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    return "completed", ""
+
+
+class _SeamSteps:
+    """The loop of seams: configuration → task → limits (when used) → controller.step → plant.step."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        task: Task,
+        controller: Controller,
+        limits: list[Limit],
+        plant: Plant,
+        Q: npt.NDArray[np.float64],
+        V: npt.NDArray[np.float64],
+        H: npt.NDArray[np.float64],
+        hd: npt.NDArray[np.float64],
+        statuses: npt.NDArray[np.str_],
+        period: float,
+        integrator: Integrator,
+        noise_std: npt.NDArray[np.float64] | None,
+        rng: np.random.Generator,
+        delay_steps: int,
+        stuck_index: int | None,
+    ) -> None:
+        self.robot, self.task, self.controller, self.limits, self.plant = (
+            robot,
+            task,
+            controller,
+            limits,
+            plant,
+        )
+        self.Q, self.V, self.H, self.hd, self.statuses = Q, V, H, hd, statuses
+        self.period, self.integrator = period, integrator
+        self.noise_std, self.rng, self.delay_steps, self.stuck_index = (
+            noise_std,
+            rng,
+            delay_steps,
+            stuck_index,
+        )
+        self.uses_limits = bool(controller.uses_limits)
+        self.measured: deque[tuple[Configuration, npt.NDArray[np.float64], npt.NDArray[np.float64]]] = deque(
+            maxlen=delay_steps + 1
+        )
+        self.sent: deque[npt.NDArray[np.float64]] = deque(maxlen=delay_steps)  # commands since measured[0]
+        self.rows = 0
+
+    def close(self) -> None:
+        """Nothing to complete: every step recorded its row."""
+
+    def __call__(self, k: int) -> None:
+        robot, period, Q, V = self.robot, self.period, self.Q, self.V
+        configuration = Configuration(robot, Q[k])  # the finite-state check of the step
+        h_k, J_k = self.task.compute(configuration)
+        self.H[k] = h_k
+        self.rows = k + 1  # the state is recorded; v(k) = 0 unless the command succeeds
+        self.measured.append((configuration, h_k, J_k))
+        configuration_seen, h_seen, J_seen = self.measured[0]
+        if self.noise_std is not None:
+            h_seen = h_seen + self.noise_std * self.rng.standard_normal(self.task.dim)
+        bounds = None
+        if self.uses_limits:
+            at = configuration
+            if self.sent:  # a delay: the limits hold at the state the commands sent since lead to
+                at = _predicted(robot, configuration_seen, self.sent, period, self.integrator)
+            bounds = VelocityBounds.combine([limit.compute(at, period) for limit in self.limits])
+        solution = self.controller.step(
+            configuration_seen, self.task, h_seen, J_seen, self.hd[k], self.hd[k + 1], bounds
+        )
+        v_k = solution.v
+        if self.delay_steps:
+            self.sent.append(v_k)
+        if self.stuck_index is not None:
+            v_k = np.array(v_k, dtype=np.float64)
+            v_k[self.stuck_index] = 0.0
+        if not all_finite(np.asarray(v_k, dtype=np.float64).ravel()):
+            raise _NonFinite(f"the command v is not finite: {np.asarray(v_k)!r}")
+        V[k], self.statuses[k] = v_k, solution.status
+        if k + 1 < Q.shape[0]:
+            Q[k + 1], v_applied = self.plant.step(Q[k].copy(), V[k].copy(), period)
+            V[k] = v_applied
+            for limit in self.limits:
+                limit.update(v_applied)
+
+
+def _fused_options(
+    task: Task, controller: Controller, plant: Plant
+) -> tuple[npt.NDArray[np.float64] | None, float] | None:
+    """(M⁻¹ diagonal or None, σ threshold) when the run is the paper's loop that
+    :mod:`dualmm._fused_step` compiles — the formation task itself, a NumericalMethodsController
+    whose ``step`` is not overridden and whose solver declares a minimum-norm right inverse, the
+    ideal plant itself — else None."""
+    if type(task) is not FormationTask or type(plant) is not IdealPlant:
+        return None
+    if not isinstance(controller, NumericalMethodsController):
+        return None
+    if type(controller).step is not NumericalMethodsController.step:
+        return None
+    return controller.solver.minimum_norm_weights()
+
+
+class _FusedSteps:
+    """The paper's loop, one compiled call a step (:class:`dualmm._fused_step.FusedStep`)."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        task: Task,
+        controller: Controller,
+        plant: Plant,
+        options: tuple[npt.NDArray[np.float64] | None, float],
+        Q: npt.NDArray[np.float64],
+        V: npt.NDArray[np.float64],
+        H: npt.NDArray[np.float64],
+        hd: npt.NDArray[np.float64],
+        statuses: npt.NDArray[np.str_],
+        period: float,
+    ) -> None:
+        # what _fused_options let through: the formation task, Eq. (10)'s controller, the ideal plant
+        task, controller = cast(FormationTask, task), cast(NumericalMethodsController, controller)
+        plant = cast(IdealPlant, plant)
+        weights_inverse, threshold = options
+        rates = controller.gains_for(task.dim) / period
+        euler = plant.integrator == "euler"
+        self.kernel = FusedStep(
+            robot, Q, V, H, hd, task.angles, period, rates, weights_inverse, threshold, euler
+        )
+        self.robot, self.angles, self.solver_name, self.threshold = (
+            robot,
+            task.angles,
+            controller.solver.name,
+            threshold,
+        )
+        self.Q, self.V, self.statuses = Q, V, statuses
+        self.rows = self.solved = 0
+        self._step = self.kernel.__call__
+
+    def __call__(self, k: int) -> None:
+        code, detail, value = self._step(k)
+        if code:
+            self._fail(k, code, detail, value)
+        self.rows = self.solved = k + 1
+
+    def _fail(self, k: int, code: int, detail: int, value: float) -> None:
+        """Raise the error of a failed step (the state of step k recorded unless it is singular)."""
+        if code == fused.NOT_FINITE_STATE:
+            self.robot.check_configuration(self.Q[k])  # raises, naming the entry
+        if code == fused.SINGULAR_FORMATION:
+            raise_if_singular(detail, value, self.angles)
+        self.rows = k + 1
+        if code == fused.SINGULAR_JACOBIAN:
+            raise singular_task_error(value, self.threshold, self.solver_name)
+        raise _NonFinite(f"the command v is not finite: {self.V[k]!r}")
+
+    def close(self) -> None:
+        """Every solved step's status is "ok" (the minimum-norm solution)."""
+        self.statuses[: self.solved] = "ok"
 
 
 def _predicted(

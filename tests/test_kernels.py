@@ -11,7 +11,7 @@ from dualmm.angles import angle_rows_array, wrap, wrap_angle, wrapped_difference
 from dualmm.controller import NumericalMethodsController
 from dualmm.errors import InvalidArrayError, SingularFormationError, SingularTaskError
 from dualmm.limits.velocity_bounds import VelocityBounds, bounds_violation
-from dualmm.robot import _configuration_error
+from dualmm.robot import configuration_error
 from dualmm.solvers import _kernels as kernels
 from dualmm.solvers.base import right_inverse
 from dualmm.solvers.problem import VelocityProblem
@@ -156,15 +156,15 @@ def test_configuration_error_finds_non_finite_entries_and_broken_unit_pairs():
     q = np.zeros(10)
     q[2], q[3] = math.cos(0.3), math.sin(0.3)
     q[7], q[8] = math.cos(-2.0), math.sin(-2.0)
-    assert _configuration_error(q, pairs, 1e-6) == (0, 0)
+    assert configuration_error(q, pairs, 1e-6) == (0, 0)
     bad = q.copy()
     bad[7:9] *= 1.0 + 1e-5  # |cos² + sin² − 1| ≈ 2e-5 > 1e-6
-    assert _configuration_error(bad, pairs, 1e-6) == (2, 7)
-    assert _configuration_error(bad, pairs, 1e-4) == (0, 0)
+    assert configuration_error(bad, pairs, 1e-6) == (2, 7)
+    assert configuration_error(bad, pairs, 1e-4) == (0, 0)
     for value in (np.nan, np.inf, -np.inf):
         bad = q.copy()
         bad[5] = value
-        assert _configuration_error(bad, pairs, 1e-6) == (1, 5)
+        assert configuration_error(bad, pairs, 1e-6) == (1, 5)
 
 
 def test_wrap_matches_the_closed_form_and_the_interval():
@@ -252,3 +252,23 @@ def test_formation_task_reports_the_first_singularity_of_the_batch():
     P2[1] = [1e-8, 0.0, 0.0]  # too close (checked before vertical)
     with pytest.raises(SingularFormationError, match="1e-08 m apart"):
         formation.formation_task_batch(P1=P1, P2=P2, J1=J1, J2=J2, angles="spherical")
+
+
+def test_certified_regularity_never_passes_a_singular_gram_and_passes_a_regular_one():
+    from dualmm.solvers._kernels import certainly_regular, cholesky
+
+    rng = np.random.default_rng(11)
+    L = np.empty((6, 6))
+    for _ in range(300):
+        Qm, _ = np.linalg.qr(rng.standard_normal((6, 6)))
+        eigenvalues = 10.0 ** rng.uniform(-14, 1, 6)
+        G = Qm @ np.diag(eigenvalues) @ Qm.T
+        G = 0.5 * (G + G.T)
+        if not cholesky(G, L):
+            continue
+        np.testing.assert_allclose(L @ L.T, G, rtol=1e-10, atol=1e-12 * eigenvalues.max())
+        for threshold in (1e-6, 1e-3, 1e-1):
+            if certainly_regular(L, threshold):  # a proof: σ_min = √λ_min ≥ threshold
+                assert np.sqrt(eigenvalues.min()) >= threshold * (1 - 1e-9)
+            if np.sqrt(eigenvalues.min()) >= 3 * threshold:  # λ_min ≥ 9 thr² ≥ 6 thr² ⇒ trace(G⁻¹) ≤ 1/thr²
+                assert certainly_regular(L, threshold)

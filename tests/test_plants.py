@@ -25,3 +25,22 @@ def test_ideal_plant_applies_the_command_with_the_robots_integrator(robot, integ
 def test_unknown_integrator_refused():
     with pytest.raises(InvalidParameterError, match="integrator"):
         IdealPlant("rk4")
+
+
+@pytest.mark.parametrize("robot_name", ["youbot", "pr2"])
+@pytest.mark.parametrize("integrator", ["lie", "euler"])
+def test_compiled_integrator_gives_the_bits_of_pinocchio(robot, robot_name, integrator):
+    from dualmm.example_robots import load_example_robot
+    from dualmm.plants.ideal import integrate_into, joint_table
+
+    robot = robot if robot_name == "youbot" else load_example_robot(robot_name)
+    rng = np.random.default_rng(1)
+    joints = joint_table(robot)
+    out = np.empty(robot.nq)
+    for _ in range(500):
+        q, v = robot.random_configuration(rng), rng.normal(size=robot.nv)
+        integrate_into(q, v, 0.05, integrator == "euler", joints, out)
+        np.testing.assert_array_equal(out, robot.integrate(q, v, 0.05, method=integrator))
+    v[2] = 0.0  # no rotation: the exponential's limit
+    integrate_into(q, v, 0.05, False, joints, out)
+    np.testing.assert_array_equal(out, robot.integrate(q, v, 0.05))

@@ -471,3 +471,54 @@ def test_simulate_refuses_components_of_the_wrong_kind(robot, h0):
         simulate(robot, controller, paper(h0), limits=[None])  # type: ignore[list-item]
     with pytest.raises(InvalidParameterError, match="Trajectory"):
         simulate(robot, controller, h0)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("robot_name", "options", "solver_options"),
+    [
+        ("youbot", {}, {}),
+        (
+            "youbot",
+            {"angles": "paper", "integrator": "euler"},
+            {"solver": "weighted", "weights": [4.0] * 3 + [1.0] * 8},
+        ),
+        ("pr2", {}, {}),
+    ],
+)
+def test_compiled_step_gives_the_loop_of_seams(robot, robot_name, options, solver_options):
+    """The paper's loop in one compiled call a step is the loop of seams: same rows, same bits."""
+    from dualmm import simulation
+    from dualmm.example_robots import load_example_robot
+    from dualmm.plants import IdealPlant
+    from dualmm.tasks import FormationTask, TaskStack
+
+    robot = robot if robot_name == "youbot" else load_example_robot(robot_name)
+    angles = options.get("angles", "spherical")
+    h0 = Formation(robot, angles).coordinates(robot.home)
+    controller = NumericalMethodsController(0.05, 0.9, **solver_options)
+    task = FormationTask(robot, angles)
+    assert simulation._fused_options(task, controller, IdealPlant()) is not None
+    assert simulation._fused_options(TaskStack([task]), controller, IdealPlant()) is None
+    compiled = simulate(robot, controller, paper(h0), duration=6.0, **options)
+    seams = simulate(robot, controller, paper(h0), duration=6.0, task=TaskStack([task]), **options)
+    assert compiled.status == seams.status == "completed"
+    for name in ("q", "v", "h", "e"):
+        np.testing.assert_allclose(getattr(compiled, name), getattr(seams, name), rtol=0, atol=1e-14)
+    np.testing.assert_array_equal(compiled.solver_status, seams.solver_status)
+
+
+def test_compiled_step_stops_as_the_loop_of_seams_on_a_singular_jacobian(robot, h0):
+    from dualmm.solvers import MinNormSolver
+    from dualmm.tasks import FormationTask, TaskStack
+
+    controller = NumericalMethodsController(0.05, 0.9, solver=MinNormSolver(singular_threshold=0.371))
+    upward = line(h0, (0.0, 0.0, 0.3), speed=0.1)  # σ_min: 0.37107 at the start, 0.3709 after 2 s
+    runs = [
+        simulate(robot, controller, upward, duration=2.0, task=task)
+        for task in (FormationTask(robot), TaskStack([FormationTask(robot)]))
+    ]
+    for result in runs:
+        assert result.status == "stopped" and "SingularTaskError" in result.reason
+    assert runs[0].reason == runs[1].reason
+    np.testing.assert_array_equal(runs[0].q, runs[1].q)
+    assert runs[0].solver_status[-1] == HALTED and len(runs[0].t) > 10  # σ_min falls below 0.371 late

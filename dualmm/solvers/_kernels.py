@@ -32,7 +32,7 @@ _NONE.setflags(write=False)
 
 
 @compiled
-def _gram(J: FloatArray, inverse: FloatArray, weighted: bool, G: FloatArray) -> None:
+def gram_kernel(J: FloatArray, inverse: FloatArray, weighted: bool, G: FloatArray) -> None:
     """G = J M⁻¹ Jᵀ (m, m) into ``G`` for J (m, nv), M⁻¹ = diag(inverse) if ``weighted`` else I."""
     m, nv = J.shape
     for i in range(m):
@@ -49,28 +49,13 @@ def _gram(J: FloatArray, inverse: FloatArray, weighted: bool, G: FloatArray) -> 
 
 
 @compiled
-def _right_inverse(
-    J: FloatArray,
-    G: FloatArray,
-    b: FloatArray,
-    inverse: FloatArray,
-    weighted: bool,
-    secondary: FloatArray,
-    has_secondary: bool,
-    v: FloatArray,
-) -> bool:
-    """v = v0 + M⁻¹Jᵀ G⁻¹ (b − J v0) into ``v`` (nv,) by a Cholesky solve of the symmetric (m, m) G;
-    False (v untouched) when G is not numerically positive definite (a pivot ≤ 0)."""
-    m, nv = J.shape
-    y = np.empty(m)  # b − J v0, then G⁻¹(b − J v0)
-    for i in range(m):
-        total = b[i]
-        if has_secondary:
-            for k in range(nv):
-                total -= J[i, k] * secondary[k]
-        y[i] = total
-    L = np.zeros((m, m))  # G = L Lᵀ
+def cholesky(G: FloatArray, L: FloatArray) -> bool:
+    """G = L Lᵀ into the lower triangle of ``L`` (m, m) (the rest zeroed); False when G is not
+    numerically positive definite (a pivot ≤ 0)."""
+    m = G.shape[0]
     for j in range(m):
+        for i in range(j):
+            L[i, j] = 0.0
         pivot = G[j, j]
         for k in range(j):
             pivot -= L[j, k] * L[j, k]
@@ -82,6 +67,29 @@ def _right_inverse(
             for k in range(j):
                 total -= L[i, k] * L[j, k]
             L[i, j] = total / L[j, j]
+    return True
+
+
+@compiled
+def cholesky_solve(
+    J: FloatArray,
+    L: FloatArray,
+    b: FloatArray,
+    inverse: FloatArray,
+    weighted: bool,
+    secondary: FloatArray,
+    has_secondary: bool,
+    y: FloatArray,
+    v: FloatArray,
+) -> None:
+    """v = v0 + M⁻¹Jᵀ G⁻¹ (b − J v0) into ``v`` (nv,) with G = L Lᵀ (``y`` (m,): workspace)."""
+    m, nv = J.shape
+    for i in range(m):  # y = b − J v0
+        total = b[i]
+        if has_secondary:
+            for k in range(nv):
+                total -= J[i, k] * secondary[k]
+        y[i] = total
     for i in range(m):  # L y = y, then Lᵀ y = y, in place
         total = y[i]
         for k in range(i):
@@ -99,11 +107,49 @@ def _right_inverse(
         if weighted:
             total *= inverse[k]
         v[k] = total + secondary[k] if has_secondary else total
+
+
+@compiled
+def certainly_regular(L: FloatArray, threshold: float) -> bool:
+    """Whether σ_min ≥ threshold for certain, from the Cholesky factor of G = L Lᵀ alone:
+    λ_min(G) ≥ 1 / trace(G⁻¹) = 1 / ‖L⁻¹‖²_F (the eigenvalues of G are positive), so
+    ‖L⁻¹‖²_F · threshold² ≤ 1 proves it. False means "not proven" (the caller then computes σ_min)."""
+    m = L.shape[0]
+    total = 0.0
+    column = np.empty(m)
+    for j in range(m):  # column j of L⁻¹: L x = e_j by forward substitution
+        for i in range(m):
+            value = 1.0 if i == j else 0.0
+            for k in range(j, i):
+                value -= L[i, k] * column[k]
+            column[i] = value / L[i, i] if i >= j else 0.0
+            total += column[i] * column[i]
+    return total * threshold * threshold <= 1.0
+
+
+@compiled
+def _right_inverse(
+    J: FloatArray,
+    G: FloatArray,
+    b: FloatArray,
+    inverse: FloatArray,
+    weighted: bool,
+    secondary: FloatArray,
+    has_secondary: bool,
+    v: FloatArray,
+) -> bool:
+    """v = v0 + M⁻¹Jᵀ G⁻¹ (b − J v0) into ``v`` (nv,) by a Cholesky solve of the symmetric (m, m) G;
+    False (v untouched) when G is not numerically positive definite (a pivot ≤ 0)."""
+    m = J.shape[0]
+    L = np.empty((m, m))
+    if not cholesky(G, L):
+        return False
+    cholesky_solve(J, L, b, inverse, weighted, secondary, has_secondary, np.empty(m), v)
     return True
 
 
 @compiled
-def _smallest_singular_value(G: FloatArray) -> float:
+def smallest_singular_value_kernel(G: FloatArray) -> float:
     """√(smallest eigenvalue of the symmetric G), clamped at 0 (LAPACK ``syevd``)."""
     return math.sqrt(max(np.linalg.eigvalsh(G)[0], 0.0))
 
@@ -122,8 +168,8 @@ def _minimum_norm(
     """G, σ_min, then (σ_min ≥ threshold) the Cholesky solve into ``v``: (σ_min, v computed?)."""
     m = J.shape[0]
     G = np.empty((m, m))
-    _gram(J, inverse, weighted, G)
-    sigma_min = _smallest_singular_value(G)
+    gram_kernel(J, inverse, weighted, G)
+    sigma_min = smallest_singular_value_kernel(G)
     if sigma_min < threshold:
         return sigma_min, False
     return sigma_min, _right_inverse(J, G, b, inverse, weighted, secondary, has_secondary, v)
@@ -195,13 +241,13 @@ def _stack_bounds(
 def gram(*, J: FloatArray, weights_inverse: FloatArray | None = None) -> FloatArray:
     """G = J M⁻¹ Jᵀ (m, m) for J (m, nv); M⁻¹ = diag(weights_inverse), I when None."""
     G = np.empty((J.shape[0], J.shape[0]))
-    _gram(J, _NONE if weights_inverse is None else weights_inverse, weights_inverse is not None, G)
+    gram_kernel(J, _NONE if weights_inverse is None else weights_inverse, weights_inverse is not None, G)
     return G
 
 
 def smallest_singular_value(*, G: FloatArray) -> float:
     """σ_min of a matrix whose Gram matrix is the symmetric G: √(smallest eigenvalue), clamped at 0."""
-    return _smallest_singular_value(G)
+    return smallest_singular_value_kernel(G)
 
 
 def right_inverse(

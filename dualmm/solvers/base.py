@@ -49,6 +49,14 @@ class Solver(ABC):
             InvalidArrayError: the problem does not fit the solver's options (e.g. weights of another nv).
         """
 
+    def minimum_norm_weights(self) -> tuple[npt.NDArray[np.float64] | None, float] | None:
+        """(diagonal of M⁻¹ or None for M = I, σ_min threshold) if, on a problem without bounds and
+        without a secondary velocity, this solver returns exactly the minimum-M-norm solution
+        v = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹b and raises :class:`SingularTaskError` when σ_min(J M^(-1/2)) is below
+        the threshold; None otherwise (the default). The closed loop then runs the compiled step
+        of :mod:`dualmm._fused_step`."""
+        return None
+
     def __repr__(self) -> str:
         options = ", ".join(
             f"{key}={value!r}" for key, value in vars(self).items() if not key.startswith("_")

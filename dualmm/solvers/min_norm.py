@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from typing import ClassVar
 
+import numpy as np
+import numpy.typing as npt
+
 from .base import (
     DEFAULT_SINGULAR_THRESHOLD,
     Solver,
@@ -35,6 +38,10 @@ class MinNormSolver(Solver):
 
     def __init__(self, singular_threshold: float = DEFAULT_SINGULAR_THRESHOLD) -> None:
         self.singular_threshold = check_singular_threshold(singular_threshold)
+
+    def minimum_norm_weights(self) -> tuple[npt.NDArray[np.float64] | None, float]:
+        """(None, threshold): Eq. (11) itself."""
+        return (None, self.singular_threshold)
 
     def solve(self, problem: VelocityProblem) -> VelocitySolution:
         """Eq. (11).

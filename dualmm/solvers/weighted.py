@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import ClassVar
 
+import numpy as np
 import numpy.typing as npt
 
 from .base import (
@@ -49,6 +50,10 @@ class WeightedSolver(Solver):
         self.weights = check_weights(weights)
         self._inverse = None if self.weights is None else 1.0 / self.weights  # diagonal of M⁻¹
         self.singular_threshold = check_singular_threshold(singular_threshold)
+
+    def minimum_norm_weights(self) -> tuple[npt.NDArray[np.float64] | None, float]:
+        """(M⁻¹ diagonal, threshold): the weighted minimum norm."""
+        return (self._inverse, self.singular_threshold)
 
     def solve(self, problem: VelocityProblem) -> VelocitySolution:
         """The weighted minimum-norm velocity.

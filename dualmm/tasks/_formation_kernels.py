@@ -106,7 +106,7 @@ def _regularity(
 
 
 @compiled
-def _verdict(state: npt.NDArray[np.float64]) -> tuple[int, float]:
+def verdict(state: npt.NDArray[np.float64]) -> tuple[int, float]:
     """(code, value) of a folded ``state``: the first failing test in the order of the codes."""
     for code in (_TOO_CLOSE, _VERTICAL, _OFF_PLANE):
         if state[2 * code - 2] != 0.0:
@@ -157,7 +157,7 @@ def _gradients_kernel(
         rx, ry, rz = R[k, 0], R[k, 1], R[k, 2]
         d, _, _, rho2, d2 = _segment(rx, ry, rz, convention, True, grad[k])
         _regularity(state, rx, d, rho2, d2, convention, min_distance, min_sine)
-    return _verdict(state)
+    return verdict(state)
 
 
 @compiled
@@ -202,7 +202,7 @@ def _task_batch_kernel(
     grad = np.empty((3, 3))
     for k in range(P1.shape[0]):
         task_into(P1[k], P2[k], J1[k], J2[k], convention, state, grad, H[k], J[k])
-    return _verdict(state)
+    return verdict(state)
 
 
 @compiled
@@ -218,7 +218,7 @@ def _task_one_kernel(
     """:func:`task_into` for one formation (no batch axes)."""
     state = np.array([0.0, np.inf, 0.0, np.inf, 0.0, np.inf])
     task_into(p1, p2, J1, J2, convention, state, np.empty((3, 3)), h, J)
-    return _verdict(state)
+    return verdict(state)
 
 
 # --- the typed wrappers ------------------------------------------------------------------------

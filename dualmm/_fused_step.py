@@ -1,0 +1,210 @@
+"""The paper's closed-loop step compiled in one call: tool kinematics from Pinocchio's joint Jacobians,
+the formation h and J (Eq. (4), (6)), b of Eq. (10), the minimum-(M-)norm solve (Eq. (11)), the
+state update, logged.
+
+:func:`dualmm.simulation.simulate` runs it when the run is the paper's loop — the formation task, a
+controller of Eq. (10) whose solver declares a minimum-norm right inverse
+(:meth:`dualmm.solvers.Solver.minimum_norm_weights`), the ideal plant, no perturbation — and the
+loop of seams otherwise. Per step Python calls ``pinocchio.computeJointJacobians`` and this kernel.
+The kernel reads the tools' frame Jacobians from ``data.J`` (the joint Jacobians in the world
+frame; the columns of each tool's support only) shifted to the tool point,
+``J_lin = J_lin,world + ω × p`` (what ``getFrameJacobian(..., LOCAL_WORLD_ALIGNED)`` computes),
+runs the same formation, Eq. (10) and Cholesky kernels as the seams, and integrates with
+:func:`dualmm.plants.ideal.integrate_into` (Pinocchio's arithmetic). The singularity test of
+Eq. (11) is certified from the Cholesky factor (:func:`dualmm.solvers._kernels.certainly_regular`);
+σ_min itself is computed only when that proof fails.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from ._compile import compiled
+from .controller import _task_velocity_kernel
+from .plants.ideal import integrate_into, joint_table
+from .robot import UNIT_COMPLEX_TOLERANCE, Robot, configuration_error
+from .solvers._kernels import (
+    certainly_regular,
+    cholesky,
+    cholesky_solve,
+    gram_kernel,
+    smallest_singular_value_kernel,
+)
+from .tasks._formation_kernels import AngleConvention, convention_code, task_into, verdict
+
+__all__ = [
+    "NOT_FINITE_COMMAND",
+    "NOT_FINITE_STATE",
+    "OK",
+    "SINGULAR_FORMATION",
+    "SINGULAR_JACOBIAN",
+    "FusedStep",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+OK, SINGULAR_FORMATION, SINGULAR_JACOBIAN, NOT_FINITE_COMMAND, NOT_FINITE_STATE = 0, 1, 2, 3, 4  # step codes
+
+_ANGLE_ROWS = np.array([4, 5], dtype=np.int64)  # the formation's θ, φ
+
+
+# layout of the kernel's float constants: [T0, threshold, convention, weighted, euler, 6 tool offsets,
+# 6 rates W/T0, 2 nv support flags, nv diagonal of M⁻¹ (when weighted)]
+_PERIOD, _THRESHOLD, _CONVENTION, _WEIGHTED, _EULER, _OFFSETS = 0, 1, 2, 3, 4, 5
+_RATES = _OFFSETS + 6
+_SUPPORT = _RATES + 6
+
+
+@compiled
+def _step(
+    k: int,
+    Q: FloatArray,
+    V: FloatArray,
+    H: FloatArray,
+    HD: FloatArray,
+    J_world: FloatArray,
+    t1: FloatArray,
+    R1: FloatArray,
+    t2: FloatArray,
+    R2: FloatArray,
+    constants: FloatArray,
+    joints: npt.NDArray[np.int64],
+    unit_pairs: npt.NDArray[np.int64],
+    work: FloatArray,
+) -> tuple[int, int, float]:
+    """Step k on the state Q[k] whose joint Jacobians are in ``J_world`` (6, nv) and whose tools'
+    parent joints are placed at (t1, R1), (t2, R2): H[k], V[k] and, unless k is the last row,
+    Q[k + 1] = Q[k] ⊕ T0 v(k). Returns (code, detail, value): OK; NOT_FINITE_STATE (Q[k] non-finite
+    or a [cos, sin] pair off the unit circle, the test of ``Robot.check_configuration``);
+    SINGULAR_FORMATION (the formation code and value of
+    :func:`dualmm.tasks._formation_kernels.verdict`); SINGULAR_JACOBIAN (value σ_min);
+    NOT_FINITE_COMMAND."""
+    nv = V.shape[1]
+    if configuration_error(Q[k], unit_pairs, UNIT_COMPLEX_TOLERANCE)[0] != 0:
+        return NOT_FINITE_STATE, 0, 0.0
+    period, threshold = constants[_PERIOD], constants[_THRESHOLD]
+    convention, weighted = int(constants[_CONVENTION]), constants[_WEIGHTED] != 0.0
+    offsets = constants[_OFFSETS:_RATES].reshape(2, 3)
+    rates = constants[_RATES:_SUPPORT]
+    support = constants[_SUPPORT : _SUPPORT + 2 * nv].reshape(2, nv)
+    weights_inverse = constants[_SUPPORT + 2 * nv :]
+    points = work[0:6].reshape(2, 3)  # p1, p2 [m], world
+    J_tools = work[6 : 6 + 6 * nv].reshape(2, 3, nv)  # translational frame Jacobians
+    J = work[6 + 6 * nv : 6 + 12 * nv].reshape(6, nv)
+    base = 6 + 12 * nv
+    G = work[base : base + 36].reshape(6, 6)
+    L = work[base + 36 : base + 72].reshape(6, 6)
+    grad = work[base + 72 : base + 81].reshape(3, 3)
+    state = work[base + 81 : base + 87]
+    b = work[base + 87 : base + 93]
+    y = work[base + 93 : base + 99]
+    for tool in range(2):
+        t, R = (t1, R1) if tool == 0 else (t2, R2)  # the placement of the tool's parent joint
+        offset, p = offsets[tool], points[tool]
+        for i in range(3):
+            p[i] = R[i, 0] * offset[0] + R[i, 1] * offset[1] + R[i, 2] * offset[2] + t[i]
+        for j in range(nv):
+            if support[tool, j] == 0.0:
+                for i in range(3):
+                    J_tools[tool, i, j] = 0.0
+                continue
+            wx, wy, wz = J_world[3, j], J_world[4, j], J_world[5, j]
+            J_tools[tool, 0, j] = J_world[0, j] - (p[1] * wz - p[2] * wy)
+            J_tools[tool, 1, j] = J_world[1, j] - (p[2] * wx - p[0] * wz)
+            J_tools[tool, 2, j] = J_world[2, j] - (p[0] * wy - p[1] * wx)
+    state[0], state[1], state[2], state[3], state[4], state[5] = 0.0, np.inf, 0.0, np.inf, 0.0, np.inf
+    h = H[k]
+    task_into(points[0], points[1], J_tools[0], J_tools[1], convention, state, grad, h, J)
+    code, value = verdict(state)
+    if code != 0:
+        return SINGULAR_FORMATION, code, value
+    _task_velocity_kernel(h, HD[k], HD[k + 1], _ANGLE_ROWS, period, rates, b)
+    gram_kernel(J, weights_inverse, weighted, G)
+    if not (cholesky(G, L) and certainly_regular(L, threshold)):
+        sigma_min = smallest_singular_value_kernel(G)
+        if sigma_min < threshold or not cholesky(G, L):
+            return SINGULAR_JACOBIAN, 0, sigma_min
+    v = V[k]
+    cholesky_solve(J, L, b, weights_inverse, weighted, weights_inverse, False, y, v)  # no secondary
+    for i in range(nv):
+        if not math.isfinite(v[i]):
+            return NOT_FINITE_COMMAND, 0, 0.0
+    if k + 1 < Q.shape[0]:
+        integrate_into(Q[k], v, period, constants[_EULER] != 0.0, joints, Q[k + 1])
+    return OK, 0, 0.0
+
+
+class FusedStep:
+    """The compiled step of one run: ``pinocchio.computeJointJacobians``, then :func:`_step`.
+
+    Args:
+        robot: the robot (its model and data are used).
+        Q, V, H, HD: the run's (K, nq), (K, nv), (K, 6) records and (K + 1, 6) desired values.
+        angles: the formation's angle convention.
+        period: T0 [s].
+        rates: W / T0 (6,) [1/s].
+        weights_inverse: the diagonal of M⁻¹ (nv,), or None for M = I.
+        threshold: σ_min below which J is singular.
+        euler: integrate by Eq. (5) forward Euler instead of on SE(2).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        Q: FloatArray,
+        V: FloatArray,
+        H: FloatArray,
+        HD: FloatArray,
+        angles: AngleConvention,
+        period: float,
+        rates: FloatArray,
+        weights_inverse: FloatArray | None,
+        threshold: float,
+        euler: bool,
+    ) -> None:
+        model, data = robot.model, robot.data
+        self.model, self.data, self.Q = model, data, Q
+        frames = robot.tool_frame_ids
+        joints = [model.frames[frame].parentJoint for frame in frames]
+        support = np.zeros((2, model.nv))
+        for tool, joint in enumerate(joints):
+            while joint > 0:  # the joints from the root to the tool's parent move it
+                joint_model = model.joints[joint]
+                support[tool, joint_model.idx_v : joint_model.idx_v + joint_model.nv] = 1.0
+                joint = model.parents[joint]
+        scalars = [period, threshold, convention_code(angles), weights_inverse is not None, euler]
+        constants = np.concatenate(
+            [
+                scalars,
+                np.concatenate([model.frames[frame].placement.translation for frame in frames]),
+                rates,
+                support.ravel(),
+                np.zeros(0) if weights_inverse is None else weights_inverse,
+            ]
+        )
+        # data.J and the joint placements are views: Pinocchio keeps these buffers in place, so
+        # they follow every update
+        self._arguments = (
+            Q,
+            V,
+            H,
+            HD,
+            data.J,
+            data.oMi[joints[0]].translation,
+            data.oMi[joints[0]].rotation,
+            data.oMi[joints[1]].translation,
+            data.oMi[joints[1]].rotation,
+            constants,
+            joint_table(robot),
+            robot.unit_pairs,
+            np.empty(6 + 12 * model.nv + 99),  # the kernel's workspace
+        )
+
+    def __call__(self, k: int) -> tuple[int, int, float]:
+        """Step k: (code, detail, value) of :func:`_step`."""
+        pin.computeJointJacobians(self.model, self.data, self.Q[k])
+        return _step(k, *self._arguments)
