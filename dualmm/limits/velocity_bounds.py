@@ -48,6 +48,24 @@ class VelocityBounds:
     linear_upper: npt.NDArray[np.float64]
 
     def __post_init__(self) -> None:
+        if _is_float_vector(self.lower) and self.A.__class__ is np.ndarray and self.A.ndim == 2:
+            lower, upper, A = self.lower, self.upper, self.A
+            linear_lower, linear_upper = self.linear_lower, self.linear_upper
+            if (  # float64 arrays of fitting shapes already: only the values are left to check
+                _is_float_vector(upper)
+                and _is_float_vector(linear_lower)
+                and _is_float_vector(linear_upper)
+                and A.dtype == np.float64
+                and upper.shape == lower.shape
+                and A.shape[1] == lower.shape[0]
+                and linear_lower.shape == linear_upper.shape == (A.shape[0],)
+            ):
+                code, index = _bounds_error(lower, upper, A.reshape(-1), linear_lower, linear_upper)
+                if code:
+                    raise InvalidArrayError(
+                        _bounds_message(code, index, lower, upper, A.reshape(-1), linear_lower, linear_upper)
+                    )
+                return
         lower = _float_array("lower", self.lower)
         if lower.ndim != 1:
             raise InvalidArrayError(f"lower must be a vector; got shape {lower.shape}")
@@ -109,14 +127,14 @@ class VelocityBounds:
         nv = bounds[0].nv
         if any(b.nv != nv for b in bounds):
             raise InvalidArrayError(f"cannot combine bounds of nv {[b.nv for b in bounds]}")
-        lower = np.maximum.reduce([b.lower for b in bounds])
-        upper = np.minimum.reduce([b.upper for b in bounds])
+        lower, upper = bounds[0].lower.copy(), bounds[0].upper.copy()
+        for other in bounds[1:]:
+            np.maximum(lower, other.lower, out=lower)
+            np.minimum(upper, other.upper, out=upper)
         with_rows = [b for b in bounds if b.A.shape[0]]
-        if len(with_rows) == 1:  # the rows of one limit: shared, not copied
-            rows = with_rows[0]
+        if len(with_rows) <= 1:  # no rows, or the rows of one limit: shared, not copied
+            rows = with_rows[0] if with_rows else bounds[0]
             return VelocityBounds(lower, upper, rows.A, rows.linear_lower, rows.linear_upper)
-        if not with_rows:
-            return VelocityBounds(lower, upper, bounds[0].A, bounds[0].linear_lower, bounds[0].linear_upper)
         return VelocityBounds(
             lower,
             upper,
@@ -139,6 +157,11 @@ def bounds_violation(bounds: VelocityBounds, v: npt.NDArray[np.float64]) -> floa
     """:meth:`VelocityBounds.violation` of a float64 (nv,) v, computed without checking v (a
     solver's own result); NaN in v gives NaN."""
     return _violation(v, bounds.lower, bounds.upper, bounds.A, bounds.linear_lower, bounds.linear_upper)
+
+
+def _is_float_vector(value: object) -> bool:
+    """Whether ``value`` is a 1-D float64 numpy array."""
+    return value.__class__ is np.ndarray and value.dtype == np.float64 and value.ndim == 1  # type: ignore[attr-defined]
 
 
 def _float_array(name: str, value: npt.ArrayLike) -> npt.NDArray[np.float64]:
