@@ -30,7 +30,7 @@ from dualmm.controller import NumericalMethodsController
 from dualmm.formation import Formation
 from dualmm.limits import Limit, VelocityBounds, default_limits
 from dualmm.robot import Robot
-from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD
+from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
 from dualmm.trajectories import paper
 
 SOLVER_OPTIONS: dict[str, dict[str, Any]] = {
@@ -98,6 +98,22 @@ def closed_loop(
     return run
 
 
+def simulated(
+    robot: Robot, solver: str, steps: int, period: float = DEFAULT_PERIOD, **scenario: Any
+) -> Callable[[], Any]:
+    """f(): ``simulate`` over ``steps`` periods of the paper scenario (``scenario``: options of
+    :func:`dualmm.trajectories.paper`) with ``solver`` — the trusted loop with its checks at entry and
+    its Result record, logging included; per call, the time of the whole run."""
+    h0 = Formation(robot).coordinates(robot.home)
+    trajectory = paper(h0, **scenario)
+    controller = NumericalMethodsController(period, DEFAULT_GAINS, solver=solver, **SOLVER_OPTIONS[solver])
+
+    def run() -> Any:
+        return simulate(robot, controller, trajectory, duration=steps * period, progress=False)
+
+    return run
+
+
 def numpy_floor(robot: Robot, hd: np.ndarray, period: float = DEFAULT_PERIOD) -> Callable[[], np.ndarray]:
     """f(): the min_norm closed loop written flat — the same maths (Eq. (4), (6), (10), (11), spherical
     angles, ``pinocchio.integrate``) with no argument check, no intermediate object and LAPACK called
@@ -157,6 +173,7 @@ def run(robot: Robot, steps: int, repeat: int, period: float = DEFAULT_PERIOD) -
     visited = loops["min_norm"]()  # (K, nq) the states the min_norm loop goes through
     bare = bare_pinocchio_calls(robot)
     contenders = {f"step_{solver}": function for solver, function in loops.items()}
+    contenders["simulate_min_norm"] = simulated(robot, "min_norm", steps, period)
     contenders["bare_pinocchio"] = loop(lambda i: bare(visited[i]), steps)
     floor = numpy_floor(robot, hd, period)
     floor_deviation = float(np.max(np.abs(floor() - visited)))  # the same loop: equal to round-off

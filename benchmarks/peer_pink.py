@@ -9,8 +9,10 @@ limit and the velocity limit of the model's joints (pink's ``ConfigurationLimit`
 daqp through qpsolvers. A pink step is everything it does per period: two ``set_target``,
 ``pink.solve_ik(configuration, tasks, T0, solver="daqp")`` (limit check, QP build, solve) and
 ``configuration.integrate_inplace(v, T0)`` (which also recomputes the Jacobians for the next step),
-like dualmm's step (task, command, integrate). Both loops start from ``robot.home``, timed
-round-robin. Goals: min_norm step ≤ 0.1× pink's step, qp step ≤ 0.33×.
+like dualmm's step: the public per-call step (``dualmm_*``: task, command, integrate) and
+``simulate``'s trusted loop (``simulate_*``, logging and the Result included). Both start from
+``robot.home``, timed round-robin. Goals (issue 11): simulate's min_norm step ≤ 0.05× pink's step,
+its qp step with the bounds active (the fast scenario) ≤ 0.25×.
 
 Along the paper scenario the min-norm velocity satisfies every bound, so dualmm's qp solver
 returns it without running daqp (its status "ok"); the fast scenario (the same path, faster than
@@ -26,7 +28,7 @@ from typing import Any
 import numpy as np
 import pink
 import pinocchio as pin
-from control_step import closed_loop, desired_formation, qp_statuses
+from control_step import closed_loop, desired_formation, qp_statuses, simulated
 from pink.tasks import FrameTask
 from timing import compare
 
@@ -87,6 +89,11 @@ def run(robot: Robot, steps: int, repeat: int, period: float = DEFAULT_PERIOD) -
             "dualmm_qp": closed_loop(robot, "qp", hd, period),
             "pink_daqp_fast": pink_loop(robot, hd_fast, period),
             "dualmm_qp_fast": closed_loop(robot, "qp", hd_fast, period),
+            "simulate_min_norm": simulated(robot, "min_norm", steps, period),
+            "simulate_qp": simulated(robot, "qp", steps, period),
+            "simulate_qp_fast": simulated(
+                robot, "qp", steps, period, duration=duration, length=FAST_SPEED * duration
+            ),
         },
         calls=steps,
         repeat=repeat,

@@ -1,4 +1,5 @@
-"""The goals of issue 7 checked against a run's results, the printed table and the plot."""
+"""The speed and accuracy goals (issues 7 and 11) checked against a run's results, the printed table and
+the plot."""
 
 from __future__ import annotations
 
@@ -7,9 +8,10 @@ from typing import Any
 
 ACCURACY_GOAL = 1e-12
 BATCH_THROUGHPUT_GOAL = 10.0  # analytic batched ≥ 10× the looped Pinocchio path
-STEP_OVER_BARE_GOAL = 6.0  # min_norm step ≤ 6× the bare Pinocchio calls
-MIN_NORM_OVER_PINK_GOAL = 0.1
-QP_OVER_PINK_GOAL = 0.33
+STEP_OVER_BARE_GOAL = 6.0  # the public per-call min_norm step ≤ 6× the bare Pinocchio calls
+SIMULATE_OVER_BARE_GOAL = 3.0  # simulate's min_norm step, logging included, ≤ 3× the bare calls
+MIN_NORM_OVER_PINK_GOAL = 0.05  # simulate's min_norm step ≤ 0.05× pink's step
+QP_OVER_PINK_GOAL = 0.25  # simulate's qp step, bounds active (the fast scenario), ≤ 0.25× pink's
 SIMULATION_GROWTH_GOAL = 1.5  # per-step time, longest run over shortest: flat within the machine's noise
 
 
@@ -36,19 +38,23 @@ def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
         at_least=True,
     )
     add(
-        "min_norm step / bare Pinocchio calls",
+        "simulate min_norm step / bare Pinocchio calls",
+        results["control_step"]["over_bare_pinocchio"]["simulate_min_norm"],
+        SIMULATE_OVER_BARE_GOAL,
+    )
+    add(
+        "public per-call min_norm step / bare Pinocchio calls",
         results["control_step"]["over_bare_pinocchio"]["step_min_norm"],
         STEP_OVER_BARE_GOAL,
     )
     add(
-        "min_norm step / pink step",
-        results["peer_pink"]["over_pink"]["dualmm_min_norm"],
+        "simulate min_norm step / pink step",
+        results["peer_pink"]["over_pink"]["simulate_min_norm"],
         MIN_NORM_OVER_PINK_GOAL,
     )
-    add("qp step / pink step", results["peer_pink"]["over_pink"]["dualmm_qp"], QP_OVER_PINK_GOAL)
     add(
-        "qp step / pink step, bounds active (fast scenario)",
-        results["peer_pink"]["over_pink"]["dualmm_qp_fast"],
+        "simulate qp step / pink step, bounds active (fast scenario)",
+        results["peer_pink"]["over_pink"]["simulate_qp_fast"],
         QP_OVER_PINK_GOAL,
     )
     add(
@@ -154,20 +160,24 @@ def plot(results: dict[str, Any], path: Path) -> None:
 
     ax = axes[1, 0]
     steps = dict(results["control_step"]["per_step"])
+    steps["simulate_qp_fast"] = results["peer_pink"]["per_step"]["simulate_qp_fast"]
     steps["pink_daqp"] = results["peer_pink"]["per_step"]["pink_daqp"]
     names = list(steps)
     colours = {"bare_pinocchio": "grey", "numpy_floor": "tab:olive", "pink_daqp": "tab:red"}
     ax.bar(names, [steps[n]["min_us"] for n in names], color=[colours.get(n, "tab:blue") for n in names])
     pink_us, bare_us = steps["pink_daqp"]["min_us"], steps["bare_pinocchio"]["min_us"]
     for level, label in (
-        (STEP_OVER_BARE_GOAL * bare_us, f"goal min_norm: {STEP_OVER_BARE_GOAL:g}× bare"),
-        (MIN_NORM_OVER_PINK_GOAL * pink_us, f"goal min_norm: {MIN_NORM_OVER_PINK_GOAL:g}× pink"),
-        (QP_OVER_PINK_GOAL * pink_us, f"goal qp: {QP_OVER_PINK_GOAL:g}× pink"),
+        (STEP_OVER_BARE_GOAL * bare_us, f"goal per-call min_norm: {STEP_OVER_BARE_GOAL:g}× bare"),
+        (SIMULATE_OVER_BARE_GOAL * bare_us, f"goal simulate min_norm: {SIMULATE_OVER_BARE_GOAL:g}× bare"),
+        (MIN_NORM_OVER_PINK_GOAL * pink_us, f"goal simulate min_norm: {MIN_NORM_OVER_PINK_GOAL:g}× pink"),
+        (QP_OVER_PINK_GOAL * pink_us, f"goal simulate qp (fast): {QP_OVER_PINK_GOAL:g}× pink"),
     ):
         ax.axhline(level, ls="--", lw=0.8, color="k")
         ax.text(len(names) - 0.5, level, label, fontsize=7, ha="right", va="bottom")
     ax.set_ylabel("µs per control step")
-    ax.set_title("control step (task + command + integrate) vs bare Pinocchio calls and pink", fontsize=9)
+    ax.set_title(
+        "control step (per call; simulate's trusted loop) vs bare Pinocchio calls and pink", fontsize=9
+    )
     ax.tick_params(axis="x", labelsize=8, rotation=20)
 
     ax = axes[1, 1]

@@ -1,8 +1,11 @@
 """Run every dualmm benchmark in one process: print a table, write JSON and a plot.
 
     python benchmarks/run.py              # the full run (a few minutes), results in benchmarks/results/
-    python benchmarks/run.py --quick      # the smoke run CI executes (seconds)
+    python benchmarks/run.py --quick      # the smoke run CI executes (seconds), into a temporary folder
     python benchmarks/run.py --out DIR    # write DIR/latest.json and DIR/latest.png instead
+
+A quick run never writes to benchmarks/results/ (the committed full-run figures): without --out it
+writes to a new temporary folder, whose name it prints.
 
 Sections (see each module's docstring): ``accuracy`` (Pinocchio vs analytic vs finite differences),
 ``jacobians`` (per-configuration speed), ``control_step`` (one period per solver vs the bare
@@ -20,6 +23,7 @@ import os
 import platform
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -123,9 +127,18 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a short smoke run (what CI executes)")
     parser.add_argument(
-        "--out", type=Path, default=BENCHMARKS / "results", help="folder for latest.json and latest.png"
+        "--out",
+        type=Path,
+        help="folder for latest.json and latest.png (default: benchmarks/results/ for the full run, a new "
+        "temporary folder for --quick)",
     )
     args = parser.parse_args(argv)
+    if args.out is None:
+        args.out = (
+            Path(tempfile.mkdtemp(prefix="dualmm-benchmarks-")) if args.quick else BENCHMARKS / "results"
+        )
+    elif args.quick and args.out.resolve() == (BENCHMARKS / "results").resolve():
+        parser.error("--quick does not write to benchmarks/results/ (the full run's figures)")
     results = run(args.quick)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "latest.json").write_text(json.dumps(results, indent=2) + "\n")

@@ -61,12 +61,13 @@ class Configuration:
         J_tools = np.empty((2, 6, model.nv))
         p_tools = np.empty((2, 3))
         R_tools = np.empty((2, 3, 3))
-        for i, frame_id in enumerate(robot.tool_frame_ids):
-            # getFrameJacobian places its frame (data.oMf[frame_id]) on the way
+        for i, (frame_id, (translation, rotation)) in enumerate(
+            zip(robot.tool_frame_ids, robot.tool_placement_views)
+        ):
+            # getFrameJacobian places its frame (data.oMf[frame_id], whose views these are) on the way
             J_tools[i] = pin.getFrameJacobian(model, data, frame_id, _LWA)
-            placement = data.oMf[frame_id]
-            p_tools[i] = placement.translation
-            R_tools[i] = placement.rotation
+            p_tools[i] = translation
+            R_tools[i] = rotation
         for array in (J_tools, p_tools, R_tools):
             array.setflags(write=False)
         self.robot, self.q, self.model, self.data = robot, q, model, data

@@ -103,6 +103,8 @@ class Robot:
         name: the model's name.
         tools: names of the two tool frames (arm 1, arm 2).
         tool_frame_ids: their Pinocchio frame ids.
+        tool_placement_views: ((3,), (3, 3)) translation and rotation of each tool in ``data.oMf``,
+            views that follow every placement update of ``data`` (read them right after one).
         base: mecanum geometry for wheel speeds and the wheel-speed limit, or None.
         platform_speed_limits: (3,) limits on |u_l| [m/s], |u_m| [m/s], |ω| [rad/s].
         arm_joints: names of the joints of each arm (the chain to each tool, less shared joints).
@@ -131,6 +133,10 @@ class Robot:
         self.name = model.name
         self.tools = tools
         self.tool_frame_ids = tuple(_frame_id(model, name) for name in tools)
+        # (translation, rotation) of each tool's placement in data.oMf: views that Pinocchio updates
+        self.tool_placement_views = tuple(
+            (self.data.oMf[fid].translation, self.data.oMf[fid].rotation) for fid in self.tool_frame_ids
+        )
         self.base = base
         self.platform_speed_limits = as_array("platform_speed_limits", platform_speed_limits, (3,))
         self._joints = _one_dof_joints(model)

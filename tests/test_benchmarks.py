@@ -78,5 +78,24 @@ def test_compared_loops_do_the_same_work(quick_results):
     assert peer["pink_final_tool_error_m"] < 0.01  # pink tracked the same tool path
     assert peer["qp_statuses_fast"].get("constrained", 0) > 0  # the fast scenario makes daqp run
     assert set(quick_results["simulation"]["status"].values()) == {"completed"}
+    assert quick_results["peer_pink"]["over_pink"]["simulate_qp_fast"] > 0.0
     goals = {goal["name"]: goal for goal in quick_results["goals"]}
     assert all(goals[f"accuracy {a} {k}"]["met"] for a in ("spherical", "paper") for k in ("J_rel", "h_abs"))
+
+
+def test_a_quick_run_refuses_to_overwrite_the_committed_results():
+    completed = subprocess.run(
+        [
+            sys.executable,
+            str(REPOSITORY / "benchmarks" / "run.py"),
+            "--quick",
+            "--out",
+            str(REPOSITORY / "benchmarks" / "results"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert completed.returncode == 2
+    assert "does not write to benchmarks/results/" in completed.stderr
