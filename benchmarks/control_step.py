@@ -98,6 +98,11 @@ def closed_loop(
     return run
 
 
+PAPER_STEPS = 600
+"""Steps of ``simulate``'s contenders in every run, quick or full: the paper scenario, 30 s at T0 =
+0.05 s (a run's fixed cost, checks and the Result record, is part of its per-step time)."""
+
+
 def simulated(
     robot: Robot, solver: str, steps: int, period: float = DEFAULT_PERIOD, **scenario: Any
 ) -> Callable[[], Any]:
@@ -173,12 +178,13 @@ def run(robot: Robot, steps: int, repeat: int, period: float = DEFAULT_PERIOD) -
     visited = loops["min_norm"]()  # (K, nq) the states the min_norm loop goes through
     bare = bare_pinocchio_calls(robot)
     contenders = {f"step_{solver}": function for solver, function in loops.items()}
-    contenders["simulate_min_norm"] = simulated(robot, "min_norm", steps, period)
+    contenders["simulate_min_norm"] = simulated(robot, "min_norm", PAPER_STEPS, period)
     contenders["bare_pinocchio"] = loop(lambda i: bare(visited[i]), steps)
     floor = numpy_floor(robot, hd, period)
     floor_deviation = float(np.max(np.abs(floor() - visited)))  # the same loop: equal to round-off
     contenders["numpy_floor"] = floor
-    timings = compare(contenders, calls=steps, repeat=repeat)
+    calls = {name: PAPER_STEPS if name.startswith("simulate") else steps for name in contenders}
+    timings = compare(contenders, calls=calls, repeat=repeat)
 
     formation = Formation(robot)
     controller = NumericalMethodsController(period, DEFAULT_GAINS)

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import pink
 import pinocchio as pin
-from control_step import closed_loop, desired_formation, qp_statuses, simulated
+from control_step import PAPER_STEPS, closed_loop, desired_formation, qp_statuses, simulated
 from pink.tasks import FrameTask
 from timing import compare
 
@@ -82,22 +82,21 @@ def run(robot: Robot, steps: int, repeat: int, period: float = DEFAULT_PERIOD) -
         float(np.linalg.norm(p - target.translation))
         for p, target in zip(robot.tool_positions(q_pink), tool_targets(hd[-1:])[0])
     )
-    timings = compare(
-        {
-            "pink_daqp": pink_run,
-            "dualmm_min_norm": closed_loop(robot, "min_norm", hd, period),
-            "dualmm_qp": closed_loop(robot, "qp", hd, period),
-            "pink_daqp_fast": pink_loop(robot, hd_fast, period),
-            "dualmm_qp_fast": closed_loop(robot, "qp", hd_fast, period),
-            "simulate_min_norm": simulated(robot, "min_norm", steps, period),
-            "simulate_qp": simulated(robot, "qp", steps, period),
-            "simulate_qp_fast": simulated(
-                robot, "qp", steps, period, duration=duration, length=FAST_SPEED * duration
-            ),
-        },
-        calls=steps,
-        repeat=repeat,
-    )
+    paper_duration = PAPER_STEPS * period
+    contenders = {
+        "pink_daqp": pink_run,
+        "dualmm_min_norm": closed_loop(robot, "min_norm", hd, period),
+        "dualmm_qp": closed_loop(robot, "qp", hd, period),
+        "pink_daqp_fast": pink_loop(robot, hd_fast, period),
+        "dualmm_qp_fast": closed_loop(robot, "qp", hd_fast, period),
+        "simulate_min_norm": simulated(robot, "min_norm", PAPER_STEPS, period),
+        "simulate_qp": simulated(robot, "qp", PAPER_STEPS, period),
+        "simulate_qp_fast": simulated(
+            robot, "qp", PAPER_STEPS, period, duration=paper_duration, length=FAST_SPEED * paper_duration
+        ),
+    }
+    calls = {name: PAPER_STEPS if name.startswith("simulate") else steps for name in contenders}
+    timings = compare(contenders, calls=calls, repeat=repeat)
     pink_us = timings["pink_daqp"].min_us
     pink_fast_us = timings["pink_daqp_fast"].min_us
     return {

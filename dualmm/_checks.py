@@ -31,11 +31,16 @@ def as_array(name: str, value: npt.ArrayLike, shape: tuple[int | None, ...]) -> 
     if array.shape != shape and not _fits(array.shape, shape):
         raise InvalidArrayError(f"{name} must have shape {_shape(shape)}; got shape {array.shape}")
     if not all_finite(array.ravel()):  # ravel: a view unless the array is not contiguous
-        bad = np.argwhere(~np.isfinite(array))[0]
-        raise InvalidArrayError(
-            f"{name} must be finite; got {array[tuple(bad)]} at index {tuple(int(i) for i in bad)}"
-        )
+        raise not_finite(name, array)
     return array
+
+
+def not_finite(name: str, array: npt.NDArray[np.float64]) -> InvalidArrayError:
+    """The error for an array with a NaN/inf entry, naming the first one and its index."""
+    bad = np.argwhere(~np.isfinite(array))[0]
+    return InvalidArrayError(
+        f"{name} must be finite; got {array[tuple(bad)]} at index {tuple(int(i) for i in bad)}"
+    )
 
 
 def positive_finite(name: str, value: Any) -> float:

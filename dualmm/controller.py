@@ -7,12 +7,13 @@ URDFs, so it runs on any robot and any task with a Jacobian, and on a linear pla
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any, Protocol, cast, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
 
-from ._checks import as_array, positive_finite
+from ._checks import not_finite, positive_finite
 from ._compile import compiled
 from .angles import angle_rows_array, wrap
 from .errors import InvalidArrayError, InvalidParameterError
@@ -164,13 +165,16 @@ class NumericalMethodsController:
                 of another nv than J; angle rows outside [0, m).
             InvalidParameterError: bounds not a VelocityBounds, gains of another length than m.
         """
-        h = as_array("h", h, (None,))
+        h = _vector("h", h)
         m = h.shape[0]
-        hd_now = as_array("hd_now", hd_now, (m,))
-        hd_next = as_array("hd_next", hd_next, (m,))
+        hd_now, hd_next = _vector("hd_now", hd_now, m), _vector("hd_next", hd_next, m)
         jacobian = _rows(J, m)
         rows = _angle_rows(angle_rows, m)
-        b = _task_velocity(h, hd_now, hd_next, rows, self.period, self._rates(m))
+        b = np.empty(m)
+        culprit = _checked_task_velocity(jacobian, h, hd_now, hd_next, rows, self.period, self._rates(m), b)
+        if culprit:  # name the first non-finite input and its entry
+            name, value = (("J", jacobian), ("h", h), ("hd_now", hd_now), ("hd_next", hd_next))[culprit - 1]
+            raise not_finite(name, value)
         # secondary: converted and checked ((nv,), finite) by the problem's constructor
         return VelocityProblem(jacobian, b, bounds, cast("npt.NDArray[np.float64] | None", secondary))
 
@@ -256,6 +260,43 @@ def _task_velocity_kernel(
         b[i] = wrap(b[i])
     for i in range(m):
         b[i] = b[i] / period - gains_over_period[i] * error[i]
+
+
+@compiled
+def _checked_task_velocity(
+    J: npt.NDArray[np.float64],
+    h: npt.NDArray[np.float64],
+    hd_now: npt.NDArray[np.float64],
+    hd_next: npt.NDArray[np.float64],
+    angle_rows: npt.NDArray[np.int64],
+    period: float,
+    gains_over_period: npt.NDArray[np.float64],
+    b: npt.NDArray[np.float64],
+) -> int:
+    """b of Eq. (10) into ``b`` (:func:`_task_velocity_kernel`) after checking that J, h, hd(k),
+    hd(k+1) are finite: 0, or 1, 2, 3, 4 for the first of them that is not (b then unset)."""
+    for i in range(J.shape[0]):
+        for j in range(J.shape[1]):
+            if not math.isfinite(J[i, j]):
+                return 1
+    for code, vector in ((2, h), (3, hd_now), (4, hd_next)):
+        for i in range(vector.shape[0]):
+            if not math.isfinite(vector[i]):
+                return code
+    _task_velocity_kernel(h, hd_now, hd_next, angle_rows, period, gains_over_period, b)
+    return 0
+
+
+def _vector(name: str, value: Any, m: int | None = None) -> npt.NDArray[np.float64]:
+    """``value`` as a float64 vector (of length m if given); finiteness is checked by the caller."""
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidArrayError(f"{name} must be a numeric vector; got {value!r}") from exc
+    if array.ndim != 1 or (m is not None and array.shape[0] != m):
+        expected = "(m,)" if m is None else f"({m},)"
+        raise InvalidArrayError(f"{name} must have shape {expected}; got shape {array.shape}")
+    return array
 
 
 def _task_velocity(

@@ -147,9 +147,9 @@ def simulate(
         )
     settings = controller.settings(task) if isinstance(controller, DescribedController) else {}
     uses_limits = bool(controller.uses_limits)
-    limits = list(default_limits(robot) if limits is None else limits)
-    for limit in limits:
-        _expect("limits[i]", limit, Limit)
+    if limits is None:  # the defaults are built only for a controller that uses them
+        limits = default_limits(robot) if uses_limits else []
+    limits = [_expect("limits[i]", limit, Limit) for limit in limits]
     plant = IdealPlant(model_integrator) if plant is None else _expect("plant", plant, Plant)
     noise_std = _noise(noise, task.dim)
     delay_steps = _delay(delay_steps)

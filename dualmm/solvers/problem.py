@@ -15,6 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._checks import as_array
+from .._compile import all_finite
 from ..errors import InvalidArrayError, InvalidParameterError
 from ..limits.velocity_bounds import VelocityBounds
 
@@ -53,10 +54,22 @@ class VelocityProblem:
     secondary: npt.NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
-        J = as_array("J", self.J, (None, None))
-        object.__setattr__(self, "J", J)
-        object.__setattr__(self, "b", as_array("b", self.b, (J.shape[0],)))
-        self._check_options()
+        J, b = self.J, self.b
+        fast = (  # float64 arrays of fitting shapes: one compiled pass over their values
+            J.__class__ is np.ndarray
+            and b.__class__ is np.ndarray
+            and J.dtype == b.dtype == np.float64
+            and J.ndim == 2
+            and b.shape == (J.shape[0],)
+            and all_finite(J.ravel())
+            and all_finite(b)
+        )
+        if not fast:  # convert, or name the culprit
+            J = as_array("J", self.J, (None, None))
+            object.__setattr__(self, "J", J)
+            object.__setattr__(self, "b", as_array("b", self.b, (J.shape[0],)))
+        if self.bounds is not None or self.secondary is not None:
+            self._check_options()
 
     def _check_options(self) -> None:
         """Check bounds (type, nv) and secondary ((nv,), finite) against J."""
