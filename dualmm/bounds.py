@@ -6,6 +6,7 @@ mecanum wheel-speed limit); the controller consumes them without knowing where t
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import cast
 
@@ -14,7 +15,7 @@ import numpy.typing as npt
 
 from . import _kernels
 from ._checks import as_array
-from .errors import InvalidArrayError
+from .errors import InvalidArrayError, InvalidParameterError
 
 __all__ = ["VelocityBounds"]
 
@@ -81,6 +82,26 @@ class VelocityBounds:
             lower=lower, upper=upper, A=A, linear_lower=linear_lower, linear_upper=linear_upper
         )
         return bounds
+
+    @staticmethod
+    def combine(bounds: Sequence[VelocityBounds]) -> VelocityBounds:
+        """The bounds holding all of ``bounds``: the boxes intersected, the linear rows stacked.
+
+        Raises:
+            InvalidParameterError: no bounds, or bounds of different nv.
+            InvalidArrayError: boxes with no common point.
+        """
+        if not bounds or len({b.nv for b in bounds}) != 1:
+            raise InvalidParameterError(
+                f"combine needs one or more bounds of the same nv; got nv {[b.nv for b in bounds]}"
+            )
+        return VelocityBounds(
+            np.max([b.lower for b in bounds], axis=0),
+            np.min([b.upper for b in bounds], axis=0),
+            np.vstack([b.A for b in bounds]),
+            np.concatenate([b.linear_lower for b in bounds]),
+            np.concatenate([b.linear_upper for b in bounds]),
+        )
 
     @property
     def nv(self) -> int:

@@ -13,6 +13,7 @@ __all__ = [
     "InfeasibleProblemError",
     "InvalidArrayError",
     "InvalidParameterError",
+    "SceneFileError",
     "SimulationError",
     "SingularFormationError",
     "SingularTaskError",
@@ -63,6 +64,11 @@ class InfeasibleProblemError(DualmmError):
 
 class TrajectoryFileError(DualmmError, ValueError):
     """A trajectory CSV file that cannot be read; the message names the file, line and problem."""
+
+
+class SceneFileError(DualmmError, ValueError):
+    """A scene (obstacles) file or table that cannot be read; the message names the file, the
+    obstacle and the key."""
 
 
 class SimulationError(DualmmError):

@@ -1,0 +1,270 @@
+"""Collision avoidance as velocity-damper rows on v: the arms, the platform, the carried object, the scene.
+
+For each checked pair (i, j) of bodies (:class:`~dualmm.collision_model.CollisionModel`), coal gives
+the distance d (signed: < 0 in penetration), the witness points p_i on body i and p_j on body j,
+and the unit normal n from i to j. As the bodies move, ḋ = n · (ṗ_j − ṗ_i) with ṗ the velocity of
+the witness point fixed to its body, so with J_b(p) the (3, nv) translational Jacobian of the point
+p of body b (world-aligned, with respect to v) and u_b the velocity of a moving obstacle:
+
+    ḋ = n · (J_j(p_j) − J_i(p_i)) v + n · (u_j − u_i).
+
+The velocity damper (Faverjon & Tournassoud 1987; the NEO controller of Haviland & Corke 2021,
+mink's ``CollisionAvoidanceLimit``) bounds the approach speed, for every pair closer than the
+influence distance d_i:
+
+    n · (J_j(p_j) − J_i(p_i)) v  ≥  −ξ (d − d_s) / (d_i − d_s) − n · (u_j − u_i)
+
+- d_s, the safety distance [m]: the approach speed falls to 0 there, and a pair closer than d_s
+  is pushed apart (the right side turns positive);
+- d_i, the influence distance [m]: pairs farther away give no row;
+- ξ, the gain [m/s]: the largest approach speed allowed at d_i. The bound is a first-order
+  system on d: d − d_s decays no faster than exp(−t/τ), τ = (d_i − d_s)/ξ.
+
+Per period T0 = dt the linearised distance after the step is d + T0 ḋ ≥ d_s + (1 − T0 ξ/(d_i − d_s))
+(d − d_s): d_s holds to first order as long as T0 ξ/(d_i − d_s) ≤ 1, so the rate ξ/(d_i − d_s) is
+capped at 1/T0 (at most the whole margin in one period, mink's ``gain = 1``). Defaults
+d_i = 0.10 m, d_s = 0.02 m, ξ = 0.10 m/s (τ = 0.8 s; at most 0.1 m/s towards an obstacle at d_i,
+about the speed of the paper scenario's object). The rows use d_s' = d_s + δ in place of d_s, with
+a margin δ = 1 mm for the second-order terms of a period's motion (the rows are first order: the
+platform turning while it slides along an obstacle brought d 1.7e-6 m below a bare d_s on the
+pillar scene).
+
+Point Jacobians. A robot body on joint k: J(p) = J_k,lin − [p − o_k]× J_k,ang with J_k the
+joint's ``LOCAL_WORLD_ALIGNED`` Jacobian (6, nv) at its origin o_k (the planar root included: its
+columns are [u_l, u_m, ω] in the platform frame); so n · J(p) = [n; (p − o_k) × n] · J_k, one
+(6,)·(6, nv) product. The carried object: the same with its [ċ; ω] Jacobian about its centre
+(:meth:`~dualmm.carried_object.CarriedObject.motion_jacobian`). Scene bodies: 0 (their motion
+enters through u).
+
+Cost. A broad phase over bounding spheres (one vectorised test of every pair) picks the pairs that
+can be closer than d_i; coal computes only those (``pinocchio.computeDistance``), and only pairs
+closer than d_i become rows. The rows are hard constraints: the tracking task is what yields
+(the qp solver's least-squares cost), and rows that contradict each other leave the qp solver's
+recovery to relax them by the least amount (status ``"recovered"``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from .._checks import positive_finite
+from ..bounds import VelocityBounds
+from ..carried_object import CarriedObject
+from ..collision_model import PAIR_CLASSES, CollisionModel, bounding_spheres
+from ..configuration import Configuration
+from ..errors import InvalidParameterError
+from ..robot import Robot
+from ..scene import Scene
+from ._collision_kernels import add_normal_row, bounding_gaps
+from .limit import Limit
+
+__all__ = [
+    "DEFAULT_GAIN",
+    "DEFAULT_GJK_TOLERANCE",
+    "DEFAULT_INFLUENCE_DISTANCE",
+    "DEFAULT_MARGIN",
+    "DEFAULT_SAFETY_DISTANCE",
+    "CollisionAvoidanceLimit",
+]
+
+DEFAULT_INFLUENCE_DISTANCE = 0.10
+"""d_i [m]: pairs closer than this give a velocity-damper row."""
+
+DEFAULT_SAFETY_DISTANCE = 0.02
+"""d_s [m]: the distance every pair keeps."""
+
+DEFAULT_GAIN = 0.10
+"""ξ [m/s]: the largest approach speed at d_i (τ = (d_i − d_s)/ξ = 0.8 s with the defaults)."""
+
+DEFAULT_MARGIN = 1e-3
+"""δ [m]: the rows aim at d_s + δ, so that the second-order terms of one period's motion (the rows
+are first order; e.g. the platform turning while it slides along an obstacle) do not take d below
+d_s."""
+
+DEFAULT_GJK_TOLERANCE = 1e-9
+"""coal's GJK tolerance for the distances [m] (coal's default 1e-6 is too coarse for the damper's
+finite-difference check; analytic pairs such as sphere–capsule are exact anyway)."""
+
+
+class CollisionAvoidanceLimit(Limit):
+    """Velocity-damper rows keeping every checked pair at least d_s apart (module docstring).
+
+    Args:
+        robot: the robot (its URDF collision geometries).
+        scene: the obstacles, or None.
+        carried_object: the object between the tools, or None.
+        pairs: the pair classes to check, from :data:`~dualmm.collision_model.PAIR_CLASSES`.
+        exclude: more pairs to leave out, pairs of names (geometry, link, obstacle,
+            ``carried_object`` or a group: ``arm1``, ``arm2``, ``platform``, ``object``, ``scene``).
+        influence_distance: d_i [m] > d_s.
+        safety_distance: d_s [m] ≥ 0.
+        gain: ξ [m/s] > 0.
+        margin: δ [m] ≥ 0, d_s + δ < d_i: the rows aim at d_s + δ (second-order terms).
+        gjk_tolerance: coal's GJK tolerance [m] > 0.
+
+    Attributes:
+        collision_model: the bodies and pairs.
+        time: the run's clock [s] (moving obstacles): 0 after :meth:`reset`, advanced by the period
+            of the last :meth:`compute` at each :meth:`update`; set it to evaluate another instant.
+        active: (pair index, distance [m]) of the rows of the last :meth:`compute`, as two arrays.
+
+    Raises:
+        InvalidParameterError: distances or gain out of range; as :class:`CollisionModel`.
+        UnknownFrameError: a name in ``exclude`` that is no body, link or group.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        scene: Scene | None = None,
+        carried_object: CarriedObject | None = None,
+        pairs: Iterable[str] = PAIR_CLASSES,
+        exclude: Iterable[Sequence[str]] = (),
+        influence_distance: float = DEFAULT_INFLUENCE_DISTANCE,
+        safety_distance: float = DEFAULT_SAFETY_DISTANCE,
+        gain: float = DEFAULT_GAIN,
+        margin: float = DEFAULT_MARGIN,
+        gjk_tolerance: float = DEFAULT_GJK_TOLERANCE,
+    ) -> None:
+        self.influence_distance = positive_finite("influence_distance", influence_distance)
+        self.safety_distance = float(safety_distance)
+        if not 0.0 <= self.safety_distance < self.influence_distance:
+            raise InvalidParameterError(
+                f"safety_distance must be in [0, influence_distance = {self.influence_distance}) m; "
+                f"got {safety_distance!r}"
+            )
+        self.gain = positive_finite("gain", gain)
+        self.margin = float(margin)
+        if not 0.0 <= self.margin < self.influence_distance - self.safety_distance:
+            raise InvalidParameterError(
+                f"margin must be in [0, influence_distance − safety_distance) m; got {margin!r}"
+            )
+        self._target = self.safety_distance + self.margin  # [m] the distance the rows keep
+        self.collision_model = CollisionModel(robot, scene, carried_object, pairs, exclude)
+        self.robot = robot
+        geometry_model = self.collision_model.geometry_model
+        self.geometry_data = pin.GeometryData(geometry_model)
+        tolerance = positive_finite("gjk_tolerance", gjk_tolerance)
+        for request in self.geometry_data.distanceRequests:
+            request.gjk_tolerance = tolerance
+        self._local_centres, self._radii = bounding_spheres(geometry_model)
+        self._robot_count = robot.collision_model.ngeoms
+        self._robot_joints = self.collision_model.joint[: self._robot_count]
+        model = self.collision_model
+        self._placed_each_step = [
+            (k, np.asarray(geometry_model.geometryObjects[k].geometry.aabb_center))
+            for k in (model.object_index, *model.moving_indices)
+            if k is not None
+        ]  # (body, its bounding centre in its own frame): placed each step, centre read from geometry_data
+        self._pair_radii = self._radii[model.first] + self._radii[model.second]
+        self._centres = self._local_centres.copy()  # (G, 3) world centres; fixed obstacles' stay
+        self._placements = np.zeros((robot.model.njoints, 4, 4))
+        _, _, max_speed = robot.joint_limits()
+        box = np.concatenate((robot.platform_speed_limits, max_speed))  # (nv,) the robot's speed box
+        self._lower, self._upper = -box, box
+        self.time = 0.0
+        self._last_dt = 0.0
+        self.active: tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]] = (
+            np.zeros(0, dtype=np.int64),
+            np.zeros(0),
+        )
+
+    def __repr__(self) -> str:
+        return (
+            f"CollisionAvoidanceLimit({self.collision_model!r}, influence_distance={self.influence_distance}, "
+            f"safety_distance={self.safety_distance}, gain={self.gain})"
+        )
+
+    def reset(self, v0: npt.NDArray[np.float64]) -> None:
+        """Start of a run: the clock back to 0."""
+        self.time = 0.0
+
+    def update(self, v_applied: npt.NDArray[np.float64]) -> None:
+        """After a period: the clock advances by the period of the last :meth:`compute`."""
+        self.time += self._last_dt
+
+    def compute(self, configuration: Configuration, dt: float) -> VelocityBounds:
+        """Rows n · (J_j(p_j) − J_i(p_i)) v ≥ −min(ξ/(d_i − d_s'), 1/dt)(d − d_s') − n · (u_j − u_i),
+        d_s' = d_s + δ, for every pair closer than d_i, within the robot's speed box (which every
+        limit set holds: no limit of its own).
+
+        Args:
+            configuration: the robot's kinematics (joint placements and Jacobians computed).
+            dt: the control period T0 [s] > 0.
+
+        Raises:
+            InvalidParameterError: dt not finite and > 0.
+            SingularFormationError: a carried object and the tools coincide.
+        """
+        dt = positive_finite("dt", dt)
+        self._last_dt = dt
+        model, geometry_data = self.collision_model, self.geometry_data
+        data = configuration.data
+        model.place(data, geometry_data, configuration.p_tools, self.time)
+        candidates = np.flatnonzero(self._gaps(data) < self.influence_distance)
+        rate = min(self.gain / (self.influence_distance - self._target), 1.0 / dt)  # [1/s]
+        jacobians: dict[int, tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]] = {}
+        nv = configuration.model.nv
+        rows, lower, indices, distances = [], [], [], []
+        for k in candidates:
+            result = pin.computeDistance(model.geometry_model, geometry_data, int(k))
+            d = result.min_distance
+            if d >= self.influence_distance:
+                continue
+            n = result.normal  # (3,) from body i (first) to body j (second)
+            row = np.zeros(nv)
+            i, j = int(model.first[k]), int(model.second[k])
+            for body, sign, point in ((j, 1.0, result.getNearestPoint2()), (i, -1.0, result.getNearestPoint1())):
+                if model.group[body] != "scene":
+                    add_normal_row(row, sign, n, point, *self._jacobian(body, configuration, jacobians))
+            rows.append(row)
+            lower.append(-rate * (d - self._target))
+            if model.moving_indices:
+                lower[-1] -= n @ (model.body_velocity(j, self.time) - model.body_velocity(i, self.time))
+            indices.append(int(k))
+            distances.append(d)
+        self.active = (np.array(indices, dtype=np.int64), np.array(distances))
+        A = np.array(rows) if rows else np.zeros((0, nv))
+        return VelocityBounds(self._lower, self._upper, A, np.array(lower), np.full(len(lower), np.inf))
+
+    def _gaps(self, data: pin.Data) -> npt.NDArray[np.float64]:
+        """(P,) lower bound of each pair's distance [m] from the bounding spheres of its bodies."""
+        self._placements = np.array([placement.homogeneous for placement in data.oMi])  # (njoints, 4, 4)
+        for k, own_centre in self._placed_each_step:
+            self._centres[k] = self.geometry_data.oMg[k].act(own_centre)
+        model = self.collision_model
+        gaps = np.empty(len(model.first))
+        bounding_gaps(
+            self._placements,
+            self._robot_joints,
+            self._local_centres,
+            self._centres,
+            model.first,
+            model.second,
+            self._pair_radii,
+            gaps,
+        )
+        return gaps
+
+    def _jacobian(
+        self,
+        body: int,
+        configuration: Configuration,
+        jacobians: dict[int, tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]],
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """(origin o (3,), J6 (6, nv)): the Jacobian [linear; angular] of a robot body's joint about
+        its origin, or the carried object's about its centre; computed once per :meth:`compute`."""
+        key = -1 if body == self.collision_model.object_index else int(self.collision_model.joint[body])
+        if key not in jacobians:
+            if key == -1:
+                J6, centre = self.collision_model.carried_object.motion_jacobian(  # type: ignore[union-attr]
+                    configuration.p_tools, configuration.J_tools
+                )
+                jacobians[key] = (centre, J6)
+            else:
+                jacobians[key] = (self._placements[key, :3, 3], configuration.joint_jacobian(key))
+        return jacobians[key]
