@@ -414,7 +414,10 @@ def _obstacle_from_table(entry: dict[str, Any], index: int, folder: Path, where:
     if "motion" in entry:
         if not isinstance(entry["motion"], str):
             raise SceneFileError(f"{label}: key 'motion' must be a CSV file name; got {entry['motion']!r}")
-        motion = ObstacleMotion.from_csv(folder / entry["motion"])
+        try:
+            motion = ObstacleMotion.from_csv(folder / entry["motion"])
+        except SceneFileError as exc:
+            raise SceneFileError(f"{label}: key 'motion': {exc}") from exc
     try:
         return Obstacle(
             entry["name"],

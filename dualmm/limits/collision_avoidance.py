@@ -46,6 +46,7 @@ recovery to relax them by the least amount (status ``"recovered"``).
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
@@ -68,6 +69,7 @@ __all__ = [
     "DEFAULT_INFLUENCE_DISTANCE",
     "DEFAULT_MARGIN",
     "DEFAULT_SAFETY_DISTANCE",
+    "ActivePairs",
     "CollisionAvoidanceLimit",
 ]
 
@@ -90,6 +92,23 @@ DEFAULT_GJK_TOLERANCE = 1e-9
 finite-difference check; analytic pairs such as sphere–capsule are exact anyway)."""
 
 
+@dataclass(frozen=True)
+class ActivePairs:
+    """The pairs that gave rows at the last :meth:`CollisionAvoidanceLimit.compute`, row by row.
+
+    Attributes:
+        pairs: (m,) int, the pair index in the collision model (``first``, ``second``, ``pair_class``).
+        distances: (m,) signed distance d [m].
+        normals: (m, 3) unit normal n from the first body to the second (world frame).
+        points: (m, 2, 3) witness points on the first and on the second body [m] (world frame).
+    """
+
+    pairs: npt.NDArray[np.int64]
+    distances: npt.NDArray[np.float64]
+    normals: npt.NDArray[np.float64]
+    points: npt.NDArray[np.float64]
+
+
 class CollisionAvoidanceLimit(Limit):
     """Velocity-damper rows keeping every checked pair at least d_s apart (module docstring).
 
@@ -110,7 +129,7 @@ class CollisionAvoidanceLimit(Limit):
         collision_model: the bodies and pairs.
         time: the run's clock [s] (moving obstacles): 0 after :meth:`reset`, advanced by the period
             of the last :meth:`compute` at each :meth:`update`; set it to evaluate another instant.
-        active: (pair index, distance [m]) of the rows of the last :meth:`compute`, as two arrays.
+        active: the pairs of the rows of the last :meth:`compute` (:class:`ActivePairs`).
 
     Raises:
         InvalidParameterError: distances or gain out of range; as :class:`CollisionModel`.
@@ -168,10 +187,7 @@ class CollisionAvoidanceLimit(Limit):
         self._lower, self._upper = -box, box
         self.time = 0.0
         self._last_dt = 0.0
-        self.active: tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]] = (
-            np.zeros(0, dtype=np.int64),
-            np.zeros(0),
-        )
+        self.active = ActivePairs(np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros((0, 3)), np.zeros((0, 2, 3)))
 
     def __repr__(self) -> str:
         return (
@@ -209,7 +225,7 @@ class CollisionAvoidanceLimit(Limit):
         rate = min(self.gain / (self.influence_distance - self._target), 1.0 / dt)  # [1/s]
         jacobians: dict[int, tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]] = {}
         nv = configuration.model.nv
-        rows, lower, indices, distances = [], [], [], []
+        rows, lower, indices, distances, normals, points = [], [], [], [], [], []
         for k in candidates:
             result = pin.computeDistance(model.geometry_model, geometry_data, int(k))
             d = result.min_distance
@@ -218,7 +234,8 @@ class CollisionAvoidanceLimit(Limit):
             n = result.normal  # (3,) from body i (first) to body j (second)
             row = np.zeros(nv)
             i, j = int(model.first[k]), int(model.second[k])
-            for body, sign, point in ((j, 1.0, result.getNearestPoint2()), (i, -1.0, result.getNearestPoint1())):
+            p_i, p_j = result.getNearestPoint1(), result.getNearestPoint2()
+            for body, sign, point in ((j, 1.0, p_j), (i, -1.0, p_i)):
                 if model.group[body] != "scene":
                     add_normal_row(row, sign, n, point, *self._jacobian(body, configuration, jacobians))
             rows.append(row)
@@ -227,7 +244,14 @@ class CollisionAvoidanceLimit(Limit):
                 lower[-1] -= n @ (model.body_velocity(j, self.time) - model.body_velocity(i, self.time))
             indices.append(int(k))
             distances.append(d)
-        self.active = (np.array(indices, dtype=np.int64), np.array(distances))
+            normals.append(n)
+            points.append((p_i, p_j))
+        self.active = ActivePairs(
+            np.array(indices, dtype=np.int64),
+            np.array(distances),
+            np.array(normals).reshape(-1, 3),
+            np.array(points).reshape(-1, 2, 3),
+        )
         A = np.array(rows) if rows else np.zeros((0, nv))
         return VelocityBounds(self._lower, self._upper, A, np.array(lower), np.full(len(lower), np.inf))
 

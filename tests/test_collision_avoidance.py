@@ -1,0 +1,336 @@
+"""Collision avoidance: the bodies and pairs, the damper rows against finite differences, closed loops with qp."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+import pytest
+
+from dualmm import NumericalMethodsController, paper, simulate, task_difference
+from dualmm.bounds import VelocityBounds
+from dualmm.carried_object import CarriedObject
+from dualmm.collision_model import PAIR_CLASSES, CollisionModel
+from dualmm.collision_report import collision_distances, collision_report
+from dualmm.configuration import Configuration
+from dualmm.errors import InvalidParameterError, SingularFormationError, UnknownFrameError
+from dualmm.formation import Formation
+from dualmm.limits import CollisionAvoidanceLimit
+from dualmm.robot import Robot
+from dualmm.scene import Obstacle, ObstacleMotion, Scene, load_scene
+from dualmm.trajectories import FunctionTrajectory, Trajectory
+
+PERIOD = 0.05
+EXACT_SHAPES = {"Sphere", "Box", "Capsule"}  # coal's distance is exact for pairs of these (no GJK on curves)
+
+
+def _object(robot: Robot) -> CarriedObject:
+    return CarriedObject.between_tools(Configuration(robot, robot.home).p_tools)
+
+
+def _test_scene() -> Scene:
+    return Scene(
+        [
+            Obstacle("ball", "sphere", [0.15, 0.55, 0.3], radius=0.08),
+            Obstacle("crate", "box", [-0.1, -0.45, 0.2], size=[0.3, 0.2, 0.4], rpy=[0.1, 0.2, 0.3]),
+            Obstacle("post", "cylinder", [0.5, 0.3, 0.5], radius=0.05, length=1.0),
+        ]
+    )
+
+
+def _distance(limit: CollisionAvoidanceLimit, robot: Robot, q: npt.NDArray[np.float64], pair: int) -> float:
+    """The coal distance of one pair at q, computed afresh."""
+    configuration = Configuration(robot, q)
+    model = limit.collision_model
+    geometry_data = pin.GeometryData(model.geometry_model)
+    for request in geometry_data.distanceRequests:
+        request.gjk_tolerance = 1e-12
+    model.place(configuration.data, geometry_data, configuration.p_tools)
+    return float(pin.computeDistance(model.geometry_model, geometry_data, pair).min_distance)
+
+
+def _shape(model: CollisionModel, body: int) -> str:
+    return type(model.geometry_model.geometryObjects[int(body)].geometry).__name__
+
+
+def _random_rows(robot: Robot, limit: CollisionAvoidanceLimit, seed: int, configurations: int):
+    """(q, row, pair, distance, normal, witness points) of every row at random configurations."""
+    rng = np.random.default_rng(seed)
+    for _ in range(configurations):
+        q = robot.random_configuration(rng, position_range=0.25)
+        bounds = limit.compute(Configuration(robot, q), PERIOD)
+        active = limit.active
+        for row, pair, d, n, points in zip(bounds.A, active.pairs, active.distances, active.normals, active.points):
+            yield q, row, int(pair), float(d), n, points
+
+
+def test_damper_rows_match_finite_differences_of_the_distance(robot: Robot) -> None:
+    """n · (J_j(p_j) − J_i(p_i)) v = d/dt d(q ⊕ t v), central differences on the manifold, for the
+    pairs coal computes exactly (spheres, boxes, the capsule): every pair class, platform included."""
+    limit = CollisionAvoidanceLimit(robot, _test_scene(), _object(robot), influence_distance=0.4)
+    rng = np.random.default_rng(7)
+    model, step, checked = limit.collision_model, 1e-6, set()
+    worst = 0.0
+    for q, row, pair, d, _, _ in _random_rows(robot, limit, seed=3, configurations=12):
+        shapes = {_shape(model, model.first[pair]), _shape(model, model.second[pair])}
+        if d < 0.01 or not shapes <= EXACT_SHAPES:
+            continue
+        v = rng.normal(size=robot.nv)
+        plus = _distance(limit, robot, pin.integrate(robot.model, q, step * v), pair)
+        minus = _distance(limit, robot, pin.integrate(robot.model, q, -step * v), pair)
+        worst = max(worst, abs((plus - minus) / (2 * step) - row @ v))
+        checked.add(model.pair_class[pair])
+    assert worst < 1e-6
+    assert checked == set(PAIR_CLASSES), f"pair classes not exercised: {set(PAIR_CLASSES) - checked}"
+
+
+def test_damper_rows_are_the_normal_speed_of_the_witness_points_for_every_shape(robot: Robot) -> None:
+    """For every pair, cylinders included (coal's GJK distance is only ~1e-6 accurate on curved
+    shapes, too coarse for differences of the distance), the row is d/dt n · (p_j − p_i) with
+    the witness points carried by their bodies: the point Jacobians of the joints, the planar
+    platform and the object, against central differences of the placements."""
+    limit = CollisionAvoidanceLimit(robot, _test_scene(), _object(robot), influence_distance=0.4)
+    model = limit.collision_model
+    rng = np.random.default_rng(11)
+    step, worst, count = 1e-6, 0.0, 0
+    for q, row, pair, d, normal, (p_i, p_j) in _random_rows(robot, limit, seed=5, configurations=6):
+        if d < 0.005:
+            continue
+        configuration = Configuration(robot, q)
+        placed = pin.GeometryData(model.geometry_model)
+        model.place(configuration.data, placed, configuration.p_tools)
+        i, j = int(model.first[pair]), int(model.second[pair])
+        local_i, local_j = placed.oMg[i].actInv(p_i), placed.oMg[j].actInv(p_j)  # fixed to their bodies
+        v = rng.normal(size=robot.nv)
+
+        def separation(sign: float) -> float:
+            c = Configuration(robot, pin.integrate(robot.model, q, sign * step * v))
+            data = pin.GeometryData(model.geometry_model)
+            model.place(c.data, data, c.p_tools)
+            return float(normal @ (data.oMg[j].act(local_j) - data.oMg[i].act(local_i)))
+
+        worst = max(worst, abs((separation(1.0) - separation(-1.0)) / (2 * step) - row @ v))
+        count += 1
+    assert count > 100
+    assert worst < 1e-6
+
+
+def test_platform_geometry_moves_with_the_planar_joint(robot: Robot) -> None:
+    q = robot.configuration(x=0.7, y=-0.4, psi=2.5)
+    configuration = Configuration(robot, q)
+    model = CollisionModel(robot)
+    geometry_data = pin.GeometryData(model.geometry_model)
+    model.place(configuration.data, geometry_data, configuration.p_tools)
+    box = model.names.index("base_link_0")
+    rotation = pin.rpy.rpyToMatrix(0.0, 0.0, 2.5)
+    np.testing.assert_allclose(geometry_data.oMg[box].translation, [0.7, -0.4, 0.0815], atol=1e-15)
+    np.testing.assert_allclose(geometry_data.oMg[box].rotation, rotation, atol=1e-15)
+    wheel = model.names.index("base_link_1")  # the wheel at (0.228, 0.158, 0.0475) in the platform frame
+    np.testing.assert_allclose(
+        geometry_data.oMg[wheel].translation, [0.7, -0.4, 0.0] + rotation @ [0.228, 0.158, 0.0475], atol=1e-15
+    )
+
+
+def test_carried_object_spans_the_tools_and_follows_them(robot: Robot) -> None:
+    configuration = Configuration(robot, robot.configuration(arm1=[1.2, 1.0, -1.2, -0.3]))
+    p1, p2 = configuration.p_tools
+    carried = CarriedObject(length=0.3, radius=0.02)
+    placement = carried.placement(configuration.p_tools)
+    np.testing.assert_allclose(placement.translation, 0.5 * (p1 + p2), atol=1e-15)
+    np.testing.assert_allclose(placement.rotation[:, 2], (p2 - p1) / np.linalg.norm(p2 - p1), atol=1e-15)
+    np.testing.assert_allclose(placement.rotation.T @ placement.rotation, np.eye(3), atol=1e-15)
+    assert placement.rotation[2, 1] == pytest.approx(0.0, abs=1e-15)  # y across e is horizontal
+    at_home = _object(robot)
+    assert at_home.length == pytest.approx(0.294, abs=1e-9)  # = 2a: the tools' distance at home
+    with pytest.raises(SingularFormationError):
+        carried.placement(np.zeros((2, 3)))
+    with pytest.raises(InvalidParameterError, match="at least 0.04 m long"):
+        CarriedObject(length=0.03, radius=0.02)
+
+
+def test_adjacent_links_and_the_holding_grippers_are_excluded(robot: Robot) -> None:
+    model = CollisionModel(robot, carried_object=_object(robot))
+    pairs = {(model.names[a], model.names[b]) for a, b in zip(model.first, model.second)}
+    assert ("base_link_0", "arm1_link1_0") not in pairs  # link 1 on the platform: adjacent joints
+    assert ("arm1_link2_0", "arm1_link3_0") not in pairs  # one arm: not a checked class
+    assert ("base_link_0", "arm1_link2_0") in pairs  # two joints apart: checked
+    held = [p for p in pairs if "carried_object" in p and ("arm1_link4" in p[0] or "arm2_link4" in p[0])]
+    assert held == []
+    assert ("arm1_link3_1", "carried_object") in pairs
+    assert {model.pair_class[k] for k in range(len(model.first))} == {
+        "arm-arm",
+        "arm-platform",
+        "object-arm",
+        "object-platform",
+    }
+
+
+def test_user_exclusions_and_pair_classes_select_pairs(robot: Robot) -> None:
+    everything = CollisionModel(robot, _test_scene(), _object(robot))
+    fewer = CollisionModel(
+        robot,
+        _test_scene(),
+        _object(robot),
+        pairs=("arm-arm", "platform-scene"),
+        exclude=[("arm1_link4", "arm2_link4"), ("platform", "ball")],
+    )
+    assert set(fewer.pair_class) == {"arm-arm", "platform-scene"}
+    names = {(fewer.names[a], fewer.names[b]) for a, b in zip(fewer.first, fewer.second)}
+    assert not any("arm1_link4" in a and "arm2_link4" in b for a, b in names)
+    assert not any(b == "ball" for _, b in names)
+    assert ("base_link_0", "crate") in names
+    assert len(fewer.first) == np.sum(everything.pair_class == "arm-arm") - 25 + 2 * 7  # 5×5 gripper pairs
+    with pytest.raises(UnknownFrameError, match="no body, link or group named 'arm3'.*arm1_link1"):
+        CollisionModel(robot, exclude=[("arm3", "platform")])
+    with pytest.raises(InvalidParameterError, match="pair class must be one of"):
+        CollisionModel(robot, pairs=["arm-floor"])
+    with pytest.raises(InvalidParameterError, match="pairs of names"):
+        CollisionModel(robot, exclude=["arm1"])  # type: ignore[list-item]
+
+
+def test_limit_parameters_are_checked(robot: Robot) -> None:
+    with pytest.raises(InvalidParameterError, match="safety_distance"):
+        CollisionAvoidanceLimit(robot, safety_distance=0.2, influence_distance=0.1)
+    with pytest.raises(InvalidParameterError, match="gain"):
+        CollisionAvoidanceLimit(robot, gain=0.0)
+    with pytest.raises(InvalidParameterError, match="margin"):
+        CollisionAvoidanceLimit(robot, margin=-1e-3)
+    with pytest.raises(InvalidParameterError, match="dt"):
+        CollisionAvoidanceLimit(robot).compute(Configuration(robot, robot.home), 0.0)
+
+
+def test_damper_bound_is_the_first_order_approach_limit(robot: Robot) -> None:
+    """lower = −min(ξ/(d_i − d_s'), 1/dt)(d − d_s') − n · u, d_s' = d_s + δ; u a moving obstacle's velocity."""
+    configuration = Configuration(robot, robot.home)
+    ball_at = np.array([0.0, 0.75, 0.3])  # 0.75 m left of the platform, beside the object
+    motion = ObstacleMotion([0.0, 10.0], [ball_at, ball_at - [0.0, 1.0, 0.0]])  # 0.1 m/s towards -y
+    moving = CollisionAvoidanceLimit(
+        robot, Scene([Obstacle("ball", "sphere", radius=0.1, motion=motion)]), _object(robot), pairs=["object-scene"]
+    )
+    moving.reset(np.zeros(robot.nv))
+    for _ in range(40):  # 2 s later the ball is 0.2 m closer: at y = 0.55
+        moving.compute(configuration, PERIOD)
+        moving.update(np.zeros(robot.nv))
+    assert moving.time == pytest.approx(2.0)
+    bounds = moving.compute(configuration, PERIOD)
+    (pair,), (d,) = moving.active.pairs, moving.active.distances
+    model = moving.collision_model
+    data = pin.GeometryData(model.geometry_model)
+    model.place(configuration.data, data, configuration.p_tools, 2.0)
+    result = pin.computeDistance(model.geometry_model, data, int(pair))
+    assert d == pytest.approx(result.min_distance, abs=1e-12)
+    rate = 0.10 / (0.10 - 0.021)
+    approach = result.normal @ np.array([0.0, -0.1, 0.0])  # the ball is the pair's second body: n · u_j
+    assert bounds.linear_lower[0] == pytest.approx(-rate * (d - 0.021) - approach, abs=1e-12)
+    assert bounds.linear_upper[0] == math.inf
+    fast = CollisionAvoidanceLimit(robot, gain=100.0, pairs=["arm-platform"]).compute(configuration, PERIOD)
+    slow_rate_bound = CollisionAvoidanceLimit(robot, pairs=["arm-platform"]).compute(configuration, PERIOD)
+    # at most the whole margin in one period: rate capped at 1/dt
+    np.testing.assert_allclose(fast.linear_lower / slow_rate_bound.linear_lower, (1 / PERIOD) / (0.10 / 0.079))
+
+
+# --- closed loops with the qp solver --------------------------------------------------------
+
+
+def _run_qp(
+    robot: Robot, trajectory: Trajectory, limit: CollisionAvoidanceLimit | None, duration: float
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], list[float]]:
+    """(q (K+1, nq), error (K,), bounds violations): the qp controller with the robot's velocity
+    bounds and the collision rows stacked (VelocityBounds.combine)."""
+    controller = NumericalMethodsController(PERIOD, 0.9, "qp")
+    formation = Formation(robot)
+    steps = round(duration / PERIOD)
+    hd = trajectory.sample(np.arange(steps + 1) * PERIOD)
+    q = robot.home.copy()
+    qs, errors, violations = [q], [], []
+    if limit is not None:
+        limit.reset(np.zeros(robot.nv))
+    for k in range(steps):
+        bounds = robot.velocity_bounds(q, PERIOD)
+        if limit is not None:
+            bounds = VelocityBounds.combine([bounds, limit.compute(Configuration(robot, q), PERIOD)])
+        h, J = formation.task(q)
+        solution = controller.solve(controller.build(h, J, hd[k], hd[k + 1], bounds))
+        assert solution.status in ("ok", "constrained"), solution.status
+        violations.append(solution.bounds_violation)
+        errors.append(float(np.max(np.abs(task_difference(hd[k], formation.coordinates(q))))))
+        q = robot.integrate(q, solution.v, PERIOD)
+        qs.append(q)
+        if limit is not None:
+            limit.update(solution.v)
+    return np.array(qs), np.array(errors), violations
+
+
+def test_bundled_pillar_and_doorway_lie_on_the_nominal_paper_path(robot: Robot) -> None:
+    """Tracking alone (the paper's min_norm run from home) collides with both bundled scenes."""
+    h0 = Formation(robot).coordinates(robot.home)
+    result = simulate(robot, NumericalMethodsController(PERIOD, 0.9), paper(h0))
+    carried = _object(robot)
+    pillar = collision_report(robot, result.q, load_scene("pillar"), carried, t=result.t)
+    assert pillar["object-scene"]["min_distance"] < -0.1  # the object passes through the pillar
+    assert pillar["platform-scene"]["min_distance"] < 0.0 and pillar["arm-scene"]["min_distance"] < 0.0
+    assert not pillar["object-scene"]["kept"] and 14.0 < pillar["object-scene"]["first_violation_time"] < 16.0
+    doorway = collision_report(robot, result.q, load_scene("doorway"), carried, t=result.t)
+    assert -0.05 < doorway["platform-scene"]["min_distance"] < -0.02  # the platform scrapes the post
+    assert doorway["platform-scene"]["pair"][1] == "door_left"
+    for name in ("arm-arm", "arm-platform", "object-arm", "object-platform"):  # no self-collision
+        assert pillar[name]["kept"] and doorway[name]["kept"]
+
+
+def test_qp_with_collision_rows_goes_round_the_pillar_and_rejoins_the_path(robot: Robot) -> None:
+    h0 = Formation(robot).coordinates(robot.home)
+    scene, carried = load_scene("pillar"), _object(robot)
+    limit = CollisionAvoidanceLimit(robot, scene, carried)
+    q, errors, violations = _run_qp(robot, paper(h0), limit, duration=35.0)
+    report = collision_report(robot, q, scene, carried, t=np.arange(len(q)) * PERIOD)
+    assert set(report) == set(PAIR_CLASSES)
+    for name, entry in report.items():  # every pair ≥ d_s at every step, recomputed from q
+        assert entry["kept"], (name, entry)
+        assert entry["min_distance"] >= 0.02
+    met = min(report[name]["min_distance"] for name in ("object-scene", "platform-scene", "arm-scene"))
+    assert met < 0.025  # the robot met the pillar (at d_s), not avoided it by luck
+    assert max(violations) < 1e-9  # no limit broken (box, wheels, collision rows)
+    assert errors.max() > 0.1  # the tracking task yielded to go round
+    assert errors[-1] < 1e-6  # and rejoined the path: 5 s after the end of the trajectory (30 s)
+
+
+def test_arms_asked_to_cross_stop_at_the_safety_distance(robot: Robot) -> None:
+    h0 = Formation(robot).coordinates(robot.home)
+
+    def closing(t: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        h = np.tile(h0, (len(t), 1))
+        h[:, 3] = h0[3] + (0.05 - h0[3]) * np.clip(t / 8.0, 0.0, 1.0)  # d: 0.294 → 0.05 m in 8 s
+        return h
+
+    trajectory = FunctionTrajectory("closing", closing, 10.0)
+    free, _, _ = _run_qp(robot, trajectory, None, duration=10.0)
+    free_report = collision_report(robot, free, pairs=["arm-arm"])
+    assert not free_report["arm-arm"]["kept"]  # without the rows the fingers meet (d = 0.05 m: they touch)
+    assert free_report["arm-arm"]["min_distance"] < 0.0
+    limit = CollisionAvoidanceLimit(robot, pairs=["arm-arm", "arm-platform"])
+    q, errors, violations = _run_qp(robot, trajectory, limit, duration=10.0)
+    report = collision_report(robot, q, pairs=["arm-arm", "arm-platform"])
+    assert report["arm-arm"]["kept"] and report["arm-platform"]["kept"]
+    assert report["arm-arm"]["min_distance"] < 0.025  # stopped at d_s, not before
+    d_final = Formation(robot).coordinates(q[-1])[3]
+    assert 0.06 < d_final < 0.08  # the fingers stop d_s apart: the tools 0.069 m apart instead of 0.05
+    assert errors[-1] > 0.015
+    assert max(violations) < 1e-9
+
+
+def test_report_matches_the_distances_and_flags_the_first_violation(robot: Robot) -> None:
+    c0 = Formation(robot).coordinates(robot.home)[:3]  # the object's centre at home
+    scene = Scene([Obstacle("ball", "sphere", [c0[0], 0.9, c0[2]], radius=0.1)])
+    y = np.array([0.0, 0.3, 0.45, 0.2])
+    qs = np.array([robot.configuration(y=value) for value in y])  # the object nears the ball
+    distances, _ = collision_distances(robot, qs, scene, _object(robot), pairs=["object-scene"])
+    object_to_ball = 0.9 - (y + c0[1]) - 0.1 - 0.02  # along y, from the capsule's axis at y + c0_y
+    np.testing.assert_allclose(distances[:, 0], object_to_ball, atol=1e-6)
+    report = collision_report(robot, qs, scene, _object(robot), t=[0.0, 1.0, 2.0, 3.0], pairs=["object-scene"])
+    entry = report["object-scene"]
+    assert entry["min_distance"] == pytest.approx(object_to_ball[2], abs=1e-6)
+    assert (entry["step"], entry["time"], entry["kept"]) == (2, 2.0, False)
+    assert (entry["first_violation_step"], entry["first_violation_time"]) == (2, 2.0)
+    assert entry["pair"] == ["carried_object", "ball"]
