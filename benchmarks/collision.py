@@ -4,11 +4,12 @@ States: the qp closed loop of the paper scenario through the bundled ``pillar`` 
 carried object and every pair class checked (untimed), keeping the steps where 1 to 16 pairs give
 rows. On each of these states, timed round-robin in one process:
 
-- ``qp_step``: what a qp control period does without collision rows — ``Formation.task(q)``,
-  ``robot.velocity_bounds(q, T0)``, ``controller.build`` and ``controller.solve``;
-- ``qp_step_collision``: the same plus ``Configuration(robot, q)``,
-  ``CollisionAvoidanceLimit.compute`` (broad phase, coal distances, rows) and
-  ``VelocityBounds.combine``, the qp then solving with the rows;
+- ``qp_step``: what a qp control period of the seam architecture does without collision rows —
+  ``Configuration(robot, q)``, the formation task from it (``formation_task`` on its tool
+  positions and Jacobians), ``robot.velocity_bounds(q, T0)``, ``controller.build`` and
+  ``controller.solve``;
+- ``qp_step_collision``: the same plus ``CollisionAvoidanceLimit.compute`` (broad phase, coal
+  distances, rows) and ``VelocityBounds.combine``, the qp then solving with the rows;
 - ``solve`` / ``solve_collision``: the solver call alone on the two problems.
 
 Goal: qp_step_collision ≤ 2.5 × qp_step.
@@ -34,7 +35,7 @@ from dualmm.bounds import VelocityBounds  # noqa: E402
 from dualmm.carried_object import CarriedObject  # noqa: E402
 from dualmm.configuration import Configuration  # noqa: E402
 from dualmm.controller import NumericalMethodsController  # noqa: E402
-from dualmm.formation import Formation  # noqa: E402
+from dualmm.formation import Formation, formation_task  # noqa: E402
 from dualmm.limits import CollisionAvoidanceLimit  # noqa: E402
 from dualmm.robot import Robot, load_robot  # noqa: E402
 from dualmm.scene import load_scene  # noqa: E402
@@ -89,18 +90,23 @@ def run(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
             controller.build(h, J, hd[k], hd[k + 1], stacked),
         )
 
+    def task(configuration: Configuration) -> tuple[np.ndarray, np.ndarray]:
+        p, J = configuration.p_tools, configuration.J_tools
+        return formation_task(p[0], p[1], J[0, :3], J[1, :3])
+
     def qp_step() -> None:
         for k in chosen:
             q = qs[k]
-            h, J = formation.task(q)
+            h, J = task(Configuration(robot, q))
             controller.solve(controller.build(h, J, hd[k], hd[k + 1], robot.velocity_bounds(q, period)))
 
     def qp_step_collision() -> None:
         for k in chosen:
             q = qs[k]
-            collision = limit.compute(Configuration(robot, q), period)
+            configuration = Configuration(robot, q)
+            h, J = task(configuration)
+            collision = limit.compute(configuration, period)
             bounds = VelocityBounds.combine([robot.velocity_bounds(q, period), collision])
-            h, J = formation.task(q)
             controller.solve(controller.build(h, J, hd[k], hd[k + 1], bounds))
 
     def solve() -> None:

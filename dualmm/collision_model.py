@@ -218,13 +218,30 @@ def _exclusion(pair: Sequence[str]) -> tuple[str, str]:
     return pair[0], pair[1]
 
 
-def bounding_spheres(geometry_model: pin.GeometryModel) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    """(local centres (G, 3) in each body's parent joint frame [m], radii (G,) [m]) of spheres
-    holding each geometry (its local AABB's centre and half-diagonal)."""
-    centres, radii = np.empty((geometry_model.ngeoms, 3)), np.empty(geometry_model.ngeoms)
+def bounding_capsules(
+    geometry_model: pin.GeometryModel,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """(axis ends (G, 2, 3) in each body's parent joint frame [m], radii (G,) [m]) of capsules
+    holding each geometry: a box's along its longest side (radius: the half-diagonal of the other
+    two), a cylinder's or capsule's along its axis (its radius), a sphere's a point; any other
+    geometry's a point at its local AABB's centre (radius: the AABB's half-diagonal)."""
+    ends, radii = np.empty((geometry_model.ngeoms, 2, 3)), np.empty(geometry_model.ngeoms)
     for k, obj in enumerate(geometry_model.geometryObjects):
-        geometry: coal.CollisionGeometry = obj.geometry
-        geometry.computeLocalAABB()
-        centres[k] = obj.placement.act(np.asarray(geometry.aabb_center))
-        radii[k] = geometry.aabb_radius
-    return centres, radii
+        geometry = obj.geometry
+        axis, centre = np.zeros(3), np.zeros(3)
+        if isinstance(geometry, coal.Box):
+            half = np.asarray(geometry.halfSide)
+            longest = int(np.argmax(half))
+            axis[longest] = half[longest]
+            radii[k] = float(np.linalg.norm(np.delete(half, longest)))
+        elif isinstance(geometry, (coal.Cylinder, coal.Capsule)):
+            axis[2] = geometry.halfLength
+            radii[k] = geometry.radius
+        elif isinstance(geometry, coal.Sphere):
+            radii[k] = geometry.radius
+        else:
+            geometry.computeLocalAABB()
+            centre = np.asarray(geometry.aabb_center)
+            radii[k] = geometry.aabb_radius
+        ends[k] = [obj.placement.act(centre - axis), obj.placement.act(centre + axis)]
+    return ends, radii

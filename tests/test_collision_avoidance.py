@@ -69,7 +69,7 @@ def _random_rows(robot: Robot, limit: CollisionAvoidanceLimit, seed: int, config
 def test_damper_rows_match_finite_differences_of_the_distance(robot: Robot) -> None:
     """n · (J_j(p_j) − J_i(p_i)) v = d/dt d(q ⊕ t v), central differences on the manifold, for the
     pairs coal computes exactly (spheres, boxes, the capsule): every pair class, platform included."""
-    limit = CollisionAvoidanceLimit(robot, _test_scene(), _object(robot), influence_distance=0.4)
+    limit = CollisionAvoidanceLimit(robot, _test_scene(), _object(robot), influence_distance=0.4, gjk_tolerance=1e-12)
     rng = np.random.default_rng(7)
     model, step, checked = limit.collision_model, 1e-6, set()
     worst = 0.0
@@ -334,3 +334,20 @@ def test_report_matches_the_distances_and_flags_the_first_violation(robot: Robot
     assert (entry["step"], entry["time"], entry["kept"]) == (2, 2.0, False)
     assert (entry["first_violation_step"], entry["first_violation_time"]) == (2, 2.0)
     assert entry["pair"] == ["carried_object", "ball"]
+
+
+def test_broad_phase_never_exceeds_the_distance(robot: Robot) -> None:
+    """The bounding-capsule gap is a lower bound of every pair's coal distance, so no pair closer
+    than d_i is skipped; and it is tight enough to skip most pairs."""
+    limit = CollisionAvoidanceLimit(robot, _test_scene(), _object(robot))
+    rng = np.random.default_rng(2)
+    qs = np.array([robot.random_configuration(rng, position_range=0.3) for _ in range(20)])
+    distances, _ = collision_distances(robot, qs, _test_scene(), _object(robot))
+    skipped = []
+    for q, d in zip(qs, distances):
+        configuration = Configuration(robot, q)
+        limit.collision_model.place(configuration.data, limit.geometry_data, configuration.p_tools)
+        gaps = limit._gaps(configuration.data)
+        assert np.all(gaps <= d + 1e-9)
+        skipped.append(np.mean(gaps >= limit.influence_distance))
+    assert np.mean(skipped) > 0.7

@@ -15,37 +15,66 @@ from .._kernels import _compile
 
 @_compile
 def bounding_gaps(
-    placements: np.ndarray,
-    joints: np.ndarray,
-    local_centres: np.ndarray,
-    centres: np.ndarray,
+    frames: np.ndarray,
+    frame_of: np.ndarray,
+    local_ends: np.ndarray,
+    radii: np.ndarray,
     first: np.ndarray,
     second: np.ndarray,
-    radii_sum: np.ndarray,
     gaps: np.ndarray,
 ) -> None:
-    """Fill ``gaps`` (P,) with each pair's bounding-sphere gap [m], a lower bound of its distance.
+    """Fill ``gaps`` (P,) with each pair's bounding-capsule gap [m], a lower bound of its distance.
 
-    ``placements`` (njoints, 4, 4) are the joint placements oMi; body g < len(joints) is on joint
-    ``joints[g]`` with its sphere centred at ``local_centres[g]`` (joint frame); its world centre
-    goes to ``centres[g]``, the other rows of ``centres`` (object, scene) being given.
-    gap_k = ‖c_first − c_second‖ − (r_first + r_second).
+    Body g is held by the capsule of axis ``local_ends[g]`` (2, 3) (its two end points, in the
+    frame ``frames[frame_of[g]]`` (4, 4)) and radius ``radii[g]``; gap_k = (distance between the
+    two axes) − r_first − r_second.
     """
-    for g in range(joints.shape[0]):
-        H = placements[joints[g]]
-        for i in range(3):
-            centres[g, i] = (
-                H[i, 0] * local_centres[g, 0]
-                + H[i, 1] * local_centres[g, 1]
-                + H[i, 2] * local_centres[g, 2]
-                + H[i, 3]
-            )
+    ends = np.empty((local_ends.shape[0], 2, 3))  # world frame
+    for g in range(local_ends.shape[0]):
+        H = frames[frame_of[g]]
+        for e in range(2):
+            for i in range(3):
+                ends[g, e, i] = (
+                    H[i, 0] * local_ends[g, e, 0]
+                    + H[i, 1] * local_ends[g, e, 1]
+                    + H[i, 2] * local_ends[g, e, 2]
+                    + H[i, 3]
+                )
     for k in range(first.shape[0]):
-        a, b = first[k], second[k]
-        dx = centres[a, 0] - centres[b, 0]
-        dy = centres[a, 1] - centres[b, 1]
-        dz = centres[a, 2] - centres[b, 2]
-        gaps[k] = math.sqrt(dx * dx + dy * dy + dz * dz) - radii_sum[k]
+        gaps[k] = _segment_distance(ends[first[k]], ends[second[k]]) - radii[first[k]] - radii[second[k]]
+
+
+@_compile
+def _segment_distance(one: np.ndarray, other: np.ndarray) -> float:
+    """Distance between the segments ``one`` (2, 3) and ``other`` (2, 3) (either may be a point),
+    after Ericson, Real-Time Collision Detection (2005), §5.1.9; scalar code (no allocation)."""
+    d1x, d1y, d1z = one[1, 0] - one[0, 0], one[1, 1] - one[0, 1], one[1, 2] - one[0, 2]
+    d2x, d2y, d2z = other[1, 0] - other[0, 0], other[1, 1] - other[0, 1], other[1, 2] - other[0, 2]
+    rx, ry, rz = one[0, 0] - other[0, 0], one[0, 1] - other[0, 1], one[0, 2] - other[0, 2]
+    a = d1x * d1x + d1y * d1y + d1z * d1z
+    e = d2x * d2x + d2y * d2y + d2z * d2z
+    f = d2x * rx + d2y * ry + d2z * rz
+    eps = 1e-18
+    s = t = 0.0
+    if a <= eps and e > eps:
+        t = min(max(f / e, 0.0), 1.0)
+    elif a > eps:
+        c = d1x * rx + d1y * ry + d1z * rz
+        if e <= eps:
+            s = min(max(-c / a, 0.0), 1.0)
+        else:
+            b = d1x * d2x + d1y * d2y + d1z * d2z
+            denominator = a * e - b * b
+            s = min(max((b * f - c * e) / denominator, 0.0), 1.0) if denominator > eps else 0.0
+            t = (b * s + f) / e
+            if t < 0.0:
+                t, s = 0.0, min(max(-c / a, 0.0), 1.0)
+            elif t > 1.0:
+                t, s = 1.0, min(max((b - c) / a, 0.0), 1.0)
+    gx = rx + s * d1x - t * d2x
+    gy = ry + s * d1y - t * d2y
+    gz = rz + s * d1z - t * d2z
+    return math.sqrt(gx * gx + gy * gy + gz * gz)
 
 
 @_compile

@@ -36,8 +36,8 @@ columns are [u_l, u_m, ω] in the platform frame); so n · J(p) = [n; (p − o_k
 (:meth:`~dualmm.carried_object.CarriedObject.motion_jacobian`). Scene bodies: 0 (their motion
 enters through u).
 
-Cost. A broad phase over bounding spheres (one vectorised test of every pair) picks the pairs that
-can be closer than d_i; coal computes only those (``pinocchio.computeDistance``), and only pairs
+Cost. A broad phase over bounding capsules (one compiled pass over every pair: segment–segment
+distances less the radii) picks the pairs that can be closer than d_i; coal computes only those (``pinocchio.computeDistance``), and only pairs
 closer than d_i become rows. The rows are hard constraints: the tracking task is what yields
 (the qp solver's least-squares cost), and rows that contradict each other leave the qp solver's
 recovery to relax them by the least amount (status ``"recovered"``).
@@ -45,6 +45,7 @@ recovery to relax them by the least amount (status ``"recovered"``).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -55,7 +56,7 @@ import pinocchio as pin
 from .._checks import positive_finite
 from ..bounds import VelocityBounds
 from ..carried_object import CarriedObject
-from ..collision_model import PAIR_CLASSES, CollisionModel, bounding_spheres
+from ..collision_model import PAIR_CLASSES, CollisionModel, bounding_capsules
 from ..configuration import Configuration
 from ..errors import InvalidParameterError
 from ..robot import Robot
@@ -87,9 +88,10 @@ DEFAULT_MARGIN = 1e-3
 are first order; e.g. the platform turning while it slides along an obstacle) do not take d below
 d_s."""
 
-DEFAULT_GJK_TOLERANCE = 1e-9
-"""coal's GJK tolerance for the distances [m] (coal's default 1e-6 is too coarse for the damper's
-finite-difference check; analytic pairs such as sphere–capsule are exact anyway)."""
+DEFAULT_GJK_TOLERANCE = 1e-6
+"""coal's GJK tolerance for the distances [m] (coal's default): pairs of curved shapes (cylinders)
+are computed to about this, far inside the margin δ; pairs with an analytic solution (spheres,
+capsules, boxes against spheres) are exact whatever it is."""
 
 
 @dataclass(frozen=True)
@@ -170,18 +172,20 @@ class CollisionAvoidanceLimit(Limit):
         tolerance = positive_finite("gjk_tolerance", gjk_tolerance)
         for request in self.geometry_data.distanceRequests:
             request.gjk_tolerance = tolerance
-        self._local_centres, self._radii = bounding_spheres(geometry_model)
-        self._robot_count = robot.collision_model.ngeoms
-        self._robot_joints = self.collision_model.joint[: self._robot_count]
         model = self.collision_model
-        self._placed_each_step = [
-            (k, np.asarray(geometry_model.geometryObjects[k].geometry.aabb_center))
-            for k in (model.object_index, *model.moving_indices)
-            if k is not None
-        ]  # (body, its bounding centre in its own frame): placed each step, centre read from geometry_data
-        self._pair_radii = self._radii[model.first] + self._radii[model.second]
-        self._centres = self._local_centres.copy()  # (G, 3) world centres; fixed obstacles' stay
-        self._placements = np.zeros((robot.model.njoints, 4, 4))
+        # broad phase: bounding capsules, each in a frame of `_frames`: the joint placements, then
+        # one per body placed each step (object, moving obstacles), then the world (fixed obstacles)
+        self._local_ends, self._radii = bounding_capsules(geometry_model)
+        njoints = robot.model.njoints
+        self._placed_each_step = [k for k in (model.object_index, *model.moving_indices) if k is not None]
+        self._frames = np.tile(np.eye(4), (njoints + len(self._placed_each_step) + 1, 1, 1))
+        self._frame_of = model.joint.copy()
+        self._frame_of[model.group == "scene"] = njoints + len(self._placed_each_step)  # the world
+        for slot, k in enumerate(self._placed_each_step):
+            self._frame_of[k] = njoints + slot
+            self._local_ends[k] = [geometry_model.geometryObjects[k].placement.actInv(end) for end in self._local_ends[k]]
+        self._first, self._second = model.first.tolist(), model.second.tolist()
+        self._on_robot = (model.group != "scene").tolist()  # bodies with a velocity Jacobian
         _, _, max_speed = robot.joint_limits()
         box = np.concatenate((robot.platform_speed_limits, max_speed))  # (nv,) the robot's speed box
         self._lower, self._upper = -box, box
@@ -216,7 +220,8 @@ class CollisionAvoidanceLimit(Limit):
             InvalidParameterError: dt not finite and > 0.
             SingularFormationError: a carried object and the tools coincide.
         """
-        dt = positive_finite("dt", dt)
+        if not 0.0 < dt < math.inf:  # NaN fails too
+            raise InvalidParameterError(f"dt must be a finite number > 0 [s]; got {dt!r}")
         self._last_dt = dt
         model, geometry_data = self.collision_model, self.geometry_data
         data = configuration.data
@@ -224,54 +229,44 @@ class CollisionAvoidanceLimit(Limit):
         candidates = np.flatnonzero(self._gaps(data) < self.influence_distance)
         rate = min(self.gain / (self.influence_distance - self._target), 1.0 / dt)  # [1/s]
         jacobians: dict[int, tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]] = {}
-        nv = configuration.model.nv
-        rows, lower, indices, distances, normals, points = [], [], [], [], [], []
-        for k in candidates:
-            result = pin.computeDistance(model.geometry_model, geometry_data, int(k))
+        size = len(candidates)
+        A, lower = np.zeros((size, configuration.model.nv)), np.empty(size)
+        indices, distances = np.empty(size, dtype=np.int64), np.empty(size)
+        normals, points = np.empty((size, 3)), np.empty((size, 2, 3))
+        first, second, on_robot = self._first, self._second, self._on_robot
+        geometry_model, influence, target = model.geometry_model, self.influence_distance, self._target
+        m = 0
+        for k in candidates.tolist():
+            result = pin.computeDistance(geometry_model, geometry_data, k)
             d = result.min_distance
-            if d >= self.influence_distance:
+            if d >= influence:
                 continue
             n = result.normal  # (3,) from body i (first) to body j (second)
-            row = np.zeros(nv)
-            i, j = int(model.first[k]), int(model.second[k])
             p_i, p_j = result.getNearestPoint1(), result.getNearestPoint2()
-            for body, sign, point in ((j, 1.0, p_j), (i, -1.0, p_i)):
-                if model.group[body] != "scene":
-                    add_normal_row(row, sign, n, point, *self._jacobian(body, configuration, jacobians))
-            rows.append(row)
-            lower.append(-rate * (d - self._target))
+            i, j = first[k], second[k]
+            if on_robot[j]:  # the object or a robot body: a scene body's motion enters through u
+                add_normal_row(A[m], 1.0, n, p_j, *self._jacobian(j, configuration, jacobians))
+            if on_robot[i]:
+                add_normal_row(A[m], -1.0, n, p_i, *self._jacobian(i, configuration, jacobians))
+            lower[m] = -rate * (d - target)
             if model.moving_indices:
-                lower[-1] -= n @ (model.body_velocity(j, self.time) - model.body_velocity(i, self.time))
-            indices.append(int(k))
-            distances.append(d)
-            normals.append(n)
-            points.append((p_i, p_j))
-        self.active = ActivePairs(
-            np.array(indices, dtype=np.int64),
-            np.array(distances),
-            np.array(normals).reshape(-1, 3),
-            np.array(points).reshape(-1, 2, 3),
-        )
-        A = np.array(rows) if rows else np.zeros((0, nv))
-        return VelocityBounds(self._lower, self._upper, A, np.array(lower), np.full(len(lower), np.inf))
+                lower[m] -= n @ (model.body_velocity(j, self.time) - model.body_velocity(i, self.time))
+            indices[m], distances[m], normals[m], points[m, 0], points[m, 1] = k, d, n, p_i, p_j
+            m += 1
+        self.active = ActivePairs(indices[:m], distances[:m], normals[:m], points[:m])
+        return VelocityBounds(self._lower, self._upper, A[:m], lower[:m], np.full(m, np.inf))
 
     def _gaps(self, data: pin.Data) -> npt.NDArray[np.float64]:
-        """(P,) lower bound of each pair's distance [m] from the bounding spheres of its bodies."""
-        self._placements = np.array([placement.homogeneous for placement in data.oMi])  # (njoints, 4, 4)
-        for k, own_centre in self._placed_each_step:
-            self._centres[k] = self.geometry_data.oMg[k].act(own_centre)
+        """(P,) lower bound of each pair's distance [m] from the bounding capsules of its bodies."""
+        frames, oMi = self._frames, data.oMi
+        for j in range(len(oMi)):
+            frames[j] = oMi[j].homogeneous
+        njoints = len(oMi)
+        for slot, k in enumerate(self._placed_each_step):
+            frames[njoints + slot] = self.geometry_data.oMg[k].homogeneous
         model = self.collision_model
         gaps = np.empty(len(model.first))
-        bounding_gaps(
-            self._placements,
-            self._robot_joints,
-            self._local_centres,
-            self._centres,
-            model.first,
-            model.second,
-            self._pair_radii,
-            gaps,
-        )
+        bounding_gaps(frames, self._frame_of, self._local_ends, self._radii, model.first, model.second, gaps)
         return gaps
 
     def _jacobian(
@@ -290,5 +285,5 @@ class CollisionAvoidanceLimit(Limit):
                 )
                 jacobians[key] = (centre, J6)
             else:
-                jacobians[key] = (self._placements[key, :3, 3], configuration.joint_jacobian(key))
+                jacobians[key] = (self._frames[key, :3, 3], configuration.joint_jacobian(key))
         return jacobians[key]
