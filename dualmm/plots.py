@@ -20,6 +20,7 @@ from .angles import TASK_LABELS
 
 __all__ = [
     "FIGURES",
+    "draw_obstacles",
     "plot_arm_speeds",
     "plot_paths",
     "plot_platform_speeds",
@@ -33,6 +34,7 @@ __all__ = [
 _DPI = 120
 _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
 _OBJECT_COLOR = "saddlebrown"
+_OBSTACLE_COLOR = "0.45"  # grey outlines of the scene's obstacles
 
 
 # --- kinematics of the drawing ---------------------------------------------------------------
@@ -116,7 +118,24 @@ def _frame_indices(count: int, frames: int) -> npt.NDArray[np.intp]:
 # --- the figures -----------------------------------------------------------------------------
 
 
-def plot_stroboscope(result: Any, robot: Any, frames: int = 10) -> Figure:
+def draw_obstacles(ax: Any, scene: Any, t: float = 0.0) -> list[np.ndarray]:
+    """Draw the obstacles of a :class:`dualmm.scene.Scene` on 3D axes at time t [s]: each one's
+    footprint (:meth:`~dualmm.scene.Obstacle.footprint`) at its lowest and highest z, joined by
+    vertical edges. Returns the points drawn, (N, 3) per obstacle, to size the axes."""
+    drawn = []
+    for obstacle in scene.obstacles:
+        outline = obstacle.footprint(t)
+        z_min, z_max = obstacle.vertical_extent(t)
+        rings = [np.column_stack([outline, np.full(len(outline), z)]) for z in (z_min, z_max)]
+        for ring in rings:
+            ax.plot(*ring.T, color=_OBSTACLE_COLOR, lw=1.0)
+        for corner in outline[:-1][:: max(1, (len(outline) - 1) // 8)]:  # at most 8 edges (a box: 4)
+            ax.plot([corner[0]] * 2, [corner[1]] * 2, [z_min, z_max], color=_OBSTACLE_COLOR, lw=0.6)
+        drawn.append(np.vstack(rings))
+    return drawn
+
+
+def plot_stroboscope(result: Any, robot: Any, frames: int = 10, scene: Any = None) -> Figure:
     """Fig. 3: stroboscopic 3D view of the robot carrying the object.
 
     Draws the robot (links as lines from the Pinocchio joint placements, the platform's top
@@ -127,10 +146,13 @@ def plot_stroboscope(result: Any, robot: Any, frames: int = 10) -> Figure:
         result: the result record (uses ``t``, ``q``, ``h``, ``hd``).
         robot: the :class:`dualmm.robot.Robot` that was simulated.
         frames: number of instants drawn.
+        scene: a :class:`dualmm.scene.Scene` whose obstacles are drawn (at t = 0), or None.
     """
     figure = Figure(figsize=(8.0, 6.5), dpi=_DPI)
     ax = figure.add_subplot(projection="3d")
     points = [np.asarray(result.h)[:, :3], np.asarray(result.hd)[:, :3]]
+    if scene is not None:
+        points.extend(draw_obstacles(ax, scene))
     indices = _frame_indices(len(result.t), frames)
     for n, k in enumerate(indices):
         shade = 0.25 + 0.75 * n / max(1, len(indices) - 1)

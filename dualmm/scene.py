@@ -247,6 +247,18 @@ class Obstacle:
         """World placement of the obstacle's geometry at time t [s]."""
         return pin.SE3(self.rotation, self.position_at(t))
 
+    def vertical_extent(self, t: float = 0.0) -> tuple[float, float]:
+        """(z_min, z_max) [m] of the obstacle at time t."""
+        if self.shape == "box":
+            half = float(np.abs(self.rotation[2]) @ (0.5 * self.size))  # type: ignore[operator]
+        elif self.shape == "cylinder":
+            tilt = abs(float(self.rotation[2, 2]))
+            half = tilt * 0.5 * self.length + self.radius * math.sqrt(max(0.0, 1.0 - tilt * tilt))  # type: ignore[operator]
+        else:
+            half = self.radius  # type: ignore[assignment]
+        z = float(self.position_at(t)[2])
+        return z - half, z + half
+
     def footprint(self, t: float = 0.0, points: int = 48) -> npt.NDArray[np.float64]:
         """(N, 2) closed outline of the obstacle's projection on the floor (x, y) [m] at time t.
 
@@ -276,11 +288,15 @@ class WorldGeometry:
         name: the geometry's name in the URDF model.
         geometry: its coal geometry (a primitive or a mesh).
         fixed_placement: its world placement.
+        mesh_path: the mesh file of a mesh geometry ("" for a primitive), for drawing.
+        mesh_scale: (3,) the mesh's scale.
     """
 
     name: str
     geometry: coal.CollisionGeometry
     fixed_placement: pin.SE3
+    mesh_path: str = ""
+    mesh_scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
     moving: bool = field(default=False, init=False)
 
     def placement(self, t: float = 0.0) -> pin.SE3:
@@ -465,7 +481,9 @@ def _world_geometries(path: Path, package_dirs: Sequence[str | Path]) -> tuple[W
     pin.forwardKinematics(model, data, pin.neutral(model))
     pin.updateGeometryPlacements(model, data, geometry_model, geometry_data)
     return tuple(
-        WorldGeometry(obj.name, obj.geometry, geometry_data.oMg[k].copy())
+        WorldGeometry(
+            obj.name, obj.geometry, geometry_data.oMg[k].copy(), obj.meshPath, tuple(obj.meshScale.tolist())
+        )
         for k, obj in enumerate(geometry_model.geometryObjects)
     )
 

@@ -6,6 +6,7 @@ Every server listens on 127.0.0.1 only, on free ports, and ends with its parent.
 from __future__ import annotations
 
 from .live import LiveView, live_callback, view
+from .obstacles import SceneDrawing
 from .server import LoopbackServer, ViewerServerError
 from .trace import TracedPath
 from .visualizer import COLORS, ResultLike, Visualizer
@@ -15,6 +16,7 @@ __all__ = [
     "LiveView",
     "LoopbackServer",
     "ResultLike",
+    "SceneDrawing",
     "TracedPath",
     "ViewerServerError",
     "Visualizer",

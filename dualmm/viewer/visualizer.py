@@ -40,6 +40,8 @@ from pinocchio.visualize import MeshcatVisualizer
 from .._checks import as_array, positive_finite
 from ..errors import InvalidArrayError, InvalidParameterError
 from ..robot import Robot
+from ..scene import Scene
+from .obstacles import SCENE_ROOT, SceneDrawing
 from .server import LoopbackServer
 from .trace import TracedPath
 
@@ -146,6 +148,7 @@ class Visualizer:
             for name in ("desired", *TRACED)
         }
         self._result: dict[str, Any] | None = None
+        self._scene: SceneDrawing | None = None
         self._animation_loaded = False
         self._live = False
         q_home = robot.home
@@ -188,6 +191,13 @@ class Visualizer:
         self._stop_animation()
         q = self.robot.check_configuration(q)
         self._place(self.viewer, q, None if hd_point is None else as_array("hd_point", hd_point, (3,)))
+
+    def show_scene(self, scene: Scene, t: float = 0.0) -> None:
+        """Draw the obstacles of ``scene`` (replacing any drawn before), moving ones at time t [s];
+        replays (:meth:`show_frame`, :meth:`record`) then move them with the run's time."""
+        self.viewer[SCENE_ROOT].delete()
+        self._scene = SceneDrawing(self.viewer, scene)
+        self._scene.place(self.viewer, t)
 
     def set_robot_visible(self, visible: bool) -> None:
         """Show or hide the robot (the overlays stay)."""
@@ -265,6 +275,8 @@ class Visualizer:
             raise InvalidParameterError(f"frame k must be in [{-steps}, {steps}); got {k}")
         k %= steps
         self.show(run["q"][k], run["hd"][k, :3])
+        if self._scene is not None:
+            self._scene.place(self.viewer, float(run["t"][k]))
         count = int(np.searchsorted(run["path_rows"], k, side="right"))
         for name in TRACED:
             self.paths[name].show(count)
@@ -312,6 +324,8 @@ class Visualizer:
         animation = Animation(default_framerate=1)  # 1 frame per second: keyframe "frames" are times [s]
         for k in frames:
             self._place(animation.at_frame(self.viewer, seconds[k]), run["q"][k], run["hd"][k, :3])
+            if self._scene is not None:
+                self._scene.place(animation.at_frame(self.viewer, seconds[k]), float(run["t"][k]))
         for name in TRACED:
             path = self.paths[name]
             path.show(len(path.points))
