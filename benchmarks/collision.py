@@ -29,18 +29,18 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the working tree, not an installed dualmm
 
-from timing import compare  # noqa: E402
+from timing import compare
 
-from dualmm.bounds import VelocityBounds  # noqa: E402
-from dualmm.carried_object import CarriedObject  # noqa: E402
-from dualmm.configuration import Configuration  # noqa: E402
-from dualmm.controller import NumericalMethodsController  # noqa: E402
-from dualmm.formation import Formation, formation_task  # noqa: E402
-from dualmm.limits import CollisionAvoidanceLimit  # noqa: E402
-from dualmm.robot import Robot, load_robot  # noqa: E402
-from dualmm.scene import load_scene  # noqa: E402
-from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD  # noqa: E402
-from dualmm.trajectories import paper  # noqa: E402
+from dualmm.bounds import VelocityBounds
+from dualmm.carried_object import CarriedObject
+from dualmm.configuration import Configuration
+from dualmm.controller import NumericalMethodsController
+from dualmm.formation import Formation, formation_task
+from dualmm.limits import CollisionAvoidanceLimit
+from dualmm.robot import Robot, load_robot
+from dualmm.scene import load_scene
+from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD
+from dualmm.trajectories import paper
 
 MAX_ACTIVE = 16
 """Largest number of rows of the states timed."""
@@ -49,7 +49,9 @@ GOAL_RATIO = 2.5
 """Goal: qp_step_collision / qp_step at most this."""
 
 
-def states(robot: Robot, limit: CollisionAvoidanceLimit, steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def states(
+    robot: Robot, limit: CollisionAvoidanceLimit, steps: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(q (K, nq), hd (K + 1, 6), rows per step (K,)) of the qp + collision closed loop through the pillar."""
     formation = Formation(robot)
     controller = NumericalMethodsController(DEFAULT_PERIOD, DEFAULT_GAINS, solver="qp")
@@ -118,7 +120,12 @@ def run(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
             controller.solve(problems[k][1])
 
     timings = compare(
-        {"qp_step": qp_step, "qp_step_collision": qp_step_collision, "solve": solve, "solve_collision": solve_collision},
+        {
+            "qp_step": qp_step,
+            "qp_step_collision": qp_step_collision,
+            "solve": solve,
+            "solve_collision": solve_collision,
+        },
         calls=len(chosen),
         repeat=repeat,
     )

@@ -145,4 +145,3 @@ def _axis(p_tools: npt.NDArray[np.float64]) -> tuple[npt.NDArray[np.float64], np
     if d < _MIN_TOOL_DISTANCE:
         raise SingularFormationError(f"the tools coincide (d = {d:.3g} m): the carried object has no axis")
     return 0.5 * (p_tools[0] + p_tools[1]), r / d, d
-

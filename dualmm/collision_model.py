@@ -103,7 +103,9 @@ class CollisionModel:
         if scene is not None and not isinstance(scene, Scene):
             raise InvalidParameterError(f"scene must be a Scene or None; got {scene!r}")
         if carried_object is not None and not isinstance(carried_object, CarriedObject):
-            raise InvalidParameterError(f"carried_object must be a CarriedObject or None; got {carried_object!r}")
+            raise InvalidParameterError(
+                f"carried_object must be a CarriedObject or None; got {carried_object!r}"
+            )
         self.robot, self.scene, self.carried_object = robot, scene, carried_object
         selected = {choice("pair class", name, PAIR_CLASSES) for name in pairs}
         model = robot.model
@@ -114,7 +116,9 @@ class CollisionModel:
         group, link = [], []
         for obj in geometry_model.geometryObjects:
             joint = obj.parentJoint
-            group.append("arm1" if joint in arm_joint_ids[0] else "arm2" if joint in arm_joint_ids[1] else "platform")
+            group.append(
+                "arm1" if joint in arm_joint_ids[0] else "arm2" if joint in arm_joint_ids[1] else "platform"
+            )
             link.append(model.frames[obj.parentFrame].name)
         robot_names = {obj.name for obj in geometry_model.geometryObjects}
         self.object_index: int | None = None
@@ -130,7 +134,9 @@ class CollisionModel:
             if clash:
                 raise InvalidParameterError(f"scene bodies named like robot geometries: {clash}; rename them")
             self.scene_indices = tuple(
-                geometry_model.addGeometryObject(pin.GeometryObject(body.name, 0, body.placement(0.0), body.geometry))
+                geometry_model.addGeometryObject(
+                    pin.GeometryObject(body.name, 0, body.placement(0.0), body.geometry)
+                )
                 for body in scene.bodies
             )
             group.extend("scene" for _ in scene.bodies)
@@ -204,17 +210,23 @@ class CollisionModel:
 
     def _matching(self, name: str, names: list[str]) -> list[int]:
         matches = [
-            k for k, (own, link, group) in enumerate(zip(names, self.link, self.group)) if name in (own, link, group)
+            k
+            for k, (own, link, group) in enumerate(zip(names, self.link, self.group))
+            if name in (own, link, group)
         ]
         if not matches:
             known = sorted({*names, *self.link.tolist(), *self.group.tolist()})
-            raise UnknownFrameError(f"exclude: no body, link or group named {name!r}; the names are: {', '.join(known)}")
+            raise UnknownFrameError(
+                f"exclude: no body, link or group named {name!r}; the names are: {', '.join(known)}"
+            )
         return matches
 
 
 def _exclusion(pair: Sequence[str]) -> tuple[str, str]:
     if isinstance(pair, str) or len(pair) != 2 or not all(isinstance(name, str) for name in pair):
-        raise InvalidParameterError(f"exclude takes pairs of names, e.g. ('arm1_link4', 'arm2_link4'); got {pair!r}")
+        raise InvalidParameterError(
+            f"exclude takes pairs of names, e.g. ('arm1_link4', 'arm2_link4'); got {pair!r}"
+        )
     return pair[0], pair[1]
 
 

@@ -75,7 +75,9 @@ def collision_distances(
         placements = geometry_data.oMg
         for p, (a, b) in enumerate(zip(model.first.tolist(), model.second.tolist())):
             result.clear()
-            distances[k, p] = coal.distance(geometries[a], placements[a], geometries[b], placements[b], request, result)
+            distances[k, p] = coal.distance(
+                geometries[a], placements[a], geometries[b], placements[b], request, result
+            )
     return distances, model
 
 
@@ -108,7 +110,9 @@ def collision_report(
     """
     d_s = float(safety_distance)
     if not np.isfinite(d_s) or d_s < 0.0:
-        raise InvalidParameterError(f"safety_distance must be a finite number ≥ 0 [m]; got {safety_distance!r}")
+        raise InvalidParameterError(
+            f"safety_distance must be a finite number ≥ 0 [m]; got {safety_distance!r}"
+        )
     distances, model = collision_distances(robot, q, scene, carried_object, t=t, pairs=pairs, exclude=exclude)
     times = None if t is None else np.asarray(t, dtype=np.float64)
     report: dict[str, dict[str, Any]] = {}

@@ -66,7 +66,8 @@ class Configuration:
         return pin.getFrameJacobian(self.model, self.data, self._frame(frame), pin.LOCAL_WORLD_ALIGNED)
 
     def joint_jacobian(self, joint_id: int) -> npt.NDArray[np.float64]:
-        """(6, nv) ``LOCAL_WORLD_ALIGNED`` Jacobian at the origin of joint ``joint_id``, rows [linear; angular]."""
+        """(6, nv) ``LOCAL_WORLD_ALIGNED`` Jacobian at the origin of joint ``joint_id``, rows
+        [linear; angular]."""
         return pin.getJointJacobian(self.model, self.data, joint_id, pin.LOCAL_WORLD_ALIGNED)
 
     def _frame(self, frame: int | str) -> int:

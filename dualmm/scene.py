@@ -1,4 +1,4 @@
-"""The scene the robot moves through: obstacles (box, cylinder, sphere), fixed or moving, and a static URDF world.
+"""The scene the robot moves through: obstacles (box, cylinder, sphere), fixed or moving, a URDF world.
 
 Frames: every obstacle is placed in the world frame (z up, the floor at z = 0). A box is centred at
 ``position`` with full extents ``size`` along its own axes, turned by ``rpy`` (roll, pitch, yaw
@@ -208,7 +208,9 @@ class Obstacle:
                 f"{'both' if position is not None else 'neither'}"
             )
         if motion is not None and not isinstance(motion, ObstacleMotion):
-            raise InvalidParameterError(f"obstacle {name!r}: motion must be an ObstacleMotion; got {motion!r}")
+            raise InvalidParameterError(
+                f"obstacle {name!r}: motion must be an ObstacleMotion; got {motion!r}"
+            )
         self.motion = motion
         self.position = (
             as_array("position", position, (3,)) if position is not None else motion.position(motion.t[0])  # type: ignore[union-attr]
@@ -346,7 +348,9 @@ class Scene:
         names = [body.name for body in self.bodies]
         repeated = sorted({n for n in names if names.count(n) > 1})
         if repeated:
-            raise InvalidParameterError(f"scene {name!r}: obstacle names must be unique; repeated: {repeated}")
+            raise InvalidParameterError(
+                f"scene {name!r}: obstacle names must be unique; repeated: {repeated}"
+            )
 
     def __repr__(self) -> str:
         return f"Scene({self.name!r}, {len(self.obstacles)} obstacles, {len(self.world)} world geometries)"
@@ -387,7 +391,9 @@ def _scene_from_table(table: dict[str, Any], folder: Path, where: str, name: str
     _check_keys(table, _TOP_KEYS, where)
     entries = table.get("obstacle", [])
     if not isinstance(entries, list) or not all(isinstance(entry, dict) for entry in entries):
-        raise SceneFileError(f"{where}: 'obstacle' must be an array of tables ([[obstacle]]); got {entries!r}")
+        raise SceneFileError(
+            f"{where}: 'obstacle' must be an array of tables ([[obstacle]]); got {entries!r}"
+        )
     obstacles = [_obstacle_from_table(entry, i, folder, where) for i, entry in enumerate(entries)]
     world = table.get("world", {})
     if not isinstance(world, dict):
@@ -409,11 +415,15 @@ def _obstacle_from_table(entry: dict[str, Any], index: int, folder: Path, where:
             raise SceneFileError(f"{label}: missing key {key!r}")
     shape = entry["shape"]
     if shape not in SHAPES:
-        raise SceneFileError(f"{label}: key 'shape' must be one of {', '.join(map(repr, SHAPES))}; got {shape!r}")
+        raise SceneFileError(
+            f"{label}: key 'shape' must be one of {', '.join(map(repr, SHAPES))}; got {shape!r}"
+        )
     _check_keys(entry, _OBSTACLE_KEYS[shape], f"{label} ({shape})")
     for key in _REQUIRED_KEYS[shape]:
         if key not in entry:
-            raise SceneFileError(f"{label}: missing key {key!r} (a {shape} needs {', '.join(_REQUIRED_KEYS[shape])})")
+            raise SceneFileError(
+                f"{label}: missing key {key!r} (a {shape} needs {', '.join(_REQUIRED_KEYS[shape])})"
+            )
     if ("position" in entry) == ("motion" in entry):
         raise SceneFileError(f"{label}: give exactly one of the keys 'position' and 'motion'")
     for key in ("size", "rpy", "position"):

@@ -1,4 +1,4 @@
-"""Collision avoidance: the bodies and pairs, the damper rows against finite differences, closed loops with qp."""
+"""Collision avoidance: bodies and pairs, damper rows against finite differences, closed loops with qp."""
 
 from __future__ import annotations
 
@@ -62,14 +62,18 @@ def _random_rows(robot: Robot, limit: CollisionAvoidanceLimit, seed: int, config
         q = robot.random_configuration(rng, position_range=0.25)
         bounds = limit.compute(Configuration(robot, q), PERIOD)
         active = limit.active
-        for row, pair, d, n, points in zip(bounds.A, active.pairs, active.distances, active.normals, active.points):
+        for row, pair, d, n, points in zip(
+            bounds.A, active.pairs, active.distances, active.normals, active.points
+        ):
             yield q, row, int(pair), float(d), n, points
 
 
 def test_damper_rows_match_finite_differences_of_the_distance(robot: Robot) -> None:
     """n · (J_j(p_j) − J_i(p_i)) v = d/dt d(q ⊕ t v), central differences on the manifold, for the
     pairs coal computes exactly (spheres, boxes, the capsule): every pair class, platform included."""
-    limit = CollisionAvoidanceLimit(robot, _test_scene(), _object(robot), influence_distance=0.4, gjk_tolerance=1e-12)
+    limit = CollisionAvoidanceLimit(
+        robot, _test_scene(), _object(robot), influence_distance=0.4, gjk_tolerance=1e-12
+    )
     rng = np.random.default_rng(7)
     model, step, checked = limit.collision_model, 1e-6, set()
     worst = 0.0
@@ -105,13 +109,13 @@ def test_damper_rows_are_the_normal_speed_of_the_witness_points_for_every_shape(
         local_i, local_j = placed.oMg[i].actInv(p_i), placed.oMg[j].actInv(p_j)  # fixed to their bodies
         v = rng.normal(size=robot.nv)
 
-        def separation(sign: float) -> float:
+        separations = []
+        for sign in (1.0, -1.0):
             c = Configuration(robot, pin.integrate(robot.model, q, sign * step * v))
             data = pin.GeometryData(model.geometry_model)
             model.place(c.data, data, c.p_tools)
-            return float(normal @ (data.oMg[j].act(local_j) - data.oMg[i].act(local_i)))
-
-        worst = max(worst, abs((separation(1.0) - separation(-1.0)) / (2 * step) - row @ v))
+            separations.append(float(normal @ (data.oMg[j].act(local_j) - data.oMg[i].act(local_i))))
+        worst = max(worst, abs((separations[0] - separations[1]) / (2 * step) - row @ v))
         count += 1
     assert count > 100
     assert worst < 1e-6
@@ -146,7 +150,7 @@ def test_carried_object_spans_the_tools_and_follows_them(robot: Robot) -> None:
     assert at_home.length == pytest.approx(0.294, abs=1e-9)  # = 2a: the tools' distance at home
     with pytest.raises(SingularFormationError):
         carried.placement(np.zeros((2, 3)))
-    with pytest.raises(InvalidParameterError, match="at least 0.04 m long"):
+    with pytest.raises(InvalidParameterError, match=r"at least 0\.04 m long"):
         CarriedObject(length=0.03, radius=0.02)
 
 
@@ -182,7 +186,7 @@ def test_user_exclusions_and_pair_classes_select_pairs(robot: Robot) -> None:
     assert not any(b == "ball" for _, b in names)
     assert ("base_link_0", "crate") in names
     assert len(fewer.first) == np.sum(everything.pair_class == "arm-arm") - 25 + 2 * 7  # 5×5 gripper pairs
-    with pytest.raises(UnknownFrameError, match="no body, link or group named 'arm3'.*arm1_link1"):
+    with pytest.raises(UnknownFrameError, match=r"no body, link or group named 'arm3'.*arm1_link1"):
         CollisionModel(robot, exclude=[("arm3", "platform")])
     with pytest.raises(InvalidParameterError, match="pair class must be one of"):
         CollisionModel(robot, pairs=["arm-floor"])
@@ -202,12 +206,15 @@ def test_limit_parameters_are_checked(robot: Robot) -> None:
 
 
 def test_damper_bound_is_the_first_order_approach_limit(robot: Robot) -> None:
-    """lower = −min(ξ/(d_i − d_s'), 1/dt)(d − d_s') − n · u, d_s' = d_s + δ; u a moving obstacle's velocity."""
+    """lower = −min(ξ/(d_i − d_s'), 1/dt)(d − d_s') − n · u, d_s' = d_s + δ, u: a moving obstacle's speed."""
     configuration = Configuration(robot, robot.home)
     ball_at = np.array([0.0, 0.75, 0.3])  # 0.75 m left of the platform, beside the object
     motion = ObstacleMotion([0.0, 10.0], [ball_at, ball_at - [0.0, 1.0, 0.0]])  # 0.1 m/s towards -y
     moving = CollisionAvoidanceLimit(
-        robot, Scene([Obstacle("ball", "sphere", radius=0.1, motion=motion)]), _object(robot), pairs=["object-scene"]
+        robot,
+        Scene([Obstacle("ball", "sphere", radius=0.1, motion=motion)]),
+        _object(robot),
+        pairs=["object-scene"],
     )
     moving.reset(np.zeros(robot.nv))
     for _ in range(40):  # 2 s later the ball is 0.2 m closer: at y = 0.55
@@ -228,7 +235,9 @@ def test_damper_bound_is_the_first_order_approach_limit(robot: Robot) -> None:
     fast = CollisionAvoidanceLimit(robot, gain=100.0, pairs=["arm-platform"]).compute(configuration, PERIOD)
     slow_rate_bound = CollisionAvoidanceLimit(robot, pairs=["arm-platform"]).compute(configuration, PERIOD)
     # at most the whole margin in one period: rate capped at 1/dt
-    np.testing.assert_allclose(fast.linear_lower / slow_rate_bound.linear_lower, (1 / PERIOD) / (0.10 / 0.079))
+    np.testing.assert_allclose(
+        fast.linear_lower / slow_rate_bound.linear_lower, (1 / PERIOD) / (0.10 / 0.079)
+    )
 
 
 # --- closed loops with the qp solver --------------------------------------------------------
@@ -328,7 +337,9 @@ def test_report_matches_the_distances_and_flags_the_first_violation(robot: Robot
     distances, _ = collision_distances(robot, qs, scene, _object(robot), pairs=["object-scene"])
     object_to_ball = 0.9 - (y + c0[1]) - 0.1 - 0.02  # along y, from the capsule's axis at y + c0_y
     np.testing.assert_allclose(distances[:, 0], object_to_ball, atol=1e-6)
-    report = collision_report(robot, qs, scene, _object(robot), t=[0.0, 1.0, 2.0, 3.0], pairs=["object-scene"])
+    report = collision_report(
+        robot, qs, scene, _object(robot), t=[0.0, 1.0, 2.0, 3.0], pairs=["object-scene"]
+    )
     entry = report["object-scene"]
     assert entry["min_distance"] == pytest.approx(object_to_ball[2], abs=1e-6)
     assert (entry["step"], entry["time"], entry["kept"]) == (2, 2.0, False)

@@ -53,7 +53,9 @@ def test_box_size_is_full_extents_and_rpy_turns_it() -> None:
 
 def test_moving_obstacle_is_interpolated_linearly_and_held_at_the_ends(tmp_path: Path) -> None:
     _write(tmp_path, "# a ball rolling\nt,x,y,z\n0,0,0,0.1\n2,1,0,0.1\n4,1,2,0.1\n", "ball.csv")
-    path = _write(tmp_path, '[[obstacle]]\nname = "ball"\nshape = "sphere"\nradius = 0.1\nmotion = "ball.csv"\n')
+    path = _write(
+        tmp_path, '[[obstacle]]\nname = "ball"\nshape = "sphere"\nradius = 0.1\nmotion = "ball.csv"\n'
+    )
     (ball,) = load_scene(path).obstacles
     assert ball.moving
     np.testing.assert_allclose(ball.position_at(1.0), [0.5, 0.0, 0.1])
@@ -96,22 +98,45 @@ def test_bundled_scenes_load_by_name() -> None:
         ('[[obstacle]]\nshape = "sphere"\nradius = 1\nposition = [0, 0, 0]\n', "missing key 'name'"),
         ('[[obstacle]]\nname = "a"\nradius = 1\nposition = [0, 0, 0]\n', "missing key 'shape'"),
         ('[[obstacle]]\nname = "a"\nshape = "cone"\nposition = [0, 0, 0]\n', "key 'shape' must be one of"),
-        ('[[obstacle]]\nname = "a"\nshape = "cylinder"\nradius = 1\nposition = [0, 0, 0]\n', "missing key 'length'"),
+        (
+            '[[obstacle]]\nname = "a"\nshape = "cylinder"\nradius = 1\nposition = [0, 0, 0]\n',
+            "missing key 'length'",
+        ),
         ('[[obstacle]]\nname = "a"\nshape = "box"\nposition = [0, 0, 0]\n', "missing key 'size'"),
-        ('[[obstacle]]\nname = "a"\nshape = "sphere"\nradius = 1\nsize = [1, 1, 1]\nposition = [0, 0, 0]\n',
-         "unknown key 'size'"),
-        ('[[obstacle]]\nname = "a"\nshape = "sphere"\nradius = 1\nposition = [0, 0, 0]\ncolour = 3\n',
-         "unknown key 'colour'"),
-        ('[[obstacle]]\nname = "a"\nshape = "sphere"\nradius = -1\nposition = [0, 0, 0]\n',
-         "key 'radius' must be a number > 0"),
-        ('[[obstacle]]\nname = "a"\nshape = "sphere"\nradius = 1\nposition = [0, 0]\n',
-         "key 'position' must be 3 numbers"),
-        ('[[obstacle]]\nname = "a"\nshape = "box"\nsize = [1, 0, 1]\nposition = [0, 0, 0]\n',
-         "key 'size' must be 3 numbers > 0"),
-        ('[[obstacle]]\nname = "a"\nshape = "sphere"\nradius = 1\n', "exactly one of the keys 'position' and 'motion'"),
-        ('[[obstacle]]\nname = "a"\nshape = "sphere"\nradius = 1\nposition = [0, 0, 0]\n'
-         '[[obstacle]]\nname = "a"\nshape = "sphere"\nradius = 1\nposition = [1, 0, 0]\n', "repeated: ['a']"),
-        ('[[obstacle]]\nname = "a"\nshape = "sphere"\nradius = 1\nmotion = "none.csv"\n', "cannot read the motion file"),
+        (
+            '[[obstacle]]\nname = "a"\nshape = "sphere"\nradius = 1\nsize = [1, 1, 1]\n'
+            "position = [0, 0, 0]\n",
+            "unknown key 'size'",
+        ),
+        (
+            '[[obstacle]]\nname = "a"\nshape = "sphere"\nradius = 1\nposition = [0, 0, 0]\ncolour = 3\n',
+            "unknown key 'colour'",
+        ),
+        (
+            '[[obstacle]]\nname = "a"\nshape = "sphere"\nradius = -1\nposition = [0, 0, 0]\n',
+            "key 'radius' must be a number > 0",
+        ),
+        (
+            '[[obstacle]]\nname = "a"\nshape = "sphere"\nradius = 1\nposition = [0, 0]\n',
+            "key 'position' must be 3 numbers",
+        ),
+        (
+            '[[obstacle]]\nname = "a"\nshape = "box"\nsize = [1, 0, 1]\nposition = [0, 0, 0]\n',
+            "key 'size' must be 3 numbers > 0",
+        ),
+        (
+            '[[obstacle]]\nname = "a"\nshape = "sphere"\nradius = 1\n',
+            "exactly one of the keys 'position' and 'motion'",
+        ),
+        (
+            '[[obstacle]]\nname = "a"\nshape = "sphere"\nradius = 1\nposition = [0, 0, 0]\n'
+            '[[obstacle]]\nname = "a"\nshape = "sphere"\nradius = 1\nposition = [1, 0, 0]\n',
+            "repeated: ['a']",
+        ),
+        (
+            '[[obstacle]]\nname = "a"\nshape = "sphere"\nradius = 1\nmotion = "none.csv"\n',
+            "cannot read the motion file",
+        ),
         ("[room]\nsize = 3\n", "unknown key 'room'"),
         ("[world]\nmesh = 'x.stl'\n", "[world]: unknown key 'mesh'"),
         ("[world]\nurdf = 'missing.urdf'\n", "world URDF not found"),

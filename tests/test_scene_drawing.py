@@ -35,7 +35,9 @@ def test_tilted_box_vertical_extent() -> None:
 def test_plot_stroboscope_takes_a_scene(robot: Robot) -> None:
     h = np.tile([0.0, 0.37, 0.27, 0.29, 0.0, 0.0], (3, 1))
     result = SimpleNamespace(t=np.arange(3) * 0.05, q=np.tile(robot.home, (3, 1)), h=h, hd=h)
-    figure = plot_stroboscope(result, robot, frames=2, scene=Scene([Obstacle("ball", "sphere", [1, 1, 1], radius=0.5)]))
+    figure = plot_stroboscope(
+        result, robot, frames=2, scene=Scene([Obstacle("ball", "sphere", [1, 1, 1], radius=0.5)])
+    )
     ax = figure.axes[0]
     assert ax.get_xlim()[1] >= 1.5 and ax.get_zlim()[1] >= 1.5  # the axes hold the obstacle
 

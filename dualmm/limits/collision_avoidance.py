@@ -37,10 +37,11 @@ columns are [u_l, u_m, ω] in the platform frame); so n · J(p) = [n; (p − o_k
 enters through u).
 
 Cost. A broad phase over bounding capsules (one compiled pass over every pair: segment–segment
-distances less the radii) picks the pairs that can be closer than d_i; coal computes only those (``pinocchio.computeDistance``), and only pairs
-closer than d_i become rows. The rows are hard constraints: the tracking task is what yields
-(the qp solver's least-squares cost), and rows that contradict each other leave the qp solver's
-recovery to relax them by the least amount (status ``"recovered"``).
+distances less the radii) picks the pairs that can be closer than d_i; coal computes only those
+(``pinocchio.computeDistance``), and only pairs closer than d_i become rows. The rows are hard
+constraints: the tracking task is what yields (the qp solver's least-squares cost), and rows that
+contradict each other leave the qp solver's recovery to relax them by the least amount (status
+``"recovered"``).
 """
 
 from __future__ import annotations
@@ -183,7 +184,9 @@ class CollisionAvoidanceLimit(Limit):
         self._frame_of[model.group == "scene"] = njoints + len(self._placed_each_step)  # the world
         for slot, k in enumerate(self._placed_each_step):
             self._frame_of[k] = njoints + slot
-            self._local_ends[k] = [geometry_model.geometryObjects[k].placement.actInv(end) for end in self._local_ends[k]]
+            self._local_ends[k] = [
+                geometry_model.geometryObjects[k].placement.actInv(end) for end in self._local_ends[k]
+            ]
         self._first, self._second = model.first.tolist(), model.second.tolist()
         self._on_robot = (model.group != "scene").tolist()  # bodies with a velocity Jacobian
         _, _, max_speed = robot.joint_limits()
@@ -191,12 +194,15 @@ class CollisionAvoidanceLimit(Limit):
         self._lower, self._upper = -box, box
         self.time = 0.0
         self._last_dt = 0.0
-        self.active = ActivePairs(np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros((0, 3)), np.zeros((0, 2, 3)))
+        self.active = ActivePairs(
+            np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros((0, 3)), np.zeros((0, 2, 3))
+        )
 
     def __repr__(self) -> str:
         return (
-            f"CollisionAvoidanceLimit({self.collision_model!r}, influence_distance={self.influence_distance}, "
-            f"safety_distance={self.safety_distance}, gain={self.gain})"
+            f"CollisionAvoidanceLimit({self.collision_model!r}, "
+            f"influence_distance={self.influence_distance}, safety_distance={self.safety_distance}, "
+            f"gain={self.gain})"
         )
 
     def reset(self, v0: npt.NDArray[np.float64]) -> None:

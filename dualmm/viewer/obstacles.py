@@ -53,7 +53,8 @@ class SceneDrawing:
             self._drawing.initViewer(viewer=viewer)
         self._drawing.loadViewerModel(rootNodeName=root)
         self.nodes = [
-            self._drawing.getViewerNodeName(obj, pin.GeometryType.VISUAL) for obj in geometry_model.geometryObjects
+            self._drawing.getViewerNodeName(obj, pin.GeometryType.VISUAL)
+            for obj in geometry_model.geometryObjects
         ]
         self.place(viewer, 0.0, everything=True)
 
