@@ -14,6 +14,8 @@ from __future__ import annotations
 from .analytic import AnalyticModel
 from .angles import TASK_LABELS, task_difference, wrap_angle
 from .bounds import VelocityBounds
+from .carried_object import CarriedObject
+from .collision_report import collision_report
 from .controller import NumericalMethodsController
 from .errors import (
     ClusterError,
@@ -21,6 +23,7 @@ from .errors import (
     InfeasibleProblemError,
     InvalidArrayError,
     InvalidParameterError,
+    SceneFileError,
     SimulationError,
     SingularFormationError,
     SingularTaskError,
@@ -31,9 +34,11 @@ from .errors import (
 )
 from .example_robots import load_example_robot
 from .formation import Formation, formation_coordinates, formation_gradients, formation_task
+from .limits import CollisionAvoidanceLimit
 from .mecanum import YOUBOT_BASE, MecanumBase, wheel_speeds
 from .result import Result
 from .robot import DEFAULT_URDF, Robot, load_robot
+from .scene import Obstacle, Scene, load_scene
 from .simulation import simulate
 from .solvers import (
     SOLVERS,
@@ -79,7 +84,9 @@ __all__ = [
     "TASK_LABELS",
     "YOUBOT_BASE",
     "AnalyticModel",
+    "CarriedObject",
     "ClusterError",
+    "CollisionAvoidanceLimit",
     "DampedSolver",
     "DualmmError",
     "Formation",
@@ -90,10 +97,13 @@ __all__ = [
     "MecanumBase",
     "MinNormSolver",
     "NumericalMethodsController",
+    "Obstacle",
     "QPSolver",
     "Result",
     "Robot",
     "SampledTrajectory",
+    "Scene",
+    "SceneFileError",
     "SimulationError",
     "SingularFormationError",
     "SingularTaskError",
@@ -110,6 +120,7 @@ __all__ = [
     "WeightedSolver",
     "__version__",
     "circle",
+    "collision_report",
     "formation_coordinates",
     "formation_gradients",
     "formation_task",
@@ -118,6 +129,7 @@ __all__ = [
     "line",
     "load_example_robot",
     "load_robot",
+    "load_scene",
     "load_trajectory",
     "make_solver",
     "paper",

@@ -42,7 +42,6 @@ import coal
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
-from scipy.spatial import ConvexHull
 
 from ._checks import as_array, choice, positive_finite
 from .errors import DualmmError, InvalidArrayError, InvalidParameterError, SceneFileError
@@ -500,5 +499,7 @@ def _world_geometries(path: Path, package_dirs: Sequence[str | Path]) -> tuple[W
 
 def _convex_hull(points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     """(M + 1, 2) closed convex hull of (N, 2) points, counter-clockwise."""
+    from scipy.spatial import ConvexHull  # imported on first use: scipy is slow to import
+
     vertices = ConvexHull(points).vertices  # counter-clockwise in 2-D
     return points[np.append(vertices, vertices[0])]

@@ -362,3 +362,19 @@ def test_broad_phase_never_exceeds_the_distance(robot: Robot) -> None:
         assert np.all(gaps <= d + 1e-9)
         skipped.append(np.mean(gaps >= limit.influence_distance))
     assert np.mean(skipped) > 0.7
+
+
+def test_readme_collision_example_runs() -> None:
+    import ast
+    import re
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    section = text[text.index("## Collision avoidance") :]
+    code = re.search(r"```python\n(.*?)```", section, re.DOTALL).group(1)  # type: ignore[union-attr]
+    command = [sys.executable, "-c", code]
+    run = subprocess.run(command, capture_output=True, text=True, timeout=300, check=True)
+    printed = ast.literal_eval(run.stdout)  # the per-class minimum distances [m]
+    assert printed["object-scene"] < 0.0 < printed["arm-arm"]  # the object in the pillar, the arms apart
