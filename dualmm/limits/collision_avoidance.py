@@ -189,6 +189,8 @@ class CollisionAvoidanceLimit(Limit):
             ]
         self._first, self._second = model.first.tolist(), model.second.tolist()
         self._on_robot = (model.group != "scene").tolist()  # bodies with a velocity Jacobian
+        self._data: pin.Data | None = None  # the data whose placements `_placements` refers to
+        self._placements: list[pin.SE3] = []
         _, _, max_speed = robot.joint_limits()
         box = np.concatenate((robot.platform_speed_limits, max_speed))  # (nv,) the robot's speed box
         self._lower, self._upper = -box, box
@@ -264,12 +266,12 @@ class CollisionAvoidanceLimit(Limit):
 
     def _gaps(self, data: pin.Data) -> npt.NDArray[np.float64]:
         """(P,) lower bound of each pair's distance [m] from the bounding capsules of its bodies."""
-        frames, oMi = self._frames, data.oMi
-        for j in range(len(oMi)):
-            frames[j] = oMi[j].homogeneous
-        njoints = len(oMi)
-        for slot, k in enumerate(self._placed_each_step):
-            frames[njoints + slot] = self.geometry_data.oMg[k].homogeneous
+        if data is not self._data:  # Pinocchio's placements, held by reference: they follow the data
+            self._data = data
+            self._placements = [*data.oMi, *(self.geometry_data.oMg[k] for k in self._placed_each_step)]
+        frames = self._frames
+        for j, placement in enumerate(self._placements):
+            frames[j] = placement.homogeneous
         model = self.collision_model
         gaps = np.empty(len(model.first))
         bounding_gaps(frames, self._frame_of, self._local_ends, self._radii, model.first, model.second, gaps)
