@@ -5,24 +5,25 @@ youBot platform with two 4-DOF arms (11 DOF) carrying an object, whose point of 
 midpoint of the tools) and shape (distance and two angles) track a trajectory under the
 discrete-time law v = J⁺ (hd(k+1) − W (hd(k) − h(k)) − h(k)) / T0.
 
-Layers (DESIGN.md §5): robot → formation (and the analytic reference) → controller → simulation
-→ plots, viewer, CLI, sweeps.
+Layers (DESIGN.md §5): robot → configuration → tasks (the formation), limits → controller and
+solvers → plants → simulation → results, plots, viewer, CLI, sweeps.
 """
 
 from __future__ import annotations
 
 from .analytic import AnalyticModel
-from .angles import TASK_LABELS, task_difference, wrap_angle
-from .bounds import VelocityBounds
+from .angles import wrap_angle
 from .carried_object import CarriedObject
 from .collision_report import collision_report
-from .controller import NumericalMethodsController
+from .configuration import Configuration
+from .controller import Controller, NumericalMethodsController
 from .errors import (
     ClusterError,
     DualmmError,
     InfeasibleProblemError,
     InvalidArrayError,
     InvalidParameterError,
+    MissingDependencyError,
     SceneFileError,
     SimulationError,
     SingularFormationError,
@@ -33,9 +34,19 @@ from .errors import (
     ViewerServerError,
 )
 from .example_robots import load_example_robot
-from .formation import Formation, formation_coordinates, formation_gradients, formation_task
-from .limits import CollisionAvoidanceLimit
+from .formation import Formation, formation_coordinates, formation_gradients, formation_task, task_difference
+from .limits import (
+    CollisionAvoidanceLimit,
+    JointPositionLimit,
+    JointVelocityLimit,
+    Limit,
+    PlatformVelocityLimit,
+    VelocityBounds,
+    WheelSpeedLimit,
+    default_limits,
+)
 from .mecanum import YOUBOT_BASE, MecanumBase, wheel_speeds
+from .plants import IdealPlant, Plant
 from .result import Result
 from .robot import DEFAULT_URDF, Robot, load_robot
 from .scene import Obstacle, Scene, load_scene
@@ -52,6 +63,7 @@ from .solvers import (
     WeightedSolver,
     make_solver,
 )
+from .tasks import FORMATION_LABELS, FormationTask, Task, TaskStack
 from .trajectories import (
     FunctionTrajectory,
     SampledTrajectory,
@@ -67,6 +79,9 @@ from .trajectories import (
 
 __version__ = "0.1.0"
 
+TASK_LABELS = FORMATION_LABELS
+"""The formation task's row names (kept for compatibility: ``FormationTask(robot).labels``)."""
+
 
 def __getattr__(name: str) -> object:
     """``dualmm.Visualizer``, imported on first use (meshcat is not loaded by ``import dualmm``)."""
@@ -79,6 +94,7 @@ def __getattr__(name: str) -> object:
 
 __all__ = [
     "DEFAULT_URDF",
+    "FORMATION_LABELS",
     "SOLVERS",
     "STATUSES",
     "TASK_LABELS",
@@ -87,17 +103,27 @@ __all__ = [
     "CarriedObject",
     "ClusterError",
     "CollisionAvoidanceLimit",
+    "Configuration",
+    "Controller",
     "DampedSolver",
     "DualmmError",
     "Formation",
+    "FormationTask",
     "FunctionTrajectory",
+    "IdealPlant",
     "InfeasibleProblemError",
     "InvalidArrayError",
     "InvalidParameterError",
+    "JointPositionLimit",
+    "JointVelocityLimit",
+    "Limit",
     "MecanumBase",
     "MinNormSolver",
+    "MissingDependencyError",
     "NumericalMethodsController",
     "Obstacle",
+    "Plant",
+    "PlatformVelocityLimit",
     "QPSolver",
     "Result",
     "Robot",
@@ -108,6 +134,8 @@ __all__ = [
     "SingularFormationError",
     "SingularTaskError",
     "Solver",
+    "Task",
+    "TaskStack",
     "Trajectory",
     "TrajectoryFileError",
     "URDFError",
@@ -118,9 +146,11 @@ __all__ = [
     "ViewerServerError",
     "Visualizer",
     "WeightedSolver",
+    "WheelSpeedLimit",
     "__version__",
     "circle",
     "collision_report",
+    "default_limits",
     "formation_coordinates",
     "formation_gradients",
     "formation_task",

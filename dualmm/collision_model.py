@@ -18,6 +18,7 @@ holding it (the links of the tool frames' parent joints: the grippers). A user e
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING
 
 import coal
 import numpy as np
@@ -27,8 +28,10 @@ import pinocchio as pin
 from ._checks import choice
 from .carried_object import CarriedObject
 from .errors import InvalidParameterError, UnknownFrameError
-from .robot import Robot
 from .scene import Scene
+
+if TYPE_CHECKING:
+    from .robot import Robot
 
 __all__ = ["GROUPS", "PAIR_CLASSES", "CollisionModel"]
 

@@ -23,8 +23,8 @@ A scene file (TOML) lists obstacles, and optionally a static URDF world::
     urdf = "room.urdf"        # every collision geometry of this URDF, at its neutral configuration
 
 Relative file names are read from the scene file's folder. The bundled scenes (``pillar``,
-``doorway``, see :data:`SCENES`) are placed on the path of the paper scenario
-(:func:`dualmm.trajectories.paper` from the youBot's home).
+``doorway``, see :data:`SCENES`) are placed on the paths of the library trajectories ``paper`` and
+``doorway`` (:mod:`dualmm.trajectories`) from the youBot's home.
 """
 
 from __future__ import annotations
@@ -62,8 +62,8 @@ SCENES = ("pillar", "doorway")
 
 - ``pillar``: a cylinder (radius 0.1 m, 1 m high) on the path of the carried object in the paper
   scenario: tracking alone drives the object through it.
-- ``doorway``: a wall across the paper path with a 0.75 m opening, off-centre so that the nominal
-  run scrapes the door frame.
+- ``doorway``: a wall across the path of the ``doorway`` trajectory with a 0.75 m opening,
+  off-centre so that the nominal run scrapes the door frame with the platform.
 """
 
 _OBSTACLE_KEYS = {

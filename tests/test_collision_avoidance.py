@@ -3,24 +3,26 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 import pytest
 
-from dualmm import NumericalMethodsController, paper, simulate, task_difference
-from dualmm.bounds import VelocityBounds
+from dualmm import NumericalMethodsController, paper, simulate
 from dualmm.carried_object import CarriedObject
 from dualmm.collision_model import PAIR_CLASSES, CollisionModel
 from dualmm.collision_report import collision_distances, collision_report
 from dualmm.configuration import Configuration
 from dualmm.errors import InvalidParameterError, SingularFormationError, UnknownFrameError
 from dualmm.formation import Formation
-from dualmm.limits import CollisionAvoidanceLimit
+from dualmm.limits import CollisionAvoidanceLimit, default_limits
+from dualmm.result import Result
 from dualmm.robot import Robot
 from dualmm.scene import Obstacle, ObstacleMotion, Scene, load_scene
-from dualmm.trajectories import FunctionTrajectory, Trajectory
+from dualmm.solvers import VelocitySolution
+from dualmm.trajectories import FunctionTrajectory, Trajectory, doorway
 
 PERIOD = 0.05
 EXACT_SHAPES = {"Sphere", "Box", "Capsule"}  # coal's distance is exact for pairs of these (no GJK on curves)
@@ -243,57 +245,56 @@ def test_damper_bound_is_the_first_order_approach_limit(robot: Robot) -> None:
 # --- closed loops with the qp solver --------------------------------------------------------
 
 
+class _Recording(NumericalMethodsController):
+    """The qp controller, keeping each step's bounds violation (of the rows the solver was given)."""
+
+    def __init__(self) -> None:
+        super().__init__(PERIOD, 0.9, "qp")
+        self.violations: list[float] = []
+
+    def step(self, *args: Any) -> VelocitySolution:
+        solution = super().step(*args)
+        self.violations.append(solution.bounds_violation)
+        return solution
+
+
 def _run_qp(
     robot: Robot, trajectory: Trajectory, limit: CollisionAvoidanceLimit | None, duration: float
-) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], list[float]]:
-    """(q (K+1, nq), error (K,), bounds violations): the qp controller with the robot's velocity
-    bounds and the collision rows stacked (VelocityBounds.combine)."""
-    controller = NumericalMethodsController(PERIOD, 0.9, "qp")
-    formation = Formation(robot)
-    steps = round(duration / PERIOD)
-    hd = trajectory.sample(np.arange(steps + 1) * PERIOD)
-    q = robot.home.copy()
-    qs, errors, violations = [q], [], []
-    if limit is not None:
-        limit.reset(np.zeros(robot.nv))
-    for k in range(steps):
-        bounds = robot.velocity_bounds(q, PERIOD)
-        if limit is not None:
-            bounds = VelocityBounds.combine([bounds, limit.compute(Configuration(robot, q), PERIOD)])
-        h, J = formation.task(q)
-        solution = controller.solve(controller.build(h, J, hd[k], hd[k + 1], bounds))
-        assert solution.status in ("ok", "constrained"), solution.status
-        violations.append(solution.bounds_violation)
-        errors.append(float(np.max(np.abs(task_difference(hd[k], formation.coordinates(q))))))
-        q = robot.integrate(q, solution.v, PERIOD)
-        qs.append(q)
-        if limit is not None:
-            limit.update(solution.v)
-    return np.array(qs), np.array(errors), violations
+) -> tuple[Result, npt.NDArray[np.float64], list[float]]:
+    """(result, error (K,), bounds violations (K,)): main's closed loop with the qp controller, the
+    robot's default limits and the collision limit."""
+    controller = _Recording()
+    limits = [*default_limits(robot), *([] if limit is None else [limit])]
+    result = simulate(robot, controller, trajectory, duration=duration, limits=limits)
+    assert result.status == "completed", result.reason
+    assert set(result.solver_status) <= {"ok", "constrained"}, set(result.solver_status)
+    return result, np.max(np.abs(result.e), axis=1), controller.violations
 
 
-def test_bundled_pillar_and_doorway_lie_on_the_nominal_paper_path(robot: Robot) -> None:
-    """Tracking alone (the paper's min_norm run from home) collides with both bundled scenes."""
+def test_bundled_pillar_and_doorway_lie_on_the_nominal_paths(robot: Robot) -> None:
+    """Tracking alone (min_norm from home) collides: the paper run with the pillar, the doorway run
+    with the door frame."""
     h0 = Formation(robot).coordinates(robot.home)
-    result = simulate(robot, NumericalMethodsController(PERIOD, 0.9), paper(h0))
     carried = _object(robot)
+    result = simulate(robot, NumericalMethodsController(PERIOD, 0.9), paper(h0))
     pillar = collision_report(robot, result.q, load_scene("pillar"), carried, t=result.t)
     assert pillar["object-scene"]["min_distance"] < -0.1  # the object passes through the pillar
     assert pillar["platform-scene"]["min_distance"] < 0.0 and pillar["arm-scene"]["min_distance"] < 0.0
     assert not pillar["object-scene"]["kept"] and 14.0 < pillar["object-scene"]["first_violation_time"] < 16.0
-    doorway = collision_report(robot, result.q, load_scene("doorway"), carried, t=result.t)
-    assert -0.05 < doorway["platform-scene"]["min_distance"] < -0.02  # the platform scrapes the post
-    assert doorway["platform-scene"]["pair"][1] == "door_left"
+    result = simulate(robot, NumericalMethodsController(PERIOD, 0.9), doorway(h0))
+    door = collision_report(robot, result.q, load_scene("doorway"), carried, t=result.t)
+    assert -0.03 < door["platform-scene"]["min_distance"] < -0.01  # the platform scrapes the post
+    assert door["platform-scene"]["pair"] == ["base_link_0", "door_right"]
     for name in ("arm-arm", "arm-platform", "object-arm", "object-platform"):  # no self-collision
-        assert pillar[name]["kept"] and doorway[name]["kept"]
+        assert pillar[name]["kept"] and door[name]["kept"]
 
 
 def test_qp_with_collision_rows_goes_round_the_pillar_and_rejoins_the_path(robot: Robot) -> None:
     h0 = Formation(robot).coordinates(robot.home)
     scene, carried = load_scene("pillar"), _object(robot)
     limit = CollisionAvoidanceLimit(robot, scene, carried)
-    q, errors, violations = _run_qp(robot, paper(h0), limit, duration=35.0)
-    report = collision_report(robot, q, scene, carried, t=np.arange(len(q)) * PERIOD)
+    result, errors, violations = _run_qp(robot, paper(h0), limit, duration=35.0)
+    report = collision_report(robot, result.q, scene, carried, t=result.t)
     assert set(report) == set(PAIR_CLASSES)
     for name, entry in report.items():  # every pair ≥ d_s at every step, recomputed from q
         assert entry["kept"], (name, entry)
@@ -302,7 +303,39 @@ def test_qp_with_collision_rows_goes_round_the_pillar_and_rejoins_the_path(robot
     assert met < 0.025  # the robot met the pillar (at d_s), not avoided it by luck
     assert max(violations) < 1e-9  # no limit broken (box, wheels, collision rows)
     assert errors.max() > 0.1  # the tracking task yielded to go round
-    assert errors[-1] < 1e-6  # and rejoined the path: 5 s after the end of the trajectory (30 s)
+    passed = _time_passed(robot, result, scene, carried, limit.influence_distance)
+    after = result.t >= passed + 5.0
+    assert passed < 29.0 and np.all(errors[after] < 1e-6)  # rejoined the path within 5 s
+    free, _, _ = _run_qp(robot, paper(h0), None, duration=35.0)  # the same run without the rows
+    collided = collision_report(robot, free.q, scene, carried, t=free.t)
+    assert collided["object-scene"]["min_distance"] < 0.0
+
+
+def _time_passed(
+    robot: Robot, result: Result, scene: Scene, carried: CarriedObject, influence: float
+) -> float:
+    """The last time [s] a robot or object body was within ``influence`` of an obstacle."""
+    distances, model = collision_distances(robot, result.q, scene, carried, t=result.t)
+    near_scene = distances[:, np.char.endswith(model.pair_class.astype(str), "-scene")] < influence
+    return float(result.t[np.flatnonzero(near_scene.any(axis=1))[-1]])
+
+
+def test_qp_with_collision_rows_keeps_the_platform_off_the_door_frame(robot: Robot) -> None:
+    h0 = Formation(robot).coordinates(robot.home)
+    scene, carried = load_scene("doorway"), _object(robot)
+    limit = CollisionAvoidanceLimit(robot, scene, carried)
+    result, errors, violations = _run_qp(robot, doorway(h0), limit, duration=35.0)
+    report = collision_report(robot, result.q, scene, carried, t=result.t)
+    for name, entry in report.items():
+        assert entry["kept"], (name, entry)
+    assert report["platform-scene"]["min_distance"] < 0.03  # it met the post, at d_s
+    assert report["platform-scene"]["pair"] == ["base_link_0", "door_right"]
+    assert max(violations) < 1e-9
+    free, free_errors, _ = _run_qp(robot, doorway(h0), None, duration=35.0)  # without the rows
+    assert collision_report(robot, free.q, scene, carried)["platform-scene"]["min_distance"] < 0.0
+    passed = _time_passed(robot, result, scene, carried, limit.influence_distance)
+    after = result.t >= passed + 5.0  # back on the tracking of the run without obstacles
+    assert after.any() and np.max(np.abs(errors[after] - free_errors[after])) < 1e-6
 
 
 def test_arms_asked_to_cross_stop_at_the_safety_distance(robot: Robot) -> None:
@@ -315,15 +348,15 @@ def test_arms_asked_to_cross_stop_at_the_safety_distance(robot: Robot) -> None:
 
     trajectory = FunctionTrajectory("closing", closing, 10.0)
     free, _, _ = _run_qp(robot, trajectory, None, duration=10.0)
-    free_report = collision_report(robot, free, pairs=["arm-arm"])
+    free_report = collision_report(robot, free.q, pairs=["arm-arm"])
     assert not free_report["arm-arm"]["kept"]  # without the rows the fingers meet (d = 0.05 m: they touch)
     assert free_report["arm-arm"]["min_distance"] < 0.0
     limit = CollisionAvoidanceLimit(robot, pairs=["arm-arm", "arm-platform"])
-    q, errors, violations = _run_qp(robot, trajectory, limit, duration=10.0)
-    report = collision_report(robot, q, pairs=["arm-arm", "arm-platform"])
+    result, errors, violations = _run_qp(robot, trajectory, limit, duration=10.0)
+    report = collision_report(robot, result.q, pairs=["arm-arm", "arm-platform"])
     assert report["arm-arm"]["kept"] and report["arm-platform"]["kept"]
     assert report["arm-arm"]["min_distance"] < 0.025  # stopped at d_s, not before
-    d_final = Formation(robot).coordinates(q[-1])[3]
+    d_final = result.h[-1, 3]
     assert 0.06 < d_final < 0.08  # the fingers stop d_s apart: the tools 0.069 m apart instead of 0.05
     assert errors[-1] > 0.015
     assert max(violations) < 1e-9
@@ -377,4 +410,4 @@ def test_readme_collision_example_runs() -> None:
     command = [sys.executable, "-c", code]
     run = subprocess.run(command, capture_output=True, text=True, timeout=300, check=True)
     printed = ast.literal_eval(run.stdout)  # the per-class minimum distances [m]
-    assert printed["object-scene"] < 0.0 < printed["arm-arm"]  # the object in the pillar, the arms apart
+    assert min(printed.values()) >= 0.02  # every pair class kept d_s round the pillar

@@ -88,7 +88,7 @@ def test_bundled_scenes_load_by_name() -> None:
     (pillar,) = load_scene("pillar").obstacles
     np.testing.assert_allclose(pillar.position, [0.8, 0.25, 0.5])
     left, right = load_scene("doorway").obstacles
-    opening = (left.position[1] - 0.5 * left.size[1]) - (right.position[1] + 0.5 * right.size[1])
+    opening = (right.position[0] - 0.5 * right.size[0]) - (left.position[0] + 0.5 * left.size[0])
     assert opening == pytest.approx(0.75, abs=1e-12)
 
 

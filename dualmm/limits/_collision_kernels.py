@@ -1,7 +1,7 @@
 """Compiled kernels of :mod:`dualmm.limits.collision_avoidance`: the broad phase and the damper rows.
 
 Each runs a few dozen flops a call; numpy would spend about 1 µs per operation on such small
-arrays (see :mod:`dualmm._kernels`, whose compilation and cache settings these share).
+arrays (see :mod:`dualmm._compile`).
 """
 
 from __future__ import annotations
@@ -10,10 +10,10 @@ import math
 
 import numpy as np
 
-from .._kernels import _compile
+from .._compile import compiled
 
 
-@_compile
+@compiled
 def bounding_gaps(
     frames: np.ndarray,
     frame_of: np.ndarray,
@@ -44,7 +44,7 @@ def bounding_gaps(
         gaps[k] = _segment_distance(ends[first[k]], ends[second[k]]) - radii[first[k]] - radii[second[k]]
 
 
-@_compile
+@compiled
 def _segment_distance(one: np.ndarray, other: np.ndarray) -> float:
     """Distance between the segments ``one`` (2, 3) and ``other`` (2, 3) (either may be a point),
     after Ericson, Real-Time Collision Detection (2005), §5.1.9; scalar code (no allocation)."""
@@ -77,7 +77,7 @@ def _segment_distance(one: np.ndarray, other: np.ndarray) -> float:
     return math.sqrt(gx * gx + gy * gy + gz * gz)
 
 
-@_compile
+@compiled
 def add_normal_row(
     row: np.ndarray, sign: float, normal: np.ndarray, point: np.ndarray, origin: np.ndarray, J6: np.ndarray
 ) -> None:

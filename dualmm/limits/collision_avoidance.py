@@ -49,21 +49,24 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
 from .._checks import positive_finite
-from ..bounds import VelocityBounds
 from ..carried_object import CarriedObject
 from ..collision_model import PAIR_CLASSES, CollisionModel, bounding_capsules
 from ..configuration import Configuration
 from ..errors import InvalidParameterError
-from ..robot import Robot
 from ..scene import Scene
 from ._collision_kernels import add_normal_row, bounding_gaps
 from .limit import Limit
+from .velocity_bounds import VelocityBounds
+
+if TYPE_CHECKING:
+    from ..robot import Robot
 
 __all__ = [
     "DEFAULT_GAIN",
@@ -191,9 +194,10 @@ class CollisionAvoidanceLimit(Limit):
         self._on_robot = (model.group != "scene").tolist()  # bodies with a velocity Jacobian
         self._data: pin.Data | None = None  # the data whose placements `_placements` refers to
         self._placements: list[pin.SE3] = []
-        _, _, max_speed = robot.joint_limits()
-        box = np.concatenate((robot.platform_speed_limits, max_speed))  # (nv,) the robot's speed box
-        self._lower, self._upper = -box, box
+        self._upper = np.full(robot.nv, np.inf)  # no box of its own: the other limits bound v
+        self._lower = -self._upper
+        for array in (self._lower, self._upper):
+            array.setflags(write=False)
         self.time = 0.0
         self._last_dt = 0.0
         self.active = ActivePairs(
@@ -217,8 +221,8 @@ class CollisionAvoidanceLimit(Limit):
 
     def compute(self, configuration: Configuration, dt: float) -> VelocityBounds:
         """Rows n · (J_j(p_j) − J_i(p_i)) v ≥ −min(ξ/(d_i − d_s'), 1/dt)(d − d_s') − n · (u_j − u_i),
-        d_s' = d_s + δ, for every pair closer than d_i, within the robot's speed box (which every
-        limit set holds: no limit of its own).
+        d_s' = d_s + δ, for every pair closer than d_i; no box (±inf: the robot's joint and platform
+        limits bound v).
 
         Args:
             configuration: the robot's kinematics (joint placements and Jacobians computed).

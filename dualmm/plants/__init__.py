@@ -1,0 +1,34 @@
+"""Plants: what the robot does with a command over one period, one class a file.
+
+- :class:`Plant` (``plant.py``): the interface, ``step(q, v_command, period) -> (q_next, v_applied)``.
+- :class:`IdealPlant` (``ideal.py``): the robot moves exactly as commanded.
+- :class:`~dualmm.plants.mujoco.MujocoPlant` (``mujoco.py``, the optional extra ``dualmm[mujoco]``):
+  a physics plant, imported on first use so that ``import dualmm`` works without MuJoCo.
+"""
+
+from __future__ import annotations
+
+from .ideal import INTEGRATORS, IdealPlant, Integrator, check_integrator, integrate
+from .internal_wrench import InternalWrench, internal_wrench
+from .plant import Plant
+
+__all__ = [
+    "INTEGRATORS",
+    "IdealPlant",
+    "Integrator",
+    "InternalWrench",
+    "MujocoPlant",
+    "Plant",
+    "check_integrator",
+    "integrate",
+    "internal_wrench",
+]
+
+
+def __getattr__(name: str) -> object:
+    """``dualmm.plants.MujocoPlant``, imported on first use (it needs the ``mujoco`` package)."""
+    if name == "MujocoPlant":
+        from .mujoco import MujocoPlant
+
+        return MujocoPlant
+    raise AttributeError(f"module 'dualmm.plants' has no attribute {name!r}")
