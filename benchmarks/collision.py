@@ -1,15 +1,15 @@
 """The cost of collision avoidance: the qp step with the damper rows against the qp step without them.
 
-States: the qp closed loop of the paper scenario through the bundled ``pillar`` scene with the
-carried object and every pair class checked (untimed), keeping the steps where 1 to 16 pairs give
-rows. On each of these states, timed round-robin in one process:
+States: :func:`dualmm.simulation.simulate` with the qp solver, the default limits and the collision
+limit on the paper scenario through the bundled ``pillar`` scene, with the carried object and every
+pair class checked (untimed), keeping the steps where 1 to 16 pairs give rows. On each of these
+states, timed round-robin in one process, one period as the loop of ``simulate`` runs it:
 
-- ``qp_step``: what a qp control period of the seam architecture does without collision rows —
-  ``Configuration(robot, q)``, the formation task from it (``formation_task`` on its tool
-  positions and Jacobians), ``robot.velocity_bounds(q, T0)``, ``controller.build`` and
-  ``controller.solve``;
-- ``qp_step_collision``: the same plus ``CollisionAvoidanceLimit.compute`` (broad phase, coal
-  distances, rows) and ``VelocityBounds.combine``, the qp then solving with the rows;
+- ``qp_step``: ``Configuration(robot, q)``, ``FormationTask.compute``, the default limits combined
+  (``VelocityBounds.combine``), ``controller.step`` (the qp solver);
+- ``qp_step_collision``: the same with ``CollisionAvoidanceLimit`` among the limits (broad phase,
+  coal distances, rows), the qp then solving with the rows;
+- ``collision_compute``: ``CollisionAvoidanceLimit.compute`` alone;
 - ``solve`` / ``solve_collision``: the solver call alone on the two problems.
 
 Goal: qp_step_collision ≤ 2.5 × qp_step.
@@ -31,15 +31,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the working tree
 
 from timing import compare
 
-from dualmm.bounds import VelocityBounds
 from dualmm.carried_object import CarriedObject
 from dualmm.configuration import Configuration
 from dualmm.controller import NumericalMethodsController
-from dualmm.formation import Formation, formation_task
-from dualmm.limits import CollisionAvoidanceLimit
+from dualmm.formation import Formation
+from dualmm.limits import CollisionAvoidanceLimit, VelocityBounds, default_limits
 from dualmm.robot import Robot, load_robot
 from dualmm.scene import load_scene
-from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD
+from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
+from dualmm.solvers import VelocityProblem
+from dualmm.tasks import FormationTask
 from dualmm.trajectories import paper
 
 MAX_ACTIVE = 16
@@ -49,80 +50,67 @@ GOAL_RATIO = 2.5
 """Goal: qp_step_collision / qp_step at most this."""
 
 
-def states(
-    robot: Robot, limit: CollisionAvoidanceLimit, steps: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(q (K, nq), hd (K + 1, 6), rows per step (K,)) of the qp + collision closed loop through the pillar."""
-    formation = Formation(robot)
-    controller = NumericalMethodsController(DEFAULT_PERIOD, DEFAULT_GAINS, solver="qp")
-    hd = paper(formation.coordinates(robot.home)).sample(np.arange(steps + 1) * DEFAULT_PERIOD)
-    qs, rows = np.empty((steps, robot.nq)), np.empty(steps, dtype=int)
-    q = robot.home
-    limit.reset(np.zeros(robot.nv))
-    for k in range(steps):
-        qs[k] = q
-        collision = limit.compute(Configuration(robot, q), DEFAULT_PERIOD)
-        rows[k] = collision.A.shape[0]
-        bounds = VelocityBounds.combine([robot.velocity_bounds(q, DEFAULT_PERIOD), collision])
-        h, J = formation.task(q)
-        v = controller.solve(controller.build(h, J, hd[k], hd[k + 1], bounds)).v
-        q = robot.integrate(q, v, DEFAULT_PERIOD)
-        limit.update(v)
-    return qs, hd, rows
-
-
 def run(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
     """Ratios and per-step times [µs] on the states with 1 to 16 rows (``steps`` periods of the
     pillar run, at least the 400 that reach the pillar)."""
+    period = DEFAULT_PERIOD
     carried = CarriedObject.between_tools(Configuration(robot, robot.home).p_tools)
     limit = CollisionAvoidanceLimit(robot, load_scene("pillar"), carried)
-    qs, hd, rows = states(robot, limit, max(steps, 400))
-    chosen = np.flatnonzero((rows >= 1) & (rows <= MAX_ACTIVE))
-    formation = Formation(robot)
-    controller = NumericalMethodsController(DEFAULT_PERIOD, DEFAULT_GAINS, solver="qp")
-    period = DEFAULT_PERIOD
+    plain_limits = default_limits(robot)
+    all_limits = [*plain_limits, limit]
+    controller = NumericalMethodsController(period, DEFAULT_GAINS, solver="qp")
+    trajectory = paper(Formation(robot).coordinates(robot.home))
+    duration = max(steps, 400) * period
+    run_ = simulate(robot, controller, trajectory, duration=duration, limits=all_limits)
+    qs = run_.q[:-1]
+    hd = trajectory.sample(np.arange(len(qs) + 1) * period)
+    rows = np.array([limit.compute(Configuration(robot, q), period).A.shape[0] for q in qs])
+    chosen = np.flatnonzero((rows >= 1) & (rows <= MAX_ACTIVE)).tolist()
+    task = FormationTask(robot)
+
+    def step(k: int, limits: list[Any]) -> Any:
+        configuration = Configuration(robot, qs[k])
+        h, J = task.compute(configuration)
+        bounds = VelocityBounds.combine([each.compute(configuration, period) for each in limits])
+        return controller.step(configuration, task, h, J, hd[k], hd[k + 1], bounds)
+
     problems = {}
     for k in chosen:  # the two problems of each state, for the solver-only timings
-        q = qs[k]
-        h, J = formation.task(q)
-        plain = robot.velocity_bounds(q, period)
-        stacked = VelocityBounds.combine([plain, limit.compute(Configuration(robot, q), period)])
-        problems[k] = (
-            controller.build(h, J, hd[k], hd[k + 1], plain),
-            controller.build(h, J, hd[k], hd[k + 1], stacked),
+        configuration = Configuration(robot, qs[k])
+        h, J = task.compute(configuration)
+        b = controller.build(h, J, hd[k], hd[k + 1]).b
+        problems[k] = tuple(
+            VelocityProblem(
+                J, b, VelocityBounds.combine([each.compute(configuration, period) for each in group])
+            )
+            for group in (plain_limits, all_limits)
         )
-
-    def task(configuration: Configuration) -> tuple[np.ndarray, np.ndarray]:
-        p, J = configuration.p_tools, configuration.J_tools
-        return formation_task(p[0], p[1], J[0, :3], J[1, :3])
 
     def qp_step() -> None:
         for k in chosen:
-            q = qs[k]
-            h, J = task(Configuration(robot, q))
-            controller.solve(controller.build(h, J, hd[k], hd[k + 1], robot.velocity_bounds(q, period)))
+            step(k, plain_limits)
 
     def qp_step_collision() -> None:
         for k in chosen:
-            q = qs[k]
-            configuration = Configuration(robot, q)
-            h, J = task(configuration)
-            collision = limit.compute(configuration, period)
-            bounds = VelocityBounds.combine([robot.velocity_bounds(q, period), collision])
-            controller.solve(controller.build(h, J, hd[k], hd[k + 1], bounds))
+            step(k, all_limits)
+
+    def collision_compute() -> None:
+        for k in chosen:
+            limit.compute(Configuration(robot, qs[k]), period)
 
     def solve() -> None:
         for k in chosen:
-            controller.solve(problems[k][0])
+            controller.solver.solve(problems[k][0])
 
     def solve_collision() -> None:
         for k in chosen:
-            controller.solve(problems[k][1])
+            controller.solver.solve(problems[k][1])
 
     timings = compare(
         {
             "qp_step": qp_step,
             "qp_step_collision": qp_step_collision,
+            "collision_compute": collision_compute,
             "solve": solve,
             "solve_collision": solve_collision,
         },

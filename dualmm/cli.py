@@ -7,7 +7,8 @@
     dualmm sweep --gains 0.5,0.7,0.9       # a grid of runs on Dask (dualmm/sweep/)
 
 Exit status: 0 success; 1 the run stopped early (a failed solve; its results are still
-written); 2 bad arguments or input, reported as one ``dualmm: error: ...`` line on stderr.
+written); 2 bad arguments or input, reported as one ``dualmm: error: ...`` line on stderr; 3 a run
+through a ``--scene`` that did not keep the safety distance (one ``dualmm: warning:`` line).
 """
 
 from __future__ import annotations
@@ -20,11 +21,17 @@ from typing import Any, NoReturn
 
 import numpy as np
 
+from .carried_object import DEFAULT_OBJECT_RADIUS, CarriedObject
+from .collision_run import collisions_kept, record_collisions
+from .configuration import Configuration
 from .controller import NumericalMethodsController
 from .errors import DualmmError, InvalidParameterError
 from .formation import ANGLE_CONVENTIONS, FORMATION_LABELS, Formation
+from .limits import CollisionAvoidanceLimit, Limit, default_limits
+from .limits.collision_avoidance import DEFAULT_SAFETY_DISTANCE
 from .result import Result
 from .robot import BUNDLED_ROBOTS, Robot, load_robot
+from .scene import Scene, load_scene
 from .simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
 from .solvers import SOLVERS
 from .trajectories import LIBRARY, Trajectory, load_trajectory
@@ -173,9 +180,33 @@ def _add_simulate(subparsers: Any) -> None:
         description="Run the closed loop of Fig. 2 on a trajectory and write, into --out: result.npz (the "
         "time series), summary.json (final and largest errors, speeds, limit margins), the figures "
         "fig3_stroboscope.png ... fig8_arm_speeds.png and wheel_speeds.png, and replay.html (an "
-        "interactive Meshcat replay). Exit status 1 if the run stopped early.",
+        "interactive Meshcat replay). Exit status 1 if the run stopped early, 3 if a --scene run did not "
+        "keep the safety distance.",
     )
     add_scenario_arguments(parser)
+    collisions = parser.add_argument_group("collision avoidance (dualmm.scene, dualmm.limits)")
+    collisions.add_argument(
+        "--scene",
+        metavar="pillar|doorway|FILE.toml",
+        help="obstacles to carry the object through: a bundled scene (pillar: on the paper path; doorway: "
+        "on the doorway trajectory's) or a TOML scene file. With --solver qp the controller keeps every "
+        "pair (arms, platform, carried object, obstacles) d_s = 0.02 m apart; other solvers cannot "
+        "(refused unless --no-collision-avoidance). The distances are reported in summary.json "
+        "(collisions); a run that did not keep d_s warns and exits with status 3",
+    )
+    collisions.add_argument(
+        "--object-radius",
+        type=_positive,
+        default=DEFAULT_OBJECT_RADIUS,
+        metavar="R",
+        help="radius of the carried object, a capsule from tool to tool [m] "
+        f"(default: {DEFAULT_OBJECT_RADIUS})",
+    )
+    collisions.add_argument(
+        "--no-collision-avoidance",
+        action="store_true",
+        help="with --scene: run without the collision rows (any solver), only measure the distances",
+    )
     output = parser.add_argument_group("output")
     output.add_argument(
         "--out", type=Path, default=Path("out"), metavar="DIR", help="output folder (default: out)"
@@ -194,6 +225,7 @@ def _add_simulate(subparsers: Any) -> None:
 def _run_simulate(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)  # fail on an unusable folder before the run
     robot, controller, trajectory = scenario_from_args(args)
+    scene, carried, limits = _collision_setup(args, robot, controller)
     live = _live_view(robot, trajectory, args.period) if args.meshcat else None
     try:
         result = simulate(
@@ -208,10 +240,20 @@ def _run_simulate(args: argparse.Namespace) -> int:
             stuck_joint=args.stuck_joint,
             seed=args.seed,
             callback=live,
+            limits=limits,
         )
     finally:
         if live is not None:
             live.close()
+    if scene is not None:
+        record_collisions(
+            result,
+            robot,
+            scene,
+            carried,
+            collision_avoidance=not args.no_collision_avoidance,
+            safety_distance=DEFAULT_SAFETY_DISTANCE,
+        )
     out = args.out
     written = [result.save(out / "result.npz"), result.save_summary(out / "summary.json")]
     if not args.no_plots:
@@ -225,11 +267,49 @@ def _run_simulate(args: argparse.Namespace) -> int:
     if not result.completed:
         print(f"{PROG}: warning: the run stopped at {result.reason}", file=sys.stderr)
         status = 1
+    if collisions_kept(result) is False:
+        broken = [
+            f"{name} {entry['min_distance']:.3g} m"
+            for name, entry in result.limits["collisions"].items()
+            if not entry["kept"]
+        ]
+        print(
+            f"{PROG}: warning: collisions: d_s = {DEFAULT_SAFETY_DISTANCE:g} m not kept: {', '.join(broken)}",
+            file=sys.stderr,
+        )
+        status = max(status, 3)
     if args.meshcat:  # replay the run in the browser until Ctrl-C
         from .viewer import view
 
         status = max(status, view(result, robot))
     return status
+
+
+def _collision_setup(
+    args: argparse.Namespace, robot: Robot, controller: NumericalMethodsController
+) -> tuple[Scene | None, CarriedObject | None, list[Limit] | None]:
+    """(scene, carried object, limits for simulate) of --scene, --object-radius and
+    --no-collision-avoidance: the default limits and the collision limit with qp; None limits (the
+    defaults) without a scene or with --no-collision-avoidance.
+
+    Raises:
+        InvalidParameterError: --scene with a solver other than qp and no --no-collision-avoidance.
+        SceneFileError: an unreadable scene.
+    """
+    if args.scene is None:
+        if args.no_collision_avoidance:
+            raise InvalidParameterError("--no-collision-avoidance needs --scene")
+        return None, None, None
+    if args.solver != "qp" and not args.no_collision_avoidance:
+        raise InvalidParameterError(
+            f"--scene: collision avoidance needs --solver qp (its rows are constraints; got --solver "
+            f"{args.solver}); add --solver qp, or --no-collision-avoidance to only measure the distances"
+        )
+    scene = load_scene(args.scene)
+    carried = CarriedObject.between_tools(Configuration(robot, robot.home).p_tools, args.object_radius)
+    if args.no_collision_avoidance:
+        return scene, carried, None
+    return scene, carried, [*default_limits(robot), CollisionAvoidanceLimit(robot, scene, carried)]
 
 
 def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
@@ -262,6 +342,13 @@ def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
         values = [m for m in position.values() if m is not None]
         if values:
             lines.append(f"smallest joint-limit margin: {min(values):.3g} rad")
+    collisions = summary.get("collisions")
+    if collisions:
+        verdict = "kept" if collisions_kept(result) else "NOT KEPT"
+        lines.append(
+            f"collisions (d_s = {DEFAULT_SAFETY_DISTANCE:g} m {verdict}): smallest distance "
+            + ", ".join(f"{name} {entry['min_distance']:.3g} m" for name, entry in collisions.items())
+        )
     if written:
         folder = Path(written[0]).parent
         lines.append(f"wrote {len(written)} files to {folder}/: " + ", ".join(Path(w).name for w in written))
@@ -419,7 +506,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog=PROG,
         description="Cooperative control of a dual-arm mobile manipulator by numerical methods "
         "(the paper's Eq. (10)-(11) on a KUKA youBot with two arms).",
-        epilog="Exit status: 0 success, 1 the run stopped early, 2 bad arguments or input. "
+        epilog="Exit status: 0 success, 1 the run stopped early, 2 bad arguments or input, 3 a --scene run "
+        "that did not keep the safety distance. "
         f"See '{PROG} COMMAND --help' for each command's options.",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")

@@ -16,6 +16,7 @@ import numpy.typing as npt
 import pinocchio as pin
 from matplotlib.figure import Figure
 
+from .collision_run import recorded_scene
 from .tasks.formation_task import FORMATION_LABELS
 
 __all__ = [
@@ -348,7 +349,9 @@ def plot_wheel_speeds(result: Any, robot: Any | None = None) -> Figure:
 
 
 FIGURES = {
-    "fig3_stroboscope": lambda result, robot: plot_stroboscope(result, robot),
+    "fig3_stroboscope": lambda result, robot: plot_stroboscope(
+        result, robot, scene=recorded_scene(getattr(result, "parameters", None) or {})
+    ),
     "fig4_paths": lambda result, robot: plot_paths(result, robot),
     "fig5_position_errors": lambda result, robot: plot_position_errors(result),
     "fig6_shape_errors": lambda result, robot: plot_shape_errors(result),

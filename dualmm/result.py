@@ -186,7 +186,8 @@ class Result:
         [rad/s]); ``margin`` — the smallest distance to each limit over the run, negative when
         it was broken: ``joint_position`` [rad] and ``joint_speed`` [rad/s] per joint,
         ``wheel_speed`` [rad/s] (None without wheels), ``platform_speed`` (u_l, u_m, ω);
-        ``parameters``. Errors and speeds are None for an empty run.
+        ``collisions`` for a run through a scene (per pair class ``min_distance`` [m], ``kept``:
+        :mod:`dualmm.collision_run`); ``parameters``. Errors and speeds are None for an empty run.
         """
         summary: dict[str, Any] = {
             "status": self.status,
@@ -228,6 +229,8 @@ class Result:
             platform = _floats(self.limits["platform_speed"], np.inf) - abs_v[:3]
             margin["platform_speed"] = dict(zip(("u_l", "u_m", "omega"), platform))
         summary["margin"] = margin
+        if "collisions" in self.limits:  # a run through a scene (dualmm.collision_run)
+            summary["collisions"] = self.limits["collisions"]
         summary["parameters"] = self.parameters
         return _jsonable(summary)
 

@@ -318,6 +318,8 @@ class Scene:
             joints, root fixed at the world origin) are fixed obstacles, or None.
         name: the scene's name (a bundled scene's or its file's stem).
         package_dirs: where ``package://`` mesh paths of the world URDF are looked up.
+        source: what :func:`load_scene` read it from (a bundled name or a file's absolute path),
+            None for a scene built in code: what a run records to draw the scene again.
 
     Attributes:
         obstacles: tuple of :class:`Obstacle`.
@@ -335,8 +337,10 @@ class Scene:
         world_urdf: str | Path | None = None,
         name: str = "scene",
         package_dirs: Sequence[str | Path] = (),
+        source: str | None = None,
     ) -> None:
         self.name = name
+        self.source = source
         self.obstacles = tuple(obstacles)
         for obstacle in self.obstacles:
             if not isinstance(obstacle, Obstacle):
@@ -383,7 +387,11 @@ def load_scene(source: str | Path | Mapping[str, Any]) -> Scene:
         raise SceneFileError(f"{path}: cannot read the scene file: {exc}") from exc
     except tomllib.TOMLDecodeError as exc:
         raise SceneFileError(f"{path}: invalid TOML: {exc}") from exc
-    return _scene_from_table(table, path.parent, str(path), path.stem)
+    scene = _scene_from_table(table, path.parent, str(path), path.stem)
+    scene.source = (
+        str(source) if str(source) in SCENES and not Path(source).is_file() else str(path.resolve())
+    )
+    return scene
 
 
 def _scene_from_table(table: dict[str, Any], folder: Path, where: str, name: str) -> Scene:

@@ -77,16 +77,87 @@ def _segment_distance(one: np.ndarray, other: np.ndarray) -> float:
     return math.sqrt(gx * gx + gy * gy + gz * gz)
 
 
+ROBOT_BODY, OBJECT_BODY, SCENE_BODY = 0, 1, 2
+"""Kinds of bodies of :func:`damper_rows`: moved by the joints of ``support``, the carried object,
+or a scene body (no velocity Jacobian)."""
+
+
 @compiled
-def add_normal_row(
-    row: np.ndarray, sign: float, normal: np.ndarray, point: np.ndarray, origin: np.ndarray, J6: np.ndarray
+def damper_rows(
+    first: np.ndarray,
+    second: np.ndarray,
+    distances: np.ndarray,
+    normals: np.ndarray,
+    points: np.ndarray,
+    kind: np.ndarray,
+    support: np.ndarray,
+    J_world: np.ndarray,
+    p_tools: np.ndarray,
+    J_tools: np.ndarray,
+    rate: float,
+    target: float,
+    A: np.ndarray,
+    lower: np.ndarray,
 ) -> None:
-    """row += sign · [n; (p − o) × n] · J6: the normal speed n · J(p) of the point p of a body whose
-    (6, nv) Jacobian J6 = [linear; angular] is taken about the point o."""
-    rx, ry, rz = point[0] - origin[0], point[1] - origin[1], point[2] - origin[2]
-    nx, ny, nz = normal[0], normal[1], normal[2]
-    w3, w4, w5 = ry * nz - rz * ny, rz * nx - rx * nz, rx * ny - ry * nx  # (p − o) × n
-    for c in range(row.shape[0]):
-        row[c] += sign * (
-            nx * J6[0, c] + ny * J6[1, c] + nz * J6[2, c] + w3 * J6[3, c] + w4 * J6[4, c] + w5 * J6[5, c]
-        )
+    """Fill the velocity-damper rows A (m, nv), lower (m,) of m pairs, A[r] = n · (J_j(p_j) − J_i(p_i)),
+    lower[r] = −rate (d − target).
+
+    Pair r joins bodies ``first[r]`` (i) and ``second[r]`` (j) at distance ``distances[r]``, unit
+    normal ``normals[r]`` (3,) from i to j and witness points ``points[r]`` (2, 3) on i and on j.
+    The normal speed of the point p of a body is n · J(p) v with, by its ``kind``:
+
+    - a robot body: Σ_c over the columns c of v that move it (``support[body]``, (nv,) bool) of
+      n · Jv_c + (p × n) · Jω_c, from Pinocchio's world-frame joint Jacobians ``J_world`` (6, nv)
+      = [Jv; Jω] (``data.J``: the velocity of the point at the world origin, so p moves at
+      Jv + Jω × p);
+    - the carried object: n · ċ + ((p − c) × n) · ω with [ċ; ω] = [(J1 + J2)/2; [e/d]× (J2 − J1)] v
+      from the tool positions ``p_tools`` (2, 3) and Jacobians ``J_tools`` (2, 6, nv)
+      (:meth:`dualmm.carried_object.CarriedObject.motion_jacobian`);
+    - a scene body: 0.
+    """
+    nv = A.shape[1]
+    centre = np.empty(3)
+    axis = np.empty(3)
+    for i in range(3):
+        centre[i] = 0.5 * (p_tools[0, i] + p_tools[1, i])
+        axis[i] = p_tools[1, i] - p_tools[0, i]
+    length = math.sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2])
+    for i in range(3):
+        axis[i] /= max(length * length, 1e-300)  # e / d
+    for r in range(first.shape[0]):
+        nx, ny, nz = normals[r, 0], normals[r, 1], normals[r, 2]
+        for c in range(nv):
+            A[r, c] = 0.0
+        for side in range(2):
+            body = first[r] if side == 0 else second[r]
+            sign = -1.0 if side == 0 else 1.0
+            px, py, pz = points[r, side, 0], points[r, side, 1], points[r, side, 2]
+            if kind[body] == 0:  # ROBOT_BODY
+                wx, wy, wz = py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx  # p × n
+                for c in range(nv):
+                    if support[body, c]:
+                        A[r, c] += sign * (
+                            nx * J_world[0, c]
+                            + ny * J_world[1, c]
+                            + nz * J_world[2, c]
+                            + wx * J_world[3, c]
+                            + wy * J_world[4, c]
+                            + wz * J_world[5, c]
+                        )
+            elif kind[body] == 1:  # OBJECT_BODY
+                rx, ry, rz = px - centre[0], py - centre[1], pz - centre[2]
+                wx, wy, wz = ry * nz - rz * ny, rz * nx - rx * nz, rx * ny - ry * nx  # (p − c) × n
+                # w · ω = w · (a × u) = (w × a) · u, a = e/d, u = (J2 − J1) v
+                ax, ay, az = axis[0], axis[1], axis[2]
+                gx, gy, gz = wy * az - wz * ay, wz * ax - wx * az, wx * ay - wy * ax  # w × a
+                for c in range(nv):
+                    ux = J_tools[1, 0, c] - J_tools[0, 0, c]
+                    uy = J_tools[1, 1, c] - J_tools[0, 1, c]
+                    uz = J_tools[1, 2, c] - J_tools[0, 2, c]
+                    mean = 0.5 * (
+                        nx * (J_tools[0, 0, c] + J_tools[1, 0, c])
+                        + ny * (J_tools[0, 1, c] + J_tools[1, 1, c])
+                        + nz * (J_tools[0, 2, c] + J_tools[1, 2, c])
+                    )
+                    A[r, c] += sign * (mean + gx * ux + gy * uy + gz * uz)
+        lower[r] = -rate * (distances[r] - target)

@@ -29,12 +29,14 @@ a margin δ = 1 mm for the second-order terms of a period's motion (the rows are
 platform turning while it slides along an obstacle brought d 1.7e-6 m below a bare d_s on the
 pillar scene).
 
-Point Jacobians. A robot body on joint k: J(p) = J_k,lin − [p − o_k]× J_k,ang with J_k the
-joint's ``LOCAL_WORLD_ALIGNED`` Jacobian (6, nv) at its origin o_k (the planar root included: its
-columns are [u_l, u_m, ω] in the platform frame); so n · J(p) = [n; (p − o_k) × n] · J_k, one
-(6,)·(6, nv) product. The carried object: the same with its [ċ; ω] Jacobian about its centre
+Point Jacobians. A robot body on joint k: with Pinocchio's world-frame joint Jacobians
+[Jv; Jω] (6, nv) (``data.J``, the velocity of the point at the world origin; the planar root's
+columns are [u_l, u_m, ω] in the platform frame), the point p moves at Σ_c (Jv_c + Jω_c × p) over
+the columns c of joint k and the joints before it, so n · J(p) = Σ_c [n; p × n] · [Jv_c; Jω_c].
+The carried object: n · ċ + ((p − c) × n) · ω with its [ċ; ω] Jacobian about its centre c
 (:meth:`~dualmm.carried_object.CarriedObject.motion_jacobian`). Scene bodies: 0 (their motion
-enters through u).
+enters through u). All rows are assembled in one compiled call
+(:func:`~dualmm.limits._collision_kernels.damper_rows`).
 
 Cost. A broad phase over bounding capsules (one compiled pass over every pair: segment–segment
 distances less the radii) picks the pairs that can be closer than d_i; coal computes only those
@@ -61,7 +63,7 @@ from ..collision_model import PAIR_CLASSES, CollisionModel, bounding_capsules
 from ..configuration import Configuration
 from ..errors import InvalidParameterError
 from ..scene import Scene
-from ._collision_kernels import add_normal_row, bounding_gaps
+from ._collision_kernels import OBJECT_BODY, ROBOT_BODY, SCENE_BODY, bounding_gaps, damper_rows
 from .limit import Limit
 from .velocity_bounds import VelocityBounds
 
@@ -190,8 +192,10 @@ class CollisionAvoidanceLimit(Limit):
             self._local_ends[k] = [
                 geometry_model.geometryObjects[k].placement.actInv(end) for end in self._local_ends[k]
             ]
-        self._first, self._second = model.first.tolist(), model.second.tolist()
-        self._on_robot = (model.group != "scene").tolist()  # bodies with a velocity Jacobian
+        self._kind = np.where(model.group == "scene", SCENE_BODY, ROBOT_BODY).astype(np.int64)
+        if model.object_index is not None:
+            self._kind[model.object_index] = OBJECT_BODY
+        self._support = _supports(robot)[model.joint]  # (G, nv): the columns of v moving each body
         self._data: pin.Data | None = None  # the data whose placements `_placements` refers to
         self._placements: list[pin.SE3] = []
         self._upper = np.full(robot.nv, np.inf)  # no box of its own: the other limits bound v
@@ -238,35 +242,46 @@ class CollisionAvoidanceLimit(Limit):
         model, geometry_data = self.collision_model, self.geometry_data
         data = configuration.data
         model.place(data, geometry_data, configuration.p_tools, self.time)
-        candidates = np.flatnonzero(self._gaps(data) < self.influence_distance)
-        rate = min(self.gain / (self.influence_distance - self._target), 1.0 / dt)  # [1/s]
-        jacobians: dict[int, tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]] = {}
-        size = len(candidates)
-        A, lower = np.zeros((size, configuration.model.nv)), np.empty(size)
-        indices, distances = np.empty(size, dtype=np.int64), np.empty(size)
-        normals, points = np.empty((size, 3)), np.empty((size, 2, 3))
-        first, second, on_robot = self._first, self._second, self._on_robot
-        geometry_model, influence, target = model.geometry_model, self.influence_distance, self._target
-        m = 0
-        for k in candidates.tolist():
+        geometry_model, influence = model.geometry_model, self.influence_distance
+        pairs, distances, normals, points = [], [], [], []
+        for k in np.flatnonzero(self._gaps(data) < influence).tolist():  # the broad phase's candidates
             result = pin.computeDistance(geometry_model, geometry_data, k)
             d = result.min_distance
-            if d >= influence:
-                continue
-            n = result.normal  # (3,) from body i (first) to body j (second)
-            p_i, p_j = result.getNearestPoint1(), result.getNearestPoint2()
-            i, j = first[k], second[k]
-            if on_robot[j]:  # the object or a robot body: a scene body's motion enters through u
-                add_normal_row(A[m], 1.0, n, p_j, *self._jacobian(j, configuration, jacobians))
-            if on_robot[i]:
-                add_normal_row(A[m], -1.0, n, p_i, *self._jacobian(i, configuration, jacobians))
-            lower[m] = -rate * (d - target)
-            if model.moving_indices:
-                lower[m] -= n @ (model.body_velocity(j, self.time) - model.body_velocity(i, self.time))
-            indices[m], distances[m], normals[m], points[m, 0], points[m, 1] = k, d, n, p_i, p_j
-            m += 1
-        self.active = ActivePairs(indices[:m], distances[:m], normals[:m], points[:m])
-        return VelocityBounds(self._lower, self._upper, A[:m], lower[:m], np.full(m, np.inf))
+            if d < influence:
+                pairs.append(k)
+                distances.append(d)
+                normals.append(result.normal)  # (3,) from body i (first) to body j (second)
+                points.append((result.getNearestPoint1(), result.getNearestPoint2()))
+        m = len(pairs)
+        indices = np.array(pairs, dtype=np.int64)
+        d_rows = np.array(distances, dtype=np.float64)
+        n_rows = np.array(normals, dtype=np.float64).reshape(m, 3)
+        p_rows = np.array(points, dtype=np.float64).reshape(m, 2, 3)
+        A, lower = np.empty((m, configuration.model.nv)), np.empty(m)
+        rate = min(self.gain / (influence - self._target), 1.0 / dt)  # [1/s]
+        damper_rows(
+            model.first[indices],
+            model.second[indices],
+            d_rows,
+            n_rows,
+            p_rows,
+            self._kind,
+            self._support,
+            data.J,  # world-frame joint Jacobians, computed by the Configuration
+            configuration.p_tools,
+            configuration.J_tools,
+            rate,
+            self._target,
+            A,
+            lower,
+        )
+        if model.moving_indices:  # − n · (u_j − u_i), u the obstacles' velocities
+            for r, k in enumerate(pairs):
+                u = model.body_velocity(int(model.second[k]), self.time)
+                u = u - model.body_velocity(int(model.first[k]), self.time)
+                lower[r] -= float(n_rows[r] @ u)
+        self.active = ActivePairs(indices, d_rows, n_rows, p_rows)
+        return VelocityBounds(self._lower, self._upper, A, lower, np.full(m, np.inf))
 
     def _gaps(self, data: pin.Data) -> npt.NDArray[np.float64]:
         """(P,) lower bound of each pair's distance [m] from the bounding capsules of its bodies."""
@@ -281,21 +296,14 @@ class CollisionAvoidanceLimit(Limit):
         bounding_gaps(frames, self._frame_of, self._local_ends, self._radii, model.first, model.second, gaps)
         return gaps
 
-    def _jacobian(
-        self,
-        body: int,
-        configuration: Configuration,
-        jacobians: dict[int, tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]],
-    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-        """(origin o (3,), J6 (6, nv)): the Jacobian [linear; angular] of a robot body's joint about
-        its origin, or the carried object's about its centre; computed once per :meth:`compute`."""
-        key = -1 if body == self.collision_model.object_index else int(self.collision_model.joint[body])
-        if key not in jacobians:
-            if key == -1:
-                J6, centre = self.collision_model.carried_object.motion_jacobian(  # type: ignore[union-attr]
-                    configuration.p_tools, configuration.J_tools
-                )
-                jacobians[key] = (centre, J6)
-            else:
-                jacobians[key] = (self._frames[key, :3, 3], configuration.joint_jacobian(key))
-        return jacobians[key]
+
+def _supports(robot: Robot) -> npt.NDArray[np.bool_]:
+    """(njoints, nv) bool: row k marks the columns of v of joint k and of every joint before it in
+    the kinematic tree (the velocities that move a body on joint k; none for the universe, 0)."""
+    model = robot.model
+    supports = np.zeros((model.njoints, model.nv), dtype=bool)
+    for k in range(1, model.njoints):
+        joint = model.joints[k]
+        supports[k] = supports[model.parents[k]]
+        supports[k, joint.idx_v : joint.idx_v + joint.nv] = True
+    return supports

@@ -38,6 +38,7 @@ from meshcat.animation import Animation
 from pinocchio.visualize import MeshcatVisualizer
 
 from .._checks import as_array, positive_finite
+from ..collision_run import recorded_scene
 from ..errors import InvalidArrayError, InvalidParameterError
 from ..robot import Robot
 from ..scene import Scene
@@ -233,12 +234,16 @@ class Visualizer:
 
     def load(self, result: ResultLike) -> None:
         """Draw the desired path of ``result``, prepare its traced paths, aim the camera, show
-        its first frame.
+        its first frame; draw the scene it went through (``parameters["scene"]``,
+        :mod:`dualmm.collision_run`).
 
         Raises:
             InvalidArrayError: ``result.t``, ``q``, ``hd`` or ``h`` of the wrong shape, or not finite.
         """
         self._stop_animation()
+        scene = recorded_scene(getattr(result, "parameters", None) or {})  # a run through a scene
+        if scene is not None:
+            self.show_scene(scene)
         t = as_array("result.t", result.t, (None,))
         steps = len(t)
         if steps == 0:
