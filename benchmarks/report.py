@@ -56,6 +56,12 @@ def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
         results["simulation"]["growth"],
         SIMULATION_GROWTH_GOAL,
     )
+    if "collision" in results:
+        add(
+            "qp step with ≤ 16 collision rows / without",
+            results["collision"]["step_ratio"],
+            results["collision"]["goal_ratio"],
+        )
     return rows
 
 
@@ -112,6 +118,13 @@ def table(results: dict[str, Any]) -> str:
             f"| simulate ({sim['solver']}, logging) | {name} steps | {_us(timing)} per step; "
             f"{sim['steps_per_second'][name]:.0f} steps/s |"
         )
+    if "collision" in results:
+        col = results["collision"]
+        for name, timing in col["timings"].items():
+            lines.append(
+                f"| collision ({col['states']} states, {col['rows']['median']:g} rows median) | {name} | "
+                f"{_us(timing)} |"
+            )
     lines += ["", "| goal | value | target | met |", "|---|---|---|---|"]
     for goal in results["goals"]:
         lines.append(

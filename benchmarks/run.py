@@ -7,7 +7,8 @@
 Sections (see each module's docstring): ``accuracy`` (Pinocchio vs analytic vs finite differences),
 ``jacobians`` (per-configuration speed), ``control_step`` (one period per solver vs the bare
 Pinocchio calls), ``peer_pink`` (the same robot and tool frames through pink + daqp) and
-``simulation`` (``simulate`` throughput and cost vs length). Speeds are per call, the minimum over
+``simulation`` (``simulate`` throughput and cost vs length) and ``collision`` (the qp step with the
+collision rows vs without, through the pillar scene). Speeds are per call, the minimum over
 repeats (the median is in the JSON), and compared as ratios measured side by side.
 """
 
@@ -28,6 +29,7 @@ REPOSITORY = BENCHMARKS.parent
 sys.path.insert(0, str(REPOSITORY))  # benchmark the working tree, not an installed dualmm
 
 import accuracy  # noqa: E402
+import collision  # noqa: E402
 import control_step  # noqa: E402
 import jacobians  # noqa: E402
 import peer_pink  # noqa: E402
@@ -111,6 +113,7 @@ def run(quick: bool) -> dict[str, Any]:
             "simulation",
             lambda: simulation_throughput.run(robot, sizes["simulation_lengths"], sizes["simulation_repeat"]),
         ),
+        ("collision", lambda: collision.run(robot, sizes["control_steps"], repeat)),
     )
     for name, stage in stages:
         print(f"… {name}", file=sys.stderr, flush=True)

@@ -21,16 +21,23 @@ def bounding_gaps(
     radii: np.ndarray,
     first: np.ndarray,
     second: np.ndarray,
+    cutoff: float,
     gaps: np.ndarray,
 ) -> None:
-    """Fill ``gaps`` (P,) with each pair's bounding-capsule gap [m], a lower bound of its distance.
+    """Fill ``gaps`` (P,) with a lower bound of each pair's distance [m]: the bounding-capsule gap
+    where it is below ``cutoff``, otherwise some bound ≥ ``cutoff``.
 
     Body g is held by the capsule of axis ``local_ends[g]`` (2, 3) (its two end points, in the
     frame ``frames[frame_of[g]]`` (4, 4)) and radius ``radii[g]``; gap_k = (distance between the
-    two axes) − r_first − r_second.
+    two axes) − r_first − r_second. The capsule is held in turn by the sphere about its axis'
+    middle of radius (half the axis) + r: a pair whose spheres are ``cutoff`` apart gets that
+    sphere gap, without the segment distance.
     """
-    ends = np.empty((local_ends.shape[0], 2, 3))  # world frame
-    for g in range(local_ends.shape[0]):
+    count = local_ends.shape[0]
+    ends = np.empty((count, 2, 3))  # world frame
+    middles = np.empty((count, 3))
+    reach = np.empty(count)  # the bounding sphere's radius
+    for g in range(count):
         H = frames[frame_of[g]]
         for e in range(2):
             for i in range(3):
@@ -40,8 +47,23 @@ def bounding_gaps(
                     + H[i, 2] * local_ends[g, e, 2]
                     + H[i, 3]
                 )
+        half = 0.0
+        for i in range(3):
+            middles[g, i] = 0.5 * (ends[g, 0, i] + ends[g, 1, i])
+            half += (ends[g, 1, i] - ends[g, 0, i]) ** 2
+        reach[g] = 0.5 * math.sqrt(half) + radii[g]
     for k in range(first.shape[0]):
-        gaps[k] = _segment_distance(ends[first[k]], ends[second[k]]) - radii[first[k]] - radii[second[k]]
+        a, b = first[k], second[k]
+        dx, dy, dz = (
+            middles[a, 0] - middles[b, 0],
+            middles[a, 1] - middles[b, 1],
+            middles[a, 2] - middles[b, 2],
+        )
+        spheres = math.sqrt(dx * dx + dy * dy + dz * dz) - reach[a] - reach[b]
+        if spheres >= cutoff:
+            gaps[k] = spheres
+        else:
+            gaps[k] = _segment_distance(ends[a], ends[b]) - radii[a] - radii[b]
 
 
 @compiled

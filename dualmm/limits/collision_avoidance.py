@@ -197,7 +197,7 @@ class CollisionAvoidanceLimit(Limit):
             self._kind[model.object_index] = OBJECT_BODY
         self._support = _supports(robot)[model.joint]  # (G, nv): the columns of v moving each body
         self._data: pin.Data | None = None  # the data whose placements `_placements` refers to
-        self._placements: list[pin.SE3] = []
+        self._placements: list[tuple[int, pin.SE3]] = []
         self._upper = np.full(robot.nv, np.inf)  # no box of its own: the other limits bound v
         self._lower = -self._upper
         for array in (self._lower, self._upper):
@@ -284,16 +284,33 @@ class CollisionAvoidanceLimit(Limit):
         return VelocityBounds(self._lower, self._upper, A, lower, np.full(m, np.inf))
 
     def _gaps(self, data: pin.Data) -> npt.NDArray[np.float64]:
-        """(P,) lower bound of each pair's distance [m] from the bounding capsules of its bodies."""
+        """(P,) lower bound of each pair's distance [m] from the bounding capsules of its bodies (the
+        capsule gap below d_i; some bound ≥ d_i otherwise)."""
         if data is not self._data:  # Pinocchio's placements, held by reference: they follow the data
             self._data = data
-            self._placements = [*data.oMi, *(self.geometry_data.oMg[k] for k in self._placed_each_step)]
+            njoints = len(data.oMi)
+            self._placements = [
+                *((j, data.oMi[j]) for j in sorted(set(self._frame_of[self._kind == ROBOT_BODY].tolist()))),
+                *(
+                    (njoints + slot, self.geometry_data.oMg[k])
+                    for slot, k in enumerate(self._placed_each_step)
+                ),
+            ]  # the frames of the joints holding geometries, then of the bodies placed each step
         frames = self._frames
-        for j, placement in enumerate(self._placements):
+        for j, placement in self._placements:
             frames[j] = placement.homogeneous
         model = self.collision_model
         gaps = np.empty(len(model.first))
-        bounding_gaps(frames, self._frame_of, self._local_ends, self._radii, model.first, model.second, gaps)
+        bounding_gaps(
+            frames,
+            self._frame_of,
+            self._local_ends,
+            self._radii,
+            model.first,
+            model.second,
+            self.influence_distance,
+            gaps,
+        )
         return gaps
 
 
