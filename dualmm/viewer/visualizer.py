@@ -41,8 +41,11 @@ from meshcat.animation import Animation
 from pinocchio.visualize import MeshcatVisualizer
 
 from .._checks import as_array, positive_finite
+from ..collision_run import recorded_scene
 from ..errors import InvalidArrayError, InvalidParameterError
 from ..robot import Robot
+from ..scene import Scene
+from .obstacles import SCENE_ROOT, SceneDrawing
 from .server import LoopbackServer
 from .trace import TracedPath
 
@@ -149,6 +152,7 @@ class Visualizer:
             for name in ("desired", *TRACED)
         }
         self._result: dict[str, Any] | None = None
+        self._scene: SceneDrawing | None = None
         self._animation_loaded = False
         self._live = False
         q_home = robot.home
@@ -192,6 +196,13 @@ class Visualizer:
         q = self.robot.check_configuration(q)
         self._place(self.viewer, q, None if hd_point is None else as_array("hd_point", hd_point, (3,)))
 
+    def show_scene(self, scene: Scene, t: float = 0.0) -> None:
+        """Draw the obstacles of ``scene`` (replacing any drawn before), moving ones at time t [s];
+        replays (:meth:`show_frame`, :meth:`record`) then move them with the run's time."""
+        self.viewer[SCENE_ROOT].delete()
+        self._scene = SceneDrawing(self.viewer, scene)
+        self._scene.place(self.viewer, t)
+
     def set_robot_visible(self, visible: bool) -> None:
         """Show or hide the robot (the overlays stay)."""
         self.viewer[ROBOT].set_property("visible", bool(visible))
@@ -226,12 +237,16 @@ class Visualizer:
 
     def load(self, result: ResultLike) -> None:
         """Draw the desired path of ``result``, prepare its traced paths, aim the camera, show
-        its first frame.
+        its first frame; draw the scene it went through (``parameters["scene"]``,
+        :mod:`dualmm.collision_run`).
 
         Raises:
             InvalidArrayError: ``result.t``, ``q``, ``hd`` or ``h`` of the wrong shape, or not finite.
         """
         self._stop_animation()
+        scene = recorded_scene(getattr(result, "parameters", None) or {})  # a run through a scene
+        if scene is not None:
+            self.show_scene(scene)
         t = as_array("result.t", result.t, (None,))
         steps = len(t)
         if steps == 0:
@@ -271,6 +286,8 @@ class Visualizer:
         self._stop_animation()
         q = self.robot.check_configuration(run["q"][k])
         self._place(self.viewer, q, run["hd"][k, :3], _row(run["object"], k))
+        if self._scene is not None:
+            self._scene.place(self.viewer, float(run["t"][k]))
         count = int(np.searchsorted(run["path_rows"], k, side="right"))
         for name in TRACED:
             self.paths[name].show(count)
@@ -319,6 +336,8 @@ class Visualizer:
         for k in frames:
             frame = animation.at_frame(self.viewer, seconds[k])
             self._place(frame, run["q"][k], run["hd"][k, :3], _row(run["object"], k))
+            if self._scene is not None:
+                self._scene.place(frame, float(run["t"][k]))
         for name in TRACED:
             path = self.paths[name]
             path.show(len(path.points))

@@ -1,0 +1,326 @@
+"""Collision avoidance as velocity-damper rows on v: the arms, the platform, the carried object, the scene.
+
+For each checked pair (i, j) of bodies (:class:`~dualmm.collision_model.CollisionModel`), coal gives
+the distance d (signed: < 0 in penetration), the witness points p_i on body i and p_j on body j,
+and the unit normal n from i to j. As the bodies move, ḋ = n · (ṗ_j − ṗ_i) with ṗ the velocity of
+the witness point fixed to its body, so with J_b(p) the (3, nv) translational Jacobian of the point
+p of body b (world-aligned, with respect to v) and u_b the velocity of a moving obstacle:
+
+    ḋ = n · (J_j(p_j) − J_i(p_i)) v + n · (u_j − u_i).
+
+The velocity damper (Faverjon & Tournassoud 1987; the NEO controller of Haviland & Corke 2021,
+mink's ``CollisionAvoidanceLimit``) bounds the approach speed, for every pair closer than the
+influence distance d_i:
+
+    n · (J_j(p_j) − J_i(p_i)) v  ≥  −ξ (d − d_s) / (d_i − d_s) − n · (u_j − u_i)
+
+- d_s, the safety distance [m]: the approach speed falls to 0 there, and a pair closer than d_s
+  is pushed apart (the right side turns positive);
+- d_i, the influence distance [m]: pairs farther away give no row;
+- ξ, the gain [m/s]: the largest approach speed allowed at d_i. The bound is a first-order
+  system on d: d − d_s decays no faster than exp(−t/τ), τ = (d_i − d_s)/ξ.
+
+Per period T0 = dt the linearised distance after the step is d + T0 ḋ ≥ d_s + (1 − T0 ξ/(d_i − d_s))
+(d − d_s): d_s holds to first order as long as T0 ξ/(d_i − d_s) ≤ 1, so the rate ξ/(d_i − d_s) is
+capped at 1/T0 (at most the whole margin in one period, mink's ``gain = 1``). Defaults
+d_i = 0.10 m, d_s = 0.02 m, ξ = 0.10 m/s (τ = 0.8 s; at most 0.1 m/s towards an obstacle at d_i,
+about the speed of the paper scenario's object). The rows use d_s' = d_s + δ in place of d_s, with
+a margin δ = 1 mm for the second-order terms of a period's motion (the rows are first order: the
+platform turning while it slides along an obstacle brought d 1.7e-6 m below a bare d_s on the
+pillar scene).
+
+Point Jacobians. A robot body on joint k: with Pinocchio's world-frame joint Jacobians
+[Jv; Jω] (6, nv) (``data.J``, the velocity of the point at the world origin; the planar root's
+columns are [u_l, u_m, ω] in the platform frame), the point p moves at Σ_c (Jv_c + Jω_c × p) over
+the columns c of joint k and the joints before it, so n · J(p) = Σ_c [n; p × n] · [Jv_c; Jω_c].
+The carried object: n · ċ + ((p − c) × n) · ω with its [ċ; ω] Jacobian about its centre c
+(:meth:`~dualmm.carried_object.CarriedObject.motion_jacobian`). Scene bodies: 0 (their motion
+enters through u). All rows are assembled in one compiled call
+(:func:`~dualmm.limits._collision_kernels.damper_rows`).
+
+Cost. A broad phase over bounding capsules (one compiled pass over every pair: segment–segment
+distances less the radii) picks the pairs that can be closer than d_i; coal computes only those
+(``pinocchio.computeDistance``), and only pairs closer than d_i become rows. The rows are hard
+constraints: the tracking task is what yields (the qp solver's least-squares cost), and rows that
+contradict each other leave the qp solver's recovery to relax them by the least amount (status
+``"recovered"``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from .._checks import positive_finite
+from ..carried_object import CarriedObject
+from ..collision_model import PAIR_CLASSES, CollisionModel, bounding_capsules
+from ..configuration import Configuration
+from ..errors import InvalidParameterError
+from ..scene import Scene
+from ._collision_kernels import OBJECT_BODY, ROBOT_BODY, SCENE_BODY, bounding_gaps, damper_rows
+from .limit import Limit
+from .velocity_bounds import VelocityBounds
+
+if TYPE_CHECKING:
+    from ..robot import Robot
+
+__all__ = [
+    "DEFAULT_GAIN",
+    "DEFAULT_GJK_TOLERANCE",
+    "DEFAULT_INFLUENCE_DISTANCE",
+    "DEFAULT_MARGIN",
+    "DEFAULT_SAFETY_DISTANCE",
+    "ActivePairs",
+    "CollisionAvoidanceLimit",
+]
+
+DEFAULT_INFLUENCE_DISTANCE = 0.10
+"""d_i [m]: pairs closer than this give a velocity-damper row."""
+
+DEFAULT_SAFETY_DISTANCE = 0.02
+"""d_s [m]: the distance every pair keeps."""
+
+DEFAULT_GAIN = 0.10
+"""ξ [m/s]: the largest approach speed at d_i (τ = (d_i − d_s)/ξ = 0.8 s with the defaults)."""
+
+DEFAULT_MARGIN = 1e-3
+"""δ [m]: the rows aim at d_s + δ, so that the second-order terms of one period's motion (the rows
+are first order; e.g. the platform turning while it slides along an obstacle) do not take d below
+d_s."""
+
+DEFAULT_GJK_TOLERANCE = 1e-6
+"""coal's GJK tolerance for the distances [m] (coal's default): pairs of curved shapes (cylinders)
+are computed to about this, far inside the margin δ; pairs with an analytic solution (spheres,
+capsules, boxes against spheres) are exact whatever it is."""
+
+
+@dataclass(frozen=True)
+class ActivePairs:
+    """The pairs that gave rows at the last :meth:`CollisionAvoidanceLimit.compute`, row by row.
+
+    Attributes:
+        pairs: (m,) int, the pair index in the collision model (``first``, ``second``, ``pair_class``).
+        distances: (m,) signed distance d [m].
+        normals: (m, 3) unit normal n from the first body to the second (world frame).
+        points: (m, 2, 3) witness points on the first and on the second body [m] (world frame).
+    """
+
+    pairs: npt.NDArray[np.int64]
+    distances: npt.NDArray[np.float64]
+    normals: npt.NDArray[np.float64]
+    points: npt.NDArray[np.float64]
+
+
+class CollisionAvoidanceLimit(Limit):
+    """Velocity-damper rows keeping every checked pair at least d_s apart (module docstring).
+
+    Args:
+        robot: the robot (its URDF collision geometries).
+        scene: the obstacles, or None.
+        carried_object: the object between the tools, or None.
+        pairs: the pair classes to check, from :data:`~dualmm.collision_model.PAIR_CLASSES`.
+        exclude: more pairs to leave out, pairs of names (geometry, link, obstacle,
+            ``carried_object`` or a group: ``arm1``, ``arm2``, ``platform``, ``object``, ``scene``).
+        influence_distance: d_i [m] > d_s.
+        safety_distance: d_s [m] ≥ 0.
+        gain: ξ [m/s] > 0.
+        margin: δ [m] ≥ 0, d_s + δ < d_i: the rows aim at d_s + δ (second-order terms).
+        gjk_tolerance: coal's GJK tolerance [m] > 0.
+
+    Attributes:
+        collision_model: the bodies and pairs.
+        time: the run's clock [s] (moving obstacles): 0 after :meth:`reset`, advanced by the period
+            of the last :meth:`compute` at each :meth:`update`; set it to evaluate another instant.
+        active: the pairs of the rows of the last :meth:`compute` (:class:`ActivePairs`).
+
+    Raises:
+        InvalidParameterError: distances or gain out of range; as :class:`CollisionModel`.
+        UnknownFrameError: a name in ``exclude`` that is no body, link or group.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        scene: Scene | None = None,
+        carried_object: CarriedObject | None = None,
+        pairs: Iterable[str] = PAIR_CLASSES,
+        exclude: Iterable[Sequence[str]] = (),
+        influence_distance: float = DEFAULT_INFLUENCE_DISTANCE,
+        safety_distance: float = DEFAULT_SAFETY_DISTANCE,
+        gain: float = DEFAULT_GAIN,
+        margin: float = DEFAULT_MARGIN,
+        gjk_tolerance: float = DEFAULT_GJK_TOLERANCE,
+    ) -> None:
+        self.influence_distance = positive_finite("influence_distance", influence_distance)
+        self.safety_distance = float(safety_distance)
+        if not 0.0 <= self.safety_distance < self.influence_distance:
+            raise InvalidParameterError(
+                f"safety_distance must be in [0, influence_distance = {self.influence_distance}) m; "
+                f"got {safety_distance!r}"
+            )
+        self.gain = positive_finite("gain", gain)
+        self.margin = float(margin)
+        if not 0.0 <= self.margin < self.influence_distance - self.safety_distance:
+            raise InvalidParameterError(
+                f"margin must be in [0, influence_distance − safety_distance) m; got {margin!r}"
+            )
+        self._target = self.safety_distance + self.margin  # [m] the distance the rows keep
+        self.collision_model = CollisionModel(robot, scene, carried_object, pairs, exclude)
+        self.robot = robot
+        geometry_model = self.collision_model.geometry_model
+        self.geometry_data = pin.GeometryData(geometry_model)
+        tolerance = positive_finite("gjk_tolerance", gjk_tolerance)
+        for request in self.geometry_data.distanceRequests:
+            request.gjk_tolerance = tolerance
+        model = self.collision_model
+        # broad phase: bounding capsules, each in a frame of `_frames`: the joint placements, then
+        # one per body placed each step (object, moving obstacles), then the world (fixed obstacles)
+        self._local_ends, self._radii = bounding_capsules(geometry_model)
+        njoints = robot.model.njoints
+        self._placed_each_step = [k for k in (model.object_index, *model.moving_indices) if k is not None]
+        self._frames = np.tile(np.eye(4), (njoints + len(self._placed_each_step) + 1, 1, 1))
+        self._frame_of = model.joint.copy()
+        self._frame_of[model.group == "scene"] = njoints + len(self._placed_each_step)  # the world
+        for slot, k in enumerate(self._placed_each_step):
+            self._frame_of[k] = njoints + slot
+            self._local_ends[k] = [
+                geometry_model.geometryObjects[k].placement.actInv(end) for end in self._local_ends[k]
+            ]
+        self._kind = np.where(model.group == "scene", SCENE_BODY, ROBOT_BODY).astype(np.int64)
+        if model.object_index is not None:
+            self._kind[model.object_index] = OBJECT_BODY
+        self._support = _supports(robot)[model.joint]  # (G, nv): the columns of v moving each body
+        self._data: pin.Data | None = None  # the data whose placements `_placements` refers to
+        self._placements: list[tuple[int, pin.SE3]] = []
+        self._upper = np.full(robot.nv, np.inf)  # no box of its own: the other limits bound v
+        self._lower = -self._upper
+        for array in (self._lower, self._upper):
+            array.setflags(write=False)
+        self.time = 0.0
+        self._last_dt = 0.0
+        self.active = ActivePairs(
+            np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros((0, 3)), np.zeros((0, 2, 3))
+        )
+
+    def __repr__(self) -> str:
+        return (
+            f"CollisionAvoidanceLimit({self.collision_model!r}, "
+            f"influence_distance={self.influence_distance}, safety_distance={self.safety_distance}, "
+            f"gain={self.gain})"
+        )
+
+    def reset(self, v0: npt.NDArray[np.float64]) -> None:
+        """Start of a run: the clock back to 0."""
+        self.time = 0.0
+
+    def update(self, v_applied: npt.NDArray[np.float64]) -> None:
+        """After a period: the clock advances by the period of the last :meth:`compute`."""
+        self.time += self._last_dt
+
+    def compute(self, configuration: Configuration, dt: float) -> VelocityBounds:
+        """Rows n · (J_j(p_j) − J_i(p_i)) v ≥ −min(ξ/(d_i − d_s'), 1/dt)(d − d_s') − n · (u_j − u_i),
+        d_s' = d_s + δ, for every pair closer than d_i; no box (±inf: the robot's joint and platform
+        limits bound v).
+
+        Args:
+            configuration: the robot's kinematics (joint placements and Jacobians computed).
+            dt: the control period T0 [s] > 0.
+
+        Raises:
+            InvalidParameterError: dt not finite and > 0.
+            SingularFormationError: a carried object and the tools coincide.
+        """
+        if not 0.0 < dt < math.inf:  # NaN fails too
+            raise InvalidParameterError(f"dt must be a finite number > 0 [s]; got {dt!r}")
+        self._last_dt = dt
+        model, geometry_data = self.collision_model, self.geometry_data
+        data = configuration.data
+        model.place(data, geometry_data, configuration.p_tools, self.time)
+        geometry_model, influence = model.geometry_model, self.influence_distance
+        pairs, distances, normals, points = [], [], [], []
+        for k in np.flatnonzero(self._gaps(data) < influence).tolist():  # the broad phase's candidates
+            result = pin.computeDistance(geometry_model, geometry_data, k)
+            d = result.min_distance
+            if d < influence:
+                pairs.append(k)
+                distances.append(d)
+                normals.append(result.normal)  # (3,) from body i (first) to body j (second)
+                points.append((result.getNearestPoint1(), result.getNearestPoint2()))
+        m = len(pairs)
+        indices = np.array(pairs, dtype=np.int64)
+        d_rows = np.array(distances, dtype=np.float64)
+        n_rows = np.array(normals, dtype=np.float64).reshape(m, 3)
+        p_rows = np.array(points, dtype=np.float64).reshape(m, 2, 3)
+        A, lower = np.empty((m, configuration.model.nv)), np.empty(m)
+        rate = min(self.gain / (influence - self._target), 1.0 / dt)  # [1/s]
+        damper_rows(
+            model.first[indices],
+            model.second[indices],
+            d_rows,
+            n_rows,
+            p_rows,
+            self._kind,
+            self._support,
+            data.J,  # world-frame joint Jacobians, computed by the Configuration
+            configuration.p_tools,
+            configuration.J_tools,
+            rate,
+            self._target,
+            A,
+            lower,
+        )
+        if model.moving_indices:  # − n · (u_j − u_i), u the obstacles' velocities
+            for r, k in enumerate(pairs):
+                u = model.body_velocity(int(model.second[k]), self.time)
+                u = u - model.body_velocity(int(model.first[k]), self.time)
+                lower[r] -= float(n_rows[r] @ u)
+        self.active = ActivePairs(indices, d_rows, n_rows, p_rows)
+        return VelocityBounds(self._lower, self._upper, A, lower, np.full(m, np.inf))
+
+    def _gaps(self, data: pin.Data) -> npt.NDArray[np.float64]:
+        """(P,) lower bound of each pair's distance [m] from the bounding capsules of its bodies (the
+        capsule gap below d_i; some bound ≥ d_i otherwise)."""
+        if data is not self._data:  # Pinocchio's placements, held by reference: they follow the data
+            self._data = data
+            njoints = len(data.oMi)
+            self._placements = [
+                *((j, data.oMi[j]) for j in sorted(set(self._frame_of[self._kind == ROBOT_BODY].tolist()))),
+                *(
+                    (njoints + slot, self.geometry_data.oMg[k])
+                    for slot, k in enumerate(self._placed_each_step)
+                ),
+            ]  # the frames of the joints holding geometries, then of the bodies placed each step
+        frames = self._frames
+        for j, placement in self._placements:
+            frames[j] = placement.homogeneous
+        model = self.collision_model
+        gaps = np.empty(len(model.first))
+        bounding_gaps(
+            frames,
+            self._frame_of,
+            self._local_ends,
+            self._radii,
+            model.first,
+            model.second,
+            self.influence_distance,
+            gaps,
+        )
+        return gaps
+
+
+def _supports(robot: Robot) -> npt.NDArray[np.bool_]:
+    """(njoints, nv) bool: row k marks the columns of v of joint k and of every joint before it in
+    the kinematic tree (the velocities that move a body on joint k; none for the universe, 0)."""
+    model = robot.model
+    supports = np.zeros((model.njoints, model.nv), dtype=bool)
+    for k in range(1, model.njoints):
+        joint = model.joints[k]
+        supports[k] = supports[model.parents[k]]
+        supports[k, joint.idx_v : joint.idx_v + joint.nv] = True
+    return supports
