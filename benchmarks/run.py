@@ -1,13 +1,17 @@
 """Run every dualmm benchmark in one process: print a table, write JSON and a plot.
 
     python benchmarks/run.py              # the full run (a few minutes), results in benchmarks/results/
-    python benchmarks/run.py --quick      # the smoke run CI executes (seconds)
+    python benchmarks/run.py --quick      # the smoke run CI executes (seconds), into a temporary folder
     python benchmarks/run.py --out DIR    # write DIR/latest.json and DIR/latest.png instead
+
+A quick run never writes to benchmarks/results/ (the committed full-run figures): without --out it
+writes to a new temporary folder, whose name it prints.
 
 Sections (see each module's docstring): ``accuracy`` (Pinocchio vs analytic vs finite differences),
 ``jacobians`` (per-configuration speed), ``control_step`` (one period per solver vs the bare
 Pinocchio calls), ``peer_pink`` (the same robot and tool frames through pink + daqp) and
-``simulation`` (``simulate`` throughput and cost vs length). Speeds are per call, the minimum over
+``simulation`` (``simulate`` throughput and cost vs length) and ``collision`` (the qp step with the
+collision rows vs without, through the pillar scene). Speeds are per call, the minimum over
 repeats (the median is in the JSON), and compared as ratios measured side by side.
 """
 
@@ -20,6 +24,7 @@ import os
 import platform
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +33,7 @@ REPOSITORY = BENCHMARKS.parent
 sys.path.insert(0, str(REPOSITORY))  # benchmark the working tree, not an installed dualmm
 
 import accuracy  # noqa: E402
+import collision  # noqa: E402
 import control_step  # noqa: E402
 import jacobians  # noqa: E402
 import peer_pink  # noqa: E402
@@ -111,6 +117,7 @@ def run(quick: bool) -> dict[str, Any]:
             "simulation",
             lambda: simulation_throughput.run(robot, sizes["simulation_lengths"], sizes["simulation_repeat"]),
         ),
+        ("collision", lambda: collision.run(robot, sizes["control_steps"], repeat)),
     )
     for name, stage in stages:
         print(f"… {name}", file=sys.stderr, flush=True)
@@ -123,9 +130,18 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a short smoke run (what CI executes)")
     parser.add_argument(
-        "--out", type=Path, default=BENCHMARKS / "results", help="folder for latest.json and latest.png"
+        "--out",
+        type=Path,
+        help="folder for latest.json and latest.png (default: benchmarks/results/ for the full run, a new "
+        "temporary folder for --quick)",
     )
     args = parser.parse_args(argv)
+    if args.out is None:
+        args.out = (
+            Path(tempfile.mkdtemp(prefix="dualmm-benchmarks-")) if args.quick else BENCHMARKS / "results"
+        )
+    elif args.quick and args.out.resolve() == (BENCHMARKS / "results").resolve():
+        parser.error("--quick does not write to benchmarks/results/ (the full run's figures)")
     results = run(args.quick)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "latest.json").write_text(json.dumps(results, indent=2) + "\n")

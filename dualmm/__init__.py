@@ -11,8 +11,11 @@ solvers → plants → simulation → results, plots, viewer, CLI, sweeps.
 
 from __future__ import annotations
 
+from . import _numba_cache  # noqa: F401  first: sets numba's cache folder before any kernel loads
 from .analytic import AnalyticModel
 from .angles import wrap_angle
+from .carried_object import CarriedObject
+from .collision_report import collision_report
 from .configuration import Configuration
 from .controller import Controller, NumericalMethodsController
 from .errors import (
@@ -22,6 +25,7 @@ from .errors import (
     InvalidArrayError,
     InvalidParameterError,
     MissingDependencyError,
+    SceneFileError,
     SimulationError,
     SingularFormationError,
     SingularTaskError,
@@ -33,6 +37,7 @@ from .errors import (
 from .example_robots import load_example_robot
 from .formation import Formation, formation_coordinates, formation_gradients, formation_task, task_difference
 from .limits import (
+    CollisionAvoidanceLimit,
     JointPositionLimit,
     JointVelocityLimit,
     Limit,
@@ -45,6 +50,7 @@ from .mecanum import YOUBOT_BASE, MecanumBase, wheel_speeds
 from .plants import IdealPlant, Plant
 from .result import Result
 from .robot import DEFAULT_URDF, Robot, load_robot
+from .scene import Obstacle, Scene, load_scene
 from .simulation import simulate
 from .solvers import (
     SOLVERS,
@@ -95,7 +101,9 @@ __all__ = [
     "TASK_LABELS",
     "YOUBOT_BASE",
     "AnalyticModel",
+    "CarriedObject",
     "ClusterError",
+    "CollisionAvoidanceLimit",
     "Configuration",
     "Controller",
     "DampedSolver",
@@ -114,12 +122,15 @@ __all__ = [
     "MinNormSolver",
     "MissingDependencyError",
     "NumericalMethodsController",
+    "Obstacle",
     "Plant",
     "PlatformVelocityLimit",
     "QPSolver",
     "Result",
     "Robot",
     "SampledTrajectory",
+    "Scene",
+    "SceneFileError",
     "SimulationError",
     "SingularFormationError",
     "SingularTaskError",
@@ -139,6 +150,7 @@ __all__ = [
     "WheelSpeedLimit",
     "__version__",
     "circle",
+    "collision_report",
     "default_limits",
     "formation_coordinates",
     "formation_gradients",
@@ -148,6 +160,7 @@ __all__ = [
     "line",
     "load_example_robot",
     "load_robot",
+    "load_scene",
     "load_trajectory",
     "make_solver",
     "paper",

@@ -22,6 +22,7 @@ import numpy.typing as npt
 
 from .errors import InvalidParameterError, SimulationError
 from .limits_report import limits_report
+from .plants.internal_peaks import internal_peaks
 from .tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS, FORMATION_UNITS
 from .verdict import verdict
 
@@ -198,7 +199,11 @@ class Result:
         it was first exceeded and for how many periods, and ``respected``
         (:func:`dualmm.limits_report.limits_report`); ``verdict`` — ``completed``, ``tracked``,
         ``respected``, ``exit_status`` (:func:`dualmm.verdict.verdict`);
-        ``parameters``. Errors and speeds are None for an empty run.
+        ``internal`` (only for a run with an internal wrench, e.g. on the MuJoCo
+        plant): ``peak_force`` [N], ``peak_moment`` [N·m], ``peak_squeeze``, ``peak_twist`` …
+        (:func:`dualmm.plants.internal_peaks.internal_peaks`).
+        ``collisions`` for a run through a scene (per pair class ``min_distance`` [m], ``kept``:
+        :mod:`dualmm.collision_run`); ``parameters``. Errors and speeds are None for an empty run.
         """
         summary: dict[str, Any] = {
             "status": self.status,
@@ -242,6 +247,11 @@ class Result:
             platform = _floats(self.limits["platform_speed"], np.inf) - abs_v[:3]
             margin["platform_speed"] = dict(zip(("u_l", "u_m", "omega"), platform))
         summary["margin"] = margin
+        internal = internal_peaks(self.extras, self.t)
+        if internal is not None:
+            summary["internal"] = internal
+        if "collisions" in self.limits:  # a run through a scene (dualmm.collision_run)
+            summary["collisions"] = self.limits["collisions"]
         summary["limits"] = limits_report(self)
         summary["parameters"] = self.parameters
         summary["verdict"] = verdict(_jsonable(summary))

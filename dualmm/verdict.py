@@ -7,10 +7,13 @@ From a summary (:meth:`dualmm.result.Result.summary`, with its ``limits`` sectio
 * ``tracked``: completed, and every row's final error |e| is at most its tolerance
   (:data:`TRACKING_TOLERANCE` by the row's unit: 1 mm for lengths, 0.01 rad for angles);
 * ``respected``: no position or speed limit was exceeded by the command or by the motion;
+* ``collision_free``: through a scene, every pair kept the safety distance (the summary's
+  ``collisions``, :mod:`dualmm.collision_run`); None for a run without a scene;
 * ``exit_status`` (the command line's): :data:`EXIT_SUCCESS` 0 when all three hold,
   :data:`EXIT_STOPPED` 1 when the run stopped early, :data:`EXIT_INTERRUPTED` 130 when Ctrl-C
-  ended it, :data:`EXIT_NOT_HONEST` 3 when it completed but did not track or broke a position or
-  speed limit. (2 is bad input, 4 an output that could not be written.)
+  ended it, :data:`EXIT_NOT_HONEST` 3 when it completed but did not track, broke a position or
+  speed limit, or did not keep the safety distance. (2 is bad input, 4 an output that could not
+  be written.)
 
 Acceleration limits saturated by the actuators give a warning (:func:`limit_warnings`), not a
 failing verdict.
@@ -45,7 +48,8 @@ EXIT_SUCCESS, EXIT_STOPPED, EXIT_NOT_HONEST, EXIT_INTERRUPTED = 0, 1, 3, 130
 
 
 def verdict(summary: dict[str, Any]) -> dict[str, Any]:
-    """``completed``, ``tracked``, ``respected`` (bools), ``exit_status`` (0, 1, 3 or 130), the
+    """``completed``, ``tracked``, ``respected``, ``collision_free`` (bools; the last None without
+    a scene), ``exit_status`` (0, 1, 3 or 130), the
     rows that did not track (``untracked``: label → final |e|), the kinds of limit broken
     (``broken``), and ``tolerance`` (label → tolerance)."""
     completed = summary.get("status") == "completed"
@@ -61,11 +65,13 @@ def verdict(summary: dict[str, Any]) -> dict[str, Any]:
     limits = summary.get("limits") or {}
     broken = [kind for kind in HARD_KINDS if not (limits.get(kind) or {}).get("respected", True)]
     respected = bool(limits.get("respected", True))
+    collisions = summary.get("collisions")
+    collision_free = None if collisions is None else all(entry["kept"] for entry in collisions.values())
     if summary.get("status") == "interrupted":
         exit_status = EXIT_INTERRUPTED
     elif not completed:
         exit_status = EXIT_STOPPED
-    elif tracked and respected:
+    elif tracked and respected and collision_free is not False:
         exit_status = EXIT_SUCCESS
     else:
         exit_status = EXIT_NOT_HONEST
@@ -73,6 +79,7 @@ def verdict(summary: dict[str, Any]) -> dict[str, Any]:
         "completed": completed,
         "tracked": tracked,
         "respected": respected,
+        "collision_free": collision_free,
         "exit_status": exit_status,
         "untracked": untracked,
         "broken": broken,

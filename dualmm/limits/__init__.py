@@ -6,6 +6,8 @@
   :class:`WheelSpeedLimit`: the robot's joint, platform and mecanum wheel limits.
 - :class:`JointAccelerationLimit`, :class:`WheelAccelerationLimit`: |v(k) − v(k−1)| ≤ a·T0 (stateful,
   with the braking distance to the joint position limits), from ``robot.actuators``.
+- :class:`CollisionAvoidanceLimit`: velocity-damper rows keeping the arms, the platform, the
+  carried object and the scene's obstacles apart (coal distances).
 - :func:`default_limits`: all of them that apply to a robot.
 """
 
@@ -13,6 +15,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from .collision_avoidance import CollisionAvoidanceLimit
 from .joint_acceleration import JointAccelerationLimit
 from .joint_position import JointPositionLimit
 from .joint_velocity import JointVelocityLimit
@@ -26,6 +29,7 @@ if TYPE_CHECKING:
     from ..robot import Robot
 
 __all__ = [
+    "CollisionAvoidanceLimit",
     "JointAccelerationLimit",
     "JointPositionLimit",
     "JointVelocityLimit",

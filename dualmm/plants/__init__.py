@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from .actuated import ActuatedPlant
 from .ideal import INTEGRATORS, IdealPlant, Integrator, check_integrator, integrate
+from .internal_peaks import internal_peaks
 from .internal_wrench import InternalWrench, internal_wrench
 from .plant import Plant
 
@@ -25,6 +26,7 @@ __all__ = [
     "Plant",
     "check_integrator",
     "integrate",
+    "internal_peaks",
     "internal_wrench",
 ]
 
