@@ -14,7 +14,8 @@ or acceleration magnitude), the ``limit`` it is held to (the bound nearest a joi
 ``excess`` = value − limit for speeds and accelerations, the distance past the nearer bound for
 positions (negative: the smallest margin left), ``where`` (the joint, wheel or platform
 component) and ``t`` [s]; then ``first_exceeded`` [s] (None if never) and ``steps`` (how many
-periods exceeded it by more than :data:`EXCEED_TOLERANCE`). A kind is ``respected`` when neither
+periods exceeded it by more than :data:`EXCEED_TOLERANCE`; for an acceleration, periods whose
+change of speed exceeded a·T0 by more than it). A kind is ``respected`` when neither
 side exceeded it. The report's ``respected`` considers only :data:`HARD_KINDS`: a commanded
 acceleration beyond the motors' is saturated by them (reported, warned about), while a position
 or speed limit exceeded means the run asked what the robot cannot do, or did what it must not.
@@ -126,6 +127,7 @@ def limits_report(result: Any) -> dict[str, Any]:
             t,
             _speed((v_command[:, 3:] - previous[:, 3:]) / period, acceleration),
             _speed((v[:, 3:] - previous[:, 3:]) / period, acceleration),
+            EXCEED_TOLERANCE / period,  # a change of speed 1e-9 beyond a·T0
         )
     wheel_acceleration = limits.get("wheel_acceleration")
     if wheel_acceleration is None or wheels_of is None:
@@ -138,6 +140,7 @@ def limits_report(result: Any) -> dict[str, Any]:
             t,
             _speed((v_command[:, :3] - previous[:, :3]) @ wheels_of.T / period, limit),
             _speed((v[:, :3] - previous[:, :3]) @ wheels_of.T / period, limit),
+            EXCEED_TOLERANCE / period,
         )
     report["respected"] = all(report[kind]["respected"] for kind in HARD_KINDS)
     return {"respected": report.pop("respected"), **report}
@@ -165,9 +168,17 @@ def _position_excess(
 
 
 def _kind(
-    kind: str, where: list[str], t: npt.NDArray[np.float64], commanded: _Comparison, applied: _Comparison
+    kind: str,
+    where: list[str],
+    t: npt.NDArray[np.float64],
+    commanded: _Comparison,
+    applied: _Comparison,
+    tolerance: float = EXCEED_TOLERANCE,
 ) -> dict[str, Any]:
-    sides = {"commanded": _side(where, t, *commanded), "applied": _side(where, t, *applied)}
+    sides = {
+        "commanded": _side(where, t, *commanded, tolerance),
+        "applied": _side(where, t, *applied, tolerance),
+    }
     return {
         "limited": True,
         "unit": UNITS[kind],
@@ -182,13 +193,14 @@ def _side(
     value: npt.NDArray[np.float64],
     limit: npt.NDArray[np.float64],
     excess: npt.NDArray[np.float64],
+    tolerance: float,
 ) -> dict[str, Any] | None:
     finite = np.isfinite(limit) & np.isfinite(excess)
     if value.size == 0 or not np.any(finite):
         return None
     excess = np.where(finite, excess, -np.inf)
     row, column = np.unravel_index(int(np.argmax(excess)), excess.shape)
-    exceeded = np.any(excess > EXCEED_TOLERANCE, axis=1)
+    exceeded = np.any(excess > tolerance, axis=1)
     rows_exceeded = np.flatnonzero(exceeded)
     return {
         "value": float(value[row, column]),

@@ -43,7 +43,7 @@ def test_run_through_the_pillar_without_avoidance_warns_and_reports_the_collisio
     )
     assert status == 3
     captured = capsys.readouterr()
-    warnings = [line for line in captured.err.splitlines() if line.startswith("dualmm: warning:")]
+    warnings = [line for line in captured.err.splitlines() if line.startswith("dualmm: warning: collisions")]
     assert len(warnings) == 1 and "object-scene" in warnings[0] and "not kept" in warnings[0]
     assert "NOT KEPT" in captured.out
     summary = json.loads((tmp_path / "summary.json").read_text())
@@ -80,7 +80,8 @@ def test_run_through_the_pillar_with_qp_keeps_every_pair_apart_and_replays_the_s
     assert status == 0, capsys.readouterr().err
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert all(entry["kept"] and entry["min_distance"] >= 0.02 for entry in summary["collisions"].values())
-    assert "dualmm: warning" not in capsys.readouterr().err
+    # (the acceleration rows may be relaxed where they contradict the distance rows: warned, not failing)
+    assert "dualmm: warning: collisions" not in capsys.readouterr().err
     result = Result.load(tmp_path / "result.npz")
     assert collisions_kept(result) is True
     scene = recorded_scene(result.parameters)

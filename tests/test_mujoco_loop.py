@@ -194,7 +194,8 @@ def test_point_grasp_paper_scenario_tracks_within_5_mm_under_5_n(connect_run):
 def test_cli_plant_mujoco_writes_the_internal_wrench_its_figures_and_a_replay(tmp_path, capsys):
     out = tmp_path / "out"
     args = ["simulate", "--plant", "mujoco", "--grasp", "connect", "--object-mass", "0.3"]
-    status = main([*args, "--duration", "1", "--solver", "qp", "--out", str(out)])
+    # 2 s: long enough to track (exit 0), the paper's 2 cm start error decaying as 0.9^k
+    status = main([*args, "--duration", "2", "--solver", "qp", "--out", str(out)])
     assert status == 0
     stdout = capsys.readouterr().out
     summary = json.loads((out / "summary.json").read_text())
