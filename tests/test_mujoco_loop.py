@@ -204,7 +204,7 @@ def test_cli_plant_mujoco_writes_the_internal_wrench_its_figures_and_a_replay(tm
     assert f"peak moment {internal['peak_moment']:.3g} N·m" in stdout
     assert {"peak_squeeze", "peak_twist"} <= set(internal)
     with np.load(out / "result.npz") as archive:
-        assert archive["internal_force"].shape == archive["internal_moment"].shape == (21, 3)
+        assert archive["internal_force"].shape == archive["internal_moment"].shape == (41, 3)
     assert "MujocoPlant" in summary["parameters"]["plant"]
     for name in ("internal_wrench.png", "actuator_torques.png", "replay.html"):
         assert (out / name).stat().st_size > 10_000
