@@ -40,6 +40,15 @@ __all__ = [
 _DPI = 120
 _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
 _OBJECT_COLOR = "saddlebrown"
+_PLATFORM_MIN_FOOTPRINT = 0.04  # [m²]: a box drawn as the platform is at least 20 cm × 20 cm
+_DESIRED = {"color": "0.55", "lw": 5, "alpha": 0.45, "solid_capstyle": "round"}  # under the actual path
+_LEGEND_OUTSIDE = {
+    "loc": "upper left",
+    "bbox_to_anchor": (1.01, 1.0),
+    "fontsize": "small",
+    "borderaxespad": 0,
+}
+_LOG_FLOOR = 1e-16  # |e| drawn on a log scale from here
 _OBSTACLE_COLOR = "0.45"  # grey outlines of the scene's obstacles
 
 
@@ -70,15 +79,19 @@ def _skeleton(robot: Any, q: npt.NDArray[np.float64]) -> dict[str, Any]:
 
 
 def _platform_outline(robot: Any, data: pin.Data) -> npt.NDArray[np.float64] | None:
-    """(5, 3) closed top edge of the platform's largest box in the world, or None if it has none."""
+    """(5, 3) closed top edge of the platform's box of largest footprint in the world, or None if
+    it has none of at least :data:`_PLATFORM_MIN_FOOTPRINT` (a small box on the base, e.g. a
+    sensor, is not the platform)."""
     boxes = [
         g
         for g in robot.visual_model.geometryObjects
-        if g.parentJoint == 1 and hasattr(g.geometry, "halfSide")
+        if g.parentJoint == 1
+        and hasattr(g.geometry, "halfSide")
+        and 4.0 * g.geometry.halfSide[0] * g.geometry.halfSide[1] >= _PLATFORM_MIN_FOOTPRINT
     ]
     if not boxes:
         return None
-    box = max(boxes, key=lambda g: float(np.prod(g.geometry.halfSide)))
+    box = max(boxes, key=lambda g: float(g.geometry.halfSide[0] * g.geometry.halfSide[1]))
     hx, hy, hz = box.geometry.halfSide
     corners = np.array([[hx, hy, hz], [-hx, hy, hz], [-hx, -hy, hz], [hx, -hy, hz], [hx, hy, hz]])
     placement = data.oMi[1] * box.placement
@@ -112,9 +125,9 @@ def _set_limits_3d(ax: Any, points: npt.NDArray[np.float64], to_scale: bool) -> 
 
 
 def _label_3d(ax: Any) -> None:
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")
+    ax.set_xlabel("x [m]", labelpad=12)  # clear of the tick labels
+    ax.set_ylabel("y [m]", labelpad=12)
+    ax.set_zlabel("z [m]", labelpad=10)
 
 
 def _frame_indices(count: int, frames: int) -> npt.NDArray[np.intp]:
@@ -173,7 +186,7 @@ def plot_stroboscope(result: Any, robot: Any, frames: int = 10, scene: Any = Non
         ax.plot(
             *bar.T, color=_OBJECT_COLOR, alpha=shade, lw=4, label="object" if n == len(indices) - 1 else None
         )
-    ax.plot(*np.asarray(result.hd)[:, :3].T, "k--", lw=1, label="desired point of interest")
+    ax.plot(*np.asarray(result.hd)[:, :3].T, **_DESIRED, label="desired point of interest")
     ax.plot(*np.asarray(result.h)[:, :3].T, color="tab:red", lw=1.2, label="point of interest")
     _set_limits_3d(ax, np.concatenate(points), to_scale=True)
     _label_3d(ax)
@@ -188,8 +201,8 @@ def plot_paths(result: Any, robot: Any) -> Figure:
     ax = figure.add_subplot(projection="3d")
     tool1, tool2 = _tool_paths(robot, np.asarray(result.q))
     h, hd = np.asarray(result.h), np.asarray(result.hd)
-    ax.plot(*hd[:, :3].T, "k--", lw=1.2, label="desired point of interest")
-    ax.plot(*h[:, :3].T, color="tab:red", lw=1.5, label="point of interest")
+    ax.plot(*hd[:, :3].T, **_DESIRED, label="desired point of interest")
+    ax.plot(*h[:, :3].T, color="tab:red", lw=1.2, label="point of interest")
     ax.plot(*tool1.T, color=_COLORS[0], lw=1.2, label=f"tool 1 ({robot.tools[0]})")
     ax.plot(*tool2.T, color=_COLORS[1], lw=1.2, label=f"tool 2 ({robot.tools[1]})")
     for path, marker in ((h[:, :3], "o"), (tool1, "o"), (tool2, "o")):
@@ -220,32 +233,56 @@ def _time_axes(figure: Figure, rows: int) -> list[Any]:
     return list(axes)
 
 
+def _error_panels(figure: Figure, rows: int) -> tuple[list[Any], list[Any]]:
+    """``rows`` panels of errors over time on a linear scale (left) and of |e| on a log scale
+    (right, where the w^k decay is a straight line and the steady-state floor shows)."""
+    axes = figure.subplots(rows, 2, sharex=True, squeeze=False)
+    for ax in axes.ravel():
+        ax.grid(True, alpha=0.4)
+    for ax in axes[:, 1]:
+        ax.set_yscale("log")
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    return list(axes[:, 0]), list(axes[:, 1])
+
+
+def _plot_error(ax: Any, ax_log: Any, t: Any, error: Any, color: str, label: str) -> None:
+    ax.plot(t, error, color=color, label=label)
+    ax_log.plot(t, np.maximum(np.abs(error), _LOG_FLOOR), color=color, label=f"|{label}|")
+
+
 def plot_position_errors(result: Any) -> Figure:
-    """Fig. 5: position errors of the point of interest e_x, e_y, e_z [m] over time."""
-    figure = Figure(figsize=(8.0, 4.5), dpi=_DPI, layout="constrained")
-    (ax,) = _time_axes(figure, 1)
+    """Fig. 5: position errors of the point of interest e_x, e_y, e_z [m] over time, and |e| on
+    a log scale."""
+    figure = Figure(figsize=(11.0, 4.5), dpi=_DPI, layout="constrained")
+    (ax,), (ax_log,) = _error_panels(figure, 1)
     t, e, labels = np.asarray(result.t), np.asarray(result.e), _labels(result)
     for row in range(3):
-        ax.plot(t, e[:, row], color=_COLORS[row], label=f"$e_{{{_tex(labels[row])}}}$")
+        _plot_error(ax, ax_log, t, e[:, row], _COLORS[row], f"$e_{{{_tex(labels[row])}}}$")
     ax.set_ylabel("position error [m]")
-    ax.set_title("Errors of position of the point of interest (hd − h)")
+    ax_log.set_ylabel("|position error| [m]")
+    figure.suptitle("Errors of position of the point of interest (hd − h)")
     ax.legend()
+    ax_log.legend()
     return figure
 
 
 def plot_shape_errors(result: Any) -> Figure:
-    """Fig. 6: shape errors of the object: e_d [m] and e_θ, e_φ [rad] over time."""
-    figure = Figure(figsize=(8.0, 5.5), dpi=_DPI, layout="constrained")
-    ax_d, ax_angles = _time_axes(figure, 2)
+    """Fig. 6: shape errors of the object: e_d [m] and e_θ, e_φ [rad] over time, and their
+    magnitudes on a log scale."""
+    figure = Figure(figsize=(11.0, 5.5), dpi=_DPI, layout="constrained")
+    (ax_d, ax_angles), (log_d, log_angles) = _error_panels(figure, 2)
     t, e, labels = np.asarray(result.t), np.asarray(result.e), _labels(result)
-    ax_d.plot(t, e[:, 3], color=_COLORS[0], label=f"$e_{{{_tex(labels[3])}}}$")
+    _plot_error(ax_d, log_d, t, e[:, 3], _COLORS[0], f"$e_{{{_tex(labels[3])}}}$")
     ax_d.set_ylabel("distance error [m]")
-    ax_d.legend()
-    ax_angles.plot(t, e[:, 4], color=_COLORS[1], label=f"$e_{{{_tex(labels[4])}}}$")
-    ax_angles.plot(t, e[:, 5], color=_COLORS[2], label=f"$e_{{{_tex(labels[5])}}}$")
+    log_d.set_ylabel("|distance error| [m]")
+    for row, color in ((4, _COLORS[1]), (5, _COLORS[2])):
+        _plot_error(ax_angles, log_angles, t, e[:, row], color, f"$e_{{{_tex(labels[row])}}}$")
     ax_angles.set_ylabel("angle error [rad]")
-    ax_angles.legend()
-    ax_d.set_title("Errors of shape of the object (hd − h, angles wrapped)")
+    log_angles.set_ylabel("|angle error| [rad]")
+    for ax in (ax_d, ax_angles, log_d, log_angles):
+        ax.legend()
+    figure.suptitle("Errors of shape of the object (hd − h, angles wrapped)")
     return figure
 
 
@@ -272,13 +309,37 @@ def _limit_lines(ax: Any, limit: float | None, label: str) -> None:
         ax.axhline(-limit, color="k", ls=":", lw=1)
 
 
+def _limit_or_note(ax: Any, values: Any, limit: float, unit: str) -> None:
+    """The ±limit lines when ``values`` come within half of it, else a note that it is off scale."""
+    if not np.isfinite(limit):
+        return
+    if np.max(np.abs(values), initial=0.0) > 0.5 * limit:
+        _limit_lines(ax, limit, f"limit ±{limit:.3g} {unit}")
+    else:
+        ax.text(0.01, 0.03, f"limit ±{limit:.3g} {unit}, off scale", transform=ax.transAxes, fontsize="small")
+
+
+def _commanded(result: Any) -> Any:
+    """The commanded velocities (K, nv) where they differ from the applied ones, else None."""
+    extras = getattr(result, "extras", None) or {}
+    command = extras.get("v_command")
+    if command is None or np.array_equal(np.asarray(command)[:-1], np.asarray(result.v)[:-1]):
+        return None
+    return np.asarray(command)
+
+
+def _plot_commanded(ax: Any, t: Any, values: Any, color: str, first: bool) -> None:
+    """The commanded series as a thin dashed line over the applied one (labelled once)."""
+    ax.plot(t, values, color=color, ls="--", lw=0.8, alpha=0.8, label="commanded (dashed)" if first else None)
+
+
 def plot_platform_speeds(result: Any, robot: Any | None = None) -> Figure:
     """Fig. 7: platform speeds u_l, u_m [m/s] and ω [rad/s] (Eq. (5) inputs) over time.
 
     With ``robot``, its platform speed limits are drawn as dotted lines when a speed comes within
     half of them.
     """
-    figure = Figure(figsize=(8.0, 5.5), dpi=_DPI, layout="constrained")
+    figure = Figure(figsize=(9.0, 5.5), dpi=_DPI, layout="constrained")
     ax_linear, ax_angular = _time_axes(figure, 2)
     t, v = np.asarray(result.t), np.asarray(result.v)
     limits = None if robot is None else np.asarray(robot.platform_speed_limits)
@@ -287,11 +348,15 @@ def plot_platform_speeds(result: Any, robot: Any | None = None) -> Figure:
     ax_linear.set_ylabel("linear speed [m/s]")
     ax_angular.plot(t, v[:, 2], color=_COLORS[2], label=r"$\omega$")
     ax_angular.set_ylabel("angular speed [rad/s]")
-    if limits is not None and np.max(np.abs(v[:, :3]) / limits, initial=0.0) > 0.5:
-        _limit_lines(ax_linear, float(limits[0]), "limit")
-        _limit_lines(ax_angular, float(limits[2]), "limit")
-    ax_linear.legend()
-    ax_angular.legend()
+    command = _commanded(result)
+    if command is not None:
+        for row, ax in ((0, ax_linear), (1, ax_linear), (2, ax_angular)):
+            _plot_commanded(ax, t, command[:, row], _COLORS[row], row != 1)
+    if limits is not None:
+        _limit_or_note(ax_linear, v[:, :2], float(np.min(limits[:2])), "m/s")
+        _limit_or_note(ax_angular, v[:, 2], float(limits[2]), "rad/s")
+    ax_linear.legend(**_LEGEND_OUTSIDE)
+    ax_angular.legend(**_LEGEND_OUTSIDE)
     ax_linear.set_title("Omnidirectional platform speeds")
     return figure
 
@@ -303,9 +368,10 @@ def plot_arm_speeds(result: Any, robot: Any | None = None) -> Figure:
     speed limit is drawn (or noted, when the speeds stay below half of it); without it,
     v[:, 3:7] and v[:, 7:11] are taken as the two arms.
     """
-    figure = Figure(figsize=(8.0, 6.0), dpi=_DPI, layout="constrained")
+    figure = Figure(figsize=(9.0, 6.0), dpi=_DPI, layout="constrained")
     axes = _time_axes(figure, 2)
     t, v = np.asarray(result.t), np.asarray(result.v)
+    command = _commanded(result)
     if robot is not None:
         arms = [np.asarray(i) for i in robot.arm_velocity_indices]
         max_speed = robot.joint_limits()[2]
@@ -313,21 +379,13 @@ def plot_arm_speeds(result: Any, robot: Any | None = None) -> Figure:
         arms, max_speed = [np.arange(3, 7), np.arange(7, 11)], None
     for arm, (ax, indices) in enumerate(zip(axes, arms), start=1):
         for n, index in enumerate(indices):
-            ax.plot(t, v[:, index], label=rf"$\dot q_{{{n + 1}{arm}}}$")
+            (line,) = ax.plot(t, v[:, index], label=rf"$\dot q_{{{n + 1}{arm}}}$")
+            if command is not None:
+                _plot_commanded(ax, t, command[:, index], line.get_color(), n == 0)
         if max_speed is not None:
-            limit = float(np.min(max_speed[indices - 3]))
-            if np.max(np.abs(v[:, indices]), initial=0.0) > 0.5 * limit:
-                _limit_lines(ax, limit, "limit")
-            else:
-                ax.text(
-                    0.01,
-                    0.03,
-                    f"limit ±{limit:.3g} rad/s, off scale",
-                    transform=ax.transAxes,
-                    fontsize="small",
-                )
+            _limit_or_note(ax, v[:, indices], float(np.min(max_speed[indices - 3])), "rad/s")
         ax.set_ylabel(f"arm {arm} joint speed [rad/s]")
-        ax.legend(ncol=5, fontsize="small", loc="upper right")
+        ax.legend(**_LEGEND_OUTSIDE)
     axes[0].set_title("Robotic arm joint speeds")
     return figure
 
@@ -337,17 +395,20 @@ def plot_wheel_speeds(result: Any, robot: Any | None = None) -> Figure:
 
     Wheels in the order front-left, front-right, rear-left, rear-right (:mod:`dualmm.mecanum`).
     """
-    figure = Figure(figsize=(8.0, 4.5), dpi=_DPI, layout="constrained")
+    figure = Figure(figsize=(9.0, 4.5), dpi=_DPI, layout="constrained")
     (ax,) = _time_axes(figure, 1)
     t, wheels = np.asarray(result.t), np.asarray(result.wheels)
+    base = None if robot is None else robot.base
+    command = _commanded(result)
     for n, name in enumerate(("front left", "front right", "rear left", "rear right")):
         ax.plot(t, wheels[:, n], color=_COLORS[n], label=name)
-    base = None if robot is None else robot.base
+        if command is not None and base is not None:
+            _plot_commanded(ax, t, base.wheel_speeds(command[:, :3])[:, n], _COLORS[n], n == 0)
     if base is not None:
         _limit_lines(ax, float(base.max_wheel_speed), f"limit ±{base.max_wheel_speed:g} rad/s")
     ax.set_ylabel("wheel speed [rad/s]")
     ax.set_title("Mecanum wheel speeds" + ("" if base is not None or robot is None else " (no mecanum base)"))
-    ax.legend(ncol=5, fontsize="small", loc="upper right")
+    ax.legend(**_LEGEND_OUTSIDE)
     return figure
 
 
@@ -445,7 +506,7 @@ def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
     formation), and those of :data:`PLANT_FIGURES` whose records the run has, as
     ``out_dir/<name>.png``; returns the paths.
 
-    The folder is created if needed.
+    The folder is created if needed. A robot without a mecanum base gets no wheel-speed figure.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -456,6 +517,8 @@ def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
         name: build for name, (needs, build) in PLANT_FIGURES.items() if set(needs) <= set(extras)
     }
     for name, build in {**figures, **plant_figures}.items():
+        if name == "wheel_speeds" and getattr(robot, "base", None) is None:
+            continue  # no mecanum base: no wheels to draw
         path = out_dir / f"{name}.png"
         build(result, robot).savefig(path, bbox_inches="tight")
         paths.append(path)

@@ -45,6 +45,7 @@ from ..collision_run import recorded_scene
 from ..errors import InvalidArrayError, InvalidParameterError
 from ..robot import Robot
 from ..scene import Scene
+from .legend import with_legend
 from .obstacles import SCENE_ROOT, SceneDrawing
 from .server import LoopbackServer
 from .trace import TracedPath
@@ -365,10 +366,11 @@ class Visualizer:
 
     def save_html(self, result: ResultLike, path: str | Path, max_frames: int = 300) -> Path:
         """Write the replay of ``result`` (:meth:`play`, at most ``max_frames`` keyframes) as a
-        self-contained HTML file; returns its path. A few MB at most for the defaults."""
+        self-contained HTML file, with a legend of the overlay colours
+        (:mod:`dualmm.viewer.legend`); returns its path. A few MB at most for the defaults."""
         self.play(result, max_frames=max_frames)
         path = Path(path)
-        path.write_text(self.static_html(), encoding="utf-8")
+        path.write_text(with_legend(self.static_html(), COLORS), encoding="utf-8")  # what each colour is
         return path
 
     def jupyter_cell(self, height: int = 400) -> Any:
