@@ -378,9 +378,11 @@ def plot_arm_speeds(result: Any, robot: Any | None = None) -> Figure:
     else:
         arms, max_speed = [np.arange(3, 7), np.arange(7, 11)], None
     for arm, (ax, indices) in enumerate(zip(axes, arms), start=1):
-        for n, index in enumerate(indices):
-            (line,) = ax.plot(t, v[:, index], label=rf"$\dot q_{{{n + 1}{arm}}}$")
-            if command is not None:
+        lines = [
+            ax.plot(t, v[:, index], label=rf"$\dot q_{{{n + 1}{arm}}}$")[0] for n, index in enumerate(indices)
+        ]
+        if command is not None:
+            for n, (index, line) in enumerate(zip(indices, lines)):
                 _plot_commanded(ax, t, command[:, index], line.get_color(), n == 0)
         if max_speed is not None:
             _limit_or_note(ax, v[:, indices], float(np.min(max_speed[indices - 3])), "rad/s")
@@ -402,10 +404,12 @@ def plot_wheel_speeds(result: Any, robot: Any | None = None) -> Figure:
     command = _commanded(result)
     for n, name in enumerate(("front left", "front right", "rear left", "rear right")):
         ax.plot(t, wheels[:, n], color=_COLORS[n], label=name)
-        if command is not None and base is not None:
-            _plot_commanded(ax, t, base.wheel_speeds(command[:, :3])[:, n], _COLORS[n], n == 0)
     if base is not None:
         _limit_lines(ax, float(base.max_wheel_speed), f"limit ±{base.max_wheel_speed:g} rad/s")
+        if command is not None:
+            commanded_wheels = base.wheel_speeds(command[:, :3])
+            for n in range(4):
+                _plot_commanded(ax, t, commanded_wheels[:, n], _COLORS[n], n == 0)
     ax.set_ylabel("wheel speed [rad/s]")
     ax.set_title("Mecanum wheel speeds" + ("" if base is not None or robot is None else " (no mecanum base)"))
     ax.legend(**_LEGEND_OUTSIDE)

@@ -285,3 +285,31 @@ def test_robot_without_acceleration_limits_reports_none_and_loads_by_option():
         "respected": True,
     }
     assert limits["wheel_acceleration"]["limited"] is False
+
+
+# --- the figures and the replay's legend ----------------------------------------------------
+
+
+def test_a_robot_without_mecanum_base_gets_no_wheel_figure_and_no_platform_box(tmp_path):
+    from dualmm.example_robots import load_example_robot
+    from dualmm.plots import _skeleton, save_figures
+
+    pr2 = load_example_robot("pr2")
+    h0 = Formation(pr2).coordinates(pr2.home)
+    result = simulate(
+        pr2, NumericalMethodsController(0.05, 0.9), line(h0, (0.1, 0.0, 0.0), 0.1), duration=1.0
+    )
+    names = {path.name for path in save_figures(result, pr2, tmp_path)}
+    assert "wheel_speeds.png" not in names and "fig8_arm_speeds.png" in names
+    assert _skeleton(pr2, pr2.home)["platform"] is None  # PR2's small base boxes are not a platform
+
+
+def test_the_replay_legend_names_every_overlay_colour():
+    from dualmm.viewer.legend import LEGEND, with_legend
+    from dualmm.viewer.visualizer import COLORS
+
+    assert set(LEGEND) == set(COLORS)
+    page = with_legend("<html><body><div>scene</div></body></html>", COLORS)
+    assert page.endswith("</body></html>") and page.count("background:#") == len(COLORS)
+    for name, label in LEGEND.items():
+        assert f"#{COLORS[name]:06x}" in page and label in page

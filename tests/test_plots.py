@@ -80,7 +80,7 @@ def test_curves_plot_the_recorded_series(robot, result):
         np.testing.assert_array_equal(line.get_ydata(), result.e[:, row])
     wheel_ax = plot_wheel_speeds(result, robot).axes[0]
     np.testing.assert_array_equal(wheel_ax.get_lines()[2].get_ydata(), result.wheels[:, 2])
-    limits = [line.get_ydata()[0] for line in wheel_ax.get_lines()[4:]]
+    limits = [line.get_ydata()[0] for line in wheel_ax.get_lines() if line.get_linestyle() == ":"]
     assert sorted(limits) == [-10.0, 10.0]  # the wheel-speed limit is drawn
     arm_ax = plot_arm_speeds(result, robot).axes[1]
     np.testing.assert_array_equal(
@@ -112,4 +112,5 @@ def test_plots_build_without_pyplot_and_accept_any_record_with_the_arrays():
     figures += [plot_arm_speeds(record), plot_wheel_speeds(record)]
     assert all(isinstance(f, Figure) for f in figures)
     assert plt.get_fignums() == before
-    np.testing.assert_array_equal(figures[1].axes[1].get_lines()[1].get_ydata(), record.e[:, 5])
+    angles = figures[1].axes[2]  # Fig. 6: [e_d, |e_d| (log)], [angles, |angles| (log)], row by row
+    np.testing.assert_array_equal(angles.get_lines()[1].get_ydata(), record.e[:, 5])
