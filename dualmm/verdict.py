@@ -134,7 +134,11 @@ def limit_warnings(summary: dict[str, Any]) -> list[str]:
                 f"{side} {what} ({worst['where']}, t = {worst['t']:.3g} s; {worst['steps']} periods from "
                 f"t = {worst['first_exceeded']:.3g} s)"
             )
-        saturated = "" if kind in HARD_KINDS else " (saturated by the actuators)"
+        applied = report.get("applied")
+        held = applied is None or applied["steps"] == 0
+        saturated = (
+            "" if kind in HARD_KINDS else (" (saturated by the actuators)" if held else " (not saturated)")
+        )
         lines.append(f"{kind.replace('_', ' ')}{saturated}: " + "; ".join(parts))
     return lines
 
