@@ -29,6 +29,7 @@ from dualmm.configuration import Configuration
 from dualmm.controller import NumericalMethodsController
 from dualmm.formation import Formation
 from dualmm.limits import Limit, VelocityBounds, default_limits
+from dualmm.plants import IdealPlant
 from dualmm.robot import Robot
 from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
 from dualmm.trajectories import paper
@@ -114,7 +115,10 @@ def simulated(
     controller = NumericalMethodsController(period, DEFAULT_GAINS, solver=solver, **SOLVER_OPTIONS[solver])
 
     def run() -> Any:
-        return simulate(robot, controller, trajectory, duration=steps * period, progress=False)
+        # the paper's loop: the ideal plant (v_ref = v), as the figures of the goal were measured
+        return simulate(
+            robot, controller, trajectory, duration=steps * period, progress=False, plant=IdealPlant()
+        )
 
     return run
 

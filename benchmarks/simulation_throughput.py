@@ -14,6 +14,7 @@ from timing import compare
 
 from dualmm.controller import NumericalMethodsController
 from dualmm.formation import Formation
+from dualmm.plants import IdealPlant
 from dualmm.robot import Robot
 from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
 from dualmm.trajectories import paper
@@ -30,7 +31,9 @@ def run(robot: Robot, lengths: tuple[int, ...], repeat: int, solver: str = "min_
         trajectory = paper(h0, duration=duration)
 
         def run_once() -> None:
-            result = simulate(robot, controller, trajectory, duration=duration, progress=False)
+            result = simulate(  # the paper's loop: the ideal plant (v_ref = v)
+                robot, controller, trajectory, duration=duration, progress=False, plant=IdealPlant()
+            )
             statuses[steps] = (result.status, result.t.shape[0])
 
         return run_once
