@@ -262,7 +262,9 @@ def _run_qp(
     robot: Robot, trajectory: Trajectory, limit: CollisionAvoidanceLimit | None, duration: float
 ) -> tuple[Result, npt.NDArray[np.float64], list[float]]:
     """(result, error (K,), bounds violations (K,)): main's closed loop with the qp controller, the
-    robot's default limits and the collision limit."""
+    robot's default limits and the collision limit. The callers give the youBot without acceleration
+    limits: a velocity-damper row may ask to slow faster than a·T0, and the qp then relaxes the rows
+    by the least amount (status "recovered"), which these tests of the collision rows exclude."""
     controller = _Recording()
     limits = [*default_limits(robot), *([] if limit is None else [limit])]
     result = simulate(robot, controller, trajectory, duration=duration, limits=limits)
@@ -289,7 +291,10 @@ def test_bundled_pillar_and_doorway_lie_on_the_nominal_paths(robot: Robot) -> No
         assert pillar[name]["kept"] and door[name]["kept"]
 
 
-def test_qp_with_collision_rows_goes_round_the_pillar_and_rejoins_the_path(robot: Robot) -> None:
+def test_qp_with_collision_rows_goes_round_the_pillar_and_rejoins_the_path(
+    speed_limited_robot: Robot,
+) -> None:
+    robot = speed_limited_robot  # see _run_qp
     h0 = Formation(robot).coordinates(robot.home)
     scene, carried = load_scene("pillar"), _object(robot)
     limit = CollisionAvoidanceLimit(robot, scene, carried)
@@ -320,7 +325,8 @@ def _time_passed(
     return float(result.t[np.flatnonzero(near_scene.any(axis=1))[-1]])
 
 
-def test_qp_with_collision_rows_keeps_the_platform_off_the_door_frame(robot: Robot) -> None:
+def test_qp_with_collision_rows_keeps_the_platform_off_the_door_frame(speed_limited_robot: Robot) -> None:
+    robot = speed_limited_robot  # see _run_qp
     h0 = Formation(robot).coordinates(robot.home)
     scene, carried = load_scene("doorway"), _object(robot)
     limit = CollisionAvoidanceLimit(robot, scene, carried)
@@ -338,7 +344,8 @@ def test_qp_with_collision_rows_keeps_the_platform_off_the_door_frame(robot: Rob
     assert after.any() and np.max(np.abs(errors[after] - free_errors[after])) < 1e-6
 
 
-def test_arms_asked_to_cross_stop_at_the_safety_distance(robot: Robot) -> None:
+def test_arms_asked_to_cross_stop_at_the_safety_distance(speed_limited_robot: Robot) -> None:
+    robot = speed_limited_robot  # see _run_qp
     h0 = Formation(robot).coordinates(robot.home)
 
     def closing(t: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
