@@ -326,10 +326,11 @@ def test_controller_knows_nothing_of_urdfs() -> None:
 def test_qp_brings_a_youbot_joint_back_from_outside_its_limits() -> None:
     """Closed loop on the youBot from q outside a joint limit: the qp controller moves the joint back
     at its speed limit, never breaks a bound, and holds the formation once the joint is free."""
+    from dualmm.actuators import NO_ACTUATOR_LIMITS
     from dualmm.formation import Formation
     from dualmm.robot import load_robot
 
-    robot = load_robot()
+    robot = load_robot(actuators=NO_ACTUATOR_LIMITS)  # back "at its speed limit": no acceleration limit
     formation = Formation(robot)
     limits = default_limits(robot)
     controller = NumericalMethodsController(PERIOD, 0.5, solver="qp")
