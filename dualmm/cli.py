@@ -6,13 +6,21 @@
     dualmm view out/result.npz             # replay a saved run in Meshcat
     dualmm sweep --gains 0.5,0.7,0.9       # a grid of runs on Dask (dualmm/sweep/)
 
-Exit status: 0 success; 1 the run stopped early (a failed solve; its results are still
-written); 2 bad arguments or input, reported as one ``dualmm: error: ...`` line on stderr.
+Exit status (:data:`EXIT_STATUSES`): 0 success; 1 the run stopped early (a failed solve; its
+results are still written); 2 bad arguments or input, reported as one ``dualmm: error: ...``
+line on stderr; 4 an output file could not be written (disk full, no permission, ...: one
+``dualmm: error:`` line naming the file; the output folder keeps the previous run's files,
+untouched); 130 interrupted by Ctrl-C (``simulate`` writes the steps done, marked
+``interrupted``; ``sweep`` writes the runs finished).
+
+The files of a run are written all at once (:class:`dualmm.atomic.OutputFolder`): the output
+folder never mixes two runs, and ``manifest.json`` lists the files of the run that wrote it.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -21,11 +29,13 @@ from typing import Any, NoReturn
 import numpy as np
 
 from .angles import TASK_DIM
+from .atomic import MANIFEST, OutputFolder, output_errors
 from .controller import NumericalMethodsController
-from .errors import DualmmError, InvalidParameterError
+from .errors import DualmmError, InvalidParameterError, OutputError
 from .formation import ANGLE_CONVENTIONS, Formation
-from .result import Result
+from .result import RESULT_MAX_BYTES, Result
 from .robot import Robot, load_robot
+from .run_limits import MAX_DELAY_STEPS, MAX_NOISE_STD, MAX_SEED, MIN_PERIOD, check_run_size, result_bytes
 from .simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
 from .solvers import SOLVERS
 from .trajectories import LIBRARY, Trajectory, load_trajectory
@@ -34,6 +44,35 @@ __all__ = ["add_scenario_arguments", "build_parser", "format_summary", "main", "
 
 PROG = "dualmm"
 EXAMPLE_ROBOT_NAMES = ("pr2", "baxter")
+
+EXIT_OK, EXIT_STOPPED, EXIT_USAGE, EXIT_OUTPUT, EXIT_INTERRUPTED = 0, 1, 2, 4, 130
+EXIT_STATUSES = {
+    EXIT_OK: "success",
+    EXIT_STOPPED: "the run stopped early (a failed solve; its results are written)",
+    EXIT_USAGE: "bad arguments or input (one 'dualmm: error:' line on stderr)",
+    EXIT_OUTPUT: "an output file could not be written (disk full, no permission, ...); the file is "
+    "named and the output folder keeps the previous run's files",
+    EXIT_INTERRUPTED: "interrupted by Ctrl-C (simulate writes the steps done, marked interrupted; "
+    "sweep the runs finished)",
+}
+"""Every exit status of the ``dualmm`` command and what it means."""
+
+EXIT_STATUS_HELP = "Exit status: " + "; ".join(f"{code} {text}" for code, text in EXIT_STATUSES.items()) + "."
+"""The epilog of every ``--help``."""
+
+SIMULATE_OUTPUTS = (
+    "result.npz",
+    "summary.json",
+    "replay.html",
+    "fig3_stroboscope.png",
+    "fig4_paths.png",
+    "fig5_position_errors.png",
+    "fig6_shape_errors.png",
+    "fig7_platform_speeds.png",
+    "fig8_arm_speeds.png",
+    "wheel_speeds.png",
+)
+"""Every file ``dualmm simulate`` may write (the figures are those of :data:`dualmm.plots.FIGURES`)."""
 
 
 class UsageError(Exception):
@@ -69,10 +108,10 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     )
     group.add_argument(
         "--period",
-        type=_positive,
+        type=_period,
         default=DEFAULT_PERIOD,
         metavar="T0",
-        help=f"control period T0 [s] (default: {DEFAULT_PERIOD})",
+        help=f"control period T0 [s], at least {MIN_PERIOD:g} (default: {DEFAULT_PERIOD})",
     )
     group.add_argument(
         "--gains",
@@ -115,25 +154,27 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     perturbations = parser.add_argument_group("perturbations (robustness studies)")
     perturbations.add_argument(
         "--noise",
-        type=_non_negative,
+        type=_noise,
         default=0.0,
         metavar="STD",
-        help="standard deviation of Gaussian noise on the measured h [m for x,y,z,d; rad for theta,phi] "
-        "(default: 0)",
+        help="standard deviation of Gaussian noise on the measured h [m for x,y,z,d; rad for theta,phi], "
+        f"at most {MAX_NOISE_STD:g} (default: 0)",
     )
     perturbations.add_argument(
         "--delay-steps",
-        type=_non_negative_int,
+        type=_delay_steps,
         default=0,
         metavar="N",
-        help="the controller sees the state of N periods ago (default: 0)",
+        help=f"the controller sees the state of N periods ago, N ≤ {MAX_DELAY_STEPS} (default: 0)",
     )
     perturbations.add_argument(
         "--stuck-joint",
         metavar="JOINT",
         help="a joint (e.g. arm1_joint2) whose velocity is forced to 0 (default: none)",
     )
-    perturbations.add_argument("--seed", type=int, default=0, help="seed of the noise (default: 0)")
+    perturbations.add_argument(
+        "--seed", type=_seed, default=0, help=f"seed of the noise, 0 to {MAX_SEED} (default: 0)"
+    )
 
 
 def scenario_from_args(args: argparse.Namespace) -> tuple[Robot, NumericalMethodsController, Trajectory]:
@@ -172,7 +213,11 @@ def _add_simulate(subparsers: Any) -> None:
         description="Run the closed loop of Fig. 2 on a trajectory and write, into --out: result.npz (the "
         "time series), summary.json (final and largest errors, speeds, limit margins), the figures "
         "fig3_stroboscope.png ... fig8_arm_speeds.png and wheel_speeds.png, and replay.html (an "
-        "interactive Meshcat replay). Exit status 1 if the run stopped early.",
+        "interactive Meshcat replay), and manifest.json (the list of those files). The files are "
+        "written all at once: the folder never mixes two runs (an earlier run's outputs that this run "
+        "does not write are removed), and a failure to write leaves it as it was. Ctrl-C writes the "
+        "steps done, marked interrupted.",
+        epilog=EXIT_STATUS_HELP,
     )
     add_scenario_arguments(parser)
     output = parser.add_argument_group("output")
@@ -191,8 +236,10 @@ def _add_simulate(subparsers: Any) -> None:
 
 
 def _run_simulate(args: argparse.Namespace) -> int:
-    args.out.mkdir(parents=True, exist_ok=True)  # fail on an unusable folder before the run
+    with output_errors(args.out):  # an unusable folder fails before the run (exit 4)
+        args.out.mkdir(parents=True, exist_ok=True)
     robot, controller, trajectory = scenario_from_args(args)
+    _check_run_size(robot, trajectory, args)
     live = _live_view(robot, trajectory, args.period) if args.meshcat else None
     try:
         result = simulate(
@@ -208,27 +255,70 @@ def _run_simulate(args: argparse.Namespace) -> int:
             seed=args.seed,
             callback=live,
         )
+    except KeyboardInterrupt:  # raised by the library before it had a result to return
+        print(f"{PROG}: interrupted before the run recorded a step; nothing was written", file=sys.stderr)
+        return EXIT_INTERRUPTED
     finally:
         if live is not None:
             live.close()
-    out = args.out
-    written = [result.save(out / "result.npz"), result.save_summary(out / "summary.json")]
-    if not args.no_plots:
-        from .plots import save_figures
-
-        written += save_figures(result, robot, out)
-    if not args.no_html:
-        written.append(_save_replay(result, robot, out / "replay.html"))
+    interrupted = result.status == "interrupted"
+    try:
+        written = _write_run(result, robot, args)
+    except KeyboardInterrupt:
+        print(
+            f"{PROG}: interrupted while writing; {args.out}/ holds the files completed "
+            f"(listed in {args.out / 'manifest.json'})",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
     print(format_summary(result, written), flush=True)
-    status = 0
+    if interrupted:
+        print(
+            f"{PROG}: interrupted ({result.reason or 'Ctrl-C'}); the {result.steps} steps done were written, "
+            "marked interrupted",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    status = EXIT_OK
     if not result.completed:
         print(f"{PROG}: warning: the run stopped at {result.reason}", file=sys.stderr)
-        status = 1
+        status = EXIT_STOPPED
     if args.meshcat:  # replay the run in the browser until Ctrl-C
         from .viewer import view
 
         status = max(status, view(result, robot))
     return status
+
+
+def _check_run_size(robot: Robot, trajectory: Trajectory, args: argparse.Namespace) -> None:
+    """Refuse, before anything is allocated, a run that would not fit in memory or whose
+    result.npz ``dualmm view`` could not read back (over :data:`dualmm.result.RESULT_MAX_BYTES`)."""
+    duration = trajectory.duration if args.duration is None else args.duration
+    rows = check_run_size(duration, args.period, robot.nq, robot.nv)
+    size = result_bytes(rows, robot.nq, robot.nv)
+    if size > RESULT_MAX_BYTES:
+        raise InvalidParameterError(
+            f"--duration {duration:g} s at --period {args.period:g} s records {rows:,} rows, a result of "
+            f"{size / 1e9:.3g} GB; dualmm view reads results up to {RESULT_MAX_BYTES / 1e9:.3g} GB: "
+            "shorten --duration or lengthen --period"
+        )
+
+
+def _write_run(result: Result, robot: Robot, args: argparse.Namespace) -> list[Path]:
+    """Write the run's files into ``args.out`` at once (:class:`dualmm.atomic.OutputFolder`);
+    returns their paths. On Ctrl-C while writing, the files complete by then (the result
+    first) are kept, the others skipped."""
+    folder = OutputFolder(args.out, SIMULATE_OUTPUTS, command="simulate", keep_on_interrupt=True)
+    with folder as stage:
+        result.save(stage / "result.npz")
+        result.save_summary(stage / "summary.json")
+        if not args.no_plots:
+            from .plots import save_figures
+
+            save_figures(result, robot, stage)
+        if not args.no_html:
+            _save_replay(result, robot, stage / "replay.html")
+    return [path for path in folder.written if path.name != MANIFEST]
 
 
 def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
@@ -281,7 +371,9 @@ def _add_view(subparsers: Any) -> None:
         help="replay a saved run in Meshcat, or write its replay HTML",
         description="Replay a result.npz written by 'dualmm simulate' in a Meshcat viewer (or, with "
         "--html, write a self-contained replay page). The robot is rebuilt from the URDF recorded in "
-        "the result.",
+        "the result. The file is checked before use: a regular file, its arrays within "
+        f"{RESULT_MAX_BYTES / 2**30:g} GiB uncompressed, every field of the expected type and shape.",
+        epilog=EXIT_STATUS_HELP,
     )
     parser.add_argument(
         "result",
@@ -359,6 +451,7 @@ def _add_sweep(subparsers: Any) -> None:
         "sweep",
         help=sweep.HELP,
         description=sweep.DESCRIPTION,
+        epilog=EXIT_STATUS_HELP,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     sweep.add_arguments(parser)
@@ -368,13 +461,14 @@ def _add_sweep(subparsers: Any) -> None:
 # --- argument types --------------------------------------------------------------------------
 
 
-def _finite_float(text: str, zero_allowed: bool) -> float:
-    bound = "≥ 0" if zero_allowed else "> 0"
+def _finite_float(text: str, zero_allowed: bool, low: float = 0.0, high: float = math.inf) -> float:
+    bound = ("≥ 0" if zero_allowed else "> 0") if low == 0.0 else f"≥ {low:g}"
+    bound += "" if high == math.inf else f" and ≤ {high:g}"
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number {bound}; got {text!r}") from None
-    if not np.isfinite(value) or value < 0.0 or (value == 0.0 and not zero_allowed):
+    if not math.isfinite(value) or value < low or value > high or (value == 0.0 and not zero_allowed):
         raise argparse.ArgumentTypeError(f"expected a finite number {bound}; got {text!r}")
     return value
 
@@ -383,18 +477,30 @@ def _positive(text: str) -> float:
     return _finite_float(text, zero_allowed=False)
 
 
-def _non_negative(text: str) -> float:
-    return _finite_float(text, zero_allowed=True)
+def _period(text: str) -> float:
+    return _finite_float(text, zero_allowed=False, low=MIN_PERIOD)
 
 
-def _non_negative_int(text: str) -> int:
+def _noise(text: str) -> float:
+    return _finite_float(text, zero_allowed=True, high=MAX_NOISE_STD)
+
+
+def _bounded_int(text: str, high: int) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer ≥ 0; got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer ≥ 0; got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected an integer from 0 to {high}; got {text!r}") from None
+    if not 0 <= value <= high:
+        raise argparse.ArgumentTypeError(f"expected an integer from 0 to {high}; got {text!r}")
     return value
+
+
+def _delay_steps(text: str) -> int:
+    return _bounded_int(text, MAX_DELAY_STEPS)
+
+
+def _seed(text: str) -> int:
+    return _bounded_int(text, MAX_SEED)
 
 
 def _gains(text: str) -> float | tuple[float, ...]:
@@ -418,8 +524,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog=PROG,
         description="Cooperative control of a dual-arm mobile manipulator by numerical methods "
         "(the paper's Eq. (10)-(11) on a KUKA youBot with two arms).",
-        epilog="Exit status: 0 success, 1 the run stopped early, 2 bad arguments or input. "
-        f"See '{PROG} COMMAND --help' for each command's options.",
+        epilog=f"{EXIT_STATUS_HELP} See '{PROG} COMMAND --help' for each command's options.",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
@@ -443,17 +548,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
         return args.run(args)
+    except OutputError as exc:  # before DualmmError, its parent
+        return _fail(str(exc), EXIT_OUTPUT)
     except (UsageError, DualmmError) as exc:
         return _fail(str(exc))
-    except OSError as exc:
+    except OSError as exc:  # reading an input (writes raise OutputError)
         return _fail(f"{exc.filename or ''}: {exc.strerror or exc}".lstrip(": "))
     except SystemExit as exc:  # --help and --version
         return exc.code if isinstance(exc.code, int) else 0
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
 
 
-def _fail(message: str) -> int:
+def _fail(message: str, status: int = EXIT_USAGE) -> int:
     print(f"{PROG}: error: {' '.join(message.split())}", file=sys.stderr)
-    return 2
+    return status

@@ -13,6 +13,7 @@ __all__ = [
     "InfeasibleProblemError",
     "InvalidArrayError",
     "InvalidParameterError",
+    "OutputError",
     "SimulationError",
     "SingularFormationError",
     "SingularTaskError",
@@ -63,6 +64,26 @@ class InfeasibleProblemError(DualmmError):
 
 class TrajectoryFileError(DualmmError, ValueError):
     """A trajectory CSV file that cannot be read; the message names the file, line and problem."""
+
+
+class OutputError(DualmmError, OSError):
+    """A file dualmm writes (result, summary, figure, replay, table) could not be written: disk
+    full, no permission, a read-only file system, ... The message names the file and the system's
+    reason; the file it would have replaced, and the rest of its run folder, are left as they were.
+    ``errno``, ``strerror`` and ``filename`` are those of the underlying :class:`OSError`. The
+    command line exits with status 4."""
+
+    def __init__(
+        self, message: str, errno: int | None = None, strerror: str | None = None, filename: str | None = None
+    ) -> None:
+        super().__init__(message)
+        self.message = message
+        self.errno = errno
+        self.strerror = strerror
+        self.filename = filename
+
+    def __str__(self) -> str:  # OSError would format (errno, strerror)
+        return self.message
 
 
 class SimulationError(DualmmError):

@@ -17,6 +17,7 @@ import pinocchio as pin
 from matplotlib.figure import Figure
 
 from .angles import TASK_LABELS
+from .atomic import atomic_open, output_errors
 
 __all__ = [
     "FIGURES",
@@ -310,13 +311,20 @@ FIGURES = {
 def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
     """Write every figure of :data:`FIGURES` as ``out_dir/<name>.png``; returns the paths.
 
-    The folder is created if needed.
+    The folder is created if needed; each file is replaced atomically
+    (:func:`dualmm.atomic.atomic_open`).
+
+    Raises:
+        OutputError: a figure cannot be written.
     """
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    with output_errors(out_dir):
+        out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     for name, build in FIGURES.items():
         path = out_dir / f"{name}.png"
-        build(result, robot).savefig(path, bbox_inches="tight")
+        figure = build(result, robot)
+        with atomic_open(path, "wb") as stream:
+            figure.savefig(stream, format="png", bbox_inches="tight")
         paths.append(path)
     return paths

@@ -8,6 +8,7 @@ t_k to t_k+1 (the last row's v is the command computed at the last state, not ap
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -15,13 +16,25 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from ._npz import UnsafeArchive, read_npz
 from .angles import TASK_LABELS
+from .atomic import atomic_open, output_errors, write_text
 from .errors import SimulationError
+from .run_limits import available_memory
 
-__all__ = ["ARRAYS", "Result"]
+__all__ = ["ARRAYS", "RESULT_MAX_BYTES", "RUN_STATUSES", "Result"]
 
 ARRAYS = ("t", "q", "v", "h", "hd", "e", "wheels", "joints", "solver_status")
 """Names of the time series of a :class:`Result`, all with K rows."""
+
+RUN_STATUSES = ("completed", "stopped", "interrupted")
+"""A run's ``status``: it went to its end; a failed solve or a non-finite state stopped it; the
+user interrupted it (Ctrl-C). Stopped and interrupted runs keep every step done."""
+
+RESULT_MAX_BYTES = 2**31
+"""Default cap [bytes] on the uncompressed arrays of a result file :meth:`Result.load` reads
+(2 GiB: about 4.5 million rows of the bundled youBot, 62 hours at T0 = 0.05 s). A file declaring
+more is refused before anything is decompressed; pass ``max_bytes`` to read a larger one."""
 
 _FORMAT = "dualmm.result/1"
 
@@ -80,9 +93,17 @@ class Result:
     # -- files ----------------------------------------------------------------------------------
 
     def save(self, path: str | Path) -> Path:
-        """Write the record to an ``.npz`` file (arrays + JSON metadata, no pickle); returns it."""
+        """Write the record to an ``.npz`` file (arrays + JSON metadata, no pickle); returns it.
+
+        The file is replaced atomically (:func:`dualmm.atomic.atomic_open`): a failure leaves
+        the previous file at ``path`` as it was. Infinite limits are stored as ±inf.
+
+        Raises:
+            OutputError: the file cannot be written (disk full, no permission, ...).
+        """
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
+        with output_errors(path.parent):
+            path.parent.mkdir(parents=True, exist_ok=True)
         metadata = {
             "format": _FORMAT,
             "parameters": self.parameters,
@@ -92,34 +113,49 @@ class Result:
             "wall_time": self.wall_time,
         }
         arrays = {name: np.asarray(getattr(self, name)) for name in ARRAYS}
-        with path.open("wb") as stream:
-            metadata_array = np.array(json.dumps(_jsonable(metadata)))
+        with atomic_open(path, "wb") as stream:
+            metadata_array = np.array(json.dumps(_jsonable(metadata, finite_only=False)))
             # allow_pickle: numpy's default, named so that **arrays is not matched to it
             np.savez_compressed(stream, allow_pickle=True, metadata=metadata_array, **arrays)
         return path
 
     @classmethod
-    def load(cls, path: str | Path) -> Result:
-        """Read a record written by :meth:`save`.
+    def load(cls, path: str | Path, max_bytes: int = RESULT_MAX_BYTES) -> Result:
+        """Read a record written by :meth:`save`, checking every field against the schema.
+
+        Only a regular file is read (a FIFO or a device is refused without being opened for
+        reading), its arrays' declared sizes are capped at ``max_bytes`` (and at the memory
+        available) before anything is decompressed, and every metadata field and array is
+        checked: types, shapes (K rows everywhere), finiteness, statuses.
+
+        Args:
+            path: the ``.npz`` file.
+            max_bytes: cap on the uncompressed size of its arrays [bytes]
+                (:data:`RESULT_MAX_BYTES`).
 
         Raises:
-            SimulationError: the file is missing or is not a dualmm result.
+            SimulationError: the file is missing, is not a dualmm result, is over the cap, or
+                has a field of the wrong type or shape (the message names it).
         """
         path = Path(path)
+        memory = available_memory()
+        cap = int(max_bytes if memory is None else min(max_bytes, memory))
         try:
-            with np.load(path, allow_pickle=False) as archive:
-                metadata = json.loads(str(archive["metadata"]))
-                arrays = {name: archive[name] for name in ARRAYS}
+            members = read_npz(path, cap)
         except FileNotFoundError as exc:
             raise SimulationError(f"no result file {path}") from exc
-        except (OSError, KeyError, ValueError) as exc:
+        except (UnsafeArchive, OSError) as exc:
             raise SimulationError(
                 f"{path} is not a dualmm result file (.npz from Result.save): {exc}"
             ) from exc
-        if metadata.get("format") != _FORMAT:
+        missing = [name for name in ("metadata", *ARRAYS) if name not in members]
+        if missing:
             raise SimulationError(
-                f"{path}: unknown result format {metadata.get('format')!r}; expected {_FORMAT!r}"
+                f"{path} is not a dualmm result file (.npz from Result.save): no {', '.join(missing)}"
             )
+        metadata = _metadata(path, members["metadata"])
+        arrays = _series(path, {name: members[name] for name in ARRAYS})
+        _check_limits(path, metadata["limits"], arrays["v"].shape[1])
         names = {f.name for f in fields(cls)}
         return cls(**arrays, **{k: v for k, v in metadata.items() if k in names})
 
@@ -181,11 +217,16 @@ class Result:
         return _jsonable(summary)
 
     def save_summary(self, path: str | Path) -> Path:
-        """Write :meth:`summary` as indented JSON (``summary.json``); returns the path."""
+        """Write :meth:`summary` as indented strict JSON (``summary.json``), atomically; returns
+        the path.
+
+        Raises:
+            OutputError: the file cannot be written.
+        """
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(self.summary(), indent=2) + "\n", encoding="utf-8")
-        return path
+        with output_errors(path.parent):
+            path.parent.mkdir(parents=True, exist_ok=True)
+        return write_text(path, json.dumps(self.summary(), indent=2, allow_nan=False) + "\n")
 
     def __repr__(self) -> str:
         duration = float(self.t[-1]) if len(self.t) else 0.0
@@ -201,18 +242,176 @@ def _floats(values: Any, fill: float) -> npt.NDArray[np.float64]:
     return np.array([fill if x is None else x for x in values], dtype=np.float64)
 
 
-def _jsonable(value: Any) -> Any:
-    """``value`` with numpy scalars/arrays turned into Python floats/lists, inf/NaN into None."""
+def _jsonable(value: Any, finite_only: bool = True) -> Any:
+    """``value`` with numpy scalars/arrays turned into Python floats/lists; inf/NaN into None
+    (strict JSON) unless ``finite_only`` is False (then kept, written as ``Infinity``)."""
     if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
+        return {str(k): _jsonable(v, finite_only) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
+        return [_jsonable(v, finite_only) for v in value]
     if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
+        return _jsonable(value.tolist(), finite_only)
     if isinstance(value, (np.floating, float)):
-        return float(value) if np.isfinite(value) else None
+        return float(value) if np.isfinite(value) or not finite_only else None
     if isinstance(value, np.integer):
         return int(value)
     if isinstance(value, np.bool_):
         return bool(value)
     return value
+
+
+# -- the schema of a result file ------------------------------------------------------------------
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _is_finite_number(value: Any) -> bool:
+    return _is_number(value) and math.isfinite(value)
+
+
+def _is_text_list(value: Any, length: int | None = None) -> bool:
+    return (
+        isinstance(value, list)
+        and all(isinstance(item, str) for item in value)
+        and (length is None or len(value) == length)
+    )
+
+
+def _is_number_list(value: Any, length: int | None = None, finite: bool = True) -> bool:
+    test = _is_finite_number if finite else _is_number
+    return isinstance(value, list) and all(test(x) for x in value) and (length is None or len(value) == length)
+
+
+def _refuse(path: Path, where: str, value: Any, expected: str) -> SimulationError:
+    shown = repr(value)
+    shown = shown if len(shown) <= 80 else shown[:77] + "..."
+    return SimulationError(f"{path}: field {where!r} of the result must be {expected}; got {shown}")
+
+
+_PARAMETER_FIELDS: dict[str, tuple[Any, str]] = {
+    "period": (lambda v: _is_finite_number(v) and v > 0, "a finite number > 0 [s]"),
+    "duration": (lambda v: _is_finite_number(v) and v >= 0, "a finite number ≥ 0 [s]"),
+    "gains": (lambda v: v is None or _is_number_list(v), "a list of numbers or null"),
+    "solver": (lambda v: v is None or isinstance(v, str), "a solver name or null"),
+    "angles": (lambda v: isinstance(v, str), "an angle convention name"),
+    "integrator": (lambda v: isinstance(v, str), "an integrator name"),
+    "trajectory": (lambda v: isinstance(v, dict) and isinstance(v.get("name", ""), str), "an object with a name"),
+    "robot": (lambda v: isinstance(v, dict), "an object"),
+    "perturbations": (lambda v: isinstance(v, dict), "an object"),
+    "q0": (lambda v: _is_number_list(v), "a list of finite numbers"),
+}
+"""Types of the ``parameters`` fields a result may have (all optional: a Result built by hand
+may have none)."""
+
+_ROBOT_FIELDS: dict[str, tuple[Any, str]] = {
+    "name": (lambda v: isinstance(v, str), "a name"),
+    "urdf": (lambda v: isinstance(v, str), "a URDF path (text)"),
+    "tools": (lambda v: _is_text_list(v, 2), "a list of 2 frame names"),
+}
+
+
+def _metadata(path: Path, array: npt.NDArray[Any]) -> dict[str, Any]:
+    """The metadata member, parsed and checked (``limits`` are checked by :func:`_check_limits`)."""
+    if array.shape != () or array.dtype.kind != "U":
+        raise _refuse(path, "metadata", f"an array of shape {array.shape} and dtype {array.dtype}", "a JSON text")
+    try:
+        metadata = json.loads(str(array))
+    except (ValueError, RecursionError) as exc:
+        raise SimulationError(f"{path}: the result's metadata is not valid JSON: {exc}") from exc
+    if not isinstance(metadata, dict):
+        raise _refuse(path, "metadata", metadata, "a JSON object")
+    if metadata.get("format") != _FORMAT:
+        raise SimulationError(
+            f"{path}: unknown result format {metadata.get('format')!r}; expected {_FORMAT!r}"
+        )
+    checks: dict[str, tuple[Any, str]] = {
+        "parameters": (lambda v: isinstance(v, dict), "an object"),
+        "limits": (lambda v: isinstance(v, dict), "an object"),
+        "status": (lambda v: v in RUN_STATUSES, f"one of {', '.join(RUN_STATUSES)}"),
+        "reason": (lambda v: isinstance(v, str), "a text"),
+        "wall_time": (lambda v: _is_finite_number(v) and v >= 0, "a finite number ≥ 0 [s]"),
+    }
+    defaults = {"parameters": {}, "limits": {}, "status": "completed", "reason": "", "wall_time": 0.0}
+    for name, (test, expected) in checks.items():
+        metadata.setdefault(name, defaults[name])
+        if not test(metadata[name]):
+            raise _refuse(path, name, metadata[name], expected)
+    parameters = metadata["parameters"]
+    for name, (test, expected) in _PARAMETER_FIELDS.items():
+        if name in parameters and not test(parameters[name]):
+            raise _refuse(path, f"parameters.{name}", parameters[name], expected)
+    for name, (test, expected) in _ROBOT_FIELDS.items():
+        robot = parameters.get("robot", {})
+        if name in robot and not test(robot[name]):
+            raise _refuse(path, f"parameters.robot.{name}", robot[name], expected)
+    return metadata
+
+
+def _check_limits(path: Path, limits: dict[str, Any], nv: int) -> None:
+    """Check the ``limits`` fields against nv, in place turning null limits (files written before
+    ±inf were kept) into ±inf."""
+    joints = nv - 3
+    if "joint_names" in limits and not _is_text_list(limits["joint_names"], joints):
+        raise _refuse(path, "limits.joint_names", limits["joint_names"], f"a list of {joints} joint names")
+    for name, fill, length in (
+        ("lower", -math.inf, joints),
+        ("upper", math.inf, joints),
+        ("max_speed", math.inf, joints),
+        ("platform_speed", math.inf, 3),
+    ):
+        if name not in limits:
+            continue
+        values = limits[name]
+        if isinstance(values, list):
+            values = [fill if x is None else x for x in values]
+        if not _is_number_list(values, length, finite=False) or any(math.isnan(x) for x in values):
+            raise _refuse(path, f"limits.{name}", limits[name], f"a list of {length} numbers (±inf allowed)")
+        limits[name] = [float(x) for x in values]
+    wheel = limits.get("max_wheel_speed")
+    if wheel is not None and not (_is_number(wheel) and wheel > 0):
+        raise _refuse(path, "limits.max_wheel_speed", wheel, "a number > 0 or null")
+
+
+def _series(path: Path, arrays: dict[str, npt.NDArray[Any]]) -> dict[str, npt.NDArray[Any]]:
+    """The time series, checked: float (text for solver_status), K rows each, consistent widths,
+    finite, times non-decreasing."""
+    checked: dict[str, npt.NDArray[Any]] = {}
+    for name, array in arrays.items():
+        kind = "U" if name == "solver_status" else "f"
+        if array.dtype.kind != kind:
+            expected = "text" if kind == "U" else "floats"
+            raise _refuse(path, name, f"an array of dtype {array.dtype}", f"an array of {expected}")
+        checked[name] = array if kind == "U" else array.astype(np.float64, copy=False)
+    rows = checked["t"].shape[0] if checked["t"].ndim == 1 else -1
+    v = checked["v"]
+    nv = v.shape[1] if v.ndim == 2 else -1
+    h = checked["h"]
+    task_dim = h.shape[1] if h.ndim == 2 else -1
+    q = checked["q"]
+    nq = q.shape[1] if q.ndim == 2 else -1
+    expected_shapes = {
+        "t": (rows,),
+        "q": (rows, nq),
+        "v": (rows, nv),
+        "h": (rows, task_dim),
+        "hd": (rows, task_dim),
+        "e": (rows, task_dim),
+        "wheels": (rows, 4),
+        "joints": (rows, nv - 3),
+        "solver_status": (rows,),
+    }
+    if rows < 0 or nv < 3 or nq < 1 or task_dim < 1:
+        raise SimulationError(
+            f"{path}: the result's series have inconsistent shapes: t {checked['t'].shape}, "
+            f"q {q.shape}, v {v.shape}, h {h.shape}"
+        )
+    for name, shape in expected_shapes.items():
+        if checked[name].shape != shape:
+            raise _refuse(path, name, f"an array of shape {checked[name].shape}", f"an array of shape {shape}")
+        if name != "solver_status" and not np.all(np.isfinite(checked[name])):
+            raise _refuse(path, name, "an array with NaN or inf entries", "finite")
+    if rows > 1 and np.any(np.diff(checked["t"]) < 0.0):
+        raise _refuse(path, "t", "times that decrease", "non-decreasing times")
+    return checked

@@ -22,6 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ._checks import as_array, positive_finite
+from .atomic import atomic_open
 from .angles import ANGLE_ROWS, TASK_DIM, TASK_LABELS, wrap_angle
 from .errors import InvalidArrayError, InvalidParameterError, TrajectoryFileError
 
@@ -446,7 +447,7 @@ def from_csv(path: str | Path) -> SampledTrajectory:
     """
     path = Path(path)
     try:
-        with path.open(newline="", encoding="utf-8") as stream:
+        with path.open(newline="", encoding="utf-8-sig") as stream:  # -sig: a spreadsheet's BOM
             lines = [(number, row) for number, row in enumerate(csv.reader(stream), start=1)]
     except FileNotFoundError as exc:
         raise TrajectoryFileError(f"{path}: no such trajectory file") from exc
@@ -517,6 +518,8 @@ def to_csv(trajectory: Trajectory, path: str | Path, times: npt.ArrayLike | None
 
     Raises:
         InvalidArrayError: ``times`` malformed.
+        OutputError: the file cannot be written (it is replaced atomically: a failure leaves the
+            previous file as it was).
     """
     if times is None:
         if isinstance(trajectory, SampledTrajectory):
@@ -526,5 +529,6 @@ def to_csv(trajectory: Trajectory, path: str | Path, times: npt.ArrayLike | None
     times = as_array("times", times, (None,))
     table = np.column_stack([times, trajectory.sample(times)])
     path = Path(path)
-    np.savetxt(path, table, delimiter=",", header=",".join(CSV_COLUMNS), comments="", fmt="%.17g")
+    with atomic_open(path, "wb") as stream:
+        np.savetxt(stream, table, delimiter=",", header=",".join(CSV_COLUMNS), comments="", fmt="%.17g")
     return path

@@ -62,7 +62,7 @@ def test_simulate_takes_every_experiment_option(tmp_path):
     args += ["--integrator", "euler", "--noise", "1e-4", "--delay-steps", "1", "--stuck-joint", "arm2_joint3"]
     args += ["--seed", "5", "--out", str(out), "--no-plots", "--no-html"]
     assert main(args) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["result.npz", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["manifest.json", "result.npz", "summary.json"]
     p = Result.load(out / "result.npz").parameters
     assert (p["trajectory"]["name"], p["period"], p["solver"], p["angles"], p["integrator"]) == (
         "circle",
@@ -224,12 +224,13 @@ def test_bad_csv_file_exits_2_naming_the_file_and_line(tmp_path):
     assert str(bad) in stderr and "line 3" in stderr and "'oops'" in stderr
 
 
-def test_unusable_output_folder_exits_2_before_running(tmp_path):
+def test_unusable_output_folder_exits_4_before_running(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")
     status, stdout, stderr = run_dualmm("simulate", "--out", str(blocker / "out"), cwd=tmp_path)
-    assert status == 2 and stdout == "" and "Traceback" not in stderr
+    assert status == 4 and stdout == "" and "Traceback" not in stderr  # 4: an output cannot be written
     assert stderr.startswith("dualmm: error: ") and len(stderr.splitlines()) == 1
+    assert str(blocker / "out") in stderr
 
 
 def test_simulate_writes_a_replay_that_view_can_rewrite(tmp_path):

@@ -4,11 +4,13 @@
     dualmm sweep --trajectories paper,circle --samples 20 --seed 1 --q0-noise 0.05 --noise 1e-4
     dualmm sweep --scheduler tcp://scheduler-host:8786 --samples 500 --duration 10
 
-Writes DIR/sweep.csv (and sweep.parquet with pyarrow), DIR/heatmap.png, DIR/summary.json.
+Writes DIR/sweep.csv (and sweep.parquet with pyarrow), DIR/heatmap.png, DIR/summary.json and
+DIR/manifest.json, all at once (dualmm.atomic.OutputFolder): the folder never mixes two sweeps.
 Exit status: 0 every run has its row (stopped runs included); 1 the cluster could not be used,
 or some task failed on it (its row says why); 2 bad arguments, reported as one line on stderr
-before any cluster is started; 130 interrupted (Ctrl-C cancels the pending runs, writes the
-finished ones and closes the cluster).
+before any cluster is started; 4 an output file could not be written (disk full, no
+permission; the file is named and the folder keeps its previous files); 130 interrupted (Ctrl-C
+cancels the pending runs, writes the finished ones and closes the cluster).
 """
 
 from __future__ import annotations
@@ -19,10 +21,20 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .._checks import choice
-from ..errors import ClusterError, InvalidParameterError
+from .._checks import choice, positive_int
+from ..atomic import OutputFolder, output_errors
+from ..errors import ClusterError, InvalidParameterError, OutputError
+from ..run_limits import MAX_LOCAL_WORKERS
 from .grid import SweepGrid, check_scheduler_address, parse_list
-from .output import REDUCTIONS, plot_heat_map, sweep_summary, write_csv, write_parquet, write_summary
+from .output import (
+    REDUCTIONS,
+    plot_heat_map,
+    save_heat_map,
+    sweep_summary,
+    write_csv,
+    write_parquet,
+    write_summary,
+)
 from .task import METRICS
 
 __all__ = ["DESCRIPTION", "HELP", "add_arguments", "grid_from_args", "run"]
@@ -33,6 +45,12 @@ DESCRIPTION = __doc__
 """The command's description for ``--help`` (examples and exit status)."""
 
 PROG = "dualmm"
+
+OUTPUTS = ("sweep.csv", "sweep.parquet", "heatmap.png", "summary.json")
+"""The files a sweep writes into its folder."""
+
+EXIT_OUTPUT = 4
+"""Exit status of an output file that could not be written."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -183,14 +201,18 @@ def run(args: argparse.Namespace) -> int:
         reduction = choice("--reduce", args.reduce, REDUCTIONS)
         scheduler = None if args.scheduler is None else check_scheduler_address(args.scheduler)
         workers = None if args.workers is None else _one("--workers", args.workers, int)
-        if workers is not None and workers < 1:
-            raise InvalidParameterError(f"--workers must be an integer ≥ 1; got {args.workers!r}")
+        if workers is not None:
+            positive_int("--workers", workers, MAX_LOCAL_WORKERS if scheduler is None else None)
         if importlib.util.find_spec("distributed") is None:
             raise InvalidParameterError("dualmm sweep needs dask.distributed: pip install 'dualmm[sweep]'")
         out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-    except (ValueError, OSError) as exc:  # InvalidParameterError, TrajectoryFileError, mkdir
+    except ValueError as exc:  # InvalidParameterError, TrajectoryFileError
         return _fail(str(exc), 2)
+    try:
+        with output_errors(out):  # an unusable folder fails before the cluster starts
+            out.mkdir(parents=True, exist_ok=True)
+    except OutputError as exc:
+        return _fail(str(exc), EXIT_OUTPUT)
 
     from .execute import dask_client, execute
 
@@ -205,15 +227,19 @@ def run(args: argparse.Namespace) -> int:
         print(f"{PROG}: interrupted: the runs were cancelled and the cluster closed", file=sys.stderr)
         return 130
 
-    files = [write_csv(outcome.rows, out / "sweep.csv")]
-    parquet = write_parquet(outcome.rows, out / "sweep.parquet")
-    if parquet is not None:
-        files.append(parquet)
-    figure = plot_heat_map(outcome.rows, grid, metric, reduction)
-    figure.savefig(out / "heatmap.png")
-    files.append(out / "heatmap.png")
-    summary = sweep_summary(grid, outcome, metric, reduction, files)
-    files.append(write_summary(summary, out / "summary.json"))
+    folder = OutputFolder(out, OUTPUTS, command="sweep")
+    try:
+        with folder as stage:
+            files = [write_csv(outcome.rows, stage / "sweep.csv")]
+            parquet = write_parquet(outcome.rows, stage / "sweep.parquet")
+            if parquet is not None:
+                files.append(parquet)
+            files.append(save_heat_map(plot_heat_map(outcome.rows, grid, metric, reduction), stage / "heatmap.png"))
+            summary = sweep_summary(grid, outcome, metric, reduction, files)
+            files.append(write_summary(summary, stage / "summary.json"))
+    except OutputError as exc:
+        return _fail(f"{exc}; the {len(outcome.rows)} runs' table was not saved", EXIT_OUTPUT)
+    files = folder.written
 
     if outcome.interrupted:
         print(

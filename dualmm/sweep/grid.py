@@ -19,8 +19,9 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from .._checks import choice, positive_finite
+from .._checks import choice, non_negative, non_negative_int, positive_finite, positive_int
 from ..errors import InvalidParameterError
+from ..run_limits import MAX_DELAY_STEPS, MAX_NOISE_STD, MAX_SEED, MAX_SWEEP_RUNS, MIN_PERIOD, check_run_size
 from ..formation import ANGLE_CONVENTIONS
 from ..solvers import SOLVERS
 from ..trajectories import LIBRARY, from_csv
@@ -138,21 +139,36 @@ class SweepGrid:
                 )
         for trajectory in self.trajectories:
             _check_trajectory(trajectory)
+        for period in self.periods:
+            if period < MIN_PERIOD:
+                raise InvalidParameterError(f"--periods must be ≥ {MIN_PERIOD:g} s; got {period!r}")
         for noise in self.noises:
-            _non_negative("--noise", noise)
+            non_negative("--noise", noise, MAX_NOISE_STD)
         for delay in self.delays:
-            _non_negative_int("--delay", delay)
-        _non_negative_int("--seed", self.seed)
-        if _non_negative_int("--samples", self.samples) < 1:
-            raise InvalidParameterError(f"--samples must be an integer ≥ 1; got {self.samples!r}")
-        _non_negative("--q0-noise", self.q0_noise)
-        _non_negative("--platform-noise", self.platform_noise)
+            non_negative_int("--delay", delay, MAX_DELAY_STEPS)
+        non_negative_int("--seed", self.seed, MAX_SEED)
+        positive_int("--samples", self.samples, MAX_SWEEP_RUNS)
+        non_negative("--q0-noise", self.q0_noise)
+        non_negative("--platform-noise", self.platform_noise)
         if self.duration is not None:
             positive_finite("--duration", self.duration)
         positive_finite("--tol-position", self.tol_position)
         positive_finite("--tol-angle", self.tol_angle)
         choice("--angles", self.angles, ANGLE_CONVENTIONS)
         choice("--integrator", self.integrator, ("lie", "euler"))
+        if self.size > MAX_SWEEP_RUNS:
+            raise InvalidParameterError(
+                f"the sweep has {self.size:,} runs (the product of the axes' lengths × --samples); "
+                f"a sweep may have at most {MAX_SWEEP_RUNS:,}: split it"
+            )
+        self._check_run_memory()
+
+    def _check_run_memory(self) -> None:
+        """Refuse a grid whose longest run (longest duration, shortest period) does not fit in memory."""
+        durations = [
+            self.duration if self.duration is not None else _trajectory_duration(name) for name in self.trajectories
+        ]
+        check_run_size(max(durations), min(self.periods), *_BUNDLED_ROBOT_SIZE)
 
     @property
     def size(self) -> int:
@@ -258,16 +274,19 @@ def _check_trajectory(trajectory: str) -> None:
         )
 
 
-def _non_negative(name: str, value: Any) -> float:
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
-        raise InvalidParameterError(f"{name} must be a finite number ≥ 0; got {value!r}")
-    return float(value)
+_BUNDLED_ROBOT_SIZE = (12, 11)
+"""(nq, nv) of the bundled youBot, the robot of every sweep run."""
+
+_LIBRARY_DURATION = 60.0
+"""Upper bound [s] of a library trajectory's own duration (paper 30 s, circle 40 s, line ~12 s)."""
 
 
-def _non_negative_int(name: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise InvalidParameterError(f"{name} must be an integer ≥ 0; got {value!r}")
-    return value
+def _trajectory_duration(trajectory: str) -> float:
+    """The natural duration [s] of a sweep trajectory: a CSV file's last time, or a bound of the
+    library's."""
+    if trajectory.lower().endswith(".csv") or Path(trajectory).is_file():
+        return from_csv(trajectory).duration
+    return _LIBRARY_DURATION
 
 
 def _example(kind: type) -> str:

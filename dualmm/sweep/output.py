@@ -21,6 +21,7 @@ import numpy as np
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
+from ..atomic import atomic_open, write_text
 from ..result import _jsonable  # NaN/inf → None, numpy → Python: strict JSON
 from .grid import SweepGrid
 from .task import METRICS
@@ -31,6 +32,7 @@ __all__ = [
     "metric_cells",
     "plot_heat_map",
     "read_csv",
+    "save_heat_map",
     "sweep_summary",
     "write_csv",
     "write_parquet",
@@ -58,10 +60,14 @@ def columns(rows: Sequence[dict[str, Any]]) -> list[str]:
 
 
 def write_csv(rows: Sequence[dict[str, Any]], path: str | Path) -> Path:
-    """Write ``rows`` as CSV: floats in full precision (``repr``), NaN and None as empty cells."""
+    """Write ``rows`` as CSV: floats in full precision (``repr``), NaN and None as empty cells.
+
+    Raises:
+        OutputError: the file cannot be written (it is replaced atomically).
+    """
     path = Path(path)
     names = columns(rows)
-    with path.open("w", newline="", encoding="utf-8") as stream:
+    with atomic_open(path, "w", encoding="utf-8", newline="") as stream:
         writer = csv.writer(stream)
         writer.writerow(names)
         for row in rows:
@@ -83,7 +89,11 @@ def read_csv(path: str | Path) -> list[dict[str, Any]]:
 
 
 def write_parquet(rows: Sequence[dict[str, Any]], path: str | Path) -> Path | None:
-    """Write ``rows`` as Parquet if pyarrow is importable; returns the path, or None without pyarrow."""
+    """Write ``rows`` as Parquet if pyarrow is importable; returns the path, or None without pyarrow.
+
+    Raises:
+        OutputError: the file cannot be written (it is replaced atomically).
+    """
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
@@ -91,7 +101,8 @@ def write_parquet(rows: Sequence[dict[str, Any]], path: str | Path) -> Path | No
         return None
     names = columns(rows)
     table = pa.Table.from_pylist([{name: row.get(name) for name in names} for row in rows])
-    pq.write_table(table, Path(path))
+    with atomic_open(Path(path), "wb") as stream:
+        pq.write_table(table, stream)
     return Path(path)
 
 
@@ -272,7 +283,20 @@ def _float(value: Any) -> float:
 
 
 def write_summary(summary: dict[str, Any], path: str | Path) -> Path:
-    """Write ``summary`` as indented strict JSON."""
-    path = Path(path)
-    path.write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n", encoding="utf-8")
-    return path
+    """Write ``summary`` as indented strict JSON, atomically.
+
+    Raises:
+        OutputError: the file cannot be written.
+    """
+    return write_text(path, json.dumps(summary, indent=2, allow_nan=False) + "\n")
+
+
+def save_heat_map(figure: Figure, path: str | Path) -> Path:
+    """Write the heat map ``figure`` as a PNG, atomically; returns the path.
+
+    Raises:
+        OutputError: the file cannot be written.
+    """
+    with atomic_open(Path(path), "wb") as stream:
+        figure.savefig(stream, format="png")
+    return Path(path)

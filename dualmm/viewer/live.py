@@ -9,7 +9,7 @@ from typing import Any, TextIO
 import numpy as np
 import numpy.typing as npt
 
-from .._checks import positive_finite
+from .._checks import positive_int
 from ..robot import Robot
 from .visualizer import ResultLike, Visualizer
 
@@ -66,7 +66,7 @@ class LiveView:
     def __init__(
         self, robot: Robot, trajectory: Any = None, every: int = 1, stream: TextIO | None = None
     ) -> None:
-        self.every = int(positive_finite("every", every))
+        self.every = positive_int("every", every)
         self.trajectory = trajectory
         self.visualizer = Visualizer(robot)
         stream = sys.stdout if stream is None else stream

@@ -37,7 +37,8 @@ import pinocchio as pin
 from meshcat.animation import Animation
 from pinocchio.visualize import MeshcatVisualizer
 
-from .._checks import as_array, positive_finite
+from .._checks import as_array, positive_finite, positive_int
+from ..atomic import write_text
 from ..errors import InvalidArrayError, InvalidParameterError
 from ..robot import Robot
 from .server import LoopbackServer
@@ -108,7 +109,7 @@ class Visualizer:
         max_path_points: int = 2000,
     ) -> None:
         self.robot = robot
-        self.max_path_points = int(positive_finite("max_path_points", max_path_points))
+        self.max_path_points = positive_int("max_path_points", max_path_points)
         width = positive_finite("object_width", object_width)
         self._own_server = server is None
         self.server = LoopbackServer() if server is None else server
@@ -305,7 +306,7 @@ class Visualizer:
             InvalidParameterError: ``max_frames`` or ``speed`` not > 0.
         """
         speed = positive_finite("speed", speed)
-        frames = _even_indices(len(result.t), int(positive_finite("max_frames", max_frames)))
+        frames = _even_indices(len(result.t), positive_int("max_frames", max_frames))
         self.load(result)
         run = self._loaded()
         seconds = (run["t"] - run["t"][0]) / speed
@@ -341,9 +342,7 @@ class Visualizer:
         """Write the replay of ``result`` (:meth:`play`, at most ``max_frames`` keyframes) as a
         self-contained HTML file; returns its path. A few MB at most for the defaults."""
         self.play(result, max_frames=max_frames)
-        path = Path(path)
-        path.write_text(self.static_html(), encoding="utf-8")
-        return path
+        return write_text(path, self.static_html())  # atomic: OutputError if it cannot be written
 
     def jupyter_cell(self, height: int = 400) -> Any:
         """An IPython ``HTML`` object embedding the live viewer (last expression of a cell); the
