@@ -10,6 +10,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _kernels
+from ._checks import as_array
 from .errors import InvalidArrayError
 
 __all__ = ["ANGLE_ROWS", "TASK_DIM", "TASK_LABELS", "task_difference", "wrap_angle"]
@@ -26,8 +27,12 @@ ANGLE_ROWS = (4, 5)
 
 def wrap_angle(angle: npt.ArrayLike) -> npt.NDArray[np.float64]:
     """Wrap angles [rad] to (−π, π], elementwise: π − ((π − angle) mod 2π) (compiled,
-    :func:`dualmm._kernels.wrap`)."""
-    angle = np.asarray(angle, dtype=np.float64)
+    :func:`dualmm._kernels.wrap`).
+
+    Raises:
+        InvalidArrayError: ``angle`` not real numbers, or NaN/inf entries.
+    """
+    angle = as_array("angle", angle, None)
     wrapped = np.empty(angle.shape)
     _kernels.wrap_all(np.ascontiguousarray(angle).reshape(-1), wrapped.reshape(-1))
     return wrapped if wrapped.ndim else wrapped[()]  # a numpy scalar for a scalar, as numpy's ufuncs
@@ -44,9 +49,16 @@ def task_difference(h_a: npt.ArrayLike, h_b: npt.ArrayLike) -> npt.NDArray[np.fl
         (..., 6) difference; e.g. the tracking error e = task_difference(hd, h).
 
     Raises:
-        InvalidArrayError: the difference is not (..., 6).
+        InvalidArrayError: not real finite numbers, shapes that do not broadcast, or a difference
+            that is not (..., 6).
     """
-    difference = np.subtract(np.asarray(h_a, dtype=np.float64), np.asarray(h_b, dtype=np.float64))
+    a, b = as_array("h_a", h_a, None), as_array("h_b", h_b, None)
+    try:
+        difference = np.subtract(a, b)
+    except ValueError as exc:
+        raise InvalidArrayError(
+            f"h_a and h_b must broadcast against each other; got shapes {a.shape} and {b.shape}"
+        ) from exc
     if difference.ndim == 0 or difference.shape[-1] != TASK_DIM:
         raise InvalidArrayError(
             f"task vectors must have shape (..., {TASK_DIM}); got h_a − h_b of shape {difference.shape}"

@@ -11,11 +11,12 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ._checks import as_array, positive_finite
+from ._checks import as_array, real_array
 from ._kernels import task_velocity
 from .angles import ANGLE_ROWS, TASK_DIM
 from .bounds import VelocityBounds
 from .errors import InvalidArrayError, InvalidParameterError
+from .run_limits import check_period
 from .solvers import Solver, VelocityProblem, VelocitySolution, make_solver
 
 QP_RESIDUAL_DAMPING_PER_SECOND = 0.5
@@ -36,7 +37,7 @@ class NumericalMethodsController:
     exactly: e(k+1) = W e(k).
 
     Args:
-        period: T0 [s], finite and > 0.
+        period: T0 [s], finite and ≥ :data:`dualmm.run_limits.MIN_PERIOD` (1e-6 s).
         gains: W, a scalar or 6 values (diagonal of W), each strictly in (0, 1).
         solver: "min_norm", "damped", "weighted" or "qp", or a :class:`~dualmm.solvers.Solver`.
         **solver_options: passed to the solver (e.g. ``weights=...`` for weighted / qp,
@@ -59,7 +60,7 @@ class NumericalMethodsController:
     def __init__(
         self, period: float, gains: npt.ArrayLike, solver: str | Solver = "min_norm", **solver_options: Any
     ) -> None:
-        self.period = positive_finite("period", period)
+        self.period = check_period("period", period)
         self.gains = _gains(gains)
         if solver == "qp":  # the saturation damping κ = T0·L of the qp solver (see its docstring)
             solver_options.setdefault("residual_damping", QP_RESIDUAL_DAMPING_PER_SECOND * self.period)
@@ -96,7 +97,7 @@ class NumericalMethodsController:
             InvalidParameterError: bounds not a VelocityBounds.
         """
         jacobian = _task_jacobian(J)
-        vectors = (_task_vector(h), _task_vector(hd_now), _task_vector(hd_next))
+        vectors = (_task_vector("h", h), _task_vector("hd_now", hd_now), _task_vector("hd_next", hd_next))
         b = np.empty(TASK_DIM)
         # b = (wrap(hd(k+1) − h(k)) − W e(k)) / T0, e(k) = wrap(hd(k) − h(k)), and the finiteness
         # of J, h, hd(k), hd(k+1), in one compiled pass
@@ -148,8 +149,8 @@ def _gains(gains: Any) -> npt.NDArray[np.float64]:
     """W's diagonal (6,), read-only, from a scalar or 6 values each strictly in (0, 1)."""
     expected = f"a number or {TASK_DIM} numbers, each strictly between 0 and 1"
     try:
-        values = np.asarray(gains, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+        values = real_array("gains", gains).copy()
+    except InvalidArrayError as exc:
         raise InvalidParameterError(f"gains must be {expected}; got {gains!r}") from exc
     if values.ndim == 0:
         values = np.full(TASK_DIM, float(values))
@@ -164,18 +165,20 @@ def _gains(gains: Any) -> npt.NDArray[np.float64]:
 
 
 def _task_jacobian(value: Any) -> npt.NDArray[np.float64] | None:
-    """``value`` as a float64 (6, nv) array, or None if it is not one (the caller then names it)."""
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        return None
+    """``value`` as a float64 (6, nv) array, or None if it is not one (the caller then names it).
+
+    Raises:
+        InvalidArrayError: ``value`` does not hold real numbers (strings, complex, objects).
+    """
+    array = real_array("J", value)
     return array if array.ndim == 2 and array.shape[0] == TASK_DIM else None
 
 
-def _task_vector(value: Any) -> npt.NDArray[np.float64] | None:
-    """``value`` as a float64 (6,) array, or None if it is not one (the caller then names it)."""
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        return None
+def _task_vector(name: str, value: Any) -> npt.NDArray[np.float64] | None:
+    """``value`` as a float64 (6,) array, or None if it is not one (the caller then names it).
+
+    Raises:
+        InvalidArrayError: ``value`` does not hold real numbers (strings, complex, objects).
+    """
+    array = real_array(name, value)
     return array if array.shape == (TASK_DIM,) else None

@@ -31,7 +31,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _kernels
-from ._checks import choice
+from ._checks import as_array, choice
 from .errors import InvalidArrayError, SingularFormationError
 from .robot import Robot
 
@@ -67,7 +67,8 @@ def formation_coordinates(
     those of ``atan2`` (its value at 0/0 is 0); :func:`formation_gradients` refuses such points.
 
     Raises:
-        InvalidArrayError: p1 or p2 not (..., 3) or not broadcastable against each other.
+        InvalidArrayError: p1 or p2 not finite real (..., 3) arrays, or not broadcastable against
+            each other.
         InvalidParameterError: an unknown angle convention.
     """
     convention = _CONVENTION_CODES[check_angles(angles)]
@@ -133,8 +134,8 @@ def formation_task(
 
     Raises:
         SingularFormationError: see :func:`shape_gradient`.
-        InvalidArrayError: p1, p2 not (..., 3), J1, J2 not (..., 3, nv) of one nv, or leading
-            dimensions that do not broadcast.
+        InvalidArrayError: p1, p2 not (..., 3), J1, J2 not (..., 3, nv) of one nv, not finite
+            real numbers, or leading dimensions that do not broadcast.
         InvalidParameterError: an unknown angle convention.
     """
     angles = check_angles(angles)
@@ -174,16 +175,16 @@ _CONVENTION_CODES = {"spherical": _kernels.SPHERICAL, "paper": _kernels.PAPER}
 
 
 def _points(name: str, value: npt.ArrayLike) -> npt.NDArray[np.float64]:
-    """``value`` as a float64 array (..., 3)."""
-    array = np.asarray(value, dtype=np.float64)
+    """``value`` as a finite float64 array (..., 3)."""
+    array = as_array(name, value, None)
     if array.ndim == 0 or array.shape[-1] != 3:
         raise InvalidArrayError(f"{name} must have shape (..., 3); got shape {array.shape}")
     return array
 
 
 def _jacobian(name: str, value: npt.ArrayLike) -> npt.NDArray[np.float64]:
-    """``value`` as a float64 array (..., 3, nv)."""
-    array = np.asarray(value, dtype=np.float64)
+    """``value`` as a finite float64 array (..., 3, nv)."""
+    array = as_array(name, value, None)
     if array.ndim < 2 or array.shape[-2] != 3:
         raise InvalidArrayError(f"{name} must have shape (..., 3, nv); got shape {array.shape}")
     return array

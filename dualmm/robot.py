@@ -26,7 +26,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from . import _kernels
-from ._checks import as_array, choice, positive_finite
+from ._checks import as_array, choice, positive_finite, real_array
 from .bounds import VelocityBounds
 from .errors import InvalidArrayError, UnknownFrameError, URDFError
 from .mecanum import YOUBOT_BASE, MecanumBase
@@ -179,12 +179,8 @@ class Robot:
             UnknownFrameError: a name in ``joints`` that the model does not have.
         """
         q = self.home.copy()
-        q[:4] = [
-            float(as_array("x", x, ())),
-            float(as_array("y", y, ())),
-            math.cos(as_array("psi", psi, ())),
-            math.sin(psi),
-        ]
+        psi = float(as_array("psi", psi, ()))
+        q[:4] = [float(as_array("x", x, ())), float(as_array("y", y, ())), math.cos(psi), math.sin(psi)]
         values = dict(joints or {})
         for name, arm, names in (("arm1", arm1, self.arm_joints[0]), ("arm2", arm2, self.arm_joints[1])):
             if arm is not None:
@@ -215,7 +211,7 @@ class Robot:
         Returns:
             (nv − 3,) or (..., nv − 3); a continuous joint's angle is atan2(sin, cos) of its pair.
         """
-        q = np.asarray(q, dtype=np.float64)
+        q = real_array("q", q)
         positions = q[..., self._joint_idx_q]  # a fresh array (fancy indexing)
         if self._continuous_idx_q.size:
             cos, sin = q[..., self._continuous_idx_q], q[..., self._continuous_idx_q + 1]
@@ -228,7 +224,7 @@ class Robot:
         Raises:
             InvalidArrayError: wrong shape, NaN/inf, or a [cos, sin] pair off the unit circle.
         """
-        array = np.asarray(q, dtype=np.float64) if isinstance(q, np.ndarray) else None
+        array = q if isinstance(q, np.ndarray) and q.dtype == np.float64 else None
         if array is None or array.shape != (self.nq,):
             array = as_array("q", q, (self.nq,))
         # one compiled pass: finiteness, then the unit pairs (the control loop calls this twice a step)

@@ -11,6 +11,9 @@ import math
 import os
 from pathlib import Path
 
+from typing import Any
+
+from ._checks import positive_finite
 from .errors import InvalidParameterError
 
 __all__ = [
@@ -21,6 +24,7 @@ __all__ = [
     "MAX_SWEEP_RUNS",
     "MIN_PERIOD",
     "available_memory",
+    "check_period",
     "check_memory",
     "result_bytes",
     "run_bytes",
@@ -52,6 +56,20 @@ MAX_LOCAL_WORKERS = 256
 
 _STATUS_BYTES = 44  # one solver-status string, numpy '<U11'
 _WORKING_COPIES = 2  # the summary's and the file writer's temporaries: about one more copy
+
+
+def check_period(name: str, value: Any) -> float:
+    """``value`` as a control period [s]: finite and ≥ :data:`MIN_PERIOD`.
+
+    Raises:
+        InvalidParameterError: not a number, not finite, or below :data:`MIN_PERIOD`.
+    """
+    period = positive_finite(name, value)
+    if period < MIN_PERIOD:
+        raise InvalidParameterError(
+            f"{name} must be a period of at least {MIN_PERIOD:g} s (dualmm.run_limits.MIN_PERIOD); got {value!r}"
+        )
+    return period
 
 
 def run_rows(duration: float, period: float) -> float:

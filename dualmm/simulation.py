@@ -23,13 +23,14 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ._checks import as_array, choice, positive_finite
+from ._checks import as_array, choice, non_negative_int, positive_finite
 from ._kernels import all_finite
 from .angles import TASK_DIM, task_difference
 from .errors import DualmmError, InvalidParameterError, UnknownFrameError
 from .formation import Formation, check_angles
 from .result import Result
 from .robot import Robot
+from .run_limits import MAX_DELAY_STEPS, MAX_NOISE_STD, MAX_SEED, check_period, check_run_size
 from .solvers import STATUSES
 from .trajectories import Trajectory
 
@@ -96,10 +97,13 @@ def simulate(
 
     Raises:
         InvalidArrayError: q0 malformed.
-        InvalidParameterError: bad duration, integrator, angles, noise, delay or stuck-joint index.
+        InvalidParameterError: bad duration, integrator, angles, noise (above
+            :data:`~dualmm.run_limits.MAX_NOISE_STD`), delay, seed (not in [0, 2⁶³ − 1]) or
+            stuck-joint index; a period below :data:`~dualmm.run_limits.MIN_PERIOD`; a run whose
+            series would not fit in the memory available.
         UnknownFrameError: a stuck-joint name the robot does not have.
     """
-    period = positive_finite("controller.period", controller.period)
+    period = check_period("controller.period", controller.period)
     q0 = robot.check_configuration(robot.home if q0 is None else q0)
     duration = positive_finite("duration", trajectory.duration if duration is None else duration)
     choice("integrator", integrator, ("lie", "euler"))
@@ -108,9 +112,9 @@ def simulate(
     delay_steps = _delay(delay_steps)
     stuck_index = None if stuck_joint is None else _velocity_index(robot, stuck_joint)
     uses_bounds = _uses_bounds(controller)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(non_negative_int("seed", seed, MAX_SEED))
 
-    n_rows = max(1, round(duration / period)) + 1  # K states, K − 1 steps
+    n_rows = check_run_size(duration, period, robot.nq, robot.nv)  # K states, K − 1 steps; fits in memory
     hd = trajectory.sample(np.arange(n_rows + 1) * period)  # (K + 1, 6): hd(k) and hd(k+1)
     Q = np.empty((n_rows, robot.nq))
     V = np.zeros((n_rows, robot.nv))
@@ -229,15 +233,16 @@ def _record(
 def _noise(noise: float | npt.ArrayLike) -> npt.NDArray[np.float64] | None:
     """(6,) noise standard deviations from a scalar or (6,), or None for no noise."""
     std = as_array("noise", noise, np.shape(noise))
-    if std.ndim > 1 or std.size not in (1, TASK_DIM) or np.any(std < 0.0):
-        raise InvalidParameterError(f"noise must be a standard deviation ≥ 0, scalar or (6,); got {noise!r}")
+    if std.ndim > 1 or std.size not in (1, TASK_DIM) or np.any(std < 0.0) or np.any(std > MAX_NOISE_STD):
+        raise InvalidParameterError(
+            f"noise must be a standard deviation in [0, {MAX_NOISE_STD:g}] (dualmm.run_limits.MAX_NOISE_STD), "
+            f"scalar or (6,); got {noise!r}"
+        )
     return np.broadcast_to(std, (TASK_DIM,)).copy() if np.any(std > 0.0) else None
 
 
 def _delay(delay_steps: Any) -> int:
-    if isinstance(delay_steps, bool) or not isinstance(delay_steps, (int, np.integer)) or delay_steps < 0:
-        raise InvalidParameterError(f"delay_steps must be an integer ≥ 0 (periods); got {delay_steps!r}")
-    return int(delay_steps)
+    return non_negative_int("delay_steps (periods)", delay_steps, MAX_DELAY_STEPS)
 
 
 def _joint_names(robot: Robot) -> list[str]:

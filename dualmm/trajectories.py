@@ -71,10 +71,10 @@ class Trajectory(ABC):
         Raises:
             InvalidArrayError: ``t`` is not a finite scalar or vector.
         """
-        times = np.asarray(t, dtype=np.float64)
+        times = as_array("t", t, None)
         if times.ndim > 1:
             raise InvalidArrayError(f"t must be a scalar or a vector of times; got shape {times.shape}")
-        samples = self._evaluate(as_array("t", np.atleast_1d(times), (None,)))  # (K, 6)
+        samples = self._evaluate(np.atleast_1d(times))  # (K, 6)
         samples[:, ANGLE_ROWS] = wrap_angle(samples[:, ANGLE_ROWS])
         return samples[0] if times.ndim == 0 else samples
 
@@ -130,8 +130,8 @@ class SampledTrajectory(Trajectory):
         name: short name.
 
     Raises:
-        InvalidArrayError: wrong shapes, non-finite values, fewer than 2 samples, or times not
-            strictly increasing.
+        InvalidArrayError: wrong shapes, non-finite values, fewer than 2 samples, times not
+            strictly increasing, or a distance d (column 3) ≤ 0.
     """
 
     def __init__(self, times: npt.ArrayLike, samples: npt.ArrayLike, name: str = "sampled") -> None:
@@ -139,6 +139,9 @@ class SampledTrajectory(Trajectory):
         samples = as_array("samples", samples, (times.shape[0], TASK_DIM))
         if times.shape[0] < 2:
             raise InvalidArrayError(f"a sampled trajectory needs at least 2 samples; got {times.shape[0]}")
+        if np.any(samples[:, 3] <= 0.0):
+            i = int(np.argmax(samples[:, 3] <= 0.0))
+            raise InvalidArrayError(f"samples[:, 3] = d must be > 0 [m] (the tools' distance); got d={samples[i, 3]} in row {i}")
         steps = np.diff(times)
         if np.any(steps <= 0.0):
             i = int(np.argmax(steps <= 0.0))

@@ -98,8 +98,21 @@ def smallest_singular_value(G: npt.NDArray[np.float64]) -> float:
 
     The eigenvalue comes from LAPACK called from compiled code
     (:func:`dualmm._kernels.smallest_singular_value`; numpy's ``eigvalsh`` costs 2.5× more on a 6 × 6).
+
+    Raises:
+        InvalidArrayError: G is not finite (J so large that J M⁻¹Jᵀ overflows float64).
     """
-    return _kernels.smallest_singular_value(G)
+    try:
+        return _kernels.smallest_singular_value(G)
+    except np.linalg.LinAlgError as exc:
+        raise _overflow_error() from exc
+
+
+def _overflow_error() -> InvalidArrayError:
+    return InvalidArrayError(
+        "the Gram matrix J M⁻¹Jᵀ of the task Jacobian overflows float64 (entries of J beyond about "
+        "1e154): rescale the task or check J"
+    )
 
 
 def minimum_norm(
@@ -113,17 +126,20 @@ def minimum_norm(
     m, nv = J.shape
     G = np.empty((m, m))
     v = np.empty(nv)
-    sigma_min, code = _kernels.minimum_norm(
-        J,
-        problem.b,
-        _UNWEIGHTED if inverse is None else inverse,
-        inverse is not None,
-        _UNWEIGHTED if v0 is None else v0,
-        v0 is not None,
-        threshold,
-        G,
-        v,
-    )
+    try:
+        sigma_min, code = _kernels.minimum_norm(
+            J,
+            problem.b,
+            _UNWEIGHTED if inverse is None else inverse,
+            inverse is not None,
+            _UNWEIGHTED if v0 is None else v0,
+            v0 is not None,
+            threshold,
+            G,
+            v,
+        )
+    except np.linalg.LinAlgError as exc:  # LAPACK refuses a G with inf entries
+        raise _overflow_error() from exc
     if code == _kernels.SINGULAR:
         return None, sigma_min
     if code == _kernels.NOT_DEFINITE:

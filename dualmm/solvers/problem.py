@@ -15,6 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._checks import as_array
+from .._kernels import all_finite
 from ..bounds import VelocityBounds
 from ..errors import InvalidArrayError, InvalidParameterError
 
@@ -123,7 +124,17 @@ class VelocitySolution:
         info: dict[str, Any] | None = None,
     ) -> VelocitySolution:
         """The solution of these fields, as the constructor makes it but without the frozen
-        dataclass's per-field ``object.__setattr__`` (the solvers' call, once per control period)."""
+        dataclass's per-field ``object.__setattr__`` (the solvers' call, once per control period).
+
+        Raises:
+            InvalidArrayError: v is not finite (J or b so large, or J so nearly singular, that
+                the solve overflowed float64): no solver returns a non-finite velocity.
+        """
+        if not all_finite(v):
+            raise InvalidArrayError(
+                f"the {status!r} velocity is not finite (σ_min = {sigma_min:.3g}): J or b is too large "
+                "(or J too close to singular) for float64 arithmetic; rescale the task or check J and b"
+            )
         solution = object.__new__(cls)
         solution.__dict__.update(
             v=v,

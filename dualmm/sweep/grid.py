@@ -21,7 +21,7 @@ from typing import Any
 
 from .._checks import choice, non_negative, non_negative_int, positive_finite, positive_int
 from ..errors import InvalidParameterError
-from ..run_limits import MAX_DELAY_STEPS, MAX_NOISE_STD, MAX_SEED, MAX_SWEEP_RUNS, MIN_PERIOD, check_run_size
+from ..run_limits import MAX_DELAY_STEPS, MAX_NOISE_STD, MAX_SEED, MAX_SWEEP_RUNS, check_period, check_run_size
 from ..formation import ANGLE_CONVENTIONS
 from ..solvers import SOLVERS
 from ..trajectories import LIBRARY, from_csv
@@ -131,7 +131,7 @@ class SweepGrid:
             if not (isinstance(gain, (int, float)) and 0.0 < gain < 1.0):
                 raise InvalidParameterError(f"--gains must be numbers strictly between 0 and 1; got {gain!r}")
         for period in self.periods:
-            positive_finite("--periods", period)
+            check_period("--periods", period)
         for solver in self.solvers:
             if solver not in SOLVERS:
                 raise InvalidParameterError(
@@ -139,9 +139,6 @@ class SweepGrid:
                 )
         for trajectory in self.trajectories:
             _check_trajectory(trajectory)
-        for period in self.periods:
-            if period < MIN_PERIOD:
-                raise InvalidParameterError(f"--periods must be ≥ {MIN_PERIOD:g} s; got {period!r}")
         for noise in self.noises:
             non_negative("--noise", noise, MAX_NOISE_STD)
         for delay in self.delays:
