@@ -5,6 +5,13 @@ no address, i.e. on every interface. This bridge reuses meshcat's classes (its r
 scene tree and static export) but binds both of its sockets to 127.0.0.1 on ports the kernel
 chooses, so it never collides with another server and is never reachable from the network.
 
+Binding to loopback does not stop a web page from reaching it: a page on another site whose
+name is re-pointed at 127.0.0.1 (DNS rebinding) talks to the server as to its own origin. So
+every HTTP request must name a loopback host in its ``Host`` header (``127.0.0.1``,
+``localhost`` or ``[::1]``, any port so that an SSH tunnel works; anything else gets 403), and a
+WebSocket upgrade that carries an ``Origin`` must come from a page of the very host and port it
+addresses (same origin).
+
 Run as a script by :class:`dualmm.viewer.server.LoopbackServer` (it imports nothing of dualmm).
 It prints ``zmq_url=...`` and ``web_url=...`` on two lines of stdout, then serves until its
 standard input closes — which happens when the parent process ends, however it ends — or until
@@ -16,20 +23,64 @@ from __future__ import annotations
 import signal
 import sys
 import threading
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
+from urllib.parse import urlsplit
 
 import tornado.httpserver
 import tornado.ioloop
 import tornado.netutil
+import tornado.web
 import zmq
 from meshcat.servers.tree import SceneTree
-from meshcat.servers.zmqserver import ZMQWebSocketBridge
+from meshcat.servers.zmqserver import VIEWER_HTML, VIEWER_ROOT, StaticFileHandlerNoCache, WebSocketHandler, ZMQWebSocketBridge
 
 if TYPE_CHECKING:
     import tornado.websocket
     from zmq.eventloop.zmqstream import ZMQStream
 
 LOOPBACK = "127.0.0.1"
+LOOPBACK_NAMES = frozenset({"127.0.0.1", "localhost", "::1"})
+"""Host names a request may use to reach the server (``urlsplit`` drops IPv6 brackets)."""
+
+
+def is_loopback_host(host: str) -> bool:
+    """Whether a ``Host`` header value names a loopback host (``127.0.0.1``, ``localhost``, ``[::1]``)."""
+    try:
+        parts = urlsplit(f"//{host}")
+        parts.port  # noqa: B018 - raises ValueError on a malformed port
+    except ValueError:
+        return False
+    return parts.hostname in LOOPBACK_NAMES
+
+
+def is_same_origin(origin: str, host: str) -> bool:
+    """Whether an ``Origin`` header value is a page served from ``host`` (the request's ``Host``),
+    a loopback host, over http."""
+    try:
+        parts = urlsplit(origin)
+    except ValueError:
+        return False
+    return parts.scheme == "http" and is_loopback_host(parts.netloc) and parts.netloc.lower() == host.lower()
+
+
+class _LoopbackHostOnly(tornado.web.RequestHandler):
+    """Refuses (403) every request whose ``Host`` is not this loopback server."""
+
+    def prepare(self) -> None:
+        if not is_loopback_host(self.request.host):
+            raise tornado.web.HTTPError(403, "Host %r is not this loopback server", self.request.host)
+
+
+class LoopbackStaticHandler(_LoopbackHostOnly, StaticFileHandlerNoCache):
+    """meshcat's static files (the viewer page), to loopback ``Host`` headers only."""
+
+
+class LoopbackWebSocketHandler(_LoopbackHostOnly, WebSocketHandler):
+    """meshcat's scene WebSocket, to loopback ``Host`` headers and same-origin pages only
+    (a client that sends no ``Origin``, i.e. not a browser, is not subject to rebinding)."""
+
+    def check_origin(self, origin: str) -> bool:
+        return is_same_origin(origin, self.request.host)
 
 
 class LoopbackBridge(ZMQWebSocketBridge):
@@ -43,15 +94,22 @@ class LoopbackBridge(ZMQWebSocketBridge):
     def __init__(self) -> None:
         self.host = LOOPBACK
         self.websocket_pool: set[tornado.websocket.WebSocketHandler] = set()
-        self.app = self.make_app()
         self.ioloop = tornado.ioloop.IOLoop.current()
         self.zmq_socket, self.zmq_stream, self.zmq_url = self.setup_zmq(f"tcp://{LOOPBACK}:*")
         sockets = tornado.netutil.bind_sockets(0, address=LOOPBACK)
+        self.fileserver_port = sockets[0].getsockname()[1]
+        self.app = self.make_app()
         self.http_server = tornado.httpserver.HTTPServer(self.app)
         self.http_server.add_sockets(sockets)
-        self.fileserver_port = sockets[0].getsockname()[1]
         self.web_url = f"http://{LOOPBACK}:{self.fileserver_port}/static/"
         self.tree = SceneTree()
+
+    def make_app(self) -> tornado.web.Application:
+        """meshcat's two routes, with the Host and Origin checks of the module docstring."""
+        static: dict[str, Any] = {"path": VIEWER_ROOT, "default_filename": VIEWER_HTML}
+        return tornado.web.Application(
+            [(r"/static/(.*)", LoopbackStaticHandler, static), (r"/", LoopbackWebSocketHandler, {"bridge": self})]
+        )
 
     def setup_zmq(self, url: str) -> tuple[zmq.Socket, ZMQStream, str]:
         """Bind the REP socket; the URL returned is the endpoint really bound (the free port)."""
