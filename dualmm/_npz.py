@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import os
 import stat
+import tokenize
 import zipfile
 import zlib
 from pathlib import Path
@@ -97,13 +98,17 @@ def _members(archive: zipfile.ZipFile, max_bytes: int) -> dict[str, npt.NDArray[
 def _array(member: zipfile.ZipExtFile, info: zipfile.ZipInfo) -> npt.NDArray[np.generic]:
     """One ``.npy`` member, its header checked against the member's declared size."""
     name = info.filename
-    version = npy_format.read_magic(member)
-    if version == (1, 0):
-        shape, fortran, dtype = npy_format.read_array_header_1_0(member, max_header_size=_HEADER_LIMIT)
-    elif version in ((2, 0), (3, 0)):
-        shape, fortran, dtype = npy_format.read_array_header_2_0(member, max_header_size=_HEADER_LIMIT)
-    else:
-        raise UnsafeArchive(f"member {name!r}: unknown .npy version {version}")
+    try:
+        version = npy_format.read_magic(member)
+        if version == (1, 0):
+            shape, fortran, dtype = npy_format.read_array_header_1_0(member, max_header_size=_HEADER_LIMIT)
+        elif version in ((2, 0), (3, 0)):
+            shape, fortran, dtype = npy_format.read_array_header_2_0(member, max_header_size=_HEADER_LIMIT)
+        else:
+            raise UnsafeArchive(f"member {name!r}: unknown .npy version {version}")
+    except (ValueError, TypeError, SyntaxError, RecursionError, tokenize.TokenError) as exc:
+        # numpy parses the header with ast.literal_eval: a damaged one raises any of these
+        raise UnsafeArchive(f"member {name!r} has a damaged .npy header ({type(exc).__name__})") from exc
     if dtype.hasobject or dtype.kind not in _KINDS or dtype.fields is not None:
         raise UnsafeArchive(f"member {name!r} holds {dtype} values, not numbers or text")
     count = math.prod(shape)

@@ -75,6 +75,7 @@ def formation_coordinates(
     (P1, P2), lead = _batches((_points("p1", p1), _points("p2", p2)), (1, 1))
     H = np.empty((P1.shape[0], 6))
     _kernels.formation_coordinates(P1, P2, convention, H)
+    _check_finite_output(H)
     return H.reshape(lead + (6,))
 
 
@@ -97,6 +98,7 @@ def shape_gradient(r: npt.ArrayLike, angles: AngleConvention = "spherical") -> n
         R, _CONVENTION_CODES[angles], SINGULAR_DISTANCE, SINGULAR_SINE, grad
     )
     _raise_if_singular(code, value, angles)
+    _check_finite_output(grad)
     return grad.reshape(lead + (3, 3))
 
 
@@ -160,6 +162,7 @@ def _task(
             p1, p2, J1, J2, convention, SINGULAR_DISTANCE, SINGULAR_SINE, h, J
         )
         _raise_if_singular(code, value, angles)
+        _check_finite_output(h, J)
         return h, J
     (P1, P2, J1s, J2s), lead = _batches((p1, p2, J1, J2), (1, 1, 2, 2))
     H = np.empty((P1.shape[0], 6))
@@ -168,6 +171,7 @@ def _task(
         P1, P2, J1s, J2s, convention, SINGULAR_DISTANCE, SINGULAR_SINE, H, J
     )
     _raise_if_singular(code, value, angles)
+    _check_finite_output(H, J)
     return H.reshape(lead + (6,)), J.reshape(lead + (6, nv))
 
 
@@ -208,6 +212,17 @@ def _batches(
             array = np.broadcast_to(array, tuple(lead) + core_shape)
         batches.append(np.ascontiguousarray(array).reshape((-1,) + core_shape))
     return tuple(batches), tuple(lead)
+
+
+def _check_finite_output(*arrays: npt.NDArray[np.float64]) -> None:
+    """Raise InvalidArrayError if a result overflowed float64 (finite tool positions or Jacobians
+    beyond about 1e150 make d = ‖r‖, c = (p1 + p2)/2 or J infinite)."""
+    for array in arrays:
+        if not _kernels.all_finite(array.reshape(-1)):
+            raise InvalidArrayError(
+                "the formation overflows float64: tool positions or Jacobians too large "
+                "(beyond about 1e150); check the configuration"
+            )
 
 
 def _raise_if_singular(code: int, value: float, angles: str) -> None:

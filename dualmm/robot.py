@@ -26,7 +26,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from . import _kernels
-from ._checks import as_array, choice, positive_finite, real_array
+from ._checks import as_array, choice, positive_finite
 from .bounds import VelocityBounds
 from .errors import InvalidArrayError, UnknownFrameError, URDFError
 from .mecanum import YOUBOT_BASE, MecanumBase
@@ -210,8 +210,13 @@ class Robot:
 
         Returns:
             (nv − 3,) or (..., nv − 3); a continuous joint's angle is atan2(sin, cos) of its pair.
+
+        Raises:
+            InvalidArrayError: q not finite real numbers of shape (..., nq).
         """
-        q = real_array("q", q)
+        q = as_array("q", q, None)
+        if q.ndim == 0 or q.shape[-1] != self.nq:
+            raise InvalidArrayError(f"q must have shape (..., {self.nq}); got shape {q.shape}")
         positions = q[..., self._joint_idx_q]  # a fresh array (fancy indexing)
         if self._continuous_idx_q.size:
             cos, sin = q[..., self._continuous_idx_q], q[..., self._continuous_idx_q + 1]
@@ -233,10 +238,10 @@ class Robot:
             as_array("q", array, (self.nq,))  # raises, naming the non-finite entry
         if error >= 0:
             i = int(self._unit_pairs[error])
-            norm2 = float(array[i] ** 2 + array[i + 1] ** 2)
+            norm = math.hypot(float(array[i]), float(array[i + 1]))
             raise InvalidArrayError(
                 f"q[{i}:{i + 2}] must be a unit [cos, sin] pair; got {array[i : i + 2]} "
-                f"(norm² {norm2:.6g}); build q with Robot.configuration()"
+                f"(norm {norm:.6g}); build q with Robot.configuration()"
             )
         return array
 

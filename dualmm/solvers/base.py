@@ -175,12 +175,28 @@ def right_inverse(
         return v
     if v0 is not None:  # Cholesky failed: an LU solve of the (m, m) G, no explicit inverse
         b = b - J @ v0
-    v = J.T @ np.linalg.solve(G, b)
+    v = J.T @ solve_linear(G, b, "J M⁻¹Jᵀ")
     if inverse is not None:
         v *= inverse
     if v0 is not None:
         v += v0
     return v
+
+
+def solve_linear(A: npt.NDArray[np.float64], b: npt.NDArray[np.float64], what: str) -> npt.NDArray[np.float64]:
+    """x of A x = b by LU (numpy), the matrix ``what`` named in the error.
+
+    Raises:
+        SingularTaskError: A is exactly singular in float64 (e.g. J with entries so far apart in
+            magnitude that the damping or regularisation added to it is lost).
+    """
+    try:
+        return np.linalg.solve(A, b)
+    except np.linalg.LinAlgError as exc:
+        raise SingularTaskError(
+            f"{what} is singular in float64 arithmetic even with the damping or regularisation added: "
+            "J is degenerate or badly scaled; check the task Jacobian"
+        ) from exc
 
 
 def bounds_violation(problem: VelocityProblem, v: npt.NDArray[np.float64]) -> float:

@@ -44,6 +44,7 @@ from .base import (
     check_weights,
     check_weights_fit,
     minimum_norm,
+    solve_linear,
 )
 from .problem import VelocityProblem, VelocitySolution
 
@@ -178,7 +179,7 @@ class QPSolver(Solver):
                 return VelocitySolution._of(v, "ok", sigma_min, 0.0, {"qp": False})
         H, f = self._cost(problem)
         if bounds is None:
-            v = np.asarray(np.linalg.solve(H, -f), dtype=np.float64)  # float64 already: no copy
+            v = solve_linear(H, -f, "the QP Hessian JᵀJ + εM")
             return _finite(VelocitySolution._of(v, "regularized", sigma_min, 0.0, {"qp": False}))
         v, flag, iterations = self._daqp(H, f, bounds.A, bounds)
         info = {"qp": True, "exitflag": flag, "iterations": iterations, "regularization": self.regularization}
@@ -200,7 +201,7 @@ class QPSolver(Solver):
                 return _finite(
                     VelocitySolution._of(v, status, sigma_min, bounds._violation_of_checked(v), info)
                 )
-        v = np.clip(np.linalg.solve(H, -f), bounds.lower, bounds.upper)
+        v = np.clip(solve_linear(H, -f, "the QP Hessian JᵀJ + εM"), bounds.lower, bounds.upper)
         return _finite(VelocitySolution._of(v, "clipped", sigma_min, bounds._violation_of_checked(v), info))
 
     def _damp_residual(
