@@ -25,6 +25,7 @@ import tokenize
 import zipfile
 import zlib
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 import numpy.typing as npt
@@ -95,7 +96,7 @@ def _members(archive: zipfile.ZipFile, max_bytes: int) -> dict[str, npt.NDArray[
     return arrays
 
 
-def _array(member: zipfile.ZipExtFile, info: zipfile.ZipInfo) -> npt.NDArray[np.generic]:
+def _array(member: IO[bytes], info: zipfile.ZipInfo) -> npt.NDArray[np.generic]:
     """One ``.npy`` member, its header checked against the member's declared size."""
     name = info.filename
     try:

@@ -281,7 +281,9 @@ def _is_text_list(value: Any, length: int | None = None) -> bool:
 
 def _is_number_list(value: Any, length: int | None = None, finite: bool = True) -> bool:
     test = _is_finite_number if finite else _is_number
-    return isinstance(value, list) and all(test(x) for x in value) and (length is None or len(value) == length)
+    return (
+        isinstance(value, list) and all(test(x) for x in value) and (length is None or len(value) == length)
+    )
 
 
 def _refuse(path: Path, where: str, value: Any, expected: str) -> SimulationError:
@@ -297,7 +299,10 @@ _PARAMETER_FIELDS: dict[str, tuple[Any, str]] = {
     "solver": (lambda v: v is None or isinstance(v, str), "a solver name or null"),
     "angles": (lambda v: isinstance(v, str), "an angle convention name"),
     "integrator": (lambda v: isinstance(v, str), "an integrator name"),
-    "trajectory": (lambda v: isinstance(v, dict) and isinstance(v.get("name", ""), str), "an object with a name"),
+    "trajectory": (
+        lambda v: isinstance(v, dict) and isinstance(v.get("name", ""), str),
+        "an object with a name",
+    ),
     "robot": (lambda v: isinstance(v, dict), "an object"),
     "perturbations": (lambda v: isinstance(v, dict), "an object"),
     "q0": (lambda v: _is_number_list(v), "a list of finite numbers"),
@@ -315,7 +320,9 @@ _ROBOT_FIELDS: dict[str, tuple[Any, str]] = {
 def _metadata(path: Path, array: npt.NDArray[Any]) -> dict[str, Any]:
     """The metadata member, parsed and checked (``limits`` are checked by :func:`_check_limits`)."""
     if array.shape != () or array.dtype.kind != "U":
-        raise _refuse(path, "metadata", f"an array of shape {array.shape} and dtype {array.dtype}", "a JSON text")
+        raise _refuse(
+            path, "metadata", f"an array of shape {array.shape} and dtype {array.dtype}", "a JSON text"
+        )
     try:
         metadata = json.loads(str(array))
     except (ValueError, RecursionError) as exc:
@@ -374,10 +381,10 @@ def _check_limits(path: Path, limits: dict[str, Any], nv: int) -> None:
         raise _refuse(path, "limits.max_wheel_speed", wheel, "a number > 0 or null")
 
 
-def _series(path: Path, arrays: dict[str, npt.NDArray[Any]]) -> dict[str, npt.NDArray[Any]]:
+def _series(path: Path, arrays: dict[str, npt.NDArray[Any]]) -> dict[str, Any]:
     """The time series, checked: float (text for solver_status), K rows each, consistent widths,
     finite, times non-decreasing."""
-    checked: dict[str, npt.NDArray[Any]] = {}
+    checked: dict[str, Any] = {}
     for name, array in arrays.items():
         kind = "U" if name == "solver_status" else "f"
         if array.dtype.kind != kind:
@@ -409,7 +416,9 @@ def _series(path: Path, arrays: dict[str, npt.NDArray[Any]]) -> dict[str, npt.ND
         )
     for name, shape in expected_shapes.items():
         if checked[name].shape != shape:
-            raise _refuse(path, name, f"an array of shape {checked[name].shape}", f"an array of shape {shape}")
+            raise _refuse(
+                path, name, f"an array of shape {checked[name].shape}", f"an array of shape {shape}"
+            )
         if name != "solver_status" and not np.all(np.isfinite(checked[name])):
             raise _refuse(path, name, "an array with NaN or inf entries", "finite")
     if rows > 1 and np.any(np.diff(checked["t"]) < 0.0):

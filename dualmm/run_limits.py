@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
-
 from typing import Any
 
 from ._checks import positive_finite
@@ -24,11 +23,11 @@ __all__ = [
     "MAX_SWEEP_RUNS",
     "MIN_PERIOD",
     "available_memory",
-    "check_period",
     "check_memory",
+    "check_period",
+    "check_run_size",
     "result_bytes",
     "run_bytes",
-    "check_run_size",
     "run_rows",
 ]
 
@@ -67,7 +66,8 @@ def check_period(name: str, value: Any) -> float:
     period = positive_finite(name, value)
     if period < MIN_PERIOD:
         raise InvalidParameterError(
-            f"{name} must be a period of at least {MIN_PERIOD:g} s (dualmm.run_limits.MIN_PERIOD); got {value!r}"
+            f"{name} must be a period of at least {MIN_PERIOD:g} s (dualmm.run_limits.MIN_PERIOD); "
+            f"got {value!r}"
         )
     return period
 
@@ -119,7 +119,9 @@ def check_memory(needed: float, what: str, advice: str) -> None:
     available = available_memory()
     if not math.isfinite(needed) or (available is not None and needed > available):
         have = "an unknown amount" if available is None else _size(available)
-        raise InvalidParameterError(f"{what} would need {_size(needed)} of memory; {have} available: {advice}")
+        raise InvalidParameterError(
+            f"{what} would need {_size(needed)} of memory; {have} available: {advice}"
+        )
 
 
 def check_run_size(duration: float, period: float, nq: int, nv: int, task_dim: int = 6) -> int:

@@ -235,8 +235,8 @@ def _noise(noise: float | npt.ArrayLike) -> npt.NDArray[np.float64] | None:
     std = as_array("noise", noise, np.shape(noise))
     if std.ndim > 1 or std.size not in (1, TASK_DIM) or np.any(std < 0.0) or np.any(std > MAX_NOISE_STD):
         raise InvalidParameterError(
-            f"noise must be a standard deviation in [0, {MAX_NOISE_STD:g}] (dualmm.run_limits.MAX_NOISE_STD), "
-            f"scalar or (6,); got {noise!r}"
+            f"noise must be a standard deviation in [0, {MAX_NOISE_STD:g}] "
+            f"(dualmm.run_limits.MAX_NOISE_STD), scalar or (6,); got {noise!r}"
         )
     return np.broadcast_to(std, (TASK_DIM,)).copy() if np.any(std > 0.0) else None
 

@@ -22,8 +22,8 @@ import numpy as np
 import numpy.typing as npt
 
 from ._checks import as_array, positive_finite
-from .atomic import atomic_open
 from .angles import ANGLE_ROWS, TASK_DIM, TASK_LABELS, wrap_angle
+from .atomic import atomic_open
 from .errors import InvalidArrayError, InvalidParameterError, TrajectoryFileError
 
 __all__ = [
@@ -141,7 +141,9 @@ class SampledTrajectory(Trajectory):
             raise InvalidArrayError(f"a sampled trajectory needs at least 2 samples; got {times.shape[0]}")
         if np.any(samples[:, 3] <= 0.0):
             i = int(np.argmax(samples[:, 3] <= 0.0))
-            raise InvalidArrayError(f"samples[:, 3] = d must be > 0 [m] (the tools' distance); got d={samples[i, 3]} in row {i}")
+            raise InvalidArrayError(
+                f"samples[:, 3] = d must be > 0 [m] (the tools' distance); got d={samples[i, 3]} in row {i}"
+            )
         steps = np.diff(times)
         if np.any(steps <= 0.0):
             i = int(np.argmax(steps <= 0.0))

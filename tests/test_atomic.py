@@ -29,6 +29,12 @@ def _env():
     return {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
 
 
+def _dualmm(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "dualmm", *args], capture_output=True, text=True, env=_env(), timeout=120
+    )
+
+
 def _visible(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.iterdir())
 
@@ -48,7 +54,7 @@ def test_failed_write_keeps_the_old_file_and_leaves_no_temporary(tmp_path):
 
 def test_write_into_a_missing_folder_is_an_output_error_naming_the_file(tmp_path):
     target = tmp_path / "missing" / "data.txt"
-    with pytest.raises(OutputError, match="missing/data.txt") as caught:
+    with pytest.raises(OutputError, match=r"missing/data\.txt") as caught:
         write_text(target, "x")
     assert caught.value.errno == errno.ENOENT and isinstance(caught.value, OSError)
 
@@ -151,7 +157,9 @@ def test_full_disk_exits_4_naming_the_file_and_keeps_the_previous_run(small_disk
     whose fsync raises ENOSPC (a test double, run in-process)."""
     args = ["simulate", "--no-plots", "--no-html"]
     if small_disk is None:  # the fallback: no tmpfs could be mounted
-        warnings.warn("no tmpfs could be mounted: the disk-full test ran on an ENOSPC test double", stacklevel=1)
+        warnings.warn(
+            "no tmpfs could be mounted: the disk-full test ran on an ENOSPC test double", stacklevel=1
+        )
         out = tmp_path / "out"
         assert main([*args, "--duration", "2", "--out", str(out)]) == 0
 
@@ -164,20 +172,18 @@ def test_full_disk_exits_4_naming_the_file_and_keeps_the_previous_run(small_disk
         assert status == 4
     else:
         out = small_disk / "out"
-        first = subprocess.run(
-            [sys.executable, "-m", "dualmm", *args, "--duration", "2", "--out", str(out)],
-            capture_output=True, text=True, env=_env(), timeout=120,
-        )  # fmt: skip
+        first = _dualmm(*args, "--duration", "2", "--out", str(out))
         assert first.returncode == 0, first.stderr
         before = {name: (out / name).read_bytes() for name in _visible(out)}
         _fill(small_disk, leave=4096)
-        second = subprocess.run(
-            [sys.executable, "-m", "dualmm", *args, "--duration", "20", "--out", str(out)],
-            capture_output=True, text=True, env=_env(), timeout=120,
-        )  # fmt: skip
+        second = _dualmm(*args, "--duration", "20", "--out", str(out))
         assert second.returncode == 4, second.stderr
         lines = second.stderr.splitlines()
-        assert len(lines) == 1 and lines[0].startswith("dualmm: error: cannot write ") and "Traceback" not in second.stderr
+        assert (
+            len(lines) == 1
+            and lines[0].startswith("dualmm: error: cannot write ")
+            and "Traceback" not in second.stderr
+        )
         assert "No space left on device" in lines[0] and str(out / "result.npz") in lines[0]
         assert {name: (out / name).read_bytes() for name in _visible(out)} == before  # untouched
     result = Result.load(out / "result.npz")

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 import dualmm
-from dualmm.cli import EXIT_STATUSES, build_parser
+from dualmm.cli import EXIT_STATUSES, SIMULATE_OUTPUTS, build_parser
 from dualmm.result import Result
 
 ROOT = Path(dualmm.__file__).resolve().parent.parent
@@ -45,7 +45,18 @@ BAD_OPTIONS = [
     (["simulate", "--noise", "1e300"], "--noise"),
     (["simulate", "--trajectory", "{far}", *FAST], "shorten"),
     (["sweep", "--samples", "100000000", "--duration", "1"], "--samples"),
-    (["sweep", "--samples", "50000", "--gains", "0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8,0.9", "--periods", "0.01,0.02,0.03"], "at most 1,000,000"),
+    (
+        [
+            "sweep",
+            "--samples",
+            "50000",
+            "--gains",
+            "0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8,0.9",
+            "--periods",
+            "0.01,0.02,0.03",
+        ],
+        "at most 1,000,000",
+    ),
     (["sweep", "--delay", "1e20"], "--delay"),
     (["sweep", "--delay", str(10**20)], "--delay"),
     (["sweep", "--seed", "-1"], "--seed"),
@@ -53,7 +64,7 @@ BAD_OPTIONS = [
     (["sweep", "--periods", "1e-320"], "--periods"),
     (["sweep", "--duration", "1e300"], "would need"),
     (["sweep", "--workers", "100000000"], "--workers"),
-]  # fmt: skip
+]
 
 
 @pytest.fixture(scope="module")
@@ -65,9 +76,13 @@ def bad_option_runs(tmp_path_factory):
     for args, _ in BAD_OPTIONS:
         argv = [a.format(far=far) for a in args] + ["--out", str(cwd / "out")]
         processes[tuple(args)] = subprocess.Popen(
-            [sys.executable, "-m", "dualmm", *argv], cwd=cwd, env=_env(),
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        )  # fmt: skip
+            [sys.executable, "-m", "dualmm", *argv],
+            cwd=cwd,
+            env=_env(),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
     runs = {}
     for args, process in processes.items():
         try:
@@ -104,13 +119,32 @@ def test_every_help_documents_every_exit_status():
         assert f"| {code} |" in readme
 
 
+def test_simulate_outputs_name_every_figure():
+    from dualmm.plots import FIGURES
+
+    assert {f"{name}.png" for name in FIGURES} <= set(SIMULATE_OUTPUTS)
+
+
 def test_csv_with_a_byte_order_mark_is_read(tmp_path):
     path = tmp_path / "bom.csv"
     path.write_bytes(b"\xef\xbb\xbf" + f"t,x,y,z,d,theta,phi\n0,{HOME}\n1,{HOME}\n".encode())
     run = subprocess.run(
-        [sys.executable, "-m", "dualmm", "simulate", "--trajectory", str(path), *FAST, "--out", str(tmp_path / "out")],
-        capture_output=True, text=True, env=_env(), timeout=120,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "dualmm",
+            "simulate",
+            "--trajectory",
+            str(path),
+            *FAST,
+            "--out",
+            str(tmp_path / "out"),
+        ],
+        capture_output=True,
+        text=True,
+        env=_env(),
+        timeout=120,
+    )
     assert run.returncode == 0, run.stderr
     assert len(Result.load(tmp_path / "out" / "result.npz").t) == 21
 
@@ -120,16 +154,30 @@ def test_ctrl_c_writes_the_steps_done_marked_interrupted_and_view_replays_them(t
     `dualmm view` replays them (simulate returns its Result with status "interrupted")."""
     out = tmp_path / "long"
     process = subprocess.Popen(
-        [sys.executable, "-m", "dualmm", "simulate", "--duration", "20000", "--period", "0.01", *FAST,
-         "--out", str(out)],
-        env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        [
+            sys.executable,
+            "-m",
+            "dualmm",
+            "simulate",
+            "--duration",
+            "20000",
+            "--period",
+            "0.01",
+            *FAST,
+            "--out",
+            str(out),
+        ],
+        env=_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )  # fmt: skip
+    )
     try:
         time.sleep(8.0)  # imports (~3 s), then the run: 2e6 steps, far from done
         assert process.poll() is None, process.communicate()
         process.send_signal(signal.SIGINT)
-        stdout, stderr = process.communicate(timeout=120)
+        _, stderr = process.communicate(timeout=120)
     finally:
         if process.poll() is None:
             process.kill()
@@ -141,7 +189,10 @@ def test_ctrl_c_writes_the_steps_done_marked_interrupted_and_view_replays_them(t
     assert summary["status"] == "interrupted" and summary["steps"] == result.steps
     replay = subprocess.run(
         [sys.executable, "-m", "dualmm", "view", str(out), "--html", str(tmp_path / "replay.html")],
-        capture_output=True, text=True, env=_env(), timeout=120,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        env=_env(),
+        timeout=120,
+    )
     assert replay.returncode == 0, replay.stderr
     assert (tmp_path / "replay.html").stat().st_size > 100_000

@@ -271,7 +271,15 @@ def test_controller_knows_nothing_of_urdfs() -> None:
         "dataclasses",
         "__future__",
     }
-    allowed_dualmm = {"_checks", "_kernels", "angles", "bounds", "errors", "run_limits", "solvers"}  # numpy only below
+    allowed_dualmm = {
+        "_checks",
+        "_kernels",
+        "angles",
+        "bounds",
+        "errors",
+        "run_limits",
+        "solvers",
+    }  # numpy only below
     package = Path(__file__).resolve().parents[1] / "dualmm"
     for path in [package / "controller.py", *sorted((package / "solvers").glob("*.py"))]:
         for node in ast.walk(ast.parse(path.read_text())):

@@ -214,7 +214,9 @@ def test_sampled_trajectory(times, samples, t):
 def test_simulate(robot, q0, noise, duration, seed):
     trajectory = paper(Formation(robot).coordinates(robot.home))
     controller = NumericalMethodsController(0.05, 0.9, solver="damped")
-    _valid_or_dualmm_error(simulate, robot, controller, trajectory, q0=q0, duration=duration, noise=noise, seed=seed)
+    _valid_or_dualmm_error(
+        simulate, robot, controller, trajectory, q0=q0, duration=duration, noise=noise, seed=seed
+    )
 
 
 @PROPERTY

@@ -34,7 +34,12 @@ def saved(tmp_path_factory):
     from dualmm.trajectories import paper
 
     robot = load_robot()
-    result = simulate(robot, NumericalMethodsController(0.05, 0.9), paper(Formation(robot).coordinates(robot.home)), duration=1.0)
+    result = simulate(
+        robot,
+        NumericalMethodsController(0.05, 0.9),
+        paper(Formation(robot).coordinates(robot.home)),
+        duration=1.0,
+    )
     path = tmp_path_factory.mktemp("saved") / "result.npz"
     result.save(path)
     return path, result
@@ -89,18 +94,38 @@ def _crafted(saved_path: Path, folder: Path) -> dict[str, tuple[Path, str]]:
     members = _members(saved_path)
     header = io.BytesIO()  # an .npy header claiming 80 GB, followed by 8 bytes
     np.lib.format.write_array_header_1_0(header, {"descr": "<f8", "fortran_order": False, "shape": (10**10,)})
-    add("header claims 80 GB", _zip(folder / "huge_header.npz", {**members, "t.npy": header.getvalue() + bytes(8)}), "claims shape (10000000000,)")
+    add(
+        "header claims 80 GB",
+        _zip(folder / "huge_header.npz", {**members, "t.npy": header.getvalue() + bytes(8)}),
+        "claims shape (10000000000,)",
+    )
     bomb = folder / "declared_bomb.npz"  # a central directory declaring 2.4 GB for a few bytes
     with zipfile.ZipFile(bomb, "w", zipfile.ZIP_DEFLATED) as archive:
         for name, data in members.items():
             archive.writestr(name, data)
         archive.filelist[0].file_size = 2_400_000_000
     add("zip bomb (declared)", bomb, "over the cap")
-    add("object array", _zip(folder / "pickle.npz", {**members, "v.npy": _npy(np.array([object()] * 3))}), "not numbers or text")
-    add("missing member", _zip(folder / "missing.npz", {k: v for k, v in members.items() if k != "q.npy"}), "no q")
+    add(
+        "object array",
+        _zip(folder / "pickle.npz", {**members, "v.npy": _npy(np.array([object()] * 3))}),
+        "not numbers or text",
+    )
+    add(
+        "missing member",
+        _zip(folder / "missing.npz", {k: v for k, v in members.items() if k != "q.npy"}),
+        "no q",
+    )
     add("rows differ", _zip(folder / "rows.npz", {**members, "h.npy": _npy(np.zeros((3, 6)))}), "field 'h'")
-    add("nan in series", _zip(folder / "nan.npz", {**members, "t.npy": _npy(np.full(21, np.nan))}), "field 't'")
-    add("text series", _zip(folder / "text.npz", {**members, "q.npy": _npy(np.array(["a"] * 21))}), "field 'q'")
+    add(
+        "nan in series",
+        _zip(folder / "nan.npz", {**members, "t.npy": _npy(np.full(21, np.nan))}),
+        "field 't'",
+    )
+    add(
+        "text series",
+        _zip(folder / "text.npz", {**members, "q.npy": _npy(np.array(["a"] * 21))}),
+        "field 'q'",
+    )
 
     def edit(name: str, expected: str, change) -> None:
         add(name, _with_metadata(saved_path, folder / f"{name.replace(' ', '_')}.npz", change), expected)
@@ -112,7 +137,9 @@ def _crafted(saved_path: Path, folder: Path) -> dict[str, tuple[Path, str]]:
     edit("unknown status", "field 'status'", lambda m: m.update(status="exploded"))
     edit("wall time negative", "field 'wall_time'", lambda m: m.update(wall_time=-1))
     edit("limits lower short", "limits.lower", lambda m: m["limits"].update(lower=[0.0]))
-    edit("joint names numbers", "limits.joint_names", lambda m: m["limits"].update(joint_names=list(range(8))))
+    edit(
+        "joint names numbers", "limits.joint_names", lambda m: m["limits"].update(joint_names=list(range(8)))
+    )
     edit("format", "unknown result format", lambda m: m.update(format="other/1"))
     members_deep = dict(members)
     members_deep["metadata.npy"] = _npy(np.array("[" * 100_000 + "]" * 100_000))
@@ -126,12 +153,29 @@ def crafted(saved, tmp_path_factory):
 
 
 CASES = [
-    "empty", "npy renamed npz", "truncated zip", "fifo", "folder", "header claims 80 GB",
-    "zip bomb (declared)", "object array", "missing member", "rows differ", "nan in series",
-    "text series", "tools 5", "parameters a string", "period a string", "urdf a number",
-    "unknown status", "wall time negative", "limits lower short", "joint names numbers", "format",
+    "empty",
+    "npy renamed npz",
+    "truncated zip",
+    "fifo",
+    "folder",
+    "header claims 80 GB",
+    "zip bomb (declared)",
+    "object array",
+    "missing member",
+    "rows differ",
+    "nan in series",
+    "text series",
+    "tools 5",
+    "parameters a string",
+    "period a string",
+    "urdf a number",
+    "unknown status",
+    "wall time negative",
+    "limits lower short",
+    "joint names numbers",
+    "format",
     "metadata nested 1e5 deep",
-]  # fmt: skip
+]
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -142,7 +186,7 @@ def test_crafted_result_file_is_refused_with_a_simulation_error(crafted, case):
     def load() -> None:
         try:
             Result.load(path)
-        except BaseException as exc:  # noqa: BLE001 - handed to the test thread
+        except BaseException as exc:
             outcome.append(exc)
 
     worker = threading.Thread(target=load, daemon=True)  # a FIFO must not hang the suite
@@ -183,9 +227,20 @@ def test_view_refuses_each_crafted_file_with_one_line_and_exit_2(crafted, tmp_pa
     cases = ["empty", "truncated zip", "fifo", "header claims 80 GB", "zip bomb (declared)", "tools 5"]
     processes = {
         case: subprocess.Popen(
-            [sys.executable, "-m", "dualmm", "view", str(crafted[case][0]), "--html", str(tmp_path / "x.html")],
-            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        )  # fmt: skip
+            [
+                sys.executable,
+                "-m",
+                "dualmm",
+                "view",
+                str(crafted[case][0]),
+                "--html",
+                str(tmp_path / "x.html"),
+            ],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         for case in cases
     }
     for case, process in processes.items():

@@ -249,7 +249,8 @@ def test_dualmm_sweep_command_fails_fast_on_a_bad_grid_and_runs_a_good_one(tmp_p
     assert good.returncode == 0, good.stderr
     assert good.stdout.splitlines()[0].startswith("2 runs on 2 worker(s) (local)")
     assert sorted(path.name for path in out.iterdir()) == sorted(
-        ["sweep.csv", "heatmap.png", "summary.json", "manifest.json"] + (["sweep.parquet"] if _has("pyarrow") else [])
+        ["sweep.csv", "heatmap.png", "summary.json", "manifest.json"]
+        + (["sweep.parquet"] if _has("pyarrow") else [])
     )
     assert [(row["index"], row["gain"]) for row in read_csv(out / "sweep.csv")] == [(0, 0.6), (1, 0.8)]
 

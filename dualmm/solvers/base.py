@@ -183,7 +183,9 @@ def right_inverse(
     return v
 
 
-def solve_linear(A: npt.NDArray[np.float64], b: npt.NDArray[np.float64], what: str) -> npt.NDArray[np.float64]:
+def solve_linear(
+    A: npt.NDArray[np.float64], b: npt.NDArray[np.float64], what: str
+) -> npt.NDArray[np.float64]:
     """x of A x = b by LU (numpy), the matrix ``what`` named in the error.
 
     Raises:
@@ -191,7 +193,7 @@ def solve_linear(A: npt.NDArray[np.float64], b: npt.NDArray[np.float64], what: s
             magnitude that the damping or regularisation added to it is lost).
     """
     try:
-        return np.linalg.solve(A, b)
+        return np.asarray(np.linalg.solve(A, b), dtype=np.float64)
     except np.linalg.LinAlgError as exc:
         raise SingularTaskError(
             f"{what} is singular in float64 arithmetic even with the damping or regularisation added: "

@@ -35,7 +35,7 @@ import numpy.typing as npt
 from .. import _kernels
 from .._checks import non_negative, positive_finite, positive_int
 from ..bounds import VelocityBounds
-from ..errors import InfeasibleProblemError, InvalidParameterError
+from ..errors import InfeasibleProblemError
 from .base import (
     _UNWEIGHTED,
     DEFAULT_SINGULAR_THRESHOLD,

@@ -234,7 +234,9 @@ def run(args: argparse.Namespace) -> int:
             parquet = write_parquet(outcome.rows, stage / "sweep.parquet")
             if parquet is not None:
                 files.append(parquet)
-            files.append(save_heat_map(plot_heat_map(outcome.rows, grid, metric, reduction), stage / "heatmap.png"))
+            files.append(
+                save_heat_map(plot_heat_map(outcome.rows, grid, metric, reduction), stage / "heatmap.png")
+            )
             summary = sweep_summary(grid, outcome, metric, reduction, files)
             files.append(write_summary(summary, stage / "summary.json"))
     except OutputError as exc:

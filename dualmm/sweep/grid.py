@@ -21,8 +21,15 @@ from typing import Any
 
 from .._checks import choice, non_negative, non_negative_int, positive_finite, positive_int
 from ..errors import InvalidParameterError
-from ..run_limits import MAX_DELAY_STEPS, MAX_NOISE_STD, MAX_SEED, MAX_SWEEP_RUNS, check_period, check_run_size
 from ..formation import ANGLE_CONVENTIONS
+from ..run_limits import (
+    MAX_DELAY_STEPS,
+    MAX_NOISE_STD,
+    MAX_SEED,
+    MAX_SWEEP_RUNS,
+    check_period,
+    check_run_size,
+)
 from ..solvers import SOLVERS
 from ..trajectories import LIBRARY, from_csv
 
@@ -163,7 +170,8 @@ class SweepGrid:
     def _check_run_memory(self) -> None:
         """Refuse a grid whose longest run (longest duration, shortest period) does not fit in memory."""
         durations = [
-            self.duration if self.duration is not None else _trajectory_duration(name) for name in self.trajectories
+            self.duration if self.duration is not None else _trajectory_duration(name)
+            for name in self.trajectories
         ]
         check_run_size(max(durations), min(self.periods), *_BUNDLED_ROBOT_SIZE)
 

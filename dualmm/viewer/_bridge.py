@@ -32,7 +32,13 @@ import tornado.netutil
 import tornado.web
 import zmq
 from meshcat.servers.tree import SceneTree
-from meshcat.servers.zmqserver import VIEWER_HTML, VIEWER_ROOT, StaticFileHandlerNoCache, WebSocketHandler, ZMQWebSocketBridge
+from meshcat.servers.zmqserver import (
+    VIEWER_HTML,
+    VIEWER_ROOT,
+    StaticFileHandlerNoCache,
+    WebSocketHandler,
+    ZMQWebSocketBridge,
+)
 
 if TYPE_CHECKING:
     import tornado.websocket
@@ -108,7 +114,10 @@ class LoopbackBridge(ZMQWebSocketBridge):
         """meshcat's two routes, with the Host and Origin checks of the module docstring."""
         static: dict[str, Any] = {"path": VIEWER_ROOT, "default_filename": VIEWER_HTML}
         return tornado.web.Application(
-            [(r"/static/(.*)", LoopbackStaticHandler, static), (r"/", LoopbackWebSocketHandler, {"bridge": self})]
+            [
+                (r"/static/(.*)", LoopbackStaticHandler, static),
+                (r"/", LoopbackWebSocketHandler, {"bridge": self}),
+            ]
         )
 
     def setup_zmq(self, url: str) -> tuple[zmq.Socket, ZMQStream, str]:
