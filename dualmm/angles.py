@@ -13,6 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
+from ._checks import as_array, real_array
 from ._compile import compiled
 from .errors import InvalidArrayError
 
@@ -40,8 +41,12 @@ def wrap_rows(values: npt.NDArray[np.float64], rows: npt.NDArray[np.int64]) -> N
 
 
 def wrap_angle(angle: npt.ArrayLike) -> npt.NDArray[np.float64]:
-    """Wrap angles [rad] to (−π, π], elementwise: π − ((π − angle) mod 2π) (compiled)."""
-    angle = np.asarray(angle, dtype=np.float64)
+    """Wrap angles [rad] to (−π, π], elementwise: π − ((π − angle) mod 2π) (compiled).
+
+    Raises:
+        InvalidArrayError: ``angle`` not real numbers, or NaN/inf entries.
+    """
+    angle = as_array("angle", angle, None)
     wrapped = np.empty(angle.shape)
     _wrap_all(np.ascontiguousarray(angle).reshape(-1), wrapped.reshape(-1))
     return wrapped if wrapped.ndim else wrapped[()]  # a numpy scalar for a scalar, as numpy's ufuncs
@@ -65,9 +70,16 @@ def wrapped_difference(
         angle_rows: int64 indices into the last axis (:func:`angle_rows_array`), each < m.
 
     Raises:
-        InvalidArrayError: the difference is a scalar, or has fewer than max(angle_rows) + 1 entries.
+        InvalidArrayError: a or b not real numbers, shapes that do not broadcast, a scalar
+            difference, or one with fewer than max(angle_rows) + 1 entries.
     """
-    difference = np.subtract(np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64))
+    a, b = real_array("a", a), real_array("b", b)
+    try:
+        difference = np.subtract(a, b)
+    except ValueError as exc:
+        raise InvalidArrayError(
+            f"a and b must broadcast against each other; got shapes {a.shape} and {b.shape}"
+        ) from exc
     if difference.ndim == 0 or (angle_rows.size and difference.shape[-1] <= int(angle_rows.max())):
         raise InvalidArrayError(
             f"task vectors must have shape (..., m) with rows {angle_rows.tolist()} as angles; "

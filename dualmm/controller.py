@@ -12,11 +12,12 @@ from typing import TYPE_CHECKING, Any, Protocol, cast, runtime_checkable
 import numpy as np
 import numpy.typing as npt
 
-from ._checks import as_array, positive_finite
+from ._checks import as_array, real_array
 from ._compile import compiled
 from .angles import angle_rows_array, wrap
 from .errors import InvalidArrayError, InvalidParameterError
 from .limits.velocity_bounds import VelocityBounds
+from .run_limits import check_period
 from .solvers import Solver, VelocityProblem, VelocitySolution, make_solver
 from .tasks.formation_task import FORMATION_ANGLE_ROWS
 
@@ -85,7 +86,7 @@ class NumericalMethodsController:
     exactly: e(k+1) = W e(k).
 
     Args:
-        period: T0 [s], finite and > 0.
+        period: T0 [s], finite and ≥ :data:`dualmm.run_limits.MIN_PERIOD` (1e-6 s).
         gains: W, a scalar (W = w I on any task) or one value per task row (the diagonal of W),
             each strictly in (0, 1).
         solver: "min_norm", "damped", "weighted" or "qp", or a :class:`~dualmm.solvers.Solver`.
@@ -108,7 +109,7 @@ class NumericalMethodsController:
     def __init__(
         self, period: float, gains: npt.ArrayLike, solver: str | Solver = "min_norm", **solver_options: Any
     ) -> None:
-        self.period = positive_finite("period", period)
+        self.period = check_period("period", period)
         self.gains = _gains(gains)
         if solver == "qp":  # the saturation damping κ = T0·L of the qp solver (see its docstring)
             solver_options.setdefault("residual_damping", QP_RESIDUAL_DAMPING_PER_SECOND * self.period)
@@ -276,8 +277,8 @@ def _gains(gains: Any) -> npt.NDArray[np.float64]:
     """W as a read-only array: shape () for a scalar, (m,) for a diagonal, each strictly in (0, 1)."""
     expected = "a number or one number per task row, each strictly between 0 and 1"
     try:
-        values = np.array(gains, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+        values = real_array("gains", gains).copy()
+    except InvalidArrayError as exc:
         raise InvalidParameterError(f"gains must be {expected}; got {gains!r}") from exc
     if values.ndim > 1 or values.size == 0:
         raise InvalidParameterError(f"gains must be {expected}; got shape {values.shape}: {gains!r}")
@@ -292,11 +293,13 @@ def _gains(gains: Any) -> npt.NDArray[np.float64]:
 
 
 def _rows(value: Any, m: int) -> npt.NDArray[np.float64]:
-    """``value`` as a float64 (m, nv) array; the problem's constructor checks that it is finite."""
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InvalidArrayError(f"J must be a numeric array of shape ({m}, nv); got {value!r}") from exc
+    """``value`` as a float64 (m, nv) array; the problem's constructor checks that it is finite.
+
+    Raises:
+        InvalidArrayError: ``value`` does not hold real numbers (strings, complex, objects), or is
+            not (m, nv).
+    """
+    array = real_array("J", value)
     if array.ndim != 2 or array.shape[0] != m:
         raise InvalidArrayError(
             f"J must have shape ({m}, nv) (one row per entry of h); got shape {array.shape}"

@@ -16,6 +16,7 @@ import numpy.typing as npt
 import pinocchio as pin
 from matplotlib.figure import Figure
 
+from .atomic import atomic_open, output_errors
 from .tasks.formation_task import FORMATION_LABELS
 
 __all__ = [
@@ -349,14 +350,21 @@ def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
     """Write every figure of :data:`FIGURES` (of :data:`GENERIC_FIGURES` for a task other than the
     formation) as ``out_dir/<name>.png``; returns the paths.
 
-    The folder is created if needed.
+    The folder is created if needed; each file is replaced atomically
+    (:func:`dualmm.atomic.atomic_open`).
+
+    Raises:
+        OutputError: a figure cannot be written.
     """
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    with output_errors(out_dir):
+        out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     figures = FIGURES if _labels(result) == FORMATION_LABELS else GENERIC_FIGURES
     for name, build in figures.items():
         path = out_dir / f"{name}.png"
-        build(result, robot).savefig(path, bbox_inches="tight")
+        figure = build(result, robot)
+        with atomic_open(path, "wb") as stream:
+            figure.savefig(stream, format="png", bbox_inches="tight")
         paths.append(path)
     return paths

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ._checks import as_array, positive_finite
+from ._checks import as_array, non_negative_int, positive_finite
 from ._compile import all_finite
 from .configuration import Configuration
 from .controller import Controller, DescribedController
@@ -38,6 +38,7 @@ from .limits import Limit, VelocityBounds, default_limits
 from .plants import IdealPlant, Integrator, Plant, check_integrator, integrate
 from .result import Result
 from .robot import Robot
+from .run_limits import MAX_DELAY_STEPS, MAX_NOISE_STD, MAX_SEED, check_period, check_run_size
 from .solvers import STATUSES
 from .tasks import FormationTask, Task, check_angles
 from .trajectories import Trajectory
@@ -121,7 +122,10 @@ def simulate(
         InvalidArrayError: q0 malformed.
         InvalidParameterError: a robot, controller, trajectory, task, limit or plant of the wrong
             kind; a trajectory of another dim than the task; gains that do not fit the task; bad
-            duration, integrator, angles, noise, delay or stuck-joint index.
+            duration, integrator, angles, noise (above :data:`~dualmm.run_limits.MAX_NOISE_STD`),
+            delay, seed (not in [0, 2⁶³ − 1]) or stuck-joint index; a period below
+            :data:`~dualmm.run_limits.MIN_PERIOD`; a run whose series would not fit in the memory
+            available.
         UnknownFrameError: a stuck-joint name the robot does not have.
     """
     _expect("robot", robot, Robot)
@@ -131,7 +135,7 @@ def simulate(
             f"got {controller!r}"
         )
     _expect("trajectory", trajectory, Trajectory)
-    period = positive_finite("controller.period", controller.period)
+    period = check_period("controller.period", controller.period)
     q0 = robot.check_configuration(robot.home if q0 is None else q0).copy()
     duration = positive_finite("duration", trajectory.duration if duration is None else duration)
     model_integrator = check_integrator("integrator", integrator)
@@ -150,9 +154,10 @@ def simulate(
     noise_std = _noise(noise, task.dim)
     delay_steps = _delay(delay_steps)
     stuck_index = None if stuck_joint is None else _velocity_index(robot, stuck_joint)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(non_negative_int("seed", seed, MAX_SEED))
 
-    n_rows = max(1, round(duration / period)) + 1  # K states, K − 1 steps
+    # K states, K − 1 steps; refused before allocating if the series would not fit in memory
+    n_rows = check_run_size(duration, period, robot.nq, robot.nv, task.dim)
     hd = trajectory.sample(np.arange(n_rows + 1) * period)  # (K + 1, dim): hd(k) and hd(k+1)
     Q = np.empty((n_rows, robot.nq))
     V = np.zeros((n_rows, robot.nv))
@@ -329,17 +334,16 @@ def _expect(name: str, value: Any, kind: type) -> Any:
 def _noise(noise: float | npt.ArrayLike, dim: int) -> npt.NDArray[np.float64] | None:
     """(dim,) noise standard deviations from a scalar or (dim,), or None for no noise."""
     std = as_array("noise", noise, np.shape(noise))
-    if std.ndim > 1 or std.size not in (1, dim) or np.any(std < 0.0):
+    if std.ndim > 1 or std.size not in (1, dim) or np.any(std < 0.0) or np.any(std > MAX_NOISE_STD):
         raise InvalidParameterError(
-            f"noise must be a standard deviation ≥ 0, scalar or ({dim},) (one per task row); got {noise!r}"
+            f"noise must be a standard deviation in [0, {MAX_NOISE_STD:g}] "
+            f"(dualmm.run_limits.MAX_NOISE_STD), scalar or ({dim},) (one per task row); got {noise!r}"
         )
     return np.broadcast_to(std, (dim,)).copy() if np.any(std > 0.0) else None
 
 
 def _delay(delay_steps: Any) -> int:
-    if isinstance(delay_steps, bool) or not isinstance(delay_steps, (int, np.integer)) or delay_steps < 0:
-        raise InvalidParameterError(f"delay_steps must be an integer ≥ 0 (periods); got {delay_steps!r}")
-    return int(delay_steps)
+    return non_negative_int("delay_steps (periods)", delay_steps, MAX_DELAY_STEPS)
 
 
 def _joint_names(robot: Robot) -> list[str]:

@@ -24,6 +24,7 @@ import numpy.typing as npt
 
 from ._checks import as_array, positive_finite
 from .angles import wrap_angle
+from .atomic import atomic_open
 from .errors import InvalidArrayError, InvalidParameterError, TrajectoryFileError
 from .tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS
 
@@ -79,10 +80,10 @@ class Trajectory(ABC):
         Raises:
             InvalidArrayError: ``t`` is not a finite scalar or vector.
         """
-        times = np.asarray(t, dtype=np.float64)
+        times = as_array("t", t, None)
         if times.ndim > 1:
             raise InvalidArrayError(f"t must be a scalar or a vector of times; got shape {times.shape}")
-        samples = self._evaluate(as_array("t", np.atleast_1d(times), (None,)))  # (K, dim)
+        samples = self._evaluate(np.atleast_1d(times))  # (K, dim)
         rows = list(self.angle_rows)
         samples[:, rows] = wrap_angle(samples[:, rows])
         return samples[0] if times.ndim == 0 else samples
@@ -146,8 +147,9 @@ class SampledTrajectory(Trajectory):
         angle_rows: rows that are angles (default the formation's θ, φ).
 
     Raises:
-        InvalidArrayError: wrong shapes, non-finite values, fewer than 2 samples, or times not
-            strictly increasing.
+        InvalidArrayError: wrong shapes, non-finite values, fewer than 2 samples, times not
+            strictly increasing, or (a formation trajectory: 6 rows, angles θ, φ) a distance d
+            (column 3) ≤ 0.
         InvalidParameterError: angle rows outside [0, dim).
     """
 
@@ -165,6 +167,12 @@ class SampledTrajectory(Trajectory):
         rows = list(self.angle_rows)
         if times.shape[0] < 2:
             raise InvalidArrayError(f"a sampled trajectory needs at least 2 samples; got {times.shape[0]}")
+        formation = self.dim == _FORMATION_DIM and self.angle_rows == FORMATION_ANGLE_ROWS
+        if formation and np.any(samples[:, 3] <= 0.0):
+            i = int(np.argmax(samples[:, 3] <= 0.0))
+            raise InvalidArrayError(
+                f"samples[:, 3] = d must be > 0 [m] (the tools' distance); got d={samples[i, 3]} in row {i}"
+            )
         steps = np.diff(times)
         if np.any(steps <= 0.0):
             i = int(np.argmax(steps <= 0.0))
@@ -483,7 +491,7 @@ def from_csv(path: str | Path) -> SampledTrajectory:
     """
     path = Path(path)
     try:
-        with path.open(newline="", encoding="utf-8") as stream:
+        with path.open(newline="", encoding="utf-8-sig") as stream:  # -sig: a spreadsheet's BOM
             lines = [(number, row) for number, row in enumerate(csv.reader(stream), start=1)]
     except FileNotFoundError as exc:
         raise TrajectoryFileError(f"{path}: no such trajectory file") from exc
@@ -554,6 +562,8 @@ def to_csv(trajectory: Trajectory, path: str | Path, times: npt.ArrayLike | None
 
     Raises:
         InvalidArrayError: ``times`` malformed.
+        OutputError: the file cannot be written (it is replaced atomically: a failure leaves the
+            previous file as it was).
     """
     if times is None:
         if isinstance(trajectory, SampledTrajectory):
@@ -563,5 +573,6 @@ def to_csv(trajectory: Trajectory, path: str | Path, times: npt.ArrayLike | None
     times = as_array("times", times, (None,))
     table = np.column_stack([times, trajectory.sample(times)])
     path = Path(path)
-    np.savetxt(path, table, delimiter=",", header=",".join(CSV_COLUMNS), comments="", fmt="%.17g")
+    with atomic_open(path, "wb") as stream:
+        np.savetxt(stream, table, delimiter=",", header=",".join(CSV_COLUMNS), comments="", fmt="%.17g")
     return path
