@@ -15,6 +15,7 @@ __all__ = [
     "InvalidParameterError",
     "MissingDependencyError",
     "OutputError",
+    "SceneFileError",
     "SimulationError",
     "SingularFormationError",
     "SingularTaskError",
@@ -91,6 +92,11 @@ class OutputError(DualmmError, OSError):
 
     def __str__(self) -> str:  # OSError would format (errno, strerror)
         return self.message
+
+
+class SceneFileError(DualmmError, ValueError):
+    """A scene (obstacles) file or table that cannot be read; the message names the file, the
+    obstacle and the key."""
 
 
 class SimulationError(DualmmError):

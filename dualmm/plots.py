@@ -17,12 +17,17 @@ import pinocchio as pin
 from matplotlib.figure import Figure
 
 from .atomic import atomic_open, output_errors
+from .collision_run import recorded_scene
 from .tasks.formation_task import FORMATION_LABELS
 
 __all__ = [
     "FIGURES",
     "GENERIC_FIGURES",
+    "PLANT_FIGURES",
+    "draw_obstacles",
+    "plot_actuator_torques",
     "plot_arm_speeds",
+    "plot_internal_wrench",
     "plot_paths",
     "plot_platform_speeds",
     "plot_position_errors",
@@ -36,6 +41,7 @@ __all__ = [
 _DPI = 120
 _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
 _OBJECT_COLOR = "saddlebrown"
+_OBSTACLE_COLOR = "0.45"  # grey outlines of the scene's obstacles
 
 
 # --- kinematics of the drawing ---------------------------------------------------------------
@@ -119,7 +125,24 @@ def _frame_indices(count: int, frames: int) -> npt.NDArray[np.intp]:
 # --- the figures -----------------------------------------------------------------------------
 
 
-def plot_stroboscope(result: Any, robot: Any, frames: int = 10) -> Figure:
+def draw_obstacles(ax: Any, scene: Any, t: float = 0.0) -> list[np.ndarray]:
+    """Draw the obstacles of a :class:`dualmm.scene.Scene` on 3D axes at time t [s]: each one's
+    footprint (:meth:`~dualmm.scene.Obstacle.footprint`) at its lowest and highest z, joined by
+    vertical edges. Returns the points drawn, (N, 3) per obstacle, to size the axes."""
+    drawn = []
+    for obstacle in scene.obstacles:
+        outline = obstacle.footprint(t)
+        z_min, z_max = obstacle.vertical_extent(t)
+        rings = [np.column_stack([outline, np.full(len(outline), z)]) for z in (z_min, z_max)]
+        for ring in rings:
+            ax.plot(*ring.T, color=_OBSTACLE_COLOR, lw=1.0)
+        for corner in outline[:-1][:: max(1, (len(outline) - 1) // 8)]:  # at most 8 edges (a box: 4)
+            ax.plot([corner[0]] * 2, [corner[1]] * 2, [z_min, z_max], color=_OBSTACLE_COLOR, lw=0.6)
+        drawn.append(np.vstack(rings))
+    return drawn
+
+
+def plot_stroboscope(result: Any, robot: Any, frames: int = 10, scene: Any = None) -> Figure:
     """Fig. 3: stroboscopic 3D view of the robot carrying the object.
 
     Draws the robot (links as lines from the Pinocchio joint placements, the platform's top
@@ -130,10 +153,13 @@ def plot_stroboscope(result: Any, robot: Any, frames: int = 10) -> Figure:
         result: the result record (uses ``t``, ``q``, ``h``, ``hd``).
         robot: the :class:`dualmm.robot.Robot` that was simulated.
         frames: number of instants drawn.
+        scene: a :class:`dualmm.scene.Scene` whose obstacles are drawn (at t = 0), or None.
     """
     figure = Figure(figsize=(8.0, 6.5), dpi=_DPI)
     ax = figure.add_subplot(projection="3d")
     points = [np.asarray(result.h)[:, :3], np.asarray(result.hd)[:, :3]]
+    if scene is not None:
+        points.extend(draw_obstacles(ax, scene))
     indices = _frame_indices(len(result.t), frames)
     for n, k in enumerate(indices):
         shade = 0.25 + 0.75 * n / max(1, len(indices) - 1)
@@ -326,8 +352,67 @@ def plot_wheel_speeds(result: Any, robot: Any | None = None) -> Figure:
     return figure
 
 
+def plot_internal_wrench(result: Any) -> Figure:
+    """The internal force f_I [N] and moment m_I [N·m] in the carried object over time, world frame.
+
+    Needs ``result.extras["internal_force"]`` and ``["internal_moment"]`` (K, 3) (a physics plant's
+    records, :mod:`dualmm.plants.internal_wrench`); draws their x, y, z components, their norms,
+    and, when recorded, the squeeze (f_I along the object, > 0 compression) and the twist (m_I about
+    it).
+    """
+    extras = result.extras
+    figure = Figure(figsize=(8.0, 6.0), dpi=_DPI, layout="constrained")
+    ax_force, ax_moment = _time_axes(figure, 2)
+    t = np.asarray(result.t)
+    panels = (
+        (ax_force, "internal_force", "internal_squeeze", "f", "squeeze", "internal force [N]"),
+        (ax_moment, "internal_moment", "internal_twist", "m", "twist", "internal moment [N·m]"),
+    )
+    for ax, name, along, symbol, along_label, ylabel in panels:
+        series = np.asarray(extras[name])
+        for row, axis in enumerate("xyz"):
+            ax.plot(t, series[:, row], color=_COLORS[row], lw=1, label=f"${symbol}_{{I,{axis}}}$")
+        ax.plot(t, np.linalg.norm(series, axis=1), color="k", lw=1.5, label=f"$\\|{symbol}_I\\|$")
+        if along in extras:
+            ax.plot(t, np.asarray(extras[along]), color=_COLORS[3], ls="--", lw=1, label=along_label)
+        ax.set_ylabel(ylabel)
+        ax.legend(ncol=5, fontsize="small", loc="upper right")
+    ax_force.set_title("Internal wrench of the carried object (world frame)")
+    return figure
+
+
+def plot_actuator_torques(result: Any, robot: Any | None = None) -> Figure:
+    """The arm joints' servo torques [N·m] over time, one panel per arm, with the torque limits.
+
+    Needs ``result.extras["actuator_torque"]`` (K, nv) in the order of v (a physics plant's
+    record). With ``robot``, the arms are ``robot.arm_velocity_indices`` and each joint's limit
+    ``robot.model.effortLimit`` is drawn dotted in its colour; without it, v[:, 3:7] and v[:, 7:11].
+    """
+    torque = np.asarray(result.extras["actuator_torque"])
+    figure = Figure(figsize=(8.0, 6.0), dpi=_DPI, layout="constrained")
+    axes = _time_axes(figure, 2)
+    t = np.asarray(result.t)
+    if robot is not None:
+        arms = [np.asarray(i) for i in robot.arm_velocity_indices]
+        effort = np.asarray(robot.model.effortLimit)
+    else:
+        arms, effort = [np.arange(3, 7), np.arange(7, 11)], None
+    for arm, (ax, indices) in enumerate(zip(axes, arms), start=1):
+        for n, index in enumerate(indices):
+            (line,) = ax.plot(t, torque[:, index], lw=1, label=rf"$\tau_{{{n + 1}{arm}}}$")
+            if effort is not None and np.isfinite(effort[index]) and effort[index] > 0:
+                for sign in (1.0, -1.0):
+                    ax.axhline(sign * effort[index], color=line.get_color(), ls=":", lw=1)
+        ax.set_ylabel(f"arm {arm} joint torque [N·m]")
+        ax.legend(ncol=5, fontsize="small", loc="upper right")
+    axes[0].set_title("Arm servo torques (dotted: each joint's torque limit)")
+    return figure
+
+
 FIGURES = {
-    "fig3_stroboscope": lambda result, robot: plot_stroboscope(result, robot),
+    "fig3_stroboscope": lambda result, robot: plot_stroboscope(
+        result, robot, scene=recorded_scene(getattr(result, "parameters", None) or {})
+    ),
     "fig4_paths": lambda result, robot: plot_paths(result, robot),
     "fig5_position_errors": lambda result, robot: plot_position_errors(result),
     "fig6_shape_errors": lambda result, robot: plot_shape_errors(result),
@@ -345,10 +430,21 @@ GENERIC_FIGURES = {
 }
 """The figures of a result of any other task (the paper's Figs. 3–6 draw the formation)."""
 
+PLANT_FIGURES = {
+    "internal_wrench": (
+        ("internal_force", "internal_moment"),
+        lambda result, robot: plot_internal_wrench(result),
+    ),
+    "actuator_torques": (("actuator_torque",), lambda result, robot: plot_actuator_torques(result, robot)),
+}
+"""File stem → (the ``result.extras`` it needs, its builder): drawn only for runs whose plant
+recorded them (the MuJoCo plant)."""
+
 
 def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
     """Write every figure of :data:`FIGURES` (of :data:`GENERIC_FIGURES` for a task other than the
-    formation) as ``out_dir/<name>.png``; returns the paths.
+    formation), and those of :data:`PLANT_FIGURES` whose records the run has, as
+    ``out_dir/<name>.png``; returns the paths.
 
     The folder is created if needed; each file is replaced atomically
     (:func:`dualmm.atomic.atomic_open`).
@@ -361,7 +457,11 @@ def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
         out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     figures = FIGURES if _labels(result) == FORMATION_LABELS else GENERIC_FIGURES
-    for name, build in figures.items():
+    extras = getattr(result, "extras", {})
+    plant_figures = {
+        name: build for name, (needs, build) in PLANT_FIGURES.items() if set(needs) <= set(extras)
+    }
+    for name, build in {**figures, **plant_figures}.items():
         path = out_dir / f"{name}.png"
         figure = build(result, robot)
         with atomic_open(path, "wb") as stream:

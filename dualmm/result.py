@@ -24,6 +24,7 @@ import numpy.typing as npt
 from ._npz import UnsafeArchive, read_npz
 from .atomic import atomic_open, output_errors, write_text
 from .errors import InvalidParameterError, SimulationError
+from .plants.internal_peaks import internal_peaks
 from .run_limits import available_memory
 from .tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS, FORMATION_UNITS
 
@@ -201,7 +202,7 @@ class Result:
         arrays = _series(path, {name: members[name] for name in ARRAYS})
         _check_limits(path, metadata["limits"], arrays["v"].shape[1])
         _check_task(path, metadata["parameters"], arrays["h"].shape[1])
-        extras = _extras(path, metadata["extras"], members)
+        extras = _extras(path, metadata["extras"], members, arrays["t"].shape[0])
         names = {f.name for f in fields(cls)} - {"extras"}
         return cls(**arrays, **{k: v for k, v in metadata.items() if k in names}, extras=extras)
 
@@ -218,7 +219,11 @@ class Result:
         [rad/s]); ``margin`` — the smallest distance to each limit over the run, negative when
         it was broken: ``joint_position`` [rad] and ``joint_speed`` [rad/s] per joint,
         ``wheel_speed`` [rad/s] (None without wheels), ``platform_speed`` (u_l, u_m, ω);
-        ``parameters``. Errors and speeds are None for an empty run.
+        ``internal`` (only for a run with an internal wrench, e.g. on the MuJoCo
+        plant): ``peak_force`` [N], ``peak_moment`` [N·m], ``peak_squeeze``, ``peak_twist`` …
+        (:func:`dualmm.plants.internal_peaks.internal_peaks`).
+        ``collisions`` for a run through a scene (per pair class ``min_distance`` [m], ``kept``:
+        :mod:`dualmm.collision_run`); ``parameters``. Errors and speeds are None for an empty run.
         """
         summary: dict[str, Any] = {
             "status": self.status,
@@ -260,6 +265,11 @@ class Result:
             platform = _floats(self.limits["platform_speed"], np.inf) - abs_v[:3]
             margin["platform_speed"] = dict(zip(("u_l", "u_m", "omega"), platform))
         summary["margin"] = margin
+        internal = internal_peaks(self.extras, self.t)
+        if internal is not None:
+            summary["internal"] = internal
+        if "collisions" in self.limits:  # a run through a scene (dualmm.collision_run)
+            summary["collisions"] = self.limits["collisions"]
         summary["parameters"] = self.parameters
         return _jsonable(summary)
 
@@ -466,10 +476,9 @@ def _check_task(path: Path, parameters: dict[str, Any], dim: int) -> None:
 
 
 def _extras(
-    path: Path, names: list[str], members: dict[str, npt.NDArray[Any]]
+    path: Path, names: list[str], members: dict[str, npt.NDArray[Any]], rows: int
 ) -> dict[str, npt.NDArray[Any]]:
-    """The extra series the metadata names, each present, of numbers (or text), at least 1-D (their
-    row count is not checked: a plant interrupted mid-step may have recorded one row more)."""
+    """The extra series the metadata names, each present, of numbers (or text), with K rows."""
     extras = {}
     for name in names:
         if name not in members:
@@ -481,8 +490,8 @@ def _extras(
             raise _refuse(
                 path, f"extras.{name}", f"an array of dtype {array.dtype}", "an array of numbers or text"
             )
-        if array.ndim == 0:
-            raise _refuse(path, f"extras.{name}", "a scalar", "a series (K, ...)")
+        if array.ndim == 0 or array.shape[0] != rows:
+            raise _refuse(path, f"extras.{name}", f"an array of shape {array.shape}", f"{rows} rows (K, ...)")
         extras[name] = array
     return extras
 

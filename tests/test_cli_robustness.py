@@ -120,9 +120,9 @@ def test_every_help_documents_every_exit_status():
 
 
 def test_simulate_outputs_name_every_figure():
-    from dualmm.plots import FIGURES
+    from dualmm.plots import FIGURES, GENERIC_FIGURES, PLANT_FIGURES
 
-    assert {f"{name}.png" for name in FIGURES} <= set(SIMULATE_OUTPUTS)
+    assert {f"{name}.png" for name in [*FIGURES, *GENERIC_FIGURES, *PLANT_FIGURES]} <= set(SIMULATE_OUTPUTS)
 
 
 def test_csv_with_a_byte_order_mark_is_read(tmp_path):
