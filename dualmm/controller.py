@@ -17,17 +17,19 @@ from ._compile import compiled
 from .angles import angle_rows_array, wrap
 from .errors import InvalidArrayError, InvalidParameterError
 from .limits.velocity_bounds import VelocityBounds
+from .refinement import DEFAULT_REFINE_TOLERANCE, Prediction, Refinement
 from .solvers import Solver, VelocityProblem, VelocitySolution, make_solver
 from .tasks.formation_task import FORMATION_ANGLE_ROWS
 
 if TYPE_CHECKING:
     from .configuration import Configuration
+    from .plants import Integrator
     from .tasks import Task
 
 QP_RESIDUAL_DAMPING_PER_SECOND = 0.5
 """κ / T0 [1/s] for the qp solver's residual damping when the caller gives none."""
 
-__all__ = ["Controller", "NumericalMethodsController"]
+__all__ = ["Controller", "NumericalMethodsController", "PlantFollowingController"]
 
 
 @runtime_checkable
@@ -73,6 +75,15 @@ class DescribedController(Protocol):
         ...
 
 
+@runtime_checkable
+class PlantFollowingController(Protocol):
+    """A controller that predicts the plant: the loop tells it how the plant integrates (issue 18)."""
+
+    def follow_plant(self, integrator: Integrator) -> None:
+        """Called once at the start of a run with the plant's integration, ``"lie"`` or ``"euler"``."""
+        ...
+
+
 class NumericalMethodsController:
     """v(k) from the control law h(k+1) = hd(k+1) − W (hd(k) − h(k)) (Eq. (7)–(8)).
 
@@ -89,12 +100,20 @@ class NumericalMethodsController:
         gains: W, a scalar (W = w I on any task) or one value per task row (the diagonal of W),
             each strictly in (0, 1).
         solver: "min_norm", "damped", "weighted" or "qp", or a :class:`~dualmm.solvers.Solver`.
+        refine: N ≥ 0 Gauss–Newton corrections of v(k) on the discrete law
+            e(k+1) = W e(k) of the robot's own kinematics (:mod:`dualmm.refinement`); 0 (default)
+            is the paper's linearised step exactly.
+        refine_tolerance: relative tolerance of the refinement's early stop,
+            ‖r‖ ≤ tol · (1 + ‖hd(k+1)‖) (default 1e-13).
+        prediction: how the refinement predicts q ⊕ T0 v: ``"plant"`` (default: as the plant
+            integrates, reported by :meth:`follow_plant`; Lie until then), ``"lie"`` or ``"euler"``.
         **solver_options: passed to the solver (e.g. ``weights=...`` for weighted / qp,
             ``threshold=``, ``max_damping=`` for damped). For ``"qp"``, ``residual_damping``
             defaults to κ = 0.5 s⁻¹ · T0 (κ = T0·L, L the curvature of h, see the qp solver).
 
     Raises:
-        InvalidParameterError: period or gains out of range, unknown solver or solver option.
+        InvalidParameterError: period or gains out of range, unknown solver or solver option,
+            refine not an integer ≥ 0, refine_tolerance not finite and > 0, unknown prediction.
 
     Example:
         >>> import numpy as np
@@ -106,10 +125,20 @@ class NumericalMethodsController:
     """
 
     def __init__(
-        self, period: float, gains: npt.ArrayLike, solver: str | Solver = "min_norm", **solver_options: Any
+        self,
+        period: float,
+        gains: npt.ArrayLike,
+        solver: str | Solver = "min_norm",
+        *,
+        refine: int = 0,
+        refine_tolerance: float = DEFAULT_REFINE_TOLERANCE,
+        prediction: Prediction = "plant",
+        **solver_options: Any,
     ) -> None:
         self.period = positive_finite("period", period)
         self.gains = _gains(gains)
+        self.refinement = Refinement(refine, refine_tolerance, prediction)
+        self._plant_integrator: Integrator = "lie"  # what follow_plant last reported
         if solver == "qp":  # the saturation damping κ = T0·L of the qp solver (see its docstring)
             solver_options.setdefault("residual_damping", QP_RESIDUAL_DAMPING_PER_SECOND * self.period)
         self.solver = make_solver(solver, **solver_options)
@@ -129,13 +158,38 @@ class NumericalMethodsController:
         self._rates(dim)  # checks the length
         return np.broadcast_to(self.gains, (dim,))
 
+    def follow_plant(self, integrator: Integrator) -> None:
+        """Predict as the plant integrates (``"lie"`` or ``"euler"``) when ``prediction="plant"``;
+        :func:`dualmm.simulation.simulate` calls it at the start of every run."""
+        self._plant_integrator = integrator
+
     def settings(self, task: Task) -> dict[str, Any]:
-        """The gains (one per task row) and the solver's name, for a run's parameters."""
-        return {"gains": self.gains_for(task.dim).tolist(), "solver": self.solver.name}
+        """The gains (one per task row), the solver's name and the refinement (N, tolerance and
+        the prediction's integration), for a run's parameters."""
+        refinement = self.refinement
+        return {
+            "gains": self.gains_for(task.dim).tolist(),
+            "solver": self.solver.name,
+            "refinement": {
+                "iterations": refinement.iterations,
+                "tolerance": refinement.tolerance,
+                "prediction": refinement.integrator(self._plant_integrator),
+            },
+        }
 
     def __repr__(self) -> str:
         gains = self.gains.tolist()
-        return f"NumericalMethodsController(period={self.period!r}, gains={gains!r}, solver={self.solver!r})"
+        refinement = self.refinement
+        refine = (
+            f", refine={refinement.iterations}, refine_tolerance={refinement.tolerance!r}, "
+            f"prediction={refinement.prediction!r}"
+            if refinement.iterations
+            else ""
+        )
+        return (
+            f"NumericalMethodsController(period={self.period!r}, gains={gains!r}, solver={self.solver!r}"
+            f"{refine})"
+        )
 
     def build(
         self,
@@ -211,14 +265,29 @@ class NumericalMethodsController:
         hd_next: npt.NDArray[np.float64],
         bounds: VelocityBounds | None,
     ) -> VelocitySolution:
-        """The :class:`Controller` step: b of Eq. (10) on the task's angle rows, then the solver.
-        The problem's constructor checks that J and b are finite (the run-time check of a step).
+        """The :class:`Controller` step: b of Eq. (10) on the task's angle rows, then the solver;
+        with ``refine`` > 0, the Gauss–Newton corrections of :class:`~dualmm.refinement.Refinement`
+        at the predictions from ``configuration``. The problem's constructor checks that J and b
+        are finite (the run-time check of a step).
 
         Raises:
             InvalidArrayError: a non-finite J or b. As :meth:`solve` otherwise.
         """
         b = _task_velocity(value, hd_now, hd_next, task.angle_row_indices, self.period, self._rates(task.dim))
-        return self.solver.solve(VelocityProblem(jacobian, b, bounds))
+        solution = self.solver.solve(VelocityProblem(jacobian, b, bounds))
+        if not self.refinement.iterations:
+            return solution
+        return self.refinement.refine(
+            solution,
+            solver=self.solver,
+            configuration=configuration,
+            task=task,
+            law=self.gains_for(task.dim) * task.difference(hd_now, value),
+            hd_next=hd_next,
+            period=self.period,
+            bounds=bounds,
+            integrator=self._plant_integrator,
+        )
 
     def _rates(self, dim: int) -> npt.NDArray[np.float64]:
         """W / T0 (dim,) [1/s], read-only, computed once per task dimension."""

@@ -186,7 +186,9 @@ class Result:
         [rad/s]); ``margin`` — the smallest distance to each limit over the run, negative when
         it was broken: ``joint_position`` [rad] and ``joint_speed`` [rad/s] per joint,
         ``wheel_speed`` [rad/s] (None without wheels), ``platform_speed`` (u_l, u_m, ω);
-        ``parameters``. Errors and speeds are None for an empty run.
+        ``max_law_residual`` (when ``extras`` has ``law_residual``: the largest
+        max_i |e_i(k+1) − W_i e_i(k)| over the periods, in the task rows' units); ``parameters``.
+        Errors and speeds are None for an empty run.
         """
         summary: dict[str, Any] = {
             "status": self.status,
@@ -228,6 +230,10 @@ class Result:
             platform = _floats(self.limits["platform_speed"], np.inf) - abs_v[:3]
             margin["platform_speed"] = dict(zip(("u_l", "u_m", "omega"), platform))
         summary["margin"] = margin
+        if "law_residual" in self.extras:  # the law e(k+1) = W e(k) (Eq. (8)), its worst period
+            residual = np.asarray(self.extras["law_residual"], dtype=np.float64)
+            finite = residual[np.isfinite(residual)]
+            summary["max_law_residual"] = float(finite.max()) if finite.size else None
         summary["parameters"] = self.parameters
         return _jsonable(summary)
 

@@ -32,10 +32,11 @@ import numpy.typing as npt
 from ._checks import as_array, positive_finite
 from ._compile import all_finite
 from .configuration import Configuration
-from .controller import Controller, DescribedController
+from .controller import Controller, DescribedController, PlantFollowingController
 from .errors import DualmmError, InvalidParameterError, UnknownFrameError
 from .limits import Limit, VelocityBounds, default_limits
 from .plants import IdealPlant, Integrator, Plant, check_integrator, integrate
+from .refinement import law_residual
 from .result import Result
 from .robot import Robot
 from .solvers import STATUSES
@@ -116,6 +117,9 @@ def simulate(
         or command); or ``"interrupted"`` when Ctrl-C (KeyboardInterrupt) arrived during the
         run. A stopped or interrupted run keeps every step before, and the state where it
         ended with v = 0 when its task value could be measured.
+        With a controller that reports its gains (``settings``), ``extras["law_residual"]``
+        (K,) is max_i |e_i(k+1) − W_i e_i(k)|, the residual of the law of Eq. (8) per period
+        (:func:`dualmm.refinement.law_residual`; NaN on the last row).
 
     Raises:
         InvalidArrayError: q0 malformed.
@@ -141,12 +145,14 @@ def simulate(
             f"the trajectory {trajectory.name!r} has {trajectory.dim} rows but the task {task!r} has "
             f"{task.dim}: hd(t) must be a trajectory of the task's value"
         )
-    settings = controller.settings(task) if isinstance(controller, DescribedController) else {}
     uses_limits = bool(controller.uses_limits)
     limits = list(default_limits(robot) if limits is None else limits)
     for limit in limits:
         _expect("limits[i]", limit, Limit)
     plant = IdealPlant(model_integrator) if plant is None else _expect("plant", plant, Plant)
+    if isinstance(controller, PlantFollowingController):  # a predicting controller integrates as the plant
+        controller.follow_plant(plant.integrator if isinstance(plant, IdealPlant) else model_integrator)
+    settings = controller.settings(task) if isinstance(controller, DescribedController) else {}
     noise_std = _noise(noise, task.dim)
     delay_steps = _delay(delay_steps)
     stuck_index = None if stuck_joint is None else _velocity_index(robot, stuck_joint)
@@ -227,6 +233,7 @@ def simulate(
         "duration": (n_rows - 1) * period,
         "gains": settings.get("gains"),
         "solver": settings.get("solver"),
+        "refinement": settings.get("refinement"),
         "angles": task.angles if isinstance(task, FormationTask) else None,
         "integrator": integrator,
         "trajectory": {"name": trajectory.name, **trajectory.parameters},
@@ -286,6 +293,9 @@ def _record(
 ) -> Result:
     """Assemble the Result from the recorded rows (K, ·) and the run's settings."""
     rows = Q.shape[0]
+    e = task.difference(hd, H)
+    if parameters["gains"] is not None:  # the residual of the law e(k+1) = W e(k), per period
+        extras = {**extras, "law_residual": law_residual(task, e, parameters["gains"])}
     wheels = np.zeros((rows, 4)) if robot.base is None else robot.base.wheel_speeds(V[:, :3])
     joints = robot.joint_positions(Q).reshape(rows, robot.nv - 3)  # all rows in one call
     lower, upper, max_speed = robot.joint_limits()
@@ -303,7 +313,7 @@ def _record(
         v=V,
         h=H,
         hd=hd,
-        e=task.difference(hd, H),
+        e=e,
         wheels=wheels,
         joints=joints,
         solver_status=solver_status,

@@ -1,0 +1,216 @@
+"""The paper's law made exact on the robot: Gauss–Newton corrections of v(k) on the discrete map.
+
+The control law of Eq. (7)–(8), h(k+1) = hd(k+1) − W e(k), is solved in Eq. (9)–(11) on the
+linearised plant h(k+1) = h(k) + T0 J v(k). The robot moves on h(q ⊕ T0 v) instead, so the law —
+and the contraction e(k+1) = W e(k) of the paper's proof — holds only to second order in T0: the
+residual of the law is O(T0²) per period and the steady-state tracking error has an O(T0²) floor.
+
+:class:`Refinement` solves the discrete law itself,
+
+    r(v) = wrap(hd(k+1) − h(q ⊕ T0 v)) − W wrap(hd(k) − h(k)) = e(k+1) − W e(k) = 0,
+
+the task's angle rows wrapped (:meth:`dualmm.tasks.Task.difference`), by Gauss–Newton started
+from the paper's v(k). Each correction
+
+1. predicts q⁺ = q ⊕ T0 v with the plant's integration (``"lie"``: ``pinocchio.integrate``, exact
+   on SE(2); ``"euler"``: the paper's forward Euler on Eq. (5), :func:`dualmm.plants.integrate`),
+2. evaluates h(q⁺) and J(q⁺) (one forward-kinematics-and-Jacobian evaluation, ``task.compute``
+   on ``Configuration(robot, q⁺)``) and the residual r,
+3. stops when ‖r‖ ≤ tolerance · (1 + ‖hd(k+1)‖) (Euclidean norms over the task rows),
+4. otherwise solves J(q⁺) δ = r / T0 with the controller's own solver and sets v ← v + δ.
+
+J(q⁺) is the derivative of h(q ⊕ T0 v) with respect to v up to O(T0 ‖v‖) (the right Jacobian of
+the exponential map), so the iteration converges linearly with a ratio of order T0 ‖v‖ times the
+curvature of h: on the paper scenario each correction gains about three digits, and two or three
+reach round-off (``benchmarks/README.md``, notebook 01).
+
+Every solver refines in its own sense, because the correction is a problem of the same solver:
+min_norm adds the minimum-norm δ = J(q⁺)⁺ r / T0; damped damps δ near a singularity of J(q⁺);
+weighted adds the M-weighted minimum-norm δ, so v keeps the metric and the null-space term of its
+first solve; qp solves the same bounded least-squares problem for δ with the period's bounds
+shifted by v,
+
+    min ‖J(q⁺) δ − r/T0‖² + ε‖δ‖²_M   s.t.  lower ≤ v + δ ≤ upper,  linear_lower ≤ A (v + δ) ≤ linear_upper,
+
+i.e. the QP for the corrected velocity v + δ with the target J(q⁺)(v⁺ − v) = r/T0 (a sequential
+QP whose regularisation, and residual damping, act on the step, as Levenberg–Marquardt's do): no
+correction breaks a bound, and where the bounds leave the law infeasible the correction still
+reduces the residual as far as they allow. That remaining linearised residual ‖J(q⁺)δ − r/T0‖·T0
+is reported (``info["refine_predicted_residual"]``).
+
+The prediction must integrate as the plant does. Against an Euler plant, a Lie prediction makes
+the law exact on a map the robot does not follow: the two differ by O(T0² |ω| ‖u‖) in the
+platform position per period (zero when the platform does not turn), which is of the order of the
+paper's own floor, so the refinement then leaves an O(T0²) residual where the platform turns.
+``prediction="plant"`` (the default) predicts with the integration the closed loop reports for
+its plant (:meth:`dualmm.controller.NumericalMethodsController.follow_plant`, which
+:func:`dualmm.simulation.simulate` calls with the integrator of an
+:class:`~dualmm.plants.IdealPlant`, or its ``integrator`` argument for another plant), Lie until
+told; ``"lie"`` or ``"euler"`` fix it.
+
+The prediction starts from the configuration the controller is given (under a measurement delay,
+the delayed one) and the law's e(k) is the measured one. Evaluating the kinematics at q⁺ builds a
+:class:`~dualmm.configuration.Configuration` on the robot's one ``pinocchio.Data``: after a
+refined step, the given configuration's ``data`` holds the last prediction's kinematics (its own
+arrays ``q``, ``p_tools``, ``J_tools``, ... are unchanged).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from ._checks import choice, positive_finite
+from .configuration import Configuration
+from .errors import InvalidParameterError, SingularTaskError
+from .limits.velocity_bounds import VelocityBounds, bounds_violation
+from .plants.ideal import INTEGRATORS, Integrator, integrate
+from .solvers import Solver, VelocityProblem, VelocitySolution
+from .solvers import _kernels as kernels
+from .tasks.task import Task
+
+__all__ = [
+    "DEFAULT_REFINE_TOLERANCE",
+    "PREDICTIONS",
+    "Prediction",
+    "Refinement",
+    "law_residual",
+]
+
+DEFAULT_REFINE_TOLERANCE = 1e-13
+"""Relative tolerance of the refinement: stop when ‖r‖ ≤ 1e-13 · (1 + ‖hd(k+1)‖), a few hundred
+ulp of the task values, below which a correction only moves round-off."""
+
+Prediction = Literal["plant", "lie", "euler"]
+PREDICTIONS: tuple[Prediction, ...] = ("plant", *INTEGRATORS)
+"""``"plant"``: the integration the loop reports for its plant (Lie until told); or a fixed one."""
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Refinement:
+    """Up to ``iterations`` Gauss–Newton corrections of a command on the discrete law (module docstring).
+
+    Args:
+        iterations: N ≥ 0, the most corrections per period (0: the paper's linearised step).
+        tolerance: relative tolerance > 0 of the early stop, ‖r‖ ≤ tolerance · (1 + ‖hd(k+1)‖).
+        prediction: ``"plant"``, ``"lie"`` or ``"euler"``: how q⁺ = q ⊕ T0 v is predicted.
+
+    Raises:
+        InvalidParameterError: iterations not an integer ≥ 0, tolerance not finite and > 0, or
+            an unknown prediction.
+    """
+
+    iterations: int = 0
+    tolerance: float = DEFAULT_REFINE_TOLERANCE
+    prediction: Prediction = "plant"
+
+    def __post_init__(self) -> None:
+        iterations = self.iterations
+        if isinstance(iterations, bool) or not isinstance(iterations, (int, np.integer)) or iterations < 0:
+            raise InvalidParameterError(
+                f"refine must be an integer ≥ 0 (Gauss–Newton corrections per period); got {iterations!r}"
+            )
+        object.__setattr__(self, "iterations", int(iterations))
+        object.__setattr__(self, "tolerance", positive_finite("refine_tolerance", self.tolerance))
+        choice("prediction", self.prediction, PREDICTIONS)
+
+    def integrator(self, plant: Integrator) -> Integrator:
+        """The integration of the prediction: ``plant`` (the plant's) for ``"plant"``, else the fixed one."""
+        return plant if self.prediction == "plant" else self.prediction
+
+    def refine(
+        self,
+        solution: VelocitySolution,
+        *,
+        solver: Solver,
+        configuration: Configuration,
+        task: Task,
+        law: FloatArray,
+        hd_next: FloatArray,
+        period: float,
+        bounds: VelocityBounds | None,
+        integrator: Integrator,
+    ) -> VelocitySolution:
+        """``solution`` (v of the linearised law) corrected until the discrete law holds.
+
+        Args:
+            solution: the solver's solution of J(q) v = b (Eq. (10)).
+            solver: the solver of the corrections (the one that gave ``solution``).
+            configuration: the configuration q the command starts from.
+            task: the task; ``task.compute`` is evaluated at each prediction.
+            law: W e(k) (dim,), the measured error scaled by the gains: the target is
+                e(k+1) = W e(k).
+            hd_next: hd(k+1) (dim,).
+            period: T0 [s].
+            bounds: the period's bounds (constraints when ``solver.enforces_bounds``), or None.
+            integrator: the plant's integration (used when the prediction is ``"plant"``).
+
+        Returns:
+            The corrected solution: the last correction's status, σ_min of the first solve, the
+            violation of ``bounds`` by the corrected v, and in ``info`` (besides the first
+            solve's): ``refinements`` (corrections made), ``refine_residual`` (‖r‖ at the last
+            prediction evaluated, before its correction if one followed), ``refine_predicted_residual``
+            (‖J(q⁺) δ − r/T0‖·T0 of the last correction, 0 when it solved the linearised law
+            exactly) and, when a prediction was singular, ``refine_stopped`` (why the
+            refinement kept the last velocity).
+        """
+        method = self.integrator(integrator)
+        robot, q = configuration.robot, configuration.q
+        threshold = self.tolerance * (1.0 + math.sqrt(float(hd_next @ hd_next)))
+        v, status = solution.v, solution.status
+        info: dict[str, Any] = dict(solution.info)
+        corrections, residual, predicted = 0, math.nan, 0.0
+        for _ in range(self.iterations):
+            try:
+                h_next, J_next = task.compute(
+                    Configuration(robot, integrate(robot.model, q, v, period, method))
+                )
+                b = (task.difference(hd_next, h_next) - law) / period  # r / T0
+                residual = period * math.sqrt(float(b @ b))
+                if residual <= threshold:
+                    break
+                correction = solver.solve(VelocityProblem(J_next, b, _shifted(bounds, v, solver)))
+            except SingularTaskError as exc:  # the prediction is singular: keep the last velocity
+                info["refine_stopped"] = f"{type(exc).__name__}: {exc}"
+                break
+            predicted = period * kernels.residual_norm(J=J_next, v=correction.v, b=b)
+            v, status = v + correction.v, correction.status
+            corrections += 1
+        info.update(refinements=corrections, refine_residual=residual, refine_predicted_residual=predicted)
+        violation = 0.0 if bounds is None else bounds_violation(bounds, v)
+        return VelocitySolution(v, status, solution.sigma_min, violation, info)
+
+
+def _shifted(bounds: VelocityBounds | None, v: FloatArray, solver: Solver) -> VelocityBounds | None:
+    """The bounds on δ that keep v + δ within ``bounds``, for a solver that enforces them; else
+    ``bounds`` (only measured, on δ they mean nothing: None)."""
+    if bounds is None or not solver.enforces_bounds:
+        return None
+    Av = bounds.A @ v
+    return VelocityBounds(
+        bounds.lower - v, bounds.upper - v, bounds.A, bounds.linear_lower - Av, bounds.linear_upper - Av
+    )
+
+
+def law_residual(task: Task, e: npt.ArrayLike, gains: npt.ArrayLike) -> FloatArray:
+    """max_i |e_i(k+1) − W_i e_i(k)| (K,) of recorded errors e (K, dim): how far each period's step
+    is from the contraction of Eq. (8) (0 on the linearised plant); the last row, whose step was
+    not taken, is NaN. Angle rows of the difference wrapped.
+
+    Args:
+        task: the task the errors are of.
+        e: (K, dim) errors wrap(hd − h).
+        gains: W's diagonal (dim,) or a scalar.
+    """
+    e = np.asarray(e, dtype=np.float64)
+    residual = np.full(e.shape[0], np.nan)
+    if e.shape[0] > 1:
+        step = task.difference(e[1:], np.asarray(gains, dtype=np.float64) * e[:-1])
+        residual[:-1] = np.abs(step).max(axis=1)
+    return residual
