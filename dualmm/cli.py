@@ -91,6 +91,16 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
         "(default: min_norm)",
     )
     group.add_argument(
+        "--refine",
+        type=_non_negative_int,
+        default=0,
+        metavar="N",
+        help="Gauss-Newton corrections of each command on the robot's own kinematics, so that the law "
+        "e(k+1) = W e(k) holds exactly instead of to O(T0^2); 2-3 reach round-off, each costs one more "
+        "kinematics evaluation and solve; the prediction integrates as --integrator (default: 0, the "
+        "paper's linearised step)",
+    )
+    group.add_argument(
         "--angles",
         choices=ANGLE_CONVENTIONS,
         default="spherical",
@@ -143,7 +153,7 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[Robot, NumericalMethod
         DualmmError: a robot, trajectory file or parameter that cannot be used.
     """
     robot = _robot(args.robot)
-    controller = NumericalMethodsController(args.period, args.gains, solver=args.solver)
+    controller = NumericalMethodsController(args.period, args.gains, solver=args.solver, refine=args.refine)
     h0 = Formation(robot, args.angles).coordinates(robot.home)
     return robot, controller, load_trajectory(args.trajectory, h0)
 
@@ -172,8 +182,8 @@ def _add_simulate(subparsers: Any) -> None:
         help="run the closed loop and write results, figures and a replay",
         description="Run the closed loop of Fig. 2 on a trajectory and write, into --out: result.npz (the "
         "time series), summary.json (final and largest errors, speeds, limit margins), the figures "
-        "fig3_stroboscope.png ... fig8_arm_speeds.png and wheel_speeds.png, and replay.html (an "
-        "interactive Meshcat replay). Exit status 1 if the run stopped early.",
+        "fig3_stroboscope.png ... fig8_arm_speeds.png, wheel_speeds.png and law_residual.png, and "
+        "replay.html (an interactive Meshcat replay). Exit status 1 if the run stopped early.",
     )
     add_scenario_arguments(parser)
     output = parser.add_argument_group("output")
@@ -262,6 +272,11 @@ def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
         values = [m for m in position.values() if m is not None]
         if values:
             lines.append(f"smallest joint-limit margin: {min(values):.3g} rad")
+        if summary.get("max_law_residual") is not None:
+            refine = (p.get("refinement") or {}).get("iterations", 0)
+            lines.append(
+                f"max |e(k+1) - W e(k)|: {summary['max_law_residual']:.2e} ({refine} refinements a step)"
+            )
     if written:
         folder = Path(written[0]).parent
         lines.append(f"wrote {len(written)} files to {folder}/: " + ", ".join(Path(w).name for w in written))

@@ -16,6 +16,7 @@ import numpy.typing as npt
 import pinocchio as pin
 from matplotlib.figure import Figure
 
+from .refinement import law_residual
 from .tasks.formation_task import FORMATION_LABELS
 
 __all__ = [
@@ -223,6 +224,35 @@ def plot_shape_errors(result: Any) -> Figure:
     return figure
 
 
+def plot_law_residual(result: Any) -> Figure:
+    """Beside Figs. 5–6: max_i |e_i(k+1) − W_i e_i(k)| per period (log scale), how far the robot's
+    step is from the contraction e(k+1) = W e(k) of Eq. (8), with the refinement of the run
+    (``result.extras["law_residual"]``, :func:`dualmm.refinement.law_residual`).
+
+    A result without the series (saved before it existed) has it computed from ``e`` and the
+    gains in its parameters.
+    """
+    figure = Figure(figsize=(8.0, 4.0), dpi=_DPI, layout="constrained")
+    (ax,) = _time_axes(figure, 1)
+    t, extras = np.asarray(result.t), getattr(result, "extras", {})
+    residual = np.asarray(
+        extras["law_residual"]
+        if "law_residual" in extras
+        else law_residual(result.e, result.parameters["gains"], result.task["angle_rows"]),
+        dtype=np.float64,
+    )
+    shown = np.isfinite(residual)
+    floor = np.finfo(np.float64).tiny  # an exact step (0) at the bottom of the log axis
+    ax.semilogy(t[shown], np.maximum(residual[shown], floor), color=_COLORS[0], lw=1)
+    refinement = result.parameters.get("refinement") or {}
+    corrections = refinement.get("iterations", 0)
+    ax.set_ylabel(r"$\max_i |e_i(k+1) - W_i e_i(k)|$ [m, rad]")
+    ax.set_title(
+        f"Residual of the discrete law e(k+1) = W e(k) ({corrections} Gauss–Newton corrections a period)"
+    )
+    return figure
+
+
 def plot_task_errors(result: Any) -> Figure:
     """The tracking error e = wrap(hd − h) of every task row over time, one panel per unit
     (rows named by the task's labels, units from ``result.task["units"]``)."""
@@ -330,6 +360,7 @@ FIGURES = {
     "fig4_paths": lambda result, robot: plot_paths(result, robot),
     "fig5_position_errors": lambda result, robot: plot_position_errors(result),
     "fig6_shape_errors": lambda result, robot: plot_shape_errors(result),
+    "law_residual": lambda result, robot: plot_law_residual(result),
     "fig7_platform_speeds": lambda result, robot: plot_platform_speeds(result, robot),
     "fig8_arm_speeds": lambda result, robot: plot_arm_speeds(result, robot),
     "wheel_speeds": lambda result, robot: plot_wheel_speeds(result, robot),

@@ -58,6 +58,7 @@ arrays ``q``, ``p_tools``, ``J_tools``, ... are unchanged).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -65,6 +66,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ._checks import choice, positive_finite
+from .angles import angle_rows_array, wrapped_difference
 from .configuration import Configuration
 from .errors import InvalidParameterError, SingularTaskError
 from .limits.velocity_bounds import VelocityBounds, bounds_violation
@@ -198,19 +200,20 @@ def _shifted(bounds: VelocityBounds | None, v: FloatArray, solver: Solver) -> Ve
     )
 
 
-def law_residual(task: Task, e: npt.ArrayLike, gains: npt.ArrayLike) -> FloatArray:
+def law_residual(e: npt.ArrayLike, gains: npt.ArrayLike, angle_rows: Sequence[int]) -> FloatArray:
     """max_i |e_i(k+1) − W_i e_i(k)| (K,) of recorded errors e (K, dim): how far each period's step
     is from the contraction of Eq. (8) (0 on the linearised plant); the last row, whose step was
-    not taken, is NaN. Angle rows of the difference wrapped.
+    not taken, is NaN. The ``angle_rows`` of the difference wrapped to (−π, π].
 
     Args:
-        task: the task the errors are of.
         e: (K, dim) errors wrap(hd − h).
         gains: W's diagonal (dim,) or a scalar.
+        angle_rows: the task's angle rows (``task.angle_rows``).
     """
     e = np.asarray(e, dtype=np.float64)
     residual = np.full(e.shape[0], np.nan)
     if e.shape[0] > 1:
-        step = task.difference(e[1:], np.asarray(gains, dtype=np.float64) * e[:-1])
+        scaled = np.asarray(gains, dtype=np.float64) * e[:-1]
+        step = wrapped_difference(e[1:], scaled, angle_rows_array(list(angle_rows)))
         residual[:-1] = np.abs(step).max(axis=1)
     return residual

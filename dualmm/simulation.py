@@ -295,7 +295,7 @@ def _record(
     rows = Q.shape[0]
     e = task.difference(hd, H)
     if parameters["gains"] is not None:  # the residual of the law e(k+1) = W e(k), per period
-        extras = {**extras, "law_residual": law_residual(task, e, parameters["gains"])}
+        extras = {**extras, "law_residual": law_residual(e, parameters["gains"], task.angle_rows)}
     wheels = np.zeros((rows, 4)) if robot.base is None else robot.base.wheel_speeds(V[:, :3])
     joints = robot.joint_positions(Q).reshape(rows, robot.nv - 3)  # all rows in one call
     lower, upper, max_speed = robot.joint_limits()

@@ -278,8 +278,9 @@ def test_every_error_is_a_dualmm_error_and_a_value_error() -> None:
 
 def test_controller_knows_nothing_of_urdfs() -> None:
     """The controller and its solvers import only numpy, daqp and dualmm's task-space modules (the
-    task and limit seams, for their types and the formation's default angle rows); imports for type
-    checking only (``if TYPE_CHECKING:``) are not dependencies."""
+    task and limit seams, for their types and the formation's default angle rows, and the
+    refinement of issue 18, which predicts q ⊕ T0 v through the Configuration the loop hands to
+    ``step``); imports for type checking only (``if TYPE_CHECKING:``) are not dependencies."""
     allowed = {
         "numpy",
         "numpy.typing",
@@ -291,7 +292,7 @@ def test_controller_knows_nothing_of_urdfs() -> None:
         "dataclasses",
         "__future__",
     }
-    allowed_dualmm = {"_checks", "_compile", "angles", "errors", "limits", "solvers", "tasks"}
+    allowed_dualmm = {"_checks", "_compile", "angles", "errors", "limits", "refinement", "solvers", "tasks"}
     package = Path(__file__).resolve().parents[1] / "dualmm"
     for path in [package / "controller.py", *sorted((package / "solvers").glob("*.py"))]:
         tree = ast.parse(path.read_text())

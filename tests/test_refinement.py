@@ -106,9 +106,10 @@ def test_law_residual_is_the_recorded_contraction_defect(paper_runs):
 
 
 def test_law_residual_wraps_angle_rows():
-    task = HeadingTask(11)
     e = np.array([[np.pi - 1e-3], [-np.pi + 1e-3]])  # e(k+1) − W e(k) across ±π
-    np.testing.assert_allclose(law_residual(task, e, 1.0)[0], 2e-3, rtol=1e-9)
+    expected = 2e-3 + 1e-6 * (np.pi - 1e-3)  # −2π + that, wrapped
+    np.testing.assert_allclose(law_residual(e, 0.999999, (0,))[0], expected, rtol=1e-9)
+    assert law_residual(e, 0.999999, ())[0] > 6.0  # the same rows read as lengths
 
 
 def test_refinement_makes_the_law_exact_on_a_circle_with_the_paper_angles(robot):
@@ -291,3 +292,56 @@ def test_refinement_makes_the_law_exact_on_every_stacked_task(robot, h0):
         assert plain.completed and refined.completed, name
         assert largest_law_residual(plain) > 1e-7, name
         assert np.all(refined.extras["law_residual"][:-1] <= 1e-12), name
+
+
+# --- the command line, the sweep axis and the figure --------------------------------------------
+
+
+def test_simulate_refine_option_reaches_the_result_and_the_summary(tmp_path, capsys):
+    from dualmm.cli import main
+
+    out = tmp_path / "out"
+    assert main(["simulate", "--duration", "3", "--refine", "2", "--out", str(out), "--no-html"]) == 0
+    result = Result.load(out / "result.npz")
+    assert result.parameters["refinement"] == {"iterations": 2, "tolerance": 1e-13, "prediction": "lie"}
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["max_law_residual"] <= 1e-10
+    assert (out / "law_residual.png").read_bytes()[:4] == b"\x89PNG"
+    assert "max |e(k+1) - W e(k)|" in capsys.readouterr().out
+    for bad in ("-1", "two"):
+        assert main(["simulate", "--refine", bad, "--out", str(out)]) == 2
+        assert "argument --refine: expected an integer ≥ 0" in capsys.readouterr().err
+
+
+def test_sweep_refines_axis_gives_one_row_per_refinement():
+    from dualmm.sweep.command import grid_from_args
+    from dualmm.sweep.grid import SweepGrid
+    from dualmm.sweep.task import run_one
+
+    grid = SweepGrid(gains=(0.9,), periods=(0.05,), refines=(0, 2), duration=2.0, samples=2)
+    runs = grid.runs()
+    assert grid.size == len(runs) == 4
+    assert [(spec.refine, spec.sample) for spec in runs] == [(0, 0), (0, 1), (2, 0), (2, 1)]
+    rows = [run_one(spec) for spec in runs[::2]]
+    assert rows[0]["max_law_residual"] > 1e-7 and rows[1]["max_law_residual"] <= 1e-10
+    with pytest.raises(InvalidParameterError, match="--refines"):
+        SweepGrid(gains=(0.9,), periods=(0.05,), refines=(-1,))
+    import argparse
+
+    from dualmm.sweep.command import add_arguments
+
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    assert grid_from_args(parser.parse_args(["--refines", "0,1,3"])).refines == (0, 1, 3)
+
+
+def test_law_residual_figure_draws_the_run_and_an_old_record(tmp_path, paper_runs):
+    from dualmm.plots import plot_law_residual
+
+    result = paper_runs[2]
+    line_data = plot_law_residual(result).axes[0].lines[0].get_ydata()
+    np.testing.assert_array_equal(line_data, result.extras["law_residual"][:-1])
+    old = Result(**{**vars(result), "extras": {}})  # a record saved before the series existed
+    np.testing.assert_allclose(
+        plot_law_residual(old).axes[0].lines[0].get_ydata(), line_data, rtol=0, atol=1e-15
+    )

@@ -69,6 +69,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     grid.add_argument(
         "--delay", default="0", metavar="STEPS,...", help="measurement delays [periods] (default: 0)"
     )
+    grid.add_argument(
+        "--refines",
+        default="0",
+        metavar="N,...",
+        help="Gauss-Newton corrections of each command per period (see 'dualmm simulate --refine') "
+        "(default: 0)",
+    )
     draws = parser.add_argument_group("Monte Carlo draws (the same draws in every grid cell)")
     draws.add_argument("--samples", default="1", metavar="N", help="draws per grid cell (default: 1)")
     draws.add_argument("--seed", default="0", metavar="S", help="seed of the draws (default: 0)")
@@ -127,7 +134,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--reduce",
         default="median",
         metavar="HOW",
-        help=f"reduction of each heat-map cell over trajectories, noises, delays and draws: "
+        help=f"reduction of each heat-map cell over trajectories, noises, delays, refines and draws: "
         f"{', '.join(REDUCTIONS)} (default: median)",
     )
     output.add_argument("--no-progress", action="store_true", help="no progress bar (default: on a terminal)")
@@ -159,6 +166,7 @@ def grid_from_args(args: argparse.Namespace) -> SweepGrid:
         trajectories=parse_list("--trajectories", args.trajectories, str),
         noises=parse_list("--noise", args.noise),
         delays=parse_list("--delay", args.delay, int),
+        refines=parse_list("--refines", args.refines, int),
         samples=_one("--samples", args.samples, int),
         seed=_one("--seed", args.seed, int),
         q0_noise=_one("--q0-noise", args.q0_noise, float),

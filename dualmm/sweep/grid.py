@@ -1,7 +1,7 @@
 """The sweep's grid: the parameter axes, their checks, and the list of runs they expand to.
 
 A sweep is the Cartesian product of its axes — trajectories × solvers × periods T0 × gains W ×
-measurement noises × delays — times ``samples`` Monte Carlo draws. Draw ``s`` offsets the start
+measurement noises × delays × refinements — times ``samples`` Monte Carlo draws. Draw ``s`` offsets the start
 configuration by Gaussian noise (``q0_noise`` [rad] on every arm joint, ``platform_noise`` [m] on
 x, y and [rad] on ψ) and seeds the measurement noise; the draw depends only on ``(seed, s)``, so
 every cell of the grid meets the same draws (common random numbers: cells differ by their
@@ -51,6 +51,7 @@ class RunSpec:
         tol_angle: convergence threshold on the angle rows θ, φ [rad].
         angles: formation angle convention, ``spherical`` or ``paper``.
         integrator: state update, ``lie`` or ``euler``.
+        refine: Gauss–Newton corrections per period (``NumericalMethodsController(refine=)``).
     """
 
     index: int
@@ -69,6 +70,7 @@ class RunSpec:
     tol_angle: float
     angles: str = "spherical"
     integrator: str = "lie"
+    refine: int = 0
 
     def as_dict(self) -> dict[str, Any]:
         """The parameters as a flat dict (the first columns of the table)."""
@@ -95,6 +97,7 @@ class SweepGrid:
         tol_angle: convergence threshold [rad] (> 0).
         angles: formation angle convention of every run (``spherical`` or ``paper``).
         integrator: state update of every run (``lie`` or ``euler``).
+        refines: Gauss–Newton corrections per period, each an integer ≥ 0.
 
     Raises:
         InvalidParameterError: an empty axis, a repeated value, or a value out of range; the
@@ -116,9 +119,10 @@ class SweepGrid:
     tol_angle: float = 1e-3
     angles: str = "spherical"
     integrator: str = "lie"
+    refines: tuple[int, ...] = (0,)
 
     def __post_init__(self) -> None:
-        for name in ("gains", "periods", "solvers", "trajectories", "noises", "delays"):
+        for name in ("gains", "periods", "solvers", "trajectories", "noises", "delays", "refines"):
             values = tuple(getattr(self, name))
             object.__setattr__(self, name, values)
             if not values:
@@ -142,6 +146,8 @@ class SweepGrid:
             _non_negative("--noise", noise)
         for delay in self.delays:
             _non_negative_int("--delay", delay)
+        for refine in self.refines:
+            _non_negative_int("--refines", refine)
         _non_negative_int("--seed", self.seed)
         if _non_negative_int("--samples", self.samples) < 1:
             raise InvalidParameterError(f"--samples must be an integer ≥ 1; got {self.samples!r}")
@@ -157,12 +163,20 @@ class SweepGrid:
     @property
     def size(self) -> int:
         """Number of runs: the product of the axes' lengths times ``samples``."""
-        axes = (self.trajectories, self.solvers, self.periods, self.gains, self.noises, self.delays)
+        axes = (
+            self.trajectories,
+            self.solvers,
+            self.periods,
+            self.gains,
+            self.noises,
+            self.delays,
+            self.refines,
+        )
         return math.prod(len(axis) for axis in axes) * self.samples
 
     def runs(self) -> list[RunSpec]:
         """Every run, index 0 … size − 1, in the order trajectory, solver, period, gain, noise,
-        delay, sample (the last varies fastest)."""
+        delay, refine, sample (the last varies fastest)."""
         product = itertools.product(
             self.trajectories,
             self.solvers,
@@ -170,6 +184,7 @@ class SweepGrid:
             self.gains,
             self.noises,
             self.delays,
+            self.refines,
             range(self.samples),
         )
         return [
@@ -190,8 +205,9 @@ class SweepGrid:
                 tol_angle=float(self.tol_angle),
                 angles=self.angles,
                 integrator=self.integrator,
+                refine=int(refine),
             )
-            for index, (trajectory, solver, period, gain, noise, delay, sample) in enumerate(product)
+            for index, (trajectory, solver, period, gain, noise, delay, refine, sample) in enumerate(product)
         ]
 
     def as_dict(self) -> dict[str, Any]:

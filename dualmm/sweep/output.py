@@ -3,7 +3,7 @@
 The table has one row per run, sorted by run index, and the same columns for every run (NaN —
 an empty CSV cell — where a value does not exist, e.g. the errors of a run that could not
 start). The heat map shows one metric over the gains × periods grid, one panel per solver, each
-cell reduced over the other axes (trajectories, noises, delays, samples) by a stated reduction
+cell reduced over the other axes (trajectories, noises, delays, refinements, samples) by a stated reduction
 of the runs where the metric is defined.
 """
 
@@ -187,7 +187,7 @@ def plot_heat_map(
     per_cell = len(rows) // max(1, len(cells))
     figure.suptitle(
         f"{metric}: {reduction} over the {per_cell} run(s) of each cell\n"
-        "(trajectories × noises × delays × samples; k/n: runs that define it)",
+        "(trajectories × noises × delays × refines × samples; k/n: runs that define it)",
         fontsize=9,
     )
     return figure
@@ -222,7 +222,7 @@ def sweep_summary(
             "metric": {
                 "name": metric,
                 "reduction": reduction,
-                "over": ["trajectories", "noises", "delays", "samples"],
+                "over": ["trajectories", "noises", "delays", "refines", "samples"],
                 "cells": metric_cells(rows, grid, metric, reduction),
             },
             "files": [path.name for path in files],

@@ -46,6 +46,7 @@ METRICS: dict[str, str] = {
     "margin_joint_speed": "rad/s",
     "margin_wheel_speed": "rad/s",
     "margin_platform_speed": "m/s or rad/s",
+    "max_law_residual": "m or rad",
     "steps": "",
     "wall_time": "s",
 }
@@ -81,7 +82,9 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         # library trajectories start here
         h0 = Formation(robot, check_angles(spec.angles)).coordinates(robot.home)
         trajectory = load_trajectory(spec.trajectory, h0)
-        controller = NumericalMethodsController(spec.period, spec.gain, solver=spec.solver)
+        controller = NumericalMethodsController(
+            spec.period, spec.gain, solver=spec.solver, refine=spec.refine
+        )
         result = simulate(
             robot,
             controller,
@@ -178,6 +181,7 @@ def _flatten(summary: dict[str, Any]) -> dict[str, float]:
             columns[f"margin_{kind}"] = _extreme(min, value.values())
         else:
             columns[f"margin_{kind}"] = _number(value)
+    columns["max_law_residual"] = _number(summary.get("max_law_residual"))
     return columns
 
 
