@@ -10,6 +10,7 @@ BATCH_THROUGHPUT_GOAL = 10.0  # analytic batched ≥ 10× the looped Pinocchio p
 STEP_OVER_BARE_GOAL = 6.0  # min_norm step ≤ 6× the bare Pinocchio calls
 MIN_NORM_OVER_PINK_GOAL = 0.1
 QP_OVER_PINK_GOAL = 0.33
+REFINEMENT_OVER_PLAIN_GOAL = 1.5  # one Gauss–Newton correction ≤ 1.5× the plain step (issue 18)
 SIMULATION_GROWTH_GOAL = 1.5  # per-step time, longest run over shortest: flat within the machine's noise
 
 
@@ -50,6 +51,11 @@ def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
         "qp step / pink step, bounds active (fast scenario)",
         results["peer_pink"]["over_pink"]["dualmm_qp_fast"],
         QP_OVER_PINK_GOAL,
+    )
+    add(
+        "one refinement / plain step (Pinocchio + solve)",
+        results["refinement"]["per_refinement_over_plain"]["1"],
+        REFINEMENT_OVER_PLAIN_GOAL,
     )
     add(
         "simulate per-step time, longest / shortest run",
@@ -106,6 +112,14 @@ def table(results: dict[str, Any]) -> str:
     for scenario, key in (("paper", "qp_statuses"), ("fast", "qp_statuses_fast")):
         counts = ", ".join(f"{status} {n}" for status, n in sorted(peer[key].items()))
         lines.append(f"| peer | qp statuses, {scenario} scenario | {counts} |")
+    refine = results["refinement"]
+    for name, timing in refine["per_step"].items():
+        lines.append(
+            f"| refinement ({refine['steps']} steps) | {name} | {_us(timing)}; "
+            f"max |e(k+1) − W e(k)| {refine['law_residual'][name]:.1e} |"
+        )
+    for n, ratio in refine["per_refinement_over_plain"].items():
+        lines.append(f"| refinement | one of {n} corrections / plain step | ×{ratio:.2f} |")
     sim = results["simulation"]
     for name, timing in sim["per_step"].items():
         lines.append(

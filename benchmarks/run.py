@@ -6,7 +6,8 @@
 
 Sections (see each module's docstring): ``accuracy`` (Pinocchio vs analytic vs finite differences),
 ``jacobians`` (per-configuration speed), ``control_step`` (one period per solver vs the bare
-Pinocchio calls), ``peer_pink`` (the same robot and tool frames through pink + daqp) and
+Pinocchio calls), ``peer_pink`` (the same robot and tool frames through pink + daqp), ``refinement``
+(the Gauss–Newton corrections of issue 18 against the plain step) and
 ``simulation`` (``simulate`` throughput and cost vs length). Speeds are per call, the minimum over
 repeats (the median is in the JSON), and compared as ratios measured side by side.
 """
@@ -31,6 +32,7 @@ import accuracy  # noqa: E402
 import control_step  # noqa: E402
 import jacobians  # noqa: E402
 import peer_pink  # noqa: E402
+import refinement  # noqa: E402
 import report  # noqa: E402
 import simulation_throughput  # noqa: E402
 
@@ -107,6 +109,7 @@ def run(quick: bool) -> dict[str, Any]:
         ("jacobians", lambda: jacobians.run(robot, sizes["jacobians"], repeat)),
         ("control_step", lambda: control_step.run(robot, sizes["control_steps"], repeat)),
         ("peer_pink", lambda: peer_pink.run(robot, sizes["control_steps"], repeat)),
+        ("refinement", lambda: refinement.run(robot, sizes["control_steps"], repeat)),
         (
             "simulation",
             lambda: simulation_throughput.run(robot, sizes["simulation_lengths"], sizes["simulation_repeat"]),

@@ -277,12 +277,15 @@ class NumericalMethodsController:
         solution = self.solver.solve(VelocityProblem(jacobian, b, bounds))
         if not self.refinement.iterations:
             return solution
+        rows, rates = task.angle_row_indices, self._rates(task.dim)
         return self.refinement.refine(
             solution,
             solver=self.solver,
             configuration=configuration,
             task=task,
-            law=self.gains_for(task.dim) * task.difference(hd_now, value),
+            residual_velocity=lambda h_next: _task_velocity(
+                value, hd_now, hd_next, rows, self.period, rates, h_next
+            ),
             hd_next=hd_next,
             period=self.period,
             bounds=bounds,
@@ -307,6 +310,7 @@ class NumericalMethodsController:
 @compiled
 def _task_velocity_kernel(
     h: npt.NDArray[np.float64],
+    h_next: npt.NDArray[np.float64],
     hd_now: npt.NDArray[np.float64],
     hd_next: npt.NDArray[np.float64],
     angle_rows: npt.NDArray[np.int64],
@@ -314,12 +318,12 @@ def _task_velocity_kernel(
     gains_over_period: npt.NDArray[np.float64],
     b: npt.NDArray[np.float64],
 ) -> None:
-    """b = wrap(hd(k+1) − h)/T0 − (W/T0) wrap(hd(k) − h) (m,) into ``b``, rows ``angle_rows`` wrapped."""
+    """b = wrap(hd(k+1) − h⁺)/T0 − (W/T0) wrap(hd(k) − h) (m,) into ``b``, rows ``angle_rows`` wrapped."""
     m = h.shape[0]
-    error = np.empty(m)  # e(k), then hd(k+1) − h(k) in b
+    error = np.empty(m)  # e(k), then hd(k+1) − h⁺ in b
     for i in range(m):
         error[i] = hd_now[i] - h[i]
-        b[i] = hd_next[i] - h[i]
+        b[i] = hd_next[i] - h_next[i]
     for i in angle_rows:
         error[i] = wrap(error[i])
         b[i] = wrap(b[i])
@@ -334,10 +338,17 @@ def _task_velocity(
     angle_rows: npt.NDArray[np.int64],
     period: float,
     gains_over_period: npt.NDArray[np.float64],
+    h_next: npt.NDArray[np.float64] | None = None,
 ) -> npt.NDArray[np.float64]:
-    """b (m,) of Eq. (10) from float64 h, hd(k), hd(k+1) (m,) (non-finite inputs give a non-finite b)."""
+    """b (m,) of Eq. (10) from float64 h, hd(k), hd(k+1) (m,) (non-finite inputs give a non-finite b).
+
+    With ``h_next`` = h(q ⊕ T0 v) (m,), the residual of the discrete law over T0,
+    r/T0 = (wrap(hd(k+1) − h⁺) − W e(k))/T0, of which Eq. (10)'s b is the value at v = 0 (h⁺ = h).
+    """
     b = np.empty(h.shape[0])
-    _task_velocity_kernel(h, hd_now, hd_next, angle_rows, period, gains_over_period, b)
+    _task_velocity_kernel(
+        h, h if h_next is None else h_next, hd_now, hd_next, angle_rows, period, gains_over_period, b
+    )
     return b
 
 

@@ -58,7 +58,7 @@ arrays ``q``, ``p_tools``, ``J_tools``, ... are unchanged).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -133,7 +133,7 @@ class Refinement:
         solver: Solver,
         configuration: Configuration,
         task: Task,
-        law: FloatArray,
+        residual_velocity: Callable[[FloatArray], FloatArray],
         hd_next: FloatArray,
         period: float,
         bounds: VelocityBounds | None,
@@ -146,8 +146,8 @@ class Refinement:
             solver: the solver of the corrections (the one that gave ``solution``).
             configuration: the configuration q the command starts from.
             task: the task; ``task.compute`` is evaluated at each prediction.
-            law: W e(k) (dim,), the measured error scaled by the gains: the target is
-                e(k+1) = W e(k).
+            residual_velocity: h⁺ (dim,) ↦ r/T0 = (wrap(hd(k+1) − h⁺) − W e(k))/T0 (dim,), the
+                controller's law (e(k) the measured error).
             hd_next: hd(k+1) (dim,).
             period: T0 [s].
             bounds: the period's bounds (constraints when ``solver.enforces_bounds``), or None.
@@ -173,7 +173,7 @@ class Refinement:
                 h_next, J_next = task.compute(
                     Configuration(robot, integrate(robot.model, q, v, period, method))
                 )
-                b = (task.difference(hd_next, h_next) - law) / period  # r / T0
+                b = residual_velocity(h_next)  # r / T0
                 residual = period * math.sqrt(float(b @ b))
                 if residual <= threshold:
                     break

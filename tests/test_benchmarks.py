@@ -12,7 +12,9 @@ from pathlib import Path
 import pytest
 
 REPOSITORY = Path(__file__).resolve().parents[1]
-SECTIONS = ("environment", "accuracy", "jacobians", "control_step", "peer_pink", "simulation", "goals")
+SECTIONS = (
+    "environment", "accuracy", "jacobians", "control_step", "peer_pink", "refinement", "simulation", "goals",
+)  # fmt: skip
 
 
 def _numbers(value, path=""):
