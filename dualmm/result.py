@@ -21,6 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .errors import InvalidParameterError, SimulationError
+from .plants.internal_peaks import internal_peaks
 from .tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS, FORMATION_UNITS
 
 __all__ = ["ARRAYS", "FORMAT", "STATUSES", "Result"]
@@ -187,8 +188,11 @@ class Result:
         it was broken: ``joint_position`` [rad] and ``joint_speed`` [rad/s] per joint,
         ``wheel_speed`` [rad/s] (None without wheels), ``platform_speed`` (u_l, u_m, ω);
         ``max_law_residual`` (when ``extras`` has ``law_residual``: the largest
-        max_i |e_i(k+1) − W_i e_i(k)| over the periods, in the task rows' units); ``parameters``.
-        Errors and speeds are None for an empty run.
+        max_i |e_i(k+1) − W_i e_i(k)| over the periods, in the task rows' units);
+        ``parameters``; ``internal`` (only for a run with an internal wrench, e.g. on the MuJoCo
+        plant): ``peak_force`` [N], ``peak_moment`` [N·m], ``peak_squeeze``, ``peak_twist`` …
+        (:func:`dualmm.plants.internal_peaks.internal_peaks`). Errors and speeds are None for an
+        empty run.
         """
         summary: dict[str, Any] = {
             "status": self.status,
@@ -234,6 +238,9 @@ class Result:
             residual = np.asarray(self.extras["law_residual"], dtype=np.float64)
             finite = residual[np.isfinite(residual)]
             summary["max_law_residual"] = float(finite.max()) if finite.size else None
+        internal = internal_peaks(self.extras, self.t)
+        if internal is not None:
+            summary["internal"] = internal
         summary["parameters"] = self.parameters
         return _jsonable(summary)
 

@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 from test_formation import finite_difference_jacobian
 
-from dualmm.cli import _robot
+from dualmm.cli import build_parser, robot_from_args
 from dualmm.formation import Formation
 from dualmm.robot import YOUBOT5_HOME, YOUBOT5_URDF, load_robot
 
@@ -127,6 +127,6 @@ def test_jacobians_match_finite_differences_on_the_manifold(robot5):
 
 
 def test_cli_robot_youbot5_loads_the_bundled_5dof_urdf():
-    robot = _robot("youbot5")
+    robot = robot_from_args(build_parser().parse_args(["simulate", "--robot", "youbot5"]))
     assert robot.nv == 13 and robot.urdf_path == YOUBOT5_URDF
     np.testing.assert_array_equal(robot.home, load_robot(YOUBOT5_URDF).home)
