@@ -14,6 +14,7 @@ __all__ = [
     "InvalidArrayError",
     "InvalidParameterError",
     "MissingDependencyError",
+    "SceneFileError",
     "SimulationError",
     "SingularFormationError",
     "SingularTaskError",
@@ -70,6 +71,11 @@ class InfeasibleProblemError(DualmmError):
 
 class TrajectoryFileError(DualmmError, ValueError):
     """A trajectory CSV file that cannot be read; the message names the file, line and problem."""
+
+
+class SceneFileError(DualmmError, ValueError):
+    """A scene (obstacles) file or table that cannot be read; the message names the file, the
+    obstacle and the key."""
 
 
 class SimulationError(DualmmError):

@@ -189,10 +189,11 @@ class Result:
         ``wheel_speed`` [rad/s] (None without wheels), ``platform_speed`` (u_l, u_m, ω);
         ``max_law_residual`` (when ``extras`` has ``law_residual``: the largest
         max_i |e_i(k+1) − W_i e_i(k)| over the periods, in the task rows' units);
-        ``parameters``; ``internal`` (only for a run with an internal wrench, e.g. on the MuJoCo
+        ``internal`` (only for a run with an internal wrench, e.g. on the MuJoCo
         plant): ``peak_force`` [N], ``peak_moment`` [N·m], ``peak_squeeze``, ``peak_twist`` …
-        (:func:`dualmm.plants.internal_peaks.internal_peaks`). Errors and speeds are None for an
-        empty run.
+        (:func:`dualmm.plants.internal_peaks.internal_peaks`).
+        ``collisions`` for a run through a scene (per pair class ``min_distance`` [m], ``kept``:
+        :mod:`dualmm.collision_run`); ``parameters``. Errors and speeds are None for an empty run.
         """
         summary: dict[str, Any] = {
             "status": self.status,
@@ -241,6 +242,8 @@ class Result:
         internal = internal_peaks(self.extras, self.t)
         if internal is not None:
             summary["internal"] = internal
+        if "collisions" in self.limits:  # a run through a scene (dualmm.collision_run)
+            summary["collisions"] = self.limits["collisions"]
         summary["parameters"] = self.parameters
         return _jsonable(summary)
 

@@ -13,8 +13,16 @@ import pytest
 
 REPOSITORY = Path(__file__).resolve().parents[1]
 SECTIONS = (
-    "environment", "accuracy", "jacobians", "control_step", "peer_pink", "refinement", "simulation", "goals",
-)  # fmt: skip
+    "environment",
+    "accuracy",
+    "jacobians",
+    "control_step",
+    "peer_pink",
+    "refinement",
+    "simulation",
+    "collision",
+    "goals",
+)
 
 
 def _numbers(value, path=""):
