@@ -48,6 +48,11 @@ its plant (:meth:`dualmm.controller.NumericalMethodsController.follow_plant`, wh
 :class:`~dualmm.plants.IdealPlant`, or its ``integrator`` argument for another plant), Lie until
 told; ``"lie"`` or ``"euler"`` fix it.
 
+The law is resolved down to the smoothness of the map itself: Pinocchio 4.1's SE(2) exponential
+(``pinocchio.integrate`` on the planar base) loses accuracy when ω·T0 is tiny but not zero
+(1e-12 … 1e-7 rad): there q ⊕ T0 v moves by up to ~1e-10 m for a change of v at round-off, and no
+correction resolves the law below that (the qp tests along the too-fast line, where ψ stays ~1e-8).
+
 The prediction starts from the configuration the controller is given (under a measurement delay,
 the delayed one) and the law's e(k) is the measured one. Evaluating the kinematics at q⁺ builds a
 :class:`~dualmm.configuration.Configuration` on the robot's one ``pinocchio.Data``: after a
