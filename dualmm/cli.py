@@ -79,6 +79,7 @@ SIMULATE_OUTPUTS = (
     "fig4_paths.png",
     "fig5_position_errors.png",
     "fig6_shape_errors.png",
+    "law_residual.png",
     "fig7_platform_speeds.png",
     "fig8_arm_speeds.png",
     "wheel_speeds.png",
@@ -146,6 +147,16 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
         help="velocity solver: min_norm (Eq. (11)), damped (least squares near singularities), weighted "
         "(weighted norm), qp (joint position, joint speed and wheel speed limits as constraints) "
         "(default: min_norm)",
+    )
+    group.add_argument(
+        "--refine",
+        type=_non_negative_int,
+        default=0,
+        metavar="N",
+        help="Gauss-Newton corrections of each command on the robot's own kinematics, so that the law "
+        "e(k+1) = W e(k) holds exactly instead of to O(T0^2); 2-3 reach round-off, each costs one more "
+        "kinematics evaluation and solve; the prediction integrates as --integrator (default: 0, the "
+        "paper's linearised step)",
     )
     group.add_argument(
         "--angles",
@@ -228,7 +239,7 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[Robot, NumericalMethod
         DualmmError: a robot, trajectory file or parameter that cannot be used.
     """
     robot = robot_from_args(args)
-    controller = NumericalMethodsController(args.period, args.gains, solver=args.solver)
+    controller = NumericalMethodsController(args.period, args.gains, solver=args.solver, refine=args.refine)
     if Path(args.trajectory).is_dir():
         raise InvalidParameterError(
             f"--trajectory {args.trajectory!r} is a folder; expected a library trajectory "
@@ -319,11 +330,11 @@ def _add_simulate(subparsers: Any) -> None:
         help="run the closed loop and write results, figures and a replay",
         description="Run the closed loop of Fig. 2 on a trajectory and write, into --out: result.npz (the "
         "time series), summary.json (final and largest errors, speeds, limit margins), the figures "
-        "fig3_stroboscope.png ... fig8_arm_speeds.png and wheel_speeds.png, and replay.html (an "
-        "interactive Meshcat replay), and manifest.json (the list of those files). The files are "
-        "written all at once: the folder never mixes two runs (an earlier run's outputs that this run "
-        "does not write are removed), and a failure to write leaves it as it was. Ctrl-C writes the "
-        "steps done, marked interrupted.",
+        "fig3_stroboscope.png ... fig8_arm_speeds.png, wheel_speeds.png and law_residual.png, and "
+        "replay.html (an interactive Meshcat replay), and manifest.json (the list of those files). The "
+        "files are written all at once: the folder never mixes two runs (an earlier run's outputs that "
+        "this run does not write are removed), and a failure to write leaves it as it was. Ctrl-C "
+        "writes the steps done, marked interrupted.",
         epilog=EXIT_STATUS_HELP,
     )
     add_scenario_arguments(parser)
@@ -590,6 +601,11 @@ def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
         values = [m for m in position.values() if m is not None]
         if values:
             lines.append(f"smallest joint-limit margin: {min(values):.3g} rad")
+        if summary.get("max_law_residual") is not None:
+            refine = (p.get("refinement") or {}).get("iterations", 0)
+            lines.append(
+                f"max |e(k+1) - W e(k)|: {summary['max_law_residual']:.2e} ({refine} refinements a step)"
+            )
     internal = summary.get("internal")
     if internal is not None:
         lines.append(
@@ -794,14 +810,19 @@ def _noise(text: str) -> float:
     return _finite_float(text, zero_allowed=True, high=MAX_NOISE_STD)
 
 
-def _bounded_int(text: str, high: int) -> int:
+def _bounded_int(text: str, high: int | None) -> int:
+    expected = "an integer ≥ 0" if high is None else f"an integer from 0 to {high}"
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer from 0 to {high}; got {text!r}") from None
-    if not 0 <= value <= high:
-        raise argparse.ArgumentTypeError(f"expected an integer from 0 to {high}; got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected {expected}; got {text!r}") from None
+    if value < 0 or (high is not None and value > high):
+        raise argparse.ArgumentTypeError(f"expected {expected}; got {text!r}")
     return value
+
+
+def _non_negative_int(text: str) -> int:
+    return _bounded_int(text, None)
 
 
 def _delay_steps(text: str) -> int:

@@ -34,10 +34,11 @@ from ._checks import as_array, non_negative_int, positive_finite
 from ._compile import all_finite
 from ._fused_step import FusedStep
 from .configuration import Configuration
-from .controller import Controller, DescribedController, NumericalMethodsController
+from .controller import Controller, DescribedController, NumericalMethodsController, PlantFollowingController
 from .errors import DualmmError, InvalidParameterError, UnknownFrameError
 from .limits import Limit, VelocityBounds, default_limits
 from .plants import IdealPlant, Integrator, Plant, check_integrator, integrate
+from .refinement import law_residual
 from .result import Result
 from .robot import Robot
 from .run_limits import MAX_DELAY_STEPS, MAX_NOISE_STD, MAX_SEED, check_period, check_run_size
@@ -124,6 +125,9 @@ def simulate(
         or command); or ``"interrupted"`` when Ctrl-C (KeyboardInterrupt) arrived during the
         run. A stopped or interrupted run keeps every step before, and the state where it
         ended with v = 0 when its task value could be measured.
+        With a controller that reports its gains (``settings``), ``extras["law_residual"]``
+        (K,) is max_i |e_i(k+1) − W_i e_i(k)|, the residual of the law of Eq. (8) per period
+        (:func:`dualmm.refinement.law_residual`; NaN on the last row).
 
     Raises:
         InvalidArrayError: q0 malformed.
@@ -152,12 +156,14 @@ def simulate(
             f"the trajectory {trajectory.name!r} has {trajectory.dim} rows but the task {task!r} has "
             f"{task.dim}: hd(t) must be a trajectory of the task's value"
         )
-    settings = controller.settings(task) if isinstance(controller, DescribedController) else {}
     uses_limits = bool(controller.uses_limits)
     if limits is None:  # the defaults are built only for a controller that uses them
         limits = default_limits(robot) if uses_limits else []
     limits = [_expect("limits[i]", limit, Limit) for limit in limits]
     plant = IdealPlant(model_integrator) if plant is None else _expect("plant", plant, Plant)
+    if isinstance(controller, PlantFollowingController):  # a predicting controller integrates as the plant
+        controller.follow_plant(plant.integrator if isinstance(plant, IdealPlant) else model_integrator)
+    settings = controller.settings(task) if isinstance(controller, DescribedController) else {}
     noise_std = _noise(noise, task.dim)
     delay_steps = _delay(delay_steps)
     stuck_index = None if stuck_joint is None else _velocity_index(robot, stuck_joint)
@@ -194,6 +200,7 @@ def simulate(
         "duration": (n_rows - 1) * period,
         "gains": settings.get("gains"),
         "solver": settings.get("solver"),
+        "refinement": settings.get("refinement"),
         "angles": task.angles if isinstance(task, FormationTask) else None,
         "integrator": integrator,
         "trajectory": {"name": trajectory.name, **trajectory.parameters},
@@ -362,12 +369,14 @@ def _fused_options(
     """(M⁻¹ diagonal or None, σ threshold) when the run is the paper's loop that
     :mod:`dualmm._fused_step` compiles — the formation task itself, a NumericalMethodsController
     whose ``step`` is not overridden and whose solver declares a minimum-norm right inverse, the
-    ideal plant itself — else None."""
+    ideal plant itself, no refinement — else None."""
     if type(task) is not FormationTask or type(plant) is not IdealPlant:
         return None
     if not isinstance(controller, NumericalMethodsController):
         return None
     if type(controller).step is not NumericalMethodsController.step:
+        return None
+    if controller.refinement.iterations:  # the refinement predicts through the seams (issue 18)
         return None
     return controller.solver.minimum_norm_weights()
 
@@ -460,6 +469,9 @@ def _record(
 ) -> Result:
     """Assemble the Result from the recorded rows (K, ·) and the run's settings."""
     rows = Q.shape[0]
+    e = task.difference(hd, H)
+    if parameters["gains"] is not None:  # the residual of the law e(k+1) = W e(k), per period
+        extras = {**extras, "law_residual": law_residual(e, parameters["gains"], task.angle_rows)}
     wheels = np.zeros((rows, 4)) if robot.base is None else robot.base.wheel_speeds(V[:, :3])
     joints = robot.joint_positions(Q).reshape(rows, robot.nv - 3)  # all rows in one call
     lower, upper, max_speed = robot.joint_limits()
@@ -477,7 +489,7 @@ def _record(
         v=V,
         h=H,
         hd=hd,
-        e=task.difference(hd, H),
+        e=e,
         wheels=wheels,
         joints=joints,
         solver_status=solver_status,

@@ -18,6 +18,7 @@ SECTIONS = (
     "jacobians",
     "control_step",
     "peer_pink",
+    "refinement",
     "simulation",
     "collision",
     "goals",
