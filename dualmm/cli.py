@@ -3,6 +3,8 @@
     dualmm simulate                        # the paper's Section 4 scenario, into out/
     dualmm simulate --trajectory circle --solver qp --out out/circle
     dualmm simulate --trajectory my_path.csv --period 0.01 --gains 0.8
+    dualmm simulate --task formation+twist # hold the grasps' twist about the object too
+    dualmm simulate --robot youbot5 --task object-pose --solver qp   # the full pose of both grasps
     dualmm view out/result.npz             # replay a saved run in Meshcat
     dualmm sweep --gains 0.5,0.7,0.9       # a grid of runs on Dask (dualmm/sweep/)
 
@@ -20,13 +22,16 @@ from typing import Any, NoReturn
 
 import numpy as np
 
+from .configuration import Configuration
 from .controller import NumericalMethodsController
 from .errors import DualmmError, InvalidParameterError
 from .formation import ANGLE_CONVENTIONS, FORMATION_LABELS, Formation
+from .held_rows import task_trajectory
 from .result import Result
 from .robot import BUNDLED_ROBOTS, Robot, load_robot
 from .simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
 from .solvers import SOLVERS
+from .tasks import NAMED_TASKS, Task, named_task
 from .trajectories import LIBRARY, Trajectory, load_trajectory
 
 __all__ = ["add_scenario_arguments", "build_parser", "format_summary", "main", "scenario_from_args"]
@@ -176,6 +181,16 @@ def _add_simulate(subparsers: Any) -> None:
         "interactive Meshcat replay). Exit status 1 if the run stopped early.",
     )
     add_scenario_arguments(parser)
+    parser.add_argument(
+        "--task",
+        choices=tuple(NAMED_TASKS),
+        default="formation",
+        help="what the controller tracks: "
+        + "; ".join(f"{name}: {meaning}" for name, meaning in NAMED_TASKS.items())
+        + ". The rows beyond the formation keep their start value (keep the grasp) unless the CSV "
+        "trajectory has a column of that name (twist; roll, rho_x, rho_y, rho_z, t_a, t_b) "
+        "(default: formation)",
+    )
     output = parser.add_argument_group("output")
     output.add_argument(
         "--out", type=Path, default=Path("out"), metavar="DIR", help="output folder (default: out)"
@@ -193,7 +208,7 @@ def _add_simulate(subparsers: Any) -> None:
 
 def _run_simulate(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)  # fail on an unusable folder before the run
-    robot, controller, trajectory = scenario_from_args(args)
+    robot, controller, trajectory, task = _simulate_scenario(args)
     live = _live_view(robot, trajectory, args.period) if args.meshcat else None
     try:
         result = simulate(
@@ -201,6 +216,7 @@ def _run_simulate(args: argparse.Namespace) -> int:
             controller,
             trajectory,
             duration=args.duration,
+            task=task,
             integrator=args.integrator,
             angles=args.angles,
             noise=args.noise,
@@ -232,6 +248,17 @@ def _run_simulate(args: argparse.Namespace) -> int:
     return status
 
 
+def _simulate_scenario(args: argparse.Namespace) -> tuple[Robot, NumericalMethodsController, Trajectory, Task | None]:
+    """The scenario of ``simulate`` with its ``--task`` (None: the default formation task)."""
+    if args.task == "formation":
+        return (*scenario_from_args(args), None)
+    robot = _robot(args.robot)
+    controller = NumericalMethodsController(args.period, args.gains, solver=args.solver)
+    start = Configuration(robot, robot.home)
+    task = named_task(args.task, robot, start, args.angles)
+    return robot, controller, task_trajectory(args.trajectory, task, start), task
+
+
 def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
     """A short text report of a run: settings, status, final and largest errors, speeds, files."""
     summary = result.summary()
@@ -247,8 +274,9 @@ def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
         + (f" ({summary['steps_per_second']:.0f} steps/s)" if summary["steps_per_second"] else ""),
     ]
     if summary["final_error"] is not None:
-        lines.append("final |e|: " + _errors(summary["final_error"]))
-        lines.append("max   |e|: " + _errors(summary["max_error"]))
+        units = dict(zip(result.labels, result.task["units"]))
+        lines.append("final |e|: " + _errors(summary["final_error"], units))
+        lines.append("max   |e|: " + _errors(summary["max_error"], units))
         speed, margin = summary["max_speed"], summary["margin"]
         names = result.limits.get("joint_names", [])
         arm = max((speed[name] for name in names), default=0.0)
@@ -258,6 +286,12 @@ def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
             f"rad/s, joints {arm:.3g} rad/s, wheels {speed['wheel']:.3g} rad/s"
             + (f" (limit {wheel_limit:g})" if wheel_limit is not None else "")
         )
+        stress = summary.get("grasp_stress")
+        if stress:
+            lines.append(
+                f"grasp drift: along {stress['along']:.2e} m, across {stress['across']:.2e} m, rotation "
+                f"{stress['rotation']:.2e} rad (twist {stress['twist']:.2e}, bending {stress['bending']:.2e})"
+            )
         position = margin.get("joint_position") or {}
         values = [m for m in position.values() if m is not None]
         if values:
@@ -268,9 +302,8 @@ def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
     return "\n".join(lines)
 
 
-def _errors(errors: dict[str, float]) -> str:
-    units = {"x": "m", "y": "m", "z": "m", "d": "m", "theta": "rad", "phi": "rad"}
-    return ", ".join(f"{name} {value:.2e} {units[name]}" for name, value in errors.items())
+def _errors(errors: dict[str, float], units: dict[str, str]) -> str:
+    return ", ".join(f"{name} {value:.2e} {units.get(name, '')}".rstrip() for name, value in errors.items())
 
 
 # --- view ------------------------------------------------------------------------------------

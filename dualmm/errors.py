@@ -16,6 +16,7 @@ __all__ = [
     "MissingDependencyError",
     "SimulationError",
     "SingularFormationError",
+    "SingularGraspError",
     "SingularTaskError",
     "TrajectoryFileError",
     "URDFError",
@@ -62,6 +63,13 @@ class SingularTaskError(DualmmError):
 class SingularFormationError(SingularTaskError):
     """The formation coordinates h are not differentiable here: the tools coincide (d → 0) or
     the object points along the singular direction of the angle convention (a singular task)."""
+
+
+class SingularGraspError(SingularTaskError):
+    """A grasp coordinate of the carried object is not differentiable here (the object-twist,
+    relative-orientation and object-pose tasks): the tools coincide, a tool axis lies along the
+    segment between them, the object is vertical (its roll), or the relative rotation is a half
+    turn from its reference (the log map's cut)."""
 
 
 class InfeasibleProblemError(DualmmError):

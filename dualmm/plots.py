@@ -16,12 +16,14 @@ import numpy.typing as npt
 import pinocchio as pin
 from matplotlib.figure import Figure
 
+from .grasp import TOOL_RELATIVE_POSE, grasp_deviation
 from .tasks.formation_task import FORMATION_LABELS
 
 __all__ = [
     "FIGURES",
     "GENERIC_FIGURES",
     "plot_arm_speeds",
+    "plot_grasp_stress",
     "plot_paths",
     "plot_platform_speeds",
     "plot_position_errors",
@@ -325,6 +327,26 @@ def plot_wheel_speeds(result: Any, robot: Any | None = None) -> Figure:
     return figure
 
 
+def plot_grasp_stress(result: Any) -> Figure:
+    """What a rigidly grasped object would absorb: the drift of the tools' relative pose T1⁻¹T2
+    from the start (:func:`dualmm.grasp.grasp_deviation`), translation along and across the segment
+    [m] and rotation, twist, bending [rad], over time. Needs ``result.extras["tool_relative_pose"]``.
+    """
+    figure = Figure(figsize=(8.0, 5.5), dpi=_DPI, layout="constrained")
+    ax_translation, ax_rotation = _time_axes(figure, 2)
+    t, deviation = np.asarray(result.t), grasp_deviation(result.extras[TOOL_RELATIVE_POSE])
+    ax_translation.plot(t, deviation["along"], color=_COLORS[0], label="along the segment")
+    ax_translation.plot(t, deviation["across"], color=_COLORS[1], label="across")
+    ax_translation.set_ylabel("relative translation drift [m]")
+    for n, name in enumerate(("rotation", "twist", "bending")):
+        ax_rotation.plot(t, deviation[name], color=_COLORS[n + 1], label=name)
+    ax_rotation.set_ylabel("relative rotation drift [rad]")
+    for ax in (ax_translation, ax_rotation):
+        ax.legend(fontsize="small")
+    ax_translation.set_title("Grasp stress: the tools' relative pose since the start")
+    return figure
+
+
 FIGURES = {
     "fig3_stroboscope": lambda result, robot: plot_stroboscope(result, robot),
     "fig4_paths": lambda result, robot: plot_paths(result, robot),
@@ -347,7 +369,8 @@ GENERIC_FIGURES = {
 
 def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
     """Write every figure of :data:`FIGURES` (of :data:`GENERIC_FIGURES` for a task other than the
-    formation) as ``out_dir/<name>.png``; returns the paths.
+    formation), and ``grasp_stress`` when the result records the tools' relative pose, as
+    ``out_dir/<name>.png``; returns the paths.
 
     The folder is created if needed.
     """
@@ -355,6 +378,8 @@ def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     figures = FIGURES if _labels(result) == FORMATION_LABELS else GENERIC_FIGURES
+    if TOOL_RELATIVE_POSE in getattr(result, "extras", {}):
+        figures = {**figures, "grasp_stress": lambda result, robot: plot_grasp_stress(result)}
     for name, build in figures.items():
         path = out_dir / f"{name}.png"
         build(result, robot).savefig(path, bbox_inches="tight")

@@ -21,6 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .errors import InvalidParameterError, SimulationError
+from .grasp import TOOL_RELATIVE_POSE, grasp_stress
 from .tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS, FORMATION_UNITS
 
 __all__ = ["ARRAYS", "FORMAT", "STATUSES", "Result"]
@@ -186,7 +187,10 @@ class Result:
         [rad/s]); ``margin`` — the smallest distance to each limit over the run, negative when
         it was broken: ``joint_position`` [rad] and ``joint_speed`` [rad/s] per joint,
         ``wheel_speed`` [rad/s] (None without wheels), ``platform_speed`` (u_l, u_m, ω);
-        ``parameters``. Errors and speeds are None for an empty run.
+        ``grasp_stress`` — the largest drift of the tools' relative pose from the start
+        (:func:`dualmm.grasp.grasp_stress`: translation ``along`` and ``across`` the segment [m],
+        ``rotation``, ``twist``, ``bending`` [rad]; None for a record without
+        ``extras["tool_relative_pose"]``); ``parameters``. Errors and speeds are None for an empty run.
         """
         summary: dict[str, Any] = {
             "status": self.status,
@@ -197,7 +201,9 @@ class Result:
             "steps_per_second": self.steps / self.wall_time if self.wall_time > 0 else None,
         }
         if len(self.t) == 0:
-            summary.update(solver_status={}, final_error=None, max_error=None, max_speed=None, margin=None)
+            summary.update(
+                solver_status={}, final_error=None, max_error=None, max_speed=None, margin=None, grasp_stress=None
+            )
             summary["parameters"] = self.parameters
             return _jsonable(summary)
         abs_e = np.abs(self.e)
@@ -228,6 +234,8 @@ class Result:
             platform = _floats(self.limits["platform_speed"], np.inf) - abs_v[:3]
             margin["platform_speed"] = dict(zip(("u_l", "u_m", "omega"), platform))
         summary["margin"] = margin
+        pose = self.extras.get(TOOL_RELATIVE_POSE)
+        summary["grasp_stress"] = None if pose is None else grasp_stress(pose)
         summary["parameters"] = self.parameters
         return _jsonable(summary)
 

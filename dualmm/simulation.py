@@ -34,6 +34,8 @@ from ._compile import all_finite
 from .configuration import Configuration
 from .controller import Controller, DescribedController
 from .errors import DualmmError, InvalidParameterError, UnknownFrameError
+from .grasp import RelativePoseRecorder
+from .held_rows import with_held_rows
 from .limits import Limit, VelocityBounds, default_limits
 from .plants import IdealPlant, Integrator, Plant, check_integrator, integrate
 from .result import Result
@@ -85,7 +87,10 @@ def simulate(
         controller: a :class:`~dualmm.controller.Controller`, e.g.
             :class:`~dualmm.controller.NumericalMethodsController`; its ``period`` is T0 [s].
         trajectory: the desired task value hd(t), of the task's ``dim``; the controller gets the
-            exact hd(k), hd(k+1).
+            exact hd(k), hd(k+1). A trajectory of the leading rows of a
+            :class:`~dualmm.tasks.TaskStack` (e.g. a formation trajectory for
+            ``TaskStack([FormationTask, ObjectTwistTask])``) has the other rows held at their
+            value at q0 (:func:`dualmm.held_rows.with_held_rows`: "keep the grasp").
         q0: (nq,) start configuration; default ``robot.home``.
         duration: simulated time [s], rounded to a whole number of periods; default
             ``trajectory.duration``.
@@ -111,7 +116,8 @@ def simulate(
         callback: called as ``callback(k, t_k, q_k, v_k)`` after every step (e.g. a live viewer).
 
     Returns:
-        The :class:`~dualmm.result.Result`: ``status`` ``"completed"``; ``"stopped"`` with the
+        The :class:`~dualmm.result.Result`, with the tools' relative pose T1⁻¹T2 in
+        ``extras["tool_relative_pose"]`` (K, 7) (:mod:`dualmm.grasp`): ``status`` ``"completed"``; ``"stopped"`` with the
         ``reason`` when a step failed (singular task or J, infeasible problem, non-finite state
         or command); or ``"interrupted"`` when Ctrl-C (KeyboardInterrupt) arrived during the
         run. A stopped or interrupted run keeps every step before, and the state where it
@@ -136,11 +142,8 @@ def simulate(
     duration = positive_finite("duration", trajectory.duration if duration is None else duration)
     model_integrator = check_integrator("integrator", integrator)
     task = FormationTask(robot, check_angles(angles)) if task is None else _expect("task", task, Task)
-    if trajectory.dim != task.dim:
-        raise InvalidParameterError(
-            f"the trajectory {trajectory.name!r} has {trajectory.dim} rows but the task {task!r} has "
-            f"{task.dim}: hd(t) must be a trajectory of the task's value"
-        )
+    if trajectory.dim != task.dim:  # rows of a stack the trajectory lacks: held at their start value
+        trajectory = with_held_rows(trajectory, task, Configuration(robot, q0))
     settings = controller.settings(task) if isinstance(controller, DescribedController) else {}
     uses_limits = bool(controller.uses_limits)
     limits = list(default_limits(robot) if limits is None else limits)
@@ -164,6 +167,7 @@ def simulate(
     sent: deque[npt.NDArray[np.float64]] = deque(maxlen=delay_steps)  # commands since measured[0]
     bar = _progress_bar(n_rows, progress)
     bar_stride = max(1, n_rows // 200)
+    relative_pose = RelativePoseRecorder(n_rows)  # the grasp stress of every run
 
     plant.reset(robot, q0, period)
     for limit in limits:
@@ -179,6 +183,7 @@ def simulate(
                 configuration = Configuration(robot, q_k)  # the finite-state check of the step
                 h_k, J_k = task.compute(configuration)
                 Q[k], H[k] = q_k, h_k
+                relative_pose.record(k, configuration)
                 rows = k + 1  # the state is recorded; v(k) = 0 unless the command succeeds
                 measured.append((configuration, h_k, J_k))
                 configuration_seen, h_seen, J_seen = measured[0]
@@ -249,7 +254,8 @@ def simulate(
         "q0": q0.tolist(),
     }
     series = (Q[:rows], V[:rows], H[:rows], hd[:rows], statuses[:rows])
-    return _record(robot, task, *series, parameters, status, reason, wall_time, plant.records())
+    extras = {**plant.records(), **relative_pose.records(rows)}
+    return _record(robot, task, *series, parameters, status, reason, wall_time, extras)
 
 
 class _NonFinite(Exception):

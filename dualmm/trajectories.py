@@ -469,12 +469,21 @@ def load_trajectory(spec: str | Path, h0: npt.ArrayLike) -> Trajectory:
 # --- CSV files -------------------------------------------------------------------------------
 
 
-def from_csv(path: str | Path) -> SampledTrajectory:
+def from_csv(
+    path: str | Path, extra_columns: Sequence[str] = (), extra_angle_columns: Sequence[str] = ()
+) -> SampledTrajectory:
     """Read a trajectory from a CSV file with header ``t,x,y,z,d,theta,phi`` (any column order).
 
     Units are SI [s, m, m, m, m, rad, rad]; t must be strictly increasing; blank lines and lines
     starting with ``#`` are skipped. Samples are joined by a natural cubic spline
     (:class:`SampledTrajectory`).
+
+    Args:
+        path: the file.
+        extra_columns: further columns the file may have (rows of a stacked task, by label, e.g.
+            ``twist``); those present become rows after the formation's, in this order, and the
+            trajectory's ``parameters["columns"]`` then names every row.
+        extra_angle_columns: those of ``extra_columns`` that are angles [rad] (wrapped).
 
     Raises:
         TrajectoryFileError: the file is missing or unreadable, a column is missing or unknown, a
@@ -496,8 +505,10 @@ def from_csv(path: str | Path) -> SampledTrajectory:
         raise TrajectoryFileError(f"{path}: empty file; expected the header {','.join(CSV_COLUMNS)}")
     header_line, header = lines[0]
     header = [name.strip().lower() for name in header]
+    extras = [name for name in extra_columns if name.lower() in header]
+    columns = (*CSV_COLUMNS, *extras)
     missing = [name for name in CSV_COLUMNS if name not in header]
-    unknown = [name for name in header if name not in CSV_COLUMNS]
+    unknown = [name for name in header if name not in CSV_COLUMNS and name not in map(str.lower, extra_columns)]
     duplicated = sorted({name for name in header if header.count(name) > 1})
     problems = (("missing column", missing), ("unknown column", unknown), ("repeated column", duplicated))
     for problem, names in problems:
@@ -505,9 +516,10 @@ def from_csv(path: str | Path) -> SampledTrajectory:
             raise TrajectoryFileError(
                 f"{path}, line {header_line}: {problem}{'s' if len(names) > 1 else ''} "
                 f"{', '.join(map(repr, names))}; the header must be {','.join(CSV_COLUMNS)}"
+                + (f" and any of {','.join(extra_columns)}" if extra_columns else "")
             )
-    order = [header.index(name) for name in CSV_COLUMNS]
-    rows = np.empty((len(lines) - 1, len(CSV_COLUMNS)))
+    order = [header.index(name.lower()) for name in columns]
+    rows = np.empty((len(lines) - 1, len(columns)))
     numbers: list[int] = []
     for r, (number, row) in enumerate(lines[1:]):
         if len(row) != len(header):
@@ -518,10 +530,10 @@ def from_csv(path: str | Path) -> SampledTrajectory:
                 value = float(text)
             except ValueError:
                 raise TrajectoryFileError(
-                    f"{path}, line {number}: column {CSV_COLUMNS[c]!r} is not a number: {text!r}"
+                    f"{path}, line {number}: column {columns[c]!r} is not a number: {text!r}"
                 ) from None
             if not math.isfinite(value):
-                raise TrajectoryFileError(f"{path}, line {number}: column {CSV_COLUMNS[c]!r} is {text!r}")
+                raise TrajectoryFileError(f"{path}, line {number}: column {columns[c]!r} is {text!r}")
             rows[r, c] = value
         if rows[r, 4] <= 0.0:
             raise TrajectoryFileError(f"{path}, line {number}: d must be > 0 [m]; got {rows[r, 4]}")
@@ -537,7 +549,12 @@ def from_csv(path: str | Path) -> SampledTrajectory:
         raise TrajectoryFileError(
             f"{path}, line {numbers[-1]}: the last t must be > 0 [s]; got {rows[-1, 0]}"
         )
-    return SampledTrajectory(rows[:, 0], rows[:, 1:], name=path.stem)
+    if not extras:
+        return SampledTrajectory(rows[:, 0], rows[:, 1:], name=path.stem)
+    angle_rows = (*FORMATION_ANGLE_ROWS, *(_FORMATION_DIM + i for i, n in enumerate(extras) if n in extra_angle_columns))
+    trajectory = SampledTrajectory(rows[:, 0], rows[:, 1:], name=path.stem, angle_rows=angle_rows)
+    trajectory.parameters["columns"] = list(columns[1:])
+    return trajectory
 
 
 def to_csv(trajectory: Trajectory, path: str | Path, times: npt.ArrayLike | None = None) -> Path:

@@ -4,6 +4,11 @@
   ``compute(configuration) -> (h, J)``.
 - :class:`FormationTask` (``formation_task.py``): the paper's h = [c, d, θ, φ].
 - :class:`TaskStack` (``stack.py``): several tasks solved as one.
+- :class:`ObjectTwistTask` (``object_twist_task.py``): the grasps' twist about the segment.
+- :class:`RelativeOrientationTask` (``relative_orientation_task.py``): log(R_refᵀ R1ᵀ R2).
+- :class:`ObjectPoseTask` (``object_pose_task.py``): the object's pose beyond the formation.
+
+Tool frames: x points out of the gripper on every bundled robot (DESIGN.md §3b).
 """
 
 from __future__ import annotations
@@ -17,6 +22,10 @@ from .formation_task import (
     FormationTask,
     check_angles,
 )
+from .named import NAMED_TASKS, named_task
+from .object_pose_task import OBJECT_POSE_LABELS, ObjectPoseTask
+from .object_twist_task import ObjectTwistTask
+from .relative_orientation_task import RelativeOrientationTask
 from .stack import TaskStack
 from .task import Task
 
@@ -27,7 +36,13 @@ __all__ = [
     "FORMATION_UNITS",
     "AngleConvention",
     "FormationTask",
+    "NAMED_TASKS",
+    "OBJECT_POSE_LABELS",
+    "ObjectPoseTask",
+    "ObjectTwistTask",
+    "RelativeOrientationTask",
     "Task",
     "TaskStack",
     "check_angles",
+    "named_task",
 ]
