@@ -248,7 +248,9 @@ def _run_simulate(args: argparse.Namespace) -> int:
     return status
 
 
-def _simulate_scenario(args: argparse.Namespace) -> tuple[Robot, NumericalMethodsController, Trajectory, Task | None]:
+def _simulate_scenario(
+    args: argparse.Namespace,
+) -> tuple[Robot, NumericalMethodsController, Trajectory, Task | None]:
     """The scenario of ``simulate`` with its ``--task`` (None: the default formation task)."""
     if args.task == "formation":
         return (*scenario_from_args(args), None)

@@ -47,8 +47,10 @@ class HeldRowsTrajectory(Trajectory):
     ) -> None:
         start = np.array(start, dtype=np.float64)
         rows = tuple(int(row) for row in rows)
-        if len(rows) != trajectory.dim or len(set(rows)) != len(rows) or not all(
-            0 <= row < start.shape[0] for row in rows
+        if (
+            len(rows) != trajectory.dim
+            or len(set(rows)) != len(rows)
+            or not all(0 <= row < start.shape[0] for row in rows)
         ):
             raise InvalidParameterError(
                 f"{trajectory.dim} distinct rows in [0, {start.shape[0]}) are needed for the trajectory "

@@ -202,7 +202,12 @@ class Result:
         }
         if len(self.t) == 0:
             summary.update(
-                solver_status={}, final_error=None, max_error=None, max_speed=None, margin=None, grasp_stress=None
+                solver_status={},
+                final_error=None,
+                max_error=None,
+                max_speed=None,
+                margin=None,
+                grasp_stress=None,
             )
             summary["parameters"] = self.parameters
             return _jsonable(summary)

@@ -508,7 +508,9 @@ def from_csv(
     extras = [name for name in extra_columns if name.lower() in header]
     columns = (*CSV_COLUMNS, *extras)
     missing = [name for name in CSV_COLUMNS if name not in header]
-    unknown = [name for name in header if name not in CSV_COLUMNS and name not in map(str.lower, extra_columns)]
+    unknown = [
+        name for name in header if name not in CSV_COLUMNS and name not in map(str.lower, extra_columns)
+    ]
     duplicated = sorted({name for name in header if header.count(name) > 1})
     problems = (("missing column", missing), ("unknown column", unknown), ("repeated column", duplicated))
     for problem, names in problems:
@@ -551,7 +553,10 @@ def from_csv(
         )
     if not extras:
         return SampledTrajectory(rows[:, 0], rows[:, 1:], name=path.stem)
-    angle_rows = (*FORMATION_ANGLE_ROWS, *(_FORMATION_DIM + i for i, n in enumerate(extras) if n in extra_angle_columns))
+    angle_rows = (
+        *FORMATION_ANGLE_ROWS,
+        *(_FORMATION_DIM + i for i, n in enumerate(extras) if n in extra_angle_columns),
+    )
     trajectory = SampledTrajectory(rows[:, 0], rows[:, 1:], name=path.stem, angle_rows=angle_rows)
     trajectory.parameters["columns"] = list(columns[1:])
     return trajectory

@@ -27,6 +27,7 @@ FIGURE_NAMES = {
     "fig7_platform_speeds.png",
     "fig8_arm_speeds.png",
     "wheel_speeds.png",
+    "grasp_stress.png",
 }
 
 

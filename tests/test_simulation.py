@@ -354,7 +354,13 @@ def test_a_three_row_task_flows_through_controller_simulate_result_and_plots(rob
     assert loaded.labels == ("px", "py", "pz") and loaded.task["units"] == ["m", "m", "m"]
     np.testing.assert_array_equal(loaded.e, result.e)
     names = sorted(path.name for path in save_figures(loaded, robot, tmp_path / "figures"))
-    assert names == ["arm_speeds.png", "platform_speeds.png", "task_errors.png", "wheel_speeds.png"]
+    assert names == [
+        "arm_speeds.png",
+        "grasp_stress.png",
+        "platform_speeds.png",
+        "task_errors.png",
+        "wheel_speeds.png",
+    ]
 
 
 def test_a_stack_of_tasks_tracks_its_trajectory_with_its_angle_rows_wrapped(robot, h0):

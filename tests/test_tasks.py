@@ -4,7 +4,6 @@ formation task against the per-call API and the analytic model, and the stack of
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pytest
 from example_tasks import HeadingTask, ToolPositionTask
 
@@ -12,48 +11,59 @@ from dualmm.analytic import AnalyticModel
 from dualmm.configuration import Configuration
 from dualmm.errors import InvalidArrayError, InvalidParameterError, SingularTaskError
 from dualmm.example_robots import load_example_robot
+from dualmm.finite_differences import finite_difference_jacobian
 from dualmm.formation import Formation
-from dualmm.tasks import FormationTask, Task, TaskStack
+from dualmm.robot import YOUBOT5_URDF, load_robot
+from dualmm.tasks import (
+    FormationTask,
+    ObjectPoseTask,
+    ObjectTwistTask,
+    RelativeOrientationTask,
+    Task,
+    TaskStack,
+)
 
 
 def every_task(robot):
+    start = Configuration(robot, robot.home)
     return {
         "formation spherical": FormationTask(robot, "spherical"),
         "formation paper": FormationTask(robot, "paper"),
         "tool position": ToolPositionTask(),
         "heading": HeadingTask(robot.nv),
         "stack": TaskStack([FormationTask(robot), HeadingTask(robot.nv)]),
+        "object twist": ObjectTwistTask(robot),
+        "object twist (y axis)": ObjectTwistTask(robot, axis="y"),
+        "relative orientation": RelativeOrientationTask(robot),
+        "relative orientation (at home)": RelativeOrientationTask.at(start),
+        "object pose": ObjectPoseTask.at(start),
+        "formation + object pose": TaskStack([FormationTask(robot), ObjectPoseTask.at(start)]),
     }
 
 
-def central_difference_jacobian(robot, task: Task, q: np.ndarray, step: float = 1e-6) -> np.ndarray:
-    """(dim, nv): wrap(h(q ⊕ ε e_i) − h(q ⊖ ε e_i)) / 2ε, ⊕ = pinocchio.integrate."""
-    J = np.empty((task.dim, robot.nv))
-    for i in range(robot.nv):
-        dv = np.zeros(robot.nv)
-        dv[i] = step
-        h_plus, _ = task.compute(Configuration(robot, pin.integrate(robot.model, q, dv)))
-        h_minus, _ = task.compute(Configuration(robot, pin.integrate(robot.model, q, -dv)))
-        J[:, i] = task.difference(h_plus, h_minus) / (2 * step)
-    return J
+JACOBIAN_CONFIGURATIONS = 200  # regular random configurations per task and robot
 
 
-@pytest.mark.parametrize("robot_name", ["youbot", "pr2"])
+@pytest.mark.parametrize("robot_name", ["youbot", "youbot5", "pr2"])
 def test_every_task_jacobian_matches_central_differences(robot, robot_name):
-    robot = robot if robot_name == "youbot" else load_example_robot(robot_name)
+    """Every task class, 200 random configurations of every bundled robot, central differences on
+    the manifold (pinocchio.integrate) to 1e-6; configurations on a task's singular set are refused
+    by the task and skipped."""
+    robot = {"youbot": lambda: robot, "youbot5": lambda: load_robot(YOUBOT5_URDF)}.get(
+        robot_name, lambda: load_example_robot(robot_name)
+    )()
     rng = np.random.default_rng(0)
     for name, task in every_task(robot).items():
         checked = 0
-        while checked < 10:
-            q = robot.random_configuration(rng)
+        while checked < JACOBIAN_CONFIGURATIONS:
+            configuration = Configuration(robot, robot.random_configuration(rng))
             try:
-                h, J = task.compute(Configuration(robot, q))
+                h, J = task.compute(configuration)
+                J_fd = finite_difference_jacobian(task, configuration)
             except SingularTaskError:
-                continue  # a random q may sit near the paper convention's singular plane
+                continue  # a random q may sit near a task's singular set
             assert h.shape == (task.dim,) and J.shape == (task.dim, robot.nv), name
-            np.testing.assert_allclose(
-                J, central_difference_jacobian(robot, task, q), atol=2e-6, err_msg=name
-            )
+            np.testing.assert_allclose(J, J_fd, rtol=0, atol=1e-6, err_msg=f"{robot_name}: {name}")
             checked += 1
 
 

@@ -44,7 +44,8 @@ def named_task(name: str, robot: Robot, start: Configuration, angles: AngleConve
         return TaskStack([formation, ObjectTwistTask(robot)])
     if robot.nv < _OBJECT_POSE_ROWS:
         raise InvalidParameterError(
-            f"the object-pose task has {_OBJECT_POSE_ROWS} rows but {robot.name} has {robot.nv} velocity DOF; "
-            "use formation+twist (e.g. on the 4-DOF youBot) or a robot with a wrist roll (youbot5)"
+            f"the object-pose task has {_OBJECT_POSE_ROWS} rows but {robot.name} has {robot.nv} "
+            "velocity DOF; use formation+twist (e.g. on the 4-DOF youBot) or a robot with a wrist "
+            "roll (youbot5)"
         )
     return TaskStack([formation, ObjectPoseTask.at(start)])

@@ -76,7 +76,9 @@ def check_rotation(name: str, rotation: npt.ArrayLike) -> npt.NDArray[np.float64
     """
     matrix = as_array(name, rotation, (3, 3))
     if not np.allclose(matrix.T @ matrix, np.eye(3), atol=1e-9) or np.linalg.det(matrix) <= 0.0:
-        raise InvalidArrayError(f"{name} must be a rotation matrix (RᵀR = I, det R = +1); got {matrix.tolist()}")
+        raise InvalidArrayError(
+            f"{name} must be a rotation matrix (RᵀR = I, det R = +1); got {matrix.tolist()}"
+        )
     return matrix
 
 
