@@ -119,9 +119,10 @@ def simulate(
         The :class:`~dualmm.result.Result`, with the tools' relative pose T1⁻¹T2 in
         ``extras["tool_relative_pose"]`` (K, 7) (:mod:`dualmm.grasp`): ``status``
         ``"completed"``; ``"stopped"`` with the ``reason`` when a step failed (singular task or
-        J, infeasible problem, non-finite state or command); or ``"interrupted"`` when Ctrl-C (KeyboardInterrupt) arrived during the
-        run. A stopped or interrupted run keeps every step before, and the state where it
-        ended with v = 0 when its task value could be measured.
+        J, infeasible problem, non-finite state or command); or ``"interrupted"`` when Ctrl-C
+        (KeyboardInterrupt) arrived during the run. A stopped or interrupted run keeps every
+        step before, and the state where it ended with v = 0 when its task value could be
+        measured.
 
     Raises:
         InvalidArrayError: q0 malformed.
