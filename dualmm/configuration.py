@@ -38,7 +38,8 @@ class Configuration:
         robot: the robot.
         q: (nq,) the configuration, a read-only copy.
         p_tools: (2, 3) world positions of the tool frames (arm 1, arm 2) [m], Eq. (1).
-        R_tools: (2, 3, 3) world rotations of the tool frames.
+        R_tools: (2, 3, 3) world rotations of the tool frames; column 0, the tool's x axis,
+            points out of the gripper on every bundled robot (DESIGN.md §3b).
         J_tools: (2, 6, nv) their ``LOCAL_WORLD_ALIGNED`` frame Jacobians w.r.t. v, rows
             [linear [m/s]; angular [rad/s]].
         model, data: the robot's Pinocchio model and data, holding this configuration's joint

@@ -36,13 +36,14 @@ def images_of(notebook: nbformat.NotebookNode) -> int:
     return sum("image/png" in output.get("data", {}) for output in outputs_of(notebook))
 
 
-def test_the_four_notebooks_are_there_and_indexed():
+def test_the_notebooks_are_there_and_indexed():
     names = [path.name for path in NOTEBOOKS]
     assert names == [
         "01_paper_reproduction.ipynb",
         "02_jacobians.ipynb",
         "03_solvers_and_limits.ipynb",
         "04_other_robots.ipynb",
+        "06_object_pose.ipynb",
     ]
     index = (NOTEBOOK_DIR / "README.md").read_text(encoding="utf-8")
     for name in names:
