@@ -2,7 +2,7 @@
 
 A rigid object held in two rigid grasps forces the relative pose T1⁻¹T2 of the tool frames to stay
 what it was when the object was grasped; whatever it does instead, the object has to absorb. Every
-run records it (:class:`RelativePoseRecorder`, the ``tool_relative_pose`` series of
+run records it (:func:`relative_pose_series`, the ``tool_relative_pose`` series of
 :class:`~dualmm.result.Result`), and :func:`grasp_stress` summarises its largest deviation.
 
 With t(k) = R1ᵀ(p2 − p1) tool 2's position in tool 1's frame [m], R(k) = R1ᵀR2 the relative
@@ -19,16 +19,18 @@ rotation, s0 = t(0)/|t(0)| and Δt = t(k) − t(0)::
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from .configuration import Configuration
 from .tasks.relative_orientation_task import log_rotation
 
-__all__ = ["DEVIATIONS", "TOOL_RELATIVE_POSE", "RelativePoseRecorder", "grasp_deviation", "grasp_stress"]
+if TYPE_CHECKING:
+    from .robot import Robot
+
+__all__ = ["DEVIATIONS", "TOOL_RELATIVE_POSE", "grasp_deviation", "grasp_stress", "relative_pose_series"]
 
 TOOL_RELATIVE_POSE = "tool_relative_pose"
 """Name of the (K, 7) series [t (3) [m], quaternion (x, y, z, w)] of T1⁻¹T2 in a Result's extras
@@ -38,27 +40,19 @@ DEVIATIONS = {"along": "m", "across": "m", "rotation": "rad", "twist": "rad", "b
 """The deviations of :func:`grasp_deviation` with their units."""
 
 
-class RelativePoseRecorder:
-    """Records T1⁻¹T2 at each step of a run of ``rows`` steps (the loop's preallocated rows)."""
+def relative_pose_series(robot: Robot, Q: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """(K, 7) T1⁻¹T2 = [t (3) [m], quaternion (x, y, z, w)] at K configurations Q (K, nq).
 
-    def __init__(self, rows: int) -> None:
-        self._rotations = np.empty((rows, 3, 3))
-        self._translations = np.empty((rows, 3))
-
-    def record(self, k: int, configuration: Configuration) -> None:
-        """Row k from the configuration's tool placements (no new kinematics)."""
-        R1, R2 = configuration.R_tools
-        p1, p2 = configuration.p_tools
-        self._rotations[k] = R1.T @ R2
-        self._translations[k] = R1.T @ (p2 - p1)
-
-    def records(self, rows: int) -> dict[str, npt.NDArray[np.float64]]:
-        """``{TOOL_RELATIVE_POSE: (rows, 7)}`` of the first ``rows`` recorded rows."""
-        pose = np.empty((rows, 7))
-        pose[:, :3] = self._translations[:rows]
-        for k in range(rows):
-            pose[k, 3:] = pin.Quaternion(self._rotations[k]).coeffs()  # (x, y, z, w)
-        return {TOOL_RELATIVE_POSE: pose}
+    Computed once after a run from its recorded configurations (forward kinematics of the two tool
+    frames a row), so the loop, compiled or not, is untouched.
+    """
+    model, data = robot.model, robot.data
+    pose = np.empty((Q.shape[0], 7))
+    for k, q in enumerate(Q):
+        pin.forwardKinematics(model, data, q)
+        placement1, placement2 = (pin.updateFramePlacement(model, data, f) for f in robot.tool_frame_ids)
+        pose[k] = pin.SE3ToXYZQUAT(placement1.actInv(placement2))
+    return pose
 
 
 def grasp_deviation(pose: npt.ArrayLike) -> dict[str, npt.NDArray[np.float64]]:

@@ -22,6 +22,7 @@ import numpy.typing as npt
 
 from .errors import InvalidParameterError, SimulationError
 from .grasp import TOOL_RELATIVE_POSE, grasp_stress
+from .plants.internal_peaks import internal_peaks
 from .tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS, FORMATION_UNITS
 
 __all__ = ["ARRAYS", "FORMAT", "STATUSES", "Result"]
@@ -190,7 +191,11 @@ class Result:
         ``grasp_stress`` — the largest drift of the tools' relative pose from the start
         (:func:`dualmm.grasp.grasp_stress`: translation ``along`` and ``across`` the segment [m],
         ``rotation``, ``twist``, ``bending`` [rad]; None for a record without
-        ``extras["tool_relative_pose"]``); ``parameters``. Errors and speeds are None for an empty run.
+        ``extras["tool_relative_pose"]``); ``parameters``; ``internal`` (only for a run with an
+        internal wrench, e.g. on the MuJoCo
+        plant): ``peak_force`` [N], ``peak_moment`` [N·m], ``peak_squeeze``, ``peak_twist`` …
+        (:func:`dualmm.plants.internal_peaks.internal_peaks`). Errors and speeds are None for an
+        empty run.
         """
         summary: dict[str, Any] = {
             "status": self.status,
@@ -241,6 +246,9 @@ class Result:
         summary["margin"] = margin
         pose = self.extras.get(TOOL_RELATIVE_POSE)
         summary["grasp_stress"] = None if pose is None else grasp_stress(pose)
+        internal = internal_peaks(self.extras, self.t)
+        if internal is not None:
+            summary["internal"] = internal
         summary["parameters"] = self.parameters
         return _jsonable(summary)
 

@@ -43,6 +43,7 @@ def test_the_notebooks_are_there_and_indexed():
         "02_jacobians.ipynb",
         "03_solvers_and_limits.ipynb",
         "04_other_robots.ipynb",
+        "05_mujoco_internal_stress.ipynb",
         "06_object_pose.ipynb",
     ]
     index = (NOTEBOOK_DIR / "README.md").read_text(encoding="utf-8")
