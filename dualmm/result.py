@@ -191,11 +191,11 @@ class Result:
         ``grasp_stress`` — the largest drift of the tools' relative pose from the start
         (:func:`dualmm.grasp.grasp_stress`: translation ``along`` and ``across`` the segment [m],
         ``rotation``, ``twist``, ``bending`` [rad]; None for a record without
-        ``extras["tool_relative_pose"]``); ``parameters``; ``internal`` (only for a run with an
-        internal wrench, e.g. on the MuJoCo
-        plant): ``peak_force`` [N], ``peak_moment`` [N·m], ``peak_squeeze``, ``peak_twist`` …
-        (:func:`dualmm.plants.internal_peaks.internal_peaks`). Errors and speeds are None for an
-        empty run.
+        ``extras["tool_relative_pose"]``); ``internal`` (only for a run with an internal wrench,
+        e.g. on the MuJoCo plant): ``peak_force`` [N], ``peak_moment`` [N·m], ``peak_squeeze``,
+        ``peak_twist`` … (:func:`dualmm.plants.internal_peaks.internal_peaks`).
+        ``collisions`` for a run through a scene (per pair class ``min_distance`` [m], ``kept``:
+        :mod:`dualmm.collision_run`); ``parameters``. Errors and speeds are None for an empty run.
         """
         summary: dict[str, Any] = {
             "status": self.status,
@@ -249,6 +249,8 @@ class Result:
         internal = internal_peaks(self.extras, self.t)
         if internal is not None:
             summary["internal"] = internal
+        if "collisions" in self.limits:  # a run through a scene (dualmm.collision_run)
+            summary["collisions"] = self.limits["collisions"]
         summary["parameters"] = self.parameters
         return _jsonable(summary)
 

@@ -4,6 +4,8 @@
 - :class:`Limit` (``limit.py``): the interface, ``compute(configuration, dt) -> VelocityBounds``.
 - :class:`JointPositionLimit`, :class:`JointVelocityLimit`, :class:`PlatformVelocityLimit`,
   :class:`WheelSpeedLimit`: the robot's joint, platform and mecanum wheel limits.
+- :class:`CollisionAvoidanceLimit`: velocity-damper rows keeping the arms, the platform, the
+  carried object and the scene's obstacles apart (coal distances).
 - :func:`default_limits`: all of them that apply to a robot.
 """
 
@@ -11,6 +13,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from .collision_avoidance import CollisionAvoidanceLimit
 from .joint_position import JointPositionLimit
 from .joint_velocity import JointVelocityLimit
 from .limit import Limit
@@ -22,6 +25,7 @@ if TYPE_CHECKING:
     from ..robot import Robot
 
 __all__ = [
+    "CollisionAvoidanceLimit",
     "JointPositionLimit",
     "JointVelocityLimit",
     "Limit",
