@@ -12,6 +12,7 @@ STEP_OVER_BARE_GOAL = 6.0  # the public per-call min_norm step ≤ 6× the bare 
 SIMULATE_OVER_BARE_GOAL = 3.0  # simulate's min_norm step, logging included, ≤ 3× the bare calls
 MIN_NORM_OVER_PINK_GOAL = 0.05  # simulate's min_norm step ≤ 0.05× pink's step
 QP_OVER_PINK_GOAL = 0.25  # simulate's qp step, bounds active (the fast scenario), ≤ 0.25× pink's
+REFINEMENT_OVER_PLAIN_GOAL = 1.5  # one Gauss–Newton correction ≤ 1.5× the plain step (issue 18)
 SIMULATION_GROWTH_GOAL = 1.5  # per-step time, longest run over shortest: flat within the machine's noise
 
 
@@ -56,6 +57,11 @@ def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
         "simulate qp step / pink step, bounds active (fast scenario)",
         results["peer_pink"]["over_pink"]["simulate_qp_fast"],
         QP_OVER_PINK_GOAL,
+    )
+    add(
+        "one refinement / plain step (Pinocchio + solve)",
+        results["refinement"]["per_refinement_over_plain"]["1"],
+        REFINEMENT_OVER_PLAIN_GOAL,
     )
     add(
         "simulate per-step time, longest / shortest run",
@@ -118,6 +124,14 @@ def table(results: dict[str, Any]) -> str:
     for scenario, key in (("paper", "qp_statuses"), ("fast", "qp_statuses_fast")):
         counts = ", ".join(f"{status} {n}" for status, n in sorted(peer[key].items()))
         lines.append(f"| peer | qp statuses, {scenario} scenario | {counts} |")
+    refine = results["refinement"]
+    for name, timing in refine["per_step"].items():
+        lines.append(
+            f"| refinement ({refine['steps']} steps) | {name} | {_us(timing)}; "
+            f"max |e(k+1) − W e(k)| {refine['law_residual'][name]:.1e} |"
+        )
+    for n, ratio in refine["per_refinement_over_plain"].items():
+        lines.append(f"| refinement | one of {n} corrections / plain step | ×{ratio:.2f} |")
     sim = results["simulation"]
     for name, timing in sim["per_step"].items():
         lines.append(

@@ -191,9 +191,12 @@ class Result:
         ``grasp_stress`` — the largest drift of the tools' relative pose from the start
         (:func:`dualmm.grasp.grasp_stress`: translation ``along`` and ``across`` the segment [m],
         ``rotation``, ``twist``, ``bending`` [rad]; None for a record without
-        ``extras["tool_relative_pose"]``); ``internal`` (only for a run with an internal wrench,
-        e.g. on the MuJoCo plant): ``peak_force`` [N], ``peak_moment`` [N·m], ``peak_squeeze``,
-        ``peak_twist`` … (:func:`dualmm.plants.internal_peaks.internal_peaks`).
+        ``extras["tool_relative_pose"]``);
+        ``max_law_residual`` (when ``extras`` has ``law_residual``: the largest
+        max_i |e_i(k+1) − W_i e_i(k)| over the periods, in the task rows' units);
+        ``internal`` (only for a run with an internal wrench, e.g. on the MuJoCo
+        plant): ``peak_force`` [N], ``peak_moment`` [N·m], ``peak_squeeze``, ``peak_twist`` …
+        (:func:`dualmm.plants.internal_peaks.internal_peaks`).
         ``collisions`` for a run through a scene (per pair class ``min_distance`` [m], ``kept``:
         :mod:`dualmm.collision_run`); ``parameters``. Errors and speeds are None for an empty run.
         """
@@ -246,6 +249,10 @@ class Result:
         summary["margin"] = margin
         pose = self.extras.get(TOOL_RELATIVE_POSE)
         summary["grasp_stress"] = None if pose is None else grasp_stress(pose)
+        if "law_residual" in self.extras:  # the law e(k+1) = W e(k) (Eq. (8)), its worst period
+            residual = np.asarray(self.extras["law_residual"], dtype=np.float64)
+            finite = residual[np.isfinite(residual)]
+            summary["max_law_residual"] = float(finite.max()) if finite.size else None
         internal = internal_peaks(self.extras, self.t)
         if internal is not None:
             summary["internal"] = internal

@@ -28,6 +28,7 @@ FIGURE_NAMES = {
     "fig8_arm_speeds.png",
     "wheel_speeds.png",
     "grasp_stress.png",
+    "law_residual.png",
 }
 
 

@@ -88,6 +88,19 @@ def test_the_full_relative_pose_is_held_on_the_paper_scenario_of_the_5dof_youbot
     assert_every_limit_kept(result)
 
 
+def test_with_refinement_the_full_relative_pose_is_held_over_the_whole_paper_run(youbot5):
+    """Two Gauss–Newton corrections a period (issue 18) remove the start transient's shear."""
+    start = Configuration(youbot5, youbot5.home)
+    task = TaskStack([FormationTask(youbot5), ObjectPoseTask.at(start)])
+    controller = NumericalMethodsController(PERIOD, GAIN, solver="qp", refine=2)
+    result = simulate(youbot5, controller, paper(home_formation(youbot5)), task=task, duration=31.0)
+    assert result.completed, result.reason
+    deviation = grasp_deviation(result.extras[TOOL_RELATIVE_POSE])
+    assert np.hypot(deviation["along"], deviation["across"]).max() <= 1e-6
+    assert deviation["rotation"].max() <= 1e-6
+    assert_every_limit_kept(result)
+
+
 def test_the_full_relative_pose_is_held_over_the_whole_run_when_the_object_starts_unturned(youbot5):
     start = Configuration(youbot5, youbot5.home)
     task = TaskStack([FormationTask(youbot5), ObjectPoseTask.at(start)])
