@@ -17,6 +17,7 @@ import pinocchio as pin
 from matplotlib.figure import Figure
 
 from .collision_run import recorded_scene
+from .grasp import TOOL_RELATIVE_POSE, grasp_deviation
 from .refinement import law_residual
 from .tasks.formation_task import FORMATION_LABELS
 
@@ -27,6 +28,7 @@ __all__ = [
     "draw_obstacles",
     "plot_actuator_torques",
     "plot_arm_speeds",
+    "plot_grasp_stress",
     "plot_internal_wrench",
     "plot_paths",
     "plot_platform_speeds",
@@ -381,6 +383,26 @@ def plot_wheel_speeds(result: Any, robot: Any | None = None) -> Figure:
     return figure
 
 
+def plot_grasp_stress(result: Any) -> Figure:
+    """What a rigidly grasped object would absorb: the drift of the tools' relative pose T1⁻¹T2
+    from the start (:func:`dualmm.grasp.grasp_deviation`), translation along and across the segment
+    [m] and rotation, twist, bending [rad], over time. Needs ``result.extras["tool_relative_pose"]``.
+    """
+    figure = Figure(figsize=(8.0, 5.5), dpi=_DPI, layout="constrained")
+    ax_translation, ax_rotation = _time_axes(figure, 2)
+    t, deviation = np.asarray(result.t), grasp_deviation(result.extras[TOOL_RELATIVE_POSE])
+    ax_translation.plot(t, deviation["along"], color=_COLORS[0], label="along the segment")
+    ax_translation.plot(t, deviation["across"], color=_COLORS[1], label="across")
+    ax_translation.set_ylabel("relative translation drift [m]")
+    for n, name in enumerate(("rotation", "twist", "bending")):
+        ax_rotation.plot(t, deviation[name], color=_COLORS[n + 1], label=name)
+    ax_rotation.set_ylabel("relative rotation drift [rad]")
+    for ax in (ax_translation, ax_rotation):
+        ax.legend(fontsize="small")
+    ax_translation.set_title("Grasp stress: the tools' relative pose since the start")
+    return figure
+
+
 def plot_internal_wrench(result: Any) -> Figure:
     """The internal force f_I [N] and moment m_I [N·m] in the carried object over time, world frame.
 
@@ -473,7 +495,8 @@ recorded them (the MuJoCo plant)."""
 
 def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
     """Write every figure of :data:`FIGURES` (of :data:`GENERIC_FIGURES` for a task other than the
-    formation), and those of :data:`PLANT_FIGURES` whose records the run has, as
+    formation), ``grasp_stress`` when the result records the tools' relative pose, and those of
+    :data:`PLANT_FIGURES` whose records the run has, as
     ``out_dir/<name>.png``; returns the paths.
 
     The folder is created if needed.
@@ -486,6 +509,8 @@ def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
     plant_figures = {
         name: build for name, (needs, build) in PLANT_FIGURES.items() if set(needs) <= set(extras)
     }
+    if TOOL_RELATIVE_POSE in extras:
+        figures = {**figures, "grasp_stress": lambda result, robot: plot_grasp_stress(result)}
     for name, build in {**figures, **plant_figures}.items():
         path = out_dir / f"{name}.png"
         build(result, robot).savefig(path, bbox_inches="tight")
