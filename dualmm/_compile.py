@@ -23,7 +23,7 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["all_finite", "compiled"]
+__all__ = ["all_finite", "all_finite_pair", "compiled"]
 
 Function = TypeVar("Function", bound=Callable[..., Any])
 
@@ -46,3 +46,9 @@ def all_finite(flat: npt.NDArray[np.float64]) -> bool:
         if not math.isfinite(value):
             return False
     return True
+
+
+@compiled
+def all_finite_pair(first: npt.NDArray[np.float64], second: npt.NDArray[np.float64]) -> bool:
+    """Whether every entry of both 1-D arrays is finite: one compiled pass over two arrays."""
+    return all_finite(first) and all_finite(second)

@@ -8,10 +8,11 @@ controller of Eq. (10) whose solver declares a minimum-norm right inverse
 loop of seams otherwise. Per step Python calls ``pinocchio.computeJointJacobians`` and this kernel.
 The kernel reads the tools' frame Jacobians from ``data.J`` (the joint Jacobians in the world
 frame; the columns of each tool's support only) shifted to the tool point,
-``J_lin = J_lin,world + ω × p`` (what ``getFrameJacobian(..., LOCAL_WORLD_ALIGNED)`` computes),
+``J_lin = J_lin,world + ω × p`` (what ``getFrameJacobian(..., LOCAL_WORLD_ALIGNED)`` computes,
+:mod:`dualmm._tool_kinematics`),
 runs the same formation, Eq. (10) and Cholesky kernels as the seams, and integrates with
 :func:`dualmm.plants.ideal.integrate_into` (Pinocchio's arithmetic). The singularity test of
-Eq. (11) is certified from the Cholesky factor (:func:`dualmm.solvers._kernels.certainly_regular`);
+Eq. (11) is certified from the Cholesky factor (:func:`dualmm.solvers._kernels.certified_minimum_norm`);
 σ_min itself is computed only when that proof fails.
 """
 
@@ -24,16 +25,11 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from ._compile import compiled
+from ._tool_kinematics import ToolKinematics, tool_point_jacobian_into
 from .controller import _task_velocity_kernel
 from .plants.ideal import integrate_into, joint_table
 from .robot import UNIT_COMPLEX_TOLERANCE, Robot, configuration_error
-from .solvers._kernels import (
-    certainly_regular,
-    cholesky,
-    cholesky_solve,
-    gram_kernel,
-    smallest_singular_value_kernel,
-)
+from .solvers._kernels import certified_minimum_norm
 from .tasks._formation_kernels import AngleConvention, convention_code, task_into, verdict
 
 __all__ = [
@@ -104,18 +100,7 @@ def _step(
     y = work[base + 93 : base + 99]
     for tool in range(2):
         t, R = (t1, R1) if tool == 0 else (t2, R2)  # the placement of the tool's parent joint
-        offset, p = offsets[tool], points[tool]
-        for i in range(3):
-            p[i] = R[i, 0] * offset[0] + R[i, 1] * offset[1] + R[i, 2] * offset[2] + t[i]
-        for j in range(nv):
-            if support[tool, j] == 0.0:
-                for i in range(3):
-                    J_tools[tool, i, j] = 0.0
-                continue
-            wx, wy, wz = J_world[3, j], J_world[4, j], J_world[5, j]
-            J_tools[tool, 0, j] = J_world[0, j] - (p[1] * wz - p[2] * wy)
-            J_tools[tool, 1, j] = J_world[1, j] - (p[2] * wx - p[0] * wz)
-            J_tools[tool, 2, j] = J_world[2, j] - (p[0] * wy - p[1] * wx)
+        tool_point_jacobian_into(J_world, t, R, offsets[tool], support[tool], points[tool], J_tools[tool])
     state[0], state[1], state[2], state[3], state[4], state[5] = 0.0, np.inf, 0.0, np.inf, 0.0, np.inf
     h = H[k]
     task_into(points[0], points[1], J_tools[0], J_tools[1], convention, state, grad, h, J)
@@ -123,13 +108,12 @@ def _step(
     if code != 0:
         return SINGULAR_FORMATION, code, value
     _task_velocity_kernel(h, HD[k], HD[k + 1], _ANGLE_ROWS, period, rates, b)
-    gram_kernel(J, weights_inverse, weighted, G)
-    if not (cholesky(G, L) and certainly_regular(L, threshold)):
-        sigma_min = smallest_singular_value_kernel(G)
-        if sigma_min < threshold or not cholesky(G, L):
-            return SINGULAR_JACOBIAN, 0, sigma_min
     v = V[k]
-    cholesky_solve(J, L, b, weights_inverse, weighted, weights_inverse, False, y, v)  # no secondary
+    solved, sigma_min = certified_minimum_norm(
+        J, b, weights_inverse, weighted, weights_inverse, False, threshold, G, L, y, v
+    )  # no secondary
+    if not solved:
+        return SINGULAR_JACOBIAN, 0, sigma_min
     for i in range(nv):
         if not math.isfinite(v[i]):
             return NOT_FINITE_COMMAND, 0, 0.0
@@ -168,21 +152,15 @@ class FusedStep:
     ) -> None:
         model, data = robot.model, robot.data
         self.model, self.data, self.Q = model, data, Q
-        frames = robot.tool_frame_ids
-        joints = [model.frames[frame].parentJoint for frame in frames]
-        support = np.zeros((2, model.nv))
-        for tool, joint in enumerate(joints):
-            while joint > 0:  # the joints from the root to the tool's parent move it
-                joint_model = model.joints[joint]
-                support[tool, joint_model.idx_v : joint_model.idx_v + joint_model.nv] = 1.0
-                joint = model.parents[joint]
+        tools = ToolKinematics(robot)
+        (t1, R1), (t2, R2) = tools.parent_placements
         scalars = [period, threshold, convention_code(angles), weights_inverse is not None, euler]
         constants = np.concatenate(
             [
                 scalars,
-                np.concatenate([model.frames[frame].placement.translation for frame in frames]),
+                tools.offsets.ravel(),
                 rates,
-                support.ravel(),
+                tools.supports.ravel(),
                 np.zeros(0) if weights_inverse is None else weights_inverse,
             ]
         )
@@ -194,10 +172,10 @@ class FusedStep:
             H,
             HD,
             data.J,
-            data.oMi[joints[0]].translation,
-            data.oMi[joints[0]].rotation,
-            data.oMi[joints[1]].translation,
-            data.oMi[joints[1]].rotation,
+            t1,
+            R1,
+            t2,
+            R2,
             constants,
             joint_table(robot),
             robot.unit_pairs,

@@ -13,6 +13,7 @@ Nothing downstream re-checks q or recomputes kinematics.
 
 from __future__ import annotations
 
+import weakref
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -20,6 +21,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 if TYPE_CHECKING:
+    from ._tool_kinematics import ToolKinematics
     from .robot import Robot
 
 __all__ = ["Configuration"]
@@ -42,9 +44,9 @@ class Configuration:
         J_tools: (2, 6, nv) their ``LOCAL_WORLD_ALIGNED`` frame Jacobians w.r.t. v, rows
             [linear [m/s]; angular [rad/s]].
         model, data: the robot's Pinocchio model and data, holding this configuration's joint
-            placements (``data.oMi``), the tools' frame placements (``data.oMf``) and the joint
-            Jacobians (``data.J``): valid until the next Configuration of the same robot is built
-            (the robot has one ``pinocchio.Data``).
+            placements (``data.oMi``) and the joint Jacobians (``data.J``): valid until the next
+            Configuration of the same robot is built (the robot has one ``pinocchio.Data``).
+            ``data.oMf`` is not updated (:meth:`frame_placement` places a frame).
 
     Raises:
         InvalidArrayError: q of the wrong shape, non-finite, or with a [cos, sin] pair off the
@@ -54,23 +56,16 @@ class Configuration:
     __slots__ = ("J_tools", "R_tools", "data", "model", "p_tools", "q", "robot")
 
     def __init__(self, robot: Robot, q: npt.ArrayLike) -> None:
-        q = robot.check_configuration(q).copy()
-        q.setflags(write=False)
-        model, data = robot.model, robot.data
-        pin.computeJointJacobians(model, data, q)  # also the joint placements data.oMi
-        J_tools = np.empty((2, 6, model.nv))
-        p_tools = np.empty((2, 3))
-        R_tools = np.empty((2, 3, 3))
-        for i, (frame_id, (translation, rotation)) in enumerate(
-            zip(robot.tool_frame_ids, robot.tool_placement_views)
-        ):
-            # getFrameJacobian places its frame (data.oMf[frame_id], whose views these are) on the way
-            J_tools[i] = pin.getFrameJacobian(model, data, frame_id, _LWA)
-            p_tools[i] = translation
-            R_tools[i] = rotation
-        for array in (J_tools, p_tools, R_tools):
+        tools = _TOOLS.get(robot) or _tool_kinematics(robot)
+        if not (q.__class__ is np.ndarray and q.dtype == np.float64 and q.shape == tools.q_shape):  # type: ignore[union-attr]
+            q = robot.check_configuration(q)  # converts, or raises naming the culprit
+        q = q.copy()  # type: ignore[union-attr]
+        J_tools, p_tools, R_tools = np.empty(tools.J_shape), np.empty((2, 3)), np.empty((2, 3, 3))
+        if tools.compute(q, p_tools, R_tools, J_tools)[0]:
+            robot.check_configuration(q)  # raises, naming the entry
+        for array in (q, J_tools, p_tools, R_tools):
             array.setflags(write=False)
-        self.robot, self.q, self.model, self.data = robot, q, model, data
+        self.robot, self.q, self.model, self.data = robot, q, robot.model, robot.data
         self.p_tools, self.R_tools, self.J_tools = p_tools, R_tools, J_tools
 
     def frame_placement(self, frame: int | str) -> pin.SE3:
@@ -95,3 +90,16 @@ class Configuration:
 
     def __repr__(self) -> str:
         return f"Configuration(robot={self.robot.name!r}, q={np.array2string(self.q, precision=4)})"
+
+
+_TOOLS: weakref.WeakKeyDictionary[Robot, ToolKinematics] = weakref.WeakKeyDictionary()
+
+
+def _tool_kinematics(robot: Robot) -> ToolKinematics:
+    """The robot's :class:`~dualmm._tool_kinematics.ToolKinematics`, built on its first Configuration."""
+    tools = _TOOLS.get(robot)
+    if tools is None:  # the first Configuration of this robot
+        from ._tool_kinematics import ToolKinematics  # imports robot.py, which imports this module
+
+        tools = _TOOLS[robot] = ToolKinematics(robot)
+    return tools

@@ -169,13 +169,14 @@ class NumericalMethodsController:
         m = h.shape[0]
         hd_now, hd_next = _vector("hd_now", hd_now, m), _vector("hd_next", hd_next, m)
         jacobian = _rows(J, m)
-        rows = _angle_rows(angle_rows, m)
+        rows = _FORMATION_ROWS if angle_rows is FORMATION_ANGLE_ROWS and m > 5 else _angle_rows(angle_rows, m)
         b = np.empty(m)
-        culprit = _checked_task_velocity(jacobian, h, hd_now, hd_next, rows, self.period, self._rates(m), b)
+        culprit = _checked_task_velocity(h, hd_now, hd_next, rows, self.period, self._rates(m), b)
         if culprit:  # name the first non-finite input and its entry
-            name, value = (("J", jacobian), ("h", h), ("hd_now", hd_now), ("hd_next", hd_next))[culprit - 1]
+            name, value = (("h", h), ("hd_now", hd_now), ("hd_next", hd_next))[culprit - 1]
             raise not_finite(name, value)
-        # secondary: converted and checked ((nv,), finite) by the problem's constructor
+        # J and b: checked finite by the problem's constructor, in one pass; secondary: converted and
+        # checked ((nv,), finite) there too
         return VelocityProblem(jacobian, b, bounds, cast("npt.NDArray[np.float64] | None", secondary))
 
     def solve(self, problem: VelocityProblem) -> VelocitySolution:
@@ -198,12 +199,13 @@ class NumericalMethodsController:
         secondary: npt.ArrayLike | None = None,
         angle_rows: npt.ArrayLike = FORMATION_ANGLE_ROWS,
     ) -> npt.NDArray[np.float64]:
-        """v(k) (nv,) = [u_l, u_m, ω, q̇...] for one control period: :meth:`build` then :meth:`solve`.
+        """v(k) (nv,) = [u_l, u_m, ω, q̇...] for one control period: :meth:`build`, then the solver's
+        velocity (``Solver.velocity``: the v of :meth:`solve`, bit for bit, without the record).
 
         Raises:
             As :meth:`build` and :meth:`solve`.
         """
-        return self.solver.solve(self.build(h, J, hd_now, hd_next, bounds, secondary, angle_rows)).v
+        return self.solver.velocity(self.build(h, J, hd_now, hd_next, bounds, secondary, angle_rows))
 
     def step(
         self,
@@ -264,7 +266,6 @@ def _task_velocity_kernel(
 
 @compiled
 def _checked_task_velocity(
-    J: npt.NDArray[np.float64],
     h: npt.NDArray[np.float64],
     hd_now: npt.NDArray[np.float64],
     hd_next: npt.NDArray[np.float64],
@@ -273,13 +274,9 @@ def _checked_task_velocity(
     gains_over_period: npt.NDArray[np.float64],
     b: npt.NDArray[np.float64],
 ) -> int:
-    """b of Eq. (10) into ``b`` (:func:`_task_velocity_kernel`) after checking that J, h, hd(k),
-    hd(k+1) are finite: 0, or 1, 2, 3, 4 for the first of them that is not (b then unset)."""
-    for i in range(J.shape[0]):
-        for j in range(J.shape[1]):
-            if not math.isfinite(J[i, j]):
-                return 1
-    for code, vector in ((2, h), (3, hd_now), (4, hd_next)):
+    """b of Eq. (10) into ``b`` (:func:`_task_velocity_kernel`) after checking that h, hd(k),
+    hd(k+1) are finite: 0, or 1, 2, 3 for the first of them that is not (b then unset)."""
+    for code, vector in ((1, h), (2, hd_now), (3, hd_next)):
         for i in range(vector.shape[0]):
             if not math.isfinite(vector[i]):
                 return code
@@ -289,6 +286,9 @@ def _checked_task_velocity(
 
 def _vector(name: str, value: Any, m: int | None = None) -> npt.NDArray[np.float64]:
     """``value`` as a float64 vector (of length m if given); finiteness is checked by the caller."""
+    if value.__class__ is np.ndarray and value.dtype == np.float64 and value.ndim == 1:
+        if m is None or value.shape[0] == m:
+            return value  # type: ignore[no-any-return]
     try:
         array = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -334,6 +334,8 @@ def _gains(gains: Any) -> npt.NDArray[np.float64]:
 
 def _rows(value: Any, m: int) -> npt.NDArray[np.float64]:
     """``value`` as a float64 (m, nv) array; the problem's constructor checks that it is finite."""
+    if value.__class__ is np.ndarray and value.dtype == np.float64 and value.ndim == 2 and value.shape[0] == m:
+        return value  # type: ignore[no-any-return]
     try:
         array = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:

@@ -35,7 +35,7 @@ from .configuration import Configuration
 from .errors import InvalidArrayError, InvalidParameterError, UnknownFrameError, URDFError
 from .limits import VelocityBounds, default_limits
 from .mecanum import YOUBOT_BASE, MecanumBase
-from .plants.ideal import check_integrator, integrate
+from .plants.ideal import INTEGRATORS, check_integrator, integrate, integrate_into, joint_table
 from .robot_spec import BASE_KINDS, RobotSpec, ToolFrame
 from .urdf import Mimic, MissingMeshError, build_models, check_meshes, read_urdf
 
@@ -172,6 +172,7 @@ class Robot:
         self._unit_pairs = np.array([2, *(j.idx_q for j in self._joints if j.continuous)], dtype=np.int64)
         self._bounded_lower = self._lower[self._bounded]
         self._bounded_upper = self._upper[self._bounded]
+        self._integration_joints = joint_table(self)  # for the compiled integrate
         self.home = self._default_home()
         if home is not None:
             self.home = self.configuration(**home)  # built on the default home
@@ -340,6 +341,21 @@ class Robot:
             InvalidArrayError: q or v of the wrong shape or non-finite.
             InvalidParameterError: dt not finite and > 0, or an unknown method.
         """
+        if (  # float64 arrays of the right shapes, a valid dt and method: one compiled pass
+            q.__class__ is np.ndarray
+            and v.__class__ is np.ndarray
+            and q.dtype == v.dtype == np.float64  # type: ignore[union-attr]
+            and q.shape == (self.nq,)  # type: ignore[union-attr]
+            and v.shape == (self.nv,)  # type: ignore[union-attr]
+            and dt.__class__ is float
+            and 0.0 < dt < math.inf
+            and method in INTEGRATORS
+        ):
+            q_next = np.empty(self.nq)
+            if _checked_integration(
+                q, self._unit_pairs, v, dt, method == "euler", self._integration_joints, q_next
+            ):
+                return q_next
         q = self.check_configuration(q)
         v = as_array("v", v, (self.nv,))
         dt = positive_finite("dt", dt)
@@ -559,6 +575,28 @@ def configuration_error(
         if abs(q[i] * q[i] + q[i + 1] * q[i + 1] - 1.0) > tolerance:
             return _OFF_CIRCLE, i
     return 0, 0
+
+
+@compiled
+def _checked_integration(
+    q: npt.NDArray[np.float64],
+    pair_starts: npt.NDArray[np.int64],
+    v: npt.NDArray[np.float64],
+    dt: float,
+    euler: bool,
+    joints: npt.NDArray[np.int64],
+    out: npt.NDArray[np.float64],
+) -> bool:
+    """The checks of :meth:`Robot.integrate` on q (:func:`configuration_error`) and v (finite), then
+    :func:`dualmm.plants.ideal.integrate_into` into ``out`` (the bits of ``pinocchio.integrate``);
+    False, ``out`` unset, when q or v fails its check."""
+    if configuration_error(q, pair_starts, UNIT_COMPLEX_TOLERANCE)[0] != 0:
+        return False
+    for i in range(v.shape[0]):
+        if not math.isfinite(v[i]):
+            return False
+    integrate_into(q, v, dt, euler, joints, out)
+    return True
 
 
 def load_robot_from_spec(spec: RobotSpec | Mapping[str, Any], *, visuals: bool | None = None) -> Robot:

@@ -17,8 +17,10 @@ from .._compile import compiled
 
 __all__ = [
     "gram",
+    "certified_minimum_norm",
     "least_squares_cost",
     "minimum_norm",
+    "minimum_norm_velocity",
     "residual_norm",
     "right_inverse",
     "smallest_singular_value",
@@ -176,6 +178,35 @@ def _minimum_norm(
 
 
 @compiled
+def certified_minimum_norm(
+    J: FloatArray,
+    b: FloatArray,
+    inverse: FloatArray,
+    weighted: bool,
+    secondary: FloatArray,
+    has_secondary: bool,
+    threshold: float,
+    G: FloatArray,
+    L: FloatArray,
+    y: FloatArray,
+    v: FloatArray,
+) -> tuple[bool, float]:
+    """v = v0 + M⁻¹Jᵀ G⁻¹ (b − J v0), G = J M⁻¹Jᵀ, into ``v`` when σ_min(J M^(-1/2)) ≥ threshold:
+    (solved, σ_min). The test is first certified from the Cholesky factor
+    (:func:`certainly_regular`); σ_min is computed (LAPACK) only when that proof fails, else NaN is
+    returned in its place. G, L (m, m) and y (m,) are workspace; v is the same, bit for bit, as
+    :func:`_minimum_norm`'s."""
+    gram_kernel(J, inverse, weighted, G)
+    sigma_min = math.nan
+    if not (cholesky(G, L) and certainly_regular(L, threshold)):
+        sigma_min = smallest_singular_value_kernel(G)
+        if sigma_min < threshold or not cholesky(G, L):
+            return False, sigma_min
+    cholesky_solve(J, L, b, inverse, weighted, secondary, has_secondary, y, v)
+    return True, sigma_min
+
+
+@compiled
 def _least_squares_cost(
     J: FloatArray,
     b: FloatArray,
@@ -297,6 +328,35 @@ def minimum_norm(
         v,
     )
     return (v if solved else None), sigma_min
+
+
+def minimum_norm_velocity(
+    *,
+    J: FloatArray,
+    b: FloatArray,
+    threshold: float,
+    weights_inverse: FloatArray | None = None,
+    secondary: FloatArray | None = None,
+) -> FloatArray | None:
+    """v of :func:`minimum_norm` (the same bits) without σ_min where the Cholesky factor already
+    certifies σ_min ≥ threshold (:func:`certified_minimum_norm`); None when σ_min < threshold or
+    the Gram matrix is not numerically positive definite."""
+    m = J.shape[0]
+    v = np.empty(J.shape[1])
+    solved, _ = certified_minimum_norm(
+        J,
+        b,
+        _NONE if weights_inverse is None else weights_inverse,
+        weights_inverse is not None,
+        _NONE if secondary is None else secondary,
+        secondary is not None,
+        threshold,
+        np.empty((m, m)),
+        np.empty((m, m)),
+        np.empty(m),
+        v,
+    )
+    return v if solved else None
 
 
 def least_squares_cost(

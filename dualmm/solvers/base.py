@@ -49,6 +49,16 @@ class Solver(ABC):
             InvalidArrayError: the problem does not fit the solver's options (e.g. weights of another nv).
         """
 
+    def velocity(self, problem: VelocityProblem) -> npt.NDArray[np.float64]:
+        """v (nv,) alone: ``solve(problem).v``, bit for bit (what ``controller.command`` returns). A
+        solver whose record costs more than its velocity overrides this to skip that cost (min_norm
+        and weighted: the exact σ_min, see :func:`certified_velocity`).
+
+        Raises:
+            As :meth:`solve`.
+        """
+        return self.solve(problem).v
+
     def minimum_norm_weights(self) -> tuple[npt.NDArray[np.float64] | None, float] | None:
         """(diagonal of M⁻¹ or None for M = I, σ_min threshold) if, on a problem without bounds and
         without a secondary velocity, this solver returns exactly the minimum-M-norm solution
@@ -112,6 +122,25 @@ def minimum_norm(
     return kernels.minimum_norm(
         J=problem.J, b=problem.b, threshold=threshold, weights_inverse=inverse, secondary=problem.secondary
     )
+
+
+def certified_velocity(
+    problem: VelocityProblem, inverse: npt.NDArray[np.float64] | None, threshold: float, solver: str
+) -> npt.NDArray[np.float64]:
+    """The v of :func:`minimum_norm` (the same bits), its singularity test certified from the
+    Cholesky factor of J M⁻¹Jᵀ (λ_min ≥ 1/‖L⁻¹‖²_F) so that σ_min is computed only when that proof
+    fails (σ_min within a factor √m of the threshold, or J singular).
+
+    Raises:
+        SingularTaskError: σ_min < threshold, as :func:`minimum_norm` and the solver would.
+    """
+    v = kernels.minimum_norm_velocity(
+        J=problem.J, b=problem.b, threshold=threshold, weights_inverse=inverse, secondary=problem.secondary
+    )
+    if v is None:
+        _, sigma_min = minimum_norm(problem, inverse, threshold)
+        raise singular_task_error(sigma_min, threshold, solver)
+    return v
 
 
 def singular_task_error(sigma_min: float, threshold: float, solver: str) -> SingularTaskError:

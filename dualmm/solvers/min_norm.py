@@ -11,6 +11,7 @@ from .base import (
     DEFAULT_SINGULAR_THRESHOLD,
     Solver,
     bounds_violation,
+    certified_velocity,
     check_singular_threshold,
     minimum_norm,
     singular_task_error,
@@ -53,3 +54,12 @@ class MinNormSolver(Solver):
         if v is None:
             raise singular_task_error(sigma_min, self.singular_threshold, self.name)
         return VelocitySolution(v, "ok", sigma_min, bounds_violation(problem, v))
+
+    def velocity(self, problem: VelocityProblem) -> npt.NDArray[np.float64]:
+        """The v of :meth:`solve`, bit for bit, without its record: σ_min is computed only where the
+        Cholesky factor does not already prove J regular (:func:`~dualmm.solvers.base.certified_velocity`).
+
+        Raises:
+            As :meth:`solve`.
+        """
+        return certified_velocity(problem, None, self.singular_threshold, self.name)

@@ -15,7 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._checks import as_array
-from .._compile import all_finite
+from .._compile import all_finite_pair
 from ..errors import InvalidArrayError, InvalidParameterError
 from ..limits.velocity_bounds import VelocityBounds
 
@@ -61,8 +61,7 @@ class VelocityProblem:
             and J.dtype == b.dtype == np.float64
             and J.ndim == 2
             and b.shape == (J.shape[0],)
-            and all_finite(J.ravel())
-            and all_finite(b)
+            and all_finite_pair(J.ravel(), b)
         )
         if not fast:  # convert, or name the culprit
             J = as_array("J", self.J, (None, None))
