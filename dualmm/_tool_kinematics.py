@@ -85,7 +85,9 @@ def _configuration_kinematics(
         rotation = rotations[tool]
         for i in range(3):
             for j in range(3):
-                R_tools[tool, i, j] = R[i, 0] * rotation[0, j] + R[i, 1] * rotation[1, j] + R[i, 2] * rotation[2, j]
+                R_tools[tool, i, j] = (
+                    R[i, 0] * rotation[0, j] + R[i, 1] * rotation[1, j] + R[i, 2] * rotation[2, j]
+                )
         for j in range(nv):
             on = support[tool, j] != 0.0
             for i in range(3):

@@ -334,7 +334,12 @@ def _gains(gains: Any) -> npt.NDArray[np.float64]:
 
 def _rows(value: Any, m: int) -> npt.NDArray[np.float64]:
     """``value`` as a float64 (m, nv) array; the problem's constructor checks that it is finite."""
-    if value.__class__ is np.ndarray and value.dtype == np.float64 and value.ndim == 2 and value.shape[0] == m:
+    if (
+        value.__class__ is np.ndarray
+        and value.dtype == np.float64
+        and value.ndim == 2
+        and value.shape[0] == m
+    ):
         return value  # type: ignore[no-any-return]
     try:
         array = np.asarray(value, dtype=np.float64)

@@ -73,11 +73,12 @@ def test_wheel_speed_limit_is_the_mecanum_matrix_as_linear_rows(robot):
     np.testing.assert_array_equal(bounds.linear_upper, 10.0)
     np.testing.assert_array_equal(bounds.linear_lower, -10.0)
     np.testing.assert_array_equal(bounds.lower, -np.inf)
-    limits = default_limits(robot)
+    (limits,) = default_limits(robot)
     configuration = Configuration(robot, robot.home)
-    combined_bounds = VelocityBounds.combine([limit.compute(configuration, 0.01) for limit in limits])
-    assert isinstance(limits[-1], WheelSpeedLimit)
-    assert combined_bounds.A is limits[-1].compute(configuration, 0.01).A  # shared, not copied
+    combined_bounds = VelocityBounds.combine([limits.compute(configuration, 0.01)])
+    wheels = limits.parts[-1]
+    assert isinstance(wheels, WheelSpeedLimit)
+    assert combined_bounds.A is wheels.compute(configuration, 0.01).A  # shared, not copied
 
 
 def test_constant_limits_are_the_same_object_every_period(robot):
@@ -88,7 +89,9 @@ def test_constant_limits_are_the_same_object_every_period(robot):
 
 def test_a_robot_without_wheels_has_no_wheel_limit():
     pr2 = load_example_robot("pr2")
-    assert not any(isinstance(limit, WheelSpeedLimit) for limit in default_limits(pr2))
+    (limits,) = default_limits(pr2)
+    assert not any(isinstance(limit, WheelSpeedLimit) for limit in limits.parts)
+    assert limits.compute(Configuration(pr2, pr2.home), 0.01).A.shape == (0, pr2.nv)
     with pytest.raises(InvalidParameterError, match="mecanum"):
         WheelSpeedLimit(pr2)
 

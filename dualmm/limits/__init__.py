@@ -6,7 +6,8 @@
   :class:`WheelSpeedLimit`: the robot's joint, platform and mecanum wheel limits.
 - :class:`CollisionAvoidanceLimit`: velocity-damper rows keeping the arms, the platform, the
   carried object and the scene's obstacles apart (coal distances).
-- :func:`default_limits`: all of them that apply to a robot.
+- :class:`RobotLimits`: the four above as one limit (one compiled call a period).
+- :func:`default_limits`: all of them that apply to a robot, as one :class:`RobotLimits`.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from .joint_position import JointPositionLimit
 from .joint_velocity import JointVelocityLimit
 from .limit import Limit
 from .platform_velocity import PlatformVelocityLimit
+from .robot_limits import RobotLimits
 from .velocity_bounds import VelocityBounds
 from .wheel_speed import WheelSpeedLimit
 
@@ -30,6 +32,7 @@ __all__ = [
     "JointVelocityLimit",
     "Limit",
     "PlatformVelocityLimit",
+    "RobotLimits",
     "VelocityBounds",
     "WheelSpeedLimit",
     "default_limits",
@@ -38,8 +41,6 @@ __all__ = [
 
 def default_limits(robot: Robot) -> list[Limit]:
     """The robot's joint position and speed limits, its platform speed limits and, with a
-    mecanum base, the wheel-speed limit."""
-    limits: list[Limit] = [JointPositionLimit(robot), JointVelocityLimit(robot), PlatformVelocityLimit(robot)]
-    if robot.base is not None:
-        limits.append(WheelSpeedLimit(robot))
-    return limits
+    mecanum base, the wheel-speed limit: one :class:`RobotLimits` (their intersection, the same
+    bits as combining the four, in one compiled call a period)."""
+    return [RobotLimits(robot)]

@@ -9,6 +9,7 @@ import numpy.typing as npt
 
 from .._compile import compiled
 from ..configuration import Configuration
+from ..errors import InvalidParameterError
 from .limit import Limit
 from .velocity_bounds import VelocityBounds
 
@@ -28,6 +29,9 @@ class JointPositionLimit(Limit):
 
     Args:
         robot: the robot whose URDF limits are used.
+
+    Raises:
+        InvalidParameterError: a joint whose lower limit exceeds its upper limit.
     """
 
     def __init__(self, robot: Robot) -> None:
@@ -36,12 +40,31 @@ class JointPositionLimit(Limit):
         self._idx_q = robot.joint_q_indices[bounded]
         self._idx_v = (3 + np.arange(robot.nv - 3))[bounded]
         self._lower, self._upper, self._max_speed = lower[bounded], upper[bounded], max_speed[bounded]
+        crossed = self._lower > self._upper
+        if np.any(crossed):
+            j = int(self._idx_v[np.argmax(crossed)])
+            raise InvalidParameterError(
+                f"joint limits must have lower ≤ upper; got v[{j}] in [{lower[j - 3]}, {upper[j - 3]}]"
+            )
         self._nv = robot.nv
         self._no_rows, self._no_limits = np.zeros((0, robot.nv)), np.zeros(0)
 
     def compute(self, configuration: Configuration, dt: float) -> VelocityBounds:
         """The box above for the period ``dt`` [s] from ``configuration``."""
         lower, upper = np.full(self._nv, -np.inf), np.full(self._nv, np.inf)
+        self.box_into(configuration, dt, lower, upper)
+        return VelocityBounds(lower, upper, self._no_rows, self._no_limits, self._no_limits)
+
+    def box_into(
+        self,
+        configuration: Configuration,
+        dt: float,
+        lower: npt.NDArray[np.float64],
+        upper: npt.NDArray[np.float64],
+    ) -> None:
+        """The bounded joints' entries of the box into ``lower``, ``upper`` (float64 (nv,)) in one
+        compiled call, the other entries left as they are; each written pair has lower ≤ upper
+        within [−q̇_max, q̇_max] (q_min ≤ q_max, checked at construction)."""
         _joint_rate_box(
             configuration.q,
             self._idx_q,
@@ -53,7 +76,6 @@ class JointPositionLimit(Limit):
             lower,
             upper,
         )
-        return VelocityBounds(lower, upper, self._no_rows, self._no_limits, self._no_limits)
 
 
 @compiled

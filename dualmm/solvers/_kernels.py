@@ -16,8 +16,8 @@ import numpy.typing as npt
 from .._compile import compiled
 
 __all__ = [
-    "gram",
     "certified_minimum_norm",
+    "gram",
     "least_squares_cost",
     "minimum_norm",
     "minimum_norm_velocity",

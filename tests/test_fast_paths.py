@@ -1,0 +1,145 @@
+"""The fast per-call paths give the bits of the slow ones: the tools from data.J, the default limits
+as one, the certified minimum-norm velocity, the compiled integration, and the qp runs of before."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from dualmm.configuration import Configuration
+from dualmm.controller import NumericalMethodsController
+from dualmm.errors import InvalidArrayError, SingularTaskError
+from dualmm.formation import Formation
+from dualmm.limits import (
+    JointPositionLimit,
+    JointVelocityLimit,
+    PlatformVelocityLimit,
+    RobotLimits,
+    VelocityBounds,
+    WheelSpeedLimit,
+)
+from dualmm.simulation import simulate
+from dualmm.solvers import MinNormSolver, VelocityProblem, WeightedSolver
+from dualmm.trajectories import circle, line
+
+REFERENCE = Path(__file__).parent / "data" / "qp_reference_runs.npz"
+"""q, v of two qp runs made with the code before the per-call speed work (commit b4e773d)."""
+
+
+def test_configuration_tools_are_pinocchios_frame_placements_and_jacobians_bit_for_bit(robot):
+    rng = np.random.default_rng(3)
+    model, data = robot.model, robot.model.createData()
+    for _ in range(200):
+        q = robot.random_configuration(rng, position_range=3.0)
+        configuration = Configuration(robot, q)
+        pin.computeJointJacobians(model, data, q)
+        for i, frame in enumerate(robot.tool_frame_ids):
+            J = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
+            np.testing.assert_array_equal(configuration.J_tools[i], J)
+            np.testing.assert_array_equal(configuration.p_tools[i], data.oMf[frame].translation)
+            np.testing.assert_array_equal(configuration.R_tools[i], data.oMf[frame].rotation)
+
+
+def test_configuration_still_names_a_bad_q(robot):
+    q = robot.home.copy()
+    q[7] = np.nan
+    with pytest.raises(InvalidArrayError, match=r"q must be finite; got nan at index \(7,\)"):
+        Configuration(robot, q)
+    q = robot.home.copy()
+    q[2:4] = [1.0, 0.5]
+    with pytest.raises(InvalidArrayError, match="unit"):
+        Configuration(robot, q)
+    with pytest.raises(InvalidArrayError, match="shape"):
+        Configuration(robot, robot.home[:-1])
+    np.testing.assert_array_equal(Configuration(robot, robot.home.tolist()).q, robot.home)
+
+
+def test_robot_limits_are_the_four_limits_combined_bit_for_bit(robot):
+    rng = np.random.default_rng(4)
+    parts = [JointPositionLimit(robot), JointVelocityLimit(robot), PlatformVelocityLimit(robot)]
+    parts.append(WheelSpeedLimit(robot))
+    limits = RobotLimits(robot)
+    for k in range(200):
+        q = robot.random_configuration(rng)
+        if k % 4 == 0:  # some joints beyond their limits: they may only move back
+            q[robot.joint_q_indices[:3]] += rng.choice([-1.0, 1.0], 3) * 3.0
+        configuration, period = Configuration(robot, q), rng.choice([0.01, 0.05, 0.2])
+        expected = VelocityBounds.combine([limit.compute(configuration, period) for limit in parts])
+        bounds = limits.compute(configuration, period)
+        assert bounds is limits.bounds
+        for name in ("lower", "upper", "A", "linear_lower", "linear_upper"):
+            np.testing.assert_array_equal(getattr(bounds, name), getattr(expected, name))
+        assert np.all(bounds.lower <= bounds.upper)
+    with pytest.raises(ValueError, match="read-only"):
+        limits.bounds.lower[0] = 0.0
+
+
+def test_velocity_is_the_solvers_v_bit_for_bit_and_refuses_what_solve_refuses():
+    rng = np.random.default_rng(5)
+    weights = rng.uniform(0.5, 4.0, 11)
+    for solver in (MinNormSolver(), WeightedSolver(weights)):
+        for k in range(200):
+            J = rng.normal(size=(6, 11))
+            if k % 10 == 0:  # nearly singular: σ_min near the threshold, the certificate fails
+                J[5] = J[4] + rng.choice([1e-9, 1e-6, 1e-5]) * rng.normal(size=11)
+            problem = VelocityProblem(J, rng.normal(size=6))
+            try:
+                expected = solver.solve(problem).v
+            except SingularTaskError as error:
+                with pytest.raises(SingularTaskError, match=str(error).split(":")[0]):
+                    solver.velocity(problem)
+                continue
+            np.testing.assert_array_equal(solver.velocity(problem), expected)
+
+
+def test_command_is_solve_of_build_bit_for_bit(robot):
+    rng = np.random.default_rng(6)
+    formation = Formation(robot)
+    for solver in ("min_norm", "weighted", "damped", "qp"):
+        controller = NumericalMethodsController(0.05, 0.9, solver=solver)
+        for _ in range(20):
+            h, J = formation.task(robot.random_configuration(rng))
+            hd_now, hd_next = h + rng.normal(scale=0.01, size=6), h + rng.normal(scale=0.02, size=6)
+            expected = controller.solve(controller.build(h, J, hd_now, hd_next)).v
+            np.testing.assert_array_equal(controller.command(h, J, hd_now, hd_next), expected)
+
+
+def test_command_names_the_non_finite_input(robot):
+    h, J = Formation(robot).task(robot.home)
+    controller = NumericalMethodsController(0.05, 0.9)
+    for name, position in (("h", 0), ("J", 1), ("hd_now", 2), ("hd_next", 3)):
+        arguments = [h.copy(), J.copy(), h.copy(), h.copy()]
+        arguments[position].flat[4] = np.inf
+        with pytest.raises(InvalidArrayError, match=f"^{name} must be finite; got inf"):
+            controller.command(*arguments)
+
+
+def test_integrate_is_pinocchios_bit_for_bit_and_checks_its_inputs(robot):
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        q, v = robot.random_configuration(rng), rng.normal(size=robot.nv)
+        dt = float(rng.uniform(0.001, 0.2))
+        np.testing.assert_array_equal(robot.integrate(q, v, dt), pin.integrate(robot.model, q, v * dt))
+    v[4] = np.nan
+    with pytest.raises(InvalidArrayError, match="v must be finite"):
+        robot.integrate(q, v, 0.05)
+    q[0] = np.inf
+    with pytest.raises(InvalidArrayError, match="q must be finite"):
+        robot.integrate(q, np.zeros(robot.nv), 0.05)
+
+
+@pytest.mark.parametrize("run", ["fast_line", "circle"])
+def test_qp_runs_are_those_of_before_the_speed_work(robot, run):
+    h0 = Formation(robot).coordinates(robot.home)
+    controller = NumericalMethodsController(0.05, 0.9, solver="qp")
+    if run == "fast_line":  # 1 m/s: the bounds active in 60 of 161 steps
+        result = simulate(robot, controller, line(h0, displacement=(1.5, 0.5, 0.0), speed=1.0), duration=8.0)
+    else:
+        result = simulate(robot, controller, circle(h0, radius=0.2, period=20.0))
+    reference = np.load(REFERENCE)
+    assert result.status == "completed"
+    np.testing.assert_allclose(result.q, reference[f"{run}_q"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(result.v, reference[f"{run}_v"], rtol=0, atol=1e-12)
