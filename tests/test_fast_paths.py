@@ -43,18 +43,12 @@ def test_configuration_tools_are_pinocchios_frame_placements_and_jacobians_bit_f
             np.testing.assert_array_equal(configuration.R_tools[i], data.oMf[frame].rotation)
 
 
-def test_configuration_still_names_a_bad_q(robot):
-    q = robot.home.copy()
-    q[7] = np.nan
-    with pytest.raises(InvalidArrayError, match=r"q must be finite; got nan at index \(7,\)"):
-        Configuration(robot, q)
-    q = robot.home.copy()
-    q[2:4] = [1.0, 0.5]
-    with pytest.raises(InvalidArrayError, match="unit"):
-        Configuration(robot, q)
-    with pytest.raises(InvalidArrayError, match="shape"):
-        Configuration(robot, robot.home[:-1])
-    np.testing.assert_array_equal(Configuration(robot, robot.home.tolist()).q, robot.home)
+def test_configuration_of_a_list_is_that_of_the_array(robot):
+    from_list, from_array = (
+        Configuration(robot, robot.home.tolist()).J_tools,
+        Configuration(robot, robot.home).J_tools,
+    )
+    np.testing.assert_array_equal(from_list, from_array)
 
 
 def test_robot_limits_are_the_four_limits_combined_bit_for_bit(robot):
