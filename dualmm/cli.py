@@ -3,6 +3,8 @@
     dualmm simulate                        # the paper's Section 4 scenario, into out/
     dualmm simulate --trajectory circle --solver qp --out out/circle
     dualmm simulate --trajectory my_path.csv --period 0.01 --gains 0.8
+    dualmm simulate --task formation+twist # hold the grasps' twist about the object too
+    dualmm simulate --robot youbot5 --task object-pose --solver qp   # the full pose of both grasps
     dualmm view out/result.npz             # replay a saved run in Meshcat
     dualmm formation --robot my_robot.toml # h0 where the robot starts; --csv-template FILE
     dualmm sweep --gains 0.5,0.7,0.9       # a grid of runs on Dask (dualmm/sweep/)
@@ -39,6 +41,7 @@ from .configuration import Configuration
 from .controller import NumericalMethodsController
 from .errors import DualmmError, InvalidParameterError, OutputError
 from .formation import ANGLE_CONVENTIONS, FORMATION_LABELS, Formation
+from .held_rows import task_trajectory
 from .limits import CollisionAvoidanceLimit, Limit, default_limits
 from .limits.collision_avoidance import DEFAULT_SAFETY_DISTANCE
 from .result import RESULT_MAX_BYTES, Result
@@ -47,7 +50,7 @@ from .run_limits import MAX_DELAY_STEPS, MAX_NOISE_STD, MAX_SEED, MIN_PERIOD, ch
 from .scene import Scene, load_scene
 from .simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
 from .solvers import SOLVERS
-from .tasks import FormationTask
+from .tasks import NAMED_TASKS, FormationTask, Task, named_task
 from .trajectories import LIBRARY, Trajectory, load_trajectory
 
 __all__ = ["add_scenario_arguments", "build_parser", "format_summary", "main", "scenario_from_args"]
@@ -245,8 +248,15 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[Robot, NumericalMethod
             f"--trajectory {args.trajectory!r} is a folder; expected a library trajectory "
             f"({', '.join(LIBRARY)}) or a CSV file"
         )
-    h0 = Formation(robot, args.angles).coordinates(start_from_args(args, robot))
-    trajectory = load_trajectory(args.trajectory, h0)
+    start = start_from_args(args, robot)
+    h0 = Formation(robot, args.angles).coordinates(start)
+    task_name = getattr(args, "task", "formation")  # simulate's --task: rows beyond the formation held
+    if task_name == "formation":
+        trajectory = load_trajectory(args.trajectory, h0)
+    else:
+        configuration = Configuration(robot, start)
+        task = named_task(task_name, robot, configuration, args.angles)
+        trajectory = task_trajectory(args.trajectory, task, configuration)
     duration = trajectory.duration if args.duration is None else args.duration
     if args.period > duration:
         raise InvalidParameterError(
@@ -338,6 +348,16 @@ def _add_simulate(subparsers: Any) -> None:
         epilog=EXIT_STATUS_HELP,
     )
     add_scenario_arguments(parser)
+    parser.add_argument(
+        "--task",
+        choices=tuple(NAMED_TASKS),
+        default="formation",
+        help="what the controller tracks: "
+        + "; ".join(f"{name}: {meaning}" for name, meaning in NAMED_TASKS.items())
+        + ". The rows beyond the formation keep their start value (keep the grasp) unless the CSV "
+        "trajectory has a column of that name (twist; roll, rho_x, rho_y, rho_z, t_a, t_b) "
+        "(default: formation)",
+    )
     _add_plant_arguments(parser)
     collisions = parser.add_argument_group("collision avoidance (dualmm.scene, dualmm.limits)")
     collisions.add_argument(
@@ -381,8 +401,8 @@ def _run_simulate(args: argparse.Namespace) -> int:
     plant = plant_from_args(args)  # a missing optional extra fails before anything is written
     with output_errors(args.out):  # an unusable folder fails before the run (exit 4)
         args.out.mkdir(parents=True, exist_ok=True)
-    robot, controller, trajectory = scenario_from_args(args)
-    _check_run_size(robot, trajectory, args)
+    robot, controller, trajectory, task = _simulate_scenario(args)
+    _check_run_size(robot, trajectory, args, len(FORMATION_LABELS) if task is None else task.dim)
     q0 = start_from_args(args, robot)
     scene, carried, limits = _collision_setup(args, robot, q0)
     live = _live_view(robot, trajectory, args.period) if args.meshcat else None
@@ -393,6 +413,7 @@ def _run_simulate(args: argparse.Namespace) -> int:
             trajectory,
             q0=q0,
             duration=args.duration,
+            task=task,
             integrator=args.integrator,
             angles=args.angles,
             noise=args.noise,
@@ -458,12 +479,12 @@ def _run_simulate(args: argparse.Namespace) -> int:
     return status
 
 
-def _check_run_size(robot: Robot, trajectory: Trajectory, args: argparse.Namespace) -> None:
+def _check_run_size(robot: Robot, trajectory: Trajectory, args: argparse.Namespace, task_dim: int) -> None:
     """Refuse, before anything is allocated, a run that would not fit in memory or whose
     result.npz ``dualmm view`` could not read back (over :data:`dualmm.result.RESULT_MAX_BYTES`)."""
     duration = trajectory.duration if args.duration is None else args.duration
-    rows = check_run_size(duration, args.period, robot.nq, robot.nv)
-    size = result_bytes(rows, robot.nq, robot.nv)
+    rows = check_run_size(duration, args.period, robot.nq, robot.nv, task_dim)
+    size = result_bytes(rows, robot.nq, robot.nv, task_dim)
     if size > RESULT_MAX_BYTES:
         raise InvalidParameterError(
             f"--duration {duration:g} s at --period {args.period:g} s records {rows:,} rows, a result of "
@@ -487,6 +508,17 @@ def _write_run(result: Result, robot: Robot, args: argparse.Namespace) -> list[P
         if not args.no_html:
             _save_replay(result, robot, stage / "replay.html")
     return [path for path in folder.written if path.name != MANIFEST]
+
+
+def _simulate_scenario(
+    args: argparse.Namespace,
+) -> tuple[Robot, NumericalMethodsController, Trajectory, Task | None]:
+    """The scenario of ``simulate`` with its ``--task`` (None: the default formation task)."""
+    robot, controller, trajectory = scenario_from_args(args)
+    if args.task == "formation":
+        return robot, controller, trajectory, None
+    start = Configuration(robot, start_from_args(args, robot))
+    return robot, controller, trajectory, named_task(args.task, robot, start, args.angles)
 
 
 # --- the plant: what the command does to the robot --------------------------------------------
@@ -586,8 +618,9 @@ def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
         + (f" ({summary['steps_per_second']:.0f} steps/s)" if summary["steps_per_second"] else ""),
     ]
     if summary["final_error"] is not None:
-        lines.append("final |e|: " + _errors(summary["final_error"]))
-        lines.append("max   |e|: " + _errors(summary["max_error"]))
+        units = dict(zip(result.labels, result.task["units"]))
+        lines.append("final |e|: " + _errors(summary["final_error"], units))
+        lines.append("max   |e|: " + _errors(summary["max_error"], units))
         speed, margin = summary["max_speed"], summary["margin"]
         names = result.limits.get("joint_names", [])
         arm = max((speed[name] for name in names), default=0.0)
@@ -597,6 +630,12 @@ def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
             f"rad/s, joints {arm:.3g} rad/s, wheels {speed['wheel']:.3g} rad/s"
             + (f" (limit {wheel_limit:g})" if wheel_limit is not None else "")
         )
+        stress = summary.get("grasp_stress")
+        if stress:
+            lines.append(
+                f"grasp drift: along {stress['along']:.2e} m, across {stress['across']:.2e} m, rotation "
+                f"{stress['rotation']:.2e} rad (twist {stress['twist']:.2e}, bending {stress['bending']:.2e})"
+            )
         position = margin.get("joint_position") or {}
         values = [m for m in position.values() if m is not None]
         if values:
@@ -627,9 +666,8 @@ def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
     return "\n".join(lines)
 
 
-def _errors(errors: dict[str, float]) -> str:
-    units = {"x": "m", "y": "m", "z": "m", "d": "m", "theta": "rad", "phi": "rad"}
-    return ", ".join(f"{name} {value:.2e} {units[name]}" for name, value in errors.items())
+def _errors(errors: dict[str, float], units: dict[str, str]) -> str:
+    return ", ".join(f"{name} {value:.2e} {units.get(name, '')}".rstrip() for name, value in errors.items())
 
 
 # --- view ------------------------------------------------------------------------------------

@@ -36,6 +36,8 @@ from ._fused_step import FusedStep
 from .configuration import Configuration
 from .controller import Controller, DescribedController, NumericalMethodsController, PlantFollowingController
 from .errors import DualmmError, InvalidParameterError, UnknownFrameError
+from .grasp import TOOL_RELATIVE_POSE, relative_pose_series
+from .held_rows import with_held_rows
 from .limits import Limit, VelocityBounds, default_limits
 from .plants import IdealPlant, Integrator, Plant, check_integrator, integrate
 from .refinement import law_residual
@@ -91,7 +93,10 @@ def simulate(
         controller: a :class:`~dualmm.controller.Controller`, e.g.
             :class:`~dualmm.controller.NumericalMethodsController`; its ``period`` is T0 [s].
         trajectory: the desired task value hd(t), of the task's ``dim``; the controller gets the
-            exact hd(k), hd(k+1).
+            exact hd(k), hd(k+1). A trajectory of the leading rows of a
+            :class:`~dualmm.tasks.TaskStack` (e.g. a formation trajectory for
+            ``TaskStack([FormationTask, ObjectTwistTask])``) has the other rows held at their
+            value at q0 (:func:`dualmm.held_rows.with_held_rows`: "keep the grasp").
         q0: (nq,) start configuration; default ``robot.home``.
         duration: simulated time [s], rounded to a whole number of periods; default
             ``trajectory.duration``.
@@ -120,10 +125,12 @@ def simulate(
         callback: called as ``callback(k, t_k, q_k, v_k)`` after every step (e.g. a live viewer).
 
     Returns:
-        The :class:`~dualmm.result.Result`: ``status`` ``"completed"``; ``"stopped"`` with the
-        ``reason`` when a step failed (singular task or J, infeasible problem, non-finite state
-        or command); or ``"interrupted"`` when Ctrl-C (KeyboardInterrupt) arrived during the
-        run. A stopped or interrupted run keeps every step before, and the state where it
+        The :class:`~dualmm.result.Result`, with the tools' relative pose T1⁻¹T2 in
+        ``extras["tool_relative_pose"]`` (K, 7) (:mod:`dualmm.grasp`): ``status``
+        ``"completed"``; ``"stopped"`` with the ``reason`` when a step failed (singular task or
+        J, infeasible problem, non-finite state or command); or ``"interrupted"`` when Ctrl-C
+        (KeyboardInterrupt) arrived during the run. A stopped or interrupted run keeps every
+        step before, and the state where it
         ended with v = 0 when its task value could be measured.
         With a controller that reports its gains (``settings``), ``extras["law_residual"]``
         (K,) is max_i |e_i(k+1) − W_i e_i(k)|, the residual of the law of Eq. (8) per period
@@ -151,11 +158,8 @@ def simulate(
     duration = positive_finite("duration", trajectory.duration if duration is None else duration)
     model_integrator = check_integrator("integrator", integrator)
     task = FormationTask(robot, check_angles(angles)) if task is None else _expect("task", task, Task)
-    if trajectory.dim != task.dim:
-        raise InvalidParameterError(
-            f"the trajectory {trajectory.name!r} has {trajectory.dim} rows but the task {task!r} has "
-            f"{task.dim}: hd(t) must be a trajectory of the task's value"
-        )
+    if trajectory.dim != task.dim:  # rows of a stack the trajectory lacks: held at their start value
+        trajectory = with_held_rows(trajectory, task, Configuration(robot, q0))
     uses_limits = bool(controller.uses_limits)
     if limits is None:  # the defaults are built only for a controller that uses them
         limits = default_limits(robot) if uses_limits else []
@@ -226,6 +230,7 @@ def simulate(
     series = (Q[:rows], V[:rows], H[:rows], hd[:rows], statuses[:rows])
     # a step that fails after the plant moved leaves the plant one row ahead of the result
     extras = {name: series_of[:rows] for name, series_of in plant.records().items()}
+    extras[TOOL_RELATIVE_POSE] = relative_pose_series(robot, Q[:rows])  # the grasp stress of every run
     return _record(robot, task, *series, parameters, status, reason, wall_time, extras)
 
 
