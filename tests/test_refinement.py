@@ -18,6 +18,7 @@ from dualmm.formation import Formation
 from dualmm.limits import VelocityBounds, default_limits
 from dualmm.refinement import Refinement, law_residual
 from dualmm.result import Result
+from dualmm.robot import YOUBOT5_URDF, load_robot
 from dualmm.simulation import simulate
 from dualmm.tasks import FormationTask, Task, TaskStack
 from dualmm.trajectories import SampledTrajectory, circle, line, paper
@@ -279,16 +280,43 @@ def _stacks(robot):
     return stacks
 
 
-def test_refinement_makes_the_law_exact_on_every_stacked_task(robot, h0):
+def _regular_start(stack, candidates):
+    """The first (robot, q0) of ``candidates`` where the stacked task's Jacobian has full row rank
+    (σ_min ≥ 1e-3): a task the 4-DOF youBot cannot hold (the relative orientation, rank 2–3 on it)
+    runs on the 5-DOF youBot, away from its home, where d and the relative yaw move together."""
+    for robot, q0 in candidates:
+        stacked = stack(robot)
+        _, J = stacked.compute(Configuration(robot, q0))
+        if np.linalg.svd(J, compute_uv=False)[-1] >= 1e-3:
+            return robot, q0, stacked
+    raise AssertionError(f"no regular start for {stack(candidates[0][0])!r}")
+
+
+def test_refinement_makes_the_law_exact_on_every_stacked_task(robot):
+    youbot5 = load_robot(YOUBOT5_URDF)
+    bent = youbot5.configuration(arm2=[-np.pi / 2 + 0.4, 1.1, -1.2, -0.5, 0.3])
+    candidates = [(robot, robot.home), (youbot5, youbot5.home), (youbot5, bent)]
+    classes = {"formation": None, "formation+heading": "heading"}
+    classes.update({f"formation+{type(t).__name__}": type(t) for t in _tasks_built_from_a_robot(robot)})
     times = np.arange(0.0, 10.0 + PERIOD / 2, PERIOD)
-    formation_path = paper(h0).sample(times)
-    for name, stack in _stacks(robot).items():
-        start, _ = stack.compute(Configuration(robot, robot.home))
-        rest = np.broadcast_to(start[6:], (len(times), stack.dim - 6))  # the other tasks held
+    for name, extra in classes.items():
+
+        def stack(r, extra=extra):
+            tasks = [FormationTask(r)]
+            if extra == "heading":
+                tasks.append(HeadingTask(r.nv))
+            elif extra is not None:
+                tasks.append(extra(r))
+            return TaskStack(tasks)
+
+        on, q0, stacked = _regular_start(stack, candidates)
+        start, _ = stacked.compute(Configuration(on, q0))
+        formation_path = paper(start[:6]).sample(times)
+        rest = np.broadcast_to(start[6:], (len(times), stacked.dim - 6))  # the other tasks held
         trajectory = SampledTrajectory(
-            times, np.hstack([formation_path, rest]), name="stacked", angle_rows=stack.angle_rows
+            times, np.hstack([formation_path, rest]), name="stacked", angle_rows=stacked.angle_rows
         )
-        plain, refined = (run(robot, trajectory, n, task=stack) for n in (0, 3))
+        plain, refined = (run(on, trajectory, n, task=stacked, q0=q0) for n in (0, 3))
         assert plain.completed and refined.completed, name
         assert largest_law_residual(plain) > 1e-7, name
         assert np.all(refined.extras["law_residual"][:-1] <= 1e-12), name
