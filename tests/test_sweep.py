@@ -32,7 +32,8 @@ from dualmm.controller import NumericalMethodsController
 from dualmm.errors import InvalidParameterError
 from dualmm.formation import Formation
 from dualmm.simulation import simulate
-from dualmm.sweep import add_arguments, convergence_time, run, run_one
+from dualmm.sweep import add_arguments, convergence_time, grid_from_args, run, run_one
+from dualmm.sweep.batches import Calibration, calibrate, fixed_batches, plan_batches, run_batch
 from dualmm.sweep.grid import SweepGrid, check_scheduler_address, parse_list
 from dualmm.sweep.output import columns, read_csv, write_csv, write_parquet
 from dualmm.sweep.task import METRICS, start_configuration, worker_robot
@@ -203,6 +204,8 @@ BAD_OPTIONS = [
     (("--noise=-1e-3",), "--noise must be a finite number ≥ 0"),
     (("--metric", "speed"), "--metric must be one of"),
     (("--workers", "0"), "--workers must be an integer ≥ 1"),
+    (("--batch-size", "0"), "--batch-size must be an integer ≥ 1; got '0'"),
+    (("--batch-size", "2.5"), "--batch-size: '2.5' is not an integer"),
     (("--angles", "euler"), "--angles must be one of 'spherical', 'paper'; got 'euler'"),
 ]
 
@@ -380,6 +383,75 @@ def test_table_round_trips_through_csv_and_parquet(tmp_path):
             assert _same(row.get(name), read[name]), (name, row.get(name), read[name])
 
 
+# --- batches of runs ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("workers", [1, 2, 5])
+def test_planned_batches_hold_every_run_once_in_order_with_about_equal_cost(workers):
+    specs = SweepGrid(gains=(0.5, 0.7, 0.9), periods=(0.005, 0.01, 0.02, 0.04), samples=9).runs()  # 108
+    seconds = [0.002 + 1e-5 * round(30.0 / spec.period) for spec in specs]  # 0.0095 … 0.062 s
+    for target in (0.05, 0.5, 100.0):
+        batches = plan_batches(specs, seconds, workers, target=target)
+        assert [spec for batch in batches for spec in batch] == specs  # each run once, in index order
+        total = sum(seconds)
+        count = min(len(specs), max(math.ceil(total / target), 4 * workers))
+        share = total / count
+        assert total / (share + max(seconds)) <= len(batches) <= count  # fewer: a run dearer than a share
+        cost = {spec.index: c for spec, c in zip(specs, seconds)}
+        for batch in batches:
+            assert sum(cost[spec.index] for spec in batch) <= share + max(seconds)  # about one share
+        assert max(sum(cost[s.index] for s in batch) for batch in batches) <= max(target, share) + max(
+            seconds
+        )
+    assert plan_batches(specs[:3], seconds[:3], workers=2) == [(spec,) for spec in specs[:3]]  # few runs
+    equal = plan_batches(specs, [0.0] * len(specs), workers=2)  # no cost estimate: 8 equal batches
+    assert [len(batch) for batch in equal] == [14, 13, 14, 13, 14, 13, 14, 13]
+    assert plan_batches([], [], workers=2) == []
+
+
+def test_fixed_batches_are_consecutive_runs_of_the_given_size():
+    specs = SweepGrid(gains=(0.5, 0.7), periods=(0.02,), samples=5).runs()  # 10
+    assert [[spec.index for spec in batch] for batch in fixed_batches(specs, 4)] == [
+        [0, 1, 2, 3], [4, 5, 6, 7], [8, 9]
+    ]  # fmt: skip
+    assert fixed_batches(specs, 10) == [tuple(specs)] and len(fixed_batches(specs, 1)) == 10
+    for size in (0, -1, 2.0, True):
+        with pytest.raises(InvalidParameterError, match="--batch-size must be an integer ≥ 1"):
+            fixed_batches(specs, size)
+
+
+def test_calibration_counts_the_steps_each_run_simulates():
+    specs = SweepGrid(
+        gains=(0.5,), periods=(0.02, 0.05), trajectories=("paper", "circle", "line"), duration=None
+    ).runs()  # fmt: skip
+    calibration = calibrate([specs[0], specs[2], specs[4]])  # one per trajectory
+    assert calibration.fixed >= 0.0 and calibration.per_step > 0.0
+    for spec in specs:
+        short = dataclasses.replace(spec, duration=0.4)
+        for probe in (spec, short):
+            assert calibration.steps(probe) == run_one(probe)["steps"]
+        assert calibration.seconds(spec) > calibration.seconds(short)
+    unknown = Calibration(fixed=1e-3, per_step=1e-5, durations={"paper": 30.0, "spiral": math.nan})
+    assert unknown.steps(dataclasses.replace(specs[0], trajectory="spiral")) == 0
+    assert unknown.seconds(specs[0]) == pytest.approx(1e-3 + 1e-5 * 1500)
+
+
+def test_a_batch_gives_the_rows_of_its_runs_one_by_one_and_keeps_going_past_a_bug():
+    specs = SweepGrid(gains=(0.5, 0.9), periods=(0.02,), noises=(0.0, 1e-4), q0_noise=0.05, duration=0.5,
+                      samples=2).runs()  # fmt: skip
+    broken = dataclasses.replace(specs[2], q0_noise="0.1")  # a bug in the run: not a DualmmError
+    batch = run_batch([*specs[:2], broken, *specs[3:]])
+    assert [row["index"] for row in batch.rows] == [spec.index for spec in specs]
+    assert batch.failed == [2] and batch.seconds > 0.0
+    assert batch.rows[2]["status"] == "error" and batch.rows[2]["reason"].startswith(
+        "task failed on the cluster: UFuncTypeError: "
+    )
+    serial = [run_one(spec) for spec in specs]
+    kept = [i for i in range(len(specs)) if i != 2]
+    _assert_same_table([batch.rows[i] for i in kept], [serial[i] for i in kept])
+    assert batch.seconds >= sum(batch.rows[i]["wall_time"] for i in kept)
+
+
 # --- on clusters -----------------------------------------------------------------------------
 
 SAME_TABLE_GRID = (
@@ -406,6 +478,9 @@ def test_local_and_external_clusters_give_the_same_table(tmp_path, external_clus
     assert len(local_rows) == len(external_rows) == 32
     assert [row["index"] for row in local_rows] == list(range(32))
     _assert_same_table(local_rows, external_rows)
+    serial_rows = [run_one(spec) for spec in grid_from_args(_args(*SAME_TABLE_GRID)).runs()]
+    _assert_same_table(local_rows, serial_rows)  # grouped into tasks: the same numbers as one by one
+    assert 8 <= external_summary["batching"]["tasks"] < 32  # ≥ 4 tasks per worker, several runs each
     for rows in (local_rows, external_rows):
         assert {row["status"] for row in rows} == {"completed"}
         assert len({row["worker"] for row in rows}) >= 2  # the runs were shared
@@ -464,42 +539,46 @@ def test_a_worker_killed_mid_sweep_loses_no_row(tmp_path, external_cluster):
 
     grid = SweepGrid(
         gains=(0.5, 0.6, 0.7, 0.8, 0.9), periods=(0.01,), solvers=("min_norm", "damped"),
-        trajectories=("paper", "circle"), samples=3, q0_noise=0.02, duration=4.0,
-    )  # fmt: skip  # 60 runs of 400 steps
+        trajectories=("paper", "circle"), samples=3, q0_noise=0.02, duration=20.0,
+    )  # fmt: skip  # 60 runs of 2000 steps, in 20 batches of 3
+    batches = 20
     victim_address, victim_pid = sorted(external_cluster.worker_pids.items())[0]
     seen: dict[str, object] = {}
 
-    def kill_when_half_started():
+    def kill_while_the_victim_computes():
         with distributed.Client(external_cluster.address, timeout=30) as observer:
             deadline = time.monotonic() + 60
             while time.monotonic() < deadline:
-                states = observer.run_on_scheduler(
+                tasks = observer.run_on_scheduler(
                     lambda dask_scheduler: [
-                        ts.state
+                        (ts.state, ts.processing_on.address if ts.processing_on else None)
                         for key, ts in dask_scheduler.tasks.items()
-                        if str(key).startswith("dualmm-run-")
+                        if str(key).startswith("dualmm-batch-")
                     ]
                 )
-                if 0 < len(states) <= grid.size - 6:  # submitted, and at least 6 runs gathered
-                    seen["states"] = Counter(states)
+                victim_busy = any(state == "processing" and on == victim_address for state, on in tasks)
+                if victim_busy and 0 < len(tasks) <= batches - 2:  # 2 batches gathered, one on the victim
+                    seen["states"] = Counter(state for state, _ in tasks)
                     os.kill(victim_pid, signal.SIGKILL)
                     return
-                time.sleep(0.02)
+                time.sleep(0.01)
 
-    killer = threading.Thread(target=kill_when_half_started)
+    killer = threading.Thread(target=kill_while_the_victim_computes)
     with distributed.Client(external_cluster.address, timeout=30) as client:
         killer.start()
-        outcome = execute(client, grid.runs(), progress=False, cluster=external_cluster.address)
+        outcome = execute(client, grid.runs(), progress=False, cluster=external_cluster.address, batch_size=3)
     killer.join()
 
-    assert "states" in seen, "the worker was not killed during the sweep"
-    assert seen["states"]["processing"] + seen["states"]["queued"] > 10  # tasks were pending
+    assert "states" in seen, "the worker was not killed while it computed a batch"
+    assert seen["states"]["processing"] + seen["states"]["queued"] >= 5  # batches were pending
     assert not _alive(victim_pid)
+    assert outcome.batching["tasks"] == batches
     assert [row["index"] for row in outcome.rows] == list(range(grid.size))  # every run exactly once
     assert outcome.task_failures == []
     assert {row["status"] for row in outcome.rows} == {"completed"}
     workers = Counter(row["worker"] for row in outcome.rows)
     assert len(workers) == 2 and 0 < workers[victim_address] < grid.size
+    assert all(count % 3 == 0 for count in workers.values())  # whole batches: a lost one was rerun whole
     for spec in grid.runs()[::15]:  # the rerun rows are the same numbers as an in-process run
         expected, got = run_one(spec), outcome.rows[spec.index]
         for name in ("final_error_x", "max_error_phi", "max_speed_wheel", "margin_joint_position"):
@@ -516,10 +595,11 @@ def _ignores_sigint(pid: int) -> bool:
 
 
 def test_ctrl_c_cancels_the_sweep_and_closes_the_local_cluster(tmp_path):
-    out = tmp_path / "out"
-    argv = ["--gains", "0.5,0.6,0.7,0.8,0.9", "--periods", "0.005", "--samples", "40", "--duration", "5"]
+    out, progress = tmp_path / "out", tmp_path / "progress.jsonl"
+    argv = ["--gains", "0.5,0.6,0.7,0.8,0.9", "--periods", "0.005", "--samples", "40", "--duration", "20"]
+    sweep = [sys.executable, "-m", "dualmm", "sweep", *argv, "--workers", "2", "--out", str(out)]
     process = subprocess.Popen(
-        [sys.executable, "-m", "dualmm", "sweep", *argv, "--workers", "2", "--out", str(out)],
+        [*sweep, "--progress-file", str(progress)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -533,7 +613,13 @@ def test_ctrl_c_cancels_the_sweep_and_closes_the_local_cluster(tmp_path):
             workers = {pid for pid in _children(process.pid) if _ignores_sigint(pid)}
             time.sleep(0.1)
         assert len(workers) == 2, "the local cluster's workers did not start"
-        time.sleep(3.0)  # the 200 runs (1000 steps each, ~20 s in all) are submitted, some finished
+        done = 0
+        while done == 0 and process.poll() is None and time.monotonic() < deadline:
+            text = progress.read_text() if progress.exists() else ""
+            lines = text[: text.rfind("\n") + 1].splitlines()  # the lines written in full
+            done = json.loads(lines[-1])["done"] if lines else 0  # a task finished: its runs are in
+            time.sleep(0.02)
+        assert done > 0, "no task finished"
         os.killpg(process.pid, signal.SIGINT)  # Ctrl-C: the whole group gets SIGINT
         stdout, stderr = process.communicate(timeout=60)
     finally:
@@ -549,7 +635,7 @@ def test_ctrl_c_cancels_the_sweep_and_closes_the_local_cluster(tmp_path):
     ), line
     assert stdout == ""
     finished = int(re.search(r"the (\d+) of", line).group(1))
-    assert 0 < finished < 200  # what was computed is kept, and the sweep did stop
+    assert done <= finished < 200  # what was computed is kept, and the sweep did stop
     with open(out / "sweep.csv", newline="") as table:
         rows = list(csv.DictReader(table))
     assert len(rows) == finished and len({row["index"] for row in rows}) == finished

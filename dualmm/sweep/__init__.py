@@ -1,7 +1,8 @@
 """Parameter sweeps and Monte Carlo studies of the closed loop, on one machine or a Dask cluster.
 
 - :mod:`~dualmm.sweep.grid`: the axes (:class:`SweepGrid`), their checks, the runs (:class:`RunSpec`).
-- :mod:`~dualmm.sweep.task`: one run on a worker → one row (:func:`run_one`).
+- :mod:`~dualmm.sweep.task`: one run → one row (:func:`run_one`).
+- :mod:`~dualmm.sweep.batches`: runs grouped into Dask tasks of ~0.5 s of work (:func:`run_batch`).
 - :mod:`~dualmm.sweep.execute`: the tasks on a local or external Dask cluster (:func:`execute`).
 - :mod:`~dualmm.sweep.local_worker`: the preload of the local cluster's workers (Ctrl-C, robot).
 - :mod:`~dualmm.sweep.output`: the table, the heat map, ``summary.json``.

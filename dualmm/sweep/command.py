@@ -143,6 +143,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="local cluster: worker processes (default: one per "
         "core); --scheduler: wait for at least N workers",
     )
+    cluster.add_argument(
+        "--batch-size",
+        metavar="N",
+        help="runs per Dask task (default: planned from a timed calibration run so that a task "
+        "holds about 0.5 s of work and every worker gets at least 4 tasks)",
+    )
+    cluster.add_argument(
+        "--progress-file",
+        metavar="PATH",
+        help='append one JSON line {"done", "total", "failed", "elapsed"} to PATH as each task '
+        "finishes (progress without a terminal, e.g. tail -f PATH)",
+    )
 
 
 def grid_from_args(args: argparse.Namespace) -> SweepGrid:
@@ -185,11 +197,16 @@ def run(args: argparse.Namespace) -> int:
         workers = None if args.workers is None else _one("--workers", args.workers, int)
         if workers is not None and workers < 1:
             raise InvalidParameterError(f"--workers must be an integer ≥ 1; got {args.workers!r}")
+        batch_size = None if args.batch_size is None else _one("--batch-size", args.batch_size, int)
+        if batch_size is not None and batch_size < 1:
+            raise InvalidParameterError(f"--batch-size must be an integer ≥ 1; got {args.batch_size!r}")
         if importlib.util.find_spec("distributed") is None:
             raise InvalidParameterError("dualmm sweep needs dask.distributed: pip install 'dualmm[sweep]'")
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
-    except (ValueError, OSError) as exc:  # InvalidParameterError, TrajectoryFileError, mkdir
+        if args.progress_file is not None:
+            Path(args.progress_file).write_text("", encoding="utf-8")  # writable, and empty
+    except (ValueError, OSError) as exc:  # InvalidParameterError, TrajectoryFileError, mkdir, the files
         return _fail(str(exc), 2)
 
     from .execute import dask_client, execute
@@ -198,7 +215,14 @@ def run(args: argparse.Namespace) -> int:
     progress = False if args.no_progress else None
     try:
         with dask_client(scheduler, workers) as client:
-            outcome = execute(client, specs, progress=progress, cluster=scheduler or "local")
+            outcome = execute(
+                client,
+                specs,
+                progress=progress,
+                cluster=scheduler or "local",
+                batch_size=batch_size,
+                progress_file=args.progress_file,
+            )
     except ClusterError as exc:
         return _fail(str(exc), 1)
     except KeyboardInterrupt:  # before any run was submitted, or while the cluster closed
@@ -225,7 +249,8 @@ def run(args: argparse.Namespace) -> int:
     statuses = ", ".join(f"{count} {status}" for status, count in summary["status"].items())
     print(
         f"{len(outcome.rows)} runs on {len(outcome.workers)} worker(s) ({outcome.cluster}) in "
-        f"{outcome.wall_time:.3g} s, {summary['runs_per_second'] or 0:.3g} runs/s: {statuses}"
+        f"{outcome.wall_time:.3g} s, {summary['runs_per_second'] or 0:.3g} runs/s, "
+        f"{outcome.batching['tasks']} tasks: {statuses}"
     )
     print("wrote " + ", ".join(str(path) for path in files))
     if outcome.task_failures:

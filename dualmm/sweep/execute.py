@@ -5,14 +5,17 @@ closed after it: worker processes (one per core by default), one thread each, ev
 bound to 127.0.0.1 on free ports, no dashboard. With ``tcp://HOST:PORT`` the sweep runs on that cluster,
 whose workers must be able to import dualmm.
 
-Each run is one task with a unique key, carrying only its :class:`~dualmm.sweep.grid.RunSpec`.
-Results come back through the futures (never through files or side effects), one per run
-index: if a worker dies, the scheduler reruns its tasks elsewhere and the table still holds
-every run exactly once. Ctrl-C cancels the pending futures and closes the cluster.
+Each task runs a batch of consecutive runs (:mod:`~dualmm.sweep.batches`: about 0.5 s of work,
+at least four tasks per worker; or ``batch_size`` runs), has a unique key and carries only its
+:class:`~dualmm.sweep.grid.RunSpec` s. Results come back through the futures (never through
+files or side effects), each run index kept once: if a worker dies, the scheduler reruns its
+batches elsewhere and the table still holds every run exactly once. Ctrl-C cancels the pending
+futures and closes the cluster; the finished batches are kept.
 """
 
 from __future__ import annotations
 
+import json
 import logging
 import os
 import sys
@@ -22,11 +25,12 @@ from collections import Counter
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from ..errors import ClusterError
+from .batches import BatchResult, calibrate, failed_row, fixed_batches, plan_batches, run_batch
 from .grid import RunSpec
-from .task import run_one
 
 __all__ = ["SweepOutcome", "dask_client", "execute"]
 
@@ -56,6 +60,9 @@ class SweepOutcome:
             killed workers too often); their rows have status ``"error"``.
         interrupted: Ctrl-C stopped the sweep: ``rows`` holds the runs finished before it, the
             rest were cancelled.
+        batching: how the runs were grouped: ``tasks``, ``batch_size`` (None: planned),
+            ``runs_per_task`` (min, max), ``estimated_task_seconds`` (max) and the
+            ``calibration`` (``fixed``, ``per_step`` [s]; None with a fixed batch size).
     """
 
     rows: list[dict[str, Any]]
@@ -65,6 +72,7 @@ class SweepOutcome:
     workers: list[str] = field(default_factory=list)
     task_failures: list[int] = field(default_factory=list)
     interrupted: bool = False
+    batching: dict[str, Any] = field(default_factory=dict)
 
     @property
     def rows_per_worker(self) -> dict[str, int]:
@@ -126,53 +134,78 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
 
 
 def execute(
-    client: Any, specs: Sequence[RunSpec], progress: bool | None = None, cluster: str = "local"
+    client: Any,
+    specs: Sequence[RunSpec],
+    progress: bool | None = None,
+    cluster: str = "local",
+    batch_size: int | None = None,
+    progress_file: str | Path | None = None,
 ) -> SweepOutcome:
-    """Run every spec as one task on ``client``'s cluster and gather one row per run index.
+    """Run the specs in batches on ``client``'s cluster and gather one row per run index.
 
     Args:
         client: a :class:`distributed.Client`.
         specs: the runs (:meth:`SweepGrid.runs`); their indices must be distinct.
-        progress: show a tqdm bar on stderr; default when stderr is a terminal.
+        progress: show a tqdm bar of runs on stderr; default when stderr is a terminal.
         cluster: how to name the cluster in the outcome (``"local"`` or the address).
+        batch_size: runs per task; None plans the batches from a calibration run on a worker
+            (:func:`~dualmm.sweep.batches.plan_batches`).
+        progress_file: a file that gets one JSON line ``{"done", "total", "failed", "elapsed"}``
+            (runs, runs, runs, seconds) each time a task finishes (for a sweep without a terminal).
 
     Returns:
-        The rows sorted by run index, the wall time, the workers and the failed tasks. On Ctrl-C
-        the pending tasks are cancelled and the rows finished so far come back, ``interrupted``.
+        The rows sorted by run index, the wall time (calibration included), the workers, the
+        failed runs and the batching. On Ctrl-C the pending tasks are cancelled and the rows of the
+        finished batches come back, ``interrupted``.
 
     Raises:
         ClusterError: the cluster has no worker, or a worker cannot import dualmm.
+        InvalidParameterError: ``batch_size`` is not an integer ≥ 1.
     """
     from distributed import as_completed
     from tqdm import tqdm
 
     workers = _check_workers(client)
-    by_index = {spec.index: spec for spec in specs}
     token = uuid.uuid4().hex[:12]
-    keys = [f"dualmm-run-{token}-{spec.index}" for spec in specs]
     start = time.perf_counter()
-    pending = dict(zip(keys, client.map(run_one, list(specs), key=keys, pure=False)))
-    index_of = {key: spec.index for key, spec in zip(keys, specs)}
+    batches, batching = _batches(client, specs, len(workers), batch_size, token)
+    keys = [f"dualmm-batch-{token}-{batch[0].index}" for batch in batches]
+    pending = dict(zip(keys, client.map(run_batch, batches, key=keys, pure=False)))
+    batch_of = dict(zip(keys, batches))
     rows: dict[int, dict[str, Any]] = {}
     failures: list[int] = []
     disable = None if progress is None else not progress  # None: tqdm shows it on a terminal only
+    log = None if progress_file is None else Path(progress_file).open("w", encoding="utf-8")
     try:
-        with tqdm(total=len(pending), unit="run", desc="sweep", file=sys.stderr, disable=disable) as bar:
+        with tqdm(total=len(specs), unit="run", desc="sweep", file=sys.stderr, disable=disable) as bar:
             for future, result in as_completed(list(pending.values()), with_results=True, raise_errors=False):
-                index = index_of[future.key]
-                if not isinstance(result, dict):  # the task raised, or was cancelled from elsewhere
-                    failures.append(index)
+                batch = batch_of[future.key]
+                if isinstance(result, BatchResult):
+                    batch_rows, failed = result.rows, result.failed
+                else:  # the task raised (lost workers too often), or was cancelled from elsewhere
                     exception = future.exception() if future.status == "error" else result
-                    result = _failed_row(by_index[index], exception)
-                rows.setdefault(index, result)  # a run index is kept once, whatever happens
+                    batch_rows, failed = (
+                        [failed_row(spec, exception) for spec in batch],
+                        [s.index for s in batch],
+                    )
+                for row in batch_rows:
+                    rows.setdefault(row["index"], row)  # a run index is kept once, whatever happens
+                failures.extend(failed)
                 del pending[future.key]  # release the result held by the worker
-                bar.update()
+                bar.update(len(batch))
+                if log is not None:
+                    done = {"done": len(rows), "total": len(specs), "failed": len(failures)}
+                    log.write(json.dumps({**done, "elapsed": time.perf_counter() - start}) + "\n")
+                    log.flush()
         interrupted = False
     except KeyboardInterrupt:  # keep what was computed; cancel the rest
         client.cancel(list(pending.values()), force=True)
         interrupted = True
+    finally:
+        if log is not None:
+            log.close()
     wall_time = time.perf_counter() - start
-    missing = sorted(set(by_index) - set(rows))
+    missing = sorted({spec.index for spec in specs} - set(rows))
     if missing and not interrupted:  # as_completed yields every future once; this guards the invariant
         raise ClusterError(f"the cluster returned no result for run(s) {missing}")
     return SweepOutcome(
@@ -183,7 +216,43 @@ def execute(
         workers=workers,
         task_failures=sorted(failures),
         interrupted=interrupted,
+        batching=batching,
     )
+
+
+def _batches(
+    client: Any, specs: Sequence[RunSpec], workers: int, batch_size: int | None, token: str
+) -> tuple[list[tuple[RunSpec, ...]], dict[str, Any]]:
+    """The batches of ``specs`` and the description of how they were made (``SweepOutcome.batching``)."""
+    calibration = None
+    if batch_size is not None:
+        batches = fixed_batches(specs, batch_size)
+    elif not specs:
+        batches = []
+    else:
+        probes: dict[str, RunSpec] = {}
+        for spec in specs:  # the first run, and one run per trajectory for its natural duration
+            probes.setdefault(spec.trajectory, spec)
+        future = client.submit(calibrate, list(probes.values()), key=f"dualmm-calibrate-{token}", pure=False)
+        try:
+            calibration = future.result()
+        except Exception as exc:  # a bug in the first run (any type, re-raised from the worker)
+            logging.getLogger(__name__).warning("calibration failed (%s): one run per task", exc)
+            batches = fixed_batches(specs, 1)
+        else:
+            batches = plan_batches(specs, [calibration.seconds(spec) for spec in specs], workers)
+    sizes = [len(batch) for batch in batches] or [0]
+    return batches, {
+        "tasks": len(batches),
+        "batch_size": batch_size,
+        "runs_per_task": [min(sizes), max(sizes)],
+        "estimated_task_seconds": None
+        if calibration is None
+        else max(sum(calibration.seconds(spec) for spec in batch) for batch in batches),
+        "calibration": None
+        if calibration is None
+        else {"fixed": calibration.fixed, "per_step": calibration.per_step},
+    }
 
 
 def _check_workers(client: Any) -> list[str]:
@@ -205,18 +274,3 @@ def _dualmm_location() -> str:
     import dualmm
 
     return str(dualmm.__file__)
-
-
-def _failed_row(spec: RunSpec, exception: Any) -> dict[str, Any]:
-    """The row of a run whose task failed on the cluster."""
-    row = spec.as_dict()
-    row.update(
-        status="error",
-        reason=f"task failed on the cluster: {type(exception).__name__}: {exception}",
-        steps=0,
-        converged=False,
-        convergence_time=float("nan"),
-        wall_time=float("nan"),
-        worker="",
-    )
-    return row

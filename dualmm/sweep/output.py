@@ -219,6 +219,7 @@ def sweep_summary(
             "rows_per_worker": outcome.rows_per_worker,
             "wall_time": outcome.wall_time,
             "runs_per_second": len(rows) / outcome.wall_time if outcome.wall_time > 0 else None,
+            "batching": dict(getattr(outcome, "batching", {})),
             "metric": {
                 "name": metric,
                 "reduction": reduction,

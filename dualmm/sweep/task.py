@@ -22,10 +22,18 @@ from ..formation import Formation, check_angles
 from ..robot import Robot, load_robot
 from ..simulation import simulate
 from ..tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS
-from ..trajectories import load_trajectory
+from ..trajectories import Trajectory, load_trajectory
 from .grid import RunSpec
 
-__all__ = ["METRICS", "STATUSES", "convergence_time", "run_one", "start_configuration", "worker_robot"]
+__all__ = [
+    "METRICS",
+    "STATUSES",
+    "convergence_time",
+    "run_one",
+    "run_trajectory",
+    "start_configuration",
+    "worker_robot",
+]
 
 STATUSES = ("completed", "stopped", "error")
 """A row's status: the run went to its end, the simulation stopped it (see ``reason``), or it
@@ -78,9 +86,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     row: dict[str, Any] = spec.as_dict()
     try:
         robot = worker_robot()
-        # library trajectories start here
-        h0 = Formation(robot, check_angles(spec.angles)).coordinates(robot.home)
-        trajectory = load_trajectory(spec.trajectory, h0)
+        trajectory = run_trajectory(robot, spec)
         controller = NumericalMethodsController(spec.period, spec.gain, solver=spec.solver)
         result = simulate(
             robot,
@@ -108,6 +114,16 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     row["wall_time"] = time.perf_counter() - start
     row["worker"] = _worker_address()
     return row
+
+
+def run_trajectory(robot: Robot, spec: RunSpec) -> Trajectory:
+    """hd(t) of ``spec``: its CSV file, or its library trajectory starting at the formation of home.
+
+    Raises:
+        DualmmError: an unknown name or a file that cannot be read.
+    """
+    h0 = Formation(robot, check_angles(spec.angles)).coordinates(robot.home)
+    return load_trajectory(spec.trajectory, h0)
 
 
 def start_configuration(robot: Robot, spec: RunSpec) -> npt.NDArray[np.float64]:
