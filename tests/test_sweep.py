@@ -387,24 +387,25 @@ def test_table_round_trips_through_csv_and_parquet(tmp_path):
 
 
 @pytest.mark.parametrize("workers", [1, 2, 5])
-def test_planned_batches_hold_every_run_once_in_order_with_about_equal_cost(workers):
-    specs = SweepGrid(gains=(0.5, 0.7, 0.9), periods=(0.005, 0.01, 0.02, 0.04), samples=9).runs()  # 108
+def test_planned_batches_hold_every_run_once_in_order_and_shrink_towards_the_end(workers):
+    specs = SweepGrid(gains=(0.5, 0.7, 0.9), periods=(0.005, 0.01, 0.02, 0.04), samples=30).runs()  # 360
     seconds = [0.002 + 1e-5 * round(30.0 / spec.period) for spec in specs]  # 0.0095 … 0.062 s
-    for target in (0.05, 0.5, 100.0):
-        batches = plan_batches(specs, seconds, workers, target=target)
+    cost = {spec.index: c for spec, c in zip(specs, seconds)}
+    total, dearest = sum(seconds), max(seconds)
+    for target, smallest in ((0.05, 0.02), (0.5, 0.1), (100.0, 0.1)):
+        batches = plan_batches(specs, seconds, workers, target=target, smallest=smallest)
         assert [spec for batch in batches for spec in batch] == specs  # each run once, in index order
-        total = sum(seconds)
-        count = min(len(specs), max(math.ceil(total / target), 4 * workers))
-        share = total / count
-        assert total / (share + max(seconds)) <= len(batches) <= count  # fewer: a run dearer than a share
-        cost = {spec.index: c for spec, c in zip(specs, seconds)}
-        for batch in batches:
-            assert sum(cost[spec.index] for spec in batch) <= share + max(seconds)  # about one share
-        assert max(sum(cost[s.index] for s in batch) for batch in batches) <= max(target, share) + max(
-            seconds
-        )
+        cap = min(target, total / (4 * workers))
+        held = [sum(cost[spec.index] for spec in batch) for batch in batches]
+        assert all(h <= cap + dearest / 2 for h in held)  # about the goal, at most
+        assert all(h > min(cap, smallest) - dearest / 2 for h in held[:-1])  # and at least the smallest
+        assert len(batches) >= 4 * workers
+        assert held[-1] <= held[0]
+    uniform = plan_batches(specs, [0.01] * len(specs), workers=2)  # 3.6 s: total / 8 each, then less
+    sizes = [len(batch) for batch in uniform]
+    assert sizes == [45, 45, 45, 45, 45, 34, 25, 19, 14, 11, 10, 10, 10, 2]  # goal: remaining / 4, ≥ 0.1 s
     assert plan_batches(specs[:3], seconds[:3], workers=2) == [(spec,) for spec in specs[:3]]  # few runs
-    equal = plan_batches(specs, [0.0] * len(specs), workers=2)  # no cost estimate: 8 equal batches
+    equal = plan_batches(specs[:108], [0.0] * 108, workers=2)  # no cost estimate: 8 equal batches
     assert [len(batch) for batch in equal] == [14, 13, 14, 13, 14, 13, 14, 13]
     assert plan_batches([], [], workers=2) == []
 

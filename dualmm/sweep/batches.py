@@ -7,12 +7,13 @@ overhead a small fraction. The batches are planned from an estimate of each run'
     seconds(run) ≈ fixed + per_step · steps,    steps = round(duration / T0),
 
 with ``fixed`` and ``per_step`` timed by :func:`calibrate` on a worker (one run of the grid cut to
-20 and to 200 steps). The runs, in index order, are cut into contiguous batches of about equal
-estimated cost ``budget = min(TARGET_TASK_SECONDS, total / (TASKS_PER_WORKER · workers))``: long
-enough that the overhead is a few per cent, short enough that every worker gets several tasks
-(the load balances, progress moves, and Ctrl-C loses at most one batch per worker). A fixed
-``batch_size`` replaces the plan. The estimate only decides the grouping: the rows do not depend
-on it.
+20 and to 200 steps). The runs, in index order, are cut into contiguous batches
+(:func:`plan_batches`) of about ``TARGET_TASK_SECONDS`` of work, long enough that the overhead is a
+few per cent, shrinking to ``SMALLEST_TASK_SECONDS`` towards the end so that the workers finish
+together, and at least ``TASKS_PER_WORKER`` per worker (the load balances, progress moves, and
+Ctrl-C loses at most one batch per worker). A sweep of at most ``TASKS_PER_WORKER`` runs per
+worker runs one run per task, without calibration. A fixed ``batch_size`` replaces the plan. The
+estimate only decides the grouping: the rows do not depend on it.
 
 A batch returns its rows through its future, as one :class:`BatchResult`; a worker lost during
 a batch makes Dask run the whole batch again elsewhere, and its rows still arrive once. A run that
@@ -34,6 +35,7 @@ from .grid import RunSpec
 from .task import run_one, run_trajectory, worker_robot
 
 __all__ = [
+    "SMALLEST_TASK_SECONDS",
     "TARGET_TASK_SECONDS",
     "TASKS_PER_WORKER",
     "BatchResult",
@@ -48,11 +50,14 @@ __all__ = [
 TARGET_TASK_SECONDS = 0.5
 """Estimated work of one task [s] when the sweep is long enough (Dask's overhead ≈ 10 ms a task)."""
 
+SMALLEST_TASK_SECONDS = 0.1
+"""Estimated work of the last, smallest tasks [s] (they even out the workers' finishing times)."""
+
 TASKS_PER_WORKER = 4
 """At least this many tasks per worker when the sweep has enough runs (load balance, Ctrl-C)."""
 
 _CALIBRATION_STEPS = (20, 200)
-_CALIBRATION_REPEAT = 3
+_CALIBRATION_REPEAT = 2
 
 
 @dataclass(frozen=True)
@@ -98,7 +103,7 @@ class BatchResult:
 def calibrate(specs: Sequence[RunSpec]) -> Calibration:
     """Time the cost model on this process (a worker): ``specs[0]`` cut to 20 and 200 steps.
 
-    Each length runs once untimed (robot, compiled kernels) then three times, and the fastest is
+    Each length runs once untimed (robot, compiled kernels) then twice, and the fastest is
     kept; ``per_step`` is the slope between the two lengths, ``fixed`` the rest. The natural
     durations are read for every trajectory of ``specs``.
     """
@@ -131,39 +136,50 @@ def plan_batches(
     seconds: Sequence[float],
     workers: int,
     target: float = TARGET_TASK_SECONDS,
+    smallest: float = SMALLEST_TASK_SECONDS,
     tasks_per_worker: int = TASKS_PER_WORKER,
 ) -> list[tuple[RunSpec, ...]]:
-    """Cut ``specs`` (in their order) into contiguous batches of about equal estimated cost.
+    """Cut ``specs`` (in their order) into contiguous batches, large first and smaller towards the end.
+
+    Each batch takes the next run while it is empty or its estimated cost plus half the run's stays
+    within its goal
+
+        goal = min(target, total / (tasks_per_worker · workers), max(smallest, remaining / (2 · workers)))
+
+    (``remaining``: the cost of the runs not yet in a batch): ``target`` seconds while much work
+    remains, then shrinking (guided self-scheduling: Dask runs the tasks of one submission roughly
+    in order, so the workers finish together), and at least about ``tasks_per_worker`` batches per
+    worker. Without a cost estimate (all zero) the runs are split in ``tasks_per_worker · workers``
+    batches of equal size.
 
     Args:
         specs: the runs.
         seconds: (len(specs),) estimated cost of each run [s], ≥ 0.
         workers: workers of the cluster, ≥ 1.
-        target: the largest estimated cost of a batch [s], > 0.
+        target: the goal of a batch while much work remains [s], > 0.
+        smallest: the smallest goal towards the end [s], > 0.
         tasks_per_worker: the fewest batches per worker, when there are enough runs.
 
     Returns:
-        ``m = min(len(specs), max(ceil(total / target), tasks_per_worker · workers))`` batches or
-        fewer (a run dearer than ``total / m`` fills its batch alone): run i goes to batch
-        ⌊(cost before i + cost_i / 2) / (total / m)⌋, so the concatenated batches are ``specs``,
-        each run once.
+        The batches; concatenated, they are ``specs``, each run once.
     """
-    if not specs:
-        return []
     total = math.fsum(seconds)
-    count = min(len(specs), max(math.ceil(total / target), tasks_per_worker * workers))
-    share = total / count if total > 0 else 0.0
+    if total <= 0.0:
+        count = min(len(specs), tasks_per_worker * workers)
+        groups = [position * count // len(specs) for position in range(len(specs))]
+        return [tuple(spec for spec, g in zip(specs, groups) if g == group) for group in range(count)]
+    cap = min(target, total / (tasks_per_worker * workers))
     batches: list[list[RunSpec]] = []
-    last = -1
-    before = 0.0
-    for position, (spec, cost) in enumerate(zip(specs, seconds)):
-        group = position * count // len(specs) if share == 0.0 else int((before + cost / 2) // share)
-        group = min(group, count - 1)
-        if group != last:
+    held = goal = 0.0
+    remaining = total
+    for spec, cost in zip(specs, seconds):
+        if not batches or held + cost / 2 > goal:
+            goal = min(cap, max(smallest, remaining / (2 * workers)))
             batches.append([])
-            last = group
+            held = 0.0
         batches[-1].append(spec)
-        before += cost
+        held += cost
+        remaining -= cost
     return [tuple(batch) for batch in batches]
 
 

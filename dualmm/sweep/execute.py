@@ -6,11 +6,11 @@ bound to 127.0.0.1 on free ports, no dashboard. With ``tcp://HOST:PORT`` the swe
 whose workers must be able to import dualmm.
 
 Each task runs a batch of consecutive runs (:mod:`~dualmm.sweep.batches`: about 0.5 s of work,
-at least four tasks per worker; or ``batch_size`` runs), has a unique key and carries only its
-:class:`~dualmm.sweep.grid.RunSpec` s. Results come back through the futures (never through
-files or side effects), each run index kept once: if a worker dies, the scheduler reruns its
-batches elsewhere and the table still holds every run exactly once. Ctrl-C cancels the pending
-futures and closes the cluster; the finished batches are kept.
+smaller towards the end, at least four tasks per worker; or ``batch_size`` runs), has a unique
+key and carries only its :class:`~dualmm.sweep.grid.RunSpec` s. Results come back through the
+futures (never through files or side effects), each run index kept once: if a worker dies, the
+scheduler reruns its batches elsewhere and the table still holds every run exactly once. Ctrl-C
+cancels the pending futures and closes the cluster; the finished batches are kept.
 """
 
 from __future__ import annotations
@@ -29,7 +29,15 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ClusterError
-from .batches import BatchResult, calibrate, failed_row, fixed_batches, plan_batches, run_batch
+from .batches import (
+    TASKS_PER_WORKER,
+    BatchResult,
+    calibrate,
+    failed_row,
+    fixed_batches,
+    plan_batches,
+    run_batch,
+)
 from .grid import RunSpec
 
 __all__ = ["SweepOutcome", "dask_client", "execute"]
@@ -178,7 +186,10 @@ def execute(
     log = None if progress_file is None else Path(progress_file).open("w", encoding="utf-8")
     try:
         with tqdm(total=len(specs), unit="run", desc="sweep", file=sys.stderr, disable=disable) as bar:
-            for future, result in as_completed(list(pending.values()), with_results=True, raise_errors=False):
+            finished = as_completed(  # on this client's loop, not the default client's
+                list(pending.values()), loop=client.loop, with_results=True, raise_errors=False
+            )
+            for future, result in finished:
                 batch = batch_of[future.key]
                 if isinstance(result, BatchResult):
                     batch_rows, failed = result.rows, result.failed
@@ -227,8 +238,8 @@ def _batches(
     calibration = None
     if batch_size is not None:
         batches = fixed_batches(specs, batch_size)
-    elif not specs:
-        batches = []
+    elif len(specs) <= TASKS_PER_WORKER * workers:  # one run per task: nothing to plan
+        batches = fixed_batches(specs, 1)
     else:
         probes: dict[str, RunSpec] = {}
         for spec in specs:  # the first run, and one run per trajectory for its natural duration
