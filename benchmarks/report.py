@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import sweep_throughput
+
 ACCURACY_GOAL = 1e-12
 BATCH_THROUGHPUT_GOAL = 10.0  # analytic batched ≥ 10× the looped Pinocchio path
 STEP_OVER_BARE_GOAL = 6.0  # min_norm step ≤ 6× the bare Pinocchio calls
@@ -56,6 +58,8 @@ def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
         results["simulation"]["growth"],
         SIMULATION_GROWTH_GOAL,
     )
+    if "sweep" in results:
+        rows += sweep_throughput.goals(results["sweep"])
     return rows
 
 
@@ -112,6 +116,8 @@ def table(results: dict[str, Any]) -> str:
             f"| simulate ({sim['solver']}, logging) | {name} steps | {_us(timing)} per step; "
             f"{sim['steps_per_second'][name]:.0f} steps/s |"
         )
+    if "sweep" in results:
+        lines += sweep_throughput.table_rows(results["sweep"])
     lines += ["", "| goal | value | target | met |", "|---|---|---|---|"]
     for goal in results["goals"]:
         lines.append(

@@ -7,7 +7,8 @@
 Sections (see each module's docstring): ``accuracy`` (Pinocchio vs analytic vs finite differences),
 ``jacobians`` (per-configuration speed), ``control_step`` (one period per solver vs the bare
 Pinocchio calls), ``peer_pink`` (the same robot and tool frames through pink + daqp) and
-``simulation`` (``simulate`` throughput and cost vs length). Speeds are per call, the minimum over
+``simulation`` (``simulate`` throughput and cost vs length) and ``sweep`` (runs/s serial vs
+Dask clusters, the overhead per task). Speeds are per call, the minimum over
 repeats (the median is in the JSON), and compared as ratios measured side by side.
 """
 
@@ -33,6 +34,7 @@ import jacobians  # noqa: E402
 import peer_pink  # noqa: E402
 import report  # noqa: E402
 import simulation_throughput  # noqa: E402
+import sweep_throughput  # noqa: E402
 
 from dualmm.robot import load_robot  # noqa: E402
 
@@ -111,6 +113,7 @@ def run(quick: bool) -> dict[str, Any]:
             "simulation",
             lambda: simulation_throughput.run(robot, sizes["simulation_lengths"], sizes["simulation_repeat"]),
         ),
+        ("sweep", lambda: sweep_throughput.run(quick)),
     )
     for name, stage in stages:
         print(f"… {name}", file=sys.stderr, flush=True)

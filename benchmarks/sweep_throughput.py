@@ -26,6 +26,7 @@ with the serial row of the same run (``max_deviation``, floats, relative to max(
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import math
 import os
@@ -65,6 +66,8 @@ def run(quick: bool) -> dict[str, Any]:
     import dualmm.sweep.execute as sweep_execute
     from dualmm.sweep.task import worker_robot
 
+    if importlib.util.find_spec("distributed") is None:
+        return {"skipped": "dask.distributed is not installed: pip install 'dualmm[sweep]'"}
     size = SIZES["quick" if quick else "full"]
     grid = SweepGrid(
         gains=_GAINS,
@@ -119,8 +122,10 @@ def run(quick: bool) -> dict[str, Any]:
 
 
 def goals(result: dict[str, Any]) -> list[dict[str, Any]]:
-    """The overhead goal on both clusters, as report.goals rows."""
-    rows = []
+    """The overhead goal on both clusters, as report.goals rows (none when the section was skipped)."""
+    rows: list[dict[str, Any]] = []
+    if "skipped" in result:
+        return rows
     for cluster in ("local", "external"):
         value = result["median"][f"{cluster}_auto"]["task_overhead_fraction"]
         rows.append(
@@ -136,6 +141,8 @@ def goals(result: dict[str, Any]) -> list[dict[str, Any]]:
 
 def table_rows(result: dict[str, Any]) -> list[str]:
     """The Markdown rows of report.table."""
+    if "skipped" in result:
+        return [f"| sweep | skipped | {result['skipped']} |"]
     load = "/".join(f"{x:.1f}" for x in result["load_average_before"])
     section = f"sweep ({result['runs']} runs × {result['steps_per_run']} steps, load {load})"
     lines = []

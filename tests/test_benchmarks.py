@@ -80,3 +80,15 @@ def test_compared_loops_do_the_same_work(quick_results):
     assert set(quick_results["simulation"]["status"].values()) == {"completed"}
     goals = {goal["name"]: goal for goal in quick_results["goals"]}
     assert all(goals[f"accuracy {a} {k}"]["met"] for a in ("spherical", "paper") for k in ("J_rel", "h_abs"))
+
+
+def test_sweep_section_compares_serial_and_both_clusters_on_the_same_rows(quick_results):
+    sweep = quick_results["sweep"]
+    if "skipped" in sweep:
+        pytest.skip(sweep["skipped"])
+    assert sweep["max_deviation"] <= 1e-12  # every cluster row equals the serial row of its run
+    modes = ("serial", "local_auto", "local_batch1", "external_auto", "external_batch1")
+    assert set(sweep["median"]) == set(modes)
+    assert sweep["median"]["local_batch1"]["tasks"] == sweep["runs"]  # one run per task
+    assert sweep["median"]["external_auto"]["tasks"] < sweep["runs"]  # grouped
+    assert all(sweep["median"][mode]["runs_per_second"] > 0.0 for mode in modes)
