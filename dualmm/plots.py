@@ -16,12 +16,15 @@ import numpy.typing as npt
 import pinocchio as pin
 from matplotlib.figure import Figure
 
+from .collision_run import recorded_scene
+from .refinement import law_residual
 from .tasks.formation_task import FORMATION_LABELS
 
 __all__ = [
     "FIGURES",
     "GENERIC_FIGURES",
     "PLANT_FIGURES",
+    "draw_obstacles",
     "plot_actuator_torques",
     "plot_arm_speeds",
     "plot_internal_wrench",
@@ -38,6 +41,7 @@ __all__ = [
 _DPI = 120
 _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
 _OBJECT_COLOR = "saddlebrown"
+_OBSTACLE_COLOR = "0.45"  # grey outlines of the scene's obstacles
 
 
 # --- kinematics of the drawing ---------------------------------------------------------------
@@ -121,7 +125,24 @@ def _frame_indices(count: int, frames: int) -> npt.NDArray[np.intp]:
 # --- the figures -----------------------------------------------------------------------------
 
 
-def plot_stroboscope(result: Any, robot: Any, frames: int = 10) -> Figure:
+def draw_obstacles(ax: Any, scene: Any, t: float = 0.0) -> list[np.ndarray]:
+    """Draw the obstacles of a :class:`dualmm.scene.Scene` on 3D axes at time t [s]: each one's
+    footprint (:meth:`~dualmm.scene.Obstacle.footprint`) at its lowest and highest z, joined by
+    vertical edges. Returns the points drawn, (N, 3) per obstacle, to size the axes."""
+    drawn = []
+    for obstacle in scene.obstacles:
+        outline = obstacle.footprint(t)
+        z_min, z_max = obstacle.vertical_extent(t)
+        rings = [np.column_stack([outline, np.full(len(outline), z)]) for z in (z_min, z_max)]
+        for ring in rings:
+            ax.plot(*ring.T, color=_OBSTACLE_COLOR, lw=1.0)
+        for corner in outline[:-1][:: max(1, (len(outline) - 1) // 8)]:  # at most 8 edges (a box: 4)
+            ax.plot([corner[0]] * 2, [corner[1]] * 2, [z_min, z_max], color=_OBSTACLE_COLOR, lw=0.6)
+        drawn.append(np.vstack(rings))
+    return drawn
+
+
+def plot_stroboscope(result: Any, robot: Any, frames: int = 10, scene: Any = None) -> Figure:
     """Fig. 3: stroboscopic 3D view of the robot carrying the object.
 
     Draws the robot (links as lines from the Pinocchio joint placements, the platform's top
@@ -132,10 +153,13 @@ def plot_stroboscope(result: Any, robot: Any, frames: int = 10) -> Figure:
         result: the result record (uses ``t``, ``q``, ``h``, ``hd``).
         robot: the :class:`dualmm.robot.Robot` that was simulated.
         frames: number of instants drawn.
+        scene: a :class:`dualmm.scene.Scene` whose obstacles are drawn (at t = 0), or None.
     """
     figure = Figure(figsize=(8.0, 6.5), dpi=_DPI)
     ax = figure.add_subplot(projection="3d")
     points = [np.asarray(result.h)[:, :3], np.asarray(result.hd)[:, :3]]
+    if scene is not None:
+        points.extend(draw_obstacles(ax, scene))
     indices = _frame_indices(len(result.t), frames)
     for n, k in enumerate(indices):
         shade = 0.25 + 0.75 * n / max(1, len(indices) - 1)
@@ -223,6 +247,35 @@ def plot_shape_errors(result: Any) -> Figure:
     ax_angles.set_ylabel("angle error [rad]")
     ax_angles.legend()
     ax_d.set_title("Errors of shape of the object (hd − h, angles wrapped)")
+    return figure
+
+
+def plot_law_residual(result: Any) -> Figure:
+    """Beside Figs. 5–6: max_i |e_i(k+1) − W_i e_i(k)| per period (log scale), how far the robot's
+    step is from the contraction e(k+1) = W e(k) of Eq. (8), with the refinement of the run
+    (``result.extras["law_residual"]``, :func:`dualmm.refinement.law_residual`).
+
+    A result without the series (saved before it existed) has it computed from ``e`` and the
+    gains in its parameters.
+    """
+    figure = Figure(figsize=(8.0, 4.0), dpi=_DPI, layout="constrained")
+    (ax,) = _time_axes(figure, 1)
+    t, extras = np.asarray(result.t), getattr(result, "extras", {})
+    residual = np.asarray(
+        extras["law_residual"]
+        if "law_residual" in extras
+        else law_residual(result.e, result.parameters["gains"], result.task["angle_rows"]),
+        dtype=np.float64,
+    )
+    shown = np.isfinite(residual)
+    floor = np.finfo(np.float64).tiny  # an exact step (0) at the bottom of the log axis
+    ax.semilogy(t[shown], np.maximum(residual[shown], floor), color=_COLORS[0], lw=1)
+    refinement = result.parameters.get("refinement") or {}
+    corrections = refinement.get("iterations", 0)
+    ax.set_ylabel(r"$\max_i |e_i(k+1) - W_i e_i(k)|$ [m, rad]")
+    ax.set_title(
+        f"Residual of the discrete law e(k+1) = W e(k) ({corrections} Gauss–Newton corrections a period)"
+    )
     return figure
 
 
@@ -386,10 +439,13 @@ def plot_actuator_torques(result: Any, robot: Any | None = None) -> Figure:
 
 
 FIGURES = {
-    "fig3_stroboscope": lambda result, robot: plot_stroboscope(result, robot),
+    "fig3_stroboscope": lambda result, robot: plot_stroboscope(
+        result, robot, scene=recorded_scene(getattr(result, "parameters", None) or {})
+    ),
     "fig4_paths": lambda result, robot: plot_paths(result, robot),
     "fig5_position_errors": lambda result, robot: plot_position_errors(result),
     "fig6_shape_errors": lambda result, robot: plot_shape_errors(result),
+    "law_residual": lambda result, robot: plot_law_residual(result),
     "fig7_platform_speeds": lambda result, robot: plot_platform_speeds(result, robot),
     "fig8_arm_speeds": lambda result, robot: plot_arm_speeds(result, robot),
     "wheel_speeds": lambda result, robot: plot_wheel_speeds(result, robot),

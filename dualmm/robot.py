@@ -110,6 +110,8 @@ class Robot:
         name: the model's name.
         tools: names of the two tool frames (arm 1, arm 2).
         tool_frame_ids: their Pinocchio frame ids.
+        tool_placement_views: ((3,), (3, 3)) translation and rotation of each tool in ``data.oMf``,
+            views that follow every placement update of ``data`` (read them right after one).
         base: mecanum geometry for wheel speeds and the wheel-speed limit, or None.
         platform_speed_limits: (3,) limits on |u_l| [m/s], |u_m| [m/s], |ω| [rad/s].
         arm_joints: names of the joints of each arm (the chain to each tool, less shared joints).
@@ -142,6 +144,10 @@ class Robot:
         self.name = model.name
         self.tools = tools
         self.tool_frame_ids = tuple(_frame_id(model, name) for name in tools)
+        # (translation, rotation) of each tool's placement in data.oMf: views that Pinocchio updates
+        self.tool_placement_views = tuple(
+            (self.data.oMf[fid].translation, self.data.oMf[fid].rotation) for fid in self.tool_frame_ids
+        )
         self.base = base
         self.platform_speed_limits = as_array("platform_speed_limits", platform_speed_limits, (3,))
         self._joints = _one_dof_joints(model)
@@ -199,6 +205,11 @@ class Robot:
         """(nv − 3,) index into q of every one-DOF joint, in the order of v[3:] (the first of the
         [cos, sin] pair for a continuous joint)."""
         return self._joint_idx_q.copy()
+
+    @property
+    def unit_pairs(self) -> npt.NDArray[np.int64]:
+        """Indices into q of the first entry of every [cos, sin] pair (the heading ψ, continuous joints)."""
+        return self._unit_pairs.copy()
 
     def frame_id(self, frame: int | str) -> int:
         """The Pinocchio id of a frame given by name (or its id, returned as it is).
@@ -288,7 +299,7 @@ class Robot:
         if array is None or array.shape != (self.nq,):
             array = as_array("q", q, (self.nq,))
         # one compiled pass: finiteness, then the unit pairs
-        code, i = _configuration_error(array, self._unit_pairs, UNIT_COMPLEX_TOLERANCE)
+        code, i = configuration_error(array, self._unit_pairs, UNIT_COMPLEX_TOLERANCE)
         if code == _NOT_FINITE:
             raise InvalidArrayError(f"q must be finite; got {array[i]} at index ({i},)")
         if code == _OFF_CIRCLE:
@@ -532,11 +543,11 @@ def load_robot(
     return robot
 
 
-_NOT_FINITE, _OFF_CIRCLE = 1, 2  # codes of _configuration_error
+_NOT_FINITE, _OFF_CIRCLE = 1, 2  # codes of configuration_error
 
 
 @compiled
-def _configuration_error(
+def configuration_error(
     q: npt.NDArray[np.float64], pair_starts: npt.NDArray[np.int64], tolerance: float
 ) -> tuple[int, int]:
     """(_NOT_FINITE, i) if q[i] is NaN/inf, else (_OFF_CIRCLE, i) for the first [cos, sin] pair

@@ -34,6 +34,7 @@ __all__ = [
     "SampledTrajectory",
     "Trajectory",
     "circle",
+    "doorway",
     "from_csv",
     "lemniscate",
     "library_trajectory",
@@ -431,11 +432,52 @@ def paper(
     )
 
 
+def doorway(
+    h0: npt.ArrayLike, duration: float = 30.0, length: float = 1.6, turn: float = 0.5 * math.pi
+) -> Trajectory:
+    """Through a doorway: the object carried sideways (+y) and turned lengthwise on the way.
+
+    With s(t) the minimum-jerk scaling of t / duration,
+
+        y = y0 + L s,   φ = φ0 + turn · s₃(3s),   (x, z, d, θ) = (x0, z0, d0, θ0),
+
+    s₃ the same scaling, so the object's azimuth φ turns by ``turn`` (its axis from across the
+    direction of travel to along it) over the first third of the way, before the door of the
+    bundled scene ``doorway`` (a wall across y = 1 m, :mod:`dualmm.scene`), and is held through it.
+    Starts from h0 without error.
+
+    Args:
+        h0: (6,) the home configuration's formation.
+        duration: time to travel the path [s]; the trajectory holds its end afterwards.
+        length: L, travel along y [m].
+        turn: change of the azimuth φ [rad].
+
+    Raises:
+        InvalidArrayError: ``h0`` malformed.
+        InvalidParameterError: non-positive duration or length, a non-finite turn, d ≤ 0 in ``h0``.
+    """
+    h0 = _start(h0)
+    duration = positive_finite("duration", duration)
+    length = positive_finite("length", length)
+    turn = float(as_array("turn", turn, ()))
+
+    def function(t: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        s = _minimum_jerk(t / duration)
+        samples = _translated(h0, np.stack([0.0 * s, length * s, 0.0 * s], axis=1))
+        samples[:, 5] += turn * _minimum_jerk(3.0 * s)
+        return samples
+
+    return FunctionTrajectory(
+        "doorway", function, duration, {"h0": h0.tolist(), "length": length, "turn": turn}
+    )
+
+
 LIBRARY: dict[str, Callable[..., Trajectory]] = {
     "paper": paper,
     "circle": circle,
     "lemniscate": lemniscate,
     "line": line,
+    "doorway": doorway,
 }
 """The library trajectories by name; each takes the start formation h0 (6,) first."""
 

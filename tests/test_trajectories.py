@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from dualmm.angles import wrap_angle
 from dualmm.errors import DualmmError, InvalidArrayError, InvalidParameterError, TrajectoryFileError
 from dualmm.trajectories import (
     CSV_COLUMNS,
@@ -129,9 +130,24 @@ def test_library_rejects_a_bad_start_formation():
 
 
 def test_library_lookup_names_every_trajectory_and_lists_them_on_a_typo():
-    assert set(LIBRARY) == {"paper", "circle", "lemniscate", "line"}
-    with pytest.raises(InvalidParameterError, match="paper, circle, lemniscate, line"):
+    assert set(LIBRARY) == {"paper", "circle", "lemniscate", "line", "doorway"}
+    with pytest.raises(InvalidParameterError, match="paper, circle, lemniscate, line, doorway"):
         library_trajectory("cirlce", H0)
+
+
+def test_doorway_moves_along_y_and_turns_the_azimuth_before_the_door():
+    trajectory = library_trajectory("doorway", H0)
+    t = np.array([0.0, 10.0, 15.0, 30.0, 40.0])
+    h = trajectory.sample(t)
+    np.testing.assert_allclose(h[0], H0, atol=1e-15)  # starts without error
+    s = 10 * (t / 30) ** 3 - 15 * (t / 30) ** 4 + 6 * (t / 30) ** 5  # minimum jerk, held after 30 s
+    s[-1] = 1.0
+    np.testing.assert_allclose(h[:, 1], H0[1] + 1.6 * s, atol=1e-12)
+    np.testing.assert_allclose(h[:, [0, 2, 3, 4]], np.tile(H0[[0, 2, 3, 4]], (5, 1)), atol=1e-15)
+    assert s[2] > 1 / 3  # turned by mid-way (the door), held from then on
+    turned = wrap_angle(h[:, 5] - H0[5])  # the trajectory gives angles in (−π, π]
+    np.testing.assert_allclose(turned[2:], 0.5 * math.pi, atol=1e-12)
+    assert 0.0 < turned[1] < 0.5 * math.pi
 
 
 def test_spline_passes_through_its_samples_and_equals_scipys_natural_spline():
