@@ -11,8 +11,9 @@ Sections (see each module's docstring): ``accuracy`` (Pinocchio vs analytic vs f
 ``jacobians`` (per-configuration speed), ``control_step`` (one period per solver vs the bare
 Pinocchio calls), ``peer_pink`` (the same robot and tool frames through pink + daqp), ``refinement``
 (the Gauss–Newton corrections of issue 18 against the plain step),
-``simulation`` (``simulate`` throughput and cost vs length) and ``collision`` (the qp step with the
-collision rows vs without, through the pillar scene). Speeds are per call, the minimum over
+``simulation`` (``simulate`` throughput and cost vs length), ``collision`` (the qp step with the
+collision rows vs without, through the pillar scene) and ``sweep`` (runs/s serial vs Dask
+clusters, the overhead per task). Speeds are per call, the minimum over
 repeats (the median is in the JSON), and compared as ratios measured side by side.
 """
 
@@ -41,6 +42,7 @@ import peer_pink  # noqa: E402
 import refinement  # noqa: E402
 import report  # noqa: E402
 import simulation_throughput  # noqa: E402
+import sweep_throughput  # noqa: E402
 
 from dualmm.robot import load_robot  # noqa: E402
 
@@ -121,6 +123,7 @@ def run(quick: bool) -> dict[str, Any]:
             lambda: simulation_throughput.run(robot, sizes["simulation_lengths"], sizes["simulation_repeat"]),
         ),
         ("collision", lambda: collision.run(robot, sizes["control_steps"], repeat)),
+        ("sweep", lambda: sweep_throughput.run(quick)),
     )
     for name, stage in stages:
         print(f"… {name}", file=sys.stderr, flush=True)
