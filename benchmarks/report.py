@@ -6,6 +6,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import sweep_throughput
+
 ACCURACY_GOAL = 1e-12
 BATCH_THROUGHPUT_GOAL = 10.0  # analytic batched ≥ 10× the looped Pinocchio path
 STEP_OVER_BARE_GOAL = 6.0  # the public per-call min_norm step ≤ 6× the bare Pinocchio calls
@@ -74,6 +76,8 @@ def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
             results["collision"]["step_ratio"],
             results["collision"]["goal_ratio"],
         )
+    if "sweep" in results:
+        rows += sweep_throughput.goals(results["sweep"])
     return rows
 
 
@@ -145,6 +149,8 @@ def table(results: dict[str, Any]) -> str:
                 f"| collision ({col['states']} states, {col['rows']['median']:g} rows median) | {name} | "
                 f"{_us(timing)} |"
             )
+    if "sweep" in results:
+        lines += sweep_throughput.table_rows(results["sweep"])
     lines += ["", "| goal | value | target | met |", "|---|---|---|---|"]
     for goal in results["goals"]:
         lines.append(

@@ -168,6 +168,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="local cluster: worker processes (default: one per "
         "core); --scheduler: wait for at least N workers",
     )
+    cluster.add_argument(
+        "--batch-size",
+        metavar="N",
+        help="runs per Dask task (default: planned from a timed calibration run so that a task "
+        "holds about 0.5 s of work and every worker gets at least 4 tasks)",
+    )
+    cluster.add_argument(
+        "--progress-file",
+        metavar="PATH",
+        help='append one JSON line {"done", "total", "failed", "elapsed"} to PATH as each task '
+        "finishes (progress without a terminal, e.g. tail -f PATH)",
+    )
 
 
 def grid_from_args(args: argparse.Namespace) -> SweepGrid:
@@ -211,6 +223,9 @@ def run(args: argparse.Namespace) -> int:
         workers = None if args.workers is None else _one("--workers", args.workers, int)
         if workers is not None:
             positive_int("--workers", workers, MAX_LOCAL_WORKERS if scheduler is None else None)
+        batch_size = None if args.batch_size is None else _one("--batch-size", args.batch_size, int)
+        if batch_size is not None and batch_size < 1:
+            raise InvalidParameterError(f"--batch-size must be an integer ≥ 1; got {args.batch_size!r}")
         if importlib.util.find_spec("distributed") is None:
             raise InvalidParameterError("dualmm sweep needs dask.distributed: pip install 'dualmm[sweep]'")
         out = Path(args.out)
@@ -219,6 +234,10 @@ def run(args: argparse.Namespace) -> int:
     try:
         with output_errors(out):  # an unusable folder fails before the cluster starts
             out.mkdir(parents=True, exist_ok=True)
+        if args.progress_file is not None:
+            progress_path = Path(args.progress_file)
+            with output_errors(progress_path):
+                progress_path.write_text("", encoding="utf-8")  # writable, and empty
     except OutputError as exc:
         return _fail(str(exc), EXIT_OUTPUT)
 
@@ -228,7 +247,14 @@ def run(args: argparse.Namespace) -> int:
     progress = False if args.no_progress else None
     try:
         with dask_client(scheduler, workers) as client:
-            outcome = execute(client, specs, progress=progress, cluster=scheduler or "local")
+            outcome = execute(
+                client,
+                specs,
+                progress=progress,
+                cluster=scheduler or "local",
+                batch_size=batch_size,
+                progress_file=args.progress_file,
+            )
     except ClusterError as exc:
         return _fail(str(exc), 1)
     except KeyboardInterrupt:  # before any run was submitted, or while the cluster closed
@@ -261,7 +287,8 @@ def run(args: argparse.Namespace) -> int:
     statuses = ", ".join(f"{count} {status}" for status, count in summary["status"].items())
     print(
         f"{len(outcome.rows)} runs on {len(outcome.workers)} worker(s) ({outcome.cluster}) in "
-        f"{outcome.wall_time:.3g} s, {summary['runs_per_second'] or 0:.3g} runs/s: {statuses}"
+        f"{outcome.wall_time:.3g} s, {summary['runs_per_second'] or 0:.3g} runs/s, "
+        f"{outcome.batching['tasks']} tasks: {statuses}"
     )
     print("wrote " + ", ".join(str(path) for path in files))
     if outcome.task_failures:
