@@ -93,11 +93,12 @@ def test_with_refinement_the_full_relative_pose_is_held_over_the_whole_paper_run
     start = Configuration(youbot5, youbot5.home)
     task = TaskStack([FormationTask(youbot5), ObjectPoseTask.at(start)])
     controller = NumericalMethodsController(PERIOD, GAIN, solver="qp", refine=2)
-    result = simulate(youbot5, controller, paper(home_formation(youbot5)), task=task, duration=31.0)
+    result = simulate(youbot5, controller, paper(home_formation(youbot5)), task=task, duration=32.0)
     assert result.completed, result.reason
     deviation = grasp_deviation(result.extras[TOOL_RELATIVE_POSE])
     assert np.hypot(deviation["along"], deviation["across"]).max() <= 1e-6
     assert deviation["rotation"].max() <= 1e-6
+    assert np.abs(result.e[-1, :6]).max() <= 1e-8  # the paper's six errors, 2 s after the path ends
     assert_every_limit_kept(result)
 
 
