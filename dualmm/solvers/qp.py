@@ -32,9 +32,9 @@ import daqp
 import numpy as np
 import numpy.typing as npt
 
-from .._checks import positive_finite
+from .._checks import non_negative, positive_finite, positive_int
 from .._compile import all_finite
-from ..errors import InfeasibleProblemError, InvalidParameterError
+from ..errors import InfeasibleProblemError
 from ..limits.velocity_bounds import VelocityBounds, bounds_violation
 from . import _kernels as kernels
 from .base import (
@@ -44,6 +44,7 @@ from .base import (
     check_weights,
     check_weights_fit,
     minimum_norm,
+    solve_linear,
 )
 from .problem import VelocityProblem, VelocitySolution
 
@@ -156,10 +157,10 @@ class QPSolver(Solver):
         self.weights = check_weights(weights)
         self._inverse = None if self.weights is None else 1.0 / self.weights  # diagonal of M⁻¹
         self.regularization = positive_finite("regularization", regularization)
-        self.residual_damping = _non_negative_finite("residual_damping", residual_damping)
+        self.residual_damping = non_negative("residual_damping", residual_damping)
         self.singular_threshold = check_singular_threshold(singular_threshold)
         self.primal_tol = positive_finite("primal_tol", primal_tol)
-        self.iter_limit = int(positive_finite("iter_limit", iter_limit))
+        self.iter_limit = positive_int("iter_limit", iter_limit)
         self._read_only_rows: tuple[Any, Any] = (None, None)  # (read-only A, its writable copy)
 
     def solve(self, problem: VelocityProblem) -> VelocitySolution:
@@ -178,7 +179,7 @@ class QPSolver(Solver):
                 return VelocitySolution(v, "ok", sigma_min, 0.0, {"qp": False})
         H, f = self._cost(problem)
         if bounds is None:
-            v = np.asarray(np.linalg.solve(H, -f), dtype=np.float64)  # float64 already: no copy
+            v = solve_linear(H, -f, "the QP Hessian JᵀJ + εM")
             return _finite(VelocitySolution(v, "regularized", sigma_min, 0.0, {"qp": False}))
         v, flag, iterations = self._daqp(H, f, bounds.A, bounds)
         info = {"qp": True, "exitflag": flag, "iterations": iterations, "regularization": self.regularization}
@@ -198,7 +199,7 @@ class QPSolver(Solver):
                 info["recovered"] = True
                 status = "recovered" if info["linear_violation"] > self.primal_tol else "constrained"
                 return _finite(VelocitySolution(v, status, sigma_min, bounds_violation(bounds, v), info))
-        v = np.clip(np.linalg.solve(H, -f), bounds.lower, bounds.upper)
+        v = np.clip(solve_linear(H, -f, "the QP Hessian JᵀJ + εM"), bounds.lower, bounds.upper)
         return _finite(VelocitySolution(v, "clipped", sigma_min, bounds_violation(bounds, v), info))
 
     def _damp_residual(
@@ -309,18 +310,6 @@ class QPSolver(Solver):
             np.max(bounds.linear_lower - Av, initial=0.0), np.max(Av - bounds.linear_upper, initial=0.0)
         )
         return v, float(violation)
-
-
-def _non_negative_finite(name: str, value: Any) -> float:
-    """``value`` as a finite float ≥ 0.
-
-    Raises:
-        InvalidParameterError: not a number, not finite, or < 0.
-    """
-    try:
-        return 0.0 if float(value) == 0.0 else positive_finite(name, value)
-    except (TypeError, ValueError) as exc:  # InvalidParameterError is a ValueError
-        raise InvalidParameterError(f"{name} must be a finite number ≥ 0; got {value!r}") from exc
 
 
 def _finite(solution: VelocitySolution) -> VelocitySolution:
