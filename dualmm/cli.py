@@ -46,7 +46,15 @@ from .limits import CollisionAvoidanceLimit, Limit, default_limits
 from .limits.collision_avoidance import DEFAULT_SAFETY_DISTANCE
 from .result import RESULT_MAX_BYTES, Result
 from .robot import BUNDLED_ROBOTS, Robot, load_robot, load_robot_from_spec
-from .run_limits import MAX_DELAY_STEPS, MAX_NOISE_STD, MAX_SEED, MIN_PERIOD, check_run_size, result_bytes
+from .run_limits import (
+    MAX_DELAY_STEPS,
+    MAX_NOISE_STD,
+    MAX_REFINE,
+    MAX_SEED,
+    MIN_PERIOD,
+    check_run_size,
+    result_bytes,
+)
 from .scene import Scene, load_scene
 from .simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
 from .solvers import SOLVERS
@@ -153,7 +161,7 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     )
     group.add_argument(
         "--refine",
-        type=_non_negative_int,
+        type=_refine,
         default=0,
         metavar="N",
         help="Gauss-Newton corrections of each command on the robot's own kinematics, so that the law "
@@ -861,6 +869,10 @@ def _bounded_int(text: str, high: int | None) -> int:
 
 def _non_negative_int(text: str) -> int:
     return _bounded_int(text, None)
+
+
+def _refine(text: str) -> int:
+    return _bounded_int(text, MAX_REFINE)
 
 
 def _delay_steps(text: str) -> int:

@@ -70,12 +70,13 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
-from ._checks import choice, positive_finite
+from ._checks import choice, non_negative_int, positive_finite
 from .angles import angle_rows_array, wrapped_difference
 from .configuration import Configuration
-from .errors import InvalidParameterError, SingularTaskError
+from .errors import SingularTaskError
 from .limits.velocity_bounds import VelocityBounds, bounds_violation
 from .plants.ideal import INTEGRATORS, Integrator, integrate
+from .run_limits import MAX_REFINE
 from .solvers import Solver, VelocityProblem, VelocitySolution
 from .solvers import _kernels as kernels
 from .tasks.task import Task
@@ -118,12 +119,8 @@ class Refinement:
     prediction: Prediction = "plant"
 
     def __post_init__(self) -> None:
-        iterations = self.iterations
-        if isinstance(iterations, bool) or not isinstance(iterations, (int, np.integer)) or iterations < 0:
-            raise InvalidParameterError(
-                f"refine must be an integer ≥ 0 (Gauss–Newton corrections per period); got {iterations!r}"
-            )
-        object.__setattr__(self, "iterations", int(iterations))
+        iterations = non_negative_int("refine", self.iterations, MAX_REFINE)
+        object.__setattr__(self, "iterations", iterations)
         object.__setattr__(self, "tolerance", positive_finite("refine_tolerance", self.tolerance))
         choice("prediction", self.prediction, PREDICTIONS)
 

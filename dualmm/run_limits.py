@@ -43,6 +43,10 @@ at π) carries no information, and only drives the commanded speeds towards over
 MAX_DELAY_STEPS = 1_000_000
 """Longest measurement delay [periods]."""
 
+MAX_REFINE = 20
+"""Most Gauss–Newton corrections of a command per period (``refine``): two or three reach
+round-off; each one more is a kinematics evaluation and a solve that cannot improve on it."""
+
 MAX_SEED = 2**63 - 1
 """Largest seed of the noise and draw generators (seeds are integers in [0, 2⁶³ − 1], stored as
 int64 in a sweep's table)."""

@@ -25,6 +25,7 @@ from ..formation import ANGLE_CONVENTIONS
 from ..run_limits import (
     MAX_DELAY_STEPS,
     MAX_NOISE_STD,
+    MAX_REFINE,
     MAX_SEED,
     MAX_SWEEP_RUNS,
     check_period,
@@ -155,7 +156,7 @@ class SweepGrid:
         for delay in self.delays:
             non_negative_int("--delay", delay, MAX_DELAY_STEPS)
         for refine in self.refines:
-            non_negative_int("--refines", refine)
+            non_negative_int("--refines", refine, MAX_REFINE)
         non_negative_int("--seed", self.seed, MAX_SEED)
         positive_int("--samples", self.samples, MAX_SWEEP_RUNS)
         non_negative("--q0-noise", self.q0_noise)
