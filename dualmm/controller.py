@@ -13,22 +13,25 @@ from typing import TYPE_CHECKING, Any, Protocol, cast, runtime_checkable
 import numpy as np
 import numpy.typing as npt
 
-from ._checks import not_finite, positive_finite
+from ._checks import not_finite, real_array
 from ._compile import compiled
 from .angles import angle_rows_array, wrap
 from .errors import InvalidArrayError, InvalidParameterError
 from .limits.velocity_bounds import VelocityBounds
+from .refinement import DEFAULT_REFINE_TOLERANCE, Prediction, Refinement
+from .run_limits import check_period
 from .solvers import Solver, VelocityProblem, VelocitySolution, make_solver
 from .tasks.formation_task import FORMATION_ANGLE_ROWS
 
 if TYPE_CHECKING:
     from .configuration import Configuration
+    from .plants import Integrator
     from .tasks import Task
 
 QP_RESIDUAL_DAMPING_PER_SECOND = 0.5
 """κ / T0 [1/s] for the qp solver's residual damping when the caller gives none."""
 
-__all__ = ["Controller", "NumericalMethodsController"]
+__all__ = ["Controller", "NumericalMethodsController", "PlantFollowingController"]
 
 
 @runtime_checkable
@@ -74,6 +77,15 @@ class DescribedController(Protocol):
         ...
 
 
+@runtime_checkable
+class PlantFollowingController(Protocol):
+    """A controller that predicts the plant: the loop tells it how the plant integrates (issue 18)."""
+
+    def follow_plant(self, integrator: Integrator) -> None:
+        """Called once at the start of a run with the plant's integration, ``"lie"`` or ``"euler"``."""
+        ...
+
+
 class NumericalMethodsController:
     """v(k) from the control law h(k+1) = hd(k+1) − W (hd(k) − h(k)) (Eq. (7)–(8)).
 
@@ -86,16 +98,24 @@ class NumericalMethodsController:
     exactly: e(k+1) = W e(k).
 
     Args:
-        period: T0 [s], finite and > 0.
+        period: T0 [s], finite and ≥ :data:`dualmm.run_limits.MIN_PERIOD` (1e-6 s).
         gains: W, a scalar (W = w I on any task) or one value per task row (the diagonal of W),
             each strictly in (0, 1).
         solver: "min_norm", "damped", "weighted" or "qp", or a :class:`~dualmm.solvers.Solver`.
+        refine: N ≥ 0 Gauss–Newton corrections of v(k) on the discrete law
+            e(k+1) = W e(k) of the robot's own kinematics (:mod:`dualmm.refinement`); 0 (default)
+            is the paper's linearised step exactly.
+        refine_tolerance: relative tolerance of the refinement's early stop,
+            ‖r‖ ≤ tol · (1 + ‖hd(k+1)‖) (default 1e-13).
+        prediction: how the refinement predicts q ⊕ T0 v: ``"plant"`` (default: as the plant
+            integrates, reported by :meth:`follow_plant`; Lie until then), ``"lie"`` or ``"euler"``.
         **solver_options: passed to the solver (e.g. ``weights=...`` for weighted / qp,
             ``threshold=``, ``max_damping=`` for damped). For ``"qp"``, ``residual_damping``
             defaults to κ = 0.5 s⁻¹ · T0 (κ = T0·L, L the curvature of h, see the qp solver).
 
     Raises:
-        InvalidParameterError: period or gains out of range, unknown solver or solver option.
+        InvalidParameterError: period or gains out of range, unknown solver or solver option,
+            refine not an integer ≥ 0, refine_tolerance not finite and > 0, unknown prediction.
 
     Example:
         >>> import numpy as np
@@ -107,10 +127,20 @@ class NumericalMethodsController:
     """
 
     def __init__(
-        self, period: float, gains: npt.ArrayLike, solver: str | Solver = "min_norm", **solver_options: Any
+        self,
+        period: float,
+        gains: npt.ArrayLike,
+        solver: str | Solver = "min_norm",
+        *,
+        refine: int = 0,
+        refine_tolerance: float = DEFAULT_REFINE_TOLERANCE,
+        prediction: Prediction = "plant",
+        **solver_options: Any,
     ) -> None:
-        self.period = positive_finite("period", period)
+        self.period = check_period("period", period)
         self.gains = _gains(gains)
+        self.refinement = Refinement(refine, refine_tolerance, prediction)
+        self._plant_integrator: Integrator = "lie"  # what follow_plant last reported
         if solver == "qp":  # the saturation damping κ = T0·L of the qp solver (see its docstring)
             solver_options.setdefault("residual_damping", QP_RESIDUAL_DAMPING_PER_SECOND * self.period)
         self.solver = make_solver(solver, **solver_options)
@@ -130,13 +160,38 @@ class NumericalMethodsController:
         self._rates(dim)  # checks the length
         return np.broadcast_to(self.gains, (dim,))
 
+    def follow_plant(self, integrator: Integrator) -> None:
+        """Predict as the plant integrates (``"lie"`` or ``"euler"``) when ``prediction="plant"``;
+        :func:`dualmm.simulation.simulate` calls it at the start of every run."""
+        self._plant_integrator = integrator
+
     def settings(self, task: Task) -> dict[str, Any]:
-        """The gains (one per task row) and the solver's name, for a run's parameters."""
-        return {"gains": self.gains_for(task.dim).tolist(), "solver": self.solver.name}
+        """The gains (one per task row), the solver's name and the refinement (N, tolerance and
+        the prediction's integration), for a run's parameters."""
+        refinement = self.refinement
+        return {
+            "gains": self.gains_for(task.dim).tolist(),
+            "solver": self.solver.name,
+            "refinement": {
+                "iterations": refinement.iterations,
+                "tolerance": refinement.tolerance,
+                "prediction": refinement.integrator(self._plant_integrator),
+            },
+        }
 
     def __repr__(self) -> str:
         gains = self.gains.tolist()
-        return f"NumericalMethodsController(period={self.period!r}, gains={gains!r}, solver={self.solver!r})"
+        refinement = self.refinement
+        refine = (
+            f", refine={refinement.iterations}, refine_tolerance={refinement.tolerance!r}, "
+            f"prediction={refinement.prediction!r}"
+            if refinement.iterations
+            else ""
+        )
+        return (
+            f"NumericalMethodsController(period={self.period!r}, gains={gains!r}, solver={self.solver!r}"
+            f"{refine})"
+        )
 
     def build(
         self,
@@ -169,13 +224,14 @@ class NumericalMethodsController:
         m = h.shape[0]
         hd_now, hd_next = _vector("hd_now", hd_now, m), _vector("hd_next", hd_next, m)
         jacobian = _rows(J, m)
-        rows = _angle_rows(angle_rows, m)
+        rows = _FORMATION_ROWS if angle_rows is FORMATION_ANGLE_ROWS and m > 5 else _angle_rows(angle_rows, m)
         b = np.empty(m)
-        culprit = _checked_task_velocity(jacobian, h, hd_now, hd_next, rows, self.period, self._rates(m), b)
+        culprit = _checked_task_velocity(h, hd_now, hd_next, rows, self.period, self._rates(m), b)
         if culprit:  # name the first non-finite input and its entry
-            name, value = (("J", jacobian), ("h", h), ("hd_now", hd_now), ("hd_next", hd_next))[culprit - 1]
+            name, value = (("h", h), ("hd_now", hd_now), ("hd_next", hd_next))[culprit - 1]
             raise not_finite(name, value)
-        # secondary: converted and checked ((nv,), finite) by the problem's constructor
+        # J and b: checked finite by the problem's constructor, in one pass; secondary: converted and
+        # checked ((nv,), finite) there too
         return VelocityProblem(jacobian, b, bounds, cast("npt.NDArray[np.float64] | None", secondary))
 
     def solve(self, problem: VelocityProblem) -> VelocitySolution:
@@ -198,12 +254,13 @@ class NumericalMethodsController:
         secondary: npt.ArrayLike | None = None,
         angle_rows: npt.ArrayLike = FORMATION_ANGLE_ROWS,
     ) -> npt.NDArray[np.float64]:
-        """v(k) (nv,) = [u_l, u_m, ω, q̇...] for one control period: :meth:`build` then :meth:`solve`.
+        """v(k) (nv,) = [u_l, u_m, ω, q̇...] for one control period: :meth:`build`, then the solver's
+        velocity (``Solver.velocity``: the v of :meth:`solve`, bit for bit, without the record).
 
         Raises:
             As :meth:`build` and :meth:`solve`.
         """
-        return self.solver.solve(self.build(h, J, hd_now, hd_next, bounds, secondary, angle_rows)).v
+        return self.solver.velocity(self.build(h, J, hd_now, hd_next, bounds, secondary, angle_rows))
 
     def step(
         self,
@@ -215,14 +272,32 @@ class NumericalMethodsController:
         hd_next: npt.NDArray[np.float64],
         bounds: VelocityBounds | None,
     ) -> VelocitySolution:
-        """The :class:`Controller` step: b of Eq. (10) on the task's angle rows, then the solver.
-        The problem's constructor checks that J and b are finite (the run-time check of a step).
+        """The :class:`Controller` step: b of Eq. (10) on the task's angle rows, then the solver;
+        with ``refine`` > 0, the Gauss–Newton corrections of :class:`~dualmm.refinement.Refinement`
+        at the predictions from ``configuration``. The problem's constructor checks that J and b
+        are finite (the run-time check of a step).
 
         Raises:
             InvalidArrayError: a non-finite J or b. As :meth:`solve` otherwise.
         """
         b = _task_velocity(value, hd_now, hd_next, task.angle_row_indices, self.period, self._rates(task.dim))
-        return self.solver.solve(VelocityProblem(jacobian, b, bounds))
+        solution = self.solver.solve(VelocityProblem(jacobian, b, bounds))
+        if not self.refinement.iterations:
+            return solution
+        rows, rates = task.angle_row_indices, self._rates(task.dim)
+        return self.refinement.refine(
+            solution,
+            solver=self.solver,
+            configuration=configuration,
+            task=task,
+            residual_velocity=lambda h_next: _task_velocity(
+                value, hd_now, hd_next, rows, self.period, rates, h_next
+            ),
+            hd_next=hd_next,
+            period=self.period,
+            bounds=bounds,
+            integrator=self._plant_integrator,
+        )
 
     def _rates(self, dim: int) -> npt.NDArray[np.float64]:
         """W / T0 (dim,) [1/s], read-only, computed once per task dimension."""
@@ -240,6 +315,30 @@ class NumericalMethodsController:
 
 
 @compiled
+def _law_velocity_kernel(
+    h: npt.NDArray[np.float64],
+    h_next: npt.NDArray[np.float64],
+    hd_now: npt.NDArray[np.float64],
+    hd_next: npt.NDArray[np.float64],
+    angle_rows: npt.NDArray[np.int64],
+    period: float,
+    gains_over_period: npt.NDArray[np.float64],
+    b: npt.NDArray[np.float64],
+) -> None:
+    """b = wrap(hd(k+1) − h⁺)/T0 − (W/T0) wrap(hd(k) − h) (m,) into ``b``, rows ``angle_rows`` wrapped."""
+    m = h.shape[0]
+    error = np.empty(m)  # e(k), then hd(k+1) − h⁺ in b
+    for i in range(m):
+        error[i] = hd_now[i] - h[i]
+        b[i] = hd_next[i] - h_next[i]
+    for i in angle_rows:
+        error[i] = wrap(error[i])
+        b[i] = wrap(b[i])
+    for i in range(m):
+        b[i] = b[i] / period - gains_over_period[i] * error[i]
+
+
+@compiled
 def _task_velocity_kernel(
     h: npt.NDArray[np.float64],
     hd_now: npt.NDArray[np.float64],
@@ -249,22 +348,13 @@ def _task_velocity_kernel(
     gains_over_period: npt.NDArray[np.float64],
     b: npt.NDArray[np.float64],
 ) -> None:
-    """b = wrap(hd(k+1) − h)/T0 − (W/T0) wrap(hd(k) − h) (m,) into ``b``, rows ``angle_rows`` wrapped."""
-    m = h.shape[0]
-    error = np.empty(m)  # e(k), then hd(k+1) − h(k) in b
-    for i in range(m):
-        error[i] = hd_now[i] - h[i]
-        b[i] = hd_next[i] - h[i]
-    for i in angle_rows:
-        error[i] = wrap(error[i])
-        b[i] = wrap(b[i])
-    for i in range(m):
-        b[i] = b[i] / period - gains_over_period[i] * error[i]
+    """b = wrap(hd(k+1) − h)/T0 − (W/T0) wrap(hd(k) − h) (m,) of Eq. (10) into ``b``: the law's
+    residual velocity at v = 0 (:func:`_law_velocity_kernel` with h⁺ = h)."""
+    _law_velocity_kernel(h, h, hd_now, hd_next, angle_rows, period, gains_over_period, b)
 
 
 @compiled
 def _checked_task_velocity(
-    J: npt.NDArray[np.float64],
     h: npt.NDArray[np.float64],
     hd_now: npt.NDArray[np.float64],
     hd_next: npt.NDArray[np.float64],
@@ -273,13 +363,9 @@ def _checked_task_velocity(
     gains_over_period: npt.NDArray[np.float64],
     b: npt.NDArray[np.float64],
 ) -> int:
-    """b of Eq. (10) into ``b`` (:func:`_task_velocity_kernel`) after checking that J, h, hd(k),
-    hd(k+1) are finite: 0, or 1, 2, 3, 4 for the first of them that is not (b then unset)."""
-    for i in range(J.shape[0]):
-        for j in range(J.shape[1]):
-            if not math.isfinite(J[i, j]):
-                return 1
-    for code, vector in ((2, h), (3, hd_now), (4, hd_next)):
+    """b of Eq. (10) into ``b`` (:func:`_task_velocity_kernel`) after checking that h, hd(k),
+    hd(k+1) are finite: 0, or 1, 2, 3 for the first of them that is not (b then unset)."""
+    for code, vector in ((1, h), (2, hd_now), (3, hd_next)):
         for i in range(vector.shape[0]):
             if not math.isfinite(vector[i]):
                 return code
@@ -288,11 +374,16 @@ def _checked_task_velocity(
 
 
 def _vector(name: str, value: Any, m: int | None = None) -> npt.NDArray[np.float64]:
-    """``value`` as a float64 vector (of length m if given); finiteness is checked by the caller."""
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InvalidArrayError(f"{name} must be a numeric vector; got {value!r}") from exc
+    """``value`` as a float64 vector (of length m if given); finiteness is checked by the caller.
+
+    Raises:
+        InvalidArrayError: ``value`` does not hold real numbers (strings, complex, objects), or is
+            not a vector (of length m).
+    """
+    if value.__class__ is np.ndarray and value.dtype == np.float64 and value.ndim == 1:
+        if m is None or value.shape[0] == m:
+            return value  # type: ignore[no-any-return]
+    array = real_array(name, value)
     if array.ndim != 1 or (m is not None and array.shape[0] != m):
         expected = "(m,)" if m is None else f"({m},)"
         raise InvalidArrayError(f"{name} must have shape {expected}; got shape {array.shape}")
@@ -306,10 +397,17 @@ def _task_velocity(
     angle_rows: npt.NDArray[np.int64],
     period: float,
     gains_over_period: npt.NDArray[np.float64],
+    h_next: npt.NDArray[np.float64] | None = None,
 ) -> npt.NDArray[np.float64]:
-    """b (m,) of Eq. (10) from float64 h, hd(k), hd(k+1) (m,) (non-finite inputs give a non-finite b)."""
+    """b (m,) of Eq. (10) from float64 h, hd(k), hd(k+1) (m,) (non-finite inputs give a non-finite b).
+
+    With ``h_next`` = h(q ⊕ T0 v) (m,), the residual of the discrete law over T0,
+    r/T0 = (wrap(hd(k+1) − h⁺) − W e(k))/T0, of which Eq. (10)'s b is the value at v = 0 (h⁺ = h).
+    """
     b = np.empty(h.shape[0])
-    _task_velocity_kernel(h, hd_now, hd_next, angle_rows, period, gains_over_period, b)
+    _law_velocity_kernel(
+        h, h if h_next is None else h_next, hd_now, hd_next, angle_rows, period, gains_over_period, b
+    )
     return b
 
 
@@ -317,8 +415,8 @@ def _gains(gains: Any) -> npt.NDArray[np.float64]:
     """W as a read-only array: shape () for a scalar, (m,) for a diagonal, each strictly in (0, 1)."""
     expected = "a number or one number per task row, each strictly between 0 and 1"
     try:
-        values = np.array(gains, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+        values = real_array("gains", gains).copy()
+    except InvalidArrayError as exc:
         raise InvalidParameterError(f"gains must be {expected}; got {gains!r}") from exc
     if values.ndim > 1 or values.size == 0:
         raise InvalidParameterError(f"gains must be {expected}; got shape {values.shape}: {gains!r}")
@@ -333,11 +431,20 @@ def _gains(gains: Any) -> npt.NDArray[np.float64]:
 
 
 def _rows(value: Any, m: int) -> npt.NDArray[np.float64]:
-    """``value`` as a float64 (m, nv) array; the problem's constructor checks that it is finite."""
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InvalidArrayError(f"J must be a numeric array of shape ({m}, nv); got {value!r}") from exc
+    """``value`` as a float64 (m, nv) array; the problem's constructor checks that it is finite.
+
+    Raises:
+        InvalidArrayError: ``value`` does not hold real numbers (strings, complex, objects), or is
+            not (m, nv).
+    """
+    if (
+        value.__class__ is np.ndarray
+        and value.dtype == np.float64
+        and value.ndim == 2
+        and value.shape[0] == m
+    ):
+        return value  # type: ignore[no-any-return]
+    array = real_array("J", value)
     if array.ndim != 2 or array.shape[0] != m:
         raise InvalidArrayError(
             f"J must have shape ({m}, nv) (one row per entry of h); got shape {array.shape}"

@@ -14,9 +14,11 @@ __all__ = [
     "InvalidArrayError",
     "InvalidParameterError",
     "MissingDependencyError",
+    "OutputError",
     "SceneFileError",
     "SimulationError",
     "SingularFormationError",
+    "SingularGraspError",
     "SingularTaskError",
     "TrajectoryFileError",
     "URDFError",
@@ -65,12 +67,39 @@ class SingularFormationError(SingularTaskError):
     the object points along the singular direction of the angle convention (a singular task)."""
 
 
+class SingularGraspError(SingularTaskError):
+    """A grasp coordinate of the carried object is not differentiable here (the object-twist,
+    relative-orientation and object-pose tasks): the tools coincide, a tool axis lies along the
+    segment between them, the object is vertical (its roll), or the relative rotation is a half
+    turn from its reference (the log map's cut)."""
+
+
 class InfeasibleProblemError(DualmmError):
     """The constrained (QP) velocity problem has no solution the solver could find."""
 
 
 class TrajectoryFileError(DualmmError, ValueError):
     """A trajectory CSV file that cannot be read; the message names the file, line and problem."""
+
+
+class OutputError(DualmmError, OSError):
+    """A file dualmm writes (result, summary, figure, replay, table) could not be written: disk
+    full, no permission, a read-only file system, ... The message names the file and the system's
+    reason; the file it would have replaced, and the rest of its run folder, are left as they were.
+    ``errno``, ``strerror`` and ``filename`` are those of the underlying :class:`OSError`. The
+    command line exits with status 4."""
+
+    def __init__(
+        self, message: str, errno: int | None = None, strerror: str | None = None, filename: str | None = None
+    ) -> None:
+        super().__init__(message)
+        self.message = message
+        self.errno = errno
+        self.strerror = strerror
+        self.filename = filename
+
+    def __str__(self) -> str:  # OSError would format (errno, strerror)
+        return self.message
 
 
 class SceneFileError(DualmmError, ValueError):

@@ -15,6 +15,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from ._checks import as_array
+from ._compile import all_finite
 from .angles import angle_rows_array, wrapped_difference
 from .configuration import Configuration
 from .errors import InvalidArrayError
@@ -54,14 +56,15 @@ def task_difference(h_a: npt.ArrayLike, h_b: npt.ArrayLike) -> npt.NDArray[np.fl
     tracking error e = task_difference(hd, h).
 
     Raises:
-        InvalidArrayError: the difference is not (..., 6).
+        InvalidArrayError: h_a or h_b not finite real numbers, shapes that do not broadcast, or a
+            difference that is not (..., 6).
     """
-    difference = np.subtract(np.asarray(h_a, dtype=np.float64), np.asarray(h_b, dtype=np.float64))
-    if difference.ndim == 0 or difference.shape[-1] != _FORMATION_DIM:
+    difference = wrapped_difference(as_array("h_a", h_a, None), as_array("h_b", h_b, None), _ANGLE_ROWS)
+    if difference.shape[-1] != _FORMATION_DIM:
         raise InvalidArrayError(
             f"task vectors must have shape (..., {_FORMATION_DIM}); got h_a − h_b of shape {difference.shape}"
         )
-    return wrapped_difference(difference, 0.0, _ANGLE_ROWS)
+    return difference
 
 
 def formation_coordinates(
@@ -73,12 +76,13 @@ def formation_coordinates(
     those of ``atan2`` (its value at 0/0 is 0); :func:`formation_gradients` refuses such points.
 
     Raises:
-        InvalidArrayError: p1 or p2 not (..., 3) or not broadcastable against each other.
+        InvalidArrayError: p1 or p2 not finite real (..., 3) arrays, or not broadcastable against
+            each other.
         InvalidParameterError: an unknown angle convention.
     """
     angles = check_angles(angles)
     (P1, P2), lead = _batches((_points("p1", p1), _points("p2", p2)), (1, 1))
-    return kernels.formation_values(P1=P1, P2=P2, angles=angles).reshape(lead + (6,))
+    return _finite_output(kernels.formation_values(P1=P1, P2=P2, angles=angles)).reshape(lead + (6,))
 
 
 def shape_gradient(r: npt.ArrayLike, angles: AngleConvention = "spherical") -> npt.NDArray[np.float64]:
@@ -94,7 +98,7 @@ def shape_gradient(r: npt.ArrayLike, angles: AngleConvention = "spherical") -> n
     """
     angles = check_angles(angles)
     (R,), lead = _batches((_points("r", r),), (1,))
-    return kernels.shape_gradients(R=R, angles=angles).reshape(lead + (3, 3))
+    return _finite_output(kernels.shape_gradients(R=R, angles=angles)).reshape(lead + (3, 3))
 
 
 def formation_gradients(
@@ -131,8 +135,8 @@ def formation_task(
 
     Raises:
         SingularFormationError: see :func:`shape_gradient`.
-        InvalidArrayError: p1, p2 not (..., 3), J1, J2 not (..., 3, nv) of one nv, or leading
-            dimensions that do not broadcast.
+        InvalidArrayError: p1, p2 not (..., 3), J1, J2 not (..., 3, nv) of one nv, not finite
+            real numbers, or leading dimensions that do not broadcast.
         InvalidParameterError: an unknown angle convention.
     """
     angles = check_angles(angles)
@@ -142,23 +146,24 @@ def formation_task(
     if J2.shape[-1] != nv:
         raise InvalidArrayError(f"J1 and J2 must have as many columns; got shapes {J1.shape} and {J2.shape}")
     if p1.ndim == 1 and p2.ndim == 1 and J1.ndim == 2 and J2.ndim == 2:  # one formation: no batch axes
-        return kernels.formation_task_one(p1=p1, p2=p2, J1=J1, J2=J2, angles=angles)
+        h, J = kernels.formation_task_one(p1=p1, p2=p2, J1=J1, J2=J2, angles=angles)
+        return _finite_output(h), _finite_output(J)
     (P1, P2, J1s, J2s), lead = _batches((p1, p2, J1, J2), (1, 1, 2, 2))
     H, J = kernels.formation_task_batch(P1=P1, P2=P2, J1=J1s, J2=J2s, angles=angles)
-    return H.reshape(lead + (6,)), J.reshape(lead + (6, nv))
+    return _finite_output(H).reshape(lead + (6,)), _finite_output(J).reshape(lead + (6, nv))
 
 
 def _points(name: str, value: npt.ArrayLike) -> npt.NDArray[np.float64]:
-    """``value`` as a float64 array (..., 3)."""
-    array = np.asarray(value, dtype=np.float64)
+    """``value`` as a finite float64 array (..., 3)."""
+    array = as_array(name, value, None)
     if array.ndim == 0 or array.shape[-1] != 3:
         raise InvalidArrayError(f"{name} must have shape (..., 3); got shape {array.shape}")
     return array
 
 
 def _jacobian(name: str, value: npt.ArrayLike) -> npt.NDArray[np.float64]:
-    """``value`` as a float64 array (..., 3, nv)."""
-    array = np.asarray(value, dtype=np.float64)
+    """``value`` as a finite float64 array (..., 3, nv)."""
+    array = as_array(name, value, None)
     if array.ndim < 2 or array.shape[-2] != 3:
         raise InvalidArrayError(f"{name} must have shape (..., 3, nv); got shape {array.shape}")
     return array
@@ -182,6 +187,21 @@ def _batches(
             array = np.broadcast_to(array, tuple(lead) + core_shape)
         batches.append(np.ascontiguousarray(array).reshape((-1,) + core_shape))
     return tuple(batches), tuple(lead)
+
+
+def _finite_output(array: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """``array`` itself if finite.
+
+    Raises:
+        InvalidArrayError: the result overflowed float64 (finite tool positions or Jacobians beyond
+            about 1e150 make d = ‖r‖, c = (p1 + p2)/2 or J infinite).
+    """
+    if not all_finite(array.reshape(-1)):
+        raise InvalidArrayError(
+            "the formation overflows float64: tool positions or Jacobians too large "
+            "(beyond about 1e150); check the configuration"
+        )
+    return array
 
 
 class Formation:
@@ -210,9 +230,11 @@ class Formation:
         """(h (6,), J (6, nv)): formation coordinates and task Jacobian, ḣ = J v (Eq. (6)).
 
         Raises:
-            InvalidArrayError: bad q. SingularFormationError: d → 0 or a singular direction.
+            InvalidArrayError: bad q, or h or J overflowing float64 (a platform position beyond
+                about 1e150 m). SingularFormationError: d → 0 or a singular direction.
         """
-        return self.task_model.compute(Configuration(self.robot, q))
+        h, J = self.task_model.compute(Configuration(self.robot, q))
+        return _finite_output(h), _finite_output(J)
 
     def __repr__(self) -> str:
         return f"Formation(robot={self.robot.name!r}, angles={self.angles!r})"

@@ -36,7 +36,7 @@ from .configuration import Configuration
 from .errors import InvalidArrayError, InvalidParameterError, UnknownFrameError, URDFError
 from .limits import VelocityBounds, default_limits
 from .mecanum import YOUBOT_BASE, MecanumBase
-from .plants.ideal import check_integrator, integrate
+from .plants.ideal import INTEGRATORS, check_integrator, integrate, integrate_into, joint_table
 from .robot_spec import BASE_KINDS, RobotSpec, ToolFrame
 from .urdf import Mimic, MissingMeshError, build_models, check_meshes, read_urdf
 
@@ -176,6 +176,7 @@ class Robot:
         self._unit_pairs = np.array([2, *(j.idx_q for j in self._joints if j.continuous)], dtype=np.int64)
         self._bounded_lower = self._lower[self._bounded]
         self._bounded_upper = self._upper[self._bounded]
+        self._integration_joints = joint_table(self)  # for the compiled integrate
         self.home = self._default_home()
         if home is not None:
             self.home = self.configuration(**home)  # built on the default home
@@ -255,12 +256,8 @@ class Robot:
             UnknownFrameError: a name in ``joints`` that the model does not have.
         """
         q = self.home.copy()
-        q[:4] = [
-            float(as_array("x", x, ())),
-            float(as_array("y", y, ())),
-            math.cos(as_array("psi", psi, ())),
-            math.sin(psi),
-        ]
+        psi = float(as_array("psi", psi, ()))
+        q[:4] = [float(as_array("x", x, ())), float(as_array("y", y, ())), math.cos(psi), math.sin(psi)]
         values = dict(joints or {})
         for name, arm, names in (("arm1", arm1, self.arm_joints[0]), ("arm2", arm2, self.arm_joints[1])):
             if arm is not None:
@@ -290,8 +287,13 @@ class Robot:
 
         Returns:
             (nv − 3,) or (..., nv − 3); a continuous joint's angle is atan2(sin, cos) of its pair.
+
+        Raises:
+            InvalidArrayError: q not finite real numbers of shape (..., nq).
         """
-        q = np.asarray(q, dtype=np.float64)
+        q = as_array("q", q, None)
+        if q.ndim == 0 or q.shape[-1] != self.nq:
+            raise InvalidArrayError(f"q must have shape (..., {self.nq}); got shape {q.shape}")
         positions = q[..., self._joint_idx_q]  # a fresh array (fancy indexing)
         if self._continuous_idx_q.size:
             cos, sin = q[..., self._continuous_idx_q], q[..., self._continuous_idx_q + 1]
@@ -304,7 +306,7 @@ class Robot:
         Raises:
             InvalidArrayError: wrong shape, NaN/inf, or a [cos, sin] pair off the unit circle.
         """
-        array = np.asarray(q, dtype=np.float64) if isinstance(q, np.ndarray) else None
+        array = q if isinstance(q, np.ndarray) and q.dtype == np.float64 else None
         if array is None or array.shape != (self.nq,):
             array = as_array("q", q, (self.nq,))
         # one compiled pass: finiteness, then the unit pairs
@@ -312,10 +314,10 @@ class Robot:
         if code == _NOT_FINITE:
             raise InvalidArrayError(f"q must be finite; got {array[i]} at index ({i},)")
         if code == _OFF_CIRCLE:
-            norm2 = float(array[i] ** 2 + array[i + 1] ** 2)
+            norm = math.hypot(float(array[i]), float(array[i + 1]))
             raise InvalidArrayError(
                 f"q[{i}:{i + 2}] must be a unit [cos, sin] pair; got {array[i : i + 2]} "
-                f"(norm² {norm2:.6g}); build q with Robot.configuration()"
+                f"(norm {norm:.6g}); build q with Robot.configuration()"
             )
         return array
 
@@ -349,6 +351,21 @@ class Robot:
             InvalidArrayError: q or v of the wrong shape or non-finite.
             InvalidParameterError: dt not finite and > 0, or an unknown method.
         """
+        if (  # float64 arrays of the right shapes, a valid dt and method: one compiled pass
+            q.__class__ is np.ndarray
+            and v.__class__ is np.ndarray
+            and q.dtype == v.dtype == np.float64  # type: ignore[union-attr]
+            and q.shape == (self.nq,)  # type: ignore[union-attr]
+            and v.shape == (self.nv,)  # type: ignore[union-attr]
+            and dt.__class__ is float
+            and 0.0 < dt < math.inf
+            and method in INTEGRATORS
+        ):
+            q_next = np.empty(self.nq)
+            if _checked_integration(
+                q, self._unit_pairs, v, dt, method == "euler", self._integration_joints, q_next
+            ):
+                return q_next
         q = self.check_configuration(q)
         v = as_array("v", v, (self.nv,))
         dt = positive_finite("dt", dt)
@@ -580,6 +597,28 @@ def configuration_error(
         if abs(q[i] * q[i] + q[i + 1] * q[i + 1] - 1.0) > tolerance:
             return _OFF_CIRCLE, i
     return 0, 0
+
+
+@compiled
+def _checked_integration(
+    q: npt.NDArray[np.float64],
+    pair_starts: npt.NDArray[np.int64],
+    v: npt.NDArray[np.float64],
+    dt: float,
+    euler: bool,
+    joints: npt.NDArray[np.int64],
+    out: npt.NDArray[np.float64],
+) -> bool:
+    """The checks of :meth:`Robot.integrate` on q (:func:`configuration_error`) and v (finite), then
+    :func:`dualmm.plants.ideal.integrate_into` into ``out`` (the bits of ``pinocchio.integrate``);
+    False, ``out`` unset, when q or v fails its check."""
+    if configuration_error(q, pair_starts, UNIT_COMPLEX_TOLERANCE)[0] != 0:
+        return False
+    for i in range(v.shape[0]):
+        if not math.isfinite(v[i]):
+            return False
+    integrate_into(q, v, dt, euler, joints, out)
+    return True
 
 
 def load_robot_from_spec(spec: RobotSpec | Mapping[str, Any], *, visuals: bool | None = None) -> Robot:

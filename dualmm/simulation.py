@@ -30,16 +30,20 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _fused_step as fused
-from ._checks import as_array, positive_finite
+from ._checks import as_array, non_negative_int, positive_finite
 from ._compile import all_finite
 from ._fused_step import FusedStep
 from .configuration import Configuration
-from .controller import Controller, DescribedController, NumericalMethodsController
+from .controller import Controller, DescribedController, NumericalMethodsController, PlantFollowingController
 from .errors import DualmmError, InvalidParameterError, UnknownFrameError
+from .grasp import TOOL_RELATIVE_POSE, relative_pose_series
+from .held_rows import with_held_rows
 from .limits import Limit, VelocityBounds, default_limits
 from .plants import ActuatedPlant, IdealPlant, Integrator, Plant, check_integrator, integrate
+from .refinement import law_residual
 from .result import Result
 from .robot import Robot
+from .run_limits import MAX_DELAY_STEPS, MAX_NOISE_STD, MAX_SEED, check_period, check_run_size
 from .solvers import STATUSES
 from .solvers.base import singular_task_error
 from .tasks import FormationTask, Task, check_angles
@@ -89,7 +93,10 @@ def simulate(
         controller: a :class:`~dualmm.controller.Controller`, e.g.
             :class:`~dualmm.controller.NumericalMethodsController`; its ``period`` is T0 [s].
         trajectory: the desired task value hd(t), of the task's ``dim``; the controller gets the
-            exact hd(k), hd(k+1).
+            exact hd(k), hd(k+1). A trajectory of the leading rows of a
+            :class:`~dualmm.tasks.TaskStack` (e.g. a formation trajectory for
+            ``TaskStack([FormationTask, ObjectTwistTask])``) has the other rows held at their
+            value at q0 (:func:`dualmm.held_rows.with_held_rows`: "keep the grasp").
         q0: (nq,) start configuration; default ``robot.home``.
         duration: simulated time [s], rounded to a whole number of periods; default
             ``trajectory.duration``.
@@ -120,17 +127,25 @@ def simulate(
         callback: called as ``callback(k, t_k, q_k, v_k)`` after every step (e.g. a live viewer).
 
     Returns:
-        The :class:`~dualmm.result.Result`: ``status`` ``"completed"``; ``"stopped"`` with the
-        ``reason`` when a step failed (singular task or J, infeasible problem, non-finite state
-        or command); or ``"interrupted"`` when Ctrl-C (KeyboardInterrupt) arrived during the
-        run. A stopped or interrupted run keeps every step before, and the state where it
+        The :class:`~dualmm.result.Result`, with the tools' relative pose T1⁻¹T2 in
+        ``extras["tool_relative_pose"]`` (K, 7) (:mod:`dualmm.grasp`): ``status``
+        ``"completed"``; ``"stopped"`` with the ``reason`` when a step failed (singular task or
+        J, infeasible problem, non-finite state or command); or ``"interrupted"`` when Ctrl-C
+        (KeyboardInterrupt) arrived during the run. A stopped or interrupted run keeps every
+        step before, and the state where it
         ended with v = 0 when its task value could be measured.
+        With a controller that reports its gains (``settings``), ``extras["law_residual"]``
+        (K,) is max_i |e_i(k+1) − W_i e_i(k)|, the residual of the law of Eq. (8) per period
+        (:func:`dualmm.refinement.law_residual`; NaN on the last row).
 
     Raises:
         InvalidArrayError: q0 malformed.
         InvalidParameterError: a robot, controller, trajectory, task, limit or plant of the wrong
             kind; a trajectory of another dim than the task; gains that do not fit the task; bad
-            duration, integrator, angles, noise, delay or stuck-joint index.
+            duration, integrator, angles, noise (above :data:`~dualmm.run_limits.MAX_NOISE_STD`),
+            delay, seed (not in [0, 2⁶³ − 1]) or stuck-joint index; a period below
+            :data:`~dualmm.run_limits.MIN_PERIOD`; a run whose series would not fit in the memory
+            available.
         UnknownFrameError: a stuck-joint name the robot does not have.
     """
     _expect("robot", robot, Robot)
@@ -140,29 +155,31 @@ def simulate(
             f"got {controller!r}"
         )
     _expect("trajectory", trajectory, Trajectory)
-    period = positive_finite("controller.period", controller.period)
+    period = check_period("controller.period", controller.period)
     q0 = robot.check_configuration(robot.home if q0 is None else q0).copy()
     duration = positive_finite("duration", trajectory.duration if duration is None else duration)
     model_integrator = check_integrator("integrator", integrator)
     task = FormationTask(robot, check_angles(angles)) if task is None else _expect("task", task, Task)
-    if trajectory.dim != task.dim:
-        raise InvalidParameterError(
-            f"the trajectory {trajectory.name!r} has {trajectory.dim} rows but the task {task!r} has "
-            f"{task.dim}: hd(t) must be a trajectory of the task's value"
-        )
-    settings = controller.settings(task) if isinstance(controller, DescribedController) else {}
+    if trajectory.dim != task.dim:  # rows of a stack the trajectory lacks: held at their start value
+        trajectory = with_held_rows(trajectory, task, Configuration(robot, q0))
     uses_limits = bool(controller.uses_limits)
     if limits is None:  # the defaults are built only for a controller that uses them
         limits = default_limits(robot) if uses_limits else []
     limits = [_expect("limits[i]", limit, Limit) for limit in limits]
     plant = ActuatedPlant(model_integrator) if plant is None else _expect("plant", plant, Plant)
+    if isinstance(controller, PlantFollowingController):  # a predicting controller integrates as the plant
+        controller.follow_plant(
+            plant.integrator if isinstance(plant, (IdealPlant, ActuatedPlant)) else model_integrator
+        )
+    settings = controller.settings(task) if isinstance(controller, DescribedController) else {}
     noise_std = _noise(noise, task.dim)
     delay_steps = _delay(delay_steps)
     stuck_index = None if stuck_joint is None else _velocity_index(robot, stuck_joint)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(non_negative_int("seed", seed, MAX_SEED))
 
     fused_options = _fused_options(task, controller, plant) if not uses_limits else None
-    n_rows = max(1, round(duration / period)) + 1  # K states, K − 1 steps
+    # K states, K − 1 steps; refused before allocating if the series would not fit in memory
+    n_rows = check_run_size(duration, period, robot.nq, robot.nv, task.dim)
     hd = trajectory.sample(np.arange(n_rows + 1) * period)  # (K + 1, dim): hd(k) and hd(k+1)
     Q = np.empty((n_rows, robot.nq))
     V = np.zeros((n_rows, robot.nv))
@@ -191,6 +208,7 @@ def simulate(
         "duration": (n_rows - 1) * period,
         "gains": settings.get("gains"),
         "solver": settings.get("solver"),
+        "refinement": settings.get("refinement"),
         "angles": task.angles if isinstance(task, FormationTask) else None,
         "integrator": integrator,
         "trajectory": {"name": trajectory.name, **trajectory.parameters},
@@ -216,6 +234,7 @@ def simulate(
     series = (Q[:rows], V[:rows], H[:rows], hd[:rows], statuses[:rows])
     # a step that fails after the plant moved leaves the plant one row ahead of the result
     extras = {name: series_of[:rows] for name, series_of in plant.records().items()}
+    extras[TOOL_RELATIVE_POSE] = relative_pose_series(robot, Q[:rows])  # the grasp stress of every run
     commands = extras.get("v_command")
     if commands is not None and rows and commands.shape == (rows, robot.nv):
         commands[rows - 1] = V[rows - 1]  # the last state's command: computed, never applied
@@ -362,12 +381,14 @@ def _fused_options(
     """(M⁻¹ diagonal or None, σ threshold) when the run is the paper's loop that
     :mod:`dualmm._fused_step` compiles — the formation task itself, a NumericalMethodsController
     whose ``step`` is not overridden and whose solver declares a minimum-norm right inverse, the
-    ideal plant itself — else None."""
+    ideal plant itself, no refinement — else None."""
     if type(task) is not FormationTask or type(plant) is not IdealPlant:
         return None
     if not isinstance(controller, NumericalMethodsController):
         return None
     if type(controller).step is not NumericalMethodsController.step:
+        return None
+    if controller.refinement.iterations:  # the refinement predicts through the seams (issue 18)
         return None
     return controller.solver.minimum_norm_weights()
 
@@ -460,6 +481,9 @@ def _record(
 ) -> Result:
     """Assemble the Result from the recorded rows (K, ·) and the run's settings."""
     rows = Q.shape[0]
+    e = task.difference(hd, H)
+    if parameters["gains"] is not None:  # the residual of the law e(k+1) = W e(k), per period
+        extras = {**extras, "law_residual": law_residual(e, parameters["gains"], task.angle_rows)}
     wheels = np.zeros((rows, 4)) if robot.base is None else robot.base.wheel_speeds(V[:, :3])
     joints = robot.joint_positions(Q).reshape(rows, robot.nv - 3)  # all rows in one call
     lower, upper, max_speed = robot.joint_limits()
@@ -480,7 +504,7 @@ def _record(
         v=V,
         h=H,
         hd=hd,
-        e=task.difference(hd, H),
+        e=e,
         wheels=wheels,
         joints=joints,
         solver_status=solver_status,
@@ -506,17 +530,16 @@ def _expect(name: str, value: Any, kind: type) -> Any:
 def _noise(noise: float | npt.ArrayLike, dim: int) -> npt.NDArray[np.float64] | None:
     """(dim,) noise standard deviations from a scalar or (dim,), or None for no noise."""
     std = as_array("noise", noise, np.shape(noise))
-    if std.ndim > 1 or std.size not in (1, dim) or np.any(std < 0.0):
+    if std.ndim > 1 or std.size not in (1, dim) or np.any(std < 0.0) or np.any(std > MAX_NOISE_STD):
         raise InvalidParameterError(
-            f"noise must be a standard deviation ≥ 0, scalar or ({dim},) (one per task row); got {noise!r}"
+            f"noise must be a standard deviation in [0, {MAX_NOISE_STD:g}] "
+            f"(dualmm.run_limits.MAX_NOISE_STD), scalar or ({dim},) (one per task row); got {noise!r}"
         )
     return np.broadcast_to(std, (dim,)).copy() if np.any(std > 0.0) else None
 
 
 def _delay(delay_steps: Any) -> int:
-    if isinstance(delay_steps, bool) or not isinstance(delay_steps, (int, np.integer)) or delay_steps < 0:
-        raise InvalidParameterError(f"delay_steps must be an integer ≥ 0 (periods); got {delay_steps!r}")
-    return int(delay_steps)
+    return non_negative_int("delay_steps (periods)", delay_steps, MAX_DELAY_STEPS)
 
 
 def _joint_names(robot: Robot) -> list[str]:

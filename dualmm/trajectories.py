@@ -24,6 +24,7 @@ import numpy.typing as npt
 
 from ._checks import as_array, positive_finite
 from .angles import wrap_angle
+from .atomic import atomic_open
 from .errors import InvalidArrayError, InvalidParameterError, TrajectoryFileError
 from .tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS
 
@@ -80,10 +81,10 @@ class Trajectory(ABC):
         Raises:
             InvalidArrayError: ``t`` is not a finite scalar or vector.
         """
-        times = np.asarray(t, dtype=np.float64)
+        times = as_array("t", t, None)
         if times.ndim > 1:
             raise InvalidArrayError(f"t must be a scalar or a vector of times; got shape {times.shape}")
-        samples = self._evaluate(as_array("t", np.atleast_1d(times), (None,)))  # (K, dim)
+        samples = self._evaluate(np.atleast_1d(times))  # (K, dim)
         rows = list(self.angle_rows)
         samples[:, rows] = wrap_angle(samples[:, rows])
         return samples[0] if times.ndim == 0 else samples
@@ -147,8 +148,9 @@ class SampledTrajectory(Trajectory):
         angle_rows: rows that are angles (default the formation's θ, φ).
 
     Raises:
-        InvalidArrayError: wrong shapes, non-finite values, fewer than 2 samples, or times not
-            strictly increasing.
+        InvalidArrayError: wrong shapes, non-finite values, fewer than 2 samples, times not
+            strictly increasing, or (a formation trajectory: 6 rows, angles θ, φ) a distance d
+            (column 3) ≤ 0.
         InvalidParameterError: angle rows outside [0, dim).
     """
 
@@ -166,6 +168,12 @@ class SampledTrajectory(Trajectory):
         rows = list(self.angle_rows)
         if times.shape[0] < 2:
             raise InvalidArrayError(f"a sampled trajectory needs at least 2 samples; got {times.shape[0]}")
+        formation = self.dim == _FORMATION_DIM and self.angle_rows == FORMATION_ANGLE_ROWS
+        if formation and np.any(samples[:, 3] <= 0.0):
+            i = int(np.argmax(samples[:, 3] <= 0.0))
+            raise InvalidArrayError(
+                f"samples[:, 3] = d must be > 0 [m] (the tools' distance); got d={samples[i, 3]} in row {i}"
+            )
         steps = np.diff(times)
         if np.any(steps <= 0.0):
             i = int(np.argmax(steps <= 0.0))
@@ -511,12 +519,21 @@ def load_trajectory(spec: str | Path, h0: npt.ArrayLike) -> Trajectory:
 # --- CSV files -------------------------------------------------------------------------------
 
 
-def from_csv(path: str | Path) -> SampledTrajectory:
+def from_csv(
+    path: str | Path, extra_columns: Sequence[str] = (), extra_angle_columns: Sequence[str] = ()
+) -> SampledTrajectory:
     """Read a trajectory from a CSV file with header ``t,x,y,z,d,theta,phi`` (any column order).
 
     Units are SI [s, m, m, m, m, rad, rad]; t must be strictly increasing; blank lines and lines
     starting with ``#`` are skipped. Samples are joined by a natural cubic spline
     (:class:`SampledTrajectory`).
+
+    Args:
+        path: the file.
+        extra_columns: further columns the file may have (rows of a stacked task, by label, e.g.
+            ``twist``); those present become rows after the formation's, in this order, and the
+            trajectory's ``parameters["columns"]`` then names every row.
+        extra_angle_columns: those of ``extra_columns`` that are angles [rad] (wrapped).
 
     Raises:
         TrajectoryFileError: the file is missing or unreadable, a column is missing or unknown, a
@@ -525,7 +542,7 @@ def from_csv(path: str | Path) -> SampledTrajectory:
     """
     path = Path(path)
     try:
-        with path.open(newline="", encoding="utf-8") as stream:
+        with path.open(newline="", encoding="utf-8-sig") as stream:  # -sig: a spreadsheet's BOM
             lines = [(number, row) for number, row in enumerate(csv.reader(stream), start=1)]
     except FileNotFoundError as exc:
         raise TrajectoryFileError(f"{path}: no such trajectory file") from exc
@@ -538,8 +555,12 @@ def from_csv(path: str | Path) -> SampledTrajectory:
         raise TrajectoryFileError(f"{path}: empty file; expected the header {','.join(CSV_COLUMNS)}")
     header_line, header = lines[0]
     header = [name.strip().lower() for name in header]
+    extras = [name for name in extra_columns if name.lower() in header]
+    columns = (*CSV_COLUMNS, *extras)
     missing = [name for name in CSV_COLUMNS if name not in header]
-    unknown = [name for name in header if name not in CSV_COLUMNS]
+    unknown = [
+        name for name in header if name not in CSV_COLUMNS and name not in map(str.lower, extra_columns)
+    ]
     duplicated = sorted({name for name in header if header.count(name) > 1})
     problems = (("missing column", missing), ("unknown column", unknown), ("repeated column", duplicated))
     for problem, names in problems:
@@ -547,9 +568,10 @@ def from_csv(path: str | Path) -> SampledTrajectory:
             raise TrajectoryFileError(
                 f"{path}, line {header_line}: {problem}{'s' if len(names) > 1 else ''} "
                 f"{', '.join(map(repr, names))}; the header must be {','.join(CSV_COLUMNS)}"
+                + (f" and any of {','.join(extra_columns)}" if extra_columns else "")
             )
-    order = [header.index(name) for name in CSV_COLUMNS]
-    rows = np.empty((len(lines) - 1, len(CSV_COLUMNS)))
+    order = [header.index(name.lower()) for name in columns]
+    rows = np.empty((len(lines) - 1, len(columns)))
     numbers: list[int] = []
     for r, (number, row) in enumerate(lines[1:]):
         if len(row) != len(header):
@@ -560,10 +582,10 @@ def from_csv(path: str | Path) -> SampledTrajectory:
                 value = float(text)
             except ValueError:
                 raise TrajectoryFileError(
-                    f"{path}, line {number}: column {CSV_COLUMNS[c]!r} is not a number: {text!r}"
+                    f"{path}, line {number}: column {columns[c]!r} is not a number: {text!r}"
                 ) from None
             if not math.isfinite(value):
-                raise TrajectoryFileError(f"{path}, line {number}: column {CSV_COLUMNS[c]!r} is {text!r}")
+                raise TrajectoryFileError(f"{path}, line {number}: column {columns[c]!r} is {text!r}")
             rows[r, c] = value
         if rows[r, 4] <= 0.0:
             raise TrajectoryFileError(f"{path}, line {number}: d must be > 0 [m]; got {rows[r, 4]}")
@@ -579,7 +601,15 @@ def from_csv(path: str | Path) -> SampledTrajectory:
         raise TrajectoryFileError(
             f"{path}, line {numbers[-1]}: the last t must be > 0 [s]; got {rows[-1, 0]}"
         )
-    return SampledTrajectory(rows[:, 0], rows[:, 1:], name=path.stem)
+    if not extras:
+        return SampledTrajectory(rows[:, 0], rows[:, 1:], name=path.stem)
+    angle_rows = (
+        *FORMATION_ANGLE_ROWS,
+        *(_FORMATION_DIM + i for i, n in enumerate(extras) if n in extra_angle_columns),
+    )
+    trajectory = SampledTrajectory(rows[:, 0], rows[:, 1:], name=path.stem, angle_rows=angle_rows)
+    trajectory.parameters["columns"] = list(columns[1:])
+    return trajectory
 
 
 def to_csv(trajectory: Trajectory, path: str | Path, times: npt.ArrayLike | None = None) -> Path:
@@ -596,6 +626,8 @@ def to_csv(trajectory: Trajectory, path: str | Path, times: npt.ArrayLike | None
 
     Raises:
         InvalidArrayError: ``times`` malformed.
+        OutputError: the file cannot be written (it is replaced atomically: a failure leaves the
+            previous file as it was).
     """
     if times is None:
         if isinstance(trajectory, SampledTrajectory):
@@ -605,5 +637,6 @@ def to_csv(trajectory: Trajectory, path: str | Path, times: npt.ArrayLike | None
     times = as_array("times", times, (None,))
     table = np.column_stack([times, trajectory.sample(times)])
     path = Path(path)
-    np.savetxt(path, table, delimiter=",", header=",".join(CSV_COLUMNS), comments="", fmt="%.17g")
+    with atomic_open(path, "wb") as stream:
+        np.savetxt(stream, table, delimiter=",", header=",".join(CSV_COLUMNS), comments="", fmt="%.17g")
     return path

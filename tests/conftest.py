@@ -5,6 +5,8 @@ from __future__ import annotations
 import pytest
 
 from dualmm.actuators import NO_ACTUATOR_LIMITS
+from dualmm.configuration import Configuration
+from dualmm.limits import VelocityBounds, default_limits
 from dualmm.robot import Robot, load_robot
 
 
@@ -18,3 +20,10 @@ def robot() -> Robot:
 def speed_limited_robot() -> Robot:
     """The bundled youBot with its position and speed limits only: no acceleration limit."""
     return load_robot(actuators=NO_ACTUATOR_LIMITS)
+
+
+@pytest.fixture(scope="session")
+def home_bounds(robot: Robot) -> VelocityBounds:
+    """The default limits of the bundled youBot at its home configuration, for T0 = 0.05 s."""
+    configuration = Configuration(robot, robot.home)
+    return VelocityBounds.combine([limit.compute(configuration, 0.05) for limit in default_limits(robot)])

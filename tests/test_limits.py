@@ -75,19 +75,14 @@ def test_wheel_speed_limit_is_the_mecanum_matrix_as_linear_rows(robot):
     np.testing.assert_array_equal(bounds.linear_upper, 10.0)
     np.testing.assert_array_equal(bounds.linear_lower, -10.0)
     np.testing.assert_array_equal(bounds.lower, -np.inf)
-    limits = default_limits(robot)
-    assert [type(limit) for limit in limits] == [
-        JointPositionLimit,
-        JointVelocityLimit,
-        PlatformVelocityLimit,
-        WheelSpeedLimit,
-        JointAccelerationLimit,  # the bundled youBot has acceleration limits
-        WheelAccelerationLimit,
-    ]
-    speed_limits = limits[:4]
+    limits, joint_acceleration, wheel_acceleration = default_limits(robot)
+    assert isinstance(joint_acceleration, JointAccelerationLimit)  # the bundled youBot has them
+    assert isinstance(wheel_acceleration, WheelAccelerationLimit)
     configuration = Configuration(robot, robot.home)
-    combined_bounds = VelocityBounds.combine([limit.compute(configuration, 0.01) for limit in speed_limits])
-    assert combined_bounds.A is speed_limits[-1].compute(configuration, 0.01).A  # shared, not copied
+    combined_bounds = VelocityBounds.combine([limits.compute(configuration, 0.01)])
+    wheels = limits.parts[-1]
+    assert isinstance(wheels, WheelSpeedLimit)
+    assert combined_bounds.A is wheels.compute(configuration, 0.01).A  # shared, not copied
 
 
 def test_constant_limits_are_the_same_object_every_period(robot):
@@ -98,7 +93,9 @@ def test_constant_limits_are_the_same_object_every_period(robot):
 
 def test_a_robot_without_wheels_has_no_wheel_limit():
     pr2 = load_example_robot("pr2")
-    assert not any(isinstance(limit, WheelSpeedLimit) for limit in default_limits(pr2))
+    (limits,) = default_limits(pr2)
+    assert not any(isinstance(limit, WheelSpeedLimit) for limit in limits.parts)
+    assert limits.compute(Configuration(pr2, pr2.home), 0.01).A.shape == (0, pr2.nv)
     with pytest.raises(InvalidParameterError, match="mecanum"):
         WheelSpeedLimit(pr2)
 

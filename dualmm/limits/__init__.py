@@ -8,7 +8,8 @@
   with the braking distance to the joint position limits), from ``robot.actuators``.
 - :class:`CollisionAvoidanceLimit`: velocity-damper rows keeping the arms, the platform, the
   carried object and the scene's obstacles apart (coal distances).
-- :func:`default_limits`: all of them that apply to a robot.
+- :class:`RobotLimits`: the four above as one limit (one compiled call a period).
+- :func:`default_limits`: all of them that apply to a robot, as one :class:`RobotLimits`.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from .joint_position import JointPositionLimit
 from .joint_velocity import JointVelocityLimit
 from .limit import Limit
 from .platform_velocity import PlatformVelocityLimit
+from .robot_limits import RobotLimits
 from .velocity_bounds import VelocityBounds
 from .wheel_acceleration import WheelAccelerationLimit
 from .wheel_speed import WheelSpeedLimit
@@ -35,6 +37,7 @@ __all__ = [
     "JointVelocityLimit",
     "Limit",
     "PlatformVelocityLimit",
+    "RobotLimits",
     "VelocityBounds",
     "WheelAccelerationLimit",
     "WheelSpeedLimit",
@@ -44,11 +47,10 @@ __all__ = [
 
 def default_limits(robot: Robot) -> list[Limit]:
     """The robot's joint position and speed limits, its platform speed limits and, with a
-    mecanum base, the wheel-speed limit; and the acceleration limits ``robot.actuators`` has
-    (joints, and wheels of a mecanum base)."""
-    limits: list[Limit] = [JointPositionLimit(robot), JointVelocityLimit(robot), PlatformVelocityLimit(robot)]
-    if robot.base is not None:
-        limits.append(WheelSpeedLimit(robot))
+    mecanum base, the wheel-speed limit: one :class:`RobotLimits` (their intersection, the same
+    bits as combining the four, in one compiled call a period); then the acceleration limits
+    ``robot.actuators`` has (joints, and wheels of a mecanum base)."""
+    limits: list[Limit] = [RobotLimits(robot)]
     if robot.actuators.joint_acceleration is not None:
         limits.append(JointAccelerationLimit(robot))
     if robot.base is not None and robot.actuators.wheel_acceleration is not None:
