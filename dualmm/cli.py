@@ -15,8 +15,8 @@ line on stderr; 3 the run completed but did not track (a final error above 1 mm 
 broke a position or speed limit (:mod:`dualmm.verdict`) or, through a ``--scene``, did not keep
 the safety distance (one ``dualmm: warning:`` line per cause); 4 an output file could not be
 written (disk full, no permission, ...: one ``dualmm: error:`` line naming the file; the output
-folder keeps the previous run's files, untouched); 130 interrupted by Ctrl-C (``simulate`` writes the steps done, marked
-``interrupted``; ``sweep`` writes the runs finished).
+folder keeps the previous run's files, untouched); 130 interrupted by Ctrl-C (``simulate``
+writes the steps done, marked ``interrupted``; ``sweep`` writes the runs finished).
 
 The files of a run are written all at once (:class:`dualmm.atomic.OutputFolder`): the output
 folder never mixes two runs, and ``manifest.json`` lists the files of the run that wrote it.
