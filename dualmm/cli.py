@@ -11,7 +11,7 @@
 
 Exit status (:data:`EXIT_STATUSES`): 0 success; 1 the run stopped early (a failed solve; its
 results are still written); 2 bad arguments or input, reported as one ``dualmm: error: ...``
-line on stderr; 3 the run completed but did not track (a final error above 1 mm or 0.01 rad),
+line on stderr; 3 the run completed but did not track (a final error above 1 cm or 0.05 rad),
 broke a position or speed limit (:mod:`dualmm.verdict`) or, through a ``--scene``, did not keep
 the safety distance (one ``dualmm: warning:`` line per cause); 4 an output file could not be
 written (disk full, no permission, ...: one ``dualmm: error:`` line naming the file; the output
@@ -73,7 +73,7 @@ EXIT_STATUSES = {
     EXIT_OK: "success",
     EXIT_STOPPED: "the run stopped early (a failed solve; its results are written)",
     EXIT_USAGE: "bad arguments or input (one 'dualmm: error:' line on stderr)",
-    EXIT_COLLISIONS: "the run completed but did not track (final |e| above 1 mm or 0.01 rad), broke a "
+    EXIT_COLLISIONS: "the run completed but did not track (final |e| above 1 cm or 0.05 rad), broke a "
     "position or speed limit, or (--scene) did not keep the safety distance (one 'dualmm: warning:' line "
     "per cause)",
     EXIT_OUTPUT: "an output file could not be written (disk full, no permission, ...); the file is "

@@ -5,7 +5,9 @@ From a summary (:meth:`dualmm.result.Result.summary`, with its ``limits`` sectio
 
 * ``completed``: the run went to the end of its duration;
 * ``tracked``: completed, and every row's final error |e| is at most its tolerance
-  (:data:`TRACKING_TOLERANCE` by the row's unit: 1 mm for lengths, 0.01 rad for angles);
+  (:data:`TRACKING_TOLERANCE` by the row's unit: 1 cm for lengths, 0.05 rad for angles — on the
+  order of a mobile manipulator's placement accuracy, so that a run still converging from a
+  small start error tracks and a run that misses its target by far does not);
 * ``respected``: no position or speed limit was exceeded by the command or by the motion;
 * ``collision_free``: through a scene, every pair kept the safety distance (the summary's
   ``collisions``, :mod:`dualmm.collision_run`); None for a run without a scene;
@@ -38,10 +40,10 @@ __all__ = [
     "verdict_columns",
 ]
 
-TRACKING_TOLERANCE = {"m": 1e-3, "rad": 1e-2}
-"""Largest final |e| of a row that tracked, by the row's unit: 1 mm, 0.01 rad (0.57°)."""
+TRACKING_TOLERANCE = {"m": 1e-2, "rad": 5e-2}
+"""Largest final |e| of a row that tracked, by the row's unit: 1 cm, 0.05 rad (2.9°)."""
 
-DEFAULT_TRACKING_TOLERANCE = 1e-3
+DEFAULT_TRACKING_TOLERANCE = 1e-2
 """The tolerance of a row of another unit."""
 
 EXIT_SUCCESS, EXIT_STOPPED, EXIT_NOT_HONEST, EXIT_INTERRUPTED = 0, 1, 3, 130

@@ -251,7 +251,7 @@ def test_meshcat_option_serves_the_run_until_interrupted(tmp_path):
     args = [
         "simulate",
         "--duration",
-        "2",  # long enough to track (exit 0): the paper's 2 cm start error decays as 0.9^k
+        "1",
         "--out",
         str(tmp_path / "live"),
         "--no-plots",

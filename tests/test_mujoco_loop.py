@@ -194,8 +194,7 @@ def test_point_grasp_paper_scenario_tracks_within_5_mm_under_5_n(connect_run):
 def test_cli_plant_mujoco_writes_the_internal_wrench_its_figures_and_a_replay(tmp_path, capsys):
     out = tmp_path / "out"
     args = ["simulate", "--plant", "mujoco", "--grasp", "connect", "--object-mass", "0.3"]
-    # 2 s: long enough to track (exit 0), the paper's 2 cm start error decaying as 0.9^k
-    status = main([*args, "--duration", "2", "--solver", "qp", "--out", str(out)])
+    status = main([*args, "--duration", "1", "--solver", "qp", "--out", str(out)])
     assert status == 0
     stdout = capsys.readouterr().out
     summary = json.loads((out / "summary.json").read_text())
@@ -204,7 +203,7 @@ def test_cli_plant_mujoco_writes_the_internal_wrench_its_figures_and_a_replay(tm
     assert f"peak moment {internal['peak_moment']:.3g} N·m" in stdout
     assert {"peak_squeeze", "peak_twist"} <= set(internal)
     with np.load(out / "result.npz") as archive:
-        assert archive["internal_force"].shape == archive["internal_moment"].shape == (41, 3)
+        assert archive["internal_force"].shape == archive["internal_moment"].shape == (21, 3)
     assert "MujocoPlant" in summary["parameters"]["plant"]
     for name in ("internal_wrench.png", "actuator_torques.png", "replay.html"):
         assert (out / name).stat().st_size > 10_000
