@@ -4,7 +4,8 @@ The paper evaluates its controller on the kinematic plant (v applied exactly), w
 object costs nothing. On a physics plant (:class:`~dualmm.plants.mujoco.MujocoPlant`) the two
 grasps close a kinematic chain, and whatever the two arms disagree on becomes an internal force
 and moment in the object (:mod:`dualmm.plants.internal_wrench`). These functions line up runs of
-one scenario — e.g. kinematic vs MuJoCo, weld vs point grasp, 4- vs 5-DOF arms — by both measures.
+one scenario — e.g. kinematic vs MuJoCo, weld vs point grasp, 4- vs 5-DOF arms — by both measures
+(:func:`dualmm.plots.plot_plant_comparison` draws them).
 """
 
 from __future__ import annotations
@@ -13,12 +14,11 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from ._checks import positive_finite
 from .errors import InvalidParameterError
 
-__all__ = ["plant_comparison", "plot_plant_comparison"]
+__all__ = ["plant_comparison"]
 
 
 def plant_comparison(results: Mapping[str, Any], settled_after: float) -> dict[str, dict[str, float | None]]:
@@ -60,37 +60,3 @@ def plant_comparison(results: Mapping[str, Any], settled_after: float) -> dict[s
             "peak_moment": None if moment is None else float(np.linalg.norm(moment, axis=1).max()),
         }
     return table
-
-
-def plot_plant_comparison(results: Mapping[str, Any], title: str = "") -> Figure:
-    """Three panels over time, one curve per run: ‖e_xyz‖ [m] (log scale), ‖f_I‖ [N], ‖m_I‖ [N·m].
-
-    A run without an internal wrench (the kinematic plant) appears in the error panel only.
-
-    Raises:
-        InvalidParameterError: no results.
-    """
-    if not results:
-        raise InvalidParameterError("plot_plant_comparison needs at least one result")
-    figure = Figure(figsize=(12.0, 3.8), dpi=120, layout="constrained")
-    ax_error, ax_force, ax_moment = figure.subplots(1, 3, sharex=True)
-    for name, result in results.items():
-        t = np.asarray(result.t)
-        (line,) = ax_error.semilogy(t, np.linalg.norm(np.asarray(result.e)[:, :3], axis=1), label=name)
-        extras = getattr(result, "extras", {})
-        for ax, key in ((ax_force, "internal_force"), (ax_moment, "internal_moment")):
-            if key in extras:
-                ax.plot(t, np.linalg.norm(extras[key], axis=1), color=line.get_color(), label=name)
-    labels = (
-        "position error $\\|e_{xyz}\\|$ [m]",
-        "internal force $\\|f_I\\|$ [N]",
-        "internal moment $\\|m_I\\|$ [N·m]",
-    )
-    for ax, label in zip((ax_error, ax_force, ax_moment), labels):
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel(label)
-        ax.grid(True, alpha=0.4)
-    ax_error.legend(fontsize="small")
-    if title:
-        figure.suptitle(title)
-    return figure

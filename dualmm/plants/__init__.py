@@ -2,6 +2,8 @@
 
 - :class:`Plant` (``plant.py``): the interface, ``step(q, v_command, period) -> (q_next, v_applied)``.
 - :class:`IdealPlant` (``ideal.py``): the robot moves exactly as commanded.
+- :class:`LinearPlant` (``linear.py``): the linearised plant of Eq. (8) in task space, with the
+  :class:`LinearisedTask` that reads its state.
 - :class:`~dualmm.plants.mujoco.MujocoPlant` (``mujoco.py``, the optional extra ``dualmm[mujoco]``):
   a physics plant, imported on first use so that ``import dualmm`` works without MuJoCo.
 """
@@ -11,6 +13,7 @@ from __future__ import annotations
 from .ideal import INTEGRATORS, IdealPlant, Integrator, check_integrator, integrate
 from .internal_peaks import internal_peaks
 from .internal_wrench import InternalWrench, internal_wrench
+from .linear import LinearisedTask, LinearPlant
 from .plant import Plant
 
 __all__ = [
@@ -18,6 +21,8 @@ __all__ = [
     "IdealPlant",
     "Integrator",
     "InternalWrench",
+    "LinearPlant",
+    "LinearisedTask",
     "MujocoPlant",
     "Plant",
     "check_integrator",

@@ -16,7 +16,7 @@ import numpy.typing as npt
 import pinocchio as pin
 from matplotlib.figure import Figure
 
-from .tasks.formation_task import FORMATION_LABELS
+from ..tasks.formation_task import FORMATION_LABELS
 
 __all__ = [
     "FIGURES",
