@@ -8,8 +8,10 @@ For N random configurations (``Robot.random_configuration``) and each angle conv
   (angles wrapped);
 - ``fd_pinocchio`` / ``fd_analytic``: each model's J against central differences of its own h on
   the configuration manifold, h(q ⊕ ε e_j) − h(q ⊖ ε e_j) over 2ε with ⊕ = ``pinocchio.integrate``
-  (so the platform columns are w.r.t. v = [u_l, u_m, ω], not [ẋ, ẏ, ψ̇]). Their size is the
-  truncation error ε²·h'''/6 plus round-off ~1e-16/ε, not a defect.
+  (so the platform columns are w.r.t. v = [u_l, u_m, ω], not [ẋ, ẏ, ψ̇]): the library's one
+  :func:`dualmm.analysis.finite_difference_jacobian`, on the analytic model through
+  :class:`AnalyticFormationTask`. Their size is the truncation error ε²·h'''/6 plus round-off
+  ~1e-16/ε, not a defect.
 
 Configurations where either model refuses a singular formation are skipped and counted.
 """
@@ -19,36 +21,33 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
+from dualmm.analysis import finite_difference_jacobian
 from dualmm.analytic import AnalyticModel
+from dualmm.configuration import Configuration
 from dualmm.errors import SingularFormationError
-from dualmm.formation import ANGLE_CONVENTIONS, Formation, formation_coordinates, task_difference
+from dualmm.formation import ANGLE_CONVENTIONS, AngleConvention, Formation, task_difference
 from dualmm.robot import Robot
+from dualmm.tasks import FORMATION_ANGLE_ROWS, FORMATION_LABELS, FORMATION_UNITS, FormationTask, Task
 
 FD_STEP = 1e-6
 """ε of the central differences [rad or m along each velocity direction]."""
 
 
+class AnalyticFormationTask(Task):
+    """The formation of the analytic model (Eq. (1)–(3) by hand) as a task, so that the same
+    central differences (:func:`dualmm.analysis.finite_difference_jacobian`) apply to it."""
+
+    def __init__(self, model: AnalyticModel, angles: AngleConvention) -> None:
+        super().__init__(FORMATION_LABELS, FORMATION_UNITS, FORMATION_ANGLE_ROWS)
+        self.model, self.angles = model, angles
+
+    def compute(self, configuration: Configuration) -> tuple[np.ndarray, np.ndarray]:
+        return self.model.task(configuration.q, self.angles)
+
+
 def _relative(difference: np.ndarray, reference: np.ndarray) -> float:
     return float(np.max(np.abs(difference) / np.maximum(1.0, np.abs(reference))))
-
-
-def _perturbed(robot: Robot, Q: np.ndarray, step: float) -> np.ndarray:
-    """(N, nv, 2, nq): q ⊕ (+ε e_j) and q ⊕ (−ε e_j) for every configuration and direction."""
-    n, nv = Q.shape[0], robot.nv
-    out = np.empty((n, nv, 2, robot.nq))
-    directions = step * np.eye(nv)
-    for i, q in enumerate(Q):
-        for j in range(nv):
-            out[i, j, 0] = pin.integrate(robot.model, q, directions[j])
-            out[i, j, 1] = pin.integrate(robot.model, q, -directions[j])
-    return out
-
-
-def _central_difference(h_pairs: np.ndarray, step: float) -> np.ndarray:
-    """J (N, 6, nv) from h (N, nv, 2, 6) at q ⊕ ±ε e_j."""
-    return np.swapaxes(task_difference(h_pairs[..., 0, :], h_pairs[..., 1, :]) / (2.0 * step), 1, 2)
 
 
 def run(robot: Robot, count: int, seed: int = 0) -> dict[str, Any]:
@@ -56,31 +55,23 @@ def run(robot: Robot, count: int, seed: int = 0) -> dict[str, Any]:
     rng = np.random.default_rng(seed)
     analytic = AnalyticModel.from_urdf(robot.urdf_path)
     Q = np.array([robot.random_configuration(rng) for _ in range(count)])  # (N, nq)
-    Q_fd = _perturbed(robot, Q, FD_STEP)  # (N, nv, 2, nq)
-    flat = Q_fd.reshape(-1, robot.nq)
-    p_pinocchio = np.array([np.concatenate(robot.tool_positions(q)) for q in flat]).reshape(
-        Q_fd.shape[:3] + (2, 3)
-    )
-    p_analytic = analytic.tool_positions_batch(flat).reshape(Q_fd.shape[:3] + (2, 3))
     results: dict[str, Any] = {"configurations": count, "seed": seed, "fd_step": FD_STEP}
     for angles in ANGLE_CONVENTIONS:
         formation = Formation(robot, angles)
-        tasks, kept = [], []
+        task, analytic_task = FormationTask(robot, angles), AnalyticFormationTask(analytic, angles)
+        rows, kept = [], []
         for i, q in enumerate(Q):
+            configuration = Configuration(robot, q)
             try:
-                tasks.append(formation.task(q))
-                kept.append(i)
+                h, J = formation.task(q)
+                fd_pinocchio = finite_difference_jacobian(task, configuration, FD_STEP)
+                fd_analytic = finite_difference_jacobian(analytic_task, configuration, FD_STEP)
             except SingularFormationError:
                 continue
-        h_pin = np.array([h for h, _ in tasks])  # (n, 6)
-        J_pin = np.array([J for _, J in tasks])  # (n, 6, nv)
+            rows.append((h, J, fd_pinocchio, fd_analytic))
+            kept.append(i)
+        h_pin, J_pin, J_fd_pin, J_fd_an = (np.array(column) for column in zip(*rows))  # (n, 6), (n, 6, nv)
         h_an, J_an = analytic.task_batch(Q[kept], angles)
-        J_fd_pin = _central_difference(
-            formation_coordinates(p_pinocchio[kept, ..., 0, :], p_pinocchio[kept, ..., 1, :], angles), FD_STEP
-        )
-        J_fd_an = _central_difference(
-            formation_coordinates(p_analytic[kept, ..., 0, :], p_analytic[kept, ..., 1, :], angles), FD_STEP
-        )
         results[angles] = {
             "skipped_singular": count - len(kept),
             "J_abs": float(np.max(np.abs(J_pin - J_an))),

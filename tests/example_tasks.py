@@ -1,4 +1,4 @@
-"""Two small tasks for the tests: the tool-1 position (3 rows, no angle) and the platform heading
+"""Two small tasks for the tests: a tool position (3 rows, no angle) and the platform heading
 (1 row, an angle), each one class as a user would write one."""
 
 from __future__ import annotations
@@ -12,13 +12,15 @@ from dualmm.tasks import Task
 
 
 class ToolPositionTask(Task):
-    """h = p_tool1 (3,) [m] in the world, J = its translational frame Jacobian (3, nv)."""
+    """h = p_tool (3,) [m] in the world, J = its translational frame Jacobian (3, nv); tool 0 is
+    arm 1's, tool 1 arm 2's."""
 
-    def __init__(self) -> None:
+    def __init__(self, tool: int = 0) -> None:
         super().__init__(("px", "py", "pz"), ("m", "m", "m"), ())
+        self.tool = tool
 
     def compute(self, configuration: Configuration) -> tuple[np.ndarray, np.ndarray]:
-        return configuration.p_tools[0].copy(), configuration.J_tools[0, :3].copy()
+        return configuration.p_tools[self.tool].copy(), configuration.J_tools[self.tool, :3].copy()
 
 
 class HeadingTask(Task):

@@ -5,29 +5,17 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
+from dualmm.analysis import finite_difference_jacobian
 from dualmm.analytic import AnalyticModel
+from dualmm.configuration import Configuration
 from dualmm.errors import InvalidParameterError, SingularFormationError
 from dualmm.example_robots import load_example_robot
 from dualmm.formation import Formation, formation_coordinates, formation_gradients, task_difference
+from dualmm.tasks import FORMATION_ANGLE_ROWS, FORMATION_LABELS, FORMATION_UNITS, FormationTask, Task
 
 CONVENTIONS = ("spherical", "paper")
-
-
-def finite_difference_jacobian(function, robot, q, eps=1e-6):
-    """Central differences of function(q) (6,) along each velocity direction, on the manifold."""
-    J = np.empty((6, robot.nv))
-    for i in range(robot.nv):
-        dv = np.zeros(robot.nv)
-        dv[i] = eps
-        plus, minus = (
-            function(pin.integrate(robot.model, q, dv)),
-            function(pin.integrate(robot.model, q, -dv)),
-        )
-        J[:, i] = task_difference(plus, minus) / (2 * eps)
-    return J
 
 
 @pytest.mark.parametrize("angles", CONVENTIONS)
@@ -48,11 +36,11 @@ def test_task_jacobian_matches_the_analytic_model_to_1e12(robot, angles):
 @pytest.mark.parametrize("angles", CONVENTIONS)
 def test_task_jacobian_matches_finite_differences_on_the_manifold(robot, angles):
     rng = np.random.default_rng(12)
-    formation = Formation(robot, angles)
+    formation, task = Formation(robot, angles), FormationTask(robot, angles)
     for _ in range(100):
         q = robot.random_configuration(rng)
-        _, J = formation.task(q)
-        J_fd = finite_difference_jacobian(formation.coordinates, robot, q)
+        _, J = formation.task(q)  # the per-call API
+        J_fd = finite_difference_jacobian(task, Configuration(robot, q))
         np.testing.assert_allclose(J, J_fd, rtol=0, atol=1e-6)
 
 
@@ -97,15 +85,22 @@ def test_literal_paper_angles_on_the_centroid_make_the_task_jacobian_rank_defici
     """
     rng = np.random.default_rng(14)
 
-    def literal(q):
-        p1, p2 = robot.tool_positions(q)
-        c, d = (p1 + p2) / 2, np.linalg.norm(p2 - p1)
-        return np.array([*c, d, math.atan(c[2] / c[0]), math.atan(c[1] / c[0])])
+    class Literal(Task):
+        """Eq. (3) as printed; only its value is used: the differences give its Jacobian."""
+
+        def __init__(self):
+            super().__init__(FORMATION_LABELS, FORMATION_UNITS, FORMATION_ANGLE_ROWS)
+
+        def compute(self, configuration):
+            p1, p2 = configuration.p_tools
+            c, d = (p1 + p2) / 2, np.linalg.norm(p2 - p1)
+            h = np.array([*c, d, math.atan(c[2] / c[0]), math.atan(c[1] / c[0])])
+            return h, np.full((6, robot.nv), np.nan)
 
     formation = Formation(robot)
     for _ in range(20):
         q = robot.random_configuration(rng)
-        J_literal = finite_difference_jacobian(literal, robot, q)
+        J_literal = finite_difference_jacobian(Literal(), Configuration(robot, q))
         singular_values = np.linalg.svd(J_literal, compute_uv=False)
         assert singular_values[4] < 1e-6 * singular_values[0]  # rank ≤ 4
         assert np.linalg.matrix_rank(formation.task(q)[1], tol=1e-6) == 6
@@ -168,7 +163,7 @@ def test_analytic_batch_equals_single_evaluations(robot):
 @pytest.mark.parametrize("name", ["pr2", "baxter"])
 def test_example_robots_task_jacobian_matches_finite_differences(name):
     robot = load_example_robot(name)
-    formation = Formation(robot)
+    formation, task = Formation(robot), FormationTask(robot)
     rng = np.random.default_rng(16)
     assert len(robot.arm_joints[0]) == len(robot.arm_joints[1]) == 7
     for _ in range(10):
@@ -176,5 +171,5 @@ def test_example_robots_task_jacobian_matches_finite_differences(name):
         _, J = formation.task(q)
         assert J.shape == (6, robot.nv)
         np.testing.assert_allclose(
-            J, finite_difference_jacobian(formation.coordinates, robot, q), rtol=0, atol=1e-6
+            J, finite_difference_jacobian(task, Configuration(robot, q)), rtol=0, atol=1e-6
         )

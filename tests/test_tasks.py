@@ -1,60 +1,17 @@
-"""Tasks: every task class against central differences on the manifold (the pink pattern), the
-formation task against the per-call API and the analytic model, and the stack of tasks."""
+"""Tasks: the formation task against the per-call API and the analytic model, and the stack of
+tasks (every task's Jacobian against central differences: test_task_jacobians.py)."""
 
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pytest
 from example_tasks import HeadingTask, ToolPositionTask
 
 from dualmm.analytic import AnalyticModel
 from dualmm.configuration import Configuration
 from dualmm.errors import InvalidArrayError, InvalidParameterError, SingularTaskError
-from dualmm.example_robots import load_example_robot
 from dualmm.formation import Formation
 from dualmm.tasks import FormationTask, Task, TaskStack
-
-
-def every_task(robot):
-    return {
-        "formation spherical": FormationTask(robot, "spherical"),
-        "formation paper": FormationTask(robot, "paper"),
-        "tool position": ToolPositionTask(),
-        "heading": HeadingTask(robot.nv),
-        "stack": TaskStack([FormationTask(robot), HeadingTask(robot.nv)]),
-    }
-
-
-def central_difference_jacobian(robot, task: Task, q: np.ndarray, step: float = 1e-6) -> np.ndarray:
-    """(dim, nv): wrap(h(q ⊕ ε e_i) − h(q ⊖ ε e_i)) / 2ε, ⊕ = pinocchio.integrate."""
-    J = np.empty((task.dim, robot.nv))
-    for i in range(robot.nv):
-        dv = np.zeros(robot.nv)
-        dv[i] = step
-        h_plus, _ = task.compute(Configuration(robot, pin.integrate(robot.model, q, dv)))
-        h_minus, _ = task.compute(Configuration(robot, pin.integrate(robot.model, q, -dv)))
-        J[:, i] = task.difference(h_plus, h_minus) / (2 * step)
-    return J
-
-
-@pytest.mark.parametrize("robot_name", ["youbot", "pr2"])
-def test_every_task_jacobian_matches_central_differences(robot, robot_name):
-    robot = robot if robot_name == "youbot" else load_example_robot(robot_name)
-    rng = np.random.default_rng(0)
-    for name, task in every_task(robot).items():
-        checked = 0
-        while checked < 10:
-            q = robot.random_configuration(rng)
-            try:
-                h, J = task.compute(Configuration(robot, q))
-            except SingularTaskError:
-                continue  # a random q may sit near the paper convention's singular plane
-            assert h.shape == (task.dim,) and J.shape == (task.dim, robot.nv), name
-            np.testing.assert_allclose(
-                J, central_difference_jacobian(robot, task, q), atol=2e-6, err_msg=name
-            )
-            checked += 1
 
 
 def test_formation_task_is_the_per_call_formation_and_the_analytic_model(robot):

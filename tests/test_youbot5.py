@@ -7,11 +7,14 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
-from test_formation import finite_difference_jacobian
+from example_tasks import ToolPositionTask
 
+from dualmm.analysis import finite_difference_jacobian
 from dualmm.cli import build_parser, robot_from_args
+from dualmm.configuration import Configuration
 from dualmm.formation import Formation
 from dualmm.robot import YOUBOT5_HOME, YOUBOT5_URDF, load_robot
+from dualmm.tasks import FormationTask
 
 DEG = math.pi / 180
 
@@ -112,18 +115,15 @@ def test_formation_task_has_full_rank_at_home(robot5):
 
 def test_jacobians_match_finite_differences_on_the_manifold(robot5):
     rng = np.random.default_rng(5)
-    formation = Formation(robot5)
+    formation, task = Formation(robot5), FormationTask(robot5)
     for _ in range(20):
         q = robot5.random_configuration(rng)
-        J1, J2 = robot5.tool_jacobians(q)
-        for J, index in ((J1, 0), (J2, 1)):
-            padded = lambda q, i=index: np.r_[robot5.tool_positions(q)[i], 0.0, 0.0, 0.0]  # noqa: E731
-            J_fd = finite_difference_jacobian(padded, robot5, q)  # rows of a 6-vector
-            np.testing.assert_allclose(J, J_fd[:3], rtol=0, atol=1e-8)
+        configuration = Configuration(robot5, q)
+        for tool, J in enumerate(robot5.tool_jacobians(q)):
+            J_fd = finite_difference_jacobian(ToolPositionTask(tool), configuration)
+            np.testing.assert_allclose(J, J_fd, rtol=0, atol=1e-8)
         _, J_task = formation.task(q)
-        np.testing.assert_allclose(
-            J_task, finite_difference_jacobian(formation.coordinates, robot5, q), rtol=0, atol=1e-6
-        )
+        np.testing.assert_allclose(J_task, finite_difference_jacobian(task, configuration), rtol=0, atol=1e-6)
 
 
 def test_cli_robot_youbot5_loads_the_bundled_5dof_urdf():

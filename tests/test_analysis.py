@@ -1,5 +1,4 @@
-"""The notebooks' analysis figures: the numbers behind them against independent references, and
-figures that actually draw something."""
+"""The notebooks' analysis (dualmm.analysis): its numbers against independent references."""
 
 from __future__ import annotations
 
@@ -8,26 +7,19 @@ import math
 from types import SimpleNamespace
 
 import numpy as np
-import pinocchio as pin
 import pytest
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-import dualmm.analysis_plots as analysis
+import dualmm.analysis as analysis
 from dualmm.analytic import AnalyticModel
+from dualmm.configuration import Configuration
 from dualmm.controller import NumericalMethodsController
 from dualmm.errors import InvalidArrayError, InvalidParameterError
-from dualmm.formation import Formation, task_difference
+from dualmm.formation import Formation
 from dualmm.simulation import simulate
+from dualmm.tasks import FormationTask
 from dualmm.trajectories import circle, paper
 
 CONVENTIONS = ("spherical", "paper")
-
-
-def pixel_std(figure) -> float:
-    """Standard deviation of the rendered figure's pixels (0 for a blank canvas)."""
-    canvas = FigureCanvasAgg(figure)
-    canvas.draw()
-    return float(np.asarray(canvas.buffer_rgba(), dtype=np.float64)[..., :3].std())
 
 
 @pytest.fixture(scope="module")
@@ -47,17 +39,28 @@ def paper_run(robot):
 
 
 @pytest.mark.parametrize("angles", CONVENTIONS)
-def test_finite_difference_task_jacobian_matches_the_hand_derived_model(robot, configurations, angles):
-    formation = Formation(robot, angles)
+def test_finite_difference_jacobian_matches_the_hand_derived_model(robot, configurations, angles):
+    task = FormationTask(robot, angles)
     _, J_analytic = AnalyticModel.from_urdf().task_batch(configurations, angles)
     for q, J_ref in zip(configurations[:15], J_analytic):
-        J_fd = analysis.finite_difference_task_jacobian(formation, q)
+        J_fd = analysis.finite_difference_jacobian(task, Configuration(robot, q))
         np.testing.assert_allclose(J_fd, J_ref, rtol=0, atol=1e-7)
 
 
-def test_finite_difference_task_jacobian_rejects_a_bad_step(robot):
+def test_finite_difference_jacobian_error_shrinks_as_the_step_squared(robot, configurations):
+    """Central differences: J_fd − J = O(ε²) until round-off (~1e-16/ε) takes over."""
+    task, configuration = FormationTask(robot), Configuration(robot, configurations[0])
+    _, J = task.compute(configuration)
+    errors = [
+        np.abs(analysis.finite_difference_jacobian(task, configuration, step) - J).max()
+        for step in (1e-2, 1e-3)
+    ]
+    assert errors[1] < errors[0] / 50.0  # ratio 100 for a pure ε² term
+
+
+def test_finite_difference_jacobian_rejects_a_bad_step(robot):
     with pytest.raises(InvalidParameterError, match="step"):
-        analysis.finite_difference_task_jacobian(Formation(robot), robot.home, step=0.0)
+        analysis.finite_difference_jacobian(FormationTask(robot), Configuration(robot, robot.home), step=0.0)
 
 
 @pytest.mark.parametrize("angles", CONVENTIONS)
@@ -90,15 +93,9 @@ def test_literal_centroid_formula_has_rank_four_and_matches_its_finite_differenc
     for q in configurations[:15]:
         h, J = analysis.literal_centroid_task(robot, q)
         np.testing.assert_allclose(np.tan(h[4:]), np.tan(literal(q)[4:]), rtol=1e-12)
-        J_fd = np.empty_like(J)
-        for i in range(robot.nv):
-            dv = np.zeros(robot.nv)
-            dv[i] = 1e-6
-            plus, minus = (
-                literal(pin.integrate(robot.model, q, dv)),
-                literal(pin.integrate(robot.model, q, -dv)),
-            )
-            J_fd[:, i] = task_difference(plus, minus) / 2e-6
+        J_fd = analysis.finite_difference_jacobian(
+            analysis.LiteralCentroidTask(robot), Configuration(robot, q)
+        )
         np.testing.assert_allclose(J, J_fd, rtol=0, atol=1e-6)
         sigma = np.linalg.svd(J, compute_uv=False)
         assert sigma[3] > 1e-3 * sigma[0]
@@ -232,41 +229,6 @@ def test_heavier_platform_weight_moves_the_work_to_the_arms(robot):
         platform, arms = np.linalg.norm(from_platform, axis=1).sum(), np.linalg.norm(from_arms, axis=1).sum()
         shares.append(platform / (platform + arms))
     assert shares[0] > 0.9 > 0.5 > shares[1]
-
-
-# --- figures -------------------------------------------------------------------------------------------
-
-
-def test_every_figure_draws_something(robot, configurations, paper_run):
-    comparison = analysis.compare_task_jacobians(robot, configurations[:8])
-    sigma = analysis.task_singular_values(robot, configurations[:8])
-    headings = np.linspace(0.0, math.pi, 30)
-    sweep = {"paper": analysis.task_sigma_min(robot, [robot.configuration(psi=p) for p in headings], "paper")}
-    t, e = analysis.linear_plant_errors(
-        robot,
-        NumericalMethodsController(0.05, 0.9),
-        paper(Formation(robot).coordinates(robot.home)),
-        duration=2.0,
-    )
-    figures = {
-        "jacobian errors": analysis.plot_jacobian_errors([comparison, comparison]),
-        "singular values": analysis.plot_task_singular_values(sigma),
-        "conditioning maps": analysis.plot_shape_conditioning_maps(n_azimuth=24, n_elevation=12),
-        "sigma sweep": analysis.plot_task_sigma_min(headings, sweep, "ψ [rad]"),
-        "contraction": analysis.plot_error_contraction(t, {"linear": e, "real": paper_run.e[: len(t)]}, 0.9),
-        "solvers": analysis.plot_solver_comparison({"a": paper_run, "b": paper_run}, "title", robot),
-        "split": analysis.plot_motion_split(robot, {"a": paper_run}),
-    }
-    panels = {"conditioning maps": 3, "solvers": 6, "split": 2, "contraction": 2}
-    for name, figure in figures.items():
-        assert pixel_std(figure) > 10.0, name
-        assert len(figure.axes) >= panels.get(name, 1), name
-
-
-def test_solver_comparison_leaves_out_the_wheel_panel_without_wheels(paper_run):
-    no_wheels = dataclasses.replace(paper_run, limits={**paper_run.limits, "max_wheel_speed": None})
-    assert len(analysis.plot_solver_comparison({"run": no_wheels}).axes) == 4
-    assert len(analysis.plot_solver_comparison({"run": paper_run}).axes) == 5
 
 
 def test_path_split_integrates_the_applied_contributions(robot, paper_run):

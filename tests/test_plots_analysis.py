@@ -1,0 +1,68 @@
+"""The analysis figures (dualmm.plots.analysis): every figure draws something, with its panels."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+import dualmm.analysis as analysis
+import dualmm.plots as plots
+from dualmm.controller import NumericalMethodsController
+from dualmm.formation import Formation
+from dualmm.simulation import simulate
+from dualmm.trajectories import paper
+
+
+def pixel_std(figure) -> float:
+    """Standard deviation of the rendered figure's pixels (0 for a blank canvas)."""
+    canvas = FigureCanvasAgg(figure)
+    canvas.draw()
+    return float(np.asarray(canvas.buffer_rgba(), dtype=np.float64)[..., :3].std())
+
+
+@pytest.fixture(scope="module")
+def configurations(robot):
+    rng = np.random.default_rng(31)
+    return np.array([robot.random_configuration(rng) for _ in range(8)])
+
+
+@pytest.fixture(scope="module")
+def paper_run(robot):
+    h0 = Formation(robot).coordinates(robot.home)
+    return simulate(robot, NumericalMethodsController(0.05, 0.9), paper(h0), duration=3.0)
+
+
+def test_every_figure_draws_something(robot, configurations, paper_run):
+    comparison = analysis.compare_task_jacobians(robot, configurations)
+    sigma = analysis.task_singular_values(robot, configurations)
+    headings = np.linspace(0.0, math.pi, 30)
+    sweep = {"paper": analysis.task_sigma_min(robot, [robot.configuration(psi=p) for p in headings], "paper")}
+    t, e = analysis.linear_plant_errors(
+        robot,
+        NumericalMethodsController(0.05, 0.9),
+        paper(Formation(robot).coordinates(robot.home)),
+        duration=2.0,
+    )
+    figures = {
+        "jacobian errors": plots.plot_jacobian_errors([comparison, comparison]),
+        "singular values": plots.plot_task_singular_values(sigma),
+        "conditioning maps": plots.plot_shape_conditioning_maps(n_azimuth=24, n_elevation=12),
+        "sigma sweep": plots.plot_task_sigma_min(headings, sweep, "ψ [rad]"),
+        "contraction": plots.plot_error_contraction(t, {"linear": e, "real": paper_run.e[: len(t)]}, 0.9),
+        "solvers": plots.plot_solver_comparison({"a": paper_run, "b": paper_run}, "title", robot),
+        "split": plots.plot_motion_split(robot, {"a": paper_run}),
+    }
+    panels = {"conditioning maps": 3, "solvers": 6, "split": 2, "contraction": 2}
+    for name, figure in figures.items():
+        assert pixel_std(figure) > 10.0, name
+        assert len(figure.axes) >= panels.get(name, 1), name
+
+
+def test_solver_comparison_leaves_out_the_wheel_panel_without_wheels(paper_run):
+    no_wheels = dataclasses.replace(paper_run, limits={**paper_run.limits, "max_wheel_speed": None})
+    assert len(plots.plot_solver_comparison({"run": no_wheels}).axes) == 4
+    assert len(plots.plot_solver_comparison({"run": paper_run}).axes) == 5
