@@ -18,9 +18,9 @@ from dualmm.cli import main
 from dualmm.controller import NumericalMethodsController
 from dualmm.errors import SingularTaskError
 from dualmm.formation import Formation
-from dualmm.plant_comparison import plant_comparison, plot_plant_comparison
+from dualmm.plant_comparison import plant_comparison
 from dualmm.plants import IdealPlant, internal_peaks
-from dualmm.plots import plot_actuator_torques, plot_internal_wrench
+from dualmm.plots import plot_actuator_torques, plot_internal_wrench, plot_plant_comparison
 from dualmm.result import Result
 from dualmm.robot import load_robot
 from dualmm.simulation import simulate
