@@ -187,10 +187,11 @@ class Result:
         [rad/s]); ``margin`` — the smallest distance to each limit over the run, negative when
         it was broken: ``joint_position`` [rad] and ``joint_speed`` [rad/s] per joint,
         ``wheel_speed`` [rad/s] (None without wheels), ``platform_speed`` (u_l, u_m, ω);
-        ``parameters``; ``internal`` (only for a run with an internal wrench, e.g. on the MuJoCo
+        ``internal`` (only for a run with an internal wrench, e.g. on the MuJoCo
         plant): ``peak_force`` [N], ``peak_moment`` [N·m], ``peak_squeeze``, ``peak_twist`` …
-        (:func:`dualmm.plants.internal_peaks.internal_peaks`). Errors and speeds are None for an
-        empty run.
+        (:func:`dualmm.plants.internal_peaks.internal_peaks`).
+        ``collisions`` for a run through a scene (per pair class ``min_distance`` [m], ``kept``:
+        :mod:`dualmm.collision_run`); ``parameters``. Errors and speeds are None for an empty run.
         """
         summary: dict[str, Any] = {
             "status": self.status,
@@ -235,6 +236,8 @@ class Result:
         internal = internal_peaks(self.extras, self.t)
         if internal is not None:
             summary["internal"] = internal
+        if "collisions" in self.limits:  # a run through a scene (dualmm.collision_run)
+            summary["collisions"] = self.limits["collisions"]
         summary["parameters"] = self.parameters
         return _jsonable(summary)
 
