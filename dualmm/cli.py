@@ -29,7 +29,7 @@ from .carried_object import DEFAULT_OBJECT_RADIUS, CarriedObject
 from .collision_run import collisions_kept, record_collisions
 from .configuration import Configuration
 from .controller import NumericalMethodsController
-from .errors import DualmmError, InvalidParameterError, SimulationError
+from .errors import DualmmError, InvalidParameterError, ResultFileError
 from .formation import ANGLE_CONVENTIONS, FORMATION_LABELS, Formation
 from .limits import CollisionAvoidanceLimit, Limit, default_limits
 from .limits.collision_avoidance import DEFAULT_SAFETY_DISTANCE
@@ -234,7 +234,7 @@ def start_from_args(args: argparse.Namespace, robot: Robot) -> npt.NDArray[np.fl
 
     Raises:
         InvalidParameterError: text that is neither NAME=VALUE pairs nor nq numbers.
-        UnknownFrameError: a joint name the robot does not have.
+        UnknownJointError: a joint name the robot does not have.
     """
     text = getattr(args, "q0", None)
     if not text:
@@ -557,7 +557,7 @@ def _add_view(subparsers: Any) -> None:
 def _run_view(args: argparse.Namespace) -> int:
     path = args.result / "result.npz" if args.result.is_dir() else args.result
     if path.is_file() and not zipfile.is_zipfile(path):
-        raise SimulationError(f"{path} is not a dualmm result (the result.npz that 'dualmm simulate' writes)")
+        raise ResultFileError(f"{path} is not a dualmm result (the result.npz that 'dualmm simulate' writes)")
     result = Result.load(path)
     robot = _robot_of(result)
     if args.html is not None:

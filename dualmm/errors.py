@@ -14,6 +14,7 @@ __all__ = [
     "InvalidArrayError",
     "InvalidParameterError",
     "MissingDependencyError",
+    "ResultFileError",
     "SceneFileError",
     "SimulationError",
     "SingularFormationError",
@@ -21,6 +22,7 @@ __all__ = [
     "TrajectoryFileError",
     "URDFError",
     "UnknownFrameError",
+    "UnknownJointError",
     "ViewerServerError",
 ]
 
@@ -48,10 +50,18 @@ class URDFError(DualmmError):
 
 
 class UnknownFrameError(DualmmError, LookupError):
-    """A frame or joint name the model does not have; the message lists the names it has."""
+    """A frame name the model does not have (a tool, a tool's parent link); the message lists the
+    names it has."""
 
     def __str__(self) -> str:  # LookupError would quote the message like a dict key
         return str(self.args[0]) if self.args else ""
+
+
+class UnknownJointError(UnknownFrameError):
+    """A joint name the model does not have (a locked, home, fixed or stuck joint); the message
+    lists the joints it has. A child of :class:`UnknownFrameError`: Pinocchio gives every joint a
+    frame of its name, so an unknown joint is an unknown frame too, and ``except
+    UnknownFrameError`` keeps catching both."""
 
 
 class SingularTaskError(DualmmError):
@@ -80,6 +90,12 @@ class SceneFileError(DualmmError, ValueError):
 
 class SimulationError(DualmmError):
     """A closed-loop run that cannot start or go on; what it computed is kept on the result."""
+
+
+class ResultFileError(DualmmError, ValueError):
+    """A result file (``result.npz``) that cannot be read: missing, not a dualmm result, or damaged;
+    the message names the file and the problem. Not a :class:`SimulationError`: the run that
+    wrote it may have been fine."""
 
 
 class ClusterError(DualmmError):

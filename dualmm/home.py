@@ -58,7 +58,7 @@ def well_conditioned_home(
         seed: seed of the random starts.
 
     Raises:
-        UnknownFrameError: a fixed joint the robot does not have.
+        UnknownJointError: a fixed joint the robot does not have.
     """
     fixed = dict(fixed or {})
     joints = [joint for joint in robot._joints if joint.name not in fixed]

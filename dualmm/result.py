@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .errors import InvalidParameterError, SimulationError
+from .errors import InvalidParameterError, ResultFileError
 from .plants.internal_peaks import internal_peaks
 from .tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS, FORMATION_UNITS
 
@@ -152,7 +152,7 @@ class Result:
         """Read a record written by :meth:`save`.
 
         Raises:
-            SimulationError: the file is missing or is not a dualmm result.
+            ResultFileError: the file is missing or is not a dualmm result.
         """
         path = Path(path)
         try:
@@ -161,13 +161,13 @@ class Result:
                 arrays = {name: archive[name] for name in ARRAYS}
                 extras = {name: archive[name] for name in metadata.get("extras", [])}
         except FileNotFoundError as exc:
-            raise SimulationError(f"no result file {path}") from exc
+            raise ResultFileError(f"no result file {path}") from exc
         except (OSError, KeyError, ValueError) as exc:
-            raise SimulationError(
+            raise ResultFileError(
                 f"{path} is not a dualmm result file (.npz from Result.save): {exc}"
             ) from exc
         if metadata.get("format") not in _READABLE_FORMATS:
-            raise SimulationError(
+            raise ResultFileError(
                 f"{path}: unknown result format {metadata.get('format')!r}; "
                 f"expected one of {_READABLE_FORMATS}"
             )

@@ -32,7 +32,7 @@ from ._checks import as_array, choice, positive_finite
 from ._compile import compiled
 from ._numba_cache import user_cache_dir
 from .configuration import Configuration
-from .errors import InvalidArrayError, InvalidParameterError, UnknownFrameError, URDFError
+from .errors import InvalidArrayError, InvalidParameterError, UnknownFrameError, UnknownJointError, URDFError
 from .limits import VelocityBounds, default_limits
 from .mecanum import YOUBOT_BASE, MecanumBase
 from .plants.ideal import check_integrator, integrate
@@ -243,7 +243,7 @@ class Robot:
 
         Raises:
             InvalidArrayError: an arm vector of the wrong length or with non-finite values.
-            UnknownFrameError: a name in ``joints`` that the model does not have.
+            UnknownJointError: a name in ``joints`` that the model does not have.
         """
         q = self.home.copy()
         q[:4] = [
@@ -465,8 +465,9 @@ def load_robot(
             :data:`~dualmm.urdf.MAX_URDF_LINKS`), not valid URDF, has no movable joint, a zero
             axis, lower > upper limits, an unlocked mimic joint, a missing mesh (naming where it
             looked), joints other than one-DOF ones below the root, or a lock of the planar root.
-        UnknownFrameError: a tool parent, tool frame, locked or home joint the model does not have
-            (the message lists the names it has).
+        UnknownFrameError: a tool parent or tool frame the model does not have (the message lists
+            the names it has); :class:`~dualmm.errors.UnknownJointError`, its child, for a locked or
+            home joint.
         InvalidParameterError: two identical tools, a lock or home value outside the joint's
             limits, platform speed limits ≤ 0, an unknown base kind.
     """
@@ -506,7 +507,7 @@ def load_robot(
     start = {name: value for name, value in preferred.items() if name in free}
     unknown = set(given_home) - free - set(locks)
     if unknown:
-        raise UnknownFrameError(
+        raise UnknownJointError(
             f"unknown home joint(s) {', '.join(map(repr, sorted(unknown)))}; the model's joints are: "
             f"{', '.join(sorted(free))}"
         )
@@ -782,7 +783,7 @@ def _lock_values(
         items = locked.items() if isinstance(locked, Mapping) else ((name, None) for name in locked)
         for key, value in items:
             if not isinstance(key, str):
-                raise UnknownFrameError(f"locked joint names must be strings; got {key!r}")
+                raise UnknownJointError(f"locked joint names must be strings; got {key!r}")
             if key == root:
                 raise URDFError(
                     f"cannot lock {root!r}, the planar base joint: dualmm controls the platform; give the "
@@ -792,7 +793,7 @@ def _lock_values(
                 [n for n in by_name if fnmatch.fnmatchcase(n, key)] if any(c in key for c in "*?[") else []
             )
             if not matches and key not in by_name:
-                raise UnknownFrameError(
+                raise UnknownJointError(
                     f"unknown joint {key!r} to lock; the model's joints are: {', '.join(by_name)}"
                 )
             for name in matches or [key]:
@@ -894,7 +895,7 @@ def _set_joint_values(
     by_name = {joint.name: joint for joint in joints}
     for name, value in values.items():
         if name not in by_name:
-            raise UnknownFrameError(f"unknown joint {name!r}; the model has: {', '.join(by_name)}")
+            raise UnknownJointError(f"unknown joint {name!r}; the model has: {', '.join(by_name)}")
         joint = by_name[name]
         value = float(as_array(name, value, ()))
         if joint.continuous:

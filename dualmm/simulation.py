@@ -35,7 +35,7 @@ from ._compile import all_finite
 from ._fused_step import FusedStep
 from .configuration import Configuration
 from .controller import Controller, DescribedController, NumericalMethodsController
-from .errors import DualmmError, InvalidParameterError, UnknownFrameError
+from .errors import DualmmError, InvalidParameterError, UnknownJointError
 from .limits import Limit, VelocityBounds, default_limits
 from .plants import IdealPlant, Integrator, Plant, check_integrator, integrate
 from .result import Result
@@ -129,7 +129,7 @@ def simulate(
         InvalidParameterError: a robot, controller, trajectory, task, limit or plant of the wrong
             kind; a trajectory of another dim than the task; gains that do not fit the task; bad
             duration, integrator, angles, noise, delay or stuck-joint index.
-        UnknownFrameError: a stuck-joint name the robot does not have.
+        UnknownJointError: a stuck-joint name the robot does not have.
     """
     _expect("robot", robot, Robot)
     if not isinstance(controller, Controller):
@@ -523,7 +523,7 @@ def _velocity_index(robot: Robot, joint: str | int) -> int:
     if isinstance(joint, str):
         names = _joint_names(robot)
         if joint not in names:
-            raise UnknownFrameError(
+            raise UnknownJointError(
                 f"unknown joint {joint!r} for stuck_joint; the robot has: {', '.join(names)}"
             )
         return 3 + names.index(joint)

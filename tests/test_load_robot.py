@@ -12,7 +12,15 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from dualmm import DEFAULT_URDF, Formation, InvalidParameterError, UnknownFrameError, URDFError, load_robot
+from dualmm import (
+    DEFAULT_URDF,
+    Formation,
+    InvalidParameterError,
+    UnknownFrameError,
+    UnknownJointError,
+    URDFError,
+    load_robot,
+)
 from dualmm.example_robots import load_example_robot
 from dualmm.home import task_sigma_min, well_conditioned_home
 from dualmm.robot import YOUBOT_HOME, Robot, load_robot_from_spec
@@ -183,8 +191,8 @@ def test_fixed_base_kind_none_has_zero_platform_speed():
         (lambda t: _arm(t), {"locked_joints": ["root_joint"]}, URDFError, "planar base"),
         (lambda t: _arm(t), {"tools": ("t1", "t1")}, InvalidParameterError, "different frames"),
         (lambda t: _arm(t), {"locked_joints": {"j1": 5.0}}, InvalidParameterError, r"within its limits"),
-        (lambda t: _arm(t), {"locked_joints": ["nope"]}, UnknownFrameError, "j1, j2, j3"),
-        (lambda t: _arm(t), {"home": {"nope": 0.0}}, UnknownFrameError, "unknown home joint"),
+        (lambda t: _arm(t), {"locked_joints": ["nope"]}, UnknownJointError, "j1, j2, j3"),
+        (lambda t: _arm(t), {"home": {"nope": 0.0}}, UnknownJointError, "unknown home joint"),
         (
             lambda t: _arm(t),
             {"tools": (("tip", "nolink", (0, 0, 0)), "t2")},

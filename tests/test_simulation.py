@@ -9,7 +9,13 @@ import numpy as np
 import pytest
 
 from dualmm.controller import NumericalMethodsController
-from dualmm.errors import InvalidArrayError, InvalidParameterError, SimulationError, SingularTaskError
+from dualmm.errors import (
+    InvalidArrayError,
+    InvalidParameterError,
+    ResultFileError,
+    SingularTaskError,
+    UnknownJointError,
+)
 from dualmm.formation import Formation, task_difference
 from dualmm.result import ARRAYS, Result
 from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, HALTED, simulate
@@ -247,7 +253,7 @@ def test_callback_sees_every_step(robot, h0):
         ({"noise": [0.1, 0.1]}, InvalidParameterError),
         ({"delay_steps": -1}, InvalidParameterError),
         ({"delay_steps": 1.5}, InvalidParameterError),
-        ({"stuck_joint": "elbow"}, LookupError),
+        ({"stuck_joint": "elbow"}, UnknownJointError),
         ({"stuck_joint": 11}, InvalidParameterError),
         ({"q0": np.zeros(11)}, InvalidArrayError),
     ],
@@ -288,11 +294,11 @@ def test_result_round_trips_through_npz_and_summary_json(tmp_path, paper_run):
 
 
 def test_result_load_refuses_other_files(tmp_path):
-    with pytest.raises(SimulationError, match="no result file"):
+    with pytest.raises(ResultFileError, match="no result file"):
         Result.load(tmp_path / "none.npz")
     other = tmp_path / "other.npz"
     np.savez(other, a=np.zeros(3))
-    with pytest.raises(SimulationError, match="not a dualmm result"):
+    with pytest.raises(ResultFileError, match="not a dualmm result"):
         Result.load(other)
 
 
@@ -522,3 +528,14 @@ def test_compiled_step_stops_as_the_loop_of_seams_on_a_singular_jacobian(robot, 
     assert runs[0].reason == runs[1].reason
     np.testing.assert_array_equal(runs[0].q, runs[1].q)
     assert runs[0].solver_status[-1] == HALTED and len(runs[0].t) > 10  # σ_min falls below 0.371 late
+
+
+def test_error_names_say_what_failed():
+    """A result file that cannot be read is not a failed run; an unknown joint is an unknown frame
+    too (every joint has a frame of its name), so ``except UnknownFrameError`` catches both."""
+    from dualmm import errors
+
+    assert not issubclass(errors.ResultFileError, errors.SimulationError)
+    assert issubclass(errors.ResultFileError, errors.DualmmError)
+    assert issubclass(errors.UnknownJointError, errors.UnknownFrameError)
+    assert str(errors.UnknownJointError("unknown joint 'x'")) == "unknown joint 'x'"
