@@ -15,8 +15,8 @@ from .errors import InvalidArrayError, InvalidParameterError
 def as_array(name: str, value: npt.ArrayLike, shape: tuple[int | None, ...]) -> npt.NDArray[np.float64]:
     """Return ``value`` as a finite float64 array of ``shape`` (``None`` matches any length).
 
-    Cheap on the control loop's small arrays (about 0.5 µs): an array already of the exact shape
-    skips the generic shape test, and finiteness is one compiled pass
+    Cheap on the control loop's small arrays: an array already of the exact shape skips the
+    generic shape test, and finiteness is one compiled pass
     (:func:`dualmm._compile.all_finite`); the offending index is looked up only for the message.
 
     Raises:

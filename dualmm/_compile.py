@@ -1,9 +1,8 @@
 """How dualmm compiles its small numerical kernels (numba), and the one kernel every check uses.
 
-numpy spends about 1 µs per call on arrays of a few entries, so a control step written as numpy
-operations costs tens of µs whatever the maths. The loop's small formulas are compiled, each
-beside its concept (the formation kernels with the formation task, the solver kernels with the
-solvers, the bound kernels with the limits). A compiled kernel takes positional arrays, output
+numpy's per-call overhead dominates on arrays of a few entries (docs/DESIGN.md §8), so the loop's
+small formulas are compiled, each beside its concept (the formation kernels with the formation
+task, the solver kernels with the solvers, the bound kernels with the limits). A compiled kernel takes positional arrays, output
 buffers included; callers use the typed, keyword-only wrapper next to it, which allocates the
 outputs and turns codes into exceptions.
 

@@ -1,7 +1,7 @@
 """Compiled kernels of :mod:`dualmm.limits.collision_avoidance`: the broad phase and the damper rows.
 
-Each runs a few dozen flops a call; numpy would spend about 1 µs per operation on such small
-arrays (see :mod:`dualmm._compile`).
+Each runs a few dozen flops a call, where numpy's per-operation overhead would dominate (see
+:mod:`dualmm._compile`).
 """
 
 from __future__ import annotations

@@ -1,27 +1,9 @@
 """The bounded problem the paper names but does not solve: least squares on J v = b under velocity bounds.
 
-Solver choice, measured on this problem (nv = 11, a box on all 11 components, the (4, 11)
-wheel-speed matrix two-sided = 8 inequalities, ε = 1e-8): 100 random problems, each call timed from
-Python as the best of 3 × 50 calls; median / 95th percentile / max of the 100 per-problem times,
-the cost above daqp's optimum at primal_tol 1e-13, and the largest bound violation:
-
-    daqp 0.11, primal_tol 1e-10             15 /   19 /   31 µs   +0        2e-15
-    proxsuite 0.8 dense solve(), 1e-9      163 / 6160 / 7600 µs   +7e-6     9e-10
-    proxsuite 0.8 dense solve(), 1e-6      126 /  175 /  203 µs   +7e-6     1e-6
-    proxsuite 0.8 QP.update + solve, 1e-9  102 / 5607 / 9499 µs   +6 (*)    9e-10
-
-(*) one problem of the 100 wrongly reported primal-infeasible after ``update``.
-
-daqp, a dual active-set method, is 7–10× faster at this size, holds the active constraints with
-equality, and is exact where proxsuite's augmented Lagrangian converges slowly on the nearly
-singular Hessian JᵀJ + εM (rank 6 plus ε): it is the solver here. The whole
-:meth:`QPSolver.solve` (shortcut test, cost, daqp, violation check) took 54 µs median, 113 µs max
-on the same problems before the residual damping (step 3 of :class:`QPSolver`) was added; with it,
-on 100 such problems of which 61 are infeasible under their bounds (so step 3 runs), 85 µs median,
-138 µs max, against 56 / 89 µs without. With the set-up compiled (:mod:`dualmm.solvers._kernels`: step 1,
-the bound tests, H and f, the stacked bounds, the residual), along the benchmark's fast scenario
-(600 periods, daqp in 453, step 3 in 409: 862 daqp calls) the solve takes 24 µs per period on
-average, of which daqp's own calls 11 µs (best of 7 passes, one process).
+Solved by daqp, a dual active-set method: at this size (nv ≈ 11, a box and a few linear rows) it
+is exact, holds the active constraints with equality, and where proxsuite's augmented Lagrangian
+converges slowly on the nearly singular Hessian JᵀJ + εM it does not; the measurements behind
+this choice and the defaults below are in docs/DESIGN.md §8.
 """
 
 from __future__ import annotations
@@ -89,9 +71,8 @@ class QPSolver(Solver):
        "constrained", ``info["retry_exitflag"]``, then step 3), then the regularised least-squares
        velocity clipped to the box. Status "clipped" (the linear rows may then be broken).
 
-    ε = 1e-8 (default): on 1000 random problems (J 6 × 11, one in five rank-deficient, random box
-    and wheel rows) daqp failed (cycled) 7 times at ε = 1e-9 and never at 1e-8 to 1e-5, while the
-    bias it puts on J v grows as ε/σ² (1e-7 at ε = 1e-8 for σ ≈ 0.3, 1e-5 at ε = 1e-6).
+    ε = 1e-8 (default): the smallest ε at which daqp never cycled on random problems; the bias it
+    puts on J v grows as ε/σ².
 
     Why step 3. The QP is one Gauss–Newton step on the period's true cost
     ‖h(q ⊕ T0 v) − h(k) − T0 b‖²/T0² = ‖J v − b + ½T0 Q(v)‖² + O(T0²), Q(v)_i = vᵀ∇²h_i v. It
@@ -99,34 +80,10 @@ class QPSolver(Solver):
     nothing while the task is feasible (r = 0), but when it is not, that term is what says an arm
     stretched to its reach gains nothing by swinging past it. Without it the optimum sits on a
     vertex of the box that flips every period. Step 3 puts it back as Levenberg–Marquardt damping
-    proportional to the residual (Fan & Yuan 2005), ε₂ = κ r* with κ = T0 L: along the run below
-    the largest eigenvalue of Σ r̂_i ∇²h_i over the arm joints (r̂ the residual's direction) is
-    0.38–0.46 m/rad², so T0 L ≈ 0.025 s·m/rad² at T0 = 0.05 s. The solver does not know T0: the default
-    κ = 0.005 is T0 L at the shortest period in use (0.01 s), never over-damped; at T0 = 0.01 s,
-    κ = 0.025 slows the youBot joint-recovery run of the tests (formation error 4.2e-3 after 60
-    periods against 7.3e-4). ε₂ is continuous in r*, and steps with r* = O(ε) keep ε: the command
-    stays continuous, and exact whenever the task is feasible.
-
-    Measured: formation line at 1 m/s (the wheels allow 0.475 m/s), T0 = 0.05 s, W = 0.9, 8 s;
-    dv = max over the arm joints of the step-to-step change of speed [rad/s]; bounds held to 1e-13:
-
-        κ                 dv, t ≥ 1 s:     dv, t < 1 s   largest wheel   error < 1 mm
-                          max / median     (one switch)  step [rad/s]    from
-        0 (no step 3)     3.14 / 3.14      2.40          9.47            7.65 s
-        0.005 (default)   0.32 / 0.0025    0.83          8.52            7.65 s
-        0.025 (T0 L)      0.27 / 0.0039    0.50          5.20            7.60 s
-        fixed ε = 1e-2    0.38 / 0.0032    0.096         2.13            7.60 s
-
-    At T0 = 0.01 s the default brings dv (1 s ≤ t < 5 s) from 3.14 to 0.27. A fixed ε = 1e-2 also
-    smooths, but biases every constrained step: arm 1's joint 2 at its upper limit and the
-    formation lowered 0.1 m at 0.05 m/s (the task feasible with the other 10 DOF), ‖J v − b‖
-    reaches 2.3e-2 with it against 3.7e-8 with step 3 (error 4 s after the end 1.1e-5 against
-    5.5e-8). Also tried on the 1 m/s line: a lexicographic stage (least ‖v‖ with J v fixed to the
-    step-2 value — unique, so no change: 3.14 rad/s), SNS task scaling (largest s ≤ 1 with J v =
-    s b feasible: still 3.14 at s*, 0.50 only with an ad hoc 5 % margin), ε_s‖v − v_prev‖²
-    (0.84 at ε_s = 1e-2, and it needs the previous command). Cost: one more daqp call (4
-    iterations median) on infeasible steps only, 78–82 µs median there against 62 µs (the 93
-    infeasible steps of that run, best of 3 × 20 calls); feasible steps unchanged (54–58 µs).
+    proportional to the residual (Fan & Yuan 2005), ε₂ = κ r* with κ = T0 L. The solver does not
+    know T0: the default κ is T0 L at the shortest period in use, so it never over-damps. ε₂ is
+    continuous in r*, and steps with r* = O(ε) keep ε: the command stays continuous, and exact
+    whenever the task is feasible (the measured effect, and what else was tried: DESIGN.md §8).
 
     Args:
         weights: (nv,) diagonal of M, every entry > 0; None for M = I.
