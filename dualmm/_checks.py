@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Iterable
 from typing import Any
 
@@ -56,6 +57,39 @@ def positive_finite(name: str, value: Any) -> float:
     if not np.isfinite(number) or number <= 0.0:
         raise InvalidParameterError(f"{name} must be a finite number > 0; got {value!r}")
     return number
+
+
+def non_negative(name: str, value: Any, maximum: float | None = None) -> float:
+    """Return ``value`` as a float that is finite, ≥ 0 and (if given) ≤ ``maximum``.
+
+    Raises:
+        InvalidParameterError: not a real number (bools and strings are refused), not finite, < 0
+            or above ``maximum``.
+    """
+    expected = "a finite number ≥ 0" + ("" if maximum is None else f" and ≤ {maximum:g}")
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        if not (isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf"):
+            raise InvalidParameterError(f"{name} must be {expected}; got {value!r}")
+    number = float(value)
+    if not np.isfinite(number) or number < 0.0 or (maximum is not None and number > maximum):
+        raise InvalidParameterError(f"{name} must be {expected}; got {value!r}")
+    return number
+
+
+def non_negative_int(name: str, value: Any, maximum: int | None = None) -> int:
+    """Return ``value`` as an int that is ≥ 0 and (if given) ≤ ``maximum``.
+
+    Only integers are accepted (Python or numpy; not bools, not floats such as 0.5 or 2.0).
+
+    Raises:
+        InvalidParameterError: not an integer, < 0, or above ``maximum``.
+    """
+    expected = "an integer ≥ 0" + ("" if maximum is None else f" and ≤ {maximum}")
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise InvalidParameterError(f"{name} must be {expected}; got {value!r}")
+    if value < 0 or (maximum is not None and value > maximum):
+        raise InvalidParameterError(f"{name} must be {expected}; got {value!r}")
+    return int(value)
 
 
 def choice(name: str, value: Any, options: Iterable[str]) -> str:

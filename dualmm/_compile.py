@@ -2,9 +2,9 @@
 
 numpy's per-call overhead dominates on arrays of a few entries (docs/DESIGN.md §8), so the loop's
 small formulas are compiled, each beside its concept (the formation kernels with the formation
-task, the solver kernels with the solvers, the bound kernels with the limits). A compiled kernel takes positional arrays, output
-buffers included; callers use the typed, keyword-only wrapper next to it, which allocates the
-outputs and turns codes into exceptions.
+task, the solver kernels with the solvers, the bound kernels with the limits). A compiled kernel
+takes positional arrays, output buffers included; callers use the typed, keyword-only wrapper next
+to it, which allocates the outputs and turns codes into exceptions.
 
 Compiled code is cached on disk (numba's ``cache=True``): in ``NUMBA_CACHE_DIR`` when set, else
 next to the module (``__pycache__``), else, where the package directory is read-only, in the

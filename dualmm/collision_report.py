@@ -16,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ._checks import as_array
+from ._checks import as_array, non_negative
 from .carried_object import CarriedObject
 from .collision_model import PAIR_CLASSES, CollisionModel
 from .errors import InvalidArrayError, InvalidParameterError
@@ -108,11 +108,7 @@ def collision_report(
     Raises:
         As :func:`collision_distances`; InvalidParameterError: safety_distance < 0 or not finite.
     """
-    d_s = float(safety_distance)
-    if not np.isfinite(d_s) or d_s < 0.0:
-        raise InvalidParameterError(
-            f"safety_distance must be a finite number ≥ 0 [m]; got {safety_distance!r}"
-        )
+    d_s = non_negative("safety_distance [m]", safety_distance)
     distances, model = collision_distances(robot, q, scene, carried_object, t=t, pairs=pairs, exclude=exclude)
     times = None if t is None else np.asarray(t, dtype=np.float64)
     report: dict[str, dict[str, Any]] = {}

@@ -30,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _fused_step as fused
-from ._checks import as_array, positive_finite
+from ._checks import as_array, non_negative_int, positive_finite
 from ._compile import all_finite
 from ._fused_step import FusedStep
 from .configuration import Configuration
@@ -506,9 +506,7 @@ def _noise(noise: float | npt.ArrayLike, dim: int) -> npt.NDArray[np.float64] | 
 
 
 def _delay(delay_steps: Any) -> int:
-    if isinstance(delay_steps, bool) or not isinstance(delay_steps, (int, np.integer)) or delay_steps < 0:
-        raise InvalidParameterError(f"delay_steps must be an integer ≥ 0 (periods); got {delay_steps!r}")
-    return int(delay_steps)
+    return non_negative_int("delay_steps (periods)", delay_steps)
 
 
 def _joint_names(robot: Robot) -> list[str]:

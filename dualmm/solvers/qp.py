@@ -14,9 +14,9 @@ import daqp
 import numpy as np
 import numpy.typing as npt
 
-from .._checks import positive_finite
+from .._checks import non_negative, positive_finite
 from .._compile import all_finite
-from ..errors import InfeasibleProblemError, InvalidParameterError
+from ..errors import InfeasibleProblemError
 from ..limits.velocity_bounds import VelocityBounds, bounds_violation
 from . import _kernels as kernels
 from .base import (
@@ -113,7 +113,7 @@ class QPSolver(Solver):
         self.weights = check_weights(weights)
         self._inverse = None if self.weights is None else 1.0 / self.weights  # diagonal of M⁻¹
         self.regularization = positive_finite("regularization", regularization)
-        self.residual_damping = _non_negative_finite("residual_damping", residual_damping)
+        self.residual_damping = non_negative("residual_damping", residual_damping)
         self.singular_threshold = check_singular_threshold(singular_threshold)
         self.primal_tol = positive_finite("primal_tol", primal_tol)
         self.iter_limit = int(positive_finite("iter_limit", iter_limit))
@@ -266,18 +266,6 @@ class QPSolver(Solver):
             np.max(bounds.linear_lower - Av, initial=0.0), np.max(Av - bounds.linear_upper, initial=0.0)
         )
         return v, float(violation)
-
-
-def _non_negative_finite(name: str, value: Any) -> float:
-    """``value`` as a finite float ≥ 0.
-
-    Raises:
-        InvalidParameterError: not a number, not finite, or < 0.
-    """
-    try:
-        return 0.0 if float(value) == 0.0 else positive_finite(name, value)
-    except (TypeError, ValueError) as exc:  # InvalidParameterError is a ValueError
-        raise InvalidParameterError(f"{name} must be a finite number ≥ 0; got {value!r}") from exc
 
 
 def _finite(solution: VelocitySolution) -> VelocitySolution:

@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from .._checks import choice, positive_finite
+from .._checks import choice, non_negative, non_negative_int, positive_finite
 from ..errors import InvalidParameterError
 from ..formation import ANGLE_CONVENTIONS
 from ..solvers import SOLVERS
@@ -139,14 +139,14 @@ class SweepGrid:
         for trajectory in self.trajectories:
             _check_trajectory(trajectory)
         for noise in self.noises:
-            _non_negative("--noise", noise)
+            non_negative("--noise", noise)
         for delay in self.delays:
-            _non_negative_int("--delay", delay)
-        _non_negative_int("--seed", self.seed)
-        if _non_negative_int("--samples", self.samples) < 1:
+            non_negative_int("--delay", delay)
+        non_negative_int("--seed", self.seed)
+        if non_negative_int("--samples", self.samples) < 1:
             raise InvalidParameterError(f"--samples must be an integer ≥ 1; got {self.samples!r}")
-        _non_negative("--q0-noise", self.q0_noise)
-        _non_negative("--platform-noise", self.platform_noise)
+        non_negative("--q0-noise", self.q0_noise)
+        non_negative("--platform-noise", self.platform_noise)
         if self.duration is not None:
             positive_finite("--duration", self.duration)
         positive_finite("--tol-position", self.tol_position)
@@ -256,18 +256,6 @@ def _check_trajectory(trajectory: str) -> None:
             f"--trajectories: unknown trajectory {trajectory!r}; the library has: {', '.join(LIBRARY)} "
             "(or give a .csv file)"
         )
-
-
-def _non_negative(name: str, value: Any) -> float:
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
-        raise InvalidParameterError(f"{name} must be a finite number ≥ 0; got {value!r}")
-    return float(value)
-
-
-def _non_negative_int(name: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise InvalidParameterError(f"{name} must be an integer ≥ 0; got {value!r}")
-    return value
 
 
 def _example(kind: type) -> str:
