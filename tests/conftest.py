@@ -2,12 +2,32 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
+from dualmm.controller import NumericalMethodsController
+from dualmm.formation import Formation
+from dualmm.result import Result
 from dualmm.robot import Robot, load_robot
+from dualmm.simulation import simulate
+from dualmm.trajectories import paper
 
 
 @pytest.fixture(scope="session")
 def robot() -> Robot:
     """The bundled dual-arm youBot."""
     return load_robot()
+
+
+@pytest.fixture(scope="module")
+def configurations(robot: Robot) -> np.ndarray:
+    """40 random configurations of the bundled youBot (seeded), for the analysis tests."""
+    rng = np.random.default_rng(31)
+    return np.array([robot.random_configuration(rng) for _ in range(40)])
+
+
+@pytest.fixture(scope="module")
+def paper_run(robot: Robot) -> Result:
+    """3 s of the paper scenario, min_norm, T0 = 0.05 s, W = 0.9 (the analysis tests)."""
+    h0 = Formation(robot).coordinates(robot.home)
+    return simulate(robot, NumericalMethodsController(0.05, 0.9), paper(h0), duration=3.0)

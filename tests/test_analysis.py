@@ -22,19 +22,6 @@ from dualmm.trajectories import circle, paper
 CONVENTIONS = ("spherical", "paper")
 
 
-@pytest.fixture(scope="module")
-def configurations(robot):
-    rng = np.random.default_rng(31)
-    return np.array([robot.random_configuration(rng) for _ in range(40)])
-
-
-@pytest.fixture(scope="module")
-def paper_run(robot):
-    h0 = Formation(robot).coordinates(robot.home)
-    controller = NumericalMethodsController(0.05, 0.9)
-    return simulate(robot, controller, paper(h0), duration=3.0)
-
-
 # --- Jacobians -------------------------------------------------------------------------------------
 
 

@@ -6,14 +6,12 @@ import dataclasses
 import math
 
 import numpy as np
-import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 import dualmm.analysis as analysis
 import dualmm.plots as plots
 from dualmm.controller import NumericalMethodsController
 from dualmm.formation import Formation
-from dualmm.simulation import simulate
 from dualmm.trajectories import paper
 
 
@@ -24,21 +22,9 @@ def pixel_std(figure) -> float:
     return float(np.asarray(canvas.buffer_rgba(), dtype=np.float64)[..., :3].std())
 
 
-@pytest.fixture(scope="module")
-def configurations(robot):
-    rng = np.random.default_rng(31)
-    return np.array([robot.random_configuration(rng) for _ in range(8)])
-
-
-@pytest.fixture(scope="module")
-def paper_run(robot):
-    h0 = Formation(robot).coordinates(robot.home)
-    return simulate(robot, NumericalMethodsController(0.05, 0.9), paper(h0), duration=3.0)
-
-
 def test_every_figure_draws_something(robot, configurations, paper_run):
-    comparison = analysis.compare_task_jacobians(robot, configurations)
-    sigma = analysis.task_singular_values(robot, configurations)
+    comparison = analysis.compare_task_jacobians(robot, configurations[:8])
+    sigma = analysis.task_singular_values(robot, configurations[:8])
     headings = np.linspace(0.0, math.pi, 30)
     sweep = {"paper": analysis.task_sigma_min(robot, [robot.configuration(psi=p) for p in headings], "paper")}
     t, e = analysis.linear_plant_errors(
