@@ -3,6 +3,8 @@
     dualmm simulate                        # the paper's Section 4 scenario, into out/
     dualmm simulate --trajectory circle --solver qp --out out/circle
     dualmm simulate --trajectory my_path.csv --period 0.01 --gains 0.8
+    dualmm simulate --task formation+twist # hold the grasps' twist about the object too
+    dualmm simulate --robot youbot5 --task object-pose --solver qp   # the full pose of both grasps
     dualmm view out/result.npz             # replay a saved run in Meshcat
     dualmm formation --robot my_robot.toml # h0 where the robot starts; --csv-template FILE
     dualmm sweep --gains 0.5,0.7,0.9       # a grid of runs on Dask (dualmm/sweep/)
@@ -31,6 +33,7 @@ from .configuration import Configuration
 from .controller import NumericalMethodsController
 from .errors import DualmmError, InvalidParameterError, ResultFileError
 from .formation import ANGLE_CONVENTIONS, FORMATION_LABELS, Formation
+from .held_rows import task_trajectory
 from .limits import CollisionAvoidanceLimit, Limit, default_limits
 from .limits.collision_avoidance import DEFAULT_SAFETY_DISTANCE
 from .result import Result
@@ -38,7 +41,7 @@ from .robot import BUNDLED_ROBOTS, Robot, load_robot, load_robot_from_spec
 from .scene import Scene, load_scene
 from .simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
 from .solvers import SOLVERS
-from .tasks import FormationTask
+from .tasks import NAMED_TASKS, FormationTask, Task, named_task
 from .trajectories import LIBRARY, Trajectory, load_trajectory
 
 __all__ = ["add_scenario_arguments", "build_parser", "format_summary", "main", "scenario_from_args"]
@@ -101,6 +104,16 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
         help="velocity solver: min_norm (Eq. (11)), damped (least squares near singularities), weighted "
         "(weighted norm), qp (joint position, joint speed and wheel speed limits as constraints) "
         "(default: min_norm)",
+    )
+    group.add_argument(
+        "--refine",
+        type=_non_negative_int,
+        default=0,
+        metavar="N",
+        help="Gauss-Newton corrections of each command on the robot's own kinematics, so that the law "
+        "e(k+1) = W e(k) holds exactly instead of to O(T0^2); 2-3 reach round-off, each costs one more "
+        "kinematics evaluation and solve; the prediction integrates as --integrator (default: 0, the "
+        "paper's linearised step)",
     )
     group.add_argument(
         "--angles",
@@ -181,14 +194,21 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[Robot, NumericalMethod
         DualmmError: a robot, trajectory file or parameter that cannot be used.
     """
     robot = robot_from_args(args)
-    controller = NumericalMethodsController(args.period, args.gains, solver=args.solver)
+    controller = NumericalMethodsController(args.period, args.gains, solver=args.solver, refine=args.refine)
     if Path(args.trajectory).is_dir():
         raise InvalidParameterError(
             f"--trajectory {args.trajectory!r} is a folder; expected a library trajectory "
             f"({', '.join(LIBRARY)}) or a CSV file"
         )
-    h0 = Formation(robot, args.angles).coordinates(start_from_args(args, robot))
-    trajectory = load_trajectory(args.trajectory, h0)
+    start = start_from_args(args, robot)
+    h0 = Formation(robot, args.angles).coordinates(start)
+    task_name = getattr(args, "task", "formation")  # simulate's --task: rows beyond the formation held
+    if task_name == "formation":
+        trajectory = load_trajectory(args.trajectory, h0)
+    else:
+        configuration = Configuration(robot, start)
+        task = named_task(task_name, robot, configuration, args.angles)
+        trajectory = task_trajectory(args.trajectory, task, configuration)
     duration = trajectory.duration if args.duration is None else args.duration
     if args.period > duration:
         raise InvalidParameterError(
@@ -272,11 +292,21 @@ def _add_simulate(subparsers: Any) -> None:
         help="run the closed loop and write results, figures and a replay",
         description="Run the closed loop of Fig. 2 on a trajectory and write, into --out: result.npz (the "
         "time series), summary.json (final and largest errors, speeds, limit margins), the figures "
-        "fig3_stroboscope.png ... fig8_arm_speeds.png and wheel_speeds.png, and replay.html (an "
-        "interactive Meshcat replay). Exit status 1 if the run stopped early, 3 if a --scene run did not "
-        "keep the safety distance.",
+        "fig3_stroboscope.png ... fig8_arm_speeds.png, wheel_speeds.png and law_residual.png, and "
+        "replay.html (an interactive Meshcat replay). Exit status 1 if the run stopped early, 3 if a "
+        "--scene run did not keep the safety distance.",
     )
     add_scenario_arguments(parser)
+    parser.add_argument(
+        "--task",
+        choices=tuple(NAMED_TASKS),
+        default="formation",
+        help="what the controller tracks: "
+        + "; ".join(f"{name}: {meaning}" for name, meaning in NAMED_TASKS.items())
+        + ". The rows beyond the formation keep their start value (keep the grasp) unless the CSV "
+        "trajectory has a column of that name (twist; roll, rho_x, rho_y, rho_z, t_a, t_b) "
+        "(default: formation)",
+    )
     _add_plant_arguments(parser)
     collisions = parser.add_argument_group("collision avoidance (dualmm.scene, dualmm.limits)")
     collisions.add_argument(
@@ -319,7 +349,7 @@ def _add_simulate(subparsers: Any) -> None:
 def _run_simulate(args: argparse.Namespace) -> int:
     plant = plant_from_args(args)  # a missing optional extra fails before anything is written
     args.out.mkdir(parents=True, exist_ok=True)  # fail on an unusable folder before the run
-    robot, controller, trajectory = scenario_from_args(args)
+    robot, controller, trajectory, task = _simulate_scenario(args)
     q0 = start_from_args(args, robot)
     scene, carried, limits = _collision_setup(args, robot, q0)
     live = _live_view(robot, trajectory, args.period) if args.meshcat else None
@@ -330,6 +360,7 @@ def _run_simulate(args: argparse.Namespace) -> int:
             trajectory,
             q0=q0,
             duration=args.duration,
+            task=task,
             integrator=args.integrator,
             angles=args.angles,
             noise=args.noise,
@@ -381,6 +412,17 @@ def _run_simulate(args: argparse.Namespace) -> int:
 
         status = max(status, view(result, robot))
     return status
+
+
+def _simulate_scenario(
+    args: argparse.Namespace,
+) -> tuple[Robot, NumericalMethodsController, Trajectory, Task | None]:
+    """The scenario of ``simulate`` with its ``--task`` (None: the default formation task)."""
+    robot, controller, trajectory = scenario_from_args(args)
+    if args.task == "formation":
+        return robot, controller, trajectory, None
+    start = Configuration(robot, start_from_args(args, robot))
+    return robot, controller, trajectory, named_task(args.task, robot, start, args.angles)
 
 
 # --- the plant: what the command does to the robot --------------------------------------------
@@ -480,8 +522,9 @@ def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
         + (f" ({summary['steps_per_second']:.0f} steps/s)" if summary["steps_per_second"] else ""),
     ]
     if summary["final_error"] is not None:
-        lines.append("final |e|: " + _errors(summary["final_error"]))
-        lines.append("max   |e|: " + _errors(summary["max_error"]))
+        units = dict(zip(result.labels, result.task["units"]))
+        lines.append("final |e|: " + _errors(summary["final_error"], units))
+        lines.append("max   |e|: " + _errors(summary["max_error"], units))
         speed, margin = summary["max_speed"], summary["margin"]
         names = result.limits.get("joint_names", [])
         arm = max((speed[name] for name in names), default=0.0)
@@ -491,10 +534,21 @@ def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
             f"rad/s, joints {arm:.3g} rad/s, wheels {speed['wheel']:.3g} rad/s"
             + (f" (limit {wheel_limit:g})" if wheel_limit is not None else "")
         )
+        stress = summary.get("grasp_stress")
+        if stress:
+            lines.append(
+                f"grasp drift: along {stress['along']:.2e} m, across {stress['across']:.2e} m, rotation "
+                f"{stress['rotation']:.2e} rad (twist {stress['twist']:.2e}, bending {stress['bending']:.2e})"
+            )
         position = margin.get("joint_position") or {}
         values = [m for m in position.values() if m is not None]
         if values:
             lines.append(f"smallest joint-limit margin: {min(values):.3g} rad")
+        if summary.get("max_law_residual") is not None:
+            refine = (p.get("refinement") or {}).get("iterations", 0)
+            lines.append(
+                f"max |e(k+1) - W e(k)|: {summary['max_law_residual']:.2e} ({refine} refinements a step)"
+            )
     internal = summary.get("internal")
     if internal is not None:
         lines.append(
@@ -516,9 +570,8 @@ def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
     return "\n".join(lines)
 
 
-def _errors(errors: dict[str, float]) -> str:
-    units = {"x": "m", "y": "m", "z": "m", "d": "m", "theta": "rad", "phi": "rad"}
-    return ", ".join(f"{name} {value:.2e} {units[name]}" for name, value in errors.items())
+def _errors(errors: dict[str, float], units: dict[str, str]) -> str:
+    return ", ".join(f"{name} {value:.2e} {units.get(name, '')}".rstrip() for name, value in errors.items())
 
 
 # --- view ------------------------------------------------------------------------------------

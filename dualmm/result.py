@@ -21,6 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .errors import InvalidParameterError, ResultFileError
+from .grasp import TOOL_RELATIVE_POSE, grasp_stress
 from .plants.internal_peaks import internal_peaks
 from .tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS, FORMATION_UNITS
 
@@ -187,6 +188,12 @@ class Result:
         [rad/s]); ``margin`` — the smallest distance to each limit over the run, negative when
         it was broken: ``joint_position`` [rad] and ``joint_speed`` [rad/s] per joint,
         ``wheel_speed`` [rad/s] (None without wheels), ``platform_speed`` (u_l, u_m, ω);
+        ``grasp_stress`` — the largest drift of the tools' relative pose from the start
+        (:func:`dualmm.grasp.grasp_stress`: translation ``along`` and ``across`` the segment [m],
+        ``rotation``, ``twist``, ``bending`` [rad]; None for a record without
+        ``extras["tool_relative_pose"]``);
+        ``max_law_residual`` (when ``extras`` has ``law_residual``: the largest
+        max_i |e_i(k+1) − W_i e_i(k)| over the periods, in the task rows' units);
         ``internal`` (only for a run with an internal wrench, e.g. on the MuJoCo
         plant): ``peak_force`` [N], ``peak_moment`` [N·m], ``peak_squeeze``, ``peak_twist`` …
         (:func:`dualmm.plants.internal_peaks.internal_peaks`).
@@ -202,7 +209,14 @@ class Result:
             "steps_per_second": self.steps / self.wall_time if self.wall_time > 0 else None,
         }
         if len(self.t) == 0:
-            summary.update(solver_status={}, final_error=None, max_error=None, max_speed=None, margin=None)
+            summary.update(
+                solver_status={},
+                final_error=None,
+                max_error=None,
+                max_speed=None,
+                margin=None,
+                grasp_stress=None,
+            )
             summary["parameters"] = self.parameters
             return _jsonable(summary)
         abs_e = np.abs(self.e)
@@ -233,6 +247,12 @@ class Result:
             platform = _floats(self.limits["platform_speed"], np.inf) - abs_v[:3]
             margin["platform_speed"] = dict(zip(("u_l", "u_m", "omega"), platform))
         summary["margin"] = margin
+        pose = self.extras.get(TOOL_RELATIVE_POSE)
+        summary["grasp_stress"] = None if pose is None else grasp_stress(pose)
+        if "law_residual" in self.extras:  # the law e(k+1) = W e(k) (Eq. (8)), its worst period
+            residual = np.asarray(self.extras["law_residual"], dtype=np.float64)
+            finite = residual[np.isfinite(residual)]
+            summary["max_law_residual"] = float(finite.max()) if finite.size else None
         internal = internal_peaks(self.extras, self.t)
         if internal is not None:
             summary["internal"] = internal

@@ -34,10 +34,13 @@ from ._checks import as_array, non_negative_int, positive_finite
 from ._compile import all_finite
 from ._fused_step import FusedStep
 from .configuration import Configuration
-from .controller import Controller, DescribedController, NumericalMethodsController
+from .controller import Controller, DescribedController, NumericalMethodsController, PlantFollowingController
 from .errors import DualmmError, InvalidParameterError, UnknownJointError
+from .grasp import TOOL_RELATIVE_POSE, relative_pose_series
+from .held_rows import with_held_rows
 from .limits import Limit, VelocityBounds, default_limits
 from .plants import IdealPlant, Integrator, Plant, check_integrator, integrate
+from .refinement import law_residual
 from .result import Result
 from .robot import Robot
 from .solvers import STATUSES
@@ -89,7 +92,10 @@ def simulate(
         controller: a :class:`~dualmm.controller.Controller`, e.g.
             :class:`~dualmm.controller.NumericalMethodsController`; its ``period`` is T0 [s].
         trajectory: the desired task value hd(t), of the task's ``dim``; the controller gets the
-            exact hd(k), hd(k+1).
+            exact hd(k), hd(k+1). A trajectory of the leading rows of a
+            :class:`~dualmm.tasks.TaskStack` (e.g. a formation trajectory for
+            ``TaskStack([FormationTask, ObjectTwistTask])``) has the other rows held at their
+            value at q0 (:func:`dualmm.held_rows.with_held_rows`: "keep the grasp").
         q0: (nq,) start configuration; default ``robot.home``.
         duration: simulated time [s], rounded to a whole number of periods; default
             ``trajectory.duration``.
@@ -118,11 +124,16 @@ def simulate(
         callback: called as ``callback(k, t_k, q_k, v_k)`` after every step (e.g. a live viewer).
 
     Returns:
-        The :class:`~dualmm.result.Result`: ``status`` ``"completed"``; ``"stopped"`` with the
-        ``reason`` when a step failed (singular task or J, infeasible problem, non-finite state
-        or command); or ``"interrupted"`` when Ctrl-C (KeyboardInterrupt) arrived during the
-        run. A stopped or interrupted run keeps every step before, and the state where it
+        The :class:`~dualmm.result.Result`, with the tools' relative pose T1⁻¹T2 in
+        ``extras["tool_relative_pose"]`` (K, 7) (:mod:`dualmm.grasp`): ``status``
+        ``"completed"``; ``"stopped"`` with the ``reason`` when a step failed (singular task or
+        J, infeasible problem, non-finite state or command); or ``"interrupted"`` when Ctrl-C
+        (KeyboardInterrupt) arrived during the run. A stopped or interrupted run keeps every
+        step before, and the state where it
         ended with v = 0 when its task value could be measured.
+        With a controller that reports its gains (``settings``), ``extras["law_residual"]``
+        (K,) is max_i |e_i(k+1) − W_i e_i(k)|, the residual of the law of Eq. (8) per period
+        (:func:`dualmm.refinement.law_residual`; NaN on the last row).
 
     Raises:
         InvalidArrayError: q0 malformed.
@@ -143,17 +154,16 @@ def simulate(
     duration = positive_finite("duration", trajectory.duration if duration is None else duration)
     model_integrator = check_integrator("integrator", integrator)
     task = FormationTask(robot, check_angles(angles)) if task is None else _expect("task", task, Task)
-    if trajectory.dim != task.dim:
-        raise InvalidParameterError(
-            f"the trajectory {trajectory.name!r} has {trajectory.dim} rows but the task {task!r} has "
-            f"{task.dim}: hd(t) must be a trajectory of the task's value"
-        )
-    settings = controller.settings(task) if isinstance(controller, DescribedController) else {}
+    if trajectory.dim != task.dim:  # rows of a stack the trajectory lacks: held at their start value
+        trajectory = with_held_rows(trajectory, task, Configuration(robot, q0))
     uses_limits = bool(controller.uses_limits)
     if limits is None:  # the defaults are built only for a controller that uses them
         limits = default_limits(robot) if uses_limits else []
     limits = [_expect("limits[i]", limit, Limit) for limit in limits]
     plant = IdealPlant(model_integrator) if plant is None else _expect("plant", plant, Plant)
+    if isinstance(controller, PlantFollowingController):  # a predicting controller integrates as the plant
+        controller.follow_plant(plant.integrator if isinstance(plant, IdealPlant) else model_integrator)
+    settings = controller.settings(task) if isinstance(controller, DescribedController) else {}
     noise_std = _noise(noise, task.dim)
     delay_steps = _delay(delay_steps)
     stuck_index = None if stuck_joint is None else _velocity_index(robot, stuck_joint)
@@ -189,6 +199,7 @@ def simulate(
         "duration": (n_rows - 1) * period,
         "gains": settings.get("gains"),
         "solver": settings.get("solver"),
+        "refinement": settings.get("refinement"),
         "angles": task.angles if isinstance(task, FormationTask) else None,
         "integrator": integrator,
         "trajectory": {"name": trajectory.name, **trajectory.parameters},
@@ -214,6 +225,7 @@ def simulate(
     series = (Q[:rows], V[:rows], H[:rows], hd[:rows], statuses[:rows])
     # a step that fails after the plant moved leaves the plant one row ahead of the result
     extras = {name: series_of[:rows] for name, series_of in plant.records().items()}
+    extras[TOOL_RELATIVE_POSE] = relative_pose_series(robot, Q[:rows])  # the grasp stress of every run
     return _record(robot, task, *series, parameters, status, reason, wall_time, extras)
 
 
@@ -357,12 +369,14 @@ def _fused_options(
     """(M⁻¹ diagonal or None, σ threshold) when the run is the paper's loop that
     :mod:`dualmm._fused_step` compiles — the formation task itself, a NumericalMethodsController
     whose ``step`` is not overridden and whose solver declares a minimum-norm right inverse, the
-    ideal plant itself — else None."""
+    ideal plant itself, no refinement — else None."""
     if type(task) is not FormationTask or type(plant) is not IdealPlant:
         return None
     if not isinstance(controller, NumericalMethodsController):
         return None
     if type(controller).step is not NumericalMethodsController.step:
+        return None
+    if controller.refinement.iterations:  # the refinement predicts through the seams (issue 18)
         return None
     return controller.solver.minimum_norm_weights()
 
@@ -455,6 +469,9 @@ def _record(
 ) -> Result:
     """Assemble the Result from the recorded rows (K, ·) and the run's settings."""
     rows = Q.shape[0]
+    e = task.difference(hd, H)
+    if parameters["gains"] is not None:  # the residual of the law e(k+1) = W e(k), per period
+        extras = {**extras, "law_residual": law_residual(e, parameters["gains"], task.angle_rows)}
     wheels = np.zeros((rows, 4)) if robot.base is None else robot.base.wheel_speeds(V[:, :3])
     joints = robot.joint_positions(Q).reshape(rows, robot.nv - 3)  # all rows in one call
     lower, upper, max_speed = robot.joint_limits()
@@ -472,7 +489,7 @@ def _record(
         v=V,
         h=H,
         hd=hd,
-        e=task.difference(hd, H),
+        e=e,
         wheels=wheels,
         joints=joints,
         solver_status=solver_status,

@@ -18,6 +18,7 @@ SECTIONS = (
     "jacobians",
     "control_step",
     "peer_pink",
+    "refinement",
     "simulation",
     "collision",
     "goals",
@@ -108,3 +109,15 @@ def test_a_quick_run_refuses_to_overwrite_the_committed_results():
     )
     assert completed.returncode == 2
     assert "does not write to benchmarks/results/" in completed.stderr
+
+
+def test_sweep_section_compares_serial_and_both_clusters_on_the_same_rows(quick_results):
+    sweep = quick_results["sweep"]
+    if "skipped" in sweep:
+        pytest.skip(sweep["skipped"])
+    assert sweep["max_deviation"] <= 1e-12  # every cluster row equals the serial row of its run
+    modes = ("serial", "local_auto", "local_batch1", "external_auto", "external_batch1")
+    assert set(sweep["median"]) == set(modes)
+    assert sweep["median"]["local_batch1"]["tasks"] == sweep["runs"]  # one run per task
+    assert sweep["median"]["external_auto"]["tasks"] < sweep["runs"]  # grouped
+    assert all(sweep["median"][mode]["runs_per_second"] > 0.0 for mode in modes)

@@ -34,7 +34,8 @@ def result(robot):
 
 def test_save_figures_writes_every_figure_as_a_non_empty_png(tmp_path, robot, result):
     paths = save_figures(result, robot, tmp_path / "figures")
-    assert [p.name for p in paths] == [f"{name}.png" for name in FIGURES]
+    # every run records the tools' relative pose: its grasp-stress figure comes after the paper's
+    assert [p.name for p in paths] == [f"{name}.png" for name in FIGURES] + ["grasp_stress.png"]
     assert {p.stem for p in paths} >= {
         "fig3_stroboscope",
         "fig4_paths",

@@ -40,8 +40,13 @@ TASK_FACTORIES: dict[str, Factory] = {
     "TaskStack": lambda robot, start: [
         TaskStack([FormationTask(robot), HeadingTask(robot.nv)]),
         TaskStack([ToolPositionTask(0), ToolPositionTask(1)]),
+        TaskStack([FormationTask(robot), dualmm.tasks.ObjectPoseTask.at(start)]),
     ],
-    # the grasp tasks (branch `object`): references taken at the start configuration
+    # the grasp tasks: both tool axes; references taken at the start configuration
+    "ObjectTwistTask": lambda robot, start: [
+        dualmm.tasks.ObjectTwistTask(robot),
+        dualmm.tasks.ObjectTwistTask(robot, axis="y"),
+    ],
     "RelativeOrientationTask": lambda robot, start: [
         dualmm.tasks.RelativeOrientationTask(robot),
         dualmm.tasks.RelativeOrientationTask.at(start),
@@ -49,7 +54,7 @@ TASK_FACTORIES: dict[str, Factory] = {
     "ObjectPoseTask": lambda robot, start: [dualmm.tasks.ObjectPoseTask.at(start)],
 }
 """How to build the exported task classes that ``cls(robot)`` does not build, or builds only one
-variant of; an entry for a class not (yet) exported is never used."""
+variant of."""
 
 EXTRA_TASKS: dict[str, Factory] = {
     "ToolPositionTask": lambda robot, start: [ToolPositionTask(0), ToolPositionTask(1)],

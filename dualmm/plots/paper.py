@@ -17,6 +17,8 @@ import pinocchio as pin
 from matplotlib.figure import Figure
 
 from ..collision_run import recorded_scene
+from ..grasp import TOOL_RELATIVE_POSE, grasp_deviation
+from ..refinement import law_residual
 from ..tasks.formation_task import FORMATION_LABELS
 
 __all__ = [
@@ -26,6 +28,7 @@ __all__ = [
     "draw_obstacles",
     "plot_actuator_torques",
     "plot_arm_speeds",
+    "plot_grasp_stress",
     "plot_internal_wrench",
     "plot_paths",
     "plot_platform_speeds",
@@ -249,6 +252,35 @@ def plot_shape_errors(result: Any) -> Figure:
     return figure
 
 
+def plot_law_residual(result: Any) -> Figure:
+    """Beside Figs. 5–6: max_i |e_i(k+1) − W_i e_i(k)| per period (log scale), how far the robot's
+    step is from the contraction e(k+1) = W e(k) of Eq. (8), with the refinement of the run
+    (``result.extras["law_residual"]``, :func:`dualmm.refinement.law_residual`).
+
+    A result without the series (saved before it existed) has it computed from ``e`` and the
+    gains in its parameters.
+    """
+    figure = Figure(figsize=(8.0, 4.0), dpi=_DPI, layout="constrained")
+    (ax,) = _time_axes(figure, 1)
+    t, extras = np.asarray(result.t), getattr(result, "extras", {})
+    residual = np.asarray(
+        extras["law_residual"]
+        if "law_residual" in extras
+        else law_residual(result.e, result.parameters["gains"], result.task["angle_rows"]),
+        dtype=np.float64,
+    )
+    shown = np.isfinite(residual)
+    floor = np.finfo(np.float64).tiny  # an exact step (0) at the bottom of the log axis
+    ax.semilogy(t[shown], np.maximum(residual[shown], floor), color=_COLORS[0], lw=1)
+    refinement = result.parameters.get("refinement") or {}
+    corrections = refinement.get("iterations", 0)
+    ax.set_ylabel(r"$\max_i |e_i(k+1) - W_i e_i(k)|$ [m, rad]")
+    ax.set_title(
+        f"Residual of the discrete law e(k+1) = W e(k) ({corrections} Gauss–Newton corrections a period)"
+    )
+    return figure
+
+
 def plot_task_errors(result: Any) -> Figure:
     """The tracking error e = wrap(hd − h) of every task row over time, one panel per unit
     (rows named by the task's labels, units from ``result.task["units"]``)."""
@@ -351,6 +383,26 @@ def plot_wheel_speeds(result: Any, robot: Any | None = None) -> Figure:
     return figure
 
 
+def plot_grasp_stress(result: Any) -> Figure:
+    """What a rigidly grasped object would absorb: the drift of the tools' relative pose T1⁻¹T2
+    from the start (:func:`dualmm.grasp.grasp_deviation`), translation along and across the segment
+    [m] and rotation, twist, bending [rad], over time. Needs ``result.extras["tool_relative_pose"]``.
+    """
+    figure = Figure(figsize=(8.0, 5.5), dpi=_DPI, layout="constrained")
+    ax_translation, ax_rotation = _time_axes(figure, 2)
+    t, deviation = np.asarray(result.t), grasp_deviation(result.extras[TOOL_RELATIVE_POSE])
+    ax_translation.plot(t, deviation["along"], color=_COLORS[0], label="along the segment")
+    ax_translation.plot(t, deviation["across"], color=_COLORS[1], label="across")
+    ax_translation.set_ylabel("relative translation drift [m]")
+    for n, name in enumerate(("rotation", "twist", "bending")):
+        ax_rotation.plot(t, deviation[name], color=_COLORS[n + 1], label=name)
+    ax_rotation.set_ylabel("relative rotation drift [rad]")
+    for ax in (ax_translation, ax_rotation):
+        ax.legend(fontsize="small")
+    ax_translation.set_title("Grasp stress: the tools' relative pose since the start")
+    return figure
+
+
 def plot_internal_wrench(result: Any) -> Figure:
     """The internal force f_I [N] and moment m_I [N·m] in the carried object over time, world frame.
 
@@ -415,6 +467,7 @@ FIGURES = {
     "fig4_paths": lambda result, robot: plot_paths(result, robot),
     "fig5_position_errors": lambda result, robot: plot_position_errors(result),
     "fig6_shape_errors": lambda result, robot: plot_shape_errors(result),
+    "law_residual": lambda result, robot: plot_law_residual(result),
     "fig7_platform_speeds": lambda result, robot: plot_platform_speeds(result, robot),
     "fig8_arm_speeds": lambda result, robot: plot_arm_speeds(result, robot),
     "wheel_speeds": lambda result, robot: plot_wheel_speeds(result, robot),
@@ -442,7 +495,8 @@ recorded them (the MuJoCo plant)."""
 
 def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
     """Write every figure of :data:`FIGURES` (of :data:`GENERIC_FIGURES` for a task other than the
-    formation), and those of :data:`PLANT_FIGURES` whose records the run has, as
+    formation), ``grasp_stress`` when the result records the tools' relative pose, and those of
+    :data:`PLANT_FIGURES` whose records the run has, as
     ``out_dir/<name>.png``; returns the paths.
 
     The folder is created if needed.
@@ -455,6 +509,8 @@ def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
     plant_figures = {
         name: build for name, (needs, build) in PLANT_FIGURES.items() if set(needs) <= set(extras)
     }
+    if TOOL_RELATIVE_POSE in extras:
+        figures = {**figures, "grasp_stress": lambda result, robot: plot_grasp_stress(result)}
     for name, build in {**figures, **plant_figures}.items():
         path = out_dir / f"{name}.png"
         build(result, robot).savefig(path, bbox_inches="tight")
