@@ -52,3 +52,24 @@ def test_solver_comparison_leaves_out_the_wheel_panel_without_wheels(paper_run):
     no_wheels = dataclasses.replace(paper_run, limits={**paper_run.limits, "max_wheel_speed": None})
     assert len(plots.plot_solver_comparison({"run": no_wheels}).axes) == 4
     assert len(plots.plot_solver_comparison({"run": paper_run}).axes) == 5
+
+
+def test_every_public_figure_function_imports_from_dualmm_plots():
+    """`from dualmm.plots import plot_x` works for every public function of the package's files."""
+    import inspect
+
+    from dualmm.plots import analysis as analysis_figures
+    from dualmm.plots import paper, plant_comparison
+
+    for module in (paper, analysis_figures, plant_comparison):
+        public = {
+            name
+            for name, obj in vars(module).items()
+            if inspect.isfunction(obj) and obj.__module__ == module.__name__ and not name.startswith("_")
+        }
+        assert public <= set(module.__all__), (
+            f"{module.__name__}: not in __all__: {public - set(module.__all__)}"
+        )
+        assert set(module.__all__) <= set(plots.__all__)
+        for name in module.__all__:
+            assert getattr(plots, name) is getattr(module, name)

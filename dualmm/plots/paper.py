@@ -30,6 +30,7 @@ __all__ = [
     "plot_arm_speeds",
     "plot_grasp_stress",
     "plot_internal_wrench",
+    "plot_law_residual",
     "plot_paths",
     "plot_platform_speeds",
     "plot_position_errors",
