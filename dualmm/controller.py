@@ -13,12 +13,13 @@ from typing import TYPE_CHECKING, Any, Protocol, cast, runtime_checkable
 import numpy as np
 import numpy.typing as npt
 
-from ._checks import not_finite, positive_finite
+from ._checks import not_finite, real_array
 from ._compile import compiled
 from .angles import angle_rows_array, wrap
 from .errors import InvalidArrayError, InvalidParameterError
 from .limits.velocity_bounds import VelocityBounds
 from .refinement import DEFAULT_REFINE_TOLERANCE, Prediction, Refinement
+from .run_limits import check_period
 from .solvers import Solver, VelocityProblem, VelocitySolution, make_solver
 from .tasks.formation_task import FORMATION_ANGLE_ROWS
 
@@ -97,7 +98,7 @@ class NumericalMethodsController:
     exactly: e(k+1) = W e(k).
 
     Args:
-        period: T0 [s], finite and > 0.
+        period: T0 [s], finite and ≥ :data:`dualmm.run_limits.MIN_PERIOD` (1e-6 s).
         gains: W, a scalar (W = w I on any task) or one value per task row (the diagonal of W),
             each strictly in (0, 1).
         solver: "min_norm", "damped", "weighted" or "qp", or a :class:`~dualmm.solvers.Solver`.
@@ -136,7 +137,7 @@ class NumericalMethodsController:
         prediction: Prediction = "plant",
         **solver_options: Any,
     ) -> None:
-        self.period = positive_finite("period", period)
+        self.period = check_period("period", period)
         self.gains = _gains(gains)
         self.refinement = Refinement(refine, refine_tolerance, prediction)
         self._plant_integrator: Integrator = "lie"  # what follow_plant last reported
@@ -373,14 +374,16 @@ def _checked_task_velocity(
 
 
 def _vector(name: str, value: Any, m: int | None = None) -> npt.NDArray[np.float64]:
-    """``value`` as a float64 vector (of length m if given); finiteness is checked by the caller."""
+    """``value`` as a float64 vector (of length m if given); finiteness is checked by the caller.
+
+    Raises:
+        InvalidArrayError: ``value`` does not hold real numbers (strings, complex, objects), or is
+            not a vector (of length m).
+    """
     if value.__class__ is np.ndarray and value.dtype == np.float64 and value.ndim == 1:
         if m is None or value.shape[0] == m:
             return value  # type: ignore[no-any-return]
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InvalidArrayError(f"{name} must be a numeric vector; got {value!r}") from exc
+    array = real_array(name, value)
     if array.ndim != 1 or (m is not None and array.shape[0] != m):
         expected = "(m,)" if m is None else f"({m},)"
         raise InvalidArrayError(f"{name} must have shape {expected}; got shape {array.shape}")
@@ -412,8 +415,8 @@ def _gains(gains: Any) -> npt.NDArray[np.float64]:
     """W as a read-only array: shape () for a scalar, (m,) for a diagonal, each strictly in (0, 1)."""
     expected = "a number or one number per task row, each strictly between 0 and 1"
     try:
-        values = np.array(gains, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+        values = real_array("gains", gains).copy()
+    except InvalidArrayError as exc:
         raise InvalidParameterError(f"gains must be {expected}; got {gains!r}") from exc
     if values.ndim > 1 or values.size == 0:
         raise InvalidParameterError(f"gains must be {expected}; got shape {values.shape}: {gains!r}")
@@ -428,7 +431,12 @@ def _gains(gains: Any) -> npt.NDArray[np.float64]:
 
 
 def _rows(value: Any, m: int) -> npt.NDArray[np.float64]:
-    """``value`` as a float64 (m, nv) array; the problem's constructor checks that it is finite."""
+    """``value`` as a float64 (m, nv) array; the problem's constructor checks that it is finite.
+
+    Raises:
+        InvalidArrayError: ``value`` does not hold real numbers (strings, complex, objects), or is
+            not (m, nv).
+    """
     if (
         value.__class__ is np.ndarray
         and value.dtype == np.float64
@@ -436,10 +444,7 @@ def _rows(value: Any, m: int) -> npt.NDArray[np.float64]:
         and value.shape[0] == m
     ):
         return value  # type: ignore[no-any-return]
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InvalidArrayError(f"J must be a numeric array of shape ({m}, nv); got {value!r}") from exc
+    array = real_array("J", value)
     if array.ndim != 2 or array.shape[0] != m:
         raise InvalidArrayError(
             f"J must have shape ({m}, nv) (one row per entry of h); got shape {array.shape}"

@@ -76,6 +76,7 @@ from .configuration import Configuration
 from .errors import SingularTaskError
 from .limits.velocity_bounds import VelocityBounds, bounds_violation
 from .plants.ideal import INTEGRATORS, Integrator, integrate
+from .run_limits import MAX_REFINE
 from .solvers import Solver, VelocityProblem, VelocitySolution
 from .solvers import _kernels as kernels
 from .tasks.task import Task
@@ -118,7 +119,7 @@ class Refinement:
     prediction: Prediction = "plant"
 
     def __post_init__(self) -> None:
-        iterations = non_negative_int("refine", self.iterations)  # Gauss–Newton corrections per period
+        iterations = non_negative_int("refine", self.iterations, MAX_REFINE)
         object.__setattr__(self, "iterations", iterations)
         object.__setattr__(self, "tolerance", positive_finite("refine_tolerance", self.tolerance))
         choice("prediction", self.prediction, PREDICTIONS)

@@ -247,12 +247,8 @@ class Robot:
             UnknownJointError: a name in ``joints`` that the model does not have.
         """
         q = self.home.copy()
-        q[:4] = [
-            float(as_array("x", x, ())),
-            float(as_array("y", y, ())),
-            math.cos(as_array("psi", psi, ())),
-            math.sin(psi),
-        ]
+        psi = float(as_array("psi", psi, ()))
+        q[:4] = [float(as_array("x", x, ())), float(as_array("y", y, ())), math.cos(psi), math.sin(psi)]
         values = dict(joints or {})
         for name, arm, names in (("arm1", arm1, self.arm_joints[0]), ("arm2", arm2, self.arm_joints[1])):
             if arm is not None:
@@ -282,8 +278,13 @@ class Robot:
 
         Returns:
             (nv − 3,) or (..., nv − 3); a continuous joint's angle is atan2(sin, cos) of its pair.
+
+        Raises:
+            InvalidArrayError: q not finite real numbers of shape (..., nq).
         """
-        q = np.asarray(q, dtype=np.float64)
+        q = as_array("q", q, None)
+        if q.ndim == 0 or q.shape[-1] != self.nq:
+            raise InvalidArrayError(f"q must have shape (..., {self.nq}); got shape {q.shape}")
         positions = q[..., self._joint_idx_q]  # a fresh array (fancy indexing)
         if self._continuous_idx_q.size:
             cos, sin = q[..., self._continuous_idx_q], q[..., self._continuous_idx_q + 1]
@@ -296,7 +297,7 @@ class Robot:
         Raises:
             InvalidArrayError: wrong shape, NaN/inf, or a [cos, sin] pair off the unit circle.
         """
-        array = np.asarray(q, dtype=np.float64) if isinstance(q, np.ndarray) else None
+        array = q if isinstance(q, np.ndarray) and q.dtype == np.float64 else None
         if array is None or array.shape != (self.nq,):
             array = as_array("q", q, (self.nq,))
         # one compiled pass: finiteness, then the unit pairs
@@ -304,10 +305,10 @@ class Robot:
         if code == _NOT_FINITE:
             raise InvalidArrayError(f"q must be finite; got {array[i]} at index ({i},)")
         if code == _OFF_CIRCLE:
-            norm2 = float(array[i] ** 2 + array[i + 1] ** 2)
+            norm = math.hypot(float(array[i]), float(array[i + 1]))
             raise InvalidArrayError(
                 f"q[{i}:{i + 2}] must be a unit [cos, sin] pair; got {array[i : i + 2]} "
-                f"(norm² {norm2:.6g}); build q with Robot.configuration()"
+                f"(norm {norm:.6g}); build q with Robot.configuration()"
             )
         return array
 

@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from dualmm.configuration import Configuration
 from dualmm.controller import NumericalMethodsController
 from dualmm.formation import Formation
+from dualmm.limits import VelocityBounds, default_limits
 from dualmm.result import Result
 from dualmm.robot import Robot, load_robot
 from dualmm.simulation import simulate
@@ -31,3 +33,10 @@ def paper_run(robot: Robot) -> Result:
     """3 s of the paper scenario, min_norm, T0 = 0.05 s, W = 0.9 (the analysis tests)."""
     h0 = Formation(robot).coordinates(robot.home)
     return simulate(robot, NumericalMethodsController(0.05, 0.9), paper(h0), duration=3.0)
+
+
+@pytest.fixture(scope="session")
+def home_bounds(robot: Robot) -> VelocityBounds:
+    """The default limits of the bundled youBot at its home configuration, for T0 = 0.05 s."""
+    configuration = Configuration(robot, robot.home)
+    return VelocityBounds.combine([limit.compute(configuration, 0.05) for limit in default_limits(robot)])

@@ -16,6 +16,7 @@ import numpy.typing as npt
 import pinocchio as pin
 from matplotlib.figure import Figure
 
+from ..atomic import atomic_open, output_errors
 from ..collision_run import recorded_scene
 from ..grasp import TOOL_RELATIVE_POSE, grasp_deviation
 from ..refinement import law_residual
@@ -500,10 +501,15 @@ def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
     :data:`PLANT_FIGURES` whose records the run has, as
     ``out_dir/<name>.png``; returns the paths.
 
-    The folder is created if needed.
+    The folder is created if needed; each file is replaced atomically
+    (:func:`dualmm.atomic.atomic_open`).
+
+    Raises:
+        OutputError: a figure cannot be written.
     """
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    with output_errors(out_dir):
+        out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     figures = FIGURES if _labels(result) == FORMATION_LABELS else GENERIC_FIGURES
     extras = getattr(result, "extras", {})
@@ -514,6 +520,8 @@ def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
         figures = {**figures, "grasp_stress": lambda result, robot: plot_grasp_stress(result)}
     for name, build in {**figures, **plant_figures}.items():
         path = out_dir / f"{name}.png"
-        build(result, robot).savefig(path, bbox_inches="tight")
+        figure = build(result, robot)
+        with atomic_open(path, "wb") as stream:
+            figure.savefig(stream, format="png", bbox_inches="tight")
         paths.append(path)
     return paths

@@ -19,6 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._checks import as_array, positive_finite
+from .._compile import all_finite
 from ..errors import InvalidArrayError, SingularTaskError
 from ..limits.velocity_bounds import bounds_violation as violation_of
 from . import _kernels as kernels
@@ -109,8 +110,37 @@ def gram(J: npt.NDArray[np.float64], inverse: npt.NDArray[np.float64] | None) ->
 
 def smallest_singular_value(G: npt.NDArray[np.float64]) -> float:
     """σ_min of the matrix whose Gram matrix is G: √(smallest eigenvalue of G), clamped at 0
-    (LAPACK from compiled code)."""
-    return kernels.smallest_singular_value(G=G)
+    (LAPACK from compiled code).
+
+    Raises:
+        InvalidArrayError: G is not finite (J so large that J M⁻¹Jᵀ overflows float64).
+    """
+    try:
+        return kernels.smallest_singular_value(G=G)
+    except np.linalg.LinAlgError as exc:  # LAPACK refuses a G with inf entries
+        raise _overflow_error() from exc
+
+
+def _overflow_error() -> InvalidArrayError:
+    return InvalidArrayError(
+        "the Gram matrix J M⁻¹Jᵀ of the task Jacobian overflows float64 (entries of J beyond about "
+        "1e154): rescale the task or check J"
+    )
+
+
+def _finite(v: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """``v`` itself if finite: no solver returns a non-finite velocity.
+
+    Raises:
+        InvalidArrayError: v is not finite (J or b so large, or J so nearly singular, that the
+            solve overflowed float64).
+    """
+    if not all_finite(v):
+        raise InvalidArrayError(
+            "the velocity is not finite: J or b is too large (or J too close to singular) for float64 "
+            "arithmetic; rescale the task or check J and b"
+        )
+    return v
 
 
 def minimum_norm(
@@ -118,10 +148,22 @@ def minimum_norm(
 ) -> tuple[npt.NDArray[np.float64] | None, float]:
     """(v, σ_min): v = v0 + M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹(b − J v0) (Eq. (11) when M = I and v0 = 0) and σ_min of
     J M^(-1/2); v is None when σ_min < threshold (or the Gram matrix is not numerically positive
-    definite). One compiled call: Gram matrix, σ_min, Cholesky solve."""
-    return kernels.minimum_norm(
-        J=problem.J, b=problem.b, threshold=threshold, weights_inverse=inverse, secondary=problem.secondary
-    )
+    definite). One compiled call: Gram matrix, σ_min, Cholesky solve.
+
+    Raises:
+        InvalidArrayError: the Gram matrix or v overflows float64 (see :func:`_finite`).
+    """
+    try:
+        v, sigma_min = kernels.minimum_norm(
+            J=problem.J,
+            b=problem.b,
+            threshold=threshold,
+            weights_inverse=inverse,
+            secondary=problem.secondary,
+        )
+    except np.linalg.LinAlgError as exc:  # LAPACK refuses a G with inf entries
+        raise _overflow_error() from exc
+    return (None if v is None else _finite(v)), sigma_min
 
 
 def certified_velocity(
@@ -133,14 +175,22 @@ def certified_velocity(
 
     Raises:
         SingularTaskError: σ_min < threshold, as :func:`minimum_norm` and the solver would.
+        InvalidArrayError: the Gram matrix or v overflows float64 (see :func:`_finite`).
     """
-    v = kernels.minimum_norm_velocity(
-        J=problem.J, b=problem.b, threshold=threshold, weights_inverse=inverse, secondary=problem.secondary
-    )
+    try:
+        v = kernels.minimum_norm_velocity(
+            J=problem.J,
+            b=problem.b,
+            threshold=threshold,
+            weights_inverse=inverse,
+            secondary=problem.secondary,
+        )
+    except np.linalg.LinAlgError as exc:  # LAPACK refuses a G with inf entries
+        raise _overflow_error() from exc
     if v is None:
         _, sigma_min = minimum_norm(problem, inverse, threshold)
         raise singular_task_error(sigma_min, threshold, solver)
-    return v
+    return _finite(v)
 
 
 def singular_task_error(sigma_min: float, threshold: float, solver: str) -> SingularTaskError:
@@ -170,6 +220,7 @@ def right_inverse(
 
     Raises:
         SingularTaskError: G is not numerically positive definite (its Cholesky factorisation fails).
+        InvalidArrayError: v overflows float64 (see :func:`_finite`).
     """
     v = kernels.right_inverse(
         J=problem.J, G=G, b=problem.b, weights_inverse=inverse, secondary=problem.secondary
@@ -179,7 +230,25 @@ def right_inverse(
             "the (damped) Gram matrix of the task Jacobian is not numerically positive definite; "
             "increase the damping"
         )
-    return v
+    return _finite(v)
+
+
+def solve_linear(
+    A: npt.NDArray[np.float64], b: npt.NDArray[np.float64], what: str
+) -> npt.NDArray[np.float64]:
+    """x of A x = b by LU (numpy), the matrix ``what`` named in the error.
+
+    Raises:
+        SingularTaskError: A is exactly singular in float64 (e.g. J with entries so far apart in
+            magnitude that the damping or regularisation added to it is lost).
+    """
+    try:
+        return np.asarray(np.linalg.solve(A, b), dtype=np.float64)
+    except np.linalg.LinAlgError as exc:
+        raise SingularTaskError(
+            f"{what} is singular in float64 arithmetic even with the damping or regularisation added: "
+            "J is degenerate or badly scaled; check the task Jacobian"
+        ) from exc
 
 
 def bounds_violation(problem: VelocityProblem, v: npt.NDArray[np.float64]) -> float:

@@ -14,7 +14,7 @@ import daqp
 import numpy as np
 import numpy.typing as npt
 
-from .._checks import non_negative, positive_finite
+from .._checks import non_negative, positive_finite, positive_int
 from .._compile import all_finite
 from ..errors import InfeasibleProblemError
 from ..limits.velocity_bounds import VelocityBounds, bounds_violation
@@ -26,6 +26,7 @@ from .base import (
     check_weights,
     check_weights_fit,
     minimum_norm,
+    solve_linear,
 )
 from .problem import VelocityProblem, VelocitySolution
 
@@ -116,7 +117,7 @@ class QPSolver(Solver):
         self.residual_damping = non_negative("residual_damping", residual_damping)
         self.singular_threshold = check_singular_threshold(singular_threshold)
         self.primal_tol = positive_finite("primal_tol", primal_tol)
-        self.iter_limit = int(positive_finite("iter_limit", iter_limit))
+        self.iter_limit = positive_int("iter_limit", iter_limit)
         self._read_only_rows: tuple[Any, Any] = (None, None)  # (read-only A, its writable copy)
 
     def solve(self, problem: VelocityProblem) -> VelocitySolution:
@@ -135,7 +136,7 @@ class QPSolver(Solver):
                 return VelocitySolution(v, "ok", sigma_min, 0.0, {"qp": False})
         H, f = self._cost(problem)
         if bounds is None:
-            v = np.asarray(np.linalg.solve(H, -f), dtype=np.float64)  # float64 already: no copy
+            v = solve_linear(H, -f, "the QP Hessian JᵀJ + εM")
             return _finite(VelocitySolution(v, "regularized", sigma_min, 0.0, {"qp": False}))
         v, flag, iterations = self._daqp(H, f, bounds.A, bounds)
         info = {"qp": True, "exitflag": flag, "iterations": iterations, "regularization": self.regularization}
@@ -155,7 +156,7 @@ class QPSolver(Solver):
                 info["recovered"] = True
                 status = "recovered" if info["linear_violation"] > self.primal_tol else "constrained"
                 return _finite(VelocitySolution(v, status, sigma_min, bounds_violation(bounds, v), info))
-        v = np.clip(np.linalg.solve(H, -f), bounds.lower, bounds.upper)
+        v = np.clip(solve_linear(H, -f, "the QP Hessian JᵀJ + εM"), bounds.lower, bounds.upper)
         return _finite(VelocitySolution(v, "clipped", sigma_min, bounds_violation(bounds, v), info))
 
     def _damp_residual(
