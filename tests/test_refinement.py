@@ -338,7 +338,7 @@ def test_simulate_refine_option_reaches_the_result_and_the_summary(tmp_path, cap
     assert "max |e(k+1) - W e(k)|" in capsys.readouterr().out
     for bad in ("-1", "two"):
         assert main(["simulate", "--refine", bad, "--out", str(out)]) == 2
-        assert "argument --refine: expected an integer ≥ 0" in capsys.readouterr().err
+        assert "argument --refine: expected an integer from 0 to 20" in capsys.readouterr().err
 
 
 def test_sweep_refines_axis_gives_one_row_per_refinement():
