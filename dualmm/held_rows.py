@@ -26,7 +26,7 @@ from .errors import InvalidParameterError
 from .tasks import FORMATION_LABELS, FormationTask, Task, TaskStack
 from .trajectories import LIBRARY, Trajectory, from_csv, load_trajectory
 
-__all__ = ["HeldRowsTrajectory", "task_trajectory", "with_held_rows"]
+__all__ = ["HeldRowsTrajectory", "leading_formation", "task_trajectory", "with_held_rows"]
 
 
 class HeldRowsTrajectory(Trajectory):
@@ -102,7 +102,7 @@ def task_trajectory(spec: str | Path, task: Task, configuration: Configuration) 
             cannot lead.
         TrajectoryFileError: a CSV file that cannot be read.
     """
-    formation = _leading_formation(task)
+    formation = leading_formation(task)
     angles = "spherical" if formation is None else formation.angles
     h0, _ = FormationTask(configuration.robot, angles).compute(configuration)
     text = str(spec)
@@ -117,7 +117,8 @@ def task_trajectory(spec: str | Path, task: Task, configuration: Configuration) 
     return with_held_rows(trajectory, task, configuration)
 
 
-def _leading_formation(task: Task) -> FormationTask | None:
+def leading_formation(task: Task) -> FormationTask | None:
+    """The formation task that leads ``task`` (the task itself, or a stack's first), else None."""
     if isinstance(task, FormationTask):
         return task
     if isinstance(task, TaskStack) and isinstance(task.tasks[0], FormationTask):

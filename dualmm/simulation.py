@@ -37,7 +37,7 @@ from .configuration import Configuration
 from .controller import Controller, DescribedController, NumericalMethodsController, PlantFollowingController
 from .errors import DualmmError, InvalidParameterError, UnknownFrameError
 from .grasp import TOOL_RELATIVE_POSE, relative_pose_series
-from .held_rows import with_held_rows
+from .held_rows import leading_formation, with_held_rows
 from .limits import Limit, VelocityBounds, default_limits
 from .plants import IdealPlant, Integrator, Plant, check_integrator, integrate
 from .refinement import law_residual
@@ -200,7 +200,7 @@ def simulate(
         "gains": settings.get("gains"),
         "solver": settings.get("solver"),
         "refinement": settings.get("refinement"),
-        "angles": task.angles if isinstance(task, FormationTask) else None,
+        "angles": None if (formation := leading_formation(task)) is None else formation.angles,
         "integrator": integrator,
         "trajectory": {"name": trajectory.name, **trajectory.parameters},
         "robot": robot.record(),  # enough to rebuild it: load_robot_from_spec

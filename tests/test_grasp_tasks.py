@@ -297,3 +297,4 @@ def test_cli_runs_the_object_pose_on_the_5dof_youbot(tmp_path):
     assert main([*args, "--out", str(out), "--no-plots", "--no-html"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["grasp_stress"]["rotation"] <= 1e-6
+    assert summary["parameters"]["angles"] == "spherical"  # the leading formation's convention

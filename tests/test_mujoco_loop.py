@@ -15,6 +15,7 @@ import pytest
 
 import dualmm
 from dualmm.cli import main
+from dualmm.configuration import Configuration
 from dualmm.controller import NumericalMethodsController
 from dualmm.errors import SingularTaskError
 from dualmm.formation import Formation
@@ -22,9 +23,9 @@ from dualmm.plant_comparison import plant_comparison, plot_plant_comparison
 from dualmm.plants import IdealPlant, internal_peaks
 from dualmm.plots import plot_actuator_torques, plot_internal_wrench
 from dualmm.result import Result
-from dualmm.robot import load_robot
+from dualmm.robot import YOUBOT5_URDF, load_robot
 from dualmm.simulation import simulate
-from dualmm.tasks import FormationTask
+from dualmm.tasks import FormationTask, named_task
 from dualmm.trajectories import load_trajectory
 
 ROOT = Path(dualmm.__file__).resolve().parent.parent
@@ -45,12 +46,17 @@ def robot():
     return load_robot()
 
 
-def paper_run(robot, grasp, duration=35.0, solver="qp"):
+def paper_run(robot, grasp, duration=35.0, solver="qp", task="formation", refine=0):
+    """The paper scenario on MuJoCo; ``task`` a name of :data:`dualmm.tasks.NAMED_TASKS` (the rows
+    beyond the formation held at the start: the grasp is kept)."""
     from dualmm.plants import MujocoPlant
 
-    controller = NumericalMethodsController(PERIOD, 0.9, solver=solver)
+    controller = NumericalMethodsController(PERIOD, 0.9, solver=solver, refine=refine)
     trajectory = load_trajectory("paper", Formation(robot).coordinates(robot.home))
-    return simulate(robot, controller, trajectory, duration=duration, plant=MujocoPlant(grasp=grasp))
+    held = named_task(task, robot, Configuration(robot, robot.home))
+    return simulate(
+        robot, controller, trajectory, duration=duration, task=held, plant=MujocoPlant(grasp=grasp)
+    )
 
 
 @pytest.fixture(scope="module")
@@ -185,6 +191,35 @@ def test_point_grasp_paper_scenario_tracks_within_5_mm_under_5_n(connect_run):
     position, distance = settled(connect_run)
     assert position <= 5e-3 and distance <= 2e-3  # measured 0.3 µm, 0.3 µm
     assert connect_run.summary()["internal"]["peak_force"] <= 5.0
+
+
+@pytest.fixture(scope="module")
+def youbot5():
+    return load_robot(YOUBOT5_URDF)
+
+
+@needs_mujoco
+@pytest.mark.parametrize("refine", [0, 2])
+def test_rigid_grasp_paper_scenario_holding_the_object_pose_meets_the_stress_bounds(youbot5, refine):
+    """Issue 16 on the 5-DOF youBot, weld + qp, the formation stacked with the object-pose task
+    (the tools' relative pose held at the start grasp: ``--task object-pose``)."""
+    run = paper_run(youbot5, "weld", task="object-pose", refine=refine)
+    assert run.completed
+    position, distance = settled(run)
+    assert position <= 5e-3  # measured 21 nm with refine 0 and 2
+    assert np.abs(run.e[:, 3]).max() <= 2e-3 and distance <= 2e-3  # measured 7 nm
+    internal = run.summary()["internal"]
+    assert internal["peak_force"] <= 5.0  # measured 0.65 N (refine 0), 0.90 N (2): the first step
+    assert internal["peak_moment"] <= 0.5  # measured 0.043 N·m (refine 0), 0.015 N·m (2)
+
+
+@needs_mujoco
+def test_without_the_object_pose_rows_the_rigid_grasp_of_the_youbot5_is_stressed_and_drifts(youbot5):
+    """The same run with the formation alone: the figures issue 16 asks to report without the task."""
+    run = paper_run(youbot5, "weld")
+    internal = run.summary()["internal"]
+    assert internal["peak_force"] > 20.0 and internal["peak_moment"] > 2.0  # measured 53.5 N, 4.6 N·m
+    assert settled(run)[0] > 20e-3  # measured 77 mm: the arms saturate against the weld
 
 
 # --- the command line ----------------------------------------------------------------------
