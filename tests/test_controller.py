@@ -292,7 +292,17 @@ def test_controller_knows_nothing_of_urdfs() -> None:
         "dataclasses",
         "__future__",
     }
-    allowed_dualmm = {"_checks", "_compile", "angles", "errors", "limits", "refinement", "solvers", "tasks"}
+    allowed_dualmm = {
+        "_checks",
+        "_compile",
+        "angles",
+        "errors",
+        "limits",
+        "refinement",
+        "run_limits",
+        "solvers",
+        "tasks",
+    }
     package = Path(__file__).resolve().parents[1] / "dualmm"
     for path in [package / "controller.py", *sorted((package / "solvers").glob("*.py"))]:
         tree = ast.parse(path.read_text())
