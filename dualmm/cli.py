@@ -310,7 +310,7 @@ def start_from_args(args: argparse.Namespace, robot: Robot) -> npt.NDArray[np.fl
 
     Raises:
         InvalidParameterError: text that is neither NAME=VALUE pairs nor nq numbers.
-        UnknownFrameError: a joint name the robot does not have.
+        UnknownJointError: a joint name the robot does not have.
     """
     text = getattr(args, "q0", None)
     if not text:

@@ -23,7 +23,7 @@ import numpy.typing as npt
 
 from ._npz import UnsafeArchive, read_npz
 from .atomic import atomic_open, output_errors, write_text
-from .errors import InvalidParameterError, SimulationError
+from .errors import InvalidParameterError, ResultFileError
 from .grasp import TOOL_RELATIVE_POSE, grasp_stress
 from .plants.internal_peaks import internal_peaks
 from .run_limits import available_memory
@@ -180,7 +180,7 @@ class Result:
                 (:data:`RESULT_MAX_BYTES`).
 
         Raises:
-            SimulationError: the file is missing, is not a dualmm result, is over the cap, or
+            ResultFileError: the file is missing, is not a dualmm result, is over the cap, or
                 has a field of the wrong type or shape (the message names it).
         """
         path = Path(path)
@@ -189,14 +189,14 @@ class Result:
         try:
             members = read_npz(path, cap)
         except FileNotFoundError as exc:
-            raise SimulationError(f"no result file {path}") from exc
+            raise ResultFileError(f"no result file {path}") from exc
         except (UnsafeArchive, OSError) as exc:
-            raise SimulationError(
+            raise ResultFileError(
                 f"{path} is not a dualmm result file (.npz from Result.save): {exc}"
             ) from exc
         missing = [name for name in ("metadata", *ARRAYS) if name not in members]
         if missing:
-            raise SimulationError(
+            raise ResultFileError(
                 f"{path} is not a dualmm result file (.npz from Result.save): no {', '.join(missing)}"
             )
         metadata = _metadata(path, members["metadata"])
@@ -363,10 +363,10 @@ def _is_number_list(value: Any, length: int | None = None, finite: bool = True) 
     )
 
 
-def _refuse(path: Path, where: str, value: Any, expected: str) -> SimulationError:
+def _refuse(path: Path, where: str, value: Any, expected: str) -> ResultFileError:
     shown = repr(value)
     shown = shown if len(shown) <= 80 else shown[:77] + "..."
-    return SimulationError(f"{path}: field {where!r} of the result must be {expected}; got {shown}")
+    return ResultFileError(f"{path}: field {where!r} of the result must be {expected}; got {shown}")
 
 
 _PARAMETER_FIELDS: dict[str, tuple[Any, str]] = {
@@ -407,11 +407,11 @@ def _metadata(path: Path, array: npt.NDArray[Any]) -> dict[str, Any]:
     try:
         metadata = json.loads(str(array))
     except (ValueError, RecursionError) as exc:
-        raise SimulationError(f"{path}: the result's metadata is not valid JSON: {exc}") from exc
+        raise ResultFileError(f"{path}: the result's metadata is not valid JSON: {exc}") from exc
     if not isinstance(metadata, dict):
         raise _refuse(path, "metadata", metadata, "a JSON object")
     if metadata.get("format") not in _READABLE_FORMATS:
-        raise SimulationError(
+        raise ResultFileError(
             f"{path}: unknown result format {metadata.get('format')!r}; expected one of {_READABLE_FORMATS}"
         )
     checks: dict[str, tuple[Any, str]] = {
@@ -502,7 +502,7 @@ def _extras(
     extras = {}
     for name in names:
         if name not in members:
-            raise SimulationError(
+            raise ResultFileError(
                 f"{path}: the metadata names an extra series {name!r} the file does not hold"
             )
         array = members[name]
@@ -545,7 +545,7 @@ def _series(path: Path, arrays: dict[str, npt.NDArray[Any]]) -> dict[str, Any]:
         "solver_status": (rows,),
     }
     if rows < 0 or nv < 3 or nq < 1 or task_dim < 1:
-        raise SimulationError(
+        raise ResultFileError(
             f"{path}: the result's series have inconsistent shapes: t {checked['t'].shape}, "
             f"q {q.shape}, v {v.shape}, h {h.shape}"
         )

@@ -19,9 +19,9 @@ from dualmm.configuration import Configuration
 from dualmm.controller import NumericalMethodsController
 from dualmm.errors import SingularTaskError
 from dualmm.formation import Formation
-from dualmm.plant_comparison import plant_comparison, plot_plant_comparison
+from dualmm.plant_comparison import plant_comparison
 from dualmm.plants import IdealPlant, internal_peaks
-from dualmm.plots import plot_actuator_torques, plot_internal_wrench
+from dualmm.plots import plot_actuator_torques, plot_internal_wrench, plot_plant_comparison
 from dualmm.result import Result
 from dualmm.robot import YOUBOT5_URDF, load_robot
 from dualmm.simulation import simulate
