@@ -62,7 +62,7 @@ def as_array(
     """Return ``value`` as a finite float64 array of ``shape`` (``None`` matches any length; a
     ``shape`` of None matches any shape).
 
-    Cheap on the control loop's small arrays (about 0.5 µs): a float64 array of the exact shape
+    Cheap on the control loop's small arrays (docs/DESIGN.md §8): a float64 array of the exact shape
     skips the generic tests, and finiteness is one compiled pass
     (:func:`dualmm._compile.all_finite`); the offending index is looked up only for the message.
 

@@ -35,9 +35,9 @@ from ._compile import all_finite
 from ._fused_step import FusedStep
 from .configuration import Configuration
 from .controller import Controller, DescribedController, NumericalMethodsController, PlantFollowingController
-from .errors import DualmmError, InvalidParameterError, UnknownFrameError
+from .errors import DualmmError, InvalidParameterError, UnknownJointError
 from .grasp import TOOL_RELATIVE_POSE, relative_pose_series
-from .held_rows import with_held_rows
+from .held_rows import leading_formation, with_held_rows
 from .limits import Limit, VelocityBounds, default_limits
 from .plants import ActuatedPlant, IdealPlant, Integrator, Plant, check_integrator, integrate
 from .refinement import law_residual
@@ -146,7 +146,7 @@ def simulate(
             delay, seed (not in [0, 2⁶³ − 1]) or stuck-joint index; a period below
             :data:`~dualmm.run_limits.MIN_PERIOD`; a run whose series would not fit in the memory
             available.
-        UnknownFrameError: a stuck-joint name the robot does not have.
+        UnknownJointError: a stuck-joint name the robot does not have.
     """
     _expect("robot", robot, Robot)
     if not isinstance(controller, Controller):
@@ -209,7 +209,7 @@ def simulate(
         "gains": settings.get("gains"),
         "solver": settings.get("solver"),
         "refinement": settings.get("refinement"),
-        "angles": task.angles if isinstance(task, FormationTask) else None,
+        "angles": None if (formation := leading_formation(task)) is None else formation.angles,
         "integrator": integrator,
         "trajectory": {"name": trajectory.name, **trajectory.parameters},
         "robot": robot.record(),  # enough to rebuild it: load_robot_from_spec
@@ -554,7 +554,7 @@ def _velocity_index(robot: Robot, joint: str | int) -> int:
     if isinstance(joint, str):
         names = _joint_names(robot)
         if joint not in names:
-            raise UnknownFrameError(
+            raise UnknownJointError(
                 f"unknown joint {joint!r} for stuck_joint; the robot has: {', '.join(names)}"
             )
         return 3 + names.index(joint)

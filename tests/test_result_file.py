@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import dualmm
-from dualmm.errors import SimulationError
+from dualmm.errors import ResultFileError
 from dualmm.result import ARRAYS, Result
 
 ROOT = Path(dualmm.__file__).resolve().parent.parent
@@ -193,7 +193,7 @@ def test_crafted_result_file_is_refused_with_a_simulation_error(crafted, case):
     worker.start()
     worker.join(timeout=30)
     assert not worker.is_alive(), f"Result.load hung on {case}"
-    assert len(outcome) == 1 and isinstance(outcome[0], SimulationError), outcome
+    assert len(outcome) == 1 and isinstance(outcome[0], ResultFileError), outcome
     assert expected in str(outcome[0]) and str(path) in str(outcome[0])
 
 
@@ -203,7 +203,7 @@ def test_a_real_zip_bomb_is_refused_before_it_is_decompressed(saved, tmp_path):
     bomb = _zip(tmp_path / "bomb.npz", members)
     assert bomb.stat().st_size < 1_000_000
     tracemalloc.start()
-    with pytest.raises(SimulationError, match="over the cap of 100,000,000 bytes"):
+    with pytest.raises(ResultFileError, match="over the cap of 100,000,000 bytes"):
         Result.load(bomb, max_bytes=100_000_000)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()

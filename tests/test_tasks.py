@@ -1,5 +1,5 @@
-"""Tasks: every task class against central differences on the manifold (the pink pattern), the
-formation task against the per-call API and the analytic model, and the stack of tasks."""
+"""Tasks: the formation task against the per-call API and the analytic model, and the stack of
+tasks (every task's Jacobian against central differences: test_task_jacobians.py)."""
 
 from __future__ import annotations
 
@@ -10,61 +10,12 @@ from example_tasks import HeadingTask, ToolPositionTask
 from dualmm.analytic import AnalyticModel
 from dualmm.configuration import Configuration
 from dualmm.errors import InvalidArrayError, InvalidParameterError, SingularTaskError
-from dualmm.example_robots import load_example_robot
-from dualmm.finite_differences import finite_difference_jacobian
 from dualmm.formation import Formation
-from dualmm.robot import YOUBOT5_URDF, load_robot
 from dualmm.tasks import (
     FormationTask,
-    ObjectPoseTask,
-    ObjectTwistTask,
-    RelativeOrientationTask,
     Task,
     TaskStack,
 )
-
-
-def every_task(robot):
-    start = Configuration(robot, robot.home)
-    return {
-        "formation spherical": FormationTask(robot, "spherical"),
-        "formation paper": FormationTask(robot, "paper"),
-        "tool position": ToolPositionTask(),
-        "heading": HeadingTask(robot.nv),
-        "stack": TaskStack([FormationTask(robot), HeadingTask(robot.nv)]),
-        "object twist": ObjectTwistTask(robot),
-        "object twist (y axis)": ObjectTwistTask(robot, axis="y"),
-        "relative orientation": RelativeOrientationTask(robot),
-        "relative orientation (at home)": RelativeOrientationTask.at(start),
-        "object pose": ObjectPoseTask.at(start),
-        "formation + object pose": TaskStack([FormationTask(robot), ObjectPoseTask.at(start)]),
-    }
-
-
-JACOBIAN_CONFIGURATIONS = 200  # regular random configurations per task and robot
-
-
-@pytest.mark.parametrize("robot_name", ["youbot", "youbot5", "pr2"])
-def test_every_task_jacobian_matches_central_differences(robot, robot_name):
-    """Every task class, 200 random configurations of every bundled robot, central differences on
-    the manifold (pinocchio.integrate) to 1e-6; configurations on a task's singular set are refused
-    by the task and skipped."""
-    robot = {"youbot": lambda: robot, "youbot5": lambda: load_robot(YOUBOT5_URDF)}.get(
-        robot_name, lambda: load_example_robot(robot_name)
-    )()
-    rng = np.random.default_rng(0)
-    for name, task in every_task(robot).items():
-        checked = 0
-        while checked < JACOBIAN_CONFIGURATIONS:
-            configuration = Configuration(robot, robot.random_configuration(rng))
-            try:
-                h, J = task.compute(configuration)
-                J_fd = finite_difference_jacobian(task, configuration)
-            except SingularTaskError:
-                continue  # a random q may sit near a task's singular set
-            assert h.shape == (task.dim,) and J.shape == (task.dim, robot.nv), name
-            np.testing.assert_allclose(J, J_fd, rtol=0, atol=1e-6, err_msg=f"{robot_name}: {name}")
-            checked += 1
 
 
 def test_formation_task_is_the_per_call_formation_and_the_analytic_model(robot):

@@ -4,6 +4,8 @@
 - :class:`IdealPlant` (``ideal.py``): the robot moves exactly as commanded (the paper's v_ref = v).
 - :class:`ActuatedPlant` (``actuated.py``): the command through the robot's actuators (speed and
   acceleration saturation, speed-loop lags, position stops); the default of ``simulate``.
+- :class:`LinearPlant` (``linear.py``): the linearised plant of Eq. (8) in task space, with the
+  :class:`LinearisedTask` that reads its state.
 - :class:`~dualmm.plants.mujoco.MujocoPlant` (``mujoco.py``, the optional extra ``dualmm[mujoco]``):
   a physics plant, imported on first use so that ``import dualmm`` works without MuJoCo.
 """
@@ -14,6 +16,7 @@ from .actuated import ActuatedPlant
 from .ideal import INTEGRATORS, IdealPlant, Integrator, check_integrator, integrate
 from .internal_peaks import internal_peaks
 from .internal_wrench import InternalWrench, internal_wrench
+from .linear import LinearisedTask, LinearPlant
 from .plant import Plant
 
 __all__ = [
@@ -22,6 +25,8 @@ __all__ = [
     "IdealPlant",
     "Integrator",
     "InternalWrench",
+    "LinearPlant",
+    "LinearisedTask",
     "MujocoPlant",
     "Plant",
     "check_integrator",

@@ -16,11 +16,11 @@ import numpy.typing as npt
 import pinocchio as pin
 from matplotlib.figure import Figure
 
-from .atomic import atomic_open, output_errors
-from .collision_run import recorded_scene
-from .grasp import TOOL_RELATIVE_POSE, grasp_deviation
-from .refinement import law_residual
-from .tasks.formation_task import FORMATION_LABELS
+from ..atomic import atomic_open, output_errors
+from ..collision_run import recorded_scene
+from ..grasp import TOOL_RELATIVE_POSE, grasp_deviation
+from ..refinement import law_residual
+from ..tasks.formation_task import FORMATION_LABELS
 
 __all__ = [
     "FIGURES",
@@ -31,6 +31,7 @@ __all__ = [
     "plot_arm_speeds",
     "plot_grasp_stress",
     "plot_internal_wrench",
+    "plot_law_residual",
     "plot_paths",
     "plot_platform_speeds",
     "plot_position_errors",
