@@ -11,11 +11,12 @@
 
 Exit status (:data:`EXIT_STATUSES`): 0 success; 1 the run stopped early (a failed solve; its
 results are still written); 2 bad arguments or input, reported as one ``dualmm: error: ...``
-line on stderr; 3 a run through a ``--scene`` that did not keep the safety distance (one
-``dualmm: warning:`` line); 4 an output file could not be written (disk full, no permission,
-...: one ``dualmm: error:`` line naming the file; the output folder keeps the previous run's
-files, untouched); 130 interrupted by Ctrl-C (``simulate`` writes the steps done, marked
-``interrupted``; ``sweep`` writes the runs finished).
+line on stderr; 3 the run completed but did not track (a final error above 1 cm or 0.05 rad),
+broke a position or speed limit (:mod:`dualmm.verdict`) or, through a ``--scene``, did not keep
+the safety distance (one ``dualmm: warning:`` line per cause); 4 an output file could not be
+written (disk full, no permission, ...: one ``dualmm: error:`` line naming the file; the output
+folder keeps the previous run's files, untouched); 130 interrupted by Ctrl-C (``simulate``
+writes the steps done, marked ``interrupted``; ``sweep`` writes the runs finished).
 
 The files of a run are written all at once (:class:`dualmm.atomic.OutputFolder`): the output
 folder never mixes two runs, and ``manifest.json`` lists the files of the run that wrote it.
@@ -60,6 +61,7 @@ from .simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
 from .solvers import SOLVERS
 from .tasks import NAMED_TASKS, FormationTask, Task, named_task
 from .trajectories import LIBRARY, Trajectory, load_trajectory
+from .verdict import format_verdict, limit_warnings
 
 __all__ = ["add_scenario_arguments", "build_parser", "format_summary", "main", "scenario_from_args"]
 
@@ -71,7 +73,9 @@ EXIT_STATUSES = {
     EXIT_OK: "success",
     EXIT_STOPPED: "the run stopped early (a failed solve; its results are written)",
     EXIT_USAGE: "bad arguments or input (one 'dualmm: error:' line on stderr)",
-    EXIT_COLLISIONS: "a run through a --scene did not keep the safety distance (one 'dualmm: warning:' line)",
+    EXIT_COLLISIONS: "the run completed but did not track (final |e| above 1 cm or 0.05 rad), broke a "
+    "position or speed limit, or (--scene) did not keep the safety distance (one 'dualmm: warning:' line "
+    "per cause)",
     EXIT_OUTPUT: "an output file could not be written (disk full, no permission, ...); the file is "
     "named and the output folder keeps the previous run's files",
     EXIT_INTERRUPTED: "interrupted by Ctrl-C (simulate writes the steps done, marked interrupted; "
@@ -250,6 +254,8 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[Robot, NumericalMethod
         DualmmError: a robot, trajectory file or parameter that cannot be used.
     """
     robot = robot_from_args(args)
+    if getattr(args, "no_acceleration_limits", False):
+        robot.actuators = robot.actuators.without_acceleration_limits()
     controller = NumericalMethodsController(args.period, args.gains, solver=args.solver, refine=args.refine)
     if Path(args.trajectory).is_dir():
         raise InvalidParameterError(
@@ -352,7 +358,10 @@ def _add_simulate(subparsers: Any) -> None:
         "replay.html (an interactive Meshcat replay), and manifest.json (the list of those files). The "
         "files are written all at once: the folder never mixes two runs (an earlier run's outputs that "
         "this run does not write are removed), and a failure to write leaves it as it was. Ctrl-C "
-        "writes the steps done, marked interrupted.",
+        "writes the steps done, marked interrupted. summary.json's 'limits' section says, per kind of limit, "
+        "the worst commanded and applied value against it (one 'warning:' line per kind exceeded on stderr; "
+        "an acceleration saturated by the actuators warns but does not change the status); its 'verdict' "
+        "gives the exit status.",
         epilog=EXIT_STATUS_HELP,
     )
     add_scenario_arguments(parser)
@@ -458,6 +467,9 @@ def _run_simulate(args: argparse.Namespace) -> int:
         )
         return EXIT_INTERRUPTED
     print(format_summary(result, written), flush=True)
+    summary = result.summary()
+    for line in limit_warnings(summary):
+        print(f"{PROG}: warning: {line}", file=sys.stderr)
     if interrupted:
         print(
             f"{PROG}: interrupted ({result.reason or 'Ctrl-C'}); the {result.steps} steps done were written, "
@@ -465,10 +477,9 @@ def _run_simulate(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
-    status = EXIT_OK
     if not result.completed:
         print(f"{PROG}: warning: the run stopped at {result.reason}", file=sys.stderr)
-        status = EXIT_STOPPED
+    status = int(summary["verdict"]["exit_status"])  # 0, 1 or 3 (dualmm.verdict)
     if collisions_kept(result) is False:
         broken = [
             f"{name} {entry['min_distance']:.3g} m"
@@ -480,6 +491,7 @@ def _run_simulate(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         status = max(status, EXIT_COLLISIONS)
+    print(format_verdict(summary["verdict"]), flush=True)
     if args.meshcat:  # replay the run in the browser until Ctrl-C
         from .viewer import view
 
@@ -531,8 +543,9 @@ def _simulate_scenario(
 
 # --- the plant: what the command does to the robot --------------------------------------------
 
-PLANTS = ("ideal", "mujoco")
-"""``--plant`` choices: ``ideal`` (v applied exactly, the paper's assumption), ``mujoco`` (physics)."""
+PLANTS = ("actuated", "ideal", "mujoco")
+"""``--plant`` choices: ``actuated`` (the robot's actuators: speed and acceleration saturation, position
+stops), ``ideal`` (v applied exactly, the paper's assumption), ``mujoco`` (physics)."""
 
 GRASPS = ("weld", "connect")
 """``--grasp`` choices (``dualmm.plants.mujoco_model.GRASPS``, named here so that ``--help`` works
@@ -544,10 +557,19 @@ def _add_plant_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument(
         "--plant",
         choices=PLANTS,
-        default="ideal",
-        help="what the command does: ideal (the robot moves exactly at the commanded v) or mujoco (MuJoCo "
-        "physics: masses, gravity, PI velocity servos with the URDF torque limits, the object held at both "
-        "tools; records the internal force and moment; needs pip install 'dualmm[mujoco]') (default: ideal)",
+        default="actuated",
+        help="what the command does: actuated (the joint and wheel speeds saturate at their limits, the "
+        "twist scaled keeping its direction; the joints stop at their position limits; the robot's "
+        "acceleration limits and speed-loop lags), ideal (the robot moves exactly at the commanded v, the "
+        "paper's v_ref = v) or mujoco (MuJoCo physics: masses, gravity, PI velocity servos with the URDF "
+        "torque limits, the object held at both tools; records the internal force and moment; needs pip "
+        "install 'dualmm[mujoco]') (default: actuated)",
+    )
+    group.add_argument(
+        "--no-acceleration-limits",
+        action="store_true",
+        help="drop the robot's acceleration limits (the bundled youBot's: 3 rad/s² per arm joint, 20 rad/s² "
+        "per wheel, assumed figures) from the qp's constraints, the actuated plant and the report",
     )
     group.add_argument(
         "--grasp",
@@ -564,7 +586,7 @@ def _add_plant_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def plant_from_args(args: argparse.Namespace) -> Any:
-    """The plant ``--plant`` names (None: the default ideal plant of ``simulate``).
+    """The plant ``--plant`` names.
 
     Raises:
         UsageError: ``--grasp`` or ``--object-mass`` without ``--plant mujoco``.
@@ -576,7 +598,9 @@ def plant_from_args(args: argparse.Namespace) -> Any:
         if given:
             options = ", ".join("--" + name.replace("_", "-") for name in given)
             raise UsageError(f"{options}: only for --plant mujoco; got --plant {args.plant}")
-        return None
+        from .plants import ActuatedPlant, IdealPlant
+
+        return ActuatedPlant(args.integrator) if args.plant == "actuated" else IdealPlant(args.integrator)
     from .plants.mujoco import MujocoPlant
 
     return MujocoPlant(**given)

@@ -25,9 +25,11 @@ from ._npz import UnsafeArchive, read_npz
 from .atomic import atomic_open, output_errors, write_text
 from .errors import InvalidParameterError, ResultFileError
 from .grasp import TOOL_RELATIVE_POSE, grasp_stress
+from .limits_report import limits_report
 from .plants.internal_peaks import internal_peaks
 from .run_limits import available_memory
 from .tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS, FORMATION_UNITS
+from .verdict import verdict
 
 __all__ = ["ARRAYS", "FORMAT", "RESULT_MAX_BYTES", "STATUSES", "Result"]
 
@@ -114,6 +116,12 @@ class Result:
         """The task's name, ``labels``, ``units`` and ``angle_rows`` (the formation's for a
         version-1 file)."""
         return dict(self.parameters.get("task") or _FORMATION_TASK)
+
+    @property
+    def v_command(self) -> npt.NDArray[np.float64]:
+        """(K, nv) the commanded velocities: ``extras["v_command"]`` when the plant recorded them
+        (:class:`~dualmm.plants.ActuatedPlant`), else ``v`` (a plant that applies its command)."""
+        return np.asarray(self.extras.get("v_command", self.v))
 
     @property
     def labels(self) -> tuple[str, ...]:
@@ -220,6 +228,10 @@ class Result:
         [rad/s]); ``margin`` — the smallest distance to each limit over the run, negative when
         it was broken: ``joint_position`` [rad] and ``joint_speed`` [rad/s] per joint,
         ``wheel_speed`` [rad/s] (None without wheels), ``platform_speed`` (u_l, u_m, ω);
+        ``limits`` — per kind of limit the worst commanded and applied value against it, when
+        it was first exceeded and for how many periods, and ``respected``
+        (:func:`dualmm.limits_report.limits_report`); ``verdict`` — ``completed``, ``tracked``,
+        ``respected``, ``exit_status`` (:func:`dualmm.verdict.verdict`);
         ``grasp_stress`` — the largest drift of the tools' relative pose from the start
         (:func:`dualmm.grasp.grasp_stress`: translation ``along`` and ``across`` the segment [m],
         ``rotation``, ``twist``, ``bending`` [rad]; None for a record without
@@ -249,7 +261,9 @@ class Result:
                 margin=None,
                 grasp_stress=None,
             )
+            summary["limits"] = None
             summary["parameters"] = self.parameters
+            summary["verdict"] = verdict(_jsonable(summary))
             return _jsonable(summary)
         abs_e = np.abs(self.e)
         names_found, counts = np.unique(self.solver_status, return_counts=True)
@@ -290,7 +304,9 @@ class Result:
             summary["internal"] = internal
         if "collisions" in self.limits:  # a run through a scene (dualmm.collision_run)
             summary["collisions"] = self.limits["collisions"]
+        summary["limits"] = limits_report(self)
         summary["parameters"] = self.parameters
+        summary["verdict"] = verdict(_jsonable(summary))
         return _jsonable(summary)
 
     def save_summary(self, path: str | Path) -> Path:

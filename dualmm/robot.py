@@ -31,6 +31,7 @@ import pinocchio as pin
 from ._checks import as_array, choice, positive_finite
 from ._compile import compiled
 from ._numba_cache import user_cache_dir
+from .actuators import NO_ACTUATOR_LIMITS, YOUBOT_ACTUATORS, Actuators
 from .configuration import Configuration
 from .errors import InvalidArrayError, InvalidParameterError, UnknownFrameError, UnknownJointError, URDFError
 from .limits import VelocityBounds, default_limits
@@ -119,9 +120,12 @@ class Robot:
         home: (nq,) the home configuration.
         spec: what :func:`load_robot` built it from (None for a robot built directly), enough to
             rebuild it (:meth:`from_spec`).
+        actuators: acceleration limits and speed-loop lags of the joints and wheels
+            (:class:`~dualmm.actuators.Actuators`; none unless :func:`load_robot` sets them).
     """
 
     platform_velocity_indices = np.arange(3)
+    actuators: Actuators = NO_ACTUATOR_LIMITS
 
     def __init__(
         self,
@@ -200,6 +204,11 @@ class Robot:
     def nv(self) -> int:
         """Dimension of the velocity v (the number of DOF)."""
         return int(self.model.nv)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Names of the one-DOF joints, in the order of v[3:]."""
+        return tuple(joint.name for joint in self._joints)
 
     @property
     def joint_q_indices(self) -> npt.NDArray[np.int64]:
@@ -441,6 +450,7 @@ def load_robot(
     *,
     home: Mapping[str, float] | None = None,
     visuals: bool = True,
+    actuators: Actuators | None = None,
 ) -> Robot:
     """Load a dual-arm mobile manipulator from a URDF.
 
@@ -472,6 +482,10 @@ def load_robot(
             youBot take :data:`YOUBOT_HOME`, those of any other robot the well-conditioned home
             of :func:`dualmm.home.well_conditioned_home` (within limits, largest σ_min of J).
         visuals: False loads the kinematics only (no mesh is read; empty geometry models).
+        actuators: acceleration limits and speed-loop lags (:class:`~dualmm.actuators.Actuators`);
+            None gives the bundled youBots :data:`~dualmm.actuators.YOUBOT_ACTUATORS` (3 rad/s²
+            arm joints, 20 rad/s² wheels: assumed, not published) and any other robot none;
+            ``Actuators()`` turns them off.
 
     A URDF whose root joint is not planar gets one added
     (``buildModelFromUrdf(path, JointModelPlanar())``). ``robot.spec`` records all of the above
@@ -558,6 +572,13 @@ def load_robot(
             "joints": dict(zip((j.name for j in robot._joints), robot.joint_positions(robot.home).tolist())),
         },
     )
+    if actuators is None:
+        actuators = YOUBOT_ACTUATORS if youbot else NO_ACTUATOR_LIMITS
+    if not isinstance(actuators, Actuators):
+        raise InvalidParameterError(f"actuators must be a dualmm.actuators.Actuators; got {actuators!r}")
+    actuators.joint_accelerations(robot.joint_names)  # joint names checked once, here
+    actuators.joint_time_constants(robot.joint_names)
+    robot.actuators = actuators
     return robot
 
 

@@ -24,6 +24,13 @@
     wheel_speed_limit = 10.0               # [rad/s]
     platform_speed_limits = [0.8, 0.8, 1.2]  # [m/s, m/s, rad/s] (optional; not for none)
 
+    [actuators]                            # optional (dualmm.actuators.Actuators); default:
+                                           # the youBot's for its URDF, none for any other
+    joint_acceleration = 3.0               # [rad/s²], all joints, or a table joint = limit
+    wheel_acceleration = 20.0              # [rad/s²] per mecanum wheel
+    joint_time_constant = 0.0              # [s] speed-loop lag, all joints or a table
+    wheel_time_constant = 0.0              # [s]
+
 :func:`load_robot_file` checks every key and value first; each mistake is one
 :class:`RobotFileError` naming the file and the key. The URDF and the names in it are then checked
 by :func:`~dualmm.robot.load_robot`, whose errors are prefixed with the file.
@@ -37,7 +44,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from .errors import DualmmError
+from .actuators import Actuators
+from .errors import DualmmError, InvalidParameterError
 from .mecanum import MecanumBase
 from .robot import BaseArgument, Robot, load_robot
 from .robot_spec import BASE_KINDS, ToolFrame
@@ -49,7 +57,17 @@ else:  # pragma: no cover - Python 3.10
 
 __all__ = ["RobotFileError", "load_robot_file"]
 
-TOP_KEYS = ("urdf", "package_dirs", "visuals", "default_speed_limit", "tools", "lock", "home", "base")
+TOP_KEYS = (
+    "urdf",
+    "package_dirs",
+    "visuals",
+    "default_speed_limit",
+    "tools",
+    "lock",
+    "home",
+    "base",
+    "actuators",
+)
 TOOL_KEYS = ("name", "parent", "offset")
 WHEEL_KEYS = ("wheel_radius", "half_length", "half_width", "wheel_speed_limit")
 BASE_KEYS = ("kind", *WHEEL_KEYS, "platform_speed_limits")
@@ -116,6 +134,11 @@ def read_robot_file(path: str | Path) -> dict[str, Any]:
     if "default_speed_limit" in document:
         options["default_speed_limit"] = where.positive(document, "default_speed_limit")
     options["base"], options["platform_speed_limits"] = _base(where, document.get("base"))
+    if "actuators" in document:
+        try:
+            options["actuators"] = Actuators.from_mapping(where.kind(document, "actuators", dict))
+        except InvalidParameterError as exc:
+            raise where.error("actuators", str(exc)) from exc
     return options
 
 

@@ -39,7 +39,7 @@ from .errors import DualmmError, InvalidParameterError, UnknownJointError
 from .grasp import TOOL_RELATIVE_POSE, relative_pose_series
 from .held_rows import leading_formation, with_held_rows
 from .limits import Limit, VelocityBounds, default_limits
-from .plants import IdealPlant, Integrator, Plant, check_integrator, integrate
+from .plants import ActuatedPlant, IdealPlant, Integrator, Plant, check_integrator, integrate
 from .refinement import law_residual
 from .result import Result
 from .robot import Robot
@@ -103,7 +103,9 @@ def simulate(
         task: what the controller tracks; default ``FormationTask(robot, angles)``.
         limits: the limits a controller that uses limits (``uses_limits``, the qp solver) gets
             at every step, intersected; default :func:`dualmm.limits.default_limits`.
-        plant: what the robot does with the command; default ``IdealPlant(integrator)``. The
+        plant: what the robot does with the command; default ``ActuatedPlant(integrator)``
+            (the robot's speed, acceleration and position limits applied to the command;
+            ``IdealPlant(integrator)`` moves the robot exactly as commanded, the paper's). The
             plant owns the state: each step starts from the q its previous step returned. Its
             ``records()`` (one row per recorded state, row 0 at reset) go into ``Result.extras``,
             cut to the result's rows.
@@ -164,9 +166,11 @@ def simulate(
     if limits is None:  # the defaults are built only for a controller that uses them
         limits = default_limits(robot) if uses_limits else []
     limits = [_expect("limits[i]", limit, Limit) for limit in limits]
-    plant = IdealPlant(model_integrator) if plant is None else _expect("plant", plant, Plant)
+    plant = ActuatedPlant(model_integrator) if plant is None else _expect("plant", plant, Plant)
     if isinstance(controller, PlantFollowingController):  # a predicting controller integrates as the plant
-        controller.follow_plant(plant.integrator if isinstance(plant, IdealPlant) else model_integrator)
+        controller.follow_plant(
+            plant.integrator if isinstance(plant, (IdealPlant, ActuatedPlant)) else model_integrator
+        )
     settings = controller.settings(task) if isinstance(controller, DescribedController) else {}
     noise_std = _noise(noise, task.dim)
     delay_steps = _delay(delay_steps)
@@ -231,6 +235,9 @@ def simulate(
     # a step that fails after the plant moved leaves the plant one row ahead of the result
     extras = {name: series_of[:rows] for name, series_of in plant.records().items()}
     extras[TOOL_RELATIVE_POSE] = relative_pose_series(robot, Q[:rows])  # the grasp stress of every run
+    commands = extras.get("v_command")
+    if commands is not None and rows and commands.shape == (rows, robot.nv):
+        commands[rows - 1] = V[rows - 1]  # the last state's command: computed, never applied
     return _record(robot, task, *series, parameters, status, reason, wall_time, extras)
 
 
@@ -486,7 +493,10 @@ def _record(
         "upper": upper.tolist(),
         "max_speed": max_speed.tolist(),
         "max_wheel_speed": None if robot.base is None else float(robot.base.max_wheel_speed),
+        "wheel_matrix": None if robot.base is None else robot.base.matrix.tolist(),
         "platform_speed": np.asarray(robot.platform_speed_limits).tolist(),
+        "joint_acceleration": robot.actuators.joint_accelerations(robot.joint_names).tolist(),
+        "wheel_acceleration": None if robot.base is None else robot.actuators.wheel_acceleration,
     }
     return Result(
         t=np.arange(rows) * parameters["period"],

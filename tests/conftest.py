@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from dualmm.actuators import NO_ACTUATOR_LIMITS
 from dualmm.configuration import Configuration
 from dualmm.controller import NumericalMethodsController
 from dualmm.formation import Formation
 from dualmm.limits import VelocityBounds, default_limits
+from dualmm.plants import IdealPlant
 from dualmm.result import Result
 from dualmm.robot import Robot, load_robot
 from dualmm.simulation import simulate
@@ -30,9 +32,17 @@ def configurations(robot: Robot) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def paper_run(robot: Robot) -> Result:
-    """3 s of the paper scenario, min_norm, T0 = 0.05 s, W = 0.9 (the analysis tests)."""
+    """3 s of the paper scenario, min_norm, T0 = 0.05 s, W = 0.9, the ideal plant (the paper's
+    v_ref = v; the analysis tests)."""
     h0 = Formation(robot).coordinates(robot.home)
-    return simulate(robot, NumericalMethodsController(0.05, 0.9), paper(h0), duration=3.0)
+    controller = NumericalMethodsController(0.05, 0.9)
+    return simulate(robot, controller, paper(h0), duration=3.0, plant=IdealPlant())
+
+
+@pytest.fixture(scope="session")
+def speed_limited_robot() -> Robot:
+    """The bundled youBot with its position and speed limits only: no acceleration limit."""
+    return load_robot(actuators=NO_ACTUATOR_LIMITS)
 
 
 @pytest.fixture(scope="session")

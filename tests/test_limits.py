@@ -11,11 +11,13 @@ from dualmm.configuration import Configuration
 from dualmm.errors import InvalidArrayError, InvalidParameterError
 from dualmm.example_robots import load_example_robot
 from dualmm.limits import (
+    JointAccelerationLimit,
     JointPositionLimit,
     JointVelocityLimit,
     Limit,
     PlatformVelocityLimit,
     VelocityBounds,
+    WheelAccelerationLimit,
     WheelSpeedLimit,
     default_limits,
 )
@@ -73,7 +75,9 @@ def test_wheel_speed_limit_is_the_mecanum_matrix_as_linear_rows(robot):
     np.testing.assert_array_equal(bounds.linear_upper, 10.0)
     np.testing.assert_array_equal(bounds.linear_lower, -10.0)
     np.testing.assert_array_equal(bounds.lower, -np.inf)
-    (limits,) = default_limits(robot)
+    limits, joint_acceleration, wheel_acceleration = default_limits(robot)
+    assert isinstance(joint_acceleration, JointAccelerationLimit)  # the bundled youBot has them
+    assert isinstance(wheel_acceleration, WheelAccelerationLimit)
     configuration = Configuration(robot, robot.home)
     combined_bounds = VelocityBounds.combine([limits.compute(configuration, 0.01)])
     wheels = limits.parts[-1]

@@ -4,6 +4,8 @@
 - :class:`Limit` (``limit.py``): the interface, ``compute(configuration, dt) -> VelocityBounds``.
 - :class:`JointPositionLimit`, :class:`JointVelocityLimit`, :class:`PlatformVelocityLimit`,
   :class:`WheelSpeedLimit`: the robot's joint, platform and mecanum wheel limits.
+- :class:`JointAccelerationLimit`, :class:`WheelAccelerationLimit`: |v(k) − v(k−1)| ≤ a·T0 (stateful,
+  with the braking distance to the joint position limits), from ``robot.actuators``.
 - :class:`CollisionAvoidanceLimit`: velocity-damper rows keeping the arms, the platform, the
   carried object and the scene's obstacles apart (coal distances).
 - :class:`RobotLimits`: the four above as one limit (one compiled call a period).
@@ -15,12 +17,14 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from .collision_avoidance import CollisionAvoidanceLimit
+from .joint_acceleration import JointAccelerationLimit
 from .joint_position import JointPositionLimit
 from .joint_velocity import JointVelocityLimit
 from .limit import Limit
 from .platform_velocity import PlatformVelocityLimit
 from .robot_limits import RobotLimits
 from .velocity_bounds import VelocityBounds
+from .wheel_acceleration import WheelAccelerationLimit
 from .wheel_speed import WheelSpeedLimit
 
 if TYPE_CHECKING:
@@ -28,12 +32,14 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CollisionAvoidanceLimit",
+    "JointAccelerationLimit",
     "JointPositionLimit",
     "JointVelocityLimit",
     "Limit",
     "PlatformVelocityLimit",
     "RobotLimits",
     "VelocityBounds",
+    "WheelAccelerationLimit",
     "WheelSpeedLimit",
     "default_limits",
 ]
@@ -42,5 +48,11 @@ __all__ = [
 def default_limits(robot: Robot) -> list[Limit]:
     """The robot's joint position and speed limits, its platform speed limits and, with a
     mecanum base, the wheel-speed limit: one :class:`RobotLimits` (their intersection, the same
-    bits as combining the four, in one compiled call a period)."""
-    return [RobotLimits(robot)]
+    bits as combining the four, in one compiled call a period); then the acceleration limits
+    ``robot.actuators`` has (joints, and wheels of a mecanum base)."""
+    limits: list[Limit] = [RobotLimits(robot)]
+    if robot.actuators.joint_acceleration is not None:
+        limits.append(JointAccelerationLimit(robot))
+    if robot.base is not None and robot.actuators.wheel_acceleration is not None:
+        limits.append(WheelAccelerationLimit(robot))
+    return limits

@@ -1,7 +1,9 @@
 """Plants: what the robot does with a command over one period, one class a file.
 
 - :class:`Plant` (``plant.py``): the interface, ``step(q, v_command, period) -> (q_next, v_applied)``.
-- :class:`IdealPlant` (``ideal.py``): the robot moves exactly as commanded.
+- :class:`IdealPlant` (``ideal.py``): the robot moves exactly as commanded (the paper's v_ref = v).
+- :class:`ActuatedPlant` (``actuated.py``): the command through the robot's actuators (speed and
+  acceleration saturation, speed-loop lags, position stops); the default of ``simulate``.
 - :class:`LinearPlant` (``linear.py``): the linearised plant of Eq. (8) in task space, with the
   :class:`LinearisedTask` that reads its state.
 - :class:`~dualmm.plants.mujoco.MujocoPlant` (``mujoco.py``, the optional extra ``dualmm[mujoco]``):
@@ -10,6 +12,7 @@
 
 from __future__ import annotations
 
+from .actuated import ActuatedPlant
 from .ideal import INTEGRATORS, IdealPlant, Integrator, check_integrator, integrate
 from .internal_peaks import internal_peaks
 from .internal_wrench import InternalWrench, internal_wrench
@@ -18,6 +21,7 @@ from .plant import Plant
 
 __all__ = [
     "INTEGRATORS",
+    "ActuatedPlant",
     "IdealPlant",
     "Integrator",
     "InternalWrench",

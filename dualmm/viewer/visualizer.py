@@ -46,6 +46,7 @@ from ..collision_run import recorded_scene
 from ..errors import InvalidArrayError, InvalidParameterError
 from ..robot import Robot
 from ..scene import Scene
+from .legend import with_legend
 from .obstacles import SCENE_ROOT, SceneDrawing
 from .server import LoopbackServer
 from .trace import TracedPath
@@ -366,9 +367,11 @@ class Visualizer:
 
     def save_html(self, result: ResultLike, path: str | Path, max_frames: int = 300) -> Path:
         """Write the replay of ``result`` (:meth:`play`, at most ``max_frames`` keyframes) as a
-        self-contained HTML file; returns its path. A few MB at most for the defaults."""
+        self-contained HTML file, with a legend of the overlay colours
+        (:mod:`dualmm.viewer.legend`); returns its path. A few MB at most for the defaults."""
         self.play(result, max_frames=max_frames)
-        return write_text(path, self.static_html())  # atomic: OutputError if it cannot be written
+        # atomic (OutputError if it cannot be written), with a legend of what each colour is
+        return write_text(path, with_legend(self.static_html(), COLORS))
 
     def jupyter_cell(self, height: int = 400) -> Any:
         """An IPython ``HTML`` object embedding the live viewer (last expression of a cell); the
