@@ -16,6 +16,7 @@ from dualmm.errors import InvalidParameterError
 from dualmm.example_robots import load_example_robot
 from dualmm.formation import Formation
 from dualmm.limits import VelocityBounds, default_limits
+from dualmm.plants import IdealPlant
 from dualmm.refinement import Refinement, law_residual
 from dualmm.result import Result
 from dualmm.robot import YOUBOT5_URDF, load_robot
@@ -32,7 +33,9 @@ MAP_NOISE = 1e-9
 
 
 def run(robot, trajectory, refine, solver="min_norm", **options):
+    """The run on the ideal plant (v applied = v commanded), the plant of the paper's law."""
     controller = NumericalMethodsController(PERIOD, GAIN, solver=solver, refine=refine)
+    options.setdefault("plant", IdealPlant(options.get("integrator", "lie")))
     return simulate(robot, controller, trajectory, **options)
 
 
@@ -56,7 +59,7 @@ def paper_runs(robot, h0):
 
 
 def test_refine_zero_reproduces_the_paper_step_bit_for_bit(robot, h0, paper_runs):
-    plain = simulate(robot, NumericalMethodsController(PERIOD, GAIN), paper(h0))
+    plain = simulate(robot, NumericalMethodsController(PERIOD, GAIN), paper(h0), plant=IdealPlant())
     refined = paper_runs[0]
     for name in ("q", "v", "h", "e"):
         assert np.array_equal(getattr(plain, name), getattr(refined, name)), name
@@ -90,7 +93,7 @@ def test_three_corrections_make_the_law_hold_to_1e12_on_the_paper_scenario(paper
 
 def test_without_the_early_stop_three_corrections_reach_round_off(robot, h0):
     controller = NumericalMethodsController(PERIOD, GAIN, refine=3, refine_tolerance=1e-16)
-    result = simulate(robot, controller, paper(h0))
+    result = simulate(robot, controller, paper(h0), plant=IdealPlant())
     assert largest_law_residual(result) <= 1e-13  # 3.2e-14 measured
     assert steady_error(result) <= 1e-13  # 1.0e-14
 
@@ -184,7 +187,7 @@ def test_euler_plant_gets_the_matching_prediction_by_default(robot, h0):
     # a Lie prediction against the Euler plant makes the law exact on a map the robot does not
     # follow: the O(T0²) floor stays where the platform turns
     controller = NumericalMethodsController(PERIOD, GAIN, refine=3, prediction="lie")
-    mismatched = simulate(robot, controller, paper(h0), integrator="euler")
+    mismatched = simulate(robot, controller, paper(h0), integrator="euler", plant=IdealPlant("euler"))
     assert mismatched.parameters["refinement"]["prediction"] == "lie"
     assert largest_law_residual(mismatched) > 1e-7  # 2.7e-6 measured
     lie = run(robot, paper(h0), 3)
@@ -196,11 +199,15 @@ def test_qp_refinement_keeps_every_bound_and_never_raises_the_residual(robot, h0
     result = run(robot, fast, 2, solver="qp", duration=8.0)
     assert result.completed and "constrained" in set(result.solver_status)
     task, limits = FormationTask(robot), default_limits(robot)
+    for limit in limits:  # the acceleration limits start from rest, as in simulate
+        limit.reset(np.zeros(robot.nv))
     plain = NumericalMethodsController(PERIOD, GAIN, solver="qp")
     reduced = 0
     for k in range(len(result.t) - 1):
         configuration = Configuration(robot, result.q[k])
         bounds = VelocityBounds.combine([limit.compute(configuration, PERIOD) for limit in limits])
+        for limit in limits:
+            limit.update(result.v[k])
         assert bounds.violation(result.v[k]) <= BOUND_TOLERANCE, k
         h, J = task.compute(configuration)
         law = GAIN * task.difference(result.hd[k], h)
@@ -329,7 +336,9 @@ def test_simulate_refine_option_reaches_the_result_and_the_summary(tmp_path, cap
     from dualmm.cli import main
 
     out = tmp_path / "out"
-    assert main(["simulate", "--duration", "3", "--refine", "2", "--out", str(out), "--no-html"]) == 0
+    argv = ["simulate", "--plant", "ideal", "--duration", "3", "--refine", "2"]
+    argv += ["--out", str(out), "--no-html"]
+    assert main(argv) == 0  # the ideal plant: the law holds where the command is applied as sent
     result = Result.load(out / "result.npz")
     assert result.parameters["refinement"] == {"iterations": 2, "tolerance": 1e-13, "prediction": "lie"}
     summary = json.loads((out / "summary.json").read_text())
@@ -351,7 +360,11 @@ def test_sweep_refines_axis_gives_one_row_per_refinement():
     assert grid.size == len(runs) == 4
     assert [(spec.refine, spec.sample) for spec in runs] == [(0, 0), (0, 1), (2, 0), (2, 1)]
     rows = [run_one(spec) for spec in runs[::2]]
-    assert rows[0]["max_law_residual"] > 1e-7 and rows[1]["max_law_residual"] <= 1e-10
+    # a sweep runs on the default actuated plant: its acceleration limits saturate the first periods
+    # of the paper start (2 cm off), where no command is applied as sent, so the law's worst period
+    # is that transient's; the refinement still takes the run's residual down
+    assert rows[0]["max_law_residual"] > 1e-7
+    assert rows[1]["max_law_residual"] < rows[0]["max_law_residual"]
     with pytest.raises(InvalidParameterError, match="--refines"):
         SweepGrid(gains=(0.9,), periods=(0.05,), refines=(-1,))
     import argparse
