@@ -21,6 +21,7 @@ from dualmm.limits import (
     VelocityBounds,
     WheelSpeedLimit,
 )
+from dualmm.plants import IdealPlant
 from dualmm.simulation import simulate
 from dualmm.solvers import MinNormSolver, VelocityProblem, WeightedSolver
 from dualmm.trajectories import circle, line
@@ -126,13 +127,15 @@ def test_integrate_is_pinocchios_bit_for_bit_and_checks_its_inputs(robot):
 
 
 @pytest.mark.parametrize("run", ["fast_line", "circle"])
-def test_qp_runs_are_those_of_before_the_speed_work(robot, run):
+def test_qp_runs_are_those_of_before_the_speed_work(speed_limited_robot, run):
+    robot = speed_limited_robot  # recorded without acceleration limits, on the ideal plant
     h0 = Formation(robot).coordinates(robot.home)
     controller = NumericalMethodsController(0.05, 0.9, solver="qp")
     if run == "fast_line":  # 1 m/s: the bounds active in 60 of 161 steps
-        result = simulate(robot, controller, line(h0, displacement=(1.5, 0.5, 0.0), speed=1.0), duration=8.0)
+        fast = line(h0, displacement=(1.5, 0.5, 0.0), speed=1.0)
+        result = simulate(robot, controller, fast, duration=8.0, plant=IdealPlant())
     else:
-        result = simulate(robot, controller, circle(h0, radius=0.2, period=20.0))
+        result = simulate(robot, controller, circle(h0, radius=0.2, period=20.0), plant=IdealPlant())
     reference = np.load(REFERENCE)
     assert result.status == "completed"
     np.testing.assert_allclose(result.q, reference[f"{run}_q"], rtol=0, atol=1e-12)
