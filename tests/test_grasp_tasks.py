@@ -17,6 +17,8 @@ from dualmm.errors import InvalidArrayError, InvalidParameterError, SingularGras
 from dualmm.formation import Formation
 from dualmm.grasp import TOOL_RELATIVE_POSE, grasp_deviation, grasp_stress
 from dualmm.held_rows import HeldRowsTrajectory, task_trajectory, with_held_rows
+from dualmm.limits import RobotLimits
+from dualmm.plants import IdealPlant
 from dualmm.robot import YOUBOT5_URDF, load_robot
 from dualmm.simulation import simulate
 from dualmm.tasks import (
@@ -29,6 +31,16 @@ from dualmm.tasks import (
 from dualmm.trajectories import FunctionTrajectory, paper
 
 PERIOD, GAIN = 0.05, 0.9
+
+IDEAL = IdealPlant()
+"""The paper's plant (v applied as commanded): the default actuated plant's acceleration limits
+reshape the first periods of the paper start, from rest 2 cm off the formation."""
+
+
+def PAPER_PLANT(robot):
+    """simulate's plant and limits for the paper's scenario: the ideal plant and the robot's joint,
+    platform and wheel limits without acceleration limits (the paper start is a velocity step)."""
+    return {"plant": IDEAL, "limits": [RobotLimits(robot)]}
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +65,7 @@ def assert_every_limit_kept(result):
 def test_formation_and_twist_hold_the_twist_on_the_paper_scenario_of_the_4dof_youbot(robot):
     task = TaskStack([FormationTask(robot), ObjectTwistTask(robot)])
     result = simulate(
-        robot, NumericalMethodsController(PERIOD, GAIN), paper(home_formation(robot)), task=task
+        robot, NumericalMethodsController(PERIOD, GAIN), paper(home_formation(robot)), task=task, plant=IDEAL
     )
     assert result.completed, result.reason
     after_transient = result.t >= 1.0
@@ -63,7 +75,9 @@ def test_formation_and_twist_hold_the_twist_on_the_paper_scenario_of_the_4dof_yo
 
 
 def test_the_paper_run_without_the_new_rows_drifts_as_the_issue_measured(robot):
-    result = simulate(robot, NumericalMethodsController(PERIOD, GAIN), paper(home_formation(robot)))
+    result = simulate(
+        robot, NumericalMethodsController(PERIOD, GAIN), paper(home_formation(robot)), plant=IDEAL
+    )
     stress = result.summary()["grasp_stress"]
     assert stress["rotation"] == pytest.approx(0.0889, abs=1e-4)  # the issue: 0.089 rad
     assert stress["twist"] == pytest.approx(0.0723, abs=1e-4)  # the issue: 0.072 rad of twist
@@ -75,7 +89,9 @@ def test_the_full_relative_pose_is_held_on_the_paper_scenario_of_the_5dof_youbot
     start = Configuration(youbot5, youbot5.home)
     task = TaskStack([FormationTask(youbot5), ObjectPoseTask.at(start)])
     controller = NumericalMethodsController(PERIOD, GAIN, solver="qp")
-    result = simulate(youbot5, controller, paper(home_formation(youbot5)), task=task, duration=31.0)
+    result = simulate(
+        youbot5, controller, paper(home_formation(youbot5)), task=task, duration=31.0, **PAPER_PLANT(youbot5)
+    )
     assert result.completed, result.reason
     deviation = grasp_deviation(result.extras[TOOL_RELATIVE_POSE])
     translation = np.hypot(deviation["along"], deviation["across"])  # |t(k) − t(0)| [m]
@@ -93,7 +109,9 @@ def test_with_refinement_the_full_relative_pose_is_held_over_the_whole_paper_run
     start = Configuration(youbot5, youbot5.home)
     task = TaskStack([FormationTask(youbot5), ObjectPoseTask.at(start)])
     controller = NumericalMethodsController(PERIOD, GAIN, solver="qp", refine=2)
-    result = simulate(youbot5, controller, paper(home_formation(youbot5)), task=task, duration=32.0)
+    result = simulate(
+        youbot5, controller, paper(home_formation(youbot5)), task=task, duration=32.0, **PAPER_PLANT(youbot5)
+    )
     assert result.completed, result.reason
     deviation = grasp_deviation(result.extras[TOOL_RELATIVE_POSE])
     assert np.hypot(deviation["along"], deviation["across"]).max() <= 1e-6
@@ -106,7 +124,13 @@ def test_the_full_relative_pose_is_held_over_the_whole_run_when_the_object_start
     start = Configuration(youbot5, youbot5.home)
     task = TaskStack([FormationTask(youbot5), ObjectPoseTask.at(start)])
     trajectory = paper(home_formation(youbot5), start_offset=(0.02, -0.02, 0.015, 0.0, 0.0, 0.0))
-    result = simulate(youbot5, NumericalMethodsController(PERIOD, GAIN, solver="qp"), trajectory, task=task)
+    result = simulate(
+        youbot5,
+        NumericalMethodsController(PERIOD, GAIN, solver="qp"),
+        trajectory,
+        task=task,
+        **PAPER_PLANT(youbot5),
+    )
     deviation = grasp_deviation(result.extras[TOOL_RELATIVE_POSE])
     assert np.hypot(deviation["along"], deviation["across"]).max() <= 1e-6
     assert deviation["rotation"].max() <= 1e-6
@@ -295,6 +319,11 @@ def test_cli_refuses_the_object_pose_on_the_4dof_youbot(tmp_path, capsys):
 def test_cli_runs_the_object_pose_on_the_5dof_youbot(tmp_path):
     out = tmp_path / "pose"
     args = ["simulate", "--robot", "youbot5", "--task", "object-pose", "--solver", "qp", "--duration", "2"]
+    args += [
+        "--plant",
+        "ideal",
+        "--no-acceleration-limits",
+    ]  # the paper's plant: v applied as commanded from the first period
     assert main([*args, "--out", str(out), "--no-plots", "--no-html"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["grasp_stress"]["rotation"] <= 1e-6
