@@ -10,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from dualmm.actuators import NO_ACTUATOR_LIMITS
 from dualmm.cli import main
 from dualmm.configuration import Configuration
 from dualmm.controller import NumericalMethodsController
@@ -32,8 +33,16 @@ PERIOD, GAIN = 0.05, 0.9
 
 
 @pytest.fixture(scope="module")
+def robot(speed_limited_robot):
+    """The bundled youBot without acceleration limits: the actuated plant then applies every
+    command of these runs exactly, the paper's plant (with them the first periods saturate)."""
+    return speed_limited_robot
+
+
+@pytest.fixture(scope="module")
 def youbot5():
-    return load_robot(YOUBOT5_URDF)
+    # without acceleration limits: the actuated plant is then the paper's on these runs
+    return load_robot(YOUBOT5_URDF, actuators=NO_ACTUATOR_LIMITS)
 
 
 def home_formation(robot):
@@ -295,6 +304,7 @@ def test_cli_refuses_the_object_pose_on_the_4dof_youbot(tmp_path, capsys):
 def test_cli_runs_the_object_pose_on_the_5dof_youbot(tmp_path):
     out = tmp_path / "pose"
     args = ["simulate", "--robot", "youbot5", "--task", "object-pose", "--solver", "qp", "--duration", "2"]
+    args.append("--no-acceleration-limits")  # the first periods would saturate (tests/test_honest_runs.py)
     assert main([*args, "--out", str(out), "--no-plots", "--no-html"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["grasp_stress"]["rotation"] <= 1e-6

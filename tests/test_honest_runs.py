@@ -292,7 +292,8 @@ def test_robot_without_acceleration_limits_reports_none_and_loads_by_option():
 
 def test_a_robot_without_mecanum_base_gets_no_wheel_figure_and_no_platform_box(tmp_path):
     from dualmm.example_robots import load_example_robot
-    from dualmm.plots import _skeleton, save_figures
+    from dualmm.plots import save_figures
+    from dualmm.plots.paper import _skeleton
 
     pr2 = load_example_robot("pr2")
     h0 = Formation(pr2).coordinates(pr2.home)

@@ -10,6 +10,7 @@ import pytest
 from example_tasks import HeadingTask
 
 import dualmm.tasks
+from dualmm.actuators import NO_ACTUATOR_LIMITS
 from dualmm.configuration import Configuration
 from dualmm.controller import NumericalMethodsController
 from dualmm.errors import InvalidParameterError
@@ -29,6 +30,15 @@ BOUND_TOLERANCE = 1e-9
 # platform position of q ⊕ T0 v moves by up to ~3e-10 m for a 1e-15 change of v along the fast line.
 # No correction resolves the law below that noise of the map itself.
 MAP_NOISE = 1e-9
+
+
+@pytest.fixture(scope="module")
+def robot(speed_limited_robot):
+    """The bundled youBot without acceleration limits: on the paper scenario the actuated plant
+    then applies every command exactly (no limit is reached), the paper's plant, so that the law
+    holds from the first period (with the youBot's acceleration limits the first two periods
+    saturate: tests/test_honest_runs.py)."""
+    return speed_limited_robot
 
 
 def run(robot, trajectory, refine, solver="min_norm", **options):
@@ -293,7 +303,7 @@ def _regular_start(stack, candidates):
 
 
 def test_refinement_makes_the_law_exact_on_every_stacked_task(robot):
-    youbot5 = load_robot(YOUBOT5_URDF)
+    youbot5 = load_robot(YOUBOT5_URDF, actuators=NO_ACTUATOR_LIMITS)  # as the module's robot
     bent = youbot5.configuration(arm2=[-np.pi / 2 + 0.4, 1.1, -1.2, -0.5, 0.3])
     candidates = [(robot, robot.home), (youbot5, youbot5.home), (youbot5, bent)]
     classes = {"formation": None, "formation+heading": "heading"}
@@ -329,7 +339,8 @@ def test_simulate_refine_option_reaches_the_result_and_the_summary(tmp_path, cap
     from dualmm.cli import main
 
     out = tmp_path / "out"
-    assert main(["simulate", "--duration", "3", "--refine", "2", "--out", str(out), "--no-html"]) == 0
+    args = ["simulate", "--duration", "3", "--refine", "2", "--no-acceleration-limits"]  # the paper's plant
+    assert main([*args, "--out", str(out), "--no-html"]) == 0
     result = Result.load(out / "result.npz")
     assert result.parameters["refinement"] == {"iterations": 2, "tolerance": 1e-13, "prediction": "lie"}
     summary = json.loads((out / "summary.json").read_text())
@@ -346,7 +357,7 @@ def test_sweep_refines_axis_gives_one_row_per_refinement():
     from dualmm.sweep.grid import SweepGrid
     from dualmm.sweep.task import run_one
 
-    grid = SweepGrid(gains=(0.9,), periods=(0.05,), refines=(0, 2), duration=2.0, samples=2)
+    grid = SweepGrid(gains=(0.9,), periods=(0.05,), refines=(0, 2), duration=2.0, samples=2, plant="ideal")
     runs = grid.runs()
     assert grid.size == len(runs) == 4
     assert [(spec.refine, spec.sample) for spec in runs] == [(0, 0), (0, 1), (2, 0), (2, 1)]

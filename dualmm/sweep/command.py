@@ -139,6 +139,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="NAME",
         help="state update: lie (exact on SE(2)) or euler (the paper's Eq. (5)) (default: lie)",
     )
+    runs.add_argument(
+        "--plant",
+        default="actuated",
+        metavar="NAME",
+        help="actuated (the robot's speed, acceleration and position limits applied) or ideal (the paper's "
+        "v_ref = v) (default: actuated)",
+    )
     output = parser.add_argument_group("output")
     output.add_argument("--out", default="sweep", metavar="DIR", help="output folder (default: sweep)")
     output.add_argument(
@@ -206,6 +213,7 @@ def grid_from_args(args: argparse.Namespace) -> SweepGrid:
         tol_angle=_one("--tol-angle", args.tol_angle, float),
         angles=args.angles,
         integrator=args.integrator,
+        plant=args.plant,
     )
 
 

@@ -60,6 +60,7 @@ class RunSpec:
         tol_angle: convergence threshold on the angle rows θ, φ [rad].
         angles: formation angle convention, ``spherical`` or ``paper``.
         integrator: state update, ``lie`` or ``euler``.
+        plant: ``actuated`` (the robot's actuators, the default) or ``ideal`` (the paper's v_ref = v).
         refine: Gauss–Newton corrections per period (``NumericalMethodsController(refine=)``).
     """
 
@@ -80,6 +81,7 @@ class RunSpec:
     angles: str = "spherical"
     integrator: str = "lie"
     refine: int = 0
+    plant: str = "actuated"
 
     def as_dict(self) -> dict[str, Any]:
         """The parameters as a flat dict (the first columns of the table)."""
@@ -106,6 +108,7 @@ class SweepGrid:
         tol_angle: convergence threshold [rad] (> 0).
         angles: formation angle convention of every run (``spherical`` or ``paper``).
         integrator: state update of every run (``lie`` or ``euler``).
+        plant: the plant of every run, ``actuated`` or ``ideal``.
         refines: Gauss–Newton corrections per period, each an integer ≥ 0.
 
     Raises:
@@ -129,6 +132,7 @@ class SweepGrid:
     angles: str = "spherical"
     integrator: str = "lie"
     refines: tuple[int, ...] = (0,)
+    plant: str = "actuated"
 
     def __post_init__(self) -> None:
         for name in ("gains", "periods", "solvers", "trajectories", "noises", "delays", "refines"):
@@ -167,6 +171,7 @@ class SweepGrid:
         positive_finite("--tol-angle", self.tol_angle)
         choice("--angles", self.angles, ANGLE_CONVENTIONS)
         choice("--integrator", self.integrator, ("lie", "euler"))
+        choice("--plant", self.plant, ("actuated", "ideal"))
         if self.size > MAX_SWEEP_RUNS:
             raise InvalidParameterError(
                 f"the sweep has {self.size:,} runs (the product of the axes' lengths × --samples); "
@@ -228,6 +233,7 @@ class SweepGrid:
                 angles=self.angles,
                 integrator=self.integrator,
                 refine=int(refine),
+                plant=self.plant,
             )
             for index, (trajectory, solver, period, gain, noise, delay, refine, sample) in enumerate(product)
         ]

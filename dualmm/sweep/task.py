@@ -19,6 +19,7 @@ import numpy.typing as npt
 from ..controller import NumericalMethodsController
 from ..errors import DualmmError
 from ..formation import Formation, check_angles
+from ..plants import ActuatedPlant, IdealPlant
 from ..robot import Robot, load_robot
 from ..simulation import simulate
 from ..tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS
@@ -105,6 +106,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
             noise=spec.noise,
             delay_steps=spec.delay,
             seed=_seed(spec, _SEED_STREAM_NOISE),
+            plant=(ActuatedPlant if spec.plant == "actuated" else IdealPlant)(spec.integrator),
         )
     except DualmmError as exc:
         row.update(status="error", reason=f"{type(exc).__name__}: {exc}", steps=0)
