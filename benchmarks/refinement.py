@@ -23,6 +23,7 @@ from timing import compare
 
 from dualmm.configuration import Configuration
 from dualmm.controller import NumericalMethodsController
+from dualmm.plants import IdealPlant
 from dualmm.robot import Robot
 from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
 from dualmm.tasks import FormationTask
@@ -62,9 +63,11 @@ def run(robot: Robot, count: int, repeat: int, period: float = DEFAULT_PERIOD) -
     controllers["default_tolerance_3"] = NumericalMethodsController(period, DEFAULT_GAINS, refine=3)
     residuals = {}
     for name, controller in controllers.items():
-        result = simulate(robot, controller, trajectory, duration=(count - 1) * period)
+        result = simulate(robot, controller, trajectory, duration=(count - 1) * period, plant=IdealPlant())
         residuals[name] = float(np.nanmax(result.extras["law_residual"]))
-    visited = simulate(robot, controllers["refine_3"], trajectory, duration=(count - 1) * period).q
+    visited = simulate(
+        robot, controllers["refine_3"], trajectory, duration=(count - 1) * period, plant=IdealPlant()
+    ).q
     timings = compare(
         {name: steps(robot, controller, visited, hd) for name, controller in controllers.items()},
         calls=visited.shape[0],
