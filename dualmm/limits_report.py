@@ -84,8 +84,8 @@ def limits_report(result: Any) -> dict[str, Any]:
     previous = np.vstack([np.zeros((1, v.shape[1])), v[:-1]]) if periods else v
 
     report: dict[str, Any] = {"tolerance": EXCEED_TOLERANCE}
-    lower = _floats(limits.get("lower"), -np.inf, n_joints)
-    upper = _floats(limits.get("upper"), np.inf, n_joints)
+    lower = limit_values(limits.get("lower"), -np.inf, n_joints)
+    upper = limit_values(limits.get("upper"), np.inf, n_joints)
     report["joint_position"] = _kind(
         "joint_position",
         names,
@@ -93,7 +93,7 @@ def limits_report(result: Any) -> dict[str, Any]:
         commanded=_position_excess(joints[:periods] + period * v_command[:, 3:], lower, upper),
         applied=_position_excess(joints, lower, upper),
     )
-    max_speed = _floats(limits.get("max_speed"), np.inf, n_joints)
+    max_speed = limit_values(limits.get("max_speed"), np.inf, n_joints)
     report["joint_speed"] = _kind(
         "joint_speed", names, t, _speed(v_command[:, 3:], max_speed), _speed(v[:, 3:], max_speed)
     )
@@ -113,11 +113,11 @@ def limits_report(result: Any) -> dict[str, Any]:
             _speed(commanded_wheels, wheel_limits),
             _speed(applied_wheels, wheel_limits),
         )
-    platform = _floats(limits.get("platform_speed"), np.inf, 3)
+    platform = limit_values(limits.get("platform_speed"), np.inf, 3)
     report["platform_speed"] = _kind(
         "platform_speed", list(_PLATFORM), t, _speed(v_command[:, :3], platform), _speed(v[:, :3], platform)
     )
-    acceleration = _floats(limits.get("joint_acceleration"), np.inf, n_joints)
+    acceleration = limit_values(limits.get("joint_acceleration"), np.inf, n_joints)
     if not np.any(np.isfinite(acceleration)):
         report["joint_acceleration"] = _not_limited("joint_acceleration")
     else:
@@ -217,8 +217,9 @@ def _not_limited(kind: str) -> dict[str, Any]:
     return {"limited": False, "unit": UNITS[kind], "commanded": None, "applied": None, "respected": True}
 
 
-def _floats(values: Any, fill: float, size: int) -> npt.NDArray[np.float64]:
-    """A float array of ``values`` (None entries, an infinite limit after JSON, become ``fill``)."""
+def limit_values(values: Any, fill: float, size: int = 0) -> npt.NDArray[np.float64]:
+    """A float array of recorded limits ``values`` (None entries, an infinite limit after JSON,
+    become ``fill``; None or a scalar gives ``size`` copies)."""
     if values is None:
         return np.full(size, fill)
     if isinstance(values, (int, float)):

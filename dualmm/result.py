@@ -25,7 +25,7 @@ from ._npz import UnsafeArchive, read_npz
 from .atomic import atomic_open, output_errors, write_text
 from .errors import InvalidParameterError, ResultFileError
 from .grasp import TOOL_RELATIVE_POSE, grasp_stress
-from .limits_report import limits_report
+from .limits_report import limit_values, limits_report
 from .plants.internal_peaks import internal_peaks
 from .run_limits import available_memory
 from .tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS, FORMATION_UNITS
@@ -281,16 +281,18 @@ class Result:
         }
         margin: dict[str, Any] = {}
         if self.limits:
-            lower = _floats(self.limits["lower"], -np.inf)  # None (from JSON): unbounded
-            upper = _floats(self.limits["upper"], np.inf)
+            lower = limit_values(self.limits["lower"], -np.inf)  # None (from JSON): unbounded
+            upper = limit_values(self.limits["upper"], np.inf)
             position = np.minimum(self.joints - lower, upper - self.joints).min(axis=0)
             margin["joint_position"] = dict(zip(names, position))
-            margin["joint_speed"] = dict(zip(names, _floats(self.limits["max_speed"], np.inf) - abs_v[3:]))
+            margin["joint_speed"] = dict(
+                zip(names, limit_values(self.limits["max_speed"], np.inf) - abs_v[3:])
+            )
             wheel_limit = self.limits.get("max_wheel_speed")
             margin["wheel_speed"] = (
                 None if wheel_limit is None else wheel_limit - summary["max_speed"]["wheel"]
             )
-            platform = _floats(self.limits["platform_speed"], np.inf) - abs_v[:3]
+            platform = limit_values(self.limits["platform_speed"], np.inf) - abs_v[:3]
             margin["platform_speed"] = dict(zip(("u_l", "u_m", "omega"), platform))
         summary["margin"] = margin
         pose = self.extras.get(TOOL_RELATIVE_POSE)
@@ -328,11 +330,6 @@ class Result:
             + (f", reason={self.reason!r}" if self.reason else "")
             + ")"
         )
-
-
-def _floats(values: Any, fill: float) -> npt.NDArray[np.float64]:
-    """A float array of ``values`` with None (an infinite limit after JSON) replaced by ``fill``."""
-    return np.array([fill if x is None else x for x in values], dtype=np.float64)
 
 
 def _jsonable(value: Any, finite_only: bool = True) -> Any:
