@@ -1,6 +1,6 @@
 """The paper's closed-loop step compiled in one call: tool kinematics from Pinocchio's joint Jacobians,
 the formation h and J (Eq. (4), (6)), b of Eq. (10), the minimum-(M-)norm solve (Eq. (11)), the
-state update, logged.
+state update, logged with the tools' relative pose T1⁻¹T2 (:mod:`dualmm._relative_pose`).
 
 :func:`dualmm.simulation.simulate` runs it when the run is the paper's loop — the formation task, a
 controller of Eq. (10) whose solver declares a minimum-norm right inverse
@@ -25,7 +25,8 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from ._compile import compiled
-from ._tool_kinematics import ToolKinematics, tool_point_jacobian_into
+from ._relative_pose import relative_pose_into
+from ._tool_kinematics import ToolKinematics, tool_point_jacobian_into, tool_rotation_into
 from .controller import _task_velocity_kernel
 from .plants.ideal import integrate_into, joint_table
 from .robot import UNIT_COMPLEX_TOLERANCE, Robot, configuration_error
@@ -49,9 +50,10 @@ _ANGLE_ROWS = np.array([4, 5], dtype=np.int64)  # the formation's θ, φ
 
 
 # layout of the kernel's float constants: [T0, threshold, convention, weighted, euler, 6 tool offsets,
-# 6 rates W/T0, 2 nv support flags, nv diagonal of M⁻¹ (when weighted)]
+# 18 tool rotations, 6 rates W/T0, 2 nv support flags, nv diagonal of M⁻¹ (when weighted)]
 _PERIOD, _THRESHOLD, _CONVENTION, _WEIGHTED, _EULER, _OFFSETS = 0, 1, 2, 3, 4, 5
-_RATES = _OFFSETS + 6
+_ROTATIONS = _OFFSETS + 6
+_RATES = _ROTATIONS + 18
 _SUPPORT = _RATES + 6
 
 
@@ -62,6 +64,7 @@ def _step(
     V: FloatArray,
     H: FloatArray,
     HD: FloatArray,
+    P: FloatArray,
     J_world: FloatArray,
     t1: FloatArray,
     R1: FloatArray,
@@ -73,10 +76,10 @@ def _step(
     work: FloatArray,
 ) -> tuple[int, int, float]:
     """Step k on the state Q[k] whose joint Jacobians are in ``J_world`` (6, nv) and whose tools'
-    parent joints are placed at (t1, R1), (t2, R2): H[k], V[k] and, unless k is the last row,
-    Q[k + 1] = Q[k] ⊕ T0 v(k). Returns (code, detail, value): OK; NOT_FINITE_STATE (Q[k] non-finite
-    or a [cos, sin] pair off the unit circle, the test of ``Robot.check_configuration``);
-    SINGULAR_FORMATION (the formation code and value of
+    parent joints are placed at (t1, R1), (t2, R2): the tools' relative pose P[k] (7,), H[k], V[k]
+    and, unless k is the last row, Q[k + 1] = Q[k] ⊕ T0 v(k). Returns (code, detail, value): OK;
+    NOT_FINITE_STATE (Q[k] non-finite or a [cos, sin] pair off the unit circle, the test of
+    ``Robot.check_configuration``); SINGULAR_FORMATION (the formation code and value of
     :func:`dualmm.tasks._formation_kernels.verdict`); SINGULAR_JACOBIAN (value σ_min);
     NOT_FINITE_COMMAND."""
     nv = V.shape[1]
@@ -84,7 +87,8 @@ def _step(
         return NOT_FINITE_STATE, 0, 0.0
     period, threshold = constants[_PERIOD], constants[_THRESHOLD]
     convention, weighted = int(constants[_CONVENTION]), constants[_WEIGHTED] != 0.0
-    offsets = constants[_OFFSETS:_RATES].reshape(2, 3)
+    offsets = constants[_OFFSETS:_ROTATIONS].reshape(2, 3)
+    rotations = constants[_ROTATIONS:_RATES].reshape(2, 3, 3)
     rates = constants[_RATES:_SUPPORT]
     support = constants[_SUPPORT : _SUPPORT + 2 * nv].reshape(2, nv)
     weights_inverse = constants[_SUPPORT + 2 * nv :]
@@ -98,9 +102,12 @@ def _step(
     state = work[base + 81 : base + 87]
     b = work[base + 87 : base + 93]
     y = work[base + 93 : base + 99]
+    R_tools = work[base + 99 : base + 117].reshape(2, 3, 3)
     for tool in range(2):
         t, R = (t1, R1) if tool == 0 else (t2, R2)  # the placement of the tool's parent joint
         tool_point_jacobian_into(J_world, t, R, offsets[tool], support[tool], points[tool], J_tools[tool])
+        tool_rotation_into(R, rotations[tool], R_tools[tool])
+    relative_pose_into(points[0], R_tools[0], points[1], R_tools[1], P[k])
     state[0], state[1], state[2], state[3], state[4], state[5] = 0.0, np.inf, 0.0, np.inf, 0.0, np.inf
     h = H[k]
     task_into(points[0], points[1], J_tools[0], J_tools[1], convention, state, grad, h, J)
@@ -128,6 +135,7 @@ class FusedStep:
     Args:
         robot: the robot (its model and data are used).
         Q, V, H, HD: the run's (K, nq), (K, nv), (K, 6) records and (K + 1, 6) desired values.
+        P: the run's (K, 7) record of the tools' relative pose (:mod:`dualmm._relative_pose`).
         angles: the formation's angle convention.
         period: T0 [s].
         rates: W / T0 (6,) [1/s].
@@ -143,6 +151,7 @@ class FusedStep:
         V: FloatArray,
         H: FloatArray,
         HD: FloatArray,
+        P: FloatArray,
         angles: AngleConvention,
         period: float,
         rates: FloatArray,
@@ -159,6 +168,7 @@ class FusedStep:
             [
                 scalars,
                 tools.offsets.ravel(),
+                tools.rotations.ravel(),
                 rates,
                 tools.supports.ravel(),
                 np.zeros(0) if weights_inverse is None else weights_inverse,
@@ -171,6 +181,7 @@ class FusedStep:
             V,
             H,
             HD,
+            P,
             data.J,
             t1,
             R1,
@@ -179,7 +190,7 @@ class FusedStep:
             constants,
             joint_table(robot),
             robot.unit_pairs,
-            np.empty(6 + 12 * model.nv + 99),  # the kernel's workspace
+            np.empty(6 + 12 * model.nv + 117),  # the kernel's workspace
         )
 
     def __call__(self, k: int) -> tuple[int, int, float]:

@@ -24,7 +24,7 @@ import pinocchio as pin
 from ._compile import compiled
 from .robot import UNIT_COMPLEX_TOLERANCE, Robot, configuration_error
 
-__all__ = ["ToolKinematics", "tool_point_jacobian_into"]
+__all__ = ["ToolKinematics", "tool_point_jacobian_into", "tool_rotation_into"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -55,6 +55,15 @@ def tool_point_jacobian_into(
 
 
 @compiled
+def tool_rotation_into(R: FloatArray, rotation: FloatArray, R_tool: FloatArray) -> None:
+    """R_tool (3, 3) = R rotation: the tool's world rotation from its parent joint's R and its
+    placement rotation in that joint (the arithmetic of ``updateFramePlacement``)."""
+    for i in range(3):
+        for j in range(3):
+            R_tool[i, j] = R[i, 0] * rotation[0, j] + R[i, 1] * rotation[1, j] + R[i, 2] * rotation[2, j]
+
+
+@compiled
 def _configuration_kinematics(
     q: FloatArray,
     unit_pairs: npt.NDArray[np.int64],
@@ -82,12 +91,7 @@ def _configuration_kinematics(
         t, R = (t1, R1) if tool == 0 else (t2, R2)
         J = J_tools[tool]
         tool_point_jacobian_into(J_world, t, R, offsets[tool], support[tool], p_tools[tool], J[0:3])
-        rotation = rotations[tool]
-        for i in range(3):
-            for j in range(3):
-                R_tools[tool, i, j] = (
-                    R[i, 0] * rotation[0, j] + R[i, 1] * rotation[1, j] + R[i, 2] * rotation[2, j]
-                )
+        tool_rotation_into(R, rotations[tool], R_tools[tool])
         for j in range(nv):
             on = support[tool, j] != 0.0
             for i in range(3):
@@ -106,6 +110,7 @@ class ToolKinematics:
     Attributes:
         parent_joints: the two tools' parent joint ids.
         offsets: (2, 3) the tools' positions in their parent joints' frames [m].
+        rotations: (2, 3, 3) the tools' rotations in their parent joints' frames.
         supports: (2, nv) 1.0 where a velocity component moves the tool, else 0.0.
         parent_placements: ((t1, R1), (t2, R2)) views of the parent joints' world placements.
         q_shape, J_shape: (nq,) and (2, 6, nv), the shapes of q and of the tools' Jacobians.
@@ -127,9 +132,9 @@ class ToolKinematics:
         self.parent_placements = tuple(
             (data.oMi[joint].translation, data.oMi[joint].rotation) for joint in self.parent_joints
         )
-        rotations = np.array([frame.placement.rotation for frame in frames])
+        self.rotations = np.array([frame.placement.rotation for frame in frames])
         self._model, self._data, self._nq, self._unit_pairs = model, data, model.nq, robot.unit_pairs
-        self._constants = np.concatenate([self.offsets.ravel(), rotations.ravel(), supports.ravel()])
+        self._constants = np.concatenate([self.offsets.ravel(), self.rotations.ravel(), supports.ravel()])
         (self._t1, self._R1), (self._t2, self._R2) = self.parent_placements
         self._J_world = data.J  # a view: Pinocchio keeps the buffer in place
 

@@ -2,8 +2,10 @@
 
 A rigid object held in two rigid grasps forces the relative pose T1⁻¹T2 of the tool frames to stay
 what it was when the object was grasped; whatever it does instead, the object has to absorb. Every
-run records it (:func:`relative_pose_series`, the ``tool_relative_pose`` series of
-:class:`~dualmm.result.Result`), and :func:`grasp_stress` summarises its largest deviation.
+run records it, each step from the kinematics it already has (:mod:`dualmm._relative_pose`; the
+``tool_relative_pose`` series of :class:`~dualmm.result.Result`); :func:`relative_pose_series`
+computes it from any recorded configurations, and :func:`grasp_stress` summarises its largest
+deviation.
 
 With t(k) = R1ᵀ(p2 − p1) tool 2's position in tool 1's frame [m], R(k) = R1ᵀR2 the relative
 rotation, s0 = t(0)/|t(0)| and Δt = t(k) − t(0)::
@@ -43,8 +45,8 @@ DEVIATIONS = {"along": "m", "across": "m", "rotation": "rad", "twist": "rad", "b
 def relative_pose_series(robot: Robot, Q: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     """(K, 7) T1⁻¹T2 = [t (3) [m], quaternion (x, y, z, w)] at K configurations Q (K, nq).
 
-    Computed once after a run from its recorded configurations (forward kinematics of the two tool
-    frames a row), so the loop, compiled or not, is untouched.
+    Pinocchio's forward kinematics of the two tool frames a row and ``SE3ToXYZQUAT``: the series
+    :func:`dualmm.simulation.simulate` records in its loop, for configurations recorded elsewhere.
     """
     model, data = robot.model, robot.data
     pose = np.empty((Q.shape[0], 7))

@@ -33,10 +33,11 @@ from . import _fused_step as fused
 from ._checks import as_array, non_negative_int, positive_finite
 from ._compile import all_finite
 from ._fused_step import FusedStep
+from ._relative_pose import relative_pose_into
 from .configuration import Configuration
 from .controller import Controller, DescribedController, NumericalMethodsController, PlantFollowingController
 from .errors import DualmmError, InvalidParameterError, UnknownJointError
-from .grasp import TOOL_RELATIVE_POSE, relative_pose_series
+from .grasp import TOOL_RELATIVE_POSE
 from .held_rows import leading_formation, with_held_rows
 from .limits import Limit, VelocityBounds, default_limits
 from .plants import ActuatedPlant, IdealPlant, Integrator, Plant, check_integrator, integrate
@@ -184,6 +185,7 @@ def simulate(
     Q = np.empty((n_rows, robot.nq))
     V = np.zeros((n_rows, robot.nv))
     H = np.empty((n_rows, task.dim))
+    P = np.empty((n_rows, 7))  # the tools' relative pose T1⁻¹T2, recorded by the step from its kinematics
     statuses = np.full(n_rows, HALTED, dtype=f"<U{max(map(len, [*STATUSES, HALTED]))}")
     bar = _progress_bar(n_rows, progress)
     plant.reset(robot, q0, period)
@@ -192,11 +194,11 @@ def simulate(
     Q[0] = q0
     if fused_options is not None and noise_std is None and not delay_steps and stuck_index is None:
         step: _Steps = _FusedSteps(
-            robot, task, controller, plant, fused_options, Q, V, H, hd, statuses, period
+            robot, task, controller, plant, fused_options, Q, V, H, hd, P, statuses, period
         )
     else:
         step = _SeamSteps(
-            robot, task, controller, limits, plant, Q, V, H, hd, statuses, period, model_integrator,
+            robot, task, controller, limits, plant, Q, V, H, hd, P, statuses, period, model_integrator,
             noise_std, rng, delay_steps, stuck_index,
         )  # fmt: skip
     start = time.perf_counter()
@@ -234,7 +236,7 @@ def simulate(
     series = (Q[:rows], V[:rows], H[:rows], hd[:rows], statuses[:rows])
     # a step that fails after the plant moved leaves the plant one row ahead of the result
     extras = {name: series_of[:rows] for name, series_of in plant.records().items()}
-    extras[TOOL_RELATIVE_POSE] = relative_pose_series(robot, Q[:rows])  # the grasp stress of every run
+    extras[TOOL_RELATIVE_POSE] = P[:rows]  # the grasp stress of every run
     commands = extras.get("v_command")
     if commands is not None and rows and commands.shape == (rows, robot.nv):
         commands[rows - 1] = V[rows - 1]  # the last state's command: computed, never applied
@@ -246,7 +248,8 @@ class _NonFinite(Exception):
 
 
 class _Steps(Protocol):
-    """One period of a run: records row k of Q, V, H, statuses and the next state Q[k + 1].
+    """One period of a run: records row k of Q, V, H, P (the tools' relative pose), statuses and
+    the next state Q[k + 1].
 
     ``rows`` is the number of recorded rows (k + 1 once the state of step k is recorded).
     """
@@ -307,6 +310,7 @@ class _SeamSteps:
         V: npt.NDArray[np.float64],
         H: npt.NDArray[np.float64],
         hd: npt.NDArray[np.float64],
+        P: npt.NDArray[np.float64],
         statuses: npt.NDArray[np.str_],
         period: float,
         integrator: Integrator,
@@ -322,7 +326,7 @@ class _SeamSteps:
             limits,
             plant,
         )
-        self.Q, self.V, self.H, self.hd, self.statuses = Q, V, H, hd, statuses
+        self.Q, self.V, self.H, self.hd, self.P, self.statuses = Q, V, H, hd, P, statuses
         self.period, self.integrator = period, integrator
         self.noise_std, self.rng, self.delay_steps, self.stuck_index = (
             noise_std,
@@ -343,6 +347,8 @@ class _SeamSteps:
     def __call__(self, k: int) -> None:
         robot, period, Q, V = self.robot, self.period, self.Q, self.V
         configuration = Configuration(robot, Q[k])  # the finite-state check of the step
+        p_tools, R_tools = configuration.p_tools, configuration.R_tools
+        relative_pose_into(p_tools[0], R_tools[0], p_tools[1], R_tools[1], self.P[k])
         h_k, J_k = self.task.compute(configuration)
         self.H[k] = h_k
         self.rows = k + 1  # the state is recorded; v(k) = 0 unless the command succeeds
@@ -407,6 +413,7 @@ class _FusedSteps:
         V: npt.NDArray[np.float64],
         H: npt.NDArray[np.float64],
         hd: npt.NDArray[np.float64],
+        P: npt.NDArray[np.float64],
         statuses: npt.NDArray[np.str_],
         period: float,
     ) -> None:
@@ -417,7 +424,7 @@ class _FusedSteps:
         rates = controller.gains_for(task.dim) / period
         euler = plant.integrator == "euler"
         self.kernel = FusedStep(
-            robot, Q, V, H, hd, task.angles, period, rates, weights_inverse, threshold, euler
+            robot, Q, V, H, hd, P, task.angles, period, rates, weights_inverse, threshold, euler
         )
         self.robot, self.angles, self.solver_name, self.threshold = (
             robot,
