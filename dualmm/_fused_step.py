@@ -1,17 +1,20 @@
 """The paper's closed-loop step compiled in one call: tool kinematics from Pinocchio's joint Jacobians,
 the formation h and J (Eq. (4), (6)), b of Eq. (10), the minimum-(M-)norm solve (Eq. (11)), the
-state update, logged with the tools' relative pose T1⁻¹T2 (:mod:`dualmm._relative_pose`).
+plant (ideal, or the actuated plant's saturation), the state update, logged with the tools'
+relative pose T1⁻¹T2 (:mod:`dualmm._relative_pose`).
 
 :func:`dualmm.simulation.simulate` runs it when the run is the paper's loop — the formation task, a
 controller of Eq. (10) whose solver declares a minimum-norm right inverse
-(:meth:`dualmm.solvers.Solver.minimum_norm_weights`), the ideal plant, no perturbation — and the
-loop of seams otherwise. Per step Python calls ``pinocchio.computeJointJacobians`` and this kernel.
+(:meth:`dualmm.solvers.Solver.minimum_norm_weights`), the ideal or the actuated plant, no
+perturbation — and the loop of seams otherwise. Per step Python calls
+``pinocchio.computeJointJacobians`` and one kernel (:func:`_step` for the ideal plant,
+:func:`_actuated_step` for :class:`~dualmm.plants.ActuatedPlant`).
 The kernel reads the tools' frame Jacobians from ``data.J`` (the joint Jacobians in the world
 frame; the columns of each tool's support only) shifted to the tool point,
 ``J_lin = J_lin,world + ω × p`` (what ``getFrameJacobian(..., LOCAL_WORLD_ALIGNED)`` computes,
 :mod:`dualmm._tool_kinematics`),
-runs the same formation, Eq. (10) and Cholesky kernels as the seams, and integrates with
-:func:`dualmm.plants.ideal.integrate_into` (Pinocchio's arithmetic). The singularity test of
+runs the same formation, Eq. (10), Cholesky and saturation kernels as the seams, and integrates
+with :func:`dualmm.plants.ideal.integrate_into` (Pinocchio's arithmetic). The singularity test of
 Eq. (11) is certified from the Cholesky factor (:func:`dualmm.solvers._kernels.certified_minimum_norm`);
 σ_min itself is computed only when that proof fails.
 """
@@ -19,6 +22,8 @@ Eq. (11) is certified from the Cholesky factor (:func:`dualmm.solvers._kernels.c
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -28,6 +33,7 @@ from ._compile import compiled
 from ._relative_pose import relative_pose_into
 from ._tool_kinematics import ToolKinematics, tool_point_jacobian_into, tool_rotation_into
 from .controller import _task_velocity_kernel
+from .plants.actuated import actuate_into, stop_at_limits
 from .plants.ideal import integrate_into, joint_table
 from .robot import UNIT_COMPLEX_TOLERANCE, Robot, configuration_error
 from .solvers._kernels import certified_minimum_norm
@@ -49,8 +55,10 @@ OK, SINGULAR_FORMATION, SINGULAR_JACOBIAN, NOT_FINITE_COMMAND, NOT_FINITE_STATE 
 _ANGLE_ROWS = np.array([4, 5], dtype=np.int64)  # the formation's θ, φ
 
 
-# layout of the kernel's float constants: [T0, threshold, convention, weighted, euler, 6 tool offsets,
-# 18 tool rotations, 6 rates W/T0, 2 nv support flags, nv diagonal of M⁻¹ (when weighted)]
+# layout of the kernels' floats: [T0, threshold, convention, weighted, euler, 6 tool offsets,
+# 18 tool rotations, 6 rates W/T0, 2 nv support flags, nv diagonal of M⁻¹ (read when weighted),
+# the workspace (_work_size(nv)), then, for the actuated plant, ActuatedPlant.saturation]; the
+# kernels' integers: [the (3, nv − 3) joint table of integrate_into, the [cos, sin] pair starts]
 _PERIOD, _THRESHOLD, _CONVENTION, _WEIGHTED, _EULER, _OFFSETS = 0, 1, 2, 3, 4, 5
 _ROTATIONS = _OFFSETS + 6
 _RATES = _ROTATIONS + 18
@@ -58,7 +66,14 @@ _SUPPORT = _RATES + 6
 
 
 @compiled
-def _step(
+def _work_size(nv: int) -> int:
+    """Floats of the workspace: tool points, tool and task Jacobians, Cholesky, formation state, b,
+    tool rotations; v(−1) = 0 and the stop flags of the actuated plant."""
+    return 6 + 12 * nv + 117 + nv + (nv - 3)
+
+
+@compiled
+def _control(
     k: int,
     Q: FloatArray,
     V: FloatArray,
@@ -70,28 +85,27 @@ def _step(
     R1: FloatArray,
     t2: FloatArray,
     R2: FloatArray,
-    constants: FloatArray,
-    joints: npt.NDArray[np.int64],
-    unit_pairs: npt.NDArray[np.int64],
-    work: FloatArray,
+    floats: FloatArray,
+    integers: npt.NDArray[np.int64],
 ) -> tuple[int, int, float]:
-    """Step k on the state Q[k] whose joint Jacobians are in ``J_world`` (6, nv) and whose tools'
-    parent joints are placed at (t1, R1), (t2, R2): the tools' relative pose P[k] (7,), H[k], V[k]
-    and, unless k is the last row, Q[k + 1] = Q[k] ⊕ T0 v(k). Returns (code, detail, value): OK;
+    """The control part of step k on the state Q[k] whose joint Jacobians are in ``J_world``
+    (6, nv) and whose tools' parent joints are placed at (t1, R1), (t2, R2): the tools' relative
+    pose P[k] (7,), H[k] and the command V[k] = v(k). Returns (code, detail, value): OK;
     NOT_FINITE_STATE (Q[k] non-finite or a [cos, sin] pair off the unit circle, the test of
     ``Robot.check_configuration``); SINGULAR_FORMATION (the formation code and value of
     :func:`dualmm.tasks._formation_kernels.verdict`); SINGULAR_JACOBIAN (value σ_min);
     NOT_FINITE_COMMAND."""
     nv = V.shape[1]
-    if configuration_error(Q[k], unit_pairs, UNIT_COMPLEX_TOLERANCE)[0] != 0:
+    if configuration_error(Q[k], integers[3 * (nv - 3) :], UNIT_COMPLEX_TOLERANCE)[0] != 0:
         return NOT_FINITE_STATE, 0, 0.0
-    period, threshold = constants[_PERIOD], constants[_THRESHOLD]
-    convention, weighted = int(constants[_CONVENTION]), constants[_WEIGHTED] != 0.0
-    offsets = constants[_OFFSETS:_ROTATIONS].reshape(2, 3)
-    rotations = constants[_ROTATIONS:_RATES].reshape(2, 3, 3)
-    rates = constants[_RATES:_SUPPORT]
-    support = constants[_SUPPORT : _SUPPORT + 2 * nv].reshape(2, nv)
-    weights_inverse = constants[_SUPPORT + 2 * nv :]
+    period, threshold = floats[_PERIOD], floats[_THRESHOLD]
+    convention, weighted = int(floats[_CONVENTION]), floats[_WEIGHTED] != 0.0
+    offsets = floats[_OFFSETS:_ROTATIONS].reshape(2, 3)
+    rotations = floats[_ROTATIONS:_RATES].reshape(2, 3, 3)
+    rates = floats[_RATES:_SUPPORT]
+    support = floats[_SUPPORT : _SUPPORT + 2 * nv].reshape(2, nv)
+    weights_inverse = floats[_SUPPORT + 2 * nv : _SUPPORT + 3 * nv]
+    work = floats[_SUPPORT + 3 * nv :]
     points = work[0:6].reshape(2, 3)  # p1, p2 [m], world
     J_tools = work[6 : 6 + 6 * nv].reshape(2, 3, nv)  # translational frame Jacobians
     J = work[6 + 6 * nv : 6 + 12 * nv].reshape(6, nv)
@@ -124,13 +138,79 @@ def _step(
     for i in range(nv):
         if not math.isfinite(v[i]):
             return NOT_FINITE_COMMAND, 0, 0.0
-    if k + 1 < Q.shape[0]:
-        integrate_into(Q[k], v, period, constants[_EULER] != 0.0, joints, Q[k + 1])
     return OK, 0, 0.0
 
 
+@compiled
+def _step(
+    k: int,
+    Q: FloatArray,
+    V: FloatArray,
+    H: FloatArray,
+    HD: FloatArray,
+    P: FloatArray,
+    J_world: FloatArray,
+    t1: FloatArray,
+    R1: FloatArray,
+    t2: FloatArray,
+    R2: FloatArray,
+    floats: FloatArray,
+    integers: npt.NDArray[np.int64],
+) -> tuple[int, int, float]:
+    """Step k with the ideal plant: :func:`_control`, then, unless k is the last row,
+    Q[k + 1] = Q[k] ⊕ T0 v(k). Returns :func:`_control`'s (code, detail, value)."""
+    code, detail, value = _control(k, Q, V, H, HD, P, J_world, t1, R1, t2, R2, floats, integers)
+    if code == OK and k + 1 < Q.shape[0]:
+        nv = V.shape[1]
+        joints = integers[: 3 * (nv - 3)].reshape(3, nv - 3)
+        integrate_into(Q[k], V[k], floats[_PERIOD], floats[_EULER] != 0.0, joints, Q[k + 1])
+    return code, detail, value
+
+
+@compiled
+def _actuated_step(
+    k: int,
+    Q: FloatArray,
+    V: FloatArray,
+    VC: FloatArray,
+    H: FloatArray,
+    HD: FloatArray,
+    P: FloatArray,
+    J_world: FloatArray,
+    t1: FloatArray,
+    R1: FloatArray,
+    t2: FloatArray,
+    R2: FloatArray,
+    floats: FloatArray,
+    integers: npt.NDArray[np.int64],
+) -> tuple[int, int, float]:
+    """Step k with :class:`~dualmm.plants.ActuatedPlant`: :func:`_control`, then, unless k is the
+    last row, the command into VC[k], V[k] ← the velocity the actuators apply after V[k − 1]
+    (:func:`~dualmm.plants.actuated.actuate_into`; 0 before the run) and Q[k + 1] = Q[k] ⊕ T0 V[k],
+    a stopped joint exactly on its limit (:func:`~dualmm.plants.actuated.stop_at_limits`).
+    Returns :func:`_control`'s (code, detail, value)."""
+    code, detail, value = _control(k, Q, V, H, HD, P, J_world, t1, R1, t2, R2, floats, integers)
+    if code == OK and k + 1 < Q.shape[0]:
+        nv = V.shape[1]
+        n = nv - 3
+        joints = integers[: 3 * n].reshape(3, n)
+        period = floats[_PERIOD]
+        work_end = _SUPPORT + 3 * nv + _work_size(nv)
+        saturation = floats[work_end:]
+        stopped = floats[work_end - n : work_end]
+        rest = floats[work_end - n - nv : work_end - n]  # v(−1) = 0, never written
+        v = V[k]
+        VC[k] = v
+        stopped[:] = 0.0
+        actuate_into(Q[k], v, V[k - 1] if k > 0 else rest, saturation, joints[0], period, stopped)
+        integrate_into(Q[k], v, period, floats[_EULER] != 0.0, joints, Q[k + 1])
+        stop_at_limits(Q[k + 1], v, saturation, joints[0], stopped)
+    return code, detail, value
+
+
 class FusedStep:
-    """The compiled step of one run: ``pinocchio.computeJointJacobians``, then :func:`_step`.
+    """The compiled step of one run: ``pinocchio.computeJointJacobians``, then :func:`_step` (the
+    ideal plant) or :func:`_actuated_step` (``actuated`` given).
 
     Args:
         robot: the robot (its model and data are used).
@@ -142,6 +222,9 @@ class FusedStep:
         weights_inverse: the diagonal of M⁻¹ (nv,), or None for M = I.
         threshold: σ_min below which J is singular.
         euler: integrate by Eq. (5) forward Euler instead of on SE(2).
+        actuated: for the actuated plant, (its table :attr:`dualmm.plants.ActuatedPlant.saturation`
+            after its ``reset``, the (K, nv) record of the commands received: row k for every
+            period the plant applied, k < K − 1); None for the ideal plant.
     """
 
     def __init__(
@@ -158,42 +241,39 @@ class FusedStep:
         weights_inverse: FloatArray | None,
         threshold: float,
         euler: bool,
+        *,
+        actuated: tuple[FloatArray, FloatArray] | None = None,
     ) -> None:
         model, data = robot.model, robot.data
+        nv = model.nv
         self.model, self.data, self.Q = model, data, Q
         tools = ToolKinematics(robot)
         (t1, R1), (t2, R2) = tools.parent_placements
         scalars = [period, threshold, convention_code(angles), weights_inverse is not None, euler]
-        constants = np.concatenate(
+        floats = np.concatenate(
             [
                 scalars,
                 tools.offsets.ravel(),
                 tools.rotations.ravel(),
                 rates,
                 tools.supports.ravel(),
-                np.zeros(0) if weights_inverse is None else weights_inverse,
+                np.zeros(nv) if weights_inverse is None else weights_inverse,
+                np.zeros(_work_size(nv)),
+                np.zeros(0) if actuated is None else actuated[0],
             ]
         )
+        integers = np.concatenate([joint_table(robot).ravel(), robot.unit_pairs])
         # data.J and the joint placements are views: Pinocchio keeps these buffers in place, so
         # they follow every update
-        self._arguments = (
-            Q,
-            V,
-            H,
-            HD,
-            P,
-            data.J,
-            t1,
-            R1,
-            t2,
-            R2,
-            constants,
-            joint_table(robot),
-            robot.unit_pairs,
-            np.empty(6 + 12 * model.nv + 117),  # the kernel's workspace
-        )
+        kinematics = (data.J, t1, R1, t2, R2, floats, integers)
+        self._kernel: Callable[..., tuple[int, int, float]]
+        self._arguments: tuple[npt.NDArray[Any], ...]
+        if actuated is None:
+            self._kernel, self._arguments = _step, (Q, V, H, HD, P, *kinematics)
+        else:
+            self._kernel, self._arguments = _actuated_step, (Q, V, actuated[1], H, HD, P, *kinematics)
 
     def __call__(self, k: int) -> tuple[int, int, float]:
-        """Step k: (code, detail, value) of :func:`_step`."""
+        """Step k: (code, detail, value) of :func:`_control`."""
         pin.computeJointJacobians(self.model, self.data, self.Q[k])
-        return _step(k, *self._arguments)
+        return self._kernel(k, *self._arguments)

@@ -387,8 +387,8 @@ def _fused_options(
     """(M⁻¹ diagonal or None, σ threshold) when the run is the paper's loop that
     :mod:`dualmm._fused_step` compiles — the formation task itself, a NumericalMethodsController
     whose ``step`` is not overridden and whose solver declares a minimum-norm right inverse, the
-    ideal plant itself, no refinement — else None."""
-    if type(task) is not FormationTask or type(plant) is not IdealPlant:
+    ideal or the actuated plant itself, no refinement — else None."""
+    if type(task) is not FormationTask or type(plant) not in (IdealPlant, ActuatedPlant):
         return None
     if not isinstance(controller, NumericalMethodsController):
         return None
@@ -400,7 +400,9 @@ def _fused_options(
 
 
 class _FusedSteps:
-    """The paper's loop, one compiled call a step (:class:`dualmm._fused_step.FusedStep`)."""
+    """The paper's loop, one compiled call a step (:class:`dualmm._fused_step.FusedStep`); with the
+    actuated plant, the commands it received are handed to it at the end
+    (:meth:`~dualmm.plants.ActuatedPlant.record_commands`)."""
 
     def __init__(
         self,
@@ -417,15 +419,18 @@ class _FusedSteps:
         statuses: npt.NDArray[np.str_],
         period: float,
     ) -> None:
-        # what _fused_options let through: the formation task, Eq. (10)'s controller, the ideal plant
+        # what _fused_options let through: the formation task, Eq. (10)'s controller, the ideal or
+        # the actuated plant (reset: its saturation table read from the robot)
         task, controller = cast(FormationTask, task), cast(NumericalMethodsController, controller)
-        plant = cast(IdealPlant, plant)
         weights_inverse, threshold = options
         rates = controller.gains_for(task.dim) / period
-        euler = plant.integrator == "euler"
+        euler = cast(IdealPlant | ActuatedPlant, plant).integrator == "euler"
+        self.actuated = plant if isinstance(plant, ActuatedPlant) else None
+        self.V_command = np.empty_like(V)  # the commands received by the actuated plant
         self.kernel = FusedStep(
-            robot, Q, V, H, hd, P, task.angles, period, rates, weights_inverse, threshold, euler
-        )
+            robot, Q, V, H, hd, P, task.angles, period, rates, weights_inverse, threshold, euler,
+            actuated=None if self.actuated is None else (self.actuated.saturation, self.V_command),
+        )  # fmt: skip
         self.robot, self.angles, self.solver_name, self.threshold = (
             robot,
             task.angles,
@@ -451,11 +456,16 @@ class _FusedSteps:
         self.rows = k + 1
         if code == fused.SINGULAR_JACOBIAN:
             raise singular_task_error(value, self.threshold, self.solver_name)
-        raise _NonFinite(f"the command v is not finite: {self.V[k]!r}")
+        command = self.V[k].copy()
+        self.V[k] = 0.0  # as the loop of seams: a non-finite command is never recorded
+        raise _NonFinite(f"the command v is not finite: {command!r}")
 
     def close(self) -> None:
-        """Every solved step's status is "ok" (the minimum-norm solution)."""
+        """Every solved step's status is "ok" (the minimum-norm solution); the actuated plant gets
+        the commands of the periods it applied (every solved step but the last row's)."""
         self.statuses[: self.solved] = "ok"
+        if self.actuated is not None:
+            self.actuated.record_commands(self.V_command[: min(self.solved, self.Q.shape[0] - 1)])
 
 
 def _predicted(

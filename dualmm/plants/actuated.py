@@ -15,7 +15,7 @@ from .plant import Plant
 if TYPE_CHECKING:
     from ..robot import Robot
 
-__all__ = ["ActuatedPlant"]
+__all__ = ["ActuatedPlant", "actuate_into", "stop_at_limits"]
 
 
 class ActuatedPlant(Plant):
@@ -48,8 +48,17 @@ class ActuatedPlant(Plant):
     period k; the loop fills the last row, a state without a period, with the command computed
     there), while the result's ``v`` holds the applied velocities.
 
+    Steps 1–4 are one compiled call, :func:`actuate_into`, on the table :attr:`saturation`; the
+    compiled closed loop (:mod:`dualmm._fused_step`) makes the same call inside its step and hands
+    the commands it received to :meth:`record_commands`.
+
     Args:
         integrator: ``"lie"`` (``pinocchio.integrate``, exact on SE(2)) or ``"euler"``.
+
+    Attributes:
+        saturation: after :meth:`reset`, the robot's limits and time constants as the table of
+            :func:`actuate_into` (its layout beside it).
+        joint_q_indices: after :meth:`reset`, (nv − 3,) each one-DOF joint's index into q.
 
     Raises:
         InvalidParameterError: an unknown integrator.
@@ -58,6 +67,7 @@ class ActuatedPlant(Plant):
     def __init__(self, integrator: str = "lie") -> None:
         self.integrator = check_integrator("integrator", integrator)
         self._commands: list[npt.NDArray[np.float64]] = []
+        self._compiled_commands: npt.NDArray[np.float64] | None = None
 
     def reset(self, robot: Robot, q0: npt.NDArray[np.float64], period: float) -> None:
         """Read the robot's limits and actuators; v(−1) = 0."""
@@ -65,86 +75,95 @@ class ActuatedPlant(Plant):
         nv = robot.nv
         lower, upper, max_speed = robot.joint_limits()
         names = robot.joint_names
-        self._max_speed = np.concatenate([np.full(3, np.inf), max_speed])
-        self._idx_q = robot.joint_q_indices.astype(np.int64)
-        self._lower, self._upper = lower, upper  # ∓inf for continuous joints: never stopped
-        self._wheel_matrix = np.zeros((0, 3)) if robot.base is None else np.array(robot.base.matrix)
-        self._max_wheel_speed = math.inf if robot.base is None else float(robot.base.max_wheel_speed)
-        self._platform_speed = np.array(robot.platform_speed_limits, dtype=np.float64)
         actuators = robot.actuators
-        self._acceleration = np.concatenate([np.full(3, np.inf), actuators.joint_accelerations(names)])
+        wheel_matrix = np.zeros((0, 3)) if robot.base is None else np.array(robot.base.matrix)
         wheel_acceleration = actuators.wheel_acceleration
-        self._wheel_acceleration = (
-            math.inf if wheel_acceleration is None or robot.base is None else float(wheel_acceleration)
+        self.saturation = np.concatenate(
+            [
+                [
+                    math.inf if robot.base is None else float(robot.base.max_wheel_speed),
+                    math.inf
+                    if wheel_acceleration is None or robot.base is None
+                    else float(wheel_acceleration),
+                    wheel_matrix.shape[0],
+                ],
+                np.array(robot.platform_speed_limits, dtype=np.float64),
+                np.full(3, np.inf),  # the platform's components: limited through the wheels
+                max_speed,
+                np.full(3, actuators.wheel_time_constant),
+                actuators.joint_time_constants(names),
+                np.full(3, np.inf),
+                actuators.joint_accelerations(names),
+                lower,  # ∓inf for continuous joints: never stopped
+                upper,
+                wheel_matrix.ravel(),
+            ]
         )
-        self._time_constant = np.concatenate(
-            [np.full(3, actuators.wheel_time_constant), actuators.joint_time_constants(names)]
-        )
+        self.joint_q_indices = robot.joint_q_indices.astype(np.int64)
         self._previous = np.zeros(nv)
         self._commands = []
+        self._compiled_commands = None
 
     def step(
         self, q: npt.NDArray[np.float64], v_command: npt.NDArray[np.float64], period: float
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """(q ⊕ T0 v, v) with v the command after steps 1–4 of the class docstring."""
         v = np.array(v_command, dtype=np.float64)
-        stopped = np.zeros(self._idx_q.shape[0], dtype=np.bool_)
-        _actuate(
-            q,
-            v,
-            self._previous,
-            self._max_speed,
-            self._wheel_matrix,
-            self._max_wheel_speed,
-            self._platform_speed,
-            self._time_constant,
-            self._acceleration,
-            self._wheel_acceleration,
-            self._idx_q,
-            self._lower,
-            self._upper,
-            period,
-            stopped,
-        )
+        stopped = np.zeros(self.joint_q_indices.shape[0])
+        actuate_into(q, v, self._previous, self.saturation, self.joint_q_indices, period, stopped)
         q_next = integrate(self.robot.model, q, v, period, self.integrator)
-        # a joint stopped at its limit ends exactly there (no round-off past it)
-        at = self._idx_q[stopped]
-        q_next[at] = np.where(v[3:][stopped] > 0.0, self._upper[stopped], self._lower[stopped])
+        stop_at_limits(q_next, v, self.saturation, self.joint_q_indices, stopped)
         self._previous = v
         self._commands.append(np.array(v_command, dtype=np.float64))
         return q_next, v.copy()
 
+    def record_commands(self, commands: npt.NDArray[np.float64]) -> None:
+        """The commands (n, nv) of the n periods a compiled loop ran in place of :meth:`step`
+        (:mod:`dualmm._fused_step`, the same arithmetic), for :meth:`records`."""
+        self._compiled_commands = commands
+
     def records(self) -> dict[str, npt.NDArray[np.float64]]:
         """``v_command`` (K, nv): the commands received, and a last row of zeros for the loop to fill."""
         nv = self._previous.shape[0]
+        if self._compiled_commands is not None:
+            return {"v_command": np.concatenate([self._compiled_commands, np.zeros((1, nv))])}
         return {"v_command": np.array([*self._commands, np.zeros(nv)]).reshape(-1, nv)}
 
     def __repr__(self) -> str:
         return f"ActuatedPlant(integrator={self.integrator!r})"
 
 
+# layout of ActuatedPlant.saturation, the table of actuate_into: [max wheel speed, wheel acceleration,
+# number of wheels w, platform speed limits (3), speed limits (nv), time constants (nv),
+# acceleration limits (nv), lower (nv − 3), upper (nv − 3), wheel matrix (w, 3)]; ∞ where unlimited
+_MAX_WHEEL_SPEED, _WHEEL_ACCELERATION, _WHEELS, _PLATFORM_SPEED, _MAX_SPEED = 0, 1, 2, 3, 6
+
+
 @compiled
-def _actuate(
+def actuate_into(
     q: npt.NDArray[np.float64],
     v: npt.NDArray[np.float64],
     previous: npt.NDArray[np.float64],
-    max_speed: npt.NDArray[np.float64],
-    wheel_matrix: npt.NDArray[np.float64],
-    max_wheel_speed: float,
-    platform_speed: npt.NDArray[np.float64],
-    time_constant: npt.NDArray[np.float64],
-    acceleration: npt.NDArray[np.float64],
-    wheel_acceleration: float,
+    limits: npt.NDArray[np.float64],
     idx_q: npt.NDArray[np.int64],
-    lower: npt.NDArray[np.float64],
-    upper: npt.NDArray[np.float64],
     period: float,
-    stopped: npt.NDArray[np.bool_],
+    stopped: npt.NDArray[np.float64],
 ) -> None:
-    """Steps 1–4 of :class:`ActuatedPlant` on v (nv,) in place; ``stopped`` (nv − 3,) marks the
-    joints whose step was clipped to a position limit. Components untouched where nothing
-    saturates (no arithmetic on them)."""
+    """Steps 1–4 of :class:`ActuatedPlant` on the command v (nv,) in place, at q (nq,) after the
+    applied velocity ``previous`` (nv,), with the robot's ``limits`` (:attr:`ActuatedPlant.saturation`)
+    and its joints' indices into q ``idx_q`` (nv − 3,); ``stopped`` (nv − 3,), zeros on entry, is set
+    to 1.0 for the joints whose step was clipped to a position limit. Components untouched where
+    nothing saturates (no arithmetic on them)."""
     nv = v.shape[0]
+    max_wheel_speed, wheel_acceleration = limits[_MAX_WHEEL_SPEED], limits[_WHEEL_ACCELERATION]
+    platform_speed = limits[_PLATFORM_SPEED:_MAX_SPEED]
+    max_speed = limits[_MAX_SPEED : _MAX_SPEED + nv]
+    time_constant = limits[_MAX_SPEED + nv : _MAX_SPEED + 2 * nv]
+    acceleration = limits[_MAX_SPEED + 2 * nv : _MAX_SPEED + 3 * nv]
+    lower = limits[_MAX_SPEED + 3 * nv : _MAX_SPEED + 4 * nv - 3]
+    upper = limits[_MAX_SPEED + 4 * nv - 3 : _MAX_SPEED + 5 * nv - 6]
+    wheels = int(limits[_WHEELS])
+    wheel_matrix = limits[_MAX_SPEED + 5 * nv - 6 : _MAX_SPEED + 5 * nv - 6 + 3 * wheels].reshape(wheels, 3)
     # 1. speed saturation: joints clipped, the twist scaled
     for i in range(3, nv):
         if v[i] > max_speed[i]:
@@ -192,7 +211,25 @@ def _actuate(
         position = q[idx_q[j]]
         if v[i] > 0.0 and position + v[i] * period > upper[j]:
             v[i] = max(0.0, (upper[j] - position) / period)
-            stopped[j] = v[i] > 0.0
+            stopped[j] = 1.0 if v[i] > 0.0 else 0.0
         elif v[i] < 0.0 and position + v[i] * period < lower[j]:
             v[i] = min(0.0, (lower[j] - position) / period)
-            stopped[j] = v[i] < 0.0
+            stopped[j] = 1.0 if v[i] < 0.0 else 0.0
+
+
+@compiled
+def stop_at_limits(
+    q_next: npt.NDArray[np.float64],
+    v: npt.NDArray[np.float64],
+    limits: npt.NDArray[np.float64],
+    idx_q: npt.NDArray[np.int64],
+    stopped: npt.NDArray[np.float64],
+) -> None:
+    """Step 4's end: each joint ``stopped`` by :func:`actuate_into` ends exactly on its limit in
+    q_next (nq,) (no round-off past it), the upper one if it moved up (v > 0), else the lower."""
+    nv = v.shape[0]
+    lower = limits[_MAX_SPEED + 3 * nv : _MAX_SPEED + 4 * nv - 3]
+    upper = limits[_MAX_SPEED + 4 * nv - 3 : _MAX_SPEED + 5 * nv - 6]
+    for j in range(idx_q.shape[0]):
+        if stopped[j] != 0.0:
+            q_next[idx_q[j]] = upper[j] if v[3 + j] > 0.0 else lower[j]
