@@ -30,11 +30,13 @@ Function = TypeVar("Function", bound=Callable[..., Any])
 def compiled(function: Function) -> Function:
     """``function`` compiled by numba in nopython mode on its first call (its signature kept for
     mypy), cached on disk when some cache directory is writable (else compiled once per process);
-    division by zero gives inf/NaN as in numpy rather than raising."""
+    division by zero gives inf/NaN as in numpy rather than raising. Called from another kernel it
+    is inlined there (numba's ``inline="always"``): a compiled call passes every array as a
+    reference-counted view, which costs more than the small formulas these kernels compute."""
     try:
-        kernel = numba.njit(cache=True, error_model="numpy", nogil=True)(function)
+        kernel = numba.njit(cache=True, error_model="numpy", nogil=True, inline="always")(function)
     except RuntimeError:  # numba found no writable cache directory
-        kernel = numba.njit(error_model="numpy", nogil=True)(function)
+        kernel = numba.njit(error_model="numpy", nogil=True, inline="always")(function)
     return cast("Function", kernel)
 
 

@@ -22,6 +22,7 @@ Eq. (11) is certified from the Cholesky factor (:func:`dualmm.solvers._kernels.c
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Callable
 from typing import Any
 
@@ -208,6 +209,22 @@ def _actuated_step(
     return code, detail, value
 
 
+_TABLES: weakref.WeakKeyDictionary[Robot, tuple[ToolKinematics, npt.NDArray[np.int64]]] = (
+    weakref.WeakKeyDictionary()
+)
+
+
+def _robot_tables(robot: Robot) -> tuple[ToolKinematics, npt.NDArray[np.int64]]:
+    """A robot's tool kinematics and the kernels' integers (the joint table of
+    :func:`~dualmm.plants.ideal.integrate_into`, the [cos, sin] pair starts), built on its first run."""
+    tables = _TABLES.get(robot)
+    if tables is None:
+        integers = np.concatenate([joint_table(robot).ravel(), robot.unit_pairs])
+        integers.setflags(write=False)
+        tables = _TABLES[robot] = (ToolKinematics(robot), integers)
+    return tables
+
+
 class FusedStep:
     """The compiled step of one run: ``pinocchio.computeJointJacobians``, then :func:`_step` (the
     ideal plant) or :func:`_actuated_step` (``actuated`` given).
@@ -247,7 +264,7 @@ class FusedStep:
         model, data = robot.model, robot.data
         nv = model.nv
         self.model, self.data, self.Q = model, data, Q
-        tools = ToolKinematics(robot)
+        tools, integers = _robot_tables(robot)
         (t1, R1), (t2, R2) = tools.parent_placements
         scalars = [period, threshold, convention_code(angles), weights_inverse is not None, euler]
         floats = np.concatenate(
@@ -262,7 +279,6 @@ class FusedStep:
                 np.zeros(0) if actuated is None else actuated[0],
             ]
         )
-        integers = np.concatenate([joint_table(robot).ravel(), robot.unit_pairs])
         # data.J and the joint placements are views: Pinocchio keeps these buffers in place, so
         # they follow every update
         kinematics = (data.J, t1, R1, t2, R2, floats, integers)

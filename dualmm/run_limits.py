@@ -16,6 +16,7 @@ from ._checks import positive_finite
 from .errors import InvalidParameterError
 
 __all__ = [
+    "ALWAYS_FITS",
     "MAX_DELAY_STEPS",
     "MAX_LOCAL_WORKERS",
     "MAX_NOISE_STD",
@@ -30,6 +31,11 @@ __all__ = [
     "run_bytes",
     "run_rows",
 ]
+
+ALWAYS_FITS = 16e6
+"""Bytes below which :func:`check_memory` does not read the system's memory figures: that much
+fits wherever the interpreter and its libraries (over 100 MB) were loaded, and reading the figures
+(``/proc/meminfo``, the cgroup's files) costs more than a short run itself."""
 
 MIN_PERIOD = 1e-6
 """Shortest control period T0 [s] (1 MHz). Below it W/T0 and the speeds of Eq. (10) leave the
@@ -115,11 +121,14 @@ def available_memory() -> float | None:
 
 
 def check_memory(needed: float, what: str, advice: str) -> None:
-    """Refuse ``what`` if ``needed`` bytes exceed the memory available.
+    """Refuse ``what`` if ``needed`` bytes exceed the memory available (not read for a need of at
+    most :data:`ALWAYS_FITS`).
 
     Raises:
         InvalidParameterError: the message gives both amounts and ``advice`` (what to change).
     """
+    if needed <= ALWAYS_FITS:  # False for NaN
+        return
     available = available_memory()
     if not math.isfinite(needed) or (available is not None and needed > available):
         have = "an unknown amount" if available is None else _size(available)
