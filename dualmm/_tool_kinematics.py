@@ -17,14 +17,27 @@ elsewhere. :class:`~dualmm.configuration.Configuration` and the compiled closed-
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
 from ._compile import compiled
 from .robot import UNIT_COMPLEX_TOLERANCE, Robot, configuration_error
+from .tasks._formation_kernels import task_into, verdict
 
-__all__ = ["ToolKinematics", "tool_point_jacobian_into"]
+__all__ = [
+    "FORMATION_BAD_CONFIGURATION",
+    "FORMATION_NOT_FINITE",
+    "FORMATION_OK",
+    "FORMATION_SINGULAR",
+    "ToolKinematics",
+    "tool_point_jacobian_into",
+]
+
+FORMATION_OK, FORMATION_BAD_CONFIGURATION, FORMATION_SINGULAR, FORMATION_NOT_FINITE = 0, 1, 2, 3
+"""Outcomes of :meth:`ToolKinematics.formation`."""
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -95,6 +108,51 @@ def _configuration_kinematics(
     return 0, 0
 
 
+@compiled
+def _formation_kinematics(
+    q: FloatArray,
+    unit_pairs: npt.NDArray[np.int64],
+    J_world: FloatArray,
+    t1: FloatArray,
+    R1: FloatArray,
+    t2: FloatArray,
+    R2: FloatArray,
+    constants: FloatArray,
+    convention: int,
+    work: FloatArray,
+    h: FloatArray,
+    J: FloatArray,
+) -> tuple[int, int, float]:
+    """The check of q, the tools' points and translational Jacobians (as :func:`_configuration_kinematics`)
+    and the formation h (6,), J (6, nv) of :func:`dualmm.tasks._formation_kernels.task_into` into
+    ``h``, ``J``: (outcome, code, value) — FORMATION_OK; FORMATION_BAD_CONFIGURATION with the code and
+    index of :func:`dualmm.robot.configuration_error`; FORMATION_SINGULAR with the formation's
+    (code, value) of ``verdict``; FORMATION_NOT_FINITE (h or J overflowed float64)."""
+    code, index = configuration_error(q, unit_pairs, UNIT_COMPLEX_TOLERANCE)
+    if code != 0:
+        return FORMATION_BAD_CONFIGURATION, code, float(index)
+    nv = J_world.shape[1]
+    offsets = constants[0:6].reshape(2, 3)
+    support = constants[24 : 24 + 2 * nv].reshape(2, nv)
+    points = work[0:6].reshape(2, 3)
+    state, grad = work[6:12], work[12:21].reshape(3, 3)
+    J_linear = work[21 : 21 + 6 * nv].reshape(2, 3, nv)
+    tool_point_jacobian_into(J_world, t1, R1, offsets[0], support[0], points[0], J_linear[0])
+    tool_point_jacobian_into(J_world, t2, R2, offsets[1], support[1], points[1], J_linear[1])
+    state[0], state[1], state[2], state[3], state[4], state[5] = 0.0, np.inf, 0.0, np.inf, 0.0, np.inf
+    task_into(points[0], points[1], J_linear[0], J_linear[1], convention, state, grad, h, J)
+    code, value = verdict(state)
+    if code != 0:
+        return FORMATION_SINGULAR, code, value
+    for i in range(6):
+        if not math.isfinite(h[i]):
+            return FORMATION_NOT_FINITE, 0, 0.0
+        for j in range(nv):
+            if not math.isfinite(J[i, j]):
+                return FORMATION_NOT_FINITE, 0, 0.0
+    return FORMATION_OK, 0, 0.0
+
+
 class ToolKinematics:
     """A robot's tool geometry for the compiled passes: each tool's parent joint, its placement in
     that joint (offset, rotation) and its support (the velocity components that move it), and the
@@ -132,6 +190,7 @@ class ToolKinematics:
         self._constants = np.concatenate([self.offsets.ravel(), rotations.ravel(), supports.ravel()])
         (self._t1, self._R1), (self._t2, self._R2) = self.parent_placements
         self._J_world = data.J  # a view: Pinocchio keeps the buffer in place
+        self._formation_work = np.empty(21 + 6 * model.nv)  # workspace of _formation_kinematics
 
     def compute(
         self, q: FloatArray, p_tools: FloatArray, R_tools: FloatArray, J_tools: FloatArray
@@ -152,4 +211,29 @@ class ToolKinematics:
             p_tools,
             R_tools,
             J_tools,
+        )
+
+    def formation(
+        self, q: FloatArray, convention: int, h: FloatArray, J: FloatArray
+    ) -> tuple[int, int, float]:
+        """``pinocchio.computeJointJacobians`` at the float64 (nq,) q, then, in one compiled pass, the
+        check of q, the tools' points and Jacobians and the formation h (6,), J (6, nv) of angle
+        convention ``convention`` (a code of :func:`dualmm.tasks._formation_kernels.convention_code`)
+        into ``h``, ``J``: the (outcome, code, value) of :func:`_formation_kinematics`. The same
+        arithmetic as a :class:`~dualmm.configuration.Configuration` read by
+        :meth:`dualmm.tasks.FormationTask.compute`, without the Configuration."""
+        pin.computeJointJacobians(self._model, self._data, q)
+        return _formation_kinematics(
+            q,
+            self._unit_pairs,
+            self._J_world,
+            self._t1,
+            self._R1,
+            self._t2,
+            self._R2,
+            self._constants,
+            convention,
+            self._formation_work,
+            h,
+            J,
         )

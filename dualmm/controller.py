@@ -21,6 +21,8 @@ from .limits.velocity_bounds import VelocityBounds
 from .refinement import DEFAULT_REFINE_TOLERANCE, Prediction, Refinement
 from .run_limits import check_period
 from .solvers import Solver, VelocityProblem, VelocitySolution, make_solver
+from .solvers._kernels import certified_minimum_norm
+from .solvers.base import gram_overflow_error, singular_task_error, velocity_overflow_error
 from .tasks.formation_task import FORMATION_ANGLE_ROWS
 
 if TYPE_CHECKING:
@@ -145,6 +147,7 @@ class NumericalMethodsController:
             solver_options.setdefault("residual_damping", QP_RESIDUAL_DAMPING_PER_SECOND * self.period)
         self.solver = make_solver(solver, **solver_options)
         self._gains_over_period: dict[int, npt.NDArray[np.float64]] = {}  # W / T0 [1/s] by task dim
+        self._command_plans: dict[tuple[int, int], _CommandPlan] = {}  # by J's shape, see _command_plan
 
     @property
     def uses_limits(self) -> bool:
@@ -260,7 +263,64 @@ class NumericalMethodsController:
         Raises:
             As :meth:`build` and :meth:`solve`.
         """
+        if (  # the common case: Eq. (10) and a declared minimum-norm right inverse in one compiled call
+            bounds is None
+            and secondary is None
+            and angle_rows is FORMATION_ANGLE_ROWS
+            and h.__class__ is J.__class__ is hd_now.__class__ is hd_next.__class__ is np.ndarray
+            and h.dtype == J.dtype == hd_now.dtype == hd_next.dtype == np.float64  # type: ignore[union-attr]
+            and J.ndim == 2  # type: ignore[union-attr]
+            and h.shape == hd_now.shape == hd_next.shape == J.shape[:1]  # type: ignore[union-attr]
+        ):
+            plan = self._command_plans.get(J.shape)  # type: ignore[union-attr]
+            if plan is None or plan[0] is not self.solver:
+                plan = self._command_plan(J.shape)  # type: ignore[union-attr]
+            if plan[1] is not None:
+                return self._minimum_norm_command(h, J, hd_now, hd_next, plan[1], plan[2])  # type: ignore[arg-type]
         return self.solver.velocity(self.build(h, J, hd_now, hd_next, bounds, secondary, angle_rows))
+
+    def _command_plan(self, shape: tuple[int, int]) -> _CommandPlan:
+        """The plan of :meth:`command`'s compiled case for a task of J's ``shape`` (m, nv): the solver,
+        the kernel's constants [T0, threshold, weighted, W/T0 (m), diagonal of M⁻¹ (nv)] and its
+        workspace; constants None when the case does not apply (a solver without a minimum-norm
+        right inverse, a task of ≤ 5 rows, weights of another nv: :meth:`build` then decides)."""
+        m, nv = shape
+        right_inverse = self.solver.minimum_norm_weights()
+        constants = None
+        if right_inverse is not None and m > 5:
+            inverse, threshold = right_inverse
+            if inverse is None or inverse.shape[0] == nv:
+                rates = self._rates(m)
+                weights = np.zeros(0) if inverse is None else inverse
+                constants = np.concatenate([[self.period, threshold, inverse is not None], rates, weights])
+        plan = self._command_plans[shape] = (self.solver, constants, np.empty(2 * m * m + 2 * m))
+        return plan
+
+    def _minimum_norm_command(
+        self,
+        h: npt.NDArray[np.float64],
+        J: npt.NDArray[np.float64],
+        hd_now: npt.NDArray[np.float64],
+        hd_next: npt.NDArray[np.float64],
+        constants: npt.NDArray[np.float64],
+        work: npt.NDArray[np.float64],
+    ) -> npt.NDArray[np.float64]:
+        """v of :meth:`command` by :func:`_minimum_norm_command_kernel`: the same v, bit for bit, and
+        the same errors as ``solver.velocity(build(...))``."""
+        v = np.empty(J.shape[1])
+        try:
+            code, sigma_min = _minimum_norm_command_kernel(h, J, hd_now, hd_next, constants, work, v)
+        except np.linalg.LinAlgError as exc:  # LAPACK refuses a Gram matrix with inf entries
+            raise gram_overflow_error() from exc
+        if code == _COMMAND_OK:
+            return v
+        if code <= _COMMAND_BAD_B:
+            b = work[: h.shape[0]]
+            name, value = (("h", h), ("hd_now", hd_now), ("hd_next", hd_next), ("J", J), ("b", b))[code - 1]
+            raise not_finite(name, value.copy())
+        if code == _COMMAND_SINGULAR:
+            raise singular_task_error(sigma_min, float(constants[1]), self.solver.name)
+        raise velocity_overflow_error()
 
     def step(
         self,
@@ -371,6 +431,56 @@ def _checked_task_velocity(
                 return code
     _task_velocity_kernel(h, hd_now, hd_next, angle_rows, period, gains_over_period, b)
     return 0
+
+
+# codes of _minimum_norm_command_kernel (1–3: h, hd(k), hd(k+1) not finite)
+_COMMAND_OK, _COMMAND_BAD_J, _COMMAND_BAD_B, _COMMAND_SINGULAR, _COMMAND_NOT_FINITE = 0, 4, 5, 6, 7
+
+_CommandPlan = tuple[Solver, "npt.NDArray[np.float64] | None", "npt.NDArray[np.float64]"]
+"""(solver, constants or None, workspace) of :meth:`NumericalMethodsController._command_plan`."""
+
+
+@compiled
+def _minimum_norm_command_kernel(
+    h: npt.NDArray[np.float64],
+    J: npt.NDArray[np.float64],
+    hd_now: npt.NDArray[np.float64],
+    hd_next: npt.NDArray[np.float64],
+    constants: npt.NDArray[np.float64],
+    work: npt.NDArray[np.float64],
+    v: npt.NDArray[np.float64],
+) -> tuple[int, float]:
+    """b of Eq. (10) on the formation's angle rows (:func:`_checked_task_velocity`), then
+    v = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹b into ``v`` (:func:`dualmm.solvers._kernels.certified_minimum_norm`):
+    (code, σ_min) — 0 (σ_min NaN when the Cholesky factor certified it); 1, 2, 3: h, hd(k), hd(k+1)
+    not finite; 4: J not finite; 5: b not finite (overflow); 6: σ_min < threshold or J M⁻¹Jᵀ not
+    numerically positive definite; 7: v not finite. ``constants``: [T0, threshold, weighted,
+    W/T0 (m), diagonal of M⁻¹ (nv, when weighted)]; ``work``: (2m² + 2m,), b in its first m."""
+    m, nv = J.shape
+    period, threshold, weighted = constants[0], constants[1], constants[2] != 0.0
+    rates, weights_inverse = constants[3 : 3 + m], constants[3 + m :]
+    b, y = work[0:m], work[m : 2 * m]
+    culprit = _checked_task_velocity(h, hd_now, hd_next, _FORMATION_ROWS, period, rates, b)
+    if culprit:
+        return culprit, math.nan
+    for i in range(m):
+        for j in range(nv):
+            if not math.isfinite(J[i, j]):
+                return _COMMAND_BAD_J, math.nan
+    for i in range(m):
+        if not math.isfinite(b[i]):
+            return _COMMAND_BAD_B, math.nan
+    G = work[2 * m : 2 * m + m * m].reshape(m, m)
+    L = work[2 * m + m * m : 2 * m + 2 * m * m].reshape(m, m)
+    solved, sigma_min = certified_minimum_norm(
+        J, b, weights_inverse, weighted, weights_inverse, False, threshold, G, L, y, v
+    )  # no secondary
+    if not solved:
+        return _COMMAND_SINGULAR, sigma_min
+    for i in range(nv):
+        if not math.isfinite(v[i]):
+            return _COMMAND_NOT_FINITE, sigma_min
+    return _COMMAND_OK, sigma_min
 
 
 def _vector(name: str, value: Any, m: int | None = None) -> npt.NDArray[np.float64]:

@@ -17,8 +17,13 @@ import numpy.typing as npt
 
 from ._checks import as_array
 from ._compile import all_finite
+from ._tool_kinematics import (
+    FORMATION_BAD_CONFIGURATION,
+    FORMATION_NOT_FINITE,
+    FORMATION_SINGULAR,
+    ToolKinematics,
+)
 from .angles import angle_rows_array, wrapped_difference
-from .configuration import Configuration
 from .errors import InvalidArrayError
 from .robot import Robot
 from .tasks import _formation_kernels as kernels
@@ -193,20 +198,28 @@ def _finite_output(array: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     """``array`` itself if finite.
 
     Raises:
-        InvalidArrayError: the result overflowed float64 (finite tool positions or Jacobians beyond
-            about 1e150 make d = ‖r‖, c = (p1 + p2)/2 or J infinite).
+        InvalidArrayError: the result overflowed float64 (see :func:`_overflow_error`).
     """
     if not all_finite(array.reshape(-1)):
-        raise InvalidArrayError(
-            "the formation overflows float64: tool positions or Jacobians too large "
-            "(beyond about 1e150); check the configuration"
-        )
+        raise _overflow_error()
     return array
 
 
+def _overflow_error() -> InvalidArrayError:
+    """The error of a formation that overflows float64: finite tool positions or Jacobians beyond
+    about 1e150 make d = ‖r‖, c = (p1 + p2)/2 or J infinite."""
+    return InvalidArrayError(
+        "the formation overflows float64: tool positions or Jacobians too large "
+        "(beyond about 1e150); check the configuration"
+    )
+
+
 class Formation:
-    """Formation coordinates h(q) and the task Jacobian J(q) of a :class:`~dualmm.robot.Robot`:
-    :class:`~dualmm.tasks.FormationTask` on a checked :class:`~dualmm.configuration.Configuration`.
+    """Formation coordinates h(q) and the task Jacobian J(q) of a :class:`~dualmm.robot.Robot`: the
+    values of :class:`~dualmm.tasks.FormationTask` on a checked
+    :class:`~dualmm.configuration.Configuration` (the same arithmetic, bit for bit), computed per
+    call in one compiled pass after ``pinocchio.computeJointJacobians``
+    (:meth:`dualmm._tool_kinematics.ToolKinematics.formation`).
 
     Args:
         robot: the robot; its two tool frames are the ends of the carried object.
@@ -220,6 +233,9 @@ class Formation:
         self.robot = robot
         self.task_model = FormationTask(robot, angles)
         self.angles = self.task_model.angles
+        self._tools = ToolKinematics(robot)
+        self._convention = kernels.convention_code(self.angles)
+        self._shapes = ((robot.nq,), (6, robot.nv))
 
     def coordinates(self, q: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """h (6,) = [c_x, c_y, c_z [m], d [m], θ, φ [rad]] at configuration q (nq,)."""
@@ -233,8 +249,18 @@ class Formation:
             InvalidArrayError: bad q, or h or J overflowing float64 (a platform position beyond
                 about 1e150 m). SingularFormationError: d → 0 or a singular direction.
         """
-        h, J = self.task_model.compute(Configuration(self.robot, q))
-        return _finite_output(h), _finite_output(J)
+        q_shape, J_shape = self._shapes
+        if not (q.__class__ is np.ndarray and q.dtype == np.float64 and q.shape == q_shape):  # type: ignore[union-attr]
+            q = self.robot.check_configuration(q)  # converts, or raises naming the culprit
+        h, J = np.empty(6), np.empty(J_shape)
+        outcome, code, value = self._tools.formation(q, self._convention, h, J)  # type: ignore[arg-type]
+        if outcome == FORMATION_BAD_CONFIGURATION:
+            self.robot.check_configuration(q)  # raises, naming the entry
+        elif outcome == FORMATION_SINGULAR:
+            kernels.raise_if_singular(code, value, self.angles)
+        elif outcome == FORMATION_NOT_FINITE:
+            raise _overflow_error()
+        return h, J
 
     def __repr__(self) -> str:
         return f"Formation(robot={self.robot.name!r}, angles={self.angles!r})"

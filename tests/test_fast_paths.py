@@ -3,6 +3,7 @@ as one, the certified minimum-norm velocity, the compiled integration, and the q
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,7 @@ import pytest
 
 from dualmm.configuration import Configuration
 from dualmm.controller import NumericalMethodsController
-from dualmm.errors import InvalidArrayError, SingularTaskError
+from dualmm.errors import InvalidArrayError, SingularFormationError, SingularTaskError
 from dualmm.formation import Formation
 from dualmm.limits import (
     JointPositionLimit,
@@ -24,6 +25,7 @@ from dualmm.limits import (
 from dualmm.plants import IdealPlant
 from dualmm.simulation import simulate
 from dualmm.solvers import MinNormSolver, VelocityProblem, WeightedSolver
+from dualmm.tasks import FormationTask
 from dualmm.trajectories import circle, line
 
 REFERENCE = Path(__file__).parent / "data" / "qp_reference_runs.npz"
@@ -140,3 +142,85 @@ def test_qp_runs_are_those_of_before_the_speed_work(speed_limited_robot, run):
     assert result.status == "completed"
     np.testing.assert_allclose(result.q, reference[f"{run}_q"], rtol=0, atol=1e-12)
     np.testing.assert_allclose(result.v, reference[f"{run}_v"], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["youbot", "youbot5", "pr2"])
+@pytest.mark.parametrize("angles", ["spherical", "paper"])
+def test_formation_task_is_the_configurations_formation_task_bit_for_bit(name, angles):
+    from dualmm.example_robots import load_example_robot
+    from dualmm.robot import YOUBOT5_URDF, load_robot
+
+    robot = {"youbot": load_robot, "youbot5": lambda: load_robot(YOUBOT5_URDF)}.get(
+        name, lambda: load_example_robot("pr2")
+    )()
+    formation, task = Formation(robot, angles), FormationTask(robot, angles)
+    rng = np.random.default_rng(8)
+    compared = 0
+    for _ in range(100):
+        q = robot.random_configuration(rng)
+        try:
+            expected = task.compute(Configuration(robot, q))
+        except SingularFormationError as error:
+            with pytest.raises(SingularFormationError, match=str(error).split(":")[0]):
+                formation.task(q)
+            continue
+        h, J = formation.task(q)
+        np.testing.assert_array_equal(h, expected[0])
+        np.testing.assert_array_equal(J, expected[1])
+        compared += 1
+    assert compared >= 50
+
+
+def test_formation_task_refuses_what_a_configuration_refuses(robot):
+    formation = Formation(robot)
+    for position, value, message in ((3, np.nan, "q must be finite"), (2, 0.5, "unit [cos, sin] pair")):
+        q = robot.home.copy()
+        q[position] = value
+        with pytest.raises(InvalidArrayError) as from_configuration:
+            Configuration(robot, q)
+        assert message in str(from_configuration.value)
+        with pytest.raises(InvalidArrayError, match=re.escape(str(from_configuration.value))):
+            formation.task(q)
+    with pytest.raises(InvalidArrayError, match="shape"):
+        formation.task(robot.home[:-1])
+    np.testing.assert_array_equal(formation.task(robot.home.tolist())[1], formation.task(robot.home)[1])
+
+
+def test_formation_task_far_out_refuses_as_the_configurations_task_does(robot):
+    q = robot.home.copy()
+    q[0] = 1e308  # the tools' positions round to one point: d = 0
+    with pytest.raises(SingularFormationError) as slow:
+        FormationTask(robot).compute(Configuration(robot, q))
+    with pytest.raises(SingularFormationError, match=re.escape(str(slow.value))):
+        Formation(robot).task(q)
+
+
+def test_weighted_command_is_solve_of_build_bit_for_bit_near_singular_jacobians():
+    rng = np.random.default_rng(9)
+    weights = rng.uniform(0.5, 4.0, 11)
+    for solver, options in (("min_norm", {}), ("weighted", {"weights": weights})):
+        controller = NumericalMethodsController(0.05, 0.9, solver=solver, **options)
+        for k in range(200):
+            J = rng.normal(size=(6, 11))
+            if k % 5 == 0:  # σ_min near the threshold: the certificate fails, σ_min is computed
+                J[5] = J[4] + rng.choice([1e-9, 1e-6, 1e-5]) * rng.normal(size=11)
+            h, hd_now, hd_next = rng.normal(size=(3, 6))
+            try:
+                expected = controller.solve(controller.build(h, J, hd_now, hd_next)).v
+            except SingularTaskError as error:
+                with pytest.raises(SingularTaskError, match=str(error).split(":")[0]):
+                    controller.command(h, J, hd_now, hd_next)
+                continue
+            np.testing.assert_array_equal(controller.command(h, J, hd_now, hd_next), expected)
+    with pytest.raises(InvalidArrayError, match="weights has 11 entries but J has nv=10"):
+        controller.command(h, J[:, :10], hd_now, hd_next)
+
+
+def test_command_refuses_an_overflowing_task_velocity_as_build_does():
+    controller = NumericalMethodsController(0.05, 0.9)
+    h, J = np.zeros(6), np.eye(6, 11)
+    hd_next = np.full(6, 1.7e308)
+    with pytest.raises(InvalidArrayError) as slow:
+        controller.solver.velocity(controller.build(-h - 1.7e308, J, h, hd_next))
+    with pytest.raises(InvalidArrayError, match=str(slow.value).split(";")[0]):
+        controller.command(-h - 1.7e308, J, h, hd_next)

@@ -118,10 +118,10 @@ def smallest_singular_value(G: npt.NDArray[np.float64]) -> float:
     try:
         return kernels.smallest_singular_value(G=G)
     except np.linalg.LinAlgError as exc:  # LAPACK refuses a G with inf entries
-        raise _overflow_error() from exc
+        raise gram_overflow_error() from exc
 
 
-def _overflow_error() -> InvalidArrayError:
+def gram_overflow_error() -> InvalidArrayError:
     return InvalidArrayError(
         "the Gram matrix J M⁻¹Jᵀ of the task Jacobian overflows float64 (entries of J beyond about "
         "1e154): rescale the task or check J"
@@ -136,11 +136,16 @@ def _finite(v: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
             solve overflowed float64).
     """
     if not all_finite(v):
-        raise InvalidArrayError(
-            "the velocity is not finite: J or b is too large (or J too close to singular) for float64 "
-            "arithmetic; rescale the task or check J and b"
-        )
+        raise velocity_overflow_error()
     return v
+
+
+def velocity_overflow_error() -> InvalidArrayError:
+    """The error for a solve whose v is not finite (see :func:`_finite`)."""
+    return InvalidArrayError(
+        "the velocity is not finite: J or b is too large (or J too close to singular) for float64 "
+        "arithmetic; rescale the task or check J and b"
+    )
 
 
 def minimum_norm(
@@ -162,7 +167,7 @@ def minimum_norm(
             secondary=problem.secondary,
         )
     except np.linalg.LinAlgError as exc:  # LAPACK refuses a G with inf entries
-        raise _overflow_error() from exc
+        raise gram_overflow_error() from exc
     return (None if v is None else _finite(v)), sigma_min
 
 
@@ -186,7 +191,7 @@ def certified_velocity(
             secondary=problem.secondary,
         )
     except np.linalg.LinAlgError as exc:  # LAPACK refuses a G with inf entries
-        raise _overflow_error() from exc
+        raise gram_overflow_error() from exc
     if v is None:
         _, sigma_min = minimum_norm(problem, inverse, threshold)
         raise singular_task_error(sigma_min, threshold, solver)
