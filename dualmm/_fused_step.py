@@ -21,10 +21,11 @@ Eq. (11) is certified from the Cholesky factor (:func:`dualmm.solvers._kernels.c
 
 from __future__ import annotations
 
+import functools
 import math
 import weakref
 from collections.abc import Callable
-from typing import Any
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -47,6 +48,8 @@ __all__ = [
     "SINGULAR_FORMATION",
     "SINGULAR_JACOBIAN",
     "FusedStep",
+    "Series",
+    "run_series",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -56,11 +59,54 @@ OK, SINGULAR_FORMATION, SINGULAR_JACOBIAN, NOT_FINITE_COMMAND, NOT_FINITE_STATE 
 _ANGLE_ROWS = np.array([4, 5], dtype=np.int64)  # the formation's θ, φ
 
 
-# layout of the kernels' floats: [T0, threshold, convention, weighted, euler, 6 tool offsets,
-# 18 tool rotations, 6 rates W/T0, 2 nv support flags, nv diagonal of M⁻¹ (read when weighted),
-# the workspace (_work_size(nv)), then, for the actuated plant, ActuatedPlant.saturation]; the
-# kernels' integers: [the (3, nv − 3) joint table of integrate_into, the [cos, sin] pair starts]
-_PERIOD, _THRESHOLD, _CONVENTION, _WEIGHTED, _EULER, _OFFSETS = 0, 1, 2, 3, 4, 5
+class Series(NamedTuple):
+    """A run's series, consecutive blocks of one float64 buffer (:func:`run_series`): the compiled
+    step takes the buffer whole, one array argument instead of five."""
+
+    buffer: FloatArray
+    Q: FloatArray  # (K, nq) states
+    V: FloatArray  # (K, nv) applied velocities, 0 until a step applies one
+    H: FloatArray  # (K, dim) task values
+    HD: FloatArray  # (K + 1, dim) desired task values: hd(k) and hd(k + 1)
+    P: FloatArray  # (K, 7) the tools' relative pose T1⁻¹T2
+
+
+def run_series(rows: int, nq: int, nv: int, dim: int) -> Series:
+    """The series of a run of ``rows`` states, allocated at once (V zeroed, the rest unset)."""
+    shapes = ((rows, nq), (rows, nv), (rows, dim), (rows + 1, dim), (rows, 7))
+    buffer = np.empty(sum(r * c for r, c in shapes))
+    views, start = [], 0
+    for r, c in shapes:
+        views.append(buffer[start : start + r * c].reshape(r, c))
+        start += r * c
+    views[1][:] = 0.0
+    return Series(buffer, *views)
+
+
+@compiled
+def _series_views(
+    series: FloatArray, rows: int, nq: int, nv: int
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """(Q, V, H, HD, P) of a formation run's series buffer (:func:`run_series`, dim 6)."""
+    a = rows * nq
+    b = a + rows * nv
+    c = b + rows * 6
+    d = c + (rows + 1) * 6
+    return (
+        series[:a].reshape(rows, nq),
+        series[a:b].reshape(rows, nv),
+        series[b:c].reshape(rows, 6),
+        series[c:d].reshape(rows + 1, 6),
+        series[d : d + rows * 7].reshape(rows, 7),
+    )
+
+
+# layout of the kernels' floats: [T0, threshold, convention, weighted, euler, rows K, nq, 6 tool
+# offsets, 18 tool rotations, 6 rates W/T0, 2 nv support flags, nv diagonal of M⁻¹ (read when
+# weighted), the workspace (_work_size(nv)), the current state q(k) (nq; Pinocchio's input), then,
+# for the actuated plant, ActuatedPlant.saturation]; the kernels' integers: [the (3, nv − 3) joint
+# table of integrate_into, the [cos, sin] pair starts]
+_PERIOD, _THRESHOLD, _CONVENTION, _WEIGHTED, _EULER, _ROWS, _NQ, _OFFSETS = range(8)
 _ROTATIONS = _OFFSETS + 6
 _RATES = _ROTATIONS + 18
 _SUPPORT = _RATES + 6
@@ -71,6 +117,12 @@ def _work_size(nv: int) -> int:
     """Floats of the workspace: tool points, tool and task Jacobians, Cholesky, formation state, b,
     tool rotations; v(−1) = 0 and the stop flags of the actuated plant."""
     return 6 + 12 * nv + 117 + nv + (nv - 3)
+
+
+@compiled
+def _state_start(nv: int) -> int:
+    """Where the current state q(k) starts in the kernels' floats."""
+    return _SUPPORT + 3 * nv + _work_size(nv)
 
 
 @compiled
@@ -144,12 +196,7 @@ def _control(
 
 @compiled
 def _step(
-    k: int,
-    Q: FloatArray,
-    V: FloatArray,
-    H: FloatArray,
-    HD: FloatArray,
-    P: FloatArray,
+    series: FloatArray,
     J_world: FloatArray,
     t1: FloatArray,
     R1: FloatArray,
@@ -157,26 +204,26 @@ def _step(
     R2: FloatArray,
     floats: FloatArray,
     integers: npt.NDArray[np.int64],
+    k: int,
 ) -> tuple[int, int, float]:
-    """Step k with the ideal plant: :func:`_control`, then, unless k is the last row,
-    Q[k + 1] = Q[k] ⊕ T0 v(k). Returns :func:`_control`'s (code, detail, value)."""
+    """Step k with the ideal plant on the run's ``series`` (:func:`run_series`): :func:`_control`,
+    then, unless k is the last row, Q[k + 1] = Q[k] ⊕ T0 v(k), also the current state of the
+    floats. Returns :func:`_control`'s (code, detail, value)."""
+    nv = J_world.shape[1]
+    Q, V, H, HD, P = _series_views(series, int(floats[_ROWS]), int(floats[_NQ]), nv)
     code, detail, value = _control(k, Q, V, H, HD, P, J_world, t1, R1, t2, R2, floats, integers)
     if code == OK and k + 1 < Q.shape[0]:
-        nv = V.shape[1]
         joints = integers[: 3 * (nv - 3)].reshape(3, nv - 3)
         integrate_into(Q[k], V[k], floats[_PERIOD], floats[_EULER] != 0.0, joints, Q[k + 1])
+        start = _state_start(nv)
+        floats[start : start + Q.shape[1]] = Q[k + 1]
     return code, detail, value
 
 
 @compiled
 def _actuated_step(
-    k: int,
-    Q: FloatArray,
-    V: FloatArray,
+    series: FloatArray,
     VC: FloatArray,
-    H: FloatArray,
-    HD: FloatArray,
-    P: FloatArray,
     J_world: FloatArray,
     t1: FloatArray,
     R1: FloatArray,
@@ -184,28 +231,31 @@ def _actuated_step(
     R2: FloatArray,
     floats: FloatArray,
     integers: npt.NDArray[np.int64],
+    k: int,
 ) -> tuple[int, int, float]:
     """Step k with :class:`~dualmm.plants.ActuatedPlant`: :func:`_control`, then, unless k is the
     last row, the command into VC[k], V[k] ← the velocity the actuators apply after V[k − 1]
     (:func:`~dualmm.plants.actuated.actuate_into`; 0 before the run) and Q[k + 1] = Q[k] ⊕ T0 V[k],
-    a stopped joint exactly on its limit (:func:`~dualmm.plants.actuated.stop_at_limits`).
-    Returns :func:`_control`'s (code, detail, value)."""
+    a stopped joint exactly on its limit (:func:`~dualmm.plants.actuated.stop_at_limits`), also the
+    current state of the floats. Returns :func:`_control`'s (code, detail, value)."""
+    nv = J_world.shape[1]
+    Q, V, H, HD, P = _series_views(series, int(floats[_ROWS]), int(floats[_NQ]), nv)
     code, detail, value = _control(k, Q, V, H, HD, P, J_world, t1, R1, t2, R2, floats, integers)
     if code == OK and k + 1 < Q.shape[0]:
-        nv = V.shape[1]
         n = nv - 3
         joints = integers[: 3 * n].reshape(3, n)
         period = floats[_PERIOD]
-        work_end = _SUPPORT + 3 * nv + _work_size(nv)
-        saturation = floats[work_end:]
-        stopped = floats[work_end - n : work_end]
-        rest = floats[work_end - n - nv : work_end - n]  # v(−1) = 0, never written
+        start, nq = _state_start(nv), Q.shape[1]
+        saturation = floats[start + nq :]
+        stopped = floats[start - n : start]
+        rest = floats[start - n - nv : start - n]  # v(−1) = 0, never written
         v = V[k]
         VC[k] = v
         stopped[:] = 0.0
         actuate_into(Q[k], v, V[k - 1] if k > 0 else rest, saturation, joints[0], period, stopped)
         integrate_into(Q[k], v, period, floats[_EULER] != 0.0, joints, Q[k + 1])
         stop_at_limits(Q[k + 1], v, saturation, joints[0], stopped)
+        floats[start : start + nq] = Q[k + 1]
     return code, detail, value
 
 
@@ -231,8 +281,7 @@ class FusedStep:
 
     Args:
         robot: the robot (its model and data are used).
-        Q, V, H, HD: the run's (K, nq), (K, nv), (K, 6) records and (K + 1, 6) desired values.
-        P: the run's (K, 7) record of the tools' relative pose (:mod:`dualmm._relative_pose`).
+        series: the run's series (:func:`run_series`, dim 6), Q[0] = q0 and HD set.
         angles: the formation's angle convention.
         period: T0 [s].
         rates: W / T0 (6,) [1/s].
@@ -247,11 +296,7 @@ class FusedStep:
     def __init__(
         self,
         robot: Robot,
-        Q: FloatArray,
-        V: FloatArray,
-        H: FloatArray,
-        HD: FloatArray,
-        P: FloatArray,
+        series: Series,
         angles: AngleConvention,
         period: float,
         rates: FloatArray,
@@ -263,10 +308,12 @@ class FusedStep:
     ) -> None:
         model, data = robot.model, robot.data
         nv = model.nv
-        self.model, self.data, self.Q = model, data, Q
+        self.model, self.data = model, data
         tools, integers = _robot_tables(robot)
         (t1, R1), (t2, R2) = tools.parent_placements
-        scalars = [period, threshold, convention_code(angles), weights_inverse is not None, euler]
+        code = convention_code(angles)
+        rows = series.Q.shape[0]
+        scalars = [period, threshold, code, weights_inverse is not None, euler, rows, model.nq]
         floats = np.concatenate(
             [
                 scalars,
@@ -276,20 +323,22 @@ class FusedStep:
                 tools.supports.ravel(),
                 np.zeros(nv) if weights_inverse is None else weights_inverse,
                 np.zeros(_work_size(nv)),
+                series.Q[0],  # the current state
                 np.zeros(0) if actuated is None else actuated[0],
             ]
         )
         # data.J and the joint placements are views: Pinocchio keeps these buffers in place, so
         # they follow every update
         kinematics = (data.J, t1, R1, t2, R2, floats, integers)
-        self._kernel: Callable[..., tuple[int, int, float]]
-        self._arguments: tuple[npt.NDArray[Any], ...]
+        start = _state_start(nv)
+        self.q = floats[start : start + model.nq]  # q(k), kept by the kernel: no view of Q[k] a step
+        self._advance: Callable[[int], tuple[int, int, float]]
         if actuated is None:
-            self._kernel, self._arguments = _step, (Q, V, H, HD, P, *kinematics)
+            self._advance = functools.partial(_step, series.buffer, *kinematics)
         else:
-            self._kernel, self._arguments = _actuated_step, (Q, V, actuated[1], H, HD, P, *kinematics)
+            self._advance = functools.partial(_actuated_step, series.buffer, actuated[1], *kinematics)
 
     def __call__(self, k: int) -> tuple[int, int, float]:
-        """Step k: (code, detail, value) of :func:`_control`."""
-        pin.computeJointJacobians(self.model, self.data, self.Q[k])
-        return self._kernel(k, *self._arguments)
+        """Step k (the steps in order from 0): (code, detail, value) of :func:`_control`."""
+        pin.computeJointJacobians(self.model, self.data, self.q)
+        return self._advance(k)

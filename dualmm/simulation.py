@@ -32,7 +32,7 @@ import numpy.typing as npt
 from . import _fused_step as fused
 from ._checks import as_array, non_negative_int, positive_finite
 from ._compile import all_finite
-from ._fused_step import FusedStep
+from ._fused_step import FusedStep, Series, run_series
 from ._relative_pose import relative_pose_into
 from .configuration import Configuration
 from .controller import Controller, DescribedController, NumericalMethodsController, PlantFollowingController
@@ -176,16 +176,16 @@ def simulate(
     noise_std = _noise(noise, task.dim)
     delay_steps = _delay(delay_steps)
     stuck_index = None if stuck_joint is None else _velocity_index(robot, stuck_joint)
-    rng = np.random.default_rng(non_negative_int("seed", seed, MAX_SEED))
+    noise_seed = non_negative_int("seed", seed, MAX_SEED)
 
     fused_options = _fused_options(task, controller, plant) if not uses_limits else None
     # K states, K − 1 steps; refused before allocating if the series would not fit in memory
     n_rows = check_run_size(duration, period, robot.nq, robot.nv, task.dim)
-    hd = trajectory.sample(np.arange(n_rows + 1) * period)  # (K + 1, dim): hd(k) and hd(k+1)
-    Q = np.empty((n_rows, robot.nq))
-    V = np.zeros((n_rows, robot.nv))
-    H = np.empty((n_rows, task.dim))
-    P = np.empty((n_rows, 7))  # the tools' relative pose T1⁻¹T2, recorded by the step from its kinematics
+    # Q, V, H, hd (K + 1, dim: hd(k) and hd(k+1)) and P, the tools' relative pose T1⁻¹T2 recorded by
+    # the step from its kinematics, in one buffer (the compiled step's one argument)
+    records = run_series(n_rows, robot.nq, robot.nv, task.dim)
+    _, Q, V, H, hd, P = records
+    hd[:] = trajectory.sample(np.arange(n_rows + 1) * period)
     statuses = np.full(n_rows, HALTED, dtype=f"<U{max(map(len, [*STATUSES, HALTED]))}")
     bar = _progress_bar(n_rows, progress)
     plant.reset(robot, q0, period)
@@ -193,13 +193,11 @@ def simulate(
         limit.reset(np.zeros(robot.nv))
     Q[0] = q0
     if fused_options is not None and noise_std is None and not delay_steps and stuck_index is None:
-        step: _Steps = _FusedSteps(
-            robot, task, controller, plant, fused_options, Q, V, H, hd, P, statuses, period
-        )
+        step: _Steps = _FusedSteps(robot, task, controller, plant, fused_options, records, statuses, period)
     else:
         step = _SeamSteps(
             robot, task, controller, limits, plant, Q, V, H, hd, P, statuses, period, model_integrator,
-            noise_std, rng, delay_steps, stuck_index,
+            noise_std, noise_seed, delay_steps, stuck_index,
         )  # fmt: skip
     start = time.perf_counter()
     status, reason = _run(step, n_rows, period, callback, Q, V, bar)
@@ -315,7 +313,7 @@ class _SeamSteps:
         period: float,
         integrator: Integrator,
         noise_std: npt.NDArray[np.float64] | None,
-        rng: np.random.Generator,
+        seed: int,
         delay_steps: int,
         stuck_index: int | None,
     ) -> None:
@@ -330,7 +328,7 @@ class _SeamSteps:
         self.period, self.integrator = period, integrator
         self.noise_std, self.rng, self.delay_steps, self.stuck_index = (
             noise_std,
-            rng,
+            np.random.default_rng(seed),  # the noise generator
             delay_steps,
             stuck_index,
         )
@@ -411,11 +409,7 @@ class _FusedSteps:
         controller: Controller,
         plant: Plant,
         options: tuple[npt.NDArray[np.float64] | None, float],
-        Q: npt.NDArray[np.float64],
-        V: npt.NDArray[np.float64],
-        H: npt.NDArray[np.float64],
-        hd: npt.NDArray[np.float64],
-        P: npt.NDArray[np.float64],
+        series: Series,
         statuses: npt.NDArray[np.str_],
         period: float,
     ) -> None:
@@ -426,9 +420,9 @@ class _FusedSteps:
         rates = controller.gains_for(task.dim) / period
         euler = cast(IdealPlant | ActuatedPlant, plant).integrator == "euler"
         self.actuated = plant if isinstance(plant, ActuatedPlant) else None
-        self.V_command = np.empty_like(V)  # the commands received by the actuated plant
+        self.V_command = np.empty_like(series.V)  # the commands received by the actuated plant
         self.kernel = FusedStep(
-            robot, Q, V, H, hd, P, task.angles, period, rates, weights_inverse, threshold, euler,
+            robot, series, task.angles, period, rates, weights_inverse, threshold, euler,
             actuated=None if self.actuated is None else (self.actuated.saturation, self.V_command),
         )  # fmt: skip
         self.robot, self.angles, self.solver_name, self.threshold = (
@@ -437,7 +431,7 @@ class _FusedSteps:
             controller.solver.name,
             threshold,
         )
-        self.Q, self.V, self.statuses = Q, V, statuses
+        self.Q, self.V, self.statuses = series.Q, series.V, statuses
         self.rows = self.solved = 0
         self._step = self.kernel.__call__
 
@@ -561,9 +555,7 @@ def _delay(delay_steps: Any) -> int:
 
 def _joint_names(robot: Robot) -> list[str]:
     """Names of the one-DOF joints, in the order of v[3:]."""
-    model = robot.model
-    joints = sorted(range(2, model.njoints), key=lambda j: model.joints[j].idx_v)
-    return [model.names[j] for j in joints]
+    return list(robot.joint_names)
 
 
 def _velocity_index(robot: Robot, joint: str | int) -> int:
