@@ -32,6 +32,8 @@ import numpy.typing as npt
 from . import _fused_step as fused
 from ._checks import as_array, non_negative_int, positive_finite
 from ._compile import all_finite
+from . import _fused_qp_step as fused_qp
+from ._fused_qp_step import FusedQPStep, FusedQPSteps
 from ._fused_step import FusedStep
 from .configuration import Configuration
 from .controller import Controller, DescribedController, NumericalMethodsController, PlantFollowingController
@@ -39,6 +41,7 @@ from .errors import DualmmError, InvalidParameterError, UnknownJointError
 from .grasp import TOOL_RELATIVE_POSE, relative_pose_series
 from .held_rows import leading_formation, with_held_rows
 from .limits import Limit, VelocityBounds, default_limits
+from .limits.compiled_limits import CompiledLimits
 from .plants import ActuatedPlant, IdealPlant, Integrator, Plant, check_integrator, integrate
 from .refinement import law_residual
 from .result import Result
@@ -46,6 +49,7 @@ from .robot import Robot
 from .run_limits import MAX_DELAY_STEPS, MAX_NOISE_STD, MAX_SEED, check_period, check_run_size
 from .solvers import STATUSES
 from .solvers.base import singular_task_error
+from .solvers.qp import QPSettings
 from .tasks import FormationTask, Task, check_angles
 from .tasks._formation_kernels import raise_if_singular
 from .trajectories import Trajectory
@@ -178,6 +182,7 @@ def simulate(
     rng = np.random.default_rng(non_negative_int("seed", seed, MAX_SEED))
 
     fused_options = _fused_options(task, controller, plant) if not uses_limits else None
+    qp_options = _fused_qp_options(robot, task, controller, plant, limits) if uses_limits else None
     # K states, K − 1 steps; refused before allocating if the series would not fit in memory
     n_rows = check_run_size(duration, period, robot.nq, robot.nv, task.dim)
     hd = trajectory.sample(np.arange(n_rows + 1) * period)  # (K + 1, dim): hd(k) and hd(k+1)
@@ -199,6 +204,8 @@ def simulate(
             robot, task, controller, limits, plant, Q, V, H, hd, statuses, period, model_integrator,
             noise_std, rng, delay_steps, stuck_index,
         )  # fmt: skip
+        if qp_options is not None and noise_std is None and not delay_steps and stuck_index is None:
+            step = _fused_qp_steps(robot, task, controller, plant, qp_options, Q, V, H, hd, statuses, step)
     start = time.perf_counter()
     status, reason = _run(step, n_rows, period, callback, Q, V, bar)
     step.close()
@@ -375,22 +382,77 @@ class _SeamSteps:
                 limit.update(v_applied)
 
 
+def _paper_loop(task: Task, controller: Controller, plant: Plant) -> bool:
+    """Whether the run is the paper's loop the compiled steps take: the formation task itself, a
+    NumericalMethodsController whose ``step`` is not overridden, the ideal plant itself, no
+    refinement."""
+    if type(task) is not FormationTask or type(plant) is not IdealPlant:
+        return False
+    if not isinstance(controller, NumericalMethodsController):
+        return False
+    if type(controller).step is not NumericalMethodsController.step:
+        return False
+    return not controller.refinement.iterations  # the refinement predicts through the seams (issue 18)
+
+
 def _fused_options(
     task: Task, controller: Controller, plant: Plant
 ) -> tuple[npt.NDArray[np.float64] | None, float] | None:
-    """(M⁻¹ diagonal or None, σ threshold) when the run is the paper's loop that
-    :mod:`dualmm._fused_step` compiles — the formation task itself, a NumericalMethodsController
-    whose ``step`` is not overridden and whose solver declares a minimum-norm right inverse, the
-    ideal plant itself, no refinement — else None."""
-    if type(task) is not FormationTask or type(plant) is not IdealPlant:
+    """(M⁻¹ diagonal or None, σ threshold) when the run is the paper's loop (:func:`_paper_loop`)
+    with a solver that declares a minimum-norm right inverse, which :mod:`dualmm._fused_step`
+    compiles, else None."""
+    if not _paper_loop(task, controller, plant):
         return None
-    if not isinstance(controller, NumericalMethodsController):
+    return cast(NumericalMethodsController, controller).solver.minimum_norm_weights()
+
+
+def _fused_qp_options(
+    robot: Robot, task: Task, controller: Controller, plant: Plant, limits: list[Limit]
+) -> tuple[QPSettings, CompiledLimits] | None:
+    """(the qp solver's settings, the limits compiled) when the run is the paper's loop
+    (:func:`_paper_loop`) with a solver that declares the qp algorithm and limits that compile
+    (the default limits of a robot of this nv), which :mod:`dualmm._fused_qp_step` compiles where
+    it can call daqp (:func:`dualmm._fused_qp_step.available`), else None."""
+    if not _paper_loop(task, controller, plant) or not fused_qp.available():
         return None
-    if type(controller).step is not NumericalMethodsController.step:
+    settings = cast(NumericalMethodsController, controller).solver.qp_settings()
+    compiled_limits = CompiledLimits.of(limits)
+    if settings is None or compiled_limits is None or compiled_limits.nv != robot.nv:
         return None
-    if controller.refinement.iterations:  # the refinement predicts through the seams (issue 18)
-        return None
-    return controller.solver.minimum_norm_weights()
+    if settings.weights is not None and settings.weights.shape != (robot.nv,):
+        return None  # the seams refuse it
+    return settings, compiled_limits
+
+
+def _fused_qp_steps(
+    robot: Robot,
+    task: Task,
+    controller: Controller,
+    plant: Plant,
+    options: tuple[QPSettings, CompiledLimits],
+    Q: npt.NDArray[np.float64],
+    V: npt.NDArray[np.float64],
+    H: npt.NDArray[np.float64],
+    hd: npt.NDArray[np.float64],
+    statuses: npt.NDArray[np.str_],
+    seams: _SeamSteps,
+) -> FusedQPSteps:
+    """The compiled qp loop (:mod:`dualmm._fused_qp_step`) of what :func:`_fused_qp_options` let
+    through, the seams taking the steps it leaves."""
+    euler = cast(IdealPlant, plant).integrator == "euler"
+    kernel = FusedQPStep(
+        robot,
+        Q,
+        V,
+        H,
+        hd,
+        cast(FormationTask, task),
+        cast(NumericalMethodsController, controller),
+        *options,
+        seams.period,
+        euler,
+    )
+    return FusedQPSteps(kernel, seams, statuses)
 
 
 class _FusedSteps:

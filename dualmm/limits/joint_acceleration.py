@@ -3,21 +3,37 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 
 from .._compile import compiled
 from ..configuration import Configuration
-from .joint_position import JointPositionLimit
+from .joint_position import JointPositionLimit, JointRateBox
 from .limit import Limit
 from .velocity_bounds import VelocityBounds
 
 if TYPE_CHECKING:
     from ..robot import Robot
 
-__all__ = ["JointAccelerationLimit", "braking_speed"]
+__all__ = ["JointAccelerationBox", "JointAccelerationLimit", "braking_speed"]
+
+
+class JointAccelerationBox(NamedTuple):
+    """What the compiled box of :class:`JointAccelerationLimit` reads (the limit's own arrays, not
+    copies): its position limit's :class:`~dualmm.limits.joint_position.JointRateBox`, and for each
+    limited joint j its index into q and into v, its position limits [rad or m] and its
+    acceleration limit a_j [rad/s² or m/s²]; ``previous`` (nv,) is v(k−1), the state
+    :meth:`JointAccelerationLimit.update` writes in place."""
+
+    position: JointRateBox
+    idx_q: npt.NDArray[np.int64]
+    idx_v: npt.NDArray[np.int64]
+    lower: npt.NDArray[np.float64]
+    upper: npt.NDArray[np.float64]
+    acceleration: npt.NDArray[np.float64]
+    previous: npt.NDArray[np.float64]
 
 
 class JointAccelerationLimit(Limit):
@@ -66,12 +82,26 @@ class JointAccelerationLimit(Limit):
         return full
 
     def reset(self, v0: npt.NDArray[np.float64]) -> None:
-        """v(−1) = v0 (nv,), the velocity before the run."""
-        self._previous = np.array(v0, dtype=np.float64)
+        """v(−1) = v0 (nv,), the velocity before the run (written in place)."""
+        self._previous[:] = v0
 
     def update(self, v_applied: npt.NDArray[np.float64]) -> None:
-        """v(k−1) for the next period: the velocity applied over this one."""
-        self._previous = np.array(v_applied, dtype=np.float64)
+        """v(k−1) for the next period: the velocity applied over this one (written in place)."""
+        self._previous[:] = v_applied
+
+    def kernel_data(self) -> JointAccelerationBox:
+        """The arrays :meth:`compute` passes to its compiled kernels, and the state array (for a
+        compiled loop that computes this box and updates v(k−1) itself,
+        :mod:`dualmm.limits.compiled_limits`)."""
+        return JointAccelerationBox(
+            self._position.kernel_data(),
+            self._idx_q,
+            self._idx_v,
+            self._lower,
+            self._upper,
+            self._acceleration,
+            self._previous,
+        )
 
     def compute(self, configuration: Configuration, dt: float) -> VelocityBounds:
         """The box above for the period ``dt`` [s] from ``configuration``."""

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -16,7 +16,19 @@ from .velocity_bounds import VelocityBounds
 if TYPE_CHECKING:
     from ..robot import Robot
 
-__all__ = ["JointPositionLimit"]
+__all__ = ["JointPositionLimit", "JointRateBox"]
+
+
+class JointRateBox(NamedTuple):
+    """What the compiled box of :class:`JointPositionLimit` reads, for each bounded joint j: its
+    index into q and into v, its position limits q_min, q_max [rad or m] and its speed limit
+    q̇_max [rad/s or m/s] (the limit's own arrays, not copies: read-only to the caller)."""
+
+    idx_q: npt.NDArray[np.int64]
+    idx_v: npt.NDArray[np.int64]
+    lower: npt.NDArray[np.float64]
+    upper: npt.NDArray[np.float64]
+    max_speed: npt.NDArray[np.float64]
 
 
 class JointPositionLimit(Limit):
@@ -48,6 +60,11 @@ class JointPositionLimit(Limit):
             )
         self._nv = robot.nv
         self._no_rows, self._no_limits = np.zeros((0, robot.nv)), np.zeros(0)
+
+    def kernel_data(self) -> JointRateBox:
+        """The arrays :meth:`box_into` passes to its compiled kernel (for a compiled loop that
+        computes this box itself, :mod:`dualmm.limits.compiled_limits`)."""
+        return JointRateBox(self._idx_q, self._idx_v, self._lower, self._upper, self._max_speed)
 
     def compute(self, configuration: Configuration, dt: float) -> VelocityBounds:
         """The box above for the period ``dt`` [s] from ``configuration``."""

@@ -3,10 +3,13 @@ mecanum wheel speeds as constant rows."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+import numpy.typing as npt
 
 from ..configuration import Configuration
-from .joint_position import JointPositionLimit
+from .joint_position import JointPositionLimit, JointRateBox
 from .joint_velocity import JointVelocityLimit
 from .limit import Limit
 from .platform_velocity import PlatformVelocityLimit
@@ -16,7 +19,22 @@ from .wheel_speed import WheelSpeedLimit
 if TYPE_CHECKING:
     from ..robot import Robot
 
-__all__ = ["RobotLimits"]
+__all__ = ["RobotLimits", "RobotLimitsBox"]
+
+
+class RobotLimitsBox(NamedTuple):
+    """What :class:`RobotLimits` computes its bounds from (the limit's own arrays, not copies:
+    read-only to the caller): its position limit's
+    :class:`~dualmm.limits.joint_position.JointRateBox`, the speed box (nv,) (its entries at the
+    bounded joints are rewritten every period) and the wheel rows A (m, nv), linear_lower,
+    linear_upper (m,) (m = 0 without a mecanum base)."""
+
+    position: JointRateBox
+    lower: npt.NDArray[np.float64]
+    upper: npt.NDArray[np.float64]
+    A: npt.NDArray[np.float64]
+    linear_lower: npt.NDArray[np.float64]
+    linear_upper: npt.NDArray[np.float64]
 
 
 class RobotLimits(Limit):
@@ -70,6 +88,19 @@ class RobotLimits(Limit):
         """:attr:`bounds` for the period ``dt`` [s] from ``configuration``, rewritten in place."""
         self._position.box_into(configuration, dt, self._lower, self._upper)
         return self.bounds
+
+    def kernel_data(self) -> RobotLimitsBox:
+        """The arrays :meth:`compute` reads (for a compiled loop that computes these bounds itself,
+        :mod:`dualmm.limits.compiled_limits`)."""
+        bounds = self.bounds
+        return RobotLimitsBox(
+            self._position.kernel_data(),
+            bounds.lower,
+            bounds.upper,
+            bounds.A,
+            bounds.linear_lower,
+            bounds.linear_upper,
+        )
 
     def __repr__(self) -> str:
         return f"RobotLimits({', '.join(type(limit).__name__ for limit in self.parts)})"

@@ -18,7 +18,7 @@ from .._checks import as_array
 from .._compile import compiled
 from ..errors import InvalidArrayError
 
-__all__ = ["VelocityBounds", "bounds_violation"]
+__all__ = ["VelocityBounds", "bounds_violation", "intersect_into"]
 
 
 @dataclass(frozen=True)
@@ -129,8 +129,7 @@ class VelocityBounds:
             raise InvalidArrayError(f"cannot combine bounds of nv {[b.nv for b in bounds]}")
         lower, upper = bounds[0].lower.copy(), bounds[0].upper.copy()
         for other in bounds[1:]:
-            np.maximum(lower, other.lower, out=lower)
-            np.minimum(upper, other.upper, out=upper)
+            intersect_into(lower, upper, other.lower, other.upper)
         with_rows = [b for b in bounds if b.A.shape[0]]
         if len(with_rows) <= 1:  # no rows, or the rows of one limit: shared, not copied
             rows = with_rows[0] if with_rows else bounds[0]
@@ -169,6 +168,21 @@ def _float_array(name: str, value: npt.ArrayLike) -> npt.NDArray[np.float64]:
         return np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise InvalidArrayError(f"{name} must be a numeric array; got {value!r}") from exc
+
+
+@compiled
+def intersect_into(
+    lower: npt.NDArray[np.float64],
+    upper: npt.NDArray[np.float64],
+    other_lower: npt.NDArray[np.float64],
+    other_upper: npt.NDArray[np.float64],
+) -> None:
+    """The box [lower, upper] (nv,) intersected with [other_lower, other_upper] in place: each
+    entry max(lower, other_lower), min(upper, other_upper), the other's value on a tie (as numpy's
+    ``maximum`` and ``minimum``, so -0.0 and 0.0 resolve alike). NaN-free inputs (checked bounds)."""
+    for i in range(lower.shape[0]):
+        lower[i] = lower[i] if lower[i] > other_lower[i] else other_lower[i]
+        upper[i] = upper[i] if upper[i] < other_upper[i] else other_upper[i]
 
 
 @compiled

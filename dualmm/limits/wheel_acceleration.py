@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 
+from .._compile import compiled
 from ..configuration import Configuration
 from ..errors import InvalidParameterError
 from .limit import Limit
@@ -15,7 +16,29 @@ from .velocity_bounds import VelocityBounds
 if TYPE_CHECKING:
     from ..robot import Robot
 
-__all__ = ["WheelAccelerationLimit"]
+__all__ = ["WheelAccelerationLimit", "WheelAccelerationRows", "wheel_speeds_into"]
+
+
+class WheelAccelerationRows(NamedTuple):
+    """What :class:`WheelAccelerationLimit` computes its rows from (the limit's own arrays, not
+    copies): a_w [rad/s²], the mecanum matrix M (4, 3), the rows [M 0] (4, nv) and the box
+    (nv,) of +inf; ``wheels`` (4,) is ω_w(k−1), the state :meth:`WheelAccelerationLimit.update`
+    writes in place (:func:`wheel_speeds_into`)."""
+
+    acceleration: float
+    matrix: npt.NDArray[np.float64]
+    rows: npt.NDArray[np.float64]
+    box: npt.NDArray[np.float64]
+    wheels: npt.NDArray[np.float64]
+
+
+@compiled
+def wheel_speeds_into(
+    matrix: npt.NDArray[np.float64], v: npt.NDArray[np.float64], wheels: npt.NDArray[np.float64]
+) -> None:
+    """ω_w = M [u_l, u_m, ω] (4,) into ``wheels`` from v (nv,): the BLAS product numpy's
+    ``matrix @ v[:3]`` computes (``np.dot``), one compiled call."""
+    wheels[:] = np.dot(matrix, v[:3])
 
 
 class WheelAccelerationLimit(Limit):
@@ -48,17 +71,23 @@ class WheelAccelerationLimit(Limit):
         self._rows = np.zeros((4, robot.nv))  # wheel speeds = M [u_l, u_m, ω]
         self._rows[:, :3] = robot.base.matrix
         self._rows.setflags(write=False)
-        self._matrix = robot.base.matrix
+        self._matrix = np.ascontiguousarray(robot.base.matrix, dtype=np.float64)
         self._box = np.full(robot.nv, np.inf)
         self._wheels = np.zeros(4)  # ω_w(k−1)
 
     def reset(self, v0: npt.NDArray[np.float64]) -> None:
-        """ω_w(−1) = M v0[:3]."""
-        self._wheels = self._matrix @ v0[:3]
+        """ω_w(−1) = M v0[:3] (written in place)."""
+        wheel_speeds_into(self._matrix, np.ascontiguousarray(v0, dtype=np.float64), self._wheels)
 
     def update(self, v_applied: npt.NDArray[np.float64]) -> None:
-        """ω_w(k−1) for the next period: the wheel speeds of the velocity applied over this one."""
-        self._wheels = self._matrix @ v_applied[:3]
+        """ω_w(k−1) for the next period: the wheel speeds of the velocity applied over this one
+        (written in place)."""
+        wheel_speeds_into(self._matrix, np.ascontiguousarray(v_applied, dtype=np.float64), self._wheels)
+
+    def kernel_data(self) -> WheelAccelerationRows:
+        """The arrays :meth:`compute` reads and the state array (for a compiled loop that computes
+        these rows and updates ω_w(k−1) itself, :mod:`dualmm.limits.compiled_limits`)."""
+        return WheelAccelerationRows(self.acceleration, self._matrix, self._rows, self._box, self._wheels)
 
     def compute(self, configuration: Configuration, dt: float) -> VelocityBounds:
         """The rows above for the period ``dt`` [s]."""

@@ -13,7 +13,7 @@ solve (one Cholesky solve, :mod:`dualmm.solvers._kernels`: the one right-inverse
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 import numpy.typing as npt
@@ -24,6 +24,9 @@ from ..errors import InvalidArrayError, SingularTaskError
 from ..limits.velocity_bounds import bounds_violation as violation_of
 from . import _kernels as kernels
 from .problem import VelocityProblem, VelocitySolution
+
+if TYPE_CHECKING:
+    from .qp import QPSettings
 
 __all__ = ["DEFAULT_SINGULAR_THRESHOLD", "Solver"]
 
@@ -66,6 +69,12 @@ class Solver(ABC):
         v = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹b and raises :class:`SingularTaskError` when σ_min(J M^(-1/2)) is below
         the threshold; None otherwise (the default). The closed loop then runs the compiled step
         of :mod:`dualmm._fused_step`."""
+        return None
+
+    def qp_settings(self) -> QPSettings | None:
+        """The settings of :class:`~dualmm.solvers.QPSolver`'s algorithm if this solver's ``solve``
+        is that algorithm with them; None otherwise (the default). The closed loop then runs the
+        compiled qp step of :mod:`dualmm._fused_qp_step` on runs it supports."""
         return None
 
     def __repr__(self) -> str:

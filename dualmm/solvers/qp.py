@@ -8,6 +8,7 @@ this choice and the defaults below are in docs/DESIGN.md §8.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import daqp
@@ -30,9 +31,10 @@ from .base import (
 )
 from .problem import VelocityProblem, VelocitySolution
 
-__all__ = ["DEFAULT_RESIDUAL_DAMPING", "QPSolver"]
+__all__ = ["DAQP_OPTIMAL", "DEFAULT_RESIDUAL_DAMPING", "QPSettings", "QPSolver", "daqp_solve"]
 
-_DAQP_OPTIMAL = (1, 2)  # optimal, soft-optimal
+DAQP_OPTIMAL = (1, 2)
+"""daqp's exit flags of an optimum: optimal, soft-optimal."""
 _DAQP_INFEASIBLE = -1
 _RETRY_REGULARIZATION_FACTOR = 1e3  # after a daqp failure other than infeasibility, retry with 1000 ε
 _PHASE1_VELOCITY_WEIGHT = 1e-6  # δ of the recovery's phase 1: min ½‖s‖² + ½δ‖v‖²
@@ -42,6 +44,48 @@ DEFAULT_RESIDUAL_DAMPING = 0.005
 """κ = T0 L [s · m/rad²] of :class:`QPSolver`'s residual damping: L ≈ 0.5 m/rad², the curvature of
 the youBot's formation along an infeasible run, times T0 = 0.01 s, the shortest period in use (see the
 class docstring)."""
+
+
+@dataclass(frozen=True)
+class QPSettings:
+    """The options of :class:`QPSolver` (its docstring gives their meaning), as a compiled step
+    that runs the same algorithm reads them (:meth:`QPSolver.qp_settings`).
+
+    Attributes:
+        weights: (nv,) diagonal of M, or None for M = I.
+        weights_inverse: (nv,) diagonal of M⁻¹, or None for M = I.
+        regularization: ε.
+        singular_threshold: σ_min(J M^(-1/2)) below which step 1 is skipped.
+        primal_tol: daqp's primal feasibility tolerance.
+        iter_limit: daqp's iteration limit.
+        residual_damping: κ of step 3.
+    """
+
+    weights: npt.NDArray[np.float64] | None
+    weights_inverse: npt.NDArray[np.float64] | None
+    regularization: float
+    singular_threshold: float
+    primal_tol: float
+    iter_limit: int
+    residual_damping: float
+
+
+def daqp_solve(
+    H: npt.NDArray[np.float64],
+    f: npt.NDArray[np.float64],
+    A: npt.NDArray[np.float64],
+    lower: npt.NDArray[np.float64],
+    upper: npt.NDArray[np.float64],
+    sense: npt.NDArray[np.int32],
+    primal_tol: float,
+    iter_limit: int,
+) -> tuple[npt.NDArray[np.float64], int, int]:
+    """(x, exit flag, iterations) of daqp on min ½xᵀHx + fᵀx s.t. lower ≤ [x; A x] ≤ upper (the
+    first nv entries bound x itself), cold-started from ``sense`` (zeros: no active constraint).
+    H (n, n), A (m, n) C-ordered and writable, f (n,), lower, upper (n + m,), sense int32 (n + m,);
+    daqp reads them and may write its working set into ``sense``."""
+    x, _, flag, info = daqp.solve(H, f, A, upper, lower, sense, primal_tol=primal_tol, iter_limit=iter_limit)
+    return x, int(flag), int(info["iterations"])
 
 
 class QPSolver(Solver):
@@ -120,6 +164,24 @@ class QPSolver(Solver):
         self.iter_limit = positive_int("iter_limit", iter_limit)
         self._read_only_rows: tuple[Any, Any] = (None, None)  # (read-only A, its writable copy)
 
+    def qp_settings(self) -> QPSettings | None:
+        """This solver's options, for a compiled step that runs the algorithm of :meth:`solve`
+        (steps 1–3 of the class docstring compiled, the rest by :meth:`solve`); None for a subclass
+        that overrides a part of it."""
+        own = QPSolver.solve, QPSolver._damp_residual, QPSolver._cost, QPSolver._daqp
+        cls = type(self)
+        if (cls.solve, cls._damp_residual, cls._cost, cls._daqp) != own:
+            return None
+        return QPSettings(
+            self.weights,
+            self._inverse,
+            self.regularization,
+            self.singular_threshold,
+            self.primal_tol,
+            self.iter_limit,
+            self.residual_damping,
+        )
+
     def solve(self, problem: VelocityProblem) -> VelocitySolution:
         """The bounded least-squares velocity; never NaN.
 
@@ -140,12 +202,12 @@ class QPSolver(Solver):
             return _finite(VelocitySolution(v, "regularized", sigma_min, 0.0, {"qp": False}))
         v, flag, iterations = self._daqp(H, f, bounds.A, bounds)
         info = {"qp": True, "exitflag": flag, "iterations": iterations, "regularization": self.regularization}
-        if flag not in _DAQP_OPTIMAL and flag != _DAQP_INFEASIBLE:  # cycling, iteration limit, ...
+        if flag not in DAQP_OPTIMAL and flag != _DAQP_INFEASIBLE:  # cycling, iteration limit, ...
             H, f = self._cost(problem, _RETRY_REGULARIZATION_FACTOR)
             v, flag, iterations = self._daqp(H, f, bounds.A, bounds)
             info.update(retry_exitflag=flag, retry_iterations=iterations)
             info["regularization"] = _RETRY_REGULARIZATION_FACTOR * self.regularization
-        if flag in _DAQP_OPTIMAL:
+        if flag in DAQP_OPTIMAL:
             v = self._damp_residual(problem, bounds, v, info)
             violation = bounds_violation(bounds, v)
             return _finite(VelocitySolution(v, "constrained", sigma_min, violation, info))
@@ -179,7 +241,7 @@ class QPSolver(Solver):
         H, f = self._cost(problem, damping / self.regularization)
         damped, flag, iterations = self._daqp(H, f, bounds.A, bounds)
         info.update(damped_exitflag=flag, damped_iterations=iterations)
-        if flag not in _DAQP_OPTIMAL:
+        if flag not in DAQP_OPTIMAL:
             return v
         info["regularization"] = damping
         return damped
@@ -212,12 +274,8 @@ class QPSolver(Solver):
         lower, upper = kernels.stack_bounds(
             lower=bounds.lower, upper=bounds.upper, linear_lower=linear_lower, linear_upper=linear_upper
         )
-        sense = np.zeros(lower.shape[0], dtype=np.int32)  # daqp writes its working set here: fresh each call
-        A = self._writable(A)
-        x, _, flag, info = daqp.solve(
-            H, f, A, upper, lower, sense, primal_tol=self.primal_tol, iter_limit=self.iter_limit
-        )
-        return x, int(flag), int(info["iterations"])
+        sense = np.zeros(lower.shape[0], dtype=np.int32)  # daqp may write its working set: fresh each call
+        return daqp_solve(H, f, self._writable(A), lower, upper, sense, self.primal_tol, self.iter_limit)
 
     def _writable(self, A: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """A (float64) as the writable C-ordered buffer daqp takes (daqp does not write to it).
@@ -251,7 +309,7 @@ class QPSolver(Solver):
         H_phase1.flat[:: nv + m + 1] = np.concatenate((np.full(nv, _PHASE1_VELOCITY_WEIGHT), np.ones(m)))
         A_phase1 = np.hstack((bounds.A, np.eye(m)))  # ll ≤ A v + s ≤ lu, s free
         x, flag, _ = self._daqp(H_phase1, np.zeros(nv + m), A_phase1, bounds)
-        if flag not in _DAQP_OPTIMAL:
+        if flag not in DAQP_OPTIMAL:
             return None
         v = x[:nv]
         Av = bounds.A @ v
@@ -260,7 +318,7 @@ class QPSolver(Solver):
         relaxed_upper = np.maximum(bounds.linear_upper, Av + margin)
         H, f = self._cost(problem, _RETRY_REGULARIZATION_FACTOR)
         polished, flag, _ = self._daqp(H, f, bounds.A, bounds, relaxed_lower, relaxed_upper)
-        if flag in _DAQP_OPTIMAL:
+        if flag in DAQP_OPTIMAL:
             v = polished
             Av = bounds.A @ v
         violation = max(
