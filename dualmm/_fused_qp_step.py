@@ -1,42 +1,42 @@
-"""The closed-loop step of the qp solver under the default limits, compiled around daqp.
+"""The closed-loop step of the qp solver under the default limits, compiled in one call with daqp inside.
 
 :func:`dualmm.simulation.simulate` runs it when the run is the paper's loop (the formation task, a
 controller of Eq. (10), the ideal plant, no perturbation) with a solver that declares the qp
-algorithm (:meth:`dualmm.solvers.Solver.qp_settings`) and limits that compile
+algorithm (:meth:`dualmm.solvers.Solver.qp_settings`), limits that compile
 (:meth:`dualmm.limits.compiled_limits.CompiledLimits.of`: the lists of
-:func:`dualmm.limits.default_limits`), and the loop of seams otherwise. A step is, in Python,
-``pinocchio.computeJointJacobians``, one kernel (:func:`_begin`), and only where the bounds are
-active daqp and one more kernel (:func:`_finish`) once or twice:
+:func:`dualmm.limits.default_limits`) and a daqp whose C entry point a kernel can call
+(:func:`available`); the loop of seams otherwise. Per step Python calls
+``pinocchio.computeJointJacobians`` and :func:`_step`, which does what the seams do:
 
-1. :func:`_begin`: the tools from ``data.J`` (:mod:`dualmm._tool_kinematics`), the formation h and J
-   (Eq. (4), (6)), b of Eq. (10), the limits' combined bounds
-   (:func:`dualmm.limits.compiled_limits.bounds_into`), then step 1 of
-   :class:`~dualmm.solvers.QPSolver`: the weighted minimum-norm velocity and the exact test of
-   every bound. When it holds, the step ends there (status "ok"); else H = JᵀJ + εM, f and the
-   stacked bounds of the QP are written into the arrays daqp reads.
-2. daqp (:func:`dualmm.solvers.qp.daqp_solve`, cold-started as the solver does), then
-   :func:`_finish`: the residual r* = ‖J v − b‖ of its optimum and, when κ r* > ε, the QP of step
-   3 (ε₂ = κ r*), solved by daqp again and finished the same way.
-3. The step ends as the seams' does: v(k) recorded, q(k+1) = q(k) ⊕ T0 v(k)
-   (:func:`dualmm.plants.ideal.integrate_into`, Pinocchio's arithmetic), the limits' state updated
-   (:func:`dualmm.limits.compiled_limits.update_into`, in the limits' own arrays).
+1. the tools from ``data.J`` (:mod:`dualmm._tool_kinematics`), the formation h and J (Eq. (4),
+   (6)), b of Eq. (10), as the compiled min-norm step (:mod:`dualmm._fused_step`);
+2. the limits' combined bounds (:func:`dualmm.limits.compiled_limits.bounds_into`);
+3. :class:`~dualmm.solvers.QPSolver`'s step 1, the weighted minimum-norm velocity, kept when it
+   holds every bound exactly (status "ok"); else its step 2, the QP of H = JᵀJ + εM and the
+   stacked bounds solved by daqp (:func:`dualmm.solvers._daqp_kernel.quadprog`, daqp's own C
+   function, cold-started as the solver's ``daqp.solve``), and its step 3, the QP again with
+   ε₂ = κ r* when κ r* > ε (r* = ‖J v − b‖ at step 2's optimum), keeping step 2's optimum if that
+   fails (status "constrained");
+4. v(k) recorded, q(k+1) = q(k) ⊕ T0 v(k) (:func:`dualmm.plants.ideal.integrate_into`, Pinocchio's
+   arithmetic) and the limits' update (:func:`dualmm.limits.compiled_limits.update_into`, in the
+   limits' own state arrays).
 
-Every kernel runs the seams' compiled kernels on the same inputs, so a step gives the seams' bits:
-the tools, formation and Eq. (10) kernels of :mod:`dualmm._fused_step`, the limits' own, and the
-solver's (:mod:`dualmm.solvers._kernels`: ``least_squares_cost``, ``residual_norm``,
-``stack_bounds``, the bound test of :func:`dualmm.limits.velocity_bounds.bounds_violation`). The one
-difference: step 1's singularity test is certified from the Cholesky factor of J M⁻¹Jᵀ
-(:func:`dualmm.solvers._kernels.certified_minimum_norm`, as the compiled min-norm step) where the
-seams compute σ_min by LAPACK; the two tests can disagree only for σ_min within round-off of the
+Each part runs the seams' compiled kernels on the same inputs, so a step gives the seams' bits
+(the solver's ``least_squares_cost``, ``residual_norm``, ``stack_bounds`` and the bound test of
+:func:`dualmm.limits.velocity_bounds.bounds_violation`). The one difference: step 1's singularity
+test is certified from the Cholesky factor of J M⁻¹Jᵀ
+(:func:`dualmm.solvers._kernels.certified_minimum_norm`, as in the compiled min-norm step) where
+the seams compute σ_min by LAPACK; the two can disagree only for σ_min within round-off of the
 threshold. Anything else — a state, task, J or b the seams would refuse, bounds their checks
-refuse, a daqp exit other than optimal (the solver's retry, recovery and clipping), a non-finite
-velocity — returns :data:`SEAM`, and the caller runs the step through the seams, which raise or
-take the rare path themselves.
+refuse, a daqp exit other than optimal at step 2 (the solver's retry, recovery and clipping), a
+non-finite velocity — returns :data:`SEAM` before any state is changed, and
+:class:`FusedQPSteps` runs that step through the seams, which raise or take the rare path
+themselves.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -369,8 +369,8 @@ class FusedQPStep:
             settings.iter_limit,
         )
         # data.J and the joint placements are views: Pinocchio keeps these buffers in place
-        self._arguments = (Q, V, H, HD, data.J, t1, R1, t2, R2, floats, integers, previous, wheels, work)
-        self._arguments += (self._daqp.buffer,)
+        self._arguments: tuple[Any, ...] = (Q, V, H, HD, data.J, t1, R1, t2, R2, floats, integers)
+        self._arguments += (previous, wheels, work, self._daqp.buffer)
 
     def __call__(self, k: int) -> int:
         """Step k: OK or CONSTRAINED (H[k], V[k], Q[k + 1] and the limits' state written), or SEAM

@@ -29,10 +29,10 @@ from typing import Any, Protocol, cast
 import numpy as np
 import numpy.typing as npt
 
+from . import _fused_qp_step as fused_qp
 from . import _fused_step as fused
 from ._checks import as_array, non_negative_int, positive_finite
 from ._compile import all_finite
-from . import _fused_qp_step as fused_qp
 from ._fused_qp_step import FusedQPStep, FusedQPSteps
 from ._fused_step import FusedStep
 from .configuration import Configuration

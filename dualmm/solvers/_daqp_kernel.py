@@ -20,7 +20,9 @@ from __future__ import annotations
 
 import ctypes
 import functools
+from collections.abc import Callable
 from importlib import metadata
+from typing import cast
 
 import daqp
 import llvmlite.binding as llvm
@@ -109,7 +111,10 @@ _RESULT = _SETTINGS + ctypes.sizeof(_Settings)
 _SENSE = _RESULT + ctypes.sizeof(_Result)
 _FLAG, _ITERATIONS = _Result.exitflag.offset // 4, _Result.iter.offset // 4  # int32 indices into the result
 
-_quadprog = types.ExternalFunction("daqp_quadprog", types.void(types.voidptr, types.voidptr, types.voidptr))
+_quadprog = cast(  # daqp_quadprog(DAQPResult *, DAQPProblem *, DAQPSettings *), as kernels call it
+    "Callable[[int, int, int], None]",
+    types.ExternalFunction("daqp_quadprog", types.void(types.voidptr, types.voidptr, types.voidptr)),
+)
 
 
 def _version() -> str | None:
@@ -125,7 +130,7 @@ if _LIBRARY is not None:  # the name the compiled kernels call, resolved in this
 
 
 @intrinsic
-def _address(typingctx, array):  # type: ignore[no-untyped-def]
+def _address_of(typingctx, array):  # type: ignore[no-untyped-def]
     """The address of an array's first entry, as a C ``void *``."""
     if not isinstance(array, types.Array):
         return None
@@ -135,6 +140,9 @@ def _address(typingctx, array):  # type: ignore[no-untyped-def]
         return builder.bitcast(data, cgutils.voidptr_t)
 
     return types.voidptr(array), codegen
+
+
+_address = cast("Callable[[npt.NDArray[np.uint8]], int]", _address_of)  # what mypy sees of it
 
 
 @compiled
@@ -182,7 +190,7 @@ class DaqpCall:
         self._lam = np.empty(m)
         self.buffer = np.zeros(_SENSE + 4 * m, dtype=np.uint8)
         sense = self.buffer[_SENSE:].view(np.int32)
-        problem = _Problem.from_buffer(self.buffer, _PROBLEM)
+        problem = _Problem.from_buffer(self.buffer.data, _PROBLEM)
         problem.n, problem.m, problem.ms = n, m, n
         problem.H, problem.f = H.ctypes.data, f.ctypes.data
         problem.A = A.ctypes.data if rows else None  # as daqp.solve: NULL without rows
@@ -192,10 +200,10 @@ class DaqpCall:
             sense.ctypes.data,
         )
         problem.break_points, problem.nh, problem.problem_type = None, 0, 0
-        settings = _Settings.from_buffer(self.buffer, _SETTINGS)
+        settings = _Settings.from_buffer(self.buffer.data, _SETTINGS)
         _LIBRARY.daqp_default_settings(ctypes.byref(settings))
         settings.primal_tol, settings.iter_limit = primal_tol, iter_limit
-        result = _Result.from_buffer(self.buffer, _RESULT)
+        result = _Result.from_buffer(self.buffer.data, _RESULT)
         result.x, result.lam = x.ctypes.data, self._lam.ctypes.data
 
 
