@@ -43,7 +43,8 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from ._compile import all_finite, compiled
-from ._tool_kinematics import ToolKinematics, tool_point_jacobian_into
+from ._relative_pose import relative_pose_into
+from ._tool_kinematics import ToolKinematics, tool_point_jacobian_into, tool_rotation_into
 from .controller import _task_velocity_kernel
 from .limits.compiled_limits import CompiledLimits, bounds_into, update_into
 from .limits.velocity_bounds import _violation
@@ -68,10 +69,12 @@ OK, CONSTRAINED, SEAM = 1, 2, 3  # a step's outcome: done with status "ok" or "c
 _STATUSES = {OK: "ok", CONSTRAINED: "constrained"}
 _ANGLE_ROWS = np.array([4, 5], dtype=np.int64)  # the formation's θ, φ
 
-# the float constants: [T0, σ threshold, convention, weighted, euler, ε, κ, 6 tool offsets, 6 rates
-# W/T0, 2 nv support flags, nv weights, nv inverse weights], then the limits' packed floats
+# the float constants: [T0, σ threshold, convention, weighted, euler, ε, κ, 6 tool offsets, 18 tool
+# rotations, 6 rates W/T0, 2 nv support flags, nv weights, nv inverse weights], then the limits'
+# packed floats
 _PERIOD, _THRESHOLD, _CONVENTION, _WEIGHTED, _EULER, _EPSILON, _KAPPA, _OFFSETS = range(8)
-_RATES = _OFFSETS + 6
+_ROTATIONS = _OFFSETS + 6
+_RATES = _ROTATIONS + 18
 _SUPPORT = _RATES + 6
 
 # the integers: a header of where each part starts — the workspace offsets, the joint table of
@@ -81,12 +84,12 @@ _WORK_AT, _JOINTS_AT, _PAIRS_AT, _LIMITS_AT, _END, _LIMIT_FLOATS_AT = range(6)
 _HEADER = 6
 
 # the workspace's arrays, in order (sizes in _offsets): p1, p2 [m]; the tools' translational frame
-# Jacobians (2, 3, nv); the formation's J (6, nv); G, L (6, 6); grad (3, 3); the formation's
-# regularity (6,); b of Eq. (10); y (6,); step 1's velocity; the combined bounds (box, A (m, nv),
-# the rows' bounds); the QP daqp reads (H, f, the stacked bounds) and its solution x; the limits'
-# workspace; step 2's optimum
-_POINTS, _J_TOOLS, _J, _G, _L, _GRAD, _STATE, _B, _Y, _V, _LOWER, _UPPER, _A = range(13)
-_LINEAR_LOWER, _LINEAR_UPPER, _H, _F, _STACKED_LOWER, _STACKED_UPPER, _X, _SCRATCH, _KEPT = range(13, 22)
+# Jacobians (2, 3, nv); the tools' rotations (2, 3, 3); the formation's J (6, nv); G, L (6, 6); grad
+# (3, 3); the formation's regularity (6,); b of Eq. (10); y (6,); step 1's velocity; the combined
+# bounds (box, A (m, nv), the rows' bounds); the QP daqp reads (H, f, the stacked bounds) and its
+# solution x; the limits' workspace; step 2's optimum
+_POINTS, _J_TOOLS, _R_TOOLS, _J, _G, _L, _GRAD, _STATE, _B, _Y, _V, _LOWER, _UPPER, _A = range(14)
+_LINEAR_LOWER, _LINEAR_UPPER, _H, _F, _STACKED_LOWER, _STACKED_UPPER, _X, _SCRATCH, _KEPT = range(14, 23)
 
 
 def available() -> bool:
@@ -97,7 +100,7 @@ def available() -> bool:
 
 def _offsets(nv: int, m: int) -> IntArray:
     """The start of each workspace array, then the workspace's size, for nv velocities and m rows."""
-    sizes = [6, 6 * nv, 6 * nv, 36, 36, 9, 6, 6, 6, nv, nv, nv, m * nv, m, m]
+    sizes = [6, 6 * nv, 18, 6 * nv, 36, 36, 9, 6, 6, 6, nv, nv, nv, m * nv, m, m]
     sizes += [nv * nv, nv, nv + m, nv + m, nv, 5 * nv, nv]
     return np.cumsum([0, *sizes]).astype(np.int64)
 
@@ -139,6 +142,7 @@ def _command(
     HD_now: FloatArray,
     HD_next: FloatArray,
     h: FloatArray,
+    pose: FloatArray,
     J_world: FloatArray,
     t1: FloatArray,
     R1: FloatArray,
@@ -151,9 +155,10 @@ def _command(
     work: FloatArray,
     daqp_buffer: npt.NDArray[np.uint8],
 ) -> int:
-    """v(k) into the workspace's step-1 velocity (OK) or x (CONSTRAINED), h(k) into ``h``, for the
-    state q whose joint Jacobians are in ``J_world`` (6, nv) and whose tools' parent joints are placed
-    at (t1, R1), (t2, R2); or SEAM."""
+    """v(k) into the workspace's step-1 velocity (OK) or x (CONSTRAINED), h(k) into ``h`` and the
+    tools' relative pose T1⁻¹T2 (7,) into ``pose`` (:mod:`dualmm._relative_pose`), for the state q
+    whose joint Jacobians are in ``J_world`` (6, nv) and whose tools' parent joints are placed at
+    (t1, R1), (t2, R2); or SEAM."""
     nv = J_world.shape[1]
     if configuration_error(q, integers[integers[_PAIRS_AT] : integers[_LIMITS_AT]], UNIT_COMPLEX_TOLERANCE)[
         0
@@ -164,13 +169,15 @@ def _command(
     limit_floats = floats[integers[_LIMIT_FLOATS_AT] :]
     period, epsilon = floats[_PERIOD], floats[_EPSILON]
     weighted = floats[_WEIGHTED] != 0.0
-    tool_offsets = floats[_OFFSETS:_RATES].reshape(2, 3)
+    tool_offsets = floats[_OFFSETS:_ROTATIONS].reshape(2, 3)
+    tool_rotations = floats[_ROTATIONS:_RATES].reshape(2, 3, 3)
     support = floats[_SUPPORT : _SUPPORT + 2 * nv].reshape(2, nv)
     weights = floats[_SUPPORT + 2 * nv : _SUPPORT + 3 * nv]
     weights_inverse = floats[_SUPPORT + 3 * nv : _SUPPORT + 4 * nv]
     # the formation task and b of Eq. (10), as the compiled min-norm step
     points = _part(work, offsets, _POINTS).reshape(2, 3)
     J_tools = _part(work, offsets, _J_TOOLS).reshape(2, 3, nv)
+    R_tools = _part(work, offsets, _R_TOOLS).reshape(2, 3, 3)
     J_flat = _part(work, offsets, _J)
     J = J_flat.reshape(6, nv)
     state, b = _part(work, offsets, _STATE), _part(work, offsets, _B)
@@ -179,6 +186,8 @@ def _command(
         tool_point_jacobian_into(
             J_world, t, R, tool_offsets[tool], support[tool], points[tool], J_tools[tool]
         )
+        tool_rotation_into(R, tool_rotations[tool], R_tools[tool])
+    relative_pose_into(points[0], R_tools[0], points[1], R_tools[1], pose)
     state[0], state[1], state[2], state[3], state[4], state[5] = 0.0, np.inf, 0.0, np.inf, 0.0, np.inf
     grad = _part(work, offsets, _GRAD).reshape(3, 3)
     task_into(points[0], points[1], J_tools[0], J_tools[1], int(floats[_CONVENTION]), state, grad, h, J)
@@ -247,6 +256,7 @@ def _step(
     V: FloatArray,
     H: FloatArray,
     HD: FloatArray,
+    P: FloatArray,
     J_world: FloatArray,
     t1: FloatArray,
     R1: FloatArray,
@@ -259,14 +269,15 @@ def _step(
     work: FloatArray,
     daqp_buffer: npt.NDArray[np.uint8],
 ) -> int:
-    """Step k on the state Q[k] (its joint Jacobians in ``J_world``): H[k], V[k] and, unless k is the
+    """Step k on the state Q[k] (its joint Jacobians in ``J_world``): P[k], H[k], V[k] and, unless k is the
     last row, Q[k + 1] = Q[k] ⊕ T0 v(k) and the limits' update with v(k) (the ideal plant applies
-    it): OK or CONSTRAINED. SEAM: H[k] may be written, nothing else."""
+    it): OK or CONSTRAINED. SEAM: P[k] and H[k] may be written, nothing else."""
     code = _command(
         Q[k],
         HD[k],
         HD[k + 1],
         H[k],
+        P[k],
         J_world,
         t1,
         R1,
@@ -298,6 +309,7 @@ class FusedQPStep:
     Args:
         robot: the robot (its model and data are used).
         Q, V, H, HD: the run's (K, nq), (K, nv), (K, 6) records and (K + 1, 6) desired values.
+        P: the run's (K, 7) record of the tools' relative pose (:mod:`dualmm._relative_pose`).
         task: the formation task (its angle convention).
         controller: the controller of Eq. (10) (its gains).
         settings: the qp solver's settings.
@@ -316,6 +328,7 @@ class FusedQPStep:
         V: FloatArray,
         H: FloatArray,
         HD: FloatArray,
+        P: FloatArray,
         task: FormationTask,
         controller: NumericalMethodsController,
         settings: QPSettings,
@@ -342,6 +355,7 @@ class FusedQPStep:
         constants = [
             scalars,
             tools.offsets.ravel(),
+            tools.rotations.ravel(),
             controller.gains_for(task.dim) / period,
             tools.supports.ravel(),
             ones if settings.weights is None else settings.weights,
@@ -369,11 +383,11 @@ class FusedQPStep:
             settings.iter_limit,
         )
         # data.J and the joint placements are views: Pinocchio keeps these buffers in place
-        self._arguments: tuple[Any, ...] = (Q, V, H, HD, data.J, t1, R1, t2, R2, floats, integers)
+        self._arguments: tuple[Any, ...] = (Q, V, H, HD, P, data.J, t1, R1, t2, R2, floats, integers)
         self._arguments += (previous, wheels, work, self._daqp.buffer)
 
     def __call__(self, k: int) -> int:
-        """Step k: OK or CONSTRAINED (H[k], V[k], Q[k + 1] and the limits' state written), or SEAM
+        """Step k: OK or CONSTRAINED (P[k], H[k], V[k], Q[k + 1] and the limits' state written), or SEAM
         (the step is for the seams; the limits' state untouched)."""
         pin.computeJointJacobians(self.model, self.data, self.Q[k])
         try:

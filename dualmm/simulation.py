@@ -207,7 +207,7 @@ def simulate(
             noise_std, rng, delay_steps, stuck_index,
         )  # fmt: skip
         if qp_options is not None and noise_std is None and not delay_steps and stuck_index is None:
-            step = _fused_qp_steps(robot, task, controller, plant, qp_options, Q, V, H, hd, statuses, step)
+            step = _fused_qp_steps(robot, task, controller, plant, qp_options, Q, V, H, hd, P, statuses, step)
     start = time.perf_counter()
     status, reason = _run(step, n_rows, period, callback, Q, V, bar)
     step.close()
@@ -440,6 +440,7 @@ def _fused_qp_steps(
     V: npt.NDArray[np.float64],
     H: npt.NDArray[np.float64],
     hd: npt.NDArray[np.float64],
+    P: npt.NDArray[np.float64],
     statuses: npt.NDArray[np.str_],
     seams: _SeamSteps,
 ) -> FusedQPSteps:
@@ -452,6 +453,7 @@ def _fused_qp_steps(
         V,
         H,
         hd,
+        P,
         cast(FormationTask, task),
         cast(NumericalMethodsController, controller),
         *options,
