@@ -65,6 +65,32 @@ def _integers(integers: IntArray, part: int) -> IntArray:
 
 
 @compiled
+def _rate_box_into(
+    q: FloatArray,
+    period: float,
+    integers: IntArray,
+    floats: FloatArray,
+    indices: int,
+    limits: int,
+    lower: FloatArray,
+    upper: FloatArray,
+) -> None:
+    """:meth:`JointPositionLimit.box_into` of the packed box whose index parts start at part
+    ``indices`` (into q, into v) and float parts at part ``limits`` (q_min, q_max, q̇_max)."""
+    _joint_rate_box(
+        q,
+        _integers(integers, indices),
+        _integers(integers, indices + 1),
+        _floats(floats, integers, limits),
+        _floats(floats, integers, limits + 1),
+        _floats(floats, integers, limits + 2),
+        period,
+        lower,
+        upper,
+    )
+
+
+@compiled
 def bounds_into(
     q: FloatArray,
     period: float,
@@ -89,17 +115,7 @@ def bounds_into(
     box_lower, box_upper = _floats(floats, integers, _BOX_LOWER), _floats(floats, integers, _BOX_UPPER)
     for i in range(nv):  # RobotLimits.compute: its speed box, the bounded joints' rates rewritten
         lower[i], upper[i] = box_lower[i], box_upper[i]
-    _joint_rate_box(
-        q,
-        _integers(integers, _R_Q),
-        _integers(integers, _R_V),
-        _floats(floats, integers, _R_LOWER),
-        _floats(floats, integers, _R_UPPER),
-        _floats(floats, integers, _R_SPEED),
-        period,
-        lower,
-        upper,
-    )
+    _rate_box_into(q, period, integers, floats, _R_Q, _R_LOWER, lower, upper)
     robot_rows = integers[_ROBOT_ROWS]
     rows = _floats(floats, integers, _ROWS).reshape(robot_rows, nv)
     rows_lower, rows_upper = _floats(floats, integers, _ROWS_LOWER), _floats(floats, integers, _ROWS_UPPER)
@@ -110,17 +126,7 @@ def bounds_into(
         position_lower, position_upper = scratch[0:nv], scratch[nv : 2 * nv]
         joint_lower, joint_upper = scratch[2 * nv : 3 * nv], scratch[3 * nv : 4 * nv]
         position_lower[:], position_upper[:] = -math.inf, math.inf
-        _joint_rate_box(
-            q,
-            _integers(integers, _P_Q),
-            _integers(integers, _P_V),
-            _floats(floats, integers, _P_LOWER),
-            _floats(floats, integers, _P_UPPER),
-            _floats(floats, integers, _P_SPEED),
-            period,
-            position_lower,
-            position_upper,
-        )
+        _rate_box_into(q, period, integers, floats, _P_Q, _P_LOWER, position_lower, position_upper)
         if _bounds_error(position_lower, position_upper, empty, empty, empty)[0]:
             return False
         joint_lower[:], joint_upper[:] = -math.inf, math.inf

@@ -31,7 +31,7 @@ from .base import (
 )
 from .problem import VelocityProblem, VelocitySolution
 
-__all__ = ["DAQP_OPTIMAL", "DEFAULT_RESIDUAL_DAMPING", "QPSettings", "QPSolver", "daqp_solve"]
+__all__ = ["DAQP_OPTIMAL", "DEFAULT_RESIDUAL_DAMPING", "QPSettings", "QPSolver"]
 
 DAQP_OPTIMAL = (1, 2)
 """daqp's exit flags of an optimum: optimal, soft-optimal."""
@@ -68,24 +68,6 @@ class QPSettings:
     primal_tol: float
     iter_limit: int
     residual_damping: float
-
-
-def daqp_solve(
-    H: npt.NDArray[np.float64],
-    f: npt.NDArray[np.float64],
-    A: npt.NDArray[np.float64],
-    lower: npt.NDArray[np.float64],
-    upper: npt.NDArray[np.float64],
-    sense: npt.NDArray[np.int32],
-    primal_tol: float,
-    iter_limit: int,
-) -> tuple[npt.NDArray[np.float64], int, int]:
-    """(x, exit flag, iterations) of daqp on min ½xᵀHx + fᵀx s.t. lower ≤ [x; A x] ≤ upper (the
-    first nv entries bound x itself), cold-started from ``sense`` (zeros: no active constraint).
-    H (n, n), A (m, n) C-ordered and writable, f (n,), lower, upper (n + m,), sense int32 (n + m,);
-    daqp reads them and may write its working set into ``sense``."""
-    x, _, flag, info = daqp.solve(H, f, A, upper, lower, sense, primal_tol=primal_tol, iter_limit=iter_limit)
-    return x, int(flag), int(info["iterations"])
 
 
 class QPSolver(Solver):
@@ -274,8 +256,12 @@ class QPSolver(Solver):
         lower, upper = kernels.stack_bounds(
             lower=bounds.lower, upper=bounds.upper, linear_lower=linear_lower, linear_upper=linear_upper
         )
-        sense = np.zeros(lower.shape[0], dtype=np.int32)  # daqp may write its working set: fresh each call
-        return daqp_solve(H, f, self._writable(A), lower, upper, sense, self.primal_tol, self.iter_limit)
+        sense = np.zeros(lower.shape[0], dtype=np.int32)  # daqp writes its working set here: fresh each call
+        A = self._writable(A)
+        x, _, flag, info = daqp.solve(
+            H, f, A, upper, lower, sense, primal_tol=self.primal_tol, iter_limit=self.iter_limit
+        )
+        return x, int(flag), int(info["iterations"])
 
     def _writable(self, A: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """A (float64) as the writable C-ordered buffer daqp takes (daqp does not write to it).
