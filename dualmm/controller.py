@@ -284,16 +284,15 @@ class NumericalMethodsController:
         solution = self.solver.solve(VelocityProblem(jacobian, b, bounds))
         if not self.refinement.iterations:
             return solution
-        rows, rates = task.angle_row_indices, self._rates(task.dim)
         return self.refinement.refine(
             solution,
             solver=self.solver,
             configuration=configuration,
             task=task,
-            residual_velocity=lambda h_next: _task_velocity(
-                value, hd_now, hd_next, rows, self.period, rates, h_next
-            ),
+            value=value,
+            hd_now=hd_now,
             hd_next=hd_next,
+            rates=self._rates(task.dim),
             period=self.period,
             bounds=bounds,
             integrator=self._plant_integrator,

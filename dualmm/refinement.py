@@ -62,10 +62,12 @@ arrays ``q``, ``p_tools``, ``J_tools``, ... are unchanged).
 
 from __future__ import annotations
 
+import functools
 import math
+import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -80,6 +82,10 @@ from .run_limits import MAX_REFINE
 from .solvers import Solver, VelocityProblem, VelocitySolution
 from .solvers import _kernels as kernels
 from .tasks.task import Task
+
+if TYPE_CHECKING:
+    from ._refinement_kernels import FormationCorrections
+    from .robot import Robot
 
 __all__ = [
     "DEFAULT_REFINE_TOLERANCE",
@@ -135,22 +141,32 @@ class Refinement:
         solver: Solver,
         configuration: Configuration,
         task: Task,
-        residual_velocity: Callable[[FloatArray], FloatArray],
+        value: FloatArray,
+        hd_now: FloatArray,
         hd_next: FloatArray,
+        rates: FloatArray,
         period: float,
         bounds: VelocityBounds | None,
         integrator: Integrator,
     ) -> VelocitySolution:
         """``solution`` (v of the linearised law) corrected until the discrete law holds.
 
+        The law is the controller's: r/T0 = (wrap(hd(k+1) − h⁺) − W e(k))/T0 at h⁺ = h(q ⊕ T0 v),
+        e(k) = wrap(hd(k) − h(k)) the measured error, the task's angle rows wrapped. When the task
+        is the formation of the two tools (:meth:`~dualmm.tasks.Task.compiled_formation`) and the
+        solver's correction is the minimum-(M-)norm δ (:meth:`~dualmm.solvers.Solver.minimum_norm_weights`,
+        no bound it enforces), each correction is one compiled call after
+        ``pinocchio.computeJointJacobians`` (:mod:`dualmm._refinement_kernels`), the same bits
+        as the seams that serve every other case.
+
         Args:
             solution: the solver's solution of J(q) v = b (Eq. (10)).
             solver: the solver of the corrections (the one that gave ``solution``).
             configuration: the configuration q the command starts from.
             task: the task; ``task.compute`` is evaluated at each prediction.
-            residual_velocity: h⁺ (dim,) ↦ r/T0 = (wrap(hd(k+1) − h⁺) − W e(k))/T0 (dim,), the
-                controller's law (e(k) the measured error).
-            hd_next: hd(k+1) (dim,).
+            value: h(k) (dim,), the task value the law's e(k) is measured from.
+            hd_now, hd_next: hd(k), hd(k+1) (dim,).
+            rates: W / T0 (dim,) [1/s].
             period: T0 [s].
             bounds: the period's bounds (constraints when ``solver.enforces_bounds``), or None.
             integrator: the plant's integration (used when the prediction is ``"plant"``).
@@ -165,17 +181,43 @@ class Refinement:
             refinement kept the last velocity).
         """
         method = self.integrator(integrator)
-        robot, q = configuration.robot, configuration.q
-        threshold = self.tolerance * (1.0 + math.sqrt(float(hd_next @ hd_next)))
+        robot, q, rows = configuration.robot, configuration.q, task.angle_row_indices
         v, status = solution.v, solution.status
         info: dict[str, Any] = dict(solution.info)
-        corrections, residual, predicted = 0, math.nan, 0.0
-        for _ in range(self.iterations):
+        corrections, residual, predicted, remaining = 0, math.nan, 0.0, self.iterations
+        angles = task.compiled_formation()
+        minimum_norm = None if angles is None else _minimum_norm_correction(solver, bounds, robot.nv)
+        if angles is not None and minimum_norm is not None:
+            v = v.copy()
+            weights_inverse, singular_threshold = minimum_norm
+            compiled = _formation_corrections(robot).correct(
+                q=q,
+                v=v,
+                value=value,
+                hd_now=hd_now,
+                hd_next=hd_next,
+                angle_rows=rows,
+                rates=rates,
+                period=period,
+                angles=angles,
+                weights_inverse=weights_inverse,
+                singular_threshold=singular_threshold,
+                tolerance=self.tolerance,
+                euler=method == "euler",
+                iterations=self.iterations,
+            )
+            corrections, residual, predicted = compiled.corrections, compiled.residual, compiled.predicted
+            status = "ok" if corrections else status  # the status of a minimum-norm solve
+            remaining = 0 if compiled.finished else self.iterations - corrections
+        if remaining:
+            threshold = self.tolerance * (1.0 + math.sqrt(float(hd_next @ hd_next)))
+            law = _law_velocity()
+        for _ in range(remaining):  # the seams: every other case, and where the compiled path stopped
             try:
                 h_next, J_next = task.compute(
                     Configuration(robot, integrate(robot.model, q, v, period, method))
                 )
-                b = residual_velocity(h_next)  # r / T0
+                b = law(value, hd_now, hd_next, rows, period, rates, h_next)  # r / T0
                 residual = period * math.sqrt(float(b @ b))
                 if residual <= threshold:
                     break
@@ -189,6 +231,43 @@ class Refinement:
         info.update(refinements=corrections, refine_residual=residual, refine_predicted_residual=predicted)
         violation = 0.0 if bounds is None else bounds_violation(bounds, v)
         return VelocitySolution(v, status, solution.sigma_min, violation, info)
+
+
+def _minimum_norm_correction(
+    solver: Solver, bounds: VelocityBounds | None, nv: int
+) -> tuple[FloatArray | None, float] | None:
+    """(M⁻¹ diagonal or None, σ_min threshold) when a correction of ``solver`` is the
+    minimum-(M-)norm δ of J δ = r/T0 (it declares it, and enforces no bound of this period), with
+    weights of the robot's nv; else None."""
+    if bounds is not None and solver.enforces_bounds:
+        return None
+    minimum_norm = solver.minimum_norm_weights()
+    if minimum_norm is None or (minimum_norm[0] is not None and minimum_norm[0].shape != (nv,)):
+        return None
+    return minimum_norm
+
+
+_CORRECTIONS: weakref.WeakKeyDictionary[Robot, FormationCorrections] = weakref.WeakKeyDictionary()
+
+
+def _formation_corrections(robot: Robot) -> FormationCorrections:
+    """The robot's compiled corrections (:mod:`dualmm._refinement_kernels`), built on first use."""
+    corrections = _CORRECTIONS.get(robot)
+    if corrections is None:
+        # imported here: it compiles the controller's law, and the controller imports this module
+        from ._refinement_kernels import FormationCorrections
+
+        corrections = _CORRECTIONS[robot] = FormationCorrections(robot)
+    return corrections
+
+
+@functools.cache
+def _law_velocity() -> Callable[..., FloatArray]:
+    """The controller's r/T0 of h⁺ (``dualmm.controller._task_velocity``), imported on first use
+    (the controller imports this module)."""
+    from .controller import _task_velocity
+
+    return _task_velocity
 
 
 def _shifted(bounds: VelocityBounds | None, v: FloatArray, solver: Solver) -> VelocityBounds | None:

@@ -87,5 +87,9 @@ class FormationTask(Task):
         p, J_tools = configuration.p_tools, configuration.J_tools
         return formation_task_one(p1=p[0], p2=p[1], J1=J_tools[0, :3], J2=J_tools[1, :3], angles=self.angles)
 
+    def compiled_formation(self) -> AngleConvention | None:
+        """The angle convention, unless a subclass computes something else."""
+        return self.angles if type(self).compute is FormationTask.compute else None
+
     def __repr__(self) -> str:
         return f"FormationTask(robot={self.robot.name!r}, angles={self.angles!r})"
