@@ -33,13 +33,13 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ._compile import all_finite, all_finite_pair, compiled
-from ._tool_kinematics import ToolKinematics, tool_point_jacobian_into
+from ._compile import all_finite, compiled
+from ._tool_kinematics import FORMATION_OK, ToolKinematics, _formation_kinematics
 from .controller import _law_velocity_kernel
 from .plants.ideal import integrate_into, joint_table
-from .robot import UNIT_COMPLEX_TOLERANCE, Robot, configuration_error
+from .robot import Robot
 from .solvers._kernels import _residual_norm, certified_minimum_norm
-from .tasks._formation_kernels import AngleConvention, convention_code, task_into, verdict
+from .tasks._formation_kernels import AngleConvention, convention_code
 
 __all__ = ["CompiledCorrections", "FormationCorrections"]
 
@@ -58,10 +58,15 @@ _INPUTS = 8
 
 @compiled
 def _layout(work: FloatArray) -> tuple[int, int, int, int]:
-    """(nq, nv, start of the geometry, start of the scratch) of a workspace."""
+    """(nq, nv, start of the tool constants, start of the scratch) of a workspace."""
     nq, nv = int(work[_NQ]), int(work[_NV])
-    geometry = _INPUTS + 2 * nq + 24 + nv  # after q, q⁺, h(k), hd(k), hd(k+1), W/T0, M⁻¹
-    return nq, nv, geometry, geometry + 6 + 2 * nv
+    tools = _INPUTS + 2 * nq + 24 + nv  # after q, q⁺, h(k), hd(k), hd(k+1), W/T0, M⁻¹
+    return nq, nv, tools, tools + 24 + 2 * nv
+
+
+def _workspace_size(nq: int, nv: int) -> int:
+    """The size of a workspace: the layout of :func:`_layout`, then the scratch of :func:`_correction`."""
+    return _INPUTS + 2 * nq + 24 + nv + 24 + 2 * nv + 21 + 6 * nv + 6 * nv + 90 + nv
 
 
 @compiled
@@ -137,38 +142,41 @@ def _correction(
     ``_CONVERGED``: ‖r‖ ≤ threshold, v unchanged. ``_CORRECTED``: v += δ and, if ``predict``,
     q⁺ = q ⊕ T0 v for the next correction. ``_TO_THE_SEAMS``: q⁺ invalid, the formation or J
     singular, J, r or δ not finite: v unchanged."""
-    _, nv, geometry, scratch = _layout(work)
+    _, nv, tools, scratch = _layout(work)
     period, threshold, singular_threshold = work[_PERIOD], work[_THRESHOLD], work[_SINGULAR]
     q, q_plus, value, hd_now, hd_next, rates, weights_inverse = _inputs(work)
-    offsets = work[geometry : geometry + 6].reshape(2, 3)
-    support = work[geometry + 6 : geometry + 6 + 2 * nv].reshape(2, nv)
-    points = work[scratch : scratch + 6].reshape(2, 3)  # p1, p2 [m], world
-    J_tools = work[scratch + 6 : scratch + 6 + 6 * nv].reshape(2, 3, nv)  # translational frame Jacobians
-    J_flat = work[scratch + 6 + 6 * nv : scratch + 6 + 12 * nv]
-    J = J_flat.reshape(6, nv)  # J(q⁺)
-    base = scratch + 6 + 12 * nv
+    tool_constants = work[tools:scratch]  # ToolKinematics': offsets, rotations, supports
+    formation_work = work[scratch : scratch + 21 + 6 * nv]
+    base = scratch + 21 + 6 * nv
+    J = work[base : base + 6 * nv].reshape(6, nv)  # J(q⁺)
+    base += 6 * nv
     G = work[base : base + 36].reshape(6, 6)
     L = work[base + 36 : base + 72].reshape(6, 6)
-    grad = work[base + 72 : base + 81].reshape(3, 3)
-    state = work[base + 81 : base + 87]
-    h_next = work[base + 87 : base + 93]  # h(q⁺)
-    b = work[base + 93 : base + 99]  # r / T0
-    y = work[base + 99 : base + 105]
-    delta = work[base + 105 : base + 105 + nv]
-    if configuration_error(q_plus, unit_pairs, UNIT_COMPLEX_TOLERANCE)[0] != 0:
-        return _TO_THE_SEAMS, 0.0, 0.0
-    for tool in range(2):
-        t, R = (t1, R1) if tool == 0 else (t2, R2)  # the placement of the tool's parent joint
-        tool_point_jacobian_into(J_world, t, R, offsets[tool], support[tool], points[tool], J_tools[tool])
-    state[0], state[1], state[2], state[3], state[4], state[5] = 0.0, np.inf, 0.0, np.inf, 0.0, np.inf
-    task_into(points[0], points[1], J_tools[0], J_tools[1], int(work[_CONVENTION]), state, grad, h_next, J)
-    if verdict(state)[0] != 0:
+    h_next = work[base + 72 : base + 78]  # h(q⁺)
+    b = work[base + 78 : base + 84]  # r / T0
+    y = work[base + 84 : base + 90]
+    delta = work[base + 90 : base + 90 + nv]
+    outcome, _, _ = _formation_kinematics(
+        q_plus,
+        unit_pairs,
+        J_world,
+        t1,
+        R1,
+        t2,
+        R2,
+        tool_constants,
+        int(work[_CONVENTION]),
+        formation_work,
+        h_next,
+        J,
+    )  # the check of q⁺, then h(q⁺) and J(q⁺), both finite
+    if outcome != FORMATION_OK:
         return _TO_THE_SEAMS, 0.0, 0.0
     _law_velocity_kernel(value, h_next, hd_now, hd_next, angle_rows, period, rates, b)
     residual = period * math.sqrt(np.dot(b, b))  # numpy's dot product, as the seams' b @ b
     if residual <= threshold:
         return _CONVERGED, residual, 0.0
-    if not all_finite_pair(J_flat, b):
+    if not all_finite(b):
         return _TO_THE_SEAMS, 0.0, 0.0
     weighted = work[_WEIGHTED] != 0.0
     solved, _ = certified_minimum_norm(
@@ -213,10 +221,10 @@ class FormationCorrections:
         nq, nv = model.nq, model.nv
         tools = ToolKinematics(robot)
         (t1, R1), (t2, R2) = tools.parent_placements
-        work = np.zeros(_INPUTS + 2 * nq + 24 + nv + 6 + 2 * nv + 6 + 12 * nv + 105 + nv)
+        work = np.zeros(_workspace_size(nq, nv))
         work[_NQ], work[_NV] = nq, nv
-        _, _, geometry, scratch = _layout(work)
-        work[geometry:scratch] = np.concatenate([tools.offsets.ravel(), tools.supports.ravel()])
+        _, _, start, scratch = _layout(work)
+        work[start:scratch] = tools._constants  # the layout _formation_kinematics reads
         self._model, self._data, self._work = model, robot.data, work
         self._q_plus = work[_INPUTS + nq : _INPUTS + 2 * nq]  # the prediction q ⊕ T0 v, a view
         self._joints = joint_table(robot)

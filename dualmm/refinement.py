@@ -19,6 +19,13 @@ from the paper's v(k). Each correction
 3. stops when ‖r‖ ≤ tolerance · (1 + ‖hd(k+1)‖) (Euclidean norms over the task rows),
 4. otherwise solves J(q⁺) δ = r / T0 with the controller's own solver and sets v ← v + δ.
 
+In the common case — the formation task (:meth:`dualmm.tasks.Task.compiled_formation`) and a
+solver whose correction is the minimum-(M-)norm δ (min_norm, weighted:
+:meth:`dualmm.solvers.Solver.minimum_norm_weights`) — a correction is
+``pinocchio.computeJointJacobians(q⁺)`` and one compiled call doing steps 2–4 and the next
+prediction (:mod:`dualmm._refinement_kernels`) with the seams' arithmetic, so v and the reported
+residuals are the same bits; every other case (damped, qp, other tasks, stacks) runs the seams.
+
 J(q⁺) is the derivative of h(q ⊕ T0 v) with respect to v up to O(T0 ‖v‖) (the right Jacobian of
 the exponential map), so the iteration converges linearly with a ratio of order T0 ‖v‖ times the
 curvature of h: on the paper scenario each correction gains about three digits, and two or three
@@ -54,10 +61,10 @@ The law is resolved down to the smoothness of the map itself: Pinocchio 4.1's SE
 correction resolves the law below that (the qp tests along the too-fast line, where ψ stays ~1e-8).
 
 The prediction starts from the configuration the controller is given (under a measurement delay,
-the delayed one) and the law's e(k) is the measured one. Evaluating the kinematics at q⁺ builds a
-:class:`~dualmm.configuration.Configuration` on the robot's one ``pinocchio.Data``: after a
-refined step, the given configuration's ``data`` holds the last prediction's kinematics (its own
-arrays ``q``, ``p_tools``, ``J_tools``, ... are unchanged).
+the delayed one) and the law's e(k) is the measured one. The kinematics at q⁺ are evaluated on
+the robot's one ``pinocchio.Data``: after a refined step, the given configuration's ``data``
+holds the last prediction's kinematics (its own arrays ``q``, ``p_tools``, ``J_tools``, ... are
+unchanged).
 """
 
 from __future__ import annotations
@@ -183,7 +190,7 @@ class Refinement:
         method = self.integrator(integrator)
         robot, q, rows = configuration.robot, configuration.q, task.angle_row_indices
         v, status = solution.v, solution.status
-        info: dict[str, Any] = dict(solution.info)
+        stopped: dict[str, Any] = {}  # why a singular prediction stopped the refinement
         corrections, residual, predicted, remaining = 0, math.nan, 0.0, self.iterations
         angles = task.compiled_formation()
         minimum_norm = None if angles is None else _minimum_norm_correction(solver, bounds, robot.nv)
@@ -223,12 +230,18 @@ class Refinement:
                     break
                 correction = solver.solve(VelocityProblem(J_next, b, _shifted(bounds, v, solver)))
             except SingularTaskError as exc:  # the prediction is singular: keep the last velocity
-                info["refine_stopped"] = f"{type(exc).__name__}: {exc}"
+                stopped["refine_stopped"] = f"{type(exc).__name__}: {exc}"
                 break
             predicted = period * kernels.residual_norm(J=J_next, v=correction.v, b=b)
             v, status = v + correction.v, correction.status
             corrections += 1
-        info.update(refinements=corrections, refine_residual=residual, refine_predicted_residual=predicted)
+        info = {
+            **solution.info,
+            **stopped,
+            "refinements": corrections,
+            "refine_residual": residual,
+            "refine_predicted_residual": predicted,
+        }
         violation = 0.0 if bounds is None else bounds_violation(bounds, v)
         return VelocitySolution(v, status, solution.sigma_min, violation, info)
 
