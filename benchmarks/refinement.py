@@ -8,6 +8,12 @@ refinements are N predictions, N kinematics evaluations and N solves at every st
 ``default_tolerance`` times N = 3 with the default 1e-13, where the third correction is mostly
 skipped (its evaluation is not).
 
+The formation task with min_norm is the refinement's compiled case (``dualmm/_refinement_kernels.py``):
+each refinement is ``pinocchio.computeJointJacobians`` at the prediction and one compiled call
+(kinematics, h, J, the residual, the stop test, the minimum-norm solve, the next prediction); the
+refined commands are the bits the seams (``Configuration`` + ``task.compute`` + a solver solve
+per correction, the contender before) gave, so the law residuals below did not change.
+
 ``per_refinement_over_plain`` = (t(N) − t(0)) / N / t(0). Goal: ≤ 1.5 for N = 1.
 ``law_residual`` is the largest max_i |e_i(k+1) − W_i e_i(k)| of the run with each N (untimed).
 """
