@@ -6,22 +6,24 @@ the task declares that it is the formation of the two tool points
 solution (:meth:`dualmm.solvers.Solver.minimum_norm_weights`), a correction at the prediction
 q⁺ = q ⊕ T0 v is, after ``pinocchio.computeJointJacobians(q⁺)``, one compiled call:
 
-1. the check of q⁺ (:func:`dualmm.robot.configuration_error`, as ``Configuration`` does),
-2. the tools' points and translational frame Jacobians from ``data.J``
-   (:func:`dualmm._tool_kinematics.tool_point_jacobian_into`), h(q⁺) and J(q⁺) (Eq. (4), (6),
-   :func:`dualmm.tasks._formation_kernels.task_into`),
-3. r/T0 = (wrap(hd(k+1) − h(q⁺)) − W e(k))/T0 (the controller's law kernel), ‖r‖ and the stop test,
-4. δ = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹ r/T0 by the certified Cholesky solve
+1. the check of q⁺, the tools' points and translational frame Jacobians from ``data.J`` and
+   h(q⁺), J(q⁺) (Eq. (4), (6)) with their finiteness (:func:`dualmm._tool_kinematics._formation_kinematics`:
+   what ``Configuration`` and ``FormationTask.compute`` compute),
+2. r/T0 = (wrap(hd(k+1) − h(q⁺)) − W e(k))/T0 (the controller's law kernel), ‖r‖ and the stop test,
+3. δ = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹ r/T0 by the certified Cholesky solve
    (:func:`dualmm.solvers._kernels.certified_minimum_norm`), ‖J δ − r/T0‖·T0, v ← v + δ,
-5. the next prediction (:func:`dualmm.plants.ideal.integrate_into`, Pinocchio's arithmetic, Lie or
+4. the next prediction (:func:`dualmm.plants.ideal.integrate_into`, Pinocchio's arithmetic, Lie or
    Euler).
 
 Each step is the arithmetic of the seams (``Configuration``, ``FormationTask.compute``, the
-controller's ``_task_velocity``, the solver's ``minimum_norm``, ``pinocchio.integrate``,
-``numpy``'s dot product for ‖r‖), so the corrected v and the reported residuals are the seams' bits.
+controller's ``_task_velocity``, the solver's ``minimum_norm``, ``pinocchio.integrate``), and the
+norms ‖r‖ and ‖hd(k+1)‖ are BLAS dot products as numpy's ``b @ b`` is (numba's ``np.dot``: the
+same bits where numba's and numpy's BLAS share the ddot kernel, as the bundled OpenBLAS builds
+do; tested), so the corrected v and the reported residuals are the seams' bits.
 Whatever the seams would report as an error or a stop — q⁺ invalid, a singular formation or J,
-a non-finite J, r or δ — the compiled correction leaves to them: it stops with v as it was before
-that correction (:attr:`CompiledCorrections.finished` False) and the seams take over from there.
+a non-finite h, J, r or δ — the compiled correction leaves to them: it stops with v as it was
+before that correction (:attr:`CompiledCorrections.finished` False) and the seams take over from
+there.
 """
 
 from __future__ import annotations

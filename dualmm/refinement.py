@@ -193,7 +193,7 @@ class Refinement:
         stopped: dict[str, Any] = {}  # why a singular prediction stopped the refinement
         corrections, residual, predicted, remaining = 0, math.nan, 0.0, self.iterations
         angles = task.compiled_formation()
-        minimum_norm = None if angles is None else _minimum_norm_correction(solver, bounds, robot.nv)
+        minimum_norm = None if angles is None else _minimum_norm_correction(solver, bounds, v, robot.nv)
         if angles is not None and minimum_norm is not None:
             v = v.copy()
             weights_inverse, singular_threshold = minimum_norm
@@ -247,12 +247,12 @@ class Refinement:
 
 
 def _minimum_norm_correction(
-    solver: Solver, bounds: VelocityBounds | None, nv: int
+    solver: Solver, bounds: VelocityBounds | None, v: FloatArray, nv: int
 ) -> tuple[FloatArray | None, float] | None:
     """(M⁻¹ diagonal or None, σ_min threshold) when a correction of ``solver`` is the
-    minimum-(M-)norm δ of J δ = r/T0 (it declares it, and enforces no bound of this period), with
-    weights of the robot's nv; else None."""
-    if bounds is not None and solver.enforces_bounds:
+    minimum-(M-)norm δ of J δ = r/T0 (it declares it, and enforces no bound of this period) and
+    v and the weights have the robot's nv (the compiled corrections index by it); else None."""
+    if (bounds is not None and solver.enforces_bounds) or v.shape != (nv,):
         return None
     minimum_norm = solver.minimum_norm_weights()
     if minimum_norm is None or (minimum_norm[0] is not None and minimum_norm[0].shape != (nv,)):
