@@ -13,7 +13,7 @@ algorithm (:meth:`dualmm.solvers.Solver.qp_settings`), limits that compile
 2. the limits' combined bounds (:func:`dualmm.limits.compiled_limits.bounds_into`);
 3. :class:`~dualmm.solvers.QPSolver`'s step 1, the weighted minimum-norm velocity, kept when it
    holds every bound exactly (status "ok"); else its step 2, the QP of H = JᵀJ + εM and the
-   stacked bounds solved by daqp (:func:`dualmm.solvers._daqp_kernel.quadprog`, daqp's own C
+   stacked bounds solved by daqp (:func:`dualmm._daqp_kernel.quadprog`, daqp's own C
    function, cold-started as the solver's ``daqp.solve``), and its step 3, the QP again with
    ε₂ = κ r* when κ r* > ε (r* = ‖J v − b‖ at step 2's optimum), keeping step 2's optimum if that
    fails (status "constrained");
@@ -42,7 +42,9 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
+from . import _daqp_kernel
 from ._compile import all_finite, compiled
+from ._daqp_kernel import DaqpCall, quadprog
 from ._relative_pose import relative_pose_into
 from ._tool_kinematics import ToolKinematics, tool_point_jacobian_into, tool_rotation_into
 from .controller import _task_velocity_kernel
@@ -50,8 +52,6 @@ from .limits.compiled_limits import CompiledLimits, bounds_into, update_into
 from .limits.velocity_bounds import _violation
 from .plants.ideal import integrate_into, joint_table
 from .robot import UNIT_COMPLEX_TOLERANCE, Robot, configuration_error
-from .solvers import _daqp_kernel
-from .solvers._daqp_kernel import DaqpCall, quadprog
 from .solvers._kernels import _least_squares_cost, _residual_norm, _stack_bounds, certified_minimum_norm
 from .solvers.qp import DAQP_OPTIMAL, QPSettings
 from .tasks._formation_kernels import convention_code, task_into, verdict
@@ -94,7 +94,7 @@ _LINEAR_LOWER, _LINEAR_UPPER, _H, _F, _STACKED_LOWER, _STACKED_UPPER, _X, _SCRAT
 
 def available() -> bool:
     """Whether the compiled qp step can run: it calls daqp's C entry point from its kernel
-    (:func:`dualmm.solvers._daqp_kernel.available`)."""
+    (:func:`dualmm._daqp_kernel.available`)."""
     return _daqp_kernel.available()
 
 

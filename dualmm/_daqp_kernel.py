@@ -32,7 +32,7 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from .._compile import compiled
+from ._compile import compiled
 
 __all__ = ["LAYOUT_VERSIONS", "DaqpCall", "available", "quadprog"]
 
