@@ -36,6 +36,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from ._checks import as_array, choice, positive_finite
+from ._compile import compiled
 from .errors import InvalidParameterError, SingularFormationError
 
 __all__ = ["DEFAULT_OBJECT_RADIUS", "OBJECT_SHAPES", "CarriedObject"]
@@ -103,18 +104,19 @@ class CarriedObject:
         Raises:
             SingularFormationError: the tools coincide (the axis is undefined).
         """
-        centre, axis, _ = _axis(p_tools)
-        ex, ey, ez = axis.tolist()
-        across = math.sqrt(max(0.0, 1.0 - ez * ez))  # ‖(I − eeᵀ) z‖, z the world vertical
-        if across > 1e-9:
-            xx, xy, xz = -ez * ex / across, -ez * ey / across, across
-        else:  # vertical: the world x axis, projected across e
-            norm = math.sqrt(max(1e-300, 1.0 - ex * ex))
-            xx, xy, xz = (1.0 - ex * ex) / norm, -ex * ey / norm, -ex * ez / norm
-        rotation = np.array(
-            [[xx, ey * xz - ez * xy, ex], [xy, ez * xx - ex * xz, ey], [xz, ex * xy - ey * xx, ez]]
-        )  # columns x, e × x, e
-        return pin.SE3(rotation, centre)
+        frame = np.empty(12)
+        self.placement_into(p_tools, frame)
+        return pin.SE3(frame[:9].reshape(3, 3, order="F"), frame[9:])
+
+    def placement_into(self, p_tools: npt.NDArray[np.float64], frame: npt.NDArray[np.float64]) -> None:
+        """The world placement (the module's rule) written into ``frame`` (12,): the rotation's
+        columns x, y, e (column-major, Pinocchio's layout of an SE3), then the centre c.
+
+        Raises:
+            SingularFormationError: the tools coincide (the axis is undefined).
+        """
+        if not object_frame_into(p_tools, frame):
+            raise _coincident_tools(p_tools)
 
     def motion_jacobian(
         self, p_tools: npt.NDArray[np.float64], J_tools: npt.NDArray[np.float64]
@@ -138,10 +140,40 @@ class CarriedObject:
         return J6, centre
 
 
+@compiled
+def object_frame_into(p_tools: npt.NDArray[np.float64], frame: npt.NDArray[np.float64]) -> bool:
+    """The object's world placement by the module's rule into ``frame`` (12,): the rotation's
+    columns x, y = e × x, e (entries 0–8, column-major as Pinocchio stores it), then the centre c
+    (9–11); False (frame unset) when the (2, 3) tool positions are less than 1e-9 m apart."""
+    rx, ry, rz = p_tools[1, 0] - p_tools[0, 0], p_tools[1, 1] - p_tools[0, 1], p_tools[1, 2] - p_tools[0, 2]
+    d = math.sqrt(rx * rx + ry * ry + rz * rz)
+    if d < _MIN_TOOL_DISTANCE:
+        return False
+    ex, ey, ez = rx / d, ry / d, rz / d
+    across = math.sqrt(max(0.0, 1.0 - ez * ez))  # ‖(I − eeᵀ) z‖, z the world vertical
+    if across > 1e-9:
+        xx, xy, xz = -ez * ex / across, -ez * ey / across, across
+    else:  # vertical: the world x axis, projected across e
+        norm = math.sqrt(max(1e-300, 1.0 - ex * ex))
+        xx, xy, xz = (1.0 - ex * ex) / norm, -ex * ey / norm, -ex * ez / norm
+    column = (xx, xy, xz, ey * xz - ez * xy, ez * xx - ex * xz, ex * xy - ey * xx, ex, ey, ez)
+    for i in range(9):
+        frame[i] = column[i]
+    for i in range(3):
+        frame[9 + i] = 0.5 * (p_tools[0, i] + p_tools[1, i])
+    return True
+
+
 def _axis(p_tools: npt.NDArray[np.float64]) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], float]:
     """(centre c, unit axis e, tool distance d) of the (2, 3) tool positions."""
     r = p_tools[1] - p_tools[0]
     d = math.sqrt(float(r @ r))
     if d < _MIN_TOOL_DISTANCE:
-        raise SingularFormationError(f"the tools coincide (d = {d:.3g} m): the carried object has no axis")
+        raise _coincident_tools(p_tools)
     return 0.5 * (p_tools[0] + p_tools[1]), r / d, d
+
+
+def _coincident_tools(p_tools: npt.NDArray[np.float64]) -> SingularFormationError:
+    """The error of tool positions (2, 3) too close for the object to have an axis."""
+    d = float(np.linalg.norm(p_tools[1] - p_tools[0]))
+    return SingularFormationError(f"the tools coincide (d = {d:.3g} m): the carried object has no axis")

@@ -20,7 +20,6 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING
 
-import coal
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
@@ -231,32 +230,3 @@ def _exclusion(pair: Sequence[str]) -> tuple[str, str]:
             f"exclude takes pairs of names, e.g. ('arm1_link4', 'arm2_link4'); got {pair!r}"
         )
     return pair[0], pair[1]
-
-
-def bounding_capsules(
-    geometry_model: pin.GeometryModel,
-) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    """(axis ends (G, 2, 3) in each body's parent joint frame [m], radii (G,) [m]) of capsules
-    holding each geometry: a box's along its longest side (radius: the half-diagonal of the other
-    two), a cylinder's or capsule's along its axis (its radius), a sphere's a point; any other
-    geometry's a point at its local AABB's centre (radius: the AABB's half-diagonal)."""
-    ends, radii = np.empty((geometry_model.ngeoms, 2, 3)), np.empty(geometry_model.ngeoms)
-    for k, obj in enumerate(geometry_model.geometryObjects):
-        geometry = obj.geometry
-        axis, centre = np.zeros(3), np.zeros(3)
-        if isinstance(geometry, coal.Box):
-            half = np.asarray(geometry.halfSide)
-            longest = int(np.argmax(half))
-            axis[longest] = half[longest]
-            radii[k] = float(np.linalg.norm(np.delete(half, longest)))
-        elif isinstance(geometry, (coal.Cylinder, coal.Capsule)):
-            axis[2] = geometry.halfLength
-            radii[k] = geometry.radius
-        elif isinstance(geometry, coal.Sphere):
-            radii[k] = geometry.radius
-        else:
-            geometry.computeLocalAABB()
-            centre = np.asarray(geometry.aabb_center)
-            radii[k] = geometry.aabb_radius
-        ends[k] = [obj.placement.act(centre - axis), obj.placement.act(centre + axis)]
-    return ends, radii

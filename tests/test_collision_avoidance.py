@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import coal
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
@@ -18,6 +19,8 @@ from dualmm.configuration import Configuration
 from dualmm.errors import InvalidParameterError, SingularFormationError, UnknownFrameError
 from dualmm.formation import Formation
 from dualmm.limits import CollisionAvoidanceLimit, default_limits
+from dualmm.limits._collision_buffers import DistanceResults, PlacementTable
+from dualmm.limits.collision_avoidance import DEFAULT_GJK_TOLERANCE
 from dualmm.result import Result
 from dualmm.robot import Robot
 from dualmm.scene import Obstacle, ObstacleMotion, Scene, load_scene
@@ -387,21 +390,152 @@ def test_report_matches_the_distances_and_flags_the_first_violation(robot: Robot
     assert entry["pair"] == ["carried_object", "ball"]
 
 
-def test_broad_phase_never_exceeds_the_distance(robot: Robot) -> None:
-    """The bounding-capsule gap is a lower bound of every pair's coal distance, so no pair closer
-    than d_i is skipped; and it is tight enough to skip most pairs."""
+def test_broad_phase_never_exceeds_the_distance_and_leaves_few_pairs(robot: Robot) -> None:
+    """The broad phase's bound is a lower bound of every pair's coal distance (so no pair closer
+    than d_i is skipped), and tight: on random configurations among boxes, cylinders and a ball,
+    few pairs it leaves to coal are farther than d_i."""
     limit = CollisionAvoidanceLimit(robot, _test_scene(), _object(robot))
     rng = np.random.default_rng(2)
-    qs = np.array([robot.random_configuration(rng, position_range=0.3) for _ in range(20)])
+    qs = np.array([robot.random_configuration(rng, position_range=0.3) for _ in range(40)])
     distances, _ = collision_distances(robot, qs, _test_scene(), _object(robot))
-    skipped = []
+    candidates = closer = 0
     for q, d in zip(qs, distances):
-        configuration = Configuration(robot, q)
-        limit.collision_model.place(configuration.data, limit.geometry_data, configuration.p_tools)
-        gaps = limit._gaps(configuration.data)
-        assert np.all(gaps <= d + 1e-9)
-        skipped.append(np.mean(gaps >= limit.influence_distance))
-    assert np.mean(skipped) > 0.7
+        bounds = limit.lower_bounds(Configuration(robot, q))
+        assert np.all(bounds <= d + 1e-9)
+        candidates += int(np.sum(bounds < limit.influence_distance))
+        closer += int(np.sum(d < limit.influence_distance))
+    assert closer > 100
+    assert candidates < 1.25 * closer  # the pairs coal computes for nothing
+
+
+def _pillar_states(robot: Robot, steps: int) -> npt.NDArray[np.float64]:
+    """The configurations of the paper run round the pillar (qp, the default limits and the
+    collision limit), as in benchmarks/collision.py."""
+    limit = CollisionAvoidanceLimit(robot, load_scene("pillar"), _object(robot))
+    controller = NumericalMethodsController(PERIOD, 0.9, "qp")
+    trajectory = paper(Formation(robot).coordinates(robot.home))
+    result = simulate(
+        robot, controller, trajectory, duration=steps * PERIOD, limits=[*default_limits(robot), limit]
+    )
+    return result.q
+
+
+def _all_pairs_rows(
+    limit: CollisionAvoidanceLimit, robot: Robot, q: npt.NDArray[np.float64]
+) -> tuple[npt.NDArray[np.float64], ...]:
+    """(pairs, d, n, points, A, lower) of the pairs closer than d_i among every pair's coal
+    distance (no broad phase), the rows from Pinocchio's joint Jacobians and the object's motion
+    Jacobian: an independent computation of the limit's rows."""
+    configuration = Configuration(robot, q)
+    model = limit.collision_model
+    placed = pin.GeometryData(model.geometry_model)
+    model.place(configuration.data, placed, configuration.p_tools, limit.time)
+    request, result = coal.DistanceRequest(), coal.DistanceResult()
+    request.gjk_tolerance = DEFAULT_GJK_TOLERANCE
+    geometries = [obj.geometry for obj in model.geometry_model.geometryObjects]
+    carried = model.carried_object
+    rate = min(limit.gain / (limit.influence_distance - 0.021), 1.0 / PERIOD)
+    pairs, d_rows, n_rows, p_rows, A, lower = [], [], [], [], [], []
+    for k, (i, j) in enumerate(zip(model.first.tolist(), model.second.tolist())):
+        result.clear()
+        d = coal.distance(geometries[i], placed.oMg[i], geometries[j], placed.oMg[j], request, result)
+        if d >= limit.influence_distance:
+            continue
+        n, points = result.normal.copy(), np.array([result.getNearestPoint1(), result.getNearestPoint2()])
+        row = np.zeros(robot.nv)
+        for body, point, sign in ((i, points[0], -1.0), (j, points[1], 1.0)):
+            if model.group[body] == "scene":
+                continue
+            if body == model.object_index and carried is not None:
+                J6, centre = carried.motion_jacobian(configuration.p_tools, configuration.J_tools)
+                jacobian = J6[:3] - pin.skew(point - centre) @ J6[3:]
+            else:
+                joint = int(model.joint[body])
+                J = pin.getJointJacobian(robot.model, configuration.data, joint, pin.LOCAL_WORLD_ALIGNED)
+                origin = configuration.data.oMi[joint].translation
+                jacobian = J[:3] - pin.skew(point - origin) @ J[3:]
+            row += sign * n @ jacobian
+        pairs.append(k)
+        d_rows.append(d)
+        n_rows.append(n)
+        p_rows.append(points)
+        A.append(row)
+        lower.append(-rate * (d - 0.021))
+    return tuple(
+        np.array(values, dtype=float).reshape(len(pairs), *shape)
+        for values, shape in (
+            (pairs, ()),
+            (d_rows, ()),
+            (n_rows, (3,)),
+            (p_rows, (2, 3)),
+            (A, (robot.nv,)),
+            (lower, ()),
+        )
+    )
+
+
+def test_rows_are_those_of_every_pairs_coal_distance(robot: Robot) -> None:
+    """The broad phase loses no row: on the states of the pillar run and on random configurations
+    among boxes, cylinders and a ball, the limit's pairs are exactly those of every pair's coal
+    distance below d_i, their distances, normals and witness points the same bits (coal on the
+    same placements), the rows equal to 1e-12 to the rows from Pinocchio's joint Jacobians."""
+    rng = np.random.default_rng(4)
+    cases = [
+        (load_scene("pillar"), _pillar_states(robot, 500)[::2]),
+        (_test_scene(), np.array([robot.random_configuration(rng, position_range=0.3) for _ in range(60)])),
+    ]
+    checked = 0
+    for scene, qs in cases:
+        limit = CollisionAvoidanceLimit(robot, scene, _object(robot))
+        for q in qs:
+            bounds = limit.compute(Configuration(robot, q), PERIOD)
+            active = limit.active
+            pairs, d, n, points, A, lower = _all_pairs_rows(limit, robot, q)
+            assert np.array_equal(active.pairs, pairs.astype(int))
+            assert np.array_equal(active.distances, d)
+            assert np.array_equal(active.normals, n)
+            assert np.array_equal(active.points, points)
+            np.testing.assert_allclose(bounds.A, A, rtol=0.0, atol=1e-12)
+            np.testing.assert_allclose(bounds.linear_lower, lower, rtol=0.0, atol=1e-12)
+            checked += len(pairs)
+    assert checked > 3000
+
+
+def test_placement_and_result_views_read_what_the_copies_read(robot: Robot) -> None:
+    """The (G, 12) placements and the (R, 3, 3) witness points read over Pinocchio's and coal's
+    memory are the values of the field-by-field copies; the placement table writes back."""
+    configuration = Configuration(robot, robot.configuration(x=0.3, psi=0.7, arm1=[1.0, 0.5, -0.4, 0.2]))
+    model = CollisionModel(robot, _test_scene(), _object(robot))
+    data = pin.GeometryData(model.geometry_model)
+    model.place(configuration.data, data, configuration.p_tools)
+    placements = [data.oMg[k] for k in range(model.geometry_model.ngeoms)]
+    shared, copied = PlacementTable(placements), PlacementTable(placements, shared=False)
+    assert shared.shared and not copied.shared
+    expected = np.array([np.concatenate((p.rotation.ravel(order="F"), p.translation)) for p in placements])
+    assert np.array_equal(shared.array, expected) and np.array_equal(copied.array, expected)
+    moved = pin.SE3(pin.rpy.rpyToMatrix(0.1, 0.2, 0.3), np.array([1.0, 2.0, 3.0]))
+    for table in (shared, copied):
+        table.array[2, :9] = moved.rotation.ravel(order="F")
+        table.array[2, 9:] = moved.translation
+        table.push(2)
+        assert np.array_equal(data.oMg[2].homogeneous, moved.homogeneous)
+        data.oMg[2] = pin.SE3.Identity()
+        table.pull()
+        assert np.array_equal(table.array[2], np.concatenate((np.eye(3).ravel(), np.zeros(3))))
+
+    pools = DistanceResults(8), DistanceResults(8, shared=False)
+    assert pools[0].shared and not pools[1].shared
+    geometries = [obj.geometry for obj in model.geometry_model.geometryObjects]
+    request = coal.DistanceRequest()
+    for pool in pools:
+        for r, (i, j) in enumerate(zip(model.first[:8].tolist(), model.second[:8].tolist())):
+            result = pool.results[r]
+            result.clear()
+            coal.distance(geometries[i], data.oMg[i], geometries[j], data.oMg[j], request, result)
+    expected = np.array(
+        [[res.normal, res.getNearestPoint1(), res.getNearestPoint2()] for res in pools[1].results[:5]]
+    )
+    assert np.array_equal(pools[0].witness(5), expected) and np.array_equal(pools[1].witness(5), expected)
 
 
 def test_readme_collision_example_runs() -> None:

@@ -1,7 +1,24 @@
 """Compiled kernels of :mod:`dualmm.limits.collision_avoidance`: the broad phase and the damper rows.
 
-Each runs a few dozen flops a call, where numpy's per-operation overhead would dominate (see
+Each runs a few hundred flops a call, where numpy's per-operation overhead would dominate (see
 :mod:`dualmm._compile`).
+
+Bounds of the broad phase. Every body is described in its own frame (its ``geometry_data.oMg``)
+by a row of ``bodies`` (:func:`body_row`): its shape (a sphere, capsule or cylinder of radius r
+and half-length L along its z axis, a box of half extents h; any other geometry by the sphere
+about its bounding box), a core segment and radius whose capsule holds it, and the radius of the
+sphere about its centre that holds it. For two convex bodies A and B with centres c_A, c_B and
+any unit direction u, the separation along u,
+
+    s(u) = u · (c_B − c_A) − σ_A(u) − σ_B(u),    σ(u) = max over the body of u · (x − c),
+
+is at most their signed distance (equal to it along the distance's normal), with σ in closed
+form: r (sphere), L|u·e| + r (capsule), L|u·e| + r √(1 − (u·e)²) (cylinder), Σ_i h_i |u·b_i|
+(box, axes b_i). The bound of a pair is the largest of: the gap of the two bounding spheres, the
+gap of the two core capsules (the segment distance less the radii) and s(u) along the line
+between the cores' closest points and, for a box, along the line from the box to the other core's
+closest point. All are lower bounds of the distance; each is exact for some pairs (two spheres,
+a sphere against a box or a capsule's core against a sphere).
 """
 
 from __future__ import annotations
@@ -12,64 +29,149 @@ import numpy as np
 
 from .._compile import compiled
 
+SPHERE, CAPSULE, CYLINDER, BOX = 0, 1, 2, 3
+"""Shapes of :func:`body_row` (any other geometry is bounded by a sphere)."""
+
+BODY_COLUMNS = 11
+"""Columns of a row of ``bodies``: shape, size (3), centre in the body frame (3), core axis (0, 1,
+2, or −1 for a point), core half-length, core radius, bounding-sphere radius."""
+
+ROBOT_BODY, OBJECT_BODY, SCENE_BODY = 0, 1, 2
+"""Kinds of bodies of :func:`damper_rows`: moved by the joints of ``support``, the carried object,
+or a scene body (no velocity Jacobian)."""
+
+
+def body_row(
+    shape: int, size: tuple[float, float, float], centre: tuple[float, float, float] = (0.0, 0.0, 0.0)
+) -> list[float]:
+    """The row of ``bodies`` (:data:`BODY_COLUMNS`) of a body in its own frame [m]: a ``SPHERE``
+    (size (r, 0, 0), about ``centre``), ``CAPSULE`` or ``CYLINDER`` (size (r, L, 0), axis z, L the
+    half-length), ``BOX`` (size: the half extents)."""
+    if shape == BOX:
+        axis = int(np.argmax(size))
+        others = [size[i] for i in range(3) if i != axis]
+        core, half, radius = axis, size[axis], math.hypot(*others)
+        reach = math.hypot(*size)
+    elif shape in (CAPSULE, CYLINDER):
+        core, half, radius = 2, size[1], size[0]
+        reach = size[1] + size[0] if shape == CAPSULE else math.hypot(size[0], size[1])
+    else:
+        core, half, radius, reach = -1, 0.0, size[0], size[0]
+    return [float(shape), *size, *centre, float(core), half, radius, reach]
+
 
 @compiled
-def bounding_gaps(
-    frames: np.ndarray,
-    frame_of: np.ndarray,
-    local_ends: np.ndarray,
-    radii: np.ndarray,
+def collision_candidates(
+    placements: np.ndarray,
+    bodies: np.ndarray,
     first: np.ndarray,
     second: np.ndarray,
     cutoff: float,
-    gaps: np.ndarray,
-) -> None:
-    """Fill ``gaps`` (P,) with a lower bound of each pair's distance [m]: the bounding-capsule gap
-    where it is below ``cutoff``, otherwise some bound ≥ ``cutoff``.
+    bounds: np.ndarray,
+    candidates: np.ndarray,
+) -> int:
+    """The broad phase: bound every pair's distance, list the pairs whose bound is below ``cutoff``.
 
-    Body g is held by the capsule of axis ``local_ends[g]`` (2, 3) (its two end points, in the
-    frame ``frames[frame_of[g]]`` (4, 4)) and radius ``radii[g]``; gap_k = (distance between the
-    two axes) − r_first − r_second. The capsule is held in turn by the sphere about its axis'
-    middle of radius (half the axis) + r: a pair whose spheres are ``cutoff`` apart gets that
-    sphere gap, without the segment distance.
+    Args:
+        placements: (G, 12) world placement of each body (rotation column-major, translation: the
+            layout of ``geometry_data.oMg``).
+        bodies: (G, :data:`BODY_COLUMNS`) the bodies (:func:`body_row`).
+        first, second: (P,) the bodies of each pair.
+        cutoff: [m] pairs whose bound is at least this are skipped.
+        bounds: (P,) out: a lower bound of each pair's distance [m] (module docstring); ``cutoff``
+            for the pairs whose bounding spheres are that far apart.
+        candidates: (P,) out: the indices of the pairs below ``cutoff``, ascending, first.
+
+    Returns:
+        The number of candidates.
     """
-    count = local_ends.shape[0]
-    ends = np.empty((count, 2, 3))  # world frame
-    middles = np.empty((count, 3))
-    reach = np.empty(count)  # the bounding sphere's radius
+    count = bodies.shape[0]
+    centres = np.empty((count, 3))  # world frame
+    ends = np.empty((count, 2, 3))  # the core segment's ends
     for g in range(count):
-        H = frames[frame_of[g]]
-        for e in range(2):
-            for i in range(3):
-                ends[g, e, i] = (
-                    H[i, 0] * local_ends[g, e, 0]
-                    + H[i, 1] * local_ends[g, e, 1]
-                    + H[i, 2] * local_ends[g, e, 2]
-                    + H[i, 3]
-                )
-        half = 0.0
+        frame = placements[g]
         for i in range(3):
-            middles[g, i] = 0.5 * (ends[g, 0, i] + ends[g, 1, i])
-            half += (ends[g, 1, i] - ends[g, 0, i]) ** 2
-        reach[g] = 0.5 * math.sqrt(half) + radii[g]
+            centres[g, i] = frame[9 + i] + (
+                frame[i] * bodies[g, 4] + frame[3 + i] * bodies[g, 5] + frame[6 + i] * bodies[g, 6]
+            )
+        axis = int(bodies[g, 7])
+        for i in range(3):
+            half = bodies[g, 8] * frame[3 * axis + i] if axis >= 0 else 0.0
+            ends[g, 0, i] = centres[g, i] - half
+            ends[g, 1, i] = centres[g, i] + half
+    closest = np.empty((2, 3))  # the cores' closest points
+    directions = np.empty((3, 3))  # the separating directions tried, from the first body to the second
+    outside = np.empty(3)
+    found = 0
     for k in range(first.shape[0]):
         a, b = first[k], second[k]
-        dx, dy, dz = (
-            middles[a, 0] - middles[b, 0],
-            middles[a, 1] - middles[b, 1],
-            middles[a, 2] - middles[b, 2],
-        )
-        spheres = math.sqrt(dx * dx + dy * dy + dz * dz) - reach[a] - reach[b]
-        if spheres >= cutoff:
-            gaps[k] = spheres
-        else:
-            gaps[k] = _segment_distance(ends[a], ends[b]) - radii[a] - radii[b]
+        dx = centres[b, 0] - centres[a, 0]
+        dy = centres[b, 1] - centres[a, 1]
+        dz = centres[b, 2] - centres[a, 2]
+        reach = cutoff + bodies[a, 10] + bodies[b, 10]
+        if dx * dx + dy * dy + dz * dz >= reach * reach and reach >= 0.0:  # the spheres: ≥ cutoff apart
+            bounds[k] = cutoff
+            continue
+        bound = math.sqrt(dx * dx + dy * dy + dz * dz) - bodies[a, 10] - bodies[b, 10]
+        _closest_points(ends[a], ends[b], closest)
+        for i in range(3):
+            directions[0, i] = closest[1, i] - closest[0, i]
+        core_gap = math.sqrt(directions[0, 0] ** 2 + directions[0, 1] ** 2 + directions[0, 2] ** 2)
+        bound = max(bound, core_gap - bodies[a, 9] - bodies[b, 9])
+        tried = 1
+        for side in range(2):  # a box: from the box to the other core's closest point
+            g = a if side == 0 else b
+            if int(bodies[g, 0]) != BOX or bound >= cutoff:
+                continue
+            frame = placements[g]
+            sign = 1.0 if side == 0 else -1.0
+            for i in range(3):  # Rᵀ (p − t) less its clamp to the box, in the box frame
+                local = 0.0
+                for j in range(3):
+                    local += frame[3 * i + j] * (closest[1 - side, j] - frame[9 + j])
+                outside[i] = local - min(max(local, -bodies[g, 1 + i]), bodies[g, 1 + i])
+            for i in range(3):
+                directions[tried, i] = sign * (
+                    frame[i] * outside[0] + frame[3 + i] * outside[1] + frame[6 + i] * outside[2]
+                )
+            tried += 1
+        for t in range(tried):
+            if bound >= cutoff:
+                break
+            norm = math.sqrt(directions[t, 0] ** 2 + directions[t, 1] ** 2 + directions[t, 2] ** 2)
+            if not norm > 1e-12:
+                continue
+            ux, uy, uz = directions[t, 0] / norm, directions[t, 1] / norm, directions[t, 2] / norm
+            separation = ux * dx + uy * dy + uz * dz  # u · (c_b − c_a), less σ_a(u) and σ_b(−u):
+            for side in range(2):
+                g = a if side == 0 else b
+                frame, shape = placements[g], int(bodies[g, 0])
+                if shape == SPHERE:
+                    separation -= bodies[g, 1]
+                elif shape == BOX:
+                    for i in range(3):
+                        separation -= bodies[g, 1 + i] * abs(
+                            ux * frame[3 * i] + uy * frame[3 * i + 1] + uz * frame[3 * i + 2]
+                        )
+                else:
+                    along = ux * frame[6] + uy * frame[7] + uz * frame[8]  # u · e, e the body's z axis
+                    separation -= bodies[g, 2] * abs(along)
+                    if shape == CAPSULE:
+                        separation -= bodies[g, 1]
+                    else:
+                        separation -= bodies[g, 1] * math.sqrt(max(0.0, 1.0 - along * along))
+            bound = max(bound, separation)
+        bounds[k] = bound
+        if not bound >= cutoff:  # NaN (an unbounded body) is a candidate
+            candidates[found] = k
+            found += 1
+    return found
 
 
 @compiled
-def _segment_distance(one: np.ndarray, other: np.ndarray) -> float:
-    """Distance between the segments ``one`` (2, 3) and ``other`` (2, 3) (either may be a point),
-    after Ericson, Real-Time Collision Detection (2005), §5.1.9; scalar code (no allocation)."""
+def _closest_points(one: np.ndarray, other: np.ndarray, closest: np.ndarray) -> None:
+    """The closest points of the segments ``one`` (2, 3) and ``other`` (2, 3) (either may be a
+    point) into ``closest`` (2, 3), after Ericson, Real-Time Collision Detection (2005), §5.1.9."""
     d1x, d1y, d1z = one[1, 0] - one[0, 0], one[1, 1] - one[0, 1], one[1, 2] - one[0, 2]
     d2x, d2y, d2z = other[1, 0] - other[0, 0], other[1, 1] - other[0, 1], other[1, 2] - other[0, 2]
     rx, ry, rz = one[0, 0] - other[0, 0], one[0, 1] - other[0, 1], one[0, 2] - other[0, 2]
@@ -93,24 +195,25 @@ def _segment_distance(one: np.ndarray, other: np.ndarray) -> float:
                 t, s = 0.0, min(max(-c / a, 0.0), 1.0)
             elif t > 1.0:
                 t, s = 1.0, min(max((b - c) / a, 0.0), 1.0)
-    gx = rx + s * d1x - t * d2x
-    gy = ry + s * d1y - t * d2y
-    gz = rz + s * d1z - t * d2z
-    return math.sqrt(gx * gx + gy * gy + gz * gz)
-
-
-ROBOT_BODY, OBJECT_BODY, SCENE_BODY = 0, 1, 2
-"""Kinds of bodies of :func:`damper_rows`: moved by the joints of ``support``, the carried object,
-or a scene body (no velocity Jacobian)."""
+    closest[0, 0], closest[0, 1], closest[0, 2] = (
+        one[0, 0] + s * d1x,
+        one[0, 1] + s * d1y,
+        one[0, 2] + s * d1z,
+    )
+    closest[1, 0], closest[1, 1], closest[1, 2] = (
+        other[0, 0] + t * d2x,
+        other[0, 1] + t * d2y,
+        other[0, 2] + t * d2z,
+    )
 
 
 @compiled
 def damper_rows(
+    pairs: np.ndarray,
     first: np.ndarray,
     second: np.ndarray,
     distances: np.ndarray,
-    normals: np.ndarray,
-    points: np.ndarray,
+    witness: np.ndarray,
     kind: np.ndarray,
     support: np.ndarray,
     J_world: np.ndarray,
@@ -121,12 +224,13 @@ def damper_rows(
     A: np.ndarray,
     lower: np.ndarray,
 ) -> None:
-    """Fill the velocity-damper rows A (m, nv), lower (m,) of m pairs, A[r] = n · (J_j(p_j) − J_i(p_i)),
-    lower[r] = −rate (d − target).
+    """Fill the velocity-damper rows A (m, nv), lower (m,) of the first m = A.shape[0] entries of
+    ``pairs``, A[r] = n · (J_j(p_j) − J_i(p_i)), lower[r] = −rate (d − target).
 
-    Pair r joins bodies ``first[r]`` (i) and ``second[r]`` (j) at distance ``distances[r]``, unit
-    normal ``normals[r]`` (3,) from i to j and witness points ``points[r]`` (2, 3) on i and on j.
-    The normal speed of the point p of a body is n · J(p) v with, by its ``kind``:
+    Row r is pair ``pairs[r]`` between bodies ``first[pairs[r]]`` (i) and ``second[pairs[r]]`` (j)
+    at distance ``distances[r]``, with ``witness[r]`` (3, 3) = [n; p_i; p_j]: the unit normal from
+    i to j and the witness points on i and on j (world frame). The normal speed of the point p of
+    a body is n · J(p) v with, by its ``kind``:
 
     - a robot body: Σ_c over the columns c of v that move it (``support[body]``, (nv,) bool) of
       n · Jv_c + (p × n) · Jω_c, from Pinocchio's world-frame joint Jacobians ``J_world`` (6, nv)
@@ -146,14 +250,15 @@ def damper_rows(
     length = math.sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2])
     for i in range(3):
         axis[i] /= max(length * length, 1e-300)  # e / d
-    for r in range(first.shape[0]):
-        nx, ny, nz = normals[r, 0], normals[r, 1], normals[r, 2]
+    for r in range(A.shape[0]):
+        pair = pairs[r]
+        nx, ny, nz = witness[r, 0, 0], witness[r, 0, 1], witness[r, 0, 2]
         for c in range(nv):
             A[r, c] = 0.0
         for side in range(2):
-            body = first[r] if side == 0 else second[r]
+            body = first[pair] if side == 0 else second[pair]
             sign = -1.0 if side == 0 else 1.0
-            px, py, pz = points[r, side, 0], points[r, side, 1], points[r, side, 2]
+            px, py, pz = witness[r, 1 + side, 0], witness[r, 1 + side, 1], witness[r, 1 + side, 2]
             if kind[body] == 0:  # ROBOT_BODY
                 wx, wy, wz = py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx  # p × n
                 for c in range(nv):

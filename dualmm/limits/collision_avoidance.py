@@ -38,12 +38,18 @@ The carried object: n · ċ + ((p − c) × n) · ω with its [ċ; ω] Jacobian 
 enters through u). All rows are assembled in one compiled call
 (:func:`~dualmm.limits._collision_kernels.damper_rows`).
 
-Cost. A broad phase over bounding capsules (one compiled pass over every pair: segment–segment
-distances less the radii) picks the pairs that can be closer than d_i; coal computes only those
-(``pinocchio.computeDistance``), and only pairs closer than d_i become rows. The rows are hard
-constraints: the tracking task is what yields (the qp solver's least-squares cost), and rows that
-contradict each other leave the qp solver's recovery to relax them by the least amount (status
-``"recovered"``).
+Broad phase and narrow phase. One compiled pass bounds every pair's distance from below in closed
+form (bounding spheres, core capsules, and separating directions of the exact shapes:
+:mod:`~dualmm.limits._collision_kernels`); a pair can be closer than d_i only if its bound is below
+d_i + ε (ε = :data:`BROAD_PHASE_SLACK` plus the GJK tolerance, above the bounds' rounding and
+coal's error), and only those pairs reach coal, which computes their distance
+(``coal.distance`` with one request, into a cleared result: each distance depends on the two
+placements alone, not on the pairs computed before it, unlike the warm-started solvers of a
+``pinocchio.GeometryData``). Pairs closer than d_i become rows, the same as from every pair's
+coal distance (tested). The placements and the witness points are read as arrays over the C++
+memory (:mod:`~dualmm.limits._collision_buffers`). The rows are hard constraints: the tracking
+task is what yields (the qp solver's least-squares cost), and rows that contradict each other
+leave the qp solver's recovery to relax them by the least amount (status ``"recovered"``).
 """
 
 from __future__ import annotations
@@ -53,17 +59,30 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import coal
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
 from .._checks import positive_finite
 from ..carried_object import CarriedObject
-from ..collision_model import PAIR_CLASSES, CollisionModel, bounding_capsules
+from ..collision_model import PAIR_CLASSES, CollisionModel
 from ..configuration import Configuration
 from ..errors import InvalidParameterError
 from ..scene import Scene
-from ._collision_kernels import OBJECT_BODY, ROBOT_BODY, SCENE_BODY, bounding_gaps, damper_rows
+from ._collision_buffers import DistanceResults, PlacementTable
+from ._collision_kernels import (
+    BOX,
+    CAPSULE,
+    CYLINDER,
+    OBJECT_BODY,
+    ROBOT_BODY,
+    SCENE_BODY,
+    SPHERE,
+    body_row,
+    collision_candidates,
+    damper_rows,
+)
 from .limit import Limit
 from .velocity_bounds import VelocityBounds
 
@@ -71,6 +90,7 @@ if TYPE_CHECKING:
     from ..robot import Robot
 
 __all__ = [
+    "BROAD_PHASE_SLACK",
     "DEFAULT_GAIN",
     "DEFAULT_GJK_TOLERANCE",
     "DEFAULT_INFLUENCE_DISTANCE",
@@ -98,6 +118,11 @@ DEFAULT_GJK_TOLERANCE = 1e-6
 """coal's GJK tolerance for the distances [m] (coal's default): pairs of curved shapes (cylinders)
 are computed to about this, far inside the margin δ; pairs with an analytic solution (spheres,
 capsules, boxes against spheres) are exact whatever it is."""
+
+BROAD_PHASE_SLACK = 1e-6
+"""ε − GJK tolerance [m]: a pair is left to coal unless the broad phase's lower bound of its
+distance is at least d_i + ε (the bounds' rounding is ~1e-15 m; coal's distances are at most the
+GJK tolerance from the exact ones)."""
 
 
 @dataclass(frozen=True)
@@ -135,9 +160,9 @@ class CollisionAvoidanceLimit(Limit):
 
     Attributes:
         collision_model: the bodies and pairs.
+        geometry_data: the bodies' world placements (``oMg``) at the last :meth:`compute`.
         time: the run's clock [s] (moving obstacles): 0 after :meth:`reset`, advanced by the period
             of the last :meth:`compute` at each :meth:`update`; set it to evaluate another instant.
-        active: the pairs of the rows of the last :meth:`compute` (:class:`ActivePairs`).
 
     Raises:
         InvalidParameterError: distances or gain out of range; as :class:`CollisionModel`.
@@ -171,42 +196,42 @@ class CollisionAvoidanceLimit(Limit):
                 f"margin must be in [0, influence_distance − safety_distance) m; got {margin!r}"
             )
         self._target = self.safety_distance + self.margin  # [m] the distance the rows keep
-        self.collision_model = CollisionModel(robot, scene, carried_object, pairs, exclude)
+        self.collision_model = model = CollisionModel(robot, scene, carried_object, pairs, exclude)
         self.robot = robot
-        geometry_model = self.collision_model.geometry_model
+        geometry_model = model.geometry_model
         self.geometry_data = pin.GeometryData(geometry_model)
-        tolerance = positive_finite("gjk_tolerance", gjk_tolerance)
-        for request in self.geometry_data.distanceRequests:
-            request.gjk_tolerance = tolerance
-        model = self.collision_model
-        # broad phase: bounding capsules, each in a frame of `_frames`: the joint placements, then
-        # one per body placed each step (object, moving obstacles), then the world (fixed obstacles)
-        self._local_ends, self._radii = bounding_capsules(geometry_model)
-        njoints = robot.model.njoints
-        self._placed_each_step = [k for k in (model.object_index, *model.moving_indices) if k is not None]
-        self._frames = np.tile(np.eye(4), (njoints + len(self._placed_each_step) + 1, 1, 1))
-        self._frame_of = model.joint.copy()
-        self._frame_of[model.group == "scene"] = njoints + len(self._placed_each_step)  # the world
-        for slot, k in enumerate(self._placed_each_step):
-            self._frame_of[k] = njoints + slot
-            self._local_ends[k] = [
-                geometry_model.geometryObjects[k].placement.actInv(end) for end in self._local_ends[k]
-            ]
+        self._request = coal.DistanceRequest()
+        self._request.gjk_tolerance = positive_finite("gjk_tolerance", gjk_tolerance)
+        self._request.enable_signed_distance = True
+        self._results = DistanceResults(len(model.first))  # one a row
+        self._cutoff = self.influence_distance + BROAD_PHASE_SLACK + self._request.gjk_tolerance
+        geometries = [obj.geometry for obj in geometry_model.geometryObjects]
+        placements = [self.geometry_data.oMg[k] for k in range(geometry_model.ngeoms)]  # held in place
+        self._placements = PlacementTable(placements)
+        self._pair_bodies = [  # coal.distance's arguments of each pair: geometry and placement, twice
+            (geometries[a], placements[a], geometries[b], placements[b])
+            for a, b in zip(model.first.tolist(), model.second.tolist())
+        ]
+        self._bodies = _broad_phase_bodies(geometry_model)
+        self._bounds = np.empty(len(model.first))  # the broad phase's lower bounds [m]
+        self._candidates = np.empty(len(model.first), dtype=np.int64)
+        self._object = (  # the carried object, its body index and its row of the placements
+            None
+            if carried_object is None or model.object_index is None
+            else (carried_object, model.object_index, self._placements.array[model.object_index])
+        )
         self._kind = np.where(model.group == "scene", SCENE_BODY, ROBOT_BODY).astype(np.int64)
         if model.object_index is not None:
             self._kind[model.object_index] = OBJECT_BODY
         self._support = _supports(robot)[model.joint]  # (G, nv): the columns of v moving each body
-        self._data: pin.Data | None = None  # the data whose placements `_placements` refers to
-        self._placements: list[tuple[int, pin.SE3]] = []
         self._upper = np.full(robot.nv, np.inf)  # no box of its own: the other limits bound v
         self._lower = -self._upper
-        for array in (self._lower, self._upper):
+        self._no_upper = np.full(len(model.first), np.inf)  # the rows' upper bounds, sliced
+        for array in (self._lower, self._upper, self._no_upper):
             array.setflags(write=False)
         self.time = 0.0
         self._last_dt = 0.0
-        self.active = ActivePairs(
-            np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros((0, 3)), np.zeros((0, 2, 3))
-        )
+        self._rows = (np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros((0, 3, 3)))  # of `active`
 
     def __repr__(self) -> str:
         return (
@@ -239,35 +264,37 @@ class CollisionAvoidanceLimit(Limit):
         if not 0.0 < dt < math.inf:  # NaN fails too
             raise InvalidParameterError(f"dt must be a finite number > 0 [s]; got {dt!r}")
         self._last_dt = dt
-        model, geometry_data = self.collision_model, self.geometry_data
-        data = configuration.data
-        model.place(data, geometry_data, configuration.p_tools, self.time)
-        geometry_model, influence = model.geometry_model, self.influence_distance
-        pairs, distances, normals, points = [], [], [], []
-        for k in np.flatnonzero(self._gaps(data) < influence).tolist():  # the broad phase's candidates
-            result = pin.computeDistance(geometry_model, geometry_data, k)
-            d = result.min_distance
+        model, influence = self.collision_model, self.influence_distance
+        count = self._broad_phase(configuration)
+        pair_bodies, request, distance = self._pair_bodies, self._request, coal.distance
+        results = self._results.results
+        pairs: list[int] = []
+        distances: list[float] = []
+        for k in self._candidates[:count].tolist():
+            geometry_i, placement_i, geometry_j, placement_j = pair_bodies[k]
+            result = results[len(pairs)]  # the next row's
+            result.clear()
+            d = distance(geometry_i, placement_i, geometry_j, placement_j, request, result)
             if d < influence:
                 pairs.append(k)
                 distances.append(d)
-                normals.append(result.normal)  # (3,) from body i (first) to body j (second)
-                points.append((result.getNearestPoint1(), result.getNearestPoint2()))
         m = len(pairs)
         indices = np.array(pairs, dtype=np.int64)
         d_rows = np.array(distances, dtype=np.float64)
-        n_rows = np.array(normals, dtype=np.float64).reshape(m, 3)
-        p_rows = np.array(points, dtype=np.float64).reshape(m, 2, 3)
+        # [n; p_i; p_j] of each row: the unit normal from body i (first) to body j (second), the
+        # witness points on i and on j
+        w_rows = self._results.witness(m)
         A, lower = np.empty((m, configuration.model.nv)), np.empty(m)
         rate = min(self.gain / (influence - self._target), 1.0 / dt)  # [1/s]
         damper_rows(
-            model.first[indices],
-            model.second[indices],
+            indices,
+            model.first,
+            model.second,
             d_rows,
-            n_rows,
-            p_rows,
+            w_rows,
             self._kind,
             self._support,
-            data.J,  # world-frame joint Jacobians, computed by the Configuration
+            configuration.data.J,  # world-frame joint Jacobians, computed by the Configuration
             configuration.p_tools,
             configuration.J_tools,
             rate,
@@ -279,39 +306,73 @@ class CollisionAvoidanceLimit(Limit):
             for r, k in enumerate(pairs):
                 u = model.body_velocity(int(model.second[k]), self.time)
                 u = u - model.body_velocity(int(model.first[k]), self.time)
-                lower[r] -= float(n_rows[r] @ u)
-        self.active = ActivePairs(indices, d_rows, n_rows, p_rows)
-        return VelocityBounds(self._lower, self._upper, A, lower, np.full(m, np.inf))
+                lower[r] -= float(w_rows[r, 0] @ u)
+        self._rows = (indices, d_rows, w_rows)
+        return VelocityBounds(self._lower, self._upper, A, lower, self._no_upper[:m])
 
-    def _gaps(self, data: pin.Data) -> npt.NDArray[np.float64]:
-        """(P,) lower bound of each pair's distance [m] from the bounding capsules of its bodies (the
-        capsule gap below d_i; some bound ≥ d_i otherwise)."""
-        if data is not self._data:  # Pinocchio's placements, held by reference: they follow the data
-            self._data = data
-            njoints = len(data.oMi)
-            self._placements = [
-                *((j, data.oMi[j]) for j in sorted(set(self._frame_of[self._kind == ROBOT_BODY].tolist()))),
-                *(
-                    (njoints + slot, self.geometry_data.oMg[k])
-                    for slot, k in enumerate(self._placed_each_step)
-                ),
-            ]  # the frames of the joints holding geometries, then of the bodies placed each step
-        frames = self._frames
-        for j, placement in self._placements:
-            frames[j] = placement.homogeneous
-        model = self.collision_model
-        gaps = np.empty(len(model.first))
-        bounding_gaps(
-            frames,
-            self._frame_of,
-            self._local_ends,
-            self._radii,
-            model.first,
-            model.second,
-            self.influence_distance,
-            gaps,
+    @property
+    def active(self) -> ActivePairs:
+        """The pairs of the rows of the last :meth:`compute`, row by row."""
+        indices, distances, witness = self._rows
+        return ActivePairs(indices, distances, witness[:, 0], witness[:, 1:])
+
+    def lower_bounds(self, configuration: Configuration) -> npt.NDArray[np.float64]:
+        """(P,) the broad phase's lower bound of each pair's signed distance [m] at this
+        configuration (module docstring; at least d_i for the pairs it leaves out, whose bound it
+        may not refine), the bodies placed at :attr:`time`.
+
+        Raises:
+            SingularFormationError: a carried object and the tools coincide.
+        """
+        self._broad_phase(configuration)
+        return self._bounds.copy()
+
+    def _broad_phase(self, configuration: Configuration) -> int:
+        """Place every body (``geometry_data.oMg``) and list the pairs that can be closer than d_i
+        (``_candidates``, ascending); their number."""
+        model, placements = self.collision_model, self._placements
+        model.place(configuration.data, self.geometry_data, None, self.time)  # the robot, moving obstacles
+        placements.pull()
+        if self._object is not None:
+            carried, index, frame = self._object
+            carried.placement_into(configuration.p_tools, frame)
+            placements.push(index)
+        return int(
+            collision_candidates(
+                placements.array,
+                self._bodies,
+                model.first,
+                model.second,
+                self._cutoff,
+                self._bounds,
+                self._candidates,
+            )
         )
-        return gaps
+
+
+def _broad_phase_bodies(geometry_model: pin.GeometryModel) -> npt.NDArray[np.float64]:
+    """(G, BODY_COLUMNS) the bodies of the broad phase (:func:`~._collision_kernels.body_row`), each
+    in its geometry's frame: spheres, capsules, cylinders and boxes as they are; any other
+    geometry by the sphere about its local bounding box (unbounded: a candidate for every pair)."""
+    rows = []
+    for obj in geometry_model.geometryObjects:
+        geometry = obj.geometry
+        if isinstance(geometry, coal.Sphere):
+            rows.append(body_row(SPHERE, (geometry.radius, 0.0, 0.0)))
+        elif isinstance(geometry, (coal.Capsule, coal.Cylinder)):
+            shape = CAPSULE if isinstance(geometry, coal.Capsule) else CYLINDER
+            rows.append(body_row(shape, (geometry.radius, geometry.halfLength, 0.0)))
+        elif isinstance(geometry, coal.Box):
+            hx, hy, hz = (float(h) for h in geometry.halfSide)
+            rows.append(body_row(BOX, (hx, hy, hz)))
+        else:
+            geometry.computeLocalAABB()
+            cx, cy, cz = (float(c) for c in geometry.aabb_center)
+            radius = float(geometry.aabb_radius)
+            if not all(math.isfinite(value) for value in (cx, cy, cz, radius)):
+                cx, cy, cz, radius = 0.0, 0.0, 0.0, math.inf  # unbounded (a half-space): always a candidate
+            rows.append(body_row(SPHERE, (radius, 0.0, 0.0), (cx, cy, cz)))
+    return np.array(rows, dtype=np.float64).reshape(len(rows), -1)
 
 
 def _supports(robot: Robot) -> npt.NDArray[np.bool_]:
