@@ -19,7 +19,7 @@ from dualmm.configuration import Configuration
 from dualmm.errors import InvalidParameterError, SingularFormationError, UnknownFrameError
 from dualmm.formation import Formation
 from dualmm.limits import CollisionAvoidanceLimit, default_limits
-from dualmm.limits._collision_buffers import DistanceResults, PlacementTable
+from dualmm.limits._collision_buffers import PlacementTable, ResultTable
 from dualmm.limits.collision_avoidance import DEFAULT_GJK_TOLERANCE
 from dualmm.result import Result
 from dualmm.robot import Robot
@@ -523,19 +523,27 @@ def test_placement_and_result_views_read_what_the_copies_read(robot: Robot) -> N
         table.pull()
         assert np.array_equal(table.array[2], np.concatenate((np.eye(3).ravel(), np.zeros(3))))
 
-    pools = DistanceResults(8), DistanceResults(8, shared=False)
-    assert pools[0].shared and not pools[1].shared
-    geometries = [obj.geometry for obj in model.geometry_model.geometryObjects]
-    request = coal.DistanceRequest()
-    for pool in pools:
-        for r, (i, j) in enumerate(zip(model.first[:8].tolist(), model.second[:8].tolist())):
-            result = pool.results[r]
-            result.clear()
-            coal.distance(geometries[i], data.oMg[i], geometries[j], data.oMg[j], request, result)
-    expected = np.array(
-        [[res.normal, res.getNearestPoint1(), res.getNearestPoint2()] for res in pools[1].results[:5]]
+    configuration = Configuration(robot, robot.configuration(y=0.2, arm2=[-0.8, 0.7, -0.9, 0.4]))
+    model.place(configuration.data, data, configuration.p_tools)
+    results = [data.distanceResults[k] for k in range(len(model.first))]
+    tables = (
+        ResultTable(results, lambda: pin.computeDistance(model.geometry_model, data, 0)),
+        ResultTable(results, lambda: pin.computeDistance(model.geometry_model, data, 0), shared=False),
     )
-    assert np.array_equal(pools[0].witness(5), expected) and np.array_equal(pools[1].witness(5), expected)
+    assert tables[0].shared and not tables[1].shared
+    pin.computeDistances(model.geometry_model, data)
+    every = list(range(len(results)))
+    expected = np.array(
+        [
+            [r.min_distance, *r.normal, *r.getNearestPoint1(), *r.getNearestPoint2()]
+            for r in (data.distanceResults[k] for k in every)
+        ]
+    )
+    for table in tables:
+        table.pull(every)
+        distance, normal = table.columns
+        assert np.array_equal(table.array[:, distance], expected[:, 0])
+        assert np.array_equal(table.array[:, normal : normal + 9], expected[:, 1:])
 
 
 def test_readme_collision_example_runs() -> None:

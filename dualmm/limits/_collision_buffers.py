@@ -7,9 +7,9 @@ over the C++ memory:
 - :class:`PlacementTable`: the bodies' world placements ``geometry_data.oMg`` (an ``std::vector``
   of Pinocchio's SE3, 96 bytes each: the rotation column-major, then the translation) as one
   (G, 12) array;
-- :class:`DistanceResults`: a pool of coal ``DistanceResult`` in one ``std::vector``, one per row,
-  whose [normal; nearest point 1; nearest point 2] (nine doubles, contiguous in each result) are
-  read as one (R, 9) array.
+- :class:`ResultTable`: the distance results ``geometry_data.distanceResults`` (an ``std::vector``
+  of coal's ``DistanceResult``, one per pair), whose signed distance, normal and two nearest points
+  (ten doubles, contiguous in each result) are read as one (P, ·) array.
 
 Each view is taken only when the addresses (and, for the results, the values after a distance)
 show that layout; otherwise the same arrays are copied field by field, with the same values.
@@ -17,14 +17,14 @@ show that layout; otherwise the same arrays are copied field by field, with the 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import coal
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-__all__ = ["DistanceResults", "PlacementTable"]
+__all__ = ["PlacementTable", "ResultTable"]
 
 _DOUBLE = 8  # bytes
 
@@ -88,55 +88,75 @@ class PlacementTable:
             translation[...] = self.array[index, 9:]
 
 
-class DistanceResults:
-    """A pool of coal distance results, and their normals and witness points as one array.
+class ResultTable:
+    """Distance results (pinocchio ``geometry_data.distanceResults``, one per pair) as one array.
+
+    Row k holds pair k's signed distance at ``columns[0]`` and its [normal; nearest point 1;
+    nearest point 2] (nine doubles) from ``columns[1]`` on.
 
     Args:
-        count: the number of results.
+        results: the results, e.g. ``[geometry_data.distanceResults[k] for k in range(P)]``, held
+            in place.
+        compute: computes result 0 (e.g. ``lambda: pinocchio.computeDistance(model, data, 0)``),
+            to check the view against the accessors.
         shared: use the view when the layout allows it (False: always copy).
 
     Attributes:
-        results: the ``count`` results (``coal.DistanceResult``), to pass to ``coal.distance``.
-        shared: whether :meth:`witness` reads one view.
+        array: (P, ·) the table: a view of the results' memory (``shared`` True), else a copy of
+            the rows :meth:`pull` reads.
+        columns: (distance column, first normal column).
+        shared: whether ``array`` is a view.
     """
 
-    def __init__(self, count: int, shared: bool = True) -> None:
-        self._vector = coal.StdVec_DistanceResult()
-        for _ in range(max(count, 1)):
-            self._vector.append(coal.DistanceResult())
-        self.results = [self._vector[k] for k in range(len(self._vector))]  # references, in place
-        self._view = self._witness_view() if shared else None
-        self.shared = self._view is not None
+    def __init__(
+        self, results: Sequence[coal.DistanceResult], compute: Callable[[], object], shared: bool = True
+    ) -> None:
+        self._results = results
+        view = self._view(compute) if shared and results else None
+        self.shared = view is not None
+        if view is not None:
+            self.array, self.columns = view
+        else:
+            self.array, self.columns = np.empty((len(results), 10)), (0, 1)
 
-    def _witness_view(self) -> npt.NDArray[np.float64] | None:
-        """(count, 9) view of each result's normal and nearest points, when the normals lie one
-        stride apart and the view reads what the accessors give after a distance; else None."""
-        normals = [result.normal for result in self.results]
-        start = _address(normals[0])
-        stride = _address(normals[1]) - start if len(normals) > 1 else 0
-        if any(n.strides != (_DOUBLE,) or _address(n) != start + stride * k for k, n in enumerate(normals)):
+    def _view(self, compute: Callable[[], object]) -> tuple[npt.NDArray[np.float64], tuple[int, int]] | None:
+        """The view from each result's first exposed field (its cached GJK guess) to its second
+        nearest point, when every result has the same layout at one stride and the view reads the
+        accessors' values of a computed result; else None."""
+        starts = [result.cached_gjk_guess for result in self._results]
+        normals = [result.normal for result in self._results]
+        origin = _address(starts[0])
+        stride = _address(starts[1]) - origin if len(starts) > 1 else 0
+        offset = _address(normals[0]) - origin  # [bytes] of the normal in a result
+        if (
+            offset < _DOUBLE
+            or offset % _DOUBLE
+            or any(array.strides != (_DOUBLE,) for array in (*starts, *normals))
+        ):
             return None
-        view = _strided(normals[0], len(normals), 9, stride)
-        sphere, box = coal.Sphere(0.1), coal.Box(0.2, 0.3, 0.4)
-        request = coal.DistanceRequest()
-        for k, result in enumerate(self.results):  # a distance with distinct normal and points
-            offset = np.array([0.5, 0.2 + 1e-3 * k, 0.1])
-            coal.distance(
-                sphere, coal.Transform3s(), box, coal.Transform3s(np.eye(3), offset), request, result
-            )
-            read = np.concatenate((result.normal, result.getNearestPoint1(), result.getNearestPoint2()))
-            if not np.array_equal(view[k], read):
-                return None
-            result.clear()
-        return view
+        if any(
+            _address(start) != origin + stride * k or _address(normal) != origin + stride * k + offset
+            for k, (start, normal) in enumerate(zip(starts, normals))
+        ):
+            return None
+        normal_column = offset // _DOUBLE
+        view = _strided(starts[0], len(starts), normal_column + 9, stride)
+        compute()
+        result = self._results[0]
+        expected = np.concatenate(
+            ([result.min_distance], result.normal, result.getNearestPoint1(), result.getNearestPoint2())
+        )
+        if not np.array_equal(view[0, normal_column - 1 :], expected):
+            return None
+        return view, (normal_column - 1, normal_column)
 
-    def witness(self, count: int) -> npt.NDArray[np.float64]:
-        """(count, 3, 3) copy of [normal; nearest point 1; nearest point 2] of the first ``count``
-        results (world frame)."""
-        if self._view is not None:
-            return self._view[:count].reshape(count, 3, 3).copy()
-        rows = [
-            (result.normal, result.getNearestPoint1(), result.getNearestPoint2())
-            for result in self.results[:count]
-        ]
-        return np.array(rows, dtype=np.float64).reshape(count, 3, 3)
+    def pull(self, indices: Sequence[int]) -> None:
+        """The rows ``indices`` of the table from their results (nothing to do for a view)."""
+        if not self.shared:
+            for k in indices:
+                result = self._results[k]
+                row = self.array[k]
+                row[0] = result.min_distance
+                row[1:4] = result.normal
+                row[4:7] = result.getNearestPoint1()
+                row[7:10] = result.getNearestPoint2()

@@ -209,11 +209,14 @@ def _closest_points(one: np.ndarray, other: np.ndarray, closest: np.ndarray) -> 
 
 @compiled
 def damper_rows(
-    pairs: np.ndarray,
+    results: np.ndarray,
+    distance_column: int,
+    normal_column: int,
+    candidates: np.ndarray,
+    count: int,
+    influence: float,
     first: np.ndarray,
     second: np.ndarray,
-    distances: np.ndarray,
-    witness: np.ndarray,
     kind: np.ndarray,
     support: np.ndarray,
     J_world: np.ndarray,
@@ -223,14 +226,19 @@ def damper_rows(
     target: float,
     A: np.ndarray,
     lower: np.ndarray,
-) -> None:
-    """Fill the velocity-damper rows A (m, nv), lower (m,) of the first m = A.shape[0] entries of
-    ``pairs``, A[r] = n · (J_j(p_j) − J_i(p_i)), lower[r] = −rate (d − target).
+    pairs: np.ndarray,
+    distances: np.ndarray,
+    witness: np.ndarray,
+) -> int:
+    """The rows of the first ``count`` candidate pairs closer than ``influence``: their index into
+    ``pairs``, distance d into ``distances``, [n; p_i; p_j] into ``witness`` (m, 3, 3), and the
+    velocity-damper rows A (m, nv), lower (m,), A[r] = n · (J_j(p_j) − J_i(p_i)),
+    lower[r] = −rate (d − target); returns m (the outputs hold at least ``count`` rows).
 
-    Row r is pair ``pairs[r]`` between bodies ``first[pairs[r]]`` (i) and ``second[pairs[r]]`` (j)
-    at distance ``distances[r]``, with ``witness[r]`` (3, 3) = [n; p_i; p_j]: the unit normal from
-    i to j and the witness points on i and on j (world frame). The normal speed of the point p of
-    a body is n · J(p) v with, by its ``kind``:
+    Pair k joins bodies ``first[k]`` (i) and ``second[k]`` (j); ``results[k]`` holds its distance
+    at ``distance_column`` and, from ``normal_column`` on, the unit normal n from i to j and the
+    witness points p_i on i and p_j on j (world frame). The normal speed of the point p of a body
+    is n · J(p) v with, by its ``kind``:
 
     - a robot body: Σ_c over the columns c of v that move it (``support[body]``, (nv,) bool) of
       n · Jv_c + (p × n) · Jω_c, from Pinocchio's world-frame joint Jacobians ``J_world`` (6, nv)
@@ -241,6 +249,18 @@ def damper_rows(
       (:meth:`dualmm.carried_object.CarriedObject.motion_jacobian`);
     - a scene body: 0.
     """
+    m = 0
+    for c in range(count):
+        k = candidates[c]
+        d = results[k, distance_column]
+        if not d < influence:
+            continue
+        pairs[m] = k
+        distances[m] = d
+        for i in range(3):
+            for j in range(3):
+                witness[m, i, j] = results[k, normal_column + 3 * i + j]
+        m += 1
     nv = A.shape[1]
     centre = np.empty(3)
     axis = np.empty(3)
@@ -250,7 +270,7 @@ def damper_rows(
     length = math.sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2])
     for i in range(3):
         axis[i] /= max(length * length, 1e-300)  # e / d
-    for r in range(A.shape[0]):
+    for r in range(m):
         pair = pairs[r]
         nx, ny, nz = witness[r, 0, 0], witness[r, 0, 1], witness[r, 0, 2]
         for c in range(nv):
@@ -288,3 +308,4 @@ def damper_rows(
                     )
                     A[r, c] += sign * (mean + gx * ux + gy * uy + gz * uz)
         lower[r] = -rate * (distances[r] - target)
+    return m

@@ -42,19 +42,21 @@ Broad phase and narrow phase. One compiled pass bounds every pair's distance fro
 form (bounding spheres, core capsules, and separating directions of the exact shapes:
 :mod:`~dualmm.limits._collision_kernels`); a pair can be closer than d_i only if its bound is below
 d_i + ε (ε = :data:`BROAD_PHASE_SLACK` plus the GJK tolerance, above the bounds' rounding and
-coal's error), and only those pairs reach coal, which computes their distance
-(``coal.distance`` with one request, into a cleared result: each distance depends on the two
-placements alone, not on the pairs computed before it, unlike the warm-started solvers of a
-``pinocchio.GeometryData``). Pairs closer than d_i become rows, the same as from every pair's
-coal distance (tested). The placements and the witness points are read as arrays over the C++
-memory (:mod:`~dualmm.limits._collision_buffers`). The rows are hard constraints: the tracking
-task is what yields (the qp solver's least-squares cost), and rows that contradict each other
-leave the qp solver's recovery to relax them by the least amount (status ``"recovered"``).
+coal's error), and only those pairs reach coal (``pinocchio.computeDistance``). The GJK warm start
+Pinocchio turns on is switched off (``enable_cached_gjk_guess``): each distance then depends on
+the two placements alone, not on the pairs computed before it (with it, a cylinder pair's normal
+moved by up to 5e-2 with the order of the calls). Pairs closer than d_i become rows, the same as
+from every pair's coal distance (tested). The placements and the distance results are read as
+arrays over the C++ memory (:mod:`~dualmm.limits._collision_buffers`) by the compiled calls. The
+rows are hard constraints: the tracking task is what yields (the qp solver's least-squares cost),
+and rows that contradict each other leave the qp solver's recovery to relax them by the least
+amount (status ``"recovered"``).
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -70,7 +72,7 @@ from ..collision_model import PAIR_CLASSES, CollisionModel
 from ..configuration import Configuration
 from ..errors import InvalidParameterError
 from ..scene import Scene
-from ._collision_buffers import DistanceResults, PlacementTable
+from ._collision_buffers import PlacementTable, ResultTable
 from ._collision_kernels import (
     BOX,
     CAPSULE,
@@ -199,19 +201,21 @@ class CollisionAvoidanceLimit(Limit):
         self.collision_model = model = CollisionModel(robot, scene, carried_object, pairs, exclude)
         self.robot = robot
         geometry_model = model.geometry_model
-        self.geometry_data = pin.GeometryData(geometry_model)
-        self._request = coal.DistanceRequest()
-        self._request.gjk_tolerance = positive_finite("gjk_tolerance", gjk_tolerance)
-        self._request.enable_signed_distance = True
-        self._results = DistanceResults(len(model.first))  # one a row
-        self._cutoff = self.influence_distance + BROAD_PHASE_SLACK + self._request.gjk_tolerance
-        geometries = [obj.geometry for obj in geometry_model.geometryObjects]
-        placements = [self.geometry_data.oMg[k] for k in range(geometry_model.ngeoms)]  # held in place
+        self.geometry_data = geometry_data = pin.GeometryData(geometry_model)
+        tolerance = positive_finite("gjk_tolerance", gjk_tolerance)
+        for request in geometry_data.distanceRequests:
+            request.gjk_tolerance = tolerance
+            request.enable_signed_distance = True
+            with warnings.catch_warnings():  # coal deprecates the flag Pinocchio sets
+                warnings.simplefilter("ignore", DeprecationWarning)
+                request.enable_cached_gjk_guess = False  # each distance from the placements alone
+        self._cutoff = self.influence_distance + BROAD_PHASE_SLACK + tolerance
+        placements = [geometry_data.oMg[k] for k in range(geometry_model.ngeoms)]  # held in place
         self._placements = PlacementTable(placements)
-        self._pair_bodies = [  # coal.distance's arguments of each pair: geometry and placement, twice
-            (geometries[a], placements[a], geometries[b], placements[b])
-            for a, b in zip(model.first.tolist(), model.second.tolist())
-        ]
+        self._results = ResultTable(
+            [geometry_data.distanceResults[k] for k in range(len(model.first))],
+            lambda: pin.computeDistance(geometry_model, geometry_data, 0),
+        )
         self._bodies = _broad_phase_bodies(geometry_model)
         self._bounds = np.empty(len(model.first))  # the broad phase's lower bounds [m]
         self._candidates = np.empty(len(model.first), dtype=np.int64)
@@ -266,48 +270,42 @@ class CollisionAvoidanceLimit(Limit):
         self._last_dt = dt
         model, influence = self.collision_model, self.influence_distance
         count = self._broad_phase(configuration)
-        pair_bodies, request, distance = self._pair_bodies, self._request, coal.distance
-        results = self._results.results
-        pairs: list[int] = []
-        distances: list[float] = []
-        for k in self._candidates[:count].tolist():
-            geometry_i, placement_i, geometry_j, placement_j = pair_bodies[k]
-            result = results[len(pairs)]  # the next row's
-            result.clear()
-            d = distance(geometry_i, placement_i, geometry_j, placement_j, request, result)
-            if d < influence:
-                pairs.append(k)
-                distances.append(d)
-        m = len(pairs)
-        indices = np.array(pairs, dtype=np.int64)
-        d_rows = np.array(distances, dtype=np.float64)
-        # [n; p_i; p_j] of each row: the unit normal from body i (first) to body j (second), the
-        # witness points on i and on j
-        w_rows = self._results.witness(m)
-        A, lower = np.empty((m, configuration.model.nv)), np.empty(m)
-        rate = min(self.gain / (influence - self._target), 1.0 / dt)  # [1/s]
-        damper_rows(
-            indices,
+        candidates = self._candidates[:count].tolist()
+        geometry_model, geometry_data = model.geometry_model, self.geometry_data
+        for k in candidates:  # coal, into geometry_data.distanceResults[k]
+            pin.computeDistance(geometry_model, geometry_data, k)
+        results = self._results
+        results.pull(candidates)
+        A, lower = np.empty((count, configuration.model.nv)), np.empty(count)
+        pairs, distances, witness = np.empty(count, dtype=np.int64), np.empty(count), np.empty((count, 3, 3))
+        m = damper_rows(
+            results.array,
+            *results.columns,
+            self._candidates,
+            count,
+            influence,
             model.first,
             model.second,
-            d_rows,
-            w_rows,
             self._kind,
             self._support,
             configuration.data.J,  # world-frame joint Jacobians, computed by the Configuration
             configuration.p_tools,
             configuration.J_tools,
-            rate,
+            min(self.gain / (influence - self._target), 1.0 / dt),  # the rate [1/s]
             self._target,
             A,
             lower,
+            pairs,
+            distances,
+            witness,
         )
+        A, lower = A[:m], lower[:m]
         if model.moving_indices:  # − n · (u_j − u_i), u the obstacles' velocities
-            for r, k in enumerate(pairs):
+            for r, k in enumerate(pairs[:m].tolist()):
                 u = model.body_velocity(int(model.second[k]), self.time)
                 u = u - model.body_velocity(int(model.first[k]), self.time)
-                lower[r] -= float(w_rows[r, 0] @ u)
-        self._rows = (indices, d_rows, w_rows)
+                lower[r] -= float(witness[r, 0] @ u)
+        self._rows = (pairs[:m], distances[:m], witness[:m])
         return VelocityBounds(self._lower, self._upper, A, lower, self._no_upper[:m])
 
     @property
