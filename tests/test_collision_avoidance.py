@@ -546,6 +546,29 @@ def test_placement_and_result_views_read_what_the_copies_read(robot: Robot) -> N
         assert np.array_equal(table.array[:, normal : normal + 9], expected[:, 1:])
 
 
+def test_limit_reading_copies_gives_the_rows_of_the_views(
+    robot: Robot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Where the placements and results cannot be viewed (another memory layout), the limit copies
+    them field by field: the same rows, bit for bit."""
+    rng = np.random.default_rng(9)
+    qs = [robot.random_configuration(rng, position_range=0.3) for _ in range(20)]
+    viewing = CollisionAvoidanceLimit(robot, _test_scene(), _object(robot), influence_distance=0.3)
+    monkeypatch.setattr(PlacementTable, "_view", lambda self: None)
+    monkeypatch.setattr(ResultTable, "_view", lambda self, compute: None)
+    copying = CollisionAvoidanceLimit(robot, _test_scene(), _object(robot), influence_distance=0.3)
+    assert viewing._placements.shared and viewing._results.shared
+    assert not (copying._placements.shared or copying._results.shared)
+    rows = 0
+    for q in qs:
+        configuration = Configuration(robot, q)
+        expected, got = viewing.compute(configuration, PERIOD), copying.compute(configuration, PERIOD)
+        assert np.array_equal(expected.A, got.A) and np.array_equal(expected.linear_lower, got.linear_lower)
+        assert np.array_equal(viewing.active.points, copying.active.points)
+        rows += len(got.linear_lower)
+    assert rows > 100
+
+
 def test_readme_collision_example_runs() -> None:
     import ast
     import re

@@ -146,7 +146,7 @@ class ResultTable:
         expected = np.concatenate(
             ([result.min_distance], result.normal, result.getNearestPoint1(), result.getNearestPoint2())
         )
-        if not np.array_equal(view[0, normal_column - 1 :], expected):
+        if not np.array_equal(view[0, normal_column - 1 :], expected, equal_nan=True):
             return None
         return view, (normal_column - 1, normal_column)
 

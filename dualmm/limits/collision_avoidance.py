@@ -74,6 +74,7 @@ from ..errors import InvalidParameterError
 from ..scene import Scene
 from ._collision_buffers import PlacementTable, ResultTable
 from ._collision_kernels import (
+    BODY_COLUMNS,
     BOX,
     CAPSULE,
     CYLINDER,
@@ -122,9 +123,9 @@ are computed to about this, far inside the margin δ; pairs with an analytic sol
 capsules, boxes against spheres) are exact whatever it is."""
 
 BROAD_PHASE_SLACK = 1e-6
-"""ε − GJK tolerance [m]: a pair is left to coal unless the broad phase's lower bound of its
-distance is at least d_i + ε (the bounds' rounding is ~1e-15 m; coal's distances are at most the
-GJK tolerance from the exact ones)."""
+"""[m] with the GJK tolerance, the broad phase's slack ε: a pair reaches coal unless the lower bound
+of its distance is at least d_i + ε (the bounds' rounding is ~1e-15 m; coal's distances are
+within the GJK tolerance of the exact ones)."""
 
 
 @dataclass(frozen=True)
@@ -214,7 +215,7 @@ class CollisionAvoidanceLimit(Limit):
         self._placements = PlacementTable(placements)
         self._results = ResultTable(
             [geometry_data.distanceResults[k] for k in range(len(model.first))],
-            lambda: pin.computeDistance(geometry_model, geometry_data, 0),
+            lambda: _first_distance(robot, model, geometry_data),
         )
         self._bodies = _broad_phase_bodies(geometry_model)
         self._bounds = np.empty(len(model.first))  # the broad phase's lower bounds [m]
@@ -370,7 +371,16 @@ def _broad_phase_bodies(geometry_model: pin.GeometryModel) -> npt.NDArray[np.flo
             if not all(math.isfinite(value) for value in (cx, cy, cz, radius)):
                 cx, cy, cz, radius = 0.0, 0.0, 0.0, math.inf  # unbounded (a half-space): always a candidate
             rows.append(body_row(SPHERE, (radius, 0.0, 0.0), (cx, cy, cz)))
-    return np.array(rows, dtype=np.float64).reshape(len(rows), -1)
+    return np.array(rows, dtype=np.float64).reshape(len(rows), BODY_COLUMNS)
+
+
+def _first_distance(robot: Robot, model: CollisionModel, geometry_data: pin.GeometryData) -> None:
+    """The distance of pair 0 with the robot at its neutral configuration, into
+    ``geometry_data.distanceResults[0]`` (to check how the results are laid out)."""
+    data = robot.model.createData()
+    pin.forwardKinematics(robot.model, data, pin.neutral(robot.model))
+    model.place(data, geometry_data, None)
+    pin.computeDistance(model.geometry_model, geometry_data, 0)
 
 
 def _supports(robot: Robot) -> npt.NDArray[np.bool_]:
