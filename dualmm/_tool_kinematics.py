@@ -17,14 +17,28 @@ elsewhere. :class:`~dualmm.configuration.Configuration` and the compiled closed-
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
 from ._compile import compiled
 from .robot import UNIT_COMPLEX_TOLERANCE, Robot, configuration_error
+from .tasks._formation_kernels import task_into, verdict
 
-__all__ = ["ToolKinematics", "tool_point_jacobian_into"]
+__all__ = [
+    "FORMATION_BAD_CONFIGURATION",
+    "FORMATION_NOT_FINITE",
+    "FORMATION_OK",
+    "FORMATION_SINGULAR",
+    "ToolKinematics",
+    "tool_point_jacobian_into",
+    "tool_rotation_into",
+]
+
+FORMATION_OK, FORMATION_BAD_CONFIGURATION, FORMATION_SINGULAR, FORMATION_NOT_FINITE = 0, 1, 2, 3
+"""Outcomes of :meth:`ToolKinematics.formation`."""
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -55,6 +69,15 @@ def tool_point_jacobian_into(
 
 
 @compiled
+def tool_rotation_into(R: FloatArray, rotation: FloatArray, R_tool: FloatArray) -> None:
+    """R_tool (3, 3) = R rotation: the tool's world rotation from its parent joint's R and its
+    placement rotation in that joint (the arithmetic of ``updateFramePlacement``)."""
+    for i in range(3):
+        for j in range(3):
+            R_tool[i, j] = R[i, 0] * rotation[0, j] + R[i, 1] * rotation[1, j] + R[i, 2] * rotation[2, j]
+
+
+@compiled
 def _configuration_kinematics(
     q: FloatArray,
     unit_pairs: npt.NDArray[np.int64],
@@ -82,17 +105,57 @@ def _configuration_kinematics(
         t, R = (t1, R1) if tool == 0 else (t2, R2)
         J = J_tools[tool]
         tool_point_jacobian_into(J_world, t, R, offsets[tool], support[tool], p_tools[tool], J[0:3])
-        rotation = rotations[tool]
-        for i in range(3):
-            for j in range(3):
-                R_tools[tool, i, j] = (
-                    R[i, 0] * rotation[0, j] + R[i, 1] * rotation[1, j] + R[i, 2] * rotation[2, j]
-                )
+        tool_rotation_into(R, rotations[tool], R_tools[tool])
         for j in range(nv):
             on = support[tool, j] != 0.0
             for i in range(3):
                 J[3 + i, j] = J_world[3 + i, j] if on else 0.0
     return 0, 0
+
+
+@compiled
+def _formation_kinematics(
+    q: FloatArray,
+    unit_pairs: npt.NDArray[np.int64],
+    J_world: FloatArray,
+    t1: FloatArray,
+    R1: FloatArray,
+    t2: FloatArray,
+    R2: FloatArray,
+    constants: FloatArray,
+    convention: int,
+    work: FloatArray,
+    h: FloatArray,
+    J: FloatArray,
+) -> tuple[int, int, float]:
+    """The check of q, the tools' points and translational Jacobians (as :func:`_configuration_kinematics`)
+    and the formation h (6,), J (6, nv) of :func:`dualmm.tasks._formation_kernels.task_into` into
+    ``h``, ``J``: (outcome, code, value) — FORMATION_OK; FORMATION_BAD_CONFIGURATION with the code and
+    index of :func:`dualmm.robot.configuration_error`; FORMATION_SINGULAR with the formation's
+    (code, value) of ``verdict``; FORMATION_NOT_FINITE (h or J overflowed float64)."""
+    code, index = configuration_error(q, unit_pairs, UNIT_COMPLEX_TOLERANCE)
+    if code != 0:
+        return FORMATION_BAD_CONFIGURATION, code, float(index)
+    nv = J_world.shape[1]
+    offsets = constants[0:6].reshape(2, 3)
+    support = constants[24 : 24 + 2 * nv].reshape(2, nv)
+    points = work[0:6].reshape(2, 3)
+    state, grad = work[6:12], work[12:21].reshape(3, 3)
+    J_linear = work[21 : 21 + 6 * nv].reshape(2, 3, nv)
+    tool_point_jacobian_into(J_world, t1, R1, offsets[0], support[0], points[0], J_linear[0])
+    tool_point_jacobian_into(J_world, t2, R2, offsets[1], support[1], points[1], J_linear[1])
+    state[0], state[1], state[2], state[3], state[4], state[5] = 0.0, np.inf, 0.0, np.inf, 0.0, np.inf
+    task_into(points[0], points[1], J_linear[0], J_linear[1], convention, state, grad, h, J)
+    code, value = verdict(state)
+    if code != 0:
+        return FORMATION_SINGULAR, code, value
+    for i in range(6):
+        if not math.isfinite(h[i]):
+            return FORMATION_NOT_FINITE, 0, 0.0
+        for j in range(nv):
+            if not math.isfinite(J[i, j]):
+                return FORMATION_NOT_FINITE, 0, 0.0
+    return FORMATION_OK, 0, 0.0
 
 
 class ToolKinematics:
@@ -106,6 +169,7 @@ class ToolKinematics:
     Attributes:
         parent_joints: the two tools' parent joint ids.
         offsets: (2, 3) the tools' positions in their parent joints' frames [m].
+        rotations: (2, 3, 3) the tools' rotations in their parent joints' frames.
         supports: (2, nv) 1.0 where a velocity component moves the tool, else 0.0.
         parent_placements: ((t1, R1), (t2, R2)) views of the parent joints' world placements.
         q_shape, J_shape: (nq,) and (2, 6, nv), the shapes of q and of the tools' Jacobians.
@@ -127,11 +191,12 @@ class ToolKinematics:
         self.parent_placements = tuple(
             (data.oMi[joint].translation, data.oMi[joint].rotation) for joint in self.parent_joints
         )
-        rotations = np.array([frame.placement.rotation for frame in frames])
+        self.rotations = np.array([frame.placement.rotation for frame in frames])
         self._model, self._data, self._nq, self._unit_pairs = model, data, model.nq, robot.unit_pairs
-        self._constants = np.concatenate([self.offsets.ravel(), rotations.ravel(), supports.ravel()])
+        self._constants = np.concatenate([self.offsets.ravel(), self.rotations.ravel(), supports.ravel()])
         (self._t1, self._R1), (self._t2, self._R2) = self.parent_placements
         self._J_world = data.J  # a view: Pinocchio keeps the buffer in place
+        self._formation_work = np.empty(21 + 6 * model.nv)  # workspace of _formation_kinematics
 
     def compute(
         self, q: FloatArray, p_tools: FloatArray, R_tools: FloatArray, J_tools: FloatArray
@@ -152,4 +217,29 @@ class ToolKinematics:
             p_tools,
             R_tools,
             J_tools,
+        )
+
+    def formation(
+        self, q: FloatArray, convention: int, h: FloatArray, J: FloatArray
+    ) -> tuple[int, int, float]:
+        """``pinocchio.computeJointJacobians`` at the float64 (nq,) q, then, in one compiled pass, the
+        check of q, the tools' points and Jacobians and the formation h (6,), J (6, nv) of angle
+        convention ``convention`` (a code of :func:`dualmm.tasks._formation_kernels.convention_code`)
+        into ``h``, ``J``: the (outcome, code, value) of :func:`_formation_kinematics`. The same
+        arithmetic as a :class:`~dualmm.configuration.Configuration` read by
+        :meth:`dualmm.tasks.FormationTask.compute`, without the Configuration."""
+        pin.computeJointJacobians(self._model, self._data, q)
+        return _formation_kinematics(
+            q,
+            self._unit_pairs,
+            self._J_world,
+            self._t1,
+            self._R1,
+            self._t2,
+            self._R2,
+            self._constants,
+            convention,
+            self._formation_work,
+            h,
+            J,
         )
