@@ -113,7 +113,7 @@ def collision_candidates(
             bounds[k] = cutoff
             continue
         bound = math.sqrt(dx * dx + dy * dy + dz * dz) - bodies[a, 10] - bodies[b, 10]
-        _closest_points(ends[a], ends[b], closest)
+        _closest_points(ends, a, b, closest)
         for i in range(3):
             directions[0, i] = closest[1, i] - closest[0, i]
         core_gap = math.sqrt(directions[0, 0] ** 2 + directions[0, 1] ** 2 + directions[0, 2] ** 2)
@@ -169,12 +169,15 @@ def collision_candidates(
 
 
 @compiled
-def _closest_points(one: np.ndarray, other: np.ndarray, closest: np.ndarray) -> None:
-    """The closest points of the segments ``one`` (2, 3) and ``other`` (2, 3) (either may be a
-    point) into ``closest`` (2, 3), after Ericson, Real-Time Collision Detection (2005), §5.1.9."""
-    d1x, d1y, d1z = one[1, 0] - one[0, 0], one[1, 1] - one[0, 1], one[1, 2] - one[0, 2]
-    d2x, d2y, d2z = other[1, 0] - other[0, 0], other[1, 1] - other[0, 1], other[1, 2] - other[0, 2]
-    rx, ry, rz = one[0, 0] - other[0, 0], one[0, 1] - other[0, 1], one[0, 2] - other[0, 2]
+def _closest_points(ends: np.ndarray, one: int, other: int, closest: np.ndarray) -> None:
+    """The closest points of the segments ``ends[one]`` and ``ends[other]`` ((2, 3) each; either
+    may be a point) into ``closest`` (2, 3), after Ericson, Real-Time Collision Detection (2005),
+    §5.1.9."""
+    p0x, p0y, p0z = ends[one, 0, 0], ends[one, 0, 1], ends[one, 0, 2]
+    q0x, q0y, q0z = ends[other, 0, 0], ends[other, 0, 1], ends[other, 0, 2]
+    d1x, d1y, d1z = ends[one, 1, 0] - p0x, ends[one, 1, 1] - p0y, ends[one, 1, 2] - p0z
+    d2x, d2y, d2z = ends[other, 1, 0] - q0x, ends[other, 1, 1] - q0y, ends[other, 1, 2] - q0z
+    rx, ry, rz = p0x - q0x, p0y - q0y, p0z - q0z
     a = d1x * d1x + d1y * d1y + d1z * d1z
     e = d2x * d2x + d2y * d2y + d2z * d2z
     f = d2x * rx + d2y * ry + d2z * rz
@@ -195,16 +198,8 @@ def _closest_points(one: np.ndarray, other: np.ndarray, closest: np.ndarray) -> 
                 t, s = 0.0, min(max(-c / a, 0.0), 1.0)
             elif t > 1.0:
                 t, s = 1.0, min(max((b - c) / a, 0.0), 1.0)
-    closest[0, 0], closest[0, 1], closest[0, 2] = (
-        one[0, 0] + s * d1x,
-        one[0, 1] + s * d1y,
-        one[0, 2] + s * d1z,
-    )
-    closest[1, 0], closest[1, 1], closest[1, 2] = (
-        other[0, 0] + t * d2x,
-        other[0, 1] + t * d2y,
-        other[0, 2] + t * d2z,
-    )
+    closest[0, 0], closest[0, 1], closest[0, 2] = p0x + s * d1x, p0y + s * d1y, p0z + s * d1z
+    closest[1, 0], closest[1, 1], closest[1, 2] = q0x + t * d2x, q0y + t * d2y, q0z + t * d2z
 
 
 @compiled
