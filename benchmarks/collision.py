@@ -8,7 +8,11 @@ states, timed round-robin in one process, one period as the loop of ``simulate``
 - ``qp_step``: ``Configuration(robot, q)``, ``FormationTask.compute``, the default limits combined
   (``VelocityBounds.combine``), ``controller.step`` (the qp solver);
 - ``qp_step_collision``: the same with ``CollisionAvoidanceLimit`` among the limits (broad phase,
-  coal distances, rows), the qp then solving with the rows;
+  coal distances, rows), the qp then solving with the rows. Since the broad phase bounds each
+  pair by the exact shapes (bounding spheres, core capsules, separating directions), coal runs on
+  ≈ 6.9 pairs a state here (13.4 with the bounding capsules before), about as many as give rows;
+  its distances come from ``pinocchio.computeDistance`` without the GJK warm start, the
+  placements and results read over the C++ memory, the rows from one compiled call;
 - ``collision_compute``: ``CollisionAvoidanceLimit.compute`` alone;
 - ``solve`` / ``solve_collision``: the solver call alone on the two problems.
 
