@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import coal
@@ -474,31 +475,70 @@ def _all_pairs_rows(
     )
 
 
+def _rows_of_every_pair(
+    limit: CollisionAvoidanceLimit, robot: Robot, qs: npt.NDArray[np.float64]
+) -> npt.NDArray[np.int64]:
+    """Assert, at each q, the limit's rows are those of :func:`_all_pairs_rows`; the pairs of all
+    the rows checked."""
+    checked = []
+    for q in qs:
+        bounds = limit.compute(Configuration(robot, q), PERIOD)
+        active = limit.active
+        pairs, d, n, points, A, lower = _all_pairs_rows(limit, robot, q)
+        assert np.array_equal(active.pairs, pairs.astype(int))
+        assert np.array_equal(active.distances, d)
+        assert np.array_equal(active.normals, n)
+        assert np.array_equal(active.points, points)
+        np.testing.assert_allclose(bounds.A, A, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(bounds.linear_lower, lower, rtol=0.0, atol=1e-12)
+        checked.extend(active.pairs.tolist())
+    return np.array(checked, dtype=np.int64)
+
+
 def test_rows_are_those_of_every_pairs_coal_distance(robot: Robot) -> None:
     """The broad phase loses no row: on the states of the pillar run and on random configurations
     among boxes, cylinders and a ball, the limit's pairs are exactly those of every pair's coal
     distance below d_i, their distances, normals and witness points the same bits (coal on the
     same placements), the rows equal to 1e-12 to the rows from Pinocchio's joint Jacobians."""
     rng = np.random.default_rng(4)
-    cases = [
-        (load_scene("pillar"), _pillar_states(robot, 500)[::2]),
-        (_test_scene(), np.array([robot.random_configuration(rng, position_range=0.3) for _ in range(60)])),
-    ]
-    checked = 0
-    for scene, qs in cases:
-        limit = CollisionAvoidanceLimit(robot, scene, _object(robot))
-        for q in qs:
-            bounds = limit.compute(Configuration(robot, q), PERIOD)
-            active = limit.active
-            pairs, d, n, points, A, lower = _all_pairs_rows(limit, robot, q)
-            assert np.array_equal(active.pairs, pairs.astype(int))
-            assert np.array_equal(active.distances, d)
-            assert np.array_equal(active.normals, n)
-            assert np.array_equal(active.points, points)
-            np.testing.assert_allclose(bounds.A, A, rtol=0.0, atol=1e-12)
-            np.testing.assert_allclose(bounds.linear_lower, lower, rtol=0.0, atol=1e-12)
-            checked += len(pairs)
-    assert checked > 3000
+    pillar = CollisionAvoidanceLimit(robot, load_scene("pillar"), _object(robot))
+    rows = _rows_of_every_pair(pillar, robot, _pillar_states(robot, 500)[::2])
+    assert len(rows) > 4000 and set(pillar.collision_model.pair_class[rows]) == set(PAIR_CLASSES)
+    scene = CollisionAvoidanceLimit(robot, _test_scene(), _object(robot))
+    qs = np.array([robot.random_configuration(rng, position_range=0.3) for _ in range(60)])
+    assert len(_rows_of_every_pair(scene, robot, qs)) > 1200
+
+
+def test_rows_with_a_mesh_obstacle_are_those_of_every_pairs_coal_distance(
+    robot: Robot, tmp_path: Path
+) -> None:
+    """A mesh of a world URDF (bounded in the broad phase by the sphere about its bounding box):
+    the same rows as from every pair's coal distance."""
+    corners = [(0.1, 0, 0), (-0.1, 0, 0), (0, 0.1, 0), (0, -0.1, 0), (0, 0, 0.15), (0, 0, -0.15)]
+    facets = [(x, y, z) for x in (0, 1) for y in (2, 3) for z in (4, 5)]  # an octahedron
+    mesh = tmp_path / "rock.stl"
+    mesh.write_text(
+        "solid rock\n"
+        + "".join(
+            "facet normal 0 0 0\nouter loop\n"
+            + "".join("vertex {} {} {}\n".format(*corners[k]) for k in facet)
+            + "endloop\nendfacet\n"
+            for facet in facets
+        )
+        + "endsolid rock\n"
+    )
+    urdf = tmp_path / "room.urdf"
+    urdf.write_text(
+        '<robot name="room"><link name="rock"><collision><origin xyz="0.45 0.35 0.35"/>'
+        f'<geometry><mesh filename="{mesh}"/></geometry></collision></link></robot>'
+    )
+    limit = CollisionAvoidanceLimit(robot, Scene(world_urdf=urdf), _object(robot), influence_distance=0.3)
+    rock = limit.collision_model.names.index("rock_0")
+    assert not isinstance(limit.collision_model.geometry_model.geometryObjects[rock].geometry, coal.ShapeBase)
+    rng = np.random.default_rng(1)
+    qs = np.array([robot.random_configuration(rng, position_range=0.2) for _ in range(40)])
+    rows = _rows_of_every_pair(limit, robot, qs)
+    assert np.sum(limit.collision_model.second[rows] == rock) > 100  # rows with the mesh
 
 
 def test_placement_and_result_views_read_what_the_copies_read(robot: Robot) -> None:
