@@ -14,10 +14,10 @@ any unit direction u, the separation along u,
 
 is at most their signed distance (equal to it along the distance's normal), with σ in closed
 form and symmetric (σ(−u) = σ(u)): r (sphere), L|u·e| + r (capsule), L|u·e| + r √(1 − (u·e)²)
-(cylinder), Σ_i h_i |u·b_i| (box, axes b_i). The bound of a pair is the largest of: the gap of the two bounding spheres, the
-gap of the two core capsules (the segment distance less the radii) and s(u) along the line
-between the cores' closest points and, for a box, along the line from the box to the other core's
-closest point. All are lower bounds of the distance; each is exact for some pairs (two spheres,
+(cylinder), Σ_i h_i |u·b_i| (box, axes b_i). The bound of a pair is the largest of: the gap of
+the two bounding spheres, the gap of the two core capsules (the segment distance less the radii)
+and s(u) along the line between the cores' closest points and, for a box, along the line from the
+box to the other core's closest point. All are lower bounds of the distance; each is exact for some pairs (two spheres,
 a sphere against a box or a capsule's core against a sphere).
 """
 
