@@ -17,8 +17,8 @@ form and symmetric (σ(−u) = σ(u)): r (sphere), L|u·e| + r (capsule), L|u·e
 (cylinder), Σ_i h_i |u·b_i| (box, axes b_i). The bound of a pair is the largest of: the gap of
 the two bounding spheres, the gap of the two core capsules (the segment distance less the radii)
 and s(u) along the line between the cores' closest points and, for a box, along the line from the
-box to the other core's closest point. All are lower bounds of the distance; each is exact for some pairs (two spheres,
-a sphere against a box or a capsule's core against a sphere).
+box to the other core's closest point. All are lower bounds of the distance; each is exact for
+some pairs (two spheres, a sphere against a box or a capsule's core against a sphere).
 """
 
 from __future__ import annotations
