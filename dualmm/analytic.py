@@ -26,9 +26,10 @@ import numpy.typing as npt
 
 from ._checks import as_array
 from ._compile import compiled
-from .errors import URDFError
-from .formation import AngleConvention, check_angles, formation_task
+from .errors import InvalidArrayError, URDFError
+from .formation import AngleConvention, check_angles
 from .robot import DEFAULT_URDF
+from .tasks._formation_kernels import convention_code, raise_if_singular, task_into, verdict
 
 __all__ = ["AnalyticModel"]
 
@@ -106,9 +107,19 @@ class AnalyticModel:
                 :func:`dualmm.formation.shape_gradient`.
         """
         angles = check_angles(angles)
-        p, J_tools = self._tools(as_array("Q", Q, (None, self.nq)), jacobian=True)
-        # Eq. (4) and the chain rule of Eq. (6): the formation layer's kernel, as Formation.task
-        return formation_task(p[0], p[1], J_tools[0], J_tools[1], angles)
+        Q = np.ascontiguousarray(as_array("Q", Q, (None, self.nq)))
+        H, J = np.empty((Q.shape[0], 6)), np.empty((Q.shape[0], 6, self.nv))
+        mount_x, h_alt, lengths = self._parameters()
+        # Eq. (1) and its derivatives, then Eq. (4) and the chain rule of Eq. (6) by the formation
+        # layer's kernel (as Formation.task), per configuration in one compiled loop
+        code, value, finite = _analytic_task(Q, mount_x, h_alt, lengths, convention_code(angles), H, J)
+        raise_if_singular(code, value, angles)
+        if not finite:
+            raise InvalidArrayError(
+                "the formation overflows float64: tool positions or Jacobians too large "
+                "(beyond about 1e150); check the configurations"
+            )
+        return H, J
 
     def task(
         self, q: npt.ArrayLike, angles: AngleConvention = "spherical"
@@ -126,12 +137,18 @@ class AnalyticModel:
         n = Q.shape[0]
         p = np.empty((2, n, 3))
         J = np.empty((2, n, 3, 11)) if jacobian else np.empty((2, 0, 3, 11))
+        _analytic_tools(np.ascontiguousarray(Q), *self._parameters(), jacobian, p, J)
+        return p, J
+
+    def _parameters(
+        self,
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """(mount_x, h_alt, lengths) as C-ordered float64 arrays for the kernels."""
         mount_x, h_alt, lengths = (
             np.ascontiguousarray(value, dtype=np.float64)
             for value in (self.mount_x, self.h_alt, self.lengths)
         )
-        _analytic_tools(np.ascontiguousarray(Q), mount_x, h_alt, lengths, jacobian, p, J)
-        return p, J
+        return mount_x, h_alt, lengths
 
 
 def _origin(
@@ -159,6 +176,65 @@ def _expect_axis_offset(
 
 
 @compiled
+def _tools_into(
+    q: npt.NDArray[np.float64],
+    mount_x: npt.NDArray[np.float64],
+    h_alt: npt.NDArray[np.float64],
+    lengths: npt.NDArray[np.float64],
+    jacobian: bool,
+    p1: npt.NDArray[np.float64],
+    p2: npt.NDArray[np.float64],
+    J1: npt.NDArray[np.float64],
+    J2: npt.NDArray[np.float64],
+) -> None:
+    """The tool positions p1, p2 (3,) and, if ``jacobian``, their Jacobians w.r.t. v J1, J2 (3, 11)
+    of one youBot configuration q (12,), Eq. (1) differentiated by hand (cos α, sin α by the angle
+    sum with q's [cos ψ, sin ψ]).
+
+    Arm i (mount ±a = mount_x[i], links l1..l4 = lengths[i]), α = q1 + ψ, q23 = q2 + q3, q234 = q23 + q4:
+    reach r = l2 cos q2 + l3 cos q23 + l4 cos q234, rise = l2 sin q2 + l3 sin q23 + l4 sin q234,
+    p = [x + a cos ψ + r cos α, y + a sin ψ + r sin α, h_alt + l1 + rise]. Columns w.r.t.
+    [ẋ, ẏ, ψ̇, q̇]: ∂p/∂ψ = [−a sin ψ − r sin α, a cos ψ + r cos α, 0], ∂p/∂q1 = [−r sin α, r cos α, 0],
+    ∂p/∂q_j (j = 2..4) = [∂r/∂q_j cos α, ∂r/∂q_j sin α, ∂rise/∂q_j]; then the platform columns times
+    R(ψ) of Eq. (5), [ẋ, ẏ] = R(ψ)[u_l, u_m]: ∂p/∂u_l = [cos ψ, sin ψ, 0], ∂p/∂u_m = [−sin ψ, cos ψ, 0].
+    """
+    x, y, cos_psi, sin_psi = q[0], q[1], q[2], q[3]
+    for arm in range(2):
+        P, J = (p1, J1) if arm == 0 else (p2, J2)
+        l1, l2, l3, l4 = lengths[arm, 0], lengths[arm, 1], lengths[arm, 2], lengths[arm, 3]
+        base = 4 + 4 * arm
+        q1, q2 = q[base], q[base + 1]
+        q23 = q2 + q[base + 2]
+        q234 = q23 + q[base + 3]
+        cos_1, sin_1 = math.cos(q1), math.sin(q1)
+        cos_a = cos_1 * cos_psi - sin_1 * sin_psi  # α = q1 + ψ
+        sin_a = sin_1 * cos_psi + cos_1 * sin_psi
+        tip_cos, tip_sin = l4 * math.cos(q234), l4 * math.sin(q234)
+        forearm_cos, forearm_sin = l3 * math.cos(q23) + tip_cos, l3 * math.sin(q23) + tip_sin
+        reach = l2 * math.cos(q2) + forearm_cos
+        rise = l2 * math.sin(q2) + forearm_sin
+        mount_cos, mount_sin = mount_x[arm] * cos_psi, mount_x[arm] * sin_psi
+        P[0] = x + mount_cos + reach * cos_a
+        P[1] = y + mount_sin + reach * sin_a
+        P[2] = h_alt[arm] + l1 + rise
+        if not jacobian:
+            continue
+        J[:, :] = 0.0
+        J[0, 0], J[1, 0] = cos_psi, sin_psi  # ∂p/∂u_l
+        J[0, 1], J[1, 1] = -sin_psi, cos_psi  # ∂p/∂u_m
+        J[0, 2] = -mount_sin - reach * sin_a  # ∂p/∂ω = ∂p/∂ψ
+        J[1, 2] = mount_cos + reach * cos_a
+        col = 3 + 4 * arm
+        J[0, col], J[1, col] = -reach * sin_a, reach * cos_a  # ∂p/∂q1
+        d_reach = (-rise, -forearm_sin, -tip_sin)  # ∂r/∂q2, ∂r/∂q3, ∂r/∂q4
+        d_rise = (reach, forearm_cos, tip_cos)
+        for j in range(3):
+            J[0, col + 1 + j] = d_reach[j] * cos_a
+            J[1, col + 1 + j] = d_reach[j] * sin_a
+            J[2, col + 1 + j] = d_rise[j]
+
+
+@compiled
 def _analytic_tools(
     Q: npt.NDArray[np.float64],
     mount_x: npt.NDArray[np.float64],
@@ -169,48 +245,41 @@ def _analytic_tools(
     JT: npt.NDArray[np.float64],
 ) -> None:
     """Tool positions (2, N, 3) into ``P`` and, if ``jacobian``, their Jacobians w.r.t. v (2, N, 3, 11)
-    into ``JT`` for N youBot configurations Q (N, 12), arm-major (each arm's block contiguous),
-    Eq. (1) differentiated by hand.
-
-    Arm i (mount ±a = mount_x[i], links l1..l4 = lengths[i]), α = q1 + ψ, q23 = q2 + q3, q234 = q23 + q4:
-    reach r = l2 cos q2 + l3 cos q23 + l4 cos q234, rise = l2 sin q2 + l3 sin q23 + l4 sin q234,
-    p = [x + a cos ψ + r cos α, y + a sin ψ + r sin α, h_alt + l1 + rise]. Columns w.r.t.
-    [ẋ, ẏ, ψ̇, q̇]: ∂p/∂ψ = [−a sin ψ − r sin α, a cos ψ + r cos α, 0], ∂p/∂q1 = [−r sin α, r cos α, 0],
-    ∂p/∂q_j (j = 2..4) = [∂r/∂q_j cos α, ∂r/∂q_j sin α, ∂rise/∂q_j]; then the platform columns times
-    R(ψ) of Eq. (5), [ẋ, ẏ] = R(ψ)[u_l, u_m]: ∂p/∂u_l = [cos ψ, sin ψ, 0], ∂p/∂u_m = [−sin ψ, cos ψ, 0].
-    """
+    into ``JT`` for N youBot configurations Q (N, 12), arm-major (each arm's block contiguous):
+    :func:`_tools_into` per configuration."""
+    unused = np.empty((3, 11))
     for n in range(Q.shape[0]):
-        x, y, cos_psi, sin_psi = Q[n, 0], Q[n, 1], Q[n, 2], Q[n, 3]
-        psi = math.atan2(sin_psi, cos_psi)
-        for arm in range(2):
-            l1, l2, l3, l4 = lengths[arm, 0], lengths[arm, 1], lengths[arm, 2], lengths[arm, 3]
-            base = 4 + 4 * arm
-            q2 = Q[n, base + 1]
-            q23 = q2 + Q[n, base + 2]
-            q234 = q23 + Q[n, base + 3]
-            alpha = Q[n, base] + psi
-            cos_a, sin_a = math.cos(alpha), math.sin(alpha)
-            tip_cos, tip_sin = l4 * math.cos(q234), l4 * math.sin(q234)
-            forearm_cos, forearm_sin = l3 * math.cos(q23) + tip_cos, l3 * math.sin(q23) + tip_sin
-            reach = l2 * math.cos(q2) + forearm_cos
-            rise = l2 * math.sin(q2) + forearm_sin
-            mount_cos, mount_sin = mount_x[arm] * cos_psi, mount_x[arm] * sin_psi
-            P[arm, n, 0] = x + mount_cos + reach * cos_a
-            P[arm, n, 1] = y + mount_sin + reach * sin_a
-            P[arm, n, 2] = h_alt[arm] + l1 + rise
-            if not jacobian:
-                continue
-            J = JT[arm, n]
-            J[:, :] = 0.0
-            J[0, 0], J[1, 0] = cos_psi, sin_psi  # ∂p/∂u_l
-            J[0, 1], J[1, 1] = -sin_psi, cos_psi  # ∂p/∂u_m
-            J[0, 2] = -mount_sin - reach * sin_a  # ∂p/∂ω = ∂p/∂ψ
-            J[1, 2] = mount_cos + reach * cos_a
-            col = 3 + 4 * arm
-            J[0, col], J[1, col] = -reach * sin_a, reach * cos_a  # ∂p/∂q1
-            d_reach = (-rise, -forearm_sin, -tip_sin)  # ∂r/∂q2, ∂r/∂q3, ∂r/∂q4
-            d_rise = (reach, forearm_cos, tip_cos)
-            for j in range(3):
-                J[0, col + 1 + j] = d_reach[j] * cos_a
-                J[1, col + 1 + j] = d_reach[j] * sin_a
-                J[2, col + 1 + j] = d_rise[j]
+        if jacobian:
+            _tools_into(Q[n], mount_x, h_alt, lengths, True, P[0, n], P[1, n], JT[0, n], JT[1, n])
+        else:
+            _tools_into(Q[n], mount_x, h_alt, lengths, False, P[0, n], P[1, n], unused, unused)
+
+
+@compiled
+def _analytic_task(
+    Q: npt.NDArray[np.float64],
+    mount_x: npt.NDArray[np.float64],
+    h_alt: npt.NDArray[np.float64],
+    lengths: npt.NDArray[np.float64],
+    convention: int,
+    H: npt.NDArray[np.float64],
+    J: npt.NDArray[np.float64],
+) -> tuple[int, float, bool]:
+    """h (N, 6) into ``H`` and J (N, 6, 11) into ``J`` for N configurations Q (N, 12):
+    :func:`_tools_into`, then :func:`dualmm.tasks._formation_kernels.task_into` per configuration;
+    the (code, value) of the batch's singularity test (``verdict``) and whether every h and J is
+    finite."""
+    state = np.array([0.0, np.inf, 0.0, np.inf, 0.0, np.inf])
+    grad = np.empty((3, 3))
+    p1, p2 = np.empty(3), np.empty(3)
+    J1, J2 = np.empty((3, 11)), np.empty((3, 11))
+    finite = True
+    for n in range(Q.shape[0]):
+        _tools_into(Q[n], mount_x, h_alt, lengths, True, p1, p2, J1, J2)
+        task_into(p1, p2, J1, J2, convention, state, grad, H[n], J[n])
+        for i in range(6):
+            finite = finite and math.isfinite(H[n, i])
+            for j in range(11):
+                finite = finite and math.isfinite(J[n, i, j])
+    code, value = verdict(state)
+    return code, value, finite
