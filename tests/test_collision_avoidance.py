@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
+import coal
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
@@ -18,6 +20,8 @@ from dualmm.configuration import Configuration
 from dualmm.errors import InvalidParameterError, SingularFormationError, UnknownFrameError
 from dualmm.formation import Formation
 from dualmm.limits import CollisionAvoidanceLimit, default_limits
+from dualmm.limits._collision_buffers import PlacementTable, ResultTable
+from dualmm.limits.collision_avoidance import DEFAULT_GJK_TOLERANCE
 from dualmm.result import Result
 from dualmm.robot import Robot
 from dualmm.scene import Obstacle, ObstacleMotion, Scene, load_scene
@@ -387,21 +391,222 @@ def test_report_matches_the_distances_and_flags_the_first_violation(robot: Robot
     assert entry["pair"] == ["carried_object", "ball"]
 
 
-def test_broad_phase_never_exceeds_the_distance(robot: Robot) -> None:
-    """The bounding-capsule gap is a lower bound of every pair's coal distance, so no pair closer
-    than d_i is skipped; and it is tight enough to skip most pairs."""
+def test_broad_phase_never_exceeds_the_distance_and_leaves_few_pairs(robot: Robot) -> None:
+    """The broad phase's bound is a lower bound of every pair's coal distance (so no pair closer
+    than d_i is skipped), and tight: on random configurations among boxes, cylinders and a ball,
+    few pairs it leaves to coal are farther than d_i."""
     limit = CollisionAvoidanceLimit(robot, _test_scene(), _object(robot))
     rng = np.random.default_rng(2)
-    qs = np.array([robot.random_configuration(rng, position_range=0.3) for _ in range(20)])
+    qs = np.array([robot.random_configuration(rng, position_range=0.3) for _ in range(40)])
     distances, _ = collision_distances(robot, qs, _test_scene(), _object(robot))
-    skipped = []
+    candidates = closer = 0
     for q, d in zip(qs, distances):
+        bounds = limit.lower_bounds(Configuration(robot, q))
+        assert np.all(bounds <= d + 1e-9)
+        candidates += int(np.sum(bounds < limit.influence_distance))
+        closer += int(np.sum(d < limit.influence_distance))
+    assert closer > 100
+    assert candidates < 1.25 * closer  # the pairs coal computes for nothing
+
+
+def _pillar_states(robot: Robot, steps: int) -> npt.NDArray[np.float64]:
+    """The configurations of the paper run round the pillar (qp, the default limits and the
+    collision limit), as in benchmarks/collision.py."""
+    limit = CollisionAvoidanceLimit(robot, load_scene("pillar"), _object(robot))
+    controller = NumericalMethodsController(PERIOD, 0.9, "qp")
+    trajectory = paper(Formation(robot).coordinates(robot.home))
+    result = simulate(
+        robot, controller, trajectory, duration=steps * PERIOD, limits=[*default_limits(robot), limit]
+    )
+    return result.q
+
+
+def _all_pairs_rows(
+    limit: CollisionAvoidanceLimit, robot: Robot, q: npt.NDArray[np.float64]
+) -> tuple[npt.NDArray[np.float64], ...]:
+    """(pairs, d, n, points, A, lower) of the pairs closer than d_i among every pair's coal
+    distance (no broad phase), the rows from Pinocchio's joint Jacobians and the object's motion
+    Jacobian: an independent computation of the limit's rows."""
+    configuration = Configuration(robot, q)
+    model = limit.collision_model
+    placed = pin.GeometryData(model.geometry_model)
+    model.place(configuration.data, placed, configuration.p_tools, limit.time)
+    request, result = coal.DistanceRequest(), coal.DistanceResult()
+    request.gjk_tolerance = DEFAULT_GJK_TOLERANCE
+    geometries = [obj.geometry for obj in model.geometry_model.geometryObjects]
+    carried = model.carried_object
+    rate = min(limit.gain / (limit.influence_distance - 0.021), 1.0 / PERIOD)
+    pairs, d_rows, n_rows, p_rows, A, lower = [], [], [], [], [], []
+    for k, (i, j) in enumerate(zip(model.first.tolist(), model.second.tolist())):
+        result.clear()
+        d = coal.distance(geometries[i], placed.oMg[i], geometries[j], placed.oMg[j], request, result)
+        if d >= limit.influence_distance:
+            continue
+        n, points = result.normal.copy(), np.array([result.getNearestPoint1(), result.getNearestPoint2()])
+        row = np.zeros(robot.nv)
+        for body, point, sign in ((i, points[0], -1.0), (j, points[1], 1.0)):
+            if model.group[body] == "scene":
+                continue
+            if body == model.object_index and carried is not None:
+                J6, centre = carried.motion_jacobian(configuration.p_tools, configuration.J_tools)
+                jacobian = J6[:3] - pin.skew(point - centre) @ J6[3:]
+            else:
+                joint = int(model.joint[body])
+                J = pin.getJointJacobian(robot.model, configuration.data, joint, pin.LOCAL_WORLD_ALIGNED)
+                origin = configuration.data.oMi[joint].translation
+                jacobian = J[:3] - pin.skew(point - origin) @ J[3:]
+            row += sign * n @ jacobian
+        pairs.append(k)
+        d_rows.append(d)
+        n_rows.append(n)
+        p_rows.append(points)
+        A.append(row)
+        lower.append(-rate * (d - 0.021))
+    return tuple(
+        np.array(values, dtype=float).reshape(len(pairs), *shape)
+        for values, shape in (
+            (pairs, ()),
+            (d_rows, ()),
+            (n_rows, (3,)),
+            (p_rows, (2, 3)),
+            (A, (robot.nv,)),
+            (lower, ()),
+        )
+    )
+
+
+def _rows_of_every_pair(
+    limit: CollisionAvoidanceLimit, robot: Robot, qs: npt.NDArray[np.float64]
+) -> npt.NDArray[np.int64]:
+    """Assert, at each q, the limit's rows are those of :func:`_all_pairs_rows`; the pairs of all
+    the rows checked."""
+    checked = []
+    for q in qs:
+        bounds = limit.compute(Configuration(robot, q), PERIOD)
+        active = limit.active
+        pairs, d, n, points, A, lower = _all_pairs_rows(limit, robot, q)
+        assert np.array_equal(active.pairs, pairs.astype(int))
+        assert np.array_equal(active.distances, d)
+        assert np.array_equal(active.normals, n)
+        assert np.array_equal(active.points, points)
+        np.testing.assert_allclose(bounds.A, A, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(bounds.linear_lower, lower, rtol=0.0, atol=1e-12)
+        checked.extend(active.pairs.tolist())
+    return np.array(checked, dtype=np.int64)
+
+
+def test_rows_are_those_of_every_pairs_coal_distance(robot: Robot) -> None:
+    """The broad phase loses no row: on the states of the pillar run and on random configurations
+    among boxes, cylinders and a ball, the limit's pairs are exactly those of every pair's coal
+    distance below d_i, their distances, normals and witness points the same bits (coal on the
+    same placements), the rows equal to 1e-12 to the rows from Pinocchio's joint Jacobians."""
+    rng = np.random.default_rng(4)
+    pillar = CollisionAvoidanceLimit(robot, load_scene("pillar"), _object(robot))
+    rows = _rows_of_every_pair(pillar, robot, _pillar_states(robot, 500)[::2])
+    assert len(rows) > 4000 and set(pillar.collision_model.pair_class[rows]) == set(PAIR_CLASSES)
+    scene = CollisionAvoidanceLimit(robot, _test_scene(), _object(robot))
+    qs = np.array([robot.random_configuration(rng, position_range=0.3) for _ in range(60)])
+    assert len(_rows_of_every_pair(scene, robot, qs)) > 1200
+
+
+def test_rows_with_a_mesh_obstacle_are_those_of_every_pairs_coal_distance(
+    robot: Robot, tmp_path: Path
+) -> None:
+    """A mesh of a world URDF (bounded in the broad phase by the sphere about its bounding box):
+    the same rows as from every pair's coal distance."""
+    corners = [(0.1, 0, 0), (-0.1, 0, 0), (0, 0.1, 0), (0, -0.1, 0), (0, 0, 0.15), (0, 0, -0.15)]
+    facets = [(x, y, z) for x in (0, 1) for y in (2, 3) for z in (4, 5)]  # an octahedron
+    mesh = tmp_path / "rock.stl"
+    mesh.write_text(
+        "solid rock\n"
+        + "".join(
+            "facet normal 0 0 0\nouter loop\n"
+            + "".join("vertex {} {} {}\n".format(*corners[k]) for k in facet)
+            + "endloop\nendfacet\n"
+            for facet in facets
+        )
+        + "endsolid rock\n"
+    )
+    urdf = tmp_path / "room.urdf"
+    urdf.write_text(
+        '<robot name="room"><link name="rock"><collision><origin xyz="0.45 0.35 0.35"/>'
+        f'<geometry><mesh filename="{mesh}"/></geometry></collision></link></robot>'
+    )
+    limit = CollisionAvoidanceLimit(robot, Scene(world_urdf=urdf), _object(robot), influence_distance=0.3)
+    rock = limit.collision_model.names.index("rock_0")
+    assert not isinstance(limit.collision_model.geometry_model.geometryObjects[rock].geometry, coal.ShapeBase)
+    rng = np.random.default_rng(1)
+    qs = np.array([robot.random_configuration(rng, position_range=0.2) for _ in range(40)])
+    rows = _rows_of_every_pair(limit, robot, qs)
+    assert np.sum(limit.collision_model.second[rows] == rock) > 100  # rows with the mesh
+
+
+def test_placement_and_result_views_read_what_the_copies_read(robot: Robot) -> None:
+    """The (G, 12) placements and the (R, 3, 3) witness points read over Pinocchio's and coal's
+    memory are the values of the field-by-field copies; the placement table writes back."""
+    configuration = Configuration(robot, robot.configuration(x=0.3, psi=0.7, arm1=[1.0, 0.5, -0.4, 0.2]))
+    model = CollisionModel(robot, _test_scene(), _object(robot))
+    data = pin.GeometryData(model.geometry_model)
+    model.place(configuration.data, data, configuration.p_tools)
+    placements = [data.oMg[k] for k in range(model.geometry_model.ngeoms)]
+    shared, copied = PlacementTable(placements), PlacementTable(placements, shared=False)
+    assert shared.shared and not copied.shared
+    expected = np.array([np.concatenate((p.rotation.ravel(order="F"), p.translation)) for p in placements])
+    assert np.array_equal(shared.array, expected) and np.array_equal(copied.array, expected)
+    moved = pin.SE3(pin.rpy.rpyToMatrix(0.1, 0.2, 0.3), np.array([1.0, 2.0, 3.0]))
+    for table in (shared, copied):
+        table.array[2, :9] = moved.rotation.ravel(order="F")
+        table.array[2, 9:] = moved.translation
+        table.push(2)
+        assert np.array_equal(data.oMg[2].homogeneous, moved.homogeneous)
+        data.oMg[2] = pin.SE3.Identity()
+        table.pull()
+        assert np.array_equal(table.array[2], np.concatenate((np.eye(3).ravel(), np.zeros(3))))
+
+    configuration = Configuration(robot, robot.configuration(y=0.2, arm2=[-0.8, 0.7, -0.9, 0.4]))
+    model.place(configuration.data, data, configuration.p_tools)
+    results = [data.distanceResults[k] for k in range(len(model.first))]
+    tables = (
+        ResultTable(results, lambda: pin.computeDistance(model.geometry_model, data, 0)),
+        ResultTable(results, lambda: pin.computeDistance(model.geometry_model, data, 0), shared=False),
+    )
+    assert tables[0].shared and not tables[1].shared
+    pin.computeDistances(model.geometry_model, data)
+    every = list(range(len(results)))
+    expected = np.array(
+        [
+            [r.min_distance, *r.normal, *r.getNearestPoint1(), *r.getNearestPoint2()]
+            for r in (data.distanceResults[k] for k in every)
+        ]
+    )
+    for table in tables:
+        table.pull(every)
+        distance, normal = table.columns
+        assert np.array_equal(table.array[:, distance], expected[:, 0])
+        assert np.array_equal(table.array[:, normal : normal + 9], expected[:, 1:])
+
+
+def test_limit_reading_copies_gives_the_rows_of_the_views(
+    robot: Robot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Where the placements and results cannot be viewed (another memory layout), the limit copies
+    them field by field: the same rows, bit for bit."""
+    rng = np.random.default_rng(9)
+    qs = [robot.random_configuration(rng, position_range=0.3) for _ in range(20)]
+    viewing = CollisionAvoidanceLimit(robot, _test_scene(), _object(robot), influence_distance=0.3)
+    monkeypatch.setattr(PlacementTable, "_view", lambda self: None)
+    monkeypatch.setattr(ResultTable, "_view", lambda self, compute: None)
+    copying = CollisionAvoidanceLimit(robot, _test_scene(), _object(robot), influence_distance=0.3)
+    assert viewing._placements.shared and viewing._results.shared
+    assert not (copying._placements.shared or copying._results.shared)
+    rows = 0
+    for q in qs:
         configuration = Configuration(robot, q)
-        limit.collision_model.place(configuration.data, limit.geometry_data, configuration.p_tools)
-        gaps = limit._gaps(configuration.data)
-        assert np.all(gaps <= d + 1e-9)
-        skipped.append(np.mean(gaps >= limit.influence_distance))
-    assert np.mean(skipped) > 0.7
+        expected, got = viewing.compute(configuration, PERIOD), copying.compute(configuration, PERIOD)
+        assert np.array_equal(expected.A, got.A) and np.array_equal(expected.linear_lower, got.linear_lower)
+        assert np.array_equal(viewing.active.points, copying.active.points)
+        rows += len(got.linear_lower)
+    assert rows > 100
 
 
 def test_readme_collision_example_runs() -> None:
