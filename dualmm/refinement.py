@@ -308,6 +308,9 @@ def law_residual(e: npt.ArrayLike, gains: npt.ArrayLike, angle_rows: Sequence[in
     residual = np.full(e.shape[0], np.nan)
     if e.shape[0] > 1:
         scaled = np.asarray(gains, dtype=np.float64) * e[:-1]
-        step = wrapped_difference(e[1:], scaled, angle_rows_array(list(angle_rows)))
-        residual[:-1] = np.abs(step).max(axis=1)
+        step = np.abs(wrapped_difference(e[1:], scaled, angle_rows_array(list(angle_rows))))
+        largest = residual[:-1]
+        largest[:] = step[:, 0]
+        for i in range(1, step.shape[1]):  # the rows' max a column at a time: numpy's max(axis=1)
+            np.maximum(largest, step[:, i], out=largest)  # loops over the short rows slowly
     return residual

@@ -606,6 +606,8 @@ def _expect(name: str, value: Any, kind: type) -> Any:
 
 def _noise(noise: float | npt.ArrayLike, dim: int) -> npt.NDArray[np.float64] | None:
     """(dim,) noise standard deviations from a scalar or (dim,), or None for no noise."""
+    if type(noise) in (int, float) and noise == 0.0:  # the default, without numpy's cost
+        return None
     std = as_array("noise", noise, np.shape(noise))
     if std.ndim > 1 or std.size not in (1, dim) or np.any(std < 0.0) or np.any(std > MAX_NOISE_STD):
         raise InvalidParameterError(
