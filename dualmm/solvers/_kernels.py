@@ -269,10 +269,15 @@ def _stack_bounds(
 # --- the typed wrappers ------------------------------------------------------------------------
 
 
+def _optional(array: FloatArray | None) -> tuple[FloatArray, bool]:
+    """(array, True), or the kernels' placeholder and False for None (no weights, no secondary)."""
+    return (_NONE, False) if array is None else (array, True)
+
+
 def gram(*, J: FloatArray, weights_inverse: FloatArray | None = None) -> FloatArray:
     """G = J M⁻¹ Jᵀ (m, m) for J (m, nv); M⁻¹ = diag(weights_inverse), I when None."""
     G = np.empty((J.shape[0], J.shape[0]))
-    gram_kernel(J, _NONE if weights_inverse is None else weights_inverse, weights_inverse is not None, G)
+    gram_kernel(J, *_optional(weights_inverse), G)
     return G
 
 
@@ -296,10 +301,8 @@ def right_inverse(
         J,
         G,
         b,
-        _NONE if weights_inverse is None else weights_inverse,
-        weights_inverse is not None,
-        _NONE if secondary is None else secondary,
-        secondary is not None,
+        *_optional(weights_inverse),
+        *_optional(secondary),
         v,
     )
     return v if solved else None
@@ -320,10 +323,8 @@ def minimum_norm(
     sigma_min, solved = _minimum_norm(
         J,
         b,
-        _NONE if weights_inverse is None else weights_inverse,
-        weights_inverse is not None,
-        _NONE if secondary is None else secondary,
-        secondary is not None,
+        *_optional(weights_inverse),
+        *_optional(secondary),
         threshold,
         v,
     )
@@ -346,10 +347,8 @@ def minimum_norm_velocity(
     solved, _ = certified_minimum_norm(
         J,
         b,
-        _NONE if weights_inverse is None else weights_inverse,
-        weights_inverse is not None,
-        _NONE if secondary is None else secondary,
-        secondary is not None,
+        *_optional(weights_inverse),
+        *_optional(secondary),
         threshold,
         np.empty((m, m)),
         np.empty((m, m)),
@@ -375,10 +374,8 @@ def least_squares_cost(
         J,
         b,
         epsilon,
-        _NONE if weights is None else weights,
-        weights is not None,
-        _NONE if secondary is None else secondary,
-        secondary is not None,
+        *_optional(weights),
+        *_optional(secondary),
         H,
         f,
     )
