@@ -273,13 +273,13 @@ def _analytic_task(
     grad = np.empty((3, 3))
     p1, p2 = np.empty(3), np.empty(3)
     J1, J2 = np.empty((3, 11)), np.empty((3, 11))
-    finite = True
+    nothing = 0.0  # stays 0 unless some entry is inf or NaN (x · 0 is NaN for those)
     for n in range(Q.shape[0]):
         _tools_into(Q[n], mount_x, h_alt, lengths, True, p1, p2, J1, J2)
         task_into(p1, p2, J1, J2, convention, state, grad, H[n], J[n])
         for i in range(6):
-            finite = finite and math.isfinite(H[n, i])
+            nothing += H[n, i] * 0.0
             for j in range(11):
-                finite = finite and math.isfinite(J[n, i, j])
+                nothing += J[n, i, j] * 0.0
     code, value = verdict(state)
-    return code, value, finite
+    return code, value, nothing == 0.0

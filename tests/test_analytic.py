@@ -41,3 +41,22 @@ def test_bad_batches_are_refused():
     model = AnalyticModel.from_urdf()
     with pytest.raises(InvalidArrayError, match=r"\(N, 12\)"):
         model.task_batch(np.zeros((3, 11)))
+
+
+def test_task_batch_is_the_formation_of_the_batched_tools_and_refuses_an_overflow():
+    from dualmm.formation import formation_task
+    from dualmm.robot import load_robot
+
+    robot = load_robot()
+    model = AnalyticModel.from_urdf()
+    rng = np.random.default_rng(11)
+    Q = np.array([robot.random_configuration(rng) for _ in range(300)])
+    p, J_tools = model._tools(Q, jacobian=True)
+    for angles in ("spherical", "paper"):
+        H, J = model.task_batch(Q, angles)
+        H_ref, J_ref = formation_task(p[0], p[1], J_tools[0], J_tools[1], angles)
+        np.testing.assert_array_equal(H, H_ref)
+        np.testing.assert_array_equal(J, J_ref)
+    Q[7, 0] = 1e308  # c = (p1 + p2)/2 overflows
+    with pytest.raises(InvalidArrayError, match="overflows float64"):
+        model.task_batch(Q)
