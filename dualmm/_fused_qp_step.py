@@ -46,7 +46,7 @@ from . import _daqp_kernel
 from ._compile import all_finite, compiled
 from ._daqp_kernel import DaqpCall, quadprog
 from ._relative_pose import relative_pose_into
-from ._tool_kinematics import ToolKinematics, tool_point_jacobian_into, tool_rotation_into
+from ._tool_kinematics import ToolKinematics, tools_and_formation_into
 from .controller import _task_velocity_kernel
 from .limits.compiled_limits import CompiledLimits, bounds_into, update_into
 from .limits.velocity_bounds import _violation
@@ -54,7 +54,7 @@ from .plants.ideal import integrate_into, joint_table
 from .robot import UNIT_COMPLEX_TOLERANCE, Robot, configuration_error
 from .solvers._kernels import _least_squares_cost, _residual_norm, _stack_bounds, certified_minimum_norm
 from .solvers.qp import DAQP_OPTIMAL, QPSettings
-from .tasks._formation_kernels import convention_code, task_into, verdict
+from .tasks._formation_kernels import convention_code
 
 if TYPE_CHECKING:
     from .controller import NumericalMethodsController
@@ -181,17 +181,13 @@ def _command(
     J_flat = _part(work, offsets, _J)
     J = J_flat.reshape(6, nv)
     state, b = _part(work, offsets, _STATE), _part(work, offsets, _B)
-    for tool in range(2):
-        t, R = (t1, R1) if tool == 0 else (t2, R2)  # the placement of the tool's parent joint
-        tool_point_jacobian_into(
-            J_world, t, R, tool_offsets[tool], support[tool], points[tool], J_tools[tool]
-        )
-        tool_rotation_into(R, tool_rotations[tool], R_tools[tool])
-    relative_pose_into(points[0], R_tools[0], points[1], R_tools[1], pose)
-    state[0], state[1], state[2], state[3], state[4], state[5] = 0.0, np.inf, 0.0, np.inf, 0.0, np.inf
     grad = _part(work, offsets, _GRAD).reshape(3, 3)
-    task_into(points[0], points[1], J_tools[0], J_tools[1], int(floats[_CONVENTION]), state, grad, h, J)
-    if verdict(state)[0] != 0:
+    singular = tools_and_formation_into(
+        J_world, t1, R1, t2, R2, tool_offsets, tool_rotations, support, int(floats[_CONVENTION]),
+        points, J_tools, R_tools, state, grad, h, J,
+    )[0]  # fmt: skip
+    relative_pose_into(points[0], R_tools[0], points[1], R_tools[1], pose)
+    if singular != 0:
         return SEAM
     _task_velocity_kernel(h, HD_now, HD_next, _ANGLE_ROWS, period, floats[_RATES:_SUPPORT], b)
     if not (all_finite(J_flat) and all_finite(b)):  # the problem's check

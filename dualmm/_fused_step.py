@@ -33,13 +33,13 @@ import pinocchio as pin
 
 from ._compile import compiled
 from ._relative_pose import relative_pose_into
-from ._tool_kinematics import ToolKinematics, tool_point_jacobian_into, tool_rotation_into
+from ._tool_kinematics import ToolKinematics, tools_and_formation_into
 from .controller import _task_velocity_kernel
 from .plants.actuated import actuate_into, stop_at_limits
 from .plants.ideal import integrate_into, joint_table
 from .robot import UNIT_COMPLEX_TOLERANCE, Robot, configuration_error
 from .solvers._kernels import certified_minimum_norm
-from .tasks._formation_kernels import AngleConvention, convention_code, task_into, verdict
+from .tasks._formation_kernels import AngleConvention, convention_code
 
 __all__ = [
     "NOT_FINITE_COMMAND",
@@ -170,15 +170,12 @@ def _control(
     b = work[base + 87 : base + 93]
     y = work[base + 93 : base + 99]
     R_tools = work[base + 99 : base + 117].reshape(2, 3, 3)
-    for tool in range(2):
-        t, R = (t1, R1) if tool == 0 else (t2, R2)  # the placement of the tool's parent joint
-        tool_point_jacobian_into(J_world, t, R, offsets[tool], support[tool], points[tool], J_tools[tool])
-        tool_rotation_into(R, rotations[tool], R_tools[tool])
-    relative_pose_into(points[0], R_tools[0], points[1], R_tools[1], P[k])
-    state[0], state[1], state[2], state[3], state[4], state[5] = 0.0, np.inf, 0.0, np.inf, 0.0, np.inf
     h = H[k]
-    task_into(points[0], points[1], J_tools[0], J_tools[1], convention, state, grad, h, J)
-    code, value = verdict(state)
+    code, value = tools_and_formation_into(
+        J_world, t1, R1, t2, R2, offsets, rotations, support, convention,
+        points, J_tools, R_tools, state, grad, h, J,
+    )  # fmt: skip
+    relative_pose_into(points[0], R_tools[0], points[1], R_tools[1], P[k])
     if code != 0:
         return SINGULAR_FORMATION, code, value
     _task_velocity_kernel(h, HD[k], HD[k + 1], _ANGLE_ROWS, period, rates, b)

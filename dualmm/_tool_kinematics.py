@@ -35,6 +35,7 @@ __all__ = [
     "ToolKinematics",
     "tool_point_jacobian_into",
     "tool_rotation_into",
+    "tools_and_formation_into",
 ]
 
 FORMATION_OK, FORMATION_BAD_CONFIGURATION, FORMATION_SINGULAR, FORMATION_NOT_FINITE = 0, 1, 2, 3
@@ -114,6 +115,43 @@ def _configuration_kinematics(
 
 
 @compiled
+def tools_and_formation_into(
+    J_world: FloatArray,
+    t1: FloatArray,
+    R1: FloatArray,
+    t2: FloatArray,
+    R2: FloatArray,
+    offsets: FloatArray,
+    rotations: FloatArray,
+    support: FloatArray,
+    convention: int,
+    points: FloatArray,
+    J_tools: FloatArray,
+    R_tools: FloatArray,
+    state: FloatArray,
+    grad: FloatArray,
+    h: FloatArray,
+    J: FloatArray,
+) -> tuple[int, float]:
+    """The two tools from the joint Jacobians ``J_world`` and their parent joints' placements
+    (t1, R1), (t2, R2) — points (2, 3) and translational Jacobians (2, 3, nv)
+    (:func:`tool_point_jacobian_into`; offsets (2, 3), support (2, nv)) and, when ``R_tools`` is
+    (2, 3, 3), rotations R_parent R_offset (:func:`tool_rotation_into`; ``rotations`` (2, 3, 3)) —
+    then the formation h (6,), J (6, nv) of :func:`dualmm.tasks._formation_kernels.task_into`
+    (``state`` (6,), ``grad`` (3, 3): workspace): the formation's (code, value) of ``verdict``.
+    What every compiled step (the paper's, the qp one, the refinement's corrections, the per-call
+    formation) computes first."""
+    for tool in range(2):
+        t, R = (t1, R1) if tool == 0 else (t2, R2)  # the placement of the tool's parent joint
+        tool_point_jacobian_into(J_world, t, R, offsets[tool], support[tool], points[tool], J_tools[tool])
+        if R_tools.shape[0] == 2:
+            tool_rotation_into(R, rotations[tool], R_tools[tool])
+    state[0], state[1], state[2], state[3], state[4], state[5] = 0.0, np.inf, 0.0, np.inf, 0.0, np.inf
+    task_into(points[0], points[1], J_tools[0], J_tools[1], convention, state, grad, h, J)
+    return verdict(state)
+
+
+@compiled
 def _formation_kinematics(
     q: FloatArray,
     unit_pairs: npt.NDArray[np.int64],
@@ -142,11 +180,11 @@ def _formation_kinematics(
     points = work[0:6].reshape(2, 3)
     state, grad = work[6:12], work[12:21].reshape(3, 3)
     J_linear = work[21 : 21 + 6 * nv].reshape(2, 3, nv)
-    tool_point_jacobian_into(J_world, t1, R1, offsets[0], support[0], points[0], J_linear[0])
-    tool_point_jacobian_into(J_world, t2, R2, offsets[1], support[1], points[1], J_linear[1])
-    state[0], state[1], state[2], state[3], state[4], state[5] = 0.0, np.inf, 0.0, np.inf, 0.0, np.inf
-    task_into(points[0], points[1], J_linear[0], J_linear[1], convention, state, grad, h, J)
-    code, value = verdict(state)
+    no_rotations = work[0:0].reshape(0, 3, 3)
+    code, value = tools_and_formation_into(
+        J_world, t1, R1, t2, R2, offsets, no_rotations, support, convention,
+        points, J_linear, no_rotations, state, grad, h, J,
+    )  # fmt: skip
     if code != 0:
         return FORMATION_SINGULAR, code, value
     for i in range(6):
