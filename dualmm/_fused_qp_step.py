@@ -46,7 +46,8 @@ from . import _daqp_kernel
 from ._compile import all_finite, compiled
 from ._daqp_kernel import DaqpCall, quadprog
 from ._relative_pose import relative_pose_into
-from ._tool_kinematics import ToolKinematics, tools_and_formation_into
+from ._tool_kinematics import tools_and_formation_into
+from .configuration import tool_kinematics
 from .controller import _task_velocity_kernel
 from .limits.compiled_limits import CompiledLimits, bounds_into, update_into
 from .limits.velocity_bounds import _violation
@@ -335,7 +336,7 @@ class FusedQPStep:
         model, data = robot.model, robot.data
         nv, m = model.nv, limits.rows
         self.model, self.data, self.Q = model, data, Q
-        tools = ToolKinematics(robot)
+        tools = tool_kinematics(robot)
         (t1, R1), (t2, R2) = tools.parent_placements
         ones = np.ones(nv)
         scalars = [

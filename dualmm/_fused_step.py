@@ -34,6 +34,7 @@ import pinocchio as pin
 from ._compile import compiled
 from ._relative_pose import relative_pose_into
 from ._tool_kinematics import ToolKinematics, tools_and_formation_into
+from .configuration import tool_kinematics
 from .controller import _task_velocity_kernel
 from .plants.actuated import actuate_into, stop_at_limits
 from .plants.ideal import integrate_into, joint_table
@@ -268,7 +269,7 @@ def _robot_tables(robot: Robot) -> tuple[ToolKinematics, npt.NDArray[np.int64]]:
     if tables is None:
         integers = np.concatenate([joint_table(robot).ravel(), robot.unit_pairs])
         integers.setflags(write=False)
-        tables = _TABLES[robot] = (ToolKinematics(robot), integers)
+        tables = _TABLES[robot] = (tool_kinematics(robot), integers)
     return tables
 
 

@@ -36,7 +36,8 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from ._compile import all_finite, compiled
-from ._tool_kinematics import FORMATION_OK, ToolKinematics, _formation_kinematics
+from ._tool_kinematics import FORMATION_OK, _formation_kinematics
+from .configuration import tool_kinematics
 from .controller import _law_velocity_kernel
 from .plants.ideal import integrate_into, joint_table
 from .robot import Robot
@@ -221,12 +222,12 @@ class FormationCorrections:
     def __init__(self, robot: Robot) -> None:
         model = robot.model
         nq, nv = model.nq, model.nv
-        tools = ToolKinematics(robot)
+        tools = tool_kinematics(robot)
         (t1, R1), (t2, R2) = tools.parent_placements
         work = np.zeros(_workspace_size(nq, nv))
         work[_NQ], work[_NV] = nq, nv
         _, _, start, scratch = _layout(work)
-        work[start:scratch] = tools._constants  # the layout _formation_kinematics reads
+        work[start:scratch] = tools.constants  # the layout _formation_kinematics reads
         self._model, self._data, self._work = model, robot.data, work
         self._q_plus = work[_INPUTS + nq : _INPUTS + 2 * nq]  # the prediction q ⊕ T0 v, a view
         self._joints = joint_table(robot)

@@ -211,6 +211,10 @@ class ToolKinematics:
         supports: (2, nv) 1.0 where a velocity component moves the tool, else 0.0.
         parent_placements: ((t1, R1), (t2, R2)) views of the parent joints' world placements.
         q_shape, J_shape: (nq,) and (2, 6, nv), the shapes of q and of the tools' Jacobians.
+        constants: [offsets (6), rotations (18), supports (2 nv)]: the layout the compiled passes
+            read.
+
+    Use :func:`dualmm.configuration.tool_kinematics` for a robot's one shared instance.
     """
 
     def __init__(self, robot: Robot) -> None:
@@ -231,7 +235,7 @@ class ToolKinematics:
         )
         self.rotations = np.array([frame.placement.rotation for frame in frames])
         self._model, self._data, self._nq, self._unit_pairs = model, data, model.nq, robot.unit_pairs
-        self._constants = np.concatenate([self.offsets.ravel(), self.rotations.ravel(), supports.ravel()])
+        self.constants = np.concatenate([self.offsets.ravel(), self.rotations.ravel(), supports.ravel()])
         (self._t1, self._R1), (self._t2, self._R2) = self.parent_placements
         self._J_world = data.J  # a view: Pinocchio keeps the buffer in place
         self._formation_work = np.empty(21 + 6 * model.nv)  # workspace of _formation_kinematics
@@ -251,7 +255,7 @@ class ToolKinematics:
             self._R1,
             self._t2,
             self._R2,
-            self._constants,
+            self.constants,
             p_tools,
             R_tools,
             J_tools,
@@ -275,7 +279,7 @@ class ToolKinematics:
             self._R1,
             self._t2,
             self._R2,
-            self._constants,
+            self.constants,
             convention,
             self._formation_work,
             h,

@@ -24,7 +24,7 @@ if TYPE_CHECKING:
     from ._tool_kinematics import ToolKinematics
     from .robot import Robot
 
-__all__ = ["Configuration"]
+__all__ = ["Configuration", "tool_kinematics"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -57,7 +57,7 @@ class Configuration:
     __slots__ = ("J_tools", "R_tools", "data", "model", "p_tools", "q", "robot")
 
     def __init__(self, robot: Robot, q: npt.ArrayLike) -> None:
-        tools = _TOOLS.get(robot) or _tool_kinematics(robot)
+        tools = _TOOLS.get(robot) or tool_kinematics(robot)
         if not (q.__class__ is np.ndarray and q.dtype == np.float64 and q.shape == tools.q_shape):  # type: ignore[union-attr]
             q = robot.check_configuration(q)  # converts, or raises naming the culprit
         q = q.copy()  # type: ignore[union-attr]
@@ -96,10 +96,12 @@ class Configuration:
 _TOOLS: weakref.WeakKeyDictionary[Robot, ToolKinematics] = weakref.WeakKeyDictionary()
 
 
-def _tool_kinematics(robot: Robot) -> ToolKinematics:
-    """The robot's :class:`~dualmm._tool_kinematics.ToolKinematics`, built on its first Configuration."""
+def tool_kinematics(robot: Robot) -> ToolKinematics:
+    """The robot's one :class:`~dualmm._tool_kinematics.ToolKinematics`, built on first use (its
+    views of ``robot.data`` follow every Pinocchio update): what Configuration, Formation and the
+    compiled steps share."""
     tools = _TOOLS.get(robot)
-    if tools is None:  # the first Configuration of this robot
+    if tools is None:  # the first use on this robot
         from ._tool_kinematics import ToolKinematics  # imports robot.py, which imports this module
 
         tools = _TOOLS[robot] = ToolKinematics(robot)

@@ -21,9 +21,9 @@ from ._tool_kinematics import (
     FORMATION_BAD_CONFIGURATION,
     FORMATION_NOT_FINITE,
     FORMATION_SINGULAR,
-    ToolKinematics,
 )
 from .angles import angle_rows_array, wrapped_difference
+from .configuration import tool_kinematics
 from .errors import InvalidArrayError
 from .robot import Robot
 from .tasks import _formation_kernels as kernels
@@ -233,7 +233,7 @@ class Formation:
         self.robot = robot
         self.task_model = FormationTask(robot, angles)
         self.angles = self.task_model.angles
-        self._tools = ToolKinematics(robot)
+        self._tools = tool_kinematics(robot)
         self._convention = kernels.convention_code(self.angles)
         self._shapes = ((robot.nq,), (6, robot.nv))
 
