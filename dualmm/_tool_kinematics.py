@@ -17,13 +17,11 @@ elsewhere. :class:`~dualmm.configuration.Configuration` and the compiled closed-
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ._compile import compiled
+from ._compile import all_finite, compiled
 from .robot import UNIT_COMPLEX_TOLERANCE, Robot, configuration_error
 from .tasks._formation_kernels import task_into, verdict
 
@@ -187,12 +185,8 @@ def _formation_kinematics(
     )  # fmt: skip
     if code != 0:
         return FORMATION_SINGULAR, code, value
-    for i in range(6):
-        if not math.isfinite(h[i]):
-            return FORMATION_NOT_FINITE, 0, 0.0
-        for j in range(nv):
-            if not math.isfinite(J[i, j]):
-                return FORMATION_NOT_FINITE, 0, 0.0
+    if not (all_finite(h) and all_finite(J.ravel())):
+        return FORMATION_NOT_FINITE, 0, 0.0
     return FORMATION_OK, 0, 0.0
 
 

@@ -14,7 +14,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ._checks import not_finite, real_array
-from ._compile import compiled
+from ._compile import all_finite, compiled
 from .angles import angle_rows_array, wrap
 from .errors import InvalidArrayError, InvalidParameterError
 from .limits.velocity_bounds import VelocityBounds
@@ -466,9 +466,8 @@ def _minimum_norm_command_kernel(
         for j in range(nv):
             if not math.isfinite(J[i, j]):
                 return _COMMAND_BAD_J, math.nan
-    for i in range(m):
-        if not math.isfinite(b[i]):
-            return _COMMAND_BAD_B, math.nan
+    if not all_finite(b):
+        return _COMMAND_BAD_B, math.nan
     G = work[2 * m : 2 * m + m * m].reshape(m, m)
     L = work[2 * m + m * m : 2 * m + 2 * m * m].reshape(m, m)
     solved, sigma_min = certified_minimum_norm(
@@ -476,9 +475,8 @@ def _minimum_norm_command_kernel(
     )  # no secondary
     if not solved:
         return _COMMAND_SINGULAR, sigma_min
-    for i in range(nv):
-        if not math.isfinite(v[i]):
-            return _COMMAND_NOT_FINITE, sigma_min
+    if not all_finite(v):
+        return _COMMAND_NOT_FINITE, sigma_min
     return _COMMAND_OK, sigma_min
 
 
