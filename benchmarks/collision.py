@@ -40,7 +40,8 @@ from dualmm.configuration import Configuration
 from dualmm.controller import NumericalMethodsController
 from dualmm.formation import Formation
 from dualmm.limits import CollisionAvoidanceLimit, VelocityBounds, default_limits
-from dualmm.robot import Robot, load_robot
+from dualmm.robot import Robot
+from dualmm.robot_loading import load_robot
 from dualmm.scene import load_scene
 from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
 from dualmm.solvers import VelocityProblem

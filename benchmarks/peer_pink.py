@@ -32,6 +32,7 @@ from control_step import PAPER_STEPS, closed_loop, desired_formation, qp_statuse
 from pink.tasks import FrameTask
 from timing import compare
 
+from dualmm.configuration import tool_positions
 from dualmm.robot import Robot
 from dualmm.simulation import DEFAULT_PERIOD
 
@@ -80,7 +81,7 @@ def run(robot: Robot, steps: int, repeat: int, period: float = DEFAULT_PERIOD) -
     q_pink = pink_run()
     tool_error = max(
         float(np.linalg.norm(p - target.translation))
-        for p, target in zip(robot.tool_positions(q_pink), tool_targets(hd[-1:])[0])
+        for p, target in zip(tool_positions(robot, q_pink), tool_targets(hd[-1:])[0])
     )
     paper_duration = PAPER_STEPS * period
     contenders = {

@@ -23,7 +23,7 @@ from jacobians import bare_pinocchio_calls
 
 from dualmm.controller import NumericalMethodsController
 from dualmm.formation import Formation
-from dualmm.robot import load_robot
+from dualmm.robot_loading import load_robot
 from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD
 
 STEPS, CHUNK = 600, 50

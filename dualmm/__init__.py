@@ -14,6 +14,7 @@ from __future__ import annotations
 from . import _numba_cache  # noqa: F401  first: sets numba's cache folder before any kernel loads
 from .analytic import AnalyticModel
 from .angles import wrap_angle
+from .bundled_robots import DEFAULT_URDF
 from .carried_object import CarriedObject
 from .collision_report import collision_report
 from .configuration import Configuration
@@ -51,7 +52,8 @@ from .limits import (
 from .mecanum import YOUBOT_BASE, MecanumBase, wheel_speeds
 from .plants import IdealPlant, Plant
 from .result import Result
-from .robot import DEFAULT_URDF, Robot, load_robot
+from .robot import Robot
+from .robot_loading import load_robot
 from .scene import Obstacle, Scene, load_scene
 from .simulation import simulate
 from .solvers import (

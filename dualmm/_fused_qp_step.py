@@ -17,7 +17,7 @@ algorithm (:meth:`dualmm.solvers.Solver.qp_settings`), limits that compile
    function, cold-started as the solver's ``daqp.solve``), and its step 3, the QP again with
    ε₂ = κ r* when κ r* > ε (r* = ‖J v − b‖ at step 2's optimum), keeping step 2's optimum if that
    fails (status "constrained");
-4. v(k) recorded, q(k+1) = q(k) ⊕ T0 v(k) (:func:`dualmm.plants.ideal.integrate_into`, Pinocchio's
+4. v(k) recorded, q(k+1) = q(k) ⊕ T0 v(k) (:func:`dualmm.lie.integrate_into`, Pinocchio's
    arithmetic) and the limits' update (:func:`dualmm.limits.compiled_limits.update_into`, in the
    limits' own state arrays).
 
@@ -46,16 +46,15 @@ from . import _daqp_kernel
 from ._compile import all_finite, compiled
 from ._daqp_kernel import DaqpCall, quadprog
 from ._relative_pose import relative_pose_into
-from ._tool_kinematics import tools_and_formation_into
 from .configuration import tool_kinematics
-from .controller import _task_velocity_kernel
+from .law import task_velocity_kernel
+from .lie import UNIT_COMPLEX_TOLERANCE, configuration_error, integrate_into
 from .limits.compiled_limits import CompiledLimits, bounds_into, update_into
 from .limits.velocity_bounds import _violation
-from .plants.ideal import integrate_into, joint_table
-from .robot import UNIT_COMPLEX_TOLERANCE, Robot, configuration_error
+from .robot import Robot
 from .solvers._kernels import _least_squares_cost, _residual_norm, _stack_bounds, certified_minimum_norm
 from .solvers.qp import DAQP_OPTIMAL, QPSettings
-from .tasks._formation_kernels import convention_code
+from .tasks._formation_kernels import convention_code, tools_and_formation_into
 
 if TYPE_CHECKING:
     from .controller import NumericalMethodsController
@@ -190,7 +189,7 @@ def _command(
     relative_pose_into(points[0], R_tools[0], points[1], R_tools[1], pose)
     if singular != 0:
         return SEAM
-    _task_velocity_kernel(h, HD_now, HD_next, _ANGLE_ROWS, period, floats[_RATES:_SUPPORT], b)
+    task_velocity_kernel(h, HD_now, HD_next, _ANGLE_ROWS, period, floats[_RATES:_SUPPORT], b)
     if not (all_finite(J_flat) and all_finite(b)):  # the problem's check
         return SEAM
     # the limits' bounds
@@ -360,7 +359,7 @@ class FusedQPStep:
         ]
         floats = np.concatenate([*constants, limit_floats])
         offsets = _offsets(nv, m)
-        parts = [offsets, joint_table(robot).ravel(), robot.unit_pairs, limit_integers]
+        parts = [offsets, robot.integration_joints.ravel(), robot.unit_pairs, limit_integers]
         starts = _HEADER + np.cumsum([0, *(part.size for part in parts)])
         header = [*starts, floats.size - limit_floats.size]
         integers = np.concatenate([header, *parts]).astype(np.int64)

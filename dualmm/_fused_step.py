@@ -14,7 +14,7 @@ frame; the columns of each tool's support only) shifted to the tool point,
 ``J_lin = J_lin,world + ω × p`` (what ``getFrameJacobian(..., LOCAL_WORLD_ALIGNED)`` computes,
 :mod:`dualmm._tool_kinematics`),
 runs the same formation, Eq. (10), Cholesky and saturation kernels as the seams, and integrates
-with :func:`dualmm.plants.ideal.integrate_into` (Pinocchio's arithmetic). The singularity test of
+with :func:`dualmm.lie.integrate_into` (Pinocchio's arithmetic). The singularity test of
 Eq. (11) is certified from the Cholesky factor (:func:`dualmm.solvers._kernels.certified_minimum_norm`);
 σ_min itself is computed only when that proof fails.
 """
@@ -33,14 +33,14 @@ import pinocchio as pin
 
 from ._compile import compiled
 from ._relative_pose import relative_pose_into
-from ._tool_kinematics import ToolKinematics, tools_and_formation_into
+from ._tool_kinematics import ToolKinematics
 from .configuration import tool_kinematics
-from .controller import _task_velocity_kernel
+from .law import task_velocity_kernel
+from .lie import UNIT_COMPLEX_TOLERANCE, configuration_error, integrate_into
 from .plants.actuated import actuate_into, stop_at_limits
-from .plants.ideal import integrate_into, joint_table
-from .robot import UNIT_COMPLEX_TOLERANCE, Robot, configuration_error
+from .robot import Robot
 from .solvers._kernels import certified_minimum_norm
-from .tasks._formation_kernels import AngleConvention, convention_code
+from .tasks._formation_kernels import AngleConvention, convention_code, tools_and_formation_into
 
 __all__ = [
     "NOT_FINITE_COMMAND",
@@ -179,7 +179,7 @@ def _control(
     relative_pose_into(points[0], R_tools[0], points[1], R_tools[1], P[k])
     if code != 0:
         return SINGULAR_FORMATION, code, value
-    _task_velocity_kernel(h, HD[k], HD[k + 1], _ANGLE_ROWS, period, rates, b)
+    task_velocity_kernel(h, HD[k], HD[k + 1], _ANGLE_ROWS, period, rates, b)
     v = V[k]
     solved, sigma_min = certified_minimum_norm(
         J, b, weights_inverse, weighted, weights_inverse, False, threshold, G, L, y, v
@@ -264,10 +264,10 @@ _TABLES: weakref.WeakKeyDictionary[Robot, tuple[ToolKinematics, npt.NDArray[np.i
 
 def _robot_tables(robot: Robot) -> tuple[ToolKinematics, npt.NDArray[np.int64]]:
     """A robot's tool kinematics and the kernels' integers (the joint table of
-    :func:`~dualmm.plants.ideal.integrate_into`, the [cos, sin] pair starts), built on its first run."""
+    :func:`~dualmm.lie.integrate_into`, the [cos, sin] pair starts), built on its first run."""
     tables = _TABLES.get(robot)
     if tables is None:
-        integers = np.concatenate([joint_table(robot).ravel(), robot.unit_pairs])
+        integers = np.concatenate([robot.integration_joints.ravel(), robot.unit_pairs])
         integers.setflags(write=False)
         tables = _TABLES[robot] = (tool_kinematics(robot), integers)
     return tables

@@ -7,16 +7,16 @@ solution (:meth:`dualmm.solvers.Solver.minimum_norm_weights`), a correction at t
 q⁺ = q ⊕ T0 v is, after ``pinocchio.computeJointJacobians(q⁺)``, one compiled call:
 
 1. the check of q⁺, the tools' points and translational frame Jacobians from ``data.J`` and
-   h(q⁺), J(q⁺) (Eq. (4), (6)) with their finiteness (:func:`dualmm._tool_kinematics._formation_kinematics`:
+   h(q⁺), J(q⁺) (Eq. (4), (6)) with their finiteness (:func:`dualmm.tasks._formation_kernels._formation_kinematics`:
    what ``Configuration`` and ``FormationTask.compute`` compute),
 2. r/T0 = (wrap(hd(k+1) − h(q⁺)) − W e(k))/T0 (the controller's law kernel), ‖r‖ and the stop test,
 3. δ = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹ r/T0 by the certified Cholesky solve
    (:func:`dualmm.solvers._kernels.certified_minimum_norm`), ‖J δ − r/T0‖·T0, v ← v + δ,
-4. the next prediction (:func:`dualmm.plants.ideal.integrate_into`, Pinocchio's arithmetic, Lie or
+4. the next prediction (:func:`dualmm.lie.integrate_into`, Pinocchio's arithmetic, Lie or
    Euler).
 
 Each step is the arithmetic of the seams (``Configuration``, ``FormationTask.compute``, the
-controller's ``_task_velocity``, the solver's ``minimum_norm``, ``pinocchio.integrate``), and the
+law's ``task_velocity``, the solver's ``minimum_norm``, ``pinocchio.integrate``), and the
 norms ‖r‖ and ‖hd(k+1)‖ are BLAS dot products as numpy's ``b @ b`` is (numba's ``np.dot``: the
 same bits where numba's and numpy's BLAS share the ddot kernel, as the bundled OpenBLAS builds
 do; tested), so the corrected v and the reported residuals are the seams' bits.
@@ -36,13 +36,12 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from ._compile import all_finite, compiled
-from ._tool_kinematics import FORMATION_OK, _formation_kinematics
 from .configuration import tool_kinematics
-from .controller import _law_velocity_kernel
-from .plants.ideal import integrate_into, joint_table
+from .law import law_velocity_kernel
+from .lie import integrate_into
 from .robot import Robot
 from .solvers._kernels import _residual_norm, certified_minimum_norm
-from .tasks._formation_kernels import AngleConvention, convention_code
+from .tasks._formation_kernels import FORMATION_OK, AngleConvention, _formation_kinematics, convention_code
 
 __all__ = ["CompiledCorrections", "FormationCorrections"]
 
@@ -175,7 +174,7 @@ def _correction(
     )  # the check of q⁺, then h(q⁺) and J(q⁺), both finite
     if outcome != FORMATION_OK:
         return _TO_THE_SEAMS, 0.0, 0.0
-    _law_velocity_kernel(value, h_next, hd_now, hd_next, angle_rows, period, rates, b)
+    law_velocity_kernel(value, h_next, hd_now, hd_next, angle_rows, period, rates, b)
     residual = period * math.sqrt(np.dot(b, b))  # numpy's dot product, as the seams' b @ b
     if residual <= threshold:
         return _CONVERGED, residual, 0.0
@@ -230,7 +229,7 @@ class FormationCorrections:
         work[start:scratch] = tools.constants  # the layout _formation_kinematics reads
         self._model, self._data, self._work = model, robot.data, work
         self._q_plus = work[_INPUTS + nq : _INPUTS + 2 * nq]  # the prediction q ⊕ T0 v, a view
-        self._joints = joint_table(robot)
+        self._joints = robot.integration_joints
         # data.J and the joint placements are views: Pinocchio keeps these buffers in place
         self._tools = (robot.data.J, t1, R1, t2, R2, self._joints, robot.unit_pairs)
 

@@ -21,23 +21,15 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ._compile import all_finite, compiled
-from .robot import UNIT_COMPLEX_TOLERANCE, Robot, configuration_error
-from .tasks._formation_kernels import task_into, verdict
+from ._compile import compiled
+from .lie import UNIT_COMPLEX_TOLERANCE, configuration_error
+from .robot import Robot
 
 __all__ = [
-    "FORMATION_BAD_CONFIGURATION",
-    "FORMATION_NOT_FINITE",
-    "FORMATION_OK",
-    "FORMATION_SINGULAR",
     "ToolKinematics",
     "tool_point_jacobian_into",
     "tool_rotation_into",
-    "tools_and_formation_into",
 ]
-
-FORMATION_OK, FORMATION_BAD_CONFIGURATION, FORMATION_SINGULAR, FORMATION_NOT_FINITE = 0, 1, 2, 3
-"""Outcomes of :meth:`ToolKinematics.formation`."""
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -112,84 +104,6 @@ def _configuration_kinematics(
     return 0, 0
 
 
-@compiled
-def tools_and_formation_into(
-    J_world: FloatArray,
-    t1: FloatArray,
-    R1: FloatArray,
-    t2: FloatArray,
-    R2: FloatArray,
-    offsets: FloatArray,
-    rotations: FloatArray,
-    support: FloatArray,
-    convention: int,
-    points: FloatArray,
-    J_tools: FloatArray,
-    R_tools: FloatArray,
-    state: FloatArray,
-    grad: FloatArray,
-    h: FloatArray,
-    J: FloatArray,
-) -> tuple[int, float]:
-    """The two tools from the joint Jacobians ``J_world`` and their parent joints' placements
-    (t1, R1), (t2, R2) — points (2, 3) and translational Jacobians (2, 3, nv)
-    (:func:`tool_point_jacobian_into`; offsets (2, 3), support (2, nv)) and, when ``R_tools`` is
-    (2, 3, 3), rotations R_parent R_offset (:func:`tool_rotation_into`; ``rotations`` (2, 3, 3)) —
-    then the formation h (6,), J (6, nv) of :func:`dualmm.tasks._formation_kernels.task_into`
-    (``state`` (6,), ``grad`` (3, 3): workspace): the formation's (code, value) of ``verdict``.
-    What every compiled step (the paper's, the qp one, the refinement's corrections, the per-call
-    formation) computes first."""
-    for tool in range(2):
-        t, R = (t1, R1) if tool == 0 else (t2, R2)  # the placement of the tool's parent joint
-        tool_point_jacobian_into(J_world, t, R, offsets[tool], support[tool], points[tool], J_tools[tool])
-        if R_tools.shape[0] == 2:
-            tool_rotation_into(R, rotations[tool], R_tools[tool])
-    state[0], state[1], state[2], state[3], state[4], state[5] = 0.0, np.inf, 0.0, np.inf, 0.0, np.inf
-    task_into(points[0], points[1], J_tools[0], J_tools[1], convention, state, grad, h, J)
-    return verdict(state)
-
-
-@compiled
-def _formation_kinematics(
-    q: FloatArray,
-    unit_pairs: npt.NDArray[np.int64],
-    J_world: FloatArray,
-    t1: FloatArray,
-    R1: FloatArray,
-    t2: FloatArray,
-    R2: FloatArray,
-    constants: FloatArray,
-    convention: int,
-    work: FloatArray,
-    h: FloatArray,
-    J: FloatArray,
-) -> tuple[int, int, float]:
-    """The check of q, the tools' points and translational Jacobians (as :func:`_configuration_kinematics`)
-    and the formation h (6,), J (6, nv) of :func:`dualmm.tasks._formation_kernels.task_into` into
-    ``h``, ``J``: (outcome, code, value) — FORMATION_OK; FORMATION_BAD_CONFIGURATION with the code and
-    index of :func:`dualmm.robot.configuration_error`; FORMATION_SINGULAR with the formation's
-    (code, value) of ``verdict``; FORMATION_NOT_FINITE (h or J overflowed float64)."""
-    code, index = configuration_error(q, unit_pairs, UNIT_COMPLEX_TOLERANCE)
-    if code != 0:
-        return FORMATION_BAD_CONFIGURATION, code, float(index)
-    nv = J_world.shape[1]
-    offsets = constants[0:6].reshape(2, 3)
-    support = constants[24 : 24 + 2 * nv].reshape(2, nv)
-    points = work[0:6].reshape(2, 3)
-    state, grad = work[6:12], work[12:21].reshape(3, 3)
-    J_linear = work[21 : 21 + 6 * nv].reshape(2, 3, nv)
-    no_rotations = work[0:0].reshape(0, 3, 3)
-    code, value = tools_and_formation_into(
-        J_world, t1, R1, t2, R2, offsets, no_rotations, support, convention,
-        points, J_linear, no_rotations, state, grad, h, J,
-    )  # fmt: skip
-    if code != 0:
-        return FORMATION_SINGULAR, code, value
-    if not (all_finite(h) and all_finite(J.ravel())):
-        return FORMATION_NOT_FINITE, 0, 0.0
-    return FORMATION_OK, 0, 0.0
-
-
 class ToolKinematics:
     """A robot's tool geometry for the compiled passes: each tool's parent joint, its placement in
     that joint (offset, rotation) and its support (the velocity components that move it), and the
@@ -228,23 +142,22 @@ class ToolKinematics:
             (data.oMi[joint].translation, data.oMi[joint].rotation) for joint in self.parent_joints
         )
         self.rotations = np.array([frame.placement.rotation for frame in frames])
-        self._model, self._data, self._nq, self._unit_pairs = model, data, model.nq, robot.unit_pairs
+        self.model, self.data, self.unit_pairs = model, data, robot.unit_pairs
         self.constants = np.concatenate([self.offsets.ravel(), self.rotations.ravel(), supports.ravel()])
         (self._t1, self._R1), (self._t2, self._R2) = self.parent_placements
-        self._J_world = data.J  # a view: Pinocchio keeps the buffer in place
-        self._formation_work = np.empty(21 + 6 * model.nv)  # workspace of _formation_kinematics
+        self.J_world = data.J  # a view: Pinocchio keeps the buffer in place
 
     def compute(
         self, q: FloatArray, p_tools: FloatArray, R_tools: FloatArray, J_tools: FloatArray
     ) -> tuple[int, int]:
         """``pinocchio.computeJointJacobians`` at the float64 (nq,) q, then the check of q and the
         tools' p (2, 3), R (2, 3, 3), J (2, 6, nv) into the given arrays in one compiled pass:
-        (0, 0), or the (code, index) of :func:`dualmm.robot.configuration_error` (outputs unset)."""
-        pin.computeJointJacobians(self._model, self._data, q)  # also the joint placements data.oMi
+        (0, 0), or the (code, index) of :func:`dualmm.lie.configuration_error` (outputs unset)."""
+        pin.computeJointJacobians(self.model, self.data, q)  # also the joint placements data.oMi
         return _configuration_kinematics(
             q,
-            self._unit_pairs,
-            self._J_world,
+            self.unit_pairs,
+            self.J_world,
             self._t1,
             self._R1,
             self._t2,
@@ -253,29 +166,4 @@ class ToolKinematics:
             p_tools,
             R_tools,
             J_tools,
-        )
-
-    def formation(
-        self, q: FloatArray, convention: int, h: FloatArray, J: FloatArray
-    ) -> tuple[int, int, float]:
-        """``pinocchio.computeJointJacobians`` at the float64 (nq,) q, then, in one compiled pass, the
-        check of q, the tools' points and Jacobians and the formation h (6,), J (6, nv) of angle
-        convention ``convention`` (a code of :func:`dualmm.tasks._formation_kernels.convention_code`)
-        into ``h``, ``J``: the (outcome, code, value) of :func:`_formation_kinematics`. The same
-        arithmetic as a :class:`~dualmm.configuration.Configuration` read by
-        :meth:`dualmm.tasks.FormationTask.compute`, without the Configuration."""
-        pin.computeJointJacobians(self._model, self._data, q)
-        return _formation_kinematics(
-            q,
-            self._unit_pairs,
-            self._J_world,
-            self._t1,
-            self._R1,
-            self._t2,
-            self._R2,
-            self.constants,
-            convention,
-            self._formation_work,
-            h,
-            J,
         )

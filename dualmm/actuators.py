@@ -4,7 +4,7 @@ The URDF gives each joint a position range and a speed limit, and the mecanum ba
 speed limit (:class:`~dualmm.mecanum.MecanumBase`). :class:`Actuators` adds what the motors'
 current limits and speed loops impose: the largest change of speed per second of every joint
 and every wheel, and the time constant of each speed loop. A robot carries one as
-``robot.actuators`` (:func:`dualmm.robot.load_robot`); the acceleration limits become rows of the
+``robot.actuators`` (:func:`dualmm.robot_loading.load_robot`); the acceleration limits become rows of the
 qp (:class:`~dualmm.limits.JointAccelerationLimit`, :class:`~dualmm.limits.WheelAccelerationLimit`)
 and the :class:`~dualmm.plants.ActuatedPlant` applies all of it.
 

@@ -26,9 +26,9 @@ import numpy.typing as npt
 
 from ._checks import as_array
 from ._compile import compiled
+from .bundled_robots import DEFAULT_URDF
 from .errors import InvalidArrayError, URDFError
 from .formation import AngleConvention, check_angles
-from .robot import DEFAULT_URDF
 from .tasks._formation_kernels import convention_code, raise_if_singular, task_into, verdict
 
 __all__ = ["AnalyticModel"]

@@ -36,6 +36,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .atomic import MANIFEST, OutputFolder, output_errors
+from .bundled_robots import BUNDLED_ROBOTS
 from .carried_object import DEFAULT_OBJECT_RADIUS, CarriedObject
 from .collision_run import collisions_kept, record_collisions
 from .configuration import Configuration
@@ -46,7 +47,8 @@ from .held_rows import task_trajectory
 from .limits import CollisionAvoidanceLimit, Limit, default_limits
 from .limits.collision_avoidance import DEFAULT_SAFETY_DISTANCE
 from .result import RESULT_MAX_BYTES, Result
-from .robot import BUNDLED_ROBOTS, Robot, load_robot, load_robot_from_spec
+from .robot import Robot
+from .robot_loading import load_robot, load_robot_from_spec
 from .run_limits import (
     MAX_DELAY_STEPS,
     MAX_NOISE_STD,

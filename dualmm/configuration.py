@@ -24,7 +24,7 @@ if TYPE_CHECKING:
     from ._tool_kinematics import ToolKinematics
     from .robot import Robot
 
-__all__ = ["Configuration", "tool_kinematics"]
+__all__ = ["Configuration", "tool_jacobians", "tool_kinematics", "tool_positions"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -33,7 +33,7 @@ class Configuration:
     """The kinematics of one configuration q of a robot.
 
     Args:
-        robot: the robot (:func:`dualmm.robot.load_robot`).
+        robot: the robot (:func:`dualmm.robot_loading.load_robot`).
         q: (nq,) configuration (:meth:`dualmm.robot.Robot.configuration` builds one).
 
     Attributes:
@@ -106,3 +106,26 @@ def tool_kinematics(robot: Robot) -> ToolKinematics:
 
         tools = _TOOLS[robot] = ToolKinematics(robot)
     return tools
+
+
+def tool_positions(robot: Robot, q: npt.ArrayLike) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """World positions p1, p2 (3,) [m] of the two tool frames at q (Eq. (1)): the rows of
+    :attr:`Configuration.p_tools`, copied.
+
+    Raises:
+        InvalidArrayError: bad q.
+    """
+    p = Configuration(robot, q).p_tools
+    return p[0].copy(), p[1].copy()
+
+
+def tool_jacobians(robot: Robot, q: npt.ArrayLike) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Translational Jacobians J1, J2 (3, nv) of the tool frames at q, world-aligned, w.r.t. v:
+    ``ṗ_i = J_i v`` with v = [u_l, u_m, ω, q̇...], the translational rows of
+    :attr:`Configuration.J_tools`, copied.
+
+    Raises:
+        InvalidArrayError: bad q.
+    """
+    J = Configuration(robot, q).J_tools
+    return J[0, :3].copy(), J[1, :3].copy()

@@ -15,8 +15,9 @@ import numpy.typing as npt
 
 from ._checks import not_finite, real_array
 from ._compile import all_finite, compiled
-from .angles import angle_rows_array, wrap
+from .angles import angle_rows_array
 from .errors import InvalidArrayError, InvalidParameterError
+from .law import checked_task_velocity, task_velocity
 from .limits.velocity_bounds import VelocityBounds
 from .refinement import DEFAULT_REFINE_TOLERANCE, Prediction, Refinement
 from .run_limits import check_period
@@ -229,7 +230,7 @@ class NumericalMethodsController:
         jacobian = _rows(J, m)
         rows = _FORMATION_ROWS if angle_rows is FORMATION_ANGLE_ROWS and m > 5 else _angle_rows(angle_rows, m)
         b = np.empty(m)
-        culprit = _checked_task_velocity(h, hd_now, hd_next, rows, self.period, self._rates(m), b)
+        culprit = checked_task_velocity(h, hd_now, hd_next, rows, self.period, self._rates(m), b)
         if culprit:  # name the first non-finite input and its entry
             name, value = (("h", h), ("hd_now", hd_now), ("hd_next", hd_next))[culprit - 1]
             raise not_finite(name, value)
@@ -340,7 +341,7 @@ class NumericalMethodsController:
         Raises:
             InvalidArrayError: a non-finite J or b. As :meth:`solve` otherwise.
         """
-        b = _task_velocity(value, hd_now, hd_next, task.angle_row_indices, self.period, self._rates(task.dim))
+        b = task_velocity(value, hd_now, hd_next, task.angle_row_indices, self.period, self._rates(task.dim))
         solution = self.solver.solve(VelocityProblem(jacobian, b, bounds))
         if not self.refinement.iterations:
             return solution
@@ -373,65 +374,6 @@ class NumericalMethodsController:
         return rates
 
 
-@compiled
-def _law_velocity_kernel(
-    h: npt.NDArray[np.float64],
-    h_next: npt.NDArray[np.float64],
-    hd_now: npt.NDArray[np.float64],
-    hd_next: npt.NDArray[np.float64],
-    angle_rows: npt.NDArray[np.int64],
-    period: float,
-    gains_over_period: npt.NDArray[np.float64],
-    b: npt.NDArray[np.float64],
-) -> None:
-    """b = wrap(hd(k+1) − h⁺)/T0 − (W/T0) wrap(hd(k) − h) (m,) into ``b``, rows ``angle_rows`` wrapped."""
-    m = h.shape[0]
-    error = np.empty(m)  # e(k), then hd(k+1) − h⁺ in b
-    for i in range(m):
-        error[i] = hd_now[i] - h[i]
-        b[i] = hd_next[i] - h_next[i]
-    for i in angle_rows:
-        error[i] = wrap(error[i])
-        b[i] = wrap(b[i])
-    for i in range(m):
-        b[i] = b[i] / period - gains_over_period[i] * error[i]
-
-
-@compiled
-def _task_velocity_kernel(
-    h: npt.NDArray[np.float64],
-    hd_now: npt.NDArray[np.float64],
-    hd_next: npt.NDArray[np.float64],
-    angle_rows: npt.NDArray[np.int64],
-    period: float,
-    gains_over_period: npt.NDArray[np.float64],
-    b: npt.NDArray[np.float64],
-) -> None:
-    """b = wrap(hd(k+1) − h)/T0 − (W/T0) wrap(hd(k) − h) (m,) of Eq. (10) into ``b``: the law's
-    residual velocity at v = 0 (:func:`_law_velocity_kernel` with h⁺ = h)."""
-    _law_velocity_kernel(h, h, hd_now, hd_next, angle_rows, period, gains_over_period, b)
-
-
-@compiled
-def _checked_task_velocity(
-    h: npt.NDArray[np.float64],
-    hd_now: npt.NDArray[np.float64],
-    hd_next: npt.NDArray[np.float64],
-    angle_rows: npt.NDArray[np.int64],
-    period: float,
-    gains_over_period: npt.NDArray[np.float64],
-    b: npt.NDArray[np.float64],
-) -> int:
-    """b of Eq. (10) into ``b`` (:func:`_task_velocity_kernel`) after checking that h, hd(k),
-    hd(k+1) are finite: 0, or 1, 2, 3 for the first of them that is not (b then unset)."""
-    for code, vector in ((1, h), (2, hd_now), (3, hd_next)):
-        for i in range(vector.shape[0]):
-            if not math.isfinite(vector[i]):
-                return code
-    _task_velocity_kernel(h, hd_now, hd_next, angle_rows, period, gains_over_period, b)
-    return 0
-
-
 # codes of _minimum_norm_command_kernel (1–3: h, hd(k), hd(k+1) not finite)
 _COMMAND_OK, _COMMAND_BAD_J, _COMMAND_BAD_B, _COMMAND_SINGULAR, _COMMAND_NOT_FINITE = 0, 4, 5, 6, 7
 
@@ -449,7 +391,7 @@ def _minimum_norm_command_kernel(
     work: npt.NDArray[np.float64],
     v: npt.NDArray[np.float64],
 ) -> tuple[int, float]:
-    """b of Eq. (10) on the formation's angle rows (:func:`_checked_task_velocity`), then
+    """b of Eq. (10) on the formation's angle rows (:func:`checked_task_velocity`), then
     v = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹b into ``v`` (:func:`dualmm.solvers._kernels.certified_minimum_norm`):
     (code, σ_min) — 0 (σ_min NaN when the Cholesky factor certified it); 1, 2, 3: h, hd(k), hd(k+1)
     not finite; 4: J not finite; 5: b not finite (overflow); 6: σ_min < threshold or J M⁻¹Jᵀ not
@@ -459,7 +401,7 @@ def _minimum_norm_command_kernel(
     period, threshold, weighted = constants[0], constants[1], constants[2] != 0.0
     rates, weights_inverse = constants[3 : 3 + m], constants[3 + m :]
     b, y = work[0:m], work[m : 2 * m]
-    culprit = _checked_task_velocity(h, hd_now, hd_next, _FORMATION_ROWS, period, rates, b)
+    culprit = checked_task_velocity(h, hd_now, hd_next, _FORMATION_ROWS, period, rates, b)
     if culprit:
         return culprit, math.nan
     for i in range(m):
@@ -495,27 +437,6 @@ def _vector(name: str, value: Any, m: int | None = None) -> npt.NDArray[np.float
         expected = "(m,)" if m is None else f"({m},)"
         raise InvalidArrayError(f"{name} must have shape {expected}; got shape {array.shape}")
     return array
-
-
-def _task_velocity(
-    h: npt.NDArray[np.float64],
-    hd_now: npt.NDArray[np.float64],
-    hd_next: npt.NDArray[np.float64],
-    angle_rows: npt.NDArray[np.int64],
-    period: float,
-    gains_over_period: npt.NDArray[np.float64],
-    h_next: npt.NDArray[np.float64] | None = None,
-) -> npt.NDArray[np.float64]:
-    """b (m,) of Eq. (10) from float64 h, hd(k), hd(k+1) (m,) (non-finite inputs give a non-finite b).
-
-    With ``h_next`` = h(q ⊕ T0 v) (m,), the residual of the discrete law over T0,
-    r/T0 = (wrap(hd(k+1) − h⁺) − W e(k))/T0, of which Eq. (10)'s b is the value at v = 0 (h⁺ = h).
-    """
-    b = np.empty(h.shape[0])
-    _law_velocity_kernel(
-        h, h if h_next is None else h_next, hd_now, hd_next, angle_rows, period, gains_over_period, b
-    )
-    return b
 
 
 def _gains(gains: Any) -> npt.NDArray[np.float64]:

@@ -17,17 +17,19 @@ import numpy.typing as npt
 
 from ._checks import as_array
 from ._compile import all_finite
-from ._tool_kinematics import (
-    FORMATION_BAD_CONFIGURATION,
-    FORMATION_NOT_FINITE,
-    FORMATION_SINGULAR,
-)
 from .angles import angle_rows_array, wrapped_difference
-from .configuration import tool_kinematics
+from .configuration import tool_kinematics, tool_positions
 from .errors import InvalidArrayError
 from .robot import Robot
 from .tasks import _formation_kernels as kernels
-from .tasks._formation_kernels import SINGULAR_DISTANCE, SINGULAR_SINE
+from .tasks._formation_kernels import (
+    FORMATION_BAD_CONFIGURATION,
+    FORMATION_NOT_FINITE,
+    FORMATION_SINGULAR,
+    SINGULAR_DISTANCE,
+    SINGULAR_SINE,
+    tool_formation,
+)
 from .tasks.formation_task import (
     ANGLE_CONVENTIONS,
     FORMATION_ANGLE_ROWS,
@@ -234,12 +236,13 @@ class Formation:
         self.task_model = FormationTask(robot, angles)
         self.angles = self.task_model.angles
         self._tools = tool_kinematics(robot)
+        self._work = np.empty(21 + 6 * robot.nv)  # the workspace of tool_formation
         self._convention = kernels.convention_code(self.angles)
         self._shapes = ((robot.nq,), (6, robot.nv))
 
     def coordinates(self, q: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """h (6,) = [c_x, c_y, c_z [m], d [m], θ, φ [rad]] at configuration q (nq,)."""
-        p1, p2 = self.robot.tool_positions(q)
+        p1, p2 = tool_positions(self.robot, q)
         return formation_coordinates(p1, p2, self.angles)
 
     def task(self, q: npt.ArrayLike) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
@@ -253,7 +256,7 @@ class Formation:
         if not (q.__class__ is np.ndarray and q.dtype == np.float64 and q.shape == q_shape):  # type: ignore[union-attr]
             q = self.robot.check_configuration(q)  # converts, or raises naming the culprit
         h, J = np.empty(6), np.empty(J_shape)
-        outcome, code, value = self._tools.formation(q, self._convention, h, J)  # type: ignore[arg-type]
+        outcome, code, value = tool_formation(self._tools, q, self._convention, self._work, h, J)  # type: ignore[arg-type]
         if outcome == FORMATION_BAD_CONFIGURATION:
             self.robot.check_configuration(q)  # raises, naming the entry
         elif outcome == FORMATION_SINGULAR:

@@ -69,10 +69,9 @@ unchanged).
 
 from __future__ import annotations
 
-import functools
 import math
 import weakref
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -80,18 +79,19 @@ import numpy as np
 import numpy.typing as npt
 
 from ._checks import choice, non_negative_int, positive_finite
+from ._refinement_kernels import FormationCorrections
 from .angles import angle_rows_array, wrapped_difference
 from .configuration import Configuration
 from .errors import SingularTaskError
+from .law import task_velocity
+from .lie import INTEGRATORS, Integrator, integrate
 from .limits.velocity_bounds import VelocityBounds, bounds_violation
-from .plants.ideal import INTEGRATORS, Integrator, integrate
 from .run_limits import MAX_REFINE
 from .solvers import Solver, VelocityProblem, VelocitySolution
 from .solvers import _kernels as kernels
 from .tasks.task import Task
 
 if TYPE_CHECKING:
-    from ._refinement_kernels import FormationCorrections
     from .robot import Robot
 
 __all__ = [
@@ -218,7 +218,7 @@ class Refinement:
             remaining = 0 if compiled.finished else self.iterations - corrections
         if remaining:
             threshold = self.tolerance * (1.0 + math.sqrt(float(hd_next @ hd_next)))
-            law = _law_velocity()
+            law = task_velocity
         for _ in range(remaining):  # the seams: every other case, and where the compiled path stopped
             try:
                 h_next, J_next = task.compute(
@@ -267,20 +267,8 @@ def _formation_corrections(robot: Robot) -> FormationCorrections:
     """The robot's compiled corrections (:mod:`dualmm._refinement_kernels`), built on first use."""
     corrections = _CORRECTIONS.get(robot)
     if corrections is None:
-        # imported here: it compiles the controller's law, and the controller imports this module
-        from ._refinement_kernels import FormationCorrections
-
         corrections = _CORRECTIONS[robot] = FormationCorrections(robot)
     return corrections
-
-
-@functools.cache
-def _law_velocity() -> Callable[..., FloatArray]:
-    """The controller's r/T0 of h⁺ (``dualmm.controller._task_velocity``), imported on first use
-    (the controller imports this module)."""
-    from .controller import _task_velocity
-
-    return _task_velocity
 
 
 def _shifted(bounds: VelocityBounds | None, v: FloatArray, solver: Solver) -> VelocityBounds | None:

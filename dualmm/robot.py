@@ -1,4 +1,5 @@
-"""The robot model: a Pinocchio model of a mobile base with two tool frames.
+"""The robot model: a Pinocchio model of a mobile base with two tool frames (data only: loading is
+:mod:`dualmm.robot_loading`).
 
 Pinocchio maps the URDF ``planar`` root joint to SE(2): the configuration holds
 [x, y, cos ψ, sin ψ] and the velocity [u_l, u_m, ω] is expressed in the platform frame, exactly
@@ -13,79 +14,37 @@ added, and joints that take no part in the task (head, grippers) can be locked.
 
 from __future__ import annotations
 
-import fnmatch
-import functools
-import hashlib
 import math
-import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
-from importlib import resources
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ._checks import as_array, choice, positive_finite
-from ._compile import compiled
-from ._numba_cache import user_cache_dir
-from .actuators import NO_ACTUATOR_LIMITS, YOUBOT_ACTUATORS, Actuators
-from .configuration import Configuration
-from .errors import InvalidArrayError, InvalidParameterError, UnknownFrameError, UnknownJointError, URDFError
-from .limits import VelocityBounds, default_limits
-from .mecanum import YOUBOT_BASE, MecanumBase
-from .plants.ideal import INTEGRATORS, check_integrator, integrate, integrate_into, joint_table
-from .robot_spec import BASE_KINDS, RobotSpec, ToolFrame
-from .urdf import Mimic, MissingMeshError, build_models, check_meshes, read_urdf
+from ._checks import as_array, positive_finite
+from .actuators import NO_ACTUATOR_LIMITS, Actuators
+from .errors import InvalidArrayError, UnknownFrameError, UnknownJointError, URDFError
+from .lie import (
+    INTEGRATORS,
+    NOT_FINITE,
+    OFF_CIRCLE,
+    UNIT_COMPLEX_TOLERANCE,
+    check_integrator,
+    checked_integration,
+    configuration_error,
+    integrate,
+)
+from .mecanum import MecanumBase
+from .robot_spec import RobotSpec
 
-__all__ = [
-    "BUNDLED_ROBOTS",
-    "DEFAULT_URDF",
-    "YOUBOT5_HOME",
-    "YOUBOT5_URDF",
-    "YOUBOT_HOME",
-    "Robot",
-    "ToolFrame",
-    "load_robot",
-    "load_robot_from_spec",
-]
-
-DEFAULT_URDF: Path = Path(str(resources.files("dualmm") / "robots" / "youbot_dual.urdf"))
-"""The bundled dual-arm youBot, ``robots/youbot_dual.urdf`` (shipped inside the package)."""
-
-YOUBOT_HOME = {"arm1": (math.pi / 2, 1.3, -1.4, -0.4), "arm2": (math.pi / 2, 1.3, -1.4, -0.4)}
-"""Home joint angles [rad] of the dual-arm youBot: both arms turned to the platform's left
-(q1 = 90°), elbows bent, grippers pitched 29° down. Every joint is ≥ 1.1 rad inside its limits;
-the tools are 0.294 m apart (= 2a), 0.367 m left of the platform axis and 0.274 m above the floor,
-so the carried object is horizontal and parallel to the platform's x axis."""
-
-YOUBOT5_URDF: Path = Path(str(resources.files("dualmm") / "robots" / "youbot_dual_5dof.urdf"))
-"""The bundled dual-arm youBot with the real 5-DOF arms (wrist roll), 13 DOF (DESIGN.md §1b)."""
-
-YOUBOT5_HOME = {
-    "arm1": (math.pi / 2, 1.3, -1.4, -0.4, 0.0),
-    "arm2": (-math.pi / 2, 1.3, -1.4, -0.4, 0.0),
-}
-"""Home joint angles [rad] of the 5-DOF youBot: the pitches of :data:`YOUBOT_HOME`, both arms turned
-to the platform's left (arm 2 is mounted yawed 180°, so its q1 is −90°), wrists unrolled. The tools
-are 0.294 m apart, 0.400 m left of the platform axis, at the same height: the object is horizontal
-and parallel to the platform's x axis."""
-
-BUNDLED_ROBOTS: dict[str, tuple[Path, Mapping[str, Any]]] = {
-    "youbot": (DEFAULT_URDF, YOUBOT_HOME),
-    "youbot5": (YOUBOT5_URDF, YOUBOT5_HOME),
-}
-"""The URDFs shipped with dualmm by name (``--robot``), with their home configurations; both get the
-youBot's mecanum base."""
-
-UNIT_COMPLEX_TOLERANCE = 1e-6
-"""Largest accepted |cos² + sin² − 1| of the [cos, sin] pairs of q (planar and continuous joints)."""
+__all__ = ["Joint", "Robot", "frame_id_of", "one_dof_joints", "set_joint_values"]
 
 
 @dataclass(frozen=True)
-class _Joint:
+class Joint:
     """A one-DOF joint of the model: where it sits in q and v, and its limits."""
 
     name: str
@@ -147,14 +106,14 @@ class Robot:
         self.urdf_path = urdf_path
         self.name = model.name
         self.tools = tools
-        self.tool_frame_ids = tuple(_frame_id(model, name) for name in tools)
+        self.tool_frame_ids = tuple(frame_id_of(model, name) for name in tools)
         # (translation, rotation) of each tool's placement in data.oMf: views that Pinocchio updates
         self.tool_placement_views = tuple(
             (self.data.oMf[fid].translation, self.data.oMf[fid].rotation) for fid in self.tool_frame_ids
         )
         self.base = base
         self.platform_speed_limits = as_array("platform_speed_limits", platform_speed_limits, (3,))
-        self._joints = _one_dof_joints(model)
+        self._joints = one_dof_joints(model)
         chains = [_chain_joint_ids(model, model.frames[fid].parentJoint) for fid in self.tool_frame_ids]
         self.arm_joints = tuple(
             tuple(model.names[j] for j in chain if j not in other)
@@ -176,15 +135,14 @@ class Robot:
         self._unit_pairs = np.array([2, *(j.idx_q for j in self._joints if j.continuous)], dtype=np.int64)
         self._bounded_lower = self._lower[self._bounded]
         self._bounded_upper = self._upper[self._bounded]
-        self._integration_joints = joint_table(self)  # for the compiled integrate
+        # (3, nv − 3) the joints of dualmm.lie.integrate_into: index into q, into v, continuous (0/1)
+        self.integration_joints = np.array(
+            [self._joint_idx_q, 3 + np.arange(model.nv - 3), ~self._bounded], dtype=np.int64
+        )
+        self.integration_joints.setflags(write=False)
         self.home = self._default_home()
         if home is not None:
             self.home = self.configuration(**home)  # built on the default home
-
-    @classmethod
-    def from_spec(cls, spec: RobotSpec | Mapping[str, Any], *, visuals: bool | None = None) -> Robot:
-        """The robot a recorded spec describes: :func:`load_robot_from_spec`."""
-        return load_robot_from_spec(spec, visuals=visuals)
 
     def record(self) -> dict[str, Any]:
         """The JSON-ready record of this robot for a result file (``Result.parameters["robot"]``):
@@ -211,6 +169,11 @@ class Robot:
         return tuple(joint.name for joint in self._joints)
 
     @property
+    def joints(self) -> tuple[Joint, ...]:
+        """The one-DOF joints (name, indices into q and v, limits), in the order of v[3:]."""
+        return tuple(self._joints)
+
+    @property
     def joint_q_indices(self) -> npt.NDArray[np.int64]:
         """(nv − 3,) index into q of every one-DOF joint, in the order of v[3:] (the first of the
         [cos, sin] pair for a continuous joint)."""
@@ -228,7 +191,7 @@ class Robot:
             UnknownFrameError: a name the model does not have, or an id out of range.
         """
         if isinstance(frame, str):
-            return _frame_id(self.model, frame)
+            return frame_id_of(self.model, frame)
         if isinstance(frame, bool) or not 0 <= int(frame) < self.model.nframes:
             raise UnknownFrameError(f"frame id {frame!r} out of range [0, {self.model.nframes})")
         return int(frame)
@@ -262,7 +225,7 @@ class Robot:
         for name, arm, names in (("arm1", arm1, self.arm_joints[0]), ("arm2", arm2, self.arm_joints[1])):
             if arm is not None:
                 values.update(zip(names, as_array(name, arm, (len(names),))))
-        _set_joint_values(q, self._joints, values)
+        set_joint_values(q, self._joints, values)
         return q
 
     def split(
@@ -311,9 +274,9 @@ class Robot:
             array = as_array("q", q, (self.nq,))
         # one compiled pass: finiteness, then the unit pairs
         code, i = configuration_error(array, self._unit_pairs, UNIT_COMPLEX_TOLERANCE)
-        if code == _NOT_FINITE:
+        if code == NOT_FINITE:
             raise InvalidArrayError(f"q must be finite; got {array[i]} at index ({i},)")
-        if code == _OFF_CIRCLE:
+        if code == OFF_CIRCLE:
             norm = math.hypot(float(array[i]), float(array[i + 1]))
             raise InvalidArrayError(
                 f"q[{i}:{i + 2}] must be a unit [cos, sin] pair; got {array[i : i + 2]} "
@@ -362,58 +325,14 @@ class Robot:
             and method in INTEGRATORS
         ):
             q_next = np.empty(self.nq)
-            if _checked_integration(
-                q, self._unit_pairs, v, dt, method == "euler", self._integration_joints, q_next
+            if checked_integration(
+                q, self._unit_pairs, v, dt, method == "euler", self.integration_joints, q_next
             ):
                 return q_next
         q = self.check_configuration(q)
         v = as_array("v", v, (self.nv,))
         dt = positive_finite("dt", dt)
         return integrate(self.model, q, v, dt, check_integrator("method", method))
-
-    # -- kinematics -----------------------------------------------------------------------------
-
-    def tool_positions(self, q: npt.ArrayLike) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-        """World positions p1, p2 (3,) [m] of the two tool frames (Eq. (1)).
-
-        Raises:
-            InvalidArrayError: bad q.
-        """
-        p = Configuration(self, q).p_tools
-        return p[0].copy(), p[1].copy()
-
-    def tool_jacobians(self, q: npt.ArrayLike) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-        """Translational Jacobians J1, J2 (3, nv) of the tool frames, world-aligned, w.r.t. v.
-
-        ``ṗ_i = J_i v`` with ``p_i`` in the world frame and v = [u_l, u_m, ω, q̇...]: the
-        translational rows of :attr:`dualmm.configuration.Configuration.J_tools`.
-
-        Raises:
-            InvalidArrayError: bad q.
-        """
-        J = Configuration(self, q).J_tools
-        return J[0, :3].copy(), J[1, :3].copy()
-
-    # -- limits ---------------------------------------------------------------------------------
-
-    def velocity_bounds(self, q: npt.ArrayLike, period: float) -> VelocityBounds:
-        """Deprecated: the intersection of :func:`dualmm.limits.default_limits` at q for one period
-        T0, ``VelocityBounds.combine([limit.compute(Configuration(robot, q), T0) for limit in
-        default_limits(robot)])``.
-
-        Raises:
-            InvalidArrayError: bad q. InvalidParameterError: period not finite and > 0.
-        """
-        warnings.warn(
-            "Robot.velocity_bounds is deprecated; combine dualmm.limits.default_limits(robot) instead",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        configuration = Configuration(self, q)
-        period = positive_finite("period", period)
-        return VelocityBounds.combine(
-            [limit.compute(configuration, period) for limit in default_limits(self)]
-        )
 
     def joint_limits(
         self,
@@ -433,480 +352,7 @@ class Robot:
         return q
 
 
-ToolArgument = str | ToolFrame | tuple[str, str, npt.ArrayLike]
-"""A tool: the name of a frame of the URDF, or (name, parent link, offset [m] in the link's frame)."""
-
-BaseArgument = MecanumBase | Literal["mecanum", "omni", "none"] | None
-
-
-def load_robot(
-    path: str | Path | None = None,
-    tools: Sequence[ToolArgument] = ("arm1_tool", "arm2_tool"),
-    locked_joints: Sequence[str] | Mapping[str, float] | None = None,
-    base: BaseArgument = None,
-    platform_speed_limits: npt.ArrayLike | None = None,
-    default_speed_limit: float = math.pi,
-    package_dirs: Sequence[str | Path] = (),
-    *,
-    home: Mapping[str, float] | None = None,
-    visuals: bool = True,
-    actuators: Actuators | None = None,
-) -> Robot:
-    """Load a dual-arm mobile manipulator from a URDF.
-
-    Args:
-        path: the URDF (ROS conventions: meters, radians, ``package://`` meshes, a xacro expanded
-            to URDF); None loads the bundled dual-arm youBot (``robots/youbot_dual.urdf``). The
-            bundled URDFs (:data:`BUNDLED_ROBOTS`) get their home and the youBot's mecanum base; a
-            file with a bundled robot's content is that robot wherever it lies.
-        tools: the two tool frames (arm 1, arm 2), whose midpoint is the point of interest: each
-            the name of a frame of the URDF, or ``(name, parent, offset)`` (or a
-            :class:`~dualmm.robot_spec.ToolFrame`) to add a frame at ``offset`` [m] in the frame of
-            the link ``parent``.
-        locked_joints: joints that take no part in the task, fixed in the model. A mapping gives
-            each its value [rad or m]; a sequence locks each at its value in ``home``, else (the
-            bundled youBot) its home value, else Pinocchio's neutral value clipped into its
-            limits. Names may be glob patterns (``"wheel_joint_*"``). A ``mimic`` joint must be
-            locked with the joint it follows; listed without a value it takes
-            ``multiplier · leader + offset``.
-        base: the platform: a :class:`MecanumBase` (wheel speeds and their limit), ``"omni"``
-            (holonomic, platform speed limits only), ``"none"`` (a fixed base: platform speed
-            limits 0, which the ``qp`` solver enforces) or None (the youBot's wheels for the
-            bundled robot, ``"omni"`` otherwise).
-        platform_speed_limits: limits (> 0) on |u_l| [m/s], |u_m| [m/s], |ω| [rad/s]; None takes
-            the largest speeds the wheels allow alone, or (0.5, 0.5, 1.0) without wheels.
-        default_speed_limit: joint speed limit [rad/s or m/s] where the URDF gives none.
-        package_dirs: where ``package://PKG/...`` meshes are looked up: folders holding PKG, or
-            PKG's own folder (example-robot-data's share folder is added).
-        home: start values [rad or m] of some joints by name; the other joints of the bundled
-            youBot take :data:`YOUBOT_HOME`, those of any other robot the well-conditioned home
-            of :func:`dualmm.home.well_conditioned_home` (within limits, largest σ_min of J).
-        visuals: False loads the kinematics only (no mesh is read; empty geometry models).
-        actuators: acceleration limits and speed-loop lags (:class:`~dualmm.actuators.Actuators`);
-            None gives the bundled youBots :data:`~dualmm.actuators.YOUBOT_ACTUATORS` (3 rad/s²
-            arm joints, 20 rad/s² wheels: assumed, not published) and any other robot none;
-            ``Actuators()`` turns them off.
-
-    A URDF whose root joint is not planar gets one added
-    (``buildModelFromUrdf(path, JointModelPlanar())``). ``robot.spec`` records all of the above
-    (:class:`~dualmm.robot_spec.RobotSpec`), so that a saved run can rebuild its robot.
-
-    Raises:
-        URDFError: the file is missing, too large (:data:`~dualmm.urdf.MAX_URDF_BYTES`,
-            :data:`~dualmm.urdf.MAX_URDF_LINKS`), not valid URDF, has no movable joint, a zero
-            axis, lower > upper limits, an unlocked mimic joint, a missing mesh (naming where it
-            looked), joints other than one-DOF ones below the root, or a lock of the planar root.
-        UnknownFrameError: a tool parent or tool frame the model does not have (the message lists
-            the names it has); :class:`~dualmm.errors.UnknownJointError`, its child, for a locked or
-            home joint.
-        InvalidParameterError: two identical tools, a lock or home value outside the joint's
-            limits, platform speed limits ≤ 0, an unknown base kind.
-    """
-    document = read_urdf(DEFAULT_URDF if path is None else path)
-    source = _bundled_source(document.sha256)
-    youbot = source in BUNDLED_ROBOTS  # a bundled youBot: its home and mecanum base
-    tool_args = _tool_arguments(tools)
-    dirs = [Path(d).expanduser().resolve() for d in package_dirs]
-    search = dirs + example_robot_data_share_dirs()
-    if visuals:
-        check_meshes(document, search)
-    model, visual, collision = build_models(document, search, visuals)
-    if model.joints[1].shortname() != "JointModelPlanar":
-        raise URDFError(f"{document.path}: the root joint must be planar; got {model.joints[1].shortname()}")
-    model.velocityLimit[3:] = np.where(
-        np.isfinite(model.velocityLimit[3:]) & (model.velocityLimit[3:] > 0),
-        model.velocityLimit[3:],
-        positive_finite("default_speed_limit", default_speed_limit),
-    )
-    given_home = {str(k): float(as_array(f"home[{k!r}]", v, ())) for k, v in (home or {}).items()}
-    preferred = {**(_home_by_name(BUNDLED_ROBOTS[source][1]) if youbot else {}), **given_home}
-    locks = _lock_values(model, document.mimics, locked_joints, preferred)
-    if locks:
-        ids = [model.getJointId(name) for name in locks]
-        q_reference = _clipped_neutral(model)
-        _set_joint_values(q_reference, _one_dof_joints(model), locks)
-        model, (visual, collision) = pin.buildReducedModel(model, [visual, collision], ids, q_reference)
-    if model.nv <= 3:
-        raise URDFError(
-            f"{document.path}: no joint left to move below the planar root (locked: {list(locks)})"
-        )
-    tool_names = _add_tool_frames(model, tool_args)
-    base_model, base_record = _base(base, youbot)
-    limits = _platform_speed_limits(platform_speed_limits, base_model, base_record["kind"])
-    robot = Robot(model, visual, collision, document.path, tool_names, base_model, limits)
-    free = {joint.name for joint in robot._joints}
-    start = {name: value for name, value in preferred.items() if name in free}
-    unknown = set(given_home) - free - set(locks)
-    if unknown:
-        raise UnknownJointError(
-            f"unknown home joint(s) {', '.join(map(repr, sorted(unknown)))}; the model's joints are: "
-            f"{', '.join(sorted(free))}"
-        )
-    _check_within_limits(robot._joints, start, "home")
-    from .home import task_sigma_min, well_conditioned_home
-
-    if free <= set(start):
-        robot.home = robot.configuration(joints=start)
-        method = "given" if free <= set(given_home) else source
-    else:
-        robot.home = well_conditioned_home(robot, fixed=start)
-        method = "well-conditioned"
-    robot.spec = RobotSpec(
-        name=robot.name,
-        source=source,
-        urdf=str(document.path.resolve()),
-        urdf_sha256=document.sha256,
-        urdf_text=None if source != "urdf" else document.text,
-        tools=tool_names,
-        tool_frames=tuple(t for t in tool_args if isinstance(t, ToolFrame)),
-        locks=locks,
-        base=base_record,
-        platform_speed_limits=(float(limits[0]), float(limits[1]), float(limits[2])),
-        default_speed_limit=float(default_speed_limit),
-        package_dirs=tuple(str(d) for d in dirs),
-        visuals=bool(visuals),
-        home={
-            "method": method,
-            "sigma_min": task_sigma_min(robot, robot.home),
-            "given": sorted(set(given_home) & free),
-            "joints": dict(zip((j.name for j in robot._joints), robot.joint_positions(robot.home).tolist())),
-        },
-    )
-    if actuators is None:
-        actuators = YOUBOT_ACTUATORS if youbot else NO_ACTUATOR_LIMITS
-    if not isinstance(actuators, Actuators):
-        raise InvalidParameterError(f"actuators must be a dualmm.actuators.Actuators; got {actuators!r}")
-    actuators.joint_accelerations(robot.joint_names)  # joint names checked once, here
-    actuators.joint_time_constants(robot.joint_names)
-    robot.actuators = actuators
-    return robot
-
-
-_NOT_FINITE, _OFF_CIRCLE = 1, 2  # codes of configuration_error
-
-
-@compiled
-def configuration_error(
-    q: npt.NDArray[np.float64], pair_starts: npt.NDArray[np.int64], tolerance: float
-) -> tuple[int, int]:
-    """(_NOT_FINITE, i) if q[i] is NaN/inf, else (_OFF_CIRCLE, i) for the first [cos, sin] pair
-    q[i:i+2] (i in pair_starts) with |cos² + sin² − 1| > tolerance, else (0, 0)."""
-    for i in range(q.shape[0]):
-        if not math.isfinite(q[i]):
-            return _NOT_FINITE, i
-    for i in pair_starts:
-        if abs(q[i] * q[i] + q[i + 1] * q[i + 1] - 1.0) > tolerance:
-            return _OFF_CIRCLE, i
-    return 0, 0
-
-
-@compiled
-def _checked_integration(
-    q: npt.NDArray[np.float64],
-    pair_starts: npt.NDArray[np.int64],
-    v: npt.NDArray[np.float64],
-    dt: float,
-    euler: bool,
-    joints: npt.NDArray[np.int64],
-    out: npt.NDArray[np.float64],
-) -> bool:
-    """The checks of :meth:`Robot.integrate` on q (:func:`configuration_error`) and v (finite), then
-    :func:`dualmm.plants.ideal.integrate_into` into ``out`` (the bits of ``pinocchio.integrate``);
-    False, ``out`` unset, when q or v fails its check."""
-    if configuration_error(q, pair_starts, UNIT_COMPLEX_TOLERANCE)[0] != 0:
-        return False
-    for i in range(v.shape[0]):
-        if not math.isfinite(v[i]):
-            return False
-    integrate_into(q, v, dt, euler, joints, out)
-    return True
-
-
-def load_robot_from_spec(spec: RobotSpec | Mapping[str, Any], *, visuals: bool | None = None) -> Robot:
-    """Rebuild the robot a :class:`~dualmm.robot_spec.RobotSpec` (or its JSON form, as stored in
-    ``Result.parameters["robot"]``) describes: the same model, tools, locks, base and home.
-
-    A bundled robot is loaded from this install; any other from its recorded file if it still has
-    the recorded content, else from the URDF text the spec carries (written once to the user cache
-    folder). With ``visuals`` None the recorded choice is tried first and, if meshes are no longer
-    found, the kinematics are loaded alone (a warning says so).
-
-    Raises:
-        URDFError: a record that is not a robot spec (the message names the key), or a URDF that
-            no longer loads.
-    """
-    if isinstance(spec, Mapping) and "source" not in spec:
-        return _load_legacy(spec)
-    spec = spec if isinstance(spec, RobotSpec) else RobotSpec.from_json(spec)
-    path = _spec_urdf(spec)
-    frames = {tool.name: tool for tool in spec.tool_frames}
-    kind = spec.base.get("kind")
-    base: BaseArgument
-    if kind == "mecanum":
-        base = MecanumBase(
-            spec.base["wheel_radius"],
-            spec.base["half_length"],
-            spec.base["half_width"],
-            spec.base["wheel_speed_limit"],
-        )
-    else:
-        base = "omni" if kind == "omni" else "none"
-    options: dict[str, Any] = {
-        "tools": [frames.get(name, name) for name in spec.tools],
-        "locked_joints": dict(spec.locks),
-        "base": base,
-        "platform_speed_limits": None if kind == "none" else spec.platform_speed_limits,
-        "default_speed_limit": spec.default_speed_limit,
-        "package_dirs": [d for d in spec.package_dirs if Path(d).is_dir()],
-        "home": spec.home.get("joints", {}),
-    }
-    try:
-        robot = load_robot(path, visuals=spec.visuals if visuals is None else visuals, **options)
-    except MissingMeshError as exc:
-        if visuals is not None:
-            raise
-        warnings.warn(f"{exc}; loading the kinematics only", stacklevel=2)
-        robot = load_robot(path, visuals=False, **options)
-    if robot.spec is not None:
-        robot.spec = replace(robot.spec, home=dict(spec.home), urdf=spec.urdf)
-    return robot
-
-
-def _spec_urdf(spec: RobotSpec) -> Path:
-    """Where the URDF of ``spec`` is on this machine (see :func:`load_robot_from_spec`)."""
-    if spec.source in BUNDLED_ROBOTS:
-        return BUNDLED_ROBOTS[spec.source][0]
-    if spec.source in ("pr2", "baxter"):
-        from .example_robots import example_robot_urdf
-
-        return example_robot_urdf(spec.source)
-    recorded = Path(spec.urdf)
-    if recorded.is_file() and hashlib.sha256(recorded.read_bytes()).hexdigest() == spec.urdf_sha256:
-        return recorded
-    text = spec.urdf_text or ""
-    copy = user_cache_dir() / "urdf" / f"{hashlib.sha256(text.encode()).hexdigest()}.urdf"
-    if not copy.is_file():
-        copy.parent.mkdir(parents=True, exist_ok=True)
-        copy.write_text(text, encoding="utf-8")
-    return copy
-
-
-def _load_legacy(record: Mapping[str, Any]) -> Robot:
-    """A robot recorded by dualmm ≤ 0.1 (``{"name", "urdf", "tools"}``): by path, the bundled youBot
-    when that install is gone."""
-    urdf, tools = record.get("urdf"), record.get("tools")
-    if not isinstance(urdf, str) or not urdf or Path(urdf).name == DEFAULT_URDF.name:
-        urdf = None if not isinstance(urdf, str) or not Path(urdf).is_file() else urdf
-    if isinstance(tools, list) and len(tools) == 2 and all(isinstance(t, str) for t in tools):
-        return load_robot(urdf, tools=tools)
-    return load_robot(urdf)
-
-
-@functools.lru_cache(maxsize=1)
-def _bundled_hashes() -> dict[str, str]:
-    """sha256 of each bundled URDF → its name (example robots only if example-robot-data is there)."""
-    from .example_robots import EXAMPLE_ROBOTS, example_robot_urdf
-
-    hashes = {
-        hashlib.sha256(path.read_bytes()).hexdigest(): name for name, (path, _) in BUNDLED_ROBOTS.items()
-    }
-    for name in EXAMPLE_ROBOTS:
-        try:
-            hashes[hashlib.sha256(example_robot_urdf(name).read_bytes()).hexdigest()] = name
-        except URDFError:
-            continue  # example-robot-data not installed: that robot is never bundled
-    return hashes
-
-
-def _bundled_source(sha256: str) -> str:
-    return _bundled_hashes().get(sha256, "urdf")
-
-
-def _home_by_name(home: Mapping[str, Sequence[float]]) -> dict[str, float]:
-    """A bundled home ({"arm1": angles, "arm2": angles}) by joint name (arm1_joint1, ...)."""
-    return {f"{arm}_joint{i + 1}": value for arm, values in home.items() for i, value in enumerate(values)}
-
-
-def _tool_arguments(tools: Sequence[ToolArgument]) -> list[str | ToolFrame]:
-    if isinstance(tools, (str, bytes)) or not isinstance(tools, Sequence) or len(tools) != 2:
-        raise UnknownFrameError(f"tools must give exactly two tool frames (arm 1, arm 2); got {tools!r}")
-    parsed: list[str | ToolFrame] = []
-    for tool in tools:
-        if isinstance(tool, (str, ToolFrame)):
-            parsed.append(tool)
-        elif isinstance(tool, Sequence) and len(tool) == 3 and all(isinstance(x, str) for x in tool[:2]):
-            offset = as_array(f"offset of tool {tool[0]!r}", tool[2], (3,))
-            parsed.append(ToolFrame(tool[0], tool[1], (float(offset[0]), float(offset[1]), float(offset[2]))))
-        else:
-            raise UnknownFrameError(
-                f"a tool must be a frame name or (name, parent link, offset [x, y, z] m); got {tool!r}"
-            )
-    names = [t if isinstance(t, str) else t.name for t in parsed]
-    if names[0] == names[1]:
-        raise InvalidParameterError(f"the two tools must be different frames; got {names[0]!r} twice")
-    return parsed
-
-
-def _add_tool_frames(model: pin.Model, tools: Sequence[str | ToolFrame]) -> tuple[str, str]:
-    """Add the tool frames given by parent and offset to ``model`` (in place); the two tool names."""
-    for tool in tools:
-        if isinstance(tool, str):
-            if not model.existFrame(tool):
-                raise UnknownFrameError(
-                    f"unknown frame {tool!r} for a tool; the model has: "
-                    + ", ".join(frame.name for frame in model.frames)
-                    + "; or add it as (name, parent link, offset)"
-                )
-            continue
-        if model.existFrame(tool.name):
-            raise URDFError(
-                f"tool {tool.name!r}: the URDF already has a frame of that name; give the tool by name "
-                "alone to use it, or choose another name"
-            )
-        if not model.existFrame(tool.parent):
-            links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
-            raise UnknownFrameError(
-                f"tool {tool.name!r}: unknown parent link {tool.parent!r}; the model's links are: "
-                + ", ".join(links)
-            )
-        parent_id = int(model.getFrameId(tool.parent))
-        parent = model.frames[parent_id]
-        placement = parent.placement * pin.SE3(np.eye(3), np.array(tool.offset))
-        model.addFrame(
-            pin.Frame(tool.name, parent.parentJoint, parent_id, placement, pin.FrameType.OP_FRAME), False
-        )
-    names = [t if isinstance(t, str) else t.name for t in tools]
-    return names[0], names[1]
-
-
-def _base(base: BaseArgument, youbot: bool) -> tuple[MecanumBase | None, dict[str, Any]]:
-    """The wheel model and the JSON record of the platform kind."""
-    if base is None:
-        base = YOUBOT_BASE if youbot else "omni"
-    if base == "mecanum":
-        if not youbot:
-            raise InvalidParameterError(
-                "base 'mecanum' needs the wheel geometry: give a MecanumBase(wheel_radius, half_length, "
-                "half_width, max_wheel_speed)"
-            )
-        base = YOUBOT_BASE
-    if isinstance(base, MecanumBase):
-        record = {
-            "kind": "mecanum",
-            "wheel_radius": base.wheel_radius,
-            "half_length": base.half_length,
-            "half_width": base.half_width,
-            "wheel_speed_limit": base.max_wheel_speed,
-        }
-        return base, record
-    return None, {"kind": choice("base", base, BASE_KINDS)}
-
-
-def _platform_speed_limits(
-    limits: npt.ArrayLike | None, base: MecanumBase | None, kind: str
-) -> npt.NDArray[np.float64]:
-    if kind == "none":
-        if limits is not None:
-            raise InvalidParameterError("a fixed base (base 'none') takes no platform_speed_limits")
-        return np.zeros(3)
-    if limits is None:
-        return base.max_platform_speed if base is not None else np.array([0.5, 0.5, 1.0])
-    array = as_array("platform_speed_limits", limits, (3,))
-    if np.any(array <= 0):
-        raise InvalidParameterError(
-            f"platform_speed_limits must be three numbers > 0 ([m/s, m/s, rad/s]); got {array.tolist()}"
-        )
-    return array
-
-
-def _clipped_neutral(model: pin.Model) -> npt.NDArray[np.float64]:
-    """Pinocchio's neutral configuration with every bounded joint clipped into its limits."""
-    q = pin.neutral(model)
-    for joint in _one_dof_joints(model):
-        if not joint.continuous:
-            q[joint.idx_q] = min(max(q[joint.idx_q], joint.lower), joint.upper)
-    return q
-
-
-def _lock_values(
-    model: pin.Model,
-    mimics: Sequence[Mimic],
-    locked: Sequence[str] | Mapping[str, float] | None,
-    preferred: Mapping[str, float],
-) -> dict[str, float]:
-    """The value [rad or m] of every joint to lock, checked (see :func:`load_robot`)."""
-    joints = _one_dof_joints(model)
-    by_name = {joint.name: joint for joint in joints}
-    root = model.names[1]
-    requested: dict[str, float | None] = {}
-    if locked:
-        items = locked.items() if isinstance(locked, Mapping) else ((name, None) for name in locked)
-        for key, value in items:
-            if not isinstance(key, str):
-                raise UnknownJointError(f"locked joint names must be strings; got {key!r}")
-            if key == root:
-                raise URDFError(
-                    f"cannot lock {root!r}, the planar base joint: dualmm controls the platform; give the "
-                    "robot a fixed base with base 'none' instead"
-                )
-            matches = (
-                [n for n in by_name if fnmatch.fnmatchcase(n, key)] if any(c in key for c in "*?[") else []
-            )
-            if not matches and key not in by_name:
-                raise UnknownJointError(
-                    f"unknown joint {key!r} to lock; the model's joints are: {', '.join(by_name)}"
-                )
-            for name in matches or [key]:
-                requested[name] = None if value is None else float(as_array(f"lock[{key!r}]", value, ()))
-    neutral = _clipped_neutral(model)
-    mimic_of = {m.joint: m for m in mimics}
-    values: dict[str, float] = {}
-    for name, value in requested.items():
-        if value is None and name in mimic_of:
-            continue  # from its leader, below
-        if value is None:
-            joint = by_name[name]
-            value = preferred.get(name, float(neutral[joint.idx_q]) if not joint.continuous else 0.0)
-        values[name] = value
-    for mimic in mimics:
-        if mimic.joint not in requested or mimic.leader not in requested:
-            raise URDFError(
-                f"joint {mimic.joint!r} mimics {mimic.leader!r} (q = {mimic.multiplier:g}·q_leader + "
-                f"{mimic.offset:g}); dualmm does not model coupled joints: lock both "
-                f"(locked_joints / [lock]), e.g. {mimic.leader} = 0.0"
-            )
-    pending = [m for m in mimics if m.joint not in values]
-    while pending:  # a leader may itself follow another joint
-        ready = [m for m in pending if m.leader in values]
-        if not ready:
-            raise URDFError(f"mimic joints follow each other in a cycle: {[m.joint for m in pending]}")
-        for mimic in ready:
-            values[mimic.joint] = mimic.multiplier * values[mimic.leader] + mimic.offset
-            pending.remove(mimic)
-    for mimic in mimics:
-        expected = mimic.multiplier * values[mimic.leader] + mimic.offset
-        if abs(values[mimic.joint] - expected) > 1e-9:
-            raise InvalidParameterError(
-                f"joint {mimic.joint!r} mimics {mimic.leader!r}: its lock value must be "
-                f"{mimic.multiplier:g}·{values[mimic.leader]:g} + {mimic.offset:g} = {expected:g}; "
-                f"got {values[mimic.joint]:g}"
-            )
-    _check_within_limits(joints, values, "lock")
-    return {name: values[name] for name in requested}
-
-
-def _check_within_limits(joints: Sequence[_Joint], values: Mapping[str, float], what: str) -> None:
-    by_name = {joint.name: joint for joint in joints}
-    for name, value in values.items():
-        joint = by_name[name]
-        if not joint.continuous and not joint.lower - 1e-12 <= value <= joint.upper + 1e-12:
-            raise InvalidParameterError(
-                f"{what} value of joint {name!r} must be within its limits [{joint.lower:g}, "
-                f"{joint.upper:g}]; got {value:g}"
-            )
-
-
-def _frame_id(model: pin.Model, name: str) -> int:
+def frame_id_of(model: pin.Model, name: str) -> int:
     if not model.existFrame(name):
         names = ", ".join(frame.name for frame in model.frames)
         raise UnknownFrameError(f"unknown frame {name!r}; the model has: {names}")
@@ -922,7 +368,7 @@ def _chain_joint_ids(model: pin.Model, joint_id: int) -> list[int]:
     return chain[::-1]
 
 
-def _one_dof_joints(model: pin.Model) -> list[_Joint]:
+def one_dof_joints(model: pin.Model) -> list[Joint]:
     joints = []
     for joint_id in range(2, model.njoints):
         joint = model.joints[joint_id]
@@ -935,7 +381,7 @@ def _one_dof_joints(model: pin.Model) -> list[_Joint]:
         lower = -math.inf if continuous else float(model.lowerPositionLimit[joint.idx_q])
         upper = math.inf if continuous else float(model.upperPositionLimit[joint.idx_q])
         joints.append(
-            _Joint(
+            Joint(
                 model.names[joint_id],
                 joint.idx_q,
                 joint.idx_v,
@@ -948,8 +394,8 @@ def _one_dof_joints(model: pin.Model) -> list[_Joint]:
     return joints
 
 
-def _set_joint_values(
-    q: npt.NDArray[np.float64], joints: Sequence[_Joint], values: Mapping[str, float]
+def set_joint_values(
+    q: npt.NDArray[np.float64], joints: Sequence[Joint], values: Mapping[str, float]
 ) -> None:
     """Write joint angles [rad] (or positions [m]) by name into q, in place."""
     by_name = {joint.name: joint for joint in joints}
@@ -962,12 +408,3 @@ def _set_joint_values(
             q[joint.idx_q : joint.idx_q + 2] = math.cos(value), math.sin(value)
         else:
             q[joint.idx_q] = value
-
-
-def example_robot_data_share_dirs() -> list[Path]:
-    """Folders holding ``example-robot-data/robots`` (for ``package://example-robot-data/...``)."""
-    import sys
-
-    candidates = [Path(p) / "cmeel.prefix" / "share" for p in sys.path if p]
-    candidates += [Path(sys.prefix) / "share"]
-    return [d for d in dict.fromkeys(candidates) if (d / "example-robot-data" / "robots").is_dir()]

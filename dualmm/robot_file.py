@@ -33,7 +33,7 @@
 
 :func:`load_robot_file` checks every key and value first; each mistake is one
 :class:`RobotFileError` naming the file and the key. The URDF and the names in it are then checked
-by :func:`~dualmm.robot.load_robot`, whose errors are prefixed with the file.
+by :func:`~dualmm.robot_loading.load_robot`, whose errors are prefixed with the file.
 """
 
 from __future__ import annotations
@@ -47,7 +47,8 @@ from typing import Any
 from .actuators import Actuators
 from .errors import DualmmError, InvalidParameterError
 from .mecanum import MecanumBase
-from .robot import BaseArgument, Robot, load_robot
+from .robot import Robot
+from .robot_loading import BaseArgument, load_robot
 from .robot_spec import BASE_KINDS, ToolFrame
 
 if sys.version_info >= (3, 11):
@@ -96,7 +97,7 @@ def load_robot_file(path: str | Path) -> Robot:
 
 
 def read_robot_file(path: str | Path) -> dict[str, Any]:
-    """The keyword arguments of :func:`~dualmm.robot.load_robot` a description file gives, checked.
+    """The keyword arguments of :func:`~dualmm.robot_loading.load_robot` a description file gives, checked.
 
     Raises:
         RobotFileError: see :func:`load_robot_file`.

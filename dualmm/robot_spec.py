@@ -1,7 +1,7 @@
 """What a robot was built from, recorded so that it can be rebuilt anywhere: :class:`RobotSpec`.
 
 A run's ``result.npz`` stores ``robot.spec.to_json()`` as ``parameters["robot"]``;
-:func:`dualmm.robot.load_robot_from_spec` (also ``Robot.from_spec``) rebuilds the same model from
+:func:`dualmm.robot_loading.load_robot_from_spec` (also ``Robot.from_spec``) rebuilds the same model from
 it after the install moved: a bundled robot by name, any other by the URDF text it carries.
 
 JSON form (every key always present)::
@@ -57,7 +57,7 @@ class ToolFrame:
 
 @dataclass(frozen=True)
 class RobotSpec:
-    """The inputs of :func:`~dualmm.robot.load_robot` that built a robot, and the home it chose."""
+    """The inputs of :func:`~dualmm.robot_loading.load_robot` that built a robot, and the home it chose."""
 
     name: str
     source: str

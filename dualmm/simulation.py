@@ -94,7 +94,7 @@ def simulate(
     """Run the closed loop of Fig. 2 and record it.
 
     Args:
-        robot: the robot (:func:`dualmm.robot.load_robot`).
+        robot: the robot (:func:`dualmm.robot_loading.load_robot`).
         controller: a :class:`~dualmm.controller.Controller`, e.g.
             :class:`~dualmm.controller.NumericalMethodsController`; its ``period`` is T0 [s].
         trajectory: the desired task value hd(t), of the task's ``dim``; the controller gets the

@@ -10,7 +10,7 @@ what to change:
 - every mesh resolvable (``package://``, ``file://``, absolute or relative to the URDF's folder),
   unless visuals are not loaded.
 
-``mimic`` joints are reported (:attr:`UrdfDocument.mimics`); :func:`~dualmm.robot.load_robot`
+``mimic`` joints are reported (:attr:`UrdfDocument.mimics`); :func:`~dualmm.robot_loading.load_robot`
 accepts them only locked together with the joint they follow.
 
 Pinocchio's URDF parser (urdfdom) prints its own ``Error:`` lines on the process's stderr from

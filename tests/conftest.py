@@ -12,7 +12,8 @@ from dualmm.formation import Formation
 from dualmm.limits import VelocityBounds, default_limits
 from dualmm.plants import IdealPlant
 from dualmm.result import Result
-from dualmm.robot import Robot, load_robot
+from dualmm.robot import Robot
+from dualmm.robot_loading import load_robot
 from dualmm.simulation import simulate
 from dualmm.trajectories import paper
 

@@ -13,7 +13,7 @@ from dualmm.errors import InvalidParameterError, UnknownFrameError
 from dualmm.limits import JointAccelerationLimit, JointPositionLimit, WheelAccelerationLimit
 from dualmm.limits.joint_acceleration import braking_speed
 from dualmm.plants import ActuatedPlant, IdealPlant
-from dualmm.robot import load_robot
+from dualmm.robot_loading import load_robot
 
 PERIOD = 0.05
 

@@ -11,7 +11,7 @@ import pytest
 
 import dualmm.analysis as analysis
 from dualmm.analytic import AnalyticModel
-from dualmm.configuration import Configuration
+from dualmm.configuration import Configuration, tool_positions
 from dualmm.controller import NumericalMethodsController
 from dualmm.errors import InvalidArrayError, InvalidParameterError
 from dualmm.formation import Formation
@@ -73,7 +73,7 @@ def test_jacobian_comparison_detects_a_wrong_analytic_model(robot, configuration
 
 def test_literal_centroid_formula_has_rank_four_and_matches_its_finite_differences(robot, configurations):
     def literal(q):  # Eq. (3) as printed: θ = arctan(h_z/h_x), φ = arctan(h_y/h_x) of the centroid
-        p1, p2 = robot.tool_positions(q)
+        p1, p2 = tool_positions(robot, q)
         c = 0.5 * (p1 + p2)
         return np.array([*c, np.linalg.norm(p2 - p1), np.arctan(c[2] / c[0]), np.arctan(c[1] / c[0])])
 

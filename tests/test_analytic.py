@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from dualmm.analytic import AnalyticModel
+from dualmm.bundled_robots import DEFAULT_URDF
 from dualmm.errors import InvalidArrayError, URDFError
-from dualmm.robot import DEFAULT_URDF
 
 
 def test_parameters_are_the_design_figures():
@@ -45,7 +45,7 @@ def test_bad_batches_are_refused():
 
 def test_task_batch_is_the_formation_of_the_batched_tools_and_refuses_an_overflow():
     from dualmm.formation import formation_task
-    from dualmm.robot import load_robot
+    from dualmm.robot_loading import load_robot
 
     robot = load_robot()
     model = AnalyticModel.from_urdf()

@@ -84,7 +84,7 @@ def test_simulate_takes_every_experiment_option(tmp_path):
 
 def test_simulate_reads_a_csv_trajectory(tmp_path):
     from dualmm.formation import Formation
-    from dualmm.robot import load_robot
+    from dualmm.robot_loading import load_robot
 
     robot = load_robot()
     csv = to_csv(line(Formation(robot).coordinates(robot.home), (0.2, 0.0, 0.0), 0.1), tmp_path / "mine.csv")

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from dualmm.configuration import Configuration
+from dualmm.configuration import Configuration, tool_positions
 from dualmm.errors import InvalidArrayError, UnknownFrameError
 from dualmm.example_robots import load_example_robot
 
@@ -90,4 +90,4 @@ def test_other_robots_get_their_own_configuration():
     pr2 = load_example_robot("pr2")
     configuration = Configuration(pr2, pr2.home)
     assert configuration.J_tools.shape == (2, 6, pr2.nv)
-    np.testing.assert_allclose(pr2.tool_positions(pr2.home)[0], configuration.p_tools[0], atol=0)
+    np.testing.assert_allclose(tool_positions(pr2, pr2.home)[0], configuration.p_tools[0], atol=0)

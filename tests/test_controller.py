@@ -339,7 +339,7 @@ def test_qp_brings_a_youbot_joint_back_from_outside_its_limits() -> None:
     at its speed limit, never breaks a bound, and holds the formation once the joint is free."""
     from dualmm.actuators import NO_ACTUATOR_LIMITS
     from dualmm.formation import Formation
-    from dualmm.robot import load_robot
+    from dualmm.robot_loading import load_robot
 
     robot = load_robot(actuators=NO_ACTUATOR_LIMITS)  # back "at its speed limit": no acceleration limit
     formation = Formation(robot)

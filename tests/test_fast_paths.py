@@ -147,8 +147,9 @@ def test_qp_runs_are_those_of_before_the_speed_work(speed_limited_robot, run):
 @pytest.mark.parametrize("name", ["youbot", "youbot5", "pr2"])
 @pytest.mark.parametrize("angles", ["spherical", "paper"])
 def test_formation_task_is_the_configurations_formation_task_bit_for_bit(name, angles):
+    from dualmm.bundled_robots import YOUBOT5_URDF
     from dualmm.example_robots import load_example_robot
-    from dualmm.robot import YOUBOT5_URDF, load_robot
+    from dualmm.robot_loading import load_robot
 
     robot = {"youbot": load_robot, "youbot5": lambda: load_robot(YOUBOT5_URDF)}.get(
         name, lambda: load_example_robot("pr2")

@@ -9,7 +9,7 @@ import pytest
 
 from dualmm.analysis import finite_difference_jacobian
 from dualmm.analytic import AnalyticModel
-from dualmm.configuration import Configuration
+from dualmm.configuration import Configuration, tool_positions
 from dualmm.errors import InvalidParameterError, SingularFormationError
 from dualmm.example_robots import load_example_robot
 from dualmm.formation import Formation, formation_coordinates, formation_gradients, task_difference
@@ -156,7 +156,7 @@ def test_analytic_batch_equals_single_evaluations(robot):
         np.testing.assert_array_equal(h1, h)
         np.testing.assert_array_equal(J1, J)
     np.testing.assert_allclose(
-        analytic.tool_positions_batch(Q)[:, 0], [robot.tool_positions(q)[0] for q in Q], atol=1e-12
+        analytic.tool_positions_batch(Q)[:, 0], [tool_positions(robot, q)[0] for q in Q], atol=1e-12
     )
 
 

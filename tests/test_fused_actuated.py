@@ -13,7 +13,7 @@ from dualmm.controller import NumericalMethodsController
 from dualmm.example_robots import load_example_robot
 from dualmm.formation import Formation
 from dualmm.plants import ActuatedPlant
-from dualmm.robot import load_robot
+from dualmm.robot_loading import load_robot
 from dualmm.solvers import MinNormSolver
 from dualmm.trajectories import FunctionTrajectory, SampledTrajectory, line, paper
 

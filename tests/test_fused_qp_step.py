@@ -29,7 +29,7 @@ from dualmm.limits import (
 )
 from dualmm.plants import ActuatedPlant, IdealPlant
 from dualmm.result import Result
-from dualmm.robot import load_robot
+from dualmm.robot_loading import load_robot
 from dualmm.simulation import simulate
 from dualmm.solvers import QPSolver
 from dualmm.tasks import FormationTask, TaskStack

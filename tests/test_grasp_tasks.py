@@ -10,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from dualmm.bundled_robots import YOUBOT5_URDF
 from dualmm.cli import main
 from dualmm.configuration import Configuration
 from dualmm.controller import NumericalMethodsController
@@ -19,15 +20,9 @@ from dualmm.grasp import TOOL_RELATIVE_POSE, grasp_deviation, grasp_stress
 from dualmm.held_rows import HeldRowsTrajectory, task_trajectory, with_held_rows
 from dualmm.limits import RobotLimits
 from dualmm.plants import IdealPlant
-from dualmm.robot import YOUBOT5_URDF, load_robot
+from dualmm.robot_loading import load_robot
 from dualmm.simulation import simulate
-from dualmm.tasks import (
-    FormationTask,
-    ObjectPoseTask,
-    ObjectTwistTask,
-    RelativeOrientationTask,
-    TaskStack,
-)
+from dualmm.tasks import FormationTask, ObjectPoseTask, ObjectTwistTask, RelativeOrientationTask, TaskStack
 from dualmm.trajectories import FunctionTrajectory, paper
 
 PERIOD, GAIN = 0.05, 0.9

@@ -16,7 +16,7 @@ from dualmm.limits import default_limits
 from dualmm.limits.velocity_bounds import VelocityBounds
 from dualmm.plants import ActuatedPlant, IdealPlant
 from dualmm.result import Result
-from dualmm.robot import load_robot
+from dualmm.robot_loading import load_robot
 from dualmm.simulation import simulate
 from dualmm.sweep import run_one
 from dualmm.sweep.grid import SweepGrid

@@ -10,8 +10,8 @@ import pytest
 from dualmm.angles import angle_rows_array, wrap, wrap_angle, wrapped_difference
 from dualmm.controller import NumericalMethodsController
 from dualmm.errors import InvalidArrayError, SingularFormationError, SingularTaskError
+from dualmm.lie import configuration_error
 from dualmm.limits.velocity_bounds import VelocityBounds, bounds_violation
-from dualmm.robot import configuration_error
 from dualmm.solvers import _kernels as kernels
 from dualmm.solvers.base import right_inverse
 from dualmm.solvers.problem import VelocityProblem

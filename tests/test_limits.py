@@ -145,17 +145,6 @@ def test_velocity_bounds_refuse_what_is_not_a_set_of_bounds(arguments, message):
         VelocityBounds(*arguments)
 
 
-def test_deprecated_robot_velocity_bounds_is_the_default_limits_combined(robot):
-    q = robot.random_configuration(np.random.default_rng(1))
-    with pytest.warns(DeprecationWarning, match="default_limits"):
-        bounds = robot.velocity_bounds(q, 0.05)
-    expected = combined(robot, q, 0.05)
-    for name in ("lower", "upper", "A", "linear_lower", "linear_upper"):
-        np.testing.assert_array_equal(getattr(bounds, name), getattr(expected, name))
-    with pytest.warns(DeprecationWarning), pytest.raises(InvalidParameterError, match="period"):
-        robot.velocity_bounds(robot.home, 0.0)
-
-
 def test_a_stateful_limit_gets_reset_and_every_applied_velocity(robot, h0):
     from dualmm.controller import NumericalMethodsController
     from dualmm.simulation import simulate

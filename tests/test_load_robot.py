@@ -21,9 +21,11 @@ from dualmm import (
     URDFError,
     load_robot,
 )
+from dualmm.bundled_robots import YOUBOT_HOME
+from dualmm.configuration import tool_positions
 from dualmm.example_robots import load_example_robot
 from dualmm.home import task_sigma_min, well_conditioned_home
-from dualmm.robot import YOUBOT_HOME, Robot, load_robot_from_spec
+from dualmm.robot_loading import load_robot_from_spec
 from dualmm.robot_spec import RobotSpec, ToolFrame
 from dualmm.urdf import MAX_URDF_LINKS, MissingMeshError
 
@@ -73,7 +75,7 @@ def test_tool_given_by_parent_and_offset_is_where_the_urdf_tool_frame_is():
     rng = np.random.default_rng(3)
     for _ in range(20):
         q = robot.random_configuration(rng)
-        np.testing.assert_allclose(added.tool_positions(q)[0], robot.tool_positions(q)[0], atol=1e-12)
+        np.testing.assert_allclose(tool_positions(added, q)[0], tool_positions(robot, q)[0], atol=1e-12)
     assert added.tools == ("tip", "arm2_tool") and added.spec.tool_frames[0].parent == parent.name
 
 
@@ -82,7 +84,7 @@ def test_joints_locked_by_name_stay_at_their_home_value():
     locked = load_robot(locked_joints=["arm1_joint4"])
     assert locked.nv == full.nv - 1 and locked.spec.locks == {"arm1_joint4": YOUBOT_HOME["arm1"][3]}
     np.testing.assert_allclose(
-        locked.tool_positions(locked.home)[0], full.tool_positions(full.home)[0], atol=1e-12
+        tool_positions(locked, locked.home)[0], tool_positions(full, full.home)[0], atol=1e-12
     )
 
 
@@ -136,11 +138,11 @@ def test_spec_rebuilds_the_robot_after_its_urdf_is_gone(tmp_path):
     record = robot.spec.to_json()
     shutil.rmtree(folder)
     with pytest.warns(UserWarning, match="was not found"):
-        rebuilt = Robot.from_spec(record)  # meshes gone: kinematics only
+        rebuilt = load_robot_from_spec(record)  # meshes gone: kinematics only
     assert rebuilt.nq == robot.nq and rebuilt.visual_model.ngeoms == 0
     np.testing.assert_array_equal(rebuilt.home, robot.home)
     np.testing.assert_allclose(
-        rebuilt.tool_positions(robot.home)[1], robot.tool_positions(robot.home)[1], atol=1e-15
+        tool_positions(rebuilt, robot.home)[1], tool_positions(robot, robot.home)[1], atol=1e-15
     )
 
 
@@ -174,10 +176,18 @@ def test_package_dirs_may_name_the_package_folder_itself():
     assert robot.visual_model.ngeoms == 20
 
 
+def combined_default_limits(robot, q, period):
+    from dualmm.configuration import Configuration
+    from dualmm.limits import VelocityBounds, default_limits
+
+    configuration = Configuration(robot, q)
+    return VelocityBounds.combine([limit.compute(configuration, period) for limit in default_limits(robot)])
+
+
 def test_fixed_base_kind_none_has_zero_platform_speed():
     robot = load_robot(REAL, tools=REAL_TOOLS, locked_joints=REAL_LOCKS, visuals=False, base="none")
     np.testing.assert_array_equal(robot.platform_speed_limits, 0.0)
-    bounds = robot.velocity_bounds(robot.home, 0.05)
+    bounds = combined_default_limits(robot, robot.home, 0.05)
     np.testing.assert_array_equal(bounds.upper[:3], 0.0)
 
 
@@ -295,5 +305,5 @@ def test_design_md_conversion_maps_the_real_arm_angles_onto_the_bundled_model(tm
             joints[f"{prefix}_joint_3"] = -146 * deg - q3
             joints[f"{prefix}_joint_4"] = 102.5 * deg - q4
         q_real = real.configuration(x, y, psi, joints=joints)
-        for p_real, p_bundled in zip(real.tool_positions(q_real), bundled.tool_positions(q)):
+        for p_real, p_bundled in zip(tool_positions(real, q_real), tool_positions(bundled, q)):
             np.testing.assert_allclose(p_real, p_bundled, atol=1e-8)

@@ -14,8 +14,9 @@ import pinocchio as pin
 import pytest
 
 import dualmm
+from dualmm.bundled_robots import YOUBOT5_URDF
 from dualmm.cli import main
-from dualmm.configuration import Configuration
+from dualmm.configuration import Configuration, tool_positions
 from dualmm.controller import NumericalMethodsController
 from dualmm.errors import SingularTaskError
 from dualmm.formation import Formation
@@ -23,7 +24,7 @@ from dualmm.plant_comparison import plant_comparison
 from dualmm.plants import IdealPlant, internal_peaks
 from dualmm.plots import plot_actuator_torques, plot_internal_wrench, plot_plant_comparison
 from dualmm.result import Result
-from dualmm.robot import YOUBOT5_URDF, load_robot
+from dualmm.robot_loading import load_robot
 from dualmm.simulation import simulate
 from dualmm.tasks import FormationTask, named_task
 from dualmm.trajectories import load_trajectory
@@ -90,7 +91,7 @@ def test_simulate_on_mujoco_records_one_row_per_state_and_saves_them(robot, tmp_
     for name, series in result.extras.items():
         assert len(series) == 21, name
     # the loop's q is the plant's state: the object's recorded pose follows the tools at every row
-    grasp_mid = np.array([0.5 * sum(robot.tool_positions(q)) for q in result.q])
+    grasp_mid = np.array([0.5 * sum(tool_positions(robot, q)) for q in result.q])
     np.testing.assert_allclose(result.extras["object_position"], grasp_mid, atol=2e-4)
     # v is the velocity MuJoCo applied: it integrates row to row to the recorded q
     for k in (0, 7, 19):

@@ -12,13 +12,15 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
+from dualmm.bundled_robots import YOUBOT5_URDF
+from dualmm.configuration import tool_jacobians, tool_positions
 from dualmm.controller import NumericalMethodsController  # noqa: E402
 from dualmm.errors import InvalidParameterError, MissingDependencyError, SimulationError  # noqa: E402
 from dualmm.example_robots import load_example_robot  # noqa: E402
 from dualmm.formation import Formation  # noqa: E402
 from dualmm.plants import MujocoPlant, Plant  # noqa: E402
 from dualmm.plants.mujoco_model import GRAVITY, build_mujoco_model  # noqa: E402
-from dualmm.robot import YOUBOT5_URDF, load_robot  # noqa: E402
+from dualmm.robot_loading import load_robot  # noqa: E402
 
 PERIOD = 0.05  # the paper's T0 [s]
 ROBOTS = {
@@ -80,7 +82,7 @@ def test_platform_velocity_is_converted_between_the_platform_and_world_frames(na
         data.qvel[built.dof_adr] = qvel
         mujoco.mj_forward(built.model, data)
         np.testing.assert_allclose(built.velocity(data), v, atol=1e-12)
-        for site, J in zip(built.tool_sites, robot.tool_jacobians(q)):
+        for site, J in zip(built.tool_sites, tool_jacobians(robot, q)):
             mujoco.mj_objectVelocity(built.model, data, mujoco.mjtObj.mjOBJ_SITE, site, velocity, 0)
             np.testing.assert_allclose(velocity[3:], J @ v, atol=1e-9)  # [angular; linear], world
 
@@ -89,7 +91,7 @@ def test_platform_velocity_is_converted_between_the_platform_and_world_frames(na
 def test_holding_still_drifts_under_1_mm_in_5_s_and_the_grasps_carry_the_weight(youbot, grasp):
     plant = MujocoPlant(grasp=grasp, object_mass=0.5)
     q = hold(youbot, plant, periods=100)  # 5 s at v = 0
-    p_start, p_end = (np.array(youbot.tool_positions(x)) for x in (youbot.home, q))
+    p_start, p_end = (np.array(tool_positions(youbot, x)) for x in (youbot.home, q))
     assert np.max(np.linalg.norm(p_end - p_start, axis=1)) < 1e-3
     records = plant.records()
     assert records["internal_force"].shape == (101, 3) and records["grasp_wrench"].shape == (101, 2, 6)

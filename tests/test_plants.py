@@ -31,11 +31,11 @@ def test_unknown_integrator_refused():
 @pytest.mark.parametrize("integrator", ["lie", "euler"])
 def test_compiled_integrator_gives_the_bits_of_pinocchio(robot, robot_name, integrator):
     from dualmm.example_robots import load_example_robot
-    from dualmm.plants.ideal import integrate_into, joint_table
+    from dualmm.lie import integrate_into
 
     robot = robot if robot_name == "youbot" else load_example_robot(robot_name)
     rng = np.random.default_rng(1)
-    joints = joint_table(robot)
+    joints = robot.integration_joints
     out = np.empty(robot.nq)
     for _ in range(500):
         q, v = robot.random_configuration(rng), rng.normal(size=robot.nv)

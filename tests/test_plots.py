@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
+from dualmm.configuration import tool_positions
 from dualmm.controller import NumericalMethodsController
 from dualmm.formation import Formation
 from dualmm.plots import (
@@ -94,7 +95,7 @@ def test_stroboscope_draws_the_robot_and_the_object_at_each_instant(robot, resul
     ax = figure.axes[0]
     bars = [line for line in ax.get_lines() if line.get_linewidth() == 4]
     assert len(bars) == 4
-    p1, p2 = robot.tool_positions(result.q[-1])
+    p1, p2 = tool_positions(robot, result.q[-1])
     x, y, z = (np.asarray(a) for a in bars[-1].get_data_3d())
     np.testing.assert_allclose(np.stack([x, y, z], axis=1), np.stack([p1, p2]), atol=1e-12)
     assert ax.get_xlabel() == "x [m]" and ax.get_zlabel() == "z [m]"

@@ -18,13 +18,7 @@ from hypothesis.extra import numpy as hnp
 from dualmm.angles import wrap_angle
 from dualmm.controller import NumericalMethodsController
 from dualmm.errors import DualmmError
-from dualmm.formation import (
-    Formation,
-    formation_coordinates,
-    formation_task,
-    shape_gradient,
-    task_difference,
-)
+from dualmm.formation import Formation, formation_coordinates, formation_task, shape_gradient, task_difference
 from dualmm.result import Result
 from dualmm.simulation import simulate
 from dualmm.solvers import SOLVERS, VelocityProblem, VelocitySolution, make_solver

@@ -10,6 +10,7 @@ import pytest
 from example_tasks import HeadingTask
 
 import dualmm.tasks
+from dualmm.bundled_robots import YOUBOT5_URDF
 from dualmm.configuration import Configuration
 from dualmm.controller import NumericalMethodsController
 from dualmm.errors import InvalidParameterError
@@ -19,7 +20,7 @@ from dualmm.limits import VelocityBounds, default_limits
 from dualmm.plants import IdealPlant
 from dualmm.refinement import Refinement, law_residual
 from dualmm.result import Result
-from dualmm.robot import YOUBOT5_URDF, load_robot
+from dualmm.robot_loading import load_robot
 from dualmm.simulation import simulate
 from dualmm.tasks import FormationTask, Task, TaskStack
 from dualmm.trajectories import SampledTrajectory, circle, line, paper

@@ -12,12 +12,13 @@ import numpy as np
 import pytest
 
 import dualmm.refinement
+from dualmm.bundled_robots import YOUBOT5_URDF
 from dualmm.configuration import Configuration
 from dualmm.controller import NumericalMethodsController
 from dualmm.example_robots import load_example_robot
 from dualmm.formation import Formation
 from dualmm.plants import IdealPlant
-from dualmm.robot import YOUBOT5_URDF, load_robot
+from dualmm.robot_loading import load_robot
 from dualmm.simulation import simulate
 from dualmm.solvers import MinNormSolver
 from dualmm.tasks import FormationTask, TaskStack

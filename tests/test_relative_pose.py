@@ -9,12 +9,13 @@ import pytest
 
 from dualmm import simulation
 from dualmm._relative_pose import relative_pose, rotation_quaternion
+from dualmm.bundled_robots import YOUBOT5_URDF
 from dualmm.controller import NumericalMethodsController
 from dualmm.example_robots import load_example_robot
 from dualmm.formation import Formation
 from dualmm.grasp import TOOL_RELATIVE_POSE, relative_pose_series
 from dualmm.plants import IdealPlant
-from dualmm.robot import YOUBOT5_URDF, load_robot
+from dualmm.robot_loading import load_robot
 from dualmm.simulation import simulate
 from dualmm.solvers import MinNormSolver
 from dualmm.tasks import FormationTask, TaskStack

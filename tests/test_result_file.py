@@ -29,7 +29,7 @@ def saved(tmp_path_factory):
     """A small real result file: (path, Result)."""
     from dualmm.controller import NumericalMethodsController
     from dualmm.formation import Formation
-    from dualmm.robot import load_robot
+    from dualmm.robot_loading import load_robot
     from dualmm.simulation import simulate
     from dualmm.trajectories import paper
 

@@ -10,9 +10,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from dualmm.bundled_robots import DEFAULT_URDF, YOUBOT5_URDF
+from dualmm.configuration import tool_jacobians, tool_positions
 from dualmm.errors import InvalidArrayError, InvalidParameterError, UnknownFrameError, URDFError
 from dualmm.mecanum import MecanumBase, wheel_speeds
-from dualmm.robot import DEFAULT_URDF, YOUBOT5_URDF, load_robot
+from dualmm.robot_loading import load_robot
 
 # DESIGN.md §1, typed in here rather than read from the URDF: an independent reference.
 A, H_ALT, L1, L2, L3, L4 = 0.147, 0.1275, 0.115, 0.155, 0.135, 0.2175
@@ -38,7 +40,7 @@ def test_tool_positions_equal_eq1_to_machine_precision(robot):
     for _ in range(1000):
         q = robot.random_configuration(rng, position_range=5.0)
         x, y, psi, arm1, arm2 = robot.split(q)
-        p1, p2 = robot.tool_positions(q)
+        p1, p2 = tool_positions(robot, q)
         worst = max(
             worst,
             np.max(np.abs(p1 - eq1_tool_position(x, y, psi, arm1, +1))),
@@ -62,7 +64,7 @@ def test_home_is_inside_the_limits_with_the_tools_about_0p3_m_apart(robot):
     lower, upper, _ = robot.joint_limits()
     angles = robot.joint_positions(robot.home)
     assert np.all(angles > lower + 1.0) and np.all(angles < upper - 1.0)
-    p1, p2 = robot.tool_positions(robot.home)
+    p1, p2 = tool_positions(robot, robot.home)
     np.testing.assert_allclose(np.linalg.norm(p2 - p1), 2 * A, atol=1e-12)
 
 
@@ -189,15 +191,15 @@ def test_unknown_tool_frame_lists_the_frames_the_urdf_has():
 
 def test_bad_configurations_are_refused(robot):
     with pytest.raises(InvalidArrayError, match=r"shape \(12,\); got shape \(11,\)"):
-        robot.tool_positions(np.zeros(11))
+        tool_positions(robot, np.zeros(11))
     q = robot.home.copy()
     q[5] = np.nan
     with pytest.raises(InvalidArrayError, match="finite"):
-        robot.tool_jacobians(q)
+        tool_jacobians(robot, q)
     q = robot.home.copy()
     q[2:4] = [0.5, 0.5]
     with pytest.raises(InvalidArrayError, match="unit"):
-        robot.tool_positions(q)
+        tool_positions(robot, q)
     with pytest.raises(InvalidArrayError, match="arm1"):
         robot.configuration(arm1=[0.0, 1.0])
     with pytest.raises(InvalidParameterError, match="method"):
@@ -209,7 +211,7 @@ def test_locked_joints_leave_the_task_joints_only(robot):
     assert locked.nv == 9 and locked.arm_joints[0] == ("arm1_joint2", "arm1_joint3", "arm1_joint4")
     q = locked.configuration(arm1=(1.3, -1.4, -0.4), arm2=(1.3, -1.4, -0.4))
     full = robot.configuration(arm1=(0.3, 1.3, -1.4, -0.4), arm2=(-0.2, 1.3, -1.4, -0.4))
-    for p_locked, p_full in zip(locked.tool_positions(q), robot.tool_positions(full)):
+    for p_locked, p_full in zip(tool_positions(locked, q), tool_positions(robot, full)):
         np.testing.assert_allclose(p_locked, p_full, atol=1e-14)
 
 

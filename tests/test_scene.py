@@ -10,8 +10,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from dualmm.bundled_robots import DEFAULT_URDF
 from dualmm.errors import InvalidArrayError, InvalidParameterError, SceneFileError
-from dualmm.robot import DEFAULT_URDF
 from dualmm.scene import SCENES, Obstacle, ObstacleMotion, Scene, load_scene
 
 

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from dualmm.configuration import tool_positions
 from dualmm.controller import NumericalMethodsController
 from dualmm.errors import (
     InvalidArrayError,
@@ -344,7 +345,7 @@ def test_a_three_row_task_flows_through_controller_simulate_result_and_plots(rob
     from dualmm.trajectories import FunctionTrajectory
 
     task = ToolPositionTask()
-    p0 = robot.tool_positions(robot.home)[0]
+    p0 = tool_positions(robot, robot.home)[0]
     target = FunctionTrajectory(
         "tool line",
         lambda t: p0 + np.outer(np.minimum(t, 2.0), [0.05, 0.02, -0.03]),
@@ -356,7 +357,7 @@ def test_a_three_row_task_flows_through_controller_simulate_result_and_plots(rob
         result = simulate(robot, NumericalMethodsController(0.05, 0.9, solver=solver), target, task=task)
         assert result.status == "completed", result.reason
         assert result.h.shape == result.hd.shape == result.e.shape == (len(result.t), 3)
-        np.testing.assert_allclose(result.h[-1], robot.tool_positions(result.q[-1])[0], atol=1e-15)
+        np.testing.assert_allclose(result.h[-1], tool_positions(robot, result.q[-1])[0], atol=1e-15)
         assert np.abs(result.e[-1]).max() < 1e-4
         assert result.labels == ("px", "py", "pz")
         assert set(result.summary()["final_error"]) == {"px", "py", "pz"}

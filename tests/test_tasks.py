@@ -11,11 +11,7 @@ from dualmm.analytic import AnalyticModel
 from dualmm.configuration import Configuration
 from dualmm.errors import InvalidArrayError, InvalidParameterError, SingularTaskError
 from dualmm.formation import Formation
-from dualmm.tasks import (
-    FormationTask,
-    Task,
-    TaskStack,
-)
+from dualmm.tasks import FormationTask, Task, TaskStack
 
 
 def test_formation_task_is_the_per_call_formation_and_the_analytic_model(robot):

@@ -24,6 +24,7 @@ from browser import (
     screenshot,
 )
 
+from dualmm.configuration import tool_positions
 from dualmm.errors import InvalidArrayError, InvalidParameterError
 from dualmm.formation import formation_coordinates
 from dualmm.result import Result
@@ -48,7 +49,7 @@ def synthetic_result(robot, steps: int = 120, duration: float = 3.0) -> SimpleNa
         x=0.6, y=0.3, psi=0.5, arm1=(1.2, 1.0, -1.1, -0.2), arm2=(1.9, 1.5, -1.6, -0.6)
     )
     q = np.array([pin.interpolate(robot.model, q_start, q_end, s) for s in t / duration])
-    h = np.array([formation_coordinates(*robot.tool_positions(q_k)) for q_k in q])
+    h = np.array([formation_coordinates(*tool_positions(robot, q_k)) for q_k in q])
     hd = h.copy()
     hd[:, 2] += 0.05 * np.sin(2.0 * np.pi * t / duration)
     return SimpleNamespace(t=t, q=q, h=h, hd=hd)
@@ -175,7 +176,7 @@ def test_record_places_every_visual_and_the_object_where_pinocchio_does(robot, r
             np.testing.assert_allclose(
                 pin.Quaternion(w, x, y, z).toRotationMatrix(), placement.rotation, atol=1e-9
             )
-        p1, p2 = robot.tool_positions(run.q[k])
+        p1, p2 = tool_positions(robot, run.q[k])
         carried = clips["/meshcat/dualmm/carried"].tracks
         np.testing.assert_allclose(carried["position"].values[index], 0.5 * (p1 + p2), atol=1e-12)
         scale = clips["/meshcat/dualmm/carried/scaled"].tracks["scale"].values[index]
@@ -194,7 +195,7 @@ def test_update_traces_the_midpoint_and_tool_paths_step_by_step(robot, run, viz)
     steps = 30
     for k in range(steps):
         viz.update(run.q[k], run.hd[k, :3])
-    tools = np.array([np.vstack(robot.tool_positions(q)) for q in run.q[:steps]])
+    tools = np.array([np.vstack(tool_positions(robot, q)) for q in run.q[:steps]])
     np.testing.assert_allclose(viz.paths["tool1"].points, tools[:, 0], atol=1e-12)
     np.testing.assert_allclose(viz.paths["tool2"].points, tools[:, 1], atol=1e-12)
     np.testing.assert_allclose(viz.paths["actual"].points, tools.mean(axis=1), atol=1e-12)

@@ -10,10 +10,11 @@ import pytest
 from example_tasks import ToolPositionTask
 
 from dualmm.analysis import finite_difference_jacobian
+from dualmm.bundled_robots import YOUBOT5_HOME, YOUBOT5_URDF
 from dualmm.cli import build_parser, robot_from_args
-from dualmm.configuration import Configuration
+from dualmm.configuration import Configuration, tool_jacobians, tool_positions
 from dualmm.formation import Formation
-from dualmm.robot import YOUBOT5_HOME, YOUBOT5_URDF, load_robot
+from dualmm.robot_loading import load_robot
 from dualmm.tasks import FormationTask
 
 DEG = math.pi / 180
@@ -86,7 +87,7 @@ def test_forward_kinematics_equals_the_youbot_description_chain(robot5):
 
 
 def test_stretched_arm_reaches_0p6875_m_with_the_joint2_and_joint5_offsets(robot5):
-    p1, p2 = robot5.tool_positions(robot5.configuration(arm1=[0] * 5, arm2=[0] * 5))
+    p1, p2 = tool_positions(robot5, robot5.configuration(arm1=[0] * 5, arm2=[0] * 5))
     # 0.147 mount + 0.033 + 0.155 + 0.135 + 0.2175; height 0.1275 + 0.115 + 0.002
     np.testing.assert_allclose(p1, [0.6875, 0, 0.2445], atol=1e-15)
     np.testing.assert_allclose(p2, [-0.6875, 0, 0.2445], atol=1e-15)  # arm 2 yawed 180°
@@ -100,7 +101,7 @@ def test_home_holds_the_object_horizontal_beside_the_platform_inside_the_limits(
     lower, upper, _ = robot5.joint_limits()
     angles = robot5.joint_positions(q)
     assert np.min(np.minimum(angles - lower, upper - angles)) > 1.1
-    p1, p2 = robot5.tool_positions(q)
+    p1, p2 = tool_positions(robot5, q)
     assert abs(p1[2] - p2[2]) < 1e-15 and abs(p1[1] - p2[1]) < 1e-15
     assert math.isclose(np.linalg.norm(p2 - p1), 0.294, abs_tol=1e-12)
     assert p1[1] > 0.36  # left of the platform, clear of its 0.18 m half-width
@@ -119,7 +120,7 @@ def test_jacobians_match_finite_differences_on_the_manifold(robot5):
     for _ in range(20):
         q = robot5.random_configuration(rng)
         configuration = Configuration(robot5, q)
-        for tool, J in enumerate(robot5.tool_jacobians(q)):
+        for tool, J in enumerate(tool_jacobians(robot5, q)):
             J_fd = finite_difference_jacobian(ToolPositionTask(tool), configuration)
             np.testing.assert_allclose(J, J_fd, rtol=0, atol=1e-8)
         _, J_task = formation.task(q)

@@ -9,7 +9,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._compile import compiled
-from .ideal import check_integrator, integrate
+from ..lie import check_integrator, integrate
 from .plant import Plant
 
 if TYPE_CHECKING:
@@ -40,7 +40,7 @@ class ActuatedPlant(Plant):
        its velocity into the stop is zero. A stop is a hard stop: it may break step 3.
 
     Steps 2–3 keep the speeds within their limits (each is a convex combination of speeds that
-    are). The robot then moves by v(k) over the period (:func:`~dualmm.plants.ideal.integrate`).
+    are). The robot then moves by v(k) over the period (:func:`~dualmm.lie.integrate`).
     Where nothing saturates v(k) = v_c(k) exactly, so on a run that reaches no limit this plant
     and :class:`~dualmm.plants.IdealPlant` give the same result bit for bit.
 

@@ -22,8 +22,8 @@ import numpy.typing as npt
 
 from ..configuration import Configuration
 from ..errors import SimulationError
+from ..lie import check_integrator, integrate
 from ..tasks.task import Task
-from .ideal import check_integrator, integrate
 from .plant import Plant
 
 if TYPE_CHECKING:

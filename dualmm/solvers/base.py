@@ -13,7 +13,7 @@ solve (one Cholesky solve, :mod:`dualmm.solvers._kernels`: the one right-inverse
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import TYPE_CHECKING, ClassVar
+from typing import ClassVar
 
 import numpy as np
 import numpy.typing as npt
@@ -23,10 +23,7 @@ from .._compile import all_finite
 from ..errors import InvalidArrayError, SingularTaskError
 from ..limits.velocity_bounds import bounds_violation as violation_of
 from . import _kernels as kernels
-from .problem import VelocityProblem, VelocitySolution
-
-if TYPE_CHECKING:
-    from .qp import QPSettings
+from .problem import QPSettings, VelocityProblem, VelocitySolution
 
 __all__ = ["DEFAULT_SINGULAR_THRESHOLD", "Solver"]
 

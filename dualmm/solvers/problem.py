@@ -19,7 +19,7 @@ from .._compile import all_finite_pair
 from ..errors import InvalidArrayError, InvalidParameterError
 from ..limits.velocity_bounds import VelocityBounds
 
-__all__ = ["STATUSES", "VelocityProblem", "VelocitySolution"]
+__all__ = ["STATUSES", "QPSettings", "VelocityProblem", "VelocitySolution"]
 
 STATUSES = {
     "ok": "J v = b solved exactly (Eq. (11) or its weighted form); every bound given holds",
@@ -107,3 +107,27 @@ class VelocitySolution:
     sigma_min: float
     bounds_violation: float = 0.0
     info: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class QPSettings:
+    """The options of :class:`QPSolver` (its docstring gives their meaning), as a compiled step
+    that runs the same algorithm reads them (:meth:`QPSolver.qp_settings`).
+
+    Attributes:
+        weights: (nv,) diagonal of M, or None for M = I.
+        weights_inverse: (nv,) diagonal of M⁻¹, or None for M = I.
+        regularization: ε.
+        singular_threshold: σ_min(J M^(-1/2)) below which step 1 is skipped.
+        primal_tol: daqp's primal feasibility tolerance.
+        iter_limit: daqp's iteration limit.
+        residual_damping: κ of step 3.
+    """
+
+    weights: npt.NDArray[np.float64] | None
+    weights_inverse: npt.NDArray[np.float64] | None
+    regularization: float
+    singular_threshold: float
+    primal_tol: float
+    iter_limit: int
+    residual_damping: float

@@ -8,7 +8,6 @@ this choice and the defaults below are in docs/DESIGN.md §8.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import daqp
@@ -29,7 +28,7 @@ from .base import (
     minimum_norm,
     solve_linear,
 )
-from .problem import VelocityProblem, VelocitySolution
+from .problem import QPSettings, VelocityProblem, VelocitySolution
 
 __all__ = ["DAQP_OPTIMAL", "DEFAULT_RESIDUAL_DAMPING", "QPSettings", "QPSolver"]
 
@@ -44,30 +43,6 @@ DEFAULT_RESIDUAL_DAMPING = 0.005
 """κ = T0 L [s · m/rad²] of :class:`QPSolver`'s residual damping: L ≈ 0.5 m/rad², the curvature of
 the youBot's formation along an infeasible run, times T0 = 0.01 s, the shortest period in use (see the
 class docstring)."""
-
-
-@dataclass(frozen=True)
-class QPSettings:
-    """The options of :class:`QPSolver` (its docstring gives their meaning), as a compiled step
-    that runs the same algorithm reads them (:meth:`QPSolver.qp_settings`).
-
-    Attributes:
-        weights: (nv,) diagonal of M, or None for M = I.
-        weights_inverse: (nv,) diagonal of M⁻¹, or None for M = I.
-        regularization: ε.
-        singular_threshold: σ_min(J M^(-1/2)) below which step 1 is skipped.
-        primal_tol: daqp's primal feasibility tolerance.
-        iter_limit: daqp's iteration limit.
-        residual_damping: κ of step 3.
-    """
-
-    weights: npt.NDArray[np.float64] | None
-    weights_inverse: npt.NDArray[np.float64] | None
-    regularization: float
-    singular_threshold: float
-    primal_tol: float
-    iter_limit: int
-    residual_damping: float
 
 
 class QPSolver(Solver):

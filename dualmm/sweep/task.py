@@ -20,7 +20,8 @@ from ..controller import NumericalMethodsController
 from ..errors import DualmmError
 from ..formation import Formation, check_angles
 from ..plants import ActuatedPlant, IdealPlant
-from ..robot import Robot, load_robot
+from ..robot import Robot
+from ..robot_loading import load_robot
 from ..simulation import simulate
 from ..tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS
 from ..trajectories import Trajectory, load_trajectory

@@ -19,12 +19,19 @@ from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
+import pinocchio as pin
 
-from .._compile import compiled
+from .._compile import all_finite, compiled
+from .._tool_kinematics import ToolKinematics, tool_point_jacobian_into, tool_rotation_into
 from ..errors import SingularFormationError
+from ..lie import UNIT_COMPLEX_TOLERANCE, configuration_error
 
 __all__ = [
     "ANGLE_CONVENTIONS",
+    "FORMATION_BAD_CONFIGURATION",
+    "FORMATION_NOT_FINITE",
+    "FORMATION_OK",
+    "FORMATION_SINGULAR",
     "SINGULAR_DISTANCE",
     "SINGULAR_SINE",
     "AngleConvention",
@@ -32,7 +39,11 @@ __all__ = [
     "formation_task_one",
     "formation_values",
     "shape_gradients",
+    "tool_formation",
+    "tools_and_formation_into",
 ]
+
+FloatArray = npt.NDArray[np.float64]
 
 AngleConvention = Literal["spherical", "paper"]
 ANGLE_CONVENTIONS: tuple[AngleConvention, ...] = ("spherical", "paper")
@@ -304,3 +315,112 @@ def raise_if_singular(code: int, value: float, angles: str) -> None:
             "θ = atan2(r_z, r_x) and φ = atan2(r_y, r_x) then vary alike and J loses rank; "
             "use angles='spherical'"
         )
+
+
+FORMATION_OK, FORMATION_BAD_CONFIGURATION, FORMATION_SINGULAR, FORMATION_NOT_FINITE = 0, 1, 2, 3
+"""Outcomes of :func:`tool_formation`."""
+
+
+@compiled
+def tools_and_formation_into(
+    J_world: FloatArray,
+    t1: FloatArray,
+    R1: FloatArray,
+    t2: FloatArray,
+    R2: FloatArray,
+    offsets: FloatArray,
+    rotations: FloatArray,
+    support: FloatArray,
+    convention: int,
+    points: FloatArray,
+    J_tools: FloatArray,
+    R_tools: FloatArray,
+    state: FloatArray,
+    grad: FloatArray,
+    h: FloatArray,
+    J: FloatArray,
+) -> tuple[int, float]:
+    """The two tools from the joint Jacobians ``J_world`` and their parent joints' placements
+    (t1, R1), (t2, R2) — points (2, 3) and translational Jacobians (2, 3, nv)
+    (:func:`tool_point_jacobian_into`; offsets (2, 3), support (2, nv)) and, when ``R_tools`` is
+    (2, 3, 3), rotations R_parent R_offset (:func:`tool_rotation_into`; ``rotations`` (2, 3, 3)) —
+    then the formation h (6,), J (6, nv) of :func:`dualmm.tasks._formation_kernels.task_into`
+    (``state`` (6,), ``grad`` (3, 3): workspace): the formation's (code, value) of ``verdict``.
+    What every compiled step (the paper's, the qp one, the refinement's corrections, the per-call
+    formation) computes first."""
+    for tool in range(2):
+        t, R = (t1, R1) if tool == 0 else (t2, R2)  # the placement of the tool's parent joint
+        tool_point_jacobian_into(J_world, t, R, offsets[tool], support[tool], points[tool], J_tools[tool])
+        if R_tools.shape[0] == 2:
+            tool_rotation_into(R, rotations[tool], R_tools[tool])
+    state[0], state[1], state[2], state[3], state[4], state[5] = 0.0, np.inf, 0.0, np.inf, 0.0, np.inf
+    task_into(points[0], points[1], J_tools[0], J_tools[1], convention, state, grad, h, J)
+    return verdict(state)
+
+
+@compiled
+def _formation_kinematics(
+    q: FloatArray,
+    unit_pairs: npt.NDArray[np.int64],
+    J_world: FloatArray,
+    t1: FloatArray,
+    R1: FloatArray,
+    t2: FloatArray,
+    R2: FloatArray,
+    constants: FloatArray,
+    convention: int,
+    work: FloatArray,
+    h: FloatArray,
+    J: FloatArray,
+) -> tuple[int, int, float]:
+    """The check of q, the tools' points and translational Jacobians (as :func:`_configuration_kinematics`)
+    and the formation h (6,), J (6, nv) of :func:`dualmm.tasks._formation_kernels.task_into` into
+    ``h``, ``J``: (outcome, code, value) — FORMATION_OK; FORMATION_BAD_CONFIGURATION with the code and
+    index of :func:`dualmm.lie.configuration_error`; FORMATION_SINGULAR with the formation's
+    (code, value) of ``verdict``; FORMATION_NOT_FINITE (h or J overflowed float64)."""
+    code, index = configuration_error(q, unit_pairs, UNIT_COMPLEX_TOLERANCE)
+    if code != 0:
+        return FORMATION_BAD_CONFIGURATION, code, float(index)
+    nv = J_world.shape[1]
+    offsets = constants[0:6].reshape(2, 3)
+    support = constants[24 : 24 + 2 * nv].reshape(2, nv)
+    points = work[0:6].reshape(2, 3)
+    state, grad = work[6:12], work[12:21].reshape(3, 3)
+    J_linear = work[21 : 21 + 6 * nv].reshape(2, 3, nv)
+    no_rotations = work[0:0].reshape(0, 3, 3)
+    code, value = tools_and_formation_into(
+        J_world, t1, R1, t2, R2, offsets, no_rotations, support, convention,
+        points, J_linear, no_rotations, state, grad, h, J,
+    )  # fmt: skip
+    if code != 0:
+        return FORMATION_SINGULAR, code, value
+    if not (all_finite(h) and all_finite(J.ravel())):
+        return FORMATION_NOT_FINITE, 0, 0.0
+    return FORMATION_OK, 0, 0.0
+
+
+def tool_formation(
+    tools: ToolKinematics, q: FloatArray, convention: int, work: FloatArray, h: FloatArray, J: FloatArray
+) -> tuple[int, int, float]:
+    """``pinocchio.computeJointJacobians`` at the float64 (nq,) q, then, in one compiled pass, the
+    check of q, the tools' points and Jacobians and the formation h (6,), J (6, nv) of angle
+    convention ``convention`` (a code of :func:`dualmm.tasks._formation_kernels.convention_code`)
+    into ``h``, ``J`` (``work``: (21 + 6 nv,) workspace): the (outcome, code, value) of
+    :func:`_formation_kinematics`. The same
+    arithmetic as a :class:`~dualmm.configuration.Configuration` read by
+    :meth:`dualmm.tasks.FormationTask.compute`, without the Configuration."""
+    pin.computeJointJacobians(tools.model, tools.data, q)
+    return _formation_kinematics(
+        q,
+        tools.unit_pairs,
+        tools.J_world,
+        tools.parent_placements[0][0],
+        tools.parent_placements[0][1],
+        tools.parent_placements[1][0],
+        tools.parent_placements[1][1],
+        tools.constants,
+        convention,
+        work,
+        h,
+        J,
+    )

@@ -43,6 +43,7 @@ from pinocchio.visualize import MeshcatVisualizer
 from .._checks import as_array, positive_finite, positive_int
 from ..atomic import write_text
 from ..collision_run import recorded_scene
+from ..configuration import tool_positions
 from ..errors import InvalidArrayError, InvalidParameterError
 from ..robot import Robot
 from ..scene import Scene
@@ -159,7 +160,7 @@ class Visualizer:
         self._live = False
         q_home = robot.home
         self.show(q_home)
-        self.frame_camera(np.vstack(robot.tool_positions(q_home)), margin=1.0)
+        self.frame_camera(np.vstack(tool_positions(robot, q_home)), margin=1.0)
 
     # -- lifetime -------------------------------------------------------------------------------
 
@@ -229,7 +230,7 @@ class Visualizer:
             self._result = None
             self._live = True
         self.show(q, hd_point)
-        p1, p2 = self.robot.tool_positions(q)
+        p1, p2 = tool_positions(self.robot, q)
         for name, point in zip(TRACED, (0.5 * (p1 + p2), p1, p2)):
             self.paths[name].append(point)
         if hd_point is not None:
@@ -257,7 +258,7 @@ class Visualizer:
         hd = as_array("result.hd", result.hd, (steps, 6))
         h = as_array("result.h", result.h, (steps, 6))
         path_rows = _even_indices(steps, self.max_path_points)
-        tools = np.array([np.vstack(self.robot.tool_positions(q[k])) for k in path_rows])  # (n, 2, 3)
+        tools = np.array([np.vstack(tool_positions(self.robot, q[k])) for k in path_rows])  # (n, 2, 3)
         points = {
             "desired": hd[path_rows, :3],
             "actual": h[path_rows, :3],
@@ -431,7 +432,7 @@ class Visualizer:
         pin.updateGeometryPlacements(model, data, self.robot.visual_model, self._robot.visual_data)
         for node, placement in zip(self._robot_nodes, self._robot.visual_data.oMg):
             scene[node].set_transform(placement.homogeneous)
-        p1, p2 = self.robot.tool_positions(q)
+        p1, p2 = tool_positions(self.robot, q)
         rotation, length = _segment_frame(p1, p2)
         midpoint = 0.5 * (p1 + p2)
         carried = pin.SE3(rotation, midpoint).homogeneous if object_pose is None else object_pose
