@@ -7,8 +7,8 @@ solution (:meth:`dualmm.solvers.Solver.minimum_norm_weights`), a correction at t
 q⁺ = q ⊕ T0 v is, after ``pinocchio.computeJointJacobians(q⁺)``, one compiled call:
 
 1. the check of q⁺, the tools' points and translational frame Jacobians from ``data.J`` and
-   h(q⁺), J(q⁺) (Eq. (4), (6)) with their finiteness (:func:`dualmm.tasks._formation_kernels._formation_kinematics`:
-   what ``Configuration`` and ``FormationTask.compute`` compute),
+   h(q⁺), J(q⁺) (Eq. (4), (6)) with their finiteness
+   (:func:`dualmm.tasks._formation_kernels._formation_kinematics`: what ``Configuration`` and ``FormationTask.compute`` compute),
 2. r/T0 = (wrap(hd(k+1) − h(q⁺)) − W e(k))/T0 (the controller's law kernel), ‖r‖ and the stop test,
 3. δ = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹ r/T0 by the certified Cholesky solve
    (:func:`dualmm.solvers._kernels.certified_minimum_norm`), ‖J δ − r/T0‖·T0, v ← v + δ,

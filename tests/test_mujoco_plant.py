@@ -12,8 +12,8 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
-from dualmm.bundled_robots import YOUBOT5_URDF
-from dualmm.configuration import tool_jacobians, tool_positions
+from dualmm.bundled_robots import YOUBOT5_URDF  # noqa: E402
+from dualmm.configuration import tool_jacobians, tool_positions  # noqa: E402
 from dualmm.controller import NumericalMethodsController  # noqa: E402
 from dualmm.errors import InvalidParameterError, MissingDependencyError, SimulationError  # noqa: E402
 from dualmm.example_robots import load_example_robot  # noqa: E402
