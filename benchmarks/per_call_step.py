@@ -21,10 +21,10 @@ import numpy as np
 from control_step import closed_loop, desired_formation
 from jacobians import bare_pinocchio_calls
 
-from dualmm.controller import NumericalMethodsController
-from dualmm.formation import Formation
-from dualmm.robot_loading import load_robot
-from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.loop.simulation import DEFAULT_GAINS, DEFAULT_PERIOD
+from dualmm.robots.loading import load_robot
+from dualmm.tasks.formation import Formation
 
 STEPS, CHUNK = 600, 50
 

@@ -5,20 +5,18 @@ youBot platform with two 4-DOF arms (11 DOF) carrying an object, whose point of 
 midpoint of the tools) and shape (distance and two angles) track a trajectory under the
 discrete-time law v = J⁺ (hd(k+1) − W (hd(k) − h(k)) − h(k)) / T0.
 
-Layers (DESIGN.md §5): robot → configuration → tasks (the formation), limits → controller and
-solvers → plants → simulation → results, plots, viewer, CLI, sweeps.
+Layers (docs/DESIGN.md §5), bottom to top: errors, core, model, scene, kinematics, tasks | limits |
+solvers, plants, robots | trajectories, control, results, loop, analysis, plots | viewer | sweep, cli.
+
+The public names below are imported on first use (PEP 562): ``import dualmm`` loads no numpy,
+numba or Pinocchio, so the command line answers at once.
 """
 
 from __future__ import annotations
 
-from . import _numba_cache  # noqa: F401  first: sets numba's cache folder before any kernel loads
-from .analytic import AnalyticModel
-from .angles import wrap_angle
-from .bundled_robots import DEFAULT_URDF
-from .carried_object import CarriedObject
-from .collision_report import collision_report
-from .configuration import Configuration
-from .controller import Controller, NumericalMethodsController
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from .errors import (
     ClusterError,
     DualmmError,
@@ -37,64 +35,146 @@ from .errors import (
     URDFError,
     ViewerServerError,
 )
-from .example_robots import load_example_robot
-from .formation import Formation, formation_coordinates, formation_gradients, formation_task, task_difference
-from .limits import (
-    CollisionAvoidanceLimit,
-    JointPositionLimit,
-    JointVelocityLimit,
-    Limit,
-    PlatformVelocityLimit,
-    VelocityBounds,
-    WheelSpeedLimit,
-    default_limits,
-)
-from .mecanum import YOUBOT_BASE, MecanumBase, wheel_speeds
-from .plants import IdealPlant, Plant
-from .result import Result
-from .robot import Robot
-from .robot_loading import load_robot
-from .scene import Obstacle, Scene, load_scene
-from .simulation import simulate
-from .solvers import (
-    SOLVERS,
-    STATUSES,
-    DampedSolver,
-    MinNormSolver,
-    QPSolver,
-    Solver,
-    VelocityProblem,
-    VelocitySolution,
-    WeightedSolver,
-    make_solver,
-)
-from .tasks import FORMATION_LABELS, FormationTask, Task, TaskStack
-from .trajectories import (
-    FunctionTrajectory,
-    SampledTrajectory,
-    Trajectory,
-    circle,
-    from_csv,
-    lemniscate,
-    line,
-    load_trajectory,
-    paper,
-    to_csv,
-)
+
+if TYPE_CHECKING:
+    from .analysis.analytic import AnalyticModel
+    from .control.controller import Controller, NumericalMethodsController
+    from .core.angles import wrap_angle
+    from .kinematics.configuration import Configuration
+    from .limits import (
+        CollisionAvoidanceLimit,
+        JointPositionLimit,
+        JointVelocityLimit,
+        Limit,
+        PlatformVelocityLimit,
+        VelocityBounds,
+        WheelSpeedLimit,
+        default_limits,
+    )
+    from .loop.simulation import simulate
+    from .model.mecanum import YOUBOT_BASE, MecanumBase, wheel_speeds
+    from .model.robot import Robot
+    from .plants import IdealPlant, Plant
+    from .results.collision_report import collision_report
+    from .results.result import Result
+    from .robots.bundled import DEFAULT_URDF
+    from .robots.examples import load_example_robot
+    from .robots.loading import load_robot
+    from .scene.carried_object import CarriedObject
+    from .scene.obstacles import Obstacle, Scene, load_scene
+    from .solvers import (
+        SOLVERS,
+        STATUSES,
+        DampedSolver,
+        MinNormSolver,
+        QPSolver,
+        Solver,
+        VelocityProblem,
+        VelocitySolution,
+        WeightedSolver,
+        make_solver,
+    )
+    from .tasks import FORMATION_LABELS, FormationTask, Task, TaskStack
+    from .tasks.formation import (
+        Formation,
+        formation_coordinates,
+        formation_gradients,
+        formation_task,
+        task_difference,
+    )
+    from .trajectories import (
+        FunctionTrajectory,
+        SampledTrajectory,
+        Trajectory,
+        circle,
+        from_csv,
+        lemniscate,
+        line,
+        load_trajectory,
+        paper,
+        to_csv,
+    )
 
 __version__ = "0.1.0"
 
-TASK_LABELS = FORMATION_LABELS
-"""The formation task's row names (kept for compatibility: ``FormationTask(robot).labels``)."""
+_LAZY: dict[str, tuple[str, str]] = {
+    "AnalyticModel": ("dualmm.analysis.analytic", "AnalyticModel"),
+    "CarriedObject": ("dualmm.scene.carried_object", "CarriedObject"),
+    "CollisionAvoidanceLimit": ("dualmm.limits", "CollisionAvoidanceLimit"),
+    "Configuration": ("dualmm.kinematics.configuration", "Configuration"),
+    "Controller": ("dualmm.control.controller", "Controller"),
+    "DEFAULT_URDF": ("dualmm.robots.bundled", "DEFAULT_URDF"),
+    "DampedSolver": ("dualmm.solvers", "DampedSolver"),
+    "FORMATION_LABELS": ("dualmm.tasks", "FORMATION_LABELS"),
+    "Formation": ("dualmm.tasks.formation", "Formation"),
+    "FormationTask": ("dualmm.tasks", "FormationTask"),
+    "FunctionTrajectory": ("dualmm.trajectories", "FunctionTrajectory"),
+    "IdealPlant": ("dualmm.plants", "IdealPlant"),
+    "JointPositionLimit": ("dualmm.limits", "JointPositionLimit"),
+    "JointVelocityLimit": ("dualmm.limits", "JointVelocityLimit"),
+    "Limit": ("dualmm.limits", "Limit"),
+    "MecanumBase": ("dualmm.model.mecanum", "MecanumBase"),
+    "MinNormSolver": ("dualmm.solvers", "MinNormSolver"),
+    "NumericalMethodsController": ("dualmm.control.controller", "NumericalMethodsController"),
+    "Obstacle": ("dualmm.scene.obstacles", "Obstacle"),
+    "Plant": ("dualmm.plants", "Plant"),
+    "PlatformVelocityLimit": ("dualmm.limits", "PlatformVelocityLimit"),
+    "QPSolver": ("dualmm.solvers", "QPSolver"),
+    "Result": ("dualmm.results.result", "Result"),
+    "Robot": ("dualmm.model.robot", "Robot"),
+    "SOLVERS": ("dualmm.solvers", "SOLVERS"),
+    "STATUSES": ("dualmm.solvers", "STATUSES"),
+    "SampledTrajectory": ("dualmm.trajectories", "SampledTrajectory"),
+    "Scene": ("dualmm.scene.obstacles", "Scene"),
+    "Solver": ("dualmm.solvers", "Solver"),
+    "Task": ("dualmm.tasks", "Task"),
+    "TaskStack": ("dualmm.tasks", "TaskStack"),
+    "Trajectory": ("dualmm.trajectories", "Trajectory"),
+    "VelocityBounds": ("dualmm.limits", "VelocityBounds"),
+    "VelocityProblem": ("dualmm.solvers", "VelocityProblem"),
+    "VelocitySolution": ("dualmm.solvers", "VelocitySolution"),
+    "WeightedSolver": ("dualmm.solvers", "WeightedSolver"),
+    "WheelSpeedLimit": ("dualmm.limits", "WheelSpeedLimit"),
+    "YOUBOT_BASE": ("dualmm.model.mecanum", "YOUBOT_BASE"),
+    "circle": ("dualmm.trajectories", "circle"),
+    "collision_report": ("dualmm.results.collision_report", "collision_report"),
+    "default_limits": ("dualmm.limits", "default_limits"),
+    "formation_coordinates": ("dualmm.tasks.formation", "formation_coordinates"),
+    "formation_gradients": ("dualmm.tasks.formation", "formation_gradients"),
+    "formation_task": ("dualmm.tasks.formation", "formation_task"),
+    "from_csv": ("dualmm.trajectories", "from_csv"),
+    "lemniscate": ("dualmm.trajectories", "lemniscate"),
+    "line": ("dualmm.trajectories", "line"),
+    "load_example_robot": ("dualmm.robots.examples", "load_example_robot"),
+    "load_robot": ("dualmm.robots.loading", "load_robot"),
+    "load_scene": ("dualmm.scene.obstacles", "load_scene"),
+    "load_trajectory": ("dualmm.trajectories", "load_trajectory"),
+    "make_solver": ("dualmm.solvers", "make_solver"),
+    "paper": ("dualmm.trajectories", "paper"),
+    "simulate": ("dualmm.loop.simulation", "simulate"),
+    "task_difference": ("dualmm.tasks.formation", "task_difference"),
+    "to_csv": ("dualmm.trajectories", "to_csv"),
+    "wheel_speeds": ("dualmm.model.mecanum", "wheel_speeds"),
+    "wrap_angle": ("dualmm.core.angles", "wrap_angle"),
+    "TASK_LABELS": ("dualmm.tasks", "FORMATION_LABELS"),
+    "Visualizer": ("dualmm.viewer", "Visualizer"),
+}
+"""Public name → (module, attribute), imported on first access by :func:`__getattr__`."""
 
 
-def __getattr__(name: str) -> object:
-    """``dualmm.Visualizer``, imported on first use (meshcat is not loaded by ``import dualmm``)."""
-    if name == "Visualizer":
-        from .viewer import Visualizer
+def __getattr__(name: str) -> Any:
+    """A public name of :data:`_LAZY`, imported on first use and cached in the module."""
+    try:
+        module, attribute = _LAZY[name]
+    except KeyError:
+        raise AttributeError(f"module 'dualmm' has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(module), attribute)
+    globals()[name] = value
+    return value
 
-        return Visualizer
-    raise AttributeError(f"module 'dualmm' has no attribute {name!r}")
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_LAZY])
 
 
 __all__ = [

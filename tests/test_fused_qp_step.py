@@ -1,4 +1,4 @@
-"""The compiled qp step (dualmm/_fused_qp_step.py) is the loop of seams: the same Result, bit for bit.
+"""The compiled qp step (dualmm/loop/_fused_qp_step.py) is the loop of seams: the same Result, bit for bit.
 
 Every run here is made twice, by the compiled step and by the loop of seams (the same controller
 with a ``step`` override that changes nothing, which the dispatch must leave to the seams), and the
@@ -14,12 +14,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from dualmm import _fused_qp_step as fused_qp
-from dualmm import simulation
-from dualmm.actuators import Actuators
-from dualmm.controller import NumericalMethodsController
-from dualmm.example_robots import load_example_robot
-from dualmm.formation import Formation
+from dualmm.control.controller import NumericalMethodsController
 from dualmm.limits import (
     JointAccelerationLimit,
     JointVelocityLimit,
@@ -27,12 +22,17 @@ from dualmm.limits import (
     WheelAccelerationLimit,
     default_limits,
 )
+from dualmm.loop import _fused_qp_step as fused_qp
+from dualmm.loop import steps
+from dualmm.loop.simulation import simulate
+from dualmm.model.actuators import Actuators
 from dualmm.plants import ActuatedPlant, IdealPlant
-from dualmm.result import Result
-from dualmm.robot_loading import load_robot
-from dualmm.simulation import simulate
+from dualmm.results.result import Result
+from dualmm.robots.examples import load_example_robot
+from dualmm.robots.loading import load_robot
 from dualmm.solvers import QPSolver
 from dualmm.tasks import FormationTask, TaskStack
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import SampledTrajectory, circle, line, paper
 
 pytestmark = pytest.mark.skipif(not fused_qp.available(), reason="daqp's C entry point is not available")
@@ -69,7 +69,7 @@ def _both(
     default limits, checked equal."""
     solver = solver or (lambda: "qp")
     calls = {"count": 0}
-    seam_step = simulation._SeamSteps.__call__
+    seam_step = steps.SeamSteps.__call__
 
     def counted(self, k):
         calls["count"] += 1
@@ -80,10 +80,10 @@ def _both(
         controller = controller_class(0.05, 0.9, solver=solver())
         limits = default_limits(robot)
         task = FormationTask(robot, angles)
-        assert (simulation._fused_qp_options(robot, task, controller, IdealPlant(), limits) is not None) == (
+        assert (steps.fused_qp_options(robot, task, controller, IdealPlant(), limits) is not None) == (
             controller_class is NumericalMethodsController
         )
-        simulation._SeamSteps.__call__ = counted
+        steps.SeamSteps.__call__ = counted
         try:
             results.append(
                 simulate(
@@ -99,7 +99,7 @@ def _both(
                 )
             )
         finally:
-            simulation._SeamSteps.__call__ = seam_step
+            steps.SeamSteps.__call__ = seam_step
         states.append(_limit_states(limits))
         if controller_class is NumericalMethodsController:
             compiled_seam_calls = calls["count"]
@@ -207,7 +207,7 @@ def test_an_interrupted_run_keeps_what_the_seams_keep(robot, h0):
 
 
 def test_only_the_paper_loop_with_the_default_limits_and_the_qp_algorithm_is_compiled(robot, h0):
-    options = simulation._fused_qp_options
+    options = steps.fused_qp_options
     task, plant = FormationTask(robot), IdealPlant()
     qp = NumericalMethodsController(0.05, 0.9, solver="qp")
     assert options(robot, task, qp, plant, default_limits(robot)) is not None
@@ -250,9 +250,7 @@ def test_perturbed_runs_and_an_unavailable_daqp_take_the_seams(robot, h0, monkey
     np.testing.assert_array_equal(noisy.q, reference.q)
     monkeypatch.setattr(fused_qp, "available", lambda: False)
     assert (
-        simulation._fused_qp_options(
-            robot, FormationTask(robot), controller, IdealPlant(), default_limits(robot)
-        )
+        steps.fused_qp_options(robot, FormationTask(robot), controller, IdealPlant(), default_limits(robot))
         is None
     )
 

@@ -21,13 +21,13 @@ from dualmm import (
     URDFError,
     load_robot,
 )
-from dualmm.bundled_robots import YOUBOT_HOME
-from dualmm.configuration import tool_positions
-from dualmm.example_robots import load_example_robot
-from dualmm.home import task_sigma_min, well_conditioned_home
-from dualmm.robot_loading import load_robot_from_spec
-from dualmm.robot_spec import RobotSpec, ToolFrame
-from dualmm.urdf import MAX_URDF_LINKS, MissingMeshError
+from dualmm.kinematics.configuration import tool_positions
+from dualmm.model.robot_spec import RobotSpec, ToolFrame
+from dualmm.model.urdf import MAX_URDF_LINKS, MissingMeshError
+from dualmm.robots.bundled import YOUBOT_HOME
+from dualmm.robots.examples import load_example_robot
+from dualmm.robots.home import task_sigma_min, well_conditioned_home
+from dualmm.robots.loading import load_robot_from_spec
 
 REAL = Path(__file__).parent / "data" / "youbot_description" / "robots" / "youbot_dual_arm.urdf"
 REAL_LOCKS = {
@@ -177,7 +177,7 @@ def test_package_dirs_may_name_the_package_folder_itself():
 
 
 def combined_default_limits(robot, q, period):
-    from dualmm.configuration import Configuration
+    from dualmm.kinematics.configuration import Configuration
     from dualmm.limits import VelocityBounds, default_limits
 
     configuration = Configuration(robot, q)

@@ -14,19 +14,19 @@ import pinocchio as pin
 import pytest
 
 import dualmm
-from dualmm.bundled_robots import YOUBOT5_URDF
 from dualmm.cli import main
-from dualmm.configuration import Configuration, tool_positions
-from dualmm.controller import NumericalMethodsController
+from dualmm.control.controller import NumericalMethodsController
 from dualmm.errors import SingularTaskError
-from dualmm.formation import Formation
-from dualmm.plant_comparison import plant_comparison
+from dualmm.kinematics.configuration import Configuration, tool_positions
+from dualmm.loop.simulation import simulate
 from dualmm.plants import IdealPlant, internal_peaks
 from dualmm.plots import plot_actuator_torques, plot_internal_wrench, plot_plant_comparison
-from dualmm.result import Result
-from dualmm.robot_loading import load_robot
-from dualmm.simulation import simulate
+from dualmm.results.plant_comparison import plant_comparison
+from dualmm.results.result import Result
+from dualmm.robots.bundled import YOUBOT5_URDF
+from dualmm.robots.loading import load_robot
 from dualmm.tasks import FormationTask, named_task
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import load_trajectory
 
 ROOT = Path(dualmm.__file__).resolve().parent.parent

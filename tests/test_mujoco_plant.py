@@ -12,15 +12,15 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
-from dualmm.bundled_robots import YOUBOT5_URDF  # noqa: E402
-from dualmm.configuration import tool_jacobians, tool_positions  # noqa: E402
-from dualmm.controller import NumericalMethodsController  # noqa: E402
+from dualmm.control.controller import NumericalMethodsController  # noqa: E402
 from dualmm.errors import InvalidParameterError, MissingDependencyError, SimulationError  # noqa: E402
-from dualmm.example_robots import load_example_robot  # noqa: E402
-from dualmm.formation import Formation  # noqa: E402
+from dualmm.kinematics.configuration import tool_jacobians, tool_positions  # noqa: E402
 from dualmm.plants import MujocoPlant, Plant  # noqa: E402
 from dualmm.plants.mujoco_model import GRAVITY, build_mujoco_model  # noqa: E402
-from dualmm.robot_loading import load_robot  # noqa: E402
+from dualmm.robots.bundled import YOUBOT5_URDF  # noqa: E402
+from dualmm.robots.examples import load_example_robot  # noqa: E402
+from dualmm.robots.loading import load_robot  # noqa: E402
+from dualmm.tasks.formation import Formation  # noqa: E402
 
 PERIOD = 0.05  # the paper's T0 [s]
 ROBOTS = {

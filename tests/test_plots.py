@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from dualmm.configuration import tool_positions
-from dualmm.controller import NumericalMethodsController
-from dualmm.formation import Formation
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.kinematics.configuration import tool_positions
+from dualmm.loop.simulation import simulate
 from dualmm.plots import (
     FIGURES,
     plot_arm_speeds,
@@ -23,7 +23,7 @@ from dualmm.plots import (
     plot_wheel_speeds,
     save_figures,
 )
-from dualmm.simulation import simulate
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import paper
 
 

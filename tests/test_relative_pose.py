@@ -1,5 +1,5 @@
 """The tools' relative pose T1⁻¹T2 recorded inside the loop: the compiled kernel against Pinocchio's
-SE3ToXYZQUAT, and every loop's record against :func:`dualmm.grasp.relative_pose_series` of its q."""
+SE3ToXYZQUAT, and every loop's record against :func:`dualmm.results.grasp.relative_pose_series` of its q."""
 
 from __future__ import annotations
 
@@ -7,18 +7,18 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from dualmm import simulation
-from dualmm._relative_pose import relative_pose, rotation_quaternion
-from dualmm.bundled_robots import YOUBOT5_URDF
-from dualmm.controller import NumericalMethodsController
-from dualmm.example_robots import load_example_robot
-from dualmm.formation import Formation
-from dualmm.grasp import TOOL_RELATIVE_POSE, relative_pose_series
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.kinematics.relative_pose import relative_pose, rotation_quaternion
+from dualmm.loop import steps
+from dualmm.loop.simulation import simulate
 from dualmm.plants import IdealPlant
-from dualmm.robot_loading import load_robot
-from dualmm.simulation import simulate
+from dualmm.results.grasp import TOOL_RELATIVE_POSE, relative_pose_series
+from dualmm.robots.bundled import YOUBOT5_URDF
+from dualmm.robots.examples import load_example_robot
+from dualmm.robots.loading import load_robot
 from dualmm.solvers import MinNormSolver
 from dualmm.tasks import FormationTask, TaskStack
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import line, paper
 
 
@@ -74,7 +74,7 @@ def test_the_recorded_relative_pose_is_that_of_the_recorded_configurations(robot
     solver = "min_norm" if loop == "compiled" else "damped"
     controller = NumericalMethodsController(0.05, 0.9, solver=solver)
     task = FormationTask(robot)
-    assert (simulation._fused_options(task, controller, IdealPlant()) is not None) == (loop == "compiled")
+    assert (steps.fused_options(task, controller, IdealPlant()) is not None) == (loop == "compiled")
     result = simulate(robot, controller, paper(Formation(robot).coordinates(robot.home)), plant=IdealPlant())
     assert result.status == "completed" and len(result.t) == 601
     pose = result.extras[TOOL_RELATIVE_POSE]

@@ -21,12 +21,12 @@ from example_tasks import HeadingTask, ToolPositionTask
 
 import dualmm.tasks
 from dualmm.analysis import LiteralCentroidTask, finite_difference_jacobian
-from dualmm.bundled_robots import YOUBOT5_URDF
-from dualmm.configuration import Configuration
 from dualmm.errors import SingularTaskError
-from dualmm.example_robots import load_example_robot
-from dualmm.robot import Robot
-from dualmm.robot_loading import load_robot
+from dualmm.kinematics.configuration import Configuration
+from dualmm.model.robot import Robot
+from dualmm.robots.bundled import YOUBOT5_URDF
+from dualmm.robots.examples import load_example_robot
+from dualmm.robots.loading import load_robot
 from dualmm.tasks import FormationTask, Task, TaskStack
 
 TOLERANCE = 1e-6

@@ -24,10 +24,10 @@ from browser import (
     screenshot,
 )
 
-from dualmm.configuration import tool_positions
 from dualmm.errors import InvalidArrayError, InvalidParameterError
-from dualmm.formation import formation_coordinates
-from dualmm.result import Result
+from dualmm.kinematics.configuration import tool_positions
+from dualmm.results.result import Result
+from dualmm.tasks.formation import formation_coordinates
 from dualmm.viewer.server import LoopbackServer
 from dualmm.viewer.trace import TracedPath
 from dualmm.viewer.visualizer import COLORS, ROBOT, Visualizer, _segment_frame

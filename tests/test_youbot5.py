@@ -10,12 +10,12 @@ import pytest
 from example_tasks import ToolPositionTask
 
 from dualmm.analysis import finite_difference_jacobian
-from dualmm.bundled_robots import YOUBOT5_HOME, YOUBOT5_URDF
 from dualmm.cli import build_parser, robot_from_args
-from dualmm.configuration import Configuration, tool_jacobians, tool_positions
-from dualmm.formation import Formation
-from dualmm.robot_loading import load_robot
+from dualmm.kinematics.configuration import Configuration, tool_jacobians, tool_positions
+from dualmm.robots.bundled import YOUBOT5_HOME, YOUBOT5_URDF
+from dualmm.robots.loading import load_robot
 from dualmm.tasks import FormationTask
+from dualmm.tasks.formation import Formation
 
 DEG = math.pi / 180
 

@@ -12,7 +12,7 @@
 
 from __future__ import annotations
 
-from ..lie import INTEGRATORS, Integrator, check_integrator, integrate
+from ..core.lie import INTEGRATORS, Integrator, check_integrator, integrate
 from .actuated import ActuatedPlant
 from .ideal import IdealPlant
 from .internal_peaks import internal_peaks

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from ..lie import check_integrator, integrate
+from ..core.lie import check_integrator, integrate
 from .plant import Plant
 
 __all__ = ["IdealPlant"]

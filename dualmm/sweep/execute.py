@@ -15,6 +15,7 @@ cancels the pending futures and closes the cluster; the finished batches are kep
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import logging
 import os
@@ -282,6 +283,5 @@ def _check_workers(client: Any) -> list[str]:
 
 def _dualmm_location() -> str:
     """Runs on each worker: the path of the dualmm it imports (for the error message)."""
-    import dualmm
-
-    return str(dualmm.__file__)
+    spec = importlib.util.find_spec("dualmm")
+    return str(None if spec is None else spec.origin)

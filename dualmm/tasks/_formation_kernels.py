@@ -21,10 +21,10 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from .._compile import all_finite, compiled
-from .._tool_kinematics import ToolKinematics, tool_point_jacobian_into, tool_rotation_into
+from ..core.compile import all_finite, compiled
+from ..core.lie import UNIT_COMPLEX_TOLERANCE, configuration_error
 from ..errors import SingularFormationError
-from ..lie import UNIT_COMPLEX_TOLERANCE, configuration_error
+from ..kinematics.tool_kinematics import ToolKinematics, tool_point_jacobian_into, tool_rotation_into
 
 __all__ = [
     "ANGLE_CONVENTIONS",
@@ -376,7 +376,7 @@ def _formation_kinematics(
     """The check of q, the tools' points and translational Jacobians (as :func:`_configuration_kinematics`)
     and the formation h (6,), J (6, nv) of :func:`dualmm.tasks._formation_kernels.task_into` into
     ``h``, ``J``: (outcome, code, value) — FORMATION_OK; FORMATION_BAD_CONFIGURATION with the code and
-    index of :func:`dualmm.lie.configuration_error`; FORMATION_SINGULAR with the formation's
+    index of :func:`dualmm.core.lie.configuration_error`; FORMATION_SINGULAR with the formation's
     (code, value) of ``verdict``; FORMATION_NOT_FINITE (h or J overflowed float64)."""
     code, index = configuration_error(q, unit_pairs, UNIT_COMPLEX_TOLERANCE)
     if code != 0:
@@ -407,7 +407,7 @@ def tool_formation(
     convention ``convention`` (a code of :func:`dualmm.tasks._formation_kernels.convention_code`)
     into ``h``, ``J`` (``work``: (21 + 6 nv,) workspace): the (outcome, code, value) of
     :func:`_formation_kinematics`. The same
-    arithmetic as a :class:`~dualmm.configuration.Configuration` read by
+    arithmetic as a :class:`~dualmm.kinematics.configuration.Configuration` read by
     :meth:`dualmm.tasks.FormationTask.compute`, without the Configuration."""
     pin.computeJointJacobians(tools.model, tools.data, q)
     return _formation_kinematics(

@@ -1,0 +1,63 @@
+"""How dualmm compiles its small numerical kernels (numba), and the one kernel every check uses.
+
+numpy's per-call overhead dominates on arrays of a few entries (docs/DESIGN.md §8), so the loop's
+small formulas are compiled, each beside its concept (the formation kernels with the formation
+task, the solver kernels with the solvers, the bound kernels with the limits). A compiled kernel
+takes positional arrays, output buffers included; callers use the typed, keyword-only wrapper next
+to it, which allocates the outputs and turns codes into exceptions.
+
+Compiled code is cached on disk (numba's ``cache=True``): in ``NUMBA_CACHE_DIR`` when set, else
+next to the module (``__pycache__``), else, where the package directory is read-only, in the
+user's cache directory (``~/.cache/numba``); with no writable directory at all the kernels are
+compiled once per process.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
+
+import numba
+import numpy as np
+import numpy.typing as npt
+
+from . import numba_cache  # noqa: F401  sets numba's cache folder before any kernel is decorated
+
+__all__ = ["all_finite", "all_finite_pair", "compiled"]
+
+Function = TypeVar("Function", bound=Callable[..., Any])
+
+
+def compiled(function: Function) -> Function:
+    """``function`` compiled by numba in nopython mode on its first call (its signature kept for
+    mypy), cached on disk when some cache directory is writable (else compiled once per process);
+    division by zero gives inf/NaN as in numpy rather than raising. Called from another kernel it
+    is inlined there (numba's ``inline``, :func:`_inlined`): a compiled call passes every array as a
+    reference-counted view, which costs more than the small formulas these kernels compute."""
+    try:
+        kernel = numba.njit(cache=True, error_model="numpy", nogil=True, inline=_inlined)(function)
+    except RuntimeError:  # numba found no writable cache directory
+        kernel = numba.njit(error_model="numpy", nogil=True, inline=_inlined)(function)
+    return cast("Function", kernel)
+
+
+def _inlined(call: Any, caller: Any, callee: Any) -> bool:
+    """numba's inlining decision for a call of a kernel from another kernel: every call but one
+    that unpacks ``*args`` (which numba's inliner does not take)."""
+    return call.vararg is None
+
+
+@compiled
+def all_finite(flat: npt.NDArray[np.float64]) -> bool:
+    """Whether every entry of the 1-D array ``flat`` is finite (no NaN, no ±inf)."""
+    for value in flat:
+        if not math.isfinite(value):
+            return False
+    return True
+
+
+@compiled
+def all_finite_pair(first: npt.NDArray[np.float64], second: npt.NDArray[np.float64]) -> bool:
+    """Whether every entry of both 1-D arrays is finite: one compiled pass over two arrays."""
+    return all_finite(first) and all_finite(second)

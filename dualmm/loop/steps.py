@@ -1,0 +1,307 @@
+"""The steps of a run: the loop of seams, and the compiled paper and qp loops where they apply.
+
+:func:`dualmm.loop.simulation.simulate` picks one per run: :class:`FusedSteps` (the paper's loop —
+the formation task, a solver with a minimum-norm right inverse, the ideal or actuated plant, no
+perturbation — in one compiled call a step), the compiled qp loop (:func:`fused_qp_steps`, the
+default limits on the ideal plant) or :class:`SeamSteps` (configuration → task → limits →
+controller.step → plant.step, every other run). Each records row k of the run's series.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Protocol, cast
+
+import numpy as np
+import numpy.typing as npt
+
+from ..control.controller import (
+    Controller,
+    NumericalMethodsController,
+)
+from ..core.compile import all_finite
+from ..kinematics.configuration import Configuration
+from ..kinematics.relative_pose import relative_pose_into
+from ..limits import Limit, VelocityBounds
+from ..limits.compiled_limits import CompiledLimits
+from ..model.robot import Robot
+from ..plants import ActuatedPlant, IdealPlant, Integrator, Plant, integrate
+from ..solvers.base import singular_task_error
+from ..solvers.qp import QPSettings
+from ..tasks import FormationTask, Task
+from ..tasks._formation_kernels import raise_if_singular
+from . import _fused_qp_step as fused_qp
+from . import _fused_step as fused
+from ._fused_qp_step import FusedQPStep, FusedQPSteps
+from ._fused_step import FusedStep, Series
+
+__all__ = [
+    "FusedSteps",
+    "NonFinite",
+    "SeamSteps",
+    "Steps",
+    "fused_options",
+    "fused_qp_options",
+    "fused_qp_steps",
+]
+
+
+class NonFinite(Exception):
+    """Internal: the loop produced a non-finite value."""
+
+
+class Steps(Protocol):
+    """One period of a run: records row k of Q, V, H, P (the tools' relative pose), statuses and
+    the next state Q[k + 1].
+
+    ``rows`` is the number of recorded rows (k + 1 once the state of step k is recorded).
+    """
+
+    rows: int
+
+    def __call__(self, k: int) -> None:
+        """Step k. Raises DualmmError or NonFinite when the step fails."""
+
+    def close(self) -> None:
+        """After the last step: complete the records."""
+
+
+class SeamSteps:
+    """The loop of seams: configuration → task → limits (when used) → controller.step → plant.step."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        task: Task,
+        controller: Controller,
+        limits: list[Limit],
+        plant: Plant,
+        Q: npt.NDArray[np.float64],
+        V: npt.NDArray[np.float64],
+        H: npt.NDArray[np.float64],
+        hd: npt.NDArray[np.float64],
+        P: npt.NDArray[np.float64],
+        statuses: npt.NDArray[np.str_],
+        period: float,
+        integrator: Integrator,
+        noise_std: npt.NDArray[np.float64] | None,
+        seed: int,
+        delay_steps: int,
+        stuck_index: int | None,
+    ) -> None:
+        self.robot, self.task, self.controller, self.limits, self.plant = (
+            robot,
+            task,
+            controller,
+            limits,
+            plant,
+        )
+        self.Q, self.V, self.H, self.hd, self.P, self.statuses = Q, V, H, hd, P, statuses
+        self.period, self.integrator = period, integrator
+        self.noise_std, self.rng, self.delay_steps, self.stuck_index = (
+            noise_std,
+            np.random.default_rng(seed),  # the noise generator
+            delay_steps,
+            stuck_index,
+        )
+        self.uses_limits = bool(controller.uses_limits)
+        self.measured: deque[tuple[Configuration, npt.NDArray[np.float64], npt.NDArray[np.float64]]] = deque(
+            maxlen=delay_steps + 1
+        )
+        self.sent: deque[npt.NDArray[np.float64]] = deque(maxlen=delay_steps)  # commands since measured[0]
+        self.rows = 0
+
+    def close(self) -> None:
+        """Nothing to complete: every step recorded its row."""
+
+    def __call__(self, k: int) -> None:
+        robot, period, Q, V = self.robot, self.period, self.Q, self.V
+        configuration = Configuration(robot, Q[k])  # the finite-state check of the step
+        p_tools, R_tools = configuration.p_tools, configuration.R_tools
+        relative_pose_into(p_tools[0], R_tools[0], p_tools[1], R_tools[1], self.P[k])
+        h_k, J_k = self.task.compute(configuration)
+        self.H[k] = h_k
+        self.rows = k + 1  # the state is recorded; v(k) = 0 unless the command succeeds
+        self.measured.append((configuration, h_k, J_k))
+        configuration_seen, h_seen, J_seen = self.measured[0]
+        if self.noise_std is not None:
+            h_seen = h_seen + self.noise_std * self.rng.standard_normal(self.task.dim)
+        bounds = None
+        if self.uses_limits:
+            at = configuration
+            if self.sent:  # a delay: the limits hold at the state the commands sent since lead to
+                at = _predicted(robot, configuration_seen, self.sent, period, self.integrator)
+            bounds = VelocityBounds.combine([limit.compute(at, period) for limit in self.limits])
+        solution = self.controller.step(
+            configuration_seen, self.task, h_seen, J_seen, self.hd[k], self.hd[k + 1], bounds
+        )
+        v_k = solution.v
+        if self.delay_steps:
+            self.sent.append(v_k)
+        if self.stuck_index is not None:
+            v_k = np.array(v_k, dtype=np.float64)
+            v_k[self.stuck_index] = 0.0
+        if not all_finite(np.asarray(v_k, dtype=np.float64).ravel()):
+            raise NonFinite(f"the command v is not finite: {np.asarray(v_k)!r}")
+        V[k], self.statuses[k] = v_k, solution.status
+        if k + 1 < Q.shape[0]:
+            Q[k + 1], v_applied = self.plant.step(Q[k].copy(), V[k].copy(), period)
+            V[k] = v_applied
+            for limit in self.limits:
+                limit.update(v_applied)
+
+
+def _paper_loop(
+    task: Task, controller: Controller, plant: Plant, plants: tuple[type[Plant], ...] = (IdealPlant,)
+) -> bool:
+    """Whether the run is the paper's loop the compiled steps take: the formation task itself, a
+    NumericalMethodsController whose ``step`` is not overridden, the plant itself one of ``plants``
+    (the ideal plant by default), no refinement."""
+    if type(task) is not FormationTask or type(plant) not in plants:
+        return False
+    if not isinstance(controller, NumericalMethodsController):
+        return False
+    if type(controller).step is not NumericalMethodsController.step:
+        return False
+    return not controller.refinement.iterations  # the refinement predicts through the seams (issue 18)
+
+
+def fused_options(
+    task: Task, controller: Controller, plant: Plant
+) -> tuple[npt.NDArray[np.float64] | None, float] | None:
+    """(M⁻¹ diagonal or None, σ threshold) when the run is the paper's loop (:func:`_paper_loop`),
+    with the ideal or the actuated plant, and a solver that declares a minimum-norm right inverse,
+    which :mod:`dualmm.loop._fused_step` compiles, else None."""
+    if not _paper_loop(task, controller, plant, (IdealPlant, ActuatedPlant)):
+        return None
+    return cast(NumericalMethodsController, controller).solver.minimum_norm_weights()
+
+
+def fused_qp_options(
+    robot: Robot, task: Task, controller: Controller, plant: Plant, limits: list[Limit]
+) -> tuple[QPSettings, CompiledLimits] | None:
+    """(the qp solver's settings, the limits compiled) when the run is the paper's loop
+    (:func:`_paper_loop`) with a solver that declares the qp algorithm and limits that compile
+    (the default limits of a robot of this nv), which :mod:`dualmm.loop._fused_qp_step` compiles where
+    it can call daqp (:func:`dualmm.loop._fused_qp_step.available`), else None."""
+    if not _paper_loop(task, controller, plant) or not fused_qp.available():
+        return None
+    settings = cast(NumericalMethodsController, controller).solver.qp_settings()
+    compiled_limits = CompiledLimits.of(limits)
+    if settings is None or compiled_limits is None or compiled_limits.nv != robot.nv:
+        return None
+    if settings.weights is not None and settings.weights.shape != (robot.nv,):
+        return None  # the seams refuse it
+    return settings, compiled_limits
+
+
+def fused_qp_steps(
+    robot: Robot,
+    task: Task,
+    controller: Controller,
+    plant: Plant,
+    options: tuple[QPSettings, CompiledLimits],
+    Q: npt.NDArray[np.float64],
+    V: npt.NDArray[np.float64],
+    H: npt.NDArray[np.float64],
+    hd: npt.NDArray[np.float64],
+    P: npt.NDArray[np.float64],
+    statuses: npt.NDArray[np.str_],
+    seams: SeamSteps,
+) -> FusedQPSteps:
+    """The compiled qp loop (:mod:`dualmm.loop._fused_qp_step`) of what :func:`fused_qp_options` let
+    through, the seams taking the steps it leaves."""
+    euler = cast(IdealPlant, plant).integrator == "euler"
+    kernel = FusedQPStep(
+        robot,
+        Q,
+        V,
+        H,
+        hd,
+        P,
+        cast(FormationTask, task),
+        cast(NumericalMethodsController, controller),
+        *options,
+        seams.period,
+        euler,
+    )
+    return FusedQPSteps(kernel, seams, statuses)
+
+
+class FusedSteps:
+    """The paper's loop, one compiled call a step (:class:`dualmm.loop._fused_step.FusedStep`); with the
+    actuated plant, the commands it received are handed to it at the end
+    (:meth:`~dualmm.plants.ActuatedPlant.record_commands`)."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        task: Task,
+        controller: Controller,
+        plant: Plant,
+        options: tuple[npt.NDArray[np.float64] | None, float],
+        series: Series,
+        statuses: npt.NDArray[np.str_],
+        period: float,
+    ) -> None:
+        # what fused_options let through: the formation task, Eq. (10)'s controller, the ideal or
+        # the actuated plant (reset: its saturation table read from the robot)
+        task, controller = cast(FormationTask, task), cast(NumericalMethodsController, controller)
+        weights_inverse, threshold = options
+        rates = controller.gains_for(task.dim) / period
+        euler = cast(IdealPlant | ActuatedPlant, plant).integrator == "euler"
+        self.actuated = plant if isinstance(plant, ActuatedPlant) else None
+        self.V_command = np.empty_like(series.V)  # the commands received by the actuated plant
+        self.kernel = FusedStep(
+            robot, series, task.angles, period, rates, weights_inverse, threshold, euler,
+            actuated=None if self.actuated is None else (self.actuated.saturation, self.V_command),
+        )  # fmt: skip
+        self.robot, self.angles, self.solver_name, self.threshold = (
+            robot,
+            task.angles,
+            controller.solver.name,
+            threshold,
+        )
+        self.Q, self.V, self.statuses = series.Q, series.V, statuses
+        self.rows = self.solved = 0
+        self._step = self.kernel.__call__
+
+    def __call__(self, k: int) -> None:
+        code, detail, value = self._step(k)
+        if code:
+            self._fail(k, code, detail, value)
+        self.rows = self.solved = k + 1
+
+    def _fail(self, k: int, code: int, detail: int, value: float) -> None:
+        """Raise the error of a failed step (the state of step k recorded unless it is singular)."""
+        if code == fused.NOT_FINITE_STATE:
+            self.robot.check_configuration(self.Q[k])  # raises, naming the entry
+        if code == fused.SINGULAR_FORMATION:
+            raise_if_singular(detail, value, self.angles)
+        self.rows = k + 1
+        if code == fused.SINGULAR_JACOBIAN:
+            raise singular_task_error(value, self.threshold, self.solver_name)
+        command = self.V[k].copy()
+        self.V[k] = 0.0  # as the loop of seams: a non-finite command is never recorded
+        raise NonFinite(f"the command v is not finite: {command!r}")
+
+    def close(self) -> None:
+        """Every solved step's status is "ok" (the minimum-norm solution); the actuated plant gets
+        the commands of the periods it applied (every solved step but the last row's)."""
+        self.statuses[: self.solved] = "ok"
+        if self.actuated is not None:
+            self.actuated.record_commands(self.V_command[: min(self.solved, self.Q.shape[0] - 1)])
+
+
+def _predicted(
+    robot: Robot,
+    measured: Configuration,
+    commands: deque[npt.NDArray[np.float64]],
+    period: float,
+    integrator: Integrator,
+) -> Configuration:
+    """The configuration reached from a measured one by the commands sent since (one a period)."""
+    q = measured.q
+    for v in commands:
+        q = integrate(robot.model, q, v, period, integrator)
+    return Configuration(robot, q)
