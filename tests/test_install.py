@@ -80,7 +80,7 @@ def test_numba_cache_goes_to_the_user_cache_folder_unless_set(tmp_path):
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     env["XDG_CACHE_HOME"] = str(tmp_path / "xdg")
     env["PYTHONPATH"] = str(ROOT)
-    script = "import numba, dualmm; print(numba.config.CACHE_DIR)"  # numba imported before dualmm
+    script = "import numba, dualmm.core.compile; print(numba.config.CACHE_DIR)"  # numba imported first
     default = _run([sys.executable, "-c", script], tmp_path, env).strip()
     assert default == str(tmp_path / "xdg" / "dualmm" / "numba")
     env["NUMBA_CACHE_DIR"] = str(tmp_path / "mine")

@@ -184,13 +184,11 @@ def test_robot_configuration(robot, x, y, psi, arm1, arm2):
         _valid_or_dualmm_error(Formation(robot).task, q)
 
 
-@pytest.mark.filterwarnings("ignore:Robot.velocity_bounds is deprecated:DeprecationWarning")
 @PROPERTY
 @given(q=hostile((12,)), v=hostile((11,)), dt=SCALARS, method=st.sampled_from(["lie", "euler", "rk4"]))
 def test_robot_kinematics(robot, q, v, dt, method):
     _valid_or_dualmm_error(Formation(robot).task, q)
     _valid_or_dualmm_error(robot.integrate, q, v, dt, method)
-    _valid_or_dualmm_error(robot.velocity_bounds, q, dt)
     _valid_or_dualmm_error(robot.joint_positions, q)
 
 

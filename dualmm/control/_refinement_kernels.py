@@ -30,7 +30,7 @@ there.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -39,10 +39,12 @@ import pinocchio as pin
 from ..core.compile import all_finite, compiled
 from ..core.lie import integrate_into
 from ..kinematics.configuration import tool_kinematics
-from ..model.robot import Robot
 from ..solvers._kernels import _residual_norm, certified_minimum_norm
 from ..tasks._formation_kernels import FORMATION_OK, AngleConvention, _formation_kinematics, convention_code
 from .law import law_velocity_kernel
+
+if TYPE_CHECKING:
+    from ..model.robot import Robot
 
 __all__ = ["CompiledCorrections", "FormationCorrections"]
 

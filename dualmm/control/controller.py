@@ -27,8 +27,8 @@ from .law import checked_task_velocity, task_velocity
 from .refinement import DEFAULT_REFINE_TOLERANCE, Prediction, Refinement
 
 if TYPE_CHECKING:
+    from ..core.lie import Integrator
     from ..kinematics.configuration import Configuration
-    from ..plants import Integrator
     from ..tasks import Task
 
 QP_RESIDUAL_DAMPING_PER_SECOND = 0.5
