@@ -35,6 +35,7 @@ from dualmm.kinematics.compiled import (
     compiled_kinematics_supports,
     frames_into,
     kinematics_table,
+    sin_cos,
     unsupported_joints,
 )
 from dualmm.robot import YOUBOT5_URDF, Robot, load_robot
@@ -308,3 +309,23 @@ def test_wrapper_and_table_check_their_inputs(robot: Robot) -> None:
         kinematics_table(robot.model, ())
     with pytest.raises(InvalidParameterError, match="tolerance"):
         check_against_pinocchio(robot, robot.home, tolerance=math.nan)
+
+
+@compiled
+def _sin_cos_of(x: np.ndarray, out: np.ndarray) -> None:
+    for i in range(x.shape[0]):
+        out[0, i], out[1, i] = sin_cos(x[i])
+
+
+@pytest.mark.parametrize("scale", [1.0, math.pi, 100.0, 9.9e4, 1e7])
+def test_sin_cos_is_libm_to_the_last_bit_or_so(scale: float) -> None:
+    x = np.random.default_rng(23).uniform(-scale, scale, 100_000)
+    x[:4] = 0.0, -math.pi / 4, math.pi / 2, -math.pi
+    out = np.empty((2, x.size))
+    _sin_cos_of(x, out)
+    np.testing.assert_allclose(out[0], np.sin(x), rtol=0, atol=2.3e-16)
+    np.testing.assert_allclose(out[1], np.cos(x), rtol=0, atol=2.3e-16)
+    special = np.array([np.nan, np.inf, -np.inf])
+    out = np.empty((2, 3))
+    _sin_cos_of(special, out)
+    assert np.isnan(out).all()

@@ -58,6 +58,7 @@ __all__ = [
     "compiled_kinematics_supports",
     "frames_into",
     "kinematics_table",
+    "sin_cos",
     "unsupported_joints",
 ]
 
@@ -220,6 +221,51 @@ def kinematics_table(model: pin.Model, frame_ids: Sequence[int]) -> KinematicsTa
     )
 
 
+_TWO_OVER_PI = 6.36619772367581382433e-01
+_HALF_PI_HIGH, _HALF_PI_LOW = 1.57079632673412561417e00, 6.07710050650619224932e-11  # π/2: 33 bits + rest
+_S1, _S2, _S3 = -1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04
+_S4, _S5, _S6 = 2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10
+_C1, _C2, _C3 = 4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05
+_C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11
+"""fdlibm's (``k_sin.c``, ``k_cos.c``, ``e_rem_pio2.c``) constants of :func:`sin_cos`."""
+
+
+@compiled
+def sin_cos(x: float) -> tuple[float, float]:
+    """(sin x, cos x) in one pass: x reduced by the nearest multiple n π/2 (Cody–Waite, π/2 in two
+    parts), then fdlibm's minimax polynomials of sin and cos on [−π/4, π/4] and the quadrant n mod 4
+    (within 1.2e-16 of libm's on |x| < 10⁵; libm's sin and cos beyond, NaN and ±inf included).
+    About twice as fast as ``math.sin`` and ``math.cos``, the largest cost of the placements."""
+    if not abs(x) < 1.0e5:
+        return math.sin(x), math.cos(x)
+    fn = math.floor(x * _TWO_OVER_PI + 0.5)  # n = round(x · 2/π)
+    r = (x - fn * _HALF_PI_HIGH) - fn * _HALF_PI_LOW  # x − n π/2, r ∈ [−π/4, π/4]
+    z = r * r
+    s = r + r * z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
+    half = 0.5 * z
+    w = 1.0 - half
+    c = w + (((1.0 - w) - half) + z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6))))))
+    n = int(fn)
+    if n & 1:
+        s, c = c, s
+    return (1.0 - 2.0 * ((n >> 1) & 1)) * s, (1.0 - 2.0 * (((n + 1) >> 1) & 1)) * c
+
+
+@compiled
+def _turn(
+    u0: float, u1: float, u2: float, w0: float, w1: float, w2: float, cos_t: float, sin_t: float
+) -> tuple[float, float, float, float, float, float]:
+    """Two columns u, w of a rotation turned by θ in their plane: (cos θ u + sin θ w, cos θ w − sin θ u)."""
+    return (
+        cos_t * u0 + sin_t * w0,
+        cos_t * u1 + sin_t * w1,
+        cos_t * u2 + sin_t * w2,
+        cos_t * w0 - sin_t * u0,
+        cos_t * w1 - sin_t * u1,
+        cos_t * w2 - sin_t * u2,
+    )
+
+
 @compiled
 def frames_into(
     q: FloatArray,
@@ -251,63 +297,99 @@ def frames_into(
     for index in range(path.shape[0]):
         i = path[index]
         parent, kind, axis, iq = joints[i, PARENT], joints[i, KIND], joints[i, AXIS], joints[i, IDX_Q]
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = (
+            placements[parent, 3],
+            placements[parent, 4],
+            placements[parent, 5],
+            placements[parent, 6],
+            placements[parent, 7],
+            placements[parent, 8],
+            placements[parent, 9],
+            placements[parent, 10],
+            placements[parent, 11],
+        )
         # oMλ · M_λi: t = t_λ + R_λ t_λi, R = R_λ R_λi (R_λ when R_λi = I)
-        gx, gy, gz = geometry[i, 0], geometry[i, 1], geometry[i, 2]
-        for r in range(3):
-            a0, a1, a2 = (
-                placements[parent, 3 + 3 * r],
-                placements[parent, 4 + 3 * r],
-                placements[parent, 5 + 3 * r],
+        t0 = placements[parent, 0] + r00 * geometry[i, 0] + r01 * geometry[i, 1] + r02 * geometry[i, 2]
+        t1 = placements[parent, 1] + r10 * geometry[i, 0] + r11 * geometry[i, 1] + r12 * geometry[i, 2]
+        t2 = placements[parent, 2] + r20 * geometry[i, 0] + r21 * geometry[i, 1] + r22 * geometry[i, 2]
+        if joints[i, ROTATED]:
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = (
+                r00 * geometry[i, 3] + r01 * geometry[i, 6] + r02 * geometry[i, 9],
+                r00 * geometry[i, 4] + r01 * geometry[i, 7] + r02 * geometry[i, 10],
+                r00 * geometry[i, 5] + r01 * geometry[i, 8] + r02 * geometry[i, 11],
+                r10 * geometry[i, 3] + r11 * geometry[i, 6] + r12 * geometry[i, 9],
+                r10 * geometry[i, 4] + r11 * geometry[i, 7] + r12 * geometry[i, 10],
+                r10 * geometry[i, 5] + r11 * geometry[i, 8] + r12 * geometry[i, 11],
+                r20 * geometry[i, 3] + r21 * geometry[i, 6] + r22 * geometry[i, 9],
+                r20 * geometry[i, 4] + r21 * geometry[i, 7] + r22 * geometry[i, 10],
+                r20 * geometry[i, 5] + r21 * geometry[i, 8] + r22 * geometry[i, 11],
             )
-            placements[i, r] = placements[parent, r] + a0 * gx + a1 * gy + a2 * gz
-            if joints[i, ROTATED]:
-                for c in range(3):
-                    placements[i, 3 + 3 * r + c] = (
-                        a0 * geometry[i, 3 + c] + a1 * geometry[i, 6 + c] + a2 * geometry[i, 9 + c]
-                    )
-            else:
-                placements[i, 3 + 3 * r], placements[i, 4 + 3 * r], placements[i, 5 + 3 * r] = a0, a1, a2
         # · M_J(q_i)
-        if kind == PRISMATIC:
-            d = q[iq]
-            for r in range(3):
-                if axis == GENERAL_AXIS:
-                    w = (
-                        placements[i, 3 + 3 * r] * geometry[i, 12]
-                        + placements[i, 4 + 3 * r] * geometry[i, 13]
-                        + placements[i, 5 + 3 * r] * geometry[i, 14]
-                    )
-                else:
-                    w = geometry[i, 15] * placements[i, 3 + 3 * r + axis]
-                placements[i, r] += d * w
-            continue
-        if kind == PLANAR:
-            x, y, cos_t, sin_t = q[iq], q[iq + 1], q[iq + 2], q[iq + 3]
-            for r in range(3):
-                placements[i, r] += placements[i, 3 + 3 * r] * x + placements[i, 4 + 3 * r] * y
-        elif kind == REVOLUTE:
-            cos_t, sin_t = math.cos(q[iq]), math.sin(q[iq])
+        if kind == PRISMATIC:  # t ← t + d R a
+            if axis == GENERAL_AXIS:
+                ax, ay, az = geometry[i, 12], geometry[i, 13], geometry[i, 14]
+                u0, u1, u2 = (
+                    r00 * ax + r01 * ay + r02 * az,
+                    r10 * ax + r11 * ay + r12 * az,
+                    r20 * ax + r21 * ay + r22 * az,
+                )
+            elif axis == 0:
+                u0, u1, u2 = r00, r10, r20
+            elif axis == 1:
+                u0, u1, u2 = r01, r11, r21
+            else:
+                u0, u1, u2 = r02, r12, r22
+            d = q[iq] * geometry[i, 15]  # the sign of an aligned axis (1 for a general one)
+            t0, t1, t2 = t0 + d * u0, t1 + d * u1, t2 + d * u2
         else:
-            cos_t, sin_t = q[iq], q[iq + 1]
-        if axis == GENERAL_AXIS:  # R ← R R(a, θ), Rodrigues
-            ax, ay, az = geometry[i, 12], geometry[i, 13], geometry[i, 14]
-            k = 1.0 - cos_t
-            m00, m01, m02 = cos_t + k * ax * ax, k * ax * ay - sin_t * az, k * ax * az + sin_t * ay
-            m10, m11, m12 = k * ax * ay + sin_t * az, cos_t + k * ay * ay, k * ay * az - sin_t * ax
-            m20, m21, m22 = k * ax * az - sin_t * ay, k * ay * az + sin_t * ax, cos_t + k * az * az
-            for r in range(3):
-                u0, u1, u2 = placements[i, 3 + 3 * r], placements[i, 4 + 3 * r], placements[i, 5 + 3 * r]
-                placements[i, 3 + 3 * r] = u0 * m00 + u1 * m10 + u2 * m20
-                placements[i, 4 + 3 * r] = u0 * m01 + u1 * m11 + u2 * m21
-                placements[i, 5 + 3 * r] = u0 * m02 + u1 * m12 + u2 * m22
-        else:  # a rotation about ±e_axis turns the two other columns (e_a, e_b), (a, b) cyclic after it
-            sin_t *= geometry[i, 15]
-            a = 3 + (axis + 1) % 3
-            b = 3 + (axis + 2) % 3
-            for r in range(0, 9, 3):
-                ua, ub = placements[i, a + r], placements[i, b + r]
-                placements[i, a + r] = cos_t * ua + sin_t * ub
-                placements[i, b + r] = cos_t * ub - sin_t * ua
+            if kind == PLANAR:
+                x, y, cos_t, sin_t = q[iq], q[iq + 1], q[iq + 2], q[iq + 3]
+                t0, t1, t2 = t0 + r00 * x + r01 * y, t1 + r10 * x + r11 * y, t2 + r20 * x + r21 * y
+            elif kind == REVOLUTE:
+                sin_t, cos_t = sin_cos(q[iq])
+            else:
+                cos_t, sin_t = q[iq], q[iq + 1]
+            if axis == GENERAL_AXIS:  # R ← R R(a, θ), Rodrigues
+                ax, ay, az = geometry[i, 12], geometry[i, 13], geometry[i, 14]
+                k = 1.0 - cos_t
+                m00, m01, m02 = cos_t + k * ax * ax, k * ax * ay - sin_t * az, k * ax * az + sin_t * ay
+                m10, m11, m12 = k * ax * ay + sin_t * az, cos_t + k * ay * ay, k * ay * az - sin_t * ax
+                m20, m21, m22 = k * ax * az - sin_t * ay, k * ay * az + sin_t * ax, cos_t + k * az * az
+                r00, r01, r02, r10, r11, r12, r20, r21, r22 = (
+                    r00 * m00 + r01 * m10 + r02 * m20,
+                    r00 * m01 + r01 * m11 + r02 * m21,
+                    r00 * m02 + r01 * m12 + r02 * m22,
+                    r10 * m00 + r11 * m10 + r12 * m20,
+                    r10 * m01 + r11 * m11 + r12 * m21,
+                    r10 * m02 + r11 * m12 + r12 * m22,
+                    r20 * m00 + r21 * m10 + r22 * m20,
+                    r20 * m01 + r21 * m11 + r22 * m21,
+                    r20 * m02 + r21 * m12 + r22 * m22,
+                )
+            else:  # about ±e_axis: the two other columns (u, w), cyclic after it, turn by ±θ
+                sin_t *= geometry[i, 15]
+                if axis == 0:
+                    r01, r11, r21, r02, r12, r22 = _turn(r01, r11, r21, r02, r12, r22, cos_t, sin_t)
+                elif axis == 1:
+                    r02, r12, r22, r00, r10, r20 = _turn(r02, r12, r22, r00, r10, r20, cos_t, sin_t)
+                else:
+                    r00, r10, r20, r01, r11, r21 = _turn(r00, r10, r20, r01, r11, r21, cos_t, sin_t)
+        (
+            placements[i, 0],
+            placements[i, 1],
+            placements[i, 2],
+            placements[i, 3],
+            placements[i, 4],
+            placements[i, 5],
+        ) = t0, t1, t2, r00, r01, r02
+        (
+            placements[i, 6],
+            placements[i, 7],
+            placements[i, 8],
+            placements[i, 9],
+            placements[i, 10],
+            placements[i, 11],
+        ) = r10, r11, r12, r20, r21, r22
     nv = J.shape[2]
     for f in range(frame_joints.shape[0]):
         i = frame_joints[f]
@@ -319,12 +401,9 @@ def frames_into(
                 + a1 * frame_geometry[f, 1]
                 + a2 * frame_geometry[f, 2]
             )
-            for c in range(3):
-                R[f, r, c] = (
-                    a0 * frame_geometry[f, 3 + c]
-                    + a1 * frame_geometry[f, 6 + c]
-                    + a2 * frame_geometry[f, 9 + c]
-                )
+            R[f, r, 0] = a0 * frame_geometry[f, 3] + a1 * frame_geometry[f, 6] + a2 * frame_geometry[f, 9]
+            R[f, r, 1] = a0 * frame_geometry[f, 4] + a1 * frame_geometry[f, 7] + a2 * frame_geometry[f, 10]
+            R[f, r, 2] = a0 * frame_geometry[f, 5] + a1 * frame_geometry[f, 8] + a2 * frame_geometry[f, 11]
         for r in range(6):
             for c in range(nv):
                 J[f, r, c] = 0.0
@@ -332,24 +411,41 @@ def frames_into(
         while i > 0:
             kind, axis, iv = joints[i, KIND], joints[i, AXIS], joints[i, IDX_V]
             if axis == GENERAL_AXIS:  # w = R_i a
-                ax, ay, az = geometry[i, 12], geometry[i, 13], geometry[i, 14]
-                wx = placements[i, 3] * ax + placements[i, 4] * ay + placements[i, 5] * az
-                wy = placements[i, 6] * ax + placements[i, 7] * ay + placements[i, 8] * az
-                wz = placements[i, 9] * ax + placements[i, 10] * ay + placements[i, 11] * az
+                wx = (
+                    placements[i, 3] * geometry[i, 12]
+                    + placements[i, 4] * geometry[i, 13]
+                    + placements[i, 5] * geometry[i, 14]
+                )
+                wy = (
+                    placements[i, 6] * geometry[i, 12]
+                    + placements[i, 7] * geometry[i, 13]
+                    + placements[i, 8] * geometry[i, 14]
+                )
+                wz = (
+                    placements[i, 9] * geometry[i, 12]
+                    + placements[i, 10] * geometry[i, 13]
+                    + placements[i, 11] * geometry[i, 14]
+                )
             else:  # ± column ``axis`` of R_i
-                sign = geometry[i, 15]
                 wx, wy, wz = (
-                    sign * placements[i, 3 + axis],
-                    sign * placements[i, 6 + axis],
-                    sign * placements[i, 9 + axis],
+                    geometry[i, 15] * placements[i, 3 + axis],
+                    geometry[i, 15] * placements[i, 6 + axis],
+                    geometry[i, 15] * placements[i, 9 + axis],
                 )
             if kind == PRISMATIC:
                 J[f, 0, iv], J[f, 1, iv], J[f, 2, iv] = wx, wy, wz
             else:
                 if kind == PLANAR:  # u_l, u_m along the joint frame's x, y; ω about its z (w)
-                    for r in range(3):
-                        J[f, r, iv] = placements[i, 3 + 3 * r]
-                        J[f, r, iv + 1] = placements[i, 4 + 3 * r]
+                    J[f, 0, iv], J[f, 1, iv], J[f, 2, iv] = (
+                        placements[i, 3],
+                        placements[i, 6],
+                        placements[i, 9],
+                    )
+                    J[f, 0, iv + 1], J[f, 1, iv + 1], J[f, 2, iv + 1] = (
+                        placements[i, 4],
+                        placements[i, 7],
+                        placements[i, 10],
+                    )
                     iv += 2
                 rx, ry, rz = px - placements[i, 0], py - placements[i, 1], pz - placements[i, 2]
                 J[f, 0, iv], J[f, 1, iv], J[f, 2, iv] = (
