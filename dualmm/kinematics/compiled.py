@@ -294,6 +294,10 @@ def frames_into(
     for c in range(12):
         placements[0, c] = 0.0
     placements[0, 3] = placements[0, 7] = placements[0, 11] = 1.0
+    for index in range(path.shape[0]):  # sin θ, cos θ of the revolute joints first: independent
+        i = path[index]  # calls that overlap; kept in oMi's translation until it is computed
+        if joints[i, KIND] == REVOLUTE:
+            placements[i, 0], placements[i, 1] = sin_cos(q[joints[i, IDX_Q]])
     for index in range(path.shape[0]):
         i = path[index]
         parent, kind, axis, iq = joints[i, PARENT], joints[i, KIND], joints[i, AXIS], joints[i, IDX_Q]
@@ -346,7 +350,7 @@ def frames_into(
                 x, y, cos_t, sin_t = q[iq], q[iq + 1], q[iq + 2], q[iq + 3]
                 t0, t1, t2 = t0 + r00 * x + r01 * y, t1 + r10 * x + r11 * y, t2 + r20 * x + r21 * y
             elif kind == REVOLUTE:
-                sin_t, cos_t = sin_cos(q[iq])
+                sin_t, cos_t = placements[i, 0], placements[i, 1]
             else:
                 cos_t, sin_t = q[iq], q[iq + 1]
             if axis == GENERAL_AXIS:  # R ← R R(a, θ), Rodrigues
