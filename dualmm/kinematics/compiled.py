@@ -30,7 +30,17 @@ the root to the frame, with R_i, t_i its world rotation and position:
                      J[:3, v_i]     = R_i e_x,  J[:3, v_i + 1] = R_i e_y,   J[3:, v_i : v_i + 2] = 0
                      J[:3, v_i + 2] = R_i e_z × (p − t_i),   J[3:, v_i + 2] = R_i e_z
 
-and 0 in the columns of joints off the path. Other joints (free-flyer, spherical, translation,
+and 0 in the columns of joints off the path. The sines and cosines are :func:`sin_cos`'s (within
+1.2e-16 of libm's, twice as fast).
+
+From another compiled kernel (the generated loop), with the table's arrays, one workspace and the
+outputs allocated once (the tools are frames 0 and 1 when the table was built from
+``robot.tool_frame_ids``)::
+
+    frames_into(q, joints, geometry, path, frame_joints, frame_geometry, placements, p, R, J)
+
+:class:`CompiledKinematics` is the per-call wrapper; :func:`check_against_pinocchio` the check a
+run makes once, at its first state. Other joints (free-flyer, spherical, translation,
 universal, helical, ellipsoid, composite, mimic) have no table: :func:`unsupported_joints` names
 them, and a loop over such a model keeps Pinocchio (a host stage).
 """
@@ -40,6 +50,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -47,7 +58,9 @@ import pinocchio as pin
 
 from .._compile import compiled
 from ..errors import DualmmError, InvalidParameterError
-from ..robot import Robot
+
+if TYPE_CHECKING:
+    from ..robot import Robot
 
 __all__ = [
     "CompiledKinematics",
