@@ -309,6 +309,9 @@ def test_wrapper_and_table_check_their_inputs(robot: Robot) -> None:
         kinematics_table(robot.model, ())
     with pytest.raises(InvalidParameterError, match="tolerance"):
         check_against_pinocchio(robot, robot.home, tolerance=math.nan)
+    other = kinematics_table(*_synthetic_model())
+    with pytest.raises(InvalidParameterError, match="table is of a model"):
+        check_against_pinocchio(robot, robot.home, table=other)
 
 
 @compiled

@@ -226,7 +226,7 @@ def kinematics_table(model: pin.Model, frame_ids: Sequence[int]) -> KinematicsTa
         while joint > 0:
             on_path.add(int(joint))
             joint = model.parents[joint]
-    path = np.array(sorted(on_path), dtype=np.int64)
+    path = np.array(sorted(on_path), dtype=np.int64)  # Pinocchio numbers a parent before its children
     for array in (joints, geometry, path, frame_joints, frame_geometry):
         array.flags.writeable = False
     return KinematicsTable(
@@ -529,13 +529,19 @@ def check_against_pinocchio(
         KinematicsMismatchError: a difference above ``tolerance`` (or NaN); the message names the
             frame, the entry and both values.
         UnsupportedJointError: the robot has a joint the kernel does not compute.
-        InvalidArrayError: a bad q. InvalidParameterError: a tolerance not ≥ 0.
+        InvalidArrayError: a bad q.
+        InvalidParameterError: a tolerance not ≥ 0, or a table of another model.
     """
     if not tolerance >= 0.0:
         raise InvalidParameterError(f"tolerance must be ≥ 0; got {tolerance}")
     q = robot.check_configuration(q)
     if table is None:
         table = kinematics_table(robot.model, robot.tool_frame_ids)
+    elif (table.nq, table.nv, table.joints.shape[0]) != (robot.nq, robot.nv, robot.model.njoints):
+        raise InvalidParameterError(
+            f"table is of a model with nq = {table.nq}, nv = {table.nv}, {table.joints.shape[0]} joints; "
+            f"the robot has nq = {robot.nq}, nv = {robot.nv}, {robot.model.njoints} joints"
+        )
     k = len(table.frame_ids)
     p, R, J = np.empty((k, 3)), np.empty((k, 3, 3)), np.empty((k, 6, table.nv))
     frames_into(q, *table.arrays, table.workspace(), p, R, J)
