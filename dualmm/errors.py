@@ -13,6 +13,7 @@ __all__ = [
     "InfeasibleProblemError",
     "InvalidArrayError",
     "InvalidParameterError",
+    "KinematicsMismatchError",
     "MissingDependencyError",
     "OutputError",
     "ResultFileError",
@@ -25,6 +26,7 @@ __all__ = [
     "URDFError",
     "UnknownFrameError",
     "UnknownJointError",
+    "UnsupportedJointError",
     "ViewerServerError",
 ]
 
@@ -64,6 +66,17 @@ class UnknownJointError(UnknownFrameError):
     lists the joints it has. A child of :class:`UnknownFrameError`: Pinocchio gives every joint a
     frame of its name, so an unknown joint is an unknown frame too, and ``except
     UnknownFrameError`` keeps catching both."""
+
+
+class UnsupportedJointError(DualmmError, ValueError):
+    """A model with a joint the compiled kinematics do not compute
+    (:func:`dualmm.kinematics.compiled.unsupported_joints`); the message names the joints. Such a
+    model keeps Pinocchio's kinematics."""
+
+
+class KinematicsMismatchError(DualmmError):
+    """The compiled kinematics and Pinocchio disagree at a configuration
+    (:func:`dualmm.kinematics.compiled.check_against_pinocchio`); the message names the largest difference."""
 
 
 class SingularTaskError(DualmmError):

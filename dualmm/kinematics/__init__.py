@@ -1,1 +1,2 @@
-"""The kinematics layer: a Configuration's tool placements and Jacobians, computed once."""
+"""Kinematics layer: one configuration's kinematics (Pinocchio) and the compiled kinematics that a
+compiled closed loop calls instead of Pinocchio (:mod:`dualmm.kinematics.compiled`)."""
