@@ -27,7 +27,7 @@ class SeamActuatedPlant(ActuatedPlant):
 def loops(monkeypatch):
     """The names of the step classes simulate ran, in order."""
     ran: list[str] = []
-    for name in ("_FusedSteps", "_SeamSteps"):
+    for name in ("FusedSteps", "SeamSteps"):
         original = getattr(simulation, name)
 
         def spy(*args, original=original, name=name, **kwargs):
@@ -150,7 +150,7 @@ def test_compiled_actuated_step_gives_the_result_of_the_loop_of_seams_bit_for_bi
         simulate_with(robot, controller, trajectory, duration, plant(integrator))
         for plant in (ActuatedPlant, SeamActuatedPlant)
     )
-    assert loops == ["_FusedSteps", "_SeamSteps"]
+    assert loops == ["FusedSteps", "SeamSteps"]
     assert_same_result(compiled, seams)
     assert "v_command" in compiled.extras and compiled.v_command.shape == compiled.v.shape
 
@@ -185,4 +185,4 @@ def test_the_cases_reach_what_they_are_named_for():
 
 def test_the_default_run_of_the_command_line_takes_the_compiled_step(tmp_path, loops):
     assert main(["simulate", "--out", str(tmp_path / "run"), "--no-plots", "--no-html"]) == 0
-    assert loops == ["_FusedSteps"]
+    assert loops == ["FusedSteps"]
