@@ -19,6 +19,7 @@ import pinocchio as pin
 import pytest
 
 from dualmm.core.compile import compiled
+from dualmm.core.trig import sin_cos
 from dualmm.errors import InvalidArrayError, InvalidParameterError
 from dualmm.kinematics.compiled import (
     PLANAR,
@@ -33,7 +34,6 @@ from dualmm.kinematics.compiled import (
     compiled_kinematics_supports,
     frames_into,
     kinematics_table,
-    sin_cos,
     unsupported_joints,
 )
 from dualmm.kinematics.configuration import Configuration
