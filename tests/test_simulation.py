@@ -466,7 +466,7 @@ def test_a_plant_of_its_own_records_series_that_the_result_file_keeps(robot, h0,
 def test_version_1_result_files_still_load(tmp_path, paper_run):
     path = tmp_path / "old.npz"
     metadata = {
-        "format": "dualmm.results.result/1",
+        "format": "dualmm.result/1",
         "parameters": {"period": 0.05},
         "limits": {},
         "status": "completed",

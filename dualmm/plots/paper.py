@@ -19,43 +19,41 @@ from matplotlib.figure import Figure
 from ..control.refinement import law_residual
 from ..core.atomic import atomic_open, output_errors
 from ..results.collision_run import recorded_scene
-from ..results.grasp import TOOL_RELATIVE_POSE, grasp_deviation
+from ..results.grasp import TOOL_RELATIVE_POSE
 from ..tasks.formation_task import FORMATION_LABELS
+from ._style import (
+    COLORS,
+    DESIRED,
+    DPI,
+    LOG_FLOOR,
+    OBJECT_COLOR,
+    OBSTACLE_COLOR,
+    PLATFORM_MIN_FOOTPRINT,
+    tex,
+    time_axes,
+)
+from .speeds import (
+    plot_actuator_torques,
+    plot_arm_speeds,
+    plot_grasp_stress,
+    plot_internal_wrench,
+    plot_platform_speeds,
+    plot_wheel_speeds,
+)
 
-__all__ = [
+__all__ = [  # and the speed figures of dualmm.plots.speeds, which FIGURES lists
     "FIGURES",
     "GENERIC_FIGURES",
     "PLANT_FIGURES",
     "draw_obstacles",
-    "plot_actuator_torques",
-    "plot_arm_speeds",
-    "plot_grasp_stress",
-    "plot_internal_wrench",
     "plot_law_residual",
     "plot_paths",
-    "plot_platform_speeds",
     "plot_position_errors",
     "plot_shape_errors",
     "plot_stroboscope",
     "plot_task_errors",
-    "plot_wheel_speeds",
     "save_figures",
 ]
-
-_DPI = 120
-_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
-_OBJECT_COLOR = "saddlebrown"
-_PLATFORM_MIN_FOOTPRINT = 0.04  # [m²]: a box drawn as the platform is at least 20 cm × 20 cm
-_DESIRED = {"color": "0.55", "lw": 5, "alpha": 0.45, "solid_capstyle": "round"}  # under the actual path
-_LEGEND_OUTSIDE = {
-    "loc": "upper left",
-    "bbox_to_anchor": (1.01, 1.0),
-    "fontsize": "small",
-    "borderaxespad": 0,
-}
-_LOG_FLOOR = 1e-16  # |e| drawn on a log scale from here
-_OBSTACLE_COLOR = "0.45"  # grey outlines of the scene's obstacles
-
 
 # --- kinematics of the drawing ---------------------------------------------------------------
 
@@ -85,14 +83,14 @@ def _skeleton(robot: Any, q: npt.NDArray[np.float64]) -> dict[str, Any]:
 
 def _platform_outline(robot: Any, data: pin.Data) -> npt.NDArray[np.float64] | None:
     """(5, 3) closed top edge of the platform's box of largest footprint in the world, or None if
-    it has none of at least :data:`_PLATFORM_MIN_FOOTPRINT` (a small box on the base, e.g. a
+    it has none of at least :data:`PLATFORM_MIN_FOOTPRINT` (a small box on the base, e.g. a
     sensor, is not the platform)."""
     boxes = [
         g
         for g in robot.visual_model.geometryObjects
         if g.parentJoint == 1
         and hasattr(g.geometry, "halfSide")
-        and 4.0 * g.geometry.halfSide[0] * g.geometry.halfSide[1] >= _PLATFORM_MIN_FOOTPRINT
+        and 4.0 * g.geometry.halfSide[0] * g.geometry.halfSide[1] >= PLATFORM_MIN_FOOTPRINT
     ]
     if not boxes:
         return None
@@ -152,9 +150,9 @@ def draw_obstacles(ax: Any, scene: Any, t: float = 0.0) -> list[np.ndarray]:
         z_min, z_max = obstacle.vertical_extent(t)
         rings = [np.column_stack([outline, np.full(len(outline), z)]) for z in (z_min, z_max)]
         for ring in rings:
-            ax.plot(*ring.T, color=_OBSTACLE_COLOR, lw=1.0)
+            ax.plot(*ring.T, color=OBSTACLE_COLOR, lw=1.0)
         for corner in outline[:-1][:: max(1, (len(outline) - 1) // 8)]:  # at most 8 edges (a box: 4)
-            ax.plot([corner[0]] * 2, [corner[1]] * 2, [z_min, z_max], color=_OBSTACLE_COLOR, lw=0.6)
+            ax.plot([corner[0]] * 2, [corner[1]] * 2, [z_min, z_max], color=OBSTACLE_COLOR, lw=0.6)
         drawn.append(np.vstack(rings))
     return drawn
 
@@ -172,7 +170,7 @@ def plot_stroboscope(result: Any, robot: Any, frames: int = 10, scene: Any = Non
         frames: number of instants drawn.
         scene: a :class:`dualmm.scene.obstacles.Scene` whose obstacles are drawn (at t = 0), or None.
     """
-    figure = Figure(figsize=(8.0, 6.5), dpi=_DPI)
+    figure = Figure(figsize=(8.0, 6.5), dpi=DPI)
     ax = figure.add_subplot(projection="3d")
     points = [np.asarray(result.h)[:, :3], np.asarray(result.hd)[:, :3]]
     if scene is not None:
@@ -189,9 +187,9 @@ def plot_stroboscope(result: Any, robot: Any, frames: int = 10, scene: Any = Non
             points.append(drawing["platform"])
         bar = np.stack(drawing["tools"])
         ax.plot(
-            *bar.T, color=_OBJECT_COLOR, alpha=shade, lw=4, label="object" if n == len(indices) - 1 else None
+            *bar.T, color=OBJECT_COLOR, alpha=shade, lw=4, label="object" if n == len(indices) - 1 else None
         )
-    ax.plot(*np.asarray(result.hd)[:, :3].T, **_DESIRED, label="desired point of interest")
+    ax.plot(*np.asarray(result.hd)[:, :3].T, **DESIRED, label="desired point of interest")
     ax.plot(*np.asarray(result.h)[:, :3].T, color="tab:red", lw=1.2, label="point of interest")
     _set_limits_3d(ax, np.concatenate(points), to_scale=True)
     _label_3d(ax)
@@ -202,14 +200,14 @@ def plot_stroboscope(result: Any, robot: Any, frames: int = 10, scene: Any = Non
 
 def plot_paths(result: Any, robot: Any) -> Figure:
     """Fig. 4: paths of the two tools and of the point of interest against the desired path [m]."""
-    figure = Figure(figsize=(8.0, 6.5), dpi=_DPI)
+    figure = Figure(figsize=(8.0, 6.5), dpi=DPI)
     ax = figure.add_subplot(projection="3d")
     tool1, tool2 = _tool_paths(robot, np.asarray(result.q))
     h, hd = np.asarray(result.h), np.asarray(result.hd)
-    ax.plot(*hd[:, :3].T, **_DESIRED, label="desired point of interest")
+    ax.plot(*hd[:, :3].T, **DESIRED, label="desired point of interest")
     ax.plot(*h[:, :3].T, color="tab:red", lw=1.2, label="point of interest")
-    ax.plot(*tool1.T, color=_COLORS[0], lw=1.2, label=f"tool 1 ({robot.tools[0]})")
-    ax.plot(*tool2.T, color=_COLORS[1], lw=1.2, label=f"tool 2 ({robot.tools[1]})")
+    ax.plot(*tool1.T, color=COLORS[0], lw=1.2, label=f"tool 1 ({robot.tools[0]})")
+    ax.plot(*tool2.T, color=COLORS[1], lw=1.2, label=f"tool 2 ({robot.tools[1]})")
     for path, marker in ((h[:, :3], "o"), (tool1, "o"), (tool2, "o")):
         ax.scatter(*path[0], marker=marker, s=15, color="k")
     _set_limits_3d(ax, np.concatenate([hd[:, :3], h[:, :3], tool1, tool2]), to_scale=False)
@@ -223,19 +221,6 @@ def _labels(result: Any) -> tuple[str, ...]:
     """The names of the rows of ``result.e``: the task's (:attr:`dualmm.results.result.Result.labels`),
     the formation's for a record without them."""
     return tuple(getattr(result, "labels", FORMATION_LABELS))
-
-
-def _tex(label: str) -> str:
-    """A row label as math text: ``theta`` → ``\\theta``."""
-    return "\\" + label if label in ("theta", "phi", "psi", "omega") else label
-
-
-def _time_axes(figure: Figure, rows: int) -> list[Any]:
-    axes = figure.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
-    for ax in axes:
-        ax.grid(True, alpha=0.4)
-    axes[-1].set_xlabel("t [s]")
-    return list(axes)
 
 
 def _error_panels(figure: Figure, rows: int) -> tuple[list[Any], list[Any]]:
@@ -253,17 +238,17 @@ def _error_panels(figure: Figure, rows: int) -> tuple[list[Any], list[Any]]:
 
 def _plot_error(ax: Any, ax_log: Any, t: Any, error: Any, color: str, label: str) -> None:
     ax.plot(t, error, color=color, label=label)
-    ax_log.plot(t, np.maximum(np.abs(error), _LOG_FLOOR), color=color, label=f"|{label}|")
+    ax_log.plot(t, np.maximum(np.abs(error), LOG_FLOOR), color=color, label=f"|{label}|")
 
 
 def plot_position_errors(result: Any) -> Figure:
     """Fig. 5: position errors of the point of interest e_x, e_y, e_z [m] over time, and |e| on
     a log scale."""
-    figure = Figure(figsize=(11.0, 4.5), dpi=_DPI, layout="constrained")
+    figure = Figure(figsize=(11.0, 4.5), dpi=DPI, layout="constrained")
     (ax,), (ax_log,) = _error_panels(figure, 1)
     t, e, labels = np.asarray(result.t), np.asarray(result.e), _labels(result)
     for row in range(3):
-        _plot_error(ax, ax_log, t, e[:, row], _COLORS[row], f"$e_{{{_tex(labels[row])}}}$")
+        _plot_error(ax, ax_log, t, e[:, row], COLORS[row], f"$e_{{{tex(labels[row])}}}$")
     ax.set_ylabel("position error [m]")
     ax_log.set_ylabel("|position error| [m]")
     figure.suptitle("Errors of position of the point of interest (hd − h)")
@@ -275,14 +260,14 @@ def plot_position_errors(result: Any) -> Figure:
 def plot_shape_errors(result: Any) -> Figure:
     """Fig. 6: shape errors of the object: e_d [m] and e_θ, e_φ [rad] over time, and their
     magnitudes on a log scale."""
-    figure = Figure(figsize=(11.0, 5.5), dpi=_DPI, layout="constrained")
+    figure = Figure(figsize=(11.0, 5.5), dpi=DPI, layout="constrained")
     (ax_d, ax_angles), (log_d, log_angles) = _error_panels(figure, 2)
     t, e, labels = np.asarray(result.t), np.asarray(result.e), _labels(result)
-    _plot_error(ax_d, log_d, t, e[:, 3], _COLORS[0], f"$e_{{{_tex(labels[3])}}}$")
+    _plot_error(ax_d, log_d, t, e[:, 3], COLORS[0], f"$e_{{{tex(labels[3])}}}$")
     ax_d.set_ylabel("distance error [m]")
     log_d.set_ylabel("|distance error| [m]")
-    for row, color in ((4, _COLORS[1]), (5, _COLORS[2])):
-        _plot_error(ax_angles, log_angles, t, e[:, row], color, f"$e_{{{_tex(labels[row])}}}$")
+    for row, color in ((4, COLORS[1]), (5, COLORS[2])):
+        _plot_error(ax_angles, log_angles, t, e[:, row], color, f"$e_{{{tex(labels[row])}}}$")
     ax_angles.set_ylabel("angle error [rad]")
     log_angles.set_ylabel("|angle error| [rad]")
     for ax in (ax_d, ax_angles, log_d, log_angles):
@@ -299,8 +284,8 @@ def plot_law_residual(result: Any) -> Figure:
     A result without the series (saved before it existed) has it computed from ``e`` and the
     gains in its parameters.
     """
-    figure = Figure(figsize=(8.0, 4.0), dpi=_DPI, layout="constrained")
-    (ax,) = _time_axes(figure, 1)
+    figure = Figure(figsize=(8.0, 4.0), dpi=DPI, layout="constrained")
+    (ax,) = time_axes(figure, 1)
     t, extras = np.asarray(result.t), getattr(result, "extras", {})
     residual = np.asarray(
         extras["law_residual"]
@@ -310,7 +295,7 @@ def plot_law_residual(result: Any) -> Figure:
     )
     shown = np.isfinite(residual)
     floor = np.finfo(np.float64).tiny  # an exact step (0) at the bottom of the log axis
-    ax.semilogy(t[shown], np.maximum(residual[shown], floor), color=_COLORS[0], lw=1)
+    ax.semilogy(t[shown], np.maximum(residual[shown], floor), color=COLORS[0], lw=1)
     refinement = result.parameters.get("refinement") or {}
     corrections = refinement.get("iterations", 0)
     ax.set_ylabel(r"$\max_i |e_i(k+1) - W_i e_i(k)|$ [m, rad]")
@@ -326,204 +311,14 @@ def plot_task_errors(result: Any) -> Figure:
     t, e, labels = np.asarray(result.t), np.asarray(result.e), _labels(result)
     units = tuple(getattr(result, "task", {}).get("units", ("",) * len(labels)))
     groups = list(dict.fromkeys(units))
-    figure = Figure(figsize=(8.0, 2.5 + 2.0 * len(groups)), dpi=_DPI, layout="constrained")
-    axes = _time_axes(figure, len(groups))
+    figure = Figure(figsize=(8.0, 2.5 + 2.0 * len(groups)), dpi=DPI, layout="constrained")
+    axes = time_axes(figure, len(groups))
     for row, (label, unit) in enumerate(zip(labels, units)):
-        axes[groups.index(unit)].plot(t, e[:, row], label=f"$e_{{{_tex(label)}}}$")
+        axes[groups.index(unit)].plot(t, e[:, row], label=f"$e_{{{tex(label)}}}$")
     for ax, unit in zip(axes, groups):
         ax.set_ylabel(f"error [{unit}]" if unit else "error")
         ax.legend(ncol=4, fontsize="small")
     axes[0].set_title("Task errors (hd − h, angles wrapped)")
-    return figure
-
-
-def _limit_lines(ax: Any, limit: float | None, label: str) -> None:
-    if limit is not None and np.isfinite(limit):
-        ax.axhline(limit, color="k", ls=":", lw=1, label=label)
-        ax.axhline(-limit, color="k", ls=":", lw=1)
-
-
-def _limit_or_note(ax: Any, values: Any, limit: float, unit: str) -> None:
-    """The ±limit lines when ``values`` come within half of it, else a note that it is off scale."""
-    if not np.isfinite(limit):
-        return
-    if np.max(np.abs(values), initial=0.0) > 0.5 * limit:
-        _limit_lines(ax, limit, f"limit ±{limit:.3g} {unit}")
-    else:
-        ax.text(0.01, 0.03, f"limit ±{limit:.3g} {unit}, off scale", transform=ax.transAxes, fontsize="small")
-
-
-def _commanded(result: Any) -> Any:
-    """The commanded velocities (K, nv) where they differ from the applied ones, else None."""
-    extras = getattr(result, "extras", None) or {}
-    command = extras.get("v_command")
-    if command is None or np.array_equal(np.asarray(command)[:-1], np.asarray(result.v)[:-1]):
-        return None
-    return np.asarray(command)
-
-
-def _plot_commanded(ax: Any, t: Any, values: Any, color: str, first: bool) -> None:
-    """The commanded series as a thin dashed line over the applied one (labelled once)."""
-    ax.plot(t, values, color=color, ls="--", lw=0.8, alpha=0.8, label="commanded (dashed)" if first else None)
-
-
-def plot_platform_speeds(result: Any, robot: Any | None = None) -> Figure:
-    """Fig. 7: platform speeds u_l, u_m [m/s] and ω [rad/s] (Eq. (5) inputs) over time.
-
-    With ``robot``, its platform speed limits are drawn as dotted lines when a speed comes within
-    half of them.
-    """
-    figure = Figure(figsize=(9.0, 5.5), dpi=_DPI, layout="constrained")
-    ax_linear, ax_angular = _time_axes(figure, 2)
-    t, v = np.asarray(result.t), np.asarray(result.v)
-    limits = None if robot is None else np.asarray(robot.platform_speed_limits)
-    ax_linear.plot(t, v[:, 0], color=_COLORS[0], label="$u_l$ (forward)")
-    ax_linear.plot(t, v[:, 1], color=_COLORS[1], label="$u_m$ (left)")
-    ax_linear.set_ylabel("linear speed [m/s]")
-    ax_angular.plot(t, v[:, 2], color=_COLORS[2], label=r"$\omega$")
-    ax_angular.set_ylabel("angular speed [rad/s]")
-    command = _commanded(result)
-    if command is not None:
-        for row, ax in ((0, ax_linear), (1, ax_linear), (2, ax_angular)):
-            _plot_commanded(ax, t, command[:, row], _COLORS[row], row != 1)
-    if limits is not None:
-        _limit_or_note(ax_linear, v[:, :2], float(np.min(limits[:2])), "m/s")
-        _limit_or_note(ax_angular, v[:, 2], float(limits[2]), "rad/s")
-    ax_linear.legend(**_LEGEND_OUTSIDE)
-    ax_angular.legend(**_LEGEND_OUTSIDE)
-    ax_linear.set_title("Omnidirectional platform speeds")
-    return figure
-
-
-def plot_arm_speeds(result: Any, robot: Any | None = None) -> Figure:
-    """Fig. 8: joint speeds of each arm [rad/s] over time, one panel per arm.
-
-    With ``robot``, the arms' joints are found from ``robot.arm_velocity_indices`` and the joint
-    speed limit is drawn (or noted, when the speeds stay below half of it); without it,
-    v[:, 3:7] and v[:, 7:11] are taken as the two arms.
-    """
-    figure = Figure(figsize=(9.0, 6.0), dpi=_DPI, layout="constrained")
-    axes = _time_axes(figure, 2)
-    t, v = np.asarray(result.t), np.asarray(result.v)
-    command = _commanded(result)
-    if robot is not None:
-        arms = [np.asarray(i) for i in robot.arm_velocity_indices]
-        max_speed = robot.joint_limits()[2]
-    else:
-        arms, max_speed = [np.arange(3, 7), np.arange(7, 11)], None
-    for arm, (ax, indices) in enumerate(zip(axes, arms), start=1):
-        lines = [
-            ax.plot(t, v[:, index], label=rf"$\dot q_{{{n + 1}{arm}}}$")[0] for n, index in enumerate(indices)
-        ]
-        if command is not None:
-            for n, (index, line) in enumerate(zip(indices, lines)):
-                _plot_commanded(ax, t, command[:, index], line.get_color(), n == 0)
-        if max_speed is not None:
-            _limit_or_note(ax, v[:, indices], float(np.min(max_speed[indices - 3])), "rad/s")
-        ax.set_ylabel(f"arm {arm} joint speed [rad/s]")
-        ax.legend(**_LEGEND_OUTSIDE)
-    axes[0].set_title("Robotic arm joint speeds")
-    return figure
-
-
-def plot_wheel_speeds(result: Any, robot: Any | None = None) -> Figure:
-    """The four mecanum wheel speeds [rad/s] over time, with the wheel-speed limit.
-
-    Wheels in the order front-left, front-right, rear-left, rear-right (:mod:`dualmm.model.mecanum`).
-    """
-    figure = Figure(figsize=(9.0, 4.5), dpi=_DPI, layout="constrained")
-    (ax,) = _time_axes(figure, 1)
-    t, wheels = np.asarray(result.t), np.asarray(result.wheels)
-    base = None if robot is None else robot.base
-    command = _commanded(result)
-    for n, name in enumerate(("front left", "front right", "rear left", "rear right")):
-        ax.plot(t, wheels[:, n], color=_COLORS[n], label=name)
-    if base is not None:
-        _limit_lines(ax, float(base.max_wheel_speed), f"limit ±{base.max_wheel_speed:g} rad/s")
-        if command is not None:
-            commanded_wheels = base.wheel_speeds(command[:, :3])
-            for n in range(4):
-                _plot_commanded(ax, t, commanded_wheels[:, n], _COLORS[n], n == 0)
-    ax.set_ylabel("wheel speed [rad/s]")
-    ax.set_title("Mecanum wheel speeds" + ("" if base is not None or robot is None else " (no mecanum base)"))
-    ax.legend(**_LEGEND_OUTSIDE)
-    return figure
-
-
-def plot_grasp_stress(result: Any) -> Figure:
-    """What a rigidly grasped object would absorb: the drift of the tools' relative pose T1⁻¹T2
-    from the start (:func:`dualmm.results.grasp.grasp_deviation`), translation along and across the segment
-    [m] and rotation, twist, bending [rad], over time. Needs ``result.extras["tool_relative_pose"]``.
-    """
-    figure = Figure(figsize=(8.0, 5.5), dpi=_DPI, layout="constrained")
-    ax_translation, ax_rotation = _time_axes(figure, 2)
-    t, deviation = np.asarray(result.t), grasp_deviation(result.extras[TOOL_RELATIVE_POSE])
-    ax_translation.plot(t, deviation["along"], color=_COLORS[0], label="along the segment")
-    ax_translation.plot(t, deviation["across"], color=_COLORS[1], label="across")
-    ax_translation.set_ylabel("relative translation drift [m]")
-    for n, name in enumerate(("rotation", "twist", "bending")):
-        ax_rotation.plot(t, deviation[name], color=_COLORS[n + 1], label=name)
-    ax_rotation.set_ylabel("relative rotation drift [rad]")
-    for ax in (ax_translation, ax_rotation):
-        ax.legend(fontsize="small")
-    ax_translation.set_title("Grasp stress: the tools' relative pose since the start")
-    return figure
-
-
-def plot_internal_wrench(result: Any) -> Figure:
-    """The internal force f_I [N] and moment m_I [N·m] in the carried object over time, world frame.
-
-    Needs ``result.extras["internal_force"]`` and ``["internal_moment"]`` (K, 3) (a physics plant's
-    records, :mod:`dualmm.plants.internal_wrench`); draws their x, y, z components, their norms,
-    and, when recorded, the squeeze (f_I along the object, > 0 compression) and the twist (m_I about
-    it).
-    """
-    extras = result.extras
-    figure = Figure(figsize=(8.0, 6.0), dpi=_DPI, layout="constrained")
-    ax_force, ax_moment = _time_axes(figure, 2)
-    t = np.asarray(result.t)
-    panels = (
-        (ax_force, "internal_force", "internal_squeeze", "f", "squeeze", "internal force [N]"),
-        (ax_moment, "internal_moment", "internal_twist", "m", "twist", "internal moment [N·m]"),
-    )
-    for ax, name, along, symbol, along_label, ylabel in panels:
-        series = np.asarray(extras[name])
-        for row, axis in enumerate("xyz"):
-            ax.plot(t, series[:, row], color=_COLORS[row], lw=1, label=f"${symbol}_{{I,{axis}}}$")
-        ax.plot(t, np.linalg.norm(series, axis=1), color="k", lw=1.5, label=f"$\\|{symbol}_I\\|$")
-        if along in extras:
-            ax.plot(t, np.asarray(extras[along]), color=_COLORS[3], ls="--", lw=1, label=along_label)
-        ax.set_ylabel(ylabel)
-        ax.legend(ncol=5, fontsize="small", loc="upper right")
-    ax_force.set_title("Internal wrench of the carried object (world frame)")
-    return figure
-
-
-def plot_actuator_torques(result: Any, robot: Any | None = None) -> Figure:
-    """The arm joints' servo torques [N·m] over time, one panel per arm, with the torque limits.
-
-    Needs ``result.extras["actuator_torque"]`` (K, nv) in the order of v (a physics plant's
-    record). With ``robot``, the arms are ``robot.arm_velocity_indices`` and each joint's limit
-    ``robot.model.effortLimit`` is drawn dotted in its colour; without it, v[:, 3:7] and v[:, 7:11].
-    """
-    torque = np.asarray(result.extras["actuator_torque"])
-    figure = Figure(figsize=(8.0, 6.0), dpi=_DPI, layout="constrained")
-    axes = _time_axes(figure, 2)
-    t = np.asarray(result.t)
-    if robot is not None:
-        arms = [np.asarray(i) for i in robot.arm_velocity_indices]
-        effort = np.asarray(robot.model.effortLimit)
-    else:
-        arms, effort = [np.arange(3, 7), np.arange(7, 11)], None
-    for arm, (ax, indices) in enumerate(zip(axes, arms), start=1):
-        for n, index in enumerate(indices):
-            (line,) = ax.plot(t, torque[:, index], lw=1, label=rf"$\tau_{{{n + 1}{arm}}}$")
-            if effort is not None and np.isfinite(effort[index]) and effort[index] > 0:
-                for sign in (1.0, -1.0):
-                    ax.axhline(sign * effort[index], color=line.get_color(), ls=":", lw=1)
-        ax.set_ylabel(f"arm {arm} joint torque [N·m]")
-        ax.legend(ncol=5, fontsize="small", loc="upper right")
-    axes[0].set_title("Arm servo torques (dotted: each joint's torque limit)")
     return figure
 
 
