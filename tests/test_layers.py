@@ -114,11 +114,11 @@ def _package_reexport(component: list[str], graph: dict[str, set[str]]) -> bool:
     return not _cycles(reduced)
 
 
-def test_modules_stay_under_about_500_lines():
+def test_modules_stay_under_500_lines():
     long = {
         _module_name(p): n
         for p in PACKAGE.rglob("*.py")
-        if (n := len(p.read_text(encoding="utf-8").splitlines())) > 560
+        if (n := len(p.read_text(encoding="utf-8").splitlines())) > 500
     }
     assert long == {}, f"split these modules (docs/DESIGN.md §5): {long}"
 
