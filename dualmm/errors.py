@@ -26,6 +26,8 @@ __all__ = [
     "UnknownFrameError",
     "UnknownJointError",
     "ViewerServerError",
+    "XacroError",
+    "XacroPackageNotFoundError",
 ]
 
 
@@ -49,6 +51,20 @@ class MissingDependencyError(DualmmError, ImportError):
 
 class URDFError(DualmmError):
     """A URDF file that is missing, malformed, or not of the structure expected."""
+
+
+class XacroError(URDFError):
+    """A xacro robot description that cannot be expanded to URDF: a syntax error, an undefined
+    property or macro, a ``name:=value`` argument that is malformed or that the description does not
+    declare (:mod:`dualmm.model.xacro`)."""
+
+
+class XacroPackageNotFoundError(XacroError, LookupError):
+    """A ROS package a xacro needs (``$(find pkg)``) found nowhere; the message names the package and
+    every place looked at."""
+
+    def __str__(self) -> str:  # LookupError would quote the message like a dict key
+        return str(self.args[0]) if self.args else ""
 
 
 class UnknownFrameError(DualmmError, LookupError):

@@ -36,6 +36,7 @@ from .configuration import Configuration
 from .errors import InvalidArrayError, InvalidParameterError, UnknownFrameError, UnknownJointError, URDFError
 from .limits import VelocityBounds, default_limits
 from .mecanum import YOUBOT_BASE, MecanumBase
+from .model.xacro import expand_xacro, is_xacro
 from .plants.ideal import INTEGRATORS, check_integrator, integrate, integrate_into, joint_table
 from .robot_spec import BASE_KINDS, RobotSpec, ToolFrame
 from .urdf import Mimic, MissingMeshError, build_models, check_meshes, read_urdf
@@ -451,8 +452,9 @@ def load_robot(
     home: Mapping[str, float] | None = None,
     visuals: bool = True,
     actuators: Actuators | None = None,
+    xacro_args: Mapping[str, str] | None = None,
 ) -> Robot:
-    """Load a dual-arm mobile manipulator from a URDF.
+    """Load a dual-arm mobile manipulator from a URDF (or a xacro file, expanded to one).
 
     Args:
         path: the URDF (ROS conventions: meters, radians, ``package://`` meshes, a xacro expanded
@@ -477,7 +479,8 @@ def load_robot(
             the largest speeds the wheels allow alone, or (0.5, 0.5, 1.0) without wheels.
         default_speed_limit: joint speed limit [rad/s or m/s] where the URDF gives none.
         package_dirs: where ``package://PKG/...`` meshes are looked up: folders holding PKG, or
-            PKG's own folder (example-robot-data's share folder is added).
+            PKG's own folder (example-robot-data's share folder is added). For a xacro file, also
+            where ``$(find PKG)`` is looked up first (:mod:`dualmm.model.xacro`).
         home: start values [rad or m] of some joints by name; the other joints of the bundled
             youBot take :data:`YOUBOT_HOME`, those of any other robot the well-conditioned home
             of :func:`dualmm.home.well_conditioned_home` (within limits, largest σ_min of J).
@@ -486,8 +489,11 @@ def load_robot(
             None gives the bundled youBots :data:`~dualmm.actuators.YOUBOT_ACTUATORS` (3 rad/s²
             arm joints, 20 rad/s² wheels: assumed, not published) and any other robot none;
             ``Actuators()`` turns them off.
+        xacro_args: with a ``.xacro`` ``path``: its arguments by name (``name:=value``), strings.
 
-    A URDF whose root joint is not planar gets one added
+    A ``.xacro`` file is expanded (:func:`dualmm.model.xacro.expand_xacro`) and the URDF it gives is
+    what is loaded and recorded (``spec.urdf_text``; ``spec.xacro`` the file, arguments and
+    packages), so a saved run rebuilds without the packages. A URDF whose root joint is not planar gets one added
     (``buildModelFromUrdf(path, JointModelPlanar())``). ``robot.spec`` records all of the above
     (:class:`~dualmm.robot_spec.RobotSpec`), so that a saved run can rebuild its robot.
 
@@ -500,8 +506,18 @@ def load_robot(
             the names it has); :class:`~dualmm.errors.UnknownJointError`, its child, for a locked or
             home joint.
         InvalidParameterError: two identical tools, a lock or home value outside the joint's
-            limits, platform speed limits ≤ 0, an unknown base kind.
+            limits, platform speed limits ≤ 0, an unknown base kind, xacro_args for a file that
+            is not a xacro.
+        XacroError: a xacro file that cannot be expanded, an argument it does not know;
+            :class:`~dualmm.errors.XacroPackageNotFoundError` for a package found nowhere.
     """
+    xacro = None
+    if path is not None and is_xacro(path):
+        xacro = expand_xacro(path, xacro_args, package_dirs)
+        package_dirs = [*package_dirs, *xacro.packages.values()]  # package:// meshes found there
+        path = _cached_urdf(xacro.text)
+    elif xacro_args:
+        raise InvalidParameterError(f"xacro_args given for {path}, which is not a .xacro file")
     document = read_urdf(DEFAULT_URDF if path is None else path)
     source = _bundled_source(document.sha256)
     youbot = source in BUNDLED_ROBOTS  # a bundled youBot: its home and mecanum base
@@ -554,7 +570,7 @@ def load_robot(
     robot.spec = RobotSpec(
         name=robot.name,
         source=source,
-        urdf=str(document.path.resolve()),
+        urdf=str(document.path.resolve()) if xacro is None else str(xacro.path),
         urdf_sha256=document.sha256,
         urdf_text=None if source != "urdf" else document.text,
         tools=tool_names,
@@ -571,6 +587,7 @@ def load_robot(
             "given": sorted(set(given_home) & free),
             "joints": dict(zip((j.name for j in robot._joints), robot.joint_positions(robot.home).tolist())),
         },
+        xacro=None if xacro is None else xacro.record(),
     )
     if actuators is None:
         actuators = YOUBOT_ACTUATORS if youbot else NO_ACTUATOR_LIMITS
@@ -668,7 +685,7 @@ def load_robot_from_spec(spec: RobotSpec | Mapping[str, Any], *, visuals: bool |
         warnings.warn(f"{exc}; loading the kinematics only", stacklevel=2)
         robot = load_robot(path, visuals=False, **options)
     if robot.spec is not None:
-        robot.spec = replace(robot.spec, home=dict(spec.home), urdf=spec.urdf)
+        robot.spec = replace(robot.spec, home=dict(spec.home), urdf=spec.urdf, xacro=spec.xacro)
     return robot
 
 
@@ -683,7 +700,11 @@ def _spec_urdf(spec: RobotSpec) -> Path:
     recorded = Path(spec.urdf)
     if recorded.is_file() and hashlib.sha256(recorded.read_bytes()).hexdigest() == spec.urdf_sha256:
         return recorded
-    text = spec.urdf_text or ""
+    return _cached_urdf(spec.urdf_text or "")
+
+
+def _cached_urdf(text: str) -> Path:
+    """The URDF ``text`` as a file of the user cache folder (named by its sha256, written once)."""
     copy = user_cache_dir() / "urdf" / f"{hashlib.sha256(text.encode()).hexdigest()}.urdf"
     if not copy.is_file():
         copy.parent.mkdir(parents=True, exist_ok=True)

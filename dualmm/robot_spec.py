@@ -16,7 +16,12 @@ JSON form (every key always present)::
      "platform_speed_limits": [0.8, 0.8, 1.2], "default_speed_limit": 3.14…,
      "package_dirs": ["/abs/dir", …], "visuals": true,
      "home": {"method": "youbot" | "youbot5" | "given" | "well-conditioned", "sigma_min": 0.37,
-              "given": ["arm_joint_1"], "joints": {"arm_joint_1": 2.95, …}}}
+              "given": ["arm_joint_1"], "joints": {"arm_joint_1": 2.95, …}},
+     "xacro": null | {"file": "/path/robot.urdf.xacro", "args": {"prefix": "left_"},
+                      "packages": {"my_description": "/ws/src/my_description"}, "files": […]}}
+
+``xacro`` (optional on reading: absent in files written before it) records where a robot loaded from
+a xacro came from; ``urdf`` is then the xacro file and ``urdf_text`` the URDF it expanded to.
 """
 
 from __future__ import annotations
@@ -73,6 +78,7 @@ class RobotSpec:
     package_dirs: tuple[str, ...] = ()
     visuals: bool = True
     home: Mapping[str, Any] = field(default_factory=dict)
+    xacro: Mapping[str, Any] | None = None
 
     def to_json(self) -> dict[str, Any]:
         """The JSON-ready dict stored in ``Result.parameters["robot"]``."""
@@ -91,6 +97,7 @@ class RobotSpec:
             "package_dirs": list(self.package_dirs),
             "visuals": bool(self.visuals),
             "home": dict(self.home),
+            "xacro": None if self.xacro is None else dict(self.xacro),
         }
 
     @classmethod
@@ -138,6 +145,9 @@ class RobotSpec:
         if not all(isinstance(d, str) for d in dirs):
             raise URDFError(f"robot record: package_dirs must be strings; got {dirs!r}")
         limits = _vector(record.get("platform_speed_limits"), 3, "platform_speed_limits")
+        xacro = record.get("xacro")
+        if xacro is not None and not isinstance(xacro, Mapping):
+            raise URDFError(f"robot record: xacro must be a mapping or null; got {xacro!r}")
         return cls(
             name=_get(record, "name", str),
             source=source,
@@ -153,6 +163,7 @@ class RobotSpec:
             package_dirs=tuple(dirs),
             visuals=bool(_get(record, "visuals", bool)),
             home=dict(home),
+            xacro=None if xacro is None else dict(xacro),
         )
 
 
