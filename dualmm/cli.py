@@ -8,6 +8,7 @@
     dualmm view out/result.npz             # replay a saved run in Meshcat
     dualmm formation --robot my_robot.toml # h0 where the robot starts; --csv-template FILE
     dualmm sweep --gains 0.5,0.7,0.9       # a grid of runs on Dask (dualmm/sweep/)
+    dualmm export out --rosbag2 out_bag    # the run as a rosbag2 (MCAP) log (dualmm/io/rosbag2.py)
 
 Exit status (:data:`EXIT_STATUSES`): 0 success; 1 the run stopped early (a failed solve; its
 results are still written); 2 bad arguments or input, reported as one ``dualmm: error: ...``
@@ -42,6 +43,7 @@ from .configuration import Configuration
 from .controller import NumericalMethodsController
 from .errors import DualmmError, InvalidParameterError, OutputError
 from .formation import ANGLE_CONVENTIONS, FORMATION_LABELS, Formation
+from .io.rosbag2_cli import add_export_parser, add_rosbag2_option, add_xacro_arguments, write_rosbag2, xacro_args_from
 from .held_rows import task_trajectory
 from .limits import CollisionAvoidanceLimit, Limit, default_limits
 from .limits.collision_avoidance import DEFAULT_SAFETY_DISTANCE
@@ -220,20 +222,26 @@ def add_robot_arguments(group: Any) -> None:
     group.add_argument(
         "--robot",
         default="youbot",
-        metavar="youbot|youbot5|pr2|baxter|FILE.toml|FILE.urdf",
+        metavar="youbot|youbot5|pr2|baxter|FILE.toml|FILE.urdf|FILE.xacro",
         help="the robot: the bundled dual-arm KUKA youBot (4-DOF arms, the paper's), youbot5 (the real "
         "5-DOF arms with the wrist roll, 13 DOF), PR2 or Baxter from example-robot-data on a planar base, a "
         "robot description file (TOML: the URDF with its tools, locked joints, home and base; see the "
-        "README), or a URDF whose tool frames are arm1_tool and arm2_tool (default: youbot)",
+        "README), or a URDF (or a xacro, expanded with --xacro-arg) whose tool frames are arm1_tool and "
+        "arm2_tool (default: youbot)",
     )
     group.add_argument(
+        "--package-path",
         "--package-dir",
+        dest="package_dir",
         action="append",
         type=Path,
         default=[],
         metavar="DIR",
-        help="with --robot FILE.urdf: a folder where package:// meshes are looked up (repeatable)",
+        help="with --robot FILE.urdf|.xacro|.toml: a ROS package, or a folder holding packages, where "
+        "package:// meshes and $(find pkg) are looked up first (repeatable; then a robot file's "
+        "package_paths, ROS_PACKAGE_PATH, AMENT_PREFIX_PATH)",
     )
+    add_xacro_arguments(group)
     group.add_argument(
         "--no-visuals",
         action="store_true",
@@ -301,14 +309,16 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
     if spec.lower().endswith(".toml"):
         from .robot_file import load_robot_file
 
-        return load_robot_file(spec)
-    if not spec.lower().endswith(".urdf"):
+        return load_robot_file(spec, package_dirs=args.package_dir, xacro_args=xacro_args_from(args))
+    if not spec.lower().endswith((".urdf", ".xacro")):
         raise InvalidParameterError(
-            f"--robot must be {', '.join([*BUNDLED_ROBOTS, *EXAMPLE_ROBOT_NAMES])}, a .toml robot file or a "
-            ".urdf file; "
+            f"--robot must be {', '.join([*BUNDLED_ROBOTS, *EXAMPLE_ROBOT_NAMES])}, a .toml robot file, a "
+            ".urdf or a .xacro file; "
             f"got {spec!r}"
         )
-    return load_robot(spec, package_dirs=args.package_dir, visuals=not args.no_visuals)
+    return load_robot(
+        spec, package_dirs=args.package_dir, visuals=not args.no_visuals, xacro_args=xacro_args_from(args)
+    )
 
 
 def start_from_args(args: argparse.Namespace, robot: Robot) -> npt.NDArray[np.float64]:
@@ -405,6 +415,7 @@ def _add_simulate(subparsers: Any) -> None:
     )
     output.add_argument("--no-plots", action="store_true", help="do not write the figures")
     output.add_argument("--no-html", action="store_true", help="do not write replay.html")
+    add_rosbag2_option(output)
     output.add_argument(
         "--meshcat",
         action="store_true",
@@ -466,6 +477,8 @@ def _run_simulate(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
+    if args.rosbag2 is not None:
+        written.append(write_rosbag2(result, robot, args.rosbag2))
     print(format_summary(result, written), flush=True)
     summary = result.summary()
     for line in limit_warnings(summary):
@@ -936,6 +949,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_view(subparsers)
     _add_formation(subparsers)
     _add_sweep(subparsers)
+    add_export_parser(subparsers, epilog=EXIT_STATUS_HELP)
     return parser
 
 

@@ -24,6 +24,12 @@
     wheel_speed_limit = 10.0               # [rad/s]
     platform_speed_limits = [0.8, 0.8, 1.2]  # [m/s, m/s, rad/s] (optional; not for none)
 
+    [xacro]                                # optional, for urdf = "….xacro" (dualmm.model.xacro)
+    package_paths = ["../ws/src"]          # where $(find pkg) and package:// are looked up (after
+                                           # --package-path, before ROS_PACKAGE_PATH, AMENT_PREFIX_PATH)
+    [xacro.args]                           # the xacro's arguments, name = value (name:=value)
+    prefix = "left_"
+
     [actuators]                            # optional (dualmm.actuators.Actuators); default:
                                            # the youBot's for its URDF, none for any other
     joint_acceleration = 3.0               # [rad/s²], all joints, or a table joint = limit
@@ -40,13 +46,14 @@ from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from .actuators import Actuators
-from .errors import DualmmError, InvalidParameterError
+from .errors import DualmmError, InvalidParameterError, XacroError
 from .mecanum import MecanumBase
+from .model.xacro import is_xacro, xacro_arg_value
 from .robot import BaseArgument, Robot, load_robot
 from .robot_spec import BASE_KINDS, ToolFrame
 
@@ -67,7 +74,9 @@ TOP_KEYS = (
     "home",
     "base",
     "actuators",
+    "xacro",
 )
+XACRO_KEYS = ("args", "package_paths")
 TOOL_KEYS = ("name", "parent", "offset")
 WHEEL_KEYS = ("wheel_radius", "half_length", "half_width", "wheel_speed_limit")
 BASE_KEYS = ("kind", *WHEEL_KEYS, "platform_speed_limits")
@@ -77,8 +86,13 @@ class RobotFileError(DualmmError, ValueError):
     """A robot description file that cannot be used; the message names the file and the key."""
 
 
-def load_robot_file(path: str | Path) -> Robot:
+def load_robot_file(
+    path: str | Path, *, package_dirs: Sequence[str | Path] = (), xacro_args: Mapping[str, str] | None = None
+) -> Robot:
     """Load the robot a TOML description file describes (schema in the module docstring).
+
+    ``package_dirs`` (``--package-path``) are searched before the file's own folders, and
+    ``xacro_args`` (``--xacro-arg``) override its ``[xacro.args]``.
 
     Raises:
         RobotFileError: a missing or unreadable file, invalid TOML, an unknown key, a value of the
@@ -87,6 +101,11 @@ def load_robot_file(path: str | Path) -> Robot:
     """
     path = Path(path)
     options = read_robot_file(path)
+    options["package_dirs"] = [*package_dirs, *options["package_dirs"]]
+    if xacro_args:
+        if "xacro_args" not in options:
+            raise RobotFileError(f"{path}: --xacro-arg given, but its urdf is not a .xacro file")
+        options["xacro_args"] = {**options["xacro_args"], **xacro_args}
     try:
         return load_robot(**options)
     except RobotFileError:
@@ -131,6 +150,7 @@ def read_robot_file(path: str | Path) -> dict[str, Any]:
         "locked_joints": _values(where, document, "lock"),
         "home": _values(where, document, "home"),
     }
+    _xacro(where, document, options)
     if "default_speed_limit" in document:
         options["default_speed_limit"] = where.positive(document, "default_speed_limit")
     options["base"], options["platform_speed_limits"] = _base(where, document.get("base"))
@@ -213,6 +233,29 @@ def _tools(where: _Where, document: Mapping[str, Any]) -> list[str | ToolFrame]:
         x, y, z = (where.number(v, f"{prefix}offset") for v in offset)
         parsed.append(ToolFrame(name, parent, (x, y, z)))
     return parsed
+
+
+def _xacro(where: _Where, document: Mapping[str, Any], options: dict[str, Any]) -> None:
+    """The ``[xacro]`` table: ``xacro_args`` (strings) and its ``package_paths`` put first."""
+    table = where.kind(document, "xacro", dict, None)
+    if not is_xacro(options["path"]):
+        if table is not None:
+            raise where.error("xacro", f"only a .xacro urdf takes a [xacro] table; urdf is {options['path']}")
+        return
+    table = table or {}
+    where.only(table, XACRO_KEYS, "xacro.")
+    args = where.kind(table, "args", dict, {}, prefix="xacro.")
+    try:
+        options["xacro_args"] = {name: xacro_arg_value(name, value) for name, value in args.items()}
+    except XacroError as exc:
+        raise where.error("xacro.args", str(exc)) from exc
+    folders = where.kind(table, "package_paths", list, [], prefix="xacro.")
+    paths = []
+    for i, folder in enumerate(folders):
+        if not isinstance(folder, str):
+            raise where.error(f"xacro.package_paths[{i}]", f"expected a folder name (string); got {folder!r}")
+        paths.append((where.path.parent / folder).resolve())
+    options["package_dirs"] = [*paths, *options["package_dirs"]]
 
 
 def _values(where: _Where, document: Mapping[str, Any], key: str) -> dict[str, float]:

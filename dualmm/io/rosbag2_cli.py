@@ -1,0 +1,103 @@
+"""The command line of the ROS 2 formats: ``--xacro-arg``, ``--rosbag2`` and ``dualmm export``.
+
+:mod:`dualmm.cli` registers these with a line each (:func:`add_xacro_arguments` in the robot
+options, :func:`add_rosbag2_option` in ``simulate``'s outputs, :func:`add_export_parser` for the
+``export`` command); the definitions and the handlers live here.
+
+    dualmm simulate --robot my_description/urdf/robot.urdf.xacro --xacro-arg prefix:=left_ \\
+        --package-path ~/ws/src --rosbag2 out/bag
+    dualmm export out --rosbag2 out_bag       # a saved run as a rosbag2 (MCAP)
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ..errors import XacroError
+from ..model.xacro import parse_xacro_arg
+
+if TYPE_CHECKING:
+    from ..result import Result
+    from ..robot import Robot
+
+__all__ = [
+    "add_export_parser",
+    "add_rosbag2_option",
+    "add_xacro_arguments",
+    "write_rosbag2",
+    "xacro_args_from",
+]
+
+
+def _xacro_arg(text: str) -> tuple[str, str]:
+    try:
+        return parse_xacro_arg(text)
+    except XacroError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def add_xacro_arguments(group: Any) -> None:
+    """``--xacro-arg NAME:=VALUE`` (repeatable) in the robot options."""
+    group.add_argument(
+        "--xacro-arg",
+        action="append",
+        type=_xacro_arg,
+        default=[],
+        metavar="NAME:=VALUE",
+        help="with --robot FILE.xacro (or a robot file whose urdf is one): a xacro argument, as "
+        "'xacro FILE NAME:=VALUE' takes it (repeatable; overrides the robot file's [xacro.args])",
+    )
+
+
+def xacro_args_from(args: argparse.Namespace) -> dict[str, str] | None:
+    """The ``--xacro-arg`` values by name (the last of a name wins); None when none was given."""
+    pairs = getattr(args, "xacro_arg", None) or []
+    return dict(pairs) or None
+
+
+def add_rosbag2_option(group: Any) -> None:
+    """``--rosbag2 DIR`` in ``simulate``'s output options."""
+    group.add_argument(
+        "--rosbag2",
+        type=Path,
+        metavar="DIR",
+        help="also write the run as a rosbag2 folder (MCAP storage, ROS 2 messages, sim time; see the "
+        "README's topics) for ros2 bag, RViz and Foxglove (needs 'pip install dualmm[ros]')",
+    )
+
+
+def write_rosbag2(result: Result, robot: Robot, out: Path) -> Path:
+    """``simulate --rosbag2 OUT``: the run as a rosbag2 folder (:func:`dualmm.io.rosbag2.write_rosbag2`)."""
+    from .rosbag2 import write_rosbag2 as write
+
+    return write(result, robot, out)
+
+
+def add_export_parser(subparsers: Any, epilog: str = "") -> None:
+    """The ``export`` command."""
+    parser = subparsers.add_parser(
+        "export",
+        help="write a saved run in another format: a rosbag2 (MCAP) log",
+        description="Write the run saved in RUN (a result.npz, or the folder holding one) as a rosbag2 "
+        "folder (--rosbag2 DIR): an MCAP file and its metadata.yaml that 'ros2 bag info/play', RViz and "
+        "Foxglove open, stamped with the run's simulated time (/clock). The robot is rebuilt from the "
+        "spec the result records (no package needed), the scene from its file. The folder is written "
+        "at once: a failure leaves it as it was.",
+        epilog=epilog,
+    )
+    parser.add_argument(
+        "run_dir", type=Path, metavar="RUN", help="a result.npz written by 'dualmm simulate', or its folder"
+    )
+    parser.add_argument(
+        "--rosbag2", type=Path, required=True, metavar="DIR", help="the rosbag2 folder to write"
+    )
+    parser.set_defaults(run=_run_export)
+
+
+def _run_export(args: argparse.Namespace) -> int:
+    from .rosbag2 import export_run
+
+    print(f"wrote {export_run(args.run_dir, args.rosbag2)}")
+    return 0
