@@ -43,8 +43,14 @@ from .configuration import Configuration
 from .controller import NumericalMethodsController
 from .errors import DualmmError, InvalidParameterError, OutputError
 from .formation import ANGLE_CONVENTIONS, FORMATION_LABELS, Formation
-from .io.rosbag2_cli import add_export_parser, add_rosbag2_option, add_xacro_arguments, write_rosbag2, xacro_args_from
 from .held_rows import task_trajectory
+from .io.rosbag2_cli import (
+    add_export_parser,
+    add_rosbag2_option,
+    add_xacro_arguments,
+    write_rosbag2,
+    xacro_args_from,
+)
 from .limits import CollisionAvoidanceLimit, Limit, default_limits
 from .limits.collision_avoidance import DEFAULT_SAFETY_DISTANCE
 from .result import RESULT_MAX_BYTES, Result

@@ -493,8 +493,8 @@ def load_robot(
 
     A ``.xacro`` file is expanded (:func:`dualmm.model.xacro.expand_xacro`) and the URDF it gives is
     what is loaded and recorded (``spec.urdf_text``; ``spec.xacro`` the file, arguments and
-    packages), so a saved run rebuilds without the packages. A URDF whose root joint is not planar gets one added
-    (``buildModelFromUrdf(path, JointModelPlanar())``). ``robot.spec`` records all of the above
+    packages), so a saved run rebuilds without the packages. A URDF whose root joint is not planar
+    gets one added (``buildModelFromUrdf(path, JointModelPlanar())``). ``robot.spec`` records all of the above
     (:class:`~dualmm.robot_spec.RobotSpec`), so that a saved run can rebuild its robot.
 
     Raises:

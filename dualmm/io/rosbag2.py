@@ -66,7 +66,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -86,8 +86,8 @@ if TYPE_CHECKING:
 __all__ = [
     "ARM_COMMAND_TOPIC",
     "METADATA_VERSION",
-    "ODOM_FRAME",
     "OBJECT_FRAME",
+    "ODOM_FRAME",
     "ROS_DISTRO",
     "TOPICS",
     "WHEEL_JOINTS",
@@ -99,7 +99,7 @@ __all__ = [
 ROS_DISTRO = "jazzy"
 """The ROS 2 distribution whose message definitions the bag carries."""
 
-METADATA_VERSION = 9
+METADATA_VERSION: Literal[9] = 9
 """rosbag2's metadata format version written (that of ``ros2 bag record`` from Jazzy on)."""
 
 ODOM_FRAME = "odom"
@@ -230,7 +230,9 @@ def write_rosbag2(result: Result, robot: Robot, out: str | Path, *, scene: Scene
             writer.close()
         except OSError as exc:
             writer.abort()
-            raise OutputError(f"cannot write the rosbag2 {out}: {exc}", exc.errno, exc.strerror, str(out)) from exc
+            raise OutputError(
+                f"cannot write the rosbag2 {out}: {exc}", exc.errno, exc.strerror, str(out)
+            ) from exc
         for file in list(bag.iterdir()):
             os.replace(file, stage / file.name)
         bag.rmdir()
@@ -252,7 +254,9 @@ def _qos(kind: str) -> Any:
     reliability = QosReliability.BEST_EFFORT if kind == "clock" else QosReliability.RELIABLE
     durability = QosDurability.TRANSIENT_LOCAL if kind == "latched" else QosDurability.VOLATILE
     depth = 10 if kind == "default" else 1
-    return Qos(QosHistory.KEEP_LAST, depth, reliability, durability, zero, zero, QosLiveliness.AUTOMATIC, zero, False)
+    return Qos(
+        QosHistory.KEEP_LAST, depth, reliability, durability, zero, zero, QosLiveliness.AUTOMATIC, zero, False
+    )
 
 
 class _Messages:
@@ -264,7 +268,7 @@ class _Messages:
         self.result = result
         self.robot = robot
         self.scene = scene
-        self.stamps = [int(round(float(t) * 1e9)) for t in result.t]
+        self.stamps = [round(float(t) * 1e9) for t in result.t]
         self.description = Path(robot.urdf_path).read_text(encoding="utf-8")
         self.links = _LinkTree(self.description, robot)
         recorded = (result.parameters.get("scene") or {}).get("object")
@@ -287,7 +291,11 @@ class _Messages:
         for k, stamp in enumerate(self.stamps):
             header = self.header(stamp, "")
             yield stamp, "/clock", self.make("rosgraph_msgs/msg/Clock", clock=self.time(stamp))
-            yield stamp, "/tf", self.make("tf2_msgs/msg/TFMessage", transforms=self.moving_transforms(k, stamp))
+            yield (
+                stamp,
+                "/tf",
+                self.make("tf2_msgs/msg/TFMessage", transforms=self.moving_transforms(k, stamp)),
+            )
             yield stamp, "/joint_states", self.joint_state(k, header, wheel_angles)
             yield stamp, "/cmd_vel", self.twist(commands[k, :3])
             yield stamp, ARM_COMMAND_TOPIC, self.array(commands[k, 3:], "joints")
@@ -297,12 +305,24 @@ class _Messages:
             yield stamp, "/scene_markers", self.markers(k, stamp)
             for t_warning, statuses in warnings_at:
                 if self._row_of(t_warning) == k:
-                    yield stamp, "/diagnostics", self.make(
-                        "diagnostic_msgs/msg/DiagnosticArray", header=self.header(stamp, ""), status=statuses
+                    yield (
+                        stamp,
+                        "/diagnostics",
+                        self.make(
+                            "diagnostic_msgs/msg/DiagnosticArray",
+                            header=self.header(stamp, ""),
+                            status=statuses,
+                        ),
                     )
         last = self.stamps[-1]
-        yield last, "/diagnostics", self.make(
-            "diagnostic_msgs/msg/DiagnosticArray", header=self.header(last, ""), status=self.final_statuses()
+        yield (
+            last,
+            "/diagnostics",
+            self.make(
+                "diagnostic_msgs/msg/DiagnosticArray",
+                header=self.header(last, ""),
+                status=self.final_statuses(),
+            ),
         )
 
     # -- building messages --------------------------------------------------------------------
@@ -312,7 +332,9 @@ class _Messages:
         return _default(self.store, msgtype, values)
 
     def time(self, stamp: int) -> Any:
-        return self.make("builtin_interfaces/msg/Time", sec=stamp // 1_000_000_000, nanosec=stamp % 1_000_000_000)
+        return self.make(
+            "builtin_interfaces/msg/Time", sec=stamp // 1_000_000_000, nanosec=stamp % 1_000_000_000
+        )
 
     def header(self, stamp: int, frame: str) -> Any:
         return self.make("std_msgs/msg/Header", stamp=self.time(stamp), frame_id=frame)
@@ -326,17 +348,27 @@ class _Messages:
             child_frame_id=child,
             transform=self.make(
                 "geometry_msgs/msg/Transform",
-                translation=self.make("geometry_msgs/msg/Vector3", x=translation[0], y=translation[1], z=translation[2]),
+                translation=self.make(
+                    "geometry_msgs/msg/Vector3", x=translation[0], y=translation[1], z=translation[2]
+                ),
                 rotation=self.make(
-                    "geometry_msgs/msg/Quaternion", x=quaternion.x, y=quaternion.y, z=quaternion.z, w=quaternion.w
+                    "geometry_msgs/msg/Quaternion",
+                    x=quaternion.x,
+                    y=quaternion.y,
+                    z=quaternion.z,
+                    w=quaternion.w,
                 ),
             ),
         )
 
     def array(self, values: npt.NDArray[np.float64], label: str) -> Any:
-        dimension = self.make("std_msgs/msg/MultiArrayDimension", label=label, size=len(values), stride=len(values))
+        dimension = self.make(
+            "std_msgs/msg/MultiArrayDimension", label=label, size=len(values), stride=len(values)
+        )
         layout = self.make("std_msgs/msg/MultiArrayLayout", dim=[dimension], data_offset=0)
-        return self.make("std_msgs/msg/Float64MultiArray", layout=layout, data=np.array(values, dtype=np.float64))
+        return self.make(
+            "std_msgs/msg/Float64MultiArray", layout=layout, data=np.array(values, dtype=np.float64)
+        )
 
     def twist(self, platform: npt.NDArray[np.float64]) -> Any:
         vector = "geometry_msgs/msg/Vector3"
@@ -404,7 +436,9 @@ class _Messages:
         if self.scene is not None:
             for i, obstacle in enumerate(self.scene.obstacles):
                 kind, scale = _obstacle_shape(obstacle)
-                markers.append(self.marker(header, "obstacles", i, kind, obstacle.placement(t), scale, _OBSTACLE_COLOR))
+                markers.append(
+                    self.marker(header, "obstacles", i, kind, obstacle.placement(t), scale, _OBSTACLE_COLOR)
+                )
         placement = self._object_placement(k)
         if self.object is not None and placement is not None:
             markers += self.object_markers(header, placement)
@@ -414,15 +448,37 @@ class _Messages:
         shape, length, radius = self.object.shape, self.object.length, self.object.radius  # type: ignore[union-attr]
         marker = self.types["visualization_msgs/msg/Marker"]
         if shape == "box":
-            return [self.marker(header, OBJECT_FRAME, 0, marker.CUBE, placement, (2 * radius, 2 * radius, length), _OBJECT_COLOR)]
+            return [
+                self.marker(
+                    header,
+                    OBJECT_FRAME,
+                    0,
+                    marker.CUBE,
+                    placement,
+                    (2 * radius, 2 * radius, length),
+                    _OBJECT_COLOR,
+                )
+            ]
         body = length - 2 * radius if shape == "capsule" else length
         markers = [
-            self.marker(header, OBJECT_FRAME, 0, marker.CYLINDER, placement, (2 * radius, 2 * radius, max(body, 1e-6)), _OBJECT_COLOR)
+            self.marker(
+                header,
+                OBJECT_FRAME,
+                0,
+                marker.CYLINDER,
+                placement,
+                (2 * radius, 2 * radius, max(body, 1e-6)),
+                _OBJECT_COLOR,
+            )
         ]
         if shape == "capsule":
             for i, sign in enumerate((-1.0, 1.0)):
                 cap = placement * pin.SE3(np.eye(3), np.array([0.0, 0.0, sign * max(body, 0.0) / 2]))
-                markers.append(self.marker(header, OBJECT_FRAME, 1 + i, marker.SPHERE, cap, (2 * radius,) * 3, _OBJECT_COLOR))
+                markers.append(
+                    self.marker(
+                        header, OBJECT_FRAME, 1 + i, marker.SPHERE, cap, (2 * radius,) * 3, _OBJECT_COLOR
+                    )
+                )
         return markers
 
     def marker(
@@ -510,9 +566,20 @@ class _Messages:
     def final_statuses(self) -> list[Any]:
         status = self.types["diagnostic_msgs/msg/DiagnosticStatus"]
         outcome = self._summary["verdict"]
-        level = status.OK if outcome["exit_status"] == 0 else status.ERROR if outcome["exit_status"] == 1 else status.WARN
+        level = (
+            status.OK
+            if outcome["exit_status"] == 0
+            else status.ERROR
+            if outcome["exit_status"] == 1
+            else status.WARN
+        )
         values = [
-            self.key_value(key, str(outcome.get(key)).lower() if isinstance(outcome.get(key), bool) else str(outcome.get(key)))
+            self.key_value(
+                key,
+                str(outcome.get(key)).lower()
+                if isinstance(outcome.get(key), bool)
+                else str(outcome.get(key)),
+            )
             for key in ("completed", "tracked", "respected", "collision_free", "exit_status")
         ]
         verdict = self.make(
@@ -568,10 +635,17 @@ class _LinkTree:
         links = {link.get("name", "") for link in root.findall("link")}
         joints = []
         for joint in root.findall("joint"):
-            parent, child = joint.find("parent"), joint.find("child")
-            if parent is None or child is None:
+            parent_element, child_element = joint.find("parent"), joint.find("child")
+            if parent_element is None or child_element is None:
                 continue
-            joints.append((joint.get("name", ""), joint.get("type", ""), parent.get("link", ""), child.get("link", "")))
+            joints.append(
+                (
+                    joint.get("name", ""),
+                    joint.get("type", ""),
+                    parent_element.get("link", ""),
+                    child_element.get("link", ""),
+                )
+            )
         planar = [j for j in joints if j[1] == "planar"]
         children = {child for _, _, _, child in joints}
         if planar:
@@ -676,4 +750,3 @@ def _zero(store: Any, node: Any, detail: Any) -> Any:
     if kind == "ARRAY":
         return [_zero(store, inner_node, inner_detail) for _ in range(length)]
     return []
-

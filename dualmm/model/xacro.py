@@ -303,13 +303,14 @@ def expand_xacro(
             includes = [Path(f).resolve() for f in xacro.all_includes]
         except XacroPackageNotFoundError:
             raise
-        except Exception as exc:  # noqa: BLE001 - xacro evaluates the file's Python expressions
+        except Exception as exc:  # xacro evaluates the file's Python expressions: anything may fail
             missing = _missing_package(exc)
             if missing is not None:
                 raise missing from None
             said = " ".join(messages.getvalue().split())
             raise XacroError(
-                f"{path}: xacro cannot expand it: {_xacro_message(exc)}" + (f" (xacro said: {said})" if said else "")
+                f"{path}: xacro cannot expand it: {_xacro_message(exc)}"
+                + (f" (xacro said: {said})" if said else "")
             ) from None
         text = document.toprettyxml(indent="  ")
     files = tuple(dict.fromkeys([path, *includes]))
