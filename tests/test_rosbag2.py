@@ -14,13 +14,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yaml
+from cli_process import run_dualmm
 
 from dualmm.io.rosbag2 import ARM_COMMAND_TOPIC, METADATA_VERSION, TOPICS, WHEEL_JOINTS
 from dualmm.result import Result
 from dualmm.robot import load_robot_from_spec
 from dualmm.scene import load_scene
-
-from cli_process import run_dualmm
 
 mcap_reader = pytest.importorskip("mcap.reader")
 mcap_ros2_decoder = pytest.importorskip("mcap_ros2.decoder")
@@ -59,7 +58,7 @@ def _read(bag: Path) -> tuple[dict[str, list[tuple[int, object]]], dict[str, str
         reader = mcap_reader.make_reader(
             stream, validate_crcs=True, decoder_factories=[mcap_ros2_decoder.DecoderFactory()]
         )
-        for schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=True):
+        for _schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=True):
             messages.setdefault(channel.topic, []).append((message.log_time, decoded))
         summary = reader.get_summary()
     assert summary is not None
