@@ -111,7 +111,7 @@ def test_bad_arguments_and_syntax_errors_are_xacro_errors(tmp_path: Path) -> Non
     with pytest.raises(XacroError, match="not NAME:=VALUE"):
         parse_xacro_arg("arm_length=0.3")
     assert parse_xacro_arg(" prefix :=left_") == ("prefix", "left_")
-    with pytest.raises(XacroError, match="unknown xacro argument.*armlength.*arm_length"):
+    with pytest.raises(XacroError, match=r"unknown xacro argument.*armlength.*arm_length"):
         expand_xacro(XACRO, {"armlength": "0.3"}, [DATA], environ=NO_ROS)
     with pytest.raises(XacroError, match="xacro cannot expand"):
         expand_xacro(XACRO, {"with_grippers": "maybe"}, [DATA], environ=NO_ROS)

@@ -57,11 +57,22 @@ def xacro_args_from(args: argparse.Namespace) -> dict[str, str] | None:
     return dict(pairs) or None
 
 
+def _bag_folder(text: str) -> Path:
+    """A ``--rosbag2`` folder, refused at once (before a run) when ``rosbags`` is missing."""
+    try:
+        import rosbags.rosbag2  # noqa: F401
+    except ImportError:
+        raise argparse.ArgumentTypeError(
+            "writing a rosbag2 needs the 'rosbags' package: pip install 'dualmm[ros]'"
+        ) from None
+    return Path(text)
+
+
 def add_rosbag2_option(group: Any) -> None:
     """``--rosbag2 DIR`` in ``simulate``'s output options."""
     group.add_argument(
         "--rosbag2",
-        type=Path,
+        type=_bag_folder,
         metavar="DIR",
         help="also write the run as a rosbag2 folder (MCAP storage, ROS 2 messages, sim time; see the "
         "README's topics) for ros2 bag, RViz and Foxglove (needs 'pip install dualmm[ros]')",
@@ -91,7 +102,7 @@ def add_export_parser(subparsers: Any, epilog: str = "") -> None:
         "run_dir", type=Path, metavar="RUN", help="a result.npz written by 'dualmm simulate', or its folder"
     )
     parser.add_argument(
-        "--rosbag2", type=Path, required=True, metavar="DIR", help="the rosbag2 folder to write"
+        "--rosbag2", type=_bag_folder, required=True, metavar="DIR", help="the rosbag2 folder to write"
     )
     parser.set_defaults(run=_run_export)
 

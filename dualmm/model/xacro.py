@@ -47,6 +47,7 @@ import re
 import sys
 import threading
 import types
+import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -313,6 +314,9 @@ def expand_xacro(
                 + (f" (xacro said: {said})" if said else "")
             ) from None
         text = document.toprettyxml(indent="  ")
+    said = " ".join(messages.getvalue().split())
+    if said:
+        warnings.warn(f"{path}: xacro said: {said}", stacklevel=2)
     files = tuple(dict.fromkeys([path, *includes]))
     _check_args_known(path, given, files)
     for package in dict.fromkeys(_PACKAGE_URI.findall(text)):
