@@ -20,6 +20,7 @@ from dualmm.io.rosbag2 import ARM_COMMAND_TOPIC, METADATA_VERSION, TOPICS, WHEEL
 from dualmm.result import Result
 from dualmm.robot import load_robot_from_spec
 from dualmm.scene import load_scene
+from dualmm.verdict import limit_warnings
 
 mcap_reader = pytest.importorskip("mcap.reader")
 mcap_ros2_decoder = pytest.importorskip("mcap_ros2.decoder")
@@ -214,6 +215,9 @@ def test_robot_description_markers_and_diagnostics(bag, result: Result) -> None:
     limits = {s.name.removeprefix("dualmm/limits/"): s.level for s in final if s.name != "dualmm/verdict"}
     report = result.summary()["limits"]
     assert limits == {kind: 0 if report[kind]["respected"] else 1 for kind in limits}
+    messages_by_kind = {s.name.removeprefix("dualmm/limits/"): s.message for s in final}
+    for line in limit_warnings(result.summary()):  # each warning of the command line, on its kind
+        assert line in messages_by_kind.values()
     assert limits  # the run has limits to report
 
 

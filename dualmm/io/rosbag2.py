@@ -522,14 +522,16 @@ class _Messages:
         summary = self.result.summary()
         self._summary = summary
         status = self.types["diagnostic_msgs/msg/DiagnosticStatus"]
-        lines = {line.split(":", 1)[0]: line for line in limit_warnings(summary)}
+        lines = limit_warnings(summary)  # "wheel speed: commanded …", "wheel acceleration (saturated …"
         statuses = {}
         for kind in KINDS:
             report = (summary.get("limits") or {}).get(kind)
             if not report:
                 continue
             respected = bool(report.get("respected", True))
-            text = lines.get(kind.replace("_", " "), "within the limit")
+            prefix = kind.replace("_", " ")
+            said = [line for line in lines if line.startswith((f"{prefix}:", f"{prefix} ("))]
+            text = said[0] if said else "within the limit"
             values = [self.key_value("respected", str(respected).lower())]
             for side in ("commanded", "applied"):
                 worst = report.get(side) or {}
