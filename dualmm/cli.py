@@ -305,7 +305,7 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
     Raises:
         DualmmError: an unknown name or a file that cannot be loaded.
     """
-    spec = args.robot
+    spec, xacro_args = args.robot, xacro_args_from(args)
     if spec in BUNDLED_ROBOTS:
         return load_robot(BUNDLED_ROBOTS[spec][0])
     if spec in EXAMPLE_ROBOT_NAMES:
@@ -315,16 +315,14 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
     if spec.lower().endswith(".toml"):
         from .robot_file import load_robot_file
 
-        return load_robot_file(spec, package_dirs=args.package_dir, xacro_args=xacro_args_from(args))
+        return load_robot_file(spec, package_dirs=args.package_dir, xacro_args=xacro_args)
     if not spec.lower().endswith((".urdf", ".xacro")):
         raise InvalidParameterError(
             f"--robot must be {', '.join([*BUNDLED_ROBOTS, *EXAMPLE_ROBOT_NAMES])}, a .toml robot file, a "
             ".urdf or a .xacro file; "
             f"got {spec!r}"
         )
-    return load_robot(
-        spec, package_dirs=args.package_dir, visuals=not args.no_visuals, xacro_args=xacro_args_from(args)
-    )
+    return load_robot(spec, package_dirs=args.package_dir, visuals=not args.no_visuals, xacro_args=xacro_args)
 
 
 def start_from_args(args: argparse.Namespace, robot: Robot) -> npt.NDArray[np.float64]:

@@ -182,6 +182,8 @@ def test_cli_errors_are_one_line_exit_2(tmp_path: Path, no_ros: None) -> None:
         )
     )
     assert "unknown xacro argument(s) reach" in unknown
+    stray = _one_error_line(run_dualmm("formation", "--robot", "youbot", "--xacro-arg", "a:=1", cwd=tmp_path))
+    assert "--xacro-arg is for a xacro robot" in stray and "youbot" in stray
     broken = tmp_path / "broken.urdf.xacro"
     broken.write_text('<robot xmlns:xacro="http://www.ros.org/wiki/xacro" name="b"><link name="a"></robot>')
     syntax = _one_error_line(run_dualmm("formation", "--robot", str(broken), cwd=tmp_path))

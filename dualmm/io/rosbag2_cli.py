@@ -15,7 +15,7 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..errors import XacroError
+from ..errors import InvalidParameterError, XacroError
 from ..model.xacro import parse_xacro_arg
 
 if TYPE_CHECKING:
@@ -52,8 +52,19 @@ def add_xacro_arguments(group: Any) -> None:
 
 
 def xacro_args_from(args: argparse.Namespace) -> dict[str, str] | None:
-    """The ``--xacro-arg`` values by name (the last of a name wins); None when none was given."""
+    """The ``--xacro-arg`` values by name (the last of a name wins); None when none was given.
+
+    Raises:
+        InvalidParameterError: ``--xacro-arg`` with a ``--robot`` that is neither a ``.xacro`` nor a
+            ``.toml`` robot file (it would be ignored).
+    """
     pairs = getattr(args, "xacro_arg", None) or []
+    robot = str(getattr(args, "robot", ""))
+    if pairs and not robot.lower().endswith((".xacro", ".toml")):
+        raise InvalidParameterError(
+            f"--xacro-arg is for a xacro robot (--robot FILE.xacro, or a robot file whose urdf is one); "
+            f"got --robot {robot}"
+        )
     return dict(pairs) or None
 
 
