@@ -43,7 +43,7 @@ robot's root link, e.g. ``base_footprint`` or ``base_link``, moves in it):
   scene at t_k (namespace ``obstacles``; a box is a CUBE, a cylinder a CYLINDER, a sphere a
   SPHERE) and the carried object (namespace ``carried_object``: a capsule as a cylinder and two
   spheres), in ``odom``. A run without a scene shows the object only: the capsule of the default
-  radius from tool to tool at the start.
+  radius from tool to tool at the start. A scene's URDF world (``[world]``) is not drawn.
 - ``/diagnostics`` (diagnostic_msgs/msg/DiagnosticArray): at the time each kind of limit was first
   exceeded, its WARN status; at the last t, every kind's status (OK or WARN, with the worst
   commanded and applied values) and the verdict (``dualmm/verdict``: OK for exit status 0, ERROR for
