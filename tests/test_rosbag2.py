@@ -287,3 +287,73 @@ def test_export_of_a_missing_run_is_one_error_line(tmp_path: Path) -> None:
     lines = completed.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("dualmm: error:") and "nowhere" in lines[0]
     assert not (tmp_path / "bag").exists()
+
+
+# The fields of ROS 2 Jazzy's .msg files (comments and constants left out), written here from the
+# interface definitions, independently of rosbags' typestore and of mcap-ros2-support's parser.
+ROS2_FIELDS = {
+    "rosgraph_msgs/msg/Clock": ["builtin_interfaces/Time clock"],
+    "std_msgs/msg/String": ["string data"],
+    "sensor_msgs/msg/JointState": [
+        "std_msgs/Header header",
+        "string[] name",
+        "float64[] position",
+        "float64[] velocity",
+        "float64[] effort",
+    ],
+    "geometry_msgs/msg/Twist": ["geometry_msgs/Vector3 linear", "geometry_msgs/Vector3 angular"],
+    "std_msgs/msg/Float64MultiArray": ["std_msgs/MultiArrayLayout layout", "float64[] data"],
+    "tf2_msgs/msg/TFMessage": ["geometry_msgs/TransformStamped[] transforms"],
+    "visualization_msgs/msg/MarkerArray": ["visualization_msgs/Marker[] markers"],
+    "diagnostic_msgs/msg/DiagnosticArray": [
+        "std_msgs/Header header",
+        "diagnostic_msgs/DiagnosticStatus[] status",
+    ],
+}
+ROS2_DEPENDENCIES = {
+    "std_msgs/Header": ["builtin_interfaces/Time stamp", "string frame_id"],
+    "builtin_interfaces/Time": ["int32 sec", "uint32 nanosec"],
+    "geometry_msgs/TransformStamped": [
+        "std_msgs/Header header",
+        "string child_frame_id",
+        "geometry_msgs/Transform transform",
+    ],
+    "geometry_msgs/Transform": ["geometry_msgs/Vector3 translation", "geometry_msgs/Quaternion rotation"],
+    "geometry_msgs/Quaternion": ["float64 x", "float64 y", "float64 z", "float64 w"],
+    "std_msgs/MultiArrayDimension": ["string label", "uint32 size", "uint32 stride"],
+    "diagnostic_msgs/DiagnosticStatus": [
+        "byte level",
+        "string name",
+        "string message",
+        "string hardware_id",
+        "diagnostic_msgs/KeyValue[] values",
+    ],
+    "diagnostic_msgs/KeyValue": ["string key", "string value"],
+}
+
+
+def _fields(block: str) -> list[str]:
+    return [
+        line
+        for line in block.strip().splitlines()
+        if line and "=" not in line and not line.startswith("MSG:")
+    ]
+
+
+def test_schemas_are_the_ros2_message_definitions(run: Path) -> None:
+    """Each MCAP schema is ros2msg text in ros2 bag's layout (the type's fields, then each
+    dependency after a line of '=' and 'MSG: pkg/Type'), with ROS 2's fields."""
+    (path,) = (run / "bag").glob("*.mcap")
+    with path.open("rb") as stream:
+        summary = mcap_reader.make_reader(stream).get_summary()
+    assert summary is not None
+    schemas = {schema.name: schema.data.decode() for schema in summary.schemas.values()}
+    for name, fields in ROS2_FIELDS.items():
+        first, *dependencies = schemas[name].split("=" * 80 + "\n")
+        assert _fields(first) == fields, name
+        for block in dependencies:
+            header = block.splitlines()[0]
+            assert header.startswith("MSG: ")
+            dependency = header.removeprefix("MSG: ")
+            if dependency in ROS2_DEPENDENCIES:
+                assert _fields(block) == ROS2_DEPENDENCIES[dependency], (name, dependency)
