@@ -56,7 +56,7 @@ def test_formation_at_q0_given_by_joint_names(tmp_path):
         (("simulate", "--period", "0.5", "--duration", "0.2"), "longer than the run"),
         (("formation", "--q0", "1,2"), "all 12 numbers"),
         (("formation", "--q0", "arm9_joint1=1"), "unknown joint 'arm9_joint1'"),
-        (("formation", "--robot", "robot.yaml"), "a .toml robot file or a .urdf file"),
+        (("formation", "--robot", "robot.yaml"), "a .toml robot file, a .urdf or a .xacro file"),
     ],
 )
 def test_bad_inputs_get_one_error_line(tmp_path, args, message):
