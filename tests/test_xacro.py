@@ -217,3 +217,28 @@ def test_run_of_a_xacro_robot_replays_after_the_packages_are_removed(tmp_path: P
     assert (tmp_path / "replay.html").stat().st_size > 100_000  # the scene and the animation of 21 frames
     # rebuilt from the URDF text the run recorded: the meshes went with the packages
     assert "loading the kinematics only" in viewed.stderr and "dualmm_test_description" in viewed.stderr
+
+
+def test_robot_file_xacro_table_mistakes_name_the_key(tmp_path: Path) -> None:
+    from dualmm.robot_file import RobotFileError
+
+    def robot_file(urdf: str, table: str) -> Path:
+        path = tmp_path / "robot.toml"
+        path.write_text(
+            f'urdf = "{urdf}"\ntools = [{{ name = "arm1_tool" }}, {{ name = "arm2_tool" }}]\n{table}'
+        )
+        return path
+
+    (tmp_path / "plain.urdf").write_text(EXPECTED.read_text())
+    with pytest.raises(RobotFileError, match=r"xacro: only a \.xacro urdf takes a \[xacro\] table"):
+        load_robot_file(robot_file("plain.urdf", "[xacro]\npackage_paths = []\n"))
+    with pytest.raises(
+        RobotFileError, match=r"xacro\.prefix: unknown key; expected one of args, package_paths"
+    ):
+        load_robot_file(robot_file(str(XACRO), '[xacro]\nprefix = "a"\n'))
+    with pytest.raises(
+        RobotFileError, match=r"xacro\.args.*arm_length.*expected a string, number or boolean"
+    ):
+        load_robot_file(robot_file(str(XACRO), "[xacro.args]\narm_length = [1, 2]\n"))
+    with pytest.raises(RobotFileError, match=r"--xacro-arg given, but its urdf is not a \.xacro file"):
+        load_robot_file(robot_file("plain.urdf", ""), xacro_args={"a": "1"})
