@@ -279,6 +279,11 @@ def test_export_writes_the_same_bag_from_the_saved_run(run: Path, bag) -> None:
     }
     for topic in ("/joint_states", "/task/e", "/cmd_vel"):
         assert [repr(m) for _, m in again[topic]] == [repr(m) for _, m in messages[topic]]
+    (run.parent / "exported" / "stray.mcap").write_bytes(b"not a bag")  # not ours: left alone
+    replaced = run_dualmm("export", "run/result.npz", "--rosbag2", "exported", cwd=run.parent)
+    assert replaced.returncode == 0, replaced.stderr
+    names = sorted(p.name for p in (run.parent / "exported").iterdir())
+    assert names == ["exported.mcap", "manifest.json", "metadata.yaml", "stray.mcap"]  # no staging left
 
 
 def test_export_of_a_missing_run_is_one_error_line(tmp_path: Path) -> None:
