@@ -217,6 +217,20 @@ def test_run_of_a_xacro_robot_replays_after_the_packages_are_removed(tmp_path: P
     assert (tmp_path / "replay.html").stat().st_size > 100_000  # the scene and the animation of 21 frames
     # rebuilt from the URDF text the run recorded: the meshes went with the packages
     assert "loading the kinematics only" in viewed.stderr and "dualmm_test_description" in viewed.stderr
+    exported = run_dualmm("export", "run", "--rosbag2", "bag", cwd=tmp_path)  # no package needed either
+    assert exported.returncode == 0, exported.stderr
+    reader = pytest.importorskip("mcap_ros2.reader")
+    messages = {}
+    for item in reader.read_ros2_messages(
+        str(tmp_path / "bag" / "bag.mcap"), topics=["/robot_description", "/tf_static"]
+    ):
+        messages[item.channel.topic] = item.ros_msg
+    expanded = expand_xacro(XACRO, {"arm_length": "0.35"}, [DATA], environ=NO_ROS).text
+    assert _canonical(ET.fromstring(messages["/robot_description"].data)) == _canonical(
+        ET.fromstring(expanded)
+    )
+    static = {(t.header.frame_id, t.child_frame_id) for t in messages["/tf_static"].transforms}
+    assert ("base_footprint", "base_link") in static and ("arm1_tool", "arm1_finger") in static
 
 
 def test_robot_file_xacro_table_mistakes_name_the_key(tmp_path: Path) -> None:
