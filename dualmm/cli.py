@@ -13,13 +13,13 @@
 Exit status (:data:`EXIT_STATUSES`): 0 success; 1 the run stopped early (a failed solve; its
 results are still written); 2 bad arguments or input, reported as one ``dualmm: error: ...``
 line on stderr; 3 the run completed but did not track (a final error above 1 cm or 0.05 rad),
-broke a position or speed limit (:mod:`dualmm.verdict`) or, through a ``--scene``, did not keep
+broke a position or speed limit (:mod:`dualmm.results.verdict`) or, through a ``--scene``, did not keep
 the safety distance (one ``dualmm: warning:`` line per cause); 4 an output file could not be
 written (disk full, no permission, ...: one ``dualmm: error:`` line naming the file; the output
 folder keeps the previous run's files, untouched); 130 interrupted by Ctrl-C (``simulate``
 writes the steps done, marked ``interrupted``; ``sweep`` writes the runs finished).
 
-The files of a run are written all at once (:class:`dualmm.atomic.OutputFolder`): the output
+The files of a run are written all at once (:class:`dualmm.core.atomic.OutputFolder`): the output
 folder never mixes two runs, and ``manifest.json`` lists the files of the run that wrote it.
 """
 
@@ -36,26 +36,9 @@ from typing import Any, NoReturn
 import numpy as np
 import numpy.typing as npt
 
-from .atomic import MANIFEST, OutputFolder, output_errors
-from .carried_object import DEFAULT_OBJECT_RADIUS, CarriedObject
-from .collision_run import collisions_kept, record_collisions
-from .configuration import Configuration
-from .controller import NumericalMethodsController
-from .errors import DualmmError, InvalidParameterError, OutputError
-from .formation import ANGLE_CONVENTIONS, FORMATION_LABELS, Formation
-from .held_rows import task_trajectory
-from .io.rosbag2_cli import (
-    add_export_parser,
-    add_rosbag2_option,
-    add_xacro_arguments,
-    write_rosbag2,
-    xacro_args_from,
-)
-from .limits import CollisionAvoidanceLimit, Limit, default_limits
-from .limits.collision_avoidance import DEFAULT_SAFETY_DISTANCE
-from .result import RESULT_MAX_BYTES, Result
-from .robot import BUNDLED_ROBOTS, Robot, load_robot, load_robot_from_spec
-from .run_limits import (
+from .control.controller import NumericalMethodsController
+from .core.atomic import MANIFEST, OutputFolder, output_errors
+from .core.run_limits import (
     MAX_DELAY_STEPS,
     MAX_NOISE_STD,
     MAX_REFINE,
@@ -64,12 +47,31 @@ from .run_limits import (
     check_run_size,
     result_bytes,
 )
-from .scene import Scene, load_scene
-from .simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
+from .errors import DualmmError, InvalidParameterError, OutputError
+from .io.rosbag2_cli import (
+    add_export_parser,
+    add_rosbag2_option,
+    add_xacro_arguments,
+    write_rosbag2,
+    xacro_args_from,
+)
+from .kinematics.configuration import Configuration
+from .limits import CollisionAvoidanceLimit, Limit, default_limits
+from .limits.collision_avoidance import DEFAULT_SAFETY_DISTANCE
+from .loop.held_rows import task_trajectory
+from .loop.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
+from .model.robot import Robot
+from .results.collision_run import collisions_kept, record_collisions
+from .results.result import RESULT_MAX_BYTES, Result
+from .results.verdict import format_verdict, limit_warnings
+from .robots.bundled import BUNDLED_ROBOTS
+from .robots.loading import load_robot, load_robot_from_spec
+from .scene.carried_object import DEFAULT_OBJECT_RADIUS, CarriedObject
+from .scene.obstacles import Scene, load_scene
 from .solvers import SOLVERS
 from .tasks import NAMED_TASKS, FormationTask, Task, named_task
+from .tasks.formation import ANGLE_CONVENTIONS, FORMATION_LABELS, Formation
 from .trajectories import LIBRARY, Trajectory, load_trajectory
-from .verdict import format_verdict, limit_warnings
 
 __all__ = ["add_scenario_arguments", "build_parser", "format_summary", "main", "scenario_from_args"]
 
@@ -309,11 +311,11 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
     if spec in BUNDLED_ROBOTS:
         return load_robot(BUNDLED_ROBOTS[spec][0])
     if spec in EXAMPLE_ROBOT_NAMES:
-        from .example_robots import load_example_robot
+        from .robots.examples import load_example_robot
 
         return load_example_robot(spec)
     if spec.lower().endswith(".toml"):
-        from .robot_file import load_robot_file
+        from .robots.robot_file import load_robot_file
 
         return load_robot_file(spec, package_dirs=args.package_dir, xacro_args=xacro_args)
     if not spec.lower().endswith((".urdf", ".xacro")):
@@ -390,7 +392,7 @@ def _add_simulate(subparsers: Any) -> None:
         "(default: formation)",
     )
     _add_plant_arguments(parser)
-    collisions = parser.add_argument_group("collision avoidance (dualmm.scene, dualmm.limits)")
+    collisions = parser.add_argument_group("collision avoidance (dualmm.scene.obstacles, dualmm.limits)")
     collisions.add_argument(
         "--scene",
         metavar="pillar|doorway|FILE.toml",
@@ -496,7 +498,7 @@ def _run_simulate(args: argparse.Namespace) -> int:
         return EXIT_INTERRUPTED
     if not result.completed:
         print(f"{PROG}: warning: the run stopped at {result.reason}", file=sys.stderr)
-    status = int(summary["verdict"]["exit_status"])  # 0, 1 or 3 (dualmm.verdict)
+    status = int(summary["verdict"]["exit_status"])  # 0, 1 or 3 (dualmm.results.verdict)
     if collisions_kept(result) is False:
         broken = [
             f"{name} {entry['min_distance']:.3g} m"
@@ -518,7 +520,7 @@ def _run_simulate(args: argparse.Namespace) -> int:
 
 def _check_run_size(robot: Robot, trajectory: Trajectory, args: argparse.Namespace, task_dim: int) -> None:
     """Refuse, before anything is allocated, a run that would not fit in memory or whose
-    result.npz ``dualmm view`` could not read back (over :data:`dualmm.result.RESULT_MAX_BYTES`)."""
+    result.npz ``dualmm view`` could not read back (over :data:`dualmm.results.result.RESULT_MAX_BYTES`)."""
     duration = trajectory.duration if args.duration is None else args.duration
     rows = check_run_size(duration, args.period, robot.nq, robot.nv, task_dim)
     size = result_bytes(rows, robot.nq, robot.nv, task_dim)
@@ -531,7 +533,7 @@ def _check_run_size(robot: Robot, trajectory: Trajectory, args: argparse.Namespa
 
 
 def _write_run(result: Result, robot: Robot, args: argparse.Namespace) -> list[Path]:
-    """Write the run's files into ``args.out`` at once (:class:`dualmm.atomic.OutputFolder`);
+    """Write the run's files into ``args.out`` at once (:class:`dualmm.core.atomic.OutputFolder`);
     returns their paths. On Ctrl-C while writing, the files complete by then (the result
     first) are kept, the others skipped."""
     folder = OutputFolder(args.out, SIMULATE_OUTPUTS, command="simulate", keep_on_interrupt=True)
@@ -808,7 +810,7 @@ TEMPLATE_DISPLACEMENT = (0.2, 0.0, 0.0)
 
 
 def _run_formation(args: argparse.Namespace) -> int:
-    from .home import task_sigma_min
+    from .robots.home import task_sigma_min
     from .trajectories import line, to_csv
 
     robot = robot_from_args(args)

@@ -15,12 +15,12 @@ import pinocchio as pin
 import pytest
 import yaml
 from cli_process import run_dualmm
+from dualmm.robots.loading import load_robot_from_spec
 
 from dualmm.io.rosbag2 import ARM_COMMAND_TOPIC, METADATA_VERSION, TOPICS, WHEEL_JOINTS
-from dualmm.result import Result
-from dualmm.robot import load_robot_from_spec
-from dualmm.scene import load_scene
-from dualmm.verdict import limit_warnings
+from dualmm.results.result import Result
+from dualmm.results.verdict import limit_warnings
+from dualmm.scene.obstacles import load_scene
 
 mcap_reader = pytest.importorskip("mcap.reader")
 mcap_ros2_decoder = pytest.importorskip("mcap_ros2.decoder")

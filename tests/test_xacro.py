@@ -15,11 +15,11 @@ from typing import Any
 import numpy as np
 import pytest
 from cli_process import run_dualmm
+from dualmm.robots.loading import load_robot, load_robot_from_spec
 
 from dualmm.errors import XacroError, XacroPackageNotFoundError
 from dualmm.model.xacro import PackageSearch, expand_xacro, parse_xacro_arg
-from dualmm.robot import load_robot, load_robot_from_spec
-from dualmm.robot_file import load_robot_file
+from dualmm.robots.robot_file import load_robot_file
 
 DATA = Path(__file__).parent / "data" / "ros_packages"
 XACRO = DATA / "src" / "dualmm_test_description" / "urdf" / "robot.urdf.xacro"
@@ -234,7 +234,7 @@ def test_run_of_a_xacro_robot_replays_after_the_packages_are_removed(tmp_path: P
 
 
 def test_robot_file_xacro_table_mistakes_name_the_key(tmp_path: Path) -> None:
-    from dualmm.robot_file import RobotFileError
+    from dualmm.robots.robot_file import RobotFileError
 
     def robot_file(urdf: str, table: str) -> Path:
         path = tmp_path / "robot.toml"

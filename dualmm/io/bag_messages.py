@@ -16,16 +16,16 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ..carried_object import DEFAULT_OBJECT_RADIUS, CarriedObject, object_frame_into
-from ..limits_report import KINDS
-from ..verdict import format_verdict, limit_warnings
+from ..results.limits_report import KINDS
+from ..results.verdict import format_verdict, limit_warnings
+from ..scene.carried_object import DEFAULT_OBJECT_RADIUS, CarriedObject, object_frame_into
 from .ros_messages import default_message
 from .tf_tree import ODOM_FRAME, LinkTree
 
 if TYPE_CHECKING:
-    from ..result import Result
-    from ..robot import Robot
-    from ..scene import Scene
+    from ..model.robot import Robot
+    from ..results.result import Result
+    from ..scene.obstacles import Scene
 
 __all__ = ["ARM_COMMAND_TOPIC", "OBJECT_FRAME", "WHEEL_JOINTS", "BagMessages"]
 

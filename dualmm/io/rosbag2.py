@@ -1,6 +1,6 @@
 """A run written as a rosbag2 log (MCAP storage) that ``ros2 bag``, RViz and Foxglove open.
 
-:func:`write_rosbag2` writes a :class:`~dualmm.result.Result` into a rosbag2 folder: one MCAP file
+:func:`write_rosbag2` writes a :class:`~dualmm.results.result.Result` into a rosbag2 folder: one MCAP file
 (chunked, indexed, with its summary) and ``metadata.yaml`` in rosbag2's format version 9 (what
 ``ros2 bag record`` writes since ROS 2 Jazzy), via ``rosbags`` (its writer, with the message
 definitions of ROS 2 Jazzy as ros2 ships them). :func:`export_run` does it for a saved run folder
@@ -29,7 +29,7 @@ robot's root link, e.g. ``base_footprint`` or ``base_link``, moves in it):
   that order); the layout has one dimension ``joints`` of that size.
 - ``/tf`` (tf2_msgs/msg/TFMessage): ``odom`` → the root link (the planar joint's pose), every link
   moved by a joint from its parent link (what robot_state_publisher would publish: do not run one
-  on this bag), ``odom`` → ``carried_object`` (its placement rule, :mod:`dualmm.carried_object`).
+  on this bag), ``odom`` → ``carried_object`` (its placement rule, :mod:`dualmm.scene.carried_object`).
 - ``/tf_static`` (same type, transient local): the links fixed to their parent (fixed or locked
   joints), and each tool frame dualmm added (``ToolFrame``: its parent link → the tool, the offset).
 - ``/robot_description`` (std_msgs/msg/String, transient local, once at t_0): the URDF the run
@@ -55,7 +55,7 @@ last 10 (rclcpp's default), except ``/clock`` (best effort, keep last 1: rclcpp'
 ``tf2_ros::StaticTransformBroadcaster`` and robot_state_publisher offer, so a late subscriber of
 ``ros2 bag play`` still gets them).
 
-The bag folder is written at once (:class:`dualmm.atomic.OutputFolder`: ``metadata.yaml``,
+The bag folder is written at once (:class:`dualmm.core.atomic.OutputFolder`: ``metadata.yaml``,
 ``OUT.mcap`` and dualmm's ``manifest.json``); a failure leaves the folder as it was.
 """
 
@@ -66,15 +66,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
-from ..atomic import OutputFolder
+from ..core.atomic import OutputFolder
 from ..errors import InvalidParameterError, MissingDependencyError, OutputError
 from .bag_messages import ARM_COMMAND_TOPIC, OBJECT_FRAME, WHEEL_JOINTS, BagMessages
 from .tf_tree import ODOM_FRAME
 
 if TYPE_CHECKING:
-    from ..result import Result
-    from ..robot import Robot
-    from ..scene import Scene
+    from ..model.robot import Robot
+    from ..results.result import Result
+    from ..scene.obstacles import Scene
 
 __all__ = [
     "ARM_COMMAND_TOPIC",
@@ -136,9 +136,9 @@ def export_run(run: str | Path, out: str | Path) -> Path:
         SceneFileError: the recorded scene file is gone.
         OutputError, MissingDependencyError: as :func:`write_rosbag2`.
     """
-    from ..collision_run import recorded_scene
-    from ..result import Result
-    from ..robot import load_robot_from_spec
+    from ..results.collision_run import recorded_scene
+    from ..results.result import Result
+    from ..robots.loading import load_robot_from_spec
 
     run = Path(run)
     result = Result.load(run / "result.npz" if run.is_dir() else run)
@@ -179,7 +179,7 @@ def write_rosbag2(result: Result, robot: Robot, out: str | Path, *, scene: Scene
             f"the result's q has {result.q.shape[1]} columns; the robot {robot.name!r} has nq = {robot.nq}"
         )
     if scene is None and result.parameters.get("scene"):
-        from ..collision_run import recorded_scene
+        from ..results.collision_run import recorded_scene
 
         scene = recorded_scene(result.parameters)
     out = Path(out)

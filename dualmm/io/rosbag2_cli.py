@@ -19,8 +19,8 @@ from ..errors import InvalidParameterError, XacroError
 from ..model.xacro import parse_xacro_arg
 
 if TYPE_CHECKING:
-    from ..result import Result
-    from ..robot import Robot
+    from ..model.robot import Robot
+    from ..results.result import Result
 
 __all__ = [
     "add_export_parser",

@@ -18,7 +18,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from ..model.robot import Robot
 
 __all__ = ["MOVABLE_TYPES", "ODOM_FRAME", "LinkTree"]
 

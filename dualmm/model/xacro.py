@@ -30,9 +30,9 @@ error. On a ROS machine this shadows the real index during the expansion so that
 above holds; ``AMENT_PREFIX_PATH`` (what the real index reads) is still searched, last.
 
 **Meshes.** The packages found (``$(find)`` and the URDF's ``package://`` ones) are added to the
-folders :func:`~dualmm.robot.load_robot` looks meshes up in; ``package://pkg/rest`` resolves there
+folders :func:`~dualmm.robots.loading.load_robot` looks meshes up in; ``package://pkg/rest`` resolves there
 as ``FOLDER/rest`` when the package's folder is named ``pkg`` (the usual layout, and ament's
-``share/<pkg>``), as :mod:`dualmm.urdf` does.
+``share/<pkg>``), as :mod:`dualmm.model.urdf` does.
 
 **Arguments.** ``args`` maps names to string values, as ``xacro file.xacro name:=value``. A name
 the description neither declares (``<xacro:arg name=...>``) nor reads (``$(arg name)``) in any of
