@@ -9,7 +9,7 @@ import pytest
 
 from dualmm.control.controller import NumericalMethodsController
 from dualmm.kinematics.relative_pose import relative_pose, rotation_quaternion
-from dualmm.loop import steps
+from dualmm.loop import compose
 from dualmm.loop.simulation import simulate
 from dualmm.plants import IdealPlant
 from dualmm.results.grasp import TOOL_RELATIVE_POSE, relative_pose_series
@@ -74,8 +74,9 @@ def test_the_recorded_relative_pose_is_that_of_the_recorded_configurations(robot
     solver = "min_norm" if loop == "compiled" else "damped"
     controller = NumericalMethodsController(0.05, 0.9, solver=solver)
     task = FormationTask(robot)
-    assert (steps.fused_options(task, controller, IdealPlant()) is not None) == (loop == "compiled")
+    assert (compose.composable(task, controller, IdealPlant()) is not None) == (loop == "compiled")
     result = simulate(robot, controller, paper(Formation(robot).coordinates(robot.home)), plant=IdealPlant())
+    assert result.parameters["kinematics"] == ("compiled" if loop == "compiled" else "pinocchio")
     assert result.status == "completed" and len(result.t) == 601
     pose = result.extras[TOOL_RELATIVE_POSE]
     assert pose.shape == (len(result.t), 7)
@@ -96,4 +97,7 @@ def test_a_stopped_run_records_the_relative_pose_of_every_state_it_kept(robot):
         assert result.status == "stopped" and len(result.t) > 10
         pose = result.extras[TOOL_RELATIVE_POSE]
         np.testing.assert_allclose(pose, relative_pose_series(robot, result.q), rtol=0, atol=1e-14)
-    np.testing.assert_array_equal(runs[0].extras[TOOL_RELATIVE_POSE], runs[1].extras[TOOL_RELATIVE_POSE])
+    assert len(runs[0].t) == len(runs[1].t)
+    np.testing.assert_allclose(
+        runs[0].extras[TOOL_RELATIVE_POSE], runs[1].extras[TOOL_RELATIVE_POSE], rtol=0, atol=1e-12
+    )  # the composed loop's kinematics and Pinocchio's differ at round-off

@@ -180,7 +180,9 @@ def test_solve_failure_stops_the_run_and_keeps_the_steps_before(robot, h0):
     assert len(result.t) == 11  # rows 0..9 complete, row 10: the state where it halted
     assert result.solver_status[-1] == HALTED and np.all(result.v[-1] == 0.0)
     assert np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.e))
-    reference = simulate(robot, NumericalMethodsController(0.05, 0.9), paper(h0), duration=2.0)
+    reference = simulate(
+        robot, NumericalMethodsController(0.05, 0.9), paper(h0), duration=2.0, kinematics="pinocchio"
+    )  # the loop of seams, as the failing controller's run
     np.testing.assert_array_equal(result.q, reference.q[:11])
 
 
@@ -427,7 +429,9 @@ def test_ctrl_c_returns_the_run_so_far_marked_interrupted(robot, h0):
     assert result.status == "interrupted" and not result.completed
     assert "step 5" in result.reason and "KeyboardInterrupt" in result.reason
     assert len(result.t) == 6 and result.solver_status[-1] == HALTED
-    reference = simulate(robot, NumericalMethodsController(0.05, 0.9), paper(h0), duration=2.0)
+    reference = simulate(
+        robot, NumericalMethodsController(0.05, 0.9), paper(h0), duration=2.0, kinematics="pinocchio"
+    )  # the loop of seams, as the interrupted controller's run
     np.testing.assert_array_equal(result.q, reference.q[:6])
 
 
@@ -506,8 +510,9 @@ def test_simulate_refuses_components_of_the_wrong_kind(robot, h0):
     ],
 )
 def test_compiled_step_gives_the_loop_of_seams(robot, robot_name, options, solver_options):
-    """The paper's loop in one compiled call a step is the loop of seams: same rows, same bits."""
-    from dualmm.loop import steps
+    """The paper's loop composed into one compiled call is the loop of seams: same rows, the same
+    values to 1e-12 (its kinematics are compiled, the seams' Pinocchio's: they differ at round-off)."""
+    from dualmm.loop import compose
     from dualmm.plants import IdealPlant
     from dualmm.robots.examples import load_example_robot
     from dualmm.tasks import FormationTask, TaskStack
@@ -517,14 +522,15 @@ def test_compiled_step_gives_the_loop_of_seams(robot, robot_name, options, solve
     h0 = Formation(robot, angles).coordinates(robot.home)
     controller = NumericalMethodsController(0.05, 0.9, **solver_options)
     task = FormationTask(robot, angles)
-    assert steps.fused_options(task, controller, IdealPlant()) is not None
-    assert steps.fused_options(TaskStack([task]), controller, IdealPlant()) is None
+    assert compose.composable(task, controller, IdealPlant()) is not None
+    assert compose.composable(TaskStack([task]), controller, IdealPlant()) is None
     compiled = simulate(robot, controller, paper(h0), duration=6.0, **options)
     seams = simulate(robot, controller, paper(h0), duration=6.0, task=TaskStack([task]), **options)
     assert compiled.status == seams.status == "completed"
     for name in ("q", "v", "h", "e"):
-        np.testing.assert_allclose(getattr(compiled, name), getattr(seams, name), rtol=0, atol=1e-14)
+        np.testing.assert_allclose(getattr(compiled, name), getattr(seams, name), rtol=0, atol=1e-12)
     np.testing.assert_array_equal(compiled.solver_status, seams.solver_status)
+    assert (compiled.parameters["kinematics"], seams.parameters["kinematics"]) == ("compiled", "pinocchio")
 
 
 def test_compiled_step_stops_as_the_loop_of_seams_on_a_singular_jacobian(robot, h0):
@@ -539,8 +545,9 @@ def test_compiled_step_stops_as_the_loop_of_seams_on_a_singular_jacobian(robot, 
     ]
     for result in runs:
         assert result.status == "stopped" and "SingularTaskError" in result.reason
-    assert runs[0].reason == runs[1].reason
-    np.testing.assert_array_equal(runs[0].q, runs[1].q)
+    assert runs[0].reason.split(":")[:2] == runs[1].reason.split(":")[:2]  # the same step, the same error
+    assert len(runs[0].t) == len(runs[1].t)
+    np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0, atol=1e-12)
     assert runs[0].solver_status[-1] == HALTED and len(runs[0].t) > 10  # σ_min falls below 0.371 late
 
 

@@ -12,7 +12,7 @@ Pinocchio call, with Pinocchio's own arithmetic (the same IEEE operations as
 
 for the columns j of the joints on the path from the root to the tool (the tool's support), 0
 elsewhere. :class:`~dualmm.kinematics.configuration.Configuration` and the compiled closed-loop step
-(:mod:`dualmm.loop._fused_step`) both read the tools this way.
+(:mod:`dualmm.loop._fused_qp_step`) both read the tools this way.
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ algorithm (:meth:`dualmm.solvers.Solver.qp_settings`), limits that compile
 ``pinocchio.computeJointJacobians`` and :func:`_step`, which does what the seams do:
 
 1. the tools from ``data.J`` (:mod:`dualmm.kinematics.tool_kinematics`), the formation h and J (Eq. (4),
-   (6)), b of Eq. (10), as the compiled min-norm step (:mod:`dualmm.loop._fused_step`);
+   (6)), b of Eq. (10), as the composed loop (:mod:`dualmm.loop.compose`);
 2. the limits' combined bounds (:func:`dualmm.limits.compiled_limits.bounds_into`);
 3. :class:`~dualmm.solvers.QPSolver`'s step 1, the weighted minimum-norm velocity, kept when it
    holds every bound exactly (status "ok"); else its step 2, the QP of H = JᵀJ + εM and the
@@ -55,6 +55,7 @@ from ..solvers._daqp_kernel import DaqpCall, quadprog
 from ..solvers._kernels import _least_squares_cost, _residual_norm, _stack_bounds, certified_minimum_norm
 from ..solvers.qp import DAQP_OPTIMAL, QPSettings
 from ..tasks._formation_kernels import convention_code, tools_and_formation_into
+from .per_step import PerStep
 
 if TYPE_CHECKING:
     from ..control.controller import NumericalMethodsController
@@ -400,7 +401,7 @@ class _Seams(Protocol):
     def __call__(self, k: int) -> None: ...
 
 
-class FusedQPSteps:
+class FusedQPSteps(PerStep):
     """:func:`dualmm.loop.simulation.simulate`'s steps on a run :class:`FusedQPStep` supports: each step
     compiled, or, where it returns SEAM, by the loop of seams, which the compiled steps leave in the
     same state (the records, and the limits' state in their own arrays).

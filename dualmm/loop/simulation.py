@@ -34,7 +34,7 @@ from ..control.controller import (
     PlantFollowingController,
 )
 from ..control.refinement import law_residual
-from ..core.checks import as_array, non_negative_int, positive_finite
+from ..core.checks import as_array, choice, non_negative_int, positive_finite
 from ..core.run_limits import MAX_DELAY_STEPS, MAX_NOISE_STD, MAX_SEED, check_period, check_run_size
 from ..errors import DualmmError, InvalidParameterError, UnknownJointError
 from ..kinematics.configuration import Configuration
@@ -46,11 +46,11 @@ from ..results.result import Result
 from ..solvers import STATUSES
 from ..tasks import FormationTask, Task, check_angles
 from ..trajectories import Trajectory
-from ._fused_step import run_series
+from .compose import KINEMATICS, ComposedSteps, KinematicsChoice, composable, compose
 from .held_rows import leading_formation, with_held_rows
-from .steps import FusedSteps, NonFinite, SeamSteps, Steps, fused_options, fused_qp_options, fused_qp_steps
+from .steps import NonFinite, SeamSteps, Steps, fused_qp_options, fused_qp_steps
 
-__all__ = ["DEFAULT_GAINS", "DEFAULT_PERIOD", "HALTED", "PROGRESS_MIN_STEPS", "simulate"]
+__all__ = ["CHUNK_SECONDS", "DEFAULT_GAINS", "DEFAULT_PERIOD", "HALTED", "PROGRESS_MIN_STEPS", "simulate"]
 
 DEFAULT_PERIOD = 0.05
 """Default control period T0 [s] of the command line and the examples (20 Hz)."""
@@ -63,6 +63,10 @@ HALTED = "halted"
 
 PROGRESS_MIN_STEPS = 2000
 """Runs of at least this many steps show a progress bar when stderr is a terminal."""
+
+CHUNK_SECONDS = 0.1
+"""About how long one call of the steps lasts (a composed loop runs a chunk of steps a call): the
+delay of Ctrl-C and the progress bar's period."""
 
 Callback = Callable[[int, float, npt.NDArray[np.float64], npt.NDArray[np.float64]], Any]
 
@@ -85,6 +89,7 @@ def simulate(
     seed: int = 0,
     progress: bool | None = None,
     callback: Callback | None = None,
+    kinematics: KinematicsChoice = "auto",
 ) -> Result:
     """Run the closed loop of Fig. 2 and record it.
 
@@ -125,6 +130,13 @@ def simulate(
         progress: show a tqdm progress bar; default when stderr is a terminal and the run has
             at least :data:`PROGRESS_MIN_STEPS` steps.
         callback: called as ``callback(k, t_k, q_k, v_k)`` after every step (e.g. a live viewer).
+        kinematics: ``"auto"``: a run whose every stage compiles (the formation task, a
+            minimum-norm solver, the ideal or actuated plant, no refinement, perturbation or
+            limits) runs as the composed loop (:mod:`dualmm.loop.compose`) with the compiled
+            kinematics (:mod:`dualmm.kinematics.compiled`, checked against Pinocchio at q0)
+            where they cover the robot's joints; ``"compiled"`` requires that; ``"pinocchio"``
+            keeps Pinocchio's kinematics (the loop of seams). ``parameters["kinematics"]`` says
+            which ran (``"compiled"`` or ``"pinocchio"``).
 
     Returns:
         The :class:`~dualmm.results.result.Result`, with the tools' relative pose T1⁻¹T2 in
@@ -147,6 +159,8 @@ def simulate(
             :data:`~dualmm.core.run_limits.MIN_PERIOD`; a run whose series would not fit in the memory
             available.
         UnknownJointError: a stuck-joint name the robot does not have.
+        UnsupportedJointError, KinematicsMismatchError: ``kinematics="compiled"`` on a robot the
+            compiled kinematics do not cover, or that disagree with Pinocchio at q0.
     """
     _expect("robot", robot, Robot)
     if not isinstance(controller, Controller):
@@ -176,15 +190,23 @@ def simulate(
     delay_steps = _delay(delay_steps)
     stuck_index = None if stuck_joint is None else _velocity_index(robot, stuck_joint)
     noise_seed = non_negative_int("seed", seed, MAX_SEED)
+    kinematics = choice("kinematics", kinematics, KINEMATICS)  # type: ignore[assignment]
 
-    paper_options = fused_options(task, controller, plant) if not uses_limits else None
+    perturbed = noise_std is not None or bool(delay_steps) or stuck_index is not None
+    paper_options = composable(task, controller, plant) if not (uses_limits or perturbed) else None
+    if kinematics == "compiled" and paper_options is None:
+        raise InvalidParameterError(
+            "kinematics='compiled' needs a run the composed loop covers (the formation task, a "
+            "min_norm or weighted solver, the ideal or actuated plant, no refinement, perturbation "
+            "or limits); use kinematics='auto' or 'pinocchio' for this run"
+        )
     qp_options = fused_qp_options(robot, task, controller, plant, limits) if uses_limits else None
     # K states, K − 1 steps; refused before allocating if the series would not fit in memory
     n_rows = check_run_size(duration, period, robot.nq, robot.nv, task.dim)
     # Q, V, H, hd (K + 1, dim: hd(k) and hd(k+1)) and P, the tools' relative pose T1⁻¹T2 recorded by
     # the step from its kinematics, in one buffer (the compiled step's one argument)
-    records = run_series(n_rows, robot.nq, robot.nv, task.dim)
-    _, Q, V, H, hd, P = records
+    Q, V, H = np.empty((n_rows, robot.nq)), np.zeros((n_rows, robot.nv)), np.empty((n_rows, task.dim))
+    hd, P = np.empty((n_rows + 1, task.dim)), np.empty((n_rows, 7))
     hd[:] = trajectory.sample(np.arange(n_rows + 1) * period)
     statuses = np.full(n_rows, HALTED, dtype=f"<U{max(map(len, [*STATUSES, HALTED]))}")
     bar = _progress_bar(n_rows, progress)
@@ -192,14 +214,18 @@ def simulate(
     for limit in limits:
         limit.reset(np.zeros(robot.nv))
     Q[0] = q0
-    if paper_options is not None and noise_std is None and not delay_steps and stuck_index is None:
-        step: Steps = FusedSteps(robot, task, controller, plant, paper_options, records, statuses, period)
-    else:
+    step: Steps | None = None
+    if paper_options is not None:
+        step = compose(
+            robot=robot, task=task, controller=controller, plant=plant, options=paper_options,
+            series=(Q, V, H, hd, P), statuses=statuses, period=period, kinematics=kinematics,
+        )  # fmt: skip
+    if step is None:
         step = SeamSteps(
             robot, task, controller, limits, plant, Q, V, H, hd, P, statuses, period, model_integrator,
             noise_std, noise_seed, delay_steps, stuck_index,
         )  # fmt: skip
-        if qp_options is not None and noise_std is None and not delay_steps and stuck_index is None:
+        if qp_options is not None and not perturbed:
             step = fused_qp_steps(robot, task, controller, plant, qp_options, Q, V, H, hd, P, statuses, step)
     start = time.perf_counter()
     status, reason = _run(step, n_rows, period, callback, Q, V, bar)
@@ -231,6 +257,7 @@ def simulate(
             "seed": seed,
         },
         "q0": q0.tolist(),
+        "kinematics": "compiled" if isinstance(step, ComposedSteps) else "pinocchio",
     }
     rows = step.rows
     series = (Q[:rows], V[:rows], H[:rows], hd[:rows], statuses[:rows])
@@ -252,20 +279,29 @@ def _run(
     V: npt.NDArray[np.float64],
     bar: Any,
 ) -> tuple[str, str]:
-    """Every step, the callback and the progress bar; (status, reason) at the end."""
-    bar_stride = max(1, n_rows // 200)
-    k = 0
+    """Every step, in chunks of about :data:`CHUNK_SECONDS` (one step when a callback watches each),
+    the callback and the progress bar; (status, reason) at the end. A failed or interrupted step
+    ends the run; what was done is kept."""
+    done, chunk = 0, 1
     try:
-        for k in range(n_rows):
+        while done < n_rows:
+            stop = min(n_rows, done + chunk)
+            start = time.perf_counter()
             try:
-                step(k)
+                step.advance(done, stop)
             except (DualmmError, NonFinite) as exc:
+                k = step.k
                 return "stopped", f"t = {k * period:.6g} s (step {k}): {type(exc).__name__}: {exc}"
             if callback is not None:
-                callback(k, k * period, Q[k], V[k])
-            if bar is not None and k % bar_stride == 0:
-                bar.update(min(bar_stride, n_rows - bar.n))
+                callback(done, done * period, Q[done], V[done])
+            else:  # the next chunk sized to CHUNK_SECONDS, at most ×8 the last one
+                elapsed = time.perf_counter() - start
+                chunk = max(1, min(8 * chunk, int(chunk * CHUNK_SECONDS / max(elapsed, 1e-9))))
+            if bar is not None:
+                bar.update(stop - done)
+            done = stop
     except KeyboardInterrupt:  # Ctrl-C: keep what was done, say where it ended
+        k = step.k
         return (
             "interrupted",
             f"t = {k * period:.6g} s (step {k}): interrupted by the user (KeyboardInterrupt)",

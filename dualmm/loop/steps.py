@@ -1,10 +1,11 @@
-"""The steps of a run: the loop of seams, and the compiled paper and qp loops where they apply.
+"""The steps of a run: the loop of seams, and the compiled qp loop where it applies.
 
-:func:`dualmm.loop.simulation.simulate` picks one per run: :class:`FusedSteps` (the paper's loop —
-the formation task, a solver with a minimum-norm right inverse, the ideal or actuated plant, no
-perturbation — in one compiled call a step), the compiled qp loop (:func:`fused_qp_steps`, the
-default limits on the ideal plant) or :class:`SeamSteps` (configuration → task → limits →
-controller.step → plant.step, every other run). Each records row k of the run's series.
+:func:`dualmm.loop.simulation.simulate` picks one per run: the composed loop
+(:mod:`dualmm.loop.compose`: the paper's loop — the formation task, a solver with a minimum-norm
+right inverse, the ideal or actuated plant, no perturbation — a whole chunk of steps in one
+compiled call), the compiled qp loop (:func:`fused_qp_steps`, the default limits on the ideal
+plant) or :class:`SeamSteps` (configuration → task → limits → controller.step → plant.step, every
+other run). Each records row k of the run's series.
 """
 
 from __future__ import annotations
@@ -25,24 +26,21 @@ from ..kinematics.relative_pose import relative_pose_into
 from ..limits import Limit, VelocityBounds
 from ..limits.compiled_limits import CompiledLimits
 from ..model.robot import Robot
-from ..plants import ActuatedPlant, IdealPlant, Integrator, Plant, integrate
-from ..solvers.base import singular_task_error
+from ..plants import IdealPlant, Integrator, Plant, integrate
 from ..solvers.qp import QPSettings
 from ..tasks import FormationTask, Task
-from ..tasks._formation_kernels import raise_if_singular
 from . import _fused_qp_step as fused_qp
-from . import _fused_step as fused
 from ._fused_qp_step import FusedQPStep, FusedQPSteps
-from ._fused_step import FusedStep, Series
+from .per_step import PerStep
 
 __all__ = [
-    "FusedSteps",
     "NonFinite",
+    "PerStep",
     "SeamSteps",
     "Steps",
-    "fused_options",
     "fused_qp_options",
     "fused_qp_steps",
+    "paper_loop",
 ]
 
 
@@ -51,22 +49,27 @@ class NonFinite(Exception):
 
 
 class Steps(Protocol):
-    """One period of a run: records row k of Q, V, H, P (the tools' relative pose), statuses and
-    the next state Q[k + 1].
+    """The periods of a run: each records row k of Q, V, H, P (the tools' relative pose),
+    statuses and the next state Q[k + 1].
 
-    ``rows`` is the number of recorded rows (k + 1 once the state of step k is recorded).
+    ``rows`` is the number of recorded rows (k + 1 once the state of step k is recorded); ``k`` the
+    step under way (the one that failed or was interrupted, else the next).
     """
 
-    rows: int
+    @property
+    def rows(self) -> int: ...
 
-    def __call__(self, k: int) -> None:
-        """Step k. Raises DualmmError or NonFinite when the step fails."""
+    @property
+    def k(self) -> int: ...
+
+    def advance(self, start: int, stop: int) -> None:
+        """Steps start … stop − 1, in order. Raises DualmmError or NonFinite when a step fails."""
 
     def close(self) -> None:
         """After the last step: complete the records."""
 
 
-class SeamSteps:
+class SeamSteps(PerStep):
     """The loop of seams: configuration → task → limits (when used) → controller.step → plant.step."""
 
     def __init__(
@@ -151,7 +154,7 @@ class SeamSteps:
                 limit.update(v_applied)
 
 
-def _paper_loop(
+def paper_loop(
     task: Task, controller: Controller, plant: Plant, plants: tuple[type[Plant], ...] = (IdealPlant,)
 ) -> bool:
     """Whether the run is the paper's loop the compiled steps take: the formation task itself, a
@@ -166,25 +169,14 @@ def _paper_loop(
     return not controller.refinement.iterations  # the refinement predicts through the seams (issue 18)
 
 
-def fused_options(
-    task: Task, controller: Controller, plant: Plant
-) -> tuple[npt.NDArray[np.float64] | None, float] | None:
-    """(M⁻¹ diagonal or None, σ threshold) when the run is the paper's loop (:func:`_paper_loop`),
-    with the ideal or the actuated plant, and a solver that declares a minimum-norm right inverse,
-    which :mod:`dualmm.loop._fused_step` compiles, else None."""
-    if not _paper_loop(task, controller, plant, (IdealPlant, ActuatedPlant)):
-        return None
-    return cast(NumericalMethodsController, controller).solver.minimum_norm_weights()
-
-
 def fused_qp_options(
     robot: Robot, task: Task, controller: Controller, plant: Plant, limits: list[Limit]
 ) -> tuple[QPSettings, CompiledLimits] | None:
     """(the qp solver's settings, the limits compiled) when the run is the paper's loop
-    (:func:`_paper_loop`) with a solver that declares the qp algorithm and limits that compile
+    (:func:`paper_loop`) with a solver that declares the qp algorithm and limits that compile
     (the default limits of a robot of this nv), which :mod:`dualmm.loop._fused_qp_step` compiles where
     it can call daqp (:func:`dualmm.loop._fused_qp_step.available`), else None."""
-    if not _paper_loop(task, controller, plant) or not fused_qp.available():
+    if not paper_loop(task, controller, plant) or not fused_qp.available():
         return None
     settings = cast(NumericalMethodsController, controller).solver.qp_settings()
     compiled_limits = CompiledLimits.of(limits)
@@ -226,71 +218,6 @@ def fused_qp_steps(
         euler,
     )
     return FusedQPSteps(kernel, seams, statuses)
-
-
-class FusedSteps:
-    """The paper's loop, one compiled call a step (:class:`dualmm.loop._fused_step.FusedStep`); with the
-    actuated plant, the commands it received are handed to it at the end
-    (:meth:`~dualmm.plants.ActuatedPlant.record_commands`)."""
-
-    def __init__(
-        self,
-        robot: Robot,
-        task: Task,
-        controller: Controller,
-        plant: Plant,
-        options: tuple[npt.NDArray[np.float64] | None, float],
-        series: Series,
-        statuses: npt.NDArray[np.str_],
-        period: float,
-    ) -> None:
-        # what fused_options let through: the formation task, Eq. (10)'s controller, the ideal or
-        # the actuated plant (reset: its saturation table read from the robot)
-        task, controller = cast(FormationTask, task), cast(NumericalMethodsController, controller)
-        weights_inverse, threshold = options
-        rates = controller.gains_for(task.dim) / period
-        euler = cast(IdealPlant | ActuatedPlant, plant).integrator == "euler"
-        self.actuated = plant if isinstance(plant, ActuatedPlant) else None
-        self.V_command = np.empty_like(series.V)  # the commands received by the actuated plant
-        self.kernel = FusedStep(
-            robot, series, task.angles, period, rates, weights_inverse, threshold, euler,
-            actuated=None if self.actuated is None else (self.actuated.saturation, self.V_command),
-        )  # fmt: skip
-        self.robot, self.angles, self.solver_name, self.threshold = (
-            robot,
-            task.angles,
-            controller.solver.name,
-            threshold,
-        )
-        self.Q, self.V, self.statuses = series.Q, series.V, statuses
-        self.rows = self.solved = 0
-        self._step = self.kernel.__call__
-
-    def __call__(self, k: int) -> None:
-        code, detail, value = self._step(k)
-        if code:
-            self._fail(k, code, detail, value)
-        self.rows = self.solved = k + 1
-
-    def _fail(self, k: int, code: int, detail: int, value: float) -> None:
-        """Raise the error of a failed step (the state of step k recorded unless it is singular)."""
-        if code == fused.NOT_FINITE_STATE:
-            self.robot.check_configuration(self.Q[k])  # raises, naming the entry
-        if code == fused.SINGULAR_FORMATION:
-            raise_if_singular(detail, value, self.angles)
-        self.rows = k + 1
-        if code == fused.SINGULAR_JACOBIAN:
-            raise singular_task_error(value, self.threshold, self.solver_name)
-        command = self.V[k].copy()
-        self.V[k] = 0.0  # as the loop of seams: a non-finite command is never recorded
-        raise NonFinite(f"the command v is not finite: {command!r}")
-
-    def close(self) -> None:
-        """Every solved step's status is "ok" (the minimum-norm solution); the actuated plant gets
-        the commands of the periods it applied (every solved step but the last row's)."""
-        self.statuses[: self.solved] = "ok"
-        if self.actuated is not None:
-            self.actuated.record_commands(self.V_command[: min(self.solved, self.Q.shape[0] - 1)])
 
 
 def _predicted(

@@ -49,7 +49,7 @@ class ActuatedPlant(Plant):
     there), while the result's ``v`` holds the applied velocities.
 
     Steps 1–4 are one compiled call, :func:`actuate_into`, on the table :attr:`saturation`; the
-    compiled closed loop (:mod:`dualmm.loop._fused_step`) makes the same call inside its step and hands
+    composed loop (:mod:`dualmm.loop.compose`) makes the same call inside its step and hands
     the commands it received to :meth:`record_commands`.
 
     Args:
@@ -119,7 +119,7 @@ class ActuatedPlant(Plant):
 
     def record_commands(self, commands: npt.NDArray[np.float64]) -> None:
         """The commands (n, nv) of the n periods a compiled loop ran in place of :meth:`step`
-        (:mod:`dualmm.loop._fused_step`, the same arithmetic), for :meth:`records`."""
+        (:mod:`dualmm.loop.compose`, the same arithmetic), for :meth:`records`."""
         self._compiled_commands = commands
 
     def records(self) -> dict[str, npt.NDArray[np.float64]]:

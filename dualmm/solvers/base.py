@@ -65,7 +65,7 @@ class Solver(ABC):
         without a secondary velocity, this solver returns exactly the minimum-M-norm solution
         v = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹b and raises :class:`SingularTaskError` when σ_min(J M^(-1/2)) is below
         the threshold; None otherwise (the default). The closed loop then runs the compiled step
-        of :mod:`dualmm.loop._fused_step`."""
+        of the composed loop (:mod:`dualmm.loop.compose`)."""
         return None
 
     def qp_settings(self) -> QPSettings | None:

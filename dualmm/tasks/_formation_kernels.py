@@ -35,6 +35,7 @@ __all__ = [
     "SINGULAR_DISTANCE",
     "SINGULAR_SINE",
     "AngleConvention",
+    "formation_into",
     "formation_task_batch",
     "formation_task_one",
     "formation_values",
@@ -196,6 +197,26 @@ def task_into(
         for i in range(3):
             J[i, j] = 0.5 * (J1[i, j] + J2[i, j])
             J[3 + i, j] = grad[i, 0] * dx + grad[i, 1] * dy + grad[i, 2] * dz
+
+
+@compiled
+def formation_into(
+    p_tools: npt.NDArray[np.float64],
+    J_tools: npt.NDArray[np.float64],
+    convention: int,
+    state: npt.NDArray[np.float64],
+    grad: npt.NDArray[np.float64],
+    h: npt.NDArray[np.float64],
+    J: npt.NDArray[np.float64],
+) -> tuple[int, float]:
+    """The formation task of a compiled loop: h (6,) into ``h`` and J (6, nv) into ``J`` (Eq. (4),
+    (6), :func:`task_into`) from the tools' world points ``p_tools`` (k ≥ 2, 3) [m] and their
+    LOCAL_WORLD_ALIGNED frame Jacobians ``J_tools`` (k ≥ 2, 6, nv) (tools 0 and 1, the linear rows
+    read), as :func:`dualmm.kinematics.compiled.frames_into` computes them; ``state`` (6,) and
+    ``grad`` (3, 3) are workspace. Returns the formation's (code, value) of :func:`verdict`."""
+    state[0], state[1], state[2], state[3], state[4], state[5] = 0.0, np.inf, 0.0, np.inf, 0.0, np.inf
+    task_into(p_tools[0], p_tools[1], J_tools[0, :3], J_tools[1, :3], convention, state, grad, h, J)
+    return verdict(state)
 
 
 @compiled

@@ -1,12 +1,13 @@
-"""The default run (the actuated plant) in the compiled paper step: the Result of the loop of seams,
-bit for bit, on the runs that saturate, lag, stop a joint on its limit, or stop the run."""
+"""The default run (the actuated plant) in the composed loop (compiled kinematics): the Result of the
+loop of seams (Pinocchio's kinematics) to 1e-12, on the runs that saturate, lag, stop a joint on
+its limit, or stop the run."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from seam_comparison import assert_close, assert_tree_close
 
-from dualmm.cli import main
 from dualmm.control.controller import NumericalMethodsController
 from dualmm.loop import simulation
 from dualmm.model.actuators import NO_ACTUATOR_LIMITS, Actuators
@@ -16,26 +17,6 @@ from dualmm.robots.loading import load_robot
 from dualmm.solvers import MinNormSolver
 from dualmm.tasks.formation import Formation
 from dualmm.trajectories import FunctionTrajectory, SampledTrajectory, line, paper
-
-
-class SeamActuatedPlant(ActuatedPlant):
-    """The actuated plant itself, under another type: simulate runs it through the loop of seams
-    (the compiled step takes the plant types it compiles, never a subclass)."""
-
-
-@pytest.fixture
-def loops(monkeypatch):
-    """The names of the step classes simulate ran, in order."""
-    ran: list[str] = []
-    for name in ("_FusedSteps", "_SeamSteps"):
-        original = getattr(simulation, name)
-
-        def spy(*args, original=original, name=name, **kwargs):
-            ran.append(name)
-            return original(*args, **kwargs)
-
-        monkeypatch.setattr(simulation, name, spy)
-    return ran
 
 
 def _home_formation(robot):
@@ -124,34 +105,49 @@ RUNS = {
 }
 
 
-def simulate_with(robot, controller, trajectory, duration, plant):
-    return simulation.simulate(robot, controller, trajectory, duration=duration, plant=plant)
+def simulate_with(robot, controller, trajectory, duration, plant, kinematics="auto"):
+    return simulation.simulate(
+        robot, controller, trajectory, duration=duration, plant=plant, kinematics=kinematics
+    )
 
 
-def assert_same_result(compiled, seams):
-    for name in ("t", "q", "v", "h", "hd", "e", "wheels", "joints", "solver_status"):
-        np.testing.assert_array_equal(getattr(compiled, name), getattr(seams, name), err_msg=name)
-    assert (compiled.status, compiled.reason) == (seams.status, seams.reason)
-    assert compiled.extras.keys() == seams.extras.keys()
-    for name, series in compiled.extras.items():
-        np.testing.assert_array_equal(series, seams.extras[name], err_msg=name)
+ILL_CONDITIONED_FROM = {"impossible distance": 78}
+"""Runs whose J turns ill-conditioned, from that step on: "impossible distance" stretches both arms
+(σ_min of J from 0.371 at home to 0.041 at step 78, 0.018 at step 150, the error |e| growing to
+2.2), where the minimum-norm solve amplifies the kinematics' round-off (≤ 1e-15) about 3× a step:
+Δq 4e-15 at step 80, 8e-11 at 90, 3e-6 at 150, 0.056 at 200 (the loop of seams against itself with
+another kinematics would do the same). Compared to 1e-12 before that step; after it, both runs
+only reach what the case is named for (test_the_cases_reach_what_they_are_named_for)."""
+
+
+def assert_same_result(compiled, seams, case=""):
+    """The same rows, statuses and stop, the series to 1e-12 (:func:`seam_comparison.assert_close`),
+    the same parameters but the kinematics, the same limits' summary and verdict."""
+    rows = ILL_CONDITIONED_FROM.get(case)
+    assert_close(compiled, seams, rows)
+    assert compiled.status == seams.status
+    assert compiled.reason.split(":")[:2] == seams.reason.split(":")[:2]  # when and which error
+    assert compiled.parameters.pop("kinematics") == "compiled"
+    assert seams.parameters.pop("kinematics") == "pinocchio"
     assert compiled.parameters == seams.parameters and compiled.limits == seams.limits
+    if rows is not None:
+        return
     summary, expected = compiled.summary(), seams.summary()
-    assert summary["limits"] == expected["limits"] and summary["verdict"] == expected["verdict"]
+    assert_tree_close(summary["limits"], expected["limits"])
+    assert_tree_close(summary["verdict"], expected["verdict"])
 
 
 @pytest.mark.parametrize("case", list(RUNS))
-def test_compiled_actuated_step_gives_the_result_of_the_loop_of_seams_bit_for_bit(case, loops):
+def test_the_composed_actuated_loop_gives_the_result_of_the_loop_of_seams(case):
     make_robot, make_trajectory, duration, options, integrator = RUNS[case]
     robot = make_robot()
     controller = NumericalMethodsController(0.05, 0.9, **options)
     trajectory = make_trajectory(robot)
     compiled, seams = (
-        simulate_with(robot, controller, trajectory, duration, plant(integrator))
-        for plant in (ActuatedPlant, SeamActuatedPlant)
+        simulate_with(robot, controller, trajectory, duration, ActuatedPlant(integrator), kinematics)
+        for kinematics in ("auto", "pinocchio")
     )
-    assert loops == ["_FusedSteps", "_SeamSteps"]
-    assert_same_result(compiled, seams)
+    assert_same_result(compiled, seams, case)
     assert "v_command" in compiled.extras and compiled.v_command.shape == compiled.v.shape
 
 
@@ -181,8 +177,3 @@ def test_the_cases_reach_what_they_are_named_for():
     assert meeting.status == "stopped" and "SingularFormationError" in meeting.reason
     _, upward = results["singular jacobian stop"]
     assert upward.status == "stopped" and "SingularTaskError" in upward.reason
-
-
-def test_the_default_run_of_the_command_line_takes_the_compiled_step(tmp_path, loops):
-    assert main(["simulate", "--out", str(tmp_path / "run"), "--no-plots", "--no-html"]) == 0
-    assert loops == ["_FusedSteps"]

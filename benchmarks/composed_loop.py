@@ -1,0 +1,209 @@
+"""The composed loop (``dualmm.loop.compose``, issue 22): per step against the bare Pinocchio calls,
+and its compilation on a cold cache.
+
+Per step, process CPU time, side by side in one process (interleaved repeats, medians and minima):
+
+- ``bare_pinocchio``: ``computeJointJacobians`` + ``updateFramePlacements`` + two
+  ``getFrameJacobian(LOCAL_WORLD_ALIGNED)`` from Python at the run's configurations: what a step of
+  the loop of seams pays for its kinematics alone.
+- ``composed_loop``: the default run's generated loop (the actuated plant, min_norm, the paper
+  scenario, logging), all its steps in one call of ``run``.
+- ``simulate``: the whole ``simulate`` call per step (its checks at entry, the trajectory's
+  samples, the Result record included).
+
+Then, in child processes on an empty ``NUMBA_CACHE_DIR``: the CPU seconds of the generated loop's
+first call (its compilation) and of the whole ``dualmm simulate --no-plots --no-html`` process; and
+in a second child on that cache the loop's first call (a load: numba's cache hits counted) and
+the whole process again.
+
+    python benchmarks/composed_loop.py            # 600 steps × 15 repeats, then the cold start
+    python benchmarks/composed_loop.py --quick
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.loop import compose
+from dualmm.loop.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, HALTED, simulate
+from dualmm.model.robot import Robot
+from dualmm.plants import ActuatedPlant
+from dualmm.robots.loading import load_robot
+from dualmm.tasks import FormationTask
+from dualmm.tasks.formation import Formation
+from dualmm.trajectories import paper
+
+GOAL = 0.5
+"""Issue 22: the default run's step ≤ 0.5× the bare Pinocchio calls."""
+
+
+def _cpu_compare(contenders: Mapping[str, Callable[[], object]], units: int, repeat: int) -> dict[str, Any]:
+    """Per-unit process CPU time [µs] of each contender, timed round-robin after one warm-up call."""
+    for function in contenders.values():
+        function()
+    samples: dict[str, list[float]] = {name: [] for name in contenders}
+    for _ in range(repeat):
+        for name, function in contenders.items():
+            start = time.process_time_ns()
+            function()
+            samples[name].append((time.process_time_ns() - start) / units / 1e3)
+    return {
+        name: {"min_us": min(values), "median_us": statistics.median(values), "repeats": repeat}
+        for name, values in samples.items()
+    }
+
+
+def _default_run(robot: Robot, steps: int) -> tuple[compose.ComposedSteps, np.ndarray]:
+    """The composed loop of the default run (paper scenario, actuated plant, min_norm), run once;
+    (its steps, the configurations it visited)."""
+    period = DEFAULT_PERIOD
+    controller = NumericalMethodsController(period, DEFAULT_GAINS)
+    task = FormationTask(robot)
+    plant = ActuatedPlant()
+    h0 = Formation(robot).coordinates(robot.home)
+    rows = steps + 1
+    Q, V, H = np.empty((rows, robot.nq)), np.zeros((rows, robot.nv)), np.empty((rows, 6))
+    HD, P = paper(h0).sample(np.arange(rows + 1) * period), np.empty((rows, 7))
+    Q[0] = robot.home
+    plant.reset(robot, robot.home, period)
+    options = compose.composable(task, controller, plant)
+    assert options is not None
+    statuses = np.full(rows, HALTED, dtype="<U16")
+    steps_ = compose.compose(
+        robot=robot, task=task, controller=controller, plant=plant, options=options,
+        series=(Q, V, H, HD, P), statuses=statuses, period=period, kinematics="auto",
+    )  # fmt: skip
+    assert steps_ is not None
+    steps_.advance(0, rows)
+    return steps_, Q.copy()
+
+
+def per_step(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
+    """The composed loop, ``simulate`` and the bare Pinocchio calls per step (process CPU time)."""
+    composed, Q = _default_run(robot, steps)
+    rows = Q.shape[0]
+    loop, arguments = composed.loop, composed.arguments
+    model, data = robot.model, robot.data
+    frame1, frame2 = robot.tool_frame_ids
+    world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+    def bare() -> None:
+        for i in range(rows):
+            pin.computeJointJacobians(model, data, Q[i])
+            pin.updateFramePlacements(model, data)
+            pin.getFrameJacobian(model, data, frame1, world)
+            pin.getFrameJacobian(model, data, frame2, world)
+
+    controller = NumericalMethodsController(DEFAULT_PERIOD, DEFAULT_GAINS)
+    trajectory = paper(Formation(robot).coordinates(robot.home))
+
+    def whole() -> None:
+        simulate(robot, controller, trajectory, duration=steps * DEFAULT_PERIOD, progress=False)
+
+    timings = _cpu_compare(
+        {"bare_pinocchio": bare, "composed_loop": lambda: loop.run(0, rows, *arguments), "simulate": whole},
+        rows,
+        repeat,
+    )
+    reference = timings["bare_pinocchio"]["median_us"]
+    return {
+        "steps": rows,
+        "per_step_cpu_us": timings,
+        "over_bare_pinocchio_median": {name: t["median_us"] / reference for name, t in timings.items()},
+        "over_bare_pinocchio_min": {
+            name: t["min_us"] / timings["bare_pinocchio"]["min_us"] for name, t in timings.items()
+        },
+        "goal": GOAL,
+    }
+
+
+_FIRST_CALL = textwrap.dedent(
+    """
+    import json, resource, sys, time
+    from dualmm.loop import generated
+    original = generated.first_call
+    figures = {}
+
+    def timed(loop, arguments):
+        start = time.process_time()
+        cached = loop.cached
+        result = original(loop, arguments)
+        figures.update(first_call_cpu_s=time.process_time() - start, cached_before=cached,
+                       cache_hits=sum(loop.run.stats.cache_hits.values()),
+                       cache_misses=sum(loop.run.stats.cache_misses.values()))
+        return result
+
+    generated.first_call = timed
+    from dualmm.cli import main
+    code = main(["simulate", "--duration", "1", "--no-plots", "--no-html", "--out", sys.argv[1]])
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    figures.update(exit=code, process_cpu_s=usage.ru_utime + usage.ru_stime)
+    print(json.dumps(figures))
+    """
+)
+
+
+def cold_start() -> dict[str, Any]:
+    """Two child processes on one empty numba cache: the first compiles, the second loads."""
+    runs = {}
+    with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
+        environment = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        for name in ("cold", "warm"):
+            completed = subprocess.run(
+                [sys.executable, "-c", _FIRST_CALL, str(Path(out) / name)],
+                env=environment, check=True, capture_output=True, text=True,
+            )  # fmt: skip
+            runs[name] = json.loads(completed.stdout.strip().splitlines()[-1])
+            runs[name]["notice_printed"] = "compiling the control loop" in completed.stderr
+    return runs
+
+
+def run(robot: Robot, steps: int, repeat: int, *, cold: bool = True) -> dict[str, Any]:
+    """Every figure of the section."""
+    figures = per_step(robot, steps, repeat)
+    if cold:
+        figures["cold_start"] = cold_start()
+    return figures
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--quick", action="store_true", help="3 repeats")
+    arguments = parser.parse_args()
+    figures = run(load_robot(visuals=False), 600, 3 if arguments.quick else 15)
+    print(json.dumps(figures, indent=2))
+    ratio = figures["over_bare_pinocchio_median"]
+    times = figures["per_step_cpu_us"]
+    print(
+        f"per step (CPU, median): bare Pinocchio {times['bare_pinocchio']['median_us']:.2f} µs, "
+        f"composed loop {times['composed_loop']['median_us']:.3f} µs ({ratio['composed_loop']:.3f}× bare, "
+        f"goal ≤ {GOAL}), simulate {times['simulate']['median_us']:.2f} µs ({ratio['simulate']:.2f}×)"
+    )
+    for name, entry in figures["cold_start"].items():
+        print(
+            f"{name} cache: loop's first call {entry['first_call_cpu_s']:.2f} s CPU (cache hits "
+            f"{entry['cache_hits']}, misses {entry['cache_misses']}), whole process "
+            f"{entry['process_cpu_s']:.2f} s CPU, notice "
+            f"{'printed' if entry['notice_printed'] else 'not printed'}"
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,185 @@
+"""Generated loop modules: written once under numba's cache folder, imported, compiled under a lock.
+
+A composed loop (:mod:`dualmm.loop.compose`) is Python source of one ``@numba.njit(cache=True)``
+function ``run`` that imports its kernels statically. numba caches such a function across processes
+only when it lives in a real file that does not change: it keys its cache on the file's path and
+the hash of its content, and it does not notice edits to an inlined callee in another file. So the
+source is written, once and atomically, to
+
+    <numba cache folder>/dualmm_loops/dualmm_loop_<h>.py
+
+where h is the SHA-256 of the loop's source and of the source files of every dualmm module whose
+kernels it reaches (the modules it imports, and, transitively, those of the kernels they call):
+a kernel edited anywhere below gives a new file, hence a fresh compilation, never a stale loop.
+The module is imported with importlib and kept in ``sys.modules`` (numba's cache needs it there).
+
+numba's index of a cached function is ``<cache folder>/<d>_<sha1 of the file's folder>/
+<file stem>.<function>-<line>.py<major><minor><abiflags>.nbi`` (``numba.core.caching``), d the
+folder's name: :func:`index_path`. When it is absent, the first call compiles; :func:`first_call`
+then prints one line on stderr (:data:`COMPILING_NOTICE`). The first call of a loop in a process
+holds an exclusive ``fcntl.flock`` on ``dualmm_loop_<h>.lock`` beside the module, so concurrent
+first runs (two terminals, a sweep's workers) compile one at a time and the later ones load what
+the first saved. Without ``fcntl`` (Windows) there is no lock: concurrent first runs may each
+compile, and numba's own atomic writes keep the cache whole.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import importlib.util
+import os
+import sys
+import tempfile
+from collections.abc import Callable, Iterable, Iterator
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+from ..core import numba_cache
+
+__all__ = ["COMPILING_NOTICE", "GeneratedLoop", "first_call", "index_path", "kernel_modules", "load"]
+
+COMPILING_NOTICE = "dualmm: compiling the control loop for this combination (once per install)…"
+"""The line on stderr when a generated loop has no cache entry yet."""
+
+FUNCTION = "run"
+"""The name of the generated loop's compiled function."""
+
+
+class GeneratedLoop:
+    """A generated loop module, imported: its compiled ``run`` and where numba caches it.
+
+    Attributes:
+        module: the imported module (kept in ``sys.modules`` under its name).
+        path: its source file.
+        run: the compiled loop function (a numba dispatcher).
+        compiled: whether this process has made its first call (:func:`first_call`).
+    """
+
+    def __init__(self, module: ModuleType, path: Path) -> None:
+        self.module, self.path = module, path
+        self.run: Callable[..., Any] = getattr(module, FUNCTION)
+        self.compiled = False
+
+    @property
+    def cached(self) -> bool:
+        """Whether numba's cache holds an index for ``run`` (the next first call loads it)."""
+        return index_path(self.path, self.run).is_file()
+
+
+_LOADED: dict[str, GeneratedLoop] = {}
+
+
+def kernel_modules(modules: Iterable[str]) -> list[str]:
+    """The dualmm modules whose source a loop importing ``modules`` depends on: those, and,
+    transitively, the modules of the compiled kernels (numba dispatchers) their globals hold."""
+    seen: list[str] = []
+    pending = list(modules)
+    while pending:
+        name = pending.pop()
+        if name in seen:
+            continue
+        seen.append(name)
+        module = importlib.import_module(name)
+        for value in vars(module).values():
+            function = getattr(value, "py_func", None)  # a numba dispatcher
+            owner = getattr(function, "__module__", None)
+            if isinstance(owner, str) and owner.startswith("dualmm.") and owner not in seen:
+                pending.append(owner)
+    return sorted(seen)
+
+
+def _key(source: str, modules: Iterable[str]) -> str:
+    """SHA-256 of the loop's source and of the source files of the modules it depends on."""
+    digest = hashlib.sha256(source.encode())
+    for name in kernel_modules(modules):
+        file = getattr(sys.modules[name], "__file__", None)
+        digest.update(name.encode())
+        if file is not None:
+            digest.update(Path(file).read_bytes())
+    return digest.hexdigest()
+
+
+def folder() -> Path:
+    """Where the generated modules go: ``dualmm_loops`` in numba's cache folder
+    (:mod:`dualmm.core.numba_cache`), or a per-process temporary folder when that is not writable."""
+    base = Path(numba_cache.configure()) / "dualmm_loops"
+    try:
+        base.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        base = Path(tempfile.mkdtemp(prefix="dualmm-loops-"))
+    return base
+
+
+def load(source: str, modules: Iterable[str]) -> GeneratedLoop:
+    """The loop of ``source`` (which imports ``modules``), written under :func:`folder` if it is not
+    there yet and imported (once per process)."""
+    loop = _LOADED.get(source)  # the kernels' files are those imported: hashed once a process
+    if loop is not None:
+        return loop
+    name = f"dualmm_loop_{_key(source, modules)[:24]}"
+    path = folder() / f"{name}.py"
+    with _locked(path):
+        if not path.is_file() or path.read_text(encoding="utf-8") != source:
+            _write_atomically(path, source)
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:  # pragma: no cover - a .py file always has a loader
+        raise ImportError(f"cannot import the generated loop {path}")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # numba's cache locates the function through its module
+    spec.loader.exec_module(module)
+    loop = _LOADED[source] = GeneratedLoop(module, path)
+    return loop
+
+
+def first_call(loop: GeneratedLoop, arguments: tuple[Any, ...]) -> Any:
+    """``loop.run(*arguments)`` under the loop's file lock, with :data:`COMPILING_NOTICE` on stderr
+    when numba has no cache entry for it yet; later calls in the process need no lock."""
+    with _locked(loop.path):
+        if not loop.cached:
+            print(COMPILING_NOTICE, file=sys.stderr, flush=True)
+        result = loop.run(*arguments)
+    loop.compiled = True
+    return result
+
+
+def index_path(path: Path, dispatcher: Any) -> Path:
+    """numba's index file of the compiled function ``dispatcher`` defined in the file ``path``
+    (``numba.core.caching``: ``_UserProvidedCacheLocator`` and ``_CacheImpl``'s file name)."""
+    source_folder = os.path.dirname(os.path.abspath(path))
+    cache = Path(numba_cache.configure()) / "_".join(
+        [os.path.basename(source_folder), hashlib.sha1(source_folder.encode()).hexdigest()]
+    )
+    line = dispatcher.py_func.__code__.co_firstlineno
+    version = f"{sys.version_info[0]}{sys.version_info[1]}{getattr(sys, 'abiflags', '')}"
+    return cache / f"{path.stem}.{dispatcher.py_func.__qualname__}-{line}.py{version}.nbi"
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    """``text`` into ``path`` through a temporary file in the same folder and ``os.replace``."""
+    descriptor, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}-", suffix=".tmp")
+    try:
+        with os.fdopen(descriptor, "w", encoding="utf-8") as file:
+            file.write(text)
+        os.replace(temporary, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(temporary)
+        raise
+
+
+@contextlib.contextmanager
+def _locked(path: Path) -> Iterator[None]:
+    """An exclusive ``fcntl.flock`` on ``<path without .py>.lock`` (none without fcntl)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows
+        yield
+        return
+    with open(path.with_suffix(".lock"), "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
