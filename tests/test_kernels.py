@@ -268,7 +268,7 @@ def test_certified_regularity_never_passes_a_singular_gram_and_passes_a_regular_
             continue
         np.testing.assert_allclose(L @ L.T, G, rtol=1e-10, atol=1e-12 * eigenvalues.max())
         for threshold in (1e-6, 1e-3, 1e-1):
-            if certainly_regular(L, threshold):  # a proof: σ_min = √λ_min ≥ threshold
+            if certainly_regular(L, threshold, np.empty(6)):  # a proof: σ_min = √λ_min ≥ threshold
                 assert np.sqrt(eigenvalues.min()) >= threshold * (1 - 1e-9)
             if np.sqrt(eigenvalues.min()) >= 3 * threshold:  # λ_min ≥ 9 thr² ≥ 6 thr² ⇒ trace(G⁻¹) ≤ 1/thr²
-                assert certainly_regular(L, threshold)
+                assert certainly_regular(L, threshold, np.empty(6))

@@ -32,17 +32,19 @@ def law_velocity_kernel(
     gains_over_period: npt.NDArray[np.float64],
     b: npt.NDArray[np.float64],
 ) -> None:
-    """b = wrap(hd(k+1) − h⁺)/T0 − (W/T0) wrap(hd(k) − h) (m,) into ``b``, rows ``angle_rows`` wrapped."""
+    """b = wrap(hd(k+1) − h⁺)/T0 − (W/T0) wrap(hd(k) − h) (m,) into ``b``, rows ``angle_rows`` wrapped
+    (no allocation: a compiled loop calls it every step)."""
     m = h.shape[0]
-    error = np.empty(m)  # e(k), then hd(k+1) − h⁺ in b
-    for i in range(m):
-        error[i] = hd_now[i] - h[i]
+    for i in range(m):  # hd(k+1) − h⁺, wrapped on the angle rows
         b[i] = hd_next[i] - h_next[i]
     for i in angle_rows:
-        error[i] = wrap(error[i])
         b[i] = wrap(b[i])
     for i in range(m):
-        b[i] = b[i] / period - gains_over_period[i] * error[i]
+        error = hd_now[i] - h[i]  # e_i(k)
+        for j in angle_rows:
+            if j == i:
+                error = wrap(error)
+        b[i] = b[i] / period - gains_over_period[i] * error
 
 
 @compiled

@@ -9,8 +9,9 @@ source is written, once and atomically, to
     <numba cache folder>/dualmm_loops/dualmm_loop_<h>.py
 
 where h is the SHA-256 of the loop's source and of the source files of every dualmm module whose
-kernels it reaches (the modules it imports, and, transitively, those of the kernels they call):
-a kernel edited anywhere below gives a new file, hence a fresh compilation, never a stale loop.
+kernels it reaches (the modules it imports, and, transitively, those of the kernels they call), and
+of those kernels' bytecode as imported: a kernel edited anywhere below gives a new file, hence a
+fresh compilation, never a stale loop (nor one compiled from code imported before an edit).
 The module is imported with importlib and kept in ``sys.modules`` (numba's cache needs it there).
 
 numba's index of a cached function is ``<cache folder>/<d>_<sha1 of the file's folder>/
@@ -33,7 +34,7 @@ import sys
 import tempfile
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
-from types import ModuleType
+from types import CodeType, ModuleType
 from typing import Any
 
 from ..core import numba_cache
@@ -91,14 +92,34 @@ def kernel_modules(modules: Iterable[str]) -> list[str]:
 
 
 def _key(source: str, modules: Iterable[str]) -> str:
-    """SHA-256 of the loop's source and of the source files of the modules it depends on."""
+    """SHA-256 of the loop's source, of the source files of the modules it depends on (their
+    constants included) and of the code of their kernels as this process imported it (a file
+    edited after its import must not name a cache entry compiled from the old code)."""
     digest = hashlib.sha256(source.encode())
     for name in kernel_modules(modules):
-        file = getattr(sys.modules[name], "__file__", None)
+        module = sys.modules[name]
+        file = getattr(module, "__file__", None)
         digest.update(name.encode())
         if file is not None:
             digest.update(Path(file).read_bytes())
+        for attribute, value in sorted(vars(module).items()):
+            function = getattr(value, "py_func", None)
+            if function is not None and getattr(function, "__module__", None) == name:
+                digest.update(attribute.encode())
+                _code_digest(function.__code__, digest)
     return digest.hexdigest()
+
+
+def _code_digest(code: CodeType, digest: Any) -> None:
+    """The bytecode, names and constants of ``code`` (nested code objects included) into ``digest``:
+    deterministic across processes, unlike ``marshal``."""
+    digest.update(code.co_code)
+    digest.update(repr(code.co_names).encode())
+    for constant in code.co_consts:
+        if isinstance(constant, CodeType):
+            _code_digest(constant, digest)
+        else:
+            digest.update(repr(constant).encode())
 
 
 def folder() -> Path:

@@ -112,13 +112,13 @@ def cholesky_solve(
 
 
 @compiled
-def certainly_regular(L: FloatArray, threshold: float) -> bool:
+def certainly_regular(L: FloatArray, threshold: float, column: FloatArray) -> bool:
     """Whether σ_min ≥ threshold for certain, from the Cholesky factor of G = L Lᵀ alone:
     λ_min(G) ≥ 1 / trace(G⁻¹) = 1 / ‖L⁻¹‖²_F (the eigenvalues of G are positive), so
-    ‖L⁻¹‖²_F · threshold² ≤ 1 proves it. False means "not proven" (the caller then computes σ_min)."""
+    ‖L⁻¹‖²_F · threshold² ≤ 1 proves it. False means "not proven" (the caller then computes σ_min).
+    ``column`` (m,): workspace."""
     m = L.shape[0]
     total = 0.0
-    column = np.empty(m)
     for j in range(m):  # column j of L⁻¹: L x = e_j by forward substitution
         for i in range(m):
             value = 1.0 if i == j else 0.0
@@ -198,7 +198,7 @@ def certified_minimum_norm(
     :func:`_minimum_norm`'s."""
     gram_kernel(J, inverse, weighted, G)
     sigma_min = math.nan
-    if not (cholesky(G, L) and certainly_regular(L, threshold)):
+    if not (cholesky(G, L) and certainly_regular(L, threshold, y)):  # y: workspace until the solve
         sigma_min = smallest_singular_value_kernel(G)
         if sigma_min < threshold or not cholesky(G, L):
             return False, sigma_min
