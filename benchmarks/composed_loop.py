@@ -51,6 +51,9 @@ from dualmm.trajectories import paper
 GOAL = 0.5
 """Issue 22: the default run's step ≤ 0.5× the bare Pinocchio calls."""
 
+PAPER_STEPS = 600
+"""The paper scenario: 30 s at T0 = 0.05 s."""
+
 
 def _cpu_compare(contenders: Mapping[str, Callable[[], object]], units: int, repeat: int) -> dict[str, Any]:
     """Per-unit process CPU time [µs] of each contender, timed round-robin after one warm-up call."""
@@ -82,13 +85,15 @@ def _default_run(robot: Robot, steps: int) -> tuple[compose.ComposedSteps, np.nd
     Q[0] = robot.home
     plant.reset(robot, robot.home, period)
     options = compose.composable(task, controller, plant)
-    assert options is not None
+    if options is None:
+        raise RuntimeError("the default run is not composable: dualmm.loop.compose changed")
     statuses = np.full(rows, HALTED, dtype="<U16")
     steps_ = compose.compose(
         robot=robot, task=task, controller=controller, plant=plant, options=options,
         series=(Q, V, H, HD, P), statuses=statuses, period=period, kinematics="auto",
     )  # fmt: skip
-    assert steps_ is not None
+    if steps_ is None:
+        raise RuntimeError("the default run fell back to Pinocchio's kinematics")
     steps_.advance(0, rows)
     return steps_, Q.copy()
 
@@ -187,7 +192,7 @@ def main() -> None:
     )
     parser.add_argument("--quick", action="store_true", help="3 repeats")
     arguments = parser.parse_args()
-    figures = run(load_robot(visuals=False), 600, 3 if arguments.quick else 15)
+    figures = run(load_robot(visuals=False), PAPER_STEPS, 3 if arguments.quick else 15)
     print(json.dumps(figures, indent=2))
     ratio = figures["over_bare_pinocchio_median"]
     times = figures["per_step_cpu_us"]

@@ -45,6 +45,12 @@ def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
         results["control_step"]["over_bare_pinocchio"]["simulate_min_norm"],
         SIMULATE_OVER_BARE_GOAL,
     )
+    if "composed_loop" in results:
+        add(
+            "composed loop, default run (actuated, min_norm) per step / bare Pinocchio calls (CPU, median)",
+            results["composed_loop"]["over_bare_pinocchio_median"]["composed_loop"],
+            results["composed_loop"]["goal"],
+        )
     add(
         "public per-call min_norm step / bare Pinocchio calls",
         results["control_step"]["over_bare_pinocchio"]["step_min_norm"],
@@ -148,6 +154,19 @@ def table(results: dict[str, Any]) -> str:
             lines.append(
                 f"| collision ({col['states']} states, {col['rows']['median']:g} rows median) | {name} | "
                 f"{_us(timing)} |"
+            )
+    if "composed_loop" in results:
+        comp = results["composed_loop"]
+        for name, timing in comp["per_step_cpu_us"].items():
+            lines.append(
+                f"| composed loop ({comp['steps']} steps, CPU) | {name} | {timing['median_us']:.3f} µs "
+                f"median, {timing['min_us']:.3f} min; ×{comp['over_bare_pinocchio_median'][name]:.2f} bare |"
+            )
+        for name, entry in comp.get("cold_start", {}).items():
+            lines.append(
+                f"| composed loop, {name} cache | first call; whole `dualmm simulate` | "
+                f"{entry['first_call_cpu_s']:.2f} s; {entry['process_cpu_s']:.2f} s CPU (cache hits "
+                f"{entry['cache_hits']}, misses {entry['cache_misses']}) |"
             )
     if "sweep" in results:
         lines += sweep_throughput.table_rows(results["sweep"])

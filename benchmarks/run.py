@@ -10,7 +10,9 @@ writes to a new temporary folder, whose name it prints.
 Sections (see each module's docstring): ``accuracy`` (Pinocchio vs analytic vs finite differences),
 ``jacobians`` (per-configuration speed), ``control_step`` (one period per solver vs the bare
 Pinocchio calls), ``peer_pink`` (the same robot and tool frames through pink + daqp), ``refinement``
-(the Gauss–Newton corrections of issue 18 against the plain step),
+(the Gauss–Newton corrections of issue 18 against the plain step), ``composed_loop`` (the default
+run's generated loop per step against the bare Pinocchio calls, process CPU time; the full run also
+its cold compile and warm load in child processes),
 ``simulation`` (``simulate`` throughput and cost vs length), ``collision`` (the qp step with the
 collision rows vs without, through the pillar scene) and ``sweep`` (runs/s serial vs Dask
 clusters, the overhead per task). Speeds are per call, the minimum over
@@ -36,6 +38,7 @@ sys.path.insert(0, str(REPOSITORY))  # benchmark the working tree, not an instal
 
 import accuracy  # noqa: E402
 import collision  # noqa: E402
+import composed_loop  # noqa: E402
 import control_step  # noqa: E402
 import jacobians  # noqa: E402
 import peer_pink  # noqa: E402
@@ -123,6 +126,10 @@ def run(quick: bool) -> dict[str, Any]:
             lambda: simulation_throughput.run(robot, sizes["simulation_lengths"], sizes["simulation_repeat"]),
         ),
         ("collision", lambda: collision.run(robot, sizes["control_steps"], repeat)),
+        (
+            "composed_loop",
+            lambda: composed_loop.run(robot, composed_loop.PAPER_STEPS, repeat, cold=not quick),
+        ),
         ("sweep", lambda: sweep_throughput.run(quick)),
     )
     for name, stage in stages:
