@@ -212,7 +212,10 @@ def minimum_norm(weights_inverse: FloatArray | None, threshold: float, nv: int) 
         "minimum-norm solve",
         (("dualmm.solvers._kernels", ("certified_minimum_norm",)),),
         {
-            "weights_inverse": np.zeros(nv) if weights_inverse is None else weights_inverse,
+            # a writable copy either way: one type of argument, one compiled signature
+            "weights_inverse": np.zeros(nv)
+            if weights_inverse is None
+            else np.array(weights_inverse, dtype=np.float64),
             "weighted": weights_inverse is not None,
             "threshold": threshold,
         },
@@ -264,7 +267,7 @@ def actuated_plant(
             "integration_joints": robot.integration_joints,
             "euler": euler,
             "period": period,
-            "saturation": plant.saturation,
+            "saturation": np.array(plant.saturation, dtype=np.float64),
             "V_command": V_command,
         },
         setup="""
