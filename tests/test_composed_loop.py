@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -117,6 +119,37 @@ def test_an_interrupted_run_keeps_the_rows_it_computed(robot):
     assert composed.status == seams.status == "interrupted" and composed.reason == seams.reason
     assert len(composed.t) == 101 and composed.parameters["kinematics"] == "compiled"
     assert_close(composed, seams)
+
+
+def test_ctrl_c_during_a_compiled_chunk_keeps_every_row_done(robot, monkeypatch):
+    """SIGINT while the compiled loop runs a chunk (no callback: chunks of ≈ 0.1 s): the run ends
+    "interrupted" at the end of that chunk with every row it computed, those of the loop of seams."""
+    original = compose.ComposedSteps.advance
+    timers: list[threading.Timer] = []
+
+    def advance(self, start, stop):
+        if not timers:  # the signal 0.2 s into the loop
+            timers.append(threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGINT)))
+            timers[0].start()
+        original(self, start, stop)
+
+    monkeypatch.setattr(compose.ComposedSteps, "advance", advance)
+    controller = NumericalMethodsController(0.05, 0.9)
+    result = simulate(robot, controller, paper(_h0(robot)), duration=20000.0, plant=IdealPlant())
+    timers[0].join()
+    rows = len(result.t)
+    assert result.status == "interrupted" and 1000 < rows < 400_001, (result.status, rows)
+    assert result.reason.startswith(f"t = {rows * 0.05:.6g} s (step {rows}): interrupted")  # the next step
+    assert np.all(result.solver_status == "ok")
+    seams = simulate(
+        robot,
+        controller,
+        paper(_h0(robot)),
+        duration=(rows - 1) * 0.05,
+        plant=IdealPlant(),
+        kinematics="pinocchio",
+    )
+    assert_close(result, seams)
 
 
 def test_kinematics_pinocchio_forced_and_compiled_refused_where_the_loop_does_not_apply(robot):

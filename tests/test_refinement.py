@@ -64,13 +64,18 @@ def test_refine_zero_reproduces_the_paper_step_bit_for_bit(robot, h0, paper_runs
     refined = paper_runs[0]
     for name in ("q", "v", "h", "e"):
         assert np.array_equal(getattr(plain, name), getattr(refined, name)), name
-    # and the loop written out by hand, as main ran it before refinement existed
+    # and the loop written out by hand, as main ran it before refinement existed: the loop of seams
+    # (Pinocchio's kinematics) bit for bit, the composed loop (compiled kinematics) to 1e-12
+    seams = simulate(
+        robot, NumericalMethodsController(PERIOD, GAIN), paper(h0), plant=IdealPlant(), kinematics="pinocchio"
+    )
+    np.testing.assert_allclose(plain.q, seams.q, rtol=0, atol=1e-12)
     controller, task, q = NumericalMethodsController(PERIOD, GAIN), FormationTask(robot), robot.home
     hd = paper(h0).sample(np.arange(len(plain.t) + 1) * PERIOD)
     for k in range(len(plain.t) - 1):
         h, J = task.compute(Configuration(robot, q))
         q = robot.integrate(q, controller.command(h, J, hd[k], hd[k + 1]), PERIOD)
-        assert np.array_equal(q, plain.q[k + 1]), k
+        assert np.array_equal(q, seams.q[k + 1]), k
 
 
 def test_paper_scenario_without_refinement_has_the_second_order_floor(paper_runs):
