@@ -1,0 +1,325 @@
+"""The stages of a composed loop as source, and the generator that writes them into one function.
+
+A :class:`Stage` is its kernels' imports, the named arguments it reads (packed at composition from
+the validated run) and a few lines of source: ``setup`` (workspace, once per call) and ``body``
+(step k). :func:`loop_source` writes stages, in order, into the module of one
+``@numba.njit(cache=True)`` function ``run`` (:mod:`dualmm.loop.compose` describes the loop it
+makes; :mod:`dualmm.loop.generated` caches it).
+"""
+
+from __future__ import annotations
+
+import textwrap
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from ..control.controller import NumericalMethodsController
+from ..core.lie import UNIT_COMPLEX_TOLERANCE
+from ..errors import InvalidParameterError
+from ..kinematics.compiled import KinematicsTable
+from ..model.robot import Robot
+from ..plants import ActuatedPlant
+from ..tasks import FormationTask, Task
+from ..tasks._formation_kernels import convention_code
+from .generated import FUNCTION
+
+__all__ = [
+    "CODES",
+    "NOT_FINITE_COMMAND",
+    "NOT_FINITE_STATE",
+    "OK",
+    "SERIES",
+    "SINGULAR_FORMATION",
+    "SINGULAR_JACOBIAN",
+    "Stage",
+    "actuated_plant",
+    "compiled_kinematics",
+    "formation_task",
+    "ideal_plant",
+    "law",
+    "loop_source",
+    "minimum_norm",
+    "relative_pose",
+    "state_check",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+OK, SINGULAR_FORMATION, SINGULAR_JACOBIAN, NOT_FINITE_COMMAND, NOT_FINITE_STATE = range(5)
+CODES = {
+    "OK": OK,
+    "SINGULAR_FORMATION": SINGULAR_FORMATION,
+    "SINGULAR_JACOBIAN": SINGULAR_JACOBIAN,
+    "NOT_FINITE_COMMAND": NOT_FINITE_COMMAND,
+    "NOT_FINITE_STATE": NOT_FINITE_STATE,
+}
+"""The codes ``run`` returns (module globals of the generated source: compile-time constants)."""
+
+SERIES = ("progress", "Q", "V", "H", "HD", "P")
+"""The arguments every loop takes after (k_start, k_stop): the (1,) int64 count of steps done and
+the run's records Q (K, nq), V (K, nv), H (K, dim), HD (K + 1, dim), P (K, 7)."""
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One stage of a composed loop, as source.
+
+    Attributes:
+        name: what it computes (a comment in the generated source).
+        imports: (module, names) of the kernels it calls.
+        arguments: the named arrays and scalars it reads, with their values for this run (the
+            values of a name two stages share must be the same object).
+        setup: source run once per call before the loop (workspace), at the function's indent.
+        body: source run at step k, at the loop's indent. It may read k, q = Q[k], rows, nv, the
+            series and the locals of the stages before it, and return (k, code, detail, value).
+    """
+
+    name: str
+    imports: tuple[tuple[str, tuple[str, ...]], ...]
+    arguments: dict[str, Any] = field(default_factory=dict)
+    setup: str = ""
+    body: str = ""
+
+
+def state_check(robot: Robot) -> Stage:
+    """q(k) finite with unit [cos, sin] pairs (``Robot.check_configuration``'s test)."""
+    return Stage(
+        "state check",
+        (("dualmm.core.lie", ("configuration_error",)),),
+        {"unit_pairs": robot.unit_pairs, "unit_tolerance": UNIT_COMPLEX_TOLERANCE},
+        body="""
+        if configuration_error(q, unit_pairs, unit_tolerance)[0] != 0:
+            return k, NOT_FINITE_STATE, 0, 0.0
+        """,
+    )
+
+
+def compiled_kinematics(table: KinematicsTable) -> Stage:
+    """The tools' world p_tools (k, 3), R_tools (k, 3, 3) and LWA J_tools (k, 6, nv) at q
+    (:func:`dualmm.kinematics.compiled.frames_into`; the tools are frames 0 and 1 of ``table``)."""
+    joints, geometry, path, frame_joints, frame_geometry = table.arrays
+    return Stage(
+        "kinematics (compiled)",
+        (("dualmm.kinematics.compiled", ("frames_into",)),),
+        {
+            "joints": joints,
+            "geometry": geometry,
+            "path": path,
+            "frame_joints": frame_joints,
+            "frame_geometry": frame_geometry,
+        },
+        setup="""
+        placements = np.zeros((joints.shape[0], 12))
+        p_tools = np.empty((frame_joints.shape[0], 3))
+        R_tools = np.empty((frame_joints.shape[0], 3, 3))
+        J_tools = np.empty((frame_joints.shape[0], 6, nv))
+        """,
+        body="""
+        frames_into(
+            q, joints, geometry, path, frame_joints, frame_geometry, placements, p_tools, R_tools, J_tools
+        )
+        """,
+    )
+
+
+def relative_pose() -> Stage:
+    """P[k] = T1⁻¹T2 of the two tools, [t, quaternion] (:mod:`dualmm.kinematics.relative_pose`)."""
+    return Stage(
+        "the tools' relative pose",
+        (("dualmm.kinematics.relative_pose", ("relative_pose_into",)),),
+        body="""
+        relative_pose_into(p_tools[0], R_tools[0], p_tools[1], R_tools[1], P[k])
+        """,
+    )
+
+
+def formation_task(task: FormationTask) -> Stage:
+    """h = H[k] (6,) and J_task (6, nv) of the formation (Eq. (4), (6)); stops on its singular set."""
+    return Stage(
+        "formation task",
+        (("dualmm.tasks._formation_kernels", ("formation_into",)),),
+        {"convention": convention_code(task.angles)},
+        setup="""
+        formation_state = np.empty(6)
+        formation_grad = np.empty((3, 3))
+        J_task = np.empty((6, nv))
+        """,
+        body="""
+        h = H[k]
+        code, value = formation_into(p_tools, J_tools, convention, formation_state, formation_grad, h, J_task)
+        if code != 0:
+            return k, SINGULAR_FORMATION, code, value
+        """,
+    )
+
+
+def law(task: Task, controller: NumericalMethodsController, period: float) -> Stage:
+    """b (dim,) of Eq. (10), the task's angle rows wrapped
+    (:func:`dualmm.control.law.task_velocity_kernel`)."""
+    return Stage(
+        "Eq. (10)",
+        (("dualmm.control.law", ("task_velocity_kernel",)),),
+        {
+            "angle_rows": np.array(task.angle_rows, dtype=np.int64),
+            "period": period,
+            "rates": controller.gains_for(task.dim) / period,
+        },
+        setup="""
+        b = np.empty(H.shape[1])
+        """,
+        body="""
+        task_velocity_kernel(h, HD[k], HD[k + 1], angle_rows, period, rates, b)
+        """,
+    )
+
+
+def minimum_norm(weights_inverse: FloatArray | None, threshold: float, nv: int) -> Stage:
+    """v = V[k], the minimum-(M-)norm solution of J v = b (Eq. (11), M⁻¹ = diag(weights_inverse)
+    or I), when σ_min(J M^(−1/2)) ≥ threshold (:func:`dualmm.solvers._kernels.certified_minimum_norm`);
+    stops on a singular J or a non-finite v."""
+    return Stage(
+        "minimum-norm solve",
+        (("dualmm.solvers._kernels", ("certified_minimum_norm",)),),
+        {
+            # a writable copy either way: one type of argument, one compiled signature
+            "weights_inverse": np.zeros(nv)
+            if weights_inverse is None
+            else np.array(weights_inverse, dtype=np.float64),
+            "weighted": weights_inverse is not None,
+            "threshold": threshold,
+        },
+        setup="""
+        gram = np.empty((H.shape[1], H.shape[1]))
+        factor = np.empty((H.shape[1], H.shape[1]))
+        y = np.empty(H.shape[1])
+        """,
+        body="""
+        v = V[k]
+        solved, sigma_min = certified_minimum_norm(
+            J_task, b, weights_inverse, weighted, weights_inverse, False, threshold, gram, factor, y, v
+        )
+        if not solved:
+            return k, SINGULAR_JACOBIAN, 0, sigma_min
+        for i in range(nv):
+            if not math.isfinite(v[i]):
+                return k, NOT_FINITE_COMMAND, 0, 0.0
+        """,
+    )
+
+
+def ideal_plant(robot: Robot, euler: bool, period: float) -> Stage:
+    """Q[k + 1] = Q[k] ⊕ T0 v (:func:`dualmm.core.lie.integrate_into`), unless k is the last row."""
+    return Stage(
+        "ideal plant",
+        (("dualmm.core.lie", ("integrate_into",)),),
+        {"integration_joints": robot.integration_joints, "euler": euler, "period": period},
+        body="""
+        if k + 1 < rows:
+            integrate_into(q, v, period, euler, integration_joints, Q[k + 1])
+        """,
+    )
+
+
+def actuated_plant(
+    robot: Robot, plant: ActuatedPlant, euler: bool, period: float, V_command: FloatArray
+) -> Stage:
+    """Unless k is the last row: the command into V_command[k], v ← the velocity the actuators apply
+    after V[k − 1] (0 before the run; :func:`dualmm.plants.actuated.actuate_into`), Q[k + 1] = Q[k] ⊕ T0 v,
+    a stopped joint exactly on its limit (:func:`dualmm.plants.actuated.stop_at_limits`)."""
+    return Stage(
+        "actuated plant",
+        (
+            ("dualmm.core.lie", ("integrate_into",)),
+            ("dualmm.plants.actuated", ("actuate_into", "stop_at_limits")),
+        ),
+        {
+            "integration_joints": robot.integration_joints,
+            "euler": euler,
+            "period": period,
+            "saturation": np.array(plant.saturation, dtype=np.float64),
+            "V_command": V_command,
+        },
+        setup="""
+        v_rest = np.zeros(nv)
+        stopped = np.zeros(integration_joints.shape[1])
+        """,
+        body="""
+        if k + 1 < rows:
+            V_command[k] = v
+            stopped[:] = 0.0
+            previous = V[k - 1] if k > 0 else v_rest
+            actuate_into(q, v, previous, saturation, integration_joints[0], period, stopped)
+            integrate_into(q, v, period, euler, integration_joints, Q[k + 1])
+            stop_at_limits(Q[k + 1], v, saturation, integration_joints[0], stopped)
+        """,
+    )
+
+
+def loop_source(stages: list[Stage]) -> tuple[str, tuple[str, ...], tuple[str, ...]]:
+    """(the module's source, the kernel modules it imports, the names of ``run``'s arguments after
+    (k_start, k_stop)) of a loop of ``stages``, in order.
+
+    Raises:
+        InvalidParameterError: two stages give one argument name different values.
+    """
+    names: dict[str, Any] = {}
+    for stage in stages:
+        for name, value in stage.arguments.items():
+            if name in names and names[name] is not value and not _same(names[name], value):
+                raise InvalidParameterError(
+                    f"stages disagree on the argument {name!r}: {names[name]!r}, {value!r}"
+                )
+            names.setdefault(name, value)
+    modules: dict[str, list[str]] = {}
+    for stage in stages:
+        for module, functions in stage.imports:
+            modules.setdefault(module, [])
+            modules[module].extend(f for f in functions if f not in modules[module])
+    arguments = (*SERIES, *names)
+    imports = "\n".join(
+        f"from {module} import {', '.join(sorted(functions))}"
+        for module, functions in sorted(modules.items())
+    )
+    constants = "\n".join(f"{name} = {value}" for name, value in CODES.items())
+    setup = "".join(_block(s.name, s.setup, 4) for s in stages if s.setup.strip())
+    body = "".join(_block(s.name, s.body, 8) for s in stages if s.body.strip())
+    stage_names = ", ".join(stage.name for stage in stages)
+    source = f'''"""A composed loop of dualmm (dualmm.loop.compose), generated; do not edit.
+
+Stages: {stage_names}.
+"""
+
+import math
+
+import numba
+import numpy as np
+
+{imports}
+
+{constants}
+
+
+@numba.njit(cache=True, error_model="numpy", nogil=True)
+def {FUNCTION}(k_start, k_stop, {", ".join(arguments)}):
+    """Steps k_start … k_stop − 1: (k reached, code, detail, value), code OK or the failing step's."""
+    rows, nv = Q.shape[0], V.shape[1]
+{setup}    for k in range(k_start, k_stop):
+        q = Q[k]
+{body}        progress[0] = k + 1
+    return k_stop, OK, 0, 0.0
+'''
+    return source, tuple(sorted(modules)), arguments
+
+
+def _block(name: str, source: str, indent: int) -> str:
+    """A stage's source under a comment naming it, at ``indent`` spaces."""
+    return textwrap.indent(f"# {name}\n" + textwrap.dedent(source).strip("\n") + "\n", " " * indent)
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return bool(np.array_equal(a, b))
+    return bool(a == b)
