@@ -1,0 +1,249 @@
+"""The composed loop: a run's stages written as one compiled function, and the driver that runs it.
+
+A run whose every stage has a compiled kernel runs as ONE compiled call a chunk of steps. Each
+stage (:class:`dualmm.loop.stages.Stage`) is a few lines of source calling its kernel, the kernels
+it imports and the named arguments it reads; :func:`dualmm.loop.stages.loop_source` writes the
+stages of a run, in order, into the body of one function::
+
+    run(k_start, k_stop, progress, Q, V, H, HD, P, <the stages' named arrays and scalars>)
+        for k in k_start … k_stop − 1, on q = Q[k]:
+            state check     configuration_error(q)              finite, unit [cos, sin] pairs
+            kinematics      frames_into(q, table)               p_tools (2, 3), R_tools (2, 3, 3),
+                                                                J_tools (2, 6, nv) LOCAL_WORLD_ALIGNED
+            relative pose   P[k] = T1⁻¹T2                       [t, quaternion] (7,)
+            formation task  h = H[k], J_task (6, nv)            Eq. (4), (6)
+            law             b = (wrap(hd(k+1) − h) − W wrap(hd(k) − h)) / T0      Eq. (10)
+            solver          v = V[k] = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹ b        Eq. (11), σ_min certified
+            plant           Q[k+1] = Q[k] ⊕ T0 v                 ideal; or the actuated plant's
+                                                                saturation, v ← applied, VC[k] the command
+            progress[0] = k + 1
+        returns (k reached, code, detail, value)
+
+written into a module keyed by its content and its kernels' sources, cached by numba across
+processes (:mod:`dualmm.loop.generated`). :class:`ComposedSteps` drives it in chunks (the
+simulation's driver sizes them: about 0.1 s, or one step when a callback watches every step), turns
+its codes into the errors the loop of seams raises, and keeps every row done.
+
+Covered today: the formation task, a solver with a minimum-(M-)norm right inverse (min_norm,
+weighted), the ideal or the actuated plant (Lie or Euler), either angle convention, no refinement,
+no perturbation, no limits, and kinematics the compiled table computes
+(:func:`dualmm.kinematics.compiled.compiled_kinematics_supports`), checked against Pinocchio at the
+run's first state. Every other run takes the loop of seams (:class:`dualmm.loop.steps.SeamSteps`).
+"""
+
+from __future__ import annotations
+
+import warnings
+import weakref
+from typing import Any, Literal, cast
+
+import numpy as np
+import numpy.typing as npt
+
+from ..control.controller import Controller, NumericalMethodsController
+from ..errors import KinematicsMismatchError
+from ..kinematics.compiled import (
+    KinematicsTable,
+    check_against_pinocchio,
+    compiled_kinematics_supports,
+    kinematics_table,
+)
+from ..model.robot import Robot
+from ..plants import ActuatedPlant, IdealPlant, Plant
+from ..solvers.base import singular_task_error
+from ..tasks import FormationTask, Task
+from ..tasks._formation_kernels import raise_if_singular
+from . import generated
+from .stages import (
+    NOT_FINITE_STATE,
+    OK,
+    SERIES,
+    SINGULAR_FORMATION,
+    SINGULAR_JACOBIAN,
+    actuated_plant,
+    compiled_kinematics,
+    formation_task,
+    ideal_plant,
+    law,
+    loop_source,
+    minimum_norm,
+    relative_pose,
+    state_check,
+)
+from .steps import NonFinite, paper_loop
+
+__all__ = ["KINEMATICS", "ComposedSteps", "KinematicsChoice", "composable", "compose"]
+
+FloatArray = npt.NDArray[np.float64]
+
+KinematicsChoice = Literal["auto", "compiled", "pinocchio"]
+KINEMATICS: tuple[KinematicsChoice, ...] = ("auto", "compiled", "pinocchio")
+"""``simulate(kinematics=…)``: the compiled table where it applies (``"auto"``), required
+(``"compiled"``), or Pinocchio's kinematics through the loop of seams (``"pinocchio"``)."""
+
+_TABLES: weakref.WeakKeyDictionary[Robot, KinematicsTable] = weakref.WeakKeyDictionary()
+
+
+def _table(robot: Robot) -> KinematicsTable:
+    table = _TABLES.get(robot)
+    if table is None:
+        table = _TABLES[robot] = kinematics_table(robot.model, robot.tool_frame_ids)
+    return table
+
+
+def composable(task: Task, controller: Controller, plant: Plant) -> tuple[FloatArray | None, float] | None:
+    """(M⁻¹ diagonal or None, σ threshold) when the stages of this run all compile: the paper's loop
+    (:func:`dualmm.loop.steps.paper_loop`: the formation task, Eq. (10)'s controller, no refinement)
+    on the ideal or the actuated plant, with a solver that declares a minimum-norm right inverse;
+    else None. Perturbations and limits are the caller's test."""
+    if not paper_loop(task, controller, plant, (IdealPlant, ActuatedPlant)):
+        return None
+    return cast(NumericalMethodsController, controller).solver.minimum_norm_weights()
+
+
+def compose(
+    *,
+    robot: Robot,
+    task: Task,
+    controller: Controller,
+    plant: Plant,
+    options: tuple[FloatArray | None, float],
+    series: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray],
+    statuses: npt.NDArray[np.str_],
+    period: float,
+    kinematics: KinematicsChoice,
+) -> ComposedSteps | None:
+    """The composed loop of a run :func:`composable` let through (``options``), on its series
+    (Q, V, H, HD, P) with Q[0] = q0 and the plant reset; None when its kinematics stay Pinocchio's:
+    ``kinematics="pinocchio"``, a joint the table does not compute, or (``"auto"``, with a warning)
+    the compiled kinematics disagreeing with Pinocchio at q0 beyond 1e-12.
+
+    Raises:
+        UnsupportedJointError, KinematicsMismatchError: ``kinematics="compiled"`` on such a robot.
+    """
+    if kinematics == "pinocchio":
+        return None
+    if not compiled_kinematics_supports(robot.model):
+        if kinematics == "compiled":
+            kinematics_table(robot.model, robot.tool_frame_ids)  # raises, naming the joints
+        return None
+    table = _table(robot)
+    Q, V, H, HD, P = series
+    try:
+        check_against_pinocchio(robot, Q[0], table=table)
+    except KinematicsMismatchError as error:
+        if kinematics == "compiled":
+            raise
+        warnings.warn(f"{error}; this run keeps Pinocchio's kinematics", RuntimeWarning, stacklevel=3)
+        return None
+    task, controller = cast(FormationTask, task), cast(NumericalMethodsController, controller)
+    weights_inverse, threshold = options
+    euler = cast(IdealPlant | ActuatedPlant, plant).integrator == "euler"
+    actuated = plant if isinstance(plant, ActuatedPlant) else None
+    V_command = np.zeros_like(V)
+    stages = [
+        state_check(robot),
+        compiled_kinematics(table),
+        relative_pose(),
+        formation_task(task),
+        law(task, controller, period),
+        minimum_norm(weights_inverse, threshold, robot.nv),
+        ideal_plant(robot, euler, period)
+        if actuated is None
+        else actuated_plant(robot, actuated, euler, period, V_command),
+    ]
+    source, modules, names = loop_source(stages)
+    values: dict[str, Any] = {}
+    for stage in stages:
+        values.update(stage.arguments)
+    progress = np.zeros(1, dtype=np.int64)
+    values.update(progress=progress, Q=Q, V=V, H=H, HD=HD, P=P)
+    return ComposedSteps(
+        generated.load(source, modules),
+        tuple(values[name] for name in names),
+        progress,
+        robot=robot,
+        angles=task.angles,
+        solver_name=controller.solver.name,
+        threshold=threshold,
+        statuses=statuses,
+        actuated=actuated,
+        V_command=V_command,
+    )
+
+
+class ComposedSteps:
+    """The driver of a composed loop: :meth:`advance` runs steps [start, stop) in one compiled call.
+
+    Args:
+        loop: the generated loop.
+        arguments: ``run``'s arguments after (k_start, k_stop), in its order.
+        progress: the (1,) count of steps done the loop updates (read after an interruption).
+        robot, angles, solver_name, threshold: for the errors of a failed step.
+        statuses: the run's (K,) solver statuses, "ok" for the solved steps at :meth:`close`.
+        actuated: the actuated plant (handed its commands at :meth:`close`), or None.
+        V_command: (K, nv) the commands the actuated plant received.
+    """
+
+    def __init__(
+        self,
+        loop: generated.GeneratedLoop,
+        arguments: tuple[Any, ...],
+        progress: npt.NDArray[np.int64],
+        *,
+        robot: Robot,
+        angles: str,
+        solver_name: str,
+        threshold: float,
+        statuses: npt.NDArray[np.str_],
+        actuated: ActuatedPlant | None,
+        V_command: FloatArray,
+    ) -> None:
+        self.loop, self.arguments, self.progress = loop, arguments, progress
+        self.robot, self.angles, self.solver_name, self.threshold = robot, angles, solver_name, threshold
+        self.statuses, self.actuated, self.V_command = statuses, actuated, V_command
+        self.Q, self.V = arguments[SERIES.index("Q")], arguments[SERIES.index("V")]
+        self._failed: tuple[int, int] | None = None  # (step, rows kept) of a failed step
+
+    @property
+    def rows(self) -> int:
+        """Recorded rows: the steps done, and the failed step's state when it was measured."""
+        return int(self.progress[0]) if self._failed is None else self._failed[1]
+
+    @property
+    def k(self) -> int:
+        """The step under way (the failed one, or the next to run)."""
+        return int(self.progress[0]) if self._failed is None else self._failed[0]
+
+    def advance(self, start: int, stop: int) -> None:
+        """Steps start … stop − 1 (from the last step done). Raises the loop of seams' errors:
+        InvalidArrayError (a non-finite state), SingularFormationError, SingularTaskError, NonFinite."""
+        arguments = (start, stop, *self.arguments)
+        if self.loop.compiled:
+            k, code, detail, value = self.loop.run(*arguments)
+        else:
+            k, code, detail, value = generated.first_call(self.loop, arguments)
+        if code != OK:
+            self._fail(int(k), int(code), int(detail), float(value))
+
+    def _fail(self, k: int, code: int, detail: int, value: float) -> None:
+        """Raise the error of the failed step k (its state recorded unless it was not measured)."""
+        self._failed = (k, k)
+        if code == NOT_FINITE_STATE:
+            self.robot.check_configuration(self.Q[k])  # raises, naming the entry
+        if code == SINGULAR_FORMATION:
+            raise_if_singular(detail, value, self.angles)
+        self._failed = (k, k + 1)
+        if code == SINGULAR_JACOBIAN:
+            raise singular_task_error(value, self.threshold, self.solver_name)
+        command = self.V[k].copy()
+        self.V[k] = 0.0  # as the loop of seams: a non-finite command is never recorded
+        raise NonFinite(f"the command v is not finite: {command!r}")
+
+    def close(self) -> None:
+        """Every solved step's status is "ok" (the minimum-norm solution); the actuated plant gets
+        the commands of the periods it applied (every solved step but the last row's)."""
+        solved = int(self.progress[0])
+        self.statuses[:solved] = "ok"
+        if self.actuated is not None:
+            self.actuated.record_commands(self.V_command[: min(solved, self.Q.shape[0] - 1)])
