@@ -1,0 +1,64 @@
+"""``dualmm formation``: the formation h0 where the robot starts, and a CSV trajectory template."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from .arguments import add_robot_arguments
+from .names import ANGLE_CONVENTIONS
+
+__all__ = ["DESCRIPTION", "HELP", "add_arguments", "run"]
+
+HELP = "print the formation h0 where the robot starts; write a CSV trajectory template from there"
+
+DESCRIPTION = (
+    "Print the task value at the start configuration (the robot's home, or --q0): "
+    "h0 = [c_x, c_y, c_z, d, theta, phi] with units, and sigma_min of the task Jacobian. With "
+    "--csv-template, write a CSV trajectory (header t,x,y,z,d,theta,phi) that starts at h0 and "
+    "moves the point of interest 0.2 m along x, to edit and give to 'dualmm simulate --trajectory'."
+)
+
+TEMPLATE_DISPLACEMENT = (0.2, 0.0, 0.0)
+"""Motion [m] of the point of interest in the CSV template (then held 2 s)."""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``formation`` to ``parser``."""
+    group = parser.add_argument_group("robot")
+    add_robot_arguments(group)
+    parser.add_argument(
+        "--angles",
+        choices=ANGLE_CONVENTIONS,
+        default="spherical",
+        help="formation angles (default: spherical)",
+    )
+    parser.add_argument("--csv-template", type=Path, metavar="FILE", help="write a CSV trajectory from h0")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``dualmm formation`` with the parsed options; returns the exit status."""
+    import numpy as np
+
+    from ..formation import Formation
+    from ..home import task_sigma_min
+    from ..tasks import FormationTask
+    from ..trajectories import line, to_csv
+    from .scenario import robot_from_args, start_from_args
+
+    robot = robot_from_args(args)
+    q0 = start_from_args(args, robot)
+    task = FormationTask(robot, args.angles)
+    h0 = Formation(robot, args.angles).coordinates(q0)
+    origin = "--q0" if args.q0 else f"home ({robot.spec.home['method'] if robot.spec else 'given'})"
+    sigma = task_sigma_min(robot, q0)
+    lines = [f"{robot.name}: nq = {robot.nq}, nv = {robot.nv}, start: {origin}, angles {args.angles}"]
+    lines += [f"  {label:<6} {value: .6f} {unit}" for label, value, unit in zip(task.labels, h0, task.units)]
+    lines.append("  sigma_min(J) " + ("singular" if sigma is None else f"{sigma:.4g}"))
+    lines.append("h0 = " + ",".join(f"{value:.9g}" for value in h0))
+    if args.csv_template is not None:
+        trajectory = line(h0, TEMPLATE_DISPLACEMENT, speed=0.05)
+        path = to_csv(trajectory, args.csv_template, np.arange(0.0, trajectory.duration + 0.25, 0.5))
+        lines.append(f"wrote {path}: {trajectory.duration:g} s from h0 (edit it, then --trajectory {path})")
+    print("\n".join(lines))
+    return 0

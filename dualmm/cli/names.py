@@ -1,0 +1,81 @@
+"""The library's names and bounds that the command line's options show and check, as plain data.
+
+The parser imports nothing heavy (numpy, numba, Pinocchio, matplotlib, Meshcat, Dask, MuJoCo), so
+``dualmm --help`` and every refusal of a bad argument answer at once; these copies of the
+library's constants let it. ``tests/test_cli_fast.py`` checks that each equals the library's own.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "ANGLE_CONVENTIONS",
+    "BUNDLED_ROBOTS",
+    "DEFAULT_GAINS",
+    "DEFAULT_OBJECT_RADIUS",
+    "DEFAULT_PERIOD",
+    "EXAMPLE_ROBOT_NAMES",
+    "FORMATION_DIM",
+    "GRASPS",
+    "LIBRARY",
+    "MAX_DELAY_STEPS",
+    "MAX_NOISE_STD",
+    "MAX_REFINE",
+    "MAX_SEED",
+    "MIN_PERIOD",
+    "NAMED_TASKS",
+    "PLANTS",
+    "RESULT_MAX_BYTES",
+    "SOLVERS",
+]
+
+LIBRARY = ("paper", "circle", "lemniscate", "line", "doorway")
+"""``dualmm.trajectories.LIBRARY``: the library trajectories' names."""
+
+SOLVERS = ("min_norm", "damped", "weighted", "qp")
+"""``dualmm.solvers.SOLVERS``: the solvers' names."""
+
+ANGLE_CONVENTIONS = ("spherical", "paper")
+"""``dualmm.formation.ANGLE_CONVENTIONS``."""
+
+FORMATION_DIM = 6
+"""``len(dualmm.formation.FORMATION_LABELS)``: rows of the formation task."""
+
+NAMED_TASKS = {
+    "formation": "the paper's h = [x, y, z, d, theta, phi] (6 rows)",
+    "formation+twist": "the formation and the grasps' twist about the segment (7 rows; 4-DOF youBot)",
+    "object-pose": "the formation and the object's roll, relative rotation and relative translation "
+    "across the segment (12 rows: the full pose of both grasps; needs 12 DOF, e.g. youbot5)",
+}
+"""``dualmm.tasks.NAMED_TASKS``: ``--task`` choices and what each tracks."""
+
+DEFAULT_PERIOD = 0.05
+"""``dualmm.simulation.DEFAULT_PERIOD`` [s]."""
+
+DEFAULT_GAINS = 0.9
+"""``dualmm.simulation.DEFAULT_GAINS``."""
+
+MIN_PERIOD = 1e-6
+MAX_NOISE_STD = 10.0
+MAX_DELAY_STEPS = 1_000_000
+MAX_REFINE = 20
+MAX_SEED = 2**63 - 1
+"""``dualmm.run_limits``' bounds of the options."""
+
+DEFAULT_OBJECT_RADIUS = 0.02
+"""``dualmm.carried_object.DEFAULT_OBJECT_RADIUS`` [m]."""
+
+RESULT_MAX_BYTES = 2**31
+"""``dualmm.result.RESULT_MAX_BYTES``."""
+
+BUNDLED_ROBOTS = ("youbot", "youbot5")
+"""``dualmm.robot.BUNDLED_ROBOTS``' names."""
+
+EXAMPLE_ROBOT_NAMES = ("pr2", "baxter")
+"""The robots of ``dualmm.example_robots.load_example_robot``."""
+
+PLANTS = ("actuated", "ideal", "mujoco")
+"""``--plant`` choices: ``actuated`` (the robot's actuators: speed and acceleration saturation, position
+stops), ``ideal`` (v applied exactly, the paper's assumption), ``mujoco`` (physics)."""
+
+GRASPS = ("weld", "connect")
+"""``--grasp`` choices (``dualmm.plants.mujoco_model.GRASPS``)."""

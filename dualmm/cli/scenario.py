@@ -1,0 +1,175 @@
+"""The robot, controller, trajectory, plant and scene that the parsed options describe (imported
+once the arguments are valid: this module imports the library)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from ..carried_object import CarriedObject
+from ..configuration import Configuration
+from ..controller import NumericalMethodsController
+from ..errors import InvalidParameterError
+from ..formation import Formation
+from ..held_rows import task_trajectory
+from ..limits import CollisionAvoidanceLimit, Limit, default_limits
+from ..robot import BUNDLED_ROBOTS, Robot, load_robot
+from ..scene import Scene, load_scene
+from ..tasks import named_task
+from ..trajectories import LIBRARY, Trajectory, load_trajectory
+from .arguments import UsageError
+from .names import EXAMPLE_ROBOT_NAMES
+
+__all__ = ["collision_setup", "plant_from_args", "robot_from_args", "scenario_from_args", "start_from_args"]
+
+
+def scenario_from_args(args: argparse.Namespace) -> tuple[Robot, NumericalMethodsController, Trajectory]:
+    """The robot, controller and trajectory the scenario options describe.
+
+    Raises:
+        DualmmError: a robot, trajectory file or parameter that cannot be used.
+    """
+    robot = robot_from_args(args)
+    if getattr(args, "no_acceleration_limits", False):
+        robot.actuators = robot.actuators.without_acceleration_limits()
+    controller = NumericalMethodsController(args.period, args.gains, solver=args.solver, refine=args.refine)
+    if Path(args.trajectory).is_dir():
+        raise InvalidParameterError(
+            f"--trajectory {args.trajectory!r} is a folder; expected a library trajectory "
+            f"({', '.join(LIBRARY)}) or a CSV file"
+        )
+    start = start_from_args(args, robot)
+    h0 = Formation(robot, args.angles).coordinates(start)
+    task_name = getattr(args, "task", "formation")  # simulate's --task: rows beyond the formation held
+    if task_name == "formation":
+        trajectory = load_trajectory(args.trajectory, h0)
+    else:
+        configuration = Configuration(robot, start)
+        task = named_task(task_name, robot, configuration, args.angles)
+        trajectory = task_trajectory(args.trajectory, task, configuration)
+    duration = trajectory.duration if args.duration is None else args.duration
+    if args.period > duration:
+        raise InvalidParameterError(
+            f"--period {args.period:g} s is longer than the run ({duration:g} s); give a shorter period "
+            "or a longer --duration"
+        )
+    if robot.spec is not None and robot.spec.base.get("kind") == "none" and args.solver != "qp":
+        raise InvalidParameterError(
+            f"{robot.name} has a fixed base (base kind 'none'): only --solver qp holds the platform still; "
+            f"got --solver {args.solver}"
+        )
+    return robot, controller, trajectory
+
+
+def robot_from_args(args: argparse.Namespace) -> Robot:
+    """The robot of --robot (with --package-dir and --no-visuals for a URDF).
+
+    Raises:
+        DualmmError: an unknown name or a file that cannot be loaded.
+    """
+    spec = args.robot
+    if spec in BUNDLED_ROBOTS:
+        return load_robot(BUNDLED_ROBOTS[spec][0])
+    if spec in EXAMPLE_ROBOT_NAMES:
+        from ..example_robots import load_example_robot
+
+        return load_example_robot(spec)
+    if spec.lower().endswith(".toml"):
+        from ..robot_file import load_robot_file
+
+        return load_robot_file(spec)
+    if not spec.lower().endswith(".urdf"):
+        raise InvalidParameterError(
+            f"--robot must be {', '.join([*BUNDLED_ROBOTS, *EXAMPLE_ROBOT_NAMES])}, a .toml robot file or a "
+            ".urdf file; "
+            f"got {spec!r}"
+        )
+    return load_robot(spec, package_dirs=args.package_dir, visuals=not args.no_visuals)
+
+
+def start_from_args(args: argparse.Namespace, robot: Robot) -> npt.NDArray[np.float64]:
+    """The start configuration q0 (nq,) of --q0, or the robot's home.
+
+    Raises:
+        InvalidParameterError: text that is neither NAME=VALUE pairs nor nq numbers.
+        UnknownJointError: a joint name the robot does not have.
+    """
+    text = getattr(args, "q0", None)
+    if not text:
+        return robot.home
+    parts = [part.strip() for part in text.split(",") if part.strip()]
+    if all("=" not in part for part in parts):
+        try:
+            values = [float(part) for part in parts]
+        except ValueError:
+            raise InvalidParameterError(
+                f"--q0 must be NAME=VALUE pairs or {robot.nq} numbers; got {text!r}"
+            ) from None
+        if len(values) != robot.nq:
+            raise InvalidParameterError(f"--q0 must give all {robot.nq} numbers of q; got {len(values)}")
+        return robot.check_configuration(values)
+    pairs: dict[str, float] = {}
+    for part in parts:
+        name, _, value = part.partition("=")
+        try:
+            pairs[name.strip()] = float(value)
+        except ValueError:
+            raise InvalidParameterError(f"--q0: {part!r} is not NAME=VALUE with a number") from None
+    home_x, home_y, home_psi, _, _ = robot.split(robot.home)
+    return robot.configuration(
+        x=pairs.pop("x", home_x), y=pairs.pop("y", home_y), psi=pairs.pop("psi", home_psi), joints=pairs
+    )
+
+
+def plant_from_args(args: argparse.Namespace) -> Any:
+    """The plant ``--plant`` names.
+
+    Raises:
+        UsageError: ``--grasp`` or ``--object-mass`` without ``--plant mujoco``.
+        MissingDependencyError: ``--plant mujoco`` without the ``mujoco`` package.
+    """
+    physics = {"grasp": args.grasp, "object_mass": args.object_mass}
+    given = {name: value for name, value in physics.items() if value is not None}
+    if args.plant != "mujoco":
+        if given:
+            options = ", ".join("--" + name.replace("_", "-") for name in given)
+            raise UsageError(f"{options}: only for --plant mujoco; got --plant {args.plant}")
+        from ..plants import ActuatedPlant, IdealPlant
+
+        return ActuatedPlant(args.integrator) if args.plant == "actuated" else IdealPlant(args.integrator)
+    from ..plants.mujoco import MujocoPlant
+
+    return MujocoPlant(**given)
+
+
+def collision_setup(
+    args: argparse.Namespace, robot: Robot, q0: npt.ArrayLike | None
+) -> tuple[Scene | None, CarriedObject | None, list[Limit] | None]:
+    """(scene, carried object, limits for simulate) of --scene, --object-radius and
+    --no-collision-avoidance: the default limits and the collision limit with qp; None limits (the
+    defaults) without a scene or with --no-collision-avoidance. The object reaches from tool to
+    tool at the start configuration q0 (None: the robot's home).
+
+    Raises:
+        InvalidParameterError: --scene with a solver other than qp and no --no-collision-avoidance.
+        SceneFileError: an unreadable scene.
+    """
+    if args.scene is None:
+        if args.no_collision_avoidance:
+            raise InvalidParameterError("--no-collision-avoidance needs --scene")
+        return None, None, None
+    if args.solver != "qp" and not args.no_collision_avoidance:
+        raise InvalidParameterError(
+            f"--scene: collision avoidance needs --solver qp (its rows are constraints; got --solver "
+            f"{args.solver}); add --solver qp, or --no-collision-avoidance to only measure the distances"
+        )
+    scene = load_scene(args.scene)
+    start = robot.home if q0 is None else q0
+    carried = CarriedObject.between_tools(Configuration(robot, start).p_tools, args.object_radius)
+    if args.no_collision_avoidance:
+        return scene, carried, None
+    return scene, carried, [*default_limits(robot), CollisionAvoidanceLimit(robot, scene, carried)]
