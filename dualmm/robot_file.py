@@ -39,7 +39,6 @@ by :func:`~dualmm.robot.load_robot`, whose errors are prefixed with the file.
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -49,11 +48,7 @@ from .errors import DualmmError, InvalidParameterError
 from .mecanum import MecanumBase
 from .robot import BaseArgument, Robot, load_robot
 from .robot_spec import BASE_KINDS, ToolFrame
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
+from .user_files import read_user_toml
 
 __all__ = ["RobotFileError", "load_robot_file"]
 
@@ -102,14 +97,9 @@ def read_robot_file(path: str | Path) -> dict[str, Any]:
         RobotFileError: see :func:`load_robot_file`.
     """
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise RobotFileError(f"robot file not found: {path}")
-    try:
-        document = tomllib.loads(path.read_text(encoding="utf-8-sig"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RobotFileError(f"{path}: cannot read it: {exc}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise RobotFileError(f"{path} is not valid TOML: {exc}") from exc
+    document = read_user_toml(path, what="robot file (TOML)", error=RobotFileError)
     where = _Where(path)
     where.only(document, TOP_KEYS, "")
     if "urdf" not in document:

@@ -30,8 +30,8 @@ Relative file names are read from the scene file's folder. The bundled scenes (`
 from __future__ import annotations
 
 import csv
+import io
 import math
-import sys
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
@@ -45,11 +45,7 @@ import pinocchio as pin
 
 from ._checks import as_array, choice, positive_finite
 from .errors import DualmmError, InvalidArrayError, InvalidParameterError, SceneFileError
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
+from .user_files import MAX_TABLE_BYTES, parse_number, read_user_text, read_user_toml
 
 __all__ = ["SCENES", "SHAPES", "Obstacle", "ObstacleMotion", "Scene", "WorldGeometry", "load_scene"]
 
@@ -128,14 +124,16 @@ class ObstacleMotion:
                 names the file and the line.
         """
         path = Path(path)
+        text = read_user_text(
+            path, what="motion CSV (header t,x,y,z)", max_bytes=MAX_TABLE_BYTES, error=SceneFileError
+        )
         try:
-            with path.open(newline="", encoding="utf-8") as stream:
-                rows = [
-                    (n, row)
-                    for n, row in enumerate(csv.reader(stream), start=1)
-                    if any(c.strip() for c in row) and not row[0].lstrip().startswith("#")
-                ]
-        except (OSError, UnicodeDecodeError, csv.Error) as exc:
+            rows = [
+                (n, row)
+                for n, row in enumerate(csv.reader(io.StringIO(text, newline="")), start=1)
+                if any(c.strip() for c in row) and not row[0].lstrip().startswith("#")
+            ]
+        except csv.Error as exc:
             raise SceneFileError(f"{path}: cannot read the motion file: {exc}") from exc
         if not rows:
             raise SceneFileError(f"{path}: empty motion file; expected the header t,x,y,z")
@@ -146,7 +144,7 @@ class ObstacleMotion:
         table = np.empty((len(rows) - 1, 4))
         for r, (n, row) in enumerate(rows[1:]):
             try:
-                table[r] = [float(row[c]) for c in order]
+                table[r] = [parse_number(row[c]) for c in order]
             except (ValueError, IndexError):
                 raise SceneFileError(f"{path}, line {n}: expected 4 numbers t,x,y,z; got {row}") from None
             if not np.isfinite(table[r]).all():
@@ -381,12 +379,7 @@ def load_scene(source: str | Path | Mapping[str, Any]) -> Scene:
             raise SceneFileError(
                 f"no scene file {str(source)!r}; give a TOML file or a bundled scene: {', '.join(SCENES)}"
             )
-    try:
-        table = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneFileError(f"{path}: cannot read the scene file: {exc}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneFileError(f"{path}: invalid TOML: {exc}") from exc
+    table = read_user_toml(path, what="scene file (TOML)", error=SceneFileError)
     scene = _scene_from_table(table, path.parent, str(path), path.stem)
     scene.source = (
         str(source) if str(source) in SCENES and not Path(source).is_file() else str(path.resolve())

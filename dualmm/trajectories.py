@@ -13,6 +13,7 @@ wrapped to (−π, π].
 from __future__ import annotations
 
 import csv
+import io
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
@@ -27,6 +28,7 @@ from .angles import wrap_angle
 from .atomic import atomic_open
 from .errors import InvalidArrayError, InvalidParameterError, TrajectoryFileError
 from .tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS
+from .user_files import MAX_TABLE_BYTES, parse_number, read_user_text
 
 __all__ = [
     "CSV_COLUMNS",
@@ -541,12 +543,16 @@ def from_csv(
             rows; the message names the file, the line and the problem.
     """
     path = Path(path)
+    if not path.exists():
+        raise TrajectoryFileError(f"{path}: no such trajectory file")
+    text = read_user_text(  # utf-8-sig: a spreadsheet's byte-order mark
+        path, what="trajectory CSV", max_bytes=MAX_TABLE_BYTES, error=TrajectoryFileError
+    )
     try:
-        with path.open(newline="", encoding="utf-8-sig") as stream:  # -sig: a spreadsheet's BOM
-            lines = [(number, row) for number, row in enumerate(csv.reader(stream), start=1)]
-    except FileNotFoundError as exc:
-        raise TrajectoryFileError(f"{path}: no such trajectory file") from exc
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        lines = [
+            (number, row) for number, row in enumerate(csv.reader(io.StringIO(text, newline="")), start=1)
+        ]
+    except csv.Error as exc:
         raise TrajectoryFileError(f"{path}: cannot read the trajectory file: {exc}") from exc
     lines = [
         (n, row) for n, row in lines if any(c.strip() for c in row) and not row[0].lstrip().startswith("#")
@@ -579,7 +585,7 @@ def from_csv(
         for c, column in enumerate(order):
             text = row[column].strip()
             try:
-                value = float(text)
+                value = parse_number(text)
             except ValueError:
                 raise TrajectoryFileError(
                     f"{path}, line {number}: column {columns[c]!r} is not a number: {text!r}"

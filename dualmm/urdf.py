@@ -36,6 +36,7 @@ from typing import TypeVar
 import pinocchio as pin
 
 from .errors import URDFError
+from .user_files import check_regular_file, read_user_bytes
 
 __all__ = [
     "MAX_URDF_BYTES",
@@ -49,6 +50,9 @@ __all__ = [
 
 MAX_URDF_BYTES = 20_000_000
 """Largest URDF file accepted [bytes]: 20 MB (a real robot's expanded xacro is well under 1 MB)."""
+
+MAX_MESH_BYTES = 512 * 2**20
+"""Largest mesh file accepted [bytes]: 512 MiB (checked before Pinocchio reads it)."""
 
 MAX_URDF_LINKS = 2000
 """Most links accepted in a URDF (PR2 has 82; Pinocchio's tree building grows as links²)."""
@@ -108,14 +112,9 @@ def read_urdf(path: str | Path) -> UrdfDocument:
         URDFError: missing, too large, not a URDF, no movable joint, a zero axis, lower > upper.
     """
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise URDFError(f"URDF file not found: {path}")
-    size = path.stat().st_size
-    if size > MAX_URDF_BYTES:
-        raise URDFError(
-            f"{path} is {size / 1e6:.1f} MB; dualmm reads URDFs of at most {MAX_URDF_BYTES / 1e6:g} MB"
-        )
-    data = path.read_bytes()
+    data = read_user_bytes(path, what="URDF", max_bytes=MAX_URDF_BYTES, error=URDFError)
     try:
         root = ET.fromstring(data)
     except ET.ParseError as exc:
@@ -219,7 +218,10 @@ def check_meshes(document: UrdfDocument, package_dirs: Sequence[Path]) -> None:
     search = list(package_dirs) + [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(":") if p]
     for link, kind, filename in document.mesh_filenames():
         candidates = _mesh_candidates(document.path.parent, filename, search)
-        if not any(candidate.is_file() for candidate in candidates):
+        found = [candidate for candidate in candidates if candidate.exists()]
+        if found:  # a folder, a device or a huge file is refused before Pinocchio reads it
+            check_regular_file(found[0], what=f"{kind} mesh", max_bytes=MAX_MESH_BYTES, error=URDFError)
+        else:
             looked = ", ".join(str(c) for c in candidates) or "(no package folder given)"
             raise MissingMeshError(
                 f"{document.path}: the {kind} mesh {filename!r} of link {link!r} was not found; looked "
