@@ -20,7 +20,7 @@ from .errors import InvalidArrayError, InvalidParameterError
 from .limits.velocity_bounds import VelocityBounds
 from .refinement import DEFAULT_REFINE_TOLERANCE, Prediction, Refinement
 from .run_limits import check_period
-from .solvers import Solver, VelocityProblem, VelocitySolution, make_solver
+from .solvers import SOLVERS, Solver, VelocityProblem, VelocitySolution, make_solver
 from .solvers._kernels import certified_minimum_norm
 from .solvers.base import gram_overflow_error, singular_task_error, velocity_overflow_error
 from .tasks.formation_task import FORMATION_ANGLE_ROWS
@@ -143,6 +143,10 @@ class NumericalMethodsController:
         self.gains = _gains(gains)
         self.refinement = Refinement(refine, refine_tolerance, prediction)
         self._plant_integrator: Integrator = "lie"  # what follow_plant last reported
+        if not isinstance(solver, (str, Solver)):
+            raise InvalidParameterError(
+                f"solver must be a solver's name ({', '.join(SOLVERS)}) or a Solver; got {solver!r}"
+            )
         if solver == "qp":  # the saturation damping κ = T0·L of the qp solver (see its docstring)
             solver_options.setdefault("residual_damping", QP_RESIDUAL_DAMPING_PER_SECOND * self.period)
         self.solver = make_solver(solver, **solver_options)

@@ -47,6 +47,7 @@ from .plants import ActuatedPlant, IdealPlant, Integrator, Plant, check_integrat
 from .refinement import law_residual
 from .result import Result
 from .robot import Robot
+from .run_checks import check_run
 from .run_limits import MAX_DELAY_STEPS, MAX_NOISE_STD, MAX_SEED, check_period, check_run_size
 from .solvers import STATUSES
 from .solvers.base import singular_task_error
@@ -181,6 +182,17 @@ def simulate(
     delay_steps = _delay(delay_steps)
     stuck_index = None if stuck_joint is None else _velocity_index(robot, stuck_joint)
     noise_seed = non_negative_int("seed", seed, MAX_SEED)
+    check_run(
+        robot,
+        trajectory,
+        q0,
+        period=period,
+        duration=duration,
+        task=task,
+        gains=settings.get("gains"),
+        noise=noise_std,
+        limits=limits,
+    )
 
     fused_options = _fused_options(task, controller, plant) if not uses_limits else None
     qp_options = _fused_qp_options(robot, task, controller, plant, limits) if uses_limits else None

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ..carried_object import CarriedObject
+from ..carried_object import DEFAULT_OBJECT_RADIUS, CarriedObject
 from ..configuration import Configuration
 from ..controller import NumericalMethodsController
 from ..errors import InvalidParameterError
@@ -160,7 +160,12 @@ def collision_setup(
     """
     if args.scene is None:
         if args.no_collision_avoidance:
-            raise InvalidParameterError("--no-collision-avoidance needs --scene")
+            raise UsageError("--no-collision-avoidance needs --scene")
+        if args.object_radius is not None:
+            raise UsageError(
+                f"--object-radius {args.object_radius:g}: the carried object's radius is used with --scene "
+                "only (its distances to the obstacles); add --scene FILE.toml or drop --object-radius"
+            )
         return None, None, None
     if args.solver != "qp" and not args.no_collision_avoidance:
         raise InvalidParameterError(
@@ -169,7 +174,10 @@ def collision_setup(
         )
     scene = load_scene(args.scene)
     start = robot.home if q0 is None else q0
-    carried = CarriedObject.between_tools(Configuration(robot, start).p_tools, args.object_radius)
+    carried = CarriedObject.between_tools(
+        Configuration(robot, start).p_tools,
+        DEFAULT_OBJECT_RADIUS if args.object_radius is None else args.object_radius,
+    )
     if args.no_collision_avoidance:
         return scene, carried, None
     return scene, carried, [*default_limits(robot), CollisionAvoidanceLimit(robot, scene, carried)]

@@ -75,7 +75,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     collisions.add_argument(
         "--object-radius",
         type=positive_number,
-        default=DEFAULT_OBJECT_RADIUS,
         metavar="R",
         help="radius of the carried object, a capsule from tool to tool [m] "
         f"(default: {DEFAULT_OBJECT_RADIUS})",

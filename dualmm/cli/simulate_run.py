@@ -20,6 +20,7 @@ from ..formation import FORMATION_LABELS
 from ..limits.collision_avoidance import DEFAULT_SAFETY_DISTANCE
 from ..result import RESULT_MAX_BYTES, Result
 from ..robot import Robot
+from ..run_checks import check_run
 from ..run_limits import check_run_size, result_bytes
 from ..simulation import simulate
 from ..tasks import Task, named_task
@@ -40,6 +41,18 @@ def run_simulate(args: argparse.Namespace) -> int:
     _check_run_size(robot, trajectory, args, len(FORMATION_LABELS) if task is None else task.dim)
     q0 = start_from_args(args, robot)
     scene, carried, limits = collision_setup(args, robot, q0)
+    check_run(  # the same checks as simulate's, before a viewer starts or a file is written
+        robot,
+        trajectory,
+        q0,
+        period=args.period,
+        duration=trajectory.duration if args.duration is None else args.duration,
+        task=task,
+        gains=args.gains,
+        noise=args.noise,
+        scene=scene,
+        safety_distance=DEFAULT_SAFETY_DISTANCE,
+    )
     live = _live_view(robot, trajectory, args.period) if args.meshcat else None
     try:
         result = simulate(
