@@ -14,9 +14,11 @@ move cannot run out of space), the outputs of an earlier run that this run did n
 deleted (e.g. an old ``replay.html`` after a run with ``--no-html``), and ``DIR/manifest.json``
 lists the run's files. The old manifest is deleted before the first file moves and the new one
 moved in after the last, so a folder holding a ``manifest.json`` holds exactly the files it lists;
-a folder without one was being written when its writer was killed mid-move (a window of
-milliseconds; Ctrl-C is held off during it). If writing fails (disk full, no permission) or is
-interrupted, the staging folder is deleted and the run folder is exactly as before. An exclusive
+a folder without one was being written when its writer was killed mid-move by SIGKILL or a power
+cut (a window of milliseconds): SIGINT (Ctrl-C), SIGTERM and SIGHUP are held off from the moment
+the ``with`` block ends until the folder is swapped and cleaned, so no signal, however often
+repeated, can split the swap. If writing fails (disk full, no permission) or is interrupted, the
+staging folder is deleted and the run folder is exactly as before. An exclusive
 lock on the run folder (``flock``) keeps two dualmm processes from writing it at once.
 
 I/O failures are raised as :class:`~dualmm.errors.OutputError`, naming the file.
@@ -165,6 +167,10 @@ class OutputFolder:
     def __exit__(
         self, kind: type[BaseException] | None, error: BaseException | None, trace: TracebackType | None
     ) -> None:
+        with _signals_held():  # a Ctrl-C (or several) now waits until the folder is whole
+            self._exit(kind, error)
+
+    def _exit(self, kind: type[BaseException] | None, error: BaseException | None) -> None:
         stage = self._stage
         if stage is None:  # __enter__ failed
             return
@@ -192,11 +198,12 @@ class OutputFolder:
         except OutputError as exc:
             raise self._in_place_of_staged(exc) from exc
         stale = (self.outputs | self._previous_files()) - set(names) - {MANIFEST}
-        with _sigint_held(), output_errors(self.folder):
+        with _signals_held(), output_errors(self.folder):
             with contextlib.suppress(FileNotFoundError):
                 os.unlink(self.folder / MANIFEST)
             _fsync_folder(self.folder)
             for name in names:
+                _test_pause()
                 os.replace(stage / name, self.folder / name)
             for name in sorted(stale):
                 target = self.folder / name
@@ -298,13 +305,31 @@ def _lock(folder: Path) -> int | None:
     return descriptor
 
 
+_HELD_SIGNALS = tuple(
+    getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name)
+)
+
+_TEST_PAUSE = "DUALMM_TEST_COMMIT_PAUSE"
+"""Test hook: seconds to sleep before each file moves into the run folder (the window signals are
+held off), so a test can signal a real process while it swaps the folder."""
+
+
+def _test_pause() -> None:
+    pause = os.environ.get(_TEST_PAUSE)
+    if pause:
+        import time
+
+        time.sleep(float(pause))
+
+
 @contextlib.contextmanager
-def _sigint_held() -> Iterator[None]:
-    """Hold SIGINT (Ctrl-C) off until the block ends; it is delivered right after."""
+def _signals_held() -> Iterator[None]:
+    """Hold SIGINT (Ctrl-C), SIGTERM and SIGHUP off until the block ends; they are delivered right
+    after (a nested hold keeps them held until the outermost ends)."""
     if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
         yield
         return
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, set(_HELD_SIGNALS))
     try:
         yield
     finally:

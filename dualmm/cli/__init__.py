@@ -34,11 +34,8 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import signal
 import sys
-import threading
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from typing import Any
 
 from ..errors import DualmmError, OutputError
@@ -54,6 +51,7 @@ from .arguments import (
     Terminated,
     UsageError,
 )
+from .signals import interrupts
 
 __all__ = [
     "COMMANDS",
@@ -142,7 +140,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``dualmm`` command with ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
-        with _sigterm_as_interrupt():
+        with interrupts():
             args = build_parser(_command_of(argv)).parse_args(argv)
             return int(args.run(args))
     except OutputError as exc:  # before DualmmError, its parent
@@ -159,30 +157,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail(f"{exc.filename or ''}: {exc.strerror or exc}".lstrip(": "))
     except SystemExit as exc:  # --help and --version
         return exc.code if isinstance(exc.code, int) else 0
-    except Terminated:
-        print(f"{PROG}: terminated (SIGTERM)", file=sys.stderr)
-        return EXIT_TERMINATED
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-
-
-@contextmanager
-def _sigterm_as_interrupt() -> Iterator[None]:
-    """SIGTERM raises :class:`Terminated` (a KeyboardInterrupt) while the command runs, so a
-    ``kill`` keeps the outputs whole as Ctrl-C does; the previous handler is restored after."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def terminate(signum: int, frame: Any) -> None:
-        raise Terminated()
-
-    previous = signal.signal(signal.SIGTERM, terminate)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+    except KeyboardInterrupt as exc:  # Terminated too (SIGTERM)
+        terminated = isinstance(exc, Terminated)
+        print(f"{PROG}: {'terminated (SIGTERM)' if terminated else 'interrupted'}", file=sys.stderr)
+        return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
 
 
 def _fail(message: str, status: int = EXIT_USAGE) -> int:

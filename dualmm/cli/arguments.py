@@ -38,6 +38,8 @@ __all__ = [
     "add_plant_arguments",
     "add_robot_arguments",
     "add_scenario_arguments",
+    "check_output_file",
+    "check_output_folder",
     "positive_number",
 ]
 
@@ -82,6 +84,42 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
+def check_output_file(path: Path, option: str) -> Path:
+    """``path`` if a file can be written there: not a folder, in a folder that exists (a typo in
+    the path is not silently created).
+
+    Raises:
+        UsageError: a folder, or a missing parent folder.
+    """
+    if path.is_dir():
+        raise UsageError(f"{option} {path} is a folder; give the name of the file to write")
+    parent = path.parent
+    if not parent.is_dir():
+        what = "is not a folder" if parent.exists() else "does not exist"
+        raise UsageError(
+            f"{option} {path}: the folder {parent} {what}; create it first (mkdir -p {parent}) or fix "
+            "the path"
+        )
+    return path
+
+
+def check_output_folder(path: Path, option: str = "--out") -> Path:
+    """``path`` if it is a folder or can be created as one.
+
+    Raises:
+        UsageError: an existing file (or anything else not a folder) at ``path`` or above it.
+    """
+    for place in (path, *path.parents):
+        if place.exists() and not place.is_dir():
+            where = "" if place == path else f" (its parent {place} is a file)"
+            raise UsageError(
+                f"{option} {path} is a file, not a folder{where}; give a folder to write the run into"
+            )
+        if place.is_dir():
+            break
+    return path
 
 
 # --- the scenario options, shared by simulate (and sweep) ------------------------------------

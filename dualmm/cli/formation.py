@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .arguments import add_robot_arguments
+from .arguments import add_robot_arguments, check_output_file
 from .names import ANGLE_CONVENTIONS
 
 __all__ = ["DESCRIPTION", "HELP", "add_arguments", "run"]
@@ -38,6 +38,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``dualmm formation`` with the parsed options; returns the exit status."""
+    if args.csv_template is not None:
+        check_output_file(args.csv_template, "--csv-template")
     import numpy as np
 
     from ..formation import Formation

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .arguments import add_plant_arguments, add_scenario_arguments, positive_number
+from .arguments import add_plant_arguments, add_scenario_arguments, check_output_folder, positive_number
 from .names import DEFAULT_OBJECT_RADIUS, NAMED_TASKS
 
 __all__ = ["DESCRIPTION", "HELP", "SIMULATE_OUTPUTS", "add_arguments", "run"]
@@ -100,6 +100,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``dualmm simulate`` with the parsed options; returns the exit status."""
+    check_output_folder(args.out)
     from .simulate_run import run_simulate
 
     return run_simulate(args)

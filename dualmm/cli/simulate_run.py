@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -26,8 +27,9 @@ from ..simulation import simulate
 from ..tasks import Task, named_task
 from ..trajectories import Trajectory
 from ..verdict import format_verdict, limit_warnings
-from .arguments import EXIT_COLLISIONS, EXIT_INTERRUPTED, PROG
+from .arguments import EXIT_COLLISIONS, EXIT_INTERRUPTED, EXIT_TERMINATED, PROG
 from .scenario import collision_setup, plant_from_args, scenario_from_args, start_from_args
+from .signals import last_signal, rearm
 from .simulate import SIMULATE_OUTPUTS
 
 __all__ = ["format_summary", "run_simulate", "save_replay"]
@@ -74,7 +76,7 @@ def run_simulate(args: argparse.Namespace) -> int:
         )
     except KeyboardInterrupt:  # raised by the library before it had a result to return
         print(f"{PROG}: interrupted before the run recorded a step; nothing was written", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return _interrupted_status()
     finally:
         if live is not None:
             live.close()
@@ -88,15 +90,16 @@ def run_simulate(args: argparse.Namespace) -> int:
             safety_distance=DEFAULT_SAFETY_DISTANCE,
         )
     interrupted = result.status == "interrupted"
+    rearm()  # a Ctrl-C that stopped the loop is handled: the next one stops the writing
     try:
         written = _write_run(result, robot, args)
     except KeyboardInterrupt:
         print(
-            f"{PROG}: interrupted while writing; {args.out}/ holds the files completed "
-            f"(listed in {args.out / 'manifest.json'})",
+            f"{PROG}: interrupted while writing; nothing was changed in {args.out}/ (it holds the "
+            "previous run's files, complete)",
             file=sys.stderr,
         )
-        return EXIT_INTERRUPTED
+        return _interrupted_status()
     print(format_summary(result, written), flush=True)
     summary = result.summary()
     for line in limit_warnings(summary):
@@ -107,7 +110,7 @@ def run_simulate(args: argparse.Namespace) -> int:
             "marked interrupted",
             file=sys.stderr,
         )
-        return EXIT_INTERRUPTED
+        return _interrupted_status()
     if not result.completed:
         print(f"{PROG}: warning: the run stopped at {result.reason}", file=sys.stderr)
     status = int(summary["verdict"]["exit_status"])  # 0, 1 or 3 (dualmm.verdict)
@@ -146,9 +149,9 @@ def _check_run_size(robot: Robot, trajectory: Trajectory, args: argparse.Namespa
 
 def _write_run(result: Result, robot: Robot, args: argparse.Namespace) -> list[Path]:
     """Write the run's files into ``args.out`` at once (:class:`dualmm.atomic.OutputFolder`);
-    returns their paths. On Ctrl-C while writing, the files complete by then (the result
-    first) are kept, the others skipped."""
-    folder = OutputFolder(args.out, SIMULATE_OUTPUTS, command="simulate", keep_on_interrupt=True)
+    returns their paths. On Ctrl-C (or SIGTERM) while writing, nothing is moved: the folder keeps
+    the previous run, complete (a folder only ever holds one whole run)."""
+    folder = OutputFolder(args.out, SIMULATE_OUTPUTS, command="simulate")
     with folder as stage:
         result.save(stage / "result.npz")
         result.save_summary(stage / "summary.json")
@@ -159,6 +162,11 @@ def _write_run(result: Result, robot: Robot, args: argparse.Namespace) -> list[P
         if not args.no_html:
             save_replay(result, robot, stage / "replay.html")
     return [path for path in folder.written if path.name != MANIFEST]
+
+
+def _interrupted_status() -> int:
+    """130 after Ctrl-C, 143 after SIGTERM."""
+    return EXIT_TERMINATED if last_signal() == signal.SIGTERM else EXIT_INTERRUPTED
 
 
 def _simulate_scenario(
@@ -243,7 +251,6 @@ def save_replay(result: Result, robot: Robot, path: Path) -> Path:
     """Write the self-contained Meshcat replay HTML (the viewer is imported only when needed)."""
     from ..viewer import Visualizer
 
-    path.parent.mkdir(parents=True, exist_ok=True)
     with Visualizer(robot) as visualizer:
         return visualizer.save_html(result, path)
 

@@ -8,7 +8,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from .arguments import PROG, positive_number
+from .arguments import PROG, check_output_file, positive_number
 from .names import RESULT_MAX_BYTES
 
 __all__ = ["DESCRIPTION", "HELP", "add_arguments", "run"]
@@ -48,6 +48,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``dualmm view`` with the parsed options; returns the exit status."""
+    if args.html is not None:
+        check_output_file(args.html, "--html")
     from ..result import Result
     from .simulate_run import save_replay
 

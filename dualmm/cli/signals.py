@@ -1,0 +1,60 @@
+"""Ctrl-C and SIGTERM while a command runs: each phase of a command is interrupted once.
+
+While :func:`interrupts` is active, SIGINT raises :class:`KeyboardInterrupt` and SIGTERM
+:class:`~dualmm.cli.arguments.Terminated` (a KeyboardInterrupt), the first time only: signals that
+follow are remembered, not raised, so a Ctrl-C storm cannot interrupt the code that handles the
+first one (no traceback, no death by signal halfway through writing). :func:`rearm` lets the next
+phase be interrupted again (``simulate``: a Ctrl-C stops the loop, a second one stops the writing of
+the steps done, which then leaves the output folder as it was).
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
+
+from .arguments import Terminated
+
+__all__ = ["interrupts", "last_signal", "rearm"]
+
+
+class _State:
+    armed = True
+    last: int | None = None
+
+
+def _handler(signum: int, frame: Any) -> None:
+    _State.last = signum
+    if not _State.armed:
+        return
+    _State.armed = False
+    raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+def rearm() -> None:
+    """Let the next SIGINT or SIGTERM interrupt again."""
+    _State.armed = True
+
+
+def last_signal() -> int | None:
+    """The last SIGINT or SIGTERM received while :func:`interrupts` was active (None: none)."""
+    return _State.last
+
+
+@contextmanager
+def interrupts() -> Iterator[None]:
+    """Handle SIGINT and SIGTERM as the module docstring says until the block ends (the previous
+    handlers restored after); a no-op outside the main thread."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    _State.armed, _State.last = True, None
+    previous = {signum: signal.signal(signum, _handler) for signum in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
