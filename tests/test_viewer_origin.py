@@ -30,7 +30,7 @@ def _get(port: int, host: str) -> int:
     return status
 
 
-def _upgrade(port: int, host: str, origin: str | None) -> bytes:
+def _upgrade(port: int, host: str, origin: str | None, *extra: str) -> bytes:
     """The status line the server answers a WebSocket upgrade with."""
     key = base64.b64encode(os.urandom(16)).decode()
     headers = [
@@ -40,7 +40,7 @@ def _upgrade(port: int, host: str, origin: str | None) -> bytes:
         "Connection: Upgrade",
         f"Sec-WebSocket-Key: {key}",
         "Sec-WebSocket-Version: 13",
-    ] + ([f"Origin: {origin}"] if origin else [])
+    ] + ([f"Origin: {origin}"] if origin else []) + list(extra)
     with socket.create_connection(("127.0.0.1", port), timeout=10) as client:
         client.sendall(("\r\n".join(headers) + "\r\n\r\n").encode())
         return client.recv(4096).split(b"\r\n", 1)[0]
@@ -63,3 +63,27 @@ def test_websocket_upgrade_is_accepted_from_the_same_origin_only(port):
     assert _upgrade(port, here, f"http://localhost:{port + 1}").startswith(b"HTTP/1.1 403")
     rebinding = f"attacker.example:{port}"
     assert _upgrade(port, rebinding, f"http://{rebinding}").startswith(b"HTTP/1.1 403")
+
+
+@pytest.mark.parametrize(
+    "scheme",
+    ["https://", "ws://", "wss://", "HTTP://", "Http://", "file://", "//", ""],
+)
+def test_websocket_origin_of_another_scheme_is_refused(port, scheme):
+    here = f"127.0.0.1:{port}"
+    assert _upgrade(port, here, f"{scheme}{here}").startswith(b"HTTP/1.1 403")
+
+
+@pytest.mark.parametrize("site", ["same-origin", "none", "same-site"])
+def test_sec_fetch_site_is_not_taken_as_proof_of_origin(port, site):
+    here = f"127.0.0.1:{port}"
+    fetch = f"Sec-Fetch-Site: {site}"
+    assert _upgrade(port, here, "http://attacker.example", fetch).startswith(b"HTTP/1.1 403")
+    assert _upgrade(port, here, f"https://{here}", fetch).startswith(b"HTTP/1.1 403")
+    assert _upgrade(port, here, f"http://{here}", fetch) == b"HTTP/1.1 101 Switching Protocols"
+
+
+def test_websocket_origin_with_a_path_or_credentials_is_refused(port):
+    here = f"127.0.0.1:{port}"
+    for origin in (f"http://{here}/", f"http://user@{here}", f"http://{here}.attacker.example"):
+        assert _upgrade(port, here, origin).startswith(b"HTTP/1.1 403"), origin

@@ -61,12 +61,13 @@ def is_loopback_host(host: str) -> bool:
 
 def is_same_origin(origin: str, host: str) -> bool:
     """Whether an ``Origin`` header value is a page served from ``host`` (the request's ``Host``),
-    a loopback host, over http."""
-    try:
-        parts = urlsplit(origin)
-    except ValueError:
+    a loopback host, over http: exactly ``http://HOST[:PORT]`` as a browser serialises it (lower-case
+    scheme, no path), so ``https://``, ``ws://`` or ``HTTP://`` origins, or another port, are not."""
+    scheme = "http://"
+    if not origin.startswith(scheme):
         return False
-    return parts.scheme == "http" and is_loopback_host(parts.netloc) and parts.netloc.lower() == host.lower()
+    netloc = origin[len(scheme) :]
+    return is_loopback_host(netloc) and netloc.lower() == host.lower()
 
 
 class _LoopbackHostOnly(tornado.web.RequestHandler):
@@ -84,6 +85,17 @@ class LoopbackStaticHandler(_LoopbackHostOnly, StaticFileHandlerNoCache):
 class LoopbackWebSocketHandler(_LoopbackHostOnly, WebSocketHandler):
     """meshcat's scene WebSocket, to loopback ``Host`` headers and same-origin pages only
     (a client that sends no ``Origin``, i.e. not a browser, is not subject to rebinding)."""
+
+    async def get(self, *args: Any, **kwargs: Any) -> None:
+        """The upgrade, after dualmm's own Origin check: tornado's (which runs first otherwise)
+        compares the netloc only and takes ``Sec-Fetch-Site: same-origin`` as proof, a header
+        any non-browser client can send."""
+        origin = self.request.headers.get("Origin")
+        if origin is not None and not is_same_origin(origin, self.request.host):
+            self.set_status(403)
+            self.finish("Cross origin websockets not allowed")
+            return
+        await super().get(*args, **kwargs)
 
     def check_origin(self, origin: str) -> bool:
         return is_same_origin(origin, self.request.host)
