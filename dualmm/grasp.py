@@ -27,7 +27,6 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from .tasks.relative_orientation_task import log_rotation
 
 if TYPE_CHECKING:
     from .robot import Robot
@@ -65,20 +64,51 @@ def grasp_deviation(pose: npt.ArrayLike) -> dict[str, npt.NDArray[np.float64]]:
     series = {name: np.zeros(rows) for name in DEVIATIONS}
     if rows == 0:
         return series
-    rotations = [pin.Quaternion(row[3:].copy()).normalized().toRotationMatrix() for row in pose]
+    quaternions = pose[:, 3:] / np.linalg.norm(pose[:, 3:], axis=1, keepdims=True)  # (K, 4) x, y, z, w
     t = pose[:, :3]
     s0 = t[0] / np.linalg.norm(t[0])
     dt = t - t[0]
     series["along"] = dt @ s0
     series["across"] = np.linalg.norm(dt - np.outer(series["along"], s0), axis=1)
-    for k, rotation in enumerate(rotations):
-        omega, angle = log_rotation(rotations[0].T @ rotation)
-        s2 = rotation.T @ t[k] / np.linalg.norm(t[k])
-        twist = float(omega @ s2)
-        series["rotation"][k] = angle
-        series["twist"][k] = twist
-        series["bending"][k] = np.linalg.norm(omega - twist * s2)
+    omega = _log_quaternion(_multiply(_conjugate(quaternions[0]), quaternions))  # (K, 3) log(R(0)ᵀR(k))
+    s2 = _rotate(_conjugate(quaternions), t) / np.linalg.norm(t, axis=1, keepdims=True)  # R(k)ᵀ t(k)/|t(k)|
+    twist = np.einsum("ki,ki->k", omega, s2)
+    series["rotation"] = np.linalg.norm(omega, axis=1)
+    series["twist"] = twist
+    series["bending"] = np.linalg.norm(omega - twist[:, None] * s2, axis=1)
     return series
+
+
+def _conjugate(q: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """(…, 4) conjugate of unit quaternions [x, y, z, w] (the inverse rotation)."""
+    return q * np.array([-1.0, -1.0, -1.0, 1.0])
+
+
+def _multiply(a: npt.NDArray[np.float64], b: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """(…, 4) Hamilton product a ⊗ b of quaternions [x, y, z, w] (R(a ⊗ b) = R(a) R(b)), broadcast."""
+    va, wa = a[..., :3], a[..., 3:]
+    vb, wb = b[..., :3], b[..., 3:]
+    vector = wa * vb + wb * va + np.cross(va, vb)
+    scalar = wa * wb - np.sum(va * vb, axis=-1, keepdims=True)
+    return np.concatenate([vector, scalar], axis=-1)
+
+
+def _rotate(q: npt.NDArray[np.float64], x: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """(K, 3) R(q_k) x_k for unit quaternions q (K, 4) [x, y, z, w] and vectors x (K, 3)."""
+    v, w = q[:, :3], q[:, 3:]
+    u = 2.0 * np.cross(v, x)
+    return x + w * u + np.cross(v, u)
+
+
+def _log_quaternion(q: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """(K, 3) rotation vectors ω (angle in [0, π]) of unit quaternions q (K, 4) [x, y, z, w]."""
+    q = np.where(q[:, 3:] < 0.0, -q, q)  # the shorter way round: w ≥ 0
+    v, w = q[:, :3], q[:, 3]
+    sine = np.linalg.norm(v, axis=1)  # sin(angle / 2)
+    angle = 2.0 * np.arctan2(sine, w)
+    small = sine < 1e-12
+    scale = np.where(small, 2.0 / np.where(w > 0.0, w, 1.0), angle / np.where(small, 1.0, sine))
+    return v * scale[:, None]
 
 
 def grasp_stress(pose: npt.ArrayLike) -> dict[str, Any] | None:
