@@ -20,8 +20,8 @@ SIGTERM/SIGINT.
 
 from __future__ import annotations
 
+import os
 import signal
-import sys
 import threading
 from typing import TYPE_CHECKING, Any
 from urllib.parse import urlsplit
@@ -139,8 +139,13 @@ class LoopbackBridge(ZMQWebSocketBridge):
 
 
 def _stop_when_stdin_closes(loop: tornado.ioloop.IOLoop) -> None:
-    """Stop the loop once the parent's end of our stdin is closed (the parent has ended)."""
-    sys.stdin.buffer.read()
+    """Stop the loop once the parent's end of our stdin is closed (the parent has ended).
+
+    Reads the descriptor itself, not ``sys.stdin``: a thread blocked inside the buffered reader
+    holds its lock, and the interpreter's shutdown then waits on that lock forever (a SIGTERM
+    stopped the loop but never ended the process, so every close waited its 5 s timeout)."""
+    while os.read(0, 4096):
+        pass
     loop.add_callback(loop.stop)
 
 
@@ -149,11 +154,11 @@ def main() -> None:
     bridge = LoopbackBridge()
     loop = bridge.ioloop
 
-    def stop(signum: int, frame: object) -> None:
-        loop.add_callback(loop.stop)
-
-    signal.signal(signal.SIGTERM, stop)
-    signal.signal(signal.SIGINT, stop)
+    # through asyncio, which wakes its select on a signal: a plain handler runs only when the main
+    # thread next wakes, and ZMQ's threads, not the main one, may take the signal (close then
+    # waited its whole timeout)
+    for signum in (signal.SIGTERM, signal.SIGINT):
+        loop.asyncio_loop.add_signal_handler(signum, loop.stop)  # type: ignore[attr-defined]
     threading.Thread(target=_stop_when_stdin_closes, args=(loop,), daemon=True).start()
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
