@@ -148,6 +148,7 @@ class Robot:
         self.name = model.name
         self.tools = tools
         self.tool_frame_ids = tuple(_frame_id(model, name) for name in tools)
+        _check_tools_apart(model, tools, self.tool_frame_ids)
         # (translation, rotation) of each tool's placement in data.oMf: views that Pinocchio updates
         self.tool_placement_views = tuple(
             (self.data.oMf[fid].translation, self.data.oMf[fid].rotation) for fid in self.tool_frame_ids
@@ -904,6 +905,20 @@ def _check_within_limits(joints: Sequence[_Joint], values: Mapping[str, float], 
                 f"{what} value of joint {name!r} must be within its limits [{joint.lower:g}, "
                 f"{joint.upper:g}]; got {value:g}"
             )
+
+
+def _check_tools_apart(model: pin.Model, tools: Sequence[str], frame_ids: Sequence[int]) -> None:
+    """Refuse two tool frames that are one point in every configuration (the same joint, the same
+    position on it): their distance d is 0 and the formation singular everywhere."""
+    first, second = (model.frames[fid] for fid in frame_ids)
+    same_joint = first.parentJoint == second.parentJoint
+    if same_joint and np.allclose(first.placement.translation, second.placement.translation, atol=1e-9):
+        raise InvalidParameterError(
+            f"the tools {tools[0]!r} and {tools[1]!r} are the same point (both at "
+            f"{np.round(first.placement.translation, 6).tolist()} m on joint "
+            f"{model.names[first.parentJoint]!r}): the distance d between them would be 0 in every "
+            "configuration; give the tools different parents or offsets"
+        )
 
 
 def _frame_id(model: pin.Model, name: str) -> int:

@@ -32,6 +32,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
@@ -47,7 +48,20 @@ from ._checks import as_array, choice, positive_finite
 from .errors import DualmmError, InvalidArrayError, InvalidParameterError, SceneFileError
 from .user_files import MAX_TABLE_BYTES, parse_number, read_user_text, read_user_toml
 
-__all__ = ["SCENES", "SHAPES", "Obstacle", "ObstacleMotion", "Scene", "WorldGeometry", "load_scene"]
+__all__ = [
+    "MAX_BODIES",
+    "SCENES",
+    "SHAPES",
+    "Obstacle",
+    "ObstacleMotion",
+    "Scene",
+    "WorldGeometry",
+    "load_scene",
+]
+
+MAX_BODIES = 256
+"""Most bodies (obstacles and world geometries) a scene may hold: each is a distance check against
+every robot part at every step, so a run's cost grows with their number."""
 
 SHAPES = ("box", "cylinder", "sphere")
 """Obstacle shapes a scene can hold."""
@@ -347,7 +361,14 @@ class Scene:
         self.world = () if self.world_urdf is None else _world_geometries(self.world_urdf, package_dirs)
         self.bodies: tuple[Obstacle | WorldGeometry, ...] = (*self.obstacles, *self.world)
         names = [body.name for body in self.bodies]
-        repeated = sorted({n for n in names if names.count(n) > 1})
+        if len(self.bodies) > MAX_BODIES:
+            raise InvalidParameterError(
+                f"scene {name!r} has {len(self.bodies)} bodies (obstacles and world geometries); a scene "
+                f"holds at most {MAX_BODIES} (every body is a distance check against every robot part "
+                "at every step): merge far or small obstacles into fewer, larger ones"
+            )
+        counts = Counter(names)
+        repeated = sorted(n for n, count in counts.items() if count > 1)
         if repeated:
             raise InvalidParameterError(
                 f"scene {name!r}: obstacle names must be unique; repeated: {repeated}"
@@ -393,6 +414,11 @@ def _scene_from_table(table: dict[str, Any], folder: Path, where: str, name: str
     if not isinstance(entries, list) or not all(isinstance(entry, dict) for entry in entries):
         raise SceneFileError(
             f"{where}: 'obstacle' must be an array of tables ([[obstacle]]); got {entries!r}"
+        )
+    if len(entries) > MAX_BODIES:
+        raise SceneFileError(
+            f"{where}: {len(entries)} obstacles; a scene holds at most {MAX_BODIES} (every obstacle is a "
+            "distance check against every robot part at every step): merge far or small obstacles"
         )
     obstacles = [_obstacle_from_table(entry, i, folder, where) for i, entry in enumerate(entries)]
     world = table.get("world", {})
