@@ -27,7 +27,6 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-
 if TYPE_CHECKING:
     from .robot import Robot
 
