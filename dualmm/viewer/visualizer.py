@@ -16,7 +16,7 @@ What is drawn, under the Meshcat node ``/meshcat/dualmm``:
 The scene (and Meshcat's grid, the floor) is offset so that the run is centred on the origin,
 the point the camera orbits.
 
-A *result* is any object with ``t`` (K,) [s], ``q`` (K, nq), ``hd`` (K, 6) and ``h`` (K, 6)
+A *result* is any object with ``t`` (K,) [s], ``q`` (K, nq), ``hd`` (K, m) and ``h`` (K, m), m ≥ 3
 (``hd[:, :3]`` and ``h[:, :3]`` are the desired and actual point of interest [m]), such as
 :class:`dualmm.result.Result`.
 """
@@ -254,8 +254,16 @@ class Visualizer:
         if steps == 0:
             raise InvalidArrayError("result.t must hold at least one time; got an empty run")
         q = as_array("result.q", result.q, (steps, self.robot.nq))
-        hd = as_array("result.hd", result.hd, (steps, 6))
-        h = as_array("result.h", result.h, (steps, 6))
+        # any task led by the formation (formation+twist: 7 rows, object-pose: 12): its x, y, z rows
+        # are the point of interest the replay draws
+        labels = tuple(getattr(result, "labels", ("x", "y", "z")))[:3]
+        if labels != ("x", "y", "z"):
+            raise InvalidArrayError(
+                f"the replay draws the point of interest, the task's first rows x, y, z; this result's "
+                f"task starts with {list(labels)}"
+            )
+        hd = as_array("result.hd", result.hd, (steps, None))
+        h = as_array("result.h", result.h, (steps, hd.shape[1]))
         path_rows = _even_indices(steps, self.max_path_points)
         tools = np.array([np.vstack(self.robot.tool_positions(q[k])) for k in path_rows])  # (n, 2, 3)
         points = {
