@@ -1,0 +1,163 @@
+"""The command line answers at once: ``--help``, ``--version`` and argument errors import nothing
+heavy, and cost at most 5× ``python -c pass`` (measured in the same test, CPU time)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+from cli_process import ROOT
+
+from dualmm.cli import names
+
+HEAVY = ("numpy", "numba", "pinocchio", "matplotlib", "meshcat", "dask", "distributed", "mujoco", "coal")
+
+FAST_COMMANDS = [
+    ["--help"],
+    ["--version"],
+    ["simulate", "--help"],
+    ["simulate", "--bad-flag"],
+    ["simulate", "--period", "-1"],
+    ["simulate", "--gains", "1.5"],
+    ["simulate", "--solver", "nope"],
+    ["view", "--speed", "0"],
+    ["formation", "--angles", "nope"],
+    ["nope"],
+]
+
+
+def _env() -> dict[str, str]:
+    return {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
+
+
+_PROBE = """
+import importlib.util, resource, sys
+# the package's own __init__ is not run (it belongs to the package's layering): the command
+# line alone is measured, as it runs once ``import dualmm`` is lazy
+spec = importlib.util.spec_from_file_location(
+    "dualmm", {init!r}, submodule_search_locations=[{folder!r}]
+)
+sys.modules["dualmm"] = importlib.util.module_from_spec(spec)
+from dualmm.cli import main
+try:
+    status = main(sys.argv[1:])
+except SystemExit as exc:
+    status = exc.code
+heavy = sorted(name for name in {heavy!r} if name in sys.modules)
+usage = resource.getrusage(resource.RUSAGE_SELF)
+print("HEAVY=" + ",".join(heavy), "CPU=%r" % (usage.ru_utime + usage.ru_stime), file=sys.stderr)
+"""
+
+
+def _probe(argv: list[str]) -> tuple[set[str], str]:
+    """The heavy modules ``dualmm ARGV`` imports (dualmm/__init__.py not run), and its stderr."""
+    code = _PROBE.format(heavy=HEAVY, init=str(ROOT / "dualmm" / "__init__.py"), folder=str(ROOT / "dualmm"))
+    run = subprocess.run(
+        [sys.executable, "-c", code, *argv], capture_output=True, text=True, env=_env(), timeout=120
+    )
+    line = [line for line in run.stderr.splitlines() if line.startswith("HEAVY=")][-1]
+    heavy = set(filter(None, line.split()[0].removeprefix("HEAVY=").split(",")))
+    return heavy, run.stderr
+
+
+def _imported_by_package() -> set[str]:
+    code = f"import sys, dualmm; print(','.join(n for n in {HEAVY!r} if n in sys.modules))"
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=_env(), timeout=120
+    )
+    return set(filter(None, out.stdout.strip().split(",")))
+
+
+@pytest.mark.parametrize("argv", FAST_COMMANDS, ids=" ".join)
+def test_help_version_and_argument_errors_import_nothing_heavy(argv):
+    heavy, stderr = _probe(argv)
+    assert not heavy, f"dualmm {' '.join(argv)} imported {sorted(heavy)}"
+    assert "Traceback" not in stderr
+    assert "dualmm: error:" in stderr or argv[-1] in ("--help", "--version")
+
+
+def test_a_valid_command_does_import_the_library():
+    """The probe sees heavy imports when there are some (the test above can fail)."""
+    heavy, _ = _probe(["formation"])
+    assert {"numpy", "pinocchio"} <= heavy
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["simulate", "--bad-flag"], ["simulate", "--period", "0"]])
+def test_the_command_line_alone_costs_at_most_five_times_python_doing_nothing(argv):
+    """Medians of interleaved repeats of the probe (the command line without dualmm/__init__.py)."""
+    code = _PROBE.format(heavy=HEAVY, init=str(ROOT / "dualmm" / "__init__.py"), folder=str(ROOT / "dualmm"))
+    baseline, command = [], []
+    for _ in range(5):
+        baseline.append(_cpu_of([sys.executable, "-c", "pass"]))
+        command.append(_cpu_of([sys.executable, "-c", code, *argv]))
+    ratio = sorted(command)[2] / max(sorted(baseline)[2], 1e-3)
+    assert ratio <= 5.0, f"dualmm {' '.join(argv)}: {ratio:.1f} × python -c pass"
+
+
+def _cpu_of(command: list[str]) -> float:
+    """CPU time [s] of a child process (user + system), from its rusage."""
+    before = os.times()
+    subprocess.run(command, capture_output=True, env=_env(), timeout=120)
+    after = os.times()
+    return (after.children_user - before.children_user) + (after.children_system - before.children_system)
+
+
+PACKAGE_IS_LAZY = not _imported_by_package() & {"numpy", "numba", "pinocchio"}
+
+
+@pytest.mark.xfail(
+    not PACKAGE_IS_LAZY,
+    reason="import dualmm still imports numpy/numba/Pinocchio (the lazy dualmm/__init__.py of the layering)",
+    strict=True,
+)
+@pytest.mark.parametrize(
+    "argv", [["--help"], ["--version"], ["simulate", "--bad-flag"], ["simulate", "--period", "0"]]
+)
+def test_fast_answers_cost_at_most_five_times_python_doing_nothing(argv):
+    """Medians of interleaved repeats: dualmm ARGV ≤ 5 × python -c pass (≈ 0.25 s of CPU)."""
+    baseline, command = [], []
+    for _ in range(5):
+        baseline.append(_cpu_of([sys.executable, "-c", "pass"]))
+        command.append(_cpu_of([sys.executable, "-m", "dualmm", *argv]))
+    ratio = sorted(command)[2] / max(sorted(baseline)[2], 1e-3)
+    assert ratio <= 5.0, f"dualmm {' '.join(argv)}: {ratio:.1f} × python -c pass"
+
+
+def test_the_parser_names_are_the_library_names():
+    from dualmm import carried_object, formation, result, robot, run_limits, simulation, solvers, tasks
+    from dualmm.plants import mujoco_model
+    from dualmm.sweep import command
+    from dualmm.trajectories import LIBRARY
+
+    assert names.LIBRARY == tuple(LIBRARY)
+    assert names.SOLVERS == tuple(solvers.SOLVERS)
+    assert names.ANGLE_CONVENTIONS == tuple(formation.ANGLE_CONVENTIONS)
+    assert names.FORMATION_DIM == len(formation.FORMATION_LABELS)
+    assert names.NAMED_TASKS == dict(tasks.NAMED_TASKS)
+    assert (names.DEFAULT_PERIOD, names.DEFAULT_GAINS) == (
+        simulation.DEFAULT_PERIOD,
+        simulation.DEFAULT_GAINS,
+    )
+    assert names.MIN_PERIOD == run_limits.MIN_PERIOD
+    assert names.MAX_NOISE_STD == run_limits.MAX_NOISE_STD
+    assert names.MAX_DELAY_STEPS == run_limits.MAX_DELAY_STEPS
+    assert names.MAX_REFINE == run_limits.MAX_REFINE
+    assert names.MAX_SEED == run_limits.MAX_SEED
+    assert names.DEFAULT_OBJECT_RADIUS == carried_object.DEFAULT_OBJECT_RADIUS
+    assert names.RESULT_MAX_BYTES == result.RESULT_MAX_BYTES
+    assert names.BUNDLED_ROBOTS == tuple(robot.BUNDLED_ROBOTS)
+    assert names.GRASPS == tuple(mujoco_model.GRASPS)
+    from dualmm.cli import sweep
+
+    assert sweep.HELP == command.HELP
+
+
+def test_every_subcommand_builds_and_a_new_one_registers_in_one_line():
+    from dualmm.cli import COMMANDS, build_parser
+
+    parser = build_parser()
+    for name in COMMANDS:
+        args = parser.parse_args([name, *(["--out", "x"] if name in ("simulate", "sweep") else [])])
+        assert callable(args.run)
