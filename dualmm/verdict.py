@@ -145,19 +145,37 @@ def limit_warnings(summary: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _above(value: float, limit: float) -> str:
+    """``value > limit`` with as many digits as it takes to show the difference (never 0.01 > 0.01)."""
+    for digits in range(3, 18):
+        shown, bound = f"{value:.{digits}g}", f"{limit:.{digits}g}"
+        if float(shown) > float(bound) or digits == 17:
+            return f"{shown} > {limit:g}"
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _untracked_rows(outcome: dict[str, Any]) -> str:
+    return ", ".join(
+        f"{label} {_above(value, outcome['tolerance'][label])}" if value is not None else f"{label} undefined"
+        for label, value in outcome["untracked"].items()
+    )
+
+
+def tracking_warning(outcome: dict[str, Any]) -> str | None:
+    """The warning line of a completed run that did not track (None if it tracked or stopped):
+    ``did not track: final |e| z 0.0103 > 0.01 (tolerance: 1 cm, 0.05 rad)``."""
+    if not outcome["completed"] or outcome["tracked"]:
+        return None
+    return f"did not track: final |e| {_untracked_rows(outcome)} (tolerances: 0.01 m, 0.05 rad)"
+
+
 def format_verdict(outcome: dict[str, Any]) -> str:
     """One line: ``verdict: ok (completed, tracked, limits respected)`` or what went wrong."""
     if not outcome["completed"]:
         return f"verdict: did not complete (exit status {outcome['exit_status']})"
     problems = []
     if not outcome["tracked"]:
-        rows = ", ".join(
-            f"{label} {value:.3g} > {outcome['tolerance'][label]:g}"
-            if value is not None
-            else f"{label} undefined"
-            for label, value in outcome["untracked"].items()
-        )
-        problems.append(f"did not track (final |e|: {rows})")
+        problems.append(f"did not track (final |e|: {_untracked_rows(outcome)})")
     if not outcome["respected"]:
         problems.append(
             "broke its limits (" + ", ".join(k.replace("_", " ") for k in outcome["broken"]) + ")"

@@ -272,3 +272,34 @@ def test_out_naming_a_file_says_so(capsys, tmp_path):
     line = _one_error(capsys, "simulate", "--no-plots", "--no-html", "--out", str(a_file))
     assert "is a file, not a folder" in line
     assert a_file.read_text() == "keep me"
+
+
+# --- the verdict says why --------------------------------------------------------------------------
+
+
+def test_a_run_that_did_not_track_warns_on_stderr_with_the_row(capsys, tmp_path):
+    status = main(
+        ["simulate", "--period", "2", "--duration", "10", "--no-plots", "--no-html", "--out", str(tmp_path)]
+    )
+    captured = capsys.readouterr()
+    assert status == 3
+    warnings = [
+        line for line in captured.err.splitlines() if line.startswith("dualmm: warning: did not track")
+    ]
+    assert len(warnings) == 1 and "> 0.01" in warnings[0]
+
+
+def test_the_verdict_never_reads_a_value_equal_to_its_tolerance():
+    from dualmm.verdict import format_verdict
+
+    outcome = {
+        "completed": True,
+        "tracked": False,
+        "respected": True,
+        "exit_status": 3,
+        "untracked": {"z": 0.0100004},
+        "broken": [],
+        "tolerance": {"z": 0.01},
+    }
+    line = format_verdict(outcome)
+    assert "z 0.0100004 > 0.01" in line

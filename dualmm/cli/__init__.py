@@ -138,9 +138,10 @@ def _version() -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``dualmm`` command with ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
+    program = argv is None  # the dualmm command itself, not a call from Python
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
-        with interrupts():
+        with interrupts(last=program):
             args = build_parser(_command_of(argv)).parse_args(argv)
             return int(args.run(args))
     except OutputError as exc:  # before DualmmError, its parent

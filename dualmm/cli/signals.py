@@ -45,9 +45,15 @@ def last_signal() -> int | None:
 
 
 @contextmanager
-def interrupts() -> Iterator[None]:
-    """Handle SIGINT and SIGTERM as the module docstring says until the block ends (the previous
-    handlers restored after); a no-op outside the main thread."""
+def interrupts(*, last: bool = False) -> Iterator[None]:
+    """Handle SIGINT and SIGTERM as the module docstring says until the block ends; a no-op
+    outside the main thread.
+
+    Args:
+        last: the block is the whole program (the ``dualmm`` command): after it, SIGINT and
+            SIGTERM are ignored while the process exits (a late Ctrl-C would otherwise kill it by
+            the signal, its status lost); else the previous handlers are restored.
+    """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -57,4 +63,4 @@ def interrupts() -> Iterator[None]:
         yield
     finally:
         for signum, handler in previous.items():
-            signal.signal(signum, handler)
+            signal.signal(signum, signal.SIG_IGN if last else handler)

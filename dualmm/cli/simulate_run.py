@@ -26,7 +26,7 @@ from ..run_limits import check_run_size, result_bytes
 from ..simulation import simulate
 from ..tasks import Task, named_task
 from ..trajectories import Trajectory
-from ..verdict import format_verdict, limit_warnings
+from ..verdict import format_verdict, limit_warnings, tracking_warning
 from .arguments import EXIT_COLLISIONS, EXIT_INTERRUPTED, EXIT_TERMINATED, PROG
 from .scenario import collision_setup, plant_from_args, scenario_from_args, start_from_args
 from .signals import last_signal, rearm
@@ -91,19 +91,26 @@ def run_simulate(args: argparse.Namespace) -> int:
         )
     interrupted = result.status == "interrupted"
     rearm()  # a Ctrl-C that stopped the loop is handled: the next one stops the writing
+    folder = OutputFolder(args.out, SIMULATE_OUTPUTS, command="simulate")
     try:
-        written = _write_run(result, robot, args)
+        written = _write_run(result, robot, args, folder)
     except KeyboardInterrupt:
-        print(
-            f"{PROG}: interrupted while writing; nothing was changed in {args.out}/ (it holds the "
-            "previous run's files, complete)",
-            file=sys.stderr,
-        )
+        if folder.written:  # it came while the folder was swapped: held until the folder was whole
+            print(f"{PROG}: interrupted; {args.out}/ holds this run's files, complete", file=sys.stderr)
+        else:
+            print(
+                f"{PROG}: interrupted while writing; nothing was changed in {args.out}/ (it holds the "
+                "previous run's files, complete)",
+                file=sys.stderr,
+            )
         return _interrupted_status()
     print(format_summary(result, written), flush=True)
     summary = result.summary()
     for line in limit_warnings(summary):
         print(f"{PROG}: warning: {line}", file=sys.stderr)
+    untracked = tracking_warning(summary["verdict"])
+    if untracked is not None:
+        print(f"{PROG}: warning: {untracked}", file=sys.stderr)
     if interrupted:
         print(
             f"{PROG}: interrupted ({result.reason or 'Ctrl-C'}); the {result.steps} steps done were written, "
@@ -147,11 +154,10 @@ def _check_run_size(robot: Robot, trajectory: Trajectory, args: argparse.Namespa
         )
 
 
-def _write_run(result: Result, robot: Robot, args: argparse.Namespace) -> list[Path]:
+def _write_run(result: Result, robot: Robot, args: argparse.Namespace, folder: OutputFolder) -> list[Path]:
     """Write the run's files into ``args.out`` at once (:class:`dualmm.atomic.OutputFolder`);
     returns their paths. On Ctrl-C (or SIGTERM) while writing, nothing is moved: the folder keeps
     the previous run, complete (a folder only ever holds one whole run)."""
-    folder = OutputFolder(args.out, SIMULATE_OUTPUTS, command="simulate")
     with folder as stage:
         result.save(stage / "result.npz")
         result.save_summary(stage / "summary.json")
