@@ -324,13 +324,32 @@ def _test_pause() -> None:
 
 @contextlib.contextmanager
 def _signals_held() -> Iterator[None]:
-    """Hold SIGINT (Ctrl-C), SIGTERM and SIGHUP off until the block ends; they are delivered right
-    after (a nested hold keeps them held until the outermost ends)."""
-    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
+    """Hold SIGINT (Ctrl-C), SIGTERM and SIGHUP off until the block ends; each received is
+    delivered right after, once, to the handler that was in place (a nested hold passes them to
+    the outer one).
+
+    Python-level, not a signal mask: a mask holds a signal off for the calling thread only, and a
+    process-directed signal then goes to another thread (numba's, BLAS's, a viewer's), whose
+    Python handler still runs in the main thread at its next instruction.
+    """
+    if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, set(_HELD_SIGNALS))
+    received: list[int] = []
+
+    def hold(signum: int, frame: Any) -> None:
+        received.append(signum)
+
+    previous = {}
+    for signum in _HELD_SIGNALS:
+        try:
+            previous[signum] = signal.signal(signum, hold)
+        except (OSError, ValueError):  # pragma: no cover - a signal this platform cannot catch
+            continue
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, signal.SIG_DFL if handler is None else handler)
+        for signum in dict.fromkeys(received):
+            signal.raise_signal(signum)

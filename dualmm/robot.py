@@ -669,7 +669,8 @@ def load_robot_from_spec(spec: RobotSpec | Mapping[str, Any], *, visuals: bool |
         warnings.warn(f"{exc}; loading the kinematics only", stacklevel=2)
         robot = load_robot(path, visuals=False, **options)
     if robot.spec is not None:
-        robot.spec = replace(robot.spec, home=dict(spec.home), urdf=spec.urdf)
+        robot.spec = replace(robot.spec, home=dict(spec.home), urdf=spec.urdf, name=spec.name)
+    robot.name = spec.name  # a robot file's own name, not its URDF's
     return robot
 
 

@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -83,11 +84,17 @@ def load_robot_file(path: str | Path) -> Robot:
     path = Path(path)
     options = read_robot_file(path)
     try:
-        return load_robot(**options)
+        robot = load_robot(**options)
     except RobotFileError:
         raise
     except DualmmError as exc:
         raise RobotFileError(f"{path}: {exc}") from exc
+    # the user's robot is named after its file, even when its URDF is a bundled robot's
+    # (recognised by its hash, whose home it then starts from)
+    robot.name = path.stem
+    if robot.spec is not None:
+        robot.spec = replace(robot.spec, name=path.stem)
+    return robot
 
 
 def read_robot_file(path: str | Path) -> dict[str, Any]:

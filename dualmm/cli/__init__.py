@@ -154,6 +154,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
     except MemoryError:
         return _fail("out of memory reading or running the input; give a smaller file or a shorter run")
+    except BrokenPipeError:  # the reader of stdout went away (dualmm ... | head): nothing to say
+        _silence_stdout()
+        return EXIT_BROKEN_PIPE
     except OSError as exc:  # reading an input (writes raise OutputError)
         return _fail(f"{exc.filename or ''}: {exc.strerror or exc}".lstrip(": "))
     except SystemExit as exc:  # --help and --version
@@ -162,6 +165,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         terminated = isinstance(exc, Terminated)
         print(f"{PROG}: {'terminated (SIGTERM)' if terminated else 'interrupted'}", file=sys.stderr)
         return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
+
+
+EXIT_BROKEN_PIPE = 141
+"""Exit status when stdout's reader closed the pipe (128 + SIGPIPE, as a shell reports it)."""
+
+
+def _silence_stdout() -> None:
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 def _fail(message: str, status: int = EXIT_USAGE) -> int:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 from .arguments import add_robot_arguments, check_output_file
 from .names import ANGLE_CONVENTIONS
@@ -52,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     q0 = start_from_args(args, robot)
     task = FormationTask(robot, args.angles)
     h0 = Formation(robot, args.angles).coordinates(q0)
-    origin = "--q0" if args.q0 else f"home ({robot.spec.home['method'] if robot.spec else 'given'})"
+    origin = "--q0" if args.q0 else f"home ({_home_origin(robot)})"
     sigma = task_sigma_min(robot, q0)
     lines = [f"{robot.name}: nq = {robot.nq}, nv = {robot.nv}, start: {origin}, angles {args.angles}"]
     lines += [f"  {label:<6} {value: .6f} {unit}" for label, value, unit in zip(task.labels, h0, task.units)]
@@ -64,3 +65,13 @@ def run(args: argparse.Namespace) -> int:
         lines.append(f"wrote {path}: {trajectory.duration:g} s from h0 (edit it, then --trajectory {path})")
     print("\n".join(lines))
     return 0
+
+
+def _home_origin(robot: Any) -> str:
+    """Where the robot's home comes from, in words."""
+    spec = robot.spec
+    method = spec.home["method"] if spec is not None else "given"
+    if method in ("youbot", "youbot5"):
+        own_file = robot.name != robot.model.name  # a robot file's robot, named after the file
+        return f"the bundled {method}'s" + (", its URDF recognised" if own_file else "")
+    return {"well-conditioned": "well-conditioned, chosen by dualmm"}.get(method, method)
