@@ -303,3 +303,25 @@ def test_the_verdict_never_reads_a_value_equal_to_its_tolerance():
     }
     line = format_verdict(outcome)
     assert "z 0.0100004 > 0.01" in line
+
+
+# --- figures and replays of every documented run ---------------------------------------------------
+
+
+def test_a_formation_twist_run_replays(tmp_path, capsys):
+    out = tmp_path / "twist"
+    args = [
+        "simulate",
+        "--task",
+        "formation+twist",
+        "--duration",
+        "1",
+        "--no-plots",
+        "--no-html",
+        "--out",
+        str(out),
+    ]
+    assert main(args) == 0, capsys.readouterr().err
+    html = tmp_path / "replay.html"
+    assert main(["view", str(out), "--html", str(html)]) == 0, capsys.readouterr().err
+    assert html.stat().st_size > 100_000
