@@ -3,9 +3,11 @@ heavy, and cost at most 5× ``python -c pass`` (measured in the same test, CPU t
 
 from __future__ import annotations
 
+import io
 import os
 import subprocess
 import sys
+import threading
 
 import pytest
 from cli_process import ROOT
@@ -161,3 +163,30 @@ def test_every_subcommand_builds_and_a_new_one_registers_in_one_line():
     for name in COMMANDS:
         args = parser.parse_args([name, *(["--out", "x"] if name in ("simulate", "sweep") else [])])
         assert callable(args.run)
+
+
+class _Terminal(io.StringIO):
+    def __init__(self, terminal: bool) -> None:
+        super().__init__()
+        self.terminal = terminal
+
+    def isatty(self) -> bool:
+        return self.terminal
+
+
+def test_a_wait_prints_one_notice_line_on_a_terminal_only():
+    from dualmm.cli.notice import notice
+
+    terminal, log = _Terminal(True), _Terminal(False)
+    for stream in (terminal, log):
+        with notice("drawing the figures", after=0.0, stream=stream):
+            for _ in range(1000):  # until the timer has fired (on a terminal)
+                if terminal.getvalue() or stream is log:
+                    break
+                threading.Event().wait(0.01)
+    assert terminal.getvalue() == "dualmm: drawing the figures ...\n"
+    assert log.getvalue() == ""
+    quick = _Terminal(True)
+    with notice("drawing the figures", after=600.0, stream=quick):
+        pass
+    assert quick.getvalue() == ""

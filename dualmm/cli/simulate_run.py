@@ -28,6 +28,7 @@ from ..tasks import Task, named_task
 from ..trajectories import Trajectory
 from ..verdict import format_verdict, limit_warnings, tracking_warning
 from .arguments import EXIT_COLLISIONS, EXIT_INTERRUPTED, EXIT_TERMINATED, PROG
+from .notice import notice
 from .scenario import collision_setup, plant_from_args, scenario_from_args, start_from_args
 from .signals import last_signal, rearm
 from .simulate import SIMULATE_OUTPUTS
@@ -57,23 +58,27 @@ def run_simulate(args: argparse.Namespace) -> int:
     )
     live = _live_view(robot, trajectory, args.period) if args.meshcat else None
     try:
-        result = simulate(
-            robot,
-            controller,
-            trajectory,
-            q0=q0,
-            duration=args.duration,
-            task=task,
-            integrator=args.integrator,
-            angles=args.angles,
-            noise=args.noise,
-            delay_steps=args.delay_steps,
-            stuck_joint=args.stuck_joint,
-            seed=args.seed,
-            callback=live,
-            plant=plant,
-            limits=limits,
-        )
+        with notice(
+            "running the closed loop (a first run compiles its kernels, up to a minute; later runs "
+            "start at once)"
+        ):
+            result = simulate(
+                robot,
+                controller,
+                trajectory,
+                q0=q0,
+                duration=args.duration,
+                task=task,
+                integrator=args.integrator,
+                angles=args.angles,
+                noise=args.noise,
+                delay_steps=args.delay_steps,
+                stuck_joint=args.stuck_joint,
+                seed=args.seed,
+                callback=live,
+                plant=plant,
+                limits=limits,
+            )
     except KeyboardInterrupt:  # raised by the library before it had a result to return
         print(f"{PROG}: interrupted before the run recorded a step; nothing was written", file=sys.stderr)
         return _interrupted_status()
@@ -164,9 +169,11 @@ def _write_run(result: Result, robot: Robot, args: argparse.Namespace, folder: O
         if not args.no_plots:
             from ..plots import save_figures
 
-            save_figures(result, robot, stage)
+            with notice("drawing the figures"):
+                save_figures(result, robot, stage)
         if not args.no_html:
-            save_replay(result, robot, stage / "replay.html")
+            with notice("writing the 3D replay (replay.html)"):
+                save_replay(result, robot, stage / "replay.html")
     return [path for path in folder.written if path.name != MANIFEST]
 
 
@@ -197,8 +204,8 @@ def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
         f"W = {gains_text}, solver {p['solver']}, angles {p['angles']}, integrator {p['integrator']}",
         f"status: {result.status}"
         + (f" ({result.reason})" if result.reason else "")
-        + f"; {result.steps} steps in {result.wall_time:.2f} s"
-        + (f" ({summary['steps_per_second']:.0f} steps/s)" if summary["steps_per_second"] else ""),
+        + f"; {result.steps} control periods ({len(result.t)} states) in {result.wall_time:.2f} s"
+        + (f" ({summary['steps_per_second']:.0f} periods/s)" if summary["steps_per_second"] else ""),
     ]
     if summary["final_error"] is not None:
         units = dict(zip(result.labels, result.task["units"]))

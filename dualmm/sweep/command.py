@@ -235,7 +235,10 @@ def run(args: argparse.Namespace) -> int:
         if batch_size is not None and batch_size < 1:
             raise InvalidParameterError(f"--batch-size must be an integer ≥ 1; got {args.batch_size!r}")
         if importlib.util.find_spec("distributed") is None:
-            raise InvalidParameterError("dualmm sweep needs dask.distributed: pip install 'dualmm[sweep]'")
+            raise InvalidParameterError(
+                "dualmm sweep needs dask.distributed: pip install 'dualmm[sweep]' (in a clone of dualmm: "
+                "pip install '.[sweep]')"
+            )
         out = Path(args.out)
     except ValueError as exc:  # InvalidParameterError, TrajectoryFileError
         return _fail(str(exc), 2)
