@@ -325,3 +325,20 @@ def test_a_formation_twist_run_replays(tmp_path, capsys):
     html = tmp_path / "replay.html"
     assert main(["view", str(out), "--html", str(html)]) == 0, capsys.readouterr().err
     assert html.stat().st_size > 100_000
+
+
+def test_an_unstable_mujoco_step_stops_the_run_with_its_reason(robot):
+    pytest.importorskip("mujoco")
+    from dualmm.plants.mujoco import MujocoPlant
+
+    h0 = Formation(robot).coordinates(robot.home)
+    result = simulate(
+        robot,
+        NumericalMethodsController(0.05, 0.9),
+        paper(h0),
+        duration=2.0,
+        plant=MujocoPlant(object_mass=1e9),
+    )
+    assert result.status == "stopped"
+    assert "unstable" in result.reason
+    assert np.abs(result.v).max() < 1e3  # the rows after MuJoCo's reset are not recorded

@@ -121,6 +121,7 @@ class MujocoPlant(Plant):
         substeps = self._substeps(period)
         targets = v_command.copy()
         yaw_adr = mj.qpos_adr[2]
+        unstable = data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
         for _ in range(substeps):
             psi = data.qpos[yaw_adr]
             c, s = math.cos(psi), math.sin(psi)
@@ -131,6 +132,13 @@ class MujocoPlant(Plant):
             mujoco.mj_step(mj.model, data)
         mujoco.mj_forward(mj.model, data)  # constraint forces of the state reached
         q_next = mj.configuration(data)
+        if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > unstable:
+            # MuJoCo then resets its state to the model's rest pose: the run cannot go on from it
+            raise SimulationError(
+                "MuJoCo's physics step is unstable (a bad acceleration, e.g. a mass or stiffness far "
+                "beyond the robot's actuators); it reset its state, so the run stops here: lighten the "
+                "object (--object-mass) or shorten its time step"
+            )
         if not np.all(np.isfinite(q_next)):
             raise SimulationError("MuJoCo diverged: the state is not finite")
         v_applied = pin.difference(robot.model, self._q, q_next) / period
