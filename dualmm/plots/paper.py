@@ -589,6 +589,8 @@ def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
         path = out_dir / f"{name}.png"
         figure = build(result, robot)
         with atomic_open(path, "wb") as stream:
-            figure.savefig(stream, format="png", bbox_inches="tight")
+            # a constrained layout already fits the figure: "tight" would draw it a second time
+            tight = None if figure.get_layout_engine() is not None else "tight"
+            figure.savefig(stream, format="png", bbox_inches=tight)
         paths.append(path)
     return paths
