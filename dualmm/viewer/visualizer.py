@@ -37,7 +37,7 @@ import meshcat.geometry as mg
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
-from meshcat.animation import Animation
+from meshcat.animation import Animation, AnimationClip, AnimationTrack
 from pinocchio.visualize import MeshcatVisualizer
 
 from .._checks import as_array, positive_finite, positive_int
@@ -343,11 +343,10 @@ class Visualizer:
         run = self._loaded()
         seconds = (run["t"] - run["t"][0]) / speed
         animation = Animation(default_framerate=1)  # 1 frame per second: keyframe "frames" are times [s]
-        for k in frames:
-            frame = animation.at_frame(self.viewer, seconds[k])
-            self._place(frame, run["q"][k], run["hd"][k, :3], _row(run["object"], k))
-            if self._scene is not None:
-                self._scene.place(frame, float(run["t"][k]))
+        self._record_robot(animation, run, frames, seconds[frames])
+        if self._scene is not None:
+            for k in frames:
+                self._scene.place(animation.at_frame(self.viewer, seconds[k]), float(run["t"][k]))
         for name in TRACED:
             path = self.paths[name]
             path.show(len(path.points))
@@ -424,6 +423,43 @@ class Visualizer:
         root["midpoint"].set_object(mg.Sphere(0.6 * width), mg.MeshLambertMaterial(color=COLORS["actual"]))
         root["target"].set_object(mg.Sphere(0.4 * width), mg.MeshLambertMaterial(color=COLORS["desired"]))
 
+    def _record_robot(
+        self,
+        animation: Animation,
+        run: dict[str, Any],
+        frames: npt.NDArray[np.intp],
+        times: npt.NDArray[np.float64],
+    ) -> None:
+        """The keyframes of the robot, the carried bar and the points at ``frames``, built as
+        arrays (one track per node and property) rather than frame by frame: the placements
+        (F, 4, 4) of every node, their quaternions computed at once."""
+        model, data = self.robot.model, self._robot.data
+        nodes = [*self._robot_nodes, f"{ROOT}/carried", f"{ROOT}/midpoint", f"{ROOT}/target"]
+        placements = np.empty((len(nodes), len(frames), 4, 4))
+        scales = np.empty((len(frames), 3))
+        for f, k in enumerate(frames):
+            q = run["q"][k]
+            pin.forwardKinematics(model, data, q)
+            pin.updateGeometryPlacements(model, data, self.robot.visual_model, self._robot.visual_data)
+            for n, placement in enumerate(self._robot.visual_data.oMg):
+                placements[n, f] = placement.homogeneous
+            p1, p2 = self.robot.tool_positions(q)
+            rotation, length = _segment_frame(p1, p2)
+            midpoint = 0.5 * (p1 + p2)
+            pose = _row(run["object"], k)
+            placements[-3, f] = pin.SE3(rotation, midpoint).homogeneous if pose is None else pose
+            placements[-2, f] = pin.SE3(np.eye(3), midpoint).homogeneous
+            placements[-1, f] = pin.SE3(np.eye(3), run["hd"][k, :3]).homogeneous
+            scales[f] = [max(length, 1e-6), 1.0, 1.0]
+        keys = times.tolist()
+        for node, series in zip(nodes, placements):
+            clip = _clip(animation, self.viewer[node].path)
+            clip.tracks["position"] = AnimationTrack("position", "vector3", keys, series[:, :3, 3].tolist())
+            quaternions = _quaternions_xyzw(series[:, :3, :3])
+            clip.tracks["quaternion"] = AnimationTrack("quaternion", "quaternion", keys, quaternions.tolist())
+        clip = _clip(animation, self.viewer[f"{ROOT}/carried/scaled"].path)
+        clip.tracks["scale"] = AnimationTrack("scale", "vector3", keys, scales.tolist())
+
     def _place(
         self,
         scene: Any,
@@ -463,6 +499,22 @@ class Visualizer:
         if self._animation_loaded:
             self.viewer.set_animation(Animation(), play=False)
             self._animation_loaded = False
+
+
+def _clip(animation: Animation, path: Any) -> AnimationClip:
+    """The animation's clip of the node at ``path`` (created at the animation's frame rate)."""
+    if path not in animation.clips:
+        animation.clips[path] = AnimationClip(fps=animation.default_framerate)
+    clip: AnimationClip = animation.clips[path]
+    return clip
+
+
+def _quaternions_xyzw(rotations: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """(F, 4) unit quaternions [x, y, z, w], w ≥ 0 (three.js' order, Meshcat's sign), of (F, 3, 3)
+    rotation matrices."""
+    quaternions = np.array([pin.Quaternion(rotation).coeffs() for rotation in rotations]).reshape(-1, 4)
+    quaternions[quaternions[:, 3] < 0.0] *= -1.0
+    return quaternions
 
 
 def _segment_frame(
