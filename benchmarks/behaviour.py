@@ -63,7 +63,17 @@ def _fast_line(folder: Path) -> Path:
 
 def _run(name: str, folder: Path, out: Path) -> Path:
     args = [str(folder / a) if a == FAST_LINE else a for a in SCENARIOS[name]]
-    command = [sys.executable, "-m", "dualmm", "simulate", *args, "--no-plots", "--no-html", "--out", str(out)]
+    command = [
+        sys.executable,
+        "-m",
+        "dualmm",
+        "simulate",
+        *args,
+        "--no-plots",
+        "--no-html",
+        "--out",
+        str(out),
+    ]
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode not in (0, 1, 3):
         raise SystemExit(f"{name}: exit {done.returncode}\n{done.stderr}")
@@ -71,7 +81,9 @@ def _run(name: str, folder: Path, out: Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("mode", choices=["save", "compare"])
     parser.add_argument("folder", type=Path)
     parser.add_argument("--only", nargs="*", default=None, help="scenario names (default: all)")
@@ -87,9 +99,10 @@ def main(argv: list[str] | None = None) -> None:
         if args.mode == "save":
             print(f"{name}: saved {path}")
             continue
-        with np.load(folder / name / "result.npz", allow_pickle=False) as before, np.load(
-            path, allow_pickle=False
-        ) as after:
+        with (
+            np.load(folder / name / "result.npz", allow_pickle=False) as before,
+            np.load(path, allow_pickle=False) as after,
+        ):
             diffs = {}
             for key in ("q", "v", "h", "e"):
                 a, b = before[key], after[key]

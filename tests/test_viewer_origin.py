@@ -33,14 +33,18 @@ def _get(port: int, host: str) -> int:
 def _upgrade(port: int, host: str, origin: str | None, *extra: str) -> bytes:
     """The status line the server answers a WebSocket upgrade with."""
     key = base64.b64encode(os.urandom(16)).decode()
-    headers = [
-        "GET / HTTP/1.1",
-        f"Host: {host}",
-        "Upgrade: websocket",
-        "Connection: Upgrade",
-        f"Sec-WebSocket-Key: {key}",
-        "Sec-WebSocket-Version: 13",
-    ] + ([f"Origin: {origin}"] if origin else []) + list(extra)
+    headers = (
+        [
+            "GET / HTTP/1.1",
+            f"Host: {host}",
+            "Upgrade: websocket",
+            "Connection: Upgrade",
+            f"Sec-WebSocket-Key: {key}",
+            "Sec-WebSocket-Version: 13",
+        ]
+        + ([f"Origin: {origin}"] if origin else [])
+        + list(extra)
+    )
     with socket.create_connection(("127.0.0.1", port), timeout=10) as client:
         client.sendall(("\r\n".join(headers) + "\r\n\r\n").encode())
         return client.recv(4096).split(b"\r\n", 1)[0]

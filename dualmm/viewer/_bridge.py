@@ -95,7 +95,9 @@ class LoopbackWebSocketHandler(_LoopbackHostOnly, WebSocketHandler):
             self.set_status(403)
             self.finish("Cross origin websockets not allowed")
             return
-        await super().get(*args, **kwargs)
+        upgrade = super().get(*args, **kwargs)
+        if upgrade is not None:
+            await upgrade
 
     def check_origin(self, origin: str) -> bool:
         return is_same_origin(origin, self.request.host)
