@@ -327,8 +327,9 @@ def test_a_formation_twist_run_replays(tmp_path, capsys):
     assert html.stat().st_size > 100_000
 
 
-def test_an_unstable_mujoco_step_stops_the_run_with_its_reason(robot):
+def test_an_unstable_mujoco_step_stops_the_run_with_its_reason(robot, tmp_path, monkeypatch):
     pytest.importorskip("mujoco")
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warning to MUJOCO_LOG.TXT here
     from dualmm.plants.mujoco import MujocoPlant
 
     h0 = Formation(robot).coordinates(robot.home)
