@@ -31,6 +31,7 @@ import numpy.typing as npt
 from .errors import InvalidParameterError
 from .limits import CollisionAvoidanceLimit, Limit
 from .robot import Robot
+from .run_limits import check_run_size
 from .scene import Obstacle, Scene
 from .tasks import Task
 from .trajectories import Trajectory
@@ -78,11 +79,13 @@ def check_run(
             :class:`~dualmm.limits.CollisionAvoidanceLimit` among them are checked too.
 
     Raises:
-        InvalidParameterError: the first problem found, with the fix.
+        InvalidParameterError: the first problem found, with the fix; a run whose series would
+            not fit in memory (:func:`dualmm.run_limits.check_run_size`) first.
     """
+    dim = 6 if task is None else int(task.dim)
+    check_run_size(duration, period, robot.nq, robot.nv, dim)  # first: hd is sampled below
     _check_periods(period, duration)
     _check_q0(robot, np.asarray(q0, dtype=float))
-    dim = 6 if task is None else int(task.dim)
     for name, values in (("gains", gains), ("noise", noise)):
         if values is not None:
             _check_rows(name, values, dim, task)
