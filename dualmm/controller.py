@@ -145,7 +145,7 @@ class NumericalMethodsController:
         self._plant_integrator: Integrator = "lie"  # what follow_plant last reported
         if not isinstance(solver, (str, Solver)):
             raise InvalidParameterError(
-                f"solver must be a solver's name ({', '.join(SOLVERS)}) or a Solver; got {solver!r}"
+                f"solver must be one of {', '.join(SOLVERS)} (a solver's name) or a Solver; got {solver!r}"
             )
         if solver == "qp":  # the saturation damping κ = T0·L of the qp solver (see its docstring)
             solver_options.setdefault("residual_damping", QP_RESIDUAL_DAMPING_PER_SECOND * self.period)

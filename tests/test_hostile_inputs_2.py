@@ -176,7 +176,7 @@ def test_noise_of_another_length_than_the_task_is_refused(robot):
 
 @pytest.mark.parametrize("solver", [np.array(["qp", "qp"]), ["qp"], 3, None])
 def test_a_solver_that_is_neither_a_name_nor_a_solver_is_an_invalid_parameter(solver):
-    with pytest.raises(InvalidParameterError, match="solver must be a solver's name"):
+    with pytest.raises(InvalidParameterError, match="solver must be one of"):
         NumericalMethodsController(0.05, 0.9, solver=solver)
 
 
