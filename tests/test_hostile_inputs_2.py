@@ -269,7 +269,7 @@ def test_csv_template_into_a_folder_is_a_usage_error_without_a_temporary_name(ca
 def test_out_naming_a_file_says_so(capsys, tmp_path):
     a_file = tmp_path / "afile"
     a_file.write_text("keep me")
-    line = _one_error(capsys, "simulate", "--no-plots", "--no-html", "--out", str(a_file))
+    line = _one_error(capsys, "simulate", "--no-plots", "--no-html", "--out", str(a_file), status=4)
     assert "is a file, not a folder" in line
     assert a_file.read_text() == "keep me"
 

@@ -8,10 +8,12 @@ come from :mod:`dualmm.cli.names`, so a bad argument is refused at once.
 from __future__ import annotations
 
 import argparse
+import errno
 import math
 from pathlib import Path
 from typing import Any, NoReturn
 
+from ..errors import OutputError
 from .names import (
     ANGLE_CONVENTIONS,
     DEFAULT_GAINS,
@@ -109,13 +111,17 @@ def check_output_folder(path: Path, option: str = "--out") -> Path:
     """``path`` if it is a folder or can be created as one.
 
     Raises:
-        UsageError: an existing file (or anything else not a folder) at ``path`` or above it.
+        OutputError: an existing file (or anything else not a folder) at ``path`` or above it.
     """
     for place in (path, *path.parents):
         if place.exists() and not place.is_dir():
             where = "" if place == path else f" (its parent {place} is a file)"
-            raise UsageError(
-                f"{option} {path} is a file, not a folder{where}; give a folder to write the run into"
+            raise OutputError(  # exit 4, as any folder that cannot be written
+                f"cannot write {path}: {option} {path} is a file, not a folder{where}; give a folder to "
+                "write the run into",
+                errno.ENOTDIR,
+                "not a folder",
+                str(path),
             )
         if place.is_dir():
             break
