@@ -139,7 +139,7 @@ class ObstacleMotion:
         """
         path = Path(path)
         text = read_user_text(
-            path, what="motion CSV (header t,x,y,z)", max_bytes=MAX_TABLE_BYTES, error=SceneFileError
+            path, what="motion file (CSV, header t,x,y,z)", max_bytes=MAX_TABLE_BYTES, error=SceneFileError
         )
         try:
             rows = [

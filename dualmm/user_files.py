@@ -75,15 +75,15 @@ def check_regular_file(
     try:
         mode, size = (lambda s: (s.st_mode, s.st_size))(os.stat(path))
     except FileNotFoundError:
-        raise error(f"{path}: no such file; expected a {what}") from None
+        raise error(f"{path}: cannot read the {what}: no such file") from None
     except OSError as exc:
         raise error(f"{path}: cannot read the {what}: {exc.strerror or exc}") from None
     if not stat.S_ISREG(mode):
-        raise error(f"{path} is {_kind(mode)}; expected a {what} (a regular file)")
+        raise error(f"{path}: cannot read the {what}: it is {_kind(mode)}, not a regular file")
     if size > max_bytes:
         raise error(
-            f"{path} is {size / 2**20:.1f} MiB; a {what} may be at most {max_bytes / 2**20:g} MiB "
-            "(is it the right file?)"
+            f"{path}: cannot read the {what}: it is {size / 2**20:.1f} MiB, over the cap of "
+            f"{max_bytes / 2**20:g} MiB (is it the right file?)"
         )
     return path
 
@@ -103,12 +103,12 @@ def read_user_bytes(
         with os.fdopen(descriptor, "rb") as stream:
             mode = os.fstat(stream.fileno()).st_mode
             if not stat.S_ISREG(mode):  # swapped for something else since the check
-                raise error(f"{path} is {_kind(mode)}; expected a {what} (a regular file)")
+                raise error(f"{path}: cannot read the {what}: it is {_kind(mode)}, not a regular file")
             data = stream.read(max_bytes + 1)
     except OSError as exc:
         raise error(f"{path}: cannot read the {what}: {exc.strerror or exc}") from None
     if len(data) > max_bytes:
-        raise error(f"{path} is over {max_bytes / 2**20:g} MiB; a {what} may be at most that")
+        raise error(f"{path}: cannot read the {what}: it is over the cap of {max_bytes / 2**20:g} MiB")
     return data
 
 
@@ -130,8 +130,8 @@ def read_user_text(
         return data.decode(encoding)
     except UnicodeDecodeError as exc:
         raise error(
-            f"{path}: byte {exc.start} is not {encoding.removesuffix('-sig').upper()} text; expected a "
-            f"{what} (save it as UTF-8)"
+            f"{path}: cannot read the {what}: byte {exc.start} is not "
+            f"{encoding.removesuffix('-sig').upper()} text (save it as UTF-8)"
         ) from None
 
 
@@ -153,14 +153,15 @@ def read_user_toml(
     depth = _nesting(text)
     if depth > MAX_NESTING:
         raise error(
-            f"{path}: arrays or tables nested {depth} deep; a {what} nests at most {MAX_NESTING} levels"
+            f"{path}: cannot read the {what}: arrays or tables nested {depth} deep, at most "
+            f"{MAX_NESTING} levels"
         )
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise error(f"{path} is not valid TOML: {exc}; expected a {what}") from None
     except RecursionError:
-        raise error(f"{path}: nested too deeply to be read; expected a {what}") from None
+        raise error(f"{path}: cannot read the {what}: nested too deeply to be read") from None
 
 
 def _nesting(text: str) -> int:

@@ -54,7 +54,7 @@ def test_motion_from_dev_zero_is_refused_as_a_device_without_reading_it(tmp_path
     line = _one_error(
         capsys, "simulate", "--scene", str(scene), "--solver", "qp", "--out", str(tmp_path / "o")
     )
-    assert "/dev/zero is a device" in line and "motion CSV" in line
+    assert "/dev/zero: cannot read the motion file" in line and "it is a device" in line
     assert not (tmp_path / "o" / "result.npz").exists()
 
 
@@ -94,7 +94,7 @@ def test_deep_nesting_in_a_toml_file_is_one_error_line(tmp_path, capsys, kind):
     deep.write_text("x = " + "[" * 20000 + "]" * 20000 + "\n")
     option = ["--robot", str(deep)] if kind == "robot" else ["--scene", str(deep), "--solver", "qp"]
     line = _one_error(capsys, "simulate", *option, "--out", str(tmp_path / "o"))
-    assert f"at most {MAX_NESTING} levels" in line
+    assert f"nested 20000 deep, at most {MAX_NESTING} levels" in line
 
 
 def test_nesting_inside_strings_and_comments_is_not_counted(tmp_path):

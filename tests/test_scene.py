@@ -140,7 +140,7 @@ def test_bundled_scenes_load_by_name() -> None:
         ("[room]\nsize = 3\n", "unknown key 'room'"),
         ("[world]\nmesh = 'x.stl'\n", "[world]: unknown key 'mesh'"),
         ("[world]\nurdf = 'missing.urdf'\n", "world URDF not found"),
-        ("[[obstacle]\nname = 1\n", "invalid TOML"),
+        ("[[obstacle]\nname = 1\n", "is not valid TOML"),
     ],
 )
 def test_scene_file_mistakes_are_named(tmp_path: Path, text: str, message: str) -> None:
