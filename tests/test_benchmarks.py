@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # the benchmark suite
+
 REPOSITORY = Path(__file__).resolve().parents[1]
 SECTIONS = (
     "environment",

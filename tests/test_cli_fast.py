@@ -91,17 +91,19 @@ def test_the_command_line_alone_costs_at_most_five_times_python_doing_nothing(ar
     """Medians of interleaved repeats of the probe (the command line without dualmm/__init__.py)."""
     code = _PROBE.format(heavy=HEAVY, init=str(ROOT / "dualmm" / "__init__.py"), folder=str(ROOT / "dualmm"))
     baseline, command = [], []
-    for _ in range(5):
+    for _ in range(3):
         baseline.append(_cpu_of([sys.executable, "-c", "pass"]))
         command.append(_cpu_of([sys.executable, "-c", code, *argv]))
-    ratio = sorted(command)[2] / max(sorted(baseline)[2], 1e-3)
+    ratio = sorted(command)[1] / max(sorted(baseline)[1], 1e-3)
     assert ratio <= 5.0, f"dualmm {' '.join(argv)}: {ratio:.1f} × python -c pass"
 
 
-def _cpu_of(command: list[str]) -> float:
-    """CPU time [s] of a child process (user + system), from its rusage."""
+def _cpu_of(command: list[str], times: int = 5) -> float:
+    """CPU time [s] of ``times`` runs of a child process (user + system, from their rusage): several
+    runs a measurement, so that the clock's ticks (≈ 10 ms) do not decide the ratio."""
     before = os.times()
-    subprocess.run(command, capture_output=True, env=_env(), timeout=120)
+    for _ in range(times):
+        subprocess.run(command, capture_output=True, env=_env(), timeout=120)
     after = os.times()
     return (after.children_user - before.children_user) + (after.children_system - before.children_system)
 
@@ -109,6 +111,7 @@ def _cpu_of(command: list[str]) -> float:
 PACKAGE_IS_LAZY = not _imported_by_package() & {"numpy", "numba", "pinocchio"}
 
 
+@pytest.mark.slow
 @pytest.mark.xfail(
     not PACKAGE_IS_LAZY,
     reason="import dualmm still imports numpy/numba/Pinocchio (the lazy dualmm/__init__.py of the layering)",
@@ -120,10 +123,10 @@ PACKAGE_IS_LAZY = not _imported_by_package() & {"numpy", "numba", "pinocchio"}
 def test_fast_answers_cost_at_most_five_times_python_doing_nothing(argv):
     """Medians of interleaved repeats: dualmm ARGV ≤ 5 × python -c pass (≈ 0.25 s of CPU)."""
     baseline, command = [], []
-    for _ in range(5):
+    for _ in range(3):
         baseline.append(_cpu_of([sys.executable, "-c", "pass"]))
         command.append(_cpu_of([sys.executable, "-m", "dualmm", *argv]))
-    ratio = sorted(command)[2] / max(sorted(baseline)[2], 1e-3)
+    ratio = sorted(command)[1] / max(sorted(baseline)[1], 1e-3)
     assert ratio <= 5.0, f"dualmm {' '.join(argv)}: {ratio:.1f} × python -c pass"
 
 

@@ -149,6 +149,7 @@ def test_csv_with_a_byte_order_mark_is_read(tmp_path):
     assert len(Result.load(tmp_path / "out" / "result.npz").t) == 21
 
 
+@pytest.mark.slow
 def test_ctrl_c_writes_the_steps_done_marked_interrupted_and_view_replays_them(tmp_path):
     """SIGINT mid-run: exit 130, result.npz and summary.json written and marked interrupted, and
     `dualmm view` replays them (simulate returns its Result with status "interrupted")."""

@@ -35,6 +35,7 @@ def test_scene_without_qp_is_refused_with_what_to_do(
     assert error.count("\n") == 1
 
 
+@pytest.mark.slow
 def test_run_through_the_pillar_without_avoidance_warns_and_reports_the_collision(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], robot: Robot
 ) -> None:

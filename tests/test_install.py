@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # fresh venvs and pip installs
+
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 

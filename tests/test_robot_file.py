@@ -105,6 +105,7 @@ def test_each_mistake_in_a_robot_file_is_one_error_naming_the_key(tmp_path, old,
     assert len(lines) == 1 and lines[0].startswith("dualmm: error:") and message in lines[0], run.stderr
 
 
+@pytest.mark.slow
 def test_robot_file_home_is_kept_and_reported_in_summary(tmp_path):
     folder = tmp_path / "youbot_description"
     shutil.copytree(PACKAGE, folder)

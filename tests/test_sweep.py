@@ -39,6 +39,8 @@ from dualmm.sweep.output import columns, read_csv, write_csv, write_parquet
 from dualmm.sweep.task import METRICS, start_configuration, worker_robot
 from dualmm.trajectories import SampledTrajectory, library_trajectory, to_csv
 
+pytestmark = pytest.mark.slow  # Dask clusters
+
 distributed = pytest.importorskip("distributed")
 
 REPO = Path(dualmm.__file__).resolve().parents[1]

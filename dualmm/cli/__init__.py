@@ -102,7 +102,7 @@ def build_parser(only: str | None = None) -> Parser:
         "(the paper's Eq. (10)-(11) on a KUKA youBot with two arms).",
         epilog=f"{EXIT_STATUS_HELP} See '{PROG} COMMAND --help' for each command's options.",
     )
-    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    parser.add_argument("--version", action=_VersionAction, help="show the version and exit")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, module_name in COMMANDS.items():
         module = importlib.import_module(module_name)
@@ -125,6 +125,18 @@ def _command_of(argv: Sequence[str]) -> str:
         if not token.startswith("-"):
             return token if token in COMMANDS else ""
     return ""
+
+
+class _VersionAction(argparse.Action):
+    """``--version``: the installed version, looked up only when asked (importlib.metadata scans
+    every installed distribution)."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str, **kwargs: Any) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: Any) -> None:
+        print(f"{parser.prog} {_version()}")
+        parser.exit()
 
 
 def _version() -> str:
