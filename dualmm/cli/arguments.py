@@ -59,7 +59,8 @@ EXIT_STATUSES = {
     EXIT_OUTPUT: "an output file could not be written (disk full, no permission, ...); the file is "
     "named and the output folder keeps the previous run's files",
     EXIT_INTERRUPTED: "interrupted by Ctrl-C (simulate writes the steps done, marked interrupted; "
-    "sweep the runs finished)",
+    "sweep the runs finished; Ctrl-C while the files are written leaves the previous run)",
+    143: "ended by SIGTERM, handled as Ctrl-C",
 }
 
 """Every exit status of the ``dualmm`` command and what it means."""
