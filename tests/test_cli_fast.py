@@ -26,6 +26,8 @@ FAST_COMMANDS = [
     ["simulate", "--solver", "nope"],
     ["view", "--speed", "0"],
     ["formation", "--angles", "nope"],
+    ["sweep", "--help"],
+    ["sweep", "--bad-flag"],
     ["nope"],
 ]
 
@@ -157,6 +159,12 @@ def test_the_parser_names_are_the_library_names():
     from dualmm.cli import sweep
 
     assert sweep.HELP == command.HELP
+    from dualmm.sweep import metrics, output
+
+    assert metrics.REDUCTION_NAMES == tuple(output.REDUCTIONS)
+    assert [
+        name.removeprefix("final_error_") for name in metrics.METRICS if name.startswith("final_error_")
+    ] == list(formation.FORMATION_LABELS)
 
 
 def test_every_subcommand_builds_and_a_new_one_registers_in_one_line():

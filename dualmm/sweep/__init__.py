@@ -13,19 +13,31 @@ Dask is imported only when a sweep executes (the ``sweep`` extra: ``pip install 
 
 from __future__ import annotations
 
-from .command import DESCRIPTION, HELP, add_arguments, grid_from_args, run
-from .grid import RunSpec, SweepGrid
-from .task import METRICS, convergence_time, run_one
+import importlib
+from typing import Any
 
-__all__ = [
-    "DESCRIPTION",
-    "HELP",
-    "METRICS",
-    "RunSpec",
-    "SweepGrid",
-    "add_arguments",
-    "convergence_time",
-    "grid_from_args",
-    "run",
-    "run_one",
-]
+_EXPORTS = {  # name → the module defining it, imported on first use (PEP 562): the ``sweep``
+    # parser (dualmm.sweep.command) stays light, the runs import the library when they start
+    "DESCRIPTION": "command",
+    "HELP": "command",
+    "add_arguments": "command",
+    "grid_from_args": "command",
+    "run": "command",
+    "RunSpec": "grid",
+    "SweepGrid": "grid",
+    "METRICS": "metrics",
+    "convergence_time": "task",
+    "run_one": "task",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(f"{__name__}.{_EXPORTS[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_EXPORTS})

@@ -19,23 +19,14 @@ import argparse
 import importlib.util
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from .._checks import choice, positive_int
 from ..atomic import OutputFolder, output_errors
 from ..errors import ClusterError, InvalidParameterError, OutputError
-from ..run_limits import MAX_LOCAL_WORKERS
-from .grid import SweepGrid, check_scheduler_address, parse_list
-from .output import (
-    REDUCTIONS,
-    plot_heat_map,
-    save_heat_map,
-    sweep_summary,
-    write_csv,
-    write_parquet,
-    write_summary,
-)
-from .task import METRICS
+from .metrics import METRICS, REDUCTION_NAMES
+
+if TYPE_CHECKING:
+    from .grid import SweepGrid
 
 __all__ = ["DESCRIPTION", "HELP", "add_arguments", "grid_from_args", "run"]
 
@@ -160,7 +151,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="median",
         metavar="HOW",
         help=f"reduction of each heat-map cell over trajectories, noises, delays, refines and draws: "
-        f"{', '.join(REDUCTIONS)} (default: median)",
+        f"{', '.join(REDUCTION_NAMES)} (default: median)",
     )
     output.add_argument("--no-progress", action="store_true", help="no progress bar (default: on a terminal)")
     cluster = parser.add_argument_group("cluster")
@@ -196,6 +187,8 @@ def grid_from_args(args: argparse.Namespace) -> SweepGrid:
         InvalidParameterError: a malformed or out-of-range option (also TrajectoryFileError for a
             bad CSV trajectory); the message names the option.
     """
+    from .grid import SweepGrid, parse_list
+
     return SweepGrid(
         gains=parse_list("--gains", args.gains),
         periods=parse_list("--periods", args.periods),
@@ -223,6 +216,19 @@ def run(args: argparse.Namespace) -> int:
     Every option is checked before a cluster is started; a bad one is one ``dualmm: error:``
     line on stderr and status 2.
     """
+    from .._checks import choice, positive_int
+    from ..run_limits import MAX_LOCAL_WORKERS
+    from .grid import check_scheduler_address
+    from .output import (
+        REDUCTIONS,
+        plot_heat_map,
+        save_heat_map,
+        sweep_summary,
+        write_csv,
+        write_parquet,
+        write_summary,
+    )
+
     try:
         grid = grid_from_args(args)
         metric = choice("--metric", args.metric, METRICS)
@@ -310,6 +316,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _one(name: str, text: str, kind: type) -> Any:
+    from .grid import parse_list
+
     values = parse_list(name, text, kind)
     if len(values) != 1:
         raise InvalidParameterError(f"{name} takes one value; got {text!r}")

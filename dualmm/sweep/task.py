@@ -26,6 +26,7 @@ from ..tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS
 from ..trajectories import Trajectory, load_trajectory
 from ..verdict import verdict_columns
 from .grid import RunSpec
+from .metrics import METRICS
 
 __all__ = [
     "METRICS",
@@ -40,28 +41,6 @@ __all__ = [
 STATUSES = ("completed", "stopped", "error")
 """A row's status: the run went to its end, the simulation stopped it (see ``reason``), or it
 could not start (a :class:`~dualmm.errors.DualmmError` before the loop, see ``reason``)."""
-
-_ERROR_UNITS = dict(zip(FORMATION_LABELS, ("m", "m", "m", "m", "rad", "rad")))
-
-METRICS: dict[str, str] = {
-    "convergence_time": "s",
-    **{f"final_error_{label}": unit for label, unit in _ERROR_UNITS.items()},
-    **{f"max_error_{label}": unit for label, unit in _ERROR_UNITS.items()},
-    "max_speed_u_l": "m/s",
-    "max_speed_u_m": "m/s",
-    "max_speed_omega": "rad/s",
-    "max_speed_wheel": "rad/s",
-    "max_joint_speed": "rad/s",
-    "margin_joint_position": "rad",
-    "margin_joint_speed": "rad/s",
-    "margin_wheel_speed": "rad/s",
-    "margin_platform_speed": "m/s or rad/s",
-    "max_law_residual": "m or rad",
-    "steps": "",
-    "wall_time": "s",
-}
-"""Numeric columns of every row that a heat map can show, with their units (per-joint columns
-come in addition)."""
 
 _SEED_STREAM_Q0 = 0  # sub-streams of SeedSequence([seed, sample, stream])
 _SEED_STREAM_NOISE = 1
