@@ -23,12 +23,12 @@ from typing import Any
 import numpy as np
 
 from dualmm.analysis import finite_difference_jacobian
-from dualmm.analytic import AnalyticModel
-from dualmm.configuration import Configuration
+from dualmm.analysis.analytic import AnalyticModel
 from dualmm.errors import SingularFormationError
-from dualmm.formation import ANGLE_CONVENTIONS, AngleConvention, Formation, task_difference
-from dualmm.robot import Robot
+from dualmm.kinematics.configuration import Configuration
+from dualmm.model.robot import Robot
 from dualmm.tasks import FORMATION_ANGLE_ROWS, FORMATION_LABELS, FORMATION_UNITS, FormationTask, Task
+from dualmm.tasks.formation import ANGLE_CONVENTIONS, AngleConvention, Formation, task_difference
 
 FD_STEP = 1e-6
 """ε of the central differences [rad or m along each velocity direction]."""

@@ -1,6 +1,6 @@
 """The cost of collision avoidance: the qp step with the damper rows against the qp step without them.
 
-States: :func:`dualmm.simulation.simulate` with the qp solver, the default limits and the collision
+States: :func:`dualmm.loop.simulation.simulate` with the qp solver, the default limits and the collision
 limit on the paper scenario through the bundled ``pillar`` scene, with the carried object and every
 pair class checked (untimed), keeping the steps where 1 to 16 pairs give rows. On each of these
 states, timed round-robin in one process, one period as the loop of ``simulate`` runs it:
@@ -33,18 +33,19 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the working tree, not an installed dualmm
 
+from dualmm.robots.loading import load_robot
 from timing import compare
 
-from dualmm.carried_object import CarriedObject
-from dualmm.configuration import Configuration
-from dualmm.controller import NumericalMethodsController
-from dualmm.formation import Formation
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.kinematics.configuration import Configuration
 from dualmm.limits import CollisionAvoidanceLimit, VelocityBounds, default_limits
-from dualmm.robot import Robot, load_robot
-from dualmm.scene import load_scene
-from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
+from dualmm.loop.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
+from dualmm.model.robot import Robot
+from dualmm.scene.carried_object import CarriedObject
+from dualmm.scene.obstacles import load_scene
 from dualmm.solvers import VelocityProblem
 from dualmm.tasks import FormationTask
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import paper
 
 MAX_ACTIVE = 16

@@ -1,6 +1,6 @@
 """One control period, for each solver, against the Pinocchio calls it cannot avoid.
 
-A step is what the closed loop of Fig. 2 does every T0 (``dualmm.simulation.simulate`` without its
+A step is what the closed loop of Fig. 2 does every T0 (``dualmm.loop.simulation.simulate`` without its
 logging): ``Formation.task(q)`` → (h, J), the default limits combined (qp only),
 ``controller.command(h, J, hd(k), hd(k+1), bounds)`` → v, ``robot.integrate(q, v, T0)``. The steps
 run the real closed loop from ``robot.home`` along the paper scenario, ``steps`` periods per timed
@@ -25,13 +25,13 @@ from jacobians import bare_pinocchio_calls
 from scipy.linalg import lapack
 from timing import compare, loop
 
-from dualmm.configuration import Configuration
-from dualmm.controller import NumericalMethodsController
-from dualmm.formation import Formation
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.kinematics.configuration import Configuration
 from dualmm.limits import Limit, VelocityBounds, default_limits
+from dualmm.loop.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
+from dualmm.model.robot import Robot
 from dualmm.plants import IdealPlant
-from dualmm.robot import Robot
-from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import paper
 
 SOLVER_OPTIONS: dict[str, dict[str, Any]] = {

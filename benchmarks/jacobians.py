@@ -18,9 +18,9 @@ import numpy as np
 import pinocchio as pin
 from timing import compare, loop
 
-from dualmm.analytic import AnalyticModel
-from dualmm.formation import Formation
-from dualmm.robot import Robot
+from dualmm.analysis.analytic import AnalyticModel
+from dualmm.model.robot import Robot
+from dualmm.tasks.formation import Formation
 
 
 def bare_pinocchio_calls(robot: Robot):

@@ -32,8 +32,8 @@ from control_step import PAPER_STEPS, closed_loop, desired_formation, qp_statuse
 from pink.tasks import FrameTask
 from timing import compare
 
-from dualmm.robot import Robot
-from dualmm.simulation import DEFAULT_PERIOD
+from dualmm.loop.simulation import DEFAULT_PERIOD
+from dualmm.model.robot import Robot
 
 
 def tool_targets(hd: np.ndarray) -> list[tuple[pin.SE3, pin.SE3]]:

@@ -19,12 +19,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the working tree
 
 import numpy as np
 from control_step import closed_loop, desired_formation
+from dualmm.robots.loading import load_robot
 from jacobians import bare_pinocchio_calls
 
-from dualmm.controller import NumericalMethodsController
-from dualmm.formation import Formation
-from dualmm.robot import load_robot
-from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.loop.simulation import DEFAULT_GAINS, DEFAULT_PERIOD
+from dualmm.tasks.formation import Formation
 
 STEPS, CHUNK = 600, 50
 

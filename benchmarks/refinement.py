@@ -8,7 +8,7 @@ refinements are N predictions, N kinematics evaluations and N solves at every st
 ``default_tolerance`` times N = 3 with the default 1e-13, where the third correction is mostly
 skipped (its evaluation is not).
 
-The formation task with min_norm is the refinement's compiled case (``dualmm/_refinement_kernels.py``):
+The formation task with min_norm is the refinement's compiled case (``dualmm/control/_refinement_kernels.py``):
 each refinement is ``pinocchio.computeJointJacobians`` at the prediction and one compiled call
 (kinematics, h, J, the residual, the stop test, the minimum-norm solve, the next prediction); the
 refined commands are the bits the seams (``Configuration`` + ``task.compute`` + a solver solve
@@ -27,11 +27,11 @@ import numpy as np
 from control_step import desired_formation
 from timing import compare
 
-from dualmm.configuration import Configuration
-from dualmm.controller import NumericalMethodsController
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.kinematics.configuration import Configuration
+from dualmm.loop.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
+from dualmm.model.robot import Robot
 from dualmm.plants import IdealPlant
-from dualmm.robot import Robot
-from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
 from dualmm.tasks import FormationTask
 from dualmm.trajectories import SampledTrajectory
 

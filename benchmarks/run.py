@@ -43,8 +43,7 @@ import refinement  # noqa: E402
 import report  # noqa: E402
 import simulation_throughput  # noqa: E402
 import sweep_throughput  # noqa: E402
-
-from dualmm.robot import load_robot  # noqa: E402
+from dualmm.robots.loading import load_robot  # noqa: E402
 
 SIZES = {
     "full": {

@@ -12,11 +12,11 @@ from typing import Any
 
 from timing import compare
 
-from dualmm.controller import NumericalMethodsController
-from dualmm.formation import Formation
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.loop.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
+from dualmm.model.robot import Robot
 from dualmm.plants import IdealPlant
-from dualmm.robot import Robot
-from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import paper
 
 

@@ -11,13 +11,10 @@ solvers → plants → simulation → results, plots, viewer, CLI, sweeps.
 
 from __future__ import annotations
 
-from . import _numba_cache  # noqa: F401  first: sets numba's cache folder before any kernel loads
-from .analytic import AnalyticModel
-from .angles import wrap_angle
-from .carried_object import CarriedObject
-from .collision_report import collision_report
-from .configuration import Configuration
-from .controller import Controller, NumericalMethodsController
+from .analysis.analytic import AnalyticModel
+from .control.controller import Controller, NumericalMethodsController
+from .core import numba_cache as _numba_cache  # noqa: F401  first: sets numba's cache folder before any kernel loads
+from .core.angles import wrap_angle
 from .errors import (
     ClusterError,
     DualmmError,
@@ -36,8 +33,7 @@ from .errors import (
     URDFError,
     ViewerServerError,
 )
-from .example_robots import load_example_robot
-from .formation import Formation, formation_coordinates, formation_gradients, formation_task, task_difference
+from .kinematics.configuration import Configuration
 from .limits import (
     CollisionAvoidanceLimit,
     JointPositionLimit,
@@ -48,12 +44,17 @@ from .limits import (
     WheelSpeedLimit,
     default_limits,
 )
-from .mecanum import YOUBOT_BASE, MecanumBase, wheel_speeds
+from .loop.simulation import simulate
+from .model.mecanum import YOUBOT_BASE, MecanumBase, wheel_speeds
+from .model.robot import Robot
 from .plants import IdealPlant, Plant
-from .result import Result
-from .robot import DEFAULT_URDF, Robot, load_robot
-from .scene import Obstacle, Scene, load_scene
-from .simulation import simulate
+from .results.collision_report import collision_report
+from .results.result import Result
+from .robots.bundled import DEFAULT_URDF
+from .robots.examples import load_example_robot
+from .robots.loading import load_robot
+from .scene.carried_object import CarriedObject
+from .scene.obstacles import Obstacle, Scene, load_scene
 from .solvers import (
     SOLVERS,
     STATUSES,
@@ -67,6 +68,13 @@ from .solvers import (
     make_solver,
 )
 from .tasks import FORMATION_LABELS, FormationTask, Task, TaskStack
+from .tasks.formation import (
+    Formation,
+    formation_coordinates,
+    formation_gradients,
+    formation_task,
+    task_difference,
+)
 from .trajectories import (
     FunctionTrajectory,
     SampledTrajectory,

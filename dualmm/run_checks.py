@@ -1,6 +1,6 @@
 """One place that checks a run's physical sanity before it starts: :func:`check_run`.
 
-:func:`dualmm.simulation.simulate` calls it after its own argument checks, and so do the command
+:func:`dualmm.loop.simulation.simulate` calls it after its own argument checks, and so do the command
 line (before it starts a live viewer or writes anything) and the sweep (through ``simulate``): all
 three refuse the same runs, each with a :class:`~dualmm.errors.DualmmError` saying what was given,
 what is expected and what to do.
@@ -28,11 +28,11 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
+from .core.run_limits import check_run_size
 from .errors import InvalidParameterError
 from .limits import CollisionAvoidanceLimit, Limit
-from .robot import Robot
-from .run_limits import check_run_size
-from .scene import Obstacle, Scene
+from .model.robot import Robot
+from .scene.obstacles import Obstacle, Scene
 from .tasks import Task
 from .trajectories import Trajectory
 
@@ -80,7 +80,7 @@ def check_run(
 
     Raises:
         InvalidParameterError: the first problem found, with the fix; a run whose series would
-            not fit in memory (:func:`dualmm.run_limits.check_run_size`) first.
+            not fit in memory (:func:`dualmm.core.run_limits.check_run_size`) first.
     """
     dim = 6 if task is None else int(task.dim)
     check_run_size(duration, period, robot.nq, robot.nv, dim)  # first: hd is sampled below
@@ -137,7 +137,7 @@ def _check_rows(name: str, values: npt.ArrayLike, dim: int, task: Task | None) -
 
 
 def _led_by_formation(task: Task) -> bool:
-    from .held_rows import leading_formation
+    from .loop.held_rows import leading_formation
 
     return leading_formation(task) is not None
 

@@ -23,9 +23,9 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ._checks import as_array, positive_finite
-from .angles import wrap_angle
-from .atomic import atomic_open
+from .core.angles import wrap_angle
+from .core.atomic import atomic_open
+from .core.checks import as_array, positive_finite
 from .errors import InvalidArrayError, InvalidParameterError, TrajectoryFileError
 from .tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS
 from .user_files import MAX_TABLE_BYTES, parse_number, read_user_text
@@ -453,7 +453,7 @@ def doorway(
 
     s₃ the same scaling, so the object's azimuth φ turns by ``turn`` (its axis from across the
     direction of travel to along it) over the first third of the way, before the door of the
-    bundled scene ``doorway`` (a wall across y = 1 m, :mod:`dualmm.scene`), and is held through it.
+    bundled scene ``doorway`` (a wall across y = 1 m, :mod:`dualmm.scene.obstacles`), and is held through it.
     Starts from h0 without error.
 
     Args:

@@ -4,16 +4,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from dualmm.robots.loading import load_robot
 
-from dualmm.actuators import NO_ACTUATOR_LIMITS
-from dualmm.configuration import Configuration
-from dualmm.controller import NumericalMethodsController
-from dualmm.formation import Formation
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.kinematics.configuration import Configuration
 from dualmm.limits import VelocityBounds, default_limits
+from dualmm.loop.simulation import simulate
+from dualmm.model.actuators import NO_ACTUATOR_LIMITS
+from dualmm.model.robot import Robot
 from dualmm.plants import IdealPlant
-from dualmm.result import Result
-from dualmm.robot import Robot, load_robot
-from dualmm.simulation import simulate
+from dualmm.results.result import Result
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import paper
 
 

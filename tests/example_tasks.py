@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from dualmm.configuration import Configuration
+from dualmm.kinematics.configuration import Configuration
 from dualmm.tasks import Task
 
 

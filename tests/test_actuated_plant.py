@@ -6,14 +6,14 @@ import math
 
 import numpy as np
 import pytest
+from dualmm.robots.loading import load_robot
 
-from dualmm.actuators import NO_ACTUATOR_LIMITS, YOUBOT_ACTUATORS, Actuators
-from dualmm.configuration import Configuration
 from dualmm.errors import InvalidParameterError, UnknownFrameError
+from dualmm.kinematics.configuration import Configuration
 from dualmm.limits import JointAccelerationLimit, JointPositionLimit, WheelAccelerationLimit
 from dualmm.limits.joint_acceleration import braking_speed
+from dualmm.model.actuators import NO_ACTUATOR_LIMITS, YOUBOT_ACTUATORS, Actuators
 from dualmm.plants import ActuatedPlant, IdealPlant
-from dualmm.robot import load_robot
 
 PERIOD = 0.05
 

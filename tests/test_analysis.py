@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 
 import dualmm.analysis as analysis
-from dualmm.analytic import AnalyticModel
-from dualmm.configuration import Configuration
-from dualmm.controller import NumericalMethodsController
+from dualmm.analysis.analytic import AnalyticModel
+from dualmm.control.controller import NumericalMethodsController
 from dualmm.errors import InvalidArrayError, InvalidParameterError
-from dualmm.formation import Formation
-from dualmm.simulation import simulate
+from dualmm.kinematics.configuration import Configuration
+from dualmm.loop.simulation import simulate
 from dualmm.tasks import FormationTask
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import circle, paper
 
 CONVENTIONS = ("spherical", "paper")

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from dualmm.robots.bundled import DEFAULT_URDF
 
-from dualmm.analytic import AnalyticModel
+from dualmm.analysis.analytic import AnalyticModel
 from dualmm.errors import InvalidArrayError, URDFError
-from dualmm.robot import DEFAULT_URDF
 
 
 def test_parameters_are_the_design_figures():
@@ -44,8 +44,9 @@ def test_bad_batches_are_refused():
 
 
 def test_task_batch_is_the_formation_of_the_batched_tools_and_refuses_an_overflow():
-    from dualmm.formation import formation_task
-    from dualmm.robot import load_robot
+    from dualmm.robots.loading import load_robot
+
+    from dualmm.tasks.formation import formation_task
 
     robot = load_robot()
     model = AnalyticModel.from_urdf()

@@ -17,10 +17,10 @@ import pytest
 
 import dualmm
 from dualmm import atomic
-from dualmm.atomic import MANIFEST, OutputFolder, atomic_open, write_text
 from dualmm.cli import main
+from dualmm.core.atomic import MANIFEST, OutputFolder, atomic_open, write_text
 from dualmm.errors import OutputError
-from dualmm.result import Result
+from dualmm.results.result import Result
 
 ROOT = Path(dualmm.__file__).resolve().parent.parent
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from dualmm._checks import non_negative, non_negative_int
+from dualmm.core.checks import non_negative, non_negative_int
 from dualmm.errors import InvalidParameterError
 
 

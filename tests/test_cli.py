@@ -15,7 +15,7 @@ import pytest
 
 import dualmm
 from dualmm.cli import build_parser, main
-from dualmm.result import Result
+from dualmm.results.result import Result
 from dualmm.trajectories import line, to_csv
 
 ROOT = Path(dualmm.__file__).resolve().parent.parent
@@ -83,8 +83,9 @@ def test_simulate_takes_every_experiment_option(tmp_path):
 
 
 def test_simulate_reads_a_csv_trajectory(tmp_path):
-    from dualmm.formation import Formation
-    from dualmm.robot import load_robot
+    from dualmm.robots.loading import load_robot
+
+    from dualmm.tasks.formation import Formation
 
     robot = load_robot()
     csv = to_csv(line(Formation(robot).coordinates(robot.home), (0.2, 0.0, 0.0), 0.1), tmp_path / "mine.csv")

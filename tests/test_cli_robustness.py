@@ -15,7 +15,7 @@ import pytest
 
 import dualmm
 from dualmm.cli import EXIT_STATUSES, SIMULATE_OUTPUTS, build_parser
-from dualmm.result import Result
+from dualmm.results.result import Result
 
 ROOT = Path(dualmm.__file__).resolve().parent.parent
 FAST = ["--no-plots", "--no-html"]

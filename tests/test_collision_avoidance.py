@@ -13,19 +13,19 @@ import pinocchio as pin
 import pytest
 
 from dualmm import NumericalMethodsController, paper, simulate
-from dualmm.carried_object import CarriedObject
-from dualmm.collision_model import PAIR_CLASSES, CollisionModel
-from dualmm.collision_report import collision_distances, collision_report
-from dualmm.configuration import Configuration
 from dualmm.errors import InvalidParameterError, SingularFormationError, UnknownFrameError
-from dualmm.formation import Formation
+from dualmm.kinematics.configuration import Configuration
 from dualmm.limits import CollisionAvoidanceLimit, default_limits
 from dualmm.limits._collision_buffers import PlacementTable, ResultTable
 from dualmm.limits.collision_avoidance import DEFAULT_GJK_TOLERANCE
-from dualmm.result import Result
-from dualmm.robot import Robot
-from dualmm.scene import Obstacle, ObstacleMotion, Scene, load_scene
+from dualmm.model.robot import Robot
+from dualmm.results.collision_report import collision_distances, collision_report
+from dualmm.results.result import Result
+from dualmm.scene.carried_object import CarriedObject
+from dualmm.scene.collision_model import PAIR_CLASSES, CollisionModel
+from dualmm.scene.obstacles import Obstacle, ObstacleMotion, Scene, load_scene
 from dualmm.solvers import VelocitySolution
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import FunctionTrajectory, Trajectory, doorway
 
 PERIOD = 0.05

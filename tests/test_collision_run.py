@@ -10,18 +10,18 @@ import numpy as np
 import pytest
 
 from dualmm import NumericalMethodsController, paper, simulate
-from dualmm.carried_object import CarriedObject
 from dualmm.cli import main
-from dualmm.collision_report import collision_distances
-from dualmm.collision_run import collisions_kept, record_collisions, recorded_scene
-from dualmm.configuration import Configuration
 from dualmm.errors import InvalidParameterError
-from dualmm.formation import Formation
+from dualmm.kinematics.configuration import Configuration
 from dualmm.limits import CollisionAvoidanceLimit, VelocityBounds, default_limits
-from dualmm.result import Result
-from dualmm.robot import Robot
-from dualmm.scene import Obstacle, Scene, load_scene
+from dualmm.model.robot import Robot
+from dualmm.results.collision_report import collision_distances
+from dualmm.results.collision_run import collisions_kept, record_collisions, recorded_scene
+from dualmm.results.result import Result
+from dualmm.scene.carried_object import CarriedObject
+from dualmm.scene.obstacles import Obstacle, Scene, load_scene
 from dualmm.solvers import QPSolver, VelocityProblem
+from dualmm.tasks.formation import Formation
 
 PERIOD = 0.05
 

@@ -6,9 +6,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from dualmm.configuration import Configuration
 from dualmm.errors import InvalidArrayError, UnknownFrameError
-from dualmm.example_robots import load_example_robot
+from dualmm.kinematics.configuration import Configuration
+from dualmm.robots.examples import load_example_robot
 
 
 def test_tool_placements_and_jacobians_are_pinocchios(robot):

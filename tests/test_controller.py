@@ -9,12 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dualmm.configuration import Configuration
-from dualmm.controller import NumericalMethodsController
+from dualmm.control.controller import NumericalMethodsController
 from dualmm.errors import DualmmError, InvalidArrayError, InvalidParameterError
-from dualmm.formation import task_difference
+from dualmm.kinematics.configuration import Configuration
 from dualmm.limits import VelocityBounds, default_limits
 from dualmm.solvers import DampedSolver, MinNormSolver, VelocityProblem
+from dualmm.tasks.formation import task_difference
 
 NV = 11
 PERIOD = 0.01  # [s]
@@ -337,9 +337,10 @@ def test_controller_knows_nothing_of_urdfs() -> None:
 def test_qp_brings_a_youbot_joint_back_from_outside_its_limits() -> None:
     """Closed loop on the youBot from q outside a joint limit: the qp controller moves the joint back
     at its speed limit, never breaks a bound, and holds the formation once the joint is free."""
-    from dualmm.actuators import NO_ACTUATOR_LIMITS
-    from dualmm.formation import Formation
-    from dualmm.robot import load_robot
+    from dualmm.robots.loading import load_robot
+
+    from dualmm.model.actuators import NO_ACTUATOR_LIMITS
+    from dualmm.tasks.formation import Formation
 
     robot = load_robot(actuators=NO_ACTUATOR_LIMITS)  # back "at its speed limit": no acceleration limit
     formation = Formation(robot)

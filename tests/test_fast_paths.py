@@ -10,10 +10,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from dualmm.configuration import Configuration
-from dualmm.controller import NumericalMethodsController
+from dualmm.control.controller import NumericalMethodsController
 from dualmm.errors import InvalidArrayError, SingularFormationError, SingularTaskError
-from dualmm.formation import Formation
+from dualmm.kinematics.configuration import Configuration
 from dualmm.limits import (
     JointPositionLimit,
     JointVelocityLimit,
@@ -22,10 +21,11 @@ from dualmm.limits import (
     VelocityBounds,
     WheelSpeedLimit,
 )
+from dualmm.loop.simulation import simulate
 from dualmm.plants import IdealPlant
-from dualmm.simulation import simulate
 from dualmm.solvers import MinNormSolver, VelocityProblem, WeightedSolver
 from dualmm.tasks import FormationTask
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import circle, line
 
 REFERENCE = Path(__file__).parent / "data" / "qp_reference_runs.npz"
@@ -147,8 +147,10 @@ def test_qp_runs_are_those_of_before_the_speed_work(speed_limited_robot, run):
 @pytest.mark.parametrize("name", ["youbot", "youbot5", "pr2"])
 @pytest.mark.parametrize("angles", ["spherical", "paper"])
 def test_formation_task_is_the_configurations_formation_task_bit_for_bit(name, angles):
-    from dualmm.example_robots import load_example_robot
-    from dualmm.robot import YOUBOT5_URDF, load_robot
+    from dualmm.robots.bundled import YOUBOT5_URDF
+    from dualmm.robots.loading import load_robot
+
+    from dualmm.robots.examples import load_example_robot
 
     robot = {"youbot": load_robot, "youbot5": lambda: load_robot(YOUBOT5_URDF)}.get(
         name, lambda: load_example_robot("pr2")

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from dualmm.analysis import finite_difference_jacobian
-from dualmm.analytic import AnalyticModel
-from dualmm.configuration import Configuration
+from dualmm.analysis.analytic import AnalyticModel
 from dualmm.errors import InvalidParameterError, SingularFormationError
-from dualmm.example_robots import load_example_robot
-from dualmm.formation import Formation, formation_coordinates, formation_gradients, task_difference
+from dualmm.kinematics.configuration import Configuration
+from dualmm.robots.examples import load_example_robot
 from dualmm.tasks import FORMATION_ANGLE_ROWS, FORMATION_LABELS, FORMATION_UNITS, FormationTask, Task
+from dualmm.tasks.formation import Formation, formation_coordinates, formation_gradients, task_difference
 
 CONVENTIONS = ("spherical", "paper")
 

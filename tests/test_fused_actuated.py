@@ -5,16 +5,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from dualmm.robots.loading import load_robot
 
 from dualmm import simulation
-from dualmm.actuators import NO_ACTUATOR_LIMITS, Actuators
 from dualmm.cli import main
-from dualmm.controller import NumericalMethodsController
-from dualmm.example_robots import load_example_robot
-from dualmm.formation import Formation
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.model.actuators import NO_ACTUATOR_LIMITS, Actuators
 from dualmm.plants import ActuatedPlant
-from dualmm.robot import load_robot
+from dualmm.robots.examples import load_example_robot
 from dualmm.solvers import MinNormSolver
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import FunctionTrajectory, SampledTrajectory, line, paper
 
 

@@ -1,4 +1,4 @@
-"""The compiled qp step (dualmm/_fused_qp_step.py) is the loop of seams: the same Result, bit for bit.
+"""The compiled qp step (dualmm/loop/_fused_qp_step.py) is the loop of seams: the same Result, bit for bit.
 
 Every run here is made twice, by the compiled step and by the loop of seams (the same controller
 with a ``step`` override that changes nothing, which the dispatch must leave to the seams), and the
@@ -13,13 +13,11 @@ from typing import Any
 
 import numpy as np
 import pytest
+from dualmm.robots.loading import load_robot
 
 from dualmm import _fused_qp_step as fused_qp
 from dualmm import simulation
-from dualmm.actuators import Actuators
-from dualmm.controller import NumericalMethodsController
-from dualmm.example_robots import load_example_robot
-from dualmm.formation import Formation
+from dualmm.control.controller import NumericalMethodsController
 from dualmm.limits import (
     JointAccelerationLimit,
     JointVelocityLimit,
@@ -27,12 +25,14 @@ from dualmm.limits import (
     WheelAccelerationLimit,
     default_limits,
 )
+from dualmm.loop.simulation import simulate
+from dualmm.model.actuators import Actuators
 from dualmm.plants import ActuatedPlant, IdealPlant
-from dualmm.result import Result
-from dualmm.robot import load_robot
-from dualmm.simulation import simulate
+from dualmm.results.result import Result
+from dualmm.robots.examples import load_example_robot
 from dualmm.solvers import QPSolver
 from dualmm.tasks import FormationTask, TaskStack
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import SampledTrajectory, circle, line, paper
 
 pytestmark = pytest.mark.skipif(not fused_qp.available(), reason="daqp's C entry point is not available")

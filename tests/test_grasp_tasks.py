@@ -9,25 +9,20 @@ from types import SimpleNamespace
 import numpy as np
 import pinocchio as pin
 import pytest
+from dualmm.robots.bundled import YOUBOT5_URDF
+from dualmm.robots.loading import load_robot
 
 from dualmm.cli import main
-from dualmm.configuration import Configuration
-from dualmm.controller import NumericalMethodsController
+from dualmm.control.controller import NumericalMethodsController
 from dualmm.errors import InvalidArrayError, InvalidParameterError, SingularGraspError
-from dualmm.formation import Formation
-from dualmm.grasp import TOOL_RELATIVE_POSE, grasp_deviation, grasp_stress
-from dualmm.held_rows import HeldRowsTrajectory, task_trajectory, with_held_rows
+from dualmm.kinematics.configuration import Configuration
 from dualmm.limits import RobotLimits
+from dualmm.loop.held_rows import HeldRowsTrajectory, task_trajectory, with_held_rows
+from dualmm.loop.simulation import simulate
 from dualmm.plants import IdealPlant
-from dualmm.robot import YOUBOT5_URDF, load_robot
-from dualmm.simulation import simulate
-from dualmm.tasks import (
-    FormationTask,
-    ObjectPoseTask,
-    ObjectTwistTask,
-    RelativeOrientationTask,
-    TaskStack,
-)
+from dualmm.results.grasp import TOOL_RELATIVE_POSE, grasp_deviation, grasp_stress
+from dualmm.tasks import FormationTask, ObjectPoseTask, ObjectTwistTask, RelativeOrientationTask, TaskStack
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import FunctionTrajectory, paper
 
 PERIOD, GAIN = 0.05, 0.9

@@ -7,21 +7,21 @@ import json
 
 import numpy as np
 import pytest
+from dualmm.robots.loading import load_robot
 
-from dualmm.actuators import NO_ACTUATOR_LIMITS
 from dualmm.cli import main
-from dualmm.controller import NumericalMethodsController
-from dualmm.formation import Formation
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.core.bounds import VelocityBounds
 from dualmm.limits import default_limits
-from dualmm.limits.velocity_bounds import VelocityBounds
+from dualmm.loop.simulation import simulate
+from dualmm.model.actuators import NO_ACTUATOR_LIMITS
 from dualmm.plants import ActuatedPlant, IdealPlant
-from dualmm.result import Result
-from dualmm.robot import load_robot
-from dualmm.simulation import simulate
+from dualmm.results.result import Result
 from dualmm.sweep import run_one
 from dualmm.sweep.grid import SweepGrid
 from dualmm.sweep.output import read_csv, write_csv
 from dualmm.sweep.task import start_configuration, worker_robot
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import from_csv, line, paper
 
 TOLERANCE = 1e-9
@@ -154,7 +154,7 @@ def test_qp_with_acceleration_limits_never_applies_a_velocity_beyond_any_limit(r
     limits = default_limits(robot)
     for limit in limits:
         limit.reset(np.zeros(robot.nv))
-    from dualmm.configuration import Configuration
+    from dualmm.kinematics.configuration import Configuration
 
     for k in range(len(result.t) - 1):
         bounds = VelocityBounds.combine(
@@ -291,9 +291,9 @@ def test_robot_without_acceleration_limits_reports_none_and_loads_by_option():
 
 
 def test_a_robot_without_mecanum_base_gets_no_wheel_figure_and_no_platform_box(tmp_path):
-    from dualmm.example_robots import load_example_robot
     from dualmm.plots import save_figures
     from dualmm.plots.paper import _skeleton
+    from dualmm.robots.examples import load_example_robot
 
     pr2 = load_example_robot("pr2")
     h0 = Formation(pr2).coordinates(pr2.home)

@@ -16,8 +16,8 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from dualmm.errors import DualmmError
-from dualmm.robot_file import load_robot_file
-from dualmm.scene import MAX_BODIES, load_scene
+from dualmm.robots.robot_file import load_robot_file
+from dualmm.scene.obstacles import MAX_BODIES, load_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 URDF = ROOT / "robots" / "youbot_dual.urdf"

@@ -8,13 +8,13 @@ import warnings
 import numpy as np
 import pytest
 
-from dualmm.angles import wrap_angle
-from dualmm.controller import NumericalMethodsController
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.core.angles import wrap_angle
+from dualmm.core.run_limits import MIN_PERIOD
 from dualmm.errors import DualmmError, InvalidArrayError, InvalidParameterError
-from dualmm.formation import Formation, formation_coordinates, formation_task, task_difference
-from dualmm.run_limits import MIN_PERIOD
-from dualmm.simulation import simulate
+from dualmm.loop.simulation import simulate
 from dualmm.solvers import SOLVERS, VelocityProblem, make_solver
+from dualmm.tasks.formation import Formation, formation_coordinates, formation_task, task_difference
 from dualmm.trajectories import SampledTrajectory, paper
 
 

@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 
 from dualmm.cli import main
-from dualmm.controller import NumericalMethodsController
+from dualmm.control.controller import NumericalMethodsController
 from dualmm.errors import DualmmError, InvalidParameterError, SceneFileError, TrajectoryFileError
-from dualmm.formation import Formation
-from dualmm.robot_file import RobotFileError, load_robot_file
+from dualmm.loop.simulation import simulate
+from dualmm.robots.robot_file import RobotFileError, load_robot_file
 from dualmm.run_checks import MIN_PERIODS, check_run
-from dualmm.scene import MAX_BODIES, Obstacle, Scene, load_scene
-from dualmm.simulation import simulate
+from dualmm.scene.obstacles import MAX_BODIES, Obstacle, Scene, load_scene
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import FunctionTrajectory, from_csv, paper
 from dualmm.user_files import MAX_NESTING, parse_number, read_user_toml
 
@@ -290,7 +290,7 @@ def test_a_run_that_did_not_track_warns_on_stderr_with_the_row(capsys, tmp_path)
 
 
 def test_the_verdict_never_reads_a_value_equal_to_its_tolerance():
-    from dualmm.verdict import format_verdict
+    from dualmm.results.verdict import format_verdict
 
     outcome = {
         "completed": True,

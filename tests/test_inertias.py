@@ -6,8 +6,8 @@ import coal
 import numpy as np
 import pinocchio as pin
 import pytest
-
-from dualmm.robot import DEFAULT_URDF, YOUBOT5_URDF, load_robot
+from dualmm.robots.bundled import DEFAULT_URDF, YOUBOT5_URDF
+from dualmm.robots.loading import load_robot
 
 # youbot_description (a2s-institute): urdf/youbot_arm/limits.urdf.xacro (arm links, "Alu data sheet"),
 # urdf/youbot_gripper/gripper.urdf.xacro (palm 0.1, fingers 2 x 0.01), urdf/youbot_base/base.urdf.xacro

@@ -6,12 +6,12 @@ import math
 
 import numpy as np
 import pytest
+from dualmm.core.lie import configuration_error
 
-from dualmm.angles import angle_rows_array, wrap, wrap_angle, wrapped_difference
-from dualmm.controller import NumericalMethodsController
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.core.angles import angle_rows_array, wrap, wrap_angle, wrapped_difference
+from dualmm.core.bounds import VelocityBounds, bounds_violation
 from dualmm.errors import InvalidArrayError, SingularFormationError, SingularTaskError
-from dualmm.limits.velocity_bounds import VelocityBounds, bounds_violation
-from dualmm.robot import configuration_error
 from dualmm.solvers import _kernels as kernels
 from dualmm.solvers.base import right_inverse
 from dualmm.solvers.problem import VelocityProblem

@@ -7,9 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from dualmm.configuration import Configuration
 from dualmm.errors import InvalidArrayError, InvalidParameterError
-from dualmm.example_robots import load_example_robot
+from dualmm.kinematics.configuration import Configuration
 from dualmm.limits import (
     JointAccelerationLimit,
     JointPositionLimit,
@@ -21,12 +20,13 @@ from dualmm.limits import (
     WheelSpeedLimit,
     default_limits,
 )
-from dualmm.mecanum import YOUBOT_BASE
+from dualmm.model.mecanum import YOUBOT_BASE
+from dualmm.robots.examples import load_example_robot
 
 
 @pytest.fixture(scope="module")
 def h0(robot):
-    from dualmm.formation import Formation
+    from dualmm.tasks.formation import Formation
 
     return Formation(robot).coordinates(robot.home)
 
@@ -157,8 +157,8 @@ def test_deprecated_robot_velocity_bounds_is_the_default_limits_combined(robot):
 
 
 def test_a_stateful_limit_gets_reset_and_every_applied_velocity(robot, h0):
-    from dualmm.controller import NumericalMethodsController
-    from dualmm.simulation import simulate
+    from dualmm.control.controller import NumericalMethodsController
+    from dualmm.loop.simulation import simulate
     from dualmm.trajectories import line
 
     class Recording(Limit):

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dualmm.configuration import Configuration
-from dualmm.example_robots import load_example_robot
+from dualmm.core.bounds import intersect_into
+from dualmm.kinematics.configuration import Configuration
 from dualmm.limits import (
     JointAccelerationLimit,
     JointPositionLimit,
@@ -17,8 +17,8 @@ from dualmm.limits import (
     default_limits,
 )
 from dualmm.limits.compiled_limits import CompiledLimits, bounds_into, update_into
-from dualmm.limits.velocity_bounds import intersect_into
 from dualmm.limits.wheel_acceleration import wheel_speeds_into
+from dualmm.robots.examples import load_example_robot
 
 
 def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:

@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 from example_tasks import ToolPositionTask
 
-from dualmm.configuration import Configuration
-from dualmm.controller import NumericalMethodsController
+from dualmm.control.controller import NumericalMethodsController
 from dualmm.errors import SimulationError
-from dualmm.formation import Formation
+from dualmm.kinematics.configuration import Configuration
+from dualmm.loop.simulation import simulate
 from dualmm.plants import IdealPlant, LinearPlant
-from dualmm.simulation import simulate
 from dualmm.tasks import FormationTask
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import SampledTrajectory, paper
 
 PERIOD = 0.05

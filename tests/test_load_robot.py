@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from dualmm.robots.bundled import YOUBOT_HOME
+from dualmm.robots.loading import load_robot_from_spec
 
 from dualmm import (
     DEFAULT_URDF,
@@ -21,11 +23,11 @@ from dualmm import (
     URDFError,
     load_robot,
 )
-from dualmm.example_robots import load_example_robot
-from dualmm.home import task_sigma_min, well_conditioned_home
-from dualmm.robot import YOUBOT_HOME, Robot, load_robot_from_spec
-from dualmm.robot_spec import RobotSpec, ToolFrame
-from dualmm.urdf import MAX_URDF_LINKS, MissingMeshError
+from dualmm.model.robot import Robot
+from dualmm.model.robot_spec import RobotSpec, ToolFrame
+from dualmm.model.urdf import MAX_URDF_LINKS, MissingMeshError
+from dualmm.robots.examples import load_example_robot
+from dualmm.robots.home import task_sigma_min, well_conditioned_home
 
 REAL = Path(__file__).parent / "data" / "youbot_description" / "robots" / "youbot_dual_arm.urdf"
 REAL_LOCKS = {

@@ -12,20 +12,21 @@ from types import SimpleNamespace
 import numpy as np
 import pinocchio as pin
 import pytest
+from dualmm.robots.bundled import YOUBOT5_URDF
+from dualmm.robots.loading import load_robot
 
 import dualmm
 from dualmm.cli import main
-from dualmm.configuration import Configuration
-from dualmm.controller import NumericalMethodsController
+from dualmm.control.controller import NumericalMethodsController
 from dualmm.errors import SingularTaskError
-from dualmm.formation import Formation
-from dualmm.plant_comparison import plant_comparison
+from dualmm.kinematics.configuration import Configuration
+from dualmm.loop.simulation import simulate
 from dualmm.plants import IdealPlant, internal_peaks
 from dualmm.plots import plot_actuator_torques, plot_internal_wrench, plot_plant_comparison
-from dualmm.result import Result
-from dualmm.robot import YOUBOT5_URDF, load_robot
-from dualmm.simulation import simulate
+from dualmm.results.plant_comparison import plant_comparison
+from dualmm.results.result import Result
 from dualmm.tasks import FormationTask, named_task
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import load_trajectory
 
 ROOT = Path(dualmm.__file__).resolve().parent.parent

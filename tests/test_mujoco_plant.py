@@ -12,13 +12,15 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
-from dualmm.controller import NumericalMethodsController  # noqa: E402
+from dualmm.robots.bundled import YOUBOT5_URDF
+from dualmm.robots.loading import load_robot  # noqa: E402
+
+from dualmm.control.controller import NumericalMethodsController  # noqa: E402
 from dualmm.errors import InvalidParameterError, MissingDependencyError, SimulationError  # noqa: E402
-from dualmm.example_robots import load_example_robot  # noqa: E402
-from dualmm.formation import Formation  # noqa: E402
 from dualmm.plants import MujocoPlant, Plant  # noqa: E402
 from dualmm.plants.mujoco_model import GRAVITY, build_mujoco_model  # noqa: E402
-from dualmm.robot import YOUBOT5_URDF, load_robot  # noqa: E402
+from dualmm.robots.examples import load_example_robot  # noqa: E402
+from dualmm.tasks.formation import Formation  # noqa: E402
 
 PERIOD = 0.05  # the paper's T0 [s]
 ROBOTS = {

@@ -30,8 +30,10 @@ def test_unknown_integrator_refused():
 @pytest.mark.parametrize("robot_name", ["youbot", "pr2"])
 @pytest.mark.parametrize("integrator", ["lie", "euler"])
 def test_compiled_integrator_gives_the_bits_of_pinocchio(robot, robot_name, integrator):
-    from dualmm.example_robots import load_example_robot
-    from dualmm.plants.ideal import integrate_into, joint_table
+    from dualmm.core.lie import integrate_into
+
+    from dualmm.plants.ideal import joint_table
+    from dualmm.robots.examples import load_example_robot
 
     robot = robot if robot_name == "youbot" else load_example_robot(robot_name)
     rng = np.random.default_rng(1)

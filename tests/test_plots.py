@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from dualmm.controller import NumericalMethodsController
-from dualmm.formation import Formation
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.loop.simulation import simulate
 from dualmm.plots import (
     FIGURES,
     plot_arm_speeds,
@@ -22,7 +22,7 @@ from dualmm.plots import (
     plot_wheel_speeds,
     save_figures,
 )
-from dualmm.simulation import simulate
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import paper
 
 

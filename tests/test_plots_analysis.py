@@ -10,8 +10,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 import dualmm.analysis as analysis
 import dualmm.plots as plots
-from dualmm.controller import NumericalMethodsController
-from dualmm.formation import Formation
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import paper
 
 

@@ -15,19 +15,19 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from dualmm.angles import wrap_angle
-from dualmm.controller import NumericalMethodsController
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.core.angles import wrap_angle
 from dualmm.errors import DualmmError
-from dualmm.formation import (
+from dualmm.loop.simulation import simulate
+from dualmm.results.result import Result
+from dualmm.solvers import SOLVERS, VelocityProblem, VelocitySolution, make_solver
+from dualmm.tasks.formation import (
     Formation,
     formation_coordinates,
     formation_task,
     shape_gradient,
     task_difference,
 )
-from dualmm.result import Result
-from dualmm.simulation import simulate
-from dualmm.solvers import SOLVERS, VelocityProblem, VelocitySolution, make_solver
 from dualmm.trajectories import SampledTrajectory, paper
 
 PROPERTY = settings(

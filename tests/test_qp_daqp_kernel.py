@@ -1,4 +1,4 @@
-"""daqp's C entry point called from a kernel (dualmm/_daqp_kernel.py) is ``daqp.solve``, bit
+"""daqp's C entry point called from a kernel (dualmm/solvers/_daqp_kernel.py) is ``daqp.solve``, bit
 for bit: the same x, exit flag and iteration count."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from dualmm import _daqp_kernel
-from dualmm._daqp_kernel import DaqpCall, quadprog
+from dualmm.solvers._daqp_kernel import DaqpCall, quadprog
 
 pytestmark = pytest.mark.skipif(not _daqp_kernel.available(), reason="daqp's C layout is not known")
 

@@ -7,21 +7,22 @@ import json
 
 import numpy as np
 import pytest
+from dualmm.robots.bundled import YOUBOT5_URDF
+from dualmm.robots.loading import load_robot
 from example_tasks import HeadingTask
 
 import dualmm.tasks
-from dualmm.configuration import Configuration
-from dualmm.controller import NumericalMethodsController
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.control.refinement import Refinement, law_residual
 from dualmm.errors import InvalidParameterError
-from dualmm.example_robots import load_example_robot
-from dualmm.formation import Formation
+from dualmm.kinematics.configuration import Configuration
 from dualmm.limits import VelocityBounds, default_limits
+from dualmm.loop.simulation import simulate
 from dualmm.plants import IdealPlant
-from dualmm.refinement import Refinement, law_residual
-from dualmm.result import Result
-from dualmm.robot import YOUBOT5_URDF, load_robot
-from dualmm.simulation import simulate
+from dualmm.results.result import Result
+from dualmm.robots.examples import load_example_robot
 from dualmm.tasks import FormationTask, Task, TaskStack
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import SampledTrajectory, circle, line, paper
 
 PERIOD, GAIN = 0.05, 0.9

@@ -1,4 +1,4 @@
-"""The refinement's compiled corrections (dualmm/_refinement_kernels.py) against the seams they replace.
+"""The refinement's compiled corrections (dualmm/control/_refinement_kernels.py) against the seams they replace.
 
 The compiled path serves the formation task with a minimum-(M-)norm solver (min_norm, weighted);
 it runs the seams' arithmetic, so every corrected v, σ_min, status and reported residual must be
@@ -10,17 +10,18 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from dualmm.robots.bundled import YOUBOT5_URDF
+from dualmm.robots.loading import load_robot
 
-import dualmm.refinement
-from dualmm.configuration import Configuration
-from dualmm.controller import NumericalMethodsController
-from dualmm.example_robots import load_example_robot
-from dualmm.formation import Formation
+import dualmm.control.refinement
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.kinematics.configuration import Configuration
+from dualmm.loop.simulation import simulate
 from dualmm.plants import IdealPlant
-from dualmm.robot import YOUBOT5_URDF, load_robot
-from dualmm.simulation import simulate
+from dualmm.robots.examples import load_example_robot
 from dualmm.solvers import MinNormSolver
 from dualmm.tasks import FormationTask, TaskStack
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import circle, paper
 
 PERIOD, GAIN = 0.05, 0.9
@@ -74,7 +75,7 @@ def test_compiled_corrections_give_the_seams_bits_on_the_paper_runs(
     robot = robots[robot_name]
     trajectory = trajectory_of(robot, angles)
     for refine in (1, 2, 3):
-        for tolerance in (dualmm.refinement.DEFAULT_REFINE_TOLERANCE, NO_EARLY_STOP):
+        for tolerance in (dualmm.control.refinement.DEFAULT_REFINE_TOLERANCE, NO_EARLY_STOP):
             runs = [
                 simulate(
                     robot,
@@ -104,7 +105,7 @@ def test_each_refined_step_reports_the_seams_residuals(robot, solver, prediction
     hd = trajectory.sample(PERIOD * np.arange(len(visited.t) + 1))
     compiled_task, seam_task = FormationTask(robot), SeamFormationTask(robot)
     for refine in (1, 2, 3):
-        for tolerance in (dualmm.refinement.DEFAULT_REFINE_TOLERANCE, NO_EARLY_STOP):
+        for tolerance in (dualmm.control.refinement.DEFAULT_REFINE_TOLERANCE, NO_EARLY_STOP):
             command = controller(solver, robot, refine, tolerance, prediction)
             for k, q in enumerate(visited.q):
                 configuration = Configuration(robot, q)
@@ -135,7 +136,7 @@ def test_only_minimum_norm_solvers_on_the_formation_take_the_compiled_correction
     command = controller(solver, robot, 2, NO_EARLY_STOP)
     bounds = home_bounds if solver == "qp" else None  # qp refines inside the period's bounds
     expected = command.step(configuration, task, h, J, hd[0], hd[1], bounds)
-    monkeypatch.setattr(dualmm.refinement, "Configuration", _NoConfiguration)
+    monkeypatch.setattr(dualmm.control.refinement, "Configuration", _NoConfiguration)
     if compiled:
         assert_same_solutions(command.step(configuration, task, h, J, hd[0], hd[1], bounds), expected)
     else:

@@ -1,23 +1,24 @@
 """The tools' relative pose T1⁻¹T2 recorded inside the loop: the compiled kernel against Pinocchio's
-SE3ToXYZQUAT, and every loop's record against :func:`dualmm.grasp.relative_pose_series` of its q."""
+SE3ToXYZQUAT, and every loop's record against :func:`dualmm.results.grasp.relative_pose_series` of its q."""
 
 from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from dualmm.robots.bundled import YOUBOT5_URDF
+from dualmm.robots.loading import load_robot
 
 from dualmm import simulation
-from dualmm._relative_pose import relative_pose, rotation_quaternion
-from dualmm.controller import NumericalMethodsController
-from dualmm.example_robots import load_example_robot
-from dualmm.formation import Formation
-from dualmm.grasp import TOOL_RELATIVE_POSE, relative_pose_series
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.kinematics.relative_pose import relative_pose, rotation_quaternion
+from dualmm.loop.simulation import simulate
 from dualmm.plants import IdealPlant
-from dualmm.robot import YOUBOT5_URDF, load_robot
-from dualmm.simulation import simulate
+from dualmm.results.grasp import TOOL_RELATIVE_POSE, relative_pose_series
+from dualmm.robots.examples import load_example_robot
 from dualmm.solvers import MinNormSolver
 from dualmm.tasks import FormationTask, TaskStack
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import line, paper
 
 

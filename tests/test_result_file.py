@@ -19,7 +19,7 @@ import pytest
 
 import dualmm
 from dualmm.errors import ResultFileError
-from dualmm.result import ARRAYS, Result
+from dualmm.results.result import ARRAYS, Result
 
 ROOT = Path(dualmm.__file__).resolve().parent.parent
 
@@ -27,10 +27,11 @@ ROOT = Path(dualmm.__file__).resolve().parent.parent
 @pytest.fixture(scope="module")
 def saved(tmp_path_factory):
     """A small real result file: (path, Result)."""
-    from dualmm.controller import NumericalMethodsController
-    from dualmm.formation import Formation
-    from dualmm.robot import load_robot
-    from dualmm.simulation import simulate
+    from dualmm.robots.loading import load_robot
+
+    from dualmm.control.controller import NumericalMethodsController
+    from dualmm.loop.simulation import simulate
+    from dualmm.tasks.formation import Formation
     from dualmm.trajectories import paper
 
     robot = load_robot()

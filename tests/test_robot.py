@@ -9,10 +9,11 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from dualmm.robots.bundled import DEFAULT_URDF, YOUBOT5_URDF
+from dualmm.robots.loading import load_robot
 
 from dualmm.errors import InvalidArrayError, InvalidParameterError, UnknownFrameError, URDFError
-from dualmm.mecanum import MecanumBase, wheel_speeds
-from dualmm.robot import DEFAULT_URDF, YOUBOT5_URDF, load_robot
+from dualmm.model.mecanum import MecanumBase, wheel_speeds
 
 # DESIGN.md §1, typed in here rather than read from the URDF: an independent reference.
 A, H_ALT, L1, L2, L3, L4 = 0.147, 0.1275, 0.115, 0.155, 0.135, 0.2175

@@ -11,8 +11,8 @@ import pytest
 from cli_process import run_dualmm
 
 from dualmm import Formation, NumericalMethodsController, line, simulate
-from dualmm.home import task_sigma_min
-from dualmm.robot_file import RobotFileError, load_robot_file
+from dualmm.robots.home import task_sigma_min
+from dualmm.robots.robot_file import RobotFileError, load_robot_file
 
 PACKAGE = Path(__file__).parent / "data" / "youbot_description"
 ROBOT_FILE = PACKAGE / "robots" / "youbot_dual_arm.toml"

@@ -7,8 +7,8 @@ import math
 import pytest
 
 from dualmm import run_limits
+from dualmm.core.run_limits import ALWAYS_FITS, check_memory, check_run_size, run_bytes
 from dualmm.errors import InvalidParameterError
-from dualmm.run_limits import ALWAYS_FITS, check_memory, check_run_size, run_bytes
 
 
 def test_a_need_below_always_fits_is_not_checked_and_one_above_is(monkeypatch):

@@ -9,10 +9,10 @@ import coal
 import numpy as np
 import pinocchio as pin
 import pytest
+from dualmm.robots.bundled import DEFAULT_URDF
 
 from dualmm.errors import InvalidArrayError, InvalidParameterError, SceneFileError
-from dualmm.robot import DEFAULT_URDF
-from dualmm.scene import SCENES, Obstacle, ObstacleMotion, Scene, load_scene
+from dualmm.scene.obstacles import SCENES, Obstacle, ObstacleMotion, Scene, load_scene
 
 
 def _write(tmp_path: Path, text: str, name: str = "scene.toml") -> Path:

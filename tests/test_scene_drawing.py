@@ -7,9 +7,9 @@ from types import SimpleNamespace
 import numpy as np
 from matplotlib.figure import Figure
 
+from dualmm.model.robot import Robot
 from dualmm.plots import draw_obstacles, plot_stroboscope
-from dualmm.robot import Robot
-from dualmm.scene import Obstacle, ObstacleMotion, Scene, load_scene
+from dualmm.scene.obstacles import Obstacle, ObstacleMotion, Scene, load_scene
 
 
 def test_stroboscope_draws_each_obstacle_outline_at_its_bottom_and_top(robot: Robot) -> None:

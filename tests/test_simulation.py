@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from dualmm.controller import NumericalMethodsController
+from dualmm.control.controller import NumericalMethodsController
 from dualmm.errors import (
     InvalidArrayError,
     InvalidParameterError,
@@ -16,10 +16,10 @@ from dualmm.errors import (
     SingularTaskError,
     UnknownJointError,
 )
-from dualmm.formation import Formation, task_difference
+from dualmm.loop.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, HALTED, simulate
 from dualmm.plants import IdealPlant
-from dualmm.result import ARRAYS, Result
-from dualmm.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, HALTED, simulate
+from dualmm.results.result import ARRAYS, Result
+from dualmm.tasks.formation import Formation, task_difference
 from dualmm.trajectories import SampledTrajectory, circle, line, paper
 
 LIMIT_TOLERANCE = 1e-9
@@ -307,7 +307,7 @@ def test_result_load_refuses_other_files(tmp_path):
 
 
 def test_robot_without_mecanum_base_reports_zero_wheel_speeds():
-    from dualmm.example_robots import load_example_robot
+    from dualmm.robots.examples import load_example_robot
 
     pr2 = load_example_robot("pr2")  # a planar base without wheels
     assert pr2.base is None
@@ -465,7 +465,7 @@ def test_a_plant_of_its_own_records_series_that_the_result_file_keeps(robot, h0,
 def test_version_1_result_files_still_load(tmp_path, paper_run):
     path = tmp_path / "old.npz"
     metadata = {
-        "format": "dualmm.result/1",
+        "format": "dualmm.results.result/1",
         "parameters": {"period": 0.05},
         "limits": {},
         "status": "completed",
@@ -507,8 +507,8 @@ def test_simulate_refuses_components_of_the_wrong_kind(robot, h0):
 def test_compiled_step_gives_the_loop_of_seams(robot, robot_name, options, solver_options):
     """The paper's loop in one compiled call a step is the loop of seams: same rows, same bits."""
     from dualmm import simulation
-    from dualmm.example_robots import load_example_robot
     from dualmm.plants import IdealPlant
+    from dualmm.robots.examples import load_example_robot
     from dualmm.tasks import FormationTask, TaskStack
 
     robot = robot if robot_name == "youbot" else load_example_robot(robot_name)

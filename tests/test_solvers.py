@@ -10,15 +10,14 @@ import numpy as np
 import pytest
 from scipy.optimize import nnls
 
-from dualmm.configuration import Configuration
-from dualmm.controller import NumericalMethodsController
+from dualmm.control.controller import NumericalMethodsController
 from dualmm.errors import InvalidArrayError, InvalidParameterError, SingularTaskError
-from dualmm.formation import Formation, task_difference
+from dualmm.kinematics.configuration import Configuration
 from dualmm.limits import VelocityBounds, default_limits
-from dualmm.mecanum import YOUBOT_BASE
-from dualmm.result import Result
-from dualmm.robot import Robot
-from dualmm.simulation import simulate
+from dualmm.loop.simulation import simulate
+from dualmm.model.mecanum import YOUBOT_BASE
+from dualmm.model.robot import Robot
+from dualmm.results.result import Result
 from dualmm.solvers import (
     SOLVERS,
     STATUSES,
@@ -30,6 +29,7 @@ from dualmm.solvers import (
     make_solver,
 )
 from dualmm.solvers.qp import DEFAULT_RESIDUAL_DAMPING
+from dualmm.tasks.formation import Formation, task_difference
 from dualmm.trajectories import Trajectory, line
 
 NV = 11

@@ -28,15 +28,15 @@ import numpy as np
 import pytest
 
 import dualmm
-from dualmm.controller import NumericalMethodsController
+from dualmm.control.controller import NumericalMethodsController
 from dualmm.errors import InvalidParameterError
-from dualmm.formation import Formation
-from dualmm.simulation import simulate
+from dualmm.loop.simulation import simulate
 from dualmm.sweep import add_arguments, convergence_time, grid_from_args, run, run_one
 from dualmm.sweep.batches import Calibration, calibrate, fixed_batches, plan_batches, run_batch
 from dualmm.sweep.grid import SweepGrid, check_scheduler_address, parse_list
 from dualmm.sweep.output import columns, read_csv, write_csv, write_parquet
 from dualmm.sweep.task import METRICS, start_configuration, worker_robot
+from dualmm.tasks.formation import Formation
 from dualmm.trajectories import SampledTrajectory, library_trajectory, to_csv
 
 pytestmark = pytest.mark.slow  # Dask clusters

@@ -17,14 +17,16 @@ from collections.abc import Callable
 
 import numpy as np
 import pytest
+from dualmm.robots.bundled import YOUBOT5_URDF
+from dualmm.robots.loading import load_robot
 from example_tasks import HeadingTask, ToolPositionTask
 
 import dualmm.tasks
 from dualmm.analysis import LiteralCentroidTask, finite_difference_jacobian
-from dualmm.configuration import Configuration
 from dualmm.errors import SingularTaskError
-from dualmm.example_robots import load_example_robot
-from dualmm.robot import YOUBOT5_URDF, Robot, load_robot
+from dualmm.kinematics.configuration import Configuration
+from dualmm.model.robot import Robot
+from dualmm.robots.examples import load_example_robot
 from dualmm.tasks import FormationTask, Task, TaskStack
 
 TOLERANCE = 1e-6

@@ -7,15 +7,11 @@ import numpy as np
 import pytest
 from example_tasks import HeadingTask, ToolPositionTask
 
-from dualmm.analytic import AnalyticModel
-from dualmm.configuration import Configuration
+from dualmm.analysis.analytic import AnalyticModel
 from dualmm.errors import InvalidArrayError, InvalidParameterError, SingularTaskError
-from dualmm.formation import Formation
-from dualmm.tasks import (
-    FormationTask,
-    Task,
-    TaskStack,
-)
+from dualmm.kinematics.configuration import Configuration
+from dualmm.tasks import FormationTask, Task, TaskStack
+from dualmm.tasks.formation import Formation
 
 
 def test_formation_task_is_the_per_call_formation_and_the_analytic_model(robot):

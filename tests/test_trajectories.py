@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from dualmm.angles import wrap_angle
+from dualmm.core.angles import wrap_angle
 from dualmm.errors import DualmmError, InvalidArrayError, InvalidParameterError, TrajectoryFileError
 from dualmm.trajectories import (
     CSV_COLUMNS,

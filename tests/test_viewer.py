@@ -25,8 +25,8 @@ from browser import (
 )
 
 from dualmm.errors import InvalidArrayError, InvalidParameterError
-from dualmm.formation import formation_coordinates
-from dualmm.result import Result
+from dualmm.results.result import Result
+from dualmm.tasks.formation import formation_coordinates
 from dualmm.viewer.server import LoopbackServer
 from dualmm.viewer.trace import TracedPath
 from dualmm.viewer.visualizer import COLORS, ROBOT, Visualizer, _segment_frame

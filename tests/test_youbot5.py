@@ -7,14 +7,15 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from dualmm.robots.bundled import YOUBOT5_HOME, YOUBOT5_URDF
+from dualmm.robots.loading import load_robot
 from example_tasks import ToolPositionTask
 
 from dualmm.analysis import finite_difference_jacobian
 from dualmm.cli import build_parser, robot_from_args
-from dualmm.configuration import Configuration
-from dualmm.formation import Formation
-from dualmm.robot import YOUBOT5_HOME, YOUBOT5_URDF, load_robot
+from dualmm.kinematics.configuration import Configuration
 from dualmm.tasks import FormationTask
+from dualmm.tasks.formation import Formation
 
 DEG = math.pi / 180
 

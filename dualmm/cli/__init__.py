@@ -12,14 +12,14 @@
 Exit status (:data:`EXIT_STATUSES`): 0 success; 1 the run stopped early (a failed solve; its
 results are still written); 2 bad arguments or input, reported as one ``dualmm: error: ...``
 line on stderr; 3 the run completed but did not track (a final error above 1 cm or 0.05 rad),
-broke a position or speed limit (:mod:`dualmm.verdict`) or, through a ``--scene``, did not keep
+broke a position or speed limit (:mod:`dualmm.results.verdict`) or, through a ``--scene``, did not keep
 the safety distance (one ``dualmm: warning:`` line per cause); 4 an output file could not be
 written (disk full, no permission, ...: one ``dualmm: error:`` line naming the file; the output
 folder keeps the previous run's files, untouched); 130 interrupted by Ctrl-C (``simulate``
 writes the steps done, marked ``interrupted``; ``sweep`` writes the runs finished); 143 ended by
 SIGTERM, handled as Ctrl-C.
 
-The files of a run are written all at once (:class:`dualmm.atomic.OutputFolder`): the output
+The files of a run are written all at once (:class:`dualmm.core.atomic.OutputFolder`): the output
 folder never mixes two runs, and ``manifest.json`` lists the files of the run that wrote it.
 
 **Subcommands.** Each is one module of this package, named in :data:`COMMANDS`, with ``HELP`` (its

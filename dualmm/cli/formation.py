@@ -43,9 +43,9 @@ def run(args: argparse.Namespace) -> int:
         check_output_file(args.csv_template, "--csv-template")
     import numpy as np
 
-    from ..formation import Formation
-    from ..home import task_sigma_min
+    from ..robots.home import task_sigma_min
     from ..tasks import FormationTask
+    from ..tasks.formation import Formation
     from ..trajectories import line, to_csv
     from .scenario import robot_from_args, start_from_args
 

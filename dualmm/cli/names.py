@@ -35,10 +35,10 @@ SOLVERS = ("min_norm", "damped", "weighted", "qp")
 """``dualmm.solvers.SOLVERS``: the solvers' names."""
 
 ANGLE_CONVENTIONS = ("spherical", "paper")
-"""``dualmm.formation.ANGLE_CONVENTIONS``."""
+"""``dualmm.tasks.formation.ANGLE_CONVENTIONS``."""
 
 FORMATION_DIM = 6
-"""``len(dualmm.formation.FORMATION_LABELS)``: rows of the formation task."""
+"""``len(dualmm.tasks.formation.FORMATION_LABELS)``: rows of the formation task."""
 
 NAMED_TASKS = {
     "formation": "the paper's h = [x, y, z, d, theta, phi] (6 rows)",
@@ -49,29 +49,29 @@ NAMED_TASKS = {
 """``dualmm.tasks.NAMED_TASKS``: ``--task`` choices and what each tracks."""
 
 DEFAULT_PERIOD = 0.05
-"""``dualmm.simulation.DEFAULT_PERIOD`` [s]."""
+"""``dualmm.loop.simulation.DEFAULT_PERIOD`` [s]."""
 
 DEFAULT_GAINS = 0.9
-"""``dualmm.simulation.DEFAULT_GAINS``."""
+"""``dualmm.loop.simulation.DEFAULT_GAINS``."""
 
 MIN_PERIOD = 1e-6
 MAX_NOISE_STD = 10.0
 MAX_DELAY_STEPS = 1_000_000
 MAX_REFINE = 20
 MAX_SEED = 2**63 - 1
-"""``dualmm.run_limits``' bounds of the options."""
+"""``dualmm.core.run_limits``' bounds of the options."""
 
 DEFAULT_OBJECT_RADIUS = 0.02
-"""``dualmm.carried_object.DEFAULT_OBJECT_RADIUS`` [m]."""
+"""``dualmm.scene.carried_object.DEFAULT_OBJECT_RADIUS`` [m]."""
 
 RESULT_MAX_BYTES = 2**31
-"""``dualmm.result.RESULT_MAX_BYTES``."""
+"""``dualmm.results.result.RESULT_MAX_BYTES``."""
 
 BUNDLED_ROBOTS = ("youbot", "youbot5")
-"""``dualmm.robot.BUNDLED_ROBOTS``' names."""
+"""``dualmm.robots.bundled.BUNDLED_ROBOTS``' names."""
 
 EXAMPLE_ROBOT_NAMES = ("pr2", "baxter")
-"""The robots of ``dualmm.example_robots.load_example_robot``."""
+"""The robots of ``dualmm.robots.examples.load_example_robot``."""
 
 PLANTS = ("actuated", "ideal", "mujoco")
 """``--plant`` choices: ``actuated`` (the robot's actuators: speed and acceleration saturation, position

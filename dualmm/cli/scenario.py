@@ -10,16 +10,18 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ..carried_object import DEFAULT_OBJECT_RADIUS, CarriedObject
-from ..configuration import Configuration
-from ..controller import NumericalMethodsController
+from ..control.controller import NumericalMethodsController
 from ..errors import InvalidParameterError
-from ..formation import Formation
-from ..held_rows import task_trajectory
+from ..kinematics.configuration import Configuration
 from ..limits import CollisionAvoidanceLimit, Limit, default_limits
-from ..robot import BUNDLED_ROBOTS, Robot, load_robot
-from ..scene import Scene, load_scene
+from ..loop.held_rows import task_trajectory
+from ..model.robot import Robot
+from ..robots.bundled import BUNDLED_ROBOTS
+from ..robots.loading import load_robot
+from ..scene.carried_object import DEFAULT_OBJECT_RADIUS, CarriedObject
+from ..scene.obstacles import Scene, load_scene
 from ..tasks import named_task
+from ..tasks.formation import Formation
 from ..trajectories import LIBRARY, Trajectory, load_trajectory
 from .arguments import UsageError
 from .names import EXAMPLE_ROBOT_NAMES
@@ -75,11 +77,11 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
     if spec in BUNDLED_ROBOTS:
         return load_robot(BUNDLED_ROBOTS[spec][0])
     if spec in EXAMPLE_ROBOT_NAMES:
-        from ..example_robots import load_example_robot
+        from ..robots.examples import load_example_robot
 
         return load_example_robot(spec)
     if spec.lower().endswith(".toml"):
-        from ..robot_file import load_robot_file
+        from ..robots.robot_file import load_robot_file
 
         return load_robot_file(spec)
     if not spec.lower().endswith(".urdf"):

@@ -62,7 +62,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(default: formation)",
     )
     add_plant_arguments(parser)
-    collisions = parser.add_argument_group("collision avoidance (dualmm.scene, dualmm.limits)")
+    collisions = parser.add_argument_group("collision avoidance (dualmm.scene.obstacles, dualmm.limits)")
     collisions.add_argument(
         "--scene",
         metavar="pillar|doorway|FILE.toml",

@@ -12,21 +12,21 @@ from typing import Any
 
 import numpy as np
 
-from ..atomic import MANIFEST, OutputFolder, output_errors
-from ..collision_run import collisions_kept, record_collisions
-from ..configuration import Configuration
-from ..controller import NumericalMethodsController
+from ..control.controller import NumericalMethodsController
+from ..core.atomic import MANIFEST, OutputFolder, output_errors
+from ..core.run_limits import check_run_size, result_bytes
 from ..errors import InvalidParameterError
-from ..formation import FORMATION_LABELS
+from ..kinematics.configuration import Configuration
 from ..limits.collision_avoidance import DEFAULT_SAFETY_DISTANCE
-from ..result import RESULT_MAX_BYTES, Result
-from ..robot import Robot
+from ..loop.simulation import simulate
+from ..model.robot import Robot
+from ..results.collision_run import collisions_kept, record_collisions
+from ..results.result import RESULT_MAX_BYTES, Result
+from ..results.verdict import format_verdict, limit_warnings, tracking_warning
 from ..run_checks import check_run
-from ..run_limits import check_run_size, result_bytes
-from ..simulation import simulate
 from ..tasks import Task, named_task
+from ..tasks.formation import FORMATION_LABELS
 from ..trajectories import Trajectory
-from ..verdict import format_verdict, limit_warnings, tracking_warning
 from .arguments import EXIT_COLLISIONS, EXIT_INTERRUPTED, EXIT_TERMINATED, PROG
 from .notice import notice
 from .scenario import collision_setup, plant_from_args, scenario_from_args, start_from_args
@@ -125,7 +125,7 @@ def run_simulate(args: argparse.Namespace) -> int:
         return _interrupted_status()
     if not result.completed:
         print(f"{PROG}: warning: the run stopped at {result.reason}", file=sys.stderr)
-    status = int(summary["verdict"]["exit_status"])  # 0, 1 or 3 (dualmm.verdict)
+    status = int(summary["verdict"]["exit_status"])  # 0, 1 or 3 (dualmm.results.verdict)
     if collisions_kept(result) is False:
         broken = [
             f"{name} {entry['min_distance']:.3g} m"
@@ -147,7 +147,7 @@ def run_simulate(args: argparse.Namespace) -> int:
 
 def _check_run_size(robot: Robot, trajectory: Trajectory, args: argparse.Namespace, task_dim: int) -> None:
     """Refuse, before anything is allocated, a run that would not fit in memory or whose
-    result.npz ``dualmm view`` could not read back (over :data:`dualmm.result.RESULT_MAX_BYTES`)."""
+    result.npz ``dualmm view`` could not read back (over :data:`dualmm.results.result.RESULT_MAX_BYTES`)."""
     duration = trajectory.duration if args.duration is None else args.duration
     rows = check_run_size(duration, args.period, robot.nq, robot.nv, task_dim)
     size = result_bytes(rows, robot.nq, robot.nv, task_dim)
@@ -160,7 +160,7 @@ def _check_run_size(robot: Robot, trajectory: Trajectory, args: argparse.Namespa
 
 
 def _write_run(result: Result, robot: Robot, args: argparse.Namespace, folder: OutputFolder) -> list[Path]:
-    """Write the run's files into ``args.out`` at once (:class:`dualmm.atomic.OutputFolder`);
+    """Write the run's files into ``args.out`` at once (:class:`dualmm.core.atomic.OutputFolder`);
     returns their paths. On Ctrl-C (or SIGTERM) while writing, nothing is moved: the folder keeps
     the previous run, complete (a folder only ever holds one whole run)."""
     with folder as stage:

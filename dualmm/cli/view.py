@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``dualmm view`` with the parsed options; returns the exit status."""
     if args.html is not None:
         check_output_file(args.html, "--html")
-    from ..result import Result
+    from ..results.result import Result
     from .simulate_run import save_replay
 
     path = args.result / "result.npz" if args.result.is_dir() else args.result
@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
 def _robot_of(result: Any) -> Any:
     """The robot a result was computed with, rebuilt from the spec it records (a bundled robot by
     name, any other from the URDF text it carries), whatever install wrote it."""
-    from ..robot import load_robot_from_spec
+    from ..robots.loading import load_robot_from_spec
 
     recorded = result.parameters.get("robot") or {}
     with warnings.catch_warnings(record=True) as caught:

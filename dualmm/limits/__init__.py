@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from ..core.bounds import VelocityBounds
 from .collision_avoidance import CollisionAvoidanceLimit
 from .joint_acceleration import JointAccelerationLimit
 from .joint_position import JointPositionLimit
@@ -23,12 +24,11 @@ from .joint_velocity import JointVelocityLimit
 from .limit import Limit
 from .platform_velocity import PlatformVelocityLimit
 from .robot_limits import RobotLimits
-from .velocity_bounds import VelocityBounds
 from .wheel_acceleration import WheelAccelerationLimit
 from .wheel_speed import WheelSpeedLimit
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from ..model.robot import Robot
 
 __all__ = [
     "CollisionAvoidanceLimit",

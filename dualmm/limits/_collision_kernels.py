@@ -1,7 +1,7 @@
 """Compiled kernels of :mod:`dualmm.limits.collision_avoidance`: the broad phase and the damper rows.
 
 Each runs a few hundred flops a call, where numpy's per-operation overhead would dominate (see
-:mod:`dualmm._compile`).
+:mod:`dualmm.core.compile`).
 
 Bounds of the broad phase. Every body is described in its own frame (its ``geometry_data.oMg``)
 by a row of ``bodies`` (:func:`body_row`): its shape (a sphere, capsule or cylinder of radius r
@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from .._compile import compiled
+from ..core.compile import compiled
 
 SPHERE, CAPSULE, CYLINDER, BOX = 0, 1, 2, 3
 """Shapes of :func:`body_row` (any other geometry is bounded by a sphere)."""
@@ -241,7 +241,7 @@ def damper_rows(
       Jv + Jω × p);
     - the carried object: n · ċ + ((p − c) × n) · ω with [ċ; ω] = [(J1 + J2)/2; [e/d]× (J2 − J1)] v
       from the tool positions ``p_tools`` (2, 3) and Jacobians ``J_tools`` (2, 6, nv)
-      (:meth:`dualmm.carried_object.CarriedObject.motion_jacobian`);
+      (:meth:`dualmm.scene.carried_object.CarriedObject.motion_jacobian`);
     - a scene body: 0.
     """
     m = 0

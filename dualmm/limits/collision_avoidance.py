@@ -1,6 +1,6 @@
 """Collision avoidance as velocity-damper rows on v: the arms, the platform, the carried object, the scene.
 
-For each checked pair (i, j) of bodies (:class:`~dualmm.collision_model.CollisionModel`), coal gives
+For each checked pair (i, j) of bodies (:class:`~dualmm.scene.collision_model.CollisionModel`), coal gives
 the distance d (signed: < 0 in penetration), the witness points p_i on body i and p_j on body j,
 and the unit normal n from i to j. As the bodies move, ḋ = n · (ṗ_j − ṗ_i) with ṗ the velocity of
 the witness point fixed to its body, so with J_b(p) the (3, nv) translational Jacobian of the point
@@ -34,7 +34,7 @@ Point Jacobians. A robot body on joint k: with Pinocchio's world-frame joint Jac
 columns are [u_l, u_m, ω] in the platform frame), the point p moves at Σ_c (Jv_c + Jω_c × p) over
 the columns c of joint k and the joints before it, so n · J(p) = Σ_c [n; p × n] · [Jv_c; Jω_c].
 The carried object: n · ċ + ((p − c) × n) · ω with its [ċ; ω] Jacobian about its centre c
-(:meth:`~dualmm.carried_object.CarriedObject.motion_jacobian`). Scene bodies: 0 (their motion
+(:meth:`~dualmm.scene.carried_object.CarriedObject.motion_jacobian`). Scene bodies: 0 (their motion
 enters through u). All rows are assembled in one compiled call
 (:func:`~dualmm.limits._collision_kernels.damper_rows`).
 
@@ -66,12 +66,13 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from .._checks import positive_finite
-from ..carried_object import CarriedObject
-from ..collision_model import PAIR_CLASSES, CollisionModel
-from ..configuration import Configuration
+from ..core.bounds import VelocityBounds
+from ..core.checks import positive_finite
 from ..errors import InvalidParameterError
-from ..scene import Scene
+from ..kinematics.configuration import Configuration
+from ..scene.carried_object import CarriedObject
+from ..scene.collision_model import PAIR_CLASSES, CollisionModel
+from ..scene.obstacles import Scene
 from ._collision_buffers import PlacementTable, ResultTable
 from ._collision_kernels import (
     BODY_COLUMNS,
@@ -87,10 +88,9 @@ from ._collision_kernels import (
     damper_rows,
 )
 from .limit import Limit
-from .velocity_bounds import VelocityBounds
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from ..model.robot import Robot
 
 __all__ = [
     "BROAD_PHASE_SLACK",
@@ -152,7 +152,7 @@ class CollisionAvoidanceLimit(Limit):
         robot: the robot (its URDF collision geometries).
         scene: the obstacles, or None.
         carried_object: the object between the tools, or None.
-        pairs: the pair classes to check, from :data:`~dualmm.collision_model.PAIR_CLASSES`.
+        pairs: the pair classes to check, from :data:`~dualmm.scene.collision_model.PAIR_CLASSES`.
         exclude: more pairs to leave out, pairs of names (geometry, link, obstacle,
             ``carried_object`` or a group: ``arm1``, ``arm2``, ``platform``, ``object``, ``scene``).
         influence_distance: d_i [m] > d_s.

@@ -7,11 +7,11 @@ then optionally a :class:`~dualmm.limits.WheelAccelerationLimit`, each of exactl
 subclass may compute otherwise) — and None for any other list, whose limits the loop then calls one
 by one. :func:`bounds_into` runs the limits' own compiled kernels on their own arrays (their
 ``kernel_data()``) in the order of the seams — each limit's ``compute``, then the intersection of
-:meth:`VelocityBounds.combine` (:func:`~dualmm.limits.velocity_bounds.intersect_into`, the rows
+:meth:`VelocityBounds.combine` (:func:`~dualmm.core.bounds.intersect_into`, the rows
 stacked in order) — and the checks the seams' :class:`VelocityBounds` make, so its bounds are the
 seams' bit for bit; :func:`update_into` is the limits' ``update`` (v(k−1) copied, the wheel speeds
 by :func:`~dualmm.limits.wheel_acceleration.wheel_speeds_into`) on the limits' own state arrays, so
-the limit objects stay in step with a compiled loop. :mod:`dualmm._fused_qp_step` calls both from
+the limit objects stay in step with a compiled loop. :mod:`dualmm.loop._fused_qp_step` calls both from
 its kernels.
 """
 
@@ -23,12 +23,12 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from .._compile import compiled
+from ..core.bounds import _bounds_error, intersect_into
+from ..core.compile import compiled
 from .joint_acceleration import JointAccelerationLimit, _acceleration_box
 from .joint_position import JointRateBox, _joint_rate_box
 from .limit import Limit
 from .robot_limits import RobotLimits
-from .velocity_bounds import _bounds_error, intersect_into
 from .wheel_acceleration import WheelAccelerationLimit, wheel_speeds_into
 
 __all__ = ["CompiledLimits", "bounds_into", "update_into"]

@@ -7,14 +7,14 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from .._compile import compiled
-from ..configuration import Configuration
+from ..core.bounds import VelocityBounds
+from ..core.compile import compiled
 from ..errors import InvalidParameterError
+from ..kinematics.configuration import Configuration
 from .limit import Limit
-from .velocity_bounds import VelocityBounds
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from ..model.robot import Robot
 
 __all__ = ["JointPositionLimit", "JointRateBox"]
 

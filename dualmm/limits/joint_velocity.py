@@ -6,12 +6,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..configuration import Configuration
+from ..core.bounds import VelocityBounds
+from ..kinematics.configuration import Configuration
 from .limit import Limit
-from .velocity_bounds import VelocityBounds
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from ..model.robot import Robot
 
 __all__ = ["JointVelocityLimit"]
 

@@ -7,8 +7,8 @@ from abc import ABC, abstractmethod
 import numpy as np
 import numpy.typing as npt
 
-from ..configuration import Configuration
-from .velocity_bounds import VelocityBounds
+from ..core.bounds import VelocityBounds
+from ..kinematics.configuration import Configuration
 
 __all__ = ["Limit"]
 

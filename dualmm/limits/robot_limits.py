@@ -8,16 +8,16 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from ..configuration import Configuration
+from ..core.bounds import VelocityBounds
+from ..kinematics.configuration import Configuration
 from .joint_position import JointPositionLimit, JointRateBox
 from .joint_velocity import JointVelocityLimit
 from .limit import Limit
 from .platform_velocity import PlatformVelocityLimit
-from .velocity_bounds import VelocityBounds
 from .wheel_speed import WheelSpeedLimit
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from ..model.robot import Robot
 
 __all__ = ["RobotLimits", "RobotLimitsBox"]
 

@@ -7,14 +7,14 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from .._compile import compiled
-from ..configuration import Configuration
+from ..core.bounds import VelocityBounds
+from ..core.compile import compiled
 from ..errors import InvalidParameterError
+from ..kinematics.configuration import Configuration
 from .limit import Limit
-from .velocity_bounds import VelocityBounds
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from ..model.robot import Robot
 
 __all__ = ["WheelAccelerationLimit", "WheelAccelerationRows", "wheel_speeds_into"]
 
@@ -43,7 +43,7 @@ def wheel_speeds_into(
 
 class WheelAccelerationLimit(Limit):
     """M v_p(k−1) − a_w T0 ≤ M v_p ≤ M v_p(k−1) + a_w T0: four linear rows, M the mecanum matrix
-    of :class:`~dualmm.mecanum.MecanumBase` (wheels FL, FR, RL, RR), v_p = [u_l, u_m, ω].
+    of :class:`~dualmm.model.mecanum.MecanumBase` (wheels FL, FR, RL, RR), v_p = [u_l, u_m, ω].
 
     v_p(k−1) is the platform velocity applied over the previous period (:meth:`update`; 0
     before the run). v_p = v_p(k−1) always satisfies the rows, so with the wheel-speed rows of

@@ -6,20 +6,20 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..configuration import Configuration
+from ..core.bounds import VelocityBounds
 from ..errors import InvalidParameterError
+from ..kinematics.configuration import Configuration
 from .limit import Limit
-from .velocity_bounds import VelocityBounds
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from ..model.robot import Robot
 
 __all__ = ["WheelSpeedLimit"]
 
 
 class WheelSpeedLimit(Limit):
     """−ω_w,max ≤ M [u_l, u_m, ω] ≤ ω_w,max: four linear rows, M the mecanum matrix of
-    :class:`~dualmm.mecanum.MecanumBase` (wheels FL, FR, RL, RR).
+    :class:`~dualmm.model.mecanum.MecanumBase` (wheels FL, FR, RL, RR).
 
     Args:
         robot: a robot with a mecanum base (``robot.base``).

@@ -12,8 +12,9 @@
 
 from __future__ import annotations
 
+from ..core.lie import INTEGRATORS, Integrator, check_integrator, integrate
 from .actuated import ActuatedPlant
-from .ideal import INTEGRATORS, IdealPlant, Integrator, check_integrator, integrate
+from .ideal import IdealPlant
 from .internal_peaks import internal_peaks
 from .internal_wrench import InternalWrench, internal_wrench
 from .linear import LinearisedTask, LinearPlant

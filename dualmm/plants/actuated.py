@@ -8,12 +8,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from .._compile import compiled
-from .ideal import check_integrator, integrate
+from ..core.compile import compiled
+from ..core.lie import check_integrator, integrate
 from .plant import Plant
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from ..model.robot import Robot
 
 __all__ = ["ActuatedPlant", "actuate_into", "stop_at_limits"]
 
@@ -40,7 +40,7 @@ class ActuatedPlant(Plant):
        its velocity into the stop is zero. A stop is a hard stop: it may break step 3.
 
     Steps 2–3 keep the speeds within their limits (each is a convex combination of speeds that
-    are). The robot then moves by v(k) over the period (:func:`~dualmm.plants.ideal.integrate`).
+    are). The robot then moves by v(k) over the period (:func:`~dualmm.core.lie.integrate`).
     Where nothing saturates v(k) = v_c(k) exactly, so on a run that reaches no limit this plant
     and :class:`~dualmm.plants.IdealPlant` give the same result bit for bit.
 
@@ -49,7 +49,7 @@ class ActuatedPlant(Plant):
     there), while the result's ``v`` holds the applied velocities.
 
     Steps 1–4 are one compiled call, :func:`actuate_into`, on the table :attr:`saturation`; the
-    compiled closed loop (:mod:`dualmm._fused_step`) makes the same call inside its step and hands
+    compiled closed loop (:mod:`dualmm.loop._fused_step`) makes the same call inside its step and hands
     the commands it received to :meth:`record_commands`.
 
     Args:
@@ -119,7 +119,7 @@ class ActuatedPlant(Plant):
 
     def record_commands(self, commands: npt.NDArray[np.float64]) -> None:
         """The commands (n, nv) of the n periods a compiled loop ran in place of :meth:`step`
-        (:mod:`dualmm._fused_step`, the same arithmetic), for :meth:`records`."""
+        (:mod:`dualmm.loop._fused_step`, the same arithmetic), for :meth:`records`."""
         self._compiled_commands = commands
 
     def records(self) -> dict[str, npt.NDArray[np.float64]]:

@@ -9,12 +9,12 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from .._checks import choice
-from .._compile import compiled
+from ..core.checks import choice
+from ..core.compile import compiled
 from .plant import Plant
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from ..model.robot import Robot
 
 __all__ = ["INTEGRATORS", "IdealPlant", "Integrator", "check_integrator", "integrate", "integrate_into"]
 
@@ -63,7 +63,7 @@ def integrate_into(
     out: npt.NDArray[np.float64],
 ) -> None:
     """:func:`integrate` compiled, into ``out`` (nq,), for a planar root and one-DOF joints (the
-    robots of :class:`~dualmm.robot.Robot`); ``joints`` (3, n): each joint's index into q, into v,
+    robots of :class:`~dualmm.model.robot.Robot`); ``joints`` (3, n): each joint's index into q, into v,
     and 1 for a continuous joint ([cos, sin] in q). The arithmetic is Pinocchio's (the same IEEE
     operations, so the same bits as ``pinocchio.integrate``; tested): the SE(2) exponential
     t = [(v_x sin ω − v_y (1 − cos ω)), (v_x (1 − cos ω) + v_y sin ω)]/ω of the platform twist

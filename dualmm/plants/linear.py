@@ -1,5 +1,5 @@
 """The linearised plant of Eq. (8) in task space, h(k+1) = h(k) + T0 J(q(k)) v(k), run by the
-one closed loop of :func:`dualmm.simulation.simulate`.
+one closed loop of :func:`dualmm.loop.simulation.simulate`.
 
 The loop measures the task at the plant's configuration and hands the plant the command. On the
 linear plant the measured task value is not h(q(k)) but the plant's own state h(k), so the plant
@@ -20,14 +20,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from ..configuration import Configuration
+from ..core.lie import check_integrator, integrate
 from ..errors import SimulationError
+from ..kinematics.configuration import Configuration
 from ..tasks.task import Task
-from .ideal import check_integrator, integrate
 from .plant import Plant
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from ..model.robot import Robot
 
 __all__ = ["LinearPlant", "LinearisedTask"]
 
@@ -41,7 +41,7 @@ class LinearPlant(Plant):
         integrator: how q follows v, ``"lie"`` or ``"euler"`` (:func:`dualmm.plants.integrate`).
 
     Attributes:
-        task: the :class:`LinearisedTask` to give :func:`~dualmm.simulation.simulate` as ``task``.
+        task: the :class:`LinearisedTask` to give :func:`~dualmm.loop.simulation.simulate` as ``task``.
         h: (dim,) the linear state h(k), set by :meth:`reset`.
 
     Raises:

@@ -28,9 +28,9 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from .._checks import as_array, positive_finite
+from ..core.checks import as_array, positive_finite
 from ..errors import InvalidParameterError, SimulationError
-from ..robot import Robot
+from ..model.robot import Robot
 from .internal_wrench import internal_wrench
 from .mujoco_model import GRAVITY, MujocoOptions, MujocoRobotModel, build_mujoco_model, mujoco
 from .plant import Plant

@@ -37,11 +37,11 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from .._checks import choice, positive_finite
+from ..core.checks import choice, positive_finite
 from ..errors import InvalidParameterError, MissingDependencyError
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from ..model.robot import Robot
 
 try:
     import mujoco

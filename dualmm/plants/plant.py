@@ -9,7 +9,7 @@ import numpy as np
 import numpy.typing as npt
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from ..model.robot import Robot
 
 __all__ = ["Plant"]
 
@@ -20,7 +20,7 @@ class Plant(ABC):
     The closed loop calls :meth:`reset` once, then :meth:`step` every period with a finite command
     on a checked state; a plant may record time series of its own (e.g. an internal force),
     returned by :meth:`records` with one row per recorded instant (the rows of
-    :attr:`dualmm.result.Result.t`) and stored in :attr:`dualmm.result.Result.extras`.
+    :attr:`dualmm.results.result.Result.t`) and stored in :attr:`dualmm.results.result.Result.extras`.
     """
 
     def reset(self, robot: Robot, q0: npt.NDArray[np.float64], period: float) -> None:

@@ -6,7 +6,7 @@ without pyplot.
   :func:`save_figures` writes.
 - ``analysis.py``: the analysis of :mod:`dualmm.analysis` (Jacobian checks, singular sets, the
   contraction e(k+1) = W e(k), solver comparisons, the platform/arm split).
-- ``plant_comparison.py``: one scenario on several plants (:mod:`dualmm.plant_comparison`).
+- ``plant_comparison.py``: one scenario on several plants (:mod:`dualmm.results.plant_comparison`).
 
 Every public name of these files is importable from ``dualmm.plots``.
 """

@@ -25,7 +25,7 @@ from ..analysis import (
     shape_conditioning_map,
     task_sigma_min,
 )
-from ..robot import Robot
+from ..model.robot import Robot
 from ..tasks import ANGLE_CONVENTIONS, AngleConvention
 
 __all__ = [

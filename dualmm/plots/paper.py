@@ -1,7 +1,7 @@
 """The paper's figures (Figs. 3–8) and the wheel speeds, from a simulation result.
 
 Every function takes a result record (duck-typed: arrays ``t`` (K,), ``q`` (K, nq), ``v`` (K, nv),
-``h``, ``hd``, ``e`` (K, 6) and ``wheels`` (K, 4), as :class:`dualmm.result.Result` has) and
+``h``, ``hd``, ``e`` (K, 6) and ``wheels`` (K, 4), as :class:`dualmm.results.result.Result` has) and
 returns a :class:`matplotlib.figure.Figure` built without pyplot, so nothing stays open in a
 global figure manager; :func:`save_figures` writes them all as PNG files.
 """
@@ -16,10 +16,10 @@ import numpy.typing as npt
 import pinocchio as pin
 from matplotlib.figure import Figure
 
-from ..atomic import atomic_open, output_errors
-from ..collision_run import recorded_scene
-from ..grasp import TOOL_RELATIVE_POSE, grasp_deviation
-from ..refinement import law_residual
+from ..control.refinement import law_residual
+from ..core.atomic import atomic_open, output_errors
+from ..results.collision_run import recorded_scene
+from ..results.grasp import TOOL_RELATIVE_POSE, grasp_deviation
 from ..tasks.formation_task import FORMATION_LABELS
 
 __all__ = [
@@ -143,8 +143,8 @@ def _frame_indices(count: int, frames: int) -> npt.NDArray[np.intp]:
 
 
 def draw_obstacles(ax: Any, scene: Any, t: float = 0.0) -> list[np.ndarray]:
-    """Draw the obstacles of a :class:`dualmm.scene.Scene` on 3D axes at time t [s]: each one's
-    footprint (:meth:`~dualmm.scene.Obstacle.footprint`) at its lowest and highest z, joined by
+    """Draw the obstacles of a :class:`dualmm.scene.obstacles.Scene` on 3D axes at time t [s]: each one's
+    footprint (:meth:`~dualmm.scene.obstacles.Obstacle.footprint`) at its lowest and highest z, joined by
     vertical edges. Returns the points drawn, (N, 3) per obstacle, to size the axes."""
     drawn = []
     for obstacle in scene.obstacles:
@@ -168,9 +168,9 @@ def plot_stroboscope(result: Any, robot: Any, frames: int = 10, scene: Any = Non
 
     Args:
         result: the result record (uses ``t``, ``q``, ``h``, ``hd``).
-        robot: the :class:`dualmm.robot.Robot` that was simulated.
+        robot: the :class:`dualmm.model.robot.Robot` that was simulated.
         frames: number of instants drawn.
-        scene: a :class:`dualmm.scene.Scene` whose obstacles are drawn (at t = 0), or None.
+        scene: a :class:`dualmm.scene.obstacles.Scene` whose obstacles are drawn (at t = 0), or None.
     """
     figure = Figure(figsize=(8.0, 6.5), dpi=_DPI)
     ax = figure.add_subplot(projection="3d")
@@ -220,7 +220,7 @@ def plot_paths(result: Any, robot: Any) -> Figure:
 
 
 def _labels(result: Any) -> tuple[str, ...]:
-    """The names of the rows of ``result.e``: the task's (:attr:`dualmm.result.Result.labels`),
+    """The names of the rows of ``result.e``: the task's (:attr:`dualmm.results.result.Result.labels`),
     the formation's for a record without them."""
     return tuple(getattr(result, "labels", FORMATION_LABELS))
 
@@ -294,7 +294,7 @@ def plot_shape_errors(result: Any) -> Figure:
 def plot_law_residual(result: Any) -> Figure:
     """Beside Figs. 5–6: max_i |e_i(k+1) − W_i e_i(k)| per period (log scale), how far the robot's
     step is from the contraction e(k+1) = W e(k) of Eq. (8), with the refinement of the run
-    (``result.extras["law_residual"]``, :func:`dualmm.refinement.law_residual`).
+    (``result.extras["law_residual"]``, :func:`dualmm.control.refinement.law_residual`).
 
     A result without the series (saved before it existed) has it computed from ``e`` and the
     gains in its parameters.
@@ -429,7 +429,7 @@ def plot_arm_speeds(result: Any, robot: Any | None = None) -> Figure:
 def plot_wheel_speeds(result: Any, robot: Any | None = None) -> Figure:
     """The four mecanum wheel speeds [rad/s] over time, with the wheel-speed limit.
 
-    Wheels in the order front-left, front-right, rear-left, rear-right (:mod:`dualmm.mecanum`).
+    Wheels in the order front-left, front-right, rear-left, rear-right (:mod:`dualmm.model.mecanum`).
     """
     figure = Figure(figsize=(9.0, 4.5), dpi=_DPI, layout="constrained")
     (ax,) = _time_axes(figure, 1)
@@ -452,7 +452,7 @@ def plot_wheel_speeds(result: Any, robot: Any | None = None) -> Figure:
 
 def plot_grasp_stress(result: Any) -> Figure:
     """What a rigidly grasped object would absorb: the drift of the tools' relative pose T1⁻¹T2
-    from the start (:func:`dualmm.grasp.grasp_deviation`), translation along and across the segment
+    from the start (:func:`dualmm.results.grasp.grasp_deviation`), translation along and across the segment
     [m] and rotation, twist, bending [rad], over time. Needs ``result.extras["tool_relative_pose"]``.
     """
     figure = Figure(figsize=(8.0, 5.5), dpi=_DPI, layout="constrained")
@@ -567,7 +567,7 @@ def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
     ``out_dir/<name>.png``; returns the paths.
 
     A robot without a mecanum base gets no wheel-speed figure. The folder is created if needed;
-    each file is replaced atomically (:func:`dualmm.atomic.atomic_open`).
+    each file is replaced atomically (:func:`dualmm.core.atomic.atomic_open`).
 
     Raises:
         OutputError: a figure cannot be written.

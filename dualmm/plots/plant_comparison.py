@@ -1,5 +1,5 @@
 """The same scenario on several plants, drawn: tracking errors against internal stress
-(the numbers: :func:`dualmm.plant_comparison.plant_comparison`)."""
+(the numbers: :func:`dualmm.results.plant_comparison.plant_comparison`)."""
 
 from __future__ import annotations
 

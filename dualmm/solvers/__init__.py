@@ -11,7 +11,7 @@ from __future__ import annotations
 import inspect
 from typing import Any
 
-from .._checks import choice
+from ..core.checks import choice
 from ..errors import InvalidParameterError
 from .base import DEFAULT_SINGULAR_THRESHOLD, Solver
 from .damped import DampedSolver

@@ -13,7 +13,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from .._compile import compiled
+from ..core.compile import compiled
 
 __all__ = [
     "certified_minimum_norm",

@@ -18,10 +18,10 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 import numpy.typing as npt
 
-from .._checks import as_array, positive_finite
-from .._compile import all_finite
+from ..core.bounds import bounds_violation as violation_of
+from ..core.checks import as_array, positive_finite
+from ..core.compile import all_finite
 from ..errors import InvalidArrayError, SingularTaskError
-from ..limits.velocity_bounds import bounds_violation as violation_of
 from . import _kernels as kernels
 from .problem import VelocityProblem, VelocitySolution
 
@@ -68,13 +68,13 @@ class Solver(ABC):
         without a secondary velocity, this solver returns exactly the minimum-M-norm solution
         v = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹b and raises :class:`SingularTaskError` when σ_min(J M^(-1/2)) is below
         the threshold; None otherwise (the default). The closed loop then runs the compiled step
-        of :mod:`dualmm._fused_step`."""
+        of :mod:`dualmm.loop._fused_step`."""
         return None
 
     def qp_settings(self) -> QPSettings | None:
         """The settings of :class:`~dualmm.solvers.QPSolver`'s algorithm if this solver's ``solve``
         is that algorithm with them; None otherwise (the default). The closed loop then runs the
-        compiled qp step of :mod:`dualmm._fused_qp_step` on runs it supports."""
+        compiled qp step of :mod:`dualmm.loop._fused_qp_step` on runs it supports."""
         return None
 
     def __repr__(self) -> str:

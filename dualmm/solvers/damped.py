@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from .._checks import positive_finite
+from ..core.checks import positive_finite
 from .base import Solver, bounds_violation, gram, right_inverse, smallest_singular_value
 from .problem import VelocityProblem, VelocitySolution
 

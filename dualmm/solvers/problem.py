@@ -14,10 +14,10 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .._checks import as_array
-from .._compile import all_finite_pair
+from ..core.bounds import VelocityBounds
+from ..core.checks import as_array
+from ..core.compile import all_finite_pair
 from ..errors import InvalidArrayError, InvalidParameterError
-from ..limits.velocity_bounds import VelocityBounds
 
 __all__ = ["STATUSES", "VelocityProblem", "VelocitySolution"]
 

@@ -15,10 +15,10 @@ import daqp
 import numpy as np
 import numpy.typing as npt
 
-from .._checks import non_negative, positive_finite, positive_int
-from .._compile import all_finite
+from ..core.bounds import VelocityBounds, bounds_violation
+from ..core.checks import non_negative, positive_finite, positive_int
+from ..core.compile import all_finite
 from ..errors import InfeasibleProblemError
-from ..limits.velocity_bounds import VelocityBounds, bounds_violation
 from . import _kernels as kernels
 from .base import (
     DEFAULT_SINGULAR_THRESHOLD,

@@ -76,7 +76,7 @@ class Calibration:
     durations: dict[str, float]
 
     def steps(self, spec: RunSpec) -> int:
-        """The control periods ``spec`` simulates, as :func:`~dualmm.simulation.simulate` rounds them."""
+        """The control periods ``spec`` simulates, as :func:`~dualmm.loop.simulation.simulate` rounds them."""
         duration = self.durations.get(spec.trajectory, math.nan) if spec.duration is None else spec.duration
         return 0 if math.isnan(duration) else round(duration / spec.period)
 

@@ -5,7 +5,7 @@
     dualmm sweep --scheduler tcp://scheduler-host:8786 --samples 500 --duration 10
 
 Writes DIR/sweep.csv (and sweep.parquet with pyarrow), DIR/heatmap.png, DIR/summary.json and
-DIR/manifest.json, all at once (dualmm.atomic.OutputFolder): the folder never mixes two sweeps.
+DIR/manifest.json, all at once (dualmm.core.atomic.OutputFolder): the folder never mixes two sweeps.
 Exit status: 0 every run has its row (stopped runs included); 1 the cluster could not be used,
 or some task failed on it (its row says why); 2 bad arguments, reported as one line on stderr
 before any cluster is started; 4 an output file could not be written (disk full, no
@@ -21,7 +21,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..atomic import OutputFolder, output_errors
+from ..core.atomic import OutputFolder, output_errors
 from ..errors import ClusterError, InvalidParameterError, OutputError
 from .metrics import METRICS, REDUCTION_NAMES
 
@@ -216,8 +216,8 @@ def run(args: argparse.Namespace) -> int:
     Every option is checked before a cluster is started; a bad one is one ``dualmm: error:``
     line on stderr and status 2.
     """
-    from .._checks import choice, positive_int
-    from ..run_limits import MAX_LOCAL_WORKERS
+    from ..core.checks import choice, positive_int
+    from ..core.run_limits import MAX_LOCAL_WORKERS
     from .grid import check_scheduler_address
     from .output import (
         REDUCTIONS,

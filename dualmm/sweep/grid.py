@@ -19,10 +19,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from .._checks import choice, non_negative, non_negative_int, positive_finite, positive_int
-from ..errors import InvalidParameterError
-from ..formation import ANGLE_CONVENTIONS
-from ..run_limits import (
+from ..core.checks import choice, non_negative, non_negative_int, positive_finite, positive_int
+from ..core.run_limits import (
     MAX_DELAY_STEPS,
     MAX_NOISE_STD,
     MAX_REFINE,
@@ -31,7 +29,9 @@ from ..run_limits import (
     check_period,
     check_run_size,
 )
+from ..errors import InvalidParameterError
 from ..solvers import SOLVERS
+from ..tasks.formation import ANGLE_CONVENTIONS
 from ..trajectories import LIBRARY, from_csv
 
 __all__ = ["RunSpec", "SweepGrid", "check_scheduler_address", "parse_list"]

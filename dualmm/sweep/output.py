@@ -21,8 +21,8 @@ import numpy as np
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
-from ..atomic import atomic_open, write_text
-from ..result import _jsonable  # NaN/inf → None, numpy → Python: strict JSON
+from ..core.atomic import atomic_open, write_text
+from ..results.result import _jsonable  # NaN/inf → None, numpy → Python: strict JSON
 from .grid import SweepGrid
 from .task import METRICS
 

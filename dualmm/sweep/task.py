@@ -16,15 +16,16 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ..controller import NumericalMethodsController
+from ..control.controller import NumericalMethodsController
 from ..errors import DualmmError
-from ..formation import Formation, check_angles
+from ..loop.simulation import simulate
+from ..model.robot import Robot
 from ..plants import ActuatedPlant, IdealPlant
-from ..robot import Robot, load_robot
-from ..simulation import simulate
+from ..results.verdict import verdict_columns
+from ..robots.loading import load_robot
+from ..tasks.formation import Formation, check_angles
 from ..tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS
 from ..trajectories import Trajectory, load_trajectory
-from ..verdict import verdict_columns
 from .grid import RunSpec
 from .metrics import METRICS
 
@@ -62,7 +63,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         and ``max_error_*`` per coordinate; ``max_speed_*`` (platform, each joint, ``wheel``)
         and ``max_joint_speed``;
         ``margin_*`` (each limit, and the smallest per kind); the verdict of the run's
-        summary (:func:`dualmm.verdict.verdict_columns`: ``tracked``, ``respected``,
+        summary (:func:`dualmm.results.verdict.verdict_columns`: ``tracked``, ``respected``,
         ``exit_status``, ``respected_<kind>``); ``wall_time`` [s] and the
         ``worker`` address (``""`` outside a Dask worker). Missing values are NaN.
     """

@@ -20,7 +20,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from .._compile import compiled
+from ..core.compile import compiled
 from ..errors import SingularFormationError
 
 __all__ = [

@@ -12,9 +12,9 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from .._checks import choice
-from ..configuration import Configuration
+from ..core.checks import choice
 from ..errors import SingularGraspError
+from ..kinematics.configuration import Configuration
 from ._formation_kernels import SINGULAR_DISTANCE
 
 __all__ = ["TOOL_AXES", "ToolAxis", "check_tool_axis", "cross_matrix", "segment"]

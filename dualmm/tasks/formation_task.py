@@ -16,7 +16,7 @@ segment r (DESIGN.md §3), in one of two conventions:
   ∂φ/∂r = [−1/r_y, 0, 0] are parallel, det ∂(d, θ, φ)/∂r = −r_x d / ((r_x² + r_z²)(r_x² + r_y²)) = 0.
 
 The Jacobian is the chain rule J = ∂h/∂p1·J1 + ∂h/∂p2·J2 (Eq. (6)) on the tools' translational
-frame Jacobians J1, J2 (3, nv) of the :class:`~dualmm.configuration.Configuration`.
+frame Jacobians J1, J2 (3, nv) of the :class:`~dualmm.kinematics.configuration.Configuration`.
 """
 
 from __future__ import annotations
@@ -26,13 +26,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from .._checks import choice
-from ..configuration import Configuration
+from ..core.checks import choice
+from ..kinematics.configuration import Configuration
 from ._formation_kernels import ANGLE_CONVENTIONS, AngleConvention, formation_task_one
 from .task import Task
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from ..model.robot import Robot
 
 __all__ = [
     "ANGLE_CONVENTIONS",

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from .._checks import choice
-from ..configuration import Configuration
+from ..core.checks import choice
 from ..errors import InvalidParameterError
+from ..kinematics.configuration import Configuration
 from .formation_task import AngleConvention, FormationTask
 from .object_pose_task import ObjectPoseTask
 from .object_twist_task import ObjectTwistTask
@@ -14,7 +14,7 @@ from .stack import TaskStack
 from .task import Task
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from ..model.robot import Robot
 
 __all__ = ["NAMED_TASKS", "named_task"]
 

@@ -42,16 +42,16 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from .._checks import as_array
-from ..configuration import Configuration
+from ..core.checks import as_array
 from ..errors import InvalidArrayError, SingularGraspError
+from ..kinematics.configuration import Configuration
 from ._formation_kernels import SINGULAR_SINE
 from ._grasp_geometry import ToolAxis, check_tool_axis, cross_matrix, segment
 from .relative_orientation_task import RELATIVE_ORIENTATION_LABELS, RelativeOrientationTask
 from .task import Task
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from ..model.robot import Robot
 
 __all__ = ["OBJECT_POSE_LABELS", "OBJECT_POSE_UNITS", "ObjectPoseTask"]
 

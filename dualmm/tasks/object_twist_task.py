@@ -29,14 +29,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from ..configuration import Configuration
 from ..errors import SingularGraspError
+from ..kinematics.configuration import Configuration
 from ._formation_kernels import SINGULAR_SINE
 from ._grasp_geometry import ToolAxis, check_tool_axis, segment
 from .task import Task
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from ..model.robot import Robot
 
 __all__ = ["ObjectTwistTask"]
 

@@ -43,14 +43,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from .._checks import as_array
-from ..configuration import Configuration
+from ..core.checks import as_array
 from ..errors import InvalidArrayError, SingularGraspError
+from ..kinematics.configuration import Configuration
 from ._grasp_geometry import cross_matrix
 from .task import Task
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from ..model.robot import Robot
 
 __all__ = [
     "RELATIVE_ORIENTATION_LABELS",

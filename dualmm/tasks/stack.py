@@ -7,8 +7,8 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from ..configuration import Configuration
 from ..errors import InvalidParameterError
+from ..kinematics.configuration import Configuration
 from .task import Task
 
 __all__ = ["TaskStack"]

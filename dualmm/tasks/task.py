@@ -8,9 +8,9 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from ..angles import angle_rows_array, wrapped_difference
-from ..configuration import Configuration
+from ..core.angles import angle_rows_array, wrapped_difference
 from ..errors import InvalidArrayError, InvalidParameterError
+from ..kinematics.configuration import Configuration
 from ._formation_kernels import AngleConvention
 
 __all__ = ["Task"]
@@ -75,7 +75,7 @@ class Task(ABC):
         points, bit for bit (:func:`dualmm.tasks._formation_kernels.task_into` on the tools'
         positions and translational Jacobians), so that compiled code may evaluate the task from
         Pinocchio's joint Jacobians itself (the refinement's corrections,
-        :mod:`dualmm._refinement_kernels`); None (the default) when only :meth:`compute` evaluates it."""
+        :mod:`dualmm.control._refinement_kernels`); None (the default) when only :meth:`compute` evaluates it."""
         return None
 
     def difference(self, a: npt.ArrayLike, b: npt.ArrayLike) -> npt.NDArray[np.float64]:

@@ -9,8 +9,8 @@ from typing import Any, TextIO
 import numpy as np
 import numpy.typing as npt
 
-from .._checks import positive_int
-from ..robot import Robot
+from ..core.checks import positive_int
+from ..model.robot import Robot
 from .visualizer import ResultLike, Visualizer
 
 __all__ = ["LiveView", "live_callback", "view"]

@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 from pinocchio.visualize import MeshcatVisualizer
 
-from ..scene import Scene
+from ..scene.obstacles import Scene
 
 __all__ = ["OBSTACLE_COLOR", "SCENE_ROOT", "SceneDrawing"]
 

@@ -17,7 +17,7 @@ import threading
 from pathlib import Path
 from types import TracebackType
 
-from .._checks import positive_finite
+from ..core.checks import positive_finite
 from ..errors import ViewerServerError
 
 __all__ = ["LoopbackServer", "ViewerServerError"]

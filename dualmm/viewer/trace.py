@@ -15,7 +15,7 @@ import meshcat.geometry as mg
 import numpy as np
 import numpy.typing as npt
 
-from .._checks import as_array
+from ..core.checks import as_array
 
 __all__ = ["TracedPath"]
 

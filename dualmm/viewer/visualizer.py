@@ -18,7 +18,7 @@ the point the camera orbits.
 
 A *result* is any object with ``t`` (K,) [s], ``q`` (K, nq), ``hd`` (K, m) and ``h`` (K, m), m ≥ 3
 (``hd[:, :3]`` and ``h[:, :3]`` are the desired and actual point of interest [m]), such as
-:class:`dualmm.result.Result`.
+:class:`dualmm.results.result.Result`.
 """
 
 from __future__ import annotations
@@ -40,12 +40,12 @@ import pinocchio as pin
 from meshcat.animation import Animation, AnimationClip, AnimationTrack
 from pinocchio.visualize import MeshcatVisualizer
 
-from .._checks import as_array, positive_finite, positive_int
-from ..atomic import write_text
-from ..collision_run import recorded_scene
+from ..core.atomic import write_text
+from ..core.checks import as_array, positive_finite, positive_int
 from ..errors import InvalidArrayError, InvalidParameterError
-from ..robot import Robot
-from ..scene import Scene
+from ..model.robot import Robot
+from ..results.collision_run import recorded_scene
+from ..scene.obstacles import Scene
 from .legend import with_legend
 from .obstacles import SCENE_ROOT, SceneDrawing
 from .server import LoopbackServer
@@ -84,7 +84,7 @@ class ResultLike(Protocol):
 
 
 class Visualizer:
-    """Meshcat view of a :class:`~dualmm.robot.Robot`: live, animated, or exported as HTML.
+    """Meshcat view of a :class:`~dualmm.model.robot.Robot`: live, animated, or exported as HTML.
 
     Starts its own :class:`~dualmm.viewer.server.LoopbackServer` (127.0.0.1, free ports) unless
     one is given; :meth:`close` (or leaving a ``with`` block, or the interpreter's exit) ends it.
@@ -240,7 +240,7 @@ class Visualizer:
     def load(self, result: ResultLike) -> None:
         """Draw the desired path of ``result``, prepare its traced paths, aim the camera, show
         its first frame; draw the scene it went through (``parameters["scene"]``,
-        :mod:`dualmm.collision_run`).
+        :mod:`dualmm.results.collision_run`).
 
         Raises:
             InvalidArrayError: ``result.t``, ``q``, ``hd`` or ``h`` of the wrong shape, or not finite.

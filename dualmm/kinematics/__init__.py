@@ -1,0 +1,1 @@
+"""The kinematics layer: a Configuration's tool placements and Jacobians, computed once."""

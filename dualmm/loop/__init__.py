@@ -1,0 +1,1 @@
+"""The closed loop: simulate() and what it composes."""

@@ -1,0 +1,669 @@
+"""The closed loop of Fig. 2: measure the task, command v(k), move the robot, record.
+
+:func:`simulate` validates everything once, then runs each period t_k = k·T0 (T0 =
+``controller.period``) as::
+
+    configuration = Configuration(robot, q(k))                      forward kinematics, tool Jacobians
+    h(k), J(k)    = task.compute(configuration)                     Eq. (4), (6) for the formation
+    bounds        = ∩ limit.compute(configuration, T0)               only if controller.uses_limits
+    v(k)          = controller.step(…, h(k), J(k), hd(k), hd(k+1), bounds)   Eq. (10)–(11)
+    q(k+1), v     = plant.step(q(k), v(k), T0)                      exact on SE(2) or Eq. (5) Euler
+
+Per step only what can go wrong at run time is checked: a finite state (the configuration), a
+regular task, a finite command. Perturbations for robustness studies: Gaussian measurement noise
+on h, a delay of the measured state by a whole number of periods (the limits are then computed at
+the configuration predicted from the delayed one by the commands sent since), and one joint stuck
+(its velocity forced to 0 whatever the controller asks). A run never produces NaN: a failing step
+stops it, and the result keeps every step done so far; Ctrl-C does the same, with the status
+``"interrupted"``.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections import deque
+from collections.abc import Callable, Sequence
+from typing import Any, Protocol, cast
+
+import numpy as np
+import numpy.typing as npt
+
+from ..control.controller import (
+    Controller,
+    DescribedController,
+    NumericalMethodsController,
+    PlantFollowingController,
+)
+from ..control.refinement import law_residual
+from ..core.checks import as_array, non_negative_int, positive_finite
+from ..core.compile import all_finite
+from ..core.run_limits import MAX_DELAY_STEPS, MAX_NOISE_STD, MAX_SEED, check_period, check_run_size
+from ..errors import DualmmError, InvalidParameterError, UnknownJointError
+from ..kinematics.configuration import Configuration
+from ..kinematics.relative_pose import relative_pose_into
+from ..limits import Limit, VelocityBounds, default_limits
+from ..limits.compiled_limits import CompiledLimits
+from ..model.robot import Robot
+from ..plants import ActuatedPlant, IdealPlant, Integrator, Plant, check_integrator, integrate
+from ..results.grasp import TOOL_RELATIVE_POSE
+from ..results.result import Result
+from ..run_checks import check_run
+from ..solvers import STATUSES
+from ..solvers.base import singular_task_error
+from ..solvers.qp import QPSettings
+from ..tasks import FormationTask, Task, check_angles
+from ..tasks._formation_kernels import raise_if_singular
+from ..trajectories import Trajectory
+from . import _fused_qp_step as fused_qp
+from . import _fused_step as fused
+from ._fused_qp_step import FusedQPStep, FusedQPSteps
+from ._fused_step import FusedStep, Series, run_series
+from .held_rows import leading_formation, with_held_rows
+
+__all__ = ["DEFAULT_GAINS", "DEFAULT_PERIOD", "HALTED", "PROGRESS_MIN_STEPS", "simulate"]
+
+DEFAULT_PERIOD = 0.05
+"""Default control period T0 [s] of the command line and the examples (20 Hz)."""
+
+DEFAULT_GAINS = 0.9
+"""Default W = 0.9 I: the error shrinks by 10 % a period, time constant T0 / (1 − w) = 0.5 s."""
+
+HALTED = "halted"
+"""``solver_status`` of the row where a stopped run halted (v = 0, no solution)."""
+
+PROGRESS_MIN_STEPS = 2000
+"""Runs of at least this many steps show a progress bar when stderr is a terminal."""
+
+Callback = Callable[[int, float, npt.NDArray[np.float64], npt.NDArray[np.float64]], Any]
+
+
+def simulate(
+    robot: Robot,
+    controller: Controller,
+    trajectory: Trajectory,
+    q0: npt.ArrayLike | None = None,
+    duration: float | None = None,
+    *,
+    task: Task | None = None,
+    limits: Sequence[Limit] | None = None,
+    plant: Plant | None = None,
+    integrator: str = "lie",
+    angles: str = "spherical",
+    noise: float | npt.ArrayLike = 0.0,
+    delay_steps: int = 0,
+    stuck_joint: str | int | None = None,
+    seed: int = 0,
+    progress: bool | None = None,
+    callback: Callback | None = None,
+) -> Result:
+    """Run the closed loop of Fig. 2 and record it.
+
+    Args:
+        robot: the robot (:func:`dualmm.robots.loading.load_robot`).
+        controller: a :class:`~dualmm.control.controller.Controller`, e.g.
+            :class:`~dualmm.control.controller.NumericalMethodsController`; its ``period`` is T0 [s].
+        trajectory: the desired task value hd(t), of the task's ``dim``; the controller gets the
+            exact hd(k), hd(k+1). A trajectory of the leading rows of a
+            :class:`~dualmm.tasks.TaskStack` (e.g. a formation trajectory for
+            ``TaskStack([FormationTask, ObjectTwistTask])``) has the other rows held at their
+            value at q0 (:func:`dualmm.loop.held_rows.with_held_rows`: "keep the grasp").
+        q0: (nq,) start configuration; default ``robot.home``.
+        duration: simulated time [s], rounded to a whole number of periods; default
+            ``trajectory.duration``.
+        task: what the controller tracks; default ``FormationTask(robot, angles)``.
+        limits: the limits a controller that uses limits (``uses_limits``, the qp solver) gets
+            at every step, intersected; default :func:`dualmm.limits.default_limits`.
+        plant: what the robot does with the command; default ``ActuatedPlant(integrator)``
+            (the robot's speed, acceleration and position limits applied to the command;
+            ``IdealPlant(integrator)`` moves the robot exactly as commanded, the paper's). The
+            plant owns the state: each step starts from the q its previous step returned. Its
+            ``records()`` (one row per recorded state, row 0 at reset) go into ``Result.extras``,
+            cut to the result's rows.
+        integrator: ``"lie"`` (``pinocchio.integrate``, exact on SE(2)) or ``"euler"`` (the
+            paper's forward Euler on Eq. (5)): the default plant's, and the model the limits'
+            prediction under a delay integrates with.
+        angles: the default formation task's angle convention, ``"spherical"`` or ``"paper"``.
+        noise: standard deviation of the Gaussian noise added to the measured h, a scalar or
+            (dim,) per row (e.g. [m, m, m, m, rad, rad]); the recorded h stays the true one.
+        delay_steps: the controller sees the task value and Jacobian of this many periods ago
+            (the start state until then). The limits are computed at the configuration
+            predicted from that delayed one by integrating the commands sent since, so that
+            they hold at the true state.
+        stuck_joint: a joint name (e.g. ``"arm1_joint2"``) or an index into v whose velocity is
+            forced to 0 after the controller's command (a fault the controller does not know of).
+        seed: seed of the noise generator.
+        progress: show a tqdm progress bar; default when stderr is a terminal and the run has
+            at least :data:`PROGRESS_MIN_STEPS` steps.
+        callback: called as ``callback(k, t_k, q_k, v_k)`` after every step (e.g. a live viewer).
+
+    Returns:
+        The :class:`~dualmm.results.result.Result`, with the tools' relative pose T1⁻¹T2 in
+        ``extras["tool_relative_pose"]`` (K, 7) (:mod:`dualmm.results.grasp`): ``status``
+        ``"completed"``; ``"stopped"`` with the ``reason`` when a step failed (singular task or
+        J, infeasible problem, non-finite state or command); or ``"interrupted"`` when Ctrl-C
+        (KeyboardInterrupt) arrived during the run. A stopped or interrupted run keeps every
+        step before, and the state where it
+        ended with v = 0 when its task value could be measured.
+        With a controller that reports its gains (``settings``), ``extras["law_residual"]``
+        (K,) is max_i |e_i(k+1) − W_i e_i(k)|, the residual of the law of Eq. (8) per period
+        (:func:`dualmm.control.refinement.law_residual`; NaN on the last row).
+
+    Raises:
+        InvalidArrayError: q0 malformed.
+        InvalidParameterError: a robot, controller, trajectory, task, limit or plant of the wrong
+            kind; a trajectory of another dim than the task; gains that do not fit the task; bad
+            duration, integrator, angles, noise (above :data:`~dualmm.core.run_limits.MAX_NOISE_STD`),
+            delay, seed (not in [0, 2⁶³ − 1]) or stuck-joint index; a period below
+            :data:`~dualmm.core.run_limits.MIN_PERIOD`; a run whose series would not fit in the memory
+            available.
+        UnknownJointError: a stuck-joint name the robot does not have.
+    """
+    _expect("robot", robot, Robot)
+    if not isinstance(controller, Controller):
+        raise InvalidParameterError(
+            "controller must have period, uses_limits and step() (dualmm.control.controller.Controller); "
+            f"got {controller!r}"
+        )
+    _expect("trajectory", trajectory, Trajectory)
+    period = check_period("controller.period", controller.period)
+    q0 = robot.check_configuration(robot.home if q0 is None else q0).copy()
+    duration = positive_finite("duration", trajectory.duration if duration is None else duration)
+    model_integrator = check_integrator("integrator", integrator)
+    task = FormationTask(robot, check_angles(angles)) if task is None else _expect("task", task, Task)
+    if trajectory.dim != task.dim:  # rows of a stack the trajectory lacks: held at their start value
+        trajectory = with_held_rows(trajectory, task, Configuration(robot, q0))
+    uses_limits = bool(controller.uses_limits)
+    if limits is None:  # the defaults are built only for a controller that uses them
+        limits = default_limits(robot) if uses_limits else []
+    limits = [_expect("limits[i]", limit, Limit) for limit in limits]
+    plant = ActuatedPlant(model_integrator) if plant is None else _expect("plant", plant, Plant)
+    if isinstance(controller, PlantFollowingController):  # a predicting controller integrates as the plant
+        controller.follow_plant(
+            plant.integrator if isinstance(plant, (IdealPlant, ActuatedPlant)) else model_integrator
+        )
+    settings = controller.settings(task) if isinstance(controller, DescribedController) else {}
+    noise_std = _noise(noise, task.dim)
+    delay_steps = _delay(delay_steps)
+    stuck_index = None if stuck_joint is None else _velocity_index(robot, stuck_joint)
+    noise_seed = non_negative_int("seed", seed, MAX_SEED)
+    check_run(
+        robot,
+        trajectory,
+        q0,
+        period=period,
+        duration=duration,
+        task=task,
+        gains=settings.get("gains"),
+        noise=noise_std,
+        limits=limits,
+    )
+
+    fused_options = _fused_options(task, controller, plant) if not uses_limits else None
+    qp_options = _fused_qp_options(robot, task, controller, plant, limits) if uses_limits else None
+    # K states, K − 1 steps; refused before allocating if the series would not fit in memory
+    n_rows = check_run_size(duration, period, robot.nq, robot.nv, task.dim)
+    # Q, V, H, hd (K + 1, dim: hd(k) and hd(k+1)) and P, the tools' relative pose T1⁻¹T2 recorded by
+    # the step from its kinematics, in one buffer (the compiled step's one argument)
+    records = run_series(n_rows, robot.nq, robot.nv, task.dim)
+    _, Q, V, H, hd, P = records
+    hd[:] = trajectory.sample(np.arange(n_rows + 1) * period)
+    statuses = np.full(n_rows, HALTED, dtype=f"<U{max(map(len, [*STATUSES, HALTED]))}")
+    bar = _progress_bar(n_rows, progress)
+    plant.reset(robot, q0, period)
+    for limit in limits:
+        limit.reset(np.zeros(robot.nv))
+    Q[0] = q0
+    if fused_options is not None and noise_std is None and not delay_steps and stuck_index is None:
+        step: _Steps = _FusedSteps(robot, task, controller, plant, fused_options, records, statuses, period)
+    else:
+        step = _SeamSteps(
+            robot, task, controller, limits, plant, Q, V, H, hd, P, statuses, period, model_integrator,
+            noise_std, noise_seed, delay_steps, stuck_index,
+        )  # fmt: skip
+        if qp_options is not None and noise_std is None and not delay_steps and stuck_index is None:
+            step = _fused_qp_steps(robot, task, controller, plant, qp_options, Q, V, H, hd, P, statuses, step)
+    start = time.perf_counter()
+    status, reason = _run(step, n_rows, period, callback, Q, V, bar)
+    step.close()
+    wall_time = time.perf_counter() - start
+    parameters = {
+        "period": period,
+        "duration": (n_rows - 1) * period,
+        "gains": settings.get("gains"),
+        "solver": settings.get("solver"),
+        "refinement": settings.get("refinement"),
+        "angles": None if (formation := leading_formation(task)) is None else formation.angles,
+        "integrator": integrator,
+        "trajectory": {"name": trajectory.name, **trajectory.parameters},
+        "robot": robot.record(),  # enough to rebuild it: load_robot_from_spec
+        "task": {
+            "name": type(task).__name__,
+            "labels": list(task.labels),
+            "units": list(task.units),
+            "angle_rows": list(task.angle_rows),
+        },
+        "controller": repr(controller),
+        "plant": repr(plant),
+        "limits": [repr(limit) for limit in limits] if uses_limits else [],
+        "perturbations": {
+            "noise": None if noise_std is None else noise_std.tolist(),
+            "delay_steps": delay_steps,
+            "stuck_joint": stuck_joint,
+            "seed": seed,
+        },
+        "q0": q0.tolist(),
+    }
+    rows = step.rows
+    series = (Q[:rows], V[:rows], H[:rows], hd[:rows], statuses[:rows])
+    # a step that fails after the plant moved leaves the plant one row ahead of the result
+    extras = {name: series_of[:rows] for name, series_of in plant.records().items()}
+    extras[TOOL_RELATIVE_POSE] = P[:rows]  # the grasp stress of every run
+    commands = extras.get("v_command")
+    if commands is not None and rows and commands.shape == (rows, robot.nv):
+        commands[rows - 1] = V[rows - 1]  # the last state's command: computed, never applied
+    return _record(robot, task, *series, parameters, status, reason, wall_time, extras)
+
+
+class _NonFinite(Exception):
+    """Internal: the loop produced a non-finite value."""
+
+
+class _Steps(Protocol):
+    """One period of a run: records row k of Q, V, H, P (the tools' relative pose), statuses and
+    the next state Q[k + 1].
+
+    ``rows`` is the number of recorded rows (k + 1 once the state of step k is recorded).
+    """
+
+    rows: int
+
+    def __call__(self, k: int) -> None:
+        """Step k. Raises DualmmError or _NonFinite when the step fails."""
+
+    def close(self) -> None:
+        """After the last step: complete the records."""
+
+
+def _run(
+    step: _Steps,
+    n_rows: int,
+    period: float,
+    callback: Callback | None,
+    Q: npt.NDArray[np.float64],
+    V: npt.NDArray[np.float64],
+    bar: Any,
+) -> tuple[str, str]:
+    """Every step, the callback and the progress bar; (status, reason) at the end."""
+    bar_stride = max(1, n_rows // 200)
+    k = 0
+    try:
+        for k in range(n_rows):
+            try:
+                step(k)
+            except (DualmmError, _NonFinite) as exc:
+                return "stopped", f"t = {k * period:.6g} s (step {k}): {type(exc).__name__}: {exc}"
+            if callback is not None:
+                callback(k, k * period, Q[k], V[k])
+            if bar is not None and k % bar_stride == 0:
+                bar.update(min(bar_stride, n_rows - bar.n))
+    except KeyboardInterrupt:  # Ctrl-C: keep what was done, say where it ended
+        return (
+            "interrupted",
+            f"t = {k * period:.6g} s (step {k}): interrupted by the user (KeyboardInterrupt)",
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    return "completed", ""
+
+
+class _SeamSteps:
+    """The loop of seams: configuration → task → limits (when used) → controller.step → plant.step."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        task: Task,
+        controller: Controller,
+        limits: list[Limit],
+        plant: Plant,
+        Q: npt.NDArray[np.float64],
+        V: npt.NDArray[np.float64],
+        H: npt.NDArray[np.float64],
+        hd: npt.NDArray[np.float64],
+        P: npt.NDArray[np.float64],
+        statuses: npt.NDArray[np.str_],
+        period: float,
+        integrator: Integrator,
+        noise_std: npt.NDArray[np.float64] | None,
+        seed: int,
+        delay_steps: int,
+        stuck_index: int | None,
+    ) -> None:
+        self.robot, self.task, self.controller, self.limits, self.plant = (
+            robot,
+            task,
+            controller,
+            limits,
+            plant,
+        )
+        self.Q, self.V, self.H, self.hd, self.P, self.statuses = Q, V, H, hd, P, statuses
+        self.period, self.integrator = period, integrator
+        self.noise_std, self.rng, self.delay_steps, self.stuck_index = (
+            noise_std,
+            np.random.default_rng(seed),  # the noise generator
+            delay_steps,
+            stuck_index,
+        )
+        self.uses_limits = bool(controller.uses_limits)
+        self.measured: deque[tuple[Configuration, npt.NDArray[np.float64], npt.NDArray[np.float64]]] = deque(
+            maxlen=delay_steps + 1
+        )
+        self.sent: deque[npt.NDArray[np.float64]] = deque(maxlen=delay_steps)  # commands since measured[0]
+        self.rows = 0
+
+    def close(self) -> None:
+        """Nothing to complete: every step recorded its row."""
+
+    def __call__(self, k: int) -> None:
+        robot, period, Q, V = self.robot, self.period, self.Q, self.V
+        configuration = Configuration(robot, Q[k])  # the finite-state check of the step
+        p_tools, R_tools = configuration.p_tools, configuration.R_tools
+        relative_pose_into(p_tools[0], R_tools[0], p_tools[1], R_tools[1], self.P[k])
+        h_k, J_k = self.task.compute(configuration)
+        self.H[k] = h_k
+        self.rows = k + 1  # the state is recorded; v(k) = 0 unless the command succeeds
+        self.measured.append((configuration, h_k, J_k))
+        configuration_seen, h_seen, J_seen = self.measured[0]
+        if self.noise_std is not None:
+            h_seen = h_seen + self.noise_std * self.rng.standard_normal(self.task.dim)
+        bounds = None
+        if self.uses_limits:
+            at = configuration
+            if self.sent:  # a delay: the limits hold at the state the commands sent since lead to
+                at = _predicted(robot, configuration_seen, self.sent, period, self.integrator)
+            bounds = VelocityBounds.combine([limit.compute(at, period) for limit in self.limits])
+        solution = self.controller.step(
+            configuration_seen, self.task, h_seen, J_seen, self.hd[k], self.hd[k + 1], bounds
+        )
+        v_k = solution.v
+        if self.delay_steps:
+            self.sent.append(v_k)
+        if self.stuck_index is not None:
+            v_k = np.array(v_k, dtype=np.float64)
+            v_k[self.stuck_index] = 0.0
+        if not all_finite(np.asarray(v_k, dtype=np.float64).ravel()):
+            raise _NonFinite(f"the command v is not finite: {np.asarray(v_k)!r}")
+        V[k], self.statuses[k] = v_k, solution.status
+        if k + 1 < Q.shape[0]:
+            Q[k + 1], v_applied = self.plant.step(Q[k].copy(), V[k].copy(), period)
+            V[k] = v_applied
+            for limit in self.limits:
+                limit.update(v_applied)
+
+
+def _paper_loop(
+    task: Task, controller: Controller, plant: Plant, plants: tuple[type[Plant], ...] = (IdealPlant,)
+) -> bool:
+    """Whether the run is the paper's loop the compiled steps take: the formation task itself, a
+    NumericalMethodsController whose ``step`` is not overridden, the plant itself one of ``plants``
+    (the ideal plant by default), no refinement."""
+    if type(task) is not FormationTask or type(plant) not in plants:
+        return False
+    if not isinstance(controller, NumericalMethodsController):
+        return False
+    if type(controller).step is not NumericalMethodsController.step:
+        return False
+    return not controller.refinement.iterations  # the refinement predicts through the seams (issue 18)
+
+
+def _fused_options(
+    task: Task, controller: Controller, plant: Plant
+) -> tuple[npt.NDArray[np.float64] | None, float] | None:
+    """(M⁻¹ diagonal or None, σ threshold) when the run is the paper's loop (:func:`_paper_loop`),
+    with the ideal or the actuated plant, and a solver that declares a minimum-norm right inverse,
+    which :mod:`dualmm.loop._fused_step` compiles, else None."""
+    if not _paper_loop(task, controller, plant, (IdealPlant, ActuatedPlant)):
+        return None
+    return cast(NumericalMethodsController, controller).solver.minimum_norm_weights()
+
+
+def _fused_qp_options(
+    robot: Robot, task: Task, controller: Controller, plant: Plant, limits: list[Limit]
+) -> tuple[QPSettings, CompiledLimits] | None:
+    """(the qp solver's settings, the limits compiled) when the run is the paper's loop
+    (:func:`_paper_loop`) with a solver that declares the qp algorithm and limits that compile
+    (the default limits of a robot of this nv), which :mod:`dualmm.loop._fused_qp_step` compiles where
+    it can call daqp (:func:`dualmm.loop._fused_qp_step.available`), else None."""
+    if not _paper_loop(task, controller, plant) or not fused_qp.available():
+        return None
+    settings = cast(NumericalMethodsController, controller).solver.qp_settings()
+    compiled_limits = CompiledLimits.of(limits)
+    if settings is None or compiled_limits is None or compiled_limits.nv != robot.nv:
+        return None
+    if settings.weights is not None and settings.weights.shape != (robot.nv,):
+        return None  # the seams refuse it
+    return settings, compiled_limits
+
+
+def _fused_qp_steps(
+    robot: Robot,
+    task: Task,
+    controller: Controller,
+    plant: Plant,
+    options: tuple[QPSettings, CompiledLimits],
+    Q: npt.NDArray[np.float64],
+    V: npt.NDArray[np.float64],
+    H: npt.NDArray[np.float64],
+    hd: npt.NDArray[np.float64],
+    P: npt.NDArray[np.float64],
+    statuses: npt.NDArray[np.str_],
+    seams: _SeamSteps,
+) -> FusedQPSteps:
+    """The compiled qp loop (:mod:`dualmm.loop._fused_qp_step`) of what :func:`_fused_qp_options` let
+    through, the seams taking the steps it leaves."""
+    euler = cast(IdealPlant, plant).integrator == "euler"
+    kernel = FusedQPStep(
+        robot,
+        Q,
+        V,
+        H,
+        hd,
+        P,
+        cast(FormationTask, task),
+        cast(NumericalMethodsController, controller),
+        *options,
+        seams.period,
+        euler,
+    )
+    return FusedQPSteps(kernel, seams, statuses)
+
+
+class _FusedSteps:
+    """The paper's loop, one compiled call a step (:class:`dualmm.loop._fused_step.FusedStep`); with the
+    actuated plant, the commands it received are handed to it at the end
+    (:meth:`~dualmm.plants.ActuatedPlant.record_commands`)."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        task: Task,
+        controller: Controller,
+        plant: Plant,
+        options: tuple[npt.NDArray[np.float64] | None, float],
+        series: Series,
+        statuses: npt.NDArray[np.str_],
+        period: float,
+    ) -> None:
+        # what _fused_options let through: the formation task, Eq. (10)'s controller, the ideal or
+        # the actuated plant (reset: its saturation table read from the robot)
+        task, controller = cast(FormationTask, task), cast(NumericalMethodsController, controller)
+        weights_inverse, threshold = options
+        rates = controller.gains_for(task.dim) / period
+        euler = cast(IdealPlant | ActuatedPlant, plant).integrator == "euler"
+        self.actuated = plant if isinstance(plant, ActuatedPlant) else None
+        self.V_command = np.empty_like(series.V)  # the commands received by the actuated plant
+        self.kernel = FusedStep(
+            robot, series, task.angles, period, rates, weights_inverse, threshold, euler,
+            actuated=None if self.actuated is None else (self.actuated.saturation, self.V_command),
+        )  # fmt: skip
+        self.robot, self.angles, self.solver_name, self.threshold = (
+            robot,
+            task.angles,
+            controller.solver.name,
+            threshold,
+        )
+        self.Q, self.V, self.statuses = series.Q, series.V, statuses
+        self.rows = self.solved = 0
+        self._step = self.kernel.__call__
+
+    def __call__(self, k: int) -> None:
+        code, detail, value = self._step(k)
+        if code:
+            self._fail(k, code, detail, value)
+        self.rows = self.solved = k + 1
+
+    def _fail(self, k: int, code: int, detail: int, value: float) -> None:
+        """Raise the error of a failed step (the state of step k recorded unless it is singular)."""
+        if code == fused.NOT_FINITE_STATE:
+            self.robot.check_configuration(self.Q[k])  # raises, naming the entry
+        if code == fused.SINGULAR_FORMATION:
+            raise_if_singular(detail, value, self.angles)
+        self.rows = k + 1
+        if code == fused.SINGULAR_JACOBIAN:
+            raise singular_task_error(value, self.threshold, self.solver_name)
+        command = self.V[k].copy()
+        self.V[k] = 0.0  # as the loop of seams: a non-finite command is never recorded
+        raise _NonFinite(f"the command v is not finite: {command!r}")
+
+    def close(self) -> None:
+        """Every solved step's status is "ok" (the minimum-norm solution); the actuated plant gets
+        the commands of the periods it applied (every solved step but the last row's)."""
+        self.statuses[: self.solved] = "ok"
+        if self.actuated is not None:
+            self.actuated.record_commands(self.V_command[: min(self.solved, self.Q.shape[0] - 1)])
+
+
+def _predicted(
+    robot: Robot,
+    measured: Configuration,
+    commands: deque[npt.NDArray[np.float64]],
+    period: float,
+    integrator: Integrator,
+) -> Configuration:
+    """The configuration reached from a measured one by the commands sent since (one a period)."""
+    q = measured.q
+    for v in commands:
+        q = integrate(robot.model, q, v, period, integrator)
+    return Configuration(robot, q)
+
+
+def _record(
+    robot: Robot,
+    task: Task,
+    Q: npt.NDArray[np.float64],
+    V: npt.NDArray[np.float64],
+    H: npt.NDArray[np.float64],
+    hd: npt.NDArray[np.float64],
+    solver_status: npt.NDArray[np.str_],
+    parameters: dict[str, Any],
+    status: str,
+    reason: str,
+    wall_time: float,
+    extras: dict[str, npt.NDArray[Any]],
+) -> Result:
+    """Assemble the Result from the recorded rows (K, ·) and the run's settings."""
+    rows = Q.shape[0]
+    e = task.difference(hd, H)
+    if parameters["gains"] is not None:  # the residual of the law e(k+1) = W e(k), per period
+        extras = {**extras, "law_residual": law_residual(e, parameters["gains"], task.angle_rows)}
+    wheels = np.zeros((rows, 4)) if robot.base is None else robot.base.wheel_speeds(V[:, :3])
+    joints = robot.joint_positions(Q).reshape(rows, robot.nv - 3)  # all rows in one call
+    lower, upper, max_speed = robot.joint_limits()
+    limits = {
+        "joint_names": _joint_names(robot),
+        "lower": lower.tolist(),
+        "upper": upper.tolist(),
+        "max_speed": max_speed.tolist(),
+        "max_wheel_speed": None if robot.base is None else float(robot.base.max_wheel_speed),
+        "wheel_matrix": None if robot.base is None else robot.base.matrix.tolist(),
+        "platform_speed": np.asarray(robot.platform_speed_limits).tolist(),
+        "joint_acceleration": robot.actuators.joint_accelerations(robot.joint_names).tolist(),
+        "wheel_acceleration": None if robot.base is None else robot.actuators.wheel_acceleration,
+    }
+    return Result(
+        t=np.arange(rows) * parameters["period"],
+        q=Q,
+        v=V,
+        h=H,
+        hd=hd,
+        e=e,
+        wheels=wheels,
+        joints=joints,
+        solver_status=solver_status,
+        parameters=parameters,
+        limits=limits,
+        status=status,
+        reason=reason,
+        wall_time=wall_time,
+        extras=extras,
+    )
+
+
+# --- argument checks -------------------------------------------------------------------------
+
+
+def _expect(name: str, value: Any, kind: type) -> Any:
+    """``value`` if it is a ``kind``, else InvalidParameterError."""
+    if not isinstance(value, kind):
+        raise InvalidParameterError(f"{name} must be a {kind.__module__}.{kind.__name__}; got {value!r}")
+    return value
+
+
+def _noise(noise: float | npt.ArrayLike, dim: int) -> npt.NDArray[np.float64] | None:
+    """(dim,) noise standard deviations from a scalar or (dim,), or None for no noise."""
+    if type(noise) in (int, float) and noise == 0.0:  # the default, without numpy's cost
+        return None
+    std = as_array("noise", noise, np.shape(noise))
+    if std.ndim > 1 or std.size not in (1, dim) or np.any(std < 0.0) or np.any(std > MAX_NOISE_STD):
+        raise InvalidParameterError(
+            f"noise must be a standard deviation in [0, {MAX_NOISE_STD:g}] "
+            f"(dualmm.core.run_limits.MAX_NOISE_STD), scalar or ({dim},) (one per task row); got {noise!r}"
+        )
+    return np.broadcast_to(std, (dim,)).copy() if np.any(std > 0.0) else None
+
+
+def _delay(delay_steps: Any) -> int:
+    return non_negative_int("delay_steps (periods)", delay_steps, MAX_DELAY_STEPS)
+
+
+def _joint_names(robot: Robot) -> list[str]:
+    """Names of the one-DOF joints, in the order of v[3:]."""
+    return list(robot.joint_names)
+
+
+def _velocity_index(robot: Robot, joint: str | int) -> int:
+    """Index into v of a joint given by name or index."""
+    if isinstance(joint, str):
+        names = _joint_names(robot)
+        if joint not in names:
+            raise UnknownJointError(
+                f"unknown joint {joint!r} for stuck_joint; the robot has: {', '.join(names)}"
+            )
+        return 3 + names.index(joint)
+    if isinstance(joint, bool) or not isinstance(joint, (int, np.integer)) or not 0 <= joint < robot.nv:
+        raise InvalidParameterError(
+            f"stuck_joint must be a joint name or an index in [0, {robot.nv}); got {joint!r}"
+        )
+    return int(joint)
+
+
+def _progress_bar(total: int, progress: bool | None) -> Any:
+    if progress is None:
+        progress = total >= PROGRESS_MIN_STEPS and sys.stderr.isatty()
+    if not progress:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="step", desc="simulate", leave=False)
