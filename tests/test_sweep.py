@@ -39,6 +39,8 @@ from dualmm.sweep.task import METRICS, start_configuration, worker_robot
 from dualmm.tasks.formation import Formation
 from dualmm.trajectories import SampledTrajectory, library_trajectory, to_csv
 
+pytestmark = pytest.mark.slow  # Dask clusters
+
 distributed = pytest.importorskip("distributed")
 
 REPO = Path(dualmm.__file__).resolve().parents[1]

@@ -1,8 +1,9 @@
 """The command line of the ROS 2 formats: ``--xacro-arg``, ``--rosbag2`` and ``dualmm export``.
 
 :mod:`dualmm.cli` registers these with a line each (:func:`add_xacro_arguments` in the robot
-options, :func:`add_rosbag2_option` in ``simulate``'s outputs, :func:`add_export_parser` for the
-``export`` command); the definitions and the handlers live here.
+options, :func:`add_rosbag2_option` in ``simulate``'s outputs, :func:`add_export_arguments` and
+:func:`run_export` for the ``export`` command, :mod:`dualmm.cli.export`); the definitions and the
+handlers live here.
 
     dualmm simulate --robot my_description/urdf/robot.urdf.xacro --xacro-arg prefix:=left_ \\
         --package-path ~/ws/src --rosbag2 out/bag
@@ -23,9 +24,12 @@ if TYPE_CHECKING:
     from ..results.result import Result
 
 __all__ = [
-    "add_export_parser",
+    "EXPORT_DESCRIPTION",
+    "EXPORT_HELP",
+    "add_export_arguments",
     "add_rosbag2_option",
     "add_xacro_arguments",
+    "run_export",
     "write_rosbag2",
     "xacro_args_from",
 ]
@@ -97,28 +101,30 @@ def write_rosbag2(result: Result, robot: Robot, out: Path) -> Path:
     return write(result, robot, out)
 
 
-def add_export_parser(subparsers: Any, epilog: str = "") -> None:
-    """The ``export`` command."""
-    parser = subparsers.add_parser(
-        "export",
-        help="write a saved run in another format: a rosbag2 (MCAP) log",
-        description="Write the run saved in RUN (a result.npz, or the folder holding one) as a rosbag2 "
-        "folder (--rosbag2 DIR): an MCAP file and its metadata.yaml that 'ros2 bag info/play', RViz and "
-        "Foxglove open, stamped with the run's simulated time (/clock). The robot is rebuilt from the "
-        "spec the result records (no package needed), the scene from its file. The folder is written "
-        "at once: a failure leaves it as it was.",
-        epilog=epilog,
-    )
+EXPORT_HELP = "write a saved run in another format: a rosbag2 (MCAP) log"
+"""``dualmm export``'s line in ``dualmm --help``."""
+
+EXPORT_DESCRIPTION = (
+    "Write the run saved in RUN (a result.npz, or the folder holding one) as a rosbag2 folder "
+    "(--rosbag2 DIR): an MCAP file and its metadata.yaml that 'ros2 bag info/play', RViz and Foxglove "
+    "open, stamped with the run's simulated time (/clock). The robot is rebuilt from the spec the "
+    "result records (no package needed), the scene from its file. The folder is written at once: a "
+    "failure leaves it as it was."
+)
+
+
+def add_export_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``dualmm export``."""
     parser.add_argument(
         "run_dir", type=Path, metavar="RUN", help="a result.npz written by 'dualmm simulate', or its folder"
     )
     parser.add_argument(
         "--rosbag2", type=_bag_folder, required=True, metavar="DIR", help="the rosbag2 folder to write"
     )
-    parser.set_defaults(run=_run_export)
 
 
-def _run_export(args: argparse.Namespace) -> int:
+def run_export(args: argparse.Namespace) -> int:
+    """``dualmm export RUN --rosbag2 DIR``: exit status 0 once the folder is written."""
     from .rosbag2 import export_run
 
     print(f"wrote {export_run(args.run_dir, args.rosbag2)}")

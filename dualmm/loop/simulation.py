@@ -48,6 +48,7 @@ from ..tasks import FormationTask, Task, check_angles
 from ..trajectories import Trajectory
 from .compose import KINEMATICS, ComposedSteps, KinematicsChoice, composable, compose
 from .held_rows import leading_formation, with_held_rows
+from .run_checks import check_run
 from .steps import NonFinite, SeamSteps, Steps, fused_qp_options, fused_qp_steps
 
 __all__ = ["CHUNK_SECONDS", "DEFAULT_GAINS", "DEFAULT_PERIOD", "HALTED", "PROGRESS_MIN_STEPS", "simulate"]
@@ -191,6 +192,17 @@ def simulate(
     stuck_index = None if stuck_joint is None else _velocity_index(robot, stuck_joint)
     noise_seed = non_negative_int("seed", seed, MAX_SEED)
     kinematics = choice("kinematics", kinematics, KINEMATICS)  # type: ignore[assignment]
+    check_run(
+        robot,
+        trajectory,
+        q0,
+        period=period,
+        duration=duration,
+        task=task,
+        gains=settings.get("gains"),
+        noise=noise_std,
+        limits=limits,
+    )
 
     perturbed = noise_std is not None or bool(delay_steps) or stuck_index is not None
     paper_options = composable(task, controller, plant) if not (uses_limits or perturbed) else None

@@ -45,11 +45,12 @@ by :func:`~dualmm.robots.loading.load_robot`, whose errors are prefixed with the
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from ..core.user_files import read_user_toml
 from ..errors import DualmmError, InvalidParameterError, XacroError
 from ..model.actuators import Actuators
 from ..model.mecanum import MecanumBase
@@ -57,11 +58,6 @@ from ..model.robot import Robot
 from ..model.robot_spec import BASE_KINDS, ToolFrame
 from ..model.xacro import is_xacro, xacro_arg_value
 from .loading import BaseArgument, load_robot
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 __all__ = ["RobotFileError", "load_robot_file"]
 
@@ -108,11 +104,17 @@ def load_robot_file(
             raise RobotFileError(f"{path}: --xacro-arg given, but its urdf is not a .xacro file")
         options["xacro_args"] = {**options["xacro_args"], **xacro_args}
     try:
-        return load_robot(**options)
+        robot = load_robot(**options)
     except RobotFileError:
         raise
     except DualmmError as exc:
         raise RobotFileError(f"{path}: {exc}") from exc
+    # the user's robot is named after its file, even when its URDF is a bundled robot's
+    # (recognised by its hash, whose home it then starts from)
+    robot.name = path.stem
+    if robot.spec is not None:
+        robot.spec = replace(robot.spec, name=path.stem)
+    return robot
 
 
 def read_robot_file(path: str | Path) -> dict[str, Any]:
@@ -122,14 +124,9 @@ def read_robot_file(path: str | Path) -> dict[str, Any]:
         RobotFileError: see :func:`load_robot_file`.
     """
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise RobotFileError(f"robot file not found: {path}")
-    try:
-        document = tomllib.loads(path.read_text(encoding="utf-8-sig"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RobotFileError(f"{path}: cannot read it: {exc}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise RobotFileError(f"{path} is not valid TOML: {exc}") from exc
+    document = read_user_toml(path, what="robot file (TOML)", error=RobotFileError)
     where = _Where(path)
     where.only(document, TOP_KEYS, "")
     if "urdf" not in document:

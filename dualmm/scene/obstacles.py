@@ -30,8 +30,9 @@ Relative file names are read from the scene file's folder. The bundled scenes (`
 from __future__ import annotations
 
 import csv
+import io
 import math
-import sys
+from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
@@ -44,14 +45,23 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from ..core.checks import as_array, choice, positive_finite
+from ..core.user_files import MAX_TABLE_BYTES, parse_number, read_user_text, read_user_toml
 from ..errors import DualmmError, InvalidArrayError, InvalidParameterError, SceneFileError
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
+__all__ = [
+    "MAX_BODIES",
+    "SCENES",
+    "SHAPES",
+    "Obstacle",
+    "ObstacleMotion",
+    "Scene",
+    "WorldGeometry",
+    "load_scene",
+]
 
-__all__ = ["SCENES", "SHAPES", "Obstacle", "ObstacleMotion", "Scene", "WorldGeometry", "load_scene"]
+MAX_BODIES = 256
+"""Most bodies (obstacles and world geometries) a scene may hold: each is a distance check against
+every robot part at every step, so a run's cost grows with their number."""
 
 SHAPES = ("box", "cylinder", "sphere")
 """Obstacle shapes a scene can hold."""
@@ -128,14 +138,16 @@ class ObstacleMotion:
                 names the file and the line.
         """
         path = Path(path)
+        text = read_user_text(
+            path, what="motion file (CSV, header t,x,y,z)", max_bytes=MAX_TABLE_BYTES, error=SceneFileError
+        )
         try:
-            with path.open(newline="", encoding="utf-8") as stream:
-                rows = [
-                    (n, row)
-                    for n, row in enumerate(csv.reader(stream), start=1)
-                    if any(c.strip() for c in row) and not row[0].lstrip().startswith("#")
-                ]
-        except (OSError, UnicodeDecodeError, csv.Error) as exc:
+            rows = [
+                (n, row)
+                for n, row in enumerate(csv.reader(io.StringIO(text, newline="")), start=1)
+                if any(c.strip() for c in row) and not row[0].lstrip().startswith("#")
+            ]
+        except csv.Error as exc:
             raise SceneFileError(f"{path}: cannot read the motion file: {exc}") from exc
         if not rows:
             raise SceneFileError(f"{path}: empty motion file; expected the header t,x,y,z")
@@ -146,7 +158,7 @@ class ObstacleMotion:
         table = np.empty((len(rows) - 1, 4))
         for r, (n, row) in enumerate(rows[1:]):
             try:
-                table[r] = [float(row[c]) for c in order]
+                table[r] = [parse_number(row[c]) for c in order]
             except (ValueError, IndexError):
                 raise SceneFileError(f"{path}, line {n}: expected 4 numbers t,x,y,z; got {row}") from None
             if not np.isfinite(table[r]).all():
@@ -349,7 +361,14 @@ class Scene:
         self.world = () if self.world_urdf is None else _world_geometries(self.world_urdf, package_dirs)
         self.bodies: tuple[Obstacle | WorldGeometry, ...] = (*self.obstacles, *self.world)
         names = [body.name for body in self.bodies]
-        repeated = sorted({n for n in names if names.count(n) > 1})
+        if len(self.bodies) > MAX_BODIES:
+            raise InvalidParameterError(
+                f"scene {name!r} has {len(self.bodies)} bodies (obstacles and world geometries); a scene "
+                f"holds at most {MAX_BODIES} (every body is a distance check against every robot part "
+                "at every step): merge far or small obstacles into fewer, larger ones"
+            )
+        counts = Counter(names)
+        repeated = sorted(n for n, count in counts.items() if count > 1)
         if repeated:
             raise InvalidParameterError(
                 f"scene {name!r}: obstacle names must be unique; repeated: {repeated}"
@@ -381,12 +400,7 @@ def load_scene(source: str | Path | Mapping[str, Any]) -> Scene:
             raise SceneFileError(
                 f"no scene file {str(source)!r}; give a TOML file or a bundled scene: {', '.join(SCENES)}"
             )
-    try:
-        table = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneFileError(f"{path}: cannot read the scene file: {exc}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneFileError(f"{path}: invalid TOML: {exc}") from exc
+    table = read_user_toml(path, what="scene file (TOML)", error=SceneFileError)
     scene = _scene_from_table(table, path.parent, str(path), path.stem)
     scene.source = (
         str(source) if str(source) in SCENES and not Path(source).is_file() else str(path.resolve())
@@ -400,6 +414,11 @@ def _scene_from_table(table: dict[str, Any], folder: Path, where: str, name: str
     if not isinstance(entries, list) or not all(isinstance(entry, dict) for entry in entries):
         raise SceneFileError(
             f"{where}: 'obstacle' must be an array of tables ([[obstacle]]); got {entries!r}"
+        )
+    if len(entries) > MAX_BODIES:
+        raise SceneFileError(
+            f"{where}: {len(entries)} obstacles; a scene holds at most {MAX_BODIES} (every obstacle is a "
+            "distance check against every robot part at every step): merge far or small obstacles"
         )
     obstacles = [_obstacle_from_table(entry, i, folder, where) for i, entry in enumerate(entries)]
     world = table.get("world", {})

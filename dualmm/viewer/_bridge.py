@@ -20,8 +20,8 @@ SIGTERM/SIGINT.
 
 from __future__ import annotations
 
+import os
 import signal
-import sys
 import threading
 from typing import TYPE_CHECKING, Any
 from urllib.parse import urlsplit
@@ -61,12 +61,13 @@ def is_loopback_host(host: str) -> bool:
 
 def is_same_origin(origin: str, host: str) -> bool:
     """Whether an ``Origin`` header value is a page served from ``host`` (the request's ``Host``),
-    a loopback host, over http."""
-    try:
-        parts = urlsplit(origin)
-    except ValueError:
+    a loopback host, over http: exactly ``http://HOST[:PORT]`` as a browser serialises it (lower-case
+    scheme, no path), so ``https://``, ``ws://`` or ``HTTP://`` origins, or another port, are not."""
+    scheme = "http://"
+    if not origin.startswith(scheme):
         return False
-    return parts.scheme == "http" and is_loopback_host(parts.netloc) and parts.netloc.lower() == host.lower()
+    netloc = origin[len(scheme) :]
+    return is_loopback_host(netloc) and netloc.lower() == host.lower()
 
 
 class _LoopbackHostOnly(tornado.web.RequestHandler):
@@ -84,6 +85,19 @@ class LoopbackStaticHandler(_LoopbackHostOnly, StaticFileHandlerNoCache):
 class LoopbackWebSocketHandler(_LoopbackHostOnly, WebSocketHandler):
     """meshcat's scene WebSocket, to loopback ``Host`` headers and same-origin pages only
     (a client that sends no ``Origin``, i.e. not a browser, is not subject to rebinding)."""
+
+    async def get(self, *args: Any, **kwargs: Any) -> None:
+        """The upgrade, after dualmm's own Origin check: tornado's (which runs first otherwise)
+        compares the netloc only and takes ``Sec-Fetch-Site: same-origin`` as proof, a header
+        any non-browser client can send."""
+        origin = self.request.headers.get("Origin")
+        if origin is not None and not is_same_origin(origin, self.request.host):
+            self.set_status(403)
+            self.finish("Cross origin websockets not allowed")
+            return
+        upgrade = super().get(*args, **kwargs)
+        if upgrade is not None:
+            await upgrade
 
     def check_origin(self, origin: str) -> bool:
         return is_same_origin(origin, self.request.host)
@@ -127,8 +141,13 @@ class LoopbackBridge(ZMQWebSocketBridge):
 
 
 def _stop_when_stdin_closes(loop: tornado.ioloop.IOLoop) -> None:
-    """Stop the loop once the parent's end of our stdin is closed (the parent has ended)."""
-    sys.stdin.buffer.read()
+    """Stop the loop once the parent's end of our stdin is closed (the parent has ended).
+
+    Reads the descriptor itself, not ``sys.stdin``: a thread blocked inside the buffered reader
+    holds its lock, and the interpreter's shutdown then waits on that lock forever (a SIGTERM
+    stopped the loop but never ended the process, so every close waited its 5 s timeout)."""
+    while os.read(0, 4096):
+        pass
     loop.add_callback(loop.stop)
 
 
@@ -137,11 +156,11 @@ def main() -> None:
     bridge = LoopbackBridge()
     loop = bridge.ioloop
 
-    def stop(signum: int, frame: object) -> None:
-        loop.add_callback(loop.stop)
-
-    signal.signal(signal.SIGTERM, stop)
-    signal.signal(signal.SIGINT, stop)
+    # through asyncio, which wakes its select on a signal: a plain handler runs only when the main
+    # thread next wakes, and ZMQ's threads, not the main one, may take the signal (close then
+    # waited its whole timeout)
+    for signum in (signal.SIGTERM, signal.SIGINT):
+        loop.asyncio_loop.add_signal_handler(signum, loop.stop)  # type: ignore[attr-defined]
     threading.Thread(target=_stop_when_stdin_closes, args=(loop,), daemon=True).start()
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)

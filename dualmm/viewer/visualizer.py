@@ -16,7 +16,7 @@ What is drawn, under the Meshcat node ``/meshcat/dualmm``:
 The scene (and Meshcat's grid, the floor) is offset so that the run is centred on the origin,
 the point the camera orbits.
 
-A *result* is any object with ``t`` (K,) [s], ``q`` (K, nq), ``hd`` (K, 6) and ``h`` (K, 6)
+A *result* is any object with ``t`` (K,) [s], ``q`` (K, nq), ``hd`` (K, m) and ``h`` (K, m), m ≥ 3
 (``hd[:, :3]`` and ``h[:, :3]`` are the desired and actual point of interest [m]), such as
 :class:`dualmm.results.result.Result`.
 """
@@ -37,7 +37,7 @@ import meshcat.geometry as mg
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
-from meshcat.animation import Animation
+from meshcat.animation import Animation, AnimationClip, AnimationTrack
 from pinocchio.visualize import MeshcatVisualizer
 
 from ..core.atomic import write_text
@@ -255,8 +255,16 @@ class Visualizer:
         if steps == 0:
             raise InvalidArrayError("result.t must hold at least one time; got an empty run")
         q = as_array("result.q", result.q, (steps, self.robot.nq))
-        hd = as_array("result.hd", result.hd, (steps, 6))
-        h = as_array("result.h", result.h, (steps, 6))
+        # any task led by the formation (formation+twist: 7 rows, object-pose: 12): its x, y, z rows
+        # are the point of interest the replay draws
+        labels = tuple(getattr(result, "labels", ("x", "y", "z")))[:3]
+        if labels != ("x", "y", "z"):
+            raise InvalidArrayError(
+                f"the replay draws the point of interest, the task's first rows x, y, z; this result's "
+                f"task starts with {list(labels)}"
+            )
+        hd = as_array("result.hd", result.hd, (steps, None))
+        h = as_array("result.h", result.h, (steps, hd.shape[1]))
         path_rows = _even_indices(steps, self.max_path_points)
         tools = np.array([np.vstack(tool_positions(self.robot, q[k])) for k in path_rows])  # (n, 2, 3)
         points = {
@@ -336,11 +344,10 @@ class Visualizer:
         run = self._loaded()
         seconds = (run["t"] - run["t"][0]) / speed
         animation = Animation(default_framerate=1)  # 1 frame per second: keyframe "frames" are times [s]
-        for k in frames:
-            frame = animation.at_frame(self.viewer, seconds[k])
-            self._place(frame, run["q"][k], run["hd"][k, :3], _row(run["object"], k))
-            if self._scene is not None:
-                self._scene.place(frame, float(run["t"][k]))
+        self._record_robot(animation, run, frames, seconds[frames])
+        if self._scene is not None:
+            for k in frames:
+                self._scene.place(animation.at_frame(self.viewer, seconds[k]), float(run["t"][k]))
         for name in TRACED:
             path = self.paths[name]
             path.show(len(path.points))
@@ -417,6 +424,43 @@ class Visualizer:
         root["midpoint"].set_object(mg.Sphere(0.6 * width), mg.MeshLambertMaterial(color=COLORS["actual"]))
         root["target"].set_object(mg.Sphere(0.4 * width), mg.MeshLambertMaterial(color=COLORS["desired"]))
 
+    def _record_robot(
+        self,
+        animation: Animation,
+        run: dict[str, Any],
+        frames: npt.NDArray[np.intp],
+        times: npt.NDArray[np.float64],
+    ) -> None:
+        """The keyframes of the robot, the carried bar and the points at ``frames``, built as
+        arrays (one track per node and property) rather than frame by frame: the placements
+        (F, 4, 4) of every node, their quaternions computed at once."""
+        model, data = self.robot.model, self._robot.data
+        nodes = [*self._robot_nodes, f"{ROOT}/carried", f"{ROOT}/midpoint", f"{ROOT}/target"]
+        placements = np.empty((len(nodes), len(frames), 4, 4))
+        scales = np.empty((len(frames), 3))
+        for f, k in enumerate(frames):
+            q = run["q"][k]
+            pin.forwardKinematics(model, data, q)
+            pin.updateGeometryPlacements(model, data, self.robot.visual_model, self._robot.visual_data)
+            for n, placement in enumerate(self._robot.visual_data.oMg):
+                placements[n, f] = placement.homogeneous
+            p1, p2 = tool_positions(self.robot, q)
+            rotation, length = _segment_frame(p1, p2)
+            midpoint = 0.5 * (p1 + p2)
+            pose = _row(run["object"], k)
+            placements[-3, f] = pin.SE3(rotation, midpoint).homogeneous if pose is None else pose
+            placements[-2, f] = pin.SE3(np.eye(3), midpoint).homogeneous
+            placements[-1, f] = pin.SE3(np.eye(3), run["hd"][k, :3]).homogeneous
+            scales[f] = [max(length, 1e-6), 1.0, 1.0]
+        keys = times.tolist()
+        for node, series in zip(nodes, placements):
+            clip = _clip(animation, self.viewer[node].path)
+            clip.tracks["position"] = AnimationTrack("position", "vector3", keys, series[:, :3, 3].tolist())
+            quaternions = _quaternions_xyzw(series[:, :3, :3])
+            clip.tracks["quaternion"] = AnimationTrack("quaternion", "quaternion", keys, quaternions.tolist())
+        clip = _clip(animation, self.viewer[f"{ROOT}/carried/scaled"].path)
+        clip.tracks["scale"] = AnimationTrack("scale", "vector3", keys, scales.tolist())
+
     def _place(
         self,
         scene: Any,
@@ -456,6 +500,22 @@ class Visualizer:
         if self._animation_loaded:
             self.viewer.set_animation(Animation(), play=False)
             self._animation_loaded = False
+
+
+def _clip(animation: Animation, path: Any) -> AnimationClip:
+    """The animation's clip of the node at ``path`` (created at the animation's frame rate)."""
+    if path not in animation.clips:
+        animation.clips[path] = AnimationClip(fps=animation.default_framerate)
+    clip: AnimationClip = animation.clips[path]
+    return clip
+
+
+def _quaternions_xyzw(rotations: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """(F, 4) unit quaternions [x, y, z, w], w ≥ 0 (three.js' order, Meshcat's sign), of (F, 3, 3)
+    rotation matrices."""
+    quaternions = np.array([pin.Quaternion(rotation).coeffs() for rotation in rotations]).reshape(-1, 4)
+    quaternions[quaternions[:, 3] < 0.0] *= -1.0
+    return quaternions
 
 
 def _segment_frame(
