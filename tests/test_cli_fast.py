@@ -66,14 +66,6 @@ def _probe(argv: list[str]) -> tuple[set[str], str]:
     return heavy, run.stderr
 
 
-def _imported_by_package() -> set[str]:
-    code = f"import sys, dualmm; print(','.join(n for n in {HEAVY!r} if n in sys.modules))"
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=_env(), timeout=120
-    )
-    return set(filter(None, out.stdout.strip().split(",")))
-
-
 @pytest.mark.parametrize("argv", FAST_COMMANDS, ids=" ".join)
 def test_help_version_and_argument_errors_import_nothing_heavy(argv):
     heavy, stderr = _probe(argv)

@@ -79,7 +79,7 @@ def test_a_fifo_is_refused_without_blocking(tmp_path):
 
 
 def test_an_oversized_table_is_refused_by_its_size(tmp_path, monkeypatch):
-    import dualmm.trajectories as trajectories
+    import dualmm.trajectories.files as trajectories
 
     monkeypatch.setattr(trajectories, "MAX_TABLE_BYTES", 100)
     big = tmp_path / "big.csv"

@@ -76,7 +76,7 @@ COMMANDS: dict[str, str] = {
 order ``dualmm --help`` lists them."""
 
 _HEAVY = {  # names of the package's API whose modules import the library (PEP 562, below)
-    "SIMULATE_OUTPUTS": "dualmm.cli.simulate",
+    "SIMULATE_OUTPUTS": "dualmm.cli.names",
     "format_summary": "dualmm.cli.simulate_run",
     "robot_from_args": "dualmm.cli.scenario",
     "scenario_from_args": "dualmm.cli.scenario",

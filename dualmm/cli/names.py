@@ -25,6 +25,7 @@ __all__ = [
     "NAMED_TASKS",
     "PLANTS",
     "RESULT_MAX_BYTES",
+    "SIMULATE_OUTPUTS",
     "SOLVERS",
 ]
 
@@ -79,3 +80,24 @@ stops), ``ideal`` (v applied exactly, the paper's assumption), ``mujoco`` (physi
 
 GRASPS = ("weld", "connect")
 """``--grasp`` choices (``dualmm.plants.mujoco_model.GRASPS``)."""
+
+SIMULATE_OUTPUTS = (
+    "result.npz",
+    "summary.json",
+    "replay.html",
+    "fig3_stroboscope.png",
+    "fig4_paths.png",
+    "fig5_position_errors.png",
+    "fig6_shape_errors.png",
+    "law_residual.png",
+    "fig7_platform_speeds.png",
+    "fig8_arm_speeds.png",
+    "wheel_speeds.png",
+    "task_errors.png",
+    "platform_speeds.png",
+    "arm_speeds.png",
+    "internal_wrench.png",
+    "actuator_torques.png",
+)
+"""Every file ``dualmm simulate`` may write (the figures are those of :data:`dualmm.plots.FIGURES`,
+``GENERIC_FIGURES`` and ``PLANT_FIGURES``)."""

@@ -10,7 +10,7 @@ from ..io.rosbag2_cli import add_rosbag2_option
 from .arguments import add_plant_arguments, add_scenario_arguments, check_output_folder, positive_number
 from .names import DEFAULT_OBJECT_RADIUS, NAMED_TASKS
 
-__all__ = ["DESCRIPTION", "HELP", "SIMULATE_OUTPUTS", "add_arguments", "run"]
+__all__ = ["DESCRIPTION", "HELP", "add_arguments", "run"]
 
 HELP = "run the closed loop and write results, figures and a replay"
 
@@ -26,27 +26,6 @@ DESCRIPTION = (
     "an acceleration saturated by the actuators warns but does not change the status); its 'verdict' "
     "gives the exit status."
 )
-
-SIMULATE_OUTPUTS = (
-    "result.npz",
-    "summary.json",
-    "replay.html",
-    "fig3_stroboscope.png",
-    "fig4_paths.png",
-    "fig5_position_errors.png",
-    "fig6_shape_errors.png",
-    "law_residual.png",
-    "fig7_platform_speeds.png",
-    "fig8_arm_speeds.png",
-    "wheel_speeds.png",
-    "task_errors.png",
-    "platform_speeds.png",
-    "arm_speeds.png",
-    "internal_wrench.png",
-    "actuator_torques.png",
-)
-"""Every file ``dualmm simulate`` may write (the figures are those of :data:`dualmm.plots.FIGURES`,
-``GENERIC_FIGURES`` and ``PLANT_FIGURES``)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -29,10 +29,10 @@ from ..tasks import Task, named_task
 from ..tasks.formation import FORMATION_LABELS
 from ..trajectories import Trajectory
 from .arguments import EXIT_COLLISIONS, EXIT_INTERRUPTED, EXIT_TERMINATED, PROG
+from .names import SIMULATE_OUTPUTS
 from .notice import notice
 from .scenario import collision_setup, plant_from_args, scenario_from_args, start_from_args
 from .signals import last_signal, rearm
-from .simulate import SIMULATE_OUTPUTS
 
 __all__ = ["format_summary", "run_simulate", "save_replay"]
 
