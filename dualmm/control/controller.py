@@ -13,12 +13,11 @@ from typing import TYPE_CHECKING, Any, Protocol, cast, runtime_checkable
 import numpy as np
 import numpy.typing as npt
 
-from ..core.angles import angle_rows_array
 from ..core.bounds import VelocityBounds
-from ..core.checks import not_finite, real_array
+from ..core.checks import not_finite
 from ..core.compile import all_finite, compiled
 from ..core.run_limits import check_period
-from ..errors import InvalidArrayError, InvalidParameterError
+from ..errors import InvalidParameterError
 from ..solvers import SOLVERS, Solver, VelocityProblem, VelocitySolution, make_solver
 from ..solvers._kernels import certified_minimum_norm
 from ..solvers.base import gram_overflow_error, singular_task_error, velocity_overflow_error
@@ -30,6 +29,8 @@ if TYPE_CHECKING:
     from ..core.lie import Integrator
     from ..kinematics.configuration import Configuration
     from ..tasks import Task
+
+from .inputs import FORMATION_ROWS, angle_rows_of, checked_gains, task_rows, vector
 
 QP_RESIDUAL_DAMPING_PER_SECOND = 0.5
 """κ / T0 [1/s] for the qp solver's residual damping when the caller gives none."""
@@ -141,7 +142,7 @@ class NumericalMethodsController:
         **solver_options: Any,
     ) -> None:
         self.period = check_period("period", period)
-        self.gains = _gains(gains)
+        self.gains = checked_gains(gains)
         self.refinement = Refinement(refine, refine_tolerance, prediction)
         self._plant_integrator: Integrator = "lie"  # what follow_plant last reported
         if not isinstance(solver, (str, Solver)):
@@ -228,11 +229,12 @@ class NumericalMethodsController:
                 of another nv than J; angle rows outside [0, m).
             InvalidParameterError: bounds not a VelocityBounds, gains of another length than m.
         """
-        h = _vector("h", h)
+        h = vector("h", h)
         m = h.shape[0]
-        hd_now, hd_next = _vector("hd_now", hd_now, m), _vector("hd_next", hd_next, m)
-        jacobian = _rows(J, m)
-        rows = _FORMATION_ROWS if angle_rows is FORMATION_ANGLE_ROWS and m > 5 else _angle_rows(angle_rows, m)
+        hd_now, hd_next = vector("hd_now", hd_now, m), vector("hd_next", hd_next, m)
+        jacobian = task_rows(J, m)
+        formation_rows = angle_rows is FORMATION_ANGLE_ROWS and m > 5
+        rows = FORMATION_ROWS if formation_rows else angle_rows_of(angle_rows, m)
         b = np.empty(m)
         culprit = checked_task_velocity(h, hd_now, hd_next, rows, self.period, self._rates(m), b)
         if culprit:  # name the first non-finite input and its entry
@@ -405,7 +407,7 @@ def _minimum_norm_command_kernel(
     period, threshold, weighted = constants[0], constants[1], constants[2] != 0.0
     rates, weights_inverse = constants[3 : 3 + m], constants[3 + m :]
     b, y = work[0:m], work[m : 2 * m]
-    culprit = checked_task_velocity(h, hd_now, hd_next, _FORMATION_ROWS, period, rates, b)
+    culprit = checked_task_velocity(h, hd_now, hd_next, FORMATION_ROWS, period, rates, b)
     if culprit:
         return culprit, math.nan
     for i in range(m):
@@ -424,79 +426,3 @@ def _minimum_norm_command_kernel(
     if not all_finite(v):
         return _COMMAND_NOT_FINITE, sigma_min
     return _COMMAND_OK, sigma_min
-
-
-def _vector(name: str, value: Any, m: int | None = None) -> npt.NDArray[np.float64]:
-    """``value`` as a float64 vector (of length m if given); finiteness is checked by the caller.
-
-    Raises:
-        InvalidArrayError: ``value`` does not hold real numbers (strings, complex, objects), or is
-            not a vector (of length m).
-    """
-    if value.__class__ is np.ndarray and value.dtype == np.float64 and value.ndim == 1:
-        if m is None or value.shape[0] == m:
-            return value  # type: ignore[no-any-return]
-    array = real_array(name, value)
-    if array.ndim != 1 or (m is not None and array.shape[0] != m):
-        expected = "(m,)" if m is None else f"({m},)"
-        raise InvalidArrayError(f"{name} must have shape {expected}; got shape {array.shape}")
-    return array
-
-
-def _gains(gains: Any) -> npt.NDArray[np.float64]:
-    """W as a read-only array: shape () for a scalar, (m,) for a diagonal, each strictly in (0, 1)."""
-    expected = "a number or one number per task row, each strictly between 0 and 1"
-    try:
-        values = real_array("gains", gains).copy()
-    except InvalidArrayError as exc:
-        raise InvalidParameterError(f"gains must be {expected}; got {gains!r}") from exc
-    if values.ndim > 1 or values.size == 0:
-        raise InvalidParameterError(f"gains must be {expected}; got shape {values.shape}: {gains!r}")
-    outside = ~((values > 0.0) & (values < 1.0))  # also catches NaN
-    if np.any(outside):
-        i = int(np.argmax(outside.reshape(-1)))
-        raise InvalidParameterError(
-            f"gains must be {expected}; got gains[{i}]={values.reshape(-1)[i]!r} in {gains!r}"
-        )
-    values.setflags(write=False)
-    return values
-
-
-def _rows(value: Any, m: int) -> npt.NDArray[np.float64]:
-    """``value`` as a float64 (m, nv) array; the problem's constructor checks that it is finite.
-
-    Raises:
-        InvalidArrayError: ``value`` does not hold real numbers (strings, complex, objects), or is
-            not (m, nv).
-    """
-    if (
-        value.__class__ is np.ndarray
-        and value.dtype == np.float64
-        and value.ndim == 2
-        and value.shape[0] == m
-    ):
-        return value  # type: ignore[no-any-return]
-    array = real_array("J", value)
-    if array.ndim != 2 or array.shape[0] != m:
-        raise InvalidArrayError(
-            f"J must have shape ({m}, nv) (one row per entry of h); got shape {array.shape}"
-        )
-    return array
-
-
-_FORMATION_ROWS = angle_rows_array(FORMATION_ANGLE_ROWS)
-
-
-def _angle_rows(angle_rows: npt.ArrayLike, m: int) -> npt.NDArray[np.int64]:
-    """The angle rows of :meth:`NumericalMethodsController.build` as an int64 array, each in [0, m)."""
-    rows = (
-        _FORMATION_ROWS
-        if angle_rows is FORMATION_ANGLE_ROWS
-        else angle_rows_array(np.asarray(angle_rows, dtype=np.int64).tolist())
-    )
-    if np.any((rows < 0) | (rows >= m)):
-        raise InvalidArrayError(
-            f"angle_rows must be in [0, {m}) (the rows of h); got {rows.tolist()}; pass angle_rows=() "
-            "for a task without angles"
-        )
-    return rows

@@ -29,15 +29,14 @@ import math
 import time
 from pathlib import Path
 from types import TracebackType
-from typing import Any, Protocol
+from typing import Any
 
 import coal
 import meshcat
-import meshcat.geometry as mg
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
-from meshcat.animation import Animation, AnimationClip, AnimationTrack
+from meshcat.animation import Animation, AnimationTrack
 from pinocchio.visualize import MeshcatVisualizer
 
 from ..core.atomic import write_text
@@ -47,6 +46,18 @@ from ..kinematics.configuration import tool_positions
 from ..model.robot import Robot
 from ..results.collision_run import recorded_scene
 from ..scene.obstacles import Scene
+from ._replay_geometry import (
+    COLORS,
+    ResultLike,
+    draw_overlays,
+    even_indices,
+    object_poses,
+    path_clip,
+    platform_corners,
+    pose_row,
+    quaternions_xyzw,
+    segment_frame,
+)
 from .legend import with_legend
 from .obstacles import SCENE_ROOT, SceneDrawing
 from .server import LoopbackServer
@@ -54,15 +65,6 @@ from .trace import TracedPath
 
 __all__ = ["COLORS", "ResultLike", "Visualizer"]
 
-COLORS = {
-    "desired": 0x00B050,  # green: desired path of the point of interest, and its target point
-    "actual": 0xE00000,  # red: the path the point of interest took, and the point itself
-    "tool1": 0x00A0E0,  # cyan
-    "tool2": 0xA040FF,  # violet
-    "carried": 0x1050FF,  # blue bar
-    "segment": 0xFFD000,  # yellow formation segment p1–p2
-}
-"""Colours (0xRRGGBB) of the overlays; the youBot itself is orange, grey and black."""
 
 BACKGROUND = ([0.96, 0.96, 0.97], [0.78, 0.79, 0.82])
 """Top and bottom colours (RGB in [0, 1]) of the background gradient: neutral greys."""
@@ -73,15 +75,6 @@ TRACED = ("actual", "tool1", "tool2")
 
 _FIELD_OF_VIEW = math.radians(75.0)  # Meshcat's default camera, vertical
 _VIEW_DIRECTION = np.array([0.75, -1.0, 0.65]) / np.linalg.norm([0.75, -1.0, 0.65])  # front right, above
-
-
-class ResultLike(Protocol):
-    """What the visualiser reads of a run."""
-
-    t: npt.NDArray[np.float64]  # (K,) [s]
-    q: npt.NDArray[np.float64]  # (K, nq)
-    hd: npt.NDArray[np.float64]  # (K, 6)
-    h: npt.NDArray[np.float64]  # (K, 6)
 
 
 class Visualizer:
@@ -149,7 +142,7 @@ class Visualizer:
         self.viewer["/Axes"].set_property("visible", False)
         self.viewer["/Background"].set_property("top_color", BACKGROUND[0])
         self.viewer["/Background"].set_property("bottom_color", BACKGROUND[1])
-        self._draw_overlays(width)
+        draw_overlays(self.viewer[ROOT], width)
         self.paths = {
             name: TracedPath(self.viewer[f"{ROOT}/paths/{name}"], COLORS[name])
             for name in ("desired", *TRACED)
@@ -265,7 +258,7 @@ class Visualizer:
             )
         hd = as_array("result.hd", result.hd, (steps, None))
         h = as_array("result.h", result.h, (steps, hd.shape[1]))
-        path_rows = _even_indices(steps, self.max_path_points)
+        path_rows = even_indices(steps, self.max_path_points)
         tools = np.array([np.vstack(tool_positions(self.robot, q[k])) for k in path_rows])  # (n, 2, 3)
         points = {
             "desired": hd[path_rows, :3],
@@ -276,10 +269,10 @@ class Visualizer:
         for name, path in self.paths.items():
             path.set_points(points[name])
         self.paths["desired"].show(len(path_rows))
-        poses = _object_poses(result, steps)
+        poses = object_poses(result, steps)
         self._result = {"t": t, "q": q, "hd": hd, "path_rows": path_rows, "object": poses}
         self._live = False
-        self.frame_camera(np.vstack([*points.values(), _platform_corners(q[path_rows])]))
+        self.frame_camera(np.vstack([*points.values(), platform_corners(q[path_rows])]))
         self.show_frame(0)
 
     def show_frame(self, k: int) -> None:
@@ -296,7 +289,7 @@ class Visualizer:
         k %= steps
         self._stop_animation()
         q = self.robot.check_configuration(run["q"][k])
-        self._place(self.viewer, q, run["hd"][k, :3], _row(run["object"], k))
+        self._place(self.viewer, q, run["hd"][k, :3], pose_row(run["object"], k))
         if self._scene is not None:
             self._scene.place(self.viewer, float(run["t"][k]))
         count = int(np.searchsorted(run["path_rows"], k, side="right"))
@@ -339,7 +332,7 @@ class Visualizer:
             InvalidParameterError: ``max_frames`` or ``speed`` not > 0.
         """
         speed = positive_finite("speed", speed)
-        frames = _even_indices(len(result.t), positive_int("max_frames", max_frames))
+        frames = even_indices(len(result.t), positive_int("max_frames", max_frames))
         self.load(result)
         run = self._loaded()
         seconds = (run["t"] - run["t"][0]) / speed
@@ -413,17 +406,6 @@ class Visualizer:
 
     # -- internals ------------------------------------------------------------------------------
 
-    def _draw_overlays(self, width: float) -> None:
-        root = self.viewer[ROOT]
-        bar = mg.MeshLambertMaterial(color=COLORS["carried"], opacity=0.75, transparent=True)
-        root["carried/scaled/bar"].set_object(mg.Box([1.0, width, width]), bar)  # stretched to d
-        segment = np.array([[-0.5, 0.0, 0.0], [0.5, 0.0, 0.0]]).T.astype(np.float32)
-        root["carried/scaled/segment"].set_object(
-            mg.Line(mg.PointsGeometry(segment), mg.LineBasicMaterial(color=COLORS["segment"]))
-        )
-        root["midpoint"].set_object(mg.Sphere(0.6 * width), mg.MeshLambertMaterial(color=COLORS["actual"]))
-        root["target"].set_object(mg.Sphere(0.4 * width), mg.MeshLambertMaterial(color=COLORS["desired"]))
-
     def _record_robot(
         self,
         animation: Animation,
@@ -445,20 +427,20 @@ class Visualizer:
             for n, placement in enumerate(self._robot.visual_data.oMg):
                 placements[n, f] = placement.homogeneous
             p1, p2 = tool_positions(self.robot, q)
-            rotation, length = _segment_frame(p1, p2)
+            rotation, length = segment_frame(p1, p2)
             midpoint = 0.5 * (p1 + p2)
-            pose = _row(run["object"], k)
+            pose = pose_row(run["object"], k)
             placements[-3, f] = pin.SE3(rotation, midpoint).homogeneous if pose is None else pose
             placements[-2, f] = pin.SE3(np.eye(3), midpoint).homogeneous
             placements[-1, f] = pin.SE3(np.eye(3), run["hd"][k, :3]).homogeneous
             scales[f] = [max(length, 1e-6), 1.0, 1.0]
         keys = times.tolist()
         for node, series in zip(nodes, placements):
-            clip = _clip(animation, self.viewer[node].path)
+            clip = path_clip(animation, self.viewer[node].path)
             clip.tracks["position"] = AnimationTrack("position", "vector3", keys, series[:, :3, 3].tolist())
-            quaternions = _quaternions_xyzw(series[:, :3, :3])
+            quaternions = quaternions_xyzw(series[:, :3, :3])
             clip.tracks["quaternion"] = AnimationTrack("quaternion", "quaternion", keys, quaternions.tolist())
-        clip = _clip(animation, self.viewer[f"{ROOT}/carried/scaled"].path)
+        clip = path_clip(animation, self.viewer[f"{ROOT}/carried/scaled"].path)
         clip.tracks["scale"] = AnimationTrack("scale", "vector3", keys, scales.tolist())
 
     def _place(
@@ -477,7 +459,7 @@ class Visualizer:
         for node, placement in zip(self._robot_nodes, self._robot.visual_data.oMg):
             scene[node].set_transform(placement.homogeneous)
         p1, p2 = tool_positions(self.robot, q)
-        rotation, length = _segment_frame(p1, p2)
+        rotation, length = segment_frame(p1, p2)
         midpoint = 0.5 * (p1 + p2)
         carried = pin.SE3(rotation, midpoint).homogeneous if object_pose is None else object_pose
         scene[f"{ROOT}/carried"].set_transform(carried)
@@ -500,70 +482,3 @@ class Visualizer:
         if self._animation_loaded:
             self.viewer.set_animation(Animation(), play=False)
             self._animation_loaded = False
-
-
-def _clip(animation: Animation, path: Any) -> AnimationClip:
-    """The animation's clip of the node at ``path`` (created at the animation's frame rate)."""
-    if path not in animation.clips:
-        animation.clips[path] = AnimationClip(fps=animation.default_framerate)
-    clip: AnimationClip = animation.clips[path]
-    return clip
-
-
-def _quaternions_xyzw(rotations: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
-    """(F, 4) unit quaternions [x, y, z, w], w ≥ 0 (three.js' order, Meshcat's sign), of (F, 3, 3)
-    rotation matrices."""
-    quaternions = np.array([pin.Quaternion(rotation).coeffs() for rotation in rotations]).reshape(-1, 4)
-    quaternions[quaternions[:, 3] < 0.0] *= -1.0
-    return quaternions
-
-
-def _segment_frame(
-    p1: npt.NDArray[np.float64], p2: npt.NDArray[np.float64]
-) -> tuple[npt.NDArray[np.float64], float]:
-    """Rotation (3, 3) whose x axis is along r = p2 − p1 and whose z axis is as close to the
-    vertical as it can be, and the length ‖r‖ [m]. Any frame for r = 0."""
-    r = p2 - p1
-    length = float(np.linalg.norm(r))
-    x = r / length if length > 1e-12 else np.array([1.0, 0.0, 0.0])
-    up = np.array([0.0, 0.0, 1.0]) if abs(x[2]) < 0.99 else np.array([0.0, 1.0, 0.0])
-    y = np.cross(up, x)
-    y /= np.linalg.norm(y)
-    return np.column_stack([x, y, np.cross(x, y)]), length
-
-
-def _object_poses(result: ResultLike, steps: int) -> npt.NDArray[np.float64] | None:
-    """(K, 4, 4) world placements of the carried object recorded by a physics plant, or None.
-
-    Raises:
-        InvalidArrayError: recorded poses of the wrong shape or not finite.
-    """
-    extras = getattr(result, "extras", None) or {}
-    if "object_position" not in extras or "object_quaternion" not in extras:
-        return None
-    position = as_array("result.extras['object_position']", extras["object_position"], (steps, 3))
-    wxyz = as_array("result.extras['object_quaternion']", extras["object_quaternion"], (steps, 4))
-    poses = np.tile(np.eye(4), (steps, 1, 1))
-    for k in range(steps):
-        w, x, y, z = wxyz[k] / np.linalg.norm(wxyz[k])
-        poses[k, :3, :3] = pin.Quaternion(w, x, y, z).toRotationMatrix()
-    poses[:, :3, 3] = position
-    return poses
-
-
-def _row(poses: npt.NDArray[np.float64] | None, k: int) -> npt.NDArray[np.float64] | None:
-    return None if poses is None else poses[k]
-
-
-def _platform_corners(q: npt.NDArray[np.float64], half_diagonal: float = 0.35) -> npt.NDArray[np.float64]:
-    """(4n, 3) points around each platform position (q[:, :2]) at floor level [m]."""
-    offsets = half_diagonal * np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]], dtype=float)
-    xy = (q[:, None, :2] + offsets[None]).reshape(-1, 2)
-    return np.column_stack([xy, np.zeros(len(xy))])
-
-
-def _even_indices(count: int, most: int) -> npt.NDArray[np.int64]:
-    """At most ``most`` (≥ 2) indices spread evenly over range(count), first and last included."""
-    if count <= most:
-        return np.arange(count)
-    return np.unique(np.round(np.linspace(0, count - 1, max(most, 2))).astype(np.int64))
