@@ -160,9 +160,10 @@ def test_the_parser_names_are_the_library_names():
 def test_every_subcommand_builds_and_a_new_one_registers_in_one_line():
     from dualmm.cli import COMMANDS, build_parser
 
+    required = {"simulate": ["--out", "x"], "sweep": ["--out", "x"], "export": ["out", "--rosbag2", "bag"]}
     parser = build_parser()
     for name in COMMANDS:
-        args = parser.parse_args([name, *(["--out", "x"] if name in ("simulate", "sweep") else [])])
+        args = parser.parse_args([name, *required.get(name, [])])
         assert callable(args.run)
 
 

@@ -33,12 +33,13 @@ def _h0(robot, angles="spherical"):
 
 
 def _meeting(robot):
-    """The tools brought together in 5 s: the formation turns singular (d → 0) and the run stops."""
+    """The tools brought together in 5 s: the formation turns singular (d → 1e-9 m, below its
+    singular distance; hd with d = 0 is refused before a run) and the run stops."""
     h0 = _h0(robot)
 
     def towards_zero_distance(t):
         h = np.tile(h0, (np.size(t), 1))
-        h[:, 3] = h0[3] * (1.0 - np.minimum(np.asarray(t) / 5.0, 1.0))
+        h[:, 3] = np.maximum(h0[3] * (1.0 - np.asarray(t) / 5.0), 1e-9)
         return h
 
     return FunctionTrajectory("meeting", towards_zero_distance, 8.0, {})

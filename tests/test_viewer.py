@@ -28,9 +28,10 @@ from dualmm.errors import InvalidArrayError, InvalidParameterError
 from dualmm.kinematics.configuration import tool_positions
 from dualmm.results.result import Result
 from dualmm.tasks.formation import formation_coordinates
+from dualmm.viewer._replay_geometry import segment_frame
 from dualmm.viewer.server import LoopbackServer
 from dualmm.viewer.trace import TracedPath
-from dualmm.viewer.visualizer import COLORS, ROBOT, Visualizer, _segment_frame
+from dualmm.viewer.visualizer import COLORS, ROBOT, Visualizer
 
 REPO = Path(__file__).resolve().parents[1]
 LOOPBACK = {"127.0.0.1", "::1"}
@@ -149,13 +150,13 @@ def test_segment_frame_has_its_x_axis_along_the_tools_and_its_z_axis_up():
     rng = np.random.default_rng(7)
     for _ in range(50):
         p1, p2 = rng.normal(size=3), rng.normal(size=3)
-        rotation, length = _segment_frame(p1, p2)
+        rotation, length = segment_frame(p1, p2)
         np.testing.assert_allclose(rotation.T @ rotation, np.eye(3), atol=1e-12)
         assert np.linalg.det(rotation) == pytest.approx(1.0, abs=1e-12)
         np.testing.assert_allclose(length * rotation[:, 0], p2 - p1, atol=1e-12)
         assert rotation[2, 1] == pytest.approx(0.0, abs=1e-12)  # y axis horizontal: no roll
         assert rotation[2, 2] > 0.0
-    rotation, length = _segment_frame(np.zeros(3), np.array([0.0, 0.0, 0.3]))  # vertical object
+    rotation, length = segment_frame(np.zeros(3), np.array([0.0, 0.0, 0.3]))  # vertical object
     np.testing.assert_allclose(rotation.T @ rotation, np.eye(3), atol=1e-12)
     np.testing.assert_allclose(0.3 * rotation[:, 0], [0.0, 0.0, 0.3], atol=1e-12)
 
