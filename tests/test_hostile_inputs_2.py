@@ -343,3 +343,42 @@ def test_an_unstable_mujoco_step_stops_the_run_with_its_reason(robot, tmp_path, 
     assert result.status == "stopped"
     assert "unstable" in result.reason
     assert np.abs(result.v).max() < 1e3  # the rows after MuJoCo's reset are not recorded
+
+
+def test_a_robot_file_on_a_copy_of_the_bundled_urdf_is_the_users_robot(tmp_path, capsys):
+    """A robot TOML whose URDF has the bundled youBot's content (recognised by its sha256) is named
+    after the user's file and records the user's URDF path; the start says the URDF was recognised."""
+    import json
+
+    from dualmm.robots.bundled import DEFAULT_URDF
+
+    (tmp_path / "my_youbot.urdf").write_bytes(DEFAULT_URDF.read_bytes())
+    robot_file = tmp_path / "my_robot.toml"
+    robot_file.write_text(
+        'urdf = "my_youbot.urdf"\ntools = [{ name = "arm1_tool" }, { name = "arm2_tool" }]\n'
+    )
+    robot = load_robot_file(robot_file)
+    assert robot.name == "my_robot" and robot.spec is not None
+    assert robot.spec.name == "my_robot" and Path(robot.spec.urdf) == (tmp_path / "my_youbot.urdf").resolve()
+    assert main(["formation", "--robot", str(robot_file)]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first.startswith("my_robot:") and "recognised" in first and "youbot_dual" not in first
+    out = tmp_path / "out"
+    status = main(
+        [
+            "simulate",
+            "--robot",
+            str(robot_file),
+            "--duration",
+            "1",
+            "--no-plots",
+            "--no-html",
+            "--out",
+            str(out),
+        ]
+    )
+    assert status == 0
+    recorded = json.loads((out / "summary.json").read_text())["parameters"]["robot"]
+    assert (
+        recorded["name"] == "my_robot" and Path(recorded["urdf"]) == (tmp_path / "my_youbot.urdf").resolve()
+    )
