@@ -554,16 +554,26 @@ def test_a_worker_killed_mid_sweep_loses_no_row(tmp_path, external_cluster):
     def kill_while_the_victim_computes():
         with distributed.Client(external_cluster.address, timeout=30) as observer:
             deadline = time.monotonic() + 60
+            on_victim: set[str] = set()  # batches seen processing on the victim
             while time.monotonic() < deadline:
-                tasks = observer.run_on_scheduler(
+                found = observer.run_on_scheduler(
                     lambda dask_scheduler: [
-                        (ts.state, ts.processing_on.address if ts.processing_on else None)
+                        (str(key), ts.state, ts.processing_on.address if ts.processing_on else None)
                         for key, ts in dask_scheduler.tasks.items()
                         if str(key).startswith("dualmm-batch-")
                     ]
                 )
-                victim_busy = any(state == "processing" and on == victim_address for state, on in tasks)
-                if victim_busy and 0 < len(tasks) <= batches - 2:  # 2 batches gathered, one on the victim
+                tasks = [(state, on) for _, state, on in found]
+                processing_now = {
+                    key for key, state, on in found if state == "processing" and on == victim_address
+                }
+                # a batch the victim was computing and no longer is: done there (kept or gathered)
+                victim_done = bool(on_victim - processing_now)
+                on_victim |= processing_now
+                victim_busy = bool(processing_now)
+                if (
+                    victim_busy and victim_done and 0 < len(tasks) <= batches - 2
+                ):  # one batch done on the victim
                     seen["states"] = Counter(state for state, _ in tasks)
                     os.kill(victim_pid, signal.SIGKILL)
                     return
