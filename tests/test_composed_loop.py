@@ -160,12 +160,25 @@ def test_kinematics_pinocchio_forced_and_compiled_refused_where_the_loop_does_no
             NumericalMethodsController(0.05, 0.9, solver="qp"),
             trajectory,
             duration=0.2,
+            noise=1e-4,
             kinematics="compiled",
         )
     with pytest.raises(InvalidParameterError, match="kinematics"):
         simulate(robot, NumericalMethodsController(0.05, 0.9), trajectory, duration=0.2, kinematics="numba")
+    noisy = simulate(
+        robot, NumericalMethodsController(0.05, 0.9, solver="qp"), trajectory, duration=0.2, noise=1e-4
+    )
+    assert noisy.parameters["kinematics"] == "pinocchio"
     qp = simulate(robot, NumericalMethodsController(0.05, 0.9, solver="qp"), trajectory, duration=0.2)
-    assert qp.parameters["kinematics"] == "pinocchio"
+    assert qp.parameters["kinematics"] == "compiled"
+    forced = simulate(
+        robot,
+        NumericalMethodsController(0.05, 0.9, solver="qp"),
+        trajectory,
+        duration=0.2,
+        kinematics="pinocchio",
+    )
+    assert forced.parameters["kinematics"] == "pinocchio"
 
 
 def test_a_model_the_compiled_kinematics_do_not_cover_runs_on_pinocchio(robot, monkeypatch):

@@ -133,11 +133,15 @@ def test_qp_runs_are_those_of_before_the_speed_work(speed_limited_robot, run):
     robot = speed_limited_robot  # recorded without acceleration limits, on the ideal plant
     h0 = Formation(robot).coordinates(robot.home)
     controller = NumericalMethodsController(0.05, 0.9, solver="qp")
+    # recorded on Pinocchio's kinematics: the compiled ones differ at round-off, which the QP of an
+    # infeasible task amplifies to 7e-8 in v on the fast line (tests/test_composed_qp.py)
+    kinematics = "pinocchio"
     if run == "fast_line":  # 1 m/s: the bounds active in 60 of 161 steps
         fast = line(h0, displacement=(1.5, 0.5, 0.0), speed=1.0)
-        result = simulate(robot, controller, fast, duration=8.0, plant=IdealPlant())
+        result = simulate(robot, controller, fast, duration=8.0, plant=IdealPlant(), kinematics=kinematics)
     else:
-        result = simulate(robot, controller, circle(h0, radius=0.2, period=20.0), plant=IdealPlant())
+        trajectory = circle(h0, radius=0.2, period=20.0)
+        result = simulate(robot, controller, trajectory, plant=IdealPlant(), kinematics=kinematics)
     reference = np.load(REFERENCE)
     assert result.status == "completed"
     np.testing.assert_allclose(result.q, reference[f"{run}_q"], rtol=0, atol=1e-12)

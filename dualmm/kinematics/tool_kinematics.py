@@ -11,8 +11,8 @@ Pinocchio call, with Pinocchio's own arithmetic (the same IEEE operations as
     J_i[:3, j] = J_world[:3, j] − p_i × J_world[3:, j],   J_i[3:, j] = J_world[3:, j]
 
 for the columns j of the joints on the path from the root to the tool (the tool's support), 0
-elsewhere. :class:`~dualmm.kinematics.configuration.Configuration` and the compiled closed-loop step
-(:mod:`dualmm.loop._fused_qp_step`) both read the tools this way.
+elsewhere. :class:`~dualmm.kinematics.configuration.Configuration` and the refinement's compiled
+prediction (:mod:`dualmm.control._refinement_kernels`) both read the tools this way.
 """
 
 from __future__ import annotations

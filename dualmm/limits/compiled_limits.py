@@ -11,8 +11,8 @@ by one. :func:`bounds_into` runs the limits' own compiled kernels on their own a
 stacked in order) — and the checks the seams' :class:`VelocityBounds` make, so its bounds are the
 seams' bit for bit; :func:`update_into` is the limits' ``update`` (v(k−1) copied, the wheel speeds
 by :func:`~dualmm.limits.wheel_acceleration.wheel_speeds_into`) on the limits' own state arrays, so
-the limit objects stay in step with a compiled loop. :mod:`dualmm.loop._fused_qp_step` calls both from
-its kernels.
+the limit objects stay in step with a compiled loop. The composed qp loop calls both
+(:mod:`dualmm.loop.qp_stages`).
 """
 
 from __future__ import annotations

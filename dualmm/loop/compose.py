@@ -35,26 +35,33 @@ from __future__ import annotations
 
 import warnings
 import weakref
-from typing import Any, Literal, cast
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Literal, Protocol, cast
 
 import numpy as np
 import numpy.typing as npt
 
 from ..control.controller import Controller, NumericalMethodsController
-from ..errors import KinematicsMismatchError
+from ..errors import InvalidParameterError, KinematicsMismatchError
 from ..kinematics.compiled import (
     KinematicsTable,
     check_against_pinocchio,
     compiled_kinematics_supports,
     kinematics_table,
 )
+from ..limits import Limit
+from ..limits.compiled_limits import CompiledLimits
 from ..model.robot import Robot
 from ..plants import ActuatedPlant, IdealPlant, Plant
 from ..solvers.base import singular_task_error
+from ..solvers.problem import QPSettings
 from ..tasks import FormationTask, Task
 from ..tasks._formation_kernels import raise_if_singular
 from . import generated
+from .qp_stages import STATUSES, limit_bounds, limit_update, qp_arrays, qp_solve
 from .stages import (
+    HOST,
     NOT_FINITE_STATE,
     OK,
     SERIES,
@@ -72,7 +79,16 @@ from .stages import (
 )
 from .steps import NonFinite, paper_loop
 
-__all__ = ["KINEMATICS", "ComposedSteps", "KinematicsChoice", "composable", "compose"]
+__all__ = [
+    "KINEMATICS",
+    "ComposedSteps",
+    "HostStep",
+    "KinematicsChoice",
+    "MinimumNormPlan",
+    "QPPlan",
+    "composable",
+    "compose",
+]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -91,14 +107,43 @@ def _table(robot: Robot) -> KinematicsTable:
     return table
 
 
-def composable(task: Task, controller: Controller, plant: Plant) -> tuple[FloatArray | None, float] | None:
-    """(M⁻¹ diagonal or None, σ threshold) when the stages of this run all compile: the paper's loop
+@dataclass(frozen=True)
+class QPPlan:
+    """What the composed qp loop reads: the qp solver's settings and the default limits, compiled."""
+
+    settings: QPSettings
+    limits: CompiledLimits
+
+
+MinimumNormPlan = tuple[FloatArray | None, float]
+"""(M⁻¹ diagonal or None, σ threshold) of a minimum-norm solver."""
+
+
+def composable(
+    task: Task,
+    controller: Controller,
+    plant: Plant,
+    limits: Sequence[Limit] | None = None,
+    nv: int | None = None,
+) -> MinimumNormPlan | QPPlan | None:
+    """The plan of this run's solver stage when its stages all compile: the paper's loop
     (:func:`dualmm.loop.steps.paper_loop`: the formation task, Eq. (10)'s controller, no refinement)
-    on the ideal or the actuated plant, with a solver that declares a minimum-norm right inverse;
-    else None. Perturbations and limits are the caller's test."""
+    on the ideal or the actuated plant, and either, without limits (``limits`` None), a solver that
+    declares a minimum-norm right inverse (:data:`MinimumNormPlan`), or, with the limits the
+    controller uses, the qp solver's algorithm (``qp_settings()``) under the default limits of a robot
+    of ``nv`` velocities (:class:`QPPlan`); else None. Perturbations are the caller's test."""
     if not paper_loop(task, controller, plant, (IdealPlant, ActuatedPlant)):
         return None
-    return cast(NumericalMethodsController, controller).solver.minimum_norm_weights()
+    solver = cast(NumericalMethodsController, controller).solver
+    if limits is None:
+        return solver.minimum_norm_weights()
+    settings = solver.qp_settings()
+    compiled_limits = CompiledLimits.of(limits)
+    if settings is None or compiled_limits is None or compiled_limits.nv != nv:
+        return None
+    if settings.weights is not None and settings.weights.shape != (nv,):
+        return None  # the seams refuse it
+    return QPPlan(settings, compiled_limits)
 
 
 def compose(
@@ -107,16 +152,19 @@ def compose(
     task: Task,
     controller: Controller,
     plant: Plant,
-    options: tuple[FloatArray | None, float],
+    options: MinimumNormPlan | QPPlan,
     series: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray],
     statuses: npt.NDArray[np.str_],
     period: float,
     kinematics: KinematicsChoice,
+    host: HostStep | None = None,
 ) -> ComposedSteps | None:
     """The composed loop of a run :func:`composable` let through (``options``), on its series
     (Q, V, H, HD, P) with Q[0] = q0 and the plant reset; None when its kinematics stay Pinocchio's:
     ``kinematics="pinocchio"``, a joint the table does not compute, or (``"auto"``, with a warning)
-    the compiled kinematics disagreeing with Pinocchio at q0 beyond 1e-12.
+    the compiled kinematics disagreeing with Pinocchio at q0 beyond 1e-12. ``host``: the loop of
+    seams of the same run, which takes the steps the compiled qp stages hand over (required with a
+    :class:`QPPlan`).
 
     Raises:
         UnsupportedJointError, KinematicsMismatchError: ``kinematics="compiled"`` on such a robot.
@@ -137,7 +185,6 @@ def compose(
         warnings.warn(f"{error}; this run keeps Pinocchio's kinematics", RuntimeWarning, stacklevel=3)
         return None
     task, controller = cast(FormationTask, task), cast(NumericalMethodsController, controller)
-    weights_inverse, threshold = options
     euler = cast(IdealPlant | ActuatedPlant, plant).integrator == "euler"
     actuated = plant if isinstance(plant, ActuatedPlant) else None
     V_command = np.zeros_like(V)
@@ -147,11 +194,26 @@ def compose(
         relative_pose(),
         formation_task(task),
         law(task, controller, period),
-        minimum_norm(weights_inverse, threshold, robot.nv),
+    ]
+    solver_codes = None
+    if isinstance(options, QPPlan):
+        if host is None:
+            raise InvalidParameterError("a composed qp loop needs the loop of seams for its rare steps")
+        arrays = qp_arrays(robot.nv, options.limits.rows)
+        solver_codes = np.zeros(Q.shape[0], dtype=np.int8)
+        stages += [limit_bounds(options.limits, arrays), qp_solve(options.settings, arrays, solver_codes)]
+        threshold = options.settings.singular_threshold
+    else:
+        weights_inverse, threshold = options
+        stages.append(minimum_norm(weights_inverse, threshold, robot.nv))
+        host = None
+    stages.append(
         ideal_plant(robot, euler, period)
         if actuated is None
-        else actuated_plant(robot, actuated, euler, period, V_command),
-    ]
+        else actuated_plant(robot, actuated, euler, period, V_command)
+    )
+    if solver_codes is not None:
+        stages.append(limit_update())
     source, modules, names = loop_source(stages)
     values: dict[str, Any] = {}
     for stage in stages:
@@ -169,7 +231,17 @@ def compose(
         statuses=statuses,
         actuated=actuated,
         V_command=V_command,
+        solver_codes=solver_codes,
+        host=host,
     )
+
+
+class HostStep(Protocol):
+    """The loop of seams' steps (:class:`dualmm.loop.steps.SeamSteps`): step k on the host."""
+
+    rows: int
+
+    def __call__(self, k: int) -> None: ...
 
 
 class ComposedSteps:
@@ -183,6 +255,10 @@ class ComposedSteps:
         statuses: the run's (K,) solver statuses, "ok" for the solved steps at :meth:`close`.
         actuated: the actuated plant (handed its commands at :meth:`close`), or None.
         V_command: (K, nv) the commands the actuated plant received.
+        solver_codes: (K,) the qp stage's code of each step (:data:`dualmm.loop.qp_stages.STATUSES`;
+            0 for a step the seams took), or None for a minimum-norm loop (every solved step "ok").
+        host: the loop of seams, which runs a step the loop returns HOST for (then the loop resumes
+            at the next step), or None.
     """
 
     def __init__(
@@ -198,10 +274,14 @@ class ComposedSteps:
         statuses: npt.NDArray[np.str_],
         actuated: ActuatedPlant | None,
         V_command: FloatArray,
+        solver_codes: npt.NDArray[np.int8] | None = None,
+        host: HostStep | None = None,
     ) -> None:
         self.loop, self.arguments, self.progress = loop, arguments, progress
         self.robot, self.angles, self.solver_name, self.threshold = robot, angles, solver_name, threshold
         self.statuses, self.actuated, self.V_command = statuses, actuated, V_command
+        self.solver_codes, self.host = solver_codes, host
+        self.host_steps = 0  # how many steps the seams took
         self.Q, self.V = arguments[SERIES.index("Q")], arguments[SERIES.index("V")]
         self._failed: tuple[int, int] | None = None  # (step, rows kept) of a failed step
 
@@ -216,15 +296,46 @@ class ComposedSteps:
         return int(self.progress[0]) if self._failed is None else self._failed[0]
 
     def advance(self, start: int, stop: int) -> None:
-        """Steps start … stop − 1 (from the last step done). Raises the loop of seams' errors:
-        InvalidArrayError (a non-finite state), SingularFormationError, SingularTaskError, NonFinite."""
-        arguments = (start, stop, *self.arguments)
-        if self.loop.compiled:
-            k, code, detail, value = self.loop.run(*arguments)
-        else:
-            k, code, detail, value = generated.first_call(self.loop, arguments)
-        if code != OK:
-            self._fail(int(k), int(code), int(detail), float(value))
+        """Steps start … stop − 1 (from the last step done), a step the loop returns HOST for by the
+        seams. Raises the loop of seams' errors: InvalidArrayError (a non-finite state),
+        SingularFormationError, SingularTaskError, NonFinite."""
+        k = start
+        while k < stop:
+            arguments = (k, stop, *self.arguments)
+            try:
+                if self.loop.compiled:
+                    reached, code, detail, value = self.loop.run(*arguments)
+                else:
+                    reached, code, detail, value = generated.first_call(self.loop, arguments)
+            except np.linalg.LinAlgError:  # LAPACK refused J M⁻¹Jᵀ (it overflows): the seams say so
+                if self.host is None:
+                    raise
+                reached, code, detail, value = int(self.progress[0]), HOST, 0, 0.0
+            if code == HOST and self.host is not None:
+                self._host(int(reached))
+                k = int(reached) + 1
+                continue
+            if code != OK:
+                self._fail(int(reached), int(code), int(detail), float(value))
+            return
+
+    def _host(self, k: int) -> None:
+        """Step k by the loop of seams, from the state the loop left: the actuated plant told v(k−1),
+        and the command it received recorded."""
+        host = cast(HostStep, self.host)
+        rows = self.Q.shape[0]
+        if self.actuated is not None:
+            self.actuated.continue_from(self.V[k - 1] if k > 0 else np.zeros(self.V.shape[1]))
+        host.rows = k
+        try:
+            host(k)
+        except BaseException:
+            self._failed = (k, host.rows)
+            raise
+        if self.actuated is not None and k + 1 < rows:
+            self.V_command[k] = self.actuated.last_command
+        self.host_steps += 1
+        self.progress[0] = k + 1
 
     def _fail(self, k: int, code: int, detail: int, value: float) -> None:
         """Raise the error of the failed step k (its state recorded unless it was not measured)."""
@@ -241,9 +352,15 @@ class ComposedSteps:
         raise NonFinite(f"the command v is not finite: {command!r}")
 
     def close(self) -> None:
-        """Every solved step's status is "ok" (the minimum-norm solution); the actuated plant gets
-        the commands of the periods it applied (every solved step but the last row's)."""
+        """Every solved step's status: "ok" (the minimum-norm solution), or the qp stage's
+        (a step the seams took has theirs); the actuated plant gets the commands of the periods it
+        applied (every solved step but the last row's)."""
         solved = int(self.progress[0])
-        self.statuses[:solved] = "ok"
+        if self.solver_codes is None:
+            self.statuses[:solved] = "ok"
+        else:
+            codes = self.solver_codes[:solved]
+            for code, status in STATUSES.items():
+                self.statuses[:solved][codes == code] = status
         if self.actuated is not None:
             self.actuated.record_commands(self.V_command[: min(solved, self.Q.shape[0] - 1)])

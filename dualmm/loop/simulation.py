@@ -48,7 +48,7 @@ from ..tasks import FormationTask, Task, check_angles
 from ..trajectories import Trajectory
 from .compose import KINEMATICS, ComposedSteps, KinematicsChoice, composable, compose
 from .held_rows import leading_formation, with_held_rows
-from .steps import NonFinite, SeamSteps, Steps, fused_qp_options, fused_qp_steps
+from .steps import NonFinite, SeamSteps, Steps
 
 __all__ = ["CHUNK_SECONDS", "DEFAULT_GAINS", "DEFAULT_PERIOD", "HALTED", "PROGRESS_MIN_STEPS", "simulate"]
 
@@ -193,14 +193,16 @@ def simulate(
     kinematics = choice("kinematics", kinematics, KINEMATICS)  # type: ignore[assignment]
 
     perturbed = noise_std is not None or bool(delay_steps) or stuck_index is not None
-    paper_options = composable(task, controller, plant) if not (uses_limits or perturbed) else None
-    if kinematics == "compiled" and paper_options is None:
+    plan = (
+        None if perturbed else composable(task, controller, plant, limits if uses_limits else None, robot.nv)
+    )
+    if kinematics == "compiled" and plan is None:
         raise InvalidParameterError(
             "kinematics='compiled' needs a run the composed loop covers (the formation task, a "
-            "min_norm or weighted solver, the ideal or actuated plant, no refinement, perturbation "
-            "or limits); use kinematics='auto' or 'pinocchio' for this run"
+            "min_norm or weighted solver without limits or the qp solver with the default limits, "
+            "the ideal or actuated plant, no refinement or perturbation); use kinematics='auto' or "
+            "'pinocchio' for this run"
         )
-    qp_options = fused_qp_options(robot, task, controller, plant, limits) if uses_limits else None
     # K states, K − 1 steps; refused before allocating if the series would not fit in memory
     n_rows = check_run_size(duration, period, robot.nq, robot.nv, task.dim)
     # Q, V, H, hd (K + 1, dim: hd(k) and hd(k+1)) and P, the tools' relative pose T1⁻¹T2 recorded by
@@ -214,19 +216,17 @@ def simulate(
     for limit in limits:
         limit.reset(np.zeros(robot.nv))
     Q[0] = q0
-    step: Steps | None = None
-    if paper_options is not None:
-        step = compose(
-            robot=robot, task=task, controller=controller, plant=plant, options=paper_options,
-            series=(Q, V, H, hd, P), statuses=statuses, period=period, kinematics=kinematics,
+    seams = SeamSteps(
+        robot, task, controller, limits, plant, Q, V, H, hd, P, statuses, period, model_integrator,
+        noise_std, noise_seed, delay_steps, stuck_index,
+    )  # fmt: skip
+    step: Steps = seams
+    if plan is not None:
+        composed = compose(
+            robot=robot, task=task, controller=controller, plant=plant, options=plan,
+            series=(Q, V, H, hd, P), statuses=statuses, period=period, kinematics=kinematics, host=seams,
         )  # fmt: skip
-    if step is None:
-        step = SeamSteps(
-            robot, task, controller, limits, plant, Q, V, H, hd, P, statuses, period, model_integrator,
-            noise_std, noise_seed, delay_steps, stuck_index,
-        )  # fmt: skip
-        if qp_options is not None and not perturbed:
-            step = fused_qp_steps(robot, task, controller, plant, qp_options, Q, V, H, hd, P, statuses, step)
+        step = seams if composed is None else composed
     start = time.perf_counter()
     status, reason = _run(step, n_rows, period, callback, Q, V, bar)
     step.close()

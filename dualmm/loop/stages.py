@@ -28,6 +28,7 @@ from .generated import FUNCTION
 
 __all__ = [
     "CODES",
+    "HOST",
     "NOT_FINITE_COMMAND",
     "NOT_FINITE_STATE",
     "OK",
@@ -48,15 +49,17 @@ __all__ = [
 
 FloatArray = npt.NDArray[np.float64]
 
-OK, SINGULAR_FORMATION, SINGULAR_JACOBIAN, NOT_FINITE_COMMAND, NOT_FINITE_STATE = range(5)
+OK, SINGULAR_FORMATION, SINGULAR_JACOBIAN, NOT_FINITE_COMMAND, NOT_FINITE_STATE, HOST = range(6)
 CODES = {
     "OK": OK,
     "SINGULAR_FORMATION": SINGULAR_FORMATION,
     "SINGULAR_JACOBIAN": SINGULAR_JACOBIAN,
     "NOT_FINITE_COMMAND": NOT_FINITE_COMMAND,
     "NOT_FINITE_STATE": NOT_FINITE_STATE,
+    "HOST": HOST,
 }
-"""The codes ``run`` returns (module globals of the generated source: compile-time constants)."""
+"""The codes ``run`` returns (module globals of the generated source: compile-time constants);
+HOST: step k is for the seams (the driver runs it on the host and resumes at k + 1)."""
 
 SERIES = ("progress", "Q", "V", "H", "HD", "P")
 """The arguments every loop takes after (k_start, k_stop): the (1,) int64 count of steps done and

@@ -1,17 +1,17 @@
-"""The steps of a run: the loop of seams, and the compiled qp loop where it applies.
+"""The steps of a run: the loop of seams.
 
 :func:`dualmm.loop.simulation.simulate` picks one per run: the composed loop
 (:mod:`dualmm.loop.compose`: the paper's loop — the formation task, a solver with a minimum-norm
-right inverse, the ideal or actuated plant, no perturbation — a whole chunk of steps in one
-compiled call), the compiled qp loop (:func:`fused_qp_steps`, the default limits on the ideal
-plant) or :class:`SeamSteps` (configuration → task → limits → controller.step → plant.step, every
-other run). Each records row k of the run's series.
+right inverse, or the qp solver under the default limits, the ideal or actuated plant, no
+perturbation — a whole chunk of steps in one compiled call, a rare step handed to the seams) or
+:class:`SeamSteps` (configuration → task → limits → controller.step → plant.step, every other run).
+Each records row k of the run's series.
 """
 
 from __future__ import annotations
 
 from collections import deque
-from typing import Protocol, cast
+from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -24,13 +24,9 @@ from ..core.compile import all_finite
 from ..kinematics.configuration import Configuration
 from ..kinematics.relative_pose import relative_pose_into
 from ..limits import Limit, VelocityBounds
-from ..limits.compiled_limits import CompiledLimits
 from ..model.robot import Robot
 from ..plants import IdealPlant, Integrator, Plant, integrate
-from ..solvers.qp import QPSettings
 from ..tasks import FormationTask, Task
-from . import _fused_qp_step as fused_qp
-from ._fused_qp_step import FusedQPStep, FusedQPSteps
 from .per_step import PerStep
 
 __all__ = [
@@ -38,8 +34,6 @@ __all__ = [
     "PerStep",
     "SeamSteps",
     "Steps",
-    "fused_qp_options",
-    "fused_qp_steps",
     "paper_loop",
 ]
 
@@ -167,57 +161,6 @@ def paper_loop(
     if type(controller).step is not NumericalMethodsController.step:
         return False
     return not controller.refinement.iterations  # the refinement predicts through the seams (issue 18)
-
-
-def fused_qp_options(
-    robot: Robot, task: Task, controller: Controller, plant: Plant, limits: list[Limit]
-) -> tuple[QPSettings, CompiledLimits] | None:
-    """(the qp solver's settings, the limits compiled) when the run is the paper's loop
-    (:func:`paper_loop`) with a solver that declares the qp algorithm and limits that compile
-    (the default limits of a robot of this nv), which :mod:`dualmm.loop._fused_qp_step` compiles where
-    it can call daqp (:func:`dualmm.loop._fused_qp_step.available`), else None."""
-    if not paper_loop(task, controller, plant) or not fused_qp.available():
-        return None
-    settings = cast(NumericalMethodsController, controller).solver.qp_settings()
-    compiled_limits = CompiledLimits.of(limits)
-    if settings is None or compiled_limits is None or compiled_limits.nv != robot.nv:
-        return None
-    if settings.weights is not None and settings.weights.shape != (robot.nv,):
-        return None  # the seams refuse it
-    return settings, compiled_limits
-
-
-def fused_qp_steps(
-    robot: Robot,
-    task: Task,
-    controller: Controller,
-    plant: Plant,
-    options: tuple[QPSettings, CompiledLimits],
-    Q: npt.NDArray[np.float64],
-    V: npt.NDArray[np.float64],
-    H: npt.NDArray[np.float64],
-    hd: npt.NDArray[np.float64],
-    P: npt.NDArray[np.float64],
-    statuses: npt.NDArray[np.str_],
-    seams: SeamSteps,
-) -> FusedQPSteps:
-    """The compiled qp loop (:mod:`dualmm.loop._fused_qp_step`) of what :func:`fused_qp_options` let
-    through, the seams taking the steps it leaves."""
-    euler = cast(IdealPlant, plant).integrator == "euler"
-    kernel = FusedQPStep(
-        robot,
-        Q,
-        V,
-        H,
-        hd,
-        P,
-        cast(FormationTask, task),
-        cast(NumericalMethodsController, controller),
-        *options,
-        seams.period,
-        euler,
-    )
-    return FusedQPSteps(kernel, seams, statuses)
 
 
 def _predicted(

@@ -117,6 +117,16 @@ class ActuatedPlant(Plant):
         self._commands.append(np.array(v_command, dtype=np.float64))
         return q_next, v.copy()
 
+    def continue_from(self, v_previous: npt.NDArray[np.float64]) -> None:
+        """v(k−1) = ``v_previous`` (nv,) for the next :meth:`step`: a compiled loop applied the
+        periods before it (:mod:`dualmm.loop.compose`, which hands a rare step to the seams)."""
+        self._previous = np.array(v_previous, dtype=np.float64)
+
+    @property
+    def last_command(self) -> npt.NDArray[np.float64]:
+        """(nv,) the command the last :meth:`step` received."""
+        return self._commands[-1]
+
     def record_commands(self, commands: npt.NDArray[np.float64]) -> None:
         """The commands (n, nv) of the n periods a compiled loop ran in place of :meth:`step`
         (:mod:`dualmm.loop.compose`, the same arithmetic), for :meth:`records`."""

@@ -71,7 +71,7 @@ class Solver(ABC):
     def qp_settings(self) -> QPSettings | None:
         """The settings of :class:`~dualmm.solvers.QPSolver`'s algorithm if this solver's ``solve``
         is that algorithm with them; None otherwise (the default). The closed loop then runs the
-        compiled qp step of :mod:`dualmm.loop._fused_qp_step` on runs it supports."""
+        composed qp loop (:mod:`dualmm.loop.qp_stages`) on runs it supports."""
         return None
 
     def __repr__(self) -> str:

@@ -1,0 +1,201 @@
+"""The stages of a composed qp loop: the default limits' combined bounds, the qp solve, the limits' update.
+
+With the stages of :mod:`dualmm.loop.stages` they make the loop of the qp solver under the default
+limits (:func:`dualmm.limits.default_limits`), on the ideal or the actuated plant::
+
+    ... law            b (6,) of Eq. (10)
+    limits             lower ≤ v ≤ upper (nv,), linear_lower ≤ A v ≤ linear_upper (A (m, nv))
+                       (:func:`dualmm.limits.compiled_limits.bounds_into`: RobotLimits' box and wheel
+                       rows, the joint acceleration box, the wheel acceleration rows, intersected)
+    qp solve           QPSolver's steps 1–3: v* = M⁻¹Jᵀ(JM⁻¹Jᵀ)⁻¹b kept when it holds every bound
+                       exactly ("ok"); else daqp on min ½‖Jv − b‖² + ½ε‖v‖²_M under the bounds, then
+                       again with ε₂ = κ‖Jv* − b‖ when that exceeds ε ("constrained")
+    plant              ideal or actuated: v ← the applied velocity
+    limits' update     v(k−1) = v, ω_w(k−1) = M v[:3] (:func:`~dualmm.limits.compiled_limits.update_into`)
+
+The limits' state arrays are the limit objects' own (``kernel_data()``), so the limits stay in step
+with the loop. A step the compiled stages cannot finish — a bound check the seams' ``VelocityBounds``
+would refuse, a non-finite J, b or v, daqp not optimal at step 2 (the solver's retry, recovery and
+clipping), or any daqp step where daqp's C entry point is unavailable — returns :data:`HOST` before
+it changes V[k], Q[k + 1] or a state array, and the driver (:class:`dualmm.loop.compose.ComposedSteps`)
+runs that one step through the seams.
+"""
+
+from __future__ import annotations
+
+import textwrap
+
+import numpy as np
+import numpy.typing as npt
+
+from ..limits.compiled_limits import CompiledLimits
+from ..solvers import _daqp_kernel
+from ..solvers._daqp_kernel import DaqpCall
+from ..solvers.problem import QPSettings
+from .stages import Stage
+
+__all__ = ["CONSTRAINED", "SOLVED", "STATUSES", "limit_bounds", "limit_update", "qp_arrays", "qp_solve"]
+
+FloatArray = npt.NDArray[np.float64]
+
+SOLVED, CONSTRAINED = 1, 2
+"""The per-step codes the qp stage records in ``solver_codes``: step 1's velocity, or daqp's; 0 marks
+a step the seams took (they write its status themselves)."""
+STATUSES = {SOLVED: "ok", CONSTRAINED: "constrained"}
+"""The seams' ``solver_status`` of each code."""
+
+
+def qp_arrays(nv: int, m: int) -> dict[str, FloatArray]:
+    """The arrays daqp reads and writes, allocated once for nv velocities and m linear rows: H (nv, nv),
+    f (nv,), A (m, nv) (the limits' rows, written by the limits' stage), the stacked bounds (nv + m,),
+    x (nv,)."""
+    return {
+        "qp_H": np.zeros((nv, nv)),
+        "qp_f": np.zeros(nv),
+        "qp_A": np.zeros((m, nv)),
+        "qp_lower": np.zeros(nv + m),
+        "qp_upper": np.zeros(nv + m),
+        "qp_x": np.zeros(nv),
+    }
+
+
+def limit_bounds(limits: CompiledLimits, arrays: dict[str, FloatArray]) -> Stage:
+    """The combined bounds at q for T0 = ``period`` into box_lower, box_upper (nv,), qp_A (m, nv),
+    rows_lower, rows_upper (m,); HOST where a check of the seams' ``VelocityBounds`` fails."""
+    integers, floats, previous, wheels = limits.arguments
+    return Stage(
+        "the limits' bounds",
+        (("dualmm.limits.compiled_limits", ("bounds_into",)),),
+        {
+            "limit_integers": integers,
+            "limit_floats": floats,
+            "limit_previous": previous,
+            "limit_wheels": wheels,
+            "qp_A": arrays["qp_A"],
+        },
+        setup="""
+        box_lower = np.empty(nv)
+        box_upper = np.empty(nv)
+        rows_lower = np.empty(qp_A.shape[0])
+        rows_upper = np.empty(qp_A.shape[0])
+        limit_scratch = np.empty(5 * nv)
+        """,
+        body="""
+        if not bounds_into(
+            q, period, limit_integers, limit_floats, limit_previous, limit_wheels, limit_scratch,
+            box_lower, box_upper, qp_A, rows_lower, rows_upper,
+        ):
+            return k, HOST, 0, 0.0
+        """,
+    )
+
+
+def qp_solve(
+    settings: QPSettings, arrays: dict[str, FloatArray], solver_codes: npt.NDArray[np.int8]
+) -> Stage:
+    """v = V[k] by QPSolver's steps 1–3 (the module docstring), its code into solver_codes[k]; HOST
+    for a step only the seams finish. Without daqp's C entry point (``settings`` aside, ``daqp`` is
+    :func:`dualmm.solvers._daqp_kernel.available`) every step that needs daqp is HOST."""
+    nv = arrays["qp_x"].shape[0]
+    ones = np.ones(nv)
+    daqp = _daqp_kernel.available()
+    buffer = (
+        DaqpCall(
+            arrays["qp_H"], arrays["qp_f"], arrays["qp_A"], arrays["qp_lower"], arrays["qp_upper"],
+            arrays["qp_x"], settings.primal_tol, settings.iter_limit,
+        ).buffer
+        if daqp
+        else np.zeros(0, dtype=np.uint8)
+    )  # fmt: skip
+    step2 = (
+        f"""
+        _least_squares_cost(J_task, b, qp_epsilon, qp_weights, qp_weighted, qp_weights, False, qp_H, qp_f)
+        _stack_bounds(box_lower, box_upper, rows_lower, rows_upper, qp_lower, qp_upper)
+        flag, _ = quadprog(qp_buffer)
+        if flag != 1 and flag != 2:  # daqp's optimal, soft-optimal; else retry, recovery, clipping
+            return k, HOST, 0, 0.0
+        damping = qp_kappa * _residual_norm(J_task, qp_x, b)
+        if not damping <= qp_epsilon:  # step 3: again with ε₂ = κ r*
+            qp_kept[:] = qp_x
+            epsilon_2 = (damping / qp_epsilon) * qp_epsilon  # the solver's factor × ε, its bits
+            _least_squares_cost(J_task, b, epsilon_2, qp_weights, qp_weighted, qp_weights, False, qp_H, qp_f)
+            _stack_bounds(box_lower, box_upper, rows_lower, rows_upper, qp_lower, qp_upper)
+            flag, _ = quadprog(qp_buffer)
+            if flag != 1 and flag != 2:  # a failed step 3 keeps step 2's optimum
+                qp_x[:] = qp_kept
+        if not all_finite(qp_x):
+            return k, HOST, 0, 0.0
+        v = V[k]
+        v[:] = qp_x
+        solver_codes[k] = {CONSTRAINED}
+        """
+        if daqp
+        else """
+        return k, HOST, 0, 0.0
+        """
+    )
+    imports = [
+        ("dualmm.core.bounds", ("_violation",)),
+        ("dualmm.core.compile", ("all_finite",)),
+        ("dualmm.solvers._kernels", ("_least_squares_cost", "_residual_norm", "_stack_bounds")),
+        ("dualmm.solvers._kernels", ("certified_minimum_norm",)),
+    ]
+    if daqp:
+        imports.append(("dualmm.solvers._daqp_kernel", ("quadprog",)))
+    return Stage(
+        "qp solve (steps 1–3)",
+        tuple(imports),
+        {
+            **{name: arrays[name] for name in ("qp_H", "qp_f", "qp_A", "qp_lower", "qp_upper", "qp_x")},
+            "qp_buffer": buffer,
+            "qp_weights": ones if settings.weights is None else np.array(settings.weights, dtype=np.float64),
+            "qp_weights_inverse": ones
+            if settings.weights_inverse is None
+            else np.array(settings.weights_inverse, dtype=np.float64),
+            "qp_weighted": settings.weights is not None,
+            "qp_threshold": settings.singular_threshold,
+            "qp_epsilon": settings.regularization,
+            "qp_kappa": settings.residual_damping,
+            "solver_codes": solver_codes,
+        },
+        setup="""
+        qp_gram = np.empty((H.shape[1], H.shape[1]))
+        qp_factor = np.empty((H.shape[1], H.shape[1]))
+        qp_y = np.empty(H.shape[1])
+        qp_v = np.empty(nv)
+        qp_kept = np.empty(nv)
+        """,
+        body=f"""
+        if not (all_finite(J_task.ravel()) and all_finite(b)):  # the problem's check
+            return k, HOST, 0, 0.0
+        solved, _ = certified_minimum_norm(
+            J_task, b, qp_weights_inverse, qp_weighted, qp_weights_inverse, False, qp_threshold,
+            qp_gram, qp_factor, qp_y, qp_v,
+        )
+        if solved and not all_finite(qp_v):
+            return k, HOST, 0, 0.0
+        if solved and _violation(qp_v, box_lower, box_upper, qp_A, rows_lower, rows_upper) == 0.0:
+            v = V[k]
+            v[:] = qp_v
+            solver_codes[k] = {SOLVED}
+        else:
+"""
+        + _indent(step2),
+    )
+
+
+def limit_update() -> Stage:
+    """Unless k is the last row: the limits' ``update`` with the applied v (v(k−1), ω_w(k−1))."""
+    return Stage(
+        "the limits' update",
+        (("dualmm.limits.compiled_limits", ("update_into",)),),
+        body="""
+        if k + 1 < rows:
+            update_into(v, limit_integers, limit_floats, limit_previous, limit_wheels)
+        """,
+    )
+
+
+def _indent(source: str) -> str:
+    """``source`` (at the body's indent) one level deeper, under the ``else:`` of step 1."""
+    return textwrap.indent(textwrap.dedent(source).strip("\n"), " " * 12) + "\n"
