@@ -10,6 +10,9 @@ Per step, process CPU time, side by side in one process (interleaved repeats, me
   scenario, logging), all its steps in one call of ``run``.
 - ``simulate``: the whole ``simulate`` call per step (its checks at entry, the trajectory's
   samples, the Result record included).
+- ``composed_loop_qp``, ``simulate_qp``: the same for the qp solver under the default limits on the
+  actuated plant (the README's example; the limits' v(k−1), ω_w(k−1) rewound to 0 before each
+  repeat), its steps solved by step 1 or by daqp inside the loop (``qp_constrained_steps``).
 
 Then, in child processes on an empty ``NUMBA_CACHE_DIR``: the CPU seconds of the generated loop's
 first call (its compilation) and of the whole ``dualmm simulate --no-plots --no-html`` process; and
@@ -39,8 +42,10 @@ import numpy as np
 import pinocchio as pin
 
 from dualmm.control.controller import NumericalMethodsController
+from dualmm.limits import default_limits
 from dualmm.loop import compose
 from dualmm.loop.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, HALTED, simulate
+from dualmm.loop.steps import SeamSteps
 from dualmm.model.robot import Robot
 from dualmm.plants import ActuatedPlant
 from dualmm.robots.loading import load_robot
@@ -50,6 +55,9 @@ from dualmm.trajectories import paper
 
 GOAL = 0.5
 """Issue 22: the default run's step ≤ 0.5× the bare Pinocchio calls."""
+
+GOAL_QP = 1.5
+"""Issue 22: the qp run on the actuated plant with the default limits (the README's example) ≤ 1.5×."""
 
 PAPER_STEPS = 600
 """The paper scenario: 30 s at T0 = 0.05 s."""
@@ -71,11 +79,14 @@ def _cpu_compare(contenders: Mapping[str, Callable[[], object]], units: int, rep
     }
 
 
-def _default_run(robot: Robot, steps: int) -> tuple[compose.ComposedSteps, np.ndarray]:
-    """The composed loop of the default run (paper scenario, actuated plant, min_norm), run once;
-    (its steps, the configurations it visited)."""
+def _default_run(
+    robot: Robot, steps: int, solver: str = "min_norm"
+) -> tuple[compose.ComposedSteps, np.ndarray]:
+    """The composed loop of the default run (paper scenario, actuated plant, min_norm; with
+    ``solver="qp"`` the qp solver under the default limits, the README's example), run once; (its
+    steps, the configurations it visited)."""
     period = DEFAULT_PERIOD
-    controller = NumericalMethodsController(period, DEFAULT_GAINS)
+    controller = NumericalMethodsController(period, DEFAULT_GAINS, solver=solver)
     task = FormationTask(robot)
     plant = ActuatedPlant()
     h0 = Formation(robot).coordinates(robot.home)
@@ -84,25 +95,51 @@ def _default_run(robot: Robot, steps: int) -> tuple[compose.ComposedSteps, np.nd
     HD, P = paper(h0).sample(np.arange(rows + 1) * period), np.empty((rows, 7))
     Q[0] = robot.home
     plant.reset(robot, robot.home, period)
-    options = compose.composable(task, controller, plant)
+    limits = default_limits(robot) if solver == "qp" else None
+    for limit in limits or []:
+        limit.reset(np.zeros(robot.nv))
+    options = compose.composable(task, controller, plant, limits, robot.nv)
     if options is None:
-        raise RuntimeError("the default run is not composable: dualmm.loop.compose changed")
+        raise RuntimeError(f"the default run with {solver} is not composable: dualmm.loop.compose changed")
     statuses = np.full(rows, HALTED, dtype="<U16")
+    seams = SeamSteps(
+        robot, task, controller, limits or [], plant, Q, V, H, HD, P, statuses, period, "lie", None, 0, 0,
+        None,
+    )  # fmt: skip
     steps_ = compose.compose(
         robot=robot, task=task, controller=controller, plant=plant, options=options,
-        series=(Q, V, H, HD, P), statuses=statuses, period=period, kinematics="auto",
+        series=(Q, V, H, HD, P), statuses=statuses, period=period, kinematics="auto", host=seams,
     )  # fmt: skip
     if steps_ is None:
         raise RuntimeError("the default run fell back to Pinocchio's kinematics")
     steps_.advance(0, rows)
+    if steps_.host_steps:
+        raise RuntimeError(f"{steps_.host_steps} steps of the default run were handed to the seams")
     return steps_, Q.copy()
 
 
+def _qp_states(composed: compose.ComposedSteps) -> Callable[[], None]:
+    """What rewinds a composed qp loop to its first step: the limits' v(k−1) and ω_w(k−1) at 0."""
+    arguments = dict(zip(composed.names, composed.arguments, strict=True))
+    states = [arguments["limit_previous"], arguments["limit_wheels"]]
+
+    def rewind() -> None:
+        for state in states:
+            state[:] = 0.0
+
+    return rewind
+
+
 def per_step(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
-    """The composed loop, ``simulate`` and the bare Pinocchio calls per step (process CPU time)."""
+    """The composed loops (the default run, and the qp on the actuated plant with the default limits),
+    ``simulate`` of each and the bare Pinocchio calls per step (process CPU time)."""
     composed, Q = _default_run(robot, steps)
+    composed_qp, _ = _default_run(robot, steps, "qp")
+    rewind = _qp_states(composed_qp)
+    constrained = int(np.sum(composed_qp.solver_codes == 2)) if composed_qp.solver_codes is not None else 0
     rows = Q.shape[0]
     loop, arguments = composed.loop, composed.arguments
+    loop_qp, arguments_qp = composed_qp.loop, composed_qp.arguments
     model, data = robot.model, robot.data
     frame1, frame2 = robot.tool_frame_ids
     world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -115,25 +152,41 @@ def per_step(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
             pin.getFrameJacobian(model, data, frame2, world)
 
     controller = NumericalMethodsController(DEFAULT_PERIOD, DEFAULT_GAINS)
+    controller_qp = NumericalMethodsController(DEFAULT_PERIOD, DEFAULT_GAINS, solver="qp")
     trajectory = paper(Formation(robot).coordinates(robot.home))
 
     def whole() -> None:
         simulate(robot, controller, trajectory, duration=steps * DEFAULT_PERIOD, progress=False)
 
+    def whole_qp() -> None:
+        simulate(robot, controller_qp, trajectory, duration=steps * DEFAULT_PERIOD, progress=False)
+
+    def qp() -> None:
+        rewind()
+        loop_qp.run(0, rows, *arguments_qp)
+
     timings = _cpu_compare(
-        {"bare_pinocchio": bare, "composed_loop": lambda: loop.run(0, rows, *arguments), "simulate": whole},
+        {
+            "bare_pinocchio": bare,
+            "composed_loop": lambda: loop.run(0, rows, *arguments),
+            "simulate": whole,
+            "composed_loop_qp": qp,
+            "simulate_qp": whole_qp,
+        },
         rows,
         repeat,
     )
     reference = timings["bare_pinocchio"]["median_us"]
     return {
         "steps": rows,
+        "qp_constrained_steps": constrained,
         "per_step_cpu_us": timings,
         "over_bare_pinocchio_median": {name: t["median_us"] / reference for name, t in timings.items()},
         "over_bare_pinocchio_min": {
             name: t["min_us"] / timings["bare_pinocchio"]["min_us"] for name, t in timings.items()
         },
         "goal": GOAL,
+        "goal_qp": GOAL_QP,
     }
 
 
@@ -191,8 +244,11 @@ def main() -> None:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--quick", action="store_true", help="3 repeats")
+    parser.add_argument("--no-cold", action="store_true", help="without the cold-start children")
     arguments = parser.parse_args()
-    figures = run(load_robot(visuals=False), PAPER_STEPS, 3 if arguments.quick else 15)
+    figures = run(
+        load_robot(visuals=False), PAPER_STEPS, 3 if arguments.quick else 15, cold=not arguments.no_cold
+    )
     print(json.dumps(figures, indent=2))
     ratio = figures["over_bare_pinocchio_median"]
     times = figures["per_step_cpu_us"]
@@ -201,7 +257,13 @@ def main() -> None:
         f"composed loop {times['composed_loop']['median_us']:.3f} µs ({ratio['composed_loop']:.3f}× bare, "
         f"goal ≤ {GOAL}), simulate {times['simulate']['median_us']:.2f} µs ({ratio['simulate']:.2f}×)"
     )
-    for name, entry in figures["cold_start"].items():
+    print(
+        f"qp, actuated, default limits: composed loop {times['composed_loop_qp']['median_us']:.3f} µs "
+        f"({ratio['composed_loop_qp']:.3f}× bare, goal ≤ {GOAL_QP}; daqp in "
+        f"{figures['qp_constrained_steps']} of {figures['steps']} steps), simulate "
+        f"{times['simulate_qp']['median_us']:.2f} µs ({ratio['simulate_qp']:.2f}×)"
+    )
+    for name, entry in figures.get("cold_start", {}).items():
         print(
             f"{name} cache: loop's first call {entry['first_call_cpu_s']:.2f} s CPU (cache hits "
             f"{entry['cache_hits']}, misses {entry['cache_misses']}), whole process "

@@ -51,6 +51,12 @@ def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
             results["composed_loop"]["over_bare_pinocchio_median"]["composed_loop"],
             results["composed_loop"]["goal"],
         )
+        add(
+            "composed loop, qp on the actuated plant with the default limits per step / bare Pinocchio "
+            "calls (CPU, median)",
+            results["composed_loop"]["over_bare_pinocchio_median"]["composed_loop_qp"],
+            results["composed_loop"]["goal_qp"],
+        )
     add(
         "public per-call min_norm step / bare Pinocchio calls",
         results["control_step"]["over_bare_pinocchio"]["step_min_norm"],

@@ -233,6 +233,7 @@ def compose(
         V_command=V_command,
         solver_codes=solver_codes,
         host=host,
+        names=names,
     )
 
 
@@ -259,6 +260,7 @@ class ComposedSteps:
             0 for a step the seams took), or None for a minimum-norm loop (every solved step "ok").
         host: the loop of seams, which runs a step the loop returns HOST for (then the loop resumes
             at the next step), or None.
+        names: the names of ``arguments``, in order.
     """
 
     def __init__(
@@ -276,11 +278,12 @@ class ComposedSteps:
         V_command: FloatArray,
         solver_codes: npt.NDArray[np.int8] | None = None,
         host: HostStep | None = None,
+        names: tuple[str, ...] = (),
     ) -> None:
         self.loop, self.arguments, self.progress = loop, arguments, progress
         self.robot, self.angles, self.solver_name, self.threshold = robot, angles, solver_name, threshold
         self.statuses, self.actuated, self.V_command = statuses, actuated, V_command
-        self.solver_codes, self.host = solver_codes, host
+        self.solver_codes, self.host, self.names = solver_codes, host, names
         self.host_steps = 0  # how many steps the seams took
         self.Q, self.V = arguments[SERIES.index("Q")], arguments[SERIES.index("V")]
         self._failed: tuple[int, int] | None = None  # (step, rows kept) of a failed step
