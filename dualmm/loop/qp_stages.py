@@ -32,6 +32,7 @@ from ..limits.compiled_limits import CompiledLimits
 from ..solvers import _daqp_kernel
 from ..solvers._daqp_kernel import DaqpCall
 from ..solvers.problem import QPSettings
+from ..solvers.qp import DAQP_OPTIMAL
 from .stages import Stage
 
 __all__ = ["CONSTRAINED", "SOLVED", "STATUSES", "limit_bounds", "limit_update", "qp_arrays", "qp_solve"]
@@ -42,6 +43,7 @@ SOLVED, CONSTRAINED = 1, 2
 """The per-step codes the qp stage records in ``solver_codes``: step 1's velocity, or daqp's; 0 marks
 a step the seams took (they write its status themselves)."""
 STATUSES = {SOLVED: "ok", CONSTRAINED: "constrained"}
+OPTIMAL, SOFT_OPTIMAL = DAQP_OPTIMAL  # daqp's exit flags of an optimum
 """The seams' ``solver_status`` of each code."""
 
 
@@ -112,7 +114,7 @@ def qp_solve(
         _least_squares_cost(J_task, b, qp_epsilon, qp_weights, qp_weighted, qp_weights, False, qp_H, qp_f)
         _stack_bounds(box_lower, box_upper, rows_lower, rows_upper, qp_lower, qp_upper)
         flag, _ = quadprog(qp_buffer)
-        if flag != 1 and flag != 2:  # daqp's optimal, soft-optimal; else retry, recovery, clipping
+        if flag != {OPTIMAL} and flag != {SOFT_OPTIMAL}:  # else the solver's retry, recovery, clipping
             return k, HOST, 0, 0.0
         damping = qp_kappa * _residual_norm(J_task, qp_x, b)
         if not damping <= qp_epsilon:  # step 3: again with ε₂ = κ r*
@@ -121,7 +123,7 @@ def qp_solve(
             _least_squares_cost(J_task, b, epsilon_2, qp_weights, qp_weighted, qp_weights, False, qp_H, qp_f)
             _stack_bounds(box_lower, box_upper, rows_lower, rows_upper, qp_lower, qp_upper)
             flag, _ = quadprog(qp_buffer)
-            if flag != 1 and flag != 2:  # a failed step 3 keeps step 2's optimum
+            if flag != {OPTIMAL} and flag != {SOFT_OPTIMAL}:  # a failed step 3 keeps step 2's optimum
                 qp_x[:] = qp_kept
         if not all_finite(qp_x):
             return k, HOST, 0, 0.0
