@@ -13,20 +13,26 @@ stages of a run, in order, into the body of one function::
             relative pose   P[k] = T1⁻¹T2                       [t, quaternion] (7,)
             formation task  h = H[k], J_task (6, nv)            Eq. (4), (6)
             law             b = (wrap(hd(k+1) − h) − W wrap(hd(k) − h)) / T0      Eq. (10)
-            solver          v = V[k] = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹ b        Eq. (11), σ_min certified
+            solver          v = V[k] = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹ b        Eq. (11), σ_min certified; or, qp:
+              limits        lower ≤ v ≤ upper, ll ≤ A v ≤ lu     the default limits' combined bounds
+              qp solve      QPSolver's steps 1–3, daqp inside    (:mod:`dualmm.loop.qp_stages`)
             plant           Q[k+1] = Q[k] ⊕ T0 v                 ideal; or the actuated plant's
                                                                 saturation, v ← applied, VC[k] the command
+            limits' update  v(k−1), ω_w(k−1) ← v                 qp only
             progress[0] = k + 1
         returns (k reached, code, detail, value)
 
 written into a module keyed by its content and its kernels' sources, cached by numba across
 processes (:mod:`dualmm.loop.generated`). :class:`ComposedSteps` drives it in chunks (the
 simulation's driver sizes them: about 0.1 s, or one step when a callback watches every step), turns
-its codes into the errors the loop of seams raises, and keeps every row done.
+its codes into the errors the loop of seams raises, keeps every row done, and runs a step the loop
+returns HOST for (a qp step only the seams finish) through the loop of seams before calling the loop
+again from the next step.
 
-Covered today: the formation task, a solver with a minimum-(M-)norm right inverse (min_norm,
-weighted), the ideal or the actuated plant (Lie or Euler), either angle convention, no refinement,
-no perturbation, no limits, and kinematics the compiled table computes
+Covered today: the formation task; a solver with a minimum-(M-)norm right inverse (min_norm,
+weighted) without limits, or the qp solver's algorithm under the default limits (:class:`QPPlan`);
+the ideal or the actuated plant (Lie or Euler), either angle convention, no refinement, no
+perturbation, and kinematics the compiled table computes
 (:func:`dualmm.kinematics.compiled.compiled_kinematics_supports`), checked against Pinocchio at the
 run's first state. Every other run takes the loop of seams (:class:`dualmm.loop.steps.SeamSteps`).
 """

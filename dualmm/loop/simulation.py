@@ -131,9 +131,10 @@ def simulate(
             at least :data:`PROGRESS_MIN_STEPS` steps.
         callback: called as ``callback(k, t_k, q_k, v_k)`` after every step (e.g. a live viewer).
         kinematics: ``"auto"``: a run whose every stage compiles (the formation task, a
-            minimum-norm solver, the ideal or actuated plant, no refinement, perturbation or
-            limits) runs as the composed loop (:mod:`dualmm.loop.compose`) with the compiled
-            kinematics (:mod:`dualmm.kinematics.compiled`, checked against Pinocchio at q0)
+            minimum-norm solver without limits or the qp solver with the default limits, the ideal
+            or actuated plant, no refinement or perturbation) runs as the composed loop
+            (:mod:`dualmm.loop.compose`) with the compiled kinematics
+            (:mod:`dualmm.kinematics.compiled`, checked against Pinocchio at q0)
             where they cover the robot's joints; ``"compiled"`` requires that; ``"pinocchio"``
             keeps Pinocchio's kinematics (the loop of seams). ``parameters["kinematics"]`` says
             which ran (``"compiled"`` or ``"pinocchio"``).
