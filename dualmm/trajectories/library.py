@@ -1,14 +1,7 @@
-"""The library of desired trajectories hd(t) of a task's value: the formation library
-[x, y, z, d, θ, φ](t) and CSV files.
-
-A :class:`Trajectory` gives the desired task value (``dim`` rows, its ``angle_rows`` wrapped) at
-any time, so the controller gets the exact
-hd(k) and hd(k+1) of Eq. (10). The library trajectories start from a formation ``h0`` (typically
-the home configuration's, ``Formation(robot).coordinates(robot.home)``) and move the point of
-interest while the shape (d, θ, φ) holds; a CSV file describes any other experiment.
-
-Times are in [s], positions and d in [m], angles in [rad]; the angles of every sample are
-wrapped to (−π, π].
+"""The formation library: hd(t) = [x, y, z, d, θ, φ](t) from a start formation ``h0`` (typically the
+home configuration's, ``Formation(robot).coordinates(robot.home)``), the point of interest moved
+along a circle, a lemniscate, a line, the paper's Section 4 path or the doorway path while the shape
+(d, θ, φ) holds; :func:`load_trajectory` takes a name or a CSV file (:mod:`.files`).
 """
 
 from __future__ import annotations
