@@ -4,7 +4,7 @@ A composed loop (:mod:`dualmm.loop.compose`) is Python source of one ``@numba.nj
 function ``run`` that imports its kernels statically. numba caches such a function across processes
 only when it lives in a real file that does not change: it keys its cache on the file's path and
 the hash of its content, and it does not notice edits to an inlined callee in another file. So the
-source is written, once and atomically, to
+source is written, once and atomically (:func:`dualmm.core.atomic.write_text`), to
 
     <numba cache folder>/dualmm_loops/dualmm_loop_<h>.py
 
@@ -38,6 +38,7 @@ from types import CodeType, ModuleType
 from typing import Any
 
 from ..core import numba_cache
+from ..core.atomic import write_text
 
 __all__ = ["COMPILING_NOTICE", "GeneratedLoop", "first_call", "index_path", "kernel_modules", "load"]
 
@@ -143,7 +144,7 @@ def load(source: str, modules: Iterable[str]) -> GeneratedLoop:
     path = folder() / f"{name}.py"
     with _locked(path):
         if not path.is_file() or path.read_text(encoding="utf-8") != source:
-            _write_atomically(path, source)
+            write_text(path, source)
     spec = importlib.util.spec_from_file_location(name, path)
     if spec is None or spec.loader is None:  # pragma: no cover - a .py file always has a loader
         raise ImportError(f"cannot import the generated loop {path}")
@@ -175,19 +176,6 @@ def index_path(path: Path, dispatcher: Any) -> Path:
     line = dispatcher.py_func.__code__.co_firstlineno
     version = f"{sys.version_info[0]}{sys.version_info[1]}{getattr(sys, 'abiflags', '')}"
     return cache / f"{path.stem}.{dispatcher.py_func.__qualname__}-{line}.py{version}.nbi"
-
-
-def _write_atomically(path: Path, text: str) -> None:
-    """``text`` into ``path`` through a temporary file in the same folder and ``os.replace``."""
-    descriptor, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}-", suffix=".tmp")
-    try:
-        with os.fdopen(descriptor, "w", encoding="utf-8") as file:
-            file.write(text)
-        os.replace(temporary, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(temporary)
-        raise
 
 
 @contextlib.contextmanager
