@@ -88,6 +88,12 @@ def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
             results["collision"]["step_ratio"],
             results["collision"]["goal_ratio"],
         )
+    if "mujoco_plant" in results:
+        add(
+            "MuJoCo plant control period / its mj_step calls alone (CPU, median, worse of two robots)",
+            results["mujoco_plant"]["plant_over_mj_step"],
+            results["mujoco_plant"]["goal"],
+        )
     if "sweep" in results:
         rows += sweep_throughput.goals(results["sweep"])
     return rows
@@ -173,6 +179,14 @@ def table(results: dict[str, Any]) -> str:
                 f"| composed loop, {name} cache | first call; whole `dualmm simulate` | "
                 f"{entry['first_call_cpu_s']:.2f} s; {entry['process_cpu_s']:.2f} s CPU (cache hits "
                 f"{entry['cache_hits']}, misses {entry['cache_misses']}) |"
+            )
+    if "mujoco_plant" in results:
+        for case in results["mujoco_plant"]["cases"].values():
+            medians = case["per_period_us_median"]
+            lines.append(
+                f"| MuJoCo plant ({case['robot']}, {case['substeps']} substeps, CPU) | control period; its "
+                f"mj_step calls alone | {medians['plant_step']:.0f} µs; {medians['mj_step']:.0f} µs "
+                f"(×{case['plant_over_mj_step']:.2f}) |"
             )
     if "sweep" in results:
         lines += sweep_throughput.table_rows(results["sweep"])

@@ -14,7 +14,8 @@ Pinocchio calls), ``peer_pink`` (the same robot and tool frames through pink + d
 run's generated loop per step against the bare Pinocchio calls, process CPU time; the full run also
 its cold compile and warm load in child processes),
 ``simulation`` (``simulate`` throughput and cost vs length), ``collision`` (the qp step with the
-collision rows vs without, through the pillar scene) and ``sweep`` (runs/s serial vs Dask
+collision rows vs without, through the pillar scene), ``mujoco_plant`` (a control period of the
+MuJoCo plant vs its ``mj_step`` calls alone, issue 24) and ``sweep`` (runs/s serial vs Dask
 clusters, the overhead per task). Speeds are per call, the minimum over
 repeats (the median is in the JSON), and compared as ratios measured side by side.
 """
@@ -41,6 +42,7 @@ import collision  # noqa: E402
 import composed_loop  # noqa: E402
 import control_step  # noqa: E402
 import jacobians  # noqa: E402
+import mujoco_plant  # noqa: E402
 import peer_pink  # noqa: E402
 import refinement  # noqa: E402
 import report  # noqa: E402
@@ -130,6 +132,7 @@ def run(quick: bool) -> dict[str, Any]:
             "composed_loop",
             lambda: composed_loop.run(robot, composed_loop.PAPER_STEPS, repeat, cold=not quick),
         ),
+        ("mujoco_plant", lambda: mujoco_plant.run(20 if quick else 100, repeat)),
         ("sweep", lambda: sweep_throughput.run(quick)),
     )
     for name, stage in stages:

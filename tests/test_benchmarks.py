@@ -23,6 +23,7 @@ SECTIONS = (
     "refinement",
     "simulation",
     "collision",
+    "mujoco_plant",
     "goals",
 )
 

@@ -31,11 +31,27 @@ import pinocchio as pin
 from ..core.checks import as_array, positive_finite
 from ..errors import InvalidParameterError, SimulationError
 from ..model.robot import Robot
+from . import _mujoco_servo
 from .internal_wrench import internal_wrench
 from .mujoco_model import GRAVITY, MujocoOptions, MujocoRobotModel, build_mujoco_model, mujoco
 from .plant import Plant
 
 __all__ = ["MujocoPlant"]
+
+RECORDS = (
+    "object_position",
+    "object_quaternion",
+    "grasp_wrench",
+    "internal_force",
+    "internal_moment",
+    "internal_squeeze",
+    "internal_twist",
+    "internal_shear",
+    "internal_bending",
+    "grasp_slip",
+    "actuator_torque",
+)
+"""The recorded series' names, in the order of the module docstring."""
 
 STATE_TOLERANCE = 1e-9
 """Largest accepted ‖q ⊖ q_plant‖ between the q given to :meth:`MujocoPlant.step` and the plant's."""
@@ -77,13 +93,26 @@ class MujocoPlant(Plant):
         Raises:
             InvalidArrayError: q0 not a valid configuration of ``robot``.
             InvalidParameterError: a period that is not a whole number of MuJoCo steps.
+            SimulationError: another MuJoCo control callback is installed (the plant needs its own).
         """
         q0 = robot.check_configuration(q0)
         self._substeps(period)
+        _mujoco_servo.install()
         mj = self._mj = build_mujoco_model(robot, q0, self.options)
         self.data = mujoco.MjData(mj.model)
         mj.set_configuration(self.data, q0)
         mujoco.mj_forward(mj.model, self.data)
+        self.data.userdata[: len(_mujoco_servo.USERDATA)] = (
+            _mujoco_servo.MARKER,
+            0.0,  # active only inside step()
+            0.0,
+            0.0,
+            mj.qpos_adr[2],
+            mj.velocity_actuators[0],
+            mj.velocity_actuators[1],
+            mj.position_actuators[0],
+            mj.position_actuators[1],
+        )
         self._preload()
         mujoco.mj_forward(mj.model, self.data)
         self._q = mj.configuration(self.data)
@@ -97,7 +126,9 @@ class MujocoPlant(Plant):
 
         The platform's [u_l, u_m] are turned into world-frame targets for the x, y servos at every
         MuJoCo step, with the platform's current heading (so the command stays in the platform
-        frame, as in Eq. (5)).
+        frame, as in Eq. (5)): by a compiled MuJoCo control callback
+        (:mod:`dualmm.plants._mujoco_servo`), so the period's substeps run in one
+        ``mj_step(model, data, nstep)`` call.
 
         Returns:
             (q_next (nq,), v_applied (nv,)): the configuration MuJoCo reaches, and the constant
@@ -119,17 +150,15 @@ class MujocoPlant(Plant):
                 "pass back the q_next it returned"
             )
         substeps = self._substeps(period)
-        targets = v_command.copy()
-        yaw_adr = mj.qpos_adr[2]
+        data.ctrl[mj.velocity_actuators] = v_command  # the platform's x, y: turned by the callback
+        data.ctrl[mj.position_actuators] = v_command
+        data.userdata[2:4] = v_command[:2]
         unstable = data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
-        for _ in range(substeps):
-            psi = data.qpos[yaw_adr]
-            c, s = math.cos(psi), math.sin(psi)
-            targets[0] = c * v_command[0] - s * v_command[1]
-            targets[1] = s * v_command[0] + c * v_command[1]
-            data.ctrl[mj.velocity_actuators] = targets
-            data.ctrl[mj.position_actuators] = targets
-            mujoco.mj_step(mj.model, data)
+        data.userdata[1] = 1.0  # the callback turns [u_l, u_m] by ψ before every substep
+        try:
+            mujoco.mj_step(mj.model, data, nstep=substeps)
+        finally:
+            data.userdata[1] = 0.0
         mujoco.mj_forward(mj.model, data)  # constraint forces of the state reached
         q_next = mj.configuration(data)
         if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > unstable:
@@ -147,8 +176,27 @@ class MujocoPlant(Plant):
         return q_next.copy(), v_applied
 
     def records(self) -> dict[str, npt.NDArray[np.float64]]:
-        """The recorded series (module docstring), (K, ...) each, K = 1 + the steps since reset."""
-        return {name: np.array(rows) for name, rows in self._rows.items()}
+        """The recorded series (module docstring), (K, ...) each, K = 1 + the steps since reset.
+
+        The per-period rows hold what MuJoCo measured; the internal wrench and the slip are
+        computed from them here, for all rows at once.
+        """
+        rows = {name: np.array(values) for name, values in self._rows.items()}
+        if not rows:
+            return {}
+        p_grasps, p_tools = rows.pop("grasp_position"), rows.pop("tool_position")
+        wrenches = rows["grasp_wrench"]
+        internal = internal_wrench(p_grasps[:, 0], p_grasps[:, 1], wrenches[:, 0], wrenches[:, 1])
+        rows.update(
+            internal_force=internal.force,
+            internal_moment=internal.moment,
+            internal_squeeze=internal.squeeze,
+            internal_twist=internal.twist,
+            internal_shear=np.linalg.norm(internal.shear, axis=-1),
+            internal_bending=np.linalg.norm(internal.bending, axis=-1),
+            grasp_slip=np.linalg.norm(p_tools - p_grasps, axis=-1),
+        )
+        return {name: rows[name] for name in RECORDS}
 
     @property
     def mujoco_model(self) -> MujocoRobotModel:
@@ -197,40 +245,36 @@ class MujocoPlant(Plant):
         mj, data = self.mujoco_model, self.data
         adr = mj.object_dof_adr
         equality_rows = data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY
-        jacobian = data.efc_J.reshape(data.nefc, mj.model.nv)
+        jacobian = data.efc_J.reshape(data.nefc, mj.model.nv)[:, adr : adr + 6]
         R_object = data.xmat[mj.object_body].reshape(3, 3)
+        origin = data.xpos[mj.object_body]
         wrenches = np.empty((2, 6))
         for i, (equality, site) in enumerate(zip(mj.grasp_equalities, mj.grasp_sites)):
             rows = equality_rows & (data.efc_id == equality)
-            generalized = jacobian[rows, adr : adr + 6].T @ data.efc_force[rows]  # on the free joint
+            generalized = data.efc_force[rows] @ jacobian[rows]  # on the free joint
             force = generalized[:3]  # world frame, at the body origin
             torque = R_object @ generalized[3:]  # about the body origin, turned to the world frame
-            lever = data.site_xpos[site] - data.xpos[mj.object_body]
-            wrenches[i] = np.concatenate((force, torque - np.cross(lever, force)))
+            lx, ly, lz = data.site_xpos[site] - origin  # lever from the body origin to the grasp
+            fx, fy, fz = force
+            wrenches[i, :3] = force
+            wrenches[i, 3] = torque[0] - (ly * fz - lz * fy)
+            wrenches[i, 4] = torque[1] - (lz * fx - lx * fz)
+            wrenches[i, 5] = torque[2] - (lx * fy - ly * fx)
         return wrenches
 
     def _record(self) -> None:
         mj, data = self.mujoco_model, self.data
-        wrenches = self._grasp_wrenches()
-        p_grasps = data.site_xpos[list(mj.grasp_sites)]
-        internal = internal_wrench(p_grasps[0], p_grasps[1], wrenches[0], wrenches[1])
-        torque = data.qfrc_actuator[mj.dof_adr].copy()
+        torque = data.qfrc_actuator[mj.dof_adr]
         psi = data.qpos[mj.qpos_adr[2]]
         c, s = math.cos(psi), math.sin(psi)
         torque[0], torque[1] = c * torque[0] + s * torque[1], -s * torque[0] + c * torque[1]
-        slip = np.linalg.norm(data.site_xpos[list(mj.tool_sites)] - p_grasps, axis=1)
         row = {
             "object_position": data.xpos[mj.object_body].copy(),
             "object_quaternion": data.xquat[mj.object_body].copy(),
-            "grasp_wrench": wrenches,
-            "internal_force": internal.force,
-            "internal_moment": internal.moment,
-            "internal_squeeze": internal.squeeze,
-            "internal_twist": internal.twist,
-            "internal_shear": np.linalg.norm(internal.shear),
-            "internal_bending": np.linalg.norm(internal.bending),
-            "grasp_slip": slip,
+            "grasp_wrench": self._grasp_wrenches(),
+            "grasp_position": data.site_xpos[mj.grasp_sites_array],
+            "tool_position": data.site_xpos[mj.tool_sites_array],
             "actuator_torque": torque,
         }
         for name, value in row.items():
-            self._rows.setdefault(name, []).append(np.asarray(value, dtype=np.float64))
+            self._rows.setdefault(name, []).append(value)

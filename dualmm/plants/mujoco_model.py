@@ -58,6 +58,10 @@ GRASPS = ("weld", "connect")
 GRAVITY = 9.81
 """[m/s²] along −z."""
 
+USERDATA_SIZE = 9
+"""``mjData.userdata`` entries of the model: the platform servo callback's slots
+(:data:`dualmm.plants._mujoco_servo.USERDATA`)."""
+
 
 @dataclass(frozen=True)
 class ServoGains:
@@ -129,6 +133,16 @@ class MujocoRobotModel:
     grasp_equalities: tuple[int, int]
     object_mass: float
     grasp: str
+
+    @property
+    def tool_sites_array(self) -> npt.NDArray[np.int64]:
+        """(2,) :attr:`tool_sites` as an index array."""
+        return np.array(self.tool_sites, dtype=np.int64)
+
+    @property
+    def grasp_sites_array(self) -> npt.NDArray[np.int64]:
+        """(2,) :attr:`grasp_sites` as an index array."""
+        return np.array(self.grasp_sites, dtype=np.int64)
 
     def qpos(self, q: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """(nv,) MuJoCo joint positions of dualmm's q (nq,): [x, y, ψ, joint angles...]."""
@@ -238,6 +252,7 @@ def build_mujoco_model(
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    spec.nuserdata = USERDATA_SIZE  # the platform servo's slots (plants/_mujoco_servo.py)
 
     bodies: dict[int, Any] = {}
     base = spec.worldbody.add_body(name=model.names[1])
