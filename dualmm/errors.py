@@ -16,6 +16,7 @@ __all__ = [
     "KinematicsMismatchError",
     "MissingDependencyError",
     "OutputError",
+    "PayloadError",
     "ResultFileError",
     "SceneFileError",
     "SimulationError",
@@ -115,6 +116,10 @@ class SingularGraspError(SingularTaskError):
 
 class InfeasibleProblemError(DualmmError):
     """The constrained (QP) velocity problem has no solution the solver could find."""
+
+
+class PayloadError(InvalidParameterError):
+    """A payload the robot's joints cannot hold: the quasi-static torque exceeds a joint's limit."""
 
 
 class TrajectoryFileError(DualmmError, ValueError):

@@ -293,7 +293,37 @@ def add_plant_arguments(parser: argparse.ArgumentParser) -> None:
         "--object-mass",
         type=positive_number,
         metavar="KG",
-        help="--plant mujoco: mass of the carried bar [kg] (default: 0.5)",
+        help="mass of the carried object [kg]: the payload of --torque-limit and of the torque margins "
+        "(default: the robot file's [actuators] payload, else 0) and, with --plant mujoco, the bar's mass "
+        "(default there: 0.5)",
+    )
+    group.add_argument(
+        "--torque-limit",
+        action="store_true",
+        help="--solver qp: keep the quasi-static joint torques (gravity, the payload, the commanded "
+        "acceleration's inertia) within the motors' torque limits (the URDF efforts, youBot: 9.5, 9.5, 6, "
+        "2, 1 N·m; a robot file's [actuators] joint_torque) as rows of the qp (JointTorqueLimit)",
+    )
+    stress = parser.add_argument_group("the object's strength (the verdict fails a run that exceeds it)")
+    stress.add_argument(
+        "--max-internal-force",
+        type=positive_number,
+        metavar="N",
+        help="largest internal force the object may take [N] (--plant mujoco measures it): a run "
+        "beyond it exits 3, naming the peak, its time and its squeeze/shear/twist",
+    )
+    stress.add_argument(
+        "--max-internal-moment",
+        type=positive_number,
+        metavar="NM",
+        help="largest internal moment the object may take [N·m] (--plant mujoco measures it)",
+    )
+    stress.add_argument(
+        "--max-grasp-shear",
+        type=positive_number,
+        metavar="M",
+        help="largest drift of the tools across the object [m], from the recorded tool poses (any plant; "
+        "the kinematic plants' stand-in for the internal force)",
     )
 
 

@@ -4,6 +4,7 @@ once the arguments are valid: this module imports the library)."""
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -15,6 +16,7 @@ from ..errors import InvalidParameterError
 from ..io.rosbag2_cli import xacro_args_from
 from ..kinematics.configuration import Configuration
 from ..limits import CollisionAvoidanceLimit, Limit, default_limits
+from ..limits.joint_torque import JointTorqueLimit, check_payload
 from ..loop.held_rows import task_trajectory
 from ..model.robot import Robot
 from ..robots.bundled import BUNDLED_ROBOTS
@@ -27,7 +29,14 @@ from ..trajectories import LIBRARY, Trajectory, load_trajectory
 from .arguments import UsageError
 from .names import EXAMPLE_ROBOT_NAMES
 
-__all__ = ["collision_setup", "plant_from_args", "robot_from_args", "scenario_from_args", "start_from_args"]
+__all__ = [
+    "collision_setup",
+    "payload_setup",
+    "plant_from_args",
+    "robot_from_args",
+    "scenario_from_args",
+    "start_from_args",
+]
 
 
 def scenario_from_args(args: argparse.Namespace) -> tuple[Robot, NumericalMethodsController, Trajectory]:
@@ -132,15 +141,14 @@ def plant_from_args(args: argparse.Namespace) -> Any:
     """The plant ``--plant`` names.
 
     Raises:
-        UsageError: ``--grasp`` or ``--object-mass`` without ``--plant mujoco``.
+        UsageError: ``--grasp`` without ``--plant mujoco``.
         MissingDependencyError: ``--plant mujoco`` without the ``mujoco`` package.
     """
     physics = {"grasp": args.grasp, "object_mass": args.object_mass}
     given = {name: value for name, value in physics.items() if value is not None}
     if args.plant != "mujoco":
-        if given:
-            options = ", ".join("--" + name.replace("_", "-") for name in given)
-            raise UsageError(f"{options}: only for --plant mujoco; got --plant {args.plant}")
+        if args.grasp is not None:
+            raise UsageError(f"--grasp: only for --plant mujoco; got --plant {args.plant}")
         from ..plants import ActuatedPlant, IdealPlant
 
         return ActuatedPlant(args.integrator) if args.plant == "actuated" else IdealPlant(args.integrator)
@@ -184,3 +192,26 @@ def collision_setup(
     if args.no_collision_avoidance:
         return scene, carried, None
     return scene, carried, [*default_limits(robot), CollisionAvoidanceLimit(robot, scene, carried)]
+
+
+def payload_setup(
+    args: argparse.Namespace, robot: Robot, q0: npt.NDArray[np.float64], limits: list[Limit] | None
+) -> list[Limit] | None:
+    """--object-mass as the robot's payload, the start refused if it cannot hold it, and
+    --torque-limit's :class:`~dualmm.limits.JointTorqueLimit` added to the limits (None: the defaults).
+
+    Raises:
+        UsageError: --torque-limit without --solver qp.
+        PayloadError: a payload the joints cannot hold at q0 (the joint, its torque, its limit).
+    """
+    if args.object_mass is not None:
+        robot.actuators = replace(robot.actuators, payload=args.object_mass)
+    if robot.actuators.payload > 0.0:
+        check_payload(robot, q0)
+    if not args.torque_limit:
+        return limits
+    if args.solver != "qp":
+        raise UsageError(
+            f"--torque-limit: its rows are constraints of --solver qp; got --solver {args.solver}"
+        )
+    return [*(default_limits(robot) if limits is None else limits), JointTorqueLimit(robot)]

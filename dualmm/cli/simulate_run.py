@@ -24,6 +24,8 @@ from ..loop.simulation import simulate
 from ..model.robot import Robot
 from ..results.collision_run import collisions_kept, record_collisions
 from ..results.result import RESULT_MAX_BYTES, Result
+from ..results.stress import StressLimits, format_stress, record_stress_limits
+from ..results.torque_margins import format_torque_margins, record_torque_margins
 from ..results.verdict import format_verdict, limit_warnings, tracking_warning
 from ..tasks import Task, named_task
 from ..tasks.formation import FORMATION_LABELS
@@ -31,7 +33,7 @@ from ..trajectories import Trajectory
 from .arguments import EXIT_COLLISIONS, EXIT_INTERRUPTED, EXIT_TERMINATED, PROG
 from .names import SIMULATE_OUTPUTS
 from .notice import notice
-from .scenario import collision_setup, plant_from_args, scenario_from_args, start_from_args
+from .scenario import collision_setup, payload_setup, plant_from_args, scenario_from_args, start_from_args
 from .signals import last_signal, rearm
 
 __all__ = ["format_summary", "run_simulate", "save_replay"]
@@ -45,6 +47,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     _check_run_size(robot, trajectory, args, len(FORMATION_LABELS) if task is None else task.dim)
     q0 = start_from_args(args, robot)
     scene, carried, limits = collision_setup(args, robot, q0)
+    limits = payload_setup(args, robot, q0, limits)
     check_run(  # the same checks as simulate's, before a viewer starts or a file is written
         robot,
         trajectory,
@@ -95,6 +98,11 @@ def run_simulate(args: argparse.Namespace) -> int:
             collision_avoidance=not args.no_collision_avoidance,
             safety_distance=DEFAULT_SAFETY_DISTANCE,
         )
+    if robot.actuators.payload > 0.0 or args.torque_limit:
+        record_torque_margins(result, robot)
+    stress_limits = StressLimits(args.max_internal_force, args.max_internal_moment, args.max_grasp_shear)
+    if stress_limits.any:
+        record_stress_limits(result, stress_limits)
     interrupted = result.status == "interrupted"
     rearm()  # a Ctrl-C that stopped the loop is handled: the next one stops the writing
     folder = OutputFolder(args.out, SIMULATE_OUTPUTS, command="simulate")
@@ -246,6 +254,10 @@ def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
             f" (squeeze {internal['peak_squeeze']:.3g} N), peak moment {internal['peak_moment']:.3g} N·m"
             f" at t = {internal['peak_moment_time']:g} s (twist {internal['peak_twist']:.3g} N·m)"
         )
+    if summary.get("torque_margins") is not None:
+        lines.append(format_torque_margins(summary["torque_margins"]))
+    if summary.get("stress") is not None:
+        lines += ["stress: " + line for line in format_stress(summary["stress"])]
     collisions = summary.get("collisions")
     if collisions:
         verdict = "kept" if collisions_kept(result) else "NOT KEPT"

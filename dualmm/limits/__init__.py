@@ -6,6 +6,8 @@
   :class:`WheelSpeedLimit`: the robot's joint, platform and mecanum wheel limits.
 - :class:`JointAccelerationLimit`, :class:`WheelAccelerationLimit`: |v(k) − v(k−1)| ≤ a·T0 (stateful,
   with the braking distance to the joint position limits), from ``robot.actuators``.
+- :class:`JointTorqueLimit`: the quasi-static joint torques (gravity, the payload, the commanded
+  acceleration's inertia) at the next configuration within the motors' torque limits.
 - :class:`CollisionAvoidanceLimit`: velocity-damper rows keeping the arms, the platform, the
   carried object and the scene's obstacles apart (coal distances).
 - :class:`RobotLimits`: the four above as one limit (one compiled call a period).
@@ -20,6 +22,7 @@ from ..core.bounds import VelocityBounds
 from .collision_avoidance import CollisionAvoidanceLimit
 from .joint_acceleration import JointAccelerationLimit
 from .joint_position import JointPositionLimit
+from .joint_torque import JointTorqueLimit
 from .joint_velocity import JointVelocityLimit
 from .limit import Limit
 from .platform_velocity import PlatformVelocityLimit
@@ -34,6 +37,7 @@ __all__ = [
     "CollisionAvoidanceLimit",
     "JointAccelerationLimit",
     "JointPositionLimit",
+    "JointTorqueLimit",
     "JointVelocityLimit",
     "Limit",
     "PlatformVelocityLimit",

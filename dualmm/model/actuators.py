@@ -45,6 +45,12 @@ class Actuators:
             all, or per joint name); 0: the joint follows its reference at once.
         wheel_time_constant: τ [s] of the wheels' speed loops, one for the four wheels (so that
             the platform's twist keeps its direction while it follows); 0: none.
+        joint_torque: limit on |τ| [N·m, N for a prismatic joint] of the one-DOF joints (one
+            number, or per joint name; the joints not named keep their URDF effort); None: the
+            URDF's ``effort`` limits (:meth:`joint_torques`).
+        payload: the mass [kg] the two tools carry together (an object held between them, its
+            weight shared equally), which :class:`~dualmm.limits.JointTorqueLimit` and the
+            formation's torque margins count; 0: none.
 
     Raises:
         InvalidParameterError: a limit not finite and > 0, a time constant not finite and ≥ 0.
@@ -54,6 +60,8 @@ class Actuators:
     wheel_acceleration: float | None = None
     joint_time_constant: PerJoint = 0.0
     wheel_time_constant: float = 0.0
+    joint_torque: PerJoint = None
+    payload: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(
@@ -71,6 +79,8 @@ class Actuators:
         object.__setattr__(
             self, "wheel_time_constant", _number("wheel_time_constant", self.wheel_time_constant, zero=True)
         )
+        object.__setattr__(self, "joint_torque", _per_joint("joint_torque", self.joint_torque))
+        object.__setattr__(self, "payload", _number("payload", self.payload, zero=True))
 
     @property
     def has_acceleration_limits(self) -> bool:
@@ -97,6 +107,21 @@ class Actuators:
         """
         return _values("joint_time_constant", self.joint_time_constant, joint_names, 0.0)
 
+    def joint_torques(
+        self, joint_names: Sequence[str], urdf_efforts: npt.ArrayLike
+    ) -> npt.NDArray[np.float64]:
+        """(n,) torque limits [N·m or N] of the joints named: ``joint_torque`` where it gives one,
+        else the URDF's effort (``urdf_efforts``, (n,), in the same order); inf where neither is
+        finite and > 0.
+
+        Raises:
+            UnknownFrameError: a mapping naming a joint not in ``joint_names``.
+        """
+        efforts = np.asarray(urdf_efforts, dtype=np.float64).copy()
+        efforts[~(np.isfinite(efforts) & (efforts > 0.0))] = math.inf
+        given = _values("joint_torque", self.joint_torque, joint_names, math.nan)
+        return np.where(np.isnan(given), efforts, given)
+
     @classmethod
     def from_mapping(cls, record: Mapping[str, Any]) -> Actuators:
         """Read the ``[actuators]`` table of a robot file (the keys are the attributes' names).
@@ -106,7 +131,14 @@ class Actuators:
         """
         if not isinstance(record, Mapping):
             raise InvalidParameterError(f"actuators must be a table; got {record!r}")
-        known = ("joint_acceleration", "wheel_acceleration", "joint_time_constant", "wheel_time_constant")
+        known = (
+            "joint_acceleration",
+            "wheel_acceleration",
+            "joint_time_constant",
+            "wheel_time_constant",
+            "joint_torque",
+            "payload",
+        )
         unknown = sorted(set(record) - set(known))
         if unknown:
             raise InvalidParameterError(
@@ -121,6 +153,8 @@ class Actuators:
             "wheel_acceleration": self.wheel_acceleration,
             "joint_time_constant": _jsonable(self.joint_time_constant),
             "wheel_time_constant": self.wheel_time_constant,
+            "joint_torque": _jsonable(self.joint_torque),
+            "payload": self.payload,
         }
 
 

@@ -39,6 +39,7 @@ from .result_file import (
     read_metadata,
     read_series,
 )
+from .stress import stress_checks
 from .verdict import verdict
 
 __all__ = ["ARRAYS", "FORMAT", "RESULT_MAX_BYTES", "STATUSES", "Result"]
@@ -234,7 +235,9 @@ class Result:
         plant): ``peak_force`` [N], ``peak_moment`` [N·m], ``peak_squeeze``, ``peak_twist`` …
         (:func:`dualmm.plants.internal_peaks.internal_peaks`).
         ``collisions`` for a run through a scene (per pair class ``min_distance`` [m], ``kept``:
-        :mod:`dualmm.results.collision_run`); ``parameters``. Errors and speeds are None for an empty run.
+        :mod:`dualmm.results.collision_run`); ``stress`` for a run given stress limits (per limit the
+        peak, its time, its ratio to the limit, ``within``: :func:`dualmm.results.stress.stress_checks`);
+        ``parameters``. Errors and speeds are None for an empty run.
         """
         summary: dict[str, Any] = {
             "status": self.status,
@@ -298,6 +301,11 @@ class Result:
             summary["internal"] = internal
         if "collisions" in self.limits:  # a run through a scene (dualmm.results.collision_run)
             summary["collisions"] = self.limits["collisions"]
+        if "torque_margins" in self.limits:  # dualmm.results.torque_margins
+            summary["torque_margins"] = self.limits["torque_margins"]
+        stress = stress_checks(self.limits.get("stress_limits"), self.extras, self.t)
+        if stress is not None:  # the object's limits (dualmm.results.stress)
+            summary["stress"] = stress
         summary["limits"] = limits_report(self)
         summary["parameters"] = self.parameters
         summary["verdict"] = verdict(_jsonable(summary))

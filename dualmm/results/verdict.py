@@ -11,11 +11,13 @@ From a summary (:meth:`dualmm.results.result.Result.summary`, with its ``limits`
 * ``respected``: no position or speed limit was exceeded by the command or by the motion;
 * ``collision_free``: through a scene, every pair kept the safety distance (the summary's
   ``collisions``, :mod:`dualmm.results.collision_run`); None for a run without a scene;
+* ``within_stress``: the object's stress limits held (:mod:`dualmm.results.stress`; the summary's
+  ``stress``, its broken checks in ``overstressed``); None for a run without stress limits;
 * ``exit_status`` (the command line's): :data:`EXIT_SUCCESS` 0 when all three hold,
   :data:`EXIT_STOPPED` 1 when the run stopped early, :data:`EXIT_INTERRUPTED` 130 when Ctrl-C
   ended it, :data:`EXIT_NOT_HONEST` 3 when it completed but did not track, broke a position or
-  speed limit, or did not keep the safety distance. (2 is bad input, 4 an output that could not
-  be written.)
+  speed limit, did not keep the safety distance, or overstressed the object. (2 is bad input, 4
+  an output that could not be written.)
 
 Acceleration limits saturated by the actuators give a warning (:func:`limit_warnings`), not a
 failing verdict.
@@ -26,6 +28,7 @@ from __future__ import annotations
 from typing import Any
 
 from .limits_report import HARD_KINDS, KINDS
+from .stress import overstressed
 
 __all__ = [
     "DEFAULT_TRACKING_TOLERANCE",
@@ -69,11 +72,14 @@ def verdict(summary: dict[str, Any]) -> dict[str, Any]:
     respected = bool(limits.get("respected", True))
     collisions = summary.get("collisions")
     collision_free = None if collisions is None else all(entry["kept"] for entry in collisions.values())
+    stress = summary.get("stress")
+    broken_stress = overstressed(stress)
+    within_stress = None if stress is None else not broken_stress
     if summary.get("status") == "interrupted":
         exit_status = EXIT_INTERRUPTED
     elif not completed:
         exit_status = EXIT_STOPPED
-    elif tracked and respected and collision_free is not False:
+    elif tracked and respected and collision_free is not False and within_stress is not False:
         exit_status = EXIT_SUCCESS
     else:
         exit_status = EXIT_NOT_HONEST
@@ -82,6 +88,8 @@ def verdict(summary: dict[str, Any]) -> dict[str, Any]:
         "tracked": tracked,
         "respected": respected,
         "collision_free": collision_free,
+        "within_stress": within_stress,
+        "overstressed": broken_stress,
         "exit_status": exit_status,
         "untracked": untracked,
         "broken": broken,
@@ -179,6 +187,15 @@ def format_verdict(outcome: dict[str, Any]) -> str:
     if not outcome["respected"]:
         problems.append(
             "broke its limits (" + ", ".join(k.replace("_", " ") for k in outcome["broken"]) + ")"
+        )
+    if outcome.get("overstressed"):
+        problems.append(
+            "overstressed the object ("
+            + ", ".join(
+                f"{name.removeprefix('max_').replace('_', ' ')} {what}"
+                for name, what in outcome["overstressed"].items()
+            )
+            + ")"
         )
     if not problems:
         return "verdict: ok (completed, tracked, position and speed limits respected; exit status 0)"

@@ -36,6 +36,8 @@
     wheel_acceleration = 20.0              # [rad/s²] per mecanum wheel
     joint_time_constant = 0.0              # [s] speed-loop lag, all joints or a table
     wheel_time_constant = 0.0              # [s]
+    joint_torque = { arm_joint_4 = 2.0 }   # [N·m] all joints or a table (default: the URDF efforts)
+    payload = 0.5                          # [kg] carried between the tools (JointTorqueLimit)
 
 :func:`load_robot_file` checks every key and value first; each mistake is one
 :class:`RobotFileError` naming the file and the key. The URDF and the names in it are then checked

@@ -1,0 +1,153 @@
+"""Joint torque limits: the quasi-static torques at the next configuration within the motors' limits.
+
+Holding the robot and the carried object still at q takes the joint torques
+
+    τ_s(q) = g(q) + Σ_i J_i(q)ᵀ (0, 0, m_i g),    m_1 = m_2 = m/2,
+
+g(q) the generalized gravity of the robot (Pinocchio's ``computeGeneralizedGravity``), J_i the
+translational Jacobian (world frame) of tool i and m the payload: the object's weight hangs half
+from each tool, as the MuJoCo plant splits it (its centre of mass midway; its preload,
+:mod:`dualmm.plants.mujoco`). The payload's term is the gravity of a point mass m/2 at each tool
+point, so τ_s is the generalized gravity of the robot with those two point masses added to the
+tools' links, and its derivative along the manifold is Pinocchio's
+``computeGeneralizedGravityDerivatives`` of that model: G(q) = ∂τ_s/∂q (nv × nv, w.r.t. q ⊕ δ).
+
+Over one period, q(k+1) = q ⊕ T0 v and, where the robot has acceleration limits (the commanded
+acceleration is then bounded and part of the plan), the inertial torque of the commanded
+acceleration (v − v(k−1))/T0 is added with the joint-space inertia M(q) (``crba``, the payload's
+point masses included). The rows, linear in v, are
+
+    −τ_max ≤ τ_s(q) + T0 G(q) v + M(q) (v − v(k−1))/T0 ≤ τ_max
+
+for every one-DOF joint with a finite limit τ_max (the robot's ``actuators.joint_torques``: a
+robot file's ``[actuators] joint_torque``, else the URDF efforts). Velocity-dependent terms
+(Coriolis, the speed servos' friction) are left out: at the youBot's speeds they are < 1 % of g.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from ..core.bounds import VelocityBounds
+from ..core.checks import as_array, non_negative
+from ..errors import PayloadError
+from ..kinematics.configuration import Configuration
+from .limit import Limit
+
+if TYPE_CHECKING:
+    from ..model.robot import Robot
+
+__all__ = ["GRAVITY", "JointTorqueLimit", "check_payload"]
+
+GRAVITY = 9.81
+"""[m/s²] along −z, the MuJoCo plant's."""
+
+
+class JointTorqueLimit(Limit):
+    """|τ_j| ≤ τ_max,j at the next configuration for every limited joint (module docstring).
+
+    Args:
+        robot: the robot; its ``actuators`` give the torque limits and, by default, the payload.
+        payload: the mass [kg] carried between the tools (None: ``robot.actuators.payload``).
+        inertial: add the commanded acceleration's inertial torque (None: when the robot has
+            joint acceleration limits). Stateful then: v(k−1) from :meth:`reset`/:meth:`update`.
+
+    Raises:
+        InvalidParameterError: a negative or non-finite payload.
+    """
+
+    def __init__(self, robot: Robot, payload: float | None = None, *, inertial: bool | None = None) -> None:
+        self.payload = non_negative("payload", robot.actuators.payload if payload is None else payload)
+        self.inertial = robot.actuators.joint_acceleration is not None if inertial is None else bool(inertial)
+        model = robot.model.copy()
+        for frame_id in robot.tool_frame_ids:
+            frame = model.frames[frame_id]
+            half = pin.Inertia(0.5 * self.payload, frame.placement.translation, np.zeros((3, 3)))
+            model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + half
+        self._model, self._data = model, model.createData()
+        limits = robot.actuators.joint_torques(robot.joint_names, robot.model.effortLimit[3:])
+        limited = np.flatnonzero(np.isfinite(limits))
+        self.joint_names = tuple(robot.joint_names[j] for j in limited)
+        self._rows = (3 + limited).astype(np.int64)  # index into v of each limited joint
+        self.torque_limit = limits[limited]  # (m,) [N·m or N]
+        self._nv = robot.nv
+        self._previous = np.zeros(robot.nv)
+
+    def reset(self, v0: npt.NDArray[np.float64]) -> None:
+        """v(−1) = v0 (nv,), the velocity before the run."""
+        self._previous[:] = v0
+
+    def update(self, v_applied: npt.NDArray[np.float64]) -> None:
+        """v(k−1) for the next period: the velocity applied over this one."""
+        self._previous[:] = v_applied
+
+    def static_torques(self, q: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """τ_s(q) (m,): the limited joints' quasi-static torques [N·m or N] (module docstring).
+
+        Raises:
+            InvalidArrayError: q not of shape (nq,) or not finite.
+        """
+        q = as_array("q", q, (self._model.nq,))
+        return np.asarray(pin.computeGeneralizedGravity(self._model, self._data, q))[self._rows].copy()
+
+    def margins(self, Q: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """(K, m) τ_max − |τ_s(q_k)| [N·m or N] at K configurations Q (K, nq): negative where the
+        payload cannot be held."""
+        Q = np.asarray(Q, dtype=np.float64).reshape(-1, self._model.nq)
+        return np.array([self.torque_limit - np.abs(self.static_torques(q)) for q in Q]).reshape(len(Q), -1)
+
+    def torque_rows(
+        self, q: npt.NDArray[np.float64], dt: float
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """(A (m, nv), c (m,)) of the linearised torques τ(v) = c + A v over the period ``dt`` from q."""
+        model, data = self._model, self._data
+        tau = np.asarray(pin.computeGeneralizedGravity(model, data, q))
+        derivative = np.asarray(pin.computeGeneralizedGravityDerivatives(model, data, q))
+        A = dt * derivative[self._rows]
+        c = tau[self._rows].copy()
+        if self.inertial:
+            inertia = np.asarray(pin.crba(model, data, q))
+            inertia = np.triu(inertia) + np.triu(inertia, 1).T  # crba fills the upper triangle
+            A += inertia[self._rows] / dt
+            c -= inertia[self._rows] @ self._previous / dt
+        return A, c
+
+    def compute(self, configuration: Configuration, dt: float) -> VelocityBounds:
+        """The rows −τ_max − c ≤ A v ≤ τ_max − c (module docstring) for the period ``dt`` [s]."""
+        A, c = self.torque_rows(configuration.q, dt)
+        lower, upper = np.full(self._nv, -np.inf), np.full(self._nv, np.inf)
+        return VelocityBounds(lower, upper, A, -self.torque_limit - c, self.torque_limit - c)
+
+    def __repr__(self) -> str:
+        return f"JointTorqueLimit({len(self.joint_names)} joints, payload {self.payload:g} kg)"
+
+
+def check_payload(robot: Robot, q: npt.ArrayLike, payload: float | None = None) -> None:
+    """Refuse a payload the robot cannot hold at rest at q: no command can change the configuration
+    a run starts from, so a quasi-static torque beyond a joint's limit there is a sag no controller
+    can prevent.
+
+    Args:
+        robot: the robot (its torque limits, and its ``actuators.payload`` when ``payload`` is None).
+        q: (nq,) the start configuration.
+        payload: the carried mass [kg].
+
+    Raises:
+        PayloadError: naming the joint with the least margin, its torque and its limit.
+        InvalidArrayError: q not of shape (nq,).
+    """
+    limit = JointTorqueLimit(robot, payload)
+    torques = limit.static_torques(q)
+    margins = limit.torque_limit - np.abs(torques)
+    if margins.size == 0 or margins.min() >= 0.0:
+        return
+    j = int(np.argmin(margins))
+    raise PayloadError(
+        f"a payload of {limit.payload:g} kg cannot be held at the start: {limit.joint_names[j]} needs "
+        f"{abs(torques[j]):.3g} N·m of its {limit.torque_limit[j]:g} N·m limit (gravity and half the payload "
+        "at each tool); lighten the object (--object-mass) or start from a configuration that holds it"
+    )
