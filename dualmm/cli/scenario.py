@@ -19,6 +19,7 @@ from ..limits import CollisionAvoidanceLimit, Limit, default_limits
 from ..limits.joint_torque import JointTorqueLimit, check_payload
 from ..loop.held_rows import task_trajectory
 from ..model.robot import Robot
+from ..results.stress import StressLimits
 from ..robots.bundled import BUNDLED_ROBOTS
 from ..robots.loading import load_robot
 from ..scene.carried_object import DEFAULT_OBJECT_RADIUS, CarriedObject
@@ -215,3 +216,23 @@ def payload_setup(
             f"--torque-limit: its rows are constraints of --solver qp; got --solver {args.solver}"
         )
     return [*(default_limits(robot) if limits is None else limits), JointTorqueLimit(robot)]
+
+
+def stress_setup(args: argparse.Namespace) -> StressLimits:
+    """The object's stress limits of --max-internal-force, --max-internal-moment, --max-grasp-shear.
+
+    Raises:
+        UsageError: an internal-wrench limit on a plant that does not measure the internal wrench.
+    """
+    limits = StressLimits(args.max_internal_force, args.max_internal_moment, args.max_grasp_shear)
+    wrench = {
+        "--max-internal-force": args.max_internal_force,
+        "--max-internal-moment": args.max_internal_moment,
+    }
+    given = [name for name, value in wrench.items() if value is not None]
+    if given and args.plant != "mujoco":
+        raise UsageError(
+            f"{', '.join(given)}: the internal wrench is measured by --plant mujoco only; got --plant "
+            f"{args.plant} (on a kinematic plant, --max-grasp-shear M limits the drift across the object)"
+        )
+    return limits

@@ -24,7 +24,7 @@ from ..loop.simulation import simulate
 from ..model.robot import Robot
 from ..results.collision_run import collisions_kept, record_collisions
 from ..results.result import RESULT_MAX_BYTES, Result
-from ..results.stress import StressLimits, format_stress, record_stress_limits
+from ..results.stress import format_stress, record_stress_limits
 from ..results.torque_margins import format_torque_margins, record_torque_margins
 from ..results.verdict import format_verdict, limit_warnings, tracking_warning
 from ..tasks import Task, named_task
@@ -33,7 +33,14 @@ from ..trajectories import Trajectory
 from .arguments import EXIT_COLLISIONS, EXIT_INTERRUPTED, EXIT_TERMINATED, PROG
 from .names import SIMULATE_OUTPUTS
 from .notice import notice
-from .scenario import collision_setup, payload_setup, plant_from_args, scenario_from_args, start_from_args
+from .scenario import (
+    collision_setup,
+    payload_setup,
+    plant_from_args,
+    scenario_from_args,
+    start_from_args,
+    stress_setup,
+)
 from .signals import last_signal, rearm
 
 __all__ = ["format_summary", "run_simulate", "save_replay"]
@@ -48,6 +55,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     q0 = start_from_args(args, robot)
     scene, carried, limits = collision_setup(args, robot, q0)
     limits = payload_setup(args, robot, q0, limits)
+    stress_limits = stress_setup(args)
     check_run(  # the same checks as simulate's, before a viewer starts or a file is written
         robot,
         trajectory,
@@ -100,7 +108,6 @@ def run_simulate(args: argparse.Namespace) -> int:
         )
     if robot.actuators.payload > 0.0 or args.torque_limit:
         record_torque_margins(result, robot)
-    stress_limits = StressLimits(args.max_internal_force, args.max_internal_moment, args.max_grasp_shear)
     if stress_limits.any:
         record_stress_limits(result, stress_limits)
     interrupted = result.status == "interrupted"
