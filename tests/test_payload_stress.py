@@ -133,3 +133,22 @@ def test_half_a_kilogram_with_the_torque_limit_on_mujoco_stays_within_every_torq
     margins = summary["torque_margins"]["joints"]
     assert min(entry["margin"] for entry in margins.values()) > 0.0
     assert "static torque margin (payload 0.5 kg): smallest arm1_joint4" in stdout
+
+
+def test_formation_payload_reports_every_joints_margin_along_the_path(capsys):
+    status = main(["formation", "--robot", "youbot5", "--payload", "0.5", "--task", "object-pose"])
+    stdout = capsys.readouterr().out
+    assert status == 0
+    robot = load_robot(YOUBOT5_URDF)
+    limit = JointTorqueLimit(robot, 0.5)
+    for name, bound in zip(limit.joint_names, limit.torque_limit):
+        assert f"  {name:<14} peak" in stdout and f"of {bound:g} N·m" in stdout
+    start = limit.static_torques(robot.home)
+    assert f"arm2_joint2    peak {abs(start[6]):6.3f} of 9.5 N·m at t = 0 s" in stdout  # largest at the start
+
+
+def test_formation_payload_exits_3_where_the_path_goes_beyond_a_limit_and_2_where_the_start_does(capsys):
+    assert main(["formation", "--robot", "youbot5", "--payload", "0.5"]) == 3  # formation only: the wrists
+    assert "NOT HELD" in capsys.readouterr().out
+    assert main(["formation", "--robot", "youbot5", "--payload", "2"]) == 2
+    assert "cannot be held at the start: arm1_joint4 needs" in capsys.readouterr().err

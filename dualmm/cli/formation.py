@@ -6,8 +6,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from .arguments import add_robot_arguments, check_output_file
-from .names import ANGLE_CONVENTIONS
+from .arguments import add_robot_arguments, check_output_file, positive_number
+from .names import ANGLE_CONVENTIONS, NAMED_TASKS
 
 __all__ = ["DESCRIPTION", "HELP", "add_arguments", "run"]
 
@@ -35,6 +35,29 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="formation angles (default: spherical)",
     )
     parser.add_argument("--csv-template", type=Path, metavar="FILE", help="write a CSV trajectory from h0")
+    payload = parser.add_argument_group("payload")
+    payload.add_argument(
+        "--payload",
+        type=positive_number,
+        metavar="KG",
+        help="the mass carried between the tools [kg]: report each joint's static torque margin (gravity and "
+        "half the payload at each tool against the URDF efforts or the robot file's [actuators] "
+        "joint_torque) along the desired path, planned on the ideal plant; refused (exit 2) if the start "
+        "cannot hold it, exit 3 if the path goes beyond a limit",
+    )
+    payload.add_argument(
+        "--trajectory",
+        default="paper",
+        metavar="NAME|FILE.csv",
+        help="with --payload: the desired path (a library trajectory from h0 or a CSV file; default: paper)",
+    )
+    payload.add_argument(
+        "--task",
+        choices=tuple(NAMED_TASKS),
+        default="formation",
+        help="with --payload: what the plan tracks along the path, as dualmm simulate --task "
+        "(default: formation)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -63,8 +86,48 @@ def run(args: argparse.Namespace) -> int:
         trajectory = line(h0, TEMPLATE_DISPLACEMENT, speed=0.05)
         path = to_csv(trajectory, args.csv_template, np.arange(0.0, trajectory.duration + 0.25, 0.5))
         lines.append(f"wrote {path}: {trajectory.duration:g} s from h0 (edit it, then --trajectory {path})")
+    status = 0
+    if args.payload is not None:
+        status = _payload_margins(args, robot, q0, lines)
     print("\n".join(lines))
-    return 0
+    return status
+
+
+def _payload_margins(args: argparse.Namespace, robot: Any, q0: Any, lines: list[str]) -> int:
+    """The static torque margins of ``--payload`` along the desired path (appended to ``lines``);
+    the exit status: 0 held all along, 3 beyond a limit somewhere on the path.
+
+    Raises:
+        PayloadError: the start configuration cannot hold the payload.
+    """
+    from ..control.controller import NumericalMethodsController
+    from ..kinematics.configuration import Configuration
+    from ..limits.joint_torque import check_payload
+    from ..loop.held_rows import task_trajectory
+    from ..loop.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
+    from ..plants import IdealPlant
+    from ..results.torque_margins import format_torque_margins, torque_margins
+    from ..tasks import named_task
+
+    check_payload(robot, q0, args.payload)
+    start = Configuration(robot, q0)
+    task = named_task(args.task, robot, start, args.angles)
+    trajectory = task_trajectory(args.trajectory, task, start)
+    controller = NumericalMethodsController(DEFAULT_PERIOD, DEFAULT_GAINS, solver="qp")
+    plan = simulate(robot, controller, trajectory, q0=q0, task=task, angles=args.angles, plant=IdealPlant())
+    margins = torque_margins(robot, plan.q, plan.t, args.payload)
+    lines.append(
+        f"static torque along the {trajectory.name} path ({plan.t[-1]:g} s, task {args.task}, the qp on the "
+        f"ideal plant), payload {args.payload:g} kg:"
+    )
+    for name, entry in margins["joints"].items():
+        held = "" if entry["margin"] >= 0 else "  NOT HELD"
+        lines.append(
+            f"  {name:<14} peak {entry['peak']:6.3f} of {entry['limit']:g} N·m at t = {entry['time']:g} s, "
+            f"margin {entry['margin']:.3f}{held}"
+        )
+    lines.append(format_torque_margins(margins))
+    return 0 if all(entry["margin"] >= 0 for entry in margins["joints"].values()) else 3
 
 
 def _home_origin(robot: Any) -> str:
