@@ -22,7 +22,7 @@ def robot(request):
 
 
 def test_rows_equal_central_differences_of_the_static_torques_along_v(robot):
-    limit = JointTorqueLimit(robot, payload=1.2, inertial=False)
+    limit = JointTorqueLimit(robot, payload=1.2)
     rng = np.random.default_rng(2024)
     for _ in range(30):
         q = robot.random_configuration(rng)
@@ -52,20 +52,22 @@ def test_the_payload_is_half_the_weight_at_each_tool(robot):
         np.testing.assert_allclose(bare.static_torques(q), gravity[3:], rtol=0, atol=1e-12)
 
 
-def test_the_inertial_term_is_the_inverse_dynamics_of_the_commanded_acceleration(robot):
-    limit = JointTorqueLimit(robot, payload=0.8, inertial=True)
-    static = JointTorqueLimit(robot, payload=0.8, inertial=False)
+def test_the_inertial_reserve_is_each_joints_inertia_times_its_acceleration_limit(robot):
+    limit = JointTorqueLimit(robot, payload=0.8)
     rng = np.random.default_rng(9)
     q = robot.random_configuration(rng)
-    previous, v = rng.normal(size=robot.nv), rng.normal(size=robot.nv)
-    limit.reset(previous)
-    A, c = limit.torque_rows(q, PERIOD)
-    A0, c0 = static.torque_rows(q, PERIOD)
-    acceleration = (v - previous) / PERIOD
-    model = limit._model  # the robot with the payload's point masses: rnea(q, 0, a) − g(q) = M a
-    inertial = pin.rnea(model, model.createData(), q, np.zeros(robot.nv), acceleration)
-    inertial = inertial - pin.computeGeneralizedGravity(model, model.createData(), q)
-    np.testing.assert_allclose((c + A @ v) - (c0 + A0 @ v), inertial[3:], rtol=1e-10, atol=1e-10)
+    model = limit.model  # the robot with the payload's point masses: rnea(q, 0, e_j)_j − g_j = M_jj
+    gravity = pin.computeGeneralizedGravity(model, model.createData(), q)
+    expected = []
+    for j in range(3, robot.nv):
+        unit = np.zeros(robot.nv)
+        unit[j] = 1.0
+        expected.append((pin.rnea(model, model.createData(), q, np.zeros(robot.nv), unit) - gravity)[j] * 3.0)
+    np.testing.assert_allclose(limit.inertial_reserve(q), expected, rtol=1e-10)  # the youBot's 3 rad/s²
+    bounds = limit.compute(Configuration(robot, q), PERIOD)
+    room = np.maximum(limit.torque_limit - limit.inertial_reserve(q), 0.0)
+    np.testing.assert_allclose(bounds.linear_upper, room - limit.static_torques(q), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(bounds.linear_lower, -room - limit.static_torques(q), rtol=0, atol=1e-12)
 
 
 def test_limits_come_from_the_urdf_efforts_or_the_actuators_table():
@@ -79,8 +81,6 @@ def test_limits_come_from_the_urdf_efforts_or_the_actuators_table():
     assert limit.payload == 0.7
     bounds = limit.compute(Configuration(robot, robot.home), PERIOD)
     assert bounds.A.shape == (10, robot.nv)
-    torque = limit.static_torques(robot.home)
-    np.testing.assert_allclose(bounds.linear_upper, limit.torque_limit - torque)  # v(k−1) = 0
 
 
 def test_a_static_hold_on_mujoco_takes_the_predicted_torques_to_1_percent(robot):

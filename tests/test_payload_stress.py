@@ -152,3 +152,35 @@ def test_formation_payload_exits_3_where_the_path_goes_beyond_a_limit_and_2_wher
     assert "NOT HELD" in capsys.readouterr().out
     assert main(["formation", "--robot", "youbot5", "--payload", "2"]) == 2
     assert "cannot be held at the start: arm1_joint4 needs" in capsys.readouterr().err
+
+
+@needs_mujoco
+def test_the_torque_limit_carries_a_payload_the_plain_qp_drops():
+    """1.2 kg on the 4-DOF youBot (point grasp, formation task): the wrist pitch needs more than its
+    2 N·m along the path the plain qp takes (the tools sag by centimetres and limits break); with
+    JointTorqueLimit the qp bends the arms to hold it and tracks within 2 mm."""
+    from dualmm.control.controller import NumericalMethodsController
+    from dualmm.limits import default_limits
+    from dualmm.loop.simulation import simulate
+    from dualmm.plants import MujocoPlant
+    from dualmm.tasks.formation import Formation
+    from dualmm.trajectories import load_trajectory
+
+    robot = load_robot()
+    mass = 1.2
+    trajectory = load_trajectory("paper", Formation(robot).coordinates(robot.home))
+    limit = JointTorqueLimit(robot, mass)
+    runs = {}
+    for name, limits in (("plain", None), ("torque", [*default_limits(robot), limit])):
+        controller = NumericalMethodsController(0.05, 0.9, solver="qp")
+        plant = MujocoPlant(grasp="connect", object_mass=mass)
+        runs[name] = simulate(robot, controller, trajectory, plant=plant, limits=limits)
+    for name, result in runs.items():
+        error = np.linalg.norm(result.e[result.t >= 3.0, :3], axis=1).max()
+        verdict = result.summary()["verdict"]
+        if name == "plain":
+            assert error > 0.02 and not verdict["respected"]
+        else:
+            assert error <= 2e-3 and verdict["exit_status"] == 0
+            torques = np.abs(result.extras["actuator_torque"][:, 3:])
+            assert np.all(torques <= limit.torque_limit * (1 + 1e-9))

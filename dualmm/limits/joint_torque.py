@@ -12,15 +12,23 @@ point, so τ_s is the generalized gravity of the robot with those two point mass
 tools' links, and its derivative along the manifold is Pinocchio's
 ``computeGeneralizedGravityDerivatives`` of that model: G(q) = ∂τ_s/∂q (nv × nv, w.r.t. q ⊕ δ).
 
-Over one period, q(k+1) = q ⊕ T0 v and, where the robot has acceleration limits (the commanded
-acceleration is then bounded and part of the plan), the inertial torque of the commanded
-acceleration (v − v(k−1))/T0 is added with the joint-space inertia M(q) (``crba``, the payload's
-point masses included). The rows, linear in v, are
+Over one period, q(k+1) = q ⊕ T0 v. Where the robot has joint acceleration limits a_k, the
+commanded accelerations are bounded, |q̈_k| ≤ a_k, and so is the inertial torque of each joint's
+own acceleration: r_j(q) = M_jj(q) a_j (M the joint-space inertia, ``crba``, the payload's point
+masses included), which the rows keep in reserve. (The couplings Σ_k≠j |M_jk| a_k would bound
+every joint accelerating at its limit at once; on the youBot they quadruple the wrist's reserve and
+leave no 1 kg payload room at home, so they are left out, as are the platform's accelerations.) The rows, linear in v, are
 
-    −τ_max ≤ τ_s(q) + T0 G(q) v + M(q) (v − v(k−1))/T0 ≤ τ_max
+    −(τ_max − r) ≤ τ_s(q) + T0 G(q) v ≤ τ_max − r
 
 for every one-DOF joint with a finite limit τ_max (the robot's ``actuators.joint_torques``: a
-robot file's ``[actuators] joint_torque``, else the URDF efforts). Velocity-dependent terms
+robot file's ``[actuators] joint_torque``, else the URDF efforts); r ≥ τ_max leaves no room
+(both bounds 0 on the torque). The inertial torque is kept as a reserve rather than as a term of
+the commanded acceleration (v − v(k−1))/T0: that term, M/T0 ≈ 20 times the gravity rows' T0 G
+on the youBot, would make each row a one-period acceleration bound at the torque limit, which the
+measured v(k−1) of a physics plant breaks by its own servo lag (measured: a 1.2 kg paper run of
+the 4-DOF youBot on MuJoCo settles within 8 mm with the reserve, diverges with the term).
+Velocity-dependent terms
 (Coriolis, the speed servos' friction) are left out: at the youBot's speeds they are < 1 % of g.
 """
 
@@ -51,39 +59,33 @@ class JointTorqueLimit(Limit):
     """|τ_j| ≤ τ_max,j at the next configuration for every limited joint (module docstring).
 
     Args:
-        robot: the robot; its ``actuators`` give the torque limits and, by default, the payload.
+        robot: the robot; its ``actuators`` give the torque limits, the acceleration limits of
+            the inertial reserve and, by default, the payload.
         payload: the mass [kg] carried between the tools (None: ``robot.actuators.payload``).
-        inertial: add the commanded acceleration's inertial torque (None: when the robot has
-            joint acceleration limits). Stateful then: v(k−1) from :meth:`reset`/:meth:`update`.
 
     Raises:
         InvalidParameterError: a negative or non-finite payload.
     """
 
-    def __init__(self, robot: Robot, payload: float | None = None, *, inertial: bool | None = None) -> None:
+    def __init__(self, robot: Robot, payload: float | None = None) -> None:
         self.payload = non_negative("payload", robot.actuators.payload if payload is None else payload)
-        self.inertial = robot.actuators.joint_acceleration is not None if inertial is None else bool(inertial)
         model = robot.model.copy()
         for frame_id in robot.tool_frame_ids:
             frame = model.frames[frame_id]
             half = pin.Inertia(0.5 * self.payload, frame.placement.translation, np.zeros((3, 3)))
             model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + half
-        self._model, self._data = model, model.createData()
+        self.model = model
+        """The robot's Pinocchio model with the payload's point masses at the tools."""
+        self._data = model.createData()
         limits = robot.actuators.joint_torques(robot.joint_names, robot.model.effortLimit[3:])
         limited = np.flatnonzero(np.isfinite(limits))
         self.joint_names = tuple(robot.joint_names[j] for j in limited)
         self._rows = (3 + limited).astype(np.int64)  # index into v of each limited joint
         self.torque_limit = limits[limited]  # (m,) [N·m or N]
+        acceleration = robot.actuators.joint_accelerations(robot.joint_names)
+        self._acceleration = np.zeros(robot.nv)  # (nv,) a_k of the arm joints, 0: none
+        self._acceleration[3:] = np.where(np.isfinite(acceleration), acceleration, 0.0)
         self._nv = robot.nv
-        self._previous = np.zeros(robot.nv)
-
-    def reset(self, v0: npt.NDArray[np.float64]) -> None:
-        """v(−1) = v0 (nv,), the velocity before the run."""
-        self._previous[:] = v0
-
-    def update(self, v_applied: npt.NDArray[np.float64]) -> None:
-        """v(k−1) for the next period: the velocity applied over this one."""
-        self._previous[:] = v_applied
 
     def static_torques(self, q: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """τ_s(q) (m,): the limited joints' quasi-static torques [N·m or N] (module docstring).
@@ -91,36 +93,42 @@ class JointTorqueLimit(Limit):
         Raises:
             InvalidArrayError: q not of shape (nq,) or not finite.
         """
-        q = as_array("q", q, (self._model.nq,))
-        return np.asarray(pin.computeGeneralizedGravity(self._model, self._data, q))[self._rows].copy()
+        q = as_array("q", q, (self.model.nq,))
+        return np.asarray(pin.computeGeneralizedGravity(self.model, self._data, q))[self._rows].copy()
+
+    def inertial_reserve(self, q: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """r(q) (m,) = M_jj(q) a_j [N·m or N]: the inertial torque of each limited joint accelerating at
+        its limit (module docstring); zeros without acceleration limits.
+
+        Raises:
+            InvalidArrayError: q not of shape (nq,) or not finite.
+        """
+        q = as_array("q", q, (self.model.nq,))
+        if not np.any(self._acceleration):
+            return np.zeros(len(self._rows))
+        inertia = np.asarray(pin.crba(self.model, self._data, q))
+        return np.diag(inertia)[self._rows] * self._acceleration[self._rows]
 
     def margins(self, Q: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """(K, m) τ_max − |τ_s(q_k)| [N·m or N] at K configurations Q (K, nq): negative where the
         payload cannot be held."""
-        Q = np.asarray(Q, dtype=np.float64).reshape(-1, self._model.nq)
+        Q = np.asarray(Q, dtype=np.float64).reshape(-1, self.model.nq)
         return np.array([self.torque_limit - np.abs(self.static_torques(q)) for q in Q]).reshape(len(Q), -1)
 
     def torque_rows(
         self, q: npt.NDArray[np.float64], dt: float
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-        """(A (m, nv), c (m,)) of the linearised torques τ(v) = c + A v over the period ``dt`` from q."""
-        model, data = self._model, self._data
-        tau = np.asarray(pin.computeGeneralizedGravity(model, data, q))
-        derivative = np.asarray(pin.computeGeneralizedGravityDerivatives(model, data, q))
-        A = dt * derivative[self._rows]
-        c = tau[self._rows].copy()
-        if self.inertial:
-            inertia = np.asarray(pin.crba(model, data, q))
-            inertia = np.triu(inertia) + np.triu(inertia, 1).T  # crba fills the upper triangle
-            A += inertia[self._rows] / dt
-            c -= inertia[self._rows] @ self._previous / dt
-        return A, c
+        """(A (m, nv), c (m,)) of the linearised torques τ_s(q ⊕ dt v) ≈ c + A v over the period ``dt``."""
+        tau = np.asarray(pin.computeGeneralizedGravity(self.model, self._data, q))
+        derivative = np.asarray(pin.computeGeneralizedGravityDerivatives(self.model, self._data, q))
+        return dt * derivative[self._rows], tau[self._rows].copy()
 
     def compute(self, configuration: Configuration, dt: float) -> VelocityBounds:
-        """The rows −τ_max − c ≤ A v ≤ τ_max − c (module docstring) for the period ``dt`` [s]."""
+        """The rows −(τ_max − r) − c ≤ A v ≤ τ_max − r − c (module docstring) for the period ``dt`` [s]."""
         A, c = self.torque_rows(configuration.q, dt)
+        room = np.maximum(self.torque_limit - self.inertial_reserve(configuration.q), 0.0)
         lower, upper = np.full(self._nv, -np.inf), np.full(self._nv, np.inf)
-        return VelocityBounds(lower, upper, A, -self.torque_limit - c, self.torque_limit - c)
+        return VelocityBounds(lower, upper, A, -room - c, room - c)
 
     def __repr__(self) -> str:
         return f"JointTorqueLimit({len(self.joint_names)} joints, payload {self.payload:g} kg)"
