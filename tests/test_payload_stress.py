@@ -99,9 +99,9 @@ def test_two_kilograms_on_the_5dof_youbot_are_refused_before_the_run_naming_join
     torque = JointTorqueLimit(robot, 2.0).static_torques(robot.home)
     assert status == 2 and len(err) == 1
     assert err[0] == (
-        f"dualmm: error: a payload of 2 kg cannot be held at the start: arm1_joint4 needs {torque[3]:.3g} N·m "
-        "of its 2 N·m limit (gravity and half the payload at each tool); lighten the object (--object-mass) "
-        "or start from a configuration that holds it"
+        "dualmm: error: a payload of 2 kg cannot be held at the start: arm1_joint4 needs "
+        f"{torque[3]:.3g} N·m of its 2 N·m limit (gravity and half the payload at each tool); lighten "
+        "the object (--object-mass) or start from a configuration that holds it"
     )
     assert not (tmp_path / "out" / "result.npz").exists()
 

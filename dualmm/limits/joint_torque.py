@@ -17,7 +17,8 @@ commanded accelerations are bounded, |q̈_k| ≤ a_k, and so is the inertial tor
 own acceleration: r_j(q) = M_jj(q) a_j (M the joint-space inertia, ``crba``, the payload's point
 masses included), which the rows keep in reserve. (The couplings Σ_k≠j |M_jk| a_k would bound
 every joint accelerating at its limit at once; on the youBot they quadruple the wrist's reserve and
-leave no 1 kg payload room at home, so they are left out, as are the platform's accelerations.) The rows, linear in v, are
+leave no 1 kg payload room at home, so they are left out, as are the platform's accelerations.)
+The rows, linear in v, are
 
     −(τ_max − r) ≤ τ_s(q) + T0 G(q) v ≤ τ_max − r
 
@@ -26,10 +27,11 @@ robot file's ``[actuators] joint_torque``, else the URDF efforts); r ≥ τ_max 
 (both bounds 0 on the torque). The inertial torque is kept as a reserve rather than as a term of
 the commanded acceleration (v − v(k−1))/T0: that term, M/T0 ≈ 20 times the gravity rows' T0 G
 on the youBot, would make each row a one-period acceleration bound at the torque limit, which the
-measured v(k−1) of a physics plant breaks by its own servo lag (measured: a 1.2 kg paper run of
-the 4-DOF youBot on MuJoCo settles within 8 mm with the reserve, diverges with the term).
-Velocity-dependent terms
-(Coriolis, the speed servos' friction) are left out: at the youBot's speeds they are < 1 % of g.
+measured v(k−1) of a physics plant breaks by its own servo lag. Measured on MuJoCo, the 4-DOF
+youBot's paper run with a 1.2 kg bar (point grasp): without the limit the wrists saturate and the
+tools sag 83 mm; with it the run settles within 0.2 mm; with the term instead of the reserve it
+diverges. Velocity-dependent terms (Coriolis, the servos' damping) are left out: at the youBot's
+speeds they are a few per cent of g.
 """
 
 from __future__ import annotations
