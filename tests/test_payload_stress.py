@@ -184,3 +184,28 @@ def test_the_torque_limit_carries_a_payload_the_plain_qp_drops():
             assert error <= 2e-3 and verdict["exit_status"] == 0
             torques = np.abs(result.extras["actuator_torque"][:, 3:])
             assert np.all(torques <= limit.torque_limit * (1 + 1e-9))
+
+
+def test_a_robot_files_actuators_table_sets_torque_limits_payload_and_strength(tmp_path, capsys):
+    from dualmm.robots.bundled import DEFAULT_URDF
+    from dualmm.robots.robot_file import load_robot_file
+
+    path = tmp_path / "mine.toml"
+    path.write_text(
+        f'urdf = "{DEFAULT_URDF}"\n'
+        'tools = [{ name = "arm1_tool" }, { name = "arm2_tool" }]\n'
+        "[actuators]\n"
+        "joint_acceleration = 3.0\n"
+        "joint_torque = { arm1_joint4 = 2.5 }\n"
+        "payload = 0.4\n"
+        "max_internal_force = 20.0\n"
+        "max_grasp_shear = 0.05\n"
+    )
+    robot = load_robot_file(path)
+    limit = JointTorqueLimit(robot)
+    assert limit.payload == 0.4 and limit.torque_limit[3] == 2.5 and limit.torque_limit[7] == 2.0
+    status, stdout, _, summary, _ = _run(tmp_path, capsys, "--robot", str(path))
+    assert status == 3  # the formation-only paper run shears the grasp by ≈ 0.11 m > 0.05 m
+    assert set(summary["stress"]) == {"max_grasp_shear"}  # the kinematic plant leaves the force limit out
+    assert summary["torque_margins"]["payload"] == 0.4
+    assert "static torque margin (payload 0.4 kg)" in stdout

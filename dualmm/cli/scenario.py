@@ -218,21 +218,32 @@ def payload_setup(
     return [*(default_limits(robot) if limits is None else limits), JointTorqueLimit(robot)]
 
 
-def stress_setup(args: argparse.Namespace) -> StressLimits:
-    """The object's stress limits of --max-internal-force, --max-internal-moment, --max-grasp-shear.
+def stress_setup(args: argparse.Namespace, robot: Robot) -> StressLimits:
+    """The object's stress limits: --max-internal-force, --max-internal-moment, --max-grasp-shear,
+    else the robot file's ``[actuators]`` ones (whose internal-wrench limits a kinematic plant, which
+    does not measure the internal wrench, leaves out).
 
     Raises:
-        UsageError: an internal-wrench limit on a plant that does not measure the internal wrench.
+        UsageError: an internal-wrench limit given on a plant that does not measure the internal wrench.
     """
-    limits = StressLimits(args.max_internal_force, args.max_internal_moment, args.max_grasp_shear)
     wrench = {
         "--max-internal-force": args.max_internal_force,
         "--max-internal-moment": args.max_internal_moment,
     }
     given = [name for name, value in wrench.items() if value is not None]
-    if given and args.plant != "mujoco":
+    physics = args.plant == "mujoco"
+    if given and not physics:
         raise UsageError(
             f"{', '.join(given)}: the internal wrench is measured by --plant mujoco only; got --plant "
             f"{args.plant} (on a kinematic plant, --max-grasp-shear M limits the drift across the object)"
         )
-    return limits
+    own = robot.actuators
+
+    def pick(value: float | None, default: float | None) -> float | None:
+        return value if value is not None else default
+
+    return StressLimits(
+        pick(args.max_internal_force, own.max_internal_force if physics else None),
+        pick(args.max_internal_moment, own.max_internal_moment if physics else None),
+        pick(args.max_grasp_shear, own.max_grasp_shear),
+    )

@@ -55,7 +55,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     q0 = start_from_args(args, robot)
     scene, carried, limits = collision_setup(args, robot, q0)
     limits = payload_setup(args, robot, q0, limits)
-    stress_limits = stress_setup(args)
+    stress_limits = stress_setup(args, robot)
     check_run(  # the same checks as simulate's, before a viewer starts or a file is written
         robot,
         trajectory,

@@ -28,6 +28,9 @@ from ..errors import InvalidParameterError, UnknownFrameError
 
 __all__ = ["NO_ACTUATOR_LIMITS", "YOUBOT_ACTUATORS", "Actuators"]
 
+STRESS_KEYS = ("max_internal_force", "max_internal_moment", "max_grasp_shear")
+"""The stress limits an :class:`Actuators` may carry (the grippers' and the object's strength)."""
+
 PerJoint = float | Mapping[str, float] | None
 """One value for every joint, a value per joint name (the others unlimited), or None (none)."""
 
@@ -51,6 +54,9 @@ class Actuators:
         payload: the mass [kg] the two tools carry together (an object held between them, its
             weight shared equally), which :class:`~dualmm.limits.JointTorqueLimit` and the
             formation's torque margins count; 0: none.
+        max_internal_force, max_internal_moment, max_grasp_shear: what the grippers and the
+            object can take, the internal force [N] and moment [N·m] of the two grasps and the
+            tools' drift across the object [m] (:mod:`dualmm.results.stress`); None: not limited.
 
     Raises:
         InvalidParameterError: a limit not finite and > 0, a time constant not finite and ≥ 0.
@@ -62,6 +68,9 @@ class Actuators:
     wheel_time_constant: float = 0.0
     joint_torque: PerJoint = None
     payload: float = 0.0
+    max_internal_force: float | None = None
+    max_internal_moment: float | None = None
+    max_grasp_shear: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(
@@ -81,6 +90,9 @@ class Actuators:
         )
         object.__setattr__(self, "joint_torque", _per_joint("joint_torque", self.joint_torque))
         object.__setattr__(self, "payload", _number("payload", self.payload, zero=True))
+        for name in STRESS_KEYS:
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, _number(name, getattr(self, name)))
 
     @property
     def has_acceleration_limits(self) -> bool:
@@ -138,6 +150,7 @@ class Actuators:
             "wheel_time_constant",
             "joint_torque",
             "payload",
+            *STRESS_KEYS,
         )
         unknown = sorted(set(record) - set(known))
         if unknown:
@@ -155,7 +168,7 @@ class Actuators:
             "wheel_time_constant": self.wheel_time_constant,
             "joint_torque": _jsonable(self.joint_torque),
             "payload": self.payload,
-        }
+        } | {name: getattr(self, name) for name in STRESS_KEYS}
 
 
 def _number(name: str, value: Any, zero: bool = False) -> float:

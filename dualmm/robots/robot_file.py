@@ -38,6 +38,9 @@
     wheel_time_constant = 0.0              # [s]
     joint_torque = { arm_joint_4 = 2.0 }   # [N·m] all joints or a table (default: the URDF efforts)
     payload = 0.5                          # [kg] carried between the tools (JointTorqueLimit)
+    max_internal_force = 20.0              # [N] what the object takes (the verdict; MuJoCo measures it)
+    max_internal_moment = 2.0              # [N·m]
+    max_grasp_shear = 0.01                 # [m] the tools' drift across the object (any plant)
 
 :func:`load_robot_file` checks every key and value first; each mistake is one
 :class:`RobotFileError` naming the file and the key. The URDF and the names in it are then checked
