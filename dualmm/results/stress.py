@@ -20,16 +20,13 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from ..core.checks import positive_finite
 from .grasp import TOOL_RELATIVE_POSE, grasp_deviation
-
-if TYPE_CHECKING:
-    from .result import Result
 
 __all__ = [
     "STRESS_UNITS",
@@ -77,8 +74,10 @@ class StressLimits:
         return asdict(self)
 
 
-def record_stress_limits(result: Result, limits: StressLimits) -> None:
-    """Keep ``limits`` with the run (``result.limits["stress_limits"]``), for its summary and verdict."""
+def record_stress_limits(result: Any, limits: StressLimits) -> None:
+    """Keep ``limits`` with the run, a :class:`~dualmm.results.result.Result` (in its
+    ``limits["stress_limits"]``), for its summary and verdict. (Typed ``Any``: the result module
+    imports this one.)"""
     result.limits["stress_limits"] = limits.to_json()
 
 
