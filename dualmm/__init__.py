@@ -24,6 +24,7 @@ from .errors import (
     InvalidArrayError,
     InvalidParameterError,
     MissingDependencyError,
+    PayloadError,
     ResultFileError,
     SceneFileError,
     SimulationError,
@@ -44,6 +45,7 @@ if TYPE_CHECKING:
     from .limits import (
         CollisionAvoidanceLimit,
         JointPositionLimit,
+        JointTorqueLimit,
         JointVelocityLimit,
         Limit,
         PlatformVelocityLimit,
@@ -57,6 +59,7 @@ if TYPE_CHECKING:
     from .plants import IdealPlant, Plant
     from .results.collision_report import collision_report
     from .results.result import Result
+    from .results.stress import StressLimits
     from .robots.bundled import DEFAULT_URDF
     from .robots.examples import load_example_robot
     from .robots.loading import load_robot
@@ -111,6 +114,7 @@ _LAZY: dict[str, tuple[str, str]] = {
     "FunctionTrajectory": ("dualmm.trajectories", "FunctionTrajectory"),
     "IdealPlant": ("dualmm.plants", "IdealPlant"),
     "JointPositionLimit": ("dualmm.limits", "JointPositionLimit"),
+    "JointTorqueLimit": ("dualmm.limits", "JointTorqueLimit"),
     "JointVelocityLimit": ("dualmm.limits", "JointVelocityLimit"),
     "Limit": ("dualmm.limits", "Limit"),
     "MecanumBase": ("dualmm.model.mecanum", "MecanumBase"),
@@ -118,6 +122,7 @@ _LAZY: dict[str, tuple[str, str]] = {
     "NumericalMethodsController": ("dualmm.control.controller", "NumericalMethodsController"),
     "Obstacle": ("dualmm.scene.obstacles", "Obstacle"),
     "Plant": ("dualmm.plants", "Plant"),
+    "StressLimits": ("dualmm.results.stress", "StressLimits"),
     "PlatformVelocityLimit": ("dualmm.limits", "PlatformVelocityLimit"),
     "QPSolver": ("dualmm.solvers", "QPSolver"),
     "Result": ("dualmm.results.result", "Result"),
@@ -200,6 +205,7 @@ __all__ = [
     "InvalidArrayError",
     "InvalidParameterError",
     "JointPositionLimit",
+    "JointTorqueLimit",
     "JointVelocityLimit",
     "Limit",
     "MecanumBase",
@@ -207,6 +213,7 @@ __all__ = [
     "MissingDependencyError",
     "NumericalMethodsController",
     "Obstacle",
+    "PayloadError",
     "Plant",
     "PlatformVelocityLimit",
     "QPSolver",
@@ -220,6 +227,7 @@ __all__ = [
     "SingularFormationError",
     "SingularTaskError",
     "Solver",
+    "StressLimits",
     "Task",
     "TaskStack",
     "Trajectory",
