@@ -209,3 +209,12 @@ def test_a_robot_files_actuators_table_sets_torque_limits_payload_and_strength(t
     assert set(summary["stress"]) == {"max_grasp_shear"}  # the kinematic plant leaves the force limit out
     assert summary["torque_margins"]["payload"] == 0.4
     assert "static torque margin (payload 0.4 kg)" in stdout
+
+
+def test_the_torque_limit_needs_the_qp_solver(tmp_path, capsys):
+    status = main(["simulate", "--torque-limit", *QUIET, "--out", str(tmp_path / "out")])
+    assert status == 2
+    assert (
+        "--torque-limit: its rows are constraints of --solver qp; got --solver min_norm"
+        in capsys.readouterr().err
+    )
