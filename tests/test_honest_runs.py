@@ -68,7 +68,7 @@ def assert_applied_within_limits(robot, result, acceleration=True):
     """Every period's applied velocity, and every recorded state, within every limit, to 1e-9."""
     lower, upper, max_speed = robot.joint_limits()
     assert np.all(result.joints >= lower - TOLERANCE) and np.all(result.joints <= upper + TOLERANCE)
-    applied = result.v[:-1]  # the last row's command is never applied
+    applied = result.v  # every row applied (the last: one more period from the final state)
     assert np.all(np.abs(applied[:, 3:]) <= max_speed + TOLERANCE)
     assert np.all(np.abs(applied[:, :3]) <= robot.platform_speed_limits + TOLERANCE)
     assert np.all(np.abs(robot.base.wheel_speeds(applied[:, :3])) <= robot.base.max_wheel_speed + TOLERANCE)

@@ -18,7 +18,7 @@ from dualmm.errors import (
 )
 from dualmm.kinematics.configuration import tool_positions
 from dualmm.loop.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, HALTED, simulate
-from dualmm.plants import IdealPlant
+from dualmm.plants import ActuatedPlant, IdealPlant
 from dualmm.results.result import ARRAYS, Result
 from dualmm.tasks.formation import Formation, task_difference
 from dualmm.trajectories import SampledTrajectory, circle, line, paper
@@ -178,7 +178,12 @@ def test_solve_failure_stops_the_run_and_keeps_the_steps_before(robot, h0):
     assert result.status == "stopped"
     assert "step 10" in result.reason and "SingularTaskError" in result.reason
     assert len(result.t) == 11  # rows 0..9 complete, row 10: the state where it halted
-    assert result.solver_status[-1] == HALTED and np.all(result.v[-1] == 0.0)
+    assert result.solver_status[-1] == HALTED and np.all(result.v_command[-1] == 0.0)
+    # v's last row is applied: the actuators' answer to the halt (0) from the speed before
+    halt = ActuatedPlant()
+    halt.reset(robot, result.q[-1], 0.05)
+    halt.continue_from(result.v[-2])
+    np.testing.assert_array_equal(result.v[-1], halt.step(result.q[-1].copy(), np.zeros(robot.nv), 0.05)[1])
     assert np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.e))
     reference = simulate(
         robot, NumericalMethodsController(0.05, 0.9), paper(h0), duration=2.0, kinematics="pinocchio"

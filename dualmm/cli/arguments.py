@@ -180,9 +180,12 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
         default=0,
         metavar="N",
         help="Gauss-Newton corrections of each command on the robot's own kinematics, so that the law "
-        "e(k+1) = W e(k) holds exactly instead of to O(T0^2); 2-3 reach round-off, each costs one more "
-        "kinematics evaluation and solve; the prediction integrates as --integrator (default: 0, the "
-        "paper's linearised step)",
+        "e(k+1) = W e(k) holds to round-off instead of to O(T0^2) where the robot moves as commanded "
+        "(--plant ideal, or actuators not saturating) away from the task's singular set: 2-3 reach "
+        "round-off there; while the actuators saturate it cannot (default plant: 1.3e-3 in periods "
+        "0-1), summary.json's max_law_residual says how far it held; each costs one more kinematics "
+        "evaluation and solve; the prediction integrates as --integrator (default: 0, the paper's "
+        "linearised step)",
     )
     group.add_argument(
         "--angles",

@@ -24,11 +24,11 @@ from ..loop.simulation import simulate
 from ..model.robot import Robot
 from ..results.collision_run import collisions_kept, record_collisions
 from ..results.result import RESULT_MAX_BYTES, Result
-from ..results.verdict import format_verdict, limit_warnings, tracking_warning
+from ..results.verdict import limit_warnings, tracking_warning
 from ..tasks import Task, named_task
 from ..tasks.formation import FORMATION_LABELS
 from ..trajectories import Trajectory
-from .arguments import EXIT_COLLISIONS, EXIT_INTERRUPTED, EXIT_TERMINATED, PROG
+from .arguments import EXIT_INTERRUPTED, EXIT_TERMINATED, PROG
 from .names import SIMULATE_OUTPUTS
 from .notice import notice
 from .scenario import collision_setup, plant_from_args, scenario_from_args, start_from_args
@@ -128,7 +128,6 @@ def run_simulate(args: argparse.Namespace) -> int:
         return _interrupted_status()
     if not result.completed:
         print(f"{PROG}: warning: the run stopped at {result.reason}", file=sys.stderr)
-    status = int(summary["verdict"]["exit_status"])  # 0, 1 or 3 (dualmm.results.verdict)
     if collisions_kept(result) is False:
         broken = [
             f"{name} {entry['min_distance']:.3g} m"
@@ -139,8 +138,9 @@ def run_simulate(args: argparse.Namespace) -> int:
             f"{PROG}: warning: collisions: d_s = {DEFAULT_SAFETY_DISTANCE:g} m not kept: {', '.join(broken)}",
             file=sys.stderr,
         )
-        status = max(status, EXIT_COLLISIONS)
-    print(format_verdict(summary["verdict"]), flush=True)
+    # the line and the exit status are the summary's one verdict (dualmm.results.verdict)
+    status = int(summary["verdict"]["exit_status"])
+    print(summary["verdict"]["line"], flush=True)
     if args.meshcat:  # replay the run in the browser until Ctrl-C
         from ..viewer import view
 

@@ -147,7 +147,10 @@ def simulate(
         J, infeasible problem, non-finite state or command); or ``"interrupted"`` when Ctrl-C
         (KeyboardInterrupt) arrived during the run. A stopped or interrupted run keeps every
         step before, and the state where it
-        ended with v = 0 when its task value could be measured.
+        ended with the command v = 0 when its task value could be measured. Every row of ``v`` is
+        an applied velocity: the last one is what the plant applies over one more period from
+        the final state under the command computed there (``extras["v_command"]``'s last row on
+        the actuated plant), the state that period reaches not recorded.
         With a controller that reports its gains (``settings``), ``extras["law_residual"]``
         (K,) is max_i |e_i(k+1) − W_i e_i(k)|, the residual of the law of Eq. (8) per period
         (:func:`dualmm.control.refinement.law_residual`; NaN on the last row).
@@ -275,12 +278,32 @@ def simulate(
     rows = step.rows
     series = (Q[:rows], V[:rows], H[:rows], hd[:rows], statuses[:rows])
     # a step that fails after the plant moved leaves the plant one row ahead of the result
-    extras = {name: series_of[:rows] for name, series_of in plant.records().items()}
+    extras = {name: np.array(series_of[:rows]) for name, series_of in plant.records().items()}
     extras[TOOL_RELATIVE_POSE] = P[:rows]  # the grasp stress of every run
     commands = extras.get("v_command")
     if commands is not None and rows and commands.shape == (rows, robot.nv):
-        commands[rows - 1] = V[rows - 1]  # the last state's command: computed, never applied
+        commands[rows - 1] = V[rows - 1]  # the last state's command
+    if rows:
+        V[rows - 1] = _applied_at_end(plant, Q[:rows], V[:rows], period)
     return _record(robot, task, *series, parameters, status, reason, wall_time, extras)
+
+
+def _applied_at_end(
+    plant: Plant, Q: npt.NDArray[np.float64], V: npt.NDArray[np.float64], period: float
+) -> npt.NDArray[np.float64]:
+    """The last row of ``v``: the velocity the plant applies over one more period from the final
+    state Q[-1] under the command computed there (V[-1]; 0 where the run halted), so that every
+    row of ``v`` is an applied velocity. The plant takes that period (an actuated plant from the
+    velocity applied before, V[-2]); the state it reaches is not recorded. A plant that fails
+    there (e.g. MuJoCo's physics after the step that stopped the run) applies nothing: 0."""
+    if isinstance(plant, ActuatedPlant):  # v(k−1) of the last period (a composed loop ran them)
+        plant.continue_from(V[-2] if V.shape[0] > 1 else np.zeros(V.shape[1]))
+    try:
+        _, applied = plant.step(Q[-1].copy(), V[-1].copy(), period)
+    except DualmmError:
+        return np.zeros(V.shape[1])
+    applied = np.asarray(applied, dtype=np.float64)
+    return applied if applied.shape == V[-1].shape and np.all(np.isfinite(applied)) else np.zeros(V.shape[1])
 
 
 def _run(

@@ -2,12 +2,16 @@
 
 Row k of every array is the instant t_k = k·T0: the configuration q(k), the task value h(k) it
 has (the formation by default), the desired hd(k), the error e(k) = wrap(hd(k) − h(k)), and the
-velocity v(k) applied from t_k to t_k+1 (the last row's v is the command computed at the last
-state, not applied). Plants and tasks may add series of their own (``extras``).
+velocity v(k) applied from t_k to t_k+1 — the last row: what the plant applies over one more
+period from the final state under the command computed there (0 where the plant cannot take that
+period), so every row of ``v`` (and of ``wheels`` and every speed of the summary) is an applied
+velocity; the commands are ``v_command``. Plants and tasks may add series of their own (``extras``).
 
 File format (``result.npz``, no pickle): the arrays of :data:`ARRAYS` and of ``extras`` under
-their own names, and a JSON ``metadata`` entry. Version 2 (:data:`FORMAT`) added ``extras`` and
-the task's rows in ``parameters["task"]``; version 1 files (formation runs) load unchanged.
+their own names, and a JSON ``metadata`` entry. Version 3 (:data:`FORMAT`) has the applied
+velocity on the last row of ``v`` and the task's priority ``levels`` in ``parameters["task"]``;
+version 2 added ``extras`` and the task's rows in ``parameters["task"]`` (its last row of ``v``
+the command computed at the last state); version 1 files (formation runs) load unchanged.
 """
 
 from __future__ import annotations
@@ -63,7 +67,8 @@ class Result:
     Attributes:
         t: (K,) times [s].
         q: (K, nq) configurations.
-        v: (K, nv) velocities [u_l, u_m, ω, q̇...] applied, in the platform frame (Eq. (5)).
+        v: (K, nv) velocities [u_l, u_m, ω, q̇...] applied, in the platform frame (Eq. (5));
+            the last row as the module docstring says.
         h: (K, dim) task values (true, without measurement noise), e.g. the formation
             [m, m, m, m, rad, rad]; the rows are named in ``parameters["task"]``.
         hd: (K, dim) desired task values.
@@ -229,7 +234,8 @@ class Result:
         ``rotation``, ``twist``, ``bending`` [rad]; None for a record without
         ``extras["tool_relative_pose"]``);
         ``max_law_residual`` (when ``extras`` has ``law_residual``: the largest
-        max_i |e_i(k+1) − W_i e_i(k)| over the periods, in the task rows' units);
+        max_i |e_i(k+1) − W_i e_i(k)| over the K − 1 periods, in the task rows' units; the series'
+        last row is NaN — no period follows the last state — and is left out);
         ``internal`` (only for a run with an internal wrench, e.g. on the MuJoCo
         plant): ``peak_force`` [N], ``peak_moment`` [N·m], ``peak_squeeze``, ``peak_twist`` …
         (:func:`dualmm.plants.internal_peaks.internal_peaks`).

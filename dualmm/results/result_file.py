@@ -31,10 +31,10 @@ __all__ = [
 ARRAYS = ("t", "q", "v", "h", "hd", "e", "wheels", "joints", "solver_status")
 """Names of the time series of a :class:`~dualmm.results.result.Result`, all with K rows."""
 
-FORMAT = "dualmm.result/2"
+FORMAT = "dualmm.result/3"
 """The format written by :meth:`~dualmm.results.result.Result.save`."""
 
-_READABLE_FORMATS = ("dualmm.result/1", FORMAT)
+_READABLE_FORMATS = ("dualmm.result/1", "dualmm.result/2", FORMAT)
 
 STATUSES = {
     "completed": "the run went to the end of its duration",

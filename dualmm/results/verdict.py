@@ -1,39 +1,50 @@
-"""The verdict on a run: did it complete, track its trajectory and respect the robot's limits.
+"""The verdict on a run: did it complete, and which of its checks failed.
 
 From a summary (:meth:`dualmm.results.result.Result.summary`, with its ``limits`` section from
-:mod:`dualmm.results.limits_report`):
+:mod:`dualmm.results.limits_report`), :func:`verdict` runs every check of :data:`CHECKS` — a list
+of named :class:`Check` s, each reading the summary into fields of the verdict and saying what went
+wrong — and gives the exit status and the one-line verdict from them. The line
+(:func:`format_verdict`), ``summary["verdict"]`` and the command line's exit status are thus one
+computation. The checks:
 
-* ``completed``: the run went to the end of its duration;
-* ``tracked``: completed, and every row's final error |e| is at most its tolerance
+* ``tracked``: every row's final error |e| is at most its tolerance
   (:data:`TRACKING_TOLERANCE` by the row's unit: 1 cm for lengths, 0.05 rad for angles — on the
   order of a mobile manipulator's placement accuracy, so that a run still converging from a
   small start error tracks and a run that misses its target by far does not);
 * ``respected``: no position or speed limit was exceeded by the command or by the motion;
 * ``collision_free``: through a scene, every pair kept the safety distance (the summary's
   ``collisions``, :mod:`dualmm.results.collision_run`); None for a run without a scene;
-* ``exit_status`` (the command line's): :data:`EXIT_SUCCESS` 0 when all three hold,
-  :data:`EXIT_STOPPED` 1 when the run stopped early, :data:`EXIT_INTERRUPTED` 130 when Ctrl-C
-  ended it, :data:`EXIT_NOT_HONEST` 3 when it completed but did not track, broke a position or
-  speed limit, or did not keep the safety distance. (2 is bad input, 4 an output that could not
-  be written.)
+* ``grasp_held``: a run whose task has priority levels (the grasp rows at level 0,
+  :class:`~dualmm.tasks.TaskStack`) met level 0 at every step (no solver status ``"relaxed"``);
+  None for a run without levels.
+
+``completed``: the run went to the end of its duration. ``exit_status`` (the command line's):
+:data:`EXIT_SUCCESS` 0 when it completed and no check failed, :data:`EXIT_STOPPED` 1 when the run
+stopped early, :data:`EXIT_INTERRUPTED` 130 when Ctrl-C ended it, :data:`EXIT_NOT_HONEST` 3 when it
+completed but a check failed (2 is bad input, 4 an output that could not be written).
 
 Acceleration limits saturated by the actuators give a warning (:func:`limit_warnings`), not a
-failing verdict.
+failing verdict. Another check is one more :class:`Check` appended to :data:`CHECKS`.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 from .limits_report import HARD_KINDS, KINDS
 
 __all__ = [
+    "CHECKS",
     "DEFAULT_TRACKING_TOLERANCE",
     "EXIT_INTERRUPTED",
     "EXIT_NOT_HONEST",
     "EXIT_STOPPED",
     "EXIT_SUCCESS",
+    "RELAXED",
     "TRACKING_TOLERANCE",
+    "Check",
     "format_verdict",
     "limit_warnings",
     "verdict",
@@ -46,47 +57,122 @@ TRACKING_TOLERANCE = {"m": 1e-2, "rad": 5e-2}
 DEFAULT_TRACKING_TOLERANCE = 1e-2
 """The tolerance of a row of another unit."""
 
+RELAXED = "relaxed"
+"""The solver status of a step whose level 0 (the grasp) could not be met within the limits."""
+
 EXIT_SUCCESS, EXIT_STOPPED, EXIT_NOT_HONEST, EXIT_INTERRUPTED = 0, 1, 3, 130
 
+Summary = dict[str, Any]
 
-def verdict(summary: dict[str, Any]) -> dict[str, Any]:
-    """``completed``, ``tracked``, ``respected``, ``collision_free`` (bools; the last None without
-    a scene), ``exit_status`` (0, 1, 3 or 130), the
-    rows that did not track (``untracked``: label → final |e|), the kinds of limit broken
-    (``broken``), and ``tolerance`` (label → tolerance)."""
-    completed = summary.get("status") == "completed"
-    labels = list((summary.get("parameters") or {}).get("task", {}).get("labels") or [])
-    units = list((summary.get("parameters") or {}).get("task", {}).get("units") or [])
-    unit_of = dict(zip(labels, units))
+
+@dataclass(frozen=True)
+class Check:
+    """One named check of the verdict.
+
+    Attributes:
+        name: the verdict's key for it (True passed, False failed, None not applicable).
+        evaluate: summary → fields of the verdict, ``name`` among them (with any detail the
+            problem text needs).
+        problem: verdict → what went wrong, for the line (called only when ``name`` is False).
+        passed: the words of the ``ok`` line when it passed (e.g. ``"tracked"``).
+    """
+
+    name: str
+    evaluate: Callable[[Summary], dict[str, Any]]
+    problem: Callable[[dict[str, Any]], str]
+    passed: str
+
+
+def _tracking(summary: Summary) -> dict[str, Any]:
+    task = (summary.get("parameters") or {}).get("task", {})
+    unit_of = dict(zip(list(task.get("labels") or []), list(task.get("units") or [])))
     final = summary.get("final_error") or {}
     tolerance = {
         label: TRACKING_TOLERANCE.get(unit_of.get(label, ""), DEFAULT_TRACKING_TOLERANCE) for label in final
     }
     untracked = {label: value for label, value in final.items() if value is None or value > tolerance[label]}
-    tracked = completed and bool(final) and not untracked
-    limits = summary.get("limits") or {}
-    broken = [kind for kind in HARD_KINDS if not (limits.get(kind) or {}).get("respected", True)]
-    respected = bool(limits.get("respected", True))
-    collisions = summary.get("collisions")
-    collision_free = None if collisions is None else all(entry["kept"] for entry in collisions.values())
-    if summary.get("status") == "interrupted":
-        exit_status = EXIT_INTERRUPTED
-    elif not completed:
-        exit_status = EXIT_STOPPED
-    elif tracked and respected and collision_free is not False:
-        exit_status = EXIT_SUCCESS
-    else:
-        exit_status = EXIT_NOT_HONEST
+    completed = summary.get("status") == "completed"
     return {
-        "completed": completed,
-        "tracked": tracked,
-        "respected": respected,
-        "collision_free": collision_free,
-        "exit_status": exit_status,
+        "tracked": completed and bool(final) and not untracked,
         "untracked": untracked,
-        "broken": broken,
         "tolerance": tolerance,
     }
+
+
+def _limits(summary: Summary) -> dict[str, Any]:
+    limits = summary.get("limits") or {}
+    broken = [kind for kind in HARD_KINDS if not (limits.get(kind) or {}).get("respected", True)]
+    return {"respected": bool(limits.get("respected", True)), "broken": broken}
+
+
+def _collisions(summary: Summary) -> dict[str, Any]:
+    collisions = summary.get("collisions")
+    if collisions is None:
+        return {"collision_free": None}
+    near = {name: entry.get("min_distance") for name, entry in collisions.items() if not entry["kept"]}
+    return {"collision_free": not near, "too_close": near}
+
+
+def _grasp(summary: Summary) -> dict[str, Any]:
+    levels = (summary.get("parameters") or {}).get("task", {}).get("levels")
+    if not levels or len(levels) < 2:
+        return {"grasp_held": None}
+    relaxed = int((summary.get("solver_status") or {}).get(RELAXED, 0))
+    return {"grasp_held": relaxed == 0, "relaxed_steps": relaxed, "relaxed": summary.get("relaxed")}
+
+
+def _too_close(outcome: dict[str, Any]) -> str:
+    near = outcome.get("too_close") or {}
+    shown = ", ".join(f"{name} {d:.3g} m" if d is not None else name for name, d in near.items())
+    return f"did not keep the safety distance ({shown})"
+
+
+def _grasp_problem(outcome: dict[str, Any]) -> str:
+    worst = outcome.get("relaxed") or {}
+    detail = f"; level {worst['level']} residual up to {worst['residual']:.3g}" if "residual" in worst else ""
+    return f"did not hold the grasp (level 0 relaxed in {outcome.get('relaxed_steps', 0)} steps{detail})"
+
+
+CHECKS: list[Check] = [
+    Check(
+        "tracked",
+        _tracking,
+        lambda outcome: f"did not track (final |e|: {_untracked_rows(outcome)})",
+        "tracked",
+    ),
+    Check(
+        "respected",
+        _limits,
+        lambda outcome: (
+            "broke its limits (" + ", ".join(k.replace("_", " ") for k in outcome.get("broken", [])) + ")"
+        ),
+        "position and speed limits respected",
+    ),
+    Check("collision_free", _collisions, _too_close, "safety distance kept"),
+    Check("grasp_held", _grasp, _grasp_problem, "grasp held"),
+]
+"""The checks of :func:`verdict`, in the order the line names them."""
+
+
+def verdict(summary: Summary, checks: list[Check] | None = None) -> dict[str, Any]:
+    """``completed``, each check's field (``tracked``, ``respected``, ``collision_free``,
+    ``grasp_held``: True, False or None where it does not apply) with its details (``untracked``:
+    label → final |e|, ``tolerance``, ``broken``: kinds of limit broken, ...), ``exit_status``
+    (0, 1, 3 or 130) and ``line``, the one-line verdict (:func:`format_verdict`)."""
+    completed = summary.get("status") == "completed"
+    outcome: dict[str, Any] = {"completed": completed}
+    used = CHECKS if checks is None else checks
+    for check in used:
+        outcome.update(check.evaluate(summary))
+    failed = any(outcome.get(check.name) is False for check in used)
+    if summary.get("status") == "interrupted":
+        outcome["exit_status"] = EXIT_INTERRUPTED
+    elif not completed:
+        outcome["exit_status"] = EXIT_STOPPED
+    else:
+        outcome["exit_status"] = EXIT_NOT_HONEST if failed else EXIT_SUCCESS
+    outcome["line"] = format_verdict(outcome, checks)
+    return outcome
 
 
 def verdict_columns(summary: dict[str, Any] | None) -> dict[str, Any]:
@@ -169,17 +255,15 @@ def tracking_warning(outcome: dict[str, Any]) -> str | None:
     return f"did not track: final |e| {_untracked_rows(outcome)} (tolerances: 0.01 m, 0.05 rad)"
 
 
-def format_verdict(outcome: dict[str, Any]) -> str:
-    """One line: ``verdict: ok (completed, tracked, limits respected)`` or what went wrong."""
+def format_verdict(outcome: dict[str, Any], checks: list[Check] | None = None) -> str:
+    """One line: ``verdict: ok (completed, tracked, …; exit status 0)`` or what went wrong, each
+    failed check of ``checks`` (default :data:`CHECKS`) in order, from the fields of ``outcome``
+    (:func:`verdict`; a check whose field is missing is not named)."""
     if not outcome["completed"]:
         return f"verdict: did not complete (exit status {outcome['exit_status']})"
-    problems = []
-    if not outcome["tracked"]:
-        problems.append(f"did not track (final |e|: {_untracked_rows(outcome)})")
-    if not outcome["respected"]:
-        problems.append(
-            "broke its limits (" + ", ".join(k.replace("_", " ") for k in outcome["broken"]) + ")"
-        )
+    used = CHECKS if checks is None else checks
+    problems = [check.problem(outcome) for check in used if outcome.get(check.name) is False]
     if not problems:
-        return "verdict: ok (completed, tracked, position and speed limits respected; exit status 0)"
+        passed = [check.passed for check in used if outcome.get(check.name) is True]
+        return f"verdict: ok (completed, {', '.join(passed)}; exit status {outcome['exit_status']})"
     return f"verdict: completed but {' and '.join(problems)} (exit status {outcome['exit_status']})"
