@@ -133,6 +133,7 @@ def test_the_parser_names_are_the_library_names():
     assert names.ANGLE_CONVENTIONS == tuple(formation.ANGLE_CONVENTIONS)
     assert names.FORMATION_DIM == len(formation.FORMATION_LABELS)
     assert names.NAMED_TASKS == dict(tasks.NAMED_TASKS)
+    assert names.TASK_PRIORITIES == dict(tasks.TASK_PRIORITIES)
     assert (names.DEFAULT_PERIOD, names.DEFAULT_GAINS) == (
         simulation.DEFAULT_PERIOD,
         simulation.DEFAULT_GAINS,

@@ -27,6 +27,7 @@ __all__ = [
     "RESULT_MAX_BYTES",
     "SIMULATE_OUTPUTS",
     "SOLVERS",
+    "TASK_PRIORITIES",
 ]
 
 LIBRARY = ("paper", "circle", "lemniscate", "line", "doorway")
@@ -48,6 +49,14 @@ NAMED_TASKS = {
     "across the segment (12 rows: the full pose of both grasps; needs 12 DOF, e.g. youbot5)",
 }
 """``dualmm.tasks.NAMED_TASKS``: ``--task`` choices and what each tracks."""
+
+TASK_PRIORITIES = {
+    "grasp": "the grasp rows (twist; roll, relative rotation and translation) at level 0, met as "
+    "equalities, the formation at level 1 in their null space (the default)",
+    "formation": "the formation at level 0, the grasp rows at level 1 in its null space",
+    "flat": "every row in one least-squares problem, the grasp traded against the tracking",
+}
+"""``dualmm.tasks.TASK_PRIORITIES``: ``--task-priorities`` choices."""
 
 DEFAULT_PERIOD = 0.05
 """``dualmm.loop.simulation.DEFAULT_PERIOD`` [s]."""

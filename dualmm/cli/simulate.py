@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..io.rosbag2_cli import add_rosbag2_option
 from .arguments import add_plant_arguments, add_scenario_arguments, check_output_folder, positive_number
-from .names import DEFAULT_OBJECT_RADIUS, NAMED_TASKS
+from .names import DEFAULT_OBJECT_RADIUS, NAMED_TASKS, TASK_PRIORITIES
 
 __all__ = ["DESCRIPTION", "HELP", "add_arguments", "run"]
 
@@ -40,6 +40,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         + ". The rows beyond the formation keep their start value (keep the grasp) unless the CSV "
         "trajectory has a column of that name (twist; roll, rho_x, rho_y, rho_z, t_a, t_b) "
         "(default: formation)",
+    )
+    parser.add_argument(
+        "--task-priorities",
+        choices=tuple(TASK_PRIORITIES),
+        default="grasp",
+        help="the priority levels of --task formation+twist and object-pose: "
+        + "; ".join(f"{name}: {meaning}" for name, meaning in TASK_PRIORITIES.items())
+        + ". A step whose level 0 the limits cannot meet is 'relaxed' (summary.json's solver_status) "
+        "and the verdict says the grasp was not held (exit status 3) (default: grasp)",
     )
     add_plant_arguments(parser)
     collisions = parser.add_argument_group("collision avoidance (dualmm.scene.obstacles, dualmm.limits)")

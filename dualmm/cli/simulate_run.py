@@ -193,7 +193,12 @@ def _simulate_scenario(
     if args.task == "formation":
         return robot, controller, trajectory, None
     start = Configuration(robot, start_from_args(args, robot))
-    return robot, controller, trajectory, named_task(args.task, robot, start, args.angles)
+    return (
+        robot,
+        controller,
+        trajectory,
+        named_task(args.task, robot, start, args.angles, args.task_priorities),
+    )
 
 
 def format_summary(result: Result, written: Sequence[Path] = ()) -> str:

@@ -339,7 +339,8 @@ class NumericalMethodsController:
         hd_next: npt.NDArray[np.float64],
         bounds: VelocityBounds | None,
     ) -> VelocitySolution:
-        """The :class:`Controller` step: b of Eq. (10) on the task's angle rows, then the solver;
+        """The :class:`Controller` step: b of Eq. (10) on the task's angle rows, then the solver
+        (on the task's priority ``levels``, :class:`~dualmm.tasks.TaskStack`);
         with ``refine`` > 0, the Gauss–Newton corrections of :class:`~dualmm.control.refinement.Refinement`
         at the predictions from ``configuration``. The problem's constructor checks that J and b
         are finite (the run-time check of a step).
@@ -348,7 +349,7 @@ class NumericalMethodsController:
             InvalidArrayError: a non-finite J or b. As :meth:`solve` otherwise.
         """
         b = task_velocity(value, hd_now, hd_next, task.angle_row_indices, self.period, self._rates(task.dim))
-        solution = self.solver.solve(VelocityProblem(jacobian, b, bounds))
+        solution = self.solver.solve(VelocityProblem(jacobian, b, bounds, levels=task.levels))
         if not self.refinement.iterations:
             return solution
         return self.refinement.refine(

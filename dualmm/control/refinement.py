@@ -228,7 +228,9 @@ class Refinement:
                 residual = period * math.sqrt(float(b @ b))
                 if residual <= threshold:
                     break
-                correction = solver.solve(VelocityProblem(J_next, b, _shifted(bounds, v, solver)))
+                correction = solver.solve(
+                    VelocityProblem(J_next, b, _shifted(bounds, v, solver), levels=task.levels)
+                )
             except SingularTaskError as exc:  # the prediction is singular: keep the last velocity
                 stopped["refine_stopped"] = f"{type(exc).__name__}: {exc}"
                 break

@@ -262,6 +262,7 @@ def simulate(
             "labels": list(task.labels),
             "units": list(task.units),
             "angle_rows": list(task.angle_rows),
+            "levels": None if task.levels is None else [level.tolist() for level in task.levels],
         },
         "controller": repr(controller),
         "plant": repr(plant),

@@ -24,10 +24,12 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from ..control.refinement import law_residual
 from ..core.atomic import atomic_open, output_errors, write_text
 from ..core.run_limits import available_memory
 from ..errors import InvalidParameterError, ResultFileError
 from ..plants.internal_peaks import internal_peaks
+from ..solvers.priorities import RELAXED
 from ..tasks.formation_task import FORMATION_ANGLE_ROWS, FORMATION_LABELS, FORMATION_UNITS
 from ._npz import UnsafeArchive, read_npz
 from .grasp import TOOL_RELATIVE_POSE, grasp_stress
@@ -239,6 +241,9 @@ class Result:
         ``internal`` (only for a run with an internal wrench, e.g. on the MuJoCo
         plant): ``peak_force`` [N], ``peak_moment`` [N·m], ``peak_squeeze``, ``peak_twist`` …
         (:func:`dualmm.plants.internal_peaks.internal_peaks`).
+        ``priorities`` for a task with priority levels (:class:`~dualmm.tasks.TaskStack`): each
+        level's rows, its largest law residual and ``relaxed`` (the steps whose level 0 the limits
+        could not meet, level 0's largest residual over them; None when it held at every step).
         ``collisions`` for a run through a scene (per pair class ``min_distance`` [m], ``kept``:
         :mod:`dualmm.results.collision_run`); ``parameters``. Errors and speeds are None for an empty run.
         """
@@ -299,6 +304,9 @@ class Result:
             residual = np.asarray(self.extras["law_residual"], dtype=np.float64)
             finite = residual[np.isfinite(residual)]
             summary["max_law_residual"] = float(finite.max()) if finite.size else None
+        levels = self.task.get("levels")
+        if levels:
+            summary["priorities"] = self._priorities(levels)
         internal = internal_peaks(self.extras, self.t)
         if internal is not None:
             summary["internal"] = internal
@@ -308,6 +316,35 @@ class Result:
         summary["parameters"] = self.parameters
         summary["verdict"] = verdict(_jsonable(summary))
         return _jsonable(summary)
+
+    def _priorities(self, levels: list[list[int]]) -> dict[str, Any]:
+        """The ``priorities`` section of a run whose task has levels: each level's rows (labels),
+        its largest law residual max_i∈level |e_i(k+1) − W_i e_i(k)| over the K − 1 periods, and the
+        steps whose level 0 was relaxed (solver status ``"relaxed"``) with level 0's largest law
+        residual over them (``relaxed``: None when level 0 held at every step)."""
+        gains = np.broadcast_to(
+            np.asarray(self.parameters.get("gains") or 1.0, dtype=np.float64), (len(self.labels),)
+        )
+        angle_rows = set(self.task.get("angle_rows") or [])
+        per_level = []
+        for rows in levels:
+            inside = [i for i, row in enumerate(rows) if row in angle_rows]
+            series = law_residual(self.e[:, rows], gains[rows], inside)[:-1]
+            per_level.append(series)
+        relaxed_rows = np.flatnonzero(np.asarray(self.solver_status)[:-1] == RELAXED)
+        relaxed = None
+        if len(relaxed_rows):
+            relaxed = {
+                "level": 0,
+                "steps": len(relaxed_rows),
+                "residual": float(per_level[0][relaxed_rows].max()),
+                "first": float(self.t[relaxed_rows[0]]),
+            }
+        return {
+            "levels": [[self.labels[row] for row in rows] for rows in levels],
+            "max_law_residual": [float(series.max()) if series.size else None for series in per_level],
+            "relaxed": relaxed,
+        }
 
     def save_summary(self, path: str | Path) -> Path:
         """Write :meth:`summary` as indented strict JSON (``summary.json``), atomically; returns

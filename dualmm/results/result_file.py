@@ -200,6 +200,15 @@ def check_task(path: Path, parameters: dict[str, Any], dim: int) -> None:
         and len(set(rows)) == len(rows)
     ):
         raise _refuse(path, "parameters.task.angle_rows", rows, f"a list of distinct rows in [0, {dim})")
+    levels = task.get("levels")
+    if levels is not None and not (
+        isinstance(levels, list)
+        and all(isinstance(level, list) and level for level in levels)
+        and sorted(row for level in levels for row in level if isinstance(row, int)) == list(range(dim))
+    ):
+        raise _refuse(
+            path, "parameters.task.levels", levels, f"null or lists of rows splitting [0, {dim}), each once"
+        )
 
 
 def read_extras(

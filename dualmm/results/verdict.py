@@ -33,6 +33,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from ..solvers.priorities import RELAXED
 from .limits_report import HARD_KINDS, KINDS
 
 __all__ = [
@@ -42,7 +43,6 @@ __all__ = [
     "EXIT_NOT_HONEST",
     "EXIT_STOPPED",
     "EXIT_SUCCESS",
-    "RELAXED",
     "TRACKING_TOLERANCE",
     "Check",
     "format_verdict",
@@ -56,9 +56,6 @@ TRACKING_TOLERANCE = {"m": 1e-2, "rad": 5e-2}
 
 DEFAULT_TRACKING_TOLERANCE = 1e-2
 """The tolerance of a row of another unit."""
-
-RELAXED = "relaxed"
-"""The solver status of a step whose level 0 (the grasp) could not be met within the limits."""
 
 EXIT_SUCCESS, EXIT_STOPPED, EXIT_NOT_HONEST, EXIT_INTERRUPTED = 0, 1, 3, 130
 
@@ -118,7 +115,8 @@ def _grasp(summary: Summary) -> dict[str, Any]:
     if not levels or len(levels) < 2:
         return {"grasp_held": None}
     relaxed = int((summary.get("solver_status") or {}).get(RELAXED, 0))
-    return {"grasp_held": relaxed == 0, "relaxed_steps": relaxed, "relaxed": summary.get("relaxed")}
+    detail = (summary.get("priorities") or {}).get("relaxed")
+    return {"grasp_held": relaxed == 0, "relaxed_steps": relaxed, "relaxed": detail}
 
 
 def _too_close(outcome: dict[str, Any]) -> str:

@@ -6,6 +6,7 @@ from typing import ClassVar
 
 from ..core.checks import positive_finite
 from .base import Solver, bounds_violation, gram, right_inverse, smallest_singular_value
+from .priorities import lexicographic
 from .problem import VelocityProblem, VelocitySolution
 
 __all__ = ["DampedSolver"]
@@ -47,7 +48,14 @@ class DampedSolver(Solver):
         return self.max_damping * (1.0 - (sigma_min / self.threshold) ** 2) ** 0.5
 
     def solve(self, problem: VelocityProblem) -> VelocitySolution:
-        """Damped least squares; status "ok" when λ = 0, "damped" otherwise. Never raises on singular J."""
+        """Damped least squares; status "ok" when λ = 0, "damped" otherwise. Never raises on singular J.
+
+        With priority ``levels``: each level in the null space of the levels above, damped only
+        where that level is rank-deficient (σ_i < ``threshold``, λ(σ_i) on its rows alone:
+        :func:`~dualmm.solvers.priorities.lexicographic`).
+        """
+        if problem.levels is not None:
+            return lexicographic(problem, problem.levels, None, self.threshold, self.damping, self.name)
         G = gram(problem.J, None)  # (m, m) J Jᵀ
         sigma_min = smallest_singular_value(G)
         damping = self.damping(sigma_min)

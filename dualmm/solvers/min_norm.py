@@ -16,6 +16,7 @@ from .base import (
     minimum_norm,
     singular_task_error,
 )
+from .priorities import lexicographic
 from .problem import VelocityProblem, VelocitySolution
 
 __all__ = ["MinNormSolver"]
@@ -25,7 +26,9 @@ class MinNormSolver(Solver):
     """v = Jᵀ(JJᵀ)⁻¹b (Eq. (11)); with a secondary v0, v = v0 + Jᵀ(JJᵀ)⁻¹(b − J v0).
 
     Exact, and undefined at singular J: below ``singular_threshold`` it raises rather than return
-    a velocity dominated by round-off. Bounds are not enforced, only measured.
+    a velocity dominated by round-off. Bounds are not enforced, only measured. A problem with
+    priority ``levels`` is solved level by level in the null space of the levels above
+    (:func:`~dualmm.solvers.priorities.lexicographic`; a rank-deficient level raises).
 
     Args:
         singular_threshold: σ_min(J) below which J counts as singular (default
@@ -50,6 +53,8 @@ class MinNormSolver(Solver):
         Raises:
             SingularTaskError: σ_min(J) < singular_threshold; the message suggests the damped solver.
         """
+        if problem.levels is not None:  # priority levels: the null-space projections, level by level
+            return lexicographic(problem, problem.levels, None, self.singular_threshold, None, self.name)
         v, sigma_min = minimum_norm(problem, None, self.singular_threshold)
         if v is None:
             raise singular_task_error(sigma_min, self.singular_threshold, self.name)
@@ -62,4 +67,6 @@ class MinNormSolver(Solver):
         Raises:
             As :meth:`solve`.
         """
+        if problem.levels is not None:
+            return self.solve(problem).v
         return certified_velocity(problem, None, self.singular_threshold, self.name)

@@ -8,6 +8,7 @@ two apart lets a benchmark time the build and the solve on their own, as pink's 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -19,7 +20,10 @@ from ..core.checks import as_array
 from ..core.compile import all_finite_pair
 from ..errors import InvalidArrayError, InvalidParameterError
 
-__all__ = ["STATUSES", "QPSettings", "VelocityProblem", "VelocitySolution"]
+__all__ = ["STATUSES", "Levels", "QPSettings", "VelocityProblem", "VelocitySolution", "check_levels"]
+
+Levels = tuple[npt.NDArray[np.int64], ...]
+"""The rows of each priority level of a problem, highest priority first."""
 
 STATUSES = {
     "ok": "J v = b solved exactly (Eq. (11) or its weighted form); every bound given holds",
@@ -28,6 +32,8 @@ STATUSES = {
     "regularized": "qp without bounds on a singular J: the regularised least-squares velocity",
     "recovered": "bounds contradict each other: the box holds, the linear rows relaxed by the least amount",
     "clipped": "the QP solver failed: the regularised least-squares velocity clipped to the box",
+    "relaxed": "priority levels: level 0 (the grasp) cannot be met within the bounds; the best the "
+    "bounds allow for it, the levels below optimised in what is left",
 }
 """Every status a solver may report, with its meaning."""
 
@@ -41,17 +47,22 @@ class VelocityProblem:
         b: (m,) required task velocity, b of Eq. (10).
         bounds: constraints on v, or None.
         secondary: (nv,) velocity v0 to follow in the null space of J, or None.
+        levels: the rows of J of each priority level, highest first (the task's ``levels``,
+            :class:`~dualmm.tasks.TaskStack`), solved lexicographically
+            (:mod:`dualmm.solvers.priorities`); None: every row together (one level).
 
     Raises:
         InvalidArrayError: J or b not finite or of inconsistent shapes; bounds or secondary of
             another nv than J.
-        InvalidParameterError: bounds not a :class:`VelocityBounds`.
+        InvalidParameterError: bounds not a :class:`VelocityBounds`; levels that do not split the
+            rows (:func:`check_levels`).
     """
 
     J: npt.NDArray[np.float64]
     b: npt.NDArray[np.float64]
     bounds: VelocityBounds | None = None
     secondary: npt.NDArray[np.float64] | None = None
+    levels: Levels | None = None
 
     def __post_init__(self) -> None:
         J, b = self.J, self.b
@@ -69,6 +80,8 @@ class VelocityProblem:
             object.__setattr__(self, "b", as_array("b", self.b, (J.shape[0],)))
         if self.bounds is not None or self.secondary is not None:
             self._check_options()
+        if self.levels is not None:
+            object.__setattr__(self, "levels", check_levels(self.levels, self.J.shape[0]))
 
     def _check_options(self) -> None:
         """Check bounds (type, nv) and secondary ((nv,), finite) against J."""
@@ -131,3 +144,24 @@ class QPSettings:
     primal_tol: float
     iter_limit: int
     residual_damping: float
+
+
+def check_levels(levels: Sequence[Any] | None, m: int) -> Levels | None:
+    """``levels`` as read-only int64 arrays, None for one level (every row together).
+
+    Raises:
+        InvalidParameterError: levels that do not partition the rows 0 … m − 1 (each row once,
+            no empty level).
+    """
+    if levels is None:
+        return None
+    arrays = tuple(np.array(list(level), dtype=np.int64) for level in levels)
+    rows = np.concatenate(arrays) if arrays else np.zeros(0, dtype=np.int64)
+    if any(a.size == 0 for a in arrays) or np.sort(rows).tolist() != list(range(m)):
+        raise InvalidParameterError(
+            f"levels must split the {m} task rows into non-empty groups, each row once; got "
+            f"{[a.tolist() for a in arrays]}"
+        )
+    for array in arrays:
+        array.setflags(write=False)
+    return None if len(arrays) == 1 else arrays

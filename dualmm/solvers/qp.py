@@ -28,6 +28,7 @@ from .base import (
     minimum_norm,
     solve_linear,
 )
+from .priorities import prioritized_qp
 from .problem import QPSettings, VelocityProblem, VelocitySolution
 
 __all__ = ["DAQP_OPTIMAL", "DEFAULT_RESIDUAL_DAMPING", "QPSettings", "QPSolver"]
@@ -72,6 +73,12 @@ class QPSolver(Solver):
     5. daqp failing otherwise (cycling, iteration limit): one retry with 1000 ε (status
        "constrained", ``info["retry_exitflag"]``, then step 3), then the regularised least-squares
        velocity clipped to the box. Status "clipped" (the linear rows may then be broken).
+
+    Priority ``levels`` (:mod:`dualmm.solvers.priorities`): each level with the levels above as
+    equality rows together with the bounds (daqp: equal lower and upper bounds), asked exactly
+    first and as least squares where infeasible; level 0 infeasible within the bounds gives the
+    status "relaxed" (``info["relaxed"]``: the level and its residual ‖J_0 v − b_0‖). Steps 3–5
+    are the flat problem's.
 
     ε = 1e-8 (default): the smallest ε at which daqp never cycled on random problems; the bias it
     puts on J v grows as ε/σ².
@@ -148,6 +155,8 @@ class QPSolver(Solver):
                 box is finite, so clipping always gives one).
         """
         check_weights_fit(self._inverse, problem.nv)
+        if problem.levels is not None:  # priority levels: the levels above as equality rows
+            return _finite(prioritized_qp(self, problem, problem.levels))
         bounds = problem.bounds
         v, sigma_min = minimum_norm(problem, self._inverse, self.singular_threshold)  # step 1
         if v is not None:

@@ -18,6 +18,7 @@ from .base import (
     minimum_norm,
     singular_task_error,
 )
+from .priorities import lexicographic
 from .problem import VelocityProblem, VelocitySolution
 
 __all__ = ["WeightedSolver"]
@@ -32,7 +33,8 @@ class WeightedSolver(Solver):
     platform columns) costlier, so the arms do more of the work. v0 (``problem.secondary``, e.g. a
     pull of the arms towards a posture) enters through the M-weighted null-space projector
     I − M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹J, so it never changes J v. With ``weights=None`` (M = I) and no v0 this
-    is Eq. (11). Bounds are only measured.
+    is Eq. (11). Bounds are only measured. Priority ``levels``: each level in the M-weighted
+    null space of the levels above (:func:`~dualmm.solvers.priorities.lexicographic`).
 
     Args:
         weights: (nv,) diagonal of M, every entry > 0; None for M = I.
@@ -64,6 +66,10 @@ class WeightedSolver(Solver):
             SingularTaskError: σ_min(J M^(-1/2)) < singular_threshold.
         """
         check_weights_fit(self._inverse, problem.nv)
+        if problem.levels is not None:  # priority levels: the M-weighted null-space projections
+            return lexicographic(
+                problem, problem.levels, self._inverse, self.singular_threshold, None, self.name
+            )
         v, sigma_min = minimum_norm(problem, self._inverse, self.singular_threshold)
         if v is None:
             raise singular_task_error(sigma_min, self.singular_threshold, self.name)
@@ -77,4 +83,6 @@ class WeightedSolver(Solver):
             As :meth:`solve`.
         """
         check_weights_fit(self._inverse, problem.nv)
+        if problem.levels is not None:
+            return self.solve(problem).v
         return certified_velocity(problem, self._inverse, self.singular_threshold, self.name)

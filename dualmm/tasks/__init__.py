@@ -3,7 +3,7 @@
 - :class:`Task` (``task.py``): the interface, ``dim``, ``angle_rows``, ``labels``, ``units`` and
   ``compute(configuration) -> (h, J)``.
 - :class:`FormationTask` (``formation_task.py``): the paper's h = [c, d, θ, φ].
-- :class:`TaskStack` (``stack.py``): several tasks solved as one.
+- :class:`TaskStack` (``stack.py``): several tasks solved as one, or by priority levels.
 - :class:`ObjectTwistTask` (``object_twist_task.py``): the grasps' twist about the segment.
 - :class:`RelativeOrientationTask` (``relative_orientation_task.py``): log(R_refᵀ R1ᵀ R2).
 - :class:`ObjectPoseTask` (``object_pose_task.py``): the object's pose beyond the formation.
@@ -22,7 +22,7 @@ from .formation_task import (
     FormationTask,
     check_angles,
 )
-from .named import NAMED_TASKS, named_task
+from .named import NAMED_TASKS, TASK_PRIORITIES, named_task
 from .object_pose_task import OBJECT_POSE_LABELS, ObjectPoseTask
 from .object_twist_task import ObjectTwistTask
 from .relative_orientation_task import RelativeOrientationTask
@@ -36,6 +36,7 @@ __all__ = [
     "FORMATION_UNITS",
     "NAMED_TASKS",
     "OBJECT_POSE_LABELS",
+    "TASK_PRIORITIES",
     "AngleConvention",
     "FormationTask",
     "ObjectPoseTask",

@@ -1,4 +1,5 @@
-"""Several tasks as one: their rows concatenated, each task's angle rows wrapped where they land."""
+"""Several tasks as one: their rows concatenated, each task's angle rows wrapped where they land, and
+optionally a priority level per task (the grasp as a hard constraint, the tracking in its null space)."""
 
 from __future__ import annotations
 
@@ -15,19 +16,34 @@ __all__ = ["TaskStack"]
 
 
 class TaskStack(Task):
-    """h = [h_1; h_2; …] and J = [J_1; J_2; …]: the tasks solved together as one (dim = Σ dim_i).
+    """h = [h_1; h_2; …] and J = [J_1; J_2; …] (dim = Σ dim_i), solved together or by priority.
 
     Task i's angle rows are offset by the rows before it; its labels are kept, prefixed with
     ``"<i>."`` where two tasks share a label.
 
+    Priorities (TSID's priority levels, PlaCo's "hard" and "soft" tasks): ``priorities[i]`` is
+    task i's level, 0 the highest. The solvers meet level 0 as equalities J_0 v = b_0 (within the
+    bounds, for qp), then optimise level 1 in what that leaves (the null space of J_0), and so on
+    (:mod:`dualmm.solvers.priorities`); tasks of one level are solved together, as one. Without
+    priorities (or with one level) every row is solved together: the flat least squares of
+    Eq. (11). The rows keep the tasks' order whatever their levels; :attr:`levels` lists each
+    level's rows.
+
     Args:
         tasks: the tasks, at least one.
+        priorities: one level (int ≥ 0) per task, or None for one level. Levels need not be
+            consecutive (0 and 5 are two levels).
+
+    Attributes:
+        tasks, priorities: as given (priorities a tuple, or None).
+        levels: the rows of each level, highest first (read-only int64 arrays), None for one level.
 
     Raises:
-        InvalidParameterError: no task, or an element that is not a :class:`Task`.
+        InvalidParameterError: no task, an element that is not a :class:`Task`, or priorities
+            that are not one int ≥ 0 per task.
     """
 
-    def __init__(self, tasks: Sequence[Task]) -> None:
+    def __init__(self, tasks: Sequence[Task], priorities: Sequence[int] | None = None) -> None:
         tasks = tuple(tasks)
         if not tasks or not all(isinstance(task, Task) for task in tasks):
             raise InvalidParameterError(f"TaskStack needs a non-empty sequence of Task; got {tasks!r}")
@@ -38,6 +54,8 @@ class TaskStack(Task):
         angle_rows = [int(offset) + row for task, offset in zip(tasks, offsets) for row in task.angle_rows]
         super().__init__(labels, [unit for task in tasks for unit in task.units], angle_rows)
         self.tasks = tasks
+        self.priorities = None if priorities is None else _checked_priorities(priorities, len(tasks))
+        self.levels = None if self.priorities is None else _levels(self.priorities, offsets)
 
     def compute(
         self, configuration: Configuration
@@ -51,4 +69,34 @@ class TaskStack(Task):
         return np.concatenate([h for h, _ in parts]), np.vstack([J for _, J in parts])
 
     def __repr__(self) -> str:
-        return f"TaskStack({list(self.tasks)!r})"
+        priorities = "" if self.priorities is None else f", priorities={list(self.priorities)}"
+        return f"TaskStack({list(self.tasks)!r}{priorities})"
+
+
+def _checked_priorities(priorities: Sequence[int], n: int) -> tuple[int, ...]:
+    values = tuple(priorities)
+    if len(values) != n or not all(
+        isinstance(p, (int, np.integer)) and not isinstance(p, bool) and p >= 0 for p in values
+    ):
+        raise InvalidParameterError(
+            f"priorities must be one level (an int >= 0, 0 the highest) per task, {n} in all; "
+            f"got {priorities!r}"
+        )
+    return tuple(int(p) for p in values)
+
+
+def _levels(
+    priorities: tuple[int, ...], offsets: npt.NDArray[np.int64]
+) -> tuple[npt.NDArray[np.int64], ...] | None:
+    """The rows of each level, highest first; None when every task has the same level."""
+    order = sorted(set(priorities))
+    if len(order) == 1:
+        return None
+    levels = []
+    for level in order:
+        rows = np.concatenate(
+            [np.arange(offsets[i], offsets[i + 1]) for i, p in enumerate(priorities) if p == level]
+        ).astype(np.int64)
+        rows.setflags(write=False)
+        levels.append(rows)
+    return tuple(levels)

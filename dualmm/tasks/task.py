@@ -36,6 +36,9 @@ class Task(ABC):
         dim: number of rows (the length of ``labels``).
         angle_rows, labels, units: as given, tuples.
         angle_row_indices: ``angle_rows`` as a read-only int64 array (for the wrapping kernels).
+        levels: the rows of each priority level, highest first, as read-only int64 arrays
+            (:class:`~dualmm.tasks.TaskStack` with ``priorities``); None (the default) for one
+            level, every row solved together.
 
     Raises:
         InvalidParameterError: no rows, labels and units of different lengths, or an angle row
@@ -59,6 +62,7 @@ class Task(ABC):
                 f"angle_rows must be distinct rows in [0, {self.dim}); got {self.angle_rows}"
             )
         self.angle_row_indices = angle_rows_array(self.angle_rows)
+        self.levels: tuple[npt.NDArray[np.int64], ...] | None = None
 
     @abstractmethod
     def compute(

@@ -1,0 +1,197 @@
+"""Priority levels: the rows of J v = b solved level after level, each in what the levels above leave.
+
+A problem with ``levels`` (row indices of J, highest priority first, e.g. the grasp rows then the
+formation) is solved lexicographically: level 0 as well as it can be, then level 1 as well as it can
+be among the velocities that keep level 0 as it is, and so on (the hierarchies of TSID and of
+PlaCo's "hard" tasks; Siciliano & Slotine 1991). With M the solver's weights (I for min_norm and
+damped), u = M^(1/2) v, J̃ = J M^(-1/2), u0 = M^(1/2) v0 and Z_0 = I (nv, nv):
+
+    A_i   = J̃_i Z_i                                  level i's rows in the null space left to it
+    u    ← u + Z_i A_i⁺ (b_i − J̃_i u)                 its least-squares step of least norm
+    Z_i+1 = Z_i · null(A_i)                           the directions it leaves to the next levels
+
+starting from u = u0, so that the result is the lexicographic optimum nearest v0 in the M-norm.
+A_i⁺ is the pseudo-inverse over A_i's min(m_i, r_i) singular values, r_i the columns of Z_i:
+exact where its smallest one σ_i is at least the solver's threshold. Below it the level is
+rank-deficient: min_norm and weighted raise :class:`~dualmm.errors.SingularTaskError` naming the
+level, damped applies its damping λ(σ_i) to that level alone (A_i⁺ → V diag(σ/(σ² + λ²)) Uᵀ).
+
+The qp solver (:func:`prioritized_qp`) keeps the bounds on every level: level i is first asked as
+equalities — min ½‖v − v0‖²_M s.t. J_j v = e_j (j < i, the values the levels above reached),
+J_i v = b_i and the bounds, daqp taking each equality as a row with equal bounds —, and where
+that is infeasible as least squares, min ½(‖J_i v − b_i‖² + Σ_j<i ‖J_j v − e_j‖² + ε‖v − v0‖²_M) s.t.
+the same equalities of the levels above and the bounds (the sum is 0 on that set; it only makes
+the Hessian positive definite). Level 0 infeasible within the bounds gives the status
+:data:`~dualmm.results.verdict.RELAXED` ("relaxed") with ``info["relaxed"]`` = {level, residual}:
+the best the bounds allow for level 0, the levels below optimised in what is left.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import numpy.typing as npt
+
+from ..core.bounds import bounds_violation
+from ..errors import SingularTaskError
+from .problem import Levels, VelocityProblem, VelocitySolution
+
+if TYPE_CHECKING:
+    from .qp import QPSolver
+
+__all__ = ["MET_TOLERANCE", "RELAXED", "lexicographic", "prioritized_qp"]
+
+RELAXED = "relaxed"
+"""The status of a step whose level 0 could not be met within the bounds."""
+
+MET_TOLERANCE = 1e-9
+"""A level is met when ‖J_i v − b_i‖ ≤ this · (1 + ‖b_i‖)."""
+
+
+def lexicographic(
+    problem: VelocityProblem,
+    levels: Levels,
+    inverse: npt.NDArray[np.float64] | None,
+    threshold: float,
+    damping: Callable[[float], float] | None,
+    solver: str,
+) -> VelocitySolution:
+    """The lexicographic velocity of the module docstring (no bounds enforced; measured).
+
+    Args:
+        problem: J, b, bounds (only measured), v0.
+        levels: the rows of each level, highest first (:func:`~dualmm.solvers.problem.check_levels`).
+        inverse: diagonal of M⁻¹, None for M = I.
+        threshold: σ below which a level counts as rank-deficient.
+        damping: λ(σ_i) for a rank-deficient level (damped), or None to raise (min_norm, weighted).
+        solver: the solver's name, for the error.
+
+    Returns:
+        status "ok" ("damped" where a level was damped), σ_min the smallest σ_i, ``info``:
+        ``level_sigma_min``, ``level_residual`` (‖J_i v − b_i‖ per level), ``damping`` (λ per level).
+
+    Raises:
+        SingularTaskError: a rank-deficient level and no damping.
+    """
+    J, b = problem.J, problem.b
+    nv = J.shape[1]
+    scale = np.ones(nv) if inverse is None else np.sqrt(inverse)  # v = scale · u
+    Js = J * scale
+    u = np.zeros(nv) if problem.secondary is None else problem.secondary / scale
+    Z = np.eye(nv)
+    sigmas, lambdas = [], []
+    for i, rows in enumerate(levels):
+        if Z.shape[1] == 0:  # nothing left for this level
+            sigmas.append(0.0)
+            lambdas.append(0.0)
+            continue
+        A = Js[rows] @ Z
+        U, sigma, Vt = np.linalg.svd(A, full_matrices=True)
+        k = min(A.shape)
+        sigma_i = float(sigma[k - 1])
+        lam = 0.0
+        if sigma_i < threshold:
+            if damping is None:
+                raise SingularTaskError(
+                    f"priority level {i} of the task is singular for the {solver} solver in the null space "
+                    f"of the levels above: smallest singular value {sigma_i:.3e} < threshold "
+                    f"{threshold:.3e}; use solver='damped' (or 'qp'), or change the levels"
+                )
+            lam = damping(sigma_i)
+        gains = sigma / (sigma * sigma + lam * lam)
+        residual = b[rows] - Js[rows] @ u
+        u = u + Z @ (Vt[:k].T @ (gains * (U[:, :k].T @ residual)))
+        rank = int(np.count_nonzero(sigma > max(A.shape) * np.finfo(float).eps * max(1.0, sigma[0])))
+        Z = Z @ Vt[rank:].T
+        sigmas.append(sigma_i)
+        lambdas.append(lam)
+    v = scale * u
+    info = {
+        "level_sigma_min": sigmas,
+        "level_residual": level_residuals(J, b, v, levels),
+        "damping": max(lambdas),
+    }
+    status = "damped" if max(lambdas) > 0.0 else "ok"
+    violation = 0.0 if problem.bounds is None else bounds_violation(problem.bounds, v)
+    return VelocitySolution(v, status, min(sigmas), violation, info)
+
+
+def level_residuals(
+    J: npt.NDArray[np.float64], b: npt.NDArray[np.float64], v: npt.NDArray[np.float64], levels: Levels
+) -> list[float]:
+    """‖J_i v − b_i‖ of each level."""
+    return [float(np.linalg.norm(J[rows] @ v - b[rows])) for rows in levels]
+
+
+def _met(residual: float, b: npt.NDArray[np.float64]) -> bool:
+    return residual <= MET_TOLERANCE * (1.0 + float(np.linalg.norm(b)))
+
+
+def prioritized_qp(solver: QPSolver, problem: VelocityProblem, levels: Levels) -> VelocitySolution:
+    """The qp solver's velocity for a problem with levels (module docstring).
+
+    First the lexicographic velocity without bounds (:func:`lexicographic`, min_norm's rules): if
+    it keeps every bound it is the answer (status "ok"). Otherwise each level by daqp with the
+    levels above as equalities; status "constrained", or "relaxed" when level 0 could not be met.
+    A lower level daqp does not solve keeps the velocity of the levels above.
+    """
+    bounds = problem.bounds
+    try:
+        free = lexicographic(problem, levels, solver._inverse, solver.singular_threshold, None, solver.name)
+    except SingularTaskError:
+        free = None
+    if free is not None and (bounds is None or bounds_violation(bounds, free.v) == 0.0):
+        free.info["qp"] = False
+        return free
+    if bounds is None:  # singular without bounds: the damped lexicographic velocity
+        damping = math.sqrt(solver.regularization)  # the flat qp's regularised least squares, per level
+        return lexicographic(
+            problem, levels, solver._inverse, solver.singular_threshold, lambda _: damping, solver.name
+        )
+    J, b, nv = problem.J, problem.b, problem.nv
+    weights = np.ones(nv) if solver.weights is None else solver.weights
+    v0 = np.zeros(nv) if problem.secondary is None else problem.secondary
+    held = np.zeros(0, dtype=np.int64)  # rows of the levels above, held at J_held v = e
+    e = np.zeros(0)
+    v: npt.NDArray[np.float64] | None = None
+    info: dict[str, Any] = {"qp": True, "levels_met": []}
+    for i, rows in enumerate(levels):
+        A = np.vstack([bounds.A, J[held], J[rows]])
+        lower = np.concatenate([bounds.linear_lower, e, b[rows]])
+        upper = np.concatenate([bounds.linear_upper, e, b[rows]])
+        x, flag, _ = solver._daqp(np.diag(weights), -weights * v0, A, bounds, lower, upper)
+        met = flag in _OPTIMAL
+        if not met:  # least squares for this level, the levels above held
+            Jl = np.vstack([J[held], J[rows]])
+            bl = np.concatenate([e, b[rows]])
+            eps = solver.regularization
+            H = Jl.T @ Jl + eps * np.diag(weights)
+            f = -(Jl.T @ bl) - eps * weights * v0
+            A = np.vstack([bounds.A, J[held]])
+            lower = np.concatenate([bounds.linear_lower, e])
+            upper = np.concatenate([bounds.linear_upper, e])
+            x, flag, _ = solver._daqp(H, f, A, bounds, lower, upper)
+            if flag not in _OPTIMAL:
+                if v is None:  # level 0 itself: the flat qp's recovery on its rows
+                    x = solver.solve(VelocityProblem(J[rows], b[rows], bounds, problem.secondary)).v
+                else:
+                    break
+        v = np.asarray(x[:nv], dtype=np.float64)
+        residual = float(np.linalg.norm(J[rows] @ v - b[rows]))
+        met = met or _met(residual, b[rows])
+        info["levels_met"].append(met)
+        if i == 0 and not met:
+            info["relaxed"] = {"level": 0, "residual": residual}
+        held = np.concatenate([held, rows])
+        e = J[held] @ v
+    assert v is not None
+    info["level_residual"] = level_residuals(J, b, v, levels)
+    status = RELAXED if "relaxed" in info else "constrained"
+    sigma = 0.0 if free is None else free.sigma_min
+    return VelocitySolution(v, status, sigma, bounds_violation(bounds, v), info)
+
+
+_OPTIMAL = (1, 2)  # daqp's exit flags of an optimum (qp.DAQP_OPTIMAL)
