@@ -24,6 +24,7 @@ from dualmm.plots import plot_actuator_torques, plot_internal_wrench, plot_plant
 from dualmm.results.plant_comparison import plant_comparison
 from dualmm.results.result import Result
 from dualmm.robots.bundled import YOUBOT5_URDF
+from dualmm.robots.home import task_home
 from dualmm.robots.loading import load_robot
 from dualmm.tasks import FormationTask, named_task
 from dualmm.tasks.formation import Formation
@@ -53,10 +54,11 @@ def paper_run(robot, grasp, duration=35.0, solver="qp", task="formation", refine
     from dualmm.plants import MujocoPlant
 
     controller = NumericalMethodsController(PERIOD, 0.9, solver=solver, refine=refine)
-    trajectory = load_trajectory("paper", Formation(robot).coordinates(robot.home))
-    held = named_task(task, robot, Configuration(robot, robot.home))
+    start = task_home(robot, task)  # the 5-DOF youBot's object pose: away from its singular set
+    trajectory = load_trajectory("paper", Formation(robot).coordinates(start))
+    held = named_task(task, robot, Configuration(robot, start))
     return simulate(
-        robot, controller, trajectory, duration=duration, task=held, plant=MujocoPlant(grasp=grasp)
+        robot, controller, trajectory, q0=start, duration=duration, task=held, plant=MujocoPlant(grasp=grasp)
     )
 
 

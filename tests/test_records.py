@@ -8,8 +8,8 @@ import json
 import re
 
 import numpy as np
-import pinocchio as pin
 import pytest
+from tool_poses import relative_rotation_and_translation
 
 import dualmm
 from dualmm.cli import main
@@ -35,18 +35,6 @@ def _run(tmp_path, capsys, *args):
     captured = capsys.readouterr()
     summary = json.loads((out / "summary.json").read_text())
     return status, summary, Result.load(out / "result.npz"), captured.out
-
-
-def _relative_rotation_and_translation(robot, q):
-    """(K,) |log(R_rel(0)ᵀ R_rel(k))| [rad] and (K, 3) t_rel(k) [m], T_rel = T1⁻¹T2 by Pinocchio."""
-    model, data = robot.model, robot.data
-    poses = []
-    for qk in q:
-        pin.framesForwardKinematics(model, data, qk)
-        T1, T2 = (data.oMf[f] for f in robot.tool_frame_ids)
-        poses.append(T1.inverse() * T2)
-    rotation = np.array([np.linalg.norm(pin.log3(poses[0].rotation.T @ p.rotation)) for p in poses])
-    return rotation, np.array([p.translation for p in poses])
 
 
 def assert_summary_recomputed(summary, result, robot):
@@ -96,7 +84,7 @@ def assert_summary_recomputed(summary, result, robot):
         excess = wheel_side > result.limits["max_wheel_speed"] + 1e-9
         assert limits["wheel_speed"][side]["steps"] == int(np.any(excess, axis=1).sum())
     # the grasp stress: the tools' relative pose from the recorded q
-    rotation, translation = _relative_rotation_and_translation(robot, result.q)
+    rotation, translation = relative_rotation_and_translation(robot, result.q)
     s0 = translation[0] / np.linalg.norm(translation[0])
     drift = translation - translation[0]
     along = drift @ s0

@@ -51,8 +51,9 @@ NAMED_TASKS = {
 """``dualmm.tasks.NAMED_TASKS``: ``--task`` choices and what each tracks."""
 
 TASK_PRIORITIES = {
-    "grasp": "the grasp rows (twist; roll, relative rotation and translation) at level 0, met as "
-    "equalities, the formation at level 1 in their null space (the default)",
+    "grasp": "the grasp rows (twist; roll, relative rotation and translation) and the formation's d "
+    "at level 0, met as equalities, the rest of the formation at level 1 in their null space (the "
+    "default)",
     "formation": "the formation at level 0, the grasp rows at level 1 in its null space",
     "flat": "every row in one least-squares problem, the grasp traded against the tracking",
 }

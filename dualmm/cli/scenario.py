@@ -18,6 +18,7 @@ from ..limits import CollisionAvoidanceLimit, Limit, default_limits
 from ..loop.held_rows import task_trajectory
 from ..model.robot import Robot
 from ..robots.bundled import BUNDLED_ROBOTS
+from ..robots.home import task_home
 from ..robots.loading import load_robot
 from ..scene.carried_object import DEFAULT_OBJECT_RADIUS, CarriedObject
 from ..scene.obstacles import Scene, load_scene
@@ -95,7 +96,9 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
 
 
 def start_from_args(args: argparse.Namespace, robot: Robot) -> npt.NDArray[np.float64]:
-    """The start configuration q0 (nq,) of --q0, or the robot's home.
+    """The start configuration q0 (nq,) of --q0, or the robot's home for the run's ``--task``
+    (:func:`dualmm.robots.home.task_home`: the 5-DOF youBot's object pose starts away from its
+    singular set).
 
     Raises:
         InvalidParameterError: text that is neither NAME=VALUE pairs nor nq numbers.
@@ -103,7 +106,7 @@ def start_from_args(args: argparse.Namespace, robot: Robot) -> npt.NDArray[np.fl
     """
     text = getattr(args, "q0", None)
     if not text:
-        return robot.home
+        return task_home(robot, getattr(args, "task", "formation"))
     parts = [part.strip() for part in text.split(",") if part.strip()]
     if all("=" not in part for part in parts):
         try:

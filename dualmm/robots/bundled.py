@@ -21,7 +21,9 @@ __all__ = [
     "BUNDLED_ROBOTS",
     "DEFAULT_URDF",
     "EXAMPLE_ROBOTS",
+    "TASK_HOMES",
     "YOUBOT5_HOME",
+    "YOUBOT5_OBJECT_POSE_HOME",
     "YOUBOT5_URDF",
     "YOUBOT_HOME",
     "ExampleRobot",
@@ -49,6 +51,24 @@ YOUBOT5_HOME = {
 to the platform's left (arm 2 is mounted yawed 180°, so its q1 is −90°), wrists unrolled. The tools
 are 0.294 m apart, 0.400 m left of the platform axis, at the same height: the object is horizontal
 and parallel to the platform's x axis."""
+
+YOUBOT5_OBJECT_POSE_HOME = {
+    "arm1": (math.pi / 2 + 0.1, 1.3, -1.4, -0.4, 0.0),
+    "arm2": (-math.pi / 2 - 0.1, 1.3, -1.4, -0.4, 0.0),
+}
+"""The 5-DOF youBot's start for the object-pose task: :data:`YOUBOT5_HOME` with both shoulder yaws
+turned 0.1 rad inwards, so that the arms' planes are not parallel. At :data:`YOUBOT5_HOME` they are,
+and that is the task's singular set: both tools then move along the segment only by turning their
+shoulder yaw, which turns their relative yaw too, so d cannot change while the grasp holds the
+relative rotation (σ_min of the formation in the grasp's null space 5.5e-17). Here it is 0.0128, the
+tools 0.214 m apart at the same height, the object horizontal and parallel to the platform's x axis;
+on the paper scenario from it min_norm (ideal plant) keeps the tools' relative rotation within 1.3e-6
+rad and their relative translation within 1.4e-5 m of the start. (Turned further, 0.15 rad, or
+outwards, the null-space motion drives an elbow straight within the 30 s and the grasp drifts by
+1e-3 m.)"""
+
+TASK_HOMES: dict[str, dict[str, Mapping[str, Any]]] = {"youbot5": {"object-pose": YOUBOT5_OBJECT_POSE_HOME}}
+"""Homes chosen for a named task, by bundled robot (:func:`dualmm.robots.home.task_home`)."""
 
 BUNDLED_ROBOTS: dict[str, tuple[Path, Mapping[str, Any]]] = {
     "youbot": (DEFAULT_URDF, YOUBOT_HOME),

@@ -25,8 +25,9 @@ import numpy.typing as npt
 from ..errors import SingularFormationError
 from ..model.robot import Robot
 from ..tasks.formation import Formation
+from .bundled import TASK_HOMES
 
-__all__ = ["LIMIT_MARGIN", "RANDOM_STARTS", "task_sigma_min", "well_conditioned_home"]
+__all__ = ["LIMIT_MARGIN", "RANDOM_STARTS", "task_home", "task_sigma_min", "well_conditioned_home"]
 
 LIMIT_MARGIN = 0.1
 """Fraction of each joint's range kept free on both sides of the chosen home."""
@@ -99,3 +100,19 @@ def well_conditioned_home(
         if solution.fun < best_cost:
             best_x, best_cost = solution.x, float(solution.fun)
     return configuration(best_x)
+
+
+def task_home(robot: Robot, task: str) -> npt.NDArray[np.float64]:
+    """The start (nq,) of the named task ``task`` (:data:`dualmm.tasks.NAMED_TASKS`): a bundled
+    robot's home for that task where it has one (:data:`dualmm.robots.bundled.TASK_HOMES`: the 5-DOF
+    youBot's object pose) and its home is the bundled one, else ``robot.home``."""
+    spec = getattr(robot, "spec", None)
+    joints = TASK_HOMES.get(getattr(spec, "source", ""), {}).get(task)
+    if joints is None or spec is None or spec.home.get("method") != spec.source:
+        return robot.home
+    names = set(robot.joint_names)
+    values = {f"{arm}_joint{i + 1}": v for arm, angles in joints.items() for i, v in enumerate(angles)}
+    x, y, psi, _, _ = robot.split(robot.home)
+    start = dict(zip(robot.joint_names, robot.joint_positions(robot.home).tolist()))
+    start.update({name: value for name, value in values.items() if name in names})
+    return robot.configuration(x=x, y=y, psi=psi, joints=start)
