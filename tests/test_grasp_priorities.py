@@ -60,6 +60,9 @@ def test_with_refinement_the_grasp_is_held_to_1e_9(youbot5):
     result = _object_pose_run(youbot5, "qp", refine=2)
     rotation, translation = _grasp_drift(youbot5, result)
     assert rotation.max() <= 1e-9 and translation.max() <= 1e-9  # measured 1.5e-15 rad, 3.3e-14 m
+    # the law of Eq. (8) row by row on the level that is met, every period, saturated or not
+    level0, level1 = result.summary()["priorities"]["max_law_residual"]
+    assert level0 <= 1e-12 and level1 > 1e-4  # measured 3.2e-14; 1.5e-3 where the actuators saturate
 
 
 @pytest.mark.parametrize("solver", ["min_norm", "weighted", "damped"])
