@@ -148,3 +148,17 @@ def test_levels_must_split_the_rows():
         with pytest.raises(InvalidParameterError, match="levels must split the 4 task rows"):
             VelocityProblem(J, b, levels=levels)
     assert VelocityProblem(J, b, levels=[[0, 1, 2, 3]]).levels is None  # one level: the flat problem
+
+
+def test_the_per_call_api_and_the_loop_solve_the_same_levels():
+    """controller.command(..., levels=) is the step's solve: the same v for the same levels."""
+    from dualmm.control.controller import NumericalMethodsController
+
+    J, b, levels = _random(2, 3, 5, 7)
+    h, hd_next = np.zeros(8), 0.05 * b  # from h = hd(k) = 0: b of Eq. (10) is hd(k+1)/T0 = b
+    controller = NumericalMethodsController(0.05, 0.9)
+    v = controller.command(h, J, h, hd_next, angle_rows=(), levels=[lv.tolist() for lv in levels])
+    problem = controller.build(h, J, h, hd_next, angle_rows=(), levels=[lv.tolist() for lv in levels])
+    np.testing.assert_array_equal(v, MinNormSolver().solve(problem).v)
+    np.testing.assert_allclose(problem.b, b, atol=1e-12)
+    np.testing.assert_allclose(J[:3] @ v, b[:3], atol=1e-12)  # level 0 met

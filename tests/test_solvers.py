@@ -559,7 +559,7 @@ def test_registry_names_every_solver() -> None:
 
 
 def test_every_status_reported_is_documented() -> None:
-    assert {"ok", "damped", "constrained", "regularized", "recovered", "clipped"} == set(STATUSES)
+    assert {"ok", "damped", "constrained", "regularized", "recovered", "clipped", "relaxed"} == set(STATUSES)
 
 
 @pytest.mark.parametrize(

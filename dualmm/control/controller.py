@@ -8,6 +8,7 @@ URDFs, so it runs on any robot and any task with a Jacobian, and on a linear pla
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, Protocol, cast, runtime_checkable
 
 import numpy as np
@@ -21,6 +22,7 @@ from ..errors import InvalidParameterError
 from ..solvers import SOLVERS, Solver, VelocityProblem, VelocitySolution, make_solver
 from ..solvers._kernels import certified_minimum_norm
 from ..solvers.base import gram_overflow_error, singular_task_error, velocity_overflow_error
+from ..solvers.problem import check_levels
 from ..tasks.formation_task import FORMATION_ANGLE_ROWS
 from .law import checked_task_velocity, task_velocity
 from .refinement import DEFAULT_REFINE_TOLERANCE, Prediction, Refinement
@@ -211,6 +213,7 @@ class NumericalMethodsController:
         bounds: VelocityBounds | None = None,
         secondary: npt.ArrayLike | None = None,
         angle_rows: npt.ArrayLike = FORMATION_ANGLE_ROWS,
+        levels: Sequence[Sequence[int]] | None = None,
     ) -> VelocityProblem:
         """The problem J v = b of Eq. (10), without solving it.
 
@@ -223,11 +226,14 @@ class NumericalMethodsController:
             secondary: (nv,) velocity to follow in the null space of J, or None.
             angle_rows: the rows of h that are angles (wrapped); default the formation task's
                 θ, φ (rows 4, 5); ``()`` for a task without angles.
+            levels: the rows of each priority level, highest first (a task's ``levels``,
+                :class:`~dualmm.tasks.TaskStack`), or None for one level.
 
         Raises:
             InvalidArrayError: an array of the wrong shape or not finite; bounds or secondary
                 of another nv than J; angle rows outside [0, m).
-            InvalidParameterError: bounds not a VelocityBounds, gains of another length than m.
+            InvalidParameterError: bounds not a VelocityBounds, gains of another length than m,
+                levels that do not split the m rows.
         """
         h = vector("h", h)
         m = h.shape[0]
@@ -242,7 +248,13 @@ class NumericalMethodsController:
             raise not_finite(name, value)
         # J and b: checked finite by the problem's constructor, in one pass; secondary: converted and
         # checked ((nv,), finite) there too
-        return VelocityProblem(jacobian, b, bounds, cast("npt.NDArray[np.float64] | None", secondary))
+        return VelocityProblem(
+            jacobian,
+            b,
+            bounds,
+            cast("npt.NDArray[np.float64] | None", secondary),
+            levels=check_levels(levels, m),
+        )
 
     def solve(self, problem: VelocityProblem) -> VelocitySolution:
         """v, status, σ_min and details for a problem from :meth:`build`.
@@ -263,6 +275,7 @@ class NumericalMethodsController:
         bounds: VelocityBounds | None = None,
         secondary: npt.ArrayLike | None = None,
         angle_rows: npt.ArrayLike = FORMATION_ANGLE_ROWS,
+        levels: Sequence[Sequence[int]] | None = None,
     ) -> npt.NDArray[np.float64]:
         """v(k) (nv,) = [u_l, u_m, ω, q̇...] for one control period: :meth:`build`, then the solver's
         velocity (``Solver.velocity``: the v of :meth:`solve`, bit for bit, without the record).
@@ -273,6 +286,7 @@ class NumericalMethodsController:
         if (  # the common case: Eq. (10) and a declared minimum-norm right inverse in one compiled call
             bounds is None
             and secondary is None
+            and levels is None
             and angle_rows is FORMATION_ANGLE_ROWS
             and h.__class__ is J.__class__ is hd_now.__class__ is hd_next.__class__ is np.ndarray
             and h.dtype == J.dtype == hd_now.dtype == hd_next.dtype == np.float64  # type: ignore[union-attr]
@@ -284,7 +298,7 @@ class NumericalMethodsController:
                 plan = self._command_plan(J.shape)  # type: ignore[union-attr]
             if plan[1] is not None:
                 return self._minimum_norm_command(h, J, hd_now, hd_next, plan[1], plan[2])  # type: ignore[arg-type]
-        return self.solver.velocity(self.build(h, J, hd_now, hd_next, bounds, secondary, angle_rows))
+        return self.solver.velocity(self.build(h, J, hd_now, hd_next, bounds, secondary, angle_rows, levels))
 
     def _command_plan(self, shape: tuple[int, int]) -> _CommandPlan:
         """The plan of :meth:`command`'s compiled case for a task of J's ``shape`` (m, nv): the solver,

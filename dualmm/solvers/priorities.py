@@ -30,7 +30,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -39,10 +40,7 @@ from ..core.bounds import bounds_violation
 from ..errors import SingularTaskError
 from .problem import Levels, VelocityProblem, VelocitySolution
 
-if TYPE_CHECKING:
-    from .qp import QPSolver
-
-__all__ = ["MET_TOLERANCE", "RELAXED", "lexicographic", "prioritized_qp"]
+__all__ = ["MET_TOLERANCE", "RELAXED", "LevelQP", "lexicographic", "prioritized_qp"]
 
 RELAXED = "relaxed"
 """The status of a step whose level 0 could not be met within the bounds."""
@@ -130,7 +128,34 @@ def _met(residual: float, b: npt.NDArray[np.float64]) -> bool:
     return residual <= MET_TOLERANCE * (1.0 + float(np.linalg.norm(b)))
 
 
-def prioritized_qp(solver: QPSolver, problem: VelocityProblem, levels: Levels) -> VelocitySolution:
+Daqp = Callable[..., tuple[npt.NDArray[np.float64], int, int]]
+"""daqp on ½xᵀHx + fᵀx: (H, f, A, bounds, linear_lower, linear_upper) → (x, exit flag, iterations)."""
+
+
+@dataclass(frozen=True)
+class LevelQP:
+    """What :func:`prioritized_qp` takes from the qp solver (:class:`~dualmm.solvers.QPSolver`).
+
+    Attributes:
+        name: the solver's name, for errors.
+        weights: (nv,) diagonal of M, or None for M = I.
+        inverse: (nv,) diagonal of M⁻¹, or None.
+        regularization: ε of the least-squares levels.
+        singular_threshold: σ below which a level counts as rank-deficient.
+        daqp: the solver's daqp call.
+        flat: the solver's own solve of a problem without levels (level 0's recovery).
+    """
+
+    name: str
+    weights: npt.NDArray[np.float64] | None
+    inverse: npt.NDArray[np.float64] | None
+    regularization: float
+    singular_threshold: float
+    daqp: Daqp
+    flat: Callable[[VelocityProblem], VelocitySolution]
+
+
+def prioritized_qp(solver: LevelQP, problem: VelocityProblem, levels: Levels) -> VelocitySolution:
     """The qp solver's velocity for a problem with levels (module docstring).
 
     First the lexicographic velocity without bounds (:func:`lexicographic`, min_norm's rules): if
@@ -140,7 +165,7 @@ def prioritized_qp(solver: QPSolver, problem: VelocityProblem, levels: Levels) -
     """
     bounds = problem.bounds
     try:
-        free = lexicographic(problem, levels, solver._inverse, solver.singular_threshold, None, solver.name)
+        free = lexicographic(problem, levels, solver.inverse, solver.singular_threshold, None, solver.name)
     except SingularTaskError:
         free = None
     if free is not None and (bounds is None or bounds_violation(bounds, free.v) == 0.0):
@@ -149,7 +174,7 @@ def prioritized_qp(solver: QPSolver, problem: VelocityProblem, levels: Levels) -
     if bounds is None:  # singular without bounds: the damped lexicographic velocity
         damping = math.sqrt(solver.regularization)  # the flat qp's regularised least squares, per level
         return lexicographic(
-            problem, levels, solver._inverse, solver.singular_threshold, lambda _: damping, solver.name
+            problem, levels, solver.inverse, solver.singular_threshold, lambda _: damping, solver.name
         )
     J, b, nv = problem.J, problem.b, problem.nv
     weights = np.ones(nv) if solver.weights is None else solver.weights
@@ -162,7 +187,7 @@ def prioritized_qp(solver: QPSolver, problem: VelocityProblem, levels: Levels) -
         A = np.vstack([bounds.A, J[held], J[rows]])
         lower = np.concatenate([bounds.linear_lower, e, b[rows]])
         upper = np.concatenate([bounds.linear_upper, e, b[rows]])
-        x, flag, _ = solver._daqp(np.diag(weights), -weights * v0, A, bounds, lower, upper)
+        x, flag, _ = solver.daqp(np.diag(weights), -weights * v0, A, bounds, lower, upper)
         met = flag in _OPTIMAL
         if not met:  # least squares for this level, the levels above held
             Jl = np.vstack([J[held], J[rows]])
@@ -173,10 +198,10 @@ def prioritized_qp(solver: QPSolver, problem: VelocityProblem, levels: Levels) -
             A = np.vstack([bounds.A, J[held]])
             lower = np.concatenate([bounds.linear_lower, e])
             upper = np.concatenate([bounds.linear_upper, e])
-            x, flag, _ = solver._daqp(H, f, A, bounds, lower, upper)
+            x, flag, _ = solver.daqp(H, f, A, bounds, lower, upper)
             if flag not in _OPTIMAL:
                 if v is None:  # level 0 itself: the flat qp's recovery on its rows
-                    x = solver.solve(VelocityProblem(J[rows], b[rows], bounds, problem.secondary)).v
+                    x = solver.flat(VelocityProblem(J[rows], b[rows], bounds, problem.secondary)).v
                 else:
                     break
         v = np.asarray(x[:nv], dtype=np.float64)

@@ -28,7 +28,7 @@ from .base import (
     minimum_norm,
     solve_linear,
 )
-from .priorities import prioritized_qp
+from .priorities import LevelQP, prioritized_qp
 from .problem import QPSettings, VelocityProblem, VelocitySolution
 
 __all__ = ["DAQP_OPTIMAL", "DEFAULT_RESIDUAL_DAMPING", "QPSettings", "QPSolver"]
@@ -156,7 +156,16 @@ class QPSolver(Solver):
         """
         check_weights_fit(self._inverse, problem.nv)
         if problem.levels is not None:  # priority levels: the levels above as equality rows
-            return _finite(prioritized_qp(self, problem, problem.levels))
+            level_qp = LevelQP(
+                self.name,
+                self.weights,
+                self._inverse,
+                self.regularization,
+                self.singular_threshold,
+                self._daqp,
+                self.solve,
+            )
+            return _finite(prioritized_qp(level_qp, problem, problem.levels))
         bounds = problem.bounds
         v, sigma_min = minimum_norm(problem, self._inverse, self.singular_threshold)  # step 1
         if v is not None:
