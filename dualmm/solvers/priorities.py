@@ -22,7 +22,7 @@ J_i v = b_i and the bounds, daqp taking each equality as a row with equal bounds
 that is infeasible as least squares, min ½(‖J_i v − b_i‖² + Σ_j<i ‖J_j v − e_j‖² + ε‖v − v0‖²_M) s.t.
 the same equalities of the levels above and the bounds (the sum is 0 on that set; it only makes
 the Hessian positive definite). Level 0 infeasible within the bounds gives the status
-:data:`~dualmm.results.verdict.RELAXED` ("relaxed") with ``info["relaxed"]`` = {level, residual}:
+:data:`RELAXED` ("relaxed") with ``info["relaxed"]`` = {level, residual}:
 the best the bounds allow for level 0, the levels below optimised in what is left.
 """
 
