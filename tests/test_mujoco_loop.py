@@ -209,11 +209,11 @@ def test_rigid_grasp_paper_scenario_holding_the_object_pose_meets_the_stress_bou
     run = paper_run(youbot5, "weld", task="object-pose", refine=refine)
     assert run.completed
     position, distance = settled(run)
-    assert position <= 5e-3  # measured 21 nm with refine 0 and 2
-    assert np.abs(run.e[:, 3]).max() <= 2e-3 and distance <= 2e-3  # measured 7 nm
+    assert position <= 5e-3  # measured 50 nm with refine 0 and 2 (from the object pose's start)
+    assert np.abs(run.e[:, 3]).max() <= 2e-3 and distance <= 2e-3  # measured 7.5 nm (refine 0)
     internal = run.summary()["internal"]
-    assert internal["peak_force"] <= 5.0  # measured 0.65 N (refine 0), 0.90 N (2): the first step
-    assert internal["peak_moment"] <= 0.5  # measured 0.043 N·m (refine 0), 0.015 N·m (2)
+    assert internal["peak_force"] <= 5.0  # measured 0.53 N (refine 0), 0.54 N (2): the first step
+    assert internal["peak_moment"] <= 0.5  # measured 0.015 N·m (refine 0), 0.014 N·m (2)
 
 
 @needs_mujoco
