@@ -24,6 +24,7 @@ from dualmm.plots import plot_actuator_torques, plot_internal_wrench, plot_plant
 from dualmm.results.plant_comparison import plant_comparison
 from dualmm.results.result import Result
 from dualmm.robots.bundled import YOUBOT5_URDF
+from dualmm.robots.home import task_home
 from dualmm.robots.loading import load_robot
 from dualmm.tasks import FormationTask, named_task
 from dualmm.tasks.formation import Formation
@@ -53,10 +54,11 @@ def paper_run(robot, grasp, duration=35.0, solver="qp", task="formation", refine
     from dualmm.plants import MujocoPlant
 
     controller = NumericalMethodsController(PERIOD, 0.9, solver=solver, refine=refine)
-    trajectory = load_trajectory("paper", Formation(robot).coordinates(robot.home))
-    held = named_task(task, robot, Configuration(robot, robot.home))
+    start = task_home(robot, task)  # the 5-DOF youBot's object pose: away from its singular set
+    trajectory = load_trajectory("paper", Formation(robot).coordinates(start))
+    held = named_task(task, robot, Configuration(robot, start))
     return simulate(
-        robot, controller, trajectory, duration=duration, task=held, plant=MujocoPlant(grasp=grasp)
+        robot, controller, trajectory, q0=start, duration=duration, task=held, plant=MujocoPlant(grasp=grasp)
     )
 
 
@@ -207,11 +209,11 @@ def test_rigid_grasp_paper_scenario_holding_the_object_pose_meets_the_stress_bou
     run = paper_run(youbot5, "weld", task="object-pose", refine=refine)
     assert run.completed
     position, distance = settled(run)
-    assert position <= 5e-3  # measured 21 nm with refine 0 and 2
-    assert np.abs(run.e[:, 3]).max() <= 2e-3 and distance <= 2e-3  # measured 7 nm
+    assert position <= 5e-3  # measured 50 nm with refine 0 and 2 (from the object pose's start)
+    assert np.abs(run.e[:, 3]).max() <= 2e-3 and distance <= 2e-3  # measured 7.5 nm (refine 0)
     internal = run.summary()["internal"]
-    assert internal["peak_force"] <= 5.0  # measured 0.65 N (refine 0), 0.90 N (2): the first step
-    assert internal["peak_moment"] <= 0.5  # measured 0.043 N·m (refine 0), 0.015 N·m (2)
+    assert internal["peak_force"] <= 5.0  # measured 0.53 N (refine 0), 0.54 N (2): the first step
+    assert internal["peak_moment"] <= 0.5  # measured 0.015 N·m (refine 0), 0.014 N·m (2)
 
 
 @needs_mujoco

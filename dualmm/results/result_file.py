@@ -31,10 +31,10 @@ __all__ = [
 ARRAYS = ("t", "q", "v", "h", "hd", "e", "wheels", "joints", "solver_status")
 """Names of the time series of a :class:`~dualmm.results.result.Result`, all with K rows."""
 
-FORMAT = "dualmm.result/2"
+FORMAT = "dualmm.result/3"
 """The format written by :meth:`~dualmm.results.result.Result.save`."""
 
-_READABLE_FORMATS = ("dualmm.result/1", FORMAT)
+_READABLE_FORMATS = ("dualmm.result/1", "dualmm.result/2", FORMAT)
 
 STATUSES = {
     "completed": "the run went to the end of its duration",
@@ -200,6 +200,15 @@ def check_task(path: Path, parameters: dict[str, Any], dim: int) -> None:
         and len(set(rows)) == len(rows)
     ):
         raise _refuse(path, "parameters.task.angle_rows", rows, f"a list of distinct rows in [0, {dim})")
+    levels = task.get("levels")
+    if levels is not None and not (
+        isinstance(levels, list)
+        and all(isinstance(level, list) and level for level in levels)
+        and sorted(row for level in levels for row in level if isinstance(row, int)) == list(range(dim))
+    ):
+        raise _refuse(
+            path, "parameters.task.levels", levels, f"null or lists of rows splitting [0, {dim}), each once"
+        )
 
 
 def read_extras(
