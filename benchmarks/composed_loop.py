@@ -13,6 +13,7 @@ Per step, process CPU time, side by side in one process (interleaved repeats, me
 - ``composed_loop_qp``, ``simulate_qp``: the same for the qp solver under the default limits on the
   actuated plant (the README's example; the limits' v(k−1), ω_w(k−1) rewound to 0 before each
   repeat), its steps solved by step 1 or by daqp inside the loop (``qp_constrained_steps``).
+- ``composed_loop_damped``: the damped solver's loop on the actuated plant (``--solver damped``).
 
 Then, in child processes on an empty ``NUMBA_CACHE_DIR``: the CPU seconds of the generated loop's
 first call (its compilation) and of the whole ``dualmm simulate --no-plots --no-html`` process; and
@@ -58,6 +59,9 @@ GOAL = 0.5
 
 GOAL_QP = 1.5
 """Issue 22: the qp run on the actuated plant with the default limits (the README's example) ≤ 1.5×."""
+
+GOAL_DAMPED = 0.6
+"""Issue 22: the damped run ≤ 0.6× the bare Pinocchio calls."""
 
 PAPER_STEPS = 600
 """The paper scenario: 30 s at T0 = 0.05 s."""
@@ -135,11 +139,13 @@ def per_step(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
     ``simulate`` of each and the bare Pinocchio calls per step (process CPU time)."""
     composed, Q = _default_run(robot, steps)
     composed_qp, _ = _default_run(robot, steps, "qp")
+    composed_damped, _ = _default_run(robot, steps, "damped")
     rewind = _qp_states(composed_qp)
     constrained = int(np.sum(composed_qp.solver_codes == 2)) if composed_qp.solver_codes is not None else 0
     rows = Q.shape[0]
     loop, arguments = composed.loop, composed.arguments
     loop_qp, arguments_qp = composed_qp.loop, composed_qp.arguments
+    loop_damped, arguments_damped = composed_damped.loop, composed_damped.arguments
     model, data = robot.model, robot.data
     frame1, frame2 = robot.tool_frame_ids
     world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -172,6 +178,7 @@ def per_step(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
             "simulate": whole,
             "composed_loop_qp": qp,
             "simulate_qp": whole_qp,
+            "composed_loop_damped": lambda: loop_damped.run(0, rows, *arguments_damped),
         },
         rows,
         repeat,
@@ -187,6 +194,7 @@ def per_step(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
         },
         "goal": GOAL,
         "goal_qp": GOAL_QP,
+        "goal_damped": GOAL_DAMPED,
     }
 
 
@@ -262,6 +270,10 @@ def main() -> None:
         f"({ratio['composed_loop_qp']:.3f}× bare, goal ≤ {GOAL_QP}; daqp in "
         f"{figures['qp_constrained_steps']} of {figures['steps']} steps), simulate "
         f"{times['simulate_qp']['median_us']:.2f} µs ({ratio['simulate_qp']:.2f}×)"
+    )
+    print(
+        f"damped, actuated: composed loop {times['composed_loop_damped']['median_us']:.3f} µs "
+        f"({ratio['composed_loop_damped']:.3f}× bare, goal ≤ {GOAL_DAMPED})"
     )
     for name, entry in figures.get("cold_start", {}).items():
         print(

@@ -57,6 +57,12 @@ def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
             results["composed_loop"]["over_bare_pinocchio_median"]["composed_loop_qp"],
             results["composed_loop"]["goal_qp"],
         )
+        if "composed_loop_damped" in results["composed_loop"]["over_bare_pinocchio_median"]:
+            add(
+                "composed loop, damped on the actuated plant per step / bare Pinocchio calls (CPU, median)",
+                results["composed_loop"]["over_bare_pinocchio_median"]["composed_loop_damped"],
+                results["composed_loop"]["goal_damped"],
+            )
     add(
         "public per-call min_norm step / bare Pinocchio calls",
         results["control_step"]["over_bare_pinocchio"]["step_min_norm"],

@@ -164,8 +164,8 @@ def test_ctrl_c_writes_the_steps_done_marked_interrupted_and_view_replays_them(t
             "20000",
             "--period",
             "0.01",
-            "--solver",  # the loop of seams: the composed loop would end the 2e6 steps in ~3 s,
-            "damped",  # before the signal (its Ctrl-C: tests/test_composed_loop.py)
+            "--task",  # the loop of seams: the composed loop would end the 2e6 steps in ~3 s,
+            "formation+twist",  # before the signal (its Ctrl-C: tests/test_composed_loop.py)
             *FAST,
             "--out",
             str(out),

@@ -68,14 +68,18 @@ def robots():
 @pytest.mark.parametrize("loop", ["compiled", "seams"])
 def test_the_recorded_relative_pose_is_that_of_the_recorded_configurations(robots, name, loop):
     """One row per recorded state (the final one included), on the compiled paper loop (min_norm,
-    ideal plant) and on the loop of seams (the damped solver), equal to Pinocchio's forward
-    kinematics of the recorded q."""
+    ideal plant) and on the loop of seams (the same run on Pinocchio's kinematics), equal to
+    Pinocchio's forward kinematics of the recorded q."""
     robot = robots[name]
-    solver = "min_norm" if loop == "compiled" else "damped"
-    controller = NumericalMethodsController(0.05, 0.9, solver=solver)
-    task = FormationTask(robot)
-    assert (compose.composable(task, controller, IdealPlant()) is not None) == (loop == "compiled")
-    result = simulate(robot, controller, paper(Formation(robot).coordinates(robot.home)), plant=IdealPlant())
+    controller = NumericalMethodsController(0.05, 0.9)
+    assert compose.composable(FormationTask(robot), controller, IdealPlant()) is not None
+    result = simulate(
+        robot,
+        controller,
+        paper(Formation(robot).coordinates(robot.home)),
+        plant=IdealPlant(),
+        kinematics="auto" if loop == "compiled" else "pinocchio",
+    )
     assert result.parameters["kinematics"] == ("compiled" if loop == "compiled" else "pinocchio")
     assert result.status == "completed" and len(result.t) == 601
     pose = result.extras[TOOL_RELATIVE_POSE]

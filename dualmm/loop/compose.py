@@ -13,7 +13,8 @@ stages of a run, in order, into the body of one function::
             relative pose   P[k] = T1⁻¹T2                       [t, quaternion] (7,)
             formation task  h = H[k], J_task (6, nv)            Eq. (4), (6)
             law             b = (wrap(hd(k+1) − h) − W wrap(hd(k) − h)) / T0      Eq. (10)
-            solver          v = V[k] = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹ b        Eq. (11), σ_min certified; or, qp:
+            solver          v = V[k] = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹ b        Eq. (11), σ_min certified; or damped,
+                                                                Jᵀ(JJᵀ + λ²I)⁻¹b; or, qp:
               limits        lower ≤ v ≤ upper, ll ≤ A v ≤ lu     the default limits' combined bounds
               qp solve      QPSolver's steps 1–3, daqp inside    (:mod:`dualmm.loop.qp_stages`)
             plant           Q[k+1] = Q[k] ⊕ T0 v                 ideal; or the actuated plant's
@@ -26,11 +27,12 @@ written into a module keyed by its content and its kernels' sources, cached by n
 processes (:mod:`dualmm.loop.generated`). :class:`ComposedSteps` drives it in chunks (the
 simulation's driver sizes them: about 0.1 s, or one step when a callback watches every step), turns
 its codes into the errors the loop of seams raises, keeps every row done, and runs a step the loop
-returns HOST for (a qp step only the seams finish) through the loop of seams before calling the loop
+returns HOST for (a qp or damped step only the seams finish) through the loop of seams before calling the loop
 again from the next step.
 
 Covered today: the formation task; a solver with a minimum-(M-)norm right inverse (min_norm,
-weighted) without limits, or the qp solver's algorithm under the default limits (:class:`QPPlan`);
+weighted) or the damped solver without limits, or the qp solver's algorithm under the default
+limits (:class:`QPPlan`);
 the ideal or the actuated plant (Lie or Euler), either angle convention, no refinement, no
 perturbation, and kinematics the compiled table computes
 (:func:`dualmm.kinematics.compiled.compiled_kinematics_supports`), checked against Pinocchio at the
@@ -61,11 +63,11 @@ from ..limits.compiled_limits import CompiledLimits
 from ..model.robot import Robot
 from ..plants import ActuatedPlant, IdealPlant, Plant
 from ..solvers.base import singular_task_error
-from ..solvers.problem import QPSettings
+from ..solvers.problem import DampedSettings, QPSettings
 from ..tasks import FormationTask, Task
 from ..tasks._formation_kernels import raise_if_singular
 from . import generated
-from .qp_stages import STATUSES, limit_bounds, limit_update, qp_arrays, qp_solve
+from .qp_stages import limit_bounds, limit_update, qp_arrays, qp_solve
 from .stages import (
     HOST,
     NOT_FINITE_STATE,
@@ -73,8 +75,10 @@ from .stages import (
     SERIES,
     SINGULAR_FORMATION,
     SINGULAR_JACOBIAN,
+    STATUSES,
     actuated_plant,
     compiled_kinematics,
+    damped_least_squares,
     formation_task,
     ideal_plant,
     law,
@@ -92,6 +96,7 @@ __all__ = [
     "KinematicsChoice",
     "MinimumNormPlan",
     "QPPlan",
+    "SolverPlan",
     "composable",
     "compose",
 ]
@@ -124,6 +129,10 @@ class QPPlan:
 MinimumNormPlan = tuple[FloatArray | None, float]
 """(M⁻¹ diagonal or None, σ threshold) of a minimum-norm solver."""
 
+SolverPlan = MinimumNormPlan | DampedSettings | QPPlan
+"""What a composed loop's solver stage reads: a minimum-norm solver's weights and threshold, the
+damped solver's settings, or the qp solver's with the default limits."""
+
 
 def composable(
     task: Task,
@@ -131,18 +140,22 @@ def composable(
     plant: Plant,
     limits: Sequence[Limit] | None = None,
     nv: int | None = None,
-) -> MinimumNormPlan | QPPlan | None:
+) -> SolverPlan | None:
     """The plan of this run's solver stage when its stages all compile: the paper's loop
     (:func:`dualmm.loop.steps.paper_loop`: the formation task, Eq. (10)'s controller, no refinement)
     on the ideal or the actuated plant, and either, without limits (``limits`` None), a solver that
     declares a minimum-norm right inverse (:data:`MinimumNormPlan`), or, with the limits the
     controller uses, the qp solver's algorithm (``qp_settings()``) under the default limits of a robot
-    of ``nv`` velocities (:class:`QPPlan`); else None. Perturbations are the caller's test."""
+    of ``nv`` velocities (:class:`QPPlan`); else None. Without limits, a solver that declares a
+    minimum-norm right inverse (:data:`MinimumNormPlan`) or the damped solver's kernel
+    (``damped_settings()``, :class:`~dualmm.solvers.problem.DampedSettings`). Perturbations are the
+    caller's test."""
     if not paper_loop(task, controller, plant, (IdealPlant, ActuatedPlant)):
         return None
     solver = cast(NumericalMethodsController, controller).solver
     if limits is None:
-        return solver.minimum_norm_weights()
+        minimum_norm = solver.minimum_norm_weights()
+        return solver.damped_settings() if minimum_norm is None else minimum_norm
     settings = solver.qp_settings()
     compiled_limits = CompiledLimits.of(limits)
     if settings is None or compiled_limits is None or compiled_limits.nv != nv:
@@ -158,7 +171,7 @@ def compose(
     task: Task,
     controller: Controller,
     plant: Plant,
-    options: MinimumNormPlan | QPPlan,
+    options: SolverPlan,
     series: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray],
     statuses: npt.NDArray[np.str_],
     period: float,
@@ -169,8 +182,8 @@ def compose(
     (Q, V, H, HD, P) with Q[0] = q0 and the plant reset; None when its kinematics stay Pinocchio's:
     ``kinematics="pinocchio"``, a joint the table does not compute, or (``"auto"``, with a warning)
     the compiled kinematics disagreeing with Pinocchio at q0 beyond 1e-12. ``host``: the loop of
-    seams of the same run, which takes the steps the compiled qp stages hand over (required with a
-    :class:`QPPlan`).
+    seams of the same run, which takes the steps the compiled qp or damped stages hand over (required
+    with a :class:`QPPlan` or :class:`~dualmm.solvers.problem.DampedSettings`).
 
     Raises:
         UnsupportedJointError, KinematicsMismatchError: ``kinematics="compiled"`` on such a robot.
@@ -209,6 +222,12 @@ def compose(
         solver_codes = np.zeros(Q.shape[0], dtype=np.int8)
         stages += [limit_bounds(options.limits, arrays), qp_solve(options.settings, arrays, solver_codes)]
         threshold = options.settings.singular_threshold
+    elif isinstance(options, DampedSettings):
+        if host is None:
+            raise InvalidParameterError("a composed damped loop needs the loop of seams for its rare steps")
+        solver_codes = np.zeros(Q.shape[0], dtype=np.int8)
+        stages.append(damped_least_squares(options, solver_codes))
+        threshold = options.threshold
     else:
         weights_inverse, threshold = options
         stages.append(minimum_norm(weights_inverse, threshold, robot.nv))
@@ -218,7 +237,7 @@ def compose(
         if actuated is None
         else actuated_plant(robot, actuated, euler, period, V_command)
     )
-    if solver_codes is not None:
+    if isinstance(options, QPPlan):
         stages.append(limit_update())
     source, modules, names = loop_source(stages)
     values: dict[str, Any] = {}
@@ -262,7 +281,7 @@ class ComposedSteps:
         statuses: the run's (K,) solver statuses, "ok" for the solved steps at :meth:`close`.
         actuated: the actuated plant (handed its commands at :meth:`close`), or None.
         V_command: (K, nv) the commands the actuated plant received.
-        solver_codes: (K,) the qp stage's code of each step (:data:`dualmm.loop.qp_stages.STATUSES`;
+        solver_codes: (K,) the qp or damped stage's code of each step (:data:`dualmm.loop.stages.STATUSES`;
             0 for a step the seams took), or None for a minimum-norm loop (every solved step "ok").
         host: the loop of seams, which runs a step the loop returns HOST for (then the loop resumes
             at the next step), or None.

@@ -33,18 +33,13 @@ from ..solvers import _daqp_kernel
 from ..solvers._daqp_kernel import DaqpCall
 from ..solvers.problem import QPSettings
 from ..solvers.qp import DAQP_OPTIMAL
-from .stages import Stage
+from .stages import CONSTRAINED, SOLVED, STATUSES, Stage
 
 __all__ = ["CONSTRAINED", "SOLVED", "STATUSES", "limit_bounds", "limit_update", "qp_arrays", "qp_solve"]
 
 FloatArray = npt.NDArray[np.float64]
 
-SOLVED, CONSTRAINED = 1, 2
-"""The per-step codes the qp stage records in ``solver_codes``: step 1's velocity, or daqp's; 0 marks
-a step the seams took (they write its status themselves)."""
-STATUSES = {SOLVED: "ok", CONSTRAINED: "constrained"}
 OPTIMAL, SOFT_OPTIMAL = DAQP_OPTIMAL  # daqp's exit flags of an optimum
-"""The seams' ``solver_status`` of each code."""
 
 
 def qp_arrays(nv: int, m: int) -> dict[str, FloatArray]:

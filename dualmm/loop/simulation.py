@@ -132,8 +132,8 @@ def simulate(
             at least :data:`PROGRESS_MIN_STEPS` steps.
         callback: called as ``callback(k, t_k, q_k, v_k)`` after every step (e.g. a live viewer).
         kinematics: ``"auto"``: a run whose every stage compiles (the formation task, a
-            minimum-norm solver without limits or the qp solver with the default limits, the ideal
-            or actuated plant, no refinement or perturbation) runs as the composed loop
+            minimum-norm or the damped solver without limits or the qp solver with the default
+            limits, the ideal or actuated plant, no refinement or perturbation) runs as the composed loop
             (:mod:`dualmm.loop.compose`) with the compiled kinematics
             (:mod:`dualmm.kinematics.compiled`, checked against Pinocchio at q0)
             where they cover the robot's joints; ``"compiled"`` requires that; ``"pinocchio"``
@@ -212,7 +212,7 @@ def simulate(
     if kinematics == "compiled" and plan is None:
         raise InvalidParameterError(
             "kinematics='compiled' needs a run the composed loop covers (the formation task, a "
-            "min_norm or weighted solver without limits or the qp solver with the default limits, "
+            "min_norm, weighted or damped solver without limits or the qp solver with the default limits, "
             "the ideal or actuated plant, no refinement or perturbation); use kinematics='auto' or "
             "'pinocchio' for this run"
         )

@@ -22,12 +22,15 @@ from ..errors import InvalidParameterError
 from ..kinematics.compiled import KinematicsTable
 from ..model.robot import Robot
 from ..plants import ActuatedPlant
+from ..solvers.problem import DampedSettings
 from ..tasks import FormationTask, Task
 from ..tasks._formation_kernels import convention_code
 from .generated import FUNCTION
 
 __all__ = [
     "CODES",
+    "CONSTRAINED",
+    "DAMPED",
     "HOST",
     "NOT_FINITE_COMMAND",
     "NOT_FINITE_STATE",
@@ -35,9 +38,12 @@ __all__ = [
     "SERIES",
     "SINGULAR_FORMATION",
     "SINGULAR_JACOBIAN",
+    "SOLVED",
+    "STATUSES",
     "Stage",
     "actuated_plant",
     "compiled_kinematics",
+    "damped_least_squares",
     "formation_task",
     "ideal_plant",
     "law",
@@ -60,6 +66,13 @@ CODES = {
 }
 """The codes ``run`` returns (module globals of the generated source: compile-time constants);
 HOST: step k is for the seams (the driver runs it on the host and resumes at k + 1)."""
+
+SOLVED, CONSTRAINED, DAMPED = 1, 2, 3
+"""The per-step codes a solver stage records in ``solver_codes``: the exact solution (step 1 of the
+qp, or the undamped right inverse), daqp's optimum, a damped solution; 0 marks a step the seams
+took (they write its status themselves)."""
+STATUSES = {SOLVED: "ok", CONSTRAINED: "constrained", DAMPED: "damped"}
+"""The seams' ``solver_status`` of each code."""
 
 SERIES = ("progress", "Q", "V", "H", "HD", "P")
 """The arguments every loop takes after (k_start, k_stop): the (1,) int64 count of steps done and
@@ -209,6 +222,41 @@ def minimum_norm(weights_inverse: FloatArray | None, threshold: float, nv: int) 
         for i in range(nv):
             if not math.isfinite(v[i]):
                 return k, NOT_FINITE_COMMAND, 0, 0.0
+        """,
+    )
+
+
+def damped_least_squares(settings: DampedSettings, solver_codes: npt.NDArray[np.int8]) -> Stage:
+    """v = V[k] = Jᵀ(JJᵀ + λ²I)⁻¹b, λ the variable damping of σ_min(J) (ε, λ_max of ``settings``;
+    :func:`dualmm.solvers.damped.damped_least_squares_into`, certified: σ_min computed only where the
+    Cholesky factor does not prove σ_min ≥ ε), its code (SOLVED, DAMPED) into solver_codes[k]; HOST
+    (V[k] left 0) where the seams raise: JJᵀ + λ²I not positive definite, a non-finite v."""
+    return Stage(
+        "damped least squares",
+        (
+            ("dualmm.core.compile", ("all_finite",)),
+            ("dualmm.solvers.damped", ("damped_least_squares_into",)),
+        ),
+        {
+            "damped_threshold": settings.threshold,
+            "damped_max_damping": settings.max_damping,
+            "solver_codes": solver_codes,
+        },
+        setup="""
+        gram = np.empty((H.shape[1], H.shape[1]))
+        factor = np.empty((H.shape[1], H.shape[1]))
+        y = np.empty(H.shape[1])
+        no_secondary = np.zeros(0)
+        """,
+        body=f"""
+        v = V[k]
+        solved, _, damping = damped_least_squares_into(
+            J_task, b, no_secondary, False, damped_threshold, damped_max_damping, True, gram, factor, y, v
+        )
+        if not (solved and all_finite(v)):
+            v[:] = 0.0
+            return k, HOST, 0, 0.0
+        solver_codes[k] = {DAMPED} if damping > 0.0 else {SOLVED}
         """,
     )
 

@@ -23,7 +23,7 @@ from ..core.checks import as_array, positive_finite
 from ..core.compile import all_finite
 from ..errors import InvalidArrayError, SingularTaskError
 from . import _kernels as kernels
-from .problem import QPSettings, VelocityProblem, VelocitySolution
+from .problem import DampedSettings, QPSettings, VelocityProblem, VelocitySolution
 
 __all__ = ["DEFAULT_SINGULAR_THRESHOLD", "Solver"]
 
@@ -66,6 +66,12 @@ class Solver(ABC):
         v = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹b and raises :class:`SingularTaskError` when σ_min(J M^(-1/2)) is below
         the threshold; None otherwise (the default). The closed loop then runs the compiled step
         of the composed loop (:mod:`dualmm.loop.compose`)."""
+        return None
+
+    def damped_settings(self) -> DampedSettings | None:
+        """The settings of :class:`~dualmm.solvers.DampedSolver`'s kernel if this solver's ``solve``
+        is that kernel with them; None otherwise (the default). The closed loop then runs the
+        composed loop's damped stage (:func:`dualmm.loop.stages.damped_least_squares`)."""
         return None
 
     def qp_settings(self) -> QPSettings | None:

@@ -1,14 +1,87 @@
-"""Damped least squares with variable damping: exact away from singularities, bounded through them."""
+"""Damped least squares with variable damping: exact away from singularities, bounded through them.
+
+The formula is one compiled kernel, :func:`damped_least_squares_into`, which both
+:class:`DampedSolver` (the per-call API) and the composed loop's damped stage
+(:func:`dualmm.loop.stages.damped_least_squares`) call.
+"""
 
 from __future__ import annotations
 
+import math
 from typing import ClassVar
 
-from ..core.checks import positive_finite
-from .base import Solver, bounds_violation, gram, right_inverse, smallest_singular_value
-from .problem import VelocityProblem, VelocitySolution
+import numpy as np
+import numpy.typing as npt
 
-__all__ = ["DampedSolver"]
+from ..core.checks import positive_finite
+from ..core.compile import compiled
+from ..errors import SingularTaskError
+from ._kernels import (
+    certainly_regular,
+    cholesky,
+    cholesky_solve,
+    gram_kernel,
+    smallest_singular_value_kernel,
+)
+from .base import Solver, _finite, bounds_violation, gram_overflow_error
+from .problem import DampedSettings, VelocityProblem, VelocitySolution
+
+__all__ = ["DampedSolver", "damped_least_squares_into", "damping_kernel"]
+
+FloatArray = npt.NDArray[np.float64]
+
+_NONE = np.zeros(0)  # the kernel's placeholder for "no secondary velocity"
+_NONE.setflags(write=False)
+
+
+@compiled
+def damping_kernel(sigma_min: float, threshold: float, max_damping: float) -> float:
+    """λ = λ_max √(1 − (σ_min/ε)²) when σ_min < ε, else 0 (Maciejewski & Klein's variable damping)."""
+    if sigma_min >= threshold:
+        return 0.0
+    ratio = sigma_min / threshold
+    return max_damping * math.sqrt(1.0 - ratio * ratio)
+
+
+@compiled
+def damped_least_squares_into(
+    J: FloatArray,
+    b: FloatArray,
+    secondary: FloatArray,
+    has_secondary: bool,
+    threshold: float,
+    max_damping: float,
+    certify: bool,
+    G: FloatArray,
+    L: FloatArray,
+    y: FloatArray,
+    v: FloatArray,
+) -> tuple[bool, float, float]:
+    """v = v0 + Jᵀ(JJᵀ + λ²I)⁻¹(b − J v0) into ``v`` (nv,) for J (m, nv), b (m,), v0 = ``secondary``
+    when ``has_secondary``, λ = :func:`damping_kernel` (σ_min of J, ε = ``threshold``, λ_max =
+    ``max_damping``): (solved, σ_min, λ). ``solved`` is False (v untouched) when JJᵀ + λ²I is not
+    numerically positive definite (a Cholesky pivot ≤ 0).
+
+    With ``certify``, σ_min ≥ ε is first proved from the Cholesky factor of JJᵀ
+    (:func:`dualmm.solvers._kernels.certainly_regular`: λ_min ≥ 1/‖L⁻¹‖²_F), and σ_min is computed
+    (LAPACK ``syevd``) only when that proof fails, NaN in its place otherwise; λ = 0 either way
+    and v the same bits. G, L (m, m) and y (m,) are workspace.
+
+    Raises:
+        LinAlgError: (from LAPACK) JJᵀ not finite.
+    """
+    gram_kernel(J, secondary, False, G)  # G = J Jᵀ (the weights' placeholder unused)
+    sigma_min, damping = math.nan, 0.0
+    if not (certify and cholesky(G, L) and certainly_regular(L, threshold, y)):
+        sigma_min = smallest_singular_value_kernel(G)
+        damping = damping_kernel(sigma_min, threshold, max_damping)
+        if damping > 0.0:
+            for i in range(G.shape[0]):
+                G[i, i] += damping * damping
+        if not cholesky(G, L):
+            return False, sigma_min, damping
+    cholesky_solve(J, L, b, secondary, False, secondary, has_secondary, y, v)
+    return True, sigma_min, damping
 
 
 class DampedSolver(Solver):
@@ -41,18 +114,56 @@ class DampedSolver(Solver):
         self.max_damping = positive_finite("max_damping", max_damping)
 
     def damping(self, sigma_min: float) -> float:
-        """λ [same units as σ] for a smallest singular value σ_min."""
-        if sigma_min >= self.threshold:
-            return 0.0
-        return self.max_damping * (1.0 - (sigma_min / self.threshold) ** 2) ** 0.5
+        """λ [same units as σ] for a smallest singular value σ_min (:func:`damping_kernel`)."""
+        return damping_kernel(float(sigma_min), self.threshold, self.max_damping)
+
+    def damped_settings(self) -> DampedSettings | None:
+        """(ε, λ_max) for the composed loop's damped stage, which runs :func:`damped_least_squares_into`
+        as :meth:`solve` does; None for a subclass that overrides ``solve``, ``velocity`` or
+        ``damping``."""
+        cls = type(self)
+        own = (DampedSolver.solve, DampedSolver.velocity, DampedSolver.damping)
+        if (cls.solve, cls.velocity, cls.damping) != own:
+            return None
+        return DampedSettings(self.threshold, self.max_damping)
 
     def solve(self, problem: VelocityProblem) -> VelocitySolution:
-        """Damped least squares; status "ok" when λ = 0, "damped" otherwise. Never raises on singular J."""
-        G = gram(problem.J, None)  # (m, m) J Jᵀ
-        sigma_min = smallest_singular_value(G)
-        damping = self.damping(sigma_min)
-        if damping > 0.0:
-            G.flat[:: G.shape[0] + 1] += damping * damping
-        v = right_inverse(problem, G)
+        """Damped least squares; status "ok" when λ = 0, "damped" otherwise. Never raises on singular J.
+
+        Raises:
+            InvalidArrayError: J Jᵀ or v overflows float64.
+            SingularTaskError: JJᵀ + λ²I not numerically positive definite (λ too small for the
+                round-off of J Jᵀ).
+        """
+        v, sigma_min, damping = self._solve(problem, certify=False)
         status = "damped" if damping > 0.0 else "ok"
         return VelocitySolution(v, status, sigma_min, bounds_violation(problem, v), {"damping": damping})
+
+    def velocity(self, problem: VelocityProblem) -> FloatArray:
+        """The v of :meth:`solve` without its record: σ_min is computed only where the Cholesky
+        factor does not already prove σ_min ≥ ε (then λ = 0).
+
+        Raises:
+            As :meth:`solve`.
+        """
+        return self._solve(problem, certify=True)[0]
+
+    def _solve(self, problem: VelocityProblem, *, certify: bool) -> tuple[FloatArray, float, float]:
+        """(v, σ_min, λ) of :func:`damped_least_squares_into` on ``problem``."""
+        J = problem.J
+        m, nv = J.shape
+        secondary = _NONE if problem.secondary is None else problem.secondary
+        v = np.empty(nv)
+        try:
+            solved, sigma_min, damping = damped_least_squares_into(
+                J, problem.b, secondary, problem.secondary is not None, self.threshold,
+                self.max_damping, certify, np.empty((m, m)), np.empty((m, m)), np.empty(m), v,
+            )  # fmt: skip
+        except np.linalg.LinAlgError as exc:  # LAPACK refuses a J Jᵀ with inf entries
+            raise gram_overflow_error() from exc
+        if not solved:
+            raise SingularTaskError(
+                "the (damped) Gram matrix of the task Jacobian is not numerically positive definite; "
+                "increase the damping"
+            )
+        return _finite(v), sigma_min, damping

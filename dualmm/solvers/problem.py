@@ -19,7 +19,7 @@ from ..core.checks import as_array
 from ..core.compile import all_finite_pair
 from ..errors import InvalidArrayError, InvalidParameterError
 
-__all__ = ["STATUSES", "QPSettings", "VelocityProblem", "VelocitySolution"]
+__all__ = ["STATUSES", "DampedSettings", "QPSettings", "VelocityProblem", "VelocitySolution"]
 
 STATUSES = {
     "ok": "J v = b solved exactly (Eq. (11) or its weighted form); every bound given holds",
@@ -107,6 +107,20 @@ class VelocitySolution:
     sigma_min: float
     bounds_violation: float = 0.0
     info: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class DampedSettings:
+    """The options of :class:`~dualmm.solvers.DampedSolver` (its docstring gives their meaning), as a
+    compiled stage that runs the same kernel reads them (:meth:`DampedSolver.damped_settings`).
+
+    Attributes:
+        threshold: ε, the σ_min below which damping starts.
+        max_damping: λ_max, the damping at σ_min = 0.
+    """
+
+    threshold: float
+    max_damping: float
 
 
 @dataclass(frozen=True)
