@@ -14,6 +14,8 @@ Per step, process CPU time, side by side in one process (interleaved repeats, me
   actuated plant (the README's example; the limits' v(k−1), ω_w(k−1) rewound to 0 before each
   repeat), its steps solved by step 1 or by daqp inside the loop (``qp_constrained_steps``).
 - ``composed_loop_damped``: the damped solver's loop on the actuated plant (``--solver damped``).
+- ``composed_loop_refine2``: the default run with two Gauss–Newton corrections a step (``--refine 2``),
+  against ``composed_loop`` (refine 0).
 
 Then, in child processes on an empty ``NUMBA_CACHE_DIR``: the CPU seconds of the generated loop's
 first call (its compilation) and of the whole ``dualmm simulate --no-plots --no-html`` process; and
@@ -63,6 +65,9 @@ GOAL_QP = 1.5
 GOAL_DAMPED = 0.6
 """Issue 22: the damped run ≤ 0.6× the bare Pinocchio calls."""
 
+GOAL_REFINE = 2.0
+"""Issue 22: refine 2 ≤ 2× refine 0 (the default run's composed loop)."""
+
 PAPER_STEPS = 600
 """The paper scenario: 30 s at T0 = 0.05 s."""
 
@@ -84,13 +89,13 @@ def _cpu_compare(contenders: Mapping[str, Callable[[], object]], units: int, rep
 
 
 def _default_run(
-    robot: Robot, steps: int, solver: str = "min_norm"
+    robot: Robot, steps: int, solver: str = "min_norm", refine: int = 0
 ) -> tuple[compose.ComposedSteps, np.ndarray]:
     """The composed loop of the default run (paper scenario, actuated plant, min_norm; with
     ``solver="qp"`` the qp solver under the default limits, the README's example), run once; (its
     steps, the configurations it visited)."""
     period = DEFAULT_PERIOD
-    controller = NumericalMethodsController(period, DEFAULT_GAINS, solver=solver)
+    controller = NumericalMethodsController(period, DEFAULT_GAINS, solver=solver, refine=refine)
     task = FormationTask(robot)
     plant = ActuatedPlant()
     h0 = Formation(robot).coordinates(robot.home)
@@ -140,12 +145,14 @@ def per_step(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
     composed, Q = _default_run(robot, steps)
     composed_qp, _ = _default_run(robot, steps, "qp")
     composed_damped, _ = _default_run(robot, steps, "damped")
+    composed_refine, _ = _default_run(robot, steps, refine=2)
     rewind = _qp_states(composed_qp)
     constrained = int(np.sum(composed_qp.solver_codes == 2)) if composed_qp.solver_codes is not None else 0
     rows = Q.shape[0]
     loop, arguments = composed.loop, composed.arguments
     loop_qp, arguments_qp = composed_qp.loop, composed_qp.arguments
     loop_damped, arguments_damped = composed_damped.loop, composed_damped.arguments
+    loop_refine, arguments_refine = composed_refine.loop, composed_refine.arguments
     model, data = robot.model, robot.data
     frame1, frame2 = robot.tool_frame_ids
     world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -179,6 +186,7 @@ def per_step(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
             "composed_loop_qp": qp,
             "simulate_qp": whole_qp,
             "composed_loop_damped": lambda: loop_damped.run(0, rows, *arguments_damped),
+            "composed_loop_refine2": lambda: loop_refine.run(0, rows, *arguments_refine),
         },
         rows,
         repeat,
@@ -195,6 +203,9 @@ def per_step(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
         "goal": GOAL,
         "goal_qp": GOAL_QP,
         "goal_damped": GOAL_DAMPED,
+        "refine2_over_refine0_median": timings["composed_loop_refine2"]["median_us"]
+        / timings["composed_loop"]["median_us"],
+        "goal_refine": GOAL_REFINE,
     }
 
 
@@ -274,6 +285,10 @@ def main() -> None:
     print(
         f"damped, actuated: composed loop {times['composed_loop_damped']['median_us']:.3f} µs "
         f"({ratio['composed_loop_damped']:.3f}× bare, goal ≤ {GOAL_DAMPED})"
+    )
+    print(
+        f"refine 2, actuated: composed loop {times['composed_loop_refine2']['median_us']:.3f} µs "
+        f"({figures['refine2_over_refine0_median']:.2f}× refine 0, goal ≤ {GOAL_REFINE})"
     )
     for name, entry in figures.get("cold_start", {}).items():
         print(

@@ -63,6 +63,12 @@ def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
                 results["composed_loop"]["over_bare_pinocchio_median"]["composed_loop_damped"],
                 results["composed_loop"]["goal_damped"],
             )
+        if "refine2_over_refine0_median" in results["composed_loop"]:
+            add(
+                "composed loop, refine 2 per step / refine 0 (the default run, CPU, median)",
+                results["composed_loop"]["refine2_over_refine0_median"],
+                results["composed_loop"]["goal_refine"],
+            )
     add(
         "public per-call min_norm step / bare Pinocchio calls",
         results["control_step"]["over_bare_pinocchio"]["step_min_norm"],

@@ -1,7 +1,8 @@
 """The refinement's compiled corrections (dualmm/control/_refinement_kernels.py) against the seams they
 replace.
 
-The compiled path serves the formation task with a minimum-(M-)norm solver (min_norm, weighted);
+The compiled path serves the formation task with a minimum-(M-)norm solver (min_norm, weighted) or
+the damped solver;
 it runs the seams' arithmetic, so every corrected v, σ_min, status and reported residual must be
 the seams' bits. The seams are forced by a formation task that computes through ``compute``
 only (a subclass: it declares no compiled formation) — the same h and J, bit for bit.
@@ -44,6 +45,8 @@ def robots(robot):
 def controller(solver, robot, refine, tolerance, prediction="plant", **options):
     if solver == "weighted":  # the platform 100× dearer than the arms
         options["weights"] = np.r_[100.0, 100.0, 100.0, np.ones(robot.nv - 3)]
+    if solver == "damped":  # damping every correction: σ_min(J) ≈ 0.37 < ε along the paper path
+        options.update(threshold=0.5, max_damping=0.04)
     return NumericalMethodsController(
         PERIOD, GAIN, solver, refine=refine, refine_tolerance=tolerance, prediction=prediction, **options
     )
@@ -85,6 +88,7 @@ def test_compiled_corrections_give_the_seams_bits_on_the_paper_runs(
                     duration=3.0,
                     plant=IdealPlant(integrator),
                     task=task_class(robot, angles),
+                    kinematics="pinocchio",  # the per-call refinement (composed: test_composed_refine.py)
                 )
                 for task_class in (FormationTask, SeamFormationTask)
             ]
@@ -98,7 +102,7 @@ def test_compiled_corrections_give_the_seams_bits_on_the_paper_runs(
 
 
 @pytest.mark.parametrize("prediction", ["lie", "euler"])
-@pytest.mark.parametrize("solver", ["min_norm", "weighted"])
+@pytest.mark.parametrize("solver", ["min_norm", "weighted", "damped"])
 def test_each_refined_step_reports_the_seams_residuals(robot, solver, prediction):
     # along the visited states of a run, each step's v, status, σ_min and info, key by key
     trajectory = trajectory_of(robot, "spherical")
@@ -125,9 +129,9 @@ class _NoConfiguration:
 
 
 @pytest.mark.parametrize(
-    ("solver", "compiled"), [("min_norm", True), ("weighted", True), ("damped", False), ("qp", False)]
+    ("solver", "compiled"), [("min_norm", True), ("weighted", True), ("damped", True), ("qp", False)]
 )
-def test_only_minimum_norm_solvers_on_the_formation_take_the_compiled_corrections(
+def test_only_minimum_norm_and_damped_solvers_on_the_formation_take_the_compiled_corrections(
     robot, home_bounds, monkeypatch, solver, compiled
 ):
     task = FormationTask(robot)

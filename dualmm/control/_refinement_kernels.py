@@ -1,9 +1,10 @@
-"""The refinement's Gauss–Newton corrections compiled for the formation task and a minimum-norm solver.
+"""The refinement's Gauss–Newton corrections compiled for the formation task (minimum-norm or damped δ).
 
 :class:`~dualmm.control.refinement.Refinement` corrects v(k) until the discrete law holds on the robot. When
 the task declares that it is the formation of the two tool points
 (:meth:`dualmm.tasks.Task.compiled_formation`) and the solver that it returns the minimum-(M-)norm
-solution (:meth:`dualmm.solvers.Solver.minimum_norm_weights`), a correction at the prediction
+solution (:meth:`dualmm.solvers.Solver.minimum_norm_weights`) or the damped least squares
+(:meth:`dualmm.solvers.Solver.damped_settings`), a correction at the prediction
 q⁺ = q ⊕ T0 v is, after ``pinocchio.computeJointJacobians(q⁺)``, one compiled call:
 
 1. the check of q⁺, the tools' points and translational frame Jacobians from ``data.J`` and
@@ -12,7 +13,8 @@ q⁺ = q ⊕ T0 v is, after ``pinocchio.computeJointJacobians(q⁺)``, one compi
    ``FormationTask.compute`` compute),
 2. r/T0 = (wrap(hd(k+1) − h(q⁺)) − W e(k))/T0 (the controller's law kernel), ‖r‖ and the stop test,
 3. δ = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹ r/T0 by the certified Cholesky solve
-   (:func:`dualmm.solvers._kernels.certified_minimum_norm`), ‖J δ − r/T0‖·T0, v ← v + δ,
+   (:func:`dualmm.solvers._kernels.certified_minimum_norm`), or the damped solver's
+   (:func:`dualmm.solvers.damped.damped_least_squares_into`), ‖J δ − r/T0‖·T0, v ← v + δ,
 4. the next prediction (:func:`dualmm.core.lie.integrate_into`, Pinocchio's arithmetic, Lie or
    Euler).
 
@@ -25,6 +27,10 @@ Whatever the seams would report as an error or a stop — q⁺ invalid, a singul
 a non-finite h, J, r or δ — the compiled correction leaves to them: it stops with v as it was
 before that correction (:attr:`CompiledCorrections.finished` False) and the seams take over from
 there.
+
+Steps 2–4 are :func:`correct_into`, given h(q⁺), J(q⁺): the one correction, which the composed
+loop's refinement stage (:mod:`dualmm.loop.refine_stages`) calls too, after the compiled kinematics
+(:func:`dualmm.kinematics.compiled.frames_into`) and the formation kernel in place of step 1.
 """
 
 from __future__ import annotations
@@ -40,25 +46,34 @@ from ..core.compile import all_finite, compiled
 from ..core.lie import integrate_into
 from ..kinematics.configuration import tool_kinematics
 from ..solvers._kernels import _residual_norm, certified_minimum_norm
+from ..solvers.damped import damped_least_squares_into
 from ..tasks._formation_kernels import FORMATION_OK, AngleConvention, _formation_kinematics, convention_code
 from .law import law_velocity_kernel
 
 if TYPE_CHECKING:
     from ..model.robot import Robot
 
-__all__ = ["CompiledCorrections", "FormationCorrections"]
+__all__ = [
+    "CONVERGED",
+    "CORRECTED",
+    "TO_THE_SEAMS",
+    "CompiledCorrections",
+    "FormationCorrections",
+    "correct_into",
+    "stop_threshold",
+]
 
 FloatArray = npt.NDArray[np.float64]
 
-_CORRECTED, _CONVERGED, _TO_THE_SEAMS = 0, 1, 2  # what one compiled correction did
+CORRECTED, CONVERGED, TO_THE_SEAMS = 0, 1, 2  # what one compiled correction did
 
 _NO_WEIGHTS = np.ones(0)  # M = I
 _NO_WEIGHTS.setflags(write=False)
 
 # the workspace of one robot: the settings and inputs of one refinement (written by _start), the
 # tools' geometry (written once), then the scratch of a correction
-_PERIOD, _THRESHOLD, _SINGULAR, _CONVENTION, _WEIGHTED, _EULER, _NQ, _NV = range(8)
-_INPUTS = 8
+_PERIOD, _THRESHOLD, _SINGULAR, _CONVENTION, _WEIGHTED, _EULER, _NQ, _NV, _DAMPED, _MAX_DAMPING = range(10)
+_INPUTS = 10
 
 
 @compiled
@@ -109,11 +124,13 @@ def _start(
     convention: int,
     weighted: bool,
     euler: bool,
+    damped: bool,
+    max_damping: float,
 ) -> None:
     """The refinement's settings and inputs into ``work``, the stop test's bound
     tolerance · (1 + ‖hd(k+1)‖) and the first prediction q⁺ = q ⊕ T0 v."""
     work[_PERIOD], work[_SINGULAR], work[_CONVENTION] = period, singular_threshold, convention
-    work[_WEIGHTED], work[_EULER] = weighted, euler
+    work[_WEIGHTED], work[_EULER], work[_DAMPED], work[_MAX_DAMPING] = weighted, euler, damped, max_damping
     q_copy, q_plus, value_copy, hd_now_copy, hd_next_copy, rates_copy, inverse = _inputs(work)
     q_copy[:] = q
     value_copy[:] = value
@@ -122,8 +139,80 @@ def _start(
     rates_copy[:] = rates
     if weighted:
         inverse[:] = weights_inverse
-    work[_THRESHOLD] = tolerance * (1.0 + math.sqrt(np.dot(hd_next_copy, hd_next_copy)))  # numpy's dot
+    work[_THRESHOLD] = stop_threshold(hd_next_copy, tolerance)
     integrate_into(q_copy, v, period, euler, joints, q_plus)
+
+
+@compiled
+def stop_threshold(hd_next: FloatArray, tolerance: float) -> float:
+    """The early stop's bound on ‖r‖: tolerance · (1 + ‖hd(k+1)‖), ‖·‖² as numpy's ``hd @ hd``."""
+    return tolerance * (1.0 + math.sqrt(np.dot(hd_next, hd_next)))
+
+
+@compiled
+def correct_into(
+    q: FloatArray,
+    v: FloatArray,
+    h: FloatArray,
+    hd_now: FloatArray,
+    hd_next: FloatArray,
+    angle_rows: npt.NDArray[np.int64],
+    period: float,
+    rates: FloatArray,
+    stop: float,
+    h_next: FloatArray,
+    J_next: FloatArray,
+    weights_inverse: FloatArray,
+    weighted: bool,
+    threshold: float,
+    damped: bool,
+    max_damping: float,
+    G: FloatArray,
+    L: FloatArray,
+    y: FloatArray,
+    b: FloatArray,
+    delta: FloatArray,
+    euler: bool,
+    joints: npt.NDArray[np.int64],
+    q_plus: FloatArray,
+    predict: bool,
+) -> tuple[int, float, float, bool]:
+    """One correction of v (nv,) at the prediction q⁺ whose task value h(q⁺) (6,) and Jacobian J(q⁺)
+    (6, nv) are ``h_next``, ``J_next`` (computed by the caller's kinematics, finite): steps 2–4 of the
+    module docstring. (what, ‖r‖, ‖J δ − r/T0‖·T0, λ > 0):
+
+    - ``CONVERGED``: ‖r‖ ≤ ``stop``, v unchanged;
+    - ``CORRECTED``: v += δ, δ the minimum-(M-)norm solution of J(q⁺) δ = r/T0 (σ_min(J M^(-1/2)) ≥
+      ``threshold``, :func:`dualmm.solvers._kernels.certified_minimum_norm`) or, ``damped``, the damped
+      least squares of :func:`dualmm.solvers.damped.damped_least_squares_into` (ε = ``threshold``,
+      λ_max = ``max_damping``); then, if ``predict``, q⁺ = q ⊕ T0 v into ``q_plus``;
+    - ``TO_THE_SEAMS``: r or δ not finite, J(q⁺) singular for a minimum-norm solver: v unchanged.
+
+    h, hd_now, hd_next: h(k), hd(k), hd(k+1) (6,) of the law; rates W/T0 (6,); G, L (6, 6), y, b (6,)
+    and delta (nv,) workspace (b holds r/T0 after the call)."""
+    law_velocity_kernel(h, h_next, hd_now, hd_next, angle_rows, period, rates, b)
+    residual = period * math.sqrt(np.dot(b, b))  # numpy's dot product, as the seams' b @ b
+    if residual <= stop:
+        return CONVERGED, residual, 0.0, False
+    if not all_finite(b):
+        return TO_THE_SEAMS, 0.0, 0.0, False
+    damping = 0.0
+    if damped:
+        solved, _, damping = damped_least_squares_into(
+            J_next, b, weights_inverse, False, threshold, max_damping, True, G, L, y, delta
+        )  # no secondary velocity
+    else:
+        solved, _ = certified_minimum_norm(
+            J_next, b, weights_inverse, weighted, weights_inverse, False, threshold, G, L, y, delta
+        )  # no secondary velocity
+    if not (solved and all_finite(delta)):
+        return TO_THE_SEAMS, 0.0, 0.0, False
+    predicted = period * _residual_norm(J_next, delta, b)
+    for i in range(v.shape[0]):
+        v[i] += delta[i]
+    if predict:
+        integrate_into(q, v, period, euler, joints, q_plus)
+    return CORRECTED, residual, predicted, damping > 0.0
 
 
 @compiled
@@ -139,14 +228,11 @@ def _correction(
     angle_rows: npt.NDArray[np.int64],
     work: FloatArray,
     predict: bool,
-) -> tuple[int, float, float]:
+) -> tuple[int, float, float, bool]:
     """One correction of v (nv,) at the prediction q⁺ in ``work`` whose joint Jacobians are in
-    ``J_world`` (6, nv) and whose tools' parent joints are placed at (t1, R1), (t2, R2):
-    (what, ‖r‖, ‖J δ − r/T0‖·T0).
-
-    ``_CONVERGED``: ‖r‖ ≤ threshold, v unchanged. ``_CORRECTED``: v += δ and, if ``predict``,
-    q⁺ = q ⊕ T0 v for the next correction. ``_TO_THE_SEAMS``: q⁺ invalid, the formation or J
-    singular, J, r or δ not finite: v unchanged."""
+    ``J_world`` (6, nv) and whose tools' parent joints are placed at (t1, R1), (t2, R2) (Pinocchio's,
+    after ``computeJointJacobians(q⁺)``): the check of q⁺, h(q⁺) and J(q⁺), both finite, then
+    :func:`correct_into`; ``TO_THE_SEAMS`` (v unchanged) where q⁺ is invalid or the formation singular."""
     _, nv, tools, scratch = _layout(work)
     period, threshold, singular_threshold = work[_PERIOD], work[_THRESHOLD], work[_SINGULAR]
     q, q_plus, value, hd_now, hd_next, rates, weights_inverse = _inputs(work)
@@ -176,25 +262,12 @@ def _correction(
         J,
     )  # the check of q⁺, then h(q⁺) and J(q⁺), both finite
     if outcome != FORMATION_OK:
-        return _TO_THE_SEAMS, 0.0, 0.0
-    law_velocity_kernel(value, h_next, hd_now, hd_next, angle_rows, period, rates, b)
-    residual = period * math.sqrt(np.dot(b, b))  # numpy's dot product, as the seams' b @ b
-    if residual <= threshold:
-        return _CONVERGED, residual, 0.0
-    if not all_finite(b):
-        return _TO_THE_SEAMS, 0.0, 0.0
-    weighted = work[_WEIGHTED] != 0.0
-    solved, _ = certified_minimum_norm(
-        J, b, weights_inverse, weighted, weights_inverse, False, singular_threshold, G, L, y, delta
-    )  # no secondary velocity
-    if not (solved and all_finite(delta)):
-        return _TO_THE_SEAMS, 0.0, 0.0
-    predicted = period * _residual_norm(J, delta, b)
-    for i in range(nv):
-        v[i] += delta[i]
-    if predict:
-        integrate_into(q, v, period, work[_EULER] != 0.0, joints, q_plus)
-    return _CORRECTED, residual, predicted
+        return TO_THE_SEAMS, 0.0, 0.0, False
+    return correct_into(
+        q, v, value, hd_now, hd_next, angle_rows, period, rates, threshold, h_next, J,
+        weights_inverse, work[_WEIGHTED] != 0.0, singular_threshold, work[_DAMPED] != 0.0,
+        work[_MAX_DAMPING], G, L, y, b, delta, work[_EULER] != 0.0, joints, q_plus, predict,
+    )  # fmt: skip
 
 
 class CompiledCorrections(NamedTuple):
@@ -206,12 +279,14 @@ class CompiledCorrections(NamedTuple):
         predicted: ‖J(q⁺) δ − r/T0‖·T0 of the last correction (0.0 if none was made).
         finished: True when the corrections ended here (converged, or all made); False when the
             next one is the seams' (an invalid prediction, a singular or non-finite step).
+        damped: whether the last correction made was damped (λ > 0; the damped solver only).
     """
 
     corrections: int
     residual: float
     predicted: float
     finished: bool
+    damped: bool = False
 
 
 class FormationCorrections:
@@ -253,6 +328,7 @@ class FormationCorrections:
         tolerance: float,
         euler: bool,
         iterations: int,
+        max_damping: float | None = None,
     ) -> CompiledCorrections:
         """Up to ``iterations`` corrections of ``v`` (nv,), in place, from q (nq,) (module docstring).
 
@@ -265,10 +341,12 @@ class FormationCorrections:
             period: T0 [s].
             angles: the formation's angle convention.
             weights_inverse: the diagonal of M⁻¹ (nv,), or None for M = I.
-            singular_threshold: σ_min(J M^(-1/2)) below which J is singular.
+            singular_threshold: σ_min(J M^(-1/2)) below which J is singular; with ``max_damping``,
+                ε of the damped solver (the σ_min below which it damps).
             tolerance: the stop test's, ‖r‖ ≤ tolerance · (1 + ‖hd(k+1)‖).
             euler: predict with Eq. (5) forward Euler instead of on SE(2).
             iterations: the most corrections.
+            max_damping: λ_max of the damped solver's corrections, or None for minimum-(M-)norm ones.
         """
         work, model, data, q_plus, tools = self._work, self._model, self._data, self._q_plus, self._tools
         weighted = weights_inverse is not None
@@ -288,18 +366,22 @@ class FormationCorrections:
             convention_code(angles),
             weighted,
             euler,
+            max_damping is not None,
+            0.0 if max_damping is None else max_damping,
         )
-        corrections, residual, predicted = 0, math.nan, 0.0
+        corrections, residual, predicted, damped = 0, math.nan, 0.0, False
         for i in range(iterations):
             pin.computeJointJacobians(model, data, q_plus)
             try:
-                what, evaluated, solved = _correction(v, *tools, angle_rows, work, i + 1 < iterations)
+                what, evaluated, solved, was_damped = _correction(
+                    v, *tools, angle_rows, work, i + 1 < iterations
+                )
             except np.linalg.LinAlgError:  # σ_min of an overflowing Gram matrix: the seams raise
-                what = _TO_THE_SEAMS
-            if what == _TO_THE_SEAMS:
-                return CompiledCorrections(corrections, residual, predicted, False)
+                what = TO_THE_SEAMS
+            if what == TO_THE_SEAMS:
+                return CompiledCorrections(corrections, residual, predicted, False, damped)
             residual = evaluated
-            if what == _CONVERGED:
+            if what == CONVERGED:
                 break
-            predicted, corrections = solved, corrections + 1
-        return CompiledCorrections(corrections, residual, predicted, True)
+            predicted, corrections, damped = solved, corrections + 1, was_damped
+        return CompiledCorrections(corrections, residual, predicted, True, damped)

@@ -21,10 +21,13 @@ from the paper's v(k). Each correction
 
 In the common case — the formation task (:meth:`dualmm.tasks.Task.compiled_formation`) and a
 solver whose correction is the minimum-(M-)norm δ (min_norm, weighted:
-:meth:`dualmm.solvers.Solver.minimum_norm_weights`) — a correction is
+:meth:`dualmm.solvers.Solver.minimum_norm_weights`) or the damped solver's
+(:meth:`dualmm.solvers.Solver.damped_settings`) — a correction is
 ``pinocchio.computeJointJacobians(q⁺)`` and one compiled call doing steps 2–4 and the next
-prediction (:mod:`dualmm.control._refinement_kernels`) with the seams' arithmetic, so v and the reported
-residuals are the same bits; every other case (damped, qp, other tasks, stacks) runs the seams.
+prediction (:func:`dualmm.control._refinement_kernels.correct_into`) with the seams' arithmetic, so
+v and the reported residuals are the same bits; every other case (qp, other tasks, stacks) runs the
+seams. The composed loop's refinement stage (:mod:`dualmm.loop.refine_stages`) calls the same
+``correct_into`` on its compiled kinematics.
 
 J(q⁺) is the derivative of h(q ⊕ T0 v) with respect to v up to O(T0 ‖v‖) (the right Jacobian of
 the exponential map), so the iteration converges linearly with a ratio of order T0 ‖v‖ times the
@@ -99,6 +102,7 @@ __all__ = [
     "PREDICTIONS",
     "Prediction",
     "Refinement",
+    "correction_plan",
     "law_residual",
 ]
 
@@ -161,8 +165,8 @@ class Refinement:
         The law is the controller's: r/T0 = (wrap(hd(k+1) − h⁺) − W e(k))/T0 at h⁺ = h(q ⊕ T0 v),
         e(k) = wrap(hd(k) − h(k)) the measured error, the task's angle rows wrapped. When the task
         is the formation of the two tools (:meth:`~dualmm.tasks.Task.compiled_formation`) and the
-        solver's correction is the minimum-(M-)norm δ (:meth:`~dualmm.solvers.Solver.minimum_norm_weights`,
-        no bound it enforces), each correction is one compiled call after
+        solver's correction is the minimum-(M-)norm or the damped δ (:func:`correction_plan`, no
+        bound it enforces), each correction is one compiled call after
         ``pinocchio.computeJointJacobians`` (:mod:`dualmm.control._refinement_kernels`), the same bits
         as the seams that serve every other case.
 
@@ -193,10 +197,10 @@ class Refinement:
         stopped: dict[str, Any] = {}  # why a singular prediction stopped the refinement
         corrections, residual, predicted, remaining = 0, math.nan, 0.0, self.iterations
         angles = task.compiled_formation()
-        minimum_norm = None if angles is None else _minimum_norm_correction(solver, bounds, v, robot.nv)
-        if angles is not None and minimum_norm is not None:
+        plan = None if angles is None else correction_plan(solver, bounds, v, robot.nv)
+        if angles is not None and plan is not None:
             v = v.copy()
-            weights_inverse, singular_threshold = minimum_norm
+            weights_inverse, singular_threshold, max_damping = plan
             compiled = _formation_corrections(robot).correct(
                 q=q,
                 v=v,
@@ -212,9 +216,11 @@ class Refinement:
                 tolerance=self.tolerance,
                 euler=method == "euler",
                 iterations=self.iterations,
+                max_damping=max_damping,
             )
             corrections, residual, predicted = compiled.corrections, compiled.residual, compiled.predicted
-            status = "ok" if corrections else status  # the status of a minimum-norm solve
+            if corrections:  # the status of the last correction's solve
+                status = "damped" if compiled.damped else "ok"
             remaining = 0 if compiled.finished else self.iterations - corrections
         if remaining:
             threshold = self.tolerance * (1.0 + math.sqrt(float(hd_next @ hd_next)))
@@ -246,18 +252,23 @@ class Refinement:
         return VelocitySolution(v, status, solution.sigma_min, violation, info)
 
 
-def _minimum_norm_correction(
+def correction_plan(
     solver: Solver, bounds: VelocityBounds | None, v: FloatArray, nv: int
-) -> tuple[FloatArray | None, float] | None:
-    """(M⁻¹ diagonal or None, σ_min threshold) when a correction of ``solver`` is the
-    minimum-(M-)norm δ of J δ = r/T0 (it declares it, and enforces no bound of this period) and
-    v and the weights have the robot's nv (the compiled corrections index by it); else None."""
+) -> tuple[FloatArray | None, float, float | None] | None:
+    """(M⁻¹ diagonal or None, σ_min threshold, None) when a correction of ``solver`` is the
+    minimum-(M-)norm δ of J δ = r/T0 (it declares it), (None, ε, λ_max) when it is the damped
+    solver's (:meth:`~dualmm.solvers.Solver.damped_settings`), provided it enforces no bound of this
+    period and v and the weights have the robot's nv (the compiled corrections index by it); else
+    None (the corrections run the seams)."""
     if (bounds is not None and solver.enforces_bounds) or v.shape != (nv,):
         return None
     minimum_norm = solver.minimum_norm_weights()
-    if minimum_norm is None or (minimum_norm[0] is not None and minimum_norm[0].shape != (nv,)):
+    if minimum_norm is None:
+        damped = solver.damped_settings()
+        return None if damped is None else (None, damped.threshold, damped.max_damping)
+    if minimum_norm[0] is not None and minimum_norm[0].shape != (nv,):
         return None
-    return minimum_norm
+    return (*minimum_norm, None)
 
 
 _CORRECTIONS: weakref.WeakKeyDictionary[Robot, FormationCorrections] = weakref.WeakKeyDictionary()

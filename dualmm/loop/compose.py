@@ -68,6 +68,7 @@ from ..tasks import FormationTask, Task
 from ..tasks._formation_kernels import raise_if_singular
 from . import generated
 from .qp_stages import limit_bounds, limit_update, qp_arrays, qp_solve
+from .refine_stages import refinement
 from .stages import (
     HOST,
     NOT_FINITE_STATE,
@@ -155,7 +156,12 @@ def composable(
     solver = cast(NumericalMethodsController, controller).solver
     if limits is None:
         minimum_norm = solver.minimum_norm_weights()
+        weights_inverse = None if minimum_norm is None else minimum_norm[0]
+        if weights_inverse is not None and nv is not None and weights_inverse.shape != (nv,):
+            return None  # the seams refuse it
         return solver.damped_settings() if minimum_norm is None else minimum_norm
+    if cast(NumericalMethodsController, controller).refinement.iterations:
+        return None  # the qp's corrections (bounds shifted by v) run the seams
     settings = solver.qp_settings()
     compiled_limits = CompiledLimits.of(limits)
     if settings is None or compiled_limits is None or compiled_limits.nv != nv:
@@ -231,7 +237,25 @@ def compose(
     else:
         weights_inverse, threshold = options
         stages.append(minimum_norm(weights_inverse, threshold, robot.nv))
-        host = None
+        if not controller.refinement.iterations:
+            host = None  # a minimum-norm step never needs the seams
+    iterations = controller.refinement.iterations
+    if iterations:  # the corrections of v(k) on the discrete law, before the plant applies it
+        if host is None:
+            raise InvalidParameterError("a composed refined loop needs the loop of seams for its rare steps")
+        weights_inverse, max_damping = None, None
+        if isinstance(options, DampedSettings):
+            max_damping = options.max_damping
+        elif not isinstance(options, QPPlan):
+            weights_inverse = options[0]
+        prediction = controller.settings(task)["refinement"]["prediction"]
+        stages.append(
+            refinement(
+                robot, iterations=iterations, tolerance=controller.refinement.tolerance,
+                euler=prediction == "euler", weights_inverse=weights_inverse, threshold=threshold,
+                max_damping=max_damping, solver_codes=solver_codes,
+            )
+        )  # fmt: skip
     stages.append(
         ideal_plant(robot, euler, period)
         if actuated is None

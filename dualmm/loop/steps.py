@@ -153,14 +153,14 @@ def paper_loop(
 ) -> bool:
     """Whether the run is the paper's loop the compiled steps take: the formation task itself, a
     NumericalMethodsController whose ``step`` is not overridden, the plant itself one of ``plants``
-    (the ideal plant by default), no refinement."""
+    (the ideal plant by default). Its refinement, if any, is the controller's own
+    (:class:`~dualmm.control.refinement.Refinement`, whose corrections the composed loop's
+    refinement stage runs)."""
     if type(task) is not FormationTask or type(plant) not in plants:
         return False
     if not isinstance(controller, NumericalMethodsController):
         return False
-    if type(controller).step is not NumericalMethodsController.step:
-        return False
-    return not controller.refinement.iterations  # the refinement predicts through the seams (issue 18)
+    return type(controller).step is NumericalMethodsController.step
 
 
 def _predicted(
