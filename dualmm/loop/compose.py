@@ -363,6 +363,9 @@ class ComposedSteps:
                 if self.host is None:
                     raise
                 reached, code, detail, value = int(self.progress[0]), HOST, 0, 0.0
+                self.V[reached] = 0.0  # a stage may have written it (the refinement's corrections)
+                if self.solver_codes is not None:
+                    self.solver_codes[reached] = 0
             if code == HOST and self.host is not None:
                 self._host(int(reached))
                 k = int(reached) + 1

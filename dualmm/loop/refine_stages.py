@@ -105,7 +105,7 @@ def refinement(
             refine_code, _ = formation_into(
                 refine_p, refine_J_tools, convention, formation_state, formation_grad, refine_h, refine_J
             )
-            if refine_code != 0 or not (all_finite(refine_h) and all_finite(refine_J.ravel())):
+            if refine_code != 0 or not all_finite(refine_h):  # a non-finite J fails the solve
                 v[:] = 0.0
                 {clear}
                 return k, HOST, 0, 0.0
