@@ -17,6 +17,8 @@ stages of a run, in order, into the body of one function::
                                                                 Jᵀ(JJᵀ + λ²I)⁻¹b; or, qp:
               limits        lower ≤ v ≤ upper, ll ≤ A v ≤ lu     the default limits' combined bounds
               qp solve      QPSolver's steps 1–3, daqp inside    (:mod:`dualmm.loop.qp_stages`)
+            refinement      v += δ, N times at q⁺ = q ⊕ T0 v      refine=N, not with qp
+                                                                (:mod:`dualmm.loop.refine_stages`)
             plant           Q[k+1] = Q[k] ⊕ T0 v                 ideal; or the actuated plant's
                                                                 saturation, v ← applied, VC[k] the command
             limits' update  v(k−1), ω_w(k−1) ← v                 qp only
@@ -27,14 +29,14 @@ written into a module keyed by its content and its kernels' sources, cached by n
 processes (:mod:`dualmm.loop.generated`). :class:`ComposedSteps` drives it in chunks (the
 simulation's driver sizes them: about 0.1 s, or one step when a callback watches every step), turns
 its codes into the errors the loop of seams raises, keeps every row done, and runs a step the loop
-returns HOST for (a qp or damped step only the seams finish) through the loop of seams before calling the loop
-again from the next step.
+returns HOST for (a qp, damped or refined step only the seams finish) through the loop of seams before
+calling the loop again from the next step.
 
 Covered today: the formation task; a solver with a minimum-(M-)norm right inverse (min_norm,
 weighted) or the damped solver without limits, or the qp solver's algorithm under the default
-limits (:class:`QPPlan`);
-the ideal or the actuated plant (Lie or Euler), either angle convention, no refinement, no
-perturbation, and kinematics the compiled table computes
+limits (:class:`QPPlan`); the ideal or the actuated plant (Lie or Euler), either angle convention,
+the refinement's N corrections (:mod:`dualmm.loop.refine_stages`; not with qp), no perturbation,
+and kinematics the compiled table computes
 (:func:`dualmm.kinematics.compiled.compiled_kinematics_supports`), checked against Pinocchio at the
 run's first state. Every other run takes the loop of seams (:class:`dualmm.loop.steps.SeamSteps`).
 """
@@ -143,14 +145,13 @@ def composable(
     nv: int | None = None,
 ) -> SolverPlan | None:
     """The plan of this run's solver stage when its stages all compile: the paper's loop
-    (:func:`dualmm.loop.steps.paper_loop`: the formation task, Eq. (10)'s controller, no refinement)
-    on the ideal or the actuated plant, and either, without limits (``limits`` None), a solver that
-    declares a minimum-norm right inverse (:data:`MinimumNormPlan`), or, with the limits the
-    controller uses, the qp solver's algorithm (``qp_settings()``) under the default limits of a robot
-    of ``nv`` velocities (:class:`QPPlan`); else None. Without limits, a solver that declares a
-    minimum-norm right inverse (:data:`MinimumNormPlan`) or the damped solver's kernel
-    (``damped_settings()``, :class:`~dualmm.solvers.problem.DampedSettings`). Perturbations are the
-    caller's test."""
+    (:func:`dualmm.loop.steps.paper_loop`: the formation task, Eq. (10)'s controller, refined or not
+    except with qp) on the ideal or the actuated plant, and either, without limits (``limits``
+    None), a solver that declares a minimum-norm right inverse (:data:`MinimumNormPlan`) or the
+    damped solver's kernel (``damped_settings()``, :class:`~dualmm.solvers.problem.DampedSettings`),
+    or, with the limits the controller uses, the qp solver's algorithm (``qp_settings()``) under the
+    default limits of a robot of ``nv`` velocities (:class:`QPPlan`); else None. Perturbations are
+    the caller's test."""
     if not paper_loop(task, controller, plant, (IdealPlant, ActuatedPlant)):
         return None
     solver = cast(NumericalMethodsController, controller).solver

@@ -133,7 +133,8 @@ def simulate(
         callback: called as ``callback(k, t_k, q_k, v_k)`` after every step (e.g. a live viewer).
         kinematics: ``"auto"``: a run whose every stage compiles (the formation task, a
             minimum-norm or the damped solver without limits or the qp solver with the default
-            limits, the ideal or actuated plant, no refinement or perturbation) runs as the composed loop
+            limits, the ideal or actuated plant, refined or not except with qp, no perturbation) runs
+            as the composed loop
             (:mod:`dualmm.loop.compose`) with the compiled kinematics
             (:mod:`dualmm.kinematics.compiled`, checked against Pinocchio at q0)
             where they cover the robot's joints; ``"compiled"`` requires that; ``"pinocchio"``
@@ -213,7 +214,7 @@ def simulate(
         raise InvalidParameterError(
             "kinematics='compiled' needs a run the composed loop covers (the formation task, a "
             "min_norm, weighted or damped solver without limits or the qp solver with the default limits, "
-            "the ideal or actuated plant, no refinement or perturbation); use kinematics='auto' or "
+            "the ideal or actuated plant, no refinement with qp, no perturbation); use kinematics='auto' or "
             "'pinocchio' for this run"
         )
     # K states, K − 1 steps; refused before allocating if the series would not fit in memory
