@@ -108,3 +108,26 @@ def test_the_composed_damped_loop_is_the_loop_stepped_by_hand(robot, case, plant
     expected = by_hand(robot, controller, trajectory, plant_by_hand, duration, integrator=integrator)
     assert_by_hand(result, expected)
     assert set(result.solver_status) == statuses
+
+
+def test_each_loop_imports_only_the_kernels_of_its_stages(robot):
+    """The generated module of a run imports the damped kernel only when the run is damped, the
+    refinement's only when it refines: a stage compiles only in the runs that use it."""
+    from dualmm.loop import generated
+
+    trajectory = paper(_h0(robot))
+    for solver, refine in (("min_norm", 0), ("damped", 0), ("damped", 2)):
+        controller = NumericalMethodsController(0.05, 0.9, solver=solver, refine=refine)
+        simulate(robot, controller, trajectory, duration=0.2, plant=IdealPlant())
+    sources = {}
+    for loop in generated._LOADED.values():
+        stages = loop.module.__doc__.split("Stages: ")[1]
+        if "ideal plant" in stages:
+            solve = "damped" if "damped least squares" in stages else "minimum-norm"
+            sources[(solve, "refinement" in stages)] = loop.path.read_text(encoding="utf-8")
+    damped_import = "from dualmm.solvers.damped import damped_least_squares_into"
+    refine_import = "from dualmm.control._refinement_kernels import"
+    assert damped_import not in sources[("minimum-norm", False)]
+    assert refine_import not in sources[("minimum-norm", False)]
+    assert damped_import in sources[("damped", False)] and refine_import not in sources[("damped", False)]
+    assert damped_import in sources[("damped", True)] and refine_import in sources[("damped", True)]
