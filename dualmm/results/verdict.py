@@ -142,7 +142,9 @@ def _stress(summary: Summary) -> dict[str, Any]:
 
 def _stress_problem(outcome: dict[str, Any]) -> str:
     broken = outcome.get("overstressed") or {}
-    shown = ", ".join(f"{name.removeprefix('max_').replace('_', ' ')} {what}" for name, what in broken.items())
+    shown = ", ".join(
+        f"{name.removeprefix('max_').replace('_', ' ')} {what}" for name, what in broken.items()
+    )
     return f"overstressed the object ({shown})"
 
 
@@ -170,9 +172,9 @@ CHECKS: list[Check] = [
 
 def verdict(summary: Summary, checks: list[Check] | None = None) -> dict[str, Any]:
     """``completed``, each check's field (``tracked``, ``respected``, ``collision_free``,
-    ``within_stress``, ``grasp_held``: True, False or None where it does not apply) with its details (``untracked``:
-    label → final |e|, ``tolerance``, ``broken``: kinds of limit broken, ...), ``exit_status``
-    (0, 1, 3 or 130) and ``line``, the one-line verdict (:func:`format_verdict`)."""
+    ``within_stress``, ``grasp_held``: True, False or None where it does not apply) with its
+    details (``untracked``: label → final |e|, ``tolerance``, ``broken``: kinds of limit broken,
+    ...), ``exit_status`` (0, 1, 3 or 130) and ``line``, the one-line verdict (:func:`format_verdict`)."""
     completed = summary.get("status") == "completed"
     outcome: dict[str, Any] = {"completed": completed}
     used = CHECKS if checks is None else checks
