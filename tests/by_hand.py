@@ -15,7 +15,8 @@ from dualmm.tasks import FormationTask
 
 def by_hand(robot, controller, trajectory, plant, duration, *, angles="spherical", integrator="lie"):
     """(q (K, nq), v (K, nv) applied, h (K, 6), statuses (K,)) of ``duration`` [s] from robot.home,
-    the trajectory sampled at k·T0 (the last row's v is the command, never applied)."""
+    the trajectory sampled at k·T0 (the last row's v is what the plant applies over one more period
+    from the final state, the state it reaches not recorded: ``simulate``'s records)."""
     period = controller.period
     rows = round(duration / period) + 1
     task = FormationTask(robot, angles)
@@ -31,9 +32,7 @@ def by_hand(robot, controller, trajectory, plant, duration, *, angles="spherical
         Q.append(q.copy())
         H.append(h.copy())
         statuses.append(solution.status)
-        v = solution.v
-        if k + 1 < rows:
-            q, v = plant.step(q.copy(), v.copy(), period)
+        q, v = plant.step(q.copy(), solution.v.copy(), period)
         V.append(np.array(v, dtype=np.float64))
     return np.array(Q), np.array(V), np.array(H), np.array(statuses)
 
