@@ -28,6 +28,11 @@ FAST_COMMANDS = [
     ["formation", "--angles", "nope"],
     ["sweep", "--help"],
     ["sweep", "--bad-flag"],
+    ["sweep", "--workers", "abc"],
+    ["sweep", "--gains", "0.5,1.5"],
+    ["sweep", "--trajectories", "spiral"],
+    ["sweep", "--samples", "0"],
+    ["sweep", "--metric", "speed"],
     ["nope"],
 ]
 
@@ -80,7 +85,10 @@ def test_a_valid_command_does_import_the_library():
     assert {"numpy", "pinocchio"} <= heavy
 
 
-@pytest.mark.parametrize("argv", [["--help"], ["simulate", "--bad-flag"], ["simulate", "--period", "0"]])
+@pytest.mark.parametrize(
+    "argv",
+    [["--help"], ["simulate", "--bad-flag"], ["simulate", "--period", "0"], ["sweep", "--workers", "abc"]],
+)
 def test_the_command_line_alone_costs_at_most_five_times_python_doing_nothing(argv):
     """Medians of interleaved repeats of the probe (the command line without dualmm/__init__.py)."""
     code = _PROBE.format(heavy=HEAVY, init=str(ROOT / "dualmm" / "__init__.py"), folder=str(ROOT / "dualmm"))
@@ -104,7 +112,15 @@ def _cpu_of(command: list[str], times: int = 5) -> float:
 
 @pytest.mark.slow
 @pytest.mark.parametrize(
-    "argv", [["--help"], ["--version"], ["simulate", "--bad-flag"], ["simulate", "--period", "0"]]
+    "argv",
+    [
+        ["--help"],
+        ["--version"],
+        ["simulate", "--bad-flag"],
+        ["simulate", "--period", "0"],
+        ["sweep", "--workers", "abc"],
+        ["sweep", "--gains", "0.5,1.5"],
+    ],
 )
 def test_fast_answers_cost_at_most_five_times_python_doing_nothing(argv):
     """Medians of interleaved repeats: dualmm ARGV ≤ 5 × python -c pass (≈ 0.25 s of CPU)."""
@@ -149,9 +165,12 @@ def test_the_parser_names_are_the_library_names():
     from dualmm.cli import sweep
 
     assert sweep.HELP == command.HELP
-    from dualmm.sweep import metrics, output
+    from dualmm.sweep import metrics, options, output
 
     assert metrics.REDUCTION_NAMES == tuple(output.REDUCTIONS)
+    assert options.MAX_SWEEP_RUNS == run_limits.MAX_SWEEP_RUNS
+    assert options.MAX_LOCAL_WORKERS == run_limits.MAX_LOCAL_WORKERS
+    assert set(options.PLANTS) <= set(names.PLANTS)
     assert [
         name.removeprefix("final_error_") for name in metrics.METRICS if name.startswith("final_error_")
     ] == list(formation.FORMATION_LABELS)

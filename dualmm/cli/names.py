@@ -2,10 +2,22 @@
 
 The parser imports nothing heavy (numpy, numba, Pinocchio, matplotlib, Meshcat, Dask, MuJoCo), so
 ``dualmm --help`` and every refusal of a bad argument answer at once; these copies of the
-library's constants let it. ``tests/test_cli_fast.py`` checks that each equals the library's own.
+library's constants let it (those the sweep's options share are :mod:`dualmm.sweep.options`',
+re-exported here). ``tests/test_cli_fast.py`` checks that each equals the library's own.
 """
 
 from __future__ import annotations
+
+from ..sweep.options import (  # the names and bounds the sweep's checks share, held there once
+    ANGLE_CONVENTIONS,
+    LIBRARY,
+    MAX_DELAY_STEPS,
+    MAX_NOISE_STD,
+    MAX_REFINE,
+    MAX_SEED,
+    MIN_PERIOD,
+    SOLVERS,
+)
 
 __all__ = [
     "ANGLE_CONVENTIONS",
@@ -29,15 +41,6 @@ __all__ = [
     "SOLVERS",
 ]
 
-LIBRARY = ("paper", "circle", "lemniscate", "line", "doorway")
-"""``dualmm.trajectories.LIBRARY``: the library trajectories' names."""
-
-SOLVERS = ("min_norm", "damped", "weighted", "qp")
-"""``dualmm.solvers.SOLVERS``: the solvers' names."""
-
-ANGLE_CONVENTIONS = ("spherical", "paper")
-"""``dualmm.tasks.formation.ANGLE_CONVENTIONS``."""
-
 FORMATION_DIM = 6
 """``len(dualmm.tasks.formation.FORMATION_LABELS)``: rows of the formation task."""
 
@@ -54,13 +57,6 @@ DEFAULT_PERIOD = 0.05
 
 DEFAULT_GAINS = 0.9
 """``dualmm.loop.simulation.DEFAULT_GAINS``."""
-
-MIN_PERIOD = 1e-6
-MAX_NOISE_STD = 10.0
-MAX_DELAY_STEPS = 1_000_000
-MAX_REFINE = 20
-MAX_SEED = 2**63 - 1
-"""``dualmm.core.run_limits``' bounds of the options."""
 
 DEFAULT_OBJECT_RADIUS = 0.02
 """``dualmm.scene.carried_object.DEFAULT_OBJECT_RADIUS`` [m]."""

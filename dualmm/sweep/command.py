@@ -19,11 +19,12 @@ import argparse
 import importlib.util
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from ..core.atomic import OutputFolder, output_errors
 from ..errors import ClusterError, InvalidParameterError, OutputError
 from .metrics import METRICS, REDUCTION_NAMES
+from .options import command_values, grid_values
 
 if TYPE_CHECKING:
     from .grid import SweepGrid
@@ -187,27 +188,9 @@ def grid_from_args(args: argparse.Namespace) -> SweepGrid:
         InvalidParameterError: a malformed or out-of-range option (also TrajectoryFileError for a
             bad CSV trajectory); the message names the option.
     """
-    from .grid import SweepGrid, parse_list
+    from .grid import SweepGrid
 
-    return SweepGrid(
-        gains=parse_list("--gains", args.gains),
-        periods=parse_list("--periods", args.periods),
-        solvers=parse_list("--solvers", args.solvers, str),
-        trajectories=parse_list("--trajectories", args.trajectories, str),
-        noises=parse_list("--noise", args.noise),
-        delays=parse_list("--delay", args.delay, int),
-        refines=parse_list("--refines", args.refines, int),
-        samples=_one("--samples", args.samples, int),
-        seed=_one("--seed", args.seed, int),
-        q0_noise=_one("--q0-noise", args.q0_noise, float),
-        platform_noise=_one("--platform-noise", args.platform_noise, float),
-        duration=None if args.duration is None else _one("--duration", args.duration, float),
-        tol_position=_one("--tol-position", args.tol_position, float),
-        tol_angle=_one("--tol-angle", args.tol_angle, float),
-        angles=args.angles,
-        integrator=args.integrator,
-        plant=args.plant,
-    )
+    return SweepGrid(**grid_values(args))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -216,11 +199,22 @@ def run(args: argparse.Namespace) -> int:
     Every option is checked before a cluster is started; a bad one is one ``dualmm: error:``
     line on stderr and status 2.
     """
-    from ..core.checks import choice, positive_int
-    from ..core.run_limits import MAX_LOCAL_WORKERS
-    from .grid import check_scheduler_address
+    try:  # the checks that need no library first: a bad value is refused at once
+        values = grid_values(args)
+        options = command_values(args)
+        if importlib.util.find_spec("distributed") is None:
+            raise InvalidParameterError(
+                "dualmm sweep needs dask.distributed: pip install 'dualmm[sweep]' (in a clone of dualmm: "
+                "pip install '.[sweep]')"
+            )
+        from .grid import SweepGrid  # the library: the CSV trajectories' contents, the memory
+
+        grid = SweepGrid(**values)
+    except ValueError as exc:  # InvalidParameterError, TrajectoryFileError
+        return _fail(str(exc), 2)
+    metric, reduction = options["metric"], options["reduction"]
+    scheduler, workers, batch_size = options["scheduler"], options["workers"], options["batch_size"]
     from .output import (
-        REDUCTIONS,
         plot_heat_map,
         save_heat_map,
         sweep_summary,
@@ -229,25 +223,7 @@ def run(args: argparse.Namespace) -> int:
         write_summary,
     )
 
-    try:
-        grid = grid_from_args(args)
-        metric = choice("--metric", args.metric, METRICS)
-        reduction = choice("--reduce", args.reduce, REDUCTIONS)
-        scheduler = None if args.scheduler is None else check_scheduler_address(args.scheduler)
-        workers = None if args.workers is None else _one("--workers", args.workers, int)
-        if workers is not None:
-            positive_int("--workers", workers, MAX_LOCAL_WORKERS if scheduler is None else None)
-        batch_size = None if args.batch_size is None else _one("--batch-size", args.batch_size, int)
-        if batch_size is not None and batch_size < 1:
-            raise InvalidParameterError(f"--batch-size must be an integer ≥ 1; got {args.batch_size!r}")
-        if importlib.util.find_spec("distributed") is None:
-            raise InvalidParameterError(
-                "dualmm sweep needs dask.distributed: pip install 'dualmm[sweep]' (in a clone of dualmm: "
-                "pip install '.[sweep]')"
-            )
-        out = Path(args.out)
-    except ValueError as exc:  # InvalidParameterError, TrajectoryFileError
-        return _fail(str(exc), 2)
+    out = Path(args.out)
     try:
         with output_errors(out):  # an unusable folder fails before the cluster starts
             out.mkdir(parents=True, exist_ok=True)
@@ -313,15 +289,6 @@ def run(args: argparse.Namespace) -> int:
             f"{len(outcome.task_failures)} task(s) failed on the cluster: runs {outcome.task_failures}", 1
         )
     return 0
-
-
-def _one(name: str, text: str, kind: type) -> Any:
-    from .grid import parse_list
-
-    values = parse_list(name, text, kind)
-    if len(values) != 1:
-        raise InvalidParameterError(f"{name} takes one value; got {text!r}")
-    return values[0]
 
 
 def _fail(message: str, status: int) -> int:

@@ -7,36 +7,29 @@ x, y and [rad] on ψ) and seeds the measurement noise; the draw depends only on 
 every cell of the grid meets the same draws (common random numbers: cells differ by their
 parameters only).
 
-Everything is checked here, on the client, before a cluster is started or a task is sent.
+Everything is checked here, on the client, before a cluster is started or a task is sent: first
+by :mod:`dualmm.sweep.options` (the checks ``dualmm sweep`` makes before the library is imported),
+then what needs the library (a CSV trajectory's contents, the memory of the longest run).
 """
 
 from __future__ import annotations
 
 import itertools
-import math
-import re
 from dataclasses import asdict, dataclass
-from pathlib import Path
 from typing import Any
 
-from ..core.checks import choice, non_negative, non_negative_int, positive_finite, positive_int
-from ..core.run_limits import (
-    MAX_DELAY_STEPS,
-    MAX_NOISE_STD,
-    MAX_REFINE,
-    MAX_SEED,
-    MAX_SWEEP_RUNS,
-    check_period,
-    check_run_size,
+from ..core.run_limits import check_run_size
+from ..trajectories import from_csv
+from .options import (
+    GRID_OPTIONS,
+    check_grid,
+    check_scheduler_address,
+    grid_size,
+    is_csv_trajectory,
+    parse_list,
 )
-from ..errors import InvalidParameterError
-from ..solvers import SOLVERS
-from ..tasks.formation import ANGLE_CONVENTIONS
-from ..trajectories import LIBRARY, from_csv
 
 __all__ = ["RunSpec", "SweepGrid", "check_scheduler_address", "parse_list"]
-
-_SCHEDULER_ADDRESS = re.compile(r"^(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
 
 
 @dataclass(frozen=True)
@@ -135,71 +128,27 @@ class SweepGrid:
     plant: str = "actuated"
 
     def __post_init__(self) -> None:
-        for name in ("gains", "periods", "solvers", "trajectories", "noises", "delays", "refines"):
-            values = tuple(getattr(self, name))
-            object.__setattr__(self, name, values)
-            if not values:
-                raise InvalidParameterError(f"--{name} is empty; give at least one value")
-            repeated = sorted({str(v) for v in values if values.count(v) > 1})
-            if repeated:
-                raise InvalidParameterError(f"--{name} repeats {', '.join(repeated)}; give each value once")
-        for gain in self.gains:
-            if not (isinstance(gain, (int, float)) and 0.0 < gain < 1.0):
-                raise InvalidParameterError(f"--gains must be numbers strictly between 0 and 1; got {gain!r}")
-        for period in self.periods:
-            check_period("--periods", period)
-        for solver in self.solvers:
-            if solver not in SOLVERS:
-                raise InvalidParameterError(
-                    f"--solvers: unknown solver {solver!r}; the solvers are: {', '.join(SOLVERS)}"
-                )
-        for trajectory in self.trajectories:
-            _check_trajectory(trajectory)
-        for noise in self.noises:
-            non_negative("--noise", noise, MAX_NOISE_STD)
-        for delay in self.delays:
-            non_negative_int("--delay", delay, MAX_DELAY_STEPS)
-        for refine in self.refines:
-            non_negative_int("--refines", refine, MAX_REFINE)
-        non_negative_int("--seed", self.seed, MAX_SEED)
-        positive_int("--samples", self.samples, MAX_SWEEP_RUNS)
-        non_negative("--q0-noise", self.q0_noise)
-        non_negative("--platform-noise", self.platform_noise)
-        if self.duration is not None:
-            positive_finite("--duration", self.duration)
-        positive_finite("--tol-position", self.tol_position)
-        positive_finite("--tol-angle", self.tol_angle)
-        choice("--angles", self.angles, ANGLE_CONVENTIONS)
-        choice("--integrator", self.integrator, ("lie", "euler"))
-        choice("--plant", self.plant, ("actuated", "ideal"))
-        if self.size > MAX_SWEEP_RUNS:
-            raise InvalidParameterError(
-                f"the sweep has {self.size:,} runs (the product of the axes' lengths × --samples); "
-                f"a sweep may have at most {MAX_SWEEP_RUNS:,}: split it"
-            )
-        self._check_run_memory()
+        for option in GRID_OPTIONS:
+            if option.axis:
+                object.__setattr__(self, option.field, tuple(getattr(self, option.field)))
+        check_grid(self.__dict__)  # the checks the command line makes before importing the library
+        self._check_files_and_memory()
 
-    def _check_run_memory(self) -> None:
-        """Refuse a grid whose longest run (longest duration, shortest period) does not fit in memory."""
+    def _check_files_and_memory(self) -> None:
+        """Read every CSV trajectory (TrajectoryFileError, a ValueError, names the file and the
+        problem) and refuse a grid whose longest run (longest duration, shortest period) does not
+        fit in memory."""
         durations = [
-            self.duration if self.duration is not None else _trajectory_duration(name)
+            from_csv(name).duration if is_csv_trajectory(name) else _LIBRARY_DURATION
             for name in self.trajectories
         ]
-        check_run_size(max(durations), min(self.periods), *_BUNDLED_ROBOT_SIZE)
+        longest = self.duration if self.duration is not None else max(durations)
+        check_run_size(longest, min(self.periods), *_BUNDLED_ROBOT_SIZE)
 
     @property
     def size(self) -> int:
         """Number of runs: the product of the axes' lengths times ``samples``."""
-        axes = (
-            self.trajectories,
-            self.solvers,
-            self.periods,
-            self.gains,
-            self.noises,
-            self.delays,
-            self.refines,
-        )
-        return math.prod(len(axis) for axis in axes) * self.samples
+        return grid_size(self.__dict__)
 
     def runs(self) -> list[RunSpec]:
         """Every run, index 0 … size − 1, in the order trajectory, solver, period, gain, noise,
@@ -245,77 +194,8 @@ class SweepGrid:
         }
 
 
-def parse_list(name: str, text: str, kind: type = float) -> tuple[Any, ...]:
-    """The comma-separated values of option ``name`` (``"0.5,0.7"`` → ``(0.5, 0.7)``).
-
-    Args:
-        name: the option, for the message (``"--gains"``).
-        text: the option's text.
-        kind: ``float``, ``int`` or ``str``.
-
-    Raises:
-        InvalidParameterError: an empty list, an empty item, or an item that is not a ``kind``.
-    """
-    items = [item.strip() for item in str(text).split(",")]
-    if not any(items):
-        raise InvalidParameterError(
-            f"{name} is empty; give comma-separated values, e.g. {name} {_example(kind)}"
-        )
-    if not all(items):
-        raise InvalidParameterError(f"{name} has an empty item in {text!r}; separate values by single commas")
-    if kind is str:
-        return tuple(items)
-    values = []
-    for item in items:
-        try:
-            value = kind(item)
-        except ValueError:
-            what = "an integer" if kind is int else "a number"
-            raise InvalidParameterError(f"{name}: {item!r} is not {what} (in {text!r})") from None
-        if kind is float and not math.isfinite(value):
-            raise InvalidParameterError(f"{name}: {item!r} is not a finite number (in {text!r})")
-        values.append(value)
-    return tuple(values)
-
-
-def check_scheduler_address(address: str) -> str:
-    """``address`` if it reads ``tcp://HOST:PORT`` (or ``tls://``) with 1 ≤ PORT ≤ 65535.
-
-    Raises:
-        InvalidParameterError: any other form.
-    """
-    match = _SCHEDULER_ADDRESS.match(address)
-    if match is None or not 1 <= int(match.group(3)) <= 65535:
-        raise InvalidParameterError(
-            f"--scheduler must be a Dask scheduler address tcp://HOST:PORT (port 1-65535); got {address!r}"
-        )
-    return address
-
-
-def _check_trajectory(trajectory: str) -> None:
-    if trajectory.lower().endswith(".csv") or Path(trajectory).is_file():
-        from_csv(trajectory)  # TrajectoryFileError (a ValueError) names the file and the problem
-    elif trajectory not in LIBRARY:
-        raise InvalidParameterError(
-            f"--trajectories: unknown trajectory {trajectory!r}; the library has: {', '.join(LIBRARY)} "
-            "(or give a .csv file)"
-        )
-
-
 _BUNDLED_ROBOT_SIZE = (12, 11)
 """(nq, nv) of the bundled youBot, the robot of every sweep run."""
 
 _LIBRARY_DURATION = 60.0
 """Upper bound [s] of a library trajectory's own duration (paper 30 s, circle 40 s, line ~12 s)."""
-
-
-def _trajectory_duration(trajectory: str) -> float:
-    """The natural duration [s] of a sweep trajectory: a CSV file's last time, or a bound of the
-    library's."""
-    if trajectory.lower().endswith(".csv") or Path(trajectory).is_file():
-        return from_csv(trajectory).duration
-    return _LIBRARY_DURATION
-
-
-def _example(kind: type) -> str:
-    return {float: "0.5,0.7,0.9", int: "0,1,2", str: "paper,circle"}[kind]
