@@ -24,11 +24,13 @@ from ..tasks.formation_task import FORMATION_LABELS
 from ._style import (
     COLORS,
     DESIRED,
-    DPI,
     LOG_FLOOR,
     OBJECT_COLOR,
     OBSTACLE_COLOR,
     PLATFORM_MIN_FOOTPRINT,
+    log_scale,
+    new_figure,
+    place_axes,
     tex,
     time_axes,
 )
@@ -64,15 +66,18 @@ def _skeleton(robot: Any, q: npt.NDArray[np.float64]) -> dict[str, Any]:
     pin.forwardKinematics(model, data, q)
     pin.updateFramePlacements(model, data)
     platform = _platform_outline(robot, data)
-    top = platform[0, 2] if platform is not None else None
+    # an arm's mount on the base: a post down to the platform's top, or to the floor (the base
+    # frame's height) for a robot whose visuals have no platform box (PR2, Baxter), which would
+    # otherwise float in a box that starts above the floor
+    mount = platform[0, 2] if platform is not None else data.oMi[1].translation[2]
     segments = []
     for joint in range(2, model.njoints):
         parent = model.parents[joint]
         end = data.oMi[joint].translation
         if parent >= 2:
             segments.append(np.stack([data.oMi[parent].translation, end]))
-        elif top is not None:  # an arm mounted on the platform: a post from its top
-            segments.append(np.stack([[end[0], end[1], top], end]))
+        else:  # the first joint of an arm, on the base
+            segments.append(np.stack([[end[0], end[1], mount], end]))
     tools = []
     for frame_id in robot.tool_frame_ids:
         tool = data.oMf[frame_id].translation.copy()
@@ -127,6 +132,12 @@ def _set_limits_3d(ax: Any, points: npt.NDArray[np.float64], to_scale: bool) -> 
     ax.set_box_aspect(tuple(high - low) if to_scale else (1.0, 1.0, 0.7))
 
 
+_AXES_3D = {"left": 0.0, "right": 0.5, "bottom": 0.1, "top": 0.6}
+"""Margins [in] of a 3D figure: its axes draw their box, ticks and labels in about their own area
+(:func:`save_figures` crops the file to what is drawn: the room they take depends on the box's
+aspect, a flat youBot run or a tall PR2 one)."""
+
+
 def _label_3d(ax: Any) -> None:
     ax.set_xlabel("x [m]", labelpad=12)  # clear of the tick labels
     ax.set_ylabel("y [m]", labelpad=12)
@@ -161,8 +172,10 @@ def plot_stroboscope(result: Any, robot: Any, frames: int = 10, scene: Any = Non
     """Fig. 3: stroboscopic 3D view of the robot carrying the object.
 
     Draws the robot (links as lines from the Pinocchio joint placements, the platform's top
-    outline) and the object (the bar between the tools) at ``frames`` evenly spaced instants,
-    later instants darker, over the desired and actual paths of the point of interest.
+    outline, each arm's mount as a post down to the platform's top or, without a platform box in
+    the visuals, to the floor) and the object (the bar between the tools) at ``frames`` evenly
+    spaced instants, later instants darker, over the desired and actual paths of the point of
+    interest.
 
     Args:
         result: the result record (uses ``t``, ``q``, ``h``, ``hd``).
@@ -170,7 +183,7 @@ def plot_stroboscope(result: Any, robot: Any, frames: int = 10, scene: Any = Non
         frames: number of instants drawn.
         scene: a :class:`dualmm.scene.obstacles.Scene` whose obstacles are drawn (at t = 0), or None.
     """
-    figure = Figure(figsize=(8.0, 6.5), dpi=DPI)
+    figure = new_figure(8.0, 6.5)
     ax = figure.add_subplot(projection="3d")
     points = [np.asarray(result.h)[:, :3], np.asarray(result.hd)[:, :3]]
     if scene is not None:
@@ -195,12 +208,13 @@ def plot_stroboscope(result: Any, robot: Any, frames: int = 10, scene: Any = Non
     _label_3d(ax)
     ax.set_title(f"Stroboscopic movement ({len(indices)} instants over {result.t[-1]:.1f} s)")
     ax.legend(loc="upper left", fontsize="small")
+    place_axes(figure, **_AXES_3D)
     return figure
 
 
 def plot_paths(result: Any, robot: Any) -> Figure:
     """Fig. 4: paths of the two tools and of the point of interest against the desired path [m]."""
-    figure = Figure(figsize=(8.0, 6.5), dpi=DPI)
+    figure = new_figure(8.0, 6.5)
     ax = figure.add_subplot(projection="3d")
     tool1, tool2 = _tool_paths(robot, np.asarray(result.q))
     h, hd = np.asarray(result.h), np.asarray(result.hd)
@@ -214,6 +228,7 @@ def plot_paths(result: Any, robot: Any) -> Figure:
     _label_3d(ax)
     ax.set_title("Paths of the tools and of the point of interest\n(dots: start; axes not to scale)")
     ax.legend(loc="upper left", fontsize="small")
+    place_axes(figure, **_AXES_3D)
     return figure
 
 
@@ -230,7 +245,7 @@ def _error_panels(figure: Figure, rows: int) -> tuple[list[Any], list[Any]]:
     for ax in axes.ravel():
         ax.grid(True, alpha=0.4)
     for ax in axes[:, 1]:
-        ax.set_yscale("log")
+        log_scale(ax)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
     return list(axes[:, 0]), list(axes[:, 1])
@@ -244,7 +259,7 @@ def _plot_error(ax: Any, ax_log: Any, t: Any, error: Any, color: str, label: str
 def plot_position_errors(result: Any) -> Figure:
     """Fig. 5: position errors of the point of interest e_x, e_y, e_z [m] over time, and |e| on
     a log scale."""
-    figure = Figure(figsize=(11.0, 4.5), dpi=DPI, layout="constrained")
+    figure = new_figure(11.0, 4.5)
     (ax,), (ax_log,) = _error_panels(figure, 1)
     t, e, labels = np.asarray(result.t), np.asarray(result.e), _labels(result)
     for row in range(3):
@@ -254,13 +269,14 @@ def plot_position_errors(result: Any) -> Figure:
     figure.suptitle("Errors of position of the point of interest (hd − h)")
     ax.legend()
     ax_log.legend()
+    place_axes(figure, top=0.6)
     return figure
 
 
 def plot_shape_errors(result: Any) -> Figure:
     """Fig. 6: shape errors of the object: e_d [m] and e_θ, e_φ [rad] over time, and their
     magnitudes on a log scale."""
-    figure = Figure(figsize=(11.0, 5.5), dpi=DPI, layout="constrained")
+    figure = new_figure(11.0, 5.5)
     (ax_d, ax_angles), (log_d, log_angles) = _error_panels(figure, 2)
     t, e, labels = np.asarray(result.t), np.asarray(result.e), _labels(result)
     _plot_error(ax_d, log_d, t, e[:, 3], COLORS[0], f"$e_{{{tex(labels[3])}}}$")
@@ -273,6 +289,7 @@ def plot_shape_errors(result: Any) -> Figure:
     for ax in (ax_d, ax_angles, log_d, log_angles):
         ax.legend()
     figure.suptitle("Errors of shape of the object (hd − h, angles wrapped)")
+    place_axes(figure, top=0.6)
     return figure
 
 
@@ -284,7 +301,7 @@ def plot_law_residual(result: Any) -> Figure:
     A result without the series (saved before it existed) has it computed from ``e`` and the
     gains in its parameters.
     """
-    figure = Figure(figsize=(8.0, 4.0), dpi=DPI, layout="constrained")
+    figure = new_figure(8.0, 4.0)
     (ax,) = time_axes(figure, 1)
     t, extras = np.asarray(result.t), getattr(result, "extras", {})
     residual = np.asarray(
@@ -295,13 +312,15 @@ def plot_law_residual(result: Any) -> Figure:
     )
     shown = np.isfinite(residual)
     floor = np.finfo(np.float64).tiny  # an exact step (0) at the bottom of the log axis
-    ax.semilogy(t[shown], np.maximum(residual[shown], floor), color=COLORS[0], lw=1)
+    ax.plot(t[shown], np.maximum(residual[shown], floor), color=COLORS[0], lw=1)
+    log_scale(ax)
     refinement = result.parameters.get("refinement") or {}
     corrections = refinement.get("iterations", 0)
     ax.set_ylabel(r"$\max_i |e_i(k+1) - W_i e_i(k)|$ [m, rad]")
     ax.set_title(
         f"Residual of the discrete law e(k+1) = W e(k) ({corrections} Gauss–Newton corrections a period)"
     )
+    place_axes(figure)
     return figure
 
 
@@ -311,7 +330,7 @@ def plot_task_errors(result: Any) -> Figure:
     t, e, labels = np.asarray(result.t), np.asarray(result.e), _labels(result)
     units = tuple(getattr(result, "task", {}).get("units", ("",) * len(labels)))
     groups = list(dict.fromkeys(units))
-    figure = Figure(figsize=(8.0, 2.5 + 2.0 * len(groups)), dpi=DPI, layout="constrained")
+    figure = new_figure(8.0, 2.5 + 2.0 * len(groups))
     axes = time_axes(figure, len(groups))
     for row, (label, unit) in enumerate(zip(labels, units)):
         axes[groups.index(unit)].plot(t, e[:, row], label=f"$e_{{{tex(label)}}}$")
@@ -319,6 +338,7 @@ def plot_task_errors(result: Any) -> Figure:
         ax.set_ylabel(f"error [{unit}]" if unit else "error")
         ax.legend(ncol=4, fontsize="small")
     axes[0].set_title("Task errors (hd − h, angles wrapped)")
+    place_axes(figure)
     return figure
 
 
@@ -383,9 +403,10 @@ def save_figures(result: Any, robot: Any, out_dir: str | Path) -> list[Path]:
             continue  # no mecanum base: no wheels to draw
         path = out_dir / f"{name}.png"
         figure = build(result, robot)
+        # a 2D figure is laid out by place_axes and drawn once, as it is; a 3D one's box, ticks
+        # and labels take a room that depends on the box's aspect: cropped to its ink
+        tight = "tight" if any(ax.name == "3d" for ax in figure.axes) else None
         with atomic_open(path, "wb") as stream:
-            # a constrained layout already fits the figure: "tight" would draw it a second time
-            tight = None if figure.get_layout_engine() is not None else "tight"
             figure.savefig(stream, format="png", bbox_inches=tight)
         paths.append(path)
     return paths

@@ -15,8 +15,9 @@ from matplotlib.figure import Figure
 from ..results.grasp import TOOL_RELATIVE_POSE, grasp_deviation
 from ._style import (
     COLORS,
-    DPI,
     LEGEND_OUTSIDE,
+    new_figure,
+    place_axes,
     time_axes,
 )
 
@@ -66,7 +67,7 @@ def plot_platform_speeds(result: Any, robot: Any | None = None) -> Figure:
     With ``robot``, its platform speed limits are drawn as dotted lines when a speed comes within
     half of them.
     """
-    figure = Figure(figsize=(9.0, 5.5), dpi=DPI, layout="constrained")
+    figure = new_figure(9.0, 5.5)
     ax_linear, ax_angular = time_axes(figure, 2)
     t, v = np.asarray(result.t), np.asarray(result.v)
     limits = None if robot is None else np.asarray(robot.platform_speed_limits)
@@ -85,6 +86,7 @@ def plot_platform_speeds(result: Any, robot: Any | None = None) -> Figure:
     ax_linear.legend(**LEGEND_OUTSIDE)
     ax_angular.legend(**LEGEND_OUTSIDE)
     ax_linear.set_title("Omnidirectional platform speeds")
+    place_axes(figure)
     return figure
 
 
@@ -95,7 +97,7 @@ def plot_arm_speeds(result: Any, robot: Any | None = None) -> Figure:
     speed limit is drawn (or noted, when the speeds stay below half of it); without it,
     v[:, 3:7] and v[:, 7:11] are taken as the two arms.
     """
-    figure = Figure(figsize=(9.0, 6.0), dpi=DPI, layout="constrained")
+    figure = new_figure(9.0, 6.0)
     axes = time_axes(figure, 2)
     t, v = np.asarray(result.t), np.asarray(result.v)
     command = _commanded(result)
@@ -116,6 +118,7 @@ def plot_arm_speeds(result: Any, robot: Any | None = None) -> Figure:
         ax.set_ylabel(f"arm {arm} joint speed [rad/s]")
         ax.legend(**LEGEND_OUTSIDE)
     axes[0].set_title("Robotic arm joint speeds")
+    place_axes(figure)
     return figure
 
 
@@ -124,7 +127,7 @@ def plot_wheel_speeds(result: Any, robot: Any | None = None) -> Figure:
 
     Wheels in the order front-left, front-right, rear-left, rear-right (:mod:`dualmm.model.mecanum`).
     """
-    figure = Figure(figsize=(9.0, 4.5), dpi=DPI, layout="constrained")
+    figure = new_figure(9.0, 4.5)
     (ax,) = time_axes(figure, 1)
     t, wheels = np.asarray(result.t), np.asarray(result.wheels)
     base = None if robot is None else robot.base
@@ -140,6 +143,7 @@ def plot_wheel_speeds(result: Any, robot: Any | None = None) -> Figure:
     ax.set_ylabel("wheel speed [rad/s]")
     ax.set_title("Mecanum wheel speeds" + ("" if base is not None or robot is None else " (no mecanum base)"))
     ax.legend(**LEGEND_OUTSIDE)
+    place_axes(figure)
     return figure
 
 
@@ -148,7 +152,7 @@ def plot_grasp_stress(result: Any) -> Figure:
     from the start (:func:`dualmm.results.grasp.grasp_deviation`), translation along and across the segment
     [m] and rotation, twist, bending [rad], over time. Needs ``result.extras["tool_relative_pose"]``.
     """
-    figure = Figure(figsize=(8.0, 5.5), dpi=DPI, layout="constrained")
+    figure = new_figure(8.0, 5.5)
     ax_translation, ax_rotation = time_axes(figure, 2)
     t, deviation = np.asarray(result.t), grasp_deviation(result.extras[TOOL_RELATIVE_POSE])
     ax_translation.plot(t, deviation["along"], color=COLORS[0], label="along the segment")
@@ -160,6 +164,7 @@ def plot_grasp_stress(result: Any) -> Figure:
     for ax in (ax_translation, ax_rotation):
         ax.legend(fontsize="small")
     ax_translation.set_title("Grasp stress: the tools' relative pose since the start")
+    place_axes(figure)
     return figure
 
 
@@ -172,7 +177,7 @@ def plot_internal_wrench(result: Any) -> Figure:
     it).
     """
     extras = result.extras
-    figure = Figure(figsize=(8.0, 6.0), dpi=DPI, layout="constrained")
+    figure = new_figure(8.0, 6.0)
     ax_force, ax_moment = time_axes(figure, 2)
     t = np.asarray(result.t)
     panels = (
@@ -189,6 +194,7 @@ def plot_internal_wrench(result: Any) -> Figure:
         ax.set_ylabel(ylabel)
         ax.legend(ncol=5, fontsize="small", loc="upper right")
     ax_force.set_title("Internal wrench of the carried object (world frame)")
+    place_axes(figure)
     return figure
 
 
@@ -200,7 +206,7 @@ def plot_actuator_torques(result: Any, robot: Any | None = None) -> Figure:
     ``robot.model.effortLimit`` is drawn dotted in its colour; without it, v[:, 3:7] and v[:, 7:11].
     """
     torque = np.asarray(result.extras["actuator_torque"])
-    figure = Figure(figsize=(8.0, 6.0), dpi=DPI, layout="constrained")
+    figure = new_figure(8.0, 6.0)
     axes = time_axes(figure, 2)
     t = np.asarray(result.t)
     if robot is not None:
@@ -217,4 +223,5 @@ def plot_actuator_torques(result: Any, robot: Any | None = None) -> Figure:
         ax.set_ylabel(f"arm {arm} joint torque [N·m]")
         ax.legend(ncol=5, fontsize="small", loc="upper right")
     axes[0].set_title("Arm servo torques (dotted: each joint's torque limit)")
+    place_axes(figure)
     return figure

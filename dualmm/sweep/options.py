@@ -120,7 +120,8 @@ def integer(flag: str, value: Any, minimum: int, maximum: int | None = None) -> 
     expected = f"an integer ≥ {minimum}" + ("" if maximum is None else f" and ≤ {maximum}")
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise InvalidParameterError(f"{flag} must be {expected}; got {value!r}")
-    if value < minimum or (maximum is not None and value > maximum):
+    number = int(value)
+    if number < minimum or (maximum is not None and number > maximum):
         raise InvalidParameterError(f"{flag} must be {expected}; got {value!r}")
 
 
@@ -133,14 +134,14 @@ def choice(flag: str, value: Any, options: Iterable[str]) -> None:
 
 def gain(flag: str, value: Any) -> None:
     """W, strictly in (0, 1): the error shrinks by W every period (Eq. (10))."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not 0.0 < value < 1.0:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not 0.0 < float(value) < 1.0:
         raise InvalidParameterError(f"{flag} must be numbers strictly between 0 and 1; got {value!r}")
 
 
 def period(flag: str, value: Any) -> None:
     """T0 [s]: finite and ≥ :data:`MIN_PERIOD` (``dualmm.core.run_limits.check_period``)."""
     positive_finite(flag, value)
-    if value < MIN_PERIOD:
+    if float(value) < MIN_PERIOD:
         raise InvalidParameterError(
             f"{flag} must be a period of at least {MIN_PERIOD:g} s (dualmm.core.run_limits.MIN_PERIOD); "
             f"got {value!r}"
