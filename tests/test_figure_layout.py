@@ -33,12 +33,13 @@ def runs(robot):
 
 
 def _drawn_points(ax) -> np.ndarray:
-    """Every point the 3D axes draw: their lines' and scatters' data (N, 3) [m]."""
+    """Every point the 3D axes draw: their lines' and scatters' data (N, 3) [m], NaN breaks left out."""
     points = [
         np.column_stack([np.asarray(a, dtype=float) for a in line.get_data_3d()]) for line in ax.get_lines()
     ]
     points += [np.column_stack(collection._offsets3d) for collection in ax.collections]
-    return np.vstack(points)
+    drawn = np.vstack(points)
+    return drawn[~np.isnan(drawn).any(axis=1)]  # a NaN row breaks a line between two segments
 
 
 def _inside_limits(ax, points: np.ndarray) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import base64
 import os
 import re
 import signal
@@ -24,11 +25,11 @@ from browser import (
     screenshot,
 )
 
-from dualmm.errors import InvalidArrayError, InvalidParameterError
+from dualmm.errors import InvalidArrayError, InvalidParameterError, ViewerServerError
 from dualmm.kinematics.configuration import tool_positions
 from dualmm.results.result import Result
 from dualmm.tasks.formation import formation_coordinates
-from dualmm.viewer._replay_geometry import segment_frame
+from dualmm.viewer._replay_geometry import quaternions_xyzw, segment_frame
 from dualmm.viewer.server import LoopbackServer
 from dualmm.viewer.trace import TracedPath
 from dualmm.viewer.visualizer import COLORS, ROBOT, Visualizer
@@ -146,6 +147,20 @@ def test_traced_path_draws_exactly_the_first_points_and_resends_only_the_last_ch
     np.testing.assert_allclose(drawn(), points, atol=1e-6)
 
 
+def test_quaternions_of_rotation_matrices_are_pinocchios_with_w_at_least_zero():
+    rng = np.random.default_rng(7)
+    half_turns = [np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]), np.diag([-1.0, -1.0, 1.0])]
+    rotations = np.array([pin.exp3(rng.normal(size=3) * 2.0) for _ in range(500)] + half_turns + [np.eye(3)])
+    quaternions = quaternions_xyzw(rotations)
+    for (x, y, z, w), rotation in zip(quaternions, rotations):
+        np.testing.assert_allclose(pin.Quaternion(w, x, y, z).toRotationMatrix(), rotation, atol=1e-14)
+    np.testing.assert_allclose(np.linalg.norm(quaternions, axis=1), 1.0, atol=1e-15)
+    assert np.all(quaternions[:, 3] >= 0.0)
+    expected = np.array([pin.Quaternion(rotation).coeffs() for rotation in rotations[:500]])
+    expected[expected[:, 3] < 0.0] *= -1.0
+    np.testing.assert_allclose(quaternions[:500], expected, atol=1e-14)
+
+
 def test_segment_frame_has_its_x_axis_along_the_tools_and_its_z_axis_up():
     rng = np.random.default_rng(7)
     for _ in range(50):
@@ -222,6 +237,33 @@ def test_save_html_is_self_contained_and_a_few_megabytes(robot, run, viz, tmp_pa
     assert "new MeshCat.Viewer" in html and "set_animation" not in html.split("<script>")[0]
     assert not re.search(r"""(src|href)\s*=\s*["']?\s*(https?:)?//""", html)  # nothing loaded from a URL
     assert "<script src" not in html.replace(" ", "")
+
+
+_UUID = re.compile(rb"[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}")
+
+
+def _commands(page: str) -> list[bytes]:
+    """The meshcat commands a static page replays, in order (each object's random UUID blanked)."""
+    blobs = re.findall(r"base64,([A-Za-z0-9+/=]+)", page)
+    return [_UUID.sub(b"<uuid>", base64.b64decode(blob)) for blob in blobs]
+
+
+def test_an_offline_replay_is_the_page_the_server_sends_and_starts_no_process(robot, run, viz):
+    children = {child.pid for child in psutil.Process().children(recursive=True)}
+    with Visualizer(robot, offline=True) as offline:
+        assert offline.server is None
+        assert {child.pid for child in psutil.Process().children(recursive=True)} == children
+        offline.play(run)
+        page = offline.static_html()
+        with pytest.raises(ViewerServerError, match="serves no page"):
+            offline.url
+    viz.play(run)
+    served = viz.static_html()
+    assert len(_commands(page)) > 50  # the robot's visuals, the overlays, the paths, the animation
+    assert _commands(page) == _commands(served)
+    assert re.sub(r"base64,[A-Za-z0-9+/=]+", "", page) == re.sub(r"base64,[A-Za-z0-9+/=]+", "", served)
+    with pytest.raises(InvalidParameterError, match="offline"):
+        Visualizer(robot, offline=True, server=viz.server)
 
 
 # -- the server -----------------------------------------------------------------------------------

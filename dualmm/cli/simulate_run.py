@@ -264,10 +264,11 @@ def _errors(errors: dict[str, float], units: dict[str, str]) -> str:
 
 
 def save_replay(result: Result, robot: Robot, path: Path) -> Path:
-    """Write the self-contained Meshcat replay HTML (the viewer is imported only when needed)."""
+    """Write the self-contained Meshcat replay HTML (the viewer is imported only when needed; the
+    scene is built in this process, no server started)."""
     from ..viewer import Visualizer
 
-    with Visualizer(robot) as visualizer:
+    with Visualizer(robot, offline=True) as visualizer:
         return visualizer.save_html(result, path)
 
 

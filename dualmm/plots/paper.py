@@ -144,6 +144,13 @@ def _label_3d(ax: Any) -> None:
     ax.set_zlabel("z [m]", labelpad=10)
 
 
+def _polyline(segments: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """(3S − 1, 3) points drawing the S segments (S, 2, 3) as one line: each pair of ends, then a
+    NaN row where the line breaks (one matplotlib artist rather than S)."""
+    breaks = np.full((len(segments), 1, 3), np.nan)
+    return np.concatenate([segments, breaks], axis=1).reshape(-1, 3)[:-1]
+
+
 def _frame_indices(count: int, frames: int) -> npt.NDArray[np.intp]:
     return np.unique(np.linspace(0, count - 1, max(2, min(frames, count))).round().astype(int))
 
@@ -192,9 +199,9 @@ def plot_stroboscope(result: Any, robot: Any, frames: int = 10, scene: Any = Non
     for n, k in enumerate(indices):
         shade = 0.25 + 0.75 * n / max(1, len(indices) - 1)
         drawing = _skeleton(robot, np.asarray(result.q[k]))
-        for segment in drawing["segments"]:
-            ax.plot(*segment.T, color=(0.1, 0.1, 0.5), alpha=shade, lw=1.5)
-            points.append(segment)
+        links = np.concatenate(drawing["segments"])  # (2S, 3): one line per instant, broken by NaN rows
+        ax.plot(*_polyline(links.reshape(-1, 2, 3)).T, color=(0.1, 0.1, 0.5), alpha=shade, lw=1.5)
+        points.append(links)
         if drawing["platform"] is not None:
             ax.plot(*drawing["platform"].T, color="0.3", alpha=shade, lw=1.2)
             points.append(drawing["platform"])

@@ -56,10 +56,37 @@ def path_clip(animation: Animation, path: Any) -> AnimationClip:
 
 def quaternions_xyzw(rotations: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     """(F, 4) unit quaternions [x, y, z, w], w ≥ 0 (three.js' order, Meshcat's sign), of (F, 3, 3)
-    rotation matrices."""
-    quaternions = np.array([pin.Quaternion(rotation).coeffs() for rotation in rotations]).reshape(-1, 4)
-    quaternions[quaternions[:, 3] < 0.0] *= -1.0
-    return quaternions
+    rotation matrices R, all at once.
+
+    Shepperd's method: of 4w² = 1 + tr R, 4x² = 1 + R₀₀ − R₁₁ − R₂₂, 4y² = 1 − R₀₀ + R₁₁ − R₂₂,
+    4z² = 1 − R₀₀ − R₁₁ + R₂₂, the largest gives one component as a square root (never near 0);
+    the three others follow from the off-diagonal sums and differences divided by it (e.g.
+    4wx = R₂₁ − R₁₂, 4xy = R₀₁ + R₁₀). Exact to round-off for any rotation, including half turns.
+    """
+    r = np.asarray(rotations, dtype=np.float64).reshape(-1, 3, 3)
+    d0, d1, d2 = r[:, 0, 0], r[:, 1, 1], r[:, 2, 2]
+    squares = np.stack(
+        [1.0 + d0 + d1 + d2, 1.0 + d0 - d1 - d2, 1.0 - d0 + d1 - d2, 1.0 - d0 - d1 + d2], axis=1
+    )
+    largest = np.argmax(squares, axis=1)  # 0: w, 1: x, 2: y, 3: z
+    root = 2.0 * np.sqrt(np.maximum(squares[np.arange(len(r)), largest], 1e-300))  # 4 × that component
+    wx, wy, wz = r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0], r[:, 1, 0] - r[:, 0, 1]  # 4w·(x, y, z)
+    xy, xz, yz = r[:, 0, 1] + r[:, 1, 0], r[:, 0, 2] + r[:, 2, 0], r[:, 1, 2] + r[:, 2, 1]  # 4(xy, xz, yz)
+    quaternion = (
+        np.stack(  # [x, y, z, w] × (4 × the largest component), one row per case
+            [
+                np.stack([wx, wy, wz, 0.25 * root**2], axis=1),
+                np.stack([0.25 * root**2, xy, xz, wx], axis=1),
+                np.stack([xy, 0.25 * root**2, yz, wy], axis=1),
+                np.stack([xz, yz, 0.25 * root**2, wz], axis=1),
+            ],
+            axis=1,
+        )[np.arange(len(r)), largest]
+        / root[:, None]
+    )
+    quaternion /= np.linalg.norm(quaternion, axis=1, keepdims=True)
+    quaternion[quaternion[:, 3] < 0.0] *= -1.0
+    return quaternion
 
 
 def segment_frame(

@@ -11,6 +11,7 @@ import numpy.typing as npt
 
 from ..core.checks import positive_int
 from ..model.robot import Robot
+from .server import LoopbackServer
 from .visualizer import ResultLike, Visualizer
 
 __all__ = ["LiveView", "live_callback", "view"]
@@ -36,11 +37,11 @@ def view(result: ResultLike, robot: Robot, speed: float = 1.0, stream: TextIO | 
         ViewerServerError: the server could not start.
     """
     stream = sys.stdout if stream is None else stream
-    with Visualizer(robot) as viz:
+    with LoopbackServer() as server, Visualizer(robot, server=server) as viz:
         viz.play(result, speed=speed)
         print(f"Meshcat viewer at {viz.url}  (Ctrl-C to stop)", file=stream, flush=True)
         try:
-            while viz.server.running:
+            while server.running:
                 time.sleep(0.2)
         except KeyboardInterrupt:
             print("viewer stopped", file=stream, flush=True)

@@ -60,7 +60,8 @@ from ._replay_geometry import (
 )
 from .legend import with_legend
 from .obstacles import SCENE_ROOT, SceneDrawing
-from .server import LoopbackServer
+from .recorder import RecordingWindow
+from .server import LoopbackServer, ViewerServerError
 from .trace import TracedPath
 
 __all__ = ["COLORS", "ResultLike", "Visualizer"]
@@ -81,11 +82,15 @@ class Visualizer:
     """Meshcat view of a :class:`~dualmm.model.robot.Robot`: live, animated, or exported as HTML.
 
     Starts its own :class:`~dualmm.viewer.server.LoopbackServer` (127.0.0.1, free ports) unless
-    one is given; :meth:`close` (or leaving a ``with`` block, or the interpreter's exit) ends it.
+    one is given, or ``offline``; :meth:`close` (or leaving a ``with`` block, or the interpreter's
+    exit) ends it.
 
     Args:
         robot: the robot to draw.
         server: a running server to draw into (not closed by :meth:`close`); None starts one.
+        offline: no server: the scene is built in this process
+            (:class:`~dualmm.viewer.recorder.RecordingWindow`), for :meth:`save_html`,
+            :meth:`static_html` and :meth:`render_static` only (no :attr:`url`: nothing is served).
         object_width: side of the carried bar's square cross-section [m].
         max_path_points: at most this many points per path of a result (evenly subsampled).
 
@@ -106,25 +111,31 @@ class Visualizer:
         robot: Robot,
         *,
         server: LoopbackServer | None = None,
+        offline: bool = False,
         object_width: float = 0.03,
         max_path_points: int = 2000,
     ) -> None:
         self.robot = robot
         self.max_path_points = positive_int("max_path_points", max_path_points)
         width = positive_finite("object_width", object_width)
-        self._own_server = server is None
-        self.server = LoopbackServer() if server is None else server
+        if offline and server is not None:
+            raise InvalidParameterError("an offline Visualizer draws into no server; give server or offline")
+        self._own_server = server is None and not offline
+        self.server = LoopbackServer() if self._own_server else server
         try:
             self._build_scene(width)
         except BaseException:
-            if self._own_server:
+            if self._own_server and self.server is not None:
                 self.server.close()
             raise
 
     def _build_scene(self, width: float) -> None:
         robot = self.robot
-        with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; we say it ourselves
-            self.viewer = meshcat.Visualizer(zmq_url=self.server.zmq_url)
+        if self.server is None:
+            self.viewer = meshcat.Visualizer(window=RecordingWindow())
+        else:
+            with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; we say it ourselves
+                self.viewer = meshcat.Visualizer(zmq_url=self.server.zmq_url)
         self._robot = MeshcatVisualizer(robot.model, None, robot.visual_model)
         self._robot.initViewer(viewer=self.viewer)
         self._robot.loadViewerModel(rootNodeName=ROBOT)
@@ -159,11 +170,22 @@ class Visualizer:
 
     @property
     def url(self) -> str:
-        """The page to open in a browser (``http://127.0.0.1:PORT/static/``)."""
+        """The page to open in a browser (``http://127.0.0.1:PORT/static/``).
+
+        Raises:
+            ViewerServerError: an offline visualiser (nothing is served).
+        """
+        if self.server is None:
+            raise ViewerServerError(
+                "an offline Visualizer serves no page; save the replay with save_html, or draw into a "
+                "server (offline=False)"
+            )
         return self.server.web_url
 
     def close(self) -> None:
         """Disconnect and end the server process (if this visualiser started it). Idempotent."""
+        if self.server is None:
+            return
         self.viewer.window.zmq_socket.close(linger=0)
         if self._own_server:
             self.server.close()
@@ -376,7 +398,12 @@ class Visualizer:
 
     def jupyter_cell(self, height: int = 400) -> Any:
         """An IPython ``HTML`` object embedding the live viewer (last expression of a cell); the
-        notebook's browser must run on this machine (the server is on loopback)."""
+        notebook's browser must run on this machine (the server is on loopback).
+
+        Raises:
+            ViewerServerError: an offline visualiser (nothing is served).
+        """
+        self.url  # noqa: B018 - raises for an offline visualiser
         return self.viewer.jupyter_cell(height=height)
 
     def render_static(self, height: int = 400) -> Any:
