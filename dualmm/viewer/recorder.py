@@ -12,15 +12,30 @@ a child's CPU saved).
 
 from __future__ import annotations
 
-from typing import Any
+import contextlib
+import io
+from typing import TYPE_CHECKING, Any
 
+import meshcat
 import umsgpack
 from meshcat.servers.tree import SceneTree
 from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
 from ..errors import ViewerServerError
 
-__all__ = ["RecordingWindow"]
+if TYPE_CHECKING:
+    from .server import LoopbackServer
+
+__all__ = ["RecordingWindow", "meshcat_viewer"]
+
+
+def meshcat_viewer(server: LoopbackServer | None) -> meshcat.Visualizer:
+    """A ``meshcat.Visualizer`` drawing into ``server``'s scene, or into a :class:`RecordingWindow`
+    in this process when None."""
+    if server is None:
+        return meshcat.Visualizer(window=RecordingWindow())
+    with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; dualmm says it itself
+        return meshcat.Visualizer(zmq_url=server.zmq_url)
 
 
 class _Replies:

@@ -23,8 +23,6 @@ A *result* is any object with ``t`` (K,) [s], ``q`` (K, nq), ``hd`` (K, m) and `
 
 from __future__ import annotations
 
-import contextlib
-import io
 import math
 import time
 from pathlib import Path
@@ -60,7 +58,7 @@ from ._replay_geometry import (
 )
 from .legend import with_legend
 from .obstacles import SCENE_ROOT, SceneDrawing
-from .recorder import RecordingWindow
+from .recorder import meshcat_viewer
 from .server import LoopbackServer, ViewerServerError
 from .trace import TracedPath
 
@@ -131,11 +129,7 @@ class Visualizer:
 
     def _build_scene(self, width: float) -> None:
         robot = self.robot
-        if self.server is None:
-            self.viewer = meshcat.Visualizer(window=RecordingWindow())
-        else:
-            with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; we say it ourselves
-                self.viewer = meshcat.Visualizer(zmq_url=self.server.zmq_url)
+        self.viewer = meshcat_viewer(self.server)
         self._robot = MeshcatVisualizer(robot.model, None, robot.visual_model)
         self._robot.initViewer(viewer=self.viewer)
         self._robot.loadViewerModel(rootNodeName=ROBOT)
@@ -170,16 +164,10 @@ class Visualizer:
 
     @property
     def url(self) -> str:
-        """The page to open in a browser (``http://127.0.0.1:PORT/static/``).
-
-        Raises:
-            ViewerServerError: an offline visualiser (nothing is served).
-        """
+        """The page to open in a browser (``http://127.0.0.1:PORT/static/``); ViewerServerError when
+        offline (nothing is served)."""
         if self.server is None:
-            raise ViewerServerError(
-                "an offline Visualizer serves no page; save the replay with save_html, or draw into a "
-                "server (offline=False)"
-            )
+            raise ViewerServerError("an offline Visualizer serves no page; save the replay with save_html")
         return self.server.web_url
 
     def close(self) -> None:
