@@ -4,6 +4,8 @@ a user expects, by the command line and the API alike (dualmm.core.user_files, d
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -382,3 +384,40 @@ def test_a_robot_file_on_a_copy_of_the_bundled_urdf_is_the_users_robot(tmp_path,
     assert (
         recorded["name"] == "my_robot" and Path(recorded["urdf"]) == (tmp_path / "my_youbot.urdf").resolve()
     )
+
+
+def test_a_dev_zero_motion_under_a_memory_limit_is_one_error_line(tmp_path):
+    """Under ``ulimit -v`` (1 GiB of address space) the device is refused before anything is read:
+    one error line, no MemoryError traceback."""
+    resource = pytest.importorskip("resource")
+    limit = 2**30
+    scene = _scene_with_motion(tmp_path, "/dev/zero")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
+    run = subprocess.run(
+        [sys.executable, "-m", "dualmm", "simulate", "--scene", str(scene), "--solver", "qp", "--out",
+         str(tmp_path / "o")],
+        capture_output=True, text=True, env=env, timeout=300,
+        preexec_fn=lambda: resource.setrlimit(resource.RLIMIT_AS, (limit, limit)),
+    )  # fmt: skip
+    lines = run.stderr.strip().splitlines()
+    assert run.returncode == 2 and "Traceback" not in run.stderr, run.stderr
+    assert len(lines) == 1 and lines[0].startswith("dualmm: error:") and "it is a device" in lines[0]
+
+
+def test_the_sweep_without_dask_names_both_install_forms_as_the_readme_does(tmp_path):
+    """``distributed`` blocked (``sys.modules[name] = None``, Python's way to make a module not
+    found): one line naming ``pip install 'dualmm[sweep]'`` and, in a clone, ``pip install '.[sweep]'``."""
+    code = (
+        "import sys; sys.modules['distributed'] = None\n"
+        "from dualmm.cli import main\n"
+        f"sys.exit(main(['sweep', '--out', {str(tmp_path / 'sweep')!r}]))\n"
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert run.returncode == 2, run.stderr
+    (line,) = run.stderr.strip().splitlines()
+    assert line.startswith("dualmm: error: dualmm sweep needs dask.distributed")
+    assert "pip install 'dualmm[sweep]'" in line and "pip install '.[sweep]'" in line
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert "'.[sweep]'" in readme or '".[sweep]"' in readme
+    assert not (tmp_path / "sweep").exists()
