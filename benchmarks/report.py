@@ -90,6 +90,12 @@ def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
         )
     if "sweep" in results:
         rows += sweep_throughput.goals(results["sweep"])
+    if "first_run" in results:
+        add(
+            "warm default `dualmm simulate` (figures + replay), CPU of the process tree [s]",
+            results["first_run"]["default_run_cpu_s"],
+            results["first_run"]["goal_cpu_s"],
+        )
     return rows
 
 
@@ -176,6 +182,14 @@ def table(results: dict[str, Any]) -> str:
             )
     if "sweep" in results:
         lines += sweep_throughput.table_rows(results["sweep"])
+    if "first_run" in results:
+        first = results["first_run"]
+        for name, value in first["median_cpu_s"].items():
+            lines.append(
+                f"| first run (warm cache, CPU, median of {first['repeats']}) | {name} | {value:.2f} s |"
+            )
+        for name, value in first["phases_cpu_s"].items():
+            lines.append(f"| first run, its phases (one process, CPU) | {name} | {value:.3f} s |")
     lines += ["", "| goal | value | target | met |", "|---|---|---|---|"]
     for goal in results["goals"]:
         lines.append(

@@ -14,8 +14,9 @@ Pinocchio calls), ``peer_pink`` (the same robot and tool frames through pink + d
 run's generated loop per step against the bare Pinocchio calls, process CPU time; the full run also
 its cold compile and warm load in child processes),
 ``simulation`` (``simulate`` throughput and cost vs length), ``collision`` (the qp step with the
-collision rows vs without, through the pillar scene) and ``sweep`` (runs/s serial vs Dask
-clusters, the overhead per task). Speeds are per call, the minimum over
+collision rows vs without, through the pillar scene), ``sweep`` (runs/s serial vs Dask
+clusters, the overhead per task) and ``first_run`` (the warm default ``dualmm simulate`` with its
+figures and replay, CPU of the process tree, and its phases). Speeds are per call, the minimum over
 repeats (the median is in the JSON), and compared as ratios measured side by side.
 """
 
@@ -40,6 +41,7 @@ import accuracy  # noqa: E402
 import collision  # noqa: E402
 import composed_loop  # noqa: E402
 import control_step  # noqa: E402
+import first_run  # noqa: E402
 import jacobians  # noqa: E402
 import peer_pink  # noqa: E402
 import refinement  # noqa: E402
@@ -131,6 +133,7 @@ def run(quick: bool) -> dict[str, Any]:
             lambda: composed_loop.run(robot, composed_loop.PAPER_STEPS, repeat, cold=not quick),
         ),
         ("sweep", lambda: sweep_throughput.run(quick)),
+        ("first_run", lambda: first_run.run(quick)),
     )
     for name, stage in stages:
         print(f"… {name}", file=sys.stderr, flush=True)
