@@ -391,8 +391,9 @@ def test_live_page_turns_every_primitive_as_the_urdf_does(robot, run, viz, chrom
 
 
 @pytest.mark.browser
-def test_static_replay_from_disk_seeks_the_animation_to_two_poses(robot, run, viz, chromium, tmp_path):
-    path = viz.save_html(run, tmp_path / "replay.html")
+def test_static_replay_from_disk_seeks_the_animation_to_two_poses(robot, run, chromium, tmp_path):
+    with Visualizer(robot, offline=True) as offline:  # as `dualmm simulate` writes replay.html
+        path = offline.save_html(run, tmp_path / "replay.html")
     context = chromium.new_context(viewport={"width": 960, "height": 720}, offline=True)
     page = context.new_page()
     requests = []
