@@ -5,12 +5,22 @@ suffice)."""
 
 from __future__ import annotations
 
+import types
+
 import numpy as np
 import pytest
 
 from dualmm.control.controller import NumericalMethodsController
 from dualmm.loop.simulation import simulate
-from dualmm.plots import FIGURES, plot_paths, plot_stroboscope
+from dualmm.plots import (
+    FIGURES,
+    plot_actuator_torques,
+    plot_grasp_stress,
+    plot_internal_wrench,
+    plot_paths,
+    plot_stroboscope,
+    plot_task_errors,
+)
 from dualmm.plots._style import _decade
 from dualmm.plots.paper import _skeleton
 from dualmm.robots.examples import load_example_robot
@@ -99,12 +109,46 @@ def test_every_label_title_and_legend_of_every_figure_is_inside_the_canvas(runs,
         figure = build(result, robot)
         if figure.axes[0].name == "3d":
             continue  # saved cropped to its ink (bbox_inches="tight"): nothing can be cut off
-        renderer = figure.canvas.get_renderer()
-        figure.draw(renderer)
-        ink = figure.get_tightbbox(renderer)  # [in]: every label, title, tick label and legend
-        width, height = figure.get_size_inches()
-        assert ink.x0 >= -0.02 and ink.y0 >= -0.02, (stem, ink)
-        assert ink.x1 <= width + 0.02 and ink.y1 <= height + 0.02, (stem, ink, width, height)
+        _ink_inside(stem, figure)
+
+
+def test_the_plant_task_and_grasp_figures_are_inside_their_canvas_too(runs):
+    """The figures of other tasks, of the grasp's stress and of a physics plant's records (a record
+    with the series they read, of MuJoCo's sizes: the legends of five columns inside the axes)."""
+    robot, result = runs["youbot"]
+    k = len(result.t)
+    rng = np.random.default_rng(3)
+    record = types.SimpleNamespace(
+        t=result.t,
+        v=result.v,
+        e=result.e,
+        labels=result.labels,
+        task={"units": ["m", "m", "m", "m", "rad", "rad"]},
+        extras={
+            "internal_force": 40.0 * rng.standard_normal((k, 3)),
+            "internal_moment": 5.0 * rng.standard_normal((k, 3)),
+            "internal_squeeze": rng.standard_normal(k),
+            "internal_twist": rng.standard_normal(k),
+            "actuator_torque": rng.standard_normal((k, robot.nv)),
+        },
+    )
+    figures = {
+        "task_errors": plot_task_errors(record),
+        "grasp_stress": plot_grasp_stress(result),
+        "internal_wrench": plot_internal_wrench(record),
+        "actuator_torques": plot_actuator_torques(record, robot),
+    }
+    for stem, figure in figures.items():
+        _ink_inside(stem, figure)
+
+
+def _ink_inside(stem, figure) -> None:
+    renderer = figure.canvas.get_renderer()
+    figure.draw(renderer)
+    ink = figure.get_tightbbox(renderer)  # [in]: every label, title, tick label and legend
+    width, height = figure.get_size_inches()
+    assert ink.x0 >= -0.02 and ink.y0 >= -0.02, (stem, ink)
+    assert ink.x1 <= width + 0.02 and ink.y1 <= height + 0.02, (stem, ink, width, height)
 
 
 def test_log_axes_read_decades_as_plain_text_powers_of_ten():
