@@ -15,8 +15,9 @@ run's generated loop per step against the bare Pinocchio calls, process CPU time
 its cold compile and warm load in child processes),
 ``simulation`` (``simulate`` throughput and cost vs length), ``collision`` (the qp step with the
 collision rows vs without, through the pillar scene), ``mujoco_plant`` (a control period of the
-MuJoCo plant vs its ``mj_step`` calls alone, issue 24) and ``sweep`` (runs/s serial vs Dask
-clusters, the overhead per task). Speeds are per call, the minimum over
+MuJoCo plant vs its ``mj_step`` calls alone, issue 24), ``sweep`` (runs/s serial vs Dask
+clusters, the overhead per task) and ``first_run`` (the warm default ``dualmm simulate`` with its
+figures and replay, CPU of the process tree, and its phases). Speeds are per call, the minimum over
 repeats (the median is in the JSON), and compared as ratios measured side by side.
 """
 
@@ -41,6 +42,7 @@ import accuracy  # noqa: E402
 import collision  # noqa: E402
 import composed_loop  # noqa: E402
 import control_step  # noqa: E402
+import first_run  # noqa: E402
 import jacobians  # noqa: E402
 import mujoco_plant  # noqa: E402
 import peer_pink  # noqa: E402
@@ -134,6 +136,7 @@ def run(quick: bool) -> dict[str, Any]:
         ),
         ("mujoco_plant", lambda: mujoco_plant.run(20 if quick else 100, repeat)),
         ("sweep", lambda: sweep_throughput.run(quick)),
+        ("first_run", lambda: first_run.run(quick)),
     )
     for name, stage in stages:
         print(f"… {name}", file=sys.stderr, flush=True)
