@@ -59,6 +59,12 @@ GOAL = 0.5
 GOAL_QP = 1.5
 """Issue 22: the qp run on the actuated plant with the default limits (the README's example) ≤ 1.5×."""
 
+GOAL_PERTURBED = 1.1
+"""Issue 22: noise, delay and a stuck joint ≤ 1.1× the same run without."""
+
+PERTURBATION = {"noise": 1e-3, "delay_steps": 2, "stuck_joint": "arm1_joint2"}
+"""The perturbed runs: noise on h [m, rad], a measurement delay [periods], a stuck joint (v[4])."""
+
 PAPER_STEPS = 600
 """The paper scenario: 30 s at T0 = 0.05 s."""
 
@@ -80,11 +86,11 @@ def _cpu_compare(contenders: Mapping[str, Callable[[], object]], units: int, rep
 
 
 def _default_run(
-    robot: Robot, steps: int, solver: str = "min_norm"
+    robot: Robot, steps: int, solver: str = "min_norm", perturbed: bool = False
 ) -> tuple[compose.ComposedSteps, np.ndarray]:
     """The composed loop of the default run (paper scenario, actuated plant, min_norm; with
-    ``solver="qp"`` the qp solver under the default limits, the README's example), run once; (its
-    steps, the configurations it visited)."""
+    ``solver="qp"`` the qp solver under the default limits, the README's example; ``perturbed``: with
+    :data:`PERTURBATION`), run once; (its steps, the configurations it visited)."""
     period = DEFAULT_PERIOD
     controller = NumericalMethodsController(period, DEFAULT_GAINS, solver=solver)
     task = FormationTask(robot)
@@ -102,13 +108,17 @@ def _default_run(
     if options is None:
         raise RuntimeError(f"the default run with {solver} is not composable: dualmm.loop.compose changed")
     statuses = np.full(rows, HALTED, dtype="<U16")
+    noise, delay, stuck = (
+        (np.full(6, PERTURBATION["noise"]), PERTURBATION["delay_steps"], 4) if perturbed else (None, 0, None)
+    )
     seams = SeamSteps(
-        robot, task, controller, limits or [], plant, Q, V, H, HD, P, statuses, period, "lie", None, 0, 0,
-        None,
+        robot, task, controller, limits or [], plant, Q, V, H, HD, P, statuses, period, "lie", noise, 0,
+        delay, stuck,
     )  # fmt: skip
     steps_ = compose.compose(
         robot=robot, task=task, controller=controller, plant=plant, options=options,
         series=(Q, V, H, HD, P), statuses=statuses, period=period, kinematics="auto", host=seams,
+        perturbation=seams.perturbation,
     )  # fmt: skip
     if steps_ is None:
         raise RuntimeError("the default run fell back to Pinocchio's kinematics")
@@ -135,7 +145,10 @@ def per_step(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
     ``simulate`` of each and the bare Pinocchio calls per step (process CPU time)."""
     composed, Q = _default_run(robot, steps)
     composed_qp, _ = _default_run(robot, steps, "qp")
+    perturbed, _ = _default_run(robot, steps, perturbed=True)
+    perturbed_qp, _ = _default_run(robot, steps, "qp", perturbed=True)
     rewind = _qp_states(composed_qp)
+    rewind_perturbed = _qp_states(perturbed_qp)
     constrained = int(np.sum(composed_qp.solver_codes == 2)) if composed_qp.solver_codes is not None else 0
     rows = Q.shape[0]
     loop, arguments = composed.loop, composed.arguments
@@ -165,6 +178,20 @@ def per_step(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
         rewind()
         loop_qp.run(0, rows, *arguments_qp)
 
+    def qp_perturbed() -> None:
+        rewind_perturbed()
+        perturbed_qp.loop.run(0, rows, *perturbed_qp.arguments)
+
+    def whole_perturbed() -> None:
+        simulate(
+            robot, controller, trajectory, duration=steps * DEFAULT_PERIOD, progress=False, **PERTURBATION
+        )
+
+    def whole_qp_perturbed() -> None:
+        simulate(
+            robot, controller_qp, trajectory, duration=steps * DEFAULT_PERIOD, progress=False, **PERTURBATION
+        )
+
     timings = _cpu_compare(
         {
             "bare_pinocchio": bare,
@@ -172,6 +199,10 @@ def per_step(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
             "simulate": whole,
             "composed_loop_qp": qp,
             "simulate_qp": whole_qp,
+            "composed_loop_perturbed": lambda: perturbed.loop.run(0, rows, *perturbed.arguments),
+            "simulate_perturbed": whole_perturbed,
+            "composed_loop_qp_perturbed": qp_perturbed,
+            "simulate_qp_perturbed": whole_qp_perturbed,
         },
         rows,
         repeat,
@@ -185,8 +216,13 @@ def per_step(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
         "over_bare_pinocchio_min": {
             name: t["min_us"] / timings["bare_pinocchio"]["min_us"] for name, t in timings.items()
         },
+        "perturbed_over_unperturbed_median": {
+            name: timings[f"{name}_perturbed"]["median_us"] / timings[name]["median_us"]
+            for name in ("composed_loop", "simulate", "composed_loop_qp", "simulate_qp")
+        },
         "goal": GOAL,
         "goal_qp": GOAL_QP,
+        "goal_perturbed": GOAL_PERTURBED,
     }
 
 
@@ -262,6 +298,12 @@ def main() -> None:
         f"({ratio['composed_loop_qp']:.3f}× bare, goal ≤ {GOAL_QP}; daqp in "
         f"{figures['qp_constrained_steps']} of {figures['steps']} steps), simulate "
         f"{times['simulate_qp']['median_us']:.2f} µs ({ratio['simulate_qp']:.2f}×)"
+    )
+    print(
+        f"noise + delay + stuck joint over the same run without (goal ≤ {GOAL_PERTURBED}): "
+        + ", ".join(
+            f"{name} {value:.3f}×" for name, value in figures["perturbed_over_unperturbed_median"].items()
+        )
     )
     for name, entry in figures.get("cold_start", {}).items():
         print(

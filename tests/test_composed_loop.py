@@ -24,6 +24,7 @@ from dualmm.plants import IdealPlant
 from dualmm.robots.bundled import YOUBOT5_URDF
 from dualmm.robots.examples import load_example_robot
 from dualmm.robots.loading import load_robot
+from dualmm.tasks import FormationTask
 from dualmm.tasks.formation import Formation
 from dualmm.trajectories import FunctionTrajectory, line, paper
 
@@ -153,23 +154,28 @@ def test_ctrl_c_during_a_compiled_chunk_keeps_every_row_done(robot, monkeypatch)
     assert_close(result, seams)
 
 
+class _UsersFormation(FormationTask):
+    """A user's own Python task (here the formation's formula): a host stage, never composed."""
+
+
 def test_kinematics_pinocchio_forced_and_compiled_refused_where_the_loop_does_not_apply(robot):
     trajectory = paper(_h0(robot))
+    users = _UsersFormation(robot)
     with pytest.raises(InvalidParameterError, match="kinematics"):
         simulate(
             robot,
             NumericalMethodsController(0.05, 0.9, solver="qp"),
             trajectory,
             duration=0.2,
-            noise=1e-4,
+            task=users,
             kinematics="compiled",
         )
     with pytest.raises(InvalidParameterError, match="kinematics"):
         simulate(robot, NumericalMethodsController(0.05, 0.9), trajectory, duration=0.2, kinematics="numba")
-    noisy = simulate(
-        robot, NumericalMethodsController(0.05, 0.9, solver="qp"), trajectory, duration=0.2, noise=1e-4
+    hosted = simulate(
+        robot, NumericalMethodsController(0.05, 0.9, solver="qp"), trajectory, duration=0.2, task=users
     )
-    assert noisy.parameters["kinematics"] == "pinocchio"
+    assert hosted.parameters["kinematics"] == "pinocchio"
     qp = simulate(robot, NumericalMethodsController(0.05, 0.9, solver="qp"), trajectory, duration=0.2)
     assert qp.parameters["kinematics"] == "compiled"
     forced = simulate(

@@ -31,10 +31,11 @@ again from the next step.
 
 Covered today: the formation task; a solver with a minimum-(M-)norm right inverse (min_norm,
 weighted) without limits, or the qp solver's algorithm under the default limits (:class:`QPPlan`);
-the ideal or the actuated plant (Lie or Euler), either angle convention, no refinement, no
-perturbation, and kinematics the compiled table computes
-(:func:`dualmm.kinematics.compiled.compiled_kinematics_supports`), checked against Pinocchio at the
-run's first state. Every other run takes the loop of seams (:class:`dualmm.loop.steps.SeamSteps`).
+the ideal or the actuated plant (Lie or Euler), either angle convention, no refinement, noise, a
+measurement delay and a stuck joint as the stages of :mod:`dualmm.loop.perturbation`, and
+kinematics the compiled table computes (:func:`dualmm.kinematics.compiled.compiled_kinematics_supports`),
+checked against Pinocchio at the run's first state. Every other run takes the loop of seams
+(:class:`dualmm.loop.steps.SeamSteps`).
 """
 
 from __future__ import annotations
@@ -65,6 +66,7 @@ from ..solvers.problem import QPSettings
 from ..tasks import FormationTask, Task
 from ..tasks._formation_kernels import raise_if_singular
 from . import generated
+from .perturbation import Perturbation, command_stage, measurement_stage, prediction_stage
 from .qp_stages import STATUSES, limit_bounds, limit_update, qp_arrays, qp_solve
 from .stages import (
     HOST,
@@ -73,6 +75,7 @@ from .stages import (
     SERIES,
     SINGULAR_FORMATION,
     SINGULAR_JACOBIAN,
+    Stage,
     actuated_plant,
     compiled_kinematics,
     formation_task,
@@ -137,7 +140,8 @@ def composable(
     on the ideal or the actuated plant, and either, without limits (``limits`` None), a solver that
     declares a minimum-norm right inverse (:data:`MinimumNormPlan`), or, with the limits the
     controller uses, the qp solver's algorithm (``qp_settings()``) under the default limits of a robot
-    of ``nv`` velocities (:class:`QPPlan`); else None. Perturbations are the caller's test."""
+    of ``nv`` velocities (:class:`QPPlan`); else None. Perturbations compose whatever the plan
+    (:mod:`dualmm.loop.perturbation`)."""
     if not paper_loop(task, controller, plant, (IdealPlant, ActuatedPlant)):
         return None
     solver = cast(NumericalMethodsController, controller).solver
@@ -164,13 +168,15 @@ def compose(
     period: float,
     kinematics: KinematicsChoice,
     host: HostStep | None = None,
+    perturbation: Perturbation | None = None,
 ) -> ComposedSteps | None:
     """The composed loop of a run :func:`composable` let through (``options``), on its series
     (Q, V, H, HD, P) with Q[0] = q0 and the plant reset; None when its kinematics stay Pinocchio's:
     ``kinematics="pinocchio"``, a joint the table does not compute, or (``"auto"``, with a warning)
     the compiled kinematics disagreeing with Pinocchio at q0 beyond 1e-12. ``host``: the loop of
     seams of the same run, which takes the steps the compiled qp stages hand over (required with a
-    :class:`QPPlan`).
+    :class:`QPPlan`). ``perturbation``: the run's noise, delay and stuck joint, read by the stages of
+    :mod:`dualmm.loop.perturbation` (the same arrays the loop of seams reads).
 
     Raises:
         UnsupportedJointError, KinematicsMismatchError: ``kinematics="compiled"`` on such a robot.
@@ -199,20 +205,27 @@ def compose(
         compiled_kinematics(table),
         relative_pose(),
         formation_task(task),
-        law(task, controller, period),
     ]
+    perturbation = perturbation if perturbation is not None and perturbation.active else None
+    if perturbation is not None:
+        stages += _present(measurement_stage(perturbation, task.dim, robot.nv))
+    stages.append(law(task, controller, period))
     solver_codes = None
     if isinstance(options, QPPlan):
         if host is None:
             raise InvalidParameterError("a composed qp loop needs the loop of seams for its rare steps")
         arrays = qp_arrays(robot.nv, options.limits.rows)
         solver_codes = np.zeros(Q.shape[0], dtype=np.int8)
+        if perturbation is not None:
+            stages += _present(prediction_stage(perturbation, robot, period))
         stages += [limit_bounds(options.limits, arrays), qp_solve(options.settings, arrays, solver_codes)]
         threshold = options.settings.singular_threshold
     else:
         weights_inverse, threshold = options
         stages.append(minimum_norm(weights_inverse, threshold, robot.nv))
         host = None
+    if perturbation is not None:
+        stages += _present(command_stage(perturbation, predicted=solver_codes is not None))
     stages.append(
         ideal_plant(robot, euler, period)
         if actuated is None
@@ -241,6 +254,10 @@ def compose(
         host=host,
         names=names,
     )
+
+
+def _present(stage: Stage | None) -> list[Stage]:
+    return [] if stage is None else [stage]
 
 
 class HostStep(Protocol):

@@ -133,7 +133,8 @@ def simulate(
         callback: called as ``callback(k, t_k, q_k, v_k)`` after every step (e.g. a live viewer).
         kinematics: ``"auto"``: a run whose every stage compiles (the formation task, a
             minimum-norm solver without limits or the qp solver with the default limits, the ideal
-            or actuated plant, no refinement or perturbation) runs as the composed loop
+            or actuated plant, no refinement; noise, delay and a stuck joint as its stages) runs as
+            the composed loop
             (:mod:`dualmm.loop.compose`) with the compiled kinematics
             (:mod:`dualmm.kinematics.compiled`, checked against Pinocchio at q0)
             where they cover the robot's joints; ``"compiled"`` requires that; ``"pinocchio"``
@@ -205,15 +206,12 @@ def simulate(
         limits=limits,
     )
 
-    perturbed = noise_std is not None or bool(delay_steps) or stuck_index is not None
-    plan = (
-        None if perturbed else composable(task, controller, plant, limits if uses_limits else None, robot.nv)
-    )
+    plan = composable(task, controller, plant, limits if uses_limits else None, robot.nv)
     if kinematics == "compiled" and plan is None:
         raise InvalidParameterError(
             "kinematics='compiled' needs a run the composed loop covers (the formation task, a "
             "min_norm or weighted solver without limits or the qp solver with the default limits, "
-            "the ideal or actuated plant, no refinement or perturbation); use kinematics='auto' or "
+            "the ideal or actuated plant, no refinement); use kinematics='auto' or "
             "'pinocchio' for this run"
         )
     # K states, K − 1 steps; refused before allocating if the series would not fit in memory
@@ -238,6 +236,7 @@ def simulate(
         composed = compose(
             robot=robot, task=task, controller=controller, plant=plant, options=plan,
             series=(Q, V, H, hd, P), statuses=statuses, period=period, kinematics=kinematics, host=seams,
+            perturbation=seams.perturbation,
         )  # fmt: skip
         step = seams if composed is None else composed
     start = time.perf_counter()

@@ -28,6 +28,7 @@ from ..model.robot import Robot
 from ..plants import IdealPlant, Integrator, Plant, integrate
 from ..tasks import FormationTask, Task
 from .per_step import PerStep
+from .perturbation import Perturbation
 
 __all__ = [
     "NonFinite",
@@ -85,6 +86,8 @@ class SeamSteps(PerStep):
         seed: int,
         delay_steps: int,
         stuck_index: int | None,
+        *,
+        perturbation: Perturbation | None = None,
     ) -> None:
         self.robot, self.task, self.controller, self.limits, self.plant = (
             robot,
@@ -95,18 +98,21 @@ class SeamSteps(PerStep):
         )
         self.Q, self.V, self.H, self.hd, self.P, self.statuses = Q, V, H, hd, P, statuses
         self.period, self.integrator = period, integrator
-        self.noise_std, self.rng, self.delay_steps, self.stuck_index = (
-            noise_std,
-            np.random.default_rng(seed),  # the noise generator
-            delay_steps,
-            stuck_index,
-        )
+        if perturbation is None:
+            perturbation = Perturbation.of(
+                rows=Q.shape[0], dim=task.dim, nv=robot.nv, noise_std=noise_std, seed=seed,
+                delay_steps=delay_steps, stuck_index=stuck_index, predict_euler=integrator == "euler",
+            )  # fmt: skip
+        self.perturbation = perturbation
+        self.noise_offsets, self.delay_steps = perturbation.noise_offsets, perturbation.delay_steps
+        self.stuck_index, self.V_sent = perturbation.stuck_index, perturbation.V_sent
         self.uses_limits = bool(controller.uses_limits)
         self.measured: deque[tuple[Configuration, npt.NDArray[np.float64], npt.NDArray[np.float64]]] = deque(
             maxlen=delay_steps + 1
         )
         self.sent: deque[npt.NDArray[np.float64]] = deque(maxlen=delay_steps)  # commands since measured[0]
         self.rows = 0
+        self._last = -1  # the last step this loop took (another loop may have taken those after)
 
     def close(self) -> None:
         """Nothing to complete: every step recorded its row."""
@@ -119,10 +125,13 @@ class SeamSteps(PerStep):
         h_k, J_k = self.task.compute(configuration)
         self.H[k] = h_k
         self.rows = k + 1  # the state is recorded; v(k) = 0 unless the command succeeds
+        if self._last != k - 1:
+            self._resume(k)
+        self._last = k
         self.measured.append((configuration, h_k, J_k))
         configuration_seen, h_seen, J_seen = self.measured[0]
-        if self.noise_std is not None:
-            h_seen = h_seen + self.noise_std * self.rng.standard_normal(self.task.dim)
+        if self.noise_offsets is not None:
+            h_seen = h_seen + self.noise_offsets[k]
         bounds = None
         if self.uses_limits:
             at = configuration
@@ -133,8 +142,9 @@ class SeamSteps(PerStep):
             configuration_seen, self.task, h_seen, J_seen, self.hd[k], self.hd[k + 1], bounds
         )
         v_k = solution.v
-        if self.delay_steps:
+        if self.V_sent is not None:
             self.sent.append(v_k)
+            self.V_sent[k] = v_k
         if self.stuck_index is not None:
             v_k = np.array(v_k, dtype=np.float64)
             v_k[self.stuck_index] = 0.0
@@ -146,6 +156,18 @@ class SeamSteps(PerStep):
             V[k] = v_applied
             for limit in self.limits:
                 limit.update(v_applied)
+
+    def _resume(self, k: int) -> None:
+        """The measurements and commands of the d steps before k, from the series, when another
+        loop (the composed one) took them: h(j) as recorded, J(j) and the commands sent."""
+        self.measured.clear()
+        self.sent.clear()
+        for j in range(max(0, k - self.delay_steps), k):
+            configuration = Configuration(self.robot, self.Q[j])
+            _, J_j = self.task.compute(configuration)
+            self.measured.append((configuration, self.H[j].copy(), J_j))
+            if self.V_sent is not None:
+                self.sent.append(self.V_sent[j].copy())
 
 
 def paper_loop(
