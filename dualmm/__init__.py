@@ -38,6 +38,7 @@ from .errors import (
 
 if TYPE_CHECKING:
     from .analysis.analytic import AnalyticModel
+    from .batch import BatchResult, Variations, simulate_batch
     from .control.controller import Controller, NumericalMethodsController
     from .core.angles import wrap_angle
     from .kinematics.configuration import Configuration
@@ -152,6 +153,9 @@ _LAZY: dict[str, tuple[str, str]] = {
     "make_solver": ("dualmm.solvers", "make_solver"),
     "paper": ("dualmm.trajectories", "paper"),
     "simulate": ("dualmm.loop.simulation", "simulate"),
+    "simulate_batch": ("dualmm.batch.engine", "simulate_batch"),
+    "BatchResult": ("dualmm.batch.result", "BatchResult"),
+    "Variations": ("dualmm.batch.variations", "Variations"),
     "task_difference": ("dualmm.tasks.formation", "task_difference"),
     "to_csv": ("dualmm.trajectories", "to_csv"),
     "wheel_speeds": ("dualmm.model.mecanum", "wheel_speeds"),
@@ -185,6 +189,7 @@ __all__ = [
     "TASK_LABELS",
     "YOUBOT_BASE",
     "AnalyticModel",
+    "BatchResult",
     "CarriedObject",
     "ClusterError",
     "CollisionAvoidanceLimit",
@@ -227,6 +232,7 @@ __all__ = [
     "URDFError",
     "UnknownFrameError",
     "UnknownJointError",
+    "Variations",
     "VelocityBounds",
     "VelocityProblem",
     "VelocitySolution",
@@ -251,6 +257,7 @@ __all__ = [
     "make_solver",
     "paper",
     "simulate",
+    "simulate_batch",
     "task_difference",
     "to_csv",
     "wheel_speeds",

@@ -162,7 +162,8 @@ def prediction_stage(perturbation: Perturbation, robot: Robot, period: float) ->
 
 def command_stage(perturbation: Perturbation, predicted: bool) -> Stage | None:
     """After the solver: ``q`` ← Q[k] again (``predicted``), V_sent[k] ← v, then v_i ← 0 for a
-    stuck joint i; None when there is nothing to do."""
+    stuck joint i (i ≥ 0: a batch of runs passes −1 for the runs without); None when there is
+    nothing to do."""
     lines = []
     arguments: dict[str, object] = {}
     if predicted and perturbation.delay_steps:
@@ -182,7 +183,8 @@ def command_stage(perturbation: Perturbation, predicted: bool) -> Stage | None:
         arguments["stuck_index"] = perturbation.stuck_index
         lines.append(
             """
-            v[stuck_index] = 0.0
+            if stuck_index >= 0:
+                v[stuck_index] = 0.0
             """
         )
     if not lines:

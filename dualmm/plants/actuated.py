@@ -13,9 +13,10 @@ from ..core.lie import check_integrator, integrate
 from .plant import Plant
 
 if TYPE_CHECKING:
+    from ..model.actuators import Actuators
     from ..model.robot import Robot
 
-__all__ = ["ActuatedPlant", "actuate_into", "stop_at_limits"]
+__all__ = ["ActuatedPlant", "actuate_into", "saturation_table", "stop_at_limits"]
 
 
 class ActuatedPlant(Plant):
@@ -73,32 +74,7 @@ class ActuatedPlant(Plant):
         """Read the robot's limits and actuators; v(−1) = 0."""
         super().reset(robot, q0, period)
         nv = robot.nv
-        lower, upper, max_speed = robot.joint_limits()
-        names = robot.joint_names
-        actuators = robot.actuators
-        wheel_matrix = np.zeros((0, 3)) if robot.base is None else np.array(robot.base.matrix)
-        wheel_acceleration = actuators.wheel_acceleration
-        self.saturation = np.concatenate(
-            [
-                [
-                    math.inf if robot.base is None else float(robot.base.max_wheel_speed),
-                    math.inf
-                    if wheel_acceleration is None or robot.base is None
-                    else float(wheel_acceleration),
-                    wheel_matrix.shape[0],
-                ],
-                np.array(robot.platform_speed_limits, dtype=np.float64),
-                np.full(3, np.inf),  # the platform's components: limited through the wheels
-                max_speed,
-                np.full(3, actuators.wheel_time_constant),
-                actuators.joint_time_constants(names),
-                np.full(3, np.inf),
-                actuators.joint_accelerations(names),
-                lower,  # ∓inf for continuous joints: never stopped
-                upper,
-                wheel_matrix.ravel(),
-            ]
-        )
+        self.saturation = saturation_table(robot)
         self.joint_q_indices = robot.joint_q_indices.astype(np.int64)
         self._previous = np.zeros(nv)
         self._commands = []
@@ -141,6 +117,36 @@ class ActuatedPlant(Plant):
 
     def __repr__(self) -> str:
         return f"ActuatedPlant(integrator={self.integrator!r})"
+
+
+def saturation_table(robot: Robot, actuators: Actuators | None = None) -> npt.NDArray[np.float64]:
+    """The table of :func:`actuate_into` (its layout below) for ``robot``: its joint and wheel limits
+    and the time constants and acceleration limits of ``actuators`` (the robot's own by default;
+    another set models an actuator mismatch, e.g. a batch of runs with other lags)."""
+    lower, upper, max_speed = robot.joint_limits()
+    names = robot.joint_names
+    actuators = robot.actuators if actuators is None else actuators
+    wheel_matrix = np.zeros((0, 3)) if robot.base is None else np.array(robot.base.matrix)
+    wheel_acceleration = actuators.wheel_acceleration
+    return np.concatenate(
+        [
+            [
+                math.inf if robot.base is None else float(robot.base.max_wheel_speed),
+                math.inf if wheel_acceleration is None or robot.base is None else float(wheel_acceleration),
+                wheel_matrix.shape[0],
+            ],
+            np.array(robot.platform_speed_limits, dtype=np.float64),
+            np.full(3, np.inf),  # the platform's components: limited through the wheels
+            max_speed,
+            np.full(3, actuators.wheel_time_constant),
+            actuators.joint_time_constants(names),
+            np.full(3, np.inf),
+            actuators.joint_accelerations(names),
+            lower,  # ∓inf for continuous joints: never stopped
+            upper,
+            wheel_matrix.ravel(),
+        ]
+    )
 
 
 # layout of ActuatedPlant.saturation, the table of actuate_into: [max wheel speed, wheel acceleration,

@@ -1,0 +1,7 @@
+"""Many runs at once (issue 25): the batched engine, its variations and its table."""
+
+from .engine import simulate_batch
+from .result import BatchResult
+from .variations import Variations
+
+__all__ = ["BatchResult", "Variations", "simulate_batch"]

@@ -1,0 +1,422 @@
+"""Many closed loops of one composition in one compiled call, the runs spread over the cores.
+
+:func:`simulate_batch` composes the run's loop once (:func:`dualmm.loop.compose.compose`, with every
+perturbation some run uses) and generates a second module whose ``run`` calls that composed loop once
+per run inside ``numba.prange``::
+
+    run(n, rows, q0s, HD, …, table, codes, reached, keep…, <shared arguments>, <per-run arguments>)
+        for r in prange(n):                                  one thread per run, no process
+            Q, V, H, P = the run's series (K, ·)              allocated per run: O(threads · K)
+            the composed loop(0, K, progress, Q, V, H, HD, P, <its arguments; the run's own:
+                rates W_r/T0, delay d_r, noise offsets σ_r ∘ N_r, stuck joint, actuator table>)
+            table[r] = summarize_into(…)                     :mod:`dualmm.batch._kernels`
+            the series of a kept run copied out
+
+so a batched run computes exactly what :func:`dualmm.simulate` computes for the same parameters
+(the same kernels, the same noise drawn on the host from ``default_rng(seed)``), and a run that
+stops (a singular formation, a non-finite state) only ends its own row. The module is cached by
+content like the composed loop (:mod:`dualmm.loop.generated`). Runs are grouped by period (each
+group one composition, HD sampled once) and run in blocks (the noise offsets of a block drawn on the
+host), so memory is O(N) for the table plus O(block · K) for the noise.
+
+Covered: the formation task, a minimum-norm solver (min_norm, weighted), the ideal or the actuated
+plant. The qp solver's daqp workspace is one per loop, not yet one per thread: refused.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numba
+import numpy as np
+import numpy.typing as npt
+
+from ..control.controller import NumericalMethodsController
+from ..core.checks import positive_finite
+from ..core.lie import Integrator, integrate
+from ..core.run_limits import check_run_size
+from ..errors import InvalidParameterError
+from ..loop import generated
+from ..loop.compose import ComposedSteps, composable, compose
+from ..loop.perturbation import Perturbation
+from ..loop.simulation import HALTED
+from ..loop.stages import SERIES
+from ..loop.steps import SeamSteps
+from ..model.actuators import Actuators
+from ..model.robot import Robot
+from ..plants import ActuatedPlant, IdealPlant
+from ..plants.actuated import saturation_table
+from ..tasks import FormationTask, check_angles
+from ..trajectories import Trajectory
+from ._kernels import columns
+from .result import STOP_REASONS, BatchResult
+from .variations import Variations
+
+__all__ = ["PER_RUN", "STATE", "batch_source", "simulate_batch"]
+
+FloatArray = npt.NDArray[np.float64]
+
+PER_RUN = ("rates", "delay_steps", "noise_offsets", "stuck_index", "saturation")
+"""The composed loop's arguments that a run of a batch has its own of (stacked on a leading axis)."""
+
+STATE = ("V_command", "J_ring", "V_sent")
+"""The composed loop's arguments it writes: allocated per run, like the template's."""
+
+_SUPPORTED = {*SERIES, *PER_RUN, *STATE}
+
+CONVERGED = 0.1
+"""A run converged when it completed with max_i |e_i| over its last quarter ≤ this × max_i |e_i(0)|."""
+
+BLOCK_BYTES = 64e6
+"""The noise offsets of a block of runs, at most [bytes]."""
+
+
+def batch_source(single: str, names: Sequence[str]) -> str:
+    """The module of the batched ``run`` over the composed loop module ``single`` whose ``run``
+    takes ``names`` after (k_start, k_stop)."""
+    loop_names = [name for name in names if name not in SERIES]
+    shared = [name for name in loop_names if name not in PER_RUN and name not in STATE]
+    per_run = [name for name in loop_names if name in PER_RUN]
+    state = [name for name in loop_names if name in STATE]
+    parameters = [f"s_{n}" for n in shared] + [f"b_{n}" for n in per_run] + [f"t_{n}" for n in state]
+    allocations = "".join(f"        r_{n} = np.zeros_like(t_{n})\n" for n in state)
+    passed = {**{n: f"s_{n}" for n in shared}, **{n: f"b_{n}[r]" for n in per_run}}
+    passed.update({n: f"r_{n}" for n in state})
+    call = ", ".join(["progress", "Q", "V", "H", "HD", "P", *(passed[n] for n in loop_names)])
+    return f'''"""A batch of composed loops of dualmm (dualmm.batch.engine), generated; do not edit."""
+
+import numba
+import numpy as np
+
+from dualmm.batch._kernels import summarize_into
+from {single} import run as single_run
+
+
+@numba.njit(cache=True, parallel=True, error_model="numpy")
+def run(
+    n, rows, q0s, HD, angle_rows, gains, joint_q, lower, upper, max_speed, wheel_matrix,
+    max_wheel_speed, table, codes, reached, keep_slot, keep_Q, keep_V, keep_H, {", ".join(parameters)}
+):
+    """Runs 0 … n − 1 of the block; their summaries into table, their codes and steps done."""
+    nq, dim = q0s.shape[1], HD.shape[1]
+    nv = joint_q.shape[0] + 3
+    for r in numba.prange(n):
+        Q = np.empty((rows, nq))
+        V = np.zeros((rows, nv))
+        H = np.zeros((rows, dim))
+        P = np.empty((rows, 7))
+        progress = np.zeros(1, dtype=np.int64)
+        Q[0] = q0s[r]
+{allocations}        _, code, _, _ = single_run(0, rows, {call})
+        done = progress[0]
+        codes[r] = code
+        reached[r] = done
+        summarize_into(
+            done, Q, V, H, HD, angle_rows, gains[r], joint_q, lower, upper, max_speed, wheel_matrix,
+            max_wheel_speed, table[r],
+        )
+        slot = keep_slot[r]
+        if slot >= 0:
+            keep_Q[slot] = Q
+            keep_V[slot] = V
+            keep_H[slot] = H
+    return 0
+'''
+
+
+def simulate_batch(
+    robot: Robot,
+    controller: NumericalMethodsController,
+    trajectory: Trajectory,
+    variations: Variations | Mapping[str, Any],
+    *,
+    runs: int | None = None,
+    duration: float | None = None,
+    q0: npt.ArrayLike | None = None,
+    plant: str = "actuated",
+    angles: str = "spherical",
+    integrator: Integrator = "lie",
+    keep: Sequence[int] = (),
+    threads: int | None = None,
+) -> BatchResult:
+    """N closed loops of the formation task (Eq. (10), the controller's solver) on ``plant``
+    ("actuated" or "ideal"), each run with its row of ``variations`` (a :class:`Variations`, or a
+    mapping of its columns for :meth:`Variations.of`, with ``runs`` runs; gains and period default
+    to the controller's), spread over ``threads`` (numba's default: every core).
+
+    Run r equals ``simulate(robot, NumericalMethodsController(T0_r, W_r, solver), trajectory,
+    q0=q0 ⊕ δ_r, plant=…, noise=σ_r, seed=seed_r, delay_steps=d_r, stuck_joint=i_r)`` (actuated plant
+    with the run's actuators) to the bit: the same composed loop.
+
+    Args:
+        keep: the runs whose full series (t, q, v, h, hd, e) the result keeps.
+
+    Returns:
+        The :class:`~dualmm.batch.result.BatchResult`.
+
+    Raises:
+        InvalidParameterError: a run the composed loop does not cover (qp, refinement, another
+            task or plant), variations out of range, keep indices out of range.
+    """
+    if not isinstance(robot, Robot):
+        raise InvalidParameterError(f"robot must be a dualmm Robot; got {robot!r}")
+    if not isinstance(controller, NumericalMethodsController):
+        raise InvalidParameterError(f"controller must be a NumericalMethodsController; got {controller!r}")
+    if not isinstance(trajectory, Trajectory) or trajectory.dim != 6:
+        raise InvalidParameterError(f"trajectory must be a formation Trajectory (dim 6); got {trajectory!r}")
+    task = FormationTask(robot, check_angles(angles))
+    if not isinstance(variations, Variations):
+        columns_given = dict(variations)
+        columns_given.setdefault("gains", controller.gains_for(task.dim))
+        columns_given.setdefault("period", controller.period)
+        variations = Variations.of(1 if runs is None else runs, dim=task.dim, nv=robot.nv, **columns_given)
+    n = variations.runs
+    keep = [int(index) for index in keep]
+    if any(not 0 <= index < n for index in keep) or len(set(keep)) != len(keep):
+        raise InvalidParameterError(f"keep must be distinct run indices in [0, {n}); got {keep!r}")
+    duration = positive_finite("duration", trajectory.duration if duration is None else duration)
+    q0 = robot.check_configuration(robot.home if q0 is None else q0).copy()
+    plants: dict[str, type[ActuatedPlant] | type[IdealPlant]] = {
+        "actuated": ActuatedPlant,
+        "ideal": IdealPlant,
+    }
+    if plant not in plants:
+        raise InvalidParameterError(f"plant must be 'actuated' or 'ideal'; got {plant!r}")
+    if composable(task, controller, plants[plant](integrator), None, robot.nv) is None:
+        raise InvalidParameterError(
+            "simulate_batch runs the composed loop of a minimum-norm solver (min_norm, weighted) "
+            f"without refinement; got {controller!r}"
+        )
+    if threads is not None:
+        numba.set_num_threads(int(threads))
+    result_columns = _parameter_columns(variations, task.labels)
+    table = np.full((n, columns(task.dim)), np.nan)
+    codes, reached = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    series: dict[int, dict[str, FloatArray]] = {}
+    start = time.perf_counter()
+    for period in np.unique(variations.period):
+        group = np.flatnonzero(variations.period == period)
+        series.update(
+            _group(robot, controller, trajectory, task, variations, group, float(period), duration, q0,
+                   plants[plant](integrator), integrator, keep, table, codes, reached)
+        )  # fmt: skip
+    wall_time = time.perf_counter() - start
+    result_columns.update(_summary_columns(table, codes, reached, task.labels))
+    return BatchResult(result_columns, series, int(reached.sum()), wall_time, threads=numba.get_num_threads())
+
+
+def _group(
+    robot: Robot,
+    controller: NumericalMethodsController,
+    trajectory: Trajectory,
+    task: FormationTask,
+    variations: Variations,
+    group: npt.NDArray[np.int64],
+    period: float,
+    duration: float,
+    q0: FloatArray,
+    plant: ActuatedPlant | IdealPlant,
+    integrator: Integrator,
+    keep: list[int],
+    table: FloatArray,
+    codes: npt.NDArray[np.int64],
+    reached: npt.NDArray[np.int64],
+) -> dict[int, dict[str, FloatArray]]:
+    """The runs ``group`` (one period): one composition, blocks of runs, the kept series."""
+    rows = check_run_size(duration, period, robot.nq, robot.nv, task.dim)
+    dim, nv = task.dim, robot.nv
+    noisy = bool(np.any(variations.noise[group] > 0.0))
+    delay = int(variations.delay_steps[group].max())
+    stuck = bool(np.any(variations.stuck_index[group] >= 0))
+    perturbation = Perturbation(
+        np.zeros((rows, dim)) if noisy else None, delay, 0 if stuck else None,
+        np.zeros((rows, nv)) if delay else None, integrator == "euler",
+    )  # fmt: skip
+    composed = _compose(
+        robot, controller, trajectory, task, plant, period, rows, q0, integrator, perturbation
+    )
+    arguments = dict(zip(composed.names, composed.arguments, strict=True))
+    names = composed.names
+    unknown = [name for name in names if name not in _SUPPORTED and _written(name)]
+    if unknown:  # pragma: no cover - a stage that writes an argument the batch does not know
+        raise InvalidParameterError(f"simulate_batch cannot give each run its own {unknown}")
+    loop = generated.load(batch_source(composed.loop.module.__name__, names), ("dualmm.batch._kernels",))
+    lower, upper, max_speed = robot.joint_limits()
+    wheel_matrix = np.zeros((0, 3)) if robot.base is None else np.array(robot.base.matrix, dtype=np.float64)
+    max_wheel = math.inf if robot.base is None else float(robot.base.max_wheel_speed)
+    HD = arguments["HD"]
+    joint_q = robot.joint_q_indices.astype(np.int64)
+    angle_rows = np.array(task.angle_rows, dtype=np.int64)
+    kept = [index for index in keep if index in set(group.tolist())]
+    keep_Q, keep_V = np.zeros((len(kept), rows, robot.nq)), np.zeros((len(kept), rows, nv))
+    keep_H = np.zeros((len(kept), rows, dim))
+    block = max(1, min(len(group), int(BLOCK_BYTES / (8.0 * rows * dim)) if noisy else 4096))
+    shared = [arguments[name] for name in names if name not in SERIES and name not in PER_RUN + STATE]
+    template = [arguments[name] for name in names if name in STATE]
+    for first in range(0, len(group), block):
+        runs = group[first : first + block]
+        per_run = _per_run(robot, variations, runs, names, arguments, rows, period)
+        q0s = np.broadcast_to(q0, (len(runs), q0.shape[0])).copy()
+        for i in np.flatnonzero(np.any(variations.offset[runs] != 0.0, axis=1)).tolist():
+            q0s[i] = integrate(robot.model, q0, variations.offset[runs[i]], 1.0, "lie")
+        keep_slot = np.array([kept.index(r) if r in kept else -1 for r in runs.tolist()], dtype=np.int64)
+        block_table = np.empty((len(runs), table.shape[1]))
+        block_codes, block_reached = np.zeros(len(runs), np.int64), np.zeros(len(runs), np.int64)
+        call = (
+            len(runs), rows, q0s, HD, angle_rows, variations.gains[runs], joint_q, lower, upper,
+            max_speed, wheel_matrix, max_wheel, block_table, block_codes, block_reached,
+            keep_slot, keep_Q, keep_V, keep_H, *shared, *per_run, *template,
+        )  # fmt: skip
+        if loop.compiled:
+            loop.run(*call)
+        else:
+            generated.first_call(loop, call)
+        table[runs], codes[runs], reached[runs] = block_table, block_codes, block_reached
+    t = np.arange(rows, dtype=np.float64) * period
+    return {
+        run: {
+            "t": t, "q": keep_Q[slot], "v": keep_V[slot], "h": keep_H[slot], "hd": HD[:rows],
+            "e": task.difference(HD[:rows], keep_H[slot]),
+        }
+        for slot, run in enumerate(kept)
+    }  # fmt: skip
+
+
+def _written(name: str) -> bool:
+    """Whether a composed loop's argument is one its stages write (qp and collision state)."""
+    return name.startswith(("limit_", "qp_", "solver_codes"))
+
+
+def _compose(
+    robot: Robot,
+    controller: NumericalMethodsController,
+    trajectory: Trajectory,
+    task: FormationTask,
+    plant: ActuatedPlant | IdealPlant,
+    period: float,
+    rows: int,
+    q0: FloatArray,
+    integrator: Integrator,
+    perturbation: Perturbation,
+) -> ComposedSteps:
+    """The composed loop of the group's template run (the nominal gains; every perturbation used)."""
+    group_controller = NumericalMethodsController(period, controller.gains, solver=controller.solver)
+    Q, V, H = np.empty((rows, robot.nq)), np.zeros((rows, robot.nv)), np.empty((rows, task.dim))
+    HD, P = trajectory.sample(np.arange(rows + 1) * period), np.empty((rows, 7))
+    Q[0] = q0
+    plant.reset(robot, q0, period)
+    statuses = np.full(rows, HALTED, dtype="<U16")
+    seams = SeamSteps(
+        robot, task, group_controller, [], plant, Q, V, H, HD, P, statuses, period, integrator, None, 0, 0,
+        None, perturbation=perturbation,
+    )  # fmt: skip
+    plan = composable(task, group_controller, plant, None, robot.nv)
+    composed = compose(
+        robot=robot, task=task, controller=group_controller, plant=plant, options=plan,  # type: ignore[arg-type]
+        series=(Q, V, H, HD, P), statuses=statuses, period=period, kinematics="compiled", host=seams,
+        perturbation=perturbation,
+    )  # fmt: skip
+    if composed is None:  # pragma: no cover - kinematics="compiled" raises instead
+        raise InvalidParameterError("simulate_batch needs the compiled kinematics")
+    return composed
+
+
+def _per_run(
+    robot: Robot,
+    variations: Variations,
+    runs: npt.NDArray[np.int64],
+    names: Sequence[str],
+    arguments: dict[str, Any],
+    rows: int,
+    period: float,
+) -> list[Any]:
+    """The block's own arguments, stacked, in the order of ``names``."""
+    values: dict[str, Any] = {
+        "rates": variations.gains[runs] / period,
+        "delay_steps": variations.delay_steps[runs],
+        "stuck_index": variations.stuck_index[runs],
+    }
+    if "noise_offsets" in names:
+        dim = variations.noise.shape[1]
+        offsets = np.empty((len(runs), rows, dim))
+        for i, r in enumerate(runs.tolist()):
+            offsets[i] = variations.noise[r] * np.random.default_rng(variations.seed[r]).standard_normal(
+                (rows, dim)
+            )
+        values["noise_offsets"] = offsets
+    if "saturation" in names:
+        nominal = arguments["saturation"]
+        tables = np.broadcast_to(nominal, (len(runs), nominal.shape[0])).copy()
+        if variations.varies_actuators:
+            for i, r in enumerate(runs.tolist()):
+                tables[i] = _actuator_table(robot, variations, r, nominal)
+        values["saturation"] = tables
+    return [values[name] for name in names if name in PER_RUN]
+
+
+def _actuator_table(robot: Robot, variations: Variations, run: int, nominal: FloatArray) -> FloatArray:
+    """Run ``run``'s actuated-plant table: the robot's actuators with the run's lags and limits."""
+    own = robot.actuators
+    joint_tau, wheel_tau = variations.joint_time_constant[run], variations.wheel_time_constant[run]
+    acceleration = variations.joint_acceleration[run]
+    if math.isnan(joint_tau) and math.isnan(wheel_tau) and math.isnan(acceleration):
+        return nominal
+    actuators = Actuators(
+        joint_acceleration=own.joint_acceleration
+        if math.isnan(acceleration)
+        else (None if math.isinf(acceleration) else float(acceleration)),
+        wheel_acceleration=own.wheel_acceleration,
+        joint_time_constant=own.joint_time_constant if math.isnan(joint_tau) else float(joint_tau),
+        wheel_time_constant=own.wheel_time_constant if math.isnan(wheel_tau) else float(wheel_tau),
+    )
+    return saturation_table(robot, actuators)
+
+
+def _parameter_columns(variations: Variations, labels: Sequence[str]) -> dict[str, npt.NDArray[Any]]:
+    result: dict[str, npt.NDArray[Any]] = {"run": np.arange(variations.runs)}
+    for i, label in enumerate(labels):
+        result[f"gain_{label}"] = variations.gains[:, i]
+    result.update(period=variations.period, delay_steps=variations.delay_steps, seed=variations.seed)
+    for i, label in enumerate(labels):
+        result[f"noise_{label}"] = variations.noise[:, i]
+    result["stuck_index"] = variations.stuck_index
+    for name in ("joint_time_constant", "wheel_time_constant", "joint_acceleration"):
+        result[name] = getattr(variations, name)
+    result["offset_norm"] = np.linalg.norm(variations.offset, axis=1)
+    return result
+
+
+def _summary_columns(
+    table: FloatArray, codes: npt.NDArray[np.int64], reached: npt.NDArray[np.int64], labels: Sequence[str]
+) -> dict[str, npt.NDArray[Any]]:
+    dim = len(labels)
+    result: dict[str, npt.NDArray[Any]] = {
+        "status": np.where(codes == 0, "completed", "stopped"),
+        "reason": np.array([STOP_REASONS.get(int(code), str(int(code))) for code in codes]),
+        "steps": reached,
+    }
+    for i, label in enumerate(labels):
+        result[f"final_error_{label}"] = table[:, i]
+    for i, label in enumerate(labels):
+        result[f"max_error_{label}"] = table[:, dim + i]
+    result["max_law_residual"] = table[:, 2 * dim]
+    result["max_joint_speed_ratio"] = table[:, 2 * dim + 1]
+    result["max_wheel_speed_ratio"] = table[:, 2 * dim + 2]
+    result["max_joint_position_violation"] = table[:, 2 * dim + 3]
+    early, late = table[:, 2 * dim + 4], table[:, 2 * dim + 5]
+    initial = table[:, 2 * dim + 6]
+    result["initial_error"] = initial
+    result["converged"] = (codes == 0) & (late <= CONVERGED * initial)
+    result["error_second_quarter"], result["error_last_quarter"] = early, late
+    with np.errstate(divide="ignore", invalid="ignore"):  # a run of < 4 steps, or no error at all
+        span = reached - 2 * (reached // 4)  # from the start of one window to the other
+        result["error_growth"] = np.where(span > 0, (late / early) ** (1.0 / np.maximum(span, 1)), np.nan)
+    result["limits_respected"] = (
+        (table[:, 2 * dim + 1] <= 1.0 + 1e-9)
+        & (table[:, 2 * dim + 2] <= 1.0 + 1e-9)
+        & (table[:, 2 * dim + 3] <= 1e-9)
+    )
+    return result
