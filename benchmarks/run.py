@@ -37,6 +37,7 @@ REPOSITORY = BENCHMARKS.parent
 sys.path.insert(0, str(REPOSITORY))  # benchmark the working tree, not an installed dualmm
 
 import accuracy  # noqa: E402
+import batch_throughput  # noqa: E402
 import collision  # noqa: E402
 import composed_loop  # noqa: E402
 import control_step  # noqa: E402
@@ -131,6 +132,7 @@ def run(quick: bool) -> dict[str, Any]:
             lambda: composed_loop.run(robot, composed_loop.PAPER_STEPS, repeat, cold=not quick),
         ),
         ("sweep", lambda: sweep_throughput.run(quick)),
+        ("batch", lambda: batch_throughput.run(robot, (1, 10, 100) if quick else (1, 10, 100, 10_000))),
     )
     for name, stage in stages:
         print(f"… {name}", file=sys.stderr, flush=True)

@@ -1,0 +1,80 @@
+"""The batched engine (``dualmm.simulate_batch``, issue 25): simulated steps per second in total.
+
+The paper scenario (30 s at T0 = 0.05 s, 601 steps a run), the actuated plant, min_norm, the per-run
+table only (no series kept), against the number of runs N (1, 10, 100, 10⁴) and the number of
+threads (1, 2), after one warm-up batch that compiles or loads the generated module. Goal: ≥ 2 × 10⁶
+steps/s in total on this 2-core machine. Wall time of the engine (``BatchResult.wall_time``): the
+machine's load matters; say it beside the figures.
+
+    python benchmarks/batch_throughput.py            # N up to 10⁴
+    python benchmarks/batch_throughput.py --quick    # N up to 100
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from typing import Any
+
+import numba
+
+from dualmm.batch import Variations, simulate_batch
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.model.robot import Robot
+from dualmm.robots.loading import load_robot
+from dualmm.tasks.formation import Formation
+from dualmm.trajectories import paper
+
+GOAL = 2e6
+"""Issue 25: ≥ 2 × 10⁶ simulated steps per second in total (actuated, min_norm, table only)."""
+
+
+def run(robot: Robot, sizes: tuple[int, ...] = (1, 10, 100, 10_000)) -> dict[str, Any]:
+    """steps/s for each N and thread count, with the load average at the start."""
+    trajectory = paper(Formation(robot).coordinates(robot.home))
+    controller = NumericalMethodsController(0.05, 0.6)
+
+    def batch(n: int, threads: int) -> Any:
+        variations = Variations.of(n, dim=6, nv=robot.nv, gains=0.6, period=0.05)
+        return simulate_batch(robot, controller, trajectory, variations, threads=threads)
+
+    batch(2, 1)  # compile or load
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
+    figures: dict[str, Any] = {"load_average_1min": load, "goal_steps_per_second": GOAL, "runs": {}}
+    for n in sizes:
+        for threads in sorted({1, numba.config.NUMBA_NUM_THREADS}):
+            result = batch(n, threads)
+            figures["runs"][f"{n}x{threads}"] = {
+                "runs": n,
+                "threads": threads,
+                "steps": result.steps,
+                "wall_time_s": result.wall_time,
+                "steps_per_second": result.steps_per_second,
+            }
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    best = max(entry["steps_per_second"] for entry in figures["runs"].values())
+    figures["best_steps_per_second"] = best
+    return figures
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--quick", action="store_true", help="N up to 100")
+    arguments = parser.parse_args()
+    figures = run(load_robot(visuals=False), (1, 10, 100) if arguments.quick else (1, 10, 100, 10_000))
+    print(json.dumps(figures, indent=2))
+    for entry in figures["runs"].values():
+        print(
+            f"N = {entry['runs']:>6}, {entry['threads']} thread(s): "
+            f"{entry['steps_per_second'] / 1e6:.3f} × 10⁶ steps/s "
+            f"({entry['steps']} steps in {entry['wall_time_s']:.3f} s)"
+        )
+    load = figures["load_average_1min"]
+    print(f"load average (1 min) at the start: {load}; goal ≥ {GOAL / 1e6:g} × 10⁶")
+
+
+if __name__ == "__main__":
+    main()
