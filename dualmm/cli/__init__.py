@@ -8,6 +8,7 @@
     dualmm view out/result.npz             # replay a saved run in Meshcat
     dualmm formation --robot my_robot.toml # h0 where the robot starts; --csv-template FILE
     dualmm sweep --gains 0.5,0.7,0.9       # a grid of runs on Dask (dualmm/sweep/)
+    dualmm stability --delays 0,1,2,5      # the law's stability region beside its theory
 
 Exit status (:data:`EXIT_STATUSES`): 0 success; 1 the run stopped early (a failed solve; its
 results are still written); 2 bad arguments or input, reported as one ``dualmm: error: ...``
@@ -70,6 +71,7 @@ COMMANDS: dict[str, str] = {
     "view": "dualmm.cli.view",
     "formation": "dualmm.cli.formation",
     "sweep": "dualmm.cli.sweep",
+    "stability": "dualmm.cli.stability",
     "export": "dualmm.cli.export",
 }
 """Every subcommand and the module that defines it (``HELP``, ``add_arguments``, ``run``), in the
