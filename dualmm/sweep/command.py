@@ -154,6 +154,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         f"{', '.join(REDUCTION_NAMES)} (default: median)",
     )
     output.add_argument("--no-progress", action="store_true", help="no progress bar (default: on a terminal)")
+    batched = parser.add_argument_group("batched engine (no Dask)")
+    batched.add_argument(
+        "--monte-carlo",
+        metavar="N",
+        help="N seeded runs per grid cell on dualmm.simulate_batch (every core, one compiled call); writes "
+        "runs.parquet and summary.json; min_norm or weighted, --refines 0",
+    )
+    batched.add_argument("--threads", metavar="N", help="--monte-carlo: threads (default: every core)")
     cluster = parser.add_argument_group("cluster")
     cluster.add_argument(
         "--scheduler",
@@ -240,6 +248,12 @@ def run(args: argparse.Namespace) -> int:
         batch_size = None if args.batch_size is None else _one("--batch-size", args.batch_size, int)
         if batch_size is not None and batch_size < 1:
             raise InvalidParameterError(f"--batch-size must be an integer ≥ 1; got {args.batch_size!r}")
+        draws = None if args.monte_carlo is None else _one("--monte-carlo", args.monte_carlo, int)
+        threads = None if args.threads is None else _one("--threads", args.threads, int)
+        if threads is not None:
+            positive_int("--threads", threads, MAX_LOCAL_WORKERS)
+        if draws is not None:
+            return _monte_carlo(grid, draws, Path(args.out), threads)
         if importlib.util.find_spec("distributed") is None:
             raise InvalidParameterError(
                 "dualmm sweep needs dask.distributed: pip install 'dualmm[sweep]' (in a clone of dualmm: "
@@ -312,6 +326,25 @@ def run(args: argparse.Namespace) -> int:
         return _fail(
             f"{len(outcome.task_failures)} task(s) failed on the cluster: runs {outcome.task_failures}", 1
         )
+    return 0
+
+
+def _monte_carlo(grid: SweepGrid, draws: int, out: Path, threads: int | None) -> int:
+    """``--monte-carlo``: the grid on the batched engine (:mod:`dualmm.sweep.monte_carlo`)."""
+    from .monte_carlo import run_monte_carlo
+
+    try:
+        summary = run_monte_carlo(grid, draws, out, threads)
+    except OutputError as exc:
+        return _fail(str(exc), EXIT_OUTPUT)
+    except ValueError as exc:
+        return _fail(str(exc), 2)
+    print(
+        f"{summary['runs']} runs, {summary['steps']} steps in {summary['wall_time']:.3g} s "
+        f"({(summary['steps_per_second'] or 0) / 1e6:.3g} × 10⁶ steps/s, {summary['threads']} threads): "
+        f"{summary['completed']} completed, {summary['converged']} converged; wrote {out / 'runs.parquet'}, "
+        f"{out / 'summary.json'}"
+    )
     return 0
 
 

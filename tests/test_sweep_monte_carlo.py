@@ -1,0 +1,50 @@
+"""``dualmm sweep --monte-carlo N`` (dualmm/sweep/monte_carlo.py): the grid's cells × N draws on the batched
+engine, runs.parquet and summary.json, each row the same run through simulate."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pyarrow.parquet as pq
+
+from dualmm.cli import main
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.core.lie import integrate
+from dualmm.loop.simulation import simulate
+from dualmm.tasks.formation import Formation
+from dualmm.trajectories import paper
+
+
+def test_the_monte_carlo_sweep_writes_one_row_per_run_each_the_simulate_run(robot, tmp_path, capsys):
+    out = tmp_path / "mc"
+    code = main(
+        ["sweep", "--monte-carlo", "3", "--gains", "0.6,0.9", "--periods", "0.05", "--delay", "0,2",
+         "--noise", "1e-3", "--q0-noise", "0.02", "--platform-noise", "0.01", "--seed", "4",
+         "--duration", "2", "--out", str(out)]
+    )  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    table = pq.read_table(out / "runs.parquet").to_pydict()
+    assert len(table["run"]) == 12 and table["sample"] == [0, 1, 2] * 4
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["runs"] == 12 and summary["steps"] == 12 * 41 == sum(table["steps"])
+    assert summary["steps_per_second"] == summary["steps"] / summary["wall_time"]
+    # run 10: gain 0.9, delay 2, draw 1 (cells gains × noises × delays, draws fastest)
+    i = 10
+    assert (table["gain_x"][i], table["delay_steps"][i], table["sample"][i]) == (0.9, 2, 1)
+    rng = np.random.default_rng(4)
+    platform, arms = 0.01 * rng.standard_normal((12, 3)), 0.02 * rng.standard_normal((12, robot.nv - 3))
+    offset = np.concatenate([platform[i], arms[i]])
+    single = simulate(
+        robot, NumericalMethodsController(0.05, 0.9), paper(Formation(robot).coordinates(robot.home)),
+        duration=2.0, q0=integrate(robot.model, robot.home, offset, 1.0, "lie"), noise=1e-3,
+        seed=4_000_000 + i, delay_steps=2,
+    )  # fmt: skip
+    assert table["final_error_theta"][i] == abs(single.e[-1, 4])
+    assert table["max_error_x"][i] == np.abs(single.e[:, 0]).max()
+
+
+def test_a_solver_the_batch_does_not_compose_exits_2(tmp_path, capsys):
+    assert main(["sweep", "--monte-carlo", "2", "--solvers", "qp", "--out", str(tmp_path / "q")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--monte-carlo" in err[0]
