@@ -150,3 +150,25 @@ def test_bad_variations_and_runs_the_batch_does_not_cover_say_what_was_expected(
         simulate_batch(robot, NumericalMethodsController(0.05, 0.7, solver="qp"), trajectory, {}, runs=2)
     with pytest.raises(InvalidParameterError, match="keep"):
         simulate_batch(robot, NumericalMethodsController(0.05, 0.7), trajectory, {}, runs=2, keep=[2])
+
+
+def test_the_steady_error_std_over_ten_thousand_noisy_runs_is_the_closed_form(robot):
+    """10⁴ seeded runs holding h0 on the ideal plant with white noise of σ = 1e-5 on h and d = 0, 2:
+    the robot moves by ~σ, so the loop is the linear one of docs/DESIGN.md §4b and the ensemble RMS
+    of e_i at the last step (e has zero mean) is the closed form within 5 %."""
+    from dualmm.control.stability import steady_error_std
+
+    h0 = Formation(robot).coordinates(robot.home)
+    trajectory = SampledTrajectory([0.0, 1e3], [h0, h0])
+    n, sigma = 10_000, 1e-5
+    for delay in (0, 2):
+        variations = Variations.of(
+            n, dim=6, nv=robot.nv, gains=0.6, period=0.05, noise=sigma, delay_steps=delay
+        )
+        batch = simulate_batch(
+            robot, NumericalMethodsController(0.05, 0.6), trajectory, variations, duration=5.0, plant="ideal"
+        )
+        expected = steady_error_std(0.6, delay, sigma)
+        for label in ("x", "y", "z", "d"):
+            rms = np.sqrt(np.mean(batch.columns[f"final_error_{label}"] ** 2))
+            assert rms == pytest.approx(expected, rel=0.05), (delay, label)
