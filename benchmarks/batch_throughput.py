@@ -4,7 +4,8 @@ The paper scenario (30 s at T0 = 0.05 s, 601 steps a run), the actuated plant, m
 table only (no series kept), against the number of runs N (1, 10, 100, 10⁴) and the number of
 threads (1, 2), after one warm-up batch that compiles or loads the generated module. Goal: ≥ 2 × 10⁶
 steps/s in total on this 2-core machine. Wall time of the engine (``BatchResult.wall_time``): the
-machine's load matters; say it beside the figures.
+machine's load matters; say it beside the figures. ``steps_per_cpu_second`` (the process's CPU
+time, every thread's) is robust to the load: × the cores is what an idle machine would do.
 
     python benchmarks/batch_throughput.py            # N up to 10⁴
     python benchmarks/batch_throughput.py --quick    # N up to 100
@@ -15,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import time
 from typing import Any
 
 import numba
@@ -44,8 +46,12 @@ def run(robot: Robot, sizes: tuple[int, ...] = (1, 10, 100, 10_000)) -> dict[str
     figures: dict[str, Any] = {"load_average_1min": load, "goal_steps_per_second": GOAL, "runs": {}}
     for n in sizes:
         for threads in sorted({1, numba.config.NUMBA_NUM_THREADS}):
+            cpu = time.process_time()
             result = batch(n, threads)
+            cpu = time.process_time() - cpu
             figures["runs"][f"{n}x{threads}"] = {
+                "cpu_s": cpu,
+                "steps_per_cpu_second": result.steps / cpu if cpu > 0 else None,
                 "runs": n,
                 "threads": threads,
                 "steps": result.steps,
@@ -70,7 +76,8 @@ def main() -> None:
         print(
             f"N = {entry['runs']:>6}, {entry['threads']} thread(s): "
             f"{entry['steps_per_second'] / 1e6:.3f} × 10⁶ steps/s "
-            f"({entry['steps']} steps in {entry['wall_time_s']:.3f} s)"
+            f"({entry['steps']} steps in {entry['wall_time_s']:.3f} s; "
+            f"{(entry['steps_per_cpu_second'] or 0) / 1e6:.3f} × 10⁶ steps per CPU second)"
         )
     load = figures["load_average_1min"]
     print(f"load average (1 min) at the start: {load}; goal ≥ {GOAL / 1e6:g} × 10⁶")
