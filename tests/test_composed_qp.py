@@ -254,7 +254,10 @@ def test_only_the_paper_loop_with_the_default_limits_and_the_qp_algorithm_is_com
     assert composable(task, qp, plant, default_limits(load_example_robot("pr2")), robot.nv) is None
 
 
-def test_perturbed_qp_runs_take_the_loop_of_seams(robot, h0):
+def test_perturbed_qp_runs_are_composed(robot, h0):
+    """Noise on a qp run composes (dualmm/loop/perturbation.py; tests/test_composed_perturbations.py
+    compares the perturbed runs stage by stage); against the seams on Pinocchio's kinematics, the qp's
+    own round-off amplification as in test_pinocchios_seams_differ_by_the_qps_own_round_off."""
     trajectory = paper(h0, duration=3.0, length=2.0)
     runs = [
         simulate(
@@ -266,8 +269,9 @@ def test_perturbed_qp_runs_take_the_loop_of_seams(robot, h0):
         )
         for kinematics in ("auto", "pinocchio")
     ]
-    assert [run.parameters["kinematics"] for run in runs] == ["pinocchio", "pinocchio"]
-    np.testing.assert_array_equal(runs[0].q, runs[1].q)
+    assert [run.parameters["kinematics"] for run in runs] == ["compiled", "pinocchio"]
+    np.testing.assert_array_equal(runs[0].solver_status, runs[1].solver_status)
+    np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0, atol=1e-8)
 
 
 def test_qp_settings_are_the_solvers_options():

@@ -58,3 +58,10 @@ def test_bad_grids_exit_2_with_one_line(tmp_path, capsys, option, value, message
     assert main(["stability", option, value, "--out", str(tmp_path / "s")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0]
+
+
+def test_the_commands_plain_data_copies_are_the_librarys():
+    from dualmm.batch import stability_map
+    from dualmm.cli import stability
+
+    assert stability.PLANTS == stability_map.PLANTS

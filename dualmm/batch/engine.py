@@ -190,22 +190,30 @@ def simulate_batch(
             "simulate_batch runs the composed loop of a minimum-norm solver (min_norm, weighted) "
             f"without refinement; got {controller!r}"
         )
+    previous_threads = numba.get_num_threads()
+    cores: int = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
     if threads is not None:
-        numba.set_num_threads(int(threads))
+        if isinstance(threads, bool) or not isinstance(threads, int) or not 1 <= threads <= cores:
+            raise InvalidParameterError(f"threads must be an integer in [1, {cores}]; got {threads!r}")
+        numba.set_num_threads(threads)
     result_columns = _parameter_columns(variations, task.labels)
     table = np.full((n, columns(task.dim)), np.nan)
     codes, reached = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
     series: dict[int, dict[str, FloatArray]] = {}
     start = time.perf_counter()
-    for period in np.unique(variations.period):
-        group = np.flatnonzero(variations.period == period)
-        series.update(
-            _group(robot, controller, trajectory, task, variations, group, float(period), duration, q0,
-                   plants[plant](integrator), integrator, keep, table, codes, reached)
-        )  # fmt: skip
+    used_threads = numba.get_num_threads()
+    try:
+        for period in np.unique(variations.period):
+            group = np.flatnonzero(variations.period == period)
+            series.update(
+                _group(robot, controller, trajectory, task, variations, group, float(period), duration, q0,
+                       plants[plant](integrator), integrator, keep, table, codes, reached)
+            )  # fmt: skip
+    finally:
+        numba.set_num_threads(previous_threads)  # the caller's setting back
     wall_time = time.perf_counter() - start
     result_columns.update(_summary_columns(table, codes, reached, task.labels))
-    return BatchResult(result_columns, series, int(reached.sum()), wall_time, threads=numba.get_num_threads())
+    return BatchResult(result_columns, series, int(reached.sum()), wall_time, threads=used_threads)
 
 
 def _group(
