@@ -39,6 +39,7 @@ REPOSITORY = BENCHMARKS.parent
 sys.path.insert(0, str(REPOSITORY))  # benchmark the working tree, not an installed dualmm
 
 import accuracy  # noqa: E402
+import batch_throughput  # noqa: E402
 import collision  # noqa: E402
 import composed_loop  # noqa: E402
 import control_step  # noqa: E402
@@ -137,6 +138,7 @@ def run(quick: bool) -> dict[str, Any]:
         ("mujoco_plant", lambda: mujoco_plant.run(20 if quick else 100, repeat)),
         ("sweep", lambda: sweep_throughput.run(quick)),
         ("first_run", lambda: first_run.run(quick)),
+        ("batch", lambda: batch_throughput.run(robot, (1, 10, 100) if quick else (1, 10, 100, 10_000))),
     )
     for name, stage in stages:
         print(f"… {name}", file=sys.stderr, flush=True)

@@ -299,7 +299,9 @@ def grid_values(args: argparse.Namespace) -> dict[str, Any]:
 
 def command_values(args: argparse.Namespace) -> dict[str, Any]:
     """The options only ``dualmm sweep`` has, checked: ``metric`` and ``reduction`` (the heat
-    map's), ``scheduler`` (None: a local cluster), ``workers`` and ``batch_size`` (None: planned).
+    map's), ``scheduler`` (None: a local cluster), ``workers`` and ``batch_size`` (None: planned),
+    ``monte_carlo`` (runs per cell on the batched engine, or None: the Dask sweep) and ``threads``
+    (the batched engine's, None: every core).
 
     Raises:
         InvalidParameterError: the first bad option.
@@ -313,12 +315,20 @@ def command_values(args: argparse.Namespace) -> dict[str, Any]:
     batch_size = None if args.batch_size is None else _one("--batch-size", args.batch_size, int)
     if batch_size is not None and batch_size < 1:
         raise InvalidParameterError(f"--batch-size must be an integer ≥ 1; got {args.batch_size!r}")
+    draws = None if args.monte_carlo is None else _one("--monte-carlo", args.monte_carlo, int)
+    if draws is not None:
+        integer("--monte-carlo", draws, 1, MAX_SWEEP_RUNS)
+    threads = None if args.threads is None else _one("--threads", args.threads, int)
+    if threads is not None:
+        integer("--threads", threads, 1, MAX_LOCAL_WORKERS)
     return {
         "metric": args.metric,
         "reduction": args.reduce,
         "scheduler": scheduler,
         "workers": workers,
         "batch_size": batch_size,
+        "monte_carlo": draws,
+        "threads": threads,
     }
 
 
