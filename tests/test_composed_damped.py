@@ -121,6 +121,8 @@ def test_each_loop_imports_only_the_kernels_of_its_stages(robot):
         simulate(robot, controller, trajectory, duration=0.2, plant=IdealPlant())
     sources = {}
     for loop in generated._LOADED.values():
+        if "Stages: " not in (loop.module.__doc__ or ""):
+            continue  # a batch of composed loops (dualmm.batch.engine) loaded by another test
         stages = loop.module.__doc__.split("Stages: ")[1]
         if "ideal plant" in stages:
             solve = "damped" if "damped least squares" in stages else "minimum-norm"

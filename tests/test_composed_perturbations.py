@@ -106,10 +106,9 @@ def _by_hand(robot, trajectory, solver, plant, *, noise, delay_steps, stuck_join
         sent.append(v.copy())
         v[stuck] = 0.0
         Q.append(q.copy())
-        if k + 1 < rows:
-            q, v = plant.step(q.copy(), v, period)
-            for limit in limits:
-                limit.update(v)
+        q, v = plant.step(q.copy(), v, period)  # the last row: applied over one more period
+        for limit in limits:
+            limit.update(v)
         V.append(np.array(v))
     return np.array(Q), np.array(V)
 

@@ -76,7 +76,9 @@ BLOCK_BYTES = 64e6
 
 def batch_source(single: str, names: Sequence[str]) -> str:
     """The module of the batched ``run`` over the composed loop module ``single`` whose ``run``
-    takes ``names`` after (k_start, k_stop)."""
+    takes ``names`` after (k_start, k_stop). On the actuated plant a completed run's last row of V
+    is what the actuators apply over one more period from the final state (the command computed
+    there after V[K − 2]; the state reached not kept), as :func:`dualmm.simulate` records it."""
     loop_names = [name for name in names if name not in SERIES]
     shared = [name for name in loop_names if name not in PER_RUN and name not in STATE]
     per_run = [name for name in loop_names if name in PER_RUN]
@@ -86,12 +88,27 @@ def batch_source(single: str, names: Sequence[str]) -> str:
     passed = {**{n: f"s_{n}" for n in shared}, **{n: f"b_{n}[r]" for n in per_run}}
     passed.update({n: f"r_{n}" for n in state})
     call = ", ".join(["progress", "Q", "V", "H", "HD", "P", *(passed[n] for n in loop_names)])
+    applied_at_end = ""
+    if "saturation" in loop_names:  # the actuated plant: v's last row applied, as simulate records it
+        joints, saturation, period = (passed[n] for n in ("integration_joints", "saturation", "period"))
+        applied_at_end = f"""        if done == rows and rows > 1:
+            joints, saturation, period = {joints}, {saturation}, {period}
+            last = V[rows - 1].copy()
+            stopped_end = np.zeros(joints.shape[1])
+            actuate_into(Q[rows - 1], last, V[rows - 2], saturation, joints[0], period, stopped_end)
+            q_end = np.empty(nq)
+            integrate_into(Q[rows - 1], last, period, {passed["euler"]}, joints, q_end)
+            stop_at_limits(q_end, last, saturation, joints[0], stopped_end)
+            V[rows - 1] = last
+"""
     return f'''"""A batch of composed loops of dualmm (dualmm.batch.engine), generated; do not edit."""
 
 import numba
 import numpy as np
 
 from dualmm.batch._kernels import summarize_into
+from dualmm.core.lie import integrate_into
+from dualmm.plants.actuated import actuate_into, stop_at_limits
 from {single} import run as single_run
 
 
@@ -114,7 +131,7 @@ def run(
         done = progress[0]
         codes[r] = code
         reached[r] = done
-        summarize_into(
+{applied_at_end}        summarize_into(
             done, Q, V, H, HD, angle_rows, gains[r], joint_q, lower, upper, max_speed, wheel_matrix,
             max_wheel_speed, table[r],
         )
