@@ -3,6 +3,7 @@
     python benchmarks/run.py              # the full run (a few minutes), results in benchmarks/results/
     python benchmarks/run.py --quick      # the smoke run CI executes (seconds), into a temporary folder
     python benchmarks/run.py --out DIR    # write DIR/latest.json and DIR/latest.png instead
+    python benchmarks/run.py --update-readme  # the full run, then README.md's figures from it
 
 A quick run never writes to benchmarks/results/ (the committed full-run figures): without --out it
 writes to a new temporary folder, whose name it prints.
@@ -47,6 +48,7 @@ import first_run  # noqa: E402
 import jacobians  # noqa: E402
 import mujoco_plant  # noqa: E402
 import peer_pink  # noqa: E402
+import readme_figures  # noqa: E402
 import refinement  # noqa: E402
 import report  # noqa: E402
 import simulation_throughput  # noqa: E402
@@ -156,7 +158,14 @@ def main(argv: list[str] | None = None) -> int:
         help="folder for latest.json and latest.png (default: benchmarks/results/ for the full run, a new "
         "temporary folder for --quick)",
     )
+    parser.add_argument(
+        "--update-readme",
+        action="store_true",
+        help="rewrite README.md's benchmark figures from this run (a full run only)",
+    )
     args = parser.parse_args(argv)
+    if args.update_readme and args.quick:
+        parser.error("--update-readme takes a full run's figures, not --quick's")
     if args.out is None:
         args.out = (
             Path(tempfile.mkdtemp(prefix="dualmm-benchmarks-")) if args.quick else BENCHMARKS / "results"
@@ -169,6 +178,9 @@ def main(argv: list[str] | None = None) -> int:
     report.plot(results, args.out / "latest.png")
     print(report.table(results))
     print(f"\nwrote {args.out / 'latest.json'} and {args.out / 'latest.png'}")
+    if args.update_readme:
+        readme_figures.update_readme(results)
+        print(f"rewrote the benchmark figures of {readme_figures.README}")
     return 0
 
 
