@@ -218,17 +218,19 @@ def simulate_batch(
     codes, reached = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
     series: dict[int, dict[str, FloatArray]] = {}
     start = time.perf_counter()
+    compile_seconds = [0.0]  # the first call's compilation or cache load, left out of wall_time
     used_threads = numba.get_num_threads()
     try:
         for period in np.unique(variations.period):
             group = np.flatnonzero(variations.period == period)
             series.update(
                 _group(robot, controller, trajectory, task, variations, group, float(period), duration, q0,
-                       plants[plant](integrator), integrator, keep, table, codes, reached)
+                       plants[plant](integrator), integrator, keep, table, codes, reached,
+                       compile_seconds)
             )  # fmt: skip
     finally:
         numba.set_num_threads(previous_threads)  # the caller's setting back
-    wall_time = time.perf_counter() - start
+    wall_time = time.perf_counter() - start - compile_seconds[0]
     result_columns.update(_summary_columns(table, codes, reached, task.labels))
     return BatchResult(result_columns, series, int(reached.sum()), wall_time, threads=used_threads)
 
@@ -249,8 +251,10 @@ def _group(
     table: FloatArray,
     codes: npt.NDArray[np.int64],
     reached: npt.NDArray[np.int64],
+    compile_seconds: list[float],
 ) -> dict[int, dict[str, FloatArray]]:
-    """The runs ``group`` (one period): one composition, blocks of runs, the kept series."""
+    """The runs ``group`` (one period): one composition, blocks of runs, the kept series; the time
+    the batched loop's compilation (or cache load) took is added to ``compile_seconds[0]``."""
     rows = check_run_size(duration, period, robot.nq, robot.nv, task.dim)
     dim, nv = task.dim, robot.nv
     noisy = bool(np.any(variations.noise[group] > 0.0))
@@ -295,10 +299,11 @@ def _group(
             max_speed, wheel_matrix, max_wheel, block_table, block_codes, block_reached,
             keep_slot, keep_Q, keep_V, keep_H, *shared, *per_run, *template,
         )  # fmt: skip
-        if loop.compiled:
-            loop.run(*call)
-        else:
-            generated.first_call(loop, call)
+        if not loop.compiled:  # compiled (or loaded) on a block of no runs: not the engine's time
+            started = time.perf_counter()
+            generated.first_call(loop, (0, *call[1:]))
+            compile_seconds[0] += time.perf_counter() - started
+        loop.run(*call)
         table[runs], codes[runs], reached[runs] = block_table, block_codes, block_reached
     t = np.arange(rows, dtype=np.float64) * period
     return {

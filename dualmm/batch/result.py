@@ -38,7 +38,8 @@ class BatchResult:
             error ≤ :data:`~dualmm.batch.engine.CONVERGED` × the initial one).
         series: run index → {"t", "q", "v", "h", "hd", "e"} (K, ·) for the runs kept.
         steps: simulated steps in all (every run's steps done).
-        wall_time: the engine's time [s] (the compiled calls and the host's noise draws).
+        wall_time: the engine's time [s] (the compiled calls and the host's noise draws; the first
+            call's compilation or cache load left out).
         threads: the threads the runs were spread over.
     """
 
