@@ -93,12 +93,11 @@ def batch_source(single: str, names: Sequence[str]) -> str:
         joints, saturation, period = (passed[n] for n in ("integration_joints", "saturation", "period"))
         applied_at_end = f"""        if done == rows and rows > 1:
             joints, saturation, period = {joints}, {saturation}, {period}
-            last = V[rows - 1].copy()
-            stopped_end = np.zeros(joints.shape[1])
-            actuate_into(Q[rows - 1], last, V[rows - 2], saturation, joints[0], period, stopped_end)
-            q_end = np.empty(nq)
-            integrate_into(Q[rows - 1], last, period, {passed["euler"]}, joints, q_end)
-            stop_at_limits(q_end, last, saturation, joints[0], stopped_end)
+            last, q_end, stopped_end = V[rows - 1].copy(), np.empty(nq), np.zeros(joints.shape[1])
+            actuated_step_into(
+                Q[rows - 1], last, V[rows - 2], saturation, joints, period, {passed["euler"]}, q_end,
+                stopped_end,
+            )
             V[rows - 1] = last
 """
     return f'''"""A batch of composed loops of dualmm (dualmm.batch.engine), generated; do not edit."""
@@ -107,8 +106,7 @@ import numba
 import numpy as np
 
 from dualmm.batch._kernels import summarize_into
-from dualmm.core.lie import integrate_into
-from dualmm.plants.actuated import actuate_into, stop_at_limits
+from dualmm.plants.actuated import actuated_step_into
 from {single} import run as single_run
 
 

@@ -278,14 +278,11 @@ def actuated_plant(
     robot: Robot, plant: ActuatedPlant, euler: bool, period: float, V_command: FloatArray
 ) -> Stage:
     """Unless k is the last row: the command into V_command[k], v ← the velocity the actuators apply
-    after V[k − 1] (0 before the run; :func:`dualmm.plants.actuated.actuate_into`), Q[k + 1] = Q[k] ⊕ T0 v,
-    a stopped joint exactly on its limit (:func:`dualmm.plants.actuated.stop_at_limits`)."""
+    after V[k − 1] (0 before the run), Q[k + 1] = Q[k] ⊕ T0 v, a stopped joint exactly on its limit:
+    one :func:`dualmm.plants.actuated.actuated_step_into`."""
     return Stage(
         "actuated plant",
-        (
-            ("dualmm.core.lie", ("integrate_into",)),
-            ("dualmm.plants.actuated", ("actuate_into", "stop_at_limits")),
-        ),
+        (("dualmm.plants.actuated", ("actuated_step_into",)),),
         {
             "integration_joints": robot.integration_joints,
             "euler": euler,
@@ -300,11 +297,10 @@ def actuated_plant(
         body="""
         if k + 1 < rows:
             V_command[k] = v
-            stopped[:] = 0.0
             previous = V[k - 1] if k > 0 else v_rest
-            actuate_into(q, v, previous, saturation, integration_joints[0], period, stopped)
-            integrate_into(q, v, period, euler, integration_joints, Q[k + 1])
-            stop_at_limits(Q[k + 1], v, saturation, integration_joints[0], stopped)
+            actuated_step_into(
+                q, v, previous, saturation, integration_joints, period, euler, Q[k + 1], stopped
+            )
         """,
     )
 

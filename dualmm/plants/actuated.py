@@ -9,14 +9,14 @@ import numpy as np
 import numpy.typing as npt
 
 from ..core.compile import compiled
-from ..core.lie import check_integrator, integrate
+from ..core.lie import check_integrator, integrate, integrate_into
 from .plant import Plant
 
 if TYPE_CHECKING:
     from ..model.actuators import Actuators
     from ..model.robot import Robot
 
-__all__ = ["ActuatedPlant", "actuate_into", "saturation_table", "stop_at_limits"]
+__all__ = ["ActuatedPlant", "actuate_into", "actuated_step_into", "saturation_table", "stop_at_limits"]
 
 
 class ActuatedPlant(Plant):
@@ -249,3 +249,26 @@ def stop_at_limits(
     for j in range(idx_q.shape[0]):
         if stopped[j] != 0.0:
             q_next[idx_q[j]] = upper[j] if v[3 + j] > 0.0 else lower[j]
+
+
+@compiled
+def actuated_step_into(
+    q: npt.NDArray[np.float64],
+    v: npt.NDArray[np.float64],
+    previous: npt.NDArray[np.float64],
+    limits: npt.NDArray[np.float64],
+    integration_joints: npt.NDArray[np.int64],
+    period: float,
+    euler: bool,
+    q_next: npt.NDArray[np.float64],
+    stopped: npt.NDArray[np.float64],
+) -> None:
+    """One period of the actuated plant on compiled data: v (nv,) ← the velocity the actuators apply
+    under the command v after ``previous`` (:func:`actuate_into`), q_next (nq,) = q ⊕ T0 v
+    (:func:`dualmm.core.lie.integrate_into` on ``integration_joints``, Lie or ``euler``), a stopped
+    joint exactly on its limit (:func:`stop_at_limits`); ``stopped`` (nv − 3,) is workspace. The
+    composed loop's plant stage and the batched engine's last row both take it."""
+    stopped[:] = 0.0
+    actuate_into(q, v, previous, limits, integration_joints[0], period, stopped)
+    integrate_into(q, v, period, euler, integration_joints, q_next)
+    stop_at_limits(q_next, v, limits, integration_joints[0], stopped)
