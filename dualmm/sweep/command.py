@@ -210,13 +210,7 @@ def run(args: argparse.Namespace) -> int:
     try:  # the checks that need no library first: a bad value is refused at once
         values = grid_values(args)
         options = command_values(args)
-        if options["monte_carlo"] is not None:  # the batched engine, no cluster
-            from .grid import SweepGrid
-
-            return _monte_carlo(
-                SweepGrid(**values), options["monte_carlo"], Path(args.out), options["threads"]
-            )
-        if importlib.util.find_spec("distributed") is None:
+        if options["monte_carlo"] is None and importlib.util.find_spec("distributed") is None:
             raise InvalidParameterError(
                 "dualmm sweep needs dask.distributed: pip install 'dualmm[sweep]' (in a clone of dualmm: "
                 "pip install '.[sweep]')"
@@ -226,6 +220,8 @@ def run(args: argparse.Namespace) -> int:
         grid = SweepGrid(**values)
     except ValueError as exc:  # InvalidParameterError, TrajectoryFileError
         return _fail(str(exc), 2)
+    if options["monte_carlo"] is not None:  # the batched engine, no cluster
+        return _monte_carlo(grid, options["monte_carlo"], Path(args.out), options["threads"])
     metric, reduction = options["metric"], options["reduction"]
     scheduler, workers, batch_size = options["scheduler"], options["workers"], options["batch_size"]
     from .output import (
