@@ -8,6 +8,7 @@ import json
 import re
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from tool_poses import relative_rotation_and_translation
 
@@ -105,6 +106,17 @@ def assert_summary_recomputed(summary, result, robot):
         assert summary["internal"]["peak_moment"] == pytest.approx(moment.max(), abs=1e-9)
     if "collisions" in result.limits:
         assert summary["collisions"] == json.loads(json.dumps(result.limits["collisions"]))
+    # every run's static torque margins (issue 24); without a payload: gravity alone, from Pinocchio
+    margins = summary["torque_margins"]
+    assert margins["joints"], "every youBot joint has a torque limit (the URDF efforts)"
+    if margins["payload"] == 0.0:
+        model, data = robot.model, robot.model.createData()
+        gravity = np.abs([pin.computeGeneralizedGravity(model, data, q) for q in result.q])
+        for name, joint in margins["joints"].items():
+            column = gravity[:, model.joints[model.getJointId(name)].idx_v]
+            assert joint["peak"] == pytest.approx(column.max(), rel=1e-12, abs=1e-12)
+            assert joint["margin"] == pytest.approx(joint["limit"] - column.max(), rel=1e-12, abs=1e-12)
+            assert joint["time"] == pytest.approx(result.t[int(np.argmax(column))], abs=TIGHT)
     assert summary["verdict"] == verdict(summary)
 
 

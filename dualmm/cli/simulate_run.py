@@ -106,8 +106,7 @@ def run_simulate(args: argparse.Namespace) -> int:
             collision_avoidance=not args.no_collision_avoidance,
             safety_distance=DEFAULT_SAFETY_DISTANCE,
         )
-    if robot.actuators.payload > 0.0 or args.torque_limit:
-        record_torque_margins(result, robot)
+    record_torque_margins(result, robot)  # every run: how close it came to each joint's torque limit
     if stress_limits.any:
         record_stress_limits(result, stress_limits)
     interrupted = result.status == "interrupted"
