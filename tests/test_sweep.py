@@ -553,7 +553,7 @@ def test_a_worker_killed_mid_sweep_loses_no_row(tmp_path, external_cluster):
 
     def kill_while_the_victim_computes():
         with distributed.Client(external_cluster.address, timeout=30) as observer:
-            deadline = time.monotonic() + 60
+            deadline = time.monotonic() + 300  # a cold numba cache: the first batches compile
             on_victim: set[str] = set()  # batches seen processing on the victim
             while time.monotonic() < deadline:
                 found = observer.run_on_scheduler(
@@ -567,8 +567,10 @@ def test_a_worker_killed_mid_sweep_loses_no_row(tmp_path, external_cluster):
                 processing_now = {
                     key for key, state, on in found if state == "processing" and on == victim_address
                 }
-                # a batch the victim was computing and no longer is: done there (kept or gathered)
-                victim_done = bool(on_victim - processing_now)
+                # a batch the victim computed and the scheduler has forgotten: its result reached
+                # the client, which released it (a result still held in the victim's memory would
+                # be lost with it and computed again elsewhere)
+                victim_done = bool(on_victim - {key for key, _, _ in found})
                 on_victim |= processing_now
                 victim_busy = bool(processing_now)
                 if (
@@ -643,7 +645,9 @@ def test_ctrl_c_cancels_the_sweep_and_closes_the_local_cluster(tmp_path):
             process.kill()
             process.wait()
     assert process.returncode == 130, stderr
-    (line,) = stderr.strip().splitlines()
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1, stderr  # one line: no worker's compile notice, log or traceback
+    (line,) = lines
     assert re.fullmatch(
         r"dualmm: interrupted: the (\d+) of 200 runs finished were written to .*sweep\.csv; "
         r"the rest were cancelled and the cluster closed",

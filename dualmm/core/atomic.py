@@ -57,6 +57,10 @@ def atomic_open(
 ) -> Iterator[IO[Any]]:
     """A file object whose content replaces ``path`` atomically when the ``with`` block ends.
 
+    SIGINT, SIGTERM and SIGHUP received during the block are held off until the file is in place
+    (each then delivered once, as :func:`_signals_held` says): one file's write is never interrupted
+    halfway, and the interruption lands between two files.
+
     ``mode`` is ``"wb"`` or ``"w"`` (text, with ``encoding`` and ``newline`` as for :func:`open`).
     An exception in the block (or while writing) deletes the temporary file; ``path`` keeps its
     old content.
@@ -71,15 +75,19 @@ def atomic_open(
     with output_errors(path):
         descriptor = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
     try:
-        with output_errors(path):
-            stream = os.fdopen(descriptor, mode, encoding=encoding, newline=newline)
-        with output_errors(path), stream:
-            yield stream
-            stream.flush()
-            os.fsync(stream.fileno())
-        with output_errors(path):
-            os.replace(temporary, path)
-            _fsync_folder(path.parent)
+        # a Ctrl-C (or SIGTERM) while the file is written is delivered once it is whole: raised in
+        # the writer's code (numpy's zip writer, matplotlib), it would leave that code's own
+        # cleanup half-done and raise its error in place of the KeyboardInterrupt
+        with _signals_held():
+            with output_errors(path):
+                stream = os.fdopen(descriptor, mode, encoding=encoding, newline=newline)
+            with output_errors(path), stream:
+                yield stream
+                stream.flush()
+                os.fsync(stream.fileno())
+            with output_errors(path):
+                os.replace(temporary, path)
+                _fsync_folder(path.parent)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(temporary)

@@ -14,14 +14,15 @@ of those kernels' bytecode as imported: a kernel edited anywhere below gives a n
 fresh compilation, never a stale loop (nor one compiled from code imported before an edit).
 The module is imported with importlib and kept in ``sys.modules`` (numba's cache needs it there).
 
-numba's index of a cached function is ``<cache folder>/<d>_<sha1 of the file's folder>/
-<file stem>.<function>-<line>.py<major><minor><abiflags>.nbi`` (``numba.core.caching``), d the
-folder's name: :func:`index_path`. When it is absent, the first call compiles; :func:`first_call`
-then prints one line on stderr (:data:`COMPILING_NOTICE`). The first call of a loop in a process
-holds an exclusive ``fcntl.flock`` on ``dualmm_loop_<h>.lock`` beside the module, so concurrent
-first runs (two terminals, a sweep's workers) compile one at a time and the later ones load what
-the first saved. Without ``fcntl`` (Windows) there is no lock: concurrent first runs may each
-compile, and numba's own atomic writes keep the cache whole.
+numba's index of a cached function is ``<cache folder>/<d>_<sha1 of the file's folder>/<file
+stem>.<function>-<line>.py<major><minor><abiflags>.nbi`` (``numba.core.caching``), d the folder's
+name: :func:`index_path`. When it is absent, the first call compiles; :func:`first_call` then prints
+one line on stderr (:data:`COMPILING_NOTICE`; not in a process that called :func:`quiet_compiling`,
+e.g. a sweep's worker, whose stderr is the sweep's). The first call of a loop in a process holds an
+exclusive ``fcntl.flock`` on ``dualmm_loop_<h>.lock`` beside the module, so concurrent first runs
+(two terminals, a sweep's workers) compile one at a time and the later ones load what the first
+saved. Without ``fcntl`` (Windows) there is no lock: concurrent first runs may each compile, and
+numba's own atomic writes keep the cache whole.
 """
 
 from __future__ import annotations
@@ -40,10 +41,27 @@ from typing import Any
 from ..core import numba_cache
 from ..core.atomic import write_text
 
-__all__ = ["COMPILING_NOTICE", "GeneratedLoop", "first_call", "index_path", "kernel_modules", "load"]
+__all__ = [
+    "COMPILING_NOTICE",
+    "GeneratedLoop",
+    "first_call",
+    "index_path",
+    "kernel_modules",
+    "load",
+    "quiet_compiling",
+]
 
 COMPILING_NOTICE = "dualmm: compiling the control loop for this combination (once per install)…"
 """The line on stderr when a generated loop has no cache entry yet."""
+
+_ANNOUNCE = {"compiling": True}
+
+
+def quiet_compiling() -> None:
+    """No :data:`COMPILING_NOTICE` from this process (a worker of a sweep, which reports its own
+    progress: the notice would be one more line per worker on the sweep's stderr)."""
+    _ANNOUNCE["compiling"] = False
+
 
 FUNCTION = "run"
 """The name of the generated loop's compiled function."""
@@ -159,7 +177,7 @@ def first_call(loop: GeneratedLoop, arguments: tuple[Any, ...]) -> Any:
     """``loop.run(*arguments)`` under the loop's file lock, with :data:`COMPILING_NOTICE` on stderr
     when numba has no cache entry for it yet; later calls in the process need no lock."""
     with _locked(loop.path):
-        if not loop.cached:
+        if not loop.cached and _ANNOUNCE["compiling"]:
             print(COMPILING_NOTICE, file=sys.stderr, flush=True)
         result = loop.run(*arguments)
     loop.compiled = True
