@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 import os
+import pty
+import select
 import signal
 import subprocess
 import sys
@@ -154,34 +156,42 @@ def test_ctrl_c_writes_the_steps_done_marked_interrupted_and_view_replays_them(t
     """SIGINT mid-run: exit 130, result.npz and summary.json written and marked interrupted, and
     `dualmm view` replays them (simulate returns its Result with status "interrupted")."""
     out = tmp_path / "long"
+    run = [
+        sys.executable,
+        "-m",
+        "dualmm",
+        "simulate",
+        "--period",
+        "0.01",
+        "--task",  # the loop of seams: the composed loop would end the 2e6 steps in ~3 s,
+        "formation+twist",  # before the signal (its Ctrl-C: tests/test_composed_loop.py)
+        *FAST,
+    ]
+    # its kernels compiled first (a cold cache compiles for many seconds), so that the signal
+    # below reaches a loop that is running
+    warm = [*run, "--duration", "0.5", "--out", str(tmp_path / "warm")]
+    assert subprocess.run(warm, env=_env(), capture_output=True, timeout=900).returncode in (0, 3)  # 3: 0.5 s
+    assert (tmp_path / "warm" / "result.npz").is_file()  # is too short to track
+    terminal, stderr_end = pty.openpty()  # stderr a terminal: the run says when its loop starts
     process = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "dualmm",
-            "simulate",
-            "--duration",
-            "20000",
-            "--period",
-            "0.01",
-            "--task",  # the loop of seams: the composed loop would end the 2e6 steps in ~3 s,
-            "formation+twist",  # before the signal (its Ctrl-C: tests/test_composed_loop.py)
-            *FAST,
-            "--out",
-            str(out),
-        ],
+        [*run, "--duration", "20000", "--out", str(out)],
         env=_env(),
         stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
+        stderr=stderr_end,
         text=True,
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
+    os.close(stderr_end)
     try:
-        time.sleep(8.0)  # imports (~3 s), then the run: 2e6 steps, far from done
+        printed = _read_terminal_until(terminal, b"running the closed loop", process, timeout=300)
+        time.sleep(2.0)  # some steps done
         assert process.poll() is None, process.communicate()
         process.send_signal(signal.SIGINT)
-        _, stderr = process.communicate(timeout=120)
+        process.communicate(timeout=120)
+        rest = _read_terminal_until(terminal, None, process, timeout=10)
+        stderr = (printed + rest).decode(errors="replace")
     finally:
+        os.close(terminal)
         if process.poll() is None:
             process.kill()
     assert process.returncode == 130, stderr
@@ -199,3 +209,28 @@ def test_ctrl_c_writes_the_steps_done_marked_interrupted_and_view_replays_them(t
     )
     assert replay.returncode == 0, replay.stderr
     assert (tmp_path / "replay.html").stat().st_size > 100_000
+
+
+def _read_terminal_until(terminal: int, text: bytes | None, process, timeout: float) -> bytes:
+    """What the process wrote to the terminal ``terminal`` until ``text`` appears (None: until it
+    closes); fails if ``timeout`` s pass first or if the process ends before ``text``."""
+    read, end = b"", time.monotonic() + timeout
+    while time.monotonic() < end:
+        if text is not None and text in read:
+            return read
+        ready, _, _ = select.select([terminal], [], [], 0.2)
+        if ready:
+            try:
+                chunk = os.read(terminal, 65536)
+            except OSError:  # the other end closed (Linux: EIO)
+                chunk = b""
+            if not chunk and text is None:
+                return read
+            read += chunk
+        elif text is not None and process.poll() is not None:
+            raise AssertionError(f"the run ended (status {process.returncode}) before {text!r}: {read!r}")
+        elif text is None and process.poll() is not None:
+            return read
+    if text is None:
+        return read
+    raise AssertionError(f"{text!r} did not appear on the terminal within {timeout} s: {read!r}")

@@ -126,7 +126,9 @@ def test_an_interrupted_run_keeps_the_rows_it_computed(robot):
 def test_ctrl_c_during_a_compiled_chunk_keeps_every_row_done(robot, monkeypatch):
     """SIGINT while the compiled loop runs a chunk (no callback: chunks of ≈ 0.1 s): the run ends
     "interrupted" at the end of that chunk with every row it computed, those of the loop of seams."""
-    original = compose.ComposedSteps.advance
+    controller = NumericalMethodsController(0.05, 0.9)
+    simulate(robot, controller, paper(_h0(robot)), duration=1.0, plant=IdealPlant())  # compiled first:
+    original = compose.ComposedSteps.advance  # the signal lands in a running chunk, not in numba
     timers: list[threading.Timer] = []
 
     def advance(self, start, stop):
@@ -136,7 +138,6 @@ def test_ctrl_c_during_a_compiled_chunk_keeps_every_row_done(robot, monkeypatch)
         original(self, start, stop)
 
     monkeypatch.setattr(compose.ComposedSteps, "advance", advance)
-    controller = NumericalMethodsController(0.05, 0.9)
     result = simulate(robot, controller, paper(_h0(robot)), duration=20000.0, plant=IdealPlant())
     timers[0].join()
     rows = len(result.t)

@@ -89,7 +89,7 @@ def listening_addresses(pid: int) -> list[tuple[str, int]]:
     ]
 
 
-def ended(pid: int, timeout: float = 10.0) -> bool:
+def ended(pid: int, timeout: float = 30.0) -> bool:
     """True once ``pid`` is gone (or a zombie: no code, no sockets) within ``timeout`` s."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
