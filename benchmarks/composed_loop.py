@@ -47,8 +47,9 @@ import pinocchio as pin
 from dualmm.control.controller import NumericalMethodsController
 from dualmm.limits import default_limits
 from dualmm.loop import compose
+from dualmm.loop.host_stages import host_stages
+from dualmm.loop.perturbation import Perturbation
 from dualmm.loop.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, HALTED, simulate
-from dualmm.loop.steps import SeamSteps
 from dualmm.model.robot import Robot
 from dualmm.plants import ActuatedPlant
 from dualmm.robots.loading import load_robot
@@ -119,16 +120,20 @@ def _default_run(
     noise, delay, stuck = (
         (np.full(6, PERTURBATION["noise"]), PERTURBATION["delay_steps"], 4) if perturbed else (None, 0, None)
     )
-    seams = SeamSteps(
-        robot, task, controller, limits or [], plant, Q, V, H, HD, P, statuses, period, "lie", noise, 0,
-        delay, stuck,
+    perturbation = Perturbation.of(
+        rows=rows, dim=6, nv=robot.nv, noise_std=noise, seed=0, delay_steps=delay, stuck_index=stuck,
+        predict_euler=False,
+    )  # fmt: skip
+    host = host_stages(
+        robot, task, controller, limits or [], plant, series=(Q, V, H, HD, P), statuses=statuses,
+        period=period, integrator="lie", perturbation=perturbation,
     )  # fmt: skip
     steps_ = compose.compose(
         robot=robot, task=task, controller=controller, plant=plant, options=options,
-        series=(Q, V, H, HD, P), statuses=statuses, period=period, kinematics="auto", host=seams,
-        perturbation=seams.perturbation,
+        series=(Q, V, H, HD, P), statuses=statuses, period=period, kinematics="auto", host=host,
+        perturbation=perturbation,
     )  # fmt: skip
-    if steps_ is None:
+    if not steps_.compiled:
         raise RuntimeError("the default run fell back to Pinocchio's kinematics")
     steps_.advance(0, rows)
     if steps_.host_steps:

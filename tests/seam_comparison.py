@@ -6,6 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from dualmm.core.lie import UNIT_COMPLEX_TOLERANCE, configuration_error
+from dualmm.kinematics.compiled import frames_into, kinematics_table
+from dualmm.kinematics.configuration import tool_kinematics
+
 TOLERANCE = 1e-12
 
 
@@ -79,3 +83,23 @@ class _FirstRows:
         for name in ("q", "v", "h", "hd", "e", "wheels", "joints", "solver_status"):
             setattr(self, name, getattr(result, name)[:rows])
         self.extras = {name: series[:rows] for name, series in result.extras.items()}
+
+
+def seams_on_the_compiled_kinematics(robot, monkeypatch):
+    """The robot's tool kinematics (every Configuration's) computed by the compiled table
+    (:func:`dualmm.kinematics.compiled.frames_into`), as the composed loop computes them."""
+    tools = tool_kinematics(robot)
+    table = kinematics_table(robot.model, robot.tool_frame_ids)
+    joints, geometry, path, frame_joints, frame_geometry = table.arrays
+    placements = np.zeros((joints.shape[0], 12))
+
+    def compute(q, p_tools, R_tools, J_tools):
+        code = configuration_error(q, robot.unit_pairs, UNIT_COMPLEX_TOLERANCE)
+        if code[0]:
+            return int(code[0]), int(code[1])
+        frames_into(
+            q, joints, geometry, path, frame_joints, frame_geometry, placements, p_tools, R_tools, J_tools
+        )
+        return 0, 0
+
+    monkeypatch.setattr(tools, "compute", compute)

@@ -123,13 +123,14 @@ only reach what the case is named for (test_the_cases_reach_what_they_are_named_
 
 def assert_same_result(compiled, seams, case=""):
     """The same rows, statuses and stop, the series to 1e-12 (:func:`seam_comparison.assert_close`),
-    the same parameters but the kinematics, the same limits' summary and verdict."""
+    the same parameters but the kinematics and the stages, the same limits' summary and verdict."""
     rows = ILL_CONDITIONED_FROM.get(case)
     assert_close(compiled, seams, rows)
     assert compiled.status == seams.status
     assert compiled.reason.split(":")[:2] == seams.reason.split(":")[:2]  # when and which error
     assert compiled.parameters.pop("kinematics") == "compiled"
     assert seams.parameters.pop("kinematics") == "pinocchio"
+    assert compiled.parameters.pop("stages")["compiled"] and seams.parameters.pop("stages")["compiled"] == []
     assert compiled.parameters == seams.parameters and compiled.limits == seams.limits
     if rows is not None:
         return

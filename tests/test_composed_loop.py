@@ -90,7 +90,13 @@ def test_the_composed_loop_gives_the_loop_of_seams_to_1e_12(case):
     assert composed.parameters["kinematics"] == "compiled" and seams.parameters["kinematics"] == "pinocchio"
     assert (composed.status, composed.reason) == (seams.status, seams.reason)
     assert_close(composed, seams)
-    assert {**composed.parameters, "kinematics": None} == {**seams.parameters, "kinematics": None}
+    assert composed.parameters["stages"]["host"] == seams.parameters["stages"]["host"]
+    assert (
+        seams.parameters["stages"]["compiled"] == []
+        and "formation task" in composed.parameters["stages"]["compiled"]
+    )
+    ignored = {"kinematics": None, "stages": None}
+    assert {**composed.parameters, **ignored} == {**seams.parameters, **ignored}
 
 
 def test_the_cases_reach_what_they_are_named_for():

@@ -15,14 +15,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from seam_comparison import assert_close
+from seam_comparison import assert_close, seams_on_the_compiled_kinematics
 
 from dualmm.control.controller import NumericalMethodsController
-from dualmm.core.lie import UNIT_COMPLEX_TOLERANCE, configuration_error
-from dualmm.kinematics.compiled import frames_into, kinematics_table
-from dualmm.kinematics.configuration import tool_kinematics
 from dualmm.limits import JointVelocityLimit, RobotLimits, default_limits
-from dualmm.loop import steps
+from dualmm.loop import host_stages
 from dualmm.loop.compose import QPPlan, composable
 from dualmm.loop.simulation import simulate
 from dualmm.model.actuators import Actuators
@@ -39,32 +36,12 @@ from dualmm.trajectories import SampledTrajectory, line, paper
 PLANTS = {"ideal": IdealPlant, "actuated": ActuatedPlant}
 
 
-def seams_on_the_compiled_kinematics(robot, monkeypatch):
-    """The robot's tool kinematics (every Configuration's) computed by the compiled table
-    (:func:`dualmm.kinematics.compiled.frames_into`), as the composed loop computes them."""
-    tools = tool_kinematics(robot)
-    table = kinematics_table(robot.model, robot.tool_frame_ids)
-    joints, geometry, path, frame_joints, frame_geometry = table.arrays
-    placements = np.zeros((joints.shape[0], 12))
-
-    def compute(q, p_tools, R_tools, J_tools):
-        code = configuration_error(q, robot.unit_pairs, UNIT_COMPLEX_TOLERANCE)
-        if code[0]:
-            return int(code[0]), int(code[1])
-        frames_into(
-            q, joints, geometry, path, frame_joints, frame_geometry, placements, p_tools, R_tools, J_tools
-        )
-        return 0, 0
-
-    monkeypatch.setattr(tools, "compute", compute)
-
-
 def _both(robot, trajectory, monkeypatch, *, plant="actuated", solver=QPSolver, **run):
     """(composed, seams, steps the composed run handed to the seams): the same run twice, each with
     its own controller, limits and plant, every Configuration (the seams', and those of the steps
     the composed run hands over) on the compiled kinematics."""
     calls = {"count": 0}
-    seam_step = steps.SeamSteps.__call__
+    seam_step = host_stages.HostStages.__call__
 
     def counted(self, k):
         calls["count"] += 1
@@ -74,7 +51,7 @@ def _both(robot, trajectory, monkeypatch, *, plant="actuated", solver=QPSolver, 
     for kinematics in ("auto", "pinocchio"):
         with monkeypatch.context() as patch:
             seams_on_the_compiled_kinematics(robot, patch)  # the composed run's host steps too
-            patch.setattr(steps.SeamSteps, "__call__", counted)
+            patch.setattr(host_stages.HostStages, "__call__", counted)
             calls["count"] = 0
             controller = NumericalMethodsController(0.05, 0.9, solver=solver())
             results.append(

@@ -27,7 +27,7 @@ from by_hand import assert_by_hand, by_hand
 from dualmm.control.controller import NumericalMethodsController
 from dualmm.kinematics.configuration import Configuration
 from dualmm.limits import default_limits
-from dualmm.loop import steps
+from dualmm.loop import host_stages
 from dualmm.loop.compose import composable
 from dualmm.loop.simulation import simulate
 from dualmm.plants import ActuatedPlant, IdealPlant
@@ -112,13 +112,13 @@ def test_a_singular_prediction_hands_the_step_to_the_seams(robot, monkeypatch):
     assert s0 > s1 + 1e-4
     threshold = 0.5 * (s0 + s1)
     taken = []
-    seam_step = steps.SeamSteps.__call__
+    seam_step = host_stages.HostStages.__call__
 
     def counted(self, k):
         taken.append(k)
         return seam_step(self, k)
 
-    monkeypatch.setattr(steps.SeamSteps, "__call__", counted)
+    monkeypatch.setattr(host_stages.HostStages, "__call__", counted)
     controller = NumericalMethodsController(0.05, 0.9, MinNormSolver(threshold), refine=2)
     result = simulate(robot, controller, down, duration=1.0, plant=IdealPlant())
     assert result.parameters["kinematics"] == "compiled" and taken == [0]

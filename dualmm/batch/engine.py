@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, cast
 
 import numba
 import numpy as np
@@ -41,10 +41,10 @@ from ..core.run_limits import check_run_size
 from ..errors import InvalidParameterError
 from ..loop import generated
 from ..loop.compose import ComposedSteps, composable, compose
+from ..loop.host_stages import host_stages
 from ..loop.perturbation import Perturbation
 from ..loop.simulation import HALTED
 from ..loop.stages import SERIES
-from ..loop.steps import SeamSteps
 from ..model.actuators import Actuators
 from ..model.robot import Robot
 from ..plants import ActuatedPlant, IdealPlant
@@ -270,7 +270,10 @@ def _group(
     unknown = [name for name in names if name not in _SUPPORTED and _written(name)]
     if unknown:  # pragma: no cover - a stage that writes an argument the batch does not know
         raise InvalidParameterError(f"simulate_batch cannot give each run its own {unknown}")
-    loop = generated.load(batch_source(composed.loop.module.__name__, names), ("dualmm.batch._kernels",))
+    loop = generated.load(
+        batch_source(cast(generated.GeneratedLoop, composed.loop).module.__name__, names),
+        ("dualmm.batch._kernels",),
+    )
     lower, upper, max_speed = robot.joint_limits()
     wheel_matrix = np.zeros((0, 3)) if robot.base is None else np.array(robot.base.matrix, dtype=np.float64)
     max_wheel = math.inf if robot.base is None else float(robot.base.max_wheel_speed)
@@ -337,17 +340,17 @@ def _compose(
     Q[0] = q0
     plant.reset(robot, q0, period)
     statuses = np.full(rows, HALTED, dtype="<U16")
-    seams = SeamSteps(
-        robot, task, group_controller, [], plant, Q, V, H, HD, P, statuses, period, integrator, None, 0, 0,
-        None, perturbation=perturbation,
+    host = host_stages(
+        robot, task, group_controller, [], plant, series=(Q, V, H, HD, P), statuses=statuses,
+        period=period, integrator=integrator, perturbation=perturbation,
     )  # fmt: skip
     plan = composable(task, group_controller, plant, None, robot.nv)
     composed = compose(
         robot=robot, task=task, controller=group_controller, plant=plant, options=plan,  # type: ignore[arg-type]
-        series=(Q, V, H, HD, P), statuses=statuses, period=period, kinematics="compiled", host=seams,
+        series=(Q, V, H, HD, P), statuses=statuses, period=period, kinematics="compiled", host=host,
         perturbation=perturbation,
     )  # fmt: skip
-    if composed is None:  # pragma: no cover - kinematics="compiled" raises instead
+    if not composed.compiled:  # pragma: no cover - kinematics="compiled" raises instead
         raise InvalidParameterError("simulate_batch needs the compiled kinematics")
     return composed
 

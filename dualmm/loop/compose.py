@@ -28,9 +28,9 @@ stages of a run, in order, into the body of one function::
 written into a module keyed by its content and its kernels' sources, cached by numba across
 processes (:mod:`dualmm.loop.generated`). :class:`ComposedSteps` drives it in chunks (the
 simulation's driver sizes them: about 0.1 s, or one step when a callback watches every step), turns
-its codes into the errors the loop of seams raises, keeps every row done, and runs a step the loop
-returns HOST for (a qp, damped or refined step only the seams finish) through the loop of seams before
-calling the loop again from the next step.
+its codes into the errors the host stages raise, keeps every row done, and runs a step the loop
+returns HOST for (a qp, damped or refined step only the per-call seams finish) through the run's
+host stages (:mod:`dualmm.loop.host_stages`) before calling the loop again from the next step.
 
 Covered today: the formation task; a solver with a minimum-(M-)norm right inverse (min_norm,
 weighted) or the damped solver without limits, or the qp solver's algorithm under the default
@@ -39,7 +39,8 @@ the refinement's N corrections (:mod:`dualmm.loop.refine_stages`; not with qp, n
 perturbation), noise, a measurement delay and a stuck joint as the stages of
 :mod:`dualmm.loop.perturbation`, and kinematics the compiled table computes
 (:func:`dualmm.kinematics.compiled.compiled_kinematics_supports`), checked against Pinocchio at the
-run's first state. Every other run takes the loop of seams (:class:`dualmm.loop.steps.SeamSteps`).
+run's first state. Every other run runs every step through its host stages, in the same driver
+(:class:`dualmm.loop.driver.ComposedSteps`).
 """
 
 from __future__ import annotations
@@ -48,7 +49,7 @@ import warnings
 import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Literal, Protocol, cast
+from typing import Any, Literal, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -65,22 +66,15 @@ from ..limits import Limit
 from ..limits.compiled_limits import CompiledLimits
 from ..model.robot import Robot
 from ..plants import ActuatedPlant, IdealPlant, Plant
-from ..solvers.base import singular_task_error
 from ..solvers.problem import DampedSettings, QPSettings
 from ..tasks import FormationTask, Task
-from ..tasks._formation_kernels import raise_if_singular
 from . import generated
+from .driver import ComposedSteps
+from .host_stages import HostStages
 from .perturbation import Perturbation, command_stage, measurement_stage, prediction_stage
 from .qp_stages import limit_bounds, limit_update, qp_arrays, qp_solve
 from .refine_stages import refinement
 from .stages import (
-    HOST,
-    NOT_FINITE_STATE,
-    OK,
-    SERIES,
-    SINGULAR_FORMATION,
-    SINGULAR_JACOBIAN,
-    STATUSES,
     Stage,
     actuated_plant,
     compiled_kinematics,
@@ -93,12 +87,11 @@ from .stages import (
     relative_pose,
     state_check,
 )
-from .steps import NonFinite, paper_loop
+from .steps import paper_loop
 
 __all__ = [
     "KINEMATICS",
     "ComposedSteps",
-    "HostStep",
     "KinematicsChoice",
     "MinimumNormPlan",
     "QPPlan",
@@ -112,7 +105,7 @@ FloatArray = npt.NDArray[np.float64]
 KinematicsChoice = Literal["auto", "compiled", "pinocchio"]
 KINEMATICS: tuple[KinematicsChoice, ...] = ("auto", "compiled", "pinocchio")
 """``simulate(kinematics=…)``: the compiled table where it applies (``"auto"``), required
-(``"compiled"``), or Pinocchio's kinematics through the loop of seams (``"pinocchio"``)."""
+(``"compiled"``), or Pinocchio's kinematics, every step by the host stages (``"pinocchio"``)."""
 
 _TABLES: weakref.WeakKeyDictionary[Robot, KinematicsTable] = weakref.WeakKeyDictionary()
 
@@ -155,7 +148,7 @@ def composable(
     or, with the limits the controller uses, the qp solver's algorithm (``qp_settings()``) under the
     default limits of a robot of ``nv`` velocities (:class:`QPPlan`); else None. Perturbations
     compose whatever the plan (:mod:`dualmm.loop.perturbation`), except with the refinement
-    (:func:`compose` leaves that run to the seams)."""
+    (:func:`compose` leaves that run to the host stages)."""
     if not paper_loop(task, controller, plant, (IdealPlant, ActuatedPlant)):
         return None
     solver = cast(NumericalMethodsController, controller).solver
@@ -182,32 +175,35 @@ def compose(
     task: Task,
     controller: Controller,
     plant: Plant,
-    options: SolverPlan,
+    options: SolverPlan | None,
     series: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray],
     statuses: npt.NDArray[np.str_],
     period: float,
     kinematics: KinematicsChoice,
-    host: HostStep | None = None,
+    host: HostStages,
     perturbation: Perturbation | None = None,
-) -> ComposedSteps | None:
-    """The composed loop of a run :func:`composable` let through (``options``), on its series
-    (Q, V, H, HD, P) with Q[0] = q0 and the plant reset; None when its kinematics stay Pinocchio's:
-    ``kinematics="pinocchio"``, a joint the table does not compute, or (``"auto"``, with a warning)
-    the compiled kinematics disagreeing with Pinocchio at q0 beyond 1e-12. ``host``: the loop of
-    seams of the same run, which takes the steps the compiled qp or damped stages hand over (required
-    with a :class:`QPPlan` or :class:`~dualmm.solvers.problem.DampedSettings`). ``perturbation``: the
-    run's noise, delay and stuck joint, read by the stages of :mod:`dualmm.loop.perturbation` (the
-    same arrays the loop of seams reads); a refined run with a perturbation stays on the seams.
+) -> ComposedSteps:
+    """The driver of a run (:class:`~dualmm.loop.driver.ComposedSteps`) on its series (Q, V, H, HD,
+    P) with Q[0] = q0 and the plant reset: its compiled stages when :func:`composable` let the run
+    through (``options``) and its kinematics compile, else its host stages ``host`` alone
+    (``options`` None, ``kinematics="pinocchio"``, a joint the table does not compute, or
+    (``"auto"``, with a warning) the compiled kinematics disagreeing with Pinocchio at q0 beyond
+    1e-12, a refined run with a perturbation). ``host``: the run's host stages
+    (:func:`dualmm.loop.host_stages.host_stages`), which also take the steps the compiled qp, damped or
+    refined stages hand over. ``perturbation``: the run's noise, delay and stuck joint, read by the
+    stages of :mod:`dualmm.loop.perturbation` (the same arrays the host stages read).
 
     Raises:
         UnsupportedJointError, KinematicsMismatchError: ``kinematics="compiled"`` on such a robot.
+        InvalidParameterError: ``kinematics="compiled"`` on a perturbed refined run.
     """
-    if kinematics == "pinocchio":
-        return None
+    hosted = ComposedSteps.hosted(host, robot, statuses)
+    if options is None or kinematics == "pinocchio":
+        return hosted
     if not compiled_kinematics_supports(robot.model):
         if kinematics == "compiled":
             kinematics_table(robot.model, robot.tool_frame_ids)  # raises, naming the joints
-        return None
+        return hosted
     table = _table(robot)
     Q, V, H, HD, P = series
     try:
@@ -216,7 +212,7 @@ def compose(
         if kinematics == "compiled":
             raise
         warnings.warn(f"{error}; this run keeps Pinocchio's kinematics", RuntimeWarning, stacklevel=3)
-        return None
+        return hosted
     task, controller = cast(FormationTask, task), cast(NumericalMethodsController, controller)
     euler = cast(IdealPlant | ActuatedPlant, plant).integrator == "euler"
     actuated = plant if isinstance(plant, ActuatedPlant) else None
@@ -234,14 +230,12 @@ def compose(
                 "kinematics='compiled' covers a perturbed run or a refined one, not both; use "
                 "kinematics='auto' or 'pinocchio' for this run"
             )
-        return None  # the corrections of a delayed, noisy measurement: the seams'
+        return hosted  # the corrections of a delayed, noisy measurement: the host stages'
     if perturbation is not None:
         stages += _present(measurement_stage(perturbation, task.dim, robot.nv))
     stages.append(law(task, controller, period))
     solver_codes = None
     if isinstance(options, QPPlan):
-        if host is None:
-            raise InvalidParameterError("a composed qp loop needs the loop of seams for its rare steps")
         arrays = qp_arrays(robot.nv, options.limits.rows)
         solver_codes = np.zeros(Q.shape[0], dtype=np.int8)
         if perturbation is not None:
@@ -249,20 +243,14 @@ def compose(
         stages += [limit_bounds(options.limits, arrays), qp_solve(options.settings, arrays, solver_codes)]
         threshold = options.settings.singular_threshold
     elif isinstance(options, DampedSettings):
-        if host is None:
-            raise InvalidParameterError("a composed damped loop needs the loop of seams for its rare steps")
         solver_codes = np.zeros(Q.shape[0], dtype=np.int8)
         stages.append(damped_least_squares(options, solver_codes))
         threshold = options.threshold
     else:
         weights_inverse, threshold = options
         stages.append(minimum_norm(weights_inverse, threshold, robot.nv))
-        if not controller.refinement.iterations:
-            host = None  # a minimum-norm step never needs the seams
     iterations = controller.refinement.iterations
     if iterations:  # the corrections of v(k) on the discrete law, before the plant applies it
-        if host is None:
-            raise InvalidParameterError("a composed refined loop needs the loop of seams for its rare steps")
         weights_inverse, max_damping = None, None
         if isinstance(options, DampedSettings):
             max_damping = options.max_damping
@@ -305,143 +293,9 @@ def compose(
         solver_codes=solver_codes,
         host=host,
         names=names,
+        stages=tuple(stage.name for stage in stages),
     )
 
 
 def _present(stage: Stage | None) -> list[Stage]:
     return [] if stage is None else [stage]
-
-
-class HostStep(Protocol):
-    """The loop of seams' steps (:class:`dualmm.loop.steps.SeamSteps`): step k on the host."""
-
-    rows: int
-
-    def __call__(self, k: int) -> None: ...
-
-
-class ComposedSteps:
-    """The driver of a composed loop: :meth:`advance` runs steps [start, stop) in one compiled call.
-
-    Args:
-        loop: the generated loop.
-        arguments: ``run``'s arguments after (k_start, k_stop), in its order.
-        progress: the (1,) count of steps done the loop updates (read after an interruption).
-        robot, angles, solver_name, threshold: for the errors of a failed step.
-        statuses: the run's (K,) solver statuses, "ok" for the solved steps at :meth:`close`.
-        actuated: the actuated plant (handed its commands at :meth:`close`), or None.
-        V_command: (K, nv) the commands the actuated plant received.
-        solver_codes: (K,) the qp or damped stage's code of each step (:data:`dualmm.loop.stages.STATUSES`;
-            0 for a step the seams took), or None for a minimum-norm loop (every solved step "ok").
-        host: the loop of seams, which runs a step the loop returns HOST for (then the loop resumes
-            at the next step), or None.
-        names: the names of ``arguments``, in order.
-    """
-
-    def __init__(
-        self,
-        loop: generated.GeneratedLoop,
-        arguments: tuple[Any, ...],
-        progress: npt.NDArray[np.int64],
-        *,
-        robot: Robot,
-        angles: str,
-        solver_name: str,
-        threshold: float,
-        statuses: npt.NDArray[np.str_],
-        actuated: ActuatedPlant | None,
-        V_command: FloatArray,
-        solver_codes: npt.NDArray[np.int8] | None = None,
-        host: HostStep | None = None,
-        names: tuple[str, ...] = (),
-    ) -> None:
-        self.loop, self.arguments, self.progress = loop, arguments, progress
-        self.robot, self.angles, self.solver_name, self.threshold = robot, angles, solver_name, threshold
-        self.statuses, self.actuated, self.V_command = statuses, actuated, V_command
-        self.solver_codes, self.host, self.names = solver_codes, host, names
-        self.host_steps = 0  # how many steps the seams took
-        self.Q, self.V = arguments[SERIES.index("Q")], arguments[SERIES.index("V")]
-        self._failed: tuple[int, int] | None = None  # (step, rows kept) of a failed step
-
-    @property
-    def rows(self) -> int:
-        """Recorded rows: the steps done, and the failed step's state when it was measured."""
-        return int(self.progress[0]) if self._failed is None else self._failed[1]
-
-    @property
-    def k(self) -> int:
-        """The step under way (the failed one, or the next to run)."""
-        return int(self.progress[0]) if self._failed is None else self._failed[0]
-
-    def advance(self, start: int, stop: int) -> None:
-        """Steps start … stop − 1 (from the last step done), a step the loop returns HOST for by the
-        seams. Raises the loop of seams' errors: InvalidArrayError (a non-finite state),
-        SingularFormationError, SingularTaskError, NonFinite."""
-        k = start
-        while k < stop:
-            arguments = (k, stop, *self.arguments)
-            try:
-                if self.loop.compiled:
-                    reached, code, detail, value = self.loop.run(*arguments)
-                else:
-                    reached, code, detail, value = generated.first_call(self.loop, arguments)
-            except np.linalg.LinAlgError:  # LAPACK refused J M⁻¹Jᵀ (it overflows): the seams say so
-                if self.host is None:
-                    raise
-                reached, code, detail, value = int(self.progress[0]), HOST, 0, 0.0
-                self.V[reached] = 0.0  # a stage may have written it (the refinement's corrections)
-                if self.solver_codes is not None:
-                    self.solver_codes[reached] = 0
-            if code == HOST and self.host is not None:
-                self._host(int(reached))
-                k = int(reached) + 1
-                continue
-            if code != OK:
-                self._fail(int(reached), int(code), int(detail), float(value))
-            return
-
-    def _host(self, k: int) -> None:
-        """Step k by the loop of seams, from the state the loop left: the actuated plant told v(k−1),
-        and the command it received recorded."""
-        host = cast(HostStep, self.host)
-        rows = self.Q.shape[0]
-        if self.actuated is not None:
-            self.actuated.continue_from(self.V[k - 1] if k > 0 else np.zeros(self.V.shape[1]))
-        host.rows = k
-        try:
-            host(k)
-        except BaseException:
-            self._failed = (k, host.rows)
-            raise
-        if self.actuated is not None and k + 1 < rows:
-            self.V_command[k] = self.actuated.last_command
-        self.host_steps += 1
-        self.progress[0] = k + 1
-
-    def _fail(self, k: int, code: int, detail: int, value: float) -> None:
-        """Raise the error of the failed step k (its state recorded unless it was not measured)."""
-        self._failed = (k, k)
-        if code == NOT_FINITE_STATE:
-            self.robot.check_configuration(self.Q[k])  # raises, naming the entry
-        if code == SINGULAR_FORMATION:
-            raise_if_singular(detail, value, self.angles)
-        self._failed = (k, k + 1)
-        if code == SINGULAR_JACOBIAN:
-            raise singular_task_error(value, self.threshold, self.solver_name)
-        command = self.V[k].copy()
-        self.V[k] = 0.0  # as the loop of seams: a non-finite command is never recorded
-        raise NonFinite(f"the command v is not finite: {command!r}")
-
-    def close(self) -> None:
-        """Every solved step's status: "ok" (the minimum-norm solution), or the qp stage's
-        (a step the seams took has theirs); the actuated plant gets the commands of the periods it
-        applied (every solved step but the last row's)."""
-        solved = int(self.progress[0])
-        if self.solver_codes is None:
-            self.statuses[:solved] = "ok"
-        else:
-            codes = self.solver_codes[:solved]
-            for code, status in STATUSES.items():
-                self.statuses[:solved][codes == code] = status
-        if self.actuated is not None:
-            self.actuated.record_commands(self.V_command[: min(solved, self.Q.shape[0] - 1)])

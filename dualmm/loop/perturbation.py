@@ -1,6 +1,6 @@
 """The run's perturbations (noise, measurement delay, a stuck joint), once, for both loops.
 
-A :class:`Perturbation` is what the loop of seams (:class:`dualmm.loop.steps.SeamSteps`) and the
+A :class:`Perturbation` is what the host stages (:mod:`dualmm.loop.host_stages`) and the
 composed loop (:mod:`dualmm.loop.compose`) both read, so the two cannot disagree:
 
 - **noise**: the measured task value is h_seen(k) = h(k − d) + n(k), n(k) = σ ∘ N(k), the (K, dim)

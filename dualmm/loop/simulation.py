@@ -9,13 +9,16 @@
     v(k)          = controller.step(…, h(k), J(k), hd(k), hd(k+1), bounds)   Eq. (10)–(11)
     q(k+1), v     = plant.step(q(k), v(k), T0)                      exact on SE(2) or Eq. (5) Euler
 
-Per step only what can go wrong at run time is checked: a finite state (the configuration), a
-regular task, a finite command. Perturbations for robustness studies: Gaussian measurement noise
-on h, a delay of the measured state by a whole number of periods (the limits are then computed at
-the configuration predicted from the delayed one by the commands sent since), and one joint stuck
-(its velocity forced to 0 whatever the controller asks). A run never produces NaN: a failing step
-stops it, and the result keeps every step done so far; Ctrl-C does the same, with the status
-``"interrupted"``.
+Those are the seams' per-call APIs; one driver (:class:`dualmm.loop.driver.ComposedSteps`) runs the
+stages of the run: compiled, a chunk of steps in one call, where every stage has a kernel
+(:mod:`dualmm.loop.compose`), else the host stages of :mod:`dualmm.loop.host_stages`, which call
+exactly the lines above. Per step only what can go wrong at run time is checked: a finite state (the
+configuration), a regular task, a finite command. Perturbations for robustness studies: Gaussian
+measurement noise on h, a delay of the measured state by a whole number of periods (the limits are
+then computed at the configuration predicted from the delayed one by the commands sent since), and
+one joint stuck (its velocity forced to 0 whatever the controller asks). A run never produces NaN: a
+failing step stops it, and the result keeps every step done so far; Ctrl-C does the same, with the
+status ``"interrupted"``.
 """
 
 from __future__ import annotations
@@ -46,10 +49,12 @@ from ..results.result import Result
 from ..solvers import STATUSES
 from ..tasks import FormationTask, Task, check_angles
 from ..trajectories import Trajectory
-from .compose import KINEMATICS, ComposedSteps, KinematicsChoice, composable, compose
+from .compose import KINEMATICS, KinematicsChoice, composable, compose
 from .held_rows import leading_formation, with_held_rows
+from .host_stages import host_stages
+from .perturbation import Perturbation
 from .run_checks import check_run
-from .steps import NonFinite, SeamSteps, Steps
+from .steps import NonFinite, Steps
 
 __all__ = ["CHUNK_SECONDS", "DEFAULT_GAINS", "DEFAULT_PERIOD", "HALTED", "PROGRESS_MIN_STEPS", "simulate"]
 
@@ -138,8 +143,14 @@ def simulate(
             (:mod:`dualmm.loop.compose`) with the compiled kinematics
             (:mod:`dualmm.kinematics.compiled`, checked against Pinocchio at q0)
             where they cover the robot's joints; ``"compiled"`` requires that; ``"pinocchio"``
-            keeps Pinocchio's kinematics (the loop of seams). ``parameters["kinematics"]`` says
-            which ran (``"compiled"`` or ``"pinocchio"``).
+            keeps Pinocchio's kinematics. Every run has one driver
+            (:class:`dualmm.loop.driver.ComposedSteps`): a run that does not compile whole runs
+            every step through its host stages (:mod:`dualmm.loop.host_stages`: Pinocchio, the
+            task's, limits', controller's and plant's own calls). ``parameters["kinematics"]`` says
+            which kinematics ran (``"compiled"`` or ``"pinocchio"``), ``parameters["stages"]`` the
+            stages of a step (``"compiled"``: the compiled stages, empty when none; ``"host"``: the
+            host stages, which take every step of a run without compiled stages and a step the
+            compiled ones hand over).
 
     Returns:
         The :class:`~dualmm.results.result.Result`, with the tools' relative pose T1⁻¹T2 in
@@ -230,18 +241,19 @@ def simulate(
     for limit in limits:
         limit.reset(np.zeros(robot.nv))
     Q[0] = q0
-    seams = SeamSteps(
-        robot, task, controller, limits, plant, Q, V, H, hd, P, statuses, period, model_integrator,
-        noise_std, noise_seed, delay_steps, stuck_index,
+    perturbation = Perturbation.of(
+        rows=n_rows, dim=task.dim, nv=robot.nv, noise_std=noise_std, seed=noise_seed,
+        delay_steps=delay_steps, stuck_index=stuck_index, predict_euler=model_integrator == "euler",
     )  # fmt: skip
-    step: Steps = seams
-    if plan is not None:
-        composed = compose(
-            robot=robot, task=task, controller=controller, plant=plant, options=plan,
-            series=(Q, V, H, hd, P), statuses=statuses, period=period, kinematics=kinematics, host=seams,
-            perturbation=seams.perturbation,
-        )  # fmt: skip
-        step = seams if composed is None else composed
+    host = host_stages(
+        robot, task, controller, limits, plant, series=(Q, V, H, hd, P), statuses=statuses,
+        period=period, integrator=model_integrator, perturbation=perturbation,
+    )  # fmt: skip
+    step = compose(
+        robot=robot, task=task, controller=controller, plant=plant, options=plan,
+        series=(Q, V, H, hd, P), statuses=statuses, period=period, kinematics=kinematics, host=host,
+        perturbation=perturbation,
+    )  # fmt: skip
     start = time.perf_counter()
     status, reason = _run(step, n_rows, period, callback, Q, V, bar)
     step.close()
@@ -273,7 +285,8 @@ def simulate(
             "seed": seed,
         },
         "q0": q0.tolist(),
-        "kinematics": "compiled" if isinstance(step, ComposedSteps) else "pinocchio",
+        "kinematics": "compiled" if step.compiled else "pinocchio",
+        "stages": {part: list(names) for part, names in step.plan.items()},
     }
     rows = step.rows
     series = (Q[:rows], V[:rows], H[:rows], hd[:rows], statuses[:rows])
