@@ -114,9 +114,13 @@ class ComposedSteps:
         """Steps start … stop − 1 (from the last step done). Raises the host stages' errors:
         InvalidArrayError (a non-finite state), SingularFormationError, SingularTaskError, NonFinite,
         and whatever a host stage raises (DualmmError)."""
-        if self.loop is None:
-            for k in range(start, stop):
-                self._host(k)
+        if self.loop is None:  # every step by the host stages
+            try:
+                self.host.run(start, stop)
+            except BaseException:
+                self._failed = (self.host.failed, self.host.rows)
+                raise
+            self.progress[0] = stop
             return
         k = start
         while k < stop:
@@ -152,8 +156,7 @@ class ComposedSteps:
             raise
         if self.actuated is not None and self.V_command is not None and k + 1 < self.Q.shape[0]:
             self.V_command[k] = self.actuated.last_command
-        if self.loop is not None:
-            self.host_steps += 1
+        self.host_steps += 1
         self.progress[0] = k + 1
 
     def _fail(self, k: int, code: int, detail: int, value: float) -> None:

@@ -17,23 +17,25 @@ V (K, nv), H (K, dim), HD (K + 1, dim), P (K, 7), the statuses (K,)) and the ste
     plant             Q[k + 1], V[k] = plant.step(Q[k], V[k], T0); limit.update(V[k])
 
 The driver (:class:`dualmm.loop.driver.ComposedSteps`) runs every step of a run whose stages do not
-all compile through these stages, and, in a composed run, a step the compiled stages hand over
-(HOST) — the same stages, from the state the compiled steps left (:meth:`HostStages.__call__`
-rebuilds the delay's memory from the series when the step before was not its own).
+all compile through these stages (:meth:`HostStages.run`), and, in a composed run, a step the
+compiled stages hand over (HOST) — the same stages, from the state the compiled steps left (the
+perturbed measurement rebuilds the delay's memory from the series when the step before was not its
+own). Each stage is called as ``stage(state, k)``: the step index is an argument, the rest named
+state.
 """
 
 from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Protocol, cast
+from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
 
 from ..control.controller import Controller
 from ..core.bounds import VelocityBounds
-from ..core.compile import all_finite
+from ..core.compile import all_finite, compiled
 from ..kinematics.configuration import Configuration
 from ..kinematics.relative_pose import relative_pose_into
 from ..limits import Limit
@@ -57,21 +59,26 @@ class NonFinite(Exception):
     """Internal: the loop produced a non-finite value."""
 
 
+@compiled
+def relative_pose_row_into(p_tools: FloatArray, R_tools: FloatArray, P: FloatArray, k: int) -> None:
+    """P[k] (7,) = T1⁻¹T2 of the tools' p_tools (2, 3) [m], R_tools (2, 3, 3)
+    (:func:`dualmm.kinematics.relative_pose.relative_pose_into` on tools 0 and 1), one compiled call:
+    the host step's row of the series without four slices on the host."""
+    relative_pose_into(p_tools[0], R_tools[0], p_tools[1], R_tools[1], P[k])
+
+
 @dataclass(slots=True)
 class StepState:
-    """The named state the host stages of step k read and write.
+    """The named state the host stages of a step read and write.
 
     Attributes:
         Q, V, H, HD, P, statuses: the run's series (the composed loop's arrays, shared).
-        k: the step.
         rows: the recorded rows (k + 1 once the state of step k is measured).
-        resumed: whether the step before k was taken by another composition (the compiled one):
-            a stage with a memory rebuilds it from the series.
-        configuration: Configuration(robot, Q[k]).
+        sent: the commands sent since the step seen (a delay), oldest first.
+        configuration: Configuration(robot, Q[k]) (set by the measurement, as every field below).
         h, J: (dim,), (dim, nv) the task at Q[k] (h is H[k]).
         seen, h_seen, J_seen: what the controller sees (a perturbation's measurement, else the above).
-        sent: the commands sent since the step seen (a delay), oldest first.
-        bounds: the limits' intersection, or None without limits.
+        bounds: the limits' intersection (a run whose controller uses limits).
         v, status: the controller's command and solver status.
     """
 
@@ -81,27 +88,25 @@ class StepState:
     HD: FloatArray
     P: FloatArray
     statuses: npt.NDArray[np.str_]
-    k: int = 0
     rows: int = 0
-    resumed: bool = True
-    configuration: Configuration | None = None
-    h: FloatArray | None = None
-    J: FloatArray | None = None
-    seen: Configuration | None = None
-    h_seen: FloatArray | None = None
-    J_seen: FloatArray | None = None
     sent: deque[FloatArray] = field(default_factory=deque)
+    configuration: Configuration = field(init=False)
+    h: FloatArray = field(init=False)
+    J: FloatArray = field(init=False)
+    seen: Configuration = field(init=False)
+    h_seen: FloatArray = field(init=False)
+    J_seen: FloatArray = field(init=False)
     bounds: VelocityBounds | None = None
-    v: FloatArray | None = None
+    v: FloatArray = field(init=False)
     status: str = ""
 
 
 class HostStage(Protocol):
-    """One host stage: ``name`` and a call on the step's state."""
+    """One host stage: ``name`` and a call on the state at step k."""
 
     name: str
 
-    def __call__(self, state: StepState) -> None: ...
+    def __call__(self, state: StepState, k: int) -> None: ...
 
 
 class Measurement:
@@ -112,21 +117,22 @@ class Measurement:
     def __init__(self, robot: Robot, task: Task) -> None:
         self.robot, self.task = robot, task
 
-    def __call__(self, state: StepState) -> None:
-        k = state.k
+    def __call__(self, state: StepState, k: int) -> None:
         configuration = Configuration(self.robot, state.Q[k])
-        p_tools, R_tools = configuration.p_tools, configuration.R_tools
-        relative_pose_into(p_tools[0], R_tools[0], p_tools[1], R_tools[1], state.P[k])
+        relative_pose_row_into(configuration.p_tools, configuration.R_tools, state.P, k)
         h, J = self.task.compute(configuration)
         state.H[k] = h
         state.rows = k + 1  # the state is recorded; v(k) = 0 unless the command succeeds
-        state.configuration, state.h, state.J = configuration, h, J
-        state.seen, state.h_seen, state.J_seen = configuration, h, J
+        state.configuration = state.seen = configuration
+        state.h = state.h_seen = h
+        state.J = state.J_seen = J
 
 
 class PerturbedMeasurement:
     """What the controller sees under noise and a delay of d periods: the configuration, h(j) + n(k)
-    and J(j) of step j = max(0, k − d) (:class:`~dualmm.loop.perturbation.Perturbation`)."""
+    and J(j) of step j = max(0, k − d) (:class:`~dualmm.loop.perturbation.Perturbation`). When the
+    step before k was not its own (the compiled stages took it), it first rebuilds the last d
+    measurements and commands from the series."""
 
     name = "measurement (noise, delay)"
 
@@ -134,28 +140,23 @@ class PerturbedMeasurement:
         self.robot, self.task = robot, task
         self.noise_offsets, self.delay_steps = perturbation.noise_offsets, perturbation.delay_steps
         self.V_sent = perturbation.V_sent
-        self.measured: deque[tuple[Configuration, FloatArray, FloatArray]] = deque(
-            maxlen=self.delay_steps + 1
-        )
+        self.measured: deque[tuple[Configuration, FloatArray, FloatArray]]
+        self.measured = deque(maxlen=self.delay_steps + 1)
+        self._last = -1  # the last step this stage took
 
-    def __call__(self, state: StepState) -> None:
-        if state.resumed:
-            self._resume(state)
-        measured = (
-            cast(Configuration, state.configuration),
-            cast(FloatArray, state.h),
-            cast(FloatArray, state.J),
-        )
-        self.measured.append(measured)
+    def __call__(self, state: StepState, k: int) -> None:
+        if self._last != k - 1:
+            self._resume(state, k)
+        self._last = k
+        self.measured.append((state.configuration, state.h, state.J))
         seen, h_seen, J_seen = self.measured[0]
         if self.noise_offsets is not None:
-            h_seen = h_seen + self.noise_offsets[state.k]
+            h_seen = h_seen + self.noise_offsets[k]
         state.seen, state.h_seen, state.J_seen = seen, h_seen, J_seen
 
-    def _resume(self, state: StepState) -> None:
-        """The measurements and commands of the d steps before k, from the series (another
-        composition took them): h(j) as recorded, J(j) and the commands sent."""
-        k = state.k
+    def _resume(self, state: StepState, k: int) -> None:
+        """The measurements and commands of the d steps before k, from the series: h(j) as
+        recorded, J(j) and the commands sent."""
         self.measured.clear()
         state.sent = deque(maxlen=self.delay_steps)
         for j in range(max(0, k - self.delay_steps), k):
@@ -167,18 +168,18 @@ class PerturbedMeasurement:
 
 
 class LimitRows:
-    """bounds = ∩ limit.compute(at, T0): ``at`` the configuration seen, or, with commands sent since
-    (a delay), the one they lead to so that the limits hold at the true state."""
+    """bounds = ∩ limit.compute(at, T0): ``at`` the configuration, or, with commands sent since the
+    step seen (a delay), the one they lead to from it, so that the limits hold at the true state."""
 
     name = "limits"
 
     def __init__(self, robot: Robot, limits: list[Limit], period: float, integrator: Integrator) -> None:
         self.robot, self.limits, self.period, self.integrator = robot, limits, period, integrator
 
-    def __call__(self, state: StepState) -> None:
-        at = cast(Configuration, state.configuration)
+    def __call__(self, state: StepState, k: int) -> None:
+        at = state.configuration
         if state.sent:
-            q = cast(Configuration, state.seen).q
+            q = state.seen.q
             for v in state.sent:
                 q = integrate(self.robot.model, q, v, self.period, self.integrator)
             at = Configuration(self.robot, q)
@@ -193,11 +194,9 @@ class ControllerStep:
     def __init__(self, controller: Controller, task: Task) -> None:
         self.controller, self.task = controller, task
 
-    def __call__(self, state: StepState) -> None:
-        k, seen = state.k, cast(Configuration, state.seen)
-        h_seen, J_seen = cast(FloatArray, state.h_seen), cast(FloatArray, state.J_seen)
+    def __call__(self, state: StepState, k: int) -> None:
         solution = self.controller.step(
-            seen, self.task, h_seen, J_seen, state.HD[k], state.HD[k + 1], state.bounds
+            state.seen, self.task, state.h_seen, state.J_seen, state.HD[k], state.HD[k + 1], state.bounds
         )
         state.v, state.status = solution.v, solution.status
 
@@ -211,17 +210,17 @@ class Command:
     def __init__(self, perturbation: Perturbation) -> None:
         self.V_sent, self.stuck_index = perturbation.V_sent, perturbation.stuck_index
 
-    def __call__(self, state: StepState) -> None:
-        v = cast(FloatArray, state.v)
+    def __call__(self, state: StepState, k: int) -> None:
+        v = state.v
         if self.V_sent is not None:
             state.sent.append(v)
-            self.V_sent[state.k] = v
+            self.V_sent[k] = v
         if self.stuck_index is not None:
             v = np.array(v, dtype=np.float64)
             v[self.stuck_index] = 0.0
         if not all_finite(np.asarray(v, dtype=np.float64).ravel()):
             raise NonFinite(f"the command v is not finite: {np.asarray(v)!r}")
-        state.V[state.k], state.statuses[state.k] = v, state.status
+        state.V[k], state.statuses[k] = v, state.status
 
 
 class PlantStep:
@@ -233,8 +232,8 @@ class PlantStep:
     def __init__(self, plant: Plant, limits: list[Limit], period: float) -> None:
         self.plant, self.limits, self.period = plant, limits, period
 
-    def __call__(self, state: StepState) -> None:
-        k, Q, V = state.k, state.Q, state.V
+    def __call__(self, state: StepState, k: int) -> None:
+        Q, V = state.Q, state.V
         if k + 1 < Q.shape[0]:
             Q[k + 1], v_applied = self.plant.step(Q[k].copy(), V[k].copy(), self.period)
             V[k] = v_applied
@@ -243,21 +242,23 @@ class PlantStep:
 
 
 class HostStages:
-    """Step k of a run by its host stages, in order, on one :class:`StepState`.
+    """Steps of a run by its host stages, in order, on one :class:`StepState`.
 
     Attributes:
         stages: the stages.
         names: their names, in order.
-        rows: the recorded rows (the driver reads it when a step fails).
+        state: the state they share.
     """
 
     def __init__(self, stages: list[HostStage], state: StepState) -> None:
         self.stages, self.state = tuple(stages), state
         self.names = tuple(stage.name for stage in stages)
-        self._last = -1  # the last step these stages took (another composition may have taken those after)
+        self._calls = tuple(stage.__call__ for stage in stages)
+        self.failed = -1  # the step that raised, after :meth:`run` raised
 
     @property
     def rows(self) -> int:
+        """The recorded rows (k + 1 once the state of step k is measured)."""
         return self.state.rows
 
     @rows.setter
@@ -265,11 +266,21 @@ class HostStages:
         self.state.rows = rows
 
     def __call__(self, k: int) -> None:
+        """Step k."""
         state = self.state
-        state.k, state.resumed, state.bounds = k, self._last != k - 1, None
-        self._last = k
-        for stage in self.stages:
-            stage(state)
+        for call in self._calls:
+            call(state, k)
+
+    def run(self, start: int, stop: int) -> None:
+        """Steps start … stop − 1, in order; a step that raises leaves its k in ``failed``."""
+        state, calls, k = self.state, self._calls, start
+        try:
+            for k in range(start, stop):
+                for call in calls:
+                    call(state, k)
+        except BaseException:
+            self.failed = k
+            raise
 
 
 def host_stages(
