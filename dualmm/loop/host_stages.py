@@ -10,8 +10,8 @@ V (K, nv), H (K, dim), HD (K + 1, dim), P (K, 7), the statuses (K,)) and the ste
     measurement       configuration = Configuration(robot, Q[k])      the finite-state check
                       P[k] = T1⁻¹T2, (H[k], J) = task.compute(configuration)   Eq. (4), (6)
     perturbation      (configuration, h, J) seen: of step j = max(0, k − d), h + n(k)
-    limits            bounds = ∩ limit.compute(at, T0), ``at`` the configuration seen,
-                      predicted by the commands sent since j under a delay
+    limits            bounds = ∩ limit.compute(at, T0), ``at`` the configuration (under a delay:
+                      q(j) ⊕ T0 v_sent(j) ⊕ … ⊕ T0 v_sent(k − 1), the state the commands sent lead to)
     controller        v, status = controller.step(seen, task, h, J, hd(k), hd(k+1), bounds)   Eq. (10)–(11)
     command           V_sent[k] = v; v_i ← 0 (stuck joint i); v finite; V[k], statuses[k]
     plant             Q[k + 1], V[k] = plant.step(Q[k], V[k], T0); limit.update(V[k])
