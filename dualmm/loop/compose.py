@@ -70,6 +70,7 @@ from ..solvers.problem import DampedSettings, QPSettings
 from ..tasks import FormationTask, Task
 from ..tasks._formation_kernels import raise_if_singular
 from . import generated
+from .mismatch import Mismatch
 from .perturbation import Perturbation, command_stage, measurement_stage, prediction_stage
 from .qp_stages import limit_bounds, limit_update, qp_arrays, qp_solve
 from .refine_stages import refinement
@@ -189,6 +190,7 @@ def compose(
     kinematics: KinematicsChoice,
     host: HostStep | None = None,
     perturbation: Perturbation | None = None,
+    mismatch: Mismatch | None = None,
 ) -> ComposedSteps | None:
     """The composed loop of a run :func:`composable` let through (``options``), on its series
     (Q, V, H, HD, P) with Q[0] = q0 and the plant reset; None when its kinematics stay Pinocchio's:
@@ -198,6 +200,8 @@ def compose(
     with a :class:`QPPlan` or :class:`~dualmm.solvers.problem.DampedSettings`). ``perturbation``: the
     run's noise, delay and stuck joint, read by the stages of :mod:`dualmm.loop.perturbation` (the
     same arrays the loop of seams reads); a refined run with a perturbation stays on the seams.
+    ``mismatch``: the plant's robot differs from the controller's (:mod:`dualmm.loop.mismatch`, its
+    stages added; the run checked by :func:`~dualmm.loop.mismatch.check_mismatch`).
 
     Raises:
         UnsupportedJointError, KinematicsMismatchError: ``kinematics="compiled"`` on such a robot.
@@ -285,6 +289,8 @@ def compose(
     )
     if isinstance(options, QPPlan):
         stages.append(limit_update())
+    if mismatch is not None:
+        stages = mismatch.stages(stages)
     source, modules, names = loop_source(stages)
     values: dict[str, Any] = {}
     for stage in stages:

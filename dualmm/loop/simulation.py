@@ -39,6 +39,7 @@ from ..core.run_limits import MAX_DELAY_STEPS, MAX_NOISE_STD, MAX_SEED, check_pe
 from ..errors import DualmmError, InvalidParameterError, UnknownJointError
 from ..kinematics.configuration import Configuration
 from ..limits import Limit, default_limits
+from ..model.model_error import ModelError
 from ..model.robot import Robot
 from ..plants import ActuatedPlant, IdealPlant, Plant, check_integrator
 from ..results.grasp import TOOL_RELATIVE_POSE
@@ -48,6 +49,7 @@ from ..tasks import FormationTask, Task, check_angles
 from ..trajectories import Trajectory
 from .compose import KINEMATICS, ComposedSteps, KinematicsChoice, composable, compose
 from .held_rows import leading_formation, with_held_rows
+from .mismatch import Mismatch, check_mismatch
 from .run_checks import check_run
 from .steps import NonFinite, SeamSteps, Steps
 
@@ -91,6 +93,7 @@ def simulate(
     progress: bool | None = None,
     callback: Callback | None = None,
     kinematics: KinematicsChoice = "auto",
+    model_error: ModelError | None = None,
 ) -> Result:
     """Run the closed loop of Fig. 2 and record it.
 
@@ -140,6 +143,11 @@ def simulate(
             where they cover the robot's joints; ``"compiled"`` requires that; ``"pinocchio"``
             keeps Pinocchio's kinematics (the loop of seams). ``parameters["kinematics"]`` says
             which ran (``"compiled"`` or ``"pinocchio"``).
+        model_error: the plant moves a robot that differs from the controller's model (joint
+            origins, encoder offsets, wheel radius, slip, tools: :mod:`dualmm.model.model_error`;
+            on the composed loop of a minimum-norm solver, :mod:`dualmm.loop.mismatch`). ``h``,
+            ``e`` are then what the controller believed; ``extras["h_true"]``, ``extras["e_true"]``
+            the true ones, which the summary's errors and verdict report.
 
     Returns:
         The :class:`~dualmm.results.result.Result`, with the tools' relative pose T1⁻¹T2 in
@@ -217,8 +225,11 @@ def simulate(
             "the ideal or actuated plant, no refinement with qp); use kinematics='auto' or "
             "'pinocchio' for this run"
         )
+    if model_error is not None:  # only the composed loop knows the true robot
+        check_mismatch(robot, model_error, controller, plan, kinematics)
     # K states, K − 1 steps; refused before allocating if the series would not fit in memory
     n_rows = check_run_size(duration, period, robot.nq, robot.nv, task.dim)
+    mismatch = None if model_error is None else Mismatch.of(robot, model_error, n_rows, task.dim)
     # Q, V, H, hd (K + 1, dim: hd(k) and hd(k+1)) and P, the tools' relative pose T1⁻¹T2 recorded by
     # the step from its kinematics, in one buffer (the compiled step's one argument)
     Q, V, H = np.empty((n_rows, robot.nq)), np.zeros((n_rows, robot.nv)), np.empty((n_rows, task.dim))
@@ -239,9 +250,11 @@ def simulate(
         composed = compose(
             robot=robot, task=task, controller=controller, plant=plant, options=plan,
             series=(Q, V, H, hd, P), statuses=statuses, period=period, kinematics=kinematics, host=seams,
-            perturbation=seams.perturbation,
+            perturbation=seams.perturbation, mismatch=mismatch,
         )  # fmt: skip
         step = seams if composed is None else composed
+    if mismatch is not None and not isinstance(step, ComposedSteps):
+        raise InvalidParameterError("model_error needs the compiled kinematics, which disagree with Pinocchio at q0")
     start = time.perf_counter()
     status, reason = _run(step, n_rows, period, callback, Q, V, bar)
     step.close()
@@ -275,11 +288,15 @@ def simulate(
         "q0": q0.tolist(),
         "kinematics": "compiled" if isinstance(step, ComposedSteps) else "pinocchio",
     }
+    if model_error is not None:
+        parameters["model_error"] = model_error.record()
     rows = step.rows
     series = (Q[:rows], V[:rows], H[:rows], hd[:rows], statuses[:rows])
     # a step that fails after the plant moved leaves the plant one row ahead of the result
     extras = {name: np.array(series_of[:rows]) for name, series_of in plant.records().items()}
     extras[TOOL_RELATIVE_POSE] = P[:rows]  # the grasp stress of every run
+    if mismatch is not None:
+        extras.update(mismatch.records(task, hd, rows))
     commands = extras.get("v_command")
     if commands is not None and rows and commands.shape == (rows, robot.nv):
         commands[rows - 1] = V[rows - 1]  # the last state's command

@@ -224,6 +224,9 @@ class Result:
         ``steps_per_second``; ``solver_status`` (steps per solver status); ``final_error``
         and ``max_error`` (|e| per task row, by the task's labels: x, y, z, d [m], theta, phi
         [rad] for the formation);
+        With a model mismatch (``extras["e_true"]``, :mod:`dualmm.loop.mismatch`) both are the TRUE
+        task error's (hd − h_true; the verdict's ``tracked`` reads them) and ``believed_error``
+        holds ``final`` and ``max`` of ``e``, the error the controller believed;
         ``max_speed`` (|u_l|, |u_m| [m/s], |ω| [rad/s], each joint [rad/s], ``wheel``
         [rad/s]); ``margin`` — the smallest distance to each limit over the run, negative when
         it was broken: ``joint_position`` [rad] and ``joint_speed`` [rad/s] per joint,
@@ -274,6 +277,12 @@ class Result:
         abs_e = np.abs(self.e)
         names_found, counts = np.unique(self.solver_status, return_counts=True)
         summary["solver_status"] = dict(zip(names_found.tolist(), counts.tolist()))
+        if "e_true" in self.extras:  # a model mismatch: the true error decides, the believed one beside
+            summary["believed_error"] = {
+                "final": dict(zip(self.labels, abs_e[-1])),
+                "max": dict(zip(self.labels, abs_e.max(axis=0))),
+            }
+            abs_e = np.abs(np.asarray(self.extras["e_true"], dtype=np.float64))
         summary["final_error"] = dict(zip(self.labels, abs_e[-1]))
         summary["max_error"] = dict(zip(self.labels, abs_e.max(axis=0)))
         abs_v = np.abs(self.v).max(axis=0)
