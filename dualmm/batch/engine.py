@@ -41,11 +41,13 @@ from ..core.run_limits import check_run_size
 from ..errors import InvalidParameterError
 from ..loop import generated
 from ..loop.compose import ComposedSteps, composable, compose
+from ..loop.mismatch import MISMATCH_ARGUMENTS, Mismatch
 from ..loop.perturbation import Perturbation
 from ..loop.simulation import HALTED
 from ..loop.stages import SERIES
 from ..loop.steps import SeamSteps
 from ..model.actuators import Actuators
+from ..model.model_error import ModelError
 from ..model.robot import Robot
 from ..plants import ActuatedPlant, IdealPlant
 from ..plants.actuated import saturation_table
@@ -53,16 +55,17 @@ from ..tasks import FormationTask, check_angles
 from ..trajectories import Trajectory
 from ._kernels import columns
 from .result import STOP_REASONS, BatchResult
+from .mismatch import check_mismatch_columns, mismatch_columns, mismatch_parameter_columns
 from .variations import Variations
 
 __all__ = ["PER_RUN", "STATE", "batch_source", "simulate_batch"]
 
 FloatArray = npt.NDArray[np.float64]
 
-PER_RUN = ("rates", "delay_steps", "noise_offsets", "stuck_index", "saturation")
+PER_RUN = ("rates", "delay_steps", "noise_offsets", "stuck_index", "saturation", *MISMATCH_ARGUMENTS)
 """The composed loop's arguments that a run of a batch has its own of (stacked on a leading axis)."""
 
-STATE = ("V_command", "J_ring", "V_sent")
+STATE = ("V_command", "J_ring", "V_sent", "H_true")
 """The composed loop's arguments it writes: allocated per run, like the template's."""
 
 _SUPPORTED = {*SERIES, *PER_RUN, *STATE}
@@ -88,6 +91,10 @@ def batch_source(single: str, names: Sequence[str]) -> str:
     passed = {**{n: f"s_{n}" for n in shared}, **{n: f"b_{n}[r]" for n in per_run}}
     passed.update({n: f"r_{n}" for n in state})
     call = ", ".join(["progress", "Q", "V", "H", "HD", "P", *(passed[n] for n in loop_names)])
+    mismatched = "H_true" in state  # a model mismatch: the true task value summarized and kept
+    summarized = "r_H_true" if mismatched else "H"
+    keep_true = ", keep_H_true" if mismatched else ""
+    kept_true = "            keep_H_true[slot] = r_H_true\n" if mismatched else ""
     applied_at_end = ""
     if "saturation" in loop_names:  # the actuated plant: v's last row applied, as simulate records it
         joints, saturation, period = (passed[n] for n in ("integration_joints", "saturation", "period"))
@@ -113,7 +120,7 @@ from {single} import run as single_run
 @numba.njit(cache=True, parallel=True, error_model="numpy")
 def run(
     n, rows, q0s, HD, angle_rows, gains, joint_q, lower, upper, max_speed, wheel_matrix,
-    max_wheel_speed, table, codes, reached, keep_slot, keep_Q, keep_V, keep_H, {", ".join(parameters)}
+    max_wheel_speed, table, codes, reached, keep_slot, keep_Q, keep_V, keep_H{keep_true}, {", ".join(parameters)}
 ):
     """Runs 0 … n − 1 of the block; their summaries into table, their codes and steps done."""
     nq, dim = q0s.shape[1], HD.shape[1]
@@ -130,7 +137,7 @@ def run(
         codes[r] = code
         reached[r] = done
 {applied_at_end}        summarize_into(
-            done, Q, V, H, HD, angle_rows, gains[r], joint_q, lower, upper, max_speed, wheel_matrix,
+            done, Q, V, {summarized}, HD, angle_rows, gains[r], joint_q, lower, upper, max_speed, wheel_matrix,
             max_wheel_speed, table[r],
         )
         slot = keep_slot[r]
@@ -138,7 +145,7 @@ def run(
             keep_Q[slot] = Q
             keep_V[slot] = V
             keep_H[slot] = H
-    return 0
+{kept_true}    return 0
 '''
 
 
@@ -211,7 +218,8 @@ def simulate_batch(
         if isinstance(threads, bool) or not isinstance(threads, int) or not 1 <= threads <= cores:
             raise InvalidParameterError(f"threads must be an integer in [1, {cores}]; got {threads!r}")
         numba.set_num_threads(threads)
-    result_columns = _parameter_columns(variations, task.labels)
+    result_columns = _parameter_columns(variations, task.labels, robot)
+    check_mismatch_columns(robot, variations)
     table = np.full((n, columns(task.dim)), np.nan)
     codes, reached = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
     series: dict[int, dict[str, FloatArray]] = {}
@@ -262,8 +270,11 @@ def _group(
         np.zeros((rows, dim)) if noisy else None, delay, 0 if stuck else None,
         np.zeros((rows, nv)) if delay else None, integrator == "euler",
     )  # fmt: skip
+    mismatch = None  # the template run's (nominal) arrays; each run's own from _per_run
+    if variations.varies_model:
+        mismatch = Mismatch.of(robot, ModelError.nominal(robot), rows, dim)
     composed = _compose(
-        robot, controller, trajectory, task, plant, period, rows, q0, integrator, perturbation
+        robot, controller, trajectory, task, plant, period, rows, q0, integrator, perturbation, mismatch
     )
     arguments = dict(zip(composed.names, composed.arguments, strict=True))
     names = composed.names
@@ -280,6 +291,7 @@ def _group(
     kept = [index for index in keep if index in set(group.tolist())]
     keep_Q, keep_V = np.zeros((len(kept), rows, robot.nq)), np.zeros((len(kept), rows, nv))
     keep_H = np.zeros((len(kept), rows, dim))
+    keep_true = () if mismatch is None else (np.zeros((len(kept), rows, dim)),)
     block = max(1, min(len(group), int(BLOCK_BYTES / (8.0 * rows * dim)) if noisy else 4096))
     shared = [arguments[name] for name in names if name not in SERIES and name not in PER_RUN + STATE]
     template = [arguments[name] for name in names if name in STATE]
@@ -295,7 +307,7 @@ def _group(
         call = (
             len(runs), rows, q0s, HD, angle_rows, variations.gains[runs], joint_q, lower, upper,
             max_speed, wheel_matrix, max_wheel, block_table, block_codes, block_reached,
-            keep_slot, keep_Q, keep_V, keep_H, *shared, *per_run, *template,
+            keep_slot, keep_Q, keep_V, keep_H, *keep_true, *shared, *per_run, *template,
         )  # fmt: skip
         if not loop.compiled:  # compiled (or loaded) on a block of no runs: not the engine's time
             started = time.perf_counter()
@@ -304,13 +316,16 @@ def _group(
         loop.run(*call)
         table[runs], codes[runs], reached[runs] = block_table, block_codes, block_reached
     t = np.arange(rows, dtype=np.float64) * period
-    return {
+    kept_series = {
         run: {
             "t": t, "q": keep_Q[slot], "v": keep_V[slot], "h": keep_H[slot], "hd": HD[:rows],
             "e": task.difference(HD[:rows], keep_H[slot]),
         }
         for slot, run in enumerate(kept)
     }  # fmt: skip
+    for slot, run in enumerate(kept if keep_true else []):  # the true task value beside the believed
+        kept_series[run].update(h_true=keep_true[0][slot], e_true=task.difference(HD[:rows], keep_true[0][slot]))
+    return kept_series
 
 
 def _written(name: str) -> bool:
@@ -329,8 +344,10 @@ def _compose(
     q0: FloatArray,
     integrator: Integrator,
     perturbation: Perturbation,
+    mismatch: Mismatch | None,
 ) -> ComposedSteps:
-    """The composed loop of the group's template run (the nominal gains; every perturbation used)."""
+    """The composed loop of the group's template run (the nominal gains; every perturbation used;
+    the mismatch stages when some run has a model error)."""
     group_controller = NumericalMethodsController(period, controller.gains, solver=controller.solver)
     Q, V, H = np.empty((rows, robot.nq)), np.zeros((rows, robot.nv)), np.empty((rows, task.dim))
     HD, P = trajectory.sample(np.arange(rows + 1) * period), np.empty((rows, 7))
@@ -345,7 +362,7 @@ def _compose(
     composed = compose(
         robot=robot, task=task, controller=group_controller, plant=plant, options=plan,  # type: ignore[arg-type]
         series=(Q, V, H, HD, P), statuses=statuses, period=period, kinematics="compiled", host=seams,
-        perturbation=perturbation,
+        perturbation=perturbation, mismatch=mismatch,
     )  # fmt: skip
     if composed is None:  # pragma: no cover - kinematics="compiled" raises instead
         raise InvalidParameterError("simulate_batch needs the compiled kinematics")
@@ -382,6 +399,8 @@ def _per_run(
             for i, r in enumerate(runs.tolist()):
                 tables[i] = _actuator_table(robot, variations, r, nominal)
         values["saturation"] = tables
+    if "twist_factor" in names:
+        values.update(mismatch_columns(robot, variations, runs, arguments["joints"].shape[0]))
     return [values[name] for name in names if name in PER_RUN]
 
 
@@ -403,7 +422,9 @@ def _actuator_table(robot: Robot, variations: Variations, run: int, nominal: Flo
     return saturation_table(robot, actuators)
 
 
-def _parameter_columns(variations: Variations, labels: Sequence[str]) -> dict[str, npt.NDArray[Any]]:
+def _parameter_columns(
+    variations: Variations, labels: Sequence[str], robot: Robot
+) -> dict[str, npt.NDArray[Any]]:
     result: dict[str, npt.NDArray[Any]] = {"run": np.arange(variations.runs)}
     for i, label in enumerate(labels):
         result[f"gain_{label}"] = variations.gains[:, i]
@@ -414,7 +435,7 @@ def _parameter_columns(variations: Variations, labels: Sequence[str]) -> dict[st
     for name in ("joint_time_constant", "wheel_time_constant", "joint_acceleration"):
         result[name] = getattr(variations, name)
     result["offset_norm"] = np.linalg.norm(variations.offset, axis=1)
-    return result
+    return result | mismatch_parameter_columns(variations, robot)
 
 
 def _summary_columns(

@@ -16,10 +16,17 @@ stuck_index            (N,)        the index into v of a stuck joint, −1 for n
 joint_time_constant    (N,)        every joint's speed lag τ [s], NaN: the robot's (NaN)
 wheel_time_constant    (N,)        the wheels' lag τ [s], NaN: the robot's (NaN)
 joint_acceleration     (N,)        every joint's |q̈| limit [rad/s²], NaN: the robot's, inf: none
+joint_origin           (N, nj, 3)  the true joints' origin offsets δt [m] (0)
+encoder_offset         (N, nj)     the encoders' offsets δ [rad] (0)
+wheel_radius           (N,)        true / nominal wheel radius (1)
+slip                   (N, 3)      the factor on the platform twist [u_l, u_m, ω] (1)
+tool_offset            (N, 2, 6)   the tools' true placement [m, rad] (0)
 =====================  ==========  ============================================================
 
 The actuator columns act on the actuated plant only (the controller does not know them: an
-actuator mismatch). :meth:`Variations.monte_carlo` draws a Monte Carlo table from seeded normals.
+actuator mismatch). The last five are a run's model mismatch (nj = nv − 3 joints:
+:class:`dualmm.model.model_error.ModelError`'s fields; the controller keeps the nominal model).
+:meth:`Variations.monte_carlo` draws a Monte Carlo table from seeded normals.
 """
 
 from __future__ import annotations
@@ -32,6 +39,7 @@ import numpy.typing as npt
 
 from ..core.run_limits import MAX_DELAY_STEPS, MAX_NOISE_STD, MIN_PERIOD
 from ..errors import InvalidParameterError
+from ..model.model_error import ModelError, ModelErrorSpread, check_ranges
 
 __all__ = ["Variations"]
 
@@ -55,6 +63,11 @@ class Variations:
     joint_time_constant: FloatArray
     wheel_time_constant: FloatArray
     joint_acceleration: FloatArray
+    joint_origin: FloatArray
+    encoder_offset: FloatArray
+    wheel_radius: FloatArray
+    slip: FloatArray
+    tool_offset: FloatArray
 
     @property
     def runs(self) -> int:
@@ -65,6 +78,21 @@ class Variations:
     def varies_actuators(self) -> bool:
         """Whether some run has its own actuator lags or limits."""
         return any(bool(np.any(~np.isnan(getattr(self, name)))) for name in _ACTUATORS)
+
+    @property
+    def varies_model(self) -> bool:
+        """Whether some run's plant moves another robot than the nominal one (a model mismatch)."""
+        return bool(
+            np.any(self.joint_origin) or np.any(self.encoder_offset) or np.any(self.wheel_radius != 1.0)
+            or np.any(self.slip != 1.0) or np.any(self.tool_offset)
+        )  # fmt: skip
+
+    def model_error(self, run: int, robot: Any) -> ModelError:
+        """Run ``run``'s model mismatch on ``robot`` (whose joints the columns are)."""
+        return ModelError.of(
+            robot, joint_origin=self.joint_origin[run], encoder_offset=self.encoder_offset[run],
+            wheel_radius=float(self.wheel_radius[run]), slip=self.slip[run], tool_offset=self.tool_offset[run],
+        )  # fmt: skip
 
     @classmethod
     def of(
@@ -83,10 +111,17 @@ class Variations:
         joint_time_constant: npt.ArrayLike = np.nan,
         wheel_time_constant: npt.ArrayLike = np.nan,
         joint_acceleration: npt.ArrayLike = np.nan,
+        joint_origin: npt.ArrayLike = 0.0,
+        encoder_offset: npt.ArrayLike = 0.0,
+        wheel_radius: npt.ArrayLike = 1.0,
+        slip: npt.ArrayLike = 1.0,
+        tool_offset: npt.ArrayLike = 0.0,
+        model_error: ModelError | None = None,
     ) -> Variations:
         """``runs`` runs on a task of ``dim`` rows and a robot of ``nv`` velocities; each column a
-        scalar (every run), a per-run vector (N,), or for gains, noise and offset also a row
-        (dim,)/(nv,) for every run or a table (N, dim)/(N, nv).
+        scalar (every run), a per-run vector (N,), or for gains, noise, offset and the mismatch
+        columns also a row ((dim,), (nv,), (nj, 3), …) for every run or a table (N, ·).
+        ``model_error``: every run's mismatch columns from one ModelError (instead of the five).
 
         Raises:
             InvalidParameterError: a column of another shape, or a value out of its range.
@@ -94,6 +129,10 @@ class Variations:
         if isinstance(runs, bool) or not isinstance(runs, (int, np.integer)) or runs < 1:
             raise InvalidParameterError(f"runs must be an integer ≥ 1; got {runs!r}")
         n = int(runs)
+        nj = nv - 3
+        if model_error is not None:
+            joint_origin, encoder_offset = model_error.joint_origin, model_error.encoder_offset
+            wheel_radius, slip, tool_offset = model_error.wheel_radius, model_error.slip, model_error.tool_offset
         table = cls(
             gains=_column("gains", gains, n, dim),
             period=_column("period", period, n),
@@ -105,6 +144,11 @@ class Variations:
             joint_time_constant=_column("joint_time_constant", joint_time_constant, n),
             wheel_time_constant=_column("wheel_time_constant", wheel_time_constant, n),
             joint_acceleration=_column("joint_acceleration", joint_acceleration, n),
+            joint_origin=_column("joint_origin", joint_origin, n, (nj, 3)),
+            encoder_offset=_column("encoder_offset", encoder_offset, n, nj),
+            wheel_radius=_column("wheel_radius", wheel_radius, n),
+            slip=_column("slip", slip, n, 3),
+            tool_offset=_column("tool_offset", tool_offset, n, (2, 6)),
         )
         table._check(nv)
         return table
@@ -120,15 +164,19 @@ class Variations:
         period: float,
         seed: int = 0,
         offset_std: float = 0.0,
+        model_error: ModelErrorSpread | None = None,
         **fixed: Any,
     ) -> Variations:
-        """``runs`` runs with initial offsets δ ~ N(0, offset_std²) per velocity (seeded by ``seed``)
-        and noise seeds seed + 1, …, seed + N; every other column as ``fixed`` (see :meth:`of`)."""
+        """``runs`` runs with initial offsets δ ~ N(0, offset_std²) per velocity (seeded by ``seed``),
+        noise seeds seed + 1, …, seed + N, and, with a ``model_error`` spread, each run's model
+        mismatch drawn from it (:meth:`ModelErrorSpread.draw`, after the offsets, from the same
+        generator); every other column as ``fixed`` (see :meth:`of`)."""
         rng = np.random.default_rng(seed)
         offset = offset_std * rng.standard_normal((int(runs), nv)) if offset_std else 0.0
+        drawn = {} if model_error is None else model_error.draw(int(runs), rng)
         return cls.of(
             runs, dim=dim, nv=nv, gains=gains, period=period, offset=offset,
-            seed=seed + 1 + np.arange(int(runs)), **fixed,
+            seed=seed + 1 + np.arange(int(runs)), **drawn, **fixed,
         )  # fmt: skip
 
     def _check(self, nv: int) -> None:
@@ -155,13 +203,30 @@ class Variations:
             bad.append("joint_acceleration > 0 (NaN: the robot's, inf: none)")
         if bad:
             raise InvalidParameterError("variations out of range; expected " + "; ".join(bad))
+        check_ranges(
+            self.joint_origin, self.encoder_offset, self.wheel_radius, self.slip, self.tool_offset,
+            source="variations' model mismatch",
+        )  # fmt: skip
 
 
 def _column(
-    name: str, value: npt.ArrayLike, n: int, width: int | None = None, *, integer: bool = False
+    name: str,
+    value: npt.ArrayLike,
+    n: int,
+    width: int | tuple[int, ...] | None = None,
+    *,
+    integer: bool = False,
 ) -> Any:
-    """``value`` broadcast to (n,) or (n, width), float64 or int64."""
+    """``value`` broadcast to (n,) or (n, width), float64 or int64 (a shape ``width``: (n, *width),
+    from a scalar, (*width,) or (n, *width))."""
     array = np.asarray(value)
+    if isinstance(width, tuple):
+        try:
+            return np.array(np.broadcast_to(np.asarray(value, dtype=np.float64), (n, *width)))
+        except (ValueError, TypeError):
+            raise InvalidParameterError(
+                f"variations: {name} must be a number, {width} or {(n, *width)}; got {value!r}"
+            ) from None
     if integer and array.dtype.kind not in "iu":
         if array.dtype.kind != "f" or not np.all(np.isfinite(array)) or np.any(array != np.round(array)):
             raise InvalidParameterError(f"variations: {name} must be integers; got {value!r}")

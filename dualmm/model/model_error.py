@@ -65,6 +65,7 @@ __all__ = [
     "ModelErrorSpread",
     "TOOL_COMPONENTS",
     "TWIST_COMPONENTS",
+    "check_ranges",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -155,22 +156,10 @@ class ModelError:
 
     def check(self) -> None:
         """Raise InvalidParameterError for a value out of its range (the class docstring)."""
-        bad = []
-        if not np.all(np.abs(self.joint_origin) <= MAX_LENGTH_OFFSET):
-            bad.append(f"joint_origin: |δt| ≤ {MAX_LENGTH_OFFSET:g} m")
-        if not np.all(np.abs(self.encoder_offset) <= MAX_ENCODER_OFFSET):
-            bad.append("encoder_offset: |δ| ≤ π rad")
-        if not _FACTOR_RANGE[0] < self.wheel_radius <= _FACTOR_RANGE[1]:
-            bad.append("wheel_radius in (0, 2] (true / nominal)")
-        if not np.all((self.slip >= _FACTOR_RANGE[0]) & (self.slip <= _FACTOR_RANGE[1])):
-            bad.append("slip in [0, 2] per component")
-        if not (
-            np.all(np.abs(self.tool_offset[:, :3]) <= MAX_LENGTH_OFFSET)
-            and np.all(np.linalg.norm(self.tool_offset[:, 3:], axis=1) <= MAX_ENCODER_OFFSET)
-        ):
-            bad.append(f"tool_offset: |translation| ≤ {MAX_LENGTH_OFFSET:g} m, |rotation| ≤ π rad")
-        if bad:
-            raise InvalidParameterError(f"model_error out of range (got {self.record()}); expected " + "; ".join(bad))
+        check_ranges(
+            self.joint_origin, self.encoder_offset, np.asarray(self.wheel_radius), self.slip, self.tool_offset,
+            source=f"model_error {self.record()}",
+        )  # fmt: skip
 
     @property
     def twist_factor(self) -> FloatArray:
@@ -263,8 +252,8 @@ class ModelErrorSpread:
     def draw(self, runs: int, rng: np.random.Generator) -> dict[str, FloatArray]:
         """``runs`` draws: field → (runs, *shape) mean + std ∘ N(0, 1), the fields in the order of
         :data:`FIELDS`, each one ``rng.standard_normal((runs, *shape))`` (drawn even where std = 0,
-        so that a field's draws do not depend on the others' spreads). Factors are clipped to their
-        range's edges [0.01, 2]; encoder offsets and lengths to theirs."""
+        so that a field's draws do not depend on the others' spreads). Factors are clipped to
+        [0.01, 2] (wheel radius) and [0, 2] (slip), offsets to their ranges (a tool rotation's angle to π)."""
         drawn: dict[str, FloatArray] = {}
         for name in FIELDS:
             mean = np.asarray(getattr(self.mean, name), dtype=np.float64)
@@ -274,7 +263,38 @@ class ModelErrorSpread:
         drawn["encoder_offset"] = np.clip(drawn["encoder_offset"], -MAX_ENCODER_OFFSET, MAX_ENCODER_OFFSET)
         drawn["joint_origin"] = np.clip(drawn["joint_origin"], -MAX_LENGTH_OFFSET, MAX_LENGTH_OFFSET)
         drawn["tool_offset"][..., :3] = np.clip(drawn["tool_offset"][..., :3], -MAX_LENGTH_OFFSET, MAX_LENGTH_OFFSET)
+        angle = np.linalg.norm(drawn["tool_offset"][..., 3:], axis=-1, keepdims=True)
+        drawn["tool_offset"][..., 3:] *= np.minimum(1.0, MAX_ENCODER_OFFSET / np.maximum(angle, 1e-300))
         return drawn
+
+
+def check_ranges(
+    joint_origin: FloatArray,
+    encoder_offset: FloatArray,
+    wheel_radius: FloatArray,
+    slip: FloatArray,
+    tool_offset: FloatArray,
+    *,
+    source: str,
+) -> None:
+    """Raise InvalidParameterError naming ``source`` when a field of one or more errors (any leading
+    shape: (…, nj, 3), (…, nj), (…), (…, 3), (…, 2, 6)) is non-finite or out of its range."""
+    bad = []
+    if not np.all(np.abs(joint_origin) <= MAX_LENGTH_OFFSET):
+        bad.append(f"joint_origin: |δt| ≤ {MAX_LENGTH_OFFSET:g} m")
+    if not np.all(np.abs(encoder_offset) <= MAX_ENCODER_OFFSET):
+        bad.append("encoder_offset: |δ| ≤ π rad")
+    if not np.all((wheel_radius > _FACTOR_RANGE[0]) & (wheel_radius <= _FACTOR_RANGE[1])):
+        bad.append("wheel_radius in (0, 2] (true / nominal)")
+    if not np.all((slip >= _FACTOR_RANGE[0]) & (slip <= _FACTOR_RANGE[1])):
+        bad.append("slip in [0, 2] per component")
+    if not (
+        np.all(np.abs(tool_offset[..., :3]) <= MAX_LENGTH_OFFSET)
+        and np.all(np.linalg.norm(tool_offset[..., 3:], axis=-1) <= MAX_ENCODER_OFFSET)
+    ):
+        bad.append(f"tool_offset: |translation| ≤ {MAX_LENGTH_OFFSET:g} m, |rotation| ≤ π rad")
+    if bad:
+        raise InvalidParameterError(f"{source} out of range; expected " + "; ".join(bad))
 
 
 def _fields(mapping: Any, source: str) -> dict[str, Any]:
