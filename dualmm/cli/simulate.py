@@ -51,6 +51,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "and the verdict says the grasp was not held (exit status 3) (default: grasp)",
     )
     add_plant_arguments(parser)
+    parser.add_argument_group("model mismatch (dualmm.model.model_error)").add_argument(
+        "--model-error",
+        type=Path,
+        metavar="FILE.toml",
+        help="the plant moves a robot that differs from the controller's model: the file's [model_error] "
+        "table (joint_origin [m], encoder_offset [rad], wheel_radius, slip, tool_offset [m, rad]; by joint "
+        "or tool name). The summary's errors and verdict are then the true ones (min_norm and weighted "
+        "solvers, without refinement)",
+    )
     collisions = parser.add_argument_group("collision avoidance (dualmm.scene.obstacles, dualmm.limits)")
     collisions.add_argument(
         "--scene",

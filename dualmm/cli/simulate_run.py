@@ -21,6 +21,7 @@ from ..kinematics.configuration import Configuration
 from ..limits.collision_avoidance import DEFAULT_SAFETY_DISTANCE
 from ..loop.run_checks import check_run
 from ..loop.simulation import simulate
+from ..model.model_error import ModelError, read_model_error_file
 from ..model.robot import Robot
 from ..results.collision_run import collisions_kept, record_collisions
 from ..results.result import RESULT_MAX_BYTES, Result
@@ -56,6 +57,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     scene, carried, limits = collision_setup(args, robot, q0)
     limits = payload_setup(args, robot, q0, limits)
     stress_limits = stress_setup(args, robot)
+    model_error = _model_error(args, robot)
     check_run(  # the same checks as simulate's, before a viewer starts or a file is written
         robot,
         trajectory,
@@ -90,6 +92,7 @@ def run_simulate(args: argparse.Namespace) -> int:
                 callback=live,
                 plant=plant,
                 limits=limits,
+                model_error=model_error,
             )
     except KeyboardInterrupt:  # raised by the library before it had a result to return
         print(f"{PROG}: interrupted before the run recorded a step; nothing was written", file=sys.stderr)
@@ -162,6 +165,17 @@ def run_simulate(args: argparse.Namespace) -> int:
     return status
 
 
+def _model_error(args: argparse.Namespace, robot: Robot) -> ModelError | None:
+    """``--model-error FILE.toml``'s [model_error] table, or None."""
+    path = getattr(args, "model_error", None)
+    if path is None:
+        return None
+    error, _ = read_model_error_file(robot, path)
+    if error is None:
+        raise InvalidParameterError(f"--model-error {path}: the file has no [model_error] table; expected one")
+    return error
+
+
 def _check_run_size(robot: Robot, trajectory: Trajectory, args: argparse.Namespace, task_dim: int) -> None:
     """Refuse, before anything is allocated, a run that would not fit in memory or whose
     result.npz ``dualmm view`` could not read back (over :data:`dualmm.results.result.RESULT_MAX_BYTES`)."""
@@ -231,8 +245,12 @@ def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
     ]
     if summary["final_error"] is not None:
         units = dict(zip(result.labels, result.task["units"]))
-        lines.append("final |e|: " + _errors(summary["final_error"], units))
-        lines.append("max   |e|: " + _errors(summary["max_error"], units))
+        believed = summary.get("believed_error")  # a model mismatch: the errors above are the true ones
+        true = " (true)" if believed else ""
+        lines.append(f"final |e|{true}: " + _errors(summary["final_error"], units))
+        lines.append(f"max   |e|{true}: " + _errors(summary["max_error"], units))
+        if believed:
+            lines.append("final |e| the controller believed: " + _errors(believed["final"], units))
         speed, margin = summary["max_speed"], summary["margin"]
         names = result.limits.get("joint_names", [])
         arm = max((speed[name] for name in names), default=0.0)

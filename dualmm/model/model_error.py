@@ -47,11 +47,13 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
 
+from ..core.user_files import read_user_toml
 from ..errors import InvalidParameterError
 
 if TYPE_CHECKING:
@@ -66,6 +68,7 @@ __all__ = [
     "TOOL_COMPONENTS",
     "TWIST_COMPONENTS",
     "check_ranges",
+    "read_model_error_file",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -266,6 +269,33 @@ class ModelErrorSpread:
         angle = np.linalg.norm(drawn["tool_offset"][..., 3:], axis=-1, keepdims=True)
         drawn["tool_offset"][..., 3:] *= np.minimum(1.0, MAX_ENCODER_OFFSET / np.maximum(angle, 1e-300))
         return drawn
+
+
+def read_model_error_file(
+    robot: Robot, path: str | Path
+) -> tuple[ModelError | None, ModelErrorSpread | None]:
+    """The ``[model_error]`` (a :class:`ModelError`) and ``[model_error_std]`` (its Monte Carlo
+    :class:`ModelErrorSpread` about it) tables of a TOML file (module docstring), None for a table
+    the file does not have.
+
+    Raises:
+        InvalidParameterError: an unreadable file, invalid TOML, another top-level key, no table,
+            or a value :meth:`ModelError.of` or :meth:`ModelErrorSpread.of` refuses (the file named).
+    """
+    document = read_user_toml(path, what="model error file", error=InvalidParameterError)
+    unknown = sorted(set(document) - {"model_error", "model_error_std"})
+    if unknown or not document:
+        raise InvalidParameterError(
+            f"{path}: unknown top-level keys {unknown}; expected the tables [model_error] and/or [model_error_std]"
+        )
+    try:
+        error = None if "model_error" not in document else ModelError.from_mapping(robot, document["model_error"])
+        spread = None
+        if "model_error_std" in document:
+            spread = ModelErrorSpread.of(robot, document["model_error_std"], error)
+    except InvalidParameterError as exc:
+        raise InvalidParameterError(f"{path}: {exc}") from None
+    return error, spread
 
 
 def check_ranges(
