@@ -26,4 +26,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``dualmm sweep`` with the parsed options; returns the exit status."""
     from ..sweep import command
 
-    return command.run(args)
+    figure = None
+    if getattr(args, "model_error", None) is not None:  # the figure of a Monte Carlo model mismatch
+        from ..plots.mismatch import plot_mismatch as figure
+    return command.run(args, mismatch_figure=figure)

@@ -19,7 +19,7 @@ import argparse
 import importlib.util
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ..core.atomic import OutputFolder, output_errors
 from ..errors import ClusterError, InvalidParameterError, OutputError
@@ -163,6 +163,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "runs.parquet and summary.json; min_norm or weighted, --refines 0",
     )
     batched.add_argument("--threads", metavar="N", help="--monte-carlo: threads (default: every core)")
+    batched.add_argument(
+        "--model-error",
+        metavar="FILE.toml|NAME=STD,...",
+        help="--monte-carlo: each run's plant moves a robot drawn about the controller's model: a TOML "
+        "file's [model_error] (means) and [model_error_std] (spreads), or spreads NAME=STD of joint_origin "
+        "[m], encoder_offset [rad], wheel_radius, slip, tool_offset [m, rad] (every entry of the field). "
+        "runs.parquet's errors are then the true ones, with a column per varied parameter; writes "
+        "mismatch.png (final true error against each)",
+    )
     cluster = parser.add_argument_group("cluster")
     cluster.add_argument(
         "--scheduler",
@@ -201,8 +210,10 @@ def grid_from_args(args: argparse.Namespace) -> SweepGrid:
     return SweepGrid(**grid_values(args))
 
 
-def run(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace, mismatch_figure: Any = None) -> int:
     """Run the sweep of the parsed options; returns the exit status (see the module docstring).
+    ``mismatch_figure``: table → Figure of ``--monte-carlo --model-error``'s mismatch.png
+    (:func:`dualmm.plots.mismatch.plot_mismatch`, which the command line passes).
 
     Every option is checked before a cluster is started; a bad one is one ``dualmm: error:``
     line on stderr and status 2.
@@ -221,7 +232,9 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:  # InvalidParameterError, TrajectoryFileError
         return _fail(str(exc), 2)
     if options["monte_carlo"] is not None:  # the batched engine, no cluster
-        return _monte_carlo(grid, options["monte_carlo"], Path(args.out), options["threads"])
+        return _monte_carlo(
+            grid, options["monte_carlo"], Path(args.out), options["threads"], options["model_error"], mismatch_figure
+        )
     metric, reduction = options["metric"], options["reduction"]
     scheduler, workers, batch_size = options["scheduler"], options["workers"], options["batch_size"]
     from .output import (
@@ -301,12 +314,14 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _monte_carlo(grid: SweepGrid, draws: int, out: Path, threads: int | None) -> int:
+def _monte_carlo(
+    grid: SweepGrid, draws: int, out: Path, threads: int | None, model_error: str | None, figure: Any
+) -> int:
     """``--monte-carlo``: the grid on the batched engine (:mod:`dualmm.sweep.monte_carlo`)."""
     from .monte_carlo import run_monte_carlo
 
     try:
-        summary = run_monte_carlo(grid, draws, out, threads)
+        summary = run_monte_carlo(grid, draws, out, threads, model_error=model_error, mismatch_figure=figure)
     except OutputError as exc:
         return _fail(str(exc), EXIT_OUTPUT)
     except ValueError as exc:

@@ -7,6 +7,11 @@ run i of a cell has the noise seed ``seed · 10⁶ + its index`` and an initial 
 every arm joint ~ N(0, q0_noise²) [rad], applied as q0 = home ⊕ δ. Writes DIR/runs.parquet (one row
 per run: the batch's table with trajectory, solver and sample) and DIR/summary.json (runs, steps,
 wall_time, steps_per_second, threads, completed, stopped).
+
+With ``--model-error`` (:func:`model_error_spread`) each run's plant moves a robot drawn from the spread
+about the mean (:class:`dualmm.model.model_error.ModelErrorSpread`, from the same generator after
+the offsets): runs.parquet's errors are the true ones and it has a column per varied parameter;
+DIR/mismatch.png draws the final true error against each (:func:`dualmm.plots.mismatch.plot_mismatch`).
 """
 
 from __future__ import annotations
@@ -24,17 +29,56 @@ from .grid import SweepGrid
 
 __all__ = ["OUTPUTS", "SOLVERS", "run_monte_carlo"]
 
-OUTPUTS = ("runs.parquet", "summary.json")
+OUTPUTS = ("runs.parquet", "summary.json", "mismatch.png")
 
 SOLVERS = ("min_norm", "weighted")
 """The solvers the batched engine composes."""
 
 
-def run_monte_carlo(grid: SweepGrid, draws: int, out: Path, threads: int | None = None) -> dict[str, Any]:
-    """Run the grid with ``draws`` runs a cell; write the files; return the summary.
+def model_error_spread(robot: Any, text: str) -> tuple[Any, Any]:
+    """``--model-error``'s (mean ModelError or None, ModelErrorSpread or None): a TOML file
+    (:func:`dualmm.model.model_error.read_model_error_file`) or ``NAME=STD,...`` spreads about the
+    nominal robot, one std for every entry of the field.
 
     Raises:
-        InvalidParameterError: a solver the batched engine does not compose, refines ≠ 0, draws < 1.
+        InvalidParameterError: an unreadable file, an unknown name, a malformed or out-of-range std.
+    """
+    from ..model.model_error import FIELDS, ModelErrorSpread, read_model_error_file
+
+    if "=" not in text:
+        return read_model_error_file(robot, text)
+    spreads: dict[str, float] = {}
+    for item in text.split(","):
+        name, _, value = item.partition("=")
+        name = name.strip()
+        if name not in FIELDS or name in spreads:
+            raise InvalidParameterError(
+                f"--model-error: {name!r} is not a model error (or is given twice); expected NAME=STD of "
+                f"{', '.join(FIELDS)}, or a TOML file"
+            )
+        try:
+            spreads[name] = float(value)
+        except ValueError:
+            raise InvalidParameterError(f"--model-error: {item!r}: the std must be a number") from None
+    return None, ModelErrorSpread.of(robot, spreads, source="--model-error")
+
+
+def run_monte_carlo(
+    grid: SweepGrid,
+    draws: int,
+    out: Path,
+    threads: int | None = None,
+    *,
+    model_error: str | None = None,
+    mismatch_figure: Any = None,
+) -> dict[str, Any]:
+    """Run the grid with ``draws`` runs a cell; write the files; return the summary.
+    ``model_error``: ``--model-error``'s text (:func:`model_error_spread`); ``mismatch_figure``:
+    table → Figure of mismatch.png (written when some run's model varies).
+
+    Raises:
+        InvalidParameterError: a solver the batched engine does not compose, refines ≠ 0, draws < 1,
+            a bad ``--model-error``.
     """
     if isinstance(draws, bool) or not isinstance(draws, int) or draws < 1:
         raise InvalidParameterError(f"--monte-carlo must be an integer ≥ 1; got {draws!r}")
@@ -64,13 +108,17 @@ def run_monte_carlo(grid: SweepGrid, draws: int, out: Path, threads: int | None 
     offset = np.zeros((n, robot.nv))
     offset[:, :3] = grid.platform_noise * rng.standard_normal((n, 3))
     offset[:, 3:] = grid.q0_noise * rng.standard_normal((n, robot.nv - 3))
+    mean, spread = (None, None) if model_error is None else model_error_spread(robot, model_error)
+    mismatch: dict[str, Any] = {} if mean is None else {"model_error": mean}
+    if spread is not None:
+        mismatch = spread.draw(n, rng)
     period, gain, noise, delay = (np.repeat([cell[i] for cell in cells], draws) for i in range(4))
     tables, steps, wall_time, used_threads = [], 0, 0.0, 1
     for trajectory_name, solver in itertools.product(grid.trajectories, grid.solvers):
         trajectory = load_trajectory(trajectory_name, h0)
         variations = Variations.of(
             n, dim=6, nv=robot.nv, gains=gain, period=period, noise=noise, delay_steps=delay.astype(np.int64),
-            seed=grid.seed * 1_000_000 + np.arange(n), offset=offset,
+            seed=grid.seed * 1_000_000 + np.arange(n), offset=offset, **mismatch,
         )  # fmt: skip
         controller = NumericalMethodsController(float(period[0]), float(gain[0]), solver=solver)
         result = simulate_batch(
@@ -95,7 +143,15 @@ def run_monte_carlo(grid: SweepGrid, draws: int, out: Path, threads: int | None 
         "converged": int(np.sum(np.asarray(table.column("converged")))),
         "engine": "dualmm.batch.simulate_batch",
     }
+    if mean is not None or spread is not None:
+        summary["model_error"] = {
+            "mean": (mean if mean is not None else spread.mean).record(),
+            "std": None if spread is None else {k: np.asarray(v).tolist() for k, v in spread.std.items()},
+        }
     with OutputFolder(out, OUTPUTS, command="sweep --monte-carlo") as stage:
         pq.write_table(table, stage / "runs.parquet")
+        if mismatch_figure is not None and spread is not None and spread.varies:
+            figure = mismatch_figure(table.to_pydict(), title=f"{robot.name}: final true error, {table.num_rows} runs")
+            figure.savefig(stage / "mismatch.png")
         (stage / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     return summary

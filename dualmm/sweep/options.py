@@ -301,7 +301,8 @@ def command_values(args: argparse.Namespace) -> dict[str, Any]:
     """The options only ``dualmm sweep`` has, checked: ``metric`` and ``reduction`` (the heat
     map's), ``scheduler`` (None: a local cluster), ``workers`` and ``batch_size`` (None: planned),
     ``monte_carlo`` (runs per cell on the batched engine, or None: the Dask sweep) and ``threads``
-    (the batched engine's, None: every core).
+    (the batched engine's, None: every core), ``model_error`` (``--model-error``'s text, read by
+    :func:`dualmm.sweep.monte_carlo.model_error_spread`; only with ``--monte-carlo``).
 
     Raises:
         InvalidParameterError: the first bad option.
@@ -318,6 +319,9 @@ def command_values(args: argparse.Namespace) -> dict[str, Any]:
     draws = None if args.monte_carlo is None else _one("--monte-carlo", args.monte_carlo, int)
     if draws is not None:
         integer("--monte-carlo", draws, 1, MAX_SWEEP_RUNS)
+    model_error = getattr(args, "model_error", None)
+    if model_error is not None and draws is None:
+        raise InvalidParameterError("--model-error runs on the batched engine: give --monte-carlo N too")
     threads = None if args.threads is None else _one("--threads", args.threads, int)
     if threads is not None:
         integer("--threads", threads, 1, MAX_LOCAL_WORKERS)
@@ -329,6 +333,7 @@ def command_values(args: argparse.Namespace) -> dict[str, Any]:
         "batch_size": batch_size,
         "monte_carlo": draws,
         "threads": threads,
+        "model_error": model_error,
     }
 
 
