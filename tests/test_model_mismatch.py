@@ -53,7 +53,9 @@ def _hand_built_true_model(robot, joint: str, joint_offset, tool_offset) -> pin.
         model.jointPlacements[i].rotation, model.jointPlacements[i].translation + np.asarray(joint_offset)
     )
     frame = model.frames[robot.tool_frame_ids[0]]
-    frame.placement = frame.placement * pin.SE3(pin.exp3(np.asarray(tool_offset[3:])), np.asarray(tool_offset[:3]))
+    frame.placement = frame.placement * pin.SE3(
+        pin.exp3(np.asarray(tool_offset[3:])), np.asarray(tool_offset[:3])
+    )
     model.frames[robot.tool_frame_ids[0]] = frame
     return model
 
@@ -112,7 +114,10 @@ def test_true_geometry_is_pinocchio_of_true_model(robot):
     )  # fmt: skip
     table = kinematics_table(robot.model, robot.tool_frame_ids)
     geometry, frame_geometry = true_geometry(robot, table, error)
-    model, reference = true_model(robot, error), _hand_built_true_model(robot, "arm1_joint1", [0.01, 0.0, -0.02], [0.0] * 6)
+    model, reference = (
+        true_model(robot, error),
+        _hand_built_true_model(robot, "arm1_joint1", [0.01, 0.0, -0.02], [0.0] * 6),
+    )
     assert model.jointPlacements[model.getJointId("arm1_joint1")].isApprox(
         reference.jointPlacements[reference.getJointId("arm1_joint1")], 1e-15
     )
@@ -121,7 +126,18 @@ def test_true_geometry_is_pinocchio_of_true_model(robot):
     rng = np.random.default_rng(3)
     for _ in range(5):
         q = robot.random_configuration(rng) if hasattr(robot, "random_configuration") else robot.home
-        frames_into(q, table.joints, geometry, table.path, table.frame_joints, frame_geometry, table.workspace(), p, R, J)
+        frames_into(
+            q,
+            table.joints,
+            geometry,
+            table.path,
+            table.frame_joints,
+            frame_geometry,
+            table.workspace(),
+            p,
+            R,
+            J,
+        )
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
         for f, frame in enumerate(robot.tool_frame_ids):
@@ -148,7 +164,12 @@ def test_slip_scales_the_platform_twist_of_the_ideal_plant(robot, integrator):
             x, y, c, s = result.q[k, :4]
             psi = np.arctan2(s, c) + PERIOD * v[2]
             expected = result.q[k].copy()
-            expected[:4] = [x + PERIOD * (c * v[0] - s * v[1]), y + PERIOD * (s * v[0] + c * v[1]), np.cos(psi), np.sin(psi)]
+            expected[:4] = [
+                x + PERIOD * (c * v[0] - s * v[1]),
+                y + PERIOD * (s * v[0] + c * v[1]),
+                np.cos(psi),
+                np.sin(psi),
+            ]
             expected[4:] = result.q[k, 4:] + PERIOD * v[3:]
         np.testing.assert_allclose(result.q[k + 1], expected, rtol=0, atol=1e-12)
     # the controller measures the true state: it still converges, its error the true one
@@ -159,7 +180,14 @@ def test_slip_scales_the_platform_twist_of_the_ideal_plant(robot, integrator):
 def test_batch_with_mismatch_equals_simulate(robot):
     trajectory = paper(Formation(robot).coordinates(robot.home), duration=2.0, length=1.0)
     spread = ModelErrorSpread.of(
-        robot, {"encoder_offset": 0.01, "slip": 0.05, "wheel_radius": 0.02, "tool_offset": 0.004, "joint_origin": 0.003}
+        robot,
+        {
+            "encoder_offset": 0.01,
+            "slip": 0.05,
+            "wheel_radius": 0.02,
+            "tool_offset": 0.004,
+            "joint_origin": 0.003,
+        },
     )
     variations = Variations.monte_carlo(
         3, dim=6, nv=robot.nv, gains=0.9, period=PERIOD, seed=4, model_error=spread, noise=1e-3, delay_steps=1
@@ -168,12 +196,16 @@ def test_batch_with_mismatch_equals_simulate(robot):
         batch = simulate_batch(robot, _controller(0.9), trajectory, variations, plant=plant, keep=[0, 1, 2])
         for r in range(3):
             single = simulate(
-                robot, _controller(0.9), trajectory, plant=ActuatedPlant() if plant == "actuated" else IdealPlant(),
-                model_error=variations.model_error(r, robot), noise=1e-3, seed=int(variations.seed[r]), delay_steps=1,
+                robot, _controller(0.9), trajectory,
+                plant=ActuatedPlant() if plant == "actuated" else IdealPlant(),
+                model_error=variations.model_error(r, robot), noise=1e-3, seed=int(variations.seed[r]),
+                delay_steps=1,
             )  # fmt: skip
             kept = batch.series[r]
             for name in ("q", "v", "h", "e"):
-                np.testing.assert_allclose(kept[name], getattr(single, name), rtol=0, atol=1e-12, err_msg=name)
+                np.testing.assert_allclose(
+                    kept[name], getattr(single, name), rtol=0, atol=1e-12, err_msg=name
+                )
             np.testing.assert_allclose(kept["e_true"], single.extras["e_true"], rtol=0, atol=1e-12)
             for label in ("x", "theta"):  # the table's errors are the true ones
                 assert batch.columns[f"final_error_{label}"][r] == pytest.approx(
@@ -216,7 +248,7 @@ def test_bad_model_errors_are_refused(robot, tmp_path):
         Variations.of(2, dim=6, nv=robot.nv, gains=0.5, period=PERIOD, slip=3.0)
     bad = tmp_path / "bad.toml"
     bad.write_text("[model_error]\nslip = [0.9, 0.9]\n", encoding="utf-8")
-    with pytest.raises(InvalidParameterError, match="bad.toml: slip"):
+    with pytest.raises(InvalidParameterError, match=r"bad\.toml: slip"):
         read_model_error_file(robot, bad)
     (tmp_path / "other.toml").write_text("[errors]\nslip = 0.9\n", encoding="utf-8")
     with pytest.raises(InvalidParameterError, match="unknown top-level keys"):
@@ -234,7 +266,11 @@ def test_model_error_file_round_trips(robot, tmp_path):
     )
     error, spread = read_model_error_file(robot, path)
     assert error is not None and spread is not None and spread.mean is error
-    assert error.encoder_offset[1] == 0.01 and error.tool_offset[1, 2] == 0.01 and error.joint_origin[2, 2] == 0.005
+    assert (
+        error.encoder_offset[1] == 0.01
+        and error.tool_offset[1, 2] == 0.01
+        and error.joint_origin[2, 2] == 0.005
+    )
     again = ModelError.from_mapping(robot, error.record())
     for name in ("joint_origin", "encoder_offset", "slip", "tool_offset"):
         np.testing.assert_array_equal(getattr(again, name), getattr(error, name))
@@ -247,7 +283,10 @@ def test_model_error_file_round_trips(robot, tmp_path):
 def test_cli_refuses_a_bad_model_error_file_in_one_line(tmp_path, capsys):
     bad = tmp_path / "bad.toml"
     bad.write_text("[model_error]\nencoder_offset = { nope = 0.1 }\n", encoding="utf-8")
-    assert main(["simulate", "--model-error", str(bad), "--out", str(tmp_path / "o"), "--no-plots", "--no-html"]) == 2
+    assert (
+        main(["simulate", "--model-error", str(bad), "--out", str(tmp_path / "o"), "--no-plots", "--no-html"])
+        == 2
+    )
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and "unknown name 'nope'" in lines[0]
     assert main(["sweep", "--monte-carlo", "2", "--solvers", "min_norm", "--model-error", "slip=x",
@@ -260,7 +299,9 @@ def test_mismatch_figure_draws_the_true_error_against_each_parameter(robot, tmp_
 
     trajectory = paper(Formation(robot).coordinates(robot.home), duration=1.0, length=1.0)
     spread = ModelErrorSpread.of(robot, {"wheel_radius": 0.05, "encoder_offset": {"arm1_joint2": 0.02}})
-    variations = Variations.monte_carlo(8, dim=6, nv=robot.nv, gains=0.9, period=PERIOD, seed=1, model_error=spread)
+    variations = Variations.monte_carlo(
+        8, dim=6, nv=robot.nv, gains=0.9, period=PERIOD, seed=1, model_error=spread
+    )
     batch = simulate_batch(robot, _controller(0.9), trajectory, variations, plant="ideal")
     assert mismatch_parameters(batch.columns) == ["encoder_offset_arm1_joint2", "wheel_radius"]
     figure = plot_mismatch(batch.columns)
@@ -277,7 +318,9 @@ def test_mismatch_figure_draws_the_true_error_against_each_parameter(robot, tmp_
     length = np.max([batch.columns[f"final_error_{r}"] for r in ("x", "y", "z", "d")], axis=0)
     np.testing.assert_array_equal(x[:, 1], length)
     with pytest.raises(InvalidParameterError, match="no model-mismatch parameter"):
-        plot_mismatch({k: v for k, v in batch.columns.items() if not k.startswith(("encoder", "wheel_radius"))})
+        plot_mismatch(
+            {k: v for k, v in batch.columns.items() if not k.startswith(("encoder", "wheel_radius"))}
+        )
 
 
 @pytest.mark.slow
@@ -289,7 +332,8 @@ def test_monte_carlo_sweep_with_a_model_error_writes_the_true_errors(tmp_path):
     out = tmp_path / "mc"
     status = main([
         "sweep", "--monte-carlo", "6", "--solvers", "min_norm", "--gains", "0.9", "--periods", "0.05",
-        "--duration", "1", "--plant", "ideal", "--model-error", "slip=0.05,encoder_offset=0.01", "--out", str(out),
+        "--duration", "1", "--plant", "ideal", "--model-error", "slip=0.05,encoder_offset=0.01",
+        "--out", str(out),
     ])  # fmt: skip
     assert status == 0
     table = pq.read_table(out / "runs.parquet").to_pydict()

@@ -54,8 +54,8 @@ from ..plants.actuated import saturation_table
 from ..tasks import FormationTask, check_angles
 from ..trajectories import Trajectory
 from ._kernels import columns
-from .result import STOP_REASONS, BatchResult
 from .mismatch import check_mismatch_columns, mismatch_columns, mismatch_parameter_columns
+from .result import STOP_REASONS, BatchResult
 from .variations import Variations
 
 __all__ = ["PER_RUN", "STATE", "batch_source", "simulate_batch"]
@@ -120,7 +120,8 @@ from {single} import run as single_run
 @numba.njit(cache=True, parallel=True, error_model="numpy")
 def run(
     n, rows, q0s, HD, angle_rows, gains, joint_q, lower, upper, max_speed, wheel_matrix,
-    max_wheel_speed, table, codes, reached, keep_slot, keep_Q, keep_V, keep_H{keep_true}, {", ".join(parameters)}
+    max_wheel_speed, table, codes, reached, keep_slot, keep_Q, keep_V, keep_H{keep_true},
+    {", ".join(parameters)}
 ):
     """Runs 0 … n − 1 of the block; their summaries into table, their codes and steps done."""
     nq, dim = q0s.shape[1], HD.shape[1]
@@ -137,8 +138,8 @@ def run(
         codes[r] = code
         reached[r] = done
 {applied_at_end}        summarize_into(
-            done, Q, V, {summarized}, HD, angle_rows, gains[r], joint_q, lower, upper, max_speed, wheel_matrix,
-            max_wheel_speed, table[r],
+            done, Q, V, {summarized}, HD, angle_rows, gains[r], joint_q, lower, upper, max_speed,
+            wheel_matrix, max_wheel_speed, table[r],
         )
         slot = keep_slot[r]
         if slot >= 0:
@@ -291,7 +292,7 @@ def _group(
     kept = [index for index in keep if index in set(group.tolist())]
     keep_Q, keep_V = np.zeros((len(kept), rows, robot.nq)), np.zeros((len(kept), rows, nv))
     keep_H = np.zeros((len(kept), rows, dim))
-    keep_true = () if mismatch is None else (np.zeros((len(kept), rows, dim)),)
+    keep_true: tuple[FloatArray, ...] = () if mismatch is None else (np.zeros((len(kept), rows, dim)),)
     block = max(1, min(len(group), int(BLOCK_BYTES / (8.0 * rows * dim)) if noisy else 4096))
     shared = [arguments[name] for name in names if name not in SERIES and name not in PER_RUN + STATE]
     template = [arguments[name] for name in names if name in STATE]
@@ -324,7 +325,9 @@ def _group(
         for slot, run in enumerate(kept)
     }  # fmt: skip
     for slot, run in enumerate(kept if keep_true else []):  # the true task value beside the believed
-        kept_series[run].update(h_true=keep_true[0][slot], e_true=task.difference(HD[:rows], keep_true[0][slot]))
+        kept_series[run].update(
+            h_true=keep_true[0][slot], e_true=task.difference(HD[:rows], keep_true[0][slot])
+        )
     return kept_series
 
 

@@ -55,7 +55,8 @@ def mismatch_columns(
     robot: Robot, variations: Variations, runs: npt.NDArray[np.int64], njoints: int
 ) -> dict[str, FloatArray]:
     """The runs' ``true_geometry`` (n, njoints, 16), ``true_frame_geometry`` (n, k, 12),
-    ``encoder_offsets`` (n, nq) and ``twist_factor`` (n, 3) (:data:`dualmm.loop.mismatch.MISMATCH_ARGUMENTS`)."""
+    ``encoder_offsets`` (n, nq) and ``twist_factor`` (n, 3)
+    (:data:`dualmm.loop.mismatch.MISMATCH_ARGUMENTS`)."""
     table = kinematics_table(robot.model, robot.tool_frame_ids)
     if table.geometry.shape[0] != njoints:  # pragma: no cover - one robot, one table
         raise InvalidParameterError("the composed loop's table is of another robot")

@@ -90,9 +90,13 @@ class Variations:
     def model_error(self, run: int, robot: Any) -> ModelError:
         """Run ``run``'s model mismatch on ``robot`` (whose joints the columns are)."""
         return ModelError.of(
-            robot, joint_origin=self.joint_origin[run], encoder_offset=self.encoder_offset[run],
-            wheel_radius=float(self.wheel_radius[run]), slip=self.slip[run], tool_offset=self.tool_offset[run],
-        )  # fmt: skip
+            robot,
+            joint_origin=self.joint_origin[run],
+            encoder_offset=self.encoder_offset[run],
+            wheel_radius=float(self.wheel_radius[run]),
+            slip=self.slip[run],
+            tool_offset=self.tool_offset[run],
+        )
 
     @classmethod
     def of(
@@ -132,7 +136,11 @@ class Variations:
         nj = nv - 3
         if model_error is not None:
             joint_origin, encoder_offset = model_error.joint_origin, model_error.encoder_offset
-            wheel_radius, slip, tool_offset = model_error.wheel_radius, model_error.slip, model_error.tool_offset
+            wheel_radius, slip, tool_offset = (
+                model_error.wheel_radius,
+                model_error.slip,
+                model_error.tool_offset,
+            )
         table = cls(
             gains=_column("gains", gains, n, dim),
             period=_column("period", period, n),
@@ -173,7 +181,7 @@ class Variations:
         generator); every other column as ``fixed`` (see :meth:`of`)."""
         rng = np.random.default_rng(seed)
         offset = offset_std * rng.standard_normal((int(runs), nv)) if offset_std else 0.0
-        drawn = {} if model_error is None else model_error.draw(int(runs), rng)
+        drawn: dict[str, Any] = {} if model_error is None else dict(model_error.draw(int(runs), rng))
         return cls.of(
             runs, dim=dim, nv=nv, gains=gains, period=period, offset=offset,
             seed=seed + 1 + np.arange(int(runs)), **drawn, **fixed,

@@ -172,7 +172,9 @@ def _model_error(args: argparse.Namespace, robot: Robot) -> ModelError | None:
         return None
     error, _ = read_model_error_file(robot, path)
     if error is None:
-        raise InvalidParameterError(f"--model-error {path}: the file has no [model_error] table; expected one")
+        raise InvalidParameterError(
+            f"--model-error {path}: the file has no [model_error] table; expected one"
+        )
     return error
 
 

@@ -5,6 +5,7 @@ line names ``sweep``."""
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 __all__ = ["FORMATTER", "HELP", "add_arguments", "run"]
 
@@ -26,7 +27,9 @@ def run(args: argparse.Namespace) -> int:
     """Run ``dualmm sweep`` with the parsed options; returns the exit status."""
     from ..sweep import command
 
-    figure = None
+    figure: Any = None
     if getattr(args, "model_error", None) is not None:  # the figure of a Monte Carlo model mismatch
-        from ..plots.mismatch import plot_mismatch as figure
+        from ..plots.mismatch import plot_mismatch
+
+        figure = plot_mismatch
     return command.run(args, mismatch_figure=figure)

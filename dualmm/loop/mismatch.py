@@ -5,12 +5,13 @@ becomes, at step k on the true state q = Q[k]::
 
     state check     q finite, unit pairs
     true task       H_true[k] = h_true(q)              the TRUE robot's kinematics (joint origins,
-                                                       tools; :func:`dualmm.kinematics.true_model.true_geometry`)
+                                                       tools; :mod:`dualmm.kinematics.true_model`)
                                                        and formation, Eq. (4)
     encoders        q ← q + δ_enc                      what the controller measures
     kinematics … solver                                the NOMINAL model at the measured q: H[k] is
                                                        the h the controller believes, e = hd − h its error
-    plant           Q[k+1] = Q[k] ⊕ T0 [c ∘ v_p; v_j]  c = slip · wheel radius factor (:mod:`dualmm.plants.slip`)
+    plant           Q[k+1] = Q[k] ⊕ T0 [c ∘ v_p; v_j]  c = slip · wheel radius factor
+                                                       (:mod:`dualmm.plants.slip`)
 
 so the controller never sees the true robot, and the result records both: ``h``/``e`` (what the
 controller believed) and ``extras["h_true"]``, ``extras["e_true"]`` = hd − h_true (the true task
@@ -84,9 +85,17 @@ class Mismatch:
         encoders before the kinematics and the plant replaced by the slipping one (module docstring)."""
         names = [stage.name for stage in stages]
         if names[:2] != ["state check", "kinematics (compiled)"] or names[-1] not in _PLANTS:
-            raise InvalidParameterError(f"a mismatched run composes the minimum-norm loop; got stages {names}")
+            raise InvalidParameterError(
+                f"a mismatched run composes the minimum-norm loop; got stages {names}"
+            )
         convention = next(s.arguments["convention"] for s in stages if s.name == "formation task")
-        return [stages[0], self._true_task(convention), self._encoders(), *stages[1:-1], _slipping(stages[-1], self.twist_factor)]
+        return [
+            stages[0],
+            self._true_task(convention),
+            self._encoders(),
+            *stages[1:-1],
+            _slipping(stages[-1], self.twist_factor),
+        ]
 
     def _true_task(self, convention: int) -> Stage:
         joints, _, path, frame_joints, _ = self.table.arrays
@@ -97,10 +106,14 @@ class Mismatch:
                 ("dualmm.tasks._formation_kernels", ("formation_into",)),
             ),
             {
-                "joints": joints, "path": path, "frame_joints": frame_joints,
-                "true_geometry": self.true_geometry, "true_frame_geometry": self.true_frame_geometry,
-                "convention": convention, "H_true": self.H_true,
-            },  # fmt: skip
+                "joints": joints,
+                "path": path,
+                "frame_joints": frame_joints,
+                "true_geometry": self.true_geometry,
+                "true_frame_geometry": self.true_frame_geometry,
+                "convention": convention,
+                "H_true": self.H_true,
+            },
             setup="""
             true_placements = np.zeros((joints.shape[0], 12))
             p_true = np.empty((frame_joints.shape[0], 3))
@@ -115,7 +128,9 @@ class Mismatch:
                 q, joints, true_geometry, path, frame_joints, true_frame_geometry, true_placements, p_true,
                 R_true, J_true,
             )
-            code, value = formation_into(p_true, J_true, convention, true_state, true_grad, H_true[k], J_true_task)
+            code, value = formation_into(
+                p_true, J_true, convention, true_state, true_grad, H_true[k], J_true_task
+            )
             if code != 0:
                 return k, SINGULAR_FORMATION, code, value
             """,
@@ -160,7 +175,9 @@ def _slipping(plant: Stage, twist_factor: FloatArray) -> Stage:
             body="""
             q = Q[k]
             if k + 1 < rows:
-                slipping_integrate_into(q, v, twist_factor, period, euler, integration_joints, v_moved, Q[k + 1])
+                slipping_integrate_into(
+                    q, v, twist_factor, period, euler, integration_joints, v_moved, Q[k + 1]
+                )
             """,
         )
     return Stage(
@@ -178,14 +195,16 @@ def _slipping(plant: Stage, twist_factor: FloatArray) -> Stage:
             V_command[k] = v
             previous = V[k - 1] if k > 0 else v_rest
             slipping_actuated_step_into(
-                q, v, previous, saturation, integration_joints, period, euler, twist_factor, v_moved, Q[k + 1],
-                stopped,
+                q, v, previous, saturation, integration_joints, period, euler, twist_factor, v_moved,
+                Q[k + 1], stopped,
             )
         """,
     )
 
 
-def check_mismatch(robot: Robot, error: Any, controller: Controller, plan: Any, kinematics: str) -> ModelError:
+def check_mismatch(
+    robot: Robot, error: Any, controller: Controller, plan: Any, kinematics: str
+) -> ModelError:
     """``error`` if the run can take it: a :class:`ModelError` of ``robot``'s joints and tools, on
     the composed loop of a minimum-norm solver without refinement (``plan`` a
     :data:`~dualmm.loop.compose.MinimumNormPlan`) and the compiled kinematics.
@@ -195,14 +214,22 @@ def check_mismatch(robot: Robot, error: Any, controller: Controller, plan: Any, 
             loop does not take whole.
     """
     if not isinstance(error, ModelError):
-        raise InvalidParameterError(f"model_error must be a dualmm.model.model_error.ModelError; got {error!r}")
+        raise InvalidParameterError(
+            f"model_error must be a dualmm.model.model_error.ModelError; got {error!r}"
+        )
     if error.joint_names != tuple(robot.joint_names) or error.tool_names != tuple(map(str, robot.tools)):
         raise InvalidParameterError(
-            f"model_error is of a robot with joints {list(error.joint_names)} and tools {list(error.tool_names)}; "
-            f"this robot has {list(robot.joint_names)} and {list(robot.tools)}: build it with ModelError.of(robot, …)"
+            f"model_error is of a robot with joints {list(error.joint_names)} and tools "
+            f"{list(error.tool_names)}; this robot has {list(robot.joint_names)} and {list(robot.tools)}: "
+            "build it with ModelError.of(robot, …)"
         )
     refined = isinstance(controller, NumericalMethodsController) and controller.refinement.iterations
-    if not isinstance(plan, tuple) or refined or kinematics == "pinocchio" or not compiled_kinematics_supports(robot.model):
+    if (
+        not isinstance(plan, tuple)
+        or refined
+        or kinematics == "pinocchio"
+        or not compiled_kinematics_supports(robot.model)
+    ):
         raise InvalidParameterError(
             "model_error runs on the composed loop of a minimum-norm solver (min_norm, weighted) without "
             "refinement, on the ideal or actuated plant, with the compiled kinematics; got "

@@ -254,7 +254,9 @@ def simulate(
         )  # fmt: skip
         step = seams if composed is None else composed
     if mismatch is not None and not isinstance(step, ComposedSteps):
-        raise InvalidParameterError("model_error needs the compiled kinematics, which disagree with Pinocchio at q0")
+        raise InvalidParameterError(
+            "model_error needs the compiled kinematics, which disagree with Pinocchio at q0"
+        )
     start = time.perf_counter()
     status, reason = _run(step, n_rows, period, callback, Q, V, bar)
     step.close()

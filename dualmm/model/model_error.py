@@ -63,10 +63,10 @@ __all__ = [
     "FIELDS",
     "MAX_ENCODER_OFFSET",
     "MAX_LENGTH_OFFSET",
-    "ModelError",
-    "ModelErrorSpread",
     "TOOL_COMPONENTS",
     "TWIST_COMPONENTS",
+    "ModelError",
+    "ModelErrorSpread",
     "check_ranges",
     "read_model_error_file",
 ]
@@ -143,13 +143,16 @@ class ModelError:
         offset_on = [name for name in continuous if error.encoder_offset[names.index(name)] != 0.0]
         if offset_on:
             raise InvalidParameterError(
-                f"model_error.encoder_offset: an encoder offset on a continuous joint ({', '.join(offset_on)}) "
+                "model_error.encoder_offset: an encoder offset on a continuous joint "
+                f"({', '.join(offset_on)}) "
                 "is not modelled; expected offsets on bounded one-DOF joints only"
             )
         return error
 
     @classmethod
-    def from_mapping(cls, robot: Robot, mapping: Mapping[str, Any], *, source: str = "model_error") -> ModelError:
+    def from_mapping(
+        cls, robot: Robot, mapping: Mapping[str, Any], *, source: str = "model_error"
+    ) -> ModelError:
         """The error of a mapping of :data:`FIELDS` (a TOML table, ``source`` names it in errors).
 
         Raises:
@@ -160,9 +163,13 @@ class ModelError:
     def check(self) -> None:
         """Raise InvalidParameterError for a value out of its range (the class docstring)."""
         check_ranges(
-            self.joint_origin, self.encoder_offset, np.asarray(self.wheel_radius), self.slip, self.tool_offset,
+            self.joint_origin,
+            self.encoder_offset,
+            np.asarray(self.wheel_radius),
+            self.slip,
+            self.tool_offset,
             source=f"model_error {self.record()}",
-        )  # fmt: skip
+        )
 
     @property
     def twist_factor(self) -> FloatArray:
@@ -213,7 +220,14 @@ class ModelErrorSpread:
     std: dict[str, FloatArray]
 
     @classmethod
-    def of(cls, robot: Robot, std: Mapping[str, Any], mean: ModelError | None = None, *, source: str = "model_error_std") -> ModelErrorSpread:
+    def of(
+        cls,
+        robot: Robot,
+        std: Mapping[str, Any],
+        mean: ModelError | None = None,
+        *,
+        source: str = "model_error_std",
+    ) -> ModelErrorSpread:
         """The spread of ``std`` (a mapping of :data:`FIELDS`, each value one number for every entry,
         an array of the field's shape or by name as in :meth:`ModelError.of`) about ``mean``.
 
@@ -239,12 +253,21 @@ class ModelErrorSpread:
             else:
                 spread[name] = _entries(f"{source}.{name}", value, keys, shape, indices=indices)
             if not np.all(spread[name] >= 0.0):
-                raise InvalidParameterError(f"{source}.{name}: standard deviations must be ≥ 0; got {value!r}")
-        limits = {"joint_origin": MAX_LENGTH_OFFSET, "encoder_offset": MAX_ENCODER_OFFSET, "wheel_radius": 0.5,
-                  "slip": 0.5, "tool_offset": MAX_LENGTH_OFFSET}  # fmt: skip
+                raise InvalidParameterError(
+                    f"{source}.{name}: standard deviations must be ≥ 0; got {value!r}"
+                )
+        limits = {
+            "joint_origin": MAX_LENGTH_OFFSET,
+            "encoder_offset": MAX_ENCODER_OFFSET,
+            "wheel_radius": 0.5,
+            "slip": 0.5,
+            "tool_offset": MAX_LENGTH_OFFSET,
+        }
         too_wide = [f"{name} ≤ {limit:g}" for name, limit in limits.items() if np.any(spread[name] > limit)]
         if too_wide:
-            raise InvalidParameterError(f"{source}: standard deviations too wide; expected " + ", ".join(too_wide))
+            raise InvalidParameterError(
+                f"{source}: standard deviations too wide; expected " + ", ".join(too_wide)
+            )
         return cls(ModelError.nominal(robot) if mean is None else mean, spread)
 
     @property
@@ -265,7 +288,9 @@ class ModelErrorSpread:
         drawn["slip"] = np.clip(drawn["slip"], 0.0, 2.0)
         drawn["encoder_offset"] = np.clip(drawn["encoder_offset"], -MAX_ENCODER_OFFSET, MAX_ENCODER_OFFSET)
         drawn["joint_origin"] = np.clip(drawn["joint_origin"], -MAX_LENGTH_OFFSET, MAX_LENGTH_OFFSET)
-        drawn["tool_offset"][..., :3] = np.clip(drawn["tool_offset"][..., :3], -MAX_LENGTH_OFFSET, MAX_LENGTH_OFFSET)
+        drawn["tool_offset"][..., :3] = np.clip(
+            drawn["tool_offset"][..., :3], -MAX_LENGTH_OFFSET, MAX_LENGTH_OFFSET
+        )
         angle = np.linalg.norm(drawn["tool_offset"][..., 3:], axis=-1, keepdims=True)
         drawn["tool_offset"][..., 3:] *= np.minimum(1.0, MAX_ENCODER_OFFSET / np.maximum(angle, 1e-300))
         return drawn
@@ -286,10 +311,13 @@ def read_model_error_file(
     unknown = sorted(set(document) - {"model_error", "model_error_std"})
     if unknown or not document:
         raise InvalidParameterError(
-            f"{path}: unknown top-level keys {unknown}; expected the tables [model_error] and/or [model_error_std]"
+            f"{path}: unknown top-level keys {unknown}; expected the tables [model_error] and/or "
+            "[model_error_std]"
         )
     try:
-        error = None if "model_error" not in document else ModelError.from_mapping(robot, document["model_error"])
+        error = (
+            None if "model_error" not in document else ModelError.from_mapping(robot, document["model_error"])
+        )
         spread = None
         if "model_error_std" in document:
             spread = ModelErrorSpread.of(robot, document["model_error_std"], error)
@@ -371,13 +399,16 @@ def _entries(
                 raise InvalidParameterError(f"{name}: unknown name {label!r}; expected one of {expected}")
             entry = _finite(f"{name}.{label}", row)
             if entry.shape not in (row_shape, ()):
-                raise InvalidParameterError(f"{name}.{label} must have shape {row_shape or '()'}; got {entry.shape}")
+                raise InvalidParameterError(
+                    f"{name}.{label} must have shape {row_shape or '()'}; got {entry.shape}"
+                )
             array[index] = entry
     else:
         entry = _finite(name, value)
         if entry.shape not in (shape, ()):
             raise InvalidParameterError(
-                f"{name} must be one number, an array of shape {shape} or a table by name; got shape {entry.shape}"
+                f"{name} must be one number, an array of shape {shape} or a table by name; "
+                f"got shape {entry.shape}"
             )
         array = np.broadcast_to(entry, shape).copy()
     array = np.asarray(array, dtype=np.float64)

@@ -72,9 +72,15 @@ def plot_mismatch(table: Mapping[str, npt.NDArray[np.generic]], title: str = "")
     for ax in axes[len(shown) :]:
         ax.set_visible(False)
     handles = [*axes[0].get_legend_handles_labels()[0], *twins[0].get_legend_handles_labels()[0]]
-    figure.legend(handles, [h.get_label() for h in handles], loc="outside lower center", ncols=2, fontsize="small")
+    figure.legend(
+        handles, [h.get_label() for h in handles], loc="outside lower center", ncols=2, fontsize="small"
+    )
     runs = len(length)
-    more = f"; the {len(shown)} of {len(names)} parameters most correlated with the error" if len(shown) < len(names) else ""
+    more = (
+        f"; the {len(shown)} of {len(names)} parameters most correlated with the error"
+        if len(shown) < len(names)
+        else ""
+    )
     heading = title or f"final true task error against the model mismatch ({runs} runs)"
     figure.suptitle(heading + more, fontsize="medium")
     return figure

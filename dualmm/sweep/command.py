@@ -233,7 +233,12 @@ def run(args: argparse.Namespace, mismatch_figure: Any = None) -> int:
         return _fail(str(exc), 2)
     if options["monte_carlo"] is not None:  # the batched engine, no cluster
         return _monte_carlo(
-            grid, options["monte_carlo"], Path(args.out), options["threads"], options["model_error"], mismatch_figure
+            grid,
+            options["monte_carlo"],
+            Path(args.out),
+            options["threads"],
+            options["model_error"],
+            mismatch_figure,
         )
     metric, reduction = options["metric"], options["reduction"]
     scheduler, workers, batch_size = options["scheduler"], options["workers"], options["batch_size"]

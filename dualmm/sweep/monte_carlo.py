@@ -143,15 +143,18 @@ def run_monte_carlo(
         "converged": int(np.sum(np.asarray(table.column("converged")))),
         "engine": "dualmm.batch.simulate_batch",
     }
-    if mean is not None or spread is not None:
+    described = mean if spread is None else spread.mean  # the means the runs were drawn about
+    if described is not None:
         summary["model_error"] = {
-            "mean": (mean if mean is not None else spread.mean).record(),
+            "mean": described.record(),
             "std": None if spread is None else {k: np.asarray(v).tolist() for k, v in spread.std.items()},
         }
     with OutputFolder(out, OUTPUTS, command="sweep --monte-carlo") as stage:
         pq.write_table(table, stage / "runs.parquet")
         if mismatch_figure is not None and spread is not None and spread.varies:
-            figure = mismatch_figure(table.to_pydict(), title=f"{robot.name}: final true error, {table.num_rows} runs")
+            figure = mismatch_figure(
+                table.to_pydict(), title=f"{robot.name}: final true error, {table.num_rows} runs"
+            )
             figure.savefig(stage / "mismatch.png")
         (stage / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     return summary
