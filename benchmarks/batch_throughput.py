@@ -9,6 +9,11 @@ time, every thread's) is robust to the load: × the cores is what an idle machin
 
     python benchmarks/batch_throughput.py            # N up to 10⁴
     python benchmarks/batch_throughput.py --quick    # N up to 100
+    python benchmarks/batch_throughput.py --mismatch # with a model mismatch against without, side by side
+
+``--mismatch``: N = 1000 runs, every core, each run's model error drawn (joint origins, encoders,
+wheel radius, slip, tools: the true robot's kinematics per run, the encoders, the slipping plant)
+against the same batch without; three alternating repeats, the best of each, and their ratio.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ import numba
 
 from dualmm.batch import Variations, simulate_batch
 from dualmm.control.controller import NumericalMethodsController
+from dualmm.model.model_error import ModelErrorSpread
 from dualmm.model.robot import Robot
 from dualmm.robots.loading import load_robot
 from dualmm.tasks.formation import Formation
@@ -64,12 +70,56 @@ def run(robot: Robot, sizes: tuple[int, ...] = (1, 10, 100, 10_000)) -> dict[str
     return figures
 
 
+def mismatch_ratio(robot: Robot, n: int = 1000, repeats: int = 3) -> dict[str, Any]:
+    """steps/s of N runs with a drawn model mismatch and without, alternating, side by side."""
+    trajectory = paper(Formation(robot).coordinates(robot.home))
+    controller = NumericalMethodsController(0.05, 0.6)
+    spread = ModelErrorSpread.of(
+        robot,
+        {
+            "joint_origin": 0.002,
+            "encoder_offset": 0.005,
+            "wheel_radius": 0.02,
+            "slip": 0.03,
+            "tool_offset": 0.003,
+        },
+    )
+    tables = {
+        "nominal": Variations.monte_carlo(n, dim=6, nv=robot.nv, gains=0.6, period=0.05),
+        "mismatch": Variations.monte_carlo(n, dim=6, nv=robot.nv, gains=0.6, period=0.05, model_error=spread),
+    }
+    for variations in tables.values():  # compile or load
+        simulate_batch(robot, controller, trajectory, variations)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
+    best: dict[str, dict[str, float]] = {}
+    for _ in range(repeats):
+        for name, variations in tables.items():
+            cpu = time.process_time()
+            result = simulate_batch(robot, controller, trajectory, variations)
+            cpu = time.process_time() - cpu
+            entry = {"steps_per_second": result.steps_per_second, "steps_per_cpu_second": result.steps / cpu}
+            if name not in best or entry["steps_per_second"] > best[name]["steps_per_second"]:
+                best[name] = entry
+    nominal, mismatch = best["nominal"], best["mismatch"]
+    return {
+        "runs": n,
+        "load_average_1min": load,
+        **best,
+        "ratio_mismatch_to_nominal": mismatch["steps_per_second"] / nominal["steps_per_second"],
+        "ratio_per_cpu_second": mismatch["steps_per_cpu_second"] / nominal["steps_per_cpu_second"],
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--quick", action="store_true", help="N up to 100")
+    parser.add_argument("--mismatch", action="store_true", help="with a model mismatch against without")
     arguments = parser.parse_args()
+    if arguments.mismatch:
+        print(json.dumps(mismatch_ratio(load_robot(visuals=False)), indent=2))
+        return
     figures = run(load_robot(visuals=False), (1, 10, 100) if arguments.quick else (1, 10, 100, 10_000))
     print(json.dumps(figures, indent=2))
     for entry in figures["runs"].values():
