@@ -20,7 +20,7 @@ group one composition, HD sampled once) and run in blocks (the noise offsets of 
 host), so memory is O(N) for the table plus O(block · K) for the noise.
 
 Covered: the formation task, a minimum-norm solver (min_norm, weighted), the ideal or the actuated
-plant. The qp solver's daqp workspace is one per loop, not yet one per thread: refused.
+plant, each run's model mismatch (:mod:`dualmm.batch.mismatch`, :mod:`dualmm.loop.mismatch`). The qp solver's daqp workspace is one per loop, not yet one per thread: refused.
 """
 
 from __future__ import annotations
@@ -171,8 +171,10 @@ def simulate_batch(
     to the controller's), spread over ``threads`` (numba's default: every core).
 
     Run r equals ``simulate(robot, NumericalMethodsController(T0_r, W_r, solver), trajectory,
-    q0=q0 ⊕ δ_r, plant=…, noise=σ_r, seed=seed_r, delay_steps=d_r, stuck_joint=i_r)`` (actuated plant
-    with the run's actuators) to the bit: the same composed loop.
+    q0=q0 ⊕ δ_r, plant=…, noise=σ_r, seed=seed_r, delay_steps=d_r, stuck_joint=i_r,
+    model_error=variations.model_error(r, robot))`` (actuated plant with the run's actuators) to the
+    bit: the same composed loop. With a model mismatch (:mod:`dualmm.batch.mismatch`) the table's
+    errors, ``converged`` and ``error_growth`` are the TRUE task error's (hd − h_true).
 
     Args:
         keep: the runs whose full series (t, q, v, h, hd, e) the result keeps.

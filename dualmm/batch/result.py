@@ -36,7 +36,8 @@ class BatchResult:
             ``error_growth``, their ratio per period ((late/early)^(1/Δk): < 1 a converging run),
             ``initial_error`` (max_i |e_i(0)|) and ``converged`` (completed, and the last quarter's
             error ≤ :data:`~dualmm.batch.engine.CONVERGED` × the initial one).
-        series: run index → {"t", "q", "v", "h", "hd", "e"} (K, ·) for the runs kept.
+        series: run index → {"t", "q", "v", "h", "hd", "e"} (K, ·) for the runs kept (with a model
+            mismatch also "h_true", "e_true": the true task value and error; h, e the controller's).
         steps: simulated steps in all (every run's steps done).
         wall_time: the engine's time [s] (the compiled calls and the host's noise draws; the first
             call's compilation or cache load left out).
