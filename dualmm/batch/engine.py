@@ -20,7 +20,8 @@ group one composition, HD sampled once) and run in blocks (the noise offsets of 
 host), so memory is O(N) for the table plus O(block · K) for the noise.
 
 Covered: the formation task, a minimum-norm solver (min_norm, weighted), the ideal or the actuated
-plant, each run's model mismatch (:mod:`dualmm.batch.mismatch`, :mod:`dualmm.loop.mismatch`). The qp solver's daqp workspace is one per loop, not yet one per thread: refused.
+plant, each run's model mismatch (:mod:`dualmm.batch.mismatch`, :mod:`dualmm.loop.mismatch`). The
+qp solver's daqp workspace is one per loop, not yet one per thread: refused.
 """
 
 from __future__ import annotations
