@@ -71,6 +71,7 @@ from ..tasks import FormationTask, Task
 from . import generated
 from .driver import ComposedSteps
 from .host_stages import HostStages
+from .mismatch import Mismatch
 from .perturbation import Perturbation, command_stage, measurement_stage, prediction_stage
 from .qp_stages import limit_bounds, limit_update, qp_arrays, qp_solve
 from .refine_stages import refinement
@@ -182,6 +183,7 @@ def compose(
     kinematics: KinematicsChoice,
     host: HostStages,
     perturbation: Perturbation | None = None,
+    mismatch: Mismatch | None = None,
 ) -> ComposedSteps:
     """The driver of a run (:class:`~dualmm.loop.driver.ComposedSteps`) on its series (Q, V, H, HD,
     P) with Q[0] = q0 and the plant reset: its compiled stages when :func:`composable` let the run
@@ -192,6 +194,8 @@ def compose(
     (:func:`dualmm.loop.host_stages.host_stages`), which also take the steps the compiled qp, damped or
     refined stages hand over. ``perturbation``: the run's noise, delay and stuck joint, read by the
     stages of :mod:`dualmm.loop.perturbation` (the same arrays the host stages read).
+    ``mismatch``: the plant's robot differs from the controller's (:mod:`dualmm.loop.mismatch`, its
+    stages added; the run checked by :func:`~dualmm.loop.mismatch.check_mismatch`: compiled only).
 
     Raises:
         UnsupportedJointError, KinematicsMismatchError: ``kinematics="compiled"`` on such a robot.
@@ -199,11 +203,11 @@ def compose(
     """
     hosted = ComposedSteps.hosted(host, robot, statuses)
     if options is None or kinematics == "pinocchio":
-        return hosted
+        return _hosted(hosted, mismatch)
     if not compiled_kinematics_supports(robot.model):
         if kinematics == "compiled":
             kinematics_table(robot.model, robot.tool_frame_ids)  # raises, naming the joints
-        return hosted
+        return _hosted(hosted, mismatch)
     table = _table(robot)
     Q, V, H, HD, P = series
     try:
@@ -212,7 +216,7 @@ def compose(
         if kinematics == "compiled":
             raise
         warnings.warn(f"{error}; this run keeps Pinocchio's kinematics", RuntimeWarning, stacklevel=3)
-        return hosted
+        return _hosted(hosted, mismatch)
     task, controller = cast(FormationTask, task), cast(NumericalMethodsController, controller)
     euler = cast(IdealPlant | ActuatedPlant, plant).integrator == "euler"
     actuated = plant if isinstance(plant, ActuatedPlant) else None
@@ -230,7 +234,7 @@ def compose(
                 "kinematics='compiled' covers a perturbed run or a refined one, not both; use "
                 "kinematics='auto' or 'pinocchio' for this run"
             )
-        return hosted  # the corrections of a delayed, noisy measurement: the host stages'
+        return _hosted(hosted, mismatch)  # the corrections of a delayed, noisy measurement: the host stages'
     if perturbation is not None:
         stages += _present(measurement_stage(perturbation, task.dim, robot.nv))
     stages.append(law(task, controller, period))
@@ -273,6 +277,8 @@ def compose(
     )
     if isinstance(options, QPPlan):
         stages.append(limit_update())
+    if mismatch is not None:
+        stages = mismatch.stages(stages)
     source, modules, names = loop_source(stages)
     values: dict[str, Any] = {}
     for stage in stages:
@@ -295,6 +301,18 @@ def compose(
         names=names,
         stages=tuple(stage.name for stage in stages),
     )
+
+
+def _hosted(hosted: ComposedSteps, mismatch: Mismatch | None) -> ComposedSteps:
+    """The run's host stages alone; refused with a model error, which only compiled stages model
+    (the host stages step one robot)."""
+    if mismatch is not None:
+        raise InvalidParameterError(
+            "a model error runs on the compiled stages only; this run's kinematics stay Pinocchio's "
+            "(kinematics='pinocchio', a joint the compiled table does not cover, or a perturbed "
+            "refined run)"
+        )
+    return hosted
 
 
 def _present(stage: Stage | None) -> list[Stage]:
