@@ -147,7 +147,7 @@ def test_bad_variations_and_runs_the_batch_does_not_cover_say_what_was_expected(
     with pytest.raises(InvalidParameterError, match="shape"):
         Variations.of(2, dim=6, nv=robot.nv, gains=0.5, period=[0.05, 0.05, 0.05])
     with pytest.raises(InvalidParameterError, match="minimum-norm"):
-        simulate_batch(robot, NumericalMethodsController(0.05, 0.7, solver="qp"), trajectory, {}, runs=2)
+        simulate_batch(robot, NumericalMethodsController(0.05, 0.7, refine=1), trajectory, {}, runs=2)
     with pytest.raises(InvalidParameterError, match="keep"):
         simulate_batch(robot, NumericalMethodsController(0.05, 0.7), trajectory, {}, runs=2, keep=[2])
 

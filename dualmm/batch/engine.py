@@ -39,11 +39,12 @@ from ..core.checks import positive_finite
 from ..core.lie import Integrator, integrate
 from ..core.run_limits import check_run_size
 from ..errors import InvalidParameterError
+from ..limits import Limit, default_limits
 from ..loop import generated
 from ..loop.compose import ComposedSteps, composable, compose
 from ..loop.perturbation import Perturbation
 from ..loop.simulation import HALTED
-from ..loop.stages import SERIES
+from ..loop.stages import CONSTRAINED, HOST, SERIES
 from ..loop.steps import SeamSteps
 from ..model.actuators import Actuators
 from ..model.robot import Robot
@@ -51,7 +52,9 @@ from ..plants import ActuatedPlant, IdealPlant
 from ..plants.actuated import saturation_table
 from ..tasks import FormationTask, check_angles
 from ..trajectories import Trajectory
+from . import qp
 from ._kernels import columns
+from .host_runs import rerun, summarize_result
 from .result import STOP_REASONS, BatchResult
 from .variations import Variations
 
@@ -59,13 +62,14 @@ __all__ = ["PER_RUN", "STATE", "batch_source", "simulate_batch"]
 
 FloatArray = npt.NDArray[np.float64]
 
-PER_RUN = ("rates", "delay_steps", "noise_offsets", "stuck_index", "saturation")
+PER_RUN = ("rates", "delay_steps", "noise_offsets", "stuck_index", "saturation", *qp.PER_RUN)
 """The composed loop's arguments that a run of a batch has its own of (stacked on a leading axis)."""
 
-STATE = ("V_command", "J_ring", "V_sent")
-"""The composed loop's arguments it writes: allocated per run, like the template's."""
+STATE = ("V_command", "J_ring", "V_sent", *qp.STATE)
+"""The composed loop's arguments it writes: allocated per run, like the template's (the qp's daqp
+structs built over the run's own arrays, :mod:`dualmm.batch.qp`)."""
 
-_SUPPORTED = {*SERIES, *PER_RUN, *STATE}
+_SUPPORTED = {*SERIES, *PER_RUN, *STATE, *qp.SHARED}
 
 CONVERGED = 0.1
 """A run converged when it completed with max_i |e_i| over its last quarter ≤ this × max_i |e_i(0)|."""
@@ -84,7 +88,12 @@ def batch_source(single: str, names: Sequence[str]) -> str:
     per_run = [name for name in loop_names if name in PER_RUN]
     state = [name for name in loop_names if name in STATE]
     parameters = [f"s_{n}" for n in shared] + [f"b_{n}" for n in per_run] + [f"t_{n}" for n in state]
-    allocations = "".join(f"        r_{n} = np.zeros_like(t_{n})\n" for n in state)
+    allocations = "".join(f"        r_{n} = np.zeros_like(t_{n})\n" for n in state if n != "qp_buffer")
+    workspace_import, workspace = qp.workspace_lines(names, " " * 8)
+    allocations += workspace
+    counted = ""
+    if "solver_codes" in loop_names:  # the steps daqp solved (the bounds active)
+        counted = f"        daqp_steps[r] = np.sum(r_solver_codes[:done] == {CONSTRAINED})\n"
     passed = {**{n: f"s_{n}" for n in shared}, **{n: f"b_{n}[r]" for n in per_run}}
     passed.update({n: f"r_{n}" for n in state})
     call = ", ".join(["progress", "Q", "V", "H", "HD", "P", *(passed[n] for n in loop_names)])
@@ -107,15 +116,17 @@ import numpy as np
 
 from dualmm.batch._kernels import summarize_into
 from dualmm.plants.actuated import actuated_step_into
-from {single} import run as single_run
+{workspace_import}from {single} import run as single_run
 
 
 @numba.njit(cache=True, parallel=True, error_model="numpy")
 def run(
     n, rows, q0s, HD, angle_rows, gains, joint_q, lower, upper, max_speed, wheel_matrix,
-    max_wheel_speed, table, codes, reached, keep_slot, keep_Q, keep_V, keep_H, {", ".join(parameters)}
+    max_wheel_speed, table, codes, reached, daqp_steps, keep_slot, keep_Q, keep_V, keep_H,
+    {", ".join(parameters)}
 ):
-    """Runs 0 … n − 1 of the block; their summaries into table, their codes and steps done."""
+    """Runs 0 … n − 1 of the block; their summaries into table, their codes, steps done and steps
+    daqp solved."""
     nq, dim = q0s.shape[1], HD.shape[1]
     nv = joint_q.shape[0] + 3
     for r in numba.prange(n):
@@ -129,7 +140,7 @@ def run(
         done = progress[0]
         codes[r] = code
         reached[r] = done
-{applied_at_end}        summarize_into(
+{counted}{applied_at_end}        summarize_into(
             done, Q, V, H, HD, angle_rows, gains[r], joint_q, lower, upper, max_speed, wheel_matrix,
             max_wheel_speed, table[r],
         )
@@ -200,10 +211,11 @@ def simulate_batch(
     }
     if plant not in plants:
         raise InvalidParameterError(f"plant must be 'actuated' or 'ideal'; got {plant!r}")
-    if composable(task, controller, plants[plant](integrator), None, robot.nv) is None:
+    limits = default_limits(robot) if controller.uses_limits else None
+    if composable(task, controller, plants[plant](integrator), limits, robot.nv) is None:
         raise InvalidParameterError(
             "simulate_batch runs the composed loop of a minimum-norm solver (min_norm, weighted) "
-            f"without refinement; got {controller!r}"
+            f"or the qp solver under the default limits, without refinement; got {controller!r}"
         )
     previous_threads = numba.get_num_threads()
     cores: int = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
@@ -214,6 +226,7 @@ def simulate_batch(
     result_columns = _parameter_columns(variations, task.labels)
     table = np.full((n, columns(task.dim)), np.nan)
     codes, reached = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    daqp_steps, host_step = np.zeros(n, dtype=np.int64), np.full(n, -1, dtype=np.int64)
     series: dict[int, dict[str, FloatArray]] = {}
     start = time.perf_counter()
     compile_seconds = [0.0]  # the first call's compilation or cache load, left out of wall_time
@@ -224,12 +237,14 @@ def simulate_batch(
             series.update(
                 _group(robot, controller, trajectory, task, variations, group, float(period), duration, q0,
                        plants[plant](integrator), integrator, keep, table, codes, reached,
-                       compile_seconds)
+                       compile_seconds, limits, daqp_steps, host_step, (plant, angles))
             )  # fmt: skip
     finally:
         numba.set_num_threads(previous_threads)  # the caller's setting back
     wall_time = time.perf_counter() - start - compile_seconds[0]
     result_columns.update(_summary_columns(table, codes, reached, task.labels))
+    if limits is not None:
+        result_columns.update(daqp_steps=daqp_steps, host_step=host_step)
     return BatchResult(result_columns, series, int(reached.sum()), wall_time, threads=used_threads)
 
 
@@ -250,9 +265,15 @@ def _group(
     codes: npt.NDArray[np.int64],
     reached: npt.NDArray[np.int64],
     compile_seconds: list[float],
+    limits: list[Limit] | None = None,
+    daqp_steps: npt.NDArray[np.int64] | None = None,
+    host_step: npt.NDArray[np.int64] | None = None,
+    names_of_run: tuple[str, str] = ("actuated", "spherical"),
 ) -> dict[int, dict[str, FloatArray]]:
     """The runs ``group`` (one period): one composition, blocks of runs, the kept series; the time
-    the batched loop's compilation (or cache load) took is added to ``compile_seconds[0]``."""
+    the batched loop's compilation (or cache load) took is added to ``compile_seconds[0]``. A run
+    the compiled loop hands to the host (HOST at step k: ``host_step``) runs again through
+    ``simulate`` (:mod:`dualmm.batch.host_runs`); ``names_of_run``: the plant's and angles' names."""
     rows = check_run_size(duration, period, robot.nq, robot.nv, task.dim)
     dim, nv = task.dim, robot.nv
     noisy = bool(np.any(variations.noise[group] > 0.0))
@@ -263,7 +284,7 @@ def _group(
         np.zeros((rows, nv)) if delay else None, integrator == "euler",
     )  # fmt: skip
     composed = _compose(
-        robot, controller, trajectory, task, plant, period, rows, q0, integrator, perturbation
+        robot, controller, trajectory, task, plant, period, rows, q0, integrator, perturbation, limits
     )
     arguments = dict(zip(composed.names, composed.arguments, strict=True))
     names = composed.names
@@ -292,9 +313,10 @@ def _group(
         keep_slot = np.array([kept.index(r) if r in kept else -1 for r in runs.tolist()], dtype=np.int64)
         block_table = np.empty((len(runs), table.shape[1]))
         block_codes, block_reached = np.zeros(len(runs), np.int64), np.zeros(len(runs), np.int64)
+        block_daqp = np.zeros(len(runs), np.int64)
         call = (
             len(runs), rows, q0s, HD, angle_rows, variations.gains[runs], joint_q, lower, upper,
-            max_speed, wheel_matrix, max_wheel, block_table, block_codes, block_reached,
+            max_speed, wheel_matrix, max_wheel, block_table, block_codes, block_reached, block_daqp,
             keep_slot, keep_Q, keep_V, keep_H, *shared, *per_run, *template,
         )  # fmt: skip
         if not loop.compiled:  # compiled (or loaded) on a block of no runs: not the engine's time
@@ -303,6 +325,28 @@ def _group(
             compile_seconds[0] += time.perf_counter() - started
         loop.run(*call)
         table[runs], codes[runs], reached[runs] = block_table, block_codes, block_reached
+        if daqp_steps is not None:
+            daqp_steps[runs] = block_daqp
+        for i in np.flatnonzero(block_codes == HOST).tolist():  # the host's step: the run again, whole
+            run = int(runs[i])
+            if host_step is not None:
+                host_step[run] = block_reached[i]
+            result = rerun(
+                robot, _run_actuators(robot, variations, run), controller, trajectory, variations, run,
+                q0s[i], duration, names_of_run[0], integrator, names_of_run[1],
+            )  # fmt: skip
+            codes[run], reached[run] = summarize_result(
+                result, variations.gains[run], angle_rows, joint_q, (lower, upper, max_speed),
+                wheel_matrix, max_wheel, table[run],
+            )  # fmt: skip
+            if daqp_steps is not None:
+                daqp_steps[run] = int(np.sum(result.solver_status == "constrained"))
+            if run in kept:
+                slot = kept.index(run)
+                keep_Q[slot], keep_V[slot], keep_H[slot] = 0.0, 0.0, 0.0
+                keep_Q[slot, : len(result.t)] = result.q
+                keep_V[slot, : len(result.t)] = result.v
+                keep_H[slot, : len(result.t)] = result.h
     t = np.arange(rows, dtype=np.float64) * period
     return {
         run: {
@@ -314,7 +358,8 @@ def _group(
 
 
 def _written(name: str) -> bool:
-    """Whether a composed loop's argument is one its stages write (qp and collision state)."""
+    """Whether a composed loop's argument may be one its stages write (limits', qp and collision
+    state): the batch must know it (:data:`STATE`, or read only: :data:`dualmm.batch.qp.SHARED`)."""
     return name.startswith(("limit_", "qp_", "solver_codes"))
 
 
@@ -329,8 +374,10 @@ def _compose(
     q0: FloatArray,
     integrator: Integrator,
     perturbation: Perturbation,
+    limits: list[Limit] | None = None,
 ) -> ComposedSteps:
-    """The composed loop of the group's template run (the nominal gains; every perturbation used)."""
+    """The composed loop of the group's template run (the nominal gains; every perturbation used;
+    the qp solver's under ``limits``, the default limits of the robot)."""
     group_controller = NumericalMethodsController(period, controller.gains, solver=controller.solver)
     Q, V, H = np.empty((rows, robot.nq)), np.zeros((rows, robot.nv)), np.empty((rows, task.dim))
     HD, P = trajectory.sample(np.arange(rows + 1) * period), np.empty((rows, 7))
@@ -338,10 +385,10 @@ def _compose(
     plant.reset(robot, q0, period)
     statuses = np.full(rows, HALTED, dtype="<U16")
     seams = SeamSteps(
-        robot, task, group_controller, [], plant, Q, V, H, HD, P, statuses, period, integrator, None, 0, 0,
-        None, perturbation=perturbation,
+        robot, task, group_controller, [] if limits is None else limits, plant, Q, V, H, HD, P, statuses,
+        period, integrator, None, 0, 0, None, perturbation=perturbation,
     )  # fmt: skip
-    plan = composable(task, group_controller, plant, None, robot.nv)
+    plan = composable(task, group_controller, plant, limits, robot.nv)
     composed = compose(
         robot=robot, task=task, controller=group_controller, plant=plant, options=plan,  # type: ignore[arg-type]
         series=(Q, V, H, HD, P), statuses=statuses, period=period, kinematics="compiled", host=seams,
@@ -380,19 +427,26 @@ def _per_run(
         tables = np.broadcast_to(nominal, (len(runs), nominal.shape[0])).copy()
         if variations.varies_actuators:
             for i, r in enumerate(runs.tolist()):
-                tables[i] = _actuator_table(robot, variations, r, nominal)
+                actuators = _run_actuators(robot, variations, r)
+                if actuators is not None:
+                    tables[i] = saturation_table(robot, actuators)
         values["saturation"] = tables
+    if "limit_floats" in names:  # the qp's limits: the run's joint acceleration limit
+        values["limit_floats"] = qp.limit_floats(
+            robot, runs.tolist(), lambda r: _run_actuators(robot, variations, r), arguments
+        )
     return [values[name] for name in names if name in PER_RUN]
 
 
-def _actuator_table(robot: Robot, variations: Variations, run: int, nominal: FloatArray) -> FloatArray:
-    """Run ``run``'s actuated-plant table: the robot's actuators with the run's lags and limits."""
+def _run_actuators(robot: Robot, variations: Variations, run: int) -> Actuators | None:
+    """Run ``run``'s actuators: the robot's with the run's lags and limits; None when it has the
+    robot's own."""
     own = robot.actuators
     joint_tau, wheel_tau = variations.joint_time_constant[run], variations.wheel_time_constant[run]
     acceleration = variations.joint_acceleration[run]
     if math.isnan(joint_tau) and math.isnan(wheel_tau) and math.isnan(acceleration):
-        return nominal
-    actuators = Actuators(
+        return None
+    return Actuators(
         joint_acceleration=own.joint_acceleration
         if math.isnan(acceleration)
         else (None if math.isinf(acceleration) else float(acceleration)),
@@ -400,7 +454,6 @@ def _actuator_table(robot: Robot, variations: Variations, run: int, nominal: Flo
         joint_time_constant=own.joint_time_constant if math.isnan(joint_tau) else float(joint_tau),
         wheel_time_constant=own.wheel_time_constant if math.isnan(wheel_tau) else float(wheel_tau),
     )
-    return saturation_table(robot, actuators)
 
 
 def _parameter_columns(variations: Variations, labels: Sequence[str]) -> dict[str, npt.NDArray[Any]]:

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["STOP_REASONS", "BatchResult"]
+__all__ = ["STOP_CODES", "STOP_REASONS", "BatchResult"]
 
 STOP_REASONS = {
     0: "",
@@ -16,8 +16,23 @@ STOP_REASONS = {
     2: "singular_jacobian",
     3: "not_finite_command",
     4: "not_finite_state",
+    5: "host_step_needed",
+    6: "infeasible",
+    7: "stopped_on_host",
 }
-"""The composed loop's codes (:data:`dualmm.loop.stages.CODES`) as the table's ``reason``."""
+"""The composed loop's codes (:data:`dualmm.loop.stages.CODES`; 5 its HOST, a run the engine then
+runs again through ``simulate``, :mod:`dualmm.batch.host_runs`) as the table's ``reason``, and those
+of a run ``simulate`` stopped (6, 7)."""
+
+STOP_CODES = {
+    "SingularFormationError": 1,
+    "SingularTaskError": 2,
+    "NonFinite": 3,
+    "InvalidArrayError": 4,
+    "InfeasibleProblemError": 6,
+    "DualmmError": 7,
+}
+"""The code of a run ``simulate`` stopped, by the error its ``reason`` names (any other: 7)."""
 
 
 @dataclass

@@ -1,0 +1,99 @@
+"""The qp solver under the default limits inside a batch: what each run has its own of.
+
+The composed qp loop (:mod:`dualmm.loop.qp_stages`) reads, besides the stages of the minimum-norm
+loop, the default limits' packed arrays (:class:`~dualmm.limits.compiled_limits.CompiledLimits`:
+``limit_integers``, ``limit_floats``), their state (``limit_previous`` = v(k−1), ``limit_wheels`` =
+ω_w(k−1)), daqp's arrays (``qp_H``, ``qp_f``, ``qp_A``, ``qp_lower``, ``qp_upper``, ``qp_x``), its C
+structs (``qp_buffer``, :class:`~dualmm.solvers._daqp_kernel.DaqpCall`) and writes the step codes
+(``solver_codes``). In a batch, inside the ``prange`` over runs:
+
+- the state and daqp's arrays are allocated per run, zero (the limits' ``reset(0)``: v(−1) = 0,
+  ω_w(−1) = 0, as :func:`dualmm.simulate` resets them) — :data:`STATE`;
+- the structs are built per run by :func:`dualmm.solvers._daqp_workspace.daqp_workspace` over that
+  run's arrays from the composed loop's buffer (the same sizes and settings) — :func:`workspace_lines`;
+- ``limit_floats`` is per run (:data:`PER_RUN`): the limits of the run's robot, whose joint
+  acceleration limit is the run's own (:func:`limit_floats`); its layout (``limit_integers``) must be
+  the nominal one;
+- the rest is shared, read only (:data:`SHARED`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from ..errors import InvalidParameterError
+from ..limits import default_limits
+from ..limits.compiled_limits import CompiledLimits
+from ..model.actuators import Actuators
+from ..model.robot import Robot
+from ..solvers import _daqp_kernel
+from .host_runs import robot_with
+
+__all__ = ["PER_RUN", "SHARED", "STATE", "limit_floats", "workspace_lines"]
+
+STATE = (
+    "limit_previous", "limit_wheels", "qp_H", "qp_f", "qp_A", "qp_lower", "qp_upper", "qp_x",
+    "solver_codes", "qp_buffer",
+)  # fmt: skip
+"""The qp loop's arguments it writes: allocated per run (``qp_buffer`` by :func:`workspace_lines`)."""
+
+PER_RUN = ("limit_floats",)
+"""The qp loop's arguments a run has its own of (stacked on a leading axis)."""
+
+SHARED = ("limit_integers", "qp_weights", "qp_weights_inverse", "qp_weighted", "qp_threshold",
+          "qp_epsilon", "qp_kappa")  # fmt: skip
+"""The qp loop's arguments every run reads as they are."""
+
+
+def workspace_lines(names: Sequence[str], indent: str) -> tuple[str, str]:
+    """(import line, allocation lines) of the generated batch for the run's daqp structs over its own
+    arrays (``r_<name>``), after the per-run allocations; ("", "") when the loop has no daqp buffer,
+    and the template itself (an empty buffer, never read) without daqp's C entry point."""
+    if "qp_buffer" not in names:
+        return "", ""
+    if not _daqp_kernel.available():  # the loop's every daqp step is HOST: nothing points anywhere
+        return "", f"{indent}r_qp_buffer = t_qp_buffer\n"
+    arrays = ", ".join(f"r_qp_{name}" for name in ("H", "f", "A", "lower", "upper", "x"))
+    return (
+        "from dualmm.solvers._daqp_workspace import daqp_workspace\n",
+        f"{indent}r_qp_buffer = daqp_workspace(t_qp_buffer, {arrays})\n",
+    )
+
+
+def limit_floats(
+    robot: Robot,
+    runs: Sequence[int],
+    actuators: Callable[[int], Actuators | None],
+    arguments: dict[str, Any],
+) -> npt.NDArray[np.float64]:
+    """(len(runs), F) the packed float arrays of the default limits of each run's robot (``robot``
+    with ``actuators(run)``, None for its own), the composed loop's own for the runs without.
+
+    Raises:
+        InvalidParameterError: a run whose limits have another layout than the nominal run's (a
+            joint acceleration limit of inf, i.e. none, where the robot has one, or the reverse).
+    """
+    nominal, integers = arguments["limit_floats"], arguments["limit_integers"]
+    stacked = np.broadcast_to(nominal, (len(runs), nominal.shape[0])).copy()
+    for i, run in enumerate(runs):
+        own = actuators(run)
+        if own is None:
+            continue
+        compiled = CompiledLimits.of(default_limits(robot_with(robot, own)))
+        assert compiled is not None  # the default list always compiles
+        run_integers, run_floats, _, _ = compiled.arguments
+        if not np.array_equal(run_integers, integers):
+            acceleration = own.joint_acceleration
+            raise InvalidParameterError(
+                "the qp runs of one batch share the default limits' layout: run "
+                f"{run}'s joint acceleration {math.inf if acceleration is None else acceleration} "
+                f"gives another (the robot's: {robot.actuators.joint_acceleration}); batch the runs with "
+                "and without a joint acceleration limit apart"
+            )
+        stacked[i] = run_floats
+    return stacked
