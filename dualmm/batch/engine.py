@@ -283,8 +283,11 @@ def _group(
         np.zeros((rows, dim)) if noisy else None, delay, 0 if stuck else None,
         np.zeros((rows, nv)) if delay else None, integrator == "euler",
     )  # fmt: skip
+    group_controller = NumericalMethodsController(
+        period, controller.gains, solver=qp.solver_for_period(controller, period)
+    )
     composed = _compose(
-        robot, controller, trajectory, task, plant, period, rows, q0, integrator, perturbation, limits
+        robot, group_controller, trajectory, task, plant, period, rows, q0, integrator, perturbation, limits
     )
     arguments = dict(zip(composed.names, composed.arguments, strict=True))
     names = composed.names
@@ -332,7 +335,7 @@ def _group(
             if host_step is not None:
                 host_step[run] = block_reached[i]
             result = rerun(
-                robot, _run_actuators(robot, variations, run), controller, trajectory, variations, run,
+                robot, _run_actuators(robot, variations, run), group_controller, trajectory, variations, run,
                 q0s[i], duration, names_of_run[0], integrator, names_of_run[1],
             )  # fmt: skip
             codes[run], reached[run] = summarize_result(
@@ -376,9 +379,9 @@ def _compose(
     perturbation: Perturbation,
     limits: list[Limit] | None = None,
 ) -> ComposedSteps:
-    """The composed loop of the group's template run (the nominal gains; every perturbation used;
-    the qp solver's under ``limits``, the default limits of the robot)."""
-    group_controller = NumericalMethodsController(period, controller.gains, solver=controller.solver)
+    """The composed loop of the group's template run (``controller``: the group's; every
+    perturbation used; the qp solver's under ``limits``, the default limits of the robot)."""
+    group_controller = controller
     Q, V, H = np.empty((rows, robot.nq)), np.zeros((rows, robot.nv)), np.empty((rows, task.dim))
     HD, P = trajectory.sample(np.arange(rows + 1) * period), np.empty((rows, 7))
     Q[0] = q0

@@ -19,6 +19,7 @@ structs (``qp_buffer``, :class:`~dualmm.solvers._daqp_kernel.DaqpCall`) and writ
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -26,15 +27,16 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from ..control.controller import QP_RESIDUAL_DAMPING_PER_SECOND, NumericalMethodsController
 from ..errors import InvalidParameterError
 from ..limits import default_limits
 from ..limits.compiled_limits import CompiledLimits
 from ..model.actuators import Actuators
 from ..model.robot import Robot
-from ..solvers import _daqp_kernel
+from ..solvers import QPSolver, Solver, _daqp_kernel
 from .host_runs import robot_with
 
-__all__ = ["PER_RUN", "SHARED", "STATE", "limit_floats", "workspace_lines"]
+__all__ = ["PER_RUN", "SHARED", "STATE", "limit_floats", "solver_for_period", "workspace_lines"]
 
 STATE = (
     "limit_previous", "limit_wheels", "qp_H", "qp_f", "qp_A", "qp_lower", "qp_upper", "qp_x",
@@ -48,6 +50,22 @@ PER_RUN = ("limit_floats",)
 SHARED = ("limit_integers", "qp_weights", "qp_weights_inverse", "qp_weighted", "qp_threshold",
           "qp_epsilon", "qp_kappa")  # fmt: skip
 """The qp loop's arguments every run reads as they are."""
+
+
+def solver_for_period(controller: NumericalMethodsController, period: float) -> Solver:
+    """The solver of the runs of period T0 = ``period``: the controller's, except a qp solver whose
+    residual damping is the one ``NumericalMethodsController(T0_c, W, solver="qp")`` gives it,
+    κ = 0.5 s⁻¹ · T0_c (T0_c the controller's period), which gets κ = 0.5 s⁻¹ · T0 for those runs —
+    what ``NumericalMethodsController(T0, W_r, solver="qp")`` gives run r through ``simulate``. A qp
+    solver with a κ of its own keeps it."""
+    solver = controller.solver
+    if type(solver) is not QPSolver or period == controller.period:
+        return solver
+    if solver.residual_damping != QP_RESIDUAL_DAMPING_PER_SECOND * controller.period:
+        return solver
+    own = copy.copy(solver)
+    own.residual_damping = QP_RESIDUAL_DAMPING_PER_SECOND * period
+    return own
 
 
 def workspace_lines(names: Sequence[str], indent: str) -> tuple[str, str]:
