@@ -1,14 +1,18 @@
 """The batched engine (``dualmm.simulate_batch``, issue 25): simulated steps per second in total.
 
-The paper scenario (30 s at T0 = 0.05 s, 601 steps a run), the actuated plant, min_norm, the per-run
-table only (no series kept), against the number of runs N (1, 10, 100, 10⁴) and the number of
-threads (1, 2), after one warm-up batch that compiles or loads the generated module. Goal: ≥ 2 × 10⁶
-steps/s in total on this 2-core machine. Wall time of the engine (``BatchResult.wall_time``): the
+The paper scenario (30 s at T0 = 0.05 s, 601 steps a run), the actuated plant, the per-run table only
+(no series kept), against the number of runs N (1, 10, 100, 10⁴) and the number of threads (1, 2),
+after one warm-up batch that compiles or loads the generated module: min_norm (``runs``) and the qp
+solver under the default limits (``qp``: joint and wheel speed boxes and rows, joint and wheel
+acceleration limits; daqp in the steps where the minimum-norm velocity breaks a bound), with
+``qp_over_min_norm``, the ratio of their steps/s measured side by side (robust to the load). Goals:
+≥ 2 × 10⁶ steps/s in total with min_norm, ≥ 0.5 × 10⁶ with qp, on this 2-core machine. Wall time of the engine (``BatchResult.wall_time``): the
 machine's load matters; say it beside the figures. ``steps_per_cpu_second`` (the process's CPU
 time, every thread's) is robust to the load: × the cores is what an idle machine would do.
 
     python benchmarks/batch_throughput.py            # N up to 10⁴
     python benchmarks/batch_throughput.py --quick    # N up to 100
+    python benchmarks/batch_throughput.py --solvers qp
 """
 
 from __future__ import annotations
@@ -31,36 +35,62 @@ from dualmm.trajectories import paper
 GOAL = 2e6
 """Issue 25: ≥ 2 × 10⁶ simulated steps per second in total (actuated, min_norm, table only)."""
 
+GOAL_QP = 0.5e6
+"""Issue 25: ≥ 0.5 × 10⁶ with the qp solver and the default limits."""
 
-def run(robot: Robot, sizes: tuple[int, ...] = (1, 10, 100, 10_000)) -> dict[str, Any]:
-    """steps/s for each N and thread count, with the load average at the start."""
+SOLVERS = ("min_norm", "qp")
+SECTIONS = {"min_norm": "runs", "qp": "qp"}
+"""The figures' section of each solver (min_norm's keeps its historical name)."""
+
+
+def run(
+    robot: Robot, sizes: tuple[int, ...] = (1, 10, 100, 10_000), solvers: tuple[str, ...] = SOLVERS
+) -> dict[str, Any]:
+    """steps/s for each solver, N and thread count (the solvers interleaved at each N and thread
+    count), with the load average at the start and the end."""
     trajectory = paper(Formation(robot).coordinates(robot.home))
-    controller = NumericalMethodsController(0.05, 0.6)
+    controllers = {solver: NumericalMethodsController(0.05, 0.6, solver=solver) for solver in solvers}
 
-    def batch(n: int, threads: int) -> Any:
+    def batch(solver: str, n: int, threads: int) -> Any:
         variations = Variations.of(n, dim=6, nv=robot.nv, gains=0.6, period=0.05)
-        return simulate_batch(robot, controller, trajectory, variations, threads=threads)
+        return simulate_batch(robot, controllers[solver], trajectory, variations, threads=threads)
 
-    batch(2, 1)  # compile or load
+    for solver in solvers:
+        batch(solver, 2, 1)  # compile or load
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
-    figures: dict[str, Any] = {"load_average_1min": load, "goal_steps_per_second": GOAL, "runs": {}}
+    figures: dict[str, Any] = {
+        "load_average_1min": load, "goal_steps_per_second": GOAL, "goal_qp_steps_per_second": GOAL_QP,
+    }  # fmt: skip
+    for solver in solvers:
+        figures[SECTIONS[solver]] = {}
     for n in sizes:
         for threads in sorted({1, numba.config.NUMBA_NUM_THREADS}):
-            cpu = time.process_time()
-            result = batch(n, threads)
-            cpu = time.process_time() - cpu
-            figures["runs"][f"{n}x{threads}"] = {
-                "cpu_s": cpu,
-                "steps_per_cpu_second": result.steps / cpu if cpu > 0 else None,
-                "runs": n,
-                "threads": threads,
-                "steps": result.steps,
-                "wall_time_s": result.wall_time,
-                "steps_per_second": result.steps_per_second,
-            }
+            for solver in solvers:
+                cpu = time.process_time()
+                result = batch(solver, n, threads)
+                cpu = time.process_time() - cpu
+                figures[SECTIONS[solver]][f"{n}x{threads}"] = {
+                    "solver": solver,
+                    "cpu_s": cpu,
+                    "steps_per_cpu_second": result.steps / cpu if cpu > 0 else None,
+                    "runs": n,
+                    "threads": threads,
+                    "steps": result.steps,
+                    "daqp_steps": int(result.columns["daqp_steps"].sum()),
+                    "host_reruns": int((result.columns["host_step"] >= 0).sum()),
+                    "wall_time_s": result.wall_time,
+                    "steps_per_second": result.steps_per_second,
+                }
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    best = max(entry["steps_per_second"] for entry in figures["runs"].values())
-    figures["best_steps_per_second"] = best
+    figures["load_average_1min_end"] = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
+    for solver in solvers:
+        best = max(entry["steps_per_second"] for entry in figures[SECTIONS[solver]].values())
+        figures["best_steps_per_second" if solver == "min_norm" else f"best_{solver}_steps_per_second"] = best
+    if {"min_norm", "qp"} <= set(solvers):
+        figures["qp_over_min_norm"] = {
+            key: entry["steps_per_second"] / figures["runs"][key]["steps_per_second"]
+            for key, entry in figures["qp"].items()
+        }
     return figures
 
 
@@ -69,18 +99,26 @@ def main() -> None:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--quick", action="store_true", help="N up to 100")
+    parser.add_argument("--solvers", default=",".join(SOLVERS), help="min_norm, qp or both (default)")
     arguments = parser.parse_args()
-    figures = run(load_robot(visuals=False), (1, 10, 100) if arguments.quick else (1, 10, 100, 10_000))
+    solvers = tuple(arguments.solvers.split(","))
+    figures = run(
+        load_robot(visuals=False), (1, 10, 100) if arguments.quick else (1, 10, 100, 10_000), solvers
+    )
     print(json.dumps(figures, indent=2))
-    for entry in figures["runs"].values():
-        print(
-            f"N = {entry['runs']:>6}, {entry['threads']} thread(s): "
-            f"{entry['steps_per_second'] / 1e6:.3f} × 10⁶ steps/s "
-            f"({entry['steps']} steps in {entry['wall_time_s']:.3f} s; "
-            f"{(entry['steps_per_cpu_second'] or 0) / 1e6:.3f} × 10⁶ steps per CPU second)"
-        )
-    load = figures["load_average_1min"]
-    print(f"load average (1 min) at the start: {load}; goal ≥ {GOAL / 1e6:g} × 10⁶")
+    for solver in solvers:
+        for entry in figures[SECTIONS[solver]].values():
+            print(
+                f"{solver:>8}: N = {entry['runs']:>6}, {entry['threads']} thread(s): "
+                f"{entry['steps_per_second'] / 1e6:.3f} × 10⁶ steps/s "
+                f"({entry['steps']} steps in {entry['wall_time_s']:.3f} s; "
+                f"{(entry['steps_per_cpu_second'] or 0) / 1e6:.3f} × 10⁶ steps per CPU second)"
+            )
+    print(
+        f"load average (1 min) at the start: {figures['load_average_1min']}, at the end: "
+        f"{figures['load_average_1min_end']}; goals ≥ {GOAL / 1e6:g} × 10⁶ (min_norm), "
+        f"≥ {GOAL_QP / 1e6:g} × 10⁶ (qp)"
+    )
 
 
 if __name__ == "__main__":

@@ -45,6 +45,34 @@ def test_the_monte_carlo_sweep_writes_one_row_per_run_each_the_simulate_run(robo
 
 
 def test_a_solver_the_batch_does_not_compose_exits_2(tmp_path, capsys):
-    assert main(["sweep", "--monte-carlo", "2", "--solvers", "qp", "--out", str(tmp_path / "q")]) == 2
+    assert main(["sweep", "--monte-carlo", "2", "--solvers", "damped", "--out", str(tmp_path / "q")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--monte-carlo" in err[0]
+
+
+def test_the_monte_carlo_sweep_runs_qp_under_the_default_limits(robot, tmp_path, capsys):
+    """``--solver qp`` (argparse's prefix of --solvers) beside min_norm: one table, the qp rows the runs
+    through simulate with the qp solver and the default limits, the steps daqp solved counted."""
+    out = tmp_path / "qp"
+    code = main(
+        ["sweep", "--monte-carlo", "2", "--solver", "min_norm,qp", "--gains", "0.6", "--periods", "0.05",
+         "--q0-noise", "0.02", "--seed", "3", "--duration", "2", "--out", str(out)]
+    )  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    table = pq.read_table(out / "runs.parquet").to_pydict()
+    assert table["solver"] == ["min_norm"] * 2 + ["qp"] * 2
+    assert table["daqp_steps"][:2] == [0, 0] and table["host_step"] == [-1] * 4
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["runs"] == 4 and summary["host_reruns"] == 0
+    rng = np.random.default_rng(3)
+    rng.standard_normal((2, 3))  # the platform's offsets (0 here)
+    arms = 0.02 * rng.standard_normal((2, robot.nv - 3))
+    offset = np.concatenate([np.zeros(3), arms[1]])
+    single = simulate(
+        robot, NumericalMethodsController(0.05, 0.6, solver="qp"),
+        paper(Formation(robot).coordinates(robot.home)), duration=2.0,
+        q0=integrate(robot.model, robot.home, offset, 1.0, "lie"),
+    )  # fmt: skip
+    assert table["daqp_steps"][3] == np.sum(single.solver_status == "constrained")
+    assert table["final_error_theta"][3] == abs(single.e[-1, 4])
+    assert table["max_error_x"][3] == np.abs(single.e[:, 0]).max()

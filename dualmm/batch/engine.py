@@ -212,7 +212,8 @@ def simulate_batch(
     if plant not in plants:
         raise InvalidParameterError(f"plant must be 'actuated' or 'ideal'; got {plant!r}")
     limits = default_limits(robot) if controller.uses_limits else None
-    if composable(task, controller, plants[plant](integrator), limits, robot.nv) is None:
+    plan = composable(task, controller, plants[plant](integrator), limits, robot.nv)
+    if plan is None or controller.refinement.iterations:
         raise InvalidParameterError(
             "simulate_batch runs the composed loop of a minimum-norm solver (min_norm, weighted) "
             f"or the qp solver under the default limits, without refinement; got {controller!r}"
@@ -243,8 +244,7 @@ def simulate_batch(
         numba.set_num_threads(previous_threads)  # the caller's setting back
     wall_time = time.perf_counter() - start - compile_seconds[0]
     result_columns.update(_summary_columns(table, codes, reached, task.labels))
-    if limits is not None:
-        result_columns.update(daqp_steps=daqp_steps, host_step=host_step)
+    result_columns.update(daqp_steps=daqp_steps, host_step=host_step)  # 0 and −1 without qp
     return BatchResult(result_columns, series, int(reached.sum()), wall_time, threads=used_threads)
 
 

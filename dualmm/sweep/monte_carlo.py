@@ -6,7 +6,8 @@ run i of a cell has the noise seed ``seed · 10⁶ + its index`` and an initial 
 ``default_rng(seed)``: the platform's [x, y] [m] and heading [rad] in its own frame ~ N(0, platform_noise²),
 every arm joint ~ N(0, q0_noise²) [rad], applied as q0 = home ⊕ δ. Writes DIR/runs.parquet (one row
 per run: the batch's table with trajectory, solver and sample) and DIR/summary.json (runs, steps,
-wall_time, steps_per_second, threads, completed, stopped).
+wall_time, steps_per_second, threads, completed, stopped, converged, host_reruns: the runs the
+compiled loop handed to the host, run again through ``simulate``, :mod:`dualmm.batch.host_runs`).
 """
 
 from __future__ import annotations
@@ -26,8 +27,8 @@ __all__ = ["OUTPUTS", "SOLVERS", "run_monte_carlo"]
 
 OUTPUTS = ("runs.parquet", "summary.json")
 
-SOLVERS = ("min_norm", "weighted")
-"""The solvers the batched engine composes."""
+SOLVERS = ("min_norm", "weighted", "qp")
+"""The solvers the batched engine composes (qp under the default limits)."""
 
 
 def run_monte_carlo(grid: SweepGrid, draws: int, out: Path, threads: int | None = None) -> dict[str, Any]:
@@ -93,6 +94,7 @@ def run_monte_carlo(grid: SweepGrid, draws: int, out: Path, threads: int | None 
         "completed": completed,
         "stopped": table.num_rows - completed,
         "converged": int(np.sum(np.asarray(table.column("converged")))),
+        "host_reruns": int(np.sum(np.asarray(table.column("host_step")) >= 0)),
         "engine": "dualmm.batch.simulate_batch",
     }
     with OutputFolder(out, OUTPUTS, command="sweep --monte-carlo") as stage:
