@@ -6,7 +6,8 @@ after one warm-up batch that compiles or loads the generated module: min_norm (`
 solver under the default limits (``qp``: joint and wheel speed boxes and rows, joint and wheel
 acceleration limits; daqp in the steps where the minimum-norm velocity breaks a bound), with
 ``qp_over_min_norm``, the ratio of their steps/s measured side by side (robust to the load). Goals:
-≥ 2 × 10⁶ steps/s in total with min_norm, ≥ 0.5 × 10⁶ with qp, on this 2-core machine. Wall time of the engine (``BatchResult.wall_time``): the
+≥ 2 × 10⁶ steps/s in total with min_norm, ≥ 0.5 × 10⁶ with qp, on this 2-core machine. Wall time
+of the engine (``BatchResult.wall_time``): the
 machine's load matters; say it beside the figures. ``steps_per_cpu_second`` (the process's CPU
 time, every thread's) is robust to the load: × the cores is what an idle machine would do.
 

@@ -39,8 +39,8 @@ def fast_line(robot):
 
 def _variations(robot):
     """Gains per row, two periods, an initial offset, actuator lags and a joint acceleration limit of
-    the run's own, and runs with noise (one σ per run: N = dim here), delay and a stuck joint together (so that simulate composes
-    two loops, not one per combination)."""
+    the run's own, and runs with noise (one σ per run: N = dim here), delay and a stuck joint
+    together (so that simulate composes two loops, not one per combination)."""
     gains = np.full((6, 6), 0.7)
     gains[1] = [0.5, 0.6, 0.7, 0.8, 0.9, 0.95]
     offset = np.zeros((6, robot.nv))
@@ -108,11 +108,11 @@ def test_every_qp_run_of_a_batch_on_a_too_fast_line_is_the_same_run_through_simu
 def test_qp_runs_on_the_ideal_plant_along_the_paper_path_are_the_runs_through_simulate(robot):
     h0 = Formation(robot).coordinates(robot.home)
     trajectory = paper(h0, duration=6.0, length=2.0)
-    variations = Variations.of(
-        3, dim=6, nv=robot.nv, gains=[0.6, 0.9, 0.75], period=[0.05, 0.05, 0.04]
-    )
+    variations = Variations.of(3, dim=6, nv=robot.nv, gains=[0.6, 0.9, 0.75], period=[0.05, 0.05, 0.04])
     controller = NumericalMethodsController(0.05, 0.6, solver="qp")
-    batch = simulate_batch(robot, controller, trajectory, variations, duration=6.0, plant="ideal", keep=[0, 2])
+    batch = simulate_batch(
+        robot, controller, trajectory, variations, duration=6.0, plant="ideal", keep=[0, 2]
+    )
     assert np.all(batch.columns["status"] == "completed")
     singles = {r: _single(robot, trajectory, variations, r, "ideal", "qp", 6.0) for r in (0, 2)}
     assert all(np.sum(single.solver_status == "constrained") >= 1 for single in singles.values())
@@ -128,7 +128,9 @@ def test_a_run_the_compiled_loop_hands_to_the_host_is_simulate_again_and_marked(
     batch = simulate_batch(robot, controller, fast_line, variations, duration=FAST, keep=[0, 1])
     table = batch.columns
     assert np.all(table["status"] == "completed") and np.all(table["host_step"] >= 0)
-    singles = {r: _single(robot, fast_line, variations, r, "actuated", QPSolver(iter_limit=3), FAST) for r in (0, 1)}
+    singles = {
+        r: _single(robot, fast_line, variations, r, "actuated", QPSolver(iter_limit=3), FAST) for r in (0, 1)
+    }
     for r, single in singles.items():
         assert single.solver_status[table["host_step"][r]] == "clipped"
         assert "clipped" not in set(single.solver_status[: table["host_step"][r]])
@@ -151,7 +153,13 @@ def test_a_daqp_workspace_over_other_arrays_is_daqp_solve_bit_for_bit(rows):
     the template's arrays are untouched."""
     rng = np.random.default_rng(rows)
     n = 11
-    template_arrays = [np.zeros((n, n)), np.zeros(n), np.zeros((rows, n)), np.zeros(n + rows), np.zeros(n + rows)]
+    template_arrays = [
+        np.zeros((n, n)),
+        np.zeros(n),
+        np.zeros((rows, n)),
+        np.zeros(n + rows),
+        np.zeros(n + rows),
+    ]
     template = DaqpCall(*template_arrays, np.zeros(n), 1e-10, 1000).buffer
     flags = set()
     for _ in range(30):

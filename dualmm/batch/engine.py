@@ -7,8 +7,10 @@ per run inside ``numba.prange``::
     run(n, rows, q0s, HD, …, table, codes, reached, keep…, <shared arguments>, <per-run arguments>)
         for r in prange(n):                                  one thread per run, no process
             Q, V, H, P = the run's series (K, ·)              allocated per run: O(threads · K)
+            the loop's state (qp: v(k−1), ω_w(k−1), daqp's arrays and C structs) allocated per run
             the composed loop(0, K, progress, Q, V, H, HD, P, <its arguments; the run's own:
-                rates W_r/T0, delay d_r, noise offsets σ_r ∘ N_r, stuck joint, actuator table>)
+                rates W_r/T0, delay d_r, noise offsets σ_r ∘ N_r, stuck joint, actuator table,
+                qp: the default limits' floats of the run's actuators>)
             table[r] = summarize_into(…)                     :mod:`dualmm.batch._kernels`
             the series of a kept run copied out
 
@@ -19,8 +21,15 @@ content like the composed loop (:mod:`dualmm.loop.generated`). Runs are grouped 
 group one composition, HD sampled once) and run in blocks (the noise offsets of a block drawn on the
 host), so memory is O(N) for the table plus O(block · K) for the noise.
 
-Covered: the formation task, a minimum-norm solver (min_norm, weighted), the ideal or the actuated
-plant. The qp solver's daqp workspace is one per loop, not yet one per thread: refused.
+Covered: the formation task, a minimum-norm solver (min_norm, weighted) or the qp solver under the
+default limits (:mod:`dualmm.batch.qp`: one daqp workspace and one limit state per run, inside the
+``prange``), the ideal or the actuated plant, no refinement. A qp solver whose residual damping is
+the period's default (κ = 0.5 s⁻¹ · T0, ``solver="qp"``) takes each group's T0. A run the compiled
+loop hands to the host (code HOST at step k: daqp not optimal at step 2 — the solver's retry,
+recovery, clipping — or no daqp C entry point) stops there and runs again, whole, through
+:func:`dualmm.simulate` after its block (:mod:`dualmm.batch.host_runs`): its row is simulate's by
+construction, ``host_step`` = k in the table (−1 for every other run; ``daqp_steps``: the steps daqp
+solved). None on the paper scenario nor on the too-fast line (measured).
 """
 
 from __future__ import annotations
@@ -46,7 +55,6 @@ from ..loop.perturbation import Perturbation
 from ..loop.simulation import HALTED
 from ..loop.stages import CONSTRAINED, HOST, SERIES
 from ..loop.steps import SeamSteps
-from ..model.actuators import Actuators
 from ..model.robot import Robot
 from ..plants import ActuatedPlant, IdealPlant
 from ..plants.actuated import saturation_table
@@ -54,7 +62,7 @@ from ..tasks import FormationTask, check_angles
 from ..trajectories import Trajectory
 from . import qp
 from ._kernels import columns
-from .host_runs import rerun, summarize_result
+from .host_runs import rerun, run_actuators, summarize_result
 from .result import STOP_REASONS, BatchResult
 from .variations import Variations
 
@@ -175,7 +183,9 @@ def simulate_batch(
 
     Run r equals ``simulate(robot, NumericalMethodsController(T0_r, W_r, solver), trajectory,
     q0=q0 ⊕ δ_r, plant=…, noise=σ_r, seed=seed_r, delay_steps=d_r, stuck_joint=i_r)`` (actuated plant
-    with the run's actuators) to the bit: the same composed loop.
+    with the run's actuators; with qp, the default limits of the robot with the run's actuators, and
+    ``solver="qp"``'s κ = 0.5 s⁻¹ · T0_r when the controller's solver has its period's default) to the
+    bit: the same composed loop, or ``simulate`` itself for a run the loop hands to the host.
 
     Args:
         keep: the runs whose full series (t, q, v, h, hd, e) the result keeps.
@@ -184,8 +194,9 @@ def simulate_batch(
         The :class:`~dualmm.batch.result.BatchResult`.
 
     Raises:
-        InvalidParameterError: a run the composed loop does not cover (qp, refinement, another
-            task or plant), variations out of range, keep indices out of range.
+        InvalidParameterError: a run the composed loop does not cover (refinement, another task,
+            solver or plant, qp under limits of another layout than the nominal run's), variations
+            out of range, keep indices out of range.
     """
     if not isinstance(robot, Robot):
         raise InvalidParameterError(f"robot must be a dualmm Robot; got {robot!r}")
@@ -335,7 +346,7 @@ def _group(
             if host_step is not None:
                 host_step[run] = block_reached[i]
             result = rerun(
-                robot, _run_actuators(robot, variations, run), group_controller, trajectory, variations, run,
+                robot, run_actuators(robot, variations, run), group_controller, trajectory, variations, run,
                 q0s[i], duration, names_of_run[0], integrator, names_of_run[1],
             )  # fmt: skip
             codes[run], reached[run] = summarize_result(
@@ -430,33 +441,15 @@ def _per_run(
         tables = np.broadcast_to(nominal, (len(runs), nominal.shape[0])).copy()
         if variations.varies_actuators:
             for i, r in enumerate(runs.tolist()):
-                actuators = _run_actuators(robot, variations, r)
+                actuators = run_actuators(robot, variations, r)
                 if actuators is not None:
                     tables[i] = saturation_table(robot, actuators)
         values["saturation"] = tables
     if "limit_floats" in names:  # the qp's limits: the run's joint acceleration limit
         values["limit_floats"] = qp.limit_floats(
-            robot, runs.tolist(), lambda r: _run_actuators(robot, variations, r), arguments
+            robot, runs.tolist(), lambda r: run_actuators(robot, variations, r), arguments
         )
     return [values[name] for name in names if name in PER_RUN]
-
-
-def _run_actuators(robot: Robot, variations: Variations, run: int) -> Actuators | None:
-    """Run ``run``'s actuators: the robot's with the run's lags and limits; None when it has the
-    robot's own."""
-    own = robot.actuators
-    joint_tau, wheel_tau = variations.joint_time_constant[run], variations.wheel_time_constant[run]
-    acceleration = variations.joint_acceleration[run]
-    if math.isnan(joint_tau) and math.isnan(wheel_tau) and math.isnan(acceleration):
-        return None
-    return Actuators(
-        joint_acceleration=own.joint_acceleration
-        if math.isnan(acceleration)
-        else (None if math.isinf(acceleration) else float(acceleration)),
-        wheel_acceleration=own.wheel_acceleration,
-        joint_time_constant=own.joint_time_constant if math.isnan(joint_tau) else float(joint_tau),
-        wheel_time_constant=own.wheel_time_constant if math.isnan(wheel_tau) else float(wheel_tau),
-    )
 
 
 def _parameter_columns(variations: Variations, labels: Sequence[str]) -> dict[str, npt.NDArray[Any]]:

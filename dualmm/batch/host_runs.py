@@ -17,6 +17,7 @@ rerunning is for the rare runs, not a second loop.
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -34,7 +35,7 @@ from ._kernels import summarize_into
 from .result import STOP_CODES
 from .variations import Variations
 
-__all__ = ["rerun", "robot_with", "summarize_result"]
+__all__ = ["rerun", "robot_with", "run_actuators", "summarize_result"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -78,6 +79,24 @@ def robot_with(robot: Robot, actuators: Actuators | None) -> Robot:
     own = copy.copy(robot)
     own.actuators = actuators
     return own
+
+
+def run_actuators(robot: Robot, variations: Variations, run: int) -> Actuators | None:
+    """Run ``run``'s actuators: the robot's with the run's lags and limits; None when it has the
+    robot's own."""
+    own = robot.actuators
+    joint_tau, wheel_tau = variations.joint_time_constant[run], variations.wheel_time_constant[run]
+    acceleration = variations.joint_acceleration[run]
+    if math.isnan(joint_tau) and math.isnan(wheel_tau) and math.isnan(acceleration):
+        return None
+    return Actuators(
+        joint_acceleration=own.joint_acceleration
+        if math.isnan(acceleration)
+        else (None if math.isinf(acceleration) else float(acceleration)),
+        wheel_acceleration=own.wheel_acceleration,
+        joint_time_constant=own.joint_time_constant if math.isnan(joint_tau) else float(joint_tau),
+        wheel_time_constant=own.wheel_time_constant if math.isnan(wheel_tau) else float(wheel_tau),
+    )
 
 
 def summarize_result(
