@@ -31,7 +31,7 @@ from dualmm.control.controller import NumericalMethodsController
 from dualmm.model.robot import Robot
 from dualmm.robots.loading import load_robot
 from dualmm.tasks.formation import Formation
-from dualmm.trajectories import paper
+from dualmm.trajectories import line, paper
 
 GOAL = 2e6
 """Issue 25: ≥ 2 × 10⁶ simulated steps per second in total (actuated, min_norm, table only)."""
@@ -92,6 +92,32 @@ def run(
             key: entry["steps_per_second"] / figures["runs"][key]["steps_per_second"]
             for key, entry in figures["qp"].items()
         }
+    figures["fast_line"] = fast_line(robot, min(1000, max(sizes)), solvers)
+    return figures
+
+
+def fast_line(robot: Robot, n: int, solvers: tuple[str, ...] = SOLVERS) -> dict[str, Any]:
+    """The too-fast line (1 m/s for 8 s; the wheels allow 0.475 m/s), where the bounds are active in
+    most steps: ``n`` runs on every core per solver, steps/s, per CPU second, the share of the steps
+    daqp solved, the host reruns."""
+    h0 = Formation(robot).coordinates(robot.home)
+    trajectory = line(h0, displacement=(1.5, 0.5, 0.0), speed=1.0, duration=8.0)
+    variations = Variations.of(n, dim=6, nv=robot.nv, gains=0.6, period=0.05)
+    figures: dict[str, Any] = {"runs": n}
+    for solver in solvers:
+        controller = NumericalMethodsController(0.05, 0.6, solver=solver)
+        warm_up = Variations.of(2, dim=6, nv=robot.nv, gains=0.6, period=0.05)
+        simulate_batch(robot, controller, trajectory, warm_up, duration=8.0)  # compile or load
+        cpu = time.process_time()
+        result = simulate_batch(robot, controller, trajectory, variations, duration=8.0)
+        cpu = time.process_time() - cpu
+        figures[solver] = {
+            "steps": result.steps,
+            "steps_per_second": result.steps_per_second,
+            "steps_per_cpu_second": result.steps / cpu if cpu > 0 else None,
+            "daqp_share": float(result.columns["daqp_steps"].sum() / max(result.steps, 1)),
+            "host_reruns": int((result.columns["host_step"] >= 0).sum()),
+        }
     return figures
 
 
@@ -115,6 +141,14 @@ def main() -> None:
                 f"({entry['steps']} steps in {entry['wall_time_s']:.3f} s; "
                 f"{(entry['steps_per_cpu_second'] or 0) / 1e6:.3f} × 10⁶ steps per CPU second)"
             )
+    fast = figures["fast_line"]
+    for solver in solvers:
+        entry = fast[solver]
+        print(
+            f"too-fast line, {solver:>8}, N = {fast['runs']}: {entry['steps_per_second'] / 1e6:.3f} × 10⁶ "
+            f"steps/s, {(entry['steps_per_cpu_second'] or 0) / 1e6:.3f} × 10⁶ per CPU second, daqp in "
+            f"{100 * entry['daqp_share']:.0f} % of the steps, {entry['host_reruns']} host reruns"
+        )
     print(
         f"load average (1 min) at the start: {figures['load_average_1min']}, at the end: "
         f"{figures['load_average_1min_end']}; goals ≥ {GOAL / 1e6:g} × 10⁶ (min_norm), "
