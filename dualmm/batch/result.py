@@ -50,7 +50,10 @@ class BatchResult:
             ``error_second_quarter`` and ``error_last_quarter`` (max_i |e_i| over those steps) and
             ``error_growth``, their ratio per period ((late/early)^(1/Δk): < 1 a converging run),
             ``initial_error`` (max_i |e_i(0)|) and ``converged`` (completed, and the last quarter's
-            error ≤ :data:`~dualmm.batch.engine.CONVERGED` × the initial one).
+            error ≤ :data:`~dualmm.batch.engine.CONVERGED` × the initial one), ``daqp_steps`` (the
+            steps the qp solver's daqp solved, status "constrained"; 0 without qp) and ``host_step``
+            (the step the compiled loop handed to the host, the run then run again through
+            ``simulate``, :mod:`dualmm.batch.host_runs`; −1 for the others).
         series: run index → {"t", "q", "v", "h", "hd", "e"} (K, ·) for the runs kept.
         steps: simulated steps in all (every run's steps done).
         wall_time: the engine's time [s] (the compiled calls and the host's noise draws; the first
