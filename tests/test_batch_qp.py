@@ -137,6 +137,25 @@ def test_a_run_the_compiled_loop_hands_to_the_host_is_simulate_again_and_marked(
     _assert_equal_runs(batch, singles)
 
 
+def test_damped_runs_of_a_batch_are_the_runs_through_simulate(robot):
+    """The damped solver's composed loop writes per-step codes like the qp's (its state per run)
+    and hands its rare steps to the host like the qp's: a batch of it is simulate's runs too."""
+    h0 = Formation(robot).coordinates(robot.home)
+    trajectory = paper(h0, duration=4.0, length=2.0)
+    variations = Variations.of(2, dim=6, nv=robot.nv, gains=[0.6, 0.9], period=0.05)
+    controller = NumericalMethodsController(0.05, 0.6, solver="damped")
+    batch = simulate_batch(
+        robot, controller, trajectory, variations, duration=4.0, plant="ideal", keep=[0, 1]
+    )
+    assert np.all(batch.columns["host_step"] == -1) and np.all(batch.columns["daqp_steps"] == 0)
+    for r in (0, 1):
+        single = _single(robot, trajectory, variations, r, "ideal", "damped", 4.0)
+        for name in ("q", "v", "h", "e"):
+            np.testing.assert_allclose(
+                batch.series[r][name], getattr(single, name), rtol=0, atol=1e-12, err_msg=name
+            )
+
+
 def test_qp_runs_without_a_joint_acceleration_limit_beside_runs_with_one_are_refused(robot, fast_line):
     variations = Variations.of(
         2, dim=6, nv=robot.nv, gains=0.7, period=0.05, joint_acceleration=[np.nan, np.inf]

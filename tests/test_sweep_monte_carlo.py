@@ -44,8 +44,8 @@ def test_the_monte_carlo_sweep_writes_one_row_per_run_each_the_simulate_run(robo
     assert table["max_error_x"][i] == np.abs(single.e[:, 0]).max()
 
 
-def test_a_solver_the_batch_does_not_compose_exits_2(tmp_path, capsys):
-    assert main(["sweep", "--monte-carlo", "2", "--solvers", "damped", "--out", str(tmp_path / "q")]) == 2
+def test_a_run_the_batch_does_not_compose_exits_2(tmp_path, capsys):
+    assert main(["sweep", "--monte-carlo", "2", "--refines", "1", "--out", str(tmp_path / "q")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--monte-carlo" in err[0]
 

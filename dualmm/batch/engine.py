@@ -21,15 +21,15 @@ content like the composed loop (:mod:`dualmm.loop.generated`). Runs are grouped 
 group one composition, HD sampled once) and run in blocks (the noise offsets of a block drawn on the
 host), so memory is O(N) for the table plus O(block · K) for the noise.
 
-Covered: the formation task, a minimum-norm solver (min_norm, weighted) or the qp solver under the
-default limits (:mod:`dualmm.batch.qp`: one daqp workspace and one limit state per run, inside the
-``prange``), the ideal or the actuated plant, no refinement. A qp solver whose residual damping is
-the period's default (κ = 0.5 s⁻¹ · T0, ``solver="qp"``) takes each group's T0. A run the compiled
-loop hands to the host (code HOST at step k: daqp not optimal at step 2 — the solver's retry,
-recovery, clipping — or no daqp C entry point) stops there and runs again, whole, through
-:func:`dualmm.simulate` after its block (:mod:`dualmm.batch.host_runs`): its row is simulate's by
-construction, ``host_step`` = k in the table (−1 for every other run; ``daqp_steps``: the steps daqp
-solved). None on the paper scenario nor on the too-fast line (measured).
+Covered: the formation task, a minimum-norm solver (min_norm, weighted), the damped solver or the qp
+solver under the default limits (:mod:`dualmm.batch.qp`: one daqp workspace and one limit state per
+run, inside the ``prange``), the ideal or the actuated plant, no refinement. A qp solver whose
+residual damping is the period's default (κ = 0.5 s⁻¹ · T0, ``solver="qp"``) takes each group's T0.
+A run the compiled loop hands to the host (code HOST at step k: daqp not optimal at step 2 — the
+solver's retry, recovery, clipping — or no daqp C entry point) stops there and runs again, whole,
+through :func:`dualmm.simulate` after its block (:mod:`dualmm.batch.host_runs`): its row is
+simulate's by construction, ``host_step`` = k in the table (−1 for every other run; ``daqp_steps``:
+the steps daqp solved). None on the paper scenario nor on the too-fast line (measured).
 """
 
 from __future__ import annotations
@@ -226,8 +226,8 @@ def simulate_batch(
     plan = composable(task, controller, plants[plant](integrator), limits, robot.nv)
     if plan is None or controller.refinement.iterations:
         raise InvalidParameterError(
-            "simulate_batch runs the composed loop of a minimum-norm solver (min_norm, weighted) "
-            f"or the qp solver under the default limits, without refinement; got {controller!r}"
+            "simulate_batch runs the composed loop of a minimum-norm solver (min_norm, weighted), "
+            f"the damped or the qp solver under the default limits, without refinement; got {controller!r}"
         )
     previous_threads = numba.get_num_threads()
     cores: int = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]

@@ -160,7 +160,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--monte-carlo",
         metavar="N",
         help="N seeded runs per grid cell on dualmm.simulate_batch (every core, one compiled call); writes "
-        "runs.parquet and summary.json; min_norm, weighted or qp (the default limits), --refines 0",
+        "runs.parquet and summary.json; any solver (qp: the default limits), --refines 0",
     )
     batched.add_argument("--threads", metavar="N", help="--monte-carlo: threads (default: every core)")
     cluster = parser.add_argument_group("cluster")

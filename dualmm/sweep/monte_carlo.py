@@ -27,7 +27,7 @@ __all__ = ["OUTPUTS", "SOLVERS", "run_monte_carlo"]
 
 OUTPUTS = ("runs.parquet", "summary.json")
 
-SOLVERS = ("min_norm", "weighted", "qp")
+SOLVERS = ("min_norm", "weighted", "damped", "qp")
 """The solvers the batched engine composes (qp under the default limits)."""
 
 
