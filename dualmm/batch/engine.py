@@ -7,8 +7,10 @@ per run inside ``numba.prange``::
     run(n, rows, q0s, HD, …, table, codes, reached, keep…, <shared arguments>, <per-run arguments>)
         for r in prange(n):                                  one thread per run, no process
             Q, V, H, P = the run's series (K, ·)              allocated per run: O(threads · K)
+            the loop's state (qp: v(k−1), ω_w(k−1), daqp's arrays and C structs) allocated per run
             the composed loop(0, K, progress, Q, V, H, HD, P, <its arguments; the run's own:
-                rates W_r/T0, delay d_r, noise offsets σ_r ∘ N_r, stuck joint, actuator table>)
+                rates W_r/T0, delay d_r, noise offsets σ_r ∘ N_r, stuck joint, actuator table,
+                qp: the default limits' floats of the run's actuators>)
             table[r] = summarize_into(…)                     :mod:`dualmm.batch._kernels`
             the series of a kept run copied out
 
@@ -19,9 +21,17 @@ content like the composed loop (:mod:`dualmm.loop.generated`). Runs are grouped 
 group one composition, HD sampled once) and run in blocks (the noise offsets of a block drawn on the
 host), so memory is O(N) for the table plus O(block · K) for the noise.
 
-Covered: the formation task, a minimum-norm solver (min_norm, weighted), the ideal or the actuated
-plant, each run's model mismatch (:mod:`dualmm.batch.mismatch`, :mod:`dualmm.loop.mismatch`). The
-qp solver's daqp workspace is one per loop, not yet one per thread: refused.
+Covered: the formation task, a minimum-norm solver (min_norm, weighted), the damped solver or the qp
+solver under the default limits (:mod:`dualmm.batch.qp`: one daqp workspace and one limit state per
+run, inside the ``prange``), the ideal or the actuated plant, no refinement; each run's model
+mismatch with a minimum-norm solver (:mod:`dualmm.batch.mismatch`, :mod:`dualmm.loop.mismatch`). A
+qp solver whose residual damping is the period's default (κ = 0.5 s⁻¹ · T0, ``solver="qp"``) takes
+each group's T0. A run the compiled loop hands to the host (code HOST at step k: daqp not optimal at
+step 2 — the solver's retry, recovery, clipping — or no daqp C entry point) stops there and runs
+again, whole, through :func:`dualmm.simulate` after its block (:mod:`dualmm.batch.host_runs`): its
+row is simulate's by construction, ``host_step`` = k in the table (−1 for every other run;
+``daqp_steps``: the steps daqp solved). None on the paper scenario nor on the too-fast line
+(measured).
 """
 
 from __future__ import annotations
@@ -40,39 +50,48 @@ from ..core.checks import positive_finite
 from ..core.lie import Integrator, integrate
 from ..core.run_limits import check_run_size
 from ..errors import InvalidParameterError
+from ..limits import Limit, default_limits
 from ..loop import generated
 from ..loop.compose import ComposedSteps, composable, compose
 from ..loop.host_stages import host_stages
 from ..loop.mismatch import MISMATCH_ARGUMENTS, Mismatch
 from ..loop.perturbation import Perturbation
 from ..loop.simulation import HALTED
-from ..loop.stages import SERIES
-from ..model.actuators import Actuators
+from ..loop.stages import CONSTRAINED, HOST, SERIES
 from ..model.model_error import ModelError
 from ..model.robot import Robot
 from ..plants import ActuatedPlant, IdealPlant
 from ..plants.actuated import saturation_table
 from ..tasks import FormationTask, check_angles
 from ..trajectories import Trajectory
+from . import qp
 from ._kernels import columns
-from .mismatch import check_mismatch_columns, mismatch_columns, mismatch_parameter_columns
-from .result import STOP_REASONS, BatchResult
+from .columns import parameter_columns, summary_columns
+from .host_runs import rerun, run_actuators, summarize_result
+from .mismatch import check_mismatch_columns, mismatch_columns
+from .result import BatchResult
 from .variations import Variations
 
 __all__ = ["PER_RUN", "STATE", "batch_source", "simulate_batch"]
 
 FloatArray = npt.NDArray[np.float64]
 
-PER_RUN = ("rates", "delay_steps", "noise_offsets", "stuck_index", "saturation", *MISMATCH_ARGUMENTS)
+PER_RUN = (
+    "rates",
+    "delay_steps",
+    "noise_offsets",
+    "stuck_index",
+    "saturation",
+    *MISMATCH_ARGUMENTS,
+    *qp.PER_RUN,
+)
 """The composed loop's arguments that a run of a batch has its own of (stacked on a leading axis)."""
 
-STATE = ("V_command", "J_ring", "V_sent", "H_true")
-"""The composed loop's arguments it writes: allocated per run, like the template's."""
+STATE = ("V_command", "J_ring", "V_sent", "H_true", *qp.STATE)
+"""The composed loop's arguments it writes: allocated per run, like the template's (the qp's daqp
+structs built over the run's own arrays, :mod:`dualmm.batch.qp`)."""
 
-_SUPPORTED = {*SERIES, *PER_RUN, *STATE}
-
-CONVERGED = 0.1
-"""A run converged when it completed with max_i |e_i| over its last quarter ≤ this × max_i |e_i(0)|."""
+_SUPPORTED = {*SERIES, *PER_RUN, *STATE, *qp.SHARED}
 
 BLOCK_BYTES = 64e6
 """The noise offsets of a block of runs, at most [bytes]."""
@@ -88,7 +107,12 @@ def batch_source(single: str, names: Sequence[str]) -> str:
     per_run = [name for name in loop_names if name in PER_RUN]
     state = [name for name in loop_names if name in STATE]
     parameters = [f"s_{n}" for n in shared] + [f"b_{n}" for n in per_run] + [f"t_{n}" for n in state]
-    allocations = "".join(f"        r_{n} = np.zeros_like(t_{n})\n" for n in state)
+    allocations = "".join(f"        r_{n} = np.zeros_like(t_{n})\n" for n in state if n != "qp_buffer")
+    workspace_import, workspace = qp.workspace_lines(names, " " * 8)
+    allocations += workspace
+    counted = ""
+    if "solver_codes" in loop_names:  # the steps daqp solved (the bounds active)
+        counted = f"        daqp_steps[r] = np.sum(r_solver_codes[:done] == {CONSTRAINED})\n"
     passed = {**{n: f"s_{n}" for n in shared}, **{n: f"b_{n}[r]" for n in per_run}}
     passed.update({n: f"r_{n}" for n in state})
     call = ", ".join(["progress", "Q", "V", "H", "HD", "P", *(passed[n] for n in loop_names)])
@@ -115,16 +139,17 @@ import numpy as np
 
 from dualmm.batch._kernels import summarize_into
 from dualmm.plants.actuated import actuated_step_into
-from {single} import run as single_run
+{workspace_import}from {single} import run as single_run
 
 
 @numba.njit(cache=True, parallel=True, error_model="numpy")
 def run(
     n, rows, q0s, HD, angle_rows, gains, joint_q, lower, upper, max_speed, wheel_matrix,
-    max_wheel_speed, table, codes, reached, keep_slot, keep_Q, keep_V, keep_H{keep_true},
+    max_wheel_speed, table, codes, reached, daqp_steps, keep_slot, keep_Q, keep_V, keep_H{keep_true},
     {", ".join(parameters)}
 ):
-    """Runs 0 … n − 1 of the block; their summaries into table, their codes and steps done."""
+    """Runs 0 … n − 1 of the block; their summaries into table, their codes, steps done and steps
+    daqp solved."""
     nq, dim = q0s.shape[1], HD.shape[1]
     nv = joint_q.shape[0] + 3
     for r in numba.prange(n):
@@ -138,7 +163,7 @@ def run(
         done = progress[0]
         codes[r] = code
         reached[r] = done
-{applied_at_end}        summarize_into(
+{counted}{applied_at_end}        summarize_into(
             done, Q, V, {summarized}, HD, angle_rows, gains[r], joint_q, lower, upper, max_speed,
             wheel_matrix, max_wheel_speed, table[r],
         )
@@ -173,9 +198,12 @@ def simulate_batch(
 
     Run r equals ``simulate(robot, NumericalMethodsController(T0_r, W_r, solver), trajectory,
     q0=q0 ⊕ δ_r, plant=…, noise=σ_r, seed=seed_r, delay_steps=d_r, stuck_joint=i_r,
-    model_error=variations.model_error(r, robot))`` (actuated plant with the run's actuators) to the
-    bit: the same composed loop. With a model mismatch (:mod:`dualmm.batch.mismatch`) the table's
-    errors, ``converged`` and ``error_growth`` are the TRUE task error's (hd − h_true).
+    model_error=variations.model_error(r, robot))`` (actuated plant with the run's actuators; with qp,
+    the default limits of the robot with the run's actuators, and ``solver="qp"``'s κ = 0.5 s⁻¹ · T0_r
+    when the controller's solver has its period's default) to the bit: the same composed loop, or
+    ``simulate`` itself for a run the loop hands to the host. With a model mismatch
+    (:mod:`dualmm.batch.mismatch`) the table's errors, ``converged`` and ``error_growth`` are the TRUE
+    task error's (hd − h_true).
 
     Args:
         keep: the runs whose full series (t, q, v, h, hd, e) the result keeps.
@@ -184,8 +212,9 @@ def simulate_batch(
         The :class:`~dualmm.batch.result.BatchResult`.
 
     Raises:
-        InvalidParameterError: a run the composed loop does not cover (qp, refinement, another
-            task or plant), variations out of range, keep indices out of range.
+        InvalidParameterError: a run the composed loop does not cover (refinement, another task,
+            solver or plant, qp under limits of another layout than the nominal run's), variations
+            out of range, keep indices out of range.
     """
     if not isinstance(robot, Robot):
         raise InvalidParameterError(f"robot must be a dualmm Robot; got {robot!r}")
@@ -211,10 +240,12 @@ def simulate_batch(
     }
     if plant not in plants:
         raise InvalidParameterError(f"plant must be 'actuated' or 'ideal'; got {plant!r}")
-    if composable(task, controller, plants[plant](integrator), None, robot.nv) is None:
+    limits = default_limits(robot) if controller.uses_limits else None
+    plan = composable(task, controller, plants[plant](integrator), limits, robot.nv)
+    if plan is None or controller.refinement.iterations:
         raise InvalidParameterError(
-            "simulate_batch runs the composed loop of a minimum-norm solver (min_norm, weighted) "
-            f"without refinement; got {controller!r}"
+            "simulate_batch runs the composed loop of a minimum-norm solver (min_norm, weighted), "
+            f"the damped or the qp solver under the default limits, without refinement; got {controller!r}"
         )
     previous_threads = numba.get_num_threads()
     cores: int = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
@@ -222,10 +253,11 @@ def simulate_batch(
         if isinstance(threads, bool) or not isinstance(threads, int) or not 1 <= threads <= cores:
             raise InvalidParameterError(f"threads must be an integer in [1, {cores}]; got {threads!r}")
         numba.set_num_threads(threads)
-    result_columns = _parameter_columns(variations, task.labels, robot)
+    result_columns = parameter_columns(variations, task.labels, robot)
     check_mismatch_columns(robot, variations)
     table = np.full((n, columns(task.dim)), np.nan)
     codes, reached = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    daqp_steps, host_step = np.zeros(n, dtype=np.int64), np.full(n, -1, dtype=np.int64)
     series: dict[int, dict[str, FloatArray]] = {}
     start = time.perf_counter()
     compile_seconds = [0.0]  # the first call's compilation or cache load, left out of wall_time
@@ -236,12 +268,13 @@ def simulate_batch(
             series.update(
                 _group(robot, controller, trajectory, task, variations, group, float(period), duration, q0,
                        plants[plant](integrator), integrator, keep, table, codes, reached,
-                       compile_seconds)
+                       compile_seconds, limits, daqp_steps, host_step, (plant, angles))
             )  # fmt: skip
     finally:
         numba.set_num_threads(previous_threads)  # the caller's setting back
     wall_time = time.perf_counter() - start - compile_seconds[0]
-    result_columns.update(_summary_columns(table, codes, reached, task.labels))
+    result_columns.update(summary_columns(table, codes, reached, task.labels))
+    result_columns.update(daqp_steps=daqp_steps, host_step=host_step)  # 0 and −1 without qp
     return BatchResult(result_columns, series, int(reached.sum()), wall_time, threads=used_threads)
 
 
@@ -262,9 +295,15 @@ def _group(
     codes: npt.NDArray[np.int64],
     reached: npt.NDArray[np.int64],
     compile_seconds: list[float],
+    limits: list[Limit] | None = None,
+    daqp_steps: npt.NDArray[np.int64] | None = None,
+    host_step: npt.NDArray[np.int64] | None = None,
+    names_of_run: tuple[str, str] = ("actuated", "spherical"),
 ) -> dict[int, dict[str, FloatArray]]:
     """The runs ``group`` (one period): one composition, blocks of runs, the kept series; the time
-    the batched loop's compilation (or cache load) took is added to ``compile_seconds[0]``."""
+    the batched loop's compilation (or cache load) took is added to ``compile_seconds[0]``. A run
+    the compiled loop hands to the host (HOST at step k: ``host_step``) runs again through
+    ``simulate`` (:mod:`dualmm.batch.host_runs`); ``names_of_run``: the plant's and angles' names."""
     rows = check_run_size(duration, period, robot.nq, robot.nv, task.dim)
     dim, nv = task.dim, robot.nv
     noisy = bool(np.any(variations.noise[group] > 0.0))
@@ -277,8 +316,22 @@ def _group(
     mismatch = None  # the template run's (nominal) arrays; each run's own from _per_run
     if variations.varies_model:
         mismatch = Mismatch.of(robot, ModelError.nominal(robot), rows, dim)
+    group_controller = NumericalMethodsController(
+        period, controller.gains, solver=qp.solver_for_period(controller, period)
+    )
     composed = _compose(
-        robot, controller, trajectory, task, plant, period, rows, q0, integrator, perturbation, mismatch
+        robot,
+        group_controller,
+        trajectory,
+        task,
+        plant,
+        period,
+        rows,
+        q0,
+        integrator,
+        perturbation,
+        mismatch,
+        limits,
     )
     arguments = dict(zip(composed.names, composed.arguments, strict=True))
     names = composed.names
@@ -311,9 +364,10 @@ def _group(
         keep_slot = np.array([kept.index(r) if r in kept else -1 for r in runs.tolist()], dtype=np.int64)
         block_table = np.empty((len(runs), table.shape[1]))
         block_codes, block_reached = np.zeros(len(runs), np.int64), np.zeros(len(runs), np.int64)
+        block_daqp = np.zeros(len(runs), np.int64)
         call = (
             len(runs), rows, q0s, HD, angle_rows, variations.gains[runs], joint_q, lower, upper,
-            max_speed, wheel_matrix, max_wheel, block_table, block_codes, block_reached,
+            max_speed, wheel_matrix, max_wheel, block_table, block_codes, block_reached, block_daqp,
             keep_slot, keep_Q, keep_V, keep_H, *keep_true, *shared, *per_run, *template,
         )  # fmt: skip
         if not loop.compiled:  # compiled (or loaded) on a block of no runs: not the engine's time
@@ -322,6 +376,28 @@ def _group(
             compile_seconds[0] += time.perf_counter() - started
         loop.run(*call)
         table[runs], codes[runs], reached[runs] = block_table, block_codes, block_reached
+        if daqp_steps is not None:
+            daqp_steps[runs] = block_daqp
+        for i in np.flatnonzero(block_codes == HOST).tolist():  # the host's step: the run again, whole
+            run = int(runs[i])
+            if host_step is not None:
+                host_step[run] = block_reached[i]
+            result = rerun(
+                robot, run_actuators(robot, variations, run), group_controller, trajectory, variations, run,
+                q0s[i], duration, names_of_run[0], integrator, names_of_run[1],
+            )  # fmt: skip
+            codes[run], reached[run] = summarize_result(
+                result, variations.gains[run], angle_rows, joint_q, (lower, upper, max_speed),
+                wheel_matrix, max_wheel, table[run],
+            )  # fmt: skip
+            if daqp_steps is not None:
+                daqp_steps[run] = int(np.sum(result.solver_status == "constrained"))
+            if run in kept:
+                slot = kept.index(run)
+                keep_Q[slot], keep_V[slot], keep_H[slot] = 0.0, 0.0, 0.0
+                keep_Q[slot, : len(result.t)] = result.q
+                keep_V[slot, : len(result.t)] = result.v
+                keep_H[slot, : len(result.t)] = result.h
     t = np.arange(rows, dtype=np.float64) * period
     kept_series = {
         run: {
@@ -338,7 +414,8 @@ def _group(
 
 
 def _written(name: str) -> bool:
-    """Whether a composed loop's argument is one its stages write (qp and collision state)."""
+    """Whether a composed loop's argument may be one its stages write (limits', qp and collision
+    state): the batch must know it (:data:`STATE`, or read only: :data:`dualmm.batch.qp.SHARED`)."""
     return name.startswith(("limit_", "qp_", "solver_codes"))
 
 
@@ -354,20 +431,22 @@ def _compose(
     integrator: Integrator,
     perturbation: Perturbation,
     mismatch: Mismatch | None,
+    limits: list[Limit] | None = None,
 ) -> ComposedSteps:
-    """The composed loop of the group's template run (the nominal gains; every perturbation used;
-    the mismatch stages when some run has a model error)."""
-    group_controller = NumericalMethodsController(period, controller.gains, solver=controller.solver)
+    """The composed loop of the group's template run (``controller``: the group's; every
+    perturbation used; the qp solver's under ``limits``, the default limits of the robot; the
+    mismatch stages when some run has a model error)."""
+    group_controller = controller
     Q, V, H = np.empty((rows, robot.nq)), np.zeros((rows, robot.nv)), np.empty((rows, task.dim))
     HD, P = trajectory.sample(np.arange(rows + 1) * period), np.empty((rows, 7))
     Q[0] = q0
     plant.reset(robot, q0, period)
     statuses = np.full(rows, HALTED, dtype="<U16")
     host = host_stages(
-        robot, task, group_controller, [], plant, series=(Q, V, H, HD, P), statuses=statuses,
-        period=period, integrator=integrator, perturbation=perturbation,
+        robot, task, group_controller, [] if limits is None else limits, plant, series=(Q, V, H, HD, P),
+        statuses=statuses, period=period, integrator=integrator, perturbation=perturbation,
     )  # fmt: skip
-    plan = composable(task, group_controller, plant, None, robot.nv)
+    plan = composable(task, group_controller, plant, limits, robot.nv)
     composed = compose(
         robot=robot, task=task, controller=group_controller, plant=plant, options=plan,  # type: ignore[arg-type]
         series=(Q, V, H, HD, P), statuses=statuses, period=period, kinematics="compiled", host=host,
@@ -406,75 +485,14 @@ def _per_run(
         tables = np.broadcast_to(nominal, (len(runs), nominal.shape[0])).copy()
         if variations.varies_actuators:
             for i, r in enumerate(runs.tolist()):
-                tables[i] = _actuator_table(robot, variations, r, nominal)
+                actuators = run_actuators(robot, variations, r)
+                if actuators is not None:
+                    tables[i] = saturation_table(robot, actuators)
         values["saturation"] = tables
+    if "limit_floats" in names:  # the qp's limits: the run's joint acceleration limit
+        values["limit_floats"] = qp.limit_floats(
+            robot, runs.tolist(), lambda r: run_actuators(robot, variations, r), arguments
+        )
     if "twist_factor" in names:
         values.update(mismatch_columns(robot, variations, runs, arguments["joints"].shape[0]))
     return [values[name] for name in names if name in PER_RUN]
-
-
-def _actuator_table(robot: Robot, variations: Variations, run: int, nominal: FloatArray) -> FloatArray:
-    """Run ``run``'s actuated-plant table: the robot's actuators with the run's lags and limits."""
-    own = robot.actuators
-    joint_tau, wheel_tau = variations.joint_time_constant[run], variations.wheel_time_constant[run]
-    acceleration = variations.joint_acceleration[run]
-    if math.isnan(joint_tau) and math.isnan(wheel_tau) and math.isnan(acceleration):
-        return nominal
-    actuators = Actuators(
-        joint_acceleration=own.joint_acceleration
-        if math.isnan(acceleration)
-        else (None if math.isinf(acceleration) else float(acceleration)),
-        wheel_acceleration=own.wheel_acceleration,
-        joint_time_constant=own.joint_time_constant if math.isnan(joint_tau) else float(joint_tau),
-        wheel_time_constant=own.wheel_time_constant if math.isnan(wheel_tau) else float(wheel_tau),
-    )
-    return saturation_table(robot, actuators)
-
-
-def _parameter_columns(
-    variations: Variations, labels: Sequence[str], robot: Robot
-) -> dict[str, npt.NDArray[Any]]:
-    result: dict[str, npt.NDArray[Any]] = {"run": np.arange(variations.runs)}
-    for i, label in enumerate(labels):
-        result[f"gain_{label}"] = variations.gains[:, i]
-    result.update(period=variations.period, delay_steps=variations.delay_steps, seed=variations.seed)
-    for i, label in enumerate(labels):
-        result[f"noise_{label}"] = variations.noise[:, i]
-    result["stuck_index"] = variations.stuck_index
-    for name in ("joint_time_constant", "wheel_time_constant", "joint_acceleration"):
-        result[name] = getattr(variations, name)
-    result["offset_norm"] = np.linalg.norm(variations.offset, axis=1)
-    return result | mismatch_parameter_columns(variations, robot)
-
-
-def _summary_columns(
-    table: FloatArray, codes: npt.NDArray[np.int64], reached: npt.NDArray[np.int64], labels: Sequence[str]
-) -> dict[str, npt.NDArray[Any]]:
-    dim = len(labels)
-    result: dict[str, npt.NDArray[Any]] = {
-        "status": np.where(codes == 0, "completed", "stopped"),
-        "reason": np.array([STOP_REASONS.get(int(code), str(int(code))) for code in codes]),
-        "steps": reached,
-    }
-    for i, label in enumerate(labels):
-        result[f"final_error_{label}"] = table[:, i]
-    for i, label in enumerate(labels):
-        result[f"max_error_{label}"] = table[:, dim + i]
-    result["max_law_residual"] = table[:, 2 * dim]
-    result["max_joint_speed_ratio"] = table[:, 2 * dim + 1]
-    result["max_wheel_speed_ratio"] = table[:, 2 * dim + 2]
-    result["max_joint_position_violation"] = table[:, 2 * dim + 3]
-    early, late = table[:, 2 * dim + 4], table[:, 2 * dim + 5]
-    initial = table[:, 2 * dim + 6]
-    result["initial_error"] = initial
-    result["converged"] = (codes == 0) & (late <= CONVERGED * initial)
-    result["error_second_quarter"], result["error_last_quarter"] = early, late
-    with np.errstate(divide="ignore", invalid="ignore"):  # a run of < 4 steps, or no error at all
-        span = reached - 2 * (reached // 4)  # from the start of one window to the other
-        result["error_growth"] = np.where(span > 0, (late / early) ** (1.0 / np.maximum(span, 1)), np.nan)
-    result["limits_respected"] = (
-        (table[:, 2 * dim + 1] <= 1.0 + 1e-9)
-        & (table[:, 2 * dim + 2] <= 1.0 + 1e-9)
-        & (table[:, 2 * dim + 3] <= 1e-9)
-    )
-    return result

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["STOP_REASONS", "BatchResult"]
+__all__ = ["STOP_CODES", "STOP_REASONS", "BatchResult"]
 
 STOP_REASONS = {
     0: "",
@@ -16,8 +16,23 @@ STOP_REASONS = {
     2: "singular_jacobian",
     3: "not_finite_command",
     4: "not_finite_state",
+    5: "host_step_needed",
+    6: "infeasible",
+    7: "stopped_on_host",
 }
-"""The composed loop's codes (:data:`dualmm.loop.stages.CODES`) as the table's ``reason``."""
+"""The composed loop's codes (:data:`dualmm.loop.stages.CODES`; 5 its HOST, a run the engine then
+runs again through ``simulate``, :mod:`dualmm.batch.host_runs`) as the table's ``reason``, and those
+of a run ``simulate`` stopped (6, 7)."""
+
+STOP_CODES = {
+    "SingularFormationError": 1,
+    "SingularTaskError": 2,
+    "NonFinite": 3,
+    "InvalidArrayError": 4,
+    "InfeasibleProblemError": 6,
+    "DualmmError": 7,
+}
+"""The code of a run ``simulate`` stopped, by the error its ``reason`` names (any other: 7)."""
 
 
 @dataclass
@@ -35,7 +50,10 @@ class BatchResult:
             ``error_second_quarter`` and ``error_last_quarter`` (max_i |e_i| over those steps) and
             ``error_growth``, their ratio per period ((late/early)^(1/Δk): < 1 a converging run),
             ``initial_error`` (max_i |e_i(0)|) and ``converged`` (completed, and the last quarter's
-            error ≤ :data:`~dualmm.batch.engine.CONVERGED` × the initial one).
+            error ≤ :data:`~dualmm.batch.columns.CONVERGED` × the initial one), ``daqp_steps`` (the
+            steps the qp solver's daqp solved, status "constrained"; 0 without qp) and ``host_step``
+            (the step the compiled loop handed to the host, the run then run again through
+            ``simulate``, :mod:`dualmm.batch.host_runs`; −1 for the others).
         series: run index → {"t", "q", "v", "h", "hd", "e"} (K, ·) for the runs kept (with a model
             mismatch also "h_true", "e_true": the true task value and error; h, e the controller's).
         steps: simulated steps in all (every run's steps done).

@@ -27,7 +27,8 @@ from ..tasks import FormationTask
 from ..tasks.formation import Formation
 from ..trajectories import SampledTrajectory
 from ._kernels import columns, summarize_into
-from .engine import CONVERGED, simulate_batch
+from .columns import CONVERGED
+from .engine import simulate_batch
 from .variations import Variations
 
 __all__ = ["COLUMNS", "PLANTS", "STEP", "measured_boundary", "stability_table"]

@@ -6,7 +6,8 @@ run i of a cell has the noise seed ``seed · 10⁶ + its index`` and an initial 
 ``default_rng(seed)``: the platform's [x, y] [m] and heading [rad] in its own frame ~ N(0, platform_noise²),
 every arm joint ~ N(0, q0_noise²) [rad], applied as q0 = home ⊕ δ. Writes DIR/runs.parquet (one row
 per run: the batch's table with trajectory, solver and sample) and DIR/summary.json (runs, steps,
-wall_time, steps_per_second, threads, completed, stopped).
+wall_time, steps_per_second, threads, completed, stopped, converged, host_reruns: the runs the
+compiled loop handed to the host, run again through ``simulate``, :mod:`dualmm.batch.host_runs`).
 
 With ``--model-error`` (:func:`model_error_spread`) each run's plant moves a robot drawn from the spread
 about the mean (:class:`dualmm.model.model_error.ModelErrorSpread`, from the same generator after
@@ -31,8 +32,8 @@ __all__ = ["OUTPUTS", "SOLVERS", "run_monte_carlo"]
 
 OUTPUTS = ("runs.parquet", "summary.json", "mismatch.png")
 
-SOLVERS = ("min_norm", "weighted")
-"""The solvers the batched engine composes."""
+SOLVERS = ("min_norm", "weighted", "damped", "qp")
+"""The solvers the batched engine composes (qp under the default limits)."""
 
 
 def model_error_spread(robot: Any, text: str) -> tuple[Any, Any]:
@@ -141,6 +142,7 @@ def run_monte_carlo(
         "completed": completed,
         "stopped": table.num_rows - completed,
         "converged": int(np.sum(np.asarray(table.column("converged")))),
+        "host_reruns": int(np.sum(np.asarray(table.column("host_step")) >= 0)),
         "engine": "dualmm.batch.simulate_batch",
     }
     described = mean if spread is None else spread.mean  # the means the runs were drawn about
