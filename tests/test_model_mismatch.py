@@ -214,6 +214,20 @@ def test_batch_with_mismatch_equals_simulate(robot):
     assert np.ptp(batch.columns["slip_u_l"]) > 0 and "encoder_offset_arm1_joint2" in batch.columns
 
 
+@pytest.mark.parametrize("solver", ["damped", "qp"])
+def test_a_mismatched_batch_of_another_solver_is_refused_as_simulate_refuses_it(robot, solver):
+    """The mismatch stages model the minimum-norm loop only: a damped or qp batch with a model error
+    is refused (its host reruns, through simulate, could not take the mismatch either)."""
+    trajectory = paper(Formation(robot).coordinates(robot.home), duration=0.5, length=1.0)
+    spread = ModelErrorSpread.of(robot, {"slip": 0.03})
+    variations = Variations.monte_carlo(2, dim=6, nv=robot.nv, gains=0.6, period=PERIOD, model_error=spread)
+    controller = NumericalMethodsController(PERIOD, 0.6, solver=solver)
+    with pytest.raises(InvalidParameterError, match=f"minimum-norm solver.*got solver '{solver}'"):
+        simulate_batch(robot, controller, trajectory, variations)
+    with pytest.raises(InvalidParameterError, match="minimum-norm solver"):
+        simulate(robot, controller, trajectory, model_error=variations.model_error(0, robot))
+
+
 def test_result_file_keeps_the_true_error(robot, tmp_path):
     error = ModelError.of(robot, encoder_offset=0.01)
     result = simulate(robot, _controller(), _hold(robot), plant=IdealPlant(), model_error=error, duration=0.5)

@@ -234,10 +234,7 @@ def simulate_batch(
         raise InvalidParameterError(f"keep must be distinct run indices in [0, {n}); got {keep!r}")
     duration = positive_finite("duration", trajectory.duration if duration is None else duration)
     q0 = robot.check_configuration(robot.home if q0 is None else q0).copy()
-    plants: dict[str, type[ActuatedPlant] | type[IdealPlant]] = {
-        "actuated": ActuatedPlant,
-        "ideal": IdealPlant,
-    }
+    plants: dict[str, type[ActuatedPlant | IdealPlant]] = {"actuated": ActuatedPlant, "ideal": IdealPlant}
     if plant not in plants:
         raise InvalidParameterError(f"plant must be 'actuated' or 'ideal'; got {plant!r}")
     limits = default_limits(robot) if controller.uses_limits else None
@@ -246,6 +243,11 @@ def simulate_batch(
         raise InvalidParameterError(
             "simulate_batch runs the composed loop of a minimum-norm solver (min_norm, weighted), "
             f"the damped or the qp solver under the default limits, without refinement; got {controller!r}"
+        )
+    if variations.varies_model and not isinstance(plan, tuple):  # as simulate(model_error=) refuses
+        raise InvalidParameterError(
+            "a batch with a model mismatch runs the composed loop of a minimum-norm solver (min_norm, "
+            f"weighted): the mismatch stages model no other; got solver {controller.solver.name!r}"
         )
     previous_threads = numba.get_num_threads()
     cores: int = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
