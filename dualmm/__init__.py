@@ -39,7 +39,7 @@ from .errors import (
 
 if TYPE_CHECKING:
     from .analysis.analytic import AnalyticModel
-    from .batch import BatchResult, Variations, simulate_batch
+    from .batch import BatchResult, Variations, simulate_batch, simulate_blocks
     from .control.controller import Controller, NumericalMethodsController
     from .core.angles import wrap_angle
     from .kinematics.configuration import Configuration
@@ -159,6 +159,7 @@ _LAZY: dict[str, tuple[str, str]] = {
     "paper": ("dualmm.trajectories", "paper"),
     "simulate": ("dualmm.loop.simulation", "simulate"),
     "simulate_batch": ("dualmm.batch.engine", "simulate_batch"),
+    "simulate_blocks": ("dualmm.batch.blocks", "simulate_blocks"),
     "BatchResult": ("dualmm.batch.result", "BatchResult"),
     "Variations": ("dualmm.batch.variations", "Variations"),
     "task_difference": ("dualmm.tasks.formation", "task_difference"),
@@ -266,6 +267,7 @@ __all__ = [
     "paper",
     "simulate",
     "simulate_batch",
+    "simulate_blocks",
     "task_difference",
     "to_csv",
     "wheel_speeds",
