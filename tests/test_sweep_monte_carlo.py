@@ -48,3 +48,30 @@ def test_a_solver_the_batch_does_not_compose_exits_2(tmp_path, capsys):
     assert main(["sweep", "--monte-carlo", "2", "--solvers", "qp", "--out", str(tmp_path / "q")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--monte-carlo" in err[0]
+
+
+def test_the_worst_runs_series_are_written_and_are_the_runs_of_the_table(robot, tmp_path, capsys):
+    """--keep-worst 2 on a grid with an unstable cell (w = 0.3, d = 5): worst.npz holds the two rows of
+    runs.parquet with the largest final error, each series ending at that row's final error."""
+    out = tmp_path / "worst"
+    code = main(
+        ["sweep", "--monte-carlo", "3", "--gains", "0.3,0.9", "--periods", "0.05", "--delay", "0,5",
+         "--duration", "3", "--batch-size", "2", "--keep-worst", "2", "--out", str(out), "--no-progress"]
+    )  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    table = pq.read_table(out / "runs.parquet").to_pydict()
+    labels = ("x", "y", "z", "d", "theta", "phi")
+    final = np.max([table[f"final_error_{label}"] for label in labels], axis=0)
+    worst = np.load(out / "worst.npz")
+    assert worst["runs"].tolist() == np.argsort(-final, kind="stable")[:2].tolist()
+    assert all(table["delay_steps"][row] == 5 and table["gain_x"][row] == 0.3 for row in worst["runs"])
+    for row in worst["runs"].tolist():
+        assert np.max(np.abs(worst[f"run{row}_e"][-1])) == final[row]
+        assert worst[f"run{row}_q"].shape == (61, robot.nq)
+    assert json.loads((out / "summary.json").read_text())["worst_runs"] == worst["runs"].tolist()
+
+
+def test_keep_worst_without_monte_carlo_exits_2(tmp_path, capsys):
+    assert main(["sweep", "--keep-worst", "2", "--out", str(tmp_path / "k")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--monte-carlo" in err[0]

@@ -257,15 +257,23 @@ def _workers(client: Any) -> list[str]:
     return workers
 
 
-def _compositions(variations: Variations) -> npt.NDArray[np.int64]:
-    """One run of each perturbation set a block may compose (noise, delay, stuck joint present)."""
+def _probes(variations: Variations, starts: list[int], size: int) -> list[npt.NDArray[np.int64]]:
+    """For each perturbation set some block composes (the union over its runs of noise, delay,
+    stuck joint present: one generated module each), a few runs of the first such block whose union
+    is the same: one run per perturbation of the set."""
     kinds = (
         np.any(variations.noise > 0.0, axis=1) * 1
         + (variations.delay_steps > 0) * 2
         + (variations.stuck_index >= 0) * 4
     )
-    _, first = np.unique(kinds, return_index=True)
-    return np.sort(first).astype(np.int64)
+    probes: dict[int, npt.NDArray[np.int64]] = {}
+    for start in starts:
+        block = kinds[start : start + size]
+        union = int(np.bitwise_or.reduce(block))
+        if union not in probes:
+            runs = {0} | {int(np.flatnonzero(block & bit)[0]) for bit in (1, 2, 4) if union & bit}
+            probes[union] = start + np.array(sorted(runs), dtype=np.int64)
+    return list(probes.values())
 
 
 def _on_cluster(
@@ -293,10 +301,11 @@ def _on_cluster(
             f"(functools.partial(load_trajectory, name, h0)); got {problem[2]!r} ({exc})"
         ) from None
     shared = client.scatter(problem, broadcast=True, hash=False)
-    probe = take(variations, _compositions(variations))
+    probes = [take(variations, runs) for runs in _probes(variations, starts, size)]
     for worker in workers:  # one after the other: numba compiles in one process at a time
-        client.submit(_block, shared, probe, [], options, workers=[worker], allow_other_workers=False,
-                      pure=False).result()  # fmt: skip
+        for probe in probes:
+            client.submit(_block, shared, probe, [], options, workers=[worker], allow_other_workers=False,
+                          pure=False).result()  # fmt: skip
     token = uuid.uuid4().hex[:12]
     n = variations.runs
     blocks_in = [take(variations, np.arange(start, min(start + size, n))) for start in starts]

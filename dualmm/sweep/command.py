@@ -19,7 +19,7 @@ import argparse
 import importlib.util
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ..core.atomic import OutputFolder, output_errors
 from ..errors import ClusterError, InvalidParameterError, OutputError
@@ -155,14 +155,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         f"{', '.join(REDUCTION_NAMES)} (default: median)",
     )
     output.add_argument("--no-progress", action="store_true", help="no progress bar (default: on a terminal)")
-    batched = parser.add_argument_group("batched engine (no Dask)")
+    batched = parser.add_argument_group("batched engine")
     batched.add_argument(
         "--monte-carlo",
         metavar="N",
-        help="N seeded runs per grid cell on dualmm.simulate_batch (every core, one compiled call); writes "
-        "runs.parquet and summary.json; min_norm or weighted, --refines 0",
+        help="N seeded runs per grid cell on dualmm.simulate_batch (every core, one compiled call a block of "
+        "runs; with --workers or --scheduler one Dask task a block, --batch-size runs); writes runs.parquet "
+        "and summary.json; min_norm or weighted, --refines 0",
     )
-    batched.add_argument("--threads", metavar="N", help="--monte-carlo: threads (default: every core)")
+    batched.add_argument(
+        "--threads", metavar="N", help="--monte-carlo: threads (default: every core; per worker on a cluster)"
+    )
+    batched.add_argument(
+        "--keep-worst",
+        metavar="K",
+        help="--monte-carlo: also write worst.npz, the full series of the K runs with the largest error "
+        "(run a second time; default: 0, none)",
+    )
+    batched.add_argument(
+        "--worst-by",
+        default="final",
+        metavar="HOW",
+        help="--keep-worst: rank by the final error (final) or the largest along the run (max) "
+        "(default: final)",
+    )
     cluster = parser.add_argument_group("cluster")
     cluster.add_argument(
         "--scheduler",
@@ -210,7 +226,8 @@ def run(args: argparse.Namespace) -> int:
     try:  # the checks that need no library first: a bad value is refused at once
         values = grid_values(args)
         options = command_values(args)
-        if options["monte_carlo"] is None and importlib.util.find_spec("distributed") is None:
+        on_dask = options["monte_carlo"] is None or options["scheduler"] or options["workers"]
+        if on_dask and importlib.util.find_spec("distributed") is None:
             raise InvalidParameterError(
                 "dualmm sweep needs dask.distributed: pip install 'dualmm[sweep]' (in a clone of dualmm: "
                 "pip install '.[sweep]')"
@@ -220,8 +237,8 @@ def run(args: argparse.Namespace) -> int:
         grid = SweepGrid(**values)
     except ValueError as exc:  # InvalidParameterError, TrajectoryFileError
         return _fail(str(exc), 2)
-    if options["monte_carlo"] is not None:  # the batched engine, no cluster
-        return _monte_carlo(grid, options["monte_carlo"], Path(args.out), options["threads"])
+    if options["monte_carlo"] is not None:  # the batched engine, here or on a cluster
+        return _monte_carlo(grid, options, Path(args.out), False if args.no_progress else None)
     metric, reduction = options["metric"], options["reduction"]
     scheduler, workers, batch_size = options["scheduler"], options["workers"], options["batch_size"]
     from .output import (
@@ -301,21 +318,30 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _monte_carlo(grid: SweepGrid, draws: int, out: Path, threads: int | None) -> int:
-    """``--monte-carlo``: the grid on the batched engine (:mod:`dualmm.sweep.monte_carlo`)."""
+def _monte_carlo(grid: SweepGrid, options: dict[str, Any], out: Path, progress: bool | None) -> int:
+    """``--monte-carlo``: the grid on the batched engine (:mod:`dualmm.sweep.monte_carlo`), in this
+    process or, with ``--workers``/``--scheduler``, one Dask task per block of runs."""
     from .monte_carlo import run_monte_carlo
 
     try:
-        summary = run_monte_carlo(grid, draws, out, threads)
+        summary = run_monte_carlo(
+            grid, options["monte_carlo"], out, options["threads"], scheduler=options["scheduler"],
+            workers=options["workers"], block_runs=options["batch_size"], keep_worst=options["keep_worst"],
+            worst_by=options["worst_by"], progress=progress,
+        )  # fmt: skip
     except OutputError as exc:
         return _fail(str(exc), EXIT_OUTPUT)
+    except ClusterError as exc:
+        return _fail(str(exc), 1)
     except ValueError as exc:
         return _fail(str(exc), 2)
     print(
         f"{summary['runs']} runs, {summary['steps']} steps in {summary['wall_time']:.3g} s "
         f"({(summary['steps_per_second'] or 0) / 1e6:.3g} × 10⁶ steps/s, {summary['threads']} threads): "
-        f"{summary['completed']} completed, {summary['converged']} converged; wrote {out / 'runs.parquet'}, "
-        f"{out / 'summary.json'}"
+        f"{summary['completed']} completed, {summary['converged']} converged"
+        + (f" (Dask: {summary['cluster']})" if "cluster" in summary else "")
+        + f"; wrote {out / 'runs.parquet'}, {out / 'summary.json'}"
+        + (f", {out / 'worst.npz'}" if "worst_runs" in summary else "")
     )
     return 0
 

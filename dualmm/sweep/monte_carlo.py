@@ -1,18 +1,30 @@
 """``dualmm sweep --monte-carlo N``: the sweep's grid, N seeded draws a cell, on the batched engine.
 
 Every cell (trajectory × solver × period × gain × noise × delay) gets N runs, all the runs of one
-trajectory and solver in one :func:`dualmm.batch.simulate_batch` call (no Dask, no process per run):
+trajectory and solver through one :func:`dualmm.batch.simulate_blocks` call (no process per run):
 run i of a cell has the noise seed ``seed · 10⁶ + its index`` and an initial offset δ drawn from
 ``default_rng(seed)``: the platform's [x, y] [m] and heading [rad] in its own frame ~ N(0, platform_noise²),
 every arm joint ~ N(0, q0_noise²) [rad], applied as q0 = home ⊕ δ. Writes DIR/runs.parquet (one row
 per run: the batch's table with trajectory, solver and sample) and DIR/summary.json (runs, steps,
 wall_time, steps_per_second, threads, completed, stopped).
+
+The runs go through :func:`dualmm.batch.simulate_blocks` in blocks (``--batch-size`` runs, or about
+10⁶ steps a block), with a progress bar of runs on stderr on a terminal (``--no-progress``: none). With
+``--workers N`` (a local Dask cluster of N processes bound to 127.0.0.1) or ``--scheduler ADDRESS``
+each block is one task on the cluster and the table is the same to the bit; ``summary.json``'s
+``wall_time`` is then the time from the first task to the last result (each worker's first
+compilation left out) and ``engine`` says where the runs ran. ``--keep-worst K`` (``--worst-by final``
+or ``max``) also writes DIR/worst.npz: the full series of the K runs of the study with the largest
+final (or maximum) error, run a second time (``runs``: their rows in runs.parquet; ``run<i>_t``,
+``_q``, ``_v``, ``_h``, ``_hd``, ``_e`` for row i).
 """
 
 from __future__ import annotations
 
+import functools
 import itertools
 import json
+import os
 from pathlib import Path
 from typing import Any
 
@@ -24,17 +36,40 @@ from .grid import SweepGrid
 
 __all__ = ["OUTPUTS", "SOLVERS", "run_monte_carlo"]
 
-OUTPUTS = ("runs.parquet", "summary.json")
+OUTPUTS = ("runs.parquet", "summary.json", "worst.npz")
 
 SOLVERS = ("min_norm", "weighted")
 """The solvers the batched engine composes."""
 
 
-def run_monte_carlo(grid: SweepGrid, draws: int, out: Path, threads: int | None = None) -> dict[str, Any]:
+def run_monte_carlo(
+    grid: SweepGrid,
+    draws: int,
+    out: Path,
+    threads: int | None = None,
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    block_runs: int | None = None,
+    keep_worst: int = 0,
+    worst_by: str = "final",
+    progress: bool | None = None,
+) -> dict[str, Any]:
     """Run the grid with ``draws`` runs a cell; write the files; return the summary.
 
+    Args:
+        threads: the engine's threads (per worker on a cluster; default every core, on a local
+            cluster the cores shared among its workers).
+        scheduler, workers: run the blocks on a Dask cluster (:func:`dualmm.sweep.execute.dask_client`);
+            neither: in this process.
+        block_runs: runs per block (None: planned, :func:`dualmm.batch.simulate_blocks`).
+        keep_worst, worst_by: write the series of the ``keep_worst`` worst runs ("final" or "max" error).
+        progress: a progress bar on stderr (None: on a terminal).
+
     Raises:
-        InvalidParameterError: a solver the batched engine does not compose, refines ≠ 0, draws < 1.
+        InvalidParameterError: a solver the batched engine does not compose, refines ≠ 0, draws < 1,
+            keep_worst < 0, worst_by not "final" or "max".
+        ClusterError: the cluster cannot be reached or has no worker.
     """
     if isinstance(draws, bool) or not isinstance(draws, int) or draws < 1:
         raise InvalidParameterError(f"--monte-carlo must be an integer ≥ 1; got {draws!r}")
@@ -46,10 +81,39 @@ def run_monte_carlo(grid: SweepGrid, draws: int, out: Path, threads: int | None 
         raise InvalidParameterError(
             f"--monte-carlo runs without refinement (--refines 0); got {grid.refines}"
         )
+    if isinstance(keep_worst, bool) or not isinstance(keep_worst, int) or keep_worst < 0:
+        raise InvalidParameterError(f"--keep-worst must be an integer ≥ 0; got {keep_worst!r}")
+    if worst_by not in ("final", "max"):
+        raise InvalidParameterError(f"--worst-by must be 'final' or 'max'; got {worst_by!r}")
+    if scheduler is None and workers is None:
+        return _study(grid, draws, out, threads, None, block_runs, keep_worst, worst_by, progress)
+    from .execute import dask_client
+
+    if scheduler is None and threads is None:  # a local cluster: the cores shared among its workers
+        threads = max(1, (os.cpu_count() or 1) // (workers or os.cpu_count() or 1))
+    with dask_client(scheduler, workers) as client:
+        summary = _study(grid, draws, out, threads, client, block_runs, keep_worst, worst_by, progress)
+    summary["cluster"] = scheduler or "local"
+    return summary
+
+
+def _study(
+    grid: SweepGrid,
+    draws: int,
+    out: Path,
+    threads: int | None,
+    client: Any,
+    block_runs: int | None,
+    keep_worst: int,
+    worst_by: str,
+    progress: bool | None,
+) -> dict[str, Any]:
+    """The study on ``client``'s cluster (None: here); the files written; the summary."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from ..batch import Variations, simulate_batch
+    from ..batch import Variations, simulate_blocks
+    from ..batch.blocks import worst_runs
     from ..control.controller import NumericalMethodsController
     from ..robots.loading import load_robot
     from ..tasks import check_angles
@@ -65,18 +129,24 @@ def run_monte_carlo(grid: SweepGrid, draws: int, out: Path, threads: int | None 
     offset[:, :3] = grid.platform_noise * rng.standard_normal((n, 3))
     offset[:, 3:] = grid.q0_noise * rng.standard_normal((n, robot.nv - 3))
     period, gain, noise, delay = (np.repeat([cell[i] for cell in cells], draws) for i in range(4))
-    tables, steps, wall_time, used_threads = [], 0, 0.0, 1
+    tables: list[Any] = []
+    steps, wall_time, used_threads = 0, 0.0, 1
+    candidates: dict[int, dict[str, Any]] = {}  # row of runs.parquet → series, each batch's worst
+    keep = f"worst{'-max' if worst_by == 'max' else ''}:{keep_worst}" if keep_worst else ()
     for trajectory_name, solver in itertools.product(grid.trajectories, grid.solvers):
-        trajectory = load_trajectory(trajectory_name, h0)
+        trajectory = functools.partial(load_trajectory, trajectory_name, h0)  # built on each worker
         variations = Variations.of(
             n, dim=6, nv=robot.nv, gains=gain, period=period, noise=noise, delay_steps=delay.astype(np.int64),
             seed=grid.seed * 1_000_000 + np.arange(n), offset=offset,
         )  # fmt: skip
         controller = NumericalMethodsController(float(period[0]), float(gain[0]), solver=solver)
-        result = simulate_batch(
-            robot, controller, trajectory, variations, duration=grid.duration, plant=grid.plant,
-            angles=grid.angles, integrator=grid.integrator, threads=threads,  # type: ignore[arg-type]
+        result = simulate_blocks(
+            robot, controller, trajectory, variations, keep=keep, block_runs=block_runs, client=client,
+            progress=progress, duration=grid.duration, plant=grid.plant, angles=grid.angles,
+            integrator=grid.integrator, threads=threads,
         )  # fmt: skip
+        first_row = len(tables) * n
+        candidates.update({first_row + run: kept for run, kept in result.series.items()})
         columns = dict(result.columns)
         columns.update(trajectory=np.full(n, trajectory_name), solver=np.full(n, solver))
         columns["sample"] = np.tile(np.arange(draws), len(cells))
@@ -93,9 +163,20 @@ def run_monte_carlo(grid: SweepGrid, draws: int, out: Path, threads: int | None 
         "completed": completed,
         "stopped": table.num_rows - completed,
         "converged": int(np.sum(np.asarray(table.column("converged")))),
-        "engine": "dualmm.batch.simulate_batch",
+        "engine": "dualmm.batch.simulate_blocks" + ("" if client is None else " on Dask"),
     }
+    worst: dict[str, Any] | None = None
+    if keep_worst:  # the study's worst among each batch's worst (a superset of the study's)
+        rows = np.array(sorted(candidates), dtype=np.int64)
+        chosen = worst_runs({name: np.asarray(table.column(name))[rows] for name in table.column_names},
+                            keep_worst, worst_by)  # fmt: skip
+        worst = {"runs": rows[chosen]}
+        for row in worst["runs"].tolist():
+            worst.update({f"run{row}_{name}": value for name, value in candidates[row].items()})
+        summary["worst_runs"] = worst["runs"].tolist()
     with OutputFolder(out, OUTPUTS, command="sweep --monte-carlo") as stage:
         pq.write_table(table, stage / "runs.parquet")
         (stage / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+        if worst is not None:
+            np.savez(stage / "worst.npz", **worst)
     return summary

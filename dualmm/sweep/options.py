@@ -300,8 +300,9 @@ def grid_values(args: argparse.Namespace) -> dict[str, Any]:
 def command_values(args: argparse.Namespace) -> dict[str, Any]:
     """The options only ``dualmm sweep`` has, checked: ``metric`` and ``reduction`` (the heat
     map's), ``scheduler`` (None: a local cluster), ``workers`` and ``batch_size`` (None: planned),
-    ``monte_carlo`` (runs per cell on the batched engine, or None: the Dask sweep) and ``threads``
-    (the batched engine's, None: every core).
+    ``monte_carlo`` (runs per cell on the batched engine, or None: the Dask sweep), ``threads``
+    (the batched engine's, None: every core), ``keep_worst`` and ``worst_by`` (the Monte Carlo
+    study's worst runs whose series are written: 0 none; "final" or "max" error).
 
     Raises:
         InvalidParameterError: the first bad option.
@@ -321,6 +322,11 @@ def command_values(args: argparse.Namespace) -> dict[str, Any]:
     threads = None if args.threads is None else _one("--threads", args.threads, int)
     if threads is not None:
         integer("--threads", threads, 1, MAX_LOCAL_WORKERS)
+    keep_worst = 0 if args.keep_worst is None else _one("--keep-worst", args.keep_worst, int)
+    integer("--keep-worst", keep_worst, 0, MAX_SWEEP_RUNS)
+    choice("--worst-by", args.worst_by, ("final", "max"))
+    if (keep_worst or args.worst_by != "final") and draws is None:
+        raise InvalidParameterError("--keep-worst and --worst-by go with --monte-carlo N")
     return {
         "metric": args.metric,
         "reduction": args.reduce,
@@ -329,6 +335,8 @@ def command_values(args: argparse.Namespace) -> dict[str, Any]:
         "batch_size": batch_size,
         "monte_carlo": draws,
         "threads": threads,
+        "keep_worst": keep_worst,
+        "worst_by": args.worst_by,
     }
 
 
