@@ -2,8 +2,9 @@
 
 :func:`simulate_blocks` cuts the N runs of a :class:`~dualmm.batch.variations.Variations` into
 consecutive blocks, runs each block as one :func:`~dualmm.batch.engine.simulate_batch` call — here,
-one after the other, or each as one task on a Dask cluster (``client``) — and concatenates the
-blocks' tables in run order::
+one after the other, or each as one task on a Dask cluster (``client``) — and copies each block's
+rows into one table in run order as the block finishes (:class:`Table`: each column allocated once,
+so the peak memory is the table plus one block's)::
 
     runs 0 … N − 1  →  blocks [0, b), [b, 2b), …   each: simulate_batch(robot, controller,
                                                          trajectory, variations[block], …)
@@ -56,7 +57,7 @@ from .variations import Variations
 __all__ = [
     "BLOCK_STEPS",
     "TASKS_PER_WORKER",
-    "concatenate",
+    "Table",
     "parse_keep",
     "simulate_blocks",
     "take",
@@ -117,25 +118,34 @@ def worst_runs(columns: dict[str, npt.NDArray[Any]], k: int, by: str = "final") 
     return order[:k].astype(np.int64)
 
 
-def concatenate(
-    blocks: list[BatchResult], starts: Sequence[int], wall_time: float, threads: int
-) -> BatchResult:
-    """The blocks' tables end to end (``starts[i]``: block i's first run), the ``run`` column the
-    global index, the kept series keyed by global index. ``blocks`` is emptied as the columns are
-    joined (one column at a time: the peak is the table plus one column)."""
-    names = list(blocks[0].columns)
-    series = {
-        start + r: kept
-        for block, start in zip(blocks, starts, strict=True)
-        for r, kept in block.series.items()
-    }
-    steps = sum(block.steps for block in blocks)
-    columns: dict[str, npt.NDArray[Any]] = {}
-    for name in names:
-        columns[name] = np.concatenate([block.columns.pop(name) for block in blocks])
-    blocks.clear()
-    columns["run"] = np.arange(columns["run"].shape[0])
-    return BatchResult(columns, series, steps, wall_time, threads=threads)
+class Table:
+    """The table of N runs, filled block by block as blocks finish (in any order): each column is
+    allocated once, at the first block, and the block's rows copied in, so the peak is the table plus
+    one block (a text column whose later block is wider is widened, once)."""
+
+    def __init__(self, runs: int) -> None:
+        self.runs = runs
+        self.columns: dict[str, npt.NDArray[Any]] = {}
+        self.series: dict[int, dict[str, npt.NDArray[np.float64]]] = {}
+        self.steps = 0
+
+    def add(self, start: int, block: BatchResult) -> None:
+        """Block ``block``'s rows as rows ``start`` … of the table; its kept series by global index."""
+        rows = slice(start, start + len(block))
+        for name, column in block.columns.items():
+            target = self.columns.get(name)
+            if target is None:
+                target = self.columns[name] = np.empty((self.runs, *column.shape[1:]), dtype=column.dtype)
+            elif target.dtype != column.dtype and np.result_type(target, column) != target.dtype:
+                target = self.columns[name] = target.astype(np.result_type(target, column))
+            target[rows] = column
+        self.series.update({start + r: kept for r, kept in block.series.items()})
+        self.steps += block.steps
+
+    def result(self, wall_time: float, threads: int) -> BatchResult:
+        """The :class:`BatchResult`, the ``run`` column the global index."""
+        self.columns["run"] = np.arange(self.runs)
+        return BatchResult(self.columns, self.series, self.steps, wall_time, threads=threads)
 
 
 def simulate_blocks(
@@ -189,24 +199,24 @@ def simulate_blocks(
     starts = list(range(0, n, size))
     kept = [[i - start for i in indices if start <= i < start + size] for start in starts]
     bar = _bar(n, progress)
+    table = Table(n)
     try:
         if client is None:
-            blocks = []
+            wall_time, threads = 0.0, 1
             for start, block_keep in zip(starts, kept, strict=True):
                 block = take(variations, np.arange(start, min(start + size, n)))
-                blocks.append(
-                    simulate_batch(robot, controller, local_trajectory, block, keep=block_keep, **options)
-                )
+                done = simulate_batch(robot, controller, local_trajectory, block, keep=block_keep, **options)
+                table.add(start, done)
+                wall_time, threads = wall_time + done.wall_time, done.threads
                 bar.update(block.runs)
-            wall_time, threads = sum(block.wall_time for block in blocks), blocks[0].threads
         else:
-            blocks, wall_time = _on_cluster(
-                client, workers, (robot, controller, trajectory), variations, starts, size, kept, options, bar
-            )
-            threads = blocks[0].threads * len(workers)
+            wall_time, threads = _on_cluster(
+                client, workers, (robot, controller, trajectory), variations, starts, size, kept, options,
+                bar, table,
+            )  # fmt: skip
     finally:
         bar.close()
-    result = concatenate(blocks, starts, wall_time, threads)
+    result = table.result(wall_time, threads)
     if worst:
         runs = np.sort(worst_runs(result.columns, worst, by))
         again = simulate_batch(
@@ -286,9 +296,10 @@ def _on_cluster(
     kept: list[list[int]],
     options: dict[str, Any],
     bar: Any,
-) -> tuple[list[BatchResult], float]:
-    """The blocks as tasks on ``client``'s cluster; their results in block order and the time from
-    the first task submitted to the last result."""
+    table: Table,
+) -> tuple[float, int]:
+    """The blocks as tasks on ``client``'s cluster, into ``table`` as they finish; the time from the
+    first task submitted to the last result and the threads (a block's × the workers)."""
     import pickle
 
     from distributed import as_completed
@@ -314,15 +325,16 @@ def _on_cluster(
     futures = client.map(
         _block, [shared] * len(starts), blocks_in, kept, [options] * len(starts), key=keys, pure=False
     )
-    position = {key: i for i, key in enumerate(keys)}
-    results: list[BatchResult | None] = [None] * len(starts)
-    for future, result in as_completed(futures, loop=client.loop, with_results=True):
-        results[position[future.key]] = result
-        bar.update(len(result))
-        del future
-    wall_time = time.perf_counter() - started
+    first_run = dict(zip(keys, starts, strict=True))
+    pending = dict(zip(keys, futures, strict=True))
     del futures
-    return [result for result in results if result is not None], wall_time
+    threads = 1
+    for future, result in as_completed(list(pending.values()), loop=client.loop, with_results=True):
+        del pending[future.key]  # the worker releases the block's result
+        table.add(first_run[future.key], result)
+        threads = result.threads * len(workers)
+        bar.update(len(result))
+    return time.perf_counter() - started, threads
 
 
 def _block(
