@@ -23,21 +23,17 @@ import argparse
 import json
 import os
 import statistics
-import sys
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # the working tree's dualmm
-
-from dualmm.batch import Variations, simulate_batch, simulate_blocks  # noqa: E402
-from dualmm.control.controller import NumericalMethodsController  # noqa: E402
-from dualmm.model.robot import Robot  # noqa: E402
-from dualmm.robots.loading import load_robot  # noqa: E402
-from dualmm.tasks.formation import Formation  # noqa: E402
-from dualmm.trajectories import load_trajectory  # noqa: E402
+from dualmm.batch import Variations, simulate_batch, simulate_blocks
+from dualmm.control.controller import NumericalMethodsController
+from dualmm.model.robot import Robot
+from dualmm.robots.loading import load_robot
+from dualmm.tasks.formation import Formation
+from dualmm.trajectories import load_trajectory
 
 SPEEDUP_GOAL = 1.8
 OVERHEAD_GOAL = 0.02
@@ -57,14 +53,23 @@ def run(robot: Robot, runs: int = 8000, repeat: int = 3) -> dict[str, Any]:
     offset = np.zeros((runs, robot.nv))
     offset[:, 3:] = 0.02 * rng.standard_normal((runs, robot.nv - 3))
     variations = Variations.of(runs, dim=6, nv=robot.nv, gains=0.6, period=0.05, offset=offset)
-    simulate_batch(robot, controller, trajectory, Variations.of(2, dim=6, nv=robot.nv, gains=0.6, period=0.05))
+    simulate_batch(
+        robot, controller, trajectory, Variations.of(2, dim=6, nv=robot.nv, gains=0.6, period=0.05)
+    )
     load_start = os.getloadavg()[0]
-    times: dict[str, list[float]] = {"local": [], "dask_1": [], "dask_2": [], "dask_1_call": [], "dask_2_call": []}
+    times: dict[str, list[float]] = {
+        "local": [],
+        "dask_1": [],
+        "dask_2": [],
+        "dask_1_call": [],
+        "dask_2_call": [],
+    }
     tables: dict[str, Any] = {}
     with dask_client(None, 1) as one, dask_client(None, 2) as two:
         clients = {"dask_1": one, "dask_2": two}
-        for name, client in clients.items():  # every worker compiles or loads the loop: not timed
-            simulate_blocks(robot, controller, recipe, variations, client=client, threads=1, block_runs=runs)
+        warm = Variations.of(8, dim=6, nv=robot.nv, gains=0.6, period=0.05, offset=offset[:8])
+        for client in clients.values():  # every worker compiles or loads the loop: not timed
+            simulate_blocks(robot, controller, recipe, warm, client=client, threads=1)
         for _ in range(repeat):
             local = simulate_batch(robot, controller, trajectory, variations, threads=1)
             times["local"].append(local.wall_time)
@@ -102,7 +107,9 @@ def run(robot: Robot, runs: int = 8000, repeat: int = 3) -> dict[str, Any]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--quick", action="store_true", help="N = 400")
     parser.add_argument("--runs", type=int, default=None, help="N (default 8000)")
     parser.add_argument("--repeat", type=int, default=3)
@@ -112,7 +119,8 @@ def main() -> None:
     print(json.dumps(figures, indent=2))
     print(
         f"{figures['steps']} steps: local {figures['median_seconds']['local']:.3f} s, "
-        f"Dask 1 worker {figures['median_seconds']['dask_1']:.3f} s, 2 workers {figures['median_seconds']['dask_2']:.3f} s; "
+        f"Dask 1 worker {figures['median_seconds']['dask_1']:.3f} s, "
+        f"2 workers {figures['median_seconds']['dask_2']:.3f} s; "
         f"speed-up {figures['speedup_1_to_2_workers']:.2f}× (goal ≥ {SPEEDUP_GOAL}), Dask overhead "
         f"{100 * figures['dask_overhead']:.1f} % (goal < {100 * OVERHEAD_GOAL:g} %; whole call "
         f"{100 * figures['dask_overhead_whole_call']:.1f} %); load {figures['load_average_1min']}"

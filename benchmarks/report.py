@@ -108,6 +108,19 @@ def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
         )
     if "sweep" in results:
         rows += sweep_throughput.goals(results["sweep"])
+    if "batch_dask" in results:
+        dask = results["batch_dask"]
+        add(
+            "batch on Dask: 2 workers' speed-up over 1",
+            dask["speedup_1_to_2_workers"],
+            dask["goals"]["speedup"],
+            True,
+        )
+        add(
+            "batch on Dask: 1 worker's time / one local call − 1",
+            dask["dask_overhead"],
+            dask["goals"]["overhead"],
+        )
     if "first_run" in results:
         add(
             "warm default `dualmm simulate` (figures + replay), CPU of the process tree [s]",

@@ -40,6 +40,7 @@ REPOSITORY = BENCHMARKS.parent
 sys.path.insert(0, str(REPOSITORY))  # benchmark the working tree, not an installed dualmm
 
 import accuracy  # noqa: E402
+import batch_dask  # noqa: E402
 import batch_throughput  # noqa: E402
 import collision  # noqa: E402
 import composed_loop  # noqa: E402
@@ -141,6 +142,7 @@ def run(quick: bool) -> dict[str, Any]:
         ("sweep", lambda: sweep_throughput.run(quick)),
         ("first_run", lambda: first_run.run(quick)),
         ("batch", lambda: batch_throughput.run(robot, (1, 10, 100) if quick else (1, 10, 100, 10_000))),
+        ("batch_dask", lambda: batch_dask.run(robot, 200 if quick else 8000, 1 if quick else 3)),
     )
     for name, stage in stages:
         print(f"… {name}", file=sys.stderr, flush=True)
