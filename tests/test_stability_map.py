@@ -65,3 +65,28 @@ def test_the_commands_plain_data_copies_are_the_librarys():
     from dualmm.cli import stability
 
     assert stability.PLANTS == stability_map.PLANTS
+
+
+def test_the_noise_figure_puts_the_measured_steady_std_on_the_closed_form(tmp_path, capsys):
+    """--noise: 400 seeded runs a noise std (1600 samples over the four position rows: the std's own
+    sampling error ≈ 1/√3200 ≈ 1.8 %), d = 0, 2 at w = 0.6 (d = 5 is unstable there: left out); each
+    point within 10 % of the closed form, and the figure written."""
+    from dualmm.batch.noise_map import NOISE_COLUMNS
+    from dualmm.control.stability import steady_error_std
+
+    out = tmp_path / "noise"
+    code = main(
+        ["stability", "--gains", "0.9", "--periods", "0.05", "--delays", "0,2,5", "--steps", "120",
+         "--noise", "1e-5,1e-4", "--noise-runs", "400", "--out", str(out), "--no-progress"]
+    )  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    with open(out / "noise.csv") as file:
+        rows = list(csv.DictReader(file))
+    assert list(rows[0]) == list(NOISE_COLUMNS) and len(rows) == 4
+    assert sorted({row["delay"] for row in rows}) == ["0", "2"]
+    for row in rows:
+        expected = steady_error_std(0.6, int(row["delay"]), float(row["noise"]))
+        assert float(row["theory_std"]) == pytest.approx(expected, rel=1e-12)
+        assert float(row["measured_std"]) == pytest.approx(expected, rel=0.10), row
+    assert (out / "noise.png").stat().st_size > 10_000
+    assert "noise: 4 points" in capsys.readouterr().out

@@ -2,8 +2,9 @@
 
 One cell per (W = w I, T0, d): a step of the desired formation (``STEP``, held constant) from the
 robot's home, ``steps`` periods of the closed loop with a measurement delay of d periods, on the
-actuated or the ideal plant through :func:`~dualmm.batch.engine.simulate_batch` (all cells in one
-batch per period), or on the linearised plant (:class:`dualmm.plants.LinearPlant`, one
+actuated or the ideal plant through :func:`~dualmm.batch.blocks.simulate_blocks` (all cells of a
+period in one batch, here or on a Dask cluster), or on the linearised plant
+(:class:`dualmm.plants.LinearPlant`, one
 :func:`dualmm.simulate` per cell: where the theory is exact). Each cell's row: ``converged`` (the
 batch's criterion: completed, the last quarter's error ≤ 0.1 × the initial one), the measured
 ``error_growth`` per period, and the theory's ``theory_stable`` and ``spectral_radius``
@@ -27,7 +28,8 @@ from ..tasks import FormationTask
 from ..tasks.formation import Formation
 from ..trajectories import SampledTrajectory
 from ._kernels import columns, summarize_into
-from .engine import CONVERGED, simulate_batch
+from .blocks import simulate_blocks
+from .engine import CONVERGED
 from .variations import Variations
 
 __all__ = ["COLUMNS", "PLANTS", "STEP", "measured_boundary", "stability_table"]
@@ -51,8 +53,12 @@ def stability_table(
     steps: int = 400,
     plant: str = "actuated",
     threads: int | None = None,
+    client: Any = None,
+    progress: bool | None = None,
 ) -> dict[str, np.ndarray]:
-    """The (gain, period, delay) grid's rows (:data:`COLUMNS`), gains fastest.
+    """The (gain, period, delay) grid's rows (:data:`COLUMNS`), gains fastest; the batched cells
+    through :func:`~dualmm.batch.blocks.simulate_blocks` (on ``client``'s Dask cluster when given,
+    with a progress bar per block on a terminal or when ``progress``).
 
     Raises:
         InvalidParameterError: an empty grid, a plant not in :data:`PLANTS`, steps < 8.
@@ -71,7 +77,7 @@ def stability_table(
     if plant == "linear":
         measured = _linear(robot, trajectory, gain, period, delay, steps)
     else:
-        measured = _batched(robot, trajectory, gain, period, delay, steps, plant, threads)
+        measured = _batched(robot, trajectory, gain, period, delay, steps, plant, threads, client, progress)
     theory_stable = np.array([is_stable(g, int(d)) for g, d in zip(gain, delay, strict=True)])
     radius = np.array([spectral_radius(g, int(d)) for g, d in zip(gain, delay, strict=True)])
     table = {"gain": gain, "period": period, "delay": delay, **measured}
@@ -79,7 +85,9 @@ def stability_table(
     return {name: np.asarray(table[name]) for name in COLUMNS}
 
 
-def _batched(robot, trajectory, gain, period, delay, steps, plant, threads) -> dict[str, Any]:  # type: ignore[no-untyped-def]
+def _batched(
+    robot, trajectory, gain, period, delay, steps, plant, threads, client, progress
+) -> dict[str, Any]:  # type: ignore[no-untyped-def]
     """Every cell of one period in one batch: duration = steps periods."""
     out = {name: np.empty(gain.shape[0]) for name in ("error_growth", "final_error", "max_error")}
     out["converged"] = np.zeros(gain.shape[0], dtype=bool)
@@ -90,9 +98,9 @@ def _batched(robot, trajectory, gain, period, delay, steps, plant, threads) -> d
             len(cells), dim=6, nv=robot.nv, gains=gain[cells], period=value, delay_steps=delay[cells]
         )
         controller = NumericalMethodsController(float(value), 0.5)
-        result = simulate_batch(
+        result = simulate_blocks(
             robot, controller, trajectory, variations, duration=(steps - 1) * float(value), plant=plant,
-            threads=threads,
+            threads=threads, client=client, progress=progress,
         )  # fmt: skip
         table = result.columns
         labels = FormationTask(robot).labels

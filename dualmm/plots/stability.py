@@ -11,7 +11,7 @@ from matplotlib.figure import Figure
 from ..control.stability import minimum_stable_gain
 from ._style import DPI
 
-__all__ = ["plot_stability_map"]
+__all__ = ["plot_noise_response", "plot_stability_map"]
 
 
 def plot_stability_map(table: Mapping[str, npt.NDArray[np.generic]], title: str = "") -> Figure:
@@ -42,4 +42,30 @@ def plot_stability_map(table: Mapping[str, npt.NDArray[np.generic]], title: str 
     axes[-1].legend(fontsize="x-small", loc="upper right")
     if title:
         figure.suptitle(title, fontsize="medium")
+    return figure
+
+
+def plot_noise_response(table: Mapping[str, npt.NDArray[np.generic]], title: str = "") -> Figure:
+    """The steady error std against the measurement noise std, log-log: each delay d's measured points
+    (:func:`dualmm.batch.noise_map.noise_table`, the ensemble RMS over seeded runs) over the closed form's
+    line (:func:`dualmm.control.stability.steady_error_std`, σ √((1 − w)/(1 + w)) for d = 0)."""
+    figure = Figure(figsize=(5.2, 4.0), dpi=DPI, layout="constrained")
+    ax = figure.subplots()
+    noise, delay = np.asarray(table["noise"], float), np.asarray(table["delay"])
+    measured, theory = np.asarray(table["measured_std"], float), np.asarray(table["theory_std"], float)
+    for i, d in enumerate(sorted({int(value) for value in delay})):
+        cells = delay == d
+        order = np.argsort(noise[cells])
+        color = f"C{i}"
+        ax.plot(noise[cells][order], theory[cells][order], color=color, lw=1.2, label=f"closed form, d = {d}")
+        ax.plot(noise[cells][order], measured[cells][order], "o", color=color, ms=5, mfc="none",
+                label=f"measured, d = {d}")  # fmt: skip
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("measurement noise std σ on h [m]")
+    ax.set_ylabel("steady tracking error std [m]")
+    gain, runs = float(np.asarray(table["gain"])[0]), int(np.asarray(table["runs"])[0])
+    ax.set_title(title or f"W = {gain:g} I, {runs} seeded runs a point", fontsize="medium")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize="small")
     return figure
