@@ -103,10 +103,17 @@ def run(args: argparse.Namespace) -> int:
     check_output_folder(args.out)
     if args.workers is None and args.scheduler is None:
         return _write(args, gains, periods, delays, noises, None)
+    import sys
+
+    from ..errors import ClusterError
     from ..sweep.execute import dask_client
 
-    with dask_client(args.scheduler, args.workers) as client:
-        return _write(args, gains, periods, delays, noises, client)
+    try:
+        with dask_client(args.scheduler, args.workers) as client:
+            return _write(args, gains, periods, delays, noises, client)
+    except ClusterError as exc:
+        print(f"dualmm: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 1
 
 
 def _write(
