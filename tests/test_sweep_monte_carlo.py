@@ -7,6 +7,7 @@ import json
 
 import numpy as np
 import pyarrow.parquet as pq
+import pytest
 
 from dualmm.cli import main
 from dualmm.control.controller import NumericalMethodsController
@@ -75,3 +76,22 @@ def test_keep_worst_without_monte_carlo_exits_2(tmp_path, capsys):
     assert main(["sweep", "--keep-worst", "2", "--out", str(tmp_path / "k")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--monte-carlo" in err[0]
+
+
+@pytest.mark.slow
+def test_the_monte_carlo_sweep_on_two_dask_workers_writes_the_local_table(tmp_path, capsys):
+    """--workers 2 --batch-size 3: five tasks on a local cluster of two processes; runs.parquet equals
+    the in-process sweep's column by column (NaN where NaN), and the summary names the cluster."""
+    argv = ["sweep", "--monte-carlo", "4", "--gains", "0.3,0.9", "--periods", "0.05", "--delay", "0,5",
+            "--noise", "1e-3", "--q0-noise", "0.02", "--duration", "2", "--no-progress"]  # fmt: skip
+    assert main([*argv, "--out", str(tmp_path / "here")]) == 0, capsys.readouterr().err
+    code = main([*argv, "--workers", "2", "--batch-size", "3", "--out", str(tmp_path / "dask")])
+    assert code == 0, capsys.readouterr().err
+    here = pq.read_table(tmp_path / "here" / "runs.parquet").to_pydict()
+    there = pq.read_table(tmp_path / "dask" / "runs.parquet").to_pydict()
+    assert list(here) == list(there) and len(here["run"]) == 16
+    for name, column in here.items():
+        a, b = np.asarray(column), np.asarray(there[name])
+        assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), name
+    summary = json.loads((tmp_path / "dask" / "summary.json").read_text())
+    assert summary["cluster"] == "local" and summary["engine"].endswith("on Dask") and summary["runs"] == 16

@@ -86,15 +86,14 @@ def run_monte_carlo(
     if worst_by not in ("final", "max"):
         raise InvalidParameterError(f"--worst-by must be 'final' or 'max'; got {worst_by!r}")
     if scheduler is None and workers is None:
-        return _study(grid, draws, out, threads, None, block_runs, keep_worst, worst_by, progress)
+        return _study(grid, draws, out, threads, None, None, block_runs, keep_worst, worst_by, progress)
     from .execute import dask_client
 
     if scheduler is None and threads is None:  # a local cluster: the cores shared among its workers
         threads = max(1, (os.cpu_count() or 1) // (workers or os.cpu_count() or 1))
     with dask_client(scheduler, workers) as client:
-        summary = _study(grid, draws, out, threads, client, block_runs, keep_worst, worst_by, progress)
-    summary["cluster"] = scheduler or "local"
-    return summary
+        cluster = scheduler or "local"
+        return _study(grid, draws, out, threads, client, cluster, block_runs, keep_worst, worst_by, progress)
 
 
 def _study(
@@ -103,12 +102,14 @@ def _study(
     out: Path,
     threads: int | None,
     client: Any,
+    cluster: str | None,
     block_runs: int | None,
     keep_worst: int,
     worst_by: str,
     progress: bool | None,
 ) -> dict[str, Any]:
-    """The study on ``client``'s cluster (None: here); the files written; the summary."""
+    """The study on ``client``'s cluster (None: here; ``cluster`` its name in the summary); the files
+    written; the summary."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -165,6 +166,8 @@ def _study(
         "converged": int(np.sum(np.asarray(table.column("converged")))),
         "engine": "dualmm.batch.simulate_blocks" + ("" if client is None else " on Dask"),
     }
+    if cluster is not None:
+        summary["cluster"] = cluster
     worst: dict[str, Any] | None = None
     if keep_worst:  # the study's worst among each batch's worst (a superset of the study's)
         rows = np.array(sorted(candidates), dtype=np.int64)
