@@ -248,7 +248,8 @@ def _block_runs(
 
 
 def _bar(total: int, progress: bool | None) -> Any:
-    """tqdm over runs on stderr; None: shown on a terminal only (tqdm's ``disable=None``)."""
+    """tqdm over runs on stderr, redrawn at every block (blocks are few: no rate limit); None: shown
+    on a terminal only (tqdm's ``disable=None``)."""
     from tqdm import tqdm
 
     return tqdm(
@@ -256,6 +257,8 @@ def _bar(total: int, progress: bool | None) -> Any:
         unit="run",
         desc="batch",
         file=sys.stderr,
+        mininterval=0.0,
+        miniters=1,
         disable=None if progress is None else not progress,
     )
 
