@@ -7,6 +7,7 @@ import json
 
 import numpy as np
 import pyarrow.parquet as pq
+import pytest
 
 from dualmm.cli import main
 from dualmm.control.controller import NumericalMethodsController
@@ -76,3 +77,49 @@ def test_the_monte_carlo_sweep_runs_qp_under_the_default_limits(robot, tmp_path,
     assert table["daqp_steps"][3] == np.sum(single.solver_status == "constrained")
     assert table["final_error_theta"][3] == abs(single.e[-1, 4])
     assert table["max_error_x"][3] == np.abs(single.e[:, 0]).max()
+
+
+def test_the_worst_runs_series_are_written_and_are_the_runs_of_the_table(robot, tmp_path, capsys):
+    """--keep-worst 2 on a grid with an unstable cell (w = 0.3, d = 5): worst.npz holds the two rows of
+    runs.parquet with the largest final error, each series ending at that row's final error."""
+    out = tmp_path / "worst"
+    code = main(
+        ["sweep", "--monte-carlo", "3", "--gains", "0.3,0.9", "--periods", "0.05", "--delay", "0,5",
+         "--duration", "3", "--batch-size", "2", "--keep-worst", "2", "--out", str(out), "--no-progress"]
+    )  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    table = pq.read_table(out / "runs.parquet").to_pydict()
+    labels = ("x", "y", "z", "d", "theta", "phi")
+    final = np.max([table[f"final_error_{label}"] for label in labels], axis=0)
+    worst = np.load(out / "worst.npz")
+    assert worst["runs"].tolist() == np.argsort(-final, kind="stable")[:2].tolist()
+    assert all(table["delay_steps"][row] == 5 and table["gain_x"][row] == 0.3 for row in worst["runs"])
+    for row in worst["runs"].tolist():
+        assert np.max(np.abs(worst[f"run{row}_e"][-1])) == final[row]
+        assert worst[f"run{row}_q"].shape == (61, robot.nq)
+    assert json.loads((out / "summary.json").read_text())["worst_runs"] == worst["runs"].tolist()
+
+
+def test_keep_worst_without_monte_carlo_exits_2(tmp_path, capsys):
+    assert main(["sweep", "--keep-worst", "2", "--out", str(tmp_path / "k")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--monte-carlo" in err[0]
+
+
+@pytest.mark.slow
+def test_the_monte_carlo_sweep_on_two_dask_workers_writes_the_local_table(tmp_path, capsys):
+    """--workers 2 --batch-size 3: five tasks on a local cluster of two processes; runs.parquet equals
+    the in-process sweep's column by column (NaN where NaN), and the summary names the cluster."""
+    argv = ["sweep", "--monte-carlo", "4", "--gains", "0.3,0.9", "--periods", "0.05", "--delay", "0,5",
+            "--noise", "1e-3", "--q0-noise", "0.02", "--duration", "2", "--no-progress"]  # fmt: skip
+    assert main([*argv, "--out", str(tmp_path / "here")]) == 0, capsys.readouterr().err
+    code = main([*argv, "--workers", "2", "--batch-size", "3", "--out", str(tmp_path / "dask")])
+    assert code == 0, capsys.readouterr().err
+    here = pq.read_table(tmp_path / "here" / "runs.parquet").to_pydict()
+    there = pq.read_table(tmp_path / "dask" / "runs.parquet").to_pydict()
+    assert list(here) == list(there) and len(here["run"]) == 16
+    for name, column in here.items():
+        a, b = np.asarray(column), np.asarray(there[name])
+        assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), name
+    summary = json.loads((tmp_path / "dask" / "summary.json").read_text())
+    assert summary["cluster"] == "local" and summary["engine"].endswith("on Dask") and summary["runs"] == 16
