@@ -21,10 +21,12 @@ from typing import Any, TypeVar, cast
 import numba
 import numpy as np
 import numpy.typing as npt
+from numba.core import cgutils, types
+from numba.extending import intrinsic
 
 from . import numba_cache  # noqa: F401  sets numba's cache folder before any kernel is decorated
 
-__all__ = ["all_finite", "all_finite_pair", "compiled"]
+__all__ = ["all_finite", "all_finite_pair", "borrowed", "compiled", "keep_alive"]
 
 Function = TypeVar("Function", bound=Callable[..., Any])
 
@@ -46,6 +48,44 @@ def _inlined(call: Any, caller: Any, callee: Any) -> bool:
     """numba's inlining decision for a call of a kernel from another kernel: every call but one
     that unpacks ``*args`` (which numba's inliner does not take)."""
     return call.vararg is None
+
+
+@intrinsic
+def borrowed(typingctx: Any, array: Any) -> Any:
+    """Inside a compiled function: the same array (data, shape, strides) without a reference to its
+    memory, so that neither it nor any view of it (``A[k]``, ``A[i:j]``, an argument of an inlined
+    kernel) is reference counted. numba counts every view's reference with an atomic increment and a
+    decrement (``NRT_incref``/``NRT_decref``); in the composed loop, whose stages take a few dozen views
+    a step, they were more than half of the step's time (benchmarks/README.md, issue 22).
+
+    Safe only while something else holds the array: an argument of the function (its caller holds
+    it for the call), or a local array the function keeps alive past its last borrowed use
+    (:func:`keep_alive`). A borrowed array must not leave the function (returned, stored, boxed)."""
+    if not isinstance(array, types.Array):
+        return None
+
+    def codegen(context: Any, builder: Any, signature: Any, arguments: Any) -> Any:
+        source = context.make_array(array)(context, builder, value=arguments[0])
+        view = context.make_array(array)(context, builder)
+        for name in ("nitems", "itemsize", "data", "shape", "strides"):
+            setattr(view, name, getattr(source, name))
+        view.meminfo = cgutils.get_null_value(view.meminfo.type)  # NRT_incref/decref skip NULL
+        view.parent = cgutils.get_null_value(view.parent.type)
+        return view._getvalue()
+
+    return array(array), codegen
+
+
+def _keep_alive(array: npt.NDArray[Any]) -> None:
+    """Nothing: a use of ``array`` that keeps a local array alive until this call (numba releases a
+    local after its last use), past the loop that reads it through :func:`borrowed` views. Never
+    inlined, so that the use stays."""
+
+
+try:
+    keep_alive = numba.njit(cache=True, nogil=True, inline="never")(_keep_alive)
+except RuntimeError:  # numba found no writable cache directory
+    keep_alive = numba.njit(nogil=True, inline="never")(_keep_alive)
 
 
 @compiled

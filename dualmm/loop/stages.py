@@ -9,6 +9,7 @@ makes; :mod:`dualmm.loop.generated` caches it).
 
 from __future__ import annotations
 
+import ast
 import textwrap
 from dataclasses import dataclass, field
 from typing import Any
@@ -326,12 +327,24 @@ def loop_source(stages: list[Stage]) -> tuple[str, tuple[str, ...], tuple[str, .
             modules.setdefault(module, [])
             modules[module].extend(f for f in functions if f not in modules[module])
     arguments = (*SERIES, *names)
+    own = modules.setdefault("dualmm.core.compile", [])  # the borrowed views (run's docstring)
+    own.extend(f for f in ("borrowed", "keep_alive") if f not in own)
     imports = "\n".join(
         f"from {module} import {', '.join(sorted(functions))}"
         for module, functions in sorted(modules.items())
     )
     constants = "\n".join(f"{name} = {value}" for name, value in CODES.items())
     setup = "".join(_block(s.name, s.setup, 4) for s in stages if s.setup.strip())
+    workspace = _allocated(setup)
+    borrow_arguments = "".join(
+        f"    {name} = borrowed({name})\n"
+        for name in arguments
+        if name in SERIES or isinstance(names[name], np.ndarray)
+    )
+    borrow_workspace = "".join(
+        f"    {name}_owned = {name}\n    {name} = borrowed({name})\n" for name in workspace
+    )
+    keep = "".join(f"    keep_alive({name}_owned)\n" for name in workspace)
     body = "".join(_block(s.name, s.body, 8) for s in stages if s.body.strip())
     stage_names = ", ".join(stage.name for stage in stages)
     source = f'''"""A composed loop of dualmm (dualmm.loop.compose), generated; do not edit.
@@ -351,14 +364,37 @@ import numpy as np
 
 @numba.njit(cache=True, error_model="numpy", nogil=True)
 def {FUNCTION}(k_start, k_stop, {", ".join(arguments)}):
-    """Steps k_start … k_stop − 1: (k reached, code, detail, value), code OK or the failing step's."""
-    rows, nv = Q.shape[0], V.shape[1]
-{setup}    for k in range(k_start, k_stop):
+    """Steps k_start … k_stop − 1: (k reached, code, detail, value), code OK or the failing step's.
+    Every array is read through a borrowed view (dualmm.core.compile.borrowed): the arguments are the
+    caller's, the workspace is kept alive to the end."""
+    # the arguments, borrowed
+{borrow_arguments}    rows, nv = Q.shape[0], V.shape[1]
+{setup}    # the workspace, borrowed
+{borrow_workspace}    for k in range(k_start, k_stop):
         q = Q[k]
 {body}        progress[0] = k + 1
-    return k_stop, OK, 0, 0.0
+{keep}    return k_stop, OK, 0, 0.0
 '''
     return source, tuple(sorted(modules)), arguments
+
+
+def _allocated(setup: str) -> list[str]:
+    """The names a loop's setup binds to a new array (``name = np.empty(...)``, ``np.zeros``,
+    ``np.ones``, ``np.full``), in order."""
+    allocated = []
+    for statement in ast.parse(textwrap.dedent(setup)).body:
+        if (
+            isinstance(statement, ast.Assign)
+            and len(statement.targets) == 1
+            and isinstance(statement.targets[0], ast.Name)
+            and isinstance(statement.value, ast.Call)
+            and isinstance(statement.value.func, ast.Attribute)
+            and isinstance(statement.value.func.value, ast.Name)
+            and statement.value.func.value.id == "np"
+            and statement.value.func.attr in ("empty", "zeros", "ones", "full")
+        ):
+            allocated.append(statement.targets[0].id)
+    return allocated
 
 
 def _block(name: str, source: str, indent: int) -> str:
