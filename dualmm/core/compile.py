@@ -26,7 +26,16 @@ from numba.extending import intrinsic
 
 from . import numba_cache  # noqa: F401  sets numba's cache folder before any kernel is decorated
 
-__all__ = ["all_finite", "all_finite_pair", "borrowed", "compiled", "keep_alive"]
+__all__ = [
+    "all_finite",
+    "all_finite_pair",
+    "borrowed",
+    "compiled",
+    "copy_into",
+    "copy_matrix_into",
+    "keep_alive",
+    "rare_kernel",
+]
 
 Function = TypeVar("Function", bound=Callable[..., Any])
 
@@ -86,6 +95,32 @@ try:
     keep_alive = numba.njit(cache=True, nogil=True, inline="never")(_keep_alive)
 except RuntimeError:  # numba found no writable cache directory
     keep_alive = numba.njit(nogil=True, inline="never")(_keep_alive)
+
+
+@compiled
+def copy_into(source: npt.NDArray[np.float64], target: npt.NDArray[np.float64]) -> None:
+    """target[i] = source[i] for the (n,) arrays: ``target[:] = source`` without numba's shape check,
+    whose error message alone took 1.5 s to compile in each loop that assigned an array."""
+    for i in range(target.shape[0]):
+        target[i] = source[i]
+
+
+@compiled
+def copy_matrix_into(source: npt.NDArray[np.float64], target: npt.NDArray[np.float64]) -> None:
+    """target[i, j] = source[i, j] for the (m, n) arrays (:func:`copy_into`'s, in two dimensions)."""
+    for i in range(target.shape[0]):
+        for j in range(target.shape[1]):
+            target[i, j] = source[i, j]
+
+
+def rare_kernel(function: Function) -> Function:
+    """:func:`compiled` but never inlined: a kernel on a rare path (σ_min by LAPACK) compiled once,
+    not again inside every kernel that calls it."""
+    try:
+        kernel = numba.njit(cache=True, error_model="numpy", nogil=True, inline="never")(function)
+    except RuntimeError:  # numba found no writable cache directory
+        kernel = numba.njit(error_model="numpy", nogil=True, inline="never")(function)
+    return cast("Function", kernel)
 
 
 @compiled

@@ -92,17 +92,17 @@ def measurement_stage(perturbation: Perturbation, dim: int, nv: int) -> Stage | 
         arguments.update(delay_steps=d, J_ring=np.zeros((d + 1, dim, nv)))
         lines.append(
             """
-            J_ring[k % (delay_steps + 1)] = J_task
+            copy_matrix_into(J_task, J_ring[k % (delay_steps + 1)])
             seen = k - delay_steps if k >= delay_steps else 0
             if seen != k:
-                J_task[:, :] = J_ring[seen % (delay_steps + 1)]
-            h_seen[:] = H[seen]
+                copy_matrix_into(J_ring[seen % (delay_steps + 1)], J_task)
+            copy_into(H[seen], h_seen)
             """
         )
     else:
         lines.append(
             """
-            h_seen[:] = h
+            copy_into(h, h_seen)
             """
         )
     if noise:
@@ -120,7 +120,7 @@ def measurement_stage(perturbation: Perturbation, dim: int, nv: int) -> Stage | 
     )
     return Stage(
         "measurement (noise, delay)",
-        (),
+        (("dualmm.core.compile", ("copy_into", "copy_matrix_into")),),
         arguments,
         setup="""
         h_seen = np.empty(H.shape[1])
@@ -136,7 +136,7 @@ def prediction_stage(perturbation: Perturbation, robot: Robot, period: float) ->
         return None
     return Stage(
         "prediction (the limits under a delay)",
-        (("dualmm.core.lie", ("integrate_into",)),),
+        (("dualmm.core.compile", ("copy_into",)), ("dualmm.core.lie", ("integrate_into",))),
         {
             "delay_steps": perturbation.delay_steps,
             "V_sent": perturbation.V_sent,
@@ -151,10 +151,10 @@ def prediction_stage(perturbation: Perturbation, robot: Robot, period: float) ->
         body="""
         if k > 0:
             seen = k - delay_steps if k >= delay_steps else 0
-            q_predicted[:] = Q[seen]
+            copy_into(Q[seen], q_predicted)
             for j in range(seen, k):
                 integrate_into(q_predicted, V_sent[j], period, predict_euler, integration_joints, q_scratch)
-                q_predicted[:] = q_scratch
+                copy_into(q_scratch, q_predicted)
             q = q_predicted
         """,
     )
@@ -176,7 +176,7 @@ def command_stage(perturbation: Perturbation, predicted: bool) -> Stage | None:
         arguments["V_sent"] = perturbation.V_sent
         lines.append(
             """
-            V_sent[k] = v
+            copy_into(v, V_sent[k])
             """
         )
     if perturbation.stuck_index is not None:
@@ -189,7 +189,12 @@ def command_stage(perturbation: Perturbation, predicted: bool) -> Stage | None:
         )
     if not lines:
         return None
-    return Stage("command (sent, stuck joint)", (), arguments, body="".join(_dedent(s) for s in lines))
+    return Stage(
+        "command (sent, stuck joint)",
+        (("dualmm.core.compile", ("copy_into",)),),
+        arguments,
+        body="".join(_dedent(s) for s in lines),
+    )
 
 
 def _dedent(source: str) -> str:

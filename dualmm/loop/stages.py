@@ -283,7 +283,7 @@ def actuated_plant(
     one :func:`dualmm.plants.actuated.actuated_step_into`."""
     return Stage(
         "actuated plant",
-        (("dualmm.plants.actuated", ("actuated_step_into",)),),
+        (("dualmm.core.compile", ("copy_into",)), ("dualmm.plants.actuated", ("actuated_step_into",))),
         {
             "integration_joints": robot.integration_joints,
             "euler": euler,
@@ -297,7 +297,7 @@ def actuated_plant(
         """,
         body="""
         if k + 1 < rows:
-            V_command[k] = v
+            copy_into(v, V_command[k])
             previous = V[k - 1] if k > 0 else v_rest
             actuated_step_into(
                 q, v, previous, saturation, integration_joints, period, euler, Q[k + 1], stopped

@@ -170,28 +170,24 @@ def actuate_into(
     and its joints' indices into q ``idx_q`` (nv − 3,); ``stopped`` (nv − 3,), zeros on entry, is set
     to 1.0 for the joints whose step was clipped to a position limit. Components untouched where
     nothing saturates (no arithmetic on them)."""
-    nv = v.shape[0]
+    nv = v.shape[0]  # the table's sections by offset, no views (each view is reference counted)
     max_wheel_speed, wheel_acceleration = limits[_MAX_WHEEL_SPEED], limits[_WHEEL_ACCELERATION]
-    platform_speed = limits[_PLATFORM_SPEED:_MAX_SPEED]
-    max_speed = limits[_MAX_SPEED : _MAX_SPEED + nv]
-    time_constant = limits[_MAX_SPEED + nv : _MAX_SPEED + 2 * nv]
-    acceleration = limits[_MAX_SPEED + 2 * nv : _MAX_SPEED + 3 * nv]
-    lower = limits[_MAX_SPEED + 3 * nv : _MAX_SPEED + 4 * nv - 3]
-    upper = limits[_MAX_SPEED + 4 * nv - 3 : _MAX_SPEED + 5 * nv - 6]
-    wheels = int(limits[_WHEELS])
-    wheel_matrix = limits[_MAX_SPEED + 5 * nv - 6 : _MAX_SPEED + 5 * nv - 6 + 3 * wheels].reshape(wheels, 3)
+    max_speed, time_constant = _MAX_SPEED, _MAX_SPEED + nv  # offsets of the (nv,) sections
+    acceleration, lower, upper = _MAX_SPEED + 2 * nv, _MAX_SPEED + 3 * nv, _MAX_SPEED + 4 * nv - 3
+    wheels, wheel_matrix = int(limits[_WHEELS]), _MAX_SPEED + 5 * nv - 6  # (w, 3), row-major
     # 1. speed saturation: joints clipped, the twist scaled
     for i in range(3, nv):
-        if v[i] > max_speed[i]:
-            v[i] = max_speed[i]
-        elif v[i] < -max_speed[i]:
-            v[i] = -max_speed[i]
+        if v[i] > limits[max_speed + i]:
+            v[i] = limits[max_speed + i]
+        elif v[i] < -limits[max_speed + i]:
+            v[i] = -limits[max_speed + i]
     scale = 1.0
     for i in range(3):
-        if abs(v[i]) > platform_speed[i]:
-            scale = min(scale, platform_speed[i] / abs(v[i]))
-    for w in range(wheel_matrix.shape[0]):
-        speed = abs(wheel_matrix[w, 0] * v[0] + wheel_matrix[w, 1] * v[1] + wheel_matrix[w, 2] * v[2])
+        if abs(v[i]) > limits[_PLATFORM_SPEED + i]:
+            scale = min(scale, limits[_PLATFORM_SPEED + i] / abs(v[i]))
+    for w in range(wheels):
+        row = wheel_matrix + 3 * w
+        speed = abs(limits[row] * v[0] + limits[row + 1] * v[1] + limits[row + 2] * v[2])
         if speed > max_wheel_speed:
             scale = min(scale, max_wheel_speed / speed)
     if scale < 1.0:
@@ -199,22 +195,23 @@ def actuate_into(
             v[i] *= scale
     # 2. first-order lag, where τ > 0
     for i in range(nv):
-        if time_constant[i] > 0.0:
-            v[i] = previous[i] + (1.0 - math.exp(-period / time_constant[i])) * (v[i] - previous[i])
+        if limits[time_constant + i] > 0.0:
+            v[i] = previous[i] + (1.0 - math.exp(-period / limits[time_constant + i])) * (v[i] - previous[i])
     # 3. acceleration saturation: joints clipped, the twist's change scaled
     for i in range(3, nv):
-        step = acceleration[i] * period
+        step = limits[acceleration + i] * period
         if v[i] > previous[i] + step:
             v[i] = previous[i] + step
         elif v[i] < previous[i] - step:
             v[i] = previous[i] - step
     scale = 1.0
     wheel_step = wheel_acceleration * period
-    for w in range(wheel_matrix.shape[0]):
+    for w in range(wheels):
+        row = wheel_matrix + 3 * w
         change = abs(
-            wheel_matrix[w, 0] * (v[0] - previous[0])
-            + wheel_matrix[w, 1] * (v[1] - previous[1])
-            + wheel_matrix[w, 2] * (v[2] - previous[2])
+            limits[row] * (v[0] - previous[0])
+            + limits[row + 1] * (v[1] - previous[1])
+            + limits[row + 2] * (v[2] - previous[2])
         )
         if change > wheel_step:
             scale = min(scale, wheel_step / change)
@@ -225,11 +222,11 @@ def actuate_into(
     for j in range(idx_q.shape[0]):
         i = 3 + j
         position = q[idx_q[j]]
-        if v[i] > 0.0 and position + v[i] * period > upper[j]:
-            v[i] = max(0.0, (upper[j] - position) / period)
+        if v[i] > 0.0 and position + v[i] * period > limits[upper + j]:
+            v[i] = max(0.0, (limits[upper + j] - position) / period)
             stopped[j] = 1.0 if v[i] > 0.0 else 0.0
-        elif v[i] < 0.0 and position + v[i] * period < lower[j]:
-            v[i] = min(0.0, (lower[j] - position) / period)
+        elif v[i] < 0.0 and position + v[i] * period < limits[lower + j]:
+            v[i] = min(0.0, (limits[lower + j] - position) / period)
             stopped[j] = 1.0 if v[i] < 0.0 else 0.0
 
 
@@ -244,11 +241,10 @@ def stop_at_limits(
     """Step 4's end: each joint ``stopped`` by :func:`actuate_into` ends exactly on its limit in
     q_next (nq,) (no round-off past it), the upper one if it moved up (v > 0), else the lower."""
     nv = v.shape[0]
-    lower = limits[_MAX_SPEED + 3 * nv : _MAX_SPEED + 4 * nv - 3]
-    upper = limits[_MAX_SPEED + 4 * nv - 3 : _MAX_SPEED + 5 * nv - 6]
+    lower, upper = _MAX_SPEED + 3 * nv, _MAX_SPEED + 4 * nv - 3  # offsets of the (nv − 3,) sections
     for j in range(idx_q.shape[0]):
         if stopped[j] != 0.0:
-            q_next[idx_q[j]] = upper[j] if v[3 + j] > 0.0 else lower[j]
+            q_next[idx_q[j]] = limits[upper + j] if v[3 + j] > 0.0 else limits[lower + j]
 
 
 @compiled
@@ -268,7 +264,9 @@ def actuated_step_into(
     (:func:`dualmm.core.lie.integrate_into` on ``integration_joints``, Lie or ``euler``), a stopped
     joint exactly on its limit (:func:`stop_at_limits`); ``stopped`` (nv − 3,) is workspace. The
     composed loop's plant stage and the batched engine's last row both take it."""
-    stopped[:] = 0.0
-    actuate_into(q, v, previous, limits, integration_joints[0], period, stopped)
+    for j in range(stopped.shape[0]):
+        stopped[j] = 0.0
+    idx_q = integration_joints[0]
+    actuate_into(q, v, previous, limits, idx_q, period, stopped)
     integrate_into(q, v, period, euler, integration_joints, q_next)
-    stop_at_limits(q_next, v, limits, integration_joints[0], stopped)
+    stop_at_limits(q_next, v, limits, idx_q, stopped)

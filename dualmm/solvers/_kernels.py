@@ -13,7 +13,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from ..core.compile import compiled
+from ..core.compile import compiled, rare_kernel
 
 __all__ = [
     "certified_minimum_norm",
@@ -150,7 +150,7 @@ def _right_inverse(
     return True
 
 
-@compiled
+@rare_kernel
 def smallest_singular_value_kernel(G: FloatArray) -> float:
     """√(smallest eigenvalue of the symmetric G), clamped at 0 (LAPACK ``syevd``)."""
     return math.sqrt(max(np.linalg.eigvalsh(G)[0], 0.0))
