@@ -10,6 +10,7 @@ makes; :mod:`dualmm.loop.generated` caches it).
 from __future__ import annotations
 
 import ast
+import functools
 import textwrap
 from dataclasses import dataclass, field
 from typing import Any
@@ -378,9 +379,10 @@ def {FUNCTION}(k_start, k_stop, {", ".join(arguments)}):
     return source, tuple(sorted(modules)), arguments
 
 
-def _allocated(setup: str) -> list[str]:
+@functools.lru_cache(maxsize=256)
+def _allocated(setup: str) -> tuple[str, ...]:
     """The names a loop's setup binds to a new array (``name = np.empty(...)``, ``np.zeros``,
-    ``np.ones``, ``np.full``), in order."""
+    ``np.ones``, ``np.full``), in order (parsed once a setup: a run composes its loop each time)."""
     allocated = []
     for statement in ast.parse(textwrap.dedent(setup)).body:
         if (
@@ -394,7 +396,7 @@ def _allocated(setup: str) -> list[str]:
             and statement.value.func.attr in ("empty", "zeros", "ones", "full")
         ):
             allocated.append(statement.targets[0].id)
-    return allocated
+    return tuple(allocated)
 
 
 def _block(name: str, source: str, indent: int) -> str:
