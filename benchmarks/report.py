@@ -108,6 +108,20 @@ def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
         )
     if "sweep" in results:
         rows += sweep_throughput.goals(results["sweep"])
+    if "batch" in results:
+        batch = results["batch"]
+        add(
+            "simulate_batch, paper scenario, actuated plant, min_norm: steps/s on every core",
+            batch["best_steps_per_second"],
+            batch["goal_steps_per_second"],
+            True,
+        )
+        add(
+            "simulate_batch, the same with qp and the default limits: steps/s on every core",
+            batch["best_qp_steps_per_second"],
+            batch["goal_qp_steps_per_second"],
+            True,
+        )
     if "batch_dask" in results:
         dask = results["batch_dask"]
         add(

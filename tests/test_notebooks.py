@@ -47,6 +47,7 @@ def test_the_notebooks_are_there_and_indexed():
         "04_other_robots.ipynb",
         "05_mujoco_internal_stress.ipynb",
         "06_object_pose.ipynb",
+        "07_robustness.ipynb",
     ]
     index = (NOTEBOOK_DIR / "README.md").read_text(encoding="utf-8")
     for name in names:

@@ -56,6 +56,7 @@ def noise_table(
         InvalidParameterError: no noise or delay, a σ not in (0, MAX_NOISE_STD], runs < 2, steps < 8,
             no delay stable at this gain.
     """
+    noises, delays = [float(s) for s in np.ravel(noises)], [int(d) for d in np.ravel(delays)]  # or arrays
     if not noises or not delays:
         raise InvalidParameterError("the noise figure needs at least one noise std and one delay")
     if any(not 0.0 < float(sigma) <= MAX_NOISE_STD for sigma in noises):

@@ -63,6 +63,8 @@ def stability_table(
     Raises:
         InvalidParameterError: an empty grid, a plant not in :data:`PLANTS`, steps < 8.
     """
+    gains, periods = [float(g) for g in np.ravel(gains)], [float(t) for t in np.ravel(periods)]
+    delays = [int(d) for d in np.ravel(delays)]  # sequences or arrays
     if not gains or not periods or not delays:
         raise InvalidParameterError("the stability grid needs at least one gain, one period and one delay")
     if plant not in PLANTS:

@@ -77,7 +77,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="measurement-noise standard deviations on h [m, rad] (default: 0)",
     )
     grid.add_argument(
-        "--delay", default="0", metavar="STEPS,...", help="measurement delays [periods] (default: 0)"
+        "--delay",
+        "--delay-steps",
+        dest="delay",
+        default="0",
+        metavar="STEPS,...",
+        help="measurement delays [periods] (default: 0)",
     )
     grid.add_argument(
         "--refines",
