@@ -34,27 +34,12 @@ CASES = {
 def _run(argv: list[str], duration: float | None) -> float:
     """CPU seconds per step of ``dualmm simulate ARGV`` as ``simulate`` runs it."""
     from dualmm.cli import build_parser
-    from dualmm.cli.scenario import (
-        collision_setup,
-        payload_setup,
-        plant_from_args,
-        scenario_from_args,
-        start_from_args,
-    )
-    from dualmm.kinematics.configuration import Configuration
+    from dualmm.cli.scenario import simulate_inputs
     from dualmm.loop.simulation import simulate
-    from dualmm.tasks import named_task
 
     extra = [] if duration is None else ["--duration", str(duration)]
     args = build_parser().parse_args(["simulate", *argv, *extra])
-    plant = plant_from_args(args)
-    robot, controller, trajectory = scenario_from_args(args)
-    q0 = start_from_args(args, robot)
-    task = None
-    if args.task != "formation":
-        task = named_task(args.task, robot, Configuration(robot, q0), args.angles, args.task_priorities)
-    _, _, limits = collision_setup(args, robot, q0)
-    limits = payload_setup(args, robot, q0, limits)
+    robot, controller, trajectory, task, plant, q0, limits = simulate_inputs(args)
     started = time.process_time()
     result = simulate(
         robot, controller, trajectory, q0=q0, duration=args.duration, task=task, integrator=args.integrator,

@@ -49,25 +49,11 @@ def _old_steps(commit: str) -> Any:
 
 def _assembled(argv: list[str]) -> tuple[Any, ...]:
     from dualmm.cli import build_parser
-    from dualmm.cli.scenario import (
-        collision_setup,
-        payload_setup,
-        plant_from_args,
-        scenario_from_args,
-        start_from_args,
-    )
-    from dualmm.kinematics.configuration import Configuration
-    from dualmm.tasks import named_task
+    from dualmm.cli.scenario import simulate_inputs
 
     args = build_parser().parse_args(["simulate", *argv])
-    plant = plant_from_args(args)
-    robot, controller, trajectory = scenario_from_args(args)
-    q0 = start_from_args(args, robot)
-    task = None
-    if args.task != "formation":
-        task = named_task(args.task, robot, Configuration(robot, q0), args.angles, args.task_priorities)
-    _, _, limits = collision_setup(args, robot, q0)
-    return robot, controller, trajectory, q0, task, plant, payload_setup(args, robot, q0, limits), args
+    robot, controller, trajectory, task, plant, q0, limits = simulate_inputs(args)
+    return robot, controller, trajectory, q0, task, plant, limits, args
 
 
 def main() -> None:

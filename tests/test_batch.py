@@ -4,19 +4,16 @@ figures, a run that stops inside a batch marked while the others complete, and t
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 import pytest
+from batch_reference import simulate_run
 
 from dualmm.batch import Variations, simulate_batch
 from dualmm.control.controller import NumericalMethodsController
 from dualmm.control.stability import spectral_radius
-from dualmm.core.lie import integrate
 from dualmm.errors import InvalidParameterError
 from dualmm.loop.simulation import simulate
-from dualmm.plants import ActuatedPlant, IdealPlant
-from dualmm.robots.loading import load_robot
+from dualmm.plants import IdealPlant
 from dualmm.tasks.formation import Formation
 from dualmm.trajectories import SampledTrajectory, paper
 
@@ -43,28 +40,6 @@ def _variations(robot):
     )  # fmt: skip
 
 
-def _single(robot, trajectory, variations, r, plant, solver):
-    """Run r through simulate, as a user would write it."""
-    controller = NumericalMethodsController(
-        float(variations.period[r]), variations.gains[r].copy(), solver=solver
-    )
-    if plant == "actuated":
-        tau, acceleration = variations.joint_time_constant[r], variations.joint_acceleration[r]
-        if not np.isnan(tau):
-            own = robot.actuators
-            robot = load_robot(
-                actuators=replace(own, joint_time_constant=float(tau), joint_acceleration=float(acceleration))
-            )
-    stuck = int(variations.stuck_index[r])
-    return simulate(
-        robot, controller, trajectory, duration=DURATION,
-        q0=integrate(robot.model, robot.home, variations.offset[r], 1.0, "lie"),
-        plant=ActuatedPlant() if plant == "actuated" else IdealPlant(),
-        noise=float(variations.noise[r, 0]), seed=int(variations.seed[r]),
-        delay_steps=int(variations.delay_steps[r]), stuck_joint=None if stuck < 0 else stuck,
-    )  # fmt: skip
-
-
 @pytest.mark.parametrize(("plant", "solver"), [("actuated", "min_norm"), ("ideal", "weighted")])
 def test_every_run_of_a_batch_is_the_same_run_through_simulate(robot, trajectory, plant, solver):
     variations = _variations(robot)
@@ -75,7 +50,7 @@ def test_every_run_of_a_batch_is_the_same_run_through_simulate(robot, trajectory
     table = batch.columns
     assert np.all(table["status"] == "completed")
     for r in range(7):
-        single = _single(robot, trajectory, variations, r, plant, solver)
+        single = simulate_run(robot, trajectory, variations, r, plant, solver, DURATION)
         assert single.parameters["kinematics"] == "compiled"
         kept = batch.series[r]
         for name in ("q", "v", "h", "e"):

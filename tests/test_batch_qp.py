@@ -6,19 +6,14 @@ the compiled loop hands to the host is run again through simulate and says so.""
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import daqp
 import numpy as np
 import pytest
+from batch_reference import simulate_run
 
 from dualmm.batch import Variations, simulate_batch
 from dualmm.control.controller import NumericalMethodsController
-from dualmm.core.lie import integrate
 from dualmm.errors import InvalidParameterError
-from dualmm.loop.simulation import simulate
-from dualmm.plants import ActuatedPlant, IdealPlant
-from dualmm.robots.loading import load_robot
 from dualmm.solvers import QPSolver, _daqp_kernel
 from dualmm.solvers._daqp_kernel import DaqpCall, quadprog
 from dualmm.solvers._daqp_workspace import daqp_workspace
@@ -55,28 +50,6 @@ def _variations(robot):
     )  # fmt: skip
 
 
-def _single(robot, trajectory, variations, r, plant, solver, duration):
-    """Run r through simulate, as a user would write it (the run's actuators on its own robot: its
-    default limits' joint acceleration limit is the run's too)."""
-    controller = NumericalMethodsController(
-        float(variations.period[r]), variations.gains[r].copy(), solver=solver
-    )
-    tau, acceleration = variations.joint_time_constant[r], variations.joint_acceleration[r]
-    if not np.isnan(tau):
-        own = robot.actuators
-        robot = load_robot(
-            actuators=replace(own, joint_time_constant=float(tau), joint_acceleration=float(acceleration))
-        )
-    stuck = int(variations.stuck_index[r])
-    return simulate(
-        robot, controller, trajectory, duration=duration,
-        q0=integrate(robot.model, robot.home, variations.offset[r], 1.0, "lie"),
-        plant=ActuatedPlant() if plant == "actuated" else IdealPlant(),
-        noise=variations.noise[r].copy(), seed=int(variations.seed[r]),
-        delay_steps=int(variations.delay_steps[r]), stuck_joint=None if stuck < 0 else stuck,
-    )  # fmt: skip
-
-
 def _assert_equal_runs(batch, singles):
     for r, single in singles.items():
         kept = batch.series[r]
@@ -99,7 +72,7 @@ def test_every_qp_run_of_a_batch_on_a_too_fast_line_is_the_same_run_through_simu
     assert np.all(table["status"] == "completed") and np.all(table["host_step"] == -1)
     assert np.all(table["daqp_steps"] > 0.4 * table["steps"])  # the limits bind
     assert np.all(table["limits_respected"])
-    singles = {r: _single(robot, fast_line, variations, r, "actuated", "qp", FAST) for r in range(6)}
+    singles = {r: simulate_run(robot, fast_line, variations, r, "actuated", "qp", FAST) for r in range(6)}
     assert all(single.parameters["kinematics"] == "compiled" for single in singles.values())
     _assert_equal_runs(batch, singles)
     assert batch.steps == int(table["steps"].sum())
@@ -114,7 +87,7 @@ def test_qp_runs_on_the_ideal_plant_along_the_paper_path_are_the_runs_through_si
         robot, controller, trajectory, variations, duration=6.0, plant="ideal", keep=[0, 2]
     )
     assert np.all(batch.columns["status"] == "completed")
-    singles = {r: _single(robot, trajectory, variations, r, "ideal", "qp", 6.0) for r in (0, 2)}
+    singles = {r: simulate_run(robot, trajectory, variations, r, "ideal", "qp", 6.0) for r in (0, 2)}
     assert all(np.sum(single.solver_status == "constrained") >= 1 for single in singles.values())
     _assert_equal_runs(batch, singles)
 
@@ -128,8 +101,9 @@ def test_a_run_the_compiled_loop_hands_to_the_host_is_simulate_again_and_marked(
     batch = simulate_batch(robot, controller, fast_line, variations, duration=FAST, keep=[0, 1])
     table = batch.columns
     assert np.all(table["status"] == "completed") and np.all(table["host_step"] >= 0)
-    singles = {
-        r: _single(robot, fast_line, variations, r, "actuated", QPSolver(iter_limit=3), FAST) for r in (0, 1)
+    singles = {  # a fresh solver a run, as each batched run has its own
+        r: simulate_run(robot, fast_line, variations, r, "actuated", QPSolver(iter_limit=3), FAST)
+        for r in (0, 1)
     }
     for r, single in singles.items():
         assert single.solver_status[table["host_step"][r]] == "clipped"
@@ -149,7 +123,7 @@ def test_damped_runs_of_a_batch_are_the_runs_through_simulate(robot):
     )
     assert np.all(batch.columns["host_step"] == -1) and np.all(batch.columns["daqp_steps"] == 0)
     for r in (0, 1):
-        single = _single(robot, trajectory, variations, r, "ideal", "damped", 4.0)
+        single = simulate_run(robot, trajectory, variations, r, "ideal", "damped", 4.0)
         for name in ("q", "v", "h", "e"):
             np.testing.assert_allclose(
                 batch.series[r][name], getattr(single, name), rtol=0, atol=1e-12, err_msg=name

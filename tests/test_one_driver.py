@@ -17,13 +17,7 @@ import pytest
 from seam_comparison import assert_close, seams_on_the_compiled_kinematics
 
 from dualmm.cli import build_parser
-from dualmm.cli.scenario import (
-    collision_setup,
-    payload_setup,
-    plant_from_args,
-    scenario_from_args,
-    start_from_args,
-)
+from dualmm.cli.scenario import simulate_inputs
 from dualmm.control.controller import NumericalMethodsController, PlantFollowingController
 from dualmm.kinematics.configuration import Configuration
 from dualmm.limits import Limit, RobotLimits, VelocityBounds, default_limits
@@ -32,7 +26,7 @@ from dualmm.limits.wheel_acceleration import WheelAccelerationLimit
 from dualmm.loop import simulation
 from dualmm.loop.driver import ComposedSteps
 from dualmm.plants import ActuatedPlant, IdealPlant
-from dualmm.tasks import FormationTask, Task, named_task
+from dualmm.tasks import FormationTask, Task
 from dualmm.tasks.formation import Formation
 from dualmm.trajectories import line, paper
 
@@ -68,14 +62,7 @@ def _assemble(argv):
     """(robot, controller, trajectory, task or None, plant, limits or None, q0, args) of
     ``dualmm simulate ARGV``, built by the CLI's own helpers (fresh objects every call)."""
     args = build_parser().parse_args(["simulate", *argv, "--duration", str(DURATION)])
-    plant = plant_from_args(args)
-    robot, controller, trajectory = scenario_from_args(args)
-    q0 = start_from_args(args, robot)
-    task = None
-    if args.task != "formation":
-        task = named_task(args.task, robot, Configuration(robot, q0), args.angles, args.task_priorities)
-    _, _, limits = collision_setup(args, robot, q0)
-    limits = payload_setup(args, robot, q0, limits)
+    robot, controller, trajectory, task, plant, q0, limits = simulate_inputs(args)
     return robot, controller, trajectory, task, plant, limits, q0, args
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -25,19 +25,22 @@ from ..robots.home import task_home
 from ..robots.loading import load_robot
 from ..scene.carried_object import DEFAULT_OBJECT_RADIUS, CarriedObject
 from ..scene.obstacles import Scene, load_scene
-from ..tasks import named_task
+from ..tasks import Task, named_task
 from ..tasks.formation import Formation
 from ..trajectories import LIBRARY, Trajectory, load_trajectory
 from .arguments import UsageError
 from .names import EXAMPLE_ROBOT_NAMES
 
 __all__ = [
+    "SimulateInputs",
     "collision_setup",
     "payload_setup",
     "plant_from_args",
     "robot_from_args",
     "scenario_from_args",
+    "simulate_inputs",
     "start_from_args",
+    "task_from_args",
 ]
 
 
@@ -250,3 +253,39 @@ def stress_setup(args: argparse.Namespace, robot: Robot) -> StressLimits:
         pick(args.max_internal_moment, own.max_internal_moment if physics else None),
         pick(args.max_grasp_shear, own.max_grasp_shear),
     )
+
+
+def task_from_args(args: argparse.Namespace, robot: Robot, q0: npt.NDArray[np.float64]) -> Task | None:
+    """``--task``'s task built at the start ``q0`` (None: the default formation task)."""
+    if args.task == "formation":
+        return None
+    return named_task(args.task, robot, Configuration(robot, q0), args.angles, args.task_priorities)
+
+
+class SimulateInputs(NamedTuple):
+    """What ``dualmm simulate`` passes to :func:`dualmm.simulate` (:func:`simulate_inputs`)."""
+
+    robot: Robot
+    controller: NumericalMethodsController
+    trajectory: Trajectory
+    task: Task | None
+    plant: Any
+    q0: npt.NDArray[np.float64]
+    limits: list[Limit] | None
+
+
+def simulate_inputs(args: argparse.Namespace) -> SimulateInputs:
+    """The robot, controller, trajectory, task, plant, start and limits of ``dualmm simulate ARGS``,
+    built by the helpers ``dualmm simulate`` builds them with, in its order (benchmarks and tests run
+    the CLI's cases through it); the output folder and the run's checks are ``dualmm simulate``'s.
+
+    Raises:
+        DualmmError: as ``dualmm simulate`` does for the same arguments.
+    """
+    plant = plant_from_args(args)
+    robot, controller, trajectory = scenario_from_args(args)
+    q0 = start_from_args(args, robot)
+    task = task_from_args(args, robot, q0)
+    _, _, limits = collision_setup(args, robot, q0)
+    limits = payload_setup(args, robot, q0, limits)
+    return SimulateInputs(robot, controller, trajectory, task, plant, q0, limits)

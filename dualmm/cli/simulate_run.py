@@ -17,7 +17,6 @@ from ..core.atomic import MANIFEST, OutputFolder, output_errors
 from ..core.run_limits import check_run_size, result_bytes
 from ..errors import InvalidParameterError
 from ..io.rosbag2_cli import write_rosbag2
-from ..kinematics.configuration import Configuration
 from ..limits.collision_avoidance import DEFAULT_SAFETY_DISTANCE
 from ..loop.run_checks import check_run
 from ..loop.simulation import simulate
@@ -28,7 +27,7 @@ from ..results.result import RESULT_MAX_BYTES, Result
 from ..results.stress import format_stress, record_stress_limits
 from ..results.torque_margins import format_torque_margins, record_torque_margins
 from ..results.verdict import limit_warnings, tracking_warning
-from ..tasks import Task, named_task
+from ..tasks import Task
 from ..tasks.formation import FORMATION_LABELS
 from ..trajectories import Trajectory
 from .arguments import EXIT_INTERRUPTED, EXIT_TERMINATED, PROG
@@ -41,6 +40,7 @@ from .scenario import (
     scenario_from_args,
     start_from_args,
     stress_setup,
+    task_from_args,
 )
 from .signals import last_signal, rearm
 
@@ -220,15 +220,8 @@ def _simulate_scenario(
 ) -> tuple[Robot, NumericalMethodsController, Trajectory, Task | None]:
     """The scenario of ``simulate`` with its ``--task`` (None: the default formation task)."""
     robot, controller, trajectory = scenario_from_args(args)
-    if args.task == "formation":
-        return robot, controller, trajectory, None
-    start = Configuration(robot, start_from_args(args, robot))
-    return (
-        robot,
-        controller,
-        trajectory,
-        named_task(args.task, robot, start, args.angles, args.task_priorities),
-    )
+    task = None if args.task == "formation" else task_from_args(args, robot, start_from_args(args, robot))
+    return robot, controller, trajectory, task
 
 
 def format_summary(result: Result, written: Sequence[Path] = ()) -> str:
