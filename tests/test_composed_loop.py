@@ -138,8 +138,8 @@ def test_ctrl_c_during_a_compiled_chunk_keeps_every_row_done(robot, monkeypatch)
     timers: list[threading.Timer] = []
 
     def advance(self, start, stop):
-        if not timers:  # the signal 0.2 s into the loop
-            timers.append(threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGINT)))
+        if not timers:  # the signal 0.02 s into the loop (its 400 001 steps take ≈ 0.2 s)
+            timers.append(threading.Timer(0.02, os.kill, (os.getpid(), signal.SIGINT)))
             timers[0].start()
         original(self, start, stop)
 
