@@ -163,7 +163,7 @@ def test_ctrl_c_writes_the_steps_done_marked_interrupted_and_view_replays_them(t
         "simulate",
         "--period",
         "0.01",
-        "--task",  # the loop of seams: the composed loop would end the 2e6 steps in ~3 s,
+        "--task",  # host stages (the twist is not compiled): compiled, the 2e6 steps end in ~1 s,
         "formation+twist",  # before the signal (its Ctrl-C: tests/test_composed_loop.py)
         *FAST,
     ]
