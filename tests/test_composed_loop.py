@@ -144,7 +144,13 @@ def test_ctrl_c_during_a_compiled_chunk_keeps_every_row_done(robot, monkeypatch)
         original(self, start, stop)
 
     monkeypatch.setattr(compose.ComposedSteps, "advance", advance)
-    result = simulate(robot, controller, paper(_h0(robot)), duration=20000.0, plant=IdealPlant())
+    # Ctrl-C raises KeyboardInterrupt here, whatever handler an earlier test of this process left
+    # (the CLI's, which ignores SIGINT once the command is done)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        result = simulate(robot, controller, paper(_h0(robot)), duration=20000.0, plant=IdealPlant())
+    finally:
+        signal.signal(signal.SIGINT, previous)
     timers[0].join()
     rows = len(result.t)
     assert result.status == "interrupted" and 1000 < rows < 400_001, (result.status, rows)

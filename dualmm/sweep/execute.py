@@ -116,7 +116,10 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
             scheduler_port=0,
             dashboard_address=None,  # no dashboard; the scheduler's health/metrics server on a free port:
             scheduler_kwargs={"dashboard_address": f"{LOCALHOST}:0"},
-            silence_logs=logging.ERROR,
+            # the embedded cluster's own logs are not the user's: a failed task comes back through its
+            # future (an error row), and at shutdown (Ctrl-C: the cluster closed under the workers)
+            # a worker's heartbeat logs an ERROR and a traceback on the sweep's stderr
+            silence_logs=logging.CRITICAL,
             preload=[LOCAL_WORKER_SETUP],
         )
         try:
