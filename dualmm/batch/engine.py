@@ -54,7 +54,7 @@ from ..limits import Limit, default_limits
 from ..loop import generated
 from ..loop.compose import ComposedSteps, composable, compose
 from ..loop.host_stages import host_stages
-from ..loop.mismatch import MISMATCH_ARGUMENTS, Mismatch
+from ..loop.mismatch import MISMATCH_ARGUMENTS, Mismatch, check_mismatch_run
 from ..loop.perturbation import Perturbation
 from ..loop.simulation import HALTED
 from ..loop.stages import CONSTRAINED, HOST, SERIES
@@ -244,11 +244,8 @@ def simulate_batch(
             "simulate_batch runs the composed loop of a minimum-norm solver (min_norm, weighted), "
             f"the damped or the qp solver under the default limits, without refinement; got {controller!r}"
         )
-    if variations.varies_model and not isinstance(plan, tuple):  # as simulate(model_error=) refuses
-        raise InvalidParameterError(
-            "a batch with a model mismatch runs the composed loop of a minimum-norm solver (min_norm, "
-            f"weighted): the mismatch stages model no other; got solver {controller.solver.name!r}"
-        )
+    if variations.varies_model:  # refused as simulate(model_error=) refuses it
+        check_mismatch_run(robot, controller, plan, "compiled")
     previous_threads = numba.get_num_threads()
     cores: int = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
     if threads is not None:

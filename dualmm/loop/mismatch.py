@@ -40,7 +40,7 @@ from ..model.robot import Robot
 from ..tasks import Task
 from .stages import Stage
 
-__all__ = ["MISMATCH_ARGUMENTS", "Mismatch", "check_mismatch"]
+__all__ = ["MISMATCH_ARGUMENTS", "Mismatch", "check_mismatch", "check_mismatch_run"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -223,6 +223,18 @@ def check_mismatch(
             f"{list(error.tool_names)}; this robot has {list(robot.joint_names)} and {list(robot.tools)}: "
             "build it with ModelError.of(robot, …)"
         )
+    check_mismatch_run(robot, controller, plan, kinematics)
+    return error
+
+
+def check_mismatch_run(robot: Robot, controller: Controller, plan: Any, kinematics: str) -> None:
+    """Refuse a run the mismatch stages do not model: one off the composed loop of a minimum-norm
+    solver (``plan`` a :data:`~dualmm.loop.compose.MinimumNormPlan`) without refinement on the
+    compiled kinematics (:func:`check_mismatch`'s run check; :func:`dualmm.simulate_batch`'s too).
+
+    Raises:
+        InvalidParameterError: naming the controller, its solver and the kinematics.
+    """
     refined = isinstance(controller, NumericalMethodsController) and controller.refinement.iterations
     if (
         not isinstance(plan, tuple)
@@ -230,9 +242,9 @@ def check_mismatch(
         or kinematics == "pinocchio"
         or not compiled_kinematics_supports(robot.model)
     ):
+        solver = getattr(getattr(controller, "solver", None), "name", None)
         raise InvalidParameterError(
             "model_error runs on the composed loop of a minimum-norm solver (min_norm, weighted) without "
             "refinement, on the ideal or actuated plant, with the compiled kinematics; got "
-            f"controller {controller!r}, kinematics={kinematics!r}"
+            f"solver {solver!r}, controller {controller!r}, kinematics={kinematics!r}"
         )
-    return error

@@ -265,10 +265,6 @@ def simulate(
         series=(Q, V, H, hd, P), statuses=statuses, period=period, kinematics=kinematics, host=host,
         perturbation=perturbation, mismatch=mismatch,
     )  # fmt: skip
-    if mismatch is not None and not step.compiled:
-        raise InvalidParameterError(
-            "model_error needs the compiled kinematics, which disagree with Pinocchio at q0"
-        )
     start = time.perf_counter()
     status, reason = _run(step, n_rows, period, callback, Q, V, bar)
     step.close()
