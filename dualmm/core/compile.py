@@ -46,11 +46,16 @@ def compiled(function: Function) -> Function:
     division by zero gives inf/NaN as in numpy rather than raising. Called from another kernel it
     is inlined there (numba's ``inline``, :func:`_inlined`): a compiled call passes every array as a
     reference-counted view, which costs more than the small formulas these kernels compute."""
+    return cast("Function", _njit(function, error_model="numpy", inline=_inlined))
+
+
+def _njit(function: Callable[..., Any], **options: Any) -> Any:
+    """numba's ``njit(nogil=True, **options)`` of ``function``, cached on disk when some cache
+    directory is writable, else compiled once per process."""
     try:
-        kernel = numba.njit(cache=True, error_model="numpy", nogil=True, inline=_inlined)(function)
+        return numba.njit(cache=True, nogil=True, **options)(function)
     except RuntimeError:  # numba found no writable cache directory
-        kernel = numba.njit(error_model="numpy", nogil=True, inline=_inlined)(function)
-    return cast("Function", kernel)
+        return numba.njit(nogil=True, **options)(function)
 
 
 def _inlined(call: Any, caller: Any, callee: Any) -> bool:
@@ -91,10 +96,7 @@ def _keep_alive(array: npt.NDArray[Any]) -> None:
     inlined, so that the use stays."""
 
 
-try:
-    keep_alive = numba.njit(cache=True, nogil=True, inline="never")(_keep_alive)
-except RuntimeError:  # numba found no writable cache directory
-    keep_alive = numba.njit(nogil=True, inline="never")(_keep_alive)
+keep_alive = _njit(_keep_alive, inline="never")
 
 
 @compiled
@@ -116,11 +118,7 @@ def copy_matrix_into(source: npt.NDArray[np.float64], target: npt.NDArray[np.flo
 def rare_kernel(function: Function) -> Function:
     """:func:`compiled` but never inlined: a kernel on a rare path (σ_min by LAPACK) compiled once,
     not again inside every kernel that calls it."""
-    try:
-        kernel = numba.njit(cache=True, error_model="numpy", nogil=True, inline="never")(function)
-    except RuntimeError:  # numba found no writable cache directory
-        kernel = numba.njit(error_model="numpy", nogil=True, inline="never")(function)
-    return cast("Function", kernel)
+    return cast("Function", _njit(function, error_model="numpy", inline="never"))
 
 
 @compiled
