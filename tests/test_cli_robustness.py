@@ -184,7 +184,7 @@ def test_ctrl_c_writes_the_steps_done_marked_interrupted_and_view_replays_them(t
     os.close(stderr_end)
     try:
         printed = _read_terminal_until(terminal, b"running the closed loop", process, timeout=300)
-        time.sleep(2.0)  # some steps done
+        time.sleep(6.0)  # the run set up (its host stages, the cached kernels loaded) and some steps done
         assert process.poll() is None, process.communicate()
         process.send_signal(signal.SIGINT)
         process.communicate(timeout=120)
