@@ -4,15 +4,17 @@
 perturbation some run uses) and generates a second module whose ``run`` calls that composed loop once
 per run inside ``numba.prange``::
 
-    run(n, rows, q0s, HD, …, table, codes, reached, keep…, <shared arguments>, <per-run arguments>)
-        for r in prange(n):                                  one thread per run, no process
-            Q, V, H, P = the run's series (K, ·)              allocated per run: O(threads · K)
-            the loop's state (qp: v(k−1), ω_w(k−1), daqp's arrays and C structs) allocated per run
+    run(n, threads, rows, q0s, HD, …, table, codes, reached, keep…, <shared arguments>, <per-run arguments>)
+        for t in prange(threads):                            threads, no process
+          Q, V, H, P = the thread's series (K, ·)             allocated once per thread: O(threads · K)
+          the loop's state (qp: v(k−1), ω_w(k−1), daqp's arrays) allocated once per thread
+          for r in t, t + threads, …:                         the thread's runs, interleaved
+            V, H, the loop's state ← 0; daqp's C structs over the thread's arrays, new per run
             the composed loop(0, K, progress, Q, V, H, HD, P, <its arguments; the run's own:
                 rates W_r/T0, delay d_r, noise offsets σ_r ∘ N_r, stuck joint, actuator table,
                 qp: the default limits' floats of the run's actuators>)
             table[r] = summarize_into(…)                     :mod:`dualmm.batch._kernels`
-            the series of a kept run copied out
+            the series of a kept run copied out (rows it did not reach: 0)
 
 so a batched run computes exactly what :func:`dualmm.simulate` computes for the same parameters
 (the same kernels, the same noise drawn on the host from ``default_rng(seed)``), and a run that
@@ -20,6 +22,12 @@ stops (a singular formation, a non-finite state) only ends its own row. The modu
 content like the composed loop (:mod:`dualmm.loop.generated`). Runs are grouped by period (each
 group one composition, HD sampled once) and run in blocks (the noise offsets of a block drawn on the
 host), so memory is O(N) for the table plus O(block · K) for the noise.
+
+The series and the loop's state are reused from run to run on a thread, not allocated per run: a
+process with glibc's ``MALLOC_TRIM_THRESHOLD_`` set low (a Dask worker's nanny sets 65536) returns
+freed memory to the system at once, so a new run's arrays page-faulted in again (measured: the same
+block took 12 % more thread CPU in a Dask worker than in the client with per-run arrays; the same
+with reuse).
 
 Covered: the formation task, a minimum-norm solver (min_norm, weighted), the damped solver or the qp
 solver under the default limits (:mod:`dualmm.batch.qp`: one daqp workspace and one limit state per
@@ -107,30 +115,31 @@ def batch_source(single: str, names: Sequence[str]) -> str:
     per_run = [name for name in loop_names if name in PER_RUN]
     state = [name for name in loop_names if name in STATE]
     parameters = [f"s_{n}" for n in shared] + [f"b_{n}" for n in per_run] + [f"t_{n}" for n in state]
-    allocations = "".join(f"        r_{n} = np.zeros_like(t_{n})\n" for n in state if n != "qp_buffer")
-    workspace_import, workspace = qp.workspace_lines(names, " " * 8)
-    allocations += workspace
+    allocated = [n for n in state if n != "qp_buffer"]
+    allocations = "".join(f"        r_{n} = np.zeros_like(t_{n})\n" for n in allocated)
+    cleared = "".join(f"                r_{n}.fill(0)\n" for n in allocated)
+    workspace_import, workspace = qp.workspace_lines(names, " " * 12)
     counted = ""
     if "solver_codes" in loop_names:  # the steps daqp solved (the bounds active)
-        counted = f"        daqp_steps[r] = np.sum(r_solver_codes[:done] == {CONSTRAINED})\n"
+        counted = f"            daqp_steps[r] = np.sum(r_solver_codes[:done] == {CONSTRAINED})\n"
     passed = {**{n: f"s_{n}" for n in shared}, **{n: f"b_{n}[r]" for n in per_run}}
     passed.update({n: f"r_{n}" for n in state})
     call = ", ".join(["progress", "Q", "V", "H", "HD", "P", *(passed[n] for n in loop_names)])
     mismatched = "H_true" in state  # a model mismatch: the true task value summarized and kept
     summarized = "r_H_true" if mismatched else "H"
     keep_true = ", keep_H_true" if mismatched else ""
-    kept_true = "            keep_H_true[slot] = r_H_true\n" if mismatched else ""
+    kept_true = "                keep_H_true[slot] = r_H_true\n" if mismatched else ""
     applied_at_end = ""
     if "saturation" in loop_names:  # the actuated plant: v's last row applied, as simulate records it
         joints, saturation, period = (passed[n] for n in ("integration_joints", "saturation", "period"))
-        applied_at_end = f"""        if done == rows and rows > 1:
-            joints, saturation, period = {joints}, {saturation}, {period}
-            last, q_end, stopped_end = V[rows - 1].copy(), np.empty(nq), np.zeros(joints.shape[1])
-            actuated_step_into(
-                Q[rows - 1], last, V[rows - 2], saturation, joints, period, {passed["euler"]}, q_end,
-                stopped_end,
-            )
-            V[rows - 1] = last
+        applied_at_end = f"""            if done == rows and rows > 1:
+                joints, saturation, period = {joints}, {saturation}, {period}
+                last, q_end, stopped_end = V[rows - 1].copy(), np.empty(nq), np.zeros(joints.shape[1])
+                actuated_step_into(
+                    Q[rows - 1], last, V[rows - 2], saturation, joints, period, {passed["euler"]}, q_end,
+                    stopped_end,
+                )
+                V[rows - 1] = last
 """
     return f'''"""A batch of composed loops of dualmm (dualmm.batch.engine), generated; do not edit."""
 
@@ -144,34 +153,42 @@ from dualmm.plants.actuated import actuated_step_into
 
 @numba.njit(cache=True, parallel=True, error_model="numpy")
 def run(
-    n, rows, q0s, HD, angle_rows, gains, joint_q, lower, upper, max_speed, wheel_matrix,
+    n, threads, rows, q0s, HD, angle_rows, gains, joint_q, lower, upper, max_speed, wheel_matrix,
     max_wheel_speed, table, codes, reached, daqp_steps, keep_slot, keep_Q, keep_V, keep_H{keep_true},
     {", ".join(parameters)}
 ):
-    """Runs 0 … n − 1 of the block; their summaries into table, their codes, steps done and steps
-    daqp solved."""
+    """Runs 0 … n − 1 of the block on ``threads`` threads (numba's, an argument: a compiled call of
+    ``numba.get_num_threads`` is not cached); their summaries into table, their codes, steps done
+    and steps daqp solved."""
     nq, dim = q0s.shape[1], HD.shape[1]
     nv = joint_q.shape[0] + 3
-    for r in numba.prange(n):
+    threads = max(1, min(threads, n))
+    for thread in numba.prange(threads):  # each thread's series and loop state, allocated once
         Q = np.empty((rows, nq))
         V = np.zeros((rows, nv))
         H = np.zeros((rows, dim))
         P = np.empty((rows, 7))
         progress = np.zeros(1, dtype=np.int64)
-        Q[0] = q0s[r]
-{allocations}        _, code, _, _ = single_run(0, rows, {call})
-        done = progress[0]
-        codes[r] = code
-        reached[r] = done
-{counted}{applied_at_end}        summarize_into(
-            done, Q, V, {summarized}, HD, angle_rows, gains[r], joint_q, lower, upper, max_speed,
-            wheel_matrix, max_wheel_speed, table[r],
-        )
-        slot = keep_slot[r]
-        if slot >= 0:
-            keep_Q[slot] = Q
-            keep_V[slot] = V
-            keep_H[slot] = H
+{allocations}        for r in range(thread, n, threads):
+            if r > thread:  # what the run before on this thread left: zeros, as a new run's arrays
+                V.fill(0.0)
+                H.fill(0.0)
+                progress[0] = 0
+{cleared}{workspace}            Q[0] = q0s[r]
+            _, code, _, _ = single_run(0, rows, {call})
+            done = progress[0]
+            codes[r] = code
+            reached[r] = done
+{counted}{applied_at_end}            summarize_into(
+                done, Q, V, {summarized}, HD, angle_rows, gains[r], joint_q, lower, upper, max_speed,
+                wheel_matrix, max_wheel_speed, table[r],
+            )
+            slot = keep_slot[r]
+            if slot >= 0:
+                keep_Q[slot] = Q
+                keep_Q[slot, done + 1 :] = 0.0  # rows the run did not reach: not another run's
+                keep_V[slot] = V
+                keep_H[slot] = H
 {kept_true}    return 0
 '''
 
@@ -365,9 +382,10 @@ def _group(
         block_codes, block_reached = np.zeros(len(runs), np.int64), np.zeros(len(runs), np.int64)
         block_daqp = np.zeros(len(runs), np.int64)
         call = (
-            len(runs), rows, q0s, HD, angle_rows, variations.gains[runs], joint_q, lower, upper,
-            max_speed, wheel_matrix, max_wheel, block_table, block_codes, block_reached, block_daqp,
-            keep_slot, keep_Q, keep_V, keep_H, *keep_true, *shared, *per_run, *template,
+            len(runs), numba.get_num_threads(), rows, q0s, HD, angle_rows, variations.gains[runs],
+            joint_q, lower, upper, max_speed, wheel_matrix, max_wheel, block_table, block_codes,
+            block_reached, block_daqp, keep_slot, keep_Q, keep_V, keep_H, *keep_true, *shared, *per_run,
+            *template,
         )  # fmt: skip
         if not loop.compiled:  # compiled (or loaded) on a block of no runs: not the engine's time
             started = time.perf_counter()
