@@ -7,7 +7,10 @@ seeded start offsets, the table only. Three ways, interleaved, ``repeat`` times 
 - ``local``: one ``simulate_batch`` call on one thread (its ``wall_time``: the engine's time);
 - ``dask_1``, ``dask_2``: a LocalCluster (127.0.0.1) of 1 or 2 worker processes, one thread each,
   the runs in blocks of at least 4 tasks a worker (``simulate_blocks``' plan); the time from the first
-  task submitted to the last result (``BatchResult.wall_time``) and the whole call's.
+  task submitted to the last result (``BatchResult.wall_time``) and the whole call's, and the
+  workers' compute time of the tasks (Dask's task stream), which splits the overhead in two: the
+  blocks computing slower on a worker than here (``dask_1_task_time_over_local``) and Dask's own
+  scheduling and transfers (``dask_1_wall_over_task_time``).
 
 Both clusters are up for the whole measurement and every worker has run one block (compiled or loaded
 the loop) before the first timing. Goals: ``dask_1 / dask_2`` ≥ 1.8 (2 cores) and
@@ -43,6 +46,8 @@ def run(robot: Robot, runs: int = 8000, repeat: int = 3) -> dict[str, Any]:
     """The medians of the three ways and the ratios, with the load average at the start and end."""
     import functools
 
+    from distributed import get_task_stream
+
     from dualmm.sweep.execute import dask_client
 
     h0 = Formation(robot).coordinates(robot.home)
@@ -63,6 +68,8 @@ def run(robot: Robot, runs: int = 8000, repeat: int = 3) -> dict[str, Any]:
         "dask_2": [],
         "dask_1_call": [],
         "dask_2_call": [],
+        "dask_1_tasks": [],
+        "dask_2_tasks": [],
     }
     tables: dict[str, Any] = {}
     with dask_client(None, 1) as one, dask_client(None, 2) as two:
@@ -76,8 +83,10 @@ def run(robot: Robot, runs: int = 8000, repeat: int = 3) -> dict[str, Any]:
             tables["local"] = local
             for name, client in clients.items():
                 started = time.perf_counter()
-                result = simulate_blocks(robot, controller, recipe, variations, client=client, threads=1)
+                with get_task_stream(client=client) as stream:
+                    result = simulate_blocks(robot, controller, recipe, variations, client=client, threads=1)
                 times[f"{name}_call"].append(time.perf_counter() - started)
+                times[f"{name}_tasks"].append(_task_seconds(stream.data))
                 times[name].append(result.wall_time)
                 tables[name] = result
     same = all(
@@ -100,10 +109,23 @@ def run(robot: Robot, runs: int = 8000, repeat: int = 3) -> dict[str, Any]:
         "speedup_1_to_2_workers": median["dask_1"] / median["dask_2"],
         "dask_overhead": median["dask_1"] / median["local"] - 1.0,
         "dask_overhead_whole_call": median["dask_1_call"] / median["local"] - 1.0,
+        "dask_1_task_time_over_local": median["dask_1_tasks"] / median["local"] - 1.0,
+        "dask_1_wall_over_task_time": median["dask_1"] / median["dask_1_tasks"] - 1.0,
         "tasks_per_worker_at_least": 4,
         "same_table": same,
         "goals": {"speedup": SPEEDUP_GOAL, "overhead": OVERHEAD_GOAL},
     }
+
+
+def _task_seconds(stream: list[dict[str, Any]]) -> float:
+    """The seconds the workers spent computing the tasks of a task stream (its "compute" spans;
+    the blocks, each ``simulate_batch`` on a worker)."""
+    return sum(
+        span["stop"] - span["start"]
+        for task in stream
+        for span in task["startstops"]
+        if span["action"] == "compute"
+    )
 
 
 def main() -> None:

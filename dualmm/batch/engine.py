@@ -151,7 +151,7 @@ from dualmm.plants.actuated import actuated_step_into
 {workspace_import}from {single} import run as single_run
 
 
-@numba.njit(cache=True, parallel=True, error_model="numpy")
+@numba.njit(cache=True, parallel=True, nogil=True, error_model="numpy")
 def run(
     n, threads, rows, q0s, HD, angle_rows, gains, joint_q, lower, upper, max_speed, wheel_matrix,
     max_wheel_speed, table, codes, reached, daqp_steps, keep_slot, keep_Q, keep_V, keep_H{keep_true},
