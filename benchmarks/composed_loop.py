@@ -144,7 +144,7 @@ def _default_run(
 def _qp_states(composed: compose.ComposedSteps) -> Callable[[], None]:
     """What rewinds a composed qp loop to its first step: the limits' v(k−1) and ω_w(k−1) at 0."""
     arguments = dict(zip(composed.names, composed.arguments, strict=True))
-    states = [arguments["limit_previous"], arguments["limit_wheels"]]
+    states = [value for name, value in arguments.items() if name.startswith("limit_state")]
 
     def rewind() -> None:
         for state in states:

@@ -66,7 +66,7 @@ def test_only_the_damped_solvers_own_kernel_is_composed(robot):
             return 2.0 * super().damping(sigma_min)
 
     own = NumericalMethodsController(0.05, 0.9, solver=OwnDamped())
-    assert own.solver.damped_settings() is None and composable(task, own, plant) is None
+    assert own.solver.compiled_stage() is None and composable(task, own, plant) is None
 
 
 def _h0(robot):

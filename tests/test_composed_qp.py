@@ -29,6 +29,7 @@ from dualmm.robots.examples import load_example_robot
 from dualmm.robots.loading import load_robot
 from dualmm.solvers import MinNormSolver, QPSolver
 from dualmm.solvers._daqp_kernel import available
+from dualmm.solvers.problem import QPSettings
 from dualmm.tasks import FormationTask, TaskStack
 from dualmm.tasks.formation import Formation
 from dualmm.trajectories import SampledTrajectory, line, paper
@@ -123,7 +124,7 @@ def test_pr2_without_a_mecanum_base_is_the_loop_of_seams(plant, monkeypatch):
     pr2 = load_example_robot("pr2")
     h0 = Formation(pr2).coordinates(pr2.home)
     (limits,) = default_limits(pr2)
-    assert limits.kernel_data().A.shape == (0, pr2.nv)
+    assert limits.bounds.A.shape == (0, pr2.nv)
     composed, _, handed = _both(
         pr2, paper(h0, duration=6.0, length=3.0), monkeypatch, plant=plant, duration=6.0
     )
@@ -197,18 +198,26 @@ def test_an_interrupted_run_keeps_what_the_seams_keep(robot, h0, monkeypatch):
     assert composed.status == "interrupted" and len(composed.t) == 8
 
 
-def test_only_the_paper_loop_with_the_default_limits_and_the_qp_algorithm_is_composed(robot):
+def test_the_paper_loop_with_limits_that_declare_kernels_and_the_qp_algorithm_is_composed(robot):
+    """Any list of limits with kernels composes (any subset, any order, a class repeated); a limit
+    without kernels, a solver that overrides the qp's algorithm, another task, refinement or another
+    solver does not."""
     task, plans = FormationTask(robot), []
     qp = NumericalMethodsController(0.05, 0.9, solver="qp")
     robot_limits, joint, wheel = default_limits(robot)
+    lists = (
+        [robot_limits, joint, wheel], [robot_limits, wheel], [robot_limits], [robot_limits, wheel, joint],
+        [robot_limits, joint, wheel, JointVelocityLimit(robot)], [JointVelocityLimit(robot)],
+    )  # fmt: skip
     for plant in (IdealPlant(), ActuatedPlant("euler")):
-        for limits in ([robot_limits, joint, wheel], [robot_limits, wheel], [robot_limits]):
+        for limits in lists:
             plans.append(composable(task, qp, plant, limits, robot.nv))
     assert all(isinstance(plan, QPPlan) for plan in plans)
-    assert plans[0].limits.rows == 8 and plans[2].limits.rows == 4
+    assert [plan.limits.rows for plan in plans[:6]] == [8, 8, 4, 8, 8, 0]
 
     class OwnRobotLimits(RobotLimits):
-        pass
+        def compute(self, configuration, dt):
+            return super().compute(configuration, dt)
 
     class OwnQP(QPSolver):
         def solve(self, problem):
@@ -217,8 +226,6 @@ def test_only_the_paper_loop_with_the_default_limits_and_the_qp_algorithm_is_com
     plant = IdealPlant()
     refused = [
         (TaskStack([task]), qp, plant, [robot_limits, joint, wheel]),
-        (task, qp, plant, [robot_limits, wheel, joint]),  # another order
-        (task, qp, plant, [robot_limits, joint, wheel, JointVelocityLimit(robot)]),
         (task, qp, plant, [OwnRobotLimits(robot), joint, wheel]),
         (task, qp, plant, []),
         (task, NumericalMethodsController(0.05, 0.9, solver=OwnQP()), plant, [robot_limits]),
@@ -251,15 +258,16 @@ def test_perturbed_qp_runs_are_composed(robot, h0):
     np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0, atol=1e-8)
 
 
-def test_qp_settings_are_the_solvers_options():
+def test_the_qp_solvers_compiled_stage_is_its_options():
     weights = np.r_[4.0, 4.0, 4.0, np.ones(8)]
     solver = QPSolver(
         weights=weights, regularization=1e-7, primal_tol=1e-9, iter_limit=50, residual_damping=0.01
     )
-    settings = solver.qp_settings()
+    settings = solver.compiled_stage()
     assert settings is not None
     np.testing.assert_array_equal(settings.weights, weights)
     np.testing.assert_array_equal(settings.weights_inverse, 1.0 / weights)
     assert (settings.regularization, settings.primal_tol, settings.iter_limit) == (1e-7, 1e-9, 50)
     assert settings.residual_damping == 0.01 and settings.singular_threshold == solver.singular_threshold
-    assert MinNormSolver().qp_settings() is None
+    assert isinstance(settings, QPSettings)
+    assert not isinstance(MinNormSolver().compiled_stage(), QPSettings)

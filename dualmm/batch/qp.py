@@ -2,18 +2,19 @@
 
 The composed qp loop (:mod:`dualmm.loop.qp_stages`) reads, besides the stages of the minimum-norm
 loop, the default limits' packed arrays (:class:`~dualmm.limits.compiled_limits.CompiledLimits`:
-``limit_integers``, ``limit_floats``), their state (``limit_previous`` = v(k−1), ``limit_wheels`` =
-ω_w(k−1)), daqp's arrays (``qp_H``, ``qp_f``, ``qp_A``, ``qp_lower``, ``qp_upper``, ``qp_x``), its C
-structs (``qp_buffer``, :class:`~dualmm.solvers._daqp_kernel.DaqpCall`) and writes the step codes
-(``solver_codes``). In a batch, inside the ``prange`` over runs:
+``limit_integers``, ``limit_floats``, ``limit_layout``), their state (``limit_state<i>``: v(k−1) of
+the joint acceleration limit, ω_w(k−1) of the wheel acceleration limit), daqp's arrays (``qp_H``,
+``qp_f``, ``qp_A``, ``qp_lower``, ``qp_upper``, ``qp_x``), its C structs (``qp_buffer``,
+:class:`~dualmm.solvers._daqp_kernel.DaqpCall`) and writes the step codes (``solver_codes``). In a
+batch, inside the ``prange`` over runs:
 
-- the state and daqp's arrays are allocated per run, zero (the limits' ``reset(0)``: v(−1) = 0,
-  ω_w(−1) = 0, as :func:`dualmm.simulate` resets them) — :data:`STATE`;
+- the state (:func:`is_state`) and daqp's arrays are allocated per run, zero (the limits'
+  ``reset(0)``: v(−1) = 0, ω_w(−1) = 0, as :func:`dualmm.simulate` resets them) — :data:`STATE`;
 - the structs are built per run by :func:`dualmm.solvers._daqp_workspace.daqp_workspace` over that
   run's arrays from the composed loop's buffer (the same sizes and settings) — :func:`workspace_lines`;
 - ``limit_floats`` is per run (:data:`PER_RUN`): the limits of the run's robot, whose joint
   acceleration limit is the run's own (:func:`limit_floats`); its layout (``limit_integers``) must be
-  the nominal one;
+  (``limit_integers``, ``limit_layout``) must be the nominal one;
 - the rest is shared, read only (:data:`SHARED`).
 """
 
@@ -36,20 +37,27 @@ from ..model.robot import Robot
 from ..solvers import QPSolver, Solver, _daqp_kernel
 from .host_runs import robot_with
 
-__all__ = ["PER_RUN", "SHARED", "STATE", "limit_floats", "solver_for_period", "workspace_lines"]
+__all__ = ["PER_RUN", "SHARED", "STATE", "is_state", "limit_floats", "solver_for_period", "workspace_lines"]
 
 STATE = (
-    "limit_previous", "limit_wheels", "qp_H", "qp_f", "qp_A", "qp_lower", "qp_upper", "qp_x",
+    "qp_H", "qp_f", "qp_A", "qp_lower", "qp_upper", "qp_x",
     "solver_codes", "qp_buffer",
 )  # fmt: skip
-"""The qp loop's arguments it writes: allocated per run (``qp_buffer`` by :func:`workspace_lines`)."""
+"""The qp loop's arguments it writes besides the limits' states (:func:`is_state`): allocated per run
+(``qp_buffer`` by :func:`workspace_lines`)."""
 
 PER_RUN = ("limit_floats",)
 """The qp loop's arguments a run has its own of (stacked on a leading axis)."""
 
-SHARED = ("limit_integers", "qp_weights", "qp_weights_inverse", "qp_weighted", "qp_threshold",
+SHARED = ("limit_integers", "limit_layout", "qp_weights", "qp_weights_inverse", "qp_weighted", "qp_threshold",
           "qp_epsilon", "qp_kappa")  # fmt: skip
 """The qp loop's arguments every run reads as they are."""
+
+
+def is_state(name: str) -> bool:
+    """Whether the qp loop's argument ``name`` is state it writes: :data:`STATE`, or a limit's state
+    array ``limit_state<i>`` (:func:`dualmm.loop.qp_stages.limit_bounds`)."""
+    return name in STATE or (name.startswith("limit_state") and name[len("limit_state") :].isdigit())
 
 
 def solver_for_period(controller: NumericalMethodsController, period: float) -> Solver:
@@ -96,7 +104,11 @@ def limit_floats(
         InvalidParameterError: a run whose limits have another layout than the nominal run's (a
             joint acceleration limit of inf, i.e. none, where the robot has one, or the reverse).
     """
-    nominal, integers = arguments["limit_floats"], arguments["limit_integers"]
+    nominal, integers, layout = (
+        arguments["limit_floats"],
+        arguments["limit_integers"],
+        arguments["limit_layout"],
+    )
     stacked = np.broadcast_to(nominal, (len(runs), nominal.shape[0])).copy()
     for i, run in enumerate(runs):
         own = actuators(run)
@@ -104,8 +116,7 @@ def limit_floats(
             continue
         compiled = CompiledLimits.of(default_limits(robot_with(robot, own)))
         assert compiled is not None  # the default list always compiles
-        run_integers, run_floats, _, _ = compiled.arguments
-        if not np.array_equal(run_integers, integers):
+        if not (np.array_equal(compiled.integers, integers) and np.array_equal(compiled.layout, layout)):
             acceleration = own.joint_acceleration
             raise InvalidParameterError(
                 "the qp runs of one batch share the default limits' layout: run "
@@ -113,5 +124,5 @@ def limit_floats(
                 f"gives another (the robot's: {robot.actuators.joint_acceleration}); batch the runs with "
                 "and without a joint acceleration limit apart"
             )
-        stacked[i] = run_floats
+        stacked[i] = compiled.floats
     return stacked

@@ -3,9 +3,9 @@
 :class:`~dualmm.control.refinement.Refinement` corrects v(k) until the discrete law holds on the robot. When
 the task declares that it is the formation of the two tool points
 (:meth:`dualmm.tasks.Task.compiled_formation`) and the solver that it returns the minimum-(M-)norm
-solution (:meth:`dualmm.solvers.Solver.minimum_norm_weights`) or the damped least squares
-(:meth:`dualmm.solvers.Solver.damped_settings`), a correction at the prediction
-q⁺ = q ⊕ T0 v is, after ``pinocchio.computeJointJacobians(q⁺)``, one compiled call:
+solution or the damped least squares (its :meth:`dualmm.solvers.Solver.compiled_stage`), a
+correction at the prediction q⁺ = q ⊕ T0 v is, after ``pinocchio.computeJointJacobians(q⁺)``, one
+compiled call:
 
 1. the check of q⁺, the tools' points and translational frame Jacobians from ``data.J`` and
    h(q⁺), J(q⁺) (Eq. (4), (6)) with their finiteness

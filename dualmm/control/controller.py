@@ -22,7 +22,7 @@ from ..errors import InvalidParameterError
 from ..solvers import SOLVERS, Solver, VelocityProblem, VelocitySolution, make_solver
 from ..solvers._kernels import certified_minimum_norm
 from ..solvers.base import gram_overflow_error, singular_task_error, velocity_overflow_error
-from ..solvers.problem import check_levels
+from ..solvers.problem import MinimumNormSettings, check_levels
 from ..tasks.formation_task import FORMATION_ANGLE_ROWS
 from .law import checked_task_velocity, task_velocity
 from .refinement import DEFAULT_REFINE_TOLERANCE, Prediction, Refinement
@@ -306,9 +306,9 @@ class NumericalMethodsController:
         workspace; constants None when the case does not apply (a solver without a minimum-norm
         right inverse, a task of ≤ 5 rows, weights of another nv: :meth:`build` then decides)."""
         m, nv = shape
-        right_inverse = self.solver.minimum_norm_weights()
+        right_inverse = self.solver.compiled_stage()
         constants = None
-        if right_inverse is not None and m > 5:
+        if isinstance(right_inverse, MinimumNormSettings) and m > 5:
             inverse, threshold = right_inverse
             if inverse is None or inverse.shape[0] == nv:
                 rates = self._rates(m)

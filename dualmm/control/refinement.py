@@ -21,8 +21,7 @@ from the paper's v(k). Each correction
 
 In the common case — the formation task (:meth:`dualmm.tasks.Task.compiled_formation`) and a
 solver whose correction is the minimum-(M-)norm δ (min_norm, weighted:
-:meth:`dualmm.solvers.Solver.minimum_norm_weights`) or the damped solver's
-(:meth:`dualmm.solvers.Solver.damped_settings`) — a correction is
+:meth:`dualmm.solvers.Solver.compiled_stage`) or the damped solver's — a correction is
 ``pinocchio.computeJointJacobians(q⁺)`` and one compiled call doing steps 2–4 and the next
 prediction (:func:`dualmm.control._refinement_kernels.correct_into`) with the seams' arithmetic, so
 v and the reported residuals are the same bits; every other case (qp, other tasks, stacks) runs the
@@ -90,6 +89,7 @@ from ..errors import SingularTaskError
 from ..kinematics.configuration import Configuration
 from ..solvers import Solver, VelocityProblem, VelocitySolution
 from ..solvers import _kernels as kernels
+from ..solvers.problem import DampedSettings, MinimumNormSettings
 from ..tasks.task import Task
 from ._refinement_kernels import FormationCorrections
 from .law import task_velocity
@@ -258,19 +258,20 @@ def correction_plan(
     solver: Solver, bounds: VelocityBounds | None, v: FloatArray, nv: int
 ) -> tuple[FloatArray | None, float, float | None] | None:
     """(M⁻¹ diagonal or None, σ_min threshold, None) when a correction of ``solver`` is the
-    minimum-(M-)norm δ of J δ = r/T0 (it declares it), (None, ε, λ_max) when it is the damped
-    solver's (:meth:`~dualmm.solvers.Solver.damped_settings`), provided it enforces no bound of this
+    minimum-(M-)norm δ of J δ = r/T0, (None, ε, λ_max) when it is the damped solver's (the
+    solver's :meth:`~dualmm.solvers.Solver.compiled_stage`), provided it enforces no bound of this
     period and v and the weights have the robot's nv (the compiled corrections index by it); else
     None (the corrections run the seams)."""
     if (bounds is not None and solver.enforces_bounds) or v.shape != (nv,):
         return None
-    minimum_norm = solver.minimum_norm_weights()
-    if minimum_norm is None:
-        damped = solver.damped_settings()
-        return None if damped is None else (None, damped.threshold, damped.max_damping)
-    if minimum_norm[0] is not None and minimum_norm[0].shape != (nv,):
+    stage = solver.compiled_stage()
+    if isinstance(stage, DampedSettings):
+        return (None, stage.threshold, stage.max_damping)
+    if not isinstance(stage, MinimumNormSettings):
         return None
-    return (*minimum_norm, None)
+    if stage.weights_inverse is not None and stage.weights_inverse.shape != (nv,):
+        return None
+    return (stage.weights_inverse, stage.threshold, None)
 
 
 _CORRECTIONS: weakref.WeakKeyDictionary[Robot, FormationCorrections] = weakref.WeakKeyDictionary()

@@ -3,40 +3,31 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
-from ..core.bounds import VelocityBounds
-from ..core.compile import compiled
-from ..kinematics.configuration import Configuration
-from .joint_position import JointPositionLimit, JointRateBox
-from .limit import Limit
+from ..core.bounds import _bounds_error, intersect_into
+from ..core.compile import compiled, copy_into
+from .joint_position import joint_position_kernel, joint_rate
+from .kernel_limit import KernelLimit, LimitKernel
 
 if TYPE_CHECKING:
     from ..model.robot import Robot
 
-__all__ = ["JointAccelerationBox", "JointAccelerationLimit", "braking_speed"]
+__all__ = [
+    "JointAccelerationLimit",
+    "braking_speed",
+    "joint_acceleration_bounds_into",
+    "joint_acceleration_update_into",
+]
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
 
 
-class JointAccelerationBox(NamedTuple):
-    """What the compiled box of :class:`JointAccelerationLimit` reads (the limit's own arrays, not
-    copies): its position limit's :class:`~dualmm.limits.joint_position.JointRateBox`, and for each
-    limited joint j its index into q and into v, its position limits [rad or m] and its
-    acceleration limit a_j [rad/s² or m/s²]; ``previous`` (nv,) is v(k−1), the state
-    :meth:`JointAccelerationLimit.update` writes in place."""
-
-    position: JointRateBox
-    idx_q: npt.NDArray[np.int64]
-    idx_v: npt.NDArray[np.int64]
-    lower: npt.NDArray[np.float64]
-    upper: npt.NDArray[np.float64]
-    acceleration: npt.NDArray[np.float64]
-    previous: npt.NDArray[np.float64]
-
-
-class JointAccelerationLimit(Limit):
+class JointAccelerationLimit(KernelLimit):
     """|q̇_j(k) − q̇_j(k−1)| ≤ a_j T0 for every joint with an acceleration limit a_j, and the
     speed from which the joint can still stop before its position limits.
 
@@ -64,15 +55,19 @@ class JointAccelerationLimit(Limit):
         acceleration = robot.actuators.joint_accelerations(robot.joint_names)
         lower, upper, _ = robot.joint_limits()
         limited = np.flatnonzero(np.isfinite(acceleration))
-        self._idx_v = (3 + limited).astype(np.int64)
+        idx_v = (3 + limited).astype(np.int64)
         # joints without position limits (continuous) get an infinite room: no braking bound
-        self._idx_q = robot.joint_q_indices[limited].astype(np.int64)
-        self._acceleration = acceleration[limited]
-        self._lower, self._upper = lower[limited], upper[limited]
-        self._nv = robot.nv
-        self._position = JointPositionLimit(robot)
+        idx_q = robot.joint_q_indices[limited].astype(np.int64)
+        position = joint_position_kernel(robot)
+        floats = np.concatenate([position.floats, lower[limited], upper[limited], acceleration[limited]])
+        integers = np.concatenate([[position.integers.shape[0] // 2], position.integers, idx_q, idx_v])
+        self._idx_v, self._acceleration = idx_v, acceleration[limited].astype(np.float64)
         self._previous = np.zeros(robot.nv)
-        self._no_rows, self._no_limits = np.zeros((0, robot.nv)), np.zeros(0)
+        kernel = LimitKernel(
+            __name__, "joint_acceleration_bounds_into", robot.nv, 0, floats.astype(np.float64),
+            integers.astype(np.int64), self._previous, "joint_acceleration_update_into",
+        )  # fmt: skip
+        super().__init__(robot.nv, [kernel])
 
     @property
     def acceleration(self) -> npt.NDArray[np.float64]:
@@ -84,44 +79,6 @@ class JointAccelerationLimit(Limit):
     def reset(self, v0: npt.NDArray[np.float64]) -> None:
         """v(−1) = v0 (nv,), the velocity before the run (written in place)."""
         self._previous[:] = v0
-
-    def update(self, v_applied: npt.NDArray[np.float64]) -> None:
-        """v(k−1) for the next period: the velocity applied over this one (written in place)."""
-        self._previous[:] = v_applied
-
-    def kernel_data(self) -> JointAccelerationBox:
-        """The arrays :meth:`compute` passes to its compiled kernels, and the state array (for a
-        compiled loop that computes this box and updates v(k−1) itself,
-        :mod:`dualmm.limits.compiled_limits`)."""
-        return JointAccelerationBox(
-            self._position.kernel_data(),
-            self._idx_q,
-            self._idx_v,
-            self._lower,
-            self._upper,
-            self._acceleration,
-            self._previous,
-        )
-
-    def compute(self, configuration: Configuration, dt: float) -> VelocityBounds:
-        """The box above for the period ``dt`` [s] from ``configuration``."""
-        lower, upper = np.full(self._nv, -np.inf), np.full(self._nv, np.inf)
-        position = self._position.compute(configuration, dt)
-        _acceleration_box(
-            configuration.q,
-            self._previous,
-            position.lower,
-            position.upper,
-            self._idx_q,
-            self._idx_v,
-            self._lower,
-            self._upper,
-            self._acceleration,
-            dt,
-            lower,
-            upper,
-        )
-        return VelocityBounds(lower, upper, self._no_rows, self._no_limits, self._no_limits)
 
     def __repr__(self) -> str:
         largest = np.max(self._acceleration, initial=0.0)
@@ -182,3 +139,64 @@ def _acceleration_box(
         # keep a point of the position-rate box: the position limit prevails
         upper[idx_v[j]] = max(high, position_rate_lower[idx_v[j]])
         lower[idx_v[j]] = min(low, position_rate_upper[idx_v[j]])
+
+
+@compiled
+def joint_acceleration_bounds_into(
+    q: FloatArray,
+    period: float,
+    floats: FloatArray,
+    integers: IntArray,
+    state: FloatArray,
+    scratch: FloatArray,
+    lower: FloatArray,
+    upper: FloatArray,
+    A: FloatArray,
+    linear_lower: FloatArray,
+    linear_upper: FloatArray,
+    row: int,
+) -> bool:
+    """The class docstring's box intersected into ``lower``, ``upper``, v(k−1) = ``state`` (nv,).
+    Packed: floats = [the position limit's q_min, q_max, q̇_max (n each), the limited joints'
+    q_min, q_max, a (l each)], integers = [n, the position limit's indices into q, into v (n each),
+    the limited joints' indices into q, into v (l each)]. False where the position-rate box or this
+    box would be refused (NaN: a NaN acceleration)."""
+    nv = lower.shape[0]
+    n = integers[0]
+    limited = (integers.shape[0] - 1 - 2 * n) // 2
+    rate_lower, rate_upper = scratch[0:nv], scratch[nv : 2 * nv]
+    own_lower, own_upper = scratch[2 * nv : 3 * nv], scratch[3 * nv : 4 * nv]
+    for i in range(nv):
+        rate_lower[i], rate_upper[i] = -math.inf, math.inf
+        own_lower[i], own_upper[i] = -math.inf, math.inf
+    for j in range(n):  # JointPositionLimit's box, the braking bound's floor
+        low, high = joint_rate(q[integers[1 + j]], floats[j], floats[n + j], floats[2 * n + j], period)
+        rate_lower[integers[1 + n + j]], rate_upper[integers[1 + n + j]] = low, high
+    empty = floats[0:0]
+    if _bounds_error(rate_lower, rate_upper, empty, empty, empty)[0]:
+        return False
+    first, start = 1 + 2 * n, 3 * n
+    _acceleration_box(
+        q,
+        state,
+        rate_lower,
+        rate_upper,
+        integers[first : first + limited],
+        integers[first + limited : first + 2 * limited],
+        floats[start : start + limited],
+        floats[start + limited : start + 2 * limited],
+        floats[start + 2 * limited : start + 3 * limited],
+        period,
+        own_lower,
+        own_upper,
+    )
+    intersect_into(lower, upper, own_lower, own_upper)
+    return _bounds_error(own_lower, own_upper, empty, empty, empty)[0] == 0
+
+
+@compiled
+def joint_acceleration_update_into(
+    v: FloatArray, floats: FloatArray, integers: IntArray, state: FloatArray
+) -> None:
+    """v(k−1) = v for the next period, into ``state`` (nv,)."""
+    copy_into(v, state)

@@ -2,42 +2,31 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
-from ..core.bounds import VelocityBounds
 from ..core.compile import compiled
 from ..errors import InvalidParameterError
-from ..kinematics.configuration import Configuration
-from .limit import Limit
+from .kernel_limit import KernelLimit, LimitKernel
 
 if TYPE_CHECKING:
     from ..model.robot import Robot
 
-__all__ = ["JointPositionLimit", "JointRateBox"]
+__all__ = ["JointPositionLimit", "joint_position_bounds_into", "joint_position_kernel"]
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
 
 
-class JointRateBox(NamedTuple):
-    """What the compiled box of :class:`JointPositionLimit` reads, for each bounded joint j: its
-    index into q and into v, its position limits q_min, q_max [rad or m] and its speed limit
-    q̇_max [rad/s or m/s] (the limit's own arrays, not copies: read-only to the caller)."""
-
-    idx_q: npt.NDArray[np.int64]
-    idx_v: npt.NDArray[np.int64]
-    lower: npt.NDArray[np.float64]
-    upper: npt.NDArray[np.float64]
-    max_speed: npt.NDArray[np.float64]
-
-
-class JointPositionLimit(Limit):
+class JointPositionLimit(KernelLimit):
     """Every bounded joint stays within [q_min, q_max] after the period T0:
 
         clip((q_min − q)/T0, −q̇_max, q̇_max) ≤ q̇ ≤ clip((q_max − q)/T0, −q̇_max, q̇_max),
 
     so a joint already outside its limits may only move back, at up to q̇_max. Continuous joints
-    and the platform are not bounded (±inf).
+    and the platform are not bounded (±inf). One kernel, :func:`joint_position_bounds_into`.
 
     Args:
         robot: the robot whose URDF limits are used.
@@ -47,70 +36,64 @@ class JointPositionLimit(Limit):
     """
 
     def __init__(self, robot: Robot) -> None:
-        lower, upper, max_speed = robot.joint_limits()
-        bounded = np.isfinite(lower) & np.isfinite(upper)
-        self._idx_q = robot.joint_q_indices[bounded]
-        self._idx_v = (3 + np.arange(robot.nv - 3))[bounded]
-        self._lower, self._upper, self._max_speed = lower[bounded], upper[bounded], max_speed[bounded]
-        crossed = self._lower > self._upper
-        if np.any(crossed):
-            j = int(self._idx_v[np.argmax(crossed)])
-            raise InvalidParameterError(
-                f"joint limits must have lower ≤ upper; got v[{j}] in [{lower[j - 3]}, {upper[j - 3]}]"
-            )
-        self._nv = robot.nv
-        self._no_rows, self._no_limits = np.zeros((0, robot.nv)), np.zeros(0)
+        super().__init__(robot.nv, [joint_position_kernel(robot)])
 
-    def kernel_data(self) -> JointRateBox:
-        """The arrays :meth:`box_into` passes to its compiled kernel (for a compiled loop that
-        computes this box itself, :mod:`dualmm.limits.compiled_limits`)."""
-        return JointRateBox(self._idx_q, self._idx_v, self._lower, self._upper, self._max_speed)
 
-    def compute(self, configuration: Configuration, dt: float) -> VelocityBounds:
-        """The box above for the period ``dt`` [s] from ``configuration``."""
-        lower, upper = np.full(self._nv, -np.inf), np.full(self._nv, np.inf)
-        self.box_into(configuration, dt, lower, upper)
-        return VelocityBounds(lower, upper, self._no_rows, self._no_limits, self._no_limits)
+def joint_position_kernel(robot: Robot) -> LimitKernel:
+    """The kernel of :class:`JointPositionLimit` for ``robot``: floats = [q_min, q_max, q̇_max] of
+    the n bounded joints, integers = [their indices into q, into v].
 
-    def box_into(
-        self,
-        configuration: Configuration,
-        dt: float,
-        lower: npt.NDArray[np.float64],
-        upper: npt.NDArray[np.float64],
-    ) -> None:
-        """The bounded joints' entries of the box into ``lower``, ``upper`` (float64 (nv,)) in one
-        compiled call, the other entries left as they are; each written pair has lower ≤ upper
-        within [−q̇_max, q̇_max] (q_min ≤ q_max, checked at construction)."""
-        _joint_rate_box(
-            configuration.q,
-            self._idx_q,
-            self._idx_v,
-            self._lower,
-            self._upper,
-            self._max_speed,
-            dt,
-            lower,
-            upper,
+    Raises:
+        InvalidParameterError: a joint whose lower limit exceeds its upper limit.
+    """
+    lower, upper, max_speed = robot.joint_limits()
+    bounded = np.isfinite(lower) & np.isfinite(upper)
+    idx_q = robot.joint_q_indices[bounded].astype(np.int64)
+    idx_v = (3 + np.arange(robot.nv - 3))[bounded].astype(np.int64)
+    crossed = lower[bounded] > upper[bounded]
+    if np.any(crossed):
+        j = int(idx_v[np.argmax(crossed)])
+        raise InvalidParameterError(
+            f"joint limits must have lower ≤ upper; got v[{j}] in [{lower[j - 3]}, {upper[j - 3]}]"
         )
+    floats = np.concatenate([lower[bounded], upper[bounded], max_speed[bounded]]).astype(np.float64)
+    return LimitKernel(
+        __name__, "joint_position_bounds_into", robot.nv, 0, floats, np.concatenate([idx_q, idx_v])
+    )
 
 
 @compiled
-def _joint_rate_box(
-    q: npt.NDArray[np.float64],
-    idx_q: npt.NDArray[np.int64],
-    idx_v: npt.NDArray[np.int64],
-    position_lower: npt.NDArray[np.float64],
-    position_upper: npt.NDArray[np.float64],
-    max_speed: npt.NDArray[np.float64],
+def joint_rate(
+    position: float, position_lower: float, position_upper: float, limit: float, period: float
+) -> tuple[float, float]:
+    """(clip((q_min − q)/T0, −q̇_max, q̇_max), clip((q_max − q)/T0, −q̇_max, q̇_max)) of one joint."""
+    low = min(max((position_lower - position) / period, -limit), limit)
+    high = min(max((position_upper - position) / period, -limit), limit)
+    return low, high
+
+
+@compiled
+def joint_position_bounds_into(
+    q: FloatArray,
     period: float,
-    lower: npt.NDArray[np.float64],
-    upper: npt.NDArray[np.float64],
-) -> None:
-    """For each bounded joint j (position q[idx_q[j]], velocity v[idx_v[j]]), into ``lower``,
-    ``upper``: clip((q_min − q)/T0, −q̇_max, q̇_max) and clip((q_max − q)/T0, −q̇_max, q̇_max)."""
-    for j in range(idx_q.shape[0]):
-        position = q[idx_q[j]]
-        limit = max_speed[j]
-        lower[idx_v[j]] = min(max((position_lower[j] - position) / period, -limit), limit)
-        upper[idx_v[j]] = min(max((position_upper[j] - position) / period, -limit), limit)
+    floats: FloatArray,
+    integers: IntArray,
+    state: FloatArray,
+    scratch: FloatArray,
+    lower: FloatArray,
+    upper: FloatArray,
+    A: FloatArray,
+    linear_lower: FloatArray,
+    linear_upper: FloatArray,
+    row: int,
+) -> bool:
+    """The class docstring's box of each bounded joint j (position q[idx_q[j]], velocity
+    v[idx_v[j]]) intersected into ``lower``, ``upper``; never refused (q_min ≤ q_max, a checked q,
+    T0 > 0)."""
+    n = integers.shape[0] // 2
+    for j in range(n):
+        i = integers[n + j]
+        low, high = joint_rate(q[integers[j]], floats[j], floats[n + j], floats[2 * n + j], period)
+        lower[i] = lower[i] if lower[i] > low else low
+        upper[i] = upper[i] if upper[i] < high else high
+    return True

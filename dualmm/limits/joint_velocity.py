@@ -6,9 +6,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..core.bounds import VelocityBounds
-from ..kinematics.configuration import Configuration
-from .limit import Limit
+from .kernel_limit import KernelLimit, constant_bounds
 
 if TYPE_CHECKING:
     from ..model.robot import Robot
@@ -16,9 +14,12 @@ if TYPE_CHECKING:
 __all__ = ["JointVelocityLimit"]
 
 
-class JointVelocityLimit(Limit):
+class JointVelocityLimit(KernelLimit):
     """−q̇_max ≤ q̇ ≤ q̇_max for every one-DOF joint (the URDF's velocity limits, or the robot's
     default speed limit where the URDF gives none); the platform is not bounded (±inf).
+
+    A constant box (:func:`~dualmm.limits.kernel_limit.constant_bounds`): :attr:`bounds`, the same
+    object every period.
 
     Args:
         robot: the robot.
@@ -27,9 +28,4 @@ class JointVelocityLimit(Limit):
     def __init__(self, robot: Robot) -> None:
         speed = np.full(robot.nv, np.inf)
         speed[3:] = robot.joint_limits()[2]
-        self.bounds = VelocityBounds.box(-speed, speed)
-        """The constant box, the same object every period."""
-
-    def compute(self, configuration: Configuration, dt: float) -> VelocityBounds:
-        """The constant box (it depends on neither the configuration nor the period)."""
-        return self.bounds
+        super().__init__(robot.nv, [constant_bounds(-speed, speed)], constant=True)

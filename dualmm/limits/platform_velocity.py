@@ -6,9 +6,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..core.bounds import VelocityBounds
-from ..kinematics.configuration import Configuration
-from .limit import Limit
+from .kernel_limit import KernelLimit, constant_bounds
 
 if TYPE_CHECKING:
     from ..model.robot import Robot
@@ -16,8 +14,11 @@ if TYPE_CHECKING:
 __all__ = ["PlatformVelocityLimit"]
 
 
-class PlatformVelocityLimit(Limit):
+class PlatformVelocityLimit(KernelLimit):
     """|[u_l, u_m, ω]| ≤ ``robot.platform_speed_limits`` componentwise; the joints are not bounded.
+
+    A constant box (:func:`~dualmm.limits.kernel_limit.constant_bounds`): :attr:`bounds`, the same
+    object every period.
 
     Args:
         robot: the robot.
@@ -26,9 +27,4 @@ class PlatformVelocityLimit(Limit):
     def __init__(self, robot: Robot) -> None:
         speed = np.full(robot.nv, np.inf)
         speed[:3] = robot.platform_speed_limits
-        self.bounds = VelocityBounds.box(-speed, speed)
-        """The constant box, the same object every period."""
-
-    def compute(self, configuration: Configuration, dt: float) -> VelocityBounds:
-        """The constant box."""
-        return self.bounds
+        super().__init__(robot.nv, [constant_bounds(-speed, speed)], constant=True)

@@ -3,15 +3,11 @@ mecanum wheel speeds as constant rows."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING
 
-import numpy as np
-import numpy.typing as npt
-
-from ..core.bounds import VelocityBounds
-from ..kinematics.configuration import Configuration
-from .joint_position import JointPositionLimit, JointRateBox
+from .joint_position import JointPositionLimit
 from .joint_velocity import JointVelocityLimit
+from .kernel_limit import KernelLimit
 from .limit import Limit
 from .platform_velocity import PlatformVelocityLimit
 from .wheel_speed import WheelSpeedLimit
@@ -19,25 +15,10 @@ from .wheel_speed import WheelSpeedLimit
 if TYPE_CHECKING:
     from ..model.robot import Robot
 
-__all__ = ["RobotLimits", "RobotLimitsBox"]
+__all__ = ["RobotLimits"]
 
 
-class RobotLimitsBox(NamedTuple):
-    """What :class:`RobotLimits` computes its bounds from (the limit's own arrays, not copies:
-    read-only to the caller): its position limit's
-    :class:`~dualmm.limits.joint_position.JointRateBox`, the speed box (nv,) (its entries at the
-    bounded joints are rewritten every period) and the wheel rows A (m, nv), linear_lower,
-    linear_upper (m,) (m = 0 without a mecanum base)."""
-
-    position: JointRateBox
-    lower: npt.NDArray[np.float64]
-    upper: npt.NDArray[np.float64]
-    A: npt.NDArray[np.float64]
-    linear_lower: npt.NDArray[np.float64]
-    linear_upper: npt.NDArray[np.float64]
-
-
-class RobotLimits(Limit):
+class RobotLimits(KernelLimit):
     """The intersection of :class:`JointPositionLimit`, :class:`JointVelocityLimit`,
     :class:`PlatformVelocityLimit` and, with a mecanum base, :class:`WheelSpeedLimit`, in one limit:
 
@@ -46,22 +27,18 @@ class RobotLimits(Limit):
         −q̇_max ≤ q̇_j ≤ q̇_max                              (continuous joints)
         |u_l|, |u_m|, |ω| ≤ platform_speed_limits,   −ω_w,max ≤ M [u_l, u_m, ω] ≤ ω_w,max.
 
-    The same bits as ``VelocityBounds.combine`` of the four limits' bounds (tested): the speed box
-    is constant, and each period one compiled call writes the bounded joints' entries
-    (:meth:`JointPositionLimit.box_into`); the wheel rows are the wheel-speed limit's, shared.
+    Its kernels are its parts' (joint speeds, platform speeds, joint positions, wheel speeds, in
+    that order): the same bits as ``VelocityBounds.combine`` of the four limits' bounds.
 
-    :meth:`compute` returns the same :class:`VelocityBounds` every period, its box rewritten in
-    place (read-only to the caller): valid until the next ``compute`` of this limit; copy it to
-    keep it. Checked once, at construction; every rewrite keeps lower ≤ upper, no NaN (q is a
-    checked configuration, dt > 0).
+    :meth:`compute` returns the same :class:`VelocityBounds` every period, rewritten in place (read
+    only to the caller): valid until the next ``compute`` of this limit; copy it to keep it.
 
     Args:
         robot: the robot.
 
     Attributes:
-        parts: the limits it intersects, in the order above.
-        bounds: the bounds :meth:`compute` rewrites and returns (the speed box before the first
-            ``compute``).
+        parts: the limits it intersects, in the order of the formula above.
+        bounds: the bounds :meth:`compute` rewrites and returns.
 
     Raises:
         InvalidParameterError: as :class:`JointPositionLimit` (a joint with lower > upper).
@@ -75,32 +52,12 @@ class RobotLimits(Limit):
         )
         wheels = WheelSpeedLimit(robot) if robot.base is not None else None
         self.parts: tuple[Limit, ...] = (position, joint_speed, platform_speed, *([wheels] if wheels else []))
-        self._position = position
-        constant = VelocityBounds.combine([joint_speed.bounds, platform_speed.bounds])  # fresh arrays
-        self._lower, self._upper = constant.lower, constant.upper  # the box, written in place
-        lower, upper = self._lower.view(), self._upper.view()
-        lower.setflags(write=False)
-        upper.setflags(write=False)
-        rows = wheels.bounds if wheels is not None else constant
-        self.bounds = VelocityBounds(lower, upper, rows.A, rows.linear_lower, rows.linear_upper)
-
-    def compute(self, configuration: Configuration, dt: float) -> VelocityBounds:
-        """:attr:`bounds` for the period ``dt`` [s] from ``configuration``, rewritten in place."""
-        self._position.box_into(configuration, dt, self._lower, self._upper)
-        return self.bounds
-
-    def kernel_data(self) -> RobotLimitsBox:
-        """The arrays :meth:`compute` reads (for a compiled loop that computes these bounds itself,
-        :mod:`dualmm.limits.compiled_limits`)."""
-        bounds = self.bounds
-        return RobotLimitsBox(
-            self._position.kernel_data(),
-            bounds.lower,
-            bounds.upper,
-            bounds.A,
-            bounds.linear_lower,
-            bounds.linear_upper,
-        )
+        kernels = [
+            kernel
+            for part in (joint_speed, platform_speed, position, *([wheels] if wheels else []))
+            for kernel in part.kernels() or ()
+        ]
+        super().__init__(robot.nv, kernels, reuse=True)
 
     def __repr__(self) -> str:
         return f"RobotLimits({', '.join(type(limit).__name__ for limit in self.parts)})"

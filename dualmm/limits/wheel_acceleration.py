@@ -2,34 +2,29 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
-from ..core.bounds import VelocityBounds
 from ..core.compile import compiled
 from ..errors import InvalidParameterError
-from ..kinematics.configuration import Configuration
-from .limit import Limit
+from .kernel_limit import KernelLimit, LimitKernel
 
 if TYPE_CHECKING:
     from ..model.robot import Robot
 
-__all__ = ["WheelAccelerationLimit", "WheelAccelerationRows", "wheel_speeds_into"]
+__all__ = [
+    "WheelAccelerationLimit",
+    "wheel_acceleration_bounds_into",
+    "wheel_acceleration_update_into",
+    "wheel_speeds_into",
+]
 
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
 
-class WheelAccelerationRows(NamedTuple):
-    """What :class:`WheelAccelerationLimit` computes its rows from (the limit's own arrays, not
-    copies): a_w [rad/s²], the mecanum matrix M (4, 3), the rows [M 0] (4, nv) and the box
-    (nv,) of +inf; ``wheels`` (4,) is ω_w(k−1), the state :meth:`WheelAccelerationLimit.update`
-    writes in place (:func:`wheel_speeds_into`)."""
-
-    acceleration: float
-    matrix: npt.NDArray[np.float64]
-    rows: npt.NDArray[np.float64]
-    box: npt.NDArray[np.float64]
-    wheels: npt.NDArray[np.float64]
+_MATRIX, _ROWS = 1, 13  # the packed floats: [a_w, M (4 × 3), the rows [M 0] (4 × nv)]
 
 
 @compiled
@@ -41,7 +36,7 @@ def wheel_speeds_into(
     wheels[:] = np.dot(matrix, v[:3])
 
 
-class WheelAccelerationLimit(Limit):
+class WheelAccelerationLimit(KernelLimit):
     """M v_p(k−1) − a_w T0 ≤ M v_p ≤ M v_p(k−1) + a_w T0: four linear rows, M the mecanum matrix
     of :class:`~dualmm.model.mecanum.MecanumBase` (wheels FL, FR, RL, RR), v_p = [u_l, u_m, ω].
 
@@ -66,33 +61,62 @@ class WheelAccelerationLimit(Limit):
             raise InvalidParameterError(
                 f"robot {robot.name!r} has no wheel acceleration limit (robot.actuators.wheel_acceleration)"
             )
-        self.acceleration = float(acceleration)
-        """a_w [rad/s²]."""
-        self._rows = np.zeros((4, robot.nv))  # wheel speeds = M [u_l, u_m, ω]
-        self._rows[:, :3] = robot.base.matrix
-        self._rows.setflags(write=False)
+        rows = np.zeros((4, robot.nv))  # wheel speeds = M [u_l, u_m, ω]
+        rows[:, :3] = robot.base.matrix
         self._matrix = np.ascontiguousarray(robot.base.matrix, dtype=np.float64)
-        self._box = np.full(robot.nv, np.inf)
         self._wheels = np.zeros(4)  # ω_w(k−1)
+        floats = np.concatenate([[float(acceleration)], self._matrix.ravel(), rows.ravel()])
+        kernel = LimitKernel(
+            __name__, "wheel_acceleration_bounds_into", robot.nv, 4, floats, state=self._wheels,
+            update="wheel_acceleration_update_into",
+        )  # fmt: skip
+        super().__init__(robot.nv, [kernel])
+
+    @property
+    def acceleration(self) -> float:
+        """a_w [rad/s²]."""
+        return float(self._kernels[0].floats[0])
 
     def reset(self, v0: npt.NDArray[np.float64]) -> None:
         """ω_w(−1) = M v0[:3] (written in place)."""
         wheel_speeds_into(self._matrix, np.ascontiguousarray(v0, dtype=np.float64), self._wheels)
 
-    def update(self, v_applied: npt.NDArray[np.float64]) -> None:
-        """ω_w(k−1) for the next period: the wheel speeds of the velocity applied over this one
-        (written in place)."""
-        wheel_speeds_into(self._matrix, np.ascontiguousarray(v_applied, dtype=np.float64), self._wheels)
-
-    def kernel_data(self) -> WheelAccelerationRows:
-        """The arrays :meth:`compute` reads and the state array (for a compiled loop that computes
-        these rows and updates ω_w(k−1) itself, :mod:`dualmm.limits.compiled_limits`)."""
-        return WheelAccelerationRows(self.acceleration, self._matrix, self._rows, self._box, self._wheels)
-
-    def compute(self, configuration: Configuration, dt: float) -> VelocityBounds:
-        """The rows above for the period ``dt`` [s]."""
-        step = self.acceleration * dt
-        return VelocityBounds(-self._box, self._box, self._rows, self._wheels - step, self._wheels + step)
-
     def __repr__(self) -> str:
         return f"WheelAccelerationLimit(a_w={self.acceleration:g} rad/s²)"
+
+
+@compiled
+def wheel_acceleration_bounds_into(
+    q: FloatArray,
+    period: float,
+    floats: FloatArray,
+    integers: IntArray,
+    state: FloatArray,
+    scratch: FloatArray,
+    lower: FloatArray,
+    upper: FloatArray,
+    A: FloatArray,
+    linear_lower: FloatArray,
+    linear_upper: FloatArray,
+    row: int,
+) -> bool:
+    """The four rows ω_w(k−1) ± a_w T0 on M v_p (ω_w(k−1) = ``state`` (4,)) at rows row … row + 3,
+    the box unbounded; False where a row's bounds are NaN or crossed (a NaN or negative a_w)."""
+    nv = lower.shape[0]
+    step = floats[0] * period
+    ok = True
+    for w in range(4):
+        for j in range(nv):
+            A[row + w, j] = floats[_ROWS + w * nv + j]
+        low, high = state[w] - step, state[w] + step
+        linear_lower[row + w], linear_upper[row + w] = low, high
+        ok = ok and low <= high
+    return ok
+
+
+@compiled
+def wheel_acceleration_update_into(
+    v: FloatArray, floats: FloatArray, integers: IntArray, state: FloatArray
+) -> None:
+    """ω_w(k−1) = M v[:3] for the next period, into ``state`` (4,) (:func:`wheel_speeds_into`)."""
+    wheel_speeds_into(floats[_MATRIX:_ROWS].reshape(4, 3), v, state)

@@ -6,10 +6,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..core.bounds import VelocityBounds
 from ..errors import InvalidParameterError
-from ..kinematics.configuration import Configuration
-from .limit import Limit
+from .kernel_limit import KernelLimit, constant_bounds
 
 if TYPE_CHECKING:
     from ..model.robot import Robot
@@ -17,9 +15,12 @@ if TYPE_CHECKING:
 __all__ = ["WheelSpeedLimit"]
 
 
-class WheelSpeedLimit(Limit):
+class WheelSpeedLimit(KernelLimit):
     """−ω_w,max ≤ M [u_l, u_m, ω] ≤ ω_w,max: four linear rows, M the mecanum matrix of
     :class:`~dualmm.model.mecanum.MecanumBase` (wheels FL, FR, RL, RR).
+
+    Constant rows (:func:`~dualmm.limits.kernel_limit.constant_bounds`): :attr:`bounds`, the same
+    object every period.
 
     Args:
         robot: a robot with a mecanum base (``robot.base``).
@@ -35,11 +36,6 @@ class WheelSpeedLimit(Limit):
         rows[:, :3] = robot.base.matrix
         limit = np.full(4, robot.base.max_wheel_speed)
         unbounded = np.full(robot.nv, np.inf)
-        self.bounds = VelocityBounds(-unbounded, unbounded, rows, -limit, limit)
-        """The constant rows, the same object every period."""
-        for array in (rows, limit):
-            array.setflags(write=False)
-
-    def compute(self, configuration: Configuration, dt: float) -> VelocityBounds:
-        """The constant rows."""
-        return self.bounds
+        super().__init__(
+            robot.nv, [constant_bounds(-unbounded, unbounded, rows, -limit, limit)], constant=True
+        )

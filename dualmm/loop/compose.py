@@ -66,7 +66,7 @@ from ..limits import Limit
 from ..limits.compiled_limits import CompiledLimits
 from ..model.robot import Robot
 from ..plants import ActuatedPlant, IdealPlant, Plant
-from ..solvers.problem import DampedSettings, QPSettings
+from ..solvers.problem import DampedSettings, MinimumNormSettings, QPSettings
 from ..tasks import FormationTask, Task
 from . import generated
 from .driver import ComposedSteps
@@ -120,18 +120,18 @@ def _table(robot: Robot) -> KinematicsTable:
 
 @dataclass(frozen=True)
 class QPPlan:
-    """What the composed qp loop reads: the qp solver's settings and the default limits, compiled."""
+    """What the composed qp loop reads: the qp solver's settings and its limits' kernels, packed."""
 
     settings: QPSettings
     limits: CompiledLimits
 
 
-MinimumNormPlan = tuple[FloatArray | None, float]
-"""(M⁻¹ diagonal or None, σ threshold) of a minimum-norm solver."""
+MinimumNormPlan = MinimumNormSettings
+"""(M⁻¹ diagonal or None, σ threshold) of a minimum-norm solver (its compiled stage)."""
 
-SolverPlan = MinimumNormPlan | DampedSettings | QPPlan
+SolverPlan = MinimumNormSettings | DampedSettings | QPPlan
 """What a composed loop's solver stage reads: a minimum-norm solver's weights and threshold, the
-damped solver's settings, or the qp solver's with the default limits."""
+damped solver's settings, or the qp solver's with its limits' kernels."""
 
 
 def composable(
@@ -143,31 +143,33 @@ def composable(
 ) -> SolverPlan | None:
     """The plan of this run's solver stage when its stages all compile: the paper's loop
     (:func:`dualmm.loop.steps.paper_loop`: the formation task, Eq. (10)'s controller, refined or not
-    except with qp) on the ideal or the actuated plant, and either, without limits (``limits``
-    None), a solver that declares a minimum-norm right inverse (:data:`MinimumNormPlan`) or the
-    damped solver's kernel (``damped_settings()``, :class:`~dualmm.solvers.problem.DampedSettings`),
-    or, with the limits the controller uses, the qp solver's algorithm (``qp_settings()``) under the
-    default limits of a robot of ``nv`` velocities (:class:`QPPlan`); else None. Perturbations
-    compose whatever the plan (:mod:`dualmm.loop.perturbation`), except with the refinement
-    (:func:`compose` leaves that run to the host stages)."""
+    except with qp) on the ideal or the actuated plant, and the solver's compiled stage
+    (:meth:`~dualmm.solvers.Solver.compiled_stage`): without limits (``limits`` None) a minimum-norm
+    or the damped solver's; with the limits the controller uses, the qp solver's under any list of
+    limits that declare kernels (:meth:`~dualmm.limits.Limit.kernels`) for a robot of ``nv``
+    velocities (:class:`QPPlan`); else None. Perturbations compose whatever the plan
+    (:mod:`dualmm.loop.perturbation`), except with the refinement (:func:`compose` leaves that run
+    to the host stages)."""
     if not paper_loop(task, controller, plant, (IdealPlant, ActuatedPlant)):
         return None
-    solver = cast(NumericalMethodsController, controller).solver
+    stage = cast(NumericalMethodsController, controller).solver.compiled_stage()
     if limits is None:
-        minimum_norm = solver.minimum_norm_weights()
-        weights_inverse = None if minimum_norm is None else minimum_norm[0]
-        if weights_inverse is not None and nv is not None and weights_inverse.shape != (nv,):
-            return None  # the seams refuse it
-        return solver.damped_settings() if minimum_norm is None else minimum_norm
+        if isinstance(stage, MinimumNormSettings):
+            weights_inverse = stage.weights_inverse
+            if weights_inverse is not None and nv is not None and weights_inverse.shape != (nv,):
+                return None  # the seams refuse it
+            return stage
+        return stage if isinstance(stage, DampedSettings) else None
     if cast(NumericalMethodsController, controller).refinement.iterations:
         return None  # the qp's corrections (bounds shifted by v) run the seams
-    settings = solver.qp_settings()
-    compiled_limits = CompiledLimits.of(limits)
-    if settings is None or compiled_limits is None or compiled_limits.nv != nv:
+    if not isinstance(stage, QPSettings):
         return None
-    if settings.weights is not None and settings.weights.shape != (nv,):
+    compiled_limits = CompiledLimits.of(limits)
+    if compiled_limits is None or compiled_limits.nv != nv:
+        return None
+    if stage.weights is not None and stage.weights.shape != (nv,):
         return None  # the seams refuse it
-    return QPPlan(settings, compiled_limits)
+    return QPPlan(stage, compiled_limits)
 
 
 def compose(
@@ -276,7 +278,7 @@ def compose(
         else actuated_plant(robot, actuated, euler, period, V_command)
     )
     if isinstance(options, QPPlan):
-        stages.append(limit_update())
+        stages += _present(limit_update(options.limits))
     if mismatch is not None:
         stages = mismatch.stages(stages)
     source, modules, names = loop_source(stages)

@@ -1,19 +1,19 @@
-"""The stages of a composed qp loop: the default limits' combined bounds, the qp solve, the limits' update.
+"""The stages of a composed qp loop: the limits' combined bounds, the qp solve, the limits' update.
 
-With the stages of :mod:`dualmm.loop.stages` they make the loop of the qp solver under the default
-limits (:func:`dualmm.limits.default_limits`), on the ideal or the actuated plant::
+With the stages of :mod:`dualmm.loop.stages` they make the loop of the qp solver under any list of
+limits with kernels (:meth:`dualmm.limits.Limit.kernels`), on the ideal or the actuated plant::
 
     ... law            b (6,) of Eq. (10)
-    limits             lower ≤ v ≤ upper (nv,), linear_lower ≤ A v ≤ linear_upper (A (m, nv))
-                       (:func:`dualmm.limits.compiled_limits.bounds_into`: RobotLimits' box and wheel
-                       rows, the joint acceleration box, the wheel acceleration rows, intersected)
+    limits             lower ≤ v ≤ upper (nv,), linear_lower ≤ A v ≤ linear_upper (A (m, nv)): each
+                       limit's kernel in the list's order, boxes intersected, rows stacked
+                       (:class:`dualmm.limits.compiled_limits.CompiledLimits`)
     qp solve           QPSolver's steps 1–3: v* = M⁻¹Jᵀ(JM⁻¹Jᵀ)⁻¹b kept when it holds every bound
                        exactly ("ok"); else daqp on min ½‖Jv − b‖² + ½ε‖v‖²_M under the bounds, then
                        again with ε₂ = κ‖Jv* − b‖ when that exceeds ε ("constrained")
     plant              ideal or actuated: v ← the applied velocity
-    limits' update     v(k−1) = v, ω_w(k−1) = M v[:3] (:func:`~dualmm.limits.compiled_limits.update_into`)
+    limits' update     each stateful limit's update kernel: v(k−1) = v, ω_w(k−1) = M v[:3]
 
-The limits' state arrays are the limit objects' own (``kernel_data()``), so the limits stay in step
+The limits' state arrays are the limit objects' own (``LimitKernel.state``), so the limits stay in step
 with the loop. A step the compiled stages cannot finish — a bound check the seams' ``VelocityBounds``
 would refuse, a non-finite J, b or v, daqp not optimal at step 2 (the solver's retry, recovery and
 clipping), or any daqp step where daqp's C entry point is unavailable — returns :data:`HOST` before
@@ -28,7 +28,7 @@ import textwrap
 import numpy as np
 import numpy.typing as npt
 
-from ..limits.compiled_limits import CompiledLimits
+from ..limits.compiled_limits import SCRATCH, CompiledLimits
 from ..solvers import _daqp_kernel
 from ..solvers._daqp_kernel import DaqpCall
 from ..solvers.problem import QPSettings
@@ -58,30 +58,52 @@ def qp_arrays(nv: int, m: int) -> dict[str, FloatArray]:
 
 def limit_bounds(limits: CompiledLimits, arrays: dict[str, FloatArray]) -> Stage:
     """The combined bounds at q for T0 = ``period`` into box_lower, box_upper (nv,), qp_A (m, nv),
-    rows_lower, rows_upper (m,); HOST where a check of the seams' ``VelocityBounds`` fails."""
-    integers, floats, previous, wheels = limits.arguments
+    rows_lower, rows_upper (m,): from the box (−inf, inf), each limit's kernel in order on its slice
+    of the packed arrays (:class:`~dualmm.limits.compiled_limits.CompiledLimits`) and its own state
+    array (``limit_state<i>``), then the check of ``VelocityBounds.combine``; HOST where a kernel or
+    that check says the seams' ``VelocityBounds`` would refuse them."""
+    imports: dict[str, list[str]] = {"dualmm.core.bounds": ["_bounds_error"]}
+    arguments: dict[str, object] = {
+        "limit_floats": limits.floats,
+        "limit_integers": limits.integers,
+        "limit_layout": limits.layout,
+        "qp_A": arrays["qp_A"],
+    }
+    calls = []
+    for i, kernel in enumerate(limits.kernels):
+        names = imports.setdefault(kernel.module, [])
+        if kernel.bounds not in names:
+            names.append(kernel.bounds)
+        state = "limit_floats[0:0]"
+        if limits.states[i] is not None:
+            state = f"limit_state{i}"
+            arguments[state] = limits.states[i]
+        calls.append(
+            f"""
+        if not {kernel.bounds}(
+            q, period, limit_floats[limit_layout[{i}, 0] : limit_layout[{i + 1}, 0]],
+            limit_integers[limit_layout[{i}, 1] : limit_layout[{i + 1}, 1]], {state}, limit_scratch,
+            box_lower, box_upper, qp_A, rows_lower, rows_upper, limit_layout[{i}, 2],
+        ):
+            return k, HOST, 0, 0.0"""
+        )
     return Stage(
         "the limits' bounds",
-        (("dualmm.limits.compiled_limits", ("bounds_into",)),),
-        {
-            "limit_integers": integers,
-            "limit_floats": floats,
-            "limit_previous": previous,
-            "limit_wheels": wheels,
-            "qp_A": arrays["qp_A"],
-        },
-        setup="""
+        tuple((module, tuple(names)) for module, names in imports.items()),
+        arguments,
+        setup=f"""
         box_lower = np.empty(nv)
         box_upper = np.empty(nv)
         rows_lower = np.empty(qp_A.shape[0])
         rows_upper = np.empty(qp_A.shape[0])
-        limit_scratch = np.empty(5 * nv)
+        limit_scratch = np.empty({SCRATCH} * nv)
         """,
         body="""
-        if not bounds_into(
-            q, period, limit_integers, limit_floats, limit_previous, limit_wheels, limit_scratch,
-            box_lower, box_upper, qp_A, rows_lower, rows_upper,
-        ):
+        for limit_i in range(nv):
+            box_lower[limit_i], box_upper[limit_i] = -np.inf, np.inf"""
+        + "".join(calls)
+        + """
+        if _bounds_error(box_lower, box_upper, qp_A.reshape(qp_A.size), rows_lower, rows_upper)[0]:
             return k, HOST, 0, 0.0
         """,
     )
@@ -181,15 +203,31 @@ def qp_solve(
     )
 
 
-def limit_update() -> Stage:
-    """Unless k is the last row: the limits' ``update`` with the applied v (v(k−1), ω_w(k−1))."""
+def limit_update(limits: CompiledLimits) -> Stage | None:
+    """Unless k is the last row: each stateful limit's update kernel with the applied v (v(k−1),
+    ω_w(k−1)) on its own state array; None when no limit has a state."""
+    imports: dict[str, list[str]] = {}
+    calls = []
+    for i, kernel in enumerate(limits.kernels):
+        if kernel.update is None:
+            continue
+        imports.setdefault(kernel.module, []).append(kernel.update)
+        calls.append(
+            f"""
+            {kernel.update}(
+                v, limit_floats[limit_layout[{i}, 0] : limit_layout[{i + 1}, 0]],
+                limit_integers[limit_layout[{i}, 1] : limit_layout[{i + 1}, 1]], limit_state{i},
+            )"""
+        )
+    if not calls:
+        return None
     return Stage(
         "the limits' update",
-        (("dualmm.limits.compiled_limits", ("update_into",)),),
+        tuple((module, tuple(dict.fromkeys(names))) for module, names in imports.items()),
         body="""
-        if k + 1 < rows:
-            update_into(v, limit_integers, limit_floats, limit_previous, limit_wheels)
-        """,
+        if k + 1 < rows:"""
+        + "".join(calls)
+        + "\n",
     )
 
 

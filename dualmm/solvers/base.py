@@ -23,7 +23,7 @@ from ..core.checks import as_array, positive_finite
 from ..core.compile import all_finite
 from ..errors import InvalidArrayError, SingularTaskError
 from . import _kernels as kernels
-from .problem import DampedSettings, QPSettings, VelocityProblem, VelocitySolution
+from .problem import SolverStage, VelocityProblem, VelocitySolution
 
 __all__ = ["DEFAULT_SINGULAR_THRESHOLD", "Solver"]
 
@@ -60,25 +60,19 @@ class Solver(ABC):
         """
         return self.solve(problem).v
 
-    def minimum_norm_weights(self) -> tuple[npt.NDArray[np.float64] | None, float] | None:
-        """(diagonal of M⁻¹ or None for M = I, σ_min threshold) if, on a problem without bounds and
-        without a secondary velocity, this solver returns exactly the minimum-M-norm solution
-        v = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹b and raises :class:`SingularTaskError` when σ_min(J M^(-1/2)) is below
-        the threshold; None otherwise (the default). The closed loop then runs the compiled step
-        of the composed loop (:mod:`dualmm.loop.compose`)."""
+    def compiled_stage(self) -> SolverStage | None:
+        """The settings of the compiled kernel that computes this solver's ``solve`` in the composed
+        loop (:class:`~dualmm.solvers.problem.MinimumNormSettings`,
+        :class:`~dualmm.solvers.problem.DampedSettings` or :class:`~dualmm.solvers.problem.QPSettings`);
+        None (the default, and any subclass that overrides what the kernel computes): the run's
+        solver runs on the host stages."""
         return None
 
-    def damped_settings(self) -> DampedSettings | None:
-        """The settings of :class:`~dualmm.solvers.DampedSolver`'s kernel if this solver's ``solve``
-        is that kernel with them; None otherwise (the default). The closed loop then runs the
-        composed loop's damped stage (:func:`dualmm.loop.stages.damped_least_squares`)."""
-        return None
-
-    def qp_settings(self) -> QPSettings | None:
-        """The settings of :class:`~dualmm.solvers.QPSolver`'s algorithm if this solver's ``solve``
-        is that algorithm with them; None otherwise (the default). The closed loop then runs the
-        composed qp loop (:mod:`dualmm.loop.qp_stages`) on runs it supports."""
-        return None
+    def _inherits(self, owner: type[Solver], names: tuple[str, ...]) -> bool:
+        """Whether this solver's class takes the methods ``names`` from ``owner`` (a subclass that
+        overrides one computes otherwise than ``owner``'s kernel)."""
+        cls = type(self)
+        return all(getattr(cls, name) is getattr(owner, name) for name in names)
 
     def __repr__(self) -> str:
         options = ", ".join(

@@ -118,13 +118,11 @@ class DampedSolver(Solver):
         """λ [same units as σ] for a smallest singular value σ_min (:func:`damping_kernel`)."""
         return damping_kernel(float(sigma_min), self.threshold, self.max_damping)
 
-    def damped_settings(self) -> DampedSettings | None:
+    def compiled_stage(self) -> DampedSettings | None:
         """(ε, λ_max) for the composed loop's damped stage, which runs :func:`damped_least_squares_into`
         as :meth:`solve` does; None for a subclass that overrides ``solve``, ``velocity`` or
         ``damping``."""
-        cls = type(self)
-        own = (DampedSolver.solve, DampedSolver.velocity, DampedSolver.damping)
-        if (cls.solve, cls.velocity, cls.damping) != own:
+        if not self._inherits(DampedSolver, ("solve", "velocity", "damping")):
             return None
         return DampedSettings(self.threshold, self.max_damping)
 

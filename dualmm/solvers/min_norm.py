@@ -17,7 +17,7 @@ from .base import (
     singular_task_error,
 )
 from .priorities import lexicographic
-from .problem import VelocityProblem, VelocitySolution
+from .problem import MinimumNormSettings, VelocityProblem, VelocitySolution
 
 __all__ = ["MinNormSolver"]
 
@@ -43,9 +43,12 @@ class MinNormSolver(Solver):
     def __init__(self, singular_threshold: float = DEFAULT_SINGULAR_THRESHOLD) -> None:
         self.singular_threshold = check_singular_threshold(singular_threshold)
 
-    def minimum_norm_weights(self) -> tuple[npt.NDArray[np.float64] | None, float]:
-        """(None, threshold): Eq. (11) itself."""
-        return (None, self.singular_threshold)
+    def compiled_stage(self) -> MinimumNormSettings | None:
+        """(None, threshold): Eq. (11) itself; None for a subclass that overrides ``solve`` or
+        ``velocity``."""
+        if not self._inherits(MinNormSolver, ("solve", "velocity")):
+            return None
+        return MinimumNormSettings(None, self.singular_threshold)
 
     def solve(self, problem: VelocityProblem) -> VelocitySolution:
         """Eq. (11).

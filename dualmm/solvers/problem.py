@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -24,7 +24,9 @@ __all__ = [
     "STATUSES",
     "DampedSettings",
     "Levels",
+    "MinimumNormSettings",
     "QPSettings",
+    "SolverStage",
     "VelocityProblem",
     "VelocitySolution",
     "check_levels",
@@ -130,10 +132,26 @@ class VelocitySolution:
     info: dict[str, Any] = field(default_factory=dict)
 
 
+class MinimumNormSettings(NamedTuple):
+    """The compiled stage of a solver whose ``solve``, on a problem without bounds and without a
+    secondary velocity, is exactly the minimum-(M-)norm solution v = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹b and raises
+    :class:`~dualmm.errors.SingularTaskError` when σ_min(J M^(-1/2)) is below the threshold
+    (:meth:`MinNormSolver.compiled_stage`, :meth:`WeightedSolver.compiled_stage`): the kernel
+    ``certified_minimum_norm`` of :mod:`dualmm.solvers._kernels`.
+
+    Attributes:
+        weights_inverse: (nv,) diagonal of M⁻¹, or None for M = I.
+        threshold: the σ_min threshold.
+    """
+
+    weights_inverse: npt.NDArray[np.float64] | None
+    threshold: float
+
+
 @dataclass(frozen=True)
 class DampedSettings:
     """The options of :class:`~dualmm.solvers.DampedSolver` (its docstring gives their meaning), as a
-    compiled stage that runs the same kernel reads them (:meth:`DampedSolver.damped_settings`).
+    compiled stage that runs the same kernel reads them (:meth:`DampedSolver.compiled_stage`).
 
     Attributes:
         threshold: ε, the σ_min below which damping starts.
@@ -147,7 +165,7 @@ class DampedSettings:
 @dataclass(frozen=True)
 class QPSettings:
     """The options of :class:`QPSolver` (its docstring gives their meaning), as a compiled step
-    that runs the same algorithm reads them (:meth:`QPSolver.qp_settings`).
+    that runs the same algorithm reads them (:meth:`QPSolver.compiled_stage`).
 
     Attributes:
         weights: (nv,) diagonal of M, or None for M = I.
@@ -166,6 +184,11 @@ class QPSettings:
     primal_tol: float
     iter_limit: int
     residual_damping: float
+
+
+SolverStage = MinimumNormSettings | DampedSettings | QPSettings
+"""A solver's compiled stage (:meth:`dualmm.solvers.Solver.compiled_stage`): the settings of the
+kernel the composed loop runs for it (:mod:`dualmm.loop.stages`, :mod:`dualmm.loop.qp_stages`)."""
 
 
 def check_levels(levels: Sequence[Any] | None, m: int) -> Levels | None:

@@ -128,13 +128,11 @@ class QPSolver(Solver):
         self.iter_limit = positive_int("iter_limit", iter_limit)
         self._read_only_rows: tuple[Any, Any] = (None, None)  # (read-only A, its writable copy)
 
-    def qp_settings(self) -> QPSettings | None:
+    def compiled_stage(self) -> QPSettings | None:
         """This solver's options, for a compiled step that runs the algorithm of :meth:`solve`
         (steps 1–3 of the class docstring compiled, the rest by :meth:`solve`); None for a subclass
         that overrides a part of it."""
-        own = QPSolver.solve, QPSolver._damp_residual, QPSolver._cost, QPSolver._daqp
-        cls = type(self)
-        if (cls.solve, cls._damp_residual, cls._cost, cls._daqp) != own:
+        if not self._inherits(QPSolver, ("solve", "velocity", "_damp_residual", "_cost", "_daqp")):
             return None
         return QPSettings(
             self.weights,

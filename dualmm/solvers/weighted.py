@@ -19,7 +19,7 @@ from .base import (
     singular_task_error,
 )
 from .priorities import lexicographic
-from .problem import VelocityProblem, VelocitySolution
+from .problem import MinimumNormSettings, VelocityProblem, VelocitySolution
 
 __all__ = ["WeightedSolver"]
 
@@ -54,9 +54,12 @@ class WeightedSolver(Solver):
         self._inverse = None if self.weights is None else 1.0 / self.weights  # diagonal of M⁻¹
         self.singular_threshold = check_singular_threshold(singular_threshold)
 
-    def minimum_norm_weights(self) -> tuple[npt.NDArray[np.float64] | None, float]:
-        """(M⁻¹ diagonal, threshold): the weighted minimum norm."""
-        return (self._inverse, self.singular_threshold)
+    def compiled_stage(self) -> MinimumNormSettings | None:
+        """(M⁻¹ diagonal, threshold): the weighted minimum norm; None for a subclass that overrides
+        ``solve`` or ``velocity``."""
+        if not self._inherits(WeightedSolver, ("solve", "velocity")):
+            return None
+        return MinimumNormSettings(self._inverse, self.singular_threshold)
 
     def solve(self, problem: VelocityProblem) -> VelocitySolution:
         """The weighted minimum-norm velocity.

@@ -1,0 +1,257 @@
+"""A limit as compiled kernels: one spec a formula, run by the limit's ``compute`` and by the composed loop.
+
+A :class:`LimitKernel` is one compiled contribution to the combined bounds of a period: the name of
+its kernel (imported statically by the composed loop, :mod:`dualmm.loop.qp_stages`), its parameters
+checked and packed at construction into one float64 and one int64 array, its state array (the
+limit's own, written in place by its update kernel), and the number of linear rows it writes. Every
+bounds kernel has the signature
+
+    bounds(q (nq,), T0, floats, integers, state, scratch (SCRATCH·nv,), lower (nv,), upper (nv,),
+           A (m, nv), linear_lower (m,), linear_upper (m,), row) -> bool
+
+and intersects its box into [lower, upper] (each entry max/min with the other's value on a tie:
+:func:`~dualmm.core.bounds.intersect_into`) and writes its rows into A, linear_lower, linear_upper
+at rows row … row + rows − 1; it returns False where the bounds it computed would be refused by
+:class:`~dualmm.core.bounds.VelocityBounds` (NaN, upper < lower), having written them. An update kernel is
+``update(v (nv,), floats, integers, state)``, with v the velocity applied over the period.
+
+Starting from the box (−inf, inf), the kernels of a list of limits applied in order give the bits of
+:meth:`VelocityBounds.combine` of the limits' ``compute`` (a left fold of the same intersection, the
+rows stacked in order), which is what :class:`KernelLimit.compute` and the composed loop both run.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from ..core.bounds import VelocityBounds, intersect_into
+from ..core.compile import compiled
+from ..errors import InvalidArrayError, InvalidParameterError
+from ..kinematics.configuration import Configuration
+from .limit import Limit
+
+__all__ = ["SCRATCH", "KernelLimit", "LimitKernel", "constant_bounds", "constant_bounds_into"]
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+
+SCRATCH = 4
+"""The workspace of a bounds kernel, in multiples of nv."""
+
+_NO_FLOATS = np.zeros(0)
+_NO_INTEGERS = np.zeros(0, dtype=np.int64)
+
+
+@dataclass(frozen=True)
+class LimitKernel:
+    """One compiled contribution to the combined bounds (module docstring).
+
+    Attributes:
+        module: the module that defines the kernels, e.g. ``"dualmm.limits.joint_position"``.
+        bounds: the name of the bounds kernel in ``module``.
+        nv: the robot's number of velocities.
+        rows: m, the number of linear rows the kernel writes.
+        floats: (F,) the packed float parameters (read only).
+        integers: (I,) the packed integer parameters (read only).
+        state: (S,) the limit's own state array (written in place by ``update``), or (0,).
+        update: the name of the update kernel in ``module``, or None (a stateless limit).
+
+    Raises:
+        InvalidParameterError: rows < 0, arrays of another dtype or dimension, or a kernel that
+            ``module`` does not define.
+    """
+
+    module: str
+    bounds: str
+    nv: int
+    rows: int = 0
+    floats: FloatArray = field(default_factory=lambda: _NO_FLOATS)
+    integers: IntArray = field(default_factory=lambda: _NO_INTEGERS)
+    state: FloatArray = field(default_factory=lambda: _NO_FLOATS)
+    update: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.rows < 0 or self.nv < 0:
+            raise InvalidParameterError(f"a limit kernel needs rows, nv ≥ 0; got {self.rows}, {self.nv}")
+        for name, dtype in (("floats", np.float64), ("integers", np.int64), ("state", np.float64)):
+            value = getattr(self, name)
+            if not (isinstance(value, np.ndarray) and value.dtype == dtype and value.ndim == 1):
+                raise InvalidParameterError(f"a limit kernel's {name} must be a 1-D {dtype.__name__} array")
+            if name != "state":
+                packed = np.ascontiguousarray(value)
+                packed.setflags(write=False)
+                object.__setattr__(self, name, packed)
+        module = importlib.import_module(self.module)
+        for kernel in (self.bounds, self.update):
+            if kernel is not None and not hasattr(module, kernel):
+                raise InvalidParameterError(f"module {self.module!r} has no limit kernel {kernel!r}")
+
+    def function(self, name: str) -> Callable[..., Any]:
+        """The compiled kernel ``name`` of :attr:`module`."""
+        return getattr(importlib.import_module(self.module), name)  # type: ignore[no-any-return]
+
+
+class KernelLimit(Limit):
+    """A limit whose bounds are its :class:`LimitKernel` s' (module docstring): :meth:`compute` and
+    :meth:`update` run them, and the composed qp loop runs the same kernels (:meth:`kernels`).
+
+    Args:
+        nv: the robot's number of velocities.
+        kernels: the limit's kernels, applied in order.
+        reuse: whether :meth:`compute` rewrites one :class:`VelocityBounds` in place (read only to the
+            caller, valid until the next ``compute``) rather than returning fresh arrays; a limit whose
+            kernels read neither q nor T0 computes :attr:`bounds` once, at construction (``constant``).
+    """
+
+    def __init__(
+        self, nv: int, kernels: Sequence[LimitKernel], *, reuse: bool = False, constant: bool = False
+    ) -> None:
+        self._kernels = tuple(kernels)
+        self._nv = nv
+        self._rows = sum(kernel.rows for kernel in self._kernels)
+        self._calls = tuple(
+            (kernel.function(kernel.bounds), kernel.floats, kernel.integers, kernel.state)
+            for kernel in self._kernels
+        )
+        self._updates = tuple(
+            (kernel.function(kernel.update), kernel.floats, kernel.integers, kernel.state)
+            for kernel in self._kernels
+            if kernel.update is not None
+        )
+        self._scratch = np.empty(SCRATCH * nv)
+        self._reuse = reuse or constant
+        self._constant = constant
+        self._arrays = self._empty()
+        self.bounds: VelocityBounds | None = None
+        """The bounds :meth:`compute` returns (``reuse`` or ``constant``; else None): the box
+        (−inf, inf) and zero rows before the first ``compute``."""
+        if self._reuse:
+            self.bounds = self._views(self._arrays)
+        if constant:
+            self._evaluate(np.zeros(0), 1.0, self._arrays)
+
+    def kernels(self) -> tuple[LimitKernel, ...] | None:
+        """The limit's kernels; None for a subclass that overrides :meth:`compute` or :meth:`update`
+        (its own formula: it runs on the host)."""
+        cls = type(self)
+        if cls.compute is not KernelLimit.compute or cls.update is not KernelLimit.update:
+            return None
+        return self._kernels
+
+    def compute(self, configuration: Configuration, dt: float) -> VelocityBounds:
+        """The kernels' bounds for the period ``dt`` [s] from ``configuration``.
+
+        Raises:
+            InvalidArrayError: bounds :class:`VelocityBounds` refuses (e.g. a NaN acceleration).
+        """
+        if self._constant:
+            return self.bounds  # type: ignore[return-value]
+        arrays = self._arrays if self._reuse else self._empty()
+        return self._evaluate(configuration.q, dt, arrays)
+
+    def update(self, v_applied: npt.NDArray[np.float64]) -> None:
+        """The update kernels with the velocity v (nv,) applied over the period (state in place)."""
+        if self._updates:
+            v = np.ascontiguousarray(v_applied, dtype=np.float64)
+            for function, floats, integers, state in self._updates:
+                function(v, floats, integers, state)
+
+    def _empty(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        m, nv = self._rows, self._nv
+        return np.full(nv, -math.inf), np.full(nv, math.inf), np.zeros((m, nv)), np.zeros(m), np.zeros(m)
+
+    @staticmethod
+    def _views(arrays: tuple[FloatArray, ...]) -> VelocityBounds:
+        views = [array.view() for array in arrays]
+        for view in views:
+            view.setflags(write=False)
+        return VelocityBounds(*views)
+
+    def _evaluate(
+        self,
+        q: FloatArray,
+        dt: float,
+        arrays: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray],
+    ) -> VelocityBounds:
+        lower, upper, A, linear_lower, linear_upper = arrays
+        lower.fill(-math.inf)
+        upper.fill(math.inf)
+        ok, row = True, 0
+        scratch = self._scratch
+        for (function, floats, integers, state), kernel in zip(self._calls, self._kernels, strict=True):
+            ok &= function(
+                q, dt, floats, integers, state, scratch, lower, upper, A, linear_lower, linear_upper, row
+            )
+            row += kernel.rows
+        if not ok:  # the seams' error where the values show it, else the kernel's refusal
+            VelocityBounds(*(array.copy() for array in arrays))
+            raise InvalidArrayError(f"{self!r}: the bounds of this period are not valid (NaN or upper < lower)")
+        if self.bounds is not None:
+            return self.bounds
+        return VelocityBounds(lower, upper, A, linear_lower, linear_upper)
+
+
+def constant_bounds(
+    lower: npt.ArrayLike,
+    upper: npt.ArrayLike,
+    A: npt.ArrayLike | None = None,
+    linear_lower: npt.ArrayLike | None = None,
+    linear_upper: npt.ArrayLike | None = None,
+) -> LimitKernel:
+    """The kernel of constant bounds (:func:`constant_bounds_into`), checked as :class:`VelocityBounds`.
+
+    Raises:
+        InvalidArrayError: bounds :class:`VelocityBounds` refuses.
+    """
+    lower = np.asarray(lower, dtype=np.float64)
+    nv = lower.shape[0]
+    A = np.zeros((0, nv)) if A is None else A
+    no_rows = np.zeros(0)
+    bounds = VelocityBounds(
+        lower,
+        np.asarray(upper, dtype=np.float64),
+        np.asarray(A, dtype=np.float64),
+        no_rows if linear_lower is None else np.asarray(linear_lower, dtype=np.float64),
+        no_rows if linear_upper is None else np.asarray(linear_upper, dtype=np.float64),
+    )
+    floats = np.concatenate(
+        [bounds.lower, bounds.upper, bounds.A.ravel(), bounds.linear_lower, bounds.linear_upper]
+    )
+    return LimitKernel(__name__, "constant_bounds_into", nv, bounds.A.shape[0], floats)
+
+
+@compiled
+def constant_bounds_into(
+    q: FloatArray,
+    period: float,
+    floats: FloatArray,
+    integers: IntArray,
+    state: FloatArray,
+    scratch: FloatArray,
+    lower: FloatArray,
+    upper: FloatArray,
+    A: FloatArray,
+    linear_lower: FloatArray,
+    linear_upper: FloatArray,
+    row: int,
+) -> bool:
+    """Constant bounds packed as floats = [lower (nv), upper (nv), A (m·nv), linear_lower (m),
+    linear_upper (m)]: the box intersected into [lower, upper], the rows written at ``row``."""
+    nv = lower.shape[0]
+    m = (floats.shape[0] - 2 * nv) // (nv + 2)
+    intersect_into(lower, upper, floats[:nv], floats[nv : 2 * nv])
+    rows = 2 * nv
+    limits = rows + m * nv
+    for r in range(m):
+        for j in range(nv):
+            A[row + r, j] = floats[rows + r * nv + j]
+        linear_lower[row + r] = floats[limits + r]
+        linear_upper[row + r] = floats[limits + m + r]
+    return True
