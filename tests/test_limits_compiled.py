@@ -20,7 +20,9 @@ from dualmm.limits import (
     JointPositionLimit,
     JointTorqueLimit,
     JointVelocityLimit,
+    KernelLimit,
     Limit,
+    LimitKernel,
     PlatformVelocityLimit,
     RobotLimits,
     VelocityBounds,
@@ -29,7 +31,6 @@ from dualmm.limits import (
     default_limits,
 )
 from dualmm.limits.compiled_limits import CompiledLimits
-from dualmm.limits.kernel_limit import KernelLimit, LimitKernel
 from dualmm.limits.wheel_acceleration import wheel_speeds_into
 from dualmm.robots.examples import load_example_robot
 
@@ -146,8 +147,12 @@ def test_the_joint_position_box_is_the_clipped_rate_to_each_bound(robot):
         bounds = limit.compute(Configuration(robot, q), period)
         angles = robot.joint_positions(q)
         np.testing.assert_array_equal(bounds.lower[:3], -np.inf)
-        np.testing.assert_allclose(bounds.lower[3:], np.clip((lower - angles) / period, -speed, speed), rtol=1e-15)
-        np.testing.assert_allclose(bounds.upper[3:], np.clip((upper - angles) / period, -speed, speed), rtol=1e-15)
+        np.testing.assert_allclose(
+            bounds.lower[3:], np.clip((lower - angles) / period, -speed, speed), rtol=1e-15
+        )
+        np.testing.assert_allclose(
+            bounds.upper[3:], np.clip((upper - angles) / period, -speed, speed), rtol=1e-15
+        )
 
 
 def test_a_robot_without_a_base_compiles_with_no_rows():

@@ -103,9 +103,9 @@ def batch_source(single: str, names: Sequence[str]) -> str:
     is what the actuators apply over one more period from the final state (the command computed
     there after V[K − 2]; the state reached not kept), as :func:`dualmm.simulate` records it."""
     loop_names = [name for name in names if name not in SERIES]
-    shared = [name for name in loop_names if name not in PER_RUN and not _state(name)]
+    shared = [name for name in loop_names if name not in PER_RUN and not qp.is_state(name, STATE)]
     per_run = [name for name in loop_names if name in PER_RUN]
-    state = [name for name in loop_names if _state(name)]
+    state = [name for name in loop_names if qp.is_state(name, STATE)]
     parameters = [f"s_{n}" for n in shared] + [f"b_{n}" for n in per_run] + [f"t_{n}" for n in state]
     allocations = "".join(f"        r_{n} = np.zeros_like(t_{n})\n" for n in state if n != "qp_buffer")
     workspace_import, workspace = qp.workspace_lines(names, " " * 8)
@@ -334,7 +334,7 @@ def _group(
     )
     arguments = dict(zip(composed.names, composed.arguments, strict=True))
     names = composed.names
-    unknown = [name for name in names if name not in _SUPPORTED and not _state(name) and _written(name)]
+    unknown = [name for name in names if name not in _SUPPORTED and _written(name) and not qp.is_state(name)]
     if unknown:  # pragma: no cover - a stage that writes an argument the batch does not know
         raise InvalidParameterError(f"simulate_batch cannot give each run its own {unknown}")
     loop = generated.load(
@@ -353,9 +353,9 @@ def _group(
     keep_true: tuple[FloatArray, ...] = () if mismatch is None else (np.zeros((len(kept), rows, dim)),)
     block = max(1, min(len(group), int(BLOCK_BYTES / (8.0 * rows * dim)) if noisy else 4096))
     shared = [
-        arguments[name] for name in names if name not in SERIES and name not in PER_RUN and not _state(name)
+        arguments[n] for n in names if n not in SERIES and n not in PER_RUN and not qp.is_state(n, STATE)
     ]
-    template = [arguments[name] for name in names if _state(name)]
+    template = [arguments[name] for name in names if qp.is_state(name, STATE)]
     for first in range(0, len(group), block):
         runs = group[first : first + block]
         per_run = _per_run(robot, variations, runs, names, arguments, rows, period)
@@ -412,12 +412,6 @@ def _group(
             h_true=keep_true[0][slot], e_true=task.difference(HD[:rows], keep_true[0][slot])
         )
     return kept_series
-
-
-def _state(name: str) -> bool:
-    """Whether the composed loop's argument ``name`` is state a run has its own of (:data:`STATE`,
-    or a limit's state array, :func:`dualmm.batch.qp.is_state`)."""
-    return name in STATE or qp.is_state(name)
 
 
 def _written(name: str) -> bool:

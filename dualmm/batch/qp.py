@@ -54,10 +54,10 @@ SHARED = ("limit_integers", "limit_layout", "qp_weights", "qp_weights_inverse", 
 """The qp loop's arguments every run reads as they are."""
 
 
-def is_state(name: str) -> bool:
-    """Whether the qp loop's argument ``name`` is state it writes: :data:`STATE`, or a limit's state
-    array ``limit_state<i>`` (:func:`dualmm.loop.qp_stages.limit_bounds`)."""
-    return name in STATE or (name.startswith("limit_state") and name[len("limit_state") :].isdigit())
+def is_state(name: str, state: Sequence[str] = STATE) -> bool:
+    """Whether the loop's argument ``name`` is state it writes: in ``state`` (default :data:`STATE`),
+    or a limit's state array ``limit_state<i>`` (:func:`dualmm.loop.qp_stages.limit_bounds`)."""
+    return name in state or (name.startswith("limit_state") and name[len("limit_state") :].isdigit())
 
 
 def solver_for_period(controller: NumericalMethodsController, period: float) -> Solver:

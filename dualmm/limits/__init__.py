@@ -1,7 +1,10 @@
 """Limits: bounds on v over one control period, one class a file; the qp solver takes their union.
 
 - :class:`VelocityBounds` (``velocity_bounds.py``): a box and linear rows on v.
-- :class:`Limit` (``limit.py``): the interface, ``compute(configuration, dt) -> VelocityBounds``.
+- :class:`Limit` (``limit.py``): the interface, ``compute(configuration, dt) -> VelocityBounds``;
+  :class:`LimitKernel`, the spec of a compiled kernel a limit declares (``kernels()``);
+  :class:`KernelLimit` (``kernel_limit.py``), a limit computed by its kernels, as the composed loop
+  computes it.
 - :class:`JointPositionLimit`, :class:`JointVelocityLimit`, :class:`PlatformVelocityLimit`,
   :class:`WheelSpeedLimit`: the robot's joint, platform and mecanum wheel limits.
 - :class:`JointAccelerationLimit`, :class:`WheelAccelerationLimit`: |v(k) − v(k−1)| ≤ a·T0 (stateful,
@@ -24,7 +27,8 @@ from .joint_acceleration import JointAccelerationLimit
 from .joint_position import JointPositionLimit
 from .joint_torque import JointTorqueLimit
 from .joint_velocity import JointVelocityLimit
-from .limit import Limit
+from .kernel_limit import KernelLimit
+from .limit import Limit, LimitKernel
 from .platform_velocity import PlatformVelocityLimit
 from .robot_limits import RobotLimits
 from .wheel_acceleration import WheelAccelerationLimit
@@ -39,7 +43,9 @@ __all__ = [
     "JointPositionLimit",
     "JointTorqueLimit",
     "JointVelocityLimit",
+    "KernelLimit",
     "Limit",
+    "LimitKernel",
     "PlatformVelocityLimit",
     "RobotLimits",
     "VelocityBounds",

@@ -18,8 +18,8 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from .kernel_limit import SCRATCH, LimitKernel
-from .limit import Limit
+from .kernel_limit import SCRATCH
+from .limit import Limit, LimitKernel
 
 __all__ = ["SCRATCH", "CompiledLimits"]
 

@@ -11,7 +11,8 @@ import numpy.typing as npt
 from ..core.bounds import _bounds_error, intersect_into
 from ..core.compile import compiled, copy_into
 from .joint_position import joint_position_kernel, joint_rate
-from .kernel_limit import KernelLimit, LimitKernel
+from .kernel_limit import KernelLimit
+from .limit import LimitKernel
 
 if TYPE_CHECKING:
     from ..model.robot import Robot

@@ -1,10 +1,10 @@
 """A limit as compiled kernels: one spec a formula, run by the limit's ``compute`` and by the composed loop.
 
-A :class:`LimitKernel` is one compiled contribution to the combined bounds of a period: the name of
-its kernel (imported statically by the composed loop, :mod:`dualmm.loop.qp_stages`), its parameters
-checked and packed at construction into one float64 and one int64 array, its state array (the
-limit's own, written in place by its update kernel), and the number of linear rows it writes. Every
-bounds kernel has the signature
+A :class:`~dualmm.limits.limit.LimitKernel` is one compiled contribution to the combined bounds of a
+period: the name of its kernel (imported statically by the composed loop,
+:mod:`dualmm.loop.qp_stages`), its parameters checked and packed at construction into one float64
+and one int64 array, its state array (the limit's own, written in place by its update kernel), and
+the number of linear rows it writes. Every bounds kernel has the signature
 
     bounds(q (nq,), T0, floats, integers, state, scratch (SCRATCH·nv,), lower (nv,), upper (nv,),
            A (m, nv), linear_lower (m,), linear_upper (m,), row) -> bool
@@ -22,80 +22,25 @@ rows stacked in order), which is what :class:`KernelLimit.compute` and the compo
 
 from __future__ import annotations
 
-import importlib
 import math
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
-from typing import Any
+from collections.abc import Sequence
 
 import numpy as np
 import numpy.typing as npt
 
 from ..core.bounds import VelocityBounds, intersect_into
 from ..core.compile import compiled
-from ..errors import InvalidArrayError, InvalidParameterError
+from ..errors import InvalidArrayError
 from ..kinematics.configuration import Configuration
-from .limit import Limit
+from .limit import Limit, LimitKernel
 
-__all__ = ["SCRATCH", "KernelLimit", "LimitKernel", "constant_bounds", "constant_bounds_into"]
+__all__ = ["SCRATCH", "KernelLimit", "constant_bounds", "constant_bounds_into"]
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
 
 SCRATCH = 4
 """The workspace of a bounds kernel, in multiples of nv."""
-
-_NO_FLOATS = np.zeros(0)
-_NO_INTEGERS = np.zeros(0, dtype=np.int64)
-
-
-@dataclass(frozen=True)
-class LimitKernel:
-    """One compiled contribution to the combined bounds (module docstring).
-
-    Attributes:
-        module: the module that defines the kernels, e.g. ``"dualmm.limits.joint_position"``.
-        bounds: the name of the bounds kernel in ``module``.
-        nv: the robot's number of velocities.
-        rows: m, the number of linear rows the kernel writes.
-        floats: (F,) the packed float parameters (read only).
-        integers: (I,) the packed integer parameters (read only).
-        state: (S,) the limit's own state array (written in place by ``update``), or (0,).
-        update: the name of the update kernel in ``module``, or None (a stateless limit).
-
-    Raises:
-        InvalidParameterError: rows < 0, arrays of another dtype or dimension, or a kernel that
-            ``module`` does not define.
-    """
-
-    module: str
-    bounds: str
-    nv: int
-    rows: int = 0
-    floats: FloatArray = field(default_factory=lambda: _NO_FLOATS)
-    integers: IntArray = field(default_factory=lambda: _NO_INTEGERS)
-    state: FloatArray = field(default_factory=lambda: _NO_FLOATS)
-    update: str | None = None
-
-    def __post_init__(self) -> None:
-        if self.rows < 0 or self.nv < 0:
-            raise InvalidParameterError(f"a limit kernel needs rows, nv ≥ 0; got {self.rows}, {self.nv}")
-        for name, dtype in (("floats", np.float64), ("integers", np.int64), ("state", np.float64)):
-            value = getattr(self, name)
-            if not (isinstance(value, np.ndarray) and value.dtype == dtype and value.ndim == 1):
-                raise InvalidParameterError(f"a limit kernel's {name} must be a 1-D {dtype.__name__} array")
-            if name != "state":
-                packed = np.ascontiguousarray(value)
-                packed.setflags(write=False)
-                object.__setattr__(self, name, packed)
-        module = importlib.import_module(self.module)
-        for kernel in (self.bounds, self.update):
-            if kernel is not None and not hasattr(module, kernel):
-                raise InvalidParameterError(f"module {self.module!r} has no limit kernel {kernel!r}")
-
-    def function(self, name: str) -> Callable[..., Any]:
-        """The compiled kernel ``name`` of :attr:`module`."""
-        return getattr(importlib.import_module(self.module), name)  # type: ignore[no-any-return]
 
 
 class KernelLimit(Limit):
@@ -192,7 +137,9 @@ class KernelLimit(Limit):
             row += kernel.rows
         if not ok:  # the seams' error where the values show it, else the kernel's refusal
             VelocityBounds(*(array.copy() for array in arrays))
-            raise InvalidArrayError(f"{self!r}: the bounds of this period are not valid (NaN or upper < lower)")
+            raise InvalidArrayError(
+                f"{self!r}: the bounds of this period are not valid (NaN or upper < lower)"
+            )
         if self.bounds is not None:
             return self.bounds
         return VelocityBounds(lower, upper, A, linear_lower, linear_upper)

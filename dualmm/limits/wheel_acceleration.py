@@ -9,7 +9,8 @@ import numpy.typing as npt
 
 from ..core.compile import compiled
 from ..errors import InvalidParameterError
-from .kernel_limit import KernelLimit, LimitKernel
+from .kernel_limit import KernelLimit
+from .limit import LimitKernel
 
 if TYPE_CHECKING:
     from ..model.robot import Robot

@@ -15,7 +15,7 @@ stages of a run, in order, into the body of one function::
             law             b = (wrap(hd(k+1) − h) − W wrap(hd(k) − h)) / T0      Eq. (10)
             solver          v = V[k] = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹ b        Eq. (11), σ_min certified; or damped,
                                                                 Jᵀ(JJᵀ + λ²I)⁻¹b; or, qp:
-              limits        lower ≤ v ≤ upper, ll ≤ A v ≤ lu     the default limits' combined bounds
+              limits        lower ≤ v ≤ upper, ll ≤ A v ≤ lu     the limits' kernels, combined
               qp solve      QPSolver's steps 1–3, daqp inside    (:mod:`dualmm.loop.qp_stages`)
             refinement      v += δ, N times at q⁺ = q ⊕ T0 v      refine=N, not with qp
                                                                 (:mod:`dualmm.loop.refine_stages`)
@@ -32,9 +32,11 @@ its codes into the errors the host stages raise, keeps every row done, and runs 
 returns HOST for (a qp, damped or refined step only the per-call seams finish) through the run's
 host stages (:mod:`dualmm.loop.host_stages`) before calling the loop again from the next step.
 
-Covered today: the formation task; a solver with a minimum-(M-)norm right inverse (min_norm,
-weighted) or the damped solver without limits, or the qp solver's algorithm under the default
-limits (:class:`QPPlan`); the ideal or the actuated plant (Lie or Euler), either angle convention,
+Covered today: the formation task; a solver whose compiled stage
+(:meth:`~dualmm.solvers.Solver.compiled_stage`) is a minimum-(M-)norm right inverse (min_norm,
+weighted) or the damped solver's, without limits, or the qp solver's algorithm under any list of
+limits that declare kernels (:meth:`~dualmm.limits.Limit.kernels`, :class:`QPPlan`); the ideal or
+the actuated plant (Lie or Euler), either angle convention,
 the refinement's N corrections (:mod:`dualmm.loop.refine_stages`; not with qp, nor with a
 perturbation), noise, a measurement delay and a stuck joint as the stages of
 :mod:`dualmm.loop.perturbation`, and kinematics the compiled table computes

@@ -232,7 +232,8 @@ def simulate(
     if kinematics == "compiled" and plan is None:
         raise InvalidParameterError(
             "kinematics='compiled' needs a run the composed loop covers (the formation task, a "
-            "min_norm, weighted or damped solver without limits or the qp solver with the default limits, "
+            "min_norm, weighted or damped solver without limits or the qp solver under limits that "
+            "declare kernels, "
             "the ideal or actuated plant, no refinement with qp); use kinematics='auto' or "
             "'pinocchio' for this run"
         )
