@@ -28,4 +28,4 @@ class JointVelocityLimit(KernelLimit):
     def __init__(self, robot: Robot) -> None:
         speed = np.full(robot.nv, np.inf)
         speed[3:] = robot.joint_limits()[2]
-        super().__init__(robot.nv, [constant_bounds(-speed, speed)], constant=True)
+        super().__init__(robot.nv, [constant_bounds(-speed, speed)])

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -47,40 +48,56 @@ class KernelLimit(Limit):
     """A limit whose bounds are its :class:`LimitKernel` s' (module docstring): :meth:`compute` and
     :meth:`update` run them, and the composed qp loop runs the same kernels (:meth:`kernels`).
 
+    The leading constant kernels (``LimitKernel.constant``) are run once, at construction: their
+    bounds are the start of every period's, the same bits as running them again.
+
     Args:
         nv: the robot's number of velocities.
         kernels: the limit's kernels, applied in order.
         reuse: whether :meth:`compute` rewrites one :class:`VelocityBounds` in place (read only to the
             caller, valid until the next ``compute``) rather than returning fresh arrays; a limit whose
-            kernels read neither q nor T0 computes :attr:`bounds` once, at construction (``constant``).
+            kernels are all constant computes :attr:`bounds` once, at construction.
     """
 
-    def __init__(
-        self, nv: int, kernels: Sequence[LimitKernel], *, reuse: bool = False, constant: bool = False
-    ) -> None:
+    def __init__(self, nv: int, kernels: Sequence[LimitKernel], *, reuse: bool = False) -> None:
         self._kernels = tuple(kernels)
         self._nv = nv
-        self._rows = sum(kernel.rows for kernel in self._kernels)
-        self._calls = tuple(
-            (kernel.function(kernel.bounds), kernel.floats, kernel.integers, kernel.state)
-            for kernel in self._kernels
+        rows = sum(kernel.rows for kernel in self._kernels)
+        start = (
+            np.full(nv, -math.inf),
+            np.full(nv, math.inf),
+            np.zeros((rows, nv)),
+            np.zeros(rows),
+            np.zeros(rows),
         )
+        prefix = 0
+        while prefix < len(self._kernels) and self._kernels[prefix].constant:
+            prefix += 1
+        self._scratch = np.empty(SCRATCH * nv)
+        self._calls = self._bound_calls(0, prefix)
+        self._evaluate(np.zeros(0), 1.0, start)  # the constant prefix, once
+        self._calls = self._bound_calls(prefix, len(self._kernels))
         self._updates = tuple(
             (kernel.function(kernel.update), kernel.floats, kernel.integers, kernel.state)
             for kernel in self._kernels
             if kernel.update is not None
         )
-        self._scratch = np.empty(SCRATCH * nv)
-        self._reuse = reuse or constant
-        self._constant = constant
-        self._arrays = self._empty()
+        self._start = start
+        self._constant = not self._calls
+        self._reuse = reuse or self._constant
         self.bounds: VelocityBounds | None = None
-        """The bounds :meth:`compute` returns (``reuse`` or ``constant``; else None): the box
-        (−inf, inf) and zero rows before the first ``compute``."""
+        """The bounds :meth:`compute` returns (``reuse`` or all kernels constant; else None): the
+        constant kernels' alone before the first ``compute``."""
+        self._arrays: tuple[FloatArray, ...] = ()
         if self._reuse:
-            self.bounds = self._views(self._arrays)
-        if constant:
-            self._evaluate(np.zeros(0), 1.0, self._arrays)
+            arrays = self._arrays = tuple(array.copy() for array in start)
+            views = [array.view() for array in arrays[:2]]
+            rows_views = [array.view() for array in arrays[2:]]
+            if not any(self._kernels[i].rows for i in range(prefix, len(self._kernels))):
+                rows_views = list(arrays[2:])  # never rewritten: the arrays themselves, read only
+            for view in (*views, *rows_views):
+                view.setflags(write=False)
+            self.bounds = VelocityBounds(*views, *rows_views)
 
     def kernels(self) -> tuple[LimitKernel, ...] | None:
         """The limit's kernels; None for a subclass that overrides :meth:`compute` or :meth:`update`
@@ -98,8 +115,16 @@ class KernelLimit(Limit):
         """
         if self._constant:
             return self.bounds  # type: ignore[return-value]
-        arrays = self._arrays if self._reuse else self._empty()
-        return self._evaluate(configuration.q, dt, arrays)
+        if self._reuse:
+            arrays = self._arrays
+            np.copyto(arrays[0], self._start[0])
+            np.copyto(arrays[1], self._start[1])
+        else:
+            arrays = tuple(array.copy() for array in self._start)
+        self._evaluate(configuration.q, dt, arrays)  # type: ignore[arg-type]
+        if self.bounds is not None:
+            return self.bounds
+        return VelocityBounds(*arrays)
 
     def update(self, v_applied: npt.NDArray[np.float64]) -> None:
         """The update kernels with the velocity v (nv,) applied over the period (state in place)."""
@@ -108,41 +133,38 @@ class KernelLimit(Limit):
             for function, floats, integers, state in self._updates:
                 function(v, floats, integers, state)
 
-    def _empty(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
-        m, nv = self._rows, self._nv
-        return np.full(nv, -math.inf), np.full(nv, math.inf), np.zeros((m, nv)), np.zeros(m), np.zeros(m)
-
-    @staticmethod
-    def _views(arrays: tuple[FloatArray, ...]) -> VelocityBounds:
-        views = [array.view() for array in arrays]
-        for view in views:
-            view.setflags(write=False)
-        return VelocityBounds(*views)
+    def _bound_calls(self, first: int, stop: int) -> tuple[tuple[Any, ...], ...]:
+        """(kernel, floats, integers, state, first row) of the kernels first … stop − 1."""
+        row = sum(kernel.rows for kernel in self._kernels[:first])
+        calls = []
+        for kernel in self._kernels[first:stop]:
+            calls.append((kernel.function(kernel.bounds), kernel.floats, kernel.integers, kernel.state, row))
+            row += kernel.rows
+        return tuple(calls)
 
     def _evaluate(
         self,
         q: FloatArray,
         dt: float,
         arrays: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray],
-    ) -> VelocityBounds:
+    ) -> None:
+        """The kernels of :attr:`_calls` on ``arrays`` in place.
+
+        Raises:
+            InvalidArrayError: a kernel refused its bounds (the seams' message where the values
+                show it).
+        """
         lower, upper, A, linear_lower, linear_upper = arrays
-        lower.fill(-math.inf)
-        upper.fill(math.inf)
-        ok, row = True, 0
-        scratch = self._scratch
-        for (function, floats, integers, state), kernel in zip(self._calls, self._kernels, strict=True):
+        ok, scratch = True, self._scratch
+        for function, floats, integers, state, row in self._calls:
             ok &= function(
                 q, dt, floats, integers, state, scratch, lower, upper, A, linear_lower, linear_upper, row
             )
-            row += kernel.rows
-        if not ok:  # the seams' error where the values show it, else the kernel's refusal
+        if not ok:
             VelocityBounds(*(array.copy() for array in arrays))
             raise InvalidArrayError(
                 f"{self!r}: the bounds of this period are not valid (NaN or upper < lower)"
             )
-        if self.bounds is not None:
-            return self.bounds
-        return VelocityBounds(lower, upper, A, linear_lower, linear_upper)
 
 
 def constant_bounds(
@@ -171,7 +193,7 @@ def constant_bounds(
     floats = np.concatenate(
         [bounds.lower, bounds.upper, bounds.A.ravel(), bounds.linear_lower, bounds.linear_upper]
     )
-    return LimitKernel(__name__, "constant_bounds_into", nv, bounds.A.shape[0], floats)
+    return LimitKernel(__name__, "constant_bounds_into", nv, bounds.A.shape[0], floats, constant=True)
 
 
 @compiled

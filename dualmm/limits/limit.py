@@ -38,6 +38,8 @@ class LimitKernel:
         integers: (I,) the packed integer parameters (read only).
         state: (S,) the limit's own state array (written in place by ``update``), or (0,).
         update: the name of the update kernel in ``module``, or None (a stateless limit).
+        constant: whether the kernel reads neither q, T0 nor a state (its bounds are the same every
+            period: a limit computes them once).
 
     Raises:
         InvalidParameterError: rows < 0, arrays of another dtype or dimension, or a kernel that
@@ -52,6 +54,7 @@ class LimitKernel:
     integers: IntArray = field(default_factory=lambda: _NO_INTEGERS)
     state: FloatArray = field(default_factory=lambda: _NO_FLOATS)
     update: str | None = None
+    constant: bool = False
 
     def __post_init__(self) -> None:
         if self.rows < 0 or self.nv < 0:

@@ -27,4 +27,4 @@ class PlatformVelocityLimit(KernelLimit):
     def __init__(self, robot: Robot) -> None:
         speed = np.full(robot.nv, np.inf)
         speed[:3] = robot.platform_speed_limits
-        super().__init__(robot.nv, [constant_bounds(-speed, speed)], constant=True)
+        super().__init__(robot.nv, [constant_bounds(-speed, speed)])

@@ -27,8 +27,10 @@ class RobotLimits(KernelLimit):
         −q̇_max ≤ q̇_j ≤ q̇_max                              (continuous joints)
         |u_l|, |u_m|, |ω| ≤ platform_speed_limits,   −ω_w,max ≤ M [u_l, u_m, ω] ≤ ω_w,max.
 
-    Its kernels are its parts' (joint speeds, platform speeds, joint positions, wheel speeds, in
-    that order): the same bits as ``VelocityBounds.combine`` of the four limits' bounds.
+    Its kernels are its parts' (joint speeds, platform speeds, wheel speeds, joint positions, in
+    that order): the same bits as ``VelocityBounds.combine`` of the four limits' bounds (the wheel
+    speeds' box is unbounded; the joint position rates, within ±q̇_max, replace the speed box's
+    entries of the bounded joints). The three constant parts are computed once, at construction.
 
     :meth:`compute` returns the same :class:`VelocityBounds` every period, rewritten in place (read
     only to the caller): valid until the next ``compute`` of this limit; copy it to keep it.
@@ -54,7 +56,7 @@ class RobotLimits(KernelLimit):
         self.parts: tuple[Limit, ...] = (position, joint_speed, platform_speed, *([wheels] if wheels else []))
         kernels = [
             kernel
-            for part in (joint_speed, platform_speed, position, *([wheels] if wheels else []))
+            for part in (joint_speed, platform_speed, *([wheels] if wheels else []), position)
             for kernel in part.kernels() or ()
         ]
         super().__init__(robot.nv, kernels, reuse=True)

@@ -36,6 +36,4 @@ class WheelSpeedLimit(KernelLimit):
         rows[:, :3] = robot.base.matrix
         limit = np.full(4, robot.base.max_wheel_speed)
         unbounded = np.full(robot.nv, np.inf)
-        super().__init__(
-            robot.nv, [constant_bounds(-unbounded, unbounded, rows, -limit, limit)], constant=True
-        )
+        super().__init__(robot.nv, [constant_bounds(-unbounded, unbounded, rows, -limit, limit)])
