@@ -18,6 +18,7 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
+from ..errors import InvalidParameterError
 from .kernel_limit import SCRATCH
 from .limit import Limit, LimitKernel
 
@@ -45,6 +46,7 @@ class CompiledLimits:
 
     Raises:
         ValueError: no kernel, or kernels of different nv.
+        InvalidParameterError: two kernels of one name from different modules.
     """
 
     def __init__(self, kernels: Sequence[LimitKernel]) -> None:
@@ -52,6 +54,14 @@ class CompiledLimits:
         if not self.kernels or len({kernel.nv for kernel in self.kernels}) != 1:
             raise ValueError(f"CompiledLimits needs kernels of one nv; got {[k.nv for k in self.kernels]}")
         self.nv = self.kernels[0].nv
+        modules: dict[str, str] = {}
+        for kernel in self.kernels:  # the composed loop imports the kernels by name
+            for name in (kernel.bounds, kernel.update):
+                if name is not None and modules.setdefault(name, kernel.module) != kernel.module:
+                    raise InvalidParameterError(
+                        f"two limit kernels named {name!r}, in {modules[name]!r} and {kernel.module!r}: "
+                        "the composed loop imports kernels by name; rename one"
+                    )
         sizes = [(k.floats.shape[0], k.integers.shape[0], k.rows) for k in self.kernels]
         self.layout = np.concatenate([np.zeros((1, 3), dtype=np.int64), np.cumsum(sizes, axis=0)]).astype(
             np.int64
