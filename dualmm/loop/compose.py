@@ -72,7 +72,7 @@ from . import generated
 from .driver import ComposedSteps
 from .host_stages import HostStages
 from .mismatch import Mismatch
-from .perturbation import Perturbation, command_stage, measurement_stage, prediction_stage
+from .perturbation import Perturbation, command_stage, measurement_stages, prediction_stage
 from .qp_stages import limit_bounds, limit_update, qp_arrays, qp_solve
 from .refine_stages import refinement
 from .stages import (
@@ -236,7 +236,9 @@ def compose(
             )
         return _hosted(hosted, mismatch)  # the corrections of a delayed, noisy measurement: the host stages'
     if perturbation is not None:
-        stages += _present(measurement_stage(perturbation, task.dim, robot.nv))
+        before_task, after_task = measurement_stages(perturbation, task.dim, robot.nv)
+        stages[-1:-1] = before_task  # the task writes J(k) into the delay's ring
+        stages += after_task
     stages.append(law(task, controller, period))
     solver_codes = None
     if isinstance(options, QPPlan):

@@ -14,14 +14,16 @@ composed loop (:mod:`dualmm.loop.compose`) both read, so the two cannot disagree
   actuators);
 - **stuck joint** i: v_i ← 0 after the controller's command (a fault the controller does not know).
 
-The composed stages (:func:`measurement_stage`, :func:`prediction_stage`, :func:`command_stage`)
-rebind the loop's locals ``h`` and ``J_task`` (the law and the solver read the measurement) and ``q``
-(the limits read the prediction; the plant the true state again): the stages of
-:mod:`dualmm.loop.stages` stay as they are.
+The composed stages (:func:`measurement_stages`, :func:`prediction_stage`, :func:`command_stage`)
+rebind the loop's locals ``h`` and ``J_task`` (the task writes J(k) into the delay's ring, the law
+and the solver read the measurement) and ``q`` (the limits read the prediction; the plant the true
+state again): the stages of :mod:`dualmm.loop.stages` stay as they are.
 """
 
 from __future__ import annotations
 
+import functools
+import textwrap
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,7 +32,7 @@ import numpy.typing as npt
 from ..model.robot import Robot
 from .stages import Stage
 
-__all__ = ["Perturbation", "command_stage", "measurement_stage", "prediction_stage"]
+__all__ = ["Perturbation", "command_stage", "measurement_stages", "prediction_stage"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -80,53 +82,73 @@ class Perturbation:
         return self.noise_offsets is not None or bool(self.delay_steps) or self.stuck_index is not None
 
 
-def measurement_stage(perturbation: Perturbation, dim: int, nv: int) -> Stage | None:
-    """After the task: ``h`` ← h(j) + n(k) (a buffer; H[k] keeps the true h) and ``J_task`` ← J(j),
-    j = max(0, k − d); None without noise or delay."""
+def measurement_stages(perturbation: Perturbation, dim: int, nv: int) -> tuple[list[Stage], list[Stage]]:
+    """The stages (before the task, after it) of the measurement: after the task, ``h`` ← h(j) + n(k)
+    (H[k] keeps the true h) and ``J_task`` ← J(j), j = max(0, k − d); both empty without noise or
+    delay. Under a delay the d + 1 last Jacobians are a ring (d + 1, dim, nv): the stage before the
+    task binds ``J_task`` to slot k mod (d + 1), so that the task writes J(k) there, and the stage
+    after it binds ``J_task`` to slot j mod (d + 1), the one the law's solver reads: no copy of a
+    Jacobian in a step. The slot is counted (``ring_slot``, from k_start mod (d + 1) at the call's
+    start), not divided for: (k − d) mod (d + 1) = (k + 1) mod (d + 1)."""
     noise, d = perturbation.noise_offsets is not None, perturbation.delay_steps
     if not noise and not d:
-        return None
-    lines = []
+        return [], []
+    before: list[Stage] = []
     arguments: dict[str, object] = {}
     if d:
-        arguments.update(delay_steps=d, J_ring=np.zeros((d + 1, dim, nv)))
-        lines.append(
+        J_ring = np.zeros((d + 1, dim, nv))
+        arguments.update(delay_steps=d, J_ring=J_ring)
+        before.append(
+            Stage(
+                "the delay's ring of Jacobians",
+                (),
+                {"delay_steps": d, "J_ring": J_ring},
+                setup="""
+                ring_slot = k_start % (delay_steps + 1)
+                """,
+                body="""
+                J_task = J_ring[ring_slot]
+                """,
+            )
+        )
+        lines = [
             """
-            copy_matrix_into(J_task, J_ring[k % (delay_steps + 1)])
             seen = k - delay_steps if k >= delay_steps else 0
-            if seen != k:
-                copy_matrix_into(J_ring[seen % (delay_steps + 1)], J_task)
-            copy_into(H[seen], h_seen)
-            """
-        )
-    else:
-        lines.append(
-            """
-            copy_into(h, h_seen)
-            """
-        )
-    if noise:
-        arguments["noise_offsets"] = perturbation.noise_offsets
-        lines.append(
+            ring_slot = ring_slot + 1 if ring_slot < delay_steps else 0  # (k + 1) mod (d + 1)
+            J_task = J_ring[ring_slot if k >= delay_steps else 0]  # (k − d) mod (d + 1) = (k + 1) mod (d + 1)
+            """,
             """
             for i in range(h_seen.shape[0]):
-                h_seen[i] = h_seen[i] + noise_offsets[k, i]
+                h_seen[i] = H[seen, i] + noise_offsets[k, i]
+            h = h_seen
             """
-        )
-    lines.append(
-        """
-        h = h_seen
-        """
-    )
-    return Stage(
+            if noise
+            else """
+            h = H[seen]
+            """,
+        ]
+    else:
+        lines = [
+            """
+            for i in range(h_seen.shape[0]):
+                h_seen[i] = h[i] + noise_offsets[k, i]
+            h = h_seen
+            """
+        ]
+    if noise:
+        arguments["noise_offsets"] = perturbation.noise_offsets
+    after = Stage(
         "measurement (noise, delay)",
-        (("dualmm.core.compile", ("copy_into", "copy_matrix_into")),),
+        (),
         arguments,
         setup="""
         h_seen = np.empty(H.shape[1])
-        """,
+        """
+        if noise
+        else "",
         body="".join(_dedent(line) for line in lines),
     )
+    return before, [after]
 
 
 def prediction_stage(perturbation: Perturbation, robot: Robot, period: float) -> Stage | None:
@@ -161,9 +183,10 @@ def prediction_stage(perturbation: Perturbation, robot: Robot, period: float) ->
 
 
 def command_stage(perturbation: Perturbation, predicted: bool) -> Stage | None:
-    """After the solver: ``q`` ← Q[k] again (``predicted``), V_sent[k] ← v, then v_i ← 0 for a
-    stuck joint i (i ≥ 0: a batch of runs passes −1 for the runs without); None when there is
-    nothing to do."""
+    """After the solver: with the limits' prediction under a delay (``predicted``), ``q`` ← Q[k] again
+    and V_sent[k] ← v (the commands :func:`prediction_stage` integrates; nothing else in the loop
+    reads them); then v_i ← 0 for a stuck joint i (i ≥ 0: a batch of runs passes −1 for the runs
+    without); None when there is nothing to do."""
     lines = []
     arguments: dict[str, object] = {}
     if predicted and perturbation.delay_steps:
@@ -172,7 +195,7 @@ def command_stage(perturbation: Perturbation, predicted: bool) -> Stage | None:
             q = Q[k]
             """
         )
-    if perturbation.V_sent is not None:
+    if predicted and perturbation.V_sent is not None:
         arguments["V_sent"] = perturbation.V_sent
         lines.append(
             """
@@ -197,7 +220,7 @@ def command_stage(perturbation: Perturbation, predicted: bool) -> Stage | None:
     )
 
 
+@functools.lru_cache(maxsize=64)
 def _dedent(source: str) -> str:
-    import textwrap
-
+    """``source`` dedented, one trailing newline (formatted once a source)."""
     return textwrap.dedent(source).strip("\n") + "\n"

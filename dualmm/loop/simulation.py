@@ -440,8 +440,11 @@ def _expect(name: str, value: Any, kind: type) -> Any:
 
 def _noise(noise: float | npt.ArrayLike, dim: int) -> npt.NDArray[np.float64] | None:
     """(dim,) noise standard deviations from a scalar or (dim,), or None for no noise."""
-    if type(noise) in (int, float) and noise == 0.0:  # the default, without numpy's cost
-        return None
+    if type(noise) in (int, float):  # a scalar (the default 0, the CLI's), without numpy's cost
+        if noise == 0.0:
+            return None
+        if 0.0 < noise <= MAX_NOISE_STD:
+            return np.full(dim, float(noise))
     std = as_array("noise", noise, np.shape(noise))
     if std.ndim > 1 or std.size not in (1, dim) or np.any(std < 0.0) or np.any(std > MAX_NOISE_STD):
         raise InvalidParameterError(

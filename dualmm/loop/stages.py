@@ -399,8 +399,10 @@ def _allocated(setup: str) -> tuple[str, ...]:
     return tuple(allocated)
 
 
+@functools.lru_cache(maxsize=1024)
 def _block(name: str, source: str, indent: int) -> str:
-    """A stage's source under a comment naming it, at ``indent`` spaces."""
+    """A stage's source under a comment naming it, at ``indent`` spaces (formatted once a source: a
+    run composes its loop each time, and textwrap's regular expressions cost ~10 µs a stage)."""
     return textwrap.indent(f"# {name}\n" + textwrap.dedent(source).strip("\n") + "\n", " " * indent)
 
 
