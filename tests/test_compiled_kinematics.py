@@ -33,6 +33,7 @@ from dualmm.kinematics.compiled import (
     check_against_pinocchio,
     compiled_kinematics_supports,
     frames_into,
+    points_into,
     kinematics_table,
     unsupported_joints,
 )
@@ -185,6 +186,27 @@ def test_synthetic_model_of_every_joint_type_equals_pinocchio() -> None:
         q = _random_q(model, rng)
         for our, their in zip(_compiled_frames(table, q), _pinocchio_frames(model, frame_ids, q)):
             _assert_close(our, their, TOLERANCE)
+
+
+def test_points_are_the_frames_positions_and_linear_rows_bit_for_bit() -> None:
+    """points_into (the refinement's kinematics) = frames_into's p and J[:, :3], bit for bit, and so
+    Pinocchio's translations and linear Jacobian rows to TOLERANCE; on the synthetic model of every
+    joint type and on the youBot's tools."""
+    youbot = load_robot(visuals=False)
+    cases = [(*_synthetic_model(), _random_q), (youbot.model, youbot.tool_frame_ids, None)]
+    rng = np.random.default_rng(11)
+    for model, frame_ids, draw in cases:
+        table = kinematics_table(model, frame_ids)
+        k = len(frame_ids)
+        for _ in range(CONFIGURATIONS):
+            q = draw(model, rng) if draw is not None else youbot.random_configuration(rng)
+            p_frames, _, J_frames = _compiled_frames(table, q)
+            p, J = np.full((k, 3), np.nan), np.full((k, 3, table.nv), np.nan)
+            points_into(q, *table.arrays, np.full_like(table.workspace(), np.nan), p, J)
+            assert np.array_equal(p, p_frames) and np.array_equal(J, J_frames[:, :3])
+            p_pin, _, J_pin = _pinocchio_frames(model, frame_ids, q)
+            _assert_close(p, p_pin, TOLERANCE)
+            _assert_close(J, J_pin[:, :3], TOLERANCE)
 
 
 def _finite_difference_jacobians(

@@ -38,6 +38,10 @@ outputs allocated once (the tools are frames 0 and 1 when the table was built fr
 ``robot.tool_frame_ids``)::
 
     frames_into(q, joints, geometry, path, frame_joints, frame_geometry, placements, p, R, J)
+    points_into(q, joints, geometry, path, frame_joints, frame_geometry, placements, p, J_linear)
+
+:func:`points_into` is the same computation without the rotations R and the angular rows of J
+(J_linear (k, 3, nv)): what a point task such as the formation reads.
 
 :class:`CompiledKinematics` is the per-call wrapper; :func:`check_against_pinocchio` the check a
 run makes once, at its first state. Other joints (free-flyer, spherical, translation,
@@ -71,6 +75,7 @@ __all__ = [
     "compiled_kinematics_supports",
     "frames_into",
     "kinematics_table",
+    "points_into",
     "unsupported_joints",
 ]
 
@@ -263,7 +268,41 @@ def frames_into(
         R: (k, 3, 3) output: the frames' world rotations.
         J: (k, 6, nv) output: the frames' LWA Jacobians w.r.t. v, rows [linear; angular].
     """
-    P, G, F = placements, geometry, frame_geometry  # short names for the unrolled formulas
+    _placements_into(q, joints, geometry, path, placements)
+    for f in range(frame_joints.shape[0]):
+        _frame_point_into(f, frame_joints, frame_geometry, placements, p)
+        _frame_rotation_into(f, frame_joints, frame_geometry, placements, R)
+        _frame_jacobian_into(f, joints, geometry, frame_joints, placements, p, J)
+
+
+@compiled
+def points_into(
+    q: FloatArray,
+    joints: IntArray,
+    geometry: FloatArray,
+    path: IntArray,
+    frame_joints: IntArray,
+    frame_geometry: FloatArray,
+    placements: FloatArray,
+    p: FloatArray,
+    J: FloatArray,
+) -> None:
+    """:func:`frames_into` without the frames' rotations and the Jacobians' angular rows: each
+    frame's world position p (k, 3) [m] and the linear rows J (k, 3, nv) of its LWA Jacobian, the
+    same numbers (the same code: what a point task, e.g. the formation, reads). The refinement's
+    predictions q⁺ (:mod:`dualmm.loop.refine_stages`) need no more."""
+    _placements_into(q, joints, geometry, path, placements)
+    for f in range(frame_joints.shape[0]):
+        _frame_point_into(f, frame_joints, frame_geometry, placements, p)
+        _frame_jacobian_into(f, joints, geometry, frame_joints, placements, p, J)
+
+
+@compiled
+def _placements_into(
+    q: FloatArray, joints: IntArray, geometry: FloatArray, path: IntArray, placements: FloatArray
+) -> None:
+    """oMi of every joint i on ``path`` into row i of ``placements`` (row 0: the identity)."""
+    P, G = placements, geometry  # short names for the unrolled formulas
     for c in range(12):
         P[0, c] = 0.0
     P[0, 3] = P[0, 7] = P[0, 11] = 1.0
@@ -339,43 +378,77 @@ def frames_into(
                     r00, r10, r20, r01, r11, r21 = _turn(r00, r10, r20, r01, r11, r21, cos_t, sin_t)
         P[i, 0], P[i, 1], P[i, 2], P[i, 3], P[i, 4], P[i, 5] = t0, t1, t2, r00, r01, r02
         P[i, 6], P[i, 7], P[i, 8], P[i, 9], P[i, 10], P[i, 11] = r10, r11, r12, r20, r21, r22
-    nv = J.shape[2]
-    for f in range(frame_joints.shape[0]):
-        i = frame_joints[f]
-        for r in range(3):  # oMf = oMi · M_f
-            a0, a1, a2 = P[i, 3 + 3 * r], P[i, 4 + 3 * r], P[i, 5 + 3 * r]
-            p[f, r] = P[i, r] + a0 * F[f, 0] + a1 * F[f, 1] + a2 * F[f, 2]
-            R[f, r, 0] = a0 * F[f, 3] + a1 * F[f, 6] + a2 * F[f, 9]
-            R[f, r, 1] = a0 * F[f, 4] + a1 * F[f, 7] + a2 * F[f, 10]
-            R[f, r, 2] = a0 * F[f, 5] + a1 * F[f, 8] + a2 * F[f, 11]
-        for r in range(6):
-            for c in range(nv):
-                J[f, r, c] = 0.0
-        px, py, pz = p[f, 0], p[f, 1], p[f, 2]
-        while i > 0:
-            kind, axis, iv = joints[i, KIND], joints[i, AXIS], joints[i, IDX_V]
-            if axis == GENERAL_AXIS:  # w = R_i a
-                wx = P[i, 3] * G[i, 12] + P[i, 4] * G[i, 13] + P[i, 5] * G[i, 14]
-                wy = P[i, 6] * G[i, 12] + P[i, 7] * G[i, 13] + P[i, 8] * G[i, 14]
-                wz = P[i, 9] * G[i, 12] + P[i, 10] * G[i, 13] + P[i, 11] * G[i, 14]
-            else:  # ± column ``axis`` of R_i
-                wx, wy, wz = G[i, 15] * P[i, 3 + axis], G[i, 15] * P[i, 6 + axis], G[i, 15] * P[i, 9 + axis]
-            if kind == PRISMATIC:
-                J[f, 0, iv], J[f, 1, iv], J[f, 2, iv] = wx, wy, wz
-            else:
-                if kind == PLANAR:  # u_l, u_m along the joint frame's x, y; ω about its z (w)
-                    J[f, 0, iv], J[f, 1, iv], J[f, 2, iv] = P[i, 3], P[i, 6], P[i, 9]
-                    J[f, 0, iv + 1], J[f, 1, iv + 1], J[f, 2, iv + 1] = P[i, 4], P[i, 7], P[i, 10]
-                    iv += 2
-                rx, ry, rz = px - P[i, 0], py - P[i, 1], pz - P[i, 2]
-                J[f, 0, iv], J[f, 1, iv], J[f, 2, iv] = (
-                    wy * rz - wz * ry,
-                    wz * rx - wx * rz,
-                    wx * ry - wy * rx,
-                )
-                J[f, 3, iv], J[f, 4, iv], J[f, 5, iv] = wx, wy, wz
-            i = joints[i, PARENT]
         # fmt: on
+
+
+@compiled
+def _frame_point_into(
+    f: int, frame_joints: IntArray, frame_geometry: FloatArray, placements: FloatArray, p: FloatArray
+) -> None:
+    """p[f], the world position of frame f: the translation of oMf = oMi · M_f."""
+    P, F, i = placements, frame_geometry, frame_joints[f]
+    for r in range(3):
+        p[f, r] = P[i, r] + P[i, 3 + 3 * r] * F[f, 0] + P[i, 4 + 3 * r] * F[f, 1] + P[i, 5 + 3 * r] * F[f, 2]
+
+
+@compiled
+def _frame_rotation_into(
+    f: int, frame_joints: IntArray, frame_geometry: FloatArray, placements: FloatArray, R: FloatArray
+) -> None:
+    """R[f], the world rotation of frame f: the rotation of oMf = oMi · M_f."""
+    P, F, i = placements, frame_geometry, frame_joints[f]
+    for r in range(3):
+        a0, a1, a2 = P[i, 3 + 3 * r], P[i, 4 + 3 * r], P[i, 5 + 3 * r]
+        R[f, r, 0] = a0 * F[f, 3] + a1 * F[f, 6] + a2 * F[f, 9]
+        R[f, r, 1] = a0 * F[f, 4] + a1 * F[f, 7] + a2 * F[f, 10]
+        R[f, r, 2] = a0 * F[f, 5] + a1 * F[f, 8] + a2 * F[f, 11]
+
+
+@compiled
+def _frame_jacobian_into(
+    f: int,
+    joints: IntArray,
+    geometry: FloatArray,
+    frame_joints: IntArray,
+    placements: FloatArray,
+    p: FloatArray,
+    J: FloatArray,
+) -> None:
+    """J[f] (6 or 3, nv), the LWA Jacobian of frame f at its point p[f] (module docstring), its
+    linear rows alone when J has 3 rows."""
+    P, G, i = placements, geometry, frame_joints[f]
+    rows, nv = J.shape[1], J.shape[2]
+    angular = rows == 6
+    for r in range(rows):
+        for c in range(nv):
+            J[f, r, c] = 0.0
+    px, py, pz = p[f, 0], p[f, 1], p[f, 2]
+    # fmt: off
+    while i > 0:
+        kind, axis, iv = joints[i, KIND], joints[i, AXIS], joints[i, IDX_V]
+        if axis == GENERAL_AXIS:  # w = R_i a
+            wx = P[i, 3] * G[i, 12] + P[i, 4] * G[i, 13] + P[i, 5] * G[i, 14]
+            wy = P[i, 6] * G[i, 12] + P[i, 7] * G[i, 13] + P[i, 8] * G[i, 14]
+            wz = P[i, 9] * G[i, 12] + P[i, 10] * G[i, 13] + P[i, 11] * G[i, 14]
+        else:  # ± column ``axis`` of R_i
+            wx, wy, wz = G[i, 15] * P[i, 3 + axis], G[i, 15] * P[i, 6 + axis], G[i, 15] * P[i, 9 + axis]
+        if kind == PRISMATIC:
+            J[f, 0, iv], J[f, 1, iv], J[f, 2, iv] = wx, wy, wz
+        else:
+            if kind == PLANAR:  # u_l, u_m along the joint frame's x, y; ω about its z (w)
+                J[f, 0, iv], J[f, 1, iv], J[f, 2, iv] = P[i, 3], P[i, 6], P[i, 9]
+                J[f, 0, iv + 1], J[f, 1, iv + 1], J[f, 2, iv + 1] = P[i, 4], P[i, 7], P[i, 10]
+                iv += 2
+            rx, ry, rz = px - P[i, 0], py - P[i, 1], pz - P[i, 2]
+            J[f, 0, iv], J[f, 1, iv], J[f, 2, iv] = (
+                wy * rz - wz * ry,
+                wz * rx - wx * rz,
+                wx * ry - wy * rx,
+            )
+            if angular:
+                J[f, 3, iv], J[f, 4, iv], J[f, 5, iv] = wx, wy, wz
+        i = joints[i, PARENT]
+    # fmt: on
 
 
 class CompiledKinematics:

@@ -6,7 +6,8 @@ After the solver stage (v = V[k] of the linearised law, Eq. (10)–(11)), the st
     q⁺ = q ⊕ T0 v                       the prediction, integrated as the plant (Lie or Euler)
     for i < N:
         q⁺ valid                        finite, unit [cos, sin] pairs (the state check's test)
-        p, R, J_tools at q⁺             :func:`dualmm.kinematics.compiled.frames_into`
+        p, J_tools at q⁺                :func:`dualmm.kinematics.compiled.points_into` (the
+                                        tools' points and linear Jacobian rows: the formation's)
         h(q⁺), J(q⁺)                    the formation (Eq. (4), (6)), regular and finite
         r/T0, stop, δ, v += δ, q⁺       :func:`dualmm.control._refinement_kernels.correct_into`,
                                         the one correction the per-call refinement runs too
@@ -58,7 +59,7 @@ def refinement(
             ("dualmm.control._refinement_kernels", ("correct_into", "stop_threshold")),
             ("dualmm.core.compile", ("all_finite",)),
             ("dualmm.core.lie", ("configuration_error", "integrate_into")),
-            ("dualmm.kinematics.compiled", ("frames_into",)),
+            ("dualmm.kinematics.compiled", ("points_into",)),
             ("dualmm.tasks._formation_kernels", ("formation_into",)),
         ),
         {
@@ -79,8 +80,7 @@ def refinement(
         setup="""
         refine_q = np.empty(Q.shape[1])
         refine_p = np.empty((frame_joints.shape[0], 3))
-        refine_R = np.empty((frame_joints.shape[0], 3, 3))
-        refine_J_tools = np.empty((frame_joints.shape[0], 6, nv))
+        refine_J_tools = np.empty((frame_joints.shape[0], 3, nv))
         refine_h = np.empty(H.shape[1])
         refine_J = np.empty((H.shape[1], nv))
         refine_b = np.empty(H.shape[1])
@@ -98,9 +98,9 @@ def refinement(
                 v[:] = 0.0
                 {clear}
                 return k, HOST, 0, 0.0
-            frames_into(
+            points_into(
                 refine_q, joints, geometry, path, frame_joints, frame_geometry, placements, refine_p,
-                refine_R, refine_J_tools,
+                refine_J_tools,
             )
             refine_code, _ = formation_into(
                 refine_p, refine_J_tools, convention, formation_state, formation_grad, refine_h, refine_J
