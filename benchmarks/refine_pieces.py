@@ -34,7 +34,8 @@ import numpy as np
 
 from dualmm.control.law import law_velocity_kernel
 from dualmm.core.lie import configuration_error, integrate_into
-from dualmm.kinematics.compiled import _frame_point_into, _placements_into, points_into
+from dualmm.kinematics._frame_kernels import _frame_point_into, _placements_into
+from dualmm.kinematics.compiled import points_into
 from dualmm.model.robot import Robot
 from dualmm.robots.loading import load_robot
 from dualmm.solvers._kernels import certified_minimum_norm, cholesky, cholesky_solve, gram_kernel

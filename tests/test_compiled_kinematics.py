@@ -33,8 +33,8 @@ from dualmm.kinematics.compiled import (
     check_against_pinocchio,
     compiled_kinematics_supports,
     frames_into,
-    points_into,
     kinematics_table,
+    points_into,
     unsupported_joints,
 )
 from dualmm.kinematics.configuration import Configuration

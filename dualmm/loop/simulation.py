@@ -26,7 +26,7 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -441,10 +441,11 @@ def _expect(name: str, value: Any, kind: type) -> Any:
 def _noise(noise: float | npt.ArrayLike, dim: int) -> npt.NDArray[np.float64] | None:
     """(dim,) noise standard deviations from a scalar or (dim,), or None for no noise."""
     if type(noise) in (int, float):  # a scalar (the default 0, the CLI's), without numpy's cost
-        if noise == 0.0:
+        scalar = float(cast(float, noise))
+        if scalar == 0.0:
             return None
-        if 0.0 < noise <= MAX_NOISE_STD:
-            return np.full(dim, float(noise))
+        if 0.0 < scalar <= MAX_NOISE_STD:
+            return np.full(dim, scalar)
     std = as_array("noise", noise, np.shape(noise))
     if std.ndim > 1 or std.size not in (1, dim) or np.any(std < 0.0) or np.any(std > MAX_NOISE_STD):
         raise InvalidParameterError(
