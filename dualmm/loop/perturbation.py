@@ -45,7 +45,9 @@ class Perturbation:
         noise_offsets: (K, dim) σ ∘ N(k) added to the measured h at step k, or None.
         delay_steps: d, periods of measurement delay.
         stuck_index: the index into v forced to 0, or None.
-        V_sent: (K, nv) the commands as sent (row k written at step k) when d > 0, else None.
+        V_sent: (K, nv) the commands as sent when d > 0, else None: row k written at step k by
+            the host stages and by a composed loop with the limits' prediction (the qp solver's),
+            the one reader in a composed loop.
         predict_euler: the prediction under delay integrates the platform by Eq. (5) (the run's
             ``integrator="euler"``) instead of on SE(2).
     """
