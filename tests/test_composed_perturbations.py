@@ -136,3 +136,25 @@ def test_the_noise_is_the_generators_stream_whatever_the_rows(robot, trajectory)
     ).noise_offsets  # fmt: skip
     rng = np.random.default_rng(9)
     np.testing.assert_array_equal(drawn, np.array([0.3 * rng.standard_normal(6) for _ in range(50)]))
+
+
+def test_a_scalar_noise_is_the_same_run_as_its_vector_and_bad_scalars_are_refused(robot, trajectory):
+    """``noise=σ`` (a Python float: simulate's path without numpy's checks) runs as ``noise`` = (σ,)*6,
+    bit for bit; a negative, too large or NaN scalar is refused as the vector path refuses it."""
+    from dualmm.core.run_limits import MAX_NOISE_STD
+    from dualmm.errors import InvalidArrayError, InvalidParameterError
+
+    scalar = _run(robot, trajectory, "min_norm", "actuated", "auto", noise=2e-3, delay_steps=1, seed=3)
+    vector = _run(
+        robot, trajectory, "min_norm", "actuated", "auto", noise=np.full(6, 2e-3), delay_steps=1, seed=3
+    )
+    for name in ("q", "v", "h", "e"):
+        np.testing.assert_array_equal(getattr(scalar, name), getattr(vector, name))
+    assert scalar.parameters["perturbations"]["noise"] == [2e-3] * 6
+    for bad, error, message in (
+        (-1e-3, InvalidParameterError, "noise must be a standard deviation"),
+        (2.0 * MAX_NOISE_STD, InvalidParameterError, "noise must be a standard deviation"),
+        (float("nan"), InvalidArrayError, "noise"),
+    ):
+        with pytest.raises(error, match=message):
+            _run(robot, trajectory, "min_norm", "actuated", "auto", noise=bad)
