@@ -1,4 +1,5 @@
-"""Shared fixtures: the bundled robot is loaded once per test session."""
+"""Shared fixtures: the bundled robot is loaded once per test session. ``DUALMM_COMPILE_REPORT=FILE``
+writes what each test compiles (tests/compile_report.py)."""
 
 from __future__ import annotations
 
@@ -16,6 +17,8 @@ from dualmm.results.result import Result
 from dualmm.robots.loading import load_robot
 from dualmm.tasks.formation import Formation
 from dualmm.trajectories import paper
+
+pytest_plugins = ("compile_report",)
 
 
 @pytest.fixture(scope="session")

@@ -24,7 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..core.bounds import _bounds_error, intersect_into
-from ..core.compile import compiled
+from ..core.compile import compiled, copy_into, copy_matrix_into
 from .joint_acceleration import JointAccelerationLimit, _acceleration_box
 from .joint_position import JointRateBox, _joint_rate_box
 from .limit import Limit
@@ -120,7 +120,7 @@ def bounds_into(
     rows = _floats(floats, integers, _ROWS).reshape(robot_rows, nv)
     rows_lower, rows_upper = _floats(floats, integers, _ROWS_LOWER), _floats(floats, integers, _ROWS_UPPER)
     for r in range(robot_rows):
-        A[r, :] = rows[r]
+        copy_into(rows[r], A[r])
         linear_lower[r], linear_upper[r] = rows_lower[r], rows_upper[r]
     if integers[_HAS_JOINT]:  # JointAccelerationLimit.compute, its position box first
         position_lower, position_upper = scratch[0:nv], scratch[nv : 2 * nv]
@@ -161,7 +161,7 @@ def bounds_into(
         if _bounds_error(negative_box, box, wheel_rows, wheel_lower, wheel_upper)[0]:
             return False
         intersect_into(lower, upper, negative_box, box)
-        A[robot_rows : robot_rows + 4, :] = wheel_rows.reshape(4, nv)
+        copy_matrix_into(wheel_rows.reshape(4, nv), A[robot_rows : robot_rows + 4])
     if integers[_HAS_JOINT] or integers[_HAS_WHEEL]:  # combine's check (one limit: its own bounds)
         if _bounds_error(lower, upper, A.reshape(A.size), linear_lower, linear_upper)[0]:
             return False
@@ -175,7 +175,7 @@ def update_into(
     """The limits' ``update`` with the velocity v (nv,) applied over the period: v(k−1) = v and
     ω_w(k−1) = M v[:3], in place."""
     if integers[_HAS_JOINT]:
-        previous[:] = v
+        copy_into(v, previous)
     if integers[_HAS_WHEEL]:
         wheel_speeds_into(_floats(floats, integers, _W_MATRIX).reshape(4, 3), v, wheels)
 

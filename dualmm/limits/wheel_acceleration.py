@@ -8,7 +8,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..core.bounds import VelocityBounds
-from ..core.compile import compiled
+from ..core.compile import compiled, copy_into
 from ..errors import InvalidParameterError
 from ..kinematics.configuration import Configuration
 from .limit import Limit
@@ -38,7 +38,7 @@ def wheel_speeds_into(
 ) -> None:
     """ω_w = M [u_l, u_m, ω] (4,) into ``wheels`` from v (nv,): the BLAS product numpy's
     ``matrix @ v[:3]`` computes (``np.dot``), one compiled call."""
-    wheels[:] = np.dot(matrix, v[:3])
+    copy_into(np.dot(matrix, v[:3]), wheels)
 
 
 class WheelAccelerationLimit(Limit):

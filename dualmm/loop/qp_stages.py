@@ -113,17 +113,17 @@ def qp_solve(
             return k, HOST, 0, 0.0
         damping = qp_kappa * _residual_norm(J_task, qp_x, b)
         if not damping <= qp_epsilon:  # step 3: again with ε₂ = κ r*
-            qp_kept[:] = qp_x
+            copy_into(qp_x, qp_kept)
             epsilon_2 = (damping / qp_epsilon) * qp_epsilon  # the solver's factor × ε, its bits
             _least_squares_cost(J_task, b, epsilon_2, qp_weights, qp_weighted, qp_weights, False, qp_H, qp_f)
             _stack_bounds(box_lower, box_upper, rows_lower, rows_upper, qp_lower, qp_upper)
             flag, _ = quadprog(qp_buffer)
             if flag != {OPTIMAL} and flag != {SOFT_OPTIMAL}:  # a failed step 3 keeps step 2's optimum
-                qp_x[:] = qp_kept
+                copy_into(qp_kept, qp_x)
         if not all_finite(qp_x):
             return k, HOST, 0, 0.0
         v = V[k]
-        v[:] = qp_x
+        copy_into(qp_x, v)
         solver_codes[k] = {CONSTRAINED}
         """
         if daqp
@@ -133,7 +133,7 @@ def qp_solve(
     )
     imports = [
         ("dualmm.core.bounds", ("_violation",)),
-        ("dualmm.core.compile", ("all_finite",)),
+        ("dualmm.core.compile", ("all_finite", "copy_into")),
         ("dualmm.solvers._kernels", ("_least_squares_cost", "_residual_norm", "_stack_bounds")),
         ("dualmm.solvers._kernels", ("certified_minimum_norm",)),
     ]
@@ -173,7 +173,7 @@ def qp_solve(
             return k, HOST, 0, 0.0
         if solved and _violation(qp_v, box_lower, box_upper, qp_A, rows_lower, rows_upper) == 0.0:
             v = V[k]
-            v[:] = qp_v
+            copy_into(qp_v, v)
             solver_codes[k] = {SOLVED}
         else:
 """

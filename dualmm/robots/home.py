@@ -23,8 +23,10 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import SingularFormationError
+from ..kinematics.configuration import Configuration
 from ..model.robot import Robot
 from ..tasks.formation import Formation
+from ..tasks.formation_task import FormationTask
 from .bundled import TASK_HOMES
 
 __all__ = ["LIMIT_MARGIN", "RANDOM_STARTS", "task_home", "task_sigma_min", "well_conditioned_home"]
@@ -41,8 +43,8 @@ SEED = 0
 def task_sigma_min(robot: Robot, q: npt.ArrayLike) -> float | None:
     """σ_min of the formation task Jacobian (6, nv) at q (``spherical`` angles); None where the
     formation is singular (tools coincide, object vertical)."""
-    try:
-        _, jacobian = Formation(robot).task(q)
+    try:  # through a Configuration, whose kernel the run compiles anyway (Formation.task has its own)
+        _, jacobian = FormationTask(robot).compute(Configuration(robot, q))
     except SingularFormationError:
         return None
     return float(np.linalg.svd(jacobian, compute_uv=False)[-1])

@@ -206,7 +206,7 @@ def certified_minimum_norm(
     return True, sigma_min
 
 
-@compiled
+@rare_kernel
 def _least_squares_cost(
     J: FloatArray,
     b: FloatArray,
@@ -218,7 +218,8 @@ def _least_squares_cost(
     H: FloatArray,
     f: FloatArray,
 ) -> None:
-    """H = JᵀJ + εM (nv, nv), f = −Jᵀb − εM v0 (nv,) into ``H``, ``f``."""
+    """H = JᵀJ + εM (nv, nv), f = −Jᵀb − εM v0 (nv,) into ``H``, ``f``. A rare kernel: the qp's
+    steps 2–3 (daqp, a few steps a run) call it, compiled once rather than inside each loop."""
     m, nv = J.shape
     for i in range(nv):
         for j in range(i + 1):
@@ -247,7 +248,7 @@ def _residual_norm(J: FloatArray, v: FloatArray, b: FloatArray) -> float:
     return math.sqrt(total)
 
 
-@compiled
+@rare_kernel
 def _stack_bounds(
     lower: FloatArray,
     upper: FloatArray,
@@ -256,7 +257,8 @@ def _stack_bounds(
     stacked_lower: FloatArray,
     stacked_upper: FloatArray,
 ) -> None:
-    """[lower, linear_lower] into ``stacked_lower``, [upper, linear_upper] into ``stacked_upper``."""
+    """[lower, linear_lower] into ``stacked_lower``, [upper, linear_upper] into ``stacked_upper``
+    (a rare kernel, as :func:`_least_squares_cost`)."""
     nv = lower.shape[0]
     for i in range(nv):
         stacked_lower[i] = lower[i]
