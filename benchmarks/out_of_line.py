@@ -1,7 +1,7 @@
 """A kernel inlined into the generated loop against the same kernel called out of line, in one process.
 
     python benchmarks/out_of_line.py frames_into            # the default run's loop
-    python benchmarks/out_of_line.py bounds_into --solver qp
+    python benchmarks/out_of_line.py constant_bounds_into,joint_position_bounds_into --solver qp
 
 The composed loop of the default run (``composed_loop._default_run``: paper scenario, actuated
 plant; ``--solver qp``: the qp under the default limits) is generated again with one kernel imported
@@ -19,7 +19,6 @@ import re
 import statistics
 import sys
 import tempfile
-import textwrap
 import time
 from pathlib import Path
 
@@ -34,43 +33,55 @@ from dualmm.robots.loading import load_robot
 
 KERNELS = {
     "frames_into": "dualmm.kinematics.compiled",
-    "bounds_into": "dualmm.limits.compiled_limits",
     "formation_into": "dualmm.tasks._formation_kernels",
     "actuated_step_into": "dualmm.plants.actuated",
     "certified_minimum_norm": "dualmm.solvers._kernels",
+    "constant_bounds_into": "dualmm.limits.kernel_limit",
+    "joint_position_bounds_into": "dualmm.limits.joint_position",
+    "joint_acceleration_bounds_into": "dualmm.limits.joint_acceleration",
+    "joint_acceleration_update_into": "dualmm.limits.joint_acceleration",
+    "wheel_acceleration_bounds_into": "dualmm.limits.wheel_acceleration",
+    "wheel_acceleration_update_into": "dualmm.limits.wheel_acceleration",
+    "quadprog": "dualmm.solvers._daqp_kernel",
 }
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("kernel", choices=sorted(KERNELS))
+    parser.add_argument("kernels", help="one or more of " + ", ".join(sorted(KERNELS)) + ", comma-separated")
     parser.add_argument("--solver", default="min_norm")
     parser.add_argument("--repeats", type=int, default=40)
     args = parser.parse_args(argv)
+    kernels = [name.strip() for name in args.kernels.split(",")]
+    unknown = [name for name in kernels if name not in KERNELS]
+    if unknown:
+        raise SystemExit(f"unknown kernels {unknown}; choose from {sorted(KERNELS)}")
+    args.kernel = ",".join(kernels)
     composed, Q = _default_run(load_robot(visuals=False), PAPER_STEPS, args.solver)
     source = composed.loop.path.read_text(encoding="utf-8")
-    module = KERNELS[args.kernel]
     twin_folder = Path(tempfile.mkdtemp(prefix="dualmm-out-of-line-"))
-    (twin_folder / "dualmm_out_of_line.py").write_text(
-        textwrap.dedent(f"""
-        import numba
-        from {module} import {args.kernel} as _inlined
-        {args.kernel} = numba.njit(error_model="numpy", inline="never", nogil=True)(_inlined.py_func)
-        """),
-        encoding="utf-8",
-    )
+    lines = ["import numba"]
+    for kernel in kernels:
+        lines += [
+            f"from {KERNELS[kernel]} import {kernel} as _{kernel}",
+            f'{kernel} = numba.njit(error_model="numpy", inline="never", nogil=True)(_{kernel}.py_func)',
+        ]
+    (twin_folder / "dualmm_out_of_line.py").write_text("\n".join(lines) + "\n", encoding="utf-8")
     sys.path.insert(0, str(twin_folder))
     importlib.invalidate_caches()
-    pattern = re.compile(rf"^from {re.escape(module)} import (.*)$", re.M)
-    match = pattern.search(source)
-    names = [] if match is None else [name.strip() for name in match.group(1).split(",")]
-    if args.kernel not in names:
-        raise SystemExit(f"the loop does not import {args.kernel} from {module}")
-    others = ", ".join(name for name in names if name != args.kernel)
-    replacement = f"from dualmm_out_of_line import {args.kernel}" + (
-        f"\nfrom {module} import {others}" if others else ""
-    )
-    twin_source = pattern.sub(lambda _: replacement, source, count=1)
+    twin_source = source
+    for module in sorted({KERNELS[kernel] for kernel in kernels}):
+        pattern = re.compile(rf"^from {re.escape(module)} import (.*)$", re.M)
+        match = pattern.search(twin_source)
+        names = [] if match is None else [name.strip() for name in match.group(1).split(",")]
+        moved = [kernel for kernel in kernels if KERNELS[kernel] == module]
+        if any(kernel not in names for kernel in moved):
+            raise SystemExit(f"the loop does not import {moved} from {module}")
+        others = ", ".join(name for name in names if name not in moved)
+        replacement = f"from dualmm_out_of_line import {', '.join(moved)}" + (
+            f"\nfrom {module} import {others}" if others else ""
+        )
+        twin_source = pattern.sub(lambda _, text=replacement: text, twin_source, count=1)
     modules = sorted(set(re.findall(r"^from (dualmm\.[\w.]*) import", source, re.M)))
     twin = generated.load(twin_source, modules)
     rows, arguments = Q.shape[0], composed.arguments

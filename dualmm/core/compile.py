@@ -34,7 +34,7 @@ __all__ = [
     "copy_into",
     "copy_matrix_into",
     "keep_alive",
-    "rare_kernel",
+    "out_of_line",
 ]
 
 Function = TypeVar("Function", bound=Callable[..., Any])
@@ -115,9 +115,12 @@ def copy_matrix_into(source: npt.NDArray[np.float64], target: npt.NDArray[np.flo
             target[i, j] = source[i, j]
 
 
-def rare_kernel(function: Function) -> Function:
-    """:func:`compiled` but never inlined: a kernel on a rare path (σ_min by LAPACK) compiled once,
-    not again inside every kernel that calls it."""
+def out_of_line(function: Function) -> Function:
+    """:func:`compiled` but never inlined: compiled once and called, not compiled again inside every
+    kernel and generated loop that calls it. For a kernel on a rare path (σ_min by LAPACK, the qp's
+    steps 2–3), and for the tools' kinematics (:func:`dualmm.kinematics.compiled.frames_into`): its
+    inlined copy cost 2.5–3.5 s of CPU to compile in every generated loop, its call 1.5–2.5 % of the
+    default run's step (``benchmarks/out_of_line.py frames_into``)."""
     return cast("Function", _njit(function, error_model="numpy", inline="never"))
 
 

@@ -59,7 +59,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ..core.compile import compiled
+from ..core.compile import compiled, out_of_line
 from ..errors import InvalidParameterError, KinematicsMismatchError, UnsupportedJointError
 from ._frame_kernels import (
     AXIS,
@@ -232,7 +232,7 @@ def kinematics_table(model: pin.Model, frame_ids: Sequence[int]) -> KinematicsTa
     )
 
 
-@compiled
+@out_of_line
 def frames_into(
     q: FloatArray,
     joints: IntArray,

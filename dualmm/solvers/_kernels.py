@@ -13,7 +13,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from ..core.compile import compiled, rare_kernel
+from ..core.compile import compiled, out_of_line
 
 __all__ = [
     "certified_minimum_norm",
@@ -150,7 +150,7 @@ def _right_inverse(
     return True
 
 
-@rare_kernel
+@out_of_line
 def smallest_singular_value_kernel(G: FloatArray) -> float:
     """√(smallest eigenvalue of the symmetric G), clamped at 0 (LAPACK ``syevd``)."""
     return math.sqrt(max(np.linalg.eigvalsh(G)[0], 0.0))
@@ -206,7 +206,7 @@ def certified_minimum_norm(
     return True, sigma_min
 
 
-@rare_kernel
+@out_of_line
 def _least_squares_cost(
     J: FloatArray,
     b: FloatArray,
@@ -248,7 +248,7 @@ def _residual_norm(J: FloatArray, v: FloatArray, b: FloatArray) -> float:
     return math.sqrt(total)
 
 
-@rare_kernel
+@out_of_line
 def _stack_bounds(
     lower: FloatArray,
     upper: FloatArray,
