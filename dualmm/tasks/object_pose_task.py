@@ -43,10 +43,10 @@ import numpy as np
 import numpy.typing as npt
 
 from ..core.checks import as_array
-from ..errors import InvalidArrayError, SingularGraspError
+from ..errors import InvalidArrayError
 from ..kinematics.configuration import Configuration
-from ._formation_kernels import SINGULAR_SINE
-from ._grasp_geometry import ToolAxis, check_tool_axis, cross_matrix, segment
+from ._grasp_geometry import ToolAxis, check_tool_axis, raise_if_singular_grasp
+from ._grasp_kernels import object_pose_into
 from .relative_orientation_task import RELATIVE_ORIENTATION_LABELS, RelativeOrientationTask
 from .task import Task
 
@@ -60,8 +60,6 @@ OBJECT_POSE_LABELS = ("roll", *RELATIVE_ORIENTATION_LABELS, "t_a", "t_b")
 
 OBJECT_POSE_UNITS = ("rad", "rad", "rad", "rad", "m", "m")
 """Units of the rows of g."""
-
-_UP = np.array([0.0, 0.0, 1.0])
 
 
 class ObjectPoseTask(Task):
@@ -121,51 +119,13 @@ class ObjectPoseTask(Task):
         Raises:
             SingularGraspError: on the singular set of the module docstring.
         """
-        r, d, u = segment(configuration, "object's pose")
-        R1 = configuration.R_tools[0]
-        J_tools = configuration.J_tools
-        J_r = J_tools[1, :3] - J_tools[0, :3]  # (3, nv) δr
-        roll, J_roll = self._roll(R1[:, self._column], u, d, J_tools[0, 3:], J_r)
-        rho, J_rho = self.relative_orientation.compute(configuration)
-        t = R1.T @ r  # tool 2 in tool 1's frame [m]
-        along = float(self.segment_direction @ t) / d
-        if along < SINGULAR_SINE:
-            raise SingularGraspError(
-                f"tool 2 is {np.degrees(np.arccos(np.clip(along, -1.0, 1.0))):.1f}° from its reference "
-                "direction in tool 1's frame (≥ 90°): t_a, t_b and d no longer determine the relative "
-                "translation"
-            )
-        J_t = R1.T @ (J_r + cross_matrix(r) @ J_tools[0, 3:])  # (3, nv) ṫ
-        value = np.concatenate([[roll], rho, self.across @ t])
-        return value, np.vstack([J_roll[None, :], J_rho, self.across @ J_t])
-
-    def _roll(
-        self,
-        a1: npt.NDArray[np.float64],
-        u: npt.NDArray[np.float64],
-        d: float,
-        J_omega1: npt.NDArray[np.float64],
-        J_r: npt.NDArray[np.float64],
-    ) -> tuple[float, npt.NDArray[np.float64]]:
-        """(β, ∂β/∂v (nv,)) of tool 1's axis a1 about the segment u (module docstring)."""
-        horizontal = float(np.hypot(u[0], u[1]))  # cos θ
-        if horizontal < SINGULAR_SINE:
-            raise SingularGraspError(
-                f"the object is vertical (sine to the z axis {horizontal:.3g} < {SINGULAR_SINE}): its "
-                "roll about the segment has no horizontal reference"
-            )
-        e_h = np.array([-u[1], u[0], 0.0]) / horizontal
-        e_up = np.cross(u, e_h)
-        a, b = float(a1 @ e_h), float(a1 @ e_up)
-        n2 = a * a + b * b  # sin² of the angle between a1 and u
-        if n2 < SINGULAR_SINE**2:
-            raise SingularGraspError(
-                f"tool 1's {self.axis} axis lies along the segment between the tools (sine {np.sqrt(n2):.3g} "
-                f"< {SINGULAR_SINE}): the object's roll is undefined; use another tool axis (axis='y' or 'z')"
-            )
-        g = (a * np.cross(a1, e_up) - b * np.cross(a1, e_h)) / n2
-        k = (float(_UP @ g) / horizontal * e_h - float(e_h @ g) * e_up) / d
-        return float(np.arctan2(b, a)), g @ J_omega1 - k @ J_r
+        h, J = np.empty(6), np.empty((6, configuration.J_tools.shape[2]))
+        code, value = object_pose_into(
+            configuration.p_tools, configuration.R_tools, configuration.J_tools, self._column,
+            self.relative_orientation.reference, self.segment_direction, self.across, h, J,
+        )  # fmt: skip
+        raise_if_singular_grasp(code, value, "object's pose", self.axis)
+        return h, J
 
     def __repr__(self) -> str:
         return f"ObjectPoseTask(robot={self.robot.name!r}, axis={self.axis!r})"

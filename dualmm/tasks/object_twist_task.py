@@ -29,10 +29,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import SingularGraspError
 from ..kinematics.configuration import Configuration
-from ._formation_kernels import SINGULAR_SINE
-from ._grasp_geometry import ToolAxis, check_tool_axis, segment
+from ._grasp_geometry import ToolAxis, check_tool_axis, raise_if_singular_grasp
+from ._grasp_kernels import twist_into
 from .task import Task
 
 if TYPE_CHECKING:
@@ -70,33 +69,13 @@ class ObjectTwistTask(Task):
 
         Raises:
             SingularGraspError: d → 0, or a tool axis along the segment (sine < SINGULAR_SINE).
-        """
-        _, d, u = segment(configuration, "object's twist")
-        a1, a2 = configuration.R_tools[:, :, self._column]
-        ua1, ua2, a12 = float(u @ a1), float(u @ a2), float(a1 @ a2)
-        for tool, ua in ((1, ua1), (2, ua2)):
-            sine = np.sqrt(max(0.0, 1.0 - ua * ua))
-            if sine < SINGULAR_SINE:
-                raise SingularGraspError(
-                    f"tool {tool}'s {self.axis} axis lies along the segment between the tools (sine "
-                    f"{sine:.3g} < {SINGULAR_SINE}): its rotation about the segment is undefined; "
-                    "measure the twist with another tool axis (axis='y' or 'z')"
-                )
-        a1xa2 = np.cross(a1, a2)
-        S, C = float(u @ a1xa2), a12 - ua1 * ua2
-        dS_dtheta1, dS_dtheta2 = ua1 * a2 - a12 * u, a12 * u - ua2 * a1
-        dC_dtheta1, dC_dtheta2 = a1xa2 - ua2 * np.cross(a1, u), -a1xa2 - ua1 * np.cross(a2, u)
-        dS_du, dC_du = a1xa2, -ua2 * a1 - ua1 * a2
-        scale = 1.0 / (S * S + C * C)
-        g_theta1 = scale * (C * dS_dtheta1 - S * dC_dtheta1)  # ∂τ/∂ϑ1 (3,)
-        g_theta2 = scale * (C * dS_dtheta2 - S * dC_dtheta2)
-        g_u = scale * (C * dS_du - S * dC_du)
-        g_r = (g_u - (g_u @ u) * u) / d  # ∂τ/∂r = ∂τ/∂u (I − u uᵀ)/d
-        J_tools = configuration.J_tools
-        jacobian = (
-            g_theta1 @ J_tools[0, 3:] + g_theta2 @ J_tools[1, 3:] + g_r @ (J_tools[1, :3] - J_tools[0, :3])
+        """  # one kernel, the compiled loop's too (dualmm.tasks._grasp_kernels.twist_into)
+        h, J = np.empty(1), np.empty((1, configuration.J_tools.shape[2]))
+        code, value = twist_into(
+            configuration.p_tools, configuration.R_tools, configuration.J_tools, self._column, h, J
         )
-        return np.array([np.arctan2(S, C)]), jacobian[None, :]
+        raise_if_singular_grasp(code, value, "object's twist", self.axis)
+        return h, J
 
     def __repr__(self) -> str:
         return f"ObjectTwistTask(robot={self.robot.name!r}, axis={self.axis!r})"

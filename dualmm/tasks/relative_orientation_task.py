@@ -37,16 +37,16 @@ few ulps at every angle (``pinocchio.log3`` loses up to ~1e-11 rad a hundredth o
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
 from ..core.checks import as_array
-from ..errors import InvalidArrayError, SingularGraspError
+from ..errors import InvalidArrayError
 from ..kinematics.configuration import Configuration
-from ._grasp_geometry import cross_matrix
+from ._grasp_geometry import raise_if_singular_grasp
+from ._grasp_kernels import SINGULAR_ANGLE, log_jacobian_into, log_rotation_kernel, relative_orientation_into
 from .task import Task
 
 if TYPE_CHECKING:
@@ -64,9 +64,6 @@ __all__ = [
 RELATIVE_ORIENTATION_LABELS = ("rho_x", "rho_y", "rho_z")
 """Names of the rows of ρ."""
 
-SINGULAR_ANGLE = 1e-6
-"""Smallest distance [rad] of ‖ρ‖ from π (the log map's cut) that is accepted."""
-
 
 def check_rotation(name: str, rotation: npt.ArrayLike) -> npt.NDArray[np.float64]:
     """``rotation`` as a (3, 3) rotation matrix (orthonormal to 1e-9, determinant +1).
@@ -83,29 +80,19 @@ def check_rotation(name: str, rotation: npt.ArrayLike) -> npt.NDArray[np.float64
 
 
 def log_rotation(rotation: npt.NDArray[np.float64]) -> tuple[npt.NDArray[np.float64], float]:
-    """(ρ (3,), θ = ‖ρ‖ ∈ [0, π]): the rotation vector of a rotation matrix (module docstring)."""
-    sine_axis = 0.5 * np.array(
-        [rotation[2, 1] - rotation[1, 2], rotation[0, 2] - rotation[2, 0], rotation[1, 0] - rotation[0, 1]]
-    )  # sin θ n
-    cosine = 0.5 * (float(np.trace(rotation)) - 1.0)
-    sine = float(np.linalg.norm(sine_axis))
-    angle = math.atan2(sine, cosine)
-    if cosine > 0.0:  # θ < π/2: the skew part holds the axis well
-        return sine_axis * (angle / sine if sine > 0.0 else 1.0), angle
-    outer = 0.5 * (rotation + rotation.T) - cosine * np.eye(3)  # (1 − cos θ) n nᵀ
-    column = int(np.argmax(np.diag(outer)))
-    axis = outer[:, column] / np.linalg.norm(outer[:, column])
-    return (angle if axis @ sine_axis >= 0.0 else -angle) * axis, angle
+    """(ρ (3,), θ = ‖ρ‖ ∈ [0, π]): the rotation vector of a float64 rotation matrix (3, 3) (module
+    docstring; :func:`dualmm.tasks._grasp_kernels.log_rotation_kernel`)."""
+    rho = np.empty(3)
+    angle = log_rotation_kernel(np.ascontiguousarray(rotation, dtype=np.float64), rho)
+    return rho, angle
 
 
 def log_jacobian(rho: npt.NDArray[np.float64], angle: float) -> npt.NDArray[np.float64]:
-    """Jlog(ρ) (3, 3), the inverse right Jacobian of SO(3) at ρ of norm ``angle`` < π."""
-    if angle < 1e-6:
-        coefficient = 1.0 / 12.0
-    else:
-        coefficient = 1.0 / angle**2 - 1.0 / (2.0 * angle * math.tan(0.5 * angle))
-    skew = cross_matrix(rho)
-    return np.eye(3) + 0.5 * skew + coefficient * (skew @ skew)
+    """Jlog(ρ) (3, 3), the inverse right Jacobian of SO(3) at ρ of norm ``angle`` < π
+    (:func:`dualmm.tasks._grasp_kernels.log_jacobian_into`)."""
+    Jlog = np.empty((3, 3))
+    log_jacobian_into(np.ascontiguousarray(rho, dtype=np.float64), float(angle), Jlog)
+    return Jlog
 
 
 class RelativeOrientationTask(Task):
@@ -144,17 +131,12 @@ class RelativeOrientationTask(Task):
         Raises:
             SingularGraspError: ‖ρ‖ within SINGULAR_ANGLE of π.
         """
-        R1, R2 = configuration.R_tools
-        rho, angle = log_rotation(self.reference.T @ R1.T @ R2)
-        if angle > math.pi - SINGULAR_ANGLE:
-            raise SingularGraspError(
-                f"the tools' relative rotation is {angle:.9g} rad from the reference grasp, within "
-                f"{SINGULAR_ANGLE} rad of a half turn: the rotation vector's axis is undefined there "
-                "(the log map's cut); take the reference nearer the grasp (RelativeOrientationTask.at)"
-            )
-        J_tools = configuration.J_tools
-        jacobian = log_jacobian(rho, angle) @ R2.T @ (J_tools[1, 3:] - J_tools[0, 3:])
-        return rho, jacobian
+        h, J = np.empty(3), np.empty((3, configuration.J_tools.shape[2]))
+        code, value = relative_orientation_into(
+            configuration.R_tools, configuration.J_tools, self.reference, h, J
+        )  # one kernel, the compiled loop's too
+        raise_if_singular_grasp(code, value, "relative orientation")
+        return h, J
 
     def __repr__(self) -> str:
         reference = np.array2string(self.reference, precision=4, separator=", ").replace("\n", "")
