@@ -206,6 +206,10 @@ def test_only_the_paper_loop_with_the_default_limits_and_the_qp_algorithm_is_com
             plans.append(composable(task, qp, plant, limits, robot.nv))
     assert all(isinstance(plan, QPPlan) for plan in plans)
     assert plans[0].limits.rows == 8 and plans[2].limits.rows == 4
+    # a stack of compiled tasks composes too (issue 22: dualmm.loop.task_stages)
+    assert isinstance(
+        composable(TaskStack([task]), qp, IdealPlant(), [robot_limits, joint, wheel], robot.nv), QPPlan
+    )
 
     class OwnRobotLimits(RobotLimits):
         pass
@@ -216,7 +220,6 @@ def test_only_the_paper_loop_with_the_default_limits_and_the_qp_algorithm_is_com
 
     plant = IdealPlant()
     refused = [
-        (TaskStack([task]), qp, plant, [robot_limits, joint, wheel]),
         (task, qp, plant, [robot_limits, wheel, joint]),  # another order
         (task, qp, plant, [robot_limits, joint, wheel, JointVelocityLimit(robot)]),
         (task, qp, plant, [OwnRobotLimits(robot), joint, wheel]),

@@ -44,11 +44,11 @@ CASES = {
     "qp_ideal_circle": (["--solver", "qp", "--plant", "ideal", "--trajectory", "circle"], True),
     "refine_2": (["--refine", "2"], True),
     "pr2_line": (["--robot", "pr2", "--trajectory", "line"], True),
-    "twist_min_norm": (["--task", "formation+twist"], False),
+    "twist_min_norm": (["--task", "formation+twist"], True),
     "twist_qp": (["--task", "formation+twist", "--solver", "qp"], False),
     "object_pose_qp_flat": (
         ["--robot", "youbot5", "--task", "object-pose", "--solver", "qp", "--task-priorities", "flat"],
-        False,
+        True,
     ),
     "object_pose_qp_grasp_first": (["--robot", "youbot5", "--task", "object-pose", "--solver", "qp"], False),
     "pillar_qp": (["--scene", "pillar", "--solver", "qp"], False),

@@ -80,7 +80,6 @@ from .stages import (
     actuated_plant,
     compiled_kinematics,
     damped_least_squares,
-    formation_task,
     ideal_plant,
     law,
     loop_source,
@@ -89,6 +88,7 @@ from .stages import (
     state_check,
 )
 from .steps import paper_loop
+from .task_stages import priority_levels, task_stages
 
 __all__ = [
     "KINEMATICS",
@@ -153,6 +153,8 @@ def composable(
     if not paper_loop(task, controller, plant, (IdealPlant, ActuatedPlant)):
         return None
     solver = cast(NumericalMethodsController, controller).solver
+    if type(task) is not FormationTask and not _stack_composes(task, controller, limits, nv):
+        return None
     if limits is None:
         minimum_norm = solver.minimum_norm_weights()
         weights_inverse = None if minimum_norm is None else minimum_norm[0]
@@ -168,6 +170,27 @@ def composable(
     if settings.weights is not None and settings.weights.shape != (nv,):
         return None  # the seams refuse it
     return QPPlan(settings, compiled_limits)
+
+
+def _stack_composes(
+    task: Task, controller: Controller, limits: Sequence[Limit] | None, nv: int | None
+) -> bool:
+    """Whether a stack of the compiled tasks (:mod:`dualmm.loop.task_stages`) composes with this
+    controller: not refined (the refinement's corrections evaluate the formation alone) and, with
+    priority levels, a minimum-norm solver without limits on regular levels of Σ m_i ≤ nv rows
+    (:func:`dualmm.loop.task_stages.priority_levels`)."""
+    controller = cast(NumericalMethodsController, controller)
+    if controller.refinement.iterations:
+        return False
+    if task.levels is None:
+        return True
+    rows = sum(level.shape[0] for level in task.levels)
+    return (
+        limits is None
+        and controller.solver.minimum_norm_weights() is not None
+        and nv is not None
+        and rows <= nv
+    )
 
 
 def compose(
@@ -217,7 +240,9 @@ def compose(
             raise
         warnings.warn(f"{error}; this run keeps Pinocchio's kinematics", RuntimeWarning, stacklevel=3)
         return _hosted(hosted, mismatch)
-    task, controller = cast(FormationTask, task), cast(NumericalMethodsController, controller)
+    controller = cast(NumericalMethodsController, controller)
+    if mismatch is not None and type(task) is not FormationTask:
+        return _hosted(hosted, mismatch)  # the mismatch stages model the formation alone
     euler = cast(IdealPlant | ActuatedPlant, plant).integrator == "euler"
     actuated = plant if isinstance(plant, ActuatedPlant) else None
     V_command = np.zeros_like(V)
@@ -225,7 +250,7 @@ def compose(
         state_check(robot),
         compiled_kinematics(table),
         relative_pose(),
-        formation_task(task),
+        *task_stages(task),
     ]
     perturbation = perturbation if perturbation is not None and perturbation.active else None
     if perturbation is not None and controller.refinement.iterations:
@@ -252,7 +277,11 @@ def compose(
         threshold = options.threshold
     else:
         weights_inverse, threshold = options
-        stages.append(minimum_norm(weights_inverse, threshold, robot.nv))
+        stages.append(
+            minimum_norm(weights_inverse, threshold, robot.nv)
+            if task.levels is None
+            else priority_levels(task, weights_inverse, threshold, robot.nv)
+        )
     iterations = controller.refinement.iterations
     if iterations:  # the corrections of v(k) on the discrete law, before the plant applies it
         weights_inverse, max_damping = None, None
@@ -290,7 +319,7 @@ def compose(
         tuple(values[name] for name in names),
         progress,
         robot=robot,
-        angles=task.angles,
+        angles=getattr(task, "angles", ""),
         solver_name=controller.solver.name,
         threshold=threshold,
         statuses=statuses,
@@ -300,6 +329,7 @@ def compose(
         host=host,
         names=names,
         stages=tuple(stage.name for stage in stages),
+        task=task,
     )
 
 

@@ -25,10 +25,22 @@ import numpy.typing as npt
 from ..model.robot import Robot
 from ..plants import ActuatedPlant
 from ..solvers.base import singular_task_error
+from ..solvers.priorities import singular_level_error
+from ..tasks import Task
 from ..tasks._formation_kernels import raise_if_singular
 from . import generated
 from .host_stages import HostStages, NonFinite
-from .stages import HOST, NOT_FINITE_STATE, OK, SINGULAR_FORMATION, SINGULAR_JACOBIAN, STATUSES
+from .stages import (
+    HOST,
+    NOT_FINITE_STATE,
+    OK,
+    SINGULAR_FORMATION,
+    SINGULAR_JACOBIAN,
+    SINGULAR_LEVEL,
+    SINGULAR_TASK,
+    STATUSES,
+)
+from .task_stages import raise_task_code
 
 __all__ = ["ComposedSteps"]
 
@@ -53,6 +65,7 @@ class ComposedSteps:
             minimum-norm loop (every solved step "ok").
         names: the names of ``arguments``, in order.
         stages: the names of the compiled stages, in order (empty without ``loop``).
+        task: the run's task (the errors of a stack's task stages, :mod:`dualmm.loop.task_stages`).
 
     Attributes:
         host_steps: how many steps of a compiled run the host stages took.
@@ -75,11 +88,12 @@ class ComposedSteps:
         solver_codes: npt.NDArray[np.int8] | None = None,
         names: tuple[str, ...] = (),
         stages: tuple[str, ...] = (),
+        task: Task | None = None,
     ) -> None:
         self.loop, self.arguments, self.progress, self.host = loop, arguments, progress, host
         self.robot, self.angles, self.solver_name, self.threshold = robot, angles, solver_name, threshold
         self.statuses, self.actuated, self.V_command = statuses, actuated, V_command
-        self.solver_codes, self.names, self.stages = solver_codes, names, stages
+        self.solver_codes, self.names, self.stages, self.task = solver_codes, names, stages, task
         self.host_steps = 0
         self.Q, self.V = host.state.Q, host.state.V
         self._failed: tuple[int, int] | None = None  # (step, rows kept) of a failed step
@@ -167,9 +181,13 @@ class ComposedSteps:
             self.robot.check_configuration(self.Q[k])  # raises, naming the entry
         if code == SINGULAR_FORMATION:
             raise_if_singular(detail, value, self.angles)
+        if code == SINGULAR_TASK and self.task is not None:
+            raise_task_code(self.task, detail, value)
         self._failed = (k, k + 1)
         if code == SINGULAR_JACOBIAN:
             raise singular_task_error(value, self.threshold, self.solver_name)
+        if code == SINGULAR_LEVEL:
+            raise singular_level_error(detail, value, self.threshold, self.solver_name)
         command = self.V[k].copy()
         self.V[k] = 0.0  # as the host stages: a non-finite command is never recorded
         raise NonFinite(f"the command v is not finite: {command!r}")

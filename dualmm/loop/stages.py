@@ -40,6 +40,8 @@ __all__ = [
     "SERIES",
     "SINGULAR_FORMATION",
     "SINGULAR_JACOBIAN",
+    "SINGULAR_LEVEL",
+    "SINGULAR_TASK",
     "SOLVED",
     "STATUSES",
     "Stage",
@@ -58,6 +60,7 @@ __all__ = [
 FloatArray = npt.NDArray[np.float64]
 
 OK, SINGULAR_FORMATION, SINGULAR_JACOBIAN, NOT_FINITE_COMMAND, NOT_FINITE_STATE, HOST = range(6)
+SINGULAR_TASK, SINGULAR_LEVEL = 6, 7
 CODES = {
     "OK": OK,
     "SINGULAR_FORMATION": SINGULAR_FORMATION,
@@ -65,9 +68,13 @@ CODES = {
     "NOT_FINITE_COMMAND": NOT_FINITE_COMMAND,
     "NOT_FINITE_STATE": NOT_FINITE_STATE,
     "HOST": HOST,
+    "SINGULAR_TASK": SINGULAR_TASK,
+    "SINGULAR_LEVEL": SINGULAR_LEVEL,
 }
 """The codes ``run`` returns (module globals of the generated source: compile-time constants);
-HOST: step k is for the seams (the driver runs it on the host and resumes at k + 1)."""
+HOST: step k is for the seams (the driver runs it on the host and resumes at k + 1); SINGULAR_TASK:
+a task of a stack is singular (:mod:`dualmm.loop.task_stages`); SINGULAR_LEVEL: a priority level is
+rank-deficient (detail the level, value σ_i)."""
 
 SOLVED, CONSTRAINED, DAMPED = 1, 2, 3
 """The per-step codes a solver stage records in ``solver_codes``: the exact solution (step 1 of the

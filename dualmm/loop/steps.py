@@ -12,8 +12,9 @@ from typing import Protocol
 
 from ..control.controller import Controller, NumericalMethodsController
 from ..plants import IdealPlant, Plant
-from ..tasks import FormationTask, Task
+from ..tasks import Task
 from .host_stages import NonFinite
+from .task_stages import compiled_task
 
 __all__ = ["NonFinite", "Steps", "paper_loop"]
 
@@ -42,12 +43,13 @@ class Steps(Protocol):
 def paper_loop(
     task: Task, controller: Controller, plant: Plant, plants: tuple[type[Plant], ...] = (IdealPlant,)
 ) -> bool:
-    """Whether the run is the paper's loop the compiled stages cover: the formation task itself, a
-    NumericalMethodsController whose ``step`` is not overridden, the plant itself one of ``plants``
-    (the ideal plant by default). Its refinement, if any, is the controller's own
-    (:class:`~dualmm.control.refinement.Refinement`, whose corrections the composed loop's
-    refinement stage runs)."""
-    if type(task) is not FormationTask or type(plant) not in plants:
+    """Whether the run is the paper's loop the compiled stages cover: the formation task itself or
+    a task whose stages compile (:func:`dualmm.loop.task_stages.compiled_task`: a stack of the
+    formation and the grasp tasks), a NumericalMethodsController whose ``step`` is not overridden,
+    the plant itself one of ``plants`` (the ideal plant by default). Its refinement, if any, is the
+    controller's own (:class:`~dualmm.control.refinement.Refinement`, whose corrections the composed
+    loop's refinement stage runs)."""
+    if not compiled_task(task) or type(plant) not in plants:
         return False
     if not isinstance(controller, NumericalMethodsController):
         return False

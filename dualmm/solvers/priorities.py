@@ -38,9 +38,10 @@ import numpy.typing as npt
 
 from ..core.bounds import bounds_violation
 from ..errors import SingularTaskError
+from ._priority_kernels import LEVELS_SINGULAR, level_arrays, lexicographic_into
 from .problem import Levels, VelocityProblem, VelocitySolution
 
-__all__ = ["MET_TOLERANCE", "RELAXED", "LevelQP", "lexicographic", "prioritized_qp"]
+__all__ = ["MET_TOLERANCE", "RELAXED", "LevelQP", "lexicographic", "prioritized_qp", "singular_level_error"]
 
 RELAXED = "relaxed"
 """The status of a step whose level 0 could not be met within the bounds."""
@@ -76,6 +77,8 @@ def lexicographic(
     """
     J, b = problem.J, problem.b
     nv = J.shape[1]
+    if damping is None and sum(rows.shape[0] for rows in levels) <= nv:  # the compiled loop's kernel
+        return _regular_levels(problem, levels, inverse, threshold, solver)
     scale = np.ones(nv) if inverse is None else np.sqrt(inverse)  # v = scale · u
     Js = J * scale
     u = np.zeros(nv) if problem.secondary is None else problem.secondary / scale
@@ -93,11 +96,7 @@ def lexicographic(
         lam = 0.0
         if sigma_i < threshold:
             if damping is None:
-                raise SingularTaskError(
-                    f"priority level {i} of the task is singular for the {solver} solver in the null space "
-                    f"of the levels above: smallest singular value {sigma_i:.3e} < threshold "
-                    f"{threshold:.3e}; use solver='damped' (or 'qp'), or change the levels"
-                )
+                raise singular_level_error(i, sigma_i, threshold, solver)
             lam = damping(sigma_i)
         gains = sigma / (sigma * sigma + lam * lam)
         residual = b[rows] - Js[rows] @ u
@@ -115,6 +114,50 @@ def lexicographic(
     status = "damped" if max(lambdas) > 0.0 else "ok"
     violation = 0.0 if problem.bounds is None else bounds_violation(problem.bounds, v)
     return VelocitySolution(v, status, min(sigmas), violation, info)
+
+
+def singular_level_error(level: int, sigma: float, threshold: float, solver: str) -> SingularTaskError:
+    """The error of a rank-deficient ``level`` (σ_i = ``sigma`` < ``threshold``) for ``solver``."""
+    return SingularTaskError(
+        f"priority level {level} of the task is singular for the {solver} solver in the null space "
+        f"of the levels above: smallest singular value {sigma:.3e} < threshold "
+        f"{threshold:.3e}; use solver='damped' (or 'qp'), or change the levels"
+    )
+
+
+def _regular_levels(
+    problem: VelocityProblem,
+    levels: Levels,
+    inverse: npt.NDArray[np.float64] | None,
+    threshold: float,
+    solver: str,
+) -> VelocitySolution:
+    """:func:`lexicographic` without damping where Σ m_i ≤ nv, by the compiled kernel
+    (:func:`dualmm.solvers._priority_kernels.lexicographic_into`, every σ_i computed for the record).
+
+    Raises:
+        SingularTaskError: a level with σ_i < threshold.
+    """
+    J, b = problem.J, problem.b
+    m, nv = J.shape
+    rows, starts = level_arrays(levels)
+    weights = np.ones(nv) if inverse is None else inverse
+    secondary = np.zeros(nv) if problem.secondary is None else problem.secondary
+    sigmas, v = np.empty(len(levels)), np.empty(nv)
+    code, level, sigma = lexicographic_into(
+        J, b, rows, starts, weights, inverse is not None, secondary, problem.secondary is not None,
+        threshold, True, np.empty((nv, nv)), np.empty((nv, m)), np.empty((m, m)), np.empty((m, m)),
+        np.empty(3 * nv + m), sigmas, v,
+    )  # fmt: skip
+    if code == LEVELS_SINGULAR:
+        raise singular_level_error(level, sigma, threshold, solver)
+    info = {
+        "level_sigma_min": sigmas.tolist(),
+        "level_residual": level_residuals(J, b, v, levels),
+        "damping": 0.0,
+    }
+    violation = 0.0 if problem.bounds is None else bounds_violation(problem.bounds, v)
+    return VelocitySolution(v, "ok", float(sigmas.min()), violation, info)
 
 
 def level_residuals(

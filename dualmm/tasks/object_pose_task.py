@@ -124,8 +124,16 @@ class ObjectPoseTask(Task):
             configuration.p_tools, configuration.R_tools, configuration.J_tools, self._column,
             self.relative_orientation.reference, self.segment_direction, self.across, h, J,
         )  # fmt: skip
-        raise_if_singular_grasp(code, value, "object's pose", self.axis)
+        self.raise_if_singular(code, value)
         return h, J
+
+    def raise_if_singular(self, code: int, value: float) -> None:
+        """Raise the error of :meth:`compute` for its kernel's (code, value); nothing for 0.
+
+        Raises:
+            SingularGraspError: ``code`` is one of the pose's singular sets.
+        """
+        raise_if_singular_grasp(code, value, "object's pose", self.axis)
 
     def __repr__(self) -> str:
         return f"ObjectPoseTask(robot={self.robot.name!r}, axis={self.axis!r})"

@@ -74,8 +74,16 @@ class ObjectTwistTask(Task):
         code, value = twist_into(
             configuration.p_tools, configuration.R_tools, configuration.J_tools, self._column, h, J
         )
-        raise_if_singular_grasp(code, value, "object's twist", self.axis)
+        self.raise_if_singular(code, value)
         return h, J
+
+    def raise_if_singular(self, code: int, value: float) -> None:
+        """Raise the error of :meth:`compute` for its kernel's (code, value); nothing for 0.
+
+        Raises:
+            SingularGraspError: ``code`` is one of the twist's singular sets.
+        """
+        raise_if_singular_grasp(code, value, "object's twist", self.axis)
 
     def __repr__(self) -> str:
         return f"ObjectTwistTask(robot={self.robot.name!r}, axis={self.axis!r})"

@@ -135,8 +135,16 @@ class RelativeOrientationTask(Task):
         code, value = relative_orientation_into(
             configuration.R_tools, configuration.J_tools, self.reference, h, J
         )  # one kernel, the compiled loop's too
-        raise_if_singular_grasp(code, value, "relative orientation")
+        self.raise_if_singular(code, value)
         return h, J
+
+    def raise_if_singular(self, code: int, value: float) -> None:
+        """Raise the error of :meth:`compute` for its kernel's (code, value); nothing for 0.
+
+        Raises:
+            SingularGraspError: ‖ρ‖ within SINGULAR_ANGLE of π.
+        """
+        raise_if_singular_grasp(code, value, "relative orientation")
 
     def __repr__(self) -> str:
         reference = np.array2string(self.reference, precision=4, separator=", ").replace("\n", "")
