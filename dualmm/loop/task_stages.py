@@ -183,7 +183,6 @@ def priority_levels(task: Task, weights_inverse: FloatArray | None, threshold: f
             "level_starts": starts,
         },
         setup="""
-        level_Z = np.empty((nv, nv))
         level_W = np.empty((nv, H.shape[1]))
         level_L = np.empty((H.shape[1], H.shape[1]))
         level_G = np.empty((H.shape[1], H.shape[1]))
@@ -194,7 +193,7 @@ def priority_levels(task: Task, weights_inverse: FloatArray | None, threshold: f
         v = V[k]
         code, level, sigma = lexicographic_into(
             J_task, b, level_rows, level_starts, weights_inverse, weighted, weights_inverse, False,
-            threshold, False, level_Z, level_W, level_L, level_G, level_work, level_sigmas, v,
+            threshold, False, level_W, level_L, level_G, level_work, level_sigmas, v,
         )
         if code != 0:
             v[:] = 0.0

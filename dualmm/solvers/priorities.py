@@ -146,8 +146,8 @@ def _regular_levels(
     sigmas, v = np.empty(len(levels)), np.empty(nv)
     code, level, sigma = lexicographic_into(
         J, b, rows, starts, weights, inverse is not None, secondary, problem.secondary is not None,
-        threshold, True, np.empty((nv, nv)), np.empty((nv, m)), np.empty((m, m)), np.empty((m, m)),
-        np.empty(3 * nv + m), sigmas, v,
+        threshold, True, np.empty((nv, m)), np.empty((m, m)), np.empty((m, m)), np.empty(3 * nv + m),
+        sigmas, v,
     )  # fmt: skip
     if code == LEVELS_SINGULAR:
         raise singular_level_error(level, sigma, threshold, solver)
