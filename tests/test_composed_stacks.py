@@ -17,6 +17,7 @@ from dualmm.cli.scenario import simulate_inputs
 from dualmm.control.controller import NumericalMethodsController
 from dualmm.errors import SingularGraspError, SingularTaskError
 from dualmm.kinematics.configuration import Configuration
+from dualmm.limits import VelocityBounds, default_limits
 from dualmm.loop import simulation
 from dualmm.plants import ActuatedPlant, IdealPlant
 from dualmm.robots.loading import load_robot
@@ -26,6 +27,7 @@ from dualmm.trajectories import FunctionTrajectory
 
 TOLERANCE = 1e-12
 DURATION = 2.0  # [s], 41 rows
+FAR = "far.csv"
 
 CASES = {
     "twist_min_norm_actuated": ["--task", "formation+twist"],
@@ -35,6 +37,13 @@ CASES = {
     "object_pose_min_norm_actuated": ["--robot", "youbot5", "--task", "object-pose"],
     "object_pose_min_norm_ideal": ["--robot", "youbot5", "--task", "object-pose", "--plant", "ideal"],
     "object_pose_flat_min_norm": ["--robot", "youbot5", "--task", "object-pose", "--task-priorities", "flat"],
+    "object_pose_qp_actuated": ["--robot", "youbot5", "--task", "object-pose", "--solver", "qp"],
+    "object_pose_qp_ideal": [
+        "--robot", "youbot5", "--task", "object-pose", "--solver", "qp", "--plant", "ideal",
+    ],
+    "twist_qp_actuated": ["--task", "formation+twist", "--solver", "qp"],
+    # d asked to 3 m in 1 s: the limits bind, level 0 relaxed, the levels solved by daqp
+    "twist_qp_far": ["--task", "formation+twist", "--solver", "qp", "--trajectory", FAR],
 }  # fmt: skip
 
 
@@ -53,48 +62,75 @@ def _kept_drivers(monkeypatch):
 
 def _assemble(argv):
     args = build_parser().parse_args(["simulate", *argv, "--duration", str(DURATION)])
-    robot, controller, trajectory, task, plant, q0, _ = simulate_inputs(args)
-    return robot, controller, trajectory, task, plant, q0, args
+    robot, controller, trajectory, task, plant, q0, limits = simulate_inputs(args)
+    return robot, controller, trajectory, task, plant, q0, limits, args
 
 
-def _plain_loop(robot, controller, trajectory, task, plant, q0):
-    """(q, v applied, h, statuses) of the closed loop stepped by hand from the per-call API."""
+def _far(folder):
+    """A CSV formation trajectory from the youBot's home, d to 3 m at t = 1 s (the arms reach less)."""
+    robot = load_robot()
+    h0 = Formation(robot).coordinates(robot.home)
+    far = h0.copy()
+    far[3] = 3.0
+    path = folder / FAR
+    lines = ["t,x,y,z,d,theta,phi"] + [",".join(map(str, [t, *h])) for t, h in ((0.0, h0), (1.0, far))]
+    path.write_text("\n".join(lines) + "\n")
+    return str(path)
+
+
+def _plain_loop(robot, controller, trajectory, task, plant, q0, limits):
+    """(q, v applied, h, statuses) of the closed loop stepped by hand from the per-call API (the
+    limits' bounds for a controller that uses them, each limit told the applied v)."""
     period = controller.period
     rows = round(DURATION / period) + 1
     hd = trajectory.sample(np.arange(rows + 1) * period)
     controller.follow_plant(plant.integrator)
+    limits = (default_limits(robot) if limits is None else limits) if controller.uses_limits else []
     plant.reset(robot, q0, period)
+    for limit in limits:
+        limit.reset(np.zeros(robot.nv))
     q, Q, V, H, statuses = q0.copy(), [], [], [], []
     for k in range(rows):
         configuration = Configuration(robot, q)
         h, J = task.compute(configuration)
-        solution = controller.step(configuration, task, h, J, hd[k], hd[k + 1], None)
+        bounds = None
+        if limits:
+            bounds = VelocityBounds.combine([limit.compute(configuration, period) for limit in limits])
+        solution = controller.step(configuration, task, h, J, hd[k], hd[k + 1], bounds)
         Q.append(q.copy())
         H.append(h)
         statuses.append(solution.status)
         q, v = plant.step(q.copy(), solution.v.copy(), period)
         V.append(v)
+        for limit in limits:
+            limit.update(v)
     return np.array(Q), np.array(V), np.array(H), np.array(statuses)
 
 
 @pytest.mark.parametrize("name", list(CASES))
-def test_a_stack_of_the_object_tasks_runs_compiled_as_the_plain_python_loop(name, monkeypatch):
+def test_a_stack_of_the_object_tasks_runs_compiled_as_the_plain_python_loop(name, monkeypatch, tmp_path):
     drivers = _kept_drivers(monkeypatch)
-    robot, controller, trajectory, task, plant, q0, args = _assemble(CASES[name])
+    argv = [_far(tmp_path) if a == FAR else a for a in CASES[name]]
+    robot, controller, trajectory, task, plant, q0, limits, args = _assemble(argv)
     assert isinstance(task, TaskStack) and isinstance(plant, (IdealPlant, ActuatedPlant))
     result = simulation.simulate(
         robot, controller, trajectory, q0=q0, duration=DURATION, task=task, integrator=args.integrator,
-        plant=plant,
+        plant=plant, limits=limits,
     )  # fmt: skip
     (driver,) = drivers
     assert driver.compiled and driver.host_steps == 0 and result.status == "completed"
     stages = result.parameters["stages"]["compiled"]
     assert stages[3:5] == ["task stack", "formation task"]
-    assert ("priority levels (lexicographic)" in stages) is (task.levels is not None)
+    qp = "prioritized qp (levels as equality rows)"
+    assert ((qp if controller.uses_limits else "priority levels (lexicographic)") in stages) is (
+        task.levels is not None
+    )
 
-    robot, controller, trajectory, task, plant, q0, args = _assemble(CASES[name])
+    robot, controller, trajectory, task, plant, q0, limits, args = _assemble(argv)
     seams_on_the_compiled_kinematics(robot, monkeypatch)
-    Q, V, H, statuses = _plain_loop(robot, controller, trajectory, task, plant, q0)
+    Q, V, H, statuses = _plain_loop(robot, controller, trajectory, task, plant, q0, limits)
+    if name == "twist_qp_far":  # the daqp levels ran, level 0 relaxed
+        assert "relaxed" in set(statuses)
     np.testing.assert_array_equal(result.solver_status, statuses)
     np.testing.assert_allclose(result.q, Q, rtol=0, atol=TOLERANCE, err_msg="q")
     np.testing.assert_allclose(result.v, V, rtol=0, atol=TOLERANCE, err_msg="v")

@@ -73,6 +73,7 @@ from .driver import ComposedSteps
 from .host_stages import HostStages
 from .mismatch import Mismatch
 from .perturbation import Perturbation, command_stage, measurement_stage, prediction_stage
+from .priority_stages import prioritized_qp, priority_levels
 from .qp_stages import limit_bounds, limit_update, qp_arrays, qp_solve
 from .refine_stages import refinement
 from .stages import (
@@ -88,7 +89,7 @@ from .stages import (
     state_check,
 )
 from .steps import paper_loop
-from .task_stages import priority_levels, task_stages
+from .task_stages import task_stages
 
 __all__ = [
     "KINEMATICS",
@@ -177,20 +178,18 @@ def _stack_composes(
 ) -> bool:
     """Whether a stack of the compiled tasks (:mod:`dualmm.loop.task_stages`) composes with this
     controller: not refined (the refinement's corrections evaluate the formation alone) and, with
-    priority levels, a minimum-norm solver without limits on regular levels of Σ m_i ≤ nv rows
-    (:func:`dualmm.loop.task_stages.priority_levels`)."""
+    priority levels of Σ m_i ≤ nv rows, a minimum-norm solver without limits or the qp solver's
+    algorithm with them (:mod:`dualmm.loop.priority_stages`)."""
     controller = cast(NumericalMethodsController, controller)
     if controller.refinement.iterations:
         return False
     if task.levels is None:
         return True
-    rows = sum(level.shape[0] for level in task.levels)
-    return (
-        limits is None
-        and controller.solver.minimum_norm_weights() is not None
-        and nv is not None
-        and rows <= nv
-    )
+    if nv is None or sum(level.shape[0] for level in task.levels) > nv:
+        return False
+    if limits is None:
+        return controller.solver.minimum_norm_weights() is not None
+    return controller.solver.qp_settings() is not None
 
 
 def compose(
@@ -269,7 +268,12 @@ def compose(
         solver_codes = np.zeros(Q.shape[0], dtype=np.int8)
         if perturbation is not None:
             stages += _present(prediction_stage(perturbation, robot, period))
-        stages += [limit_bounds(options.limits, arrays), qp_solve(options.settings, arrays, solver_codes)]
+        stages.append(limit_bounds(options.limits, arrays))
+        stages.append(
+            qp_solve(options.settings, arrays, solver_codes)
+            if task.levels is None
+            else prioritized_qp(task, options.settings, robot.nv, options.limits.rows, solver_codes)
+        )
         threshold = options.settings.singular_threshold
     elif isinstance(options, DampedSettings):
         solver_codes = np.zeros(Q.shape[0], dtype=np.int8)

@@ -37,6 +37,7 @@ __all__ = [
     "NOT_FINITE_COMMAND",
     "NOT_FINITE_STATE",
     "OK",
+    "RELAXED",
     "SERIES",
     "SINGULAR_FORMATION",
     "SINGULAR_JACOBIAN",
@@ -76,11 +77,12 @@ HOST: step k is for the seams (the driver runs it on the host and resumes at k +
 a task of a stack is singular (:mod:`dualmm.loop.task_stages`); SINGULAR_LEVEL: a priority level is
 rank-deficient (detail the level, value σ_i)."""
 
-SOLVED, CONSTRAINED, DAMPED = 1, 2, 3
+SOLVED, CONSTRAINED, DAMPED, RELAXED = 1, 2, 3, 4
 """The per-step codes a solver stage records in ``solver_codes``: the exact solution (step 1 of the
-qp, or the undamped right inverse), daqp's optimum, a damped solution; 0 marks a step the seams
+qp, or the undamped right inverse), daqp's optimum, a damped solution, a priority stack's level 0
+not met within the bounds (:mod:`dualmm.loop.priority_stages`); 0 marks a step the seams
 took (they write its status themselves)."""
-STATUSES = {SOLVED: "ok", CONSTRAINED: "constrained", DAMPED: "damped"}
+STATUSES = {SOLVED: "ok", CONSTRAINED: "constrained", DAMPED: "damped", RELAXED: "relaxed"}
 """The seams' ``solver_status`` of each code."""
 
 SERIES = ("progress", "Q", "V", "H", "HD", "P")

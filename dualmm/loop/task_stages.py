@@ -7,10 +7,8 @@ pose (:mod:`dualmm.tasks._grasp_kernels`) — is one stage per task, each writin
 h = H[k] and J_task (dim, nv) from the step's p_tools, R_tools, J_tools, in the stack's order (the
 order its ``compute`` raises in); a singular task stops the step with :data:`SINGULAR_TASK`, its
 place in the stack and its kernel's code in ``detail`` (:func:`raise_task_code` raises what the
-task's ``compute`` raises). The law (:func:`dualmm.loop.stages.law`) wraps the stack's angle rows.
-A stack with priority levels is solved by :func:`priority_levels`: the lexicographic
-minimum-(M-)norm velocity of :func:`dualmm.solvers.priorities.lexicographic`, its compiled kernel
-(:func:`dualmm.solvers._priority_kernels.lexicographic_into`).
+task's ``compute`` raises). The law (:func:`dualmm.loop.stages.law`) wraps the stack's angle rows;
+a stack with priority levels is solved by the stages of :mod:`dualmm.loop.priority_stages`.
 """
 
 from __future__ import annotations
@@ -18,24 +16,13 @@ from __future__ import annotations
 import textwrap
 
 import numpy as np
-import numpy.typing as npt
 
-from ..solvers._priority_kernels import level_arrays
 from ..tasks import FormationTask, ObjectPoseTask, ObjectTwistTask, RelativeOrientationTask, Task, TaskStack
 from ..tasks._formation_kernels import convention_code
 from ..tasks._grasp_geometry import check_tool_axis
 from .stages import Stage, formation_task
 
-__all__ = [
-    "COMPILED_TASKS",
-    "TASK_PLACE",
-    "compiled_task",
-    "priority_levels",
-    "raise_task_code",
-    "task_stages",
-]
-
-FloatArray = npt.NDArray[np.float64]
+__all__ = ["COMPILED_TASKS", "TASK_PLACE", "compiled_task", "raise_task_code", "task_stages"]
 
 COMPILED_TASKS = (FormationTask, ObjectTwistTask, RelativeOrientationTask, ObjectPoseTask)
 """The task classes with a kernel (each exactly: a subclass may compute something else)."""
@@ -157,48 +144,3 @@ def raise_task_code(task: Task, detail: int, value: float) -> None:
     part = parts[detail // TASK_PLACE]
     if isinstance(part, COMPILED_TASKS):
         part.raise_if_singular(detail % TASK_PLACE, value)
-
-
-def priority_levels(task: Task, weights_inverse: FloatArray | None, threshold: float, nv: int) -> Stage:
-    """v = V[k], the lexicographic minimum-(M-)norm velocity of J_task v = b on ``task.levels``
-    (M⁻¹ = diag(weights_inverse) or I; :func:`dualmm.solvers.priorities.lexicographic`'s regular
-    levels, Σ m_i ≤ nv, by its kernel); stops with SINGULAR_LEVEL (the level, σ_i) on a
-    rank-deficient level and on a non-finite v, V[k] left 0 as the host stages leave it."""
-    assert task.levels is not None  # composable sends a stack with levels here
-    rows, starts = level_arrays(task.levels)
-    return Stage(
-        "priority levels (lexicographic)",
-        (
-            ("dualmm.core.compile", ("all_finite",)),
-            ("dualmm.solvers._priority_kernels", ("lexicographic_into",)),
-        ),
-        {
-            # a writable copy either way: one type of argument, one compiled signature
-            "weights_inverse": np.zeros(nv)
-            if weights_inverse is None
-            else np.array(weights_inverse, dtype=np.float64),
-            "weighted": weights_inverse is not None,
-            "threshold": threshold,
-            "level_rows": rows,
-            "level_starts": starts,
-        },
-        setup="""
-        level_W = np.empty((nv, H.shape[1]))
-        level_L = np.empty((H.shape[1], H.shape[1]))
-        level_G = np.empty((H.shape[1], H.shape[1]))
-        level_work = np.empty(3 * nv + H.shape[1])
-        level_sigmas = np.empty(level_starts.shape[0] - 1)
-        """,
-        body="""
-        v = V[k]
-        code, level, sigma = lexicographic_into(
-            J_task, b, level_rows, level_starts, weights_inverse, weighted, weights_inverse, False,
-            threshold, False, level_W, level_L, level_G, level_work, level_sigmas, v,
-        )
-        if code != 0:
-            v[:] = 0.0
-            return k, SINGULAR_LEVEL, level, sigma
-        if not all_finite(v):
-            return k, NOT_FINITE_COMMAND, 0, 0.0
-        """,
-    )

@@ -24,14 +24,27 @@ one kernel.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from ..core.compile import compiled
+from ._daqp_kernel import DaqpCall, quadprog
 from ._kernels import certainly_regular, smallest_singular_value_kernel
 
-__all__ = ["LEVELS_OK", "LEVELS_SINGULAR", "level_arrays", "lexicographic_into"]
+__all__ = [
+    "LEVELS_OK",
+    "LEVELS_SINGULAR",
+    "LEVEL_FLAT",
+    "LEVEL_MET",
+    "LEVEL_NOT_MET",
+    "LEVEL_STOP",
+    "level_arrays",
+    "lexicographic_into",
+    "qp_level_arrays",
+    "qp_level_into",
+]
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -144,3 +157,133 @@ def lexicographic_into(
     for k in range(nv):  # v = M^(-1/2) (u0 + x)
         v[k] = scales[k] * (v[k] + x[k])
     return LEVELS_OK, -1, 0.0
+
+
+LEVEL_MET, LEVEL_NOT_MET, LEVEL_STOP, LEVEL_FLAT = 0, 1, 2, 3
+"""The outcomes of :func:`qp_level_into`: level i met (as equalities, or by its least squares to
+:data:`~dualmm.solvers.priorities.MET_TOLERANCE`), v written; not met, v written (its least
+squares); its least squares not solved at a level below 0 (v kept: the levels below are skipped);
+not solved at level 0 (the flat qp's recovery: the host's)."""
+
+
+@compiled
+def qp_level_into(
+    J: FloatArray,
+    b: FloatArray,
+    rows: IntArray,
+    starts: IntArray,
+    level: int,
+    box_lower: FloatArray,
+    box_upper: FloatArray,
+    limit_A: FloatArray,
+    limit_lower: FloatArray,
+    limit_upper: FloatArray,
+    weights: FloatArray,
+    epsilon: float,
+    tolerance: float,
+    secondary: FloatArray,
+    has_secondary: bool,
+    e: FloatArray,
+    eq_H: FloatArray,
+    eq_f: FloatArray,
+    eq_A: FloatArray,
+    eq_lower: FloatArray,
+    eq_upper: FloatArray,
+    eq_x: FloatArray,
+    eq_buffer: npt.NDArray[np.uint8],
+    ls_H: FloatArray,
+    ls_f: FloatArray,
+    ls_A: FloatArray,
+    ls_lower: FloatArray,
+    ls_upper: FloatArray,
+    ls_x: FloatArray,
+    ls_buffer: npt.NDArray[np.uint8],
+    v: FloatArray,
+) -> int:
+    """Level ``level`` of :func:`dualmm.solvers.priorities.prioritized_qp` by daqp's C entry point
+    (:func:`dualmm.solvers._daqp_kernel.quadprog`): min ½‖v − v0‖²_M (v0 = ``secondary`` if
+    ``has_secondary``, else 0) s.t. the box, the limits' rows
+    ``limit_A`` (mA, nv), the levels above held at J_held v = e (``e`` (Σ m_i,), their rows first in
+    ``rows``) and J_i v = b_i, daqp taking each equality as a row with equal bounds (``eq_*``: its
+    DaqpCall's arrays, all written here); where that is not optimal, the least squares
+    min ½(‖J_l v − b_l‖² + ε‖v − v0‖²_M), J_l = [J_held; J_i], b_l = [e; b_i], under the box, the rows
+    and the levels above held (``ls_*``). Then v (nv,) ← x, e ← J_held∪i v, and the outcome
+    (:data:`LEVEL_MET` …), met where daqp was optimal or ‖J_i v − b_i‖ ≤ ``tolerance``·(1 + ‖b_i‖)."""
+    nv, mA = J.shape[1], limit_A.shape[0]
+    start, stop = starts[level], starts[level + 1]
+    for c in range(nv):
+        eq_lower[c], eq_upper[c] = box_lower[c], box_upper[c]
+        ls_lower[c], ls_upper[c] = box_lower[c], box_upper[c]
+        eq_f[c] = -weights[c] * (secondary[c] if has_secondary else 0.0)  # −M v0
+        for j in range(nv):
+            eq_H[c, j] = weights[c] if c == j else 0.0
+    for r in range(mA):
+        eq_lower[nv + r], eq_upper[nv + r] = limit_lower[r], limit_upper[r]
+        ls_lower[nv + r], ls_upper[nv + r] = limit_lower[r], limit_upper[r]
+        for c in range(nv):
+            eq_A[r, c] = limit_A[r, c]
+            ls_A[r, c] = limit_A[r, c]
+    for j in range(stop):  # the levels above at e, this level at b_i
+        row = rows[j]
+        target = e[j] if j < start else b[row]
+        eq_lower[nv + mA + j], eq_upper[nv + mA + j] = target, target
+        for c in range(nv):
+            eq_A[mA + j, c] = J[row, c]
+    flag, _ = quadprog(eq_buffer)
+    met = flag == 1 or flag == 2
+    x = eq_x
+    if not met:  # the least squares of this level, the levels above held
+        for j in range(start):
+            ls_lower[nv + mA + j], ls_upper[nv + mA + j] = e[j], e[j]
+            for c in range(nv):
+                ls_A[mA + j, c] = J[rows[j], c]
+        for i in range(nv):
+            for c in range(i + 1):
+                total = 0.0
+                for j in range(stop):
+                    total += J[rows[j], i] * J[rows[j], c]
+                ls_H[i, c] = total
+                ls_H[c, i] = total
+            ls_H[i, i] += epsilon * weights[i]
+            total = 0.0
+            for j in range(stop):
+                total += J[rows[j], i] * (e[j] if j < start else b[rows[j]])
+            ls_f[i] = -total - epsilon * weights[i] * (secondary[i] if has_secondary else 0.0)
+        flag, _ = quadprog(ls_buffer)
+        if not (flag == 1 or flag == 2):
+            return LEVEL_FLAT if level == 0 else LEVEL_STOP
+        x = ls_x
+    for c in range(nv):
+        v[c] = x[c]
+    residual, target = 0.0, 0.0
+    for j in range(start, stop):
+        row = rows[j]
+        total = -b[row]
+        for c in range(nv):
+            total += J[row, c] * v[c]
+        residual += total * total
+        target += b[row] * b[row]
+    if not met:
+        met = math.sqrt(residual) <= tolerance * (1.0 + math.sqrt(target))
+    for j in range(stop):  # e = J_held v, the rows of the levels up to this one
+        total = 0.0
+        for c in range(nv):
+            total += J[rows[j], c] * v[c]
+        e[j] = total
+    return LEVEL_MET if met else LEVEL_NOT_MET
+
+
+def qp_level_arrays(
+    nv: int, limit_rows: int, held: int, stop: int, primal_tol: float, iter_limit: int
+) -> tuple[Any, ...]:
+    """The arrays of :func:`qp_level_into` after ``e``, for a level whose rows are [held, stop) of
+    the levels' rows, under ``limit_rows`` linear rows: the equality problem's H, f, A, lower,
+    upper, x and DaqpCall buffer, then the least squares'
+    (:class:`dualmm.solvers._daqp_kernel.DaqpCall`, daqp's settings ``primal_tol``, ``iter_limit``)."""
+    arrays: list[npt.NDArray[np.float64] | npt.NDArray[np.uint8]] = []
+    for count in (limit_rows + stop, limit_rows + held):
+        H, f, A, x = np.zeros((nv, nv)), np.zeros(nv), np.zeros((count, nv)), np.zeros(nv)
+        lower, upper = np.zeros(nv + count), np.zeros(nv + count)
+        call = DaqpCall(H, f, A, lower, upper, x, primal_tol, iter_limit)
+        arrays += [H, f, A, lower, upper, x, call.buffer]
+    return tuple(arrays)

@@ -38,7 +38,17 @@ import numpy.typing as npt
 
 from ..core.bounds import bounds_violation
 from ..errors import SingularTaskError
-from ._priority_kernels import LEVELS_SINGULAR, level_arrays, lexicographic_into
+from . import _daqp_kernel
+from ._priority_kernels import (
+    LEVEL_FLAT,
+    LEVEL_MET,
+    LEVEL_STOP,
+    LEVELS_SINGULAR,
+    level_arrays,
+    lexicographic_into,
+    qp_level_arrays,
+    qp_level_into,
+)
 from .problem import Levels, VelocityProblem, VelocitySolution
 
 __all__ = ["MET_TOLERANCE", "RELAXED", "LevelQP", "lexicographic", "prioritized_qp", "singular_level_error"]
@@ -187,6 +197,7 @@ class LevelQP:
         singular_threshold: σ below which a level counts as rank-deficient.
         daqp: the solver's daqp call.
         flat: the solver's own solve of a problem without levels (level 0's recovery).
+        primal_tol, iter_limit: daqp's settings (its C entry point's, :func:`_daqp_levels`).
     """
 
     name: str
@@ -196,6 +207,8 @@ class LevelQP:
     singular_threshold: float
     daqp: Daqp
     flat: Callable[[VelocityProblem], VelocitySolution]
+    primal_tol: float = 1e-10
+    iter_limit: int = 1000
 
 
 def prioritized_qp(solver: LevelQP, problem: VelocityProblem, levels: Levels) -> VelocitySolution:
@@ -219,6 +232,8 @@ def prioritized_qp(solver: LevelQP, problem: VelocityProblem, levels: Levels) ->
         return lexicographic(
             problem, levels, solver.inverse, solver.singular_threshold, lambda _: damping, solver.name
         )
+    if _daqp_kernel.available():  # the compiled loop's levels, daqp's C entry point
+        return _daqp_levels(solver, problem, levels, free)
     J, b, nv = problem.J, problem.b, problem.nv
     weights = np.ones(nv) if solver.weights is None else solver.weights
     v0 = np.zeros(nv) if problem.secondary is None else problem.secondary
@@ -256,6 +271,51 @@ def prioritized_qp(solver: LevelQP, problem: VelocityProblem, levels: Levels) ->
         held = np.concatenate([held, rows])
         e = J[held] @ v
     assert v is not None
+    info["level_residual"] = level_residuals(J, b, v, levels)
+    status = RELAXED if "relaxed" in info else "constrained"
+    sigma = 0.0 if free is None else free.sigma_min
+    return VelocitySolution(v, status, sigma, bounds_violation(bounds, v), info)
+
+
+def _daqp_levels(
+    solver: LevelQP, problem: VelocityProblem, levels: Levels, free: VelocitySolution | None
+) -> VelocitySolution:
+    """:func:`prioritized_qp`'s levels with daqp's C entry point: each level by the kernel the
+    compiled loop runs (:func:`dualmm.solvers._priority_kernels.qp_level_into`), the flat qp's
+    recovery of level 0 by ``solver.flat``."""
+    bounds = problem.bounds
+    assert bounds is not None
+    J, b, nv = problem.J, problem.b, problem.nv
+    rows, starts = level_arrays(levels)
+    weights = np.ones(nv) if solver.weights is None else solver.weights
+    secondary = np.zeros(nv) if problem.secondary is None else problem.secondary
+    limit_A = np.ascontiguousarray(bounds.A, dtype=np.float64)
+    e, v = np.zeros(rows.shape[0]), np.zeros(nv)
+    info: dict[str, Any] = {"qp": True, "levels_met": []}
+    for i, level in enumerate(levels):
+        start, stop = int(starts[i]), int(starts[i + 1])
+        eq_H, eq_f, eq_A, eq_lower, eq_upper, eq_x, eq_buffer, *least_squares = qp_level_arrays(
+            nv, limit_A.shape[0], start, stop, solver.primal_tol, solver.iter_limit
+        )
+        ls_H, ls_f, ls_A, ls_lower, ls_upper, ls_x, ls_buffer = least_squares
+        outcome = qp_level_into(
+            J, b, rows, starts, i, bounds.lower, bounds.upper, limit_A, bounds.linear_lower,
+            bounds.linear_upper, weights, solver.regularization, MET_TOLERANCE, secondary,
+            problem.secondary is not None, e, eq_H, eq_f, eq_A, eq_lower, eq_upper, eq_x, eq_buffer,
+            ls_H, ls_f, ls_A, ls_lower, ls_upper, ls_x, ls_buffer, v,
+        )  # fmt: skip
+        if outcome == LEVEL_STOP:
+            break
+        residual = float(np.linalg.norm(J[level] @ v - b[level]))
+        met = outcome == LEVEL_MET
+        if outcome == LEVEL_FLAT:  # level 0 itself: the flat qp's recovery on its rows
+            v = solver.flat(VelocityProblem(J[level], b[level], bounds, problem.secondary)).v
+            residual = float(np.linalg.norm(J[level] @ v - b[level]))
+            met = _met(residual, b[level])
+            e[:stop] = J[rows[:stop]] @ v
+        info["levels_met"].append(met)
+        if i == 0 and not met:
+            info["relaxed"] = {"level": 0, "residual": residual}
     info["level_residual"] = level_residuals(J, b, v, levels)
     status = RELAXED if "relaxed" in info else "constrained"
     sigma = 0.0 if free is None else free.sigma_min

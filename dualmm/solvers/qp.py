@@ -164,6 +164,8 @@ class QPSolver(Solver):
                 self.singular_threshold,
                 self._daqp,
                 self.solve,
+                self.primal_tol,
+                self.iter_limit,
             )
             return _finite(prioritized_qp(level_qp, problem, problem.levels))
         bounds = problem.bounds
