@@ -34,6 +34,7 @@ CASES = {
     "twist_min_norm_ideal": ["--task", "formation+twist", "--plant", "ideal"],
     "twist_weighted_euler": ["--task", "formation+twist", "--solver", "weighted", "--integrator", "euler"],
     "twist_formation_first": ["--task", "formation+twist", "--task-priorities", "formation"],
+    "twist_damped_flat": ["--task", "formation+twist", "--solver", "damped", "--task-priorities", "flat"],
     "object_pose_min_norm_actuated": ["--robot", "youbot5", "--task", "object-pose"],
     "object_pose_min_norm_ideal": ["--robot", "youbot5", "--task", "object-pose", "--plant", "ideal"],
     "object_pose_flat_min_norm": ["--robot", "youbot5", "--task", "object-pose", "--task-priorities", "flat"],
@@ -189,3 +190,27 @@ def test_a_singular_task_or_level_stops_the_compiled_run_with_the_per_call_error
     hosted, driver = _stopped(robot, task, monkeypatch, "pinocchio")  # the host stages, the same error
     assert not driver.compiled and hosted.status == "stopped" and hosted.reason == compiled.reason
     assert len(hosted.t) == len(compiled.t)
+
+
+@pytest.mark.parametrize("solver", ["min_norm", "qp"])
+def test_a_perturbed_stack_runs_compiled_as_its_host_stages(solver, monkeypatch):
+    """Noise, a delay of 2 periods and (min_norm) a stuck joint on formation+twist: the compiled run
+    (dualmm.loop.perturbation's stages after the stack's) equals the host stages' run on the same
+    frames (the compiled table) to 1e-12."""
+    argv = ["--task", "formation+twist", "--solver", solver, "--noise", "1e-3", "--delay-steps", "2"]
+    argv += ["--stuck-joint", "arm1_joint2"] if solver == "min_norm" else []
+    runs = {}
+    for kinematics in ("compiled", "pinocchio"):
+        robot, controller, trajectory, task, plant, q0, limits, args = _assemble(argv)
+        if kinematics == "pinocchio":
+            seams_on_the_compiled_kinematics(robot, monkeypatch)
+        runs[kinematics] = simulation.simulate(
+            robot, controller, trajectory, q0=q0, duration=DURATION, task=task, plant=plant,
+            limits=limits, noise=args.noise, delay_steps=args.delay_steps, stuck_joint=args.stuck_joint,
+            seed=args.seed, kinematics=kinematics,
+        )  # fmt: skip
+    compiled, hosted = runs["compiled"], runs["pinocchio"]
+    assert compiled.parameters["kinematics"] == "compiled" and hosted.parameters["kinematics"] == "pinocchio"
+    np.testing.assert_array_equal(compiled.solver_status, hosted.solver_status)
+    for name in ("q", "v", "h", "e"):
+        np.testing.assert_allclose(getattr(compiled, name), getattr(hosted, name), rtol=0, atol=TOLERANCE)

@@ -11,7 +11,9 @@ stages of a run, in order, into the body of one function::
             kinematics      frames_into(q, table)               p_tools (2, 3), R_tools (2, 3, 3),
                                                                 J_tools (2, 6, nv) LOCAL_WORLD_ALIGNED
             relative pose   P[k] = T1⁻¹T2                       [t, quaternion] (7,)
-            formation task  h = H[k], J_task (6, nv)            Eq. (4), (6)
+            formation task  h = H[k], J_task (6, nv)            Eq. (4), (6); or a stack of the
+                                                                formation and the grasp tasks, rows
+                                                                concatenated (:mod:`dualmm.loop.task_stages`)
             law             b = (wrap(hd(k+1) − h) − W wrap(hd(k) − h)) / T0      Eq. (10)
             solver          v = V[k] = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹ b        Eq. (11), σ_min certified; or damped,
                                                                 Jᵀ(JJᵀ + λ²I)⁻¹b; or, qp:
@@ -32,7 +34,10 @@ its codes into the errors the host stages raise, keeps every row done, and runs 
 returns HOST for (a qp, damped or refined step only the per-call seams finish) through the run's
 host stages (:mod:`dualmm.loop.host_stages`) before calling the loop again from the next step.
 
-Covered today: the formation task; a solver with a minimum-(M-)norm right inverse (min_norm,
+Covered today: the formation task, or a stack of it and the grasp tasks (object twist, relative
+orientation, object pose; :mod:`dualmm.loop.task_stages`; not refined, no model error), its
+priority levels solved as :mod:`dualmm.solvers.priorities` solves them for min_norm, weighted and
+qp (:mod:`dualmm.loop.priority_stages`, Σ m_i ≤ nv); a solver with a minimum-(M-)norm right inverse (min_norm,
 weighted) or the damped solver without limits, or the qp solver's algorithm under the default
 limits (:class:`QPPlan`); the ideal or the actuated plant (Lie or Euler), either angle convention,
 the refinement's N corrections (:mod:`dualmm.loop.refine_stages`; not with qp, nor with a
@@ -143,7 +148,8 @@ def composable(
     nv: int | None = None,
 ) -> SolverPlan | None:
     """The plan of this run's solver stage when its stages all compile: the paper's loop
-    (:func:`dualmm.loop.steps.paper_loop`: the formation task, Eq. (10)'s controller, refined or not
+    (:func:`dualmm.loop.steps.paper_loop`: the formation task or a stack of the compiled tasks
+    (:func:`_stack_composes`), Eq. (10)'s controller, refined or not
     except with qp) on the ideal or the actuated plant, and either, without limits (``limits``
     None), a solver that declares a minimum-norm right inverse (:data:`MinimumNormPlan`) or the
     damped solver's kernel (``damped_settings()``, :class:`~dualmm.solvers.problem.DampedSettings`),

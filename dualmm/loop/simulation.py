@@ -139,7 +139,8 @@ def simulate(
         progress: show a tqdm progress bar; default when stderr is a terminal and the run has
             at least :data:`PROGRESS_MIN_STEPS` steps.
         callback: called as ``callback(k, t_k, q_k, v_k)`` after every step (e.g. a live viewer).
-        kinematics: ``"auto"``: a run whose every stage compiles (the formation task, a
+        kinematics: ``"auto"``: a run whose every stage compiles (the formation task or a stack
+            of it and the grasp tasks, with priorities for min_norm, weighted and qp, a
             minimum-norm or the damped solver without limits or the qp solver with the default
             limits, the ideal or actuated plant, refined or not except with qp; noise, delay and a
             stuck joint as its stages, except with the refinement) runs as the composed loop
@@ -231,7 +232,8 @@ def simulate(
     plan = composable(task, controller, plant, limits if uses_limits else None, robot.nv)
     if kinematics == "compiled" and plan is None:
         raise InvalidParameterError(
-            "kinematics='compiled' needs a run the composed loop covers (the formation task, a "
+            "kinematics='compiled' needs a run the composed loop covers (the formation task or a "
+            "stack of it and the grasp tasks, a "
             "min_norm, weighted or damped solver without limits or the qp solver with the default limits, "
             "the ideal or actuated plant, no refinement with qp); use kinematics='auto' or "
             "'pinocchio' for this run"

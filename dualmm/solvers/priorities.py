@@ -16,6 +16,12 @@ exact where its smallest one σ_i is at least the solver's threshold. Below it t
 rank-deficient: min_norm and weighted raise :class:`~dualmm.errors.SingularTaskError` naming the
 level, damped applies its damping λ(σ_i) to that level alone (A_i⁺ → V diag(σ/(σ² + λ²)) Uᵀ).
 
+Without damping, where Σ m_i ≤ nv (every regular level then has full row rank), the steps above
+are computed by one compiled kernel, the compiled loop's too
+(:func:`dualmm.solvers._priority_kernels.lexicographic_into`: the stack's minimum-norm solution by a
+Householder QR of J̃ᵀ in level order, σ_i from its diagonal blocks, the same first failing level);
+the SVD above is the path of the damped levels and of levels with more rows than DOF left.
+
 The qp solver (:func:`prioritized_qp`) keeps the bounds on every level: level i is first asked as
 equalities — min ½‖v − v0‖²_M s.t. J_j v = e_j (j < i, the values the levels above reached),
 J_i v = b_i and the bounds, daqp taking each equality as a row with equal bounds —, and where
@@ -23,7 +29,9 @@ that is infeasible as least squares, min ½(‖J_i v − b_i‖² + Σ_j<i ‖J_
 the same equalities of the levels above and the bounds (the sum is 0 on that set; it only makes
 the Hessian positive definite). Level 0 infeasible within the bounds gives the status
 :data:`RELAXED` ("relaxed") with ``info["relaxed"]`` = {level, residual}:
-the best the bounds allow for level 0, the levels below optimised in what is left.
+the best the bounds allow for level 0, the levels below optimised in what is left. With daqp's C
+entry point each level is the compiled loop's kernel
+(:func:`dualmm.solvers._priority_kernels.qp_level_into`).
 """
 
 from __future__ import annotations
