@@ -528,9 +528,12 @@ def test_compiled_step_gives_the_loop_of_seams(robot, robot_name, options, solve
     controller = NumericalMethodsController(0.05, 0.9, **solver_options)
     task = FormationTask(robot, angles)
     assert compose.composable(task, controller, IdealPlant()) is not None
-    assert compose.composable(TaskStack([task]), controller, IdealPlant()) is None
+    # a stack of the formation composes too (issue 22); the seams' run: Pinocchio's host stages
+    assert compose.composable(TaskStack([task]), controller, IdealPlant()) is not None
     compiled = simulate(robot, controller, paper(h0), duration=6.0, **options)
-    seams = simulate(robot, controller, paper(h0), duration=6.0, task=TaskStack([task]), **options)
+    seams = simulate(
+        robot, controller, paper(h0), duration=6.0, task=TaskStack([task]), kinematics="pinocchio", **options
+    )
     assert compiled.status == seams.status == "completed"
     for name in ("q", "v", "h", "e"):
         np.testing.assert_allclose(getattr(compiled, name), getattr(seams, name), rtol=0, atol=1e-12)
