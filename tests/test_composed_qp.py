@@ -214,6 +214,10 @@ def test_the_paper_loop_with_limits_that_declare_kernels_and_the_qp_algorithm_is
             plans.append(composable(task, qp, plant, limits, robot.nv))
     assert all(isinstance(plan, QPPlan) for plan in plans)
     assert [plan.limits.rows for plan in plans[:6]] == [8, 8, 4, 8, 8, 0]
+    # a stack of compiled tasks composes too (issue 22: dualmm.loop.task_stages)
+    assert isinstance(
+        composable(TaskStack([task]), qp, IdealPlant(), [robot_limits, joint, wheel], robot.nv), QPPlan
+    )
 
     class OwnRobotLimits(RobotLimits):
         def compute(self, configuration, dt):
@@ -225,7 +229,6 @@ def test_the_paper_loop_with_limits_that_declare_kernels_and_the_qp_algorithm_is
 
     plant = IdealPlant()
     refused = [
-        (TaskStack([task]), qp, plant, [robot_limits, joint, wheel]),
         (task, qp, plant, [OwnRobotLimits(robot), joint, wheel]),
         (task, qp, plant, []),
         (task, NumericalMethodsController(0.05, 0.9, solver=OwnQP()), plant, [robot_limits]),

@@ -11,7 +11,9 @@ stages of a run, in order, into the body of one function::
             kinematics      frames_into(q, table)               p_tools (2, 3), R_tools (2, 3, 3),
                                                                 J_tools (2, 6, nv) LOCAL_WORLD_ALIGNED
             relative pose   P[k] = T1⁻¹T2                       [t, quaternion] (7,)
-            formation task  h = H[k], J_task (6, nv)            Eq. (4), (6)
+            formation task  h = H[k], J_task (6, nv)            Eq. (4), (6); or a stack of the
+                                                                formation and the grasp tasks, rows
+                                                                concatenated (:mod:`dualmm.loop.task_stages`)
             law             b = (wrap(hd(k+1) − h) − W wrap(hd(k) − h)) / T0      Eq. (10)
             solver          v = V[k] = M⁻¹Jᵀ(J M⁻¹Jᵀ)⁻¹ b        Eq. (11), σ_min certified; or damped,
                                                                 Jᵀ(JJᵀ + λ²I)⁻¹b; or, qp:
@@ -32,7 +34,10 @@ its codes into the errors the host stages raise, keeps every row done, and runs 
 returns HOST for (a qp, damped or refined step only the per-call seams finish) through the run's
 host stages (:mod:`dualmm.loop.host_stages`) before calling the loop again from the next step.
 
-Covered today: the formation task; a solver whose compiled stage
+Covered today: the formation task, or a stack of it and the grasp tasks (object twist, relative
+orientation, object pose; :mod:`dualmm.loop.task_stages`; not refined, no model error), its
+priority levels solved as :mod:`dualmm.solvers.priorities` solves them for min_norm, weighted and
+qp (:mod:`dualmm.loop.priority_stages`, Σ m_i ≤ nv); a solver whose compiled stage
 (:meth:`~dualmm.solvers.Solver.compiled_stage`) is a minimum-(M-)norm right inverse (min_norm,
 weighted) or the damped solver's, without limits, or the qp solver's algorithm under any list of
 limits that declare kernels (:meth:`~dualmm.limits.Limit.kernels`, :class:`QPPlan`); the ideal or
@@ -75,6 +80,7 @@ from .driver import ComposedSteps
 from .host_stages import HostStages
 from .mismatch import Mismatch
 from .perturbation import Perturbation, command_stage, measurement_stages, prediction_stage
+from .priority_stages import prioritized_qp, priority_levels
 from .qp_stages import limit_bounds, limit_update, qp_arrays, qp_solve
 from .refine_stages import refinement
 from .stages import (
@@ -82,7 +88,6 @@ from .stages import (
     actuated_plant,
     compiled_kinematics,
     damped_least_squares,
-    formation_task,
     ideal_plant,
     law,
     loop_source,
@@ -91,6 +96,7 @@ from .stages import (
     state_check,
 )
 from .steps import paper_loop
+from .task_stages import task_stages
 
 __all__ = [
     "KINEMATICS",
@@ -144,8 +150,9 @@ def composable(
     nv: int | None = None,
 ) -> SolverPlan | None:
     """The plan of this run's solver stage when its stages all compile: the paper's loop
-    (:func:`dualmm.loop.steps.paper_loop`: the formation task, Eq. (10)'s controller, refined or not
-    except with qp) on the ideal or the actuated plant, and the solver's compiled stage
+    (:func:`dualmm.loop.steps.paper_loop`: the formation task or a stack of the compiled tasks
+    (:func:`_stack_composes`), Eq. (10)'s controller, refined or not except with qp) on the ideal or
+    the actuated plant, and the solver's compiled stage
     (:meth:`~dualmm.solvers.Solver.compiled_stage`): without limits (``limits`` None) a minimum-norm
     or the damped solver's; with the limits the controller uses, the qp solver's under any list of
     limits that declare kernels (:meth:`~dualmm.limits.Limit.kernels`) for a robot of ``nv``
@@ -153,6 +160,8 @@ def composable(
     (:mod:`dualmm.loop.perturbation`), except with the refinement (:func:`compose` leaves that run
     to the host stages)."""
     if not paper_loop(task, controller, plant, (IdealPlant, ActuatedPlant)):
+        return None
+    if type(task) is not FormationTask and not _stack_composes(task, controller, limits, nv):
         return None
     stage = cast(NumericalMethodsController, controller).solver.compiled_stage()
     if limits is None:
@@ -172,6 +181,26 @@ def composable(
     if stage.weights is not None and stage.weights.shape != (nv,):
         return None  # the seams refuse it
     return QPPlan(stage, compiled_limits)
+
+
+def _stack_composes(
+    task: Task, controller: Controller, limits: Sequence[Limit] | None, nv: int | None
+) -> bool:
+    """Whether a stack of the compiled tasks (:mod:`dualmm.loop.task_stages`) composes with this
+    controller: not refined (the refinement's corrections evaluate the formation alone) and, with
+    priority levels of Σ m_i ≤ nv rows, a minimum-norm solver without limits or the qp solver's
+    algorithm with them (:mod:`dualmm.loop.priority_stages`)."""
+    controller = cast(NumericalMethodsController, controller)
+    if controller.refinement.iterations:
+        return False
+    if task.levels is None:
+        return True
+    if nv is None or sum(level.shape[0] for level in task.levels) > nv:
+        return False
+    stage = controller.solver.compiled_stage()
+    if limits is None:
+        return isinstance(stage, MinimumNormSettings)
+    return isinstance(stage, QPSettings)
 
 
 def compose(
@@ -221,7 +250,9 @@ def compose(
             raise
         warnings.warn(f"{error}; this run keeps Pinocchio's kinematics", RuntimeWarning, stacklevel=3)
         return _hosted(hosted, mismatch)
-    task, controller = cast(FormationTask, task), cast(NumericalMethodsController, controller)
+    controller = cast(NumericalMethodsController, controller)
+    if mismatch is not None and type(task) is not FormationTask:
+        return _hosted(hosted, mismatch)  # the mismatch stages model the formation alone
     euler = cast(IdealPlant | ActuatedPlant, plant).integrator == "euler"
     actuated = plant if isinstance(plant, ActuatedPlant) else None
     V_command = np.zeros_like(V)
@@ -229,7 +260,7 @@ def compose(
         state_check(robot),
         compiled_kinematics(table),
         relative_pose(),
-        formation_task(task),
+        *task_stages(task),
     ]
     perturbation = perturbation if perturbation is not None and perturbation.active else None
     if perturbation is not None and controller.refinement.iterations:
@@ -250,7 +281,12 @@ def compose(
         solver_codes = np.zeros(Q.shape[0], dtype=np.int8)
         if perturbation is not None:
             stages += _present(prediction_stage(perturbation, robot, period))
-        stages += [limit_bounds(options.limits, arrays), qp_solve(options.settings, arrays, solver_codes)]
+        stages.append(limit_bounds(options.limits, arrays))
+        stages.append(
+            qp_solve(options.settings, arrays, solver_codes)
+            if task.levels is None
+            else prioritized_qp(task, options.settings, robot.nv, options.limits.rows, solver_codes)
+        )
         threshold = options.settings.singular_threshold
     elif isinstance(options, DampedSettings):
         solver_codes = np.zeros(Q.shape[0], dtype=np.int8)
@@ -258,7 +294,11 @@ def compose(
         threshold = options.threshold
     else:
         weights_inverse, threshold = options
-        stages.append(minimum_norm(weights_inverse, threshold, robot.nv))
+        stages.append(
+            minimum_norm(weights_inverse, threshold, robot.nv)
+            if task.levels is None
+            else priority_levels(task, weights_inverse, threshold, robot.nv)
+        )
     iterations = controller.refinement.iterations
     if iterations:  # the corrections of v(k) on the discrete law, before the plant applies it
         weights_inverse, max_damping = None, None
@@ -296,7 +336,7 @@ def compose(
         tuple(values[name] for name in names),
         progress,
         robot=robot,
-        angles=task.angles,
+        angles=getattr(task, "angles", ""),
         solver_name=controller.solver.name,
         threshold=threshold,
         statuses=statuses,
@@ -306,6 +346,7 @@ def compose(
         host=host,
         names=names,
         stages=tuple(stage.name for stage in stages),
+        task=task,
     )
 
 

@@ -16,6 +16,12 @@ exact where its smallest one σ_i is at least the solver's threshold. Below it t
 rank-deficient: min_norm and weighted raise :class:`~dualmm.errors.SingularTaskError` naming the
 level, damped applies its damping λ(σ_i) to that level alone (A_i⁺ → V diag(σ/(σ² + λ²)) Uᵀ).
 
+Without damping, where Σ m_i ≤ nv (every regular level then has full row rank), the steps above
+are computed by one compiled kernel, the compiled loop's too
+(:func:`dualmm.solvers._priority_kernels.lexicographic_into`: the stack's minimum-norm solution by a
+Householder QR of J̃ᵀ in level order, σ_i from its diagonal blocks, the same first failing level);
+the SVD above is the path of the damped levels and of levels with more rows than DOF left.
+
 The qp solver (:func:`prioritized_qp`) keeps the bounds on every level: level i is first asked as
 equalities — min ½‖v − v0‖²_M s.t. J_j v = e_j (j < i, the values the levels above reached),
 J_i v = b_i and the bounds, daqp taking each equality as a row with equal bounds —, and where
@@ -23,7 +29,9 @@ that is infeasible as least squares, min ½(‖J_i v − b_i‖² + Σ_j<i ‖J_
 the same equalities of the levels above and the bounds (the sum is 0 on that set; it only makes
 the Hessian positive definite). Level 0 infeasible within the bounds gives the status
 :data:`RELAXED` ("relaxed") with ``info["relaxed"]`` = {level, residual}:
-the best the bounds allow for level 0, the levels below optimised in what is left.
+the best the bounds allow for level 0, the levels below optimised in what is left. With daqp's C
+entry point each level is the compiled loop's kernel
+(:func:`dualmm.solvers._priority_kernels.qp_level_into`).
 """
 
 from __future__ import annotations
@@ -38,9 +46,20 @@ import numpy.typing as npt
 
 from ..core.bounds import bounds_violation
 from ..errors import SingularTaskError
+from . import _daqp_kernel
+from ._priority_kernels import (
+    LEVEL_FLAT,
+    LEVEL_MET,
+    LEVEL_STOP,
+    LEVELS_SINGULAR,
+    level_arrays,
+    lexicographic_into,
+    qp_level_arrays,
+    qp_level_into,
+)
 from .problem import Levels, VelocityProblem, VelocitySolution
 
-__all__ = ["MET_TOLERANCE", "RELAXED", "LevelQP", "lexicographic", "prioritized_qp"]
+__all__ = ["MET_TOLERANCE", "RELAXED", "LevelQP", "lexicographic", "prioritized_qp", "singular_level_error"]
 
 RELAXED = "relaxed"
 """The status of a step whose level 0 could not be met within the bounds."""
@@ -76,6 +95,8 @@ def lexicographic(
     """
     J, b = problem.J, problem.b
     nv = J.shape[1]
+    if damping is None and sum(rows.shape[0] for rows in levels) <= nv:  # the compiled loop's kernel
+        return _regular_levels(problem, levels, inverse, threshold, solver)
     scale = np.ones(nv) if inverse is None else np.sqrt(inverse)  # v = scale · u
     Js = J * scale
     u = np.zeros(nv) if problem.secondary is None else problem.secondary / scale
@@ -93,11 +114,7 @@ def lexicographic(
         lam = 0.0
         if sigma_i < threshold:
             if damping is None:
-                raise SingularTaskError(
-                    f"priority level {i} of the task is singular for the {solver} solver in the null space "
-                    f"of the levels above: smallest singular value {sigma_i:.3e} < threshold "
-                    f"{threshold:.3e}; use solver='damped' (or 'qp'), or change the levels"
-                )
+                raise singular_level_error(i, sigma_i, threshold, solver)
             lam = damping(sigma_i)
         gains = sigma / (sigma * sigma + lam * lam)
         residual = b[rows] - Js[rows] @ u
@@ -115,6 +132,50 @@ def lexicographic(
     status = "damped" if max(lambdas) > 0.0 else "ok"
     violation = 0.0 if problem.bounds is None else bounds_violation(problem.bounds, v)
     return VelocitySolution(v, status, min(sigmas), violation, info)
+
+
+def singular_level_error(level: int, sigma: float, threshold: float, solver: str) -> SingularTaskError:
+    """The error of a rank-deficient ``level`` (σ_i = ``sigma`` < ``threshold``) for ``solver``."""
+    return SingularTaskError(
+        f"priority level {level} of the task is singular for the {solver} solver in the null space "
+        f"of the levels above: smallest singular value {sigma:.3e} < threshold "
+        f"{threshold:.3e}; use solver='damped' (or 'qp'), or change the levels"
+    )
+
+
+def _regular_levels(
+    problem: VelocityProblem,
+    levels: Levels,
+    inverse: npt.NDArray[np.float64] | None,
+    threshold: float,
+    solver: str,
+) -> VelocitySolution:
+    """:func:`lexicographic` without damping where Σ m_i ≤ nv, by the compiled kernel
+    (:func:`dualmm.solvers._priority_kernels.lexicographic_into`, every σ_i computed for the record).
+
+    Raises:
+        SingularTaskError: a level with σ_i < threshold.
+    """
+    J, b = problem.J, problem.b
+    m, nv = J.shape
+    rows, starts = level_arrays(levels)
+    weights = np.ones(nv) if inverse is None else inverse
+    secondary = np.zeros(nv) if problem.secondary is None else problem.secondary
+    sigmas, v = np.empty(len(levels)), np.empty(nv)
+    code, level, sigma = lexicographic_into(
+        J, b, rows, starts, weights, inverse is not None, secondary, problem.secondary is not None,
+        threshold, True, np.empty((nv, m)), np.empty((m, m)), np.empty((m, m)), np.empty(3 * nv + m),
+        sigmas, v,
+    )  # fmt: skip
+    if code == LEVELS_SINGULAR:
+        raise singular_level_error(level, sigma, threshold, solver)
+    info = {
+        "level_sigma_min": sigmas.tolist(),
+        "level_residual": level_residuals(J, b, v, levels),
+        "damping": 0.0,
+    }
+    violation = 0.0 if problem.bounds is None else bounds_violation(problem.bounds, v)
+    return VelocitySolution(v, "ok", float(sigmas.min()), violation, info)
 
 
 def level_residuals(
@@ -144,6 +205,7 @@ class LevelQP:
         singular_threshold: σ below which a level counts as rank-deficient.
         daqp: the solver's daqp call.
         flat: the solver's own solve of a problem without levels (level 0's recovery).
+        primal_tol, iter_limit: daqp's settings (its C entry point's, :func:`_daqp_levels`).
     """
 
     name: str
@@ -153,6 +215,8 @@ class LevelQP:
     singular_threshold: float
     daqp: Daqp
     flat: Callable[[VelocityProblem], VelocitySolution]
+    primal_tol: float = 1e-10
+    iter_limit: int = 1000
 
 
 def prioritized_qp(solver: LevelQP, problem: VelocityProblem, levels: Levels) -> VelocitySolution:
@@ -176,6 +240,8 @@ def prioritized_qp(solver: LevelQP, problem: VelocityProblem, levels: Levels) ->
         return lexicographic(
             problem, levels, solver.inverse, solver.singular_threshold, lambda _: damping, solver.name
         )
+    if _daqp_kernel.available():  # the compiled loop's levels, daqp's C entry point
+        return _daqp_levels(solver, problem, levels, free)
     J, b, nv = problem.J, problem.b, problem.nv
     weights = np.ones(nv) if solver.weights is None else solver.weights
     v0 = np.zeros(nv) if problem.secondary is None else problem.secondary
@@ -213,6 +279,51 @@ def prioritized_qp(solver: LevelQP, problem: VelocityProblem, levels: Levels) ->
         held = np.concatenate([held, rows])
         e = J[held] @ v
     assert v is not None
+    info["level_residual"] = level_residuals(J, b, v, levels)
+    status = RELAXED if "relaxed" in info else "constrained"
+    sigma = 0.0 if free is None else free.sigma_min
+    return VelocitySolution(v, status, sigma, bounds_violation(bounds, v), info)
+
+
+def _daqp_levels(
+    solver: LevelQP, problem: VelocityProblem, levels: Levels, free: VelocitySolution | None
+) -> VelocitySolution:
+    """:func:`prioritized_qp`'s levels with daqp's C entry point: each level by the kernel the
+    compiled loop runs (:func:`dualmm.solvers._priority_kernels.qp_level_into`), the flat qp's
+    recovery of level 0 by ``solver.flat``."""
+    bounds = problem.bounds
+    assert bounds is not None
+    J, b, nv = problem.J, problem.b, problem.nv
+    rows, starts = level_arrays(levels)
+    weights = np.ones(nv) if solver.weights is None else solver.weights
+    secondary = np.zeros(nv) if problem.secondary is None else problem.secondary
+    limit_A = np.ascontiguousarray(bounds.A, dtype=np.float64)
+    e, v = np.zeros(rows.shape[0]), np.zeros(nv)
+    info: dict[str, Any] = {"qp": True, "levels_met": []}
+    for i, level in enumerate(levels):
+        start, stop = int(starts[i]), int(starts[i + 1])
+        eq_H, eq_f, eq_A, eq_lower, eq_upper, eq_x, eq_buffer, *least_squares = qp_level_arrays(
+            nv, limit_A.shape[0], start, stop, solver.primal_tol, solver.iter_limit
+        )
+        ls_H, ls_f, ls_A, ls_lower, ls_upper, ls_x, ls_buffer = least_squares
+        outcome = qp_level_into(
+            J, b, rows, starts, i, bounds.lower, bounds.upper, limit_A, bounds.linear_lower,
+            bounds.linear_upper, weights, solver.regularization, MET_TOLERANCE, secondary,
+            problem.secondary is not None, e, eq_H, eq_f, eq_A, eq_lower, eq_upper, eq_x, eq_buffer,
+            ls_H, ls_f, ls_A, ls_lower, ls_upper, ls_x, ls_buffer, v,
+        )  # fmt: skip
+        if outcome == LEVEL_STOP:
+            break
+        residual = float(np.linalg.norm(J[level] @ v - b[level]))
+        met = outcome == LEVEL_MET
+        if outcome == LEVEL_FLAT:  # level 0 itself: the flat qp's recovery on its rows
+            v = solver.flat(VelocityProblem(J[level], b[level], bounds, problem.secondary)).v
+            residual = float(np.linalg.norm(J[level] @ v - b[level]))
+            met = _met(residual, b[level])
+            e[:stop] = J[rows[:stop]] @ v
+        info["levels_met"].append(met)
+        if i == 0 and not met:
+            info["relaxed"] = {"level": 0, "residual": residual}
     info["level_residual"] = level_residuals(J, b, v, levels)
     status = RELAXED if "relaxed" in info else "constrained"
     sigma = 0.0 if free is None else free.sigma_min
