@@ -163,8 +163,10 @@ def test_ctrl_c_writes_the_steps_done_marked_interrupted_and_view_replays_them(t
         "simulate",
         "--period",
         "0.01",
-        "--task",  # host stages (the twist is not compiled): compiled, the 2e6 steps end in ~1 s,
-        "formation+twist",  # before the signal (its Ctrl-C: tests/test_composed_loop.py)
+        "--task",  # host stages (a refined task stack is not compiled; ≈ 80 µs a step): compiled,
+        "formation+twist",  # the 2e6 steps end in ~1 s, before the signal (its Ctrl-C:
+        "--refine",  # tests/test_composed_loop.py)
+        "1",
         *FAST,
     ]
     # its kernels compiled first (a cold cache compiles for many seconds), so that the signal

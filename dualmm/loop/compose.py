@@ -256,12 +256,8 @@ def compose(
     euler = cast(IdealPlant | ActuatedPlant, plant).integrator == "euler"
     actuated = plant if isinstance(plant, ActuatedPlant) else None
     V_command = np.zeros_like(V)
-    stages = [
-        state_check(robot),
-        compiled_kinematics(table),
-        relative_pose(),
-        *task_stages(task),
-    ]
+    tasks = task_stages(task)
+    stages = [state_check(robot), compiled_kinematics(table), relative_pose(), *tasks]
     perturbation = perturbation if perturbation is not None and perturbation.active else None
     if perturbation is not None and controller.refinement.iterations:
         if kinematics == "compiled":
@@ -272,7 +268,8 @@ def compose(
         return _hosted(hosted, mismatch)  # the corrections of a delayed, noisy measurement: the host stages'
     if perturbation is not None:
         before_task, after_task = measurement_stages(perturbation, task.dim, robot.nv)
-        stages[-1:-1] = before_task  # the task writes J(k) into the delay's ring
+        first = len(stages) - len(tasks)  # before every task stage: they write J(k) into the delay's ring
+        stages[first:first] = before_task
         stages += after_task
     stages.append(law(task, controller, period))
     solver_codes = None
