@@ -161,9 +161,9 @@ def composable(
     to the host stages)."""
     if not paper_loop(task, controller, plant, (IdealPlant, ActuatedPlant)):
         return None
-    if type(task) is not FormationTask and not _stack_composes(task, controller, limits, nv):
-        return None
     stage = cast(NumericalMethodsController, controller).solver.compiled_stage()
+    if type(task) is not FormationTask and not _stack_composes(task, controller, stage, limits, nv):
+        return None
     if limits is None:
         if isinstance(stage, MinimumNormSettings):
             weights_inverse = stage.weights_inverse
@@ -184,12 +184,16 @@ def composable(
 
 
 def _stack_composes(
-    task: Task, controller: Controller, limits: Sequence[Limit] | None, nv: int | None
+    task: Task,
+    controller: Controller,
+    stage: object,
+    limits: Sequence[Limit] | None,
+    nv: int | None,
 ) -> bool:
     """Whether a stack of the compiled tasks (:mod:`dualmm.loop.task_stages`) composes with this
-    controller: not refined (the refinement's corrections evaluate the formation alone) and, with
-    priority levels of Σ m_i ≤ nv rows, a minimum-norm solver without limits or the qp solver's
-    algorithm with them (:mod:`dualmm.loop.priority_stages`)."""
+    controller and its solver's compiled ``stage``: not refined (the refinement's corrections
+    evaluate the formation alone) and, with priority levels of Σ m_i ≤ nv rows, a minimum-norm solver
+    without limits or the qp solver's algorithm with them (:mod:`dualmm.loop.priority_stages`)."""
     controller = cast(NumericalMethodsController, controller)
     if controller.refinement.iterations:
         return False
@@ -197,7 +201,6 @@ def _stack_composes(
         return True
     if nv is None or sum(level.shape[0] for level in task.levels) > nv:
         return False
-    stage = controller.solver.compiled_stage()
     if limits is None:
         return isinstance(stage, MinimumNormSettings)
     return isinstance(stage, QPSettings)

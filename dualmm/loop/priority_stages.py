@@ -29,6 +29,15 @@ from .stages import CONSTRAINED, RELAXED, SOLVED, Stage
 
 __all__ = ["prioritized_qp", "priority_levels"]
 
+_LEVEL_WORKSPACE = """
+        level_W = np.empty((nv, H.shape[1]))
+        level_L = np.empty((H.shape[1], H.shape[1]))
+        level_G = np.empty((H.shape[1], H.shape[1]))
+        level_work = np.empty(3 * nv + H.shape[1])
+        level_sigmas = np.empty(level_starts.shape[0] - 1)"""
+"""The setup both level stages share: the workspaces of
+:func:`dualmm.solvers._priority_kernels.lexicographic_into` (the qp's levels call it too)."""
+
 FloatArray = npt.NDArray[np.float64]
 
 _LEVEL_ARRAYS = ("H", "f", "A", "lower", "upper", "x", "buffer")
@@ -58,12 +67,8 @@ def priority_levels(task: Task, weights_inverse: FloatArray | None, threshold: f
             "level_rows": rows,
             "level_starts": starts,
         },
-        setup="""
-        level_W = np.empty((nv, H.shape[1]))
-        level_L = np.empty((H.shape[1], H.shape[1]))
-        level_G = np.empty((H.shape[1], H.shape[1]))
-        level_work = np.empty(3 * nv + H.shape[1])
-        level_sigmas = np.empty(level_starts.shape[0] - 1)
+        setup=_LEVEL_WORKSPACE
+        + """
         """,
         body="""
         v = V[k]
@@ -155,12 +160,8 @@ def prioritized_qp(
         "prioritized qp (levels as equality rows)",
         tuple(imports),
         arguments,
-        setup="""
-        level_W = np.empty((nv, H.shape[1]))
-        level_L = np.empty((H.shape[1], H.shape[1]))
-        level_G = np.empty((H.shape[1], H.shape[1]))
-        level_work = np.empty(3 * nv + H.shape[1])
-        level_sigmas = np.empty(level_starts.shape[0] - 1)
+        setup=_LEVEL_WORKSPACE
+        + """
         pq_v = np.empty(nv)
         """,
         body=f"""
