@@ -156,50 +156,22 @@ def test_ctrl_c_writes_the_steps_done_marked_interrupted_and_view_replays_them(t
     """SIGINT mid-run: exit 130, result.npz and summary.json written and marked interrupted, and
     `dualmm view` replays them (simulate returns its Result with status "interrupted")."""
     out = tmp_path / "long"
-    run = [
-        sys.executable,
-        "-m",
-        "dualmm",
-        "simulate",
-        "--period",
-        "0.01",
-        "--task",  # host stages (a refined task stack is not compiled; ≈ 80 µs a step): compiled,
-        "formation+twist",  # the 2e6 steps end in ~1 s, before the signal (its Ctrl-C:
-        "--refine",  # tests/test_composed_loop.py)
-        "1",
-        *FAST,
-    ]
+    # the MuJoCo plant: host stages whatever compiles (about 0.6 ms a period here), so the signal
+    # below lands in a running loop long before the 4e5 periods of --duration 20000 end
+    run = [sys.executable, "-m", "dualmm", "simulate", "--plant", "mujoco", *FAST]
     # its kernels compiled first (a cold cache compiles for many seconds), so that the signal
     # below reaches a loop that is running
     warm = [*run, "--duration", "0.5", "--out", str(tmp_path / "warm")]
     assert subprocess.run(warm, env=_env(), capture_output=True, timeout=900).returncode in (0, 3)  # 3: 0.5 s
     assert (tmp_path / "warm" / "result.npz").is_file()  # is too short to track
-    terminal, stderr_end = pty.openpty()  # stderr a terminal: the run says when its loop starts
-    process = subprocess.Popen(
-        [*run, "--duration", "20000", "--out", str(out)],
-        env=_env(),
-        stdout=subprocess.PIPE,
-        stderr=stderr_end,
-        text=True,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
-    os.close(stderr_end)
-    try:
-        printed = _read_terminal_until(terminal, b"running the closed loop", process, timeout=300)
-        time.sleep(6.0)  # the run set up (its host stages, the cached kernels loaded) and some steps done
-        assert process.poll() is None, process.communicate()
-        process.send_signal(signal.SIGINT)
-        process.communicate(timeout=120)
-        rest = _read_terminal_until(terminal, None, process, timeout=10)
-        stderr = (printed + rest).decode(errors="replace")
-    finally:
-        os.close(terminal)
-        if process.poll() is None:
-            process.kill()
+    for wait in (6.0, 20.0, 60.0):  # a loaded machine may still be setting up the run (its 4e5
+        process, stderr = _interrupted([*run, "--duration", "20000", "--out", str(out)], wait)
+        if "interrupted before the run recorded a step" not in stderr:  # trajectory samples) at 6 s
+            break
     assert process.returncode == 130, stderr
     assert "Traceback" not in stderr
     result = Result.load(out / "result.npz")
-    assert result.status == "interrupted" and 10 < result.steps < 2_000_000
+    assert result.status == "interrupted" and 10 < result.steps < 400_000
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["steps"] == result.steps
     replay = subprocess.run(
@@ -211,6 +183,33 @@ def test_ctrl_c_writes_the_steps_done_marked_interrupted_and_view_replays_them(t
     )
     assert replay.returncode == 0, replay.stderr
     assert (tmp_path / "replay.html").stat().st_size > 100_000
+
+
+def _interrupted(run: list[str], wait: float) -> tuple[subprocess.Popen, str]:
+    """``run`` started with stderr on a terminal (the run says when its loop starts), SIGINT sent
+    ``wait`` s after that line: the ended process and what it wrote to the terminal."""
+    terminal, stderr_end = pty.openpty()
+    process = subprocess.Popen(
+        run,
+        env=_env(),
+        stdout=subprocess.PIPE,
+        stderr=stderr_end,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    os.close(stderr_end)
+    try:
+        printed = _read_terminal_until(terminal, b"running the closed loop", process, timeout=300)
+        time.sleep(wait)  # the run set up (its host stages, the cached kernels loaded) and some steps done
+        assert process.poll() is None, process.communicate()
+        process.send_signal(signal.SIGINT)
+        process.communicate(timeout=120)
+        rest = _read_terminal_until(terminal, None, process, timeout=10)
+        return process, (printed + rest).decode(errors="replace")
+    finally:
+        os.close(terminal)
+        if process.poll() is None:
+            process.kill()
 
 
 def _read_terminal_until(terminal: int, text: bytes | None, process, timeout: float) -> bytes:
