@@ -128,21 +128,10 @@ def qp_solve(
     )  # fmt: skip
     step2 = (
         f"""
-        _least_squares_cost(J_task, b, qp_epsilon, qp_weights, qp_weighted, qp_weights, False, qp_H, qp_f)
-        _stack_bounds(box_lower, box_upper, rows_lower, rows_upper, qp_lower, qp_upper)
-        flag, _ = quadprog(qp_buffer)
-        if flag != {OPTIMAL} and flag != {SOFT_OPTIMAL}:  # else the solver's retry, recovery, clipping
-            return k, HOST, 0, 0.0
-        damping = qp_kappa * _residual_norm(J_task, qp_x, b)
-        if not damping <= qp_epsilon:  # step 3: again with ε₂ = κ r*
-            copy_into(qp_x, qp_kept)
-            epsilon_2 = (damping / qp_epsilon) * qp_epsilon  # the solver's factor × ε, its bits
-            _least_squares_cost(J_task, b, epsilon_2, qp_weights, qp_weighted, qp_weights, False, qp_H, qp_f)
-            _stack_bounds(box_lower, box_upper, rows_lower, rows_upper, qp_lower, qp_upper)
-            flag, _ = quadprog(qp_buffer)
-            if flag != {OPTIMAL} and flag != {SOFT_OPTIMAL}:  # a failed step 3 keeps step 2's optimum
-                copy_into(qp_kept, qp_x)
-        if not all_finite(qp_x):
+        if not constrained_steps(
+            J_task, b, qp_epsilon, qp_kappa, qp_weights, qp_weighted, box_lower, box_upper, rows_lower,
+            rows_upper, qp_lower, qp_upper, qp_H, qp_f, qp_x, qp_kept, qp_buffer, {OPTIMAL}, {SOFT_OPTIMAL},
+        ):  # steps 2–3 (daqp); else the solver's retry, recovery, clipping
             return k, HOST, 0, 0.0
         v = V[k]
         copy_into(qp_x, v)
@@ -156,11 +145,10 @@ def qp_solve(
     imports = [
         ("dualmm.core.bounds", ("_violation",)),
         ("dualmm.core.compile", ("all_finite", "copy_into")),
-        ("dualmm.solvers._kernels", ("_least_squares_cost", "_residual_norm", "_stack_bounds")),
         ("dualmm.solvers._kernels", ("certified_minimum_norm",)),
     ]
     if daqp:
-        imports.append(("dualmm.solvers._daqp_kernel", ("quadprog",)))
+        imports.append(("dualmm.solvers._qp_steps", ("constrained_steps",)))
     return Stage(
         "qp solve (steps 1–3)",
         tuple(imports),

@@ -32,7 +32,7 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from ..core.compile import compiled
+from ..core.compile import out_of_line
 
 __all__ = ["LAYOUT_VERSIONS", "DaqpCall", "available", "quadprog"]
 
@@ -145,7 +145,7 @@ def _address_of(typingctx, array):  # type: ignore[no-untyped-def]
 _address = cast("Callable[[npt.NDArray[np.uint8]], int]", _address_of)  # what mypy sees of it
 
 
-@compiled
+@out_of_line
 def quadprog(buffer: npt.NDArray[np.uint8]) -> tuple[int, int]:
     """``daqp_quadprog`` on the problem a :class:`DaqpCall` ``buffer`` describes, its working set
     first made cold (sense = 0): (exit flag, iterations); x is written where the call points."""
