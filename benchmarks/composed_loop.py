@@ -71,6 +71,16 @@ GOAL_REFINE = 2.0
 GOAL_PERTURBED = 1.1
 """Issue 22: noise, delay and a stuck joint ≤ 1.1× the same run without."""
 
+GOAL_COLD_CPU = 10.0
+"""Issue 22: the default ``dualmm simulate --no-plots --no-html`` on an empty cache ≤ 10 s of CPU."""
+
+GOAL_WARM_CPU = 3.0
+"""Issue 22: the same on a filled cache ≤ 3 s of CPU."""
+
+GOAL_FIRST_QP_MORE = 10.0
+"""Issue 22: the first qp run (``--solver qp``, after the default run filled the cache) ≤ 10 s of CPU
+more than a warm run."""
+
 PERTURBATION = {"noise": 1e-3, "delay_steps": 2, "stuck_joint": "arm1_joint2"}
 """The perturbed runs: noise on h [m, rad], a measurement delay [periods], a stuck joint (v[4])."""
 
@@ -246,6 +256,9 @@ def per_step(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
         / timings["composed_loop"]["median_us"],
         "goal_refine": GOAL_REFINE,
         "goal_perturbed": GOAL_PERTURBED,
+        "goal_cold_cpu_s": GOAL_COLD_CPU,
+        "goal_warm_cpu_s": GOAL_WARM_CPU,
+        "goal_first_qp_more_cpu_s": GOAL_FIRST_QP_MORE,
     }
 
 
@@ -267,7 +280,8 @@ _FIRST_CALL = textwrap.dedent(
 
     generated.first_call = timed
     from dualmm.cli import main
-    code = main(["simulate", "--duration", "1", "--no-plots", "--no-html", "--out", sys.argv[1]])
+    options = ["--duration", "1", "--no-plots", "--no-html", "--out", sys.argv[1], *sys.argv[2:]]
+    code = main(["simulate", *options])
     usage = resource.getrusage(resource.RUSAGE_SELF)
     figures.update(exit=code, process_cpu_s=usage.ru_utime + usage.ru_stime)
     print(json.dumps(figures))
@@ -275,14 +289,19 @@ _FIRST_CALL = textwrap.dedent(
 )
 
 
+COLD_RUNS = {"cold": (), "warm": (), "first_qp": ("--solver", "qp")}
+"""The children of :func:`cold_start`, in order, on one cache: the default run compiles (``cold``),
+then loads (``warm``), then the first qp run compiles what the qp loop adds (``first_qp``)."""
+
+
 def cold_start() -> dict[str, Any]:
-    """Two child processes on one empty numba cache: the first compiles, the second loads."""
+    """The children of :data:`COLD_RUNS` on one empty numba cache, in order."""
     runs = {}
     with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
         environment = {**os.environ, "NUMBA_CACHE_DIR": cache}
-        for name in ("cold", "warm"):
+        for name, options in COLD_RUNS.items():
             completed = subprocess.run(
-                [sys.executable, "-c", _FIRST_CALL, str(Path(out) / name)],
+                [sys.executable, "-c", _FIRST_CALL, str(Path(out) / name), *options],
                 env=environment, check=True, capture_output=True, text=True,
             )  # fmt: skip
             runs[name] = json.loads(completed.stdout.strip().splitlines()[-1])

@@ -63,6 +63,22 @@ def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
                 results["composed_loop"]["over_bare_pinocchio_median"]["composed_loop_damped"],
                 results["composed_loop"]["goal_damped"],
             )
+        cold = results["composed_loop"].get("cold_start", {})
+        if "first_qp" in cold:
+            comp = results["composed_loop"]
+            add(
+                "cold start: the default `dualmm simulate --no-plots --no-html` on an empty cache, "
+                "process CPU [s]",
+                cold["cold"]["process_cpu_s"],
+                comp["goal_cold_cpu_s"],
+            )
+            add("warm start: the same on the filled cache, process CPU [s]", cold["warm"]["process_cpu_s"],
+                comp["goal_warm_cpu_s"])  # fmt: skip
+            add(
+                "first qp run (`--solver qp`) after the default run, process CPU more than the warm run [s]",
+                cold["first_qp"]["process_cpu_s"] - cold["warm"]["process_cpu_s"],
+                comp["goal_first_qp_more_cpu_s"],
+            )
         if "refine2_over_refine0_median" in results["composed_loop"]:
             add(
                 "composed loop, refine 2 per step / refine 0 (the default run, CPU, median)",
