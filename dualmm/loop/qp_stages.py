@@ -60,8 +60,9 @@ def limit_bounds(limits: CompiledLimits, arrays: dict[str, FloatArray]) -> Stage
     """The combined bounds at q for T0 = ``period`` into box_lower, box_upper (nv,), qp_A (m, nv),
     rows_lower, rows_upper (m,): from the box (−inf, inf), each limit's kernel in order on its slice
     of the packed arrays (:class:`~dualmm.limits.compiled_limits.CompiledLimits`) and its own state
-    array (``limit_state<i>``), then the check of ``VelocityBounds.combine``; HOST where a kernel or
-    that check says the seams' ``VelocityBounds`` would refuse them."""
+    array (``limit_state<i>``; consecutive stateless limits of one kernel in one loop, so that the
+    kernel is compiled into the loop once), then the check of ``VelocityBounds.combine``; HOST where a
+    kernel or that check says the seams' ``VelocityBounds`` would refuse them."""
     imports: dict[str, list[str]] = {"dualmm.core.bounds": ["_bounds_error"]}
     arguments: dict[str, object] = {
         "limit_floats": limits.floats,
@@ -70,23 +71,34 @@ def limit_bounds(limits: CompiledLimits, arrays: dict[str, FloatArray]) -> Stage
         "qp_A": arrays["qp_A"],
     }
     calls = []
-    for i, kernel in enumerate(limits.kernels):
+    i = 0
+    while i < len(limits.kernels):
+        kernel = limits.kernels[i]
         names = imports.setdefault(kernel.module, [])
         if kernel.bounds not in names:
             names.append(kernel.bounds)
-        state = "limit_floats[0:0]"
         if limits.states[i] is not None:
             state = f"limit_state{i}"
             arguments[state] = limits.states[i]
-        calls.append(
-            f"""
-        if not {kernel.bounds}(
-            q, period, limit_floats[limit_layout[{i}, 0] : limit_layout[{i + 1}, 0]],
-            limit_integers[limit_layout[{i}, 1] : limit_layout[{i + 1}, 1]], {state}, limit_scratch,
-            box_lower, box_upper, qp_A, rows_lower, rows_upper, limit_layout[{i}, 2],
+            calls.append(_bounds_call(kernel.bounds, str(i), state, ""))
+            i += 1
+            continue
+        end = i + 1  # a run of stateless limits of one kernel (the default list's three boxes): one
+        while (  # call in a loop over them, compiled once rather than once per limit
+            end < len(limits.kernels)
+            and limits.states[end] is None
+            and (limits.kernels[end].module, limits.kernels[end].bounds) == (kernel.module, kernel.bounds)
         ):
-            return k, HOST, 0, 0.0"""
-        )
+            end += 1
+        if end - i == 1:
+            calls.append(_bounds_call(kernel.bounds, str(i), "limit_floats[0:0]", ""))
+        else:
+            calls.append(
+                f"""
+        for limit_j in range({i}, {end}):"""
+                + _bounds_call(kernel.bounds, "limit_j", "limit_floats[0:0]", "    ")
+            )
+        i = end
     return Stage(
         "the limits' bounds",
         tuple((module, tuple(names)) for module, names in imports.items()),
@@ -106,6 +118,22 @@ def limit_bounds(limits: CompiledLimits, arrays: dict[str, FloatArray]) -> Stage
         if _bounds_error(box_lower, box_upper, qp_A.reshape(qp_A.size), rows_lower, rows_upper)[0]:
             return k, HOST, 0, 0.0
         """,
+    )
+
+
+def _bounds_call(kernel: str, i: str, state: str, indent: str) -> str:
+    """The source of the call of the bounds kernel ``kernel`` of limit ``i`` (its index, or the name
+    of the loop variable holding it) on its slices of the packed arrays and ``state``, HOST where it
+    refuses, at the body's indent plus ``indent``."""
+    return textwrap.indent(
+        f"""
+        if not {kernel}(
+            q, period, limit_floats[limit_layout[{i}, 0] : limit_layout[{i} + 1, 0]],
+            limit_integers[limit_layout[{i}, 1] : limit_layout[{i} + 1, 1]], {state}, limit_scratch,
+            box_lower, box_upper, qp_A, rows_lower, rows_upper, limit_layout[{i}, 2],
+        ):
+            return k, HOST, 0, 0.0""",
+        indent,
     )
 
 
