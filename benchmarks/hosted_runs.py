@@ -13,7 +13,10 @@ Pinocchio calls (computeJointJacobians + updateFramePlacements + two getFrameJac
 LOCAL_WORLD_ALIGNED, on the run's states), interleaved, and the ratios to bare.
 The formation with the object's twist (``--task formation+twist``, min_norm, the actuated plant) and
 the formation alone (the default run) are the compiled references (issue 22: formation+twist ≤ 1×
-bare per step, the 5-DOF object pose with qp ≤ 2×).
+bare per step, the 5-DOF object pose with qp ≤ 2×). The same two stacks under the damped solver
+(its priority levels compiled, :func:`dualmm.loop.priority_stages.damped_levels`): the twist's levels
+are regular along the paper path (the QR kernel alone), the 5-DOF object pose's grasp level is below
+ε = 0.04 at every step (σ_0 ≈ 0.015–0.02: the SVD levels' kernel every step).
 
 Before/after a change, run it on both trees, alternating (the machine's load moves the absolute
 figures; compare runs taken in turn):
@@ -34,6 +37,8 @@ CASES = {
     "default": [],
     "formation_twist": ["--task", "formation+twist"],
     "youbot5_object_pose_min_norm": ["--robot", "youbot5", "--task", "object-pose"],
+    "formation_twist_damped": ["--task", "formation+twist", "--solver", "damped"],
+    "youbot5_object_pose_damped": ["--robot", "youbot5", "--task", "object-pose", "--solver", "damped"],
     "pillar_qp": ["--scene", "pillar", "--solver", "qp"],
     "doorway_qp": ["--trajectory", "doorway", "--scene", "doorway", "--solver", "qp"],
     "youbot5_object_pose_qp": ["--robot", "youbot5", "--task", "object-pose", "--solver", "qp"],

@@ -1,8 +1,8 @@
 """The object tasks on the compiled loop (issue 22): a task stack of the formation and the grasp tasks
 (dualmm.loop.task_stages) with its priority levels (dualmm.solvers._priority_kernels) runs as the
 composed loop, and equals a plain Python loop written here from the public per-call API
-(Configuration → task.compute → controller.step → plant.step) to 1e-12, the per-call Configuration
-computing the tool frames with the compiled table as the composed loop does
+(Configuration → task.compute → controller.step → plant.step; tests/by_hand.py) to 1e-12, the
+per-call Configuration computing the tool frames with the compiled table as the composed loop does
 (tests/seam_comparison.py). A singular task of the stack and a rank-deficient priority level stop
 the compiled run with the error the per-call API raises, at the same step."""
 
@@ -10,22 +10,20 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from by_hand import TOLERANCE, assert_by_hand, by_hand, cli_inputs, kept_drivers, simulate_args
 from seam_comparison import seams_on_the_compiled_kinematics
 
-from dualmm.cli import build_parser
-from dualmm.cli.scenario import simulate_inputs
 from dualmm.control.controller import NumericalMethodsController
 from dualmm.errors import SingularGraspError, SingularTaskError
 from dualmm.kinematics.configuration import Configuration
-from dualmm.limits import VelocityBounds, default_limits
 from dualmm.loop import simulation
 from dualmm.plants import ActuatedPlant, IdealPlant
 from dualmm.robots.loading import load_robot
+from dualmm.solvers import DampedSolver
 from dualmm.tasks import FormationTask, ObjectTwistTask, TaskStack
 from dualmm.tasks.formation import Formation
 from dualmm.trajectories import FunctionTrajectory
 
-TOLERANCE = 1e-12
 DURATION = 2.0  # [s], 41 rows
 FAR = "far.csv"
 
@@ -42,29 +40,14 @@ CASES = {
     "object_pose_qp_ideal": [
         "--robot", "youbot5", "--task", "object-pose", "--solver", "qp", "--plant", "ideal",
     ],
+    # the formation's level in the grasp's null space: σ ≈ 0.013 at the start, below ε = 0.04, damped
+    "object_pose_damped_ideal": [
+        "--robot", "youbot5", "--task", "object-pose", "--solver", "damped", "--plant", "ideal",
+    ],
     "twist_qp_actuated": ["--task", "formation+twist", "--solver", "qp"],
     # d asked to 3 m in 1 s: the limits bind, level 0 relaxed, the levels solved by daqp
     "twist_qp_far": ["--task", "formation+twist", "--solver", "qp", "--trajectory", FAR],
 }  # fmt: skip
-
-
-def _kept_drivers(monkeypatch):
-    """The drivers ``simulate`` composes, kept in a list."""
-    drivers = []
-    compose = simulation.compose
-
-    def kept(**run):
-        drivers.append(compose(**run))
-        return drivers[-1]
-
-    monkeypatch.setattr(simulation, "compose", kept)
-    return drivers
-
-
-def _assemble(argv):
-    args = build_parser().parse_args(["simulate", *argv, "--duration", str(DURATION)])
-    robot, controller, trajectory, task, plant, q0, limits = simulate_inputs(args)
-    return robot, controller, trajectory, task, plant, q0, limits, args
 
 
 def _far(folder):
@@ -79,64 +62,61 @@ def _far(folder):
     return str(path)
 
 
-def _plain_loop(robot, controller, trajectory, task, plant, q0, limits):
-    """(q, v applied, h, statuses) of the closed loop stepped by hand from the per-call API (the
-    limits' bounds for a controller that uses them, each limit told the applied v)."""
-    period = controller.period
-    rows = round(DURATION / period) + 1
-    hd = trajectory.sample(np.arange(rows + 1) * period)
-    controller.follow_plant(plant.integrator)
-    limits = (default_limits(robot) if limits is None else limits) if controller.uses_limits else []
-    plant.reset(robot, q0, period)
-    for limit in limits:
-        limit.reset(np.zeros(robot.nv))
-    q, Q, V, H, statuses = q0.copy(), [], [], [], []
-    for k in range(rows):
-        configuration = Configuration(robot, q)
-        h, J = task.compute(configuration)
-        bounds = None
-        if limits:
-            bounds = VelocityBounds.combine([limit.compute(configuration, period) for limit in limits])
-        solution = controller.step(configuration, task, h, J, hd[k], hd[k + 1], bounds)
-        Q.append(q.copy())
-        H.append(h)
-        statuses.append(solution.status)
-        q, v = plant.step(q.copy(), solution.v.copy(), period)
-        V.append(v)
-        for limit in limits:
-            limit.update(v)
-    return np.array(Q), np.array(V), np.array(H), np.array(statuses)
-
-
 @pytest.mark.parametrize("name", list(CASES))
 def test_a_stack_of_the_object_tasks_runs_compiled_as_the_plain_python_loop(name, monkeypatch, tmp_path):
-    drivers = _kept_drivers(monkeypatch)
+    drivers = kept_drivers(monkeypatch)
     argv = [_far(tmp_path) if a == FAR else a for a in CASES[name]]
-    robot, controller, trajectory, task, plant, q0, limits, args = _assemble(argv)
+    robot, controller, trajectory, task, plant, q0, limits, args = cli_inputs(argv, DURATION)
     assert isinstance(task, TaskStack) and isinstance(plant, (IdealPlant, ActuatedPlant))
-    result = simulation.simulate(
-        robot, controller, trajectory, q0=q0, duration=DURATION, task=task, integrator=args.integrator,
-        plant=plant, limits=limits,
-    )  # fmt: skip
+    result = simulate_args(robot, controller, trajectory, task, plant, q0, limits, args)
     (driver,) = drivers
     assert driver.compiled and driver.host_steps == 0 and result.status == "completed"
     stages = result.parameters["stages"]["compiled"]
     assert stages[3:5] == ["task stack", "formation task"]
-    qp = "prioritized qp (levels as equality rows)"
-    assert ((qp if controller.uses_limits else "priority levels (lexicographic)") in stages) is (
-        task.levels is not None
-    )
+    level_stage = {
+        "qp": "prioritized qp (levels as equality rows)",
+        "damped": "priority levels (damped lexicographic)",
+    }.get(controller.solver.name, "priority levels (lexicographic)")
+    assert (level_stage in stages) is (task.levels is not None)
+    parameters = result.summary()["parameters"]  # the run's summary says so
+    assert parameters["kinematics"] == "compiled" and parameters["stages"]["compiled"] == stages
 
-    robot, controller, trajectory, task, plant, q0, limits, args = _assemble(argv)
+    robot, controller, trajectory, task, plant, q0, limits, args = cli_inputs(argv, DURATION)
     seams_on_the_compiled_kinematics(robot, monkeypatch)
-    Q, V, H, statuses = _plain_loop(robot, controller, trajectory, task, plant, q0, limits)
+    expected = by_hand(robot, controller, trajectory, plant, DURATION, task=task, limits=limits, q0=q0)
     if name == "twist_qp_far":  # the daqp levels ran, level 0 relaxed
-        assert "relaxed" in set(statuses)
-    np.testing.assert_array_equal(result.solver_status, statuses)
-    np.testing.assert_allclose(result.q, Q, rtol=0, atol=TOLERANCE, err_msg="q")
-    np.testing.assert_allclose(result.v, V, rtol=0, atol=TOLERANCE, err_msg="v")
-    np.testing.assert_allclose(task.difference(result.h, H), 0.0, rtol=0, atol=TOLERANCE, err_msg="h")
-    np.testing.assert_allclose(result.e, task.difference(result.hd, H), rtol=0, atol=TOLERANCE, err_msg="e")
+        assert "relaxed" in set(expected[3])
+    if name == "object_pose_damped_ideal":  # the grasp's level damped (σ_0 ≈ 0.015 < ε = 0.04)
+        assert set(expected[3]) == {"damped"}
+    assert_by_hand(result, expected, task=task)
+
+
+def test_the_damped_levels_take_the_per_call_solvers_kernel_at_every_step(monkeypatch):
+    """youbot5's object pose (the combination of CASES["object_pose_damped_ideal"]: the same
+    generated loop) under DampedSolver(ε = 0.0155): the grasp's level 0 starts at σ_0 = 0.0150 < ε
+    and rises above it within 2 s (0.0158 at 1.5 s), so the compiled stage takes the SVD levels'
+    kernel, damped, then the regular levels' kernel, "ok", as the per-call solver does at each step:
+    the loop by hand to 1e-12."""
+
+    def assembled():
+        robot, _, trajectory, task, plant, q0, limits, args = cli_inputs(
+            CASES["object_pose_damped_ideal"], DURATION
+        )
+        controller = NumericalMethodsController(0.05, 0.9, DampedSolver(threshold=0.0155))
+        return robot, controller, trajectory, task, plant, q0, limits, args
+
+    drivers = kept_drivers(monkeypatch)
+    result = simulate_args(*assembled())
+    assert drivers[0].compiled and drivers[0].host_steps == 0 and result.status == "completed"
+    assert "priority levels (damped lexicographic)" in result.parameters["stages"]["compiled"]
+    robot, controller, trajectory, task, plant, q0, limits, _ = assembled()
+    seams_on_the_compiled_kinematics(robot, monkeypatch)
+    expected = by_hand(robot, controller, trajectory, plant, DURATION, task=task, limits=limits, q0=q0)
+    statuses = list(expected[3])
+    assert (
+        statuses[0] == "damped" and statuses[-1] == "ok" and statuses == sorted(statuses)
+    )  # damped, then ok
+    assert_by_hand(result, expected, task=task)
 
 
 def _held_still(robot, task):
@@ -150,7 +130,7 @@ def _held_still(robot, task):
 
 def _stopped(robot, task, monkeypatch, kinematics):
     """The still run of ``task`` from the home configuration: (result, its driver)."""
-    drivers = _kept_drivers(monkeypatch)
+    drivers = kept_drivers(monkeypatch)
     result = simulation.simulate(
         robot, NumericalMethodsController(0.05, 0.9), _held_still(robot, task), duration=1.0, task=task,
         kinematics=kinematics, plant=IdealPlant(),
@@ -201,7 +181,7 @@ def test_a_perturbed_stack_runs_compiled_as_its_host_stages(solver, monkeypatch)
     argv += ["--stuck-joint", "arm1_joint2"] if solver == "min_norm" else []
     runs = {}
     for kinematics in ("compiled", "pinocchio"):
-        robot, controller, trajectory, task, plant, q0, limits, args = _assemble(argv)
+        robot, controller, trajectory, task, plant, q0, limits, args = cli_inputs(argv, DURATION)
         if kinematics == "pinocchio":
             seams_on_the_compiled_kinematics(robot, monkeypatch)
         runs[kinematics] = simulation.simulate(

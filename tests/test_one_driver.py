@@ -3,9 +3,9 @@ every stage has a kernel, its host stages (dualmm.loop.host_stages) otherwise. E
 task, limits, solver and plant the command line reaches is assembled by the CLI's own helpers, run by
 ``simulate``, and compared with a plain Python loop written here from the public per-call API
 (Configuration → task.compute → limit.compute → controller.step → plant.step → limit.update) to
-1e-12 — for a compiled run, the plain loop's Configuration computing the tool frames with the
-compiled table (tests/seam_comparison.py: the two kinematics differ at round-off, 1e-15, which a
-constrained qp amplifies to 1e-11, tests/test_composed_qp.py's docstring). A user's Python Task
+1e-12 (tests/by_hand.py) — for a compiled run, the plain loop's Configuration computing the tool
+frames with the compiled table (tests/seam_comparison.py: the two kinematics differ at round-off,
+1e-15, which a constrained qp amplifies to 1e-11, tests/test_composed_qp.py's docstring). A user's Python Task
 and Limit run inside ``simulate`` and give the run of the same formula inside the project."""
 
 from __future__ import annotations
@@ -14,23 +14,20 @@ import math
 
 import numpy as np
 import pytest
+from by_hand import assert_by_hand, by_hand, cli_inputs, kept_drivers, simulate_args
 from seam_comparison import assert_close, seams_on_the_compiled_kinematics
 
-from dualmm.cli import build_parser
-from dualmm.cli.scenario import simulate_inputs
-from dualmm.control.controller import NumericalMethodsController, PlantFollowingController
+from dualmm.control.controller import NumericalMethodsController
 from dualmm.kinematics.configuration import Configuration
 from dualmm.limits import Limit, RobotLimits, VelocityBounds, default_limits
 from dualmm.limits.joint_acceleration import JointAccelerationLimit
 from dualmm.limits.wheel_acceleration import WheelAccelerationLimit
 from dualmm.loop import simulation
 from dualmm.loop.driver import ComposedSteps
-from dualmm.plants import ActuatedPlant, IdealPlant
 from dualmm.tasks import FormationTask, Task
 from dualmm.tasks.formation import Formation
 from dualmm.trajectories import line, paper
 
-TOLERANCE = 1e-12
 HOST_STAGES = ("measurement (Pinocchio, task.compute)", "controller.step", "command", "plant.step")
 
 # CLI options → whether the run's stages all compile: every task class (formation, the twist stack,
@@ -51,6 +48,11 @@ CASES = {
         True,
     ),
     "object_pose_qp_grasp_first": (["--robot", "youbot5", "--task", "object-pose", "--solver", "qp"], True),
+    # the damped levels (tests/test_composed_stacks.py's combination: the same generated loop)
+    "object_pose_damped_grasp_first": (
+        ["--robot", "youbot5", "--task", "object-pose", "--solver", "damped", "--plant", "ideal"],
+        True,
+    ),
     "pillar_qp": (["--scene", "pillar", "--solver", "qp"], False),
     "torque_limit_qp": (["--solver", "qp", "--torque-limit"], False),
     "mujoco_weld": (["--plant", "mujoco"], False),
@@ -58,61 +60,12 @@ CASES = {
 DURATION = 1.0  # [s], 21 rows
 
 
-def _assemble(argv):
-    """(robot, controller, trajectory, task or None, plant, limits or None, q0, args) of
-    ``dualmm simulate ARGV``, built by the CLI's own helpers (fresh objects every call)."""
-    args = build_parser().parse_args(["simulate", *argv, "--duration", str(DURATION)])
-    robot, controller, trajectory, task, plant, q0, limits = simulate_inputs(args)
-    return robot, controller, trajectory, task, plant, limits, q0, args
-
-
-def _plain_loop(robot, controller, trajectory, task, plant, limits, q0, integrator, angles):
-    """The closed loop stepped by hand from the per-call API: (q, v applied, h, statuses), K rows;
-    the last row's v is what the plant applies over one more period (``simulate``'s records)."""
-    period = controller.period
-    rows = round(DURATION / period) + 1
-    task = FormationTask(robot, angles) if task is None else task
-    hd = trajectory.sample(np.arange(rows + 1) * period)
-    if isinstance(controller, PlantFollowingController):
-        kinematic = isinstance(plant, (IdealPlant, ActuatedPlant))
-        controller.follow_plant(plant.integrator if kinematic else integrator)
-    if limits is None:
-        limits = default_limits(robot) if controller.uses_limits else []
-    plant.reset(robot, q0, period)
-    for limit in limits:
-        limit.reset(np.zeros(robot.nv))
-    q = q0.copy()
-    Q, V, H, statuses = [], [], [], []
-    for k in range(rows):
-        configuration = Configuration(robot, q)
-        h, J = task.compute(configuration)
-        bounds = None
-        if controller.uses_limits:
-            bounds = VelocityBounds.combine([limit.compute(configuration, period) for limit in limits])
-        solution = controller.step(configuration, task, h, J, hd[k], hd[k + 1], bounds)
-        Q.append(q.copy())
-        H.append(np.array(h))
-        statuses.append(solution.status)
-        q, v = plant.step(q.copy(), np.array(solution.v, dtype=np.float64), period)
-        V.append(np.array(v, dtype=np.float64))
-        for limit in limits:
-            limit.update(V[-1])
-    return np.array(Q), np.array(V), np.array(H), np.array(statuses), task
-
-
 @pytest.mark.parametrize("name", list(CASES))
 def test_every_cli_combination_runs_through_the_one_driver_as_the_plain_python_loop(name, monkeypatch):
     argv, compiled = CASES[name]
-    drivers = []
-    compose = simulation.compose
-
-    def kept(**run):
-        drivers.append(compose(**run))
-        return drivers[-1]
-
-    monkeypatch.setattr(simulation, "compose", kept)
-    robot, controller, trajectory, task, plant, limits, q0, args = _assemble(argv)
-    result = simulate_args(robot, controller, trajectory, task, plant, limits, q0, args)
+    drivers = kept_drivers(monkeypatch)
+    robot, controller, trajectory, task, plant, q0, limits, args = cli_inputs(argv, DURATION)
+    result = simulate_args(robot, controller, trajectory, task, plant, q0, limits, args)
     (driver,) = drivers
     assert type(driver) is ComposedSteps and driver.compiled is compiled
     stages = result.parameters["stages"]
@@ -128,25 +81,15 @@ def test_every_cli_combination_runs_through_the_one_driver_as_the_plain_python_l
     assert ("limits" in stages["host"]) is bool(controller.uses_limits)
     assert result.status == "completed", result.reason
 
-    robot, controller, trajectory, task, plant, limits, q0, args = _assemble(argv)
+    robot, controller, trajectory, task, plant, q0, limits, args = cli_inputs(argv, DURATION)
     if compiled:  # the frames as the compiled stages compute them (a qp amplifies their round-off)
         seams_on_the_compiled_kinematics(robot, monkeypatch)
-    Q, V, H, statuses, task = _plain_loop(
-        robot, controller, trajectory, task, plant, limits, q0, args.integrator, args.angles
-    )
-    np.testing.assert_array_equal(result.solver_status, statuses)
-    np.testing.assert_allclose(result.q, Q, rtol=0, atol=TOLERANCE, err_msg="q")
-    np.testing.assert_allclose(result.v, V, rtol=0, atol=TOLERANCE, err_msg="v")
-    np.testing.assert_allclose(task.difference(result.h, H), 0.0, rtol=0, atol=TOLERANCE, err_msg="h")
-    np.testing.assert_allclose(result.e, task.difference(result.hd, H), rtol=0, atol=TOLERANCE, err_msg="e")
-
-
-def simulate_args(robot, controller, trajectory, task, plant, limits, q0, args):
-    """``simulate`` as ``dualmm simulate`` calls it."""
-    return simulation.simulate(
-        robot, controller, trajectory, q0=q0, duration=args.duration, task=task, integrator=args.integrator,
-        angles=args.angles, plant=plant, limits=limits,
+    task = FormationTask(robot, args.angles) if task is None else task
+    expected = by_hand(
+        robot, controller, trajectory, plant, DURATION, task=task, limits=limits, q0=q0,
+        integrator=args.integrator,
     )  # fmt: skip
+    assert_by_hand(result, expected, task=task)
 
 
 class UserFormation(Task):

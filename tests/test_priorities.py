@@ -78,6 +78,48 @@ def test_a_rank_deficient_level_is_damped_alone_and_raises_for_min_norm():
     assert np.linalg.norm(solution.v) < 1e3
 
 
+def reference_damped_levels(J, b, levels, threshold, max_damping, v0=None):
+    """(v, λ per level) of the damped lexicographic velocity, by scipy: level i's step is the
+    Tikhonov least squares argmin ‖A_i x − r_i‖² + λ_i²‖x‖² (lstsq on [A_i; λ_i I]) on
+    A_i = J_i Z_i, r_i = b_i − J_i v, λ_i = λ_max √(1 − (σ_i/ε)²) below ε (σ_i by svdvals),
+    Z_i+1 = Z_i · null_space(A_i)."""
+    nv = J.shape[1]
+    v = np.zeros(nv) if v0 is None else v0.copy()
+    Z, lambdas = np.eye(nv), []
+    for rows in levels:
+        A = J[rows] @ Z
+        sigma = scipy.linalg.svdvals(A)[-1]
+        lam = max_damping * np.sqrt(1.0 - (sigma / threshold) ** 2) if sigma < threshold else 0.0
+        stacked = np.vstack([A, lam * np.eye(A.shape[1])])
+        target = np.concatenate([b[rows] - J[rows] @ v, np.zeros(A.shape[1])])
+        v = v + Z @ scipy.linalg.lstsq(stacked, target)[0]
+        Z = Z @ scipy.linalg.null_space(A)
+        lambdas.append(lam)
+    return v, lambdas
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_damped_levels_are_the_tikhonov_steps_in_the_null_spaces(seed):
+    """Three levels of random J (11 columns), level 1 nearly rank-deficient (two rows 1e-6 apart),
+    with and without v0: DampedSolver damps level 1 alone (σ_1 < ε), v to 1e-9 · (1 + ‖v‖) of
+    scipy's Tikhonov steps, λ_i to 1e-12; level 0 is met exactly."""
+    rng = np.random.default_rng(200 + seed)
+    J, b = rng.standard_normal((9, 11)), rng.standard_normal(9)
+    J[4] = J[3] + 1e-6 * rng.standard_normal(11)
+    levels = (np.arange(3), np.arange(3, 6), np.arange(6, 9))
+    v0 = rng.standard_normal(11) if seed % 2 else None
+    solver = DampedSolver(threshold=0.05, max_damping=0.04)
+    solution = solver.solve(VelocityProblem(J, b, secondary=v0, levels=levels))
+    expected, lambdas = reference_damped_levels(J, b, levels, solver.threshold, solver.max_damping, v0)
+    np.testing.assert_allclose(solution.v, expected, rtol=0, atol=1e-9 * (1.0 + np.linalg.norm(expected)))
+    assert lambdas[0] == lambdas[2] == 0.0 and lambdas[1] > 0.03
+    assert solution.status == "damped" and solution.info["damping"] == pytest.approx(lambdas[1], abs=1e-12)
+    np.testing.assert_allclose(J[:3] @ solution.v, b[:3], atol=1e-12)
+    np.testing.assert_array_equal(
+        solver.velocity(VelocityProblem(J, b, secondary=v0, levels=levels)), solution.v
+    )
+
+
 def _box_qp_reference(J1, b1, J2, b2, lower, upper):
     """The lexicographic optimum under a box by brute force: level 0 by scipy's bounded least
     squares (BVLS), e = J1 v*; level 1 by every active set of the box (each velocity free, at its

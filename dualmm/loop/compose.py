@@ -36,8 +36,8 @@ host stages (:mod:`dualmm.loop.host_stages`) before calling the loop again from 
 
 Covered today: the formation task, or a stack of it and the grasp tasks (object twist, relative
 orientation, object pose; :mod:`dualmm.loop.task_stages`; not refined, no model error), its
-priority levels solved as :mod:`dualmm.solvers.priorities` solves them for min_norm, weighted and
-qp (:mod:`dualmm.loop.priority_stages`, Σ m_i ≤ nv); a solver whose compiled stage
+priority levels solved as :mod:`dualmm.solvers.priorities` solves them for min_norm, weighted,
+damped and qp (:mod:`dualmm.loop.priority_stages`, Σ m_i ≤ nv); a solver whose compiled stage
 (:meth:`~dualmm.solvers.Solver.compiled_stage`) is a minimum-(M-)norm right inverse (min_norm,
 weighted) or the damped solver's, without limits, or the qp solver's algorithm under any list of
 limits that declare kernels (:meth:`~dualmm.limits.Limit.kernels`, :class:`QPPlan`); the ideal or
@@ -80,7 +80,7 @@ from .driver import ComposedSteps
 from .host_stages import HostStages
 from .mismatch import Mismatch
 from .perturbation import Perturbation, command_stage, measurement_stages, prediction_stage
-from .priority_stages import prioritized_qp, priority_levels
+from .priority_stages import damped_levels, prioritized_qp, priority_levels
 from .qp_stages import limit_bounds, limit_update, qp_arrays, qp_solve
 from .refine_stages import refinement
 from .stages import (
@@ -192,8 +192,9 @@ def _stack_composes(
 ) -> bool:
     """Whether a stack of the compiled tasks (:mod:`dualmm.loop.task_stages`) composes with this
     controller and its solver's compiled ``stage``: not refined (the refinement's corrections
-    evaluate the formation alone) and, with priority levels of Σ m_i ≤ nv rows, a minimum-norm solver
-    without limits or the qp solver's algorithm with them (:mod:`dualmm.loop.priority_stages`)."""
+    evaluate the formation alone) and, with priority levels of Σ m_i ≤ nv rows, a minimum-norm or the
+    damped solver without limits or the qp solver's algorithm with them
+    (:mod:`dualmm.loop.priority_stages`)."""
     controller = cast(NumericalMethodsController, controller)
     if controller.refinement.iterations:
         return False
@@ -202,7 +203,7 @@ def _stack_composes(
     if nv is None or sum(level.shape[0] for level in task.levels) > nv:
         return False
     if limits is None:
-        return isinstance(stage, MinimumNormSettings)
+        return isinstance(stage, (MinimumNormSettings, DampedSettings))
     return isinstance(stage, QPSettings)
 
 
@@ -290,7 +291,11 @@ def compose(
         threshold = options.settings.singular_threshold
     elif isinstance(options, DampedSettings):
         solver_codes = np.zeros(Q.shape[0], dtype=np.int8)
-        stages.append(damped_least_squares(options, solver_codes))
+        stages.append(
+            damped_least_squares(options, solver_codes)
+            if task.levels is None
+            else damped_levels(task, options, robot.nv, solver_codes)
+        )
         threshold = options.threshold
     else:
         weights_inverse, threshold = options

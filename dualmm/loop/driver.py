@@ -7,7 +7,7 @@ series. Its step is a sequence of stages:
   generated function, a whole chunk of steps per call; a step that function hands back (HOST: a qp,
   damped or refined step only the per-call seams finish) runs through the run's host stages
   (:class:`dualmm.loop.host_stages.HostStages`), and the compiled stages resume at the next step;
-- any other run (Pinocchio's kinematics, a refined or damped task stack, a user's Python task or limit,
+- any other run (Pinocchio's kinematics, a refined task stack, a user's Python task or limit,
   the collision rows, the MuJoCo plant, …) runs every step through its host stages: the same
   driver, the same series, a step a call.
 

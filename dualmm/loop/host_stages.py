@@ -2,7 +2,7 @@
 
 A stage that has no compiled kernel — Pinocchio's kinematics and a task's own ``compute`` (a
 user's Python task), a limit's ``compute`` (the collision rows' coal distances, a user's Python
-limit), a controller's ``step`` (a refined task stack, the damped solver's priority levels), a
+limit), a controller's ``step`` (a refined task stack, a user's controller or solver), a
 plant's ``step`` (MuJoCo) — runs on the host, on the same series as the compiled stages (Q (K, nq),
 V (K, nv), H (K, dim), HD (K + 1, dim), P (K, 7), the statuses (K,)) and the step's named values
 (:class:`StepState`). Step k of the host composition (:class:`HostStages`)::

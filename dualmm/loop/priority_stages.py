@@ -4,6 +4,9 @@ solve them (:mod:`dualmm.solvers.priorities`).
 - :func:`priority_levels` (min_norm, weighted): the lexicographic minimum-(M-)norm velocity of the
   regular levels (Σ m_i ≤ nv), :func:`dualmm.solvers._priority_kernels.lexicographic_into`;
   SINGULAR_LEVEL on a rank-deficient level.
+- :func:`damped_levels` (damped, Σ m_i ≤ nv): that velocity where every level is regular, else the
+  levels by the SVD, a rank-deficient level damped alone
+  (:func:`dualmm.solvers._priority_kernels.damped_levels_into`), as ``DampedSolver.solve`` does.
 - :func:`prioritized_qp` (qp, after the limits' stage of :mod:`dualmm.loop.qp_stages`): the
   lexicographic velocity kept when it holds every bound exactly ("ok"), else each level by daqp with
   the levels above as equality rows, asked exactly and as least squares where infeasible
@@ -21,13 +24,20 @@ import numpy as np
 import numpy.typing as npt
 
 from ..solvers import _daqp_kernel
-from ..solvers._priority_kernels import LEVEL_FLAT, LEVEL_NOT_MET, LEVEL_STOP, level_arrays, qp_level_arrays
+from ..solvers._priority_kernels import (
+    DAMPING_VARIABLE,
+    LEVEL_FLAT,
+    LEVEL_NOT_MET,
+    LEVEL_STOP,
+    level_arrays,
+    qp_level_arrays,
+)
 from ..solvers.priorities import MET_TOLERANCE
-from ..solvers.problem import QPSettings
+from ..solvers.problem import DampedSettings, QPSettings
 from ..tasks import Task
-from .stages import CONSTRAINED, RELAXED, SOLVED, Stage
+from .stages import CONSTRAINED, DAMPED, RELAXED, SOLVED, Stage
 
-__all__ = ["prioritized_qp", "priority_levels"]
+__all__ = ["damped_levels", "prioritized_qp", "priority_levels"]
 
 _LEVEL_WORKSPACE = """
         level_W = np.empty((nv, H.shape[1]))
@@ -81,6 +91,57 @@ def priority_levels(task: Task, weights_inverse: FloatArray | None, threshold: f
             return k, SINGULAR_LEVEL, level, sigma
         if not all_finite(v):
             return k, NOT_FINITE_COMMAND, 0, 0.0
+        """,
+    )
+
+
+def damped_levels(task: Task, settings: DampedSettings, nv: int, solver_codes: npt.NDArray[np.int8]) -> Stage:
+    """v = V[k] by :meth:`dualmm.solvers.DampedSolver.solve` on ``task.levels`` (Σ m_i ≤ nv; ε, λ_max
+    of ``settings``): the lexicographic velocity of the regular levels (certified, as
+    :func:`priority_levels`), and where a level is below ε the levels by the SVD, that level damped
+    alone (:func:`dualmm.solvers._priority_kernels.damped_levels_into`); its code (SOLVED, DAMPED)
+    into solver_codes[k]; HOST (V[k] left 0) where the per-call solver raises: J or b not finite
+    (LAPACK's refusal), a non-finite v."""
+    assert task.levels is not None  # composable sends a stack with levels here
+    rows, starts = level_arrays(task.levels)
+    return Stage(
+        "priority levels (damped lexicographic)",
+        (
+            ("dualmm.core.compile", ("all_finite",)),
+            ("dualmm.solvers._priority_kernels", ("damped_levels_into", "lexicographic_into")),
+        ),
+        {
+            "damped_threshold": settings.threshold,
+            "damped_max_damping": settings.max_damping,
+            "damped_unit": np.ones(nv),  # M = I, no v0: the kernels' unread weights and v0
+            "level_rows": rows,
+            "level_starts": starts,
+            "solver_codes": solver_codes,
+        },
+        setup=_LEVEL_WORKSPACE
+        + """
+        level_lambdas = np.empty(level_starts.shape[0] - 1)
+        """,
+        body=f"""
+        v = V[k]
+        if not (all_finite(J_task.ravel()) and all_finite(b)):  # LAPACK's refusal, the host's
+            v[:] = 0.0
+            return k, HOST, 0, 0.0
+        code, level, sigma = lexicographic_into(
+            J_task, b, level_rows, level_starts, damped_unit, False, damped_unit, False, damped_threshold,
+            False, level_W, level_L, level_G, level_work, level_sigmas, v,
+        )
+        damping = 0.0
+        if code != 0:  # a level below ε: the levels by the SVD, that one damped
+            damped_levels_into(
+                J_task, b, level_rows, level_starts, damped_unit, False, damped_unit, False,
+                damped_threshold, {DAMPING_VARIABLE}, damped_max_damping, level_sigmas, level_lambdas, v,
+            )
+            damping = level_lambdas.max()
+        if not all_finite(v):
+            v[:] = 0.0
+            return k, HOST, 0, 0.0
+        solver_codes[k] = {DAMPED} if damping > 0.0 else {SOLVED}
         """,
     )
 

@@ -140,7 +140,7 @@ def simulate(
             at least :data:`PROGRESS_MIN_STEPS` steps.
         callback: called as ``callback(k, t_k, q_k, v_k)`` after every step (e.g. a live viewer).
         kinematics: ``"auto"``: a run whose every stage compiles (the formation task or a stack
-            of it and the grasp tasks, with priorities for min_norm, weighted and qp, a
+            of it and the grasp tasks, with priorities for min_norm, weighted, damped and qp, a
             minimum-norm or the damped solver without limits or the qp solver with the default
             limits, the ideal or actuated plant, refined or not except with qp; noise, delay and a
             stuck joint as its stages, except with the refinement) runs as the composed loop

@@ -17,6 +17,7 @@ from ..core.compile import compiled, out_of_line
 
 __all__ = [
     "certified_minimum_norm",
+    "damping_kernel",
     "gram",
     "least_squares_cost",
     "minimum_norm",
@@ -48,6 +49,16 @@ def gram_kernel(J: FloatArray, inverse: FloatArray, weighted: bool, G: FloatArra
                     total += J[i, k] * J[j, k]
             G[i, j] = total
             G[j, i] = total
+
+
+@compiled
+def damping_kernel(sigma_min: float, threshold: float, max_damping: float) -> float:
+    """λ = λ_max √(1 − (σ_min/ε)²) when σ_min < ε, else 0 (Maciejewski & Klein's variable damping; the
+    damped solver's, :mod:`dualmm.solvers.damped`, flat and on each priority level)."""
+    if sigma_min >= threshold:
+        return 0.0
+    ratio = sigma_min / threshold
+    return max_damping * math.sqrt(1.0 - ratio * ratio)
 
 
 @compiled

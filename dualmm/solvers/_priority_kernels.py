@@ -19,6 +19,11 @@ the σ_i (the per-call record); the first level below the threshold is refused, 
 refuses it. The minimum-norm solvers' ``solve`` on a problem with levels
 (:func:`dualmm.solvers.priorities.lexicographic`) and the compiled loop's priority stage call this
 one kernel.
+
+Where a level is below the threshold (the damped solver damps it) or Σ m_i > nv, the levels are
+solved one after the other by the SVD of each in the null space of the levels above
+(:func:`damped_levels_into`, the maths in :mod:`dualmm.solvers.priorities`): the damped solver's
+``solve`` and the compiled loop's damped level stage call that kernel after this one's refusal.
 """
 
 from __future__ import annotations
@@ -29,17 +34,21 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ..core.compile import compiled
+from ..core.compile import compiled, out_of_line
 from ._daqp_kernel import DaqpCall, quadprog
-from ._kernels import certainly_regular, smallest_singular_value_kernel
+from ._kernels import certainly_regular, damping_kernel, smallest_singular_value_kernel
 
 __all__ = [
+    "DAMPING_CONSTANT",
+    "DAMPING_NONE",
+    "DAMPING_VARIABLE",
     "LEVELS_OK",
     "LEVELS_SINGULAR",
     "LEVEL_FLAT",
     "LEVEL_MET",
     "LEVEL_NOT_MET",
     "LEVEL_STOP",
+    "damped_levels_into",
     "level_arrays",
     "lexicographic_into",
     "qp_level_arrays",
@@ -156,6 +165,117 @@ def lexicographic_into(
             x[c] -= factor * W[c, a]
     for k in range(nv):  # v = M^(-1/2) (u0 + x)
         v[k] = scales[k] * (v[k] + x[k])
+    return LEVELS_OK, -1, 0.0
+
+
+DAMPING_NONE, DAMPING_VARIABLE, DAMPING_CONSTANT = 0, 1, 2
+"""How :func:`damped_levels_into` treats a level whose σ_i < threshold: refused (min_norm, weighted);
+damped by λ = :func:`~dualmm.solvers._kernels.damping_kernel` (σ_i, threshold, λ_max) (the damped
+solver); damped by λ = λ_max (the qp solver without bounds: its regularised least squares)."""
+
+_EPS = float(np.finfo(np.float64).eps)
+
+
+@out_of_line
+def damped_levels_into(
+    J: FloatArray,
+    b: FloatArray,
+    rows: IntArray,
+    starts: IntArray,
+    inverse: FloatArray,
+    weighted: bool,
+    secondary: FloatArray,
+    has_secondary: bool,
+    threshold: float,
+    damping: int,
+    max_damping: float,
+    sigmas: FloatArray,
+    lambdas: FloatArray,
+    v: FloatArray,
+) -> tuple[int, int, float]:
+    """v (nv,) into ``v``: the lexicographic velocity of :mod:`dualmm.solvers.priorities` by the SVD
+    of each level in the null space of the levels above, damped where a level is rank-deficient
+    (u = M^(1/2) v, J̃ = J M^(-1/2), u = u0 = M^(1/2) v0, Z_0 = I (nv, nv); for each level i):
+
+        A_i = J̃_i Z_i = U Σ Vᵀ (full),   σ_i = σ_min(m_i, r_i)  (r_i the columns of Z_i),
+        u ← u + Z_i V_k diag(σ/(σ² + λ_i²)) U_kᵀ (b_i − J̃_i u),   k = min(m_i, r_i),
+        Z_i+1 = Z_i V[:, rank:],   rank = #{σ > max(m_i, r_i) · eps · max(1, σ_1)},
+
+    λ_i = 0 where σ_i ≥ ``threshold``, else by ``damping`` (:data:`DAMPING_NONE` …, λ_max =
+    ``max_damping``); a level with nothing left (r_i = 0) has σ_i = λ_i = 0 and no step. J (m, nv),
+    b (m,), the levels' ``rows`` and ``starts`` (:func:`level_arrays`; any Σ m_i), M⁻¹ = diag(inverse)
+    if ``weighted`` else I, v0 = ``secondary`` if ``has_secondary`` else 0; σ_i, λ_i into ``sigmas``,
+    ``lambdas`` (levels,). Out of line: the compiled loop calls it only on a step whose levels are
+    not all regular (:func:`lexicographic_into` first).
+
+    Returns:
+        (code, level, σ): LEVELS_OK; LEVELS_SINGULAR (``damping`` DAMPING_NONE only) with the first
+        level whose σ_i < threshold and σ_i (v then unset).
+
+    Raises:
+        LinAlgError: (from LAPACK) J or b not finite, or the SVD not converging.
+    """
+    nv = J.shape[1]
+    scales, u = np.empty(nv), np.empty(nv)
+    for c in range(nv):  # M^(-1/2) and u0 = M^(1/2) v0
+        scales[c] = math.sqrt(inverse[c]) if weighted else 1.0
+        u[c] = secondary[c] / scales[c] if has_secondary else 0.0
+    Z = np.eye(nv)
+    for level in range(starts.shape[0] - 1):
+        start, stop = starts[level], starts[level + 1]
+        m, r = stop - start, Z.shape[1]
+        sigmas[level], lambdas[level] = 0.0, 0.0
+        if r == 0:  # nothing left for this level
+            continue
+        A = np.zeros((m, r))
+        residual = np.empty(m)  # b_i − J̃_i u
+        for a in range(m):
+            row = rows[start + a]
+            total = b[row]
+            for c in range(nv):
+                scaled = J[row, c] * scales[c]
+                total -= scaled * u[c]
+                for j in range(r):
+                    A[a, j] += scaled * Z[c, j]
+            residual[a] = total
+        U, sigma, Vt = np.linalg.svd(A)
+        k = min(m, r)
+        sigma_i = sigma[k - 1]
+        lam = 0.0
+        if sigma_i < threshold:
+            if damping == DAMPING_NONE:
+                return LEVELS_SINGULAR, level, sigma_i
+            lam = max_damping
+            if damping == DAMPING_VARIABLE:
+                lam = damping_kernel(sigma_i, threshold, max_damping)
+        step = np.zeros(r)  # V_k diag(σ/(σ² + λ²)) U_kᵀ residual
+        for j in range(k):
+            total = 0.0
+            for a in range(m):
+                total += U[a, j] * residual[a]
+            gain = sigma[j] / (sigma[j] * sigma[j] + lam * lam) * total
+            for t in range(r):
+                step[t] += Vt[j, t] * gain
+        for c in range(nv):
+            total = 0.0
+            for t in range(r):
+                total += Z[c, t] * step[t]
+            u[c] += total
+        rank = 0
+        for j in range(k):
+            if sigma[j] > max(m, r) * _EPS * max(1.0, sigma[0]):
+                rank += 1
+        left = np.zeros((nv, r - rank))  # Z_i V[:, rank:]
+        for c in range(nv):
+            for j in range(r - rank):
+                total = 0.0
+                for t in range(r):
+                    total += Z[c, t] * Vt[rank + j, t]
+                left[c, j] = total
+        Z = left
+        sigmas[level], lambdas[level] = sigma_i, lam
+    for c in range(nv):  # v = M^(-1/2) u
+        v[c] = scales[c] * u[c]
     return LEVELS_OK, -1, 0.0
 
 

@@ -20,11 +20,12 @@ from ._kernels import (
     certainly_regular,
     cholesky,
     cholesky_solve,
+    damping_kernel,
     gram_kernel,
     smallest_singular_value_kernel,
 )
 from .base import Solver, _finite, bounds_violation, gram_overflow_error
-from .priorities import lexicographic
+from .priorities import LevelDamping, lexicographic
 from .problem import DampedSettings, VelocityProblem, VelocitySolution
 
 __all__ = ["DampedSolver", "damped_least_squares_into", "damping_kernel"]
@@ -33,15 +34,6 @@ FloatArray = npt.NDArray[np.float64]
 
 _NONE = np.zeros(0)  # the kernel's placeholder for "no secondary velocity"
 _NONE.setflags(write=False)
-
-
-@compiled
-def damping_kernel(sigma_min: float, threshold: float, max_damping: float) -> float:
-    """λ = λ_max √(1 − (σ_min/ε)²) when σ_min < ε, else 0 (Maciejewski & Klein's variable damping)."""
-    if sigma_min >= threshold:
-        return 0.0
-    ratio = sigma_min / threshold
-    return max_damping * math.sqrt(1.0 - ratio * ratio)
 
 
 @compiled
@@ -130,8 +122,8 @@ class DampedSolver(Solver):
         """Damped least squares; status "ok" when λ = 0, "damped" otherwise. Never raises on singular J.
 
         With priority ``levels``: each level in the null space of the levels above, damped only
-        where that level is rank-deficient (σ_i < ``threshold``, λ(σ_i) on its rows alone:
-        :func:`~dualmm.solvers.priorities.lexicographic`).
+        where that level is rank-deficient (σ_i < ``threshold``, λ(σ_i) of :func:`damping_kernel` on
+        its rows alone: :func:`~dualmm.solvers.priorities.lexicographic`, compiled).
 
         Raises:
             InvalidArrayError: J Jᵀ or v overflows float64.
@@ -139,7 +131,8 @@ class DampedSolver(Solver):
                 round-off of J Jᵀ).
         """
         if problem.levels is not None:
-            return lexicographic(problem, problem.levels, None, self.threshold, self.damping, self.name)
+            variable = LevelDamping(self.max_damping)  # λ(σ_i) of :func:`damping_kernel`
+            return lexicographic(problem, problem.levels, None, self.threshold, variable, self.name)
         v, sigma_min, damping = self._solve(problem, certify=False)
         status = "damped" if damping > 0.0 else "ok"
         return VelocitySolution(v, status, sigma_min, bounds_violation(problem, v), {"damping": damping})

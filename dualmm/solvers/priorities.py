@@ -16,11 +16,13 @@ exact where its smallest one σ_i is at least the solver's threshold. Below it t
 rank-deficient: min_norm and weighted raise :class:`~dualmm.errors.SingularTaskError` naming the
 level, damped applies its damping λ(σ_i) to that level alone (A_i⁺ → V diag(σ/(σ² + λ²)) Uᵀ).
 
-Without damping, where Σ m_i ≤ nv (every regular level then has full row rank), the steps above
-are computed by one compiled kernel, the compiled loop's too
-(:func:`dualmm.solvers._priority_kernels.lexicographic_into`: the stack's minimum-norm solution by a
-Householder QR of J̃ᵀ in level order, σ_i from its diagonal blocks, the same first failing level);
-the SVD above is the path of the damped levels and of levels with more rows than DOF left.
+Where Σ m_i ≤ nv and every level is regular (each then has full row rank, λ_i = 0), the steps
+above are the stack's minimum-norm solution, computed by one compiled kernel
+(:func:`dualmm.solvers._priority_kernels.lexicographic_into`: a Householder QR of J̃ᵀ in level
+order, σ_i from its diagonal blocks, the same first failing level); where that kernel finds a level
+below the threshold (damped) or Σ m_i > nv, the SVD steps above are another compiled kernel
+(:func:`dualmm.solvers._priority_kernels.damped_levels_into`). The compiled loop's level stages
+call the same two kernels (:mod:`dualmm.loop.priority_stages`).
 
 The qp solver (:func:`prioritized_qp`) keeps the bounds on every level: level i is first asked as
 equalities — min ½‖v − v0‖²_M s.t. J_j v = e_j (j < i, the values the levels above reached),
@@ -48,10 +50,14 @@ from ..core.bounds import bounds_violation
 from ..errors import SingularTaskError
 from . import _daqp_kernel
 from ._priority_kernels import (
+    DAMPING_CONSTANT,
+    DAMPING_NONE,
+    DAMPING_VARIABLE,
     LEVEL_FLAT,
     LEVEL_MET,
     LEVEL_STOP,
     LEVELS_SINGULAR,
+    damped_levels_into,
     level_arrays,
     lexicographic_into,
     qp_level_arrays,
@@ -59,7 +65,15 @@ from ._priority_kernels import (
 )
 from .problem import Levels, VelocityProblem, VelocitySolution
 
-__all__ = ["MET_TOLERANCE", "RELAXED", "LevelQP", "lexicographic", "prioritized_qp", "singular_level_error"]
+__all__ = [
+    "MET_TOLERANCE",
+    "RELAXED",
+    "LevelDamping",
+    "LevelQP",
+    "lexicographic",
+    "prioritized_qp",
+    "singular_level_error",
+]
 
 RELAXED = "relaxed"
 """The status of a step whose level 0 could not be met within the bounds."""
@@ -68,70 +82,85 @@ MET_TOLERANCE = 1e-9
 """A level is met when ‖J_i v − b_i‖ ≤ this · (1 + ‖b_i‖)."""
 
 
+@dataclass(frozen=True)
+class LevelDamping:
+    """The damping λ_i of a rank-deficient level (σ_i below the threshold) in :func:`lexicographic`.
+
+    Attributes:
+        max_damping: λ_max.
+        variable: λ_i = λ_max √(1 − (σ_i/ε)²), the damped solver's variable damping
+            (:func:`dualmm.solvers._kernels.damping_kernel`); else λ_i = λ_max.
+    """
+
+    max_damping: float
+    variable: bool = True
+
+    @property
+    def code(self) -> int:
+        """The kernel's form (:data:`dualmm.solvers._priority_kernels.DAMPING_VARIABLE` …)."""
+        return DAMPING_VARIABLE if self.variable else DAMPING_CONSTANT
+
+
 def lexicographic(
     problem: VelocityProblem,
     levels: Levels,
     inverse: npt.NDArray[np.float64] | None,
     threshold: float,
-    damping: Callable[[float], float] | None,
+    damping: LevelDamping | None,
     solver: str,
 ) -> VelocitySolution:
-    """The lexicographic velocity of the module docstring (no bounds enforced; measured).
+    """The lexicographic velocity of the module docstring (no bounds enforced; measured): by
+    :func:`~dualmm.solvers._priority_kernels.lexicographic_into` where Σ m_i ≤ nv, every σ_i
+    computed for the record; where that kernel finds a level below the threshold and ``damping`` is
+    given, or Σ m_i > nv, by :func:`~dualmm.solvers._priority_kernels.damped_levels_into`.
 
     Args:
         problem: J, b, bounds (only measured), v0.
         levels: the rows of each level, highest first (:func:`~dualmm.solvers.problem.check_levels`).
         inverse: diagonal of M⁻¹, None for M = I.
         threshold: σ below which a level counts as rank-deficient.
-        damping: λ(σ_i) for a rank-deficient level (damped), or None to raise (min_norm, weighted).
+        damping: λ_i of a rank-deficient level (damped; the qp without bounds), or None to raise
+            (min_norm, weighted).
         solver: the solver's name, for the error.
 
     Returns:
         status "ok" ("damped" where a level was damped), σ_min the smallest σ_i, ``info``:
-        ``level_sigma_min``, ``level_residual`` (‖J_i v − b_i‖ per level), ``damping`` (λ per level).
+        ``level_sigma_min``, ``level_residual`` (‖J_i v − b_i‖ per level), ``damping`` (the largest λ_i).
 
     Raises:
         SingularTaskError: a rank-deficient level and no damping.
+        LinAlgError: (from LAPACK) the SVD of a level not converging.
     """
     J, b = problem.J, problem.b
-    nv = J.shape[1]
-    if damping is None and sum(rows.shape[0] for rows in levels) <= nv:  # the compiled loop's kernel
-        return _regular_levels(problem, levels, inverse, threshold, solver)
-    scale = np.ones(nv) if inverse is None else np.sqrt(inverse)  # v = scale · u
-    Js = J * scale
-    u = np.zeros(nv) if problem.secondary is None else problem.secondary / scale
-    Z = np.eye(nv)
-    sigmas, lambdas = [], []
-    for i, rows in enumerate(levels):
-        if Z.shape[1] == 0:  # nothing left for this level
-            sigmas.append(0.0)
-            lambdas.append(0.0)
-            continue
-        A = Js[rows] @ Z
-        U, sigma, Vt = np.linalg.svd(A, full_matrices=True)
-        k = min(A.shape)
-        sigma_i = float(sigma[k - 1])
-        lam = 0.0
-        if sigma_i < threshold:
-            if damping is None:
-                raise singular_level_error(i, sigma_i, threshold, solver)
-            lam = damping(sigma_i)
-        gains = sigma / (sigma * sigma + lam * lam)
-        residual = b[rows] - Js[rows] @ u
-        u = u + Z @ (Vt[:k].T @ (gains * (U[:, :k].T @ residual)))
-        rank = int(np.count_nonzero(sigma > max(A.shape) * np.finfo(float).eps * max(1.0, sigma[0])))
-        Z = Z @ Vt[rank:].T
-        sigmas.append(sigma_i)
-        lambdas.append(lam)
-    v = scale * u
+    m, nv = J.shape
+    rows, starts = level_arrays(levels)
+    weights = np.ones(nv) if inverse is None else inverse
+    secondary = np.zeros(nv) if problem.secondary is None else problem.secondary
+    has_secondary = problem.secondary is not None
+    sigmas, lambdas, v = np.empty(len(levels)), np.zeros(len(levels)), np.empty(nv)
+    code, level, sigma = LEVELS_SINGULAR, 0, 0.0
+    if m <= nv:  # the stack's minimum-norm solution, where every level is regular
+        code, level, sigma = lexicographic_into(
+            J, b, rows, starts, weights, inverse is not None, secondary, has_secondary, threshold,
+            True, np.empty((nv, m)), np.empty((m, m)), np.empty((m, m)), np.empty(3 * nv + m),
+            sigmas, v,
+        )  # fmt: skip
+    if code == LEVELS_SINGULAR and (damping is not None or m > nv):  # level by level, by the SVD
+        code, level, sigma = damped_levels_into(
+            J, b, rows, starts, weights, inverse is not None, secondary, has_secondary, threshold,
+            DAMPING_NONE if damping is None else damping.code,
+            0.0 if damping is None else damping.max_damping, sigmas, lambdas, v,
+        )  # fmt: skip
+    if code == LEVELS_SINGULAR:
+        raise singular_level_error(level, sigma, threshold, solver)
+    largest = float(lambdas.max())
     info = {
-        "level_sigma_min": sigmas,
+        "level_sigma_min": sigmas.tolist(),
         "level_residual": level_residuals(J, b, v, levels),
-        "damping": max(lambdas),
+        "damping": largest,
     }
-    status = "damped" if max(lambdas) > 0.0 else "ok"
     violation = 0.0 if problem.bounds is None else bounds_violation(problem.bounds, v)
-    return VelocitySolution(v, status, min(sigmas), violation, info)
+    return VelocitySolution(v, "damped" if largest > 0.0 else "ok", float(sigmas.min()), violation, info)
 
 
 def singular_level_error(level: int, sigma: float, threshold: float, solver: str) -> SingularTaskError:
@@ -141,41 +170,6 @@ def singular_level_error(level: int, sigma: float, threshold: float, solver: str
         f"of the levels above: smallest singular value {sigma:.3e} < threshold "
         f"{threshold:.3e}; use solver='damped' (or 'qp'), or change the levels"
     )
-
-
-def _regular_levels(
-    problem: VelocityProblem,
-    levels: Levels,
-    inverse: npt.NDArray[np.float64] | None,
-    threshold: float,
-    solver: str,
-) -> VelocitySolution:
-    """:func:`lexicographic` without damping where Σ m_i ≤ nv, by the compiled kernel
-    (:func:`dualmm.solvers._priority_kernels.lexicographic_into`, every σ_i computed for the record).
-
-    Raises:
-        SingularTaskError: a level with σ_i < threshold.
-    """
-    J, b = problem.J, problem.b
-    m, nv = J.shape
-    rows, starts = level_arrays(levels)
-    weights = np.ones(nv) if inverse is None else inverse
-    secondary = np.zeros(nv) if problem.secondary is None else problem.secondary
-    sigmas, v = np.empty(len(levels)), np.empty(nv)
-    code, level, sigma = lexicographic_into(
-        J, b, rows, starts, weights, inverse is not None, secondary, problem.secondary is not None,
-        threshold, True, np.empty((nv, m)), np.empty((m, m)), np.empty((m, m)), np.empty(3 * nv + m),
-        sigmas, v,
-    )  # fmt: skip
-    if code == LEVELS_SINGULAR:
-        raise singular_level_error(level, sigma, threshold, solver)
-    info = {
-        "level_sigma_min": sigmas.tolist(),
-        "level_residual": level_residuals(J, b, v, levels),
-        "damping": 0.0,
-    }
-    violation = 0.0 if problem.bounds is None else bounds_violation(problem.bounds, v)
-    return VelocitySolution(v, "ok", float(sigmas.min()), violation, info)
 
 
 def level_residuals(
@@ -236,10 +230,8 @@ def prioritized_qp(solver: LevelQP, problem: VelocityProblem, levels: Levels) ->
         free.info["qp"] = False
         return free
     if bounds is None:  # singular without bounds: the damped lexicographic velocity
-        damping = math.sqrt(solver.regularization)  # the flat qp's regularised least squares, per level
-        return lexicographic(
-            problem, levels, solver.inverse, solver.singular_threshold, lambda _: damping, solver.name
-        )
+        damping = LevelDamping(math.sqrt(solver.regularization), variable=False)  # the flat qp's ε, per level
+        return lexicographic(problem, levels, solver.inverse, solver.singular_threshold, damping, solver.name)
     if _daqp_kernel.available():  # the compiled loop's levels, daqp's C entry point
         return _daqp_levels(solver, problem, levels, free)
     J, b, nv = problem.J, problem.b, problem.nv
