@@ -40,7 +40,7 @@ CASES = {
     "object_pose_qp_ideal": [
         "--robot", "youbot5", "--task", "object-pose", "--solver", "qp", "--plant", "ideal",
     ],
-    # the formation's level in the grasp's null space: σ ≈ 0.013 at the start, below ε = 0.04, damped
+    # the grasp's level 0: σ_0 ≈ 0.015 along the run, below ε = 0.04: damped at every step
     "object_pose_damped_ideal": [
         "--robot", "youbot5", "--task", "object-pose", "--solver", "damped", "--plant", "ideal",
     ],
