@@ -16,6 +16,9 @@ Per step, process CPU time, side by side in one process (interleaved repeats, me
 - ``composed_loop_damped``: the damped solver's loop on the actuated plant (``--solver damped``).
 - ``composed_loop_refine2``: the default run with two Gauss–Newton corrections a step (``--refine 2``),
   against ``composed_loop`` (refine 0).
+- ``*_perturbed``: the same runs with noise, a measurement delay and a stuck joint
+  (:data:`PERTURBATION`), against the runs without; ``composed_loop_refine2_perturbed`` against
+  ``composed_loop_refine2``.
 
 Then, in child processes on an empty ``NUMBA_CACHE_DIR``: the CPU seconds of the generated loop's
 first call (its compilation) and of the whole ``dualmm simulate --no-plots --no-html`` process; and
@@ -162,6 +165,7 @@ def per_step(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
     composed_refine, _ = _default_run(robot, steps, refine=2)
     perturbed, _ = _default_run(robot, steps, perturbed=True)
     perturbed_qp, _ = _default_run(robot, steps, "qp", perturbed=True)
+    perturbed_refine, _ = _default_run(robot, steps, refine=2, perturbed=True)
     rewind = _qp_states(composed_qp)
     rewind_perturbed = _qp_states(perturbed_qp)
     constrained = int(np.sum(composed_qp.solver_codes == 2)) if composed_qp.solver_codes is not None else 0
@@ -219,6 +223,9 @@ def per_step(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
             "composed_loop_damped": lambda: loop_damped.run(0, rows, *arguments_damped),
             "composed_loop_refine2": lambda: loop_refine.run(0, rows, *arguments_refine),
             "composed_loop_perturbed": lambda: perturbed.loop.run(0, rows, *perturbed.arguments),
+            "composed_loop_refine2_perturbed": lambda: perturbed_refine.loop.run(
+                0, rows, *perturbed_refine.arguments
+            ),
             "simulate_perturbed": whole_perturbed,
             "composed_loop_qp_perturbed": qp_perturbed,
             "simulate_qp_perturbed": whole_qp_perturbed,
@@ -237,7 +244,13 @@ def per_step(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
         },
         "perturbed_over_unperturbed_median": {
             name: timings[f"{name}_perturbed"]["median_us"] / timings[name]["median_us"]
-            for name in ("composed_loop", "simulate", "composed_loop_qp", "simulate_qp")
+            for name in (
+                "composed_loop",
+                "simulate",
+                "composed_loop_qp",
+                "simulate_qp",
+                "composed_loop_refine2",
+            )
         },
         "goal": GOAL,
         "goal_qp": GOAL_QP,

@@ -36,8 +36,14 @@ def trajectory(robot):
     return paper(Formation(robot).coordinates(robot.home), duration=DURATION, length=3.0)
 
 
-def _run(robot, trajectory, solver, plant, kinematics, **perturbation):
-    controller = NumericalMethodsController(0.05, 0.8, solver=solver)
+def _controller(solver, refine):
+    """The runs' controller; refined without the early stop (every correction made: no stop decided
+    at round-off, tests/test_composed_refine.py's docstring)."""
+    return NumericalMethodsController(0.05, 0.8, solver=solver, refine=refine, refine_tolerance=1e-300)
+
+
+def _run(robot, trajectory, solver, plant, kinematics, refine=0, **perturbation):
+    controller = _controller(solver, refine)
     return simulate(
         robot, controller, trajectory, plant=PLANTS[plant](), kinematics=kinematics, duration=DURATION,
         **perturbation,
@@ -71,12 +77,13 @@ def test_a_perturbed_run_is_composed_and_is_the_loop_of_seams(
         assert np.max(np.abs(composed.v[:, index - 1])) > 0.0
 
 
-def _by_hand(robot, trajectory, solver, plant, *, noise, delay_steps, stuck_joint, seed):
+def _by_hand(robot, trajectory, solver, plant, *, noise, delay_steps, stuck_joint, seed, refine=0):
     """The run written from the per-call API: h measured d periods late, plus the noise drawn per step
     from default_rng(seed); the limits (qp) at the state the commands sent since lead to; the stuck
-    joint's velocity zeroed after the controller; the plant steps the true state."""
+    joint's velocity zeroed after the controller (refined from the configuration seen, its law's
+    e(k) the measured one: ``controller.step``'s refinement); the plant steps the true state."""
     period = 0.05
-    controller = NumericalMethodsController(period, 0.8, solver=solver)
+    controller = _controller(solver, refine)
     task = FormationTask(robot)
     plant = PLANTS[plant]()
     limits = default_limits(robot) if solver == "qp" else []
@@ -123,6 +130,25 @@ def test_the_composed_perturbed_run_is_the_per_call_api_stepped_by_hand(
     Q, V = _by_hand(robot, trajectory, solver, "actuated", **PERTURBED)
     np.testing.assert_allclose(composed.q, Q, rtol=0, atol=1e-12)
     np.testing.assert_allclose(composed.v, V, rtol=0, atol=1e-12)
+
+
+def test_a_perturbed_refined_run_is_composed_and_is_the_per_call_api_stepped_by_hand(
+    robot, trajectory, monkeypatch
+):
+    """Noise, delay and a stuck joint with two corrections a step: the refinement's predictions start
+    from the configuration seen (q(k − d)) and its law's e(k) is the noisy, delayed one, as
+    ``controller.step`` refines. The hand loop's refinement evaluates its predictions with Pinocchio,
+    the composed loop with the compiled kinematics: round-off (≤ 1e-15) divided by T0 σ_min in each
+    correction, hence tests/test_composed_refine.py's tolerance of a refined run, 2e-12."""
+    seams_on_the_compiled_kinematics(robot, monkeypatch)
+    composed = _run(robot, trajectory, "min_norm", "actuated", "compiled", refine=2, **PERTURBED)
+    assert composed.parameters["kinematics"] == "compiled" and composed.status == "completed"
+    assert "refinement" in composed.parameters["stages"]["compiled"]
+    Q, V = _by_hand(robot, trajectory, "min_norm", "actuated", refine=2, **PERTURBED)
+    np.testing.assert_allclose(composed.q, Q, rtol=0, atol=2e-12)
+    np.testing.assert_allclose(composed.v, V, rtol=0, atol=2e-12)
+    unrefined = _run(robot, trajectory, "min_norm", "actuated", "compiled", **PERTURBED)
+    assert np.max(np.abs(composed.v - unrefined.v)) > 1e-6  # the corrections did something
 
 
 def test_the_noise_is_the_generators_stream_whatever_the_rows(robot, trajectory):

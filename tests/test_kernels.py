@@ -272,3 +272,26 @@ def test_certified_regularity_never_passes_a_singular_gram_and_passes_a_regular_
                 assert np.sqrt(eigenvalues.min()) >= threshold * (1 - 1e-9)
             if np.sqrt(eigenvalues.min()) >= 3 * threshold:  # λ_min ≥ 9 thr² ≥ 6 thr² ⇒ trace(G⁻¹) ≤ 1/thr²
                 assert certainly_regular(L, threshold, np.empty(6))
+
+
+def test_the_mean_eigenvalue_floor_is_a_lower_bound_of_lambda_min_and_tight_when_conditioned():
+    """det G ((m − 1)/trace G)^(m−1) ≤ λ_min (AM–GM on the others) for every size m and conditioning,
+    against LAPACK's eigenvalues; equal to λ_min when the m − 1 others are equal and λ_min ≪ them."""
+    from dualmm.solvers._kernels import cholesky, mean_eigenvalue_floor
+
+    rng = np.random.default_rng(12)
+    for m in range(1, 7):
+        L = np.empty((m, m))
+        for _ in range(100):
+            Qm, _ = np.linalg.qr(rng.standard_normal((m, m)))
+            eigenvalues = 10.0 ** rng.uniform(-10, 2, m)
+            G = Qm @ np.diag(eigenvalues) @ Qm.T
+            G = 0.5 * (G + G.T)
+            if not cholesky(G, L):
+                continue
+            floor = mean_eigenvalue_floor(L)
+            assert 0.0 < floor <= np.linalg.eigvalsh(G)[0] * (1 + 1e-8) + 1e-15 * eigenvalues.max()
+    others = np.array([1e-6, 2.0, 2.0, 2.0, 2.0, 2.0])  # λ_min tiny, the others equal: the floor is tight
+    L = np.empty((6, 6))
+    assert cholesky(np.diag(others), L)
+    np.testing.assert_allclose(mean_eigenvalue_floor(L), 1e-6 * (10.0 / (10.0 + 1e-6)) ** 5, rtol=1e-12)

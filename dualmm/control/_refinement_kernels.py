@@ -48,7 +48,7 @@ from ..kinematics.configuration import tool_kinematics
 from ..solvers._kernels import _residual_norm, certified_minimum_norm
 from ..solvers.damped import damped_least_squares_into
 from ..tasks._formation_kernels import FORMATION_OK, AngleConvention, _formation_kinematics, convention_code
-from .law import law_velocity_kernel
+from .law import law_error_term_into, law_from_error_into
 
 if TYPE_CHECKING:
     from ..model.robot import Robot
@@ -80,20 +80,18 @@ _INPUTS = 10
 def _layout(work: FloatArray) -> tuple[int, int, int, int]:
     """(nq, nv, start of the tool constants, start of the scratch) of a workspace."""
     nq, nv = int(work[_NQ]), int(work[_NV])
-    tools = _INPUTS + 2 * nq + 24 + nv  # after q, q⁺, h(k), hd(k), hd(k+1), W/T0, M⁻¹
+    tools = _INPUTS + 2 * nq + 12 + nv  # after q, q⁺, (W/T0) e(k), hd(k+1), M⁻¹
     return nq, nv, tools, tools + 24 + 2 * nv
 
 
 def _workspace_size(nq: int, nv: int) -> int:
     """The size of a workspace: the layout of :func:`_layout`, then the scratch of :func:`_correction`."""
-    return _INPUTS + 2 * nq + 24 + nv + 24 + 2 * nv + 21 + 6 * nv + 6 * nv + 90 + nv
+    return _INPUTS + 2 * nq + 12 + nv + 24 + 2 * nv + 21 + 6 * nv + 6 * nv + 90 + nv
 
 
 @compiled
-def _inputs(
-    work: FloatArray,
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
-    """The views (q, q⁺, h(k), hd(k), hd(k+1), W/T0, M⁻¹) of a workspace."""
+def _inputs(work: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The views (q, q⁺, (W/T0) e(k), hd(k+1), M⁻¹) of a workspace."""
     nq, nv, _, _ = _layout(work)
     start = _INPUTS + 2 * nq
     return (
@@ -101,9 +99,7 @@ def _inputs(
         work[_INPUTS + nq : start],
         work[start : start + 6],
         work[start + 6 : start + 12],
-        work[start + 12 : start + 18],
-        work[start + 18 : start + 24],
-        work[start + 24 : start + 24 + nv],
+        work[start + 12 : start + 12 + nv],
     )
 
 
@@ -114,6 +110,7 @@ def _start(
     value: FloatArray,
     hd_now: FloatArray,
     hd_next: FloatArray,
+    angle_rows: npt.NDArray[np.int64],
     rates: FloatArray,
     weights_inverse: FloatArray,
     joints: npt.NDArray[np.int64],
@@ -127,16 +124,15 @@ def _start(
     damped: bool,
     max_damping: float,
 ) -> None:
-    """The refinement's settings and inputs into ``work``, the stop test's bound
+    """The refinement's settings and inputs into ``work``: the law's term (W/T0) e(k) of every
+    correction (:func:`dualmm.control.law.law_error_term_into`), the stop test's bound
     tolerance · (1 + ‖hd(k+1)‖) and the first prediction q⁺ = q ⊕ T0 v."""
     work[_PERIOD], work[_SINGULAR], work[_CONVENTION] = period, singular_threshold, convention
     work[_WEIGHTED], work[_EULER], work[_DAMPED], work[_MAX_DAMPING] = weighted, euler, damped, max_damping
-    q_copy, q_plus, value_copy, hd_now_copy, hd_next_copy, rates_copy, inverse = _inputs(work)
+    q_copy, q_plus, error_term, hd_next_copy, inverse = _inputs(work)
     q_copy[:] = q
-    value_copy[:] = value
-    hd_now_copy[:] = hd_now
+    law_error_term_into(value, hd_now, angle_rows, rates, error_term)
     hd_next_copy[:] = hd_next
-    rates_copy[:] = rates
     if weighted:
         inverse[:] = weights_inverse
     work[_THRESHOLD] = stop_threshold(hd_next_copy, tolerance)
@@ -153,12 +149,10 @@ def stop_threshold(hd_next: FloatArray, tolerance: float) -> float:
 def correct_into(
     q: FloatArray,
     v: FloatArray,
-    h: FloatArray,
-    hd_now: FloatArray,
+    error_term: FloatArray,
     hd_next: FloatArray,
     angle_rows: npt.NDArray[np.int64],
     period: float,
-    rates: FloatArray,
     stop: float,
     h_next: FloatArray,
     J_next: FloatArray,
@@ -176,6 +170,7 @@ def correct_into(
     joints: npt.NDArray[np.int64],
     q_plus: FloatArray,
     predict: bool,
+    report: bool,
 ) -> tuple[int, float, float, bool]:
     """One correction of v (nv,) at the prediction q⁺ whose task value h(q⁺) (6,) and Jacobian J(q⁺)
     (6, nv) are ``h_next``, ``J_next`` (computed by the caller's kinematics, finite): steps 2–4 of the
@@ -185,12 +180,14 @@ def correct_into(
     - ``CORRECTED``: v += δ, δ the minimum-(M-)norm solution of J(q⁺) δ = r/T0 (σ_min(J M^(-1/2)) ≥
       ``threshold``, :func:`dualmm.solvers._kernels.certified_minimum_norm`) or, ``damped``, the damped
       least squares of :func:`dualmm.solvers.damped.damped_least_squares_into` (ε = ``threshold``,
-      λ_max = ``max_damping``); then, if ``predict``, q⁺ = q ⊕ T0 v into ``q_plus``;
+      λ_max = ``max_damping``); then, if ``predict``, q⁺ = q ⊕ T0 v into ``q_plus``; ‖J δ − r/T0‖·T0
+      only if ``report`` (0.0 otherwise: the composed loop, which records none of them);
     - ``TO_THE_SEAMS``: r or δ not finite, J(q⁺) singular for a minimum-norm solver: v unchanged.
 
-    h, hd_now, hd_next: h(k), hd(k), hd(k+1) (6,) of the law; rates W/T0 (6,); G, L (6, 6), y, b (6,)
-    and delta (nv,) workspace (b holds r/T0 after the call)."""
-    law_velocity_kernel(h, h_next, hd_now, hd_next, angle_rows, period, rates, b)
+    error_term, hd_next: the law's (W/T0) e(k) (:func:`dualmm.control.law.law_error_term_into`, the
+    same for every correction of a period) and hd(k+1) (6,); G, L (6, 6), y, b (6,) and delta (nv,)
+    workspace (b holds r/T0 = wrap(hd(k+1) − h(q⁺))/T0 − (W/T0) e(k) after the call)."""
+    law_from_error_into(h_next, hd_next, angle_rows, period, error_term, b)
     residual = period * math.sqrt(np.dot(b, b))  # numpy's dot product, as the seams' b @ b
     if residual <= stop:
         return CONVERGED, residual, 0.0, False
@@ -207,7 +204,7 @@ def correct_into(
         )  # no secondary velocity
     if not (solved and all_finite(delta)):
         return TO_THE_SEAMS, 0.0, 0.0, False
-    predicted = period * _residual_norm(J_next, delta, b)
+    predicted = period * _residual_norm(J_next, delta, b) if report else 0.0
     for i in range(v.shape[0]):
         v[i] += delta[i]
     if predict:
@@ -235,7 +232,7 @@ def _correction(
     :func:`correct_into`; ``TO_THE_SEAMS`` (v unchanged) where q⁺ is invalid or the formation singular."""
     _, nv, tools, scratch = _layout(work)
     period, threshold, singular_threshold = work[_PERIOD], work[_THRESHOLD], work[_SINGULAR]
-    q, q_plus, value, hd_now, hd_next, rates, weights_inverse = _inputs(work)
+    q, q_plus, error_term, hd_next, weights_inverse = _inputs(work)
     tool_constants = work[tools:scratch]  # ToolKinematics': offsets, rotations, supports
     formation_work = work[scratch : scratch + 21 + 6 * nv]
     base = scratch + 21 + 6 * nv
@@ -264,9 +261,9 @@ def _correction(
     if outcome != FORMATION_OK:
         return TO_THE_SEAMS, 0.0, 0.0, False
     return correct_into(
-        q, v, value, hd_now, hd_next, angle_rows, period, rates, threshold, h_next, J,
-        weights_inverse, work[_WEIGHTED] != 0.0, singular_threshold, work[_DAMPED] != 0.0,
-        work[_MAX_DAMPING], G, L, y, b, delta, work[_EULER] != 0.0, joints, q_plus, predict,
+        q, v, error_term, hd_next, angle_rows, period, threshold, h_next, J, weights_inverse,
+        work[_WEIGHTED] != 0.0, singular_threshold, work[_DAMPED] != 0.0, work[_MAX_DAMPING], G, L, y,
+        b, delta, work[_EULER] != 0.0, joints, q_plus, predict, True,
     )  # fmt: skip
 
 
@@ -356,6 +353,7 @@ class FormationCorrections:
             value,
             hd_now,
             hd_next,
+            angle_rows,
             rates,
             weights_inverse if weights_inverse is not None else _NO_WEIGHTS,
             self._joints,

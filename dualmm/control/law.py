@@ -18,7 +18,14 @@ import numpy.typing as npt
 from ..core.angles import wrap
 from ..core.compile import compiled
 
-__all__ = ["checked_task_velocity", "law_velocity_kernel", "task_velocity", "task_velocity_kernel"]
+__all__ = [
+    "checked_task_velocity",
+    "law_error_term_into",
+    "law_from_error_into",
+    "law_velocity_kernel",
+    "task_velocity",
+    "task_velocity_kernel",
+]
 
 
 @compiled
@@ -33,18 +40,47 @@ def law_velocity_kernel(
     b: npt.NDArray[np.float64],
 ) -> None:
     """b = wrap(hd(k+1) − h⁺)/T0 − (W/T0) wrap(hd(k) − h) (m,) into ``b``, rows ``angle_rows`` wrapped
-    (no allocation: a compiled loop calls it every step)."""
-    m = h.shape[0]
-    for i in range(m):  # hd(k+1) − h⁺, wrapped on the angle rows
-        b[i] = hd_next[i] - h_next[i]
-    for i in angle_rows:
-        b[i] = wrap(b[i])
-    for i in range(m):
+    (no allocation: a compiled loop calls it every step): :func:`law_error_term_into`, then
+    :func:`law_from_error_into` in place."""
+    law_error_term_into(h, hd_now, angle_rows, gains_over_period, b)
+    law_from_error_into(h_next, hd_next, angle_rows, period, b, b)
+
+
+@compiled
+def law_error_term_into(
+    h: npt.NDArray[np.float64],
+    hd_now: npt.NDArray[np.float64],
+    angle_rows: npt.NDArray[np.int64],
+    gains_over_period: npt.NDArray[np.float64],
+    c: npt.NDArray[np.float64],
+) -> None:
+    """c = (W/T0) wrap(hd(k) − h(k)) (m,) [task units/s] into ``c``: the law's term that a period's
+    refinement keeps for all its corrections (the measured error e(k) does not change with v)."""
+    for i in range(h.shape[0]):
         error = hd_now[i] - h[i]  # e_i(k)
         for j in angle_rows:
             if j == i:
                 error = wrap(error)
-        b[i] = b[i] / period - gains_over_period[i] * error
+        c[i] = gains_over_period[i] * error
+
+
+@compiled
+def law_from_error_into(
+    h_next: npt.NDArray[np.float64],
+    hd_next: npt.NDArray[np.float64],
+    angle_rows: npt.NDArray[np.int64],
+    period: float,
+    c: npt.NDArray[np.float64],
+    b: npt.NDArray[np.float64],
+) -> None:
+    """b = wrap(hd(k+1) − h⁺)/T0 − c (m,) into ``b`` from the error term c of
+    :func:`law_error_term_into` (``b`` may be ``c``: each row reads its c before writing it)."""
+    for i in range(h_next.shape[0]):  # hd(k+1) − h⁺, wrapped on the angle rows
+        difference = hd_next[i] - h_next[i]
+        for j in angle_rows:
+            if j == i:
+                difference = wrap(difference)
+        b[i] = difference / period - c[i]
 
 
 @compiled

@@ -42,8 +42,8 @@ qp (:mod:`dualmm.loop.priority_stages`, Σ m_i ≤ nv); a solver whose compiled 
 weighted) or the damped solver's, without limits, or the qp solver's algorithm under any list of
 limits that declare kernels (:meth:`~dualmm.limits.Limit.kernels`, :class:`QPPlan`); the ideal or
 the actuated plant (Lie or Euler), either angle convention,
-the refinement's N corrections (:mod:`dualmm.loop.refine_stages`; not with qp, nor with a
-perturbation), noise, a measurement delay and a stuck joint as the stages of
+the refinement's N corrections (:mod:`dualmm.loop.refine_stages`; not with qp), noise, a
+measurement delay and a stuck joint as the stages of
 :mod:`dualmm.loop.perturbation`, and kinematics the compiled table computes
 (:func:`dualmm.kinematics.compiled.compiled_kinematics_supports`), checked against Pinocchio at the
 run's first state. Every other run runs every step through its host stages, in the same driver
@@ -156,9 +156,8 @@ def composable(
     (:meth:`~dualmm.solvers.Solver.compiled_stage`): without limits (``limits`` None) a minimum-norm
     or the damped solver's; with the limits the controller uses, the qp solver's under any list of
     limits that declare kernels (:meth:`~dualmm.limits.Limit.kernels`) for a robot of ``nv``
-    velocities (:class:`QPPlan`); else None. Perturbations compose whatever the plan
-    (:mod:`dualmm.loop.perturbation`), except with the refinement (:func:`compose` leaves that run
-    to the host stages)."""
+    velocities (:class:`QPPlan`); else None. Perturbations compose whatever the plan, refined or
+    not (:mod:`dualmm.loop.perturbation`)."""
     if not paper_loop(task, controller, plant, (IdealPlant, ActuatedPlant)):
         return None
     stage = cast(NumericalMethodsController, controller).solver.compiled_stage()
@@ -226,7 +225,7 @@ def compose(
     through (``options``) and its kinematics compile, else its host stages ``host`` alone
     (``options`` None, ``kinematics="pinocchio"``, a joint the table does not compute, or
     (``"auto"``, with a warning) the compiled kinematics disagreeing with Pinocchio at q0 beyond
-    1e-12, a refined run with a perturbation). ``host``: the run's host stages
+    1e-12). ``host``: the run's host stages
     (:func:`dualmm.loop.host_stages.host_stages`), which also take the steps the compiled qp, damped or
     refined stages hand over. ``perturbation``: the run's noise, delay and stuck joint, read by the
     stages of :mod:`dualmm.loop.perturbation` (the same arrays the host stages read).
@@ -235,7 +234,6 @@ def compose(
 
     Raises:
         UnsupportedJointError, KinematicsMismatchError: ``kinematics="compiled"`` on such a robot.
-        InvalidParameterError: ``kinematics="compiled"`` on a perturbed refined run.
     """
     hosted = ComposedSteps.hosted(host, robot, statuses)
     if options is None or kinematics == "pinocchio":
@@ -262,13 +260,6 @@ def compose(
     tasks = task_stages(task)
     stages = [state_check(robot), compiled_kinematics(table), relative_pose(), *tasks]
     perturbation = perturbation if perturbation is not None and perturbation.active else None
-    if perturbation is not None and controller.refinement.iterations:
-        if kinematics == "compiled":
-            raise InvalidParameterError(
-                "kinematics='compiled' covers a perturbed run or a refined one, not both; use "
-                "kinematics='auto' or 'pinocchio' for this run"
-            )
-        return _hosted(hosted, mismatch)  # the corrections of a delayed, noisy measurement: the host stages'
     if perturbation is not None:
         before_task, after_task = measurement_stages(perturbation, task.dim, robot.nv)
         first = len(stages) - len(tasks)  # before every task stage: they write J(k) into the delay's ring
@@ -312,6 +303,7 @@ def compose(
                 robot, iterations=iterations, tolerance=controller.refinement.tolerance,
                 euler=prediction == "euler", weights_inverse=weights_inverse, threshold=threshold,
                 max_damping=max_damping, solver_codes=solver_codes,
+                delayed=perturbation is not None and perturbation.delay_steps > 0,
             )
         )  # fmt: skip
     if perturbation is not None:
@@ -356,8 +348,7 @@ def _hosted(hosted: ComposedSteps, mismatch: Mismatch | None) -> ComposedSteps:
     if mismatch is not None:
         raise InvalidParameterError(
             "a model error runs on the compiled stages only; this run's kinematics stay Pinocchio's "
-            "(kinematics='pinocchio', a joint the compiled table does not cover, or a perturbed "
-            "refined run)"
+            "(kinematics='pinocchio', or a joint the compiled table does not cover)"
         )
     return hosted
 

@@ -11,6 +11,8 @@ After the solver stage (v = V[k] of the linearised law, Eq. (10)–(11)), the st
         h(q⁺), J(q⁺)                    the formation (Eq. (4), (6)), regular and finite
         r/T0, stop, δ, v += δ, q⁺       :func:`dualmm.control._refinement_kernels.correct_into`,
                                         the one correction the per-call refinement runs too
+                                        (the law's (W/T0) e(k) computed once a step, by
+                                        :func:`dualmm.control.law.law_error_term_into`)
 
 A correction the compiled stage cannot finish (q⁺ invalid, a singular formation or J, a non-finite
 r or δ: where the seams report a stop or an error) hands the whole step to the seams (HOST, V[k]
@@ -43,12 +45,17 @@ def refinement(
     threshold: float,
     max_damping: float | None,
     solver_codes: npt.NDArray[np.int8] | None,
+    delayed: bool = False,
 ) -> Stage:
     """Up to ``iterations`` corrections of v = V[k] (module docstring), stopping when
     ‖r‖ ≤ ``tolerance`` (1 + ‖hd(k+1)‖); predicted with forward Euler (``euler``) or on SE(2). Each δ
     is the minimum-(M-)norm solution (M⁻¹ = diag(``weights_inverse``), or I when None; σ_min ≥
     ``threshold``) or, with ``max_damping``, the damped least squares (ε = ``threshold``); the last
-    correction's code (SOLVED, DAMPED) into ``solver_codes[k]`` when given (the damped solver's)."""
+    correction's code (SOLVED, DAMPED) into ``solver_codes[k]`` when given (the damped solver's).
+    ``delayed``: under a measurement delay the predictions start from the configuration seen,
+    Q[seen] (:func:`dualmm.loop.perturbation.measurement_stages`' ``seen``), as the per-call
+    refinement starts from the configuration the controller is given; e(k) is always the law's
+    measured one (``h``, the measurement's under noise or a delay)."""
     code, clear = "", "pass"
     if solver_codes is not None:
         code = f"if refine_corrected:\n    solver_codes[k] = {DAMPED} if refine_damped_now else {SOLVED}"
@@ -57,6 +64,7 @@ def refinement(
         "refinement",
         (
             ("dualmm.control._refinement_kernels", ("correct_into", "stop_threshold")),
+            ("dualmm.control.law", ("law_error_term_into",)),
             ("dualmm.core.compile", ("all_finite",)),
             ("dualmm.core.lie", ("configuration_error", "integrate_into")),
             ("dualmm.kinematics.compiled", ("points_into",)),
@@ -84,14 +92,17 @@ def refinement(
         refine_h = np.empty(H.shape[1])
         refine_J = np.empty((H.shape[1], nv))
         refine_b = np.empty(H.shape[1])
+        refine_error_term = np.empty(H.shape[1])
         refine_G = np.empty((H.shape[1], H.shape[1]))
         refine_L = np.empty((H.shape[1], H.shape[1]))
         refine_y = np.empty(H.shape[1])
         refine_delta = np.empty(nv)
         """,
         body=f"""
+        refine_from = {"Q[seen]" if delayed else "q"}
         refine_stop = stop_threshold(HD[k + 1], refine_tolerance)
-        integrate_into(q, v, period, refine_euler, integration_joints, refine_q)
+        law_error_term_into(h, HD[k], angle_rows, rates, refine_error_term)
+        integrate_into(refine_from, v, period, refine_euler, integration_joints, refine_q)
         refine_corrected, refine_damped_now = False, False
         for refine_i in range(refine_iterations):
             if configuration_error(refine_q, unit_pairs, unit_tolerance)[0] != 0:
@@ -110,10 +121,10 @@ def refinement(
                 {clear}
                 return k, HOST, 0, 0.0
             refine_what, _, _, refine_was_damped = correct_into(
-                q, v, h, HD[k], HD[k + 1], angle_rows, period, rates, refine_stop, refine_h, refine_J,
-                refine_weights_inverse, refine_weighted, refine_threshold, refine_damped,
+                refine_from, v, refine_error_term, HD[k + 1], angle_rows, period, refine_stop, refine_h,
+                refine_J, refine_weights_inverse, refine_weighted, refine_threshold, refine_damped,
                 refine_max_damping, refine_G, refine_L, refine_y, refine_b, refine_delta, refine_euler,
-                integration_joints, refine_q, refine_i + 1 < refine_iterations,
+                integration_joints, refine_q, refine_i + 1 < refine_iterations, False,
             )
             if refine_what == {CONVERGED}:
                 break

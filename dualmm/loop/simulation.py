@@ -143,7 +143,7 @@ def simulate(
             of it and the grasp tasks, with priorities for min_norm, weighted and qp, a
             minimum-norm or the damped solver without limits or the qp solver with the default
             limits, the ideal or actuated plant, refined or not except with qp; noise, delay and a
-            stuck joint as its stages, except with the refinement) runs as the composed loop
+            stuck joint as its stages, refined or not) runs as the composed loop
             (:mod:`dualmm.loop.compose`) with the compiled kinematics
             (:mod:`dualmm.kinematics.compiled`, checked against Pinocchio at q0)
             where they cover the robot's joints; ``"compiled"`` requires that; ``"pinocchio"``

@@ -111,12 +111,45 @@ def cholesky_solve(
         v[k] = total + secondary[k] if has_secondary else total
 
 
+CERTIFICATE_MARGIN = 1e-9
+"""Relative margin of :func:`certainly_regular`'s first bound over threshold², far above the
+rounding of its few products (≈ 20 ulp), so that a bound that passes holds for the exact G too."""
+
+
+@compiled
+def mean_eigenvalue_floor(L: FloatArray) -> float:
+    """det G · ((m − 1) / trace G)^(m−1) ≤ λ_min(G) for G = L Lᵀ (m, m) positive definite, from its
+    Cholesky factor L (lower triangular, m ≥ 1): det G = Π L_ii², trace G = ‖L‖²_F, and the other
+    m − 1 eigenvalues' product is at most their arithmetic mean ≤ trace G / (m − 1) to the m − 1."""
+    m = L.shape[0]
+    determinant, trace = 1.0, 0.0
+    for i in range(m):
+        determinant *= L[i, i] * L[i, i]
+        for k in range(i + 1):
+            trace += L[i, k] * L[i, k]
+    bound, ratio = determinant, (m - 1) / trace
+    for _ in range(m - 1):
+        bound *= ratio
+    return bound
+
+
 @compiled
 def certainly_regular(L: FloatArray, threshold: float, column: FloatArray) -> bool:
-    """Whether σ_min ≥ threshold for certain, from the Cholesky factor of G = L Lᵀ alone:
-    λ_min(G) ≥ 1 / trace(G⁻¹) = 1 / ‖L⁻¹‖²_F (the eigenvalues of G are positive), so
-    ‖L⁻¹‖²_F · threshold² ≤ 1 proves it. False means "not proven" (the caller then computes σ_min).
-    ``column`` (m,): workspace."""
+    """Whether σ_min ≥ threshold for certain, from the Cholesky factor of G = L Lᵀ alone
+    (the eigenvalues λ_1 ≤ … ≤ λ_m of G are positive). Two lower bounds of λ_min, cheaper first:
+
+    1. by the arithmetic–geometric mean inequality on the m − 1 others,
+       λ_min = det G / Π_{i>1} λ_i ≥ det G · ((m − 1) / trace G)^(m−1)
+       (:func:`mean_eigenvalue_floor`): a few products, proving it when ≥ threshold² (1 +
+       CERTIFICATE_MARGIN);
+    2. else λ_min ≥ 1 / trace(G⁻¹) = 1 / ‖L⁻¹‖²_F, ‖L⁻¹‖²_F · threshold² ≤ 1 proving it (L⁻¹ by
+       forward substitution, a chain of m(m + 1)/2 divisions: the costly one).
+
+    False means "not proven" (the caller then computes σ_min). Either bound proves only what is
+    true, so the caller's solution is the same bits whichever proves it. ``column`` (m,):
+    workspace."""
+    if mean_eigenvalue_floor(L) >= threshold * threshold * (1.0 + CERTIFICATE_MARGIN):
+        return True  # (NaN, or 0 after an underflow: on to the second bound)
     m = L.shape[0]
     total = 0.0
     for j in range(m):  # column j of L⁻¹: L x = e_j by forward substitution
