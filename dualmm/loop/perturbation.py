@@ -17,7 +17,15 @@ composed loop (:mod:`dualmm.loop.compose`) both read, so the two cannot disagree
 The composed stages (:func:`measurement_stages`, :func:`prediction_stage`, :func:`command_stage`)
 rebind the loop's locals ``h`` and ``J_task`` (the task writes J(k) into the delay's ring, the law
 and the solver read the measurement) and ``q`` (the limits read the prediction; the plant the true
-state again): the stages of :mod:`dualmm.loop.stages` stay as they are.
+state again): the stages of :mod:`dualmm.loop.stages` stay as they are. Under the refinement the
+predictions start from the configuration seen, Q[j] (:func:`dualmm.loop.refine_stages.refinement`'s
+``delayed``), as ``controller.step`` refines.
+
+The ring's two bindings cost the delayed loop a few per cent (the task writing through a view that
+changes every step); copying J(k) into the ring and J(j) out of it instead (two copies a step,
+``J_task`` the one workspace) was measured faster on the ideal plant (1.03× against 1.15× the
+loop without) but slower with noise, delay and a stuck joint on the actuated plant (1.28–1.35×
+against 1.09–1.11×; ``benchmarks/composed_loop.py``'s run, load 3–4): kept as it is.
 """
 
 from __future__ import annotations
