@@ -3,6 +3,9 @@ for bit: the same x, exit flag and iteration count."""
 
 from __future__ import annotations
 
+import ctypes
+import gc
+
 import daqp
 import numpy as np
 import pytest
@@ -81,3 +84,24 @@ def test_arrays_daqp_cannot_point_into_are_refused():
     frozen.setflags(write=False)
     with pytest.raises(ValueError, match="C-contiguous"):
         DaqpCall(H, f, A, lower, frozen, x, 1e-10, 10)
+
+
+def test_what_daqp_writes_lives_in_the_buffer_the_loops_keep():
+    """The composed loops keep ``DaqpCall(...).buffer`` alone: the multipliers λ daqp writes must be
+    inside it (they were in an array of the discarded DaqpCall: daqp wrote them into freed memory,
+    which corrupted the heap once a loop had many rows), and solving through the buffer alone after
+    the DaqpCall is gone is still daqp.solve's answer."""
+    rng = np.random.default_rng(3)
+    H, f, A, lower, upper = _problem(rng, 11, 40, "active")
+    x = np.zeros(11)
+    buffer = DaqpCall(H, f, A, lower, upper, x, 1e-6, 1000).buffer
+    gc.collect()
+    lam_at = _daqp_kernel._RESULT + _daqp_kernel._Result.lam.offset
+    lam = ctypes.c_void_p.from_buffer(buffer, lam_at).value
+    start, end = buffer.ctypes.data, buffer.ctypes.data + buffer.nbytes
+    assert lam is not None and start <= lam and lam + 8 * lower.shape[0] <= end
+    flag, _ = quadprog(buffer)
+    expected, _, flag_daqp, _ = daqp.solve(
+        H, f, A, upper, lower, np.zeros(lower.shape[0], dtype=np.int32), primal_tol=1e-6, iter_limit=1000
+    )
+    assert flag == flag_daqp and np.array_equal(x, expected)

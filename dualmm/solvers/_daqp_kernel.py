@@ -165,7 +165,8 @@ class DaqpCall:
         primal_tol, iter_limit: daqp's settings, the others daqp's defaults (as ``daqp.solve``).
 
     Attributes:
-        buffer: the uint8 buffer :func:`quadprog` takes (the structs and the working set).
+        buffer: the uint8 buffer :func:`quadprog` takes (the structs, the working set and the
+            multipliers λ daqp writes: the buffer alone keeps alive what daqp writes into).
     """
 
     def __init__(
@@ -187,9 +188,10 @@ class DaqpCall:
             if not (array.dtype == np.float64 and array.flags.c_contiguous and array.flags.writeable):
                 raise ValueError("DaqpCall needs C-contiguous, writable float64 arrays")
         self._arrays = (H, f, A, lower, upper, x)  # kept alive: the structs point into them
-        self._lam = np.empty(m)
-        self.buffer = np.zeros(_SENSE + 4 * m, dtype=np.uint8)
-        sense = self.buffer[_SENSE:].view(np.int32)
+        lam_at = (_SENSE + 4 * m + 7) // 8 * 8  # the multipliers, in the buffer too: a caller may keep
+        self.buffer = np.zeros(lam_at + 8 * m, dtype=np.uint8)  # the buffer alone (daqp writes them)
+        self._lam = self.buffer[lam_at:].view(np.float64)
+        sense = self.buffer[_SENSE : _SENSE + 4 * m].view(np.int32)
         problem = _Problem.from_buffer(self.buffer.data, _PROBLEM)
         problem.n, problem.m, problem.ms = n, m, n
         problem.H, problem.f = H.ctypes.data, f.ctypes.data
