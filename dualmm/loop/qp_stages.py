@@ -23,6 +23,7 @@ runs that one step through the seams.
 
 from __future__ import annotations
 
+import itertools
 import textwrap
 
 import numpy as np
@@ -71,34 +72,28 @@ def limit_bounds(limits: CompiledLimits, arrays: dict[str, FloatArray]) -> Stage
         "qp_A": arrays["qp_A"],
     }
     calls = []
-    i = 0
-    while i < len(limits.kernels):
+
+    # a run of stateless limits of one kernel (the default list's three boxes) is one call in a
+    # loop over them: the kernel compiled into the loop once, not once per limit
+    def kind(i: int) -> tuple[str, str, bool]:
         kernel = limits.kernels[i]
-        names = imports.setdefault(kernel.module, [])
-        if kernel.bounds not in names:
-            names.append(kernel.bounds)
-        if limits.states[i] is not None:
-            state = f"limit_state{i}"
-            arguments[state] = limits.states[i]
-            calls.append(_bounds_call(kernel.bounds, str(i), state, ""))
-            i += 1
+        return kernel.module, kernel.bounds, limits.states[i] is None
+
+    for (module, bounds, stateless), run in itertools.groupby(range(len(limits.kernels)), key=kind):
+        indices = list(run)
+        names = imports.setdefault(module, [])
+        if bounds not in names:
+            names.append(bounds)
+        if stateless and len(indices) > 1:
+            loop = f"""
+        for limit_j in range({indices[0]}, {indices[-1] + 1}):"""
+            calls.append(loop + _bounds_call(bounds, "limit_j", "limit_floats[0:0]", "    "))
             continue
-        end = i + 1  # a run of stateless limits of one kernel (the default list's three boxes): one
-        while (  # call in a loop over them, compiled once rather than once per limit
-            end < len(limits.kernels)
-            and limits.states[end] is None
-            and (limits.kernels[end].module, limits.kernels[end].bounds) == (kernel.module, kernel.bounds)
-        ):
-            end += 1
-        if end - i == 1:
-            calls.append(_bounds_call(kernel.bounds, str(i), "limit_floats[0:0]", ""))
-        else:
-            calls.append(
-                f"""
-        for limit_j in range({i}, {end}):"""
-                + _bounds_call(kernel.bounds, "limit_j", "limit_floats[0:0]", "    ")
-            )
-        i = end
+        for i in indices:
+            state = "limit_floats[0:0]" if stateless else f"limit_state{i}"
+            if not stateless:
+                arguments[state] = limits.states[i]
+            calls.append(_bounds_call(bounds, str(i), state, ""))
     return Stage(
         "the limits' bounds",
         tuple((module, tuple(names)) for module, names in imports.items()),
