@@ -162,10 +162,12 @@ def test_ctrl_c_writes_the_steps_done_marked_interrupted_and_view_replays_them(t
     # its kernels compiled first (a cold cache compiles for many seconds), so that the signal
     # below reaches a loop that is running
     warm = [*run, "--duration", "0.5", "--out", str(tmp_path / "warm")]
-    assert subprocess.run(warm, env=_env(), capture_output=True, timeout=900).returncode in (0, 3)  # 3: 0.5 s
-    assert (tmp_path / "warm" / "result.npz").is_file()  # is too short to track
+    # (the runs start in tmp_path: MuJoCo writes its warnings to MUJOCO_LOG.TXT in the current folder)
+    warmed = subprocess.run(warm, env=_env(), capture_output=True, timeout=900, cwd=tmp_path)
+    assert warmed.returncode in (0, 3)  # 3: 0.5 s is too short to track
+    assert (tmp_path / "warm" / "result.npz").is_file()
     for wait in (6.0, 20.0, 60.0):  # a loaded machine may still be setting up the run (its 4e5
-        process, stderr = _interrupted([*run, "--duration", "20000", "--out", str(out)], wait)
+        process, stderr = _interrupted([*run, "--duration", "20000", "--out", str(out)], wait, tmp_path)
         if "interrupted before the run recorded a step" not in stderr:  # trajectory samples) at 6 s
             break
     assert process.returncode == 130, stderr
@@ -185,12 +187,13 @@ def test_ctrl_c_writes_the_steps_done_marked_interrupted_and_view_replays_them(t
     assert (tmp_path / "replay.html").stat().st_size > 100_000
 
 
-def _interrupted(run: list[str], wait: float) -> tuple[subprocess.Popen, str]:
-    """``run`` started with stderr on a terminal (the run says when its loop starts), SIGINT sent
-    ``wait`` s after that line: the ended process and what it wrote to the terminal."""
+def _interrupted(run: list[str], wait: float, cwd: Path) -> tuple[subprocess.Popen, str]:
+    """``run`` started in ``cwd`` with stderr on a terminal (the run says when its loop starts),
+    SIGINT sent ``wait`` s after that line: the ended process and what it wrote to the terminal."""
     terminal, stderr_end = pty.openpty()
     process = subprocess.Popen(
         run,
+        cwd=cwd,
         env=_env(),
         stdout=subprocess.PIPE,
         stderr=stderr_end,
