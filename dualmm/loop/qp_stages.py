@@ -33,14 +33,12 @@ from ..limits.compiled_limits import SCRATCH, CompiledLimits
 from ..solvers import _daqp_kernel
 from ..solvers._daqp_kernel import DaqpCall
 from ..solvers.problem import QPSettings
-from ..solvers.qp import DAQP_OPTIMAL
 from .stages import CONSTRAINED, SOLVED, STATUSES, Stage
 
 __all__ = ["CONSTRAINED", "SOLVED", "STATUSES", "limit_bounds", "limit_update", "qp_arrays", "qp_solve"]
 
 FloatArray = npt.NDArray[np.float64]
 
-OPTIMAL, SOFT_OPTIMAL = DAQP_OPTIMAL  # daqp's exit flags of an optimum
 
 
 def qp_arrays(nv: int, m: int) -> dict[str, FloatArray]:
@@ -153,7 +151,7 @@ def qp_solve(
         f"""
         if not constrained_steps(
             J_task, b, qp_epsilon, qp_kappa, qp_weights, qp_weighted, box_lower, box_upper, rows_lower,
-            rows_upper, qp_lower, qp_upper, qp_H, qp_f, qp_x, qp_kept, qp_buffer, {OPTIMAL}, {SOFT_OPTIMAL},
+            rows_upper, qp_lower, qp_upper, qp_H, qp_f, qp_x, qp_kept, qp_buffer,
         ):  # steps 2–3 (daqp); else the solver's retry, recovery, clipping
             return k, HOST, 0, 0.0
         v = V[k]

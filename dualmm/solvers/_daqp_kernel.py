@@ -32,9 +32,36 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from ..core.compile import out_of_line
+from ..core.compile import compiled, out_of_line
 
-__all__ = ["LAYOUT_VERSIONS", "DaqpCall", "available", "quadprog"]
+__all__ = [
+    "EXIT_INFEASIBLE",
+    "EXIT_OPTIMAL",
+    "EXIT_SOFT_OPTIMAL",
+    "LAYOUT_VERSIONS",
+    "DaqpCall",
+    "available",
+    "is_optimal",
+    "is_optimal_flag",
+    "quadprog",
+]
+
+EXIT_OPTIMAL, EXIT_SOFT_OPTIMAL, EXIT_INFEASIBLE = 1, 2, -1
+"""daqp's exit flags (api.h): an optimum (``EXIT_OPTIMAL``, ``EXIT_SOFT_OPTIMAL``), and primal
+infeasibility (``EXIT_INFEASIBLE``)."""
+
+
+@compiled
+def is_optimal(flag: int) -> bool:
+    """Whether daqp's exit ``flag`` is an optimum: optimal or soft-optimal (the one test of it, in the
+    kernels and, through :func:`is_optimal_flag`, on the host)."""
+    return flag == EXIT_OPTIMAL or flag == EXIT_SOFT_OPTIMAL
+
+
+def is_optimal_flag(flag: int) -> bool:
+    """:func:`is_optimal` on the host (its Python function: no compiled call for one comparison)."""
+    return bool(is_optimal.py_func(int(flag)))
+
 
 LAYOUT_VERSIONS = frozenset({"0.11.0"})
 """daqp versions whose C structs :class:`DaqpCall` lays out (read from their headers)."""

@@ -35,7 +35,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..core.compile import compiled, out_of_line
-from ._daqp_kernel import DaqpCall, quadprog
+from ._daqp_kernel import DaqpCall, is_optimal, quadprog
 from ._kernels import certainly_regular, damping_kernel, smallest_singular_value_kernel
 
 __all__ = [
@@ -350,7 +350,7 @@ def qp_level_into(
         for c in range(nv):
             eq_A[mA + j, c] = J[row, c]
     flag, _ = quadprog(eq_buffer)
-    met = flag == 1 or flag == 2
+    met = is_optimal(flag)
     x = eq_x
     if not met:  # the least squares of this level, the levels above held
         for j in range(start):
@@ -370,7 +370,7 @@ def qp_level_into(
                 total += J[rows[j], i] * (e[j] if j < start else b[rows[j]])
             ls_f[i] = -total - epsilon * weights[i] * (secondary[i] if has_secondary else 0.0)
         flag, _ = quadprog(ls_buffer)
-        if not (flag == 1 or flag == 2):
+        if not is_optimal(flag):
             return LEVEL_FLAT if level == 0 else LEVEL_STOP
         x = ls_x
     for c in range(nv):

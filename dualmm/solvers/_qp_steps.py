@@ -24,7 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..core.compile import all_finite, copy_into, out_of_line
-from ._daqp_kernel import quadprog
+from ._daqp_kernel import is_optimal, quadprog
 from ._kernels import _least_squares_cost, _residual_norm, _stack_bounds
 
 __all__ = ["constrained_steps"]
@@ -51,15 +51,12 @@ def constrained_steps(
     x: FloatArray,
     kept: FloatArray,
     buffer: npt.NDArray[np.uint8],
-    optimal: int,
-    soft_optimal: int,
 ) -> bool:
     """Steps 2–3 (module docstring) for J (m, nv), b (m,), ε = ``epsilon``, κ = ``kappa``, M =
     diag(``weights``) when ``weighted`` else I, the box [lower, upper] (nv,) and the rows
     [linear_lower, linear_upper] (r,) of the A inside daqp's ``buffer``
     (:class:`~dualmm.solvers._daqp_kernel.DaqpCall` over H (nv, nv), f (nv,), A, the stacked bounds
-    (nv + r,) and x (nv,)); ``kept`` (nv,) is workspace. daqp's exit flags ``optimal``,
-    ``soft_optimal`` are optima.
+    (nv + r,) and x (nv,)); ``kept`` (nv,) is workspace.
 
     Returns:
         Whether x holds the step's finite solution; False (x unspecified) where step 2's daqp exit
@@ -68,7 +65,7 @@ def constrained_steps(
     _least_squares_cost(J, b, epsilon, weights, weighted, weights, False, H, f)
     _stack_bounds(lower, upper, linear_lower, linear_upper, stacked_lower, stacked_upper)
     flag, _ = quadprog(buffer)
-    if flag != optimal and flag != soft_optimal:
+    if not is_optimal(flag):
         return False
     damping = kappa * _residual_norm(J, x, b)
     if not damping <= epsilon:  # step 3: again with ε₂ = κ r*
@@ -77,6 +74,6 @@ def constrained_steps(
         _least_squares_cost(J, b, epsilon_2, weights, weighted, weights, False, H, f)
         _stack_bounds(lower, upper, linear_lower, linear_upper, stacked_lower, stacked_upper)
         flag, _ = quadprog(buffer)
-        if flag != optimal and flag != soft_optimal:  # a failed step 3 keeps step 2's optimum
+        if not is_optimal(flag):  # a failed step 3 keeps step 2's optimum
             copy_into(kept, x)
     return all_finite(x)

@@ -246,7 +246,7 @@ def prioritized_qp(solver: LevelQP, problem: VelocityProblem, levels: Levels) ->
         lower = np.concatenate([bounds.linear_lower, e, b[rows]])
         upper = np.concatenate([bounds.linear_upper, e, b[rows]])
         x, flag, _ = solver.daqp(np.diag(weights), -weights * v0, A, bounds, lower, upper)
-        met = flag in _OPTIMAL
+        met = _daqp_kernel.is_optimal_flag(flag)
         if not met:  # least squares for this level, the levels above held
             Jl = np.vstack([J[held], J[rows]])
             bl = np.concatenate([e, b[rows]])
@@ -257,7 +257,7 @@ def prioritized_qp(solver: LevelQP, problem: VelocityProblem, levels: Levels) ->
             lower = np.concatenate([bounds.linear_lower, e])
             upper = np.concatenate([bounds.linear_upper, e])
             x, flag, _ = solver.daqp(H, f, A, bounds, lower, upper)
-            if flag not in _OPTIMAL:
+            if not _daqp_kernel.is_optimal_flag(flag):
                 if v is None:  # level 0 itself: the flat qp's recovery on its rows
                     x = solver.flat(VelocityProblem(J[rows], b[rows], bounds, problem.secondary)).v
                 else:
@@ -322,4 +322,3 @@ def _daqp_levels(
     return VelocitySolution(v, status, sigma, bounds_violation(bounds, v), info)
 
 
-_OPTIMAL = (1, 2)  # daqp's exit flags of an optimum (qp.DAQP_OPTIMAL)

@@ -19,6 +19,7 @@ from ..core.checks import non_negative, positive_finite, positive_int
 from ..core.compile import all_finite
 from ..errors import InfeasibleProblemError
 from . import _kernels as kernels
+from ._daqp_kernel import EXIT_INFEASIBLE, is_optimal_flag
 from .base import (
     DEFAULT_SINGULAR_THRESHOLD,
     Solver,
@@ -31,11 +32,8 @@ from .base import (
 from .priorities import LevelQP, prioritized_qp
 from .problem import QPSettings, VelocityProblem, VelocitySolution
 
-__all__ = ["DAQP_OPTIMAL", "DEFAULT_RESIDUAL_DAMPING", "QPSettings", "QPSolver"]
+__all__ = ["DEFAULT_RESIDUAL_DAMPING", "QPSettings", "QPSolver"]
 
-DAQP_OPTIMAL = (1, 2)
-"""daqp's exit flags of an optimum: optimal, soft-optimal."""
-_DAQP_INFEASIBLE = -1
 _RETRY_REGULARIZATION_FACTOR = 1e3  # after a daqp failure other than infeasibility, retry with 1000 ε
 _PHASE1_VELOCITY_WEIGHT = 1e-6  # δ of the recovery's phase 1: min ½‖s‖² + ½δ‖v‖²
 _RELAXATION_MARGIN = 1e-7  # relative widening of the relaxed rows in the recovery's phase 2
@@ -177,16 +175,16 @@ class QPSolver(Solver):
             return _finite(VelocitySolution(v, "regularized", sigma_min, 0.0, {"qp": False}))
         v, flag, iterations = self._daqp(H, f, bounds.A, bounds)
         info = {"qp": True, "exitflag": flag, "iterations": iterations, "regularization": self.regularization}
-        if flag not in DAQP_OPTIMAL and flag != _DAQP_INFEASIBLE:  # cycling, iteration limit, ...
+        if not is_optimal_flag(flag) and flag != EXIT_INFEASIBLE:  # cycling, iteration limit, ...
             H, f = self._cost(problem, _RETRY_REGULARIZATION_FACTOR)
             v, flag, iterations = self._daqp(H, f, bounds.A, bounds)
             info.update(retry_exitflag=flag, retry_iterations=iterations)
             info["regularization"] = _RETRY_REGULARIZATION_FACTOR * self.regularization
-        if flag in DAQP_OPTIMAL:
+        if is_optimal_flag(flag):
             v = self._damp_residual(problem, bounds, v, info)
             violation = bounds_violation(bounds, v)
             return _finite(VelocitySolution(v, "constrained", sigma_min, violation, info))
-        if flag == _DAQP_INFEASIBLE:
+        if flag == EXIT_INFEASIBLE:
             recovered = self._recover(problem, bounds)
             if recovered is not None:
                 v, info["linear_violation"] = recovered
@@ -216,7 +214,7 @@ class QPSolver(Solver):
         H, f = self._cost(problem, damping / self.regularization)
         damped, flag, iterations = self._daqp(H, f, bounds.A, bounds)
         info.update(damped_exitflag=flag, damped_iterations=iterations)
-        if flag not in DAQP_OPTIMAL:
+        if not is_optimal_flag(flag):
             return v
         info["regularization"] = damping
         return damped
@@ -288,7 +286,7 @@ class QPSolver(Solver):
         H_phase1.flat[:: nv + m + 1] = np.concatenate((np.full(nv, _PHASE1_VELOCITY_WEIGHT), np.ones(m)))
         A_phase1 = np.hstack((bounds.A, np.eye(m)))  # ll ≤ A v + s ≤ lu, s free
         x, flag, _ = self._daqp(H_phase1, np.zeros(nv + m), A_phase1, bounds)
-        if flag not in DAQP_OPTIMAL:
+        if not is_optimal_flag(flag):
             return None
         v = x[:nv]
         Av = bounds.A @ v
@@ -297,7 +295,7 @@ class QPSolver(Solver):
         relaxed_upper = np.maximum(bounds.linear_upper, Av + margin)
         H, f = self._cost(problem, _RETRY_REGULARIZATION_FACTOR)
         polished, flag, _ = self._daqp(H, f, bounds.A, bounds, relaxed_lower, relaxed_upper)
-        if flag in DAQP_OPTIMAL:
+        if is_optimal_flag(flag):
             v = polished
             Av = bounds.A @ v
         violation = max(
