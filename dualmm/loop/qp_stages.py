@@ -40,7 +40,6 @@ __all__ = ["CONSTRAINED", "SOLVED", "STATUSES", "limit_bounds", "limit_update", 
 FloatArray = npt.NDArray[np.float64]
 
 
-
 def qp_arrays(nv: int, m: int) -> dict[str, FloatArray]:
     """The arrays daqp reads and writes, allocated once for nv velocities and m linear rows: H (nv, nv),
     f (nv,), A (m, nv) (the limits' rows, written by the limits' stage), the stacked bounds (nv + m,),

@@ -51,16 +51,18 @@ EXIT_OPTIMAL, EXIT_SOFT_OPTIMAL, EXIT_INFEASIBLE = 1, 2, -1
 infeasibility (``EXIT_INFEASIBLE``)."""
 
 
-@compiled
-def is_optimal(flag: int) -> bool:
-    """Whether daqp's exit ``flag`` is an optimum: optimal or soft-optimal (the one test of it, in the
-    kernels and, through :func:`is_optimal_flag`, on the host)."""
+def _is_optimal(flag: int) -> bool:
+    """Whether daqp's exit ``flag`` is an optimum: optimal or soft-optimal (the one test of it: compiled
+    for the kernels, :func:`is_optimal`; on the host, :func:`is_optimal_flag`)."""
     return flag == EXIT_OPTIMAL or flag == EXIT_SOFT_OPTIMAL
 
 
+is_optimal = compiled(_is_optimal)
+
+
 def is_optimal_flag(flag: int) -> bool:
-    """:func:`is_optimal` on the host (its Python function: no compiled call for one comparison)."""
-    return bool(is_optimal.py_func(int(flag)))
+    """:func:`_is_optimal` on the host: no compiled call for one comparison."""
+    return _is_optimal(int(flag))
 
 
 LAYOUT_VERSIONS = frozenset({"0.11.0"})

@@ -320,5 +320,3 @@ def _daqp_levels(
     status = RELAXED if "relaxed" in info else "constrained"
     sigma = 0.0 if free is None else free.sigma_min
     return VelocitySolution(v, status, sigma, bounds_violation(bounds, v), info)
-
-
