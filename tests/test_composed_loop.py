@@ -17,6 +17,7 @@ from seam_comparison import assert_close
 
 from dualmm.cli import main
 from dualmm.control.controller import NumericalMethodsController
+from dualmm.core import compile
 from dualmm.errors import InvalidParameterError, KinematicsMismatchError
 from dualmm.loop import compose, generated
 from dualmm.loop.simulation import simulate
@@ -246,7 +247,7 @@ def test_the_generated_module_is_cached_where_numba_keeps_its_index(robot):
 
 def test_the_module_key_covers_every_kernel_the_loop_reaches():
     """The loop's kernels call kernels of other modules (inlined): their sources are in the key."""
-    modules = generated.kernel_modules(["dualmm.control.law", "dualmm.tasks._formation_kernels"])
+    modules = compile.kernel_modules(["dualmm.control.law", "dualmm.tasks._formation_kernels"])
     assert {"dualmm.control.law", "dualmm.core.angles", "dualmm.tasks._formation_kernels"} <= set(modules)
     assert "dualmm.kinematics.tool_kinematics" in modules  # via tools_and_formation_into
 

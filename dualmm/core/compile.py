@@ -6,22 +6,38 @@ task, the solver kernels with the solvers, the bound kernels with the limits). A
 takes positional arrays, output buffers included; callers use the typed, keyword-only wrapper next
 to it, which allocates the outputs and turns codes into exceptions.
 
-Compiled code is cached on disk (numba's ``cache=True``): in ``NUMBA_CACHE_DIR`` when set, else
-next to the module (``__pycache__``), else, where the package directory is read-only, in the
-user's cache directory (``~/.cache/numba``); with no writable directory at all the kernels are
-compiled once per process.
+**Inlining.** A kernel called from another dualmm kernel is inlined there by numba (its IR, typed
+in the caller). A kernel called from a generated module (a composed loop, a batch,
+:mod:`dualmm.loop.generated`) is compiled once, on its own, cached, and called: the loop's
+compilation types only the call, and LLVM inlines the compiled body into the loop (``alwaysinline``,
+numba's ``forceinline``). So the kernels a test suite's sixty loops share are compiled once, not once
+a loop (the suite's compilation fell from 1150 to 435 s of CPU). :func:`compiled_inline` kernels are
+inlined by numba into the loops too (the step measured faster so), :func:`out_of_line` kernels are
+never inlined (rare paths).
+
+**The cache.** Compiled code is cached on disk (numba's ``cache=True``): in ``NUMBA_CACHE_DIR``
+when set, else next to the module (``__pycache__``), else, where the package directory is
+read-only, in the user's cache directory (``~/.cache/numba``); with no writable directory at all
+the kernels are compiled once per process. numba keys a cache entry on the source of the kernel's
+own file; a kernel of this module's decorators is keyed also on the files of the modules whose
+kernels it reaches (:func:`kernel_modules`, :func:`dependency_stamp`), so that an edit to an
+inlined kernel in another file compiles its callers again instead of loading stale code.
 """
 
 from __future__ import annotations
 
+import hashlib
+import importlib
 import math
-from collections.abc import Callable
+import sys
+from collections.abc import Callable, Iterable
+from pathlib import Path
 from typing import Any, TypeVar, cast
 
 import numba
 import numpy as np
 import numpy.typing as npt
-from numba.core import cgutils, types
+from numba.core import caching, cgutils, types
 from numba.extending import intrinsic
 
 from . import numba_cache  # noqa: F401  sets numba's cache folder before any kernel is decorated
@@ -31,37 +47,129 @@ __all__ = [
     "all_finite_pair",
     "borrowed",
     "compiled",
+    "compiled_inline",
     "copy_into",
     "copy_matrix_into",
+    "dependency_stamp",
     "keep_alive",
+    "kernel_modules",
     "out_of_line",
 ]
 
 Function = TypeVar("Function", bound=Callable[..., Any])
 
+_KERNEL_MODULES: set[str] = set()
+"""The modules with kernels of this module's decorators (dualmm's, and any that use them)."""
+
 
 def compiled(function: Function) -> Function:
     """``function`` compiled by numba in nopython mode on its first call (its signature kept for
     mypy), cached on disk when some cache directory is writable (else compiled once per process);
-    division by zero gives inf/NaN as in numpy rather than raising. Called from another kernel it
-    is inlined there (numba's ``inline``, :func:`_inlined`): a compiled call passes every array as a
-    reference-counted view, which costs more than the small formulas these kernels compute."""
-    return cast("Function", _njit(function, error_model="numpy", inline=_inlined))
+    division by zero gives inf/NaN as in numpy rather than raising. Called from another dualmm
+    kernel it is inlined there by numba (:func:`_inlined_in_package`); called from a generated loop
+    it is compiled once and inlined by LLVM (module docstring)."""
+    return cast(
+        "Function", _njit(function, error_model="numpy", inline=_inlined_in_package, forceinline=True)
+    )
+
+
+def compiled_inline(function: Function) -> Function:
+    """:func:`compiled`, but inlined by numba into the generated loops too: for a kernel on every step
+    whose LLVM-inlined copy made the loop slower (the minimum-norm solve: the default run's step
+    0.70 against 0.61 µs), at the price of its compilation in every loop that calls it."""
+    return cast("Function", _njit(function, error_model="numpy", inline=_inlined, forceinline=True))
 
 
 def _njit(function: Callable[..., Any], **options: Any) -> Any:
     """numba's ``njit(nogil=True, **options)`` of ``function``, cached on disk when some cache
-    directory is writable, else compiled once per process."""
+    directory is writable (its entries keyed on :func:`dependency_stamp` too), else compiled once per
+    process."""
+    _KERNEL_MODULES.add(function.__module__)
     try:
-        return numba.njit(cache=True, nogil=True, **options)(function)
+        dispatcher = numba.njit(cache=True, nogil=True, **options)(function)
     except RuntimeError:  # numba found no writable cache directory
         return numba.njit(nogil=True, **options)(function)
+    dispatcher._cache = _KernelCache(function)  # numba's FunctionCache, stamped with the dependencies
+    return dispatcher
 
 
 def _inlined(call: Any, caller: Any, callee: Any) -> bool:
-    """numba's inlining decision for a call of a kernel from another kernel: every call but one
-    that unpacks ``*args`` (which numba's inliner does not take)."""
+    """numba's inlining decision for a call of a kernel from another compiled function: every call
+    but one that unpacks ``*args`` (which numba's inliner does not take)."""
     return call.vararg is None
+
+
+def _inlined_in_package(call: Any, caller: Any, callee: Any) -> bool:
+    """:func:`_inlined` where the caller is a kernel of a module with kernels of these decorators
+    (the package's); not into a generated module's function, which calls the kernel compiled once."""
+    return _inlined(call, caller, callee) and caller.func_id.modname in _KERNEL_MODULES
+
+
+def kernel_modules(modules: Iterable[str]) -> list[str]:
+    """The modules whose source kernels of ``modules`` depend on: those, and, transitively, the
+    modules of the compiled kernels (numba dispatchers of these decorators) their globals hold."""
+    seen: list[str] = []
+    pending = list(modules)
+    while pending:
+        name = pending.pop()
+        if name in seen:
+            continue
+        seen.append(name)
+        module = sys.modules.get(name) or importlib.import_module(name)
+        for value in list(vars(module).values()):
+            function = getattr(value, "py_func", None)  # a numba dispatcher
+            owner = getattr(function, "__module__", None)
+            if isinstance(owner, str) and owner in _KERNEL_MODULES and owner not in seen:
+                pending.append(owner)
+    return sorted(seen)
+
+
+_STAMPS: dict[str, str] = {}
+
+
+def dependency_stamp(module: str) -> str:
+    """SHA-256 of the source files of :func:`kernel_modules` ``([module])`` (their names too), once
+    a process per module: the part of a kernel's cache key numba does not compute."""
+    stamp = _STAMPS.get(module)
+    if stamp is None:
+        digest = hashlib.sha256()
+        for name in kernel_modules([module]):
+            file = getattr(sys.modules[name], "__file__", None)
+            digest.update(name.encode())
+            if file is not None:
+                digest.update(Path(file).read_bytes())
+        stamp = _STAMPS[module] = digest.hexdigest()
+    return stamp
+
+
+def _stamped(locator: Any) -> Any:
+    """numba's cache ``locator`` class whose source stamp also covers :func:`dependency_stamp`."""
+
+    class Stamped(locator):  # type: ignore[misc, valid-type]
+        def get_source_stamp(self) -> Any:
+            return (super().get_source_stamp(), dependency_stamp(self.dualmm_module))
+
+        @classmethod
+        def from_function(cls, py_func: Any, py_file: str) -> Any:
+            found = super().from_function(py_func, py_file)
+            if found is not None:
+                found.dualmm_module = py_func.__module__
+            return found
+
+    Stamped.__name__ = Stamped.__qualname__ = f"Stamped{locator.__name__}"
+    return Stamped
+
+
+class _KernelCacheImpl(caching.CompileResultCacheImpl):
+    _locator_classes = [  # noqa: RUF012  numba reads the class attribute
+        _stamped(locator) for locator in caching.CompileResultCacheImpl._locator_classes
+    ]
+
+
+class _KernelCache(caching.FunctionCache):
+    """numba's cache of a compiled function, its entries invalid when a dependency's file changes."""
+
+    _impl_class = _KernelCacheImpl
 
 
 @intrinsic
@@ -96,7 +204,7 @@ def _keep_alive(array: npt.NDArray[Any]) -> None:
     inlined, so that the use stays."""
 
 
-keep_alive = _njit(_keep_alive, inline="never")
+keep_alive = _njit(_keep_alive, inline="never", forceinline=False)
 
 
 @compiled
@@ -116,12 +224,12 @@ def copy_matrix_into(source: npt.NDArray[np.float64], target: npt.NDArray[np.flo
 
 
 def out_of_line(function: Function) -> Function:
-    """:func:`compiled` but never inlined: compiled once and called, not compiled again inside every
-    kernel and generated loop that calls it. For a kernel on a rare path (σ_min by LAPACK, the qp's
-    steps 2–3), and for the tools' kinematics (:func:`dualmm.kinematics.compiled.frames_into`): its
-    inlined copy cost 2.5–3.5 s of CPU to compile in every generated loop, its call 1.5–2.5 % of the
-    default run's step (``benchmarks/out_of_line.py frames_into``)."""
-    return cast("Function", _njit(function, error_model="numpy", inline="never"))
+    """:func:`compiled` but never inlined, by numba or by LLVM: compiled once and called. For a kernel
+    on a rare path (σ_min by LAPACK, the qp's steps 2–3), and for the tools' kinematics
+    (:func:`dualmm.kinematics.compiled.frames_into`): its inlined copy cost 2.5–3.5 s of CPU to compile
+    in every generated loop, its call 1.5–2.5 % of the default run's step
+    (``benchmarks/out_of_line.py frames_into``)."""
+    return cast("Function", _njit(function, error_model="numpy", inline="never", forceinline=False))
 
 
 @compiled

@@ -40,13 +40,13 @@ from typing import Any
 
 from ..core import numba_cache
 from ..core.atomic import write_text
+from ..core.compile import kernel_modules
 
 __all__ = [
     "COMPILING_NOTICE",
     "GeneratedLoop",
     "first_call",
     "index_path",
-    "kernel_modules",
     "load",
     "quiet_compiling",
 ]
@@ -89,25 +89,6 @@ class GeneratedLoop:
 
 
 _LOADED: dict[str, GeneratedLoop] = {}
-
-
-def kernel_modules(modules: Iterable[str]) -> list[str]:
-    """The dualmm modules whose source a loop importing ``modules`` depends on: those, and,
-    transitively, the modules of the compiled kernels (numba dispatchers) their globals hold."""
-    seen: list[str] = []
-    pending = list(modules)
-    while pending:
-        name = pending.pop()
-        if name in seen:
-            continue
-        seen.append(name)
-        module = importlib.import_module(name)
-        for value in vars(module).values():
-            function = getattr(value, "py_func", None)  # a numba dispatcher
-            owner = getattr(function, "__module__", None)
-            if isinstance(owner, str) and owner.startswith("dualmm.") and owner not in seen:
-                pending.append(owner)
-    return sorted(seen)
 
 
 def _key(source: str, modules: Iterable[str]) -> str:

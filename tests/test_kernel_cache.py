@@ -1,0 +1,135 @@
+"""How dualmm's kernels are inlined and cached (dualmm.core.compile): numba inlines a kernel into
+another kernel, LLVM inlines the once-compiled kernel into a generated loop, and a kernel's cache
+entry is keyed on the files of the kernels it inlines too."""
+
+from __future__ import annotations
+
+import importlib
+import os
+import re
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numba
+
+from dualmm.core import compile
+
+INNER = """
+from dualmm.core.compile import compiled
+
+
+@compiled
+def inner(x):
+    return x + {increment}
+"""
+
+OUTER = """
+from dualmm.core.compile import compiled
+from probe_kernels.inner import inner
+
+
+@compiled
+def outer(x):
+    return 2.0 * inner(x)
+"""
+
+LOOP = """
+import numba
+
+from probe_kernels.outer import outer
+
+
+@numba.njit(error_model="numpy")
+def run(x):
+    total = 0.0
+    for _ in range(3):
+        total += outer(x)
+    return total
+"""
+
+
+def _package(root: Path, increment: float) -> None:
+    package = root / "probe_kernels"
+    package.mkdir(exist_ok=True)
+    (package / "__init__.py").write_text("", encoding="utf-8")
+    (package / "inner.py").write_text(INNER.format(increment=increment), encoding="utf-8")
+    (package / "outer.py").write_text(OUTER, encoding="utf-8")
+    (root / "probe_loop.py").write_text(LOOP, encoding="utf-8")
+
+
+def _outer_in_a_new_process(root: Path, cache: Path) -> tuple[float, int]:
+    """outer(1.0) in a fresh process on ``cache``, and numba's count of cache hits for it."""
+    script = textwrap.dedent(
+        f"""
+        import sys
+        sys.path.insert(0, {str(root)!r})
+        from probe_kernels.outer import outer
+        value = outer(1.0)
+        print(value, sum(outer.stats.cache_hits.values()))
+        """
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script],
+        env={**os.environ, "NUMBA_CACHE_DIR": str(cache)},
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=True,
+    )
+    value, hits = done.stdout.split()
+    return float(value), int(hits)
+
+
+def test_an_edit_to_an_inlined_kernel_in_another_file_compiles_its_callers_again(tmp_path):
+    """outer (outer.py) inlines inner (inner.py). numba keys outer's cache entry on outer.py alone;
+    dualmm's stamp adds inner.py, so editing inner compiles outer again (and the next run loads it)."""
+    root, cache = tmp_path / "source", tmp_path / "cache"
+    root.mkdir()
+    _package(root, 1.0)
+    assert _outer_in_a_new_process(root, cache) == (4.0, 0)  # 2 (1 + 1), compiled
+    assert _outer_in_a_new_process(root, cache) == (4.0, 1)  # loaded from the cache
+    _package(root, 2.0)  # inner.py edited, outer.py as it was
+    assert _outer_in_a_new_process(root, cache) == (6.0, 0)  # 2 (1 + 2): compiled again, not stale
+    assert _outer_in_a_new_process(root, cache) == (6.0, 1)
+
+
+def test_kernels_inline_into_kernels_and_a_loop_calls_them_compiled_once(tmp_path, monkeypatch):
+    """In a kernel's module a kernel call is inlined by numba (inner never compiled on its own); a
+    generated module's function calls the kernel compiled once (outer has its own compilation) and
+    LLVM inlines it (no call of outer left in the loop's optimised IR)."""
+    _package(tmp_path, 1.0)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
+    for name in ("probe_kernels", "probe_kernels.inner", "probe_kernels.outer", "probe_loop"):
+        sys.modules.pop(name, None)
+    loop = importlib.import_module("probe_loop")
+    inner = importlib.import_module("probe_kernels.inner").inner
+    outer = importlib.import_module("probe_kernels.outer").outer
+    assert loop.run(1.0) == 12.0
+    assert outer.signatures and not inner.signatures
+    assert {"probe_kernels.inner", "probe_kernels.outer"} <= compile._KERNEL_MODULES
+    assert compile.kernel_modules(["probe_kernels.outer"]) == ["probe_kernels.inner", "probe_kernels.outer"]
+    (loop_library,) = [compiled_loop.library for compiled_loop in loop.run.overloads.values()]
+    outer_library = outer.overloads[outer.signatures[0]].library
+    assert outer_library in loop_library._linking_libraries  # the loop links outer compiled once …
+    (ir,) = loop.run.inspect_llvm().values()
+    mangled = re.escape(outer.overloads[outer.signatures[0]].fndesc.mangled_name)
+    assert not re.search(rf"call [^\n]*@\"?{mangled}", ir)  # … and LLVM inlined it: not called
+    assert isinstance(loop.run, numba.core.registry.CPUDispatcher)
+
+
+def test_a_dependency_stamp_covers_the_files_of_the_kernels_a_module_reaches():
+    """The stamp of the formation kernels' module covers the tools' kinematics and the Lie kernels
+    they call, and is computed once a process (memoised)."""
+    modules = compile.kernel_modules(["dualmm.tasks._formation_kernels"])
+    assert modules == [
+        "dualmm.core.compile",
+        "dualmm.core.lie",
+        "dualmm.kinematics.tool_kinematics",
+        "dualmm.tasks._formation_kernels",
+    ]
+    stamp = compile.dependency_stamp("dualmm.tasks._formation_kernels")
+    assert re.fullmatch("[0-9a-f]{64}", stamp)
+    assert compile.dependency_stamp("dualmm.tasks._formation_kernels") == stamp
