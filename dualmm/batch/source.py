@@ -59,7 +59,7 @@ def batch_source(single: str, names: Sequence[str]) -> str:
     mismatched = "H_true" in state  # a model mismatch: the true task value summarized and kept
     summarized = "r_H_true" if mismatched else "H"
     keep_true = ", keep_H_true" if mismatched else ""
-    kept_true = "                keep_H_true[slot] = r_H_true\n" if mismatched else ""
+    kept_true = "                copy_matrix_into(r_H_true, keep_H_true[slot])\n" if mismatched else ""
     applied_at_end = ""
     if "saturation" in loop_names:  # the actuated plant: v's last row applied, as simulate records it
         joints, saturation, period = (passed[n] for n in ("integration_joints", "saturation", "period"))
@@ -70,7 +70,7 @@ def batch_source(single: str, names: Sequence[str]) -> str:
                     Q[rows - 1], last, V[rows - 2], saturation, joints, period, {passed["euler"]}, q_end,
                     stopped_end,
                 )
-                V[rows - 1] = last
+                copy_into(last, V[rows - 1])
 """
     return f'''"""A batch of composed loops of dualmm (dualmm.batch.engine), generated; do not edit."""
 
@@ -78,6 +78,7 @@ import numba
 import numpy as np
 
 from dualmm.batch._kernels import summarize_into
+from dualmm.core.compile import copy_into, copy_matrix_into
 from dualmm.plants.actuated import actuated_step_into
 {workspace_import}from {single} import run as single_run
 
@@ -94,6 +95,7 @@ def run(
     nq, dim = q0s.shape[1], HD.shape[1]
     nv = joint_q.shape[0] + 3
     threads = max(1, min(threads, n))
+    first = np.int64(0)  # k_start an int64 as simulate passes it, not Literal[int](0): one specialization
     for thread in numba.prange(threads):  # each thread's series and loop state, allocated once
         Q = np.empty((rows, nq))
         V = np.zeros((rows, nv))
@@ -105,8 +107,8 @@ def run(
                 V.fill(0.0)
                 H.fill(0.0)
                 progress[0] = 0
-{cleared}{workspace}            Q[0] = q0s[r]
-            _, code, _, _ = single_run(0, rows, {call})
+{cleared}{workspace}            copy_into(q0s[r], Q[0])
+            _, code, _, _ = single_run(first, rows, {call})
             done = progress[0]
             codes[r] = code
             reached[r] = done
@@ -116,9 +118,9 @@ def run(
             )
             slot = keep_slot[r]
             if slot >= 0:
-                keep_Q[slot] = Q
+                copy_matrix_into(Q, keep_Q[slot])
                 keep_Q[slot, done + 1 :] = 0.0  # rows the run did not reach: not another run's
-                keep_V[slot] = V
-                keep_H[slot] = H
+                copy_matrix_into(V, keep_V[slot])
+                copy_matrix_into(H, keep_H[slot])
 {kept_true}    return 0
 '''

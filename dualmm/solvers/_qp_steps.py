@@ -14,8 +14,9 @@ paper run's 601 under the default limits), calls :func:`constrained_steps`:
 These are ``QPSolver.solve``'s steps 2–3 (``_cost``, ``_daqp``, ``_damp_residual``), the same
 floating-point operations in the same order; a step-2 exit flag other than an optimum (daqp's retry,
 the recovery, the clipping: ``QPSolver``'s rarer paths) is the caller's to hand to the seams. Out of
-line (:func:`~dualmm.core.compile.out_of_line`): one compiled copy shared by every qp loop, not one
-inlined into each (its inlined copy cost ≈ 0.6 s of CPU to compile in every generated qp loop).
+line (:func:`~dualmm.core.compile.out_of_line`): one compiled copy shared by every qp loop and called,
+not inlined into each, by numba or LLVM (a rare path: its inlined copy cost ≈ 0.6 s of CPU to
+compile in every generated qp loop).
 """
 
 from __future__ import annotations
