@@ -85,11 +85,11 @@ def _njit(function: Callable[..., Any], **options: Any) -> Any:
     directory is writable (its entries keyed on :func:`dependency_stamp` too), else compiled once per
     process."""
     _KERNEL_MODULES.add(function.__module__)
-    try:
-        dispatcher = numba.njit(cache=True, nogil=True, **options)(function)
+    dispatcher = numba.njit(nogil=True, **options)(function)
+    try:  # what njit(cache=True) does (Dispatcher.enable_caching), with the dependencies' stamp
+        dispatcher._cache = _KernelCache(function)
     except RuntimeError:  # numba found no writable cache directory
-        return numba.njit(nogil=True, **options)(function)
-    dispatcher._cache = _KernelCache(function)  # numba's FunctionCache, stamped with the dependencies
+        pass
     return dispatcher
 
 
