@@ -10,10 +10,10 @@ to it, which allocates the outputs and turns codes into exceptions.
 in the caller). A kernel called from a generated module (a composed loop, a batch,
 :mod:`dualmm.loop.generated`) is compiled once, on its own, cached, and called: the loop's
 compilation types only the call, and LLVM inlines the compiled body into the loop (``alwaysinline``,
-numba's ``forceinline``). So the kernels a test suite's sixty loops share are compiled once, not once
-a loop (the suite's compilation fell from 1150 to 435 s of CPU). :func:`compiled_inline` kernels are
-inlined by numba into the loops too (the step measured faster so), :func:`out_of_line` kernels are
-never inlined (rare paths).
+numba's ``forceinline``). So the kernels a test suite's fifty loops share are compiled once, not once
+a loop (the cold suite's compilation: 1150 → 538 s of CPU, issue 22). :func:`compiled_inline`
+kernels are inlined by numba into the loops too (the step measured faster so), :func:`out_of_line`
+kernels are never inlined (rare paths).
 
 **The cache.** Compiled code is cached on disk (numba's ``cache=True``): in ``NUMBA_CACHE_DIR``
 when set, else next to the module (``__pycache__``), else, where the package directory is
