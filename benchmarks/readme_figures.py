@@ -78,6 +78,14 @@ def figures_text(results: dict[str, Any]) -> str:
     mujoco = _get(results, "mujoco_plant", "plant_over_mj_step")
     if mujoco is not None:
         lines.append(f"- The MuJoCo plant: a control period {mujoco:.2f}× its `mj_step` calls alone.")
+    cold = _get(results, "composed_loop", "cold_start")
+    if cold is not None and all(part in cold for part in ("cold", "warm", "first_qp")):
+        warm = cold["warm"]["process_cpu_s"]
+        lines.append(
+            f"- The first `dualmm simulate --no-plots --no-html` on an empty cache: "
+            f"{cold['cold']['process_cpu_s']:.1f} s of CPU, compiling; warm {warm:.2f} s; the first "
+            f"`--solver qp` run after it {cold['first_qp']['process_cpu_s'] - warm:.1f} s more than warm."
+        )
     first = _get(results, "first_run", "default_run_cpu_s")
     if first is not None:
         lines.append(f"- The warm default `dualmm simulate` with figures and replay: {first:.2f} s of CPU.")
