@@ -87,6 +87,9 @@ more than a warm run."""
 PERTURBATION = {"noise": 1e-3, "delay_steps": 2, "stuck_joint": "arm1_joint2"}
 """The perturbed runs: noise on h [m, rad], a measurement delay [periods], a stuck joint (v[4])."""
 
+STUCK_INDEX = 4
+"""v[4]: ``arm1_joint2``, :data:`PERTURBATION`'s stuck joint, as an index into v."""
+
 PAPER_STEPS = 600
 """The paper scenario: 30 s at T0 = 0.05 s."""
 
@@ -108,11 +111,17 @@ def _cpu_compare(contenders: Mapping[str, Callable[[], object]], units: int, rep
 
 
 def _default_run(
-    robot: Robot, steps: int, solver: str = "min_norm", refine: int = 0, perturbed: bool = False
+    robot: Robot,
+    steps: int,
+    solver: str = "min_norm",
+    refine: int = 0,
+    perturbed: bool = False,
+    parts: tuple[np.ndarray | None, int, int | None] | None = None,
 ) -> tuple[compose.ComposedSteps, np.ndarray]:
     """The composed loop of the default run (paper scenario, actuated plant, min_norm; with
     ``solver="qp"`` the qp solver under the default limits, the README's example; ``perturbed``: with
-    :data:`PERTURBATION`), run once; (its steps, the configurations it visited)."""
+    :data:`PERTURBATION`; ``parts``: with these (noise std (6,) or None, delay steps, stuck index or
+    None) instead), run once; (its steps, the configurations it visited)."""
     period = DEFAULT_PERIOD
     controller = NumericalMethodsController(period, DEFAULT_GAINS, solver=solver, refine=refine)
     task = FormationTask(robot)
@@ -131,8 +140,12 @@ def _default_run(
         raise RuntimeError(f"the default run with {solver} is not composable: dualmm.loop.compose changed")
     statuses = np.full(rows, HALTED, dtype="<U16")
     noise, delay, stuck = (
-        (np.full(6, PERTURBATION["noise"]), PERTURBATION["delay_steps"], 4) if perturbed else (None, 0, None)
+        (np.full(6, PERTURBATION["noise"]), PERTURBATION["delay_steps"], STUCK_INDEX)
+        if perturbed
+        else (None, 0, None)
     )
+    if parts is not None:
+        noise, delay, stuck = parts
     perturbation = Perturbation.of(
         rows=rows, dim=6, nv=robot.nv, noise_std=noise, seed=0, delay_steps=delay, stuck_index=stuck,
         predict_euler=False,

@@ -27,11 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import composed_loop
 
-from dualmm.loop.perturbation import Perturbation
 from dualmm.robots.loading import load_robot
-
-STUCK_INDEX = 4
-"""v[4]: ``arm1_joint2``, the stuck joint of :data:`composed_loop.PERTURBATION`."""
 
 
 def _variants() -> dict[str, tuple[Any, int, int | None]]:
@@ -41,29 +37,18 @@ def _variants() -> dict[str, tuple[Any, int, int | None]]:
         "none": (None, 0, None),
         "noise": (noise, 0, None),
         "delay": (None, delay, None),
-        "stuck joint": (None, 0, STUCK_INDEX),
-        "all three": (noise, delay, STUCK_INDEX),
+        "stuck joint": (None, 0, composed_loop.STUCK_INDEX),
+        "all three": (noise, delay, composed_loop.STUCK_INDEX),
     }
 
 
 def measure(repeats: int) -> dict[str, float]:
     """Per variant: the median CPU µs per step of its composed loop over ``repeats`` interleaved runs."""
     robot = load_robot(visuals=False)
-    original = Perturbation.of
-    loops = {}
-    try:
-        for name, (noise, delay, stuck) in _variants().items():
-
-            def of(
-                noise: Any = noise, delay: int = delay, stuck: int | None = stuck, **arguments: Any
-            ) -> Any:
-                arguments.update(noise_std=noise, delay_steps=delay, stuck_index=stuck)
-                return original(**arguments)
-
-            Perturbation.of = staticmethod(of)  # type: ignore[method-assign]
-            loops[name] = composed_loop._default_run(robot, composed_loop.PAPER_STEPS)[0]
-    finally:
-        Perturbation.of = original  # type: ignore[method-assign]
+    loops = {
+        name: composed_loop._default_run(robot, composed_loop.PAPER_STEPS, parts=parts)[0]
+        for name, parts in _variants().items()
+    }
     samples: dict[str, list[float]] = {name: [] for name in loops}
     for _ in range(repeats):
         for name, composed in loops.items():

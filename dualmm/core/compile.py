@@ -54,6 +54,7 @@ __all__ = [
     "keep_alive",
     "kernel_modules",
     "out_of_line",
+    "update_with_source",
 ]
 
 Function = TypeVar("Function", bound=Callable[..., Any])
@@ -127,6 +128,15 @@ def kernel_modules(modules: Iterable[str]) -> list[str]:
 _STAMPS: dict[str, str] = {}
 
 
+def update_with_source(digest: Any, name: str) -> None:
+    """The name of the imported module ``name`` and its source file's bytes into ``digest`` (a
+    hashlib object)."""
+    file = getattr(sys.modules[name], "__file__", None)
+    digest.update(name.encode())
+    if file is not None:
+        digest.update(Path(file).read_bytes())
+
+
 def dependency_stamp(module: str) -> str:
     """SHA-256 of the source files of :func:`kernel_modules` ``([module])`` (their names too), once
     a process per module: the part of a kernel's cache key numba does not compute."""
@@ -134,10 +144,7 @@ def dependency_stamp(module: str) -> str:
     if stamp is None:
         digest = hashlib.sha256()
         for name in kernel_modules([module]):
-            file = getattr(sys.modules[name], "__file__", None)
-            digest.update(name.encode())
-            if file is not None:
-                digest.update(Path(file).read_bytes())
+            update_with_source(digest, name)
         stamp = _STAMPS[module] = digest.hexdigest()
     return stamp
 

@@ -40,7 +40,7 @@ from typing import Any
 
 from ..core import numba_cache
 from ..core.atomic import write_text
-from ..core.compile import kernel_modules
+from ..core.compile import kernel_modules, update_with_source
 
 __all__ = [
     "COMPILING_NOTICE",
@@ -98,10 +98,7 @@ def _key(source: str, modules: Iterable[str]) -> str:
     digest = hashlib.sha256(source.encode())
     for name in kernel_modules(modules):
         module = sys.modules[name]
-        file = getattr(module, "__file__", None)
-        digest.update(name.encode())
-        if file is not None:
-            digest.update(Path(file).read_bytes())
+        update_with_source(digest, name)
         for attribute, value in sorted(vars(module).items()):
             function = getattr(value, "py_func", None)
             if function is not None and getattr(function, "__module__", None) == name:
