@@ -88,7 +88,6 @@ def run(
                     "wall_time_s": result.wall_time,
                     "steps_per_second": result.steps_per_second,
                 }
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     figures["load_average_1min_end"] = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     for solver in solvers:
         best = max(entry["steps_per_second"] for entry in figures[SECTIONS[solver]].values())

@@ -91,6 +91,36 @@ def test_a_diverging_run_inside_a_batch_is_marked_and_the_others_complete(robot)
     np.testing.assert_allclose(batch.series[2]["q"], alone.q, rtol=0, atol=1e-12)
 
 
+def test_the_runs_spread_over_two_host_threads_are_the_runs_on_one(robot):
+    """Seven runs (interleaved over the threads: 0, 2, 4, 6 on one, 1, 3, 5 on the other) on two host
+    threads give the table and the kept series of one thread to the bit; threads out of range are
+    refused with the range."""
+    h0 = Formation(robot).coordinates(robot.home)
+    target = h0 + np.array([0.02, 0.0, 0.01, 0.0, 0.0, 0.0])
+    trajectory = SampledTrajectory([0.0, 1e3], [target, target])
+    variations = Variations.of(
+        7, dim=6, nv=robot.nv, gains=[0.8, 0.2, 0.8, 0.5, 0.6, 0.9, 0.3], period=0.05,
+        delay_steps=[5, 5, 0, 1, 2, 3, 0],
+    )  # fmt: skip
+    controller = NumericalMethodsController(0.05, 0.8)
+    batches = [
+        simulate_batch(
+            robot, controller, trajectory, variations, duration=5.0, plant="ideal", keep=[1, 6],
+            threads=threads,
+        )  # fmt: skip
+        for threads in (1, 2)
+    ]
+    assert [batch.threads for batch in batches] == [1, 2]
+    one, two = batches
+    for name, column in one.columns.items():
+        assert np.array_equal(column, two.columns[name], equal_nan=column.dtype.kind == "f"), name
+    for run in (1, 6):
+        for name in ("q", "v", "h", "e"):
+            assert np.array_equal(one.series[run][name], two.series[run][name]), (run, name)
+    with pytest.raises(InvalidParameterError, match=r"threads must be an integer in \[1, "):
+        simulate_batch(robot, controller, trajectory, variations, duration=5.0, plant="ideal", threads=0)
+
+
 def test_the_table_of_many_short_runs_stays_o_of_n(robot):
     """10⁵ runs of 10 steps: the table's columns and nothing of size N × K."""
     import tracemalloc

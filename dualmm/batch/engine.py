@@ -1,20 +1,24 @@
-"""Many closed loops of one composition in one compiled call, the runs spread over the cores.
+"""Many closed loops of one composition in one compiled call a thread, the runs spread over the cores.
 
 :func:`simulate_batch` composes the run's loop once (:func:`dualmm.loop.compose.compose`, with every
 perturbation some run uses) and generates a second module whose ``run`` calls that composed loop once
-per run inside ``numba.prange``::
+per run of one host thread's share; the block's runs are spread over ``threads`` host threads
+(``run`` releases the GIL)::
 
-    run(n, threads, rows, q0s, HD, …, table, codes, reached, keep…, <shared arguments>, <per-run arguments>)
-        for t in prange(threads):                            threads, no process
-          Q, V, H, P = the thread's series (K, ·)             allocated once per thread: O(threads · K)
-          the loop's state (qp: v(k−1), ω_w(k−1), daqp's arrays) allocated once per thread
-          for r in t, t + threads, …:                         the thread's runs, interleaved
-            V, H, the loop's state ← 0; daqp's C structs over the thread's arrays, new per run
-            the composed loop(0, K, progress, Q, V, H, HD, P, <its arguments; the run's own:
-                rates W_r/T0, delay d_r, noise offsets σ_r ∘ N_r, stuck joint, actuator table,
-                qp: the default limits' floats of the run's actuators>)
-            table[r] = summarize_into(…)                     :mod:`dualmm.batch._kernels`
-            the series of a kept run copied out (rows it did not reach: 0)
+    run(t, threads, n, rows, q0s, HD, …, table, codes, reached, keep…, <shared>, <per-run arguments>)
+        Q, V, H, P = the thread's series (K, ·)               allocated once per thread: O(threads · K)
+        the loop's state (qp: v(k−1), ω_w(k−1), daqp's arrays) allocated once per thread
+        for r in t, t + threads, …:                           the thread's runs, interleaved
+          V, H, the loop's state ← 0; daqp's C structs over the thread's arrays, new per run
+          the composed loop(0, K, progress, Q, V, H, HD, P, <its arguments; the run's own:
+              rates W_r/T0, delay d_r, noise offsets σ_r ∘ N_r, stuck joint, actuator table,
+              qp: the default limits' floats of the run's actuators>)
+          table[r] = summarize_into(…)                       :mod:`dualmm.batch._kernels`
+          the series of a kept run copied out (rows it did not reach: 0)
+
+A plain compiled function on host threads rather than ``numba.prange``: numba's parfor lowering
+types and optimises the loop body a second time, 5 s of CPU per batch module on this machine
+(measured: ``tests/test_batch.py -k actuated`` on an empty cache, 32.1 → 22.3 s CPU).
 
 so a batched run computes exactly what :func:`dualmm.simulate` computes for the same parameters
 (the same kernels, the same noise drawn on the host from ``default_rng(seed)``), and a run that
@@ -26,7 +30,7 @@ host), so memory is O(N) for the table plus O(block · K) for the noise.
 
 Covered: the formation task, a minimum-norm solver (min_norm, weighted), the damped solver or the qp
 solver under the default limits (:mod:`dualmm.batch.qp`: one daqp workspace and one limit state per
-run, inside the ``prange``), the ideal or the actuated plant, no refinement; each run's model
+run, in its thread), the ideal or the actuated plant, no refinement; each run's model
 mismatch with a minimum-norm solver (:mod:`dualmm.batch.mismatch`, :mod:`dualmm.loop.mismatch`). A
 qp solver whose residual damping is the period's default (κ = 0.5 s⁻¹ · T0, ``solver="qp"``) takes
 each group's T0. A run the compiled loop hands to the host (code HOST at step k: daqp not optimal at
@@ -40,8 +44,10 @@ row is simulate's by construction, ``host_step`` = k in the table (−1 for ever
 from __future__ import annotations
 
 import math
+import os
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any, cast
 
 import numba
@@ -102,7 +108,8 @@ def simulate_batch(
     """N closed loops of the formation task (Eq. (10), the controller's solver) on ``plant``
     ("actuated" or "ideal"), each run with its row of ``variations`` (a :class:`Variations`, or a
     mapping of its columns for :meth:`Variations.of`, with ``runs`` runs; gains and period default
-    to the controller's), spread over ``threads`` (numba's default: every core).
+    to the controller's), spread over ``threads`` host threads (default
+    ``numba.get_num_threads()``: every core).
 
     Run r equals ``simulate(robot, NumericalMethodsController(T0_r, W_r, solver), trajectory,
     q0=q0 ⊕ δ_r, plant=…, noise=σ_r, seed=seed_r, delay_steps=d_r, stuck_joint=i_r,
@@ -154,12 +161,11 @@ def simulate_batch(
         )
     if variations.varies_model:  # refused as simulate(model_error=) refuses it
         check_mismatch_run(robot, controller, plan, "compiled")
-    previous_threads = numba.get_num_threads()
     cores: int = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
     if threads is not None:
         if isinstance(threads, bool) or not isinstance(threads, int) or not 1 <= threads <= cores:
             raise InvalidParameterError(f"threads must be an integer in [1, {cores}]; got {threads!r}")
-        numba.set_num_threads(threads)
+    used_threads = numba.get_num_threads() if threads is None else threads
     result_columns = parameter_columns(variations, task.labels, robot)
     check_mismatch_columns(robot, variations)
     table = np.full((n, columns(task.dim)), np.nan)
@@ -168,21 +174,37 @@ def simulate_batch(
     series: dict[int, dict[str, FloatArray]] = {}
     start = time.perf_counter()
     compile_seconds = [0.0]  # the first call's compilation or cache load, left out of wall_time
-    used_threads = numba.get_num_threads()
-    try:
-        for period in np.unique(variations.period):
-            group = np.flatnonzero(variations.period == period)
-            series.update(
-                _group(robot, controller, trajectory, task, variations, group, float(period), duration, q0,
-                       plants[plant](integrator), integrator, keep, table, codes, reached,
-                       compile_seconds, limits, daqp_steps, host_step, (plant, angles))
-            )  # fmt: skip
-    finally:
-        numba.set_num_threads(previous_threads)  # the caller's setting back
+    for period in np.unique(variations.period):
+        group = np.flatnonzero(variations.period == period)
+        series.update(
+            _group(robot, controller, trajectory, task, variations, group, float(period), duration, q0,
+                   plants[plant](integrator), integrator, keep, table, codes, reached,
+                   compile_seconds, used_threads, limits, daqp_steps, host_step, (plant, angles))
+        )  # fmt: skip
     wall_time = time.perf_counter() - start - compile_seconds[0]
     result_columns.update(summary_columns(table, codes, reached, task.labels))
     result_columns.update(daqp_steps=daqp_steps, host_step=host_step)  # 0 and −1 without qp
     return BatchResult(result_columns, series, int(reached.sum()), wall_time, threads=used_threads)
+
+
+_POOL: dict[int, ThreadPoolExecutor] = {}
+"""The process's host threads for the batches, by process id (a forked child makes its own)."""
+
+
+def _spread(run: Callable[..., int], threads: int, call: tuple[Any, ...]) -> None:
+    """A block's runs over ``threads`` host threads: ``run(thread, threads, n, …)`` for each thread
+    on the process's pool (the compiled call releases the GIL; the pool is kept, so a small block
+    does not pay for starting threads), or here when one thread or one run is enough."""
+    threads = max(1, min(threads, int(call[0])))
+    if threads == 1:
+        run(0, 1, *call)
+        return
+    pool = _POOL.get(os.getpid())
+    if pool is None:
+        cores: int = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
+        pool = _POOL[os.getpid()] = ThreadPoolExecutor(cores, thread_name_prefix="dualmm-batch")
+    for done in [pool.submit(run, thread, threads, *call) for thread in range(threads)]:
+        done.result()  # every thread's share finished (its error, if any, raised here)
 
 
 def _group(
@@ -202,6 +224,7 @@ def _group(
     codes: npt.NDArray[np.int64],
     reached: npt.NDArray[np.int64],
     compile_seconds: list[float],
+    threads: int,
     limits: list[Limit] | None = None,
     daqp_steps: npt.NDArray[np.int64] | None = None,
     host_step: npt.NDArray[np.int64] | None = None,
@@ -275,16 +298,16 @@ def _group(
         block_codes, block_reached = np.zeros(len(runs), np.int64), np.zeros(len(runs), np.int64)
         block_daqp = np.zeros(len(runs), np.int64)
         call = (
-            len(runs), numba.get_num_threads(), rows, q0s, HD, angle_rows, variations.gains[runs],
+            len(runs), rows, q0s, HD, angle_rows, variations.gains[runs],
             joint_q, lower, upper, max_speed, wheel_matrix, max_wheel, block_table, block_codes,
             block_reached, block_daqp, keep_slot, keep_Q, keep_V, keep_H, *keep_true, *shared, *per_run,
             *template,
         )  # fmt: skip
         if not loop.compiled:  # compiled (or loaded) on a block of no runs: not the engine's time
             started = time.perf_counter()
-            generated.first_call(loop, (0, *call[1:]))
+            generated.first_call(loop, (0, 1, 0, *call[1:]))
             compile_seconds[0] += time.perf_counter() - started
-        loop.run(*call)
+        _spread(loop.run, threads, call)
         table[runs], codes[runs], reached[runs] = block_table, block_codes, block_reached
         if daqp_steps is not None:
             daqp_steps[runs] = block_daqp

@@ -6,7 +6,7 @@ loop, the default limits' packed arrays (:class:`~dualmm.limits.compiled_limits.
 the joint acceleration limit, ω_w(k−1) of the wheel acceleration limit), daqp's arrays (``qp_H``,
 ``qp_f``, ``qp_A``, ``qp_lower``, ``qp_upper``, ``qp_x``), its C structs (``qp_buffer``,
 :class:`~dualmm.solvers._daqp_kernel.DaqpCall`) and writes the step codes (``solver_codes``). In a
-batch, inside the ``prange`` over runs:
+batch, in the thread that runs them:
 
 - the state (:func:`is_state`) and daqp's arrays are allocated per run, zero (the limits'
   ``reset(0)``: v(−1) = 0, ω_w(−1) = 0, as :func:`dualmm.simulate` resets them) — :data:`STATE`;
