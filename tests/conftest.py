@@ -54,3 +54,24 @@ def home_bounds(robot: Robot) -> VelocityBounds:
     """The default limits of the bundled youBot at its home configuration, for T0 = 0.05 s."""
     configuration = Configuration(robot, robot.home)
     return VelocityBounds.combine([limit.compute(configuration, 0.05) for limit in default_limits(robot)])
+
+
+LONGEST = ("test_install.py", "test_benchmarks.py", "test_notebooks.py")
+"""The modules whose tests take the longest (a fresh venv, the benchmark suite, the notebooks)."""
+
+
+def pytest_collection_modifyitems(session: pytest.Session, config: pytest.Config, items: list) -> None:
+    """The modules with ``slow`` tests first, the longest of them first, each module's tests kept
+    together and in order (its module fixtures set up once): pytest-xdist's workers start on the
+    long tests and end on short ones, so that neither waits alone at the end."""
+    modules: dict[str, list] = {}
+    for item in items:
+        modules.setdefault(item.nodeid.split("::")[0], []).append(item)
+
+    def rank(name: str) -> tuple[int, int]:
+        base = name.rsplit("/", 1)[-1]
+        if base in LONGEST:
+            return 0, LONGEST.index(base)
+        return (1 if any(item.get_closest_marker("slow") for item in modules[name]) else 2), 0
+
+    items[:] = [item for name in sorted(modules, key=rank) for item in modules[name]]

@@ -103,11 +103,9 @@ def test_the_runs_spread_over_two_host_threads_are_the_runs_on_one(robot):
         delay_steps=[5, 5, 0, 1, 2, 3, 0],
     )  # fmt: skip
     controller = NumericalMethodsController(0.05, 0.8)
+    options = {"duration": 5.0, "plant": "ideal", "keep": [1, 6]}
     batches = [
-        simulate_batch(
-            robot, controller, trajectory, variations, duration=5.0, plant="ideal", keep=[1, 6],
-            threads=threads,
-        )  # fmt: skip
+        simulate_batch(robot, controller, trajectory, variations, threads=threads, **options)
         for threads in (1, 2)
     ]
     assert [batch.threads for batch in batches] == [1, 2]
