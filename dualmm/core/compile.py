@@ -12,9 +12,9 @@ in the caller). A kernel called from a generated module (a composed loop, a batc
 compilation types only the call, and LLVM inlines the compiled body into the loop (``alwaysinline``,
 numba's ``forceinline``). So the kernels a test suite's fifty loops share are compiled once, not once
 a loop (the cold suite's compilation: 1150 → 538 s of CPU, issue 22). The minimum-norm solve too:
-numba-inlined into each loop, it made the default step 7 % faster (0.52 against 0.55 µs) but cost
-every loop ~1 s of CPU to compile and the first run of an install 1.1 s more (measured side by side,
-session 10). :func:`out_of_line` kernels are never inlined (rare paths).
+numba-inlined into each loop, it made the default step 10–13 % faster (0.39–0.44 against 0.44–0.48×
+the bare Pinocchio calls) but cost every loop ~1 s of CPU to compile and the first run of an install
+1.1 s more (measured side by side, session 10). :func:`out_of_line` kernels are never inlined (rare paths).
 
 **The cache.** Compiled code is cached on disk (numba's ``cache=True``): in ``NUMBA_CACHE_DIR``
 when set, else next to the module (``__pycache__``), else, where the package directory is
