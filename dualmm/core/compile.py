@@ -11,10 +11,9 @@ in the caller). A kernel called from a generated module (a composed loop, a batc
 :mod:`dualmm.loop.generated`) is compiled once, on its own, cached, and called: the loop's
 compilation types only the call, and LLVM inlines the compiled body into the loop (``alwaysinline``,
 numba's ``forceinline``). So the kernels a test suite's fifty loops share are compiled once, not once
-a loop (the cold suite's compilation: 1150 → 538 s of CPU, issue 22). The minimum-norm solve too:
-numba-inlined into each loop, it made the default step 10–13 % faster (0.39–0.44 against 0.44–0.48×
-the bare Pinocchio calls) but cost every loop ~1 s of CPU to compile and the first run of an install
-1.1 s more (measured side by side, session 10). :func:`out_of_line` kernels are never inlined (rare paths).
+a loop (the cold suite's compilation: 1150 → 538 s of CPU, issue 22). :func:`compiled_inline`
+kernels are inlined by numba into the loops too (the step measured faster so), :func:`out_of_line`
+kernels are never inlined (rare paths).
 
 **The cache.** Compiled code is cached on disk (numba's ``cache=True``): in ``NUMBA_CACHE_DIR``
 when set, else next to the module (``__pycache__``), else, where the package directory is
@@ -48,6 +47,7 @@ __all__ = [
     "all_finite_pair",
     "borrowed",
     "compiled",
+    "compiled_inline",
     "copy_into",
     "copy_matrix_into",
     "dependency_stamp",
@@ -72,6 +72,15 @@ def compiled(function: Function) -> Function:
     return cast(
         "Function", _njit(function, error_model="numpy", inline=_inlined_in_package, forceinline=True)
     )
+
+
+def compiled_inline(function: Function) -> Function:
+    """:func:`compiled`, but inlined by numba into the generated loops too: for a kernel on every step
+    whose LLVM-inlined copy made the loop slower (the minimum-norm solve: the default run's step
+    0.70 against 0.61 µs; measured again in session 10, 0.44–0.48 against 0.39–0.44× the bare
+    Pinocchio calls, against the goal's 0.5), at the price of its compilation in every loop that
+    calls it (~1 s of CPU a loop, 1.1 s of an install's first run)."""
+    return cast("Function", _njit(function, error_model="numpy", inline=_inlined, forceinline=True))
 
 
 def _njit(function: Callable[..., Any], **options: Any) -> Any:

@@ -13,7 +13,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from ..core.compile import compiled, out_of_line
+from ..core.compile import compiled, compiled_inline, out_of_line
 
 __all__ = [
     "certified_minimum_norm",
@@ -221,7 +221,7 @@ def _minimum_norm(
     return sigma_min, _right_inverse(J, G, b, inverse, weighted, secondary, has_secondary, v)
 
 
-@compiled
+@compiled_inline
 def certified_minimum_norm(
     J: FloatArray,
     b: FloatArray,
