@@ -16,10 +16,6 @@ per run of one host thread's share; the block's runs are spread over ``threads``
           table[r] = summarize_into(…)                       :mod:`dualmm.batch._kernels`
           the series of a kept run copied out (rows it did not reach: 0)
 
-A plain compiled function on host threads rather than ``numba.prange``: numba's parfor lowering
-types and optimises the loop body a second time, 5 s of CPU per batch module on this machine
-(measured: ``tests/test_batch.py -k actuated`` on an empty cache, 32.1 → 22.3 s CPU).
-
 so a batched run computes exactly what :func:`dualmm.simulate` computes for the same parameters
 (the same kernels, the same noise drawn on the host from ``default_rng(seed)``), and a run that
 stops (a singular formation, a non-finite state) only ends its own row. The module is cached by
@@ -27,6 +23,10 @@ content like the composed loop (:mod:`dualmm.loop.generated`). Runs are grouped 
 group one composition, HD sampled once) and run in blocks (the noise offsets of a block drawn on the
 host), so memory is O(N) for the table plus O(block · K) for the noise.
 (The series reused from run to run on a thread: :mod:`dualmm.batch.source`.)
+
+A plain compiled function on host threads rather than ``numba.prange``: numba's parfor lowering
+types and optimises the loop body a second time, 5 s of CPU per batch module on this machine
+(measured: ``tests/test_batch.py -k actuated`` on an empty cache, 32.1 → 22.3 s CPU).
 
 Covered: the formation task, a minimum-norm solver (min_norm, weighted), the damped solver or the qp
 solver under the default limits (:mod:`dualmm.batch.qp`: one daqp workspace and one limit state per
@@ -161,7 +161,7 @@ def simulate_batch(
         )
     if variations.varies_model:  # refused as simulate(model_error=) refuses it
         check_mismatch_run(robot, controller, plan, "compiled")
-    cores: int = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
+    cores = _cores()
     if threads is not None:
         if isinstance(threads, bool) or not isinstance(threads, int) or not 1 <= threads <= cores:
             raise InvalidParameterError(f"threads must be an integer in [1, {cores}]; got {threads!r}")
@@ -187,6 +187,12 @@ def simulate_batch(
     return BatchResult(result_columns, series, int(reached.sum()), wall_time, threads=used_threads)
 
 
+def _cores() -> int:
+    """The most threads a batch may use: numba's ``NUMBA_NUM_THREADS`` (every core unless set)."""
+    cores: int = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
+    return cores
+
+
 _POOL: dict[int, ThreadPoolExecutor] = {}
 """The process's host threads for the batches, by process id (a forked child makes its own)."""
 
@@ -201,8 +207,7 @@ def _spread(run: Callable[..., int], threads: int, call: tuple[Any, ...]) -> Non
         return
     pool = _POOL.get(os.getpid())
     if pool is None:
-        cores: int = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
-        pool = _POOL[os.getpid()] = ThreadPoolExecutor(cores, thread_name_prefix="dualmm-batch")
+        pool = _POOL[os.getpid()] = ThreadPoolExecutor(_cores(), thread_name_prefix="dualmm-batch")
     for done in [pool.submit(run, thread, threads, *call) for thread in range(threads)]:
         done.result()  # every thread's share finished (its error, if any, raised here)
 
