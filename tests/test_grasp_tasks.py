@@ -95,7 +95,14 @@ def test_the_full_relative_pose_is_held_on_the_paper_scenario_of_the_5dof_youbot
     # the first 2.5 s turn the object by the scenario's (0.02, 0.03) rad start offset: one
     # linearised step per period shears the grasp by up to 1.6e-5 m there
     assert translation.max() <= 2e-5
-    assert np.abs(result.e[-1, :6]).max() <= 1e-8
+    # the held second (hd constant from 30 s): the law's e(k+1) = W e(k), period by period, on
+    # errors of 1e-8..1e-7 (the linearisation's, left by the path); their size at 30 s is the
+    # 13-DOF robot's drift in the null space of its 12 rows, which rounding steers: 9.4e-8 on the
+    # compiled kinematics, 3.0e-8 on Pinocchio's (kinematics="pinocchio"), same machine
+    held = np.linalg.norm(result.e[result.t >= 30.0 - 1e-9, :6], axis=1)
+    assert held.shape == (21,)
+    np.testing.assert_allclose(held[1:] / held[:-1], GAIN, rtol=1e-6)
+    assert held[0] <= 2e-7
     assert_every_limit_kept(result)
 
 
