@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dualmm.errors import InvalidParameterError
-from dualmm.plants import IdealPlant
+from dualmm.errors import InvalidArrayError, InvalidParameterError
+from dualmm.plants import ActuatedPlant, IdealPlant
 
 
 @pytest.mark.parametrize("integrator", ["lie", "euler"])
@@ -44,3 +44,17 @@ def test_compiled_integrator_gives_the_bits_of_pinocchio(robot, robot_name, inte
     v[2] = 0.0  # no rotation: the exponential's limit
     integrate_into(q, v, 0.05, False, joints, out)
     np.testing.assert_array_equal(out, robot.integrate(q, v, 0.05))
+
+
+@pytest.mark.parametrize("plant", [IdealPlant(), ActuatedPlant()], ids=["ideal", "actuated"])
+def test_a_plant_step_refuses_a_state_or_command_of_another_size(robot, plant):
+    """The step's compiled kernel reads q and v without bounds checks: the sizes are checked first."""
+    plant.reset(robot, robot.home, 0.05)
+    with pytest.raises(
+        InvalidArrayError, match=r"q \(12,\) and v_command \(11,\); got shapes \(12,\) and \(10,\)"
+    ):
+        plant.step(robot.home, np.zeros(10), 0.05)
+    with pytest.raises(InvalidArrayError, match=r"got shapes \(11,\) and \(11,\)"):
+        plant.step(robot.home[:11], np.zeros(11), 0.05)
+    q_next, _ = plant.step(list(robot.home), [0.0] * 11, 0.05)  # lists: converted
+    np.testing.assert_array_equal(q_next, robot.home)

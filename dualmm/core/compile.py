@@ -12,8 +12,8 @@ in the caller). A kernel called from a generated module (a composed loop, a batc
 compilation types only the call, and LLVM inlines the compiled body into the loop (``alwaysinline``,
 numba's ``forceinline``). So the kernels a test suite's fifty loops share are compiled once, not once
 a loop (the cold suite's compilation: 1150 → 538 s of CPU, issue 22). :func:`compiled_inline`
-kernels are inlined by numba into the loops too (the step measured faster so), :func:`out_of_line`
-kernels are never inlined (rare paths).
+kernels are inlined by numba into the loops too (the step measured faster so), their own callees
+called compiled once; :func:`out_of_line` kernels are never inlined (rare paths).
 
 **The cache.** Compiled code is cached on disk (numba's ``cache=True``): in ``NUMBA_CACHE_DIR``
 when set, else next to the module (``__pycache__``), else, where the package directory is
@@ -78,9 +78,17 @@ def compiled_inline(function: Function) -> Function:
     """:func:`compiled`, but inlined by numba into the generated loops too: for a kernel on every step
     whose LLVM-inlined copy made the loop slower (the minimum-norm solve: the default run's step
     0.70 against 0.61 µs; measured again in session 10, 0.44–0.48 against 0.39–0.44× the bare
-    Pinocchio calls, against the goal's 0.5), at the price of its compilation in every loop that
-    calls it (~1 s of CPU a loop, 1.1 s of an install's first run)."""
+    Pinocchio calls, against the goal's 0.5). Its own callees are not inlined into it by numba: they
+    stay calls of their compiled versions, compiled once and inlined by LLVM, so that what numba
+    copies into each loop is the kernel's few lines, not the IR of every kernel below it (session
+    11: 2.1–2.3 s less CPU to compile the default and the qp loops on a slow host, the steps within
+    the spread of interleaved runs)."""
+    _INLINED_INTO_LOOPS.add((function.__module__, function.__qualname__))
     return cast("Function", _njit(function, error_model="numpy", inline=_inlined, forceinline=True))
+
+
+_INLINED_INTO_LOOPS: set[tuple[str, str]] = set()
+"""(module, qualified name) of the :func:`compiled_inline` kernels."""
 
 
 def _njit(function: Callable[..., Any], **options: Any) -> Any:
@@ -104,8 +112,14 @@ def _inlined(call: Any, caller: Any, callee: Any) -> bool:
 
 def _inlined_in_package(call: Any, caller: Any, callee: Any) -> bool:
     """:func:`_inlined` where the caller is a kernel of a module with kernels of these decorators
-    (the package's); not into a generated module's function, which calls the kernel compiled once."""
-    return _inlined(call, caller, callee) and caller.func_id.modname in _KERNEL_MODULES
+    (the package's); not into a generated module's function, which calls the kernel compiled once,
+    nor into a :func:`compiled_inline` kernel, which numba copies into those functions."""
+    identity = caller.func_id
+    return (
+        _inlined(call, caller, callee)
+        and identity.modname in _KERNEL_MODULES
+        and (identity.modname, identity.func_qualname) not in _INLINED_INTO_LOOPS
+    )
 
 
 def kernel_modules(modules: Iterable[str]) -> list[str]:

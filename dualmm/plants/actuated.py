@@ -9,7 +9,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..core.compile import compiled
-from ..core.lie import check_integrator, integrate, integrate_into
+from ..core.lie import check_integrator, integrate_into
 from .plant import Plant
 
 if TYPE_CHECKING:
@@ -41,9 +41,10 @@ class ActuatedPlant(Plant):
        its velocity into the stop is zero. A stop is a hard stop: it may break step 3.
 
     Steps 2–3 keep the speeds within their limits (each is a convex combination of speeds that
-    are). The robot then moves by v(k) over the period (:func:`~dualmm.core.lie.integrate`).
-    Where nothing saturates v(k) = v_c(k) exactly, so on a run that reaches no limit this plant
-    and :class:`~dualmm.plants.IdealPlant` give the same result bit for bit.
+    are). The robot then moves by v(k) over the period (:func:`~dualmm.core.lie.integrate_into`,
+    the bits of ``pinocchio.integrate``). Where nothing saturates v(k) = v_c(k) exactly, so on a
+    run that reaches no limit this plant and :class:`~dualmm.plants.IdealPlant` give the same result
+    bit for bit.
 
     :meth:`records` gives ``v_command`` (K, nv), the commands received (row k the command of
     period k; the loop fills the last row, a state without a period, with the command computed
@@ -83,12 +84,16 @@ class ActuatedPlant(Plant):
     def step(
         self, q: npt.NDArray[np.float64], v_command: npt.NDArray[np.float64], period: float
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-        """(q ⊕ T0 v, v) with v the command after steps 1–4 of the class docstring."""
-        v = np.array(v_command, dtype=np.float64)
-        stopped = np.zeros(self.joint_q_indices.shape[0])
-        actuate_into(q, v, self._previous, self.saturation, self.joint_q_indices, period, stopped)
-        q_next = integrate(self.robot.model, q, v, period, self.integrator)
-        stop_at_limits(q_next, v, self.saturation, self.joint_q_indices, stopped)
+        """(q ⊕ T0 v, v) with v the command after steps 1–4 of the class docstring: the composed
+        loop's plant kernel (:func:`actuated_step_into`, its integration the compiled twin of
+        ``pinocchio.integrate``, the same bits), so that a step of the seams and of the loop are one
+        computation, and a first run compiles it once."""
+        q, v = self._copies(q, v_command)
+        q_next, stopped = np.empty(q.shape[0]), np.empty(self.joint_q_indices.shape[0])
+        actuated_step_into(
+            q, v, self._previous, self.saturation, self.robot.integration_joints, float(period),
+            self.integrator == "euler", q_next, stopped,
+        )  # fmt: skip
         self._previous = v
         self._commands.append(np.array(v_command, dtype=np.float64))
         return q_next, v.copy()

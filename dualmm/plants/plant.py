@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
+from ..errors import InvalidArrayError
+
 if TYPE_CHECKING:
     from ..model.robot import Robot
 
@@ -33,6 +35,23 @@ class Plant(ABC):
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """(q_next (nq,), v_applied (nv,)): the state after ``period`` [s] under the command
         ``v_command`` (nv,) from q (nq,), and the velocity actually applied."""
+
+    def _copies(
+        self, q: npt.ArrayLike, v_command: npt.ArrayLike
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """q (nq,) and v_command (nv,) of :attr:`robot` as new float64 arrays, for a compiled step,
+        which reads them without bounds checks.
+
+        Raises:
+            InvalidArrayError: a shape other than (nq,), (nv,).
+        """
+        q, v = np.array(q, dtype=np.float64), np.array(v_command, dtype=np.float64)
+        if q.shape != (self.robot.nq,) or v.shape != (self.robot.nv,):
+            raise InvalidArrayError(
+                f"a plant step takes q ({self.robot.nq},) and v_command ({self.robot.nv},); "
+                f"got shapes {q.shape} and {v.shape}"
+            )
+        return q, v
 
     def records(self) -> dict[str, npt.NDArray[np.float64]]:
         """Extra time series (K, ·) to store with the result, by name. Default: none."""
