@@ -12,10 +12,16 @@ only`` keeps the delay's ring of Jacobians, its slot counting and its h = H[seen
 bit (checked), with the delay's bookkeeping; measured on this host (session 10, three runs of 600
 rounds): ring only ×1.01–1.03, the delayed run ×1.07–1.10, and the delayed run with J(j) copied into
 a fixed workspace instead of read from the ring the same ×1.07–1.11: the cost is the delayed
-closed loop's own steps, not the ring.
+closed loop's own steps, not the ring. ``--ring-forms`` adds other forms of the ring
+(:data:`RING_FORMS`); in session 11's slow host hours, 300 rounds in one process, a constant slot
+(of the argument or of a local ring) read ×0.975–1.08 and a counted slot of a local ring
+×1.065–1.13, J copied in and out ×1.02–1.13, but two runs minutes apart also gave the unchanged
+loops ×0.93–1.35 (noise, all three): the spread between processes and hours exceeds these
+differences, so compare them over several runs.
 
     python benchmarks/perturbation_parts.py
     python benchmarks/perturbation_parts.py --repeats 400
+    python benchmarks/perturbation_parts.py --ring-forms   # and the ring's other forms (RING_FORMS)
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
+import textwrap
 import time
 from pathlib import Path
 from typing import Any
@@ -45,6 +52,48 @@ J_task = J_ring[read_slot]
 h = H[seen]
 """
 """The measurement stage of ``delay, ring only``: the ring's bookkeeping, the slot just written read."""
+
+_COUNT = "read_slot = ring_slot\nring_slot = ring_slot + 1 if ring_slot < delay_steps else 0\n"
+
+RING_FORMS: dict[str, tuple[str, str, str]] = {
+    "ring: argument, slot 0": ("J_task = J_ring[0]\n", "seen = k\nJ_task = J_ring[0]\nh = H[seen]\n", ""),
+    "ring: local, slot 0": ("J_task = J_local[0]\n", "seen = k\nJ_task = J_local[0]\nh = H[seen]\n", "local"),
+    "ring: local, by slot": (
+        "J_task = J_local[ring_slot]\n",
+        f"seen = k\n{_COUNT}J_task = J_local[read_slot]\nh = H[seen]\n",
+        "local",
+    ),
+    "ring: copied in and out": (
+        "",
+        f"seen = k\n{_COUNT}copy_matrix_into(J_task, J_ring[read_slot])\n"
+        "copy_matrix_into(J_ring[read_slot], J_task)\nh = H[seen]\n",
+        "",
+    ),
+}
+"""``--ring-forms``: other forms of the delay's ring on the run without delay (seen = k, the slot just
+written read, so each is that run bit for bit, checked), as (the body before the task, the body
+after it, "local" for a ring allocated in the loop instead of the argument ``J_ring``): a constant
+slot of the argument, a constant or a counted slot of a local ring, and a fixed J_task copied into
+the ring and back (what changes: whether the Jacobian's address changes every step)."""
+
+
+def _ring_stages(name: str, before_body: str, after_body: str, local: bool) -> Any:
+    """:func:`dualmm.loop.perturbation.measurement_stages` with these bodies (a delay without noise)."""
+
+    def stages(
+        perturbation_: perturbation.Perturbation, dim: int, nv: int
+    ) -> tuple[list[Stage], list[Stage]]:
+        before, after = perturbation.measurement_stages(perturbation_, dim, nv)
+        ring, stage = before[0], after[0]
+        setup = textwrap.dedent(ring.setup).strip("\n") + "\n"
+        if local:
+            setup += "J_local = np.empty((delay_steps + 1, H.shape[1], nv))\n"
+        imports = (("dualmm.core.compile", ("copy_matrix_into",)),)
+        return [Stage(f"{ring.name} ({name})", ring.imports, ring.arguments, setup, before_body)], [
+            Stage(f"{stage.name} ({name})", imports, stage.arguments, stage.setup, after_body)
+        ]
+
+    return stages
 
 
 def _ring_only(
@@ -71,22 +120,32 @@ def _variants() -> dict[str, tuple[Any, int, int | None]]:
     }
 
 
-def measure(repeats: int) -> dict[str, float]:
-    """Per variant: the median CPU µs per step of its composed loop over ``repeats`` interleaved runs."""
+def measure(repeats: int, ring_forms: bool = False) -> dict[str, float]:
+    """Per variant: the median CPU µs per step of its composed loop over ``repeats`` interleaved runs
+    (with ``ring_forms``, :data:`RING_FORMS` too)."""
     robot = load_robot(visuals=False)
     runs = {
         name: composed_loop._default_run(robot, composed_loop.PAPER_STEPS, parts=parts)
         for name, parts in _variants().items()
     }
-    compose.measurement_stages = _ring_only  # type: ignore[assignment]
-    try:
-        runs["delay, ring only"] = composed_loop._default_run(
-            robot, composed_loop.PAPER_STEPS, parts=_variants()["delay"]
+    forms: dict[str, Any] = {"delay, ring only": _ring_only}
+    if ring_forms:
+        forms.update(
+            {
+                name: _ring_stages(name, before, after, local == "local")
+                for name, (before, after, local) in RING_FORMS.items()
+            }
         )
-    finally:
-        compose.measurement_stages = perturbation.measurement_stages
-    if not np.array_equal(runs["delay, ring only"][1], runs["none"][1]):
-        raise RuntimeError("the ring-only loop is not the run without delay")
+    for name, stages in forms.items():
+        compose.measurement_stages = stages
+        try:
+            runs[name] = composed_loop._default_run(
+                robot, composed_loop.PAPER_STEPS, parts=_variants()["delay"]
+            )
+        finally:
+            compose.measurement_stages = perturbation.measurement_stages
+        if not np.array_equal(runs[name][1], runs["none"][1]):
+            raise RuntimeError(f"the loop {name!r} is not the run without delay")
     loops = {name: composed for name, (composed, _) in runs.items()}
     samples: dict[str, list[float]] = {name: [] for name in loops}
     for _ in range(repeats):
@@ -103,10 +162,12 @@ def main() -> None:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--repeats", type=int, default=200, help="interleaved rounds (default 200)")
-    figures = measure(parser.parse_args().repeats)
+    parser.add_argument("--ring-forms", action="store_true", help="the ring's other forms too (RING_FORMS)")
+    arguments = parser.parse_args()
+    figures = measure(arguments.repeats, arguments.ring_forms)
     base = figures["none"]
     for name, micro in figures.items():
-        print(f"{name:12s} {micro:.3f} µs a step  ×{micro / base:.3f}")
+        print(f"{name:24s} {micro:.3f} µs a step  ×{micro / base:.3f}")
 
 
 if __name__ == "__main__":
