@@ -14,7 +14,7 @@ rounds): ring only ×1.01–1.03, the delayed run ×1.07–1.10, and the delayed
 a fixed workspace instead of read from the ring the same ×1.07–1.11: the cost is the delayed
 closed loop's own steps, not the ring. ``--ring-forms`` adds other forms of the ring
 (:data:`RING_FORMS`); in session 11's slow host hours, 300 rounds in one process, a constant slot
-(of the argument or of a local ring) read ×0.975–1.08 and a counted slot of a local ring
+(of the argument or of a local ring) read ×0.91–1.08 and a counted slot of a local ring
 ×1.065–1.13, J copied in and out ×1.02–1.13, but two runs minutes apart also gave the unchanged
 loops ×0.93–1.35 (noise, all three): the spread between processes and hours exceeds these
 differences, so compare them over several runs.
