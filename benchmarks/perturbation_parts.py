@@ -44,41 +44,38 @@ from dualmm.loop import compose, perturbation
 from dualmm.loop.stages import Stage
 from dualmm.robots.loading import load_robot
 
-RING_ONLY = """
-seen = k
-read_slot = ring_slot
-ring_slot = ring_slot + 1 if ring_slot < delay_steps else 0
-J_task = J_ring[read_slot]
-h = H[seen]
-"""
-"""The measurement stage of ``delay, ring only``: the ring's bookkeeping, the slot just written read."""
-
 _COUNT = "read_slot = ring_slot\nring_slot = ring_slot + 1 if ring_slot < delay_steps else 0\n"
 
-RING_FORMS: dict[str, tuple[str, str, str]] = {
-    "ring: argument, slot 0": ("J_task = J_ring[0]\n", "seen = k\nJ_task = J_ring[0]\nh = H[seen]\n", ""),
-    "ring: local, slot 0": ("J_task = J_local[0]\n", "seen = k\nJ_task = J_local[0]\nh = H[seen]\n", "local"),
+RING_ONLY = (None, f"seen = k\n{_COUNT}J_task = J_ring[read_slot]\nh = H[seen]\n", False)
+"""``delay, ring only``: dualmm's ring stage before the task, then the ring's bookkeeping with the
+slot just written read (:func:`_ring_stages`' form)."""
+
+RING_FORMS: dict[str, tuple[str | None, str, bool]] = {
+    "ring: argument, slot 0": ("J_task = J_ring[0]\n", "seen = k\nJ_task = J_ring[0]\nh = H[seen]\n", False),
+    "ring: local, slot 0": ("J_task = J_local[0]\n", "seen = k\nJ_task = J_local[0]\nh = H[seen]\n", True),
     "ring: local, by slot": (
         "J_task = J_local[ring_slot]\n",
         f"seen = k\n{_COUNT}J_task = J_local[read_slot]\nh = H[seen]\n",
-        "local",
+        True,
     ),
     "ring: copied in and out": (
         "",
         f"seen = k\n{_COUNT}copy_matrix_into(J_task, J_ring[read_slot])\n"
         "copy_matrix_into(J_ring[read_slot], J_task)\nh = H[seen]\n",
-        "",
+        False,
     ),
 }
 """``--ring-forms``: other forms of the delay's ring on the run without delay (seen = k, the slot just
 written read, so each is that run bit for bit, checked), as (the body before the task, the body
-after it, "local" for a ring allocated in the loop instead of the argument ``J_ring``): a constant
-slot of the argument, a constant or a counted slot of a local ring, and a fixed J_task copied into
-the ring and back (what changes: whether the Jacobian's address changes every step)."""
+after it, whether the ring is allocated in the loop, ``J_local``, instead of the argument
+``J_ring``): a constant slot of the argument, a constant or a counted slot of a local ring, and a
+fixed J_task copied into the ring and back (what changes: whether the Jacobian's address changes
+every step)."""
 
 
-def _ring_stages(name: str, before_body: str, after_body: str, local: bool) -> Any:
-    """:func:`dualmm.loop.perturbation.measurement_stages` with these bodies (a delay without noise)."""
+def _ring_stages(name: str, before_body: str | None, after_body: str, local: bool) -> Any:
+    """:func:`dualmm.loop.perturbation.measurement_stages` (a delay without noise) with these bodies
+    before and after the task (``before_body`` None: dualmm's own)."""
 
     def stages(
         perturbation_: perturbation.Perturbation, dim: int, nv: int
@@ -88,24 +85,13 @@ def _ring_stages(name: str, before_body: str, after_body: str, local: bool) -> A
         setup = textwrap.dedent(ring.setup).strip("\n") + "\n"
         if local:
             setup += "J_local = np.empty((delay_steps + 1, H.shape[1], nv))\n"
+        body = ring.body if before_body is None else before_body
         imports = (("dualmm.core.compile", ("copy_matrix_into",)),)
-        return [Stage(f"{ring.name} ({name})", ring.imports, ring.arguments, setup, before_body)], [
+        return [Stage(f"{ring.name} ({name})", ring.imports, ring.arguments, setup, body)], [
             Stage(f"{stage.name} ({name})", imports, stage.arguments, stage.setup, after_body)
         ]
 
     return stages
-
-
-def _ring_only(
-    perturbation_: perturbation.Perturbation, dim: int, nv: int
-) -> tuple[list[Stage], list[Stage]]:
-    """:func:`dualmm.loop.perturbation.measurement_stages` with the stage after the task's body
-    :data:`RING_ONLY` (a delay without noise)."""
-    before, after = perturbation.measurement_stages(perturbation_, dim, nv)
-    stage = after[0]
-    return before, [
-        Stage(f"{stage.name} (ring only)", stage.imports, stage.arguments, stage.setup, RING_ONLY)
-    ]
 
 
 def _variants() -> dict[str, tuple[Any, int, int | None]]:
@@ -128,16 +114,9 @@ def measure(repeats: int, ring_forms: bool = False) -> dict[str, float]:
         name: composed_loop._default_run(robot, composed_loop.PAPER_STEPS, parts=parts)
         for name, parts in _variants().items()
     }
-    forms: dict[str, Any] = {"delay, ring only": _ring_only}
-    if ring_forms:
-        forms.update(
-            {
-                name: _ring_stages(name, before, after, local == "local")
-                for name, (before, after, local) in RING_FORMS.items()
-            }
-        )
-    for name, stages in forms.items():
-        compose.measurement_stages = stages
+    forms = {"delay, ring only": RING_ONLY, **(RING_FORMS if ring_forms else {})}
+    for name, form in forms.items():
+        compose.measurement_stages = _ring_stages(name, *form)
         try:
             runs[name] = composed_loop._default_run(
                 robot, composed_loop.PAPER_STEPS, parts=_variants()["delay"]
