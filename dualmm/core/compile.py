@@ -13,7 +13,8 @@ compilation types only the call, and LLVM inlines the compiled body into the loo
 numba's ``forceinline``). So the kernels a test suite's fifty loops share are compiled once, not once
 a loop (the cold suite's compilation: 1150 → 538 s of CPU, issue 22). :func:`compiled_inline`
 kernels are inlined by numba into the loops too (the step measured faster so), their own callees
-called compiled once; :func:`out_of_line` kernels are never inlined (rare paths).
+left as calls of the kernels compiled once; :func:`out_of_line` kernels are never inlined (rare
+paths).
 
 **The cache.** Compiled code is cached on disk (numba's ``cache=True``): in ``NUMBA_CACHE_DIR``
 when set, else next to the module (``__pycache__``), else, where the package directory is
