@@ -252,17 +252,39 @@ def test_the_module_key_covers_every_kernel_the_loop_reaches():
     assert "dualmm.kinematics.tool_kinematics" in modules  # via tools_and_formation_into
 
 
+_COMPILED_HERE = """
+import json, sys
+from pathlib import Path
+from dualmm.cli import main
+code = main(sys.argv[2:])
+compiled = []  # (kernel, signature) this process compiled: numba's cache misses of its dispatchers
+for name, module in list(sys.modules.items()):
+    if name.startswith(("dualmm.", "dualmm_loop_")):
+        for value in list(vars(module).values()):
+            function = getattr(value, "py_func", None)
+            if getattr(function, "__module__", None) == name:
+                misses = getattr(value, "_cache_misses", {})
+                compiled += [f"{name}.{function.__qualname__}{signature}" for signature in misses]
+Path(sys.argv[1]).write_text(json.dumps(compiled))
+sys.exit(code)
+"""
+"""``python -c`` of a ``dualmm`` command (argv[2:]) that writes the kernels it compiled to argv[1]."""
+
+
 def test_four_concurrent_first_runs_on_an_empty_cache_compile_once_and_agree(tmp_path):
     """4 processes at once on one empty NUMBA_CACHE_DIR: every one exits 0 with the same arrays, the
-    notice printed by at least one; a fifth, warm, prints nothing about compiling."""
+    notice printed by at least one, and each kernel and loop compiled by one of them only (the others
+    wait for it and load it from the cache); a fifth, warm, prints nothing about compiling and
+    compiles nothing."""
     environment = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
 
     def start(name):
         out = tmp_path / name
         command = [
             sys.executable,
-            "-m",
-            "dualmm",
+            "-c",
+            _COMPILED_HERE,
+            str(tmp_path / f"{name}.json"),
             "simulate",
             "--duration",
             "1",
@@ -289,10 +311,17 @@ def test_four_concurrent_first_runs_on_an_empty_cache_compile_once_and_agree(tmp
                 np.testing.assert_array_equal(other[name], values, err_msg=name)
     summary = json.loads((outputs[0][0] / "summary.json").read_text())
     assert summary["parameters"]["kinematics"] == "compiled"
+    compiled = [json.loads((tmp_path / f"run{i}.json").read_text()) for i in range(4)]
+    every = [kernel for kernels in compiled for kernel in kernels]
+    assert any(kernel.startswith("dualmm_loop_") for kernel in every)
+    assert any(kernel.startswith("dualmm.kinematics.compiled.frames_into") for kernel in every)
+    twice = sorted({kernel for kernel in every if every.count(kernel) > 1})
+    assert twice == [], f"compiled by more than one of the 4 processes: {twice}"
     _, warm = start("warm")
     _, stderr = warm.communicate(timeout=600)
     assert warm.returncode == 0, stderr
     assert generated.COMPILING_NOTICE not in stderr and "compiling" not in stderr
+    assert json.loads((tmp_path / "warm.json").read_text()) == []
 
 
 def test_the_default_run_of_the_command_line_takes_the_composed_loop(tmp_path):

@@ -33,6 +33,11 @@ def _checkout_copy(destination: Path) -> Path:
     return destination
 
 
+PIP_INSTALL = ("-m", "pip", "install", "-q", "--no-compile")
+"""The README's ``pip install -q``, without byte-compiling every installed module of every dependency
+(pip's own step, a third of its CPU here: Python compiles what is imported as it imports it)."""
+
+
 def _compiled_kernels(folder: Path) -> list[Path]:
     return sorted(p for p in folder.rglob("*") if p.suffix in (".nbi", ".nbc"))
 
@@ -53,14 +58,14 @@ def test_readme_set_up_commands_work_in_either_order_from_a_fresh_venv(tmp_path)
     )
 
     # the main job: pip install . then dualmm simulate
-    _run([str(python), "-m", "pip", "install", "-q", str(checkout)], tmp_path, env)
+    _run([str(python), *PIP_INSTALL, str(checkout)], tmp_path, env)
     _run([str(dualmm), "simulate", "--out", str(outside / "out1"), "--no-html"], outside, env)
     assert (outside / "out1" / "result.npz").is_file()
     assert _compiled_kernels(site / "dualmm") == []  # nothing left inside the installed package
     assert _compiled_kernels(tmp_path / "cache" / "dualmm" / "numba")
 
     # the test command's install on top of it: editable, with the dev extra
-    _run([str(python), "-m", "pip", "install", "-q", "-e", f"{checkout}[dev]"], tmp_path, env)
+    _run([str(python), *PIP_INSTALL, "-e", f"{checkout}[dev]"], tmp_path, env)
     assert not (site / "dualmm").exists()  # no leftover folder to shadow the editable package
     location = _run(
         [str(python), "-c", "import dualmm; print(dualmm.__file__, dualmm.load_robot)"], outside, env
@@ -73,7 +78,7 @@ def test_readme_set_up_commands_work_in_either_order_from_a_fresh_venv(tmp_path)
     assert _run([str(python), "-c", code], outside, env) == expected
 
     # and back: the main job's install again over the editable one, then a replay of the first run
-    _run([str(python), "-m", "pip", "install", "-q", str(checkout)], tmp_path, env)
+    _run([str(python), *PIP_INSTALL, str(checkout)], tmp_path, env)
     _run([str(dualmm), "view", str(outside / "out1"), "--html", str(outside / "replay.html")], outside, env)
     assert _compiled_kernels(site / "dualmm") == []
 

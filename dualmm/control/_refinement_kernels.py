@@ -42,7 +42,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ..core.compile import all_finite, compiled
+from ..core.compile import all_finite, compiled, compiled_once, copy_into
 from ..core.lie import integrate_into
 from ..kinematics.configuration import tool_kinematics
 from ..solvers._kernels import _residual_norm, certified_minimum_norm
@@ -130,11 +130,11 @@ def _start(
     work[_PERIOD], work[_SINGULAR], work[_CONVENTION] = period, singular_threshold, convention
     work[_WEIGHTED], work[_EULER], work[_DAMPED], work[_MAX_DAMPING] = weighted, euler, damped, max_damping
     q_copy, q_plus, error_term, hd_next_copy, inverse = _inputs(work)
-    q_copy[:] = q
+    copy_into(q, q_copy)  # copy_into: numba's `a[:] = b` compiles its shape error message
     law_error_term_into(value, hd_now, angle_rows, rates, error_term)
-    hd_next_copy[:] = hd_next
+    copy_into(hd_next, hd_next_copy)
     if weighted:
-        inverse[:] = weights_inverse
+        copy_into(weights_inverse, inverse)
     work[_THRESHOLD] = stop_threshold(hd_next_copy, tolerance)
     integrate_into(q_copy, v, period, euler, joints, q_plus)
 
@@ -145,7 +145,7 @@ def stop_threshold(hd_next: FloatArray, tolerance: float) -> float:
     return tolerance * (1.0 + math.sqrt(np.dot(hd_next, hd_next)))
 
 
-@compiled
+@compiled_once
 def correct_into(
     q: FloatArray,
     v: FloatArray,

@@ -13,8 +13,14 @@ compilation types only the call, and LLVM inlines the compiled body into the loo
 numba's ``forceinline``). So the kernels a test suite's fifty loops share are compiled once, not once
 a loop (the cold suite's compilation: 1150 → 538 s of CPU, issue 22). :func:`compiled_inline`
 kernels are inlined by numba into the loops too (the step measured faster so), their own callees
-left as calls of the kernels compiled once; :func:`out_of_line` kernels are never inlined (rare
-paths).
+left as calls of the kernels compiled once, and called, compiled once, from the package's kernels;
+:func:`compiled_once` kernels (large ones that several compiled callers share) are never inlined by
+numba, only by LLVM; :func:`out_of_line` kernels are never inlined (rare paths).
+
+**Concurrent first calls.** The first call of a kernel from Python in a process loads or compiles it
+under a file lock of that kernel (:func:`_lock_first_compilations`), as a loop's first call does
+under the loop's (:mod:`dualmm.loop.generated`): processes that start at once on an empty cache
+compile each kernel once, the others load it.
 
 **The cache.** Compiled code is cached on disk (numba's ``cache=True``): in ``NUMBA_CACHE_DIR``
 when set, else next to the module (``__pycache__``), else, where the package directory is
@@ -31,6 +37,7 @@ import hashlib
 import importlib
 import math
 import sys
+import threading
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any, TypeVar, cast
@@ -41,7 +48,8 @@ import numpy.typing as npt
 from numba.core import caching, cgutils, types
 from numba.extending import intrinsic
 
-from . import numba_cache  # noqa: F401  sets numba's cache folder before any kernel is decorated
+from . import numba_cache  # sets numba's cache folder before any kernel is decorated
+from .file_lock import locked
 
 __all__ = [
     "all_finite",
@@ -49,6 +57,7 @@ __all__ = [
     "borrowed",
     "compiled",
     "compiled_inline",
+    "compiled_once",
     "copy_into",
     "copy_matrix_into",
     "dependency_stamp",
@@ -83,9 +92,10 @@ def compiled_inline(function: Function) -> Function:
     stay calls of their compiled versions, compiled once and inlined by LLVM, so that what numba
     copies into each loop is the kernel's few lines, not the IR of every kernel below it (session
     11: 2.1–2.3 s less CPU to compile the default and the qp loops on a slow host, the steps within
-    the spread of interleaved runs)."""
+    the spread of interleaved runs). Into the package's kernels (the per-call solvers, the
+    refinement's correction) it is not copied: they call it compiled once, and LLVM inlines it."""
     _INLINED_INTO_LOOPS.add((function.__module__, function.__qualname__))
-    return cast("Function", _njit(function, error_model="numpy", inline=_inlined, forceinline=True))
+    return cast("Function", _njit(function, error_model="numpy", inline=_inlined_in_loops, forceinline=True))
 
 
 _INLINED_INTO_LOOPS: set[tuple[str, str]] = set()
@@ -101,14 +111,53 @@ def _njit(function: Callable[..., Any], **options: Any) -> Any:
     try:  # what njit(cache=True) does (Dispatcher.enable_caching), with the dependencies' stamp
         dispatcher._cache = _KernelCache(function)
     except RuntimeError:  # numba found no writable cache directory
-        pass
+        return dispatcher
+    _lock_first_compilations(dispatcher)
     return dispatcher
+
+
+_COMPILING = threading.local()
+"""``held``: this thread is inside a compilation of :func:`_lock_first_compilations`."""
+
+
+def _lock_first_compilations(dispatcher: Any) -> None:
+    """Wrap the compilation numba starts on a call from Python (``Dispatcher._compile_for_args``, which
+    numba calls only when no compiled version matches the arguments: it loads one from the cache or
+    compiles and saves it) in :func:`dualmm.core.file_lock.locked` on this kernel's lock file in
+    numba's cache folder: of several processes calling the kernel first at once (a sweep's workers,
+    two terminals), one compiles it and the others wait and load it. The compilations nested in it
+    (the callees numba compiles to type it) take no lock of their own."""
+    compile_for_args = dispatcher._compile_for_args
+    name = f"{dispatcher.py_func.__module__}.{dispatcher.py_func.__qualname__}"
+
+    def compile_locked(*args: Any, **kwargs: Any) -> Any:
+        if getattr(_COMPILING, "held", False):
+            return compile_for_args(*args, **kwargs)
+        folder = Path(numba_cache.configure()) / "dualmm_kernels"
+        try:
+            folder.mkdir(exist_ok=True)
+        except OSError:  # not writable: numba compiles in this process alone
+            return compile_for_args(*args, **kwargs)
+        with locked(folder / f"{name}.lock"):
+            _COMPILING.held = True
+            try:
+                return compile_for_args(*args, **kwargs)
+            finally:
+                _COMPILING.held = False
+
+    dispatcher._compile_for_args = compile_locked
 
 
 def _inlined(call: Any, caller: Any, callee: Any) -> bool:
     """numba's inlining decision for a call of a kernel from another compiled function: every call
     but one that unpacks ``*args`` (which numba's inliner does not take)."""
     return call.vararg is None
+
+
+def _inlined_in_loops(call: Any, caller: Any, callee: Any) -> bool:
+    """:func:`_inlined` where the caller is a generated module's function (a loop), not a kernel of
+    the package, which calls the kernel compiled once (LLVM inlines it there)."""
+    return _inlined(call, caller, callee) and caller.func_id.modname not in _KERNEL_MODULES
 
 
 def _inlined_in_package(call: Any, caller: Any, callee: Any) -> bool:
@@ -245,6 +294,14 @@ def copy_matrix_into(source: npt.NDArray[np.float64], target: npt.NDArray[np.flo
     for i in range(target.shape[0]):
         for j in range(target.shape[1]):
             target[i, j] = source[i, j]
+
+
+def compiled_once(function: Function) -> Function:
+    """:func:`compiled`, but never inlined by numba, in the package's kernels either: compiled once
+    (per signature), cached, called, and inlined by LLVM (``alwaysinline``). For a large kernel that
+    several compiled callers share (the refinement's correction: the composed loop's stage and the
+    per-call corrections), so that its IR is typed and lowered once, not once per caller."""
+    return cast("Function", _njit(function, error_model="numpy", inline="never", forceinline=True))
 
 
 def out_of_line(function: Function) -> Function:

@@ -18,7 +18,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from .checks import choice
-from .compile import compiled
+from .compile import compiled, compiled_once
 
 __all__ = [
     "INTEGRATORS",
@@ -72,7 +72,7 @@ def integrate(
     return q_next
 
 
-@compiled
+@compiled_once
 def integrate_into(
     q: npt.NDArray[np.float64],
     v: npt.NDArray[np.float64],

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from ..core.compile import compiled
+from ..core.compile import compiled, compiled_once
 from ..core.trig import sin_cos
 
 __all__ = [
@@ -54,7 +54,7 @@ def _turn(
     )
 
 
-@compiled
+@compiled_once
 def _placements_into(
     q: FloatArray, joints: IntArray, geometry: FloatArray, path: IntArray, placements: FloatArray
 ) -> None:

@@ -27,13 +27,12 @@ numba's own atomic writes keep the cache whole.
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import importlib.util
 import os
 import sys
 import tempfile
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from types import CodeType, ModuleType
 from typing import Any
@@ -41,6 +40,7 @@ from typing import Any
 from ..core import numba_cache
 from ..core.atomic import write_text
 from ..core.compile import kernel_modules, update_with_source
+from ..core.file_lock import locked
 
 __all__ = [
     "COMPILING_NOTICE",
@@ -138,7 +138,7 @@ def load(source: str, modules: Iterable[str]) -> GeneratedLoop:
         return loop
     name = f"dualmm_loop_{_key(source, modules)[:24]}"
     path = folder() / f"{name}.py"
-    with _locked(path):
+    with locked(path.with_suffix(".lock")):
         if not path.is_file() or path.read_text(encoding="utf-8") != source:
             write_text(path, source)
     spec = importlib.util.spec_from_file_location(name, path)
@@ -154,7 +154,7 @@ def load(source: str, modules: Iterable[str]) -> GeneratedLoop:
 def first_call(loop: GeneratedLoop, arguments: tuple[Any, ...]) -> Any:
     """``loop.run(*arguments)`` under the loop's file lock, with :data:`COMPILING_NOTICE` on stderr
     when numba has no cache entry for it yet; later calls in the process need no lock."""
-    with _locked(loop.path):
+    with locked(loop.path.with_suffix(".lock")):
         if not loop.cached and _ANNOUNCE["compiling"]:
             print(COMPILING_NOTICE, file=sys.stderr, flush=True)
         result = loop.run(*arguments)
@@ -172,19 +172,3 @@ def index_path(path: Path, dispatcher: Any) -> Path:
     line = dispatcher.py_func.__code__.co_firstlineno
     version = f"{sys.version_info[0]}{sys.version_info[1]}{getattr(sys, 'abiflags', '')}"
     return cache / f"{path.stem}.{dispatcher.py_func.__qualname__}-{line}.py{version}.nbi"
-
-
-@contextlib.contextmanager
-def _locked(path: Path) -> Iterator[None]:
-    """An exclusive ``fcntl.flock`` on ``<path without .py>.lock`` (none without fcntl)."""
-    try:
-        import fcntl
-    except ImportError:  # pragma: no cover - Windows
-        yield
-        return
-    with open(path.with_suffix(".lock"), "a") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(lock, fcntl.LOCK_UN)

@@ -14,7 +14,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..core.checks import positive_finite
-from ..core.compile import compiled
+from ..core.compile import compiled_once
 from ..errors import SingularTaskError
 from ._kernels import (
     certainly_regular,
@@ -36,7 +36,7 @@ _NONE = np.zeros(0)  # the kernel's placeholder for "no secondary velocity"
 _NONE.setflags(write=False)
 
 
-@compiled
+@compiled_once
 def damped_least_squares_into(
     J: FloatArray,
     b: FloatArray,

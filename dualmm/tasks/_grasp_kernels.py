@@ -21,7 +21,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from ..core.compile import compiled
+from ..core.compile import compiled, compiled_once
 from ._formation_kernels import SINGULAR_DISTANCE, SINGULAR_SINE
 
 __all__ = [
@@ -174,7 +174,7 @@ def log_jacobian_into(rho: FloatArray, angle: float, Jlog: FloatArray) -> None:
             Jlog[i, j] = (1.0 if i == j else 0.0) + 0.5 * skew[i][j] + coefficient * square
 
 
-@compiled
+@compiled_once
 def relative_orientation_into(
     R_tools: FloatArray, J_tools: FloatArray, reference: FloatArray, h: FloatArray, J: FloatArray
 ) -> tuple[int, float]:
