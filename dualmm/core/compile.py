@@ -33,6 +33,7 @@ inlined kernel in another file compiles its callers again instead of loading sta
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import importlib
 import math
@@ -134,10 +135,8 @@ def _lock_first_compilations(dispatcher: Any) -> None:
         if getattr(_COMPILING, "held", False):
             return compile_for_args(*args, **kwargs)
         folder = Path(numba_cache.configure()) / "dualmm_kernels"
-        try:
+        with contextlib.suppress(OSError):  # not writable: `locked` then takes no lock
             folder.mkdir(exist_ok=True)
-        except OSError:  # not writable: numba compiles in this process alone
-            return compile_for_args(*args, **kwargs)
         with locked(folder / f"{name}.lock"):
             _COMPILING.held = True
             try:
