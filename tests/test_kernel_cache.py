@@ -7,6 +7,7 @@ from __future__ import annotations
 import importlib
 import os
 import re
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -15,6 +16,8 @@ from pathlib import Path
 import numba
 
 from dualmm.core import compile
+
+ROOT = Path(__file__).resolve().parents[1]
 
 INNER = """
 from dualmm.core.compile import compiled
@@ -133,3 +136,51 @@ def test_a_dependency_stamp_covers_the_files_of_the_kernels_a_module_reaches():
     stamp = compile.dependency_stamp("dualmm.tasks._formation_kernels")
     assert re.fullmatch("[0-9a-f]{64}", stamp)
     assert compile.dependency_stamp("dualmm.tasks._formation_kernels") == stamp
+
+
+def _all_finite_in_a_new_process(root: Path, cache: Path) -> tuple[str, int, int]:
+    """``all_finite`` of dualmm's copy at ``root`` called in a fresh process on ``cache``: the file
+    it came from and numba's counts of cache hits and misses (compilations) for it."""
+    script = textwrap.dedent(
+        """
+        import numpy as np
+        from dualmm.core import compile
+        assert compile.all_finite(np.ones(3))
+        stats = compile.all_finite.stats
+        print(compile.__file__, sum(stats.cache_hits.values()), sum(stats.cache_misses.values()))
+        """
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script],
+        env={**os.environ, "PYTHONPATH": str(root), "NUMBA_CACHE_DIR": str(cache)},
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=True,
+    )
+    file, hits, misses = done.stdout.split()
+    return file, int(hits), int(misses)
+
+
+def test_copies_of_the_same_source_at_other_paths_share_the_cache_and_an_edited_copy_does_not(tmp_path):
+    """numba names a cache folder after the kernel file's path; dualmm after the kernel's module
+    and the content it depends on, so the package at another path (an install beside an editable
+    checkout, a second clone) loads what the first compiled, while a copy whose source differs
+    compiles its own, into a folder of its own."""
+    cache = tmp_path / "cache"
+    copies = [tmp_path / name for name in ("first", "second", "edited")]
+    ignore = shutil.ignore_patterns("__pycache__")
+    for copy in copies:
+        shutil.copytree(ROOT / "dualmm", copy / "dualmm", ignore=ignore)
+    edited = copies[2] / "dualmm" / "core" / "compile.py"
+    edited.write_text(edited.read_text(encoding="utf-8") + "\n# edited\n", encoding="utf-8")
+
+    file, hits, misses = _all_finite_in_a_new_process(copies[0], cache)
+    assert file.startswith(str(copies[0])) and (hits, misses) == (0, 1)  # compiled
+    file, hits, misses = _all_finite_in_a_new_process(copies[1], cache)
+    assert file.startswith(str(copies[1])) and (hits, misses) == (1, 0)  # the first copy's, loaded
+    file, hits, misses = _all_finite_in_a_new_process(copies[2], cache)
+    assert file.startswith(str(copies[2])) and (hits, misses) == (0, 1)  # other source: compiled
+    assert len(list((cache / "dualmm_kernels" / "dualmm.core.compile").iterdir())) == 2  # two sources
+    assert not list(cache.glob("core_*"))  # numba's folder of the file's path ("core_<sha1 of the path>")

@@ -22,13 +22,16 @@ under a file lock of that kernel (:func:`_lock_first_compilations`), as a loop's
 under the loop's (:mod:`dualmm.loop.generated`): processes that start at once on an empty cache
 compile each kernel once, the others load it.
 
-**The cache.** Compiled code is cached on disk (numba's ``cache=True``): in ``NUMBA_CACHE_DIR``
-when set, else next to the module (``__pycache__``), else, where the package directory is
-read-only, in the user's cache directory (``~/.cache/numba``); with no writable directory at all
-the kernels are compiled once per process. numba keys a cache entry on the source of the kernel's
-own file; a kernel of this module's decorators is keyed also on the files of the modules whose
-kernels it reaches (:func:`kernel_modules`, :func:`dependency_stamp`), so that an edit to an
-inlined kernel in another file compiles its callers again instead of loading stale code.
+**The cache.** Compiled code is cached on disk (numba's ``cache=True``) in numba's cache folder,
+``NUMBA_CACHE_DIR`` (:mod:`dualmm.core.numba_cache` sets it to a per-user folder unless the user
+did), in one sub-folder a module and source, ``dualmm_kernels/<module>/<stamp>``
+(:class:`_ModuleFolderLocator`), not one a file path as numba's own locator does: the installed
+package and an editable checkout of the same source, two clones or a worktree load each other's
+kernels instead of compiling them again. With no writable folder the kernels are compiled once per
+process. numba keys a cache entry on the content of the kernel's own file; a kernel of this module's
+decorators is keyed also on the files of the modules whose kernels it reaches
+(:func:`kernel_modules`, :func:`dependency_stamp`), so that an edit to an inlined kernel in another
+file compiles its callers again instead of loading stale code.
 """
 
 from __future__ import annotations
@@ -46,7 +49,7 @@ from typing import Any, TypeVar, cast
 import numba
 import numpy as np
 import numpy.typing as npt
-from numba.core import caching, cgutils, types
+from numba.core import caching, cgutils, config, types
 from numba.extending import intrinsic
 
 from . import numba_cache  # sets numba's cache folder before any kernel is decorated
@@ -232,9 +235,28 @@ def _stamped(locator: Any) -> Any:
     return Stamped
 
 
+class _ModuleFolderLocator(caching.UserProvidedCacheLocator):
+    """numba's locator in its cache folder (``NUMBA_CACHE_DIR``, always set by
+    :mod:`dualmm.core.numba_cache`), with the sub-folder named after the kernel's module and the
+    content it depends on, ``dualmm_kernels/<module>/<first 16 hex digits of its dependency_stamp>``,
+    instead of after the path of its file: copies of the same source at other paths (an install and
+    an editable checkout, two clones, a worktree) load each other's compiled kernels, and copies of
+    different sources (two versions, two branches) keep theirs apart, so that processes of both
+    running at once never overwrite each other's files. numba checks the content again when it
+    loads an entry (the source stamp: the SHA-256 of the kernel's file, with
+    :func:`dependency_stamp`)."""
+
+    def __init__(self, py_func: Any, py_file: str) -> None:
+        super().__init__(py_func, py_file)
+        folder = Path(config.CACHE_DIR) / "dualmm_kernels"  # type: ignore[attr-defined]  # set at numba import
+        module = py_func.__module__
+        self._cache_path = str(folder / module / dependency_stamp(module)[:16])
+
+
 class _KernelCacheImpl(caching.CompileResultCacheImpl):
     _locator_classes = [  # noqa: RUF012  numba reads the class attribute
-        _stamped(locator) for locator in caching.CompileResultCacheImpl._locator_classes
+        _stamped(locator)
+        for locator in (_ModuleFolderLocator, *caching.CompileResultCacheImpl._locator_classes)
     ]
 
 

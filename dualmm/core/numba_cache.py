@@ -11,8 +11,10 @@ the user set ``NUMBA_CACHE_DIR``, the cache goes to
     ~/Library/Caches/dualmm/numba         (macOS)
     %LOCALAPPDATA%\\dualmm\\cache\\numba      (Windows)
 
-or, if that folder cannot be created, to ``<temp>/dualmm-numba-<user>``. numba keeps one
-sub-folder per source path inside it, so several installs never share entries.
+or, if that folder cannot be created, to ``<temp>/dualmm-numba-<user>``. Inside it dualmm's kernels
+keep one sub-folder a module and source, ``dualmm_kernels/<module>/<stamp>``
+(:mod:`dualmm.core.compile`): installs of the same source share it, a different source has its own.
+The generated loops go to ``dualmm_loops`` (:mod:`dualmm.loop.generated`).
 
 :func:`configure` must run before numba compiles (or loads) any dualmm kernel: importing this
 module runs it, and ``dualmm/__init__`` imports it first. numba reads the variable when
