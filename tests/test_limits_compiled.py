@@ -7,7 +7,12 @@ kernels write the states the limits' ``update`` writes."""
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
+import numba
 import numpy as np
 import pytest
 
@@ -252,3 +257,45 @@ def test_wheel_speeds_are_the_mecanum_matrix_times_the_twist(robot):
         v = rng.normal(size=robot.nv)
         wheel_speeds_into(matrix, v, wheels)
         np.testing.assert_allclose(wheels, matrix @ v[:3], rtol=1e-15, atol=1e-15)
+
+
+SIGNATURES_OF_A_QP_RUN = """
+import dualmm
+from dualmm.core.bounds import _bounds_error
+from dualmm.limits.kernel_limit import constant_bounds_into
+from dualmm.limits.wheel_acceleration import wheel_acceleration_update_into, wheel_speeds_into
+
+robot = dualmm.load_robot()
+controller = dualmm.NumericalMethodsController(period=0.05, gains=0.9, solver="qp")
+h0 = dualmm.Formation(robot).coordinates(robot.home)
+result = dualmm.simulate(robot, controller, dualmm.paper(h0), duration=1.0)
+assert "the limits' bounds" in result.parameters["stages"]["compiled"]  # the composed qp loop
+for kernel in (_bounds_error, constant_bounds_into, wheel_acceleration_update_into, wheel_speeds_into):
+    print(kernel.__name__, len(kernel.signatures))
+"""
+
+
+def test_a_qp_run_compiles_each_limit_kernel_it_calls_from_python_and_the_loop_once(robot):
+    """numba compiles a kernel once a signature, and a read-only array is another type than a
+    writable one: the per-call API (the limits' construction and reset, the bounds' check) and the
+    composed loop pass the limits' kernels the same types, so each is compiled (or loaded) once in a
+    qp run, and the wheel speeds at the reset come from the update kernel the loop calls."""
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}  # this checkout
+    done = subprocess.run(
+        [sys.executable, "-c", SIGNATURES_OF_A_QP_RUN], env=env, capture_output=True, text=True, timeout=600
+    )
+    assert done.returncode == 0, done.stderr
+    counts = dict(line.split() for line in done.stdout.splitlines())
+    # the loop's packed parameters have the per-call kernels' types (a warm cache loads the loop
+    # whole, so its compilation's signatures cannot be counted here)
+    packed = CompiledLimits.of(default_limits(robot))
+    assert packed is not None
+    for kernel in packed.kernels:
+        assert numba.typeof(packed.floats) == numba.typeof(kernel.floats)
+        assert numba.typeof(packed.integers) == numba.typeof(kernel.integers)
+    assert counts == {
+        "_bounds_error": "1",
+        "constant_bounds_into": "1",
+        "wheel_acceleration_update_into": "1",
+        "wheel_speeds_into": "0",  # inlined into the update kernel, never compiled on its own
+    }

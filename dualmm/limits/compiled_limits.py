@@ -69,6 +69,8 @@ class CompiledLimits:
         self.rows = int(self.layout[-1, 2])
         self.floats = np.concatenate([kernel.floats for kernel in self.kernels]).astype(np.float64)
         self.integers = np.concatenate([kernel.integers for kernel in self.kernels]).astype(np.int64)
+        for packed in (self.floats, self.integers):  # read only, as each kernel's own (LimitKernel):
+            packed.setflags(write=False)  # the kernels take them with one signature, loop and per call
         self.states: tuple[FloatArray | None, ...] = tuple(
             kernel.state if kernel.update is not None else None for kernel in self.kernels
         )

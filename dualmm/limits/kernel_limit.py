@@ -95,9 +95,9 @@ class KernelLimit(Limit):
             rows_views = [array.view() for array in arrays[2:]]
             if not any(self._kernels[i].rows for i in range(prefix, len(self._kernels))):
                 rows_views = list(arrays[2:])  # never rewritten: the arrays themselves, read only
+            self.bounds = VelocityBounds(*views, *rows_views)  # checked writable, as every other bounds
             for view in (*views, *rows_views):
                 view.setflags(write=False)
-            self.bounds = VelocityBounds(*views, *rows_views)
 
     def kernels(self) -> tuple[LimitKernel, ...] | None:
         """The limit's kernels; None for a subclass that overrides :meth:`compute` or :meth:`update`

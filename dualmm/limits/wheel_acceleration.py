@@ -64,9 +64,9 @@ class WheelAccelerationLimit(KernelLimit):
             )
         rows = np.zeros((4, robot.nv))  # wheel speeds = M [u_l, u_m, ω]
         rows[:, :3] = robot.base.matrix
-        self._matrix = np.ascontiguousarray(robot.base.matrix, dtype=np.float64)
+        matrix = np.ascontiguousarray(robot.base.matrix, dtype=np.float64)
         self._wheels = np.zeros(4)  # ω_w(k−1)
-        floats = np.concatenate([[float(acceleration)], self._matrix.ravel(), rows.ravel()])
+        floats = np.concatenate([[float(acceleration)], matrix.ravel(), rows.ravel()])
         kernel = LimitKernel(
             __name__, "wheel_acceleration_bounds_into", robot.nv, 4, floats, state=self._wheels,
             update="wheel_acceleration_update_into",
@@ -79,8 +79,11 @@ class WheelAccelerationLimit(KernelLimit):
         return float(self._kernels[0].floats[0])
 
     def reset(self, v0: npt.NDArray[np.float64]) -> None:
-        """ω_w(−1) = M v0[:3] (written in place)."""
-        wheel_speeds_into(self._matrix, np.ascontiguousarray(v0, dtype=np.float64), self._wheels)
+        """ω_w(−1) = M v0[:3] (written in place): the update kernel's, as after a period of v0."""
+        kernel = self._kernels[0]
+        wheel_acceleration_update_into(
+            np.ascontiguousarray(v0, dtype=np.float64), kernel.floats, kernel.integers, self._wheels
+        )
 
     def __repr__(self) -> str:
         return f"WheelAccelerationLimit(a_w={self.acceleration:g} rad/s²)"

@@ -84,10 +84,10 @@ def limit_bounds(limits: CompiledLimits, arrays: dict[str, FloatArray]) -> Stage
         if stateless and len(indices) > 1:
             loop = f"""
         for limit_j in range({indices[0]}, {indices[-1] + 1}):"""
-            calls.append(loop + _bounds_call(bounds, "limit_j", "limit_floats[0:0]", "    "))
+            calls.append(loop + _bounds_call(bounds, "limit_j", "limit_scratch[0:0]", "    "))
             continue
         for i in indices:
-            state = "limit_floats[0:0]" if stateless else f"limit_state{i}"
+            state = "limit_scratch[0:0]" if stateless else f"limit_state{i}"  # a writable empty state
             if not stateless:
                 arguments[state] = limits.states[i]
             calls.append(_bounds_call(bounds, str(i), state, ""))
