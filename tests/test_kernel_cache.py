@@ -14,8 +14,14 @@ import textwrap
 from pathlib import Path
 
 import numba
+import numpy as np
 
 from dualmm.core import compile
+from dualmm.core.compile import read_only
+from dualmm.kinematics.configuration import Configuration
+from dualmm.tasks._grasp_geometry import check_tool_axis
+from dualmm.tasks._grasp_kernels import twist_into
+from dualmm.tasks.object_twist_task import ObjectTwistTask
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -184,3 +190,26 @@ def test_copies_of_the_same_source_at_other_paths_share_the_cache_and_an_edited_
     assert file.startswith(str(copies[2])) and (hits, misses) == (0, 1)  # other source: compiled
     assert len(list((cache / "dualmm_kernels" / "dualmm.core.compile").iterdir())) == 2  # two sources
     assert not list(cache.glob("core_*"))  # numba's folder of the file's path ("core_<sha1 of the path>")
+
+
+@numba.njit
+def _twist_as_a_loop_calls_it(p_tools, R_tools, J_tools, column, h, J):
+    """A generated loop's call of the twist kernel on its own (writable) arrays."""
+    return twist_into(read_only(p_tools), read_only(R_tools), read_only(J_tools), column, h, J)
+
+
+def test_read_only_gives_a_loop_the_per_call_compilation_of_a_kernel(robot):
+    """numba compiles a kernel once a signature, and a read-only array is another type: the per-call
+    task passes a Configuration's read-only tools, a loop its writable ones through ``read_only``,
+    which the kernel's compilation for the per-call API serves (no second signature), with the same
+    bits and the arrays' data unchanged."""
+    configuration = Configuration(robot, robot.home)
+    task = ObjectTwistTask(robot)
+    h, J = task.compute(configuration)
+    signatures = list(twist_into.signatures)
+    tools = [np.array(a) for a in (configuration.p_tools, configuration.R_tools, configuration.J_tools)]
+    assert all(array.flags.writeable for array in tools)
+    h_loop, J_loop = np.empty_like(h), np.empty_like(J)
+    code, _ = _twist_as_a_loop_calls_it(*tools, check_tool_axis(task.axis), h_loop, J_loop)
+    assert code == 0 and twist_into.signatures == signatures
+    assert np.array_equal(h_loop, h) and np.array_equal(J_loop, J)

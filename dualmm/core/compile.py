@@ -68,6 +68,7 @@ __all__ = [
     "keep_alive",
     "kernel_modules",
     "out_of_line",
+    "read_only",
     "update_with_source",
 ]
 
@@ -281,15 +282,37 @@ def borrowed(typingctx: Any, array: Any) -> Any:
         return None
 
     def codegen(context: Any, builder: Any, signature: Any, arguments: Any) -> Any:
-        source = context.make_array(array)(context, builder, value=arguments[0])
-        view = context.make_array(array)(context, builder)
-        for name in ("nitems", "itemsize", "data", "shape", "strides"):
-            setattr(view, name, getattr(source, name))
-        view.meminfo = cgutils.get_null_value(view.meminfo.type)  # NRT_incref/decref skip NULL
-        view.parent = cgutils.get_null_value(view.parent.type)
-        return view._getvalue()
+        return _unreferenced_view(context, builder, array, array, arguments[0])
 
     return array(array), codegen
+
+
+@intrinsic
+def read_only(typingctx: Any, array: Any) -> Any:
+    """Inside a compiled function: :func:`borrowed`, typed read only. numba compiles a kernel once a
+    signature, and a read-only array is another type than a writable one; the per-call API passes
+    read-only arrays (a Configuration's tools, a task's parameters), so a generated loop passes its
+    own through this to the kernels it shares with it: one compilation serves both."""
+    if not isinstance(array, types.Array):
+        return None
+    result = array.copy(readonly=True)
+
+    def codegen(context: Any, builder: Any, signature: Any, arguments: Any) -> Any:
+        return _unreferenced_view(context, builder, array, result, arguments[0])
+
+    return result(array), codegen
+
+
+def _unreferenced_view(context: Any, builder: Any, source_type: Any, view_type: Any, value: Any) -> Any:
+    """The LLVM value of an array of ``view_type`` with the data, shape and strides of the array
+    ``value`` of ``source_type``, its memory not referenced (meminfo and parent NULL)."""
+    source = context.make_array(source_type)(context, builder, value=value)
+    view = context.make_array(view_type)(context, builder)
+    for name in ("nitems", "itemsize", "data", "shape", "strides"):
+        setattr(view, name, getattr(source, name))
+    view.meminfo = cgutils.get_null_value(view.meminfo.type)  # NRT_incref/decref skip NULL
+    view.parent = cgutils.get_null_value(view.parent.type)
+    return view._getvalue()
 
 
 def _keep_alive(array: npt.NDArray[Any]) -> None:

@@ -185,9 +185,9 @@ def prioritized_qp(
             f"""
             if pq_going:
                 outcome = qp_level_into(
-                    J_task, b, level_rows, level_starts, {level}, box_lower, box_upper, qp_A, rows_lower,
-                    rows_upper, pq_weights, pq_epsilon, pq_tolerance, pq_weights, False, pq_e, {listed},
-                    pq_v,
+                    J_task, b, level_rows, level_starts, np.int64({level}), box_lower, box_upper, qp_A,
+                    rows_lower, rows_upper, pq_weights, pq_epsilon, pq_tolerance, pq_weights, False, pq_e,
+                    {listed}, pq_v,
                 )
                 if outcome == {LEVEL_FLAT}:  # level 0's least squares: the flat qp's recovery
                     return k, HOST, 0, 0.0

@@ -93,22 +93,29 @@ def _part(task: Task, place: int, offset: int) -> Stage:
     if isinstance(task, ObjectTwistTask):
         return Stage(
             "object twist task",
-            (("dualmm.tasks._grasp_kernels", ("twist_into",)),),
+            (("dualmm.core.compile", ("read_only",)), ("dualmm.tasks._grasp_kernels", ("twist_into",))),
             {f"twist_axis_{place}": check_tool_axis(task.axis)},
             body=_dedent(
                 f"""
-            code, value = twist_into(p_tools, R_tools, J_tools, twist_axis_{place}, {rows})"""
+            code, value = twist_into(
+                read_only(p_tools), read_only(R_tools), read_only(J_tools), twist_axis_{place}, {rows}
+            )"""
             )
             + stop,
         )
     if isinstance(task, RelativeOrientationTask):
         return Stage(
             "relative orientation task",
-            (("dualmm.tasks._grasp_kernels", ("relative_orientation_into",)),),
+            (
+                ("dualmm.core.compile", ("read_only",)),
+                ("dualmm.tasks._grasp_kernels", ("relative_orientation_into",)),
+            ),
             {f"relative_reference_{place}": np.array(task.reference)},
             body=_dedent(
                 f"""
-            code, value = relative_orientation_into(R_tools, J_tools, relative_reference_{place}, {rows})"""
+            code, value = relative_orientation_into(
+                read_only(R_tools), read_only(J_tools), read_only(relative_reference_{place}), {rows}
+            )"""
             )
             + stop,
         )
@@ -116,7 +123,7 @@ def _part(task: Task, place: int, offset: int) -> Stage:
     assert pose is not None  # compiled_task admitted only these classes
     return Stage(
         "object pose task",
-        (("dualmm.tasks._grasp_kernels", ("object_pose_into",)),),
+        (("dualmm.core.compile", ("read_only",)), ("dualmm.tasks._grasp_kernels", ("object_pose_into",))),
         {
             f"pose_axis_{place}": check_tool_axis(pose.axis),
             f"pose_reference_{place}": np.array(pose.relative_orientation.reference),
@@ -126,8 +133,9 @@ def _part(task: Task, place: int, offset: int) -> Stage:
         body=_dedent(
             f"""
         code, value = object_pose_into(
-            p_tools, R_tools, J_tools, pose_axis_{place}, pose_reference_{place}, pose_direction_{place},
-            pose_across_{place}, {rows},
+            read_only(p_tools), read_only(R_tools), read_only(J_tools), pose_axis_{place},
+            read_only(pose_reference_{place}), read_only(pose_direction_{place}),
+            read_only(pose_across_{place}), {rows},
         )"""
         )
         + stop,
