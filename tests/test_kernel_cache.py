@@ -20,7 +20,11 @@ from dualmm.core import compile
 from dualmm.core.compile import read_only
 from dualmm.kinematics.configuration import Configuration
 from dualmm.tasks._grasp_geometry import check_tool_axis
+from dualmm.kinematics.configuration import tool_positions
+from dualmm.tasks._formation_kernels import convention_code, formation_into, formation_task_one
 from dualmm.tasks._grasp_kernels import twist_into
+from dualmm.tasks.formation import Formation, formation_coordinates
+from dualmm.tasks.formation_task import FormationTask
 from dualmm.tasks.object_twist_task import ObjectTwistTask
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -213,3 +217,36 @@ def test_read_only_gives_a_loop_the_per_call_compilation_of_a_kernel(robot):
     code, _ = _twist_as_a_loop_calls_it(*tools, check_tool_axis(task.axis), h_loop, J_loop)
     assert code == 0 and twist_into.signatures == signatures
     assert np.array_equal(h_loop, h) and np.array_equal(J_loop, J)
+
+
+@numba.njit
+def _formation_as_a_loop_calls_it(p_tools, J_tools, convention, state, grad, h, J):
+    """A generated loop's call of the formation kernel on its own (writable) tools
+    (:func:`dualmm.loop.stages.formation_task`)."""
+    return formation_into(read_only(p_tools), read_only(J_tools), convention, state, grad, h, J)
+
+
+def test_the_formation_task_computes_by_the_loops_kernel_and_its_one_compilation(robot):
+    """FormationTask.compute and Formation.coordinates call the composed loop's formation kernel
+    with a Configuration's read-only tools; the loop passes its own through ``read_only``, so the
+    compilation for the per-call API serves the loop (no second signature), with the bits of the
+    free function's kernel (formation_task_one) and of formation_coordinates."""
+    configuration = Configuration(robot, robot.home)
+    for angles in ("spherical", "paper"):
+        h, J = FormationTask(robot, angles).compute(configuration)
+        signatures = list(formation_into.signatures)
+        p_tools, J_tools = np.array(configuration.p_tools), np.array(configuration.J_tools)
+        assert p_tools.flags.writeable and J_tools.flags.writeable
+        h_loop, J_loop = np.empty(6), np.empty((6, robot.nv))
+        code, _ = _formation_as_a_loop_calls_it(
+            p_tools, J_tools, convention_code(angles), np.empty(6), np.empty((3, 3)), h_loop, J_loop
+        )
+        assert code == 0 and formation_into.signatures == signatures
+        assert np.array_equal(h_loop, h) and np.array_equal(J_loop, J)
+        h_free, J_free = formation_task_one(
+            p1=p_tools[0], p2=p_tools[1], J1=J_tools[0, :3], J2=J_tools[1, :3], angles=angles
+        )
+        assert np.array_equal(h_free, h) and np.array_equal(J_free, J)
+        h_coordinates = Formation(robot, angles).coordinates(robot.home)
+        assert np.array_equal(h_coordinates, h)
+        assert np.array_equal(formation_coordinates(*tool_positions(robot, robot.home), angles), h)

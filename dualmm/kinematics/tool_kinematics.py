@@ -77,21 +77,22 @@ def _configuration_kinematics(
     R1: FloatArray,
     t2: FloatArray,
     R2: FloatArray,
-    constants: FloatArray,
+    offsets: FloatArray,
+    rotations: FloatArray,
+    support: FloatArray,
     p_tools: FloatArray,
     R_tools: FloatArray,
     J_tools: FloatArray,
 ) -> tuple[int, int]:
     """The check of ``Robot.check_configuration`` on q ((code, index), code 0: q valid), then, for a
     valid q, the tools' p (2, 3), R (2, 3, 3) and J (2, 6, nv) into ``p_tools``, ``R_tools``,
-    ``J_tools``. ``constants``: the tools' offsets (6), placement rotations (18), supports (2 nv)."""
+    ``J_tools``, from the tools' offsets (2, 3), placement rotations (2, 3, 3) and supports (2, nv)
+    (:class:`ToolKinematics`; separate arrays, not reshaped views of ``constants``: numba compiles
+    the reshapes' code, a quarter of this kernel's compilation)."""
     code, index = configuration_error(q, unit_pairs, UNIT_COMPLEX_TOLERANCE)
     if code != 0:
         return code, index
     nv = J_world.shape[1]
-    offsets = constants[0:6].reshape(2, 3)
-    rotations = constants[6:24].reshape(2, 3, 3)
-    support = constants[24 : 24 + 2 * nv].reshape(2, nv)
     for tool in range(2):
         t, R = (t1, R1) if tool == 0 else (t2, R2)
         J = J_tools[tool]
@@ -162,7 +163,9 @@ class ToolKinematics:
             self._R1,
             self._t2,
             self._R2,
-            self.constants,
+            self.offsets,
+            self.rotations,
+            self.supports,
             p_tools,
             R_tools,
             J_tools,

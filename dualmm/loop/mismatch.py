@@ -102,6 +102,7 @@ class Mismatch:
         return Stage(
             "true task (the plant's robot)",
             (
+                ("dualmm.core.compile", ("read_only",)),
                 ("dualmm.kinematics.compiled", ("frames_into",)),
                 ("dualmm.tasks._formation_kernels", ("formation_into",)),
             ),
@@ -129,7 +130,8 @@ class Mismatch:
                 R_true, J_true,
             )
             code, value = formation_into(
-                p_true, J_true, convention, true_state, true_grad, H_true[k], J_true_task
+                read_only(p_true), read_only(J_true), convention, true_state, true_grad, H_true[k],
+                J_true_task,
             )
             if code != 0:
                 return k, SINGULAR_FORMATION, code, value

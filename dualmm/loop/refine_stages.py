@@ -65,7 +65,7 @@ def refinement(
         (
             ("dualmm.control._refinement_kernels", ("correct_into", "stop_threshold")),
             ("dualmm.control.law", ("law_error_term_into",)),
-            ("dualmm.core.compile", ("all_finite",)),
+            ("dualmm.core.compile", ("all_finite", "read_only")),
             ("dualmm.core.lie", ("configuration_error", "integrate_into")),
             ("dualmm.kinematics.compiled", ("points_into",)),
             ("dualmm.tasks._formation_kernels", ("formation_into",)),
@@ -114,7 +114,8 @@ def refinement(
                 refine_J_tools,
             )
             refine_code, _ = formation_into(
-                refine_p, refine_J_tools, convention, formation_state, formation_grad, refine_h, refine_J
+                read_only(refine_p), read_only(refine_J_tools), convention, formation_state, formation_grad,
+                refine_h, refine_J,
             )
             if refine_code != 0 or not all_finite(refine_h):  # a non-finite J fails the solve
                 v[:] = 0.0

@@ -167,7 +167,7 @@ def formation_task(task: FormationTask) -> Stage:
     """h = H[k] (6,) and J_task (6, nv) of the formation (Eq. (4), (6)); stops on its singular set."""
     return Stage(
         "formation task",
-        (("dualmm.tasks._formation_kernels", ("formation_into",)),),
+        (("dualmm.core.compile", ("read_only",)), ("dualmm.tasks._formation_kernels", ("formation_into",))),
         {"convention": convention_code(task.angles)},
         setup="""
         formation_state = np.empty(6)
@@ -176,7 +176,9 @@ def formation_task(task: FormationTask) -> Stage:
         """,
         body="""
         h = H[k]
-        code, value = formation_into(p_tools, J_tools, convention, formation_state, formation_grad, h, J_task)
+        code, value = formation_into(
+            read_only(p_tools), read_only(J_tools), convention, formation_state, formation_grad, h, J_task
+        )
         if code != 0:
             return k, SINGULAR_FORMATION, code, value
         """,

@@ -76,7 +76,10 @@ def _part(task: Task, place: int, offset: int) -> Stage:
     if isinstance(task, FormationTask):
         return Stage(
             "formation task",
-            (("dualmm.tasks._formation_kernels", ("formation_into",)),),
+            (
+                ("dualmm.core.compile", ("read_only",)),
+                ("dualmm.tasks._formation_kernels", ("formation_into",)),
+            ),
             {f"convention_{place}": convention_code(task.angles)},
             setup="""
             formation_state = np.empty(6)
@@ -85,7 +88,8 @@ def _part(task: Task, place: int, offset: int) -> Stage:
             body=_dedent(
                 f"""
             code, value = formation_into(
-                p_tools, J_tools, convention_{place}, formation_state, formation_grad, {rows}
+                read_only(p_tools), read_only(J_tools), convention_{place}, formation_state, formation_grad,
+                {rows},
             )"""
             )
             + stop,

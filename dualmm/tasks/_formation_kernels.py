@@ -36,6 +36,7 @@ __all__ = [
     "SINGULAR_SINE",
     "AngleConvention",
     "formation_into",
+    "formation_of_tools",
     "formation_task_batch",
     "formation_task_one",
     "formation_values",
@@ -276,6 +277,31 @@ def formation_task_one(
     """
     h, J = np.empty(6), np.empty((6, J1.shape[1]))
     raise_if_singular(*_task_one_kernel(p1, p2, J1, J2, _CODES[angles], h, J), angles)
+    return h, J
+
+
+def formation_of_tools(
+    *,
+    p_tools: npt.NDArray[np.float64],
+    J_tools: npt.NDArray[np.float64],
+    angles: AngleConvention,
+    singular: Literal["raise", "allow"] = "raise",
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """(h (6,), J (6, nv)) of the tools' world points ``p_tools`` (2, 3) [m] and their
+    LOCAL_WORLD_ALIGNED Jacobians ``J_tools`` (2, 6, nv), read-only float64 arrays as a
+    :class:`~dualmm.kinematics.configuration.Configuration` holds them, by the compiled loop's own
+    kernel :func:`formation_into` (which the loop passes its tools read only: one compilation
+    serves both). ``singular="allow"`` returns them at a singular formation too: h is then that
+    of ``atan2`` (its value at 0/0 is 0), J may hold inf or NaN.
+
+    Raises:
+        SingularFormationError: (``singular="raise"``) d < SINGULAR_DISTANCE or r near the
+            convention's singular set.
+    """
+    h, J = np.empty(6), np.empty((6, J_tools.shape[2]))
+    code, value = formation_into(p_tools, J_tools, _CODES[angles], np.empty(6), np.empty((3, 3)), h, J)
+    if singular == "raise":
+        raise_if_singular(code, value, angles)
     return h, J
 
 

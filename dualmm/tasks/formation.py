@@ -19,7 +19,7 @@ from ..core.angles import angle_rows_array, wrapped_difference
 from ..core.checks import as_array
 from ..core.compile import all_finite
 from ..errors import InvalidArrayError
-from ..kinematics.configuration import tool_kinematics, tool_positions
+from ..kinematics.configuration import Configuration, tool_kinematics
 from ..model.robot import Robot
 from . import _formation_kernels as kernels
 from ._formation_kernels import (
@@ -241,9 +241,17 @@ class Formation:
         self._shapes = ((robot.nq,), (6, robot.nv))
 
     def coordinates(self, q: npt.ArrayLike) -> npt.NDArray[np.float64]:
-        """h (6,) = [c_x, c_y, c_z [m], d [m], θ, φ [rad]] at configuration q (nq,)."""
-        p1, p2 = tool_positions(self.robot, q)
-        return formation_coordinates(p1, p2, self.angles)
+        """h (6,) = [c_x, c_y, c_z [m], d [m], θ, φ [rad]] at configuration q (nq,), also at a singular
+        formation (:func:`formation_coordinates`), by the kernel of :class:`FormationTask`.
+
+        Raises:
+            InvalidArrayError: bad q, or h overflowing float64.
+        """
+        configuration = Configuration(self.robot, q)
+        h, _ = kernels.formation_of_tools(
+            p_tools=configuration.p_tools, J_tools=configuration.J_tools, angles=self.angles, singular="allow"
+        )
+        return _finite_output(h)
 
     def task(self, q: npt.ArrayLike) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """(h (6,), J (6, nv)): formation coordinates and task Jacobian, ḣ = J v (Eq. (6)).

@@ -28,7 +28,7 @@ import numpy.typing as npt
 
 from ..core.checks import choice
 from ..kinematics.configuration import Configuration
-from ._formation_kernels import ANGLE_CONVENTIONS, AngleConvention, formation_task_one, raise_if_singular
+from ._formation_kernels import ANGLE_CONVENTIONS, AngleConvention, formation_of_tools, raise_if_singular
 from .task import Task
 
 if TYPE_CHECKING:
@@ -84,8 +84,9 @@ class FormationTask(Task):
         Raises:
             SingularFormationError: d → 0, or r on the convention's singular set.
         """
-        p, J_tools = configuration.p_tools, configuration.J_tools
-        return formation_task_one(p1=p[0], p2=p[1], J1=J_tools[0, :3], J2=J_tools[1, :3], angles=self.angles)
+        return formation_of_tools(
+            p_tools=configuration.p_tools, J_tools=configuration.J_tools, angles=self.angles
+        )
 
     def raise_if_singular(self, code: int, value: float) -> None:
         """Raise the error of :meth:`compute` for its kernel's (code, value); nothing for 0.
