@@ -18,10 +18,9 @@ import numpy as np
 
 from dualmm.core import compile
 from dualmm.core.compile import read_only
-from dualmm.kinematics.configuration import Configuration
-from dualmm.tasks._grasp_geometry import check_tool_axis
-from dualmm.kinematics.configuration import tool_positions
+from dualmm.kinematics.configuration import Configuration, tool_positions
 from dualmm.tasks._formation_kernels import convention_code, formation_into, formation_task_one
+from dualmm.tasks._grasp_geometry import check_tool_axis
 from dualmm.tasks._grasp_kernels import twist_into
 from dualmm.tasks.formation import Formation, formation_coordinates
 from dualmm.tasks.formation_task import FormationTask

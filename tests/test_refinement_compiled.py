@@ -24,6 +24,7 @@ from dualmm.robots.loading import load_robot
 from dualmm.solvers import MinNormSolver
 from dualmm.tasks import FormationTask, TaskStack
 from dualmm.tasks.formation import Formation
+from dualmm.tasks.formation_task import formation_angles
 from dualmm.trajectories import circle, paper
 
 PERIOD, GAIN = 0.05, 0.9
@@ -150,10 +151,10 @@ def test_only_minimum_norm_and_damped_solvers_on_the_formation_take_the_compiled
 
 
 def test_other_tasks_and_stacks_keep_the_seams(robot):
-    assert TaskStack([FormationTask(robot)]).compiled_formation() is None
-    assert FormationTask(robot).compiled_formation() == "spherical"
-    assert FormationTask(robot, "paper").compiled_formation() == "paper"
-    assert SeamFormationTask(robot).compiled_formation() is None  # it computes something of its own
+    assert formation_angles(TaskStack([FormationTask(robot)])) is None
+    assert formation_angles(FormationTask(robot)) == "spherical"
+    assert formation_angles(FormationTask(robot, "paper")) == "paper"
+    assert formation_angles(SeamFormationTask(robot)) is None  # a subclass may compute something else
 
 
 def test_a_singular_prediction_hands_the_refinement_to_the_seams(robot):

@@ -1,8 +1,8 @@
 """The refinement's Gauss–Newton corrections compiled for the formation task (minimum-norm or damped δ).
 
 :class:`~dualmm.control.refinement.Refinement` corrects v(k) until the discrete law holds on the robot. When
-the task declares that it is the formation of the two tool points
-(:meth:`dualmm.tasks.Task.compiled_formation`) and the solver that it returns the minimum-(M-)norm
+the task is the formation of the two tool points
+(:func:`dualmm.tasks.formation_task.formation_angles`) and the solver that it returns the minimum-(M-)norm
 solution or the damped least squares (its :meth:`dualmm.solvers.Solver.compiled_stage`), a
 correction at the prediction q⁺ = q ⊕ T0 v is, after ``pinocchio.computeJointJacobians(q⁺)``, one
 compiled call:

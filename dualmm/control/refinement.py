@@ -19,7 +19,7 @@ from the paper's v(k). Each correction
 3. stops when ‖r‖ ≤ tolerance · (1 + ‖hd(k+1)‖) (Euclidean norms over the task rows),
 4. otherwise solves J(q⁺) δ = r / T0 with the controller's own solver and sets v ← v + δ.
 
-In the common case — the formation task (:meth:`dualmm.tasks.Task.compiled_formation`) and a
+In the common case — the formation task (:func:`dualmm.tasks.formation_task.formation_angles`) and a
 solver whose correction is the minimum-(M-)norm δ (min_norm, weighted:
 :meth:`dualmm.solvers.Solver.compiled_stage`) or the damped solver's — a correction is
 ``pinocchio.computeJointJacobians(q⁺)`` and one compiled call doing steps 2–4 and the next
@@ -90,6 +90,7 @@ from ..kinematics.configuration import Configuration
 from ..solvers import Solver, VelocityProblem, VelocitySolution
 from ..solvers import _kernels as kernels
 from ..solvers.problem import DampedSettings, MinimumNormSettings
+from ..tasks.formation_task import formation_angles
 from ..tasks.task import Task
 from ._refinement_kernels import FormationCorrections
 from .law import task_velocity
@@ -164,7 +165,7 @@ class Refinement:
 
         The law is the controller's: r/T0 = (wrap(hd(k+1) − h⁺) − W e(k))/T0 at h⁺ = h(q ⊕ T0 v),
         e(k) = wrap(hd(k) − h(k)) the measured error, the task's angle rows wrapped. When the task
-        is the formation of the two tools (:meth:`~dualmm.tasks.Task.compiled_formation`) and the
+        is the formation of the two tools (:func:`~dualmm.tasks.formation_task.formation_angles`) and the
         solver's correction is the minimum-(M-)norm or the damped δ (:func:`correction_plan`, no
         bound it enforces), each correction is one compiled call after
         ``pinocchio.computeJointJacobians`` (:mod:`dualmm.control._refinement_kernels`), the same bits
@@ -196,7 +197,7 @@ class Refinement:
         v, status = solution.v, solution.status
         stopped: dict[str, Any] = {}  # why a singular prediction stopped the refinement
         corrections, residual, predicted, remaining = 0, math.nan, 0.0, self.iterations
-        angles = task.compiled_formation()
+        angles = formation_angles(task)
         plan = None if angles is None else correction_plan(solver, bounds, v, robot.nv)
         if angles is not None and plan is not None:
             v = v.copy()

@@ -42,6 +42,7 @@ __all__ = [
     "AngleConvention",
     "FormationTask",
     "check_angles",
+    "formation_angles",
 ]
 
 FORMATION_LABELS = ("x", "y", "z", "d", "theta", "phi")
@@ -96,9 +97,14 @@ class FormationTask(Task):
         """
         raise_if_singular(code, value, self.angles)
 
-    def compiled_formation(self) -> AngleConvention | None:
-        """The angle convention, unless a subclass computes something else."""
-        return self.angles if type(self).compute is FormationTask.compute else None
-
     def __repr__(self) -> str:
         return f"FormationTask(robot={self.robot.name!r}, angles={self.angles!r})"
+
+
+def formation_angles(task: Task) -> AngleConvention | None:
+    """The angle convention when ``task`` is a :class:`FormationTask` itself, whose h and J compiled
+    code may evaluate from the tools' kinematics (the composed loop's formation stage, the per-call
+    refinement's corrections, :mod:`dualmm.control._refinement_kernels`); None for any other task,
+    a subclass included (its :meth:`~Task.compute` may compute something else), which only
+    ``compute`` evaluates."""
+    return task.angles if type(task) is FormationTask else None

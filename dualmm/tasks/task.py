@@ -11,7 +11,6 @@ import numpy.typing as npt
 from ..core.angles import angle_rows_array, wrapped_difference
 from ..errors import InvalidArrayError, InvalidParameterError
 from ..kinematics.configuration import Configuration
-from ._formation_kernels import AngleConvention
 
 __all__ = ["Task"]
 
@@ -73,15 +72,6 @@ class Task(ABC):
         Raises:
             SingularTaskError: h is not differentiable at this configuration.
         """
-
-    def compiled_formation(self) -> AngleConvention | None:
-        """The angle convention if :meth:`compute` is the formation of the configuration's two tool
-        points, bit for bit (:func:`dualmm.tasks._formation_kernels.task_into` on the tools'
-        positions and translational Jacobians), so that compiled code may evaluate the task from
-        Pinocchio's joint Jacobians itself (the refinement's corrections,
-        :mod:`dualmm.control._refinement_kernels`); None (the default) when only :meth:`compute`
-        evaluates it."""
-        return None
 
     def difference(self, a: npt.ArrayLike, b: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """a − b (..., dim) with the angle rows wrapped to (−π, π]; e.g. the error e = hd − h.
