@@ -17,8 +17,10 @@ import numba
 import numpy as np
 
 from dualmm.core import compile
-from dualmm.core.compile import read_only
+from dualmm.core.bounds import VelocityBounds, intersect_into
+from dualmm.core.compile import read_only, read_only_view
 from dualmm.kinematics.configuration import Configuration, tool_positions
+from dualmm.scene.carried_object import CarriedObject, object_frame_into
 from dualmm.tasks._formation_kernels import convention_code, formation_into, formation_task_one
 from dualmm.tasks._grasp_geometry import check_tool_axis
 from dualmm.tasks._grasp_kernels import twist_into
@@ -249,3 +251,44 @@ def test_the_formation_task_computes_by_the_loops_kernel_and_its_one_compilation
         h_coordinates = Formation(robot, angles).coordinates(robot.home)
         assert np.array_equal(h_coordinates, h)
         assert np.array_equal(formation_coordinates(*tool_positions(robot, robot.home), angles), h)
+
+
+def test_read_only_view_is_the_array_or_a_read_only_view_of_it_never_a_copy():
+    array = np.arange(6.0)
+    view = read_only_view(array)
+    assert not view.flags.writeable and np.shares_memory(view, array) and array.flags.writeable
+    assert read_only_view(view) is view
+    assert numba.typeof(view) == numba.typeof(array).copy(readonly=True)
+
+
+def _read_only_arguments(kernel, positions):
+    """Whether every compiled signature of ``kernel`` types the arguments at ``positions`` read only."""
+    return all(all(not signature[i].mutable for i in positions) for signature in kernel.signatures)
+
+
+def test_host_callers_give_the_object_frame_and_the_bounds_intersection_one_signature(robot):
+    """A Configuration's tools and a limit's bounds are read only, the collision report's tools and
+    another limit's bounds writable: the host callers pass both as read-only views, so numba compiles
+    ``object_frame_into`` and ``intersect_into`` once (a pillar run compiled each twice), with the
+    same numbers."""
+    configuration = Configuration(robot, robot.home)
+    carried = CarriedObject.between_tools(configuration.p_tools)
+    frames = []
+    for p_tools in (configuration.p_tools, np.array(configuration.p_tools)):
+        frame = np.empty(12)
+        carried.placement_into(p_tools, frame)
+        frames.append(frame)
+    assert np.array_equal(frames[0], frames[1])
+    assert _read_only_arguments(object_frame_into, (0,))
+    nv = robot.nv
+    writable = VelocityBounds.box(np.full(nv, -1.0), np.full(nv, 2.0))
+    frozen_lower, frozen_upper = np.full(nv, -2.0), np.full(nv, 1.0)
+    frozen_lower.setflags(write=False)
+    frozen_upper.setflags(write=False)
+    frozen = VelocityBounds.box(frozen_lower, frozen_upper)
+    assert writable.lower.flags.writeable and not frozen.lower.flags.writeable
+    for first, second in ((writable, frozen), (frozen, writable)):
+        combined = VelocityBounds.combine([first, second])
+        assert np.array_equal(combined.lower, np.full(nv, -1.0))
+        assert np.array_equal(combined.upper, np.full(nv, 1.0))
+    assert _read_only_arguments(intersect_into, (2, 3))

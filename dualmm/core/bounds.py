@@ -16,7 +16,7 @@ import numpy.typing as npt
 
 from ..errors import InvalidArrayError
 from .checks import as_array
-from .compile import compiled
+from .compile import compiled, read_only_view
 
 __all__ = ["VelocityBounds", "bounds_violation", "intersect_into"]
 
@@ -129,7 +129,7 @@ class VelocityBounds:
             raise InvalidArrayError(f"cannot combine bounds of nv {[b.nv for b in bounds]}")
         lower, upper = bounds[0].lower.copy(), bounds[0].upper.copy()
         for other in bounds[1:]:
-            intersect_into(lower, upper, other.lower, other.upper)
+            intersect_into(lower, upper, read_only_view(other.lower), read_only_view(other.upper))
         with_rows = [b for b in bounds if b.A.shape[0]]
         if len(with_rows) <= 1:  # no rows, or the rows of one limit: shared, not copied
             rows = with_rows[0] if with_rows else bounds[0]

@@ -69,6 +69,7 @@ __all__ = [
     "kernel_modules",
     "out_of_line",
     "read_only",
+    "read_only_view",
     "update_with_source",
 ]
 
@@ -301,6 +302,17 @@ def read_only(typingctx: Any, array: Any) -> Any:
         return _unreferenced_view(context, builder, array, result, arguments[0])
 
     return result(array), codegen
+
+
+def read_only_view(array: npt.NDArray[Any]) -> npt.NDArray[Any]:
+    """``array`` itself if read only, else a read-only view of it (no copy): what a host caller
+    passes a kernel that a Configuration's or a limit's read-only arrays reach too, so that numba
+    compiles it for one signature (:func:`read_only` is the same inside compiled code)."""
+    if not array.flags.writeable:
+        return array
+    view = array.view()
+    view.flags.writeable = False
+    return view
 
 
 def _unreferenced_view(context: Any, builder: Any, source_type: Any, view_type: Any, value: Any) -> Any:

@@ -16,6 +16,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
+from ..core.compile import read_only_view
 from ..results.limits_report import KINDS
 from ..results.verdict import format_verdict, limit_warnings
 from ..scene.carried_object import DEFAULT_OBJECT_RADIUS, CarriedObject, object_frame_into
@@ -209,7 +210,7 @@ class BagMessages:
 
     def _object_placement(self, k: int) -> pin.SE3 | None:
         frame = np.empty(12)
-        if not object_frame_into(self._tool_positions(k), frame):
+        if not object_frame_into(read_only_view(self._tool_positions(k)), frame):  # one signature
             return None  # the tools coincide: the object's axis is undefined
         return pin.SE3(frame[:9].reshape(3, 3, order="F"), frame[9:])
 

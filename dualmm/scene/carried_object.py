@@ -36,7 +36,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from ..core.checks import as_array, choice, positive_finite
-from ..core.compile import compiled
+from ..core.compile import compiled, read_only_view
 from ..errors import InvalidParameterError, SingularFormationError
 
 __all__ = ["DEFAULT_OBJECT_RADIUS", "OBJECT_SHAPES", "CarriedObject"]
@@ -115,7 +115,7 @@ class CarriedObject:
         Raises:
             SingularFormationError: the tools coincide (the axis is undefined).
         """
-        if not object_frame_into(p_tools, frame):
+        if not object_frame_into(read_only_view(p_tools), frame):  # one signature: a Configuration's are
             raise _coincident_tools(p_tools)
 
     def motion_jacobian(
