@@ -210,7 +210,7 @@ class BagMessages:
 
     def _object_placement(self, k: int) -> pin.SE3 | None:
         frame = np.empty(12)
-        if not object_frame_into(read_only_view(self._tool_positions(k)), frame):  # one signature
+        if not object_frame_into(read_only_view(self._tool_positions(k)), frame):  # the kernel's one type
             return None  # the tools coincide: the object's axis is undefined
         return pin.SE3(frame[:9].reshape(3, 3, order="F"), frame[9:])
 

@@ -120,8 +120,10 @@ class ToolKinematics:
         supports: (2, nv) 1.0 where a velocity component moves the tool, else 0.0.
         parent_placements: ((t1, R1), (t2, R2)) views of the parent joints' world placements.
         q_shape, J_shape: (nq,) and (2, 6, nv), the shapes of q and of the tools' Jacobians.
-        constants: [offsets (6), rotations (18), supports (2 nv)]: the layout the compiled passes
-            read.
+        constants: [offsets (6), rotations (18), supports (2 nv)]: the packed layout
+            ``Formation.task``'s and the refinement's compiled passes read
+            (:func:`dualmm.tasks._formation_kernels._formation_kinematics`); this class's own pass
+            takes the three arrays.
 
     Use :func:`dualmm.kinematics.configuration.tool_kinematics` for a robot's one shared instance.
     """

@@ -115,7 +115,7 @@ class CarriedObject:
         Raises:
             SingularFormationError: the tools coincide (the axis is undefined).
         """
-        if not object_frame_into(read_only_view(p_tools), frame):  # one signature: a Configuration's are
+        if not object_frame_into(read_only_view(p_tools), frame):  # typed as a Configuration's tools
             raise _coincident_tools(p_tools)
 
     def motion_jacobian(
