@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-from pinocchio.visualize import MeshcatVisualizer
 
 from ..scene.obstacles import Scene
+from ._pinocchio_meshcat import MeshcatVisualizer
 
 __all__ = ["OBSTACLE_COLOR", "SCENE_ROOT", "SceneDrawing"]
 

@@ -35,7 +35,6 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 from meshcat.animation import Animation, AnimationTrack
-from pinocchio.visualize import MeshcatVisualizer
 
 from ..core.atomic import write_text
 from ..core.checks import as_array, positive_finite, positive_int
@@ -44,6 +43,7 @@ from ..kinematics.configuration import tool_positions
 from ..model.robot import Robot
 from ..results.collision_run import recorded_scene
 from ..scene.obstacles import Scene
+from ._pinocchio_meshcat import MeshcatVisualizer
 from ._replay_geometry import (
     COLORS,
     ResultLike,
