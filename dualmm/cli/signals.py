@@ -64,3 +64,19 @@ def interrupts(*, last: bool = False) -> Iterator[None]:
     finally:
         for signum, handler in previous.items():
             signal.signal(signum, signal.SIG_IGN if last else handler)
+        if _State.last is not None:  # the command handled it: not an unhandled KeyboardInterrupt
+            _forget_unhandled_interrupt()
+
+
+def _forget_unhandled_interrupt() -> None:
+    """Clear CPython's record of an unhandled KeyboardInterrupt.
+
+    CPython marks a KeyboardInterrupt that leaves code ``exec`` or ``eval`` ran from a string (a
+    namedtuple's or a dataclass's methods made at import, typing's forward references) as
+    unhandled even when a caller catches it (``run_eval_code_obj`` in Python/pythonrun.c); a
+    program run as ``python -m`` then ends by killing itself with SIGINT (status −2, not the 130
+    or 143 the command returned: ``tests/test_output_signals.py`` saw it once, a Ctrl-C in the
+    write phase, which imports matplotlib). Each such evaluation starts by clearing the mark, and
+    an empty string does nothing else.
+    """
+    exec("")
