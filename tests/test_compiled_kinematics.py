@@ -278,6 +278,50 @@ def test_check_against_pinocchio_passes_and_raises_on_a_corrupted_table(robot: R
     assert check_against_pinocchio(robot, q, table=corrupted, tolerance=1e-8) <= 1e-8
 
 
+def test_the_mismatch_message_names_the_first_largest_entry_and_robot_data_is_untouched(robot: Robot) -> None:
+    """The entry named is the first largest relative difference (frame by frame: p, then R, then J,
+    each row by row), found here from the corrupted table's frames and a Pinocchio data of the
+    test's own; the check leaves ``robot.data`` (a Configuration's) as it was."""
+    q = robot.random_configuration(np.random.default_rng(4))
+    table = kinematics_table(robot.model, robot.tool_frame_ids)
+    geometry = table.geometry.copy()
+    geometry[4, 0] += 1e-6
+    geometry.flags.writeable = False
+    corrupted = dataclasses.replace(table, geometry=geometry)
+    k, nv = len(table.frame_ids), table.nv
+    p, R, J = np.empty((k, 3)), np.empty((k, 3, 3)), np.empty((k, 6, nv))
+    frames_into(q, *corrupted.arrays, corrupted.workspace(), p, R, J)
+    data = robot.model.createData()
+    pin.computeJointJacobians(robot.model, data, q)
+    pin.updateFramePlacements(robot.model, data)
+    worst, named = -1.0, ""
+    for f, frame in enumerate(table.frame_ids):
+        theirs = (
+            ("p", data.oMf[frame].translation),
+            ("R", data.oMf[frame].rotation),
+            ("J", pin.getFrameJacobian(robot.model, data, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)),
+        )
+        for (name, expected), ours in zip(theirs, (p[f], R[f], J[f]), strict=True):
+            for entry in np.ndindex(expected.shape):
+                difference = abs(ours[entry] - expected[entry]) / max(1.0, abs(expected[entry]))
+                if difference > worst:
+                    worst = difference
+                    index = ", ".join(str(i) for i in entry)
+                    named = (
+                        f"frame {robot.model.frames[frame].name!r} {name}[{index}]: "
+                        f"compiled {ours[entry]!r}, Pinocchio {expected[entry]!r}"
+                    )
+    before = [placement.copy() for placement in robot.data.oMi]
+    with pytest.raises(KinematicsMismatchError) as raised:
+        check_against_pinocchio(robot, q, table=corrupted)
+    assert named in str(raised.value)
+    assert f"(difference {worst:.3g} > tolerance 1e-12)" in str(raised.value)
+    assert check_against_pinocchio(robot, q, table=corrupted, tolerance=1.0) == pytest.approx(
+        worst, rel=1e-15
+    )
+    assert all(a.isApprox(b, 0.0) for a, b in zip(robot.data.oMi, before, strict=True))
+
+
 @compiled
 def _kernel_in_a_loop(Q, joints, geometry, path, frame_joints, frame_geometry, placements, p, R, J):
     """frames_into at each row of Q (n, nq) into p (n, k, 3), R (n, k, 3, 3), J (n, k, 6, nv)."""

@@ -205,7 +205,8 @@ def test_kinematics_pinocchio_forced_and_compiled_refused_where_the_loop_does_no
 def test_a_model_the_compiled_kinematics_do_not_cover_runs_on_pinocchio(robot, monkeypatch):
     composed = simulate(robot, NumericalMethodsController(0.05, 0.9), paper(_h0(robot)), duration=3.0)
     monkeypatch.setattr(compose, "compiled_kinematics_supports", lambda model: False)
-    fallback = simulate(robot, NumericalMethodsController(0.05, 0.9), paper(_h0(robot)), duration=3.0)
+    uncovered = load_robot(visuals=False)  # a robot compose has not seen (it keeps each robot's table)
+    fallback = simulate(uncovered, NumericalMethodsController(0.05, 0.9), paper(_h0(robot)), duration=3.0)
     assert (
         fallback.parameters["kinematics"] == "pinocchio" and composed.parameters["kinematics"] == "compiled"
     )

@@ -162,6 +162,23 @@ def test_hd_with_d_zero_is_refused_before_the_run(robot):
         simulate(robot, NumericalMethodsController(0.05, 0.9), trajectory, duration=2.0)
 
 
+@pytest.mark.parametrize("meeting", [0.0, 2.05])  # the first hd(0) and the last, hd(K + 1) = hd(2.05 s)
+def test_d_zero_is_refused_the_same_from_simulates_samples_and_by_check_run_alone(robot, meeting):
+    h0 = Formation(robot).coordinates(robot.home)
+
+    def meeting_tools(times):
+        h = np.tile(h0, (len(times), 1))
+        h[:, 3] = np.where(np.isclose(times, meeting), 0.0, h0[3])
+        return h
+
+    trajectory = FunctionTrajectory("meet", meeting_tools, duration=2.0)
+    expected = rf"distance d between the tools is 0 m at t = {meeting:g} s"
+    with pytest.raises(InvalidParameterError, match=expected):
+        simulate(robot, NumericalMethodsController(0.05, 0.9), trajectory, duration=2.0)
+    with pytest.raises(InvalidParameterError, match=expected):
+        check_run(robot, trajectory, robot.home, period=0.05, duration=2.0)
+
+
 @pytest.mark.parametrize("count", [5, 7])
 def test_gains_of_another_length_than_the_task_are_refused_before_the_run(robot, count):
     h0 = Formation(robot).coordinates(robot.home)

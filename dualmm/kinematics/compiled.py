@@ -51,6 +51,7 @@ them, and a loop over such a model keeps Pinocchio (a host stage).
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -329,13 +330,20 @@ class CompiledKinematics:
         return p[:2], R[:2], J[:2]
 
 
+_REFERENCE_DATA: weakref.WeakKeyDictionary[Robot, tuple[pin.Model, pin.Data]] = weakref.WeakKeyDictionary()
+"""A robot's model and a Pinocchio data of it for :func:`check_against_pinocchio`, made at its
+first check (not ``robot.data``, whose placements a Configuration's views follow; making one a
+check cost three quarters of the check's time, 35 of 51 µs)."""
+
+
 def check_against_pinocchio(
     robot: Robot, q: npt.ArrayLike, *, tolerance: float = 1e-12, table: KinematicsTable | None = None
 ) -> float:
     """Compare the compiled kinematics of ``table`` (default: the robot's tools) with Pinocchio's
     (``computeJointJacobians``, ``updateFramePlacements``, ``getFrameJacobian(…, LOCAL_WORLD_ALIGNED)``
-    on a data of its own) at q: the largest difference |compiled − Pinocchio| / max(1, |Pinocchio|)
-    over every frame's p, R and J, if it is at most ``tolerance``.
+    on a data of its own, :data:`_REFERENCE_DATA`) at q: the largest difference
+    |compiled − Pinocchio| / max(1, |Pinocchio|) over every frame's p, R and J, if it is at most
+    ``tolerance``.
 
     Raises:
         KinematicsMismatchError: a difference above ``tolerance`` (or NaN); the message names the
@@ -357,28 +365,39 @@ def check_against_pinocchio(
     k = len(table.frame_ids)
     p, R, J = np.empty((k, 3)), np.empty((k, 3, 3)), np.empty((k, 6, table.nv))
     frames_into(q, *table.arrays, table.workspace(), p, R, J)
-    model, data = robot.model, robot.model.createData()
+    model = robot.model
+    model_and_data = _REFERENCE_DATA.get(robot)
+    if model_and_data is None or model_and_data[0] is not model:
+        model_and_data = _REFERENCE_DATA[robot] = (model, model.createData())
+    data = model_and_data[1]
     pin.computeJointJacobians(model, data, q)
     pin.updateFramePlacements(model, data)
-    worst, where = -1.0, ""
+    theirs = np.empty((k, 12 + 6 * table.nv))  # a row a frame: p (3), R (9), J (6 nv), as ``ours``
     for f, frame in enumerate(table.frame_ids):
-        expected = (
-            ("p", p[f], data.oMf[frame].translation),
-            ("R", R[f], data.oMf[frame].rotation),
-            ("J", J[f], pin.getFrameJacobian(model, data, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)),
-        )
-        for name, ours, theirs in expected:
-            difference = np.abs(ours - theirs) / np.maximum(1.0, np.abs(theirs))
-            difference[np.isnan(difference)] = np.inf
-            entry = np.unravel_index(int(np.argmax(difference)), difference.shape)
-            if difference[entry] > worst:
-                worst = float(difference[entry])
-                index = ", ".join(str(int(e)) for e in entry)
-                where = (
-                    f"frame {model.frames[frame].name!r} {name}[{index}]: compiled {ours[entry]!r}, "
-                    f"Pinocchio {theirs[entry]!r}"
-                )
+        placement = data.oMf[frame]
+        theirs[f, :3] = placement.translation
+        theirs[f, 3:12] = placement.rotation.ravel()
+        theirs[f, 12:] = pin.getFrameJacobian(
+            model, data, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        ).ravel()
+    ours = np.concatenate((p, R.reshape(k, 9), J.reshape(k, -1)), axis=1)
+    difference = np.abs(ours - theirs) / np.maximum(1.0, np.abs(theirs))
+    difference[np.isnan(difference)] = np.inf
+    worst_at = int(np.argmax(difference))  # the first of the largest, frame by frame, p, R then J
+    worst = float(difference.flat[worst_at])
     if worst > tolerance:
+        f, column = divmod(worst_at, theirs.shape[1])
+        name, entry = (
+            ("p", (column,))
+            if column < 3
+            else ("R", divmod(column - 3, 3))
+            if column < 12
+            else ("J", divmod(column - 12, table.nv))
+        )
+        where = (
+            f"frame {model.frames[table.frame_ids[f]].name!r} {name}[{', '.join(str(e) for e in entry)}]: "
+            f"compiled {ours[f, column]!r}, Pinocchio {theirs[f, column]!r}"
+        )
         raise KinematicsMismatchError(
             f"the compiled kinematics disagree with Pinocchio at q = {q.tolist()}: {where} "
             f"(difference {worst:.3g} > tolerance {tolerance:g}); use Pinocchio's kinematics for this robot"

@@ -116,14 +116,18 @@ KINEMATICS: tuple[KinematicsChoice, ...] = ("auto", "compiled", "pinocchio")
 """``simulate(kinematics=…)``: the compiled table where it applies (``"auto"``), required
 (``"compiled"``), or Pinocchio's kinematics, every step by the host stages (``"pinocchio"``)."""
 
-_TABLES: weakref.WeakKeyDictionary[Robot, KinematicsTable] = weakref.WeakKeyDictionary()
+_TABLES: weakref.WeakKeyDictionary[Robot, KinematicsTable | None] = weakref.WeakKeyDictionary()
 
 
-def _table(robot: Robot) -> KinematicsTable:
-    table = _TABLES.get(robot)
-    if table is None:
-        table = _TABLES[robot] = kinematics_table(robot.model, robot.tool_frame_ids)
-    return table
+def _table(robot: Robot) -> KinematicsTable | None:
+    """The robot's kinematics table of its tools, made once a robot; None when a joint is of a type
+    the table does not compute (:func:`~dualmm.kinematics.compiled.compiled_kinematics_supports`)."""
+    try:
+        return _TABLES[robot]
+    except KeyError:
+        supported = compiled_kinematics_supports(robot.model)
+        table = _TABLES[robot] = kinematics_table(robot.model, robot.tool_frame_ids) if supported else None
+        return table
 
 
 @dataclass(frozen=True)
@@ -239,11 +243,11 @@ def compose(
     hosted = ComposedSteps.hosted(host, robot, statuses)
     if options is None or kinematics == "pinocchio":
         return _hosted(hosted, mismatch)
-    if not compiled_kinematics_supports(robot.model):
+    table = _table(robot)
+    if table is None:
         if kinematics == "compiled":
             kinematics_table(robot.model, robot.tool_frame_ids)  # raises, naming the joints
         return _hosted(hosted, mismatch)
-    table = _table(robot)
     Q, V, H, HD, P = series
     try:
         check_against_pinocchio(robot, Q[0], table=table)

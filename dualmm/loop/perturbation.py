@@ -82,7 +82,8 @@ class Perturbation:
         """The perturbation of a run of ``rows`` steps on a task of ``dim`` rows, nv velocities."""
         offsets = None
         if noise_std is not None:
-            offsets = noise_std * np.random.default_rng(seed).standard_normal((rows, dim))
+            offsets = np.random.default_rng(seed).standard_normal((rows, dim))
+            offsets *= noise_std  # in place: σ ∘ N, the same products without a second (K, dim) array
         V_sent = np.zeros((rows, nv)) if delay_steps else None
         return cls(offsets, int(delay_steps), stuck_index, V_sent, predict_euler)
 

@@ -60,6 +60,7 @@ def check_run(
     scene: Scene | None = None,
     safety_distance: float | None = None,
     limits: Sequence[Limit] = (),
+    desired: npt.NDArray[np.float64] | None = None,
 ) -> None:
     """Refuse a run that cannot mean what it says (see the module docstring).
 
@@ -77,6 +78,9 @@ def check_run(
         safety_distance: d_s [m] (None: :data:`dualmm.limits.collision_avoidance.DEFAULT_SAFETY_DISTANCE`).
         limits: the run's limits: the scene and d_s of a
             :class:`~dualmm.limits.CollisionAvoidanceLimit` among them are checked too.
+        desired: hd already sampled at the run's K + 1 control instants k T0, (K + 1, dim), whose
+            d row is checked (``simulate``'s series: the trajectory is not sampled a second time);
+            None: sampled here, in blocks.
 
     Raises:
         InvalidParameterError: the first problem found, with the fix; a run whose series would
@@ -90,7 +94,10 @@ def check_run(
         if values is not None:
             _check_rows(name, values, dim, task)
     if task is None or _led_by_formation(task):
-        _check_distance(trajectory, period, duration)
+        if desired is None:
+            _check_distance(trajectory, period, duration)
+        else:
+            _check_distances(trajectory, np.arange(desired.shape[0]) * period, desired[:, 3])
     if scene is not None:
         _check_obstacles(scene, period, duration, safety_distance)
     for limit in limits:
@@ -143,19 +150,25 @@ def _led_by_formation(task: Task) -> bool:
 
 
 def _check_distance(trajectory: Trajectory, period: float, duration: float) -> None:
-    """d (row 3 of the formation) > 0 at every control instant k T0, k = 0 … K."""
+    """d (row 3 of the formation) > 0 at every control instant k T0, k = 0 … K, sampled in blocks."""
     instants = math.floor(duration / period + 1e-9) + 2  # hd(k) and hd(k + 1) of the last step
     for start in range(0, instants, _SAMPLES_AT_ONCE):
         t = np.arange(start, min(instants, start + _SAMPLES_AT_ONCE)) * period
-        d = np.asarray(trajectory.sample(t), dtype=float)[:, 3]
-        bad = ~(d > 0.0)  # NaN too
-        if np.any(bad):
-            k = int(np.argmax(bad))
-            raise InvalidParameterError(
-                f"trajectory {trajectory.name!r}: the desired distance d between the tools is "
-                f"{d[k]:g} m at t = {t[k]:g} s; d must stay > 0 (the tools cannot meet: the formation's "
-                "angles are undefined there): move the trajectory's d above 0"
-            )
+        _check_distances(trajectory, t, np.asarray(trajectory.sample(t), dtype=float)[:, 3])
+
+
+def _check_distances(
+    trajectory: Trajectory, t: npt.NDArray[np.floating], d: npt.NDArray[np.floating]
+) -> None:
+    """d > 0 (NaN refused too) at the times t [s]; raises naming the first time it is not."""
+    bad = ~(d > 0.0)
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        raise InvalidParameterError(
+            f"trajectory {trajectory.name!r}: the desired distance d between the tools is "
+            f"{d[k]:g} m at t = {t[k]:g} s; d must stay > 0 (the tools cannot meet: the formation's "
+            "angles are undefined there): move the trajectory's d above 0"
+        )
 
 
 def obstacle_travel_limit(obstacle: Obstacle, safety_distance: float) -> float:

@@ -217,6 +217,10 @@ def simulate(
     stuck_index = None if stuck_joint is None else _velocity_index(robot, stuck_joint)
     noise_seed = non_negative_int("seed", seed, MAX_SEED)
     kinematics = choice("kinematics", kinematics, KINEMATICS)  # type: ignore[assignment]
+    # K states, K − 1 steps; refused before allocating if the series would not fit in memory
+    n_rows = check_run_size(duration, period, robot.nq, robot.nv, task.dim)
+    hd = np.empty((n_rows + 1, task.dim))  # hd(k) and hd(k + 1) of every step, checked by check_run
+    hd[:] = trajectory.sample(np.arange(n_rows + 1) * period)
     check_run(
         robot,
         trajectory,
@@ -227,6 +231,7 @@ def simulate(
         gains=settings.get("gains"),
         noise=noise_std,
         limits=limits,
+        desired=hd,
     )
 
     plan = composable(task, controller, plant, limits if uses_limits else None, robot.nv)
@@ -240,14 +245,11 @@ def simulate(
         )
     if model_error is not None:  # only the composed loop knows the true robot
         check_mismatch(robot, model_error, controller, plan, kinematics)
-    # K states, K − 1 steps; refused before allocating if the series would not fit in memory
-    n_rows = check_run_size(duration, period, robot.nq, robot.nv, task.dim)
     mismatch = None if model_error is None else Mismatch.of(robot, model_error, n_rows, task.dim)
-    # Q, V, H, hd (K + 1, dim: hd(k) and hd(k+1)) and P, the tools' relative pose T1⁻¹T2 recorded by
-    # the step from its kinematics, in one buffer (the compiled step's one argument)
+    # Q, V, H, hd (K + 1, dim: hd(k) and hd(k+1), sampled above) and P, the tools' relative pose
+    # T1⁻¹T2 recorded by the step from its kinematics
     Q, V, H = np.empty((n_rows, robot.nq)), np.zeros((n_rows, robot.nv)), np.empty((n_rows, task.dim))
-    hd, P = np.empty((n_rows + 1, task.dim)), np.empty((n_rows, 7))
-    hd[:] = trajectory.sample(np.arange(n_rows + 1) * period)
+    P = np.empty((n_rows, 7))
     statuses = np.full(n_rows, HALTED, dtype=f"<U{max(map(len, [*STATUSES, HALTED]))}")
     bar = _progress_bar(n_rows, progress)
     plant.reset(robot, q0, period)

@@ -333,12 +333,25 @@ def loop_source(stages: list[Stage]) -> tuple[str, tuple[str, ...], tuple[str, .
                     f"stages disagree on the argument {name!r}: {names[name]!r}, {value!r}"
                 )
             names.setdefault(name, value)
+    parts = tuple((stage.name, stage.imports, stage.setup, stage.body) for stage in stages)
+    return _loop_text(parts, tuple((name, isinstance(value, np.ndarray)) for name, value in names.items()))
+
+
+@functools.lru_cache(maxsize=256)
+def _loop_text(
+    parts: tuple[tuple[str, tuple[tuple[str, tuple[str, ...]], ...], str, str], ...],
+    named: tuple[tuple[str, bool], ...],
+) -> tuple[str, tuple[str, ...], tuple[str, ...]]:
+    """:func:`loop_source`'s result from the stages' (name, imports, setup, body) and the
+    arguments' (name, is an array), in order: the source text depends on nothing else, so it is
+    written once a combination (a run composes its loop each time; writing it took ~25 µs)."""
     modules: dict[str, list[str]] = {}
-    for stage in stages:
-        for module, functions in stage.imports:
+    for _, stage_imports, _, _ in parts:
+        for module, functions in stage_imports:
             modules.setdefault(module, [])
             modules[module].extend(f for f in functions if f not in modules[module])
-    arguments = (*SERIES, *names)
+    arrays = dict(named)
+    arguments = (*SERIES, *arrays)
     own = modules.setdefault("dualmm.core.compile", [])  # the borrowed views (run's docstring)
     own.extend(f for f in ("borrowed", "keep_alive") if f not in own)
     imports = "\n".join(
@@ -346,19 +359,17 @@ def loop_source(stages: list[Stage]) -> tuple[str, tuple[str, ...], tuple[str, .
         for module, functions in sorted(modules.items())
     )
     constants = "\n".join(f"{name} = {value}" for name, value in CODES.items())
-    setup = "".join(_block(s.name, s.setup, 4) for s in stages if s.setup.strip())
+    setup = "".join(_block(name, code, 4) for name, _, code, _ in parts if code.strip())
     workspace = _allocated(setup)
     borrow_arguments = "".join(
-        f"    {name} = borrowed({name})\n"
-        for name in arguments
-        if name in SERIES or isinstance(names[name], np.ndarray)
+        f"    {name} = borrowed({name})\n" for name in arguments if name in SERIES or arrays[name]
     )
     borrow_workspace = "".join(
         f"    {name}_owned = {name}\n    {name} = borrowed({name})\n" for name in workspace
     )
     keep = "".join(f"    keep_alive({name}_owned)\n" for name in workspace)
-    body = "".join(_block(s.name, s.body, 8) for s in stages if s.body.strip())
-    stage_names = ", ".join(stage.name for stage in stages)
+    body = "".join(_block(name, code, 8) for name, _, _, code in parts if code.strip())
+    stage_names = ", ".join(name for name, _, _, _ in parts)
     source = f'''"""A composed loop of dualmm (dualmm.loop.compose), generated; do not edit.
 
 Stages: {stage_names}.
