@@ -333,7 +333,8 @@ class CompiledKinematics:
 _REFERENCE_DATA: weakref.WeakKeyDictionary[Robot, tuple[pin.Model, pin.Data]] = weakref.WeakKeyDictionary()
 """A robot's model and a Pinocchio data of it for :func:`check_against_pinocchio`, made at its
 first check (not ``robot.data``, whose placements a Configuration's views follow; making one a
-check cost three quarters of the check's time, 35 of 51 µs)."""
+check cost three quarters of the check's time, 35 of 51 µs). Like ``robot.data``, it serves one
+thread at a time per robot."""
 
 
 def check_against_pinocchio(
