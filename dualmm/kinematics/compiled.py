@@ -330,11 +330,11 @@ class CompiledKinematics:
         return p[:2], R[:2], J[:2]
 
 
-_REFERENCE_DATA: weakref.WeakKeyDictionary[Robot, tuple[pin.Model, pin.Data]] = weakref.WeakKeyDictionary()
-"""A robot's model and a Pinocchio data of it for :func:`check_against_pinocchio`, made at its
-first check (not ``robot.data``, whose placements a Configuration's views follow; making one a
-check cost three quarters of the check's time, 35 of 51 µs). Like ``robot.data``, it serves one
-thread at a time per robot."""
+_REFERENCE_DATA: weakref.WeakKeyDictionary[Robot, pin.Data] = weakref.WeakKeyDictionary()
+"""A Pinocchio data of a robot's model for :func:`check_against_pinocchio`, made at its first
+check (not ``robot.data``, whose placements a Configuration's views follow; making one a check
+cost three quarters of the check's time, 35 of 51 µs). Like ``robot.data`` and the other
+per-robot caches (``_TOOLS``, ``_TABLES``), it serves one thread at a time per robot."""
 
 
 def check_against_pinocchio(
@@ -367,10 +367,9 @@ def check_against_pinocchio(
     p, R, J = np.empty((k, 3)), np.empty((k, 3, 3)), np.empty((k, 6, table.nv))
     frames_into(q, *table.arrays, table.workspace(), p, R, J)
     model = robot.model
-    model_and_data = _REFERENCE_DATA.get(robot)
-    if model_and_data is None or model_and_data[0] is not model:
-        model_and_data = _REFERENCE_DATA[robot] = (model, model.createData())
-    data = model_and_data[1]
+    data = _REFERENCE_DATA.get(robot)
+    if data is None:
+        data = _REFERENCE_DATA[robot] = model.createData()
     pin.computeJointJacobians(model, data, q)
     pin.updateFramePlacements(model, data)
     theirs = np.empty((k, 12 + 6 * table.nv))  # a row a frame: p (3), R (9), J (6 nv), as ``ours``
