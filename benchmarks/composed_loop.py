@@ -347,11 +347,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--quick", action="store_true", help="3 repeats")
+    parser.add_argument("--quick", action="store_true", help="3 repeats (else 150, as benchmarks/run.py)")
     parser.add_argument("--no-cold", action="store_true", help="without the cold-start children")
     arguments = parser.parse_args()
     figures = run(
-        load_robot(visuals=False), PAPER_STEPS, 3 if arguments.quick else 15, cold=not arguments.no_cold
+        load_robot(visuals=False), PAPER_STEPS, 3 if arguments.quick else 150, cold=not arguments.no_cold
     )
     print(json.dumps(figures, indent=2))
     ratio = figures["over_bare_pinocchio_median"]

@@ -62,6 +62,24 @@ def figures_text(results: dict[str, Any]) -> str:
             )
             + "."
         )
+    perturbed = _get(results, "composed_loop", "perturbed_over_unperturbed_median")
+    if perturbed is not None:
+        lines.append(
+            "- Noise, a delay and a stuck joint together against the same run without (goal ≤ "
+            f"{_get(results, 'composed_loop', 'goal_perturbed')}): "
+            + ", ".join(
+                f"{label} {perturbed[name]:.2f}×"
+                for name, label in (
+                    ("composed_loop", "the default run's loop"),
+                    ("composed_loop_qp", "qp's"),
+                    ("composed_loop_refine2", "refine 2's"),
+                    ("simulate", "`simulate` of the default run"),
+                    ("simulate_qp", "of qp"),
+                )
+                if name in perturbed
+            )
+            + "."
+        )
     pink = _get(results, "peer_pink", "over_pink")
     if pink is not None:
         lines.append(

@@ -16,6 +16,14 @@ MIN_NORM_OVER_PINK_GOAL = 0.05  # simulate's min_norm step ≤ 0.05× pink's ste
 QP_OVER_PINK_GOAL = 0.25  # simulate's qp step, bounds active (the fast scenario), ≤ 0.25× pink's
 REFINEMENT_OVER_PLAIN_GOAL = 1.5  # one Gauss–Newton correction ≤ 1.5× the plain step (issue 18)
 SIMULATION_GROWTH_GOAL = 1.5  # per-step time, longest run over shortest: flat within the machine's noise
+PERTURBED_RUNS = {
+    "composed_loop": "composed loop, default run",
+    "composed_loop_qp": "composed loop, qp with the default limits",
+    "composed_loop_refine2": "composed loop, refine 2",
+    "simulate": "simulate, default run",
+    "simulate_qp": "simulate, qp with the default limits",
+}
+"""The runs of the composed_loop section measured with and without the perturbations (issue 22)."""
 
 
 def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
@@ -85,6 +93,14 @@ def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
                 results["composed_loop"]["refine2_over_refine0_median"],
                 results["composed_loop"]["goal_refine"],
             )
+        perturbed = results["composed_loop"].get("perturbed_over_unperturbed_median", {})
+        for run, label in PERTURBED_RUNS.items():
+            if run in perturbed:
+                add(
+                    f"noise + delay + stuck joint / the same run without: {label} (CPU, median)",
+                    perturbed[run],
+                    results["composed_loop"]["goal_perturbed"],
+                )
     add(
         "public per-call min_norm step / bare Pinocchio calls",
         results["control_step"]["over_bare_pinocchio"]["step_min_norm"],

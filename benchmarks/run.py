@@ -64,6 +64,7 @@ SIZES = {
         "control_steps": 600,  # the paper scenario: 30 s at T0 = 0.05 s
         "simulation_lengths": (500, 1000, 2000, 4000),
         "repeat": 15,
+        "composed_loop_repeat": 150,  # its loops run 600 steps in 0.3–2 ms: 15 medians spread ±7 %
         "simulation_repeat": 5,
     },
     "quick": {
@@ -72,6 +73,7 @@ SIZES = {
         "control_steps": 100,
         "simulation_lengths": (100, 200, 400),
         "repeat": 3,
+        "composed_loop_repeat": 3,
         "simulation_repeat": 2,
     },
 }
@@ -136,7 +138,9 @@ def run(quick: bool) -> dict[str, Any]:
         ("collision", lambda: collision.run(robot, sizes["control_steps"], repeat)),
         (
             "composed_loop",
-            lambda: composed_loop.run(robot, composed_loop.PAPER_STEPS, repeat, cold=not quick),
+            lambda: composed_loop.run(
+                robot, composed_loop.PAPER_STEPS, sizes["composed_loop_repeat"], cold=not quick
+            ),
         ),
         ("mujoco_plant", lambda: mujoco_plant.run(20 if quick else 100, repeat)),
         ("sweep", lambda: sweep_throughput.run(quick)),
