@@ -12,8 +12,8 @@ in the caller). A kernel called from a generated module (a composed loop, a batc
 compilation types only the call, and LLVM inlines the compiled body into the loop (``alwaysinline``,
 numba's ``forceinline``). So the kernels a test suite's fifty loops share are compiled once, not once
 a loop (the cold suite's compilation: 1150 → 538 s of CPU, issue 22). :func:`compiled_inline`
-kernels are inlined by numba into the loops too (the step measured faster so), their own callees
-left as calls of the kernels compiled once, and called, compiled once, from the package's kernels;
+kernels are inlined by numba into the loops too, with their own callees inlined into them (the step
+measured faster so), and called, compiled once, from the package's kernels;
 :func:`compiled_once` kernels (large ones that several compiled callers share) are never inlined by
 numba, only by LLVM; :func:`out_of_line` kernels are never inlined (rare paths).
 
@@ -91,21 +91,20 @@ def compiled(function: Function) -> Function:
 
 
 def compiled_inline(function: Function) -> Function:
-    """:func:`compiled`, but inlined by numba into the generated loops too: for a kernel on every step
-    whose LLVM-inlined copy made the loop slower (the minimum-norm solve: the default run's step
-    0.70 against 0.61 µs; measured again in session 10, 0.44–0.48 against 0.39–0.44× the bare
-    Pinocchio calls, against the goal's 0.5). Its own callees are not inlined into it by numba: they
-    stay calls of their compiled versions, compiled once and inlined by LLVM, so that what numba
-    copies into each loop is the kernel's few lines, not the IR of every kernel below it (session
-    11: 2.1–2.3 s less CPU to compile the default and the qp loops on a slow host, the steps within
-    the spread of interleaved runs). Into the package's kernels (the per-call solvers, the
-    refinement's correction) it is not copied: they call it compiled once, and LLVM inlines it."""
-    _INLINED_INTO_LOOPS.add((function.__module__, function.__qualname__))
+    """:func:`compiled`, but inlined by numba into the generated loops too, its own callees inlined
+    into it by numba as into any kernel of the package: for a kernel on every step whose LLVM-inlined
+    copy made the loop slower (the minimum-norm solve: the default run's step 0.70 against 0.61 µs;
+    measured again in session 10, 0.44–0.48 against 0.39–0.44× the bare Pinocchio calls, against
+    the goal's 0.5). Its callees called compiled once instead (session 11, a88e4e3) cost the steps
+    10–17 % (session 15) and the batched engine up to a fifth (session 17, the two versions at once
+    on the two cores, swapped, four pairs: the default loop's minima 558–593 against 608–704 ns a
+    step; a batch's 666–699 against 818–880 ns in three pairs, even in the fourth); the default
+    loop's optimised function had 8281 instructions and 857 loads so, 6630 and 607 with the copies.
+    The copies cost each loop 1–2 s more to compile (callees cached: the default loop 3.5–4.5
+    against 2.4–3.5 s, the qp loop 7.0–9.8 against 5.0–6.0 s). Into the package's kernels (the
+    per-call solvers, the refinement's correction) it is not copied: they call it compiled once,
+    and LLVM inlines it."""
     return cast("Function", _njit(function, error_model="numpy", inline=_inlined_in_loops, forceinline=True))
-
-
-_INLINED_INTO_LOOPS: set[tuple[str, str]] = set()
-"""(module, qualified name) of the :func:`compiled_inline` kernels."""
 
 
 def _njit(function: Callable[..., Any], **options: Any) -> Any:
@@ -166,14 +165,9 @@ def _inlined_in_loops(call: Any, caller: Any, callee: Any) -> bool:
 
 def _inlined_in_package(call: Any, caller: Any, callee: Any) -> bool:
     """:func:`_inlined` where the caller is a kernel of a module with kernels of these decorators
-    (the package's); not into a generated module's function, which calls the kernel compiled once,
-    nor into a :func:`compiled_inline` kernel, which numba copies into those functions."""
-    identity = caller.func_id
-    return (
-        _inlined(call, caller, callee)
-        and identity.modname in _KERNEL_MODULES
-        and (identity.modname, identity.func_qualname) not in _INLINED_INTO_LOOPS
-    )
+    (the package's, a :func:`compiled_inline` kernel included); not into a generated module's
+    function, which calls the kernel compiled once."""
+    return _inlined(call, caller, callee) and caller.func_id.modname in _KERNEL_MODULES
 
 
 def kernel_modules(modules: Iterable[str]) -> list[str]:
