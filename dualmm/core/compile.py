@@ -99,7 +99,8 @@ def compiled_inline(function: Function) -> Function:
     10–17 % (session 15) and the batched engine up to a fifth (session 17, the two versions at once
     on the two cores, swapped, four pairs: the default loop's minima 558–593 against 608–704 ns a
     step; a batch's 666–699 against 818–880 ns in three pairs, even in the fourth); the default
-    loop's optimised function had 8281 instructions and 857 loads so, 6630 and 607 with the copies.
+    loop's optimised function: 8281 LLVM instructions and 857 loads without the copies, 6630 and
+    607 with them.
     The copies cost each loop 1–2 s more to compile (callees cached: the default loop 3.5–4.5
     against 2.4–3.5 s, the qp loop 7.0–9.8 against 5.0–6.0 s). Into the package's kernels (the
     per-call solvers, the refinement's correction) it is not copied: they call it compiled once,
