@@ -93,6 +93,10 @@ STUCK_INDEX = 4
 PAPER_STEPS = 600
 """The paper scenario: 30 s at T0 = 0.05 s."""
 
+REPEATS = 150
+"""Round-robin repeats of a full run (``benchmarks/run.py`` too): the loops run their 600 steps in
+0.3–2 ms, and 15 repeats' medians moved by ±7 % between runs."""
+
 
 def _cpu_compare(contenders: Mapping[str, Callable[[], object]], units: int, repeat: int) -> dict[str, Any]:
     """Per-unit process CPU time [µs] of each contender, timed round-robin after one warm-up call."""
@@ -347,11 +351,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--quick", action="store_true", help="3 repeats (else 150, as benchmarks/run.py)")
+    parser.add_argument("--quick", action="store_true", help=f"3 repeats (else {REPEATS})")
     parser.add_argument("--no-cold", action="store_true", help="without the cold-start children")
     arguments = parser.parse_args()
     figures = run(
-        load_robot(visuals=False), PAPER_STEPS, 3 if arguments.quick else 150, cold=not arguments.no_cold
+        load_robot(visuals=False), PAPER_STEPS, 3 if arguments.quick else REPEATS, cold=not arguments.no_cold
     )
     print(json.dumps(figures, indent=2))
     ratio = figures["over_bare_pinocchio_median"]

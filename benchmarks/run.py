@@ -64,7 +64,7 @@ SIZES = {
         "control_steps": 600,  # the paper scenario: 30 s at T0 = 0.05 s
         "simulation_lengths": (500, 1000, 2000, 4000),
         "repeat": 15,
-        "composed_loop_repeat": 150,  # its loops run 600 steps in 0.3–2 ms: 15 medians spread ±7 %
+        "composed_loop_repeat": composed_loop.REPEATS,
         "simulation_repeat": 5,
     },
     "quick": {
