@@ -6,7 +6,8 @@ midpoint of the tools) and shape (distance and two angles) track a trajectory un
 discrete-time law v = J⁺ (hd(k+1) − W (hd(k) − h(k)) − h(k)) / T0.
 
 Layers (docs/DESIGN.md §5), bottom to top: errors, core, model, scene, kinematics, tasks | limits |
-solvers, plants, robots | trajectories, control, results, loop, analysis, plots | viewer | sweep, cli.
+solvers, plants, robots | trajectories, control, results, loop, analysis | batch, sweep | viewer |
+plots | io, cli (the import-linter contract in pyproject.toml).
 
 The public names below are imported on first use (PEP 562): ``import dualmm`` loads no numpy,
 numba or Pinocchio, so the command line answers at once.
@@ -45,25 +46,31 @@ if TYPE_CHECKING:
     from .kinematics.configuration import Configuration
     from .limits import (
         CollisionAvoidanceLimit,
+        JointAccelerationLimit,
         JointPositionLimit,
         JointTorqueLimit,
         JointVelocityLimit,
         Limit,
         PlatformVelocityLimit,
         VelocityBounds,
+        WheelAccelerationLimit,
         WheelSpeedLimit,
         default_limits,
     )
     from .loop.simulation import simulate
+    from .model.actuators import Actuators
     from .model.mecanum import YOUBOT_BASE, MecanumBase, wheel_speeds
+    from .model.model_error import ModelError
     from .model.robot import Robot
-    from .plants import IdealPlant, Plant
+    from .model.robot_spec import RobotSpec
+    from .plants import ActuatedPlant, IdealPlant, LinearPlant, MujocoPlant, Plant
     from .results.collision_report import collision_report
     from .results.result import Result
     from .results.stress import StressLimits
     from .robots.bundled import DEFAULT_URDF
     from .robots.examples import load_example_robot
     from .robots.loading import load_robot
+    from .robots.robot_file import load_robot_file
     from .scene.carried_object import CarriedObject
     from .scene.obstacles import Obstacle, Scene, load_scene
     from .solvers import (
@@ -78,7 +85,15 @@ if TYPE_CHECKING:
         WeightedSolver,
         make_solver,
     )
-    from .tasks import FORMATION_LABELS, FormationTask, Task, TaskStack
+    from .tasks import (
+        FORMATION_LABELS,
+        FormationTask,
+        ObjectPoseTask,
+        ObjectTwistTask,
+        RelativeOrientationTask,
+        Task,
+        TaskStack,
+    )
     from .tasks.formation import (
         Formation,
         formation_coordinates,
@@ -168,6 +183,18 @@ _LAZY: dict[str, tuple[str, str]] = {
     "wrap_angle": ("dualmm.core.angles", "wrap_angle"),
     "TASK_LABELS": ("dualmm.tasks", "FORMATION_LABELS"),
     "Visualizer": ("dualmm.viewer", "Visualizer"),
+    "ActuatedPlant": ("dualmm.plants", "ActuatedPlant"),
+    "Actuators": ("dualmm.model.actuators", "Actuators"),
+    "JointAccelerationLimit": ("dualmm.limits", "JointAccelerationLimit"),
+    "LinearPlant": ("dualmm.plants", "LinearPlant"),
+    "ModelError": ("dualmm.model.model_error", "ModelError"),
+    "MujocoPlant": ("dualmm.plants", "MujocoPlant"),
+    "ObjectPoseTask": ("dualmm.tasks", "ObjectPoseTask"),
+    "ObjectTwistTask": ("dualmm.tasks", "ObjectTwistTask"),
+    "RelativeOrientationTask": ("dualmm.tasks", "RelativeOrientationTask"),
+    "RobotSpec": ("dualmm.model.robot_spec", "RobotSpec"),
+    "WheelAccelerationLimit": ("dualmm.limits", "WheelAccelerationLimit"),
+    "load_robot_file": ("dualmm.robots.robot_file", "load_robot_file"),
 }
 """Public name → (module, attribute), imported on first access by :func:`__getattr__`."""
 
@@ -194,6 +221,8 @@ __all__ = [
     "STATUSES",
     "TASK_LABELS",
     "YOUBOT_BASE",
+    "ActuatedPlant",
+    "Actuators",
     "AnalyticModel",
     "BatchResult",
     "CarriedObject",
@@ -210,22 +239,30 @@ __all__ = [
     "InfeasibleProblemError",
     "InvalidArrayError",
     "InvalidParameterError",
+    "JointAccelerationLimit",
     "JointPositionLimit",
     "JointTorqueLimit",
     "JointVelocityLimit",
     "Limit",
+    "LinearPlant",
     "MecanumBase",
     "MinNormSolver",
     "MissingDependencyError",
+    "ModelError",
+    "MujocoPlant",
     "NumericalMethodsController",
+    "ObjectPoseTask",
+    "ObjectTwistTask",
     "Obstacle",
     "PayloadError",
     "Plant",
     "PlatformVelocityLimit",
     "QPSolver",
+    "RelativeOrientationTask",
     "Result",
     "ResultFileError",
     "Robot",
+    "RobotSpec",
     "SampledTrajectory",
     "Scene",
     "SceneFileError",
@@ -248,6 +285,7 @@ __all__ = [
     "ViewerServerError",
     "Visualizer",
     "WeightedSolver",
+    "WheelAccelerationLimit",
     "WheelSpeedLimit",
     "__version__",
     "circle",
@@ -261,6 +299,7 @@ __all__ = [
     "line",
     "load_example_robot",
     "load_robot",
+    "load_robot_file",
     "load_scene",
     "load_trajectory",
     "make_solver",

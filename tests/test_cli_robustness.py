@@ -121,10 +121,31 @@ def test_every_help_documents_every_exit_status():
         assert f"| {code} |" in readme
 
 
+def test_a_reader_that_goes_away_ends_the_command_with_141_and_no_traceback(tmp_path):
+    """``dualmm formation | head`` with the reader gone before anything is printed: the write fails with
+    EPIPE, the command exits 141 (128 + SIGPIPE, EXIT_STATUSES) and writes nothing on stderr."""
+    from dualmm.cli import EXIT_BROKEN_PIPE
+
+    process = subprocess.Popen(
+        [sys.executable, "-m", "dualmm", "formation"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        cwd=tmp_path,
+        env=_env(),
+    )
+    assert process.stdout is not None and process.stderr is not None
+    process.stdout.close()
+    stderr = process.stderr.read()
+    assert process.wait(timeout=120) == EXIT_BROKEN_PIPE == 141
+    assert stderr == b""
+    assert 141 in EXIT_STATUSES
+
+
 def test_simulate_outputs_name_every_figure():
     from dualmm.plots import FIGURES, GENERIC_FIGURES, PLANT_FIGURES
 
-    assert {f"{name}.png" for name in [*FIGURES, *GENERIC_FIGURES, *PLANT_FIGURES]} <= set(SIMULATE_OUTPUTS)
+    figures = [*FIGURES, *GENERIC_FIGURES, *PLANT_FIGURES, "grasp_stress"]  # every run records the pose
+    assert {f"{name}.png" for name in figures} <= set(SIMULATE_OUTPUTS)
 
 
 def test_csv_with_a_byte_order_mark_is_read(tmp_path):

@@ -121,7 +121,19 @@ def simulate_batch(
     task error's (hd − h_true).
 
     Args:
+        robot: the controller's robot (:func:`dualmm.load_robot`).
+        controller: its solver, gains and period the runs' defaults (no refinement).
+        trajectory: hd(t), a formation trajectory (dim 6).
+        variations: the runs' rows (above).
+        runs: with a mapping of columns, the number of runs (default 1).
+        duration: simulated time of each run [s] (default: the trajectory's).
+        q0: (nq,) the nominal start configuration, each run's ``δ_r`` added on the manifold (default:
+            the robot's home).
+        plant: "actuated" (the default, the CLI's) or "ideal".
+        angles: the formation's angles, "spherical" or "paper" (Eq. (4)).
+        integrator: the plants' state update, "lie" (exact on SE(2)) or "euler" (Eq. (5)).
         keep: the runs whose full series (t, q, v, h, hd, e) the result keeps.
+        threads: host threads, 1 to every core (default: every core).
 
     Returns:
         The :class:`~dualmm.batch.result.BatchResult`.

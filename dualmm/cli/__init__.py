@@ -17,8 +17,9 @@ broke a position or speed limit (:mod:`dualmm.results.verdict`) or, through a ``
 the safety distance (one ``dualmm: warning:`` line per cause); 4 an output file could not be
 written (disk full, no permission, ...: one ``dualmm: error:`` line naming the file; the output
 folder keeps the previous run's files, untouched); 130 interrupted by Ctrl-C (``simulate``
-writes the steps done, marked ``interrupted``; ``sweep`` writes the runs finished); 143 ended by
-SIGTERM, handled as Ctrl-C.
+writes the steps done, marked ``interrupted``; ``sweep`` writes the runs finished); 141 the reader
+of stdout went away (``dualmm ... | head``: nothing more is printed); 143 ended by SIGTERM, handled
+as Ctrl-C.
 
 The files of a run are written all at once (:class:`dualmm.core.atomic.OutputFolder`): the output
 folder never mixes two runs, and ``manifest.json`` lists the files of the run that wrote it.
@@ -41,6 +42,7 @@ from typing import Any
 
 from ..errors import DualmmError, OutputError
 from .arguments import (
+    EXIT_BROKEN_PIPE,
     EXIT_INTERRUPTED,
     EXIT_OUTPUT,
     EXIT_STATUS_HELP,
@@ -180,10 +182,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         terminated = isinstance(exc, Terminated)
         print(f"{PROG}: {'terminated (SIGTERM)' if terminated else 'interrupted'}", file=sys.stderr)
         return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
-
-
-EXIT_BROKEN_PIPE = 141
-"""Exit status when stdout's reader closed the pipe (128 + SIGPIPE, as a shell reports it)."""
 
 
 def _silence_stdout() -> None:

@@ -32,6 +32,7 @@ from .names import (
 )
 
 __all__ = [
+    "EXIT_BROKEN_PIPE",
     "EXIT_STATUSES",
     "EXIT_STATUS_HELP",
     "PROG",
@@ -50,6 +51,12 @@ PROG = "dualmm"
 
 EXIT_OK, EXIT_STOPPED, EXIT_USAGE, EXIT_COLLISIONS, EXIT_OUTPUT, EXIT_INTERRUPTED = 0, 1, 2, 3, 4, 130
 
+EXIT_BROKEN_PIPE = 141
+"""Exit status when stdout's reader closed the pipe (128 + SIGPIPE, as a shell reports it)."""
+
+EXIT_TERMINATED = 143
+"""Exit status after SIGTERM (128 + 15): handled as Ctrl-C is, the outputs kept whole."""
+
 EXIT_STATUSES = {
     EXIT_OK: "success",
     EXIT_STOPPED: "the run stopped early (a failed solve; its results are written)",
@@ -61,7 +68,8 @@ EXIT_STATUSES = {
     "named and the output folder keeps the previous run's files",
     EXIT_INTERRUPTED: "interrupted by Ctrl-C (simulate writes the steps done, marked interrupted; "
     "sweep the runs finished; Ctrl-C while the files are written leaves the previous run)",
-    143: "ended by SIGTERM, handled as Ctrl-C",
+    EXIT_BROKEN_PIPE: "the reader of the output went away (dualmm ... | head): nothing more is printed",
+    EXIT_TERMINATED: "ended by SIGTERM, handled as Ctrl-C",
 }
 
 """Every exit status of the ``dualmm`` command and what it means."""
@@ -69,10 +77,6 @@ EXIT_STATUSES = {
 
 EXIT_STATUS_HELP = "Exit status: " + "; ".join(f"{code} {text}" for code, text in EXIT_STATUSES.items()) + "."
 """The epilog of every ``--help``."""
-
-
-EXIT_TERMINATED = 143
-"""Exit status after SIGTERM (128 + 15): handled as Ctrl-C is, the outputs kept whole."""
 
 
 class UsageError(Exception):
@@ -171,7 +175,8 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
         choices=SOLVERS,
         default="min_norm",
         help="velocity solver: min_norm (Eq. (11)), damped (least squares near singularities), weighted "
-        "(weighted norm), qp (joint position, joint speed and wheel speed limits as constraints) "
+        "(weighted norm), qp (the joint position, joint speed, platform speed and wheel speed limits and the "
+        "joint and wheel acceleration limits as constraints) "
         "(default: min_norm)",
     )
     group.add_argument(

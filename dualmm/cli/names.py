@@ -96,6 +96,7 @@ SIMULATE_OUTPUTS = (
     "fig5_position_errors.png",
     "fig6_shape_errors.png",
     "law_residual.png",
+    "grasp_stress.png",
     "fig7_platform_speeds.png",
     "fig8_arm_speeds.png",
     "wheel_speeds.png",

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 from ..core.atomic import OutputFolder, output_errors
 from ..errors import ClusterError, InvalidParameterError, OutputError
 from .metrics import METRICS, REDUCTION_NAMES
-from .options import command_values, grid_values
+from .options import LIBRARY, command_values, grid_values
 
 if TYPE_CHECKING:
     from .grid import SweepGrid
@@ -67,7 +67,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--trajectories",
         default="paper",
         metavar="NAME,...",
-        help="library trajectories (paper, circle, lemniscate, line) or CSV files readable by "
+        help=f"library trajectories ({', '.join(LIBRARY)}) or CSV files readable by "
         "every worker (default: paper)",
     )
     grid.add_argument(
