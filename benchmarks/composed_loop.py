@@ -14,6 +14,10 @@ Per step, process CPU time, side by side in one process (interleaved repeats, me
   actuated plant (the README's example; the limits' v(k−1), ω_w(k−1) rewound to 0 before each
   repeat), its steps solved by step 1 or by daqp inside the loop (``qp_constrained_steps``).
 - ``composed_loop_damped``: the damped solver's loop on the actuated plant (``--solver damped``).
+- ``composed_loop_weighted``, ``composed_loop_euler``, ``composed_loop_paper_angles``: the default
+  run with the weighted solver (:data:`WEIGHTS`), with Euler's integration (``--integrator euler``),
+  with the paper's angles (``--angles paper``): the default loop's source, other arguments
+  (issue 22: these and damped ≤ 0.6× bare).
 - ``composed_loop_refine2``: the default run with two Gauss–Newton corrections a step (``--refine 2``),
   against ``composed_loop`` (refine 0).
 - ``*_perturbed``: the same runs with noise, a measurement delay and a stuck joint
@@ -32,6 +36,7 @@ the whole process again.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import statistics
@@ -67,7 +72,7 @@ GOAL_QP = 1.5
 """Issue 22: the qp run on the actuated plant with the default limits (the README's example) ≤ 1.5×."""
 
 GOAL_DAMPED = 0.6
-"""Issue 22: the damped run ≤ 0.6× the bare Pinocchio calls."""
+"""Issue 22: the damped, weighted, Euler and paper-angle runs ≤ 0.6× the bare Pinocchio calls."""
 
 GOAL_REFINE = 2.0
 """Issue 22: refine 2 ≤ 2× refine 0 (the default run's composed loop)."""
@@ -86,6 +91,9 @@ more than a warm run."""
 
 PERTURBATION = {"noise": 1e-3, "delay_steps": 2, "stuck_joint": "arm1_joint2"}
 """The perturbed runs: noise on h [m, rad], a measurement delay [periods], a stuck joint (v[4])."""
+
+WEIGHTS = np.r_[4.0, 4.0, 4.0, np.ones(8)]
+"""The weighted run's M: the platform's three velocities 4× dearer than the arms' (the control step's)."""
 
 STUCK_INDEX = 4
 """v[4]: ``arm1_joint2``, :data:`PERTURBATION`'s stuck joint, as an index into v."""
@@ -121,16 +129,20 @@ def _default_run(
     refine: int = 0,
     perturbed: bool = False,
     parts: tuple[np.ndarray | None, int, int | None] | None = None,
+    integrator: str = "lie",
+    angles: str = "spherical",
 ) -> tuple[compose.ComposedSteps, np.ndarray]:
     """The composed loop of the default run (paper scenario, actuated plant, min_norm; with
-    ``solver="qp"`` the qp solver under the default limits, the README's example; ``perturbed``: with
-    :data:`PERTURBATION`; ``parts``: with these (noise std (6,) or None, delay steps, stuck index or
-    None) instead), run once; (its steps, the configurations it visited)."""
+    ``solver="qp"`` the qp solver under the default limits, the README's example; ``"weighted"``
+    with :data:`WEIGHTS`; ``perturbed``: with :data:`PERTURBATION`; ``parts``: with these (noise std
+    (6,) or None, delay steps, stuck index or None) instead; ``integrator``, ``angles``: the plant's
+    state update and the formation's angles), run once; (its steps, the configurations it visited)."""
     period = DEFAULT_PERIOD
-    controller = NumericalMethodsController(period, DEFAULT_GAINS, solver=solver, refine=refine)
-    task = FormationTask(robot)
-    plant = ActuatedPlant()
-    h0 = Formation(robot).coordinates(robot.home)
+    options = {"weights": WEIGHTS} if solver == "weighted" else {}
+    controller = NumericalMethodsController(period, DEFAULT_GAINS, solver=solver, refine=refine, **options)
+    task = FormationTask(robot, angles)
+    plant = ActuatedPlant(integrator)
+    h0 = Formation(robot, angles).coordinates(robot.home)
     rows = steps + 1
     Q, V, H = np.empty((rows, robot.nq)), np.zeros((rows, robot.nv)), np.empty((rows, 6))
     HD, P = paper(h0).sample(np.arange(rows + 1) * period), np.empty((rows, 7))
@@ -156,7 +168,7 @@ def _default_run(
     )  # fmt: skip
     host = host_stages(
         robot, task, controller, limits or [], plant, series=(Q, V, H, HD, P), statuses=statuses,
-        period=period, integrator="lie", perturbation=perturbation,
+        period=period, integrator=integrator, perturbation=perturbation,
     )  # fmt: skip
     steps_ = compose.compose(
         robot=robot, task=task, controller=controller, plant=plant, options=options,
@@ -189,6 +201,11 @@ def per_step(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
     composed, Q = _default_run(robot, steps)
     composed_qp, _ = _default_run(robot, steps, "qp")
     composed_damped, _ = _default_run(robot, steps, "damped")
+    variants = {  # the same loop's source as the default run's: weights, Euler and angles are its arguments
+        "composed_loop_weighted": _default_run(robot, steps, "weighted")[0],
+        "composed_loop_euler": _default_run(robot, steps, integrator="euler")[0],
+        "composed_loop_paper_angles": _default_run(robot, steps, angles="paper")[0],
+    }
     composed_refine, _ = _default_run(robot, steps, refine=2)
     perturbed, _ = _default_run(robot, steps, perturbed=True)
     perturbed_qp, _ = _default_run(robot, steps, "qp", perturbed=True)
@@ -248,6 +265,7 @@ def per_step(robot: Robot, steps: int, repeat: int) -> dict[str, Any]:
             "composed_loop_qp": qp,
             "simulate_qp": whole_qp,
             "composed_loop_damped": lambda: loop_damped.run(0, rows, *arguments_damped),
+            **{name: functools.partial(v.loop.run, 0, rows, *v.arguments) for name, v in variants.items()},
             "composed_loop_refine2": lambda: loop_refine.run(0, rows, *arguments_refine),
             "composed_loop_perturbed": lambda: perturbed.loop.run(0, rows, *perturbed.arguments),
             "composed_loop_refine2_perturbed": lambda: perturbed_refine.loop.run(

@@ -1,16 +1,24 @@
 """One control period, for each solver, against the Pinocchio calls it cannot avoid.
 
-A step is what the closed loop of Fig. 2 does every T0 (``dualmm.loop.simulation.simulate`` without its
-logging): ``Formation.task(q)`` → (h, J), the default limits combined (qp only),
-``controller.command(h, J, hd(k), hd(k+1), bounds)`` → v, ``robot.integrate(q, v, T0)``. The steps
-run the real closed loop from ``robot.home`` along the paper scenario, ``steps`` periods per timed
-call, per-step times. Along it the min-norm velocity satisfies every bound, so the qp step is the
-min-norm one plus building and checking the bounds (``peer_pink``'s fast scenario makes them active).
+A step is what the closed loop of Fig. 2 does every T0 (``dualmm.loop.simulation.simulate`` without
+its logging): ``Formation.task(q)`` → (h, J), ``controller.command(h, J, hd(k), hd(k+1))`` → v,
+``robot.integrate(q, v, T0)``; with qp, the public per-call step under the default limits:
+``Configuration(robot, q)``, ``FormationTask.compute`` and the limits' bounds at it (one
+:class:`~dualmm.limits.CombinedLimits` of ``default_limits(robot)``), ``controller.command(h, J,
+hd(k), hd(k+1), bounds)``, the limits' ``update(v)``, ``robot.integrate``. The steps run the real
+closed loop from ``robot.home`` along the paper scenario, ``steps`` periods per timed call,
+per-step times, the limits reset to v(−1) = 0 at the start of each call as ``simulate`` resets
+them: the acceleration limits' box is about the last command, as in ``simulate`` (before session 18
+they saw v(k−1) = 0 at every step, and 524 of the 600 qp steps went to daqp). Along the paper path
+the min-norm velocity then satisfies every bound in all but a few steps, so the qp step is the
+min-norm one plus building and checking the bounds (``peer_pink``'s fast scenario makes them
+active).
 
 ``bare_pinocchio``: ``computeJointJacobians``, ``updateFramePlacements`` and two
-``getFrameJacobian`` at the same configurations. Goal: min_norm step ≤ 6× bare. ``parts`` splits
-the min_norm step into its calls (each timed alone on the recorded states). ``numpy_floor`` is the
-same min_norm loop written flat without any check (:func:`numpy_floor`): what numpy allows at best.
+``getFrameJacobian`` at the same configurations. Goals: min_norm step ≤ 6× bare, the qp step with
+the default limits ≤ 10× bare (issue 22). ``parts`` splits the min_norm step into its calls (each
+timed alone on the recorded states). ``numpy_floor`` is the same min_norm loop written flat without
+any check (:func:`numpy_floor`): what numpy allows at best.
 """
 
 from __future__ import annotations
@@ -27,10 +35,11 @@ from timing import compare, loop
 
 from dualmm.control.controller import NumericalMethodsController
 from dualmm.kinematics.configuration import Configuration
-from dualmm.limits import Limit, VelocityBounds, default_limits
+from dualmm.limits import CombinedLimits, Limit, VelocityBounds, default_limits
 from dualmm.loop.simulation import DEFAULT_GAINS, DEFAULT_PERIOD, simulate
 from dualmm.model.robot import Robot
 from dualmm.plants import IdealPlant
+from dualmm.tasks import FormationTask
 from dualmm.tasks.formation import Formation
 from dualmm.trajectories import paper
 
@@ -52,18 +61,20 @@ def desired_formation(
     return paper(h0, **scenario).sample(np.arange(steps + 1) * period)
 
 
-def limits_at(robot: Robot, limits: list[Limit], q: np.ndarray, period: float) -> VelocityBounds:
-    """The intersection of ``limits`` at q for one period (what ``simulate`` gives the qp solver)."""
-    configuration = Configuration(robot, q)
-    return VelocityBounds.combine([limit.compute(configuration, period) for limit in limits])
+def limits_at(robot: Robot, limits: Limit, q: np.ndarray, period: float) -> VelocityBounds:
+    """``limits``' bounds at q for one period (what ``simulate`` gives the qp solver): a
+    :class:`CombinedLimits` of the default limits, the public per-call form of their intersection."""
+    return limits.compute(Configuration(robot, q), period)
 
 
 def qp_statuses(robot: Robot, hd: np.ndarray, period: float = DEFAULT_PERIOD) -> dict[str, int]:
-    """How many steps of the qp closed loop along hd end in each solver status (untimed)."""
+    """How many steps of the qp closed loop along hd end in each solver status (untimed); the limits
+    reset and updated as :func:`closed_loop` does."""
     formation = Formation(robot)
     controller = NumericalMethodsController(period, DEFAULT_GAINS, solver="qp")
     counts: dict[str, int] = {}
-    limits = default_limits(robot)
+    limits = CombinedLimits(default_limits(robot))
+    limits.reset(np.zeros(robot.nv))
     q = robot.home
     for k in range(hd.shape[0] - 1):
         h, J = formation.task(q)
@@ -71,6 +82,7 @@ def qp_statuses(robot: Robot, hd: np.ndarray, period: float = DEFAULT_PERIOD) ->
             controller.build(h, J, hd[k], hd[k + 1], limits_at(robot, limits, q, period))
         )
         counts[solution.status] = counts.get(solution.status, 0) + 1
+        limits.update(solution.v)
         q = robot.integrate(q, solution.v, period)
     return counts
 
@@ -82,17 +94,24 @@ def closed_loop(
     formation = Formation(robot)
     controller = NumericalMethodsController(period, DEFAULT_GAINS, solver=solver, **SOLVER_OPTIONS[solver])
     bounded = solver == "qp"
-    limits = default_limits(robot)
+    limits, task = CombinedLimits(default_limits(robot)), FormationTask(robot)
     steps = hd.shape[0] - 1
     visited = np.empty((steps, robot.nq))
 
     def run() -> np.ndarray:
+        if bounded:
+            limits.reset(np.zeros(robot.nv))  # v(−1) = 0, as simulate starts a run
         q = robot.home
         for k in range(steps):
             visited[k] = q
-            h, J = formation.task(q)
-            bounds = limits_at(robot, limits, q, period) if bounded else None
-            v = controller.command(h, J, hd[k], hd[k + 1], bounds)
+            if bounded:  # the public per-call step: one Configuration for the task and the limits
+                configuration = Configuration(robot, q)
+                h, J = task.compute(configuration)
+                v = controller.command(h, J, hd[k], hd[k + 1], limits.compute(configuration, period))
+                limits.update(v)  # the ideal plant applies the command
+            else:
+                h, J = formation.task(q)
+                v = controller.command(h, J, hd[k], hd[k + 1])
             q = robot.integrate(q, v, period)
         return visited
 
@@ -192,7 +211,7 @@ def run(robot: Robot, steps: int, repeat: int, period: float = DEFAULT_PERIOD) -
 
     formation = Formation(robot)
     controller = NumericalMethodsController(period, DEFAULT_GAINS)
-    limits = default_limits(robot)
+    limits = CombinedLimits(default_limits(robot))
     tasks = [formation.task(q) for q in visited]
     velocities = [controller.command(h, J, hd[k], hd[k + 1]) for k, (h, J) in enumerate(tasks)]
     parts = compare(

@@ -57,7 +57,12 @@ def figures_text(results: dict[str, Any]) -> str:
             f"{composed['composed_loop_qp']:.2f}×"
             + "".join(
                 f", {label} {composed[name]:.2f}×"
-                for name, label in (("composed_loop_damped", "damped"),)
+                for name, label in (
+                    ("composed_loop_damped", "damped"),
+                    ("composed_loop_weighted", "weighted"),
+                    ("composed_loop_euler", "Euler"),
+                    ("composed_loop_paper_angles", "paper angles"),
+                )
                 if name in composed
             )
             + "."

@@ -16,6 +16,20 @@ MIN_NORM_OVER_PINK_GOAL = 0.05  # simulate's min_norm step ≤ 0.05× pink's ste
 QP_OVER_PINK_GOAL = 0.25  # simulate's qp step, bounds active (the fast scenario), ≤ 0.25× pink's
 REFINEMENT_OVER_PLAIN_GOAL = 1.5  # one Gauss–Newton correction ≤ 1.5× the plain step (issue 18)
 SIMULATION_GROWTH_GOAL = 1.5  # per-step time, longest run over shortest: flat within the machine's noise
+VARIANT_RUNS = {
+    "composed_loop_damped": "damped on the actuated plant",
+    "composed_loop_weighted": "weighted on the actuated plant",
+    "composed_loop_euler": "Euler's integration on the actuated plant",
+    "composed_loop_paper_angles": "the paper's angles on the actuated plant",
+}
+"""The default run's variants of the composed_loop section (issue 22: each ≤ 0.6× bare)."""
+STEP_QP_OVER_BARE_GOAL = 10.0  # the public per-call qp step with the default limits ≤ 10× the bare calls
+HOSTED_GOALS = {
+    "formation_twist": ("loop_over_bare", 1.0, "formation+twist (actuated, min_norm), composed loop"),
+    "youbot5_object_pose_qp": ("loop_over_bare", 2.0, "youBot5 object pose with qp, composed loop"),
+    "pillar_qp": ("simulate_over_bare", 5.0, "the pillar scene with qp (coal's rows on the host), simulate"),
+}
+"""The hosted_runs section's goals (issue 22): case → (figure, goal, label)."""
 PERTURBED_RUNS = {
     "composed_loop": "composed loop, default run",
     "composed_loop_qp": "composed loop, qp with the default limits",
@@ -65,12 +79,13 @@ def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
             results["composed_loop"]["over_bare_pinocchio_median"]["composed_loop_qp"],
             results["composed_loop"]["goal_qp"],
         )
-        if "composed_loop_damped" in results["composed_loop"]["over_bare_pinocchio_median"]:
-            add(
-                "composed loop, damped on the actuated plant per step / bare Pinocchio calls (CPU, median)",
-                results["composed_loop"]["over_bare_pinocchio_median"]["composed_loop_damped"],
-                results["composed_loop"]["goal_damped"],
-            )
+        for run, label in VARIANT_RUNS.items():
+            if run in results["composed_loop"]["over_bare_pinocchio_median"]:
+                add(
+                    f"composed loop, {label} per step / bare Pinocchio calls (CPU, median)",
+                    results["composed_loop"]["over_bare_pinocchio_median"][run],
+                    results["composed_loop"]["goal_damped"],
+                )
         cold = results["composed_loop"].get("cold_start", {})
         if "first_qp" in cold:
             comp = results["composed_loop"]
@@ -106,6 +121,19 @@ def goals(results: dict[str, Any]) -> list[dict[str, Any]]:
         results["control_step"]["over_bare_pinocchio"]["step_min_norm"],
         STEP_OVER_BARE_GOAL,
     )
+    add(
+        "public per-call qp step with the default limits (Configuration, task, CombinedLimits, command, "
+        "update, integrate) / bare Pinocchio calls",
+        results["control_step"]["over_bare_pinocchio"]["step_qp"],
+        STEP_QP_OVER_BARE_GOAL,
+    )
+    for case, (figure, goal, label) in HOSTED_GOALS.items():
+        if case in results.get("hosted_runs", {}):
+            add(
+                f"{label} per step / bare Pinocchio calls (CPU, median)",
+                results["hosted_runs"][case][figure],
+                goal,
+            )
     add(
         "simulate min_norm step / pink step",
         results["peer_pink"]["over_pink"]["simulate_min_norm"],

@@ -46,6 +46,7 @@ import collision  # noqa: E402
 import composed_loop  # noqa: E402
 import control_step  # noqa: E402
 import first_run  # noqa: E402
+import hosted_runs  # noqa: E402
 import jacobians  # noqa: E402
 import mujoco_plant  # noqa: E402
 import peer_pink  # noqa: E402
@@ -141,6 +142,10 @@ def run(quick: bool) -> dict[str, Any]:
             lambda: composed_loop.run(
                 robot, composed_loop.PAPER_STEPS, sizes["composed_loop_repeat"], cold=not quick
             ),
+        ),
+        (
+            "hosted_runs",
+            lambda: hosted_runs.measure(2 if quick else 5, 2.0 if quick else None, list(report.HOSTED_GOALS)),
         ),
         ("mujoco_plant", lambda: mujoco_plant.run(20 if quick else 100, repeat)),
         ("sweep", lambda: sweep_throughput.run(quick)),

@@ -11,11 +11,12 @@ import pinocchio as pin
 import pytest
 
 from dualmm.control.controller import NumericalMethodsController
-from dualmm.errors import InvalidArrayError, SingularFormationError, SingularTaskError
+from dualmm.errors import InvalidArrayError, InvalidParameterError, SingularFormationError, SingularTaskError
 from dualmm.kinematics.configuration import Configuration
 from dualmm.limits import (
     JointPositionLimit,
     JointVelocityLimit,
+    Limit,
     PlatformVelocityLimit,
     RobotLimits,
     VelocityBounds,
@@ -102,6 +103,82 @@ def test_command_is_solve_of_build_bit_for_bit(robot):
             hd_now, hd_next = h + rng.normal(scale=0.01, size=6), h + rng.normal(scale=0.02, size=6)
             expected = controller.solve(controller.build(h, J, hd_now, hd_next)).v
             np.testing.assert_array_equal(controller.command(h, J, hd_now, hd_next), expected)
+
+
+def test_combined_limits_are_the_limits_combined_bit_for_bit_and_update_their_states(robot):
+    """CombinedLimits of the default limits (one KernelLimit of every kernel) against
+    VelocityBounds.combine of the same limits' computes, each updated with the same random applied
+    velocities; a list with a Python limit combines on the host, the same bits again."""
+    from dualmm.limits import CombinedLimits, default_limits
+
+    class Box(Limit):  # a user's Python limit: no kernels
+        def compute(self, configuration, dt):
+            return VelocityBounds.box(np.full(robot.nv, -50.0), np.full(robot.nv, 50.0))
+
+    rng = np.random.default_rng(11)
+    for extra in ([], [Box()]):
+        parts, reference = default_limits(robot) + extra, default_limits(robot) + extra
+        combined = CombinedLimits(parts)
+        assert (combined.kernels() is None) == bool(extra)
+        combined.reset(np.zeros(robot.nv))
+        for limit in reference:
+            limit.reset(np.zeros(robot.nv))
+        for _ in range(100):
+            q = robot.random_configuration(rng)
+            configuration, period = Configuration(robot, q), float(rng.choice([0.01, 0.05]))
+            expected = VelocityBounds.combine([limit.compute(configuration, period) for limit in reference])
+            bounds = combined.compute(configuration, period)
+            for name in ("lower", "upper", "A", "linear_lower", "linear_upper"):
+                got, want = getattr(bounds, name), getattr(expected, name)
+                assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want)), name
+            v = rng.normal(scale=0.3, size=robot.nv)
+            combined.update(v)
+            for limit in reference:
+                limit.update(v)
+            np.testing.assert_array_equal(parts[1].acceleration, reference[1].acceleration)
+    with pytest.raises(InvalidParameterError, match="non-empty sequence of Limit"):
+        CombinedLimits([])
+    with pytest.raises(InvalidParameterError, match="non-empty sequence of Limit"):
+        CombinedLimits([default_limits(robot)[0], "joint_speed"])
+
+
+def test_qp_command_under_bounds_is_solve_of_build_bit_for_bit_on_free_and_constrained_steps(robot):
+    """The qp's compiled first step in ``command`` (the minimum-norm v, kept where it is within the
+    bounds) against ``solve(build(...))`` along two closed loops under the default limits: the paper
+    path (the bounds hold the min-norm v but in a few steps) and one too fast for the wheels (daqp
+    in most steps); and the cases the compiled step leaves to build: bounds of another nv, a
+    singular J."""
+    from dualmm.limits import CombinedLimits, default_limits
+    from dualmm.trajectories import paper
+
+    formation = Formation(robot)
+    h0 = formation.coordinates(robot.home)
+    for length, constrained_at_least in ((None, 1), (12.0, 300)):
+        hd = paper(h0, **({} if length is None else {"duration": 30.0, "length": length})).sample(
+            np.arange(601) * 0.05
+        )
+        fast, slow = (NumericalMethodsController(0.05, 0.9, solver="qp") for _ in range(2))
+        limits = CombinedLimits(default_limits(robot))
+        limits.reset(np.zeros(robot.nv))
+        q, constrained = robot.home, 0
+        for k in range(600):
+            h, J = formation.task(q)
+            bounds = limits.compute(Configuration(robot, q), 0.05)
+            v = fast.command(h, J, hd[k], hd[k + 1], bounds)
+            solution = slow.solve(slow.build(h, J, hd[k], hd[k + 1], bounds))
+            np.testing.assert_array_equal(v, solution.v)
+            constrained += solution.status != "ok"
+            limits.update(v)
+            q = robot.integrate(q, v, 0.05)
+        assert constrained >= constrained_at_least
+    controller = NumericalMethodsController(0.05, 0.9, solver="qp")
+    h, J = formation.task(robot.home)
+    with pytest.raises(InvalidArrayError, match="nv"):
+        controller.command(h, J, h, h, VelocityBounds.box(np.full(3, -1.0), np.full(3, 1.0)))
+    singular = J.copy()
+    singular[5] = singular[4]
+    expected = controller.solve(controller.build(h, singular, h, h + 0.01)).v  # regularized, not ok
+    np.testing.assert_array_equal(controller.command(h, singular, h, h + 0.01), expected)
 
 
 def test_command_names_the_non_finite_input(robot):

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any, Protocol, cast, runtime_checkable
 import numpy as np
 import numpy.typing as npt
 
-from ..core.bounds import VelocityBounds
+from ..core.bounds import VelocityBounds, bounds_violation
 from ..core.checks import not_finite
 from ..core.compile import all_finite, compiled
 from ..core.run_limits import check_period
@@ -22,7 +22,7 @@ from ..errors import InvalidParameterError
 from ..solvers import SOLVERS, Solver, VelocityProblem, VelocitySolution, make_solver
 from ..solvers._kernels import certified_minimum_norm
 from ..solvers.base import gram_overflow_error, singular_task_error, velocity_overflow_error
-from ..solvers.problem import MinimumNormSettings, check_levels
+from ..solvers.problem import MinimumNormSettings, QPSettings, check_levels
 from ..tasks.formation_task import FORMATION_ANGLE_ROWS
 from .law import checked_task_velocity, task_velocity
 from .refinement import DEFAULT_REFINE_TOLERANCE, Prediction, Refinement
@@ -283,9 +283,8 @@ class NumericalMethodsController:
         Raises:
             As :meth:`build` and :meth:`solve`.
         """
-        if (  # the common case: Eq. (10) and a declared minimum-norm right inverse in one compiled call
-            bounds is None
-            and secondary is None
+        if (  # the common case: Eq. (10) and a minimum-norm right inverse in one compiled call
+            secondary is None
             and levels is None
             and angle_rows is FORMATION_ANGLE_ROWS
             and h.__class__ is J.__class__ is hd_now.__class__ is hd_next.__class__ is np.ndarray
@@ -296,26 +295,57 @@ class NumericalMethodsController:
             plan = self._command_plans.get(J.shape)  # type: ignore[union-attr]
             if plan is None or plan[0] is not self.solver:
                 plan = self._command_plan(J.shape)  # type: ignore[union-attr]
-            if plan[1] is not None:
-                return self._minimum_norm_command(h, J, hd_now, hd_next, plan[1], plan[2])  # type: ignore[arg-type]
+            _, constants, work, first_step = plan
+            if constants is not None and not first_step and bounds is None:
+                return self._minimum_norm_command(h, J, hd_now, hd_next, constants, work)  # type: ignore[arg-type]
+            if constants is not None and first_step and _fits(bounds, J.shape[1]):  # type: ignore[union-attr]
+                v = self._first_qp_step(h, J, hd_now, hd_next, constants, work, bounds)  # type: ignore[arg-type]
+                if v is not None:
+                    return v
         return self.solver.velocity(self.build(h, J, hd_now, hd_next, bounds, secondary, angle_rows, levels))
 
     def _command_plan(self, shape: tuple[int, int]) -> _CommandPlan:
         """The plan of :meth:`command`'s compiled case for a task of J's ``shape`` (m, nv): the solver,
-        the kernel's constants [T0, threshold, weighted, W/T0 (m), diagonal of M⁻¹ (nv)] and its
-        workspace; constants None when the case does not apply (a solver without a minimum-norm
-        right inverse, a task of ≤ 5 rows, weights of another nv: :meth:`build` then decides)."""
+        the kernel's constants [T0, threshold, weighted, W/T0 (m), diagonal of M⁻¹ (nv)], its
+        workspace and whether the velocity is the qp solver's first step (kept only within the
+        bounds); constants None when the case does not apply (a solver without a minimum-norm right
+        inverse or the qp's algorithm, a task of ≤ 5 rows, weights of another nv: :meth:`build` then
+        decides)."""
         m, nv = shape
-        right_inverse = self.solver.compiled_stage()
-        constants = None
-        if isinstance(right_inverse, MinimumNormSettings) and m > 5:
-            inverse, threshold = right_inverse
+        stage = self.solver.compiled_stage()
+        constants, first_step = None, isinstance(stage, QPSettings)
+        if isinstance(stage, MinimumNormSettings | QPSettings) and m > 5:
+            inverse = stage.weights_inverse
+            threshold = stage.singular_threshold if isinstance(stage, QPSettings) else stage.threshold
             if inverse is None or inverse.shape[0] == nv:
                 rates = self._rates(m)
                 weights = np.zeros(0) if inverse is None else inverse
                 constants = np.concatenate([[self.period, threshold, inverse is not None], rates, weights])
-        plan = self._command_plans[shape] = (self.solver, constants, np.empty(2 * m * m + 2 * m))
+        plan = self._command_plans[shape] = (self.solver, constants, np.empty(2 * m * m + 2 * m), first_step)
         return plan
+
+    def _first_qp_step(
+        self,
+        h: npt.NDArray[np.float64],
+        J: npt.NDArray[np.float64],
+        hd_now: npt.NDArray[np.float64],
+        hd_next: npt.NDArray[np.float64],
+        constants: npt.NDArray[np.float64],
+        work: npt.NDArray[np.float64],
+        bounds: VelocityBounds | None,
+    ) -> npt.NDArray[np.float64] | None:
+        """The qp solver's step 1 by :func:`_minimum_norm_command_kernel`: the minimum-norm v when it
+        is computed (σ_min above the threshold, everything finite) and within ``bounds`` (exactly, as
+        :meth:`~dualmm.solvers.QPSolver.solve` checks it), the same bits as
+        ``solver.velocity(build(...))``; None otherwise (that path then decides, daqp or the error)."""
+        v = np.empty(J.shape[1])
+        try:
+            code, _ = _minimum_norm_command_kernel(h, J, hd_now, hd_next, constants, work, v)
+        except np.linalg.LinAlgError:  # LAPACK refuses a Gram matrix with inf entries: build says so
+            return None
+        if code != _COMMAND_OK or (bounds is not None and bounds_violation(bounds, v) != 0.0):
+            return None
+        return v
 
     def _minimum_norm_command(
         self,
@@ -398,8 +428,15 @@ class NumericalMethodsController:
 # codes of _minimum_norm_command_kernel (1–3: h, hd(k), hd(k+1) not finite)
 _COMMAND_OK, _COMMAND_BAD_J, _COMMAND_BAD_B, _COMMAND_SINGULAR, _COMMAND_NOT_FINITE = 0, 4, 5, 6, 7
 
-_CommandPlan = tuple[Solver, "npt.NDArray[np.float64] | None", "npt.NDArray[np.float64]"]
-"""(solver, constants or None, workspace) of :meth:`NumericalMethodsController._command_plan`."""
+_CommandPlan = tuple[Solver, "npt.NDArray[np.float64] | None", "npt.NDArray[np.float64]", bool]
+"""(solver, constants or None, workspace, the qp's first step?) of
+:meth:`NumericalMethodsController._command_plan`."""
+
+
+def _fits(bounds: VelocityBounds | None, nv: int) -> bool:
+    """Whether ``bounds`` is None or a :class:`VelocityBounds` (itself, not a subclass) of ``nv``
+    velocities: what :meth:`NumericalMethodsController.command`'s compiled qp step takes as checked."""
+    return bounds is None or (bounds.__class__ is VelocityBounds and bounds.lower.shape[0] == nv)
 
 
 @compiled

@@ -14,6 +14,8 @@
 - :class:`CollisionAvoidanceLimit`: velocity-damper rows keeping the arms, the platform, the
   carried object and the scene's obstacles apart (coal distances).
 - :class:`RobotLimits`: the four above as one limit (one compiled call a period).
+- :class:`CombinedLimits`: any list of limits as one (their intersection in one ``compute``), what a
+  per-call control loop calls once a period.
 - :func:`default_limits`: all of them that apply to a robot, as one :class:`RobotLimits`.
 """
 
@@ -23,6 +25,7 @@ from typing import TYPE_CHECKING
 
 from ..core.bounds import VelocityBounds
 from .collision_avoidance import CollisionAvoidanceLimit
+from .combined_limits import CombinedLimits
 from .joint_acceleration import JointAccelerationLimit
 from .joint_position import JointPositionLimit
 from .joint_torque import JointTorqueLimit
@@ -39,6 +42,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CollisionAvoidanceLimit",
+    "CombinedLimits",
     "JointAccelerationLimit",
     "JointPositionLimit",
     "JointTorqueLimit",
