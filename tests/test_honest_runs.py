@@ -142,6 +142,76 @@ def test_acceleration_saturation_warns_but_does_not_fail_the_default_run(tmp_pat
     assert "verdict: ok" in captured.out
 
 
+def test_a_payload_that_overloads_a_joint_fails_the_verdict_with_its_warning(tmp_path, capsys, robot):
+    """1.2 kg on the paper path: arm1_joint4's static torque peaks above its 2 N·m (the margins
+    recomputed here from the recorded q by JointTorqueLimit), so exit 3, the verdict and one warning
+    line name the joint; without the payload the same check does not apply."""
+    from dualmm.limits import JointTorqueLimit
+
+    out = tmp_path / "heavy"
+    status = main(["simulate", "--object-mass", "1.2", "--out", str(out), "--no-plots", "--no-html"])
+    captured = capsys.readouterr()
+    summary = json.loads((out / "summary.json").read_text())
+    verdict = summary["verdict"]
+    assert status == 3 == verdict["exit_status"]
+    assert verdict["torques_held"] is False and verdict["tracked"] and verdict["respected"]
+    with np.load(out / "result.npz") as archive:
+        q = archive["q"]
+    limit = JointTorqueLimit(robot, 1.2)
+    peaks = np.abs(np.array([limit.static_torques(row) for row in q])).max(axis=0)
+    over = {name for name, peak, cap in zip(limit.joint_names, peaks, limit.torque_limit) if peak > cap}
+    assert set(verdict["overloaded"]) == over and "arm1_joint4" in over
+    joint = summary["torque_margins"]["joints"]["arm1_joint4"]
+    assert joint["peak"] == pytest.approx(peaks[limit.joint_names.index("arm1_joint4")], rel=1e-12)
+    assert joint["unloaded_margin"] > 0.0 > joint["margin"]
+    warnings = [line for line in captured.err.splitlines() if "overloaded its joints" in line]
+    assert len(warnings) == 1 and warnings[0].startswith("dualmm: warning: ") and "arm1_joint4" in warnings[0]
+    assert "overloaded its joints" in verdict["line"] and "(exit status 3)" in verdict["line"]
+    assert main(["simulate", "--out", str(tmp_path / "none"), "--no-plots", "--no-html"]) == 0
+    plain = json.loads((tmp_path / "none" / "summary.json").read_text())["verdict"]
+    assert plain["torques_held"] is None
+
+
+def test_the_torque_check_leaves_out_a_joint_its_own_weight_overloads_and_counts_sent_periods():
+    """The verdict's rules on hand-made summaries: a joint over its limit without the payload too (a
+    counterbalanced arm in the static model) is not the payload's overload; the grasp's relaxed steps
+    are the periods whose command was sent (the priorities section), not every row's status."""
+    from dualmm.results.verdict import check_warnings, verdict
+
+    base = {"status": "completed", "final_error": {"x": 0.0}, "limits": {"respected": True}}
+    joints = {
+        "shoulder": {"limit": 30.0, "peak": 44.0, "margin": -14.0, "time": 1.0, "unloaded_margin": -13.0},
+        "wrist": {"limit": 2.0, "peak": 2.5, "margin": -0.5, "time": 2.0, "unloaded_margin": 0.4},
+    }
+    heavy = verdict({**base, "torque_margins": {"payload": 1.0, "joints": joints}})
+    assert heavy["torques_held"] is False and list(heavy["overloaded"]) == ["wrist"]
+    assert check_warnings(heavy) == [
+        "overloaded its joints (static torque with a 1 kg payload: wrist 2.5 > 2 N·m at t = 2 s)"
+    ]
+    only_own = verdict(
+        {**base, "torque_margins": {"payload": 1.0, "joints": {"shoulder": joints["shoulder"]}}}
+    )
+    assert only_own["torques_held"] is True and only_own["exit_status"] == 0
+    unloaded = {"payload": 0.0, "joints": {"wrist": {**joints["wrist"], "margin": -0.1}}}
+    assert verdict({**base, "torque_margins": unloaded})["torques_held"] is None
+    levels = {"parameters": {"task": {"levels": [[0], [1]]}}, "solver_status": {"relaxed": 7, "ok": 154}}
+    sent = verdict({**base, **levels, "priorities": {"relaxed": {"level": 0, "steps": 6, "residual": 1e-3}}})
+    assert sent["grasp_held"] is False and sent["relaxed_steps"] == 6
+    assert "level 0 relaxed in 6 steps" in sent["line"]
+    assert check_warnings(sent) == [sent["line"].split("but ", 1)[1].rsplit(" (exit", 1)[0]]
+
+
+def test_a_run_that_overstresses_the_object_warns_as_it_fails(tmp_path, capsys):
+    status = main(
+        ["simulate", "--max-grasp-shear", "0.05", "--out", str(tmp_path / "o"), "--no-plots", "--no-html"]
+    )
+    captured = capsys.readouterr()
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert status == 3 and summary["verdict"]["within_stress"] is False
+    warnings = [line for line in captured.err.splitlines() if "overstressed the object" in line]
+    assert len(warnings) == 1 and "grasp shear" in warnings[0] and warnings[0].startswith("dualmm: warning: ")
+
+
 # --- the actuated plant and the acceleration limits ----------------------------------------
 
 

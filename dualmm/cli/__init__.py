@@ -10,16 +10,17 @@
     dualmm sweep --gains 0.5,0.7,0.9       # a grid of runs on Dask (dualmm/sweep/)
     dualmm stability --delays 0,1,2,5      # the law's stability region beside its theory
 
-Exit status (:data:`EXIT_STATUSES`): 0 success; 1 the run stopped early (a failed solve; its
-results are still written); 2 bad arguments or input, reported as one ``dualmm: error: ...``
-line on stderr; 3 the run completed but did not track (a final error above 1 cm or 0.05 rad),
-broke a position or speed limit (:mod:`dualmm.results.verdict`) or, through a ``--scene``, did not keep
-the safety distance (one ``dualmm: warning:`` line per cause); 4 an output file could not be
+Exit status (:data:`EXIT_STATUSES`): 0 success; 1 the run stopped early (a failed solve; its results
+are still written); 2 bad arguments or input, reported as one ``dualmm: error: ...`` line on stderr;
+3 the run completed but a check of its verdict failed (:mod:`dualmm.results.verdict`): it did not
+track (a final error above 1 cm or 0.05 rad), broke a position or speed limit, overloaded a joint
+with its payload, overstressed the object, did not hold the grasp or, through a ``--scene``, did not
+keep the safety distance (one ``dualmm: warning:`` line per cause); 4 an output file could not be
 written (disk full, no permission, ...: one ``dualmm: error:`` line naming the file; the output
-folder keeps the previous run's files, untouched); 130 interrupted by Ctrl-C (``simulate``
-writes the steps done, marked ``interrupted``; ``sweep`` writes the runs finished); 141 the reader
-of stdout went away (``dualmm ... | head``: nothing more is printed); 143 ended by SIGTERM, handled
-as Ctrl-C.
+folder keeps the previous run's files, untouched); 130 interrupted by Ctrl-C (``simulate`` writes
+the steps done, marked ``interrupted``; ``sweep`` writes the runs finished); 141 the reader of
+stdout went away (``dualmm ... | head``: nothing more is printed); 143 ended by SIGTERM, handled as
+Ctrl-C.
 
 The files of a run are written all at once (:class:`dualmm.core.atomic.OutputFolder`): the output
 folder never mixes two runs, and ``manifest.json`` lists the files of the run that wrote it.

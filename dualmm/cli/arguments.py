@@ -62,8 +62,8 @@ EXIT_STATUSES = {
     EXIT_STOPPED: "the run stopped early (a failed solve; its results are written)",
     EXIT_USAGE: "bad arguments or input (one 'dualmm: error:' line on stderr)",
     EXIT_COLLISIONS: "the run completed but did not track (final |e| above 1 cm or 0.05 rad), broke a "
-    "position or speed limit, or (--scene) did not keep the safety distance (one 'dualmm: warning:' line "
-    "per cause)",
+    "position or speed limit, overloaded a joint with its payload, overstressed the object, did not hold "
+    "the grasp, or (--scene) did not keep the safety distance (one 'dualmm: warning:' line per cause)",
     EXIT_OUTPUT: "an output file could not be written (disk full, no permission, ...); the file is "
     "named and the output folder keeps the previous run's files",
     EXIT_INTERRUPTED: "interrupted by Ctrl-C (simulate writes the steps done, marked interrupted; "

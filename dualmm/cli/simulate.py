@@ -24,8 +24,8 @@ DESCRIPTION = (
     "this run does not write are removed), and a failure to write leaves it as it was. Ctrl-C "
     "writes the steps done, marked interrupted. summary.json's 'limits' section says, per kind of limit, "
     "the worst commanded and applied value against it (one 'warning:' line per kind exceeded on stderr; "
-    "an acceleration saturated by the actuators warns but does not change the status); its 'verdict' "
-    "gives the exit status."
+    "an acceleration beyond its limit warns but does not change the status: the robot's velocity loop "
+    "ramps it, which the actuated plant models); its 'verdict' gives the exit status."
 )
 
 

@@ -26,7 +26,7 @@ from ..results.collision_run import collisions_kept, record_collisions
 from ..results.result import RESULT_MAX_BYTES, Result
 from ..results.stress import format_stress, record_stress_limits
 from ..results.torque_margins import format_torque_margins, record_torque_margins
-from ..results.verdict import limit_warnings, tracking_warning
+from ..results.verdict import check_warnings, limit_warnings, tracking_warning
 from ..tasks import Task
 from ..tasks.formation import FORMATION_LABELS
 from ..trajectories import Trajectory
@@ -155,6 +155,8 @@ def run_simulate(args: argparse.Namespace) -> int:
             f"{PROG}: warning: collisions: d_s = {DEFAULT_SAFETY_DISTANCE:g} m not kept: {', '.join(broken)}",
             file=sys.stderr,
         )
+    for problem in check_warnings(summary["verdict"]):  # the object's stress, the grasp, the torques
+        print(f"{PROG}: warning: {problem}", file=sys.stderr)
     # the line and the exit status are the summary's one verdict (dualmm.results.verdict)
     status = int(summary["verdict"]["exit_status"])
     print(summary["verdict"]["line"], flush=True)

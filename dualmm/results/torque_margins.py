@@ -29,12 +29,16 @@ def torque_margins(
 
     Returns:
         ``payload`` [kg] and ``joints``: joint name → ``limit``, ``peak`` (max |τ_s|), ``margin``
-        (limit − peak) [N·m or N] and ``time`` [s] of the peak.
+        (limit − peak) [N·m or N] and ``time`` [s] of the peak; with a payload also
+        ``unloaded_margin``, the margin of the same path without it (negative where the robot's own
+        weight already exceeds the limit in this model: an arm held by a counterbalance, as PR2's
+        shoulders, whose spring the quasi-static model leaves out).
     """
     limit = JointTorqueLimit(robot, payload)
     Q = np.asarray(Q, dtype=np.float64).reshape(-1, robot.nq)
     t = np.asarray(t, dtype=np.float64).reshape(-1)
-    torques = np.abs(np.array([limit.static_torques(q) for q in Q])).reshape(len(Q), -1)
+    torques = _peaks(limit, Q)
+    unloaded = _peaks(JointTorqueLimit(robot, 0.0), Q) if limit.payload > 0.0 else None
     joints = {}
     for j, name in enumerate(limit.joint_names):
         row = int(np.argmax(torques[:, j])) if len(Q) else 0
@@ -45,7 +49,15 @@ def torque_margins(
             "margin": float(limit.torque_limit[j]) - peak,
             "time": float(t[row]) if len(Q) else None,
         }
+        if unloaded is not None:
+            own = float(unloaded[:, j].max()) if len(Q) else 0.0
+            joints[name]["unloaded_margin"] = float(limit.torque_limit[j]) - own
     return {"payload": limit.payload, "joints": joints}
+
+
+def _peaks(limit: JointTorqueLimit, Q: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """|τ_s(q_k)| (K, m) of ``limit``'s joints along Q (K, nq)."""
+    return np.abs(np.array([limit.static_torques(q) for q in Q])).reshape(len(Q), -1)
 
 
 def record_torque_margins(result: Result, robot: Robot, payload: float | None = None) -> None:

@@ -17,16 +17,25 @@ computation. The checks:
 * ``within_stress``: the object's stress limits held (:mod:`dualmm.results.stress`; the summary's
   ``stress``, its broken checks in ``overstressed``); None for a run without stress limits;
 * ``grasp_held``: a run whose task has priority levels (the grasp rows at level 0,
-  :class:`~dualmm.tasks.TaskStack`) met level 0 at every step (no solver status ``"relaxed"``);
-  None for a run without levels.
+  :class:`~dualmm.tasks.TaskStack`) met level 0 at every period (no solver status ``"relaxed"`` in
+  the K − 1 commands sent: the summary's ``priorities``); None for a run without levels;
+* ``torques_held``: with a payload, every limited joint's quasi-static torque (gravity and the
+  payload) stayed within its limit along the run, the joints whose limit the robot's own weight
+  already exceeds in that model left out (a counterbalanced arm: PR2's shoulders); the summary's
+  ``torque_margins`` (:mod:`dualmm.results.torque_margins`, which the command line records for every
+  run); None for a run without them or without a payload.
 
 ``completed``: the run went to the end of its duration. ``exit_status`` (the command line's):
 :data:`EXIT_SUCCESS` 0 when it completed and no check failed, :data:`EXIT_STOPPED` 1 when the run
 stopped early, :data:`EXIT_INTERRUPTED` 130 when Ctrl-C ended it, :data:`EXIT_NOT_HONEST` 3 when it
 completed but a check failed (2 is bad input, 4 an output that could not be written).
 
-Acceleration limits saturated by the actuators give a warning (:func:`limit_warnings`), not a
-failing verdict. Another check is one more :class:`Check` appended to :data:`CHECKS`.
+An acceleration beyond its limit gives a warning (:func:`limit_warnings`), not a failing verdict:
+the limit is the robot's velocity loop's (its ramp), which the actuated plant models by saturating
+the command (``saturated by the actuators``) and the ideal and MuJoCo plants do not (``not
+saturated``: the plant applied it, where the real robot's loop would have ramped). Every failed
+check has its warning line (:func:`limit_warnings`, :func:`tracking_warning`,
+:func:`check_warnings`). Another check is one more :class:`Check` appended to :data:`CHECKS`.
 """
 
 from __future__ import annotations
@@ -48,6 +57,7 @@ __all__ = [
     "EXIT_SUCCESS",
     "TRACKING_TOLERANCE",
     "Check",
+    "check_warnings",
     "format_verdict",
     "limit_warnings",
     "verdict",
@@ -117,8 +127,12 @@ def _grasp(summary: Summary) -> dict[str, Any]:
     levels = (summary.get("parameters") or {}).get("task", {}).get("levels")
     if not levels or len(levels) < 2:
         return {"grasp_held": None}
-    relaxed = int((summary.get("solver_status") or {}).get(RELAXED, 0))
-    detail = (summary.get("priorities") or {}).get("relaxed")
+    priorities = summary.get("priorities")
+    detail = (priorities or {}).get("relaxed")
+    if priorities is None:  # a summary without its priorities section: every row's status
+        relaxed = int((summary.get("solver_status") or {}).get(RELAXED, 0))
+    else:  # the periods whose command was sent (the last state's never is)
+        relaxed = 0 if detail is None else int(detail["steps"])
     return {"grasp_held": relaxed == 0, "relaxed_steps": relaxed, "relaxed": detail}
 
 
@@ -132,6 +146,26 @@ def _grasp_problem(outcome: dict[str, Any]) -> str:
     worst = outcome.get("relaxed") or {}
     detail = f"; level {worst['level']} residual up to {worst['residual']:.3g}" if "residual" in worst else ""
     return f"did not hold the grasp (level 0 relaxed in {outcome.get('relaxed_steps', 0)} steps{detail})"
+
+
+def _torques(summary: Summary) -> dict[str, Any]:
+    margins = summary.get("torque_margins")
+    if margins is None or not margins.get("payload"):
+        return {"torques_held": None}
+    over = {
+        name: joint
+        for name, joint in (margins.get("joints") or {}).items()
+        if joint["margin"] < 0.0 and joint.get("unloaded_margin", 0.0) >= 0.0
+    }
+    return {"torques_held": not over, "overloaded": over, "payload": margins.get("payload")}
+
+
+def _torque_problem(outcome: dict[str, Any]) -> str:
+    shown = ", ".join(
+        f"{name} {_above(joint['peak'], joint['limit'])} N·m at t = {joint['time']:g} s"
+        for name, joint in (outcome.get("overloaded") or {}).items()
+    )
+    return f"overloaded its joints (static torque with a {outcome.get('payload', 0):g} kg payload: {shown})"
 
 
 def _stress(summary: Summary) -> dict[str, Any]:
@@ -166,6 +200,7 @@ CHECKS: list[Check] = [
     Check("collision_free", _collisions, _too_close, "safety distance kept"),
     Check("within_stress", _stress, _stress_problem, "stress limits kept"),
     Check("grasp_held", _grasp, _grasp_problem, "grasp held"),
+    Check("torques_held", _torques, _torque_problem, "joint torques within limits"),
 ]
 """The checks of :func:`verdict`, in the order the line names them."""
 
@@ -233,15 +268,22 @@ def limit_warnings(summary: dict[str, Any]) -> list[str]:
                     f"{worst['limit']:.3g}"
                 )
             else:
-                what = f"{worst['value']:.3g} {unit} > limit {worst['limit']:.3g}"
+                what = f"{_shown_above(worst['value'], worst['limit'])} {unit} > limit {worst['limit']:.3g}"
             parts.append(
-                f"{side} {what} ({worst['where']}, t = {worst['t']:.3g} s; {worst['steps']} periods from "
+                f"{side} {what} ({worst['where']}, t = {worst['t']:.3g} s; {worst['steps']} "
+                f"period{'' if worst['steps'] == 1 else 's'} from "
                 f"t = {worst['first_exceeded']:.3g} s)"
             )
         applied = report.get("applied")
         held = applied is None or applied["steps"] == 0
         saturated = (
-            "" if kind in HARD_KINDS else (" (saturated by the actuators)" if held else " (not saturated)")
+            ""
+            if kind in HARD_KINDS
+            else (
+                " (saturated by the actuators)"
+                if held
+                else " (not saturated: this plant applied it; the robot's velocity loop would ramp it)"
+            )
         )
         lines.append(f"{kind.replace('_', ' ')}{saturated}: " + "; ".join(parts))
     return lines
@@ -249,10 +291,15 @@ def limit_warnings(summary: dict[str, Any]) -> list[str]:
 
 def _above(value: float, limit: float) -> str:
     """``value > limit`` with as many digits as it takes to show the difference (never 0.01 > 0.01)."""
+    return f"{_shown_above(value, limit)} > {limit:g}"
+
+
+def _shown_above(value: float, limit: float) -> str:
+    """``value`` (> limit) to 3 significant digits, or as many more as it takes to show it above."""
     for digits in range(3, 18):
         shown, bound = f"{value:.{digits}g}", f"{limit:.{digits}g}"
         if float(shown) > float(bound) or digits == 17:
-            return f"{shown} > {limit:g}"
+            return shown
     raise AssertionError("unreachable")  # pragma: no cover
 
 
@@ -261,6 +308,22 @@ def _untracked_rows(outcome: dict[str, Any]) -> str:
         f"{label} {_above(value, outcome['tolerance'][label])}" if value is not None else f"{label} undefined"
         for label, value in outcome["untracked"].items()
     )
+
+
+WARNED_APART = ("tracked", "respected", "collision_free")
+"""The checks whose failure has a warning of its own (:func:`tracking_warning`, :func:`limit_warnings`,
+the collision line of the command line); :func:`check_warnings` words the others."""
+
+
+def check_warnings(outcome: dict[str, Any], checks: list[Check] | None = None) -> list[str]:
+    """The warning line of each failed check not in :data:`WARNED_APART` (its problem, as the verdict
+    words it), e.g. ``overstressed the object (grasp shear 0.111 m > 0.05 m)``."""
+    used = CHECKS if checks is None else checks
+    return [
+        check.problem(outcome)
+        for check in used
+        if check.name not in WARNED_APART and outcome.get(check.name) is False
+    ]
 
 
 def tracking_warning(outcome: dict[str, Any]) -> str | None:
