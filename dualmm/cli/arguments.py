@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import errno
 import math
+import os
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -95,14 +96,25 @@ class Parser(argparse.ArgumentParser):
 
 
 def check_output_file(path: Path, option: str) -> Path:
-    """``path`` if a file can be written there: not a folder, in a folder that exists (a typo in
-    the path is not silently created).
+    """``path`` if a file can be written there: not a folder, nor anything else but a regular file
+    already there (a FIFO, a device, a socket, a symbolic link: the file is written beside and
+    renamed over the path, which would replace it), in a folder that exists (a typo in the path is
+    not silently created).
 
     Raises:
-        UsageError: a folder, or a missing parent folder.
+        UsageError: a folder, another kind of file, or a missing parent folder.
     """
     if path.is_dir():
         raise UsageError(f"{option} {path} is a folder; give the name of the file to write")
+    if path.is_symlink():
+        raise UsageError(
+            f"{option} {path} is a symbolic link (to {os.readlink(path)}); give the path of the file itself"
+        )
+    if path.exists() and not path.is_file():
+        raise UsageError(
+            f"{option} {path} exists and is not a regular file (a FIFO, a device or a socket); give the "
+            "name of a file to write"
+        )
     parent = path.parent
     if not parent.is_dir():
         what = "is not a folder" if parent.exists() else "does not exist"

@@ -4,6 +4,7 @@ once the arguments are valid: this module imports the library)."""
 from __future__ import annotations
 
 import argparse
+import math
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -108,6 +109,12 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
     return load_robot(spec, package_dirs=args.package_dir, visuals=not args.no_visuals, xacro_args=xacro_args)
 
 
+MAX_Q0 = 1.0e4
+"""Largest magnitude of a --q0 value [m or rad]: the platform 10 km from the origin (as a scene's
+obstacles, :data:`dualmm.scene.obstacles.MAX_EXTENT`); beyond it the formation's arithmetic loses
+every digit (x = 1e300 gave d = 0)."""
+
+
 def start_from_args(args: argparse.Namespace, robot: Robot) -> npt.NDArray[np.float64]:
     """The start configuration q0 (nq,) of --q0, or the robot's home for the run's ``--task``
     (:func:`dualmm.robots.home.task_home`: the 5-DOF youBot's object pose starts away from its
@@ -118,9 +125,13 @@ def start_from_args(args: argparse.Namespace, robot: Robot) -> npt.NDArray[np.fl
         UnknownJointError: a joint name the robot does not have.
     """
     text = getattr(args, "q0", None)
-    if not text:
+    if text is None:
         return task_home(robot, getattr(args, "task", "formation"))
-    parts = [part.strip() for part in text.split(",") if part.strip()]
+    parts = [part.strip() for part in text.split(",")]
+    if not text.strip() or any(not part for part in parts):
+        raise InvalidParameterError(
+            f"--q0 must be NAME=VALUE pairs or {robot.nq} numbers, none empty; got {text!r}"
+        )
     if all("=" not in part for part in parts):
         try:
             values = [float(part) for part in parts]
@@ -130,14 +141,28 @@ def start_from_args(args: argparse.Namespace, robot: Robot) -> npt.NDArray[np.fl
             ) from None
         if len(values) != robot.nq:
             raise InvalidParameterError(f"--q0 must give all {robot.nq} numbers of q; got {len(values)}")
+        for index, value in enumerate(values):
+            if not math.isfinite(value) or abs(value) > MAX_Q0:
+                raise InvalidParameterError(
+                    f"--q0: q[{index}] = {parts[index]!r}: expected a finite value within ±{MAX_Q0:g} "
+                    "(m or rad)"
+                )
         return robot.check_configuration(values)
     pairs: dict[str, float] = {}
     for part in parts:
         name, _, value = part.partition("=")
+        name = name.strip()
+        if name in pairs:
+            raise InvalidParameterError(f"--q0 gives {name} twice ({text!r}); give each joint once")
         try:
-            pairs[name.strip()] = float(value)
+            pairs[name] = float(value)
         except ValueError:
             raise InvalidParameterError(f"--q0: {part!r} is not NAME=VALUE with a number") from None
+        if not math.isfinite(pairs[name]) or abs(pairs[name]) > MAX_Q0:
+            raise InvalidParameterError(
+                f"--q0: {part!r}: expected a finite value within ±{MAX_Q0:g} (m or rad); got "
+                f"{value.strip()!r}"
+            )
     home_x, home_y, home_psi, _, _ = robot.split(robot.home)
     return robot.configuration(
         x=pairs.pop("x", home_x), y=pairs.pop("y", home_y), psi=pairs.pop("psi", home_psi), joints=pairs

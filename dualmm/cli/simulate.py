@@ -101,6 +101,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run ``dualmm simulate`` with the parsed options; returns the exit status."""
     check_output_folder(args.out)
+    if args.rosbag2 is not None:
+        from ..io.rosbag2_cli import check_bag_folder
+
+        check_bag_folder(args.rosbag2, args.out, "--out")
     from .simulate_run import run_simulate
 
     return run_simulate(args)

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InvalidParameterError
-from ..sweep.options import MAX_LOCAL_WORKERS, check_scheduler_address
+from ..sweep.options import MAX_LOCAL_WORKERS, check_scheduler_address, parse_list
 from .arguments import UsageError, check_output_folder
 from .names import MAX_DELAY_STEPS, MAX_NOISE_STD, MIN_PERIOD
 
@@ -71,10 +71,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _values(text: str, option: str, kind: type, low: float, high: float | None) -> list:  # type: ignore[type-arg]
+    """The list ``text`` of ``option`` as the sweep reads its lists (:func:`parse_list`: no empty item,
+    numbers of ``kind``, finite), each within [low, high]."""
     try:
-        values = [kind(item) for item in text.split(",") if item.strip()]
-    except ValueError:
-        raise UsageError(f"{option} must be a comma-separated list of numbers; got {text!r}") from None
+        values = list(parse_list(option, text, kind))
+    except InvalidParameterError as exc:
+        raise UsageError(str(exc)) from None
     if not values or any(not (low <= v and (high is None or v <= high)) for v in values):
         bound = f"[{low:g}, {high:g}]" if high is not None else f"≥ {low:g}"
         raise UsageError(f"{option} must be values in {bound}; got {text!r}")

@@ -132,7 +132,9 @@ class OutputFolder:
         outputs: every name this kind of run may write: those the run does not write this time
             are deleted from the folder (with those the previous ``manifest.json`` lists), so the
             folder holds one run only. Other files in the folder are never touched.
-        command: what wrote the folder, recorded in the manifest (e.g. ``"simulate"``).
+        command: what wrote the folder, recorded in the manifest (e.g. ``"simulate"``); a folder whose
+            manifest names another subcommand (its first word) is refused: its files are another
+            kind of output (a rosbag2 written into a run's folder would delete the run's files).
         keep_on_interrupt: on Ctrl-C (KeyboardInterrupt) inside the ``with``, commit the files
             completed by then (the folder then holds them only, as one run) before the
             interruption goes on; without it, an interrupted folder is left as it was.
@@ -142,8 +144,8 @@ class OutputFolder:
             (the manifest last).
 
     Raises:
-        OutputError: the folder cannot be created or locked, or a file cannot be written or
-            moved; the folder then holds what it held before.
+        OutputError: the folder cannot be created or locked, holds another command's files, or a
+            file cannot be written or moved; the folder then holds what it held before.
     """
 
     def __init__(
@@ -162,6 +164,15 @@ class OutputFolder:
             self.folder.mkdir(parents=True, exist_ok=True)
             self._lock = _lock(self.folder)
         try:
+            other = self._previous_command()
+            if other is not None and other.split()[:1] != self.command.split()[:1]:  # e.g. a bag in a run's
+                raise OutputError(
+                    f"cannot write {self.folder}: it holds the files of 'dualmm {other}' (its {MANIFEST}), "
+                    f"which '{self.command}' would replace; give another folder (nothing was changed)",
+                    errno_codes.EEXIST,
+                    "holds another command's files",
+                    str(self.folder),
+                )
             for leftover in self.folder.glob(f"{_STAGE_PREFIX}*"):  # of a writer that was killed
                 shutil.rmtree(leftover, ignore_errors=True)
             self._stage = self.folder / f"{_STAGE_PREFIX}{secrets.token_hex(4)}"
@@ -220,6 +231,14 @@ class OutputFolder:
             os.replace(stage / MANIFEST, self.folder / MANIFEST)
             _fsync_folder(self.folder)
         self.written = [self.folder / name for name in names] + [self.folder / MANIFEST]
+
+    def _previous_command(self) -> str | None:
+        """The command the folder's current manifest names (None without a readable one)."""
+        try:
+            command = json.loads((self.folder / MANIFEST).read_text(encoding="utf-8"))["command"]
+        except (OSError, ValueError, KeyError, TypeError):
+            return None
+        return command if isinstance(command, str) else None
 
     def _previous_files(self) -> set[str]:
         """Plain file names the folder's current manifest lists (none if it has no readable one)."""

@@ -157,11 +157,38 @@ def read_user_toml(
             f"{MAX_NESTING} levels"
         )
     try:
-        return tomllib.loads(text)
+        document = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise error(f"{path} is not valid TOML: {exc}; expected a {what}") from None
     except RecursionError:
         raise error(f"{path}: cannot read the {what}: nested too deeply to be read") from None
+    except ValueError as exc:  # Python's own limit on the digits of an integer (4300)
+        raise error(f"{path} is not valid TOML: {exc}; expected a {what} (integers of 64 bits)") from None
+    key = _out_of_range(document)
+    if key is not None:
+        raise error(
+            f"{path} is not valid TOML: the integer at {key} is outside 64 bits (TOML's range "
+            f"{-(2**63)} … {2**63 - 1}); expected a {what}"
+        )
+    return document
+
+
+def _out_of_range(value: Any, key: str = "") -> str | None:
+    """The dotted key of the first integer outside TOML's 64-bit range in a parsed document (Python's
+    parser reads any integer; the TOML standard allows signed 64 bits), or None."""
+    if isinstance(value, dict):
+        for name, item in value.items():
+            found = _out_of_range(item, f"{key}.{name}" if key else str(name))
+            if found is not None:
+                return found
+    elif isinstance(value, list):
+        for index, item in enumerate(value):
+            found = _out_of_range(item, f"{key}[{index}]")
+            if found is not None:
+                return found
+    elif isinstance(value, int) and not isinstance(value, bool) and not -(2**63) <= value < 2**63:
+        return key
+    return None
 
 
 def _nesting(text: str) -> int:

@@ -29,6 +29,7 @@ __all__ = [
     "add_export_arguments",
     "add_rosbag2_option",
     "add_xacro_arguments",
+    "check_bag_folder",
     "run_export",
     "write_rosbag2",
     "xacro_args_from",
@@ -83,6 +84,22 @@ def _bag_folder(text: str) -> Path:
     return Path(text)
 
 
+def check_bag_folder(bag: Path, run_folder: Path, option: str) -> None:
+    """Refuse, before anything runs or is written, a ``--rosbag2`` folder that is the run's own folder
+    ``run_folder`` (``option`` names it: the bag's files would replace the run's) or an existing file.
+
+    Raises:
+        InvalidParameterError: either (exit status 2).
+    """
+    if bag.exists() and not bag.is_dir():
+        raise InvalidParameterError(f"--rosbag2 {bag} is a file, not a folder; give a folder for the bag")
+    if bag.resolve() == run_folder.resolve():
+        raise InvalidParameterError(
+            f"--rosbag2 {bag} is the run's folder ({option} {run_folder}): its files would be replaced; "
+            f"give the bag a folder of its own (e.g. --rosbag2 {run_folder / 'bag'})"
+        )
+
+
 def add_rosbag2_option(group: Any) -> None:
     """``--rosbag2 DIR`` in ``simulate``'s output options."""
     group.add_argument(
@@ -127,5 +144,7 @@ def run_export(args: argparse.Namespace) -> int:
     """``dualmm export RUN --rosbag2 DIR``: exit status 0 once the folder is written."""
     from .rosbag2 import export_run
 
+    run_folder = args.run_dir if args.run_dir.is_dir() else args.run_dir.parent
+    check_bag_folder(args.rosbag2, run_folder, "RUN")
     print(f"wrote {export_run(args.run_dir, args.rosbag2)}")
     return 0

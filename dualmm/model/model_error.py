@@ -417,10 +417,17 @@ def _entries(
 
 
 def _finite(name: str, value: Any) -> FloatArray:
+    """``value`` as float64: numbers (or arrays of numbers) only — a string such as ``"1.0"`` or a
+    boolean, which numpy would convert, is refused."""
+    given = np.asarray(value, dtype=object) if not isinstance(value, np.ndarray) else value
+    if isinstance(value, (str, bytes, bool)) or any(
+        isinstance(entry, (str, bytes, bool, np.bool_)) for entry in np.ravel(given)
+    ):
+        raise InvalidParameterError(f"{name} must be numbers; got {value!r}")
     try:
         array = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
         raise InvalidParameterError(f"{name} must be numbers; got {value!r}") from None
-    if isinstance(value, bool) or array.dtype.kind != "f" or not np.all(np.isfinite(array)):
+    if array.dtype.kind != "f" or not np.all(np.isfinite(array)):
         raise InvalidParameterError(f"{name} must be finite numbers; got {value!r}")
     return array

@@ -49,6 +49,7 @@ import hashlib
 import io
 import os
 import re
+import stat as stat_module
 import sys
 import threading
 import types
@@ -60,6 +61,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import MissingDependencyError, XacroError, XacroPackageNotFoundError
+from .urdf import MAX_URDF_BYTES
 
 __all__ = [
     "MAX_SEARCH_DEPTH",
@@ -303,11 +305,11 @@ def expand_xacro(
     search = PackageSearch(package_paths, environ)
     mappings = dict(given)  # xacro adds the declared arguments' defaults to this dict
     messages = io.StringIO()
-    with _XACRO_LOCK, _ament_index(search), contextlib.redirect_stderr(messages):
+    with _XACRO_LOCK, _ament_index(search), _bounded(xacro), contextlib.redirect_stderr(messages):
         try:
             document = xacro.process_file(str(path), mappings=mappings)
             includes = [Path(f).resolve() for f in xacro.all_includes]
-        except XacroPackageNotFoundError:
+        except (XacroPackageNotFoundError, _Unbounded):
             raise
         except Exception as exc:  # xacro evaluates the file's Python expressions: anything may fail
             missing = _missing_package(exc)
@@ -370,6 +372,57 @@ def _check_args_known(path: Path, given: Mapping[str, str], files: Sequence[Path
             f"{path}: unknown xacro argument(s) {', '.join(unknown)}; the description's arguments are: "
             f"{declared}"
         )
+
+
+MAX_XACRO_TEXT = MAX_URDF_BYTES
+"""Longest text one xacro expression may expand to [characters]: the URDF's own cap. A property
+that repeats another (``a1 = ${a0}${a0}…``, ten levels in under a kilobyte) would otherwise grow
+without bound in memory before the expanded URDF's size is checked."""
+
+
+class _Unbounded(XacroError):
+    """xacro was stopped: an expression too long, or an include that is not a regular file."""
+
+
+@contextlib.contextmanager
+def _bounded(xacro: Any) -> Iterator[None]:
+    """xacro's ``eval_text`` and ``parse`` bounded for the duration of the block: an expression longer
+    than :data:`MAX_XACRO_TEXT`, or an include of anything but a regular file of at most
+    :data:`MAX_URDF_BYTES` (a FIFO would block the read forever, a device never end), raises
+    :class:`_Unbounded` (a :class:`~dualmm.errors.XacroError`). The module's functions are restored
+    afterwards; :data:`_XACRO_LOCK` keeps other threads out."""
+    evaluate, parse = xacro.eval_text, xacro.parse
+
+    def bounded_eval_text(text: Any, symbols: Any) -> Any:
+        value = evaluate(text, symbols)
+        if isinstance(value, str) and len(value) > MAX_XACRO_TEXT:
+            raise _Unbounded(
+                f"an expression expands to {len(value)} characters, over {MAX_XACRO_TEXT} (a property "
+                "that repeats another, level after level?)"
+            )
+        return value
+
+    def bounded_parse(inp: Any, filename: Any = None) -> Any:
+        if inp is None and filename is not None:
+            target = Path(os.path.join(getattr(xacro, "root_dir", ""), filename))
+            try:
+                status = target.stat()
+            except OSError:
+                status = None  # xacro reports the missing file itself
+            if status is not None and (
+                not stat_module.S_ISREG(status.st_mode) or status.st_size > MAX_URDF_BYTES
+            ):
+                what = (
+                    "not a regular file" if not stat_module.S_ISREG(status.st_mode) else "over the size cap"
+                )
+                raise _Unbounded(f"the include {target} is {what} (at most {MAX_URDF_BYTES} bytes, a file)")
+        return parse(inp, filename)
+
+    xacro.eval_text, xacro.parse = bounded_eval_text, bounded_parse
+    try:
+        yield
+    finally:
+        xacro.eval_text, xacro.parse = evaluate, parse
 
 
 @contextlib.contextmanager

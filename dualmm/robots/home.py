@@ -39,6 +39,10 @@ RANDOM_STARTS = 3
 
 SEED = 0
 
+SEARCH_RANGE = 1.0e6
+"""Joints with a limit beyond ±1e6 (rad or m) are searched over [−π, π] as continuous ones are: their
+range is none in practice, and its midpoint and margins would overflow."""
+
 
 def task_sigma_min(robot: Robot, q: npt.ArrayLike) -> float | None:
     """σ_min of the formation task Jacobian (6, nv) at q (``spherical`` angles); None where the
@@ -69,8 +73,10 @@ def well_conditioned_home(
     if not joints:
         return base
     continuous = np.array([joint.continuous for joint in joints])
-    lower = np.where(continuous, -math.pi, [joint.lower for joint in joints])
-    upper = np.where(continuous, math.pi, [joint.upper for joint in joints])
+    # a range too wide to split (limits such as ±1e308 that mean "none") is searched as a turn
+    wide = ~(np.abs([[joint.lower, joint.upper] for joint in joints]).max(axis=1) <= SEARCH_RANGE)
+    lower = np.where(continuous | wide, -math.pi, [joint.lower for joint in joints])
+    upper = np.where(continuous | wide, math.pi, [joint.upper for joint in joints])
     margin = LIMIT_MARGIN * (upper - lower)
     low, high = lower + margin, upper - margin
     idx_q = np.array([joint.idx_q for joint in joints])

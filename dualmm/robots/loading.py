@@ -128,15 +128,23 @@ def load_robot(
         path = _cached_urdf(xacro.text)
     elif xacro_args:
         raise InvalidParameterError(f"xacro_args given for {path}, which is not a .xacro file")
-    document = read_urdf(DEFAULT_URDF if path is None else path)
-    source = _bundled_source(document.sha256)
-    youbot = source in BUNDLED_ROBOTS  # a bundled youBot: its home and mecanum base
-    tool_args = _tool_arguments(tools)
-    dirs = [Path(d).expanduser().resolve() for d in package_dirs]
-    search = dirs + example_robot_data_share_dirs()
-    if visuals:
-        check_meshes(document, search)
-    model, visual, collision = build_models(document, search, visuals)
+    try:
+        document = read_urdf(DEFAULT_URDF if path is None else path)
+        source = _bundled_source(document.sha256)
+        youbot = source in BUNDLED_ROBOTS  # a bundled youBot: its home and mecanum base
+        tool_args = _tool_arguments(tools)
+        dirs = [Path(d).expanduser().resolve() for d in package_dirs]
+        search = dirs + example_robot_data_share_dirs()
+        if visuals:
+            check_meshes(document, search)
+        model, visual, collision = build_models(document, search, visuals)
+    except URDFError as exc:
+        if xacro is None:
+            raise
+        given = " ".join(f"{name}:={value}" for name, value in xacro.args.items())
+        raise type(exc)(
+            f"{xacro.path}{f' ({given})' if given else ''} expands to a URDF that cannot be used: {exc}"
+        ) from None
     if model.joints[1].shortname() != "JointModelPlanar":
         raise URDFError(f"{document.path}: the root joint must be planar; got {model.joints[1].shortname()}")
     model.velocityLimit[3:] = np.where(

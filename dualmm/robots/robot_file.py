@@ -136,14 +136,19 @@ def read_robot_file(path: str | Path) -> dict[str, Any]:
     where.only(document, TOP_KEYS, "")
     if "urdf" not in document:
         raise where.error("urdf", "missing: give the URDF file, relative to this file")
-    urdf = path.parent / where.kind(document, "urdf", str)
+    name = where.kind(document, "urdf", str)
+    if "\x00" in name:
+        raise where.error("urdf", f"expected a file name without a NUL character; got {name!r}")
+    urdf = path.parent / name
     if not urdf.is_file():
         raise where.error("urdf", f"file not found: {urdf}")
     folders = where.kind(document, "package_dirs", list, [])
     package_dirs = []
     for i, folder in enumerate(folders):
-        if not isinstance(folder, str):
-            raise where.error(f"package_dirs[{i}]", f"expected a folder name (string); got {folder!r}")
+        if not isinstance(folder, str) or "\x00" in folder:
+            raise where.error(
+                f"package_dirs[{i}]", f"expected a folder name (a string, no NUL character); got {folder!r}"
+            )
         package_dirs.append((path.parent / folder).resolve())
     options: dict[str, Any] = {
         "path": urdf,
@@ -255,8 +260,11 @@ def _xacro(where: _Where, document: Mapping[str, Any], options: dict[str, Any]) 
     folders = where.kind(table, "package_paths", list, [], prefix="xacro.")
     paths = []
     for i, folder in enumerate(folders):
-        if not isinstance(folder, str):
-            raise where.error(f"xacro.package_paths[{i}]", f"expected a folder name (string); got {folder!r}")
+        if not isinstance(folder, str) or "\x00" in folder:
+            raise where.error(
+                f"xacro.package_paths[{i}]",
+                f"expected a folder name (a string, no NUL character); got {folder!r}",
+            )
         paths.append((where.path.parent / folder).resolve())
     options["package_dirs"] = [*paths, *options["package_dirs"]]
 

@@ -148,6 +148,7 @@ class Obstacle:
             raise InvalidParameterError(f"obstacle {name!r}: size must be > 0 [m]; got {self.size.tolist()}")
         self.radius = None if radius is None else positive_finite("radius", radius)
         self.length = None if length is None else positive_finite("length", length)
+        _check_extent(self)
         if self.shape == "box":
             self.geometry: coal.CollisionGeometry = coal.Box(*self.size)  # type: ignore[misc]
         elif self.shape == "cylinder":
@@ -407,6 +408,32 @@ def _check_keys(table: Mapping[str, Any], allowed: Sequence[str], where: str) ->
         raise SceneFileError(
             f"{where}: unknown key{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))}; "
             f"expected {', '.join(map(repr, allowed))}"
+        )
+
+
+MAX_EXTENT = 1.0e4
+"""Largest distance of an obstacle's centre from the world origin, and largest dimension (size,
+radius, length) [m]: a scene of 10 km; beyond it coal's distances lose every digit (a centre at
+1e200 m gives no distance at all, a box of 1e308 m a NaN row)."""
+
+
+def _check_extent(obstacle: Obstacle) -> None:
+    """Refuse an obstacle whose centre (every sample of its motion) or a dimension exceeds
+    :data:`MAX_EXTENT`."""
+    centres = obstacle.position[None, :] if obstacle.motion is None else obstacle.motion.positions
+    farthest = float(np.max(np.abs(centres)))
+    if farthest > MAX_EXTENT:
+        raise InvalidParameterError(
+            f"obstacle {obstacle.name!r}: its centre must stay within {MAX_EXTENT:g} m of the origin on "
+            f"each axis; got a coordinate of {farthest:g} m"
+        )
+    dimensions = [value for value in (obstacle.radius, obstacle.length) if value is not None]
+    if obstacle.size is not None:
+        dimensions += obstacle.size.tolist()
+    if dimensions and max(dimensions) > MAX_EXTENT:
+        raise InvalidParameterError(
+            f"obstacle {obstacle.name!r}: its dimensions must be at most {MAX_EXTENT:g} m; got "
+            f"{max(dimensions):g} m"
         )
 
 
