@@ -251,3 +251,14 @@ def test_a_xacro_whose_expansion_pinocchio_refuses_is_named_with_its_arguments(t
     capsys.readouterr()
     line = _one_error(capsys, "formation", "--robot", str(path), "--no-visuals", "--xacro-arg", "offset:=abc")
     assert line.startswith(f"dualmm: error: {path} (offset:=abc) expands to a URDF that cannot be used")
+
+
+def test_a_tool_fixed_to_the_world_is_refused_at_load(tmp_path, capsys):
+    from dualmm.errors import InvalidParameterError
+    from dualmm.robots.loading import load_robot
+
+    with pytest.raises(InvalidParameterError, match="'world' is fixed to the world"):
+        load_robot(tools=["world", "arm2_tool"], visuals=False)
+    path = _robot_file(tmp_path, "").with_name("world.toml")
+    path.write_text('urdf = "youbot_dual.urdf"\ntools = [{ name = "world" }, { name = "arm2_tool" }]\n')
+    assert "fixed to the world" in _one_error(capsys, "formation", "--robot", str(path))

@@ -295,11 +295,9 @@ class NumericalMethodsController:
             plan = self._command_plans.get(J.shape)  # type: ignore[union-attr]
             if plan is None or plan[0] is not self.solver:
                 plan = self._command_plan(J.shape)  # type: ignore[union-attr]
-            _, constants, work, first_step = plan
-            if constants is not None and not first_step and bounds is None:
-                return self._minimum_norm_command(h, J, hd_now, hd_next, constants, work)  # type: ignore[arg-type]
-            if constants is not None and first_step and _fits(bounds, J.shape[1]):  # type: ignore[union-attr]
-                v = self._first_qp_step(h, J, hd_now, hd_next, constants, work, bounds)  # type: ignore[arg-type]
+            _, constants, _, first_step = plan
+            if constants is not None and (first_step or bounds is None) and _fits(bounds, J.shape[1]):  # type: ignore[union-attr]
+                v = self._compiled_command(h, J, hd_now, hd_next, plan, bounds)  # type: ignore[arg-type]
                 if v is not None:
                     return v
         return self.solver.velocity(self.build(h, J, hd_now, hd_next, bounds, secondary, angle_rows, levels))
@@ -324,45 +322,31 @@ class NumericalMethodsController:
         plan = self._command_plans[shape] = (self.solver, constants, np.empty(2 * m * m + 2 * m), first_step)
         return plan
 
-    def _first_qp_step(
+    def _compiled_command(
         self,
         h: npt.NDArray[np.float64],
         J: npt.NDArray[np.float64],
         hd_now: npt.NDArray[np.float64],
         hd_next: npt.NDArray[np.float64],
-        constants: npt.NDArray[np.float64],
-        work: npt.NDArray[np.float64],
+        plan: _CommandPlan,
         bounds: VelocityBounds | None,
     ) -> npt.NDArray[np.float64] | None:
-        """The qp solver's step 1 by :func:`_minimum_norm_command_kernel`: the minimum-norm v when it
-        is computed (σ_min above the threshold, everything finite) and within ``bounds`` (exactly, as
-        :meth:`~dualmm.solvers.QPSolver.solve` checks it), the same bits as
-        ``solver.velocity(build(...))``; None otherwise (that path then decides, daqp or the error)."""
-        v = np.empty(J.shape[1])
-        try:
-            code, _ = _minimum_norm_command_kernel(h, J, hd_now, hd_next, constants, work, v)
-        except np.linalg.LinAlgError:  # LAPACK refuses a Gram matrix with inf entries: build says so
-            return None
-        if code != _COMMAND_OK or (bounds is not None and bounds_violation(bounds, v) != 0.0):
-            return None
-        return v
-
-    def _minimum_norm_command(
-        self,
-        h: npt.NDArray[np.float64],
-        J: npt.NDArray[np.float64],
-        hd_now: npt.NDArray[np.float64],
-        hd_next: npt.NDArray[np.float64],
-        constants: npt.NDArray[np.float64],
-        work: npt.NDArray[np.float64],
-    ) -> npt.NDArray[np.float64]:
         """v of :meth:`command` by :func:`_minimum_norm_command_kernel`: the same v, bit for bit, and
-        the same errors as ``solver.velocity(build(...))``."""
+        the same errors as ``solver.velocity(build(...))``. For the qp solver's first step (the
+        plan's flag) the minimum-norm v only when it is computed and within ``bounds`` (exactly, as
+        :meth:`~dualmm.solvers.QPSolver.solve` checks it), None otherwise: that path then decides,
+        daqp or the error."""
+        _, constants, work, first_step = plan
         v = np.empty(J.shape[1])
         try:
-            code, sigma_min = _minimum_norm_command_kernel(h, J, hd_now, hd_next, constants, work, v)
+            code, sigma_min = _minimum_norm_command_kernel(h, J, hd_now, hd_next, constants, work, v)  # type: ignore[arg-type]
         except np.linalg.LinAlgError as exc:  # LAPACK refuses a Gram matrix with inf entries
+            if first_step:
+                return None
             raise gram_overflow_error() from exc
+        if first_step:
+            within = code == _COMMAND_OK and (bounds is None or bounds_violation(bounds, v) == 0.0)
+            return v if within else None
         if code == _COMMAND_OK:
             return v
         if code <= _COMMAND_BAD_B:
@@ -370,7 +354,7 @@ class NumericalMethodsController:
             name, value = (("h", h), ("hd_now", hd_now), ("hd_next", hd_next), ("J", J), ("b", b))[code - 1]
             raise not_finite(name, value.copy())
         if code == _COMMAND_SINGULAR:
-            raise singular_task_error(sigma_min, float(constants[1]), self.solver.name)
+            raise singular_task_error(sigma_min, float(constants[1]), self.solver.name)  # type: ignore[index]
         raise velocity_overflow_error()
 
     def step(

@@ -61,7 +61,6 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import MissingDependencyError, XacroError, XacroPackageNotFoundError
-from .urdf import MAX_URDF_BYTES
 
 __all__ = [
     "MAX_SEARCH_DEPTH",
@@ -374,12 +373,6 @@ def _check_args_known(path: Path, given: Mapping[str, str], files: Sequence[Path
         )
 
 
-MAX_XACRO_TEXT = MAX_URDF_BYTES
-"""Longest text one xacro expression may expand to [characters]: the URDF's own cap. A property
-that repeats another (``a1 = ${a0}${a0}…``, ten levels in under a kilobyte) would otherwise grow
-without bound in memory before the expanded URDF's size is checked."""
-
-
 class _Unbounded(XacroError):
     """xacro was stopped: an expression too long, or an include that is not a regular file."""
 
@@ -387,17 +380,21 @@ class _Unbounded(XacroError):
 @contextlib.contextmanager
 def _bounded(xacro: Any) -> Iterator[None]:
     """xacro's ``eval_text`` and ``parse`` bounded for the duration of the block: an expression longer
-    than :data:`MAX_XACRO_TEXT`, or an include of anything but a regular file of at most
+    than a URDF may be (:data:`dualmm.model.urdf.MAX_URDF_BYTES`: a property that repeats another,
+    ``a1 = ${a0}${a0}…``, ten levels in under a kilobyte, would otherwise grow without bound in memory
+    before the expanded URDF's size is checked), or an include of anything but a regular file of at most
     :data:`MAX_URDF_BYTES` (a FIFO would block the read forever, a device never end), raises
     :class:`_Unbounded` (a :class:`~dualmm.errors.XacroError`). The module's functions are restored
     afterwards; :data:`_XACRO_LOCK` keeps other threads out."""
+    from .urdf import MAX_URDF_BYTES  # here: the command line's parser imports this module, not numpy
+
     evaluate, parse = xacro.eval_text, xacro.parse
 
     def bounded_eval_text(text: Any, symbols: Any) -> Any:
         value = evaluate(text, symbols)
-        if isinstance(value, str) and len(value) > MAX_XACRO_TEXT:
+        if isinstance(value, str) and len(value) > MAX_URDF_BYTES:
             raise _Unbounded(
-                f"an expression expands to {len(value)} characters, over {MAX_XACRO_TEXT} (a property "
+                f"an expression expands to {len(value)} characters, over {MAX_URDF_BYTES} (a property "
                 "that repeats another, level after level?)"
             )
         return value

@@ -26,7 +26,7 @@ import pinocchio as pin
 
 from ..core.checks import as_array, choice, positive_finite
 from ..core.numba_cache import user_cache_dir
-from ..errors import InvalidParameterError, UnknownFrameError, UnknownJointError, URDFError
+from ..errors import InvalidParameterError, UnknownJointError, URDFError
 from ..model.actuators import NO_ACTUATOR_LIMITS, YOUBOT_ACTUATORS, Actuators
 from ..model.mecanum import YOUBOT_BASE, MecanumBase
 from ..model.robot import Joint, Robot, one_dof_joints, set_joint_values
@@ -41,11 +41,9 @@ from .bundled import (
     example_robot_urdf,
 )
 from .home import task_sigma_min, well_conditioned_home
+from .tool_frames import ToolArgument, add_tool_frames, tool_arguments
 
 __all__ = ["BaseArgument", "ToolArgument", "load_robot", "load_robot_from_spec"]
-
-ToolArgument = str | ToolFrame | tuple[str, str, npt.ArrayLike]
-"""A tool: the name of a frame of the URDF, or (name, parent link, offset [m] in the link's frame)."""
 
 BaseArgument = MecanumBase | Literal["mecanum", "omni", "none"] | None
 
@@ -132,7 +130,7 @@ def load_robot(
         document = read_urdf(DEFAULT_URDF if path is None else path)
         source = _bundled_source(document.sha256)
         youbot = source in BUNDLED_ROBOTS  # a bundled youBot: its home and mecanum base
-        tool_args = _tool_arguments(tools)
+        tool_args = tool_arguments(tools)
         dirs = [Path(d).expanduser().resolve() for d in package_dirs]
         search = dirs + example_robot_data_share_dirs()
         if visuals:
@@ -164,7 +162,7 @@ def load_robot(
         raise URDFError(
             f"{document.path}: no joint left to move below the planar root (locked: {list(locks)})"
         )
-    tool_names = _add_tool_frames(model, tool_args)
+    tool_names = add_tool_frames(model, tool_args)
     base_model, base_record = _base(base, youbot)
     limits = _platform_speed_limits(platform_speed_limits, base_model, base_record["kind"])
     robot = Robot(model, visual, collision, document.path, tool_names, base_model, limits)
@@ -323,58 +321,6 @@ def _bundled_source(sha256: str) -> str:
 def _home_by_name(home: Mapping[str, Sequence[float]]) -> dict[str, float]:
     """A bundled home ({"arm1": angles, "arm2": angles}) by joint name (arm1_joint1, ...)."""
     return {f"{arm}_joint{i + 1}": value for arm, values in home.items() for i, value in enumerate(values)}
-
-
-def _tool_arguments(tools: Sequence[ToolArgument]) -> list[str | ToolFrame]:
-    if isinstance(tools, (str, bytes)) or not isinstance(tools, Sequence) or len(tools) != 2:
-        raise UnknownFrameError(f"tools must give exactly two tool frames (arm 1, arm 2); got {tools!r}")
-    parsed: list[str | ToolFrame] = []
-    for tool in tools:
-        if isinstance(tool, (str, ToolFrame)):
-            parsed.append(tool)
-        elif isinstance(tool, Sequence) and len(tool) == 3 and all(isinstance(x, str) for x in tool[:2]):
-            offset = as_array(f"offset of tool {tool[0]!r}", tool[2], (3,))
-            parsed.append(ToolFrame(tool[0], tool[1], (float(offset[0]), float(offset[1]), float(offset[2]))))
-        else:
-            raise UnknownFrameError(
-                f"a tool must be a frame name or (name, parent link, offset [x, y, z] m); got {tool!r}"
-            )
-    names = [t if isinstance(t, str) else t.name for t in parsed]
-    if names[0] == names[1]:
-        raise InvalidParameterError(f"the two tools must be different frames; got {names[0]!r} twice")
-    return parsed
-
-
-def _add_tool_frames(model: pin.Model, tools: Sequence[str | ToolFrame]) -> tuple[str, str]:
-    """Add the tool frames given by parent and offset to ``model`` (in place); the two tool names."""
-    for tool in tools:
-        if isinstance(tool, str):
-            if not model.existFrame(tool):
-                raise UnknownFrameError(
-                    f"unknown frame {tool!r} for a tool; the model has: "
-                    + ", ".join(frame.name for frame in model.frames)
-                    + "; or add it as (name, parent link, offset)"
-                )
-            continue
-        if model.existFrame(tool.name):
-            raise URDFError(
-                f"tool {tool.name!r}: the URDF already has a frame of that name; give the tool by name "
-                "alone to use it, or choose another name"
-            )
-        if not model.existFrame(tool.parent):
-            links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
-            raise UnknownFrameError(
-                f"tool {tool.name!r}: unknown parent link {tool.parent!r}; the model's links are: "
-                + ", ".join(links)
-            )
-        parent_id = int(model.getFrameId(tool.parent))
-        parent = model.frames[parent_id]
-        placement = parent.placement * pin.SE3(np.eye(3), np.array(tool.offset))
-        model.addFrame(
-            pin.Frame(tool.name, parent.parentJoint, parent_id, placement, pin.FrameType.OP_FRAME), False
-        )
-    names = [t if isinstance(t, str) else t.name for t in tools]
-    return names[0], names[1]
 
 
 def _base(base: BaseArgument, youbot: bool) -> tuple[MecanumBase | None, dict[str, Any]]:
