@@ -295,8 +295,8 @@ class NumericalMethodsController:
             plan = self._command_plans.get(J.shape)  # type: ignore[union-attr]
             if plan is None or plan[0] is not self.solver:
                 plan = self._command_plan(J.shape)  # type: ignore[union-attr]
-            _, constants, _, first_step = plan
-            if constants is not None and (first_step or bounds is None) and _fits(bounds, J.shape[1]):  # type: ignore[union-attr]
+            constants, first_step = plan[1], plan[3]
+            if constants is not None and (bounds is None or (first_step and _fits(bounds, J.shape[1]))):  # type: ignore[union-attr]
                 v = self._compiled_command(h, J, hd_now, hd_next, plan, bounds)  # type: ignore[arg-type]
                 if v is not None:
                     return v
@@ -417,10 +417,10 @@ _CommandPlan = tuple[Solver, "npt.NDArray[np.float64] | None", "npt.NDArray[np.f
 :meth:`NumericalMethodsController._command_plan`."""
 
 
-def _fits(bounds: VelocityBounds | None, nv: int) -> bool:
-    """Whether ``bounds`` is None or a :class:`VelocityBounds` (itself, not a subclass) of ``nv``
-    velocities: what :meth:`NumericalMethodsController.command`'s compiled qp step takes as checked."""
-    return bounds is None or (bounds.__class__ is VelocityBounds and bounds.lower.shape[0] == nv)
+def _fits(bounds: VelocityBounds, nv: int) -> bool:
+    """Whether ``bounds`` is a :class:`VelocityBounds` (itself, not a subclass) of ``nv`` velocities:
+    what :meth:`NumericalMethodsController.command`'s compiled qp step takes as checked."""
+    return bounds.__class__ is VelocityBounds and bounds.lower.shape[0] == nv
 
 
 @compiled
