@@ -1,6 +1,6 @@
 """Run every dualmm benchmark in one process: print a table, write JSON and a plot.
 
-    python benchmarks/run.py              # the full run (6 min on 2 cores), in benchmarks/results/
+    python benchmarks/run.py              # the full run (4–6 min on 2 cores), in benchmarks/results/
     python benchmarks/run.py --quick      # the smoke run CI executes (< 1 min), into a temporary folder
     python benchmarks/run.py --out DIR    # write DIR/latest.json and DIR/latest.png instead
     python benchmarks/run.py --update-readme  # the full run, then README.md's figures from it
