@@ -43,9 +43,11 @@ if TYPE_CHECKING:
     from .batch import BatchResult, Variations, simulate_batch, simulate_blocks
     from .control.controller import Controller, NumericalMethodsController
     from .core.angles import wrap_angle
+    from .core.version import __version__
     from .kinematics.configuration import Configuration
     from .limits import (
         CollisionAvoidanceLimit,
+        CombinedLimits,
         JointAccelerationLimit,
         JointPositionLimit,
         JointTorqueLimit,
@@ -114,12 +116,12 @@ if TYPE_CHECKING:
         to_csv,
     )
 
-__version__ = "0.1.0"
-
 _LAZY: dict[str, tuple[str, str]] = {
+    "__version__": ("dualmm.core.version", "__version__"),
     "AnalyticModel": ("dualmm.analysis.analytic", "AnalyticModel"),
     "CarriedObject": ("dualmm.scene.carried_object", "CarriedObject"),
     "CollisionAvoidanceLimit": ("dualmm.limits", "CollisionAvoidanceLimit"),
+    "CombinedLimits": ("dualmm.limits", "CombinedLimits"),
     "Configuration": ("dualmm.kinematics.configuration", "Configuration"),
     "Controller": ("dualmm.control.controller", "Controller"),
     "DEFAULT_URDF": ("dualmm.robots.bundled", "DEFAULT_URDF"),
@@ -228,6 +230,7 @@ __all__ = [
     "CarriedObject",
     "ClusterError",
     "CollisionAvoidanceLimit",
+    "CombinedLimits",
     "Configuration",
     "Controller",
     "DampedSolver",

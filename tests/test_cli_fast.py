@@ -90,13 +90,15 @@ def test_a_valid_command_does_import_the_library():
     [["--help"], ["simulate", "--bad-flag"], ["simulate", "--period", "0"], ["sweep", "--workers", "abc"]],
 )
 def test_the_command_line_alone_costs_at_most_five_times_python_doing_nothing(argv):
-    """Medians of interleaved repeats of the probe (the command line without dualmm/__init__.py)."""
+    """Minima of interleaved repeats of the probe (the command line without dualmm/__init__.py): each
+    side's least disturbed measurement, as the benchmarks quote (another test process compiling on
+    the other core inflates a short process's CPU time unevenly)."""
     code = _PROBE.format(heavy=HEAVY, init=str(ROOT / "dualmm" / "__init__.py"), folder=str(ROOT / "dualmm"))
     baseline, command = [], []
-    for _ in range(3):
+    for _ in range(5):
         baseline.append(_cpu_of([sys.executable, "-c", "pass"]))
         command.append(_cpu_of([sys.executable, "-c", code, *argv]))
-    ratio = sorted(command)[1] / max(sorted(baseline)[1], 1e-3)
+    ratio = min(command) / max(min(baseline), 1e-3)
     assert ratio <= 5.0, f"dualmm {' '.join(argv)}: {ratio:.1f} × python -c pass"
 
 
@@ -123,12 +125,13 @@ def _cpu_of(command: list[str], times: int = 5) -> float:
     ],
 )
 def test_fast_answers_cost_at_most_five_times_python_doing_nothing(argv):
-    """Medians of interleaved repeats: dualmm ARGV ≤ 5 × python -c pass (≈ 0.25 s of CPU)."""
+    """Minima of interleaved repeats (each side's least disturbed, as above): dualmm ARGV ≤ 5 × python
+    -c pass (≈ 0.25 s of CPU)."""
     baseline, command = [], []
-    for _ in range(3):
+    for _ in range(5):
         baseline.append(_cpu_of([sys.executable, "-c", "pass"]))
         command.append(_cpu_of([sys.executable, "-m", "dualmm", *argv]))
-    ratio = sorted(command)[1] / max(sorted(baseline)[1], 1e-3)
+    ratio = min(command) / max(min(baseline), 1e-3)
     assert ratio <= 5.0, f"dualmm {' '.join(argv)}: {ratio:.1f} × python -c pass"
 
 

@@ -134,8 +134,8 @@ def _command_of(argv: Sequence[str]) -> str:
 
 
 class _VersionAction(argparse.Action):
-    """``--version``: the installed version, looked up only when asked (importlib.metadata scans
-    every installed distribution)."""
+    """``--version``: :data:`dualmm.core.version.__version__`, which pyproject.toml reads as the
+    distribution's version (the one place it is written; no scan of the installed distributions)."""
 
     def __init__(self, option_strings: Sequence[str], dest: str, **kwargs: Any) -> None:
         super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
@@ -146,12 +146,9 @@ class _VersionAction(argparse.Action):
 
 
 def _version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
+    from ..core.version import __version__
 
-    try:
-        return version("dualmm")
-    except PackageNotFoundError:
-        return "unknown"
+    return __version__
 
 
 def main(argv: Sequence[str] | None = None) -> int:
