@@ -262,3 +262,22 @@ def test_a_tool_fixed_to_the_world_is_refused_at_load(tmp_path, capsys):
     path = _robot_file(tmp_path, "").with_name("world.toml")
     path.write_text('urdf = "youbot_dual.urdf"\ntools = [{ name = "world" }, { name = "arm2_tool" }]\n')
     assert "fixed to the world" in _one_error(capsys, "formation", "--robot", str(path))
+
+
+@pytest.mark.parametrize(
+    ("pattern", "replacement", "expected"),
+    [
+        (r'<mass value="[^"]*"', '<mass value="nan"', "mass value='nan'; expected finite numbers"),
+        (r'<mass value="[^"]*"', '<mass value="-1"', "expected a mass ≥ 0"),
+        (r'ixx="[^"]*"', 'ixx="inf"', "inertia ixx='inf'"),
+    ],
+)
+def test_a_link_with_a_non_finite_or_negative_inertial_is_refused(
+    tmp_path, capsys, pattern, replacement, expected
+):
+    path = tmp_path / "robot.urdf"
+    text, count = re.subn(pattern, replacement, YOUBOT_URDF.read_text(), count=1)
+    assert count == 1
+    path.write_text(text)
+    line = _one_error(capsys, "formation", "--robot", str(path), "--no-visuals")
+    assert expected in line and "link 'base_link'" in line

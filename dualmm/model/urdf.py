@@ -7,6 +7,7 @@ what to change:
   any parse by Pinocchio (whose tree building is quadratic in the number of links);
 - well-formed XML whose root element is ``<robot>``, with at least one movable joint;
 - no zero joint axis, no lower > upper limit;
+- every link's inertial values finite, its mass ≥ 0;
 - every mesh resolvable (``package://``, ``file://``, absolute or relative to the URDF's folder),
   unless visuals are not loaded.
 
@@ -132,6 +133,8 @@ def read_urdf(path: str | Path) -> UrdfDocument:
         )
     for joint in movable:
         _check_joint(path, joint)
+    for link in links:
+        _check_inertial(path, link)
     return UrdfDocument(
         path=path,
         text=data.decode("utf-8", errors="replace"),
@@ -159,13 +162,35 @@ def _check_joint(path: Path, joint: ET.Element) -> None:
             )
 
 
-def _floats(path: Path, joint: str | None, what: str, text: str | None) -> list[float]:
+def _check_inertial(path: Path, link: ET.Element) -> None:
+    """A link's ``<inertial>``: finite origin, a finite mass ≥ 0 and finite inertia entries (a NaN mass
+    passed Pinocchio's parser with a warning and reached the torques and MuJoCo)."""
+    inertial = link.find("inertial")
+    if inertial is None:
+        return
+    name = link.get("name")
+    origin = inertial.find("origin")
+    if origin is not None:
+        for key in ("xyz", "rpy"):
+            _floats(path, name, f"inertial origin {key}", origin.get(key, "0 0 0"), owner="link")
+    mass = inertial.find("mass")
+    if mass is not None:
+        value = _floats(path, name, "mass value", mass.get("value"), owner="link")[0]
+        if value < 0.0:
+            raise URDFError(f"{path}: link {name!r} has mass value={value:g}; expected a mass ≥ 0 [kg]")
+    inertia = inertial.find("inertia")
+    if inertia is not None:
+        for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
+            _floats(path, name, f"inertia {key}", inertia.get(key, "0"), owner="link")
+
+
+def _floats(path: Path, joint: str | None, what: str, text: str | None, owner: str = "joint") -> list[float]:
     try:
         values = [float(token) for token in (text or "").split()]
     except ValueError:
-        raise URDFError(f"{path}: joint {joint!r} has {what}={text!r}; expected numbers") from None
+        raise URDFError(f"{path}: {owner} {joint!r} has {what}={text!r}; expected numbers") from None
     if not values or not all(math.isfinite(v) for v in values):
-        raise URDFError(f"{path}: joint {joint!r} has {what}={text!r}; expected finite numbers")
+        raise URDFError(f"{path}: {owner} {joint!r} has {what}={text!r}; expected finite numbers")
     return values
 
 
