@@ -5,7 +5,6 @@ one ``dualmm: error:`` line (exit 2) before anything is written, or handled as a
 
 from __future__ import annotations
 
-import json
 import os
 import re
 from pathlib import Path
@@ -191,7 +190,6 @@ def test_list_options_refuse_empty_items_and_unbounded_noise(tmp_path, capsys):
     )  # fmt: skip
     assert "--q0-noise" in line and "≤ 10" in line
     assert _empty(tmp_path / "s") and _empty(tmp_path / "m")
-    json.dumps(line)  # one printable line
 
 
 def _xacro(folder: Path, body: str) -> Path:

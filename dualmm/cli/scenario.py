@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..control.controller import NumericalMethodsController
+from ..core.run_limits import MAX_EXTENT
 from ..errors import InvalidParameterError
 from ..io.rosbag2_cli import xacro_args_from
 from ..kinematics.configuration import Configuration
@@ -109,12 +110,6 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
     return load_robot(spec, package_dirs=args.package_dir, visuals=not args.no_visuals, xacro_args=xacro_args)
 
 
-MAX_Q0 = 1.0e4
-"""Largest magnitude of a --q0 value [m or rad]: the platform 10 km from the origin (as a scene's
-obstacles, :data:`dualmm.scene.obstacles.MAX_EXTENT`); beyond it the formation's arithmetic loses
-every digit (x = 1e300 gave d = 0)."""
-
-
 def start_from_args(args: argparse.Namespace, robot: Robot) -> npt.NDArray[np.float64]:
     """The start configuration q0 (nq,) of --q0, or the robot's home for the run's ``--task``
     (:func:`dualmm.robots.home.task_home`: the 5-DOF youBot's object pose starts away from its
@@ -142,11 +137,7 @@ def start_from_args(args: argparse.Namespace, robot: Robot) -> npt.NDArray[np.fl
         if len(values) != robot.nq:
             raise InvalidParameterError(f"--q0 must give all {robot.nq} numbers of q; got {len(values)}")
         for index, value in enumerate(values):
-            if not math.isfinite(value) or abs(value) > MAX_Q0:
-                raise InvalidParameterError(
-                    f"--q0: q[{index}] = {parts[index]!r}: expected a finite value within ±{MAX_Q0:g} "
-                    "(m or rad)"
-                )
+            _check_q0_value(value, f"q[{index}] = {parts[index]!r}")
         return robot.check_configuration(values)
     pairs: dict[str, float] = {}
     for part in parts:
@@ -158,15 +149,20 @@ def start_from_args(args: argparse.Namespace, robot: Robot) -> npt.NDArray[np.fl
             pairs[name] = float(value)
         except ValueError:
             raise InvalidParameterError(f"--q0: {part!r} is not NAME=VALUE with a number") from None
-        if not math.isfinite(pairs[name]) or abs(pairs[name]) > MAX_Q0:
-            raise InvalidParameterError(
-                f"--q0: {part!r}: expected a finite value within ±{MAX_Q0:g} (m or rad); got "
-                f"{value.strip()!r}"
-            )
+        _check_q0_value(pairs[name], repr(part))
     home_x, home_y, home_psi, _, _ = robot.split(robot.home)
     return robot.configuration(
         x=pairs.pop("x", home_x), y=pairs.pop("y", home_y), psi=pairs.pop("psi", home_psi), joints=pairs
     )
+
+
+def _check_q0_value(value: float, given: str) -> None:
+    """Refuse a --q0 value that is not finite or beyond :data:`dualmm.core.run_limits.MAX_EXTENT` (m or
+    rad); ``given`` quotes it as typed."""
+    if not math.isfinite(value) or abs(value) > MAX_EXTENT:
+        raise InvalidParameterError(
+            f"--q0: {given}: expected a finite value within ±{MAX_EXTENT:g} (m or rad)"
+        )
 
 
 def plant_from_args(args: argparse.Namespace) -> Any:

@@ -46,6 +46,12 @@ MAX_NOISE_STD = 10.0
 Noise beyond the size of any formation (the tools are well under a metre apart; the angles wrap
 at π) carries no information, and only drives the commanded speeds towards overflow."""
 
+MAX_EXTENT = 1.0e4
+"""Largest coordinate of a position in the world [m] (a start configuration's x, y, an obstacle's
+centre) and largest dimension of an obstacle: a scene of 10 km. Beyond it the arithmetic on them
+loses every digit (a start at x = 1e300 gave the tools' distance d = 0; coal gives an obstacle at
+1e200 m no distance at all, a box of 1e308 m a NaN row)."""
+
 MAX_DELAY_STEPS = 1_000_000
 """Longest measurement delay [periods]."""
 

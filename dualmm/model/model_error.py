@@ -428,6 +428,6 @@ def _finite(name: str, value: Any) -> FloatArray:
         array = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
         raise InvalidParameterError(f"{name} must be numbers; got {value!r}") from None
-    if array.dtype.kind != "f" or not np.all(np.isfinite(array)):
+    if not np.all(np.isfinite(array)):
         raise InvalidParameterError(f"{name} must be finite numbers; got {value!r}")
     return array

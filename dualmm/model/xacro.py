@@ -49,7 +49,6 @@ import hashlib
 import io
 import os
 import re
-import stat as stat_module
 import sys
 import threading
 import types
@@ -60,6 +59,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..core.user_files import check_regular_file
 from ..errors import MissingDependencyError, XacroError, XacroPackageNotFoundError
 
 __all__ = [
@@ -383,7 +383,8 @@ def _bounded(xacro: Any) -> Iterator[None]:
     than a URDF may be (:data:`dualmm.model.urdf.MAX_URDF_BYTES`: a property that repeats another,
     ``a1 = ${a0}${a0}…``, ten levels in under a kilobyte, would otherwise grow without bound in memory
     before the expanded URDF's size is checked), or an include of anything but a regular file of at most
-    :data:`MAX_URDF_BYTES` (a FIFO would block the read forever, a device never end), raises
+    :data:`MAX_URDF_BYTES` (:func:`~dualmm.core.user_files.check_regular_file`: a FIFO would block the
+    read forever, a device never end), raises
     :class:`_Unbounded` (a :class:`~dualmm.errors.XacroError`). The module's functions are restored
     afterwards; :data:`_XACRO_LOCK` keeps other threads out."""
     from .urdf import MAX_URDF_BYTES  # here: the command line's parser imports this module, not numpy
@@ -402,17 +403,8 @@ def _bounded(xacro: Any) -> Iterator[None]:
     def bounded_parse(inp: Any, filename: Any = None) -> Any:
         if inp is None and filename is not None:
             target = Path(os.path.join(getattr(xacro, "root_dir", ""), filename))
-            try:
-                status = target.stat()
-            except OSError:
-                status = None  # xacro reports the missing file itself
-            if status is not None and (
-                not stat_module.S_ISREG(status.st_mode) or status.st_size > MAX_URDF_BYTES
-            ):
-                what = (
-                    "not a regular file" if not stat_module.S_ISREG(status.st_mode) else "over the size cap"
-                )
-                raise _Unbounded(f"the include {target} is {what} (at most {MAX_URDF_BYTES} bytes, a file)")
+            if target.exists():  # a missing one xacro reports itself, naming the including file
+                check_regular_file(target, what="xacro include", max_bytes=MAX_URDF_BYTES, error=_Unbounded)
         return parse(inp, filename)
 
     xacro.eval_text, xacro.parse = bounded_eval_text, bounded_parse

@@ -43,6 +43,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from ..core.checks import as_array, choice, positive_finite
+from ..core.run_limits import MAX_EXTENT
 from ..core.user_files import read_user_toml
 from ..errors import DualmmError, InvalidParameterError, SceneFileError
 from .motion import ObstacleMotion
@@ -409,12 +410,6 @@ def _check_keys(table: Mapping[str, Any], allowed: Sequence[str], where: str) ->
             f"{where}: unknown key{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))}; "
             f"expected {', '.join(map(repr, allowed))}"
         )
-
-
-MAX_EXTENT = 1.0e4
-"""Largest distance of an obstacle's centre from the world origin, and largest dimension (size,
-radius, length) [m]: a scene of 10 km; beyond it coal's distances lose every digit (a centre at
-1e200 m gives no distance at all, a box of 1e308 m a NaN row)."""
 
 
 def _check_extent(obstacle: Obstacle) -> None:
